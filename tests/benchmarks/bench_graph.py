@@ -10,7 +10,10 @@ domain) and prints one table with PASS/FAIL per target:
   0.3 ms, 1 ms), the share of cycles on time (both loop inputs there at the tick and the sample
   out within 0.5 ms of it; target >= 99.9 %) and lost samples (sequence gaps seen by any node;
   target 0);
-- lockstep mode for ``--seconds`` of bench time: speed against real time (target >= 2x).
+- lockstep mode for ``--seconds`` of bench time: speed against real time (target >= 2x);
+- the peer: a bare rclpy round trip with the same messages and QoS (``rclpy_echo.py``: two
+  processes, no model, no other node) on each executor, the floor rclpy + Fast DDS put under
+  any Python closed loop here.
 
 Usage: ``python tests/benchmarks/bench_graph.py [--seconds 60]`` (also run by ``fosusp bench``).
 """
@@ -26,6 +29,9 @@ from pathlib import Path
 from typing import Any
 
 from fosusp_bringup.graph import Graph, RunResult, load_config, private_ros_env
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from rclpy_echo import round_trip
 
 ROOT = Path(__file__).resolve().parents[2]
 TARGETS = {"p50_ms": 0.3, "p99_ms": 1.0, "on_time_pct": 99.9, "lost": 0, "lockstep_x": 2.0}
@@ -118,6 +124,16 @@ def main(argv: list[str] | None = None) -> int:
             )
         else:
             rows.append(("lockstep, events", "run", result.outcome, f"FAIL ({result.reason})"))
+        for executor in ("single_threaded", "events"):
+            echo = round_trip(executor, args.seconds, private_ros_env(log_dir=work / f"echo-{executor}"))
+            name = f"peer: bare rclpy echo, {executor}"
+            rows += [
+                (name, "round trip p50", f"{echo['p50_ms']:.3f} ms", _verdict(echo["p50_ms"] < TARGETS["p50_ms"])),
+                (name, "round trip p99", f"{echo['p99_ms']:.3f} ms", _verdict(echo["p99_ms"] < TARGETS["p99_ms"])),
+                (name, "round trip max", f"{echo['max_ms']:.3f} ms", "-"),
+                (name, "answers in by the tick", f"{echo['on_time_pct']:.2f} %", "-"),
+                (name, "lost", str(echo["lost"]), _verdict(echo["lost"] == 0)),
+            ]
     load = os.getloadavg()
     print(f"\nbench graph: {args.seconds:g} s per run, {os.cpu_count()} CPUs, load average {load[0]:.2f}")
     widths = [max(len(r[i]) for r in [("mode", "measure", "value", "target"), *rows]) for i in range(4)]
