@@ -414,6 +414,21 @@ def test_read_run_of_one_topic_and_the_mcap_file(run20: tuple[Path, dict[str, An
         R.read_run(bag, topics=["/nope"])
 
 
+def test_read_raw_gives_the_bytes_as_recorded(run20: tuple[Path, dict[str, Any]]) -> None:
+    bag, info = run20
+    raw = R.read_raw(bag, topics=[R.DAQ_TOPIC, R.STATUS_TOPIC])
+    assert list(raw) == [R.DAQ_TOPIC, R.STATUS_TOPIC]
+    with AnyReader([bag]) as reader:
+        want = {t: [(ts, bytes(d)) for c, ts, d in reader.messages() if c.topic == t] for t in raw}
+    for topic, rt in raw.items():
+        assert rt.count == info["counts"][topic] == len(want[topic])
+        assert [(int(t), rt.payloads[i]) for i, t in enumerate(rt.log_time_ns)] == want[topic]
+        assert rt.type_hash == R.load_interfaces().type_hash(rt.msgtype)
+    assert raw[R.STATUS_TOPIC].qos == (R.STATUS_QOS,) and raw[R.DAQ_TOPIC].qos == (R.SENSOR_QOS,)
+    with pytest.raises(BagError, match="no topic '/nope'"):
+        R.read_raw(bag, topics=["/nope"])
+
+
 def test_discard_window(run20: tuple[Path, dict[str, Any]]) -> None:
     bag, info = run20
     data = R.read_run(bag, topics=[R.DAQ_TOPIC])

@@ -14,6 +14,8 @@ A run is a rosbag2 bag, version 9 (ROS 2 Jazzy and later): a folder ``<run>/`` h
 - :func:`read_run` reads a bag into numpy arrays (:class:`RunData`): every topic as columns,
   ``DaqSamples`` blocks expanded to per-sample channels with sequence numbers and times, the
   manifest, and the RMS indices (:meth:`RunData.indices`).
+- :func:`read_raw` gives the recorded messages undecoded (CDR bytes, log times, offered QoS),
+  for re-publishing them (``fosusp replay --publish``).
 - :func:`recover` rebuilds a bag whose writer was killed (no ``metadata.yaml``, no summary)
   and reports what was lost (:class:`RecoveryReport`).
 - :func:`load_interfaces` registers the bench's message types from the ``.msg`` files of
@@ -44,7 +46,17 @@ from fosusp_core.records._manifest import (
     sha256_file,
     software_version,
 )
-from fosusp_core.records._reader import BagLayout, RunData, Samples, SeqStats, TopicArrays, locate_bag, read_run
+from fosusp_core.records._reader import (
+    BagLayout,
+    RawTopic,
+    RunData,
+    Samples,
+    SeqStats,
+    TopicArrays,
+    locate_bag,
+    read_raw,
+    read_run,
+)
 from fosusp_core.records._recover import CRASHED_SUFFIX, RecoveryReport, recover
 from fosusp_core.records._writer import (
     CHUNK_FILL,
@@ -119,6 +131,8 @@ __all__ = [
     "Samples",
     "RunData",
     "read_run",
+    "RawTopic",
+    "read_raw",
     # recovery
     "CRASHED_SUFFIX",
     "RecoveryReport",

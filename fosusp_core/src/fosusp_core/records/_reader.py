@@ -41,7 +41,7 @@ else:
 
 if TYPE_CHECKING:
     from numpy.typing import NDArray
-    from rosbags.interfaces import Connection
+    from rosbags.interfaces import Connection, Qos
     from rosbags.typesys.store import Typestore
 
 __all__ = [
@@ -53,6 +53,8 @@ __all__ = [
     "locate_bag",
     "mcap_problem",
     "read_run",
+    "RawTopic",
+    "read_raw",
 ]
 
 _MESSAGE = 0x05
@@ -531,29 +533,21 @@ def _sort(log: NDArray[np.int64], payloads: Payloads) -> tuple[NDArray[np.int64]
     return log[order], Payloads(payloads.flat, payloads.starts[order], payloads.lengths[order])
 
 
-def read_run(path: str | Path, *, topics: Sequence[str] | None = None, fast: bool = True) -> RunData:
-    """Read a bag into arrays.
+@dataclass(frozen=True, eq=False)
+class _Loaded:
+    """What :func:`_load` took from a bag: its metadata and every asked topic's raw messages."""
 
-    Parameters
-    ----------
-    path : path
-        The bag folder (or its ``.mcap`` file).
-    topics : sequence of str, optional
-        Read only these topics (default: all).
-    fast : bool
-        Read chunks straight from the MCAP file (default); ``False`` takes the messages from
-        ``AnyReader.messages()`` (same result, slower).
+    path: Path
+    metadata_path: Path
+    info: dict[str, Any]
+    typestore: Typestore
+    connections: Mapping[str, Connection]
+    payloads: Mapping[str, list[Payloads]]
+    log_times: Mapping[str, list[NDArray[np.int64]]]
 
-    Returns
-    -------
-    RunData
 
-    Raises
-    ------
-    BagError
-        One line naming the bag if it is missing, not a bag, unfinished (no ``metadata.yaml``:
-        recover it first), corrupt, or if a topic asked for is not in it.
-    """
+def _load(path: str | Path, topics: Sequence[str] | None, fast: bool) -> _Loaded:
+    """Open and check a finished bag and read the raw messages of ``topics`` (default: all)."""
     layout = locate_bag(path)
     if layout.metadata_path is None:
         raise _not_finished(layout)
@@ -600,12 +594,103 @@ def read_run(path: str | Path, *, topics: Sequence[str] | None = None, fast: boo
             raise BagError(message) from err
     finally:
         reader.close()
+    return _Loaded(bag, layout.metadata_path, info, typestore, by_topic, parts, logs)
+
+
+def _sorted_topic(loaded: _Loaded, topic: str) -> tuple[NDArray[np.int64], Payloads]:
+    log_parts = loaded.log_times[topic]
+    log_all = np.concatenate(log_parts) if log_parts else np.zeros(0, np.int64)
+    return _sort(log_all, Payloads.concat(loaded.payloads[topic]))
+
+
+@dataclass(frozen=True, eq=False)
+class RawTopic:
+    """Every message of one topic as recorded: CDR bytes and log times, in log-time order.
+
+    Attributes
+    ----------
+    topic, msgtype, type_hash : str
+        Topic name, message type and its RIHS01 hash.
+    qos : tuple of rosbags.interfaces.Qos
+        The offered QoS profiles stored with the topic (may be empty).
+    log_time_ns : ndarray of int64
+        When the recorder received each message [ns since the epoch].
+    payloads : Payloads
+        The serialised messages (``payloads[i]`` is message ``i``'s CDR bytes).
+    """
+
+    topic: str
+    msgtype: str
+    type_hash: str
+    qos: tuple[Qos, ...]
+    log_time_ns: NDArray[np.int64]
+    payloads: Payloads
+
+    @property
+    def count(self) -> int:
+        """Number of messages."""
+        return int(self.log_time_ns.size)
+
+
+def read_raw(path: str | Path, *, topics: Sequence[str] | None = None) -> dict[str, RawTopic]:
+    """The recorded messages of a bag, undecoded (for re-publishing them as they were).
+
+    Parameters
+    ----------
+    path : path
+        The bag folder (or its ``.mcap`` file).
+    topics : sequence of str, optional
+        Only these topics (default: all).
+
+    Returns
+    -------
+    dict of str to RawTopic
+        Topic name -> its messages, sorted by topic name.
+
+    Raises
+    ------
+    BagError
+        As :func:`read_run`: a missing, unfinished, corrupt or foreign file, or a topic not in the bag.
+    """
+    loaded = _load(path, topics, fast=True)
+    out: dict[str, RawTopic] = {}
+    for t, conn in sorted(loaded.connections.items()):
+        log, pay = _sorted_topic(loaded, t)
+        ext = conn.ext
+        qos = tuple(getattr(ext, "offered_qos_profiles", None) or ())
+        out[t] = RawTopic(t, conn.msgtype, conn.digest, qos, log, pay)
+    return out
+
+
+def read_run(path: str | Path, *, topics: Sequence[str] | None = None, fast: bool = True) -> RunData:
+    """Read a bag into arrays.
+
+    Parameters
+    ----------
+    path : path
+        The bag folder (or its ``.mcap`` file).
+    topics : sequence of str, optional
+        Read only these topics (default: all).
+    fast : bool
+        Read chunks straight from the MCAP file (default); ``False`` takes the messages from
+        ``AnyReader.messages()`` (same result, slower).
+
+    Returns
+    -------
+    RunData
+
+    Raises
+    ------
+    BagError
+        One line naming the bag if it is missing, not a bag, unfinished (no ``metadata.yaml``:
+        recover it first), corrupt, or if a topic asked for is not in it.
+    """
+    loaded = _load(path, topics, fast)
+    bag, info, typestore, by_topic = loaded.path, loaded.info, loaded.typestore, loaded.connections
     arrays: dict[str, TopicArrays] = {}
     samples: Samples | None = None
     for t, conn in sorted(by_topic.items()):
-        log_parts = logs[t]
-        log_all = np.concatenate(log_parts) if log_parts else np.zeros(0, np.int64)
-        log_sorted, pay = _sort(log_all, Payloads.concat(parts[t]))
+        log_sorted, pay = _sorted_topic(loaded, t)
         try:
             d = decode(typestore, conn.msgtype, pay)
         except BagError as err:
@@ -632,14 +717,14 @@ def read_run(path: str | Path, *, topics: Sequence[str] | None = None, fast: boo
             seq=stats,
         )
     custom = info.get("custom_data") or {}
-    manifest = RunManifest.from_custom_data(custom, where=str(layout.metadata_path))
+    manifest = RunManifest.from_custom_data(custom, where=str(loaded.metadata_path))
     chunk_info: Mapping[str, Any] = {}
     if isinstance(custom, Mapping) and isinstance(custom.get(CHUNKING_KEY), str):
         try:
-            loaded = yaml.safe_load(custom[CHUNKING_KEY])
+            chunk_doc = yaml.safe_load(custom[CHUNKING_KEY])
         except yaml.YAMLError:
-            loaded = None
-        chunk_info = loaded if isinstance(loaded, Mapping) else {}
+            chunk_doc = None
+        chunk_info = chunk_doc if isinstance(chunk_doc, Mapping) else {}
     starts = [a.log_time_ns[0] for a in arrays.values() if a.count]
     ends = [a.log_time_ns[-1] for a in arrays.values() if a.count]
     return RunData(
