@@ -9,13 +9,21 @@ range), brings it through its lifecycle with the graph's own launcher node, and 
         result = g.run(spec, run_id="r1")
         bag = rec.stop()            # <bag_dir>/r1, closed, with metadata.yaml
 
-The process is tied to the launcher's life like the graph's nodes (``PR_SET_PDEATHSIG``).
+The same works without the bench graph: a :class:`Launcher` is a graph of no nodes (only the
+launcher's own node), and :class:`NodeProcess` runs any bench node module beside it, e.g. the
+recorder under a benchmark's publisher, or a circuit model fed by ``fosusp replay --publish``::
+
+    with Launcher(env=env, run_dir=runs) as la, NodeProcess(la, "circuit_model", MODULE, params):
+        ...
+
+Every process is tied to the launcher's life like the graph's nodes (``PR_SET_PDEATHSIG``).
 """
 
 from __future__ import annotations
 
 import contextlib
 import json
+import os
 import signal
 import subprocess
 import sys
@@ -27,9 +35,9 @@ from typing import Any
 
 import yaml
 
-from fosusp_bringup.graph import Graph, GraphError, _child_setup
+from fosusp_bringup.graph import BenchConfig, Graph, GraphError, _child_setup, _Monitor
 
-__all__ = ["Recorder", "RecordingError"]
+__all__ = ["Launcher", "NodeProcess", "Recorder", "RecordingError"]
 
 NAME = "recorder"
 MODULE = "bench_nodes.recorder_node"
@@ -39,29 +47,63 @@ class RecordingError(GraphError):
     """The recorder cannot be brought up, refused a recording, or did not close a bag in time."""
 
 
-class Recorder:
-    """The recorder process of a started graph.
+class Launcher(Graph):
+    """A graph without bench nodes: only the launcher's node, for processes started beside it.
+
+    Parameters are those of :class:`~fosusp_bringup.graph.Graph` (``config`` defaults to an
+    empty configuration: the nodes' defaults). :meth:`start` starts no node process; lifecycle
+    transitions (:meth:`transition`), parameter and service calls (``monitor.call``) and
+    :meth:`shutdown` are the graph's.
+    """
+
+    def __init__(self, config: BenchConfig | None = None, **kwargs: Any) -> None:
+        super().__init__(config if config is not None else BenchConfig({}), **kwargs)
+
+    def start(self) -> None:
+        """Start the launcher's own node in the environment's ROS domain."""
+        self.started_at = time.monotonic()
+        self.run_dir.mkdir(parents=True, exist_ok=True)
+        self.log_dir.mkdir(parents=True, exist_ok=True)
+        # As Graph.start: the launcher's participant must discover like the node processes.
+        os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = self.env["ROS_AUTOMATIC_DISCOVERY_RANGE"]
+        for key in ("ROS_LOG_DIR", "HOME"):
+            if key in self.env:
+                os.environ.setdefault(key, self.env[key])
+        self.monitor = _Monitor(self.domain_id)
+
+
+class NodeProcess:
+    """One bench node module as a process beside a started graph (or :class:`Launcher`).
 
     Parameters
     ----------
     graph : Graph
-        A started graph (its launcher node calls the recorder's services).
-    bag_dir : Path, optional
-        Where the bags go, one ``<run_id>/`` folder each (default ``<graph.run_dir>/bags``).
-    max_loss_s : float
-        Most data a crash of the recorder may lose [s].
+        A started graph or launcher: its environment, run and log folders, and its launcher
+        node, which drives this node's lifecycle.
+    name : str
+        The node's name (``/<name>/change_state`` ...); its output goes to ``<log_dir>/<name>.log``.
+    module : str
+        Python module run with ``-m`` (e.g. ``bench_nodes.circuit_model_node``).
+    params : mapping
+        ROS parameters (nested mappings become dotted names), written to a params file.
+    nice : int
+        Scheduling niceness of the process (0 .. 19).
     """
 
-    def __init__(self, graph: Graph, *, bag_dir: Path | None = None, max_loss_s: float = 1.0) -> None:
+    error: type[GraphError] = GraphError
+    """What :meth:`start_process` raises."""
+
+    def __init__(self, graph: Graph, name: str, module: str, params: Mapping[str, Any], *, nice: int = 0) -> None:
         self.graph = graph
-        self.bag_dir = Path(bag_dir) if bag_dir is not None else graph.run_dir / "bags"
-        self.max_loss_s = max_loss_s
+        self.name = name
+        self.module = module
+        self.params = dict(params)
+        self.nice = nice
         self.popen: subprocess.Popen[bytes] | None = None
-        self.log = graph.log_dir / f"{NAME}.log"
-        self.current: str | None = None
+        self.log = graph.log_dir / f"{name}.log"
         self._params: tempfile.TemporaryDirectory[str] | None = None
 
-    def __enter__(self) -> Recorder:
+    def __enter__(self) -> NodeProcess:
         self.start_process()
         return self
 
@@ -74,39 +116,35 @@ class Recorder:
         return self.popen.pid
 
     def start_process(self, timeout: float = 60.0) -> None:
-        """Start the recorder process, configure and activate it.
+        """Start the process, configure and activate it.
 
         Raises
         ------
-        RecordingError
-            If it exits or does not come up within ``timeout`` [s] (its log tail is quoted).
+        GraphError
+            (:attr:`error`) If it exits or does not come up within ``timeout`` [s] (its log
+            tail is quoted). The process is stopped first.
         """
-        params = {
-            "executor": str(self.graph.config.data.get("executor", "events")),
-            "run_dir": str(self.graph.run_dir),
-            "bag_dir": str(self.bag_dir),
-            "max_loss_s": float(self.max_loss_s),
-        }
-        self._params = tempfile.TemporaryDirectory(prefix="fosusp-recorder-")
-        pfile = Path(self._params.name) / f"{NAME}.yaml"
-        pfile.write_text(yaml.safe_dump({f"/{NAME}": {"ros__parameters": params}}), encoding="utf-8")
+        self._params = tempfile.TemporaryDirectory(prefix=f"fosusp-{self.name}-")
+        pfile = Path(self._params.name) / f"{self.name}.yaml"
+        doc = {f"/{self.name}": {"ros__parameters": self.params}}
+        pfile.write_text(yaml.safe_dump(doc, sort_keys=True), encoding="utf-8")
         self.log.parent.mkdir(parents=True, exist_ok=True)
         with self.log.open("wb") as out:
             self.popen = subprocess.Popen(
-                [sys.executable, "-m", MODULE, "--ros-args", "--params-file", str(pfile)],
+                [sys.executable, "-m", self.module, "--ros-args", "--params-file", str(pfile)],
                 env=self.graph.env,
                 stdin=subprocess.DEVNULL,
                 stdout=out,
                 stderr=subprocess.STDOUT,
                 start_new_session=True,
-                preexec_fn=_child_setup(0),  # noqa: PLW1509 (prctl only)
+                preexec_fn=_child_setup(self.nice),  # noqa: PLW1509 (prctl and nice only)
             )
         try:
             for label in ("configure", "activate"):
                 if self.popen.poll() is not None:
-                    raise RecordingError(f"the recorder exited with code {self.popen.returncode}: {self._tail()}")
-                if not self.graph.transition(NAME, label, timeout):
-                    raise RecordingError(f"the recorder failed to {label}: {self._tail()}")
+                    raise self.error(f"{self.name} exited with code {self.popen.returncode}: {self._tail()}")
+                if not self.graph.transition(self.name, label, timeout):
+                    raise self.error(f"{self.name} failed to {label}: {self._tail()}")
         except BaseException:
             self.shutdown()
             raise
@@ -117,6 +155,62 @@ class Recorder:
         except OSError:
             return ""
         return " | ".join([ln for ln in text.strip().splitlines() if ln.strip()][-lines:])
+
+    def kill(self, sig: int = signal.SIGKILL) -> None:
+        """Send ``sig`` to the process (crash tests) and wait for it to end."""
+        assert self.popen is not None
+        self.popen.send_signal(sig)
+        self.popen.wait(timeout=10.0)
+
+    def shutdown(self, timeout: float = 10.0) -> bool:
+        """Stop the process (SIGINT, then SIGKILL after ``timeout``); True if it had to be killed."""
+        forced = False
+        p = self.popen
+        if p is not None and p.poll() is None:
+            with contextlib.suppress(ProcessLookupError):
+                p.send_signal(signal.SIGINT)
+            try:
+                p.wait(timeout=timeout)
+            except subprocess.TimeoutExpired:
+                forced = True
+                p.kill()
+                p.wait(timeout=5.0)
+        if self._params is not None:
+            self._params.cleanup()
+            self._params = None
+        return forced
+
+
+class Recorder(NodeProcess):
+    """The recorder process of a started graph.
+
+    Parameters
+    ----------
+    graph : Graph
+        A started graph or :class:`Launcher` (its launcher node calls the recorder's services).
+    bag_dir : Path, optional
+        Where the bags go, one ``<run_id>/`` folder each (default ``<graph.run_dir>/bags``).
+    max_loss_s : float
+        Most data a crash of the recorder may lose [s].
+    """
+
+    error = RecordingError
+
+    def __init__(self, graph: Graph, *, bag_dir: Path | None = None, max_loss_s: float = 1.0) -> None:
+        self.bag_dir = Path(bag_dir) if bag_dir is not None else graph.run_dir / "bags"
+        self.max_loss_s = max_loss_s
+        params = {
+            "executor": str(graph.config.data.get("executor", "events")),
+            "run_dir": str(graph.run_dir),
+            "bag_dir": str(self.bag_dir),
+            "max_loss_s": float(max_loss_s),
+        }
+        super().__init__(graph, NAME, MODULE, params)
+        self.current: str | None = None
+
+    def __enter__(self) -> Recorder:
+        self.start_process()
+        return self
 
     def _call(self, srv: Any, name: str, request: Any, timeout: float) -> Any:
         if self.graph.monitor is None:
@@ -185,25 +279,5 @@ class Recorder:
 
     def kill(self, sig: int = signal.SIGKILL) -> None:
         """Send ``sig`` to the recorder (crash tests); the current recording is left as is."""
-        assert self.popen is not None
-        self.popen.send_signal(sig)
-        self.popen.wait(timeout=10.0)
+        super().kill(sig)
         self.current = None
-
-    def shutdown(self, timeout: float = 10.0) -> bool:
-        """Stop the process (SIGINT, then SIGKILL after ``timeout``); True if it had to be killed."""
-        forced = False
-        p = self.popen
-        if p is not None and p.poll() is None:
-            with contextlib.suppress(ProcessLookupError):
-                p.send_signal(signal.SIGINT)
-            try:
-                p.wait(timeout=timeout)
-            except subprocess.TimeoutExpired:
-                forced = True
-                p.kill()
-                p.wait(timeout=5.0)
-        if self._params is not None:
-            self._params.cleanup()
-            self._params = None
-        return forced
