@@ -1,5 +1,9 @@
 """``fosusp bag info|recover|export`` and ``fosusp replay``: output, bad input, full disks.
 
+``replay --publish`` is checked here without ROS: its deadline loop on a simulated clock
+(order, bytes, lateness that does not accumulate, --loop) and its refusals; the live replay
+into a real circuit model is tests/integration/test_replay_publish.py.
+
 Numbers printed by the CLI are checked against the arrays the bag was written from (and
 against ``records.read_run``); bad input must give one line on stderr and exit status 2, a full
 disk exit status 1 and nothing half-written. The full disk is a small tmpfs when this process
@@ -349,3 +353,108 @@ def test_recover_onto_a_full_disk_fails_cleanly(tmp_path: Path, method: str) -> 
         res = run_cli("bag", "recover", crashed, "--out", out, preexec=preexec)
         assert res.returncode == 1 and disk_full(res.stderr)
         assert tree(disk) == before
+
+
+# ---------------------------------------------------------------------------- replay --publish (no ROS)
+class FakeClock:
+    """A monotonic clock [ns] whose sleeps overshoot by ``overshoot_ns`` and whose sends take ``send_ns``."""
+
+    def __init__(self, overshoot_ns: int = 300_000, send_ns: int = 200_000) -> None:
+        self.t = 5_000_000_000
+        self.overshoot_ns, self.send_ns = overshoot_ns, send_ns
+
+    def __call__(self) -> int:
+        return self.t
+
+    def sleep(self, seconds: float) -> None:
+        assert seconds > 0
+        self.t += int(seconds * 1e9) + self.overshoot_ns
+
+
+def test_play_keeps_absolute_deadlines(bag: tuple[Path, dict[str, np.ndarray]]) -> None:
+    from fosusp_bringup import replay_publish as rp
+
+    schedule = rp.load_schedule(bag[0], [R.DAQ_TOPIC, R.STATUS_TOPIC])
+    raw = R.read_raw(bag[0], topics=[R.DAQ_TOPIC, R.STATUS_TOPIC])
+    clock = FakeClock()
+    sent: list[tuple[int, str, bytes]] = []
+
+    def sender(topic: str) -> Any:
+        def send(data: bytes) -> None:
+            sent.append((clock.t, topic, data))
+            clock.t += clock.send_ns
+
+        return send
+
+    t0 = clock.t
+    stats = rp.play(schedule, [sender(t) for t in schedule.names], rate=2.0, clock=clock, sleep=clock.sleep)
+    # Every message, in log-time order, with its recorded bytes.
+    want = sorted(
+        ((int(t), topic, r.payloads[i]) for topic, r in raw.items() for i, t in enumerate(r.log_time_ns)),
+        key=lambda x: x[0],
+    )
+    assert [(topic, data) for _, topic, data in sent] == [(topic, data) for _, topic, data in want]
+    # Each one at or after its own deadline t0 + (log - log0) / 2, never later than one sleep
+    # overshoot plus one send: a loop that slept relative to the previous send would drift by
+    # 0.5 ms per message (4 s over this bag).
+    log0 = want[0][0]
+    late = np.array([s[0] - (t0 + (w[0] - log0) / 2) for s, w in zip(sent, want)])
+    assert late.min() >= 0 and late.max() <= clock.overshoot_ns + clock.send_ns
+    assert abs(stats.worst_late_ns - late.max()) <= 1  # the report's worst lateness is the real one
+    assert stats.topics[R.DAQ_TOPIC].published == N - 4 and stats.topics[R.STATUS_TOPIC].published == N // 100
+    assert stats.covered_ns == want[-1][0] - log0
+    assert stats.speed == pytest.approx(2.0, rel=1e-3) and not stats.interrupted and stats.passes == 1
+    j = rp.report_json(schedule, stats)
+    assert j["published"] == N - 4 + N // 100 and j["topics"][R.DAQ_TOPIC]["recorded"] == N - 4
+    assert "x2.000 of the recorded timing (asked x2)" in rp.format_report(j)
+
+
+def test_play_loops_until_stopped(bag: tuple[Path, dict[str, np.ndarray]]) -> None:
+    from fosusp_bringup import replay_publish as rp
+
+    schedule = rp.load_schedule(bag[0], [R.STATUS_TOPIC])
+    n = len(schedule)
+    clock = FakeClock(overshoot_ns=0, send_ns=0)
+    times: list[int] = []
+    stats = rp.play(
+        schedule,
+        [lambda data: times.append(clock.t)],
+        rate=1.0,
+        loop=True,
+        clock=clock,
+        sleep=clock.sleep,
+        stop=lambda: len(times) >= 2 * n + n // 2,
+    )
+    assert stats.interrupted and stats.passes == 3 and stats.published == 2 * n + n // 2
+    # The second pass starts one message interval (100 ms) after the first pass's last message.
+    assert times[n] - times[n - 1] == 100_000_000
+    assert stats.covered_ns == 2 * schedule.loop_period_ns + int(schedule.offset_ns[n // 2 - 1])
+
+
+def test_publish_bad_input_is_one_line_and_exit_2(
+    bag: tuple[Path, dict[str, np.ndarray]], tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    for name, path in bad_inputs(tmp_path, bag[0]).items():
+        rc, out, err = call(capsys, "replay", path, "--publish", "--wait", "0")
+        assert rc == 2 and out == "" and err.count("\n") == 1 and str(path) in err, (name, err)
+    good = bag[0]
+    cases = {
+        ("--rate", "0"): "--rate 0 is not allowed: must be 0 < X <= 100",
+        ("--rate", "-2"): "--rate -2 is not allowed",
+        ("--rate", "nan"): "--rate nan is not allowed",
+        ("--rate", "inf"): "--rate inf is not allowed",
+        ("--rate", "101"): "--rate 101 is not allowed",
+        ("--rate", "fast"): "--rate 'fast' is not a number",
+        ("--wait", "-1"): "--wait -1 is not allowed",
+        ("--topics", "/rig/nope"): "no topic '/rig/nope'; topics: /rig/actuator/command",
+        ("--topics", "rig/daq/samples"): "'rig/daq/samples' is not a topic name",
+        ("--topics", R.CIRCUIT_TOPIC): "nothing to publish: no message on /rig/circuit/state",
+        ("--discard", "1"): "--discard and --topic belong to the offline analysis",
+    }
+    for args, message in cases.items():
+        rc, out, err = call(capsys, "replay", good, "--publish", *args)
+        assert rc == 2 and out == "" and err.count("\n") == 1, (args, err)
+        assert err.startswith("fosusp replay: ") and message in err, (args, err)
+    for args in (("--rate", "2"), ("--loop",), ("--topics", R.DAQ_TOPIC), ("--quiet",)):
+        rc, out, err = call(capsys, "replay", good, *args)
+        assert rc == 2 and out == "" and err.count("\n") == 1 and "only go with --publish" in err, (args, err)

@@ -1,8 +1,11 @@
-"""``fosusp replay BAG``: the performance indices of a recorded run, offline.
+"""``fosusp replay BAG``: the performance indices of a recorded run, offline, or ``--publish``.
 
-Reads the bag's DAQ samples with rosbags (no ROS installation needed) and computes the RMS of
-body acceleration [m/s^2], suspension working space [m] and dynamic tyre load [N] with
-``fosusp_core.metrics.rms``, optionally leaving out the ramps at the start and end.
+Offline (the default) it reads the bag's DAQ samples with rosbags (no ROS installation needed)
+and computes the RMS of body acceleration [m/s^2], suspension working space [m] and dynamic
+tyre load [N] with ``fosusp_core.metrics.rms``, optionally leaving out the ramps at the start
+and end. ``--publish [--rate X]`` re-publishes the recorded topics into a live graph with their
+recorded timing scaled by X (:mod:`fosusp_bringup.replay_publish`, which imports rclpy only then).
+This module only parses and dispatches.
 """
 
 from __future__ import annotations
@@ -39,13 +42,23 @@ output:
   --json prints the same with unit-suffixed keys (body_acc_rms_m_s2, working_space_rms_m,
   tyre_load_rms_N).
 
+--publish re-publishes the recorded messages (their CDR bytes, unchanged) into the live graph
+  of this environment's ROS domain (ROS_DOMAIN_ID), with their recorded timing scaled by --rate:
+  an absolute-deadline loop, so lateness never accumulates. It waits up to --wait seconds for a
+  subscriber on every topic, then publishes, waits for every subscriber to acknowledge, and
+  prints per topic the messages published, the achieved rate and the worst lateness (--json:
+  the same as JSON). Ctrl-C stops it and prints what was done (exit 130; with --loop, exit 0).
+
 bad input (missing path, not a bag, a crashed bag: run `fosusp bag recover` first, a window that
-leaves no sample) is one line on stderr and exit status 2.
+leaves no sample, an unknown topic, a rate outside 0 < X <= 100) is one line on stderr and exit
+status 2.
 
 examples:
   fosusp replay runs/2026-05-01_c20
   fosusp replay runs/2026-05-01_c20 --discard 2 --json
   fosusp replay runs/2026-05-01_c20 --discard 2,3
+  fosusp replay runs/2026-05-01_c20 --publish --rate 2 --topics /rig/daq/samples
+  fosusp replay runs/2026-05-01_c20 --publish --loop --quiet
 """
 
 
@@ -68,7 +81,8 @@ def register(sub: Any) -> None:
         "replay",
         help="RMS indices (body acceleration, working space, tyre load) of a recorded run, offline",
         description="Read a recorded run (rosbag2 MCAP bag) into arrays and compute its RMS "
-        "performance indices. Offline only: nothing is published.",
+        "performance indices (offline, nothing is published), or with --publish re-publish its "
+        "recorded topics into a live graph with their original timing.",
         epilog=_EPILOG,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
@@ -83,6 +97,29 @@ def register(sub: Any) -> None:
     )
     p.add_argument("--topic", default=DAQ_TOPIC, help=f"DaqSamples topic to use (default: {DAQ_TOPIC})")
     p.add_argument("--json", action="store_true", help="print JSON instead of the table")
+    pub = p.add_argument_group("re-publishing into a live graph")
+    pub.add_argument("--publish", action="store_true", help="re-publish the recorded topics (needs rclpy)")
+    pub.add_argument(
+        "--rate",
+        default=None,
+        metavar="X",
+        help="with --publish: multiple of the recorded timing, 0 < X <= 100 (default 1; 2 = twice as fast)",
+    )
+    pub.add_argument(
+        "--topics",
+        action="append",
+        default=None,
+        metavar="T[,T...]",
+        help="with --publish: only these topics (comma-separated or repeated; default: every topic)",
+    )
+    pub.add_argument("--loop", action="store_true", help="with --publish: start again at the end, until Ctrl-C")
+    pub.add_argument(
+        "--wait",
+        default=None,
+        metavar="S",
+        help="with --publish: longest wait for a subscriber on every topic before starting [s] (default 10)",
+    )
+    pub.add_argument("--quiet", action="store_true", help="with --publish: no progress bar")
     p.set_defaults(func=run)
 
 
@@ -137,14 +174,46 @@ def format_table(j: dict[str, Any], data: RunData) -> str:
     return "\n".join(head + lines) + "\n"
 
 
+_PUBLISH_ONLY = ("rate", "topics", "loop", "wait", "quiet")
+
+
+def _bad(message: str) -> int:
+    print(f"fosusp replay: {' '.join(message.split())}", file=sys.stderr)
+    return EXIT_BAD_INPUT
+
+
 def run(args: argparse.Namespace) -> int:
+    if args.publish:
+        return run_publish(args)
+    given = [f"--{k}" for k in _PUBLISH_ONLY if getattr(args, k) not in (None, False)]
+    if given:
+        return _bad(f"{', '.join(given)} only go with --publish (offline analysis publishes nothing)")
     from fosusp_core.records import read_run
 
     try:
         data = read_run(args.bag, topics=[args.topic])
         j = replay_json(data, args.discard)
     except FosuspError as e:
-        print(f"fosusp replay: {' '.join(str(e).split())}", file=sys.stderr)
-        return EXIT_BAD_INPUT
+        return _bad(str(e))
     sys.stdout.write(json.dumps(j, indent=2) + "\n" if args.json else format_table(j, data))
     return 0
+
+
+def run_publish(args: argparse.Namespace) -> int:
+    """``--publish``: check the options and the bag, then hand over to :mod:`fosusp_bringup.replay_publish`."""
+    from fosusp_bringup import replay_publish as rp
+
+    if args.discard != (0.0, 0.0) or args.topic != DAQ_TOPIC:
+        return _bad("--discard and --topic belong to the offline analysis; with --publish use --topics")
+    try:
+        rate = rp.parse_rate(args.rate)
+        wait = rp.parse_wait(args.wait)
+        schedule = rp.load_schedule(args.bag, rp.parse_topics(args.topics))
+        stats = rp.publish(schedule, rate=rate, loop=args.loop, wait_s=wait, quiet=args.quiet)
+    except FosuspError as e:
+        return _bad(str(e))
+    j = rp.report_json(schedule, stats)
+    sys.stdout.write(json.dumps(j, indent=2) + "\n" if args.json else rp.format_report(j))
+    if stats.unacknowledged:
+        return 1
+    return 130 if stats.interrupted and not args.loop else 0
