@@ -181,8 +181,8 @@ def test_headless_browser_renders_tables_and_decodes_images(report: Path, tmp_pa
     assert len(body) == 2
     for r in body:
         cells = re.findall(r"<td[^>]*>(.*?)</td>", r, re.S)
-        assert cells[0] == "15"
-        assert re.fullmatch(r"\d+\.\d+ ± \d+\.\d+", cells[3]), cells
+        assert cells[:2] == ["class_C", "15"], cells
+        assert re.fullmatch(r"\d+\.\d+ ± \d+\.\d+", cells[4]), cells
 
     shot = tmp_path / "shot.png"
     png = _chromium(tmp_path / "profile2", f"--screenshot={shot}", "--window-size=1200,1600", page.as_uri())
@@ -214,3 +214,45 @@ def test_validate_model_matches_the_simulated_rig(campaign: tuple[Path, dict[str
     assert abs(json.loads(wrong.stdout)["working_space_rms_error_pct"]) > 2.0
     bad = _fosusp(env, "validate", str(tmp_path / "nobag"), timeout=60)
     assert bad.returncode == 2 and len(bad.stderr.strip().splitlines()) == 1 and "nobag" in bad.stderr
+
+
+def test_roads_campaign_reports_per_road_with_bump_peak_to_peak(tmp_path: Path) -> None:
+    """Two roads as a dimension: Class C at 15 m/s, the paper's bump at 10 m/s only."""
+    from fosusp_core.metrics import peak_to_peak
+
+    env = isolated_ros_env(tmp_path / "home")
+    bump = {"type": "bump", "height": 0.05, "length": 0.3, "lead_in": 1.5, "duration": 3.0, "speeds": [10.0]}
+    spec = {
+        "name": "roads_small",
+        "reference": "passive",
+        "suspensions": {"passive": "preset:passive", "integer_isd": "preset:integer_isd"},
+        "roads": {"c": {"type": "iso8608", "class": "C", "duration": 3.0, "seed": 5}, "bump": bump},
+        "band_limit": 15.0,
+        "speeds": [15.0],
+        "bench": {"nodes": {"sim_rig": {"circuit_timeout": 2.0}}},
+    }
+    path = tmp_path / "roads.yaml"
+    path.write_text(yaml.safe_dump(spec))
+    out = tmp_path / "camp"
+    proc = _fosusp(env, "campaign", "run", str(path), "--sim", "--out", str(out), "--quiet")
+    assert proc.returncode == 0, proc.stderr
+    report = out / "report"
+    assert proc.stdout.strip().splitlines()[-1] == f"report: {report / 'report.html'}"
+    index = json.loads((out / "campaign.json").read_text())
+    assert set(index["runs"]) == {f"{s}_{r}_r0" for s in ("passive", "integer_isd") for r in ("c_v15", "bump_v10")}
+    rms = {(r["road"], r["suspension"]) for r in _rows(report / "tables/indices.csv")}
+    assert rms == {("c", "passive"), ("c", "integer_isd"), ("bump", "passive"), ("bump", "integer_isd")}
+    table = {r["suspension"]: r for r in _rows(report / "tables/bump.csv")}
+    assert set(table) == {"passive", "integer_isd"} and {r["road"] for r in table.values()} == {"bump"}
+    p2p = {}
+    for sus in table:
+        data = read_run(out / index["runs"][f"{sus}_bump_v10_r0"]["bag"])
+        p2p[sus] = peak_to_peak(data.samples["body_acc"])
+        assert float(table[sus]["body_acc_p2p_mean_m_s2"]) == pytest.approx(p2p[sus], rel=1e-12)
+    assert float(table["integer_isd"]["body_acc_change_pct"]) == pytest.approx(
+        (p2p["integer_isd"] - p2p["passive"]) / p2p["passive"] * 100.0, rel=1e-9
+    )
+    assert "Bump: peak-to-peak" in (report / "report.md").read_text()
+    for f in ("time_c_v15.png", "time_bump_v10.png", "psd_bump_v10.png"):
+        assert (report / "figures" / f).is_file(), f
+    assert not (report / "figures" / "time_bump_v15.png").exists()

@@ -46,6 +46,12 @@ def test_campaign_records_runs_keeps_going_and_resumes(ros_env: dict[str, str], 
     assert run.manifest.speed == 20.0 and run.manifest.road_seed == 2
     assert run.manifest.bench_config_sha256 == ok["manifest"]["bench_config_sha256"]
     assert run.samples.seq.size == 4000
+    # The campaign ends with its report: the completed run in the table, the failed one with why.
+    last = proc.stdout.strip().splitlines()[-1]
+    assert last == f"report: {out / 'report' / 'report.html'}", proc.stdout
+    md = (out / "report" / "report.md").read_text()
+    assert "passive_v400_r0" in md and "velocity" in md
+    assert (out / "report" / "report.html").stat().st_size > 10_000
     first_finish = ok["finished_at"]
     mtime = (out / ok["bag"] / "metadata.yaml").stat().st_mtime_ns
 
@@ -53,7 +59,9 @@ def test_campaign_records_runs_keeps_going_and_resumes(ros_env: dict[str, str], 
     assert again.returncode == 2
     assert "--resume" in again.stderr and len(again.stderr.strip().splitlines()) == 1
 
-    resumed = _fosusp(ros_env, "campaign", "run", str(path), "--sim", "--resume", "--out", str(out), "--quiet")
+    resumed = _fosusp(
+        ros_env, "campaign", "run", str(path), "--sim", "--resume", "--out", str(out), "--quiet", "--no-report"
+    )
     assert resumed.returncode == 1, resumed.stderr
     index2 = json.loads((out / "campaign.json").read_text())
     assert index2["runs"]["passive_v20_r0"]["finished_at"] == first_finish  # skipped
@@ -61,6 +69,7 @@ def test_campaign_records_runs_keeps_going_and_resumes(ros_env: dict[str, str], 
     assert index2["runs"]["passive_v400_r0"]["finished_at"] >= bad["finished_at"]
     assert index2["runs"]["passive_v400_r0"]["status"] == "failed"
     assert "1/2 runs completed, 1 failed" in resumed.stdout
+    assert "report:" not in resumed.stdout
 
 
 def test_bad_campaign_is_one_line_exit_2(ros_env: dict[str, str], tmp_path: Path) -> None:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 import pytest
@@ -64,7 +65,49 @@ def test_shipped_paper_campaign() -> None:
     assert c.reference == "passive"
     assert c.speeds == (10.0, 20.0, 30.0)
     assert c.road["class"] == "C"
-    assert len(c.runs) == 2 * 3 * c.repetitions
+    assert c.has_bump and c.roads["bump"]["height"] == 0.05
+    # Class C at three speeds, the bump at 10 m/s only.
+    assert len(c.runs) == 2 * (3 + 1) * c.repetitions
+    assert {r.speed for r in c.runs if r.road == "bump"} == {10.0}
+
+
+def test_roads_are_a_dimension_with_their_own_speeds() -> None:
+    spec = {k: v for k, v in GOOD.items() if k != "road"}
+    spec["roads"] = {
+        "c": {"type": "iso8608", "class": "C", "duration": 5.0, "seed": 3},
+        "hump": {"type": "bump", "height": 0.05, "length": 0.3, "duration": 4.0, "speeds": [10.0, 5.0]},
+    }
+    c = campaign_from_dict(spec, base=ROOT)
+    ids = [r.run_id for r in c.runs if r.suspension == "passive"]
+    assert ids == [
+        "passive_c_v10_r0", "passive_c_v10_r1", "passive_c_v20_r0", "passive_c_v20_r1",
+        "passive_hump_v10_r0", "passive_hump_v10_r1", "passive_hump_v5_r0", "passive_hump_v5_r1",
+    ]  # fmt: skip
+    assert c.speeds == (10.0, 20.0, 5.0)
+    hump = next(r for r in c.runs if r.road == "hump")
+    assert hump.seed is None and hump.spec["road"] == {
+        "type": "bump", "height": 0.05, "length": 0.3, "duration": 4.0, "speed": 10.0
+    }  # fmt: skip
+    assert [r.seed for r in c.runs if r.road == "c"][:2] == [3, 4]
+    assert "speeds" not in c.roads["hump"]
+
+
+@pytest.mark.parametrize(
+    ("roads", "message"),
+    [
+        ({"c d": {"class": "C", "duration": 5.0}}, "road name 'c d' is not allowed"),
+        ({"c": {"class": "C", "duration": 5.0, "height": 1}}, "unknown key roads.c.'height'"),
+        ({"c": {"class": "C", "duration": -1.0}}, "roads.c.duration = -1.0 is not allowed"),
+        ({"c": {"class": "C", "duration": 5.0, "speeds": [0.0]}}, "roads.c.speeds[0] = 0 is not allowed"),
+        ({}, "roads must map road names to roads"),
+    ],
+)
+def test_bad_roads_are_one_clear_line(roads: dict[str, object], message: str) -> None:
+    spec = {k: v for k, v in GOOD.items() if k != "road"}
+    with pytest.raises(CampaignError, match=re.escape(message)):
+        campaign_from_dict({**spec, "roads": roads}, source="c.yaml", base=ROOT)
+    with pytest.raises(CampaignError, match=r"either road .* or roads"):
+        campaign_from_dict({**GOOD, "roads": {"c": {"class": "C", "duration": 5.0}}}, source="c.yaml", base=ROOT)
 
 
 def test_unreadable_and_not_yaml(tmp_path: Path) -> None:

@@ -7,7 +7,9 @@ e-stop), the graph is reconfigured through the lifecycle when the suspension cha
 run is recorded into ``DIR/bags/<run_id>/``. ``DIR/campaign.json`` (written atomically after
 every run) holds the campaign and each run's status (``completed`` or ``failed`` with the
 reason), outcome, bag and manifest. A failed run stops the campaign or not by the campaign's
-``on_failure``; ``--resume`` skips completed runs and reruns failed or missing ones.
+``on_failure``; ``--resume`` skips completed runs and reruns failed or missing ones. At the end
+the report (:mod:`fosusp_bringup.report_cmd`) is written into ``DIR/report`` and its path is the
+last line printed (``report: DIR/report/report.html``), unless ``--no-report``.
 
 Exit codes: 0 every run completed, 1 a run failed, 2 bad input (one line on stderr).
 """
@@ -44,6 +46,11 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         "--config", type=Path, metavar="BENCH.yaml", help="bench configuration (default config/bench_sim.yaml)"
     )
     r.add_argument("--quiet", action="store_true", help="no progress bars")
+    r.add_argument(
+        "--no-report",
+        action="store_true",
+        help="skip the report at the end (`fosusp report DIR` writes it later)",
+    )
     r.set_defaults(func=run_campaign)
 
 
@@ -92,8 +99,9 @@ def run_campaign(args: argparse.Namespace) -> int:
         suspensions=campaign.suspensions,
         speeds=list(campaign.speeds),
         repetitions=campaign.repetitions,
-        road=campaign.road,
+        roads=campaign.roads,
         has_bump=campaign.has_bump,
+        planned=[r.run_id for r in campaign.runs],
         bench_config=str(cfg_path),
     )
     runs: dict[str, Any] = dict(index.get("runs", {}))
@@ -119,7 +127,34 @@ def run_campaign(args: argparse.Namespace) -> int:
     print(
         f"fosusp campaign: {campaign.name}: {done}/{len(campaign.runs)} runs completed, {failed} failed; {index_path}"
     )
-    return 1 if failed or done < len(campaign.runs) else 0
+    report_failed = False if args.no_report or not done else _write_report(out)
+    return 1 if failed or done < len(campaign.runs) or report_failed else 0
+
+
+def _write_report(out: Path) -> bool:
+    """Write the campaign's report into ``out/report`` (replacing an older one); True if that failed.
+
+    A report of the runs that completed is written even when some failed: it lists the failed
+    ones with their reasons, which is what the lab needs to decide on a ``--resume``.
+    """
+    import shutil
+
+    from fosusp_bringup.campaign_report import ReportError, load_campaign_results, write_campaign_report
+    from fosusp_bringup.fileio import OutputError
+
+    folder = out / "report"
+    t0 = time.perf_counter()
+    try:
+        res = load_campaign_results(out)
+        if folder.exists():
+            shutil.rmtree(folder)
+        path = write_campaign_report(res, folder)
+    except (ReportError, OutputError) as e:
+        print(f"fosusp campaign: the report could not be written: {' '.join(str(e).split())}", file=sys.stderr)
+        return True
+    print(f"fosusp campaign: report of {len(res.runs)} run(s) in {time.perf_counter() - t0:.1f} s")
+    print(f"report: {path}")
+    return False
 
 
 def _run_all(
@@ -177,6 +212,8 @@ def _run_all(
                 "outcome": result.outcome,
                 "reason": result_reason if status == "failed" else "",
                 "suspension": run.suspension,
+                "road": run.road,
+                "road_type": run.spec["road"]["type"],
                 "speed": run.speed,
                 "repetition": run.repetition,
                 "seed": run.seed,

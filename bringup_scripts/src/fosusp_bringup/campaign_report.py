@@ -4,6 +4,7 @@
 (:func:`fosusp_core.records.read_run`, offline, no rclpy) and computes, on the evaluated window
 of each run, the RMS of body acceleration [m/s^2], working space [m] and tyre load [N]
 (:meth:`fosusp_core.records.RunData.indices`) and, for bump roads, their peak-to-peak values.
+A campaign with several roads (``roads:``) is reported per road and speed.
 
 The evaluated window leaves out the actuator's cosine ramp-in and ramp-out: their lengths are
 the run spec's ``ramp_in`` / ``ramp_out`` (recorded in the run manifest) when set, else the
@@ -73,8 +74,8 @@ class RunResult:
 
     Attributes
     ----------
-    run_id, suspension : str
-        Run and suspension names.
+    run_id, suspension, road : str
+        Run, suspension and road names.
     speed : float
         Vehicle speed [m/s].
     repetition : int
@@ -99,6 +100,7 @@ class RunResult:
 
     run_id: str
     suspension: str
+    road: str
     speed: float
     repetition: int
     bag: Path
@@ -115,8 +117,9 @@ class RunResult:
 class CampaignResults:
     """A campaign folder read into numbers, plus the arrays the figures need.
 
-    ``traces`` hold the representative run (lowest repetition) of every suspension and speed:
-    ``{(suspension, speed): {"t", "actuator_disp", <indices>, "mask"}}``.
+    ``roads`` maps road names to their specs, in campaign order. ``traces`` hold the
+    representative run (lowest repetition) of every road, suspension and speed:
+    ``{(road, suspension, speed): {"t", "actuator_disp", <indices>, "mask"}}``.
     """
 
     folder: Path
@@ -125,11 +128,14 @@ class CampaignResults:
     suspensions: list[str]
     speeds: list[float]
     has_bump: bool
-    road: dict[str, Any]
+    roads: dict[str, dict[str, Any]]
     runs: list[RunResult]
     failed: list[dict[str, Any]]
     missing: list[str]
-    traces: dict[tuple[str, float], dict[str, Any]] = field(default_factory=dict)
+    traces: dict[tuple[str, str, float], dict[str, Any]] = field(default_factory=dict)
+
+    def is_bump(self, road: str) -> bool:
+        return self.roads.get(road, {}).get("type") == "bump"
 
 
 def fmt(x: float) -> str:
@@ -218,6 +224,7 @@ def load_campaign_results(folder: str | Path) -> CampaignResults:
         One line: no folder, no or unreadable ``campaign.json``, a completed run's bag
         missing or unreadable, a run too short for its ramps, or no completed run at all.
     """
+    from fosusp_core.campaign import road_name
     from fosusp_core.errors import BagError, ParameterError
     from fosusp_core.metrics import peak_to_peak
     from fosusp_core.records import read_run
@@ -225,9 +232,14 @@ def load_campaign_results(folder: str | Path) -> CampaignResults:
     root = Path(folder)
     index = _read_index(root)
     default_ramps = _bench_ramps(index)
+    roads = index.get("roads")
+    if not isinstance(roads, dict) or not roads:  # an index of one road, written before roads existed
+        one = index.get("road") if isinstance(index.get("road"), dict) else {}
+        roads = {road_name(one): one}
+    first_road = next(iter(roads))
     runs: list[RunResult] = []
     failed: list[dict[str, Any]] = []
-    traces: dict[tuple[str, float], dict[str, Any]] = {}
+    traces: dict[tuple[str, str, float], dict[str, Any]] = {}
     for run_id, entry in index["runs"].items():
         if not isinstance(entry, dict):
             raise ReportError(f"{root / INDEX_FILE}: runs.{run_id} is not an object")
@@ -236,6 +248,7 @@ def load_campaign_results(folder: str | Path) -> CampaignResults:
                 {
                     "run_id": run_id,
                     "suspension": str(entry.get("suspension", "")),
+                    "road": str(entry.get("road", first_road)),
                     "speed": entry.get("speed"),
                     "repetition": entry.get("repetition"),
                     "outcome": str(entry.get("outcome", "")),
@@ -262,11 +275,14 @@ def load_campaign_results(folder: str | Path) -> CampaignResults:
         speed = float(entry.get("speed", manifest.get("speed") or 0.0))
         suspension = str(entry.get("suspension", ""))
         rep = int(entry.get("repetition", 0))
-        p2p = {k: peak_to_peak(s[k]) for k in INDICES} if index.get("has_bump") else {}
+        road = str(entry.get("road", first_road))
+        bump = (roads.get(road) or {}).get("type") == "bump"
+        p2p = {k: peak_to_peak(s[k]) for k in INDICES} if bump else {}
         runs.append(
             RunResult(
                 run_id=run_id,
                 suspension=suspension,
+                road=road,
                 speed=speed,
                 repetition=rep,
                 bag=bag,
@@ -279,7 +295,7 @@ def load_campaign_results(folder: str | Path) -> CampaignResults:
                 manifest=manifest,
             )
         )
-        key = (suspension, speed)
+        key = (road, suspension, speed)
         if key not in traces or rep < traces[key]["repetition"]:
             traces[key] = {
                 "repetition": rep,
@@ -301,8 +317,8 @@ def load_campaign_results(folder: str | Path) -> CampaignResults:
         reference=str(index["reference"]),
         suspensions=suspensions,
         speeds=[float(v) for v in index["speeds"]],
-        has_bump=bool(index.get("has_bump")),
-        road=dict(index.get("road") or {}),
+        has_bump=any((r or {}).get("type") == "bump" for r in roads.values()),
+        roads={str(k): dict(v or {}) for k, v in roads.items()},
         runs=runs,
         failed=failed,
         missing=missing,
@@ -311,6 +327,9 @@ def load_campaign_results(folder: str | Path) -> CampaignResults:
 
 
 def _planned_ids(index: Mapping[str, Any]) -> list[str]:
+    planned = index.get("planned")
+    if isinstance(planned, list):
+        return [str(p) for p in planned]
     reps = index.get("repetitions", 1)
     reps = reps if isinstance(reps, int) and reps > 0 else 1
     return [f"{s}_v{float(v):g}_r{r}" for s in index["suspensions"] for v in index["speeds"] for r in range(reps)]
@@ -323,24 +342,27 @@ def _stats(values: Sequence[float]) -> tuple[float, float]:
 
 
 def summary_rows(res: CampaignResults, *, kind: str = "rms") -> list[dict[str, Any]]:
-    """Mean and std over repetitions per speed and suspension, with the change [%] against
-    the reference suspension at the same speed (:func:`fosusp_core.metrics.improvement` of the
-    means; nan when the reference has no completed run at that speed).
+    """Mean and std over repetitions per road, speed and suspension, with the change [%]
+    against the reference suspension on the same road at the same speed
+    (:func:`fosusp_core.metrics.improvement` of the means; nan when the reference has no
+    completed run there).
 
     Parameters
     ----------
     res : CampaignResults
         The campaign.
     kind : str
-        ``"rms"`` or ``"p2p"`` (bump campaigns).
+        ``"rms"`` (every road) or ``"p2p"`` (bump roads only).
     """
     from fosusp_core.metrics import improvement
 
     rows: list[dict[str, Any]] = []
-    for speed in res.speeds:
+    for road, speed in ((rd, v) for rd in res.roads for v in res.speeds):
+        if kind == "p2p" and not res.is_bump(road):
+            continue
         groups: dict[str, list[RunResult]] = {}
         for s in res.suspensions:
-            g = [r for r in res.runs if r.suspension == s and r.speed == speed]
+            g = [r for r in res.runs if r.suspension == s and r.speed == speed and r.road == road]
             if g:
                 groups[s] = g
         means = {s: {k: _stats([getattr(r, kind)[k] for r in g])[0] for k in INDICES} for s, g in groups.items()}
@@ -348,7 +370,7 @@ def summary_rows(res: CampaignResults, *, kind: str = "rms") -> list[dict[str, A
         if res.reference in means and all(means[res.reference][k] > 0 for k in INDICES):
             pct = improvement(means, res.reference)
         for s, g in groups.items():
-            row: dict[str, Any] = {"speed_m_s": speed, "suspension": s, "n": len(g)}
+            row: dict[str, Any] = {"road": road, "speed_m_s": speed, "suspension": s, "n": len(g)}
             for k in INDICES:
                 mean, std = _stats([getattr(r, kind)[k] for r in g])
                 u = UNIT_SUFFIX[k]
@@ -361,18 +383,18 @@ def summary_rows(res: CampaignResults, *, kind: str = "rms") -> list[dict[str, A
 
 def _summary_table(res: CampaignResults, rows: list[dict[str, Any]], kind: str, caption: str) -> Table:
     word = "RMS" if kind == "rms" else "peak-to-peak"
-    header = ["speed [m/s]", "suspension", "n"]
+    header = ["road", "speed [m/s]", "suspension", "n"]
     for k in INDICES:
         header += [f"{word} {LABELS[k]} [{UNITS[k]}]", "change [%]"]
     body = []
     for row in rows:
-        cells = [f"{row['speed_m_s']:g}", row["suspension"], str(row["n"])]
+        cells = [row["road"], f"{row['speed_m_s']:g}", row["suspension"], str(row["n"])]
         for k in INDICES:
             u = UNIT_SUFFIX[k]
             cells.append(f"{fmt(row[f'{k}_{kind}_mean_{u}'])} ± {fmt(row[f'{k}_{kind}_std_{u}'])}")
             cells.append("(ref)" if row["suspension"] == res.reference else _pct(row[f"{k}_change_pct"]))
         body.append(tuple(cells))
-    return Table(caption, tuple(header), tuple(body), numeric_from=2)
+    return Table(caption, tuple(header), tuple(body), numeric_from=3)
 
 
 def _run_rows(res: CampaignResults) -> list[dict[str, Any]]:
@@ -381,6 +403,7 @@ def _run_rows(res: CampaignResults) -> list[dict[str, Any]]:
         row: dict[str, Any] = {
             "run_id": r.run_id,
             "suspension": r.suspension,
+            "road": r.road,
             "speed_m_s": r.speed,
             "repetition": r.repetition,
             "window_start_s": r.window[0],
@@ -390,7 +413,7 @@ def _run_rows(res: CampaignResults) -> list[dict[str, Any]]:
         }
         row.update({f"{k}_rms_{UNIT_SUFFIX[k]}": r.rms[k] for k in INDICES})
         if res.has_bump:
-            row.update({f"{k}_p2p_{UNIT_SUFFIX[k]}": r.p2p[k] for k in INDICES})
+            row.update({f"{k}_p2p_{UNIT_SUFFIX[k]}": r.p2p.get(k, math.nan) for k in INDICES})
         out.append(row)
     return out
 
@@ -422,18 +445,20 @@ def _figures(res: CampaignResults, out: Path, step: Callable[[str], None]) -> li
 
     figs: list[_Figure] = []
     (out / "figures").mkdir()
-    for speed in res.speeds:
-        per = {s: res.traces[(s, speed)] for s in res.suspensions if (s, speed) in res.traces}
+    for road, speed in ((rd, v) for rd in res.roads for v in res.speeds):
+        per = {s: res.traces[(road, s, speed)] for s in res.suspensions if (road, s, speed) in res.traces}
         if not per:
             continue
-        tag = f"v{speed:g}"
+        # One road: the figures go by speed alone; several: by road and speed.
+        tag = f"v{speed:g}" if len(res.roads) == 1 else f"{road}_v{speed:g}"
+        where = f"{speed:g} m/s" if len(res.roads) == 1 else f"{road}, {speed:g} m/s"
         first = next(iter(per.values()))
         m = first["mask"]
         window = (float(first["t"][m][0]), float(first["t"][m][-1]))
         runs = ", ".join(f"{tr['run_id']}" for tr in per.values())
         f = f"figures/time_{tag}.png"
-        campaign_time_plot(per, out / f, window=window, title=f"{res.name}: {speed:g} m/s")
-        figs.append(_Figure(f, f"Time histories at {speed:g} m/s ({runs}); grey: ramps, left out of the indices."))
+        campaign_time_plot(per, out / f, window=window, title=f"{res.name}: {where}")
+        figs.append(_Figure(f, f"Time histories at {where} ({runs}); grey: ramps, left out of the indices."))
         step(f)
         spectra = {}
         responses = {}
@@ -443,18 +468,18 @@ def _figures(res: CampaignResults, out: Path, step: Callable[[str], None]) -> li
             h = transmissibility_h1(tr["actuator_disp"][mk], tr["body_acc"][mk], tr["fs"])
             responses[s] = (h.f, h.gain, h.coherence)
         f = f"figures/psd_{tag}.png"
-        campaign_psd_plot(spectra, out / f, f_max=F_MAX_HZ, title=f"{res.name}: PSD at {speed:g} m/s")
-        figs.append(_Figure(f, f"Welch PSD of the indices at {speed:g} m/s (evaluated window)."))
+        campaign_psd_plot(spectra, out / f, f_max=F_MAX_HZ, title=f"{res.name}: PSD at {where}")
+        figs.append(_Figure(f, f"Welch PSD of the indices at {where} (evaluated window)."))
         step(f)
         f = f"figures/transmissibility_{tag}.png"
         campaign_transmissibility_plot(
-            responses, out / f, f_max=F_MAX_HZ, title=f"{res.name}: transmissibility at {speed:g} m/s"
+            responses, out / f, f_max=F_MAX_HZ, title=f"{res.name}: transmissibility at {where}"
         )
         figs.append(
             _Figure(
                 f,
                 f"H1 transmissibility from actuator displacement [m] to body acceleration [m/s^2] "
-                f"at {speed:g} m/s, with coherence.",
+                f"at {where}, with coherence.",
             )
         )
         step(f)
@@ -494,7 +519,7 @@ def _tables(res: CampaignResults) -> tuple[list[tuple[str, Table]], dict[str, st
             ),
         )
     ]
-    stat_header = ["speed_m_s", "suspension", "n"]
+    stat_header = ["road", "speed_m_s", "suspension", "n"]
     for k in INDICES:
         u = UNIT_SUFFIX[k]
         stat_header += [f"{k}_rms_mean_{u}", f"{k}_rms_std_{u}", f"{k}_change_pct"]
@@ -522,11 +547,20 @@ def _tables(res: CampaignResults) -> tuple[list[tuple[str, Table]], dict[str, st
     data["runs"] = run_rows
     run_table = Table(
         "Every completed run (RMS over the evaluated window)",
-        ("run", "suspension", "speed [m/s]", "rep.", "window [s]", *(f"RMS {LABELS[k]} [{UNITS[k]}]" for k in INDICES)),
+        (
+            "run",
+            "suspension",
+            "road",
+            "speed [m/s]",
+            "rep.",
+            "window [s]",
+            *(f"RMS {LABELS[k]} [{UNITS[k]}]" for k in INDICES),
+        ),
         tuple(
             (
                 r.run_id,
                 r.suspension,
+                r.road,
                 f"{r.speed:g}",
                 str(r.repetition),
                 f"{r.window[0]:.3f} .. {r.window[1]:.3f}",
@@ -534,10 +568,10 @@ def _tables(res: CampaignResults) -> tuple[list[tuple[str, Table]], dict[str, st
             )
             for r in res.runs
         ),
-        numeric_from=2,
+        numeric_from=3,
     )
     tables.append(("runs", run_table))
-    fail_header = ["run_id", "suspension", "speed", "repetition", "outcome", "reason"]
+    fail_header = ["run_id", "suspension", "road", "speed", "repetition", "outcome", "reason"]
     csvs["failed.csv"] = _csv(res.failed, fail_header)
     data["failed"] = res.failed
     data["missing"] = res.missing
@@ -547,11 +581,12 @@ def _tables(res: CampaignResults) -> tuple[list[tuple[str, Table]], dict[str, st
                 "failed",
                 Table(
                     "Failed runs",
-                    ("run", "suspension", "speed [m/s]", "outcome", "reason"),
+                    ("run", "suspension", "road", "speed [m/s]", "outcome", "reason"),
                     tuple(
-                        (f["run_id"], f["suspension"], str(f["speed"]), f["outcome"], f["reason"]) for f in res.failed
+                        (f["run_id"], f["suspension"], f["road"], str(f["speed"]), f["outcome"], f["reason"])
+                        for f in res.failed
                     ),
-                    numeric_from=5,
+                    numeric_from=6,
                 ),
             )
         )
@@ -559,14 +594,14 @@ def _tables(res: CampaignResults) -> tuple[list[tuple[str, Table]], dict[str, st
 
 
 def _intro(res: CampaignResults) -> list[str]:
-    road = ", ".join(f"{k} {v}" for k, v in res.road.items())
+    road = "; ".join(f"{name} ({', '.join(f'{k} {v}' for k, v in spec.items())})" for name, spec in res.roads.items())
     ramps = sorted({r.discard for r in res.runs})
     ramp_text = "; ".join(f"{a:g} s ramp-in, {b:g} s ramp-out" for a, b in ramps)
     return [
         f"Campaign {res.name} ({res.folder}): {len(res.runs)} completed run(s), {len(res.failed)} failed, "
         f"{len(res.missing)} not run.",
         f"Suspensions: {', '.join(res.suspensions)} (reference {res.reference}); speeds "
-        f"{', '.join(f'{v:g}' for v in res.speeds)} m/s; road: {road}.",
+        f"{', '.join(f'{v:g}' for v in res.speeds)} m/s; road{'s' if len(res.roads) > 1 else ''}: {road}.",
         f"Indices are RMS values over each run's evaluated window: the actuator's ramps are left out ({ramp_text}).",
     ]
 

@@ -9,6 +9,11 @@ A campaign YAML (``config/campaigns/*.yaml``)::
       passive: preset:passive
       integer_isd: preset:integer_isd
     road: {type: iso8608, class: C, duration: 12.0, seed: 1}   # duration [s], ramps included
+    # ... or several roads, a dimension of the matrix (``road`` and ``roads`` exclude each other):
+    # roads:
+    #   class_c: {type: iso8608, class: C, duration: 12.0, seed: 1}
+    #   bump: {type: bump, height: 0.05, length: 0.3, duration: 4.0, speeds: [10.0]}
+    # (a road's own ``speeds`` replace the campaign's for that road)
     band_limit: 20.0              # servo band limit [Hz] (optional)
     speeds: [10.0, 20.0, 30.0]    # vehicle speeds [m/s]
     repetitions: 2                # repetition r runs the road seed seed + r
@@ -16,12 +21,15 @@ A campaign YAML (``config/campaigns/*.yaml``)::
 
 :func:`load_campaign` validates it (one line per error: unknown key, speed <= 0, unknown
 suspension, duplicate run id ...) into a :class:`Campaign` whose :attr:`Campaign.runs` is the
-matrix in run order (suspension-major, so a graph is reconfigured once per suspension).
+matrix in run order (suspension-major, so a graph is reconfigured once per suspension; then
+road, speed and repetition). Run ids are ``<suspension>_v<speed>_r<repetition>`` with one
+``road`` and ``<suspension>_<road>_v<speed>_r<repetition>`` with ``roads``.
 """
 
 from __future__ import annotations
 
 import math
+import re
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -31,15 +39,35 @@ import yaml
 
 from fosusp_core.errors import FosuspError
 
-__all__ = ["CampaignError", "CampaignRun", "Campaign", "campaign_from_dict", "load_campaign", "POLICIES"]
+__all__ = [
+    "CampaignError",
+    "CampaignRun",
+    "Campaign",
+    "campaign_from_dict",
+    "load_campaign",
+    "road_name",
+    "POLICIES",
+]
 
 POLICIES = ("continue", "stop")
-_KEYS = {"name", "reference", "on_failure", "suspensions", "road", "band_limit", "speeds", "repetitions", "bench"}
+_KEYS = {
+    "name",
+    "reference",
+    "on_failure",
+    "suspensions",
+    "road",
+    "roads",
+    "band_limit",
+    "speeds",
+    "repetitions",
+    "bench",
+}
 _ROAD_KEYS = {
     "iso8608": {"type", "class", "duration", "seed", "method"},
     "bump": {"type", "height", "length", "lead_in", "duration"},
 }
 _PRESETS = ("fo_isd", "integer_isd", "passive")
+_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_-]*")
 
 
 class CampaignError(FosuspError, ValueError):
@@ -53,9 +81,12 @@ class CampaignRun:
     Attributes
     ----------
     run_id : str
-        ``<suspension>_v<speed>_r<repetition>``, unique in the campaign.
+        ``<suspension>_v<speed>_r<repetition>`` (one road) or
+        ``<suspension>_<road>_v<speed>_r<repetition>`` (``roads``), unique in the campaign.
     suspension : str
         Name of the suspension configuration.
+    road : str
+        Name of the road (the key under ``roads``; for one ``road``, :func:`road_name` of it).
     suspension_spec : str
         ``preset:NAME`` or the path of its YAML.
     speed : float
@@ -71,6 +102,7 @@ class CampaignRun:
     run_id: str
     suspension: str
     suspension_spec: str
+    road: str
     speed: float
     repetition: int
     seed: int | None
@@ -85,7 +117,7 @@ class Campaign:
     reference: str
     on_failure: str
     suspensions: dict[str, str]
-    road: dict[str, Any]
+    roads: dict[str, dict[str, Any]]
     speeds: tuple[float, ...]
     repetitions: int
     band_limit: float | None
@@ -94,8 +126,21 @@ class Campaign:
     source: str = "<dict>"
 
     @property
+    def road(self) -> dict[str, Any]:
+        """The first road (the only one of a campaign with ``road``)."""
+        return next(iter(self.roads.values()))
+
+    @property
     def has_bump(self) -> bool:
-        return self.road.get("type") == "bump"
+        """True if any road is a bump (its runs get peak-to-peak values)."""
+        return any(r.get("type") == "bump" for r in self.roads.values())
+
+
+def road_name(road: Mapping[str, Any]) -> str:
+    """The name a campaign's single ``road`` goes by: ``class_C`` (ISO 8608) or ``bump``."""
+    if road.get("type", "iso8608") == "iso8608":
+        return f"class_{road.get('class', '?')}"
+    return str(road.get("type"))
 
 
 def _fail(source: str, message: str) -> CampaignError:
@@ -123,6 +168,33 @@ def _suspension_spec(source: str, name: str, value: object, base: Path) -> str:
     return str(path)
 
 
+def _road(source: str, where: str, road: object) -> dict[str, Any]:
+    if not isinstance(road, Mapping):
+        raise _fail(source, f"{where} must be a mapping (type, class, duration, seed ...)")
+    kind = road.get("type", "iso8608")
+    if kind not in _ROAD_KEYS:
+        raise _fail(source, f"{where}.type = {kind!r} is not allowed: must be one of {', '.join(_ROAD_KEYS)}")
+    for key in road:
+        if key not in _ROAD_KEYS[kind]:
+            raise _fail(source, f"unknown key {where}.{key!r}; allowed: {', '.join(sorted(_ROAD_KEYS[kind]))}")
+    if "duration" not in road or _number(source, f"{where}.duration", road["duration"], "s") <= 0:
+        raise _fail(source, f"{where}.duration = {road.get('duration')!r} is not allowed: must be > 0 s")
+    seed0 = road.get("seed", 0)
+    if isinstance(seed0, bool) or not isinstance(seed0, int) or seed0 < 0:
+        raise _fail(source, f"{where}.seed = {seed0!r} is not allowed: must be an integer >= 0")
+    return {**road, "type": kind}
+
+
+def _speeds(source: str, where: str, raw: object) -> tuple[float, ...]:
+    if not isinstance(raw, list) or not raw:
+        raise _fail(source, f"{where} must be a non-empty list of speeds [m/s]")
+    out = tuple(_number(source, f"{where}[{i}]", v, "m/s") for i, v in enumerate(raw))
+    for i, v in enumerate(out):
+        if v <= 0:
+            raise _fail(source, f"{where}[{i}] = {v:g} is not allowed: must be > 0 m/s")
+    return out
+
+
 def campaign_from_dict(data: object, *, source: str = "<dict>", base: Path | None = None) -> Campaign:
     """Validate a campaign mapping (see the module notes).
 
@@ -146,7 +218,7 @@ def campaign_from_dict(data: object, *, source: str = "<dict>", base: Path | Non
     for key in data:
         if key not in _KEYS:
             raise _fail(source, f"unknown key {key!r}; allowed: {', '.join(sorted(_KEYS))}")
-    for key in ("name", "suspensions", "road", "speeds"):
+    for key in ("name", "suspensions", "speeds"):
         if key not in data:
             raise _fail(source, f"missing key {key!r}")
     name = data["name"]
@@ -162,27 +234,26 @@ def campaign_from_dict(data: object, *, source: str = "<dict>", base: Path | Non
     policy = data.get("on_failure", "continue")
     if policy not in POLICIES:
         raise _fail(source, f"on_failure = {policy!r} is not allowed: must be one of {', '.join(POLICIES)}")
-    road = data["road"]
-    if not isinstance(road, Mapping):
-        raise _fail(source, "road must be a mapping (type, class, duration, seed ...)")
-    kind = road.get("type", "iso8608")
-    if kind not in _ROAD_KEYS:
-        raise _fail(source, f"road.type = {kind!r} is not allowed: must be one of {', '.join(_ROAD_KEYS)}")
-    for key in road:
-        if key not in _ROAD_KEYS[kind]:
-            raise _fail(source, f"unknown key road.{key!r}; allowed: {', '.join(sorted(_ROAD_KEYS[kind]))}")
-    if "duration" not in road or _number(source, "road.duration", road["duration"], "s") <= 0:
-        raise _fail(source, f"road.duration = {road.get('duration')!r} is not allowed: must be > 0 s")
-    seed0 = road.get("seed", 0)
-    if isinstance(seed0, bool) or not isinstance(seed0, int) or seed0 < 0:
-        raise _fail(source, f"road.seed = {seed0!r} is not allowed: must be an integer >= 0")
-    speeds_raw = data["speeds"]
-    if not isinstance(speeds_raw, list) or not speeds_raw:
-        raise _fail(source, "speeds must be a non-empty list of speeds [m/s]")
-    speeds = tuple(_number(source, f"speeds[{i}]", v, "m/s") for i, v in enumerate(speeds_raw))
-    for i, v in enumerate(speeds):
-        if v <= 0:
-            raise _fail(source, f"speeds[{i}] = {v:g} is not allowed: must be > 0 m/s")
+    if ("road" in data) == ("roads" in data):
+        raise _fail(source, "give either road (one road) or roads (name -> road), not both and not neither")
+    road_speeds: dict[str, tuple[float, ...]] = {}
+    if "road" in data:
+        one = _road(source, "road", data["road"])
+        roads = {road_name(one): one}
+    else:
+        many = data["roads"]
+        if not isinstance(many, Mapping) or not many:
+            raise _fail(source, "roads must map road names to roads (type, class, duration, seed ...)")
+        roads = {}
+        for rname, rspec in many.items():
+            if not isinstance(rname, str) or not _NAME.fullmatch(rname):
+                raise _fail(source, f"road name {rname!r} is not allowed: must be letters, digits, _ or -")
+            own = dict(rspec) if isinstance(rspec, Mapping) else rspec
+            own_speeds = own.pop("speeds", None) if isinstance(own, dict) else None
+            roads[rname] = _road(source, f"roads.{rname}", own)
+            if own_speeds is not None:
+                road_speeds[rname] = _speeds(source, f"roads.{rname}.speeds", own_speeds)
+    speeds = _speeds(source, "speeds", data["speeds"])
     reps = data.get("repetitions", 1)
     if isinstance(reps, bool) or not isinstance(reps, int) or not 1 <= reps <= 1000:
         raise _fail(source, f"repetitions = {reps!r} is not allowed: must be an integer 1 .. 1000")
@@ -196,28 +267,30 @@ def campaign_from_dict(data: object, *, source: str = "<dict>", base: Path | Non
     runs: list[CampaignRun] = []
     seen: set[str] = set()
     for sname, sspec in suspensions.items():
-        for speed in speeds:
-            for rep in range(reps):
-                rid = f"{sname}_v{speed:g}_r{rep}"
-                if rid in seen:
-                    raise _fail(source, f"duplicate run id {rid!r} (a speed or suspension is listed twice)")
-                seen.add(rid)
-                rroad: dict[str, Any] = {**road, "type": kind, "speed": speed}
-                seed: int | None = None
-                if kind == "iso8608":
-                    seed = seed0 + rep
-                    rroad["seed"] = seed
-                spec: dict[str, Any] = {"road": rroad}
-                if band_limit is not None:
-                    spec["band_limit"] = band_limit
-                runs.append(CampaignRun(rid, sname, sspec, speed, rep, seed, spec))
+        for rname, road in roads.items():
+            for speed in road_speeds.get(rname, speeds):
+                for rep in range(reps):
+                    rid = f"{sname}_v{speed:g}_r{rep}" if "road" in data else f"{sname}_{rname}_v{speed:g}_r{rep}"
+                    if rid in seen:
+                        raise _fail(source, f"duplicate run id {rid!r} (a speed, road or suspension is listed twice)")
+                    seen.add(rid)
+                    rroad: dict[str, Any] = {**road, "speed": speed}
+                    seed: int | None = None
+                    if road["type"] == "iso8608":
+                        seed = int(road.get("seed", 0)) + rep
+                        rroad["seed"] = seed
+                    spec: dict[str, Any] = {"road": rroad}
+                    if band_limit is not None:
+                        spec["band_limit"] = band_limit
+                    runs.append(CampaignRun(rid, sname, sspec, rname, speed, rep, seed, spec))
     return Campaign(
         name=name,
         reference=str(reference),
         on_failure=str(policy),
         suspensions=suspensions,
-        road={**road, "type": kind},
-        speeds=speeds,
+        roads=roads,
+        # Every speed of the matrix, the campaign's first, then those only some road runs at.
+        speeds=tuple(dict.fromkeys([*speeds, *(v for vs in road_speeds.values() for v in vs)])),
         repetitions=reps,
         band_limit=band_limit,
         bench={k: v for k, v in bench.items()},
