@@ -192,11 +192,13 @@ class Recorder(NodeProcess):
         Where the bags go, one ``<run_id>/`` folder each (default ``<graph.run_dir>/bags``).
     max_loss_s : float
         Most data a crash of the recorder may lose [s].
+    nice : int
+        Scheduling niceness of the recorder process (0 .. 19; a benchmark starves it on purpose).
     """
 
     error = RecordingError
 
-    def __init__(self, graph: Graph, *, bag_dir: Path | None = None, max_loss_s: float = 1.0) -> None:
+    def __init__(self, graph: Graph, *, bag_dir: Path | None = None, max_loss_s: float = 1.0, nice: int = 0) -> None:
         self.bag_dir = Path(bag_dir) if bag_dir is not None else graph.run_dir / "bags"
         self.max_loss_s = max_loss_s
         params = {
@@ -205,7 +207,7 @@ class Recorder(NodeProcess):
             "bag_dir": str(self.bag_dir),
             "max_loss_s": float(max_loss_s),
         }
-        super().__init__(graph, NAME, MODULE, params)
+        super().__init__(graph, NAME, MODULE, params, nice=nice)
         self.current: str | None = None
 
     def __enter__(self) -> Recorder:
