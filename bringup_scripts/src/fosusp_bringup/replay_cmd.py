@@ -112,7 +112,11 @@ def register(sub: Any) -> None:
         metavar="T[,T...]",
         help="with --publish: only these topics (comma-separated or repeated; default: every topic)",
     )
-    pub.add_argument("--loop", action="store_true", help="with --publish: start again at the end, until Ctrl-C")
+    pub.add_argument(
+        "--loop",
+        action="store_true",
+        help="with --publish: start again at the end, until Ctrl-C (sequence numbers and stamps repeat as recorded)",
+    )
     pub.add_argument(
         "--wait",
         default=None,
