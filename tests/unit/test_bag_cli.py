@@ -458,3 +458,29 @@ def test_publish_bad_input_is_one_line_and_exit_2(
     for args in (("--rate", "2"), ("--loop",), ("--topics", R.DAQ_TOPIC), ("--quiet",)):
         rc, out, err = call(capsys, "replay", good, *args)
         assert rc == 2 and out == "" and err.count("\n") == 1 and "only go with --publish" in err, (args, err)
+
+
+def test_publish_qos_is_the_bench_profile_or_the_recorded_one() -> None:
+    from fosusp_bringup import replay_publish as rp
+    from rclpy.duration import Duration
+    from rclpy.qos import DurabilityPolicy, HistoryPolicy, ReliabilityPolicy
+    from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime
+
+    # A bench topic gets the profile the live nodes are made for (the circuit state's lease too),
+    # whatever the bag recorded.
+    circuit = rp._qos_profile(R.CIRCUIT_TOPIC, [R.SENSOR_QOS])
+    assert circuit.liveliness_lease_duration == Duration(seconds=0.03) and circuit.depth == 2000
+    status = rp._qos_profile(R.STATUS_TOPIC, [])
+    assert status.durability == DurabilityPolicy.TRANSIENT_LOCAL and status.depth == 10
+    # Any other topic: the first profile recorded in the bag.
+    other = rp._qos_profile("/rig/other", [R.STATUS_QOS, R.SENSOR_QOS])
+    assert (other.history, other.depth) == (HistoryPolicy.KEEP_LAST, 10)
+    assert (other.reliability, other.durability) == (ReliabilityPolicy.RELIABLE, DurabilityPolicy.TRANSIENT_LOCAL)
+    assert other.deadline == Duration()  # infinite in the bag: left at the default
+    q = Qos(
+        QosHistory.KEEP_ALL, 0, QosReliability.BEST_EFFORT, QosDurability.VOLATILE,
+        QosTime(0, 50_000_000), R.STATUS_QOS.lifespan, QosLiveliness.AUTOMATIC, R.STATUS_QOS.lifespan, False,
+    )  # fmt: skip
+    sensor = rp._qos_profile("/rig/other", [q])
+    assert (sensor.history, sensor.reliability) == (HistoryPolicy.KEEP_ALL, ReliabilityPolicy.BEST_EFFORT)
+    assert sensor.deadline == Duration(seconds=0.05) and sensor.durability == DurabilityPolicy.VOLATILE
