@@ -7,6 +7,16 @@ sees it within 50 ms, the node deactivates and cleans up through its lifecycle, 
 when its parent (the launcher) has gone, so a killed launcher leaves no orphans. A bad
 parameter ends the process with exit code 2 and one line naming it.
 
+Lifecycle failures (:meth:`BenchNode._transition`): a transition whose hook raises fails with one
+log line, :func:`error_line` of the exception (``[kind] message``: the ``kind`` of a backend error
+such as ``driver-missing``, else the exception's class name), the same text as the node's
+/diagnostics message at level ERROR, and no traceback; the node stays in the state it was in
+(configure -> unconfigured, activate -> inactive). A fault while active (an NI-DAQmx error the
+producer thread latched, an AO write refused) goes through :meth:`BenchNode.fail_active`: one
+line, then the node deactivates (to rest) and the deactivation ends in the lifecycle's error
+processing, whose :meth:`BenchNode.on_error` releases the device (cleanup) and leaves the node
+unconfigured with the fault still on /diagnostics until the next configure.
+
 Executors (parameter ``executor``): ``events`` (``rclpy.experimental.EventsExecutor``, C++
 event queue, the default: measured on this machine about half the per-message CPU of the
 SingleThreadedExecutor and a third of its loop latency) or ``single_threaded``.
@@ -42,6 +52,7 @@ if TYPE_CHECKING:
 __all__ = [
     "EXECUTORS",
     "FINAL_STATES",
+    "error_line",
     "FLUSH_WAIT_S",
     "BenchNode",
     "make_executor",
@@ -89,6 +100,8 @@ class BenchNode(LifecycleNode):
         )
         self.run_dir = Path(self.params.text("run_dir", "out/runs", "folder for run summaries, one sub-folder per run"))
         self.lifecycle = "unconfigured"
+        self.fault_line = ""
+        """The fault that ended the last activation (:meth:`fail_active`), as one line; "" if none."""
         self.counters: list[HealthCounters] = []
         self.diag = DiagnosticsPublisher(self, self.counters, extra=self.diagnostic_values)
 
@@ -96,15 +109,38 @@ class BenchNode(LifecycleNode):
     def _transition(self, hook: Callable[[], None], new_state: str) -> TransitionCallbackReturn:
         try:
             hook()
-        except Exception as e:  # the transition fails and says why; the process stays up
-            self.get_logger().error(f"{type(e).__name__}: {e}")
-            self.diag.set_status(DiagnosticStatus.ERROR, f"{type(e).__name__}: {e}")
+        except Exception as e:  # the transition fails and says why, once; the process stays up
+            line = error_line(e)
+            self.get_logger().error(line)
+            self.diag.set_status(DiagnosticStatus.ERROR, line)
             return TransitionCallbackReturn.FAILURE
         self.lifecycle = new_state
-        self.diag.set_status(DiagnosticStatus.OK, new_state)
+        if self.fault_line:  # a latched fault stays the node's status until the next configure
+            self.diag.set_status(DiagnosticStatus.ERROR, self.fault_line)
+        else:
+            self.diag.set_status(DiagnosticStatus.OK, new_state)
         return TransitionCallbackReturn.SUCCESS
 
+    def fail_active(self, err: BaseException) -> None:
+        """A fault while active: log it once, deactivate, and release through error processing.
+
+        Later faults (consequences of the first) are not logged again. Safe to call from any
+        executor callback; the transitions run synchronously.
+        """
+        if self.fault_line:
+            return
+        self.fault_line = error_line(err)
+        self.get_logger().error(self.fault_line)
+        self.diag.set_status(DiagnosticStatus.ERROR, self.fault_line)
+        self.on_fault(self.fault_line)
+        if self.lifecycle == "active":
+            self.trigger_deactivate()
+
+    def on_fault(self, line: str) -> None:
+        """Called once by :meth:`fail_active` before the node deactivates (e.g. to publish a FAULT)."""
+
     def on_configure(self, state: LifecycleState) -> TransitionCallbackReturn:
+        self.fault_line = ""  # configuring again is the way out of a fault
         return self._transition(self.configure, "inactive")
 
     def on_activate(self, state: LifecycleState) -> TransitionCallbackReturn:
@@ -116,10 +152,25 @@ class BenchNode(LifecycleNode):
     def on_deactivate(self, state: LifecycleState) -> TransitionCallbackReturn:
         result = self._transition(self.deactivate, "inactive")
         super().on_deactivate(state)
+        if self.fault_line:
+            # After a fault the device is in an unknown state (and a failed stop cannot leave it
+            # active): error processing releases it.
+            return TransitionCallbackReturn.ERROR
         return result
 
     def on_cleanup(self, state: LifecycleState) -> TransitionCallbackReturn:
         return self._transition(self.cleanup, "unconfigured")
+
+    def on_error(self, state: LifecycleState) -> TransitionCallbackReturn:
+        """Error processing (after a fault or a transition that returned ERROR): release, unconfigured."""
+        try:
+            self.cleanup()
+        except Exception as e:  # releasing what it can; the first fault is the one reported
+            self.get_logger().warning(f"while releasing after the fault: {error_line(e)}")
+        self.lifecycle = "unconfigured"
+        if self.fault_line:
+            self.get_logger().warning("released after the fault; configure to try again")
+        return TransitionCallbackReturn.SUCCESS
 
     def on_shutdown(self, state: LifecycleState) -> TransitionCallbackReturn:
         return TransitionCallbackReturn.SUCCESS
@@ -152,6 +203,18 @@ class BenchNode(LifecycleNode):
             self.trigger_deactivate()
         if self.lifecycle == "inactive":
             self.trigger_cleanup()
+
+
+def error_line(err: BaseException) -> str:
+    """One line for a failed transition or a fault: ``[kind] message``.
+
+    ``kind`` is the exception's ``kind`` attribute when it has one (the NI-DAQmx backend's errors:
+    ``driver-missing``, ``device-not-found``, ``buffer-overrun``, ...), else its class name.
+    """
+    kind = getattr(err, "kind", None)
+    label = kind if isinstance(kind, str) and kind else type(err).__name__
+    text = " ".join(str(err).split()) or type(err).__name__
+    return f"[{label}] {text}"
 
 
 def run_node(factory: Callable[[], BenchNode], argv: list[str] | None = None) -> int:
