@@ -1,17 +1,36 @@
 """daq_node: the bench's acquisition: ``/rig/daq/samples``, its health and each run's record.
 
 The backend (parameter ``backend``, see :mod:`bench_nodes.backends.protocol`) is chosen at
-bring-up: ``sim`` reads the simulated rig's samples; the NI-DAQmx backend of the lab hardware
-issue plugs into the same protocol. Lifecycle: configure opens and configures the device,
-activate starts the acquisition, deactivate stops it, cleanup closes it.
+bring-up: ``sim`` reads the simulated rig's samples, ``nidaqmx`` runs the lab's cDAQ-9188 from
+the bench file named by ``bench``. The node has no branch on which one it is; it asks the
+backend what it can do:
 
-A backend whose samples are not on the bus yet (``publishes``: the cDAQ) has each block
-published as soon as it is handed over (the closed loop waits for it); the simulated rig's
-samples are already there. The node counts rate and sequence gaps (``/diagnostics``), keeps the
-run's samples and, when the actuator reports the run's end on
-``/rig/actuator/status`` (with the number of commands it sent), writes them to
-``<run_dir>/<run_id>/daq.npz`` (arrays per channel and ``seq``) and its counts to
-``daq.json``, both atomically.
+- ``publishes``: the backend's samples are not on the bus yet (the cDAQ); each block is
+  published as soon as it is handed over (the closed loop waits for it). The simulated rig's
+  samples are already there.
+- :class:`~bench_nodes.backends.protocol.PumpedBackend` (the cDAQ's producer thread queues
+  blocks): a timer (``poll_period``) takes them off on this node's executor, so publishing and
+  the run record stay on one thread.
+- :class:`~bench_nodes.backends.protocol.OutputBackend` (the cDAQ's NI 9263): the node
+  subscribes to ``/rig/actuator/command`` (displacement) and ``/rig/circuit/state`` (the motor
+  drive's current in emulate mode, 0 A in monitor mode) and writes each command as an
+  :class:`~bench_nodes.backends.protocol.OutputSample` with the latest current. The AO lives
+  here because AI and AO share one start trigger on one device.
+
+Lifecycle: configure opens and configures the device, activate starts the acquisition, deactivate
+stops it (a moving AO command is brought to rest first), cleanup closes it. A backend error in a
+transition fails it with one line (``[kind] message``, :func:`bench_nodes.runtime.error_line`); a
+fault during acquisition (latched by the backend's thread, raised by ``pump`` or ``write``) ends
+the activation through the lifecycle's error processing (:meth:`BenchNode.fail_active`). The
+acquisition state is on ``/rig/daq/status`` (ARMED while acquiring, IDLE, FAULT with the line):
+the actuator accepts no run unless it is ARMED.
+
+The node counts rate and sequence gaps (``/diagnostics``, with the backend's counters: dropped
+blocks and overruns, AO samples, command gaps), keeps the run's samples and, when the actuator
+reports the run's end on ``/rig/actuator/status`` (with the number of commands it sent), writes
+them to ``<run_dir>/<run_id>/daq.npz`` (arrays per channel and ``seq``) and its counts to
+``daq.json``, both atomically. Outside a run only the newest ``IDLE_KEEP_S`` of samples is kept
+(a continuous acquisition must not grow without bound).
 """
 
 from __future__ import annotations
@@ -21,13 +40,21 @@ import time
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
-from fosusp_interfaces.msg import DaqSamples, RigStatus
+from fosusp_interfaces.msg import ActuatorCommand, CircuitState, DaqSamples, RigStatus
 
 from bench_nodes.backends import BACKENDS, make_backend
-from bench_nodes.backends.protocol import CHANNELS, DaqConfig, SampleBlock
+from bench_nodes.backends.protocol import (
+    CHANNELS,
+    DAQ_STATUS_TOPIC,
+    DaqConfig,
+    OutputBackend,
+    OutputSample,
+    PumpedBackend,
+    SampleBlock,
+)
 from bench_nodes.backends.sim_rig import SAMPLES_TOPIC, msg_from_block
-from bench_nodes.diagnostics import HealthCounters
-from bench_nodes.qos import SENSOR, STATUS
+from bench_nodes.diagnostics import HealthCounters, backend_values
+from bench_nodes.qos import CIRCUIT_LEASE_S, COMMAND, SENSOR, STATUS, circuit_state_qos
 from bench_nodes.runtime import FINAL_STATES, FLUSH_WAIT_S, BenchNode, run_node, write_json, write_npz
 
 if TYPE_CHECKING:
@@ -35,7 +62,12 @@ if TYPE_CHECKING:
 
     from bench_nodes.backends.protocol import AcquisitionBackend
 
-__all__ = ["DaqNode", "main"]
+__all__ = ["DaqNode", "main", "IDLE_KEEP_S"]
+
+IDLE_KEEP_S = 60.0
+"""Samples kept outside a run [s of samples]. Generous on purpose: a lockstep run's first samples
+may be taken before its RUNNING status when this (niced) node catches up on a backlog, and none
+of a run may be dropped; the bound only matters for a continuous hardware acquisition."""
 
 
 class DaqNode(BenchNode):
@@ -47,10 +79,21 @@ class DaqNode(BenchNode):
         p.choice("backend", "sim", tuple(BACKENDS), "acquisition backend")
         p.number("rate_hz", 1000.0, 100.0, 10000.0, "Hz", "sample rate")
         p.text("samples_topic", SAMPLES_TOPIC, "sim backend: topic the simulated rig publishes its samples on")
+        p.text("bench", "", "nidaqmx backend: the bench file (chassis, modules, channels, scales, limits)")
+        p.number("poll_period", 0.005, 0.001, 0.1, "s", "how often blocks queued by a driver thread are taken off")
+        p.number("liveliness_lease", CIRCUIT_LEASE_S, 0.005, 60.0, "s", "liveliness lease of /rig/circuit/state")
         self.samples = HealthCounters("samples")
         self.counters.append(self.samples)
+        self.commands = HealthCounters("commands")  # on the counters list only with an output backend
         self.backend: AcquisitionBackend | None = None
         self.pub: Any = None
+        self._out_subs: list[Any] = []
+        self._pump_timer: Any = None
+        self._current = 0.0  # latest motor drive current command [A]
+        self._discarded = 0  # commands that came while the AO was not running
+        self.status_pub = self.create_publisher(RigStatus, DAQ_STATUS_TOPIC, STATUS)
+        self._status_seq = 0
+        self._status = (RigStatus.STATE_IDLE, "unconfigured")
         self.create_subscription(RigStatus, "/rig/actuator/status", self.on_run_status, STATUS)
         self.create_subscription(RigStatus, "/rig/status", self.on_rig_status, STATUS)
         self._rig_final: dict[str, int] = {}  # run id -> samples the rig says it produced
@@ -58,36 +101,140 @@ class DaqNode(BenchNode):
         self._blocks: list[SampleBlock] = []
         self._run_id = ""
         self._pending: tuple[str, int, str] | None = None  # run id, expected samples, reason
+        self._pending_since = 0.0
         self._have = 0
         self._last_block = 0.0
         self._first_wall = 0.0
+        self.publish_status(RigStatus.STATE_IDLE, "unconfigured")
 
     def configure(self) -> None:
         p = self.params
-        self.backend = make_backend(p.s("backend"), self)
-        self.backend.open()
-        self.backend.configure(DaqConfig(p.f("rate_hz"), CHANNELS, {"topic": p.s("samples_topic")}))
-        if self.backend.publishes:
+        backend = make_backend(p.s("backend"), self)
+        device = {"topic": p.s("samples_topic"), "bench": p.s("bench")}
+        try:
+            backend.open()
+            backend.configure(DaqConfig(p.f("rate_hz"), CHANNELS, device))
+        except BaseException:
+            try:
+                backend.close()  # release whatever the failed configure had reserved
+            except Exception as e:  # the configure error is the one to report
+                self.get_logger().warning(f"while releasing after the failed configure: {e}")
+            raise
+        self.backend = backend
+        self.diag.hardware_id = backend.name
+        if backend.publishes:
             self.pub = self.create_publisher(DaqSamples, "/rig/daq/samples", SENSOR)
+        if isinstance(backend, OutputBackend):
+            self.commands.reset()
+            self.counters.append(self.commands)
+            self._out_subs = [
+                self.create_subscription(ActuatorCommand, "/rig/actuator/command", self.on_command, COMMAND),
+                self.create_subscription(
+                    CircuitState, "/rig/circuit/state", self.on_circuit, circuit_state_qos(p.f("liveliness_lease"))
+                ),
+            ]
+        self.publish_status(RigStatus.STATE_IDLE, "configured")
 
     def activate(self) -> None:
         assert self.backend is not None
+        self._current = 0.0
         self.backend.start(self.on_block)
+        self._last_block = time.monotonic()
+        if isinstance(self.backend, PumpedBackend):
+            self._pump_timer = self.create_timer(self.params.f("poll_period"), self.pump)
+        self.publish_status(RigStatus.STATE_ARMED, "")
 
     def deactivate(self) -> None:
+        if self._pump_timer is not None:
+            self.destroy_timer(self._pump_timer)
+            self._pump_timer = None
         if self.backend is not None:
-            self.backend.stop()
+            self.backend.stop()  # a moving AO command is brought to rest before the tasks stop
+        if not self.fault_line:
+            self.publish_status(RigStatus.STATE_IDLE, "deactivated")
 
     def cleanup(self) -> None:
-        if self.backend is not None:
-            self.backend.close()
+        if self._pump_timer is not None:
+            self.destroy_timer(self._pump_timer)
+            self._pump_timer = None
+        for sub in self._out_subs:
+            self.destroy_subscription(sub)
+        self._out_subs = []
+        if self.commands in self.counters:
+            self.counters.remove(self.commands)
+        try:
+            if self.backend is not None:
+                self.backend.close()
+        finally:
             self.backend = None
-        if self.pub is not None:
-            self.destroy_publisher(self.pub)
-            self.pub = None
+            if self.pub is not None:
+                self.destroy_publisher(self.pub)
+                self.pub = None
+        if not self.fault_line:
+            self.publish_status(RigStatus.STATE_IDLE, "unconfigured")
+
+    def on_fault(self, line: str) -> None:
+        self.publish_status(RigStatus.STATE_FAULT, line)
+
+    def publish_status(self, state: int, reason: str) -> None:
+        """Put the acquisition state on ``/rig/daq/status`` (the actuator's interlock)."""
+        self._status = (state, reason)
+        msg = RigStatus()
+        msg.header.stamp = self.get_clock().now().to_msg()
+        self._status_seq += 1
+        msg.seq = self._status_seq
+        msg.state, msg.reason, msg.run_id = state, reason, self._run_id
+        msg.samples = self.samples.count
+        msg.sequence_gaps = self.samples.gaps
+        self.status_pub.publish(msg)
 
     def diagnostic_values(self) -> Mapping[str, str]:
-        return {"lifecycle": self.lifecycle, "backend": self.params.s("backend"), "run_id": self._run_id}
+        state = {RigStatus.STATE_ARMED: "acquiring", RigStatus.STATE_FAULT: "fault"}.get(self._status[0], "idle")
+        out = {
+            "lifecycle": self.lifecycle,
+            "backend": self.params.s("backend"),
+            "run_id": self._run_id,
+            "acquisition": state,
+        }
+        if state == "acquiring":
+            out["acquisition.quiet_s"] = f"{time.monotonic() - self._last_block:.3f}"
+        if self.fault_line:
+            out["fault"] = self.fault_line
+        stats = self.backend.stats() if isinstance(self.backend, PumpedBackend) else {}
+        out.update(backend_values(stats))
+        if self._out_subs:
+            out["commands.discarded"] = str(self._discarded)
+            out["drive_current_a"] = f"{self._current:.4g}"
+        return out
+
+    # ------------------------------------------------------------------ outputs (AO)
+    def on_command(self, msg: ActuatorCommand) -> None:
+        seq = int(msg.seq)
+        if seq == 0:
+            self.commands.reset()  # a new run: the actuator's sequence restarts
+        self.commands.seen(seq)
+        backend = self.backend
+        if self.lifecycle != "active" or backend is None or self.fault_line or not isinstance(backend, OutputBackend):
+            self._discarded += 1  # nothing may move the actuator unless the acquisition runs
+            return
+        try:
+            backend.write(OutputSample(seq, float(msg.displacement), self._current))
+        except Exception as e:
+            self.fail_active(e)
+
+    def on_circuit(self, msg: CircuitState) -> None:
+        # Emulate mode: the drive follows the model's current; monitor mode drives nothing.
+        self._current = float(msg.current) if int(msg.mode) == CircuitState.MODE_EMULATE else 0.0
+
+    def pump(self) -> None:
+        """Take the blocks the backend's thread queued (executor side); a latched error is a fault."""
+        backend = self.backend
+        if backend is None or self.lifecycle != "active" or not isinstance(backend, PumpedBackend):
+            return
+        try:
+            backend.pump()
+        except Exception as e:
+            self.fail_active(e)
 
     # ------------------------------------------------------------------ acquisition
     def on_block(self, block: SampleBlock) -> None:
@@ -102,6 +249,18 @@ class DaqNode(BenchNode):
         self._blocks.append(block)
         self._have += len(block)
         self._last_block = time.monotonic()
+        if not self._run_id and self._pending is None:
+            self._trim(block)
+
+    def _trim(self, newest: SampleBlock) -> None:
+        """Outside a run keep the newest ``IDLE_KEEP_S`` of samples (see :data:`IDLE_KEEP_S`)."""
+        keep_from = newest.seq + len(newest) - int(IDLE_KEEP_S / max(newest.sample_period, 1e-9))
+        k = 0
+        while k < len(self._blocks) - 1 and self._blocks[k].seq + len(self._blocks[k]) <= keep_from:
+            self._have -= len(self._blocks[k])
+            k += 1
+        if k:
+            del self._blocks[:k]
 
     # ------------------------------------------------------------------ the run record
     def on_run_status(self, msg: RigStatus) -> None:
@@ -110,6 +269,7 @@ class DaqNode(BenchNode):
         elif msg.state in FINAL_STATES and msg.run_id and msg.run_id == self._run_id and self._pending is None:
             # The actuator repeats its last status; the first report of the end counts.
             self._pending = (msg.run_id, int(msg.samples), str(msg.reason))
+            self._pending_since = time.monotonic()
             self.flush()
 
     def on_rig_status(self, msg: RigStatus) -> None:
@@ -125,15 +285,19 @@ class DaqNode(BenchNode):
 
         Samples may trail the end-of-run report (this node is off the loop and may lag a
         lockstep run); the record is written anyway once no sample has come for
-        ``FLUSH_WAIT_S``, with ``complete`` false.
+        ``FLUSH_WAIT_S``, with ``complete`` false. Without a rig count (the hardware bench, where
+        samples never stop) it is written ``FLUSH_WAIT_S`` after the end once every commanded
+        sample is in.
         """
         if self._pending is None:
             return
         run_id, commanded, reason = self._pending
-        quiet = time.monotonic() - self._last_block
+        now = time.monotonic()
+        quiet = now - self._last_block
+        waited = now - self._pending_since
         # The rig's own count is the number to wait for (in realtime it may hold a few samples
         # more than the actuator commanded), never less than the commands it was sent.
-        if run_id not in self._rig_final and quiet < FLUSH_WAIT_S:
+        if run_id not in self._rig_final and quiet < FLUSH_WAIT_S and waited < FLUSH_WAIT_S:
             return
         expected = max(self._rig_final.get(run_id, 0), commanded)
         if self._have < expected and quiet < FLUSH_WAIT_S:

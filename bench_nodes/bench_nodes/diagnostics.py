@@ -3,6 +3,18 @@
 Every node keeps one :class:`HealthCounters` per stream it produces or consumes and a
 :class:`DiagnosticsPublisher` that turns them into a ``diagnostic_msgs/DiagnosticArray``
 once a second: achieved rate, sequence gaps, deadline misses and any node-specific values.
+
+The hardware nodes add (keys as published):
+
+- daq_node: ``samples.rate_hz`` (sample rate achieved), ``samples.sequence_gaps``,
+  ``acquisition`` (acquiring / idle / fault), ``overruns`` (:func:`backend_values`: blocks lost
+  between the driver and the node, plus a DAQmx buffer overrun), the backend's own counters as
+  ``backend.<name>``, ``commands.*`` with an AO backend; ``hardware_id`` is the backend's name.
+- actuator_node: ``watchdog`` (:func:`watchdog_state`), ``watchdog.quiet_s``,
+  ``limit_margin.{stroke,velocity,acceleration}`` (1 - the run's peak / the limit, from
+  :func:`fosusp_core.actuation.limit_margins`), ``limits.source`` and the DAQ ``interlock``.
+
+A node's status level is ERROR with the one-line reason after a failed transition or a fault.
 """
 
 from __future__ import annotations
@@ -18,6 +30,49 @@ from bench_nodes.qos import DIAGNOSTICS
 
 if TYPE_CHECKING:
     from rclpy.node import Node
+
+__all__ = ["HealthCounters", "DiagnosticsPublisher", "backend_values", "watchdog_state"]
+
+
+def backend_values(stats: Mapping[str, int | float | str]) -> dict[str, str]:
+    """A backend's counters (``NidaqmxBackend.stats()``) as diagnostic values.
+
+    Every counter appears as ``backend.<name>``; ``overruns`` sums the blocks dropped because the
+    node did not take them in time and a DAQmx input buffer overrun (the error that ends an
+    acquisition), so one key says whether samples were lost.
+    """
+    out = {f"backend.{k}": (f"{v:.6g}" if isinstance(v, float) else str(v)) for k, v in stats.items()}
+    if stats:
+        dropped = stats.get("dropped_blocks", 0)
+        overrun = 1 if stats.get("error") == "buffer-overrun" else 0
+        out["overruns"] = str(int(dropped) + overrun if isinstance(dropped, (int, float)) else overrun)
+    return out
+
+
+def watchdog_state(running: bool, quiet: float, timeout: float, tripped: bool) -> str:
+    """The feedback watchdog as one word.
+
+    Parameters
+    ----------
+    running : bool
+        A run is in progress (the watchdog only watches runs).
+    quiet : float
+        Time since the last feedback sample [s].
+    timeout : float
+        The watchdog's limit [s].
+    tripped : bool
+        The watchdog has stopped this run.
+
+    Returns
+    -------
+    str
+        ``idle`` (no run), ``ok``, ``late`` (more than half the timeout without feedback) or ``tripped``.
+    """
+    if not running:
+        return "idle"
+    if tripped:
+        return "tripped"
+    return "late" if quiet > 0.5 * timeout else "ok"
 
 
 @dataclass
@@ -86,7 +141,8 @@ class DiagnosticsPublisher:
         self._node = node
         self._counters = counters
         self._extra = extra
-        self._hardware_id = hardware_id
+        self.hardware_id = hardware_id
+        """Published as the status's ``hardware_id`` (the backend's name on daq_node)."""
         self.level = DiagnosticStatus.OK
         self.message = "ok"
         self._pub = node.create_publisher(DiagnosticArray, "/diagnostics", DIAGNOSTICS)
@@ -100,7 +156,7 @@ class DiagnosticsPublisher:
     def publish(self) -> None:
         status = DiagnosticStatus()
         status.name = self._node.get_fully_qualified_name()
-        status.hardware_id = self._hardware_id
+        status.hardware_id = self.hardware_id
         status.level = self.level
         status.message = self.message
         values: dict[str, str] = {}

@@ -19,8 +19,16 @@ def _sim(node: Node) -> AcquisitionBackend:
     return SimRigBackend(node)
 
 
-BACKENDS: dict[str, Callable[[Node], AcquisitionBackend]] = {"sim": _sim}
-"""Backends built into this stage; ``nidaqmx`` joins them with the lab hardware issue."""
+def _nidaqmx(node: Node) -> AcquisitionBackend:
+    # Imported only when chosen: the simulated graph never loads nidaqmx. The bench file comes
+    # with DaqConfig.device["bench"] at configure; blocks are taken off on the executor (pump).
+    from bench_nodes.backends.nidaqmx_backend import NidaqmxBackend
+
+    return NidaqmxBackend(deliver="executor")
+
+
+BACKENDS: dict[str, Callable[[Node], AcquisitionBackend]] = {"sim": _sim, "nidaqmx": _nidaqmx}
+"""The acquisition backends by name: ``sim`` (the simulated rig) and ``nidaqmx`` (the lab's cDAQ)."""
 
 
 def make_backend(name: str, node: Node) -> AcquisitionBackend:

@@ -407,8 +407,11 @@ class NidaqmxBackend:
         if self._ai or self._ao_task is not None:
             self.close()
         source = self._bench_arg if self._bench_arg is not None else config.device.get("bench")
-        if source is None:
-            raise BenchFileError("no bench file: pass one to NidaqmxBackend or as DaqConfig.device['bench']")
+        if source is None or (isinstance(source, str) and not source.strip()):
+            raise BenchFileError(
+                "no bench file: give daq_node's bench parameter (e.g. config/bench_cdaq9188.yaml), "
+                "or pass one to NidaqmxBackend or as DaqConfig.device['bench']"
+            )
         bench = load_bench(source)
         if abs(config.rate_hz - bench.rate_hz) > 1e-9 * bench.rate_hz:
             raise BenchFileError(

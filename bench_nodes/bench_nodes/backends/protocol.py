@@ -12,8 +12,10 @@ the node:
   through this node would cost ~0.1 ms of loop latency and ~0.2 ms of CPU per sample on the
   2-core bench PC). The backend says so with ``publishes = False``: the node then acquires the
   samples (health, run record) without publishing them a second time.
-- ``NidaqmxBackend`` (the lab hardware issue): an NI cDAQ-9188 task, hardware-timed AI at the
-  bench rate, AO on the AI start trigger (ROS2_ON_PIP.md, "NI-DAQmx"); ``publishes = True``.
+- :class:`bench_nodes.backends.nidaqmx_backend.NidaqmxBackend` (``nidaqmx``): an NI cDAQ-9188,
+  hardware-timed AI, AO on the AI start trigger (ROS2_ON_PIP.md, "NI-DAQmx"); ``publishes =
+  True``. Its producer thread queues the blocks; the node takes them on its executor with
+  ``pump`` (:class:`PumpedBackend`), so ``on_block`` and the publisher run on one thread.
 
 The lifecycle maps onto the protocol: ``configure`` -> :meth:`open` then :meth:`configure`,
 ``activate`` -> :meth:`start`, ``deactivate`` -> :meth:`stop`, ``cleanup`` -> :meth:`close`.
@@ -38,6 +40,7 @@ if TYPE_CHECKING:
     from numpy.typing import NDArray
 
 __all__ = [
+    "DAQ_STATUS_TOPIC",
     "CHANNELS",
     "DaqConfig",
     "SampleBlock",
@@ -45,8 +48,15 @@ __all__ = [
     "AcquisitionBackend",
     "OutputBackend",
     "DaqBackend",
+    "PumpedBackend",
     "BackendError",
 ]
+
+DAQ_STATUS_TOPIC = "/rig/daq/status"
+"""daq_node's acquisition state (RigStatus: ARMED while acquiring, IDLE, FAULT with the reason).
+
+The actuator's interlock: it accepts no run unless the DAQ says ARMED here (TRANSIENT_LOCAL, so
+a late joiner sees the current state)."""
 
 CHANNELS = ("body_acc", "working_space", "relative_velocity", "tyre_load", "actuator_disp")
 """Acquired channels in DaqSamples order: [m/s^2], [m], [m/s], [N], [m]."""
@@ -171,3 +181,20 @@ class OutputBackend(Protocol):
 
 class DaqBackend(AcquisitionBackend, OutputBackend, Protocol):
     """A device that both acquires and outputs on one clock (the NI cDAQ)."""
+
+
+@runtime_checkable
+class PumpedBackend(Protocol):
+    """An acquisition that queues its blocks for the node's executor (a driver thread fills the queue).
+
+    daq_node polls :meth:`pump` on a timer while active (the EventsExecutor has no guard
+    conditions to be woken by). A backend without ``pump`` hands its blocks over itself.
+    """
+
+    def pump(self, max_blocks: int | None = None) -> int:
+        """Hand the queued blocks to ``on_block``; raises the error that ended the acquisition."""
+        ...
+
+    def stats(self) -> Mapping[str, int | float | str]:
+        """Counters for /diagnostics (blocks, dropped blocks, AO samples, ...)."""
+        ...
