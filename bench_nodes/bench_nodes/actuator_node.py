@@ -9,13 +9,25 @@ first offending time and value. While it streams, each command comes from
 :func:`fosusp_core.actuation.next_command`, which also makes every stop smooth (raised-cosine
 velocity decay within ``limits.stop_time``): e-stop, stop request, rig fault, lost feedback.
 
-Pacing: command ``k + 1 + lead`` is sent when sample ``k`` arrives on ``/rig/daq/samples`` (the
-rig's clock paces the run in both modes; the rig plays commands by sequence number). The lead
+Pacing: command ``k + 1 + lead`` is sent when sample ``k`` of the run arrives on
+``/rig/daq/samples`` (the rig's clock paces the run in both modes; the rig plays commands by
+sequence number). ``k`` counts from the run's first sample, so a continuous acquisition (the
+cDAQ, whose sample numbers run on from activation) paces the same way. The lead
 (parameter ``lead``, a few samples) takes the actuator off the loop's critical path: the rig then
 waits for the circuit model only, and in realtime a command is there before its tick even when
 this node is a little late. A stop starts at the first command not yet sent, so it reaches the
 tyre patch at most ``lead`` samples later. The samples are also the watchdog's feedback: none for
 ``watchdog_timeout`` stops the run, then on the node's own clock.
+
+Limits: from the bench file when ``bench`` names one (the lab: ``limits`` of
+``config/bench_cdaq9188.yaml``, the same the NI-DAQmx backend's own stop uses; giving ``limits.*``
+as well is refused, since one of the two would be silently ignored), else from the ``limits.*``
+parameters (simulation).
+
+Interlock: a run is accepted only while the DAQ reports ARMED (acquiring) on
+``/rig/daq/status`` and the rig reports ARMED on ``rig_status_topic`` (``/rig/status`` from the
+simulated rig; the hardware bring-up points it at ``/rig/daq/status`` too, since there the DAQ's
+AO is what plays the commands). The DAQ leaving ARMED during a run stops the run (a FAULT).
 
 Services: ``/rig/actuator/start_run`` (StartRun), ``/rig/actuator/stop_run`` (StopRun),
 ``/rig/actuator/estop`` (EStop). Topics: publishes ``/rig/actuator/command``,
@@ -37,7 +49,8 @@ from fosusp_core.errors import FosuspError
 from fosusp_interfaces.msg import ActuatorCommand, DaqSamples, RigStatus
 from fosusp_interfaces.srv import EStop, StartRun, StopRun
 
-from bench_nodes.diagnostics import HealthCounters
+from bench_nodes.backends.protocol import DAQ_STATUS_TOPIC
+from bench_nodes.diagnostics import HealthCounters, watchdog_state
 from bench_nodes.qos import COMMAND, SENSOR, STATUS
 from bench_nodes.runtime import BenchNode, run_node, write_json, write_npz
 from fosusp_core import actuation, hil
@@ -65,6 +78,8 @@ class _Stream:
     stop_index: int = -1
     stop_wall: float = 0.0
     self_paced: bool = False
+    peaks: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])  # |z| [m], |v| [m/s], |a| [m/s^2] sent
+    seq0: int | None = None  # sequence number of the first sample of this run (see on_samples)
 
 
 class ActuatorNode(BenchNode):
@@ -82,6 +97,8 @@ class ActuatorNode(BenchNode):
         p.number("ramp_out", 1.0, 0.0, 60.0, "s", "default cosine ramp-out")
         p.number("watchdog_timeout", 0.5, 0.005, 60.0, "s", "wall time without feedback samples before a stop")
         p.integer("lead", 10, 0, 500, "commands sent ahead of the last sample received")
+        p.text("bench", "", "bench file whose limits apply (the lab); empty: the limits.* parameters")
+        p.text("rig_status_topic", "/rig/status", "where the rig reports ARMED (the hardware bench: /rig/daq/status)")
         self.feedback = HealthCounters("feedback")
         self.counters.append(self.feedback)
         self.stream: _Stream | None = None
@@ -91,7 +108,11 @@ class ActuatorNode(BenchNode):
         self.last_status = (RigStatus.STATE_IDLE, "", "", 0)
         self.cmd_pub = self.create_publisher(ActuatorCommand, "/rig/actuator/command", COMMAND)
         self.status_pub = self.create_publisher(RigStatus, "/rig/actuator/status", STATUS)
-        self.create_subscription(RigStatus, "/rig/status", self.on_rig_status, STATUS)
+        self.create_subscription(RigStatus, p.s("rig_status_topic"), self.on_rig_status, STATUS)
+        self.daq_state = RigStatus.STATE_IDLE
+        self.daq_reason = "no status from the DAQ yet"
+        self.create_subscription(RigStatus, DAQ_STATUS_TOPIC, self.on_daq_status, STATUS)
+        self.limits_source = ""
         self.create_service(StartRun, "/rig/actuator/start_run", self.on_start_run)
         self.create_service(StopRun, "/rig/actuator/stop_run", self.on_stop_run)
         self.create_service(EStop, "/rig/actuator/estop", self.on_estop)
@@ -104,12 +125,35 @@ class ActuatorNode(BenchNode):
     def configure(self) -> None:
         p = self.params
         self.fs = p.f("rate_hz")
-        self.limits = actuation.ActuatorLimits(
-            p.f("limits.stroke"), p.f("limits.velocity"), p.f("limits.acceleration"), p.f("limits.stop_time")
-        )
+        self.limits, self.limits_source = self._load_limits()
         self.watchdog_timeout = p.f("watchdog_timeout")
         self.lead = p.i("lead")
         self._samples_sub = self.create_subscription(DaqSamples, "/rig/daq/samples", self.on_samples, SENSOR)
+
+    def _load_limits(self) -> tuple[actuation.ActuatorLimits, str]:
+        p = self.params
+        bench = p.s("bench").strip()
+        if not bench:
+            limits = actuation.ActuatorLimits(
+                p.f("limits.stroke"), p.f("limits.velocity"), p.f("limits.acceleration"), p.f("limits.stop_time")
+            )
+            return limits, "parameters"
+        from bench_nodes.backends.nidaqmx_backend import BenchFileError, load_bench
+
+        names = ("limits.stroke", "limits.velocity", "limits.acceleration", "limits.stop_time")
+        given = [n for n in names if p.given(n)]
+        if given:
+            raise BenchFileError(
+                f"{given[0]} is given and so is bench = {bench}: the bench file's limits apply; "
+                "give one of the two (remove limits.* or bench)"
+            )
+        config = load_bench(bench)
+        if abs(config.rate_hz - self.fs) > 1e-9 * config.rate_hz:
+            raise BenchFileError(
+                f"rate_hz = {self.fs:g} Hz of the actuator is not the bench file's rate_hz = {config.rate_hz:g} Hz "
+                f"({config.source}): they must be equal"
+            )
+        return config.limits, f"bench {config.source}"
 
     def deactivate(self) -> None:
         s = self.stream
@@ -131,6 +175,18 @@ class ActuatorNode(BenchNode):
         if s is not None:
             out["bench_time_s"] = f"{s.state.index / self.fs:.3f}"
             out["planned_s"] = f"{s.plan.duration:.3f}"
+        quiet = time.monotonic() - s.last_feedback if s is not None else 0.0
+        timeout = getattr(self, "watchdog_timeout", 0.0)
+        out["watchdog"] = watchdog_state(s is not None, quiet, timeout, s is not None and s.self_paced)
+        if s is not None:
+            out["watchdog.quiet_s"] = f"{quiet:.3f}"
+        acquiring = self.daq_state == RigStatus.STATE_ARMED
+        out["interlock"] = "daq acquiring" if acquiring else f"daq not acquiring: {self.daq_reason}"
+        if self.limits_source:
+            out["limits.source"] = self.limits_source
+            if s is not None:
+                margins = actuation.limit_margins(*s.peaks, self.limits)
+                out.update({f"limit_margin.{k}": f"{v:.4f}" for k, v in margins.items()})
         return out
 
     # ------------------------------------------------------------------ status
@@ -161,6 +217,11 @@ class ActuatorNode(BenchNode):
         if self.stream is not None and msg.state == RigStatus.STATE_FAULT and msg.run_id == self.stream.run_id:
             self.request_stop(f"rig fault: {msg.reason}", RigStatus.STATE_FAULT)
 
+    def on_daq_status(self, msg: RigStatus) -> None:
+        self.daq_state, self.daq_reason = int(msg.state), str(msg.reason) or "no reason given"
+        if self.stream is not None and self.daq_state != RigStatus.STATE_ARMED:
+            self.request_stop(f"the DAQ stopped acquiring: {self.daq_reason}", RigStatus.STATE_FAULT)
+
     # ------------------------------------------------------------------ services
     def on_start_run(self, req: StartRun.Request, resp: StartRun.Response) -> StartRun.Response:
         resp.accepted, resp.duration = False, 0.0
@@ -169,6 +230,10 @@ class ActuatorNode(BenchNode):
             return resp
         if self.stream is not None:
             resp.message = f"refused: run {self.stream.run_id!r} is in progress"
+            return resp
+        if self.daq_state != RigStatus.STATE_ARMED:
+            # The interlock: nothing moves unless the DAQ acquires (its samples pace and watch the run).
+            resp.message = f"refused: the DAQ is not acquiring (state {self.daq_state}: {self.daq_reason})"
             return resp
         if self.rig_state in _RIG_BUSY or self.rig_state == RigStatus.STATE_IDLE:
             resp.message = f"refused: the rig is not armed (state {self.rig_state}: {self.rig_reason or 'no status'})"
@@ -250,6 +315,8 @@ class ActuatorNode(BenchNode):
         msg.phase = cmd.phase
         self.cmd_pub.publish(msg)
         s.sent.append((cmd.index, cmd.z, cmd.v, cmd.a, cmd.phase))
+        pk = s.peaks
+        pk[0], pk[1], pk[2] = max(pk[0], abs(cmd.z)), max(pk[1], abs(cmd.v)), max(pk[2], abs(cmd.a))
         if cmd.phase == actuation.PHASE_DONE:
             self.end_run(cmd.index)
 
@@ -262,6 +329,17 @@ class ActuatorNode(BenchNode):
         if s is None or s.self_paced:
             return
         s.last_feedback = time.monotonic()
+        # Pacing counts samples since the run began. The simulated rig numbers each run from 0 and
+        # makes sample k only from command k, so its numbers never reach the commands sent. A
+        # continuous hardware acquisition numbers on from activation: a first number at or beyond
+        # the commands sent is that clock (pacing on 123450 would send the whole run at once),
+        # and the run is paced from it. A number below the base is a restarted sequence.
+        first = int(msg.seq)
+        if s.seq0 is None:
+            s.seq0 = first if first >= s.state.index else 0
+        elif first < s.seq0:
+            s.seq0 = 0
+        last -= s.seq0
         # Sample k answers command k: send up to k + 1 + lead (catching up if samples were skipped).
         while self.stream is s and s.state.index <= last + 1 + self.lead:
             self.emit()

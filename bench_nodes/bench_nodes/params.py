@@ -85,6 +85,10 @@ class Declarer:
                 f"{self._node.get_name()}: unknown parameter {unknown[0]!r}; known: {', '.join(sorted(self._declared))}"
             )
 
+    def given(self, name: str) -> bool:
+        """True if ``name`` was set at start-up (params file or command line), not left at its default."""
+        return name in getattr(self._node, "_parameter_overrides", {})
+
     def number(self, name: str, default: float, lo: float, hi: float, unit: str, description: str) -> float:
         """A float parameter in ``[lo, hi]`` (unit in brackets in the description)."""
         self._ranges[name] = f"{lo:g} .. {hi:g} {unit}"

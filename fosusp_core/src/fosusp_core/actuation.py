@@ -45,6 +45,7 @@ __all__ = [
     "plan_run",
     "stop_duration",
     "stop_samples",
+    "limit_margins",
     "start_stream",
     "next_command",
 ]
@@ -193,6 +194,38 @@ def check_command(z: ArrayLike, fs: float, limits: ActuatorLimits, *, t0: float 
 def stop_duration(v0: float, limits: ActuatorLimits) -> float:
     """Length [s] of the raised-cosine stop from velocity ``v0`` [m/s]."""
     return min(limits.stop_time, max(math.pi * abs(v0) / (2 * limits.acceleration * _MARGIN), 0.02))
+
+
+def limit_margins(peak_z: float, peak_v: float, peak_a: float, limits: ActuatorLimits) -> dict[str, float]:
+    """How much of each limit the commands so far left unused: ``1 - peak / limit``.
+
+    Parameters
+    ----------
+    peak_z, peak_v, peak_a : float
+        Largest |displacement| [m], |velocity| [m/s] and |acceleration| [m/s^2] commanded.
+    limits : ActuatorLimits
+        The limits the commands were checked against.
+
+    Returns
+    -------
+    dict
+        ``stroke``, ``velocity``, ``acceleration``: 1.0 at rest, 0.0 at the limit (a plan stays at
+        or above ``1 - 0.98 = 0.02``: it uses 98 % of a limit at most); negative would mean a
+        crossed limit.
+
+    Raises
+    ------
+    ParameterError
+        For a peak that is negative or not finite (peaks are magnitudes).
+    """
+    peaks = {"stroke": peak_z, "velocity": peak_v, "acceleration": peak_a}
+    caps = {"stroke": limits.stroke, "velocity": limits.velocity, "acceleration": limits.acceleration}
+    out: dict[str, float] = {}
+    for name, peak in peaks.items():
+        if not (math.isfinite(peak) and peak >= 0):
+            raise ParameterError(f"peak {name}", peak, "a finite magnitude >= 0")
+        out[name] = 1.0 - peak / caps[name]
+    return out
 
 
 def stop_samples(z0: float, v0: float, fs: float, limits: ActuatorLimits) -> NDArray[np.float64]:
