@@ -4,12 +4,16 @@ There is no ``ros2 launch`` on pip, so this is the project's own, small and stri
 
 - :func:`load_config` reads ``config/bench_sim.yaml`` (units in its comments) into a
   :class:`BenchConfig`; :meth:`BenchConfig.node_parameters` gives each node its parameters.
-- :class:`Graph` starts ``sim_rig``, ``daq``, ``circuit_model`` and ``actuator`` as separate
-  processes (``python -m bench_nodes.<node> --ros-args --params-file FILE``), each in its own
-  session (a Ctrl-C at the terminal reaches the launcher only, which then stops the run and the
-  nodes in order) and tied to the launcher's life (``PR_SET_PDEATHSIG``; the nodes also stop
+- :class:`Graph` starts ``sim_rig``, ``daq``, ``circuit_model`` and ``actuator`` (:data:`NODES`;
+  with a bench file, the lab's graph :data:`HW_NODES`: no simulated rig, daq_node on the NI-DAQmx
+  backend, see :func:`hardware_parameters`) as separate processes
+  (``python -m bench_nodes.<node> --ros-args --params-file FILE``), each in its own session
+  (a Ctrl-C at the terminal reaches the launcher only, which then stops the run and the nodes in
+  order) and tied to the launcher's life (``PR_SET_PDEATHSIG``; the nodes also stop
   when their parent is gone). It waits until every node's lifecycle services answer, configures
   and activates them, and runs bench runs through the actuator's run-control service.
+- A transition that fails stops the bring-up with the node's own one-line reason
+  (``node daq failed to configure: [driver-missing] ...``, from its /diagnostics status).
 - :meth:`Graph.shutdown` ends a run in progress smoothly, stops every process with SIGINT (the
   nodes leave through their lifecycle and ``rclpy.shutdown``, which removes their Fast DDS
   shared memory), escalates to SIGKILL only after a timeout, and reports anything it had to kill.
@@ -44,6 +48,8 @@ from fosusp_bringup.fileio import ConfigError, read_yaml
 
 __all__ = [
     "NODES",
+    "HW_NODES",
+    "hardware_parameters",
     "GraphError",
     "BenchConfig",
     "load_config",
@@ -61,6 +67,9 @@ NODES: tuple[tuple[str, str], ...] = (
     ("actuator", "bench_nodes.actuator_node"),
 )
 """Node name and module of every process of the simulated graph, in bring-up order."""
+HW_NODES: tuple[tuple[str, str], ...] = tuple(n for n in NODES if n[0] != "sim_rig")
+"""The lab's graph: the rig is the real one, daq_node runs the cDAQ (AI and the AO commands)."""
+DAQ_STATUS_TOPIC = "/rig/daq/status"  # bench_nodes.backends.protocol.DAQ_STATUS_TOPIC (no rclpy import here)
 
 _TOP_KEYS = {
     "mode",
@@ -83,7 +92,7 @@ _SHARED = {  # top-level key -> nodes that take it as a parameter
     "suspension": ("sim_rig", "circuit_model"),
     "oustaloup": ("sim_rig", "circuit_model"),
     "force_per_current": ("sim_rig", "circuit_model"),
-    "liveliness_lease": ("sim_rig", "circuit_model"),
+    "liveliness_lease": ("sim_rig", "circuit_model", "daq"),  # daq: the AO reads /rig/circuit/state (hw)
 }
 _FINAL = {4: "finished", 5: "fault", 6: "estop"}  # RigStatus final states -> outcome
 _READERS_OF_SAMPLES = frozenset({"daq", "circuit_model", "actuator"})
@@ -197,6 +206,22 @@ def _merge(base: Mapping[str, Any], extra: Mapping[str, Any]) -> dict[str, Any]:
     out = _deep_copy(base)
     for k, v in extra.items():
         out[k] = _merge(out[k], v) if isinstance(v, Mapping) and isinstance(out.get(k), Mapping) else _deep_copy(v)
+    return out
+
+
+def hardware_parameters(name: str, params: Mapping[str, Any], bench: Path) -> dict[str, Any]:
+    """Node ``name``'s parameters for the lab's graph, from its simulated-graph ``params``.
+
+    daq_node gets the NI-DAQmx backend and the bench file; the actuator takes its limits from the
+    bench file (its ``limits`` section is dropped: giving both is refused by the node) and sees
+    the rig's ARMED on the DAQ's status, since the DAQ's AO plays its commands.
+    """
+    out = _deep_copy(params)
+    if name == "daq":
+        out.update(backend="nidaqmx", bench=str(bench))
+    elif name == "actuator":
+        out.pop("limits", None)
+        out.update(bench=str(bench), rig_status_topic=DAQ_STATUS_TOPIC)
     return out
 
 
@@ -399,11 +424,13 @@ class _Monitor:
         diag_qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=50, reliability=ReliabilityPolicy.RELIABLE)
         self.lock = threading.Lock()
         self.rig_status: Any = None
+        self.daq_status: Any = None
         self.run_status: Any = None
         self.final: dict[str, Any] = {}  # run id -> final actuator status
         self.diagnostics: dict[str, dict[str, str]] = {}
         self.changed = threading.Condition(self.lock)
         self.node.create_subscription(RigStatus, "/rig/status", self._on_rig, status_qos)
+        self.node.create_subscription(RigStatus, DAQ_STATUS_TOPIC, self._on_daq, status_qos)
         self.node.create_subscription(RigStatus, "/rig/actuator/status", self._on_run, status_qos)
         self.node.create_subscription(DiagnosticArray, "/diagnostics", self._on_diag, diag_qos)
         self._stop = threading.Event()
@@ -422,6 +449,11 @@ class _Monitor:
     def _on_rig(self, msg: Any) -> None:
         with self.changed:
             self.rig_status = msg
+            self.changed.notify_all()
+
+    def _on_daq(self, msg: Any) -> None:
+        with self.changed:
+            self.daq_status = msg
             self.changed.notify_all()
 
     def _on_run(self, msg: Any) -> None:
@@ -503,6 +535,10 @@ class Graph:
         Where runs are written (default the configuration's ``run_dir``).
     log_dir : Path, optional
         Where each node's output goes (``<name>.log``); default a folder under ``run_dir``.
+    bench : Path, optional
+        A lab bench file (``config/bench_cdaq9188.yaml``): bring up the hardware graph
+        (:data:`HW_NODES`, :func:`hardware_parameters`) instead of the simulated one. Run the
+        hardware preflight first (``fosusp up --hw`` does).
 
     Examples
     --------
@@ -517,8 +553,11 @@ class Graph:
         env: Mapping[str, str] | None = None,
         run_dir: Path | None = None,
         log_dir: Path | None = None,
+        bench: Path | None = None,
     ) -> None:
         self.config = config
+        self.bench = Path(bench).resolve() if bench is not None else None
+        self.nodes = HW_NODES if self.bench is not None else NODES
         base = dict(os.environ if env is None else env)
         base.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
         base.setdefault("PYTHONUNBUFFERED", "1")
@@ -572,7 +611,7 @@ class Graph:
                 os.environ.setdefault(key, self.env[key])
         self._params_dir = tempfile.TemporaryDirectory(prefix="fosusp-params-")
         try:
-            for name, module in NODES:
+            for name, module in self.nodes:
                 self._spawn(name, module)
             self._shm_before = fastdds_segments()
             mine_before = shared_memory_of(os.getpid())
@@ -633,6 +672,8 @@ class Graph:
     def _spawn(self, name: str, module: str) -> None:
         assert self._params_dir is not None
         params = self.config.node_parameters(name, self.run_dir)
+        if self.bench is not None:
+            params = hardware_parameters(name, params, self.bench)
         pfile = Path(self._params_dir.name) / f"{name}.yaml"
         pfile.write_text(yaml.safe_dump({f"/{name}": {"ros__parameters": params}}, sort_keys=True), encoding="utf-8")
         log = self.log_dir / f"{name}.log"
@@ -694,16 +735,35 @@ class Graph:
                 left = max(1.0, deadline - time.monotonic())
                 resp = self.monitor.call(ChangeState, f"/{name}/change_state", req, left, check=self._check_alive)
                 if not resp.success:
-                    raise GraphError(f"node {name} failed to {label}: {self._tail(name)}")
+                    raise GraphError(f"node {name} failed to {label}: {self._failure(name)}")
         # Everything is active once the rig reports ARMED (state 1).
-        ok = self.monitor.wait_for(
-            lambda: (
-                self.monitor is not None and self.monitor.rig_status is not None and self.monitor.rig_status.state == 1
-            ),
-            max(1.0, deadline - time.monotonic()),
-        )
-        if not ok:
-            raise GraphError("the rig did not report ARMED after activation")
+        if not self.monitor.wait_for(self._armed, max(1.0, deadline - time.monotonic())):
+            raise GraphError(f"the {self._armed_what} did not report ARMED after activation")
+
+    @property
+    def _armed_what(self) -> str:
+        return "DAQ" if self.bench is not None else "rig"
+
+    def _armed(self) -> bool:
+        """The rig (simulated) or the DAQ (hardware: its AO is the rig's input) reports ARMED."""
+        m = self.monitor
+        if m is None:
+            return False
+        status = m.daq_status if self.bench is not None else m.rig_status
+        return status is not None and int(status.state) == 1
+
+    def _failure(self, name: str, wait: float = 1.0) -> str:
+        """Why node ``name``'s transition failed: its one-line /diagnostics ERROR, else its log's tail."""
+        m = self.monitor
+        if m is not None:
+            end = time.monotonic() + wait
+            while time.monotonic() < end:
+                with m.lock:
+                    d = dict(m.diagnostics.get(name, {}))
+                if d.get("_level") == "2" and d.get("_message"):
+                    return d["_message"]
+                time.sleep(0.02)
+        return self._tail(name)
 
     # ------------------------------------------------------------------ runs
     def start_run(self, spec: Mapping[str, Any] | str, run_id: str | None = None, timeout: float = 30.0) -> RunResult:
@@ -722,9 +782,10 @@ class Graph:
         end = time.monotonic() + timeout
         while True:
             resp = self.monitor.call(StartRun, "/rig/actuator/start_run", req, timeout, check=self._check_alive)
-            # Right after bring-up the actuator may not have the rig's ARMED status yet (each
-            # subscriber matches on its own time): that refusal is transient, try again.
-            if resp.accepted or "the rig is not armed" not in resp.message or time.monotonic() > end:
+            # Right after bring-up the actuator may not have the rig's or the DAQ's ARMED status
+            # yet (each subscriber matches on its own time): that refusal is transient, try again.
+            transient = "the rig is not armed" in resp.message or "the DAQ is not acquiring" in resp.message
+            if resp.accepted or not transient or time.monotonic() > end:
                 break
             time.sleep(0.1)
         if not resp.accepted:
@@ -856,28 +917,24 @@ class Graph:
         :class:`GraphError` with the node's reason), then all are configured and activated again.
         """
         assert self.monitor is not None
-        order = [n for n, _ in NODES]
+        order = [n for n, _ in self.nodes]
         for label in ("deactivate", "cleanup"):
             for name in reversed(order):
                 if not self.transition(name, label, timeout):
-                    raise GraphError(f"node {name} failed to {label}: {self._tail(name)}")
+                    raise GraphError(f"node {name} failed to {label}: {self._failure(name)}")
         for name, params in values.items():
             for (ok, why), key in zip(self.set_parameters(name, params, timeout), params):
                 if not ok:
                     raise GraphError(f"node {name} refused {key} = {params[key]!r}: {why}")
         with self.monitor.lock:
             self.monitor.rig_status = None
+            self.monitor.daq_status = None
         for label in ("configure", "activate"):
             for name in order:
                 if not self.transition(name, label, timeout):
-                    raise GraphError(f"node {name} failed to {label}: {self._tail(name)}")
-        if not self.monitor.wait_for(
-            lambda: (
-                self.monitor is not None and self.monitor.rig_status is not None and self.monitor.rig_status.state == 1
-            ),
-            timeout,
-        ):
-            raise GraphError("the rig did not report ARMED after reconfiguration")
+                    raise GraphError(f"node {name} failed to {label}: {self._failure(name)}")
+        if not self.monitor.wait_for(self._armed, timeout):
+            raise GraphError(f"the {self._armed_what} did not report ARMED after reconfiguration")
 
     def kill(self, node: str, sig: int = signal.SIGKILL) -> None:
         """Send ``sig`` to one node's process (fault injection); it is not restarted."""
@@ -898,7 +955,7 @@ class Graph:
             run = self.monitor.run_status
         parts = [self.config.mode]
         gaps = misses = 0
-        for name, _ in NODES:
+        for name, _ in self.nodes:
             d = diag.get(name, {})
             rates = [float(v) for k, v in d.items() if k.endswith(".rate_hz")]
             gaps += sum(int(v) for k, v in d.items() if k.endswith(".sequence_gaps"))

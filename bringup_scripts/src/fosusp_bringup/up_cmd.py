@@ -1,4 +1,12 @@
-"""``fosusp up --sim``: bring the bench graph up, show its health, run, shut down cleanly."""
+"""``fosusp up --sim | --hw``: bring the bench graph up, show its health, run, shut down cleanly.
+
+``--hw`` is the lab's bench (INSTRON 8800 + NI cDAQ-9188): before any process starts, the
+hardware preflight (:func:`bench_nodes.backends.nidaqmx_preflight.preflight`) checks the bench
+file and asks NI-DAQmx for the driver, the chassis, every module and channel the file names. It
+prints what it found, or ``fosusp up: [kind] reason`` and exits 2 (on a machine without the
+NI-DAQmx driver: ``[driver-missing]``, within a second). Then the hardware graph comes up
+(:data:`fosusp_bringup.graph.HW_NODES`).
+"""
 
 from __future__ import annotations
 
@@ -15,8 +23,9 @@ import yaml
 from fosusp_core.metrics import rms
 from fosusp_core.quarter_car import INDICES, UNITS
 
+from fosusp_bringup import project_root
 from fosusp_bringup.fileio import ConfigError, read_yaml
-from fosusp_bringup.graph import NODES, Graph, GraphError, RunResult, load_config
+from fosusp_bringup.graph import Graph, GraphError, RunResult, load_config
 
 __all__ = ["register", "run"]
 
@@ -26,20 +35,50 @@ EXIT_INTERRUPTED = 130
 STATUS_PERIOD_S = 1.0
 
 
+def default_bench_path() -> Path:
+    """The lab's bench file, ``config/bench_cdaq9188.yaml`` (``--hw`` without ``--bench``)."""
+    return project_root() / "config" / "bench_cdaq9188.yaml"
+
+
 def register(sub: Any) -> None:
     p = sub.add_parser(
         "up",
-        help="start the simulated bench graph (rig, DAQ, circuit model, actuator) and keep it up",
+        help="start the bench graph (simulated: --sim; the lab's INSTRON + cDAQ-9188: --hw) and keep it up",
         description="Start the bench graph as separate processes with parameters from the bench "
         "configuration (config/bench_sim.yaml), wait until every node is up and active, and print a "
         "status line every second (rate, sequence gaps, deadline misses, run progress). Ctrl-C or the "
         "end of the run given with --run shuts everything down: the run is brought to rest first, "
-        "then every node leaves through its lifecycle. Exit code 0 (run finished, or Ctrl-C without a "
-        "run), 1 (run failed or refused, reason printed), 2 (bad input), 130 (Ctrl-C during a run).",
+        "then every node leaves through its lifecycle. --hw first runs the hardware preflight on the "
+        "bench file (--bench FILE, default config/bench_cdaq9188.yaml): it prints the NI-DAQmx driver "
+        "version, the chassis, the modules and the channels it found, or one line '[kind] reason' and "
+        "exit code 2 if anything is missing (the driver, a device, a channel, or the bench file is "
+        "wrong); only then does the hardware graph (DAQ on NI-DAQmx, circuit model, actuator with the "
+        "bench file's limits) start. Exit code 0 (run finished, or Ctrl-C without a run), 1 (run "
+        "failed or refused, or a node failed to come up: reason printed), 2 (bad input, or the "
+        "hardware preflight failed), 130 (Ctrl-C during a run).",
     )
-    p.add_argument("--sim", action="store_true", help="the simulated bench (the only one in this stage)")
-    p.add_argument("--mode", choices=("lockstep", "realtime"), help="loop pacing (default: the config's)")
-    p.add_argument("--config", type=Path, metavar="FILE", help="bench configuration (default config/bench_sim.yaml)")
+    bench = p.add_mutually_exclusive_group()
+    bench.add_argument("--sim", action="store_true", help="the simulated bench (rig, DAQ, circuit model, actuator)")
+    bench.add_argument(
+        "--hw",
+        action="store_true",
+        help="the lab bench (INSTRON 8800 + NI cDAQ-9188): preflight, then DAQ (NI-DAQmx), circuit model, actuator",
+    )
+    p.add_argument(
+        "--bench",
+        type=Path,
+        metavar="FILE",
+        help="--hw only: the lab bench file (chassis, modules, channels, scales, limits); "
+        "default config/bench_cdaq9188.yaml",
+    )
+    p.add_argument("--mode", choices=("lockstep", "realtime"), help="--sim only: loop pacing (default: the config's)")
+    p.add_argument(
+        "--config",
+        type=Path,
+        metavar="FILE",
+        help="graph settings (default config/bench_sim.yaml; with --hw its sim_rig section is unused "
+        "and the actuator's limits come from the bench file)",
+    )
     p.add_argument("--executor", choices=("events", "single_threaded"), help="rclpy executor of every node")
     p.add_argument("--run", type=Path, metavar="SPEC", help="run spec YAML to play; exit when it ends")
     p.add_argument("--run-id", metavar="ID", help="name of the run's folder (default: run-<time>)")
@@ -77,14 +116,50 @@ def _report(result: RunResult) -> None:
     print(f"  record: {result.folder}")
 
 
-def run(args: argparse.Namespace) -> int:
-    if not args.sim:
-        print(
-            "fosusp up: only the simulated bench exists in this stage: use --sim "
-            "(the hardware bring-up belongs to the lab hardware issue)",
-            file=sys.stderr,
-        )
+def _hardware_preflight(bench: Path) -> int | None:
+    """Check the bench file and the hardware it names; None if all is there, else the exit code."""
+    from bench_nodes.backends.nidaqmx_backend import NidaqmxError
+    from bench_nodes.backends.nidaqmx_preflight import preflight
+
+    try:
+        report = preflight(bench)
+    except NidaqmxError as e:
+        print(f"fosusp up: [{e.kind}] {e}", file=sys.stderr, flush=True)
         return EXIT_BAD_INPUT
+    print("fosusp up: hardware preflight passed", file=sys.stderr)
+    for line in report.lines():
+        print(f"  {line}", file=sys.stderr)
+    sys.stderr.flush()
+    return None
+
+
+def _choice_error(args: argparse.Namespace) -> str:
+    """What is wrong with the choice of bench, or "" if nothing."""
+    if not (args.sim or args.hw):
+        return (
+            "choose the bench: --sim (the simulated bench) or --hw (the lab's INSTRON 8800 + NI cDAQ-9188, "
+            "with --bench FILE)"
+        )
+    if args.bench is not None and not args.hw:
+        return f"--bench {args.bench} is the lab bench file: it goes with --hw, not --sim"
+    if args.hw and args.mode:
+        return f"--mode {args.mode} is the simulated rig's pacing: the hardware runs on the cDAQ's sample clock"
+    return ""
+
+
+def run(args: argparse.Namespace) -> int:
+    wrong = _choice_error(args)
+    if wrong:
+        print(f"fosusp up: {wrong}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    bench: Path | None = None
+    if args.hw:
+        bench = args.bench if args.bench is not None else default_bench_path()
+        if args.bench is None:
+            print(f"fosusp up: --hw without --bench: using {bench}", file=sys.stderr)
+        code = _hardware_preflight(bench)
+        if code is not None:
+            return code
     try:
         config = load_config(args.config)
         changes: dict[str, Any] = {}
@@ -100,9 +175,10 @@ def run(args: argparse.Namespace) -> int:
         return EXIT_BAD_INPUT
     stop = threading.Event()
     previous = {s: signal.signal(s, lambda *_: stop.set()) for s in (signal.SIGINT, signal.SIGTERM)}
-    graph = Graph(config, run_dir=args.run_dir)
-    names = ", ".join(n for n, _ in NODES)
-    print(f"fosusp up: starting {names} ({config.mode}, {config.source})", file=sys.stderr, flush=True)
+    graph = Graph(config, run_dir=args.run_dir, bench=bench)
+    names = ", ".join(n for n, _ in graph.nodes)
+    what = f"hardware, {bench}" if bench is not None else config.mode
+    print(f"fosusp up: starting {names} ({what}, {config.source})", file=sys.stderr, flush=True)
     t0 = time.perf_counter()
     try:
         try:
