@@ -23,6 +23,7 @@ from fosusp_core.actuation import (
     UnsafeProfileError,
     cosine_window,
     finite_differences,
+    limit_margins,
     next_command,
     plan_run,
     start_stream,
@@ -128,6 +129,11 @@ def test_no_emitted_command_or_volt_exceeds_a_limit(
     assert np.max(np.abs(z)) <= lim.stroke + TOL
     assert np.max(np.abs(v)) <= lim.velocity + TOL
     assert np.max(np.abs(a)) <= lim.acceleration + TOL
+    # The margins actuator_node reports on /diagnostics, from the commands' own z, v, a: never negative.
+    margins = limit_margins(
+        max(abs(c.z) for c in cmds), max(abs(c.v) for c in cmds), max(abs(c.a) for c in cmds), lim
+    )
+    assert min(margins.values()) >= -1e-9, margins
     if stop_at is not None:
         stopping = [c for c in cmds if c.phase == PHASE_STOPPING]
         assert len(stopping) <= lim.stop_time * fs + 1  # at rest within stop_time
@@ -149,3 +155,14 @@ def test_a_scale_that_could_need_more_than_10_v_is_refused_at_load_time(
     scale = over * (AO_RANGE_V - abs(off)) / lim.stroke
     with pytest.raises(ParameterError, match=r"outputs\.displacement\.scale"):
         CommandOutput(DisplacementScale(scale, off), lim)
+
+
+def test_limit_margins_are_one_at_rest_zero_at_the_limit_and_refuse_bad_peaks() -> None:
+    lim = ActuatorLimits(0.04, 0.5, 50.0, 0.5)
+    assert limit_margins(0.0, 0.0, 0.0, lim) == {"stroke": 1.0, "velocity": 1.0, "acceleration": 1.0}
+    m = limit_margins(0.04, 0.25, 60.0, lim)
+    assert m["stroke"] == 0.0 and m["velocity"] == 0.5 and m["acceleration"] == pytest.approx(-0.2)
+    with pytest.raises(ParameterError, match="peak velocity"):
+        limit_margins(0.0, -1.0, 0.0, lim)
+    with pytest.raises(ParameterError, match="peak stroke"):
+        limit_margins(math.nan, 0.0, 0.0, lim)

@@ -3,7 +3,7 @@
 Every nidaqmx object the backend touches is a ``create_autospec(..., spec_set=True)`` of the
 real class, nested objects included (a task's channel collections, timing, triggers, streams),
 as nidaqmx-python's own unit tests do: a misspelled method, keyword or property fails here.
-The fake hardware releases one block per ``step`` so the producer thread is deterministic.
+The autospecs and the stepped fake hardware are in ``tests/nidaqmx_fakes.py``.
 """
 
 from __future__ import annotations
@@ -12,7 +12,6 @@ import subprocess
 import sys
 import threading
 import time
-from pathlib import Path
 from typing import Any
 from unittest.mock import call, create_autospec
 
@@ -25,7 +24,6 @@ from bench_nodes.backends.nidaqmx_backend import (
     CommandUnderrun,
     DeviceNotFound,
     DriverMissing,
-    NidaqmxApi,
     NidaqmxBackend,
     NidaqmxError,
     OutputUnderflow,
@@ -41,163 +39,19 @@ from nidaqmx.errors import DaqError, DaqNotFoundError, DaqReadError, DaqWriteErr
 from nidaqmx.scale import Scale
 from nidaqmx.stream_readers import AnalogMultiChannelReader
 from nidaqmx.stream_writers import AnalogMultiChannelWriter
-from nidaqmx.system import Device, System
-from nidaqmx.system._collections.device_collection import DeviceCollection
-from nidaqmx.system._collections.physical_channel_collection import PhysicalChannelCollection
-from nidaqmx.task import InStream, OutStream, Task, Timing
-from nidaqmx.task.collections import AIChannelCollection, AOChannelCollection
-from nidaqmx.task.triggering import StartTrigger, Triggers
-from nidaqmx.types import DriverVersion
-
-ROOT = Path(__file__).resolve().parents[2]
-BENCH = ROOT / "config" / "bench_cdaq9188.yaml"
-TRIGGER = "/cDAQ1/ai/StartTrigger"
-FS = 1000.0
-
-
-def autospec_task() -> Any:
-    """A Task autospec with every nested object the backend uses autospecced too."""
-    t = create_autospec(Task, instance=True, spec_set=True)
-    t.ai_channels = create_autospec(AIChannelCollection, instance=True, spec_set=True)
-    t.ao_channels = create_autospec(AOChannelCollection, instance=True, spec_set=True)
-    t.timing = create_autospec(Timing, instance=True, spec_set=True)
-    t.triggers = create_autospec(Triggers, instance=True, spec_set=True)
-    t.triggers.start_trigger = create_autospec(StartTrigger, instance=True, spec_set=True)
-    t.triggers.start_trigger.term = TRIGGER
-    t.in_stream = create_autospec(InStream, instance=True, spec_set=True)
-    t.out_stream = create_autospec(OutStream, instance=True, spec_set=True)
-    return t
-
-
-def autospec_device(name: str, product: str, slot: int | None, ai: int = 0, ao: int = 0) -> Any:
-    d = create_autospec(Device, instance=True, spec_set=True)
-    d.name, d.product_type, d.serial_num, d.is_simulated = name, product, "01ABCDEF", False
-    d.compact_daq_slot_num = slot
-    d.ai_physical_chans = create_autospec(PhysicalChannelCollection, instance=True, spec_set=True)
-    d.ai_physical_chans.channel_names = [f"{name}/ai{k}" for k in range(ai)]
-    d.ao_physical_chans = create_autospec(PhysicalChannelCollection, instance=True, spec_set=True)
-    d.ao_physical_chans.channel_names = [f"{name}/ao{k}" for k in range(ao)]
-    return d
-
-
-def bench_devices() -> list[Any]:
-    return [
-        autospec_device("cDAQ1", "cDAQ-9188", None),
-        autospec_device("cDAQ1Mod1", "NI 9234", 1, ai=4),
-        autospec_device("cDAQ1Mod2", "NI 9215", 2, ai=4),
-        autospec_device("cDAQ1Mod3", "NI 9263", 3, ao=4),
-    ]
-
-
-SIGNALS = {  # what the sensors read [SI]: the custom scales are applied by DAQmx, so reads are SI
-    "body_acc": lambda t: 2.0 * np.sin(2 * np.pi * 5.0 * t),
-    "working_space": lambda t: 0.002 + 0.001 * np.sin(2 * np.pi * 2.0 * t),
-    "tyre_load": lambda t: 3000.0 + 100.0 * np.sin(2 * np.pi * 3.0 * t),
-    "actuator_disp": lambda t: 0.01 * np.sin(2 * np.pi * 1.0 * t),
-}
-
-
-class FakeRig:
-    """Autospecced nidaqmx classes plus a stepped hardware clock for the reads."""
-
-    def __init__(self, devices: list[Any] | None = None) -> None:
-        self.tasks: dict[str, Any] = {}
-        self.readers: dict[str, Any] = {}
-        self.order: list[str] = []
-        self.writes: list[np.ndarray] = []
-        self.read_buffers: list[np.ndarray] = []
-        self.clock = threading.Semaphore(0)
-        self.free = False
-        self.fail_read: Exception | None = None
-        self.fail_write_after: int | None = None
-        self.task_cls = create_autospec(Task, spec_set=True)
-        self.task_cls.side_effect = self._new_task
-        self.reader_cls = create_autospec(AnalogMultiChannelReader, spec_set=True)
-        self.reader_cls.side_effect = self._new_reader
-        self.writer_cls = create_autospec(AnalogMultiChannelWriter, spec_set=True)
-        self.writer = create_autospec(AnalogMultiChannelWriter, instance=True, spec_set=True)
-        self.writer.write_many_sample.side_effect = self._write
-        self.writer_cls.return_value = self.writer
-        self.scale_cls = create_autospec(Scale, spec_set=True)
-        self.system_cls = create_autospec(System, spec_set=True)
-        self.system = create_autospec(System, instance=True, spec_set=True)
-        self.system.driver_version = DriverVersion(2025, 3, 0)
-        self.system.devices = create_autospec(DeviceCollection, instance=True, spec_set=True)
-        devs = bench_devices() if devices is None else devices
-        self.system.devices.__iter__.side_effect = lambda: iter(devs)
-        self.system_cls.local.return_value = self.system
-        self.api = NidaqmxApi(self.task_cls, self.reader_cls, self.writer_cls, self.scale_cls, self.system_cls, c)
-
-    def _new_task(self, new_task_name: str = "") -> Any:
-        t = autospec_task()
-        t.start.side_effect = lambda: self.order.append(f"start {new_task_name}")
-        self.tasks[new_task_name] = t
-        return t
-
-    def _new_reader(self, in_stream: Any) -> Any:
-        name = next(n for n, t in self.tasks.items() if t.in_stream is in_stream)
-        reader = create_autospec(AnalogMultiChannelReader, instance=True, spec_set=True)
-        self.readers[name] = reader
-        state = {"k": 0}
-
-        def read(data: np.ndarray, number_of_samples_per_channel: int = -1, timeout: float = 10.0) -> int:
-            assert data.dtype == np.float64 and data.flags.c_contiguous  # what nidaqmx's _verify_array needs
-            self.read_buffers.append(data)
-            deadline = time.monotonic() + timeout
-            while not self.free and not self.clock.acquire(timeout=0.005):
-                if time.monotonic() > deadline:
-                    raise DaqReadError("Some or all of the samples requested have not yet been acquired.", -200284, 0)
-            if self.free:
-                time.sleep(2e-4)  # a free-running clock, 250 times faster than the bench
-            if self.fail_read is not None:
-                raise self.fail_read
-            rate = self.rates[name]
-            t = (state["k"] + np.arange(number_of_samples_per_channel)) / rate
-            for row, ch in enumerate(self.channels[name]):
-                data[row] = SIGNALS[ch](t)
-            state["k"] += number_of_samples_per_channel
-            return number_of_samples_per_channel
-
-        reader.read_many_sample.side_effect = read
-        return reader
-
-    def _write(self, data: np.ndarray, timeout: float = 10.0) -> int:
-        assert data.dtype == np.float64 and data.flags.c_contiguous and data.shape[0] == 2
-        if self.fail_write_after is not None and len(self.writes) >= self.fail_write_after:
-            raise DaqWriteError("Onboard device memory underflow.", -200290, 0)
-        self.order.append(f"write {data.shape[1]}")
-        self.writes.append(data.copy())
-        return int(data.shape[1])
-
-    def plan(self, backend: NidaqmxBackend) -> None:
-        b = backend.bench
-        assert b is not None
-        self.rates = {t.name: float(t.rate) for t in b.ai_tasks}
-        self.channels = {t.name: t.channels for t in b.ai_tasks}
-
-    def step(self, n: int = 1) -> None:
-        for _ in range(n):
-            for _ in self.rates:
-                self.clock.release()
-
-    def ao(self) -> np.ndarray:
-        return np.concatenate(self.writes, axis=1)
-
-
-def configured(rig: FakeRig, bench: Any = BENCH, **kwargs: Any) -> NidaqmxBackend:
-    backend = NidaqmxBackend(bench, api=rig.api, **kwargs)
-    backend.open()
-    backend.configure(DaqConfig(FS, CHANNELS))
-    rig.plan(backend)
-    return backend
-
-
-def split_bench() -> dict[str, Any]:
-    import yaml
-
-    d = yaml.safe_load(BENCH.read_text(encoding="utf-8"))
-    d["acquisition"]["mode"] = "split"
-    return d
+from nidaqmx_fakes import (  # tests/nidaqmx_fakes.py: shared with test_daq_node_hardware.py
+    BENCH,
+    FS,
+    ROOT,
+    SIGNALS,
+    TRIGGER,
+    FakeRig,
+    autospec_device,
+    autospec_task,
+    bench_devices,
+    configured,
+    split_bench,
+)
 
 
 # ---------------------------------------------------------------------------- the exact calls

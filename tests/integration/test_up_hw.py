@@ -1,0 +1,117 @@
+"""``fosusp up --hw`` and the hardware graph on a machine without the NI-DAQmx driver (this one).
+
+Real processes throughout: the launcher as the user runs it (its preflight must say what is
+missing and exit 2 within 5 s), and the hardware graph brought up past the preflight, where
+daq_node on the ``nidaqmx`` backend must fail its configure transition cleanly (one
+``[driver-missing]`` line, no traceback, the process still up and leaving cleanly) and the
+bring-up must stop with that line.
+"""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+from fosusp_bringup.graph import HW_NODES, Graph, GraphError, hardware_parameters, load_config
+
+ROOT = Path(__file__).resolve().parents[2]
+BENCH = ROOT / "config" / "bench_cdaq9188.yaml"
+NO_DRIVER = "Could not find an installation of NI-DAQmx"
+_LIMIT_S = 120
+
+
+def _up(*args: str, env: dict[str, str]) -> tuple[subprocess.CompletedProcess[str], float]:
+    t0 = time.perf_counter()
+    r = subprocess.run(
+        [sys.executable, "-m", "fosusp_bringup", "up", *args],
+        cwd=ROOT,
+        env={**env, "FOSUSP_ROOT": str(ROOT)},
+        capture_output=True,
+        text=True,
+        check=False,
+        timeout=60,
+    )
+    return r, time.perf_counter() - t0
+
+
+def test_up_hw_without_the_driver_exits_2_with_the_nidaqmx_reason_within_5_s(ros_env: dict[str, str]) -> None:
+    r, wall = _up("--hw", "--bench", "config/bench_cdaq9188.yaml", env=ros_env)
+    print(f"\nfosusp up --hw --bench config/bench_cdaq9188.yaml: exit {r.returncode} in {wall:.2f} s")
+    assert r.returncode == 2, r.stderr
+    assert wall < 5.0
+    assert r.stdout == ""
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1, r.stderr  # one line, no traceback, no node started
+    assert lines[0].startswith("fosusp up: [driver-missing] NI-DAQmx is not available") and NO_DRIVER in lines[0]
+
+
+def test_up_hw_without_bench_uses_the_lab_bench_file(ros_env: dict[str, str]) -> None:
+    r, wall = _up("--hw", env=ros_env)
+    assert r.returncode == 2 and wall < 5.0
+    lines = r.stderr.strip().splitlines()
+    assert lines[0] == f"fosusp up: --hw without --bench: using {BENCH}"
+    assert lines[1].startswith("fosusp up: [driver-missing] ") and len(lines) == 2
+
+
+@pytest.mark.parametrize(
+    ("args", "expect"),
+    [
+        (("--hw", "--bench", "config/no_such_bench.yaml"),
+         "fosusp up: [bench-file] bench file config/no_such_bench.yaml: cannot be read (No such file or directory)"),
+        (("--sim", "--hw"), "argument --hw: not allowed with argument --sim"),
+        (("--sim", "--bench", "config/bench_cdaq9188.yaml"), "it goes with --hw, not --sim"),
+        (("--hw", "--mode", "realtime"), "--mode realtime is the simulated rig's pacing"),
+        ((), "choose the bench: --sim (the simulated bench) or --hw"),
+    ],
+)  # fmt: skip
+def test_wrong_choices_of_bench_are_one_line_and_exit_2(
+    ros_env: dict[str, str], args: tuple[str, ...], expect: str
+) -> None:
+    r, _ = _up(*args, env=ros_env)
+    assert r.returncode == 2 and expect in r.stderr, r.stderr
+    assert "Traceback" not in r.stderr
+
+
+def test_up_help_documents_hw_and_its_default_bench_file(ros_env: dict[str, str]) -> None:
+    r, _ = _up("--help", env=ros_env)
+    text = " ".join(r.stdout.split())
+    assert r.returncode == 0
+    assert "--hw" in text and "--bench FILE" in text and "default config/bench_cdaq9188.yaml" in text
+    assert "exit code 2 if anything is missing" in text
+
+
+def test_the_hardware_graph_stops_at_the_daq_configure_with_the_driver_missing_line(
+    ros_env: dict[str, str], tmp_path: Path
+) -> None:
+    config = load_config(ROOT / "config" / "bench_sim.yaml")
+    g = Graph(config, env=ros_env, run_dir=tmp_path / "runs", bench=BENCH)
+    assert [n for n, _ in g.nodes] == [n for n, _ in HW_NODES] == ["daq", "circuit_model", "actuator"]
+    t0 = time.perf_counter()
+    with pytest.raises(GraphError) as err:
+        g.start()  # start() shuts the processes down before it raises
+    wall = time.perf_counter() - t0
+    msg = str(err.value)
+    print(f"\nhardware bring-up stopped after {wall:.1f} s: {msg}")
+    assert msg.startswith("node daq failed to configure: [driver-missing] NI-DAQmx is not available"), msg
+    assert NO_DRIVER in msg and "|" not in msg  # the node's one line, not a log tail
+    # Every process was still up when the launcher stopped it, and each left cleanly.
+    assert g.exit_codes() == {"daq": 0, "circuit_model": 0, "actuator": 0}
+    log = (tmp_path / "runs" / ".logs" / "daq.log").read_text(encoding="utf-8")
+    errors = [ln for ln in log.splitlines() if "[ERROR]" in ln]
+    assert len(errors) == 1 and "[driver-missing] " in errors[0], log
+    assert "Traceback" not in log
+    assert g.leftover_shm == []
+
+
+def test_hardware_parameters_point_daq_and_actuator_at_the_bench_file(tmp_path: Path) -> None:
+    config = load_config(ROOT / "config" / "bench_sim.yaml")
+    daq = hardware_parameters("daq", config.node_parameters("daq", tmp_path), BENCH)
+    assert daq["backend"] == "nidaqmx" and daq["bench"] == str(BENCH) and "liveliness_lease" in daq
+    actuator = hardware_parameters("actuator", config.node_parameters("actuator", tmp_path), BENCH)
+    assert "limits" not in actuator and actuator["bench"] == str(BENCH)
+    assert actuator["rig_status_topic"] == "/rig/daq/status"
+    circuit = config.node_parameters("circuit_model", tmp_path)
+    assert hardware_parameters("circuit_model", circuit, BENCH) == circuit

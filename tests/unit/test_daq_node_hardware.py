@@ -1,0 +1,476 @@
+"""daq_node and actuator_node on the lab path, in-process, against autospecced nidaqmx.
+
+The nodes are the real ones (real rclpy, real backend, real topics in an isolated ROS domain);
+only the nidaqmx classes are ``create_autospec`` fakes (``tests/nidaqmx_fakes.py``), installed
+where the backend looks for nidaqmx (``real_api``). What is checked: the ``nidaqmx`` backend is
+picked by the ``backend`` parameter; configure builds the bench file's tasks; the blocks the
+producer thread acquires are published on ``/rig/daq/samples`` from the node's executor; the
+actuator's commands and the circuit model's current go out through the AO; a driver, device or
+bench-file error fails the transition with one ``[kind] message`` line; a fault while acquiring
+(a buffer overrun) ends the activation through error processing and releases the device; the
+hardware diagnostics; the actuator's limits from the bench file and its DAQ interlock.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Iterator
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+import rclpy
+import yaml
+from bench_nodes.backends import nidaqmx_backend
+from bench_nodes.backends.protocol import DAQ_STATUS_TOPIC, OutputBackend
+from bench_nodes.diagnostics import backend_values, watchdog_state
+from bench_nodes.qos import COMMAND, SENSOR, STATUS, circuit_state_qos
+from diagnostic_msgs.msg import DiagnosticStatus
+from fosusp_core.actuation import ActuatorLimits
+from fosusp_interfaces.msg import ActuatorCommand, CircuitState, DaqSamples, RigStatus
+from fosusp_interfaces.srv import StartRun
+from lifecycle_msgs.msg import State
+from nidaqmx.errors import DaqError, DaqNotFoundError, DaqReadError
+from nidaqmx_fakes import BENCH, FakeRig, bench_devices
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.lifecycle import TransitionCallbackReturn
+from rclpy.signals import SignalHandlerOptions
+
+SUCCESS, FAILURE = TransitionCallbackReturn.SUCCESS, TransitionCallbackReturn.FAILURE
+
+
+# ---------------------------------------------------------------------------- harness
+class Ros:
+    """rclpy in this process, in the isolated environment of ``ros_env``; nodes spun by hand."""
+
+    def __init__(self) -> None:
+        self.executor: SingleThreadedExecutor | None = None
+        self.nodes: list[Any] = []
+
+    def init(self, **params: Any) -> None:
+        args = ["test", "--ros-args"]
+        for k, v in params.items():
+            args += ["-p", f"{k}:={v}"]
+        rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+        self.executor = SingleThreadedExecutor()
+
+    def add(self, node: Any) -> Any:
+        assert self.executor is not None
+        self.executor.add_node(node)
+        self.nodes.append(node)
+        return node
+
+    def spin_until(self, done: Callable[[], bool], timeout: float = 5.0) -> bool:
+        assert self.executor is not None
+        end = time.monotonic() + timeout
+        while time.monotonic() < end:
+            if done():
+                return True
+            self.executor.spin_once(timeout_sec=0.01)
+        return done()
+
+    def close(self) -> None:
+        if self.executor is not None:
+            self.executor.shutdown(timeout_sec=1.0)
+        for node in self.nodes:
+            node.destroy_node()
+        if rclpy.ok():
+            rclpy.shutdown()
+
+
+@pytest.fixture
+def ros(ros_env: dict[str, str], monkeypatch: pytest.MonkeyPatch) -> Iterator[Ros]:
+    for key in ("ROS_LOCALHOST_ONLY", "_ROS_WHEELS_BOOTSTRAP_COMPLETE"):
+        monkeypatch.delenv(key, raising=False)
+    for key, value in ros_env.items():
+        monkeypatch.setenv(key, value)
+    r = Ros()
+    try:
+        yield r
+    finally:
+        r.close()
+
+
+@pytest.fixture
+def rig(monkeypatch: pytest.MonkeyPatch) -> Iterator[FakeRig]:
+    """Autospecced nidaqmx where the backend imports the real one."""
+    fake = FakeRig()
+    monkeypatch.setattr(nidaqmx_backend, "real_api", lambda: fake.api)
+    try:
+        yield fake
+    finally:
+        fake.free = True  # a producer thread still waiting for the clock ends
+
+
+class Probe:
+    """A plain node that talks to the one under test: collects samples and statuses, publishes commands."""
+
+    def __init__(self, ros: Ros) -> None:
+        self.node = ros.add(rclpy.create_node("probe"))
+        self.samples: list[DaqSamples] = []
+        self.daq_status: list[RigStatus] = []
+        self.sent: list[ActuatorCommand] = []  # what an actuator under test sent
+        self.node.create_subscription(ActuatorCommand, "/rig/actuator/command", self.sent.append, COMMAND)
+        self.node.create_subscription(DaqSamples, "/rig/daq/samples", self.samples.append, SENSOR)
+        self.node.create_subscription(RigStatus, DAQ_STATUS_TOPIC, self.daq_status.append, STATUS)
+        self.commands = self.node.create_publisher(ActuatorCommand, "/rig/actuator/command", COMMAND)
+        self.circuit = self.node.create_publisher(CircuitState, "/rig/circuit/state", circuit_state_qos())
+        self.rig_status = self.node.create_publisher(RigStatus, "/rig/status", STATUS)
+        self.daq = self.node.create_publisher(RigStatus, DAQ_STATUS_TOPIC, STATUS)
+
+    def command(self, seq: int, z: float) -> None:
+        msg = ActuatorCommand()
+        msg.seq, msg.displacement = seq, z
+        self.commands.publish(msg)
+
+    def current(self, amps: float, mode: int = CircuitState.MODE_EMULATE) -> None:
+        msg = CircuitState()
+        msg.current, msg.mode = amps, mode
+        self.circuit.publish(msg)
+
+    @staticmethod
+    def status(pub: Any, state: int, reason: str = "") -> None:
+        msg = RigStatus()
+        msg.state, msg.reason = state, reason
+        pub.publish(msg)
+
+
+def _error_lines(text: str) -> list[str]:
+    return [ln for ln in text.splitlines() if "[ERROR]" in ln]
+
+
+def _daq(ros: Ros, **params: Any) -> Any:
+    from bench_nodes.daq_node import DaqNode
+
+    ros.init(**params)
+    return ros.add(DaqNode())
+
+
+def _state(node: Any) -> int:
+    return int(node._state_machine.current_state[0])
+
+
+# ---------------------------------------------------------------------------- daq_node on nidaqmx
+def test_daq_node_runs_the_bench_file_publishes_blocks_and_writes_the_commands(ros: Ros, rig: FakeRig) -> None:
+    node = _daq(ros, backend="nidaqmx", bench=str(BENCH))
+    probe = Probe(ros)
+    assert node.trigger_configure() == SUCCESS
+    assert node.backend.name == "nidaqmx" and isinstance(node.backend, OutputBackend)
+    rig.plan(node.backend)
+    assert [c.args for c in rig.task_cls.call_args_list] == [("fosusp_ai",), ("fosusp_ao",)]
+    rig.tasks["fosusp_ai"].ai_channels.add_ai_accel_chan.assert_called_once()
+    assert rig.tasks["fosusp_ao"].ao_channels.add_ao_voltage_chan.call_count == 2
+    topics = {s.topic_name for s in node.subscriptions}
+    assert {"/rig/actuator/command", "/rig/circuit/state"} <= topics  # the AO lives in daq_node
+    assert node.trigger_activate() == SUCCESS
+    assert rig.order == ["write 150", "start fosusp_ao", "start fosusp_ai"]  # AO armed before the AI
+    assert ros.spin_until(lambda: any(s.state == RigStatus.STATE_ARMED for s in probe.daq_status))
+
+    # Blocks acquired by the producer thread are published from the executor, in order.
+    rig.step(3)
+    assert ros.spin_until(lambda: len(probe.samples) >= 3)
+    assert [m.seq for m in probe.samples[:3]] == [0, 50, 100] and len(probe.samples[0].body_acc) == 50
+    np.testing.assert_allclose(probe.samples[1].tyre_load, node._blocks[1].data["tyre_load"])
+
+    # The actuator's commands and the model's current (emulate mode) leave through the AO.
+    assert ros.spin_until(lambda: node.count_publishers("/rig/circuit/state") == 1)
+    probe.current(2.0)
+    assert ros.spin_until(lambda: node._current == 2.0)
+    for k in range(50):
+        probe.command(k, 1e-4)
+    assert ros.spin_until(lambda: node.backend.counters.commands == 50)
+    rig.step()
+    assert ros.spin_until(lambda: len(probe.samples) >= 4)
+    ao = rig.ao()
+    # prefill (150) and the three blocks held at rest before the commands came (3 x 50): at 300
+    np.testing.assert_allclose(ao[:, 299:301], [[0.0, 0.02], [0.0, 1.0]])  # 1e-4 m * 200 V/m; 2 A / (2 A/V)
+    values = node.diagnostic_values()
+    assert values["acquisition"] == "acquiring" and values["backend.commands"] == "50"
+    assert values["overruns"] == "0" and values["backend.blocks"] == "4" and values["drive_current_a"] == "2"
+    probe.current(5.0, CircuitState.MODE_MONITOR)
+    assert ros.spin_until(lambda: node._current == 0.0)  # monitor mode drives nothing
+
+    rig.free = True
+    assert node.trigger_deactivate() == SUCCESS
+    rig.tasks["fosusp_ao"].stop.assert_called_once_with()
+    assert ros.spin_until(lambda: probe.daq_status[-1].state == RigStatus.STATE_IDLE)
+    probe.command(50, 1e-4)
+    assert ros.spin_until(lambda: node._discarded == 1)  # inactive: nothing reaches the AO
+    assert node.trigger_cleanup() == SUCCESS
+    rig.tasks["fosusp_ai"].close.assert_called_once_with()
+    rig.tasks["fosusp_ao"].close.assert_called_once_with()
+    assert not {"/rig/actuator/command", "/rig/circuit/state"} & {s.topic_name for s in node.subscriptions}
+
+
+def test_the_sim_backend_has_no_ao_path_and_no_pump(ros: Ros) -> None:
+    node = _daq(ros, backend="sim")
+    assert node.trigger_configure() == SUCCESS and node.trigger_activate() == SUCCESS
+    assert not isinstance(node.backend, OutputBackend) and node._pump_timer is None
+    assert "/rig/actuator/command" not in {s.topic_name for s in node.subscriptions}
+    assert node.diag.hardware_id == "sim" and "overruns" not in node.diagnostic_values()
+
+
+@pytest.mark.parametrize(
+    ("breaks", "kind", "text"),
+    [
+        ("driver", "driver-missing", "Could not find an installation of NI-DAQmx"),
+        ("device", "device-not-found", "slot 3: module cDAQ1Mod3 (NI 9263) not found"),
+        ("channel", "device-not-found", "(NI-DAQmx error -200170)"),
+        ("no bench", "bench-file", "no bench file: give daq_node's bench parameter"),
+        ("bad bench", "bench-file", "limits.stroke"),
+    ],
+)
+def test_a_configure_error_fails_the_transition_with_one_line(
+    ros: Ros, rig: FakeRig, tmp_path: Path, capfd: pytest.CaptureFixture[str], breaks: str, kind: str, text: str
+) -> None:
+    bench: str = str(BENCH)
+    if breaks == "driver":
+        rig.system_cls.local.side_effect = DaqNotFoundError("Could not find an installation of NI-DAQmx.")
+    elif breaks == "device":
+        devices = [d for d in bench_devices() if d.name != "cDAQ1Mod3"]
+        rig.system.devices.__iter__.side_effect = lambda: iter(devices)
+    elif breaks == "channel":
+        rig.task_cls.side_effect = None
+        task = rig._new_task("fosusp_ai")
+        task.ai_channels.add_ai_voltage_chan.side_effect = DaqError(
+            "Physical channel specified does not exist on this device.\nPhysical Channel Name: ai2", -200170
+        )
+        rig.task_cls.return_value = task
+    elif breaks == "no bench":
+        bench = ""
+    else:
+        data = yaml.safe_load(BENCH.read_text(encoding="utf-8"))
+        data["limits"]["stroke"] = -0.04
+        path = tmp_path / "bench.yaml"
+        path.write_text(yaml.safe_dump(data), encoding="utf-8")
+        bench = str(path)
+    node = _daq(ros, backend="nidaqmx", **({"bench": bench} if bench else {}))  # no bench: the default ""
+    capfd.readouterr()
+    assert node.trigger_configure() == FAILURE
+    assert _state(node) == State.PRIMARY_STATE_UNCONFIGURED and node.backend is None
+    err = capfd.readouterr().err
+    lines = _error_lines(err)
+    assert len(lines) == 1 and f"[{kind}] " in lines[0] and text in lines[0], err
+    assert "Traceback" not in err
+    assert node.diag.level == DiagnosticStatus.ERROR and node.diag.message.startswith(f"[{kind}] ")
+    if breaks == "channel":
+        rig.tasks["fosusp_ai"].close.assert_called_once_with()  # what was created is released
+    # Nothing was armed: the node accepts no command, and a second attempt fails the same way.
+    assert node.trigger_activate() != SUCCESS
+    assert node.trigger_configure() == FAILURE
+
+
+def test_an_overrun_while_acquiring_ends_in_error_processing_once(
+    ros: Ros, rig: FakeRig, capfd: pytest.CaptureFixture[str]
+) -> None:
+    node = _daq(ros, backend="nidaqmx", bench=str(BENCH))
+    probe = Probe(ros)
+    assert node.trigger_configure() == SUCCESS
+    rig.plan(node.backend)
+    assert node.trigger_activate() == SUCCESS
+    rig.step(2)
+    assert ros.spin_until(lambda: len(probe.samples) >= 2)
+    capfd.readouterr()
+    rig.fail_read = DaqReadError("The application is not able to keep up with the hardware acquisition.", -200279, 0)
+    rig.step()
+    # The latched error reaches the executor, the node deactivates and error processing releases it.
+    assert ros.spin_until(lambda: _state(node) == State.PRIMARY_STATE_UNCONFIGURED)
+    assert ros.spin_until(lambda: probe.daq_status[-1].state == RigStatus.STATE_FAULT)
+    for _ in range(20):  # the timer keeps running: no second report
+        ros.executor.spin_once(timeout_sec=0.01)  # type: ignore[union-attr]
+    err = capfd.readouterr().err
+    lines = _error_lines(err)
+    assert len(lines) == 1 and "[buffer-overrun] input buffer overrun while acquiring" in lines[0], err
+    assert "-200279" in lines[0] and "Traceback" not in err
+    assert probe.daq_status[-1].reason == node.fault_line and node.lifecycle == "unconfigured"
+    assert node.backend is None and node.diag.message == node.fault_line
+    rig.tasks["fosusp_ai"].close.assert_called_once_with()
+    rig.tasks["fosusp_ao"].close.assert_called_once_with()
+    assert node.diagnostic_values()["acquisition"] == "fault"
+    # Configuring again is the way back.
+    rig.fail_read = None
+    assert node.trigger_configure() == SUCCESS and node.fault_line == ""
+
+
+def test_an_ao_underflow_is_a_fault_and_no_later_command_reaches_the_ao(
+    ros: Ros, rig: FakeRig, capfd: pytest.CaptureFixture[str]
+) -> None:
+    node = _daq(ros, backend="nidaqmx", bench=str(BENCH))
+    probe = Probe(ros)
+    assert node.trigger_configure() == SUCCESS and node.trigger_activate() == SUCCESS
+    rig.plan(node.backend)
+    assert ros.spin_until(lambda: node.count_publishers("/rig/actuator/command") == 1)
+    probe.command(0, 1e-4)
+    assert ros.spin_until(lambda: node.backend.counters.commands == 1)
+    rig.fail_write_after = len(rig.writes)  # the prefill went out; the next write underflows
+    rig.step()
+    assert ros.spin_until(lambda: _state(node) == State.PRIMARY_STATE_UNCONFIGURED)
+    writes = len(rig.writes)
+    probe.command(1, 2e-4)
+    assert not ros.spin_until(lambda: len(rig.writes) > writes, timeout=0.3)
+    lines = _error_lines(capfd.readouterr().err)
+    assert len(lines) == 1 and "[ao-underflow] AO underflow while acquiring" in lines[0]
+    assert probe.daq_status[-1].state == RigStatus.STATE_FAULT or ros.spin_until(
+        lambda: probe.daq_status[-1].state == RigStatus.STATE_FAULT
+    )
+
+
+# ---------------------------------------------------------------------------- the actuator
+BUMP = "road: {type: bump, height: 0.05, length: 0.6, speed: 1.0, duration: 2.0}\nramp_in: 0.2\nramp_out: 0.2\n"
+
+
+def _actuator(ros: Ros, **params: Any) -> Any:
+    from bench_nodes.actuator_node import ActuatorNode
+
+    ros.init(**params)
+    return ros.add(ActuatorNode())
+
+
+def _start(node: Any, spec: str = BUMP, run_id: str = "r1") -> Any:
+    req = StartRun.Request()
+    req.run_id, req.spec_yaml = run_id, spec
+    return node.on_start_run(req, StartRun.Response())
+
+
+def test_the_actuator_takes_its_limits_from_the_bench_file(ros: Ros) -> None:
+    node = _actuator(ros, bench=str(BENCH))
+    assert node.trigger_configure() == SUCCESS
+    assert node.limits == ActuatorLimits(stroke=0.04, velocity=0.5, acceleration=50.0, stop_time=0.5)
+    assert node.diagnostic_values()["limits.source"] == f"bench {BENCH}"
+    probe = Probe(ros)
+    assert node.trigger_activate() == SUCCESS
+    Probe.status(probe.daq, RigStatus.STATE_ARMED)
+    Probe.status(probe.rig_status, RigStatus.STATE_ARMED)
+    assert ros.spin_until(lambda: node.daq_state == RigStatus.STATE_ARMED and node.rig_state == RigStatus.STATE_ARMED)
+    assert ros.spin_until(lambda: node.cmd_pub.get_subscription_count() == 1)
+    resp = _start(node)  # a 50 mm bump: within the simulated 0.1 m, beyond the bench's 0.04 m
+    assert not resp.accepted and "stroke" in resp.message, resp.message
+
+
+def test_the_actuator_refuses_limits_given_twice_and_a_rate_unlike_the_bench(
+    ros: Ros, capfd: pytest.CaptureFixture[str]
+) -> None:
+    node = _actuator(ros, bench=str(BENCH), **{"limits.stroke": 0.05})
+    capfd.readouterr()
+    assert node.trigger_configure() == FAILURE
+    (line,) = _error_lines(capfd.readouterr().err)
+    assert "[bench-file] limits.stroke is given and so is bench" in line
+    node.set_parameters([rclpy.parameter.Parameter("rate_hz", value=500.0)])
+    node._parameter_overrides.pop("limits.stroke")
+    assert node.trigger_configure() == FAILURE
+    (line,) = _error_lines(capfd.readouterr().err)
+    assert "rate_hz = 500 Hz of the actuator is not the bench file's rate_hz = 1000 Hz" in line
+
+
+def test_the_actuator_is_never_armed_before_the_daq_is_acquiring(ros: Ros) -> None:
+    node = _actuator(ros, watchdog_timeout=2.0)  # the DAQ's fault, not the watchdog, must stop the run
+    probe = Probe(ros)
+    assert node.trigger_configure() == SUCCESS and node.trigger_activate() == SUCCESS
+    assert node.limits_source == "parameters"
+    Probe.status(probe.rig_status, RigStatus.STATE_ARMED)
+    assert ros.spin_until(lambda: node.rig_state == RigStatus.STATE_ARMED)
+    assert ros.spin_until(lambda: node.cmd_pub.get_subscription_count() == 1)
+    resp = _start(node)
+    assert not resp.accepted and resp.message.startswith("refused: the DAQ is not acquiring"), resp.message
+    assert node.diagnostic_values()["interlock"].startswith("daq not acquiring")
+    Probe.status(probe.daq, RigStatus.STATE_IDLE, "deactivated")
+    assert ros.spin_until(lambda: node.daq_reason == "deactivated")
+    assert "deactivated" in _start(node).message and node.stream is None
+    assert not ros.spin_until(lambda: bool(probe.sent), timeout=0.3)  # nothing moved
+
+    Probe.status(probe.daq, RigStatus.STATE_ARMED)
+    assert ros.spin_until(lambda: node.daq_state == RigStatus.STATE_ARMED)
+    resp = _start(node)
+    assert resp.accepted, resp.message
+    assert node.diagnostic_values()["watchdog"] in ("ok", "late")
+    # The DAQ faults mid-run: the run stops, smoothly, as a fault.
+    Probe.status(probe.daq, RigStatus.STATE_FAULT, "[buffer-overrun] input buffer overrun")
+    assert ros.spin_until(lambda: node.stream is None or node.stream.stop_reason != "")
+    assert node.stream is not None and node.stream.outcome == RigStatus.STATE_FAULT
+    assert node.stream.stop_reason == "the DAQ stopped acquiring: [buffer-overrun] input buffer overrun"
+    # No feedback either: the watchdog trips and plays the stop on the node's own clock.
+    assert ros.spin_until(lambda: node.stream is None, timeout=20.0)
+    values = node.diagnostic_values()
+    assert values["watchdog"] == "idle" and "limit_margin.stroke" not in values
+
+
+def test_the_actuator_reports_its_limit_margins_during_a_run(ros: Ros) -> None:
+    node = _actuator(ros, **{"limits.stroke": 0.1})
+    probe = Probe(ros)
+    assert node.trigger_configure() == SUCCESS and node.trigger_activate() == SUCCESS
+    Probe.status(probe.rig_status, RigStatus.STATE_ARMED)
+    Probe.status(probe.daq, RigStatus.STATE_ARMED)
+    assert ros.spin_until(lambda: node.rig_state == node.daq_state == RigStatus.STATE_ARMED)
+    assert ros.spin_until(lambda: node.cmd_pub.get_subscription_count() == 1)
+    assert _start(node).accepted
+    values = node.diagnostic_values()
+    s = node.stream
+    z = np.array([row[1] for row in s.sent])
+    assert float(values["limit_margin.stroke"]) == pytest.approx(1 - np.max(np.abs(z)) / 0.1, abs=1e-4)
+    assert 0.0 < float(values["limit_margin.velocity"]) <= 1.0
+    assert values["watchdog"] == "ok" and float(values["watchdog.quiet_s"]) < 0.25
+
+
+# ---------------------------------------------------------------------------- diagnostics helpers
+def test_overruns_count_dropped_blocks_and_a_buffer_overrun() -> None:
+    assert backend_values({}) == {}
+    v = backend_values({"blocks": 40, "dropped_blocks": 3, "error": "", "ao_lead_samples": 150})
+    assert v["overruns"] == "3" and v["backend.blocks"] == "40" and v["backend.error"] == ""
+    assert backend_values({"dropped_blocks": 0, "error": "buffer-overrun"})["overruns"] == "1"
+    assert backend_values({"dropped_blocks": 2, "error": "ao-underflow"})["overruns"] == "2"
+
+
+def test_the_watchdog_state_words() -> None:
+    assert watchdog_state(False, 9.0, 0.5, False) == "idle"
+    assert watchdog_state(True, 0.1, 0.5, False) == "ok"
+    assert watchdog_state(True, 0.3, 0.5, False) == "late"
+    assert watchdog_state(True, 0.0, 0.5, True) == "tripped"
+
+
+def test_a_continuous_acquisition_paces_the_run_from_its_first_sample(ros: Ros) -> None:
+    """The cDAQ's sample numbers run on from activation: the run must not be sent all at once."""
+    node = _actuator(ros, bench=str(BENCH), lead=10)
+    probe = Probe(ros)
+    samples = probe.node.create_publisher(DaqSamples, "/rig/daq/samples", SENSOR)
+    assert node.trigger_configure() == SUCCESS and node.trigger_activate() == SUCCESS
+    Probe.status(probe.daq, RigStatus.STATE_ARMED)
+    Probe.status(probe.rig_status, RigStatus.STATE_ARMED)
+    assert ros.spin_until(lambda: node.rig_state == node.daq_state == RigStatus.STATE_ARMED)
+    assert ros.spin_until(lambda: node.cmd_pub.get_subscription_count() == 1)
+    assert ros.spin_until(lambda: node.count_publishers("/rig/daq/samples") == 1)
+    spec = "road: {type: bump, height: 0.02, length: 0.6, speed: 1.0, duration: 2.0}\nramp_in: 0.2\nramp_out: 0.2\n"
+    assert _start(node, spec).accepted
+    assert node.stream.state.index == 11  # command 0 and the lead
+
+    def block(seq: int) -> None:
+        msg = DaqSamples()
+        msg.seq, msg.sample_period = seq, 1e-3
+        msg.actuator_disp = [0.0] * 50
+        samples.publish(msg)
+
+    block(123450)
+    assert ros.spin_until(lambda: node.stream.state.index == 61)  # samples 0..49 of the run: up to 49 + 1 + 10
+    block(123500)
+    assert ros.spin_until(lambda: node.stream.state.index == 111)
+    assert not ros.spin_until(lambda: node.stream.state.index > 111, timeout=0.2)
+    assert len(node.stream.plan) == 2000 and node.stream.seq0 == 123450  # the rest waits for the hardware
+
+
+def test_outside_a_run_a_continuous_acquisition_keeps_a_bounded_record(ros: Ros) -> None:
+    from bench_nodes.backends.protocol import CHANNELS, SampleBlock
+    from bench_nodes.daq_node import IDLE_KEEP_S
+
+    node = _daq(ros, backend="sim")
+
+    def block(seq: int) -> SampleBlock:
+        return SampleBlock(seq, 0, 1e-3, {ch: np.zeros(1000) for ch in CHANNELS})
+
+    for k in range(100):  # 100 s at 1 kHz, no run
+        node.on_block(block(1000 * k))
+    assert node._have == sum(len(b) for b in node._blocks) <= IDLE_KEEP_S * 1000 + 1000
+    assert node._blocks[-1].seq == 99_000 and node._blocks[0].seq == 99_000 - 1000 * int(IDLE_KEEP_S) + 1000
+    node._run_id = "r"  # during a run nothing is dropped
+    for k in range(100, 200):
+        node.on_block(block(1000 * k))
+    assert node._have == (int(IDLE_KEEP_S) + 100) * 1000
