@@ -5,8 +5,9 @@ Run as a plain script (not collected by pytest)::
     .venv/bin/python tests/benchmarks/bench_campaign_report.py [--campaign DIR] [--repeat 3]
 
 Without ``--campaign`` it records ``config/campaigns/paper_bench.yaml`` (2 suspensions x (Class C
-at 3 speeds, 8 s + the bump at 10 m/s, 5 s) x 2 repetitions: 16 runs) through the real simulated graph into a temporary folder, on
-loopback discovery with a random ROS domain (this takes a few minutes on 2 cores). Then it times
+at 3 speeds, 8 s + the bump at 10 m/s, 5 s) x 2 repetitions: 16 runs) through the real simulated
+graph into a temporary folder, on loopback discovery with a random ROS domain (this takes a few
+minutes on 2 cores). Then it times
 ``fosusp report DIR --out <tmp>`` as a subprocess (what a user waits for: interpreter start,
 imports, reading every bag, the figures and the files), best of ``--repeat``, and also the
 in-process split: reading (``load_campaign_results``) and writing (``write_campaign_report``).
