@@ -147,12 +147,7 @@ class ActuatorNode(BenchNode):
                 f"{given[0]} is given and so is bench = {bench}: the bench file's limits apply; "
                 "give one of the two (remove limits.* or bench)"
             )
-        config = load_bench(bench)
-        if abs(config.rate_hz - self.fs) > 1e-9 * config.rate_hz:
-            raise BenchFileError(
-                f"rate_hz = {self.fs:g} Hz of the actuator is not the bench file's rate_hz = {config.rate_hz:g} Hz "
-                f"({config.source}): they must be equal"
-            )
+        config = load_bench(bench, rate_hz=self.fs, who="the actuator")
         return config.limits, f"bench {config.source}"
 
     def deactivate(self) -> None:

@@ -254,14 +254,36 @@ def real_api() -> NidaqmxApi:
     )
 
 
-def load_bench(bench: str | Path | Mapping[str, Any] | bc.BenchConfig) -> bc.BenchConfig:
+def load_bench(
+    bench: str | Path | Mapping[str, Any] | bc.BenchConfig, *, rate_hz: float | None = None, who: str = "the node"
+) -> bc.BenchConfig:
     """A checked bench file from a path, a parsed mapping or a :class:`BenchConfig`.
+
+    Parameters
+    ----------
+    bench : path, mapping or BenchConfig
+        The bench file.
+    rate_hz : float, optional
+        The rate [Hz] ``who`` runs at; it must be the bench file's ``rate_hz``.
+    who : str
+        Names the caller in that message (``the node``, ``the actuator``).
 
     Raises
     ------
     BenchFileError
-        One line: the file and what is wrong (unreadable, not YAML, or a refused key or value).
+        One line: the file and what is wrong (unreadable, not YAML, a refused key or value, or
+        a rate other than ``rate_hz``).
     """
+    config = _load_bench(bench)
+    if rate_hz is not None and abs(rate_hz - config.rate_hz) > 1e-9 * config.rate_hz:
+        raise BenchFileError(
+            f"rate_hz = {rate_hz:g} Hz of {who} is not the bench file's rate_hz = {config.rate_hz:g} Hz "
+            f"({config.source}): they must be equal"
+        )
+    return config
+
+
+def _load_bench(bench: str | Path | Mapping[str, Any] | bc.BenchConfig) -> bc.BenchConfig:
     if isinstance(bench, bc.BenchConfig):
         return bench
     if isinstance(bench, Mapping):
@@ -412,12 +434,7 @@ class NidaqmxBackend:
                 "no bench file: give daq_node's bench parameter (e.g. config/bench_cdaq9188.yaml), "
                 "or pass one to NidaqmxBackend or as DaqConfig.device['bench']"
             )
-        bench = load_bench(source)
-        if abs(config.rate_hz - bench.rate_hz) > 1e-9 * bench.rate_hz:
-            raise BenchFileError(
-                f"rate_hz = {config.rate_hz:g} Hz of the node is not the bench file's rate_hz = {bench.rate_hz:g} Hz "
-                f"({bench.source}): they must be equal"
-            )
+        bench = load_bench(source, rate_hz=config.rate_hz)
         unknown = [c for c in config.channels if c not in CHANNELS]
         if unknown:
             raise BenchFileError(f"channel {unknown[0]!r} is not a bench channel: allowed are {', '.join(CHANNELS)}")

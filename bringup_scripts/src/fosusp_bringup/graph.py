@@ -591,6 +591,17 @@ class Graph:
     def __exit__(self, *exc: object) -> None:
         self.shutdown()
 
+    def _enter(self) -> None:
+        """Make the folders and put this process's own ROS participant into the graph's domain."""
+        self.started_at = time.monotonic()
+        self.run_dir.mkdir(parents=True, exist_ok=True)
+        self.log_dir.mkdir(parents=True, exist_ok=True)
+        # The launcher's own participant must discover like the nodes: same range, same domain.
+        os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = self.env["ROS_AUTOMATIC_DISCOVERY_RANGE"]
+        for key in ("ROS_LOG_DIR", "HOME"):
+            if key in self.env:
+                os.environ.setdefault(key, self.env[key])
+
     def start(self) -> None:
         """Start every node process, wait until all are up, configure and activate them.
 
@@ -601,14 +612,7 @@ class Graph:
             does not come up or activate within ``startup_timeout``. The processes already
             started are shut down before the error is raised.
         """
-        self.started_at = time.monotonic()
-        self.run_dir.mkdir(parents=True, exist_ok=True)
-        self.log_dir.mkdir(parents=True, exist_ok=True)
-        # The launcher's own participant must discover like the nodes: same range, same domain.
-        os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = self.env["ROS_AUTOMATIC_DISCOVERY_RANGE"]
-        for key in ("ROS_LOG_DIR", "HOME"):
-            if key in self.env:
-                os.environ.setdefault(key, self.env[key])
+        self._enter()
         self._params_dir = tempfile.TemporaryDirectory(prefix="fosusp-params-")
         try:
             for name, module in self.nodes:

@@ -23,7 +23,6 @@ from __future__ import annotations
 
 import contextlib
 import json
-import os
 import signal
 import subprocess
 import sys
@@ -61,14 +60,7 @@ class Launcher(Graph):
 
     def start(self) -> None:
         """Start the launcher's own node in the environment's ROS domain."""
-        self.started_at = time.monotonic()
-        self.run_dir.mkdir(parents=True, exist_ok=True)
-        self.log_dir.mkdir(parents=True, exist_ok=True)
-        # As Graph.start: the launcher's participant must discover like the node processes.
-        os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = self.env["ROS_AUTOMATIC_DISCOVERY_RANGE"]
-        for key in ("ROS_LOG_DIR", "HOME"):
-            if key in self.env:
-                os.environ.setdefault(key, self.env[key])
+        self._enter()
         self.monitor = _Monitor(self.domain_id)
 
 
