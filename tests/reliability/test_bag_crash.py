@@ -126,7 +126,8 @@ def test_sigkill_in_real_time_loses_at_most_one_second(tmp_path: Path, extra_s: 
         np.testing.assert_array_equal(seq, np.arange(seq.size))  # an unbroken prefix
         kept[topic] = int(seq[-1])
         lost = written - kept[topic]
-        assert 0 <= lost <= 1000, f"{topic}: lost {lost} samples of 1 kHz data"
+        # -1: the kill can land after sample i reached the bag, before the side log says so.
+        assert -1 <= lost <= 1000, f"{topic}: lost {lost} samples of 1 kHz data"
     assert data.samples is not None and data.samples.gaps == R.SeqStats(0, 0, 0)
     assert report.loss_bound_s == 0.5 and report.last_good_ns == data.end_ns
     assert data.manifest is not None and data.manifest.outcome == "recovered"
@@ -145,7 +146,8 @@ def test_sigkill_as_fast_as_possible_loses_at_most_one_second_of_data_time(tmp_p
     seq = data.topics[R.DAQ_TOPIC]["seq"].astype(np.int64)
     np.testing.assert_array_equal(seq, np.arange(seq.size))
     lost = written - int(seq[-1])
-    assert 0 <= lost <= 1000, f"lost {lost} samples (ms of data time)"
+    # -1: the kill can land after sample i reached the bag, before the side log says so.
+    assert -1 <= lost <= 1000, f"lost {lost} samples (ms of data time)"
     assert report.chunks >= (seq.size / 1000) / 0.5 - 1
     print(f"\nfast kill: writer reported sample {written}, recovered {seq.size}: lost {lost} samples of data time")
 
