@@ -63,6 +63,8 @@ KNOWN_TOPICS: dict[str, str] = {
     DIAGNOSTICS_TOPIC: "diagnostic_msgs/msg/DiagnosticArray",
 }
 """Topics subscribed at configure (name -> message type); others under /rig are discovered."""
+REQUIRED_TOPICS = ("/rig/daq/samples", "/rig/actuator/command", "/rig/circuit/state")
+"""The bench loop's data topics: the recorder starts no run before it has matched each."""
 _SLOW = {"/rig/status": 10.0, ACTUATOR_STATUS: 10.0, DIAGNOSTICS_TOPIC: 5.0}  # expected rates [Hz]
 _OUTCOME = {
     RigStatus.STATE_FINISHED: "completed",
@@ -121,6 +123,11 @@ class RecorderNode(BenchNode):
         p.number("discovery_period", 0.5, 0.05, 10.0, "s", "how often new /rig topics are looked for")
         p.number("drain_quiet", 0.3, 0.02, 10.0, "s", "data topics quiet this long after a stop: all is in")
         p.number("drain_timeout", 5.0, 0.1, 60.0, "s", "longest wait for the last messages after a stop")
+        p.text(
+            "required_topics",
+            ",".join(REQUIRED_TOPICS),
+            "comma-separated topics a run is not started without a matched publisher of (empty: none)",
+        )
         self.subs: dict[str, Any] = {}
         self.types: dict[str, str] = {}
         self.recording: _Recording | None = None
@@ -223,11 +230,22 @@ class RecorderNode(BenchNode):
         r.final = (outcome, "" if outcome == "completed" else str(msg.reason))
 
     def unmatched(self) -> list[str]:
-        """Topics with publishers on the graph that this node's subscription has not matched yet."""
+        """Topics whose first messages a run started now would lose.
+
+        A publisher this node's graph view shows but its subscription has not matched yet, and
+        a required topic (parameter ``required_topics``) with no matched publisher at all: on a
+        loaded machine discovery of one node's participant can trail another's by seconds, and
+        a publisher not discovered yet is not counted by ``count_publishers`` either.
+        """
         out = []
         for name, sub in self.subs.items():
             if sub is not None and sub.get_publisher_count() < self.count_publishers(name):
                 out.append(name)
+        for required in (t.strip() for t in self.params.s("required_topics").split(",")):
+            if required and required not in out:
+                sub = self.subs.get(required)
+                if sub is None or sub.get_publisher_count() == 0:
+                    out.append(required)
         return out
 
     # ------------------------------------------------------------------ run control

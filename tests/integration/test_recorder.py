@@ -169,3 +169,24 @@ def test_sigkill_then_recover_loses_at_most_one_second(
     assert seqs == list(range(len(seqs)))  # an unbroken prefix
     assert len(seqs) >= published_at_kill - 1000, (len(seqs), published_at_kill)
     assert len(seqs) <= int(result.summaries["sim_rig"]["samples"])
+
+
+def test_no_run_is_recorded_before_the_loop_topics_are_matched(tmp_path: Path) -> None:
+    """A recorder alone on its domain has nothing to match: a start is refused, naming what is missing.
+
+    On a loaded machine one node's participant can be discovered seconds after another's; a start
+    accepted then would lose the first messages of the late topic (seen: 2,366 circuit states).
+    """
+    from fosusp_bringup.recording import Launcher, RecordingError
+
+    env = isolated_ros_env(tmp_path)
+    with Launcher(env=env, run_dir=tmp_path / "runs") as la, Recorder(la, bag_dir=tmp_path / "bags") as rec:
+        t0 = time.monotonic()
+        with pytest.raises(RecordingError) as e:
+            rec.start("early", {}, "road: {}\n", timeout=1.0)
+        assert time.monotonic() - t0 < 10.0
+    text = str(e.value)
+    assert text.startswith("recorder: not ready: publishers of ")
+    for topic in ("/rig/daq/samples", "/rig/actuator/command", "/rig/circuit/state"):
+        assert topic in text
+    assert not (tmp_path / "bags" / "early").exists()
