@@ -21,28 +21,17 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import os
-import random
 import subprocess
 import sys
 import tempfile
 import time
 from pathlib import Path
 
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from conftest import isolated_ros_env  # the tests' isolation: loopback, random domain, own HOME
+
 ROOT = Path(__file__).resolve().parents[2]
 TARGET_S = 30.0
-
-
-def _env(home: Path) -> dict[str, str]:
-    env = {k: v for k, v in os.environ.items() if k not in {"_ROS_WHEELS_BOOTSTRAP_COMPLETE", "ROS_LOCALHOST_ONLY"}}
-    env.update(
-        ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
-        ROS_DOMAIN_ID=str(random.SystemRandom().randint(1, 101)),
-        HOME=str(home),
-        ROS_LOG_DIR=str(home / "ros_log"),
-        PYTHONUNBUFFERED="1",
-    )
-    return env
 
 
 def record_paper_campaign(work: Path) -> tuple[Path, float]:
@@ -61,7 +50,9 @@ def record_paper_campaign(work: Path) -> tuple[Path, float]:
         "--quiet",
     ]
     t0 = time.perf_counter()
-    proc = subprocess.run(cmd, env=_env(work), cwd=ROOT, capture_output=True, text=True, check=False, timeout=1800)
+    proc = subprocess.run(
+        cmd, env=isolated_ros_env(work), cwd=ROOT, capture_output=True, text=True, check=False, timeout=1800
+    )
     wall = time.perf_counter() - t0
     if not (out / "campaign.json").is_file():
         sys.exit(f"bench_campaign_report: the campaign did not run: {proc.stderr.strip()[-500:]}")
