@@ -41,8 +41,11 @@ DATA = ("/rig/daq/samples", "/rig/actuator/command", "/rig/circuit/state")
 def bench(tmp_path_factory: pytest.TempPathFactory) -> Iterator[tuple[Graph, Recorder, dict[str, str]]]:
     home = tmp_path_factory.mktemp("recorder")
     env = isolated_ros_env(home)
-    # Two shared cores: give the lockstep loop slack so load does not fault the run.
-    cfg = load_config().with_(nodes={"sim_rig": {"circuit_timeout": 2.0}})
+    # Two shared cores: give the lockstep loop slack so load does not fault the run. The
+    # actuator's watchdog too: a SIGKILLed reliable reader (the crash test's recorder) can hold
+    # its writers for up to Fast DDS's shared-memory health check (1 s), which once stopped the
+    # crash run by the 0.5 s watchdog ("no feedback ... for 1.010 s").
+    cfg = load_config().with_(nodes={"sim_rig": {"circuit_timeout": 2.0}, "actuator": {"watchdog_timeout": 3.0}})
     g = Graph(cfg, env=env, run_dir=home / "runs")
     g.start()
     rec = Recorder(g, bag_dir=home / "bags")
