@@ -24,6 +24,7 @@ SingleThreadedExecutor and a third of its loop latency) or ``single_threaded``.
 
 from __future__ import annotations
 
+import gc
 import json
 import math
 import os
@@ -146,6 +147,11 @@ class BenchNode(LifecycleNode):
     def on_activate(self, state: LifecycleState) -> TransitionCallbackReturn:
         result = self._transition(self.activate, "active")
         if result == TransitionCallbackReturn.SUCCESS:
+            # What exists now (rclpy, numpy, the model) lives as long as the node: out of the
+            # collector's reach, a collection during a run walks only what the run made (measured:
+            # the realtime loop's worst cycle 8.9 -> 4.8 ms).
+            gc.collect()
+            gc.freeze()
             return super().on_activate(state)  # activates the lifecycle publishers
         return result
 
@@ -252,6 +258,10 @@ def run_node(factory: Callable[[], BenchNode], argv: list[str] | None = None) ->
         node.finish()
         return 0
     finally:
+        # Back in the collector's reach: rclpy's handles are in reference cycles, and a frozen
+        # participant is never destroyed (its shared memory would be left behind).
+        gc.unfreeze()
+        gc.collect()
         if executor is not None:
             executor.shutdown(timeout_sec=1.0)
         if node is not None:
