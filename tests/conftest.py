@@ -3,13 +3,13 @@
 from __future__ import annotations
 
 import os
-import random
 import signal
 from collections.abc import Iterator
 from pathlib import Path
 from types import FrameType
 
 import pytest
+from fosusp_bringup.graph import free_domain
 from hypothesis import HealthCheck, settings
 
 # CI and the default run are derandomised: the same examples every run, so a green main stays
@@ -25,12 +25,13 @@ def isolated_ros_env(home: Path) -> dict[str, str]:
 
     Every test that starts rclpy processes uses this (brief rule 7): discovery stays on
     localhost, each test gets its own ROS_DOMAIN_ID (1..101, Fast DDS's safe range on one
-    host), and logs go below ``home``.
+    host; one no participant on the machine uses, :func:`fosusp_bringup.graph.free_domain`),
+    and logs go below ``home``.
     """
     env = {k: v for k, v in os.environ.items() if k not in {"_ROS_WHEELS_BOOTSTRAP_COMPLETE", "ROS_LOCALHOST_ONLY"}}
     env.update(
         ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
-        ROS_DOMAIN_ID=str(random.SystemRandom().randint(1, 101)),
+        ROS_DOMAIN_ID=str(free_domain()),
         HOME=str(home),
         ROS_LOG_DIR=str(home / "ros_log"),
         PYTHONUNBUFFERED="1",

@@ -128,6 +128,13 @@ def test_an_unsafe_profile_is_refused_before_anything_moves(graph: Graph, tmp_pa
     assert after.run_id == before.run_id
 
 
+def test_lockstep_ignores_the_realtime_section(graph: Graph) -> None:
+    # Under SCHED_FIFO a lockstep loop would take every cycle the CPUs have, the DAQ's and the
+    # launcher's included; the shipped section is for realtime mode.
+    assert graph.config.realtime().priority and not graph.paced
+    assert set(graph.scheduling.values()) == {"normal"} and graph.warnings == []
+
+
 def test_a_bad_run_spec_is_refused_with_its_key(graph: Graph) -> None:
     result = graph.start_run({"road": {"type": "iso8608", "class": "Q", "speed": 20.0, "duration": 5.0}})
     assert not result.accepted

@@ -8,6 +8,8 @@ latency is measured, and the graph shuts down clean.
 
 from __future__ import annotations
 
+import os
+import subprocess
 import time
 from pathlib import Path
 
@@ -17,6 +19,10 @@ from fosusp_bringup.graph import Graph, load_config
 
 ROOT = Path(__file__).resolve().parents[2]
 _LIMIT_S = 90
+
+
+def _fifo_allowed() -> bool:
+    return subprocess.run(["chrt", "-f", "1", "true"], capture_output=True, check=False).returncode == 0
 
 
 def test_realtime_keeps_the_wall_clock_and_loses_no_sample(tmp_path: Path) -> None:
@@ -29,6 +35,7 @@ def test_realtime_keeps_the_wall_clock_and_loses_no_sample(tmp_path: Path) -> No
     rates: list[str] = []
     try:
         g.start()
+        scheduling, warnings = dict(g.scheduling), list(g.warnings)
         started = g.start_run(spec, run_id="rt")
         assert started.accepted, started.message
         time.sleep(2.5)
@@ -38,6 +45,16 @@ def test_realtime_keeps_the_wall_clock_and_loses_no_sample(tmp_path: Path) -> No
         forced = g.shutdown()
     assert forced == [] and g.leftover_shm == []
     assert result.outcome == "finished", result.reason
+    # The loop runs with the shipped realtime: section, or the launcher says what it could not do.
+    if _fifo_allowed():
+        assert scheduling["sim_rig"].startswith("FIFO 50") and scheduling["circuit_model"].startswith("FIFO 50")
+        assert scheduling["actuator"] == "FIFO 40" and scheduling["daq"] == "normal"
+        if (os.cpu_count() or 1) >= 2:
+            assert scheduling["sim_rig"].endswith("CPUs 0") and scheduling["circuit_model"].endswith("CPUs 1")
+        assert not [w for w in warnings if "SCHED_FIFO" in w or "CPUs" in w], warnings
+    else:
+        assert all(v.startswith("normal") for v in scheduling.values()), scheduling
+        assert sum("SCHED_FIFO priority" in w for w in warnings) == 3, warnings
     rig = result.summaries["sim_rig"]
     assert rig["mode"] == "realtime"
     n = 4000

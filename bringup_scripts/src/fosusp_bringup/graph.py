@@ -14,6 +14,10 @@ There is no ``ros2 launch`` on pip, so this is the project's own, small and stri
   and activates them, and runs bench runs through the actuator's run-control service.
 - A transition that fails stops the bring-up with the node's own one-line reason
   (``node daq failed to configure: [driver-missing] ...``, from its /diagnostics status).
+- Scheduling (:mod:`fosusp_bringup.scheduling`): when the loop runs on a wall clock
+  (``mode: realtime``, or the lab's graph), the ``realtime:`` section gives nodes SCHED_FIFO
+  priorities and CPUs and holds the CPU idle latency; lockstep runs as configured by ``nice``
+  alone. What the machine refuses is listed in :attr:`Graph.warnings`.
 - :meth:`Graph.shutdown` ends a run in progress smoothly, stops every process with SIGINT (the
   nodes leave through their lifecycle and ``rclpy.shutdown``, which removes their Fast DDS
   shared memory), escalates to SIGKILL only after a timeout, and reports anything it had to kill.
@@ -25,7 +29,6 @@ private context, spun in a background thread.
 from __future__ import annotations
 
 import contextlib
-import ctypes
 import os
 import random
 import signal
@@ -45,6 +48,7 @@ from fosusp_core.errors import FosuspError
 
 from fosusp_bringup import project_root
 from fosusp_bringup.fileio import ConfigError, read_yaml
+from fosusp_bringup.scheduling import CpuLatency, Realtime, child_setup, parse_realtime, refused, scheduling_of
 
 __all__ = [
     "NODES",
@@ -58,6 +62,8 @@ __all__ = [
     "Graph",
     "fastdds_segments",
     "private_ros_env",
+    "free_domain",
+    "domain_in_use",
 ]
 
 NODES: tuple[tuple[str, str], ...] = (
@@ -82,6 +88,7 @@ _TOP_KEYS = {
     "force_per_current",
     "liveliness_lease",
     "nice",
+    "realtime",
     "nodes",
 }
 _SHARED = {  # top-level key -> nodes that take it as a parameter
@@ -154,6 +161,10 @@ class BenchConfig:
     def nice(self, name: str) -> int:
         """Scheduling niceness of node ``name``'s process (``nice.<name>``, 0 .. 19)."""
         return int(self.data.get("nice", {}).get(name, 0))
+
+    def realtime(self) -> Realtime:
+        """The ``realtime:`` section (scheduling of a wall-clock loop, :mod:`fosusp_bringup.scheduling`)."""
+        return parse_realtime(self.data.get("realtime"), self.source, [n for n, _ in NODES])
 
     def run_dir(self) -> Path:
         p = Path(str(self.data.get("run_dir", "out/runs")))
@@ -254,6 +265,7 @@ def _validated(data: Any, source: str) -> dict[str, Any]:
             raise ConfigError(f"{source}: unknown node {name!r} under nice; known: {', '.join(known)}")
         if isinstance(value, bool) or not isinstance(value, int) or not 0 <= value <= 19:
             raise ConfigError(f"{source}: nice.{name} = {value!r} is not allowed: must be an integer 0 .. 19")
+    parse_realtime(data.get("realtime"), source, known)
     timeout = data.get("startup_timeout", 60.0)
     if isinstance(timeout, bool) or not isinstance(timeout, (int, float)) or not 1.0 <= timeout <= 600.0:
         raise ConfigError(f"{source}: startup_timeout = {timeout!r} is not allowed: must be 1 .. 600 s")
@@ -288,11 +300,45 @@ def private_ros_env(base: Mapping[str, str] | None = None, *, log_dir: Path | No
     """
     env = dict(os.environ if base is None else base)
     env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
-    env["ROS_DOMAIN_ID"] = str(random.SystemRandom().randint(1, 101))
+    env["ROS_DOMAIN_ID"] = str(free_domain())
     if log_dir is not None:
         env["ROS_LOG_DIR"] = str(log_dir)
     env.setdefault("HOME", str(log_dir or tempfile.gettempdir()))
     return env
+
+
+def _bound_udp_ports() -> set[int]:
+    ports: set[int] = set()
+    for table in ("/proc/net/udp", "/proc/net/udp6"):
+        with contextlib.suppress(OSError):
+            for line in Path(table).read_text().splitlines()[1:]:
+                local = line.split()[1]
+                ports.add(int(local.rsplit(":", 1)[1], 16))
+    return ports
+
+
+def domain_in_use(domain_id: int, ports: set[int] | None = None) -> bool:
+    """Whether a DDS participant of ``domain_id`` runs on this machine.
+
+    Every participant binds unicast ports in its domain's block (RTPS port mapping:
+    ``7400 + 250 * domain`` .. ``+ 249``), so a bound UDP port there means the domain is taken.
+    """
+    base = 7400 + 250 * domain_id
+    bound = _bound_udp_ports() if ports is None else ports
+    return any(base <= p < base + 250 for p in bound)
+
+
+def free_domain(low: int = 1, high: int = 101) -> int:
+    """A random ROS_DOMAIN_ID in ``low .. high`` that no participant on this machine uses.
+
+    Two private graphs that drew the same domain would answer each other's services (seen: a
+    bring-up told by another graph's rig that its configure failed). Falls back to any domain
+    of the range when all are taken.
+    """
+    rng = random.SystemRandom()
+    ports = _bound_udp_ports()
+    free = [d for d in range(low, high + 1) if not domain_in_use(d, ports)]
+    return rng.choice(free) if free else rng.randint(low, high)
 
 
 def fastdds_segments() -> set[str]:
@@ -318,16 +364,6 @@ def shared_memory_of(pid: int) -> set[str]:
                 if target.startswith("/dev/shm/"):
                     found.add(target.removesuffix(" (deleted)"))
     return found
-
-
-def _child_setup(nice: int) -> Callable[[], None]:
-    def setup() -> None:  # runs in the child between fork and exec
-        libc = ctypes.CDLL("libc.so.6", use_errno=True)
-        libc.prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG: SIGTERM when the launcher thread dies
-        if nice:
-            os.nice(nice)
-
-    return setup
 
 
 # ---------------------------------------------------------------------------- results
@@ -571,6 +607,14 @@ class Graph:
         self._params_dir: tempfile.TemporaryDirectory[str] | None = None
         self._active_run: str | None = None
         self.started_at = 0.0
+        self.paced = self.bench is not None or config.mode == "realtime"
+        """The loop runs on a wall clock (realtime mode, or the lab's hardware): ``realtime:`` applies."""
+        self.realtime = config.realtime() if self.paced else Realtime()
+        self.scheduling: dict[str, str] = {}
+        """Per node, the scheduling its process got (:func:`~fosusp_bringup.scheduling.scheduling_of`)."""
+        self.warnings: list[str] = []
+        """What the bring-up could not do as configured (a refused priority, CPU or idle latency), one line each."""
+        self._cpu_latency: CpuLatency | None = None
         self.shm_files: set[str] = set()
         """/dev/shm files seen in use by the graph's processes and the launcher's own node."""
         self.shm_by_process: dict[str, set[str]] = {}
@@ -614,6 +658,10 @@ class Graph:
         """
         self._enter()
         self._params_dir = tempfile.TemporaryDirectory(prefix="fosusp-params-")
+        if self.realtime.cpu_latency is not None:
+            self._cpu_latency = CpuLatency(self.realtime.cpu_latency)
+            if self._cpu_latency.error:
+                self.warnings.append(self._cpu_latency.error)
         try:
             for name, module in self.nodes:
                 self._spawn(name, module)
@@ -682,6 +730,7 @@ class Graph:
         pfile.write_text(yaml.safe_dump({f"/{name}": {"ros__parameters": params}}, sort_keys=True), encoding="utf-8")
         log = self.log_dir / f"{name}.log"
         out = log.open("wb")
+        rt = self.realtime
         try:
             popen = subprocess.Popen(
                 [sys.executable, "-m", module, "--ros-args", "--params-file", str(pfile)],
@@ -690,11 +739,13 @@ class Graph:
                 stdout=out,
                 stderr=subprocess.STDOUT,
                 start_new_session=True,  # Ctrl-C at the terminal goes to the launcher only
-                preexec_fn=_child_setup(self.config.nice(name)),  # noqa: PLW1509 (prctl and nice only)
+                preexec_fn=child_setup(self.config.nice(name), rt.priority.get(name, 0), rt.cpus.get(name, ())),  # noqa: PLW1509 (prctl, nice, scheduler)
             )
         finally:
             out.close()
         self.procs[name] = _Proc(name, module, popen, log)
+        got = self.scheduling[name] = scheduling_of(popen.pid)
+        self.warnings += refused(name, rt, got)
 
     def _tail(self, name: str, lines: int = 6) -> str:
         try:
@@ -1004,6 +1055,9 @@ class Graph:
             self.monitor.close()
             self.monitor = None
         self._account_shm(reclaim=True)
+        if self._cpu_latency is not None:
+            self._cpu_latency.close()
+            self._cpu_latency = None
         if self._params_dir is not None:
             self._params_dir.cleanup()
             self._params_dir = None

@@ -34,7 +34,8 @@ from typing import Any
 
 import yaml
 
-from fosusp_bringup.graph import BenchConfig, Graph, GraphError, _child_setup, _Monitor
+from fosusp_bringup.graph import BenchConfig, Graph, GraphError, _Monitor
+from fosusp_bringup.scheduling import child_setup
 
 __all__ = ["Launcher", "NodeProcess", "Recorder", "RecordingError"]
 
@@ -129,7 +130,7 @@ class NodeProcess:
                 stdout=out,
                 stderr=subprocess.STDOUT,
                 start_new_session=True,
-                preexec_fn=_child_setup(self.nice),  # noqa: PLW1509 (prctl and nice only)
+                preexec_fn=child_setup(self.nice),  # noqa: PLW1509 (prctl and nice only)
             )
         try:
             for label in ("configure", "activate"):
