@@ -5,15 +5,17 @@ A plain script (not a test): it starts the simulated graph through the launcher'
 domain) and prints one table with PASS/FAIL per target:
 
 - realtime mode, 1 kHz for ``--seconds`` (default 60) of wall time, once with every node on the
-  SingleThreadedExecutor and once on the EventsExecutor: the closed-loop latency from the rig
+  SingleThreadedExecutor and once on the EventsExecutor, both scheduled by the configuration's
+  ``realtime:`` section (SCHED_FIFO, CPUs, CPU idle latency: :mod:`fosusp_bringup.scheduling`),
+  and once more on the EventsExecutor without it (``unscheduled``): the closed-loop latency from the rig
   publishing a sample to the rig receiving the circuit model's answer (p50, p99, max; targets
   0.3 ms, 1 ms), the share of cycles on time (both loop inputs there at the tick and the sample
   out within 0.5 ms of it; target >= 99.9 %) and lost samples (sequence gaps seen by any node;
   target 0);
 - lockstep mode for ``--seconds`` of bench time: speed against real time (target >= 2x);
 - the peer: a bare rclpy round trip with the same messages and QoS (``rclpy_echo.py``: two
-  processes, no model, no other node) on each executor, the floor rclpy + Fast DDS put under
-  any Python closed loop here.
+  processes, no model, no other node) on each executor with the rig's and the circuit model's
+  scheduling, and unscheduled: the floor rclpy + Fast DDS put under any Python closed loop here.
 
 Usage: ``python tests/benchmarks/bench_graph.py [--seconds 60]`` (also run by ``fosusp bench``).
 """
@@ -37,7 +39,7 @@ ROOT = Path(__file__).resolve().parents[2]
 TARGETS = {"p50_ms": 0.3, "p99_ms": 1.0, "on_time_pct": 99.9, "lost": 0, "lockstep_x": 2.0}
 
 
-def _run(mode: str, executor: str, seconds: float, work: Path) -> tuple[RunResult, float]:
+def _run(mode: str, executor: str, seconds: float, work: Path, *, scheduled: bool = True) -> tuple[RunResult, float]:
     config = load_config(ROOT / "config" / "bench_sim.yaml").with_(
         mode=mode,
         executor=executor,
@@ -45,17 +47,24 @@ def _run(mode: str, executor: str, seconds: float, work: Path) -> tuple[RunResul
         liveliness_lease=1.0,
         nodes={"sim_rig": {"missing_limit": 10**5}},
     )
+    if not scheduled:
+        config = config.with_(realtime={})
     spec = {
         "road": {"type": "iso8608", "class": "C", "speed": 20.0, "duration": seconds, "seed": 1},
         "band_limit": 25.0,
     }
-    home = work / f"{mode}-{executor}"
+    home = work / f"{mode}-{executor}-{scheduled}"
     home.mkdir(parents=True, exist_ok=True)
     graph = Graph(config, env=private_ros_env(log_dir=home / "ros_log"), run_dir=home / "runs")
     t0 = time.perf_counter()
     try:
         graph.start()
         up = time.perf_counter() - t0
+        if graph.paced:
+            sched = ", ".join(f"{n} {v}" for n, v in graph.scheduling.items())
+            print(f"{mode}/{executor}: scheduling {sched}", file=sys.stderr)
+        for line in graph.warnings:
+            print(f"{mode}/{executor}: warning: {line}", file=sys.stderr)
         result = graph.run(spec, run_id=f"{mode}-{executor}", timeout=60.0 + 20.0 * seconds)
     finally:
         forced = graph.shutdown()
@@ -84,18 +93,19 @@ def main(argv: list[str] | None = None) -> int:
     lines: list[str] = []
     with tempfile.TemporaryDirectory(prefix="fosusp-bench-graph-") as tmp:
         work = Path(tmp)
-        for executor in ("single_threaded", "events"):
-            result, up = _run("realtime", executor, args.seconds, work)
+        for executor, scheduled in (("single_threaded", True), ("events", True), ("events", False)):
+            result, up = _run("realtime", executor, args.seconds, work, scheduled=scheduled)
+            label = executor if scheduled else f"{executor}, unscheduled"
             rig: dict[str, Any] = result.summaries.get("sim_rig", {})
             if result.outcome != "finished" or not rig:
-                rows.append((f"realtime {executor}", "run", result.outcome, f"FAIL ({result.reason})"))
+                rows.append((f"realtime {label}", "run", result.outcome, f"FAIL ({result.reason})"))
                 continue
             lat = rig["latency_s"]
             n = int(rig["samples"])
             on_time = 100.0 * (1.0 - rig["deadline_misses"] / n)
             lost = _lost(result)
             p50, p99, mx = (1e3 * lat[k] for k in ("p50", "p99", "max"))
-            name = f"realtime 1 kHz, {executor}"
+            name = f"realtime 1 kHz, {label}"
             rows += [
                 (name, "latency p50 (sample->circuit->rig)", f"{p50:.3f} ms", _verdict(p50 < TARGETS["p50_ms"])),
                 (name, "latency p99", f"{p99:.3f} ms", _verdict(p99 < TARGETS["p99_ms"])),
@@ -124,9 +134,10 @@ def main(argv: list[str] | None = None) -> int:
             )
         else:
             rows.append(("lockstep, events", "run", result.outcome, f"FAIL ({result.reason})"))
-        for executor in ("single_threaded", "events"):
-            echo = round_trip(executor, args.seconds, private_ros_env(log_dir=work / f"echo-{executor}"))
-            name = f"peer: bare rclpy echo, {executor}"
+        for executor, scheduled in (("single_threaded", True), ("events", True), ("events", False)):
+            env = private_ros_env(log_dir=work / f"echo-{executor}-{scheduled}")
+            echo = round_trip(executor, args.seconds, env, scheduled=scheduled)
+            name = f"peer: bare rclpy echo, {executor}" + ("" if scheduled else ", unscheduled")
             rows += [
                 (name, "round trip p50", f"{echo['p50_ms']:.3f} ms", _verdict(echo["p50_ms"] < TARGETS["p50_ms"])),
                 (name, "round trip p99", f"{echo['p99_ms']:.3f} ms", _verdict(echo["p99_ms"] < TARGETS["p99_ms"])),

@@ -129,29 +129,47 @@ def ping(executor_kind: str, seconds: float) -> dict[str, float]:
     }
 
 
-def round_trip(executor_kind: str, seconds: float, env: dict[str, str]) -> dict[str, float]:
-    """Run pong in its own process and ping in another; the ping figures."""
+def round_trip(
+    executor_kind: str, seconds: float, env: dict[str, str], *, scheduled: bool = False
+) -> dict[str, float]:
+    """Run pong in its own process and ping in another; the ping figures.
+
+    With ``scheduled``, both get what the bench graph's realtime section gives the rig (ping) and
+    the circuit model (pong): SCHED_FIFO 50, a CPU each, the CPU idle latency held at 0.
+    """
+    from fosusp_bringup.scheduling import CpuLatency, child_setup
+
     here = str(Path(__file__).resolve())
-    with subprocess.Popen(
-        [sys.executable, here, "--role", "pong", "--executor", executor_kind],
-        env=env,
-        stdout=subprocess.PIPE,
-        text=True,
-    ) as peer:
-        try:
-            assert peer.stdout is not None
-            peer.stdout.readline()  # "ready"
-            proc = subprocess.run(
-                [sys.executable, here, "--role", "ping", "--executor", executor_kind, "--seconds", str(seconds)],
-                env=env,
-                capture_output=True,
-                text=True,
-                timeout=60 + 2 * seconds,
-                check=False,
-            )
-        finally:
-            peer.terminate()
-            peer.wait(timeout=10)
+    many = (os.cpu_count() or 1) > 1
+    setup_ping = child_setup(0, 50, (0,) if many else ()) if scheduled else None
+    setup_pong = child_setup(0, 50, (1,) if many else ()) if scheduled else None
+    hold = CpuLatency(0.0) if scheduled else None
+    try:
+        with subprocess.Popen(
+            [sys.executable, here, "--role", "pong", "--executor", executor_kind],
+            env=env,
+            stdout=subprocess.PIPE,
+            text=True,
+            preexec_fn=setup_pong,  # noqa: PLW1509 (scheduler calls only)
+        ) as peer:
+            try:
+                assert peer.stdout is not None
+                peer.stdout.readline()  # "ready"
+                proc = subprocess.run(
+                    [sys.executable, here, "--role", "ping", "--executor", executor_kind, "--seconds", str(seconds)],
+                    env=env,
+                    capture_output=True,
+                    text=True,
+                    timeout=60 + 2 * seconds,
+                    check=False,
+                    preexec_fn=setup_ping,
+                )
+            finally:
+                peer.terminate()
+                peer.wait(timeout=10)
+    finally:
+        if hold is not None:
+            hold.close()
     if proc.returncode != 0:
         raise RuntimeError(f"echo ping failed: {proc.stderr.strip()[-500:]}")
     result: dict[str, float] = json.loads(proc.stdout.strip().splitlines()[-1])
