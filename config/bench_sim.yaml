@@ -22,7 +22,7 @@ realtime:                   # scheduling of a wall-clock loop (mode realtime, th
     actuator: 40            # commands, `lead` samples ahead of the rig
   cpus:                     # CPUs per node (a CPU the machine lacks is reported and not taken)
     sim_rig: [0]
-    circuit_model: [1]
+    circuit_model: [1]      # the DAQ tap and the actuator go where there is room (pinned beside the rig, the DAQ lost samples)
   cpu_latency: 0.0          # CPU idle latency held while the graph is up [s] (0: CPUs poll, not sleep); null: leave it
 
 nodes:

@@ -35,7 +35,7 @@ def test_realtime_keeps_the_wall_clock_and_loses_no_sample(tmp_path: Path) -> No
     rates: list[str] = []
     try:
         g.start()
-        scheduling, warnings = dict(g.scheduling), list(g.warnings)
+        scheduling, warnings, held = dict(g.scheduling), list(g.warnings), g.cpu_latency_held
         started = g.start_run(spec, run_id="rt")
         assert started.accepted, started.message
         time.sleep(2.5)
@@ -45,12 +45,14 @@ def test_realtime_keeps_the_wall_clock_and_loses_no_sample(tmp_path: Path) -> No
         forced = g.shutdown()
     assert forced == [] and g.leftover_shm == []
     assert result.outcome == "finished", result.reason
+    assert held == os.access("/dev/cpu_dma_latency", os.W_OK) and not g.cpu_latency_held  # released at shutdown
     # The loop runs with the shipped realtime: section, or the launcher says what it could not do.
     if _fifo_allowed():
         assert scheduling["sim_rig"].startswith("FIFO 50") and scheduling["circuit_model"].startswith("FIFO 50")
-        assert scheduling["actuator"] == "FIFO 40" and scheduling["daq"] == "normal"
+        assert scheduling["actuator"] == "FIFO 40" and scheduling["daq"].startswith("normal")
         if (os.cpu_count() or 1) >= 2:
             assert scheduling["sim_rig"].endswith("CPUs 0") and scheduling["circuit_model"].endswith("CPUs 1")
+            assert scheduling["daq"] == "normal"
         assert not [w for w in warnings if "SCHED_FIFO" in w or "CPUs" in w], warnings
     else:
         assert all(v.startswith("normal") for v in scheduling.values()), scheduling

@@ -39,6 +39,14 @@ def test_the_shipped_section_is_read() -> None:
     assert parse_realtime(None, "x.yaml", KNOWN) == Realtime()
 
 
+def test_on_the_lab_graph_the_daq_takes_the_rigs_place() -> None:
+    rt = load_config(ROOT / "config" / "bench_sim.yaml").realtime().for_hardware()
+    assert rt.priority == {"daq": 50, "circuit_model": 50, "actuator": 40}
+    assert rt.cpus == {"daq": (0,), "circuit_model": (1,)} and rt.cpu_latency == 0.0
+    own = Realtime(priority={"sim_rig": 50, "daq": 60}).for_hardware()
+    assert own.priority == {"daq": 60}  # a DAQ priority of its own is kept
+
+
 @pytest.mark.parametrize(
     ("section", "match"),
     [
@@ -146,3 +154,15 @@ def test_a_domain_with_a_bound_port_is_in_use_and_never_drawn() -> None:
             drawn = {free_domain(domain - 1, domain + 1) for _ in range(60)}
             assert domain not in drawn and drawn <= set(neighbours)
     assert free_domain(domain, domain) == domain  # once released it can be drawn again
+
+
+def test_the_single_threaded_executor_under_priorities_is_warned_of(tmp_path: Path) -> None:
+    from fosusp_bringup.graph import Graph
+
+    config = load_config(ROOT / "config" / "bench_sim.yaml").with_(mode="realtime", executor="single_threaded")
+    g = Graph(config, env={"ROS_DOMAIN_ID": "1"}, run_dir=tmp_path)
+    assert g.paced and g.realtime.priority
+    (line,) = g.warnings
+    assert "single_threaded" in line and "lose samples" in line
+    assert Graph(config.with_(executor="events"), env={}, run_dir=tmp_path).warnings == []
+    assert Graph(config.with_(mode="lockstep"), env={}, run_dir=tmp_path).warnings == []  # lockstep: unscheduled

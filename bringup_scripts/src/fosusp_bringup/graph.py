@@ -610,10 +610,18 @@ class Graph:
         self.paced = self.bench is not None or config.mode == "realtime"
         """The loop runs on a wall clock (realtime mode, or the lab's hardware): ``realtime:`` applies."""
         self.realtime = config.realtime() if self.paced else Realtime()
+        if self.bench is not None:
+            self.realtime = self.realtime.for_hardware()
         self.scheduling: dict[str, str] = {}
         """Per node, the scheduling its process got (:func:`~fosusp_bringup.scheduling.scheduling_of`)."""
         self.warnings: list[str] = []
         """What the bring-up could not do as configured (a refused priority, CPU or idle latency), one line each."""
+        if self.realtime.priority and config.data.get("executor", "events") == "single_threaded":
+            self.warnings.append(
+                "executor single_threaded with realtime priorities: the loop then takes more CPU than the "
+                "machine has to spare, and the nodes left at normal priority (the DAQ's record, a recorder) "
+                "lose samples (docs/PERFORMANCE.md); use the events executor"
+            )
         self._cpu_latency: CpuLatency | None = None
         self.shm_files: set[str] = set()
         """/dev/shm files seen in use by the graph's processes and the launcher's own node."""
@@ -626,6 +634,11 @@ class Graph:
         """Those of :attr:`leftover_shm` that :meth:`shutdown` removed."""
         self.shared_shm: list[str] = []
         """Those of :attr:`shm_files` another process on the machine still uses after :meth:`shutdown`."""
+
+    @property
+    def cpu_latency_held(self) -> bool:
+        """The CPU idle latency of the ``realtime:`` section is being held (between start and shutdown)."""
+        return self._cpu_latency is not None and self._cpu_latency.held
 
     # ------------------------------------------------------------------ bring-up
     def __enter__(self) -> Graph:

@@ -12,6 +12,7 @@ the CPUs and the idle latency as well:
   wakes). The loop no longer queues for a core behind the off-loop readers.
 - ``cpus``: CPU affinity per node. The rig and the circuit model on CPUs of their own, so that
   neither's wake-up waits for the other to be switched out.
+- On the lab's graph the DAQ takes the simulated rig's place (:meth:`Realtime.for_hardware`).
 - ``cpu_latency``: while the graph is up, ``/dev/cpu_dma_latency`` is held at this value [s]
   (0: the CPUs poll instead of sleeping; a sleeping virtual CPU takes tens of microseconds to
   wake). It is the knob ``cyclictest`` and tuned's latency-performance profile turn; it ends
@@ -72,6 +73,21 @@ class Realtime:
     priority: dict[str, int] = field(default_factory=dict)
     cpus: dict[str, tuple[int, ...]] = field(default_factory=dict)
     cpu_latency: float | None = None
+
+    def for_hardware(self) -> Realtime:
+        """The section as the lab's graph applies it: the DAQ in the simulated rig's place.
+
+        The lab's graph has no simulated rig; its daq_node publishes the samples the loop waits
+        for, so it takes the rig's priority and CPUs unless it has its own.
+        """
+        priority, cpus = dict(self.priority), dict(self.cpus)
+        if "sim_rig" in priority:
+            priority.setdefault("daq", priority["sim_rig"])
+        if "sim_rig" in cpus:
+            cpus.setdefault("daq", cpus["sim_rig"])
+        priority.pop("sim_rig", None)
+        cpus.pop("sim_rig", None)
+        return Realtime(priority, cpus, self.cpu_latency)
 
 
 def parse_realtime(data: Any, source: str, known: list[str]) -> Realtime:

@@ -191,6 +191,8 @@ def run(args: argparse.Namespace) -> int:
         print(f"fosusp up: graph up in {time.perf_counter() - t0:.1f} s (pids: {pids})", file=sys.stderr, flush=True)
         if graph.paced:
             sched = ", ".join(f"{n} {s}" for n, s in graph.scheduling.items())
+            if graph.cpu_latency_held and graph.realtime.cpu_latency is not None:
+                sched += f"; CPU idle latency held at {graph.realtime.cpu_latency * 1e6:g} us"
             print(f"fosusp up: scheduling: {sched}", file=sys.stderr, flush=True)
         for line in graph.warnings:
             print(f"fosusp up: warning: {line}", file=sys.stderr, flush=True)
