@@ -3,9 +3,9 @@
 The ``realtime:`` section of a bench configuration (``config/bench_sim.yaml``) applies when the
 loop runs on a wall clock (``mode: realtime``, or the lab's graph); lockstep ignores it, since
 it uses all the CPU it is given and under SCHED_FIFO it would starve the DAQ's record and the
-launcher itself. Measured on this 2-core machine (docs/PERFORMANCE.md), the realtime loop's p99
-goes from 7.7 ms to about 0.7 ms with the priorities, and its p50 from 0.73 to about 0.4 ms with
-the CPUs and the idle latency as well:
+launcher itself. Measured on the 2-core CI machine in one benchmark run (docs/PERFORMANCE.md),
+the realtime loop went from p50 0.77 ms, p99 6.9 ms and 72.9 % of cycles on time unscheduled to
+0.36 ms, 0.59 ms and 99.15 % with the shipped section:
 
 - ``priority``: SCHED_FIFO priority per node (1 .. :data:`MAX_PRIORITY`). Set before exec, so
   every thread of the node has it, Fast DDS's receive threads included (they are what a sample
