@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import os
 import subprocess
+import sys
 import time
 from pathlib import Path
 
@@ -22,7 +23,8 @@ _LIMIT_S = 90
 
 
 def _fifo_allowed() -> bool:
-    return subprocess.run(["chrt", "-f", "1", "true"], capture_output=True, check=False).returncode == 0
+    probe = [sys.executable, "-c", "import os; os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(1))"]
+    return subprocess.run(probe, capture_output=True, check=False).returncode == 0
 
 
 def test_realtime_keeps_the_wall_clock_and_loses_no_sample(tmp_path: Path) -> None:

@@ -6,6 +6,7 @@ import os
 import socket
 import struct
 import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -27,8 +28,8 @@ KNOWN = [n for n, _ in NODES]
 
 def _fifo_allowed() -> bool:
     """Whether this machine lets a process take SCHED_FIFO (root, CAP_SYS_NICE or an rtprio limit)."""
-    probe = subprocess.run(["chrt", "-f", "1", "true"], capture_output=True, check=False)
-    return probe.returncode == 0
+    probe = [sys.executable, "-c", "import os; os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(1))"]
+    return subprocess.run(probe, capture_output=True, check=False).returncode == 0
 
 
 def test_the_shipped_section_is_read() -> None:
