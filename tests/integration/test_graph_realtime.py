@@ -55,7 +55,8 @@ def test_realtime_keeps_the_wall_clock_and_loses_no_sample(tmp_path: Path) -> No
         if (os.cpu_count() or 1) >= 2:
             assert scheduling["sim_rig"].endswith("CPUs 0") and scheduling["circuit_model"].endswith("CPUs 1")
             assert scheduling["daq"] == "normal"
-        assert not [w for w in warnings if "SCHED_FIFO" in w or "CPUs" in w], warnings
+        assert not [w for w in warnings if "SCHED_FIFO" in w], warnings
+        assert not [w for w in warnings if "CPUs" in w] or (os.cpu_count() or 1) < 2, warnings
     else:
         assert all(v.startswith("normal") for v in scheduling.values()), scheduling
         assert sum("SCHED_FIFO priority" in w for w in warnings) == 3, warnings
