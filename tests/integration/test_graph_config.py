@@ -16,7 +16,7 @@ def test_the_shipped_configuration_gives_every_node_its_parameters(tmp_path: Pat
     config = load_config(ROOT / "config" / "bench_sim.yaml")
     assert config.mode == "lockstep" and config.rate_hz == 1000.0
     names = [n for n, _ in NODES]
-    assert names == ["sim_rig", "circuit_model", "daq", "actuator"]  # the loop's reader matches first
+    assert names == ["sim_rig", "daq", "circuit_model", "actuator"]
     rig = config.node_parameters("sim_rig", tmp_path)
     # Shared settings reach the nodes that need them; a relative suspension path is made absolute.
     assert rig["mode"] == "lockstep" and rig["run_dir"] == str(tmp_path)

@@ -88,7 +88,7 @@ def test_the_hardware_graph_stops_at_the_daq_configure_with_the_driver_missing_l
 ) -> None:
     config = load_config(ROOT / "config" / "bench_sim.yaml")
     g = Graph(config, env=ros_env, run_dir=tmp_path / "runs", bench=BENCH)
-    assert [n for n, _ in g.nodes] == [n for n, _ in HW_NODES] == ["circuit_model", "daq", "actuator"]
+    assert [n for n, _ in g.nodes] == [n for n, _ in HW_NODES] == ["daq", "circuit_model", "actuator"]
     t0 = time.perf_counter()
     with pytest.raises(GraphError) as err:
         g.start()  # start() shuts the processes down before it raises

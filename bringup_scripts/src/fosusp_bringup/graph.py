@@ -4,7 +4,7 @@ There is no ``ros2 launch`` on pip, so this is the project's own, small and stri
 
 - :func:`load_config` reads ``config/bench_sim.yaml`` (units in its comments) into a
   :class:`BenchConfig`; :meth:`BenchConfig.node_parameters` gives each node its parameters.
-- :class:`Graph` starts ``sim_rig``, ``circuit_model``, ``daq`` and ``actuator`` (:data:`NODES`;
+- :class:`Graph` starts ``sim_rig``, ``daq``, ``circuit_model`` and ``actuator`` (:data:`NODES`;
   with a bench file, the lab's graph :data:`HW_NODES`: no simulated rig, daq_node on the NI-DAQmx
   backend, see :func:`hardware_parameters`) as separate processes
   (``python -m bench_nodes.<node> --ros-args --params-file FILE``), each in its own session
@@ -68,16 +68,11 @@ __all__ = [
 
 NODES: tuple[tuple[str, str], ...] = (
     ("sim_rig", "bench_nodes.sim_rig_node"),
-    ("circuit_model", "bench_nodes.circuit_model_node"),
     ("daq", "bench_nodes.daq_node"),
+    ("circuit_model", "bench_nodes.circuit_model_node"),
     ("actuator", "bench_nodes.actuator_node"),
 )
-"""Node name and module of every process of the simulated graph, in bring-up order.
-
-The circuit model comes up before the off-loop readers of the samples: a writer serves its
-readers in the order they matched, so its reader is served first (measured: the realtime loop's
-p50 0.35 -> 0.31 ms, three runs of each order).
-"""
+"""Node name and module of every process of the simulated graph, in bring-up order."""
 HW_NODES: tuple[tuple[str, str], ...] = tuple(n for n in NODES if n[0] != "sim_rig")
 """The lab's graph: the rig is the real one, daq_node runs the cDAQ (AI and the AO commands)."""
 DAQ_STATUS_TOPIC = "/rig/daq/status"  # bench_nodes.backends.protocol.DAQ_STATUS_TOPIC (no rclpy import here)
