@@ -173,6 +173,8 @@ class SimRigNode(BenchNode):
         self.circuit_alive = False
         self.circuit_lost_wall = 0.0
         self._subs: list[Any] = []
+        self._circuit_sub: Any = None
+        self._circuit_lease = 0.0
         self.status_pub = self.create_publisher(RigStatus, "/rig/status", STATUS)
         self.create_timer(_STATUS_PERIOD_S, self.publish_status)
 
@@ -210,15 +212,24 @@ class SimRigNode(BenchNode):
         self._sample_msg.sample_period = self.dt
         for ch in ("body_acc", "working_space", "tyre_load", "relative_velocity", "actuator_disp"):
             setattr(self._sample_msg, ch, [0.0])
-        self._subs = [
-            self.create_subscription(ActuatorCommand, "/rig/actuator/command", self.on_command, COMMAND),
-            self.create_subscription(
+        lease = self.params.f("liveliness_lease")
+        if self._circuit_sub is None or lease != self._circuit_lease:
+            # Kept across cleanups, replaced only when the lease changes: destroying a subscription
+            # that has event callbacks can segfault the EventsExecutor (ros2/rclpy#1644; seen here
+            # once in a reconfigure). Outside a run its callbacks do nothing.
+            if self._circuit_sub is not None:
+                self.destroy_subscription(self._circuit_sub)
+            self._circuit_sub = self.create_subscription(
                 CircuitState,
                 "/rig/circuit/state",
                 self.on_circuit,
-                circuit_state_qos(self.params.f("liveliness_lease")),
+                circuit_state_qos(lease),
                 event_callbacks=SubscriptionEventCallbacks(liveliness=self.on_circuit_liveliness),
-            ),
+            )
+            self._circuit_lease = lease
+        self._subs = [
+            self.create_subscription(ActuatorCommand, "/rig/actuator/command", self.on_command, COMMAND),
+            self._circuit_sub,
             self.create_subscription(RigStatus, "/rig/actuator/status", self.on_actuator_status, STATUS),
         ]
         self._watch = self.create_timer(_WATCH_PERIOD_S, self.watch)
@@ -239,7 +250,8 @@ class SimRigNode(BenchNode):
 
     def cleanup(self) -> None:
         for sub in self._subs:
-            self.destroy_subscription(sub)
+            if sub is not self._circuit_sub:
+                self.destroy_subscription(sub)
         self._subs = []
         self.destroy_timer(self._watch)
         self.destroy_publisher(self.signals_pub)
