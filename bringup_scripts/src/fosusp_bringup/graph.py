@@ -449,6 +449,7 @@ class _Monitor:
         self.ctx = rclpy.Context()
         rclpy.init(context=self.ctx, domain_id=domain_id, signal_handler_options=SignalHandlerOptions.NO)
         self.node = rclpy.create_node("fosusp_launcher", context=self.ctx)
+        self._clients: dict[tuple[str, Any], tuple[Any, float]] = {}
         self.executor = SingleThreadedExecutor(context=self.ctx)
         self.executor.add_node(self.node)
         status_qos = QoSProfile(
@@ -520,26 +521,39 @@ class _Monitor:
     def call(
         self, srv_type: Any, name: str, request: Any, timeout: float, check: Callable[[], None] | None = None
     ) -> Any:
-        """Call a service; ``check`` runs every 0.1 s while waiting and may raise (a dead node)."""
-        client = self.node.create_client(srv_type, name)
+        """Call a service; ``check`` runs every 0.1 s while waiting and may raise (a dead node).
+
+        One client per service, kept for the launcher's life. ``wait_for_service`` only says that
+        this side has matched; the server's reply writer matches this client's reader a little
+        later, and a reply sent before that is lost (seen: "failed to send response (timeout):
+        client will not receive response" in the rig's log, and a bring-up waiting 56 s for its
+        configure). So a client is not used before it is ``_SETTLE_S`` old (:meth:`prepare`
+        makes the e-stop's and the run controls' at bring-up, so they never wait).
+        """
         end = time.monotonic() + timeout
-        try:
-            while not client.wait_for_service(timeout_sec=0.1):
-                if check is not None:
-                    check()
-                if time.monotonic() > end:
-                    raise GraphError(f"service {name} is not available after {timeout:g} s")
-            future = client.call_async(request)
-            done = threading.Event()
-            future.add_done_callback(lambda _f: done.set())
-            while not done.wait(0.1):
-                if check is not None:
-                    check()
-                if time.monotonic() > end:
-                    raise GraphError(f"service {name} did not answer within {timeout:g} s")
-            return future.result()
-        finally:
-            self.node.destroy_client(client)
+        client, created = self.prepare(srv_type, name)
+        while not client.wait_for_service(timeout_sec=0.1):
+            if check is not None:
+                check()
+            if time.monotonic() > end:
+                raise GraphError(f"service {name} is not available after {timeout:g} s")
+        time.sleep(max(0.0, created + _SETTLE_S - time.monotonic()))
+        future = client.call_async(request)
+        done = threading.Event()
+        future.add_done_callback(lambda _f: done.set())
+        while not done.wait(0.1):
+            if check is not None:
+                check()
+            if time.monotonic() > end:
+                raise GraphError(f"service {name} did not answer within {timeout:g} s")
+        return future.result()
+
+    def prepare(self, srv_type: Any, name: str) -> tuple[Any, float]:
+        """The client of service ``name`` and when it was made (made now if it does not exist)."""
+        key = (name, srv_type)
+        if key not in self._clients:
+            self._clients[key] = (self.node.create_client(srv_type, name), time.monotonic())
+        return self._clients[key]
 
     def close(self) -> None:
         import rclpy
@@ -775,10 +789,13 @@ class Graph:
                 raise GraphError(f"node {name} exited with code {rc} during bring-up: {self._tail(name)}")
 
     def _bring_up(self) -> None:
+        from fosusp_interfaces.srv import EStop, StartRun, StopRun
         from lifecycle_msgs.msg import Transition
         from lifecycle_msgs.srv import ChangeState, GetState
 
         assert self.monitor is not None
+        for srv_type, srv in ((EStop, "estop"), (StopRun, "stop_run"), (StartRun, "start_run")):
+            self.monitor.prepare(srv_type, f"/rig/actuator/{srv}")  # matched by the time they are needed
         deadline = self.started_at + self.config.startup_timeout
         for name in self.procs:
             while True:
