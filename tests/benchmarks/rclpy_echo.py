@@ -134,16 +134,22 @@ def round_trip(
 ) -> dict[str, float]:
     """Run pong in its own process and ping in another; the ping figures.
 
-    With ``scheduled``, both get what the bench graph's realtime section gives the rig (ping) and
-    the circuit model (pong): SCHED_FIFO 50, a CPU each, the CPU idle latency held at 0.
+    With ``scheduled``, both get what the shipped ``realtime:`` section gives the rig (ping) and
+    the circuit model (pong): their SCHED_FIFO priority and CPUs, and the CPU idle latency.
     """
+    from fosusp_bringup.graph import load_config
     from fosusp_bringup.scheduling import CpuLatency, child_setup
 
     here = str(Path(__file__).resolve())
+    rt = load_config(ROOT / "config" / "bench_sim.yaml").realtime()
     many = (os.cpu_count() or 1) > 1
-    setup_ping = child_setup(0, 50, (0,) if many else ()) if scheduled else None
-    setup_pong = child_setup(0, 50, (1,) if many else ()) if scheduled else None
-    hold = CpuLatency(0.0) if scheduled else None
+
+    def setup(node: str) -> object:
+        return child_setup(0, rt.priority.get(node, 0), rt.cpus.get(node, ()) if many else ())
+
+    setup_ping = setup("sim_rig") if scheduled else None
+    setup_pong = setup("circuit_model") if scheduled else None
+    hold = CpuLatency(rt.cpu_latency) if scheduled and rt.cpu_latency is not None else None
     try:
         with subprocess.Popen(
             [sys.executable, here, "--role", "pong", "--executor", executor_kind],

@@ -9,22 +9,15 @@ latency is measured, and the graph shuts down clean.
 from __future__ import annotations
 
 import os
-import subprocess
-import sys
 import time
 from pathlib import Path
 
 import numpy as np
-from conftest import isolated_ros_env
+from conftest import fifo_allowed, isolated_ros_env
 from fosusp_bringup.graph import Graph, load_config
 
 ROOT = Path(__file__).resolve().parents[2]
 _LIMIT_S = 90
-
-
-def _fifo_allowed() -> bool:
-    probe = [sys.executable, "-c", "import os; os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(1))"]
-    return subprocess.run(probe, capture_output=True, check=False).returncode == 0
 
 
 def test_realtime_keeps_the_wall_clock_and_loses_no_sample(tmp_path: Path) -> None:
@@ -49,7 +42,7 @@ def test_realtime_keeps_the_wall_clock_and_loses_no_sample(tmp_path: Path) -> No
     assert result.outcome == "finished", result.reason
     assert held == os.access("/dev/cpu_dma_latency", os.W_OK) and not g.cpu_latency_held  # released at shutdown
     # The loop runs with the shipped realtime: section, or the launcher says what it could not do.
-    if _fifo_allowed():
+    if fifo_allowed():
         assert scheduling["sim_rig"].startswith("FIFO 50") and scheduling["circuit_model"].startswith("FIFO 50")
         assert scheduling["actuator"] == "FIFO 40" and scheduling["daq"].startswith("normal")
         if (os.cpu_count() or 1) >= 2:

@@ -6,10 +6,10 @@ import os
 import socket
 import struct
 import subprocess
-import sys
 from pathlib import Path
 
 import pytest
+from conftest import fifo_allowed
 from fosusp_bringup.fileio import ConfigError
 from fosusp_bringup.graph import NODES, domain_in_use, free_domain, load_config
 from fosusp_bringup.scheduling import (
@@ -24,12 +24,6 @@ from fosusp_bringup.scheduling import (
 
 ROOT = Path(__file__).resolve().parents[2]
 KNOWN = [n for n, _ in NODES]
-
-
-def _fifo_allowed() -> bool:
-    """Whether this machine lets a process take SCHED_FIFO (root, CAP_SYS_NICE or an rtprio limit)."""
-    probe = [sys.executable, "-c", "import os; os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(1))"]
-    return subprocess.run(probe, capture_output=True, check=False).returncode == 0
 
 
 def test_the_shipped_section_is_read() -> None:
@@ -86,7 +80,7 @@ def test_a_child_gets_the_priority_and_cpus_or_the_launcher_says_it_did_not() ->
             got = scheduling_of(proc.pid)
         finally:
             proc.kill()
-    if _fifo_allowed():
+    if fifo_allowed():
         assert got.startswith("FIFO 10"), got
         if (os.cpu_count() or 1) > 1:  # on one CPU, "CPUs 0" is every CPU and is not shown
             assert got == "FIFO 10, CPUs 0" and refused("sim_rig", rt, got) == []

@@ -199,15 +199,13 @@ class CpuLatency:
     def __init__(self, seconds: float, device: str = CPU_LATENCY_DEVICE) -> None:
         self._fd: int | None = None
         self.error = ""
+        fd = -1
         try:
             fd = os.open(device, os.O_WRONLY)
-        except OSError as e:
-            self.error = f"CPU idle latency {seconds * 1e6:g} us not set: {device}: {e.strerror or e}"
-            return
-        try:
             os.write(fd, struct.pack("i", round(seconds * 1e6)))  # the kernel takes microseconds
         except OSError as e:
-            os.close(fd)
+            if fd >= 0:
+                os.close(fd)
             self.error = f"CPU idle latency {seconds * 1e6:g} us not set: {device}: {e.strerror or e}"
             return
         self._fd = fd
