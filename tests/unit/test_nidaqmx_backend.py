@@ -221,8 +221,11 @@ def test_blocks_are_offset_corrected_derived_resampled_and_stamped() -> None:
     backend = configured(rig, d, clock_ns=lambda: 1_000_000_000_000)
     backend.start(lambda b: None)
     n = 20
-    rig.step(n)
-    blocks = [backend.read_block(2.0) for _ in range(n)]
+    blocks = []
+    for _ in range(n):  # one clock tick per read: 20 at once would overflow queue_blocks (8) and drop some
+        rig.step()
+        blocks.append(backend.read_block(2.0))
+    assert backend.counters.dropped_blocks == 0
     assert all(b is not None for b in blocks)
     data = {ch: np.concatenate([b.data[ch] for b in blocks if b is not None]) for ch in CHANNELS}
     seqs = [b.seq for b in blocks if b is not None]
