@@ -118,9 +118,12 @@ def test_sigint_keeps_finished_chunks_and_a_rerun_computes_only_the_rest(tmp_pat
     )
     table = tmp_path / "slow.results.parquet"
     args = ("sweep", study, "--executor", "process", "--workers", "2", "--chunk-size", "4", "--no-progress")
+    # A shell starts a background job with SIGINT ignored and Python keeps an ignored SIGINT, so
+    # a suite run with `&` would see no interrupt at all: the child gets the default disposition.
     proc = subprocess.Popen(
-        _cmd(*args), cwd=ROOT, env=_env(), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
-    )
+        _cmd(*args), cwd=ROOT, env=_env(), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),  # noqa: PLW1509 (one signal call)
+    )  # fmt: skip
     deadline = time.monotonic() + 60
     while not table.exists() and proc.poll() is None and time.monotonic() < deadline:
         time.sleep(0.05)
