@@ -45,6 +45,7 @@ nodes:
     spin_margin: 2.0e-4     # realtime: poll (instead of wait) this long before each tick [s]
   daq:
     backend: sim            # acquisition backend: sim (reads the simulated rig)
+    poll_period: 0.005      # the rig's samples wait in the reader and are taken this often [s]
   circuit_model:
     mode: emulate           # emulate (current command for the drive) | monitor (prediction only)
     network: suspension     # the suspension's network | none (a passive strut)
@@ -58,3 +59,4 @@ nodes:
     ramp_out: 1.0           # cosine ramp-out [s]
     watchdog_timeout: 0.5   # wall time without feedback samples before the actuator stops [s]
     lead: 10                # commands sent ahead of the last sample received (takes it off the loop)
+    poll_period: 0.002      # the samples that pace the commands are taken this often [s]; << lead / rate

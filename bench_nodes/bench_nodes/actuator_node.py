@@ -9,9 +9,11 @@ first offending time and value. While it streams, each command comes from
 :func:`fosusp_core.actuation.next_command`, which also makes every stop smooth (raised-cosine
 velocity decay within ``limits.stop_time``): e-stop, stop request, rig fault, lost feedback.
 
-Pacing: command ``k + 1 + lead`` is sent when sample ``k`` of the run arrives on
+Pacing: command ``k + 1 + lead`` is sent when sample ``k`` of the run has arrived on
 ``/rig/daq/samples`` (the rig's clock paces the run in both modes; the rig plays commands by
-sequence number). ``k`` counts from the run's first sample, so a continuous acquisition (the
+sequence number). The samples are taken every ``poll_period`` (a
+:class:`~bench_nodes.polled.PolledSubscription`), not one wake-up each: the lead covers the
+wait, and the loop keeps the CPU. ``k`` counts from the run's first sample, so a continuous acquisition (the
 cDAQ, whose sample numbers run on from activation) paces the same way. The lead
 (parameter ``lead``, a few samples) takes the actuator off the loop's critical path: the rig then
 waits for the circuit model only, and in realtime a command is there before its tick even when
@@ -41,7 +43,7 @@ from __future__ import annotations
 import sys
 import time
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import yaml
@@ -51,6 +53,7 @@ from fosusp_interfaces.srv import EStop, StartRun, StopRun
 
 from bench_nodes.backends.protocol import DAQ_STATUS_TOPIC
 from bench_nodes.diagnostics import HealthCounters, watchdog_state
+from bench_nodes.polled import PolledSubscription
 from bench_nodes.qos import COMMAND, SENSOR, STATUS
 from bench_nodes.runtime import BenchNode, run_node, write_json, write_npz
 from fosusp_core import actuation, hil
@@ -97,6 +100,7 @@ class ActuatorNode(BenchNode):
         p.number("ramp_out", 1.0, 0.0, 60.0, "s", "default cosine ramp-out")
         p.number("watchdog_timeout", 0.5, 0.005, 60.0, "s", "wall time without feedback samples before a stop")
         p.integer("lead", 10, 0, 500, "commands sent ahead of the last sample received")
+        p.number("poll_period", 0.002, 0.0005, 0.05, "s", "how often the samples received are taken off (pacing)")
         p.text("bench", "", "bench file whose limits apply (the lab); empty: the limits.* parameters")
         p.text("rig_status_topic", "/rig/status", "where the rig reports ARMED (the hardware bench: /rig/daq/status)")
         self.feedback = HealthCounters("feedback")
@@ -118,7 +122,8 @@ class ActuatorNode(BenchNode):
         self.create_service(EStop, "/rig/actuator/estop", self.on_estop)
         self.create_timer(0.005, self.watchdog)
         self.create_timer(0.5, self.republish_status)
-        self._samples_sub: object | None = None
+        self._samples_sub: PolledSubscription[DaqSamples] | None = None
+        self._poll_timer: Any = None
         self._pace_timer: object | None = None
 
     # ------------------------------------------------------------------ lifecycle
@@ -128,7 +133,10 @@ class ActuatorNode(BenchNode):
         self.limits, self.limits_source = self._load_limits()
         self.watchdog_timeout = p.f("watchdog_timeout")
         self.lead = p.i("lead")
-        self._samples_sub = self.create_subscription(DaqSamples, "/rig/daq/samples", self.on_samples, SENSOR)
+        # Polled, not served per sample: the pacing only needs to see the samples well within
+        # `lead` of them, and a wake-up per sample costs the loop's CPU (bench_nodes.polled).
+        self._samples_sub = PolledSubscription(self, DaqSamples, "/rig/daq/samples", SENSOR)
+        self._poll_timer = self.create_timer(p.f("poll_period"), self.poll)
 
     def _load_limits(self) -> tuple[actuation.ActuatorLimits, str]:
         p = self.params
@@ -160,8 +168,11 @@ class ActuatorNode(BenchNode):
                 self.emit()
 
     def cleanup(self) -> None:
+        if self._poll_timer is not None:
+            self.destroy_timer(self._poll_timer)
+            self._poll_timer = None
         if self._samples_sub is not None:
-            self.destroy_subscription(self._samples_sub)  # type: ignore[arg-type]
+            self._samples_sub.destroy()
             self._samples_sub = None
 
     def diagnostic_values(self) -> Mapping[str, str]:
@@ -314,6 +325,12 @@ class ActuatorNode(BenchNode):
         pk[0], pk[1], pk[2] = max(pk[0], abs(cmd.z)), max(pk[1], abs(cmd.v)), max(pk[2], abs(cmd.a))
         if cmd.phase == actuation.PHASE_DONE:
             self.end_run(cmd.index)
+
+    def poll(self) -> None:
+        """Take the samples received since the last poll, oldest first."""
+        if self._samples_sub is not None:
+            for msg in self._samples_sub.take():
+                self.on_samples(msg)
 
     def on_samples(self, msg: DaqSamples) -> None:
         s = self.stream

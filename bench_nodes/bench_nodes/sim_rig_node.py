@@ -48,6 +48,7 @@ from fosusp_interfaces.msg import ActuatorCommand, CircuitState, DaqSamples, Rig
 from rclpy.event_handler import SubscriptionEventCallbacks
 
 from bench_nodes.diagnostics import HealthCounters
+from bench_nodes.polled import owner_name
 from bench_nodes.qos import CIRCUIT_LEASE_S, COMMAND, SENSOR, STATUS, circuit_state_qos
 from bench_nodes.runtime import BenchNode, load_suspension, run_node, write_json
 from fosusp_core import hil
@@ -474,7 +475,7 @@ class SimRigNode(BenchNode):
         # This node's own view of the graph may lag the launcher's: wait for every reader the
         # graph is meant to have, not only the ones discovered so far.
         expected = {n.strip() for n in self.params.s("expected_readers").split(",") if n.strip()}
-        absent = sorted(expected - {i.node_name for i in infos})
+        absent = sorted(expected - {owner_name(i.node_name) for i in infos})
         if absent:
             missing.append(f"/rig/daq/samples readers {', '.join(absent)}")
         if readers == 0 or matched < readers:

@@ -203,12 +203,25 @@ def test_daq_node_runs_the_bench_file_publishes_blocks_and_writes_the_commands(r
     assert not {"/rig/actuator/command", "/rig/circuit/state"} & {s.topic_name for s in node.subscriptions}
 
 
-def test_the_sim_backend_has_no_ao_path_and_no_pump(ros: Ros) -> None:
+def test_the_sim_backend_has_no_ao_path_and_takes_the_rig_samples_on_the_pump_timer(ros: Ros) -> None:
     node = _daq(ros, backend="sim")
+    probe = Probe(ros)
+    rig_samples = probe.node.create_publisher(DaqSamples, "/rig/daq/samples", SENSOR)
     assert node.trigger_configure() == SUCCESS and node.trigger_activate() == SUCCESS
-    assert not isinstance(node.backend, OutputBackend) and node._pump_timer is None
-    assert "/rig/actuator/command" not in {s.topic_name for s in node.subscriptions}
-    assert node.diag.hardware_id == "sim" and "overruns" not in node.diagnostic_values()
+    assert not isinstance(node.backend, OutputBackend) and node._pump_timer is not None
+    # The samples wait on a helper node that no executor serves; the DAQ node itself has no reader.
+    assert not {"/rig/actuator/command", "/rig/daq/samples"} & {s.topic_name for s in node.subscriptions}
+    assert ros.spin_until(lambda: rig_samples.get_subscription_count() == 2)  # the probe's and the DAQ's
+    for k in range(5):
+        msg = DaqSamples()
+        msg.seq, msg.sample_period = k, 1e-3
+        for ch in ("body_acc", "working_space", "relative_velocity", "tyre_load", "actuator_disp"):
+            setattr(msg, ch, [0.1 * k])
+        rig_samples.publish(msg)
+    assert ros.spin_until(lambda: node.samples.count == 5)
+    assert node.samples.gaps == 0 and node.backend.stats() == {"blocks": 5}
+    values = node.diagnostic_values()
+    assert node.diag.hardware_id == "sim" and values["backend.blocks"] == "5" and values["overruns"] == "0"
 
 
 @pytest.mark.parametrize(

@@ -9,20 +9,19 @@ backend will hand on what the cDAQ acquired. Nothing is computed here.
 
 from __future__ import annotations
 
-import collections
-import threading
-from collections.abc import Callable
+import time
+from collections.abc import Callable, Mapping
 from typing import TYPE_CHECKING
 
 import numpy as np
 from fosusp_interfaces.msg import DaqSamples
 
 from bench_nodes.backends.protocol import CHANNELS, BackendError, DaqConfig, SampleBlock
+from bench_nodes.polled import PolledSubscription
 from bench_nodes.qos import SENSOR
 
 if TYPE_CHECKING:
     from rclpy.node import Node
-    from rclpy.subscription import Subscription
 
 __all__ = ["SimRigBackend", "SAMPLES_TOPIC", "block_from_msg", "msg_from_block"]
 
@@ -51,10 +50,15 @@ def msg_from_block(block: SampleBlock, frame_id: str = "rig") -> DaqSamples:
 class SimRigBackend:
     """Acquisition from the simulated rig (see the module notes).
 
+    The samples wait in a :class:`~bench_nodes.polled.PolledSubscription` (no executor wakes on
+    them) and daq_node takes them on its ``poll_period`` timer through :meth:`pump`, as it takes
+    the cDAQ driver's queued blocks: the DAQ is off the closed loop and must not compete with it
+    for the CPU at every sample.
+
     Parameters
     ----------
     node : Node
-        The DAQ node; the subscription lives on it and is served by its executor.
+        The DAQ node; the subscription's helper node shares its context.
     """
 
     name = "sim"
@@ -62,14 +66,13 @@ class SimRigBackend:
 
     def __init__(self, node: Node) -> None:
         self._node = node
-        self._sub: Subscription[DaqSamples] | None = None
+        self._sub: PolledSubscription[DaqSamples] | None = None
         self._config: DaqConfig | None = None
         self._on_block: Callable[[SampleBlock], None] | None = None
-        self._queue: collections.deque[SampleBlock] = collections.deque()
-        self._ready = threading.Condition()
+        self._blocks = 0
 
     def open(self) -> None:
-        self._queue.clear()
+        self._blocks = 0
 
     def configure(self, config: DaqConfig) -> None:
         unknown = [c for c in config.channels if c not in CHANNELS]
@@ -77,39 +80,44 @@ class SimRigBackend:
             raise BackendError(f"the simulated rig has no channel {unknown[0]!r}; it has {', '.join(CHANNELS)}")
         self._config = config
         topic = str(config.device.get("topic", SAMPLES_TOPIC))
-        self._sub = self._node.create_subscription(DaqSamples, topic, self._on_signals, SENSOR)
-
-    def _on_signals(self, msg: DaqSamples) -> None:
-        block = block_from_msg(msg)
-        if self._on_block is not None:
-            self._on_block(block)
-            return
-        with self._ready:
-            self._queue.append(block)
-            self._ready.notify()
+        self._sub = PolledSubscription(self._node, DaqSamples, topic, SENSOR)
 
     def start(self, on_block: Callable[[SampleBlock], None]) -> None:
         if self._config is None:
             raise BackendError("start before configure")
         self._on_block = on_block
 
-    def read_block(self, timeout: float) -> SampleBlock | None:
-        """The oldest block not handed to a callback; waits up to ``timeout`` [s].
+    def pump(self, max_blocks: int | None = None) -> int:
+        """Hand every sample message queued since the last pump to ``on_block``, oldest first."""
+        if self._sub is None or self._on_block is None:
+            return 0
+        msgs = self._sub.take() if max_blocks is None else self._sub.take(max_blocks)
+        for msg in msgs:
+            self._on_block(block_from_msg(msg))
+        self._blocks += len(msgs)
+        return len(msgs)
 
-        The subscription is served by the node's executor, so waiting only helps when that
-        executor spins in another thread.
-        """
-        with self._ready:
-            if not self._queue:
-                self._ready.wait(timeout)
-            return self._queue.popleft() if self._queue else None
+    def stats(self) -> Mapping[str, int | float | str]:
+        return {"blocks": self._blocks}
+
+    def read_block(self, timeout: float) -> SampleBlock | None:
+        """The oldest sample message not yet taken, polling for up to ``timeout`` [s]."""
+        deadline = time.monotonic() + timeout
+        while self._sub is not None:
+            got = self._sub.take(1)
+            if got:
+                self._blocks += 1
+                return block_from_msg(got[0])
+            if time.monotonic() >= deadline:
+                break
+            time.sleep(0.001)
+        return None
 
     def stop(self) -> None:
         self._on_block = None
 
     def close(self) -> None:
         if self._sub is not None:
-            self._node.destroy_subscription(self._sub)
+            self._sub.destroy()
             self._sub = None
-        self._queue.clear()
         self._config = None

@@ -1,0 +1,96 @@
+"""Subscriptions that no executor serves: their messages wait in the DDS reader until taken.
+
+An off-loop reader of a 1 kHz stream (the DAQ recording the simulated rig's samples, the
+actuator pacing its commands on them) does not need each sample the moment it is published.
+Served by the executor, every sample wakes its process: a context switch, the executor's
+dispatch and a Python callback, on the same two cores the closed loop needs at that moment.
+Measured here in lockstep, the DAQ spent 164 us and the actuator 241 us of CPU per sample that
+way. A :class:`PolledSubscription` lives on a hidden helper node of the same context (the same
+DDS participant) that is never added to an executor, so nothing wakes on a sample; the node's
+timer takes everything queued at once (``rcl_take`` in a loop), as rclcpp's
+``Subscription::take`` pattern does.
+
+Delivery is unchanged: the reader is RELIABLE and acknowledges samples as they enter its
+history, not when they are taken, so a writer never waits on a polling reader; the history
+depth (:data:`bench_nodes.qos.STALL_BUDGET_S`) must hold what arrives between two polls.
+"""
+
+from __future__ import annotations
+
+import itertools
+from typing import TYPE_CHECKING, Generic, TypeVar
+
+from rclpy.node import Node
+
+if TYPE_CHECKING:
+    from rclpy.qos import QoSProfile
+
+__all__ = ["PolledSubscription", "owner_name"]
+
+MsgT = TypeVar("MsgT")
+_ids = itertools.count()
+_POLLED = "_polled_"
+
+
+def owner_name(node_name: str) -> str:
+    """The node a reader found in the graph belongs to: a helper node's owner, else itself."""
+    if node_name.startswith("_") and _POLLED in node_name:
+        return node_name[1:].rsplit(_POLLED, 1)[0]
+    return node_name
+
+
+class PolledSubscription(Generic[MsgT]):
+    """A subscription to ``topic`` whose messages are taken with :meth:`take`, never delivered.
+
+    Parameters
+    ----------
+    owner : Node
+        The node it belongs to; the helper node (``_<owner>_polled_<n>``, hidden from
+        ``ros2 node list``) shares its context.
+    msg_type : type
+        The message class.
+    topic : str
+        The topic name (absolute).
+    qos : QoSProfile
+        As for any subscription; the depth must hold a poll period of messages.
+    """
+
+    def __init__(self, owner: Node, msg_type: type[MsgT], topic: str, qos: QoSProfile) -> None:
+        self.topic = topic
+        self._node: Node | None = Node(
+            f"_{owner.get_name()}{_POLLED}{next(_ids)}",
+            context=owner.context,
+            use_global_arguments=False,
+            enable_rosout=False,
+            start_parameter_services=False,
+        )
+        self._type = msg_type
+        self._sub = self._node.create_subscription(msg_type, topic, _never, qos)
+
+    def take(self, limit: int = 1 << 30) -> list[MsgT]:
+        """Every message queued (at most ``limit``), oldest first; empty when none is."""
+        out: list[MsgT] = []
+        if self._node is None:
+            return out
+        handle = self._sub.handle
+        with handle:
+            while len(out) < limit:
+                got = handle.take_message(self._type, False)
+                if got is None:
+                    break
+                out.append(got[0])
+        return out
+
+    def publisher_count(self) -> int:
+        """Publishers matched to this subscription."""
+        return 0 if self._node is None else int(self._sub.get_publisher_count())
+
+    def destroy(self) -> None:
+        """Remove the subscription and its helper node (idempotent)."""
+        if self._node is not None:
+            self._node.destroy_node()
+            self._node = None
+
+
+def _never(msg: object) -> None:  # pragma: no cover - no executor ever serves the helper node
+    raise AssertionError("a polled subscription was served by an executor")
