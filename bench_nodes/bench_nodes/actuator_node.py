@@ -133,10 +133,6 @@ class ActuatorNode(BenchNode):
         self.limits, self.limits_source = self._load_limits()
         self.watchdog_timeout = p.f("watchdog_timeout")
         self.lead = p.i("lead")
-        # Polled, not served per sample: the pacing only needs to see the samples well within
-        # `lead` of them, and a wake-up per sample costs the loop's CPU (bench_nodes.polled).
-        self._samples_sub = PolledSubscription(self, DaqSamples, "/rig/daq/samples", SENSOR)
-        self._poll_timer = self.create_timer(p.f("poll_period"), self.poll)
 
     def _load_limits(self) -> tuple[actuation.ActuatorLimits, str]:
         p = self.params
@@ -158,6 +154,15 @@ class ActuatorNode(BenchNode):
         config = load_bench(bench, rate_hz=self.fs, who="the actuator")
         return config.limits, f"bench {config.source}"
 
+    def activate(self) -> None:
+        # Polled, not served per sample: the pacing only needs to see the samples well within
+        # `lead` of them, and a wake-up per sample costs the loop's CPU (bench_nodes.polled).
+        # Made at activation, after every node has configured, so the circuit model's reader
+        # (made at its configure) is matched before this one: the rig's writer serves its
+        # readers in the order they matched, and the loop's reader goes first.
+        self._samples_sub = PolledSubscription(self, DaqSamples, "/rig/daq/samples", SENSOR)
+        self._poll_timer = self.create_timer(self.params.f("poll_period"), self.poll)
+
     def deactivate(self) -> None:
         s = self.stream
         if s is not None:
@@ -166,8 +171,12 @@ class ActuatorNode(BenchNode):
             self.request_stop("deactivated during the run", RigStatus.STATE_FAULT)
             while self.stream is s:
                 self.emit()
+        self._stop_polling()
 
     def cleanup(self) -> None:
+        self._stop_polling()
+
+    def _stop_polling(self) -> None:
         if self._poll_timer is not None:
             self.destroy_timer(self._poll_timer)
             self._poll_timer = None

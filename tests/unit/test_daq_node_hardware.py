@@ -207,7 +207,16 @@ def test_the_sim_backend_has_no_ao_path_and_takes_the_rig_samples_on_the_pump_ti
     node = _daq(ros, backend="sim")
     probe = Probe(ros)
     rig_samples = probe.node.create_publisher(DaqSamples, "/rig/daq/samples", SENSOR)
-    assert node.trigger_configure() == SUCCESS and node.trigger_activate() == SUCCESS
+
+    def readers() -> list[str]:
+        return sorted(i.node_name for i in node.get_subscriptions_info_by_topic("/rig/daq/samples"))
+
+    # The reader comes at activation (after every node of the graph configured: the circuit
+    # model's reader, made at its configure, is then matched first and served first).
+    assert node.trigger_configure() == SUCCESS
+    assert ros.spin_until(lambda: readers() == ["probe"]) and not ros.spin_until(lambda: len(readers()) > 1, 0.3)
+    assert node.trigger_activate() == SUCCESS
+    assert ros.spin_until(lambda: len(readers()) == 2) and readers()[0].startswith("_daq_polled_")
     assert not isinstance(node.backend, OutputBackend) and node._pump_timer is not None
     # The samples wait on a helper node that no executor serves; the DAQ node itself has no reader.
     assert not {"/rig/actuator/command", "/rig/daq/samples"} & {s.topic_name for s in node.subscriptions}
@@ -222,6 +231,8 @@ def test_the_sim_backend_has_no_ao_path_and_takes_the_rig_samples_on_the_pump_ti
     assert node.samples.gaps == 0 and node.backend.stats() == {"blocks": 5}
     values = node.diagnostic_values()
     assert node.diag.hardware_id == "sim" and values["backend.blocks"] == "5" and values["overruns"] == "0"
+    assert node.trigger_deactivate() == SUCCESS
+    assert ros.spin_until(lambda: readers() == ["probe"])
 
 
 @pytest.mark.parametrize(

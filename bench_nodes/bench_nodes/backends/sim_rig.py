@@ -79,12 +79,19 @@ class SimRigBackend:
         if unknown:
             raise BackendError(f"the simulated rig has no channel {unknown[0]!r}; it has {', '.join(CHANNELS)}")
         self._config = config
-        topic = str(config.device.get("topic", SAMPLES_TOPIC))
-        self._sub = PolledSubscription(self._node, DaqSamples, topic, SENSOR)
 
     def start(self, on_block: Callable[[SampleBlock], None]) -> None:
+        """Start reading the rig's samples.
+
+        The reader is made here (at the DAQ node's activation, after every node has configured)
+        so that the circuit model's reader is matched first: the rig's writer serves its readers
+        in the order they matched, and the loop's reader goes first.
+        """
         if self._config is None:
             raise BackendError("start before configure")
+        if self._sub is None:
+            topic = str(self._config.device.get("topic", SAMPLES_TOPIC))
+            self._sub = PolledSubscription(self._node, DaqSamples, topic, SENSOR)
         self._on_block = on_block
 
     def pump(self, max_blocks: int | None = None) -> int:
@@ -115,9 +122,10 @@ class SimRigBackend:
 
     def stop(self) -> None:
         self._on_block = None
-
-    def close(self) -> None:
         if self._sub is not None:
             self._sub.destroy()
             self._sub = None
+
+    def close(self) -> None:
+        self.stop()
         self._config = None
