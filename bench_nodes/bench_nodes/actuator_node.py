@@ -162,6 +162,12 @@ class ActuatorNode(BenchNode):
         # readers in the order they matched, and the loop's reader goes first.
         self._samples_sub = PolledSubscription(self, DaqSamples, "/rig/daq/samples", SENSOR)
         self._poll_timer = self.create_timer(self.params.f("poll_period"), self.poll)
+        lim = self.limits
+        self.get_logger().info(
+            f"active: limits ({self.limits_source}) stroke {lim.stroke:g} m, velocity {lim.velocity:g} m/s, "
+            f"acceleration {lim.acceleration:g} m/s^2, stop within {lim.stop_time:g} s; commands {self.lead} "
+            f"samples ahead, paced every {1e3 * self.params.f('poll_period'):g} ms"
+        )
 
     def deactivate(self) -> None:
         s = self.stream
@@ -278,15 +284,17 @@ class ActuatorNode(BenchNode):
         except (FosuspError, ValueError, KeyError, yaml.YAMLError) as e:
             resp.message = f"refused: bad run spec: {e}"
             return resp
+        resp.accepted, resp.duration = True, plan.duration
+        resp.message = f"run {run_id}: {profile.description}, {plan.duration:g} s planned"
+        # Logged before command 0 starts the rig's clock: a log call took 35 ms here once
+        # (console, file and /rosout), and after command 0 that is 35 ms of commands not sent.
+        self.get_logger().info(resp.message)
         self.stream = _Stream(run_id, plan, profile.description)
         self.feedback.reset()
         self.publish_status(RigStatus.STATE_RUNNING, "", run_id, 0)
         self.emit()  # command 0: the rig starts the run on it
         while self.stream is not None and self.stream.state.index <= self.lead:
             self.emit()
-        resp.accepted, resp.duration = True, plan.duration
-        resp.message = f"run {run_id}: {profile.description}, {plan.duration:g} s planned"
-        self.get_logger().info(resp.message)
         return resp
 
     def on_stop_run(self, req: StopRun.Request, resp: StopRun.Response) -> StopRun.Response:
