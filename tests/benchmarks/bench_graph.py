@@ -119,9 +119,9 @@ def main(argv: list[str] | None = None) -> int:
                 (name, "lost samples", str(lost), _verdict(lost == TARGETS["lost"])),
             ]
             lines.append(
-                f"{name}: {n} cycles in {rig['wall_time_s']:.2f} s wall (bring-up {up:.1f} s); late circuit "
-                f"states {rig['late_circuit']}, late commands {rig['late_command']}, late samples "
-                f"{rig['late_publish']}"
+                f"{name}: {n} cycles in {rig['wall_time_s']:.2f} s wall (bring-up {up:.1f} s); circuit states "
+                f"missing at the tick {rig['missing_circuit']} (late {rig['late_circuit']}), commands missing "
+                f"{rig['missing_command']} (late {rig['late_command']}), samples out late {rig['late_publish']}"
             )
         result, up = _run("lockstep", "events", args.seconds, work)
         rig = result.summaries.get("sim_rig", {})
