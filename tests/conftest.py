@@ -78,3 +78,25 @@ def _time_limit(request: pytest.FixtureRequest) -> Iterator[None]:
     finally:
         signal.alarm(0)
         signal.signal(signal.SIGALRM, old)
+
+
+_EXIT_STATUS: list[int] = []
+
+
+def pytest_sessionfinish(session: pytest.Session, exitstatus: int) -> None:
+    _EXIT_STATUS.append(int(exitstatus))
+
+
+def pytest_unconfigure(config: pytest.Config) -> None:
+    """End the session with os._exit when a launcher participant's teardown hung.
+
+    Its threads are deadlocked (fosusp_bringup.graph.teardown_hung) and the interpreter's exit
+    would hang destroying it again, leaving CI stalled after the summary.
+    """
+    from fosusp_bringup import graph
+
+    if graph.teardown_hung():
+        print("conftest: a launcher DDS participant hung at teardown; ending the session with os._exit", flush=True)
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(_EXIT_STATUS[-1] if _EXIT_STATUS else 1)

@@ -115,6 +115,19 @@ _WIRING: tuple[tuple[str, str, frozenset[str]], ...] = (
 )
 """Endpoints every graph has once active: topic, kind, the nodes that must own one."""
 _SETTLE_S = 0.3  # after discovery, for the writers' side of matching to catch up
+TEARDOWN_S = 10.0
+"""Longest the launcher waits for its own DDS participant to be destroyed [s]."""
+_HUNG: list[Any] = []  # contexts whose teardown hung: never destroyed, kept out of the collector
+
+
+def teardown_hung() -> bool:
+    """True once a launcher participant's teardown hung in this process (see :meth:`_Monitor.close`).
+
+    Such a participant's threads are deadlocked, and destroying it again at interpreter exit
+    (Fast DDS's participant factory does) would hang the exit too: the process must end with
+    ``os._exit`` (the CLI and the test session do).
+    """
+    return bool(_HUNG)
 _RUNNING = (2, 3)  # RigStatus RUNNING, RAMPING_DOWN
 
 
@@ -555,18 +568,36 @@ class _Monitor:
             self._clients[key] = (self.node.create_client(srv_type, name), time.monotonic())
         return self._clients[key]
 
-    def close(self) -> None:
+    def close(self) -> bool:
+        """Destroy the node and the context; False if that did not end within :data:`TEARDOWN_S`.
+
+        Fast DDS can deadlock two of a participant's own threads when a remote writer goes away
+        while the participant announces itself (its PDP lock against its event thread; seen once
+        here as a shutdown that never returned, the pattern of eProsima/Fast-DDS#6502). The
+        teardown then never ends: it runs in a daemon thread, and a hung one is reported and
+        left (the participant's shared memory stays until the process exits).
+        """
         import rclpy
 
         self._stop.set()
         self.thread.join(timeout=2.0)
-        self.executor.shutdown(timeout_sec=1.0)
-        self.node.destroy_node()
-        if self.ctx.ok():
-            rclpy.shutdown(context=self.ctx)
-        # Finalise the context now, not when a garbage collection gets to it: that deletes the
-        # participant and with it the launcher's shared-memory segments.
-        self.ctx.destroy()
+        done = threading.Event()
+
+        def teardown() -> None:
+            self.executor.shutdown(timeout_sec=1.0)
+            self.node.destroy_node()
+            if self.ctx.ok():
+                rclpy.shutdown(context=self.ctx)
+            # Finalise the context now, not when a garbage collection gets to it: that deletes
+            # the participant and with it the launcher's shared-memory segments.
+            self.ctx.destroy()
+            done.set()
+
+        threading.Thread(target=teardown, name="fosusp-launcher-teardown", daemon=True).start()
+        if done.wait(TEARDOWN_S):
+            return True
+        _HUNG.append(self.ctx)
+        return False
 
 
 # ---------------------------------------------------------------------------- the graph
@@ -1082,7 +1113,13 @@ class Graph:
                 p.popen.kill()
                 p.popen.wait(timeout=5.0)
         if self.monitor is not None:
-            self.monitor.close()
+            if not self.monitor.close():
+                print(
+                    f"warning: the launcher's DDS participant was not destroyed within {TEARDOWN_S:g} s "
+                    "(a Fast DDS deadlock, eProsima/Fast-DDS#6502); it is left to the process exit",
+                    file=sys.stderr,
+                    flush=True,
+                )
             self.monitor = None
         self._account_shm(reclaim=True)
         if self._cpu_latency is not None:
