@@ -115,6 +115,7 @@ _WIRING: tuple[tuple[str, str, frozenset[str]], ...] = (
 )
 """Endpoints every graph has once active: topic, kind, the nodes that must own one."""
 _SETTLE_S = 0.3  # after discovery, for the writers' side of matching to catch up
+_CONFIRM_AFTER_S = 3.0  # without an answer, ask whether the call took effect (a lost reply)
 TEARDOWN_S = 10.0
 """Longest the launcher waits for its own DDS participant to be destroyed [s]."""
 _HUNG: list[Any] = []  # contexts whose teardown hung: never destroyed, kept out of the collector
@@ -532,7 +533,13 @@ class _Monitor:
         return True
 
     def call(
-        self, srv_type: Any, name: str, request: Any, timeout: float, check: Callable[[], None] | None = None
+        self,
+        srv_type: Any,
+        name: str,
+        request: Any,
+        timeout: float,
+        check: Callable[[], None] | None = None,
+        confirm: Callable[[], Any] | None = None,
     ) -> Any:
         """Call a service; ``check`` runs every 0.1 s while waiting and may raise (a dead node).
 
@@ -541,7 +548,10 @@ class _Monitor:
         later, and a reply sent before that is lost (seen: "failed to send response (timeout):
         client will not receive response" in the rig's log, and a bring-up waiting 56 s for its
         configure). So a client is not used before it is ``_SETTLE_S`` old (:meth:`prepare`
-        makes the e-stop's and the run controls' at bring-up, so they never wait).
+        makes the e-stop's and the run controls' at bring-up, so they never wait). The settling
+        time is not a bound on a loaded machine (a recorder's configure reply was lost that way
+        once more): ``confirm``, when given, is asked every second after ``_CONFIRM_AFTER_S``
+        without an answer and may return the answer the lost reply would have carried.
         """
         end = time.monotonic() + timeout
         client, created = self.prepare(srv_type, name)
@@ -554,9 +564,15 @@ class _Monitor:
         future = client.call_async(request)
         done = threading.Event()
         future.add_done_callback(lambda _f: done.set())
+        next_confirm = time.monotonic() + _CONFIRM_AFTER_S
         while not done.wait(0.1):
             if check is not None:
                 check()
+            if confirm is not None and time.monotonic() > next_confirm:
+                confirmed = confirm()
+                if confirmed is not None:
+                    return confirmed
+                next_confirm = time.monotonic() + 1.0
             if time.monotonic() > end:
                 raise GraphError(f"service {name} did not answer within {timeout:g} s")
         return future.result()
@@ -567,6 +583,37 @@ class _Monitor:
         if key not in self._clients:
             self._clients[key] = (self.node.create_client(srv_type, name), time.monotonic())
         return self._clients[key]
+
+    def change_state(
+        self, node: str, transition: int, timeout: float, check: Callable[[], None] | None = None
+    ) -> bool:
+        """Ask ``node`` for a lifecycle ``transition``; True when it reports success.
+
+        A lost reply is caught by asking the node's state: a node already in the transition's
+        goal state has made it.
+        """
+        from lifecycle_msgs.msg import Transition
+        from lifecycle_msgs.srv import ChangeState, GetState
+
+        goal = {
+            Transition.TRANSITION_CONFIGURE: 2,  # inactive
+            Transition.TRANSITION_ACTIVATE: 3,  # active
+            Transition.TRANSITION_DEACTIVATE: 2,
+            Transition.TRANSITION_CLEANUP: 1,  # unconfigured
+        }.get(transition)
+
+        def confirm() -> Any:
+            try:
+                state = self.call(GetState, f"/{node}/get_state", GetState.Request(), 1.0, check)
+            except GraphError:
+                return None
+            if goal is not None and int(state.current_state.id) == goal:
+                return ChangeState.Response(success=True)
+            return None
+
+        req = ChangeState.Request()
+        req.transition.id = transition
+        return bool(self.call(ChangeState, f"/{node}/change_state", req, timeout, check, confirm).success)
 
     def close(self) -> bool:
         """Destroy the node and the context; False if that did not end within :data:`TEARDOWN_S`.
@@ -822,7 +869,7 @@ class Graph:
     def _bring_up(self) -> None:
         from fosusp_interfaces.srv import EStop, StartRun, StopRun
         from lifecycle_msgs.msg import Transition
-        from lifecycle_msgs.srv import ChangeState, GetState
+        from lifecycle_msgs.srv import GetState
 
         assert self.monitor is not None
         for srv_type, srv in ((EStop, "estop"), (StopRun, "stop_run"), (StartRun, "start_run")):
@@ -846,11 +893,8 @@ class Graph:
         ):
             for name in self.procs:
                 self._check_alive()
-                req = ChangeState.Request()
-                req.transition.id = tid
                 left = max(1.0, deadline - time.monotonic())
-                resp = self.monitor.call(ChangeState, f"/{name}/change_state", req, left, check=self._check_alive)
-                if not resp.success:
+                if not self.monitor.change_state(name, tid, left, check=self._check_alive):
                     raise GraphError(f"node {name} failed to {label}: {self._failure(name)}")
         # Everything is active once the rig reports ARMED (state 1).
         if not self.monitor.wait_for(self._armed, max(1.0, deadline - time.monotonic())):
@@ -1013,7 +1057,6 @@ class Graph:
     def transition(self, node: str, label: str, timeout: float = 10.0) -> bool:
         """Trigger a lifecycle transition (``configure``, ``activate``, ``deactivate``, ``cleanup``)."""
         from lifecycle_msgs.msg import Transition
-        from lifecycle_msgs.srv import ChangeState
 
         assert self.monitor is not None
         ids = {
@@ -1022,9 +1065,7 @@ class Graph:
             "deactivate": Transition.TRANSITION_DEACTIVATE,
             "cleanup": Transition.TRANSITION_CLEANUP,
         }
-        req = ChangeState.Request()
-        req.transition.id = ids[label]
-        return bool(self.monitor.call(ChangeState, f"/{node}/change_state", req, timeout).success)
+        return self.monitor.change_state(node, ids[label], timeout)
 
     def reconfigure(self, values: Mapping[str, Mapping[str, Any]], timeout: float = 30.0) -> None:
         """Change node parameters that take effect at configure (e.g. the suspension) between runs.
