@@ -13,8 +13,8 @@ Pacing: command ``k + 1 + lead`` is sent when sample ``k`` of the run has arrive
 ``/rig/daq/samples`` (the rig's clock paces the run in both modes; the rig plays commands by
 sequence number). The samples are taken every ``poll_period`` (a
 :class:`~bench_nodes.polled.PolledSubscription`), not one wake-up each: the lead covers the
-wait, and the loop keeps the CPU. ``k`` counts from the run's first sample, so a continuous acquisition (the
-cDAQ, whose sample numbers run on from activation) paces the same way. The lead
+wait, and the loop keeps the CPU. ``k`` counts from the run's first sample, so a continuous
+acquisition (the cDAQ, whose sample numbers run on from activation) paces the same way. The lead
 (parameter ``lead``, a few samples) takes the actuator off the loop's critical path: the rig then
 waits for the circuit model only, and in realtime a command is there before its tick even when
 this node is a little late. A stop starts at the first command not yet sent, so it reaches the

@@ -67,14 +67,14 @@ class PolledSubscription(Generic[MsgT]):
         self._type = msg_type
         self._sub = self._node.create_subscription(msg_type, topic, _never, qos)
 
-    def take(self, limit: int = 1 << 30) -> list[MsgT]:
+    def take(self, limit: int | None = None) -> list[MsgT]:
         """Every message queued (at most ``limit``), oldest first; empty when none is."""
         out: list[MsgT] = []
         if self._node is None:
             return out
         handle = self._sub.handle
         with handle:
-            while len(out) < limit:
+            while limit is None or len(out) < limit:
                 got = handle.take_message(self._type, False)
                 if got is None:
                     break

@@ -98,7 +98,7 @@ class SimRigBackend:
         """Hand every sample message queued since the last pump to ``on_block``, oldest first."""
         if self._sub is None or self._on_block is None:
             return 0
-        msgs = self._sub.take() if max_blocks is None else self._sub.take(max_blocks)
+        msgs = self._sub.take(max_blocks)
         for msg in msgs:
             self._on_block(block_from_msg(msg))
         self._blocks += len(msgs)

@@ -115,6 +115,7 @@ _WIRING: tuple[tuple[str, str, frozenset[str]], ...] = (
 )
 """Endpoints every graph has once active: topic, kind, the nodes that must own one."""
 _SETTLE_S = 0.3  # after discovery, for the writers' side of matching to catch up
+_RUNNING = (2, 3)  # RigStatus RUNNING, RAMPING_DOWN
 _CONFIRM_AFTER_S = 3.0  # without an answer, ask whether the call took effect (a lost reply)
 TEARDOWN_S = 10.0
 """Longest the launcher waits for its own DDS participant to be destroyed [s]."""
@@ -129,7 +130,6 @@ def teardown_hung() -> bool:
     ``os._exit`` (the CLI and the test session do).
     """
     return bool(_HUNG)
-_RUNNING = (2, 3)  # RigStatus RUNNING, RAMPING_DOWN
 
 
 class GraphError(FosuspError, RuntimeError):
@@ -592,14 +592,14 @@ class _Monitor:
         A lost reply is caught by asking the node's state: a node already in the transition's
         goal state has made it.
         """
-        from lifecycle_msgs.msg import Transition
+        from lifecycle_msgs.msg import State, Transition
         from lifecycle_msgs.srv import ChangeState, GetState
 
         goal = {
-            Transition.TRANSITION_CONFIGURE: 2,  # inactive
-            Transition.TRANSITION_ACTIVATE: 3,  # active
-            Transition.TRANSITION_DEACTIVATE: 2,
-            Transition.TRANSITION_CLEANUP: 1,  # unconfigured
+            Transition.TRANSITION_CONFIGURE: State.PRIMARY_STATE_INACTIVE,
+            Transition.TRANSITION_ACTIVATE: State.PRIMARY_STATE_ACTIVE,
+            Transition.TRANSITION_DEACTIVATE: State.PRIMARY_STATE_INACTIVE,
+            Transition.TRANSITION_CLEANUP: State.PRIMARY_STATE_UNCONFIGURED,
         }.get(transition)
 
         def confirm() -> Any:
