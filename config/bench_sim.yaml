@@ -15,7 +15,7 @@ force_per_current: 0.0      # motor force constant Kf [N/A]; 0.0 takes sqrt(Ke) 
 liveliness_lease: 0.03      # DDS liveliness lease of /rig/circuit/state [s]: how soon a dead circuit model shows
 nice:                       # process niceness per node (0 .. 19): who yields when the CPUs are short
   daq: 5                    # the DAQ tap is off the loop (it only keeps the run's record)
-realtime:                   # scheduling of a wall-clock loop (mode realtime, the lab's graph); lockstep ignores it
+realtime:                   # scheduling of a wall-clock loop (mode realtime, the lab's graph); lockstep uses lockstep:
   priority:                 # SCHED_FIFO priority per node (1 .. 98)
     sim_rig: 50             # the loop's clock: publishes each sample at its tick
     circuit_model: 50       # answers each sample within the period
@@ -23,6 +23,14 @@ realtime:                   # scheduling of a wall-clock loop (mode realtime, th
   cpus:                     # CPUs per node (a CPU the machine lacks is reported and not taken)
     sim_rig: [0]
     circuit_model: [1]      # the DAQ tap and the actuator go where there is room (pinned beside the rig, the DAQ lost samples)
+  cpu_latency: 0.0          # CPU idle latency held while the graph is up [s] (0: CPUs poll, not sleep); null: leave it
+lockstep:                   # placement of the as-fast-as-it-goes loop (mode lockstep); no priorities here
+  cpus:                     # CPUs per node: each step is a hand-over rig -> circuit model -> rig, cheapest on one CPU
+    sim_rig: [0]
+    circuit_model: [0]
+    daq: [1]                # the off-loop readers on the other CPU
+    actuator: [1]
+    recorder: [1]           # fosusp campaign's recorder, when there is one
   cpu_latency: 0.0          # CPU idle latency held while the graph is up [s] (0: CPUs poll, not sleep); null: leave it
 
 nodes:

@@ -48,7 +48,7 @@ def _run(mode: str, executor: str, seconds: float, work: Path, *, scheduled: boo
         nodes={"sim_rig": {"missing_limit": 10**5}},
     )
     if not scheduled:
-        config = config.with_(realtime={})
+        config = config.with_(realtime={}, lockstep={})
     spec = {
         "road": {"type": "iso8608", "class": "C", "speed": 20.0, "duration": seconds, "seed": 1},
         "band_limit": 25.0,
@@ -60,7 +60,7 @@ def _run(mode: str, executor: str, seconds: float, work: Path, *, scheduled: boo
     try:
         graph.start()
         up = time.perf_counter() - t0
-        if graph.paced:
+        if graph.scheduling:
             sched = ", ".join(f"{n} {v}" for n, v in graph.scheduling.items())
             print(f"{mode}/{executor}: scheduling {sched}", file=sys.stderr)
         for line in graph.warnings:

@@ -141,7 +141,7 @@ def round_trip(
     from fosusp_bringup.scheduling import CpuLatency, child_setup
 
     here = str(Path(__file__).resolve())
-    rt = load_config(ROOT / "config" / "bench_sim.yaml").realtime()
+    rt = load_config(ROOT / "config" / "bench_sim.yaml").scheduling("realtime")
     many = (os.cpu_count() or 1) > 1
 
     def setup(node: str) -> object:

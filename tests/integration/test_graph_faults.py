@@ -9,6 +9,7 @@ kill test shows the detection; the others must not depend on the machine's load)
 
 from __future__ import annotations
 
+import os
 import signal
 import time
 from collections.abc import Iterator
@@ -128,11 +129,18 @@ def test_an_unsafe_profile_is_refused_before_anything_moves(graph: Graph, tmp_pa
     assert after.run_id == before.run_id
 
 
-def test_lockstep_ignores_the_realtime_section(graph: Graph) -> None:
+def test_lockstep_takes_the_lockstep_section_and_no_priority(graph: Graph) -> None:
     # Under SCHED_FIFO a lockstep loop would take every cycle the CPUs have, the DAQ's and the
-    # launcher's included; the shipped section is for realtime mode.
-    assert graph.config.realtime().priority and not graph.paced
-    assert set(graph.scheduling.values()) == {"normal"} and graph.warnings == []
+    # launcher's included: the realtime section's priorities are not applied, the lockstep
+    # section's CPUs are.
+    assert graph.config.scheduling("realtime").priority and not graph.paced and graph.section == "lockstep"
+    assert not any(s.startswith("FIFO") for s in graph.scheduling.values()), graph.scheduling
+    cpus = graph.config.scheduling("lockstep").cpus
+    if (os.cpu_count() or 1) >= 2:
+        for name in graph.scheduling:
+            want = cpus[name]
+            assert graph.scheduling[name] == f"normal, CPUs {','.join(map(str, want))}", graph.scheduling
+        assert graph.warnings == [] or all("cpu_dma_latency" in w for w in graph.warnings), graph.warnings
 
 
 def test_a_bad_run_spec_is_refused_with_its_key(graph: Graph) -> None:

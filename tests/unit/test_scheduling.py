@@ -15,9 +15,9 @@ from fosusp_bringup.graph import NODES, domain_in_use, free_domain, load_config
 from fosusp_bringup.scheduling import (
     CPU_LATENCY_DEVICE,
     CpuLatency,
-    Realtime,
+    Scheduling,
     child_setup,
-    parse_realtime,
+    parse_scheduling,
     refused,
     scheduling_of,
 )
@@ -26,19 +26,25 @@ ROOT = Path(__file__).resolve().parents[2]
 KNOWN = [n for n, _ in NODES]
 
 
-def test_the_shipped_section_is_read() -> None:
-    rt = load_config(ROOT / "config" / "bench_sim.yaml").realtime()
+def test_the_shipped_sections_are_read() -> None:
+    config = load_config(ROOT / "config" / "bench_sim.yaml")
+    rt = config.scheduling("realtime")
     assert rt.priority == {"sim_rig": 50, "circuit_model": 50, "actuator": 40}
     assert rt.cpus == {"sim_rig": (0,), "circuit_model": (1,)}
     assert rt.cpu_latency == 0.0
-    assert parse_realtime(None, "x.yaml", KNOWN) == Realtime()
+    ls = config.scheduling("lockstep")
+    assert ls.priority == {} and ls.cpu_latency == 0.0
+    # the hand-over pair on one CPU, the off-loop readers on the other
+    assert ls.cpus == {"sim_rig": (0,), "circuit_model": (0,), "daq": (1,), "actuator": (1,), "recorder": (1,)}
+    assert parse_scheduling(None, "x.yaml", KNOWN) == Scheduling()
+    assert parse_scheduling(None, "x.yaml", KNOWN, section="lockstep") == Scheduling()
 
 
 def test_on_the_lab_graph_the_daq_takes_the_rigs_place() -> None:
-    rt = load_config(ROOT / "config" / "bench_sim.yaml").realtime().for_hardware()
+    rt = load_config(ROOT / "config" / "bench_sim.yaml").scheduling("realtime").for_hardware()
     assert rt.priority == {"daq": 50, "circuit_model": 50, "actuator": 40}
     assert rt.cpus == {"daq": (0,), "circuit_model": (1,)} and rt.cpu_latency == 0.0
-    own = Realtime(priority={"sim_rig": 50, "daq": 60}).for_hardware()
+    own = Scheduling(priority={"sim_rig": 50, "daq": 60}).for_hardware()
     assert own.priority == {"daq": 60}  # a DAQ priority of its own is kept
 
 
@@ -62,7 +68,22 @@ def test_on_the_lab_graph_the_daq_takes_the_rigs_place() -> None:
 )
 def test_a_bad_section_is_one_line_naming_the_file_the_value_and_the_range(section: object, match: str) -> None:
     with pytest.raises(ConfigError, match=match) as err:
-        parse_realtime(section, "bench.yaml", KNOWN)
+        parse_scheduling(section, "bench.yaml", KNOWN)
+    assert str(err.value).startswith("bench.yaml: ") and "\n" not in str(err.value)
+
+
+@pytest.mark.parametrize(
+    ("section", "match"),
+    [
+        ({"priority": {"sim_rig": 50}}, r"lockstep\.priority is not allowed: a lockstep loop takes all the CPU"),
+        ({"cpus": {"sim_rig": "0"}}, r"lockstep\.cpus\.sim_rig = '0' is not allowed: must be a list of CPU numbers"),
+        ({"cpu_latency": 0.5}, r"lockstep\.cpu_latency = 0\.5 is not allowed"),
+        ({"nice": {}}, r"unknown key 'nice' under lockstep; allowed: cpus, cpu_latency"),
+    ],
+)
+def test_a_bad_lockstep_section_names_its_key(section: object, match: str) -> None:
+    with pytest.raises(ConfigError, match=match) as err:
+        parse_scheduling(section, "bench.yaml", KNOWN, section="lockstep")
     assert str(err.value).startswith("bench.yaml: ") and "\n" not in str(err.value)
 
 
@@ -74,7 +95,7 @@ def test_a_bad_section_in_a_file_stops_load_config(tmp_path: Path) -> None:
 
 
 def test_a_child_gets_the_priority_and_cpus_or_the_launcher_says_it_did_not() -> None:
-    rt = Realtime(priority={"sim_rig": 10}, cpus={"sim_rig": (0,)})
+    rt = Scheduling(priority={"sim_rig": 10}, cpus={"sim_rig": (0,)})
     with subprocess.Popen(["sleep", "5"], preexec_fn=child_setup(0, 10, (0,))) as proc:  # noqa: PLW1509
         try:
             got = scheduling_of(proc.pid)
@@ -93,7 +114,7 @@ def test_a_child_gets_the_priority_and_cpus_or_the_launcher_says_it_did_not() ->
 
 def test_a_cpu_the_machine_lacks_is_reported_not_fatal() -> None:
     missing = (os.cpu_count() or 1) + 7
-    rt = Realtime(cpus={"circuit_model": (missing,)})
+    rt = Scheduling(cpus={"circuit_model": (missing,)})
     with subprocess.Popen(["sleep", "5"], preexec_fn=child_setup(0, 0, (missing,))) as proc:  # noqa: PLW1509
         try:
             got = scheduling_of(proc.pid)
@@ -156,8 +177,9 @@ def test_the_single_threaded_executor_under_priorities_is_warned_of(tmp_path: Pa
 
     config = load_config(ROOT / "config" / "bench_sim.yaml").with_(mode="realtime", executor="single_threaded")
     g = Graph(config, env={"ROS_DOMAIN_ID": "1"}, run_dir=tmp_path)
-    assert g.paced and g.realtime.priority
+    assert g.paced and g.section == "realtime" and g.schedule.priority
     (line,) = g.warnings
     assert "single_threaded" in line and "lose samples" in line
     assert Graph(config.with_(executor="events"), env={}, run_dir=tmp_path).warnings == []
-    assert Graph(config.with_(mode="lockstep"), env={}, run_dir=tmp_path).warnings == []  # lockstep: unscheduled
+    lockstep = Graph(config.with_(mode="lockstep"), env={}, run_dir=tmp_path)
+    assert lockstep.warnings == [] and lockstep.section == "lockstep" and not lockstep.schedule.priority

@@ -16,8 +16,9 @@ There is no ``ros2 launch`` on pip, so this is the project's own, small and stri
   (``node daq failed to configure: [driver-missing] ...``, from its /diagnostics status).
 - Scheduling (:mod:`fosusp_bringup.scheduling`): when the loop runs on a wall clock
   (``mode: realtime``, or the lab's graph), the ``realtime:`` section gives nodes SCHED_FIFO
-  priorities and CPUs and holds the CPU idle latency; lockstep runs as configured by ``nice``
-  alone. What the machine refuses is listed in :attr:`Graph.warnings`.
+  priorities and CPUs and holds the CPU idle latency; in lockstep the ``lockstep:`` section
+  places the nodes on CPUs and holds the idle latency (no priorities). ``nice`` applies in both.
+  What the machine refuses is listed in :attr:`Graph.warnings`.
 - :meth:`Graph.shutdown` ends a run in progress smoothly, stops every process with SIGINT (the
   nodes leave through their lifecycle and ``rclpy.shutdown``, which removes their Fast DDS
   shared memory), escalates to SIGKILL only after a timeout, and reports anything it had to kill.
@@ -48,7 +49,15 @@ from fosusp_core.errors import FosuspError
 
 from fosusp_bringup import project_root
 from fosusp_bringup.fileio import ConfigError, read_yaml
-from fosusp_bringup.scheduling import CpuLatency, Realtime, child_setup, parse_realtime, refused, scheduling_of
+from fosusp_bringup.scheduling import (
+    SECTIONS,
+    CpuLatency,
+    Scheduling,
+    child_setup,
+    parse_scheduling,
+    refused,
+    scheduling_of,
+)
 
 __all__ = [
     "NODES",
@@ -75,6 +84,8 @@ NODES: tuple[tuple[str, str], ...] = (
 """Node name and module of every process of the simulated graph, in bring-up order."""
 HW_NODES: tuple[tuple[str, str], ...] = tuple(n for n in NODES if n[0] != "sim_rig")
 """The lab's graph: the rig is the real one, daq_node runs the cDAQ (AI and the AO commands)."""
+PLACED = (*(n for n, _ in NODES), "recorder")
+"""The processes a scheduling section may place: the graph's nodes and the recorder started beside them."""
 DAQ_STATUS_TOPIC = "/rig/daq/status"  # bench_nodes.backends.protocol.DAQ_STATUS_TOPIC (no rclpy import here)
 
 _TOP_KEYS = {
@@ -89,6 +100,7 @@ _TOP_KEYS = {
     "liveliness_lease",
     "nice",
     "realtime",
+    "lockstep",
     "nodes",
 }
 _SHARED = {  # top-level key -> nodes that take it as a parameter
@@ -176,9 +188,9 @@ class BenchConfig:
         """Scheduling niceness of node ``name``'s process (``nice.<name>``, 0 .. 19)."""
         return int(self.data.get("nice", {}).get(name, 0))
 
-    def realtime(self) -> Realtime:
-        """The ``realtime:`` section (scheduling of a wall-clock loop, :mod:`fosusp_bringup.scheduling`)."""
-        return parse_realtime(self.data.get("realtime"), self.source, [n for n, _ in NODES])
+    def scheduling(self, section: str) -> Scheduling:
+        """The ``realtime:`` or ``lockstep:`` section: that mode's scheduling (:mod:`fosusp_bringup.scheduling`)."""
+        return parse_scheduling(self.data.get(section), self.source, list(PLACED), section=section)
 
     def run_dir(self) -> Path:
         p = Path(str(self.data.get("run_dir", "out/runs")))
@@ -279,7 +291,8 @@ def _validated(data: Any, source: str) -> dict[str, Any]:
             raise ConfigError(f"{source}: unknown node {name!r} under nice; known: {', '.join(known)}")
         if isinstance(value, bool) or not isinstance(value, int) or not 0 <= value <= 19:
             raise ConfigError(f"{source}: nice.{name} = {value!r} is not allowed: must be an integer 0 .. 19")
-    parse_realtime(data.get("realtime"), source, known)
+    for section in SECTIONS:
+        parse_scheduling(data.get(section), source, list(PLACED), section=section)
     timeout = data.get("startup_timeout", 60.0)
     if isinstance(timeout, bool) or not isinstance(timeout, (int, float)) or not 1.0 <= timeout <= 600.0:
         raise ConfigError(f"{source}: startup_timeout = {timeout!r} is not allowed: must be 1 .. 600 s")
@@ -584,9 +597,7 @@ class _Monitor:
             self._clients[key] = (self.node.create_client(srv_type, name), time.monotonic())
         return self._clients[key]
 
-    def change_state(
-        self, node: str, transition: int, timeout: float, check: Callable[[], None] | None = None
-    ) -> bool:
+    def change_state(self, node: str, transition: int, timeout: float, check: Callable[[], None] | None = None) -> bool:
         """Ask ``node`` for a lifecycle ``transition``; True when it reports success.
 
         A lost reply is caught by asking the node's state: a node already in the transition's
@@ -700,15 +711,18 @@ class Graph:
         self._active_run: str | None = None
         self.started_at = 0.0
         self.paced = self.bench is not None or config.mode == "realtime"
-        """The loop runs on a wall clock (realtime mode, or the lab's hardware): ``realtime:`` applies."""
-        self.realtime = config.realtime() if self.paced else Realtime()
+        """The loop runs on a wall clock (realtime mode, or the lab's hardware)."""
+        self.section = "realtime" if self.paced else "lockstep"
+        """The scheduling section that applies: ``realtime`` when paced, else ``lockstep``."""
+        self.schedule = config.scheduling(self.section)
+        """That section, as applied (on the lab's graph the DAQ takes the rig's place)."""
         if self.bench is not None:
-            self.realtime = self.realtime.for_hardware()
+            self.schedule = self.schedule.for_hardware()
         self.scheduling: dict[str, str] = {}
         """Per node, the scheduling its process got (:func:`~fosusp_bringup.scheduling.scheduling_of`)."""
         self.warnings: list[str] = []
         """What the bring-up could not do as configured (a refused priority, CPU or idle latency), one line each."""
-        if self.realtime.priority and config.data.get("executor", "events") == "single_threaded":
+        if self.schedule.priority and config.data.get("executor", "events") == "single_threaded":
             self.warnings.append(
                 "executor single_threaded with realtime priorities: the loop then takes more CPU than the "
                 "machine has to spare, and the nodes left at normal priority (the DAQ's record, a recorder) "
@@ -763,8 +777,8 @@ class Graph:
         """
         self._enter()
         self._params_dir = tempfile.TemporaryDirectory(prefix="fosusp-params-")
-        if self.realtime.cpu_latency is not None:
-            self._cpu_latency = CpuLatency(self.realtime.cpu_latency)
+        if self.schedule.cpu_latency is not None:
+            self._cpu_latency = CpuLatency(self.schedule.cpu_latency)
             if self._cpu_latency.error:
                 self.warnings.append(self._cpu_latency.error)
         try:
@@ -835,7 +849,7 @@ class Graph:
         pfile.write_text(yaml.safe_dump({f"/{name}": {"ros__parameters": params}}, sort_keys=True), encoding="utf-8")
         log = self.log_dir / f"{name}.log"
         out = log.open("wb")
-        rt = self.realtime
+        rt = self.schedule
         try:
             popen = subprocess.Popen(
                 [sys.executable, "-m", module, "--ros-args", "--params-file", str(pfile)],

@@ -130,7 +130,8 @@ class NodeProcess:
                 stdout=out,
                 stderr=subprocess.STDOUT,
                 start_new_session=True,
-                preexec_fn=child_setup(self.nice),  # noqa: PLW1509 (prctl and nice only)
+                # The CPUs the graph's section gives this name (the recorder off the lockstep loop's CPU).
+                preexec_fn=child_setup(self.nice, 0, self.graph.schedule.cpus.get(self.name, ())),  # noqa: PLW1509
             )
         try:
             for label in ("configure", "activate"):

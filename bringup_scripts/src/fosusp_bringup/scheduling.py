@@ -1,10 +1,11 @@
-"""How the processes of a wall-clock loop are scheduled: SCHED_FIFO priorities, CPUs, CPU idle latency.
+"""How the processes of the bench loop are scheduled: SCHED_FIFO priorities, CPUs, CPU idle latency.
 
-The ``realtime:`` section of a bench configuration (``config/bench_sim.yaml``) applies when the
-loop runs on a wall clock (``mode: realtime``, or the lab's graph); lockstep ignores it, since
-it uses all the CPU it is given and under SCHED_FIFO it would starve the DAQ's record and the
-launcher itself. Measured on the 2-core CI machine in one benchmark run (docs/PERFORMANCE.md),
-the realtime loop went from p50 0.77 ms, p99 6.9 ms and 72.9 % of cycles on time unscheduled to
+A bench configuration (``config/bench_sim.yaml``) has one section per way the loop is paced, and
+the graph applies the one of its mode (:func:`parse_scheduling`):
+
+``realtime:`` applies when the loop runs on a wall clock (``mode: realtime``, or the lab's
+graph). Measured on the 2-core CI machine in one benchmark run (docs/PERFORMANCE.md), the
+realtime loop went from p50 0.77 ms, p99 6.9 ms and 72.9 % of cycles on time unscheduled to
 0.36 ms, 0.59 ms and 99.15 % with the shipped section:
 
 - ``priority``: SCHED_FIFO priority per node (1 .. :data:`MAX_PRIORITY`). Set before exec, so
@@ -12,11 +13,21 @@ the realtime loop went from p50 0.77 ms, p99 6.9 ms and 72.9 % of cycles on time
   wakes). The loop no longer queues for a core behind the off-loop readers.
 - ``cpus``: CPU affinity per node. The rig and the circuit model on CPUs of their own, so that
   neither's wake-up waits for the other to be switched out.
-- On the lab's graph the DAQ takes the simulated rig's place (:meth:`Realtime.for_hardware`).
+- On the lab's graph the DAQ takes the simulated rig's place (:meth:`Scheduling.for_hardware`).
 - ``cpu_latency``: while the graph is up, ``/dev/cpu_dma_latency`` is held at this value [s]
   (0: the CPUs poll instead of sleeping; a sleeping virtual CPU takes tens of microseconds to
   wake). It is the knob ``cyclictest`` and tuned's latency-performance profile turn; it ends
   when the launcher closes it or exits.
+
+``lockstep:`` applies in lockstep mode, which runs as fast as the graph allows: ``cpus`` and
+``cpu_latency`` only. A ``priority`` there is refused: the lockstep loop uses all the CPU it is
+given, and under SCHED_FIFO it would starve the DAQ's record and the launcher itself. Its steps
+are a strict hand-over (the rig's sample to the circuit model, the answer back), so the shipped
+section puts the rig and the circuit model on one CPU, where a hand-over is a context switch
+instead of a wake-up sent to the other CPU (an inter-processor interrupt, which a virtual machine
+pays for with an exit to the hypervisor), and the off-loop readers (the DAQ, the actuator) on
+the other. Measured in interleaved 20 s runs on the 2-core CI machine: 1.15-1.35x real time
+unplaced, 1.6-2.3x with the CPUs, 2.0-2.6x with the CPUs and ``cpu_latency`` 0.
 
 Each needs a privilege (root, CAP_SYS_NICE or an ``rtprio`` limit in
 ``/etc/security/limits.conf``; write access to ``/dev/cpu_dma_latency``). What is refused is
@@ -42,8 +53,9 @@ from fosusp_bringup.fileio import ConfigError
 __all__ = [
     "MAX_PRIORITY",
     "CPU_LATENCY_DEVICE",
-    "Realtime",
-    "parse_realtime",
+    "SECTIONS",
+    "Scheduling",
+    "parse_scheduling",
     "child_setup",
     "scheduling_of",
     "refused",
@@ -53,12 +65,13 @@ __all__ = [
 MAX_PRIORITY = 98
 """Highest SCHED_FIFO priority a node may take (99 is left to the kernel's own threads)."""
 CPU_LATENCY_DEVICE = "/dev/cpu_dma_latency"
-_KEYS = ("priority", "cpus", "cpu_latency")
+SECTIONS = {"realtime": ("priority", "cpus", "cpu_latency"), "lockstep": ("cpus", "cpu_latency")}
+"""The scheduling section of each mode, and the keys it may have."""
 
 
 @dataclass(frozen=True)
-class Realtime:
-    """The ``realtime:`` section, checked (see the module notes).
+class Scheduling:
+    """A scheduling section (``realtime:`` or ``lockstep:``), checked (see the module notes).
 
     Attributes
     ----------
@@ -74,7 +87,7 @@ class Realtime:
     cpus: dict[str, tuple[int, ...]] = field(default_factory=dict)
     cpu_latency: float | None = None
 
-    def for_hardware(self) -> Realtime:
+    def for_hardware(self) -> Scheduling:
         """The section as the lab's graph applies it: the DAQ in the simulated rig's place.
 
         The lab's graph has no simulated rig; its daq_node publishes the samples the loop waits
@@ -87,39 +100,46 @@ class Realtime:
             cpus.setdefault("daq", cpus["sim_rig"])
         priority.pop("sim_rig", None)
         cpus.pop("sim_rig", None)
-        return Realtime(priority, cpus, self.cpu_latency)
+        return Scheduling(priority, cpus, self.cpu_latency)
 
 
-def parse_realtime(data: Any, source: str, known: list[str]) -> Realtime:
-    """Check a ``realtime:`` section; ``known`` are the node names.
+def parse_scheduling(data: Any, source: str, known: list[str], *, section: str = "realtime") -> Scheduling:
+    """Check the scheduling section named ``section`` (a key of :data:`SECTIONS`); ``known`` are the node names.
 
     Raises
     ------
     ConfigError
         One line naming the file, the key, the value and what is allowed.
     """
+    keys = SECTIONS[section]
     if data is None:
-        return Realtime()
+        return Scheduling()
     if not isinstance(data, Mapping):
-        raise ConfigError(f"{source}: realtime must be a mapping with {', '.join(_KEYS)}")
+        raise ConfigError(f"{source}: {section} must be a mapping with {', '.join(keys)}")
     for key in data:
-        if key not in _KEYS:
-            raise ConfigError(f"{source}: unknown key {key!r} under realtime; allowed: {', '.join(_KEYS)}")
+        if key == "priority" and section == "lockstep":
+            raise ConfigError(
+                f"{source}: lockstep.priority is not allowed: a lockstep loop takes all the CPU it is given, and "
+                "under SCHED_FIFO it would starve the DAQ's record and the launcher; use nice, cpus, cpu_latency"
+            )
+        if key not in keys:
+            raise ConfigError(f"{source}: unknown key {key!r} under {section}; allowed: {', '.join(keys)}")
 
     def per_node(key: str) -> Mapping[str, Any]:
-        section = data.get(key) or {}
-        if not isinstance(section, Mapping):
-            raise ConfigError(f"{source}: realtime.{key} must map node names ({', '.join(known)}) to values")
-        for name in section:
+        values = data.get(key) or {}
+        if not isinstance(values, Mapping):
+            raise ConfigError(f"{source}: {section}.{key} must map node names ({', '.join(known)}) to values")
+        for name in values:
             if name not in known:
-                raise ConfigError(f"{source}: unknown node {name!r} under realtime.{key}; known: {', '.join(known)}")
-        return section
+                raise ConfigError(f"{source}: unknown node {name!r} under {section}.{key}; known: {', '.join(known)}")
+        return values
 
     priority: dict[str, int] = {}
     for name, value in per_node("priority").items():
         if isinstance(value, bool) or not isinstance(value, int) or not 1 <= value <= MAX_PRIORITY:
             raise ConfigError(
-                f"{source}: realtime.priority.{name} = {value!r} is not allowed: must be an integer 1 .. {MAX_PRIORITY}"
+                f"{source}: {section}.priority.{name} = {value!r} is not allowed: "
+                f"must be an integer 1 .. {MAX_PRIORITY}"
             )
         priority[name] = value
     cpus: dict[str, tuple[int, ...]] = {}
@@ -127,7 +147,7 @@ def parse_realtime(data: Any, source: str, known: list[str]) -> Realtime:
         ok = isinstance(value, list) and value and all(isinstance(c, int) and not isinstance(c, bool) for c in value)
         if not ok or min(value) < 0:
             raise ConfigError(
-                f"{source}: realtime.cpus.{name} = {value!r} is not allowed: must be a list of CPU numbers (0, 1, ...)"
+                f"{source}: {section}.cpus.{name} = {value!r} is not allowed: must be a list of CPU numbers (0, 1, ...)"
             )
         cpus[name] = tuple(value)
     latency = data.get("cpu_latency")
@@ -135,9 +155,9 @@ def parse_realtime(data: Any, source: str, known: list[str]) -> Realtime:
         isinstance(latency, bool) or not isinstance(latency, (int, float)) or not 0.0 <= latency <= 0.01
     ):
         raise ConfigError(
-            f"{source}: realtime.cpu_latency = {latency!r} is not allowed: must be 0 .. 0.01 s, or null to leave it"
+            f"{source}: {section}.cpu_latency = {latency!r} is not allowed: must be 0 .. 0.01 s, or null to leave it"
         )
-    return Realtime(priority, cpus, None if latency is None else float(latency))
+    return Scheduling(priority, cpus, None if latency is None else float(latency))
 
 
 def child_setup(nice: int, priority: int = 0, cpus: tuple[int, ...] = ()) -> Callable[[], None]:
@@ -175,7 +195,7 @@ def scheduling_of(pid: int) -> str:
         return "gone"
 
 
-def refused(name: str, rt: Realtime, got: str) -> list[str]:
+def refused(name: str, rt: Scheduling, got: str) -> list[str]:
     """What of ``rt`` node ``name``'s process did not get, one line each (``got``: :func:`scheduling_of`)."""
     lines = []
     want = rt.priority.get(name, 0)
