@@ -12,7 +12,10 @@ domain) and prints one table with PASS/FAIL per target:
   0.3 ms, 1 ms), the share of cycles on time (both loop inputs there at the tick and the sample
   out within 0.5 ms of it; target >= 99.9 %) and lost samples (sequence gaps seen by any node;
   target 0);
-- lockstep mode for ``--seconds`` of bench time: speed against real time (target >= 2x);
+- lockstep mode for ``--seconds`` of bench time, placed by the configuration's ``lockstep:``
+  section (the rig and the circuit model on one CPU, the off-loop readers on the other, the CPU
+  idle latency held) and once more without it (``unplaced``): speed against real time (target
+  >= 2x);
 - the peer: a bare rclpy round trip with the same messages and QoS (``rclpy_echo.py``: two
   processes, no model, no other node) on each executor with the rig's and the circuit model's
   scheduling, and unscheduled: the floor rclpy + Fast DDS put under any Python closed loop here.
@@ -123,17 +126,17 @@ def main(argv: list[str] | None = None) -> int:
                 f"missing at the tick {rig['missing_circuit']} (late {rig['late_circuit']}), commands missing "
                 f"{rig['missing_command']} (late {rig['late_command']}), samples out late {rig['late_publish']}"
             )
-        result, up = _run("lockstep", "events", args.seconds, work)
-        rig = result.summaries.get("sim_rig", {})
-        if result.outcome == "finished" and rig:
-            x = float(rig["realtime_factor"])
-            rows.append(("lockstep, events", "speed vs real time", f"{x:.2f}x", _verdict(x >= TARGETS["lockstep_x"])))
-            rows.append(("lockstep, events", "lost samples", str(_lost(result)), _verdict(_lost(result) == 0)))
-            lines.append(
-                f"lockstep, events: {rig['samples']} steps in {rig['wall_time_s']:.2f} s wall (bring-up {up:.1f} s)"
-            )
-        else:
-            rows.append(("lockstep, events", "run", result.outcome, f"FAIL ({result.reason})"))
+        for scheduled in (True, False):
+            result, up = _run("lockstep", "events", args.seconds, work, scheduled=scheduled)
+            rig = result.summaries.get("sim_rig", {})
+            name = "lockstep, events" + ("" if scheduled else ", unplaced")
+            if result.outcome == "finished" and rig:
+                x = float(rig["realtime_factor"])
+                rows.append((name, "speed vs real time", f"{x:.2f}x", _verdict(x >= TARGETS["lockstep_x"])))
+                rows.append((name, "lost samples", str(_lost(result)), _verdict(_lost(result) == 0)))
+                lines.append(f"{name}: {rig['samples']} steps in {rig['wall_time_s']:.2f} s wall (bring-up {up:.1f} s)")
+            else:
+                rows.append((name, "run", result.outcome, f"FAIL ({result.reason})"))
         for executor, scheduled in (("single_threaded", True), ("events", True), ("events", False)):
             env = private_ros_env(log_dir=work / f"echo-{executor}-{scheduled}")
             echo = round_trip(executor, args.seconds, env, scheduled=scheduled)
