@@ -189,8 +189,7 @@ def test_a_killed_circuit_model_faults_the_run_and_the_actuator_ramps_to_rest(tm
         started = g.start_run(ROAD, run_id="kill")
         assert started.accepted, started.message
         _wait_bench_time(g, 2.0)
-        t_kill = time.time()
-        g.kill("circuit_model", signal.SIGKILL)
+        t_kill = g.kill("circuit_model", signal.SIGKILL)
         result = g.wait_run(started, timeout=60.0)
     finally:
         forced = g.shutdown()

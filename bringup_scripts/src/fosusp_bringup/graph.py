@@ -794,7 +794,7 @@ class Graph:
             self.shutdown()
             raise
 
-    def _note_shm(self) -> None:
+    def _note_shm(self, only: str | None = None) -> None:
         # Only Fast DDS files this graph created: a domain's port files may be shared with other
         # participants on the machine, and files that were there before belong to someone else.
         before = {f"/dev/shm/{n}" for n in getattr(self, "_shm_before", set())}
@@ -802,9 +802,9 @@ class Graph:
         def ours(found: set[str]) -> set[str]:
             return {f for f in found if Path(f).name.startswith(("fastdds_", "sem.fastdds_"))} - before
 
-        seen = {"launcher": ours(set(getattr(self, "_launcher_shm", set())))}
+        seen = {} if only else {"launcher": ours(set(getattr(self, "_launcher_shm", set())))}
         for name, p in self.procs.items():
-            if p.popen.poll() is None:
+            if (only is None or name == only) and p.popen.poll() is None:
                 seen[name] = ours(shared_memory_of(p.popen.pid))
         for name, files in seen.items():
             self.shm_by_process.setdefault(name, set()).update(files)
@@ -1107,10 +1107,19 @@ class Graph:
         if not self.monitor.wait_for(self._armed, timeout):
             raise GraphError(f"the {self._armed_what} did not report ARMED after reconfiguration")
 
-    def kill(self, node: str, sig: int = signal.SIGKILL) -> None:
-        """Send ``sig`` to one node's process (fault injection); it is not restarted."""
+    def kill(self, node: str, sig: int = signal.SIGKILL) -> float:
+        """Send ``sig`` to one node's process (fault injection); it is not restarted.
+
+        Returns the wall-clock time [s] (``time.time``) the signal was sent.
+        """
+        # What it has mapped as it dies: a killed process leaves those files, and it opens a peer's
+        # port file only when it first sends there, possibly after the bring-up's snapshot. Only
+        # its own maps are read, so the kill is not delayed.
+        self._note_shm(only=node)
         self.killed.append(node)
+        sent = time.time()
         self.procs[node].popen.send_signal(sig)
+        return sent
 
     @property
     def pids(self) -> dict[str, int]:
