@@ -307,8 +307,10 @@ class RecorderNode(BenchNode):
         now = time.monotonic()
         # After a stall of this process the timer can run before the backlog of messages that
         # arrived meanwhile: one quiet-looking tick proves nothing. Quiet means two ticks in a
-        # row with no message taken between them, the last one drain_quiet ago.
-        seen = sum(r.writer.counts.values())
+        # row with no message taken between them, the last one drain_quiet ago. Only the data
+        # topics count: the status topics and /diagnostics never go quiet (/rig/status comes every
+        # 0.1 s, two ticks), so counting them made every stop wait the whole drain_timeout.
+        seen = sum(n for topic, n in r.writer.counts.items() if topic not in _SLOW)
         still = seen == r.seen_at_tick
         r.seen_at_tick = seen
         quiet = still and now - max(r.last_data, r.stopping_since) >= self.drain_quiet

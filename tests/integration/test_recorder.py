@@ -75,7 +75,11 @@ def test_recorded_run_has_every_message(bench: tuple[Graph, Recorder, dict[str, 
     manifest = {"speed": 20.0, "road_seed": 3, "suspension": {"name": "fo_isd"}, "extra": {"road_class": "C"}}
     rec.start("r20", manifest, SPEC)
     result = _run(g, SPEC, "r20")
+    t_stop = time.monotonic()
     bag = rec.stop()
+    # Closed once the data topics went quiet (drain_quiet 0.3 s), not at drain_timeout (5 s): the
+    # status topics and /diagnostics go on after a run and must not hold the bag open.
+    assert time.monotonic() - t_stop < 4.0
     assert result.outcome == "finished", result.reason
     assert result.duration == pytest.approx(20.0)
 
