@@ -25,6 +25,7 @@ realtime:                   # scheduling of a wall-clock loop (mode realtime, th
     circuit_model: [1]      # the DAQ tap and the actuator go where there is room (pinned beside the rig, the DAQ lost samples)
   cpu_latency: 0.0          # CPU idle latency held while the graph is up [s] (0: CPUs poll, not sleep); null: leave it
 lockstep:                   # placement of the as-fast-as-it-goes loop (mode lockstep); no priorities here
+                            # (tuned on the 2-core CI machine: on a bigger PC give the off-loop readers CPUs of their own)
   cpus:                     # CPUs per node: each step is a hand-over rig -> circuit model -> rig, cheapest on one CPU
     sim_rig: [0]
     circuit_model: [0]

@@ -136,7 +136,7 @@ def test_lockstep_takes_the_lockstep_section_and_no_priority(graph: Graph) -> No
     assert graph.config.scheduling("realtime").priority and not graph.paced and graph.section == "lockstep"
     assert not any(s.startswith("FIFO") for s in graph.scheduling.values()), graph.scheduling
     cpus = graph.config.scheduling("lockstep").cpus
-    if (os.cpu_count() or 1) >= 2:
+    if {c for want in cpus.values() for c in want} <= os.sched_getaffinity(0):
         for name in graph.scheduling:
             want = cpus[name]
             assert graph.scheduling[name] == f"normal, CPUs {','.join(map(str, want))}", graph.scheduling

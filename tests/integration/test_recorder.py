@@ -70,7 +70,7 @@ def _run(g: Graph, spec: dict[str, object], run_id: str) -> object:
 def test_recorded_run_has_every_message(bench: tuple[Graph, Recorder, dict[str, str]]) -> None:
     g, rec, _ = bench
     want = g.config.scheduling("lockstep").cpus["recorder"]
-    if (os.cpu_count() or 1) > max(want):  # placed off the loop's CPU by the graph's lockstep section
+    if set(want) <= os.sched_getaffinity(0):  # placed off the loop's CPU by the graph's lockstep section
         assert os.sched_getaffinity(rec.pid) == set(want)
     manifest = {"speed": 20.0, "road_seed": 3, "suspension": {"name": "fo_isd"}, "extra": {"road_class": "C"}}
     rec.start("r20", manifest, SPEC)

@@ -743,7 +743,7 @@ class Graph:
 
     @property
     def cpu_latency_held(self) -> bool:
-        """The CPU idle latency of the ``realtime:`` section is being held (between start and shutdown)."""
+        """The CPU idle latency of the applied section is being held (between start and shutdown)."""
         return self._cpu_latency is not None and self._cpu_latency.held
 
     # ------------------------------------------------------------------ bring-up
@@ -1114,7 +1114,7 @@ class Graph:
         """
         # What it has mapped as it dies: a killed process leaves those files, and it opens a peer's
         # port file only when it first sends there, possibly after the bring-up's snapshot. Only
-        # its own maps are read, so the kill is not delayed.
+        # its own maps are read, so the kill is barely delayed (the time returned is the signal's).
         self._note_shm(only=node)
         self.killed.append(node)
         sent = time.time()

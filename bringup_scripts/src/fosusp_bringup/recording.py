@@ -35,7 +35,7 @@ from typing import Any
 import yaml
 
 from fosusp_bringup.graph import BenchConfig, Graph, GraphError, _Monitor
-from fosusp_bringup.scheduling import child_setup
+from fosusp_bringup.scheduling import child_setup, refused, scheduling_of
 
 __all__ = ["Launcher", "NodeProcess", "Recorder", "RecordingError"]
 
@@ -122,6 +122,7 @@ class NodeProcess:
         doc = {f"/{self.name}": {"ros__parameters": self.params}}
         pfile.write_text(yaml.safe_dump(doc, sort_keys=True), encoding="utf-8")
         self.log.parent.mkdir(parents=True, exist_ok=True)
+        sched = self.graph.schedule
         with self.log.open("wb") as out:
             self.popen = subprocess.Popen(
                 [sys.executable, "-m", self.module, "--ros-args", "--params-file", str(pfile)],
@@ -130,9 +131,10 @@ class NodeProcess:
                 stdout=out,
                 stderr=subprocess.STDOUT,
                 start_new_session=True,
-                # The CPUs the graph's section gives this name (the recorder off the lockstep loop's CPU).
-                preexec_fn=child_setup(self.nice, 0, self.graph.schedule.cpus.get(self.name, ())),  # noqa: PLW1509
+                # What the graph's section gives this name (the recorder off the lockstep loop's CPU).
+                preexec_fn=child_setup(self.nice, sched.priority.get(self.name, 0), sched.cpus.get(self.name, ())),  # noqa: PLW1509
             )
+        self.graph.warnings += refused(self.name, sched, scheduling_of(self.popen.pid))
         try:
             for label in ("configure", "activate"):
                 if self.popen.poll() is not None:

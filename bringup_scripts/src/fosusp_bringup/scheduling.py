@@ -120,7 +120,8 @@ def parse_scheduling(data: Any, source: str, known: list[str], *, section: str =
         if key == "priority" and section == "lockstep":
             raise ConfigError(
                 f"{source}: lockstep.priority is not allowed: a lockstep loop takes all the CPU it is given, and "
-                "under SCHED_FIFO it would starve the DAQ's record and the launcher; use nice, cpus, cpu_latency"
+                "under SCHED_FIFO it would starve the DAQ's record and the launcher; use the top-level nice, or "
+                "lockstep.cpus and lockstep.cpu_latency"
             )
         if key not in keys:
             raise ConfigError(f"{source}: unknown key {key!r} under {section}; allowed: {', '.join(keys)}")
@@ -205,7 +206,9 @@ def refused(name: str, rt: Scheduling, got: str) -> list[str]:
             "/etc/security/limits.conf); it runs at normal priority and will miss more deadlines"
         )
     cpus = rt.cpus.get(name, ())
-    if cpus and f"CPUs {','.join(str(c) for c in sorted(set(cpus)))}" not in got:
+    # scheduling_of names no CPUs when a process may run on all of them (one CPU: pinned to it)
+    everywhere = set(cpus) == set(range(os.cpu_count() or 1))
+    if cpus and not everywhere and f"CPUs {','.join(str(c) for c in sorted(set(cpus)))}" not in got:
         lines.append(f"{name}: CPUs {list(cpus)} not taken (this machine has CPUs 0 .. {(os.cpu_count() or 1) - 1})")
     return lines
 

@@ -189,8 +189,9 @@ def run(args: argparse.Namespace) -> int:
             return EXIT_BAD_INPUT if bad else EXIT_FAILED
         pids = ", ".join(f"{n} {p}" for n, p in graph.pids.items())
         print(f"fosusp up: graph up in {time.perf_counter() - t0:.1f} s (pids: {pids})", file=sys.stderr, flush=True)
-        if set(graph.scheduling.values()) != {"normal"} or graph.cpu_latency_held:
-            sched = ", ".join(f"{n} {s}" for n, s in graph.scheduling.items())
+        applied = graph.schedule
+        if applied.priority or applied.cpus or applied.cpu_latency is not None:
+            sched = ", ".join(f"{n} {got}" for n, got in graph.scheduling.items())
             if graph.cpu_latency_held and graph.schedule.cpu_latency is not None:
                 sched += f"; CPU idle latency held at {graph.schedule.cpu_latency * 1e6:g} us"
             print(f"fosusp up: scheduling ({graph.section}): {sched}", file=sys.stderr, flush=True)
