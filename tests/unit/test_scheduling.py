@@ -125,6 +125,13 @@ def test_a_cpu_the_machine_lacks_is_reported_not_fatal() -> None:
     assert f"CPUs [{missing}] not taken" in line
 
 
+def test_a_pin_to_every_cpu_of_the_machine_is_not_reported_as_refused() -> None:
+    # On a one-CPU machine the shipped lockstep pin to CPU 0 is "normal" (no CPUs named).
+    every = tuple(range(os.cpu_count() or 1))
+    assert refused("sim_rig", Scheduling(cpus={"sim_rig": every}), "normal") == []
+    assert refused("sim_rig", Scheduling(cpus={"sim_rig": (*every, len(every))}), "normal") != []
+
+
 def test_the_cpu_latency_is_held_while_open_and_released_on_close(tmp_path: Path) -> None:
     fake = tmp_path / "cpu_dma_latency"
     fake.write_bytes(b"")
