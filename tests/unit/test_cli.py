@@ -319,3 +319,17 @@ def test_atomic_write_text_keeps_the_old_file_on_failure(tmp_path: Path) -> None
         atomic_write_text(target, 42)  # type: ignore[arg-type]
     assert target.read_text(encoding="utf-8") == "first\n"
     assert [p.name for p in tmp_path.iterdir()] == ["out.txt"]
+
+
+def test_the_launcher_ignores_an_inherited_pythonpath(tmp_path: Path) -> None:
+    # A sourced ROS setup.bash exports PYTHONPATH; its packages would shadow this checkout's.
+    shadow = tmp_path / "fosusp_bringup"
+    shadow.mkdir()
+    (shadow / "__init__.py").write_text("raise SystemExit('the inherited PYTHONPATH was used')\n")
+    (shadow / "__main__.py").write_text("raise SystemExit('the inherited PYTHONPATH was used')\n")
+    env = {**os.environ, "PYTHONPATH": str(tmp_path)}
+    launcher = str(ROOT / "bringup_scripts" / "fosusp")
+    proc = subprocess.run([launcher, "--help"], check=False, env=env, capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    assert f"fosusp: ignoring PYTHONPATH={tmp_path}" in proc.stderr
+    assert "usage: fosusp" in proc.stdout
