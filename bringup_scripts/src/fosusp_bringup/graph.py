@@ -53,7 +53,6 @@ from fosusp_bringup.scheduling import (
     SECTIONS,
     CpuLatency,
     Scheduling,
-    child_setup,
     parse_scheduling,
     refused,
     scheduling_of,
@@ -858,7 +857,7 @@ class Graph:
                 stdout=out,
                 stderr=subprocess.STDOUT,
                 start_new_session=True,  # Ctrl-C at the terminal goes to the launcher only
-                preexec_fn=child_setup(self.config.nice(name), rt.priority.get(name, 0), rt.cpus.get(name, ())),  # noqa: PLW1509 (prctl, nice, scheduler)
+                preexec_fn=rt.setup_for(name, self.config.nice(name)),  # noqa: PLW1509 (prctl, nice, scheduler)
             )
         finally:
             out.close()

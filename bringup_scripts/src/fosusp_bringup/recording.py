@@ -35,7 +35,7 @@ from typing import Any
 import yaml
 
 from fosusp_bringup.graph import BenchConfig, Graph, GraphError, _Monitor
-from fosusp_bringup.scheduling import child_setup, refused, scheduling_of
+from fosusp_bringup.scheduling import refused, scheduling_of
 
 __all__ = ["Launcher", "NodeProcess", "Recorder", "RecordingError"]
 
@@ -132,7 +132,7 @@ class NodeProcess:
                 stderr=subprocess.STDOUT,
                 start_new_session=True,
                 # What the graph's section gives this name (the recorder off the lockstep loop's CPU).
-                preexec_fn=child_setup(self.nice, sched.priority.get(self.name, 0), sched.cpus.get(self.name, ())),  # noqa: PLW1509
+                preexec_fn=sched.setup_for(self.name, self.nice),  # noqa: PLW1509 (prctl, nice, scheduler)
             )
         self.graph.warnings += refused(self.name, sched, scheduling_of(self.popen.pid))
         try:

@@ -102,6 +102,10 @@ class Scheduling:
         cpus.pop("sim_rig", None)
         return Scheduling(priority, cpus, self.cpu_latency)
 
+    def setup_for(self, name: str, nice: int = 0) -> Callable[[], None]:
+        """The ``preexec_fn`` of process ``name``: :func:`child_setup` with this section's priority and CPUs."""
+        return child_setup(nice, self.priority.get(name, 0), self.cpus.get(name, ()))
+
 
 def parse_scheduling(data: Any, source: str, known: list[str], *, section: str = "realtime") -> Scheduling:
     """Check the scheduling section named ``section`` (a key of :data:`SECTIONS`); ``known`` are the node names.
