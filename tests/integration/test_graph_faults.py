@@ -53,7 +53,13 @@ def graph(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Graph]:
         yield g
     finally:
         forced = g.shutdown()
-        assert forced == [] and g.leftover_shm == [], (forced, g.leftover_shm)
+        assert forced == [] and g.leftover_shm == [], _shm_report(g)
+
+
+def _shm_report(g: Graph) -> str:
+    """What a failed shared-memory check needs: who exited how, and who had each left file mapped."""
+    mapped = {f: sorted(n for n, files in g.shm_by_process.items() if f in files) for f in g.leftover_shm}
+    return f"left {mapped}; exit codes {g.exit_codes()}; forced {g.forced}; killed {g.killed}"
 
 
 def _wait_bench_time(g: Graph, seconds: float, timeout: float = 60.0) -> None:
@@ -235,7 +241,7 @@ def test_a_bad_parameter_value_stops_the_bring_up_with_its_name_and_range(tmp_pa
     assert "0.0001 .. 1 m" in message, message
     assert g.exit_codes()["actuator"] == 2
     assert all(code is not None for code in g.exit_codes().values())  # every process is gone
-    assert g.leftover_shm == []
+    assert g.leftover_shm == [], _shm_report(g)
 
 
 def test_an_unknown_parameter_is_not_silently_ignored(tmp_path: Path) -> None:

@@ -164,19 +164,26 @@ def test_the_real_device_goes_back_when_released() -> None:
 
 
 def test_a_domain_with_a_bound_port_is_in_use_and_never_drawn() -> None:
-    domain = 57
-    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
-        try:
-            s.bind(("127.0.0.1", 7400 + 250 * domain + 12))  # a third participant's unicast port
-        except OSError:
-            pytest.fail("port of domain 57 already bound on this machine: the test needs it free")
-        assert domain_in_use(domain)
-        assert domain_in_use(domain, ports={7400 + 250 * domain + 249}) and not domain_in_use(domain, ports={7400})
-        neighbours = [d for d in (domain - 1, domain + 1) if not domain_in_use(d)]
-        if neighbours:  # a free domain exists in the range: the taken one is never drawn
-            drawn = {free_domain(domain - 1, domain + 1) for _ in range(60)}
-            assert domain not in drawn and drawn <= set(neighbours)
-    assert free_domain(domain, domain) == domain  # once released it can be drawn again
+    # Any fixed domain can be taken on a CI machine (another participant, an ephemeral port in
+    # its block), so the test takes one that is free now and binds a participant's port in it.
+    for _ in range(20):
+        domain = free_domain(2, 100)
+        with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+            try:
+                s.bind(("127.0.0.1", 7400 + 250 * domain + 12))  # the second participant's unicast port
+            except OSError:
+                continue  # taken since it was drawn: draw again
+            assert domain_in_use(domain)
+            ports = {7400 + 250 * domain + 249}
+            assert domain_in_use(domain, ports=ports) and not domain_in_use(domain + 1, ports=ports)
+            assert not domain_in_use(domain, ports={7400 + 250 * domain - 1, 7400 + 250 * (domain + 1)})
+            neighbours = [d for d in (domain - 1, domain + 1) if not domain_in_use(d)]
+            if neighbours:  # a free domain exists in the range: the taken one is never drawn
+                drawn = {free_domain(domain - 1, domain + 1) for _ in range(60)}
+                assert domain not in drawn and drawn <= set(neighbours)
+        assert not domain_in_use(domain)  # released: free again
+        return
+    pytest.fail("no domain in 2..100 stayed free long enough to bind a port in it")
 
 
 def test_the_single_threaded_executor_under_priorities_is_warned_of(tmp_path: Path) -> None:

@@ -705,6 +705,8 @@ class Graph:
         self.log_dir = Path(log_dir) if log_dir is not None else self.run_dir / ".logs"
         self.procs: dict[str, _Proc] = {}
         self.killed: list[str] = []
+        self.forced: list[str] = []
+        """Nodes :meth:`shutdown` had to SIGKILL (a failed :meth:`start` shuts down too)."""
         self.monitor: _Monitor | None = None
         self._params_dir: tempfile.TemporaryDirectory[str] | None = None
         self._active_run: str | None = None
@@ -1173,6 +1175,7 @@ class Graph:
                 p.popen.wait(timeout=max(0.1, end - time.monotonic()))
             except subprocess.TimeoutExpired:
                 forced.append(p.name)
+                self.forced.append(p.name)
                 p.popen.kill()
                 p.popen.wait(timeout=5.0)
         if self.monitor is not None:
