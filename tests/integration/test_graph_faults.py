@@ -58,7 +58,11 @@ def graph(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Graph]:
 
 def _shm_report(g: Graph) -> str:
     """What a failed shared-memory check needs: who exited how, and who had each left file mapped."""
-    mapped = {f: sorted(n for n, files in g.shm_by_process.items() if f in files) for f in g.leftover_shm}
+    made = g.leftover_made
+    mapped = {
+        f: (sorted(n for n, files in g.shm_by_process.items() if f in files), f"made {made.get(f, 0.0):+.3f} s")
+        for f in g.leftover_shm
+    }
     return f"left {mapped}; exit codes {g.exit_codes()}; forced {g.forced}; killed {g.killed}"
 
 

@@ -707,6 +707,8 @@ class Graph:
         self.killed: list[str] = []
         self.forced: list[str] = []
         """Nodes :meth:`shutdown` had to SIGKILL (a failed :meth:`start` shuts down too)."""
+        self.shutdown_at = 0.0
+        """When the last :meth:`shutdown` began (``time.time``) [s]."""
         self.monitor: _Monitor | None = None
         self._params_dir: tempfile.TemporaryDirectory[str] | None = None
         self._active_run: str | None = None
@@ -738,6 +740,8 @@ class Graph:
         """Those of :attr:`shm_files` left after :meth:`shutdown` that nobody uses: empty after a clean
         shutdown; a SIGKILLed node's files otherwise (then removed: :attr:`reclaimed_shm`)."""
         self.reclaimed_shm: list[str] = []
+        self.leftover_made: dict[str, float] = {}
+        """Per left file, when it was last made or resized, after the shutdown began [s] (negative: before)."""
         """Those of :attr:`leftover_shm` that :meth:`shutdown` removed."""
         self.shared_shm: list[str] = []
         """Those of :attr:`shm_files` another process on the machine still uses after :meth:`shutdown`."""
@@ -835,6 +839,10 @@ class Graph:
         held = self._held_by_others(existing) if existing else set()
         self.shared_shm = sorted(held)
         self.leftover_shm = sorted(existing - held)
+        self.leftover_made = {}
+        for f in self.leftover_shm:
+            with contextlib.suppress(OSError):
+                self.leftover_made[f] = os.stat(f).st_ctime - self.shutdown_at
         if reclaim:
             for f in self.leftover_shm:
                 with contextlib.suppress(OSError):
@@ -1158,6 +1166,7 @@ class Graph:
         Returns the names of nodes that had to be killed (empty after a clean shutdown).
         """
         forced: list[str] = []
+        self.shutdown_at = time.time()
         self._note_shm()
         if self.monitor is not None and self._active_run is not None:
             rid = self._active_run
