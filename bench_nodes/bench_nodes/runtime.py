@@ -197,6 +197,17 @@ class BenchNode(LifecycleNode):
         """Node-specific values for /diagnostics."""
         return {"lifecycle": self.lifecycle}
 
+    def destroy_node(self) -> None:
+        """Destroy the node, its lifecycle state machine included.
+
+        rclpy's ``LifecycleNode.destroy_node`` leaves the state machine, which holds the node's
+        handle: the rmw node, and with the process's last node its DDS participant and shared
+        memory, then lives until the collector finds the node object, at the interpreter's exit
+        perhaps never (a node's port files were then left in /dev/shm).
+        """
+        super().destroy_node()
+        self._state_machine.destroy_when_not_in_use()
+
     # ------------------------------------------------------------------ spinning and exit
     def spin(self, executor: Executor, stopping: Callable[[], bool]) -> None:
         """Run callbacks until ``stopping()`` is true."""

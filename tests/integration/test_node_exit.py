@@ -1,0 +1,72 @@
+"""A node process destroys its DDS participant before its interpreter exits.
+
+What a participant leaves in /dev/shm when it is not destroyed (its segment, its port files and
+their locks) stays there after the process is gone. ``run_node`` must therefore have destroyed it
+by the time it returns, on a clean stop and on a refused parameter alike, instead of leaving it
+to the interpreter's exit (which frees it in no defined order, or not at all).
+"""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import pytest
+from conftest import isolated_ros_env
+
+# The node runs in this child; it prints run_node's code and the Fast DDS files it still maps.
+_CHILD = textwrap.dedent(
+    """
+    import importlib, os, signal, sys, threading
+    from bench_nodes.runtime import run_node
+
+    module, cls, stop_after = sys.argv[1], sys.argv[2], float(sys.argv[3])
+    node_class = getattr(importlib.import_module(module), cls)
+
+    def mapped():
+        with open("/proc/self/maps") as f:
+            return sorted({ln.split()[-1] for ln in f if "/dev/shm/fastdds" in ln})
+
+    def factory():
+        node = node_class()
+        print("up", len(mapped()), flush=True)
+        threading.Timer(stop_after, os.kill, (os.getpid(), signal.SIGINT)).start()
+        return node
+
+    rc = run_node(factory, [module, *sys.argv[4:]])
+    print("returned", rc, *mapped(), flush=True)
+    """
+)
+
+
+def _run(tmp_path: Path, module: str, cls: str, *ros_args: str) -> list[str]:
+    proc = subprocess.run(
+        [sys.executable, "-c", _CHILD, module, cls, "1.0", *ros_args],
+        env=isolated_ros_env(tmp_path),
+        capture_output=True,
+        text=True,
+        timeout=60,
+        check=False,
+    )
+    lines = [ln for ln in proc.stdout.splitlines() if ln.startswith(("up", "returned"))]
+    assert lines and lines[-1].startswith("returned"), proc.stdout + proc.stderr
+    return lines
+
+
+@pytest.mark.parametrize(
+    ("module", "cls"),
+    [("bench_nodes.daq_node", "DaqNode"), ("bench_nodes.sim_rig_node", "SimRigNode")],
+)
+def test_a_stopped_node_has_destroyed_its_participant_when_run_node_returns(
+    tmp_path: Path, module: str, cls: str
+) -> None:
+    up, returned = _run(tmp_path, module, cls)
+    assert int(up.split()[1]) > 0, up  # the participant's shared memory was there while it ran
+    assert returned.split() == ["returned", "0"], returned  # code 0 and nothing mapped any more
+
+
+def test_a_node_refusing_a_parameter_has_destroyed_its_participant(tmp_path: Path) -> None:
+    (returned,) = _run(tmp_path, "bench_nodes.actuator_node", "ActuatorNode", "--ros-args", "-p", "limits.stroke:=5.0")
+    assert returned.split() == ["returned", "2"], returned
