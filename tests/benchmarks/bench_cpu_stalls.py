@@ -18,6 +18,10 @@ import multiprocessing as mp
 import os
 import sys
 import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from host_steal import steal_s, steal_since
 
 GAP_S = 0.002
 
@@ -58,11 +62,15 @@ def main(argv: list[str] | None = None) -> int:
         print(f"only {len(cpus)} CPU: nothing to compare", file=sys.stderr)
         return 2
     print(f"CPU stalls: {args.seconds:g} s per case, CPUs {cpus}, load average {os.getloadavg()[0]:.2f}")
-    print(f"{'case':<22} {'CPU':>3} {'gaps > 2 ms':>11} {'gaps > 4 ms':>11} {'longest':>9}")
+    print(f"{'case':<22} {'CPU':>3} {'gaps > 2 ms':>11} {'gaps > 4 ms':>11} {'longest':>9} {'steal':>9}")
     for label, busy in ((f"CPU {cpus[1]} busy alone", [cpus[1]]), ("every CPU busy", cpus)):
-        for cpu, gaps in sorted(_run(busy, args.seconds).items()):
+        before = steal_s()
+        found = _run(busy, args.seconds)
+        steal = steal_since(before)
+        for cpu, gaps in sorted(found.items()):
             longest = f"{1e3 * max(gaps):.1f} ms" if gaps else "-"
-            print(f"{label:<22} {cpu:>3} {len(gaps):>11} {sum(g > 0.004 for g in gaps):>11} {longest:>9}")
+            stolen = f"{1e3 * steal.get(f'cpu{cpu}', 0.0):.0f} ms"
+            print(f"{label:<22} {cpu:>3} {len(gaps):>11} {sum(g > 0.004 for g in gaps):>11} {longest:>9} {stolen:>9}")
     return 0
 
 

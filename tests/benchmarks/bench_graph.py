@@ -20,6 +20,10 @@ domain) and prints one table with PASS/FAIL per target:
   processes, no model, no other node) on each executor with the rig's and the circuit model's
   scheduling, and unscheduled: the floor rclpy + Fast DDS put under any Python closed loop here.
 
+Each realtime and peer row also gives the host's steal time during the run
+(:mod:`host_steal`): on a virtual machine, the time its CPUs were held back, each millisecond of
+it about one cycle that could not be on time.
+
 Usage: ``python tests/benchmarks/bench_graph.py [--seconds 60]`` (also run by ``fosusp bench``).
 """
 
@@ -36,13 +40,17 @@ from typing import Any
 from fosusp_bringup.graph import Graph, RunResult, load_config, private_ros_env
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
+from host_steal import describe, steal_s, steal_since
 from rclpy_echo import round_trip
 
 ROOT = Path(__file__).resolve().parents[2]
 TARGETS = {"p50_ms": 0.3, "p99_ms": 1.0, "on_time_pct": 99.9, "lost": 0, "lockstep_x": 2.0}
 
 
-def _run(mode: str, executor: str, seconds: float, work: Path, *, scheduled: bool = True) -> tuple[RunResult, float]:
+def _run(
+    mode: str, executor: str, seconds: float, work: Path, *, scheduled: bool = True
+) -> tuple[RunResult, float, dict[str, float]]:
+    """One run of the graph: its result, the bring-up time [s], and the host's steal during the run [s]."""
     config = load_config(ROOT / "config" / "bench_sim.yaml").with_(
         mode=mode,
         executor=executor,
@@ -68,12 +76,14 @@ def _run(mode: str, executor: str, seconds: float, work: Path, *, scheduled: boo
             print(f"{mode}/{executor}: scheduling {sched}", file=sys.stderr)
         for line in graph.warnings:
             print(f"{mode}/{executor}: warning: {line}", file=sys.stderr)
+        before = steal_s()
         result = graph.run(spec, run_id=f"{mode}-{executor}", timeout=60.0 + 20.0 * seconds)
+        steal = steal_since(before)
     finally:
         forced = graph.shutdown()
     if forced or graph.leftover_shm:
         print(f"warning: {mode}/{executor}: killed {forced}, shared memory left {graph.leftover_shm}", file=sys.stderr)
-    return result, up
+    return result, up, steal
 
 
 def _lost(result: RunResult) -> int:
@@ -97,7 +107,7 @@ def main(argv: list[str] | None = None) -> int:
     with tempfile.TemporaryDirectory(prefix="fosusp-bench-graph-") as tmp:
         work = Path(tmp)
         for executor, scheduled in (("single_threaded", True), ("events", True), ("events", False)):
-            result, up = _run("realtime", executor, args.seconds, work, scheduled=scheduled)
+            result, up, steal = _run("realtime", executor, args.seconds, work, scheduled=scheduled)
             label = executor if scheduled else f"{executor}, unscheduled"
             rig: dict[str, Any] = result.summaries.get("sim_rig", {})
             if result.outcome != "finished" or not rig:
@@ -120,6 +130,7 @@ def main(argv: list[str] | None = None) -> int:
                     _verdict(on_time >= TARGETS["on_time_pct"]),
                 ),
                 (name, "lost samples", str(lost), _verdict(lost == TARGETS["lost"])),
+                (name, "host steal during the run", describe(steal), "-"),
             ]
             lines.append(
                 f"{name}: {n} cycles in {rig['wall_time_s']:.2f} s wall (bring-up {up:.1f} s); circuit states "
@@ -127,7 +138,7 @@ def main(argv: list[str] | None = None) -> int:
                 f"{rig['missing_command']} (late {rig['late_command']}), samples out late {rig['late_publish']}"
             )
         for scheduled in (True, False):
-            result, up = _run("lockstep", "events", args.seconds, work, scheduled=scheduled)
+            result, up, _ = _run("lockstep", "events", args.seconds, work, scheduled=scheduled)
             rig = result.summaries.get("sim_rig", {})
             name = "lockstep, events" + ("" if scheduled else ", unplaced")
             if result.outcome == "finished" and rig:
@@ -139,7 +150,9 @@ def main(argv: list[str] | None = None) -> int:
                 rows.append((name, "run", result.outcome, f"FAIL ({result.reason})"))
         for executor, scheduled in (("single_threaded", True), ("events", True), ("events", False)):
             env = private_ros_env(log_dir=work / f"echo-{executor}-{scheduled}")
+            before = steal_s()
             echo = round_trip(executor, args.seconds, env, scheduled=scheduled)
+            steal = steal_since(before)
             name = f"peer: bare rclpy echo, {executor}" + ("" if scheduled else ", unscheduled")
             rows += [
                 (name, "round trip p50", f"{echo['p50_ms']:.3f} ms", _verdict(echo["p50_ms"] < TARGETS["p50_ms"])),
@@ -147,6 +160,7 @@ def main(argv: list[str] | None = None) -> int:
                 (name, "round trip max", f"{echo['max_ms']:.3f} ms", "-"),
                 (name, "answers in by the tick", f"{echo['on_time_pct']:.2f} %", "-"),
                 (name, "lost", str(echo["lost"]), _verdict(echo["lost"] == 0)),
+                (name, "host steal during the run", describe(steal), "-"),
             ]
     load = os.getloadavg()
     print(f"\nbench graph: {args.seconds:g} s per run, {os.cpu_count()} CPUs, load average {load[0]:.2f}")
