@@ -18,7 +18,7 @@ depth (:data:`bench_nodes.qos.STALL_BUDGET_S`) must hold what arrives between tw
 from __future__ import annotations
 
 import itertools
-from typing import TYPE_CHECKING, Generic, TypeVar
+from typing import TYPE_CHECKING, Any, Generic, TypeVar
 
 from rclpy.node import Node
 
@@ -53,10 +53,13 @@ class PolledSubscription(Generic[MsgT]):
         The topic name (absolute).
     qos : QoSProfile
         As for any subscription; the depth must hold a poll period of messages.
+    raw : bool
+        Take the messages as their serialised CDR bytes (no deserialisation), as a recorder does.
     """
 
-    def __init__(self, owner: Node, msg_type: type[MsgT], topic: str, qos: QoSProfile) -> None:
+    def __init__(self, owner: Node, msg_type: type[MsgT], topic: str, qos: QoSProfile, *, raw: bool = False) -> None:
         self.topic = topic
+        self.raw = raw
         self._node: Node | None = Node(
             f"_{owner.get_name()}{_POLLED}{next(_ids)}",
             context=owner.context,
@@ -65,21 +68,35 @@ class PolledSubscription(Generic[MsgT]):
             start_parameter_services=False,
         )
         self._type = msg_type
-        self._sub = self._node.create_subscription(msg_type, topic, _never, qos)
+        self._sub = self._node.create_subscription(msg_type, topic, _never, qos, raw=raw)
 
-    def take(self, limit: int | None = None) -> list[MsgT]:
-        """Every message queued (at most ``limit``), oldest first; empty when none is."""
-        out: list[MsgT] = []
+    def _take(self, limit: int | None) -> list[tuple[Any, dict[str, Any]]]:
+        out: list[tuple[Any, dict[str, Any]]] = []
         if self._node is None:
             return out
         handle = self._sub.handle
         with handle:
             while limit is None or len(out) < limit:
-                got = handle.take_message(self._type, False)
+                got = handle.take_message(self._type, self.raw)
                 if got is None:
                     break
-                out.append(got[0])
+                out.append(got)
         return out
+
+    def take(self, limit: int | None = None) -> list[MsgT]:
+        """Every message queued (at most ``limit``), oldest first; empty when none is.
+
+        With ``raw`` the messages are their CDR bytes, as they arrived.
+        """
+        return [msg for msg, _ in self._take(limit)]
+
+    def take_received(self, limit: int | None = None) -> list[tuple[Any, int]]:
+        """As :meth:`take`, each message with the time its reader received it [ns, system clock].
+
+        That is when it arrived, not when it was taken: a message's time does not depend on the
+        poll period.
+        """
+        return [(msg, int(info["received_timestamp"])) for msg, info in self._take(limit)]
 
     def publisher_count(self) -> int:
         """Publishers matched to this subscription."""

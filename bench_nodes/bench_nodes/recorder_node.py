@@ -6,7 +6,10 @@ the bench's known topics (:data:`fosusp_core.records.RIG_TOPICS`, ``/rig/actuato
 (``get_topic_names_and_types``, polled every ``discovery_period``), with the QoS of
 ``bench_nodes/qos.py`` that the publishers offer. The subscriptions live from ``configure``
 on, so discovery is complete before a run starts; messages are written only while a run is
-being recorded.
+being recorded. The data topics (up to 1 kHz each) are not delivered one by one: their messages
+wait in the DDS reader and are taken every ``poll_period`` (:mod:`bench_nodes.polled`), each
+logged at the time its reader received it. The status topics and ``/diagnostics`` come by
+callback, logged when they are delivered.
 
 Run control (services, reusing the bench's own types):
 
@@ -47,6 +50,7 @@ from fosusp_interfaces.msg import RigStatus
 from fosusp_interfaces.srv import StartRun, StopRun
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile
 
+from bench_nodes.polled import PolledSubscription
 from bench_nodes.qos import DIAGNOSTICS, SENSOR, STATUS
 from bench_nodes.runtime import BenchNode, run_node, write_json
 
@@ -91,6 +95,13 @@ def _qos_for(name: str, offered: Any = None) -> QoSProfile:
     )
 
 
+def _matched(sub: Any) -> int:
+    """Publishers matched to a polled or a callback subscription."""
+    if isinstance(sub, PolledSubscription):
+        return sub.publisher_count()
+    return int(sub.get_publisher_count())
+
+
 def _spec(name: str, msgtype: str) -> TopicSpec:
     if name in ("/rig/status", ACTUATOR_STATUS):
         return TopicSpec(name=name, msgtype=msgtype, rate_hz=_SLOW[name], qos=(STATUS_QOS,))
@@ -123,12 +134,14 @@ class RecorderNode(BenchNode):
         p.number("discovery_period", 0.5, 0.05, 10.0, "s", "how often new /rig topics are looked for")
         p.number("drain_quiet", 0.3, 0.02, 10.0, "s", "data topics quiet this long after a stop: all is in")
         p.number("drain_timeout", 5.0, 0.1, 60.0, "s", "longest wait for the last messages after a stop")
+        p.number("poll_period", 0.02, 0.001, 0.5, "s", "how often the data topics' queued messages are taken")
         p.text(
             "required_topics",
             ",".join(REQUIRED_TOPICS),
             "comma-separated topics a run is not started without a matched publisher of (empty: none)",
         )
         self.subs: dict[str, Any] = {}
+        """Per topic, its subscription: a :class:`PolledSubscription` for a data topic, else a callback one."""
         self.types: dict[str, str] = {}
         self.recording: _Recording | None = None
         self.interfaces: Any = None
@@ -137,6 +150,7 @@ class RecorderNode(BenchNode):
         self.create_service(StopRun, "/recorder/stop", self.on_stop)
         self.create_timer(0.05, self.drain)
         self._discovery: Any = None
+        self._poll_timer: Any = None
 
     # ------------------------------------------------------------------ lifecycle
     def configure(self) -> None:
@@ -150,15 +164,20 @@ class RecorderNode(BenchNode):
             self._subscribe(name, msgtype)
         self.create_subscription(RigStatus, ACTUATOR_STATUS, self.on_run_status, STATUS)
         self._discovery = self.create_timer(p.f("discovery_period"), self.discover)
+        self._poll_timer = self.create_timer(p.f("poll_period"), self.poll)
 
     def cleanup(self) -> None:
         self._close("aborted", "recorder cleaned up during the recording")
         for sub in self.subs.values():
-            self.destroy_subscription(sub)
+            if isinstance(sub, PolledSubscription):
+                sub.destroy()
+            elif sub is not None:
+                self.destroy_subscription(sub)
         self.subs.clear()
-        if self._discovery is not None:
-            self.destroy_timer(self._discovery)
-            self._discovery = None
+        for timer in (self._discovery, self._poll_timer):
+            if timer is not None:
+                self.destroy_timer(timer)
+        self._discovery = self._poll_timer = None
 
     def finish(self) -> None:
         self._close("aborted", "recorder stopped during the recording")
@@ -183,6 +202,11 @@ class RecorderNode(BenchNode):
             self.subs[name] = None
             return
         self.types[name] = msgtype
+        if name not in _SLOW:
+            # A data topic comes at up to 1 kHz: taken in batches by poll(), not woken for each
+            # message (bench_nodes/polled.py); its reader's history holds 2 s, the period 20 ms.
+            self.subs[name] = PolledSubscription(self, self._ros_type(msgtype), name, _qos_for(name, offered), raw=True)
+            return
         self.subs[name] = self.create_subscription(
             self._ros_type(msgtype),
             name,
@@ -209,14 +233,27 @@ class RecorderNode(BenchNode):
                 r.writer.add_topic(_spec(name, types[0]))
 
     # ------------------------------------------------------------------ data
+    def poll(self) -> None:
+        """Take every data topic's queued messages; written with their receive times while recording.
+
+        Outside a recording they are dropped, as a callback drops them: a run's bag starts with
+        what arrived after its start.
+        """
+        for topic, sub in self.subs.items():
+            if isinstance(sub, PolledSubscription):
+                for data, received_ns in sub.take_received():
+                    self._write(topic, received_ns, data)
+
     def on_message(self, topic: str, data: bytes) -> None:
+        self._write(topic, time.time_ns(), data)
+
+    def _write(self, topic: str, log_time_ns: int, data: bytes) -> None:
         r = self.recording
         if r is None:
             return
-        now = time.time_ns()
         if topic not in r.writer.topics:
             r.writer.add_topic(_spec(topic, self.types[topic]))
-        r.writer.write(topic, now, data)
+        r.writer.write(topic, log_time_ns, data)
         if topic not in _SLOW:
             r.last_data = time.monotonic()
 
@@ -239,12 +276,12 @@ class RecorderNode(BenchNode):
         """
         out = []
         for name, sub in self.subs.items():
-            if sub is not None and sub.get_publisher_count() < self.count_publishers(name):
+            if sub is not None and _matched(sub) < self.count_publishers(name):
                 out.append(name)
         for required in (t.strip() for t in self.params.s("required_topics").split(",")):
             if required and required not in out:
                 sub = self.subs.get(required)
-                if sub is None or sub.get_publisher_count() == 0:
+                if sub is None or _matched(sub) == 0:
                     out.append(required)
         return out
 
@@ -283,6 +320,7 @@ class RecorderNode(BenchNode):
         except (FosuspError, ValueError, TypeError, yaml.YAMLError) as e:
             resp.message = f"refused: {' '.join(str(e).split())}"
             return resp
+        self.poll()  # what arrived before the start is not this run's (no recording: dropped)
         self.recording = _Recording(run_id, writer)
         resp.accepted = True
         resp.message = str(writer.path)
@@ -304,6 +342,7 @@ class RecorderNode(BenchNode):
         r = self.recording
         if r is None or not r.stopping_since:
             return
+        self.poll()
         now = time.monotonic()
         # After a stall of this process the timer can run before the backlog of messages that
         # arrived meanwhile: one quiet-looking tick proves nothing. Quiet means two ticks in a
