@@ -117,3 +117,34 @@ def test_unreadable_and_not_yaml(tmp_path: Path) -> None:
     bad.write_text("name: [unclosed\n")
     with pytest.raises(CampaignError, match="not valid YAML"):
         load_campaign(bad)
+
+
+def test_the_campaign_bar_counts_road_seconds_and_ends_at_its_total(monkeypatch: pytest.MonkeyPatch) -> None:
+    """A run plays its ramps too (its duration exceeds the road's): the campaign bar must still
+    end at the road seconds, never past its total (tqdm then warns and shows a negative ETA)."""
+    from types import SimpleNamespace
+
+    from fosusp_bringup import campaign_cmd
+
+    monkeypatch.setattr(campaign_cmd.time, "sleep", lambda s: None)
+    road_s, run_s = 5.0, 6.2  # 0.6 s ramps either side
+    times = iter([0.0, 1.5, 3.1, 4.6, 6.0, 6.2, 6.2])
+
+    class Monitor:
+        @property
+        def run_status(self) -> SimpleNamespace:
+            t = next(times)
+            return SimpleNamespace(run_id="r1", bench_time=t, state=4 if t >= run_s else 2)
+
+    started = SimpleNamespace(accepted=True, message="", duration=run_s)
+    graph = SimpleNamespace(
+        monitor=Monitor(),
+        start_run=lambda spec, run_id: started,
+        wait_run=lambda s: SimpleNamespace(outcome="finished", reason=""),
+    )
+    steps: list[float] = []
+    bar = SimpleNamespace(update=steps.append)
+    run = SimpleNamespace(spec={"road": {"duration": road_s}}, run_id="r1")
+    campaign_cmd._one_run(graph, run, bar, quiet=True)
+    assert sum(steps) == pytest.approx(road_s)
+    assert all(s >= 0 for s in steps) and len([s for s in steps if s > 0]) >= 4  # it moved along the run

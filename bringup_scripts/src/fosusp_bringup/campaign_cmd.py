@@ -244,7 +244,11 @@ def _one_run(g: Any, run: Any, bar: Any, quiet: bool) -> Any:
     if not started.accepted:
         return started
     inner = tqdm(total=started.duration, desc=run.run_id, leave=False, disable=quiet, position=1, bar_format=_FORMAT)
-    shown = 0.0
+    # The run plays its ramps too (started.duration > the road's), while the campaign bar counts
+    # road seconds: it advances by the run's share done, so it ends at its total, never past it.
+    road = float(run.spec["road"]["duration"])
+    share = road / started.duration if started.duration > 0 else 0.0
+    shown = counted = 0.0
     end = time.monotonic() + 60.0 + 10.0 * started.duration
     while time.monotonic() < end:
         st = g.monitor.run_status if g.monitor is not None else None
@@ -252,12 +256,13 @@ def _one_run(g: Any, run: Any, bar: Any, quiet: bool) -> Any:
             t = min(float(st.bench_time), started.duration)
             if t > shown:
                 inner.update(t - shown)
-                bar.update(t - shown)
                 shown = t
+                bar.update(min(road, share * t) - counted)
+                counted = min(road, share * t)
             if int(st.state) in (4, 5, 6):
                 break
         time.sleep(0.1)
     result = g.wait_run(started)
-    bar.update(max(0.0, float(run.spec["road"]["duration"]) - shown))
+    bar.update(max(0.0, road - counted))
     inner.close()
     return result
