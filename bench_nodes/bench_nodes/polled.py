@@ -18,6 +18,7 @@ depth (:data:`bench_nodes.qos.STALL_BUDGET_S`) must hold what arrives between tw
 from __future__ import annotations
 
 import itertools
+import weakref
 from typing import TYPE_CHECKING, Any, Generic, TypeVar
 
 from rclpy.node import Node
@@ -25,11 +26,12 @@ from rclpy.node import Node
 if TYPE_CHECKING:
     from rclpy.qos import QoSProfile
 
-__all__ = ["PolledSubscription", "owner_name"]
+__all__ = ["PolledSubscription", "destroy_owned", "owner_name"]
 
 MsgT = TypeVar("MsgT")
 _ids = itertools.count()
 _POLLED = "_polled_"
+_OWNED: weakref.WeakKeyDictionary[Node, list[PolledSubscription[Any]]] = weakref.WeakKeyDictionary()
 
 
 def owner_name(node_name: str) -> str:
@@ -69,6 +71,9 @@ class PolledSubscription(Generic[MsgT]):
         )
         self._type = msg_type
         self._sub = self._node.create_subscription(msg_type, topic, _never, qos, raw=raw)
+        owned = _OWNED.setdefault(owner, [])
+        owned[:] = [s for s in owned if s._node is not None]
+        owned.append(self)
 
     def _take(self, limit: int | None) -> list[tuple[Any, dict[str, Any]]]:
         out: list[tuple[Any, dict[str, Any]]] = []
@@ -107,6 +112,17 @@ class PolledSubscription(Generic[MsgT]):
         if self._node is not None:
             self._node.destroy_node()
             self._node = None
+
+
+def destroy_owned(owner: Node) -> None:
+    """Destroy every polled subscription made for ``owner`` (idempotent).
+
+    A node being destroyed calls it: a helper node left alive would keep the process's DDS
+    participant, and its shared memory, alive past the node (a bench node destroys its helpers
+    when it deactivates or cleans up, but not on an exception that ends its spin).
+    """
+    for sub in _OWNED.pop(owner, []):
+        sub.destroy()
 
 
 def _never(msg: object) -> None:  # pragma: no cover - no executor ever serves the helper node

@@ -115,12 +115,14 @@ def _spec(name: str, msgtype: str) -> TopicSpec:
 class _Recording:
     run_id: str
     writer: BagWriter
+    since_ns: int  # the manifest's start: a polled message received earlier is not this run's
     stop_reason: str = ""
     stopping_since: float = 0.0
     last_data: float = field(default_factory=time.monotonic)
     final: tuple[str, str] | None = None  # outcome, reason from /rig/actuator/status
     quiet_ticks: int = 0
     seen_at_tick: int = -1
+    last_log: dict[str, int] = field(default_factory=dict)  # per polled topic, its last log time [ns]
 
 
 class RecorderNode(BenchNode):
@@ -236,13 +238,23 @@ class RecorderNode(BenchNode):
     def poll(self) -> None:
         """Take every data topic's queued messages; written with their receive times while recording.
 
-        Outside a recording they are dropped, as a callback drops them: a run's bag starts with
-        what arrived after its start.
+        Outside a recording they are dropped, as a callback drops them, and so is what a reader
+        received before the recording's start (``started_ns`` of its manifest). Within a topic
+        the log times never go back.
         """
+        r = self.recording
         for topic, sub in self.subs.items():
             if isinstance(sub, PolledSubscription):
+                last = r.last_log.get(topic, 0) if r is not None else 0
                 for data, received_ns in sub.take_received():
-                    self._write(topic, received_ns, data)
+                    if r is not None and received_ns >= r.since_ns:
+                        # A reliable repair arrives after messages sent later; the reader hands it
+                        # over in order, and its log time is kept in that order too (a replay
+                        # publishes by log time).
+                        last = max(last, received_ns)
+                        self._write(topic, last, data)
+                if r is not None:
+                    r.last_log[topic] = last
 
     def on_message(self, topic: str, data: bytes) -> None:
         self._write(topic, time.time_ns(), data)
@@ -320,8 +332,7 @@ class RecorderNode(BenchNode):
         except (FosuspError, ValueError, TypeError, yaml.YAMLError) as e:
             resp.message = f"refused: {' '.join(str(e).split())}"
             return resp
-        self.poll()  # what arrived before the start is not this run's (no recording: dropped)
-        self.recording = _Recording(run_id, writer)
+        self.recording = _Recording(run_id, writer, since_ns=manifest.started_ns)
         resp.accepted = True
         resp.message = str(writer.path)
         self.get_logger().info(f"recording {run_id} into {writer.path} ({len(topics)} topics)")

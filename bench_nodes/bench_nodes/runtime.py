@@ -46,6 +46,7 @@ from rclpy.signals import SignalHandlerOptions
 
 from bench_nodes.diagnostics import DiagnosticsPublisher, HealthCounters
 from bench_nodes.params import BadParameter, Declarer
+from bench_nodes.polled import destroy_owned
 
 if TYPE_CHECKING:
     from rclpy.executors import Executor
@@ -198,13 +199,15 @@ class BenchNode(LifecycleNode):
         return {"lifecycle": self.lifecycle}
 
     def destroy_node(self) -> None:
-        """Destroy the node, its lifecycle state machine included.
+        """Destroy the node with its polled subscriptions' helper nodes and its lifecycle state machine.
 
         rclpy's ``LifecycleNode.destroy_node`` leaves the state machine, which holds the node's
         handle: the rmw node, and with the process's last node its DDS participant and shared
         memory, then lives until the collector finds the node object, at the interpreter's exit
-        perhaps never (a node's port files were then left in /dev/shm).
+        perhaps never (a node's port files were then left in /dev/shm). A helper node left alive
+        would keep the participant the same way.
         """
+        destroy_owned(self)
         super().destroy_node()
         self._state_machine.destroy_when_not_in_use()
 

@@ -119,32 +119,46 @@ def test_unreadable_and_not_yaml(tmp_path: Path) -> None:
         load_campaign(bad)
 
 
-def test_the_campaign_bar_counts_road_seconds_and_ends_at_its_total(monkeypatch: pytest.MonkeyPatch) -> None:
-    """A run plays its ramps too (its duration exceeds the road's): the campaign bar must still
-    end at the road seconds, never past its total (tqdm then warns and shows a negative ETA)."""
+def test_the_campaign_bar_ends_exactly_at_its_total_and_never_goes_past_it(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Road seconds summed as floating-point deltas over a campaign ended a few ulp past the
+    total: tqdm warned "clamping frac to range [0, 1]" and showed a negative time left."""
+    import io
+    import warnings
     from types import SimpleNamespace
 
     from fosusp_bringup import campaign_cmd
+    from tqdm import tqdm
 
     monkeypatch.setattr(campaign_cmd.time, "sleep", lambda s: None)
-    road_s, run_s = 5.0, 6.2  # 0.6 s ramps either side
-    times = iter([0.0, 1.5, 3.1, 4.6, 6.0, 6.2, 6.2])
+    roads = [5.0, 9.0, 0.1, 2.3, 7.7, 0.3, 3.3, 1.1] * 2  # durations whose sums do not round evenly
 
-    class Monitor:
-        @property
-        def run_status(self) -> SimpleNamespace:
-            t = next(times)
-            return SimpleNamespace(run_id="r1", bench_time=t, state=4 if t >= run_s else 2)
+    def graph(duration: float) -> SimpleNamespace:
+        ts = iter([duration * k / 7 for k in range(8)] + [duration] * 3)
 
-    started = SimpleNamespace(accepted=True, message="", duration=run_s)
-    graph = SimpleNamespace(
-        monitor=Monitor(),
-        start_run=lambda spec, run_id: started,
-        wait_run=lambda s: SimpleNamespace(outcome="finished", reason=""),
-    )
-    steps: list[float] = []
-    bar = SimpleNamespace(update=steps.append)
-    run = SimpleNamespace(spec={"road": {"duration": road_s}}, run_id="r1")
-    campaign_cmd._one_run(graph, run, bar, quiet=True)
-    assert sum(steps) == pytest.approx(road_s)
-    assert all(s >= 0 for s in steps) and len([s for s in steps if s > 0]) >= 4  # it moved along the run
+        class Monitor:
+            @property
+            def run_status(self) -> SimpleNamespace:
+                t = next(ts)
+                return SimpleNamespace(run_id="r", bench_time=t, state=4 if t >= duration else 2)
+
+        started = SimpleNamespace(accepted=True, message="", duration=duration)
+        return SimpleNamespace(
+            monitor=Monitor(),
+            start_run=lambda spec, run_id: started,
+            wait_run=lambda s: SimpleNamespace(outcome="finished", reason=""),
+        )
+
+    bar = tqdm(total=sum(roads), file=io.StringIO(), mininterval=0)
+    seen: list[float] = []
+    done = 0.0
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # tqdm's clamping warning fails the test
+        for road in roads:
+            run = SimpleNamespace(spec={"road": {"duration": road}}, run_id="r")
+            campaign_cmd._one_run(graph(road), run, bar, quiet=True, base=done)
+            done += road
+            seen.append(bar.n)
+            assert bar.n <= bar.total
+        bar.close()
+    assert bar.n == bar.total  # exactly
+    assert seen == sorted(seen) and seen[0] == pytest.approx(roads[0])

@@ -7,12 +7,14 @@ never deliver a polled message (its callback would raise).
 
 from __future__ import annotations
 
+import contextlib
 import os
 import subprocess
 import sys
 import textwrap
 import time
 from collections.abc import Iterator
+from pathlib import Path
 
 import pytest
 import rclpy
@@ -119,3 +121,71 @@ def test_the_helper_node_is_hidden_and_named_after_its_owner(
     assert owner_name(readers[0]) == "daq"
     assert owner_name("circuit_model") == "circuit_model" and owner_name("_hidden") == "_hidden"
     sub.destroy()
+
+
+def test_raw_messages_come_as_their_cdr_bytes_with_the_time_they_arrived(owner: Owner, ros_env: dict[str, str]) -> None:
+    from rclpy.serialization import deserialize_message
+
+    node, _ = owner
+    sub = PolledSubscription(node, DaqSamples, "/rig/daq/samples", SENSOR, raw=True)
+    t0 = time.time_ns()
+    proc = _publisher(ros_env, 10)
+    try:
+        got: list[tuple[bytes, int]] = []
+        end = time.monotonic() + 5.0
+        while len(got) < 10 and time.monotonic() < end:
+            got += sub.take_received()
+            time.sleep(0.01)
+        taken = time.time_ns()
+    finally:
+        assert proc.stdin is not None
+        proc.stdin.write("\n")
+        proc.stdin.close()
+        proc.wait(timeout=20)
+    sub.destroy()
+    assert all(isinstance(data, bytes) for data, _ in got)
+    assert [int(deserialize_message(data, DaqSamples).seq) for data, _ in got] == list(range(10))
+    # When each arrived (a reliable repair can arrive after later messages: not sorted by seq).
+    assert all(t0 <= t <= taken for _, t in got)
+
+
+def _own_domain_ports(domain: int) -> list[int]:
+    """UDP ports of this process in ``domain``'s RTPS block: its DDS participant is alive while any is bound."""
+    inodes = set()
+    for fd in Path("/proc/self/fd").iterdir():
+        with contextlib.suppress(OSError):
+            link = os.readlink(fd)
+            if link.startswith("socket:["):
+                inodes.add(link[8:-1])
+    base = 7400 + 250 * domain
+    ports = []
+    for table in ("/proc/net/udp", "/proc/net/udp6"):
+        for line in Path(table).read_text().splitlines()[1:]:
+            fields = line.split()
+            port = int(fields[1].rsplit(":", 1)[1], 16)
+            if fields[9] in inodes and base <= port < base + 250:
+                ports.append(port)
+    return ports
+
+
+def test_destroying_a_bench_node_ends_its_helpers_and_its_participant(
+    ros_env: dict[str, str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Destroyed while active (no deactivate, no cleanup), a bench node still takes its polled
+    subscriptions' helper nodes and its lifecycle state machine with it: the process's DDS
+    participant is gone at once, not at the context's shutdown or the interpreter's exit."""
+    from bench_nodes.circuit_model_node import CircuitModelNode
+
+    for key, value in ros_env.items():
+        monkeypatch.setenv(key, value)
+    domain = int(ros_env["ROS_DOMAIN_ID"])
+    rclpy.init(args=["test"], signal_handler_options=SignalHandlerOptions.NO)
+    try:
+        node = CircuitModelNode()
+        sub = PolledSubscription(node, DaqSamples, "/rig/daq/samples", SENSOR)
+        assert _own_domain_ports(domain), "the participant binds its ports while the node is up"
+        node.destroy_node()
+        assert sub.take() == [] and sub.publisher_count() == 0  # the helper went with its owner
+        assert _own_domain_ports(domain) == []
+    finally:
+        rclpy.shutdown()

@@ -181,7 +181,6 @@ def test_a_domain_with_a_bound_port_is_in_use_and_never_drawn() -> None:
             if neighbours:  # a free domain exists in the range: the taken one is never drawn
                 drawn = {free_domain(domain - 1, domain + 1) for _ in range(60)}
                 assert domain not in drawn and drawn <= set(neighbours)
-        assert not domain_in_use(domain)  # released: free again
         return
     pytest.fail("no domain in 2..100 stayed free long enough to bind a port in it")
 

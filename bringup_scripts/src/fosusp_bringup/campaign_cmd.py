@@ -183,6 +183,7 @@ def _run_all(
     total_bench = sum(float(r.spec["road"]["duration"]) for r in todo)
     bar = tqdm(total=total_bench, desc=f"campaign {campaign.name}", disable=args.quiet, position=0, bar_format=_FORMAT)
     current = campaign.runs[0].suspension_spec
+    done = 0.0  # road seconds of the runs before this one [s]
     with Graph(cfg, env=env, run_dir=out / "runs") as g, Recorder(g, bag_dir=bags) as rec:
         for run in todo:
             if run.suspension_spec != current:
@@ -196,7 +197,8 @@ def _run_all(
                 "extra": {"campaign": campaign.name, "repetition": run.repetition, "road": run.spec["road"]},
             }
             rec.start(run.run_id, manifest, run.spec)
-            result = _one_run(g, run, bar, args.quiet)
+            result = _one_run(g, run, bar, args.quiet, base=done)
+            done += float(run.spec["road"]["duration"])
             bag = rec.stop(result.reason or result.outcome)
             status = "completed" if result.outcome == "finished" else "failed"
             try:
@@ -233,7 +235,20 @@ def _run_all(
     return failed
 
 
-def _one_run(g: Any, run: Any, bar: Any, quiet: bool) -> Any:
+def _advance(bar: Any, target: float) -> None:
+    """Move ``bar`` to ``target``, never back and never past its total.
+
+    Set, not summed: a campaign's deltas summed in floating point end a few ulp past the total,
+    and tqdm then warns ("clamping frac") and shows a negative time left.
+    """
+    target = min(target, float(bar.total))
+    if target > bar.n:
+        bar.update(target - bar.n)
+        bar.n = target
+
+
+def _one_run(g: Any, run: Any, bar: Any, quiet: bool, *, base: float = 0.0) -> Any:
+    """Start one run and follow it on ``bar`` (the campaign's, at ``base`` road seconds) and its own."""
     from tqdm import tqdm
 
     for _ in range(40):  # the actuator may not have seen the rig's ARMED yet after a bring-up
@@ -244,11 +259,11 @@ def _one_run(g: Any, run: Any, bar: Any, quiet: bool) -> Any:
     if not started.accepted:
         return started
     inner = tqdm(total=started.duration, desc=run.run_id, leave=False, disable=quiet, position=1, bar_format=_FORMAT)
-    # The run plays its ramps too (started.duration > the road's), while the campaign bar counts
-    # road seconds: it advances by the run's share done, so it ends at its total, never past it.
+    # The campaign bar counts road seconds, the run's bar the actuator's (its planned duration,
+    # the road's rounded to whole samples): the campaign bar moves by the run's share done.
     road = float(run.spec["road"]["duration"])
     share = road / started.duration if started.duration > 0 else 0.0
-    shown = counted = 0.0
+    shown = 0.0
     end = time.monotonic() + 60.0 + 10.0 * started.duration
     while time.monotonic() < end:
         st = g.monitor.run_status if g.monitor is not None else None
@@ -257,12 +272,11 @@ def _one_run(g: Any, run: Any, bar: Any, quiet: bool) -> Any:
             if t > shown:
                 inner.update(t - shown)
                 shown = t
-                bar.update(min(road, share * t) - counted)
-                counted = min(road, share * t)
+                _advance(bar, base + min(road, share * t))
             if int(st.state) in (4, 5, 6):
                 break
         time.sleep(0.1)
     result = g.wait_run(started)
-    bar.update(max(0.0, road - counted))
+    _advance(bar, base + road)
     inner.close()
     return result

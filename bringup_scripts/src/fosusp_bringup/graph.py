@@ -740,9 +740,9 @@ class Graph:
         """Those of :attr:`shm_files` left after :meth:`shutdown` that nobody uses: empty after a clean
         shutdown; a SIGKILLed node's files otherwise (then removed: :attr:`reclaimed_shm`)."""
         self.reclaimed_shm: list[str] = []
+        """Those of :attr:`leftover_shm` that :meth:`shutdown` removed."""
         self.leftover_made: dict[str, float] = {}
         """Per left file, when it was last made or resized, after the shutdown began [s] (negative: before)."""
-        """Those of :attr:`leftover_shm` that :meth:`shutdown` removed."""
         self.shared_shm: list[str] = []
         """Those of :attr:`shm_files` another process on the machine still uses after :meth:`shutdown`."""
 
