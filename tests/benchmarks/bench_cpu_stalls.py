@@ -18,10 +18,8 @@ import multiprocessing as mp
 import os
 import sys
 import time
-from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from host_steal import steal_s, steal_since
+from fosusp_bringup.host_steal import steal_s, steal_since
 
 GAP_S = 0.002
 

@@ -21,7 +21,7 @@ domain) and prints one table with PASS/FAIL per target:
   scheduling, and unscheduled: the floor rclpy + Fast DDS put under any Python closed loop here.
 
 Each realtime and peer row also gives the host's steal time during the run
-(:mod:`host_steal`): on a virtual machine, the time its CPUs were held back, each millisecond of
+(:mod:`fosusp_bringup.host_steal`): on a virtual machine, the time its CPUs were held back, each millisecond of
 it about one cycle that could not be on time.
 
 Usage: ``python tests/benchmarks/bench_graph.py [--seconds 60]`` (also run by ``fosusp bench``).
@@ -40,7 +40,7 @@ from typing import Any
 from fosusp_bringup.graph import Graph, RunResult, load_config, private_ros_env
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from host_steal import describe, steal_s, steal_since
+from fosusp_bringup.host_steal import describe, steal_s, steal_since
 from rclpy_echo import round_trip
 
 ROOT = Path(__file__).resolve().parents[2]

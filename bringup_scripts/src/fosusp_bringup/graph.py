@@ -49,6 +49,7 @@ from fosusp_core.errors import FosuspError
 
 from fosusp_bringup import project_root
 from fosusp_bringup.fileio import ConfigError, read_yaml
+from fosusp_bringup.host_steal import steal_s, steal_since
 from fosusp_bringup.scheduling import (
     SECTIONS,
     CpuLatency,
@@ -713,6 +714,7 @@ class Graph:
         self._params_dir: tempfile.TemporaryDirectory[str] | None = None
         self._active_run: str | None = None
         self.started_at = 0.0
+        self._steal_at_start: dict[str, float] = {}
         self.paced = self.bench is not None or config.mode == "realtime"
         """The loop runs on a wall clock (realtime mode, or the lab's hardware)."""
         self.section = "realtime" if self.paced else "lockstep"
@@ -762,6 +764,7 @@ class Graph:
     def _enter(self) -> None:
         """Make the folders and put this process's own ROS participant into the graph's domain."""
         self.started_at = time.monotonic()
+        self._steal_at_start = steal_s()
         self.run_dir.mkdir(parents=True, exist_ok=True)
         self.log_dir.mkdir(parents=True, exist_ok=True)
         # The launcher's own participant must discover like the nodes: same range, same domain.
@@ -1154,6 +1157,12 @@ class Graph:
             parts.append(f"{name} {rate}" if alive else f"{name} DOWN")
         parts.append(f"gaps {gaps}")
         parts.append(f"deadline misses {misses}")
+        if self.paced and self._steal_at_start:
+            # On a virtual machine, CPU time the host took while the loop wanted it: each stolen
+            # millisecond is about one cycle that cannot be on time (docs/PERFORMANCE.md).
+            stolen = steal_since(self._steal_at_start).get("cpu", 0.0)
+            if stolen > 0:
+                parts.append(f"host steal {1e3 * stolen:.0f} ms")
         if run is not None and run.run_id:
             state = {2: "running", 3: "ramping down", 4: "finished", 5: "FAULT", 6: "ESTOP"}.get(int(run.state), "idle")
             parts.append(f"run {run.run_id} {state} {run.bench_time:.1f} s")

@@ -2,8 +2,9 @@
 
 On a virtual machine the kernel counts, per CPU, the time its virtual CPU was runnable but not
 running (the ``steal`` column of ``/proc/stat``). During a realtime run every such stretch is a
-stretch in which a loop on that CPU could not run, so the benchmarks print it beside the cycles
-they missed. On a bench PC without a hypervisor it stays 0.
+stretch in which a loop on that CPU could not run, so ``fosusp up`` shows it in its status line
+in realtime mode and the benchmarks print it beside the cycles they missed. On a bench PC
+without a hypervisor it stays 0.
 """
 
 from __future__ import annotations
@@ -14,11 +15,14 @@ from pathlib import Path
 _TICK_S = 1.0 / os.sysconf("SC_CLK_TCK")
 
 
-def steal_s() -> dict[str, float]:
-    """Steal time since boot [s], per CPU (``cpu0``, ``cpu1``, ...) and in all (``cpu``)."""
+def steal_s(stat: str | Path = "/proc/stat") -> dict[str, float]:
+    """Steal time since boot [s], per CPU (``cpu0``, ``cpu1``, ...) and in all (``cpu``).
+
+    Empty when ``stat`` cannot be read (not Linux) or has no steal column (an old kernel).
+    """
     out: dict[str, float] = {}
     try:
-        lines = Path("/proc/stat").read_text().splitlines()
+        lines = Path(stat).read_text().splitlines()
     except OSError:
         return out
     for line in lines:
