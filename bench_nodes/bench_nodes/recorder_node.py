@@ -153,6 +153,7 @@ class RecorderNode(BenchNode):
         self.create_timer(0.05, self.drain)
         self._discovery: Any = None
         self._poll_timer: Any = None
+        self._run_status: Any = None
 
     # ------------------------------------------------------------------ lifecycle
     def configure(self) -> None:
@@ -164,22 +165,27 @@ class RecorderNode(BenchNode):
         self.drain_quiet, self.drain_timeout = p.f("drain_quiet"), p.f("drain_timeout")
         for name, msgtype in KNOWN_TOPICS.items():
             self._subscribe(name, msgtype)
-        self.create_subscription(RigStatus, ACTUATOR_STATUS, self.on_run_status, STATUS)
+        self._run_status = self.create_subscription(RigStatus, ACTUATOR_STATUS, self.on_run_status, STATUS)
         self._discovery = self.create_timer(p.f("discovery_period"), self.discover)
         self._poll_timer = self.create_timer(p.f("poll_period"), self.poll)
 
     def cleanup(self) -> None:
-        self._close("aborted", "recorder cleaned up during the recording")
-        for sub in self.subs.values():
-            if isinstance(sub, PolledSubscription):
-                sub.destroy()
-            elif sub is not None:
-                self.destroy_subscription(sub)
-        self.subs.clear()
-        for timer in (self._discovery, self._poll_timer):
-            if timer is not None:
-                self.destroy_timer(timer)
-        self._discovery = self._poll_timer = None
+        try:
+            self._close("aborted", "recorder cleaned up during the recording")
+        finally:  # a bag that failed to close still leaves nothing subscribed
+            for sub in self.subs.values():
+                if isinstance(sub, PolledSubscription):
+                    sub.destroy()
+                elif sub is not None:
+                    self.destroy_subscription(sub)
+            self.subs.clear()
+            if self._run_status is not None:  # made again at the next configure
+                self.destroy_subscription(self._run_status)
+                self._run_status = None
+            for timer in (self._discovery, self._poll_timer):
+                if timer is not None:
+                    self.destroy_timer(timer)
+            self._discovery = self._poll_timer = None
 
     def finish(self) -> None:
         self._close("aborted", "recorder stopped during the recording")
