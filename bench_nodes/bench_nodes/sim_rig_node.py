@@ -30,7 +30,8 @@ or command that is not there at its tick is a deadline miss (the last value is h
 publishing a sample to receiving the circuit state that answers it, is recorded per sample.
 
 Each run ends with the actuator's DONE command; the node then writes
-``<run_dir>/<run_id>/sim_rig.json`` (counts, latency percentiles, the fault and when it was
+``<run_dir>/<run_id>/sim_rig.json`` (counts, latency percentiles, the deadline misses per
+second of bench time, the fault and when it was
 detected).
 """
 
@@ -93,6 +94,7 @@ class _Run:
     t_pub: float = 0.0  # perf_counter when the current sample went out
     published: dict[int, float] = field(default_factory=dict)  # seq -> publish time (realtime latency)
     latency: _Buffer = field(default_factory=_Buffer)
+    missed_at: _Buffer = field(default_factory=_Buffer)  # realtime: the cycles k that missed
     last_current: float = 0.0
     last_command: float = 0.0
     missing_run: int = 0
@@ -512,6 +514,10 @@ class SimRigNode(BenchNode):
             "wall_time_s": wall,
             "realtime_factor": samples * self.dt / wall if wall > 0 else math.nan,
             "deadline_misses": run.deadline_misses,
+            # When they came: misses per second of bench time (a warm-up, a stall, or spread out).
+            "deadline_misses_per_s": np.bincount(
+                (run.missed_at.values() * self.dt).astype(int), minlength=int(math.ceil(samples * self.dt))
+            ).tolist(),
             "late_publish": run.late_publish,
             "late_circuit": run.late_circuit,
             "late_command": run.late_command,
@@ -607,6 +613,8 @@ class SimRigNode(BenchNode):
             run.late_publish += 1
             missed = True
         run.deadline_misses += int(missed)
+        if missed:
+            run.missed_at.append(k)
         self.sample_counts.deadline_misses = run.deadline_misses
 
 

@@ -9,6 +9,7 @@ latency is measured, and the graph shuts down clean.
 from __future__ import annotations
 
 import os
+import re
 import time
 from pathlib import Path
 
@@ -73,6 +74,10 @@ def test_realtime_keeps_the_wall_clock_and_loses_no_sample(tmp_path: Path) -> No
     assert 0.5 * samples <= lat["count"] <= samples
     assert 0.0 < lat["p50"] <= lat["p99"] <= lat["max"] < 1.0
     assert 0 <= rig["deadline_misses"] <= samples
+    per_s = rig["deadline_misses_per_s"]  # when they came, one count per second of bench time
+    assert len(per_s) == int(np.ceil(samples / 1000)) and sum(per_s) == rig["deadline_misses"], per_s
+    # The status line gives the host's steal (a virtual machine's) only when there is any.
+    assert all(re.fullmatch(r"host steal \d+ ms", part) for part in rates[0].split(" | ") if "steal" in part)
     assert "realtime | sim_rig " in rates[0]
     rig_rate = float(rates[0].split("sim_rig ")[1].split(" Hz")[0])
     assert 900.0 < rig_rate < 1100.0, rates[0]
