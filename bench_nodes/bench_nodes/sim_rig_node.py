@@ -31,8 +31,7 @@ publishing a sample to receiving the circuit state that answers it, is recorded 
 
 Each run ends with the actuator's DONE command; the node then writes
 ``<run_dir>/<run_id>/sim_rig.json`` (counts, latency percentiles, the deadline misses per
-second of bench time, the fault and when it was
-detected).
+second of bench time, the fault and when it was detected).
 """
 
 from __future__ import annotations
