@@ -68,7 +68,9 @@ def owner(ros_env: dict[str, str], monkeypatch: pytest.MonkeyPatch) -> Iterator[
         rclpy.shutdown()
 
 
-def _publisher(ros_env: dict[str, str], n: int) -> subprocess.Popen[str]:
+@contextlib.contextmanager
+def _publishing(ros_env: dict[str, str], n: int) -> Iterator[subprocess.Popen[str]]:
+    """A publisher process that has sent ``n`` samples; it stays until the block ends."""
     proc = subprocess.Popen(
         [sys.executable, "-c", _PUBLISHER, str(n)],
         env={**os.environ, **ros_env},
@@ -76,9 +78,14 @@ def _publisher(ros_env: dict[str, str], n: int) -> subprocess.Popen[str]:
         stdout=subprocess.PIPE,
         text=True,
     )
-    assert proc.stdout is not None
-    assert proc.stdout.readline().strip() == "sent"
-    return proc
+    assert proc.stdin is not None and proc.stdout is not None
+    try:
+        assert proc.stdout.readline().strip() == "sent"
+        yield proc
+    finally:
+        proc.stdin.write("\n")
+        proc.stdin.close()
+        proc.wait(timeout=20)
 
 
 def test_messages_wait_until_taken_in_order_and_an_executor_never_delivers_them(
@@ -86,8 +93,7 @@ def test_messages_wait_until_taken_in_order_and_an_executor_never_delivers_them(
 ) -> None:
     node, executor = owner
     sub = PolledSubscription(node, DaqSamples, "/rig/daq/samples", SENSOR)
-    proc = _publisher(ros_env, 50)
-    try:
+    with _publishing(ros_env, 50):
         end = time.monotonic() + 1.0
         while time.monotonic() < end:
             executor.spin_once(timeout_sec=0.01)  # delivering one would raise in the executor
@@ -97,11 +103,6 @@ def test_messages_wait_until_taken_in_order_and_an_executor_never_delivers_them(
         assert [int(m.seq) for m in rest] == list(range(20, 50))
         assert list(rest[-1].relative_velocity) == [pytest.approx(0.049)]
         assert sub.take() == [] and sub.publisher_count() == 1
-    finally:
-        assert proc.stdin is not None
-        proc.stdin.write("\n")
-        proc.stdin.close()
-        proc.wait(timeout=20)
     sub.destroy()
     sub.destroy()  # idempotent
     assert sub.take() == [] and sub.publisher_count() == 0
@@ -129,19 +130,13 @@ def test_raw_messages_come_as_their_cdr_bytes_with_the_time_they_arrived(owner: 
     node, _ = owner
     sub = PolledSubscription(node, DaqSamples, "/rig/daq/samples", SENSOR, raw=True)
     t0 = time.time_ns()
-    proc = _publisher(ros_env, 10)
-    try:
+    with _publishing(ros_env, 10):
         got: list[tuple[bytes, int]] = []
         end = time.monotonic() + 5.0
         while len(got) < 10 and time.monotonic() < end:
             got += sub.take_received()
             time.sleep(0.01)
         taken = time.time_ns()
-    finally:
-        assert proc.stdin is not None
-        proc.stdin.write("\n")
-        proc.stdin.close()
-        proc.wait(timeout=20)
     sub.destroy()
     assert all(isinstance(data, bytes) for data, _ in got)
     assert [int(deserialize_message(data, DaqSamples).seq) for data, _ in got] == list(range(10))
