@@ -1193,7 +1193,6 @@ class Graph:
                 p.popen.wait(timeout=max(0.1, end - time.monotonic()))
             except subprocess.TimeoutExpired:
                 forced.append(p.name)
-                self.forced.append(p.name)
                 p.popen.kill()
                 p.popen.wait(timeout=5.0)
         if self.monitor is not None:
@@ -1205,6 +1204,7 @@ class Graph:
                     flush=True,
                 )
             self.monitor = None
+        self.forced += forced
         self._account_shm(reclaim=True)
         if self._cpu_latency is not None:
             self._cpu_latency.close()
