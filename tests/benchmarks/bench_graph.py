@@ -18,7 +18,10 @@ domain) and prints one table with PASS/FAIL per target:
   >= 2x);
 - the peer: a bare rclpy round trip with the same messages and QoS (``rclpy_echo.py``: two
   processes, no model, no other node) on each executor with the rig's and the circuit model's
-  scheduling, and unscheduled: the floor rclpy + Fast DDS put under any Python closed loop here.
+  scheduling, and unscheduled: the floor rclpy + Fast DDS put under any Python closed loop here;
+- the machine's floor: the same 1 kHz cycle in C between two processes with the shipped placement
+  (``loop_floor.py``: no Python, no ROS, nothing in the loop), whose misses no implementation of
+  the loop can avoid on this machine.
 
 Each realtime and peer row also gives the host's steal time during the run
 (:mod:`fosusp_bringup.host_steal`): on a virtual machine, the time its CPUs were held back, each millisecond of
@@ -41,6 +44,8 @@ from fosusp_bringup.graph import Graph, RunResult, load_config, private_ros_env
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from fosusp_bringup.host_steal import describe, steal_s, steal_since
+from loop_floor import FloorUnavailable, build, describe_run, shipped
+from loop_floor import run as run_floor
 from rclpy_echo import round_trip
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -162,6 +167,18 @@ def main(argv: list[str] | None = None) -> int:
                 (name, "lost", str(echo["lost"]), _verdict(echo["lost"] == 0)),
                 (name, "host steal during the run", describe(steal), "-"),
             ]
+        name = "floor: the same loop in C, no ROS"
+        try:
+            floor = run_floor(build(work), args.seconds, shipped())
+        except FloorUnavailable as err:
+            rows.append((name, "run", "not run", str(err)))
+        else:
+            rows += [
+                (name, "round trip p50", f"{floor['p50_ms']:.3f} ms", "-"),
+                (name, "cycles on time", f"{floor['on_time_pct']:.2f} % ({floor['misses']} misses)", "-"),
+                (name, "host steal during the run", describe(floor["steal_s"]), "-"),
+            ]
+            lines.append(f"{name} (loop_floor.py, the shipped placement): {describe_run(floor)}")
     load = os.getloadavg()
     print(f"\nbench graph: {args.seconds:g} s per run, {os.cpu_count()} CPUs, load average {load[0]:.2f}")
     widths = [max(len(r[i]) for r in [("mode", "measure", "value", "target"), *rows]) for i in range(4)]

@@ -1,0 +1,150 @@
+"""The floor under the realtime graph's cycles on time: the same 1 kHz loop in C, with nothing in it.
+
+``loop_floor.c`` runs the bench loop's cycle between two processes: a "rig" on the
+absolute-deadline loop of :class:`bench_nodes.sim_rig_node.SimRigNode` (sleep to 0.2 ms before
+the tick, poll to it, publish) and a "model" that answers each sample at once, through a shared
+page and a futex. No Python, no ROS, no DDS, no model. A cycle is on time by the graph's rule
+(the previous answer in by the tick, the sample out within 0.5 ms of it), so what it misses
+any implementation of the loop misses on this machine: it is the machine's floor, and
+``bench_graph.py`` prints it beside the graph's figure in the same run.
+
+Usage::
+
+    python tests/benchmarks/loop_floor.py [--seconds 60]
+
+runs the loop in four placements (the shipped realtime one: the rig on CPU 0, the model on CPU 1,
+the CPUs polling; the same two CPUs sleeping; both processes on CPU 0; both on CPU 1) and prints one row each, with the
+host's steal time during the run. It compiles ``loop_floor.c`` with the machine's C compiler
+(``cc``, or ``$CC``) into a temporary folder.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from fosusp_bringup.host_steal import describe, steal_s, steal_since
+
+SOURCE = Path(__file__).with_name("loop_floor.c")
+ON_TIME_TARGET = 99.9  # [%], issue 4's target for the graph
+
+
+class FloorUnavailable(RuntimeError):
+    """The C loop could not be built (no C compiler, or it failed)."""
+
+
+@dataclass(frozen=True)
+class Placement:
+    """Where the two processes run: CPUs and whether idle CPUs poll (``/dev/cpu_dma_latency`` at 0)."""
+
+    name: str
+    rig_cpu: int
+    model_cpu: int
+    poll: bool
+
+
+def shipped() -> Placement:
+    """Where the shipped ``realtime:`` section (``config/bench_sim.yaml``) puts the rig and the circuit model."""
+    from fosusp_bringup.graph import load_config
+
+    rt = load_config(Path(__file__).resolve().parents[2] / "config" / "bench_sim.yaml").scheduling("realtime")
+    cpus = sorted(os.sched_getaffinity(0))
+    rig, model = (rt.cpus.get(n, (cpus[0],))[0] for n in ("sim_rig", "circuit_model"))
+    if rig not in cpus or model not in cpus:  # a smaller machine: where the graph falls back to
+        rig = model = cpus[0]
+    return Placement("the shipped realtime placement", rig, model, rt.cpu_latency == 0.0)
+
+
+def build(into: Path) -> Path:
+    """Compile ``loop_floor.c`` into folder ``into``; the executable's path.
+
+    Raises
+    ------
+    FloorUnavailable
+        No C compiler on PATH (``$CC``, ``cc``, ``gcc``), or the compile failed (its output).
+    """
+    cc = next((c for c in (os.environ.get("CC"), "cc", "gcc") if c and shutil.which(c)), None)
+    if cc is None:
+        raise FloorUnavailable("no C compiler found ($CC, cc, gcc): the loop floor needs one to build loop_floor.c")
+    exe = into / "loop_floor"
+    proc = subprocess.run(
+        [cc, "-O2", "-std=c11", "-Wall", "-Wextra", "-o", str(exe), str(SOURCE)],
+        check=False,
+        capture_output=True,
+        text=True,
+    )
+    if proc.returncode != 0:
+        raise FloorUnavailable(f"{cc} failed to build {SOURCE.name} (exit {proc.returncode}): {proc.stderr.strip()}")
+    return exe
+
+
+def run(exe: Path, seconds: float, placement: Placement, *, margin: float = 2e-4, work: float = 0.0) -> dict[str, Any]:
+    """One run of the loop: the program's JSON figures, with ``on_time_pct``, ``poll_asked`` and ``steal_s`` added.
+
+    ``margin`` is the rig's poll before each tick [s] (the graph's ``spin_margin``), ``work``
+    the model's time per answer [s].
+    """
+    before = steal_s()
+    args = [str(a) for a in (seconds, placement.rig_cpu, placement.model_cpu, int(placement.poll), margin, work)]
+    proc = subprocess.run([str(exe), *args], check=False, capture_output=True, text=True, timeout=seconds + 60)
+    steal = steal_since(before)
+    if proc.returncode != 0:
+        raise RuntimeError(f"loop_floor {' '.join(args)} exited {proc.returncode}: {proc.stderr.strip()}")
+    out: dict[str, Any] = json.loads(proc.stdout)
+    out["poll_asked"] = placement.poll
+    out["on_time_pct"] = 100.0 * (1.0 - out["misses"] / out["cycles"])
+    out["steal_s"] = steal
+    return out
+
+
+def describe_run(r: dict[str, Any]) -> str:
+    """The run in one line: on time, misses, their groups and the worst tick, latency, steal."""
+    asked = (("FIFO", r["rig_fifo"] and r["model_fifo"]), ("CPUs polling", r["polling"] or not r["poll_asked"]))
+    not_granted = [what for what, ok in asked if not ok]
+    refused = f"; refused: {', '.join(not_granted)}" if not_granted else ""
+    return (
+        f"{r['on_time_pct']:.2f} % on time ({r['misses']} misses of {r['cycles']}: {r['late_answer']} answers late, "
+        f"{r['late_publish']} samples out late; {r['groups']} groups, longest {r['longest_group']} cycles, worst "
+        f"tick {r['worst_tick_late_ms']:.1f} ms late); round trip p50 {r['p50_ms']:.3f} ms, p99 {r['p99_ms']:.3f} ms, "
+        f"max {r['max_ms']:.2f} ms; host steal {describe(r['steal_s'])}{refused}"
+    )
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--seconds", type=float, default=60.0, help="length of each run [s] (default 60)")
+    args = ap.parse_args(argv)
+    if not 1.0 <= args.seconds <= 3600.0:
+        ap.error(f"--seconds {args.seconds:g}: must be 1 .. 3600 s")
+    cpus = sorted(os.sched_getaffinity(0))
+    a, b = cpus[0], cpus[-1]
+    placements = [
+        shipped(),
+        Placement(f"rig CPU {a}, model CPU {b}, CPUs sleeping", a, b, False),
+        Placement(f"both on CPU {a}, CPUs polling", a, a, True),
+        Placement(f"both on CPU {b}, CPUs polling", b, b, True),
+    ]
+    with tempfile.TemporaryDirectory(prefix="fosusp-loop-floor-") as tmp:
+        try:
+            exe = build(Path(tmp))
+        except FloorUnavailable as err:
+            print(f"loop floor: {err}", file=sys.stderr)
+            return 1
+        print(f"loop floor: the 1 kHz bench cycle in C, {args.seconds:g} s per placement, {len(cpus)} CPUs")
+        for p in placements:
+            r = run(exe, args.seconds, p)
+            verdict = "reaches" if r["on_time_pct"] >= ON_TIME_TARGET else "below"
+            print(f"- {p.name}: {describe_run(r)} [{verdict} the graph's {ON_TIME_TARGET} % target]", flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
