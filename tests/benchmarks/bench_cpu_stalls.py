@@ -13,13 +13,13 @@ Usage: ``python tests/benchmarks/bench_cpu_stalls.py [--seconds 15]``.
 
 from __future__ import annotations
 
-import argparse
 import multiprocessing as mp
 import os
 import sys
 import time
 
 from fosusp_bringup.host_steal import steal_s, steal_since
+from seconds_option import parse_seconds
 
 GAP_S = 0.002
 
@@ -50,20 +50,16 @@ def _run(cpus: list[int], seconds: float) -> dict[int, list[float]]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--seconds", type=float, default=15.0, help="length of each case [s] (default 15)")
-    args = ap.parse_args(argv)
-    if not 1.0 <= args.seconds <= 600.0:
-        ap.error(f"--seconds {args.seconds:g}: must be 1 .. 600 s")
+    seconds = parse_seconds(argv, __doc__, default=15.0, most=600.0, each="case")
     cpus = sorted(os.sched_getaffinity(0))
     if len(cpus) < 2:
         print(f"only {len(cpus)} CPU: nothing to compare", file=sys.stderr)
         return 2
-    print(f"CPU stalls: {args.seconds:g} s per case, CPUs {cpus}, load average {os.getloadavg()[0]:.2f}")
+    print(f"CPU stalls: {seconds:g} s per case, CPUs {cpus}, load average {os.getloadavg()[0]:.2f}")
     print(f"{'case':<22} {'CPU':>3} {'gaps > 2 ms':>11} {'gaps > 4 ms':>11} {'longest':>9} {'steal':>9}")
     for label, busy in ((f"CPU {cpus[1]} busy alone", [cpus[1]]), ("every CPU busy", cpus)):
         before = steal_s()
-        found = _run(busy, args.seconds)
+        found = _run(busy, seconds)
         steal = steal_since(before)
         for cpu, gaps in sorted(found.items()):
             longest = f"{1e3 * max(gaps):.1f} ms" if gaps else "-"

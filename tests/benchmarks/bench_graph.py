@@ -32,7 +32,6 @@ Usage: ``python tests/benchmarks/bench_graph.py [--seconds 60]`` (also run by ``
 
 from __future__ import annotations
 
-import argparse
 import os
 import sys
 import tempfile
@@ -47,6 +46,7 @@ from fosusp_bringup.host_steal import describe, steal_s, steal_since
 from loop_floor import FloorUnavailable, build, describe_run, shipped
 from loop_floor import run as run_floor
 from rclpy_echo import round_trip
+from seconds_option import parse_seconds
 
 ROOT = Path(__file__).resolve().parents[2]
 TARGETS = {"p50_ms": 0.3, "p99_ms": 1.0, "on_time_pct": 99.9, "lost": 0, "lockstep_x": 2.0}
@@ -102,17 +102,13 @@ def _verdict(ok: bool) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--seconds", type=float, default=60.0, help="length of each run [s] (default 60)")
-    args = ap.parse_args(argv)
-    if not 1.0 <= args.seconds <= 3600.0:
-        ap.error(f"--seconds {args.seconds:g}: must be 1 .. 3600 s")
+    seconds = parse_seconds(argv, __doc__, default=60.0, most=3600.0)
     rows: list[tuple[str, str, str, str]] = []
     lines: list[str] = []
     with tempfile.TemporaryDirectory(prefix="fosusp-bench-graph-") as tmp:
         work = Path(tmp)
         for executor, scheduled in (("single_threaded", True), ("events", True), ("events", False)):
-            result, up, steal = _run("realtime", executor, args.seconds, work, scheduled=scheduled)
+            result, up, steal = _run("realtime", executor, seconds, work, scheduled=scheduled)
             label = executor if scheduled else f"{executor}, unscheduled"
             rig: dict[str, Any] = result.summaries.get("sim_rig", {})
             if result.outcome != "finished" or not rig:
@@ -143,7 +139,7 @@ def main(argv: list[str] | None = None) -> int:
                 f"{rig['missing_command']} (late {rig['late_command']}), samples out late {rig['late_publish']}"
             )
         for scheduled in (True, False):
-            result, up, _ = _run("lockstep", "events", args.seconds, work, scheduled=scheduled)
+            result, up, _ = _run("lockstep", "events", seconds, work, scheduled=scheduled)
             rig = result.summaries.get("sim_rig", {})
             name = "lockstep, events" + ("" if scheduled else ", unplaced")
             if result.outcome == "finished" and rig:
@@ -156,7 +152,7 @@ def main(argv: list[str] | None = None) -> int:
         for executor, scheduled in (("single_threaded", True), ("events", True), ("events", False)):
             env = private_ros_env(log_dir=work / f"echo-{executor}-{scheduled}")
             before = steal_s()
-            echo = round_trip(executor, args.seconds, env, scheduled=scheduled)
+            echo = round_trip(executor, seconds, env, scheduled=scheduled)
             steal = steal_since(before)
             name = f"peer: bare rclpy echo, {executor}" + ("" if scheduled else ", unscheduled")
             rows += [
@@ -169,7 +165,7 @@ def main(argv: list[str] | None = None) -> int:
             ]
         name = "floor: the same loop in C, no ROS"
         try:
-            floor = run_floor(build(work), args.seconds, shipped())
+            floor = run_floor(build(work), seconds, shipped())
         except FloorUnavailable as err:
             rows.append((name, "run", "not run", str(err)))
         else:
@@ -180,7 +176,7 @@ def main(argv: list[str] | None = None) -> int:
             ]
             lines.append(f"{name} (loop_floor.py, the shipped placement): {describe_run(floor)}")
     load = os.getloadavg()
-    print(f"\nbench graph: {args.seconds:g} s per run, {os.cpu_count()} CPUs, load average {load[0]:.2f}")
+    print(f"\nbench graph: {seconds:g} s per run, {os.cpu_count()} CPUs, load average {load[0]:.2f}")
     widths = [max(len(r[i]) for r in [("mode", "measure", "value", "target"), *rows]) for i in range(4)]
     header = ("mode", "measure", "value", "result")
     for row in (header, tuple("-" * w for w in widths), *rows):

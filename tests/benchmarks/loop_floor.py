@@ -20,7 +20,6 @@ host's steal time during the run. It compiles ``loop_floor.c`` with the machine'
 
 from __future__ import annotations
 
-import argparse
 import json
 import os
 import shutil
@@ -32,6 +31,9 @@ from pathlib import Path
 from typing import Any
 
 from fosusp_bringup.host_steal import describe, steal_s, steal_since
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from seconds_option import parse_seconds
 
 SOURCE = Path(__file__).with_name("loop_floor.c")
 ON_TIME_TARGET = 99.9  # [%], issue 4's target for the graph
@@ -119,11 +121,7 @@ def describe_run(r: dict[str, Any]) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--seconds", type=float, default=60.0, help="length of each run [s] (default 60)")
-    args = ap.parse_args(argv)
-    if not 1.0 <= args.seconds <= 3600.0:
-        ap.error(f"--seconds {args.seconds:g}: must be 1 .. 3600 s")
+    seconds = parse_seconds(argv, __doc__, default=60.0, most=3600.0)
     cpus = sorted(os.sched_getaffinity(0))
     a, b = cpus[0], cpus[-1]
     placements = [
@@ -138,9 +136,9 @@ def main(argv: list[str] | None = None) -> int:
         except FloorUnavailable as err:
             print(f"loop floor: {err}", file=sys.stderr)
             return 1
-        print(f"loop floor: the 1 kHz bench cycle in C, {args.seconds:g} s per placement, {len(cpus)} CPUs")
+        print(f"loop floor: the 1 kHz bench cycle in C, {seconds:g} s per placement, {len(cpus)} CPUs")
         for p in placements:
-            r = run(exe, args.seconds, p)
+            r = run(exe, seconds, p)
             verdict = "reaches" if r["on_time_pct"] >= ON_TIME_TARGET else "below"
             print(f"- {p.name}: {describe_run(r)} [{verdict} the graph's {ON_TIME_TARGET} % target]", flush=True)
     return 0
