@@ -20,8 +20,8 @@ domain) and prints one table with PASS/FAIL per target:
   processes, no model, no other node) on each executor with the rig's and the circuit model's
   scheduling, and unscheduled: the floor rclpy + Fast DDS put under any Python closed loop here;
 - the machine's floor: the same 1 kHz cycle in C between two processes with the shipped placement
-  (``loop_floor.py``: no Python, no ROS, nothing in the loop), whose misses no implementation of
-  the loop can avoid on this machine.
+  (``loop_floor.py``: no Python, no ROS, nothing in the loop), whose misses the graph's loop, the
+  same design in the same placement, cannot avoid on this machine.
 
 Each realtime and peer row also gives the host's steal time during the run
 (:mod:`fosusp_bringup.host_steal`): on a virtual machine, the time its CPUs were held back, each millisecond of

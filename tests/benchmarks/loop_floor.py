@@ -3,10 +3,11 @@
 ``loop_floor.c`` runs the bench loop's cycle between two processes: a "rig" on the
 absolute-deadline loop of :class:`bench_nodes.sim_rig_node.SimRigNode` (sleep to 0.2 ms before
 the tick, poll to it, publish) and a "model" that answers each sample at once, through a shared
-page and a futex. No Python, no ROS, no DDS, no model. A cycle is on time by the graph's rule
-(the previous answer in by the tick, the sample out within 0.5 ms of it), so what it misses
-any implementation of the loop misses on this machine: it is the machine's floor, and
-``bench_graph.py`` prints it beside the graph's figure in the same run.
+mapping and a futex. No Python, no ROS, no DDS, no model. A cycle is on time by the graph's rule
+(the previous answer in by the tick, the sample out within 0.5 ms of it), so what it misses the
+graph's loop, the same design in the same placement, cannot avoid: the floor under the graph on
+this machine. ``bench_graph.py`` runs it after the graph's rows, in the same invocation (not at
+the same moment: the host's interference changes from minute to minute).
 
 Usage::
 
@@ -40,17 +41,22 @@ ON_TIME_TARGET = 99.9  # [%], issue 4's target for the graph
 
 
 class FloorUnavailable(RuntimeError):
-    """The C loop could not be built (no C compiler, or it failed)."""
+    """The C loop could not be built (no C compiler, or it failed) or run (its exit and message)."""
 
 
 @dataclass(frozen=True)
 class Placement:
-    """Where the two processes run: CPUs and whether idle CPUs poll (``/dev/cpu_dma_latency`` at 0)."""
+    """Where the two processes run: CPUs, SCHED_FIFO priorities (0: normal), idle CPUs polling or not.
+
+    ``poll`` holds ``/dev/cpu_dma_latency`` at 0 during the run, as the graph's ``cpu_latency: 0.0``.
+    """
 
     name: str
     rig_cpu: int
     model_cpu: int
     poll: bool
+    rig_priority: int = 50
+    model_priority: int = 50
 
 
 def shipped() -> Placement:
@@ -60,9 +66,11 @@ def shipped() -> Placement:
     rt = load_config(Path(__file__).resolve().parents[2] / "config" / "bench_sim.yaml").scheduling("realtime")
     cpus = sorted(os.sched_getaffinity(0))
     rig, model = (rt.cpus.get(n, (cpus[0],))[0] for n in ("sim_rig", "circuit_model"))
-    if rig not in cpus or model not in cpus:  # a smaller machine: where the graph falls back to
+    if rig not in cpus or model not in cpus:
+        # The graph leaves a node whose CPU the machine lacks unpinned; the loop needs a CPU to pin to.
         rig = model = cpus[0]
-    return Placement("the shipped realtime placement", rig, model, rt.cpu_latency == 0.0)
+    prio = (rt.priority.get(n, 0) for n in ("sim_rig", "circuit_model"))
+    return Placement("the shipped realtime placement", rig, model, rt.cpu_latency == 0.0, *prio)
 
 
 def build(into: Path) -> Path:
@@ -91,16 +99,29 @@ def build(into: Path) -> Path:
 def run(exe: Path, seconds: float, placement: Placement, *, margin: float = 2e-4, work: float = 0.0) -> dict[str, Any]:
     """One run of the loop: the program's JSON figures, with ``on_time_pct``, ``poll_asked`` and ``steal_s`` added.
 
-    ``margin`` is the rig's poll before each tick [s] (the graph's ``spin_margin``), ``work``
-    the model's time per answer [s].
+    ``margin`` is the rig's poll before each tick [s] (the graph's ``spin_margin``; negative:
+    it wakes that long after the tick), ``work`` the model's time per answer [s].
+
+    Raises
+    ------
+    FloorUnavailable
+        The program failed, ran over ``seconds`` + 60 s, or printed no figures.
     """
+    p = placement
+    args = [str(a) for a in (seconds, p.rig_cpu, p.model_cpu, p.rig_priority, p.model_priority, int(p.poll))]
+    args += [repr(margin), repr(work)]
     before = steal_s()
-    args = [str(a) for a in (seconds, placement.rig_cpu, placement.model_cpu, int(placement.poll), margin, work)]
-    proc = subprocess.run([str(exe), *args], check=False, capture_output=True, text=True, timeout=seconds + 60)
+    try:
+        proc = subprocess.run([str(exe), *args], check=False, capture_output=True, text=True, timeout=seconds + 60)
+    except subprocess.TimeoutExpired as err:
+        raise FloorUnavailable(f"loop_floor {' '.join(args)} ran over {seconds + 60:g} s") from err
     steal = steal_since(before)
     if proc.returncode != 0:
-        raise RuntimeError(f"loop_floor {' '.join(args)} exited {proc.returncode}: {proc.stderr.strip()}")
-    out: dict[str, Any] = json.loads(proc.stdout)
+        raise FloorUnavailable(f"loop_floor {' '.join(args)} exited {proc.returncode}: {proc.stderr.strip()}")
+    try:
+        out: dict[str, Any] = json.loads(proc.stdout)
+    except json.JSONDecodeError as err:
+        raise FloorUnavailable(f"loop_floor {' '.join(args)} printed no figures: {proc.stdout[:200]!r}") from err
     out["poll_asked"] = placement.poll
     out["on_time_pct"] = 100.0 * (1.0 - out["misses"] / out["cycles"])
     out["steal_s"] = steal
@@ -109,7 +130,11 @@ def run(exe: Path, seconds: float, placement: Placement, *, margin: float = 2e-4
 
 def describe_run(r: dict[str, Any]) -> str:
     """The run in one line: on time, misses, their groups and the worst tick, latency, steal."""
-    asked = (("FIFO", r["rig_fifo"] and r["model_fifo"]), ("CPUs polling", r["polling"] or not r["poll_asked"]))
+    asked = (
+        ("CPUs", r["rig_pinned"] and r["model_pinned"]),
+        ("FIFO", r["rig_priority"] and r["model_priority"]),
+        ("CPUs polling", r["polling"] or not r["poll_asked"]),
+    )
     not_granted = [what for what, ok in asked if not ok]
     refused = f"; refused: {', '.join(not_granted)}" if not_granted else ""
     return (
@@ -126,7 +151,7 @@ def main(argv: list[str] | None = None) -> int:
     a, b = cpus[0], cpus[-1]
     placements = [
         shipped(),
-        Placement(f"rig CPU {a}, model CPU {b}, CPUs sleeping", a, b, False),
+        Placement(f"rig CPU {a}, model CPU {b}, CPUs sleeping", a, b, False),  # FIFO 50 each, as the shipped one
         Placement(f"both on CPU {a}, CPUs polling", a, a, True),
         Placement(f"both on CPU {b}, CPUs polling", b, b, True),
     ]
@@ -138,7 +163,11 @@ def main(argv: list[str] | None = None) -> int:
             return 1
         print(f"loop floor: the 1 kHz bench cycle in C, {seconds:g} s per placement, {len(cpus)} CPUs")
         for p in placements:
-            r = run(exe, seconds, p)
+            try:
+                r = run(exe, seconds, p)
+            except FloorUnavailable as err:
+                print(f"- {p.name}: not run: {err}", flush=True)
+                continue
             verdict = "reaches" if r["on_time_pct"] >= ON_TIME_TARGET else "below"
             print(f"- {p.name}: {describe_run(r)} [{verdict} the graph's {ON_TIME_TARGET} % target]", flush=True)
     return 0
