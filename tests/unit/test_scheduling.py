@@ -168,9 +168,10 @@ def test_a_domain_with_a_bound_port_is_in_use_and_never_drawn() -> None:
     # its block), so the test takes one that is free now and binds a participant's port in it.
     for _ in range(20):
         domain = free_domain(2, 100)
+        port = 7400 + 250 * domain + 12  # the second participant's unicast port
         with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
             try:
-                s.bind(("127.0.0.1", 7400 + 250 * domain + 12))  # the second participant's unicast port
+                s.bind(("127.0.0.1", port))
             except OSError:
                 continue  # taken since it was drawn: draw again
             assert domain_in_use(domain)
@@ -181,6 +182,9 @@ def test_a_domain_with_a_bound_port_is_in_use_and_never_drawn() -> None:
             if neighbours:  # a free domain exists in the range: the taken one is never drawn
                 drawn = {free_domain(domain - 1, domain + 1) for _ in range(60)}
                 assert domain not in drawn and drawn <= set(neighbours)
+        # Released: the port is free again (the port alone; another graph may take the domain).
+        with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as again:
+            again.bind(("127.0.0.1", port))
         return
     pytest.fail("no domain in 2..100 stayed free long enough to bind a port in it")
 
