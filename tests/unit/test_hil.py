@@ -120,8 +120,8 @@ def test_the_actuator_reading_is_the_servo_response() -> None:
 
 
 # ---------------------------------------------------------------------------- step functions
-def _step_through(car, z, *, electrical, actuator, sensors):  # type: ignore[no-untyped-def]
-    rig = hil.rig_model(car, FS, actuator=actuator, electrical=electrical)
+def _step_through(car, z, *, electrical, actuator, sensors, drive=None):  # type: ignore[no-untyped-def]
+    rig = hil.rig_model(car, FS, actuator=actuator, electrical=electrical, drive=drive)
     circ = hil.circuit_model(car, FS)
     state = hil.rig_start(rig, float(z[0]))
     xn = hil.circuit_start(circ)
@@ -149,6 +149,45 @@ def test_stepping_the_node_functions_reproduces_the_block_loop(electrical: str) 
         np.testing.assert_allclose(readings[:, j], loop.readings[:, j], rtol=0, atol=tol, err_msg=name)
     np.testing.assert_allclose(currents, loop.current, rtol=0, atol=1e-9 * np.abs(loop.current).max())
     assert np.abs(loop.current).max() > 1e-3  # the network carries current
+
+
+@pytest.mark.parametrize("drive", [hil.DriveDynamics(delay=0.02), hil.DriveDynamics(delay=0.005, bandwidth=50.0)])
+def test_a_late_drive_steps_the_same_as_the_block_loop(drive: hil.DriveDynamics) -> None:
+    car = fo_isd()
+    z = _plan(3.0)
+    loop = hil.sampled_loop(car, z, FS, actuator=SERVO, sensors=SENSORS, drive=drive)
+    readings, currents = _step_through(car, z, electrical="emulated", actuator=SERVO, sensors=SENSORS, drive=drive)
+    for j, name in enumerate(hil.RIG_OUTPUTS):
+        tol = 1e-9 * np.abs(loop.readings[:, j]).max() + (SENSORS.laser_resolution if name == "working_space" else 0.0)
+        np.testing.assert_allclose(readings[:, j], loop.readings[:, j], rtol=0, atol=tol, err_msg=name)
+    np.testing.assert_allclose(currents, loop.current, rtol=0, atol=1e-9 * np.abs(loop.current).max())
+    # The late drive changes the ride: the same road with an ideal drive gives other numbers.
+    ideal = hil.sampled_loop(car, z, FS, actuator=SERVO, sensors=SENSORS)
+    assert np.abs(ideal.true[:, 1] - loop.true[:, 1]).max() > 1e-5
+
+
+def test_the_drive_delay_holds_each_current_for_its_samples() -> None:
+    car = fo_isd()
+    rig = hil.rig_model(car, FS, drive=hil.DriveDynamics(delay=0.003))
+    assert rig.drive_delay == 3
+    state = hil.rig_start(rig)
+    forces = []
+    for k in range(6):
+        _, state = hil.rig_output(rig, state, 0.0)
+        state = hil.rig_advance(rig, state, float(k + 1))
+        forces.append(state.force / rig.Kf)
+    assert forces == [0.0, 0.0, 0.0, 1.0, 2.0, 3.0]
+    off = hil.rig_drive_off(state)
+    assert off.currents == (0.0, 0.0, 0.0) and state.currents == (4.0, 5.0, 6.0)
+
+
+def test_a_drive_off_the_sample_grid_or_on_a_built_network_is_refused() -> None:
+    with pytest.raises(ParameterError, match="whole number of sample periods"):
+        hil.rig_model(fo_isd(), FS, drive=hil.DriveDynamics(delay=0.0015))
+    with pytest.raises(ParameterError, match="ideal drive"):
+        hil.rig_model(fo_isd(), FS, electrical="built", drive=hil.DriveDynamics(delay=0.001))
+    with pytest.raises(ParameterError, match="drive bandwidth"):
+        hil.DriveDynamics(bandwidth=-1.0)
 
 
 def test_the_circuit_force_is_kf_times_the_current_and_the_voltage_kv_times_velocity() -> None:

@@ -87,6 +87,7 @@ __all__ = [
     "Electrical",
     "RIG_OUTPUTS",
     "ActuatorDynamics",
+    "DriveDynamics",
     "SensorModel",
     "motor_constants",
     "RigModel",
@@ -95,6 +96,7 @@ __all__ = [
     "rig_start",
     "rig_output",
     "rig_advance",
+    "rig_drive_off",
     "CircuitModel",
     "CircuitOutput",
     "circuit_model",
@@ -161,6 +163,45 @@ class ActuatorDynamics:
         n = round(self.delay * fs)
         if abs(n - self.delay * fs) > 1e-6:
             raise ParameterError("actuator delay", self.delay, f"a whole number of sample periods (1 / {fs:g} Hz)")
+        return int(n)
+
+
+@dataclass(frozen=True)
+class DriveDynamics:
+    """The motor drive of an emulated network: the loop's transport delay and current-loop lag.
+
+    In emulate mode the current the circuit model computes from the velocity of sample ``k``
+    is meant for ``[k, k+1)``. A real I/O path delivers it late: the drive applies it over
+    ``[k+d, k+d+1)`` (``d = delay * fs``; on a cDAQ the AO lead, 150 ms with the sample bench
+    file), through a current loop of finite bandwidth (a first-order lag). Both make the
+    emulated impedance less passive than the network it stands for
+    (:mod:`fosusp_core.passivity`).
+
+    Parameters
+    ----------
+    delay : float
+        Transport delay beyond the one-sample hold [s], >= 0, a whole number of sample periods
+        (checked by :func:`rig_model`).
+    bandwidth : float
+        The drive's current-loop -3 dB bandwidth [Hz], >= 0; 0 is an ideal drive.
+    """
+
+    delay: float = 0.0
+    bandwidth: float = 0.0
+
+    def __post_init__(self) -> None:
+        _finite("drive delay", self.delay, 0.0, "s")
+        _finite("drive bandwidth", self.bandwidth, 0.0, "Hz")
+
+    @property
+    def ideal(self) -> bool:
+        return self.delay == 0.0 and self.bandwidth == 0.0
+
+    def delay_samples(self, fs: float) -> int:
+        """The delay in whole samples at ``fs`` [Hz]; a delay off the sample grid is refused."""
+        n = round(self.delay * fs)
+        if abs(n - self.delay * fs) > 1e-6:
+            raise ParameterError("drive delay", self.delay, f"a whole number of sample periods (1 / {fs:g} Hz)")
         return int(n)
 
 
@@ -254,8 +295,24 @@ def motor_constants(inerter: MechatronicInerter | None, force_per_current: float
 
 
 # ---------------------------------------------------------------------------- the rig
+def _drive_lag(plant: StateSpace, bandwidth: float) -> StateSpace:
+    """``plant`` with its force input behind the drive's first-order current loop (last state)."""
+    wc = 2 * np.pi * bandwidth
+    n = plant.n_states
+    a = np.block([[plant.A, plant.B[:, [1]]], [np.zeros((1, n)), np.array([[-wc]])]])
+    b = np.block([[plant.B[:, [0]], np.zeros((n, 1))], [np.array([[0.0, wc]])]])
+    c = np.hstack([plant.C, plant.D[:, [1]]])
+    d = np.hstack([plant.D[:, [0]], np.zeros((plant.n_outputs, 1))])
+    return StateSpace(a, b, c, d, inputs=plant.inputs, outputs=plant.outputs)
+
+
 def _bench_plant(
-    car: QuarterCar, actuator: ActuatorDynamics, electrical: Electrical, cells: int, band: tuple[float, float]
+    car: QuarterCar,
+    actuator: ActuatorDynamics,
+    electrical: Electrical,
+    cells: int,
+    band: tuple[float, float],
+    drive: DriveDynamics,
 ) -> StateSpace:
     """Continuous bench: inputs (command [m], force [N]) -> :data:`RIG_OUTPUTS`."""
     plant = plant_model(car)  # inputs zr, force; outputs body_acc, ws, tyre, rel_velocity
@@ -285,6 +342,8 @@ def _bench_plant(
             )
     elif electrical != "emulated":
         raise ParameterError("electrical", electrical, "'emulated' or 'built'")
+    elif drive.bandwidth > 0:
+        plant = _drive_lag(plant, drive.bandwidth)
     if actuator.ideal:
         return StateSpace(plant.A, plant.B, plant.C, plant.D, inputs=("command", "force"), outputs=RIG_OUTPUTS)
     # Series connection: command -> servo (states xa, xa') -> zr -> plant.
@@ -313,7 +372,8 @@ class RigModel:
         xi[k+1]  = Ad xi[k] + Bc c[k] + Bf f[k]
 
     with ``c[k]`` the command acting at ``k`` (after the transport delay) and ``f`` the held
-    electrical force; ``xi = x + Tc c`` for the continuous state ``x``, and ``rest`` is the
+    electrical force (in emulate mode ``Kf`` times the drive current command of
+    ``drive_delay`` samples before); ``xi = x + Tc c`` for the continuous state ``x``, and ``rest`` is the
     continuous state at rest per metre of displacement (ones on the position states: actuator,
     body, wheel; velocities and network states zero).
     """
@@ -331,6 +391,7 @@ class RigModel:
     Kf: float
     electrical: str
     continuous: StateSpace
+    drive_delay: int = 0
 
     @property
     def n_states(self) -> int:
@@ -346,6 +407,7 @@ def rig_model(
     cells: int = DEFAULT_CELLS,
     band: tuple[float, float] = DEFAULT_BAND,
     force_per_current: float | None = None,
+    drive: DriveDynamics | None = None,
 ) -> RigModel:
     """The rig of ``car`` discretised at ``fs`` [Hz] (see the module notes).
 
@@ -363,11 +425,18 @@ def rig_model(
         Oustaloup cells and band [rad/s] for a fractional network in ``"built"`` mode.
     force_per_current : float, optional
         Motor ``Kf`` [N/A] (see :func:`motor_constants`).
+    drive : DriveDynamics, optional
+        The emulated drive's loop delay and current-loop bandwidth; default ideal. Only for
+        ``"emulated"`` (a built network is not commanded).
     """
     rate = _finite("fs (sample rate)", fs, 0.0, "Hz", strict=True)
     act = actuator if actuator is not None else ActuatorDynamics()
     delay = act.delay_samples(rate)
-    ss = _bench_plant(car, act, electrical, cells, band)
+    drv = drive if drive is not None else DriveDynamics()
+    if electrical == "built" and not drv.ideal:
+        raise ParameterError("drive", drv, "an ideal drive with electrical 'built' (the network is not commanded)")
+    drive_delay = drv.delay_samples(rate)
+    ss = _bench_plant(car, act, electrical, cells, band, drv)
     dt = 1.0 / rate
     n = ss.n_states
     # One exponential for both holds: states [x, c, f, w], w = c[k+1] - c[k] the command ramp
@@ -404,6 +473,7 @@ def rig_model(
         Kf=kf if electrical == "emulated" else 0.0,
         electrical=str(electrical),
         continuous=ss,
+        drive_delay=drive_delay,
     )
 
 
@@ -423,6 +493,9 @@ class RigState:
         Electrical force held over the previous sample, ``f[k-1]`` [N].
     k : int
         Current sample index.
+    currents : tuple of float
+        Drive current commands given but not yet applied (the drive's loop delay), oldest
+        first [A].
     """
 
     xi: NDArray[np.float64]
@@ -430,13 +503,16 @@ class RigState:
     command: float
     force: float
     k: int
+    currents: tuple[float, ...] = ()
 
 
 def rig_start(model: RigModel, z0: float = 0.0) -> RigState:
     """The rig at rest on the command ``z0`` [m]: masses and actuator at ``z0``, no force."""
     x = model.rest * z0
     xi: NDArray[np.float64] = x + model.Tc * z0
-    return RigState(xi=xi, pending=(float(z0),) * model.delay, command=float(z0), force=0.0, k=0)
+    pending = (float(z0),) * model.delay
+    currents = (0.0,) * model.drive_delay
+    return RigState(xi=xi, pending=pending, command=float(z0), force=0.0, k=0, currents=currents)
 
 
 def rig_output(model: RigModel, state: RigState, command: float) -> tuple[NDArray[np.float64], RigState]:
@@ -450,14 +526,27 @@ def rig_output(model: RigModel, state: RigState, command: float) -> tuple[NDArra
     else:
         acting, pending = float(command), state.pending
     y: NDArray[np.float64] = model.C @ state.xi + model.Dc * acting + model.Df * state.force
-    return y, RigState(state.xi, pending, acting, state.force, state.k)
+    return y, RigState(state.xi, pending, acting, state.force, state.k, state.currents)
 
 
 def rig_advance(model: RigModel, state: RigState, current: float) -> RigState:
-    """Step ``k -> k+1`` with the drive current command for ``[k, k+1)`` [A] (force ``Kf i``)."""
-    f = model.Kf * float(current)
+    """Step ``k -> k+1`` with the drive current command given at ``k`` [A].
+
+    The drive applies it ``model.drive_delay`` samples later (force ``Kf i``); with no delay,
+    over ``[k, k+1)``.
+    """
+    if model.drive_delay:
+        applied, currents = state.currents[0], (*state.currents[1:], float(current))
+    else:
+        applied, currents = float(current), state.currents
+    f = model.Kf * applied
     xi = model.Ad @ state.xi + model.Bc * state.command + model.Bf * f
-    return RigState(xi, state.pending, state.command, f, state.k + 1)
+    return RigState(xi, state.pending, state.command, f, state.k + 1, currents)
+
+
+def rig_drive_off(state: RigState) -> RigState:
+    """The drive switched off: the current commands still in its delay line are dropped."""
+    return RigState(state.xi, state.pending, state.command, state.force, state.k, (0.0,) * len(state.currents))
 
 
 # ---------------------------------------------------------------------------- the circuit model
@@ -585,32 +674,47 @@ class LoopResponse:
 def _loop_model(rig: RigModel, circuit: CircuitModel) -> DiscreteStateSpace:
     """The closed rig + circuit loop as one discrete system: acting command -> outputs.
 
-    State ``[xi, xn, f_prev]``; outputs the rig outputs then the circuit current.
+    State ``[xi, xn, f_prev, p_1 .. p_d]`` with ``p_j = i[k-j]`` the drive's delay line
+    (``d = rig.drive_delay``); outputs the rig outputs then the circuit current.
     """
-    n, m = rig.n_states, circuit.n_states
+    n, m, d = rig.n_states, circuit.n_states, rig.drive_delay
+    size = n + m + 1 + d
     cv = rig.C[_REL_VELOCITY]
     dcv = rig.Dc[_REL_VELOCITY]
-    # i[k] = Cn xn + Dn (cv xi + dcv c); f[k] = Kf i[k].
-    i_x = np.concatenate([circuit.D * cv, circuit.C, [0.0]])
+    # i[k] = Cn xn + Dn (cv xi + dcv c), the current commanded at k.
+    i_x = np.zeros(size)
+    i_x[:n], i_x[n : n + m] = circuit.D * cv, circuit.C
     i_c = circuit.D * dcv
-    a = np.zeros((n + m + 1, n + m + 1))
-    b = np.zeros((n + m + 1, 1))
+    # The current the drive applies at k: i[k] itself, or the oldest of the delay line.
+    if d:
+        ia_x, ia_c = np.zeros(size), 0.0
+        ia_x[size - 1] = 1.0
+    else:
+        ia_x, ia_c = i_x, i_c
+    a = np.zeros((size, size))
+    b = np.zeros((size, 1))
     a[:n, :n] = rig.Ad
-    a[:n] += np.outer(rig.Bf * rig.Kf, i_x)
-    b[:n, 0] = rig.Bc + rig.Bf * rig.Kf * i_c
+    a[:n] += np.outer(rig.Bf * rig.Kf, ia_x)
+    b[:n, 0] = rig.Bc + rig.Bf * rig.Kf * ia_c
     a[n : n + m, :n] = np.outer(circuit.Bd, cv)
     a[n : n + m, n : n + m] = circuit.Ad
     b[n : n + m, 0] = circuit.Bd * dcv
-    a[n + m] = rig.Kf * i_x
-    b[n + m, 0] = rig.Kf * i_c
-    c = np.zeros((rig.C.shape[0] + 1, n + m + 1))
-    d = np.zeros((rig.C.shape[0] + 1, 1))
+    a[n + m] = rig.Kf * ia_x
+    b[n + m, 0] = rig.Kf * ia_c
+    if d:
+        first = n + m + 1
+        a[first] = i_x
+        b[first, 0] = i_c
+        for j in range(1, d):
+            a[first + j, first + j - 1] = 1.0
+    c = np.zeros((rig.C.shape[0] + 1, size))
+    dd = np.zeros((rig.C.shape[0] + 1, 1))
     c[:-1, :n] = rig.C
     c[:-1, n + m] = rig.Df
-    d[:-1, 0] = rig.Dc
+    dd[:-1, 0] = rig.Dc
     c[-1] = i_x
-    d[-1, 0] = i_c
-    return DiscreteStateSpace(a, b, c, d, 1.0 / rig.fs, inputs=("command",), outputs=(*RIG_OUTPUTS, "current"))
+    dd[-1, 0] = i_c
+    return DiscreteStateSpace(a, b, c, dd, 1.0 / rig.fs, inputs=("command",), outputs=(*RIG_OUTPUTS, "current"))
 
 
 def sampled_loop(
@@ -624,6 +728,7 @@ def sampled_loop(
     cells: int = DEFAULT_CELLS,
     band: tuple[float, float] = DEFAULT_BAND,
     force_per_current: float | None = None,
+    drive: DriveDynamics | None = None,
 ) -> LoopResponse:
     """The bench's discrete loop run offline: exactly what the rig and circuit nodes compute.
 
@@ -645,9 +750,18 @@ def sampled_loop(
         Servo dynamics (default ideal) and sensor models (default exact).
     electrical : {"emulated", "built"}
         See the module notes.
+    drive : DriveDynamics, optional
+        The emulated drive's loop delay and current-loop lag (default ideal).
     """
     rig = rig_model(
-        car, fs, actuator=actuator, electrical=electrical, cells=cells, band=band, force_per_current=force_per_current
+        car,
+        fs,
+        actuator=actuator,
+        electrical=electrical,
+        cells=cells,
+        band=band,
+        force_per_current=force_per_current,
+        drive=drive,
     )
     circ = circuit_model(car, fs, cells=cells, band=band, force_per_current=force_per_current)
     c = np.asarray(commands, dtype=float)
@@ -657,7 +771,7 @@ def sampled_loop(
     acting = np.concatenate([np.full(rig.delay, z0), c])[: c.size]
     loop = _loop_model(rig, circ)
     start = rig_start(rig, z0)
-    x0 = np.concatenate([start.xi, circuit_start(circ), [0.0]])
+    x0 = np.concatenate([start.xi, circuit_start(circ), [0.0], np.zeros(rig.drive_delay)])
     y, _ = loop.simulate(acting, x0)
     true = y[:, : len(RIG_OUTPUTS)].copy()
     current = y[:, -1].copy()
