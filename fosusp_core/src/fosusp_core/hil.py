@@ -97,6 +97,7 @@ __all__ = [
     "rig_output",
     "rig_advance",
     "rig_drive_off",
+    "rig_port",
     "CircuitModel",
     "CircuitOutput",
     "circuit_model",
@@ -116,6 +117,7 @@ RIG_OUTPUTS = ("body_acc", "working_space", "tyre_load", "rel_velocity", "actuat
 """What the rig's sensors read, in this order: [m/s^2], [m], [N], [m/s], [m]."""
 
 _REL_VELOCITY = RIG_OUTPUTS.index("rel_velocity")
+_ROWS = (*RIG_OUTPUTS, "port_force")  # the continuous rig's outputs: the built network's force last
 _SENSED = (0, 1, 2)  # body_acc, working_space, tyre_load: the channels with sensor models
 
 
@@ -314,38 +316,46 @@ def _bench_plant(
     band: tuple[float, float],
     drive: DriveDynamics,
 ) -> StateSpace:
-    """Continuous bench: inputs (command [m], force [N]) -> :data:`RIG_OUTPUTS`."""
+    """Continuous bench: inputs (command [m], force [N]) -> :data:`RIG_OUTPUTS` and ``port_force``.
+
+    ``port_force`` [N] is the force of a built network (zero when the network is emulated):
+    what the motor's terminal current makes of it.
+    """
     plant = plant_model(car)  # inputs zr, force; outputs body_acc, ws, tyre, rel_velocity
     # Road displacement as an extra output, so the actuator reading comes out of the same model.
-    zr_row = np.zeros((1, plant.n_states))
+    zero_row = np.zeros((1, plant.n_states))
     plant = StateSpace(
         plant.A,
         plant.B,
-        np.vstack([plant.C, zr_row]),
-        np.vstack([plant.D, [[1.0, 0.0]]]),
+        np.vstack([plant.C, zero_row, zero_row]),
+        np.vstack([plant.D, [[1.0, 0.0], [0.0, 0.0]]]),
         inputs=plant.inputs,
-        outputs=RIG_OUTPUTS,
+        outputs=_ROWS,
     )
     if electrical == "built":
         net = network_model(car, cells=cells, band=band, output="force")
         if net is not None:
             closed = feedback(plant, net, measured="rel_velocity", actuated="force")
+            # The network's force ce xe + de v, v the relative velocity (no feedthrough from zr).
+            iv = _REL_VELOCITY
+            c = closed.C.copy()
+            c[-1] = np.hstack([net.D @ plant.C[[iv]], net.C])[0]
             # Keep a force input (unused by the physics: the drive is not commanded) so every
             # rig model has the same two inputs.
             plant = StateSpace(
                 closed.A,
                 np.hstack([closed.B, np.zeros((closed.n_states, 1))]),
-                closed.C,
+                c,
                 np.hstack([closed.D, np.zeros((closed.n_outputs, 1))]),
                 inputs=("zr", "force"),
-                outputs=RIG_OUTPUTS,
+                outputs=_ROWS,
             )
     elif electrical != "emulated":
         raise ParameterError("electrical", electrical, "'emulated' or 'built'")
     elif drive.bandwidth > 0:
         plant = _drive_lag(plant, drive.bandwidth)
     if actuator.ideal:
-        return StateSpace(plant.A, plant.B, plant.C, plant.D, inputs=("command", "force"), outputs=RIG_OUTPUTS)
+        return StateSpace(plant.A, plant.B, plant.C, plant.D, inputs=("command", "force"), outputs=_ROWS)
     # Series connection: command -> servo (states xa, xa') -> zr -> plant.
     wn = 2 * np.pi * actuator.natural_frequency
     zeta = actuator.damping
@@ -359,7 +369,7 @@ def _bench_plant(
     b = np.block([[ba, np.zeros((2, 1))], [np.zeros((n, 1)), bf]])
     c = np.hstack([dz @ ca, plant.C])
     d = np.hstack([np.zeros((plant.n_outputs, 1)), df])
-    return StateSpace(a, b, c, d, inputs=("command", "force"), outputs=RIG_OUTPUTS)
+    return StateSpace(a, b, c, d, inputs=("command", "force"), outputs=_ROWS)
 
 
 @dataclass(frozen=True, eq=False)
@@ -392,6 +402,7 @@ class RigModel:
     electrical: str
     continuous: StateSpace
     drive_delay: int = 0
+    port: _PortRow | None = None
 
     @property
     def n_states(self) -> int:
@@ -451,7 +462,7 @@ def rig_model(
     # x[k+1] = phi x + g0c c[k] + g1c (c[k+1] - c[k]) + g0f f[k]; xi = x - g1c c removes c[k+1].
     bc = g0c + (phi - np.eye(n)) @ g1c
     dc = ss.D[:, 0] + ss.C @ g1c
-    _, kf = motor_constants(car.inerter, force_per_current)
+    kv, kf = motor_constants(car.inerter, force_per_current)
     rest = np.zeros(n)
     # State order of _bench_plant: [xa, xa'] (servo only), then [zs, zs', zu, zu'], then the
     # built network's states.
@@ -459,22 +470,36 @@ def rig_model(
     rest[[first, first + 2]] = 1.0
     if not act.ideal:
         rest[0] = 1.0
+    m = len(RIG_OUTPUTS)
+    built = electrical == "built" and car.inerter is not None
     return RigModel(
         Ad=phi,
         Bc=bc,
         Bf=g0f,
-        C=ss.C.copy(),
-        Dc=dc,
-        Df=ss.D[:, 1].copy(),
+        C=ss.C[:m].copy(),
+        Dc=dc[:m].copy(),
+        Df=ss.D[:m, 1].copy(),
         Tc=-g1c,
         rest=rest,
         fs=rate,
         delay=delay,
         Kf=kf if electrical == "emulated" else 0.0,
         electrical=str(electrical),
-        continuous=ss,
+        continuous=StateSpace(ss.A, ss.B, ss.C[:m], ss.D[:m], inputs=ss.inputs, outputs=RIG_OUTPUTS),
         drive_delay=drive_delay,
+        port=_PortRow(ss.C[m].copy(), float(dc[m]), kv, kf, car.inerter.Rm) if built and car.inerter else None,
     )
+
+
+@dataclass(frozen=True, eq=False)
+class _PortRow:
+    """A built network's terminals in the rig's causal state: force row, motor constants, Rm."""
+
+    C: NDArray[np.float64]
+    Dc: float
+    Kv: float
+    Kf: float
+    Rm: float
 
 
 @dataclass(frozen=True, eq=False)
@@ -542,6 +567,26 @@ def rig_advance(model: RigModel, state: RigState, current: float) -> RigState:
     f = model.Kf * applied
     xi = model.Ad @ state.xi + model.Bc * state.command + model.Bf * f
     return RigState(xi, state.pending, state.command, f, state.k + 1, currents)
+
+
+def rig_port(model: RigModel, state: RigState) -> tuple[float, float]:
+    """The motor's terminal voltage [V] and current [A] at the current sample (a built network).
+
+    The current is the built network's force over ``Kf``; the voltage is the back-EMF
+    ``Kv v`` less the winding's drop ``Rm i``, so voltage to current is the network's own
+    admittance. Call after :func:`rig_output` (the acting command is part of the state).
+
+    Raises
+    ------
+    ParameterError
+        If the rig has no built network.
+    """
+    port = model.port
+    if port is None:
+        raise ParameterError("rig electrical", model.electrical, "'built' with a network, to measure the port")
+    v = float(model.C[_REL_VELOCITY] @ state.xi + model.Dc[_REL_VELOCITY] * state.command)
+    i = float(port.C @ state.xi + port.Dc * state.command) / port.Kf
+    return port.Kv * v - port.Rm * i, i
 
 
 def rig_drive_off(state: RigState) -> RigState:
