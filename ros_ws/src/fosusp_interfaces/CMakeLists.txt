@@ -11,6 +11,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/DaqSamples.msg"
   "msg/CircuitState.msg"
   "msg/RigStatus.msg"
+  "msg/PortSamples.msg"
   "srv/StartRun.srv"
   "srv/StopRun.srv"
   "srv/EStop.srv"

@@ -8,3 +8,6 @@ float64 force            # strut force of the electrical part [N], tension posit
 uint8 MODE_MONITOR = 0
 uint8 MODE_EMULATE = 1
 uint8 mode
+float64 delivered_energy # passivity observer: energy the port has delivered over the run [J] (negative: absorbed)
+float64 delivered_window # the same over the observer's sliding window [J]
+bool guard_tripped       # the port delivered more than the guard allows: the run is stopped, current 0
