@@ -31,6 +31,7 @@ def _command_modules() -> list[checks_cmd.CommandModule]:
     from fosusp_bringup import (
         bag_cmd,
         campaign_cmd,
+        emulation_cmd,
         replay_cmd,
         report_cmd,
         sweep_cmd,
@@ -40,7 +41,7 @@ def _command_modules() -> list[checks_cmd.CommandModule]:
     )
 
     modules = [checks_cmd, simulate_cmd, demo_cmd, sweep_cmd, synthesize_cmd, bag_cmd, replay_cmd, up_cmd]
-    return [*modules, campaign_cmd, report_cmd, validate_cmd]
+    return [*modules, campaign_cmd, report_cmd, validate_cmd, emulation_cmd]
 
 
 def main(argv: Sequence[str] | None = None) -> int:
