@@ -37,6 +37,9 @@ lockstep:                   # placement of the as-fast-as-it-goes loop (mode loc
 nodes:
   sim_rig:
     electrical: emulated    # emulated (drive follows the circuit model's current) | built (network on the motor)
+    drive:                  # the emulated motor drive (electrical: emulated)
+      delay: 0.0            # loop delay of each current command [s], whole samples (the cDAQ's buffered AO: 0.15)
+      bandwidth: 0.0        # current-loop bandwidth [Hz] (0.0: ideal)
     actuator:               # INSTRON 8800 servo-hydraulic position loop
       natural_frequency: 80.0   # closed-loop natural frequency [Hz] (0.0: ideal actuator)
       damping: 0.7              # damping ratio [-]
@@ -58,6 +61,10 @@ nodes:
   circuit_model:
     mode: emulate           # emulate (current command for the drive) | monitor (prediction only)
     network: suspension     # the suspension's network | none (a passive strut)
+    guard:                  # passivity guard (emulate mode): stops a run whose emulated port delivers energy
+      energy_limit: 1.0     # energy the port may deliver over the run or one window [J]
+      window: 1.0           # sliding window of the observer [s]
+                            # loop_delay [s]: taken from sim_rig's drive.delay (the bench file's on --hw)
   actuator:
     limits:
       stroke: 0.1           # largest |displacement| about mid-stroke [m]

@@ -55,7 +55,7 @@ from bench_nodes.backends.protocol import DAQ_STATUS_TOPIC
 from bench_nodes.diagnostics import HealthCounters, watchdog_state
 from bench_nodes.polled import PolledSubscription
 from bench_nodes.qos import COMMAND, SENSOR, STATUS
-from bench_nodes.runtime import BenchNode, run_node, write_json, write_npz
+from bench_nodes.runtime import CIRCUIT_STATUS_TOPIC, BenchNode, run_node, write_json, write_npz
 from fosusp_core import actuation, hil
 
 if TYPE_CHECKING:
@@ -116,6 +116,7 @@ class ActuatorNode(BenchNode):
         self.daq_state = RigStatus.STATE_IDLE
         self.daq_reason = "no status from the DAQ yet"
         self.create_subscription(RigStatus, DAQ_STATUS_TOPIC, self.on_daq_status, STATUS)
+        self.create_subscription(RigStatus, CIRCUIT_STATUS_TOPIC, self.on_circuit_status, STATUS)
         self.limits_source = ""
         self.create_service(StartRun, "/rig/actuator/start_run", self.on_start_run)
         self.create_service(StopRun, "/rig/actuator/stop_run", self.on_stop_run)
@@ -237,6 +238,11 @@ class ActuatorNode(BenchNode):
         # next run's first command reaches it.
         if self.stream is not None and msg.state == RigStatus.STATE_FAULT and msg.run_id == self.stream.run_id:
             self.request_stop(f"rig fault: {msg.reason}", RigStatus.STATE_FAULT)
+
+    def on_circuit_status(self, msg: RigStatus) -> None:
+        """The circuit model's passivity guard stops this run (on the lab's graph as in simulation)."""
+        if self.stream is not None and msg.state == RigStatus.STATE_FAULT and msg.run_id == self.stream.run_id:
+            self.request_stop(f"circuit model: {msg.reason}", RigStatus.STATE_FAULT)
 
     def on_daq_status(self, msg: RigStatus) -> None:
         self.daq_state, self.daq_reason = int(msg.state), str(msg.reason) or "no reason given"

@@ -52,6 +52,8 @@ if TYPE_CHECKING:
     from rclpy.executors import Executor
 
 __all__ = [
+    "CIRCUIT_STATUS_TOPIC",
+    "PORT_TOPIC",
     "EXECUTORS",
     "FINAL_STATES",
     "error_line",
@@ -65,6 +67,10 @@ __all__ = [
 ]
 
 EXECUTORS = ("events", "single_threaded")
+CIRCUIT_STATUS_TOPIC = "/rig/circuit/status"
+"""The circuit model's run verdict (RigStatus): FAULT with the reason when its passivity guard trips."""
+PORT_TOPIC = "/rig/daq/port"
+"""The motor's measured terminal voltage and current (PortSamples), when the bench measures them."""
 FINAL_STATES = (RigStatus.STATE_FINISHED, RigStatus.STATE_FAULT, RigStatus.STATE_ESTOP)
 """Run states that end a run (on /rig/actuator/status)."""
 FLUSH_WAIT_S = 3.0

@@ -11,7 +11,15 @@ Topics
   ``/rig/actuator/status`` (the run id);
 - publishes ``/rig/daq/samples`` (DaqSamples, N = 1: what the sensors read; the simulated
   rig stands in for the cDAQ's stream too, daq_node acquires it), ``/rig/status`` (RigStatus),
-  ``/diagnostics``.
+  ``/diagnostics``; with the network built on the motor (``electrical: built``) also
+  ``/rig/daq/port`` (PortSamples: the motor's terminal voltage and current, as the bench's
+  port channels measure them).
+
+The emulated drive (``electrical: emulated``) applies each current command ``drive.delay``
+late through a current loop of ``drive.bandwidth`` (:class:`fosusp_core.hil.DriveDynamics`), so
+the graph can be run with the delay of a real I/O path (150 ms on the cDAQ) and show what it
+does to an emulated network. A FAULT from the circuit model's passivity guard on
+``/rig/circuit/status`` switches the drive off at once, its pending commands included.
 
 Pacing (parameter ``mode``)
 ---------------------------
@@ -44,13 +52,13 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from fosusp_core.simulate import DEFAULT_BAND, DEFAULT_CELLS
-from fosusp_interfaces.msg import ActuatorCommand, CircuitState, DaqSamples, RigStatus
+from fosusp_interfaces.msg import ActuatorCommand, CircuitState, DaqSamples, PortSamples, RigStatus
 from rclpy.event_handler import SubscriptionEventCallbacks
 
 from bench_nodes.diagnostics import HealthCounters
 from bench_nodes.polled import owner_name
 from bench_nodes.qos import CIRCUIT_LEASE_S, COMMAND, SENSOR, STATUS, circuit_state_qos
-from bench_nodes.runtime import BenchNode, load_suspension, run_node, write_json
+from bench_nodes.runtime import CIRCUIT_STATUS_TOPIC, PORT_TOPIC, BenchNode, load_suspension, run_node, write_json
 from fosusp_core import hil
 
 if TYPE_CHECKING:
@@ -133,6 +141,8 @@ class SimRigNode(BenchNode):
         p.number("actuator.natural_frequency", 0.0, 0.0, 2000.0, "Hz", "servo natural frequency (0: ideal actuator)")
         p.number("actuator.damping", 0.7, 0.05, 10.0, "-", "servo damping ratio")
         p.number("actuator.delay", 0.0, 0.0, 0.1, "s", "servo transport delay, whole samples")
+        p.number("drive.delay", 0.0, 0.0, 1.0, "s", "emulated drive: loop delay of each current command, whole samples")
+        p.number("drive.bandwidth", 0.0, 0.0, 1e5, "Hz", "emulated drive: current-loop bandwidth (0: ideal)")
         p.number("sensors.accel_noise", 0.0, 0.0, 100.0, "m/s^2", "accelerometer noise RMS")
         p.number("sensors.laser_resolution", 0.0, 0.0, 1e-2, "m", "laser displacement quantisation step (0: none)")
         p.number("sensors.load_noise", 0.0, 0.0, 1e4, "N", "load-cell noise RMS")
@@ -177,6 +187,7 @@ class SimRigNode(BenchNode):
         self._subs: list[Any] = []
         self._circuit_sub: Any = None
         self._circuit_lease = 0.0
+        self.port_pub: Any = None
         self.status_pub = self.create_publisher(RigStatus, "/rig/status", STATUS)
         self.create_timer(_STATUS_PERIOD_S, self.publish_status)
 
@@ -189,14 +200,17 @@ class SimRigNode(BenchNode):
         self.dt = 1.0 / rate
         act = hil.ActuatorDynamics(p.f("actuator.natural_frequency"), p.f("actuator.damping"), p.f("actuator.delay"))
         kf = p.f("force_per_current")
+        electrical = p.s("electrical")
+        drive = hil.DriveDynamics(p.f("drive.delay"), p.f("drive.bandwidth")) if electrical == "emulated" else None
         self.model = hil.rig_model(
             car,
             rate,
             actuator=act,
-            electrical=p.s("electrical"),  # type: ignore[arg-type]
+            electrical=electrical,  # type: ignore[arg-type]
             cells=p.i("oustaloup.cells"),
             band=(p.f("oustaloup.band_low"), p.f("oustaloup.band_high")),
             force_per_current=kf if kf > 0 else None,
+            drive=drive,
         )
         self.sensors = hil.SensorModel(
             p.f("sensors.accel_noise"), p.f("sensors.laser_resolution"), p.f("sensors.load_noise"), p.i("sensors.seed")
@@ -214,6 +228,13 @@ class SimRigNode(BenchNode):
         self._sample_msg.sample_period = self.dt
         for ch in ("body_acc", "working_space", "tyre_load", "relative_velocity", "actuator_disp"):
             setattr(self._sample_msg, ch, [0.0])
+        self.port_pub = None
+        if self.model.port is not None:
+            self.port_pub = self.create_publisher(PortSamples, PORT_TOPIC, SENSOR)
+            self._port_msg = PortSamples()
+            self._port_msg.header.frame_id = "rig"
+            self._port_msg.sample_period = self.dt
+            self._port_msg.voltage, self._port_msg.current = [0.0], [0.0]
         lease = self.params.f("liveliness_lease")
         if self._circuit_sub is None or lease != self._circuit_lease:
             # Kept across cleanups, replaced only when the lease changes: destroying a subscription
@@ -233,11 +254,13 @@ class SimRigNode(BenchNode):
             self.create_subscription(ActuatorCommand, "/rig/actuator/command", self.on_command, COMMAND),
             self._circuit_sub,
             self.create_subscription(RigStatus, "/rig/actuator/status", self.on_actuator_status, STATUS),
+            self.create_subscription(RigStatus, CIRCUIT_STATUS_TOPIC, self.on_circuit_status, STATUS),
         ]
         self._watch = self.create_timer(_WATCH_PERIOD_S, self.watch)
         self.get_logger().info(
             f"{self.car_name} on the rig: {self.model.n_states} states, electrical {self.model.electrical}, "
-            f"Kf {self.model.Kf:.4g} N/A, delay {self.model.delay} samples, mode {self.mode}"
+            f"Kf {self.model.Kf:.4g} N/A, delay {self.model.delay} samples, "
+            f"drive delay {self.model.drive_delay} samples, mode {self.mode}"
         )
 
     def activate(self) -> None:
@@ -257,6 +280,9 @@ class SimRigNode(BenchNode):
         self._subs = []
         self.destroy_timer(self._watch)
         self.destroy_publisher(self.signals_pub)
+        if self.port_pub is not None:
+            self.destroy_publisher(self.port_pub)
+            self.port_pub = None
         self.model = None
 
     def diagnostic_values(self) -> Mapping[str, str]:
@@ -303,6 +329,12 @@ class SimRigNode(BenchNode):
             self.run_id = msg.run_id
             if self.run is not None and self.run.run_id != msg.run_id:
                 self.run.run_id = msg.run_id  # the status may trail the run's first command
+
+    def on_circuit_status(self, msg: RigStatus) -> None:
+        """The circuit model's guard tripped: the drive goes off now, the run to rest."""
+        run = self.run
+        if run is not None and msg.state == RigStatus.STATE_FAULT and msg.run_id == run.run_id:
+            self.raise_fault(f"circuit model: {msg.reason}", time.time())
 
     # ------------------------------------------------------------------ inputs
     def on_circuit_liveliness(self, info: Any) -> None:
@@ -384,6 +416,12 @@ class SimRigNode(BenchNode):
         run.t_pub = time.perf_counter()
         run.published[k] = run.t_pub
         self.signals_pub.publish(msg)
+        if self.port_pub is not None:
+            port = self._port_msg
+            port.header.stamp = msg.header.stamp
+            port.seq = k
+            port.voltage[0], port.current[0] = hil.rig_port(model, run.state)
+            self.port_pub.publish(port)
         run.produced += 1
         self.sample_counts.seen(k)
 
@@ -425,6 +463,7 @@ class SimRigNode(BenchNode):
         if run is None or run.fault:
             return
         run.fault = reason
+        run.state = hil.rig_drive_off(run.state)  # a switched-off drive applies nothing it was given
         run.fault_wall = time.time()
         run.input_due_wall = due_wall
         self.get_logger().error(reason)

@@ -224,6 +224,12 @@ class BenchConfig:
         if name == "sim_rig":
             # The rig arms only once it sees every reader of its samples this graph has.
             params["expected_readers"] = ",".join(sorted(_READERS_OF_SAMPLES))
+        if name == "circuit_model":
+            # The guard pairs each command with the velocity it acts on: by default the loop delay
+            # is the simulated drive's own (the lab's graph takes the bench file's declared one).
+            drive = self.node("sim_rig").get("drive", {})
+            if isinstance(drive, Mapping) and "delay" in drive:
+                params["guard"] = {"loop_delay": drive["delay"]}
         suspension = params.get("suspension")
         if isinstance(suspension, str) and not suspension.startswith("preset:"):
             path = Path(suspension)
