@@ -48,6 +48,8 @@ modules:                    # C Series modules by slot (device names default to 
     product: NI 9215        # 4 AI, ±10 V, 16-bit SAR, simultaneous, up to 100 kS/s/ch
   - slot: 3
     product: NI 9263        # 4 AO, ±10 V, 16-bit, up to 100 kS/s/ch
+  # - slot: 4               # a second NI 9215 for the network port's inputs (port_voltage, port_current below)
+  #   product: NI 9215
 
 inputs:                     # every channel of /rig/daq/samples, in SI units
   body_acc:                 # sprung-mass accelerometer (IEPE) [m/s^2]
@@ -91,6 +93,28 @@ inputs:                     # every channel of /rig/daq/samples, in SI units
     min: -0.05              # [m]
     max: 0.05
     offset: 0.0             # [m]
+  # The network port, measured (optional, both or either): the motor's terminal voltage and current,
+  # acquired with the other channels and published beside them. Uncomment with the NI 9215 in slot 4.
+  # port_voltage:           # motor terminal voltage through a 4:1 divider [V]
+  #   kind: voltage
+  #   slot: 4
+  #   channel: 0
+  #   scale:
+  #     slope: 4.0          # [V/V] (divider ratio: ±10 V at the module = ±40 V at the motor)
+  #     intercept: 0.0      # [V]
+  #   min: -40.0            # [V]
+  #   max: 40.0
+  #   offset: 0.0           # [V]
+  # port_current:           # motor current: Hall current transducer (or a shunt and its amplifier) [A]
+  #   kind: voltage
+  #   slot: 4
+  #   channel: 1
+  #   scale:
+  #     slope: 2.0          # [A/V] (transducer output: ±10 V = ±20 A)
+  #     intercept: 0.0      # [A]
+  #   min: -20.0            # [A]
+  #   max: 20.0
+  #   offset: 0.0           # zero-current output of the transducer, subtracted [A]
 
 outputs:                    # NI 9263 channels, one AO task at rate_hz on the AI start trigger
   displacement:             # INSTRON 8800 external command input
@@ -110,3 +134,31 @@ limits:                     # actuator limits (fosusp_core.actuation.ActuatorLim
   velocity: 0.5             # largest |velocity| [m/s]
   acceleration: 50.0        # largest |acceleration| [m/s^2]
   stop_time: 0.5            # an e-stop reaches rest within [s]
+
+drive:                      # the motor drive (fosusp_core.emulation_io)
+  bandwidth: 2000.0         # -3 dB bandwidth of the drive's current loop [Hz]; the emulation margin check uses it
+
+# Emulate mode needs a loop that closes within one sample. This cDAQ's buffered AO declares
+# ao_lead_blocks x block period of transport delay (150 ms here, plus the velocity's 10 ms of
+# resampling), far beyond what an emulated network tolerates. For emulation, add a device with
+# hardware-timed single-point sampling (an NI X Series board in the bench PC) and wire the velocity
+# transducer and the drive's current command input to it; the declared loop delay is then one sample.
+# emulation:
+#   device: Dev1            # NI-DAQmx device name of the board (NI MAX / nidaqmxconfig)
+#   product: PCIe-6343      # PCIe-6321, PCIe-6323, PCIe-6343, PCIe-6363 or PXIe-6363 (not a C Series module)
+#   rate_hz: 1000.0         # loop rate [Hz]: one velocity read and one current write per sample clock
+#   late_limit: 3           # late samples in a row before the loop faults and sets 0 A [-] (1..100)
+#   velocity:               # strut relative velocity transducer [m/s]
+#     channel: 0            # ai0
+#     terminal: diff        # default, diff, rse or nrse
+#     scale:
+#       slope: 0.1          # [m/s per V] (±10 V = ±1 m/s)
+#       intercept: 0.0      # [m/s]
+#     min: -1.0             # expected range [m/s]
+#     max: 1.0
+#     offset: 0.0           # calibration offset subtracted [m/s]
+#   current:                # motor drive current command input
+#     channel: 0            # ao0
+#     scale: 2.0            # drive current per volt [A/V]
+#     offset: 0.0           # volts at 0 A [V]
+#     limit: 10.0           # largest |current| commanded [A] (limit/scale + |offset| <= 10 V)

@@ -30,6 +30,11 @@ Acquisition modes (``acquisition.mode``), because an NI 9234 cannot run at a 1 k
   ``acquisition.rate_hz``, resampled; both start on the first task's start trigger.
 
 The AO task (NI 9263) always runs at the bench rate on the master AI task's start trigger.
+
+Optional parts for emulate mode (:mod:`fosusp_core.emulation_io`): ``drive.bandwidth`` (the
+motor drive's current loop [Hz]), an ``emulation:`` section (a hardware-timed single-point loop
+on an X Series device), and the network port's inputs ``port_voltage`` [V] and
+``port_current`` [A] (:data:`PORT_INPUTS`, voltage channels through a linear scale).
 """
 
 from __future__ import annotations
@@ -42,12 +47,14 @@ from typing import Any, Literal
 
 from fosusp_core.actuation import ActuatorLimits
 from fosusp_core.command_output import CommandOutput, CurrentScale, DisplacementScale
+from fosusp_core.emulation_io import DEFAULT_DRIVE_BANDWIDTH, EmulationConfig, drive_from_reader, emulation_from_reader
 from fosusp_core.errors import ParameterError, UnknownKeyError
 from fosusp_core.resample import rational_ratio
 
 __all__ = [
     "INPUT_CHANNELS",
     "INPUT_UNITS",
+    "PORT_INPUTS",
     "OUTPUT_CHANNELS",
     "ACQUISITION_MODES",
     "G0",
@@ -72,8 +79,12 @@ INPUT_UNITS: Mapping[str, str] = {
     "relative_velocity": "m/s",
     "tyre_load": "N",
     "actuator_disp": "m",
+    "port_voltage": "V",
+    "port_current": "A",
 }
 """SI unit of each input channel."""
+PORT_INPUTS = ("port_voltage", "port_current")
+"""Optional inputs: the motor's terminal voltage [V] and current [A] (the network port, measured)."""
 OUTPUT_CHANNELS = ("displacement", "current")
 """AO channels: actuator controller external command, motor drive current command."""
 ACQUISITION_MODES = ("direct", "resample", "split")
@@ -344,6 +355,8 @@ class BenchConfig:
     output: CommandOutput
     limits: ActuatorLimits
     ai_tasks: tuple[AiTask, ...]
+    drive_bandwidth: float = DEFAULT_DRIVE_BANDWIDTH
+    emulation: EmulationConfig | None = None
 
     @property
     def block_period(self) -> float:
@@ -441,7 +454,16 @@ class _Reader:
 
 
 _TOP_REQUIRED = ("chassis", "rate_hz", "block_size", "acquisition", "modules", "inputs", "outputs", "limits")
-_TOP_OPTIONAL = ("buffer_seconds", "read_timeout", "queue_blocks", "ao_lead_blocks", "start_trigger", "description")
+_TOP_OPTIONAL = (
+    "buffer_seconds",
+    "read_timeout",
+    "queue_blocks",
+    "ao_lead_blocks",
+    "start_trigger",
+    "description",
+    "drive",
+    "emulation",
+)
 
 
 def bench_from_mapping(data: object, *, source: str = "") -> BenchConfig:
@@ -534,6 +556,8 @@ def bench_from_mapping(data: object, *, source: str = "") -> BenchConfig:
             trigger,
             "a terminal such as /cDAQ1/ai/StartTrigger (or absent: the master task's)",
         )
+    drive_bandwidth = drive_from_reader(top)
+    emulation = emulation_from_reader(top, modules, chassis_name)
     return BenchConfig(
         source=source,
         chassis_name=chassis_name,
@@ -553,6 +577,8 @@ def bench_from_mapping(data: object, *, source: str = "") -> BenchConfig:
         output=output,
         limits=limits,
         ai_tasks=tasks,
+        drive_bandwidth=drive_bandwidth,
+        emulation=emulation,
     )
 
 
@@ -595,9 +621,9 @@ def _module_at(r: _Reader, by_slot: Mapping[int, Module], direction: str) -> tup
 
 def _inputs(top: _Reader, by_slot: Mapping[int, Module]) -> dict[str, InputChannel]:
     ins = top.sub("inputs")
-    ins.keys(INPUT_CHANNELS)
+    ins.keys(INPUT_CHANNELS, PORT_INPUTS)
     out: dict[str, InputChannel] = {}
-    for name in INPUT_CHANNELS:
+    for name in INPUT_CHANNELS + tuple(p for p in PORT_INPUTS if ins.has(p)):
         r = ins.sub(name)
         unit = INPUT_UNITS[name]
         if r.has("derive"):
@@ -607,7 +633,7 @@ def _inputs(top: _Reader, by_slot: Mapping[int, Module]) -> dict[str, InputChann
                 raise ParameterError(r.name("derive"), src, "working_space (only relative_velocity is derived)")
             out[name] = InputChannel(name, "derived", derive_from=src)
             continue
-        kind = r.text("kind", choices=("accel", "voltage"))
+        kind = r.text("kind", choices=("voltage",) if name in PORT_INPUTS else ("accel", "voltage"))
         if kind == "accel":
             r.keys(("slot", "channel", "kind", "sensitivity", "min", "max"), ("excitation", "offset"))
         else:
