@@ -62,7 +62,7 @@ from typing import TYPE_CHECKING, Any, ClassVar, Literal
 import numpy as np
 from fosusp_core.errors import FosuspError
 
-from bench_nodes.backends.protocol import CHANNELS, BackendError, DaqConfig, OutputSample, SampleBlock
+from bench_nodes.backends.protocol import CHANNELS, PORT_CHANNELS, BackendError, DaqConfig, OutputSample, SampleBlock
 from fosusp_core import actuation
 from fosusp_core import bench_config as bc
 from fosusp_core import command_output as co
@@ -449,7 +449,7 @@ class NidaqmxBackend:
         except Exception as err:
             raise translate_error(err, "listing the NI-DAQmx devices") from None
         self.bench = bench
-        self._channels = tuple(config.channels)
+        self._channels = tuple(config.channels) + tuple(p for p in PORT_CHANNELS if p in bench.inputs)
         try:
             self._build(bench, api)
         except Exception as err:

@@ -42,6 +42,7 @@ if TYPE_CHECKING:
 __all__ = [
     "DAQ_STATUS_TOPIC",
     "CHANNELS",
+    "PORT_CHANNELS",
     "DaqConfig",
     "SampleBlock",
     "OutputSample",
@@ -60,6 +61,12 @@ a late joiner sees the current state)."""
 
 CHANNELS = ("body_acc", "working_space", "relative_velocity", "tyre_load", "actuator_disp")
 """Acquired channels in DaqSamples order: [m/s^2], [m], [m/s], [N], [m]."""
+
+PORT_CHANNELS = ("port_voltage", "port_current")
+"""Optional extra channels: the motor's terminal voltage [V] and current [A] (the network port).
+
+A backend acquires them when its bench file has those inputs; a :class:`SampleBlock` then
+carries them in ``data`` beside :data:`CHANNELS`."""
 
 
 class BackendError(RuntimeError):
@@ -99,7 +106,8 @@ class SampleBlock:
     sample_period : float
         Time between samples [s].
     data : mapping of str to ndarray
-        Channel name (:data:`CHANNELS`) -> samples in SI units.
+        Channel name (:data:`CHANNELS`, and :data:`PORT_CHANNELS` when the bench has them) ->
+        samples in SI units.
     """
 
     seq: int
