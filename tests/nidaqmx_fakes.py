@@ -22,8 +22,8 @@ from bench_nodes.backends.nidaqmx_backend import NidaqmxApi, NidaqmxBackend
 from bench_nodes.backends.protocol import CHANNELS, DaqConfig
 from nidaqmx.errors import DaqReadError, DaqWriteError
 from nidaqmx.scale import Scale
-from nidaqmx.stream_readers import AnalogMultiChannelReader
-from nidaqmx.stream_writers import AnalogMultiChannelWriter
+from nidaqmx.stream_readers import AnalogMultiChannelReader, AnalogSingleChannelReader
+from nidaqmx.stream_writers import AnalogMultiChannelWriter, AnalogSingleChannelWriter
 from nidaqmx.system import Device, System
 from nidaqmx.system._collections.device_collection import DeviceCollection
 from nidaqmx.system._collections.physical_channel_collection import PhysicalChannelCollection
@@ -44,6 +44,9 @@ __all__ = [
     "FakeRig",
     "configured",
     "split_bench",
+    "AI_SAMPLE_CLOCK",
+    "emulation_devices",
+    "FakeHwtsp",
 ]
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -197,3 +200,91 @@ def split_bench() -> dict[str, Any]:
     return d
 
 
+# ---------------------------------------------------------------------------- hardware-timed single point
+AI_SAMPLE_CLOCK = "/Dev1/ai/SampleClock"
+
+
+def emulation_devices() -> list[Any]:
+    """The cDAQ of the sample bench plus the emulation board (a PCIe-6343 named Dev1)."""
+    return [*bench_devices(), autospec_device("Dev1", "PCIe-6343", None, ai=32, ao=4)]
+
+
+class FakeHwtsp:
+    """Autospecced nidaqmx for the HWTSP emulation loop, with a scripted sample clock.
+
+    ``late`` lists what successive waits for the sample clock return (then on time);
+    ``velocity(k)`` is what the velocity input reads [m/s] at clock ``k``. Every call on the
+    loop's path is logged in ``events`` (``wait``, ``read``, ``write <volts>``, ``start <task>``,
+    ``stop <task>``). ``wait`` is an autospec of the real wait function, so its signature holds.
+    """
+
+    def __init__(self, devices: list[Any] | None = None, *, period: float = 0.0) -> None:
+        from bench_nodes.backends.nidaqmx_emulation import EmulationApi, wait_for_next_sample_clock
+
+        self.tasks: dict[str, Any] = {}
+        self.events: list[str] = []
+        self.writes: list[float] = []
+        self.late: list[bool] = []
+        self.clock = 0
+        self.period = period
+        self.velocity = lambda k: 0.01 * k
+        self.fail_wait: BaseException | None = None
+        self.fail_read: list[BaseException | None] = []
+        self.fail_write: list[BaseException | None] = []
+        self.task_cls = create_autospec(Task, spec_set=True)
+        self.task_cls.side_effect = self._new_task
+        self.reader_cls = create_autospec(AnalogSingleChannelReader, spec_set=True)
+        self.reader = create_autospec(AnalogSingleChannelReader, instance=True, spec_set=True)
+        self.reader.read_one_sample.side_effect = self._read
+        self.reader_cls.return_value = self.reader
+        self.writer_cls = create_autospec(AnalogSingleChannelWriter, spec_set=True)
+        self.writer = create_autospec(AnalogSingleChannelWriter, instance=True, spec_set=True)
+        self.writer.write_one_sample.side_effect = self._write
+        self.writer_cls.return_value = self.writer
+        self.scale_cls = create_autospec(Scale, spec_set=True)
+        self.system_cls = create_autospec(System, spec_set=True)
+        self.system = create_autospec(System, instance=True, spec_set=True)
+        self.system.driver_version = DriverVersion(2025, 3, 0)
+        self.system.devices = create_autospec(DeviceCollection, instance=True, spec_set=True)
+        devs = emulation_devices() if devices is None else devices
+        self.system.devices.__iter__.side_effect = lambda: iter(devs)
+        self.system_cls.local.return_value = self.system
+        self.wait = create_autospec(wait_for_next_sample_clock, side_effect=self._wait)
+        self.api = EmulationApi(
+            self.task_cls, self.reader_cls, self.writer_cls, self.scale_cls, self.system_cls, c, self.wait
+        )
+
+    def _new_task(self, new_task_name: str = "") -> Any:
+        t = autospec_task()
+        t.timing.samp_clk_term = AI_SAMPLE_CLOCK
+        t.start.side_effect = lambda: self.events.append(f"start {new_task_name}")
+        t.stop.side_effect = lambda: self.events.append(f"stop {new_task_name}")
+        self.tasks[new_task_name] = t
+        return t
+
+    def _wait(self, task: Any, timeout: float) -> bool:
+        assert task is self.tasks["fosusp_emulation_ai"]  # the AI task's clock paces the loop
+        if self.period:
+            time.sleep(self.period)
+        if self.fail_wait is not None:
+            raise self.fail_wait
+        self.events.append("wait")
+        self.clock += 1
+        return self.late.pop(0) if self.late else False
+
+    def _read(self, timeout: float = 10.0) -> float:
+        self.events.append("read")
+        if self.fail_read:
+            err = self.fail_read.pop(0)
+            if err is not None:
+                raise err
+        return float(self.velocity(self.clock - 1))
+
+    def _write(self, data: float, timeout: float = 10.0) -> None:
+        assert isinstance(data, float)
+        self.events.append(f"write {data:g}")
+        self.writes.append(data)
+        if self.fail_write:
+            err = self.fail_write.pop(0)
+            if err is not None:
+                raise err
