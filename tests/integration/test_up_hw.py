@@ -114,4 +114,49 @@ def test_hardware_parameters_point_daq_and_actuator_at_the_bench_file(tmp_path: 
     assert "limits" not in actuator and actuator["bench"] == str(BENCH)
     assert actuator["rig_status_topic"] == "/rig/daq/status"
     circuit = config.node_parameters("circuit_model", tmp_path)
-    assert hardware_parameters("circuit_model", circuit, BENCH) == circuit
+    assert circuit["mode"] == "emulate"  # the simulated graph's setting ...
+    assert hardware_parameters("circuit_model", circuit, BENCH) == {**circuit, "mode": "monitor"}  # ... not the lab's
+
+
+# ---------------------------------------------------------------------------- emulation on the lab's graph
+def test_the_lab_graph_starts_the_circuit_model_in_monitor_mode(ros_env: dict[str, str], tmp_path: Path) -> None:
+    from fosusp_bringup.recording import Launcher, NodeProcess
+
+    config = load_config(ROOT / "config" / "bench_sim.yaml")
+    g = Graph(config, env=ros_env, run_dir=tmp_path / "runs", bench=BENCH)
+    assert g.emulation is None
+    params = g.parameters("circuit_model")
+    assert params["mode"] == "monitor"
+    # The real node, started with exactly those parameters, says so when it configures.
+    with Launcher(config, env=ros_env, run_dir=tmp_path / "runs") as la:
+        with NodeProcess(la, "circuit_model", "bench_nodes.circuit_model_node", params) as node:
+            log = node.log
+        text = log.read_text(encoding="utf-8")
+    assert "mode monitor" in text and "passivity guard" not in text, text
+
+
+def test_up_hw_emulate_on_the_cdaq_is_refused_with_the_margins_in_one_line(ros_env: dict[str, str]) -> None:
+    r, wall = _up("--hw", "--bench", "config/bench_cdaq9188.yaml", "--emulate", env=ros_env)
+    print(f"\n{r.stderr.strip()}\n({wall:.1f} s)")
+    assert r.returncode == 2 and r.stdout == ""
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1, r.stderr  # refused before the preflight: no hardware needed to say no
+    line = lines[0]
+    assert line.startswith("fosusp up: emulate refused for FO-ISD on ")
+    for part in ("160.2 ms transport", "AO lead 150.0 ms", "largest passive delay over 0.5-20 Hz", "largest stable"):
+        assert part in line, part
+    assert "buffered AO over Ethernet cannot close a per-sample loop" in line
+
+
+def test_a_bench_that_can_close_the_loop_is_planned_with_its_delay(tmp_path: Path) -> None:
+    import yaml
+    from bench_examples import EMULATION, shipped  # tests/bench_examples.py
+
+    bench = tmp_path / "bench_x.yaml"
+    bench.write_text(yaml.safe_dump(shipped(*EMULATION)), encoding="utf-8")
+    g = Graph(load_config(ROOT / "config" / "bench_sim.yaml"), run_dir=tmp_path / "runs", bench=bench, emulate=True)
+    assert g.emulation is not None and g.emulation.hw_timed and g.emulation.margin.safe
+    assert g.emulation.guard_delay == pytest.approx(1e-3)
+    circuit = g.parameters("circuit_model")
+    assert circuit["mode"] == "emulate" and circuit["io"] == "hwtsp" and circuit["guard"]["loop_delay"] == 1e-3
+    assert g.parameters("daq")["drive_current"] is False

@@ -41,7 +41,7 @@ import time
 from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import yaml
@@ -58,6 +58,9 @@ from fosusp_bringup.scheduling import (
     refused,
     scheduling_of,
 )
+
+if TYPE_CHECKING:
+    from fosusp_bringup.emulation_gate import EmulationPlan
 
 __all__ = [
     "NODES",
@@ -252,20 +255,54 @@ def _merge(base: Mapping[str, Any], extra: Mapping[str, Any]) -> dict[str, Any]:
     return out
 
 
-def hardware_parameters(name: str, params: Mapping[str, Any], bench: Path) -> dict[str, Any]:
+def hardware_parameters(
+    name: str, params: Mapping[str, Any], bench: Path, emulation: EmulationPlan | None = None
+) -> dict[str, Any]:
     """Node ``name``'s parameters for the lab's graph, from its simulated-graph ``params``.
 
     daq_node gets the NI-DAQmx backend and the bench file; the actuator takes its limits from the
     bench file (its ``limits`` section is dropped: giving both is refused by the node) and sees
-    the rig's ARMED on the DAQ's status, since the DAQ's AO plays its commands.
+    the rig's ARMED on the DAQ's status, since the DAQ's AO plays its commands. The circuit
+    model monitors the built network, whatever the graph settings say, unless ``emulation``
+    is a checked plan (:func:`fosusp_bringup.emulation_gate.plan_emulation`): then it emulates,
+    its guard pairs commands with the bench's declared delay, and on a hardware-timed
+    single-point device it runs the loop there while the cDAQ's current output stays at 0 A.
     """
     out = _deep_copy(params)
     if name == "daq":
         out.update(backend="nidaqmx", bench=str(bench))
+        if emulation is not None and emulation.hw_timed:
+            out["drive_current"] = False
     elif name == "actuator":
         out.pop("limits", None)
         out.update(bench=str(bench), rig_status_topic=DAQ_STATUS_TOPIC)
+    elif name == "circuit_model":
+        out["mode"] = "monitor" if emulation is None else "emulate"
+        if emulation is not None:
+            out["guard"] = _merge(out.get("guard", {}), {"loop_delay": emulation.guard_delay})
+            if emulation.hw_timed:
+                out.update(io="hwtsp", bench=str(bench))
     return out
+
+
+def _plan_emulation(config: BenchConfig, bench: Path) -> EmulationPlan:
+    from fosusp_core.quarter_car import preset
+    from fosusp_core.simulate import DEFAULT_BAND, DEFAULT_CELLS
+
+    from fosusp_bringup.emulation_gate import plan_emulation
+    from fosusp_bringup.fileio import load_suspension
+
+    spec = config.suspension
+    path = Path(spec)
+    if spec.startswith("preset:"):
+        car = preset(spec.removeprefix("preset:"))
+    else:
+        car = load_suspension(path if path.is_absolute() else project_root() / path)
+    osc = config.data.get("oustaloup", {})
+
+    cells = int(osc.get("cells", DEFAULT_CELLS))
+    band = (float(osc.get("band_low", DEFAULT_BAND[0])), float(osc.get("band_high", DEFAULT_BAND[1])))
+    return plan_emulation(car, bench, cells=cells, band=band)
 
 
 def _validated(data: Any, source: str) -> dict[str, Any]:
@@ -684,6 +721,10 @@ class Graph:
         A lab bench file (``config/bench_cdaq9188.yaml``): bring up the hardware graph
         (:data:`HW_NODES`, :func:`hardware_parameters`) instead of the simulated one. Run the
         hardware preflight first (``fosusp up --hw`` does).
+    emulate : bool
+        With ``bench``: emulate the network instead of monitoring the built one. Checked here:
+        :class:`~fosusp_bringup.emulation_gate.EmulationRefused` (a :class:`GraphError`) when
+        the bench's loop delay is beyond the strut's margins.
 
     Examples
     --------
@@ -699,9 +740,16 @@ class Graph:
         run_dir: Path | None = None,
         log_dir: Path | None = None,
         bench: Path | None = None,
+        emulate: bool = False,
     ) -> None:
         self.config = config
         self.bench = Path(bench).resolve() if bench is not None else None
+        self.emulation: EmulationPlan | None = None
+        """The checked emulation of the lab's graph (None: the circuit model monitors)."""
+        if emulate:
+            if self.bench is None:
+                raise GraphError("emulate=True goes with bench=...: the simulated graph's mode is its config's")
+            self.emulation = _plan_emulation(config, self.bench)
         self.nodes = HW_NODES if self.bench is not None else NODES
         base = dict(os.environ if env is None else env)
         base.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
@@ -858,11 +906,16 @@ class Graph:
                     os.unlink(f)
         self.reclaimed_shm = sorted(f for f in self.leftover_shm if not Path(f).exists())
 
-    def _spawn(self, name: str, module: str) -> None:
-        assert self._params_dir is not None
+    def parameters(self, name: str) -> dict[str, Any]:
+        """The ROS parameters node ``name`` is started with (on the lab's graph, :func:`hardware_parameters`)."""
         params = self.config.node_parameters(name, self.run_dir)
         if self.bench is not None:
-            params = hardware_parameters(name, params, self.bench)
+            params = hardware_parameters(name, params, self.bench, self.emulation)
+        return params
+
+    def _spawn(self, name: str, module: str) -> None:
+        assert self._params_dir is not None
+        params = self.parameters(name)
         pfile = Path(self._params_dir.name) / f"{name}.yaml"
         pfile.write_text(yaml.safe_dump({f"/{name}": {"ros__parameters": params}}, sort_keys=True), encoding="utf-8")
         log = self.log_dir / f"{name}.log"

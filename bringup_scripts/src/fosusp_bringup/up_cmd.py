@@ -71,6 +71,13 @@ def register(sub: Any) -> None:
         help="--hw only: the lab bench file (chassis, modules, channels, scales, limits); "
         "default config/bench_cdaq9188.yaml",
     )
+    p.add_argument(
+        "--emulate",
+        action="store_true",
+        help="--hw only: emulate the network on the motor drive instead of monitoring the built one (the "
+        "default). Refused, with the numbers, unless the bench's declared loop delay is within the strut's "
+        "passive and stable delay margins (fosusp emulation check): never on the cDAQ's buffered AO",
+    )
     p.add_argument("--mode", choices=("lockstep", "realtime"), help="--sim only: loop pacing (default: the config's)")
     p.add_argument(
         "--config",
@@ -142,6 +149,8 @@ def _choice_error(args: argparse.Namespace) -> str:
         )
     if args.bench is not None and not args.hw:
         return f"--bench {args.bench} is the lab bench file: it goes with --hw, not --sim"
+    if args.emulate and not args.hw:
+        return "--emulate is for the lab's graph (--hw); the simulated graph emulates as its config says"
     if args.hw and args.mode:
         return f"--mode {args.mode} is the simulated rig's pacing: the hardware runs on the cDAQ's sample clock"
     return ""
@@ -157,9 +166,6 @@ def run(args: argparse.Namespace) -> int:
         bench = args.bench if args.bench is not None else default_bench_path()
         if args.bench is None:
             print(f"fosusp up: --hw without --bench: using {bench}", file=sys.stderr)
-        code = _hardware_preflight(bench)
-        if code is not None:
-            return code
     try:
         config = load_config(args.config)
         changes: dict[str, Any] = {}
@@ -170,12 +176,19 @@ def run(args: argparse.Namespace) -> int:
         if changes:
             config = config.with_(**changes)
         spec = _spec_text(args.run) if args.run is not None else None
-    except ConfigError as e:
+        # Emulation is checked before any hardware is touched: the refusal needs no driver.
+        graph = Graph(config, run_dir=args.run_dir, bench=bench, emulate=args.emulate)
+    except (ConfigError, GraphError) as e:
         print(f"fosusp up: {e}", file=sys.stderr)
         return EXIT_BAD_INPUT
+    if bench is not None:
+        code = _hardware_preflight(bench)
+        if code is not None:
+            return code
+        mode = "emulate" if graph.emulation is not None else "monitor (the built network on the motor)"
+        print(f"fosusp up: circuit model in {mode} mode", file=sys.stderr, flush=True)
     stop = threading.Event()
     previous = {s: signal.signal(s, lambda *_: stop.set()) for s in (signal.SIGINT, signal.SIGTERM)}
-    graph = Graph(config, run_dir=args.run_dir, bench=bench)
     names = ", ".join(n for n, _ in graph.nodes)
     what = f"hardware, {bench}" if bench is not None else config.mode
     print(f"fosusp up: starting {names} ({what}, {config.source})", file=sys.stderr, flush=True)
