@@ -10,6 +10,10 @@ with the recorded actuator displacement [m], and compares the predicted with the
 - the H1 transmissibility from actuator displacement to body acceleration
   (:func:`fosusp_core.metrics.transmissibility_h1`) of both, compared where the measured
   coherence is >= 0.9 (``--coherence``) between 0.5 and 30 Hz: the median and largest gain error [dB];
+- with the network built on the motor and its port measured (``/rig/daq/port``): the circuit
+  model's predicted current against the measured one [% RMS], and the built network's
+  admittance (voltage to current, :func:`fosusp_core.port.port_admittance`) against the design
+  between 0.5 and 20 Hz where the coherence is >= 0.9: the largest gain [dB] and phase [deg] error;
 - ``--plot``: a PNG with the PSD overlay (:func:`fosusp_core.metrics.welch_psd`) of the three
   indices and both transmissibilities with coherence.
 
@@ -31,6 +35,8 @@ import numpy as np
 __all__ = ["register", "run", "validate"]
 
 COHERENCE_MIN = 0.9
+PORT_TOPIC = "/rig/daq/port"
+CIRCUIT_TOPIC = "/rig/circuit/state"
 BAND_HZ = (0.5, 30.0)
 UNIT_SUFFIX = {"body_acc": "m_s2", "working_space": "m", "tyre_load": "N"}
 
@@ -123,7 +129,38 @@ def validate(
     out["h1_gain_error_max_db"] = float(np.max(np.abs(db))) if db.size else math.nan
     out["h1_coherence_median"] = float(np.median(hm.coherence[(hm.f >= BAND_HZ[0]) & (hm.f <= BAND_HZ[1])]))
     arrays["h_measured"], arrays["h_predicted"] = hm, hp
+    out.update(_port(data, car, fs, coherence))
     return out, arrays
+
+
+def _port(data: Any, car: Any, fs: float, coherence: float) -> dict[str, Any]:
+    """The port's figures, when the run measured it (else nothing)."""
+    from fosusp_core.port import check_port
+    from fosusp_core.simulate import approximation_for
+
+    port, state = data.topics.get(PORT_TOPIC), data.topics.get(CIRCUIT_TOPIC)
+    if port is None or state is None or car.inerter is None or not port.sequences.get("current", np.zeros(0)).size:
+        return {}
+    seq = np.repeat(port["seq"].astype(np.int64), port.lengths["current"]) + _within(port.lengths["current"])
+    common, at_port, at_state = np.intersect1d(seq, state["seq"].astype(np.int64), return_indices=True)
+    design = car.inerter.network_admittance(approximation_for(car))
+    check = check_port(
+        port["voltage"][at_port], port["current"][at_port], state["current"][at_state], fs, design,
+        min_coherence=coherence,
+    )  # fmt: skip
+    return {
+        "port_samples": int(common.size),
+        "port_current_error_pct_rms": check.current_error_pct,
+        "port_admittance_bins_compared": check.bins,
+        "port_admittance_gain_error_max_db": check.gain_error_db,
+        "port_admittance_phase_error_max_deg": check.phase_error_deg,
+    }
+
+
+def _within(lengths: Any) -> Any:
+    """Index of each sample within its block."""
+    total = int(lengths.sum())
+    return np.arange(total) - np.repeat(np.cumsum(lengths) - lengths, lengths)
 
 
 def _plot(arrays: dict[str, Any], path: Path) -> None:
@@ -186,4 +223,11 @@ def run(args: argparse.Namespace) -> int:
         f"{BAND_HZ[0]:g}..{BAND_HZ[1]:g} Hz, gain error median {out['h1_gain_error_median_db']:.3f} dB, "
         f"max {out['h1_gain_error_max_db']:.3f} dB"
     )
+    if "port_samples" in out:
+        print(
+            f"port: predicted current {out['port_current_error_pct_rms']:.3f} % RMS off the measured; admittance "
+            f"against the design over {out['port_admittance_bins_compared']} bins in 0.5..20 Hz: gain "
+            f"{out['port_admittance_gain_error_max_db']:.3f} dB, "
+            f"phase {out['port_admittance_phase_error_max_deg']:.2f} deg"
+        )
     return 0

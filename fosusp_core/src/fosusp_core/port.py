@@ -45,6 +45,8 @@ __all__ = [
     "port_admittance",
     "AdmittanceComparison",
     "compare_admittance",
+    "PortCheck",
+    "check_port",
 ]
 
 
@@ -241,3 +243,43 @@ def compare_admittance(
     f = measured.f[keep]
     ratio = measured.Y[keep] / design(1j * 2 * np.pi * f)
     return AdmittanceComparison(f, 20 * np.log10(np.abs(ratio)), np.degrees(np.angle(ratio)))
+
+
+@dataclass(frozen=True)
+class PortCheck:
+    """A record's port against its model and design.
+
+    Attributes
+    ----------
+    current_error_pct : float
+        The model's predicted current against the measured one [% RMS of the measured].
+    bins : int
+        Admittance bins compared (coherence high enough, within the band).
+    gain_error_db, phase_error_deg : float
+        Largest |measured / design| over those bins [dB], [deg].
+    band_hz : (float, float)
+        The band compared [Hz].
+    """
+
+    current_error_pct: float
+    bins: int
+    gain_error_db: float
+    phase_error_deg: float
+    band_hz: tuple[float, float]
+
+
+def check_port(
+    voltage: ArrayLike,
+    current: ArrayLike,
+    predicted: ArrayLike,
+    fs: float,
+    design: FOTF,
+    *,
+    band: tuple[float, float] = (0.5, 20.0),
+    min_coherence: float = 0.9,
+) -> PortCheck:
+    """The measured port of a run: predicted against measured current, admittance against ``design`` [S]."""
+    measured = port_admittance(voltage, current, fs, f_max=band[1])
+    cmp = compare_admittance(measured, design, min_coherence=min_coherence, band=band)
+    error = prediction_error(predicted, current)
+    return PortCheck(error, int(cmp.f.size), cmp.worst_gain_db, cmp.worst_phase_deg, band)
