@@ -15,6 +15,11 @@ over a sliding window. The port has *delivered* ``-E``; once either exceeds the 
 energy the observer trips, and stays tripped until the run restarts: the caller stops the run
 and switches the drive off.
 
+Over the run, a passive port never delivers (``E >= 0`` from rest). Within a window it may give
+back what it stored before the window: the energy limit must stay above what the network can
+store in the run's motion. On the paper's bump at 10 m/s the integer-order ISD gives back
+0.014 J within a second (0.018 J within 0.1 s), so the default 1 J leaves a margin of 50.
+
 :func:`observer_step` is a pure ``step(state, input) -> (output, state)`` element, like
 :func:`fosusp_core.hil.circuit_step`; :func:`observe` runs a whole record at once and gives the
 same numbers.
