@@ -47,6 +47,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import yaml
+from fosusp_core.contract import COMMAND_TOPIC, Refusal
 from fosusp_core.errors import FosuspError
 from fosusp_interfaces.msg import ActuatorCommand, DaqSamples, RigStatus
 from fosusp_interfaces.srv import EStop, StartRun, StopRun
@@ -252,26 +253,11 @@ class ActuatorNode(BenchNode):
     # ------------------------------------------------------------------ services
     def on_start_run(self, req: StartRun.Request, resp: StartRun.Response) -> StartRun.Response:
         resp.accepted, resp.duration = False, 0.0
-        if self.lifecycle != "active":
-            resp.message = f"refused: the actuator node is {self.lifecycle}, not active"
-            return resp
-        if self.stream is not None:
-            resp.message = f"refused: run {self.stream.run_id!r} is in progress"
-            return resp
-        if self.daq_state != RigStatus.STATE_ARMED:
-            # The interlock: nothing moves unless the DAQ acquires (its samples pace and watch the run).
-            resp.message = f"refused: the DAQ is not acquiring (state {self.daq_state}: {self.daq_reason})"
-            return resp
-        if self.rig_state in _RIG_BUSY or self.rig_state == RigStatus.STATE_IDLE:
-            resp.message = f"refused: the rig is not armed (state {self.rig_state}: {self.rig_reason or 'no status'})"
-            return resp
-        if self.cmd_pub.get_subscription_count() == 0:
-            resp.message = "refused: no rig is listening on /rig/actuator/command"
+        refusal = self._refusal(req.run_id or "run")
+        if refusal is not None:
+            resp.code, resp.message = int(refusal[0]), refusal[1]
             return resp
         run_id = req.run_id or time.strftime("run-%Y%m%d-%H%M%S")
-        if "/" in run_id or run_id.startswith("."):
-            resp.message = f"refused: run id {run_id!r} must be a plain name (no '/', not starting with '.')"
-            return resp
         try:
             spec = hil.run_spec_from_dict(yaml.safe_load(req.spec_yaml))
             profile = spec.profile(self.fs)
@@ -284,13 +270,13 @@ class ActuatorNode(BenchNode):
                 ramp_out=spec.ramp_out if spec.ramp_out is not None else p.f("ramp_out"),
             )
         except actuation.UnsafeProfileError as e:
-            resp.message = str(e)
+            resp.code, resp.message = int(Refusal.UNSAFE_PROFILE), str(e)
             self.get_logger().warning(f"run {run_id}: {e}")
             return resp
         except (FosuspError, ValueError, KeyError, yaml.YAMLError) as e:
-            resp.message = f"refused: bad run spec: {e}"
+            resp.code, resp.message = int(Refusal.BAD_SPEC), f"refused: bad run spec: {e}"
             return resp
-        resp.accepted, resp.duration = True, plan.duration
+        resp.accepted, resp.duration, resp.code = True, plan.duration, int(Refusal.ACCEPTED)
         resp.message = f"run {run_id}: {profile.description}, {plan.duration:g} s planned"
         # Logged before command 0 starts the rig's clock: a log call took 35 ms here once
         # (console, file and /rosout), and after command 0 that is 35 ms of commands not sent.
@@ -302,6 +288,26 @@ class ActuatorNode(BenchNode):
         while self.stream is not None and self.stream.state.index <= self.lead:
             self.emit()
         return resp
+
+    def _refusal(self, run_id: str) -> tuple[Refusal, str] | None:
+        """Why no run can start now (code and one line), or None."""
+        if self.lifecycle != "active":
+            return Refusal.NOT_ACTIVE, f"refused: the actuator node is {self.lifecycle}, not active"
+        if self.stream is not None:
+            return Refusal.BUSY, f"refused: run {self.stream.run_id!r} is in progress"
+        if self.daq_state != RigStatus.STATE_ARMED:
+            # The interlock: nothing moves unless the DAQ acquires (its samples pace and watch the run).
+            why = f"state {self.daq_state}: {self.daq_reason}"
+            return Refusal.DAQ_NOT_ACQUIRING, f"refused: the DAQ is not acquiring ({why})"
+        if self.rig_state in _RIG_BUSY or self.rig_state == RigStatus.STATE_IDLE:
+            why = f"state {self.rig_state}: {self.rig_reason or 'no status'}"
+            return Refusal.RIG_NOT_ARMED, f"refused: the rig is not armed ({why})"
+        if self.cmd_pub.get_subscription_count() == 0:
+            return Refusal.NO_RIG, f"refused: no rig is listening on {COMMAND_TOPIC}"
+        if "/" in run_id or run_id.startswith("."):
+            why = "must be a plain name (no '/', not starting with '.')"
+            return Refusal.BAD_RUN_ID, f"refused: run id {run_id!r} {why}"
+        return None
 
     def on_stop_run(self, req: StopRun.Request, resp: StopRun.Response) -> StopRun.Response:
         if self.stream is None:

@@ -37,6 +37,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import yaml
+from fosusp_core.contract import Refusal
 from fosusp_core.errors import FosuspError
 from fosusp_core.records import (
     RIG_TOPICS,
@@ -307,17 +308,19 @@ class RecorderNode(BenchNode):
     def on_start(self, req: StartRun.Request, resp: StartRun.Response) -> StartRun.Response:
         resp.accepted, resp.duration = False, 0.0
         if self.lifecycle != "active":
-            resp.message = f"refused: the recorder is {self.lifecycle}, not active"
+            resp.code, resp.message = int(Refusal.NOT_ACTIVE), f"refused: the recorder is {self.lifecycle}, not active"
             return resp
         if self.recording is not None:
-            resp.message = f"refused: run {self.recording.run_id!r} is being recorded"
+            resp.code, resp.message = int(Refusal.BUSY), f"refused: run {self.recording.run_id!r} is being recorded"
             return resp
         unmatched = self.unmatched()
         if unmatched:
+            resp.code = int(Refusal.NOT_READY)
             resp.message = f"not ready: publishers of {', '.join(unmatched)} are not matched yet"
             return resp
         run_id = req.run_id
         if not run_id or "/" in run_id or run_id.startswith("."):
+            resp.code = int(Refusal.BAD_RUN_ID)
             resp.message = f"refused: run id {run_id!r} must be a plain name (no '/', not starting with '.')"
             return resp
         try:
@@ -336,10 +339,10 @@ class RecorderNode(BenchNode):
                 self.bag_dir / run_id, manifest, topics=topics, interfaces=self.interfaces, max_loss_s=self.max_loss
             )
         except (FosuspError, ValueError, TypeError, yaml.YAMLError) as e:
-            resp.message = f"refused: {' '.join(str(e).split())}"
+            resp.code, resp.message = int(Refusal.BAD_SPEC), f"refused: {' '.join(str(e).split())}"
             return resp
         self.recording = _Recording(run_id, writer, since_ns=manifest.started_ns)
-        resp.accepted = True
+        resp.accepted, resp.code = True, int(Refusal.ACCEPTED)
         resp.message = str(writer.path)
         self.get_logger().info(f"recording {run_id} into {writer.path} ({len(topics)} topics)")
         return resp

@@ -28,6 +28,7 @@ from fosusp_core.actuation import (
     finite_differences,
     plan_run,
 )
+from fosusp_core.contract import Refusal
 
 ROOT = Path(__file__).resolve().parents[2]
 FS = 1000.0
@@ -128,7 +129,7 @@ def test_an_unsafe_profile_is_refused_before_anything_moves(graph: Graph, tmp_pa
     assert graph.monitor is not None
     before = graph.monitor.rig_status
     result = graph.start_run(spec, run_id=f"unsafe-{quantity}")
-    assert not result.accepted and result.outcome == "refused"
+    assert not result.accepted and result.outcome == "refused" and result.refusal == Refusal.UNSAFE_PROFILE
     assert result.message == str(e)  # the first offending time and value, as the core found them
     assert f"{quantity} " in result.message and f"t = {e.time:.4f} s" in result.message
     assert f"{e.value:+.6g}" in result.message
@@ -155,7 +156,7 @@ def test_lockstep_takes_the_lockstep_section_and_no_priority(graph: Graph) -> No
 
 def test_a_bad_run_spec_is_refused_with_its_key(graph: Graph) -> None:
     result = graph.start_run({"road": {"type": "iso8608", "class": "Q", "speed": 20.0, "duration": 5.0}})
-    assert not result.accepted
+    assert not result.accepted and result.refusal == Refusal.BAD_SPEC
     assert "road class" in result.message and "'Q'" in result.message
 
 

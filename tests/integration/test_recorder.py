@@ -59,12 +59,7 @@ def bench(tmp_path_factory: pytest.TempPathFactory) -> Iterator[tuple[Graph, Rec
 
 
 def _run(g: Graph, spec: dict[str, object], run_id: str) -> object:
-    for _ in range(20):  # the actuator may not have seen the rig's ARMED yet
-        result = g.run(spec, run_id=run_id)
-        if result.accepted or "not armed" not in result.message:
-            return result
-        time.sleep(0.25)
-    return result
+    return g.run(spec, run_id=run_id)  # a transient refusal (the rig not yet seen ARMED) is retried by code
 
 
 def test_recorded_run_has_every_message(bench: tuple[Graph, Recorder, dict[str, str]]) -> None:

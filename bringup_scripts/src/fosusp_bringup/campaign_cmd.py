@@ -24,6 +24,8 @@ import time
 from pathlib import Path
 from typing import Any
 
+from fosusp_core.contract import RunState
+
 from fosusp_bringup import project_root
 from fosusp_bringup.fileio import ConfigError, atomic_write_text
 
@@ -251,11 +253,7 @@ def _one_run(g: Any, run: Any, bar: Any, quiet: bool, *, base: float = 0.0) -> A
     """Start one run and follow it on ``bar`` (the campaign's, at ``base`` road seconds) and its own."""
     from tqdm import tqdm
 
-    for _ in range(40):  # the actuator may not have seen the rig's ARMED yet after a bring-up
-        started = g.start_run(run.spec, run_id=run.run_id)
-        if started.accepted or "not armed" not in started.message:
-            break
-        time.sleep(0.25)
+    started = g.start_run(run.spec, run_id=run.run_id)  # transient refusals are retried there, by code
     if not started.accepted:
         return started
     inner = tqdm(total=started.duration, desc=run.run_id, leave=False, disable=quiet, position=1, bar_format=_FORMAT)
@@ -273,7 +271,7 @@ def _one_run(g: Any, run: Any, bar: Any, quiet: bool, *, base: float = 0.0) -> A
                 inner.update(t - shown)
                 shown = t
                 _advance(bar, base + min(road, share * t))
-            if int(st.state) in (4, 5, 6):
+            if RunState(int(st.state)).final:
                 break
         time.sleep(0.1)
     result = g.wait_run(started)

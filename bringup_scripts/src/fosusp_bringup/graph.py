@@ -45,6 +45,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import yaml
+from fosusp_core.contract import START_RUN_SERVICE, TRANSIENT_REFUSALS, Refusal
 from fosusp_core.errors import FosuspError
 
 from fosusp_bringup import project_root
@@ -482,6 +483,8 @@ class RunResult:
     folder: Path = Path()
     duration: float = 0.0
     t_start: float = 0.0
+    refusal: Refusal = Refusal.ACCEPTED
+    """Why the run was refused (:class:`fosusp_core.contract.Refusal`); ``ACCEPTED`` otherwise."""
 
     @property
     def failed(self) -> bool:
@@ -1026,15 +1029,16 @@ class Graph:
         t0 = time.perf_counter()
         end = time.monotonic() + timeout
         while True:
-            resp = self.monitor.call(StartRun, "/rig/actuator/start_run", req, timeout, check=self._check_alive)
+            resp = self.monitor.call(StartRun, START_RUN_SERVICE, req, timeout, check=self._check_alive)
             # Right after bring-up the actuator may not have the rig's or the DAQ's ARMED status
             # yet (each subscriber matches on its own time): that refusal is transient, try again.
-            transient = "the rig is not armed" in resp.message or "the DAQ is not acquiring" in resp.message
-            if resp.accepted or not transient or time.monotonic() > end:
+            if resp.accepted or Refusal(resp.code) not in TRANSIENT_REFUSALS or time.monotonic() > end:
                 break
             time.sleep(0.1)
         if not resp.accepted:
-            return RunResult(rid, False, "refused", resp.message, resp.message, folder=self.run_dir / rid)
+            return RunResult(
+                rid, False, "refused", resp.message, resp.message, folder=self.run_dir / rid, refusal=Refusal(resp.code)
+            )
         self._active_run = rid
         return RunResult(
             rid, True, "running", "", resp.message, folder=self.run_dir / rid, duration=float(resp.duration), t_start=t0

@@ -33,6 +33,7 @@ from pathlib import Path
 from typing import Any
 
 import yaml
+from fosusp_core.contract import RECORDER_START_SERVICE, Refusal
 
 from fosusp_bringup.graph import BenchConfig, Graph, GraphError, _Monitor
 from fosusp_bringup.scheduling import refused, scheduling_of
@@ -231,9 +232,9 @@ class Recorder(NodeProcess):
         req.run_id = run_id
         req.spec_yaml = yaml.safe_dump({"manifest": dict(manifest), "run_spec": spec_text}, sort_keys=False)
         end = time.monotonic() + timeout
-        while True:  # "not ready": discovery has not matched every publisher yet
-            resp = self._call(StartRun, "/recorder/start", req, timeout)
-            if resp.accepted or not resp.message.startswith("not ready") or time.monotonic() > end:
+        while True:  # NOT_READY: discovery has not matched every publisher yet
+            resp = self._call(StartRun, RECORDER_START_SERVICE, req, timeout)
+            if resp.accepted or Refusal(resp.code) != Refusal.NOT_READY or time.monotonic() > end:
                 break
             time.sleep(0.05)
         if not resp.accepted:

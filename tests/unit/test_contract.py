@@ -1,0 +1,30 @@
+"""The wire contract (fosusp_core.contract) against the interface files it mirrors."""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+from fosusp_core.contract import FINAL_STATES, TRANSIENT_REFUSALS, Refusal, RunState
+
+IFACE = Path(__file__).resolve().parents[2] / "ros_ws" / "src" / "fosusp_interfaces"
+
+
+def _constants(path: Path, prefix: str) -> dict[str, int]:
+    found = re.findall(rf"^uint8 {prefix}(\w+) = (\d+)", path.read_text(encoding="utf-8"), flags=re.M)
+    return {name: int(value) for name, value in found}
+
+
+def test_run_states_are_the_rig_status_constants() -> None:
+    consts = _constants(IFACE / "msg" / "RigStatus.msg", "STATE_")
+    assert consts == {s.name: int(s) for s in RunState}
+    assert {s for s in RunState if s.final} == FINAL_STATES == {RunState.FINISHED, RunState.FAULT, RunState.ESTOP}
+
+
+def test_refusal_codes_are_the_start_run_constants() -> None:
+    text = (IFACE / "srv" / "StartRun.srv").read_text(encoding="utf-8")
+    consts = _constants(IFACE / "srv" / "StartRun.srv", "REFUSED_")
+    accepted = re.search(r"^uint8 ACCEPTED = (\d+)", text, flags=re.M)
+    assert accepted is not None and int(accepted.group(1)) == Refusal.ACCEPTED == 0
+    assert consts == {r.name: int(r) for r in Refusal if r is not Refusal.ACCEPTED}
+    assert Refusal.UNSAFE_PROFILE not in TRANSIENT_REFUSALS and Refusal.BAD_SPEC not in TRANSIENT_REFUSALS
