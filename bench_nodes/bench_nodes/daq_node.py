@@ -15,7 +15,14 @@ backend what it can do:
   subscribes to ``/rig/actuator/command`` (displacement) and ``/rig/circuit/state`` (the motor
   drive's current in emulate mode, 0 A in monitor mode) and writes each command as an
   :class:`~bench_nodes.backends.protocol.OutputSample` with the latest current. The AO lives
-  here because AI and AO share one start trigger on one device.
+  here because AI and AO share one start trigger on one device. With ``drive_current`` false
+  the current output is held at 0 A whatever the circuit model says: another device drives the
+  drive (the bench file's hardware-timed single-point ``emulation:`` loop, run by the circuit
+  model), and only one path may.
+- The measured network port: when the backend publishes and its blocks carry
+  :data:`~bench_nodes.backends.protocol.PORT_CHANNELS` (the bench file has ``port_voltage`` and
+  ``port_current``), each block also goes out as a PortSamples on ``/rig/daq/port``, with the
+  block's sequence number, stamp and sample period.
 
 Lifecycle: configure opens and configures the device, activate starts the acquisition, deactivate
 stops it (a moving AO command is brought to rest first), cleanup closes it. A backend error in a
@@ -40,12 +47,14 @@ import time
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
-from fosusp_interfaces.msg import ActuatorCommand, CircuitState, DaqSamples, RigStatus
+from fosusp_interfaces.msg import ActuatorCommand, CircuitState, DaqSamples, PortSamples, RigStatus
+from rcl_interfaces.msg import ParameterDescriptor, ParameterType
 
 from bench_nodes.backends import BACKENDS, make_backend
 from bench_nodes.backends.protocol import (
     CHANNELS,
     DAQ_STATUS_TOPIC,
+    PORT_CHANNELS,
     DaqConfig,
     OutputBackend,
     OutputSample,
@@ -55,19 +64,54 @@ from bench_nodes.backends.protocol import (
 from bench_nodes.backends.sim_rig import SAMPLES_TOPIC, msg_from_block
 from bench_nodes.diagnostics import HealthCounters, backend_values
 from bench_nodes.qos import CIRCUIT_LEASE_S, COMMAND, SENSOR, STATUS, circuit_state_qos
-from bench_nodes.runtime import FINAL_STATES, FLUSH_WAIT_S, BenchNode, run_node, write_json, write_npz
+from bench_nodes.runtime import (
+    FINAL_STATES,
+    FLUSH_WAIT_S,
+    PORT_TOPIC,
+    BenchNode,
+    run_node,
+    write_json,
+    write_npz,
+)
 
 if TYPE_CHECKING:
     from collections.abc import Mapping
 
     from bench_nodes.backends.protocol import AcquisitionBackend
 
-__all__ = ["DaqNode", "main", "IDLE_KEEP_S"]
+__all__ = ["DaqNode", "main", "IDLE_KEEP_S", "port_msg_from_block"]
 
 IDLE_KEEP_S = 60.0
 """Samples kept outside a run [s of samples]. Generous on purpose: a lockstep run's first samples
 may be taken before its RUNNING status when this (niced) node catches up on a backlog, and none
 of a run may be dropped; the bound only matters for a continuous hardware acquisition."""
+
+
+def port_msg_from_block(block: SampleBlock, frame_id: str = "rig") -> PortSamples | None:
+    """The block's port channels as a PortSamples message; ``None`` unless it carries both.
+
+    Parameters
+    ----------
+    block : SampleBlock
+        An acquired block; its ``port_voltage`` [V] and ``port_current`` [A], if any.
+    frame_id : str
+        Header frame, as in :func:`bench_nodes.backends.sim_rig.msg_from_block`.
+
+    Returns
+    -------
+    PortSamples or None
+        Same ``seq``, stamp [ns] and ``sample_period`` [s] as the block's DaqSamples.
+    """
+    if not all(ch in block.data for ch in PORT_CHANNELS):
+        return None
+    msg = PortSamples()
+    msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(block.stamp_ns, 1_000_000_000)
+    msg.header.frame_id = frame_id
+    msg.seq = block.seq
+    msg.sample_period = block.sample_period
+    msg.voltage = block.data["port_voltage"].tolist()
+    msg.current = block.data["port_current"].tolist()
+    return msg
 
 
 class DaqNode(BenchNode):
@@ -82,11 +126,18 @@ class DaqNode(BenchNode):
         p.text("bench", "", "nidaqmx backend: the bench file (chassis, modules, channels, scales, limits)")
         p.number("poll_period", 0.005, 0.001, 0.1, "s", "how often blocks queued by a driver thread are taken off")
         p.number("liveliness_lease", CIRCUIT_LEASE_S, 0.005, 60.0, "s", "liveliness lease of /rig/circuit/state")
+        self._drive_current = self._declare_flag(
+            "drive_current",
+            True,
+            "output backend: drive the motor drive's current from /rig/circuit/state in emulate mode; "
+            "false holds the current output at 0 A (a hardware-timed single-point device drives it)",
+        )
         self.samples = HealthCounters("samples")
         self.counters.append(self.samples)
         self.commands = HealthCounters("commands")  # on the counters list only with an output backend
         self.backend: AcquisitionBackend | None = None
         self.pub: Any = None
+        self.port_pub: Any = None
         self._out_subs: list[Any] = []
         self._pump_timer: Any = None
         self._current = 0.0  # latest motor drive current command [A]
@@ -107,8 +158,18 @@ class DaqNode(BenchNode):
         self._first_wall = 0.0
         self.publish_status(RigStatus.STATE_IDLE, "unconfigured")
 
+    def _declare_flag(self, name: str, default: bool, description: str) -> bool:
+        """A bool parameter, declared through the node's :class:`~bench_nodes.params.Declarer`.
+
+        The declarer has no bool kind; its common path still gives the one-line refusal of a
+        value of the wrong type and knows the name (unknown-parameter check).
+        """
+        d = ParameterDescriptor(description=description, type=ParameterType.PARAMETER_BOOL)
+        return bool(self.params._declare(name, bool(default), d))
+
     def configure(self) -> None:
         p = self.params
+        self._drive_current = bool(p.get("drive_current"))
         backend = make_backend(p.s("backend"), self)
         device = {"topic": p.s("samples_topic"), "bench": p.s("bench")}
         try:
@@ -124,6 +185,8 @@ class DaqNode(BenchNode):
         self.diag.hardware_id = backend.name
         if backend.publishes:
             self.pub = self.create_publisher(DaqSamples, "/rig/daq/samples", SENSOR)
+            # Carries messages only if the blocks have the port channels (the bench file's inputs).
+            self.port_pub = self.create_publisher(PortSamples, PORT_TOPIC, SENSOR)
         if isinstance(backend, OutputBackend):
             self.commands.reset()
             self.counters.append(self.commands)
@@ -167,9 +230,10 @@ class DaqNode(BenchNode):
                 self.backend.close()
         finally:
             self.backend = None
-            if self.pub is not None:
-                self.destroy_publisher(self.pub)
-                self.pub = None
+            for pub in (self.pub, self.port_pub):
+                if pub is not None:
+                    self.destroy_publisher(pub)
+            self.pub = self.port_pub = None
         if not self.fault_line:
             self.publish_status(RigStatus.STATE_IDLE, "unconfigured")
 
@@ -205,6 +269,7 @@ class DaqNode(BenchNode):
         if self._out_subs:
             out["commands.discarded"] = str(self._discarded)
             out["drive_current_a"] = f"{self._current:.4g}"
+            out["drive_current"] = "circuit model" if self._drive_current else "held at 0 A"
         return out
 
     # ------------------------------------------------------------------ outputs (AO)
@@ -223,8 +288,10 @@ class DaqNode(BenchNode):
             self.fail_active(e)
 
     def on_circuit(self, msg: CircuitState) -> None:
-        # Emulate mode: the drive follows the model's current; monitor mode drives nothing.
-        self._current = float(msg.current) if int(msg.mode) == CircuitState.MODE_EMULATE else 0.0
+        # Emulate mode: the drive follows the model's current; monitor mode drives nothing, and
+        # neither does this node when another device drives the drive (drive_current false).
+        emulate = int(msg.mode) == CircuitState.MODE_EMULATE
+        self._current = float(msg.current) if emulate and self._drive_current else 0.0
 
     def pump(self) -> None:
         """Take the blocks the backend's thread queued (executor side); a latched error is a fault."""
@@ -245,6 +312,9 @@ class DaqNode(BenchNode):
             self._first_wall = time.time()
         if self.pub is not None:
             self.pub.publish(msg_from_block(block))
+            port = port_msg_from_block(block) if self.port_pub is not None else None
+            if port is not None:
+                self.port_pub.publish(port)
         self.samples.seen(block.seq, len(block))
         self._blocks.append(block)
         self._have += len(block)

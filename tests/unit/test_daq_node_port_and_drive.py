@@ -1,0 +1,147 @@
+"""daq_node on the lab path, in-process on autospecced nidaqmx: the measured port and ``drive_current``.
+
+With the bench file's port inputs (the shipped example switched on), every acquired block also
+goes out as a PortSamples on ``/rig/daq/port`` with the block's sequence number, stamp and
+sample period; without them nothing is published there. With ``drive_current: false`` the
+cDAQ's current output stays at 0 A whatever the circuit model commands in emulate mode (the
+hardware-timed single-point device drives the drive), while the displacement goes out as usual.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+import rclpy
+import yaml
+from bench_examples import PORTS, shipped  # tests/bench_examples.py
+from bench_nodes.backends import nidaqmx_backend
+from bench_nodes.qos import SENSOR
+from bench_nodes.runtime import PORT_TOPIC
+from fosusp_interfaces.msg import CircuitState, DaqSamples, PortSamples
+from nidaqmx_fakes import BENCH, SIGNALS, FakeRig, autospec_device, bench_devices  # tests/nidaqmx_fakes.py
+from rcl_interfaces.msg import ParameterType
+from rclpy.lifecycle import TransitionCallbackReturn
+from test_daq_node_hardware import Probe, Ros, _daq  # the in-process harness
+
+SUCCESS = TransitionCallbackReturn.SUCCESS
+
+
+@pytest.fixture
+def ros(ros_env: dict[str, str], monkeypatch: pytest.MonkeyPatch) -> Iterator[Ros]:
+    for key in ("ROS_LOCALHOST_ONLY", "_ROS_WHEELS_BOOTSTRAP_COMPLETE"):
+        monkeypatch.delenv(key, raising=False)
+    for key, value in ros_env.items():
+        monkeypatch.setenv(key, value)
+    r = Ros()
+    try:
+        yield r
+    finally:
+        r.close()
+
+
+def _rig(monkeypatch: pytest.MonkeyPatch, devices: list[Any] | None = None) -> FakeRig:
+    fake = FakeRig(devices)
+    monkeypatch.setattr(nidaqmx_backend, "real_api", lambda: fake.api)
+    return fake
+
+
+@pytest.fixture
+def rig(monkeypatch: pytest.MonkeyPatch) -> Iterator[FakeRig]:
+    """The sample bench's cDAQ (no port module)."""
+    fake = _rig(monkeypatch)
+    try:
+        yield fake
+    finally:
+        fake.free = True  # a producer thread still waiting for the clock ends
+
+
+@pytest.fixture
+def port_rig(monkeypatch: pytest.MonkeyPatch) -> Iterator[FakeRig]:
+    """The cDAQ with the second NI 9215 in slot 4, its inputs reading a port voltage and current."""
+    monkeypatch.setitem(SIGNALS, "port_voltage", lambda t: 12.0 + np.sin(2 * np.pi * 4.0 * t))
+    monkeypatch.setitem(SIGNALS, "port_current", lambda t: 0.5 * np.cos(2 * np.pi * 4.0 * t))
+    fake = _rig(monkeypatch, [*bench_devices(), autospec_device("cDAQ1Mod4", "NI 9215", 4, ai=4)])
+    try:
+        yield fake
+    finally:
+        fake.free = True
+
+
+def test_blocks_with_the_port_inputs_are_published_on_the_port_topic(
+    ros: Ros, port_rig: FakeRig, tmp_path: Path
+) -> None:
+    bench = tmp_path / "bench_ports.yaml"
+    bench.write_text(yaml.safe_dump(shipped(*PORTS)), encoding="utf-8")
+    node = _daq(ros, backend="nidaqmx", bench=str(bench))
+    probe = Probe(ros)
+    port: list[PortSamples] = []
+    probe.node.create_subscription(PortSamples, PORT_TOPIC, port.append, SENSOR)
+    assert node.trigger_configure() == SUCCESS
+    port_rig.plan(node.backend)
+    assert ros.spin_until(lambda: node.port_pub.get_subscription_count() == 1)
+    assert ros.spin_until(lambda: node.pub.get_subscription_count() == 1)
+    assert node.trigger_activate() == SUCCESS
+    port_rig.step(12)  # the resampling task: 160 samples at 3200 Hz a block
+    assert ros.spin_until(lambda: len(port) >= 3 and len(probe.samples) >= 3)
+    samples = {m.seq: m for m in probe.samples}
+    assert [m.seq for m in port[:3]] == [0, 50, 100]
+    for k, msg in enumerate(port[:3]):
+        daq: DaqSamples = samples[msg.seq]
+        assert (msg.header.stamp.sec, msg.header.stamp.nanosec) == (daq.header.stamp.sec, daq.header.stamp.nanosec)
+        assert msg.sample_period == daq.sample_period == pytest.approx(1e-3)
+        assert len(msg.voltage) == len(msg.current) == len(daq.relative_velocity) == 50
+        np.testing.assert_array_equal(msg.voltage, node._blocks[k].data["port_voltage"])
+        np.testing.assert_array_equal(msg.current, node._blocks[k].data["port_current"])
+    assert 10.5 < float(np.mean(port[2].voltage)) < 13.5  # 12 V +- 1 V through the resampler
+    port_rig.free = True
+    assert node.trigger_deactivate() == SUCCESS and node.trigger_cleanup() == SUCCESS
+    assert node.port_pub is None and node.count_publishers(PORT_TOPIC) == 0
+
+
+def test_drive_current_false_holds_the_current_output_at_zero_amps(ros: Ros, rig: FakeRig) -> None:
+    node = _daq(ros, backend="nidaqmx", bench=str(BENCH), drive_current=False)
+    node.params.check_unknown()  # declared through the node's declarer: a given value is a known name
+    probe = Probe(ros)
+    port: list[PortSamples] = []
+    probe.node.create_subscription(PortSamples, PORT_TOPIC, port.append, SENSOR)
+    handled: list[CircuitState] = []
+    on_circuit = node.on_circuit
+    node.on_circuit = lambda msg: (on_circuit(msg), handled.append(msg))  # subscribed at configure
+    assert node.trigger_configure() == SUCCESS and node.trigger_activate() == SUCCESS
+    rig.plan(node.backend)
+    rig.step(3)
+    assert ros.spin_until(lambda: len(probe.samples) >= 3)
+    assert ros.spin_until(lambda: node.count_publishers("/rig/circuit/state") == 1)
+    probe.current(2.0)  # the circuit model emulates and commands 2 A
+    assert ros.spin_until(lambda: len(handled) == 1)
+    assert handled[0].mode == CircuitState.MODE_EMULATE and node._current == 0.0
+    for k in range(50):
+        probe.command(k, 1e-4)
+    assert ros.spin_until(lambda: node.backend.counters.commands == 50)
+    rig.step()
+    assert ros.spin_until(lambda: len(probe.samples) >= 4)
+    ao = rig.ao()
+    # The displacement goes out as with drive_current true (test_daq_node_hardware), the current not.
+    np.testing.assert_allclose(ao[:, 299:301], [[0.0, 0.02], [0.0, 0.0]])
+    assert not np.any(ao[1])
+    values = node.diagnostic_values()
+    assert values["drive_current"] == "held at 0 A" and values["drive_current_a"] == "0"
+    assert not port  # the sample bench has no port inputs: nothing on the port topic
+    rig.free = True
+    assert node.trigger_deactivate() == SUCCESS
+
+
+def test_drive_current_is_a_bool_parameter_true_by_default(ros: Ros, rig: FakeRig) -> None:
+    node = _daq(ros, backend="nidaqmx", bench=str(BENCH))
+    assert node.get_parameter("drive_current").value is True
+    descriptor = node.describe_parameter("drive_current")
+    assert descriptor.type == ParameterType.PARAMETER_BOOL and "0 A" in descriptor.description
+    refused = node.set_parameters([rclpy.parameter.Parameter("drive_current", value="no")])[0]
+    assert not refused.successful
+    assert node.trigger_configure() == SUCCESS and node._drive_current is True
+    assert node.diagnostic_values()["drive_current"] == "circuit model"
+    assert node.trigger_cleanup() == SUCCESS
