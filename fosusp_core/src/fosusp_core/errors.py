@@ -79,4 +79,35 @@ class BagWriteError(FosuspError, OSError):
     """
 
 
-__all__ += ["BagError", "BagWriteError"]
+class YamlError(FosuspError, ValueError):
+    """A YAML file or text cannot be used: unreadable, not UTF-8 text, not YAML, a key given
+    twice, a plain value that YAML 1.1 and 1.2 read differently, or empty where data is needed.
+
+    Parameters
+    ----------
+    source : str
+        The file (as the user named it) or what the text is (e.g. ``"run spec"``).
+    line : int or None
+        1-based line the problem is on; ``None`` when it concerns the whole file.
+    problem : str
+        What is wrong and what is allowed.
+
+    Notes
+    -----
+    ``str()`` is one line fit for stderr: ``SOURCE:LINE: PROBLEM`` (``SOURCE: PROBLEM``
+    without a line).
+    """
+
+    def __init__(self, source: str, line: int | None, problem: str) -> None:
+        self.source = source
+        self.line = line
+        self.problem = " ".join(problem.split())
+        where = source if line is None else f"{source}:{line}"
+        super().__init__(f"{where}: {self.problem}")
+
+    def __reduce__(self) -> tuple[type[YamlError], tuple[str, int | None, str]]:
+        # Pickled by process pools: rebuild from the fields, not from the formatted message.
+        return type(self), (self.source, self.line, self.problem)
+
+
+__all__ += ["BagError", "BagWriteError", "YamlError"]
