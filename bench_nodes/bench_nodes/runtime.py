@@ -30,7 +30,6 @@ import math
 import os
 import signal
 import sys
-import tempfile
 import threading
 import time
 from collections.abc import Callable, Mapping
@@ -40,6 +39,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import rclpy
 from diagnostic_msgs.msg import DiagnosticStatus
+from fosusp_core.atomic_files import atomic_open
 from fosusp_interfaces.msg import RigStatus
 from rclpy.lifecycle import LifecycleNode, LifecycleState, TransitionCallbackReturn
 from rclpy.signals import SignalHandlerOptions
@@ -294,22 +294,6 @@ def run_node(factory: Callable[[], BenchNode], argv: list[str] | None = None) ->
 
 
 # ---------------------------------------------------------------------------- run files
-def _atomic(path: Path, write: Callable[[Any], None], binary: bool) -> Path:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb" if binary else "w") as f:
-            write(f)
-            f.flush()
-            os.fsync(f.fileno())
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, path)  # readers see the old file or the whole new one, never half
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return path
-
-
 def _plain(value: Any) -> Any:
     if isinstance(value, Mapping):
         return {str(k): _plain(v) for k, v in value.items()}
@@ -324,13 +308,21 @@ def _plain(value: Any) -> Any:
 
 
 def write_json(path: Path, data: Mapping[str, Any]) -> Path:
-    """Write ``data`` as JSON atomically (non-finite numbers become null)."""
-    return _atomic(path, lambda f: json.dump(_plain(data), f, indent=1, sort_keys=True), binary=False)
+    """Write ``data`` as JSON atomically (non-finite numbers become null).
+
+    Through :func:`fosusp_core.atomic_files.atomic_open`: temporary file, fsync, rename, the
+    umask's mode; a reader sees the old file or the whole new one.
+    """
+    with atomic_open(path, "w", parents=True) as f:
+        json.dump(_plain(data), f, indent=1, sort_keys=True)
+    return path
 
 
 def write_npz(path: Path, arrays: Mapping[str, Any]) -> Path:
     """Write arrays to an ``.npz`` atomically."""
-    return _atomic(path, lambda f: np.savez(f, **{k: np.asarray(v) for k, v in arrays.items()}), binary=True)
+    with atomic_open(path, "wb", parents=True) as f:
+        np.savez(f, **{k: np.asarray(v) for k, v in arrays.items()})
+    return path
 
 
 def load_suspension(spec: str) -> Any:

@@ -6,6 +6,7 @@ exit 130 with the finished chunks saved; the same command then computes only the
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import re
@@ -13,6 +14,7 @@ import signal
 import subprocess
 import sys
 import time
+from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
@@ -41,6 +43,28 @@ def _read(path: Path) -> dict[str, np.ndarray]:
     t = pq.read_table(path)
     return {n: t.column(n).to_numpy(zero_copy_only=False) for n in t.column_names}
 
+
+@contextlib.contextmanager
+def _umask(mask: int) -> Iterator[None]:
+    old = os.umask(mask)  # the commands run as children, which inherit it
+    try:
+        yield
+    finally:
+        os.umask(old)
+
+
+def _assert_modes(folder: Path, names: list[str], mode: int, *, inputs: tuple[str, ...] = ()) -> None:
+    """``folder`` holds ``names`` and ``inputs`` only (no temporary file left); ``names`` have ``mode``."""
+    modes = {p.name: p.stat().st_mode & 0o777 for p in folder.iterdir() if p.name not in inputs}
+    assert sorted(modes) == sorted(names) and all((folder / i).exists() for i in inputs)
+    assert modes == dict.fromkeys(names, mode), {k: oct(v) for k, v in modes.items()}
+
+
+_OPT = "name: opt\nbase: fo_isd\nparameters:\n  k: {lo: 12000.0, hi: 80000.0}\n  c: {lo: 100.0, hi: 3000.0}\n"
+_TOL = (
+    "name: tol\nbase: fo_isd\nsamples: 64\nseed: 1\nparameters:\n"
+    "  network.R1: {random: uniform, tol: 0.05}\n  network.R3: {random: uniform, tol: 0.05}\n"
+)
 
 _GOOD = """\
 name: tiny
@@ -86,8 +110,10 @@ def test_sweep_writes_table_and_figures_then_reuses_them(tmp_path: Path) -> None
     study = tmp_path / "tiny.yaml"
     study.write_text(_GOOD)
     out = tmp_path / "out"
-    r = _run("sweep", study, "--executor", "inprocess", "--out", out, "--format", "csv", "--plot")
+    with _umask(0o022):
+        r = _run("sweep", study, "--executor", "inprocess", "--out", out, "--format", "csv", "--plot")
     assert r.returncode == 0, r.stderr
+    _assert_modes(out, ["tiny.results.csv", "tiny.rms_exact.png"], 0o644)
     assert "5 points (5 computed, 0 from the results file)" in r.stdout
     table = out / "tiny.results.csv"
     assert table.exists() and (out / "tiny.rms_exact.png").stat().st_size > 10_000
@@ -154,10 +180,9 @@ def test_sigint_keeps_finished_chunks_and_a_rerun_computes_only_the_rest(tmp_pat
 
 def test_optimize_and_tolerance_commands(tmp_path: Path) -> None:
     opt = tmp_path / "opt.yaml"
-    opt.write_text(
-        "name: opt\nbase: fo_isd\nparameters:\n  k: {lo: 12000.0, hi: 80000.0}\n  c: {lo: 100.0, hi: 3000.0}\n"
-    )
-    r = _run("optimize", opt, "--executor", "inprocess", "--divisions", "1", "--popsize", "3", "--maxiter", "2")
+    opt.write_text(_OPT)
+    with _umask(0o022):
+        r = _run("optimize", opt, "--executor", "inprocess", "--divisions", "1", "--popsize", "3", "--maxiter", "2")
     assert r.returncode == 0, r.stderr
     assert "Pareto points" in r.stdout and "base design (FO-ISD)" in r.stdout
     summary = json.loads((tmp_path / "opt.pareto.json").read_text())
@@ -165,14 +190,68 @@ def test_optimize_and_tolerance_commands(tmp_path: Path) -> None:
     assert (tmp_path / "opt.front.parquet").exists() and (tmp_path / "opt.pareto.png").exists()
 
     tol = tmp_path / "tol.yaml"
-    tol.write_text(
-        "name: tol\nbase: fo_isd\nsamples: 64\nseed: 1\nparameters:\n"
-        "  network.R1: {random: uniform, tol: 0.05}\n  network.R3: {random: uniform, tol: 0.05}\n"
-    )
-    r = _run("tolerance", tol, "--executor", "inprocess")
+    tol.write_text(_TOL)
+    with _umask(0o022):
+        r = _run("tolerance", tol, "--executor", "inprocess")
     assert r.returncode == 0, r.stderr
     summary = json.loads((tmp_path / "tol.tolerance.json").read_text())
     assert summary["indices"]["tyre_load_rms"]["dominant"] == "network.R1"
     assert (tmp_path / "tol.tolerance.png").exists() and (tmp_path / "tol.results.parquet").exists()
+    outputs = ["opt.front.parquet", "opt.evaluated.parquet", "opt.pareto.json", "opt.pareto.png"]
+    outputs += ["tol.results.parquet", "tol.tolerance.json", "tol.tolerance.png"]
+    _assert_modes(tmp_path, outputs, 0o644, inputs=("opt.yaml", "tol.yaml"))
     bad = _run("tolerance", opt, "--executor", "inprocess")
     assert bad.returncode == 2 and len(bad.stderr.strip().splitlines()) == 1 and "random" in bad.stderr
+
+
+# ---------------------------------------------------------------------------- output files
+def test_every_output_file_has_the_umask_mode_and_no_temporary_file_is_left(tmp_path: Path) -> None:
+    """sweep (table and figures), optimize (front, evaluated points, JSON, figure) and tolerance
+    (table, JSON, figure) under umask 002: every file is 0o664, as a plain ``open()`` makes it
+    (umask 022, 0o644, is checked by the tests above)."""
+    studies = tmp_path / "studies"
+    studies.mkdir()
+    (studies / "tiny.yaml").write_text(_GOOD)
+    (studies / "opt.yaml").write_text(_OPT)
+    (studies / "tol.yaml").write_text(_TOL.replace("samples: 64", "samples: 16"))
+    out = tmp_path / "out"
+    common = ("--executor", "inprocess", "--no-progress", "--out", out, "--format", "csv")
+    with _umask(0o002):
+        runs = [
+            _run("sweep", studies / "tiny.yaml", *common, "--plot"),
+            _run("optimize", studies / "opt.yaml", *common, "--divisions", "1", "--popsize", "3", "--maxiter", "2"),
+            _run("tolerance", studies / "tol.yaml", *common),
+        ]
+    for r in runs:
+        assert r.returncode == 0, r.stderr
+    expected = [
+        "tiny.results.csv", "tiny.rms_exact.png",
+        "opt.front.csv", "opt.evaluated.csv", "opt.pareto.json", "opt.pareto.png",
+        "tol.results.csv", "tol.tolerance.json", "tol.tolerance.png",
+    ]  # fmt: skip
+    _assert_modes(out, expected, 0o664)
+
+
+def test_a_failing_write_of_a_table_json_or_figure_leaves_no_temporary_file(tmp_path: Path) -> None:
+    from fosusp_bringup import sweep_cmd
+    from fosusp_core.sweep import ResultTable, store_for
+    from matplotlib.figure import Figure
+
+    table = ResultTable({"point": np.arange(3), "k": np.array([1.0, 2.0, 3.0])})
+    for name in ("a.results.parquet", "a.results.csv", "a.pareto.json", "a.pareto.png"):
+        (tmp_path / name).mkdir()  # a folder where the file should go: the rename fails
+    with pytest.raises(IsADirectoryError):
+        store_for(tmp_path / "a.results.parquet").save(table)
+    with pytest.raises(IsADirectoryError):
+        store_for(tmp_path / "a.results.csv").save(table)
+    with pytest.raises(IsADirectoryError):
+        sweep_cmd._atomic_text(tmp_path / "a.pareto.json", "{}\n")
+    fig = Figure()
+    fig.subplots().plot([0, 1], [1, 0])
+    with pytest.raises(IsADirectoryError):
+        sweep_cmd._save(fig, tmp_path / "a.pareto.png")
+    with pytest.raises(ValueError, match="Format 'xyz' is not supported"):
+        sweep_cmd._save(fig, tmp_path / "a.pareto.xyz")  # the writer itself fails half way
+    names = sorted(p.name for p in tmp_path.iterdir())
+    assert names == ["a.pareto.json", "a.pareto.png", "a.results.csv", "a.results.parquet"]
+    assert all(not any(p.iterdir()) for p in tmp_path.iterdir())

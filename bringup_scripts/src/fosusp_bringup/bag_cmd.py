@@ -10,16 +10,14 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import re
-import shutil
 import sys
-import tempfile
 from collections.abc import Mapping
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import yaml
+from fosusp_core.atomic_files import AtomicFolder
 from fosusp_core.errors import BagWriteError, FosuspError
 
 if TYPE_CHECKING:
@@ -300,12 +298,6 @@ def run_recover(args: argparse.Namespace) -> int:
 
 
 # ---------------------------------------------------------------------------- export
-def _umask() -> int:
-    current = os.umask(0o022)
-    os.umask(current)
-    return current
-
-
 def _file_name(topic: str) -> str:
     return re.sub(r"[^A-Za-z0-9_.-]+", "_", topic.strip("/")) or "topic"
 
@@ -370,30 +362,20 @@ def run_export(args: argparse.Namespace) -> int:
         else:
             tables[_file_name(name)] = _topic_table(t)
     try:
-        tmp = Path(tempfile.mkdtemp(dir=out.parent, prefix=f".{out.name}.", suffix=".tmp"))
+        folder = AtomicFolder(out)  # an empty --out folder is replaced, checked above
     except OSError as e:
         return _fail("export", f"cannot write into {out.parent}: {e.strerror or e}", EXIT_FAILED)
     try:
-        for stem, table in tables.items():
-            _write_table(table, tmp / f"{stem}.{args.format}", args.format)
-        if data.manifest is not None:
-            doc = {**data.manifest.as_dict(), "spec_yaml": data.manifest.spec_yaml}
-            text = yaml.safe_dump(doc, sort_keys=False, allow_unicode=True)
-            with open(tmp / "manifest.yaml", "w", encoding="utf-8") as f:
-                f.write(text)
-                f.flush()
-                os.fsync(f.fileno())
-        os.chmod(tmp, 0o777 & ~_umask())  # mkdtemp makes it private
-        if out.exists():
-            out.rmdir()
-        os.rename(tmp, out)
+        with folder as tmp:
+            for stem, table in tables.items():
+                _write_table(table, tmp / f"{stem}.{args.format}", args.format)
+            if data.manifest is not None:
+                doc = {**data.manifest.as_dict(), "spec_yaml": data.manifest.spec_yaml}
+                text = yaml.safe_dump(doc, sort_keys=False, allow_unicode=True)
+                (tmp / "manifest.yaml").write_text(text, encoding="utf-8")
     except (OSError, pa.ArrowException) as e:
-        shutil.rmtree(tmp, ignore_errors=True)
         reason = e.strerror if isinstance(e, OSError) and e.strerror else str(e)
         return _fail("export", f"cannot write {out}: {reason}", EXIT_FAILED)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
     print(
         f"fosusp bag export: wrote {out} ({len(tables)} {args.format} file(s): {', '.join(sorted(tables))})",
         file=sys.stderr,

@@ -12,13 +12,12 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import os
 import sys
-import tempfile
 import textwrap
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from fosusp_core.atomic_files import atomic_open
 from fosusp_core.errors import FosuspError
 from fosusp_core.quarter_car import PRESETS, QuarterCar, preset
 
@@ -267,18 +266,7 @@ def plot_margin(car: QuarterCar, m: EmulationMargin, path: Path) -> Path:
 
 
 def _write_png(fig: Any, path: Path) -> Path:
-    """Save ``fig`` as PNG to a temporary file next to ``path``, then rename it into place."""
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as out:
-            fig.savefig(out, dpi=100, format="png", metadata={"Software": None})
-            out.flush()
-            os.fsync(out.fileno())
-        umask = os.umask(0o022)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes it private; a figure gets the usual mode
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    """Save ``fig`` as PNG atomically (:func:`fosusp_core.atomic_files.atomic_open`)."""
+    with atomic_open(path, "wb") as out:
+        fig.savefig(out, dpi=100, format="png", metadata={"Software": None})
     return path

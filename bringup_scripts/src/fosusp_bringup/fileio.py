@@ -10,13 +10,12 @@ from __future__ import annotations
 import contextlib
 import math
 import os
-import shutil
-import tempfile
 from collections.abc import Iterator, Mapping
 from pathlib import Path
 from typing import Any
 
 import yaml
+from fosusp_core.atomic_files import AtomicFolder, atomic_write_text
 from fosusp_core.errors import FosuspError, ParameterError, UnknownKeyError
 from fosusp_core.quarter_car import QuarterCar, from_dict
 
@@ -193,35 +192,6 @@ def _line_of(node: yaml.Node | None, path: list[str], *, key: bool = False) -> i
     return None if target is None else int(target.start_mark.line) + 1
 
 
-def _umask() -> int:
-    current = os.umask(0o022)
-    os.umask(current)
-    return current
-
-
-def atomic_write_text(path: str | os.PathLike[str], text: str) -> Path:
-    """Write ``text`` to ``path`` so that readers see the old file or the whole new one.
-
-    The text goes to a temporary file in the same directory, which then replaces ``path``
-    (``os.replace`` is atomic within one file system); on any error the temporary file is
-    removed and ``path`` is left as it was.
-    """
-    target = Path(path)
-    fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
-            f.write(text)
-            f.flush()
-            os.fsync(f.fileno())
-        # mkstemp makes the file private (0600); a report should get the user's usual mode.
-        os.chmod(tmp, 0o666 & ~_umask())
-        os.replace(tmp, target)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return target
-
-
 _MARKER = "results.json"
 """A folder holding this file was written by fosusp and may be replaced by a new run."""
 
@@ -244,8 +214,9 @@ def check_output_directory(target: str | os.PathLike[str]) -> Path:
 def atomic_directory(target: str | os.PathLike[str]) -> Iterator[Path]:
     """Build a folder under a temporary name next to ``target`` and rename it into place.
 
-    Yields the temporary folder to write into. On success it becomes ``target``; on any
-    error it is deleted and ``target`` is left as it was, so a reader never sees a
+    Yields the temporary folder to write into. On success it becomes ``target`` (every file
+    synced, mode ``0o777`` less the umask: :class:`fosusp_core.atomic_files.AtomicFolder`); on
+    any error it is deleted and ``target`` is left as it was, so a reader never sees a
     half-written report. An existing ``target`` is replaced only if it is empty or a previous
     report (it holds ``results.json``), never a folder of other files.
 
@@ -254,30 +225,11 @@ def atomic_directory(target: str | os.PathLike[str]) -> Iterator[Path]:
     OutputError
         If ``target`` is a file, a foreign non-empty folder, or its parent cannot be created.
     """
-    dest = Path(target)
-    check_output_directory(dest)
+    dest = check_output_directory(target)
     try:
         dest.parent.mkdir(parents=True, exist_ok=True)
-        tmp = Path(tempfile.mkdtemp(dir=dest.parent, prefix=f".{dest.name}.", suffix=".tmp"))
+        folder = AtomicFolder(dest, replace=True)
     except OSError as e:
         raise OutputError(f"{dest}: cannot create: {e.strerror or e}") from None
-    try:
+    with folder as tmp:
         yield tmp
-        os.chmod(tmp, 0o777 & ~_umask())
-        if dest.exists():
-            # rename() cannot replace a non-empty folder: move the old one aside first, so the
-            # window without any report is two renames long.
-            old = Path(tempfile.mkdtemp(dir=dest.parent, prefix=f".{dest.name}.", suffix=".old"))
-            os.replace(dest, old / dest.name)
-            try:
-                os.replace(tmp, dest)
-            except BaseException:
-                os.replace(old / dest.name, dest)
-                raise
-            finally:
-                shutil.rmtree(old, ignore_errors=True)
-        else:
-            os.replace(tmp, dest)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise

@@ -14,14 +14,13 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import os
 import sys
-import tempfile
 from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
+from fosusp_core.atomic_files import atomic_open, atomic_write_text
 from fosusp_core.errors import FosuspError
 from fosusp_core.executors import EXECUTORS, Executor, make_executor
 from fosusp_core.quarter_car import INDICES, LABELS
@@ -178,15 +177,7 @@ class _Bar:
 
 
 def _atomic_text(path: Path, text: str) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
-            f.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    atomic_write_text(path, text, parents=True)
 
 
 def _saved_rows(path: Path) -> int:
@@ -452,8 +443,8 @@ def _param_label(study: Study, name: str) -> str:
 
 
 def _save(fig: Figure, path: Path) -> Path:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=_DPI)
+    with atomic_open(path, "wb", parents=True) as f:
+        fig.savefig(f, dpi=_DPI, format=path.suffix.removeprefix(".") or "png")
     return path
 
 

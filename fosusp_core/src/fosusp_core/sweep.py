@@ -58,7 +58,6 @@ import io
 import json
 import math
 import os
-import tempfile
 import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -1166,19 +1165,10 @@ class MemoryStore:
         self.saves += 1
 
 
-def _atomic_write(target: Path, write: Callable[[str], None]) -> None:
-    target.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=".tmp")
-    os.close(fd)
-    try:
-        write(tmp)
-        with open(tmp, "rb+") as f:
-            os.fsync(f.fileno())
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, target)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+def _atomic_write(target: Path, write: Callable[[Path], object]) -> None:
+    from fosusp_core.atomic_files import atomic_write_with
+
+    atomic_write_with(target, write, parents=True)
 
 
 def _pyarrow(module: str) -> Any:
@@ -1259,10 +1249,7 @@ class CsvStore:
             w.writerow([_cell(c[i]) for c in cols])
         text = buf.getvalue()
 
-        def write(tmp: str) -> None:
-            Path(tmp).write_text(text, encoding="utf-8")
-
-        _atomic_write(self._path, write)
+        _atomic_write(self._path, lambda tmp: tmp.write_text(text, encoding="utf-8"))
 
 
 def _cell(v: Any) -> str:

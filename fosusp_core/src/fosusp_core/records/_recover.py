@@ -31,6 +31,7 @@ from mcap.stream_reader import StreamReader, breakup_chunk
 from rosbags.rosbag2.metadata import parse_qos
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
+from fosusp_core.atomic_files import fsync_folder, fsync_tree
 from fosusp_core.errors import BagError, BagWriteError
 from fosusp_core.records._interfaces import Interfaces
 from fosusp_core.records._manifest import MANIFEST_KEY, RUN_SPEC_KEY, RunManifest, iso_time
@@ -220,14 +221,17 @@ def recover(path: str | Path, *, out: str | Path | None = None) -> RecoveryRepor
     try:
         report = _rebuild(mcap, tmp / name, output=target if target is not None else bag)
         built = tmp / name
+        fsync_tree(built)  # the rebuilt files are on the disk before any name points at them
         if target is not None:
             os.rename(built, target)
+            fsync_folder(target.parent)
         else:
             original = bag / f"{name}.mcap"
             if mcap.suffix == ".mcap":  # keep the crashed file (not when it is a kept one already)
                 os.replace(mcap, mcap.with_name(mcap.name + CRASHED_SUFFIX))
             os.replace(built / f"{name}.mcap", original)
             os.replace(built / "metadata.yaml", bag / "metadata.yaml")  # the commit point
+            fsync_folder(bag)
     except OSError as err:  # BagWriteError too: name the bag, not the temporary folder
         cause = err.__cause__ if isinstance(err, BagWriteError) and isinstance(err.__cause__, OSError) else err
         reason = cause.strerror if isinstance(cause, OSError) and cause.strerror else str(cause)
