@@ -46,7 +46,6 @@ from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import yaml
 from fosusp_core.contract import COMMAND_TOPIC, Refusal
 from fosusp_core.errors import FosuspError
 from fosusp_interfaces.msg import ActuatorCommand, DaqSamples, RigStatus
@@ -259,7 +258,7 @@ class ActuatorNode(BenchNode):
             return resp
         run_id = req.run_id or time.strftime("run-%Y%m%d-%H%M%S")
         try:
-            spec = hil.run_spec_from_dict(yaml.safe_load(req.spec_yaml))
+            spec = hil.run_spec_from_yaml(req.spec_yaml)
             profile = spec.profile(self.fs)
             p = self.params
             plan = actuation.plan_run(
@@ -273,7 +272,7 @@ class ActuatorNode(BenchNode):
             resp.code, resp.message = int(Refusal.UNSAFE_PROFILE), str(e)
             self.get_logger().warning(f"run {run_id}: {e}")
             return resp
-        except (FosuspError, ValueError, KeyError, yaml.YAMLError) as e:
+        except (FosuspError, ValueError, KeyError) as e:  # a YamlError is a ValueError
             resp.code, resp.message = int(Refusal.BAD_SPEC), f"refused: bad run spec: {e}"
             return resp
         resp.accepted, resp.duration, resp.code = True, plan.duration, int(Refusal.ACCEPTED)

@@ -36,7 +36,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-import yaml
 from fosusp_core.contract import Refusal
 from fosusp_core.errors import FosuspError
 from fosusp_core.records import (
@@ -47,6 +46,7 @@ from fosusp_core.records import (
     TopicSpec,
     load_interfaces,
 )
+from fosusp_core.yaml_files import load_yaml_text
 from fosusp_interfaces.msg import RigStatus
 from fosusp_interfaces.srv import StartRun, StopRun
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile
@@ -324,7 +324,7 @@ class RecorderNode(BenchNode):
             resp.message = f"refused: run id {run_id!r} must be a plain name (no '/', not starting with '.')"
             return resp
         try:
-            doc = yaml.safe_load(req.spec_yaml) if req.spec_yaml.strip() else {}
+            doc = load_yaml_text(req.spec_yaml, source="spec_yaml") if req.spec_yaml.strip() else {}
             if not isinstance(doc, dict) or set(doc) - {"manifest", "run_spec"}:
                 raise ValueError("spec_yaml must be a mapping with 'manifest' and 'run_spec' only")
             fields = dict(doc.get("manifest") or {})
@@ -338,7 +338,7 @@ class RecorderNode(BenchNode):
             writer = BagWriter(
                 self.bag_dir / run_id, manifest, topics=topics, interfaces=self.interfaces, max_loss_s=self.max_loss
             )
-        except (FosuspError, ValueError, TypeError, yaml.YAMLError) as e:
+        except (FosuspError, ValueError, TypeError) as e:  # a YamlError is a ValueError
             resp.code, resp.message = int(Refusal.BAD_SPEC), f"refused: {' '.join(str(e).split())}"
             return resp
         self.recording = _Recording(run_id, writer, since_ns=manifest.started_ns)

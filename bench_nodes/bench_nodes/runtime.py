@@ -329,22 +329,27 @@ def load_suspension(spec: str) -> Any:
     """The :class:`fosusp_core.quarter_car.QuarterCar` named by ``spec``.
 
     ``preset:NAME`` (``fo_isd``, ``integer_isd``, ``passive``) or the path of a suspension
-    YAML (``config/suspensions/*.yaml``, read with ``yaml.safe_load``).
+    YAML (``config/suspensions/*.yaml``), read by :func:`fosusp_core.yaml_files.load_yaml_file`
+    like the CLI reads it: a duplicate key, a YAML 1.1-only value or a syntax error is refused
+    with the file and line.
+
+    Raises
+    ------
+    ValueError
+        One line: a :class:`fosusp_core.errors.YamlError` (``FILE:LINE: problem``) or the
+        suspension's own :class:`~fosusp_core.errors.ParameterError`, after the file name.
     """
     from fosusp_core.quarter_car import from_dict, preset
+    from fosusp_core.yaml_files import load_yaml_file
 
     if spec.startswith("preset:"):
         return preset(spec.removeprefix("preset:"))
-    import yaml
-
     path = Path(spec)
+    data = load_yaml_file(path, mapping_of="suspension parameters (ms, mu, kt, k, c, ...)")
     try:
-        data = yaml.safe_load(path.read_text(encoding="utf-8"))
-    except OSError as e:
-        raise ValueError(f"suspension file {spec!r}: {e.strerror or e}") from None
-    if isinstance(data, dict):
-        data.setdefault("name", path.stem)
-    return from_dict(data)
+        return from_dict({"name": path.stem, **data})
+    except (KeyError, ValueError) as e:
+        raise ValueError(f"{spec}: {' '.join(str(e).split())}") from e
 
 
 def now_ns() -> int:

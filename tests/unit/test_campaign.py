@@ -115,8 +115,32 @@ def test_unreadable_and_not_yaml(tmp_path: Path) -> None:
         load_campaign(tmp_path / "none.yaml")
     bad = tmp_path / "bad.yaml"
     bad.write_text("name: [unclosed\n")
-    with pytest.raises(CampaignError, match="not valid YAML"):
+    with pytest.raises(CampaignError, match=r"bad.yaml:2: invalid YAML: .*flow sequence that starts on line 1"):
         load_campaign(bad)
+
+
+def test_campaign_run_refuses_a_duplicate_key_before_anything_starts(tmp_path: Path) -> None:
+    """``fosusp campaign run`` on a file with ``name:`` twice: exit 2, one line with FILE:LINE, nothing run."""
+    import os
+    import subprocess
+    import sys
+
+    text = (ROOT / "config/campaigns/paper_bench.yaml").read_text(encoding="utf-8")
+    first = text.splitlines().index("name: paper_bench") + 1
+    bad = tmp_path / "twice.yaml"
+    bad.write_text(text + "name: other_bench\n", encoding="utf-8")
+    out = tmp_path / "out"
+    r = subprocess.run(
+        [sys.executable, "-m", "fosusp_bringup", "campaign", "run", str(bad), "--out", str(out), "--quiet"],
+        cwd=ROOT, env={**os.environ, "FOSUSP_ROOT": str(ROOT)}, capture_output=True, text=True, timeout=120,
+        check=False,
+    )  # fmt: skip
+    assert r.returncode == 2, r.stderr
+    second = len(text.splitlines()) + 1
+    assert r.stderr.splitlines() == [
+        f"fosusp campaign: {bad}:{second}: duplicate key 'name' (first on line {first}); a mapping takes each key once"
+    ]
+    assert r.stdout == "" and not out.exists()
 
 
 def test_the_campaign_bar_ends_exactly_at_its_total_and_never_goes_past_it(monkeypatch: pytest.MonkeyPatch) -> None:

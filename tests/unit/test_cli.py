@@ -135,6 +135,22 @@ def test_simulate_presets_and_out_file(tmp_path: Path) -> None:
     assert sorted(p.name for p in tmp_path.iterdir()) == ["results.json"]  # no temporary file left
 
 
+def test_simulate_reads_1e_3_as_the_number_1_0e_3(tmp_path: Path) -> None:
+    """YAML 1.1 (PyYAML alone) reads 1e-3 as text; the suspension loader reads it as YAML 1.2."""
+    dot = (ROOT / "config" / "suspensions" / "integer_isd.yaml").read_text(encoding="utf-8")
+    plain = tmp_path / "integer_isd.yaml"
+    plain.write_text(dot.replace("wb: 1.0e-3", "wb: 1e-3").replace("wh: 1.0e+3", "wh: 1E3"), encoding="utf-8")
+    assert "wb: 1e-3" in plain.read_text() and "wh: 1E3" in plain.read_text()
+    runs = [
+        run_cli("simulate", f, "--speeds", "20", "--json")
+        for f in (ROOT / "config/suspensions/integer_isd.yaml", plain)
+    ]
+    assert [r.returncode for r in runs] == [0, 0], [r.stderr for r in runs]
+    with_dot, without = (json.loads(r.stdout)["suspensions"][0] for r in runs)
+    assert with_dot.pop("source") != without.pop("source")
+    assert without == with_dot  # the same numbers, bit for bit
+
+
 def _bad_yaml(tmp_path: Path, case: str) -> tuple[Path, list[str]]:
     """A broken copy of an example config and the words its error line must contain."""
     good = (ROOT / "config" / "suspensions" / "fo_isd.yaml").read_text(encoding="utf-8")
@@ -150,7 +166,9 @@ def _bad_yaml(tmp_path: Path, case: str) -> tuple[Path, list[str]]:
     elif case == "syntax_error":
         text, words = good.replace("mu: 62.5", "mu: [62.5"), ["YAML"]
     elif case == "duplicate_key":
-        text, words = good + "k: 1.0\n", ["duplicate key", "'k'"]
+        first = good.splitlines().index(next(x for x in good.splitlines() if x.startswith("k:"))) + 1
+        second = len(good.splitlines()) + 1
+        text, words = good + "k: 1.0\n", [f"{path}:{second}: duplicate key 'k' (first on line {first})"]
     else:
         return path, ["no such file"]  # "missing": never written
     assert text != good

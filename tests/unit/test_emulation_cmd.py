@@ -79,7 +79,7 @@ def test_the_plot_is_written_whole(capsys: pytest.CaptureFixture[str], tmp_path:
         (["--preset", "fo_isd", "--delay", "9"], "delay = 9.0 is not allowed: must be <= 2 s"),
         (["--preset", "nope", "--delay", "0.01"], "--preset = 'nope'"),
         (["--preset", "passive", "--delay", "0.01"], "suspension = 'passive'"),
-        (["missing.yaml", "--delay", "0.01"], "missing.yaml: no such file"),
+        (["missing.yaml", "--delay", "0.01"], "missing.yaml: cannot read: no such file"),
         (["--delay", "0.01"], "give one suspension"),
     ],
 )

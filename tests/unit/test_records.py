@@ -335,6 +335,35 @@ def test_metadata_yaml_is_rosbag2_version_9(run20: tuple[Path, dict[str, Any]], 
     assert custom[R.RUN_SPEC_KEY].startswith("# run spec\nroad:")
 
 
+def test_metadata_yaml_is_read_as_yaml_1_2_and_a_duplicate_key_is_refused(
+    run20: tuple[Path, dict[str, Any]], tmp_path: Path
+) -> None:
+    import shutil
+
+    bag, _ = run20
+    copy = tmp_path / bag.name
+    shutil.copytree(bag, copy)
+    meta = copy / "metadata.yaml"
+    text = meta.read_text()
+    # rosbags writes metadata.yaml with a YAML 1.2 writer: the text yes comes out without quotes.
+    lines = text.splitlines(keepends=True)
+    at = next(i for i, line in enumerate(lines) if line.strip() == "custom_data:")
+    indent = " " * (len(lines[at + 1]) - len(lines[at + 1].lstrip()))
+    meta.write_text("".join([*lines[: at + 1], f"{indent}note: yes\n", *lines[at + 1 :]]))
+    data = R.read_run(copy)
+    assert data.metadata["custom_data"]["note"] == "yes"
+    assert data.manifest is not None and data.manifest.run_id == bag.name
+    # A key given twice is refused with the file and the line of the second one.
+    storage = next(i for i, line in enumerate(lines) if line.strip().startswith("storage_identifier:"))
+    meta.write_text("".join([*lines[: storage + 1], lines[storage], *lines[storage + 1 :]]))
+    with pytest.raises(BagError) as info:
+        R.read_run(copy)
+    assert str(info.value) == (
+        f"{meta}:{storage + 2}: duplicate key 'storage_identifier' (first on line {storage + 1}); "
+        "a mapping takes each key once"
+    )
+
+
 def test_anyreader_reads_every_message(run20: tuple[Path, dict[str, Any]], interfaces: R.Interfaces) -> None:
     bag, info = run20
     sig = info["signals"]
@@ -507,8 +536,14 @@ def test_manifest_checks_and_round_trip() -> None:
             R.RunManifest(**{"run_id": "r", "started_ns": 5, **change})
     with pytest.raises(BagError, match="unknown key 'colour'"):
         R.RunManifest.from_yaml("run_id: r\nstarted_ns: 1\ncolour: red\n")
-    with pytest.raises(BagError, match="not valid YAML"):
+    with pytest.raises(BagError, match=r"^manifest:2: invalid YAML"):
         R.RunManifest.from_yaml("run_id: [\n")
+    with pytest.raises(BagError, match=r"^manifest:3: duplicate key 'run_id' \(first on line 1\)"):
+        R.RunManifest.from_yaml("run_id: r\nstarted_ns: 1\nrun_id: s\n")
+    # Text that YAML 1.2 reads as a number is quoted, so it comes back as the same text.
+    m = R.RunManifest(run_id="1e3", started_ns=1, suspension={"name": "1e-3", "mode": "on"})
+    back = R.RunManifest.from_yaml(m.to_yaml())
+    assert back.run_id == "1e3" and back.suspension == {"name": "1e-3", "mode": "on"}
 
 
 def test_sha256_file(tmp_path: Path) -> None:

@@ -28,7 +28,7 @@ from typing import Any, TypeVar
 
 import numpy as np
 import pytest
-from fosusp_core.errors import ParameterError, UnknownKeyError
+from fosusp_core.errors import ParameterError, UnknownKeyError, YamlError
 from fosusp_core.executors import InProcessExecutor, ProcessPool
 from fosusp_core.quarter_car import INDICES, fo_isd, peak_gains
 from fosusp_core.simulate import rms_exact
@@ -226,18 +226,44 @@ def test_every_shipped_study_file_loads() -> None:
 @pytest.mark.parametrize(
     ("text", "words"),
     [
-        ("base: fo_isd\nparameters: {k: [\n", ["YAML", "line"]),
-        ("base: fo_isd\nseed: 1\nseed: 2\n", ["YAML", "duplicate key 'seed'", "line 3"]),
+        ("base: fo_isd\nparameters: {k: [\n", [":3: invalid YAML: expected the node content"]),
+        ("base: fo_isd\nseed: 1\nseed: 2\n", [":3: duplicate key 'seed' (first on line 2)"]),
+        ("base: fo_isd\nseed: 017\n", [":2: 017 is 15 in YAML 1.1 but 17 in YAML 1.2"]),
+        ("", [": empty file, expected a mapping of study settings"]),
+        ("- base\n", [":1: expected a mapping of study settings (base, road, parameters, objectives), got a list"]),
     ],
+    ids=["syntax", "duplicate-key", "octal", "empty", "list"],
 )
 def test_load_study_reports_yaml_errors_in_one_line(tmp_path: Path, text: str, words: list[str]) -> None:
     p = tmp_path / "bad.yaml"
     p.write_text(text)
-    with pytest.raises(ParameterError) as info:
+    with pytest.raises(YamlError) as info:
         load_study(p)
-    assert "\n" not in str(info.value)
+    assert "\n" not in str(info.value) and str(info.value).startswith(str(p))
     for w in words:
         assert w in str(info.value), str(info.value)
+
+
+def test_a_base_suspension_file_is_read_by_the_same_loader(tmp_path: Path) -> None:
+    (tmp_path / "car.yaml").write_text("preset: fo_isd\nk: 30000.0\nc: 1e3\n")
+    s = load_study_text(tmp_path, "base: car.yaml\nparameters: {}\n")
+    assert s.base_car().k == 30000.0 and s.base_car().c == 1000.0  # 1e3 is a number
+    (tmp_path / "car.yaml").write_text("preset: fo_isd\nk: 30000.0\nk: 1.0\n")
+    with pytest.raises(YamlError, match=r"car.yaml:3: duplicate key 'k' \(first on line 2\)"):
+        load_study_text(tmp_path, "base: car.yaml\nparameters: {}\n")
+
+
+def test_a_number_in_quotes_is_text_not_a_number(tmp_path: Path) -> None:
+    with pytest.raises(ParameterError, match="a number"):
+        load_study_text(tmp_path, "base: fo_isd\nparameters:\n  k: {lo: '1e4', hi: 5e4, num: 3}\n")
+    s = load_study_text(tmp_path, "base: fo_isd\nparameters:\n  k: {lo: 1e4, hi: 5E4, num: 3}\n")
+    assert s.points().values[:, 0].tolist() == [10000.0, 30000.0, 50000.0]
+
+
+def load_study_text(folder: Path, text: str) -> Study:
+    p = folder / "study.yaml"
+    p.write_text(text)
+    return load_study(p)
 
 
 # ---------------------------------------------------------------------------- evaluation, hashing

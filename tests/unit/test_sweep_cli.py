@@ -88,9 +88,10 @@ objectives: [rms_exact]
             ["parameters.network.R1.lo", "> 0 for a log scale"],
         ),
         (_GOOD.replace("[rms_exact]", "[rms_exact, rms_fast]"), ["unknown key 'rms_fast'", "rms_exact"]),
-        (_GOOD + "parameters: {}\n", ["YAML", "duplicate key 'parameters'"]),
+        (_GOOD + "parameters: {}\n", [":7: duplicate key 'parameters' (first on line 4)"]),
+        (_GOOD.replace("num: 5", "num: 010"), [":5: 010 is 8 in YAML 1.1 but 10 in YAML 1.2"]),
     ],
-    ids=["unknown-parameter", "empty-range", "log-bound", "unknown-objective", "duplicate-key"],
+    ids=["unknown-parameter", "empty-range", "log-bound", "unknown-objective", "duplicate-key", "octal"],
 )
 def test_bad_study_is_one_line_exit_2_and_writes_nothing(tmp_path: Path, body: str, words: list[str]) -> None:
     study = tmp_path / "study.yaml"
@@ -99,7 +100,7 @@ def test_bad_study_is_one_line_exit_2_and_writes_nothing(tmp_path: Path, body: s
     assert r.returncode == 2, r.stderr
     lines = r.stderr.strip().splitlines()
     assert len(lines) == 1, r.stderr
-    assert lines[0].startswith(f"fosusp sweep: {study}: ")
+    assert lines[0].startswith(f"fosusp sweep: {study}:")
     for w in words:
         assert w in lines[0], lines[0]
     assert r.stdout == ""

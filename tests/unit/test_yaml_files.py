@@ -2,7 +2,8 @@
 
 YAML 1.2 numbers (1e-3 is a float), duplicate keys refused with both lines, plain values that
 YAML 1.1 reads otherwise refused, one-line errors with file and line for every way a file can
-be wrong.
+be wrong; and every loader of the project (suspensions on both sides, graph settings,
+campaigns, studies, run spec files and texts) refuses a duplicate key with its file and line.
 """
 
 from __future__ import annotations
@@ -15,6 +16,7 @@ from typing import Any
 import pytest
 import yaml
 from fosusp_core.errors import FosuspError, YamlError
+from fosusp_core.simulate import rms_exact
 from fosusp_core.yaml_files import dump_yaml, load_yaml_file, load_yaml_text, read_yaml_file, read_yaml_text
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -215,3 +217,118 @@ def test_every_shipped_config_file_reads_as_before() -> None:
     assert len(files) >= 15
     for f in files:
         assert load_yaml_file(f) == yaml.safe_load(f.read_text(encoding="utf-8")), f
+
+
+# ---------------------------------------------------------------------------- every loader of the project
+_SUSPENSION = (ROOT / "config" / "suspensions" / "fo_isd.yaml").read_text(encoding="utf-8")
+
+
+def _with_duplicate(text: str, key: str, line: str) -> tuple[str, int, int]:
+    """``text`` with ``line`` added at the end; the lines of the first ``key:`` and of the new one."""
+    lines = text.splitlines()
+    first = next(i for i, x in enumerate(lines) if x.startswith(f"{key}:")) + 1
+    return text.rstrip("\n") + "\n" + line + "\n", first, len(lines) + 1
+
+
+def _suspension_cli(p: Path) -> None:
+    from fosusp_bringup.fileio import load_suspension
+
+    load_suspension(p)
+
+
+def _suspension_node(p: Path) -> None:
+    from bench_nodes.runtime import load_suspension
+
+    load_suspension(str(p))
+
+
+def _graph_config(p: Path) -> None:
+    from fosusp_bringup.graph import load_config
+
+    load_config(p)
+
+
+def _campaign(p: Path) -> None:
+    from fosusp_core.campaign import load_campaign
+
+    load_campaign(p, base=ROOT)
+
+
+def _study(p: Path) -> None:
+    from fosusp_core.sweep import load_study
+
+    load_study(p)
+
+
+def _run_spec_file(p: Path) -> None:
+    from fosusp_bringup.up_cmd import _spec_text
+
+    _spec_text(p)
+
+
+def _run_spec_text(p: Path) -> None:
+    from fosusp_core.hil import run_spec_from_yaml
+
+    run_spec_from_yaml(p.read_text(encoding="utf-8"), source=str(p))
+
+
+_KINDS = {
+    "suspension (CLI)": (_suspension_cli, _SUSPENSION, "k", "k: 1.0"),
+    "suspension (node)": (_suspension_node, _SUSPENSION, "k", "k: 1.0"),
+    "graph config": (_graph_config, (ROOT / "config" / "bench_sim.yaml").read_text(), "mode", "mode: realtime"),
+    "campaign": (_campaign, (ROOT / "config" / "campaigns" / "paper_bench.yaml").read_text(), "name", "name: x"),
+    "study": (_study, (ROOT / "config" / "studies" / "k_c_grid.yaml").read_text(), "road", "road: {class: D}"),
+    "run spec file": (_run_spec_file, "road: {class: C, speed: 20.0, duration: 5.0}\n", "road", "road: {}"),
+    "run spec text": (_run_spec_text, "road: {class: C, speed: 20.0, duration: 5.0}\n", "road", "road: {}"),
+}
+
+
+@pytest.mark.parametrize("kind", list(_KINDS))
+def test_every_loader_refuses_a_duplicate_key_with_file_and_line(tmp_path: Path, kind: str) -> None:
+    load, good, key, extra = _KINDS[kind]
+    text, first, second = _with_duplicate(good, key, extra)
+    p = tmp_path / "lab.yaml"
+    p.write_text(text, encoding="utf-8")
+    with pytest.raises(ValueError) as info:
+        load(p)
+    assert str(info.value).startswith(f"{p}:{second}: duplicate key '{key}' (first on line {first})"), str(info.value)
+    assert "\n" not in str(info.value)
+
+
+def test_1e_3_in_a_suspension_file_is_the_number_0_001(tmp_path: Path) -> None:
+    from bench_nodes.runtime import load_suspension as node_load
+    from fosusp_bringup.fileio import load_suspension
+
+    dot = (ROOT / "config" / "suspensions" / "integer_isd.yaml").read_text(encoding="utf-8")
+    assert "wb: 1.0e-3" in dot and "wh: 1.0e+3" in dot
+    plain = tmp_path / "integer_isd.yaml"
+    plain.write_text(dot.replace("wb: 1.0e-3", "wb: 1e-3").replace("wh: 1.0e+3", "wh: 1E3"), encoding="utf-8")
+    data = load_yaml_file(plain)
+    approximation = data["inerter"]["network"]["approximation"]
+    assert approximation["wb"] == 0.001 and approximation["wh"] == 1000.0
+    reference = rms_exact(load_suspension(ROOT / "config" / "suspensions" / "integer_isd.yaml"), "C", 20.0)
+    assert rms_exact(load_suspension(plain), "C", 20.0) == reference
+    assert rms_exact(node_load(str(plain)), "C", 20.0) == reference
+
+
+def test_fosusp_up_refuses_a_duplicate_key_in_its_config_or_run_spec_before_starting(tmp_path: Path) -> None:
+    import os
+    import subprocess
+    import sys
+
+    spec = tmp_path / "spec.yaml"
+    spec.write_text("road: {class: C, speed: 20.0, duration: 5.0}\nramp_in: 0.5\nramp_in: 1e-1\n")
+    config = tmp_path / "graph.yaml"
+    text, first, second = _with_duplicate((ROOT / "config" / "bench_sim.yaml").read_text(), "rate_hz", "rate_hz: 5e2")
+    config.write_text(text)
+    for args, line in (
+        (["--run", str(spec)], f"{spec}:3: duplicate key 'ramp_in' (first on line 2)"),
+        (["--config", str(config)], f"{config}:{second}: duplicate key 'rate_hz' (first on line {first})"),
+    ):
+        r = subprocess.run(
+            [sys.executable, "-m", "fosusp_bringup", "up", "--sim", *args],
+            cwd=ROOT, env={**os.environ, "FOSUSP_ROOT": str(ROOT)}, capture_output=True, text=True, timeout=120,
+            check=False,
+        )  # fmt: skip
+        assert r.returncode == 2, r.stderr
+        assert r.stderr.splitlines() == [f"fosusp up: {line}; a mapping takes each key once"], r.stderr

@@ -16,9 +16,9 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-import yaml
 from fosusp_core.atomic_files import AtomicFolder
 from fosusp_core.errors import BagWriteError, FosuspError
+from fosusp_core.yaml_files import dump_yaml
 
 if TYPE_CHECKING:
     import pyarrow as pa  # type: ignore[import-untyped]
@@ -371,8 +371,7 @@ def run_export(args: argparse.Namespace) -> int:
                 _write_table(table, tmp / f"{stem}.{args.format}", args.format)
             if data.manifest is not None:
                 doc = {**data.manifest.as_dict(), "spec_yaml": data.manifest.spec_yaml}
-                text = yaml.safe_dump(doc, sort_keys=False, allow_unicode=True)
-                (tmp / "manifest.yaml").write_text(text, encoding="utf-8")
+                (tmp / "manifest.yaml").write_text(dump_yaml(doc), encoding="utf-8")
     except (OSError, pa.ArrowException) as e:
         reason = e.strerror if isinstance(e, OSError) and e.strerror else str(e)
         return _fail("export", f"cannot write {out}: {reason}", EXIT_FAILED)

@@ -1,8 +1,10 @@
-"""Files in and out: suspension YAMLs (safe_load, one-line errors), atomic files and folders.
+"""Files in and out: suspension YAMLs with one-line errors, atomic files and folders.
 
-Every failure to read a suspension file becomes a :class:`ConfigError` whose message is one
-line naming the file, the line in it when known, the key, the value and what is allowed, so the
-CLI can print it as is and exit 2.
+YAML is read by :mod:`fosusp_core.yaml_files` (duplicate keys refused, YAML 1.2 numbers, one
+line per error) and files are written by :mod:`fosusp_core.atomic_files` (temporary file,
+fsync, rename, the umask's mode). Every failure to read a suspension file becomes a
+:class:`ConfigError` whose message is one line naming the file, the line in it when known, the
+key, the value and what is allowed, so the CLI can print it as is and exit 2.
 """
 
 from __future__ import annotations
@@ -14,10 +16,10 @@ from collections.abc import Iterator, Mapping
 from pathlib import Path
 from typing import Any
 
-import yaml
 from fosusp_core.atomic_files import AtomicFolder, atomic_write_text
-from fosusp_core.errors import FosuspError, ParameterError, UnknownKeyError
+from fosusp_core.errors import FosuspError, ParameterError, UnknownKeyError, YamlError
 from fosusp_core.quarter_car import QuarterCar, from_dict
+from fosusp_core.yaml_files import YamlDocument, read_yaml_file
 
 __all__ = [
     "ConfigError",
@@ -29,6 +31,8 @@ __all__ = [
     "check_output_directory",
 ]
 
+_SUSPENSION = "suspension parameters (ms, mu, kt, k, c, ...)"
+
 
 class ConfigError(FosuspError, ValueError):
     """A configuration file cannot be used; ``str()`` is one line fit for stderr."""
@@ -38,63 +42,27 @@ class OutputError(FosuspError, OSError):
     """An output location cannot be used; ``str()`` is one line fit for stderr."""
 
 
-class _Loader(yaml.SafeLoader):
-    """``SafeLoader`` that refuses duplicate keys.
-
-    Plain YAML keeps the last of two equal keys without a word, so a pasted ``k:`` line would
-    silently replace the spring stiffness.
-    """
-
-    def construct_mapping(self, node: yaml.MappingNode, deep: bool = False) -> dict[Any, Any]:
-        self.flatten_mapping(node)
-        seen: set[Any] = set()
-        for key_node, _ in node.value:
-            key = self.construct_object(key_node, deep=True)
-            if key in seen:
-                raise yaml.constructor.ConstructorError(None, None, f"duplicate key {key!r}", key_node.start_mark)
-            seen.add(key)
-        return super().construct_mapping(node, deep=deep)
-
-
-def read_yaml(path: str | os.PathLike[str]) -> tuple[Any, yaml.Node | None]:
-    """Parse one YAML document with safe semantics.
+def read_yaml(path: str | os.PathLike[str], *, mapping_of: str | None = None) -> tuple[Any, YamlDocument]:
+    """Read one YAML file with :func:`fosusp_core.yaml_files.read_yaml_file`.
 
     Returns
     -------
     data : object
         The parsed document (``None`` for an empty file).
-    node : yaml.Node or None
-        Its node tree, to find the line of a key later.
+    doc : YamlDocument
+        The same with the line of each key and value, for messages about a value later.
 
     Raises
     ------
     ConfigError
-        If the file cannot be read or is not valid YAML (one line, with the position).
+        One line ``FILE:LINE: problem``: unreadable, not UTF-8, not YAML, a duplicate key, a
+        value YAML 1.1 reads otherwise, or (with ``mapping_of``) empty or not a mapping.
     """
-    p = Path(path)
     try:
-        text = p.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise ConfigError(f"{p}: no such file") from None
-    except IsADirectoryError:
-        raise ConfigError(f"{p}: is a directory, expected a YAML file") from None
-    except (OSError, UnicodeDecodeError) as e:
-        reason = e.strerror if isinstance(e, OSError) and e.strerror else str(e)
-        raise ConfigError(f"{p}: cannot read: {reason}") from None
-    loader = _Loader(text)
-    try:
-        node = loader.get_single_node()
-        data = loader.construct_document(node) if node is not None else None
-    except yaml.MarkedYAMLError as e:
-        mark = e.problem_mark or e.context_mark
-        where = f"{p}:{mark.line + 1}:{mark.column + 1}" if mark is not None else str(p)
-        what = " ".join(str(x) for x in (e.context, e.problem) if x)
-        raise ConfigError(f"{where}: invalid YAML: {_one_line(what)}") from None
-    except yaml.YAMLError as e:
-        raise ConfigError(f"{p}: YAML error: {_one_line(str(e))}") from None
-    finally:
-        loader.dispose()
-    return data, node
+        doc = read_yaml_file(path, mapping_of=mapping_of)
+    except YamlError as e:
+        raise ConfigError(str(e)) from e
+    return doc.data, doc
 
 
 def load_suspension(path: str | os.PathLike[str]) -> QuarterCar:
@@ -110,26 +78,21 @@ def load_suspension(path: str | os.PathLike[str]) -> QuarterCar:
         key and the allowed keys, or the syntax error).
     """
     p = Path(path)
-    data, node = read_yaml(p)
-    if data is None:
-        raise ConfigError(f"{p}: empty file, expected a mapping of suspension parameters (ms, mu, kt, k, c, ...)")
-    if not isinstance(data, Mapping):
-        raise ConfigError(f"{p}: expected a mapping of suspension parameters, got a {type(data).__name__}")
+    data, doc = read_yaml(p, mapping_of=_SUSPENSION)
     if "name" not in data:
         data = {**data, "name": p.stem}
     try:
         return from_dict(data)
     except UnknownKeyError as e:
         key_path = [] if e.where == "suspension" else e.where.split(".")
-        line = _line_of(node, [*key_path, e.key], key=True)
-        raise ConfigError(_one_line(f"{_where(p, line)}: {e}")) from None
+        raise ConfigError(_one_line(f"{doc.where([*key_path, e.key], key=True)}: {e}")) from None
     except ParameterError as e:
-        raise ConfigError(_parameter_message(p, data, node, e)) from None
+        raise ConfigError(_parameter_message(data, doc, e)) from None
     except (FosuspError, TypeError, ValueError) as e:
         raise ConfigError(f"{p}: invalid suspension: {_one_line(str(e))}") from None
 
 
-def _parameter_message(p: Path, data: Mapping[str, Any], node: yaml.Node | None, e: ParameterError) -> str:
+def _parameter_message(data: Mapping[str, Any], doc: YamlDocument, e: ParameterError) -> str:
     # The core names a parameter by its physical meaning ("Ca order"); the user needs the key
     # they typed. When the bad value occurs exactly once in the file, that occurrence is it.
     dotted = e.name.split(" ", 1)[0]
@@ -138,13 +101,9 @@ def _parameter_message(p: Path, data: Mapping[str, Any], node: yaml.Node | None,
         hits = [path for path, v in _leaves(data) if _same_value(v, e.value)]
         if len(hits) == 1:
             key_path = hits[0]
-    line = _line_of(node, key_path) if key_path is not None else None
+    where = doc.where(key_path) if key_path is not None else doc.source
     prefix = "" if key_path is None or ".".join(key_path) == dotted else ".".join(key_path) + ": "
-    return _one_line(f"{_where(p, line)}: {prefix}{e}")
-
-
-def _where(p: Path, line: int | None) -> str:
-    return f"{p}:{line}" if line is not None else str(p)
+    return _one_line(f"{where}: {prefix}{e}")
 
 
 def _one_line(text: str) -> str:
@@ -173,23 +132,6 @@ def _same_value(a: Any, b: Any) -> bool:
     if isinstance(a, (int, float)) and isinstance(b, (int, float)):
         return float(a) == float(b) or (math.isnan(float(a)) and math.isnan(float(b)))
     return bool(a == b)
-
-
-def _line_of(node: yaml.Node | None, path: list[str], *, key: bool = False) -> int | None:
-    """1-based line of the value at ``path`` in the node tree (of the key itself if ``key``)."""
-    found: yaml.Node | None = node
-    key_node: yaml.Node | None = None
-    for part in path:
-        if not isinstance(found, yaml.MappingNode):
-            return None
-        for k, v in found.value:
-            if isinstance(k, yaml.ScalarNode) and k.value == part:
-                key_node, found = k, v
-                break
-        else:
-            return None
-    target = key_node if key else found
-    return None if target is None else int(target.start_mark.line) + 1
 
 
 _MARKER = "results.json"

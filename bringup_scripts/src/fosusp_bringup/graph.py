@@ -47,6 +47,7 @@ import numpy as np
 import yaml
 from fosusp_core.contract import START_RUN_SERVICE, TRANSIENT_REFUSALS, Refusal
 from fosusp_core.errors import FosuspError
+from fosusp_core.yaml_files import dump_yaml
 
 from fosusp_bringup import project_root
 from fosusp_bringup.fileio import ConfigError, read_yaml
@@ -1025,7 +1026,7 @@ class Graph:
         rid = run_id or time.strftime("run-%Y%m%d-%H%M%S-") + f"{random.SystemRandom().randrange(16**4):04x}"
         req = StartRun.Request()
         req.run_id = rid
-        req.spec_yaml = spec if isinstance(spec, str) else yaml.safe_dump(dict(spec), sort_keys=False)
+        req.spec_yaml = spec if isinstance(spec, str) else dump_yaml(dict(spec))
         t0 = time.perf_counter()
         end = time.monotonic() + timeout
         while True:

@@ -34,6 +34,7 @@ from typing import Any
 
 import yaml
 from fosusp_core.contract import RECORDER_START_SERVICE, Refusal
+from fosusp_core.yaml_files import dump_yaml
 
 from fosusp_bringup.graph import BenchConfig, Graph, GraphError, _Monitor
 from fosusp_bringup.scheduling import refused, scheduling_of
@@ -227,10 +228,10 @@ class Recorder(NodeProcess):
         """
         from fosusp_interfaces.srv import StartRun
 
-        spec_text = run_spec if isinstance(run_spec, str) else yaml.safe_dump(dict(run_spec), sort_keys=False)
+        spec_text = run_spec if isinstance(run_spec, str) else dump_yaml(dict(run_spec))
         req = StartRun.Request()
         req.run_id = run_id
-        req.spec_yaml = yaml.safe_dump({"manifest": dict(manifest), "run_spec": spec_text}, sort_keys=False)
+        req.spec_yaml = dump_yaml({"manifest": dict(manifest), "run_spec": spec_text})
         end = time.monotonic() + timeout
         while True:  # NOT_READY: discovery has not matched every publisher yet
             resp = self._call(StartRun, RECORDER_START_SERVICE, req, timeout)

@@ -21,7 +21,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from fosusp_core.atomic_files import atomic_open, atomic_write_text
-from fosusp_core.errors import FosuspError
+from fosusp_core.errors import FosuspError, YamlError
 from fosusp_core.executors import EXECUTORS, Executor, make_executor
 from fosusp_core.quarter_car import INDICES, LABELS
 from fosusp_core.sweep import (
@@ -114,6 +114,9 @@ def _say(cmd: str, message: str) -> None:
 def _load(cmd: str, args: argparse.Namespace, purpose: str) -> Study | None:
     try:
         return load_study(args.study, purpose=purpose)  # type: ignore[arg-type]
+    except YamlError as err:  # names its file (the study's or its base suspension's) and line
+        _say(cmd, str(err))
+        return None
     except FosuspError as err:
         _say(cmd, f"{args.study}: {err}")
         return None

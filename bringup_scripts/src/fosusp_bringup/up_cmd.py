@@ -19,9 +19,9 @@ import time
 from pathlib import Path
 from typing import Any
 
-import yaml
 from fosusp_core.metrics import rms
 from fosusp_core.quarter_car import INDICES, UNITS
+from fosusp_core.yaml_files import dump_yaml
 
 from fosusp_bringup import project_root
 from fosusp_bringup.fileio import ConfigError, read_yaml
@@ -94,13 +94,19 @@ def register(sub: Any) -> None:
 
 
 def _spec_text(path: Path) -> str:
-    data, _ = read_yaml(path)
-    if not isinstance(data, dict):
-        raise ConfigError(f"{path}: expected a run spec mapping with a 'road' key")
+    """The run spec file as the YAML text the actuator and the recorder take (a road path made absolute).
+
+    Raises
+    ------
+    ConfigError
+        One line ``FILE:LINE: problem`` if the file cannot be read, is not YAML (a duplicate
+        key, a value YAML 1.1 reads otherwise, ...) or holds no mapping.
+    """
+    data, _ = read_yaml(path, mapping_of="run settings with a 'road' key")
     road = data.get("road")
     if isinstance(road, dict) and isinstance(road.get("path"), str) and not Path(road["path"]).is_absolute():
         road["path"] = str((path.parent / road["path"]).resolve())  # relative to the spec file
-    return yaml.safe_dump(data, sort_keys=False)
+    return dump_yaml(data)
 
 
 def _report(result: RunResult) -> None:

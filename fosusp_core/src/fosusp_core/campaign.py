@@ -35,9 +35,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import yaml
-
-from fosusp_core.errors import FosuspError
+from fosusp_core.errors import FosuspError, YamlError
+from fosusp_core.yaml_files import load_yaml_file
 
 __all__ = [
     "CampaignError",
@@ -300,20 +299,17 @@ def campaign_from_dict(data: object, *, source: str = "<dict>", base: Path | Non
 
 
 def load_campaign(path: str | Path, *, base: Path | None = None) -> Campaign:
-    """Read and validate a campaign YAML (``yaml.safe_load``).
+    """Read and validate a campaign YAML (:func:`fosusp_core.yaml_files.load_yaml_file`).
 
     Raises
     ------
     CampaignError
-        One line naming the file: unreadable, not YAML, or invalid.
+        One line naming the file (and the line): unreadable, not YAML, a duplicate key, a
+        value YAML 1.1 reads otherwise, or invalid.
     """
     p = Path(path)
     try:
-        text = p.read_text(encoding="utf-8")
-    except OSError as err:
-        raise CampaignError(f"{p}: cannot read: {err.strerror or err}") from err
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as err:
-        raise CampaignError(f"{p}: not valid YAML: {' '.join(str(err).split())}") from err
+        data = load_yaml_file(p)
+    except YamlError as err:
+        raise CampaignError(str(err)) from err
     return campaign_from_dict(data, source=str(p), base=base)

@@ -109,6 +109,7 @@ __all__ = [
     "RUN_KINDS",
     "RunSpec",
     "run_spec_from_dict",
+    "run_spec_from_yaml",
 ]
 
 Electrical = Literal["emulated", "built"]
@@ -1016,3 +1017,26 @@ def run_spec_from_dict(d: object) -> RunSpec:
         ramp_in=None if ramps[0] is None else _spec_number("ramp_in", ramps[0], "s", strict=False),
         ramp_out=None if ramps[1] is None else _spec_number("ramp_out", ramps[1], "s", strict=False),
     )
+
+
+def run_spec_from_yaml(text: str, *, source: str = "spec_yaml") -> RunSpec:
+    """Validate a run specification given as YAML text (a StartRun request's ``spec_yaml``).
+
+    The text is read by :func:`fosusp_core.yaml_files.load_yaml_text`, as a run spec file is:
+    a duplicate key is refused and ``1e-3`` is a number.
+
+    Raises
+    ------
+    fosusp_core.errors.YamlError
+        ``SOURCE:LINE: problem`` if the text is not YAML or holds no mapping.
+    ParameterError
+        Naming the key, the value and what is allowed (see :func:`run_spec_from_dict`).
+
+    Examples
+    --------
+    >>> run_spec_from_yaml("road: {type: bump, height: 0.04, length: 0.3, speed: 10.0}").road["type"]
+    'bump'
+    """
+    from fosusp_core.yaml_files import load_yaml_text
+
+    return run_spec_from_dict(load_yaml_text(text, source=source, mapping_of="run settings with a 'road' key"))

@@ -705,12 +705,7 @@ _STUDY_KEYS = [
 
 
 def _num(where: str, v: Any) -> float:
-    if isinstance(v, str):
-        # PyYAML (YAML 1.1) reads 1e-3 without a dot as a string; accept what float() accepts.
-        try:
-            return float(v)
-        except ValueError:
-            pass
+    # Study files are read with YAML 1.2 numbers (1e-3 is a float): a text is never a number.
     if isinstance(v, bool) or not isinstance(v, (int, float)):
         raise ParameterError(where, v, "a number")
     return float(v)
@@ -855,9 +850,7 @@ def _parse_base(d: Any, base_dir: Path | None) -> Mapping[str, Any]:
             return {"preset": d}
         path = Path(d) if base_dir is None else base_dir / d
         if path.suffix in (".yaml", ".yml"):
-            data = _read_yaml(path, "base")
-            if not isinstance(data, Mapping):
-                raise ParameterError("base", d, "a suspension file holding a mapping")
+            data = _read_yaml(path, "suspension parameters (ms, mu, kt, k, c, ...)")
             return {"name": path.stem, **data}
         raise ParameterError("base", d, "a preset (" + ", ".join(sorted(quarter_car.PRESETS)) + ") or a .yaml file")
     return dict(_mapping("base", d))
@@ -982,48 +975,28 @@ def _check_purpose(params: Sequence[Parameter], purpose: Purpose) -> None:
 
 
 def _read_yaml(path: Path, what: str) -> Any:
-    import yaml
+    from fosusp_core.yaml_files import load_yaml_file  # PyYAML is imported when a file is read
 
-    class Loader(yaml.SafeLoader):
-        """``SafeLoader`` that refuses a key given twice (plain YAML keeps the last, silently)."""
-
-    def mapping(loader: yaml.SafeLoader, node: yaml.MappingNode) -> dict[Any, Any]:
-        seen: set[Any] = set()
-        for key_node, _ in node.value:
-            key = loader.construct_object(key_node, deep=True)
-            if key in seen:
-                mark = key_node.start_mark
-                raise yaml.constructor.ConstructorError(None, None, f"duplicate key {key!r}", mark)
-            seen.add(key)
-        return dict(loader.construct_pairs(node, deep=True))
-
-    Loader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, mapping)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as err:
-        msg = f"a readable {what} file ({err.strerror or err})"
-        raise ParameterError(what, str(path), msg) from err
-    try:
-        return yaml.load(text, Loader=Loader)  # safe_load semantics: Loader is a SafeLoader
-    except yaml.YAMLError as err:
-        mark = getattr(err, "problem_mark", None)
-        at = f" at line {mark.line + 1}" if mark is not None else ""
-        msg = f"valid YAML (error{at}: {' '.join(str(getattr(err, 'problem', err)).split())})"
-        raise ParameterError(what, str(path), msg) from err
+    return load_yaml_file(path, mapping_of=what)
 
 
 def load_study(path: str | os.PathLike[str], *, purpose: Purpose = "sweep") -> Study:
-    """Read a study YAML file (``yaml.safe_load``) and check it; see :func:`study_from_dict`.
+    """Read a study YAML file and check it; see :func:`study_from_dict`.
+
+    The file (and a suspension file named by ``base``) is read by
+    :func:`fosusp_core.yaml_files.load_yaml_file`: duplicate keys are refused, ``1e-3`` is a
+    number.
 
     Raises
     ------
+    YamlError
+        ``FILE:LINE: problem`` if the study file or its base file cannot be read as YAML (or
+        holds no mapping).
     ParameterError, UnknownKeyError
         One-line messages naming the key, the value and what is allowed.
     """
     p = Path(path)
-    data = _read_yaml(p, "study")
-    if not isinstance(data, Mapping):
-        raise ParameterError("study", type(data).__name__, "a mapping with base, road, parameters, objectives")
+    data = _read_yaml(p, "study settings (base, road, parameters, objectives)")
     return study_from_dict(data, base_dir=p.parent, purpose=purpose, source=p)
 
 

@@ -18,10 +18,9 @@ from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
-import yaml
-
 from fosusp_core import __version__
-from fosusp_core.errors import BagError, UnknownKeyError
+from fosusp_core.errors import BagError, UnknownKeyError, YamlError
+from fosusp_core.yaml_files import dump_yaml, load_yaml_text
 
 __all__ = [
     "OUTCOMES",
@@ -206,7 +205,7 @@ class RunManifest:
 
     def to_yaml(self) -> str:
         """YAML text of :meth:`as_dict` (the value stored under :data:`MANIFEST_KEY`)."""
-        return yaml.safe_dump(self.as_dict(), sort_keys=False, allow_unicode=True)
+        return dump_yaml(self.as_dict())
 
     def custom_data(self) -> dict[str, str]:
         """The rosbag2 ``custom_data`` entries of this manifest."""
@@ -222,10 +221,10 @@ class RunManifest:
             One line naming ``where`` if the text is not a valid manifest.
         """
         try:
-            data = yaml.safe_load(text)
-        except yaml.YAMLError as err:
-            message = f"{where}: manifest is not valid YAML: {' '.join(str(err).split())}"
-            raise BagError(message) from err
+            source = where if "manifest" in where else f"{where}: manifest"
+            data = load_yaml_text(text, source=source, strict=False)
+        except YamlError as err:
+            raise BagError(str(err)) from err
         if not isinstance(data, Mapping):
             raise BagError(f"{where}: manifest must be a YAML mapping, got {type(data).__name__}")
         unknown = [k for k in data if k not in _FIELDS]

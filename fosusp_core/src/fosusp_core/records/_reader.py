@@ -21,11 +21,10 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import yaml
 from mcap.reader import make_reader
 from rosbags.highlevel import AnyReader
 
-from fosusp_core.errors import BagError, ParameterError
+from fosusp_core.errors import BagError, ParameterError, YamlError
 from fosusp_core.metrics import rms
 from fosusp_core.quarter_car import INDICES
 from fosusp_core.records._cdr import Decoded, Payloads, decode
@@ -33,6 +32,7 @@ from fosusp_core.records._interfaces import DAQ_SAMPLES
 from fosusp_core.records._manifest import RunManifest
 from fosusp_core.records._writer import CHUNKING_KEY, DAQ_TOPIC
 from fosusp_core.simulate import Indices
+from fosusp_core.yaml_files import load_yaml_file, load_yaml_text
 
 if sys.version_info >= (3, 14):
     from compression import zstd
@@ -317,13 +317,10 @@ def _read_metadata(layout: BagLayout) -> dict[str, Any]:
     assert layout.metadata_path is not None
     where = layout.metadata_path
     try:
-        data = yaml.safe_load(where.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError) as err:
-        message = f"{where}: cannot read: {getattr(err, 'strerror', None) or err}"
-        raise BagError(message) from err
-    except yaml.YAMLError as err:
-        message = f"{where}: not valid YAML: {' '.join(str(err).split())}"
-        raise BagError(message) from err
+        # strict=False: rosbags (ruamel, YAML 1.2) writes the text "yes" without quotes.
+        data = load_yaml_file(where, strict=False)
+    except YamlError as err:
+        raise BagError(str(err)) from err
     info = data.get("rosbag2_bagfile_information") if isinstance(data, Mapping) else None
     if not isinstance(info, Mapping):
         raise BagError(f"{where}: not rosbag2 metadata: no rosbag2_bagfile_information mapping")
@@ -721,8 +718,8 @@ def read_run(path: str | Path, *, topics: Sequence[str] | None = None, fast: boo
     chunk_info: Mapping[str, Any] = {}
     if isinstance(custom, Mapping) and isinstance(custom.get(CHUNKING_KEY), str):
         try:
-            chunk_doc = yaml.safe_load(custom[CHUNKING_KEY])
-        except yaml.YAMLError:
+            chunk_doc = load_yaml_text(custom[CHUNKING_KEY], source=CHUNKING_KEY, strict=False)
+        except YamlError:
             chunk_doc = None
         chunk_info = chunk_doc if isinstance(chunk_doc, Mapping) else {}
     starts = [a.log_time_ns[0] for a in arrays.values() if a.count]

@@ -25,14 +25,13 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import yaml
 from mcap.records import Channel, Chunk, Message, Metadata, Schema
 from mcap.stream_reader import StreamReader, breakup_chunk
 from rosbags.rosbag2.metadata import parse_qos
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
 from fosusp_core.atomic_files import fsync_folder, fsync_tree
-from fosusp_core.errors import BagError, BagWriteError
+from fosusp_core.errors import BagError, BagWriteError, YamlError
 from fosusp_core.records._interfaces import Interfaces
 from fosusp_core.records._manifest import MANIFEST_KEY, RUN_SPEC_KEY, RunManifest, iso_time
 from fosusp_core.records._reader import mcap_problem
@@ -43,6 +42,7 @@ from fosusp_core.records._writer import (
     Chunking,
     TopicSpec,
 )
+from fosusp_core.yaml_files import load_yaml_text
 
 __all__ = ["CRASHED_SUFFIX", "RecoveryReport", "recover"]
 
@@ -134,7 +134,10 @@ def _start_info(meta: Metadata) -> tuple[RunManifest | None, Chunking | None]:
         manifest = RunManifest.from_yaml(data[MANIFEST_KEY], spec_yaml=data.get(RUN_SPEC_KEY, ""), where="start record")
     chunk = None
     if CHUNKING_KEY in data:
-        loaded = yaml.safe_load(data[CHUNKING_KEY])
+        try:
+            loaded = load_yaml_text(data[CHUNKING_KEY], source=f"start record: {CHUNKING_KEY}", strict=False)
+        except YamlError:
+            loaded = None  # a damaged record: recover without the chunk bounds
         if isinstance(loaded, Mapping):
             try:
                 chunk = Chunking(

@@ -43,7 +43,6 @@ from types import TracebackType
 from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
-import yaml
 from rosbags.interfaces import Nodetype, Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime
 from rosbags.rosbag2 import StoragePlugin, Writer, WriterError
 from rosbags.rosbag2.enums import CompressionFormat, CompressionMode
@@ -60,6 +59,7 @@ from fosusp_core.records._interfaces import (
     load_interfaces,
 )
 from fosusp_core.records._manifest import RunManifest
+from fosusp_core.yaml_files import dump_yaml
 
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike, NDArray
@@ -241,14 +241,13 @@ class Chunking:
     byte_rate: float
 
     def to_yaml(self) -> str:
-        return yaml.safe_dump(
+        return dump_yaml(
             {
                 "chunk_bytes": self.chunk_bytes,
                 "chunk_span_s": self.chunk_span_s,
                 "max_loss_s": self.max_loss_s,
                 "byte_rate": self.byte_rate,
-            },
-            sort_keys=False,
+            }
         )
 
 
