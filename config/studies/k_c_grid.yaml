@@ -1,7 +1,7 @@
 # Paper Section 3 (Figs. 2-4): spring stiffness k x damping c, the rest at Table 1.
 # 50 x 50 = 2,500 points, three RMS indices by exact PSD integration.
 # Run: fosusp sweep config/studies/k_c_grid.yaml --plot   (results and figures next to this file)
-# Numbers are SI; YAML note: write exponents with a dot (1.0e-3).
+# Numbers are SI; 1e-3 and 1.0e-3 are both numbers (YAML 1.2), and a key given twice is refused.
 name: k_c_grid
 description: spring stiffness x damping of the FO-ISD (paper Section 3)
 base: fo_isd                     # preset (fo_isd, integer_isd, passive) or a suspension YAML

@@ -2,7 +2,7 @@
 # Quarter car with a strut of spring ∥ damper ∥ mechatronic inerter; the inerter's motor is
 # loaded by the fractional-order biquadratic network (Ca s^a ∥ R3) + (R1 ∥ (R2 + Lb s^b)).
 # All values SI. Read by `fosusp simulate config/suspensions/fo_isd.yaml`.
-# YAML note: write exponents with a dot (1.0e-3); PyYAML reads `1e-3` as a string.
+# YAML note: `1e-3` and `1.0e-3` are both numbers (YAML 1.2); a key given twice is refused.
 name: FO-ISD
 ms: 675.0          # sprung mass [kg], > 0
 mu: 62.5           # unsprung mass [kg], > 0

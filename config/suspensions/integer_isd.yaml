@@ -1,7 +1,7 @@
 # Integer-order ISD: the FO-ISD network with each fractional element replaced by its
 # Oustaloup approximation (the paper's Eq. 7/8: 2 cells over [1e-3, 1e3] rad/s), i.e. the
 # strut that can be built from ordinary resistors, capacitors and inductors.
-# All values SI. YAML note: write exponents with a dot (1.0e-3); PyYAML reads `1e-3` as a string.
+# All values SI. YAML note: `1e-3` and `1.0e-3` are both numbers (YAML 1.2); a key given twice is refused.
 name: IO-ISD
 ms: 675.0          # sprung mass [kg], > 0
 mu: 62.5           # unsprung mass [kg], > 0
