@@ -278,7 +278,7 @@ def test_messages_without_a_fixed_layout_go_through_rosbags(interfaces: R.Interf
 # ---------------------------------------------------------------------------- chunking
 def test_chunk_size_rule(interfaces: R.Interfaces) -> None:
     sizes = {t.name: R.message_size(interfaces, t) for t in R.RIG_TOPICS}
-    assert sizes[R.DAQ_TOPIC] == 116 and sizes[R.COMMAND_TOPIC] == 53 and sizes[R.CIRCUIT_TOPIC] == 61
+    assert sizes[R.DAQ_TOPIC] == 116 and sizes[R.COMMAND_TOPIC] == 53 and sizes[R.CIRCUIT_TOPIC] == 85
     rate = sum(t.rate_hz * (sizes[t.name] + MCAP_MESSAGE_OVERHEAD) for t in R.RIG_TOPICS)
     c = R.chunking(interfaces, R.RIG_TOPICS)
     assert c.byte_rate == pytest.approx(rate)

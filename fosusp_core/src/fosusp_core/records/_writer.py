@@ -18,8 +18,8 @@ length, channel id, sequence, log and publish time). A chunk closes when it reac
 the open chunk holds at most ``chunk_span`` plus one message period of data: with the default
 ``max_loss_s = 1`` and ``CHUNK_FILL = 0.5`` a crash loses at most ~0.5 s, half the 1 s budget
 (the margin covers a chunk being written when the process dies). For the /rig topics of
-:data:`RIG_TOPICS` (three at 1 kHz of 116, 53 and 61 CDR bytes, the status at 10 Hz) that is
-325 kB/s and chunks of 162 kB, one every 0.5 s, ~70 kB each after zstd for bench signals
+:data:`RIG_TOPICS` (three at 1 kHz of 116, 53 and 85 CDR bytes, the status at 10 Hz) that is
+349 kB/s and chunks of 174 kB, one every 0.5 s, ~70 kB each after zstd for bench signals
 (measured: 11 to 495 samples lost per SIGKILL, tests/reliability/test_bag_crash.py). After each chunk
 the file is flushed to the operating system (a killed process loses nothing the kernel has);
 ``fsync=True`` also forces it to the disk, for power cuts, at one ``fsync`` per chunk.
