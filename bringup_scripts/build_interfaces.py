@@ -3,7 +3,7 @@
 Run by the ``fosusp`` launcher with the venv's interpreter whenever the interface files
 change. The ROS 2 wheels ship CMake exports that still name the wheel builder's Python
 prefix; those paths are rewritten to this venv's before configuring (see
-shared/reference/ROS2_ON_PIP.md, "Custom interfaces").
+docs/ROS.md, "Building the project's interfaces").
 """
 
 from __future__ import annotations

@@ -12,7 +12,7 @@ c: 1000.0          # suspension damping [N s/m], >= 0
 inerter:
   b: 10.0          # ball-screw inertance [kg], >= 0
   # Motor constant Ke = (2 pi / lead)^2 kt_motor ke_motor ~ 6.99e3 [N s m^-1 S^-1]
-  # (reconstructed, PAPER.md §7). Only the product kt_motor * ke_motor = 0.0177 matters;
+  # (reconstructed, docs/PHYSICS.md §2, §12). Only the product kt_motor * ke_motor = 0.0177 matters;
   # give `Ke:` directly instead of these three if you know it.
   lead: 0.010      # ball-screw lead [m/rev], > 0
   kt_motor: 0.0177 # motor torque constant [N m/A], > 0

@@ -1,5 +1,5 @@
 # Traditional passive strut (spring ∥ damper, no inerter), fitted to the paper's passive bench
-# results (PAPER.md §7); same masses and tyre as the FO-ISD car. All values SI.
+# results (docs/PHYSICS.md §12); same masses and tyre as the FO-ISD car. All values SI.
 name: passive
 ms: 675.0          # sprung mass [kg], > 0
 mu: 62.5           # unsprung mass [kg], > 0

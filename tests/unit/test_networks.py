@@ -62,8 +62,8 @@ def test_paper_coefficients_from_elements_are_closed_form() -> None:
 
 
 def test_element_and_coefficient_forms_disagree_as_documented() -> None:
-    # PAPER.md §7: with Ca = 0.08 F the printed A..H are reproduced only to ~10 %, and a
-    # capacitance near 0.075 F makes them agree better.
+    # docs/PHYSICS.md §3.3: with Ca = 0.08 F the printed A..H are reproduced only to within 8 %
+    # (C, D, G and H, which scale with 1 / Ca), and a capacitance near 0.075 F makes them agree better.
     printed = paper_coefficients()
     d008 = disagreement(paper_network().admittance(), printed)
     d0075 = disagreement(paper_network(Ca=0.075).admittance(), printed)
@@ -97,7 +97,7 @@ def test_bad_element_values_name_the_element(make: object, match: str) -> None:
 
 
 def test_mechatronic_inerter_impedance() -> None:
-    assert DEFAULT_KE == pytest.approx(7.0e3, rel=0.01)  # PAPER.md §7
+    assert DEFAULT_KE == pytest.approx(7.0e3, rel=0.01)  # docs/PHYSICS.md §2
     assert ke_from_motor(0.02, 0.1, 0.2) == pytest.approx((2 * np.pi / 0.02) ** 2 * 0.02)
     net = paper_network()
     ye = net.admittance().freqresp(W)

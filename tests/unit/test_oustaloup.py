@@ -21,7 +21,7 @@ from fosusp_core.oustaloup import (
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-# The paper's printed approximations (PAPER.md §4).
+# The paper's printed approximations (docs/PHYSICS.md §7.1).
 EQ7_NUM, EQ7_DEN = [23.07, 43.00, 0.08], [1.0, 537.54, 288.37]  # 0.08 s^0.82
 EQ8_NUM, EQ8_DEN = [0.0082, 5.43, 3.57], [1.0, 1.52, 0.0023]  # 1 / (0.28 s^0.88)
 

@@ -22,7 +22,7 @@ from scipy import integrate
 
 
 def _solve_equations_of_motion(car: QuarterCar, f: np.ndarray) -> dict[str, np.ndarray]:
-    """Independent of the closed form: solve PAPER.md §1's two equations as a 2x2 system."""
+    """Independent of the closed form: solve equations (1) and (2) of docs/PHYSICS.md as a 2x2 system."""
     out: dict[str, list[complex]] = {k: [] for k in INDICES}
     for fi in f:
         s = 2j * np.pi * fi

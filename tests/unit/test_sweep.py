@@ -1,7 +1,7 @@
 """Parameter studies: study files, points, hashing, caching, executors and the paper's findings.
 
 The last part runs the shipped studies of config/studies (paper Section 3) and checks the
-qualitative findings listed in PAPER.md §3 against our model. Findings are derived, not tuned;
+qualitative findings listed in docs/PHYSICS.md §8 against our model. Findings are derived, not tuned;
 of the ones listed, these hold with our model and are tested:
 
 - lower k and c lower the body acceleration and raise the working space (everywhere on the grid);

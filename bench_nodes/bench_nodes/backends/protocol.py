@@ -13,7 +13,7 @@ the node:
   2-core bench PC). The backend says so with ``publishes = False``: the node then acquires the
   samples (health, run record) without publishing them a second time.
 - :class:`bench_nodes.backends.nidaqmx_backend.NidaqmxBackend` (``nidaqmx``): an NI cDAQ-9188,
-  hardware-timed AI, AO on the AI start trigger (ROS2_ON_PIP.md, "NI-DAQmx"); ``publishes =
+  hardware-timed AI, AO on the AI start trigger (docs/ROS.md, "NI-DAQmx without the driver"); ``publishes =
   True``. Its producer thread queues the blocks; the node takes them on its executor with
   ``pump`` (:class:`PumpedBackend`), so ``on_block`` and the publisher run on one thread.
 

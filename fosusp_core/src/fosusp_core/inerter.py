@@ -21,9 +21,9 @@ from fosusp_core.networks import Approximation, Network
 __all__ = ["MechatronicInerter", "ke_from_motor", "DEFAULT_KE", "DEFAULT_LEAD", "DEFAULT_KT_KE"]
 
 DEFAULT_LEAD = 0.010
-"""Ball-screw lead [m/rev] (PAPER.md §7 reconstruction)."""
+"""Ball-screw lead [m/rev] (reconstructed, docs/PHYSICS.md §12)."""
 DEFAULT_KT_KE = 0.0177
-"""Product of motor torque constant [N m/A] and back-EMF constant [V s/rad] (PAPER.md §7)."""
+"""Product of motor torque constant [N m/A] and back-EMF constant [V s/rad] (docs/PHYSICS.md §2, §12)."""
 
 
 def ke_from_motor(lead: float, kt_motor: float, ke_motor: float) -> float:

@@ -394,7 +394,7 @@ def paper_network(
 ) -> Network:
     """The paper's external network, ``(Ca s^a ∥ R3)`` in series with ``(R1 ∥ (R2 + Lb s^b))``.
 
-    Defaults are the paper's Table 1; the topology is the reconstruction of PAPER.md §7.
+    Defaults are the paper's Table 1; the topology is the reconstruction of docs/PHYSICS.md §3.2 and §12.
     """
     return Series(
         (

@@ -1,6 +1,6 @@
 """The quarter-car model with a spring ∥ damper ∥ mechatronic-inerter strut.
 
-Laplace domain (PAPER.md §1), ``T(s) = k + c s + s B(s)`` the strut's force per displacement::
+Laplace domain (docs/PHYSICS.md §1), ``T(s) = k + c s + s B(s)`` the strut's force per displacement::
 
     ms s^2 Zs + T (Zs - Zu) = 0
     mu s^2 Zu - T (Zs - Zu) + kt (Zu - Zr) = 0
@@ -225,7 +225,7 @@ _TABLE1 = {"ms": 675.0, "mu": 62.5, "kt": 290_000.0, "k": 53_100.0, "c": 1000.0}
 
 
 def fo_isd() -> QuarterCar:
-    """The paper's FO-ISD suspension (Table 1, network topology of PAPER.md §7)."""
+    """The paper's FO-ISD suspension (Table 1, network topology of docs/PHYSICS.md §3.2)."""
     t = _TABLE1
     return QuarterCar(
         t["ms"],
@@ -247,7 +247,7 @@ def integer_isd(wb: float = 1e-3, wh: float = 1e3, cells: int = 2) -> QuarterCar
 
 
 def passive_reference() -> QuarterCar:
-    """The traditional passive strut fitted to the paper's bench (PAPER.md §7)."""
+    """The traditional passive strut fitted to the paper's bench (docs/PHYSICS.md §12)."""
     return QuarterCar(ms=675.0, mu=62.5, kt=290_000.0, k=49_000.0, c=2_900.0, name="passive")
 
 

@@ -5,7 +5,7 @@ ISO 8608 displacement PSD, one-sided, in spatial frequency n [cycles/m]::
     Gd(n) = Gd(n0) (n / n0)^-2,   n0 = 0.1 cycles/m
 
 fosusp uses the filtered-white-noise form with a lower cut-off n00 = 0.011 cycles/m, whose
-one-sided temporal PSD at speed v [m/s] is (PAPER.md §6-7, level taken as one-sided)::
+one-sided temporal PSD at speed v [m/s] is (docs/PHYSICS.md §5.1, level taken as one-sided)::
 
     Gq(f) = Gd(n0) n0^2 v / (f^2 + (n00 v)^2)   [m^2/Hz]
 
@@ -341,7 +341,7 @@ def iso_road(
     method : str
         ``"filtered_white_noise"`` (default): the Ornstein-Uhlenbeck process
         ``dz = -alpha z dt + beta dW`` with ``alpha = 2 pi n00 v``,
-        ``beta = 2 pi n0 sqrt(Gd(n0) v / 2)`` (one-sided level, PAPER.md §7), sampled exactly and
+        ``beta = 2 pi n0 sqrt(Gd(n0) v / 2)`` (one-sided level, docs/PHYSICS.md §5.1), sampled exactly and
         started from its stationary distribution. ``"harmonic"``: a sum of cosines with random
         phases, one per log-spaced bin from ``n00 v / 100`` to ``fs / 2``, each at a random
         frequency inside its bin with amplitude ``sqrt(2 * power in the bin)``. ``"ifft"``: the

@@ -501,7 +501,7 @@ def bump_ptp(
     band: tuple[float, float] = DEFAULT_BAND,
     memory: float | None = DEFAULT_MEMORY,
 ) -> Indices:
-    """Peak-to-peak of each index over a 1 - cos bump (PAPER.md §4: 0.05 m x 0.3 m at 10 m/s).
+    """Peak-to-peak of each index over a 1 - cos bump (docs/PHYSICS.md §5.2: 0.05 m x 0.3 m at 10 m/s).
 
     Parameters
     ----------

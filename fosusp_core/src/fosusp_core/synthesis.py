@@ -48,7 +48,7 @@ frequency inverse (``Z(1/s)``).
 - ``JS-A``: ``R1 + (C∥R2∥(R3 + L))`` and ``JS-B``: ``R1 + (C∥(R2 + (R3∥L)))``: remove
   ``R1 = Z(inf)``, then the capacitor of the pole at infinity of ``1/(Z - R1)``, then the
   first-order RL remainder; realisable iff ``Kc >= 0``, ``W >= 1``, ``lambda_Z >= 0``.
-- ``paper``: ``(C∥R3) + (R1∥(R2 + L))``, the topology of PAPER.md §7 with integer-order
+- ``paper``: ``(C∥R3) + (R1∥(R2 + L))``, the topology of docs/PHYSICS.md §3.2, eq. (10) with integer-order
   elements: partial fractions of ``Z`` with one positive and one negative residue.
 - ``Bott-Duffin``: any PR function. Poles and zeros on the imaginary axis are removed (Foster
   preamble), then the minimum of ``Re Z`` or ``Re Y`` as a resistor; a minimum function left
