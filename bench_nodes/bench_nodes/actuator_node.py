@@ -34,8 +34,8 @@ AO is what plays the commands). The DAQ leaving ARMED during a run stops the run
 Services: ``/rig/actuator/start_run`` (StartRun), ``/rig/actuator/stop_run`` (StopRun),
 ``/rig/actuator/estop`` (EStop). Topics: publishes ``/rig/actuator/command``,
 ``/rig/actuator/status`` (the run's state, id and outcome); subscribes ``/rig/daq/samples``,
-``/rig/status``. At the end of a run it writes ``<run_dir>/<run_id>/actuator.json`` and the
-commands it sent, ``actuator.npz``.
+``/rig/status``. At the end of a run it publishes its summary on ``/rig/run/summary`` (the
+commands themselves are in the run's bag, from ``/rig/actuator/command``).
 """
 
 from __future__ import annotations
@@ -45,7 +45,6 @@ import time
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
-import numpy as np
 from fosusp_core.contract import COMMAND_TOPIC, Refusal
 from fosusp_core.errors import FosuspError
 from fosusp_interfaces.msg import ActuatorCommand, DaqSamples, RigStatus
@@ -55,7 +54,7 @@ from bench_nodes.backends.protocol import DAQ_STATUS_TOPIC
 from bench_nodes.diagnostics import HealthCounters, watchdog_state
 from bench_nodes.polled import PolledSubscription
 from bench_nodes.qos import COMMAND, SENSOR, STATUS
-from bench_nodes.runtime import CIRCUIT_STATUS_TOPIC, BenchNode, run_node, write_json, write_npz
+from bench_nodes.runtime import CIRCUIT_STATUS_TOPIC, BenchNode, run_node
 from fosusp_core import actuation, hil
 
 if TYPE_CHECKING:
@@ -77,7 +76,6 @@ class _Stream:
     last_feedback: float = field(default_factory=time.monotonic)
     wall0: float = field(default_factory=time.time)
     t0: float = field(default_factory=time.perf_counter)
-    sent: list[tuple[int, float, float, float, int]] = field(default_factory=list)
     stop_index: int = -1
     stop_wall: float = 0.0
     self_paced: bool = False
@@ -348,7 +346,6 @@ class ActuatorNode(BenchNode):
         msg.displacement, msg.velocity, msg.acceleration = cmd.z, cmd.v, cmd.a
         msg.phase = cmd.phase
         self.cmd_pub.publish(msg)
-        s.sent.append((cmd.index, cmd.z, cmd.v, cmd.a, cmd.phase))
         pk = s.peaks
         pk[0], pk[1], pk[2] = max(pk[0], abs(cmd.z)), max(pk[1], abs(cmd.v)), max(pk[2], abs(cmd.a))
         if cmd.phase == actuation.PHASE_DONE:
@@ -409,25 +406,11 @@ class ActuatorNode(BenchNode):
         s = self.stream
         assert s is not None
         self.stream = None
-        sent = np.array(s.sent, dtype=float).reshape(-1, 5)
         outcome = s.outcome if s.stop_reason else RigStatus.STATE_FINISHED
         reason = s.stop_reason or "finished"
-        folder = self.run_dir / s.run_id
-        write_npz(
-            folder / "actuator.npz",
-            {
-                "seq": sent[:, 0].astype(np.int64),
-                "z": sent[:, 1],
-                "v": sent[:, 2],
-                "a": sent[:, 3],
-                "phase": sent[:, 4].astype(np.int8),
-                "plan_z": s.plan.z,
-                "fs": self.fs,
-            },
-        )
         wall = time.perf_counter() - s.t0
-        write_json(
-            folder / "actuator.json",
+        self.publish_summary(
+            s.run_id,
             {
                 "node": "actuator",
                 "run_id": s.run_id,

@@ -68,7 +68,6 @@ from bench_nodes.runtime import (
     BenchNode,
     load_suspension,
     run_node,
-    write_json,
 )
 from fosusp_core import hil
 from fosusp_core import passivity_observer as po
@@ -561,15 +560,15 @@ class CircuitModelNode(BenchNode):
             self.flush()
 
     def flush(self) -> None:
-        """Write the run summary once the run's last sample is answered (or time is up)."""
+        """Publish the run summary once the run's last sample is answered (or time is up)."""
         if self._pending is None:
             return
         run_id, expected, deadline = self._pending
         if self.samples.count < expected and time.monotonic() < deadline:
             return
         self._pending = None
-        write_json(
-            self.run_dir / run_id / "circuit_model.json",
+        self.publish_summary(
+            run_id,
             {
                 "node": "circuit_model",
                 "run_id": run_id,

@@ -33,11 +33,10 @@ acquisition state is on ``/rig/daq/status`` (ARMED while acquiring, IDLE, FAULT 
 the actuator accepts no run unless it is ARMED.
 
 The node counts rate and sequence gaps (``/diagnostics``, with the backend's counters: dropped
-blocks and overruns, AO samples, command gaps), keeps the run's samples and, when the actuator
-reports the run's end on ``/rig/actuator/status`` (with the number of commands it sent), writes
-them to ``<run_dir>/<run_id>/daq.npz`` (arrays per channel and ``seq``) and its counts to
-``daq.json``, both atomically. Outside a run only the newest ``IDLE_KEEP_S`` of samples is kept
-(a continuous acquisition must not grow without bound).
+blocks and overruns, AO samples, command gaps), counts the run's samples and, when the actuator
+reports the run's end on ``/rig/actuator/status`` (with the number of commands it sent), publishes
+its summary on ``/rig/run/summary`` (the samples themselves are in the run's bag). Outside a run
+only the newest ``IDLE_KEEP_S`` of samples is counted.
 """
 
 from __future__ import annotations
@@ -46,7 +45,6 @@ import sys
 import time
 from typing import TYPE_CHECKING, Any
 
-import numpy as np
 from fosusp_interfaces.msg import ActuatorCommand, CircuitState, DaqSamples, PortSamples, RigStatus
 from rcl_interfaces.msg import ParameterDescriptor, ParameterType
 
@@ -70,8 +68,6 @@ from bench_nodes.runtime import (
     PORT_TOPIC,
     BenchNode,
     run_node,
-    write_json,
-    write_npz,
 )
 
 if TYPE_CHECKING:
@@ -379,27 +375,19 @@ class DaqNode(BenchNode):
         if blocks and blocks[0].seq > 0:
             # A run starts at sample 0: a record that starts later lost its beginning.
             gaps, missed = gaps + 1, missed + blocks[0].seq
-        if blocks:
-            arrays = {ch: np.concatenate([b.data[ch] for b in blocks]) for ch in CHANNELS}
-            seq = np.concatenate([b.seq + np.arange(len(b)) for b in blocks])
-            period = blocks[0].sample_period
-        else:
-            arrays = {ch: np.zeros(0) for ch in CHANNELS}
-            seq, period = np.zeros(0, dtype=np.int64), 0.0
-        folder = self.run_dir / run_id
-        write_npz(folder / "daq.npz", {**arrays, "seq": seq, "sample_period": period})
-        write_json(
-            folder / "daq.json",
+        acquired = sum(len(b) for b in blocks)  # the samples themselves are in the run's bag
+        self.publish_summary(
+            run_id,
             {
                 "node": "daq",
                 "run_id": run_id,
                 "backend": self.params.s("backend"),
-                "samples": int(seq.size),
+                "samples": acquired,
                 "expected_samples": expected,
                 "commanded_samples": commanded,
                 "sequence_gaps": {"samples": gaps},
                 "missed_samples": {"samples": missed},
-                "complete": bool(seq.size == expected and gaps == 0),
+                "complete": bool(acquired == expected and gaps == 0),
                 "run_reason": reason,
             },
         )

@@ -7,7 +7,7 @@ it as a missing input), and a realtime run must lose none. Best effort would los
 soon as a subscriber stalls for 5 ms; measured here, a reliable writer costs ~40 us more per
 publish and ~15 % more CPU per delivered message on loopback, a price worth paying. The depth
 (2 s at 1 kHz, ~0.4 MB a reader) absorbs the ~130 ms stalls measured on this machine
-(ROS2_ON_PIP.md) with margin, and lets an off-loop reader (the DAQ's record) trail a lockstep
+(docs/ROS.md, "Timing") with margin, and lets an off-loop reader (the DAQ's record) trail a lockstep
 run that goes faster than real time. Commands are RELIABLE too: a lost command is a lost step.
 Status and diagnostics are small and slow; status is TRANSIENT_LOCAL so a late joiner sees the
 rig's current state.
@@ -65,6 +65,13 @@ STATUS = QoSProfile(
     reliability=ReliabilityPolicy.RELIABLE,
     durability=DurabilityPolicy.TRANSIENT_LOCAL,
 )
+SUMMARY = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST,
+    depth=32,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.TRANSIENT_LOCAL,
+)
+"""Run summaries: reliable, and kept for a reader that joins after the run (eight runs of four nodes)."""
 DIAGNOSTICS = QoSProfile(
     history=HistoryPolicy.KEEP_LAST,
     depth=50,

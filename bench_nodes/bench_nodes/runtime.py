@@ -40,13 +40,15 @@ import numpy as np
 import rclpy
 from diagnostic_msgs.msg import DiagnosticStatus
 from fosusp_core.atomic_files import atomic_open
-from fosusp_interfaces.msg import RigStatus
+from fosusp_core.contract import SUMMARY_TOPIC
+from fosusp_interfaces.msg import RigStatus, RunSummary
 from rclpy.lifecycle import LifecycleNode, LifecycleState, TransitionCallbackReturn
 from rclpy.signals import SignalHandlerOptions
 
 from bench_nodes.diagnostics import DiagnosticsPublisher, HealthCounters
 from bench_nodes.params import BadParameter, Declarer
 from bench_nodes.polled import destroy_owned
+from bench_nodes.qos import SUMMARY
 
 if TYPE_CHECKING:
     from rclpy.executors import Executor
@@ -112,6 +114,20 @@ class BenchNode(LifecycleNode):
         """The fault that ended the last activation (:meth:`fail_active`), as one line; "" if none."""
         self.counters: list[HealthCounters] = []
         self.diag = DiagnosticsPublisher(self, self.counters, extra=self.diagnostic_values)
+        self._summary_pub = self.create_publisher(RunSummary, SUMMARY_TOPIC, SUMMARY)
+
+    def publish_summary(self, run_id: str, summary: Mapping[str, Any]) -> None:
+        """Say what this node has to say about run ``run_id``, once it has ended.
+
+        The summary travels in the run's bag (the recorder takes ``/rig/run/summary``), so the
+        bag is the run's one record; non-finite numbers become null.
+        """
+        msg = RunSummary()
+        msg.header.stamp = self.get_clock().now().to_msg()
+        msg.run_id = run_id
+        msg.node = self.get_name()
+        msg.summary_json = json.dumps(_plain(summary), sort_keys=True)
+        self._summary_pub.publish(msg)
 
     # ------------------------------------------------------------------ lifecycle plumbing
     def _transition(self, hook: Callable[[], None], new_state: str) -> TransitionCallbackReturn:

@@ -37,9 +37,9 @@ or command that is not there at its tick is a deadline miss (the last value is h
 ``missing_limit`` consecutive missing circuit states are a fault. The closed-loop latency, from
 publishing a sample to receiving the circuit state that answers it, is recorded per sample.
 
-Each run ends with the actuator's DONE command; the node then writes
-``<run_dir>/<run_id>/sim_rig.json`` (counts, latency percentiles, the deadline misses per
-second of bench time, the fault and when it was detected).
+Each run ends with the actuator's DONE command; the node then publishes its summary on
+``/rig/run/summary`` (counts, latency percentiles, the deadline misses per second of bench
+time, the fault and when it was detected), which the run's bag records.
 """
 
 from __future__ import annotations
@@ -58,7 +58,7 @@ from rclpy.event_handler import SubscriptionEventCallbacks
 from bench_nodes.diagnostics import HealthCounters
 from bench_nodes.polled import owner_name
 from bench_nodes.qos import CIRCUIT_LEASE_S, COMMAND, SENSOR, STATUS, circuit_state_qos
-from bench_nodes.runtime import CIRCUIT_STATUS_TOPIC, PORT_TOPIC, BenchNode, load_suspension, run_node, write_json
+from bench_nodes.runtime import CIRCUIT_STATUS_TOPIC, PORT_TOPIC, BenchNode, load_suspension, run_node
 from fosusp_core import hil
 
 if TYPE_CHECKING:
@@ -582,7 +582,7 @@ class SimRigNode(BenchNode):
             },
         }
         self.last_run = summary
-        write_json(self.run_dir / run.run_id / "sim_rig.json", summary)
+        self.publish_summary(run.run_id, summary)
         self.set_status(RigStatus.STATE_FAULT if faulted else RigStatus.STATE_FINISHED, why or "finished")
 
     # ------------------------------------------------------------------ realtime loop

@@ -14,12 +14,14 @@ from typing import Any
 
 import numpy as np
 import pytest
-from fosusp_bringup.graph import Graph, RunResult, load_config
-from fosusp_bringup.recording import Recorder
+from fosusp_bringup.graph import RunResult, load_config
+from fosusp_bringup.session import BenchSession
+from fosusp_core.contract import COMMAND_TOPIC
 from fosusp_core.records import read_run
 
 from tests.conftest import isolated_ros_env
 
+_LIMIT_S = 300  # a 40-60 s lockstep run with its recorder, on a loaded machine
 ROOT = Path(__file__).resolve().parents[2]
 
 
@@ -35,14 +37,10 @@ def _record(tmp: Path, delay: float, duration: float, run_id: str) -> tuple[RunR
         nodes={"sim_rig": {"drive": {"delay": delay}, "circuit_timeout": 2.0}, "actuator": {"watchdog_timeout": 3.0}}
     )
     home = tmp / run_id
-    with (
-        Graph(config, env=isolated_ros_env(home), run_dir=home / "runs") as g,
-        Recorder(g, bag_dir=home / "bags") as rec,
-    ):
-        rec.start(run_id, {"speed": 20.0, "road_seed": 2, "suspension": {"name": "fo_isd"}}, _spec(duration))
-        result = g.run(_spec(duration), run_id=run_id, timeout=240.0)
-        bag = rec.stop()
-    return result, bag
+    with BenchSession(config, out=home, env=isolated_ros_env(home)) as bench:
+        manifest = {"speed": 20.0, "road_seed": 2, "suspension": {"name": "fo_isd"}}
+        record = bench.run(_spec(duration), run_id=run_id, manifest=manifest, timeout=240.0)
+    return record.result, record.bag
 
 
 @pytest.fixture(scope="module")
@@ -71,13 +69,14 @@ def test_with_150_ms_the_guard_stops_the_run_before_the_ride_grows(
     guard = result.summaries["circuit_model"]["guard"]
     assert guard["tripped"] and guard["loop_delay_s"] == pytest.approx(0.150)
     # The actuator ramped to rest within its limits and the run ended there.
-    z, v = result.commands["z"], result.commands["v"]
+    run = read_run(bag)
+    commands = run.topics[COMMAND_TOPIC]
+    z, v = commands["displacement"], commands["velocity"]
     assert abs(v[-1]) < 1e-9 and abs(z[-1] - z[-2]) < 1e-9
     actuator = result.summaries["actuator"]
     assert actuator["outcome"] == "fault" and "passivity guard" in actuator["reason"]
     # Before any working-space sample exceeded twice the 1 ms run's peak.
     safe_peak = float(np.abs(read_run(safe_run[1]).samples["working_space"]).max())
-    run = read_run(bag)
     ws = run.samples["working_space"]
     assert float(np.abs(ws).max()) < 2 * safe_peak, (float(np.abs(ws).max()), safe_peak)
     # The drive current went to zero once the guard tripped, and the bag holds the reason and the trace.

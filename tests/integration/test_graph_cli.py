@@ -12,6 +12,7 @@ import time
 from pathlib import Path
 
 import yaml
+from fosusp_core.records import read_run, run_summaries
 
 ROOT = Path(__file__).resolve().parents[2]
 _LIMIT_S = 120
@@ -115,13 +116,27 @@ def test_up_runs_a_spec_reports_it_and_leaves_nothing_behind(ros_env: dict[str, 
     assert p.returncode == 0, err
     assert "run cli: finished" in out
     assert "sequence gaps: 0 (" in out and "RMS: body_acc" in out
-    assert f"record: {runs / 'cli'}" in out
+    bag = runs / "bags" / "cli"
+    assert f"record: {bag}" in out
     status = [ln for ln in err.splitlines() if ln.startswith("lockstep | sim_rig")]
     assert status and "gaps 0" in status[-1], err
     assert err.strip().splitlines()[-1] == "fosusp up: all nodes stopped, no shared memory left"
     assert all(_gone(pid) for pid in _pids(err).values())
-    summary = json.loads((runs / "cli" / "sim_rig.json").read_text(encoding="utf-8"))
+    # The run's one record is its bag: every node's summary is in it, and no node wrote a file.
+    summary = run_summaries(read_run(bag))["sim_rig"]
     assert summary["samples"] == 3000 and summary["outcome"] == "finished"
+    assert not [f for f in runs.rglob("*") if f.is_file() and bag not in f.parents and ".logs" not in f.parts]
+    # The project's own readers take it as it is.
+    read: dict[str, str] = {}
+    for name, cmd in (("validate", ["validate", str(bag), "--json"]), ("info", ["bag", "info", str(bag)])):
+        r = subprocess.run(
+            [sys.executable, "-m", "fosusp_bringup", *cmd],
+            cwd=ROOT, env=_env(ros_env), capture_output=True, text=True, check=False, timeout=120,
+        )  # fmt: skip
+        assert r.returncode == 0, (cmd, r.stderr)
+        read[name] = r.stdout
+    assert json.loads(read["validate"])["samples"] > 0
+    assert "/rig/run/summary" in read["info"] and "/rig/daq/samples" in read["info"]
 
 
 def test_ctrl_c_shuts_the_graph_down_cleanly(ros_env: dict[str, str], tmp_path: Path) -> None:
@@ -150,7 +165,8 @@ def test_ctrl_c_during_a_run_brings_it_to_rest_first(ros_env: dict[str, str], tm
     _, err = p.communicate(timeout=60)
     assert p.returncode == 130, err
     assert all(_gone(pid) for pid in pids.values())
-    actuator = json.loads((runs / "cut" / "actuator.json").read_text(encoding="utf-8"))
-    assert actuator["outcome"] == "finished"
-    assert actuator["reason"] == "stopped on request: launcher shutting down"
+    actuator = run_summaries(read_run(runs / "bags" / "cut"))["actuator"]
+    assert actuator["outcome"] == "estop"
+    assert actuator["reason"] == "e-stop: interrupted at the terminal"
     assert 0 < actuator["commands"] < actuator["planned_samples"]  # it stopped early, smoothly
+    assert "interrupted: e-stop, at rest within" in err

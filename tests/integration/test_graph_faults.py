@@ -19,7 +19,8 @@ from typing import Any
 import numpy as np
 import pytest
 from conftest import isolated_ros_env
-from fosusp_bringup.graph import Graph, GraphError, RunResult, load_config
+from fosusp_bringup.graph import Graph, GraphError, load_config
+from fosusp_bringup.session import BenchSession, RunProgress, RunRecord
 from fosusp_core.actuation import (
     PHASE_DONE,
     PHASE_STOPPING,
@@ -28,7 +29,7 @@ from fosusp_core.actuation import (
     finite_differences,
     plan_run,
 )
-from fosusp_core.contract import Refusal
+from fosusp_core.contract import COMMAND_TOPIC, Refusal
 
 ROOT = Path(__file__).resolve().parents[2]
 FS = 1000.0
@@ -46,15 +47,20 @@ def _limits(config: Any) -> ActuatorLimits:
 
 
 @pytest.fixture(scope="module")
-def graph(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Graph]:
+def bench(tmp_path_factory: pytest.TempPathFactory) -> Iterator[BenchSession]:
     home = tmp_path_factory.mktemp("faults")
-    g = Graph(_config().with_(liveliness_lease=0.5), env=isolated_ros_env(home), run_dir=home / "runs")
-    g.start()
+    session = BenchSession(_config().with_(liveliness_lease=0.5), out=home / "session", env=isolated_ros_env(home))
+    session.start()
     try:
-        yield g
+        yield session
     finally:
-        forced = g.shutdown()
-        assert forced == [] and g.leftover_shm == [], _shm_report(g)
+        forced = session.close()
+        assert forced == [] and session.graph.leftover_shm == [], _shm_report(session.graph)
+
+
+@pytest.fixture
+def graph(bench: BenchSession) -> Graph:
+    return bench.graph
 
 
 def _shm_report(g: Graph) -> str:
@@ -67,27 +73,14 @@ def _shm_report(g: Graph) -> str:
     return f"left {mapped}; exit codes {g.exit_codes()}; forced {g.forced}; killed {g.killed}"
 
 
-def _wait_bench_time(g: Graph, seconds: float, timeout: float = 60.0) -> None:
-    assert g.monitor is not None
-    ok = g.monitor.wait_for(
-        lambda: (
-            g.monitor is not None
-            and g.monitor.run_status is not None
-            and g.monitor.run_status.state == 2
-            and g.monitor.run_status.bench_time >= seconds
-        ),
-        timeout,
-    )
-    assert ok, "the run did not reach the bench time"
-
-
-def _assert_smooth_stop(result: RunResult, limits: ActuatorLimits, stop_index: int) -> float:
+def _assert_smooth_stop(record: RunRecord, limits: ActuatorLimits, stop_index: int) -> float:
     """The commands after ``stop_index`` come to rest within the stop time, every limit kept.
 
     Returns the time to rest [s].
     """
-    z, phase = result.commands["z"], result.commands["phase"]
-    np.testing.assert_array_equal(result.commands["seq"], np.arange(z.size))
+    commands = record.data.topics[COMMAND_TOPIC]  # as the run's bag recorded them
+    z, phase = commands["displacement"], commands["phase"]
+    np.testing.assert_array_equal(commands["seq"], np.arange(z.size))
     v, a = finite_differences(z, FS)
     assert np.max(np.abs(z)) <= limits.stroke
     assert np.max(np.abs(v)) <= limits.velocity, float(np.max(np.abs(v)))
@@ -134,7 +127,6 @@ def test_an_unsafe_profile_is_refused_before_anything_moves(graph: Graph, tmp_pa
     assert f"{quantity} " in result.message and f"t = {e.time:.4f} s" in result.message
     assert f"{e.value:+.6g}" in result.message
     time.sleep(0.3)
-    assert not (graph.run_dir / result.run_id).exists()  # no node saw a run
     after = graph.monitor.rig_status
     assert after.state == 1 and after.seq >= before.seq  # still ARMED: nothing moved
     assert after.run_id == before.run_id
@@ -174,36 +166,44 @@ def test_parameters_are_checked_when_set(graph: Graph) -> None:
 
 
 # ---------------------------------------------------------------------------- e-stop
-def test_estop_brings_the_command_to_rest_within_half_a_second(graph: Graph) -> None:
-    started = graph.start_run(ROAD, run_id="estop")
-    assert started.accepted, started.message
-    _wait_bench_time(graph, 4.0)
-    resp = graph.estop("test stop")
-    assert resp.accepted and 0.0 < resp.rest_within <= 0.5, resp
-    result = graph.wait_run(started)
-    assert result.outcome == "estop" and result.failed
-    assert result.reason == "e-stop: test stop"
-    summary = result.summaries["actuator"]
-    t_rest = _assert_smooth_stop(result, _limits(graph.config), int(summary["stop_index"]))
+def test_estop_brings_the_command_to_rest_within_half_a_second(bench: BenchSession) -> None:
+    rest: list[float] = []
+
+    def stop_at_4_s(p: RunProgress) -> None:
+        if p.bench_time >= 4.0 and not rest:
+            rest.append(bench.estop("test stop"))
+
+    record = bench.run(ROAD, run_id="estop", on_progress=stop_at_4_s)
+    assert rest and 0.0 < rest[0] <= 0.5, rest
+    assert record.outcome == "estop" and record.failed
+    assert record.reason == "e-stop: test stop"
+    summary = record.summaries["actuator"]
+    t_rest = _assert_smooth_stop(record, _limits(bench.graph.config), int(summary["stop_index"]))
     assert t_rest <= 0.5, t_rest
-    assert t_rest <= resp.rest_within + 1e-9
-    assert result.samples["actuator_disp"].size == summary["commands"]  # the rig played every command
+    assert t_rest <= rest[0] + 1e-9
+    assert record.data.samples is not None
+    assert len(record.data.samples) == summary["commands"]  # the rig played every command
     print(f"\ne-stop at sample {summary['stop_index']}: command at rest after {t_rest * 1e3:.0f} ms (bench time)")
 
 
 # ---------------------------------------------------------------------------- a killed circuit model
 def test_a_killed_circuit_model_faults_the_run_and_the_actuator_ramps_to_rest(tmp_path: Path) -> None:
     config = _config()
-    g = Graph(config, env=isolated_ros_env(tmp_path), run_dir=tmp_path / "runs")
+    session = BenchSession(config, out=tmp_path / "session", env=isolated_ros_env(tmp_path))
+    g = session.graph
+    killed: list[float] = []
+
+    def kill_at_2_s(p: RunProgress) -> None:
+        if p.bench_time >= 2.0 and not killed:
+            killed.append(g.kill("circuit_model", signal.SIGKILL))
+
     try:
-        g.start()
-        started = g.start_run(ROAD, run_id="kill")
-        assert started.accepted, started.message
-        _wait_bench_time(g, 2.0)
-        t_kill = g.kill("circuit_model", signal.SIGKILL)
-        result = g.wait_run(started, timeout=60.0)
+        session.start()
+        record = session.run(ROAD, run_id="kill", on_progress=kill_at_2_s, timeout=60.0)
+        result = record.result
+        t_kill = killed[0]
     finally:
-        forced = g.shutdown()
+        forced = session.close()
     assert forced == []
     assert g.exit_codes()["circuit_model"] == -signal.SIGKILL
     assert {n: c for n, c in g.exit_codes().items() if n != "circuit_model"} == {"sim_rig": 0, "daq": 0, "actuator": 0}
@@ -228,9 +228,10 @@ def test_a_killed_circuit_model_faults_the_run_and_the_actuator_ramps_to_rest(tm
     # stepping (drive off) until the actuator's stream ended.
     actuator = result.summaries["actuator"]
     assert actuator["outcome"] == "fault" and actuator["reason"].startswith("rig fault: circuit model input missing")
-    t_rest = _assert_smooth_stop(result, _limits(config), int(actuator["stop_index"]))
+    t_rest = _assert_smooth_stop(record, _limits(config), int(actuator["stop_index"]))
     assert t_rest <= 0.5
-    assert rig["samples"] == actuator["commands"] == result.samples["seq"].size
+    assert record.data.samples is not None
+    assert rig["samples"] == actuator["commands"] == len(record.data.samples)
     assert result.summaries["daq"]["complete"]
     assert "circuit_model" not in result.summaries  # it was killed before it could write
 
@@ -259,20 +260,23 @@ def test_an_unknown_parameter_is_not_silently_ignored(tmp_path: Path) -> None:
 
 def test_a_killed_rig_trips_the_actuator_watchdog_which_stops_on_its_own_clock(tmp_path: Path) -> None:
     config = _config().with_(liveliness_lease=0.5)
-    g = Graph(config, env=isolated_ros_env(tmp_path), run_dir=tmp_path / "runs")
+    session = BenchSession(config, out=tmp_path / "session", env=isolated_ros_env(tmp_path))
+    g = session.graph
+
+    def kill_at_2_s(p: RunProgress) -> None:
+        if p.bench_time >= 2.0 and "sim_rig" not in g.killed:
+            g.kill("sim_rig", signal.SIGKILL)
+
     try:
-        g.start()
-        started = g.start_run(ROAD, run_id="no-rig")
-        assert started.accepted, started.message
-        _wait_bench_time(g, 2.0)
-        g.kill("sim_rig", signal.SIGKILL)
-        result = g.wait_run(started, timeout=60.0)
+        session.start()
+        record = session.run(ROAD, run_id="no-rig", on_progress=kill_at_2_s, timeout=60.0)
+        result = record.result
     finally:
-        forced = g.shutdown()
+        forced = session.close()
     assert forced == [] and g.exit_codes()["actuator"] == 0
     assert result.outcome == "fault"
     assert result.reason.startswith("no feedback on /rig/daq/samples for ") and "watchdog 0.5 s" in result.reason
     actuator = result.summaries["actuator"]
     # Nothing paced the stream any more, yet the stop was played to the end, smoothly.
-    assert _assert_smooth_stop(result, _limits(config), int(actuator["stop_index"])) <= 0.5
+    assert _assert_smooth_stop(record, _limits(config), int(actuator["stop_index"])) <= 0.5
     assert set(g.leftover_shm) <= g.shm_by_process["sim_rig"]

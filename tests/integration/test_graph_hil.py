@@ -19,8 +19,10 @@ import numpy as np
 import pytest
 from conftest import isolated_ros_env
 from fosusp_bringup.fileio import load_suspension
-from fosusp_bringup.graph import Graph, RunResult, load_config
-from fosusp_core.actuation import ActuatorLimits, plan_run
+from fosusp_bringup.graph import load_config
+from fosusp_bringup.session import BenchSession, RunRecord
+from fosusp_core.actuation import PHASE_DONE, ActuatorLimits, plan_run
+from fosusp_core.contract import COMMAND_TOPIC
 from fosusp_core.quarter_car import INDICES
 from fosusp_core.simulate import time_response
 
@@ -53,27 +55,28 @@ def runs(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Any]:
     # Fault detection is the fault tests' business: here a loaded CI machine must not starve
     # the circuit model into looking dead (see qos.CIRCUIT_LEASE_S), so the lease is long.
     config = config.with_(liveliness_lease=0.5)
-    graph = Graph(config, env=isolated_ros_env(home), run_dir=home / "runs")
+    bench = BenchSession(config, out=home / "session", env=isolated_ros_env(home))
+    graph = bench.graph
     out: dict[str, Any] = {"config": config}
     try:
-        graph.start()
+        bench.start()
         out["pids"] = dict(graph.pids)
-        out["fo_isd"] = graph.run(SPEC, run_id="fo-isd-emulate")
+        out["fo_isd"] = bench.run(SPEC, run_id="fo-isd-emulate")
         passive = str(ROOT / "config" / "suspensions" / "passive.yaml")
-        graph.reconfigure({"sim_rig": {"suspension": passive}, "circuit_model": {"suspension": passive}})
-        out["passive"] = graph.run(SPEC, run_id="passive")
+        bench.reconfigure({"sim_rig": {"suspension": passive}, "circuit_model": {"suspension": passive}})
+        out["passive"] = bench.run(SPEC, run_id="passive")
         # Monitor mode: the network built on the motor (inside the rig's model), the circuit
         # model only predicting.
         fo = str(ROOT / "config" / "suspensions" / "fo_isd.yaml")
-        graph.reconfigure(
+        bench.reconfigure(
             {
                 "sim_rig": {"suspension": fo, "electrical": "built"},
                 "circuit_model": {"suspension": fo, "mode": "monitor"},
             }
         )
-        out["built"] = graph.run(SHORT, run_id="built-monitor")
+        out["built"] = bench.run(SHORT, run_id="built-monitor")
     finally:
-        out["forced"] = graph.shutdown()
+        out["forced"] = bench.close()
         out["exit_codes"] = graph.exit_codes()
         out["shm_files"], out["leftover_shm"] = sorted(graph.shm_files), graph.leftover_shm
         out["shm_by_process"] = {k: len(v) for k, v in graph.shm_by_process.items()}
@@ -81,7 +84,7 @@ def runs(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Any]:
 
 
 def _offline(
-    config: Any, suspension: Path, result: RunResult, spec: dict[str, Any], electrical: str
+    config: Any, suspension: Path, record: RunRecord, spec: dict[str, Any], electrical: str
 ) -> tuple[dict[str, float], hil.LoopResponse, Any]:
     """The offline models of the run, rebuilt here from the configuration and the run spec."""
     car = load_suspension(suspension)
@@ -93,7 +96,9 @@ def _offline(
     limits = ActuatorLimits(lim["stroke"], lim["velocity"], lim["acceleration"], lim["stop_time"])
     road = hil.run_spec_from_dict(spec).profile(fs)  # the same seed, the same band limit
     plan = plan_run(road.z, fs, limits, ramp_in=act_cfg["ramp_in"], ramp_out=act_cfg["ramp_out"])
-    np.testing.assert_array_equal(result.commands["plan_z"], plan.z)  # the actuator played this road
+    commands = record.data.topics[COMMAND_TOPIC]
+    assert commands["phase"][-1] == PHASE_DONE  # the stream's end, holding the last displacement
+    np.testing.assert_array_equal(commands["displacement"][:-1], plan.z)  # it played this road, as the bag says
     t = np.arange(len(plan)) / fs
     reference = time_response(car, (t, hil.actuator_response(plan.z, fs, servo))).rms()
     loop = hil.sampled_loop(car, plan.z, fs, actuator=servo, sensors=sensors, electrical=electrical)
@@ -105,13 +110,13 @@ def _offline(
     [("fo_isd", "fo_isd.yaml", "emulated"), ("passive", "passive.yaml", "emulated"), ("built", "fo_isd.yaml", "built")],
 )
 def test_hil_equals_offline(runs: dict[str, Any], run: str, suspension: str, electrical: str) -> None:
-    result: RunResult = runs[run]
-    assert result.accepted, result.message
-    assert result.outcome == "finished", result.reason
+    record: RunRecord = runs[run]
+    assert record.outcome == "finished", record.reason
     path = ROOT / "config" / "suspensions" / suspension
-    reference, loop, plan = _offline(runs["config"], path, result, SPECS[run], electrical)
-    samples = result.samples
-    np.testing.assert_array_equal(samples["seq"], np.arange(len(plan)))  # every sample, in order
+    reference, loop, plan = _offline(runs["config"], path, record, SPECS[run], electrical)
+    samples = record.data.samples
+    assert samples is not None
+    np.testing.assert_array_equal(samples.seq, np.arange(len(plan)))  # every sample, in order
     report = []
     for i in INDICES:
         got = float(np.sqrt(np.mean(samples[i] ** 2)))
@@ -132,7 +137,7 @@ def test_hil_equals_offline(runs: dict[str, Any], run: str, suspension: str, ele
 def test_the_two_struts_differ(runs: dict[str, Any]) -> None:
     # The comparison above could pass for a rig that ignored its strut: it does not. (Their RMS
     # body accelerations are within 1 % of each other on this road; the records are not.)
-    a, b = runs["fo_isd"].samples, runs["passive"].samples
+    a, b = runs["fo_isd"].data.samples, runs["passive"].data.samples
     for i in INDICES:
         diff = np.sqrt(np.mean((a[i] - b[i]) ** 2)) / np.sqrt(np.mean(b[i] ** 2))
         assert diff > 0.05, i
@@ -140,7 +145,8 @@ def test_the_two_struts_differ(runs: dict[str, Any]) -> None:
 
 def test_no_sequence_gap_in_any_topic(runs: dict[str, Any]) -> None:
     for run in ("fo_isd", "passive", "built"):
-        result: RunResult = runs[run]
+        record: RunRecord = runs[run]
+        result = record.result
         gaps = result.sequence_gaps()
         assert set(gaps) >= {
             "sim_rig.command",
@@ -155,6 +161,7 @@ def test_no_sequence_gap_in_any_topic(runs: dict[str, Any]) -> None:
         assert result.summaries["actuator"]["commands"] == n
         assert result.summaries["circuit_model"]["samples"] == n
         assert result.summaries["sim_rig"]["deadline_misses"] == 0
+        assert record.summaries == result.summaries  # the bag holds what the launcher was told
 
 
 def test_shutdown_leaves_no_process_and_no_shared_memory(runs: dict[str, Any]) -> None:
@@ -162,6 +169,6 @@ def test_shutdown_leaves_no_process_and_no_shared_memory(runs: dict[str, Any]) -
     assert runs["exit_codes"] == {"sim_rig": 0, "daq": 0, "circuit_model": 0, "actuator": 0}
     assert not [name for name, pid in runs["pids"].items() if _alive(pid)]
     assert len(runs["shm_files"]) >= 8  # the scan saw every participant's segments in use
-    assert set(runs["shm_by_process"]) == {"launcher", "sim_rig", "daq", "circuit_model", "actuator"}
+    assert set(runs["shm_by_process"]) >= {"launcher", "sim_rig", "daq", "circuit_model", "actuator"}
     assert all(n > 0 for n in runs["shm_by_process"].values())
     assert runs["leftover_shm"] == []

@@ -10,12 +10,12 @@ from __future__ import annotations
 
 import os
 import re
-import time
 from pathlib import Path
 
 import numpy as np
 from conftest import fifo_allowed, isolated_ros_env
-from fosusp_bringup.graph import Graph, load_config
+from fosusp_bringup.graph import load_config
+from fosusp_bringup.session import BenchSession, RunProgress
 
 ROOT = Path(__file__).resolve().parents[2]
 _LIMIT_S = 90
@@ -27,18 +27,21 @@ def test_realtime_keeps_the_wall_clock_and_loses_no_sample(tmp_path: Path) -> No
         mode="realtime", liveliness_lease=0.5, nodes={"sim_rig": {"missing_limit": 5000}}
     )
     spec = {"road": {"type": "iso8608", "class": "C", "speed": 20.0, "duration": 4.0, "seed": 2}, "band_limit": 25.0}
-    g = Graph(config, env=isolated_ros_env(tmp_path), run_dir=tmp_path / "runs")
+    session = BenchSession(config, out=tmp_path / "session", env=isolated_ros_env(tmp_path))
+    g = session.graph
     rates: list[str] = []
+
+    def rate_at_2_5_s(p: RunProgress) -> None:
+        if p.bench_time >= 2.5 and not rates:
+            rates.append(g.status_line())
+
     try:
-        g.start()
+        session.start()
         scheduling, warnings, held = dict(g.scheduling), list(g.warnings), g.cpu_latency_held
-        started = g.start_run(spec, run_id="rt")
-        assert started.accepted, started.message
-        time.sleep(2.5)
-        rates.append(g.status_line())
-        result = g.wait_run(started, timeout=60.0)
+        record = session.run(spec, run_id="rt", on_progress=rate_at_2_5_s, timeout=60.0)
+        result = record.result
     finally:
-        forced = g.shutdown()
+        forced = session.close()
     assert forced == [] and g.leftover_shm == []
     assert result.outcome == "finished", result.reason
     assert held == os.access("/dev/cpu_dma_latency", os.W_OK) and not g.cpu_latency_held  # released at shutdown
@@ -61,8 +64,10 @@ def test_realtime_keeps_the_wall_clock_and_loses_no_sample(tmp_path: Path) -> No
     # samples (counted as late commands), it never drops any.
     assert result.summaries["actuator"]["commands"] == n
     samples = rig["samples"]
-    assert samples >= n and result.samples["seq"].size == samples
-    np.testing.assert_array_equal(result.samples["seq"], np.arange(samples))
+    recorded = record.data.samples
+    assert recorded is not None
+    assert samples >= n and len(recorded) == samples
+    np.testing.assert_array_equal(recorded.seq, np.arange(samples))
     # The wall clock: one sample per millisecond.
     assert 0.97 < rig["realtime_factor"] < 1.01, rig["realtime_factor"]
     gaps = result.sequence_gaps()

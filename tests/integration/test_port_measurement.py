@@ -13,12 +13,13 @@ import sys
 from pathlib import Path
 
 import numpy as np
-from fosusp_bringup.graph import Graph, load_config
-from fosusp_bringup.recording import Recorder
+from fosusp_bringup.graph import load_config
+from fosusp_bringup.session import BenchSession
 from fosusp_core.records import read_run
 
 from tests.conftest import isolated_ros_env
 
+_LIMIT_S = 300  # a 40-60 s lockstep run with its recorder, on a loaded machine
 ROOT = Path(__file__).resolve().parents[2]
 SPEC = {"road": {"type": "iso8608", "class": "C", "speed": 20.0, "duration": 40.0, "seed": 4}, "band_limit": 25.0}
 
@@ -28,11 +29,10 @@ def test_the_built_network_is_predicted_live_and_identified_from_the_bag(tmp_pat
         nodes={"sim_rig": {"electrical": "built", "circuit_timeout": 2.0}, "circuit_model": {"mode": "monitor"}}
     )
     env = isolated_ros_env(tmp_path)
-    with Graph(config, env=env, run_dir=tmp_path / "runs") as g, Recorder(g, bag_dir=tmp_path / "bags") as rec:
+    with BenchSession(config, out=tmp_path / "session", env=env) as bench:
         manifest = {"speed": 20.0, "road_seed": 4, "suspension": {"spec": "preset:fo_isd", "name": "FO-ISD"}}
-        rec.start("built", manifest, SPEC)
-        result = g.run(SPEC, run_id="built", timeout=240.0)
-        bag = rec.stop()
+        record = bench.run(SPEC, run_id="built", manifest=manifest, timeout=240.0)
+    result, bag = record.result, record.bag
     assert result.outcome == "finished", result.reason
     # Live: the circuit model's window of the last second, predicted against measured current.
     live = result.summaries["circuit_model"]["port_current_error_pct_rms"]

@@ -80,7 +80,7 @@ def test_recorded_run_has_every_message(bench: tuple[Graph, Recorder, dict[str, 
 
     published = {
         "/rig/daq/samples": int(result.summaries["sim_rig"]["samples"]),
-        "/rig/actuator/command": int(len(result.commands["seq"])),
+        "/rig/actuator/command": int(result.summaries["actuator"]["commands"]) + 1,  # and the DONE command
         "/rig/circuit/state": int(result.summaries["circuit_model"]["samples"]),
     }
     assert published["/rig/daq/samples"] == 20_000

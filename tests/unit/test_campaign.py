@@ -143,34 +143,34 @@ def test_campaign_run_refuses_a_duplicate_key_before_anything_starts(tmp_path: P
     assert r.stdout == "" and not out.exists()
 
 
-def test_the_campaign_bar_ends_exactly_at_its_total_and_never_goes_past_it(monkeypatch: pytest.MonkeyPatch) -> None:
+def test_the_campaign_bar_ends_exactly_at_its_total_and_never_goes_past_it() -> None:
     """Road seconds summed as floating-point deltas over a campaign ended a few ulp past the
     total: tqdm warned "clamping frac to range [0, 1]" and showed a negative time left."""
     import io
     import warnings
     from types import SimpleNamespace
+    from unittest.mock import create_autospec
 
     from fosusp_bringup import campaign_cmd
+    from fosusp_bringup.session import BenchSession, RunProgress, RunRecord
+    from fosusp_core.contract import RunState
     from tqdm import tqdm
 
-    monkeypatch.setattr(campaign_cmd.time, "sleep", lambda s: None)
     roads = [5.0, 9.0, 0.1, 2.3, 7.7, 0.3, 3.3, 1.1] * 2  # durations whose sums do not round evenly
 
-    def graph(duration: float) -> SimpleNamespace:
-        ts = iter([duration * k / 7 for k in range(8)] + [duration] * 3)
+    def session(duration: float) -> BenchSession:
+        bench = create_autospec(BenchSession, instance=True)
 
-        class Monitor:
-            @property
-            def run_status(self) -> SimpleNamespace:
-                t = next(ts)
-                return SimpleNamespace(run_id="r", bench_time=t, state=4 if t >= duration else 2)
+        def run(spec: object, *, run_id: str, manifest: object, on_progress: object) -> RunRecord:
+            for k in range(8):  # the progress a run reports, ending at its planned duration
+                t = duration * k / 7
+                on_progress(RunProgress(run_id, RunState.FINISHED if k == 7 else RunState.RUNNING, t, duration))
+            record = create_autospec(RunRecord, instance=True)
+            record.outcome, record.reason, record.bag, record.wall_time = "finished", "", Path("bag"), 0.1
+            return record
 
-        started = SimpleNamespace(accepted=True, message="", duration=duration)
-        return SimpleNamespace(
-            monitor=Monitor(),
-            start_run=lambda spec, run_id: started,
-            wait_run=lambda s: SimpleNamespace(outcome="finished", reason=""),
-        )
+        bench.run.side_effect = run
+        return bench
 
     bar = tqdm(total=sum(roads), file=io.StringIO(), mininterval=0)
     seen: list[float] = []
@@ -179,7 +179,9 @@ def test_the_campaign_bar_ends_exactly_at_its_total_and_never_goes_past_it(monke
         warnings.simplefilter("error")  # tqdm's clamping warning fails the test
         for road in roads:
             run = SimpleNamespace(spec={"road": {"duration": road}}, run_id="r")
-            campaign_cmd._one_run(graph(road), run, bar, quiet=True, base=done)
+            bench = session(road)
+            outcome = campaign_cmd._one_run(bench, run, {}, bar, quiet=True, base=done)
+            assert outcome[0] == "finished" and bench.run.call_count == 1
             done += road
             seen.append(bar.n)
             assert bar.n <= bar.total

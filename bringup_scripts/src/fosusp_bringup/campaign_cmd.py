@@ -24,8 +24,6 @@ import time
 from pathlib import Path
 from typing import Any
 
-from fosusp_core.contract import RunState
-
 from fosusp_bringup import project_root
 from fosusp_bringup.fileio import ConfigError, atomic_write_text
 
@@ -174,8 +172,7 @@ def _run_all(
 ) -> int:
     from tqdm import tqdm
 
-    from fosusp_bringup.graph import Graph
-    from fosusp_bringup.recording import Recorder
+    from fosusp_bringup.session import BenchSession
 
     failed = 0
     if not todo:
@@ -186,10 +183,10 @@ def _run_all(
     bar = tqdm(total=total_bench, desc=f"campaign {campaign.name}", disable=args.quiet, position=0, bar_format=_FORMAT)
     current = campaign.runs[0].suspension_spec
     done = 0.0  # road seconds of the runs before this one [s]
-    with Graph(cfg, env=env, run_dir=out / "runs") as g, Recorder(g, bag_dir=bags) as rec:
+    with BenchSession(cfg, out=out, env=env) as bench:
         for run in todo:
             if run.suspension_spec != current:
-                g.reconfigure({n: {"suspension": run.suspension_spec} for n in ("sim_rig", "circuit_model")})
+                bench.reconfigure({n: {"suspension": run.suspension_spec} for n in ("sim_rig", "circuit_model")})
                 current = run.suspension_spec
             manifest = {
                 "speed": run.speed,
@@ -198,11 +195,9 @@ def _run_all(
                 "bench_config_sha256": bench_sha,
                 "extra": {"campaign": campaign.name, "repetition": run.repetition, "road": run.spec["road"]},
             }
-            rec.start(run.run_id, manifest, run.spec)
-            result = _one_run(g, run, bar, args.quiet, base=done)
+            outcome, reason, bag, wall = _one_run(bench, run, manifest, bar, args.quiet, base=done)
             done += float(run.spec["road"]["duration"])
-            bag = rec.stop(result.reason or result.outcome)
-            status = "completed" if result.outcome == "finished" else "failed"
+            status = "completed" if outcome == "finished" else "failed"
             try:
                 m = read_run(bag).manifest
                 man = m.as_dict() if m is not None else {}
@@ -210,10 +205,10 @@ def _run_all(
                 status, man = "failed", {}
                 result_reason = f"bag unreadable: {e}"
             else:
-                result_reason = result.reason
+                result_reason = reason
             runs[run.run_id] = {
                 "status": status,
-                "outcome": result.outcome,
+                "outcome": outcome,
                 "reason": result_reason if status == "failed" else "",
                 "suspension": run.suspension,
                 "road": run.road,
@@ -222,7 +217,7 @@ def _run_all(
                 "repetition": run.repetition,
                 "seed": run.seed,
                 "bag": str(bag.relative_to(out)),
-                "wall_time_s": result.wall_time,
+                "wall_time_s": wall,
                 "manifest": man,
                 "finished_at": time.strftime("%Y-%m-%dT%H:%M:%S"),
             }
@@ -249,32 +244,38 @@ def _advance(bar: Any, target: float) -> None:
         bar.n = target
 
 
-def _one_run(g: Any, run: Any, bar: Any, quiet: bool, *, base: float = 0.0) -> Any:
-    """Start one run and follow it on ``bar`` (the campaign's, at ``base`` road seconds) and its own."""
+def _one_run(bench: Any, run: Any, manifest: dict[str, Any], bar: Any, quiet: bool, *, base: float = 0.0) -> Any:
+    """Play one run and follow it on ``bar`` (the campaign's, at ``base`` road seconds) and its own.
+
+    Returns ``(outcome, reason, bag, wall time [s])``; a refused run is an outcome too, with its bag.
+    """
     from tqdm import tqdm
 
-    started = g.start_run(run.spec, run_id=run.run_id)  # transient refusals are retried there, by code
-    if not started.accepted:
-        return started
-    inner = tqdm(total=started.duration, desc=run.run_id, leave=False, disable=quiet, position=1, bar_format=_FORMAT)
-    # The campaign bar counts road seconds, the run's bar the actuator's (its planned duration,
-    # the road's rounded to whole samples): the campaign bar moves by the run's share done.
+    from fosusp_bringup.session import RunProgress, RunRefused
+
     road = float(run.spec["road"]["duration"])
-    share = road / started.duration if started.duration > 0 else 0.0
-    shown = 0.0
-    end = time.monotonic() + 60.0 + 10.0 * started.duration
-    while time.monotonic() < end:
-        st = g.monitor.run_status if g.monitor is not None else None
-        if st is not None and st.run_id == run.run_id:
-            t = min(float(st.bench_time), started.duration)
-            if t > shown:
-                inner.update(t - shown)
-                shown = t
-                _advance(bar, base + min(road, share * t))
-            if RunState(int(st.state)).final:
-                break
-        time.sleep(0.1)
-    result = g.wait_run(started)
-    _advance(bar, base + road)
-    inner.close()
-    return result
+    bars: dict[str, Any] = {}
+
+    def follow(p: RunProgress) -> None:
+        # The campaign bar counts road seconds, the run's bar the actuator's (its planned duration,
+        # the road's rounded to whole samples): the campaign bar moves by the run's share done.
+        inner = bars.get("run")
+        if inner is None:
+            inner = bars["run"] = tqdm(
+                total=p.duration, desc=run.run_id, leave=False, disable=quiet, position=1, bar_format=_FORMAT
+            )
+        if p.bench_time > inner.n:
+            inner.update(p.bench_time - inner.n)
+        share = road / p.duration if p.duration > 0 else 0.0
+        _advance(bar, base + min(road, share * p.bench_time))
+
+    t0 = time.perf_counter()
+    try:
+        record = bench.run(run.spec, run_id=run.run_id, manifest=manifest, on_progress=follow)
+    except RunRefused as e:
+        return "refused", str(e), e.bag, time.perf_counter() - t0
+    finally:
+        _advance(bar, base + road)
+        if "run" in bars:
+            bars["run"].close()
+    return record.outcome, record.reason, record.bag, record.wall_time

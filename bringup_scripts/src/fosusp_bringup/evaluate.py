@@ -463,10 +463,13 @@ def compute_bench(
     import time
     from pathlib import Path
 
+    from fosusp_core.actuation import PHASE_DONE
+    from fosusp_core.contract import COMMAND_TOPIC
     from fosusp_core.hil import ActuatorDynamics, actuator_response
     from fosusp_core.metrics import rms
 
-    from fosusp_bringup.graph import Graph, GraphError, load_config, private_ros_env
+    from fosusp_bringup.graph import GraphError, load_config, private_ros_env
+    from fosusp_bringup.session import BenchSession, RunRefused
 
     step = progress or (lambda _what: None)
     cars = list(cars) if cars is not None else [fo_isd(), passive_reference()]
@@ -489,48 +492,48 @@ def compute_bench(
     runs: list[BenchRun] = []
     bench_time = wall = 0.0
     try:
-        graph = Graph(config, env=private_ros_env(log_dir=folder / "ros_log"), run_dir=folder / "runs")
+        session = BenchSession(config, out=folder, env=private_ros_env(log_dir=folder / "ros_log"))
         try:
-            graph.start()
+            session.start()
             bringup = time.perf_counter() - t_all
             step("bench graph up")
             b = study.bump
-            answer = graph.start_run(
-                {"road": {"type": "bump", "height": b.height, "length": b.length, "speed": b.speed}}
-            )
-            if answer.accepted:
-                finished = graph.wait_run(answer)
-                bump_answer = f"played ({finished.outcome}): {answer.message}"
-            else:
-                bump_answer = answer.message
+            bump = {"road": {"type": "bump", "height": b.height, "length": b.length, "speed": b.speed}}
+            try:
+                played = session.run(bump, run_id="bump")
+                bump_answer = f"played ({played.outcome}): {played.result.message}"
+            except RunRefused as e:
+                bump_answer = str(e)
             step("bump offered to the actuator")
             for n, car in enumerate(cars):
                 if n:
                     preset = _PRESET_OF[car.name]
-                    graph.reconfigure({"sim_rig": {"suspension": preset}, "circuit_model": {"suspension": preset}})
+                    session.reconfigure({"sim_rig": {"suspension": preset}, "circuit_model": {"suspension": preset}})
                 for v in study.speeds:
                     spec = {
                         "road": {"type": "iso8608", "class": study.road_class, "speed": float(v),
                                  "duration": float(duration), "seed": int(round(v))},
                         "band_limit": float(band_limit),
                     }  # fmt: skip
-                    result = graph.run(spec, run_id=f"{car.name}-{v:g}")
-                    if result.outcome != "finished":
-                        raise GraphError(
-                            f"bench run {result.run_id} {result.outcome}: {result.reason or result.message}"
-                        )
-                    got = Indices(**{i: rms(result.samples[i]) for i in INDICES})
-                    plan = result.commands["plan_z"]
-                    t = np.arange(plan.size) / fs
-                    offline = time_response(car, (t, actuator_response(plan, fs, servo))).rms()
-                    gaps = sum(result.sequence_gaps().values())
-                    rig = result.summaries.get("sim_rig", {})
+                    record = session.run(spec, run_id=f"{car.name}-{v:g}", manifest={"speed": float(v)})
+                    if record.failed:
+                        raise GraphError(f"bench run {record.run_id} {record.outcome}: {record.reason}")
+                    # Every number from the run's bag: what the DAQ recorded and what the actuator played.
+                    data = record.data
+                    assert data.samples is not None
+                    got = Indices(**{i: rms(data.samples[i]) for i in INDICES})
+                    commands = data.topics[COMMAND_TOPIC]
+                    played_z = np.asarray(commands["displacement"], dtype=float)[commands["phase"] != PHASE_DONE]
+                    t = np.arange(played_z.size) / fs
+                    offline = time_response(car, (t, actuator_response(played_z, fs, servo))).rms()
+                    gaps = sum(record.result.sequence_gaps().values())
+                    rig = record.summaries.get("sim_rig", {})
                     bench_time += float(rig.get("bench_time_s", 0.0))
                     wall += float(rig.get("wall_time_s", 0.0))
-                    runs.append(BenchRun(car.name, float(v), result.run_id, got, offline, result.wall_time, gaps))
+                    runs.append(BenchRun(car.name, float(v), record.run_id, got, offline, record.wall_time, gaps))
                     step(f"{car.name}: bench run at {v:g} m/s")
         finally:
-            graph.shutdown()
+            session.close()
         step("bench graph down")
     finally:
         if tmp is not None:

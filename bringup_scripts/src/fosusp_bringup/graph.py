@@ -43,9 +43,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-import numpy as np
 import yaml
-from fosusp_core.contract import START_RUN_SERVICE, TRANSIENT_REFUSALS, Refusal
+from fosusp_core.contract import START_RUN_SERVICE, SUMMARY_TOPIC, TRANSIENT_REFUSALS, Refusal
 from fosusp_core.errors import FosuspError
 from fosusp_core.yaml_files import dump_yaml
 
@@ -441,7 +440,7 @@ def shared_memory_of(pid: int) -> set[str]:
 # ---------------------------------------------------------------------------- results
 @dataclass(frozen=True, eq=False)
 class RunResult:
-    """What a run left: its outcome, every node's summary, the samples and the commands.
+    """How a run ended: its outcome and every node's summary (the data is in its bag: the session's record).
 
     Attributes
     ----------
@@ -457,11 +456,7 @@ class RunResult:
     message : str
         The actuator's answer to the start request.
     summaries : dict
-        Node name -> its run summary (JSON data), for the nodes that wrote one.
-    samples : dict of ndarray
-        The acquired record (``daq.npz``): channel -> samples in SI units, plus ``seq``.
-    commands : dict of ndarray
-        The commands sent (``actuator.npz``): ``seq``, ``z``, ``v``, ``a``, ``phase``, ``plan_z``.
+        Node name -> its run summary (from ``/rig/run/summary``), for the nodes that gave one.
     wall_time : float
         Wall time from the start request to the end of the run [s].
     folder : Path
@@ -478,8 +473,6 @@ class RunResult:
     reason: str
     message: str
     summaries: dict[str, dict[str, Any]] = field(default_factory=dict)
-    samples: dict[str, np.ndarray] = field(default_factory=dict)
-    commands: dict[str, np.ndarray] = field(default_factory=dict)
     wall_time: float = 0.0
     folder: Path = Path()
     duration: float = 0.0
@@ -515,7 +508,7 @@ class _Monitor:
     def __init__(self, domain_id: int) -> None:
         import rclpy
         from diagnostic_msgs.msg import DiagnosticArray
-        from fosusp_interfaces.msg import RigStatus
+        from fosusp_interfaces.msg import RigStatus, RunSummary
         from rclpy.executors import SingleThreadedExecutor
         from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
         from rclpy.signals import SignalHandlerOptions
@@ -539,11 +532,21 @@ class _Monitor:
         self.run_status: Any = None
         self.final: dict[str, Any] = {}  # run id -> final actuator status
         self.diagnostics: dict[str, dict[str, str]] = {}
+        self.summaries: dict[str, dict[str, dict[str, Any]]] = {}  # run id -> node -> its summary
+        self.listeners: list[Callable[[str, Any], None]] = []
+        """Called with (source, RigStatus) on every status message: ``rig``, ``daq`` or ``run``."""
         self.changed = threading.Condition(self.lock)
         self.node.create_subscription(RigStatus, "/rig/status", self._on_rig, status_qos)
         self.node.create_subscription(RigStatus, DAQ_STATUS_TOPIC, self._on_daq, status_qos)
         self.node.create_subscription(RigStatus, "/rig/actuator/status", self._on_run, status_qos)
         self.node.create_subscription(DiagnosticArray, "/diagnostics", self._on_diag, diag_qos)
+        summary_qos = QoSProfile(
+            history=HistoryPolicy.KEEP_LAST,
+            depth=32,
+            reliability=ReliabilityPolicy.RELIABLE,
+            durability=DurabilityPolicy.TRANSIENT_LOCAL,
+        )
+        self.node.create_subscription(RunSummary, SUMMARY_TOPIC, self._on_summary, summary_qos)
         self._stop = threading.Event()
         self.thread = threading.Thread(target=self._spin, name="fosusp-launcher-spin", daemon=True)
         self.thread.start()
@@ -561,17 +564,31 @@ class _Monitor:
         with self.changed:
             self.rig_status = msg
             self.changed.notify_all()
+        self._tell("rig", msg)
 
     def _on_daq(self, msg: Any) -> None:
         with self.changed:
             self.daq_status = msg
             self.changed.notify_all()
+        self._tell("daq", msg)
 
     def _on_run(self, msg: Any) -> None:
         with self.changed:
             self.run_status = msg
             if msg.state in _FINAL and msg.run_id:
                 self.final[msg.run_id] = msg
+            self.changed.notify_all()
+        self._tell("run", msg)
+
+    def _tell(self, source: str, msg: Any) -> None:
+        for listener in list(self.listeners):
+            listener(source, msg)
+
+    def _on_summary(self, msg: Any) -> None:
+        import json
+
+        with self.changed:
+            self.summaries.setdefault(str(msg.run_id), {})[str(msg.node)] = json.loads(msg.summary_json)
             self.changed.notify_all()
 
     def _on_diag(self, msg: Any) -> None:
@@ -1069,9 +1086,7 @@ class Graph:
             )
         final = self.monitor.final[rid]
         outcome, reason = _FINAL[int(final.state)], str(final.reason)
-        summaries = self._collect(folder)
-        samples = _load_npz(folder / "daq.npz")
-        commands = _load_npz(folder / "actuator.npz")
+        summaries = self._collect(rid)
         rig = summaries.get("sim_rig", {})
         if outcome == "finished" and rig.get("outcome") == "fault":
             outcome, reason = "fault", str(rig.get("reason", ""))
@@ -1082,8 +1097,6 @@ class Graph:
             reason,
             started.message,
             summaries,
-            samples,
-            commands,
             wall,
             folder,
             started.duration,
@@ -1094,26 +1107,20 @@ class Graph:
         """Start a run and wait for its end (see :meth:`start_run`, :meth:`wait_run`)."""
         return self.wait_run(self.start_run(spec, run_id), timeout)
 
-    def _collect(self, folder: Path, wait: float = 60.0) -> dict[str, dict[str, Any]]:
-        """Every live node's summary of the run (waiting up to ``wait`` for the stragglers: the
-        DAQ's record may trail a lockstep run on a loaded machine)."""
-        import json
+    def _collect(self, run_id: str, wait: float = 60.0) -> dict[str, dict[str, Any]]:
+        """Every live node's summary of the run, as it came on ``/rig/run/summary`` (waiting up to
+        ``wait`` for the stragglers: the DAQ's record may trail a lockstep run on a loaded machine)."""
+        m = self.monitor
+        assert m is not None
 
-        expect = {"sim_rig": "sim_rig.json", "daq": "daq.json", "circuit_model": "circuit_model.json"}
-        expect["actuator"] = "actuator.json"
-        end = time.monotonic() + wait
-        out: dict[str, dict[str, Any]] = {}
-        while True:
-            for node, fname in expect.items():
-                if node in out:
-                    continue
-                path = folder / fname
-                if path.is_file():
-                    out[node] = json.loads(path.read_text(encoding="utf-8"))
+        def complete() -> bool:
             alive = {n for n, p in self.procs.items() if p.popen.poll() is None}
-            if all(n in out for n in expect if n in alive) or time.monotonic() > end:
-                return out
-            time.sleep(0.02)
+            got = m.summaries.get(run_id, {})
+            return all(n in got for n, _ in self.nodes if n in alive)
+
+        m.wait_for(complete, wait)
+        with m.lock:
+            return {n: dict(v) for n, v in m.summaries.get(run_id, {}).items()}
 
     def estop(self, reason: str = "e-stop from the launcher", timeout: float = 5.0) -> Any:
         """Call the actuator's e-stop; returns its response (``rest_within`` [s])."""
@@ -1280,13 +1287,6 @@ class Graph:
 
     def exit_codes(self) -> dict[str, int | None]:
         return {n: p.popen.poll() for n, p in self.procs.items()}
-
-
-def _load_npz(path: Path) -> dict[str, np.ndarray]:
-    if not path.is_file():
-        return {}
-    with np.load(path) as data:
-        return {k: data[k] for k in data.files}
 
 
 @contextlib.contextmanager

@@ -25,7 +25,8 @@ from fosusp_core.yaml_files import dump_yaml
 
 from fosusp_bringup import project_root
 from fosusp_bringup.fileio import ConfigError, read_yaml
-from fosusp_bringup.graph import Graph, GraphError, RunResult, load_config
+from fosusp_bringup.graph import Graph, GraphError, load_config
+from fosusp_bringup.session import BenchSession, RunProgress, RunRecord, RunRefused
 
 __all__ = ["register", "run"]
 
@@ -109,11 +110,9 @@ def _spec_text(path: Path) -> str:
     return dump_yaml(data)
 
 
-def _report(result: RunResult) -> None:
-    if not result.accepted:
-        print(f"run {result.run_id} refused: {result.message}")
-        return
-    print(f"run {result.run_id}: {result.outcome} ({result.reason}) in {result.wall_time:.1f} s wall")
+def _report(record: RunRecord) -> None:
+    result = record.result
+    print(f"run {record.run_id}: {record.outcome} ({record.reason}) in {record.wall_time:.1f} s wall")
     rig = result.summaries.get("sim_rig", {})
     if rig:
         factor = rig.get("realtime_factor") or math.nan
@@ -123,10 +122,46 @@ def _report(result: RunResult) -> None:
         )
     gaps = result.sequence_gaps()
     print(f"  sequence gaps: {sum(gaps.values())} ({', '.join(f'{k} {v}' for k, v in sorted(gaps.items()))})")
-    if result.samples.get("body_acc") is not None and result.samples["body_acc"].size:
-        values = ", ".join(f"{i} {rms(result.samples[i]):.5g} {UNITS[i]}" for i in INDICES)
+    data = record.data
+    if data.samples is not None and len(data.samples):
+        values = ", ".join(f"{i} {rms(data.samples[i]):.5g} {UNITS[i]}" for i in INDICES)
         print(f"  RMS: {values}")
-    print(f"  record: {result.folder}")
+    print(f"  record: {record.bag}")
+
+
+def _print_scheduling(graph: Graph) -> None:
+    applied = graph.schedule
+    if applied.priority or applied.cpus or applied.cpu_latency is not None:
+        sched = ", ".join(f"{n} {got}" for n, got in graph.scheduling.items())
+        if graph.cpu_latency_held and graph.schedule.cpu_latency is not None:
+            sched += f"; CPU idle latency held at {graph.schedule.cpu_latency * 1e6:g} us"
+        print(f"fosusp up: scheduling ({graph.section}): {sched}", file=sys.stderr, flush=True)
+    for line in graph.warnings:
+        print(f"fosusp up: warning: {line}", file=sys.stderr, flush=True)
+
+
+def _play(session: BenchSession, spec: str, run_id: str | None, stop: threading.Event) -> int:
+    """Play one run spec, a status line a second; Ctrl-C brings the actuator to rest first."""
+    shown = {"next": time.monotonic(), "estop": False}
+
+    def progress(_: RunProgress) -> None:
+        if time.monotonic() >= shown["next"]:
+            print(session.graph.status_line(), file=sys.stderr, flush=True)
+            shown["next"] = time.monotonic() + STATUS_PERIOD_S
+        if stop.is_set() and not shown["estop"]:
+            shown["estop"] = True
+            rest = session.estop("interrupted at the terminal")
+            print(f"fosusp up: interrupted: e-stop, at rest within {rest:.3f} s", file=sys.stderr, flush=True)
+
+    try:
+        record = session.run(spec, run_id=run_id, on_progress=progress)
+    except RunRefused as e:
+        print(f"run refused ({e.code.name}): {e}")
+        return EXIT_FAILED
+    _report(record)
+    if stop.is_set():
+        return EXIT_INTERRUPTED
+    return EXIT_FAILED if record.failed else 0
 
 
 def _hardware_preflight(bench: Path) -> int | None:
@@ -183,7 +218,8 @@ def run(args: argparse.Namespace) -> int:
             config = config.with_(**changes)
         spec = _spec_text(args.run) if args.run is not None else None
         # Emulation is checked before any hardware is touched: the refusal needs no driver.
-        graph = Graph(config, run_dir=args.run_dir, bench=bench, emulate=args.emulate)
+        out = args.run_dir if args.run_dir is not None else config.run_dir()
+        session = BenchSession(config, out=out, bench=bench, emulate=args.emulate)
     except (ConfigError, GraphError) as e:
         print(f"fosusp up: {e}", file=sys.stderr)
         return EXIT_BAD_INPUT
@@ -191,56 +227,41 @@ def run(args: argparse.Namespace) -> int:
         code = _hardware_preflight(bench)
         if code is not None:
             return code
-        mode = "emulate" if graph.emulation is not None else "monitor (the built network on the motor)"
+        mode = "emulate" if session.graph.emulation is not None else "monitor (the built network on the motor)"
         print(f"fosusp up: circuit model in {mode} mode", file=sys.stderr, flush=True)
     stop = threading.Event()
     previous = {s: signal.signal(s, lambda *_: stop.set()) for s in (signal.SIGINT, signal.SIGTERM)}
+    graph = session.graph
     names = ", ".join(n for n, _ in graph.nodes)
     what = f"hardware, {bench}" if bench is not None else config.mode
-    print(f"fosusp up: starting {names} ({what}, {config.source})", file=sys.stderr, flush=True)
+    print(f"fosusp up: starting {names} and the recorder ({what}, {config.source})", file=sys.stderr, flush=True)
     t0 = time.perf_counter()
     try:
         try:
-            graph.start()
+            session.start()
         except GraphError as e:
             print(f"fosusp up: {e}", file=sys.stderr)
             bad = any(code == EXIT_BAD_INPUT for code in graph.exit_codes().values())
             return EXIT_BAD_INPUT if bad else EXIT_FAILED
         pids = ", ".join(f"{n} {p}" for n, p in graph.pids.items())
         print(f"fosusp up: graph up in {time.perf_counter() - t0:.1f} s (pids: {pids})", file=sys.stderr, flush=True)
-        applied = graph.schedule
-        if applied.priority or applied.cpus or applied.cpu_latency is not None:
-            sched = ", ".join(f"{n} {got}" for n, got in graph.scheduling.items())
-            if graph.cpu_latency_held and graph.schedule.cpu_latency is not None:
-                sched += f"; CPU idle latency held at {graph.schedule.cpu_latency * 1e6:g} us"
-            print(f"fosusp up: scheduling ({graph.section}): {sched}", file=sys.stderr, flush=True)
-        for line in graph.warnings:
-            print(f"fosusp up: warning: {line}", file=sys.stderr, flush=True)
-        started = graph.start_run(spec, args.run_id) if spec is not None else None
-        if started is not None and not started.accepted:
-            _report(started)
-            return EXIT_FAILED
-        result: RunResult | None = None
+        _print_scheduling(graph)
+        if spec is not None:
+            return _play(session, spec, args.run_id, stop)
         next_status = time.monotonic()
         while not stop.is_set():
             if time.monotonic() >= next_status:
                 print(graph.status_line(), file=sys.stderr, flush=True)
                 next_status += STATUS_PERIOD_S
-            if started is not None and graph.monitor is not None and started.run_id in graph.monitor.final:
-                result = graph.wait_run(started)
-                break
             dead = [n for n, code in graph.exit_codes().items() if code is not None]
             if dead:
                 print(f"fosusp up: node {dead[0]} exited unexpectedly; shutting down", file=sys.stderr)
                 return EXIT_FAILED
             stop.wait(0.05)
-        if result is not None:
-            _report(result)
-            return EXIT_FAILED if result.failed else 0
         print("fosusp up: stopping (interrupted)", file=sys.stderr, flush=True)
-        return 0 if spec is None else EXIT_INTERRUPTED
+        return 0
     finally:
-        forced = graph.shutdown()
+        forced = session.close()
         for s, handler in previous.items():
             signal.signal(s, handler)
         if forced:

@@ -12,7 +12,8 @@ Topics (SI units throughout, REP 103)
 terminal voltage and current; ``/rig/daq/status`` the acquisition's state; ``/rig/circuit/state``
 the circuit model's answer to each sample; ``/rig/circuit/status`` its passivity guard's
 verdict; ``/rig/actuator/command`` the displacement commands; ``/rig/actuator/status`` the run
-controller's state; ``/rig/status`` the (simulated) rig's state.
+controller's state; ``/rig/status`` the (simulated) rig's state; ``/rig/run/summary`` every
+node's summary of a run that has ended.
 """
 
 from __future__ import annotations
@@ -29,6 +30,8 @@ __all__ = [
     "COMMAND_TOPIC",
     "RUN_STATUS_TOPIC",
     "RIG_STATUS_TOPIC",
+    "SUMMARY_TOPIC",
+    "SUMMARY_NODES",
     "DIAGNOSTICS_TOPIC",
     "START_RUN_SERVICE",
     "STOP_RUN_SERVICE",
@@ -52,6 +55,10 @@ CIRCUIT_STATUS_TOPIC = "/rig/circuit/status"
 COMMAND_TOPIC = "/rig/actuator/command"
 RUN_STATUS_TOPIC = "/rig/actuator/status"
 RIG_STATUS_TOPIC = "/rig/status"
+SUMMARY_TOPIC = "/rig/run/summary"
+"""Each node's summary of a run once it has ended (RunSummary: JSON), recorded in the run's bag."""
+SUMMARY_NODES = ("sim_rig", "daq", "circuit_model", "actuator")
+"""The nodes that summarise every run of the simulated graph (the lab's has no sim_rig)."""
 DIAGNOSTICS_TOPIC = "/diagnostics"
 
 START_RUN_SERVICE = "/rig/actuator/start_run"

@@ -12,6 +12,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/CircuitState.msg"
   "msg/RigStatus.msg"
   "msg/PortSamples.msg"
+  "msg/RunSummary.msg"
   "srv/StartRun.srv"
   "srv/StopRun.srv"
   "srv/EStop.srv"

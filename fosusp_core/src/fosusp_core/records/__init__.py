@@ -14,6 +14,8 @@ A run is a rosbag2 bag, version 9 (ROS 2 Jazzy and later): a folder ``<run>/`` h
 - :func:`read_run` reads a bag into numpy arrays (:class:`RunData`): every topic as columns,
   ``DaqSamples`` blocks expanded to per-sample channels with sequence numbers and times, the
   manifest, and the RMS indices (:meth:`RunData.indices`).
+- :func:`run_summaries` gives every node's summary of the run from the bag (counts, latency,
+  faults, the passivity guard): the bag is the run's one record.
 - :func:`read_raw` gives the recorded messages undecoded (CDR bytes, log times, offered QoS),
   for re-publishing them (``fosusp replay --publish``).
 - :func:`recover` rebuilds a bag whose writer was killed (no ``metadata.yaml``, no summary)
@@ -58,6 +60,7 @@ from fosusp_core.records._reader import (
     read_run,
 )
 from fosusp_core.records._recover import CRASHED_SUFFIX, RecoveryReport, recover
+from fosusp_core.records._summaries import run_summaries
 from fosusp_core.records._writer import (
     CHUNK_FILL,
     CIRCUIT_TOPIC,
@@ -137,4 +140,5 @@ __all__ = [
     "CRASHED_SUFFIX",
     "RecoveryReport",
     "recover",
+    "run_summaries",
 ]

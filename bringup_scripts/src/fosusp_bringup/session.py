@@ -1,0 +1,298 @@
+"""The bench session: one way to play run specs on the bench, under every caller.
+
+:class:`BenchSession` brings up the bench graph (simulated, or the lab's with a bench file) and
+the recorder, plays run specs one at a time and hands back each run's one record, its bag
+(:class:`RunRecord`). ``fosusp up``, ``fosusp campaign run`` and ``fosusp demo`` are clients of
+it, and so are drive iteration, identification runs and the live view: none of them spawns
+nodes, reads node files or decides anything on the text of a message::
+
+    with BenchSession(load_config(), out=Path("out/session")) as bench:
+        record = bench.run({"road": {"type": "iso8608", "class": "C", "speed": 20.0, "duration": 20.0}})
+        print(record.data.indices())
+
+What a session guarantees:
+
+- every run it plays is recorded: the bag holds the samples, the commands, the circuit model's
+  answers, every node's run summary (``/rig/run/summary``) and the manifest;
+- a refusal raises :class:`RunRefused` with its code (:class:`fosusp_core.contract.Refusal`);
+  refusals that clear by themselves after a bring-up are retried on their code only;
+- its status stream (:meth:`BenchSession.subscribe`) gives every state change of the rig, the
+  DAQ and the run controller, for a progress bar or a live view;
+- :meth:`BenchSession.close` leaves no process and no shared memory of the session's behind
+  (what it had to kill is in :attr:`BenchSession.forced`).
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from functools import cached_property
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from fosusp_core.contract import Refusal, RunState
+
+from fosusp_bringup.graph import BenchConfig, Graph, GraphError, RunResult
+
+if TYPE_CHECKING:
+    from fosusp_core.records import RunData
+
+    from fosusp_bringup.recording import Recorder
+
+__all__ = ["BenchSession", "RunRecord", "RunRefused", "RunProgress", "SessionStatus"]
+
+_PROGRESS_PERIOD_S = 0.1
+
+
+class RunRefused(GraphError):
+    """The bench refused a run: :attr:`code` says why (decide on it), ``str()`` in one line."""
+
+    def __init__(self, code: Refusal, message: str, bag: Path | None = None) -> None:
+        super().__init__(message)
+        self.code = code
+        self.bag = bag
+        """The (empty) bag the refused run left, with the refusal in its manifest."""
+
+
+@dataclass(frozen=True)
+class SessionStatus:
+    """One state change on the bench (the status stream).
+
+    Attributes
+    ----------
+    source : str
+        ``rig`` (``/rig/status``), ``daq`` (``/rig/daq/status``) or ``run`` (the run controller).
+    state : RunState
+        The new state.
+    run_id, reason : str
+        The run it concerns and why (FAULT, ESTOP, FINISHED), as reported.
+    bench_time : float
+        Bench time of the run [s].
+    samples : int
+        Samples (or commands) of the run so far.
+    """
+
+    source: str
+    state: RunState
+    run_id: str
+    reason: str
+    bench_time: float
+    samples: int
+
+
+@dataclass(frozen=True)
+class RunProgress:
+    """Where a run is: bench time [s] of its planned duration [s], and its state."""
+
+    run_id: str
+    state: RunState
+    bench_time: float
+    duration: float
+
+
+@dataclass(frozen=True, eq=False)
+class RunRecord:
+    """A run played on the bench, and its one record: the bag.
+
+    Attributes
+    ----------
+    run_id : str
+        The run's id (its bag folder's name).
+    outcome : str
+        ``finished``, ``fault``, ``estop`` or ``timeout``.
+    reason : str
+        Why it ended so.
+    bag : Path
+        The run's bag folder (rosbag2 MCAP).
+    duration : float
+        Planned length of the run, ramps included [s of bench time].
+    wall_time : float
+        Wall time from the start request to the end of the run [s].
+    """
+
+    run_id: str
+    outcome: str
+    reason: str
+    bag: Path
+    duration: float
+    wall_time: float
+    result: RunResult = field(repr=False)
+
+    @property
+    def failed(self) -> bool:
+        return self.outcome != "finished"
+
+    @cached_property
+    def data(self) -> RunData:
+        """The bag read into arrays (:func:`fosusp_core.records.read_run`)."""
+        from fosusp_core.records import read_run
+
+        return read_run(self.bag)
+
+    @cached_property
+    def summaries(self) -> dict[str, dict[str, Any]]:
+        """Every node's summary of the run, as recorded in the bag."""
+        from fosusp_core.records import run_summaries
+
+        return run_summaries(self.data, self.run_id)
+
+
+class BenchSession:
+    """The bench graph and its recorder, playing runs (see the module notes).
+
+    Parameters
+    ----------
+    config : BenchConfig
+        The graph settings (``config/bench_sim.yaml``).
+    out : Path
+        Where the session's bags (``bags/<run_id>/``) and node logs (``runs/.logs``) go.
+    bench : Path, optional
+        A lab bench file: the lab's graph (run the hardware preflight first).
+    emulate : bool
+        With ``bench``: emulate the network (checked: :class:`~fosusp_bringup.emulation_gate.EmulationRefused`).
+    env : mapping, optional
+        Environment of the processes (default this process's, loopback-only discovery).
+    """
+
+    def __init__(
+        self,
+        config: BenchConfig,
+        *,
+        out: Path,
+        bench: Path | None = None,
+        emulate: bool = False,
+        env: Mapping[str, str] | None = None,
+    ) -> None:
+        self.out = Path(out)
+        self.bags = self.out / "bags"
+        self.graph = Graph(config, env=env, run_dir=self.out / "runs", bench=bench, emulate=emulate)
+        self._recorder: Recorder | None = None
+        self._listeners: list[Callable[[SessionStatus], None]] = []
+        self.forced: list[str] = []
+        """Processes :meth:`close` had to kill."""
+        self._suspension = str(self.graph.parameters("circuit_model").get("suspension", ""))
+
+    # ------------------------------------------------------------------ life
+    def __enter__(self) -> BenchSession:
+        self.start()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def start(self) -> None:
+        """Bring the graph and the recorder up; every node active and the rig (or DAQ) ARMED.
+
+        Raises
+        ------
+        GraphError
+            A node that does not come up, with its one-line reason; nothing is left running.
+        """
+        from fosusp_bringup.recording import Recorder
+
+        self.graph.start()
+        assert self.graph.monitor is not None
+        self.graph.monitor.listeners.append(self._on_status)
+        try:
+            self._recorder = Recorder(self.graph, bag_dir=self.bags)
+            self._recorder.start_process()
+        except BaseException:
+            self.close()
+            raise
+
+    def close(self) -> list[str]:
+        """Stop the recorder and every node through their lifecycles; what had to be killed."""
+        if self._recorder is not None:
+            self._recorder.shutdown()
+            self._recorder = None
+        self.forced = self.graph.shutdown()
+        return self.forced
+
+    # ------------------------------------------------------------------ status
+    def subscribe(self, listener: Callable[[SessionStatus], None]) -> Callable[[], None]:
+        """Call ``listener`` on every state change (from the session's thread); returns the unsubscriber."""
+        self._listeners.append(listener)
+        return lambda: self._listeners.remove(listener) if listener in self._listeners else None
+
+    def _on_status(self, source: str, msg: Any) -> None:
+        status = SessionStatus(
+            source, RunState(int(msg.state)), str(msg.run_id), str(msg.reason), float(msg.bench_time), int(msg.samples)
+        )
+        for listener in list(self._listeners):
+            listener(status)
+
+    # ------------------------------------------------------------------ runs
+    def run(
+        self,
+        spec: Mapping[str, Any] | str,
+        *,
+        run_id: str | None = None,
+        manifest: Mapping[str, Any] | None = None,
+        on_progress: Callable[[RunProgress], None] | None = None,
+        timeout: float | None = None,
+    ) -> RunRecord:
+        """Play ``spec`` and wait for its end; its record.
+
+        Parameters
+        ----------
+        spec : mapping or str
+            The run spec (road, band limit, ramps), as a mapping or YAML text.
+        run_id : str, optional
+            The run's id (default ``run-<time>``): its bag is ``<out>/bags/<run_id>``.
+        manifest : mapping, optional
+            What the bag's manifest says of the run besides its id, times and outcome
+            (``suspension``, ``speed``, ``road_seed``, ``extra``, ...).
+        on_progress : callable, optional
+            Called about ten times a second with the run's :class:`RunProgress`.
+        timeout : float, optional
+            Longest wait for the end [s] (default 60 s plus ten times the planned duration).
+
+        Raises
+        ------
+        RunRefused
+            The bench refused the run (its code and message); nothing moved.
+        GraphError
+            The graph or the recorder failed.
+        """
+        rec = self._recorder
+        if rec is None:
+            raise GraphError("start() the session first")
+        rid = run_id or time.strftime("run-%Y%m%d-%H%M%S")
+        # The bag says which strut was on the rig, unless the caller says more.
+        rec.start(rid, {"suspension": {"spec": self._suspension}, **dict(manifest or {})}, spec)
+        started = self.graph.start_run(spec, run_id=rid)
+        if not started.accepted:
+            bag = rec.stop(f"refused: {started.message}")
+            raise RunRefused(started.refusal, started.message, bag)
+        if on_progress is not None:
+            self._follow(started, on_progress)
+        result = self.graph.wait_run(started, timeout)
+        bag = rec.stop(result.reason or result.outcome)
+        return RunRecord(rid, result.outcome, result.reason, bag, started.duration, result.wall_time, result)
+
+    def _follow(self, started: RunResult, on_progress: Callable[[RunProgress], None]) -> None:
+        m = self.graph.monitor
+        assert m is not None
+        end = time.monotonic() + 60.0 + 10.0 * started.duration
+        while time.monotonic() < end:
+            st = m.run_status
+            if st is not None and st.run_id == started.run_id:
+                state = RunState(int(st.state))
+                t = min(float(st.bench_time), started.duration)
+                on_progress(RunProgress(started.run_id, state, t, started.duration))
+                if state.final:
+                    return
+            time.sleep(_PROGRESS_PERIOD_S)
+
+    def estop(self, reason: str = "e-stop from the session") -> float:
+        """Bring the actuator to rest within its e-stop time, limits kept; when it will be at rest [s]."""
+        resp = self.graph.estop(reason)
+        return float(resp.rest_within)
+
+    def reconfigure(self, values: Mapping[str, Mapping[str, Any]]) -> None:
+        """Change node parameters between runs (e.g. the suspension on the rig), through the lifecycle."""
+        self.graph.reconfigure(values)
+        suspension = values.get("circuit_model", {}).get("suspension")
+        if suspension is not None:
+            self._suspension = str(suspension)

@@ -1,0 +1,67 @@
+"""The bench session (fosusp_bringup.session) on the real multi-process simulated graph."""
+
+from __future__ import annotations
+
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from fosusp_bringup.graph import load_config
+from fosusp_bringup.session import BenchSession, RunRefused, SessionStatus
+from fosusp_core.contract import Refusal, RunState
+
+from tests.conftest import isolated_ros_env
+
+_LIMIT_S = 300  # a 40-60 s lockstep run with its recorder, on a loaded machine
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def test_the_session_example_runs_as_written(tmp_path: Path) -> None:
+    doc = (ROOT / "docs" / "SESSION.md").read_text(encoding="utf-8")
+    code = re.search(r"```python\n(.*?)```", doc, re.S)
+    assert code is not None
+    assert len(code.group(1).strip().splitlines()) <= 25
+    script = tmp_path / "session_example.py"
+    script.write_text(code.group(1), encoding="utf-8")
+    r = subprocess.run(
+        [sys.executable, str(script)],
+        env=isolated_ros_env(tmp_path),
+        capture_output=True,
+        text=True,
+        timeout=180,
+        check=False,
+    )
+    assert r.returncode == 0, r.stderr
+    lines = r.stdout.strip().splitlines()
+    assert lines[0] == "class-c-20: finished, bag class-c-20"
+    values = {ln.split()[0]: float(ln.split()[-2]) for ln in lines[1:]}
+    assert 0.1 < values["body"] < 5.0 and 0.1 < values["working"] < 50.0 and 10.0 < values["tyre"] < 5000.0
+
+
+def test_one_record_per_run_refusals_by_code_and_a_status_stream(tmp_path: Path) -> None:
+    seen: list[SessionStatus] = []
+    spec = {"road": {"type": "iso8608", "class": "C", "speed": 20.0, "duration": 3.0, "seed": 2}, "band_limit": 25.0}
+    with BenchSession(load_config(), out=tmp_path / "s", env=isolated_ros_env(tmp_path)) as bench:
+        unsubscribe = bench.subscribe(seen.append)
+        progress: list[float] = []
+        record = bench.run(
+            spec, run_id="ok", manifest={"speed": 20.0}, on_progress=lambda p: progress.append(p.bench_time)
+        )
+        unsubscribe()
+        with pytest.raises(RunRefused) as refused:
+            bench.run({"road": {"type": "iso8608", "class": "Q", "speed": 20.0, "duration": 3.0}}, run_id="bad")
+    assert bench.forced == [] and bench.graph.leftover_shm == []
+    assert refused.value.code == Refusal.BAD_SPEC and refused.value.bag is not None
+    assert record.outcome == "finished" and record.bag == tmp_path / "s" / "bags" / "ok"
+    # The bag is the record: samples, commands and every node's summary are in it.
+    assert len(record.data.samples) == 3000
+    assert set(record.summaries) == {"sim_rig", "daq", "circuit_model", "actuator"}
+    assert record.summaries["actuator"]["commands"] == 3000
+    assert record.summaries["sim_rig"]["samples"] == 3000
+    assert not any((tmp_path / "s" / "runs").rglob("*.json")) and not any((tmp_path / "s" / "runs").rglob("*.npz"))
+    # The status stream saw the run start and end; the progress reached the planned duration.
+    assert any(s.source == "run" and s.state == RunState.RUNNING and s.run_id == "ok" for s in seen)
+    assert any(s.source == "run" and s.state == RunState.FINISHED and s.run_id == "ok" for s in seen)
+    assert progress and progress[-1] == pytest.approx(3.0, abs=0.2)
