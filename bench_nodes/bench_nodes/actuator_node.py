@@ -45,7 +45,16 @@ import time
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
-from fosusp_core.contract import COMMAND_TOPIC, Refusal
+from fosusp_core.contract import (
+    COMMAND_TOPIC,
+    ESTOP_SERVICE,
+    RIG_STATUS_TOPIC,
+    RUN_STATUS_TOPIC,
+    SAMPLES_TOPIC,
+    START_RUN_SERVICE,
+    STOP_RUN_SERVICE,
+    Refusal,
+)
 from fosusp_core.errors import FosuspError
 from fosusp_interfaces.msg import ActuatorCommand, DaqSamples, RigStatus
 from fosusp_interfaces.srv import EStop, StartRun, StopRun
@@ -100,7 +109,7 @@ class ActuatorNode(BenchNode):
         p.integer("lead", 10, 0, 500, "commands sent ahead of the last sample received")
         p.number("poll_period", 0.002, 0.0005, 0.05, "s", "how often the samples received are taken off (pacing)")
         p.text("bench", "", "bench file whose limits apply (the lab); empty: the limits.* parameters")
-        p.text("rig_status_topic", "/rig/status", "where the rig reports ARMED (the hardware bench: /rig/daq/status)")
+        p.text("rig_status_topic", RIG_STATUS_TOPIC, "where the rig reports ARMED (the lab: the DAQ's status topic)")
         self.feedback = HealthCounters("feedback")
         self.counters.append(self.feedback)
         self.stream: _Stream | None = None
@@ -108,17 +117,17 @@ class ActuatorNode(BenchNode):
         self.rig_reason = ""
         self.status_seq = 0
         self.last_status = (RigStatus.STATE_IDLE, "", "", 0)
-        self.cmd_pub = self.create_publisher(ActuatorCommand, "/rig/actuator/command", COMMAND)
-        self.status_pub = self.create_publisher(RigStatus, "/rig/actuator/status", STATUS)
+        self.cmd_pub = self.create_publisher(ActuatorCommand, COMMAND_TOPIC, COMMAND)
+        self.status_pub = self.create_publisher(RigStatus, RUN_STATUS_TOPIC, STATUS)
         self.create_subscription(RigStatus, p.s("rig_status_topic"), self.on_rig_status, STATUS)
         self.daq_state = RigStatus.STATE_IDLE
         self.daq_reason = "no status from the DAQ yet"
         self.create_subscription(RigStatus, DAQ_STATUS_TOPIC, self.on_daq_status, STATUS)
         self.create_subscription(RigStatus, CIRCUIT_STATUS_TOPIC, self.on_circuit_status, STATUS)
         self.limits_source = ""
-        self.create_service(StartRun, "/rig/actuator/start_run", self.on_start_run)
-        self.create_service(StopRun, "/rig/actuator/stop_run", self.on_stop_run)
-        self.create_service(EStop, "/rig/actuator/estop", self.on_estop)
+        self.create_service(StartRun, START_RUN_SERVICE, self.on_start_run)
+        self.create_service(StopRun, STOP_RUN_SERVICE, self.on_stop_run)
+        self.create_service(EStop, ESTOP_SERVICE, self.on_estop)
         self.create_timer(0.005, self.watchdog)
         self.create_timer(0.5, self.republish_status)
         self._samples_sub: PolledSubscription[DaqSamples] | None = None
@@ -159,7 +168,7 @@ class ActuatorNode(BenchNode):
         # Made at activation, after every node has configured, so the circuit model's reader
         # (made at its configure) is matched before this one: the rig's writer serves its
         # readers in the order they matched, and the loop's reader goes first.
-        self._samples_sub = PolledSubscription(self, DaqSamples, "/rig/daq/samples", SENSOR)
+        self._samples_sub = PolledSubscription(self, DaqSamples, SAMPLES_TOPIC, SENSOR)
         self._poll_timer = self.create_timer(self.params.f("poll_period"), self.poll)
         lim = self.limits
         self.get_logger().info(

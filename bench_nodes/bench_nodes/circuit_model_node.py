@@ -54,6 +54,7 @@ import time
 from collections import deque
 from typing import TYPE_CHECKING, Any, NamedTuple, Protocol
 
+from fosusp_core.contract import CIRCUIT_STATE_TOPIC, RUN_STATUS_TOPIC, SAMPLES_TOPIC
 from fosusp_core.simulate import DEFAULT_BAND, DEFAULT_CELLS
 from fosusp_interfaces.msg import CircuitState, DaqSamples, PortSamples, RigStatus
 
@@ -148,7 +149,7 @@ class TopicIo:
 
     def configure(self) -> None:
         node = self.node
-        self._subs = [node.create_subscription(DaqSamples, "/rig/daq/samples", node.on_samples, SENSOR)]
+        self._subs = [node.create_subscription(DaqSamples, SAMPLES_TOPIC, node.on_samples, SENSOR)]
         if node.mode_id == CircuitState.MODE_MONITOR:
             self._subs.append(node.create_subscription(PortSamples, PORT_TOPIC, node.on_port, SENSOR))
 
@@ -353,7 +354,7 @@ class CircuitModelNode(BenchNode):
         self.port_error = math.nan
         self.predicted: dict[int, float] = {}
         self.status_pub = self.create_publisher(RigStatus, CIRCUIT_STATUS_TOPIC, STATUS)
-        self.create_subscription(RigStatus, "/rig/actuator/status", self.on_run_status, STATUS)
+        self.create_subscription(RigStatus, RUN_STATUS_TOPIC, self.on_run_status, STATUS)
         self.create_timer(0.05, self.flush)
 
     def configure(self) -> None:
@@ -381,7 +382,7 @@ class CircuitModelNode(BenchNode):
         io = IO_MAKERS[p.s("io")](self)
         io.configure()  # fails the transition (nothing left reserved) before anything else is made
         self.io = io
-        self.pub = self.create_publisher(CircuitState, "/rig/circuit/state", circuit_state_qos(p.f("liveliness_lease")))
+        self.pub = self.create_publisher(CircuitState, CIRCUIT_STATE_TOPIC, circuit_state_qos(p.f("liveliness_lease")))
         self._out = CircuitState()
         self.get_logger().info(
             f"network of {car.name}: {self.model.n_states} states, Kv {self.model.Kv:.4g} V s/m, "

@@ -45,6 +45,7 @@ import sys
 import time
 from typing import TYPE_CHECKING, Any
 
+from fosusp_core.contract import CIRCUIT_STATE_TOPIC, COMMAND_TOPIC, RIG_STATUS_TOPIC, RUN_STATUS_TOPIC, SAMPLES_TOPIC
 from fosusp_interfaces.msg import ActuatorCommand, CircuitState, DaqSamples, PortSamples, RigStatus
 from rcl_interfaces.msg import ParameterDescriptor, ParameterType
 
@@ -59,7 +60,7 @@ from bench_nodes.backends.protocol import (
     PumpedBackend,
     SampleBlock,
 )
-from bench_nodes.backends.sim_rig import SAMPLES_TOPIC, msg_from_block
+from bench_nodes.backends.sim_rig import msg_from_block
 from bench_nodes.diagnostics import HealthCounters, backend_values
 from bench_nodes.qos import CIRCUIT_LEASE_S, COMMAND, SENSOR, STATUS, circuit_state_qos
 from bench_nodes.runtime import (
@@ -141,8 +142,8 @@ class DaqNode(BenchNode):
         self.status_pub = self.create_publisher(RigStatus, DAQ_STATUS_TOPIC, STATUS)
         self._status_seq = 0
         self._status = (RigStatus.STATE_IDLE, "unconfigured")
-        self.create_subscription(RigStatus, "/rig/actuator/status", self.on_run_status, STATUS)
-        self.create_subscription(RigStatus, "/rig/status", self.on_rig_status, STATUS)
+        self.create_subscription(RigStatus, RUN_STATUS_TOPIC, self.on_run_status, STATUS)
+        self.create_subscription(RigStatus, RIG_STATUS_TOPIC, self.on_rig_status, STATUS)
         self._rig_final: dict[str, int] = {}  # run id -> samples the rig says it produced
         self.create_timer(0.05, self.flush)
         self._blocks: list[SampleBlock] = []
@@ -180,16 +181,16 @@ class DaqNode(BenchNode):
         self.backend = backend
         self.diag.hardware_id = backend.name
         if backend.publishes:
-            self.pub = self.create_publisher(DaqSamples, "/rig/daq/samples", SENSOR)
+            self.pub = self.create_publisher(DaqSamples, SAMPLES_TOPIC, SENSOR)
             # Carries messages only if the blocks have the port channels (the bench file's inputs).
             self.port_pub = self.create_publisher(PortSamples, PORT_TOPIC, SENSOR)
         if isinstance(backend, OutputBackend):
             self.commands.reset()
             self.counters.append(self.commands)
             self._out_subs = [
-                self.create_subscription(ActuatorCommand, "/rig/actuator/command", self.on_command, COMMAND),
+                self.create_subscription(ActuatorCommand, COMMAND_TOPIC, self.on_command, COMMAND),
                 self.create_subscription(
-                    CircuitState, "/rig/circuit/state", self.on_circuit, circuit_state_qos(p.f("liveliness_lease"))
+                    CircuitState, CIRCUIT_STATE_TOPIC, self.on_circuit, circuit_state_qos(p.f("liveliness_lease"))
                 ),
             ]
         self.publish_status(RigStatus.STATE_IDLE, "configured")

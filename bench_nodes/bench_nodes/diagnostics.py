@@ -25,6 +25,7 @@ from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from fosusp_core.contract import DIAGNOSTICS_TOPIC
 
 from bench_nodes.qos import DIAGNOSTICS
 
@@ -145,7 +146,7 @@ class DiagnosticsPublisher:
         """Published as the status's ``hardware_id`` (the backend's name on daq_node)."""
         self.level = DiagnosticStatus.OK
         self.message = "ok"
-        self._pub = node.create_publisher(DiagnosticArray, "/diagnostics", DIAGNOSTICS)
+        self._pub = node.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, DIAGNOSTICS)
         self._timer = node.create_timer(period, self.publish)
 
     def set_status(self, level: bytes, message: str) -> None:

@@ -36,7 +36,18 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from fosusp_core.contract import Refusal
+from fosusp_core.contract import (
+    CIRCUIT_STATE_TOPIC,
+    COMMAND_TOPIC,
+    DIAGNOSTICS_TOPIC,
+    RECORDER_START_SERVICE,
+    RECORDER_STOP_SERVICE,
+    RIG_PREFIX,
+    RIG_STATUS_TOPIC,
+    RUN_STATUS_TOPIC,
+    SAMPLES_TOPIC,
+    Refusal,
+)
 from fosusp_core.errors import FosuspError
 from fosusp_core.records import (
     RIG_TOPICS,
@@ -60,17 +71,16 @@ if TYPE_CHECKING:
 
 __all__ = ["RecorderNode", "KNOWN_TOPICS", "main"]
 
-ACTUATOR_STATUS = "/rig/actuator/status"
-DIAGNOSTICS_TOPIC = "/diagnostics"
+ACTUATOR_STATUS = RUN_STATUS_TOPIC
 KNOWN_TOPICS: dict[str, str] = {
     **{t.name: t.msgtype for t in RIG_TOPICS},
     ACTUATOR_STATUS: "fosusp_interfaces/msg/RigStatus",
     DIAGNOSTICS_TOPIC: "diagnostic_msgs/msg/DiagnosticArray",
 }
 """Topics subscribed at configure (name -> message type); others under /rig are discovered."""
-REQUIRED_TOPICS = ("/rig/daq/samples", "/rig/actuator/command", "/rig/circuit/state")
+REQUIRED_TOPICS = (SAMPLES_TOPIC, COMMAND_TOPIC, CIRCUIT_STATE_TOPIC)
 """The bench loop's data topics: the recorder starts no run before it has matched each."""
-_SLOW = {"/rig/status": 10.0, ACTUATOR_STATUS: 10.0, DIAGNOSTICS_TOPIC: 5.0}  # expected rates [Hz]
+_SLOW = {RIG_STATUS_TOPIC: 10.0, ACTUATOR_STATUS: 10.0, DIAGNOSTICS_TOPIC: 5.0}  # expected rates [Hz]
 _OUTCOME = {
     RigStatus.STATE_FINISHED: "completed",
     RigStatus.STATE_FAULT: "fault",
@@ -80,7 +90,7 @@ _OUTCOME = {
 
 def _qos_for(name: str, offered: Any = None) -> QoSProfile:
     """The subscription QoS for ``name``: the bench profile, or one matching an offered profile."""
-    if name in ("/rig/status", ACTUATOR_STATUS):
+    if name in (RIG_STATUS_TOPIC, ACTUATOR_STATUS):
         return STATUS
     if name == DIAGNOSTICS_TOPIC:
         return DIAGNOSTICS
@@ -104,7 +114,7 @@ def _matched(sub: Any) -> int:
 
 
 def _spec(name: str, msgtype: str) -> TopicSpec:
-    if name in ("/rig/status", ACTUATOR_STATUS):
+    if name in (RIG_STATUS_TOPIC, ACTUATOR_STATUS):
         return TopicSpec(name=name, msgtype=msgtype, rate_hz=_SLOW[name], qos=(STATUS_QOS,))
     known = {t.name: t for t in RIG_TOPICS}
     if name in known:
@@ -149,8 +159,8 @@ class RecorderNode(BenchNode):
         self.recording: _Recording | None = None
         self.interfaces: Any = None
         self.last_bag = ""
-        self.create_service(StartRun, "/recorder/start", self.on_start)
-        self.create_service(StopRun, "/recorder/stop", self.on_stop)
+        self.create_service(StartRun, RECORDER_START_SERVICE, self.on_start)
+        self.create_service(StopRun, RECORDER_STOP_SERVICE, self.on_stop)
         self.create_timer(0.05, self.drain)
         self._discovery: Any = None
         self._poll_timer: Any = None
@@ -233,7 +243,7 @@ class RecorderNode(BenchNode):
 
     def discover(self) -> None:
         for name, types in self.get_topic_names_and_types():
-            if name in self.subs or not name.startswith("/rig/") or not types:
+            if name in self.subs or not name.startswith(RIG_PREFIX) or not types:
                 continue
             infos = self.get_publishers_info_by_topic(name)
             self._subscribe(name, types[0], infos[0].qos_profile if infos else None)

@@ -40,7 +40,7 @@ import numpy as np
 import rclpy
 from diagnostic_msgs.msg import DiagnosticStatus
 from fosusp_core.atomic_files import atomic_open
-from fosusp_core.contract import SUMMARY_TOPIC
+from fosusp_core.contract import CIRCUIT_STATUS_TOPIC, PORT_TOPIC, SUMMARY_TOPIC
 from fosusp_interfaces.msg import RigStatus, RunSummary
 from rclpy.lifecycle import LifecycleNode, LifecycleState, TransitionCallbackReturn
 from rclpy.signals import SignalHandlerOptions
@@ -69,9 +69,7 @@ __all__ = [
 ]
 
 EXECUTORS = ("events", "single_threaded")
-CIRCUIT_STATUS_TOPIC = "/rig/circuit/status"
 """The circuit model's run verdict (RigStatus): FAULT with the reason when its passivity guard trips."""
-PORT_TOPIC = "/rig/daq/port"
 """The motor's measured terminal voltage and current (PortSamples), when the bench measures them."""
 FINAL_STATES = (RigStatus.STATE_FINISHED, RigStatus.STATE_FAULT, RigStatus.STATE_ESTOP)
 """Run states that end a run (on /rig/actuator/status)."""

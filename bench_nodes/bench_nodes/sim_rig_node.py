@@ -51,6 +51,7 @@ from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
+from fosusp_core.contract import CIRCUIT_STATE_TOPIC, COMMAND_TOPIC, RIG_STATUS_TOPIC, RUN_STATUS_TOPIC, SAMPLES_TOPIC
 from fosusp_core.simulate import DEFAULT_BAND, DEFAULT_CELLS
 from fosusp_interfaces.msg import ActuatorCommand, CircuitState, DaqSamples, PortSamples, RigStatus
 from rclpy.event_handler import SubscriptionEventCallbacks
@@ -188,7 +189,7 @@ class SimRigNode(BenchNode):
         self._circuit_sub: Any = None
         self._circuit_lease = 0.0
         self.port_pub: Any = None
-        self.status_pub = self.create_publisher(RigStatus, "/rig/status", STATUS)
+        self.status_pub = self.create_publisher(RigStatus, RIG_STATUS_TOPIC, STATUS)
         self.create_timer(_STATUS_PERIOD_S, self.publish_status)
 
     # ------------------------------------------------------------------ lifecycle
@@ -222,7 +223,7 @@ class SimRigNode(BenchNode):
         self.missing_limit = p.i("missing_limit")
         self.tolerance = p.f("deadline_tolerance")
         self.margin = p.f("spin_margin")
-        self.signals_pub = self.create_publisher(DaqSamples, "/rig/daq/samples", SENSOR)
+        self.signals_pub = self.create_publisher(DaqSamples, SAMPLES_TOPIC, SENSOR)
         self._sample_msg = DaqSamples()
         self._sample_msg.header.frame_id = "rig"
         self._sample_msg.sample_period = self.dt
@@ -244,16 +245,16 @@ class SimRigNode(BenchNode):
                 self.destroy_subscription(self._circuit_sub)
             self._circuit_sub = self.create_subscription(
                 CircuitState,
-                "/rig/circuit/state",
+                CIRCUIT_STATE_TOPIC,
                 self.on_circuit,
                 circuit_state_qos(lease),
                 event_callbacks=SubscriptionEventCallbacks(liveliness=self.on_circuit_liveliness),
             )
             self._circuit_lease = lease
         self._subs = [
-            self.create_subscription(ActuatorCommand, "/rig/actuator/command", self.on_command, COMMAND),
+            self.create_subscription(ActuatorCommand, COMMAND_TOPIC, self.on_command, COMMAND),
             self._circuit_sub,
-            self.create_subscription(RigStatus, "/rig/actuator/status", self.on_actuator_status, STATUS),
+            self.create_subscription(RigStatus, RUN_STATUS_TOPIC, self.on_actuator_status, STATUS),
             self.create_subscription(RigStatus, CIRCUIT_STATUS_TOPIC, self.on_circuit_status, STATUS),
         ]
         self._watch = self.create_timer(_WATCH_PERIOD_S, self.watch)
@@ -509,7 +510,7 @@ class SimRigNode(BenchNode):
         if self.status_state not in (RigStatus.STATE_IDLE, RigStatus.STATE_ARMED):
             return  # keep showing the last run's outcome until the next run starts
         missing = []
-        infos = self.get_subscriptions_info_by_topic("/rig/daq/samples")
+        infos = self.get_subscriptions_info_by_topic(SAMPLES_TOPIC)
         readers = len(infos)
         matched = self.signals_pub.get_subscription_count()
         # This node's own view of the graph may lag the launcher's: wait for every reader the

@@ -428,9 +428,10 @@ def test_the_actuator_reports_its_limit_margins_during_a_run(ros: Ros) -> None:
     assert ros.spin_until(lambda: node.rig_state == node.daq_state == RigStatus.STATE_ARMED)
     assert ros.spin_until(lambda: node.cmd_pub.get_subscription_count() == 1)
     assert _start(node).accepted
+    lead = node.params.i("lead") + 1  # the commands sent before any feedback: command 0 and the lead
+    assert ros.spin_until(lambda: len(probe.sent) >= lead)
     values = node.diagnostic_values()
-    s = node.stream
-    z = np.array([row[1] for row in s.sent])
+    z = np.array([m.displacement for m in probe.sent])  # as the rig receives them
     assert float(values["limit_margin.stroke"]) == pytest.approx(1 - np.max(np.abs(z)) / 0.1, abs=1e-4)
     assert 0.0 < float(values["limit_margin.velocity"]) <= 1.0
     assert values["watchdog"] == "ok" and float(values["watchdog.quiet_s"]) < 0.25

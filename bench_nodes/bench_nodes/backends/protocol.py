@@ -35,6 +35,8 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, Protocol, runtime_checkable
 
+from fosusp_core.contract import DAQ_STATUS_TOPIC
+
 if TYPE_CHECKING:
     import numpy as np
     from numpy.typing import NDArray
@@ -53,7 +55,6 @@ __all__ = [
     "BackendError",
 ]
 
-DAQ_STATUS_TOPIC = "/rig/daq/status"
 """daq_node's acquisition state (RigStatus: ARMED while acquiring, IDLE, FAULT with the reason).
 
 The actuator's interlock: it accepts no run unless the DAQ says ARMED here (TRANSIENT_LOCAL, so

@@ -14,6 +14,7 @@ from collections.abc import Callable, Mapping
 from typing import TYPE_CHECKING
 
 import numpy as np
+from fosusp_core.contract import SAMPLES_TOPIC
 from fosusp_interfaces.msg import DaqSamples
 
 from bench_nodes.backends.protocol import CHANNELS, BackendError, DaqConfig, SampleBlock
@@ -24,8 +25,6 @@ if TYPE_CHECKING:
     from rclpy.node import Node
 
 __all__ = ["SimRigBackend", "SAMPLES_TOPIC", "block_from_msg", "msg_from_block"]
-
-SAMPLES_TOPIC = "/rig/daq/samples"
 
 
 def block_from_msg(msg: DaqSamples) -> SampleBlock:

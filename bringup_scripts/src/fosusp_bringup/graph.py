@@ -44,7 +44,22 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import yaml
-from fosusp_core.contract import START_RUN_SERVICE, SUMMARY_TOPIC, TRANSIENT_REFUSALS, Refusal
+from fosusp_core.contract import (
+    CIRCUIT_STATE_TOPIC,
+    COMMAND_TOPIC,
+    DAQ_STATUS_TOPIC,
+    DIAGNOSTICS_TOPIC,
+    ESTOP_SERVICE,
+    RIG_STATUS_TOPIC,
+    RUN_STATUS_TOPIC,
+    SAMPLES_TOPIC,
+    START_RUN_SERVICE,
+    STOP_RUN_SERVICE,
+    SUMMARY_TOPIC,
+    TRANSIENT_REFUSALS,
+    Refusal,
+    RunState,
+)
 from fosusp_core.errors import FosuspError
 from fosusp_core.yaml_files import dump_yaml
 
@@ -90,7 +105,6 @@ HW_NODES: tuple[tuple[str, str], ...] = tuple(n for n in NODES if n[0] != "sim_r
 """The lab's graph: the rig is the real one, daq_node runs the cDAQ (AI and the AO commands)."""
 PLACED = (*(n for n, _ in NODES), "recorder")
 """The processes a scheduling section may place: the graph's nodes and the recorder started beside them."""
-DAQ_STATUS_TOPIC = "/rig/daq/status"  # bench_nodes.backends.protocol.DAQ_STATUS_TOPIC (no rclpy import here)
 
 _TOP_KEYS = {
     "mode",
@@ -117,17 +131,17 @@ _SHARED = {  # top-level key -> nodes that take it as a parameter
     "force_per_current": ("sim_rig", "circuit_model"),
     "liveliness_lease": ("sim_rig", "circuit_model", "daq"),  # daq: the AO reads /rig/circuit/state (hw)
 }
-_FINAL = {4: "finished", 5: "fault", 6: "estop"}  # RigStatus final states -> outcome
+_FINAL = {RunState.FINISHED: "finished", RunState.FAULT: "fault", RunState.ESTOP: "estop"}  # final state -> outcome
 _READERS_OF_SAMPLES = frozenset({"daq", "circuit_model", "actuator"})
 _WIRING: tuple[tuple[str, str, frozenset[str]], ...] = (
-    ("/rig/daq/samples", "publishers", frozenset({"sim_rig"})),
-    ("/rig/daq/samples", "subscriptions", _READERS_OF_SAMPLES),
-    ("/rig/circuit/state", "publishers", frozenset({"circuit_model"})),
-    ("/rig/circuit/state", "subscriptions", frozenset({"sim_rig"})),
-    ("/rig/actuator/command", "publishers", frozenset({"actuator"})),
-    ("/rig/actuator/command", "subscriptions", frozenset({"sim_rig"})),
-    ("/rig/status", "subscriptions", frozenset({"actuator"})),
-    ("/rig/actuator/status", "subscriptions", frozenset({"sim_rig", "daq", "circuit_model"})),
+    (SAMPLES_TOPIC, "publishers", frozenset({"sim_rig"})),
+    (SAMPLES_TOPIC, "subscriptions", _READERS_OF_SAMPLES),
+    (CIRCUIT_STATE_TOPIC, "publishers", frozenset({"circuit_model"})),
+    (CIRCUIT_STATE_TOPIC, "subscriptions", frozenset({"sim_rig"})),
+    (COMMAND_TOPIC, "publishers", frozenset({"actuator"})),
+    (COMMAND_TOPIC, "subscriptions", frozenset({"sim_rig"})),
+    (RIG_STATUS_TOPIC, "subscriptions", frozenset({"actuator"})),
+    (RUN_STATUS_TOPIC, "subscriptions", frozenset({"sim_rig", "daq", "circuit_model"})),
 )
 """Endpoints every graph has once active: topic, kind, the nodes that must own one."""
 _SETTLE_S = 0.3  # after discovery, for the writers' side of matching to catch up
@@ -536,10 +550,10 @@ class _Monitor:
         self.listeners: list[Callable[[str, Any], None]] = []
         """Called with (source, RigStatus) on every status message: ``rig``, ``daq`` or ``run``."""
         self.changed = threading.Condition(self.lock)
-        self.node.create_subscription(RigStatus, "/rig/status", self._on_rig, status_qos)
+        self.node.create_subscription(RigStatus, RIG_STATUS_TOPIC, self._on_rig, status_qos)
         self.node.create_subscription(RigStatus, DAQ_STATUS_TOPIC, self._on_daq, status_qos)
-        self.node.create_subscription(RigStatus, "/rig/actuator/status", self._on_run, status_qos)
-        self.node.create_subscription(DiagnosticArray, "/diagnostics", self._on_diag, diag_qos)
+        self.node.create_subscription(RigStatus, RUN_STATUS_TOPIC, self._on_run, status_qos)
+        self.node.create_subscription(DiagnosticArray, DIAGNOSTICS_TOPIC, self._on_diag, diag_qos)
         summary_qos = QoSProfile(
             history=HistoryPolicy.KEEP_LAST,
             depth=32,
@@ -978,8 +992,8 @@ class Graph:
         from lifecycle_msgs.srv import GetState
 
         assert self.monitor is not None
-        for srv_type, srv in ((EStop, "estop"), (StopRun, "stop_run"), (StartRun, "start_run")):
-            self.monitor.prepare(srv_type, f"/rig/actuator/{srv}")  # matched by the time they are needed
+        for srv_type, srv in ((EStop, ESTOP_SERVICE), (StopRun, STOP_RUN_SERVICE), (StartRun, START_RUN_SERVICE)):
+            self.monitor.prepare(srv_type, srv)  # matched by the time they are needed
         deadline = self.started_at + self.config.startup_timeout
         for name in self.procs:
             while True:
@@ -1002,7 +1016,7 @@ class Graph:
                 left = max(1.0, deadline - time.monotonic())
                 if not self.monitor.change_state(name, tid, left, check=self._check_alive):
                     raise GraphError(f"node {name} failed to {label}: {self._failure(name)}")
-        # Everything is active once the rig reports ARMED (state 1).
+        # Everything is active once the rig reports ARMED.
         if not self.monitor.wait_for(self._armed, max(1.0, deadline - time.monotonic())):
             raise GraphError(f"the {self._armed_what} did not report ARMED after activation")
 
@@ -1016,7 +1030,7 @@ class Graph:
         if m is None:
             return False
         status = m.daq_status if self.bench is not None else m.rig_status
-        return status is not None and int(status.state) == 1
+        return status is not None and int(status.state) == RunState.ARMED
 
     def _failure(self, name: str, wait: float = 1.0) -> str:
         """Why node ``name``'s transition failed: its one-line /diagnostics ERROR, else its log's tail."""
@@ -1129,7 +1143,7 @@ class Graph:
         assert self.monitor is not None
         req = EStop.Request()
         req.reason = reason
-        return self.monitor.call(EStop, "/rig/actuator/estop", req, timeout)
+        return self.monitor.call(EStop, ESTOP_SERVICE, req, timeout)
 
     def stop_run(self, reason: str = "stopped from the launcher", timeout: float = 5.0) -> Any:
         """Ask the actuator to end the run smoothly (reported as stopped, not failed)."""
@@ -1138,7 +1152,7 @@ class Graph:
         assert self.monitor is not None
         req = StopRun.Request()
         req.reason = reason
-        return self.monitor.call(StopRun, "/rig/actuator/stop_run", req, timeout)
+        return self.monitor.call(StopRun, STOP_RUN_SERVICE, req, timeout)
 
     def set_parameters(self, node: str, values: Mapping[str, Any], timeout: float = 5.0) -> list[tuple[bool, str]]:
         """Set parameters of a running node; returns ``(successful, reason)`` per value."""

@@ -33,7 +33,7 @@ from pathlib import Path
 from typing import Any
 
 import yaml
-from fosusp_core.contract import RECORDER_START_SERVICE, Refusal
+from fosusp_core.contract import RECORDER_START_SERVICE, RECORDER_STOP_SERVICE, Refusal
 from fosusp_core.yaml_files import dump_yaml
 
 from fosusp_bringup.graph import BenchConfig, Graph, GraphError, _Monitor
@@ -258,7 +258,7 @@ class Recorder(NodeProcess):
         rid, self.current = self.current, None
         req = StopRun.Request()
         req.reason = reason
-        resp = self._call(StopRun, "/recorder/stop", req, timeout)
+        resp = self._call(StopRun, RECORDER_STOP_SERVICE, req, timeout)
         bag = self.bag_dir / rid
         if not resp.accepted:
             raise RecordingError(f"recorder: {resp.message}")

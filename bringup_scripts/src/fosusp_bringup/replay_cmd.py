@@ -17,6 +17,7 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from fosusp_core.contract import SAMPLES_TOPIC
 from fosusp_core.errors import FosuspError
 from fosusp_core.quarter_car import INDICES, LABELS, UNITS
 
@@ -27,7 +28,7 @@ if TYPE_CHECKING:
 
 # fosusp_core.records (rosbags, mcap) is imported when the command runs, not when the CLI
 # builds its parser: the other commands work without those packages.
-DAQ_TOPIC = "/rig/daq/samples"  # fosusp_core.records.DAQ_TOPIC (checked in tests)
+DAQ_TOPIC = SAMPLES_TOPIC  # fosusp_core.records.DAQ_TOPIC (checked in tests)
 
 __all__ = ["register", "run", "parse_discard", "replay_json", "format_table"]
 

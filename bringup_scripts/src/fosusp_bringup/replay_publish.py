@@ -46,6 +46,14 @@ from pathlib import Path
 from typing import IO, TYPE_CHECKING, Any
 
 import numpy as np
+from fosusp_core.contract import (
+    CIRCUIT_STATE_TOPIC,
+    COMMAND_TOPIC,
+    DIAGNOSTICS_TOPIC,
+    RIG_STATUS_TOPIC,
+    RUN_STATUS_TOPIC,
+    SAMPLES_TOPIC,
+)
 from fosusp_core.errors import FosuspError
 
 if TYPE_CHECKING:
@@ -390,12 +398,12 @@ def _qos_profile(topic: str, recorded: Sequence[Any]) -> Any:
     from bench_nodes import qos as bench
 
     known = {
-        "/rig/daq/samples": bench.SENSOR,
-        "/rig/actuator/command": bench.COMMAND,
-        "/rig/circuit/state": bench.circuit_state_qos(),
-        "/rig/status": bench.STATUS,
-        "/rig/actuator/status": bench.STATUS,
-        "/diagnostics": bench.DIAGNOSTICS,
+        SAMPLES_TOPIC: bench.SENSOR,
+        COMMAND_TOPIC: bench.COMMAND,
+        CIRCUIT_STATE_TOPIC: bench.circuit_state_qos(),
+        RIG_STATUS_TOPIC: bench.STATUS,
+        RUN_STATUS_TOPIC: bench.STATUS,
+        DIAGNOSTICS_TOPIC: bench.DIAGNOSTICS,
     }
     if topic in known:
         return known[topic]

@@ -31,12 +31,12 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from fosusp_core.contract import CIRCUIT_STATE_TOPIC, PORT_TOPIC
 
 __all__ = ["register", "run", "validate"]
 
 COHERENCE_MIN = 0.9
-PORT_TOPIC = "/rig/daq/port"
-CIRCUIT_TOPIC = "/rig/circuit/state"
+CIRCUIT_TOPIC = CIRCUIT_STATE_TOPIC
 BAND_HZ = (0.5, 30.0)
 UNIT_SUFFIX = {"body_acc": "m_s2", "working_space": "m", "tyre_load": "N"}
 

@@ -48,6 +48,7 @@ from rosbags.rosbag2 import StoragePlugin, Writer, WriterError
 from rosbags.rosbag2.enums import CompressionFormat, CompressionMode
 from rosbags.rosbag2.storage_mcap import McapWriter, write_record, write_string, write_uint32
 
+from fosusp_core.contract import CIRCUIT_STATE_TOPIC, COMMAND_TOPIC, RIG_STATUS_TOPIC, SAMPLES_TOPIC
 from fosusp_core.errors import BagError, BagWriteError
 from fosusp_core.records._cdr import HEADER, Payloads, encode, fields_of, layout_of
 from fosusp_core.records._interfaces import (
@@ -153,10 +154,9 @@ class TopicSpec:
             raise BagError(f"{self.name}: samples_per_message = {self.samples_per_message!r} must be >= 1")
 
 
-DAQ_TOPIC = "/rig/daq/samples"
-COMMAND_TOPIC = "/rig/actuator/command"
-CIRCUIT_TOPIC = "/rig/circuit/state"
-STATUS_TOPIC = "/rig/status"
+DAQ_TOPIC = SAMPLES_TOPIC
+CIRCUIT_TOPIC = CIRCUIT_STATE_TOPIC
+STATUS_TOPIC = RIG_STATUS_TOPIC
 
 RIG_TOPICS = (
     TopicSpec(name=DAQ_TOPIC, msgtype=DAQ_SAMPLES, rate_hz=1000.0),
