@@ -78,6 +78,23 @@ def test_no_code_decides_on_the_text_of_a_response_message() -> None:
     assert found == [], "decisions on a message's text:\n" + "\n".join(found)
 
 
+def _is_state(node: ast.AST) -> bool:
+    inner = node.args[0] if isinstance(node, ast.Call) and node.args else node  # int(msg.state)
+    return isinstance(inner, ast.Attribute) and inner.attr == "state"
+
+
+def test_no_run_state_as_a_bare_integer() -> None:
+    found = []
+    for path in _sources():
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if isinstance(node, ast.Compare) and _is_state(node.left):
+                for right in node.comparators:
+                    values = right.elts if isinstance(right, (ast.Tuple, ast.List, ast.Set)) else [right]
+                    if any(isinstance(v, ast.Constant) and isinstance(v.value, int) for v in values):
+                        found.append(f"{path.relative_to(ROOT)}:{node.lineno}")
+    assert found == [], "run states as bare integers (use fosusp_core.contract.RunState):\n" + "\n".join(found)
+
+
 def test_the_checks_see_a_literal_and_a_text_decision_when_there_is_one() -> None:
     bad = ast.parse('t = "/rig/daq/samples"\nif "not armed" in resp.message:\n    pass\n')
     consts = [n for n in ast.walk(bad) if isinstance(n, ast.Constant) and n.value == "/rig/daq/samples"]
