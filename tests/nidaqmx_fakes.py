@@ -121,6 +121,7 @@ class FakeRig:
         self.system.driver_version = DriverVersion(2025, 3, 0)
         self.system.devices = create_autospec(DeviceCollection, instance=True, spec_set=True)
         devs = bench_devices() if devices is None else devices
+        self.devices = devs
         self.system.devices.__iter__.side_effect = lambda: iter(devs)
         self.system_cls.local.return_value = self.system
         self.api = NidaqmxApi(self.task_cls, self.reader_cls, self.writer_cls, self.scale_cls, self.system_cls, c)

@@ -38,13 +38,14 @@ def backend_values(stats: Mapping[str, int | float | str]) -> dict[str, str]:
     """A backend's counters (``NidaqmxBackend.stats()``) as diagnostic values.
 
     Every counter appears as ``backend.<name>``; ``overruns`` sums the blocks dropped because the
-    node did not take them in time and a DAQmx input buffer overrun (the error that ends an
-    acquisition), so one key says whether samples were lost.
+    node did not take them in time and a DAQmx input buffer overrun, on the host or between the
+    chassis and the host (the error that ends an acquisition), so one key says whether samples
+    were lost.
     """
     out = {f"backend.{k}": (f"{v:.6g}" if isinstance(v, float) else str(v)) for k, v in stats.items()}
     if stats:
         dropped = stats.get("dropped_blocks", 0)
-        overrun = 1 if stats.get("error") == "buffer-overrun" else 0
+        overrun = 1 if stats.get("error") in ("buffer-overrun", "intermediate-overrun") else 0
         out["overruns"] = str(int(dropped) + overrun if isinstance(dropped, (int, float)) else overrun)
     return out
 

@@ -18,19 +18,29 @@ from unittest.mock import call, create_autospec
 import nidaqmx.constants as c
 import numpy as np
 import pytest
+from bench_nodes.backends import nidaqmx_preflight as preflight_module
 from bench_nodes.backends.nidaqmx_backend import (
     BenchFileError,
     BufferOverrun,
+    ChassisNotReserved,
     CommandUnderrun,
+    ConnectionLost,
     DeviceNotFound,
     DriverMissing,
+    HardwareUnavailable,
+    IntermediateOverrun,
+    IntermediateUnderflow,
     NidaqmxBackend,
     NidaqmxError,
     OutputUnderflow,
     ReadTimeout,
+    ReservedByAnotherHost,
+    ResourceReserved,
+    WriteTimeout,
     load_bench,
     translate_error,
 )
+from bench_nodes.backends.nidaqmx_preflight import main as preflight_main
 from bench_nodes.backends.nidaqmx_preflight import preflight
 from bench_nodes.backends.protocol import CHANNELS, AcquisitionBackend, DaqConfig, OutputBackend, OutputSample
 from fosusp_core.actuation import ActuatorLimits, finite_differences, plan_run
@@ -445,6 +455,37 @@ def test_nidaqmx_errors_map_to_one_line_backend_errors(error: Exception, kind: t
     assert type(e) is kind and "\n" not in str(e) and "while testing" in str(e)
 
 
+# Each code with a kind of its own, and a word of what to do in its message.
+OWN_KINDS = [
+    (DaqReadError("Onboard device memory overflow. Because of system and/or bus-bandwidth limitations...", -200283, 0),
+     IntermediateOverrun, "intermediate-overrun", "could not keep up"),
+    (DaqWriteError("Onboard device memory underflow. Because of system and/or bus-bandwidth limitations...", -200291,
+                   0), IntermediateUnderflow, "ao-intermediate-underflow", "raise ao_lead_blocks"),
+    (DaqWriteError("Samples can not yet be written: the buffer is full.", -200292, 0), WriteTimeout, "write-timeout",
+     "start trigger never fired"),
+    (DaqError("The network device is not reserved by this host.", -201388), ChassisNotReserved,
+     "chassis-not-reserved", "the preflight (fosusp up --hw) reserves it"),
+    (DaqError("The network device is reserved by another host.", -201420), ReservedByAnotherHost,
+     "reserved-by-another-host", "release it on that host"),
+    (DaqError("The network connection to the device was lost.", -201390), ConnectionLost, "connection-lost",
+     "check its power, Ethernet link"),
+    (DaqError("The specified resource is reserved.", -50103), ResourceReserved, "resource-reserved",
+     "close the other user"),
+]  # fmt: skip
+
+
+@pytest.mark.parametrize(("error", "cls", "kind", "todo"), OWN_KINDS)
+def test_the_intermediate_buffer_write_timeout_and_network_codes_have_kinds_of_their_own(
+    error: Exception, cls: type[NidaqmxError], kind: str, todo: str
+) -> None:
+    e = translate_error(error, "testing")
+    assert type(e) is cls and e.kind == kind and e.daqmx_code == getattr(error, "error_code", None)
+    assert "\n" not in str(e) and "while testing" in str(e) and todo in str(e)
+    assert len({k for _, _, k, _ in OWN_KINDS}) == len(OWN_KINDS)  # one kind per code
+    network = cls in (ChassisNotReserved, ReservedByAnotherHost, ConnectionLost, ResourceReserved)
+    assert isinstance(e, HardwareUnavailable) == network  # fosusp up --hw exits 2 on those
+
+
 def test_driver_missing_device_missing_and_bad_files_fail_configure_cleanly() -> None:
     rig = FakeRig()
     rig.system_cls.local.side_effect = DaqNotFoundError("Could not find an installation of NI-DAQmx.")
@@ -530,6 +571,56 @@ def test_preflight_with_autospecced_devices_reports_what_it_found() -> None:
     text = str(report)
     assert "NI-DAQmx driver: 2025.3.0" in text and "slot 2: cDAQ1Mod2 NI 9215 (serial 01ABCDEF)" in text
     rig.task_cls.assert_not_called()  # the preflight creates no task
+
+
+def test_preflight_reserves_the_network_chassis_and_says_so() -> None:
+    rig = FakeRig()
+    chassis = rig.devices[0]
+    report = preflight(BENCH, api=rig.api)
+    chassis.reserve_network_device.assert_called_once_with(override_reservation=False)  # never another host's
+    assert report.reservation == "reserved for this host"
+    assert "chassis: cDAQ1 (cDAQ-9188): reserved for this host" in str(report).splitlines()
+    for module in rig.devices[1:]:
+        module.reserve_network_device.assert_not_called()  # modules go with their chassis
+
+
+@pytest.mark.parametrize(
+    ("code", "kind", "todo"),
+    [
+        (-201420, "reserved-by-another-host", "fosusp never overrides it"),
+        (-201390, "connection-lost", "ping it"),
+    ],
+)
+def test_preflight_reports_another_hosts_reservation_and_a_lost_connection(
+    code: int, kind: str, todo: str, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    rig = FakeRig()
+    rig.devices[0].reserve_network_device.side_effect = DaqError("Network device problem.", code)
+    with pytest.raises(HardwareUnavailable) as err:
+        preflight(BENCH, api=rig.api)
+    assert err.value.kind == kind and "reserving the chassis cDAQ1 for this host" in str(err.value)
+    assert todo in str(err.value) and str(code) in str(err.value)
+    monkeypatch.setattr(preflight_module, "real_api", lambda: rig.api)  # the command line, on the autospecs
+    assert preflight_main([str(BENCH)]) == 2
+    assert capsys.readouterr().err.startswith(f"hardware preflight failed [{kind}]: ")
+
+
+def test_a_simulated_chassis_is_not_reserved_and_configure_reserves_a_real_one() -> None:
+    rig = FakeRig()
+    rig.devices[0].is_simulated = True
+    report = preflight(BENCH, api=rig.api)
+    rig.devices[0].reserve_network_device.assert_not_called()
+    assert report.reservation == "simulated chassis, nothing to reserve"
+    rig = FakeRig()
+    backend = configured(rig)  # a daq_node started without the preflight
+    rig.devices[0].reserve_network_device.assert_called_once_with(override_reservation=False)
+    assert backend.reservation == "reserved for this host"
+    backend.close()
+    rig = FakeRig()
+    rig.devices[0].reserve_network_device.side_effect = DaqError("Reserved by another host.", -201420)
+    with pytest.raises(ReservedByAnotherHost):
+        configured(rig)
+    rig.task_cls.assert_not_called()  # no task on a chassis this host does not hold
 
 
 def test_preflight_lists_everything_missing_in_one_line() -> None:

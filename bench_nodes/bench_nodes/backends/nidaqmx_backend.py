@@ -36,10 +36,14 @@ the drive current of emulate mode is delayed as much: buffered AO on an Ethernet
 close a per-sample loop. A smaller ``block_size`` shortens both.
 
 Errors (all :class:`~bench_nodes.backends.protocol.BackendError`, one line, with a stable
-``kind`` the node can map to a lifecycle error transition): :class:`DriverMissing`,
-:class:`DeviceNotFound`, :class:`BufferOverrun` (-200279 and the other overflow codes),
-:class:`OutputUnderflow` (-200290, -200621, ...), :class:`ReadTimeout`,
-:class:`CommandUnderrun`, :class:`BenchFileError`, :class:`NidaqmxError` for the rest. A failure
+``kind`` the node can map to a lifecycle error transition; the NI-DAQmx codes behind each are in
+:mod:`bench_nodes.backends.nidaqmx_errors`): :class:`DriverMissing`, :class:`DeviceNotFound`,
+the network chassis' :class:`ChassisNotReserved`, :class:`ReservedByAnotherHost`,
+:class:`ConnectionLost` and :class:`ResourceReserved`, :class:`BufferOverrun` and
+:class:`IntermediateOverrun`, :class:`OutputUnderflow` and :class:`IntermediateUnderflow`,
+:class:`WriteTimeout`, :class:`ReadTimeout`, :class:`CommandUnderrun`, :class:`BenchFileError`,
+:class:`NidaqmxError` for the rest. At configure the backend reserves the chassis for this host,
+as the preflight does. A failure
 in the producer thread is latched once and the thread ends: it is raised by the next
 :meth:`~NidaqmxBackend.pump`, :meth:`~NidaqmxBackend.read_block` or
 :meth:`~NidaqmxBackend.write`, reported once through ``on_error``, and never logged in a loop.
@@ -69,13 +73,20 @@ from bench_nodes.backends.nidaqmx_errors import (
     UNDERFLOW_CODES,
     BenchFileError,
     BufferOverrun,
+    ChassisNotReserved,
     CommandUnderrun,
+    ConnectionLost,
     DeviceNotFound,
     DriverMissing,
     HardwareUnavailable,
+    IntermediateOverrun,
+    IntermediateUnderflow,
     NidaqmxError,
     OutputUnderflow,
     ReadTimeout,
+    ReservedByAnotherHost,
+    ResourceReserved,
+    WriteTimeout,
     translate_error,
 )
 from bench_nodes.backends.protocol import CHANNELS, BackendError, DaqConfig, OutputSample, SampleBlock
@@ -92,9 +103,16 @@ __all__ = [
     "HardwareUnavailable",
     "DriverMissing",
     "DeviceNotFound",
+    "ChassisNotReserved",
+    "ReservedByAnotherHost",
+    "ConnectionLost",
+    "ResourceReserved",
     "BenchFileError",
     "BufferOverrun",
+    "IntermediateOverrun",
     "OutputUnderflow",
+    "IntermediateUnderflow",
+    "WriteTimeout",
     "ReadTimeout",
     "CommandUnderrun",
     "OVERRUN_CODES",
@@ -310,6 +328,7 @@ class NidaqmxBackend:
         self._ao_rows = 0
         self._last_seq: int | None = None
         self.start_trigger = ""
+        self.reservation = ""
         self.counters = _Counters()
         self._reset_stream_state()
 
@@ -345,10 +364,13 @@ class NidaqmxBackend:
             raise BenchFileError(f"channel {unknown[0]!r} is not a bench channel: allowed are {', '.join(CHANNELS)}")
         if tuple(bc.INPUT_CHANNELS) != tuple(CHANNELS):
             raise BenchFileError(f"bench channels {bc.INPUT_CHANNELS} differ from DaqSamples channels {CHANNELS}")
-        from bench_nodes.backends.nidaqmx_preflight import inventory
+        from bench_nodes.backends.nidaqmx_preflight import inventory, reserve_chassis
 
         try:
-            inventory(bench, api.system.local(), driver_version=self.driver_version)
+            system = api.system.local()
+            inventory(bench, system, driver_version=self.driver_version)
+            # A daq_node started without the preflight must not find the chassis unreserved.
+            self.reservation = reserve_chassis(bench, system)
         except NidaqmxError:
             raise
         except Exception as err:

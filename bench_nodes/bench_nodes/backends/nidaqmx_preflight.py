@@ -2,16 +2,22 @@
 
 :func:`preflight` reads the bench file, asks NI-DAQmx for its driver version and devices, and
 checks the chassis, every module (product type and slot) and every physical channel the bench
-file uses. It returns a :class:`PreflightReport` (what was found, printable) or raises:
+file uses. Then it reserves the network chassis for this host (:func:`reserve_chassis`): a
+cDAQ-9188 that is not reserved runs no task, so a preflight that only read device properties
+would pass on a chassis that cannot run. It returns a :class:`PreflightReport` (what was found,
+the reservation, printable) or raises:
 
 - :class:`~bench_nodes.backends.nidaqmx_backend.DriverMissing` without nidaqmx or the NI-DAQmx
   driver (on a machine without the driver this takes well under a second: ``System.local()``
   raises ``nidaqmx.errors.DaqNotFoundError`` at once);
 - :class:`~bench_nodes.backends.nidaqmx_backend.DeviceNotFound` listing everything missing or
   of the wrong type, in one line;
+- :class:`~bench_nodes.backends.nidaqmx_errors.ReservedByAnotherHost` when another host holds the
+  chassis (it is never overridden), :class:`~bench_nodes.backends.nidaqmx_errors.ConnectionLost`
+  when the chassis does not answer, each with what to do;
 - :class:`~bench_nodes.backends.nidaqmx_backend.BenchFileError` for a bad bench file.
 
-All three are :class:`~bench_nodes.backends.nidaqmx_backend.NidaqmxError`; ``str()`` is the one
+All are :class:`~bench_nodes.backends.nidaqmx_backend.NidaqmxError`; ``str()`` is the one
 line to print. As a command (exit 0 found, 2 not)::
 
     python -m bench_nodes.backends.nidaqmx_preflight config/bench_cdaq9188.yaml
@@ -21,21 +27,18 @@ from __future__ import annotations
 
 import sys
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
-from bench_nodes.backends.nidaqmx_backend import (
-    DeviceNotFound,
-    NidaqmxApi,
-    NidaqmxError,
-    load_bench,
-    real_api,
-    translate_error,
-)
+from bench_nodes.backends.nidaqmx_backend import NidaqmxApi, load_bench, real_api
+from bench_nodes.backends.nidaqmx_errors import DeviceNotFound, NidaqmxError, translate_error
 from fosusp_core import bench_config as bc
 
-__all__ = ["FoundModule", "PreflightReport", "inventory", "preflight", "main"]
+__all__ = ["FoundModule", "PreflightReport", "inventory", "reserve_chassis", "preflight", "main"]
+
+RESERVED = "reserved for this host"
+SIMULATED = "simulated chassis, nothing to reserve"
 
 
 @dataclass(frozen=True)
@@ -60,13 +63,14 @@ class PreflightReport:
     chassis_product: str
     modules: tuple[FoundModule, ...]
     channels: tuple[str, ...]
+    reservation: str = ""
 
     def lines(self) -> list[str]:
         """The report as printable lines."""
         out = [
             f"bench file: {self.bench}",
             f"NI-DAQmx driver: {self.driver_version}",
-            f"chassis: {self.chassis} ({self.chassis_product})",
+            f"chassis: {self.chassis} ({self.chassis_product}): {self.reservation or 'reservation not checked'}",
         ]
         for m in self.modules:
             sim = ", simulated" if m.simulated else ""
@@ -140,6 +144,32 @@ def inventory(bench: bc.BenchConfig, system: Any, *, driver_version: str = "") -
     )
 
 
+def reserve_chassis(bench: bc.BenchConfig, system: Any) -> str:
+    """Reserve the bench's network chassis for this host; returns the reservation state, printable.
+
+    Reserving a chassis this host already holds changes nothing; another host's reservation is
+    never overridden (that host may be running), so it is an error with what to do. A simulated
+    chassis needs no reservation.
+
+    Raises
+    ------
+    DeviceNotFound
+        The chassis is not among ``system.devices``.
+    ReservedByAnotherHost, ConnectionLost, NidaqmxError
+        What NI-DAQmx said, one line (see :mod:`bench_nodes.backends.nidaqmx_errors`).
+    """
+    chassis = next((d for d in system.devices if str(d.name) == bench.chassis_name), None)
+    if chassis is None:
+        raise DeviceNotFound(f"{bench.source or 'bench'}: chassis {bench.chassis_name} not found to reserve")
+    if _get(chassis, "is_simulated") is True:
+        return SIMULATED
+    try:
+        chassis.reserve_network_device(override_reservation=False)
+    except Exception as err:
+        raise translate_error(err, f"reserving the chassis {bench.chassis_name} for this host") from None
+    return RESERVED
+
+
 def preflight(
     bench: str | Path | Mapping[str, Any] | bc.BenchConfig, *, api: NidaqmxApi | None = None
 ) -> PreflightReport:
@@ -166,11 +196,12 @@ def preflight(
     except Exception as err:
         raise translate_error(err, "reading the NI-DAQmx driver version") from None
     try:
-        return inventory(config, system, driver_version=version)
+        report = inventory(config, system, driver_version=version)
     except NidaqmxError:
         raise
     except Exception as err:
         raise translate_error(err, "listing the NI-DAQmx devices") from None
+    return replace(report, reservation=reserve_chassis(config, system))
 
 
 def main(argv: list[str] | None = None) -> int:

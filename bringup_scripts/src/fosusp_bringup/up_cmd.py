@@ -2,9 +2,11 @@
 
 ``--hw`` is the lab's bench (INSTRON 8800 + NI cDAQ-9188): before any process starts, the
 hardware preflight (:func:`bench_nodes.backends.nidaqmx_preflight.preflight`) checks the bench
-file and asks NI-DAQmx for the driver, the chassis, every module and channel the file names. It
-prints what it found, or ``fosusp up: [kind] reason`` and exits 2 (on a machine without the
-NI-DAQmx driver: ``[driver-missing]``, within a second). Then the hardware graph comes up
+file and asks NI-DAQmx for the driver, the chassis, every module and channel the file names, and
+reserves the network chassis for this host. It prints what it found (the reservation included),
+or ``fosusp up: [kind] reason`` and exits 2 (on a machine without the NI-DAQmx driver:
+``[driver-missing]``, within a second; a chassis another host holds:
+``[reserved-by-another-host]``). Then the hardware graph comes up
 (:data:`fosusp_bringup.graph.HW_NODES`).
 """
 
@@ -50,12 +52,13 @@ def register(sub: Any) -> None:
         "end of the run given with --run shuts everything down: the run is brought to rest first, "
         "then every node leaves through its lifecycle. --hw first runs the hardware preflight on the "
         "bench file (--bench FILE, default config/bench_cdaq9188.yaml): it prints the NI-DAQmx driver "
-        "version, the chassis, the modules and the channels it found, or one line '[kind] reason' and "
-        "exit code 2 if anything is missing (the driver, a device, a channel, or the bench file is "
-        "wrong); only then does the hardware graph (DAQ on NI-DAQmx, circuit model, actuator with the "
-        "bench file's limits) start. Exit code 0 (run finished, or Ctrl-C without a run), 1 (run "
-        "failed or refused, or a node failed to come up: reason printed), 2 (bad input, or the "
-        "hardware preflight failed), 130 (Ctrl-C during a run).",
+        "version, the chassis and its reservation for this host, the modules and the channels it found, "
+        "or one line '[kind] reason' and exit code 2 if anything is missing (the driver, a device, a "
+        "channel, the chassis' reservation, or the bench file is wrong); only then does the hardware "
+        "graph (DAQ on NI-DAQmx, circuit model, actuator with the bench file's limits) start. Exit "
+        "code 0 (run finished, or Ctrl-C without a run), 1 (run failed or refused, or a node failed to "
+        "come up: reason printed), 2 (bad input, or the hardware preflight failed), 130 (Ctrl-C during "
+        "a run).",
     )
     bench = p.add_mutually_exclusive_group()
     bench.add_argument("--sim", action="store_true", help="the simulated bench (rig, DAQ, circuit model, actuator)")
