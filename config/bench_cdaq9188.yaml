@@ -38,8 +38,9 @@ ao_lead_blocks: 3           # AO written this many blocks ahead of the AI [-] (>
                             # Buffered AO over Ethernet cannot close a per-sample loop; a smaller block_size
                             # shortens it. Commands may jitter by (ao_lead_blocks - 1) blocks before a moving
                             # actuator is stopped by the backend (command-underrun)
-# start_trigger: /cDAQ1/ai/StartTrigger  # default: the master AI task's own start trigger terminal (asked
-                            # from NI-DAQmx after reserving the task, since the chassis picks the timing engine)
+# Every task starts on the master AI task's own start trigger: the backend reserves that task and asks
+# NI-DAQmx for the terminal (the chassis picks the timing engine then). It is not a setting here: a
+# `start_trigger:` key is refused, since a fixed terminal works only if NI-DAQmx picks that engine.
 
 modules:                    # C Series modules by slot (device names default to <chassis>Mod<slot>)
   - slot: 1

@@ -59,7 +59,7 @@ def test_the_sample_bench_file_plans_one_resampled_ai_task_and_the_ao() -> None:
     )
     assert b.outputs["displacement"].physical == "cDAQ1Mod3/ao0" and b.outputs["current"].physical == "cDAQ1Mod3/ao1"
     assert b.output.displacement.volts_per_metre == 200.0 and b.limits.stroke == 0.04
-    assert b.buffer_samples(3200.0) == 12800 and b.ao_lead_blocks == 3 and b.start_trigger == ""
+    assert b.buffer_samples(3200.0) == 12800 and b.ao_lead_blocks == 3
     assert tuple(b.inputs) == INPUT_CHANNELS
 
 
@@ -139,7 +139,6 @@ def test_a_legal_rate_that_does_not_frame_whole_blocks_is_refused() -> None:
         (lambda d: d["acquisition"].update(mode="fast"), "one of direct, resample, split", ParameterError),
         (lambda d: d.update(rate_hz="1kHz"), "rate_hz = '1kHz'", ParameterError),
         (lambda d: d.update(block_size=True), "block_size = True", ParameterError),
-        (lambda d: d.update(start_trigger="cDAQ1/ai/StartTrigger"), "/cDAQ1/ai/StartTrigger", ParameterError),
         (lambda d: d["inputs"]["relative_velocity"].update(derive="tyre_load"), "working_space (only", ParameterError),
         (lambda d: d.update(ao_lead_blocks=1), "ao_lead_blocks = 1", ParameterError),
     ],
@@ -148,6 +147,16 @@ def test_wrong_bench_files_are_refused_with_one_clear_line(edit: Any, expect: st
     d = copy.deepcopy(_sample())
     edit(d)
     assert expect in _refused(d, error)
+
+
+@pytest.mark.parametrize("terminal", ["/cDAQ1/ai/StartTrigger", "/cDAQ1/te0/StartTrigger", ""])
+def test_a_start_trigger_in_the_bench_file_is_refused_with_the_reason(terminal: str) -> None:
+    d = _sample()
+    d["start_trigger"] = terminal  # a well-formed terminal too: it is the key that is the trap
+    msg = _refused(d)
+    assert msg.startswith(f"bench.yaml: start_trigger = {terminal!r} is not allowed: must be absent")
+    assert "reserved that task and chosen its timing engine" in msg and "Delete the key" in msg
+    assert "start_trigger" not in " ".join(_sample())  # the sample bench file has none
 
 
 def test_missing_keys_name_what_is_required() -> None:

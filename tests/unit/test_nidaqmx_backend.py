@@ -188,17 +188,30 @@ def test_split_mode_arms_the_dsa_task_on_the_sar_tasks_trigger() -> None:
         task.close.assert_called_once_with()
 
 
-def test_an_explicit_start_trigger_from_the_bench_file_skips_the_reservation() -> None:
+def test_a_start_trigger_in_the_bench_file_is_refused_and_the_master_is_always_reserved() -> None:
     import yaml
 
     d = yaml.safe_load(BENCH.read_text(encoding="utf-8"))
     d["start_trigger"] = "/cDAQ1/te0/StartTrigger"
     rig = FakeRig()
-    configured(rig, d)
-    rig.tasks["fosusp_ai"].control.assert_not_called()
-    rig.tasks["fosusp_ao"].triggers.start_trigger.cfg_dig_edge_start_trig.assert_called_once_with(
-        "/cDAQ1/te0/StartTrigger", trigger_edge=c.Edge.RISING
-    )
+    with pytest.raises(BenchFileError, match=r"bench: start_trigger = '/cDAQ1/te0/StartTrigger' is not allowed"):
+        configured(rig, d)
+    rig.task_cls.assert_not_called()
+    rig = FakeRig()
+
+    def new_task(new_task_name: str) -> Any:
+        t = rig._new_task(new_task_name)
+        if new_task_name == "fosusp_ai":
+            t.triggers.start_trigger.term = "/cDAQ1/te1/StartTrigger"  # the engine NI-DAQmx picked
+        return t
+
+    rig.task_cls.side_effect = new_task
+    configured(rig, split_bench())
+    rig.tasks["fosusp_ai"].control.assert_called_once_with(c.TaskMode.TASK_RESERVE)
+    for name in ("fosusp_ai_dsa", "fosusp_ao"):  # both follow the terminal asked after the reservation
+        rig.tasks[name].triggers.start_trigger.cfg_dig_edge_start_trig.assert_called_once_with(
+            "/cDAQ1/te1/StartTrigger", trigger_edge=c.Edge.RISING
+        )
 
 
 def test_a_misspelled_nidaqmx_call_fails_against_the_autospecs() -> None:

@@ -616,11 +616,8 @@ class NidaqmxBackend:
         master = self._master
         # The master's start trigger terminal exists only once its timing engine is chosen:
         # reserve the task, then ask (the cDAQ-9188 has three AI timing engines).
-        if bench.start_trigger:
-            trigger = bench.start_trigger
-        else:
-            master.task.control(c.TaskMode.TASK_RESERVE)
-            trigger = str(master.task.triggers.start_trigger.term)
+        master.task.control(c.TaskMode.TASK_RESERVE)
+        trigger = str(master.task.triggers.start_trigger.term)
         self.start_trigger = trigger
         for s in self._ai:
             if s.plan.role == "slave":

@@ -29,7 +29,9 @@ Acquisition modes (``acquisition.mode``), because an NI 9234 cannot run at a 1 k
   delay on the closed-loop signals), the delta-sigma modules in a second task at
   ``acquisition.rate_hz``, resampled; both start on the first task's start trigger.
 
-The AO task (NI 9263) always runs at the bench rate on the master AI task's start trigger.
+The AO task (NI 9263) always runs at the bench rate on the master AI task's start trigger. That
+terminal is not a bench-file setting (``start_trigger:`` is refused): NI-DAQmx names it only after
+reserving the master task, when the chassis has chosen its timing engine.
 """
 
 from __future__ import annotations
@@ -338,7 +340,6 @@ class BenchConfig:
     read_timeout: float
     queue_blocks: int
     ao_lead_blocks: int
-    start_trigger: str
     inputs: Mapping[str, InputChannel]
     outputs: Mapping[str, OutputChannel]
     output: CommandOutput
@@ -441,7 +442,12 @@ class _Reader:
 
 
 _TOP_REQUIRED = ("chassis", "rate_hz", "block_size", "acquisition", "modules", "inputs", "outputs", "limits")
-_TOP_OPTIONAL = ("buffer_seconds", "read_timeout", "queue_blocks", "ao_lead_blocks", "start_trigger", "description")
+_TOP_OPTIONAL = ("buffer_seconds", "read_timeout", "queue_blocks", "ao_lead_blocks", "description")
+_NO_START_TRIGGER = (
+    "absent: every task starts on the master AI task's own start trigger, whose terminal NI-DAQmx names only "
+    "once it has reserved that task and chosen its timing engine; a fixed terminal works only if NI-DAQmx "
+    "happens to pick that engine, else the AO (or the split mode's second AI task) never starts. Delete the key"
+)
 
 
 def bench_from_mapping(data: object, *, source: str = "") -> BenchConfig:
@@ -463,9 +469,11 @@ def bench_from_mapping(data: object, *, source: str = "") -> BenchConfig:
         missing or duplicated channel, a channel on the wrong module or beyond its channel count,
         a scale with zero slope, a range beyond the module's volts, a rate a module cannot run
         (with the rates it can), an output scale under which the stroke limit needs more than
-        ±10 V, bad limits.
+        ±10 V, bad limits, a ``start_trigger`` (no longer a setting; the message says why).
     """
     top = _Reader(data, "", source)
+    if top.has("start_trigger"):
+        raise ParameterError(top.name("start_trigger"), top.raw("start_trigger"), _NO_START_TRIGGER)
     top.keys(_TOP_REQUIRED, _TOP_OPTIONAL)
 
     ch = top.sub("chassis")
@@ -526,14 +534,6 @@ def bench_from_mapping(data: object, *, source: str = "") -> BenchConfig:
     acq.keys(("mode",), ("rate_hz",))
     mode = acq.text("mode", choices=ACQUISITION_MODES)
     tasks, acquire_rate = _plan_tasks(acq, mode, inputs, by_slot, rate_hz, block_size)
-
-    trigger = top.raw("start_trigger", "")
-    if not isinstance(trigger, str) or (trigger and not trigger.startswith("/")):
-        raise ParameterError(
-            top.name("start_trigger"),
-            trigger,
-            "a terminal such as /cDAQ1/ai/StartTrigger (or absent: the master task's)",
-        )
     return BenchConfig(
         source=source,
         chassis_name=chassis_name,
@@ -547,7 +547,6 @@ def bench_from_mapping(data: object, *, source: str = "") -> BenchConfig:
         read_timeout=read_timeout,
         queue_blocks=queue_blocks,
         ao_lead_blocks=ao_lead_blocks,
-        start_trigger=trigger,
         inputs=inputs,
         outputs=outputs,
         output=output,
