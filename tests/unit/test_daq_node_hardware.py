@@ -443,6 +443,7 @@ def test_overruns_count_dropped_blocks_and_a_buffer_overrun() -> None:
     assert v["overruns"] == "3" and v["backend.blocks"] == "40" and v["backend.error"] == ""
     assert backend_values({"dropped_blocks": 0, "error": "buffer-overrun"})["overruns"] == "1"
     assert backend_values({"dropped_blocks": 2, "error": "ao-underflow"})["overruns"] == "2"
+    assert backend_values({"dropped_blocks": 0, "error": "intermediate-overrun"})["overruns"] == "1"
 
 
 def test_the_watchdog_state_words() -> None:
