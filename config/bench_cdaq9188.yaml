@@ -57,6 +57,11 @@ inputs:                     # every channel of /rig/daq/samples, in SI units
     channel: 0              # ai0
     sensitivity: 100.0      # accelerometer sensitivity [mV/g] (calibration sheet)
     excitation: 0.002       # IEPE excitation current [A] (NI 9234: 0.002; 0.0 turns IEPE off)
+    coupling: AC            # AC or DC; IEPE needs AC (NI-DAQmx refuses IEPE with DC, error -201172); default:
+                            # AC with IEPE, DC without
+    highpass_hz: 0.5        # AC coupling's -3 dB corner [Hz] (NI 9234 datasheet, typical; first-order high-pass):
+                            # at the 1-2 Hz body mode it takes 0.97-0.26 dB and leads by 27-14 degrees; set the
+                            # measured value if you have one (reported in the run record)
     min: -200.0             # expected range [m/s^2] (±20 g: 2.04 V at 100 mV/g, within ±5 V)
     max: 200.0
     offset: 0.0             # calibration offset subtracted [m/s^2]

@@ -28,6 +28,7 @@ from nidaqmx.system import Device, System
 from nidaqmx.system._collections.device_collection import DeviceCollection
 from nidaqmx.system._collections.physical_channel_collection import PhysicalChannelCollection
 from nidaqmx.task import InStream, OutStream, Task, Timing
+from nidaqmx.task.channels import AIChannel
 from nidaqmx.task.collections import AIChannelCollection, AOChannelCollection
 from nidaqmx.task.triggering import StartTrigger, Triggers
 from nidaqmx.types import DriverVersion
@@ -52,10 +53,23 @@ TRIGGER = "/cDAQ1/ai/StartTrigger"
 FS = 1000.0
 
 
-def autospec_task() -> Any:
-    """A Task autospec with every nested object the backend uses autospecced too."""
+def autospec_task(chans: dict[str, Any] | None = None) -> Any:
+    """A Task autospec with every nested object the backend uses autospecced too.
+
+    Each ``add_ai_*_chan`` returns an ``AIChannel`` autospec (kept in ``chans`` by the name
+    assigned), so a property the backend sets or reads on a channel is checked too.
+    """
     t = create_autospec(Task, instance=True, spec_set=True)
     t.ai_channels = create_autospec(AIChannelCollection, instance=True, spec_set=True)
+    kept = chans if chans is not None else {}
+
+    def new_channel(physical_channel: str, name_to_assign_to_channel: str = "", **kwargs: Any) -> Any:
+        chan = create_autospec(AIChannel, instance=True, spec_set=True)
+        kept[name_to_assign_to_channel or physical_channel] = chan
+        return chan
+
+    t.ai_channels.add_ai_accel_chan.side_effect = new_channel
+    t.ai_channels.add_ai_voltage_chan.side_effect = new_channel
     t.ao_channels = create_autospec(AOChannelCollection, instance=True, spec_set=True)
     t.timing = create_autospec(Timing, instance=True, spec_set=True)
     t.triggers = create_autospec(Triggers, instance=True, spec_set=True)
@@ -99,6 +113,7 @@ class FakeRig:
 
     def __init__(self, devices: list[Any] | None = None) -> None:
         self.tasks: dict[str, Any] = {}
+        self.chans: dict[str, Any] = {}  # the AI channels the backend created, by the name it gave them
         self.readers: dict[str, Any] = {}
         self.order: list[str] = []
         self.writes: list[np.ndarray] = []
@@ -127,7 +142,7 @@ class FakeRig:
         self.api = NidaqmxApi(self.task_cls, self.reader_cls, self.writer_cls, self.scale_cls, self.system_cls, c)
 
     def _new_task(self, new_task_name: str = "") -> Any:
-        t = autospec_task()
+        t = autospec_task(self.chans)
         t.start.side_effect = lambda: self.order.append(f"start {new_task_name}")
         self.tasks[new_task_name] = t
         return t

@@ -29,7 +29,9 @@ The node counts rate and sequence gaps (``/diagnostics``, with the backend's cou
 blocks and overruns, AO samples, command gaps), keeps the run's samples and, when the actuator
 reports the run's end on ``/rig/actuator/status`` (with the number of commands it sent), writes
 them to ``<run_dir>/<run_id>/daq.npz`` (arrays per channel and ``seq``) and its counts to
-``daq.json``, both atomically. Outside a run only the newest ``IDLE_KEEP_S`` of samples is kept
+``daq.json``, both atomically; a backend that describes its acquisition
+(:class:`~bench_nodes.backends.protocol.DescribedBackend`: the cDAQ's channel couplings, delays
+and clocks) adds that as ``hardware``. Outside a run only the newest ``IDLE_KEEP_S`` of samples is kept
 (a continuous acquisition must not grow without bound).
 """
 
@@ -47,6 +49,7 @@ from bench_nodes.backends.protocol import (
     CHANNELS,
     DAQ_STATUS_TOPIC,
     DaqConfig,
+    DescribedBackend,
     OutputBackend,
     OutputSample,
     PumpedBackend,
@@ -331,6 +334,7 @@ class DaqNode(BenchNode):
                 "missed_samples": {"samples": missed},
                 "complete": bool(seq.size == expected and gaps == 0),
                 "run_reason": reason,
+                "hardware": dict(self.backend.run_info()) if isinstance(self.backend, DescribedBackend) else {},
             },
         )
 

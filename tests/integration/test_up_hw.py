@@ -48,6 +48,29 @@ def test_up_hw_without_the_driver_exits_2_with_the_nidaqmx_reason_within_5_s(ros
     assert lines[0].startswith("fosusp up: [driver-missing] NI-DAQmx is not available") and NO_DRIVER in lines[0]
 
 
+def test_up_hw_preflight_output_shows_the_reservation_and_each_inputs_coupling(
+    monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """The preflight as ``fosusp up --hw`` prints it, on autospecced nidaqmx (no driver here)."""
+    from bench_nodes.backends import nidaqmx_preflight
+    from fosusp_bringup.up_cmd import _hardware_preflight
+    from nidaqmx.errors import DaqError
+    from nidaqmx_fakes import FakeRig
+
+    rig = FakeRig()
+    monkeypatch.setattr(nidaqmx_preflight, "real_api", lambda: rig.api)
+    assert _hardware_preflight(BENCH) is None
+    lines = capsys.readouterr().err.splitlines()
+    assert lines[0] == "fosusp up: hardware preflight passed"
+    assert "  chassis: cDAQ1 (cDAQ-9188): reserved for this host" in lines
+    assert "    body_acc: cDAQ1Mod1/ai0 (NI 9234), IEPE 2 mA, AC coupled (high-pass, -3 dB at 0.5 Hz)" in lines
+    assert "    working_space: cDAQ1Mod2/ai0 (NI 9215), DC coupled" in lines
+    rig.devices[0].reserve_network_device.side_effect = DaqError("Reserved by another host.", -201420)
+    assert _hardware_preflight(BENCH) == 2
+    (line,) = capsys.readouterr().err.splitlines()
+    assert line.startswith("fosusp up: [reserved-by-another-host] the network chassis is reserved by another host")
+
+
 def test_up_hw_without_bench_uses_the_lab_bench_file(ros_env: dict[str, str]) -> None:
     r, wall = _up("--hw", env=ros_env)
     assert r.returncode == 2 and wall < 5.0

@@ -159,6 +159,39 @@ def test_a_start_trigger_in_the_bench_file_is_refused_with_the_reason(terminal: 
     assert "start_trigger" not in " ".join(_sample())  # the sample bench file has none
 
 
+def test_the_accelerometer_coupling_follows_the_excitation_and_states_its_high_pass() -> None:
+    acc = bench_from_mapping(_sample()).inputs["body_acc"]
+    assert (acc.excitation, acc.coupling, acc.highpass_hz) == (0.002, "AC", 0.5)  # as the sample file states
+    assert MODULES["NI 9234"].ac_cutoff_hz == 0.5  # the datasheet's -3 dB corner, the default
+    d = _sample()
+    del d["inputs"]["body_acc"]["coupling"], d["inputs"]["body_acc"]["highpass_hz"]
+    assert bench_from_mapping(d).inputs["body_acc"].coupling == "AC"  # IEPE: AC by default
+    d["inputs"]["body_acc"]["excitation"] = 0.0
+    acc = bench_from_mapping(d).inputs["body_acc"]
+    assert (acc.coupling, acc.highpass_hz) == ("DC", 0.0)  # no IEPE: DC by default
+    d["inputs"]["body_acc"].update(coupling="AC", highpass_hz=0.45)
+    assert bench_from_mapping(d).inputs["body_acc"].highpass_hz == 0.45  # a measured corner
+    for name in ("working_space", "tyre_load", "actuator_disp"):
+        assert bench_from_mapping(_sample()).inputs[name].coupling == ""  # NI 9215: DC only, not a setting
+
+
+@pytest.mark.parametrize(
+    ("edit", "expect"),
+    [
+        (lambda a: a.update(coupling="DC"), "coupling = 'DC' is not allowed: must be AC with IEPE excitation "
+         "(0.002 A): NI-DAQmx refuses IEPE with DC coupling (error -201172)"),
+        (lambda a: a.update(excitation=0.0, coupling="DC", highpass_hz=0.5), "highpass_hz = 0.5 is not allowed: "
+         "must be absent with DC coupling"),
+        (lambda a: a.update(coupling="ICP"), "coupling = 'ICP' is not allowed: must be one of AC, DC"),
+        (lambda a: a.update(highpass_hz=0.0), "highpass_hz = 0.0 is not allowed: must be > 0 Hz"),
+    ],
+)  # fmt: skip
+def test_a_coupling_the_module_cannot_do_is_refused(edit: Any, expect: str) -> None:
+    d = _sample()
+    edit(d["inputs"]["body_acc"])
+    assert expect in _refused(d)
+
+
 def test_missing_keys_name_what_is_required() -> None:
     d = _sample()
     del d["limits"]

@@ -203,6 +203,33 @@ def test_daq_node_runs_the_bench_file_publishes_blocks_and_writes_the_commands(r
     assert not {"/rig/actuator/command", "/rig/circuit/state"} & {s.topic_name for s in node.subscriptions}
 
 
+def test_the_run_record_keeps_the_hardware_coupling_and_delays(ros: Ros, rig: FakeRig, tmp_path: Path) -> None:
+    import json
+
+    node = _daq(ros, backend="nidaqmx", bench=str(BENCH), run_dir=str(tmp_path))
+    assert node.trigger_configure() == SUCCESS
+    rig.plan(node.backend)
+    assert node.trigger_activate() == SUCCESS
+    run = RigStatus()
+    run.state, run.run_id = RigStatus.STATE_RUNNING, "r1"
+    node.on_run_status(run)
+    rig.step(2)
+    assert ros.spin_until(lambda: node._have == 100)
+    end = RigStatus()
+    end.state, end.run_id, end.samples = RigStatus.STATE_FINISHED, "r1", 100
+    node.on_rig_status(end)
+    node.on_run_status(end)  # the actuator's end of the run: the record is written
+    record = json.loads((tmp_path / "r1" / "daq.json").read_text(encoding="utf-8"))
+    assert record["samples"] == 100 and record["hardware"]["backend"] == "nidaqmx"
+    acc = record["hardware"]["channels"]["body_acc"]
+    assert (acc["coupling"], acc["highpass_hz"], acc["excitation_a"]) == ("AC", 0.5, 0.002)
+    assert acc["delay_s"] == pytest.approx(node.backend.channel_delays["body_acc"])
+    assert record["hardware"]["channels"]["tyre_load"]["coupling"] == "DC"
+    assert record["hardware"]["reservation"] == "reserved for this host"
+    rig.free = True
+    assert node.trigger_deactivate() == SUCCESS
+
+
 def test_the_sim_backend_has_no_ao_path_and_takes_the_rig_samples_on_the_pump_timer(ros: Ros) -> None:
     node = _daq(ros, backend="sim")
     probe = Probe(ros)

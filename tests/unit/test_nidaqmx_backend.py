@@ -13,7 +13,7 @@ import sys
 import threading
 import time
 from typing import Any
-from unittest.mock import call, create_autospec
+from unittest.mock import PropertyMock, call, create_autospec
 
 import nidaqmx.constants as c
 import numpy as np
@@ -49,6 +49,7 @@ from nidaqmx.errors import DaqError, DaqNotFoundError, DaqReadError, DaqWriteErr
 from nidaqmx.scale import Scale
 from nidaqmx.stream_readers import AnalogMultiChannelReader
 from nidaqmx.stream_writers import AnalogMultiChannelWriter
+from nidaqmx.task.channels import AIChannel
 from nidaqmx_fakes import (  # tests/nidaqmx_fakes.py: shared with test_daq_node_hardware.py
     BENCH,
     FS,
@@ -152,6 +153,47 @@ def test_the_sample_bench_makes_exactly_these_nidaqmx_calls() -> None:
     ai.close.assert_called_once_with()
     ao.close.assert_called_once_with()
     assert blocks == []  # executor delivery: nothing was handed over without pump()
+
+
+def test_the_accelerometer_coupling_is_set_explicitly_checked_and_reported() -> None:
+    rig = FakeRig()
+    backend = configured(rig)
+    assert rig.chans["body_acc"].ai_coupling == c.Coupling.AC  # set, not left to NI-DAQmx's default
+    for name in ("working_space", "tyre_load", "actuator_disp"):
+        assert not isinstance(rig.chans[name].ai_coupling, c.Coupling)  # the NI 9215 has no coupling to set
+    info = backend.run_info()["channels"]
+    assert (info["body_acc"]["coupling"], info["body_acc"]["highpass_hz"]) == ("AC", 0.5)
+    assert info["body_acc"]["excitation_a"] == 0.002 and info["tyre_load"]["coupling"] == "DC"
+    assert info["relative_velocity"]["derived_from"] == "working_space"
+    backend.close()
+    import yaml
+
+    d = yaml.safe_load(BENCH.read_text(encoding="utf-8"))
+    d["inputs"]["body_acc"].update(excitation=0.0, coupling="DC")
+    del d["inputs"]["body_acc"]["highpass_hz"]
+    rig = FakeRig()
+    configured(rig, d).close()
+    assert rig.chans["body_acc"].ai_coupling == c.Coupling.DC
+    rig = FakeRig()
+    rig.task_cls.side_effect = None
+    task = autospec_task()
+    chan = create_autospec(AIChannel, instance=True, spec_set=True)
+    type(chan).ai_coupling = PropertyMock(return_value=c.Coupling.DC)  # NI-DAQmx did not take AC
+    task.ai_channels.add_ai_accel_chan.side_effect = None
+    task.ai_channels.add_ai_accel_chan.return_value = chan
+    rig.task_cls.return_value = task
+    backend = NidaqmxBackend(BENCH, api=rig.api)
+    backend.open()
+    with pytest.raises(NidaqmxError, match=r"inputs.body_acc \(cDAQ1Mod1/ai0\): NI-DAQmx reads the coupling back as"):
+        backend.configure(DaqConfig(FS, CHANNELS))
+    task.close.assert_called_once_with()
+
+
+def test_preflight_shows_each_inputs_coupling() -> None:
+    text = str(preflight(BENCH, api=FakeRig().api)).splitlines()
+    assert "  body_acc: cDAQ1Mod1/ai0 (NI 9234), IEPE 2 mA, AC coupled (high-pass, -3 dB at 0.5 Hz)" in text
+    assert "  tyre_load: cDAQ1Mod2/ai1 (NI 9215), DC coupled" in text
+    assert "  relative_velocity: derived from working_space" in text
 
 
 def test_split_mode_arms_the_dsa_task_on_the_sar_tasks_trigger() -> None:

@@ -233,6 +233,22 @@ def _load_bench(bench: str | Path | Mapping[str, Any] | bc.BenchConfig) -> bc.Be
         raise BenchFileError(str(err)) from None
 
 
+def _set_coupling(name: str, chan: Any, ch: bc.InputChannel, c: Any) -> None:
+    """Set an accelerometer channel's coupling as the bench file says, and check NI-DAQmx kept it.
+
+    NI-DAQmx defaults an acceleration channel to AC, but the bench file, the run record and the
+    preflight state the coupling, so it is set, never assumed.
+    """
+    want = c.Coupling.AC if ch.coupling == "AC" else c.Coupling.DC
+    chan.ai_coupling = want
+    got = chan.ai_coupling
+    if got != want:
+        raise NidaqmxError(
+            f"inputs.{name} ({ch.physical}): NI-DAQmx reads the coupling back as {got}, not the {ch.coupling} "
+            f"the bench file sets"
+        )
+
+
 # ---------------------------------------------------------------------------- runtime pieces
 @dataclass
 class _AiStream:
@@ -528,6 +544,39 @@ class NidaqmxBackend:
                 out[name] = (own - master_delay) / self.bench.rate_hz + module.input_delay(float(s.plan.rate))
         return out
 
+    def run_info(self) -> Mapping[str, Any]:
+        """What the run record keeps of the acquisition: chassis, trigger, each channel's coupling and delay.
+
+        ``channels`` maps every input to its physical channel, module, coupling (``AC`` with the
+        high-pass corner ``highpass_hz`` [Hz], or ``DC``), IEPE excitation ``excitation_a`` [A]
+        and ``delay_s`` [s] (:attr:`channel_delays`).
+        """
+        b = self.bench
+        if b is None:
+            return {}
+        delays = self.channel_delays
+        channels: dict[str, dict[str, Any]] = {}
+        for name, ch in b.inputs.items():
+            src = b.inputs[ch.derive_from] if ch.kind == "derived" else ch
+            channels[name] = {
+                "physical": src.physical,
+                "module": b.module(src.slot).product,
+                "derived_from": ch.derive_from,
+                "coupling": src.coupling or "DC",
+                "highpass_hz": src.highpass_hz,
+                "excitation_a": src.excitation,
+                "delay_s": delays.get(name, 0.0),
+            }
+        return {
+            "backend": self.name,
+            "driver_version": self.driver_version,
+            "chassis": f"{b.chassis_name} ({b.chassis.product})",
+            "reservation": self.reservation,
+            "start_trigger": self.start_trigger,
+            "mode": b.mode,
+            "channels": channels,
+        }
+
     def stats(self) -> Mapping[str, int | float | str]:
         """Counters for diagnostics: blocks, drops, commands, AO holds and stops, clamps, the AO lead."""
         c = self.counters
@@ -564,7 +613,7 @@ class NidaqmxBackend:
             for name in plan.channels:
                 ch = bench.inputs[name]
                 if ch.kind == "accel":
-                    task.ai_channels.add_ai_accel_chan(
+                    chan = task.ai_channels.add_ai_accel_chan(
                         ch.physical,
                         name_to_assign_to_channel=name,
                         terminal_config=c.TerminalConfiguration.DEFAULT,
@@ -578,6 +627,7 @@ class NidaqmxBackend:
                         else c.ExcitationSource.NONE,
                         current_excit_val=ch.excitation,
                     )
+                    _set_coupling(name, chan, ch, c)
                 else:
                     scale = ch.scale
                     if scale is None:

@@ -5,7 +5,7 @@ checks the chassis, every module (product type and slot) and every physical chan
 file uses. Then it reserves the network chassis for this host (:func:`reserve_chassis`): a
 cDAQ-9188 that is not reserved runs no task, so a preflight that only read device properties
 would pass on a chassis that cannot run. It returns a :class:`PreflightReport` (what was found,
-the reservation, printable) or raises:
+the reservation, each input's coupling; printable) or raises:
 
 - :class:`~bench_nodes.backends.nidaqmx_backend.DriverMissing` without nidaqmx or the NI-DAQmx
   driver (on a machine without the driver this takes well under a second: ``System.local()``
@@ -35,7 +35,7 @@ from bench_nodes.backends.nidaqmx_backend import NidaqmxApi, load_bench, real_ap
 from bench_nodes.backends.nidaqmx_errors import DeviceNotFound, NidaqmxError, translate_error
 from fosusp_core import bench_config as bc
 
-__all__ = ["FoundModule", "PreflightReport", "inventory", "reserve_chassis", "preflight", "main"]
+__all__ = ["FoundModule", "PreflightReport", "input_lines", "inventory", "reserve_chassis", "preflight", "main"]
 
 RESERVED = "reserved for this host"
 SIMULATED = "simulated chassis, nothing to reserve"
@@ -64,6 +64,7 @@ class PreflightReport:
     modules: tuple[FoundModule, ...]
     channels: tuple[str, ...]
     reservation: str = ""
+    inputs: tuple[str, ...] = ()
 
     def lines(self) -> list[str]:
         """The report as printable lines."""
@@ -76,6 +77,9 @@ class PreflightReport:
             sim = ", simulated" if m.simulated else ""
             out.append(f"  slot {m.slot}: {m.device} {m.product} (serial {m.serial}{sim}): {', '.join(m.channels)}")
         out.append(f"channels in use: {', '.join(self.channels)}")
+        if self.inputs:
+            out.append("inputs:")
+            out += [f"  {line}" for line in self.inputs]
         return out
 
     def __str__(self) -> str:
@@ -87,6 +91,23 @@ def _get(obj: Any, attr: str, default: Any = None) -> Any:
         return getattr(obj, attr)
     except Exception:  # a property NI-DAQmx cannot read for this device type reads as absent
         return default
+
+
+def input_lines(bench: bc.BenchConfig) -> tuple[str, ...]:
+    """Each input as the bench file sets it up: physical channel, module, excitation, coupling."""
+    out: list[str] = []
+    for name, ch in bench.inputs.items():
+        if ch.kind == "derived":
+            out.append(f"{name}: derived from {ch.derive_from}")
+            continue
+        product = bench.module(ch.slot).product
+        iepe = f"IEPE {ch.excitation * 1000:g} mA, " if ch.excitation > 0 else ""
+        if ch.coupling == "AC":
+            coupling = f"AC coupled (high-pass, -3 dB at {ch.highpass_hz:g} Hz)"
+        else:
+            coupling = "DC coupled"
+        out.append(f"{name}: {ch.physical} ({product}), {iepe}{coupling}")
+    return tuple(out)
 
 
 def inventory(bench: bc.BenchConfig, system: Any, *, driver_version: str = "") -> PreflightReport:
@@ -140,7 +161,13 @@ def inventory(bench: bc.BenchConfig, system: Any, *, driver_version: str = "") -
         raise DeviceNotFound(f"{bench.source or 'bench'}: " + "; ".join(missing) + f" (NI-DAQmx sees: {seen})")
     channels = tuple(phys for _, phys in in_use)
     return PreflightReport(
-        bench.source, driver_version, bench.chassis_name, bench.chassis.product, tuple(found), channels
+        bench.source,
+        driver_version,
+        bench.chassis_name,
+        bench.chassis.product,
+        tuple(found),
+        channels,
+        inputs=input_lines(bench),
     )
 
 

@@ -49,6 +49,7 @@ __all__ = [
     "OutputBackend",
     "DaqBackend",
     "PumpedBackend",
+    "DescribedBackend",
     "BackendError",
 ]
 
@@ -197,4 +198,13 @@ class PumpedBackend(Protocol):
 
     def stats(self) -> Mapping[str, int | float | str]:
         """Counters for /diagnostics (blocks, dropped blocks, AO samples, ...)."""
+        ...
+
+
+@runtime_checkable
+class DescribedBackend(Protocol):
+    """A device that describes its acquisition for the run record (the cDAQ: coupling, delays, clocks)."""
+
+    def run_info(self) -> Mapping[str, Any]:
+        """JSON-ready facts about the acquisition that a run's record must keep."""
         ...

@@ -12,7 +12,8 @@ The module catalogue (datasheet values):
 module       dir  ch      converter, range           sample rates
 ===========  ===  ======  =========================  ==========================================
 NI 9234      AI   4       24-bit delta-sigma, ±5 V,  51.2 kS/s / n, n = 1..31 (1.652..51.2 kS/s);
-                          IEPE 0 or 2 mA             input delay 38.4 / fs + 3.2 µs
+                          IEPE 0 or 2 mA, AC or DC   input delay 38.4 / fs + 3.2 µs;
+                          coupled                    AC coupling: high-pass, -3 dB at 0.5 Hz
 NI 9215      AI   4       16-bit SAR, ±10 V          up to 100 kS/s/ch, simultaneous
 NI 9263      AO   4       16-bit, ±10 V              up to 100 kS/s/ch
 ===========  ===  ======  =========================  ==========================================
@@ -109,6 +110,9 @@ class ModuleType:
         IEPE excitation currents the module can source [A] (empty: no IEPE).
     delay_samples, delay_seconds : float
         Delta-sigma input delay ``delay_samples / fs + delay_seconds`` [samples, s].
+    ac_cutoff_hz : float
+        The -3 dB corner of the module's AC coupling, a first-order high-pass [Hz] (datasheet,
+        typical); 0 for a module without AC coupling.
     """
 
     product: str
@@ -122,6 +126,7 @@ class ModuleType:
     iepe_excitation: tuple[float, ...] = ()
     delay_samples: float = 0.0
     delay_seconds: float = 0.0
+    ac_cutoff_hz: float = 0.0
 
     @property
     def is_dsa(self) -> bool:
@@ -192,6 +197,7 @@ MODULES: Mapping[str, ModuleType] = {
         iepe_excitation=(0.0, 0.002),
         delay_samples=38.4,
         delay_seconds=3.2e-6,
+        ac_cutoff_hz=0.5,
     ),
     "NI 9215": ModuleType("NI 9215", "ai", 4, 10.0, 100000.0, "16-bit SAR, simultaneous"),
     "NI 9263": ModuleType("NI 9263", "ao", 4, 10.0, 100000.0, "16-bit DAC"),
@@ -256,6 +262,11 @@ class InputChannel:
         Voltage channels: the custom scale.
     derive_from : str
         Derived channels: the source channel.
+    coupling : {"AC", "DC", ""}
+        Accelerometers: the input coupling NI-DAQmx is set to (IEPE needs AC); empty for the
+        others, which the SAR modules couple DC.
+    highpass_hz : float
+        AC-coupled channels: the coupling's -3 dB high-pass corner [Hz]; 0 otherwise.
     """
 
     name: str
@@ -270,6 +281,8 @@ class InputChannel:
     excitation: float = 0.0
     scale: LinearScale | None = None
     derive_from: str = ""
+    coupling: Literal["AC", "DC", ""] = ""
+    highpass_hz: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -608,7 +621,7 @@ def _inputs(top: _Reader, by_slot: Mapping[int, Module]) -> dict[str, InputChann
             continue
         kind = r.text("kind", choices=("accel", "voltage"))
         if kind == "accel":
-            r.keys(("slot", "channel", "kind", "sensitivity", "min", "max"), ("excitation", "offset"))
+            r.keys(("slot", "channel", "kind", "sensitivity", "min", "max"), ("excitation", "offset", *_COUPLING_KEYS))
         else:
             r.keys(("slot", "channel", "kind", "scale", "min", "max"), ("offset",))
         m, index = _module_at(r, by_slot, "ai")
@@ -637,7 +650,10 @@ def _inputs(top: _Reader, by_slot: Mapping[int, Module]) -> dict[str, InputChann
                     f"within ±{most:.6g} {unit}: at {sens:g} mV/g it needs {volts:.4g} V, "
                     f"beyond the {m.product}'s ±{mt.range_v:g} V",
                 )
-            out[name] = InputChannel(name, "accel", m.slot, index, physical, lo, hi, offset, sens, exc)
+            coupling, corner = _coupling(r, m, exc)
+            out[name] = InputChannel(
+                name, "accel", m.slot, index, physical, lo, hi, offset, sens, exc, coupling=coupling, highpass_hz=corner
+            )
         else:
             s = r.sub("scale")
             s.keys(("slope",), ("intercept",))
@@ -654,6 +670,29 @@ def _inputs(top: _Reader, by_slot: Mapping[int, Module]) -> dict[str, InputChann
                 )
             out[name] = InputChannel(name, "voltage", m.slot, index, physical, lo, hi, offset, scale=scale)
     return out
+
+
+_COUPLING_KEYS = ("coupling", "highpass_hz")
+
+
+def _coupling(r: _Reader, m: Module, excitation: float) -> tuple[Literal["AC", "DC"], float]:
+    """An accelerometer's coupling (default AC with IEPE, else DC) and its high-pass corner [Hz]."""
+    mt = m.type
+    coupling = r.text("coupling", default="AC" if excitation > 0 else "DC", choices=("AC", "DC"))
+    if coupling == "DC":
+        if excitation > 0:
+            raise ParameterError(
+                r.name("coupling"),
+                coupling,
+                f"AC with IEPE excitation ({excitation:g} A): NI-DAQmx refuses IEPE with DC coupling (error -201172)",
+            )
+        if r.has("highpass_hz"):
+            raise ParameterError(r.name("highpass_hz"), r.raw("highpass_hz"), "absent with DC coupling (no high-pass)")
+        return "DC", 0.0
+    if mt.ac_cutoff_hz <= 0:
+        raise ParameterError(r.name("coupling"), coupling, f"DC: the {m.product} in slot {m.slot} has no AC coupling")
+    corner = r.number("highpass_hz", "Hz", default=mt.ac_cutoff_hz, lo=0.0)
+    return "AC", corner
 
 
 def _outputs(
