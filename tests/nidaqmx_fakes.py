@@ -14,7 +14,7 @@ import threading
 import time
 from pathlib import Path
 from typing import Any
-from unittest.mock import create_autospec
+from unittest.mock import PropertyMock, create_autospec
 
 import nidaqmx.constants as c
 import numpy as np
@@ -109,7 +109,17 @@ SIGNALS = {  # what the sensors read [SI]: the custom scales are applied by DAQm
 
 
 class FakeRig:
-    """Autospecced nidaqmx classes plus a stepped hardware clock for the reads."""
+    """Autospecced nidaqmx classes plus a stepped hardware clock for the reads.
+
+    The AO is modelled as the hardware runs it: it generates from the common start trigger at
+    its own clock, ``ao_ppm`` [ppm] off the master AI task's clock (``ai_ppm`` off nominal), so
+    ``out_stream.total_samp_per_chan_generated`` follows the master's
+    ``in_stream.total_samp_per_chan_acquired``; it holds only what its buffer holds (the
+    ``output_buf_size`` set before the first write, else what was written before start, as
+    NI-DAQmx sizes it); a write with no room is a write timeout (-200292), and running dry an
+    underflow (-200290) at the next write. What it generated, activation by activation, is the
+    physical command (:meth:`physical`); a stopped AO holds its last generated sample.
+    """
 
     def __init__(self, devices: list[Any] | None = None) -> None:
         self.tasks: dict[str, Any] = {}
@@ -122,6 +132,18 @@ class FakeRig:
         self.free = False
         self.fail_read: Exception | None = None
         self.fail_write_after: int | None = None
+        self.ai_ppm = 0.0  # master AI clock off nominal [ppm]
+        self.ao_ppm = 0.0  # AO clock off nominal [ppm]
+        self.acquired: dict[str, int] = {}  # per AI task, since its start [samples]
+        self.buffer_requests: dict[str, int] = {}  # the buffer size set per task [samples]
+        self.coerce_buffer: dict[str, int] = {}  # what NI-DAQmx makes of it, where it differs
+        self.ao_run: list[np.ndarray] = []  # written since the AO started (volts, 2 x n each)
+        self.ao_written = 0
+        self.ao_capacity: int | None = None
+        self.ao_running = False
+        self.ao_dry = False
+        self.segments: list[np.ndarray] = []  # generated per activation (volts, 2 x n)
+        self.held = np.zeros(2)  # what the AO holds while not generating [V]
         self.task_cls = create_autospec(Task, spec_set=True)
         self.task_cls.side_effect = self._new_task
         self.reader_cls = create_autospec(AnalogMultiChannelReader, spec_set=True)
@@ -140,13 +162,71 @@ class FakeRig:
         self.system.devices.__iter__.side_effect = lambda: iter(devs)
         self.system_cls.local.return_value = self.system
         self.api = NidaqmxApi(self.task_cls, self.reader_cls, self.writer_cls, self.scale_cls, self.system_cls, c)
+        self.rates: dict[str, float] = {}
+        self.channels: dict[str, tuple[str, ...]] = {}
+        self.ao_rate = FS
 
+    # ------------------------------------------------------------------ tasks
     def _new_task(self, new_task_name: str = "") -> Any:
         t = autospec_task(self.chans)
-        t.start.side_effect = lambda: self.order.append(f"start {new_task_name}")
+        t.start.side_effect = lambda: self._started(new_task_name)
+        t.stop.side_effect = lambda: self._stopped(new_task_name)
         self.tasks[new_task_name] = t
+        name = new_task_name
+        type(t.in_stream).total_samp_per_chan_acquired = PropertyMock(side_effect=lambda: self.acquired.get(name, 0))
+        type(t.in_stream).input_buf_size = PropertyMock(side_effect=lambda *v: self._buffer(name, *v))
+        type(t.out_stream).output_buf_size = PropertyMock(side_effect=lambda *v: self._buffer(name, *v))
+        type(t.out_stream).total_samp_per_chan_generated = PropertyMock(side_effect=self.generated)
         return t
 
+    def _buffer(self, name: str, *value: int) -> int | None:
+        if value:  # set
+            self.buffer_requests[name] = int(value[0])
+            return None
+        asked = self.buffer_requests.get(name)
+        if asked is None:
+            return 10000 if name != "fosusp_ao" else max(self.ao_written, 1)  # NI-DAQmx's own choice
+        return self.coerce_buffer.get(name, asked)
+
+    def _started(self, name: str) -> None:
+        self.order.append(f"start {name}")
+        if name == "fosusp_ao":
+            asked = self.buffer_requests.get(name)
+            self.ao_capacity = self.coerce_buffer.get(name, asked) if asked is not None else self.ao_written
+            self.ao_running, self.ao_dry = True, False
+        else:
+            self.acquired[name] = 0
+
+    def _stopped(self, name: str) -> None:
+        if name == "fosusp_ao" and self.ao_running:
+            n = self.generated()
+            run = np.concatenate(self.ao_run, axis=1) if self.ao_run else np.zeros((2, 0))
+            self.segments.append(run[:, :n])
+            if n:
+                self.held = run[:, n - 1].copy()
+            self.ao_running = False
+            self.ao_run, self.ao_written, self.ao_capacity = [], 0, None
+
+    def _ao_clock(self) -> int:
+        """AO samples due since the trigger, at the time the master AI task has reached."""
+        master = self.rates.get("fosusp_ai")
+        if not self.ao_running or not master:
+            return 0
+        t = self.acquired.get("fosusp_ai", 0) / (master * (1 + self.ai_ppm * 1e-6))
+        return int(np.floor(t * self.ao_rate * (1 + self.ao_ppm * 1e-6) + 1e-9))
+
+    def generated(self) -> int:
+        """``total_samp_per_chan_generated``: what the AO has put out since its start."""
+        due = self._ao_clock()
+        if due > self.ao_written:
+            self.ao_dry = True  # ran out: NI-DAQmx stops it and reports it at the next write
+        return min(due, self.ao_written)
+
+    def backlog(self) -> int:
+        """Samples written but not yet generated."""
+        return self.ao_written - self.generated()
+
+    # ------------------------------------------------------------------ reads and writes
     def _new_reader(self, in_stream: Any) -> Any:
         name = next(n for n, t in self.tasks.items() if t.in_stream is in_stream)
         reader = create_autospec(AnalogMultiChannelReader, instance=True, spec_set=True)
@@ -169,6 +249,7 @@ class FakeRig:
             for row, ch in enumerate(self.channels[name]):
                 data[row] = SIGNALS[ch](t)
             state["k"] += number_of_samples_per_channel
+            self.acquired[name] = self.acquired.get(name, 0) + number_of_samples_per_channel
             return number_of_samples_per_channel
 
         reader.read_many_sample.side_effect = read
@@ -178,8 +259,18 @@ class FakeRig:
         assert data.dtype == np.float64 and data.flags.c_contiguous and data.shape[0] == 2
         if self.fail_write_after is not None and len(self.writes) >= self.fail_write_after:
             raise DaqWriteError("Onboard device memory underflow.", -200290, 0)
+        if self.ao_running:
+            self.generated()
+            if self.ao_dry:
+                raise DaqWriteError("Onboard device memory underflow.", -200290, 0)
+            assert self.ao_capacity is not None
+            room = self.ao_capacity - self.backlog()
+            if data.shape[1] > room:
+                raise DaqWriteError(f"Samples can not yet be written ({data.shape[1]} > room {room}).", -200292, 0)
         self.order.append(f"write {data.shape[1]}")
         self.writes.append(data.copy())
+        self.ao_run.append(data.copy())
+        self.ao_written += int(data.shape[1])
         return int(data.shape[1])
 
     def plan(self, backend: NidaqmxBackend) -> None:
@@ -187,6 +278,7 @@ class FakeRig:
         assert b is not None
         self.rates = {t.name: float(t.rate) for t in b.ai_tasks}
         self.channels = {t.name: t.channels for t in b.ai_tasks}
+        self.ao_rate = b.rate_hz
 
     def step(self, n: int = 1) -> None:
         for _ in range(n):
@@ -194,7 +286,12 @@ class FakeRig:
                 self.clock.release()
 
     def ao(self) -> np.ndarray:
+        """Every sample written, in order (volts, 2 x n)."""
         return np.concatenate(self.writes, axis=1)
+
+    def physical(self) -> np.ndarray:
+        """What the AO generated over every finished activation, in order (volts, 2 x n)."""
+        return np.concatenate(self.segments, axis=1) if self.segments else np.zeros((2, 0))
 
 
 def configured(rig: FakeRig, bench: Any = BENCH, **kwargs: Any) -> NidaqmxBackend:

@@ -118,6 +118,7 @@ def test_the_sample_bench_makes_exactly_these_nidaqmx_calls() -> None:
         1000.0, sample_mode=c.AcquisitionType.CONTINUOUS, samps_per_chan=4000
     )
     assert ao.out_stream.regen_mode == c.RegenerationMode.DONT_ALLOW_REGENERATION
+    assert rig.buffer_requests == {"fosusp_ai": 12800, "fosusp_ao": 4000}  # both set, never assumed
     ao.triggers.start_trigger.cfg_dig_edge_start_trig.assert_called_once_with(TRIGGER, trigger_edge=c.Edge.RISING)
     rig.writer_cls.assert_called_once_with(ao.out_stream, auto_start=False)
     assert backend.start_trigger == TRIGGER
@@ -442,6 +443,32 @@ def test_stop_while_moving_brings_the_command_to_rest_before_stopping_the_tasks(
     # The producer ended only after the AI had passed the last sample of the stop: it was played.
     assert backend.counters.blocks * 50 >= 150 + 50 + 300 + backend.counters.ao_stop_samples
     backend.close()
+
+
+def test_the_buffer_sizes_are_set_and_the_values_read_back_are_used() -> None:
+    rig = FakeRig()
+    rig.coerce_buffer["fosusp_ao"] = 1000  # NI-DAQmx gives less than was asked
+    backend = configured(rig)
+    assert rig.buffer_requests["fosusp_ao"] == 4000 and rig.order == []  # set before anything was written
+    s = backend.stats()
+    assert s["ao_buffer_samples"] == 1000 and s["ai_buffer_samples"] == 12800
+    backend.start(lambda b: None)
+    plan = _moving_plan()
+    for j in range(2000):  # two seconds of commands at once: more than the 1000-sample buffer holds
+        backend.write(OutputSample(j, float(plan.z[j]), 0.0))
+    for _ in range(35):  # 1.75 s: the commands last until 2.15 s
+        rig.step()
+        assert backend.read_block(2.0) is not None  # no write timeout: never more than the room
+        assert rig.backlog() <= 1000
+    z = rig.ao()[0] / 200.0
+    np.testing.assert_allclose(z[150 : 150 + 2000], plan.z[:2000], rtol=0, atol=1e-12)  # all of them, in order
+    rig.free = True
+    backend.close()
+    rig = FakeRig()
+    rig.coerce_buffer["fosusp_ai"] = 3000  # less than read_timeout (1 s = 3200 samples) plus two blocks
+    with pytest.raises(BenchFileError, match=r"AI task fosusp_ai: NI-DAQmx gives a buffer of 3000 samples per "
+                       r"channel, fewer than the 3520 it needs: raise buffer_seconds"):
+        configured(rig)
 
 
 # ---------------------------------------------------------------------------- errors

@@ -55,6 +55,7 @@ nidaqmx is reached only through :class:`NidaqmxApi` (the classes it calls), so t
 from __future__ import annotations
 
 import collections
+import math
 import queue
 import threading
 import time
@@ -233,6 +234,17 @@ def _load_bench(bench: str | Path | Mapping[str, Any] | bc.BenchConfig) -> bc.Be
         raise BenchFileError(str(err)) from None
 
 
+def _read_back_buffer(value: Any, need: float, task: str) -> int:
+    """A buffer size NI-DAQmx reads back [samples per channel], refused if it cannot hold ``need``."""
+    size = int(value)
+    if size < need:
+        raise BenchFileError(
+            f"{task}: NI-DAQmx gives a buffer of {size} samples per channel, fewer than the {math.ceil(need)} "
+            f"it needs: raise buffer_seconds"
+        )
+    return size
+
+
 def _set_coupling(name: str, chan: Any, ch: bc.InputChannel, c: Any) -> None:
     """Set an accelerometer channel's coupling as the bench file says, and check NI-DAQmx kept it.
 
@@ -260,6 +272,7 @@ class _AiStream:
     buf: NDArray[np.float64] = field(default_factory=lambda: np.zeros((0, 0)))
     offsets: NDArray[np.float64] = field(default_factory=lambda: np.zeros((0, 1)))
     sources: tuple[int, ...] = ()
+    buffer: int = 0  # the input buffer NI-DAQmx reads back [samples per channel]
     design: rs.Resampler | None = None
     resampler: rs.ResampleState | None = None
     difference: rs.DifferenceState | None = None
@@ -342,6 +355,7 @@ class NidaqmxBackend:
         self._error: NidaqmxError | None = None
         self._running = False
         self._ao_rows = 0
+        self._ao_buffer = 0  # the AO buffer NI-DAQmx reads back [samples per channel]
         self._last_seq: int | None = None
         self.start_trigger = ""
         self.reservation = ""
@@ -591,6 +605,8 @@ class NidaqmxBackend:
             "ao_held_samples": c.ao_held,
             "ao_stop_samples": c.ao_stop_samples,
             "ao_lead_samples": self._n_ao - self._n_ai,
+            "ao_buffer_samples": self._ao_buffer,
+            "ai_buffer_samples": min((s.buffer for s in self._ai), default=0),
             "stroke_clamps": o.stroke_clamps,
             "current_clamps": o.current_clamps,
             "volt_clamps": o.volt_clamps,
@@ -654,6 +670,11 @@ class NidaqmxBackend:
             task.timing.cfg_samp_clk_timing(
                 rate, sample_mode=c.AcquisitionType.CONTINUOUS, samps_per_chan=bench.buffer_samples(rate)
             )
+            # NI-DAQmx gives a continuous AI at least 10 kS per channel whatever samps_per_chan says.
+            task.in_stream.input_buf_size = bench.buffer_samples(rate)
+            stream.buffer = _read_back_buffer(
+                task.in_stream.input_buf_size, bench.read_timeout * rate + 2 * plan.raw_block, f"AI task {plan.name}"
+            )
             rows = plan.rows
             stream.reader = api.reader(task.in_stream)
             stream.buf = np.zeros((len(plan.channels), plan.raw_block))
@@ -691,6 +712,11 @@ class NidaqmxBackend:
                 samps_per_chan=bench.buffer_samples(bench.rate_hz),
             )
             task.out_stream.regen_mode = c.RegenerationMode.DONT_ALLOW_REGENERATION
+            # Unset, NI-DAQmx sizes the AO buffer by what is written before the start (the prefill).
+            task.out_stream.output_buf_size = bench.buffer_samples(bench.rate_hz)
+            self._ao_buffer = _read_back_buffer(
+                task.out_stream.output_buf_size, (bench.ao_lead_blocks + 2) * bench.block_size, "the AO task"
+            )
             task.triggers.start_trigger.cfg_dig_edge_start_trig(trigger, trigger_edge=c.Edge.RISING)
             self._writer = api.writer(task.out_stream, auto_start=False)
             self._ao_rows = len([n for n in bc.OUTPUT_CHANNELS if n in ao])
@@ -806,7 +832,7 @@ class NidaqmxBackend:
             return
         B = bench.block_size
         lead = bench.ao_lead_blocks * B
-        room = bench.buffer_samples(bench.rate_hz) - (self._n_ao - self._n_ai)
+        room = self._ao_buffer - (self._n_ao - self._n_ai)
         take: list[OutputSample] = []
         while self._commands and len(take) < room:
             take.append(self._commands.popleft())
