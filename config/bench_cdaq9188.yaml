@@ -21,13 +21,16 @@ acquisition:
   # it cannot sample at 1000 Hz. Modes:
   #   direct   one AI task at rate_hz (only if every AI module can run it: not with an NI 9234 at 1 kHz)
   #   resample one AI task at acquisition.rate_hz with every channel, polyphase-resampled to rate_hz
-  #            (all channels through one filter: aligned; 10 samples = 10 ms of filter delay at 3200 -> 1000)
+  #            (the resampler delays every channel alike: 10 samples = 10 ms at 3200 -> 1000; the channels
+  #            are NOT aligned: body_acc lags by the NI 9234's own filter delay, below)
   #   split    the NI 9215 channels in their own task at rate_hz (no resampling delay on the loop's
   #            signals), the NI 9234 channels at acquisition.rate_hz, resampled; one start trigger
   mode: resample
   rate_hz: 3200.0           # AI rate of the delta-sigma channels [Hz] (51200/16); 50 samples at 1 kHz = 160 here
-  # The NI 9234 adds its own input delay of 38.4/fs + 3.2e-6 s (12.0 ms at 3200 Hz) to body_acc;
-  # the backend reports every channel's delay (channel_delays) for the run record.
+  # The NI 9234 adds its own filter delay (datasheet 38.4/fs + 3.2e-6 s: 12.0 ms at 3200 Hz) to body_acc,
+  # so body_acc lags the NI 9215 channels by it. The backend reads the delay back from NI-DAQmx
+  # (ai_filter_delay), does not shift the other channels (that would delay the loop's own signals), and
+  # records every channel's delay in the run record (daq.json: hardware.channels.*.delay_s).
 
 buffer_seconds: 4.0         # DAQmx buffer per task [s]
 read_timeout: 1.0           # longest wait for one block [s]; beyond it the acquisition fails (read-timeout)

@@ -53,11 +53,21 @@ TRIGGER = "/cDAQ1/ai/StartTrigger"
 FS = 1000.0
 
 
-def autospec_task(chans: dict[str, Any] | None = None) -> Any:
+DSA_MODULES = ("cDAQ1Mod1",)  # the NI 9234 of bench_devices()
+
+
+def dsa_filter_delay(rate: float) -> float:
+    """The NI 9234's filter delay at ``rate`` [Hz] by its datasheet [s]."""
+    return 38.4 / rate + 3.2e-6
+
+
+def autospec_task(chans: dict[str, Any] | None = None, filter_delay: Any = dsa_filter_delay) -> Any:
     """A Task autospec with every nested object the backend uses autospecced too.
 
     Each ``add_ai_*_chan`` returns an ``AIChannel`` autospec (kept in ``chans`` by the name
-    assigned), so a property the backend sets or reads on a channel is checked too.
+    assigned), so a property the backend sets or reads on a channel is checked too. A channel of
+    a delta-sigma module reads ``ai_filter_delay`` as ``filter_delay(rate)`` [s] at the rate the
+    task's timing was configured with.
     """
     t = create_autospec(Task, instance=True, spec_set=True)
     t.ai_channels = create_autospec(AIChannelCollection, instance=True, spec_set=True)
@@ -66,6 +76,12 @@ def autospec_task(chans: dict[str, Any] | None = None) -> Any:
     def new_channel(physical_channel: str, name_to_assign_to_channel: str = "", **kwargs: Any) -> Any:
         chan = create_autospec(AIChannel, instance=True, spec_set=True)
         kept[name_to_assign_to_channel or physical_channel] = chan
+        if physical_channel.split("/", maxsplit=1)[0] in DSA_MODULES:
+
+            def delay() -> float:
+                return float(filter_delay(float(t.timing.cfg_samp_clk_timing.call_args.args[0])))
+
+            type(chan).ai_filter_delay = PropertyMock(side_effect=delay)
         return chan
 
     t.ai_channels.add_ai_accel_chan.side_effect = new_channel
@@ -165,10 +181,11 @@ class FakeRig:
         self.rates: dict[str, float] = {}
         self.channels: dict[str, tuple[str, ...]] = {}
         self.ao_rate = FS
+        self.filter_delay = dsa_filter_delay  # what the NI 9234 reads back at a rate [s]
 
     # ------------------------------------------------------------------ tasks
     def _new_task(self, new_task_name: str = "") -> Any:
-        t = autospec_task(self.chans)
+        t = autospec_task(self.chans, self._filter_delay)
         t.start.side_effect = lambda: self._started(new_task_name)
         t.stop.side_effect = lambda: self._stopped(new_task_name)
         self.tasks[new_task_name] = t
@@ -178,6 +195,9 @@ class FakeRig:
         type(t.out_stream).output_buf_size = PropertyMock(side_effect=lambda *v: self._buffer(name, *v))
         type(t.out_stream).total_samp_per_chan_generated = PropertyMock(side_effect=self.generated)
         return t
+
+    def _filter_delay(self, rate: float) -> float:
+        return float(self.filter_delay(rate))  # looked up at each read: a test may swap it
 
     def _buffer(self, name: str, *value: int) -> int | None:
         if value:  # set

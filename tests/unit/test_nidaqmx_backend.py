@@ -257,6 +257,30 @@ def test_a_start_trigger_in_the_bench_file_is_refused_and_the_master_is_always_r
         )
 
 
+def test_the_filter_delay_is_read_back_from_nidaqmx_and_the_channels_are_said_not_to_be_aligned() -> None:
+    rig = FakeRig()
+    rig.filter_delay = lambda rate: 0.0125  # what this module's firmware reports, not the datasheet's 12.0 ms
+    backend = configured(rig)
+    assert rig.chans["body_acc"].ai_filter_delay_units == c.DigitalWidthUnits.SECONDS  # set before it is read
+    assert backend.filter_delays == {"body_acc": 0.0125}  # the NI 9215 channels have no filter to read
+    delays = backend.channel_delays
+    assert delays["body_acc"] == 0.0125 and delays["tyre_load"] == 0.0 and delays["relative_velocity"] == 0.0
+    info = backend.run_info()
+    assert info["aligned"] is False and "not aligned" in info["alignment"]
+    acc = info["channels"]["body_acc"]
+    assert acc["filter_delay_s"] == 0.0125 and acc["datasheet_filter_delay_s"] == pytest.approx(38.4 / 3200 + 3.2e-6)
+    backend.close()
+    rig = FakeRig()
+    rig.filter_delay = lambda rate: 40.0 / rate
+    backend = configured(rig, split_bench())  # the DSA task is resampled, the master is not
+    assert backend.channel_delays["body_acc"] == pytest.approx(0.010 + 40.0 / 3200)
+    backend.close()
+    rig = FakeRig()
+    rig.filter_delay = lambda rate: float("nan")
+    with pytest.raises(NidaqmxError, match=r"inputs\.body_acc: NI-DAQmx reads a filter delay of nan s at 3200 Hz"):
+        configured(rig)
+
+
 def test_a_misspelled_nidaqmx_call_fails_against_the_autospecs() -> None:
     t = autospec_task()
     with pytest.raises(AttributeError):

@@ -9,6 +9,11 @@ does with the chassis:
   NI 9234 (``add_ai_accel_chan``), voltages with custom linear scales on the NI 9215
   (``Scale.create_lin_scale`` + ``add_ai_voltage_chan``). A task at a module rate other than
   the bench rate is resampled polyphase (:mod:`fosusp_core.resample`), seamlessly across blocks.
+- Channel delays: the channels of a block are **not aligned** in time. The NI 9234's own
+  filter delay (``ai_filter_delay``, read back from NI-DAQmx at configure: about 12 ms at
+  3.2 kS/s) makes body_acc lag the NI 9215 channels; the backend does not shift the other
+  channels by as much (that would delay the loop's own signals) and reports every channel's
+  lag behind the block stamps in :attr:`NidaqmxBackend.channel_delays` and the run record.
 - AO: one hardware-timed continuous task at the bench rate on the NI 9263 (actuator controller
   external command, motor drive current command), regeneration off, started on the master AI
   task's start trigger: every other task is started (armed) first, the master last.
@@ -245,6 +250,15 @@ def _read_back_buffer(value: Any, need: float, task: str) -> int:
     return size
 
 
+def _read_filter_delay(name: str, chan: Any, rate: float, c: Any) -> float:
+    """A delta-sigma channel's filter delay at ``rate`` [Hz], as NI-DAQmx reads it back [s]."""
+    chan.ai_filter_delay_units = c.DigitalWidthUnits.SECONDS
+    delay = float(chan.ai_filter_delay)
+    if not (math.isfinite(delay) and 0.0 <= delay < 1.0):
+        raise NidaqmxError(f"inputs.{name}: NI-DAQmx reads a filter delay of {delay!r} s at {rate:g} Hz")
+    return delay
+
+
 def _set_coupling(name: str, chan: Any, ch: bc.InputChannel, c: Any) -> None:
     """Set an accelerometer channel's coupling as the bench file says, and check NI-DAQmx kept it.
 
@@ -259,6 +273,11 @@ def _set_coupling(name: str, chan: Any, ch: bc.InputChannel, c: Any) -> None:
             f"inputs.{name} ({ch.physical}): NI-DAQmx reads the coupling back as {got}, not the {ch.coupling} "
             f"the bench file sets"
         )
+
+
+def _task_rate(bench: bc.BenchConfig, channel: str) -> float:
+    """The rate of the AI task that acquires ``channel`` [Hz]."""
+    return next(float(t.rate) for t in bench.ai_tasks if channel in t.channels)
 
 
 # ---------------------------------------------------------------------------- runtime pieces
@@ -340,6 +359,7 @@ class NidaqmxBackend:
         self._on_error = on_error
         self._clock_ns = clock_ns
         self.bench: bc.BenchConfig | None = None
+        self.filter_delays: dict[str, float] = {}  # per delta-sigma channel, read back [s]
         self.driver_version = ""
         self._channels: tuple[str, ...] = CHANNELS
         self._ai: list[_AiStream] = []
@@ -544,7 +564,12 @@ class NidaqmxBackend:
 
     @property
     def channel_delays(self) -> Mapping[str, float]:
-        """Lag of each channel's samples behind the block stamps [s] (resampler and NI 9234 filter)."""
+        """Lag of each channel's samples behind the block stamps [s]: its task's resampler against the
+        master's, plus the channel's own filter delay as NI-DAQmx reads it back (0 for SAR modules).
+
+        The channels are not aligned: shifting every channel by the largest delay would delay the
+        loop's own signals as much, so the delays are reported instead.
+        """
         if self.bench is None:
             return {}
         out: dict[str, float] = {}
@@ -553,9 +578,8 @@ class NidaqmxBackend:
             own = s.design.delay if s.design is not None else 0
             for name in s.plan.rows:
                 ch = self.bench.inputs[name]
-                src = self.bench.inputs[ch.derive_from] if ch.kind == "derived" else ch
-                module = self.bench.module(src.slot).type
-                out[name] = (own - master_delay) / self.bench.rate_hz + module.input_delay(float(s.plan.rate))
+                src = ch.derive_from if ch.kind == "derived" else name
+                out[name] = (own - master_delay) / self.bench.rate_hz + self.filter_delays.get(src, 0.0)
         return out
 
     def run_info(self) -> Mapping[str, Any]:
@@ -563,7 +587,9 @@ class NidaqmxBackend:
 
         ``channels`` maps every input to its physical channel, module, coupling (``AC`` with the
         high-pass corner ``highpass_hz`` [Hz], or ``DC``), IEPE excitation ``excitation_a`` [A]
-        and ``delay_s`` [s] (:attr:`channel_delays`).
+        ``filter_delay_s`` [s] (read back from NI-DAQmx), its datasheet value
+        ``datasheet_filter_delay_s`` [s] and ``delay_s`` [s] (:attr:`channel_delays`); ``aligned``
+        is false and ``alignment`` says why.
         """
         b = self.bench
         if b is None:
@@ -579,6 +605,8 @@ class NidaqmxBackend:
                 "coupling": src.coupling or "DC",
                 "highpass_hz": src.highpass_hz,
                 "excitation_a": src.excitation,
+                "filter_delay_s": self.filter_delays.get(ch.derive_from or name, 0.0),
+                "datasheet_filter_delay_s": b.module(src.slot).type.input_delay(_task_rate(b, src.name)),
                 "delay_s": delays.get(name, 0.0),
             }
         return {
@@ -588,6 +616,9 @@ class NidaqmxBackend:
             "reservation": self.reservation,
             "start_trigger": self.start_trigger,
             "mode": b.mode,
+            "aligned": False,
+            "alignment": "not aligned: each channel lags the block stamps by its delay_s (the delta-sigma "
+            "filter delay read back from NI-DAQmx, and its task's resampler); nothing is shifted",
             "channels": channels,
         }
 
@@ -626,6 +657,7 @@ class NidaqmxBackend:
             task = api.task(plan.name)
             stream = _AiStream(plan, task)
             self._ai.append(stream)
+            dsa: dict[str, Any] = {}  # the delta-sigma channels, whose filter delay is read back
             for name in plan.channels:
                 ch = bench.inputs[name]
                 if ch.kind == "accel":
@@ -644,6 +676,7 @@ class NidaqmxBackend:
                         current_excit_val=ch.excitation,
                     )
                     _set_coupling(name, chan, ch, c)
+                    dsa[name] = chan
                 else:
                     scale = ch.scale
                     if scale is None:
@@ -657,7 +690,7 @@ class NidaqmxBackend:
                             scaled_units=scale.units,
                         )
                     )
-                    task.ai_channels.add_ai_voltage_chan(
+                    chan = task.ai_channels.add_ai_voltage_chan(
                         ch.physical,
                         name_to_assign_to_channel=name,
                         terminal_config=c.TerminalConfiguration.DEFAULT,
@@ -666,10 +699,14 @@ class NidaqmxBackend:
                         units=c.VoltageUnits.FROM_CUSTOM_SCALE,
                         custom_scale_name=scale.name,
                     )
+                    if bench.module(ch.slot).type.is_dsa:
+                        dsa[name] = chan
             rate = float(plan.rate)
             task.timing.cfg_samp_clk_timing(
                 rate, sample_mode=c.AcquisitionType.CONTINUOUS, samps_per_chan=bench.buffer_samples(rate)
             )
+            for name, chan in dsa.items():
+                self.filter_delays[name] = _read_filter_delay(name, chan, rate, c)
             # NI-DAQmx gives a continuous AI at least 10 kS per channel whatever samps_per_chan says.
             task.in_stream.input_buf_size = bench.buffer_samples(rate)
             stream.buffer = _read_back_buffer(
@@ -741,6 +778,7 @@ class NidaqmxBackend:
         self._ao_task = None
         self._writer = None
         self._scales = []
+        self.filter_delays = {}
         for task in tasks:
             try:
                 task.close()

@@ -25,7 +25,10 @@ Acquisition modes (``acquisition.mode``), because an NI 9234 cannot run at a 1 k
 - ``direct``: one AI task at the bench rate (only when every AI module can run it);
 - ``resample``: one AI task at a legal module rate ``acquisition.rate_hz`` (e.g. 3.2 kS/s =
   51.2 kS/s / 16) with every channel, polyphase-resampled to the bench rate
-  (:mod:`fosusp_core.resample`); all channels share one filter, so they stay aligned;
+  (:mod:`fosusp_core.resample`). The resampler delays every channel alike, but the channels are
+  **not aligned**: the NI 9234's own filter delay (38.4 / fs + 3.2 µs, 12.0 ms at 3.2 kS/s) makes
+  body_acc lag the NI 9215 channels. The backend reports each channel's delay (as NI-DAQmx reads
+  it back) rather than delay the loop's signals by as much;
 - ``split``: the SAR modules (NI 9215) in their own task at the bench rate (no resampling
   delay on the closed-loop signals), the delta-sigma modules in a second task at
   ``acquisition.rate_hz``, resampled; both start on the first task's start trigger.
