@@ -60,18 +60,18 @@ nidaqmx is reached only through :class:`NidaqmxApi` (the classes it calls), so t
 from __future__ import annotations
 
 import collections
-import math
 import queue
 import threading
 import time
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
 from fosusp_core.errors import FosuspError
 
+from bench_nodes.backends.nidaqmx_ai import AiStream, acquire, create_ai_task, read_back_buffer, task_rate
 from bench_nodes.backends.nidaqmx_errors import (
     DEVICE_CODES,
     OVERRUN_CODES,
@@ -99,7 +99,6 @@ from bench_nodes.backends.protocol import CHANNELS, BackendError, DaqConfig, Out
 from fosusp_core import actuation
 from fosusp_core import bench_config as bc
 from fosusp_core import command_output as co
-from fosusp_core import resample as rs
 
 if TYPE_CHECKING:
     from numpy.typing import NDArray
@@ -239,68 +238,6 @@ def _load_bench(bench: str | Path | Mapping[str, Any] | bc.BenchConfig) -> bc.Be
         raise BenchFileError(str(err)) from None
 
 
-def _read_back_buffer(value: Any, need: float, task: str) -> int:
-    """A buffer size NI-DAQmx reads back [samples per channel], refused if it cannot hold ``need``."""
-    size = int(value)
-    if size < need:
-        raise BenchFileError(
-            f"{task}: NI-DAQmx gives a buffer of {size} samples per channel, fewer than the {math.ceil(need)} "
-            f"it needs: raise buffer_seconds"
-        )
-    return size
-
-
-def _read_filter_delay(name: str, chan: Any, rate: float, c: Any) -> float:
-    """A delta-sigma channel's filter delay at ``rate`` [Hz], as NI-DAQmx reads it back [s]."""
-    chan.ai_filter_delay_units = c.DigitalWidthUnits.SECONDS
-    delay = float(chan.ai_filter_delay)
-    if not (math.isfinite(delay) and 0.0 <= delay < 1.0):
-        raise NidaqmxError(f"inputs.{name}: NI-DAQmx reads a filter delay of {delay!r} s at {rate:g} Hz")
-    return delay
-
-
-def _set_coupling(name: str, chan: Any, ch: bc.InputChannel, c: Any) -> None:
-    """Set an accelerometer channel's coupling as the bench file says, and check NI-DAQmx kept it.
-
-    NI-DAQmx defaults an acceleration channel to AC, but the bench file, the run record and the
-    preflight state the coupling, so it is set, never assumed.
-    """
-    want = c.Coupling.AC if ch.coupling == "AC" else c.Coupling.DC
-    chan.ai_coupling = want
-    got = chan.ai_coupling
-    if got != want:
-        raise NidaqmxError(
-            f"inputs.{name} ({ch.physical}): NI-DAQmx reads the coupling back as {got}, not the {ch.coupling} "
-            f"the bench file sets"
-        )
-
-
-def _task_rate(bench: bc.BenchConfig, channel: str) -> float:
-    """The rate of the AI task that acquires ``channel`` [Hz]."""
-    return next(float(t.rate) for t in bench.ai_tasks if channel in t.channels)
-
-
-# ---------------------------------------------------------------------------- runtime pieces
-@dataclass
-class _AiStream:
-    """One AI task at run time: its plan, task, reader, preallocated buffer and stream states."""
-
-    plan: bc.AiTask
-    task: Any
-    reader: Any = None
-    buf: NDArray[np.float64] = field(default_factory=lambda: np.zeros((0, 0)))
-    offsets: NDArray[np.float64] = field(default_factory=lambda: np.zeros((0, 1)))
-    sources: tuple[int, ...] = ()
-    buffer: int = 0  # the input buffer NI-DAQmx reads back [samples per channel]
-    design: rs.Resampler | None = None
-    resampler: rs.ResampleState | None = None
-    difference: rs.DifferenceState | None = None
-
-    def reset(self) -> None:
-        self.resampler = None
-        self.difference = rs.difference_start(float(self.plan.rate)) if self.sources else None
-
-
 @dataclass
 class _Counters:
     blocks: int = 0
@@ -359,10 +296,9 @@ class NidaqmxBackend:
         self._on_error = on_error
         self._clock_ns = clock_ns
         self.bench: bc.BenchConfig | None = None
-        self.filter_delays: dict[str, float] = {}  # per delta-sigma channel, read back [s]
         self.driver_version = ""
         self._channels: tuple[str, ...] = CHANNELS
-        self._ai: list[_AiStream] = []
+        self._ai: list[AiStream] = []
         self._ao_task: Any = None
         self._writer: Any = None
         self._scales: list[Any] = []
@@ -563,6 +499,11 @@ class NidaqmxBackend:
         return self._error
 
     @property
+    def filter_delays(self) -> Mapping[str, float]:
+        """The delta-sigma channels' filter delays NI-DAQmx reads back [s], by channel."""
+        return {name: d for s in self._ai for name, d in s.filter_delays.items()}
+
+    @property
     def channel_delays(self) -> Mapping[str, float]:
         """Lag of each channel's samples behind the block stamps [s]: its task's resampler against the
         master's, plus the channel's own filter delay as NI-DAQmx reads it back (0 for SAR modules).
@@ -606,7 +547,7 @@ class NidaqmxBackend:
                 "highpass_hz": src.highpass_hz,
                 "excitation_a": src.excitation,
                 "filter_delay_s": self.filter_delays.get(ch.derive_from or name, 0.0),
-                "datasheet_filter_delay_s": b.module(src.slot).type.input_delay(_task_rate(b, src.name)),
+                "datasheet_filter_delay_s": b.module(src.slot).type.input_delay(task_rate(b, src.name)),
                 "delay_s": delays.get(name, 0.0),
             }
         return {
@@ -648,79 +589,13 @@ class NidaqmxBackend:
 
     # ------------------------------------------------------------------ building the tasks
     @property
-    def _master(self) -> _AiStream:
+    def _master(self) -> AiStream:
         return next(s for s in self._ai if s.plan.role == "master")
 
     def _build(self, bench: bc.BenchConfig, api: NidaqmxApi) -> None:
         c = api.constants
         for plan in bench.ai_tasks:
-            task = api.task(plan.name)
-            stream = _AiStream(plan, task)
-            self._ai.append(stream)
-            dsa: dict[str, Any] = {}  # the delta-sigma channels, whose filter delay is read back
-            for name in plan.channels:
-                ch = bench.inputs[name]
-                if ch.kind == "accel":
-                    chan = task.ai_channels.add_ai_accel_chan(
-                        ch.physical,
-                        name_to_assign_to_channel=name,
-                        terminal_config=c.TerminalConfiguration.DEFAULT,
-                        min_val=ch.min_value,
-                        max_val=ch.max_value,
-                        units=c.AccelUnits.METERS_PER_SECOND_SQUARED,
-                        sensitivity=ch.sensitivity,
-                        sensitivity_units=c.AccelSensitivityUnits.MILLIVOLTS_PER_G,
-                        current_excit_source=c.ExcitationSource.INTERNAL
-                        if ch.excitation > 0
-                        else c.ExcitationSource.NONE,
-                        current_excit_val=ch.excitation,
-                    )
-                    _set_coupling(name, chan, ch, c)
-                    dsa[name] = chan
-                else:
-                    scale = ch.scale
-                    if scale is None:
-                        raise BenchFileError(f"inputs.{name}: a voltage channel without a scale")
-                    self._scales.append(
-                        api.scale.create_lin_scale(
-                            scale.name,
-                            scale.slope,
-                            y_intercept=scale.intercept,
-                            pre_scaled_units=c.UnitsPreScaled.VOLTS,
-                            scaled_units=scale.units,
-                        )
-                    )
-                    chan = task.ai_channels.add_ai_voltage_chan(
-                        ch.physical,
-                        name_to_assign_to_channel=name,
-                        terminal_config=c.TerminalConfiguration.DEFAULT,
-                        min_val=ch.min_value,
-                        max_val=ch.max_value,
-                        units=c.VoltageUnits.FROM_CUSTOM_SCALE,
-                        custom_scale_name=scale.name,
-                    )
-                    if bench.module(ch.slot).type.is_dsa:
-                        dsa[name] = chan
-            rate = float(plan.rate)
-            task.timing.cfg_samp_clk_timing(
-                rate, sample_mode=c.AcquisitionType.CONTINUOUS, samps_per_chan=bench.buffer_samples(rate)
-            )
-            for name, chan in dsa.items():
-                self.filter_delays[name] = _read_filter_delay(name, chan, rate, c)
-            # NI-DAQmx gives a continuous AI at least 10 kS per channel whatever samps_per_chan says.
-            task.in_stream.input_buf_size = bench.buffer_samples(rate)
-            stream.buffer = _read_back_buffer(
-                task.in_stream.input_buf_size, bench.read_timeout * rate + 2 * plan.raw_block, f"AI task {plan.name}"
-            )
-            rows = plan.rows
-            stream.reader = api.reader(task.in_stream)
-            stream.buf = np.zeros((len(plan.channels), plan.raw_block))
-            stream.offsets = np.array([[bench.inputs[n].offset] for n in plan.channels], dtype=float)
-            stream.sources = tuple(plan.channels.index(src) for _, src in plan.derived)
-            if plan.resample is not None:
-                stream.design = rs.design_resampler(plan.rate, bench.rate_hz)
-            if len(rows) != len(plan.channels) + len(plan.derived):
-                raise BenchFileError(f"task {plan.name}: rows {rows} do not match its channels")
+            self._ai.append(create_ai_task(api, bench, plan, self._scales))
         master = self._master
         # The master's start trigger terminal exists only once its timing engine is chosen:
         # reserve the task, then ask (the cDAQ-9188 has three AI timing engines).
@@ -751,7 +626,7 @@ class NidaqmxBackend:
             task.out_stream.regen_mode = c.RegenerationMode.DONT_ALLOW_REGENERATION
             # Unset, NI-DAQmx sizes the AO buffer by what is written before the start (the prefill).
             task.out_stream.output_buf_size = bench.buffer_samples(bench.rate_hz)
-            self._ao_buffer = _read_back_buffer(
+            self._ao_buffer = read_back_buffer(
                 task.out_stream.output_buf_size, (bench.ao_lead_blocks + 2) * bench.block_size, "the AO task"
             )
             task.triggers.start_trigger.cfg_dig_edge_start_trig(trigger, trigger_edge=c.Edge.RISING)
@@ -778,7 +653,6 @@ class NidaqmxBackend:
         self._ao_task = None
         self._writer = None
         self._scales = []
-        self.filter_delays = {}
         for task in tasks:
             try:
                 task.close()
@@ -818,25 +692,7 @@ class NidaqmxBackend:
             raise BackendError("acquiring without a bench")
         data: dict[str, NDArray[np.float64]] = {}
         for s in self._ai:
-            n = s.reader.read_many_sample(
-                s.buf, number_of_samples_per_channel=s.plan.raw_block, timeout=bench.read_timeout
-            )
-            if int(n) != s.plan.raw_block:
-                raise ReadTimeout(f"task {s.plan.name} read {n} of {s.plan.raw_block} samples per channel")
-            x = s.buf - s.offsets
-            if s.sources:
-                if s.difference is None:
-                    s.difference = rs.difference_start(float(s.plan.rate))
-                d, s.difference = rs.difference_step(s.difference, x[list(s.sources)])
-                x = np.vstack((x, d))
-            if s.design is not None:
-                if s.resampler is None:
-                    s.resampler = rs.resample_start(s.design, x.shape[0], initial=x[:, 0])
-                x, s.resampler = rs.resample_step(s.resampler, x)
-            if x.shape[1] != bench.block_size:
-                raise NidaqmxError(f"task {s.plan.name} gave {x.shape[1]} samples, expected {bench.block_size}")
-            for k, name in enumerate(s.plan.rows):
-                data[name] = x[k]
+            data.update(acquire(s, bench))
         master = self._master
         delay = master.design.delay if master.design is not None else 0
         period = 1.0 / bench.rate_hz
