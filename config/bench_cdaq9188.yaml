@@ -106,7 +106,9 @@ outputs:                    # NI 9263 channels, one AO task at rate_hz on the AI
     slot: 3
     channel: 0              # ao0
     scale: 200.0            # controller external command scale [V/m] (±10 V = ±50 mm)
-    offset: 0.0             # volts at mid-stroke [V]; the controller must sit at this setpoint when the AO starts
+    offset: 0.0             # volts at mid-stroke [V]; the AO starts from where the actuator is (read back on
+                            # actuator_disp) and ramps a run in from there, so the controller's setpoint and the
+                            # LVDT must agree in metres
   current:                  # motor drive current command input (emulate mode)
     slot: 3
     channel: 1              # ao1

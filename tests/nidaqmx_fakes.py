@@ -51,6 +51,8 @@ ROOT = Path(__file__).resolve().parents[1]
 BENCH = ROOT / "config" / "bench_cdaq9188.yaml"
 TRIGGER = "/cDAQ1/ai/StartTrigger"
 FS = 1000.0
+COMMAND_VOLTS_PER_METRE = 200.0  # the sample bench file's outputs.displacement.scale [V/m]
+LVDT_METRES_PER_VOLT = 0.005  # and its inputs.actuator_disp.scale.slope [m/V]
 
 
 DSA_MODULES = ("cDAQ1Mod1",)  # the NI 9234 of bench_devices()
@@ -137,7 +139,10 @@ class FakeRig:
     physical command (:meth:`physical`); a stopped AO holds its last generated sample.
     """
 
-    def __init__(self, devices: list[Any] | None = None) -> None:
+    def __init__(self, devices: list[Any] | None = None, *, reuse_tasks: bool = False) -> None:
+        self.reuse_tasks = reuse_tasks  # hand the same autospecs out again at every configure (fast)
+        self._pool: dict[str, Any] = {}
+        self._reader_pool: dict[str, Any] = {}
         self.tasks: dict[str, Any] = {}
         self.chans: dict[str, Any] = {}  # the AI channels the backend created, by the name it gave them
         self.readers: dict[str, Any] = {}
@@ -185,19 +190,47 @@ class FakeRig:
 
     # ------------------------------------------------------------------ tasks
     def _new_task(self, new_task_name: str = "") -> Any:
+        if self.reuse_tasks and new_task_name in self._pool:
+            t = self._pool[new_task_name]
+            t.reset_mock()
+            self.tasks[new_task_name] = t
+            return t
         t = autospec_task(self.chans, self._filter_delay)
+        self._pool[new_task_name] = t
         t.start.side_effect = lambda: self._started(new_task_name)
         t.stop.side_effect = lambda: self._stopped(new_task_name)
         self.tasks[new_task_name] = t
         name = new_task_name
+        if name == "fosusp_ai_probe":
+            t.read.side_effect = self._read_position
         type(t.in_stream).total_samp_per_chan_acquired = PropertyMock(side_effect=lambda: self.acquired.get(name, 0))
         type(t.in_stream).input_buf_size = PropertyMock(side_effect=lambda *v: self._buffer(name, *v))
         type(t.out_stream).output_buf_size = PropertyMock(side_effect=lambda *v: self._buffer(name, *v))
         type(t.out_stream).total_samp_per_chan_generated = PropertyMock(side_effect=self.generated)
         return t
 
+    def actuator_position(self) -> float:
+        """Where the actuator is [m]: it follows what the AO holds (the bench file's 200 V/m)."""
+        return float(self.held[0]) / COMMAND_VOLTS_PER_METRE
+
+    def _read_position(self, number_of_samples_per_channel: int = 1, timeout: float = 10.0) -> list[float]:
+        """An on-demand read of the actuator's LVDT (the bench file's 0.005 m/V)."""
+        self.order.append("read actuator position")
+        return [self.actuator_position() / LVDT_METRES_PER_VOLT] * number_of_samples_per_channel
+
     def _filter_delay(self, rate: float) -> float:
         return float(self.filter_delay(rate))  # looked up at each read: a test may swap it
+
+    def use_task(self, name: str, task: Any) -> None:
+        """Hand out ``task`` as the task called ``name`` (the others as usual)."""
+
+        def new(new_task_name: str = "") -> Any:
+            if new_task_name != name:
+                return self._new_task(new_task_name)
+            self.tasks[name] = task
+            return task
+
+        self.task_cls.side_effect = new
 
     def _buffer(self, name: str, *value: int) -> int | None:
         if value:  # set
@@ -249,7 +282,11 @@ class FakeRig:
     # ------------------------------------------------------------------ reads and writes
     def _new_reader(self, in_stream: Any) -> Any:
         name = next(n for n, t in self.tasks.items() if t.in_stream is in_stream)
+        if self.reuse_tasks and name in self._reader_pool:
+            self.readers[name] = self._reader_pool[name]
+            return self.readers[name]
         reader = create_autospec(AnalogMultiChannelReader, instance=True, spec_set=True)
+        self._reader_pool[name] = reader
         self.readers[name] = reader
         state = {"k": 0}
 
@@ -308,6 +345,16 @@ class FakeRig:
     def ao(self) -> np.ndarray:
         """Every sample written, in order (volts, 2 x n)."""
         return np.concatenate(self.writes, axis=1)
+
+    def renew(self, held: np.ndarray) -> None:
+        """Forget every run: the AO holds ``held`` [V] (displacement, current) and nothing was written."""
+        self.held = np.asarray(held, dtype=float).copy()
+        self.segments, self.writes, self.order, self.read_buffers = [], [], [], []
+        self.ao_run, self.ao_written, self.ao_capacity, self.ao_running, self.ao_dry = [], 0, None, False, False
+        self.acquired = {}
+        self.free = False
+        while self.clock.acquire(blocking=False):
+            continue
 
     def physical(self) -> np.ndarray:
         """What the AO generated over every finished activation, in order (volts, 2 x n)."""

@@ -158,13 +158,13 @@ def test_daq_node_runs_the_bench_file_publishes_blocks_and_writes_the_commands(r
     assert node.trigger_configure() == SUCCESS
     assert node.backend.name == "nidaqmx" and isinstance(node.backend, OutputBackend)
     rig.plan(node.backend)
-    assert [c.args for c in rig.task_cls.call_args_list] == [("fosusp_ai",), ("fosusp_ao",)]
+    assert [c.args for c in rig.task_cls.call_args_list] == [("fosusp_ai_probe",), ("fosusp_ai",), ("fosusp_ao",)]
     rig.tasks["fosusp_ai"].ai_channels.add_ai_accel_chan.assert_called_once()
     assert rig.tasks["fosusp_ao"].ao_channels.add_ao_voltage_chan.call_count == 2
     topics = {s.topic_name for s in node.subscriptions}
     assert {"/rig/actuator/command", "/rig/circuit/state"} <= topics  # the AO lives in daq_node
     assert node.trigger_activate() == SUCCESS
-    assert rig.order == ["write 150", "start fosusp_ao", "start fosusp_ai"]  # AO armed before the AI
+    assert rig.order == ["read actuator position", "write 150", "start fosusp_ao", "start fosusp_ai"]  # AO first
     assert ros.spin_until(lambda: any(s.state == RigStatus.STATE_ARMED for s in probe.daq_status))
 
     # Blocks acquired by the producer thread are published from the executor, in order.
@@ -178,13 +178,13 @@ def test_daq_node_runs_the_bench_file_publishes_blocks_and_writes_the_commands(r
     probe.current(2.0)
     assert ros.spin_until(lambda: node._current == 2.0)
     for k in range(50):
-        probe.command(k, 1e-4)
+        probe.command(k, 2e-5)  # a step from rest within the limits (20 m/s^2)
     assert ros.spin_until(lambda: node.backend.counters.commands == 50)
     rig.step()
     assert ros.spin_until(lambda: len(probe.samples) >= 4)
     ao = rig.ao()
     # prefill (150) and the three blocks held at rest before the commands came (3 x 50): at 300
-    np.testing.assert_allclose(ao[:, 299:301], [[0.0, 0.02], [0.0, 1.0]])  # 1e-4 m * 200 V/m; 2 A / (2 A/V)
+    np.testing.assert_allclose(ao[:, 299:301], [[0.0, 0.004], [0.0, 1.0]])  # 2e-5 m * 200 V/m; 2 A / (2 A/V)
     values = node.diagnostic_values()
     assert values["acquisition"] == "acquiring" and values["backend.commands"] == "50"
     assert values["overruns"] == "0" and values["backend.blocks"] == "4" and values["drive_current_a"] == "2"
@@ -282,12 +282,11 @@ def test_a_configure_error_fails_the_transition_with_one_line(
         devices = [d for d in bench_devices() if d.name != "cDAQ1Mod3"]
         rig.system.devices.__iter__.side_effect = lambda: iter(devices)
     elif breaks == "channel":
-        rig.task_cls.side_effect = None
         task = rig._new_task("fosusp_ai")
         task.ai_channels.add_ai_voltage_chan.side_effect = DaqError(
             "Physical channel specified does not exist on this device.\nPhysical Channel Name: ai2", -200170
         )
-        rig.task_cls.return_value = task
+        rig.use_task("fosusp_ai", task)
     elif breaks == "no bench":
         bench = ""
     else:

@@ -71,8 +71,16 @@ def test_the_sample_bench_makes_exactly_these_nidaqmx_calls() -> None:
     backend = configured(rig)
     assert isinstance(backend, AcquisitionBackend) and isinstance(backend, OutputBackend)  # a DaqBackend
     assert backend.driver_version == "2025.3.0"
-    assert rig.task_cls.call_args_list == [call("fosusp_ai"), call("fosusp_ao")]
-    ai, ao = rig.tasks["fosusp_ai"], rig.tasks["fosusp_ao"]
+    assert rig.task_cls.call_args_list == [call("fosusp_ai_probe"), call("fosusp_ai"), call("fosusp_ao")]
+    probe, ai, ao = rig.tasks["fosusp_ai_probe"], rig.tasks["fosusp_ai"], rig.tasks["fosusp_ao"]
+    # first, before any task reserves the modules: where the actuator is (what the AO holds), on demand
+    probe.ai_channels.add_ai_voltage_chan.assert_called_once_with(
+        "cDAQ1Mod2/ai2", name_to_assign_to_channel="actuator_position", terminal_config=c.TerminalConfiguration.DEFAULT,
+        min_val=-10.0, max_val=10.0, units=c.VoltageUnits.VOLTS,
+    )  # fmt: skip
+    probe.read.assert_called_once_with(number_of_samples_per_channel=20, timeout=1.0)
+    probe.timing.cfg_samp_clk_timing.assert_not_called()
+    probe.close.assert_called_once_with()
     assert ai.ai_channels.add_ai_accel_chan.call_args_list == [
         call(
             "cDAQ1Mod1/ai0",
@@ -128,7 +136,7 @@ def test_the_sample_bench_makes_exactly_these_nidaqmx_calls() -> None:
     # start: the AO is prefilled at rest (0 m, 0 A = 0 V here) and armed before the AI starts.
     blocks = []
     backend.start(blocks.append)
-    assert rig.order == ["write 150", "start fosusp_ao", "start fosusp_ai"]
+    assert rig.order == ["read actuator position", "write 150", "start fosusp_ao", "start fosusp_ai"]
     np.testing.assert_array_equal(rig.writes[0], np.zeros((2, 150)))
     rig.step(3)
     got = [backend.read_block(2.0) for _ in range(3)]
@@ -139,13 +147,13 @@ def test_the_sample_bench_makes_exactly_these_nidaqmx_calls() -> None:
     for args, kwargs in reader.read_many_sample.call_args_list:
         assert args[0] is rig.read_buffers[0] and args[0].shape == (4, 160)
         assert kwargs == {"number_of_samples_per_channel": 160, "timeout": 1.0}
-    backend.write(OutputSample(0, 1e-4, 2.0))
+    backend.write(OutputSample(0, 2e-5, 2.0))  # a step from rest within the limits (20 m/s^2)
     rig.step()
     assert backend.read_block(2.0) is not None
     # writes: (2 channels, n) volts; the command lands after the prefill and three held blocks
     for args, kwargs in rig.writer.write_many_sample.call_args_list:
         assert args[0].shape[0] == 2 and kwargs == {"timeout": 1.0}
-    np.testing.assert_allclose(rig.ao()[:, 300], [0.02, 1.0])  # 1e-4 m * 200 V/m, 2 A / (2 A/V)
+    np.testing.assert_allclose(rig.ao()[:, 300], [0.004, 1.0])  # 2e-5 m * 200 V/m, 2 A / (2 A/V)
     rig.free = True
     backend.stop()
     ai.stop.assert_called_once_with()
@@ -176,13 +184,12 @@ def test_the_accelerometer_coupling_is_set_explicitly_checked_and_reported() -> 
     configured(rig, d).close()
     assert rig.chans["body_acc"].ai_coupling == c.Coupling.DC
     rig = FakeRig()
-    rig.task_cls.side_effect = None
     task = autospec_task()
     chan = create_autospec(AIChannel, instance=True, spec_set=True)
     type(chan).ai_coupling = PropertyMock(return_value=c.Coupling.DC)  # NI-DAQmx did not take AC
     task.ai_channels.add_ai_accel_chan.side_effect = None
     task.ai_channels.add_ai_accel_chan.return_value = chan
-    rig.task_cls.return_value = task
+    rig.use_task("fosusp_ai", task)
     backend = NidaqmxBackend(BENCH, api=rig.api)
     backend.open()
     with pytest.raises(NidaqmxError, match=r"inputs.body_acc \(cDAQ1Mod1/ai0\): NI-DAQmx reads the coupling back as"):
@@ -200,7 +207,9 @@ def test_preflight_shows_each_inputs_coupling() -> None:
 def test_split_mode_arms_the_dsa_task_on_the_sar_tasks_trigger() -> None:
     rig = FakeRig()
     backend = configured(rig, split_bench())
-    assert rig.task_cls.call_args_list == [call("fosusp_ai"), call("fosusp_ai_dsa"), call("fosusp_ao")]
+    assert rig.task_cls.call_args_list == [
+        call("fosusp_ai_probe"), call("fosusp_ai"), call("fosusp_ai_dsa"), call("fosusp_ao")
+    ]  # fmt: skip
     sar, dsa, ao = (rig.tasks[n] for n in ("fosusp_ai", "fosusp_ai_dsa", "fosusp_ao"))
     sar.timing.cfg_samp_clk_timing.assert_called_once_with(
         1000.0, sample_mode=c.AcquisitionType.CONTINUOUS, samps_per_chan=4000
@@ -215,7 +224,7 @@ def test_split_mode_arms_the_dsa_task_on_the_sar_tasks_trigger() -> None:
     ao.triggers.start_trigger.cfg_dig_edge_start_trig.assert_called_once_with(TRIGGER, trigger_edge=c.Edge.RISING)
     assert rig.reader_cls.call_args_list == [call(sar.in_stream), call(dsa.in_stream)]
     backend.start(lambda b: None)
-    assert rig.order[1:] == ["start fosusp_ao", "start fosusp_ai_dsa", "start fosusp_ai"]  # master last
+    assert rig.order[2:] == ["start fosusp_ao", "start fosusp_ai_dsa", "start fosusp_ai"]  # master last
     rig.step(4)
     blocks = [backend.read_block(2.0) for _ in range(4)]
     assert all(b is not None and set(b.data) == set(CHANNELS) for b in blocks)
@@ -345,8 +354,10 @@ def test_executor_delivery_pump_and_a_full_queue_drops_and_counts() -> None:
     backend.start(lambda b: got.append(b.seq))
     rig.step(12)  # queue_blocks = 8: four blocks are dropped, the thread never waits
     deadline = time.monotonic() + 5.0
-    while backend.counters.blocks < 12 and time.monotonic() < deadline:
+    # A block is counted when acquired and handed over after the AO is serviced: wait for the hand-over.
+    while backend.counters.dropped_blocks < 4 and time.monotonic() < deadline:
         time.sleep(0.001)
+    assert backend.counters.blocks == 12
     assert sum(notified.acquire(timeout=0) for _ in range(12)) == 8  # one notification per queued block
     assert backend.pump() == 8 and got == list(range(0, 400, 50))
     assert backend.counters.dropped_blocks == 4 and backend.stats()["dropped_blocks"] == 4
@@ -473,7 +484,7 @@ def test_the_buffer_sizes_are_set_and_the_values_read_back_are_used() -> None:
     rig = FakeRig()
     rig.coerce_buffer["fosusp_ao"] = 1000  # NI-DAQmx gives less than was asked
     backend = configured(rig)
-    assert rig.buffer_requests["fosusp_ao"] == 4000 and rig.order == []  # set before anything was written
+    assert rig.buffer_requests["fosusp_ao"] == 4000 and rig.order == ["read actuator position"]  # nothing written
     s = backend.stats()
     assert s["ao_buffer_samples"] == 1000 and s["ai_buffer_samples"] == 12800
     backend.start(lambda b: None)
@@ -605,10 +616,9 @@ def test_driver_missing_device_missing_and_bad_files_fail_configure_cleanly() ->
         backend.configure(DaqConfig(FS, CHANNELS))
     rig.task_cls.assert_not_called()  # nothing is created for a bench that is not there
     rig = FakeRig()
-    rig.task_cls.side_effect = None
     task = autospec_task()
     task.ai_channels.add_ai_accel_chan.side_effect = DaqError("Device identifier is invalid.", -200220)
-    rig.task_cls.return_value = task
+    rig.use_task("fosusp_ai", task)
     backend = NidaqmxBackend(BENCH, api=rig.api)
     backend.open()
     with pytest.raises(DeviceNotFound, match="-200220"):
@@ -772,4 +782,4 @@ def test_a_start_failure_is_reported_and_a_restart_begins_a_new_run() -> None:
     assert block is not None and block.seq == 0
     rig.free = True
     backend.close()
-    assert rig.task_cls.call_count == 2  # the tasks were configured once and reused
+    assert rig.task_cls.call_count == 3  # the tasks were configured once and reused (and the position read once)

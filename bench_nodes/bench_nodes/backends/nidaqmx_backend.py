@@ -25,14 +25,22 @@ does with the chassis:
   :meth:`NidaqmxBackend.pump` (calls the ``on_block`` given to :meth:`start`; ``notify`` tells it
   when) or :meth:`NidaqmxBackend.read_block`; ``deliver="thread"`` calls ``on_block`` from the
   producer thread instead.
-- The same thread keeps the AO fed. :meth:`NidaqmxBackend.write` only queues an
-  :class:`~bench_nodes.backends.protocol.OutputSample`; after each AI block the thread converts
-  the queued commands to volts (:func:`fosusp_core.command_output.output_step`) and writes them
+- The same thread keeps the AO fed (:class:`~bench_nodes.backends.nidaqmx_ao.AoFeeder`).
+  :meth:`NidaqmxBackend.write` only queues an :class:`~bench_nodes.backends.protocol.OutputSample`;
+  after each AI block the thread passes the queued commands through the
+  :mod:`~bench_nodes.backends.ao_stream` guard, converts them to volts
+  (:func:`fosusp_core.command_output.output_step`) and writes them
   (``AnalogMultiChannelWriter.write_many_sample``), keeping the AO ``ao_lead_blocks`` blocks ahead
   of the AI. At rest it holds the last command when none is queued; if commands stop arriving
   while the actuator moves, it plays a smooth stop (:func:`fosusp_core.actuation.stop_samples`
   with the bench file's limits) and fails with :class:`CommandUnderrun`. :meth:`stop` also
   brings a moving command to rest and lets the AO play it out before stopping the tasks.
+- The AO never jumps. A stopped NI 9263 holds its last value and a new task starts from it, so
+  every start prefills the value the AO holds: the last sample it generated, or, for a backend
+  that has not written it, where the actuator is (its LVDT read back at configure; beyond the
+  stroke limit: :class:`UnsafeStart`). A run that starts elsewhere (plans start at 0 m, a stop
+  ends at ``z0 + v0 T / 2``) is led in by a ramp within half of each limit; a command that cannot
+  be reached otherwise stops the actuator smoothly (:class:`CommandJump`).
 
 Latency: a command written after block ``k`` leaves the AO about ``ao_lead_blocks`` block periods
 later (150 ms with the sample bench file). For the displacement profile that only delays an
@@ -60,6 +68,7 @@ nidaqmx is reached only through :class:`NidaqmxApi` (the classes it calls), so t
 from __future__ import annotations
 
 import collections
+import math
 import queue
 import threading
 import time
@@ -71,7 +80,14 @@ from typing import TYPE_CHECKING, Any, Literal
 import numpy as np
 from fosusp_core.errors import FosuspError
 
-from bench_nodes.backends.nidaqmx_ai import AiStream, acquire, create_ai_task, read_back_buffer, task_rate
+from bench_nodes.backends.nidaqmx_ai import AiStream, acquire, create_ai_task, task_rate
+from bench_nodes.backends.nidaqmx_ao import (
+    AoFeeder,
+    AoTask,
+    Counters,
+    create_ao_task,
+    read_actuator_position,
+)
 from bench_nodes.backends.nidaqmx_errors import (
     DEVICE_CODES,
     OVERRUN_CODES,
@@ -80,6 +96,7 @@ from bench_nodes.backends.nidaqmx_errors import (
     BenchFileError,
     BufferOverrun,
     ChassisNotReserved,
+    CommandJump,
     CommandUnderrun,
     ConnectionLost,
     DeviceNotFound,
@@ -92,11 +109,11 @@ from bench_nodes.backends.nidaqmx_errors import (
     ReadTimeout,
     ReservedByAnotherHost,
     ResourceReserved,
+    UnsafeStart,
     WriteTimeout,
     translate_error,
 )
 from bench_nodes.backends.protocol import CHANNELS, BackendError, DaqConfig, OutputSample, SampleBlock
-from fosusp_core import actuation
 from fosusp_core import bench_config as bc
 from fosusp_core import command_output as co
 
@@ -120,6 +137,8 @@ __all__ = [
     "WriteTimeout",
     "ReadTimeout",
     "CommandUnderrun",
+    "CommandJump",
+    "UnsafeStart",
     "OVERRUN_CODES",
     "UNDERFLOW_CODES",
     "DEVICE_CODES",
@@ -238,21 +257,6 @@ def _load_bench(bench: str | Path | Mapping[str, Any] | bc.BenchConfig) -> bc.Be
         raise BenchFileError(str(err)) from None
 
 
-@dataclass
-class _Counters:
-    blocks: int = 0
-    dropped_blocks: int = 0
-    commands: int = 0
-    command_gaps: int = 0
-    discarded_commands: int = 0
-    ao_samples: int = 0
-    ao_held: int = 0
-    ao_stop_samples: int = 0
-
-
-_HOLD_FRACTION = 0.01  # holding a moving command is allowed if its velocity step is <= 1 % of a_max * dt
-
-
 class NidaqmxBackend:
     """Acquisition and output on an NI cDAQ (see the module notes).
 
@@ -299,8 +303,9 @@ class NidaqmxBackend:
         self.driver_version = ""
         self._channels: tuple[str, ...] = CHANNELS
         self._ai: list[AiStream] = []
-        self._ao_task: Any = None
-        self._writer: Any = None
+        self._ao: AoTask | None = None
+        self._feeder: AoFeeder | None = None
+        self._held: float | None = None  # what the AO holds while no task runs [m]; None: not known yet
         self._scales: list[Any] = []
         self._thread: threading.Thread | None = None
         self._halt = threading.Event()
@@ -310,12 +315,10 @@ class NidaqmxBackend:
         self._on_block: Callable[[SampleBlock], None] | None = None
         self._error: NidaqmxError | None = None
         self._running = False
-        self._ao_rows = 0
-        self._ao_buffer = 0  # the AO buffer NI-DAQmx reads back [samples per channel]
         self._last_seq: int | None = None
         self.start_trigger = ""
         self.reservation = ""
-        self.counters = _Counters()
+        self.counters = Counters()
         self._reset_stream_state()
 
     # ------------------------------------------------------------------ protocol
@@ -336,7 +339,7 @@ class NidaqmxBackend:
         api = self._api
         if api is None:
             raise DriverMissing("nidaqmx is not available (open was not called)")
-        if self._ai or self._ao_task is not None:
+        if self._ai or self._ao is not None:
             self.close()
         source = self._bench_arg if self._bench_arg is not None else config.device.get("bench")
         if source is None or (isinstance(source, str) and not source.strip()):
@@ -361,6 +364,8 @@ class NidaqmxBackend:
             raise
         except Exception as err:
             raise translate_error(err, "listing the NI-DAQmx devices") from None
+        if bench.outputs and self._held is None:
+            self._held = self._actuator_position(bench, api)
         self.bench = bench
         self._channels = tuple(config.channels)
         try:
@@ -383,14 +388,16 @@ class NidaqmxBackend:
         self._stop_requested.clear()
         self._blocks = queue.Queue(maxsize=self.bench.queue_blocks)
         self._commands.clear()
-        self.counters = _Counters()
+        self.counters = Counters()
         self._reset_stream_state()
         for s in self._ai:
             s.reset()
         try:
-            if self._ao_task is not None:
-                self._ao_fill_rest(self.bench.ao_lead_blocks * self.bench.block_size, held=False)  # rest: 0 m, 0 A
-                self._ao_task.start()
+            if self._ao is not None:
+                held = self._held if self._held is not None else 0.0
+                self._feeder = AoFeeder(self.bench, self._ao, held, self.counters)
+                self._feeder.prefill()  # the value the AO holds, so its start moves nothing
+                self._ao.task.start()
             for s in self._ai:
                 if s.plan.role == "slave":
                     s.task.start()
@@ -456,7 +463,7 @@ class NidaqmxBackend:
         """Queue one output sample (displacement [m], current [A]); the producer thread writes it."""
         if self._error is not None:
             raise self._error
-        if not self._running or self._ao_task is None:
+        if not self._running or self._feeder is None:
             raise BackendError("write while the AO is not running (configure with outputs, then start)")
         if self._stop_requested.is_set():
             self.counters.discarded_commands += 1
@@ -466,6 +473,24 @@ class NidaqmxBackend:
         self._last_seq = sample.seq
         self.counters.commands += 1
         self._commands.append(sample)
+
+    def _actuator_position(self, bench: bc.BenchConfig, api: NidaqmxApi) -> float:
+        """What the AO holds before this backend wrote it: where the actuator is, read back [m]."""
+        try:
+            z = read_actuator_position(api, bench)
+        except NidaqmxError:
+            raise
+        except Exception as err:
+            raise translate_error(err, "reading the actuator position") from None
+        if not math.isfinite(z):
+            raise NidaqmxError(f"the actuator position read back from inputs.actuator_disp is {z!r}, not a number")
+        if abs(z) > bench.limits.stroke:
+            raise UnsafeStart(
+                f"the actuator is at {z * 1e3:+.4g} mm, beyond the bench file's stroke limit "
+                f"±{bench.limits.stroke * 1e3:g} mm ({bench.source}): bring it within the stroke at the "
+                f"controller, then configure again; nothing was started"
+            )
+        return z
 
     def stop(self) -> None:
         """Bring a moving command to rest, let the AO play it out, then stop every task."""
@@ -482,7 +507,20 @@ class NidaqmxBackend:
                 thread.join(2.0)
         self._thread = None
         self._running = False
+        self._note_held()
         self._stop_tasks()
+
+    def _note_held(self) -> None:
+        """Keep what the AO will hold once stopped: the last sample it generated, not the last written."""
+        feeder = self._feeder
+        if feeder is None:
+            return
+        try:
+            # Read just before the task stops: what it generates meanwhile are holds of that value.
+            generated = int(feeder.ao.task.out_stream.total_samp_per_chan_generated)
+        except Exception:  # the AO may be gone: then the last written sample is the best guess
+            generated = feeder.written
+        self._held = feeder.held_after(generated)
 
     def close(self) -> None:
         """Stop if running and release every task (even when stopping failed)."""
@@ -566,7 +604,8 @@ class NidaqmxBackend:
     def stats(self) -> Mapping[str, int | float | str]:
         """Counters for diagnostics: blocks, drops, commands, AO holds and stops, clamps, the AO lead."""
         c = self.counters
-        o = self._out_state
+        f = self._feeder
+        o = f.out_state if f is not None else co.OutputState()
         return {
             "blocks": c.blocks,
             "dropped_blocks": c.dropped_blocks,
@@ -576,8 +615,10 @@ class NidaqmxBackend:
             "ao_samples": c.ao_samples,
             "ao_held_samples": c.ao_held,
             "ao_stop_samples": c.ao_stop_samples,
-            "ao_lead_samples": self._n_ao - self._n_ai,
-            "ao_buffer_samples": self._ao_buffer,
+            "ao_ramp_samples": c.ao_ramp_samples,
+            "ao_lead_samples": f.written - self._n_ai if f is not None else 0,
+            "ao_held_m": self._held if self._held is not None else float("nan"),
+            "ao_buffer_samples": self._ao.buffer if self._ao is not None else 0,
             "ai_buffer_samples": min((s.buffer for s in self._ai), default=0),
             "stroke_clamps": o.stroke_clamps,
             "current_clamps": o.current_clamps,
@@ -605,40 +646,15 @@ class NidaqmxBackend:
         for s in self._ai:
             if s.plan.role == "slave":
                 s.task.triggers.start_trigger.cfg_dig_edge_start_trig(trigger, trigger_edge=c.Edge.RISING)
-        ao = bench.outputs
-        if ao:
-            task = api.task("fosusp_ao")
-            self._ao_task = task
-            for name in bc.OUTPUT_CHANNELS:
-                if name in ao:
-                    task.ao_channels.add_ao_voltage_chan(
-                        ao[name].physical,
-                        name_to_assign_to_channel=name,
-                        min_val=-bench.output.range_v,
-                        max_val=bench.output.range_v,
-                        units=c.VoltageUnits.VOLTS,
-                    )
-            task.timing.cfg_samp_clk_timing(
-                bench.rate_hz,
-                sample_mode=c.AcquisitionType.CONTINUOUS,
-                samps_per_chan=bench.buffer_samples(bench.rate_hz),
-            )
-            task.out_stream.regen_mode = c.RegenerationMode.DONT_ALLOW_REGENERATION
-            # Unset, NI-DAQmx sizes the AO buffer by what is written before the start (the prefill).
-            task.out_stream.output_buf_size = bench.buffer_samples(bench.rate_hz)
-            self._ao_buffer = read_back_buffer(
-                task.out_stream.output_buf_size, (bench.ao_lead_blocks + 2) * bench.block_size, "the AO task"
-            )
-            task.triggers.start_trigger.cfg_dig_edge_start_trig(trigger, trigger_edge=c.Edge.RISING)
-            self._writer = api.writer(task.out_stream, auto_start=False)
-            self._ao_rows = len([n for n in bc.OUTPUT_CHANNELS if n in ao])
+        if bench.outputs:
+            self._ao = create_ao_task(api, bench, trigger)
 
     def _stop_tasks(self) -> None:
         errors: list[NidaqmxError] = []
         tasks = [s.task for s in self._ai if s.plan.role == "master"]
         tasks += [s.task for s in self._ai if s.plan.role == "slave"]
-        if self._ao_task is not None:
-            tasks.append(self._ao_task)
+        if self._ao is not None:
+            tasks.append(self._ao.task)
         for task in tasks:
             try:
                 task.stop()
@@ -648,10 +664,10 @@ class NidaqmxBackend:
             raise errors[0]
 
     def _close_tasks(self) -> None:
-        tasks = [s.task for s in self._ai] + ([self._ao_task] if self._ao_task is not None else [])
+        tasks = [s.task for s in self._ai] + ([self._ao.task] if self._ao is not None else [])
         self._ai = []
-        self._ao_task = None
-        self._writer = None
+        self._ao = None
+        self._feeder = None
         self._scales = []
         for task in tasks:
             try:
@@ -666,11 +682,6 @@ class NidaqmxBackend:
         self._seq = 0
         self._t0_ns = 0
         self._last_seq = None
-        self._z = (0.0, 0.0)  # last two displacement commands written [m]
-        self._commands_closed = False
-        self._drain_until: int | None = None  # the producer ends once the AI has passed this AO sample
-        b = self.bench
-        self._out_state = co.output_start(b.output) if b is not None else co.OutputState()
 
     def _run(self) -> None:
         try:
@@ -678,7 +689,7 @@ class NidaqmxBackend:
                 block = self._acquire()
                 self._service_ao()
                 self._hand_over(block)
-                if self._drain_until is not None and self._n_ai >= self._drain_until:
+                if self._feeder is not None and self._feeder.drained(self._n_ai):
                     break
         except Exception as err:
             self._fail(translate_error(err, "acquiring"))
@@ -720,84 +731,18 @@ class NidaqmxBackend:
             self._notify()
 
     def _service_ao(self) -> None:
-        """Keep the AO ahead of the AI: write queued commands, hold at rest, stop if they run dry."""
-        bench = self.bench
-        if self._ao_task is None or bench is None:
+        """Keep the AO ahead of the AI (:meth:`AoFeeder.service`); latch what it reports."""
+        if self._feeder is None:
             return
-        B = bench.block_size
-        lead = bench.ao_lead_blocks * B
-        room = self._ao_buffer - (self._n_ao - self._n_ai)
-        take: list[OutputSample] = []
-        while self._commands and len(take) < room:
-            take.append(self._commands.popleft())
-        if take and self._commands_closed:
-            self.counters.discarded_commands += len(take)
-        elif take:
-            self._ao_write(np.array([c.displacement for c in take]), np.array([c.current for c in take]))
-        if self._stop_requested.is_set() and self._drain_until is None:
-            # stop(): no more commands; a moving command is brought to rest, then played out.
-            self._commands_closed = True
-            if self._moving():
-                self._ao_stop()
-            self._drain_until = self._n_ao
-        if not self._commands_closed and self._moving() and self._n_ao < self._n_ai + B:
-            short = self._n_ai + B - self._n_ao
-            self._ao_stop()
-            self._drain_until = self._n_ao
-            self._fail(
-                CommandUnderrun(
-                    f"actuator commands stopped arriving while it moved (the AO was {short} samples short of "
-                    f"the next block): the backend stopped the actuator smoothly; raise ao_lead_blocks "
-                    f"(now {bench.ao_lead_blocks}) or find what delays the commands"
-                )
-            )
-        if not self._moving() and self._n_ao < self._n_ai + lead:
-            self._ao_fill_rest(self._n_ai + lead - self._n_ao)
-
-    def _moving(self) -> bool:
-        b = self.bench
-        if b is None:
-            return False
-        v = (self._z[1] - self._z[0]) * b.rate_hz
-        return abs(v) * b.rate_hz > _HOLD_FRACTION * b.limits.acceleration
-
-    def _ao_write(self, z: NDArray[np.float64], current: NDArray[np.float64]) -> None:
-        b = self.bench
-        if b is None or self._writer is None:
-            return
-        volts, self._out_state = co.output_step(b.output, self._out_state, z, current)
-        data = np.ascontiguousarray(volts[: self._ao_rows])
-        self._writer.write_many_sample(data, timeout=b.read_timeout)
-        self._n_ao += z.size
-        self.counters.ao_samples += z.size
-        zz = b.output.displacement.metres(volts[0])
-        if zz.size >= 2:
-            self._z = (float(zz[-2]), float(zz[-1]))
-        elif zz.size == 1:
-            self._z = (self._z[1], float(zz[0]))
-
-    def _ao_fill_rest(self, n: int, *, held: bool = True) -> None:
-        """Write ``n`` samples holding the last displacement at 0 A (before the first command: 0 m)."""
-        if self.bench is None or self._writer is None or n <= 0:
-            return
-        self._ao_write(np.full(n, self._z[1]), np.zeros(n))
-        if held:
-            self.counters.ao_held += n
-
-    def _ao_stop(self) -> None:
-        b = self.bench
-        if b is None:
-            return
-        z0, z1 = self._z
-        samples = actuation.stop_samples(z1, (z1 - z0) * b.rate_hz, b.rate_hz, b.limits)
-        self._ao_write(samples, np.zeros(samples.size))
-        self.counters.ao_stop_samples += samples.size
+        error = self._feeder.service(self._commands, self._n_ai, self._stop_requested.is_set())
+        if error is not None:
+            self._fail(error)
 
     def _emergency_stop(self) -> None:
         """After an AI failure: if the command moves, write a smooth stop (best effort)."""
         try:
-            if self._ao_task is not None and self._moving():
-                self._ao_stop()
+            if self._feeder is not None:
+                self._feeder.emergency_stop()
         except Exception as err:  # the AO may be gone too; the first error is the one reported
             self._fail(translate_error(err, "writing the emergency stop"))
 
@@ -806,7 +751,8 @@ class NidaqmxBackend:
         if self._error is not None:
             return
         self._error = err
-        self._commands_closed = True
+        if self._feeder is not None:
+            self._feeder.closed = True
         if self._on_error is not None:
             try:
                 self._on_error(err)

@@ -44,6 +44,8 @@ __all__ = [
     "WriteTimeout",
     "ReadTimeout",
     "CommandUnderrun",
+    "CommandJump",
+    "UnsafeStart",
     "OVERRUN_CODES",
     "UNDERFLOW_CODES",
     "DEVICE_CODES",
@@ -155,6 +157,18 @@ class CommandUnderrun(NidaqmxError):
     """Commands stopped arriving while the actuator moved; the backend stopped it smoothly."""
 
     kind = "command-underrun"
+
+
+class CommandJump(NidaqmxError):
+    """A command could not be reached within the limits from the one before; the backend stopped smoothly."""
+
+    kind = "command-jump"
+
+
+class UnsafeStart(NidaqmxError):
+    """The AO cannot start from where the actuator is (beyond the stroke limit): nothing was started."""
+
+    kind = "unsafe-start"
 
 
 OVERRUN_CODES = frozenset({-200279, -200222, -200613, -200361, -200010, -209829})
