@@ -25,6 +25,11 @@ acquisition:
   #            are NOT aligned: body_acc lags by the NI 9234's own filter delay, below)
   #   split    the NI 9215 channels in their own task at rate_hz (no resampling delay on the loop's
   #            signals), the NI 9234 channels at acquisition.rate_hz, resampled; one start trigger
+  # Clocks: with the NI 9234 in a task, its own timebase (13.1072 MHz +-50 ppm) clocks that task; the AO
+  # (1 kHz cannot be divided from it) runs on the chassis timebase, up to ~100 ppm apart (0.36 s an hour).
+  # The backend measures that drift (ao_drift_ppm in the diagnostics and the run record) and keeps the AO
+  # lead on the AO's own clock. In split mode the two AI tasks drift apart the same way: measured and
+  # reported (ai_split_drift_ppm, ai_split_offset_samples), NOT corrected; use resample for long runs.
   mode: resample
   rate_hz: 3200.0           # AI rate of the delta-sigma channels [Hz] (51200/16); 50 samples at 1 kHz = 160 here
   # The NI 9234 adds its own filter delay (datasheet 38.4/fs + 3.2e-6 s: 12.0 ms at 3200 Hz) to body_acc,

@@ -155,6 +155,7 @@ class FakeRig:
         self.fail_write_after: int | None = None
         self.ai_ppm = 0.0  # master AI clock off nominal [ppm]
         self.ao_ppm = 0.0  # AO clock off nominal [ppm]
+        self.task_ppm: dict[str, float] = {}  # another AI task's clock off the master's [ppm] (split mode)
         self.acquired: dict[str, int] = {}  # per AI task, since its start [samples]
         self.buffer_requests: dict[str, int] = {}  # the buffer size set per task [samples]
         self.coerce_buffer: dict[str, int] = {}  # what NI-DAQmx makes of it, where it differs
@@ -203,7 +204,7 @@ class FakeRig:
         name = new_task_name
         if name == "fosusp_ai_probe":
             t.read.side_effect = self._read_position
-        type(t.in_stream).total_samp_per_chan_acquired = PropertyMock(side_effect=lambda: self.acquired.get(name, 0))
+        type(t.in_stream).total_samp_per_chan_acquired = PropertyMock(side_effect=lambda: self._acquired_now(name))
         type(t.in_stream).input_buf_size = PropertyMock(side_effect=lambda *v: self._buffer(name, *v))
         type(t.out_stream).output_buf_size = PropertyMock(side_effect=lambda *v: self._buffer(name, *v))
         type(t.out_stream).total_samp_per_chan_generated = PropertyMock(side_effect=self.generated)
@@ -259,6 +260,15 @@ class FakeRig:
                 self.held = run[:, n - 1].copy()
             self.ao_running = False
             self.ao_run, self.ao_written, self.ao_capacity = [], 0, None
+
+    def _acquired_now(self, name: str) -> int:
+        """``total_samp_per_chan_acquired``: what the task has acquired, read or not, at the master's time."""
+        ppm = self.task_ppm.get(name)
+        master = self.rates.get("fosusp_ai")
+        if ppm is None or not master:
+            return self.acquired.get(name, 0)
+        t = self.acquired.get("fosusp_ai", 0) / (master * (1 + self.ai_ppm * 1e-6))
+        return int(np.floor(t * self.rates[name] * (1 + (self.ai_ppm + ppm) * 1e-6) + 1e-9))
 
     def _ao_clock(self) -> int:
         """AO samples due since the trigger, at the time the master AI task has reached."""

@@ -17,6 +17,23 @@ knows the last two samples written:
 
 Velocity and acceleration are the backward differences the actuator sees
 (:func:`fosusp_core.actuation.finite_differences`).
+
+The AO and the AI need not share a clock. With an NI 9234 in the AI task, its own timebase
+(13.1072 MHz ±50 ppm) clocks the AI; 1 kHz cannot be divided from it, so the NI 9263 runs from
+the chassis timebase, and the two drift apart by up to ~100 ppm. Counting samples, which assumes
+one clock, lets that eat or grow the AO's lead (150 samples) in tens of minutes. So:
+
+- :class:`Clocks` follows both counts as NI-DAQmx gives them (the master AI task's
+  ``total_samp_per_chan_acquired``, in bench samples, and the AO's
+  ``total_samp_per_chan_generated``) and measures the AO clock against the AI's
+  (:attr:`Clocks.drift_ppm`), from the differences since its first reading, so a constant
+  offset between the two reads cancels;
+- the lead is what the AO holds written but not generated (``written - generated``), so holds at
+  rest top it up on the AO's own clock;
+- while commands stream, :func:`warp_step` resamples them (linear interpolation, one sample
+  per ``step`` commands) onto the AO's clock: commands paced by the AI leave the AO as fast as
+  they arrive, and the lead stays put. With equal clocks ``step`` is exactly 1 and the commands
+  pass bit for bit.
 """
 
 from __future__ import annotations
@@ -34,12 +51,19 @@ if TYPE_CHECKING:
 __all__ = [
     "HOLD_FRACTION",
     "RAMP_SHARE",
+    "MAX_WARP_PPM",
     "Guard",
     "guard_start",
     "is_moving",
     "move_samples",
     "guard_step",
     "guard_extend",
+    "Clocks",
+    "clocks_start",
+    "clocks_observe",
+    "Warp",
+    "warp_start",
+    "warp_step",
 ]
 
 HOLD_FRACTION = 0.01
@@ -48,6 +72,9 @@ it adds at most 1 % of the acceleration limit)."""
 RAMP_SHARE = 0.5
 """Share of the velocity and acceleration limits a lead-in ramp uses: it is a move nobody planned
 (the actuator returns to where a run starts), so it stays well inside them."""
+MAX_WARP_PPM = 500.0
+"""Largest clock mismatch the AO stream is resampled for [ppm]: ten times the two clocks'
+specified ±50 ppm; beyond it something else is wrong, and the lead shows it."""
 _TOLERANCE = 1e-9  # relative slack for rounding in the limit checks
 
 
@@ -199,3 +226,102 @@ def guard_extend(guard: Guard, z: NDArray[np.float64]) -> Guard:
         return guard
     last2 = np.concatenate(([guard.z_prev, guard.z_last], np.asarray(z, dtype=float)))[-2:]
     return Guard(float(last2[0]), float(last2[1]), guard.ramped)
+
+
+# ---------------------------------------------------------------------------- the two clocks
+@dataclass(frozen=True)
+class Clocks:
+    """Two sample counts of one instant, followed over a run: the AI's and the AO's.
+
+    Attributes
+    ----------
+    span : float
+        Bench samples between the first reading and the last before :attr:`ratio` is trusted.
+    a0, g0 : float
+        AI [bench samples] and AO [samples] counts at the first reading (NaN before it).
+    a, g : float
+        The same at the last reading.
+    """
+
+    span: float
+    a0: float = math.nan
+    g0: float = math.nan
+    a: float = 0.0
+    g: float = 0.0
+
+    @property
+    def measured(self) -> bool:
+        """Whether the counts span enough to measure the ratio."""
+        return self.a - self.a0 >= self.span
+
+    @property
+    def ratio(self) -> float:
+        """AO samples per AI sample (1 until measured)."""
+        if not self.measured or self.a <= self.a0:
+            return 1.0
+        return (self.g - self.g0) / (self.a - self.a0)
+
+    @property
+    def drift_ppm(self) -> float:
+        """How much faster the AO clock runs than the AI's [ppm]; NaN until measured."""
+        return (self.ratio - 1.0) * 1e6 if self.measured else math.nan
+
+    @property
+    def step(self) -> float:
+        """Commands per AO sample for :func:`warp_step`: ``1 / ratio``, within :data:`MAX_WARP_PPM`."""
+        limit = MAX_WARP_PPM * 1e-6
+        return 1.0 / min(max(self.ratio, 1.0 - limit), 1.0 + limit)
+
+
+def clocks_start(span: float) -> Clocks:
+    """Clocks before the first reading; ``span`` as in :class:`Clocks` [bench samples]."""
+    return Clocks(float(span))
+
+
+def clocks_observe(clocks: Clocks, acquired: float, generated: float) -> Clocks:
+    """Take one reading: AI ``acquired`` [bench samples] and AO ``generated`` [samples] since the start."""
+    if math.isnan(clocks.a0):
+        return Clocks(clocks.span, float(acquired), float(generated), float(acquired), float(generated))
+    return Clocks(clocks.span, clocks.a0, clocks.g0, float(acquired), float(generated))
+
+
+# ---------------------------------------------------------------------------- onto the AO clock
+@dataclass(frozen=True)
+class Warp:
+    """Where the next AO sample falls among the commands.
+
+    Attributes
+    ----------
+    prev : tuple of float
+        The last command taken (displacement [m], current [A]): position 0.
+    pos : float
+        Position of the next AO sample after ``prev`` [commands], in ``(0, 1 + MAX_WARP_PPM 1e-6]``.
+    """
+
+    prev: tuple[float, float]
+    pos: float = 1.0
+
+
+def warp_start(z: float, current: float = 0.0) -> Warp:
+    """Before the first command: the AO holds ``z`` [m] at ``current`` [A]."""
+    return Warp((float(z), float(current)))
+
+
+def warp_step(warp: Warp, x: NDArray[np.float64], step: float) -> tuple[NDArray[np.float64], Warp]:
+    """The AO samples of commands ``x`` (shape ``(2, n)``: displacement, current), ``step`` commands apart.
+
+    Linear interpolation between consecutive commands; a sample that falls exactly on a command
+    is that command, so with ``step == 1`` the output is ``x`` itself. Continuous across calls.
+    """
+    n = x.shape[1]
+    if n == 0:
+        return np.zeros((2, 0)), warp
+    s = np.concatenate((np.array(warp.prev, dtype=float)[:, None], x), axis=1)
+    count = int(math.floor((n - warp.pos) / step + 1e-12)) + 1 if warp.pos <= n else 0
+    q = warp.pos + step * np.arange(count)
+    i = np.minimum(np.floor(q).astype(np.int64), n)
+    f = q - i
+    nxt = np.minimum(i + 1, n)
+    out: NDArray[np.float64] = s[:, i] + f * (s[:, nxt] - s[:, i])
+    last = s[:, n]
+    return out, Warp((float(last[0]), float(last[1])), float(warp.pos + step * count - n))

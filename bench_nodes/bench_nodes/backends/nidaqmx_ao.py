@@ -13,8 +13,10 @@
   the last command at rest, plays a smooth stop when commands stop arriving while the actuator
   moves (:class:`~bench_nodes.backends.nidaqmx_errors.CommandUnderrun`) or when one cannot be
   reached (:class:`~bench_nodes.backends.nidaqmx_errors.CommandJump`), and keeps the AO
-  ``ao_lead_blocks`` blocks ahead of the AI. :meth:`AoFeeder.held_after` says what the AO holds
-  once stopped.
+  ``ao_lead_blocks`` blocks ahead of the AI on the AO's own clock: the lead is what is written
+  but not yet generated, and the commands are resampled onto the AO clock by the drift measured
+  between the two counts (:class:`~bench_nodes.backends.ao_stream.Clocks`).
+  :meth:`AoFeeder.held_after` says what the AO holds once stopped.
 """
 
 from __future__ import annotations
@@ -47,6 +49,8 @@ __all__ = [
 
 PROBE_SAMPLES = 20
 """Samples averaged when the actuator position is read on demand [-]."""
+DRIFT_SPAN_S = 20.0
+"""Time the two clocks are followed before their drift is trusted and corrected for [s]."""
 
 
 @dataclass
@@ -154,8 +158,11 @@ class AoFeeder:
         self.ao = ao
         self.counters = counters
         self.guard = ao_stream.guard_start(held)
+        self.warp = ao_stream.warp_start(held)
+        self.clocks = ao_stream.clocks_start(DRIFT_SPAN_S * bench.rate_hz)
         self.out_state = co.output_start(bench.output)
         self.written = 0  # samples written since the start
+        self.generated = 0  # samples the AO had generated at the last reading
         self.closed = False  # no more commands are written (stop, or a failure)
         self.drain_until: int | None = None  # the AO has played what matters once the AI passes this sample
         self._held0 = float(held)
@@ -173,11 +180,32 @@ class AoFeeder:
         """Whether the last samples written move."""
         return ao_stream.is_moving(self.guard, self.bench.rate_hz, self.bench.limits)
 
-    def service(self, commands: collections.deque[OutputSample], n_ai: int, stopping: bool) -> NidaqmxError | None:
-        """After an AI block (``n_ai`` samples acquired): write, hold, or stop; returns an error to latch."""
+    @property
+    def lead(self) -> int:
+        """Samples written but not generated at the last reading: how far the AO is ahead."""
+        return self.written - self.generated
+
+    def service(
+        self, commands: collections.deque[OutputSample], acquired: float, generated: int, stopping: bool
+    ) -> NidaqmxError | None:
+        """After an AI block: write, hold, or stop; returns an error to latch.
+
+        Parameters
+        ----------
+        commands : deque of OutputSample
+            The queued commands; those written are taken off.
+        acquired : float
+            What the master AI task had acquired at this reading [bench samples].
+        generated : int
+            What the AO had generated at the same reading [samples].
+        stopping : bool
+            :meth:`NidaqmxBackend.stop` asked for the end.
+        """
         b = self.bench
         block = b.block_size
-        room = self.ao.buffer - (self.written - n_ai) - self._ramp_room
+        self.clocks = ao_stream.clocks_observe(self.clocks, acquired, generated)
+        self.generated = int(generated)
+        room = self.ao.buffer - self.lead - self._ramp_room
         take: list[OutputSample] = []
         while commands and len(take) < room:
             take.append(commands.popleft())
@@ -192,8 +220,8 @@ class AoFeeder:
             if self.moving():
                 self._stop()
             self.drain_until = self.written
-        if error is None and not self.closed and self.moving() and self.written < n_ai + block:
-            short = n_ai + block - self.written
+        if error is None and not self.closed and self.moving() and self.lead < block:
+            short = block - self.lead
             self._stop()
             self.drain_until = self.written
             error = CommandUnderrun(
@@ -202,8 +230,8 @@ class AoFeeder:
                 f"(now {b.ao_lead_blocks}) or find what delays the commands"
             )
         lead = b.ao_lead_blocks * block
-        if not self.moving() and self.written < n_ai + lead:
-            self._hold(n_ai + lead - self.written)
+        if not self.moving() and self.lead < lead:
+            self._hold(lead - self.lead)  # on the AO's clock: this is where a drift is made up at rest
         return error
 
     def emergency_stop(self) -> None:
@@ -211,9 +239,9 @@ class AoFeeder:
         if self.moving():
             self._stop()
 
-    def drained(self, n_ai: int) -> bool:
-        """Whether the AI has passed the last sample that had to be played (a stop's end)."""
-        return self.drain_until is not None and n_ai >= self.drain_until
+    def drained(self) -> bool:
+        """Whether the AO has generated the last sample that had to be played (a stop's end)."""
+        return self.drain_until is not None and self.generated >= self.drain_until
 
     def held_after(self, generated: int) -> float:
         """What the AO holds once stopped after generating ``generated`` samples [m]."""
@@ -230,7 +258,7 @@ class AoFeeder:
         current = np.array([s.current for s in take])
         out, source, self.guard, refused = ao_stream.guard_step(self.guard, z, b.rate_hz, b.limits)
         if out.size:
-            self._write(out, current[source])
+            self._emit(out, current[source])
         played = int(np.unique(source).size)
         self.counters.ao_ramp_samples += int(out.size) - played
         if not refused:
@@ -244,7 +272,7 @@ class AoFeeder:
 
     def _hold(self, n: int, *, counted: bool = True) -> None:
         z = np.full(n, self.guard.z_last)
-        self._write(z, np.zeros(n))
+        self._emit(z, np.zeros(n))
         self.guard = ao_stream.guard_extend(self.guard, z)
         if counted:
             self.counters.ao_held += n
@@ -253,9 +281,15 @@ class AoFeeder:
         b = self.bench
         g = self.guard
         samples = actuation.stop_samples(g.z_last, (g.z_last - g.z_prev) * b.rate_hz, b.rate_hz, b.limits)
-        self._write(samples, np.zeros(samples.size))
+        self._emit(samples, np.zeros(samples.size))
         self.guard = ao_stream.guard_extend(g, samples)
         self.counters.ao_stop_samples += samples.size
+
+    def _emit(self, z: NDArray[np.float64], current: NDArray[np.float64]) -> None:
+        """Commands [m, A] onto the AO's clock, then written."""
+        out, self.warp = ao_stream.warp_step(self.warp, np.vstack((z, current)), self.clocks.step)
+        if out.shape[1]:
+            self._write(out[0], out[1])
 
     def _write(self, z: NDArray[np.float64], current: NDArray[np.float64]) -> None:
         b = self.bench

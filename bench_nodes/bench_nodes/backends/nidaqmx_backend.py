@@ -80,8 +80,10 @@ from typing import TYPE_CHECKING, Any, Literal
 import numpy as np
 from fosusp_core.errors import FosuspError
 
+from bench_nodes.backends import ao_stream
 from bench_nodes.backends.nidaqmx_ai import AiStream, acquire, create_ai_task, task_rate
 from bench_nodes.backends.nidaqmx_ao import (
+    DRIFT_SPAN_S,
     AoFeeder,
     AoTask,
     Counters,
@@ -199,6 +201,11 @@ def real_api() -> NidaqmxApi:
         system=nidaqmx.system.System,
         constants=nidaqmx.constants,
     )
+
+
+def ao_stream_span(bench: bc.BenchConfig | None) -> float:
+    """Bench samples the clocks are followed before their drift is trusted (:data:`DRIFT_SPAN_S`)."""
+    return DRIFT_SPAN_S * (bench.rate_hz if bench is not None else 1000.0)
 
 
 def load_bench(
@@ -595,6 +602,13 @@ class NidaqmxBackend:
             "reservation": self.reservation,
             "start_trigger": self.start_trigger,
             "mode": b.mode,
+            "clocks": {
+                "ao_drift_ppm": self._feeder.clocks.drift_ppm if self._feeder is not None else math.nan,
+                "ai_split_drift_ppm": self._split_clocks.drift_ppm,
+                "ai_split_offset_samples": self._split_offset(),
+                "corrected": "the AO stream is resampled onto the AO clock and its lead kept on it; "
+                "split mode's two AI tasks are not corrected",
+            },
             "aligned": False,
             "alignment": "not aligned: each channel lags the block stamps by its delay_s (the delta-sigma "
             "filter delay read back from NI-DAQmx, and its task's resampler); nothing is shifted",
@@ -616,7 +630,10 @@ class NidaqmxBackend:
             "ao_held_samples": c.ao_held,
             "ao_stop_samples": c.ao_stop_samples,
             "ao_ramp_samples": c.ao_ramp_samples,
-            "ao_lead_samples": f.written - self._n_ai if f is not None else 0,
+            "ao_lead_samples": f.lead if f is not None else 0,
+            "ao_drift_ppm": f.clocks.drift_ppm if f is not None else math.nan,
+            "ai_split_drift_ppm": self._split_clocks.drift_ppm,
+            "ai_split_offset_samples": self._split_offset(),
             "ao_held_m": self._held if self._held is not None else float("nan"),
             "ao_buffer_samples": self._ao.buffer if self._ao is not None else 0,
             "ai_buffer_samples": min((s.buffer for s in self._ai), default=0),
@@ -678,10 +695,16 @@ class NidaqmxBackend:
     # ------------------------------------------------------------------ the producer thread
     def _reset_stream_state(self) -> None:
         self._n_ai = 0
-        self._n_ao = 0
         self._seq = 0
         self._t0_ns = 0
         self._last_seq = None
+        # split mode: the delta-sigma task's count against the master's (reported, not corrected)
+        self._split_clocks = ao_stream.clocks_start(ao_stream_span(self.bench))
+
+    def _split_offset(self) -> float:
+        """How far the split mode's delta-sigma task has run ahead of the master since the start [samples]."""
+        c = self._split_clocks
+        return (c.g - c.g0) - (c.a - c.a0) if not math.isnan(c.a0) else 0.0
 
     def _run(self) -> None:
         try:
@@ -689,7 +712,7 @@ class NidaqmxBackend:
                 block = self._acquire()
                 self._service_ao()
                 self._hand_over(block)
-                if self._feeder is not None and self._feeder.drained(self._n_ai):
+                if self._feeder is not None and self._feeder.drained():
                     break
         except Exception as err:
             self._fail(translate_error(err, "acquiring"))
@@ -731,10 +754,20 @@ class NidaqmxBackend:
             self._notify()
 
     def _service_ao(self) -> None:
-        """Keep the AO ahead of the AI (:meth:`AoFeeder.service`); latch what it reports."""
-        if self._feeder is None:
+        """Keep the AO ahead of the AI on the AO's clock (:meth:`AoFeeder.service`); latch what it reports."""
+        feeder = self._feeder
+        bench = self.bench
+        if feeder is None or bench is None:
             return
-        error = self._feeder.service(self._commands, self._n_ai, self._stop_requested.is_set())
+        # The two counts back to back, so they describe one instant (their difference is the lead).
+        master = self._master
+        acquired = float(master.task.in_stream.total_samp_per_chan_acquired) * bench.rate_hz / float(master.plan.rate)
+        generated = int(feeder.ao.task.out_stream.total_samp_per_chan_generated)
+        for s in self._ai:
+            if s.plan.role == "slave":
+                slave = float(s.task.in_stream.total_samp_per_chan_acquired) * bench.rate_hz / float(s.plan.rate)
+                self._split_clocks = ao_stream.clocks_observe(self._split_clocks, acquired, slave)
+        error = feeder.service(self._commands, acquired, generated, self._stop_requested.is_set())
         if error is not None:
             self._fail(error)
 

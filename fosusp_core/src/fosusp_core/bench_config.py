@@ -31,7 +31,9 @@ Acquisition modes (``acquisition.mode``), because an NI 9234 cannot run at a 1 k
   it back) rather than delay the loop's signals by as much;
 - ``split``: the SAR modules (NI 9215) in their own task at the bench rate (no resampling
   delay on the closed-loop signals), the delta-sigma modules in a second task at
-  ``acquisition.rate_hz``, resampled; both start on the first task's start trigger.
+  ``acquisition.rate_hz``, resampled; both start on the first task's start trigger. The second
+  task runs on the delta-sigma module's own timebase, so the two drift apart (up to ~100 ppm);
+  the backend reports it and does not correct it.
 
 The AO task (NI 9263) always runs at the bench rate on the master AI task's start trigger. That
 terminal is not a bench-file setting (``start_trigger:`` is refused): NI-DAQmx names it only after
