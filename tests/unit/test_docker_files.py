@@ -120,3 +120,20 @@ def test_the_readme_gives_the_lab_commands_and_what_the_hw_host_needs() -> None:
     ):
         assert command in text, command
     assert "## What the lab host needs (hw profile)" in text
+
+
+def test_both_readmes_list_what_the_first_lab_run_must_check() -> None:
+    readme = " ".join((ROOT / "README.md").read_text(encoding="utf-8").split())
+    hardware = readme[readme.index("## Hardware") : readme.index("## Units")]
+    lab = " ".join((DOCKER / "README.md").read_text(encoding="utf-8").split())
+    for text in (hardware, lab):
+        for item in (
+            "**Drift over 30 minutes",
+            "**The trigger",
+            "**Coupling",
+            "**A restart at rest away from zero",
+            "backend.ao_drift_ppm",
+            "backend.ao_lead_samples",
+            "backend.ao_held_m",
+        ):
+            assert item in text, item
