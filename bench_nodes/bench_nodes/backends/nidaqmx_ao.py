@@ -42,6 +42,7 @@ __all__ = [
     "PROBE_SAMPLES",
     "Counters",
     "AoTask",
+    "ramp_room",
     "create_ao_task",
     "read_actuator_position",
     "AoFeeder",
@@ -78,6 +79,12 @@ class AoTask:
     buffer: int
 
 
+def ramp_room(bench: bc.BenchConfig) -> int:
+    """AO samples kept free for a lead-in ramp across the whole stroke, so one never overfills the buffer."""
+    lim = bench.limits
+    return int(ao_stream.move_samples(-lim.stroke, lim.stroke, bench.rate_hz, lim).size)
+
+
 def create_ao_task(api: Any, bench: bc.BenchConfig, trigger: str) -> AoTask:
     """The bench file's AO task, armed on ``trigger`` (``api`` is a ``NidaqmxApi``)."""
     c = api.constants
@@ -99,9 +106,9 @@ def create_ao_task(api: Any, bench: bc.BenchConfig, trigger: str) -> AoTask:
     # Unset, NI-DAQmx sizes the AO buffer by what is written before the start (the prefill).
     task.out_stream.output_buf_size = bench.buffer_samples(bench.rate_hz)
     try:
-        buffer = read_back_buffer(
-            task.out_stream.output_buf_size, (bench.ao_lead_blocks + 2) * bench.block_size, "the AO task"
-        )
+        # The lead, two blocks of commands and a lead-in ramp across the whole stroke.
+        need = (bench.ao_lead_blocks + 2) * bench.block_size + ramp_room(bench)
+        buffer = read_back_buffer(task.out_stream.output_buf_size, need, "the AO task")
         task.triggers.start_trigger.cfg_dig_edge_start_trig(trigger, trigger_edge=c.Edge.RISING)
         writer = api.writer(task.out_stream, auto_start=False)
     except BaseException:
@@ -167,9 +174,7 @@ class AoFeeder:
         self.drain_until: int | None = None  # the AO has played what matters once the AI passes this sample
         self._held0 = float(held)
         self._ring = np.full(ao.buffer + 1, float(held))  # the last samples written [m]
-        # Room kept for a lead-in ramp across the whole stroke, so writing one never overfills the buffer.
-        lim = bench.limits
-        self._ramp_room = int(ao_stream.move_samples(-lim.stroke, lim.stroke, bench.rate_hz, lim).size)
+        self._ramp_room = ramp_room(bench)
 
     # ------------------------------------------------------------------ run time
     def prefill(self) -> None:

@@ -203,8 +203,8 @@ def real_api() -> NidaqmxApi:
     )
 
 
-def ao_stream_span(bench: bc.BenchConfig | None) -> float:
-    """Bench samples the clocks are followed before their drift is trusted (:data:`DRIFT_SPAN_S`)."""
+def _drift_span(bench: bc.BenchConfig | None) -> float:
+    """Bench samples two clocks are followed before their drift is trusted (:data:`DRIFT_SPAN_S`)."""
     return DRIFT_SPAN_S * (bench.rate_hz if bench is not None else 1000.0)
 
 
@@ -699,7 +699,7 @@ class NidaqmxBackend:
         self._t0_ns = 0
         self._last_seq = None
         # split mode: the delta-sigma task's count against the master's (reported, not corrected)
-        self._split_clocks = ao_stream.clocks_start(ao_stream_span(self.bench))
+        self._split_clocks = ao_stream.clocks_start(_drift_span(self.bench))
 
     def _split_offset(self) -> float:
         """How far the split mode's delta-sigma task has run ahead of the master since the start [samples]."""
