@@ -31,9 +31,12 @@ does with the chassis:
   :mod:`~bench_nodes.backends.ao_stream` guard, converts them to volts
   (:func:`fosusp_core.command_output.output_step`) and writes them
   (``AnalogMultiChannelWriter.write_many_sample``), keeping the AO ``ao_lead_blocks`` blocks ahead
-  of the AI. At rest it holds the last command when none is queued; if commands stop arriving
-  while the actuator moves, it plays a smooth stop (:func:`fosusp_core.actuation.stop_samples`
-  with the bench file's limits) and fails with :class:`CommandUnderrun`. :meth:`stop` also
+  of the AI on the AO's own clock: the AI and AO clocks may differ (the NI 9234's timebase and the
+  chassis'), so their drift is measured from the tasks' sample counts (``ao_drift_ppm``) and the
+  commands are resampled onto the AO clock. At rest it holds the last command when none is
+  queued; if commands stop arriving while the actuator moves, it plays a smooth stop
+  (:func:`fosusp_core.actuation.stop_samples` with the bench file's limits) and fails with
+  :class:`CommandUnderrun`. :meth:`stop` also
   brings a moving command to rest and lets the AO play it out before stopping the tasks.
 - The AO never jumps. A stopped NI 9263 holds its last value and a new task starts from it, so
   every start prefills the value the AO holds: the last sample it generated, or, for a backend
@@ -55,9 +58,9 @@ the network chassis' :class:`ChassisNotReserved`, :class:`ReservedByAnotherHost`
 :class:`ConnectionLost` and :class:`ResourceReserved`, :class:`BufferOverrun` and
 :class:`IntermediateOverrun`, :class:`OutputUnderflow` and :class:`IntermediateUnderflow`,
 :class:`WriteTimeout`, :class:`ReadTimeout`, :class:`CommandUnderrun`, :class:`BenchFileError`,
-:class:`NidaqmxError` for the rest. At configure the backend reserves the chassis for this host,
-as the preflight does. A failure
-in the producer thread is latched once and the thread ends: it is raised by the next
+:class:`CommandJump`, :class:`UnsafeStart`, :class:`NidaqmxError` for the rest. At configure the
+backend reserves the chassis for this host, as the preflight does. A failure in the producer
+thread is latched once and the thread ends: it is raised by the next
 :meth:`~NidaqmxBackend.pump`, :meth:`~NidaqmxBackend.read_block` or
 :meth:`~NidaqmxBackend.write`, reported once through ``on_error``, and never logged in a loop.
 
