@@ -76,7 +76,6 @@ import queue
 import threading
 import time
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Literal
 
@@ -93,6 +92,7 @@ from bench_nodes.backends.nidaqmx_ao import (
     create_ao_task,
     read_actuator_position,
 )
+from bench_nodes.backends.nidaqmx_api import NidaqmxApi, real_api
 from bench_nodes.backends.nidaqmx_errors import (
     DEVICE_CODES,
     OVERRUN_CODES,
@@ -154,56 +154,6 @@ __all__ = [
     "load_bench",
     "NidaqmxBackend",
 ]
-
-
-# ---------------------------------------------------------------------------- the nidaqmx surface
-@dataclass(frozen=True)
-class NidaqmxApi:
-    """The nidaqmx classes the backend calls (tests pass autospecs of them).
-
-    Attributes
-    ----------
-    task : callable
-        ``nidaqmx.Task``: ``task(new_task_name)``.
-    reader : callable
-        ``nidaqmx.stream_readers.AnalogMultiChannelReader``: ``reader(task.in_stream)``.
-    writer : callable
-        ``nidaqmx.stream_writers.AnalogMultiChannelWriter``: ``writer(task.out_stream, auto_start=False)``.
-    scale : type
-        ``nidaqmx.scale.Scale`` (its ``create_lin_scale``).
-    system : type
-        ``nidaqmx.system.System`` (its ``local()``).
-    constants : module
-        ``nidaqmx.constants``.
-    """
-
-    task: Callable[..., Any]
-    reader: Callable[..., Any]
-    writer: Callable[..., Any]
-    scale: Any
-    system: Any
-    constants: Any
-
-
-def real_api() -> NidaqmxApi:
-    """The real nidaqmx classes; :class:`DriverMissing` if the nidaqmx package is not installed."""
-    try:
-        import nidaqmx  # type: ignore[import-untyped]
-        import nidaqmx.constants  # type: ignore[import-untyped]
-        import nidaqmx.scale  # type: ignore[import-untyped]
-        import nidaqmx.stream_readers  # type: ignore[import-untyped]
-        import nidaqmx.stream_writers  # type: ignore[import-untyped]
-        import nidaqmx.system  # type: ignore[import-untyped]
-    except ImportError as err:
-        raise DriverMissing(f"the nidaqmx Python package is not installed ({err}); pip install nidaqmx") from None
-    return NidaqmxApi(
-        task=nidaqmx.Task,
-        reader=nidaqmx.stream_readers.AnalogMultiChannelReader,
-        writer=nidaqmx.stream_writers.AnalogMultiChannelWriter,
-        scale=nidaqmx.scale.Scale,
-        system=nidaqmx.system.System,
-        constants=nidaqmx.constants,
-    )
 
 
 def _drift_span(bench: bc.BenchConfig | None) -> float:
