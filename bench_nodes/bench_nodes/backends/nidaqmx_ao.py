@@ -171,7 +171,7 @@ class AoFeeder:
         self.written = 0  # samples written since the start
         self.generated = 0  # samples the AO had generated at the last reading
         self.closed = False  # no more commands are written (stop, or a failure)
-        self.drain_until: int | None = None  # the AO has played what matters once the AI passes this sample
+        self.drain_until: int | None = None  # what matters is played once the AO has generated this many
         self._held0 = float(held)
         self._ring = np.full(ao.buffer + 1, float(held))  # the last samples written [m]
         self._ramp_room = ramp_room(bench)
