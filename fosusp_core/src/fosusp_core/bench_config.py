@@ -268,8 +268,7 @@ class InputChannel:
     derive_from : str
         Derived channels: the source channel.
     coupling : {"AC", "DC", ""}
-        Accelerometers: the input coupling NI-DAQmx is set to (IEPE needs AC); empty for the
-        others, which the SAR modules couple DC.
+        Accelerometers: the input coupling (IEPE needs AC); empty for the others (SAR: DC only).
     highpass_hz : float
         AC-coupled channels: the coupling's -3 dB high-pass corner [Hz]; 0 otherwise.
     """
@@ -626,7 +625,8 @@ def _inputs(top: _Reader, by_slot: Mapping[int, Module]) -> dict[str, InputChann
             continue
         kind = r.text("kind", choices=("accel", "voltage"))
         if kind == "accel":
-            r.keys(("slot", "channel", "kind", "sensitivity", "min", "max"), ("excitation", "offset", *_COUPLING_KEYS))
+            optional = ("excitation", "offset", "coupling", "highpass_hz")
+            r.keys(("slot", "channel", "kind", "sensitivity", "min", "max"), optional)
         else:
             r.keys(("slot", "channel", "kind", "scale", "min", "max"), ("offset",))
         m, index = _module_at(r, by_slot, "ai")
@@ -677,27 +677,19 @@ def _inputs(top: _Reader, by_slot: Mapping[int, Module]) -> dict[str, InputChann
     return out
 
 
-_COUPLING_KEYS = ("coupling", "highpass_hz")
-
-
 def _coupling(r: _Reader, m: Module, excitation: float) -> tuple[Literal["AC", "DC"], float]:
     """An accelerometer's coupling (default AC with IEPE, else DC) and its high-pass corner [Hz]."""
-    mt = m.type
     coupling = r.text("coupling", default="AC" if excitation > 0 else "DC", choices=("AC", "DC"))
     if coupling == "DC":
         if excitation > 0:
-            raise ParameterError(
-                r.name("coupling"),
-                coupling,
-                f"AC with IEPE excitation ({excitation:g} A): NI-DAQmx refuses IEPE with DC coupling (error -201172)",
-            )
+            why = f"AC with IEPE excitation ({excitation:g} A): NI-DAQmx refuses IEPE with DC coupling (error -201172)"
+            raise ParameterError(r.name("coupling"), coupling, why)
         if r.has("highpass_hz"):
             raise ParameterError(r.name("highpass_hz"), r.raw("highpass_hz"), "absent with DC coupling (no high-pass)")
         return "DC", 0.0
-    if mt.ac_cutoff_hz <= 0:
+    if m.type.ac_cutoff_hz <= 0:
         raise ParameterError(r.name("coupling"), coupling, f"DC: the {m.product} in slot {m.slot} has no AC coupling")
-    corner = r.number("highpass_hz", "Hz", default=mt.ac_cutoff_hz, lo=0.0)
-    return "AC", corner
+    return "AC", r.number("highpass_hz", "Hz", default=m.type.ac_cutoff_hz, lo=0.0)
 
 
 def _outputs(
