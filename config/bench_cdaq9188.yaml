@@ -21,13 +21,21 @@ acquisition:
   # it cannot sample at 1000 Hz. Modes:
   #   direct   one AI task at rate_hz (only if every AI module can run it: not with an NI 9234 at 1 kHz)
   #   resample one AI task at acquisition.rate_hz with every channel, polyphase-resampled to rate_hz
-  #            (all channels through one filter: aligned; 10 samples = 10 ms of filter delay at 3200 -> 1000)
+  #            (the resampler delays every channel alike: 10 samples = 10 ms at 3200 -> 1000; the channels
+  #            are NOT aligned: body_acc lags by the NI 9234's own filter delay, below)
   #   split    the NI 9215 channels in their own task at rate_hz (no resampling delay on the loop's
   #            signals), the NI 9234 channels at acquisition.rate_hz, resampled; one start trigger
+  # Clocks: with the NI 9234 in a task, its own timebase (13.1072 MHz +-50 ppm) clocks that task; the AO
+  # (1 kHz cannot be divided from it) runs on the chassis timebase, up to ~100 ppm apart (0.36 s an hour).
+  # The backend measures that drift (ao_drift_ppm in the diagnostics and the run record) and keeps the AO
+  # lead on the AO's own clock. In split mode the two AI tasks drift apart the same way: measured and
+  # reported (ai_split_drift_ppm, ai_split_offset_samples), NOT corrected; use resample for long runs.
   mode: resample
   rate_hz: 3200.0           # AI rate of the delta-sigma channels [Hz] (51200/16); 50 samples at 1 kHz = 160 here
-  # The NI 9234 adds its own input delay of 38.4/fs + 3.2e-6 s (12.0 ms at 3200 Hz) to body_acc;
-  # the backend reports every channel's delay (channel_delays) for the run record.
+  # The NI 9234 adds its own filter delay (datasheet 38.4/fs + 3.2e-6 s: 12.0 ms at 3200 Hz) to body_acc,
+  # so body_acc lags the NI 9215 channels by it. The backend reads the delay back from NI-DAQmx
+  # (ai_filter_delay), does not shift the other channels (that would delay the loop's own signals), and
+  # records every channel's delay in the run record (daq.json: hardware.channels.*.delay_s).
 
 buffer_seconds: 4.0         # DAQmx buffer per task [s]
 read_timeout: 1.0           # longest wait for one block [s]; beyond it the acquisition fails (read-timeout)
@@ -38,8 +46,9 @@ ao_lead_blocks: 3           # AO written this many blocks ahead of the AI [-] (>
                             # Buffered AO over Ethernet cannot close a per-sample loop; a smaller block_size
                             # shortens it. Commands may jitter by (ao_lead_blocks - 1) blocks before a moving
                             # actuator is stopped by the backend (command-underrun)
-# start_trigger: /cDAQ1/ai/StartTrigger  # default: the master AI task's own start trigger terminal (asked
-                            # from NI-DAQmx after reserving the task, since the chassis picks the timing engine)
+# Every task starts on the master AI task's own start trigger: the backend reserves that task and asks
+# NI-DAQmx for the terminal (the chassis picks the timing engine then). It is not a setting here: a
+# `start_trigger:` key is refused, since a fixed terminal works only if NI-DAQmx picks that engine.
 
 modules:                    # C Series modules by slot (device names default to <chassis>Mod<slot>)
   - slot: 1
@@ -58,6 +67,11 @@ inputs:                     # every channel of /rig/daq/samples, in SI units
     channel: 0              # ai0
     sensitivity: 100.0      # accelerometer sensitivity [mV/g] (calibration sheet)
     excitation: 0.002       # IEPE excitation current [A] (NI 9234: 0.002; 0.0 turns IEPE off)
+    coupling: AC            # AC or DC; IEPE needs AC (NI-DAQmx refuses IEPE with DC, error -201172); default:
+                            # AC with IEPE, DC without
+    highpass_hz: 0.5        # AC coupling's -3 dB corner [Hz] (NI 9234 datasheet, typical; first-order high-pass):
+                            # at the 1-2 Hz body mode it takes 0.97-0.26 dB and leads by 27-14 degrees; set the
+                            # measured value if you have one (reported in the run record)
     min: -200.0             # expected range [m/s^2] (±20 g: 2.04 V at 100 mV/g, within ±5 V)
     max: 200.0
     offset: 0.0             # calibration offset subtracted [m/s^2]
@@ -121,7 +135,9 @@ outputs:                    # NI 9263 channels, one AO task at rate_hz on the AI
     slot: 3
     channel: 0              # ao0
     scale: 200.0            # controller external command scale [V/m] (±10 V = ±50 mm)
-    offset: 0.0             # volts at mid-stroke [V]; the controller must sit at this setpoint when the AO starts
+    offset: 0.0             # volts at mid-stroke [V]; the AO starts from where the actuator is (read back on
+                            # actuator_disp) and ramps a run in from there, so the controller's setpoint and the
+                            # LVDT must agree in metres
   current:                  # motor drive current command input (emulate mode)
     slot: 3
     channel: 1              # ao1

@@ -14,7 +14,7 @@ import threading
 import time
 from pathlib import Path
 from typing import Any
-from unittest.mock import create_autospec
+from unittest.mock import PropertyMock, create_autospec
 
 import nidaqmx.constants as c
 import numpy as np
@@ -28,6 +28,7 @@ from nidaqmx.system import Device, System
 from nidaqmx.system._collections.device_collection import DeviceCollection
 from nidaqmx.system._collections.physical_channel_collection import PhysicalChannelCollection
 from nidaqmx.task import InStream, OutStream, Task, Timing
+from nidaqmx.task.channels import AIChannel
 from nidaqmx.task.collections import AIChannelCollection, AOChannelCollection
 from nidaqmx.task.triggering import StartTrigger, Triggers
 from nidaqmx.types import DriverVersion
@@ -53,12 +54,43 @@ ROOT = Path(__file__).resolve().parents[1]
 BENCH = ROOT / "config" / "bench_cdaq9188.yaml"
 TRIGGER = "/cDAQ1/ai/StartTrigger"
 FS = 1000.0
+COMMAND_VOLTS_PER_METRE = 200.0  # the sample bench file's outputs.displacement.scale [V/m]
+LVDT_METRES_PER_VOLT = 0.005  # and its inputs.actuator_disp.scale.slope [m/V]
 
 
-def autospec_task() -> Any:
-    """A Task autospec with every nested object the backend uses autospecced too."""
+DSA_MODULES = ("cDAQ1Mod1",)  # the NI 9234 of bench_devices()
+
+
+def dsa_filter_delay(rate: float) -> float:
+    """The NI 9234's filter delay at ``rate`` [Hz] by its datasheet [s]."""
+    return 38.4 / rate + 3.2e-6
+
+
+def autospec_task(chans: dict[str, Any] | None = None, filter_delay: Any = dsa_filter_delay) -> Any:
+    """A Task autospec with every nested object the backend uses autospecced too.
+
+    Each ``add_ai_*_chan`` returns an ``AIChannel`` autospec (kept in ``chans`` by the name
+    assigned), so a property the backend sets or reads on a channel is checked too. A channel of
+    a delta-sigma module reads ``ai_filter_delay`` as ``filter_delay(rate)`` [s] at the rate the
+    task's timing was configured with.
+    """
     t = create_autospec(Task, instance=True, spec_set=True)
     t.ai_channels = create_autospec(AIChannelCollection, instance=True, spec_set=True)
+    kept = chans if chans is not None else {}
+
+    def new_channel(physical_channel: str, name_to_assign_to_channel: str = "", **kwargs: Any) -> Any:
+        chan = create_autospec(AIChannel, instance=True, spec_set=True)
+        kept[name_to_assign_to_channel or physical_channel] = chan
+        if physical_channel.split("/", maxsplit=1)[0] in DSA_MODULES:
+
+            def delay() -> float:
+                return float(filter_delay(float(t.timing.cfg_samp_clk_timing.call_args.args[0])))
+
+            type(chan).ai_filter_delay = PropertyMock(side_effect=delay)
+        return chan
+
+    t.ai_channels.add_ai_accel_chan.side_effect = new_channel
+    t.ai_channels.add_ai_voltage_chan.side_effect = new_channel
     t.ao_channels = create_autospec(AOChannelCollection, instance=True, spec_set=True)
     t.timing = create_autospec(Timing, instance=True, spec_set=True)
     t.triggers = create_autospec(Triggers, instance=True, spec_set=True)
@@ -98,10 +130,24 @@ SIGNALS = {  # what the sensors read [SI]: the custom scales are applied by DAQm
 
 
 class FakeRig:
-    """Autospecced nidaqmx classes plus a stepped hardware clock for the reads."""
+    """Autospecced nidaqmx classes plus a stepped hardware clock for the reads.
 
-    def __init__(self, devices: list[Any] | None = None) -> None:
+    The AO is modelled as the hardware runs it: it generates from the common start trigger at
+    its own clock, ``ao_ppm`` [ppm] off the master AI task's clock (``ai_ppm`` off nominal), so
+    ``out_stream.total_samp_per_chan_generated`` follows the master's
+    ``in_stream.total_samp_per_chan_acquired``; it holds only what its buffer holds (the
+    ``output_buf_size`` set before the first write, else what was written before start, as
+    NI-DAQmx sizes it); a write with no room is a write timeout (-200292), and running dry an
+    underflow (-200290) at the next write. What it generated, activation by activation, is the
+    physical command (:meth:`physical`); a stopped AO holds its last generated sample.
+    """
+
+    def __init__(self, devices: list[Any] | None = None, *, reuse_tasks: bool = False) -> None:
+        self.reuse_tasks = reuse_tasks  # hand the same autospecs out again at every configure (fast)
+        self._pool: dict[str, Any] = {}
+        self._reader_pool: dict[str, Any] = {}
         self.tasks: dict[str, Any] = {}
+        self.chans: dict[str, Any] = {}  # the AI channels the backend created, by the name it gave them
         self.readers: dict[str, Any] = {}
         self.order: list[str] = []
         self.writes: list[np.ndarray] = []
@@ -110,6 +156,19 @@ class FakeRig:
         self.free = False
         self.fail_read: Exception | None = None
         self.fail_write_after: int | None = None
+        self.ai_ppm = 0.0  # master AI clock off nominal [ppm]
+        self.ao_ppm = 0.0  # AO clock off nominal [ppm]
+        self.task_ppm: dict[str, float] = {}  # another AI task's clock off the master's [ppm] (split mode)
+        self.acquired: dict[str, int] = {}  # per AI task, since its start [samples]
+        self.buffer_requests: dict[str, int] = {}  # the buffer size set per task [samples]
+        self.coerce_buffer: dict[str, int] = {}  # what NI-DAQmx makes of it, where it differs
+        self.ao_run: list[np.ndarray] = []  # written since the AO started (volts, 2 x n each)
+        self.ao_written = 0
+        self.ao_capacity: int | None = None
+        self.ao_running = False
+        self.ao_dry = False
+        self.segments: list[np.ndarray] = []  # generated per activation (volts, 2 x n)
+        self.held = np.zeros(2)  # what the AO holds while not generating [V]
         self.task_cls = create_autospec(Task, spec_set=True)
         self.task_cls.side_effect = self._new_task
         self.reader_cls = create_autospec(AnalogMultiChannelReader, spec_set=True)
@@ -124,19 +183,123 @@ class FakeRig:
         self.system.driver_version = DriverVersion(2025, 3, 0)
         self.system.devices = create_autospec(DeviceCollection, instance=True, spec_set=True)
         devs = bench_devices() if devices is None else devices
+        self.devices = devs
         self.system.devices.__iter__.side_effect = lambda: iter(devs)
         self.system_cls.local.return_value = self.system
         self.api = NidaqmxApi(self.task_cls, self.reader_cls, self.writer_cls, self.scale_cls, self.system_cls, c)
+        self.rates: dict[str, float] = {}
+        self.channels: dict[str, tuple[str, ...]] = {}
+        self.ao_rate = FS
+        self.filter_delay = dsa_filter_delay  # what the NI 9234 reads back at a rate [s]
 
+    # ------------------------------------------------------------------ tasks
     def _new_task(self, new_task_name: str = "") -> Any:
-        t = autospec_task()
-        t.start.side_effect = lambda: self.order.append(f"start {new_task_name}")
+        if self.reuse_tasks and new_task_name in self._pool:
+            t = self._pool[new_task_name]
+            t.reset_mock()
+            self.tasks[new_task_name] = t
+            return t
+        t = autospec_task(self.chans, self._filter_delay)
+        self._pool[new_task_name] = t
+        t.start.side_effect = lambda: self._started(new_task_name)
+        t.stop.side_effect = lambda: self._stopped(new_task_name)
         self.tasks[new_task_name] = t
+        name = new_task_name
+        if name == "fosusp_ai_probe":
+            t.read.side_effect = self._read_position
+        type(t.in_stream).total_samp_per_chan_acquired = PropertyMock(side_effect=lambda: self._acquired_now(name))
+        type(t.in_stream).input_buf_size = PropertyMock(side_effect=lambda *v: self._buffer(name, *v))
+        type(t.out_stream).output_buf_size = PropertyMock(side_effect=lambda *v: self._buffer(name, *v))
+        type(t.out_stream).total_samp_per_chan_generated = PropertyMock(side_effect=self.generated)
         return t
 
+    def actuator_position(self) -> float:
+        """Where the actuator is [m]: it follows what the AO holds (the bench file's 200 V/m)."""
+        return float(self.held[0]) / COMMAND_VOLTS_PER_METRE
+
+    def _read_position(self, number_of_samples_per_channel: int = 1, timeout: float = 10.0) -> list[float]:
+        """An on-demand read of the actuator's LVDT (the bench file's 0.005 m/V)."""
+        self.order.append("read actuator position")
+        return [self.actuator_position() / LVDT_METRES_PER_VOLT] * number_of_samples_per_channel
+
+    def _filter_delay(self, rate: float) -> float:
+        return float(self.filter_delay(rate))  # looked up at each read: a test may swap it
+
+    def use_task(self, name: str, task: Any) -> None:
+        """Hand out ``task`` as the task called ``name`` (the others as usual)."""
+
+        def new(new_task_name: str = "") -> Any:
+            if new_task_name != name:
+                return self._new_task(new_task_name)
+            self.tasks[name] = task
+            return task
+
+        self.task_cls.side_effect = new
+
+    def _buffer(self, name: str, *value: int) -> int | None:
+        if value:  # set
+            self.buffer_requests[name] = int(value[0])
+            return None
+        asked = self.buffer_requests.get(name)
+        if asked is None:
+            return 10000 if name != "fosusp_ao" else max(self.ao_written, 1)  # NI-DAQmx's own choice
+        return self.coerce_buffer.get(name, asked)
+
+    def _started(self, name: str) -> None:
+        self.order.append(f"start {name}")
+        if name == "fosusp_ao":
+            asked = self.buffer_requests.get(name)
+            self.ao_capacity = self.coerce_buffer.get(name, asked) if asked is not None else self.ao_written
+            self.ao_running, self.ao_dry = True, False
+        else:
+            self.acquired[name] = 0
+
+    def _stopped(self, name: str) -> None:
+        if name == "fosusp_ao" and self.ao_running:
+            n = self.generated()
+            run = np.concatenate(self.ao_run, axis=1) if self.ao_run else np.zeros((2, 0))
+            self.segments.append(run[:, :n])
+            if n:
+                self.held = run[:, n - 1].copy()
+            self.ao_running = False
+            self.ao_run, self.ao_written, self.ao_capacity = [], 0, None
+
+    def _acquired_now(self, name: str) -> int:
+        """``total_samp_per_chan_acquired``: what the task has acquired, read or not, at the master's time."""
+        ppm = self.task_ppm.get(name)
+        master = self.rates.get("fosusp_ai")
+        if ppm is None or not master:
+            return self.acquired.get(name, 0)
+        t = self.acquired.get("fosusp_ai", 0) / (master * (1 + self.ai_ppm * 1e-6))
+        return int(np.floor(t * self.rates[name] * (1 + (self.ai_ppm + ppm) * 1e-6) + 1e-9))
+
+    def _ao_clock(self) -> int:
+        """AO samples due since the trigger, at the time the master AI task has reached."""
+        master = self.rates.get("fosusp_ai")
+        if not self.ao_running or not master:
+            return 0
+        t = self.acquired.get("fosusp_ai", 0) / (master * (1 + self.ai_ppm * 1e-6))
+        return int(np.floor(t * self.ao_rate * (1 + self.ao_ppm * 1e-6) + 1e-9))
+
+    def generated(self) -> int:
+        """``total_samp_per_chan_generated``: what the AO has put out since its start."""
+        due = self._ao_clock()
+        if due > self.ao_written:
+            self.ao_dry = True  # ran out: NI-DAQmx stops it and reports it at the next write
+        return min(due, self.ao_written)
+
+    def backlog(self) -> int:
+        """Samples written but not yet generated."""
+        return self.ao_written - self.generated()
+
+    # ------------------------------------------------------------------ reads and writes
     def _new_reader(self, in_stream: Any) -> Any:
         name = next(n for n, t in self.tasks.items() if t.in_stream is in_stream)
+        if self.reuse_tasks and name in self._reader_pool:
+            self.readers[name] = self._reader_pool[name]
+            return self.readers[name]
         reader = create_autospec(AnalogMultiChannelReader, instance=True, spec_set=True)
+        self._reader_pool[name] = reader
         self.readers[name] = reader
         state = {"k": 0}
 
@@ -156,6 +319,7 @@ class FakeRig:
             for row, ch in enumerate(self.channels[name]):
                 data[row] = SIGNALS[ch](t)
             state["k"] += number_of_samples_per_channel
+            self.acquired[name] = self.acquired.get(name, 0) + number_of_samples_per_channel
             return number_of_samples_per_channel
 
         reader.read_many_sample.side_effect = read
@@ -165,8 +329,18 @@ class FakeRig:
         assert data.dtype == np.float64 and data.flags.c_contiguous and data.shape[0] == 2
         if self.fail_write_after is not None and len(self.writes) >= self.fail_write_after:
             raise DaqWriteError("Onboard device memory underflow.", -200290, 0)
+        if self.ao_running:
+            self.generated()
+            if self.ao_dry:
+                raise DaqWriteError("Onboard device memory underflow.", -200290, 0)
+            assert self.ao_capacity is not None
+            room = self.ao_capacity - self.backlog()
+            if data.shape[1] > room:
+                raise DaqWriteError(f"Samples can not yet be written ({data.shape[1]} > room {room}).", -200292, 0)
         self.order.append(f"write {data.shape[1]}")
         self.writes.append(data.copy())
+        self.ao_run.append(data.copy())
+        self.ao_written += int(data.shape[1])
         return int(data.shape[1])
 
     def plan(self, backend: NidaqmxBackend) -> None:
@@ -174,6 +348,7 @@ class FakeRig:
         assert b is not None
         self.rates = {t.name: float(t.rate) for t in b.ai_tasks}
         self.channels = {t.name: t.channels for t in b.ai_tasks}
+        self.ao_rate = b.rate_hz
 
     def step(self, n: int = 1) -> None:
         for _ in range(n):
@@ -181,7 +356,22 @@ class FakeRig:
                 self.clock.release()
 
     def ao(self) -> np.ndarray:
+        """Every sample written, in order (volts, 2 x n)."""
         return np.concatenate(self.writes, axis=1)
+
+    def renew(self, held: np.ndarray) -> None:
+        """Forget every run: the AO holds ``held`` [V] (displacement, current) and nothing was written."""
+        self.held = np.asarray(held, dtype=float).copy()
+        self.segments, self.writes, self.order, self.read_buffers = [], [], [], []
+        self.ao_run, self.ao_written, self.ao_capacity, self.ao_running, self.ao_dry = [], 0, None, False, False
+        self.acquired = {}
+        self.free = False
+        while self.clock.acquire(blocking=False):
+            continue
+
+    def physical(self) -> np.ndarray:
+        """What the AO generated over every finished activation, in order (volts, 2 x n)."""
+        return np.concatenate(self.segments, axis=1) if self.segments else np.zeros((2, 0))
 
 
 def configured(rig: FakeRig, bench: Any = BENCH, **kwargs: Any) -> NidaqmxBackend:

@@ -35,8 +35,10 @@ the actuator accepts no run unless it is ARMED.
 The node counts rate and sequence gaps (``/diagnostics``, with the backend's counters: dropped
 blocks and overruns, AO samples, command gaps), counts the run's samples and, when the actuator
 reports the run's end on ``/rig/actuator/status`` (with the number of commands it sent), publishes
-its summary on ``/rig/run/summary`` (the samples themselves are in the run's bag). Outside a run
-only the newest ``IDLE_KEEP_S`` of samples is counted.
+its summary on ``/rig/run/summary`` (the samples themselves are in the run's bag); a backend that
+describes its acquisition (:class:`~bench_nodes.backends.protocol.DescribedBackend`: the cDAQ's
+channel couplings, delays and clocks) adds that as ``hardware``. Outside a run only the newest
+``IDLE_KEEP_S`` of samples is counted.
 """
 
 from __future__ import annotations
@@ -55,6 +57,7 @@ from bench_nodes.backends.protocol import (
     DAQ_STATUS_TOPIC,
     PORT_CHANNELS,
     DaqConfig,
+    DescribedBackend,
     OutputBackend,
     OutputSample,
     PumpedBackend,
@@ -390,6 +393,7 @@ class DaqNode(BenchNode):
                 "missed_samples": {"samples": missed},
                 "complete": bool(acquired == expected and gaps == 0),
                 "run_reason": reason,
+                "hardware": dict(self.backend.run_info()) if isinstance(self.backend, DescribedBackend) else {},
             },
         )
 

@@ -143,6 +143,29 @@ def test_campaign_run_refuses_a_duplicate_key_before_anything_starts(tmp_path: P
     assert r.stdout == "" and not out.exists()
 
 
+def test_campaign_run_refuses_a_duplicated_limit_in_its_bench_overrides(tmp_path: Path) -> None:
+    """A second ``velocity:`` under the campaign's ``bench: ... limits:`` is refused with its line."""
+    import os
+    import subprocess
+    import sys
+
+    text = (ROOT / "config/campaigns/paper_bench.yaml").read_text(encoding="utf-8")
+    lines = text.splitlines()
+    k = next(i for i, ln in enumerate(lines) if ln.strip().startswith("velocity: 2.0"))
+    bad = tmp_path / "twice.yaml"
+    bad.write_text("\n".join([*lines[: k + 1], lines[k].replace("2.0", "9.0"), *lines[k + 1 :]]) + "\n")
+    out = tmp_path / "out"
+    r = subprocess.run(
+        [sys.executable, "-m", "fosusp_bringup", "campaign", "run", str(bad), "--out", str(out), "--quiet"],
+        cwd=ROOT, env={**os.environ, "FOSUSP_ROOT": str(ROOT)}, capture_output=True, text=True, timeout=120,
+        check=False,
+    )  # fmt: skip
+    assert r.returncode == 2, r.stderr
+    where = f"{bad}:{k + 2}: duplicate key 'velocity' (first on line {k + 1})"
+    assert r.stderr.splitlines() == [f"fosusp campaign: {where}; a mapping takes each key once"]
+    assert not out.exists()
+
+
 def test_the_campaign_bar_ends_exactly_at_its_total_and_never_goes_past_it() -> None:
     """Road seconds summed as floating-point deltas over a campaign ended a few ulp past the
     total: tqdm warned "clamping frac to range [0, 1]" and showed a negative time left."""

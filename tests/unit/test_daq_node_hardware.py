@@ -136,6 +136,13 @@ class Probe:
         pub.publish(msg)
 
 
+def _duplicated_stroke() -> str:
+    """The shipped bench file with a second ``stroke:`` under ``limits:`` (taken silently before)."""
+    text = BENCH.read_text(encoding="utf-8")
+    first = next(ln for ln in text.splitlines() if ln.startswith("  stroke: "))
+    return text.replace(first, first + "\n  stroke: 0.09", 1)
+
+
 def _error_lines(text: str) -> list[str]:
     return [ln for ln in text.splitlines() if "[ERROR]" in ln]
 
@@ -158,13 +165,13 @@ def test_daq_node_runs_the_bench_file_publishes_blocks_and_writes_the_commands(r
     assert node.trigger_configure() == SUCCESS
     assert node.backend.name == "nidaqmx" and isinstance(node.backend, OutputBackend)
     rig.plan(node.backend)
-    assert [c.args for c in rig.task_cls.call_args_list] == [("fosusp_ai",), ("fosusp_ao",)]
+    assert [c.args for c in rig.task_cls.call_args_list] == [("fosusp_ai_probe",), ("fosusp_ai",), ("fosusp_ao",)]
     rig.tasks["fosusp_ai"].ai_channels.add_ai_accel_chan.assert_called_once()
     assert rig.tasks["fosusp_ao"].ao_channels.add_ao_voltage_chan.call_count == 2
     topics = {s.topic_name for s in node.subscriptions}
     assert {"/rig/actuator/command", "/rig/circuit/state"} <= topics  # the AO lives in daq_node
     assert node.trigger_activate() == SUCCESS
-    assert rig.order == ["write 150", "start fosusp_ao", "start fosusp_ai"]  # AO armed before the AI
+    assert rig.order == ["read actuator position", "write 150", "start fosusp_ao", "start fosusp_ai"]  # AO first
     assert ros.spin_until(lambda: any(s.state == RigStatus.STATE_ARMED for s in probe.daq_status))
 
     # Blocks acquired by the producer thread are published from the executor, in order.
@@ -178,13 +185,13 @@ def test_daq_node_runs_the_bench_file_publishes_blocks_and_writes_the_commands(r
     probe.current(2.0)
     assert ros.spin_until(lambda: node._current == 2.0)
     for k in range(50):
-        probe.command(k, 1e-4)
+        probe.command(k, 2e-5)  # a step from rest within the limits (20 m/s^2)
     assert ros.spin_until(lambda: node.backend.counters.commands == 50)
     rig.step()
     assert ros.spin_until(lambda: len(probe.samples) >= 4)
     ao = rig.ao()
     # prefill (150) and the three blocks held at rest before the commands came (3 x 50): at 300
-    np.testing.assert_allclose(ao[:, 299:301], [[0.0, 0.02], [0.0, 1.0]])  # 1e-4 m * 200 V/m; 2 A / (2 A/V)
+    np.testing.assert_allclose(ao[:, 299:301], [[0.0, 0.004], [0.0, 1.0]])  # 2e-5 m * 200 V/m; 2 A / (2 A/V)
     values = node.diagnostic_values()
     assert values["acquisition"] == "acquiring" and values["backend.commands"] == "50"
     assert values["overruns"] == "0" and values["backend.blocks"] == "4" and values["drive_current_a"] == "2"
@@ -201,6 +208,33 @@ def test_daq_node_runs_the_bench_file_publishes_blocks_and_writes_the_commands(r
     rig.tasks["fosusp_ai"].close.assert_called_once_with()
     rig.tasks["fosusp_ao"].close.assert_called_once_with()
     assert not {"/rig/actuator/command", "/rig/circuit/state"} & {s.topic_name for s in node.subscriptions}
+
+
+def test_the_run_record_keeps_the_hardware_coupling_and_delays(ros: Ros, rig: FakeRig, tmp_path: Path) -> None:
+    import json
+
+    node = _daq(ros, backend="nidaqmx", bench=str(BENCH), run_dir=str(tmp_path))
+    assert node.trigger_configure() == SUCCESS
+    rig.plan(node.backend)
+    assert node.trigger_activate() == SUCCESS
+    run = RigStatus()
+    run.state, run.run_id = RigStatus.STATE_RUNNING, "r1"
+    node.on_run_status(run)
+    rig.step(2)
+    assert ros.spin_until(lambda: node._have == 100)
+    end = RigStatus()
+    end.state, end.run_id, end.samples = RigStatus.STATE_FINISHED, "r1", 100
+    node.on_rig_status(end)
+    node.on_run_status(end)  # the actuator's end of the run: the record is written
+    record = json.loads((tmp_path / "r1" / "daq.json").read_text(encoding="utf-8"))
+    assert record["samples"] == 100 and record["hardware"]["backend"] == "nidaqmx"
+    acc = record["hardware"]["channels"]["body_acc"]
+    assert (acc["coupling"], acc["highpass_hz"], acc["excitation_a"]) == ("AC", 0.5, 0.002)
+    assert acc["delay_s"] == pytest.approx(node.backend.channel_delays["body_acc"])
+    assert record["hardware"]["channels"]["tyre_load"]["coupling"] == "DC"
+    assert record["hardware"]["reservation"] == "reserved for this host"
+    rig.free = True
+    assert node.trigger_deactivate() == SUCCESS
 
 
 def test_the_sim_backend_has_no_ao_path_and_takes_the_rig_samples_on_the_pump_timer(ros: Ros) -> None:
@@ -243,6 +277,7 @@ def test_the_sim_backend_has_no_ao_path_and_takes_the_rig_samples_on_the_pump_ti
         ("channel", "device-not-found", "(NI-DAQmx error -200170)"),
         ("no bench", "bench-file", "no bench file: give daq_node's bench parameter"),
         ("bad bench", "bench-file", "limits.stroke"),
+        ("duplicate key", "bench-file", "duplicate key 'stroke' (first on line"),
     ],
 )
 def test_a_configure_error_fails_the_transition_with_one_line(
@@ -255,14 +290,17 @@ def test_a_configure_error_fails_the_transition_with_one_line(
         devices = [d for d in bench_devices() if d.name != "cDAQ1Mod3"]
         rig.system.devices.__iter__.side_effect = lambda: iter(devices)
     elif breaks == "channel":
-        rig.task_cls.side_effect = None
         task = rig._new_task("fosusp_ai")
         task.ai_channels.add_ai_voltage_chan.side_effect = DaqError(
             "Physical channel specified does not exist on this device.\nPhysical Channel Name: ai2", -200170
         )
-        rig.task_cls.return_value = task
+        rig.use_task("fosusp_ai", task)
     elif breaks == "no bench":
         bench = ""
+    elif breaks == "duplicate key":
+        path = tmp_path / "bench.yaml"
+        path.write_text(_duplicated_stroke(), encoding="utf-8")
+        bench = str(path)
     else:
         data = yaml.safe_load(BENCH.read_text(encoding="utf-8"))
         data["limits"]["stroke"] = -0.04
@@ -444,6 +482,7 @@ def test_overruns_count_dropped_blocks_and_a_buffer_overrun() -> None:
     assert v["overruns"] == "3" and v["backend.blocks"] == "40" and v["backend.error"] == ""
     assert backend_values({"dropped_blocks": 0, "error": "buffer-overrun"})["overruns"] == "1"
     assert backend_values({"dropped_blocks": 2, "error": "ao-underflow"})["overruns"] == "2"
+    assert backend_values({"dropped_blocks": 0, "error": "intermediate-overrun"})["overruns"] == "1"
 
 
 def test_the_watchdog_state_words() -> None:

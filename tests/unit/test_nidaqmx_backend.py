@@ -13,24 +13,34 @@ import sys
 import threading
 import time
 from typing import Any
-from unittest.mock import call, create_autospec
+from unittest.mock import PropertyMock, call, create_autospec
 
 import nidaqmx.constants as c
 import numpy as np
 import pytest
+from bench_nodes.backends import nidaqmx_preflight as preflight_module
 from bench_nodes.backends.nidaqmx_backend import (
     BenchFileError,
     BufferOverrun,
+    ChassisNotReserved,
     CommandUnderrun,
+    ConnectionLost,
     DeviceNotFound,
     DriverMissing,
+    HardwareUnavailable,
+    IntermediateOverrun,
+    IntermediateUnderflow,
     NidaqmxBackend,
     NidaqmxError,
     OutputUnderflow,
     ReadTimeout,
+    ReservedByAnotherHost,
+    ResourceReserved,
+    WriteTimeout,
     load_bench,
     translate_error,
 )
+from bench_nodes.backends.nidaqmx_preflight import main as preflight_main
 from bench_nodes.backends.nidaqmx_preflight import preflight
 from bench_nodes.backends.protocol import CHANNELS, AcquisitionBackend, DaqConfig, OutputBackend, OutputSample
 from fosusp_core.actuation import ActuatorLimits, finite_differences, plan_run
@@ -39,6 +49,7 @@ from nidaqmx.errors import DaqError, DaqNotFoundError, DaqReadError, DaqWriteErr
 from nidaqmx.scale import Scale
 from nidaqmx.stream_readers import AnalogMultiChannelReader
 from nidaqmx.stream_writers import AnalogMultiChannelWriter
+from nidaqmx.task.channels import AIChannel
 from nidaqmx_fakes import (  # tests/nidaqmx_fakes.py: shared with test_daq_node_hardware.py
     BENCH,
     FS,
@@ -60,8 +71,16 @@ def test_the_sample_bench_makes_exactly_these_nidaqmx_calls() -> None:
     backend = configured(rig)
     assert isinstance(backend, AcquisitionBackend) and isinstance(backend, OutputBackend)  # a DaqBackend
     assert backend.driver_version == "2025.3.0"
-    assert rig.task_cls.call_args_list == [call("fosusp_ai"), call("fosusp_ao")]
-    ai, ao = rig.tasks["fosusp_ai"], rig.tasks["fosusp_ao"]
+    assert rig.task_cls.call_args_list == [call("fosusp_ai_probe"), call("fosusp_ai"), call("fosusp_ao")]
+    probe, ai, ao = rig.tasks["fosusp_ai_probe"], rig.tasks["fosusp_ai"], rig.tasks["fosusp_ao"]
+    # first, before any task reserves the modules: where the actuator is (what the AO holds), on demand
+    probe.ai_channels.add_ai_voltage_chan.assert_called_once_with(
+        "cDAQ1Mod2/ai2", name_to_assign_to_channel="actuator_position", terminal_config=c.TerminalConfiguration.DEFAULT,
+        min_val=-10.0, max_val=10.0, units=c.VoltageUnits.VOLTS,
+    )  # fmt: skip
+    probe.read.assert_called_once_with(number_of_samples_per_channel=20, timeout=1.0)
+    probe.timing.cfg_samp_clk_timing.assert_not_called()
+    probe.close.assert_called_once_with()
     assert ai.ai_channels.add_ai_accel_chan.call_args_list == [
         call(
             "cDAQ1Mod1/ai0",
@@ -107,6 +126,7 @@ def test_the_sample_bench_makes_exactly_these_nidaqmx_calls() -> None:
         1000.0, sample_mode=c.AcquisitionType.CONTINUOUS, samps_per_chan=4000
     )
     assert ao.out_stream.regen_mode == c.RegenerationMode.DONT_ALLOW_REGENERATION
+    assert rig.buffer_requests == {"fosusp_ai": 12800, "fosusp_ao": 4000}  # both set, never assumed
     ao.triggers.start_trigger.cfg_dig_edge_start_trig.assert_called_once_with(TRIGGER, trigger_edge=c.Edge.RISING)
     rig.writer_cls.assert_called_once_with(ao.out_stream, auto_start=False)
     assert backend.start_trigger == TRIGGER
@@ -116,7 +136,7 @@ def test_the_sample_bench_makes_exactly_these_nidaqmx_calls() -> None:
     # start: the AO is prefilled at rest (0 m, 0 A = 0 V here) and armed before the AI starts.
     blocks = []
     backend.start(blocks.append)
-    assert rig.order == ["write 150", "start fosusp_ao", "start fosusp_ai"]
+    assert rig.order == ["read actuator position", "write 150", "start fosusp_ao", "start fosusp_ai"]
     np.testing.assert_array_equal(rig.writes[0], np.zeros((2, 150)))
     rig.step(3)
     got = [backend.read_block(2.0) for _ in range(3)]
@@ -127,13 +147,13 @@ def test_the_sample_bench_makes_exactly_these_nidaqmx_calls() -> None:
     for args, kwargs in reader.read_many_sample.call_args_list:
         assert args[0] is rig.read_buffers[0] and args[0].shape == (4, 160)
         assert kwargs == {"number_of_samples_per_channel": 160, "timeout": 1.0}
-    backend.write(OutputSample(0, 1e-4, 2.0))
+    backend.write(OutputSample(0, 2e-5, 2.0))  # a step from rest within the limits (20 m/s^2)
     rig.step()
     assert backend.read_block(2.0) is not None
     # writes: (2 channels, n) volts; the command lands after the prefill and three held blocks
     for args, kwargs in rig.writer.write_many_sample.call_args_list:
         assert args[0].shape[0] == 2 and kwargs == {"timeout": 1.0}
-    np.testing.assert_allclose(rig.ao()[:, 300], [0.02, 1.0])  # 1e-4 m * 200 V/m, 2 A / (2 A/V)
+    np.testing.assert_allclose(rig.ao()[:, 300], [0.004, 1.0])  # 2e-5 m * 200 V/m, 2 A / (2 A/V)
     rig.free = True
     backend.stop()
     ai.stop.assert_called_once_with()
@@ -144,10 +164,52 @@ def test_the_sample_bench_makes_exactly_these_nidaqmx_calls() -> None:
     assert blocks == []  # executor delivery: nothing was handed over without pump()
 
 
+def test_the_accelerometer_coupling_is_set_explicitly_checked_and_reported() -> None:
+    rig = FakeRig()
+    backend = configured(rig)
+    assert rig.chans["body_acc"].ai_coupling == c.Coupling.AC  # set, not left to NI-DAQmx's default
+    for name in ("working_space", "tyre_load", "actuator_disp"):
+        assert not isinstance(rig.chans[name].ai_coupling, c.Coupling)  # the NI 9215 has no coupling to set
+    info = backend.run_info()["channels"]
+    assert (info["body_acc"]["coupling"], info["body_acc"]["highpass_hz"]) == ("AC", 0.5)
+    assert info["body_acc"]["excitation_a"] == 0.002 and info["tyre_load"]["coupling"] == "DC"
+    assert info["relative_velocity"]["derived_from"] == "working_space"
+    backend.close()
+    import yaml
+
+    d = yaml.safe_load(BENCH.read_text(encoding="utf-8"))
+    d["inputs"]["body_acc"].update(excitation=0.0, coupling="DC")
+    del d["inputs"]["body_acc"]["highpass_hz"]
+    rig = FakeRig()
+    configured(rig, d).close()
+    assert rig.chans["body_acc"].ai_coupling == c.Coupling.DC
+    rig = FakeRig()
+    task = autospec_task()
+    chan = create_autospec(AIChannel, instance=True, spec_set=True)
+    type(chan).ai_coupling = PropertyMock(return_value=c.Coupling.DC)  # NI-DAQmx did not take AC
+    task.ai_channels.add_ai_accel_chan.side_effect = None
+    task.ai_channels.add_ai_accel_chan.return_value = chan
+    rig.use_task("fosusp_ai", task)
+    backend = NidaqmxBackend(BENCH, api=rig.api)
+    backend.open()
+    with pytest.raises(NidaqmxError, match=r"inputs.body_acc \(cDAQ1Mod1/ai0\): NI-DAQmx reads the coupling back as"):
+        backend.configure(DaqConfig(FS, CHANNELS))
+    task.close.assert_called_once_with()
+
+
+def test_preflight_shows_each_inputs_coupling() -> None:
+    text = str(preflight(BENCH, api=FakeRig().api)).splitlines()
+    assert "  body_acc: cDAQ1Mod1/ai0 (NI 9234), IEPE 2 mA, AC coupled (high-pass, -3 dB at 0.5 Hz)" in text
+    assert "  tyre_load: cDAQ1Mod2/ai1 (NI 9215), DC coupled" in text
+    assert "  relative_velocity: derived from working_space" in text
+
+
 def test_split_mode_arms_the_dsa_task_on_the_sar_tasks_trigger() -> None:
     rig = FakeRig()
     backend = configured(rig, split_bench())
-    assert rig.task_cls.call_args_list == [call("fosusp_ai"), call("fosusp_ai_dsa"), call("fosusp_ao")]
+    assert rig.task_cls.call_args_list == [
+        call("fosusp_ai_probe"), call("fosusp_ai"), call("fosusp_ai_dsa"), call("fosusp_ao")
+    ]  # fmt: skip
     sar, dsa, ao = (rig.tasks[n] for n in ("fosusp_ai", "fosusp_ai_dsa", "fosusp_ao"))
     sar.timing.cfg_samp_clk_timing.assert_called_once_with(
         1000.0, sample_mode=c.AcquisitionType.CONTINUOUS, samps_per_chan=4000
@@ -162,7 +224,7 @@ def test_split_mode_arms_the_dsa_task_on_the_sar_tasks_trigger() -> None:
     ao.triggers.start_trigger.cfg_dig_edge_start_trig.assert_called_once_with(TRIGGER, trigger_edge=c.Edge.RISING)
     assert rig.reader_cls.call_args_list == [call(sar.in_stream), call(dsa.in_stream)]
     backend.start(lambda b: None)
-    assert rig.order[1:] == ["start fosusp_ao", "start fosusp_ai_dsa", "start fosusp_ai"]  # master last
+    assert rig.order[2:] == ["start fosusp_ao", "start fosusp_ai_dsa", "start fosusp_ai"]  # master last
     rig.step(4)
     blocks = [backend.read_block(2.0) for _ in range(4)]
     assert all(b is not None and set(b.data) == set(CHANNELS) for b in blocks)
@@ -178,17 +240,54 @@ def test_split_mode_arms_the_dsa_task_on_the_sar_tasks_trigger() -> None:
         task.close.assert_called_once_with()
 
 
-def test_an_explicit_start_trigger_from_the_bench_file_skips_the_reservation() -> None:
+def test_a_start_trigger_in_the_bench_file_is_refused_and_the_master_is_always_reserved() -> None:
     import yaml
 
     d = yaml.safe_load(BENCH.read_text(encoding="utf-8"))
     d["start_trigger"] = "/cDAQ1/te0/StartTrigger"
     rig = FakeRig()
-    configured(rig, d)
-    rig.tasks["fosusp_ai"].control.assert_not_called()
-    rig.tasks["fosusp_ao"].triggers.start_trigger.cfg_dig_edge_start_trig.assert_called_once_with(
-        "/cDAQ1/te0/StartTrigger", trigger_edge=c.Edge.RISING
-    )
+    with pytest.raises(BenchFileError, match=r"bench: start_trigger = '/cDAQ1/te0/StartTrigger' is not allowed"):
+        configured(rig, d)
+    rig.task_cls.assert_not_called()
+    rig = FakeRig()
+
+    def new_task(new_task_name: str) -> Any:
+        t = rig._new_task(new_task_name)
+        if new_task_name == "fosusp_ai":
+            t.triggers.start_trigger.term = "/cDAQ1/te1/StartTrigger"  # the engine NI-DAQmx picked
+        return t
+
+    rig.task_cls.side_effect = new_task
+    configured(rig, split_bench())
+    rig.tasks["fosusp_ai"].control.assert_called_once_with(c.TaskMode.TASK_RESERVE)
+    for name in ("fosusp_ai_dsa", "fosusp_ao"):  # both follow the terminal asked after the reservation
+        rig.tasks[name].triggers.start_trigger.cfg_dig_edge_start_trig.assert_called_once_with(
+            "/cDAQ1/te1/StartTrigger", trigger_edge=c.Edge.RISING
+        )
+
+
+def test_the_filter_delay_is_read_back_from_nidaqmx_and_the_channels_are_said_not_to_be_aligned() -> None:
+    rig = FakeRig()
+    rig.filter_delay = lambda rate: 0.0125  # what this module's firmware reports, not the datasheet's 12.0 ms
+    backend = configured(rig)
+    assert rig.chans["body_acc"].ai_filter_delay_units == c.DigitalWidthUnits.SECONDS  # set before it is read
+    assert backend.filter_delays == {"body_acc": 0.0125}  # the NI 9215 channels have no filter to read
+    delays = backend.channel_delays
+    assert delays["body_acc"] == 0.0125 and delays["tyre_load"] == 0.0 and delays["relative_velocity"] == 0.0
+    info = backend.run_info()
+    assert info["aligned"] is False and "not aligned" in info["alignment"]
+    acc = info["channels"]["body_acc"]
+    assert acc["filter_delay_s"] == 0.0125 and acc["datasheet_filter_delay_s"] == pytest.approx(38.4 / 3200 + 3.2e-6)
+    backend.close()
+    rig = FakeRig()
+    rig.filter_delay = lambda rate: 40.0 / rate
+    backend = configured(rig, split_bench())  # the DSA task is resampled, the master is not
+    assert backend.channel_delays["body_acc"] == pytest.approx(0.010 + 40.0 / 3200)
+    backend.close()
+    rig = FakeRig()
+    rig.filter_delay = lambda rate: float("nan")
+    with pytest.raises(NidaqmxError, match=r"inputs\.body_acc: NI-DAQmx reads a filter delay of nan s at 3200 Hz"):
+        configured(rig)
 
 
 def test_a_misspelled_nidaqmx_call_fails_against_the_autospecs() -> None:
@@ -255,8 +354,10 @@ def test_executor_delivery_pump_and_a_full_queue_drops_and_counts() -> None:
     backend.start(lambda b: got.append(b.seq))
     rig.step(12)  # queue_blocks = 8: four blocks are dropped, the thread never waits
     deadline = time.monotonic() + 5.0
-    while backend.counters.blocks < 12 and time.monotonic() < deadline:
+    # A block is counted when acquired and handed over after the AO is serviced: wait for the hand-over.
+    while backend.counters.dropped_blocks < 4 and time.monotonic() < deadline:
         time.sleep(0.001)
+    assert backend.counters.blocks == 12
     assert sum(notified.acquire(timeout=0) for _ in range(12)) == 8  # one notification per queued block
     assert backend.pump() == 8 and got == list(range(0, 400, 50))
     assert backend.counters.dropped_blocks == 4 and backend.stats()["dropped_blocks"] == 4
@@ -379,6 +480,37 @@ def test_stop_while_moving_brings_the_command_to_rest_before_stopping_the_tasks(
     backend.close()
 
 
+def test_the_buffer_sizes_are_set_and_the_values_read_back_are_used() -> None:
+    rig = FakeRig()
+    rig.coerce_buffer["fosusp_ao"] = 1000  # NI-DAQmx gives less than was asked
+    backend = configured(rig)
+    assert rig.buffer_requests["fosusp_ao"] == 4000 and rig.order == ["read actuator position"]  # nothing written
+    s = backend.stats()
+    assert s["ao_buffer_samples"] == 1000 and s["ai_buffer_samples"] == 12800
+    backend.start(lambda b: None)
+    plan = _moving_plan()
+    for j in range(2000):  # two seconds of commands at once: more than the 1000-sample buffer holds
+        backend.write(OutputSample(j, float(plan.z[j]), 0.0))
+    for _ in range(35):  # 1.75 s: the commands last until 2.15 s
+        rig.step()
+        assert backend.read_block(2.0) is not None  # no write timeout: never more than the room
+        assert rig.backlog() <= 1000
+    z = rig.ao()[0] / 200.0
+    np.testing.assert_allclose(z[150 : 150 + 2000], plan.z[:2000], rtol=0, atol=1e-12)  # all of them, in order
+    rig.free = True
+    backend.close()
+    rig = FakeRig()
+    rig.coerce_buffer["fosusp_ao"] = 600  # less than the lead, two blocks and a full-stroke lead-in ramp
+    with pytest.raises(BenchFileError, match=r"the AO task: NI-DAQmx gives a buffer of 600 samples per channel, "
+                       r"fewer than the 753 it needs"):
+        configured(rig)
+    rig = FakeRig()
+    rig.coerce_buffer["fosusp_ai"] = 3000  # less than read_timeout (1 s = 3200 samples) plus two blocks
+    with pytest.raises(BenchFileError, match=r"AI task fosusp_ai: NI-DAQmx gives a buffer of 3000 samples per "
+                       r"channel, fewer than the 3520 it needs: raise buffer_seconds"):
+        configured(rig)
+
+
 # ---------------------------------------------------------------------------- errors
 def test_a_buffer_overrun_ends_the_acquisition_once_with_a_clear_error() -> None:
     rig = FakeRig()
@@ -445,6 +577,37 @@ def test_nidaqmx_errors_map_to_one_line_backend_errors(error: Exception, kind: t
     assert type(e) is kind and "\n" not in str(e) and "while testing" in str(e)
 
 
+# Each code with a kind of its own, and a word of what to do in its message.
+OWN_KINDS = [
+    (DaqReadError("Onboard device memory overflow. Because of system and/or bus-bandwidth limitations...", -200283, 0),
+     IntermediateOverrun, "intermediate-overrun", "could not keep up"),
+    (DaqWriteError("Onboard device memory underflow. Because of system and/or bus-bandwidth limitations...", -200291,
+                   0), IntermediateUnderflow, "ao-intermediate-underflow", "raise ao_lead_blocks"),
+    (DaqWriteError("Samples can not yet be written: the buffer is full.", -200292, 0), WriteTimeout, "write-timeout",
+     "start trigger never fired"),
+    (DaqError("The network device is not reserved by this host.", -201388), ChassisNotReserved,
+     "chassis-not-reserved", "the preflight (fosusp up --hw) reserves it"),
+    (DaqError("The network device is reserved by another host.", -201420), ReservedByAnotherHost,
+     "reserved-by-another-host", "release it on that host"),
+    (DaqError("The network connection to the device was lost.", -201390), ConnectionLost, "connection-lost",
+     "check its power, Ethernet link"),
+    (DaqError("The specified resource is reserved.", -50103), ResourceReserved, "resource-reserved",
+     "close the other user"),
+]  # fmt: skip
+
+
+@pytest.mark.parametrize(("error", "cls", "kind", "todo"), OWN_KINDS)
+def test_the_intermediate_buffer_write_timeout_and_network_codes_have_kinds_of_their_own(
+    error: Exception, cls: type[NidaqmxError], kind: str, todo: str
+) -> None:
+    e = translate_error(error, "testing")
+    assert type(e) is cls and e.kind == kind and e.daqmx_code == getattr(error, "error_code", None)
+    assert "\n" not in str(e) and "while testing" in str(e) and todo in str(e)
+    assert len({k for _, _, k, _ in OWN_KINDS}) == len(OWN_KINDS)  # one kind per code
+    network = cls in (ChassisNotReserved, ReservedByAnotherHost, ConnectionLost, ResourceReserved)
+    assert isinstance(e, HardwareUnavailable) == network  # fosusp up --hw exits 2 on those
+
+
 def test_driver_missing_device_missing_and_bad_files_fail_configure_cleanly() -> None:
     rig = FakeRig()
     rig.system_cls.local.side_effect = DaqNotFoundError("Could not find an installation of NI-DAQmx.")
@@ -458,10 +621,9 @@ def test_driver_missing_device_missing_and_bad_files_fail_configure_cleanly() ->
         backend.configure(DaqConfig(FS, CHANNELS))
     rig.task_cls.assert_not_called()  # nothing is created for a bench that is not there
     rig = FakeRig()
-    rig.task_cls.side_effect = None
     task = autospec_task()
     task.ai_channels.add_ai_accel_chan.side_effect = DaqError("Device identifier is invalid.", -200220)
-    rig.task_cls.return_value = task
+    rig.use_task("fosusp_ai", task)
     backend = NidaqmxBackend(BENCH, api=rig.api)
     backend.open()
     with pytest.raises(DeviceNotFound, match="-200220"):
@@ -532,6 +694,56 @@ def test_preflight_with_autospecced_devices_reports_what_it_found() -> None:
     rig.task_cls.assert_not_called()  # the preflight creates no task
 
 
+def test_preflight_reserves_the_network_chassis_and_says_so() -> None:
+    rig = FakeRig()
+    chassis = rig.devices[0]
+    report = preflight(BENCH, api=rig.api)
+    chassis.reserve_network_device.assert_called_once_with(override_reservation=False)  # never another host's
+    assert report.reservation == "reserved for this host"
+    assert "chassis: cDAQ1 (cDAQ-9188): reserved for this host" in str(report).splitlines()
+    for module in rig.devices[1:]:
+        module.reserve_network_device.assert_not_called()  # modules go with their chassis
+
+
+@pytest.mark.parametrize(
+    ("code", "kind", "todo"),
+    [
+        (-201420, "reserved-by-another-host", "fosusp never overrides it"),
+        (-201390, "connection-lost", "ping it"),
+    ],
+)
+def test_preflight_reports_another_hosts_reservation_and_a_lost_connection(
+    code: int, kind: str, todo: str, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    rig = FakeRig()
+    rig.devices[0].reserve_network_device.side_effect = DaqError("Network device problem.", code)
+    with pytest.raises(HardwareUnavailable) as err:
+        preflight(BENCH, api=rig.api)
+    assert err.value.kind == kind and "reserving the chassis cDAQ1 for this host" in str(err.value)
+    assert todo in str(err.value) and str(code) in str(err.value)
+    monkeypatch.setattr(preflight_module, "real_api", lambda: rig.api)  # the command line, on the autospecs
+    assert preflight_main([str(BENCH)]) == 2
+    assert capsys.readouterr().err.startswith(f"hardware preflight failed [{kind}]: ")
+
+
+def test_a_simulated_chassis_is_not_reserved_and_configure_reserves_a_real_one() -> None:
+    rig = FakeRig()
+    rig.devices[0].is_simulated = True
+    report = preflight(BENCH, api=rig.api)
+    rig.devices[0].reserve_network_device.assert_not_called()
+    assert report.reservation == "simulated chassis, nothing to reserve"
+    rig = FakeRig()
+    backend = configured(rig)  # a daq_node started without the preflight
+    rig.devices[0].reserve_network_device.assert_called_once_with(override_reservation=False)
+    assert backend.reservation == "reserved for this host"
+    backend.close()
+    rig = FakeRig()
+    rig.devices[0].reserve_network_device.side_effect = DaqError("Reserved by another host.", -201420)
+    with pytest.raises(ReservedByAnotherHost):
+        configured(rig)
+    rig.task_cls.assert_not_called()  # no task on a chassis this host does not hold
+
+
 def test_preflight_lists_everything_missing_in_one_line() -> None:
     devices = bench_devices()
     devices = [
@@ -575,4 +787,4 @@ def test_a_start_failure_is_reported_and_a_restart_begins_a_new_run() -> None:
     assert block is not None and block.seq == 0
     rig.free = True
     backend.close()
-    assert rig.task_cls.call_count == 2  # the tasks were configured once and reused
+    assert rig.task_cls.call_count == 3  # the tasks were configured once and reused (and the position read once)

@@ -9,6 +9,11 @@ does with the chassis:
   NI 9234 (``add_ai_accel_chan``), voltages with custom linear scales on the NI 9215
   (``Scale.create_lin_scale`` + ``add_ai_voltage_chan``). A task at a module rate other than
   the bench rate is resampled polyphase (:mod:`fosusp_core.resample`), seamlessly across blocks.
+- Channel delays: the channels of a block are **not aligned** in time. The NI 9234's own
+  filter delay (``ai_filter_delay``, read back from NI-DAQmx at configure: about 12 ms at
+  3.2 kS/s) makes body_acc lag the NI 9215 channels; the backend does not shift the other
+  channels by as much (that would delay the loop's own signals) and reports every channel's
+  lag behind the block stamps in :attr:`NidaqmxBackend.channel_delays` and the run record.
 - AO: one hardware-timed continuous task at the bench rate on the NI 9263 (actuator controller
   external command, motor drive current command), regeneration off, started on the master AI
   task's start trigger: every other task is started (armed) first, the master last.
@@ -20,14 +25,25 @@ does with the chassis:
   :meth:`NidaqmxBackend.pump` (calls the ``on_block`` given to :meth:`start`; ``notify`` tells it
   when) or :meth:`NidaqmxBackend.read_block`; ``deliver="thread"`` calls ``on_block`` from the
   producer thread instead.
-- The same thread keeps the AO fed. :meth:`NidaqmxBackend.write` only queues an
-  :class:`~bench_nodes.backends.protocol.OutputSample`; after each AI block the thread converts
-  the queued commands to volts (:func:`fosusp_core.command_output.output_step`) and writes them
+- The same thread keeps the AO fed (:class:`~bench_nodes.backends.nidaqmx_ao.AoFeeder`).
+  :meth:`NidaqmxBackend.write` only queues an :class:`~bench_nodes.backends.protocol.OutputSample`;
+  after each AI block the thread passes the queued commands through the
+  :mod:`~bench_nodes.backends.ao_stream` guard, converts them to volts
+  (:func:`fosusp_core.command_output.output_step`) and writes them
   (``AnalogMultiChannelWriter.write_many_sample``), keeping the AO ``ao_lead_blocks`` blocks ahead
-  of the AI. At rest it holds the last command when none is queued; if commands stop arriving
-  while the actuator moves, it plays a smooth stop (:func:`fosusp_core.actuation.stop_samples`
-  with the bench file's limits) and fails with :class:`CommandUnderrun`. :meth:`stop` also
+  of the AI on the AO's own clock: the AI and AO clocks may differ (the NI 9234's timebase and the
+  chassis'), so their drift is measured from the tasks' sample counts (``ao_drift_ppm``) and the
+  commands are resampled onto the AO clock. At rest it holds the last command when none is
+  queued; if commands stop arriving while the actuator moves, it plays a smooth stop
+  (:func:`fosusp_core.actuation.stop_samples` with the bench file's limits) and fails with
+  :class:`CommandUnderrun`. :meth:`stop` also
   brings a moving command to rest and lets the AO play it out before stopping the tasks.
+- The AO never jumps. A stopped NI 9263 holds its last value and a new task starts from it, so
+  every start prefills the value the AO holds: the last sample it generated, or, for a backend
+  that has not written it, where the actuator is (its LVDT read back at configure; beyond the
+  stroke limit: :class:`UnsafeStart`). A run that starts elsewhere (plans start at 0 m, a stop
+  ends at ``z0 + v0 T / 2``) is led in by a ramp within half of each limit; a command that cannot
+  be reached otherwise stops the actuator smoothly (:class:`CommandJump`).
 
 Latency: a command written after block ``k`` leaves the AO about ``ao_lead_blocks`` block periods
 later (150 ms with the sample bench file). For the displacement profile that only delays an
@@ -36,11 +52,15 @@ the drive current of emulate mode is delayed as much: buffered AO on an Ethernet
 close a per-sample loop. A smaller ``block_size`` shortens both.
 
 Errors (all :class:`~bench_nodes.backends.protocol.BackendError`, one line, with a stable
-``kind`` the node can map to a lifecycle error transition): :class:`DriverMissing`,
-:class:`DeviceNotFound`, :class:`BufferOverrun` (-200279 and the other overflow codes),
-:class:`OutputUnderflow` (-200290, -200621, ...), :class:`ReadTimeout`,
-:class:`CommandUnderrun`, :class:`BenchFileError`, :class:`NidaqmxError` for the rest. A failure
-in the producer thread is latched once and the thread ends: it is raised by the next
+``kind`` the node can map to a lifecycle error transition; the NI-DAQmx codes behind each are in
+:mod:`bench_nodes.backends.nidaqmx_errors`): :class:`DriverMissing`, :class:`DeviceNotFound`,
+the network chassis' :class:`ChassisNotReserved`, :class:`ReservedByAnotherHost`,
+:class:`ConnectionLost` and :class:`ResourceReserved`, :class:`BufferOverrun` and
+:class:`IntermediateOverrun`, :class:`OutputUnderflow` and :class:`IntermediateUnderflow`,
+:class:`WriteTimeout`, :class:`ReadTimeout`, :class:`CommandUnderrun`, :class:`BenchFileError`,
+:class:`CommandJump`, :class:`UnsafeStart`, :class:`NidaqmxError` for the rest. At configure the
+backend reserves the chassis for this host, as the preflight does. A failure in the producer
+thread is latched once and the thread ends: it is raised by the next
 :meth:`~NidaqmxBackend.pump`, :meth:`~NidaqmxBackend.read_block` or
 :meth:`~NidaqmxBackend.write`, reported once through ``on_error``, and never logged in a loop.
 
@@ -51,22 +71,56 @@ nidaqmx is reached only through :class:`NidaqmxApi` (the classes it calls), so t
 from __future__ import annotations
 
 import collections
+import math
 import queue
 import threading
 import time
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, ClassVar, Literal
+from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
 from fosusp_core.errors import FosuspError
 
+from bench_nodes.backends import ao_stream
+from bench_nodes.backends.nidaqmx_ai import AiStream, acquire, create_ai_task, task_rate
+from bench_nodes.backends.nidaqmx_ao import (
+    DRIFT_SPAN_S,
+    AoFeeder,
+    AoTask,
+    Counters,
+    create_ao_task,
+    read_actuator_position,
+)
+from bench_nodes.backends.nidaqmx_api import NidaqmxApi, real_api
+from bench_nodes.backends.nidaqmx_errors import (
+    DEVICE_CODES,
+    OVERRUN_CODES,
+    TIMEOUT_CODES,
+    UNDERFLOW_CODES,
+    BenchFileError,
+    BufferOverrun,
+    ChassisNotReserved,
+    CommandJump,
+    CommandUnderrun,
+    ConnectionLost,
+    DeviceNotFound,
+    DriverMissing,
+    HardwareUnavailable,
+    IntermediateOverrun,
+    IntermediateUnderflow,
+    NidaqmxError,
+    OutputUnderflow,
+    ReadTimeout,
+    ReservedByAnotherHost,
+    ResourceReserved,
+    UnsafeStart,
+    WriteTimeout,
+    translate_error,
+)
 from bench_nodes.backends.protocol import CHANNELS, PORT_CHANNELS, BackendError, DaqConfig, OutputSample, SampleBlock
-from fosusp_core import actuation
 from fosusp_core import bench_config as bc
 from fosusp_core import command_output as co
-from fosusp_core import resample as rs
 
 if TYPE_CHECKING:
     from numpy.typing import NDArray
@@ -76,11 +130,20 @@ __all__ = [
     "HardwareUnavailable",
     "DriverMissing",
     "DeviceNotFound",
+    "ChassisNotReserved",
+    "ReservedByAnotherHost",
+    "ConnectionLost",
+    "ResourceReserved",
     "BenchFileError",
     "BufferOverrun",
+    "IntermediateOverrun",
     "OutputUnderflow",
+    "IntermediateUnderflow",
+    "WriteTimeout",
     "ReadTimeout",
     "CommandUnderrun",
+    "CommandJump",
+    "UnsafeStart",
     "OVERRUN_CODES",
     "UNDERFLOW_CODES",
     "DEVICE_CODES",
@@ -93,165 +156,9 @@ __all__ = [
 ]
 
 
-# ---------------------------------------------------------------------------- errors
-class NidaqmxError(BackendError):
-    """An NI-DAQmx failure, as one line; ``kind`` names it for the node, ``daqmx_code`` is NI's code."""
-
-    kind: ClassVar[str] = "daqmx-error"
-
-    def __init__(self, message: str, *, daqmx_code: int | None = None) -> None:
-        super().__init__(" ".join(message.split()))
-        self.daqmx_code = daqmx_code
-
-    @property
-    def reason(self) -> str:
-        """The one-line message."""
-        return str(self)
-
-
-class HardwareUnavailable(NidaqmxError):
-    """The driver or the hardware the bench file names is not there (``fosusp up --hw`` exits 2)."""
-
-    kind = "hardware-unavailable"
-
-
-class DriverMissing(HardwareUnavailable):
-    """NI-DAQmx (the driver, or the nidaqmx package) is not installed or not supported here."""
-
-    kind = "driver-missing"
-
-
-class DeviceNotFound(HardwareUnavailable):
-    """The chassis, a module or a channel of the bench file is not present (or is another type)."""
-
-    kind = "device-not-found"
-
-
-class BenchFileError(NidaqmxError):
-    """The bench file is unreadable or wrong (the message names the key, value and allowed range)."""
-
-    kind = "bench-file"
-
-
-class BufferOverrun(NidaqmxError):
-    """Samples were lost: the input buffer was overwritten before they were read."""
-
-    kind = "buffer-overrun"
-
-
-class OutputUnderflow(NidaqmxError):
-    """The AO ran out of samples (regeneration is off, so it stopped and holds its last value)."""
-
-    kind = "ao-underflow"
-
-
-class ReadTimeout(NidaqmxError):
-    """No block arrived within ``read_timeout`` (chassis disconnected, trigger never fired)."""
-
-    kind = "read-timeout"
-
-
-class CommandUnderrun(NidaqmxError):
-    """Commands stopped arriving while the actuator moved; the backend stopped it smoothly."""
-
-    kind = "command-underrun"
-
-
-OVERRUN_CODES = frozenset({-200279, -200222, -200613, -200361, -200010, -209829})
-"""SAMPLES_NO_LONGER_AVAILABLE, ACQ_STOPPED_TO_PREVENT_INPUT_BUFFER_OVERWRITE(_ONE_DATA_XFER_MECH),
-INPUT_FIFO_OVERFLOW(_2, _3)."""
-UNDERFLOW_CODES = frozenset({-200290, -200621, -200016, -200018})
-"""GEN_STOPPED_TO_PREVENT_REGEN_OF_OLD_SAMPLES, OUTPUT_FIFO_UNDERFLOW_2, OUTPUT_FIFO_UNDERFLOW, DAC_UNDERFLOW."""
-DEVICE_CODES = frozenset({-200220, -200324, -201003, -200170, -201251, -201401, -201388})
-"""INVALID_DEVICE_ID, DEV_ABSENT_OR_UNAVAILABLE, DEV_CANNOT_BE_ACCESSED, PHYSICAL_CHAN_DOES_NOT_EXIST,
-NETWORK_TARGET_NOT_FOUND, RETRIEVING_NETWORK_DEVICE_PROPERTIES, NETWORK_DEVICE_NOT_RESERVED_BY_HOST."""
-TIMEOUT_CODES = frozenset({-200284, -200474})
-"""SAMPLES_NOT_YET_AVAILABLE (read timeout), OPERATION_TIMED_OUT."""
-
-_LINUX_NOTE = "NI-DAQmx for Linux supports Ubuntu, RHEL and openSUSE; install it on the lab machine or image"
-
-
-def _first_line(text: str) -> str:
-    for line in text.splitlines():
-        if line.strip():
-            return line.strip()
-    return text.strip()
-
-
-def translate_error(err: BaseException, doing: str) -> NidaqmxError:
-    """The :class:`NidaqmxError` subclass for an exception raised by nidaqmx while ``doing`` something.
-
-    ``nidaqmx.errors.DaqNotFoundError`` (no driver) derives from ``nidaqmx.errors.Error``, not
-    ``DaqError``: it is matched by name, so this needs no nidaqmx import.
-    """
-    if isinstance(err, NidaqmxError):
-        return err
-    name = type(err).__name__
-    text = _first_line(str(err)) or name
-    if name in ("DaqNotFoundError", "DaqNotSupportedError", "DaqFunctionNotSupportedError"):
-        return DriverMissing(f"NI-DAQmx is not available while {doing}: {text} ({_LINUX_NOTE})")
-    code = getattr(err, "error_code", None)
-    code = int(code) if isinstance(code, int) else None
-    suffix = f" (NI-DAQmx error {code})" if code is not None else ""
-    if code in OVERRUN_CODES:
-        return BufferOverrun(f"input buffer overrun while {doing}, samples were lost: {text}{suffix}", daqmx_code=code)
-    if code in UNDERFLOW_CODES:
-        return OutputUnderflow(f"AO underflow while {doing}, the output stopped: {text}{suffix}", daqmx_code=code)
-    if code in DEVICE_CODES:
-        return DeviceNotFound(f"device not found while {doing}: {text}{suffix}", daqmx_code=code)
-    if code in TIMEOUT_CODES:
-        return ReadTimeout(f"timed out while {doing}: {text}{suffix}", daqmx_code=code)
-    return NidaqmxError(f"NI-DAQmx failed while {doing}: {name}: {text}{suffix}", daqmx_code=code)
-
-
-# ---------------------------------------------------------------------------- the nidaqmx surface
-@dataclass(frozen=True)
-class NidaqmxApi:
-    """The nidaqmx classes the backend calls (tests pass autospecs of them).
-
-    Attributes
-    ----------
-    task : callable
-        ``nidaqmx.Task``: ``task(new_task_name)``.
-    reader : callable
-        ``nidaqmx.stream_readers.AnalogMultiChannelReader``: ``reader(task.in_stream)``.
-    writer : callable
-        ``nidaqmx.stream_writers.AnalogMultiChannelWriter``: ``writer(task.out_stream, auto_start=False)``.
-    scale : type
-        ``nidaqmx.scale.Scale`` (its ``create_lin_scale``).
-    system : type
-        ``nidaqmx.system.System`` (its ``local()``).
-    constants : module
-        ``nidaqmx.constants``.
-    """
-
-    task: Callable[..., Any]
-    reader: Callable[..., Any]
-    writer: Callable[..., Any]
-    scale: Any
-    system: Any
-    constants: Any
-
-
-def real_api() -> NidaqmxApi:
-    """The real nidaqmx classes; :class:`DriverMissing` if the nidaqmx package is not installed."""
-    try:
-        import nidaqmx  # type: ignore[import-untyped]
-        import nidaqmx.constants  # type: ignore[import-untyped]
-        import nidaqmx.scale  # type: ignore[import-untyped]
-        import nidaqmx.stream_readers  # type: ignore[import-untyped]
-        import nidaqmx.stream_writers  # type: ignore[import-untyped]
-        import nidaqmx.system  # type: ignore[import-untyped]
-    except ImportError as err:
-        raise DriverMissing(f"the nidaqmx Python package is not installed ({err}); pip install nidaqmx") from None
-    return NidaqmxApi(
-        task=nidaqmx.Task,
-        reader=nidaqmx.stream_readers.AnalogMultiChannelReader,
-        writer=nidaqmx.stream_writers.AnalogMultiChannelWriter,
-        scale=nidaqmx.scale.Scale,
-        system=nidaqmx.system.System,
-        constants=nidaqmx.constants,
-    )
+def _drift_span(bench: bc.BenchConfig | None) -> float:
+    """Bench samples two clocks are followed before their drift is trusted (:data:`DRIFT_SPAN_S`)."""
+    return DRIFT_SPAN_S * (bench.rate_hz if bench is not None else 1000.0)
 
 
 def load_bench(
@@ -291,58 +198,23 @@ def _load_bench(bench: str | Path | Mapping[str, Any] | bc.BenchConfig) -> bc.Be
             return bc.bench_from_mapping(bench, source="bench")
         except FosuspError as err:
             raise BenchFileError(str(err)) from None
-    import yaml
+    from fosusp_core.yaml_files import load_yaml_text
 
     path = Path(bench)
     try:
         text = path.read_text(encoding="utf-8")
-    except OSError as err:
-        raise BenchFileError(f"bench file {path}: cannot be read ({err.strerror or err})") from None
+    except (OSError, UnicodeDecodeError) as err:
+        why = getattr(err, "strerror", None) or "not UTF-8 text"
+        raise BenchFileError(f"bench file {path}: cannot be read ({why})") from None
     try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as err:
-        mark = getattr(err, "problem_mark", None)
-        at = f" at line {mark.line + 1}" if mark is not None else ""
-        raise BenchFileError(f"bench file {path}: not valid YAML{at}: {getattr(err, 'problem', err)}") from None
+        # The strict loader: a key given twice (a second stroke: under limits:) is refused with its line.
+        data = load_yaml_text(text, source=str(path), mapping_of="a bench file (chassis, modules, inputs, ...)")
+    except FosuspError as err:
+        raise BenchFileError(f"bench file {err}") from None
     try:
         return bc.bench_from_mapping(data, source=str(path))
     except FosuspError as err:
         raise BenchFileError(str(err)) from None
-
-
-# ---------------------------------------------------------------------------- runtime pieces
-@dataclass
-class _AiStream:
-    """One AI task at run time: its plan, task, reader, preallocated buffer and stream states."""
-
-    plan: bc.AiTask
-    task: Any
-    reader: Any = None
-    buf: NDArray[np.float64] = field(default_factory=lambda: np.zeros((0, 0)))
-    offsets: NDArray[np.float64] = field(default_factory=lambda: np.zeros((0, 1)))
-    sources: tuple[int, ...] = ()
-    design: rs.Resampler | None = None
-    resampler: rs.ResampleState | None = None
-    difference: rs.DifferenceState | None = None
-
-    def reset(self) -> None:
-        self.resampler = None
-        self.difference = rs.difference_start(float(self.plan.rate)) if self.sources else None
-
-
-@dataclass
-class _Counters:
-    blocks: int = 0
-    dropped_blocks: int = 0
-    commands: int = 0
-    command_gaps: int = 0
-    discarded_commands: int = 0
-    ao_samples: int = 0
-    ao_held: int = 0
-    ao_stop_samples: int = 0
-
-
-_HOLD_FRACTION = 0.01  # holding a moving command is allowed if its velocity step is <= 1 % of a_max * dt
 
 
 class NidaqmxBackend:
@@ -390,9 +262,10 @@ class NidaqmxBackend:
         self.bench: bc.BenchConfig | None = None
         self.driver_version = ""
         self._channels: tuple[str, ...] = CHANNELS
-        self._ai: list[_AiStream] = []
-        self._ao_task: Any = None
-        self._writer: Any = None
+        self._ai: list[AiStream] = []
+        self._ao: AoTask | None = None
+        self._feeder: AoFeeder | None = None
+        self._held: float | None = None  # what the AO holds while no task runs [m]; None: not known yet
         self._scales: list[Any] = []
         self._thread: threading.Thread | None = None
         self._halt = threading.Event()
@@ -402,10 +275,10 @@ class NidaqmxBackend:
         self._on_block: Callable[[SampleBlock], None] | None = None
         self._error: NidaqmxError | None = None
         self._running = False
-        self._ao_rows = 0
         self._last_seq: int | None = None
         self.start_trigger = ""
-        self.counters = _Counters()
+        self.reservation = ""
+        self.counters = Counters()
         self._reset_stream_state()
 
     # ------------------------------------------------------------------ protocol
@@ -426,7 +299,7 @@ class NidaqmxBackend:
         api = self._api
         if api is None:
             raise DriverMissing("nidaqmx is not available (open was not called)")
-        if self._ai or self._ao_task is not None:
+        if self._ai or self._ao is not None:
             self.close()
         source = self._bench_arg if self._bench_arg is not None else config.device.get("bench")
         if source is None or (isinstance(source, str) and not source.strip()):
@@ -440,14 +313,19 @@ class NidaqmxBackend:
             raise BenchFileError(f"channel {unknown[0]!r} is not a bench channel: allowed are {', '.join(CHANNELS)}")
         if tuple(bc.INPUT_CHANNELS) != tuple(CHANNELS):
             raise BenchFileError(f"bench channels {bc.INPUT_CHANNELS} differ from DaqSamples channels {CHANNELS}")
-        from bench_nodes.backends.nidaqmx_preflight import inventory
+        from bench_nodes.backends.nidaqmx_preflight import inventory, reserve_chassis
 
         try:
-            inventory(bench, api.system.local(), driver_version=self.driver_version)
+            system = api.system.local()
+            inventory(bench, system, driver_version=self.driver_version)
+            # A daq_node started without the preflight must not find the chassis unreserved.
+            self.reservation = reserve_chassis(bench, system)
         except NidaqmxError:
             raise
         except Exception as err:
             raise translate_error(err, "listing the NI-DAQmx devices") from None
+        if bench.outputs and self._held is None:
+            self._held = self._actuator_position(bench, api)
         self.bench = bench
         self._channels = tuple(config.channels) + tuple(p for p in PORT_CHANNELS if p in bench.inputs)
         try:
@@ -470,14 +348,16 @@ class NidaqmxBackend:
         self._stop_requested.clear()
         self._blocks = queue.Queue(maxsize=self.bench.queue_blocks)
         self._commands.clear()
-        self.counters = _Counters()
+        self.counters = Counters()
         self._reset_stream_state()
         for s in self._ai:
             s.reset()
         try:
-            if self._ao_task is not None:
-                self._ao_fill_rest(self.bench.ao_lead_blocks * self.bench.block_size, held=False)  # rest: 0 m, 0 A
-                self._ao_task.start()
+            if self._ao is not None:
+                held = self._held if self._held is not None else 0.0
+                self._feeder = AoFeeder(self.bench, self._ao, held, self.counters)
+                self._feeder.prefill()  # the value the AO holds, so its start moves nothing
+                self._ao.task.start()
             for s in self._ai:
                 if s.plan.role == "slave":
                     s.task.start()
@@ -543,7 +423,7 @@ class NidaqmxBackend:
         """Queue one output sample (displacement [m], current [A]); the producer thread writes it."""
         if self._error is not None:
             raise self._error
-        if not self._running or self._ao_task is None:
+        if not self._running or self._feeder is None:
             raise BackendError("write while the AO is not running (configure with outputs, then start)")
         if self._stop_requested.is_set():
             self.counters.discarded_commands += 1
@@ -553,6 +433,24 @@ class NidaqmxBackend:
         self._last_seq = sample.seq
         self.counters.commands += 1
         self._commands.append(sample)
+
+    def _actuator_position(self, bench: bc.BenchConfig, api: NidaqmxApi) -> float:
+        """What the AO holds before this backend wrote it: where the actuator is, read back [m]."""
+        try:
+            z = read_actuator_position(api, bench)
+        except NidaqmxError:
+            raise
+        except Exception as err:
+            raise translate_error(err, "reading the actuator position") from None
+        if not math.isfinite(z):
+            raise NidaqmxError(f"the actuator position read back from inputs.actuator_disp is {z!r}, not a number")
+        if abs(z) > bench.limits.stroke:
+            raise UnsafeStart(
+                f"the actuator is at {z * 1e3:+.4g} mm, beyond the bench file's stroke limit "
+                f"±{bench.limits.stroke * 1e3:g} mm ({bench.source}): bring it within the stroke at the "
+                f"controller, then configure again; nothing was started"
+            )
+        return z
 
     def stop(self) -> None:
         """Bring a moving command to rest, let the AO play it out, then stop every task."""
@@ -569,7 +467,20 @@ class NidaqmxBackend:
                 thread.join(2.0)
         self._thread = None
         self._running = False
+        self._note_held()
         self._stop_tasks()
+
+    def _note_held(self) -> None:
+        """Keep what the AO will hold once stopped: the last sample it generated, not the last written."""
+        feeder = self._feeder
+        if feeder is None:
+            return
+        try:
+            # Read just before the task stops: what it generates meanwhile are holds of that value.
+            generated = int(feeder.ao.task.out_stream.total_samp_per_chan_generated)
+        except Exception:  # the AO may be gone: then the last written sample is the best guess
+            generated = feeder.written
+        self._held = feeder.held_after(generated)
 
     def close(self) -> None:
         """Stop if running and release every task (even when stopping failed)."""
@@ -586,8 +497,18 @@ class NidaqmxBackend:
         return self._error
 
     @property
+    def filter_delays(self) -> Mapping[str, float]:
+        """The delta-sigma channels' filter delays NI-DAQmx reads back [s], by channel."""
+        return {name: d for s in self._ai for name, d in s.filter_delays.items()}
+
+    @property
     def channel_delays(self) -> Mapping[str, float]:
-        """Lag of each channel's samples behind the block stamps [s] (resampler and NI 9234 filter)."""
+        """Lag of each channel's samples behind the block stamps [s]: its task's resampler against the
+        master's, plus the channel's own filter delay as NI-DAQmx reads it back (0 for SAR modules).
+
+        The channels are not aligned: shifting every channel by the largest delay would delay the
+        loop's own signals as much, so the delays are reported instead.
+        """
         if self.bench is None:
             return {}
         out: dict[str, float] = {}
@@ -596,15 +517,62 @@ class NidaqmxBackend:
             own = s.design.delay if s.design is not None else 0
             for name in s.plan.rows:
                 ch = self.bench.inputs[name]
-                src = self.bench.inputs[ch.derive_from] if ch.kind == "derived" else ch
-                module = self.bench.module(src.slot).type
-                out[name] = (own - master_delay) / self.bench.rate_hz + module.input_delay(float(s.plan.rate))
+                src = ch.derive_from if ch.kind == "derived" else name
+                out[name] = (own - master_delay) / self.bench.rate_hz + self.filter_delays.get(src, 0.0)
         return out
+
+    def run_info(self) -> Mapping[str, Any]:
+        """What the run record keeps of the acquisition: chassis, trigger, each channel's coupling and delay.
+
+        ``channels`` maps every input to its physical channel, module, coupling (``AC`` with the
+        high-pass corner ``highpass_hz`` [Hz], or ``DC``), IEPE excitation ``excitation_a`` [A]
+        ``filter_delay_s`` [s] (read back from NI-DAQmx), its datasheet value
+        ``datasheet_filter_delay_s`` [s] and ``delay_s`` [s] (:attr:`channel_delays`); ``aligned``
+        is false and ``alignment`` says why.
+        """
+        b = self.bench
+        if b is None:
+            return {}
+        delays = self.channel_delays
+        channels: dict[str, dict[str, Any]] = {}
+        for name, ch in b.inputs.items():
+            src = b.inputs[ch.derive_from] if ch.kind == "derived" else ch
+            channels[name] = {
+                "physical": src.physical,
+                "module": b.module(src.slot).product,
+                "derived_from": ch.derive_from,
+                "coupling": src.coupling or "DC",
+                "highpass_hz": src.highpass_hz,
+                "excitation_a": src.excitation,
+                "filter_delay_s": self.filter_delays.get(ch.derive_from or name, 0.0),
+                "datasheet_filter_delay_s": b.module(src.slot).type.input_delay(task_rate(b, src.name)),
+                "delay_s": delays.get(name, 0.0),
+            }
+        return {
+            "backend": self.name,
+            "driver_version": self.driver_version,
+            "chassis": f"{b.chassis_name} ({b.chassis.product})",
+            "reservation": self.reservation,
+            "start_trigger": self.start_trigger,
+            "mode": b.mode,
+            "clocks": {
+                "ao_drift_ppm": self._feeder.clocks.drift_ppm if self._feeder is not None else math.nan,
+                "ai_split_drift_ppm": self._split_clocks.drift_ppm,
+                "ai_split_offset_samples": self._split_offset(),
+                "corrected": "the AO stream is resampled onto the AO clock and its lead kept on it; "
+                "split mode's two AI tasks are not corrected",
+            },
+            "aligned": False,
+            "alignment": "not aligned: each channel lags the block stamps by its delay_s (the delta-sigma "
+            "filter delay read back from NI-DAQmx, and its task's resampler); nothing is shifted",
+            "channels": channels,
+        }
 
     def stats(self) -> Mapping[str, int | float | str]:
         """Counters for diagnostics: blocks, drops, commands, AO holds and stops, clamps, the AO lead."""
         c = self.counters
-        o = self._out_state
+        f = self._feeder
+        o = f.out_state if f is not None else co.OutputState()
         return {
             "blocks": c.blocks,
             "dropped_blocks": c.dropped_blocks,
@@ -614,7 +582,14 @@ class NidaqmxBackend:
             "ao_samples": c.ao_samples,
             "ao_held_samples": c.ao_held,
             "ao_stop_samples": c.ao_stop_samples,
-            "ao_lead_samples": self._n_ao - self._n_ai,
+            "ao_ramp_samples": c.ao_ramp_samples,
+            "ao_lead_samples": f.lead if f is not None else 0,
+            "ao_drift_ppm": f.clocks.drift_ppm if f is not None else math.nan,
+            "ai_split_drift_ppm": self._split_clocks.drift_ppm,
+            "ai_split_offset_samples": self._split_offset(),
+            "ao_held_m": self._held if self._held is not None else float("nan"),
+            "ao_buffer_samples": self._ao.buffer if self._ao is not None else 0,
+            "ai_buffer_samples": min((s.buffer for s in self._ai), default=0),
             "stroke_clamps": o.stroke_clamps,
             "current_clamps": o.current_clamps,
             "volt_clamps": o.volt_clamps,
@@ -625,108 +600,31 @@ class NidaqmxBackend:
 
     # ------------------------------------------------------------------ building the tasks
     @property
-    def _master(self) -> _AiStream:
+    def _master(self) -> AiStream:
         return next(s for s in self._ai if s.plan.role == "master")
 
     def _build(self, bench: bc.BenchConfig, api: NidaqmxApi) -> None:
         c = api.constants
         for plan in bench.ai_tasks:
-            task = api.task(plan.name)
-            stream = _AiStream(plan, task)
-            self._ai.append(stream)
-            for name in plan.channels:
-                ch = bench.inputs[name]
-                if ch.kind == "accel":
-                    task.ai_channels.add_ai_accel_chan(
-                        ch.physical,
-                        name_to_assign_to_channel=name,
-                        terminal_config=c.TerminalConfiguration.DEFAULT,
-                        min_val=ch.min_value,
-                        max_val=ch.max_value,
-                        units=c.AccelUnits.METERS_PER_SECOND_SQUARED,
-                        sensitivity=ch.sensitivity,
-                        sensitivity_units=c.AccelSensitivityUnits.MILLIVOLTS_PER_G,
-                        current_excit_source=c.ExcitationSource.INTERNAL
-                        if ch.excitation > 0
-                        else c.ExcitationSource.NONE,
-                        current_excit_val=ch.excitation,
-                    )
-                else:
-                    scale = ch.scale
-                    if scale is None:
-                        raise BenchFileError(f"inputs.{name}: a voltage channel without a scale")
-                    self._scales.append(
-                        api.scale.create_lin_scale(
-                            scale.name,
-                            scale.slope,
-                            y_intercept=scale.intercept,
-                            pre_scaled_units=c.UnitsPreScaled.VOLTS,
-                            scaled_units=scale.units,
-                        )
-                    )
-                    task.ai_channels.add_ai_voltage_chan(
-                        ch.physical,
-                        name_to_assign_to_channel=name,
-                        terminal_config=c.TerminalConfiguration.DEFAULT,
-                        min_val=ch.min_value,
-                        max_val=ch.max_value,
-                        units=c.VoltageUnits.FROM_CUSTOM_SCALE,
-                        custom_scale_name=scale.name,
-                    )
-            rate = float(plan.rate)
-            task.timing.cfg_samp_clk_timing(
-                rate, sample_mode=c.AcquisitionType.CONTINUOUS, samps_per_chan=bench.buffer_samples(rate)
-            )
-            rows = plan.rows
-            stream.reader = api.reader(task.in_stream)
-            stream.buf = np.zeros((len(plan.channels), plan.raw_block))
-            stream.offsets = np.array([[bench.inputs[n].offset] for n in plan.channels], dtype=float)
-            stream.sources = tuple(plan.channels.index(src) for _, src in plan.derived)
-            if plan.resample is not None:
-                stream.design = rs.design_resampler(plan.rate, bench.rate_hz)
-            if len(rows) != len(plan.channels) + len(plan.derived):
-                raise BenchFileError(f"task {plan.name}: rows {rows} do not match its channels")
+            self._ai.append(create_ai_task(api, bench, plan, self._scales))
         master = self._master
         # The master's start trigger terminal exists only once its timing engine is chosen:
         # reserve the task, then ask (the cDAQ-9188 has three AI timing engines).
-        if bench.start_trigger:
-            trigger = bench.start_trigger
-        else:
-            master.task.control(c.TaskMode.TASK_RESERVE)
-            trigger = str(master.task.triggers.start_trigger.term)
+        master.task.control(c.TaskMode.TASK_RESERVE)
+        trigger = str(master.task.triggers.start_trigger.term)
         self.start_trigger = trigger
         for s in self._ai:
             if s.plan.role == "slave":
                 s.task.triggers.start_trigger.cfg_dig_edge_start_trig(trigger, trigger_edge=c.Edge.RISING)
-        ao = bench.outputs
-        if ao:
-            task = api.task("fosusp_ao")
-            self._ao_task = task
-            for name in bc.OUTPUT_CHANNELS:
-                if name in ao:
-                    task.ao_channels.add_ao_voltage_chan(
-                        ao[name].physical,
-                        name_to_assign_to_channel=name,
-                        min_val=-bench.output.range_v,
-                        max_val=bench.output.range_v,
-                        units=c.VoltageUnits.VOLTS,
-                    )
-            task.timing.cfg_samp_clk_timing(
-                bench.rate_hz,
-                sample_mode=c.AcquisitionType.CONTINUOUS,
-                samps_per_chan=bench.buffer_samples(bench.rate_hz),
-            )
-            task.out_stream.regen_mode = c.RegenerationMode.DONT_ALLOW_REGENERATION
-            task.triggers.start_trigger.cfg_dig_edge_start_trig(trigger, trigger_edge=c.Edge.RISING)
-            self._writer = api.writer(task.out_stream, auto_start=False)
-            self._ao_rows = len([n for n in bc.OUTPUT_CHANNELS if n in ao])
+        if bench.outputs:
+            self._ao = create_ao_task(api, bench, trigger)
 
     def _stop_tasks(self) -> None:
         errors: list[NidaqmxError] = []
         tasks = [s.task for s in self._ai if s.plan.role == "master"]
         tasks += [s.task for s in self._ai if s.plan.role == "slave"]
-        if self._ao_task is not None:
-            tasks.append(self._ao_task)
+        if self._ao is not None:
+            tasks.append(self._ao.task)
         for task in tasks:
             try:
                 task.stop()
@@ -736,10 +634,10 @@ class NidaqmxBackend:
             raise errors[0]
 
     def _close_tasks(self) -> None:
-        tasks = [s.task for s in self._ai] + ([self._ao_task] if self._ao_task is not None else [])
+        tasks = [s.task for s in self._ai] + ([self._ao.task] if self._ao is not None else [])
         self._ai = []
-        self._ao_task = None
-        self._writer = None
+        self._ao = None
+        self._feeder = None
         self._scales = []
         for task in tasks:
             try:
@@ -750,15 +648,16 @@ class NidaqmxBackend:
     # ------------------------------------------------------------------ the producer thread
     def _reset_stream_state(self) -> None:
         self._n_ai = 0
-        self._n_ao = 0
         self._seq = 0
         self._t0_ns = 0
         self._last_seq = None
-        self._z = (0.0, 0.0)  # last two displacement commands written [m]
-        self._commands_closed = False
-        self._drain_until: int | None = None  # the producer ends once the AI has passed this AO sample
-        b = self.bench
-        self._out_state = co.output_start(b.output) if b is not None else co.OutputState()
+        # split mode: the delta-sigma task's count against the master's (reported, not corrected)
+        self._split_clocks = ao_stream.clocks_start(_drift_span(self.bench))
+
+    def _split_offset(self) -> float:
+        """How far the split mode's delta-sigma task has run ahead of the master since the start [samples]."""
+        c = self._split_clocks
+        return (c.g - c.g0) - (c.a - c.a0) if not math.isnan(c.a0) else 0.0
 
     def _run(self) -> None:
         try:
@@ -766,7 +665,7 @@ class NidaqmxBackend:
                 block = self._acquire()
                 self._service_ao()
                 self._hand_over(block)
-                if self._drain_until is not None and self._n_ai >= self._drain_until:
+                if self._feeder is not None and self._feeder.drained():
                     break
         except Exception as err:
             self._fail(translate_error(err, "acquiring"))
@@ -780,25 +679,7 @@ class NidaqmxBackend:
             raise BackendError("acquiring without a bench")
         data: dict[str, NDArray[np.float64]] = {}
         for s in self._ai:
-            n = s.reader.read_many_sample(
-                s.buf, number_of_samples_per_channel=s.plan.raw_block, timeout=bench.read_timeout
-            )
-            if int(n) != s.plan.raw_block:
-                raise ReadTimeout(f"task {s.plan.name} read {n} of {s.plan.raw_block} samples per channel")
-            x = s.buf - s.offsets
-            if s.sources:
-                if s.difference is None:
-                    s.difference = rs.difference_start(float(s.plan.rate))
-                d, s.difference = rs.difference_step(s.difference, x[list(s.sources)])
-                x = np.vstack((x, d))
-            if s.design is not None:
-                if s.resampler is None:
-                    s.resampler = rs.resample_start(s.design, x.shape[0], initial=x[:, 0])
-                x, s.resampler = rs.resample_step(s.resampler, x)
-            if x.shape[1] != bench.block_size:
-                raise NidaqmxError(f"task {s.plan.name} gave {x.shape[1]} samples, expected {bench.block_size}")
-            for k, name in enumerate(s.plan.rows):
-                data[name] = x[k]
+            data.update(acquire(s, bench))
         master = self._master
         delay = master.design.delay if master.design is not None else 0
         period = 1.0 / bench.rate_hz
@@ -826,84 +707,28 @@ class NidaqmxBackend:
             self._notify()
 
     def _service_ao(self) -> None:
-        """Keep the AO ahead of the AI: write queued commands, hold at rest, stop if they run dry."""
+        """Keep the AO ahead of the AI on the AO's clock (:meth:`AoFeeder.service`); latch what it reports."""
+        feeder = self._feeder
         bench = self.bench
-        if self._ao_task is None or bench is None:
+        if feeder is None or bench is None:
             return
-        B = bench.block_size
-        lead = bench.ao_lead_blocks * B
-        room = bench.buffer_samples(bench.rate_hz) - (self._n_ao - self._n_ai)
-        take: list[OutputSample] = []
-        while self._commands and len(take) < room:
-            take.append(self._commands.popleft())
-        if take and self._commands_closed:
-            self.counters.discarded_commands += len(take)
-        elif take:
-            self._ao_write(np.array([c.displacement for c in take]), np.array([c.current for c in take]))
-        if self._stop_requested.is_set() and self._drain_until is None:
-            # stop(): no more commands; a moving command is brought to rest, then played out.
-            self._commands_closed = True
-            if self._moving():
-                self._ao_stop()
-            self._drain_until = self._n_ao
-        if not self._commands_closed and self._moving() and self._n_ao < self._n_ai + B:
-            short = self._n_ai + B - self._n_ao
-            self._ao_stop()
-            self._drain_until = self._n_ao
-            self._fail(
-                CommandUnderrun(
-                    f"actuator commands stopped arriving while it moved (the AO was {short} samples short of "
-                    f"the next block): the backend stopped the actuator smoothly; raise ao_lead_blocks "
-                    f"(now {bench.ao_lead_blocks}) or find what delays the commands"
-                )
-            )
-        if not self._moving() and self._n_ao < self._n_ai + lead:
-            self._ao_fill_rest(self._n_ai + lead - self._n_ao)
-
-    def _moving(self) -> bool:
-        b = self.bench
-        if b is None:
-            return False
-        v = (self._z[1] - self._z[0]) * b.rate_hz
-        return abs(v) * b.rate_hz > _HOLD_FRACTION * b.limits.acceleration
-
-    def _ao_write(self, z: NDArray[np.float64], current: NDArray[np.float64]) -> None:
-        b = self.bench
-        if b is None or self._writer is None:
-            return
-        volts, self._out_state = co.output_step(b.output, self._out_state, z, current)
-        data = np.ascontiguousarray(volts[: self._ao_rows])
-        self._writer.write_many_sample(data, timeout=b.read_timeout)
-        self._n_ao += z.size
-        self.counters.ao_samples += z.size
-        zz = b.output.displacement.metres(volts[0])
-        if zz.size >= 2:
-            self._z = (float(zz[-2]), float(zz[-1]))
-        elif zz.size == 1:
-            self._z = (self._z[1], float(zz[0]))
-
-    def _ao_fill_rest(self, n: int, *, held: bool = True) -> None:
-        """Write ``n`` samples holding the last displacement at 0 A (before the first command: 0 m)."""
-        if self.bench is None or self._writer is None or n <= 0:
-            return
-        self._ao_write(np.full(n, self._z[1]), np.zeros(n))
-        if held:
-            self.counters.ao_held += n
-
-    def _ao_stop(self) -> None:
-        b = self.bench
-        if b is None:
-            return
-        z0, z1 = self._z
-        samples = actuation.stop_samples(z1, (z1 - z0) * b.rate_hz, b.rate_hz, b.limits)
-        self._ao_write(samples, np.zeros(samples.size))
-        self.counters.ao_stop_samples += samples.size
+        # The two counts back to back, so they describe one instant (their difference is the lead).
+        master = self._master
+        acquired = float(master.task.in_stream.total_samp_per_chan_acquired) * bench.rate_hz / float(master.plan.rate)
+        generated = int(feeder.ao.task.out_stream.total_samp_per_chan_generated)
+        for s in self._ai:
+            if s.plan.role == "slave":
+                slave = float(s.task.in_stream.total_samp_per_chan_acquired) * bench.rate_hz / float(s.plan.rate)
+                self._split_clocks = ao_stream.clocks_observe(self._split_clocks, acquired, slave)
+        error = feeder.service(self._commands, acquired, generated, self._stop_requested.is_set())
+        if error is not None:
+            self._fail(error)
 
     def _emergency_stop(self) -> None:
         """After an AI failure: if the command moves, write a smooth stop (best effort)."""
         try:
-            if self._ao_task is not None and self._moving():
-                self._ao_stop()
+            if self._feeder is not None:
+                self._feeder.emergency_stop()
         except Exception as err:  # the AO may be gone too; the first error is the one reported
             self._fail(translate_error(err, "writing the emergency stop"))
 
@@ -912,7 +737,8 @@ class NidaqmxBackend:
         if self._error is not None:
             return
         self._error = err
-        self._commands_closed = True
+        if self._feeder is not None:
+            self._feeder.closed = True
         if self._on_error is not None:
             try:
                 self._on_error(err)

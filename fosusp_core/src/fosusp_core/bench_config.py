@@ -12,7 +12,8 @@ The module catalogue (datasheet values):
 module       dir  ch      converter, range           sample rates
 ===========  ===  ======  =========================  ==========================================
 NI 9234      AI   4       24-bit delta-sigma, ±5 V,  51.2 kS/s / n, n = 1..31 (1.652..51.2 kS/s);
-                          IEPE 0 or 2 mA             input delay 38.4 / fs + 3.2 µs
+                          IEPE 0 or 2 mA, AC or DC   input delay 38.4 / fs + 3.2 µs;
+                          coupled                    AC coupling: high-pass, -3 dB at 0.5 Hz
 NI 9215      AI   4       16-bit SAR, ±10 V          up to 100 kS/s/ch, simultaneous
 NI 9263      AO   4       16-bit, ±10 V              up to 100 kS/s/ch
 ===========  ===  ======  =========================  ==========================================
@@ -24,12 +25,19 @@ Acquisition modes (``acquisition.mode``), because an NI 9234 cannot run at a 1 k
 - ``direct``: one AI task at the bench rate (only when every AI module can run it);
 - ``resample``: one AI task at a legal module rate ``acquisition.rate_hz`` (e.g. 3.2 kS/s =
   51.2 kS/s / 16) with every channel, polyphase-resampled to the bench rate
-  (:mod:`fosusp_core.resample`); all channels share one filter, so they stay aligned;
+  (:mod:`fosusp_core.resample`). The resampler delays every channel alike, but the channels are
+  **not aligned**: the NI 9234's own filter delay (38.4 / fs + 3.2 µs, 12.0 ms at 3.2 kS/s) makes
+  body_acc lag the NI 9215 channels. The backend reports each channel's delay (as NI-DAQmx reads
+  it back) rather than delay the loop's signals by as much;
 - ``split``: the SAR modules (NI 9215) in their own task at the bench rate (no resampling
   delay on the closed-loop signals), the delta-sigma modules in a second task at
-  ``acquisition.rate_hz``, resampled; both start on the first task's start trigger.
+  ``acquisition.rate_hz``, resampled; both start on the first task's start trigger. The second
+  task runs on the delta-sigma module's own timebase, so the two drift apart (up to ~100 ppm);
+  the backend reports it and does not correct it.
 
-The AO task (NI 9263) always runs at the bench rate on the master AI task's start trigger.
+The AO task (NI 9263) always runs at the bench rate on the master AI task's start trigger. That
+terminal is not a bench-file setting (``start_trigger:`` is refused): NI-DAQmx names it only after
+reserving the master task, when the chassis has chosen its timing engine.
 
 Optional parts for emulate mode (:mod:`fosusp_core.emulation_io`): ``drive.bandwidth`` (the
 motor drive's current loop [Hz]), an ``emulation:`` section (a hardware-timed single-point loop
@@ -47,6 +55,7 @@ from typing import Any, Literal
 
 from fosusp_core.actuation import ActuatorLimits
 from fosusp_core.command_output import CommandOutput, CurrentScale, DisplacementScale
+from fosusp_core.daq_hardware import CHASSIS, MODULES, ChassisType, ModuleType
 from fosusp_core.emulation_io import DEFAULT_DRIVE_BANDWIDTH, EmulationConfig, drive_from_reader, emulation_from_reader
 from fosusp_core.errors import ParameterError, UnknownKeyError
 from fosusp_core.resample import rational_ratio
@@ -90,125 +99,6 @@ OUTPUT_CHANNELS = ("displacement", "current")
 ACQUISITION_MODES = ("direct", "resample", "split")
 G0 = 9.80665
 """Standard gravity [m/s^2] (accelerometer sensitivities are in mV/g)."""
-
-
-@dataclass(frozen=True)
-class ModuleType:
-    """A C Series module type.
-
-    Parameters
-    ----------
-    product : str
-        NI product type as NI-DAQmx reports it (``Device.product_type``), e.g. ``"NI 9234"``.
-    direction : {"ai", "ao"}
-        Analogue input or output.
-    channels : int
-        Channels per module.
-    range_v : float
-        Input or output range [±V].
-    max_rate_hz : float
-        Largest sample rate per channel [Hz].
-    converter : str
-        Converter type, for messages and reports.
-    dsa_base_hz : float
-        Delta-sigma modules only: rates are ``dsa_base_hz / n`` [Hz]; 0 for others.
-    dsa_divisors : int
-        Delta-sigma modules only: ``n = 1 .. dsa_divisors``.
-    iepe_excitation : tuple of float
-        IEPE excitation currents the module can source [A] (empty: no IEPE).
-    delay_samples, delay_seconds : float
-        Delta-sigma input delay ``delay_samples / fs + delay_seconds`` [samples, s].
-    """
-
-    product: str
-    direction: Literal["ai", "ao"]
-    channels: int
-    range_v: float
-    max_rate_hz: float
-    converter: str
-    dsa_base_hz: float = 0.0
-    dsa_divisors: int = 0
-    iepe_excitation: tuple[float, ...] = ()
-    delay_samples: float = 0.0
-    delay_seconds: float = 0.0
-
-    @property
-    def is_dsa(self) -> bool:
-        """True for delta-sigma modules (discrete rates only)."""
-        return self.dsa_divisors > 0
-
-    def rates(self) -> tuple[Fraction, ...]:
-        """Every rate a delta-sigma module can run [Hz], fastest first; empty for others."""
-        base = Fraction(self.dsa_base_hz)
-        return tuple(base / n for n in range(1, self.dsa_divisors + 1))
-
-    def allowed_rates(self) -> str:
-        """The allowed rates in words, for messages."""
-        if self.is_dsa:
-            listed = ", ".join(f"{float(r):.6g}" for r in self.rates())
-            return f"{self.dsa_base_hz:g}/n Hz for n = 1..{self.dsa_divisors}: {listed} Hz"
-        return f"> 0 and <= {self.max_rate_hz:g} Hz"
-
-    def check_rate(self, rate_hz: float, where: str) -> Fraction:
-        """The exact rate [Hz] this module runs ``rate_hz`` at, or a refusal.
-
-        Raises
-        ------
-        ParameterError
-            For a rate the module cannot run; the message lists the allowed rates and, for
-            delta-sigma modules, the nearest legal one.
-        """
-        if self.is_dsa:
-            for r in self.rates():
-                if abs(float(r) - rate_hz) <= 1e-9 * float(r):
-                    return r
-            nearest = min(range(1, self.dsa_divisors + 1), key=lambda n: abs(self.dsa_base_hz / n - rate_hz))
-            raise ParameterError(
-                where,
-                rate_hz,
-                f"one of the {self.product} rates {self.allowed_rates()} "
-                f"(nearest: {self.dsa_base_hz / nearest:.6g} Hz, n = {nearest})",
-            )
-        if not (0 < rate_hz <= self.max_rate_hz):
-            raise ParameterError(where, rate_hz, f"a {self.product} rate {self.allowed_rates()}")
-        return Fraction(rate_hz)
-
-    def input_delay(self, rate_hz: float) -> float:
-        """The module's own input delay at ``rate_hz`` [s] (0 for SAR modules)."""
-        return self.delay_samples / rate_hz + self.delay_seconds if self.is_dsa else 0.0
-
-
-@dataclass(frozen=True)
-class ChassisType:
-    """A CompactDAQ chassis type: slots and timing engines."""
-
-    product: str
-    slots: int
-    ai_timing_engines: int
-    ao_timing_engines: int
-
-
-MODULES: Mapping[str, ModuleType] = {
-    "NI 9234": ModuleType(
-        "NI 9234",
-        "ai",
-        4,
-        5.0,
-        51200.0,
-        "24-bit delta-sigma, IEPE",
-        dsa_base_hz=51200.0,
-        dsa_divisors=31,
-        iepe_excitation=(0.0, 0.002),
-        delay_samples=38.4,
-        delay_seconds=3.2e-6,
-    ),
-    "NI 9215": ModuleType("NI 9215", "ai", 4, 10.0, 100000.0, "16-bit SAR, simultaneous"),
-    "NI 9263": ModuleType("NI 9263", "ao", 4, 10.0, 100000.0, "16-bit DAC"),
-}
-"""The module types a bench file may use, by product type."""
-
-CHASSIS: Mapping[str, ChassisType] = {"cDAQ-9188": ChassisType("cDAQ-9188", 8, 3, 1)}
-"""The chassis types a bench file may use."""
 
 
 @dataclass(frozen=True)
@@ -265,6 +155,10 @@ class InputChannel:
         Voltage channels: the custom scale.
     derive_from : str
         Derived channels: the source channel.
+    coupling : {"AC", "DC", ""}
+        Accelerometers: the input coupling (IEPE needs AC); empty for the others (SAR: DC only).
+    highpass_hz : float
+        AC-coupled channels: the coupling's -3 dB high-pass corner [Hz]; 0 otherwise.
     """
 
     name: str
@@ -279,6 +173,8 @@ class InputChannel:
     excitation: float = 0.0
     scale: LinearScale | None = None
     derive_from: str = ""
+    coupling: Literal["AC", "DC", ""] = ""
+    highpass_hz: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -349,7 +245,6 @@ class BenchConfig:
     read_timeout: float
     queue_blocks: int
     ao_lead_blocks: int
-    start_trigger: str
     inputs: Mapping[str, InputChannel]
     outputs: Mapping[str, OutputChannel]
     output: CommandOutput
@@ -459,10 +354,14 @@ _TOP_OPTIONAL = (
     "read_timeout",
     "queue_blocks",
     "ao_lead_blocks",
-    "start_trigger",
     "description",
     "drive",
     "emulation",
+)
+_NO_START_TRIGGER = (
+    "absent: every task starts on the master AI task's own start trigger, whose terminal NI-DAQmx names only "
+    "once it has reserved that task and chosen its timing engine; a fixed terminal works only if NI-DAQmx "
+    "happens to pick that engine, else the AO (or the split mode's second AI task) never starts. Delete the key"
 )
 
 
@@ -485,9 +384,11 @@ def bench_from_mapping(data: object, *, source: str = "") -> BenchConfig:
         missing or duplicated channel, a channel on the wrong module or beyond its channel count,
         a scale with zero slope, a range beyond the module's volts, a rate a module cannot run
         (with the rates it can), an output scale under which the stroke limit needs more than
-        ±10 V, bad limits.
+        ±10 V, bad limits, a ``start_trigger`` (no longer a setting; the message says why).
     """
     top = _Reader(data, "", source)
+    if top.has("start_trigger"):
+        raise ParameterError(top.name("start_trigger"), top.raw("start_trigger"), _NO_START_TRIGGER)
     top.keys(_TOP_REQUIRED, _TOP_OPTIONAL)
 
     ch = top.sub("chassis")
@@ -548,14 +449,6 @@ def bench_from_mapping(data: object, *, source: str = "") -> BenchConfig:
     acq.keys(("mode",), ("rate_hz",))
     mode = acq.text("mode", choices=ACQUISITION_MODES)
     tasks, acquire_rate = _plan_tasks(acq, mode, inputs, by_slot, rate_hz, block_size)
-
-    trigger = top.raw("start_trigger", "")
-    if not isinstance(trigger, str) or (trigger and not trigger.startswith("/")):
-        raise ParameterError(
-            top.name("start_trigger"),
-            trigger,
-            "a terminal such as /cDAQ1/ai/StartTrigger (or absent: the master task's)",
-        )
     drive_bandwidth = drive_from_reader(top)
     emulation = emulation_from_reader(top, modules, chassis_name)
     return BenchConfig(
@@ -571,7 +464,6 @@ def bench_from_mapping(data: object, *, source: str = "") -> BenchConfig:
         read_timeout=read_timeout,
         queue_blocks=queue_blocks,
         ao_lead_blocks=ao_lead_blocks,
-        start_trigger=trigger,
         inputs=inputs,
         outputs=outputs,
         output=output,
@@ -635,7 +527,8 @@ def _inputs(top: _Reader, by_slot: Mapping[int, Module]) -> dict[str, InputChann
             continue
         kind = r.text("kind", choices=("voltage",) if name in PORT_INPUTS else ("accel", "voltage"))
         if kind == "accel":
-            r.keys(("slot", "channel", "kind", "sensitivity", "min", "max"), ("excitation", "offset"))
+            optional = ("excitation", "offset", "coupling", "highpass_hz")
+            r.keys(("slot", "channel", "kind", "sensitivity", "min", "max"), optional)
         else:
             r.keys(("slot", "channel", "kind", "scale", "min", "max"), ("offset",))
         m, index = _module_at(r, by_slot, "ai")
@@ -664,7 +557,10 @@ def _inputs(top: _Reader, by_slot: Mapping[int, Module]) -> dict[str, InputChann
                     f"within ±{most:.6g} {unit}: at {sens:g} mV/g it needs {volts:.4g} V, "
                     f"beyond the {m.product}'s ±{mt.range_v:g} V",
                 )
-            out[name] = InputChannel(name, "accel", m.slot, index, physical, lo, hi, offset, sens, exc)
+            coupling, corner = _coupling(r, m, exc)
+            out[name] = InputChannel(
+                name, "accel", m.slot, index, physical, lo, hi, offset, sens, exc, coupling=coupling, highpass_hz=corner
+            )
         else:
             s = r.sub("scale")
             s.keys(("slope",), ("intercept",))
@@ -681,6 +577,21 @@ def _inputs(top: _Reader, by_slot: Mapping[int, Module]) -> dict[str, InputChann
                 )
             out[name] = InputChannel(name, "voltage", m.slot, index, physical, lo, hi, offset, scale=scale)
     return out
+
+
+def _coupling(r: _Reader, m: Module, excitation: float) -> tuple[Literal["AC", "DC"], float]:
+    """An accelerometer's coupling (default AC with IEPE, else DC) and its high-pass corner [Hz]."""
+    coupling = r.text("coupling", default="AC" if excitation > 0 else "DC", choices=("AC", "DC"))
+    if coupling == "DC":
+        if excitation > 0:
+            why = f"AC with IEPE excitation ({excitation:g} A): NI-DAQmx refuses IEPE with DC coupling (error -201172)"
+            raise ParameterError(r.name("coupling"), coupling, why)
+        if r.has("highpass_hz"):
+            raise ParameterError(r.name("highpass_hz"), r.raw("highpass_hz"), "absent with DC coupling (no high-pass)")
+        return "DC", 0.0
+    if m.type.ac_cutoff_hz <= 0:
+        raise ParameterError(r.name("coupling"), coupling, f"DC: the {m.product} in slot {m.slot} has no AC coupling")
+    return "AC", r.number("highpass_hz", "Hz", default=m.type.ac_cutoff_hz, lo=0.0)
 
 
 def _outputs(
