@@ -11,9 +11,9 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
-from bench_nodes.backends.nidaqmx_errors import DriverMissing
+from bench_nodes.backends.nidaqmx_errors import DriverMissing, translate_error
 
-__all__ = ["NidaqmxApi", "real_api"]
+__all__ = ["NidaqmxApi", "real_api", "driver_version"]
 
 
 @dataclass(frozen=True)
@@ -63,3 +63,18 @@ def real_api() -> NidaqmxApi:
         system=nidaqmx.system.System,
         constants=nidaqmx.constants,
     )
+
+
+def driver_version(system: Any) -> str:
+    """The NI-DAQmx driver's version, ``major.minor.update``, from ``nidaqmx.system.System``.
+
+    Raises
+    ------
+    NidaqmxError
+        Its kind (``driver-missing`` where there is no driver), translated from nidaqmx's error.
+    """
+    try:
+        v = system.local().driver_version
+    except Exception as err:
+        raise translate_error(err, "reading the NI-DAQmx driver version") from None
+    return f"{v.major_version}.{v.minor_version}.{v.update_version}"

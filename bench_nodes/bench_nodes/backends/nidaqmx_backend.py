@@ -92,7 +92,7 @@ from bench_nodes.backends.nidaqmx_ao import (
     create_ao_task,
     read_actuator_position,
 )
-from bench_nodes.backends.nidaqmx_api import NidaqmxApi, real_api
+from bench_nodes.backends.nidaqmx_api import NidaqmxApi, driver_version, real_api
 from bench_nodes.backends.nidaqmx_errors import (
     DEVICE_CODES,
     OVERRUN_CODES,
@@ -286,11 +286,7 @@ class NidaqmxBackend:
         """Check that nidaqmx and the NI-DAQmx driver are there (reads the driver version)."""
         api = self._api if self._api is not None else real_api()
         self._api = api
-        try:
-            v = api.system.local().driver_version
-            self.driver_version = f"{v.major_version}.{v.minor_version}.{v.update_version}"
-        except Exception as err:
-            raise translate_error(err, "reading the NI-DAQmx driver version") from None
+        self.driver_version = driver_version(api.system)
 
     def configure(self, config: DaqConfig) -> None:
         """Load and check the bench file, check the hardware, and create every task (not started)."""

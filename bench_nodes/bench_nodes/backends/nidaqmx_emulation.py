@@ -41,6 +41,7 @@ from typing import Any, Literal
 
 from fosusp_core.emulation_io import EmulationConfig, LoopCommand, LoopState, loop_start, loop_step
 
+from bench_nodes.backends.nidaqmx_api import driver_version
 from bench_nodes.backends.nidaqmx_backend import (
     DeviceNotFound,
     DriverMissing,
@@ -242,11 +243,7 @@ class HwtspEmulation:
         """Check that nidaqmx and the NI-DAQmx driver are there (reads the driver version)."""
         api = self._api if self._api is not None else real_emulation_api()
         self._api = api
-        try:
-            v = api.system.local().driver_version
-            self.driver_version = f"{v.major_version}.{v.minor_version}.{v.update_version}"
-        except Exception as err:
-            raise translate_error(err, "reading the NI-DAQmx driver version") from None
+        self.driver_version = driver_version(api.system)
 
     def configure(self) -> None:
         """Check the device and its channels, create both tasks (not started)."""
