@@ -225,8 +225,12 @@ def test_the_run_record_keeps_the_hardware_coupling_and_delays(ros: Ros, rig: Fa
     end = RigStatus()
     end.state, end.run_id, end.samples = RigStatus.STATE_FINISHED, "r1", 100
     node.on_rig_status(end)
-    node.on_run_status(end)  # the actuator's end of the run: the record is written
-    record = json.loads((tmp_path / "r1" / "daq.json").read_text(encoding="utf-8"))
+    summaries: list[Any] = []
+    node.publish_summary = lambda run_id, summary: summaries.append((run_id, json.loads(json.dumps(summary))))
+    node.on_run_status(end)  # the actuator's end of the run: the summary goes out (into the run's bag)
+    assert ros.spin_until(lambda: bool(summaries))
+    run_id, record = summaries[0]
+    assert run_id == "r1"
     assert record["samples"] == 100 and record["hardware"]["backend"] == "nidaqmx"
     acc = record["hardware"]["channels"]["body_acc"]
     assert (acc["coupling"], acc["highpass_hz"], acc["excitation_a"]) == ("AC", 0.5, 0.002)

@@ -120,13 +120,13 @@ def test_drive_current_false_holds_the_current_output_at_zero_amps(ros: Ros, rig
     assert ros.spin_until(lambda: len(handled) == 1)
     assert handled[0].mode == CircuitState.MODE_EMULATE and node._current == 0.0
     for k in range(50):
-        probe.command(k, 1e-4)
+        probe.command(k, 2e-5)  # a step from rest within the limits (20 m/s^2)
     assert ros.spin_until(lambda: node.backend.counters.commands == 50)
     rig.step()
     assert ros.spin_until(lambda: len(probe.samples) >= 4)
     ao = rig.ao()
     # The displacement goes out as with drive_current true (test_daq_node_hardware), the current not.
-    np.testing.assert_allclose(ao[:, 299:301], [[0.0, 0.02], [0.0, 0.0]])
+    np.testing.assert_allclose(ao[:, 299:301], [[0.0, 0.004], [0.0, 0.0]])  # 2e-5 m * 200 V/m; no current
     assert not np.any(ao[1])
     values = node.diagnostic_values()
     assert values["drive_current"] == "held at 0 A" and values["drive_current_a"] == "0"

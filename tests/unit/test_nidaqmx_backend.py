@@ -530,6 +530,9 @@ def test_a_buffer_overrun_ends_the_acquisition_once_with_a_clear_error() -> None
     with pytest.raises(BufferOverrun):
         backend.pump()  # raised again, not logged in a loop: the thread has ended
     assert len(errors) == 1
+    # The producer thread ends after it has latched the error (a deadline, not a fixed sleep).
+    for t in [t for t in threading.enumerate() if t.name == "nidaqmx-producer"]:
+        t.join(timeout=5.0)
     assert not any(t.name == "nidaqmx-producer" and t.is_alive() for t in threading.enumerate())
     backend.close()
 
