@@ -3,7 +3,7 @@
 Every file fosusp writes goes through :func:`atomic_open` (or :func:`atomic_write_text`,
 :func:`atomic_write_bytes`, :func:`atomic_write_with` for writers that want a path):
 
-1. the content goes to a temporary file in the target's folder (``.NAME.XXXX.tmp``, so the
+1. the content goes to a temporary file in the target's folder (``.NAME.<random>.tmp``, so the
    rename below stays within one file system);
 2. the file is flushed and ``fsync``-ed, so its bytes are on the disk before its name is;
 3. it gets the mode a plain ``open()`` would give it, ``0o666`` less the umask (``mkstemp``
@@ -242,7 +242,7 @@ def atomic_write_with(path: str | os.PathLike[str], write: Callable[[Path], obje
 class AtomicFolder:
     """A folder built under a temporary name next to ``target`` and renamed into place.
 
-    Creating it makes the temporary folder (``.NAME.XXXX.tmp``); ``with folder as tmp:``
+    Creating it makes the temporary folder (``.NAME.<random>.tmp``); ``with folder as tmp:``
     yields it to write into. A block that ends without error commits: every file is
     ``fsync``-ed, the folder gets :func:`folder_mode` and is renamed to ``target``; one that
     raises deletes it, and ``target`` is left as it was.
