@@ -171,11 +171,11 @@ def test_the_campaign_bar_ends_exactly_at_its_total_and_never_goes_past_it() -> 
     total: tqdm warned "clamping frac to range [0, 1]" and showed a negative time left."""
     import io
     import warnings
-    from types import SimpleNamespace
     from unittest.mock import create_autospec
 
     from fosusp_bringup import campaign_cmd
     from fosusp_bringup.session import BenchSession, RunProgress, RunRecord
+    from fosusp_core.campaign import CampaignRun
     from fosusp_core.contract import RunState
     from tqdm import tqdm
 
@@ -201,7 +201,7 @@ def test_the_campaign_bar_ends_exactly_at_its_total_and_never_goes_past_it() -> 
     with warnings.catch_warnings():
         warnings.simplefilter("error")  # tqdm's clamping warning fails the test
         for road in roads:
-            run = SimpleNamespace(spec={"road": {"duration": road}}, run_id="r")
+            run = CampaignRun("r", "fo_isd", "preset:fo_isd", "class_c", 20.0, 0, None, {"road": {"duration": road}})
             bench = session(road)
             outcome = campaign_cmd._one_run(bench, run, {}, bar, quiet=True, base=done)
             assert outcome[0] == "finished" and bench.run.call_count == 1
