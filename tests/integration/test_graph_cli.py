@@ -160,7 +160,7 @@ def test_ctrl_c_during_a_run_brings_it_to_rest_first(ros_env: dict[str, str], tm
             "--run-dir", runs, env=_env(ros_env))  # fmt: skip
     lines = _wait_for_line(p, "graph up in")
     pids = _pids("".join(lines))
-    time.sleep(2.0)
+    _wait_for_line(p, "run cut running")  # the run is under way: the status line reports it
     p.send_signal(signal.SIGINT)
     _, err = p.communicate(timeout=60)
     assert p.returncode == 130, err

@@ -29,7 +29,7 @@ from fosusp_core.actuation import (
     finite_differences,
     plan_run,
 )
-from fosusp_core.contract import COMMAND_TOPIC, Refusal
+from fosusp_core.contract import COMMAND_TOPIC, Refusal, RunState
 
 ROOT = Path(__file__).resolve().parents[2]
 FS = 1000.0
@@ -126,10 +126,11 @@ def test_an_unsafe_profile_is_refused_before_anything_moves(graph: Graph, tmp_pa
     assert result.message == str(e)  # the first offending time and value, as the core found them
     assert f"{quantity} " in result.message and f"t = {e.time:.4f} s" in result.message
     assert f"{e.value:+.6g}" in result.message
-    time.sleep(0.3)
-    after = graph.monitor.rig_status
-    assert after.state == 1 and after.seq >= before.seq  # still ARMED: nothing moved
-    assert after.run_id == before.run_id
+    held = time.monotonic() + 0.3  # a refused profile must not move the rig at any time after it
+    while time.monotonic() < held:
+        after = graph.monitor.rig_status
+        assert after.state == RunState.ARMED and after.seq >= before.seq and after.run_id == before.run_id
+        time.sleep(0.01)
 
 
 def test_lockstep_takes_the_lockstep_section_and_no_priority(graph: Graph) -> None:
