@@ -9,10 +9,14 @@ import sys
 from collections.abc import Iterator
 from pathlib import Path
 from types import FrameType
+from typing import TYPE_CHECKING
 
 import pytest
 from fosusp_bringup.graph import free_domain
 from hypothesis import HealthCheck, settings
+
+if TYPE_CHECKING:
+    from ros_inprocess import Ros
 
 # CI and the default run are derandomised: the same examples every run, so a green main stays
 # green. HYPOTHESIS_PROFILE=explore searches afresh (and finds new cases) when developing.
@@ -51,6 +55,22 @@ def isolated_ros_env(home: Path) -> dict[str, str]:
 def ros_env(tmp_path: Path) -> dict[str, str]:
     """An isolated ROS 2 environment (see :func:`isolated_ros_env`)."""
     return isolated_ros_env(tmp_path)
+
+
+@pytest.fixture
+def ros(ros_env: dict[str, str], monkeypatch: pytest.MonkeyPatch) -> Iterator[Ros]:
+    """rclpy in this process, in the isolated environment of ``ros_env`` (``tests/ros_inprocess.py``)."""
+    from ros_inprocess import Ros
+
+    for key in ("ROS_LOCALHOST_ONLY", "_ROS_WHEELS_BOOTSTRAP_COMPLETE"):
+        monkeypatch.delenv(key, raising=False)
+    for key, value in ros_env.items():
+        monkeypatch.setenv(key, value)
+    r = Ros()
+    try:
+        yield r
+    finally:
+        r.close()
 
 
 _DEFAULT_LIMIT_S = 120

@@ -12,7 +12,6 @@ the circuit status), a new run restarts the network and the observer, and the co
 
 from __future__ import annotations
 
-from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -30,7 +29,8 @@ from fosusp_interfaces.msg import CircuitState, RigStatus
 from lifecycle_msgs.msg import State
 from nidaqmx_fakes import BENCH, FakeHwtsp, bench_devices  # tests/nidaqmx_fakes.py
 from rclpy.lifecycle import TransitionCallbackReturn
-from test_daq_node_hardware import Ros, _error_lines, _state  # the in-process harness
+from ros_inprocess import Ros  # tests/ros_inprocess.py
+from test_daq_node_hardware import _error_lines, _state
 
 from fosusp_core import hil
 from fosusp_core import passivity_observer as po
@@ -39,19 +39,6 @@ SUCCESS, FAILURE = TransitionCallbackReturn.SUCCESS, TransitionCallbackReturn.FA
 FS = 1000.0
 AMPS_PER_VOLT = 2.0  # the shipped emulation section's drive scale (offset 0 V)
 AI, AO = "fosusp_emulation_ai", "fosusp_emulation_ao"
-
-
-@pytest.fixture
-def ros(ros_env: dict[str, str], monkeypatch: pytest.MonkeyPatch) -> Iterator[Ros]:
-    for key in ("ROS_LOCALHOST_ONLY", "_ROS_WHEELS_BOOTSTRAP_COMPLETE"):
-        monkeypatch.delenv(key, raising=False)
-    for key, value in ros_env.items():
-        monkeypatch.setenv(key, value)
-    r = Ros()
-    try:
-        yield r
-    finally:
-        r.close()
 
 
 @pytest.fixture

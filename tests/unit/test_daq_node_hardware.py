@@ -13,8 +13,7 @@ hardware diagnostics; the actuator's limits from the bench file and its DAQ inte
 
 from __future__ import annotations
 
-import time
-from collections.abc import Callable, Iterator
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -33,64 +32,13 @@ from fosusp_interfaces.srv import StartRun
 from lifecycle_msgs.msg import State
 from nidaqmx.errors import DaqError, DaqNotFoundError, DaqReadError
 from nidaqmx_fakes import BENCH, FakeRig, bench_devices
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.lifecycle import TransitionCallbackReturn
-from rclpy.signals import SignalHandlerOptions
+from ros_inprocess import Ros  # tests/ros_inprocess.py
 
 SUCCESS, FAILURE = TransitionCallbackReturn.SUCCESS, TransitionCallbackReturn.FAILURE
 
 
 # ---------------------------------------------------------------------------- harness
-class Ros:
-    """rclpy in this process, in the isolated environment of ``ros_env``; nodes spun by hand."""
-
-    def __init__(self) -> None:
-        self.executor: SingleThreadedExecutor | None = None
-        self.nodes: list[Any] = []
-
-    def init(self, **params: Any) -> None:
-        args = ["test", "--ros-args"]
-        for k, v in params.items():
-            args += ["-p", f"{k}:={v}"]
-        rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
-        self.executor = SingleThreadedExecutor()
-
-    def add(self, node: Any) -> Any:
-        assert self.executor is not None
-        self.executor.add_node(node)
-        self.nodes.append(node)
-        return node
-
-    def spin_until(self, done: Callable[[], bool], timeout: float = 5.0) -> bool:
-        assert self.executor is not None
-        end = time.monotonic() + timeout
-        while time.monotonic() < end:
-            if done():
-                return True
-            self.executor.spin_once(timeout_sec=0.01)
-        return done()
-
-    def close(self) -> None:
-        if self.executor is not None:
-            self.executor.shutdown(timeout_sec=1.0)
-        for node in self.nodes:
-            node.destroy_node()
-        if rclpy.ok():
-            rclpy.shutdown()
-
-
-@pytest.fixture
-def ros(ros_env: dict[str, str], monkeypatch: pytest.MonkeyPatch) -> Iterator[Ros]:
-    for key in ("ROS_LOCALHOST_ONLY", "_ROS_WHEELS_BOOTSTRAP_COMPLETE"):
-        monkeypatch.delenv(key, raising=False)
-    for key, value in ros_env.items():
-        monkeypatch.setenv(key, value)
-    r = Ros()
-    try:
-        yield r
-    finally:
-        r.close()
-
 
 @pytest.fixture
 def rig(monkeypatch: pytest.MonkeyPatch) -> Iterator[FakeRig]:

@@ -25,22 +25,10 @@ from fosusp_interfaces.msg import CircuitState, DaqSamples, PortSamples
 from nidaqmx_fakes import BENCH, SIGNALS, FakeRig, autospec_device, bench_devices  # tests/nidaqmx_fakes.py
 from rcl_interfaces.msg import ParameterType
 from rclpy.lifecycle import TransitionCallbackReturn
-from test_daq_node_hardware import Probe, Ros, _daq  # the in-process harness
+from ros_inprocess import Ros  # tests/ros_inprocess.py
+from test_daq_node_hardware import Probe, _daq
 
 SUCCESS = TransitionCallbackReturn.SUCCESS
-
-
-@pytest.fixture
-def ros(ros_env: dict[str, str], monkeypatch: pytest.MonkeyPatch) -> Iterator[Ros]:
-    for key in ("ROS_LOCALHOST_ONLY", "_ROS_WHEELS_BOOTSTRAP_COMPLETE"):
-        monkeypatch.delenv(key, raising=False)
-    for key, value in ros_env.items():
-        monkeypatch.setenv(key, value)
-    r = Ros()
-    try:
-        yield r
-    finally:
-        r.close()
 
 
 def _rig(monkeypatch: pytest.MonkeyPatch, devices: list[Any] | None = None) -> FakeRig:
