@@ -46,9 +46,9 @@ from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
 from fosusp_core.contract import (
+    ACTUATOR_PARAMS,
     COMMAND_TOPIC,
     ESTOP_SERVICE,
-    RIG_STATUS_TOPIC,
     RUN_STATUS_TOPIC,
     SAMPLES_TOPIC,
     START_RUN_SERVICE,
@@ -98,18 +98,7 @@ class ActuatorNode(BenchNode):
     def __init__(self) -> None:
         super().__init__("actuator")
         p = self.params
-        p.number("rate_hz", 1000.0, 100.0, 10000.0, "Hz", "command rate (the bench rate)")
-        p.number("limits.stroke", 0.1, 1e-4, 1.0, "m", "largest |displacement| about mid-stroke")
-        p.number("limits.velocity", 1.2, 1e-4, 20.0, "m/s", "largest |velocity|")
-        p.number("limits.acceleration", 150.0, 1e-3, 2000.0, "m/s^2", "largest |acceleration|")
-        p.number("limits.stop_time", 0.5, 0.02, 10.0, "s", "an e-stop reaches rest within this time")
-        p.number("ramp_in", 1.0, 0.0, 60.0, "s", "default cosine ramp-in")
-        p.number("ramp_out", 1.0, 0.0, 60.0, "s", "default cosine ramp-out")
-        p.number("watchdog_timeout", 0.5, 0.005, 60.0, "s", "wall time without feedback samples before a stop")
-        p.integer("lead", 10, 0, 500, "commands sent ahead of the last sample received")
-        p.number("poll_period", 0.002, 0.0005, 0.05, "s", "how often the samples received are taken off (pacing)")
-        p.text("bench", "", "bench file whose limits apply (the lab); empty: the limits.* parameters")
-        p.text("rig_status_topic", RIG_STATUS_TOPIC, "where the rig reports ARMED (the lab: the DAQ's status topic)")
+        p.declare_all(ACTUATOR_PARAMS)
         self.feedback = HealthCounters("feedback")
         self.counters.append(self.feedback)
         self.stream: _Stream | None = None

@@ -54,13 +54,12 @@ import time
 from collections import deque
 from typing import TYPE_CHECKING, Any, NamedTuple, Protocol
 
-from fosusp_core.contract import CIRCUIT_STATE_TOPIC, RUN_STATUS_TOPIC, SAMPLES_TOPIC
-from fosusp_core.simulate import DEFAULT_BAND, DEFAULT_CELLS
+from fosusp_core.contract import CIRCUIT_MODEL_PARAMS, CIRCUIT_STATE_TOPIC, RUN_STATUS_TOPIC, SAMPLES_TOPIC
 from fosusp_interfaces.msg import CircuitState, DaqSamples, PortSamples, RigStatus
 
 from bench_nodes.diagnostics import HealthCounters
 from bench_nodes.params import BadParameter
-from bench_nodes.qos import CIRCUIT_LEASE_S, SENSOR, STALL_BUDGET_S, STATUS, circuit_state_qos
+from bench_nodes.qos import SENSOR, STALL_BUDGET_S, STATUS, circuit_state_qos
 from bench_nodes.runtime import (
     CIRCUIT_STATUS_TOPIC,
     FINAL_STATES,
@@ -83,7 +82,7 @@ if TYPE_CHECKING:
 
 __all__ = ["IO_PATHS", "CircuitModelNode", "TopicIo", "HwtspIo", "main"]
 
-IO_PATHS = ("topic", "hwtsp")
+IO_PATHS = next(s.choices for s in CIRCUIT_MODEL_PARAMS if s.name == "io")
 """Values of the ``io`` parameter (see the module notes)."""
 DRAIN_PERIOD_S = 0.01
 """How often the answers of the hardware-timed loop are published from the executor [s]."""
@@ -314,27 +313,7 @@ class CircuitModelNode(BenchNode):
     def __init__(self) -> None:
         super().__init__("circuit_model")
         p = self.params
-        p.choice("mode", "emulate", ("monitor", "emulate"), "predict (monitor) or command the drive (emulate)")
-        p.number("rate_hz", 1000.0, 100.0, 10000.0, "Hz", "sample rate the network is discretised at")
-        p.text("suspension", "preset:fo_isd", "strut whose network is modelled: preset:NAME or a suspension YAML")
-        p.choice("network", "suspension", ("suspension", "none"), "the suspension's network, or none (no current)")
-        p.integer("oustaloup.cells", DEFAULT_CELLS, 1, 60, "Oustaloup cells per fractional element")
-        p.number("oustaloup.band_low", DEFAULT_BAND[0], 1e-6, 1e3, "rad/s", "Oustaloup band lower edge")
-        p.number("oustaloup.band_high", DEFAULT_BAND[1], 1.0, 1e7, "rad/s", "Oustaloup band upper edge")
-        p.number("force_per_current", 0.0, 0.0, 1e5, "N/A", "motor force constant Kf (0: sqrt(Ke))")
-        p.number("liveliness_lease", CIRCUIT_LEASE_S, 0.005, 60.0, "s", "liveliness lease of /rig/circuit/state")
-        p.number("guard.energy_limit", 1.0, 1e-6, 1e6, "J", "emulate: energy the port may deliver before the run stops")
-        p.number("guard.window", 1.0, 0.001, 600.0, "s", "emulate: sliding window of the passivity observer")
-        p.number("guard.loop_delay", 0.0, 0.0, 1.0, "s", "emulate: the I/O path's declared delay, whole samples")
-        p.number("port.error_window", 1.0, 0.01, 60.0, "s", "monitor: window of the predicted vs measured current")
-        p.choice(
-            "io",
-            "topic",
-            IO_PATHS,
-            "step on /rig/daq/samples (topic), or close the loop on the bench file's hardware-timed "
-            "single-point emulation device (hwtsp, emulate mode)",
-        )
-        p.text("bench", "", "io hwtsp: the lab bench file whose emulation: section runs the loop")
+        p.declare_all(CIRCUIT_MODEL_PARAMS)
         self.samples = HealthCounters("samples")
         self.counters.append(self.samples)
         self.model: hil.CircuitModel | None = None

@@ -47,11 +47,17 @@ import sys
 import time
 from typing import TYPE_CHECKING, Any
 
-from fosusp_core.contract import CIRCUIT_STATE_TOPIC, COMMAND_TOPIC, RIG_STATUS_TOPIC, RUN_STATUS_TOPIC, SAMPLES_TOPIC
+from fosusp_core.contract import (
+    CIRCUIT_STATE_TOPIC,
+    COMMAND_TOPIC,
+    DAQ_PARAMS,
+    RIG_STATUS_TOPIC,
+    RUN_STATUS_TOPIC,
+    SAMPLES_TOPIC,
+)
 from fosusp_interfaces.msg import ActuatorCommand, CircuitState, DaqSamples, PortSamples, RigStatus
-from rcl_interfaces.msg import ParameterDescriptor, ParameterType
 
-from bench_nodes.backends import BACKENDS, make_backend
+from bench_nodes.backends import make_backend
 from bench_nodes.backends.protocol import (
     CHANNELS,
     DAQ_STATUS_TOPIC,
@@ -65,7 +71,7 @@ from bench_nodes.backends.protocol import (
 )
 from bench_nodes.backends.sim_rig import msg_from_block
 from bench_nodes.diagnostics import HealthCounters, backend_values
-from bench_nodes.qos import CIRCUIT_LEASE_S, COMMAND, SENSOR, STATUS, circuit_state_qos
+from bench_nodes.qos import COMMAND, SENSOR, STATUS, circuit_state_qos
 from bench_nodes.runtime import (
     FINAL_STATES,
     FLUSH_WAIT_S,
@@ -120,18 +126,8 @@ class DaqNode(BenchNode):
     def __init__(self) -> None:
         super().__init__("daq")
         p = self.params
-        p.choice("backend", "sim", tuple(BACKENDS), "acquisition backend")
-        p.number("rate_hz", 1000.0, 100.0, 10000.0, "Hz", "sample rate")
-        p.text("samples_topic", SAMPLES_TOPIC, "sim backend: topic the simulated rig publishes its samples on")
-        p.text("bench", "", "nidaqmx backend: the bench file (chassis, modules, channels, scales, limits)")
-        p.number("poll_period", 0.005, 0.001, 0.1, "s", "how often blocks queued by a driver thread are taken off")
-        p.number("liveliness_lease", CIRCUIT_LEASE_S, 0.005, 60.0, "s", "liveliness lease of /rig/circuit/state")
-        self._drive_current = self._declare_flag(
-            "drive_current",
-            True,
-            "output backend: drive the motor drive's current from /rig/circuit/state in emulate mode; "
-            "false holds the current output at 0 A (a hardware-timed single-point device drives it)",
-        )
+        p.declare_all(DAQ_PARAMS)
+        self._drive_current = bool(p.get("drive_current"))
         self.samples = HealthCounters("samples")
         self.counters.append(self.samples)
         self.commands = HealthCounters("commands")  # on the counters list only with an output backend
@@ -157,15 +153,6 @@ class DaqNode(BenchNode):
         self._last_block = 0.0
         self._first_wall = 0.0
         self.publish_status(RigStatus.STATE_IDLE, "unconfigured")
-
-    def _declare_flag(self, name: str, default: bool, description: str) -> bool:
-        """A bool parameter, declared through the node's :class:`~bench_nodes.params.Declarer`.
-
-        The declarer has no bool kind; its common path still gives the one-line refusal of a
-        value of the wrong type and knows the name (unknown-parameter check).
-        """
-        d = ParameterDescriptor(description=description, type=ParameterType.PARAMETER_BOOL)
-        return bool(self.params._declare(name, bool(default), d))
 
     def configure(self) -> None:
         p = self.params

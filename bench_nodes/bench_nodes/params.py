@@ -1,10 +1,12 @@
 """Parameter declarations with descriptors, ranges and set-time validation.
 
-Every bench parameter is declared through these helpers: a numpydoc-style description with
-its unit, a ``FloatingPointRange``/``IntegerRange`` the middleware enforces on every set
-(a params file at start-up or a ``set_parameters`` call later), and for text parameters a
-list of allowed values checked by an on-set callback. A bad value is refused with its name,
-the value and the allowed range; at start-up that ends the process with exit code 2
+Every bench parameter is a :class:`fosusp_core.contract.ParamSpec` (name, type, default, range,
+unit, description: written once, in the contract) and a node declares its tuple of them with
+:meth:`Declarer.declare_all`. Each gets a description with its unit, a
+``FloatingPointRange``/``IntegerRange`` the middleware enforces on every set (a params file at
+start-up or a ``set_parameters`` call later), for a choice a list of allowed values checked by
+an on-set callback, and for a bool the bool type. A bad value is refused with its name, the
+value and the allowed range; at start-up that ends the process with exit code 2
 (:func:`bench_nodes.runtime.run_node`).
 """
 
@@ -13,9 +15,18 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
-from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult
+from rcl_interfaces.msg import (
+    FloatingPointRange,
+    IntegerRange,
+    ParameterDescriptor,
+    ParameterType,
+    SetParametersResult,
+)
 
 if TYPE_CHECKING:
+    from collections.abc import Iterable
+
+    from fosusp_core.contract import ParamSpec
     from rclpy.node import Node
     from rclpy.parameter import Parameter
 
@@ -89,8 +100,32 @@ class Declarer:
         """True if ``name`` was set at start-up (params file or command line), not left at its default."""
         return name in getattr(self._node, "_parameter_overrides", {})
 
-    def number(self, name: str, default: float, lo: float, hi: float, unit: str, description: str) -> float:
-        """A float parameter in ``[lo, hi]`` (unit in brackets in the description)."""
+    def declare(self, spec: ParamSpec) -> object:
+        """Declare ``spec`` on the node and return its value (the default or what start-up set).
+
+        Raises
+        ------
+        BadParameter
+            The value given at start-up is out of range, of the wrong type or not a choice.
+        """
+        if spec.kind in ("float", "int"):
+            lo, hi = spec.lo, spec.hi
+            assert lo is not None and hi is not None  # ParamSpec refuses a number without a range
+            if spec.kind == "float":
+                return self._number(spec.name, float(spec.default), lo, hi, spec.unit, spec.description)
+            return self._integer(spec.name, int(spec.default), int(lo), int(hi), spec.description)
+        if spec.kind == "choice":
+            return self._choice(spec.name, str(spec.default), spec.choices, spec.description)
+        if spec.kind == "bool":
+            return self._flag(spec.name, bool(spec.default), spec.description)
+        return self._text(spec.name, str(spec.default), spec.description)
+
+    def declare_all(self, specs: Iterable[ParamSpec]) -> None:
+        """Declare every spec of ``specs`` (a node's tuple in :mod:`fosusp_core.contract`), in order."""
+        for spec in specs:
+            self.declare(spec)
+
+    def _number(self, name: str, default: float, lo: float, hi: float, unit: str, description: str) -> float:
         self._ranges[name] = f"{lo:g} .. {hi:g} {unit}"
         d = ParameterDescriptor(
             description=f"{description} [{unit}]",
@@ -98,16 +133,14 @@ class Declarer:
         )
         return float(self._declare(name, float(default), d))  # type: ignore[arg-type]
 
-    def integer(self, name: str, default: int, lo: int, hi: int, description: str) -> int:
-        """An integer parameter in ``[lo, hi]``."""
+    def _integer(self, name: str, default: int, lo: int, hi: int, description: str) -> int:
         self._ranges[name] = f"{lo} .. {hi}"
         d = ParameterDescriptor(
             description=description, integer_range=[IntegerRange(from_value=int(lo), to_value=int(hi), step=1)]
         )
         return int(self._declare(name, int(default), d))  # type: ignore[call-overload]
 
-    def choice(self, name: str, default: str, values: tuple[str, ...], description: str) -> str:
-        """A text parameter that must be one of ``values``."""
+    def _choice(self, name: str, default: str, values: tuple[str, ...], description: str) -> str:
         self._choices[name] = _Choice(values)
         self._ranges[name] = "one of " + ", ".join(values)
         d = ParameterDescriptor(description=f"{description} (one of {', '.join(values)})")
@@ -116,10 +149,14 @@ class Declarer:
             raise BadParameter(f"{self._node.get_name()}: parameter {name} = {value!r}: must be one of {values}")
         return value
 
-    def text(self, name: str, default: str, description: str) -> str:
-        """A free text parameter (a path, an identifier)."""
+    def _text(self, name: str, default: str, description: str) -> str:
         self._ranges[name] = "text"
         return str(self._declare(name, default, ParameterDescriptor(description=description)))
+
+    def _flag(self, name: str, default: bool, description: str) -> bool:
+        self._ranges[name] = "true or false"
+        d = ParameterDescriptor(description=description, type=ParameterType.PARAMETER_BOOL)
+        return bool(self._declare(name, bool(default), d))
 
     def get(self, name: str) -> object:
         """The parameter's current value (after any set since declaration)."""

@@ -37,15 +37,14 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from fosusp_core.contract import (
-    CIRCUIT_STATE_TOPIC,
-    COMMAND_TOPIC,
     DIAGNOSTICS_TOPIC,
+    RECORDER_PARAMS,
+    RECORDER_REQUIRED_TOPICS,
     RECORDER_START_SERVICE,
     RECORDER_STOP_SERVICE,
     RIG_PREFIX,
     RIG_STATUS_TOPIC,
     RUN_STATUS_TOPIC,
-    SAMPLES_TOPIC,
     Refusal,
 )
 from fosusp_core.errors import FosuspError
@@ -60,14 +59,15 @@ from fosusp_core.records import (
 from fosusp_core.yaml_files import load_yaml_text
 from fosusp_interfaces.msg import RigStatus
 from fosusp_interfaces.srv import StartRun, StopRun
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile
 
 from bench_nodes.polled import PolledSubscription
-from bench_nodes.qos import DIAGNOSTICS, SENSOR, STATUS
+from bench_nodes.qos import DIAGNOSTICS, SENSOR, STATUS, matching
 from bench_nodes.runtime import BenchNode, run_node, write_json
 
 if TYPE_CHECKING:
     from collections.abc import Mapping
+
+    from rclpy.qos import QoSProfile
 
 __all__ = ["RecorderNode", "KNOWN_TOPICS", "main"]
 
@@ -78,7 +78,7 @@ KNOWN_TOPICS: dict[str, str] = {
     DIAGNOSTICS_TOPIC: "diagnostic_msgs/msg/DiagnosticArray",
 }
 """Topics subscribed at configure (name -> message type); others under /rig are discovered."""
-REQUIRED_TOPICS = (SAMPLES_TOPIC, COMMAND_TOPIC, CIRCUIT_STATE_TOPIC)
+REQUIRED_TOPICS = RECORDER_REQUIRED_TOPICS
 """The bench loop's data topics: the recorder starts no run before it has matched each."""
 _SLOW = {RIG_STATUS_TOPIC: 10.0, ACTUATOR_STATUS: 10.0, DIAGNOSTICS_TOPIC: 5.0}  # expected rates [Hz]
 _OUTCOME = {
@@ -96,14 +96,7 @@ def _qos_for(name: str, offered: Any = None) -> QoSProfile:
         return DIAGNOSTICS
     if name in KNOWN_TOPICS or offered is None:
         return SENSOR
-    return QoSProfile(
-        history=HistoryPolicy.KEEP_LAST,
-        depth=SENSOR.depth,
-        reliability=offered.reliability,
-        durability=offered.durability
-        if offered.durability == DurabilityPolicy.TRANSIENT_LOCAL
-        else DurabilityPolicy.VOLATILE,
-    )
+    return matching(offered)
 
 
 def _matched(sub: Any) -> int:
@@ -142,17 +135,7 @@ class RecorderNode(BenchNode):
     def __init__(self) -> None:
         super().__init__("recorder")
         p = self.params
-        p.text("bag_dir", "", "folder of the bags, one <run_id>/ folder each (empty: <run_dir>/bags)")
-        p.number("max_loss_s", 1.0, 0.05, 10.0, "s", "most data a crash of the recorder may lose")
-        p.number("discovery_period", 0.5, 0.05, 10.0, "s", "how often new /rig topics are looked for")
-        p.number("drain_quiet", 0.3, 0.02, 10.0, "s", "data topics quiet this long after a stop: all is in")
-        p.number("drain_timeout", 5.0, 0.1, 60.0, "s", "longest wait for the last messages after a stop")
-        p.number("poll_period", 0.02, 0.001, 0.5, "s", "how often the data topics' queued messages are taken")
-        p.text(
-            "required_topics",
-            ",".join(REQUIRED_TOPICS),
-            "comma-separated topics a run is not started without a matched publisher of (empty: none)",
-        )
+        p.declare_all(RECORDER_PARAMS)
         self.subs: dict[str, Any] = {}
         """Per topic, its subscription: a :class:`PolledSubscription` for a data topic, else a callback one."""
         self.types: dict[str, str] = {}

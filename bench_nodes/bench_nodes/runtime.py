@@ -40,7 +40,7 @@ import numpy as np
 import rclpy
 from diagnostic_msgs.msg import DiagnosticStatus
 from fosusp_core.atomic_files import atomic_open
-from fosusp_core.contract import CIRCUIT_STATUS_TOPIC, PORT_TOPIC, SUMMARY_TOPIC
+from fosusp_core.contract import CIRCUIT_STATUS_TOPIC, EXECUTOR, NODE_PARAMS, PORT_TOPIC, SUMMARY_TOPIC
 from fosusp_interfaces.msg import RigStatus, RunSummary
 from rclpy.lifecycle import LifecycleNode, LifecycleState, TransitionCallbackReturn
 from rclpy.signals import SignalHandlerOptions
@@ -68,7 +68,7 @@ __all__ = [
     "load_suspension",
 ]
 
-EXECUTORS = ("events", "single_threaded")
+EXECUTORS = EXECUTOR.choices
 """The circuit model's run verdict (RigStatus): FAULT with the reason when its passivity guard trips."""
 """The motor's measured terminal voltage and current (PortSamples), when the bench measures them."""
 FINAL_STATES = (RigStatus.STATE_FINISHED, RigStatus.STATE_FAULT, RigStatus.STATE_ESTOP)
@@ -103,10 +103,9 @@ class BenchNode(LifecycleNode):
     def __init__(self, name: str) -> None:
         super().__init__(name)
         self.params = Declarer(self)
-        self.executor_kind = self.params.choice(
-            "executor", "events", EXECUTORS, "rclpy executor this node's process spins"
-        )
-        self.run_dir = Path(self.params.text("run_dir", "out/runs", "folder for run summaries, one sub-folder per run"))
+        self.params.declare_all(NODE_PARAMS)
+        self.executor_kind = self.params.s("executor")
+        self.run_dir = Path(self.params.s("run_dir"))
         self.lifecycle = "unconfigured"
         self.fault_line = ""
         """The fault that ended the last activation (:meth:`fail_active`), as one line; "" if none."""

@@ -51,14 +51,20 @@ from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
-from fosusp_core.contract import CIRCUIT_STATE_TOPIC, COMMAND_TOPIC, RIG_STATUS_TOPIC, RUN_STATUS_TOPIC, SAMPLES_TOPIC
-from fosusp_core.simulate import DEFAULT_BAND, DEFAULT_CELLS
+from fosusp_core.contract import (
+    CIRCUIT_STATE_TOPIC,
+    COMMAND_TOPIC,
+    RIG_STATUS_TOPIC,
+    RUN_STATUS_TOPIC,
+    SAMPLES_TOPIC,
+    SIM_RIG_PARAMS,
+)
 from fosusp_interfaces.msg import ActuatorCommand, CircuitState, DaqSamples, PortSamples, RigStatus
 from rclpy.event_handler import SubscriptionEventCallbacks
 
 from bench_nodes.diagnostics import HealthCounters
 from bench_nodes.polled import owner_name
-from bench_nodes.qos import CIRCUIT_LEASE_S, COMMAND, SENSOR, STATUS, circuit_state_qos
+from bench_nodes.qos import COMMAND, SENSOR, STATUS, circuit_state_qos
 from bench_nodes.runtime import CIRCUIT_STATUS_TOPIC, PORT_TOPIC, BenchNode, load_suspension, run_node
 from fosusp_core import hil
 
@@ -130,47 +136,8 @@ class SimRigNode(BenchNode):
     def __init__(self) -> None:
         super().__init__("sim_rig")
         p = self.params
-        self.mode = p.choice("mode", "lockstep", ("lockstep", "realtime"), "loop pacing")
-        p.number("rate_hz", 1000.0, 100.0, 10000.0, "Hz", "sample rate of the loop")
-        p.text("suspension", "preset:fo_isd", "strut on the rig: preset:NAME or a suspension YAML path")
-        p.choice(
-            "electrical",
-            "emulated",
-            ("emulated", "built"),
-            "motor drive follows the circuit model's current (emulated) or the network is on the motor (built)",
-        )
-        p.number("actuator.natural_frequency", 0.0, 0.0, 2000.0, "Hz", "servo natural frequency (0: ideal actuator)")
-        p.number("actuator.damping", 0.7, 0.05, 10.0, "-", "servo damping ratio")
-        p.number("actuator.delay", 0.0, 0.0, 0.1, "s", "servo transport delay, whole samples")
-        p.number("drive.delay", 0.0, 0.0, 1.0, "s", "emulated drive: loop delay of each current command, whole samples")
-        p.number("drive.bandwidth", 0.0, 0.0, 1e5, "Hz", "emulated drive: current-loop bandwidth (0: ideal)")
-        p.number("sensors.accel_noise", 0.0, 0.0, 100.0, "m/s^2", "accelerometer noise RMS")
-        p.number("sensors.laser_resolution", 0.0, 0.0, 1e-2, "m", "laser displacement quantisation step (0: none)")
-        p.number("sensors.load_noise", 0.0, 0.0, 1e4, "N", "load-cell noise RMS")
-        p.integer("sensors.seed", 0, 0, 2**31 - 1, "seed of the sensor noise (the same per run)")
-        p.integer("oustaloup.cells", DEFAULT_CELLS, 1, 60, "Oustaloup cells per fractional element (built network)")
-        p.number("oustaloup.band_low", DEFAULT_BAND[0], 1e-6, 1e3, "rad/s", "Oustaloup band lower edge")
-        p.number("oustaloup.band_high", DEFAULT_BAND[1], 1.0, 1e7, "rad/s", "Oustaloup band upper edge")
-        p.number("force_per_current", 0.0, 0.0, 1e5, "N/A", "motor force constant Kf (0: sqrt(Ke))")
-        p.number(
-            "circuit_timeout",
-            0.03,
-            0.001,
-            60.0,
-            "s",
-            "lockstep: a circuit state this late from a circuit model that is not alive is missing",
-        )
-        p.number("liveliness_lease", CIRCUIT_LEASE_S, 0.005, 60.0, "s", "liveliness lease of /rig/circuit/state")
-        p.number("stall_timeout", 5.0, 0.01, 600.0, "s", "lockstep: a circuit state this late is missing")
-        p.number("command_timeout", 2.0, 0.01, 600.0, "s", "wall time an actuator command may take before the run ends")
-        p.integer("missing_limit", 20, 1, 100000, "realtime: consecutive cycles without circuit state before FAULT")
-        p.number("deadline_tolerance", 5e-4, 0.0, 0.1, "s", "realtime: a sample later than this after its tick misses")
-        p.number("spin_margin", 2e-4, 0.0, 0.01, "s", "realtime: poll (not wait) this long before each tick")
-        p.text(
-            "expected_readers",
-            "circuit_model,actuator",
-            "nodes that must read /rig/daq/samples before the rig is ARMED (comma-separated)",
-        )
+        p.declare_all(SIM_RIG_PARAMS)
+        self.mode = p.s("mode")
         self.cmd_counts = HealthCounters("command")
         self.circuit_counts = HealthCounters("circuit_state")
         self.sample_counts = HealthCounters("signals")

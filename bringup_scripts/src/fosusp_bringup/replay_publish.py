@@ -392,9 +392,6 @@ def _message_class(msgtype: str, topic: str) -> Any:
 
 def _qos_profile(topic: str, recorded: Sequence[Any]) -> Any:
     """The QoS to offer on ``topic`` (see the module notes)."""
-    from rclpy.duration import Duration
-    from rclpy.qos import DurabilityPolicy, HistoryPolicy, LivelinessPolicy, QoSProfile, ReliabilityPolicy
-
     from bench_nodes import qos as bench
 
     known = {
@@ -409,24 +406,7 @@ def _qos_profile(topic: str, recorded: Sequence[Any]) -> Any:
         return known[topic]
     if not recorded:
         return bench.SENSOR
-    q = recorded[0]
-
-    def code(policy: Any) -> int:  # rosbags' Qos* enums, numbered as rmw's policies
-        return int(getattr(policy, "value", policy))
-
-    profile = QoSProfile(
-        history=HistoryPolicy.KEEP_ALL if code(q.history) == 2 else HistoryPolicy.KEEP_LAST,
-        depth=max(1, int(q.depth)),
-        reliability=ReliabilityPolicy.BEST_EFFORT if code(q.reliability) == 2 else ReliabilityPolicy.RELIABLE,
-        durability=DurabilityPolicy.TRANSIENT_LOCAL if code(q.durability) == 1 else DurabilityPolicy.VOLATILE,
-    )
-    for name in ("deadline", "lifespan", "liveliness_lease_duration"):
-        t = getattr(q, name)
-        if int(t.sec) < 2**31:  # rosbag2 writes "infinite" as sec = 9223372036 (or 2147483647)
-            setattr(profile, name, Duration(seconds=int(t.sec), nanoseconds=int(t.nsec)))
-    if code(q.liveliness) == 3:
-        profile.liveliness = LivelinessPolicy.MANUAL_BY_TOPIC
-    return profile
+    return bench.recorded_qos(recorded[0])
 
 
 def publish(

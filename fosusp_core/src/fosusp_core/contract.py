@@ -1,4 +1,4 @@
-"""The bench graph's wire contract: topic and service names, run states and refusal codes.
+"""The bench graph's contract: topic and service names, QoS, run states, refusal codes, node parameters.
 
 Everything that crosses a process boundary is named here once, so that the nodes, the
 launcher, the recorder, replay and the reports agree by construction and none of them decides
@@ -14,11 +14,55 @@ the circuit model's answer to each sample; ``/rig/circuit/status`` its passivity
 verdict; ``/rig/actuator/command`` the displacement commands; ``/rig/actuator/status`` the run
 controller's state; ``/rig/status`` the (simulated) rig's state; ``/rig/run/summary`` every
 node's summary of a run that has ended.
+
+QoS profiles
+------------
+The profiles every reader and writer of a topic use, as plain data (:class:`QosSpec`);
+``bench_nodes.qos`` turns them into rclpy profiles. Sensor streams (``/rig/daq/samples``,
+``/rig/circuit/state``) are RELIABLE with a deep KEEP_LAST queue rather than the best-effort
+``qos_profile_sensor_data`` (depth 5): the lockstep loop needs every sample (a dropped one stalls
+the step it belongs to, and the rig would report it as a missing input), and a realtime run must
+lose none. Best effort would lose a sample as soon as a subscriber stalls for 5 ms; measured here,
+a reliable writer costs ~40 us more per publish and ~15 % more CPU per delivered message on
+loopback, a price worth paying. The depth (:data:`STALL_BUDGET_S` at 1 kHz, ~0.4 MB a reader)
+absorbs the ~130 ms stalls measured on this machine (docs/ROS.md, "Timing") with margin, and lets
+an off-loop reader (the DAQ's record) trail a lockstep run that goes faster than real time.
+Commands are RELIABLE too: a lost command is a lost step. Status and diagnostics are small and
+slow; status is TRANSIENT_LOCAL so a late joiner sees the rig's current state.
+
+Parameters
+----------
+Every node parameter's name, type, default, range, unit and description is a
+:class:`ParamSpec` (:mod:`fosusp_core.contract_params`, re-exported here), declared once and
+listed in each node's tuple (``SIM_RIG_PARAMS`` ... ; ``NODE_PARAMS`` for the ones every bench
+node takes); a parameter several nodes take is one object in several tuples.
 """
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+from dataclasses import dataclass
 from enum import IntEnum
+from types import MappingProxyType
+
+from fosusp_core.contract_params import (
+    ACTUATOR_OWN,
+    BENCH,
+    CIRCUIT_MODEL_OWN,
+    DAQ_OWN,
+    EXECUTOR,
+    FORCE_PER_CURRENT,
+    OUSTALOUP_BAND_HIGH,
+    OUSTALOUP_BAND_LOW,
+    OUSTALOUP_CELLS,
+    RATE_HZ,
+    RECORDER_OWN,
+    RUN_DIR,
+    SIM_RIG_OWN,
+    SUSPENSION,
+    ParamKind,
+    ParamSpec,
+)
 
 __all__ = [
     "RIG_PREFIX",
@@ -42,6 +86,38 @@ __all__ = [
     "FINAL_STATES",
     "Refusal",
     "TRANSIENT_REFUSALS",
+    "QosSpec",
+    "STALL_BUDGET_S",
+    "SENSOR_PROFILE",
+    "COMMAND_PROFILE",
+    "CIRCUIT_LEASE_S",
+    "CIRCUIT_STATE_PROFILE",
+    "STATUS_PROFILE",
+    "SUMMARY_PROFILE",
+    "DIAGNOSTICS_PROFILE",
+    "ParamKind",
+    "ParamSpec",
+    "EXECUTOR",
+    "RUN_DIR",
+    "RATE_HZ",
+    "SUSPENSION",
+    "OUSTALOUP_CELLS",
+    "OUSTALOUP_BAND_LOW",
+    "OUSTALOUP_BAND_HIGH",
+    "FORCE_PER_CURRENT",
+    "LIVELINESS_LEASE",
+    "BENCH",
+    "RIG_STATUS_TOPIC_PARAM",
+    "SAMPLES_TOPIC_PARAM",
+    "RECORDER_REQUIRED_TOPICS",
+    "REQUIRED_TOPICS_PARAM",
+    "NODE_PARAMS",
+    "SIM_RIG_PARAMS",
+    "ACTUATOR_PARAMS",
+    "CIRCUIT_MODEL_PARAMS",
+    "DAQ_PARAMS",
+    "RECORDER_PARAMS",
+    "PARAMS_BY_NODE",
 ]
 
 RIG_PREFIX = "/rig/"
@@ -116,3 +192,128 @@ class Refusal(IntEnum):
 TRANSIENT_REFUSALS = frozenset({Refusal.DAQ_NOT_ACQUIRING, Refusal.RIG_NOT_ARMED, Refusal.NO_RIG, Refusal.NOT_READY})
 """Refusals that clear by themselves right after a bring-up (each reader matches on its own
 time): a caller may retry these, and only these, for a few seconds."""
+
+
+# ---------------------------------------------------------------------------- QoS profiles
+@dataclass(frozen=True, kw_only=True)
+class QosSpec:
+    """A QoS profile as plain data (KEEP_LAST history always; see the module notes).
+
+    Attributes
+    ----------
+    depth : int
+        KEEP_LAST queue depth [messages].
+    reliable : bool
+        RELIABLE (True) or BEST_EFFORT.
+    transient_local : bool
+        TRANSIENT_LOCAL (a late joiner gets the last ``depth`` messages) or VOLATILE.
+    liveliness_lease : float or None
+        AUTOMATIC liveliness with this lease [s]; None: the middleware's default (infinite).
+    """
+
+    depth: int
+    reliable: bool = True
+    transient_local: bool = False
+    liveliness_lease: float | None = None
+
+    def __post_init__(self) -> None:
+        if self.depth < 1:
+            raise ValueError(f"QoS depth must be at least 1, not {self.depth}")
+        if self.liveliness_lease is not None and not self.liveliness_lease > 0:
+            raise ValueError(f"liveliness lease must be > 0 s, not {self.liveliness_lease}")
+
+
+STALL_BUDGET_S = 2.0
+"""Seconds of 1 kHz traffic a queue can hold before a subscriber falls behind."""
+
+SENSOR_PROFILE = QosSpec(depth=int(1000 * STALL_BUDGET_S))
+"""``/rig/daq/samples`` and ``/rig/daq/port``: reliable, :data:`STALL_BUDGET_S` deep, volatile."""
+COMMAND_PROFILE = QosSpec(depth=int(1000 * STALL_BUDGET_S))
+"""``/rig/actuator/command``: as the samples (a lost command is a lost step)."""
+
+CIRCUIT_LEASE_S = 0.03
+"""Default liveliness lease of ``/rig/circuit/state`` [s] (parameter ``liveliness_lease``).
+
+The rig must tell a circuit model that is gone (killed, crashed) from one that is only slow: in
+lockstep a slow answer costs nothing but wall time, while a missing one must stop the run within
+50 ms. Fast DDS asserts AUTOMATIC liveliness for a live process; measured here, a SIGKILLed
+writer is reported not alive one lease after its last message. A machine so loaded that a live
+process gets no CPU for a lease is reported the same way: raise the lease there.
+"""
+CIRCUIT_STATE_PROFILE = QosSpec(depth=int(1000 * STALL_BUDGET_S), liveliness_lease=CIRCUIT_LEASE_S)
+"""``/rig/circuit/state``: the sensor profile with a liveliness lease (replace it with the
+``liveliness_lease`` parameter's value; writer and reader must use the same lease, since a writer
+offering a longer one does not match)."""
+STATUS_PROFILE = QosSpec(depth=10, transient_local=True)
+"""The ``RigStatus`` topics: reliable, and the last ones kept for a late joiner."""
+SUMMARY_PROFILE = QosSpec(depth=32, transient_local=True)
+"""Run summaries: reliable, and kept for a reader that joins after the run (eight runs of four nodes)."""
+DIAGNOSTICS_PROFILE = QosSpec(depth=50)
+"""``/diagnostics``: reliable, volatile."""
+
+
+# ---------------------------------------------------------------------------- node parameters
+LIVELINESS_LEASE = ParamSpec.real(
+    "liveliness_lease",
+    CIRCUIT_LEASE_S,
+    lo=0.005,
+    hi=60.0,
+    unit="s",
+    description="liveliness lease of /rig/circuit/state",
+)
+RIG_STATUS_TOPIC_PARAM = ParamSpec.text(
+    "rig_status_topic", RIG_STATUS_TOPIC, description="where the rig reports ARMED (the lab: the DAQ's status topic)"
+)
+SAMPLES_TOPIC_PARAM = ParamSpec.text(
+    "samples_topic", SAMPLES_TOPIC, description="sim backend: topic the simulated rig publishes its samples on"
+)
+RECORDER_REQUIRED_TOPICS = (SAMPLES_TOPIC, COMMAND_TOPIC, CIRCUIT_STATE_TOPIC)
+"""The topics the recorder needs a matched publisher of before it starts a run (by default)."""
+REQUIRED_TOPICS_PARAM = ParamSpec.text(
+    "required_topics",
+    ",".join(RECORDER_REQUIRED_TOPICS),
+    description="comma-separated topics a run is not started without a matched publisher of (empty: none)",
+)
+
+NODE_PARAMS: tuple[ParamSpec, ...] = (EXECUTOR, RUN_DIR)
+"""What every bench node takes (``bench_nodes.runtime.BenchNode``)."""
+SIM_RIG_PARAMS: tuple[ParamSpec, ...] = (
+    RATE_HZ,
+    SUSPENSION,
+    OUSTALOUP_CELLS,
+    OUSTALOUP_BAND_LOW,
+    OUSTALOUP_BAND_HIGH,
+    FORCE_PER_CURRENT,
+    LIVELINESS_LEASE,
+    *SIM_RIG_OWN,
+)
+"""``sim_rig``: the simulated rig's (besides :data:`NODE_PARAMS`)."""
+ACTUATOR_PARAMS: tuple[ParamSpec, ...] = (RATE_HZ, *ACTUATOR_OWN, BENCH, RIG_STATUS_TOPIC_PARAM)
+"""``actuator``: the run controller's (besides :data:`NODE_PARAMS`)."""
+CIRCUIT_MODEL_PARAMS: tuple[ParamSpec, ...] = (
+    RATE_HZ,
+    SUSPENSION,
+    OUSTALOUP_CELLS,
+    OUSTALOUP_BAND_LOW,
+    OUSTALOUP_BAND_HIGH,
+    FORCE_PER_CURRENT,
+    LIVELINESS_LEASE,
+    *CIRCUIT_MODEL_OWN,
+    BENCH,
+)
+"""``circuit_model``: the circuit model's (besides :data:`NODE_PARAMS`)."""
+DAQ_PARAMS: tuple[ParamSpec, ...] = (RATE_HZ, SAMPLES_TOPIC_PARAM, BENCH, LIVELINESS_LEASE, *DAQ_OWN)
+"""``daq``: the acquisition's (besides :data:`NODE_PARAMS`)."""
+RECORDER_PARAMS: tuple[ParamSpec, ...] = (*RECORDER_OWN, REQUIRED_TOPICS_PARAM)
+"""``recorder``: the recorder's (besides :data:`NODE_PARAMS`)."""
+
+PARAMS_BY_NODE: Mapping[str, tuple[ParamSpec, ...]] = MappingProxyType(
+    {
+        "sim_rig": NODE_PARAMS + SIM_RIG_PARAMS,
+        "actuator": NODE_PARAMS + ACTUATOR_PARAMS,
+        "circuit_model": NODE_PARAMS + CIRCUIT_MODEL_PARAMS,
+        "daq": NODE_PARAMS + DAQ_PARAMS,
+        "recorder": NODE_PARAMS + RECORDER_PARAMS,
+    }
+)
+"""Every parameter each node declares, by node name."""
