@@ -50,12 +50,18 @@ from fosusp_core.contract import (
     DAQ_STATUS_TOPIC,
     DIAGNOSTICS_TOPIC,
     ESTOP_SERVICE,
+    EXECUTOR,
+    FORCE_PER_CURRENT,
+    LIVELINESS_LEASE,
+    RATE_HZ,
     RIG_STATUS_TOPIC,
+    RUN_DIR,
     RUN_STATUS_TOPIC,
     SAMPLES_TOPIC,
     START_RUN_SERVICE,
     STOP_RUN_SERVICE,
     SUMMARY_TOPIC,
+    SUSPENSION,
     TRANSIENT_REFUSALS,
     Refusal,
     RunState,
@@ -121,15 +127,15 @@ _TOP_KEYS = {
     "lockstep",
     "nodes",
 }
-_SHARED = {  # top-level key -> nodes that take it as a parameter
-    "executor": ("sim_rig", "daq", "circuit_model", "actuator"),
-    "rate_hz": ("sim_rig", "daq", "circuit_model", "actuator"),
-    "run_dir": ("sim_rig", "daq", "circuit_model", "actuator"),
+_SHARED = {  # top-level key -> nodes that take it as a parameter (fosusp_core.contract's names)
+    EXECUTOR.name: ("sim_rig", "daq", "circuit_model", "actuator"),
+    RATE_HZ.name: ("sim_rig", "daq", "circuit_model", "actuator"),
+    RUN_DIR.name: ("sim_rig", "daq", "circuit_model", "actuator"),
     "mode": ("sim_rig",),
-    "suspension": ("sim_rig", "circuit_model"),
-    "oustaloup": ("sim_rig", "circuit_model"),
-    "force_per_current": ("sim_rig", "circuit_model"),
-    "liveliness_lease": ("sim_rig", "circuit_model", "daq"),  # daq: the AO reads /rig/circuit/state (hw)
+    SUSPENSION.name: ("sim_rig", "circuit_model"),
+    "oustaloup": ("sim_rig", "circuit_model"),  # the oustaloup.* section
+    FORCE_PER_CURRENT.name: ("sim_rig", "circuit_model"),
+    LIVELINESS_LEASE.name: ("sim_rig", "circuit_model", "daq"),  # daq: the AO reads /rig/circuit/state (hw)
 }
 _FINAL = {RunState.FINISHED: "finished", RunState.FAULT: "fault", RunState.ESTOP: "estop"}  # final state -> outcome
 _READERS_OF_SAMPLES = frozenset({"daq", "circuit_model", "actuator"})
@@ -521,10 +527,10 @@ class _Monitor:
 
     def __init__(self, domain_id: int) -> None:
         import rclpy
+        from bench_nodes.qos import DIAGNOSTICS, STATUS, SUMMARY
         from diagnostic_msgs.msg import DiagnosticArray
         from fosusp_interfaces.msg import RigStatus, RunSummary
         from rclpy.executors import SingleThreadedExecutor
-        from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
         from rclpy.signals import SignalHandlerOptions
 
         self.ctx = rclpy.Context()
@@ -533,13 +539,7 @@ class _Monitor:
         self._clients: dict[tuple[str, Any], tuple[Any, float]] = {}
         self.executor = SingleThreadedExecutor(context=self.ctx)
         self.executor.add_node(self.node)
-        status_qos = QoSProfile(
-            history=HistoryPolicy.KEEP_LAST,
-            depth=10,
-            reliability=ReliabilityPolicy.RELIABLE,
-            durability=DurabilityPolicy.TRANSIENT_LOCAL,
-        )
-        diag_qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=50, reliability=ReliabilityPolicy.RELIABLE)
+        status_qos, diag_qos = STATUS, DIAGNOSTICS
         self.lock = threading.Lock()
         self.rig_status: Any = None
         self.daq_status: Any = None
@@ -554,13 +554,7 @@ class _Monitor:
         self.node.create_subscription(RigStatus, DAQ_STATUS_TOPIC, self._on_daq, status_qos)
         self.node.create_subscription(RigStatus, RUN_STATUS_TOPIC, self._on_run, status_qos)
         self.node.create_subscription(DiagnosticArray, DIAGNOSTICS_TOPIC, self._on_diag, diag_qos)
-        summary_qos = QoSProfile(
-            history=HistoryPolicy.KEEP_LAST,
-            depth=32,
-            reliability=ReliabilityPolicy.RELIABLE,
-            durability=DurabilityPolicy.TRANSIENT_LOCAL,
-        )
-        self.node.create_subscription(RunSummary, SUMMARY_TOPIC, self._on_summary, summary_qos)
+        self.node.create_subscription(RunSummary, SUMMARY_TOPIC, self._on_summary, SUMMARY)
         self._stop = threading.Event()
         self.thread = threading.Thread(target=self._spin, name="fosusp-launcher-spin", daemon=True)
         self.thread.start()
