@@ -151,7 +151,6 @@ _WIRING: tuple[tuple[str, str, frozenset[str]], ...] = (
 )
 """Endpoints every graph has once active: topic, kind, the nodes that must own one."""
 _SETTLE_S = 0.3  # after discovery, for the writers' side of matching to catch up
-_RUNNING = (2, 3)  # RigStatus RUNNING, RAMPING_DOWN
 _CONFIRM_AFTER_S = 3.0  # without an answer, ask whether the call took effect (a lost reply)
 TEARDOWN_S = 10.0
 """Longest the launcher waits for its own DDS participant to be destroyed [s]."""
