@@ -22,6 +22,7 @@ import fosusp_core.records as R
 import numpy as np
 import pytest
 import yaml
+from fosusp_core.contract import SENSOR_PROFILE, STATUS_PROFILE
 from fosusp_core.errors import BagError, BagWriteError, ParameterError
 from fosusp_core.metrics import rms
 from fosusp_core.records._cdr import Payloads, decode, encode, layout_of
@@ -322,7 +323,8 @@ def test_metadata_yaml_is_rosbag2_version_9(run20: tuple[Path, dict[str, Any]], 
         assert md["type_description_hash"] == interfaces.type_hash(md["type"]) == rosidl_hashes()[md["type"]]
         (qos,) = md["offered_qos_profiles"]
         assert qos["reliability"] == "reliable" and qos["history"] == "keep_last"
-        want = ("transient_local", 10) if name == R.STATUS_TOPIC else ("volatile", 500)
+        status = name == R.STATUS_TOPIC  # offered as the nodes offer it (the contract's profiles)
+        want = ("transient_local", STATUS_PROFILE.depth) if status else ("volatile", SENSOR_PROFILE.depth)
         assert (qos["durability"], qos["depth"]) == want
         assert qos["deadline"] == {"sec": 9223372036, "nsec": 854775807}
     custom = meta["custom_data"]

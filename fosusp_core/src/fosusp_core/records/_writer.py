@@ -48,7 +48,15 @@ from rosbags.rosbag2 import StoragePlugin, Writer, WriterError
 from rosbags.rosbag2.enums import CompressionFormat, CompressionMode
 from rosbags.rosbag2.storage_mcap import McapWriter, write_record, write_string, write_uint32
 
-from fosusp_core.contract import CIRCUIT_STATE_TOPIC, COMMAND_TOPIC, RIG_STATUS_TOPIC, SAMPLES_TOPIC
+from fosusp_core.contract import (
+    CIRCUIT_STATE_TOPIC,
+    COMMAND_TOPIC,
+    RIG_STATUS_TOPIC,
+    SAMPLES_TOPIC,
+    SENSOR_PROFILE,
+    STATUS_PROFILE,
+    QosSpec,
+)
 from fosusp_core.errors import BagError, BagWriteError
 from fosusp_core.records._cdr import HEADER, Payloads, encode, fields_of, layout_of
 from fosusp_core.records._interfaces import (
@@ -98,12 +106,12 @@ INFINITE = QosTime(9223372036, 854775807)
 """rosbag2's spelling of an infinite QoS duration (RMW_DURATION_INFINITE) in version 9 metadata."""
 
 
-def _qos(depth: int, durability: QosDurability) -> Qos:
+def _qos(spec: QosSpec) -> Qos:
     return Qos(
         history=QosHistory.KEEP_LAST,
-        depth=depth,
-        reliability=QosReliability.RELIABLE,
-        durability=durability,
+        depth=spec.depth,
+        reliability=QosReliability.RELIABLE if spec.reliable else QosReliability.BEST_EFFORT,
+        durability=QosDurability.TRANSIENT_LOCAL if spec.transient_local else QosDurability.VOLATILE,
         deadline=INFINITE,
         lifespan=INFINITE,
         liveliness=QosLiveliness.AUTOMATIC,
@@ -112,10 +120,10 @@ def _qos(depth: int, durability: QosDurability) -> Qos:
     )
 
 
-SENSOR_QOS = _qos(500, QosDurability.VOLATILE)
-"""Offered QoS of the 1 kHz streams: reliable, keep last 500, volatile (bench_nodes/qos.py SENSOR, COMMAND)."""
-STATUS_QOS = _qos(10, QosDurability.TRANSIENT_LOCAL)
-"""Offered QoS of the rig status: reliable, keep last 10, transient local (bench_nodes/qos.py STATUS)."""
+SENSOR_QOS = _qos(SENSOR_PROFILE)
+"""Offered QoS of the 1 kHz streams (the contract's :data:`~fosusp_core.contract.SENSOR_PROFILE`)."""
+STATUS_QOS = _qos(STATUS_PROFILE)
+"""Offered QoS of the rig status (the contract's :data:`~fosusp_core.contract.STATUS_PROFILE`)."""
 
 
 @dataclass(frozen=True, kw_only=True)
