@@ -1,0 +1,421 @@
+"""Model beside measurement: the predictions of a bench run and the split of its gap to the design.
+
+A bench run is compared with two predictions (docs/PHYSICS.md §9.1):
+
+- **(a) the model on the measured drive**: the bench's sampled loop
+  (:func:`fosusp_core.hil.sampled_loop`) driven by the actuator displacement the rig's LVDT
+  read, one sample per DAQ sample, so it is sampled as the rig samples it. It says what the
+  strut should have done with what the rig actually played.
+- **(b) the exact model on the requested road**: what the design promised. For an ISO 8608
+  road the stationary RMS by PSD integration (:func:`fosusp_core.simulate.rms_exact`, an
+  infinitely long window); for a bump or a road file the exact (fractional, FFT) response to
+  the requested profile, RMS over the same window and peak-to-peak over the whole record.
+
+The gap ``measured / (b)`` is split into factors that multiply back to it::
+
+    measured / exact = (measured / on_drive)                    strut (the remainder)
+                     x (on_drive / commanded)                   tracking error of the servo
+                     x (commanded / ramped)                     band limit
+                     x (ramped / requested)                     the actuator's cosine ramps
+                     x (requested / exact)                      the finite window
+
+with every intermediate the same sampled loop, ideal actuator, driven by: the commands the
+actuator was sent (``commanded``, from the record), the requested profile with the actuator's
+ramps but not band-limited (``ramped``), and the requested profile as it is (``requested``).
+The three middle factors are the road actually played. The window factor is what one finite
+stretch of a random road gives against its expectation; :func:`window_cov` is the spread to
+expect of it. For a deterministic road (a bump) the window has no statistics (expected spread
+0) and that factor holds the sampled loop's difference from the exact response.
+
+Spread of an RMS over a finite window
+-------------------------------------
+For ``N`` samples ``y_k`` of a zero-mean stationary Gaussian process with autocovariance
+``R_l = E[y_k y_{k+l}]``, the mean-square estimate ``m = (1/N) sum y_k^2`` has ``E[m] = R_0``
+and, since ``cov(y_i^2, y_j^2) = 2 R_{i-j}^2`` (Isserlis)::
+
+    var(m) = (2 / N) sum_{|l| < N} (1 - |l| / N) R_l^2                      (docs/PHYSICS.md (23))
+
+``R_l`` comes from the one-sided PSD ``G(f)`` of the process: ``R_l = integral_0^{fs/2} G(f)
+cos(2 pi f l / fs) df``, taken on a uniform grid by an inverse real FFT. For a window much
+longer than the correlation time this is ``var(m) ~ (1/T) integral G^2 df``, ``T = N / fs``.
+The RMS ``sqrt(m)`` has, to first order in ``CoV(m)`` (the delta method)::
+
+    CoV(rms) = CoV(m) / 2 = sqrt(var(m)) / (2 R_0)                          (docs/PHYSICS.md (24))
+
+which is what the report gives as the window's expected spread. Checked against a Monte-Carlo
+of quarter-car responses to filtered-white-noise roads (``tests/unit/test_model_gap.py``):
+``CoV(m)`` of (23) within 1 % for windows of 0.5 to 6 s; (24) overstates the RMS spread of
+short windows a little (the mean square of a short window is skewed, and the square root
+shrinks its upper tail): by 2-5 % at 0.5 s (CoV 0.15-0.37), by 1-2 % at 6 s.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+from typing import TYPE_CHECKING, Literal
+
+import numpy as np
+
+from fosusp_core.errors import ParameterError
+from fosusp_core.quarter_car import INDICES, QuarterCar, frequency_response
+from fosusp_core.road import road_psd
+from fosusp_core.simulate import DEFAULT_BAND, DEFAULT_CELLS, Indices, rms_exact, time_response
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike, NDArray
+
+    from fosusp_core.hil import DriveDynamics, RunSpec
+
+__all__ = [
+    "PREDICTIONS",
+    "FACTORS",
+    "window_grid",
+    "window_cov",
+    "road_window_cov",
+    "BenchLoop",
+    "RunPrediction",
+    "predict_run",
+    "GapSplit",
+    "split_gap",
+]
+
+PREDICTIONS = ("on_drive", "commanded", "ramped", "requested", "exact")
+"""The model runs of a bench run, from the measured drive to the design (see the module notes)."""
+FACTORS = ("strut", "tracking", "band_limit", "ramps", "window")
+"""The factors of :class:`GapSplit`, in the order they multiply from the measurement to the design."""
+
+_MIN_PERIOD_S = 64.0  # [s] the FFT grid's period: autocovariances of the indices die out well within it
+_LOG_POINTS = 4000  # log-spaced frequencies the PSD is evaluated on before it is put on the uniform grid
+_F_LO = 1e-3  # [Hz] below this the PSD of every index is taken as zero (they vanish at DC)
+
+
+# ---------------------------------------------------------------------------- window spread
+def window_grid(samples: int, fs: float) -> NDArray[np.float64]:
+    """The uniform frequency grid [Hz], 0 .. fs/2, on which :func:`window_cov` wants the PSD.
+
+    Its spacing ``fs / M`` has ``M`` a power of two of at least ``4 samples`` and ``64 s`` of
+    data, so the autocovariance it gives (periodic in ``M / fs``) is free of wrap-around over
+    the window.
+    """
+    n, rate = _window_args(samples, fs)
+    m = 1 << max(1, math.ceil(math.log2(max(4 * n, _MIN_PERIOD_S * rate))))
+    return np.arange(m // 2 + 1, dtype=float) * (rate / m)
+
+
+def _window_args(samples: int, fs: float) -> tuple[int, float]:
+    if isinstance(samples, bool) or not isinstance(samples, (int, np.integer)) or samples < 1:
+        raise ParameterError("window samples", samples, "an integer >= 1")
+    if not (isinstance(fs, (int, float, np.integer, np.floating)) and math.isfinite(fs) and fs > 0):
+        raise ParameterError("fs", fs, "a finite number > 0 Hz")
+    return int(samples), float(fs)
+
+
+def window_cov(psd: ArrayLike, samples: int, fs: float) -> float:
+    """Expected coefficient of variation of the RMS of ``samples`` samples of a Gaussian process.
+
+    Parameters
+    ----------
+    psd : array_like
+        One-sided PSD [unit^2/Hz] of the zero-mean stationary process on :func:`window_grid`
+        ``(samples, fs)``, finite and >= 0.
+    samples : int
+        Samples in the window, >= 1.
+    fs : float
+        Sample rate [Hz], > 0.
+
+    Returns
+    -------
+    float
+        Standard deviation of the RMS estimate over its mean [-] (see the module notes, (23)
+        and (24)); nan for a process without power. Twice this is the CoV of the mean square.
+
+    Examples
+    --------
+    >>> f = window_grid(10_000, 1000.0)
+    >>> g = np.where((f >= 10.0) & (f < 20.0), 1.0, 0.0)  # 10 Hz of band-limited white noise
+    >>> round(window_cov(g, 10_000, 1000.0), 3)  # ~ 1 / (2 sqrt(B T)) = 1 / (2 sqrt(100))
+    0.05
+    """
+    n, rate = _window_args(samples, fs)
+    g = np.asarray(psd, dtype=float)
+    grid = window_grid(n, rate)
+    if g.shape != grid.shape:
+        raise ParameterError("psd", f"{g.size} values", f"one per frequency of window_grid ({grid.size})")
+    if not (np.all(np.isfinite(g)) and np.all(g >= 0)):
+        raise ParameterError("psd", "negative or non-finite values", "finite numbers >= 0 [unit^2/Hz]")
+    m = 2 * (grid.size - 1)
+    # irfft weights the end bins once and the others twice: the trapezoid rule of the integral
+    # over 0 .. fs/2 with df = fs / m, times m / 2.
+    r = np.fft.irfft(g, m)[:n] * (rate / 2.0)
+    r0 = float(r[0])
+    if not r0 > 0:
+        return math.nan
+    lag = np.arange(n)
+    var_m = 2.0 / n * (r0**2 + 2.0 * float(np.sum((1.0 - lag[1:] / n) * r[1:] ** 2)))
+    return math.sqrt(max(var_m, 0.0)) / (2.0 * r0)
+
+
+def road_window_cov(car: QuarterCar, road_class: str, speed: float, samples: int, fs: float) -> Indices:
+    """:func:`window_cov` of each index of ``car`` on an ISO 8608 road.
+
+    The PSD of index ``i`` is the model's, ``|H_i(j 2 pi f)|^2 Gq(f)`` (fractional elements
+    exact), evaluated on a log grid from 1 mHz to ``fs / 2`` and interpolated in log-log onto
+    :func:`window_grid` (zero below 1 mHz, where every index vanishes).
+
+    Examples
+    --------
+    >>> from fosusp_core.quarter_car import passive_reference
+    >>> cov = road_window_cov(passive_reference(), "C", 20.0, 10_000, 1000.0)
+    >>> 0.02 < cov.body_acc < 0.2
+    True
+    """
+    n, rate = _window_args(samples, fs)
+    grid = window_grid(n, rate)
+    f_log = np.logspace(math.log10(_F_LO), math.log10(rate / 2.0), _LOG_POINTS)
+    r = frequency_response(car, f_log)
+    gq = road_psd(f_log, road_class, speed)
+    on = grid >= _F_LO
+    out = {}
+    for k in INDICES:
+        g_log = np.abs(r[k]) ** 2 * gq
+        g = np.zeros(grid.size)
+        positive = g_log > 0
+        g[on] = np.exp(np.interp(np.log(grid[on]), np.log(f_log[positive]), np.log(g_log[positive])))
+        out[k] = window_cov(g, n, rate)
+    return Indices(**out)
+
+
+# ---------------------------------------------------------------------------- predictions of a run
+@dataclass(frozen=True)
+class BenchLoop:
+    """How the bench's sampled loop is closed, for the models of its runs.
+
+    Parameters
+    ----------
+    electrical : {"emulated", "built"}
+        The rig's ``electrical`` setting (:func:`fosusp_core.hil.sampled_loop`).
+    drive : DriveDynamics or None
+        The emulated drive's delay and lag (``None``: ideal).
+    cells : int
+        Oustaloup cells per fractional element.
+    band : (float, float)
+        Oustaloup band [rad/s].
+    """
+
+    electrical: Literal["emulated", "built"] = "emulated"
+    drive: DriveDynamics | None = None
+    cells: int = DEFAULT_CELLS
+    band: tuple[float, float] = DEFAULT_BAND
+
+
+@dataclass(frozen=True)
+class RunPrediction:
+    """The model runs of one bench run (see the module notes).
+
+    Attributes
+    ----------
+    rms : dict of str to Indices
+        :data:`PREDICTIONS` name -> RMS over the evaluated window [m/s^2, m, N]; ``commanded``
+        missing when the record holds no commands.
+    p2p : dict of str to Indices
+        The same names -> peak-to-peak over the whole record; empty for random roads.
+    window_cov : Indices
+        Expected CoV of an RMS over the window [-] (:func:`road_window_cov`); 0 for a
+        deterministic road.
+    """
+
+    rms: dict[str, Indices]
+    p2p: dict[str, Indices] = field(default_factory=dict)
+    window_cov: Indices = field(default_factory=lambda: Indices(0.0, 0.0, 0.0))
+
+
+def _drive(name: str, x: ArrayLike, n: int) -> NDArray[np.float64]:
+    a = np.asarray(x, dtype=float)
+    if a.ndim != 1 or a.size < n or not np.all(np.isfinite(a[:n])):
+        raise ParameterError(name, f"{a.size} samples", f"at least the window's record of {n} finite samples [m]")
+    out: NDArray[np.float64] = a[:n]
+    return out
+
+
+def predict_run(
+    car: QuarterCar,
+    spec: RunSpec,
+    *,
+    drive: ArrayLike,
+    window: ArrayLike,
+    fs: float,
+    ramps: tuple[float, float],
+    commanded: ArrayLike | None = None,
+    loop: BenchLoop | None = None,
+) -> RunPrediction:
+    """Every prediction of a bench run (see the module notes).
+
+    Parameters
+    ----------
+    car : QuarterCar
+        The suspension on the rig.
+    spec : RunSpec
+        The run's spec (its road and band limit).
+    drive : array_like
+        The actuator displacement the rig read [m], one per DAQ sample from the run's start.
+    window : array_like of bool
+        The evaluated window, one flag per DAQ sample.
+    fs : float
+        The DAQ's sample rate [Hz].
+    ramps : (float, float)
+        The actuator's cosine ramp-in and ramp-out [s].
+    commanded : array_like, optional
+        The commands the actuator was sent [m], one per DAQ sample; ``None`` leaves out the
+        ``commanded`` run (tracking and band limit then are not split).
+    loop : BenchLoop, optional
+        How the bench's loop is closed (default: emulated, ideal drive).
+
+    Raises
+    ------
+    ParameterError
+        If a drive is shorter than the record, the window is empty, or the spec's road does not
+        give as many samples as the record.
+    """
+    from fosusp_core.actuation import cosine_window
+    from fosusp_core.hil import sampled_loop
+
+    mask = np.asarray(window, dtype=bool)
+    n = mask.size
+    if n < 2 or not mask.any():
+        raise ParameterError("window", f"{int(mask.sum())} of {n} samples", "a window of at least one sample")
+    bl = loop or BenchLoop()
+    requested = replace(spec, band_limit=None).profile(fs).z
+    if requested.size < n:
+        raise ParameterError("requested road", f"{requested.size} samples", f"the record's {n} samples")
+    requested = requested[:n]
+    ramped = requested * cosine_window(n, round(ramps[0] * fs), round(ramps[1] * fs))
+    drives = {"on_drive": _drive("drive", drive, n), "ramped": ramped, "requested": requested}
+    if commanded is not None:
+        drives["commanded"] = _drive("commanded", commanded, n)
+    deterministic = spec.kind != "iso8608"
+    rms: dict[str, Indices] = {}
+    p2p: dict[str, Indices] = {}
+    for name in PREDICTIONS[:-1]:
+        if name not in drives:
+            continue
+        run = sampled_loop(
+            car, drives[name], fs, electrical=bl.electrical, drive=bl.drive, cells=bl.cells, band=bl.band
+        )
+        rms[name] = Indices(**{k: float(np.sqrt(np.mean(run[k][mask] ** 2))) for k in INDICES})
+        if deterministic:
+            p2p[name] = Indices(**{k: float(np.ptp(run[k])) for k in INDICES})
+    if deterministic:
+        exact = time_response(car, (np.arange(n) / fs, requested), method="fft")
+        rms["exact"] = Indices(**{k: float(np.sqrt(np.mean(exact[k][mask] ** 2))) for k in INDICES})
+        p2p["exact"] = exact.ptp()
+        cov = Indices(0.0, 0.0, 0.0)
+    else:
+        road_class, speed = str(spec.road["class"]), float(spec.road["speed"])
+        rms["exact"] = rms_exact(car, road_class, speed)
+        cov = road_window_cov(car, road_class, speed, int(mask.sum()), fs)
+    return RunPrediction(rms, p2p, cov)
+
+
+# ---------------------------------------------------------------------------- the split
+@dataclass(frozen=True)
+class GapSplit:
+    """The gap between a measured value and the design's, split into factors (module notes).
+
+    Every attribute is a value of one index in its unit, or a fraction [-]; the factors are
+    fractions ``x - 1`` of ratios that multiply back to the gap:
+    ``1 + gap = (1 + strut)(1 + tracking)(1 + band_limit)(1 + ramps)(1 + window)``.
+
+    Attributes
+    ----------
+    measured : float
+        The bench's value.
+    on_drive, commanded, ramped, requested, exact : float
+        The predictions (:data:`PREDICTIONS`); ``commanded`` nan when not known.
+    expected_spread : float
+        Expected CoV of the window factor [-] (0 for a deterministic road).
+    """
+
+    measured: float
+    on_drive: float
+    commanded: float
+    ramped: float
+    requested: float
+    exact: float
+    expected_spread: float = 0.0
+
+    @staticmethod
+    def _ratio(a: float, b: float) -> float:
+        return a / b - 1.0 if b != 0 and math.isfinite(a) and math.isfinite(b) else math.nan
+
+    @property
+    def gap(self) -> float:
+        """Measured against the exact design model: ``measured / exact - 1``."""
+        return self._ratio(self.measured, self.exact)
+
+    @property
+    def strut(self) -> float:
+        """The remainder, measured against the model on the measured drive."""
+        return self._ratio(self.measured, self.on_drive)
+
+    @property
+    def tracking(self) -> float:
+        """The servo's tracking error: on the measured drive against on the commands."""
+        return self._ratio(self.on_drive, self.commanded)
+
+    @property
+    def band_limit(self) -> float:
+        """The band limit: on the commands against on the ramped requested road."""
+        return self._ratio(self.commanded, self.ramped)
+
+    @property
+    def ramps(self) -> float:
+        """The actuator's ramps: on the ramped requested road against on it as requested."""
+        return self._ratio(self.ramped, self.requested)
+
+    @property
+    def road(self) -> float:
+        """The road actually played, all three: on the measured drive against on the requested road."""
+        return self._ratio(self.on_drive, self.requested)
+
+    @property
+    def window(self) -> float:
+        """The finite window: on the requested road over the window against the exact design value."""
+        return self._ratio(self.requested, self.exact)
+
+    def factors(self) -> dict[str, float]:
+        """:data:`FACTORS` -> fraction [-]."""
+        return {name: float(getattr(self, name)) for name in FACTORS}
+
+
+def split_gap(measured: float, predicted: dict[str, float], *, expected_spread: float = 0.0) -> GapSplit:
+    """:class:`GapSplit` of a measured value and its predictions.
+
+    Parameters
+    ----------
+    measured : float
+        The bench's value (one index, its unit).
+    predicted : dict
+        :data:`PREDICTIONS` name -> the model's value of the same index; ``commanded`` may be
+        missing.
+    expected_spread : float
+        Expected CoV of the window factor [-].
+
+    Examples
+    --------
+    >>> s = split_gap(0.9, {"on_drive": 0.9, "commanded": 0.9, "ramped": 0.95, "requested": 0.95, "exact": 1.0})
+    >>> round(s.gap, 3), round(s.band_limit, 4), round(s.window, 3), s.strut
+    (-0.1, -0.0526, -0.05, 0.0)
+    """
+    for name in ("on_drive", "ramped", "requested", "exact"):
+        if name not in predicted:
+            raise ParameterError("predicted", sorted(predicted), f"a value for {name!r}")
+    return GapSplit(
+        float(measured),
+        float(predicted["on_drive"]),
+        float(predicted.get("commanded", math.nan)),
+        float(predicted["ramped"]),
+        float(predicted["requested"]),
+        float(predicted["exact"]),
+        float(expected_spread),
+    )

@@ -1,0 +1,150 @@
+"""fosusp_core.model_gap: the window's expected spread against a Monte-Carlo, and the split of a
+bench run's gap on offline records of the bench's sampled loop (no graph)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from fosusp_core.actuation import cosine_window
+from fosusp_core.errors import ParameterError
+from fosusp_core.model_gap import (
+    FACTORS,
+    GapSplit,
+    predict_run,
+    road_window_cov,
+    split_gap,
+    window_cov,
+    window_grid,
+)
+from fosusp_core.quarter_car import INDICES, integer_isd, passive_reference
+from fosusp_core.road import iso_road
+from fosusp_core.simulate import bump_ptp, rms_exact, time_response
+
+from fosusp_core import hil
+
+FS = 1000.0
+SERVO = hil.ActuatorDynamics(natural_frequency=80.0, damping=0.7, delay=0.001)  # config/bench_sim.yaml
+SENSORS = hil.SensorModel(accel_noise=5e-3, laser_resolution=1e-6, load_noise=2.0, seed=1)
+
+
+@pytest.fixture(scope="module")
+def long_responses() -> list[dict[str, np.ndarray]]:
+    """Two 2000 s passive quarter-car responses to Class C at 20 m/s, sampled at 400 Hz."""
+    car = passive_reference()
+    out = []
+    for seed in (1, 2):
+        r = time_response(car, iso_road("C", 20.0, 2000.0, fs=400.0, seed=seed))
+        out.append({k: np.asarray(r[k])[4000:] for k in INDICES})  # the start-at-rest transient left out
+    return out
+
+
+@pytest.mark.parametrize(("seconds", "ms_tol", "rms_over"), [(0.5, 0.02, (0.0, 0.06)), (6.0, 0.06, (-0.05, 0.07))])
+def test_window_spread_matches_a_monte_carlo(
+    long_responses: list[dict[str, np.ndarray]], seconds: float, ms_tol: float, rms_over: tuple[float, float]
+) -> None:
+    fs = 400.0
+    n = int(seconds * fs)
+    cov = road_window_cov(passive_reference(), "C", 20.0, n, fs)
+    for k in INDICES:
+        ms = np.concatenate([np.mean(r[k][: (r[k].size // n) * n].reshape(-1, n) ** 2, axis=1) for r in long_responses])
+        rms = np.sqrt(ms)
+        ms_cov = float(ms.std(ddof=1) / ms.mean())
+        rms_cov = float(rms.std(ddof=1) / rms.mean())
+        # (23) is exact for the mean square; (24), its first-order RMS, errs on the wide side.
+        assert 2 * cov[k] == pytest.approx(ms_cov, rel=ms_tol), (k, seconds, ms.size)
+        assert rms_over[0] < cov[k] / rms_cov - 1 < rms_over[1], (k, seconds, cov[k], rms_cov)
+    # Without the finite-window weights (1 - |l|/N) of (23) the short windows would be off.
+    if seconds < 1:
+        assert cov.working_space > 0.3
+
+
+def test_window_cov_of_white_noise_and_bad_input() -> None:
+    n = 20_000
+    f = window_grid(n, FS)
+    assert f[0] == 0 and f[-1] == FS / 2 and f.size - 1 >= 2 * n
+    g = np.where((f >= 5.0) & (f < 45.0), 1.0, 0.0)
+    assert window_cov(g, n, FS) == pytest.approx(0.5 / math.sqrt(40.0 * n / FS), rel=0.01)
+    assert math.isnan(window_cov(np.zeros(f.size), n, FS))
+    with pytest.raises(ParameterError, match="psd"):
+        window_cov(g[:-1], n, FS)
+    with pytest.raises(ParameterError, match="psd"):
+        window_cov(-g, n, FS)
+    with pytest.raises(ParameterError, match="window samples"):
+        window_grid(0, FS)
+
+
+def test_split_multiplies_back_to_the_gap() -> None:
+    s = split_gap(
+        0.93,
+        {"on_drive": 0.94, "commanded": 0.95, "ramped": 0.99, "requested": 1.01, "exact": 1.07},
+        expected_spread=0.05,
+    )
+    product = math.prod(1.0 + v for v in s.factors().values())
+    assert product - 1.0 == pytest.approx(s.gap, rel=1e-12)
+    assert list(s.factors()) == list(FACTORS)
+    assert (1 + s.tracking) * (1 + s.band_limit) * (1 + s.ramps) - 1 == pytest.approx(s.road, rel=1e-12)
+    assert s.window == pytest.approx(1.01 / 1.07 - 1) and s.strut == pytest.approx(0.93 / 0.94 - 1)
+    no_commands = split_gap(0.93, {"on_drive": 0.94, "ramped": 0.99, "requested": 1.01, "exact": 1.07})
+    assert math.isnan(no_commands.tracking) and math.isnan(no_commands.band_limit)
+    assert no_commands.road == pytest.approx(s.road)
+    with pytest.raises(ParameterError, match="exact"):
+        split_gap(1.0, {"on_drive": 1.0, "ramped": 1.0, "requested": 1.0})
+    assert isinstance(s, GapSplit)
+
+
+def _bench_record(car: object, spec: hil.RunSpec, ramps: float = 1.0) -> tuple[np.ndarray, hil.LoopResponse]:
+    """What the simulated bench records of a run: the commands and the sampled loop with servo and sensors."""
+    z = spec.profile(FS).z
+    n_ramp = round(ramps * FS)
+    commands = z * cosine_window(z.size, n_ramp, n_ramp)
+    return commands, hil.sampled_loop(car, commands, FS, actuator=SERVO, sensors=SENSORS)  # type: ignore[arg-type]
+
+
+def test_random_road_run_is_split_into_road_window_and_strut() -> None:
+    car = integer_isd()
+    spec = hil.run_spec_from_dict(
+        {"road": {"type": "iso8608", "class": "C", "speed": 15.0, "duration": 5.0, "seed": 4}, "band_limit": 15.0}
+    )
+    commands, bench = _bench_record(car, spec)
+    mask = (bench.t >= 1.0) & (bench.t <= bench.t[-1] - 1.0)
+    pred = predict_run(
+        car, spec, drive=bench["actuator_disp"], commanded=commands, window=mask, fs=FS, ramps=(1.0, 1.0)
+    )
+    assert set(pred.rms) == {"on_drive", "commanded", "ramped", "requested", "exact"} and pred.p2p == {}
+    assert pred.rms["exact"] == rms_exact(car, "C", 15.0)
+    for k in INDICES:
+        measured = float(np.sqrt(np.mean(bench[k][mask] ** 2)))
+        s = split_gap(measured, {n: v[k] for n, v in pred.rms.items()}, expected_spread=pred.window_cov[k])
+        assert abs(s.strut) < 0.005, (k, s)  # the model on the measured drive is the bench
+        assert abs(s.tracking) < 0.01, (k, s)  # an 80 Hz servo follows a 15 Hz road
+        assert abs(s.window) < 3 * pred.window_cov[k], (k, s)
+        assert 0.05 < pred.window_cov[k] < 0.4
+    tyre = split_gap(
+        float(np.sqrt(np.mean(bench["tyre_load"][mask] ** 2))), {n: v["tyre_load"] for n, v in pred.rms.items()}
+    )
+    assert tyre.band_limit < -0.1  # the wheel hop is cut by the 15 Hz band limit
+    # The wrong strut in the model: the remainder shows it.
+    wrong = predict_run(passive_reference(), spec, drive=bench["actuator_disp"], window=mask, fs=FS, ramps=(1.0, 1.0))
+    assert "commanded" not in wrong.rms
+    off = {k: float(np.sqrt(np.mean(bench[k][mask] ** 2))) / wrong.rms["on_drive"][k] - 1 for k in INDICES}
+    assert off["body_acc"] < -0.03, off  # the passive strut's softer body would have shaken less
+
+
+def test_bump_run_has_exact_peak_to_peak_and_no_window_spread() -> None:
+    car = passive_reference()
+    road = {"type": "bump", "height": 0.05, "length": 0.3, "speed": 10.0, "lead_in": 1.5, "duration": 3.0}
+    spec = hil.run_spec_from_dict({"road": road, "band_limit": 15.0})
+    commands, bench = _bench_record(car, spec)
+    mask = (bench.t >= 1.0) & (bench.t <= bench.t[-1] - 1.0)
+    pred = predict_run(car, spec, drive=bench["actuator_disp"], commanded=commands, window=mask, fs=FS, ramps=(1, 1))
+    assert pred.window_cov.as_dict() == {k: 0.0 for k in INDICES}
+    exact = bump_ptp(car, height=0.05, length=0.3, speed=10.0, method="fft")
+    for k in INDICES:
+        assert pred.p2p["exact"][k] == pytest.approx(exact[k], rel=2e-3), k
+        assert np.ptp(bench[k]) == pytest.approx(pred.p2p["on_drive"][k], rel=0.01), k
+    # Played through a 15 Hz band limit, the 33 Hz bump loses most of its body acceleration peak.
+    assert pred.p2p["commanded"]["body_acc"] < 0.8 * pred.p2p["requested"]["body_acc"]
+    with pytest.raises(ParameterError, match="drive"):
+        predict_run(car, spec, drive=bench["actuator_disp"][:100], window=mask, fs=FS, ramps=(1, 1))
