@@ -12,36 +12,48 @@ actuator's ``ramp_in`` / ``ramp_out`` of the campaign's bench configuration (wit
 campaign's ``bench.nodes`` overrides), else :data:`DEFAULT_RAMP_S`. Bump peak-to-peak values
 are taken over the whole record (the bump is the only event in it).
 
+Beside every measurement stand two models (:mod:`fosusp_bringup.campaign_model`,
+:mod:`fosusp_core.model_gap`): (a) the bench's sampled loop driven by the actuator displacement
+the rig read, and (b) the exact model on the requested road (PSD method for random roads, the
+exact response to a bump); the gap between (b) and the measurement is split into the road
+actually played (band limit, servo tracking, ramps), the finite window and the strut. A run
+whose strut cannot be loaded any more (its suspension file moved) is reported without them,
+with a note saying why.
+
 :func:`write_campaign_report` writes, atomically (built in a temporary folder, then renamed):
 
 - ``report.html``: self-contained (images base64-embedded), with an inline script that sets
   ``document.body.dataset.imagesOk = "<decoded>/<total>"`` on load;
 - ``report.md`` (images referenced from ``figures/``), ``figures/*.png``;
-- ``tables/indices.csv`` (Table-8 style: mean and std over repetitions and the change against
-  the reference [%] per suspension and speed), ``tables/runs.csv`` (every run's indices),
-  ``tables/bump.csv`` (bump campaigns), ``tables/failed.csv``;
-- ``results.json``: the same numbers as plain data.
+- ``tables/indices.csv`` (Table-8 style: mean and std over repetitions beside models (a) and
+  (b) and the change against the reference [%] per suspension and speed), ``tables/runs.csv``
+  (every run's indices and models), ``tables/model_gap.csv`` (the split of the gap),
+  ``tables/bump.csv`` (bump campaigns), ``tables/failed.csv`` (:mod:`fosusp_bringup.campaign_tables`);
+- ``results.json``: the same numbers as plain data, each run's every prediction with them.
 """
 
 from __future__ import annotations
 
 import base64
-import csv
 import html
-import io
 import json
 import math
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from fosusp_core.errors import FosuspError, YamlError
-from fosusp_core.quarter_car import INDICES, LABELS, UNITS
-from fosusp_core.yaml_files import dump_yaml, load_yaml_file, load_yaml_text
+from fosusp_core.quarter_car import INDICES
+from fosusp_core.yaml_files import dump_yaml, load_yaml_text
 
+from fosusp_bringup.campaign_model import DEFAULT_RAMP_S
+from fosusp_bringup.campaign_tables import UNIT_SUFFIX, summary_rows
 from fosusp_bringup.report import Table
+
+if TYPE_CHECKING:
+    from fosusp_core.model_gap import RunPrediction
 
 __all__ = [
     "DEFAULT_RAMP_S",
@@ -57,9 +69,6 @@ __all__ = [
 ]
 
 INDEX_FILE = "campaign.json"
-DEFAULT_RAMP_S = 1.0
-"""Ramp-in and ramp-out left out when neither the run spec nor the bench configuration says [s]."""
-UNIT_SUFFIX: Mapping[str, str] = {"body_acc": "m_s2", "working_space": "m", "tyre_load": "N"}
 F_MAX_HZ = 50.0
 """Upper frequency of the spectra and transmissibility plots [Hz]."""
 
@@ -96,6 +105,9 @@ class RunResult:
         Peak-to-peak per index over the whole record (bump roads; empty otherwise).
     manifest : dict
         The run manifest.
+    model : RunPrediction or None
+        The models of the run (:func:`fosusp_core.model_gap.predict_run`); ``None`` when they
+        could not be computed, ``model_note`` says why.
     """
 
     run_id: str
@@ -111,6 +123,8 @@ class RunResult:
     rms: dict[str, float]
     p2p: dict[str, float]
     manifest: dict[str, Any]
+    model: RunPrediction | None = None
+    model_note: str = ""
 
 
 @dataclass
@@ -138,20 +152,6 @@ class CampaignResults:
         return self.roads.get(road, {}).get("type") == "bump"
 
 
-def fmt(x: float) -> str:
-    """Four significant digits, without exponents for 1e-4 .. 1e7; ``-`` for nan."""
-    if isinstance(x, float) and math.isnan(x):
-        return "-"
-    ax = abs(x)
-    if not math.isfinite(x) or ax == 0 or not (1e-4 <= ax < 1e7):
-        return f"{x:.4g}"
-    return f"{x:.{max(0, 3 - math.floor(math.log10(ax)))}f}"
-
-
-def _pct(x: float) -> str:
-    return "-" if math.isnan(x) else f"{x:+.1f} %"
-
-
 def _one_line(text: str) -> str:
     return " ".join(str(text).split())
 
@@ -175,35 +175,6 @@ def _read_index(folder: Path) -> dict[str, Any]:
         if not isinstance(index.get(key), kind):
             raise ReportError(f"{path}: {key} = {index.get(key)!r} is not allowed: must be a {kind.__name__}")
     return index
-
-
-def _bench_ramps(index: Mapping[str, Any]) -> tuple[float, float]:
-    """The actuator's default ramps [s]: bench configuration, then the campaign's overrides.
-
-    A file that is gone (moved since the campaign ran) leaves the default ramps; one that is
-    there but cannot be read as YAML raises :class:`ReportError` with its line, rather than
-    evaluating the runs over the wrong window.
-    """
-    ramp = [DEFAULT_RAMP_S, DEFAULT_RAMP_S]
-    sources: list[Any] = []
-    for key, path in (("bench", index.get("bench_config")), ("campaign", index.get("source"))):
-        if not isinstance(path, str) or not Path(path).is_file():
-            continue
-        try:
-            data = load_yaml_file(path)
-        except YamlError as err:
-            raise ReportError(str(err)) from err
-        if isinstance(data, dict) and key == "campaign":
-            data = data.get("bench")
-        if isinstance(data, dict):
-            sources.append(data)
-    for data in sources:
-        actuator = ((data.get("nodes") or {}).get("actuator") or {}) if isinstance(data.get("nodes"), dict) else {}
-        for k, name in enumerate(("ramp_in", "ramp_out")):
-            v = actuator.get(name) if isinstance(actuator, dict) else None
-            if isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) and v >= 0:
-                ramp[k] = float(v)
-    return ramp[0], ramp[1]
 
 
 def _run_ramps(spec_yaml: str, default: tuple[float, float]) -> tuple[float, float]:
@@ -230,13 +201,15 @@ def load_campaign_results(folder: str | Path) -> CampaignResults:
         missing or unreadable, a run too short for its ramps, or no completed run at all.
     """
     from fosusp_core.campaign import road_name
-    from fosusp_core.errors import BagError, ParameterError
-    from fosusp_core.metrics import peak_to_peak
-    from fosusp_core.records import read_run
+
+    from fosusp_bringup.campaign_model import BenchSettingsError, bench_settings
 
     root = Path(folder)
     index = _read_index(root)
-    default_ramps = _bench_ramps(index)
+    try:
+        settings = bench_settings(index)
+    except BenchSettingsError as err:
+        raise ReportError(str(err)) from err
     roads = index.get("roads")
     if not isinstance(roads, dict) or not roads:  # an index of one road, written before roads existed
         one = index.get("road") if isinstance(index.get("road"), dict) else {}
@@ -245,6 +218,7 @@ def load_campaign_results(folder: str | Path) -> CampaignResults:
     runs: list[RunResult] = []
     failed: list[dict[str, Any]] = []
     traces: dict[tuple[str, str, float], dict[str, Any]] = {}
+    cars: dict[str, Any] = {}
     for run_id, entry in index["runs"].items():
         if not isinstance(entry, dict):
             raise ReportError(f"{root / INDEX_FILE}: runs.{run_id} is not an object")
@@ -261,56 +235,12 @@ def load_campaign_results(folder: str | Path) -> CampaignResults:
                 }
             )
             continue
-        bag = root / str(entry.get("bag", ""))
-        try:
-            data = read_run(bag)
-        except (BagError, OSError, ValueError, KeyError) as e:
-            raise ReportError(f"{bag}: run {run_id}: cannot read its bag: {_one_line(str(e))}") from None
-        if data.samples is None or len(data.samples) < 2:
-            raise ReportError(f"{bag}: run {run_id}: holds no DAQ samples")
-        manifest = data.manifest.as_dict() if data.manifest is not None else dict(entry.get("manifest") or {})
-        discard = _run_ramps(data.manifest.spec_yaml if data.manifest is not None else "", default_ramps)
-        try:
-            mask = data.window(discard_start=discard[0], discard_end=discard[1])
-            idx = data.indices(discard_start=discard[0], discard_end=discard[1])
-        except (ParameterError, BagError) as e:
-            raise ReportError(f"{bag}: run {run_id}: {_one_line(str(e))}") from None
-        s = data.samples
-        t = s.t
-        speed = float(entry.get("speed", manifest.get("speed") or 0.0))
-        suspension = str(entry.get("suspension", ""))
-        rep = int(entry.get("repetition", 0))
         road = str(entry.get("road", first_road))
-        bump = (roads.get(road) or {}).get("type") == "bump"
-        p2p = {k: peak_to_peak(s[k]) for k in INDICES} if bump else {}
-        runs.append(
-            RunResult(
-                run_id=run_id,
-                suspension=suspension,
-                road=road,
-                speed=speed,
-                repetition=rep,
-                bag=bag,
-                discard=discard,
-                window=(float(t[mask][0]), float(t[mask][-1])),
-                samples=int(mask.sum()),
-                fs=1.0 / s.sample_period,
-                rms={k: float(idx[k]) for k in INDICES},
-                p2p=p2p,
-                manifest=manifest,
-            )
-        )
-        key = (road, suspension, speed)
-        if key not in traces or rep < traces[key]["repetition"]:
-            traces[key] = {
-                "repetition": rep,
-                "run_id": run_id,
-                "t": t,
-                "actuator_disp": np.asarray(s["actuator_disp"]),
-                **{k: np.asarray(s[k]) for k in INDICES},
-                "mask": mask,
-                "fs": 1.0 / s.sample_period,
-            }
+        result, trace = _completed_run(root, run_id, entry, road, (roads.get(road) or {}), settings, cars)
+        runs.append(result)
+        key = (road, result.suspension, result.speed)
+        if key not in traces or result.repetition < traces[key]["repetition"]:
+            traces[key] = trace
     if not runs:
         raise ReportError(f"{root / INDEX_FILE}: no completed run to report ({len(failed)} failed)")
     suspensions = list(index["suspensions"])
@@ -331,6 +261,90 @@ def load_campaign_results(folder: str | Path) -> CampaignResults:
     )
 
 
+def _completed_run(
+    root: Path,
+    run_id: str,
+    entry: Mapping[str, Any],
+    road: str,
+    road_spec: Mapping[str, Any],
+    settings: Any,
+    cars: dict[str, Any],
+) -> tuple[RunResult, dict[str, Any]]:
+    """One completed run's indices and models, and the arrays its figures need."""
+    from fosusp_core.errors import BagError, ParameterError
+    from fosusp_core.metrics import peak_to_peak
+    from fosusp_core.records import read_run
+
+    bag = root / str(entry.get("bag", ""))
+    try:
+        data = read_run(bag)
+    except (BagError, OSError, ValueError, KeyError) as e:
+        raise ReportError(f"{bag}: run {run_id}: cannot read its bag: {_one_line(str(e))}") from None
+    if data.samples is None or len(data.samples) < 2:
+        raise ReportError(f"{bag}: run {run_id}: holds no DAQ samples")
+    manifest = data.manifest.as_dict() if data.manifest is not None else dict(entry.get("manifest") or {})
+    discard = _run_ramps(data.manifest.spec_yaml if data.manifest is not None else "", settings.ramps)
+    try:
+        mask = data.window(discard_start=discard[0], discard_end=discard[1])
+        idx = data.indices(discard_start=discard[0], discard_end=discard[1])
+    except (ParameterError, BagError) as e:
+        raise ReportError(f"{bag}: run {run_id}: {_one_line(str(e))}") from None
+    s = data.samples
+    t = s.t
+    fs = 1.0 / s.sample_period
+    spec = str((manifest.get("suspension") or {}).get("spec") or "")
+    model, note = _run_model(data, spec, mask, discard, settings, cars)
+    result = RunResult(
+        run_id=run_id,
+        suspension=str(entry.get("suspension", "")),
+        road=road,
+        speed=float(entry.get("speed", manifest.get("speed") or 0.0)),
+        repetition=int(entry.get("repetition", 0)),
+        bag=bag,
+        discard=discard,
+        window=(float(t[mask][0]), float(t[mask][-1])),
+        samples=int(mask.sum()),
+        fs=fs,
+        rms={k: float(idx[k]) for k in INDICES},
+        p2p={k: peak_to_peak(s[k]) for k in INDICES} if road_spec.get("type") == "bump" else {},
+        manifest=manifest,
+        model=model,
+        model_note=note,
+    )
+    trace = {
+        "repetition": result.repetition,
+        "run_id": run_id,
+        "t": t,
+        "actuator_disp": np.asarray(s["actuator_disp"]),
+        **{k: np.asarray(s[k]) for k in INDICES},
+        "mask": mask,
+        "fs": fs,
+    }
+    return result, trace
+
+
+def _run_model(
+    data: Any, spec: str, mask: Any, ramps: tuple[float, float], settings: Any, cars: dict[str, Any]
+) -> tuple[RunPrediction | None, str]:
+    """The run's models, or ``None`` and one line saying why not (the strut cannot be loaded)."""
+    from fosusp_bringup.campaign_model import car_from_spec, predict
+
+    if not spec:
+        return None, "the manifest names no suspension"
+    if spec not in cars:
+        try:
+            cars[spec] = car_from_spec(spec)
+        except (FosuspError, OSError, ValueError) as e:
+            cars[spec] = f"its suspension {spec} cannot be loaded: {_one_line(str(e))}"
+    car = cars[spec]
+    if isinstance(car, str):
+        return None, car
+    try:
+        return predict(data, car, mask=mask, ramps=ramps, loop=settings.loop), ""
+    except (FosuspError, ValueError) as e:
+        return None, _one_line(str(e))
+
+
 def _planned_ids(index: Mapping[str, Any]) -> list[str]:
     planned = index.get("planned")
     if isinstance(planned, list):
@@ -338,98 +352,6 @@ def _planned_ids(index: Mapping[str, Any]) -> list[str]:
     reps = index.get("repetitions", 1)
     reps = reps if isinstance(reps, int) and reps > 0 else 1
     return [f"{s}_v{float(v):g}_r{r}" for s in index["suspensions"] for v in index["speeds"] for r in range(reps)]
-
-
-# ---------------------------------------------------------------------------- numbers
-def _stats(values: Sequence[float]) -> tuple[float, float]:
-    a = np.asarray(values, dtype=float)
-    return float(a.mean()), float(a.std(ddof=1)) if a.size > 1 else 0.0
-
-
-def summary_rows(res: CampaignResults, *, kind: str = "rms") -> list[dict[str, Any]]:
-    """Mean and std over repetitions per road, speed and suspension, with the change [%]
-    against the reference suspension on the same road at the same speed
-    (:func:`fosusp_core.metrics.improvement` of the means; nan when the reference has no
-    completed run there).
-
-    Parameters
-    ----------
-    res : CampaignResults
-        The campaign.
-    kind : str
-        ``"rms"`` (every road) or ``"p2p"`` (bump roads only).
-    """
-    from fosusp_core.metrics import improvement
-
-    rows: list[dict[str, Any]] = []
-    for road, speed in ((rd, v) for rd in res.roads for v in res.speeds):
-        if kind == "p2p" and not res.is_bump(road):
-            continue
-        groups: dict[str, list[RunResult]] = {}
-        for s in res.suspensions:
-            g = [r for r in res.runs if r.suspension == s and r.speed == speed and r.road == road]
-            if g:
-                groups[s] = g
-        means = {s: {k: _stats([getattr(r, kind)[k] for r in g])[0] for k in INDICES} for s, g in groups.items()}
-        pct: dict[str, dict[str, float]] = {}
-        if res.reference in means and all(means[res.reference][k] > 0 for k in INDICES):
-            pct = improvement(means, res.reference)
-        for s, g in groups.items():
-            row: dict[str, Any] = {"road": road, "speed_m_s": speed, "suspension": s, "n": len(g)}
-            for k in INDICES:
-                mean, std = _stats([getattr(r, kind)[k] for r in g])
-                u = UNIT_SUFFIX[k]
-                row[f"{k}_{kind}_mean_{u}"] = mean
-                row[f"{k}_{kind}_std_{u}"] = std
-                row[f"{k}_change_pct"] = 0.0 if s == res.reference and pct else pct.get(s, {}).get(k, math.nan)
-            rows.append(row)
-    return rows
-
-
-def _summary_table(res: CampaignResults, rows: list[dict[str, Any]], kind: str, caption: str) -> Table:
-    word = "RMS" if kind == "rms" else "peak-to-peak"
-    header = ["road", "speed [m/s]", "suspension", "n"]
-    for k in INDICES:
-        header += [f"{word} {LABELS[k]} [{UNITS[k]}]", "change [%]"]
-    body = []
-    for row in rows:
-        cells = [row["road"], f"{row['speed_m_s']:g}", row["suspension"], str(row["n"])]
-        for k in INDICES:
-            u = UNIT_SUFFIX[k]
-            cells.append(f"{fmt(row[f'{k}_{kind}_mean_{u}'])} ± {fmt(row[f'{k}_{kind}_std_{u}'])}")
-            cells.append("(ref)" if row["suspension"] == res.reference else _pct(row[f"{k}_change_pct"]))
-        body.append(tuple(cells))
-    return Table(caption, tuple(header), tuple(body), numeric_from=3)
-
-
-def _run_rows(res: CampaignResults) -> list[dict[str, Any]]:
-    out = []
-    for r in res.runs:
-        row: dict[str, Any] = {
-            "run_id": r.run_id,
-            "suspension": r.suspension,
-            "road": r.road,
-            "speed_m_s": r.speed,
-            "repetition": r.repetition,
-            "window_start_s": r.window[0],
-            "window_end_s": r.window[1],
-            "samples": r.samples,
-            "sample_rate_hz": r.fs,
-        }
-        row.update({f"{k}_rms_{UNIT_SUFFIX[k]}": r.rms[k] for k in INDICES})
-        if res.has_bump:
-            row.update({f"{k}_p2p_{UNIT_SUFFIX[k]}": r.p2p.get(k, math.nan) for k in INDICES})
-        out.append(row)
-    return out
-
-
-def _csv(rows: Sequence[Mapping[str, Any]], header: Sequence[str]) -> str:
-    buf = io.StringIO()
-    w = csv.writer(buf, lineterminator="\n")
-    w.writerow(header)
-    for row in rows:
-        w.writerow([repr(v) if isinstance(v, float) else v for v in (row[h] for h in header)])
-    return buf.getvalue()
 
 
 # ---------------------------------------------------------------------------- figures
@@ -510,94 +432,6 @@ window.addEventListener("load", function () {
 """
 
 
-def _tables(res: CampaignResults) -> tuple[list[tuple[str, Table]], dict[str, str], dict[str, Any]]:
-    rms_rows = summary_rows(res, kind="rms")
-    tables = [
-        (
-            "indices",
-            _summary_table(
-                res,
-                rms_rows,
-                "rms",
-                f"RMS indices per suspension and speed (mean ± std over repetitions; change against "
-                f"{res.reference} [%], negative is lower)",
-            ),
-        )
-    ]
-    stat_header = ["road", "speed_m_s", "suspension", "n"]
-    for k in INDICES:
-        u = UNIT_SUFFIX[k]
-        stat_header += [f"{k}_rms_mean_{u}", f"{k}_rms_std_{u}", f"{k}_change_pct"]
-    csvs = {"indices.csv": _csv(rms_rows, stat_header)}
-    data: dict[str, Any] = {"indices": rms_rows}
-    if res.has_bump:
-        p2p_rows = summary_rows(res, kind="p2p")
-        tables.append(
-            (
-                "bump",
-                _summary_table(
-                    res,
-                    p2p_rows,
-                    "p2p",
-                    f"Bump: peak-to-peak values (whole record; change against {res.reference} [%])",
-                ),
-            )
-        )
-        bump_header = [h.replace("_rms_", "_p2p_") for h in stat_header]
-        csvs["bump.csv"] = _csv(p2p_rows, bump_header)
-        data["bump"] = p2p_rows
-    run_rows = _run_rows(res)
-    run_header = list(run_rows[0])
-    csvs["runs.csv"] = _csv(run_rows, run_header)
-    data["runs"] = run_rows
-    run_table = Table(
-        "Every completed run (RMS over the evaluated window)",
-        (
-            "run",
-            "suspension",
-            "road",
-            "speed [m/s]",
-            "rep.",
-            "window [s]",
-            *(f"RMS {LABELS[k]} [{UNITS[k]}]" for k in INDICES),
-        ),
-        tuple(
-            (
-                r.run_id,
-                r.suspension,
-                r.road,
-                f"{r.speed:g}",
-                str(r.repetition),
-                f"{r.window[0]:.3f} .. {r.window[1]:.3f}",
-                *(fmt(r.rms[k]) for k in INDICES),
-            )
-            for r in res.runs
-        ),
-        numeric_from=3,
-    )
-    tables.append(("runs", run_table))
-    fail_header = ["run_id", "suspension", "road", "speed", "repetition", "outcome", "reason"]
-    csvs["failed.csv"] = _csv(res.failed, fail_header)
-    data["failed"] = res.failed
-    data["missing"] = res.missing
-    if res.failed:
-        tables.append(
-            (
-                "failed",
-                Table(
-                    "Failed runs",
-                    ("run", "suspension", "road", "speed [m/s]", "outcome", "reason"),
-                    tuple(
-                        (f["run_id"], f["suspension"], f["road"], str(f["speed"]), f["outcome"], f["reason"])
-                        for f in res.failed
-                    ),
-                    numeric_from=6,
-                ),
-            )
-        )
-    return tables, csvs, data
-
-
 def _intro(res: CampaignResults) -> list[str]:
     road = "; ".join(f"{name} ({', '.join(f'{k} {v}' for k, v in spec.items())})" for name, spec in res.roads.items())
     ramps = sorted({r.discard for r in res.runs})
@@ -608,6 +442,12 @@ def _intro(res: CampaignResults) -> list[str]:
         f"Suspensions: {', '.join(res.suspensions)} (reference {res.reference}); speeds "
         f"{', '.join(f'{v:g}' for v in res.speeds)} m/s; road{'s' if len(res.roads) > 1 else ''}: {road}.",
         f"Indices are RMS values over each run's evaluated window: the actuator's ramps are left out ({ramp_text}).",
+        "Beside each measurement: (a) the model on the measured drive, the bench's sampled loop driven by the "
+        "actuator displacement the rig read, and (b) the model on the requested road, exact (PSD method for "
+        "random roads, the exact response to a bump). The gap between (b) and the measurement is split into the "
+        "road actually played (band limit, servo tracking, ramps), the finite window (beside the spread of an "
+        "RMS to expect over it) and the remainder, the strut (docs/PHYSICS.md §9.1).",
+        *sorted({f"No model for {r.run_id}: {r.model_note}." for r in res.runs if r.model is None}),
     ]
 
 
@@ -629,11 +469,12 @@ def write_campaign_report(
     fosusp_bringup.fileio.OutputError
         If ``out`` is a file or a foreign non-empty folder, or cannot be created.
     """
+    from fosusp_bringup.campaign_tables import tables as campaign_tables
     from fosusp_bringup.fileio import atomic_directory
     from fosusp_core import __version__
 
     step = progress or (lambda _name: None)
-    tables, csvs, data = _tables(res)
+    tables, csvs, data = campaign_tables(res)
     dest = Path(out)
     with atomic_directory(dest) as tmp:
         (tmp / "tables").mkdir()

@@ -9,7 +9,12 @@ with the recorded actuator displacement [m], and compares the predicted with the
   with the relative error [%];
 - the H1 transmissibility from actuator displacement to body acceleration
   (:func:`fosusp_core.metrics.transmissibility_h1`) of both, compared where the measured
-  coherence is >= 0.9 (``--coherence``) between 0.5 and 30 Hz: the median and largest gain error [dB];
+  coherence is >= 0.9 (``--coherence``) between 0.5 and 30 Hz: the median and largest gain error [dB].
+  The Welch segment is chosen from the run's length (:func:`spectral_segment`): the longest that
+  still averages 6 half-overlapping segments, for the finest resolution a steady estimate
+  allows. A window that cannot give 20 bins in the band that way is too short for a spectral
+  comparison, and the output says so in one line (``spectral_note``); so it does when fewer
+  than 20 bins reach the coherence (the excitation allows no more: the band limit, the noise);
 - with the network built on the motor and its port measured (``/rig/daq/port``): the circuit
   model's predicted current against the measured one [% RMS], and the built network's
   admittance (voltage to current, :func:`fosusp_core.port.port_admittance`) against the design
@@ -33,11 +38,17 @@ from typing import Any
 import numpy as np
 from fosusp_core.contract import CIRCUIT_STATE_TOPIC, PORT_TOPIC
 
-__all__ = ["register", "run", "validate"]
+__all__ = ["register", "run", "validate", "spectral_segment", "MIN_BINS", "MIN_SEGMENTS"]
 
 COHERENCE_MIN = 0.9
 CIRCUIT_TOPIC = CIRCUIT_STATE_TOPIC
 BAND_HZ = (0.5, 30.0)
+MIN_BINS = 20
+"""Frequency bins with coherence >= ``--coherence`` in :data:`BAND_HZ` a spectral comparison wants."""
+MIN_SEGMENTS = 6
+"""Welch segments (50 % overlap) an H1 estimate averages at least: with one, coherence is 1 everywhere."""
+MAX_SEGMENT_S = 32.0
+"""Longest Welch segment [s] (0.03 Hz resolution; longer runs average more segments instead)."""
 UNIT_SUFFIX = {"body_acc": "m_s2", "working_space": "m", "tyre_load": "N"}
 
 
@@ -79,14 +90,40 @@ def _fail(message: str) -> int:
     return 2
 
 
-def _car(spec: str) -> Any:
-    from fosusp_core.quarter_car import preset
+def spectral_segment(samples: int, fs: float, band: tuple[float, float] = BAND_HZ) -> tuple[int, int, str]:
+    """The Welch segment for a window of ``samples`` at ``fs`` [Hz], and whether it is long enough.
 
-    from fosusp_bringup.fileio import load_suspension
+    The segment is the longest that still averages :data:`MIN_SEGMENTS` half-overlapping
+    segments (``K = (samples - L) / (L / 2) + 1``), capped at :data:`MAX_SEGMENT_S`.
 
-    if spec.startswith("preset:"):
-        return preset(spec.removeprefix("preset:"))
-    return load_suspension(spec)
+    Returns
+    -------
+    (int, int, str)
+        The segment length [samples], the frequency bins it gives in ``band``, and ``""`` or
+        the one line saying the window is too short for a spectral comparison (fewer than
+        :data:`MIN_BINS` bins in ``band``), with the window it would need.
+
+    Examples
+    --------
+    >>> spectral_segment(10_000, 1000.0)[:2]
+    (2857, 84)
+    >>> print(spectral_segment(999, 1000.0)[2])  # doctest: +NORMALIZE_WHITESPACE
+    too short for a spectral comparison: a 999-sample window (0.999 s) gives 8 bins in 0.5..30 Hz
+    with 6 averaged segments, 20 needed (a window of at least 2.4 s)
+    """
+    seg = int(min(2 * samples // (MIN_SEGMENTS + 1), round(MAX_SEGMENT_S * fs)))
+    df = fs / seg if seg >= 2 else math.inf
+    f = np.arange(seg // 2 + 1) * df
+    bins = int(np.count_nonzero((f >= band[0]) & (f <= band[1])))
+    if bins >= MIN_BINS:
+        return seg, bins, ""
+    need = math.ceil(MIN_BINS * fs / (band[1] - band[0]) + 1) * (MIN_SEGMENTS + 1) / 2 / fs
+    note = (
+        f"too short for a spectral comparison: a {samples}-sample window ({samples / fs:.3g} s) gives {bins} bins in "
+        f"{band[0]:g}..{band[1]:g} Hz with {MIN_SEGMENTS} averaged segments, {MIN_BINS} needed "
+        f"(a window of at least {need:.2g} s)"
+    )
+    return seg, bins, note
 
 
 def validate(
@@ -100,7 +137,7 @@ def validate(
         The comparison as plain data, and the arrays the plot needs.
     """
     from fosusp_core.hil import sampled_loop
-    from fosusp_core.metrics import rms, transmissibility_h1
+    from fosusp_core.metrics import rms
     from fosusp_core.quarter_car import INDICES
 
     s = data.samples
@@ -119,18 +156,45 @@ def validate(
         out[f"{k}_rms_predicted_{u}"] = p
         out[f"{k}_rms_error_pct"] = (p - m) / m * 100.0 if m > 0 else math.nan
         arrays["measured"][k], arrays["predicted"][k] = meas, pred
-    hm = transmissibility_h1(arrays["disp"], arrays["measured"]["body_acc"], fs)
-    hp = transmissibility_h1(arrays["disp"], arrays["predicted"]["body_acc"], fs)
-    sel = (hm.f >= BAND_HZ[0]) & (hm.f <= BAND_HZ[1]) & (hm.coherence >= coherence)
-    sel &= np.isfinite(hm.gain) & np.isfinite(hp.gain) & (hm.gain > 0) & (hp.gain > 0)
+    out.update(_spectral(arrays, fs, coherence))
+    out.update(_port(data, car, fs, coherence))
+    return out, arrays
+
+
+def _spectral(arrays: dict[str, Any], fs: float, coherence: float) -> dict[str, Any]:
+    """The H1 comparison (see the module notes); puts both estimates into ``arrays`` for the plot."""
+    from fosusp_core.metrics import transmissibility_h1
+
+    n = int(arrays["disp"].size)
+    seg, bins, note = spectral_segment(n, fs)
+    plot_seg = seg if not note else None  # a too-short window is still plotted, on the default segment
+    hm = transmissibility_h1(arrays["disp"], arrays["measured"]["body_acc"], fs, nperseg=plot_seg)
+    hp = transmissibility_h1(arrays["disp"], arrays["predicted"]["body_acc"], fs, nperseg=plot_seg)
+    arrays["h_measured"], arrays["h_predicted"] = hm, hp
+    band = (hm.f >= BAND_HZ[0]) & (hm.f <= BAND_HZ[1])
+    out: dict[str, Any] = {
+        "h1_segment_samples": seg,
+        "h1_segments": (n - seg) // (seg // 2) + 1 if seg >= 2 else 0,
+        "h1_resolution_hz": fs / seg if seg >= 2 else math.nan,
+        "h1_bins_in_band": bins,
+        "h1_bins_wanted": MIN_BINS,
+    }
+    sel = band & (hm.coherence >= coherence) & np.isfinite(hm.gain) & np.isfinite(hp.gain)
+    sel &= (hm.gain > 0) & (hp.gain > 0)
+    if note:
+        sel[:] = False
     db = 20.0 * np.log10(hp.gain[sel] / hm.gain[sel]) if np.any(sel) else np.zeros(0)
     out["h1_bins_compared"] = int(sel.sum())
     out["h1_gain_error_median_db"] = float(np.median(np.abs(db))) if db.size else math.nan
     out["h1_gain_error_max_db"] = float(np.max(np.abs(db))) if db.size else math.nan
-    out["h1_coherence_median"] = float(np.median(hm.coherence[(hm.f >= BAND_HZ[0]) & (hm.f <= BAND_HZ[1])]))
-    arrays["h_measured"], arrays["h_predicted"] = hm, hp
-    out.update(_port(data, car, fs, coherence))
-    return out, arrays
+    out["h1_coherence_median"] = float(np.median(hm.coherence[band])) if not note else math.nan
+    if not note and sel.sum() < MIN_BINS:
+        note = (
+            f"only {int(sel.sum())} of {bins} bins in {BAND_HZ[0]:g}..{BAND_HZ[1]:g} Hz reach coherence "
+            f">= {coherence:g} ({MIN_BINS} wanted): the excitation allows no more (band limit, noise)"
+        )
+    out["spectral_note"] = note
+    return out
 
 
 def _port(data: Any, car: Any, fs: float, coherence: float) -> dict[str, Any]:
@@ -187,6 +251,8 @@ def run(args: argparse.Namespace) -> int:
     from fosusp_core.quarter_car import INDICES, LABELS, UNITS
     from fosusp_core.records import read_run
 
+    from fosusp_bringup.campaign_model import car_from_spec
+
     try:
         data = read_run(args.bag)
         if data.samples is None or len(data.samples) < 2:
@@ -196,7 +262,7 @@ def run(args: argparse.Namespace) -> int:
             spec = (data.manifest.suspension.get("spec") if data.manifest is not None else None) or ""
             if not spec:
                 return _fail(f"{args.bag}: the manifest names no suspension; give --suspension")
-        car = _car(str(spec))
+        car = car_from_spec(str(spec))
         if not (math.isfinite(args.coherence) and 0.0 <= args.coherence <= 1.0):
             return _fail(f"--coherence = {args.coherence!r} is not allowed: must be 0 .. 1")
         out, arrays = validate(data, car, args.discard, coherence=args.coherence)
@@ -218,11 +284,15 @@ def run(args: argparse.Namespace) -> int:
         u = UNIT_SUFFIX[k]
         m, p, err = out[f"{k}_rms_measured_{u}"], out[f"{k}_rms_predicted_{u}"], out[f"{k}_rms_error_pct"]
         print(f"{'RMS ' + LABELS[k] + ' [' + UNITS[k] + ']':<28}{m:>14.5g}{p:>14.5g}{err:>+9.2f}%")
-    print(
-        f"H1 body acc/actuator disp: {out['h1_bins_compared']} bins with coherence >= {args.coherence:g} in "
-        f"{BAND_HZ[0]:g}..{BAND_HZ[1]:g} Hz, gain error median {out['h1_gain_error_median_db']:.3f} dB, "
-        f"max {out['h1_gain_error_max_db']:.3f} dB"
-    )
+    if out["h1_bins_compared"]:
+        print(
+            f"H1 body acc/actuator disp: {out['h1_bins_compared']} bins with coherence >= {args.coherence:g} in "
+            f"{BAND_HZ[0]:g}..{BAND_HZ[1]:g} Hz ({out['h1_segments']} segments of {out['h1_segment_samples']} "
+            f"samples, {out['h1_resolution_hz']:.3g} Hz), gain error median {out['h1_gain_error_median_db']:.3f} dB, "
+            f"max {out['h1_gain_error_max_db']:.3f} dB"
+        )
+    if out["spectral_note"]:
+        print(f"H1 body acc/actuator disp: {out['spectral_note']}")
     if "port_samples" in out:
         print(
             f"port: predicted current {out['port_current_error_pct_rms']:.3f} % RMS off the measured; admittance "

@@ -1,0 +1,190 @@
+"""The model beside every run of a campaign: the bench's settings and each run's predictions.
+
+The numbers come from :mod:`fosusp_core.model_gap` (predictions (a) on the measured drive and
+(b) exact on the requested road, the split of the gap, the window's expected spread); this
+module only finds their inputs: the bench configuration the campaign ran on (the actuator's
+ramps, how the loop is closed), the strut of each run (the manifest's ``preset:NAME`` or
+suspension YAML) and, from each run's record, the actuator displacement the rig read and the
+commands the actuator was sent.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from fosusp_core.errors import FosuspError, YamlError
+from fosusp_core.model_gap import BenchLoop
+from fosusp_core.yaml_files import load_yaml_file
+
+if TYPE_CHECKING:
+    from fosusp_core.model_gap import RunPrediction
+    from fosusp_core.quarter_car import QuarterCar
+    from fosusp_core.records import RunData
+    from numpy.typing import NDArray
+
+__all__ = ["DEFAULT_RAMP_S", "BenchSettings", "BenchSettingsError", "bench_settings", "car_from_spec", "predict"]
+
+DEFAULT_RAMP_S = 1.0
+"""Ramp-in and ramp-out left out when neither the run spec nor the bench configuration says [s]."""
+
+
+class BenchSettingsError(FosuspError, ValueError):
+    """A bench configuration that is there but cannot be read; ``str()`` is its ``FILE:LINE: problem``."""
+
+
+@dataclass(frozen=True)
+class BenchSettings:
+    """What a campaign's bench did to every run, for the report.
+
+    Attributes
+    ----------
+    ramps : (float, float)
+        The actuator's default ramp-in and ramp-out [s].
+    loop : BenchLoop
+        How the rig closed the strut's loop (electrical, drive, Oustaloup).
+    """
+
+    ramps: tuple[float, float] = (DEFAULT_RAMP_S, DEFAULT_RAMP_S)
+    loop: BenchLoop = field(default_factory=BenchLoop)
+
+
+def _number(v: object, *, lo: float = 0.0) -> float | None:
+    if isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) and v >= lo:
+        return float(v)
+    return None
+
+
+def _section(data: Mapping[str, Any], *keys: str) -> dict[str, Any]:
+    for key in keys:
+        data = data.get(key) if isinstance(data, Mapping) else None  # type: ignore[assignment]
+    return dict(data) if isinstance(data, Mapping) else {}
+
+
+def bench_settings(index: Mapping[str, Any]) -> BenchSettings:
+    """The bench configuration of a campaign index (``bench_config``), then its ``bench.nodes`` overrides.
+
+    A file that is gone (moved since the campaign ran) leaves the defaults (1 s ramps, an
+    emulated loop with an ideal drive, the default Oustaloup realisation).
+
+    Raises
+    ------
+    BenchSettingsError
+        For a file that is there but cannot be read as YAML (with its line), rather than
+        evaluating the runs over the wrong window.
+    """
+    from fosusp_core.hil import DriveDynamics
+    from fosusp_core.simulate import DEFAULT_BAND, DEFAULT_CELLS
+
+    sources: list[dict[str, Any]] = []
+    for key, path in (("bench", index.get("bench_config")), ("campaign", index.get("source"))):
+        if not isinstance(path, str) or not Path(path).is_file():
+            continue
+        try:
+            data = load_yaml_file(path)
+        except YamlError as err:
+            raise BenchSettingsError(str(err)) from err
+        if isinstance(data, dict) and key == "campaign":
+            data = data.get("bench")
+        if isinstance(data, dict):
+            sources.append(data)
+    ramp = [DEFAULT_RAMP_S, DEFAULT_RAMP_S]
+    electrical, drive = "emulated", {"delay": 0.0, "bandwidth": 0.0}
+    cells, band = DEFAULT_CELLS, list(DEFAULT_BAND)
+    for data in sources:
+        actuator = _section(data, "nodes", "actuator")
+        for k, name in enumerate(("ramp_in", "ramp_out")):
+            v = _number(actuator.get(name))
+            ramp[k] = ramp[k] if v is None else v
+        rig = _section(data, "nodes", "sim_rig")
+        if rig.get("electrical") in ("emulated", "built"):
+            electrical = str(rig["electrical"])
+        for name, v in _section(rig, "drive").items():
+            if name in drive and _number(v) is not None:
+                drive[name] = float(v)
+        ous = _section(data, "oustaloup")
+        if isinstance(ous.get("cells"), int) and not isinstance(ous["cells"], bool) and ous["cells"] >= 1:
+            cells = int(ous["cells"])
+        for k, name in enumerate(("band_low", "band_high")):
+            v = _number(ous.get(name))
+            band[k] = band[k] if v is None or v == 0 else v
+    loop = BenchLoop(
+        electrical="built" if electrical == "built" else "emulated",
+        drive=DriveDynamics(**drive),
+        cells=cells,
+        band=(band[0], band[1]),
+    )
+    return BenchSettings((ramp[0], ramp[1]), loop)
+
+
+def car_from_spec(spec: str) -> QuarterCar:
+    """The strut of a run: ``preset:NAME`` or the path of a suspension YAML.
+
+    Raises
+    ------
+    FosuspError
+        Unknown preset, or a file that is missing or invalid (one line).
+    """
+    from fosusp_core.quarter_car import preset
+
+    from fosusp_bringup.fileio import load_suspension
+
+    if spec.startswith("preset:"):
+        return preset(spec.removeprefix("preset:"))
+    return load_suspension(spec)
+
+
+def _commands(data: RunData) -> NDArray[np.float64] | None:
+    """The commands the actuator was sent, one per DAQ sample (matched by sequence number), if recorded."""
+    from fosusp_core.actuation import PHASE_DONE
+    from fosusp_core.contract import COMMAND_TOPIC
+
+    topic = data.topics.get(COMMAND_TOPIC)
+    samples = data.samples
+    if topic is None or samples is None or topic.count == 0:
+        return None
+    live = np.asarray(topic["phase"]) != PHASE_DONE
+    seq = np.asarray(topic["seq"], dtype=np.int64)[live]
+    z = np.asarray(topic["displacement"], dtype=float)[live]
+    order = np.argsort(seq, kind="stable")
+    seq, z = seq[order], z[order]
+    at = np.searchsorted(seq, samples.seq)
+    at = np.minimum(at, max(seq.size - 1, 0))
+    if seq.size == 0 or not np.array_equal(seq[at], samples.seq):
+        return None  # a sample without its command: no commanded run rather than a shifted one
+    out: NDArray[np.float64] = z[at]
+    return out
+
+
+def predict(
+    data: RunData, car: QuarterCar, *, mask: NDArray[np.bool_], ramps: tuple[float, float], loop: BenchLoop
+) -> RunPrediction:
+    """:func:`fosusp_core.model_gap.predict_run` of one recorded run.
+
+    Raises
+    ------
+    FosuspError
+        If the run's spec does not read, or its road does not give the record's samples.
+    """
+    from fosusp_core.errors import ParameterError
+    from fosusp_core.hil import run_spec_from_yaml
+    from fosusp_core.model_gap import predict_run
+
+    samples = data.samples
+    if samples is None or data.manifest is None or not data.manifest.spec_yaml:
+        raise ParameterError("run record", str(data.path), "DAQ samples and a manifest with the run spec")
+    spec = run_spec_from_yaml(data.manifest.spec_yaml, source=f"{data.path}: spec_yaml")
+    return predict_run(
+        car,
+        spec,
+        drive=samples["actuator_disp"],
+        commanded=_commands(data),
+        window=mask,
+        fs=1.0 / samples.sample_period,
+        ramps=ramps,
+        loop=loop,
+    )

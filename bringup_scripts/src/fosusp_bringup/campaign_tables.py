@@ -1,0 +1,338 @@
+"""The tables of a campaign report: as :class:`~fosusp_bringup.report.Table` (HTML, Markdown), CSV and JSON rows.
+
+- ``indices`` (Table-8 style): per road, speed and suspension the mean ± std over repetitions of
+  each RMS index, the two models beside it, (a) on the measured drive and (b) exact on the
+  requested road, each with the measurement's difference [%], and the change against the
+  reference [%]; ``bump`` the same for peak-to-peak values of bump roads;
+- ``model_gap``: one line per road, speed, suspension and index splitting the gap between (b)
+  and the measurement into the road actually played (band limit, tracking, ramps), the finite
+  window (with the spread to expect of it) and the remainder, the strut
+  (:class:`fosusp_core.model_gap.GapSplit`);
+- ``runs``: every completed run with its indices and its differences against (a) and (b);
+  ``failed``: the runs that did not complete.
+
+Differences are ``(measured / model - 1) x 100``: negative when the bench measured less.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+from collections.abc import Mapping, Sequence
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from fosusp_core.model_gap import PREDICTIONS, GapSplit, split_gap
+from fosusp_core.quarter_car import INDICES, LABELS, UNITS
+
+from fosusp_bringup.report import Table
+
+if TYPE_CHECKING:
+    from fosusp_bringup.campaign_report import CampaignResults, RunResult
+
+__all__ = ["UNIT_SUFFIX", "MODELS", "fmt", "summary_rows", "gap_rows", "tables"]
+
+UNIT_SUFFIX: Mapping[str, str] = {"body_acc": "m_s2", "working_space": "m", "tyre_load": "N"}
+MODELS: Mapping[str, str] = {"on_drive": "model on the measured drive", "exact": "model on the requested road"}
+"""The two predictions beside every measurement, (a) and (b), by their key in :mod:`fosusp_core.model_gap`."""
+_KIND_WORD = {"rms": "RMS", "p2p": "peak-to-peak"}
+
+
+def fmt(x: float) -> str:
+    """Four significant digits, without exponents for 1e-4 .. 1e7; ``-`` for nan."""
+    if isinstance(x, float) and math.isnan(x):
+        return "-"
+    ax = abs(x)
+    if not math.isfinite(x) or ax == 0 or not (1e-4 <= ax < 1e7):
+        return f"{x:.4g}"
+    return f"{x:.{max(0, 3 - math.floor(math.log10(ax)))}f}"
+
+
+def _pct(x: float) -> str:
+    return "-" if math.isnan(x) else f"{x:+.1f} %"
+
+
+def _frac(x: float) -> str:
+    return "-" if math.isnan(x) else f"{100.0 * x:+.1f} %"
+
+
+def _diff_pct(measured: float, model: float) -> float:
+    return 100.0 * (measured / model - 1.0) if model and math.isfinite(model) else math.nan
+
+
+def _stats(values: Sequence[float]) -> tuple[float, float]:
+    a = np.asarray(values, dtype=float)
+    return float(a.mean()), float(a.std(ddof=1)) if a.size > 1 else 0.0
+
+
+def _predicted(r: RunResult, kind: str, name: str, k: str) -> float:
+    values = getattr(r.model, kind, {}) if r.model is not None else {}
+    return values[name][k] if name in values else math.nan
+
+
+def _mean_predicted(g: Sequence[RunResult], kind: str, name: str, k: str) -> float:
+    return float(np.mean([_predicted(r, kind, name, k) for r in g]))
+
+
+def _groups(res: CampaignResults, kind: str) -> list[tuple[str, float, str, list[RunResult]]]:
+    out = []
+    for road, speed in ((rd, v) for rd in res.roads for v in res.speeds):
+        if kind == "p2p" and not res.is_bump(road):
+            continue
+        for s in res.suspensions:
+            g = [r for r in res.runs if r.suspension == s and r.speed == speed and r.road == road]
+            if g:
+                out.append((road, speed, s, g))
+    return out
+
+
+def summary_rows(res: CampaignResults, *, kind: str = "rms") -> list[dict[str, Any]]:
+    """Mean and std over repetitions per road, speed and suspension, beside the two models.
+
+    The change [%] is against the reference suspension on the same road at the same speed
+    (:func:`fosusp_core.metrics.improvement` of the means; nan when the reference has no
+    completed run there). The models are the means of the runs' predictions (a) and (b)
+    (:data:`MODELS`), with the measured mean's difference from each [%].
+
+    Parameters
+    ----------
+    res : CampaignResults
+        The campaign.
+    kind : str
+        ``"rms"`` (every road) or ``"p2p"`` (bump roads only).
+    """
+    from fosusp_core.metrics import improvement
+
+    rows: list[dict[str, Any]] = []
+    groups = _groups(res, kind)
+    for road, speed in dict.fromkeys((rd, v) for rd, v, _s, _g in groups):
+        here = {s: g for rd, v, s, g in groups if (rd, v) == (road, speed)}
+        means = {s: {k: _stats([getattr(r, kind)[k] for r in g])[0] for k in INDICES} for s, g in here.items()}
+        pct: dict[str, dict[str, float]] = {}
+        if res.reference in means and all(means[res.reference][k] > 0 for k in INDICES):
+            pct = improvement(means, res.reference)
+        for s, g in here.items():
+            row: dict[str, Any] = {"road": road, "speed_m_s": speed, "suspension": s, "n": len(g)}
+            for k in INDICES:
+                mean, std = _stats([getattr(r, kind)[k] for r in g])
+                u = UNIT_SUFFIX[k]
+                row[f"{k}_{kind}_mean_{u}"] = mean
+                row[f"{k}_{kind}_std_{u}"] = std
+                row[f"{k}_change_pct"] = 0.0 if s == res.reference and pct else pct.get(s, {}).get(k, math.nan)
+                for name in MODELS:
+                    model = _mean_predicted(g, kind, name, k)
+                    row[f"{k}_{kind}_model_{name}_{u}"] = model
+                    row[f"{k}_vs_model_{name}_pct"] = _diff_pct(mean, model)
+            rows.append(row)
+    return rows
+
+
+def _expected_spread(g: Sequence[RunResult], k: str) -> float:
+    """The window's expected spread for the mean of ``g``: repetitions on distinct road seeds average it down."""
+    covs = [r.model.window_cov[k] if r.model is not None else math.nan for r in g]
+    seeds = {r.manifest.get("road_seed") for r in g}
+    return float(np.mean(covs)) / math.sqrt(max(1, len(seeds)))
+
+
+def gap_rows(res: CampaignResults) -> list[dict[str, Any]]:
+    """The split of the gap between (b) and the measurement, one row per road, speed, suspension,
+    quantity (``rms``; ``p2p`` for bump roads) and index; fractions as percent."""
+    rows: list[dict[str, Any]] = []
+    for kind in ("rms", "p2p"):
+        for road, speed, s, g in _groups(res, kind):
+            if any(r.model is None for r in g):
+                continue
+            for k in INDICES:
+                measured = float(np.mean([getattr(r, kind)[k] for r in g]))
+                predicted = {n: _mean_predicted(g, kind, n, k) for n in PREDICTIONS}
+                spread = _expected_spread(g, k) if kind == "rms" else 0.0
+                split = split_gap(measured, predicted, expected_spread=spread)
+                rows.append(_gap_row(road, speed, s, len(g), kind, k, split))
+    return rows
+
+
+def _gap_row(road: str, speed: float, s: str, n: int, kind: str, k: str, split: GapSplit) -> dict[str, Any]:
+    row: dict[str, Any] = {"road": road, "speed_m_s": speed, "suspension": s, "n": n, "quantity": kind, "index": k}
+    row["unit"] = UNITS[k]
+    row["measured"] = split.measured
+    for name in PREDICTIONS:
+        row[f"model_{name}"] = float(getattr(split, name))
+    row["gap_pct"] = 100.0 * split.gap
+    row["road_pct"] = 100.0 * split.road
+    for name, value in split.factors().items():
+        row[f"{name}_pct"] = 100.0 * value
+    row["window_expected_pct"] = 100.0 * split.expected_spread
+    return row
+
+
+def _model_cell(value: float, diff: float) -> str:
+    return "-" if math.isnan(value) else f"{fmt(value)} ({_pct(diff)})"
+
+
+def _summary_table(res: CampaignResults, rows: list[dict[str, Any]], kind: str, caption: str) -> Table:
+    word = _KIND_WORD[kind]
+    header = ["road", "speed [m/s]", "suspension", "n"]
+    for k in INDICES:
+        header += [f"{word} {LABELS[k]} [{UNITS[k]}]", *(f"{MODELS[m]}" for m in MODELS), "change [%]"]
+    body = []
+    for row in rows:
+        cells = [row["road"], f"{row['speed_m_s']:g}", row["suspension"], str(row["n"])]
+        for k in INDICES:
+            u = UNIT_SUFFIX[k]
+            cells.append(f"{fmt(row[f'{k}_{kind}_mean_{u}'])} ± {fmt(row[f'{k}_{kind}_std_{u}'])}")
+            for m in MODELS:
+                cells.append(_model_cell(row[f"{k}_{kind}_model_{m}_{u}"], row[f"{k}_vs_model_{m}_pct"]))
+            cells.append("(ref)" if row["suspension"] == res.reference else _pct(row[f"{k}_change_pct"]))
+        body.append(tuple(cells))
+    return Table(caption, tuple(header), tuple(body), numeric_from=3)
+
+
+def _gap_table(rows: list[dict[str, Any]]) -> Table:
+    header = (
+        "road",
+        "speed [m/s]",
+        "suspension",
+        "index",
+        "measured",
+        "model on the requested road",
+        "gap [%]",
+        "road played [%] (band limit / tracking / ramps)",
+        "window [%] (expected ±)",
+        "strut [%]",
+    )
+    body = []
+    for row in rows:
+        word = _KIND_WORD[row["quantity"]]
+        parts = (row[f"{n}_pct"] for n in ("band_limit", "tracking", "ramps"))
+        played = " / ".join(f"{v:+.1f}" if math.isfinite(v) else "-" for v in parts)
+        body.append(
+            (
+                row["road"],
+                f"{row['speed_m_s']:g}",
+                row["suspension"],
+                f"{word} {LABELS[row['index']]} [{row['unit']}]",
+                fmt(row["measured"]),
+                fmt(row["model_exact"]),
+                _pct(row["gap_pct"]),
+                f"{_pct(row['road_pct'])} ({played})",
+                f"{_pct(row['window_pct'])} (± {row['window_expected_pct']:.1f} %)",
+                _pct(row["strut_pct"]),
+            )
+        )
+    caption = (
+        "Gap between the model on the requested road and the measurement, split: the road actually "
+        "played, the finite window (beside the spread to expect of it, 1 sigma), and the remainder, "
+        "the strut; the factors multiply: 1 + gap = (1 + road)(1 + window)(1 + strut)"
+    )
+    return Table(caption, header, tuple(body), numeric_from=4)
+
+
+def _run_rows(res: CampaignResults) -> list[dict[str, Any]]:
+    out = []
+    for r in res.runs:
+        row: dict[str, Any] = {
+            "run_id": r.run_id,
+            "suspension": r.suspension,
+            "road": r.road,
+            "speed_m_s": r.speed,
+            "repetition": r.repetition,
+            "window_start_s": r.window[0],
+            "window_end_s": r.window[1],
+            "samples": r.samples,
+            "sample_rate_hz": r.fs,
+        }
+        kinds = ("rms", "p2p") if res.has_bump else ("rms",)
+        for kind in kinds:
+            for k in INDICES:
+                u = UNIT_SUFFIX[k]
+                measured = getattr(r, kind).get(k, math.nan)
+                row[f"{k}_{kind}_{u}"] = measured
+                for m in MODELS:
+                    model = _predicted(r, kind, m, k)
+                    row[f"{k}_{kind}_model_{m}_{u}"] = model
+                    row[f"{k}_{kind}_vs_model_{m}_pct"] = _diff_pct(measured, model)
+        for k in INDICES:
+            row[f"{k}_rms_window_expected_pct"] = 100.0 * r.model.window_cov[k] if r.model is not None else math.nan
+        out.append(row)
+    return out
+
+
+def _csv(rows: Sequence[Mapping[str, Any]], header: Sequence[str]) -> str:
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(header)
+    for row in rows:
+        w.writerow([repr(v) if isinstance(v, float) else v for v in (row[h] for h in header)])
+    return buf.getvalue()
+
+
+def _runs_table(res: CampaignResults, run_rows: list[dict[str, Any]]) -> Table:
+    header = ["run", "suspension", "road", "speed [m/s]", "rep.", "window [s]"]
+    for k in INDICES:
+        header += [f"RMS {LABELS[k]} [{UNITS[k]}]", "vs (a) [%]", "vs (b) [%]"]
+    body = []
+    for r, row in zip(res.runs, run_rows):
+        cells = [r.run_id, r.suspension, r.road, f"{r.speed:g}", str(r.repetition)]
+        cells.append(f"{r.window[0]:.3f} .. {r.window[1]:.3f}")
+        for k in INDICES:
+            cells.append(fmt(r.rms[k]))
+            cells += [_pct(row[f"{k}_rms_vs_model_{m}_pct"]) for m in MODELS]
+        body.append(tuple(cells))
+    caption = (
+        "Every completed run (RMS over the evaluated window), against (a) the model on the measured "
+        "drive and (b) the model on the requested road"
+    )
+    return Table(caption, tuple(header), tuple(body), numeric_from=3)
+
+
+def _model_json(r: RunResult) -> dict[str, Any]:
+    if r.model is None:
+        return {"note": r.model_note}
+    out: dict[str, Any] = {kind: {n: v.as_dict() for n, v in getattr(r.model, kind).items()} for kind in ("rms", "p2p")}
+    out["window_expected_cov"] = r.model.window_cov.as_dict()
+    return out
+
+
+def tables(res: CampaignResults) -> tuple[list[tuple[str, Table]], dict[str, str], dict[str, Any]]:
+    """The report's tables (id, table), CSV files (name -> text) and ``results.json`` data."""
+    rms_rows = summary_rows(res, kind="rms")
+    caption = (
+        f"RMS indices per suspension and speed (mean ± std over repetitions) beside (a) the model on the "
+        f"measured drive and (b) the model on the requested road (the measurement's difference from each); "
+        f"change against {res.reference} [%], negative is lower"
+    )
+    out = [("indices", _summary_table(res, rms_rows, "rms", caption))]
+    csvs = {"indices.csv": _csv(rms_rows, list(rms_rows[0]))}
+    data: dict[str, Any] = {"indices": rms_rows}
+    if res.has_bump:
+        p2p_rows = summary_rows(res, kind="p2p")
+        caption = f"Bump: peak-to-peak values (whole record) beside (a) and (b); change against {res.reference} [%]"
+        out.append(("bump", _summary_table(res, p2p_rows, "p2p", caption)))
+        csvs["bump.csv"] = _csv(p2p_rows, list(p2p_rows[0]))
+        data["bump"] = p2p_rows
+    gaps = gap_rows(res)
+    data["model_gap"] = gaps
+    if gaps:
+        out.append(("model_gap", _gap_table(gaps)))
+        csvs["model_gap.csv"] = _csv(gaps, list(gaps[0]))
+    run_rows = _run_rows(res)
+    csvs["runs.csv"] = _csv(run_rows, list(run_rows[0]))
+    data["runs"] = [{**row, "model": _model_json(r)} for r, row in zip(res.runs, run_rows)]
+    out.append(("runs", _runs_table(res, run_rows)))
+    fail_header = ["run_id", "suspension", "road", "speed", "repetition", "outcome", "reason"]
+    csvs["failed.csv"] = _csv(res.failed, fail_header)
+    data["failed"] = res.failed
+    data["missing"] = res.missing
+    if res.failed:
+        failed = Table(
+            "Failed runs",
+            ("run", "suspension", "road", "speed [m/s]", "outcome", "reason"),
+            tuple(
+                (f["run_id"], f["suspension"], f["road"], str(f["speed"]), f["outcome"], f["reason"])
+                for f in res.failed
+            ),
+            numeric_from=6,
+        )
+        out.append(("failed", failed))
+    return out, csvs, data
