@@ -1,0 +1,110 @@
+"""``fosusp validate`` on offline records of the bench's sampled loop (no graph): the segment of the
+spectral comparison is chosen from the run length, and a run too short for it says so."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import fosusp_core.records as R
+import numpy as np
+import pytest
+import yaml
+from fosusp_bringup.cli import main
+from fosusp_bringup.validate_cmd import MIN_BINS, MIN_SEGMENTS, spectral_segment
+from fosusp_core.actuation import cosine_window
+from fosusp_core.metrics import transmissibility_h1
+from fosusp_core.quarter_car import integer_isd
+
+from fosusp_core import hil
+
+ROOT = Path(__file__).resolve().parents[2]
+FS = 1000.0
+T0 = 1_790_000_000_000_000_000
+SERVO = hil.ActuatorDynamics(natural_frequency=80.0, damping=0.7, delay=0.001)  # config/bench_sim.yaml
+SENSORS = hil.SensorModel(accel_noise=5e-3, laser_resolution=1e-6, load_noise=2.0, seed=1)
+
+
+def record(path: Path, duration: float) -> Path:
+    """Class C at 15 m/s (15 Hz band limit, 1 s ramps), integer-order ISD, as the simulated rig records it."""
+    spec = {
+        "road": {"type": "iso8608", "class": "C", "speed": 15.0, "duration": duration, "seed": 5},
+        "band_limit": 15.0,
+    }
+    z = hil.run_spec_from_dict(spec).profile(FS).z
+    commands = z * cosine_window(z.size, 1000, 1000)
+    loop = hil.sampled_loop(integer_isd(), commands, FS, actuator=SERVO, sensors=SENSORS)
+    channels = {name: loop.readings[:, i] for i, name in enumerate(hil.RIG_OUTPUTS)}
+    channels["relative_velocity"] = channels.pop("rel_velocity")
+    interfaces = R.load_interfaces(ROOT / "ros_ws" / "src" / "fosusp_interfaces" / "msg")
+    manifest = R.RunManifest(
+        run_id=path.name,
+        started_ns=T0,
+        speed=15.0,
+        road_seed=5,
+        suspension={"name": "integer_isd", "spec": "preset:integer_isd"},
+        spec_yaml=yaml.safe_dump(spec),
+    )
+    w = R.BagWriter(path, manifest, topics=R.RIG_TOPICS[:2], interfaces=interfaces)
+    stamps = T0 + np.arange(z.size, dtype=np.int64) * 1_000_000
+    cmd = R.fields_batch(
+        interfaces,
+        R.COMMAND_TOPIC,
+        R.ACTUATOR_COMMAND,
+        stamp_ns=stamps,
+        fields={"seq": np.arange(z.size), "displacement": commands, "velocity": 0.0, "phase": 2},
+    )
+    w.write_batches(R.daq_batch(interfaces, channels, t0_ns=T0), cmd)
+    w.close(ended_ns=int(stamps[-1]))
+    return path
+
+
+def _validate(capsys: pytest.CaptureFixture[str], *args: str) -> tuple[int, str, str]:
+    rc = main(["validate", *args])
+    out = capsys.readouterr()
+    return rc, out.out, out.err
+
+
+def test_segment_from_the_run_length_gives_20_coherent_bins(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    bag = record(tmp_path / "c6", 6.0)  # the 6 s Class C run: a 4 s window
+    rc, out, err = _validate(capsys, str(bag), "--json")
+    assert rc == 0, err
+    j = json.loads(out)
+    n = j["samples"]
+    assert n == 4000
+    assert j["h1_segment_samples"] == 2 * n // (MIN_SEGMENTS + 1) and j["h1_segments"] >= MIN_SEGMENTS
+    assert j["h1_bins_compared"] >= MIN_BINS and j["spectral_note"] == "", j
+    assert j["h1_gain_error_median_db"] < 0.1, j
+    for k in ("body_acc", "working_space", "tyre_load"):
+        assert abs(j[f"{k}_rms_error_pct"]) < 0.5, j
+    # What the default segment (256 samples, 3.9 Hz) made of the same run: a handful of bins.
+    data = R.read_run(bag)
+    mask = data.window(discard_start=1.0, discard_end=1.0)
+    h = transmissibility_h1(data.samples["actuator_disp"][mask], data.samples["body_acc"][mask], FS)
+    in_band = (h.f >= 0.5) & (h.f <= 30.0)
+    assert int(np.count_nonzero(in_band & (h.coherence >= 0.9))) < 5
+    rc, text, _ = _validate(capsys, str(bag))
+    assert rc == 0 and f"{j['h1_bins_compared']} bins with coherence >= 0.9" in text
+
+
+def test_run_too_short_for_a_spectral_comparison_says_so(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    bag = record(tmp_path / "c3", 3.0)  # a 1 s window
+    rc, out, err = _validate(capsys, str(bag), "--json")
+    assert rc == 0, err
+    j = json.loads(out)
+    assert j["h1_bins_compared"] == 0 and j["h1_gain_error_median_db"] is None
+    assert j["spectral_note"].startswith("too short for a spectral comparison: a 1000-sample window"), j
+    assert "a window of at least 2.4 s" in j["spectral_note"]
+    assert abs(j["body_acc_rms_error_pct"]) < 0.5  # the RMS comparison still holds
+    rc, text, _ = _validate(capsys, str(bag))
+    lines = [line for line in text.splitlines() if "spectral" in line]
+    assert rc == 0 and len(lines) == 1 and lines[0].startswith("H1 body acc/actuator disp: too short"), text
+
+
+def test_spectral_segment_needs_20_bins_and_6_segments() -> None:
+    seg, bins, note = spectral_segment(2380, FS)  # the shortest window the note asks for
+    assert (seg, note) == (680, "") and bins >= MIN_BINS
+    seg, bins, note = spectral_segment(2300, FS)
+    assert bins < MIN_BINS and note.startswith("too short")
+    seg, _, note = spectral_segment(600_000, FS)  # 10 min: capped at 32 s segments, more averages
+    assert seg == 32_000 and note == ""
