@@ -120,6 +120,73 @@ def test_files_and_numbers_match_the_bags(campaign: tuple[Path, dict[str, str]],
     assert not list(out.glob(".report.*"))
 
 
+def test_model_beside_every_measurement(campaign: tuple[Path, dict[str, str]], report: Path) -> None:
+    """(a) on the measured drive within 1 % of every run, (b) exact, and the split of the gap."""
+    from fosusp_core.quarter_car import preset
+    from fosusp_core.simulate import rms_exact
+
+    from fosusp_core import hil
+
+    out, _ = campaign
+    runs = {r["run_id"]: r for r in _rows(report / "tables/runs.csv")}
+    agreement = []
+    for rid, row in runs.items():
+        data = read_run(out / "bags" / rid)
+        car = preset(row["suspension"])
+        mask = data.window(discard_start=RAMP_S, discard_end=RAMP_S)
+        loop = hil.sampled_loop(car, data.samples["actuator_disp"], 1000.0)  # (a), recomputed here
+        exact = rms_exact(car, "C", 15.0)  # (b)
+        for k, col in INDEX_COLS.items():
+            u = col.split("_rms_")[1]
+            measured, on_drive = float(row[col]), float(row[f"{k}_rms_model_on_drive_{u}"])
+            assert on_drive == pytest.approx(float(np.sqrt(np.mean(loop[k][mask] ** 2))), rel=1e-9), (rid, k)
+            assert float(row[f"{k}_rms_model_exact_{u}"]) == pytest.approx(exact[k], rel=1e-12), (rid, k)
+            diff = float(row[f"{k}_rms_vs_model_on_drive_pct"])
+            assert diff == pytest.approx(100 * (measured / on_drive - 1), rel=1e-9)
+            assert abs(diff) < 1.0, (rid, k, diff)  # the acceptance: within 1 % RMS for every run
+            assert float(row[f"{k}_rms_window_expected_pct"]) > 1.0
+            agreement.append(abs(diff))
+    assert len(agreement) == 12
+    print(f"model on the measured drive vs bench: largest |difference| {max(agreement):.3f} % over 4 runs x 3 indices")
+
+    table = {r["suspension"]: r for r in _rows(report / "tables/indices.csv")}
+    for sus, row in table.items():
+        for k, col in INDEX_COLS.items():
+            u = col.split("_rms_")[1]
+            mean = float(row[f"{k}_rms_mean_{u}"])
+            for m in ("on_drive", "exact"):
+                model = float(row[f"{k}_rms_model_{m}_{u}"])
+                assert float(row[f"{k}_vs_model_{m}_pct"]) == pytest.approx(100 * (mean / model - 1), rel=1e-9)
+            assert abs(float(row[f"{k}_vs_model_on_drive_pct"])) < 1.0, (sus, k)
+
+    gaps = _rows(report / "tables/model_gap.csv")
+    assert {(g["suspension"], g["index"], g["quantity"]) for g in gaps} == {
+        (s, k, "rms") for s in ("passive", "integer_isd") for k in INDEX_COLS
+    }
+    for g in gaps:
+        factors = [float(g[f"{n}_pct"]) / 100 for n in ("strut", "tracking", "band_limit", "ramps", "window")]
+        assert float(np.prod([1 + f for f in factors])) - 1 == pytest.approx(float(g["gap_pct"]) / 100, rel=1e-9)
+        assert float(g["model_exact"]) == pytest.approx(
+            float(table[g["suspension"]][f"{g['index']}_rms_model_exact_{INDEX_COLS[g['index']].split('_rms_')[1]}"])
+        )
+        assert abs(float(g["strut_pct"])) < 1.0 and float(g["window_expected_pct"]) > 1.0
+    tyre = [g for g in gaps if g["index"] == "tyre_load"]
+    assert all(float(g["band_limit_pct"]) < -5.0 for g in tyre)  # the 15 Hz band limit cuts the wheel hop
+
+    results = json.loads((report / "results.json").read_text())
+    assert len(results["model_gap"]) == len(gaps)
+    assert results["model_gap"][0]["gap_pct"] == pytest.approx(float(gaps[0]["gap_pct"]), rel=1e-12)
+    for r in results["runs"]:
+        model = r["model"]
+        assert set(model["rms"]) == {"on_drive", "commanded", "ramped", "requested", "exact"}, model
+        assert model["rms"]["on_drive"]["body_acc"] == r["body_acc_rms_model_on_drive_m_s2"]
+        assert set(model["window_expected_cov"]) == set(INDEX_COLS)
+    for name in ("report.md", "report.html"):
+        text = (report / name).read_text()
+        assert "model on the measured drive" in text and "model on the requested road" in text
+        assert "Gap between the model on the requested road and the measurement" in text
+
+
 def test_bad_campaign_dir_is_one_line_exit_2(campaign: tuple[Path, dict[str, str]], tmp_path: Path) -> None:
     out, env = campaign
     missing = _fosusp(env, "report", str(tmp_path / "nope"), timeout=60)
@@ -183,6 +250,18 @@ def test_headless_browser_renders_tables_and_decodes_images(report: Path, tmp_pa
         cells = re.findall(r"<td[^>]*>(.*?)</td>", r, re.S)
         assert cells[:2] == ["class_C", "15"], cells
         assert re.fullmatch(r"\d+\.\d+ ± \d+\.\d+", cells[4]), cells
+        for model in cells[5:7]:  # the model columns: (a) on the measured drive, (b) on the requested road
+            assert re.fullmatch(r"\d+\.\d+ \([+-]\d+\.\d %\)", model), cells
+    head = re.findall(r"<th>(.*?)</th>", table.group(0), re.S)
+    assert head[4:8] == [
+        "RMS body acceleration [m/s^2]",
+        "model on the measured drive",
+        "model on the requested road",
+        "change [%]",
+    ], head
+    gap = re.search(r'<table id="model_gap">.*?</table>', dom.stdout, re.S)
+    assert gap is not None
+    assert len([r for r in re.findall(r"<tr>(.*?)</tr>", gap.group(0), re.S) if "<td" in r]) == 6
 
     shot = tmp_path / "shot.png"
     png = _chromium(tmp_path / "profile2", f"--screenshot={shot}", "--window-size=1200,1600", page.as_uri())
@@ -206,7 +285,8 @@ def test_validate_model_matches_the_simulated_rig(campaign: tuple[Path, dict[str
         u = col.split("_rms_")[1]
         assert j[f"{k}_rms_measured_{u}"] == float(idx[k])
         assert abs(j[f"{k}_rms_error_pct"]) < 0.5, (k, j)
-    assert j["h1_bins_compared"] >= 1 and j["h1_gain_error_median_db"] < 0.5, j
+    # A 1 s window: too short for a spectral comparison, and it says so.
+    assert j["h1_bins_compared"] == 0 and j["spectral_note"].startswith("too short for a spectral comparison"), j
     assert plot.is_file() and plot.with_name("val_h1.png").is_file()
     # The wrong strut on the model: the error shows.
     wrong = _fosusp(env, "validate", str(bag), "--suspension", "preset:passive", "--json", timeout=60)
@@ -253,6 +333,18 @@ def test_roads_campaign_reports_per_road_with_bump_peak_to_peak(tmp_path: Path) 
         (p2p["integer_isd"] - p2p["passive"]) / p2p["passive"] * 100.0, rel=1e-9
     )
     assert "Bump: peak-to-peak" in (report / "report.md").read_text()
+    from fosusp_core.quarter_car import preset
+    from fosusp_core.simulate import bump_ptp
+
+    for sus, row in table.items():
+        exact = bump_ptp(preset(sus), height=0.05, length=0.3, speed=10.0, method="fft")  # (b): the exact response
+        assert float(row["body_acc_p2p_model_exact_m_s2"]) == pytest.approx(exact.body_acc, rel=2e-3), sus
+        for k in INDEX_COLS:
+            assert abs(float(row[f"{k}_vs_model_on_drive_pct"])) < 1.0, (sus, k)
+    gaps = {(g["road"], g["suspension"], g["quantity"], g["index"]): g for g in _rows(report / "tables/model_gap.csv")}
+    assert float(gaps[("bump", "passive", "p2p", "body_acc")]["window_expected_pct"]) == 0.0
+    assert float(gaps[("bump", "passive", "p2p", "body_acc")]["band_limit_pct"]) < -20.0  # 33 Hz bump, 15 Hz limit
+    assert float(gaps[("c", "passive", "rms", "body_acc")]["window_expected_pct"]) > 1.0
     for f in ("time_c_v15.png", "time_bump_v10.png", "psd_bump_v10.png"):
         assert (report / "figures" / f).is_file(), f
     assert not (report / "figures" / "time_bump_v15.png").exists()
