@@ -25,7 +25,8 @@ def register(sub: Any) -> None:
         help="tables and figures of a recorded campaign (HTML, Markdown, CSV), offline",
         description="Report of a campaign folder written by `fosusp campaign run`: RMS of body "
         "acceleration [m/s^2], working space [m] and tyre load [N] per suspension and speed (mean "
-        "± std over repetitions, change against the reference [%]), time histories, PSDs, "
+        "± std over repetitions, change against the reference [%]) beside the model on the measured drive "
+        "and on the requested road, the split of their gap, time histories, PSDs, "
         "transmissibility with coherence, bump peak-to-peak values, failed runs and manifests.",
     )
     p.add_argument("campaign_dir", type=Path, metavar="CAMPAIGN_DIR", help="campaign folder (holds campaign.json)")
