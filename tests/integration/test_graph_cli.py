@@ -128,7 +128,12 @@ def test_up_runs_a_spec_reports_it_and_leaves_nothing_behind(ros_env: dict[str, 
     assert not [f for f in runs.rglob("*") if f.is_file() and bag not in f.parents and ".logs" not in f.parts]
     # The project's own readers take it as it is.
     read: dict[str, str] = {}
-    for name, cmd in (("validate", ["validate", str(bag), "--json"]), ("info", ["bag", "info", str(bag)])):
+    report = tmp_path / "report"
+    for name, cmd in (
+        ("validate", ["validate", str(bag), "--json"]),
+        ("info", ["bag", "info", str(bag)]),
+        ("report", ["report", str(bag), "--out", str(report)]),
+    ):
         r = subprocess.run(
             [sys.executable, "-m", "fosusp_bringup", *cmd],
             cwd=ROOT, env=_env(ros_env), capture_output=True, text=True, check=False, timeout=120,
@@ -137,6 +142,9 @@ def test_up_runs_a_spec_reports_it_and_leaves_nothing_behind(ros_env: dict[str, 
         read[name] = r.stdout
     assert json.loads(read["validate"])["samples"] > 0
     assert "/rig/run/summary" in read["info"] and "/rig/daq/samples" in read["info"]
+    assert read["report"].splitlines()[-1] == f"report: {report / 'report.html'}"
+    results = json.loads((report / "results.json").read_text())
+    assert "cli" in json.dumps(results) and (report / "report.html").stat().st_size > 10_000
 
 
 def test_ctrl_c_shuts_the_graph_down_cleanly(ros_env: dict[str, str], tmp_path: Path) -> None:

@@ -63,6 +63,7 @@ __all__ = [
     "RunResult",
     "CampaignResults",
     "Table",
+    "is_bag",
     "load_campaign_results",
     "summary_rows",
     "write_campaign_report",
@@ -177,6 +178,56 @@ def _read_index(folder: Path) -> dict[str, Any]:
     return index
 
 
+def is_bag(path: Path) -> bool:
+    """A bag folder (or its ``.mcap``) rather than a campaign folder."""
+    if path.is_file():
+        return path.suffix == ".mcap"
+    return path.is_dir() and not (path / INDEX_FILE).exists() and (
+        (path / "metadata.yaml").is_file() or any(path.glob("*.mcap"))
+    )
+
+
+def _bag_index(path: Path) -> dict[str, Any]:
+    """A one-run campaign index for a single bag (e.g. ``fosusp up --run``), from its manifest.
+
+    The run's road comes from the run spec the bag holds; its suspension from the manifest. The
+    bag is its own campaign: the run is the reference, and its bench settings are the defaults
+    unless the manifest names a bench file that is still there.
+    """
+    from fosusp_core.campaign import road_name
+    from fosusp_core.errors import BagError
+    from fosusp_core.records import locate_bag, read_run
+
+    try:
+        folder = locate_bag(path).path
+        manifest = read_run(folder).manifest
+    except (BagError, OSError, ValueError, KeyError) as e:
+        raise ReportError(f"{path}: cannot read the bag: {_one_line(str(e))}") from None
+    if manifest is None:
+        raise ReportError(f"{path}: the bag holds no run manifest (not a bench run's record)")
+    try:
+        spec = load_yaml_text(manifest.spec_yaml, source=f"{folder}: run spec", strict=False) or {}
+    except YamlError as e:
+        raise ReportError(str(e)) from None
+    road = dict(spec.get("road") or {}) if isinstance(spec, dict) else {}
+    speed = manifest.speed if manifest.speed is not None else road.get("speed")
+    if not isinstance(speed, (int, float)) or isinstance(speed, bool):
+        raise ReportError(f"{folder}: the run spec gives no road speed [m/s]; a report needs one")
+    strut = dict(manifest.suspension)
+    spec_name = str(strut.get("spec") or "")
+    name = str(strut.get("name") or Path(spec_name.removeprefix("preset:")).stem or "strut")
+    entry = {"status": "completed", "bag": str(folder), "suspension": name, "road": road_name(road),
+             "speed": float(speed), "repetition": 0}  # fmt: skip
+    return {
+        "name": manifest.run_id,
+        "reference": name,
+        "suspensions": {name: spec_name},
+        "speeds": [float(speed)],
+        "roads": {road_name(road): road},
+        "runs": {manifest.run_id: entry},
+    }
+
+
 def _run_ramps(spec_yaml: str, default: tuple[float, float]) -> tuple[float, float]:
     try:
         spec = load_yaml_text(spec_yaml, source="run spec", strict=False) if spec_yaml else {}
@@ -205,7 +256,7 @@ def load_campaign_results(folder: str | Path) -> CampaignResults:
     from fosusp_bringup.campaign_model import BenchSettingsError, bench_settings
 
     root = Path(folder)
-    index = _read_index(root)
+    index = _bag_index(root) if is_bag(root) else _read_index(root)
     try:
         settings = bench_settings(index)
     except BenchSettingsError as err:
