@@ -1,8 +1,10 @@
 """sim_rig_node: the simulated bench (INSTRON actuator, quarter car with the ISD strut, sensors, drive).
 
 Thin: every number comes from :mod:`fosusp_core.hil` (:func:`~fosusp_core.hil.rig_model`,
-:func:`~fosusp_core.hil.rig_output`, :func:`~fosusp_core.hil.rig_advance`, the sensor model);
-this node only moves messages in and out and keeps the loop's timing.
+:func:`~fosusp_core.hil.rig_output`, :func:`~fosusp_core.hil.rig_advance`, the sensor model),
+and every decision of the run (when to step, with what, when to fault, the run's statistics)
+from :class:`fosusp_core.rig_control.RigRun`, given the time and the inputs; this node moves
+messages in and out, waits in the executor and acts on those decisions.
 
 Topics
 ------
@@ -44,10 +46,9 @@ time, the fault and when it was detected), which the run's bag records.
 
 from __future__ import annotations
 
-import math
 import sys
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -60,7 +61,7 @@ from bench_nodes.diagnostics import HealthCounters
 from bench_nodes.polled import owner_name
 from bench_nodes.qos import CIRCUIT_LEASE_S, COMMAND, SENSOR, STATUS, circuit_state_qos
 from bench_nodes.runtime import CIRCUIT_STATUS_TOPIC, PORT_TOPIC, BenchNode, load_suspension, run_node
-from fosusp_core import hil
+from fosusp_core import hil, rig_control
 
 if TYPE_CHECKING:
     from collections.abc import Callable, Mapping
@@ -73,55 +74,14 @@ _WATCH_PERIOD_S = 0.005  # lockstep input watchdog period: detection within time
 _STATUS_PERIOD_S = 0.1
 
 
-class _Buffer:
-    """A growing float array (latencies), amortised O(1) append."""
-
-    def __init__(self) -> None:
-        self.data = np.empty(4096)
-        self.n = 0
-
-    def append(self, x: float) -> None:
-        if self.n == self.data.size:
-            self.data = np.concatenate([self.data, np.empty(self.data.size)])
-        self.data[self.n] = x
-        self.n += 1
-
-    def values(self) -> np.ndarray:
-        return self.data[: self.n]
-
-
 @dataclass
 class _Run:
+    """A run on the rig: its id, the model's state and noise, and its run control."""
+
     run_id: str
     state: hil.RigState
     rng: np.random.Generator
-    t0: float  # perf_counter at sample 0 [s]
-    wall0: float  # time.time at sample 0 [s]
-    commands: dict[int, tuple[float, int]] = field(default_factory=dict)  # seq -> (z, phase)
-    currents: dict[int, float] = field(default_factory=dict)  # answered sample -> current [A]
-    t_pub: float = 0.0  # perf_counter when the current sample went out
-    published: dict[int, float] = field(default_factory=dict)  # seq -> publish time (realtime latency)
-    latency: _Buffer = field(default_factory=_Buffer)
-    missed_at: _Buffer = field(default_factory=_Buffer)  # realtime: the cycles k that missed
-    last_current: float = 0.0
-    last_command: float = 0.0
-    missing_run: int = 0
-    max_missing_run: int = 0
-    late_circuit: int = 0
-    late_command: int = 0
-    missing_circuit: int = 0
-    missing_command: int = 0
-    late_publish: int = 0
-    deadline_misses: int = 0
-    stopping: bool = False
-    fault: str = ""
-    fault_wall: float = 0.0
-    input_due_wall: float = 0.0  # when the missing input was due (its sample went out) [s]
-    last_circuit_wall: float = 0.0
-    produced: int = 0
-    done_seq: int | None = None  # sequence number of the actuator's DONE command, once seen
-    last_command_at: float = 0.0  # perf_counter of the last command received
-    active: bool = True
+    ctl: rig_control.RigRun
 
 
 class SimRigNode(BenchNode):
@@ -184,7 +144,7 @@ class SimRigNode(BenchNode):
         self.last_run: dict[str, Any] = {}
         self.run_id = ""
         self.circuit_alive = False
-        self.circuit_lost_wall = 0.0
+        self.circuit_lost = 0.0  # perf_counter when the liveliness was last lost
         self._subs: list[Any] = []
         self._circuit_sub: Any = None
         self._circuit_lease = 0.0
@@ -223,6 +183,15 @@ class SimRigNode(BenchNode):
         self.missing_limit = p.i("missing_limit")
         self.tolerance = p.f("deadline_tolerance")
         self.margin = p.f("spin_margin")
+        self.timing = rig_control.RigTiming(
+            self.dt,
+            circuit_timeout=self.circuit_timeout,
+            stall_timeout=self.stall_timeout,
+            command_timeout=self.command_timeout,
+            missing_limit=self.missing_limit,
+            deadline_tolerance=self.tolerance,
+            spin_margin=self.margin,
+        )
         self.signals_pub = self.create_publisher(DaqSamples, SAMPLES_TOPIC, SENSOR)
         self._sample_msg = DaqSamples()
         self._sample_msg.header.frame_id = "rig"
@@ -271,7 +240,7 @@ class SimRigNode(BenchNode):
 
     def deactivate(self) -> None:
         if self.run is not None:
-            self.end_run(f"rig deactivated during the run at sample {self.run.state.k}", fault=True)
+            self.end_run(f"rig deactivated during the run at sample {self.run.ctl.k}", fault=True)
         self.set_status(RigStatus.STATE_IDLE, "deactivated")
 
     def cleanup(self) -> None:
@@ -290,11 +259,12 @@ class SimRigNode(BenchNode):
         r = self.run
         values = {"lifecycle": self.lifecycle, "mode": self.mode, "run_id": self.run_id}
         if r is not None:
+            tally = r.ctl.tally
             values.update(
-                bench_time_s=f"{r.state.k * self.dt:.3f}",
-                deadline_misses=str(r.deadline_misses),
-                late_circuit=str(r.late_circuit),
-                late_command=str(r.late_command),
+                bench_time_s=f"{r.ctl.k * self.dt:.3f}",
+                deadline_misses=str(tally.deadline_misses),
+                late_circuit=str(tally.late_circuit),
+                late_command=str(tally.late_command),
             )
         return values
 
@@ -315,9 +285,9 @@ class SimRigNode(BenchNode):
         r = self.run
         msg.run_id = r.run_id if r is not None else self.last_run.get("run_id", "")
         if r is not None:
-            msg.bench_time = r.state.k * self.dt
-            msg.samples = r.produced
-            msg.deadline_misses = r.deadline_misses
+            msg.bench_time = r.ctl.k * self.dt
+            msg.samples = r.ctl.tally.produced
+            msg.deadline_misses = r.ctl.tally.deadline_misses
         else:
             msg.bench_time = float(self.last_run.get("bench_time_s", 0.0))
             msg.samples = int(self.last_run.get("samples", 0))
@@ -335,13 +305,14 @@ class SimRigNode(BenchNode):
         """The circuit model's guard tripped: the drive goes off now, the run to rest."""
         run = self.run
         if run is not None and msg.state == RigStatus.STATE_FAULT and msg.run_id == run.run_id:
-            self.raise_fault(f"circuit model: {msg.reason}", time.time())
+            kind = rig_control.FaultKind.CIRCUIT_GUARD
+            self.report_fault(run.ctl.raise_fault(kind, f"circuit model: {msg.reason}", now=time.perf_counter()))
 
     # ------------------------------------------------------------------ inputs
     def on_circuit_liveliness(self, info: Any) -> None:
         alive = int(info.alive_count) > 0
         if self.circuit_alive and not alive:
-            self.circuit_lost_wall = time.time()
+            self.circuit_lost = time.perf_counter()
         self.circuit_alive = alive
         if not alive:
             self.watch()  # decide now rather than at the next watchdog tick
@@ -352,7 +323,7 @@ class SimRigNode(BenchNode):
         seq = int(msg.seq)
         if seq == 0 and msg.phase != ActuatorCommand.PHASE_DONE:
             if self.run is not None:
-                self.end_run(f"a new run started at sample {self.run.state.k}", fault=True)
+                self.end_run(f"a new run started at sample {self.run.ctl.k}", fault=True)
             for c in (self.cmd_counts, self.circuit_counts, self.sample_counts):
                 c.reset()
             self.cmd_counts.seen(seq)
@@ -362,13 +333,7 @@ class SimRigNode(BenchNode):
         if run is None:
             return  # a stale command of a finished run
         self.cmd_counts.seen(seq)
-        run.last_command_at = time.perf_counter()
-        if msg.phase == ActuatorCommand.PHASE_DONE:
-            run.done_seq = seq  # the end of the stream counts even when it comes late
-        if seq <= run.state.k:
-            run.late_command += 1  # its tick has passed (realtime); the held value was used
-            return
-        run.commands[seq] = (float(msg.displacement), int(msg.phase))
+        run.ctl.command(seq, float(msg.displacement), int(msg.phase), now=time.perf_counter())
         if self.mode == "lockstep":
             self.try_step()
 
@@ -378,15 +343,7 @@ class SimRigNode(BenchNode):
             return
         seq = int(msg.seq)
         self.circuit_counts.seen(seq)
-        now = time.perf_counter()
-        t_pub = run.published.pop(seq, None)
-        if t_pub is not None:
-            run.latency.append(now - t_pub)
-        run.last_circuit_wall = time.time()
-        if seq != run.state.k:
-            run.late_circuit += 1  # realtime: the tick that needed it has passed
-            return
-        run.currents[seq] = float(msg.current)
+        run.ctl.circuit(seq, float(msg.current), now=time.perf_counter())
         if self.mode == "lockstep":
             self.try_step()
 
@@ -394,8 +351,9 @@ class SimRigNode(BenchNode):
     def start_run(self, z0: float) -> None:
         assert self.model is not None
         state = hil.rig_start(self.model, z0)
-        self.run = _Run(self.run_id or "run", state, self.sensors.generator(), time.perf_counter(), time.time())
-        self.run.last_command = z0
+        mode: rig_control.RigMode = "realtime" if self.mode == "realtime" else "lockstep"
+        ctl = rig_control.RigRun(self.timing, mode, now=time.perf_counter(), wall=time.time(), z0=z0)
+        self.run = _Run(self.run_id or "run", state, self.sensors.generator(), ctl)
         self.set_status(RigStatus.STATE_RUNNING, "")
         self.produce(z0)
 
@@ -407,15 +365,13 @@ class SimRigNode(BenchNode):
         r = self.sensors.apply_one(y, run.rng.standard_normal(3))
         k = run.state.k
         msg = self._sample_msg  # reused: publish() serialises it at once
-        stamp = run.wall0 + k * self.dt  # acquisition time on the bench clock
+        stamp = run.ctl.wall0 + k * self.dt  # acquisition time on the bench clock
         msg.header.stamp.sec = int(stamp)
         msg.header.stamp.nanosec = int((stamp % 1.0) * 1e9)
         msg.seq = k
         msg.body_acc[0], msg.working_space[0], msg.tyre_load[0] = r[0], r[1], r[2]
         msg.relative_velocity[0], msg.actuator_disp[0] = r[3], r[4]
-        run.last_command = command
-        run.t_pub = time.perf_counter()
-        run.published[k] = run.t_pub
+        run.ctl.published(time.perf_counter())
         self.signals_pub.publish(msg)
         if self.port_pub is not None:
             port = self._port_msg
@@ -423,52 +379,38 @@ class SimRigNode(BenchNode):
             port.seq = k
             port.voltage[0], port.current[0] = hil.rig_port(model, run.state)
             self.port_pub.publish(port)
-        run.produced += 1
         self.sample_counts.seen(k)
 
-    def advance(self, current: float) -> None:
+    def apply(self, step: rig_control.Step) -> bool:
+        """Act on a step of the run control; False once the run has ended."""
         run, model = self.run, self.model
         assert run is not None and model is not None
-        # A faulted drive is switched off: no electrical force whatever the circuit says.
-        run.state = hil.rig_advance(model, run.state, 0.0 if run.fault else current)
+        self.report_fault(step.fault)
+        run.state = hil.rig_advance(model, run.state, step.current)
+        if step.done:
+            self.end_run("", fault=False)
+            return False
+        if step.ramping_down:
+            self.set_status(RigStatus.STATE_RAMPING_DOWN, "actuator ramping to rest")
+        self.produce(step.command)
+        return True
 
     def try_step(self) -> None:
         """Lockstep: step as far as the inputs that have arrived allow."""
         run = self.run
-        while run is not None and run.active:
-            k = run.state.k
-            if not run.fault and k not in run.currents:
-                return
-            nxt = run.commands.get(k + 1)
-            if nxt is None:
-                return
-            current = run.currents.pop(k, 0.0)
-            del run.commands[k + 1]
-            self.advance(current)
-            if nxt[1] == ActuatorCommand.PHASE_DONE:
-                self.end_run("", fault=False)
-                return
-            self.note_phase(nxt[1])
-            self.produce(nxt[0])
-            run = self.run
-
-    def note_phase(self, phase: int) -> None:
-        run = self.run
-        if run is not None and phase == ActuatorCommand.PHASE_STOPPING and not run.stopping:
-            run.stopping = True
-            if not run.fault:
-                self.set_status(RigStatus.STATE_RAMPING_DOWN, "actuator ramping to rest")
-
-    def raise_fault(self, reason: str, due_wall: float) -> None:
-        run = self.run
-        if run is None or run.fault:
+        if run is None:
             return
-        run.fault = reason
+        while (step := run.ctl.step()) is not None and self.apply(step):
+            pass
+
+    def report_fault(self, fault: rig_control.Fault | None) -> None:
+        """A fault the run control raised: the drive off, its pending commands dropped; FAULT."""
+        run = self.run
+        if run is None or fault is None:
+            return
         run.state = hil.rig_drive_off(run.state)  # a switched-off drive applies nothing it was given
-        run.fault_wall = time.time()
-        run.input_due_wall = due_wall
-        self.get_logger().error(reason)
-        self.set_status(RigStatus.STATE_FAULT, reason)
+        self.get_logger().error(fault.reason)
+        self.set_status(RigStatus.STATE_FAULT, fault.reason)
 
     def watch(self) -> None:
         """Lockstep input watchdog (realtime mode watches inside its loop).
@@ -480,26 +422,15 @@ class SimRigNode(BenchNode):
         if run is None or self.mode != "lockstep":
             self.check_connected()
             return
-        waited = time.perf_counter() - run.t_pub
-        k = run.state.k
-        if not run.fault and k not in run.currents:
-            gone = waited > self.circuit_timeout and not self.circuit_alive
-            if gone or waited > self.stall_timeout:
-                lost_ms = 1e3 * (time.time() - self.circuit_lost_wall)
-                why = (
-                    f"the circuit model is not alive (liveliness lost {lost_ms:.0f} ms ago)"
-                    if gone
-                    else f"the circuit model is stalled ({waited:.1f} s)"
-                )
-                self.raise_fault(
-                    f"circuit model input missing: no /rig/circuit/state for sample {k} after "
-                    f"{waited * 1e3:.0f} ms, {why}; drive switched off, actuator to rest",
-                    time.time() - waited,
-                )
-                self.try_step()
-        elif (k + 1) not in run.commands and waited > self.command_timeout:
-            self.raise_fault(f"no actuator command {k + 1} within {self.command_timeout:g} s", time.time() - waited)
-            self.end_run(run.fault, fault=True)
+        alarm = run.ctl.watch(time.perf_counter(), circuit_alive=self.circuit_alive, lost_at=self.circuit_lost)
+        if alarm is None:
+            return
+        self.report_fault(alarm.fault)
+        if alarm.end:
+            fault = run.ctl.fault
+            self.end_run(fault.reason if fault else "", fault=True)
+        else:
+            self.try_step()
 
     def check_connected(self) -> None:
         """ARMED only once the loop is wired: every discovered reader of the samples matched,
@@ -533,13 +464,10 @@ class SimRigNode(BenchNode):
         run = self.run
         if run is None:
             return
-        run.active = False
+        run.ctl.end()
         self.run = None
-        faulted = fault or bool(run.fault)
-        why = run.fault or reason
-        lat = run.latency.values()
-        wall = time.perf_counter() - run.t0
-        samples = run.produced
+        faulted = fault or run.ctl.fault is not None
+        why = run.ctl.fault.reason if run.ctl.fault else reason
         summary = {
             "node": "sim_rig",
             "run_id": run.run_id,
@@ -548,38 +476,11 @@ class SimRigNode(BenchNode):
             "executor": self.executor_kind,
             "outcome": "fault" if faulted else "finished",
             "reason": why,
-            "samples": samples,
-            "bench_time_s": samples * self.dt,
-            "wall_time_s": wall,
-            "realtime_factor": samples * self.dt / wall if wall > 0 else math.nan,
-            "deadline_misses": run.deadline_misses,
-            # When they came: misses per second of bench time (a warm-up, a stall, or spread out).
-            "deadline_misses_per_s": np.bincount(
-                (run.missed_at.values() * self.dt).astype(int), minlength=int(math.ceil(samples * self.dt))
-            ).tolist(),
-            "late_publish": run.late_publish,
-            "late_circuit": run.late_circuit,
-            "late_command": run.late_command,
-            "missing_circuit": run.missing_circuit,
-            "missing_command": run.missing_command,
-            "max_consecutive_missing_circuit": run.max_missing_run,
+            **run.ctl.summary(time.perf_counter()),
             "sequence_gaps": {"command": self.cmd_counts.gaps, "circuit_state": self.circuit_counts.gaps},
             "missed_samples": {
                 "command": self.cmd_counts.missed_samples,
                 "circuit_state": self.circuit_counts.missed_samples,
-            },
-            "latency_s": {
-                "count": int(lat.size),
-                "p50": float(np.percentile(lat, 50)) if lat.size else math.nan,
-                "p99": float(np.percentile(lat, 99)) if lat.size else math.nan,
-                "max": float(lat.max()) if lat.size else math.nan,
-            },
-            "fault": {
-                "reason": run.fault,
-                "detected_wall_time": run.fault_wall,
-                "input_due_wall_time": run.input_due_wall,
-                "last_circuit_wall_time": run.last_circuit_wall,
-                "detection_latency_s": run.fault_wall - run.input_due_wall if run.fault else math.nan,
             },
         }
         self.last_run = summary
@@ -593,68 +494,25 @@ class SimRigNode(BenchNode):
             if self.mode != "realtime" or run is None:
                 executor.spin_once(timeout_sec=0.05)
                 continue
-            deadline = run.t0 + (run.state.k + 1) * self.dt
+            deadline = run.ctl.deadline
             while not stopping():
-                remaining = deadline - time.perf_counter()
-                if remaining <= self.margin:
+                wait = run.ctl.blocking_wait(time.perf_counter())
+                if wait <= 0.0:
                     break
-                executor.spin_once(timeout_sec=remaining - self.margin)
+                executor.spin_once(timeout_sec=wait)
             # Poll to the tick: callbacks that arrive now still count for this cycle.
             while time.perf_counter() < deadline and self.run is run:
                 executor.spin_once(timeout_sec=0.0)
-            if self.run is run and run.active:
-                self.tick(deadline)
+            if self.run is run and run.ctl.active:
+                self.tick()
 
-    def tick(self, deadline: float) -> None:
+    def tick(self) -> None:
         """Realtime: step ``k -> k+1`` with whatever has arrived by the tick."""
         run = self.run
         assert run is not None
-        k = run.state.k
-        missed = False
-        current = run.currents.pop(k, None)
-        if current is None:
-            missed = True
-            run.missing_circuit += 1
-            run.missing_run += 1
-            run.max_missing_run = max(run.max_missing_run, run.missing_run)
-            current = run.last_current  # the drive holds its last command
-            if run.missing_run >= self.missing_limit and not run.fault:
-                self.raise_fault(
-                    f"circuit model input missing: no /rig/circuit/state for {run.missing_run} consecutive "
-                    f"cycles (samples {k - run.missing_run + 1}..{k}); drive switched off, actuator to rest",
-                    # The first missing state (answering sample k - run + 1) was due one tick later.
-                    run.wall0 + (k - run.missing_run + 2) * self.dt,
-                )
-        else:
-            run.missing_run = 0
-            run.last_current = current
-        self.advance(current)
-        if run.done_seq is not None and k + 1 >= run.done_seq:
-            self.end_run("", fault=False)
-            return
-        nxt = run.commands.pop(k + 1, None)
-        if nxt is None:
-            missed = True
-            run.missing_command += 1
-            command, phase = run.last_command, ActuatorCommand.PHASE_PROFILE  # the servo holds
-            if time.perf_counter() - max(run.last_command_at, run.t0) > self.command_timeout:
-                self.raise_fault(f"no actuator command {k + 1} within {self.command_timeout:g} s", time.time())
-                self.end_run(run.fault, fault=True)
-                return
-        else:
-            command, phase = nxt
-        if phase == ActuatorCommand.PHASE_DONE:
-            self.end_run("", fault=False)
-            return
-        self.note_phase(phase)
-        self.produce(command)
-        if run.t_pub - deadline > self.tolerance:
-            run.late_publish += 1
-            missed = True
-        run.deadline_misses += int(missed)
-        if missed:
-            run.missed_at.append(k)
-        self.sample_counts.deadline_misses = run.deadline_misses
+        step = run.ctl.tick(time.perf_counter())
+        if step is not None and self.apply(step):
+            self.sample_counts.deadline_misses = run.ctl.tally.deadline_misses
 
 
 def main(argv: list[str] | None = None) -> int:
