@@ -9,7 +9,8 @@ first offending time and value. While it streams, each command comes from
 :func:`fosusp_core.actuation.next_command`, which also makes every stop smooth (raised-cosine
 velocity decay within ``limits.stop_time``): e-stop, stop request, rig fault, lost feedback.
 
-Pacing: command ``k + 1 + lead`` is sent when sample ``k`` of the run has arrived on
+Pacing (:class:`fosusp_core.pacing.CommandPacer`, which decides what to send when, given the
+time and the samples): command ``k + 1 + lead`` is sent when sample ``k`` of the run has arrived on
 ``/rig/daq/samples`` (the rig's clock paces the run in both modes; the rig plays commands by
 sequence number). The samples are taken every ``poll_period`` (a
 :class:`~bench_nodes.polled.PolledSubscription`), not one wake-up each: the lead covers the
@@ -42,7 +43,7 @@ from __future__ import annotations
 
 import sys
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 from fosusp_core.contract import (
@@ -64,7 +65,7 @@ from bench_nodes.diagnostics import HealthCounters, watchdog_state
 from bench_nodes.polled import PolledSubscription
 from bench_nodes.qos import COMMAND, SENSOR, STATUS
 from bench_nodes.runtime import CIRCUIT_STATUS_TOPIC, BenchNode, run_node
-from fosusp_core import actuation, hil
+from fosusp_core import actuation, hil, pacing
 
 if TYPE_CHECKING:
     from collections.abc import Mapping
@@ -76,20 +77,31 @@ _RIG_BUSY = (RigStatus.STATE_RUNNING, RigStatus.STATE_RAMPING_DOWN)
 
 @dataclass
 class _Stream:
+    """A run in progress: its id and profile, and its pacer (what to send, and when)."""
+
     run_id: str
-    plan: actuation.CommandPlan
     description: str
-    state: actuation.StreamState = field(default_factory=actuation.start_stream)
-    stop_reason: str = ""
-    outcome: int = RigStatus.STATE_FINISHED
-    last_feedback: float = field(default_factory=time.monotonic)
-    wall0: float = field(default_factory=time.time)
-    t0: float = field(default_factory=time.perf_counter)
-    stop_index: int = -1
-    stop_wall: float = 0.0
-    self_paced: bool = False
-    peaks: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])  # |z| [m], |v| [m/s], |a| [m/s^2] sent
-    seq0: int | None = None  # sequence number of the first sample of this run (see on_samples)
+    pacer: pacing.CommandPacer
+
+    @property
+    def state(self) -> actuation.StreamState:
+        return self.pacer.state
+
+    @property
+    def plan(self) -> actuation.CommandPlan:
+        return self.pacer.plan
+
+    @property
+    def stop_reason(self) -> str:
+        return self.pacer.stop_reason
+
+    @property
+    def outcome(self) -> int:
+        return int(self.pacer.outcome)
+
+    @property
+    def seq0(self) -> int | None:
+        return self.pacer.seq0
 
 
 class ActuatorNode(BenchNode):
@@ -183,8 +195,7 @@ class ActuatorNode(BenchNode):
             # Deactivate brings the actuator to rest now: the whole smooth stop is sent at once
             # (the rig plays commands by sequence number, so it still steps through every one).
             self.request_stop("deactivated during the run", RigStatus.STATE_FAULT)
-            while self.stream is s:
-                self.emit()
+            self.send(s.pacer.drain())
         self._stop_polling()
 
     def cleanup(self) -> None:
@@ -204,9 +215,9 @@ class ActuatorNode(BenchNode):
         if s is not None:
             out["bench_time_s"] = f"{s.state.index / self.fs:.3f}"
             out["planned_s"] = f"{s.plan.duration:.3f}"
-        quiet = time.monotonic() - s.last_feedback if s is not None else 0.0
+        quiet = s.pacer.quiet(time.monotonic()) if s is not None else 0.0
         timeout = getattr(self, "watchdog_timeout", 0.0)
-        out["watchdog"] = watchdog_state(s is not None, quiet, timeout, s is not None and s.self_paced)
+        out["watchdog"] = watchdog_state(s is not None, quiet, timeout, s is not None and s.pacer.self_paced)
         if s is not None:
             out["watchdog.quiet_s"] = f"{quiet:.3f}"
         acquiring = self.daq_state == RigStatus.STATE_ARMED
@@ -214,7 +225,8 @@ class ActuatorNode(BenchNode):
         if self.limits_source:
             out["limits.source"] = self.limits_source
             if s is not None:
-                margins = actuation.limit_margins(*s.peaks, self.limits)
+                peak_z, peak_v, peak_a = s.pacer.peaks
+                margins = actuation.limit_margins(peak_z, peak_v, peak_a, self.limits)
                 out.update({f"limit_margin.{k}": f"{v:.4f}" for k, v in margins.items()})
         return out
 
@@ -287,12 +299,13 @@ class ActuatorNode(BenchNode):
         # Logged before command 0 starts the rig's clock: a log call took 35 ms here once
         # (console, file and /rosout), and after command 0 that is 35 ms of commands not sent.
         self.get_logger().info(resp.message)
-        self.stream = _Stream(run_id, plan, profile.description)
+        pacer = pacing.CommandPacer(
+            plan, lead=self.lead, watchdog_timeout=self.watchdog_timeout, now=time.monotonic(), wall=time.time()
+        )
+        self.stream = _Stream(run_id, profile.description, pacer)
         self.feedback.reset()
         self.publish_status(RigStatus.STATE_RUNNING, "", run_id, 0)
-        self.emit()  # command 0: the rig starts the run on it
-        while self.stream is not None and self.stream.state.index <= self.lead:
-            self.emit()
+        self.send(pacer.start())  # command 0 (the rig starts the run on it) and the lead
         return resp
 
     def _refusal(self, run_id: str) -> tuple[Refusal, str] | None:
@@ -337,28 +350,27 @@ class ActuatorNode(BenchNode):
     # ------------------------------------------------------------------ streaming
     def request_stop(self, reason: str, outcome: int) -> None:
         s = self.stream
-        if s is None or s.stop_reason:
-            return
-        s.stop_reason, s.outcome = reason, outcome
-        s.stop_index, s.stop_wall = s.state.index, time.time()
+        if s is not None and s.pacer.request_stop(reason, outcome, now=time.monotonic()):
+            self._announce_stop(s, reason)
+
+    def _announce_stop(self, s: _Stream, reason: str) -> None:
         self.get_logger().warning(f"run {s.run_id}: {reason}")
         self.publish_status(RigStatus.STATE_RAMPING_DOWN, reason, s.run_id, s.state.index)
 
-    def emit(self) -> None:
+    def send(self, commands: list[actuation.Command]) -> None:
+        """Publish the commands the pacer released, in order; the DONE command ends the run."""
         s = self.stream
         assert s is not None
-        cmd, s.state = actuation.next_command(s.plan, s.state, stop=s.stop_reason)
-        msg = ActuatorCommand()
-        due = s.wall0 + cmd.index / self.fs
-        msg.header.stamp.sec, msg.header.stamp.nanosec = int(due), int((due % 1.0) * 1e9)
-        msg.seq = cmd.index
-        msg.displacement, msg.velocity, msg.acceleration = cmd.z, cmd.v, cmd.a
-        msg.phase = cmd.phase
-        self.cmd_pub.publish(msg)
-        pk = s.peaks
-        pk[0], pk[1], pk[2] = max(pk[0], abs(cmd.z)), max(pk[1], abs(cmd.v)), max(pk[2], abs(cmd.a))
-        if cmd.phase == actuation.PHASE_DONE:
-            self.end_run(cmd.index)
+        for cmd in commands:
+            msg = ActuatorCommand()
+            due = s.pacer.due_wall(cmd.index)
+            msg.header.stamp.sec, msg.header.stamp.nanosec = int(due), int((due % 1.0) * 1e9)
+            msg.seq = cmd.index
+            msg.displacement, msg.velocity, msg.acceleration = cmd.z, cmd.v, cmd.a
+            msg.phase = cmd.phase
+            self.cmd_pub.publish(msg)
+            if cmd.phase == actuation.PHASE_DONE:
+                self.end_run()
 
     def poll(self) -> None:
         """Take the samples received since the last poll, oldest first."""
@@ -368,74 +380,49 @@ class ActuatorNode(BenchNode):
 
     def on_samples(self, msg: DaqSamples) -> None:
         s = self.stream
-        last = int(msg.seq) + len(msg.actuator_disp) - 1
-        if int(msg.seq) == 0:
+        first, count = int(msg.seq), len(msg.actuator_disp)
+        if first == 0:
             self.feedback.reset()
-        self.feedback.seen(int(msg.seq), len(msg.actuator_disp))
-        if s is None or s.self_paced:
-            return
-        s.last_feedback = time.monotonic()
-        # Pacing counts samples since the run began. The simulated rig numbers each run from 0 and
-        # makes sample k only from command k, so its numbers never reach the commands sent. A
-        # continuous hardware acquisition numbers on from activation: a first number at or beyond
-        # the commands sent is that clock (pacing on 123450 would send the whole run at once),
-        # and the run is paced from it. A number below the base is a restarted sequence.
-        first = int(msg.seq)
-        if s.seq0 is None:
-            s.seq0 = first if first >= s.state.index else 0
-        elif first < s.seq0:
-            s.seq0 = 0
-        last -= s.seq0
-        # Sample k answers command k: send up to k + 1 + lead (catching up if samples were skipped).
-        while self.stream is s and s.state.index <= last + 1 + self.lead:
-            self.emit()
+        self.feedback.seen(first, count)
+        if s is not None:
+            self.send(s.pacer.on_samples(first, count, now=time.monotonic()))
 
     def watchdog(self) -> None:
         s = self.stream
-        if s is None or s.self_paced:
+        if s is None:
             return
-        quiet = time.monotonic() - s.last_feedback
-        if quiet > self.watchdog_timeout:
-            self.request_stop(
-                f"no feedback on /rig/daq/samples for {quiet:.3f} s (watchdog {self.watchdog_timeout:g} s)",
-                RigStatus.STATE_FAULT,
-            )
-            # Nothing paces the stream any more: play the stop on this node's own clock.
-            s.self_paced = True
-            self._pace_timer = self.create_timer(1.0 / self.fs, self._self_paced)
+        trip = s.pacer.watchdog(time.monotonic())
+        if trip is None:
+            return
+        if trip.stopping:
+            self._announce_stop(s, trip.reason)
+        # Nothing paces the stream any more: play the stop on this node's own clock.
+        self._pace_timer = self.create_timer(1.0 / self.fs, self._self_paced)
 
     def _self_paced(self) -> None:
-        if self.stream is not None:
-            self.emit()
+        s = self.stream
+        if s is not None:
+            cmd = s.pacer.next()
+            self.send([cmd] if cmd is not None else [])
         if self.stream is None and self._pace_timer is not None:
             self.destroy_timer(self._pace_timer)  # type: ignore[arg-type]
             self._pace_timer = None
 
-    def end_run(self, commands: int) -> None:
+    def end_run(self) -> None:
         s = self.stream
         assert s is not None
         self.stream = None
-        outcome = s.outcome if s.stop_reason else RigStatus.STATE_FINISHED
-        reason = s.stop_reason or "finished"
-        wall = time.perf_counter() - s.t0
+        outcome = int(s.pacer.final_state)
+        summary = s.pacer.summary(time.monotonic())
+        reason = s.pacer.stop_reason or "finished"
+        commands = s.pacer.done_index if s.pacer.done_index is not None else s.state.index
         self.publish_summary(
             s.run_id,
             {
                 "node": "actuator",
                 "run_id": s.run_id,
                 "profile": s.description,
-                "outcome": {
-                    RigStatus.STATE_FINISHED: "finished",
-                    RigStatus.STATE_ESTOP: "estop",
-                    RigStatus.STATE_FAULT: "fault",
-                }[outcome],
-                "reason": reason,
-                "commands": commands,
-                "planned_samples": len(s.plan),
-                "planned_duration_s": s.plan.duration,
-                "stop_index": s.stop_index,
-                "stop_wall_time": s.stop_wall,
-                "wall_time_s": wall,
+                **summary,
                 "limits": {
                     "stroke_m": self.limits.stroke,
                     "velocity_m_s": self.limits.velocity,
