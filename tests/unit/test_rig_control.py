@@ -80,7 +80,7 @@ def test_a_stalled_circuit_model_faults_after_stall_timeout_and_the_rig_steps_on
     alarm = run.watch(t_pub + 0.501, circuit_alive=True, lost_at=0.0)
     assert alarm is not None and not alarm.end and alarm.fault is not None
     assert alarm.fault.kind is FaultKind.CIRCUIT_STALLED and not alarm.fault.ends_run
-    assert alarm.fault.due == t_pub and "sample 1" in alarm.fault.reason
+    assert alarm.fault.due == t_pub and "no /rig/circuit/state for sample 1 after 501 ms" in alarm.fault.reason
     # Faulted: the rig steps on the commands alone, with no electrical force.
     step = run.step()
     assert step == Step(1, 0.0, 0.004, PHASE_PROFILE)

@@ -32,6 +32,7 @@ from typing import TYPE_CHECKING, Literal
 import numpy as np
 
 from fosusp_core.actuation import PHASE_DONE, PHASE_PROFILE, PHASE_STOPPING
+from fosusp_core.contract import CIRCUIT_STATE_TOPIC
 from fosusp_core.errors import ParameterError
 
 if TYPE_CHECKING:
@@ -410,7 +411,7 @@ class RigRun:
             )
             kind = FaultKind.CIRCUIT_NOT_ALIVE if gone else FaultKind.CIRCUIT_STALLED
             reason = (
-                f"circuit model input missing: no /rig/circuit/state for sample {k} after "
+                f"circuit model input missing: no {CIRCUIT_STATE_TOPIC} for sample {k} after "
                 f"{waited * 1e3:.0f} ms, {why}; drive switched off, actuator to rest"
             )
             return Alarm(self.raise_fault(kind, reason, now=now, due=self.t_pub), end=False)
@@ -447,7 +448,7 @@ class RigRun:
             if tl.missing_run >= self.timing.missing_limit:
                 run = tl.missing_run
                 reason = (
-                    f"circuit model input missing: no /rig/circuit/state for {run} consecutive "
+                    f"circuit model input missing: no {CIRCUIT_STATE_TOPIC} for {run} consecutive "
                     f"cycles (samples {k - run + 1}..{k}); drive switched off, actuator to rest"
                 )
                 # The first missing state (answering sample k - run + 1) was due one tick later.
