@@ -251,7 +251,7 @@ class DaqNode(BenchNode):
             out["acquisition.quiet_s"] = f"{time.monotonic() - self._last_block:.3f}"
         if self.fault_line:
             out["fault"] = self.fault_line
-        stats = self.backend.stats() if isinstance(self.backend, PumpedBackend) else {}
+        stats: dict[str, int | float | str] = self.backend.stats() if isinstance(self.backend, PumpedBackend) else {}
         out.update(backend_values(stats))
         if self._out_subs:
             out["commands.discarded"] = str(self._discarded)

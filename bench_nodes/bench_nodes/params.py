@@ -13,7 +13,7 @@ value and the allowed range; at start-up that ends the process with exit code 2
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from rcl_interfaces.msg import (
     FloatingPointRange,
@@ -58,7 +58,7 @@ class Declarer:
         self._declared: set[str] = set()
         node.add_on_set_parameters_callback(self._validate)
 
-    def _validate(self, params: list[Parameter]) -> SetParametersResult:
+    def _validate(self, params: list[Parameter[Any]]) -> SetParametersResult:
         for p in params:
             choice = self._choices.get(p.name)
             if choice is not None and p.value not in choice.values:
@@ -138,7 +138,9 @@ class Declarer:
         d = ParameterDescriptor(
             description=description, integer_range=[IntegerRange(from_value=int(lo), to_value=int(hi), step=1)]
         )
-        return int(self._declare(name, int(default), d))  # type: ignore[call-overload]
+        value = self._declare(name, int(default), d)
+        assert isinstance(value, int)  # the middleware enforced the integer type
+        return value
 
     def _choice(self, name: str, default: str, values: tuple[str, ...], description: str) -> str:
         self._choices[name] = _Choice(values)

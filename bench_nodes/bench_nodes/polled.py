@@ -75,8 +75,8 @@ class PolledSubscription(Generic[MsgT]):
         owned[:] = [s for s in owned if s._node is not None]
         owned.append(self)
 
-    def _take(self, limit: int | None) -> list[tuple[Any, dict[str, Any]]]:
-        out: list[tuple[Any, dict[str, Any]]] = []
+    def _take(self, limit: int | None) -> list[tuple[Any, Any]]:
+        out: list[tuple[Any, Any]] = []
         if self._node is None:
             return out
         handle = self._sub.handle

@@ -64,7 +64,6 @@ __all__ = [
     "make_executor",
     "run_node",
     "write_json",
-    "write_npz",
     "load_suspension",
 ]
 
@@ -81,7 +80,7 @@ _POLL_S = 0.05  # longest a spin call blocks: how fast a stop request or a dead 
 def make_executor(kind: str) -> Executor:
     """The rclpy executor named ``kind`` (one of :data:`EXECUTORS`)."""
     if kind == "events":
-        from rclpy.experimental import EventsExecutor
+        from rclpy.experimental import EventsExecutor  # type: ignore[attr-defined]
 
         return EventsExecutor()
     if kind == "single_threaded":
@@ -328,13 +327,6 @@ def write_json(path: Path, data: Mapping[str, Any]) -> Path:
     """
     with atomic_open(path, "w", parents=True) as f:
         json.dump(_plain(data), f, indent=1, sort_keys=True)
-    return path
-
-
-def write_npz(path: Path, arrays: Mapping[str, Any]) -> Path:
-    """Write arrays to an ``.npz`` atomically."""
-    with atomic_open(path, "wb", parents=True) as f:
-        np.savez(f, **{k: np.asarray(v) for k, v in arrays.items()})
     return path
 
 
