@@ -263,7 +263,7 @@ def load_campaign_results(folder: str | Path) -> CampaignResults:
         raise ReportError(str(err)) from err
     roads = index.get("roads")
     if not isinstance(roads, dict) or not roads:  # an index of one road, written before roads existed
-        one = index.get("road") if isinstance(index.get("road"), dict) else {}
+        one: dict[str, Any] = index["road"] if isinstance(index.get("road"), dict) else {}
         roads = {road_name(one): one}
     first_road = next(iter(roads))
     runs: list[RunResult] = []
