@@ -11,7 +11,7 @@ from pathlib import Path
 from types import FrameType
 
 import pytest
-from fosusp_bringup.graph import free_domain
+from fosusp_bringup.ros_domain import free_domain
 from hypothesis import HealthCheck, settings
 
 # CI and the default run are derandomised: the same examples every run, so a green main stays
@@ -33,7 +33,7 @@ def isolated_ros_env(home: Path) -> dict[str, str]:
 
     Every test that starts rclpy processes uses this (brief rule 7): discovery stays on
     localhost, each test gets its own ROS_DOMAIN_ID (1..101, Fast DDS's safe range on one
-    host; one no participant on the machine uses, :func:`fosusp_bringup.graph.free_domain`),
+    host; one no participant on the machine uses, :func:`fosusp_bringup.ros_domain.free_domain`),
     and logs go below ``home``.
     """
     env = {k: v for k, v in os.environ.items() if k not in {"_ROS_WHEELS_BOOTSTRAP_COMPLETE", "ROS_LOCALHOST_ONLY"}}
@@ -90,12 +90,12 @@ def pytest_sessionfinish(session: pytest.Session, exitstatus: int) -> None:
 def pytest_unconfigure(config: pytest.Config) -> None:
     """End the session with os._exit when a launcher participant's teardown hung.
 
-    Its threads are deadlocked (fosusp_bringup.graph.teardown_hung) and the interpreter's exit
+    Its threads are deadlocked (fosusp_bringup.launcher_node.teardown_hung) and the interpreter's exit
     would hang destroying it again, leaving CI stalled after the summary.
     """
-    from fosusp_bringup import graph
+    from fosusp_bringup import launcher_node
 
-    if graph.teardown_hung():
+    if launcher_node.teardown_hung():
         print("conftest: a launcher DDS participant hung at teardown; ending the session with os._exit", flush=True)
         sys.stdout.flush()
         sys.stderr.flush()

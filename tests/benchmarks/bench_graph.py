@@ -39,7 +39,9 @@ import time
 from pathlib import Path
 from typing import Any
 
-from fosusp_bringup.graph import Graph, RunResult, load_config, private_ros_env
+from fosusp_bringup.graph import Graph, RunResult
+from fosusp_bringup.graph_config import load_config
+from fosusp_bringup.ros_domain import private_ros_env
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from fosusp_bringup.host_steal import describe, steal_s, steal_since

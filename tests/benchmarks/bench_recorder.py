@@ -220,8 +220,8 @@ def _continuity(seq: Any) -> tuple[int, int]:
 
 
 def bench(seconds: float, nice: int = 0) -> int:
-    from fosusp_bringup.graph import private_ros_env
     from fosusp_bringup.recording import Launcher, Recorder
+    from fosusp_bringup.ros_domain import private_ros_env
 
     with tempfile.TemporaryDirectory(prefix="bench_recorder_") as tmp:
         work = Path(tmp)

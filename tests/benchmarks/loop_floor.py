@@ -61,7 +61,7 @@ class Placement:
 
 def shipped() -> Placement:
     """Where the shipped ``realtime:`` section (``config/bench_sim.yaml``) puts the rig and the circuit model."""
-    from fosusp_bringup.graph import load_config
+    from fosusp_bringup.graph_config import load_config
 
     rt = load_config(Path(__file__).resolve().parents[2] / "config" / "bench_sim.yaml").scheduling("realtime")
     cpus = sorted(os.sched_getaffinity(0))

@@ -137,7 +137,7 @@ def round_trip(
     With ``scheduled``, both get what the shipped ``realtime:`` section gives the rig (ping) and
     the circuit model (pong): their SCHED_FIFO priority and CPUs, and the CPU idle latency.
     """
-    from fosusp_bringup.graph import load_config
+    from fosusp_bringup.graph_config import load_config
     from fosusp_bringup.scheduling import CpuLatency, child_setup
 
     here = str(Path(__file__).resolve())
@@ -194,7 +194,7 @@ def main(argv: list[str] | None = None) -> int:
         print(json.dumps(ping(args.executor, args.seconds)))
         return 0
     sys.path.insert(0, str(ROOT / "bringup_scripts" / "src"))
-    from fosusp_bringup.graph import private_ros_env
+    from fosusp_bringup.ros_domain import private_ros_env
 
     env = private_ros_env(log_dir=Path(os.environ.get("TMPDIR", "/tmp")))
     print(json.dumps(round_trip(args.executor, args.seconds, env)))

@@ -14,7 +14,8 @@ from typing import Any
 
 import numpy as np
 import pytest
-from fosusp_bringup.graph import RunResult, load_config
+from fosusp_bringup.graph import RunResult
+from fosusp_bringup.graph_config import load_config
 from fosusp_bringup.session import BenchSession
 from fosusp_core.contract import COMMAND_TOPIC
 from fosusp_core.records import read_run

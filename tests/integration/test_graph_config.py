@@ -7,7 +7,7 @@ from pathlib import Path
 import pytest
 import yaml
 from fosusp_bringup.fileio import ConfigError
-from fosusp_bringup.graph import NODES, load_config
+from fosusp_bringup.graph_config import NODES, load_config
 
 ROOT = Path(__file__).resolve().parents[2]
 

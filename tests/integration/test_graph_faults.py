@@ -19,7 +19,9 @@ from typing import Any
 import numpy as np
 import pytest
 from conftest import isolated_ros_env
-from fosusp_bringup.graph import Graph, GraphError, load_config
+from fosusp_bringup.graph import Graph
+from fosusp_bringup.graph_config import load_config
+from fosusp_bringup.graph_error import GraphError
 from fosusp_bringup.session import BenchSession, RunProgress, RunRecord
 from fosusp_core.actuation import (
     PHASE_DONE,

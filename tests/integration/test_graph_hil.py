@@ -19,7 +19,7 @@ import numpy as np
 import pytest
 from conftest import isolated_ros_env
 from fosusp_bringup.fileio import load_suspension
-from fosusp_bringup.graph import load_config
+from fosusp_bringup.graph_config import load_config
 from fosusp_bringup.session import BenchSession, RunRecord
 from fosusp_core.actuation import PHASE_DONE, ActuatorLimits, plan_run
 from fosusp_core.contract import COMMAND_TOPIC

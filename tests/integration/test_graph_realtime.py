@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 from conftest import fifo_allowed, isolated_ros_env
-from fosusp_bringup.graph import load_config
+from fosusp_bringup.graph_config import load_config
 from fosusp_bringup.session import BenchSession, RunProgress
 
 ROOT = Path(__file__).resolve().parents[2]

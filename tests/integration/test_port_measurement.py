@@ -13,7 +13,7 @@ import sys
 from pathlib import Path
 
 import numpy as np
-from fosusp_bringup.graph import load_config
+from fosusp_bringup.graph_config import load_config
 from fosusp_bringup.session import BenchSession
 from fosusp_core.records import read_run
 

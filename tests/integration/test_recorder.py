@@ -21,7 +21,8 @@ from pathlib import Path
 
 import pytest
 import yaml
-from fosusp_bringup.graph import Graph, load_config
+from fosusp_bringup.graph import Graph
+from fosusp_bringup.graph_config import load_config
 from fosusp_bringup.recording import Recorder
 from fosusp_core.records import RIG_TOPICS, load_interfaces, read_run
 from mcap.reader import make_reader

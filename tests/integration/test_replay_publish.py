@@ -24,7 +24,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from fosusp_bringup.graph import Graph, load_config
+from fosusp_bringup.graph import Graph
+from fosusp_bringup.graph_config import load_config
 from fosusp_bringup.recording import Launcher, NodeProcess, Recorder
 from fosusp_core.records import CIRCUIT_STATE, CIRCUIT_TOPIC, DAQ_TOPIC, load_interfaces, read_run
 

@@ -8,7 +8,7 @@ import sys
 from pathlib import Path
 
 import pytest
-from fosusp_bringup.graph import load_config
+from fosusp_bringup.graph_config import load_config
 from fosusp_bringup.session import BenchSession, RunRefused, SessionStatus
 from fosusp_core.contract import Refusal, RunState
 

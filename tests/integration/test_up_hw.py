@@ -15,7 +15,9 @@ import time
 from pathlib import Path
 
 import pytest
-from fosusp_bringup.graph import HW_NODES, Graph, GraphError, hardware_parameters, load_config
+from fosusp_bringup.graph import Graph
+from fosusp_bringup.graph_config import HW_NODES, hardware_parameters, load_config
+from fosusp_bringup.graph_error import GraphError
 
 ROOT = Path(__file__).resolve().parents[2]
 BENCH = ROOT / "config" / "bench_cdaq9188.yaml"

@@ -11,7 +11,8 @@ import threading
 import time
 
 import pytest
-from fosusp_bringup import graph
+from fosusp_bringup import launcher_node
+from fosusp_bringup.graph_error import GraphError
 
 
 def _destroyed(ctx: object) -> bool:
@@ -25,21 +26,21 @@ def _destroyed(ctx: object) -> bool:
 
 
 @pytest.fixture
-def monitor(ros_env: dict[str, str], monkeypatch: pytest.MonkeyPatch) -> graph._Monitor:
+def monitor(ros_env: dict[str, str], monkeypatch: pytest.MonkeyPatch) -> launcher_node._Monitor:
     for key, value in ros_env.items():
         monkeypatch.setenv(key, value)
-    return graph._Monitor(int(ros_env["ROS_DOMAIN_ID"]))
+    return launcher_node._Monitor(int(ros_env["ROS_DOMAIN_ID"]))
 
 
-def test_a_clean_teardown_destroys_the_participant(monitor: graph._Monitor) -> None:
+def test_a_clean_teardown_destroys_the_participant(monitor: launcher_node._Monitor) -> None:
     assert monitor.close() is True
-    assert _destroyed(monitor.ctx) and not graph.teardown_hung()
+    assert _destroyed(monitor.ctx) and not launcher_node.teardown_hung()
 
 
 def test_a_hung_teardown_returns_after_the_bound_and_is_kept(
-    monitor: graph._Monitor, monkeypatch: pytest.MonkeyPatch
+    monitor: launcher_node._Monitor, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    monkeypatch.setattr(graph, "TEARDOWN_S", 0.5)
+    monkeypatch.setattr(launcher_node, "TEARDOWN_S", 0.5)
     gate = threading.Event()
     real_destroy = monitor.node.destroy_node
 
@@ -52,18 +53,18 @@ def test_a_hung_teardown_returns_after_the_bound_and_is_kept(
     try:
         assert monitor.close() is False
         assert time.monotonic() - t0 < 0.5 + 2.0 + 1.0  # the spin thread's join, then the bound
-        assert graph.teardown_hung() and monitor.ctx in graph._HUNG and not _destroyed(monitor.ctx)
+        assert launcher_node.teardown_hung() and monitor.ctx in launcher_node._HUNG and not _destroyed(monitor.ctx)
     finally:
         gate.set()  # the stand-in deadlock ends: the teardown thread finishes the real destroy
         end = time.monotonic() + 10.0
         while not _destroyed(monitor.ctx) and time.monotonic() < end:
             time.sleep(0.01)
-        graph._HUNG.clear()  # this participant is gone: the session need not end with os._exit
+        launcher_node._HUNG.clear()  # this participant is gone: the session need not end with os._exit
     assert _destroyed(monitor.ctx)
 
 
 def test_a_call_whose_reply_never_comes_is_answered_by_confirm(
-    monitor: graph._Monitor, ros_env: dict[str, str]
+    monitor: launcher_node._Monitor, ros_env: dict[str, str]
 ) -> None:
     """A reply the server could not send (its writer had not matched the new client: 'client
     will not receive response') looks like this to the launcher: no answer ever."""
@@ -105,9 +106,9 @@ def test_a_call_whose_reply_never_comes_is_answered_by_confirm(
         t0 = time.monotonic()
         resp = monitor.call(GetState, "/silent/get_state", GetState.Request(), 20.0, confirm=confirm)
         assert int(resp.current_state.id) == 3 and len(asked) == 2
-        assert graph._CONFIRM_AFTER_S <= asked[0] - t0 < graph._CONFIRM_AFTER_S + 1.0
+        assert launcher_node._CONFIRM_AFTER_S <= asked[0] - t0 < launcher_node._CONFIRM_AFTER_S + 1.0
         assert 0.9 < asked[1] - asked[0] < 2.0
-        with pytest.raises(graph.GraphError, match="did not answer within 1 s"):
+        with pytest.raises(GraphError, match="did not answer within 1 s"):
             monitor.call(GetState, "/silent/get_state", GetState.Request(), 1.0)  # no confirm: the timeout
     finally:
         release.set()

@@ -11,7 +11,8 @@ from pathlib import Path
 import pytest
 from conftest import fifo_allowed
 from fosusp_bringup.fileio import ConfigError
-from fosusp_bringup.graph import NODES, domain_in_use, free_domain, load_config
+from fosusp_bringup.graph_config import NODES, load_config
+from fosusp_bringup.ros_domain import domain_in_use, free_domain
 from fosusp_bringup.scheduling import (
     CPU_LATENCY_DEVICE,
     CpuLatency,

@@ -243,7 +243,7 @@ def _suspension_node(p: Path) -> None:
 
 
 def _graph_config(p: Path) -> None:
-    from fosusp_bringup.graph import load_config
+    from fosusp_bringup.graph_config import load_config
 
     load_config(p)
 

@@ -8,9 +8,9 @@ import sys
 from fosusp_bringup.cli import main
 
 rc = main()
-graph = sys.modules.get("fosusp_bringup.graph")
-if graph is not None and graph.teardown_hung():
-    # A deadlocked DDS participant would hang the interpreter's exit (graph.teardown_hung).
+launcher_node = sys.modules.get("fosusp_bringup.launcher_node")
+if launcher_node is not None and launcher_node.teardown_hung():
+    # A deadlocked DDS participant would hang the interpreter's exit (launcher_node.teardown_hung).
     sys.stdout.flush()
     sys.stderr.flush()
     os._exit(rc)

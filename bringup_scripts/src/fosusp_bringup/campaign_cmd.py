@@ -67,7 +67,8 @@ def run_campaign(args: argparse.Namespace) -> int:
     from fosusp_core.campaign import CampaignError, load_campaign
     from fosusp_core.records import read_run, sha256_file
 
-    from fosusp_bringup.graph import GraphError, default_config_path, load_config
+    from fosusp_bringup.graph_config import default_config_path, load_config
+    from fosusp_bringup.graph_error import GraphError
 
     try:
         campaign = load_campaign(args.campaign, base=project_root())

@@ -31,7 +31,7 @@ from fosusp_bringup.evaluate import (
     demo_steps,
 )
 from fosusp_bringup.fileio import OutputError, atomic_directory, check_output_directory
-from fosusp_bringup.graph import GraphError
+from fosusp_bringup.graph_error import GraphError
 from fosusp_bringup.report import REPORT_STEPS, write_report
 
 __all__ = ["register", "run", "default_out"]

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from fosusp_bringup.graph import GraphError
+from fosusp_bringup.graph_error import GraphError
 
 if TYPE_CHECKING:
     from fosusp_core.emulation_io import LoopDelay

@@ -468,7 +468,9 @@ def compute_bench(
     from fosusp_core.hil import ActuatorDynamics, actuator_response
     from fosusp_core.metrics import rms
 
-    from fosusp_bringup.graph import GraphError, load_config, private_ros_env
+    from fosusp_bringup.graph_config import load_config
+    from fosusp_bringup.graph_error import GraphError
+    from fosusp_bringup.ros_domain import private_ros_env
     from fosusp_bringup.session import BenchSession, RunRefused
 
     step = progress or (lambda _what: None)

@@ -21,22 +21,23 @@ Every process is tied to the launcher's life like the graph's nodes (``PR_SET_PD
 
 from __future__ import annotations
 
-import contextlib
 import json
 import signal
 import subprocess
-import sys
 import tempfile
 import time
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-import yaml
 from fosusp_core.contract import RECORDER_START_SERVICE, RECORDER_STOP_SERVICE, Refusal
 from fosusp_core.yaml_files import dump_yaml
 
-from fosusp_bringup.graph import BenchConfig, Graph, GraphError, _Monitor
+from fosusp_bringup.graph import Graph
+from fosusp_bringup.graph_config import BenchConfig
+from fosusp_bringup.graph_error import GraphError
+from fosusp_bringup.launcher_node import _Monitor
+from fosusp_bringup.processes import log_tail, spawn, stop
 from fosusp_bringup.scheduling import refused, scheduling_of
 
 __all__ = ["Launcher", "NodeProcess", "Recorder", "RecordingError"]
@@ -120,22 +121,18 @@ class NodeProcess:
             tail is quoted). The process is stopped first.
         """
         self._params = tempfile.TemporaryDirectory(prefix=f"fosusp-{self.name}-")
-        pfile = Path(self._params.name) / f"{self.name}.yaml"
-        doc = {f"/{self.name}": {"ros__parameters": self.params}}
-        pfile.write_text(yaml.safe_dump(doc, sort_keys=True), encoding="utf-8")
-        self.log.parent.mkdir(parents=True, exist_ok=True)
         sched = self.graph.schedule
-        with self.log.open("wb") as out:
-            self.popen = subprocess.Popen(
-                [sys.executable, "-m", self.module, "--ros-args", "--params-file", str(pfile)],
-                env=self.graph.env,
-                stdin=subprocess.DEVNULL,
-                stdout=out,
-                stderr=subprocess.STDOUT,
-                start_new_session=True,
-                # What the graph's section gives this name (the recorder off the lockstep loop's CPU).
-                preexec_fn=sched.setup_for(self.name, self.nice),  # noqa: PLW1509 (prctl, nice, scheduler)
-            )
+        # What the graph's section gives this name (the recorder off the lockstep loop's CPU).
+        self.popen = spawn(
+            self.name,
+            self.module,
+            self.params,
+            params_dir=Path(self._params.name),
+            log=self.log,
+            env=self.graph.env,
+            schedule=sched,
+            nice=self.nice,
+        )
         self.graph.warnings += refused(self.name, sched, scheduling_of(self.popen.pid))
         try:
             for label in ("configure", "activate"):
@@ -148,11 +145,7 @@ class NodeProcess:
             raise
 
     def _tail(self, lines: int = 6) -> str:
-        try:
-            text = self.log.read_text(encoding="utf-8", errors="replace")
-        except OSError:
-            return ""
-        return " | ".join([ln for ln in text.strip().splitlines() if ln.strip()][-lines:])
+        return log_tail(self.log, lines)
 
     def kill(self, sig: int = signal.SIGKILL) -> None:
         """Send ``sig`` to the process (crash tests) and wait for it to end."""
@@ -162,17 +155,7 @@ class NodeProcess:
 
     def shutdown(self, timeout: float = 10.0) -> bool:
         """Stop the process (SIGINT, then SIGKILL after ``timeout``); True if it had to be killed."""
-        forced = False
-        p = self.popen
-        if p is not None and p.poll() is None:
-            with contextlib.suppress(ProcessLookupError):
-                p.send_signal(signal.SIGINT)
-            try:
-                p.wait(timeout=timeout)
-            except subprocess.TimeoutExpired:
-                forced = True
-                p.kill()
-                p.wait(timeout=5.0)
+        forced = self.popen is not None and bool(stop({self.name: self.popen}, timeout))
         if self._params is not None:
             self._params.cleanup()
             self._params = None
@@ -226,7 +209,7 @@ class Recorder(NodeProcess):
         id, times and outcome (``suspension``, ``speed``, ``road_seed``, ``bench_config_sha256``,
         ``software_version``, ``extra``).
         """
-        from fosusp_interfaces.srv import StartRun
+        from fosusp_interfaces.srv import StartRun  # type: ignore[import-untyped]
 
         spec_text = run_spec if isinstance(run_spec, str) else dump_yaml(dict(run_spec))
         req = StartRun.Request()

@@ -33,7 +33,9 @@ from typing import TYPE_CHECKING, Any
 
 from fosusp_core.contract import Refusal, RunState
 
-from fosusp_bringup.graph import BenchConfig, Graph, GraphError, RunResult
+from fosusp_bringup.graph import Graph, RunResult
+from fosusp_bringup.graph_config import BenchConfig
+from fosusp_bringup.graph_error import GraphError
 
 if TYPE_CHECKING:
     from fosusp_core.records import RunData

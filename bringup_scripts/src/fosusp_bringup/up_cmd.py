@@ -7,7 +7,7 @@ reserves the network chassis for this host. It prints what it found (the reserva
 or ``fosusp up: [kind] reason`` and exits 2 (on a machine without the NI-DAQmx driver:
 ``[driver-missing]``, within a second; a chassis another host holds:
 ``[reserved-by-another-host]``). Then the hardware graph comes up
-(:data:`fosusp_bringup.graph.HW_NODES`).
+(:data:`fosusp_bringup.graph_config.HW_NODES`).
 """
 
 from __future__ import annotations
@@ -27,7 +27,9 @@ from fosusp_core.yaml_files import dump_yaml
 
 from fosusp_bringup import project_root
 from fosusp_bringup.fileio import ConfigError, read_yaml
-from fosusp_bringup.graph import Graph, GraphError, load_config
+from fosusp_bringup.graph import Graph
+from fosusp_bringup.graph_config import load_config
+from fosusp_bringup.graph_error import GraphError
 from fosusp_bringup.session import BenchSession, RunProgress, RunRecord, RunRefused
 
 __all__ = ["register", "run"]

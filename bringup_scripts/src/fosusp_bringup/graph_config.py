@@ -1,0 +1,269 @@
+"""The bench graph's settings: ``config/bench_sim.yaml`` read, checked, and turned into node parameters.
+
+- :func:`load_config` reads a graph settings file (units in its comments) into a
+  :class:`BenchConfig`: the top-level settings (``mode``, ``rate_hz``, ``suspension``, ...),
+  the scheduling sections (``realtime:``, ``lockstep:``, ``nice:``) and ``nodes.<name>``
+  parameter sections. Unknown keys and nodes are refused with one line naming the file.
+- :meth:`BenchConfig.node_parameters` gives each node of the simulated graph (:data:`NODES`)
+  its ROS parameters; :func:`hardware_parameters` turns those into the lab's graph's
+  (:data:`HW_NODES`: no simulated rig, daq_node on the NI-DAQmx backend).
+
+Node parameter values are checked by the nodes themselves (descriptor ranges) when they start.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from fosusp_core.contract import DAQ_STATUS_TOPIC
+
+from fosusp_bringup import project_root
+from fosusp_bringup.fileio import ConfigError, read_yaml
+from fosusp_bringup.scheduling import SECTIONS, Scheduling, parse_scheduling
+
+if TYPE_CHECKING:
+    from fosusp_bringup.emulation_gate import EmulationPlan
+
+__all__ = [
+    "NODES",
+    "HW_NODES",
+    "PLACED",
+    "BenchConfig",
+    "load_config",
+    "default_config_path",
+    "hardware_parameters",
+]
+
+NODES: tuple[tuple[str, str], ...] = (
+    ("sim_rig", "bench_nodes.sim_rig_node"),
+    ("daq", "bench_nodes.daq_node"),
+    ("circuit_model", "bench_nodes.circuit_model_node"),
+    ("actuator", "bench_nodes.actuator_node"),
+)
+"""Node name and module of every process of the simulated graph, in bring-up order."""
+HW_NODES: tuple[tuple[str, str], ...] = tuple(n for n in NODES if n[0] != "sim_rig")
+"""The lab's graph: the rig is the real one, daq_node runs the cDAQ (AI and the AO commands)."""
+PLACED = (*(n for n, _ in NODES), "recorder")
+"""The processes a scheduling section may place: the graph's nodes and the recorder started beside them."""
+
+_TOP_KEYS = {
+    "mode",
+    "executor",
+    "rate_hz",
+    "suspension",
+    "run_dir",
+    "startup_timeout",
+    "oustaloup",
+    "force_per_current",
+    "liveliness_lease",
+    "nice",
+    "realtime",
+    "lockstep",
+    "nodes",
+}
+_SHARED = {  # top-level key -> nodes that take it as a parameter
+    "executor": ("sim_rig", "daq", "circuit_model", "actuator"),
+    "rate_hz": ("sim_rig", "daq", "circuit_model", "actuator"),
+    "run_dir": ("sim_rig", "daq", "circuit_model", "actuator"),
+    "mode": ("sim_rig",),
+    "suspension": ("sim_rig", "circuit_model"),
+    "oustaloup": ("sim_rig", "circuit_model"),
+    "force_per_current": ("sim_rig", "circuit_model"),
+    "liveliness_lease": ("sim_rig", "circuit_model", "daq"),  # daq: the AO reads /rig/circuit/state (hw)
+}
+_READERS_OF_SAMPLES = frozenset({"daq", "circuit_model", "actuator"})
+
+
+def default_config_path() -> Path:
+    """The project's simulated-graph settings, ``config/bench_sim.yaml``."""
+    return project_root() / "config" / "bench_sim.yaml"
+
+
+@dataclass(frozen=True)
+class BenchConfig:
+    """A parsed bench configuration (see ``config/bench_sim.yaml``).
+
+    Attributes
+    ----------
+    data : dict
+        The validated mapping: top-level settings and ``nodes.<name>`` parameter sections.
+    source : str
+        Where it came from (a path), for messages.
+    """
+
+    data: dict[str, Any]
+    source: str = "<dict>"
+
+    @property
+    def mode(self) -> str:
+        return str(self.data.get("mode", "lockstep"))
+
+    @property
+    def rate_hz(self) -> float:
+        return float(self.data.get("rate_hz", 1000.0))
+
+    @property
+    def suspension(self) -> str:
+        return str(self.data.get("suspension", "preset:fo_isd"))
+
+    @property
+    def startup_timeout(self) -> float:
+        return float(self.data.get("startup_timeout", 60.0))
+
+    def nice(self, name: str) -> int:
+        """Scheduling niceness of node ``name``'s process (``nice.<name>``, 0 .. 19)."""
+        return int(self.data.get("nice", {}).get(name, 0))
+
+    def scheduling(self, section: str) -> Scheduling:
+        """The ``realtime:`` or ``lockstep:`` section: that mode's scheduling (:mod:`fosusp_bringup.scheduling`)."""
+        return parse_scheduling(self.data.get(section), self.source, list(PLACED), section=section)
+
+    def run_dir(self) -> Path:
+        p = Path(str(self.data.get("run_dir", "out/runs")))
+        return p if p.is_absolute() else project_root() / p
+
+    def node(self, name: str) -> dict[str, Any]:
+        """The ``nodes.<name>`` section (a copy)."""
+        section: dict[str, Any] = _deep_copy(self.data.get("nodes", {}).get(name, {}))
+        return section
+
+    def with_(self, **changes: Any) -> BenchConfig:
+        """A copy with top-level keys replaced; ``nodes={'sim_rig': {...}}`` merges into the sections."""
+        data = _deep_copy(self.data)
+        nodes = changes.pop("nodes", None)
+        for key, value in changes.items():
+            if key not in _TOP_KEYS:
+                raise ConfigError(f"{self.source}: unknown key {key!r}; allowed: {', '.join(sorted(_TOP_KEYS))}")
+            data[key] = value
+        if nodes:
+            merged = data.setdefault("nodes", {})
+            for name, section in nodes.items():
+                merged[name] = _merge(merged.get(name, {}), section)
+        return BenchConfig(_validated(data, self.source), self.source)
+
+    def node_parameters(self, name: str, run_dir: Path) -> dict[str, Any]:
+        """ROS parameters of node ``name`` (nested mappings become dotted names)."""
+        params: dict[str, Any] = {}
+        for key, nodes in _SHARED.items():
+            if name in nodes and key in self.data:
+                params[key] = _deep_copy(self.data[key])
+        params["run_dir"] = str(run_dir)
+        if name == "sim_rig":
+            # The rig arms only once it sees every reader of its samples this graph has.
+            params["expected_readers"] = ",".join(sorted(_READERS_OF_SAMPLES))
+        if name == "circuit_model":
+            # The guard pairs each command with the velocity it acts on: by default the loop delay
+            # is the simulated drive's own (the lab's graph takes the bench file's declared one).
+            drive = self.node("sim_rig").get("drive", {})
+            if isinstance(drive, Mapping) and "delay" in drive:
+                params["guard"] = {"loop_delay": drive["delay"]}
+        suspension = params.get("suspension")
+        if isinstance(suspension, str) and not suspension.startswith("preset:"):
+            path = Path(suspension)
+            params["suspension"] = str(path if path.is_absolute() else project_root() / path)
+        return _merge(params, self.node(name))
+
+
+def _deep_copy(value: Any) -> Any:
+    if isinstance(value, Mapping):
+        return {k: _deep_copy(v) for k, v in value.items()}
+    if isinstance(value, list):
+        return [_deep_copy(v) for v in value]
+    return value
+
+
+def _merge(base: Mapping[str, Any], extra: Mapping[str, Any]) -> dict[str, Any]:
+    out: dict[str, Any] = _deep_copy(base)
+    for k, v in extra.items():
+        out[k] = _merge(out[k], v) if isinstance(v, Mapping) and isinstance(out.get(k), Mapping) else _deep_copy(v)
+    return out
+
+
+def hardware_parameters(
+    name: str, params: Mapping[str, Any], bench: Path, emulation: EmulationPlan | None = None
+) -> dict[str, Any]:
+    """Node ``name``'s parameters for the lab's graph, from its simulated-graph ``params``.
+
+    daq_node gets the NI-DAQmx backend and the bench file; the actuator takes its limits from the
+    bench file (its ``limits`` section is dropped: giving both is refused by the node) and sees
+    the rig's ARMED on the DAQ's status, since the DAQ's AO plays its commands. The circuit
+    model monitors the built network, whatever the graph settings say, unless ``emulation``
+    is a checked plan (:func:`fosusp_bringup.emulation_gate.plan_emulation`): then it emulates,
+    its guard pairs commands with the bench's declared delay, and on a hardware-timed
+    single-point device it runs the loop there while the cDAQ's current output stays at 0 A.
+    """
+    out: dict[str, Any] = _deep_copy(params)
+    if name == "daq":
+        out.update(backend="nidaqmx", bench=str(bench))
+        if emulation is not None and emulation.hw_timed:
+            out["drive_current"] = False
+    elif name == "actuator":
+        out.pop("limits", None)
+        out.update(bench=str(bench), rig_status_topic=DAQ_STATUS_TOPIC)
+    elif name == "circuit_model":
+        out["mode"] = "monitor" if emulation is None else "emulate"
+        if emulation is not None:
+            out["guard"] = _merge(out.get("guard", {}), {"loop_delay": emulation.guard_delay})
+            if emulation.hw_timed:
+                out.update(io="hwtsp", bench=str(bench))
+    return out
+
+
+def _validated(data: Any, source: str) -> dict[str, Any]:
+    if not isinstance(data, Mapping):
+        raise ConfigError(f"{source}: expected a mapping of bench settings (mode, rate_hz, nodes, ...)")
+    for key in data:
+        if key not in _TOP_KEYS:
+            raise ConfigError(f"{source}: unknown key {key!r}; allowed: {', '.join(sorted(_TOP_KEYS))}")
+    if data.get("mode", "lockstep") not in ("lockstep", "realtime"):
+        raise ConfigError(f"{source}: mode = {data['mode']!r} is not allowed: must be 'lockstep' or 'realtime'")
+    if data.get("executor", "events") not in ("events", "single_threaded"):
+        raise ConfigError(
+            f"{source}: executor = {data['executor']!r} is not allowed: must be 'events' or 'single_threaded'"
+        )
+    nodes = data.get("nodes", {}) or {}
+    known = [n for n, _ in NODES]
+    if not isinstance(nodes, Mapping):
+        raise ConfigError(f"{source}: nodes must be a mapping of node name -> parameters ({', '.join(known)})")
+    for name, section in nodes.items():
+        if name not in known:
+            raise ConfigError(f"{source}: unknown node {name!r} under nodes; known: {', '.join(known)}")
+        if not isinstance(section, Mapping):
+            raise ConfigError(f"{source}: nodes.{name} must be a mapping of parameters")
+    nice = data.get("nice", {}) or {}
+    if not isinstance(nice, Mapping):
+        raise ConfigError(f"{source}: nice must map node names to niceness 0 .. 19")
+    for name, value in nice.items():
+        if name not in known:
+            raise ConfigError(f"{source}: unknown node {name!r} under nice; known: {', '.join(known)}")
+        if isinstance(value, bool) or not isinstance(value, int) or not 0 <= value <= 19:
+            raise ConfigError(f"{source}: nice.{name} = {value!r} is not allowed: must be an integer 0 .. 19")
+    for section in SECTIONS:
+        parse_scheduling(data.get(section), source, list(PLACED), section=section)
+    timeout = data.get("startup_timeout", 60.0)
+    if isinstance(timeout, bool) or not isinstance(timeout, (int, float)) or not 1.0 <= timeout <= 600.0:
+        raise ConfigError(f"{source}: startup_timeout = {timeout!r} is not allowed: must be 1 .. 600 s")
+    out: dict[str, Any] = _deep_copy(data)
+    out["nodes"] = _deep_copy(nodes)
+    return out
+
+
+def load_config(path: str | os.PathLike[str] | None = None) -> BenchConfig:
+    """Read a bench configuration YAML (default ``config/bench_sim.yaml``).
+
+    Raises
+    ------
+    ConfigError
+        One line naming the file and what is wrong. Node parameter values are checked by the
+        nodes themselves at start-up (descriptor ranges), and a bad one stops the bring-up with
+        the node's message.
+    """
+    p = Path(path) if path is not None else default_config_path()
+    data, _ = read_yaml(p)
+    if data is None:
+        raise ConfigError(f"{p}: empty file, expected bench settings")
+    return BenchConfig(_validated(data, str(p)), str(p))
