@@ -28,7 +28,7 @@ from fosusp_core.yaml_files import dump_yaml
 from fosusp_bringup import project_root
 from fosusp_bringup.fileio import ConfigError, read_yaml
 from fosusp_bringup.graph import Graph
-from fosusp_bringup.graph_config import load_config
+from fosusp_bringup.graph_config import BenchConfig, load_config
 from fosusp_bringup.graph_error import GraphError
 from fosusp_bringup.session import BenchSession, RunProgress, RunRecord, RunRefused
 
@@ -203,6 +203,17 @@ def _choice_error(args: argparse.Namespace) -> str:
     return ""
 
 
+def _configured(args: argparse.Namespace) -> BenchConfig:
+    """The graph settings of ``--config``, with ``--mode`` and ``--executor`` when given."""
+    config = load_config(args.config)
+    changes: dict[str, Any] = {}
+    if args.mode:
+        changes["mode"] = args.mode
+    if args.executor:
+        changes["executor"] = args.executor
+    return config.with_(**changes) if changes else config
+
+
 def run(args: argparse.Namespace) -> int:
     wrong = _choice_error(args)
     if wrong:
@@ -214,14 +225,7 @@ def run(args: argparse.Namespace) -> int:
         if args.bench is None:
             print(f"fosusp up: --hw without --bench: using {bench}", file=sys.stderr)
     try:
-        config = load_config(args.config)
-        changes: dict[str, Any] = {}
-        if args.mode:
-            changes["mode"] = args.mode
-        if args.executor:
-            changes["executor"] = args.executor
-        if changes:
-            config = config.with_(**changes)
+        config = _configured(args)
         spec = _spec_text(args.run) if args.run is not None else None
         # Emulation is checked before any hardware is touched: the refusal needs no driver.
         out = args.run_dir if args.run_dir is not None else config.run_dir()
