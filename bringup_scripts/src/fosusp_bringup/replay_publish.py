@@ -196,8 +196,8 @@ def load_schedule(bag: str | Path, topics: Sequence[str] | None = None) -> Sched
     raw = read_raw(bag, topics=topics)
     selected = {t: r for t, r in raw.items() if r.count}
     if not selected:
-        which = ", ".join(raw) or "the bag"
-        raise ReplayError(f"{Path(bag)}: nothing to publish: no message on {which}")
+        asked = ", ".join(raw) or "the bag"
+        raise ReplayError(f"{Path(bag)}: nothing to publish: no message on {asked}")
     names = tuple(selected)
     times = np.concatenate([selected[t].log_time_ns for t in names])
     which = np.concatenate([np.full(selected[t].count, i, np.int64) for i, t in enumerate(names)])

@@ -7,7 +7,7 @@ reserves the network chassis for this host. It prints what it found (the reserva
 or ``fosusp up: [kind] reason`` and exits 2 (on a machine without the NI-DAQmx driver:
 ``[driver-missing]``, within a second; a chassis another host holds:
 ``[reserved-by-another-host]``). Then the hardware graph comes up
-(:data:`fosusp_bringup.graph.HW_NODES`).
+(:data:`fosusp_bringup.graph_config.HW_NODES`).
 """
 
 from __future__ import annotations
@@ -27,7 +27,9 @@ from fosusp_core.yaml_files import dump_yaml
 
 from fosusp_bringup import project_root
 from fosusp_bringup.fileio import ConfigError, read_yaml
-from fosusp_bringup.graph import Graph, GraphError, load_config
+from fosusp_bringup.graph import Graph
+from fosusp_bringup.graph_config import BenchConfig, load_config
+from fosusp_bringup.graph_error import GraphError
 from fosusp_bringup.session import BenchSession, RunProgress, RunRecord, RunRefused
 
 __all__ = ["register", "run"]
@@ -201,6 +203,17 @@ def _choice_error(args: argparse.Namespace) -> str:
     return ""
 
 
+def _configured(args: argparse.Namespace) -> BenchConfig:
+    """The graph settings of ``--config``, with ``--mode`` and ``--executor`` when given."""
+    config = load_config(args.config)
+    changes: dict[str, Any] = {}
+    if args.mode:
+        changes["mode"] = args.mode
+    if args.executor:
+        changes["executor"] = args.executor
+    return config.with_(**changes) if changes else config
+
+
 def run(args: argparse.Namespace) -> int:
     wrong = _choice_error(args)
     if wrong:
@@ -212,14 +225,7 @@ def run(args: argparse.Namespace) -> int:
         if args.bench is None:
             print(f"fosusp up: --hw without --bench: using {bench}", file=sys.stderr)
     try:
-        config = load_config(args.config)
-        changes: dict[str, Any] = {}
-        if args.mode:
-            changes["mode"] = args.mode
-        if args.executor:
-            changes["executor"] = args.executor
-        if changes:
-            config = config.with_(**changes)
+        config = _configured(args)
         spec = _spec_text(args.run) if args.run is not None else None
         # Emulation is checked before any hardware is touched: the refusal needs no driver.
         out = args.run_dir if args.run_dir is not None else config.run_dir()
