@@ -20,8 +20,9 @@ class CommandModule(Protocol):
 def register(sub: Any) -> None:
     p = sub.add_parser(
         "test",
-        help="run the checks: ruff, mypy --strict on fosusp_core, then pytest (the CI command)",
-        description="Run ruff on the whole project, mypy --strict on fosusp_core and the pytest "
+        help="run the checks: ruff, mypy --strict on the three packages, then pytest (the CI command)",
+        description="Run ruff on the whole project, mypy --strict on fosusp_core, bench_nodes and "
+        "fosusp_bringup, and the pytest "
         "suite under tests/ (benchmarks excluded: see `fosusp bench`). Extra arguments go to pytest.",
     )
     p.add_argument("pytest_args", nargs=argparse.REMAINDER, help="passed to pytest (e.g. -k road -x)")
@@ -77,6 +78,10 @@ def ensure_system_packages() -> int:
     return rc
 
 
+TYPED_PACKAGES = ("fosusp_core/src/fosusp_core", "bench_nodes/bench_nodes", "bringup_scripts/src/fosusp_bringup")
+"""Checked with ``mypy --strict`` (settings in ``mypy.ini``) before the tests run."""
+
+
 def run_tests(args: argparse.Namespace) -> int:
     py = sys.executable
     root = project_root()
@@ -86,7 +91,7 @@ def run_tests(args: argparse.Namespace) -> int:
     lint_targets = [str(p) for p in ("fosusp_core", "bringup_scripts", "bench_nodes", "tests") if (root / p).exists()]
     steps: list[tuple[str, list[str]]] = [
         ("lint", [py, "-m", "ruff", "check", *lint_targets]),
-        ("types", [py, "-m", "mypy", "--strict", "fosusp_core/src/fosusp_core"]),
+        ("types", [py, "-m", "mypy", "--strict", *TYPED_PACKAGES]),
     ]
     for name, cmd in steps:
         rc = _run(name, cmd)
