@@ -8,7 +8,6 @@ from typing import Any
 
 import pytest
 from bench_examples import EMULATION, PORTS, shipped  # tests/bench_examples.py
-from fosusp_core.bench_config import INPUT_CHANNELS, PORT_INPUTS, bench_from_mapping
 from fosusp_core.emulation_io import (
     DEFAULT_DRIVE_BANDWIDTH,
     HWTSP_DEVICES,
@@ -20,6 +19,7 @@ from fosusp_core.emulation_io import (
     loop_step,
 )
 from fosusp_core.errors import ParameterError, UnknownKeyError
+from fosusp_core.lab_bench import INPUT_CHANNELS, PORT_INPUTS, bench_from_mapping
 
 RESAMPLE_DELAY = 10e-3  # the 3200 -> 1000 Hz resampler: 10 output samples (config/bench_cdaq9188.yaml)
 DIFFERENCE_DELAY = 0.5 / 3200.0  # half a sample of the backward difference at the acquisition rate

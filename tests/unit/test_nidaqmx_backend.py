@@ -44,7 +44,7 @@ from bench_nodes.backends.nidaqmx_preflight import main as preflight_main
 from bench_nodes.backends.nidaqmx_preflight import preflight
 from bench_nodes.backends.protocol import CHANNELS, AcquisitionBackend, DaqConfig, OutputBackend, OutputSample
 from fosusp_core.actuation import ActuatorLimits, finite_differences, plan_run
-from fosusp_core.bench_config import INPUT_CHANNELS
+from fosusp_core.lab_bench import INPUT_CHANNELS
 from nidaqmx.errors import DaqError, DaqNotFoundError, DaqReadError, DaqWriteError
 from nidaqmx.scale import Scale
 from nidaqmx.stream_readers import AnalogMultiChannelReader

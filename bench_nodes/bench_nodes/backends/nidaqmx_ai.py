@@ -1,6 +1,6 @@
 """The AI tasks of the NI-DAQmx backend: made from the bench file, read block by block.
 
-:func:`create_ai_task` makes one task of the bench file's plan (:class:`fosusp_core.bench_config.AiTask`):
+:func:`create_ai_task` makes one task of the bench file's plan (:class:`fosusp_core.lab_bench.AiTask`):
 IEPE accelerometers (``add_ai_accel_chan``, the coupling set as the bench file says and read
 back) and voltages through custom linear scales (``add_ai_voltage_chan``), continuous sample
 clock timing, the delta-sigma channels' filter delays read back from NI-DAQmx, the input buffer
@@ -18,7 +18,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from bench_nodes.backends.nidaqmx_errors import BenchFileError, NidaqmxError, ReadTimeout
-from fosusp_core import bench_config as bc
+from fosusp_core import lab_bench as bc
 from fosusp_core import resample as rs
 
 if TYPE_CHECKING:
@@ -53,7 +53,7 @@ class AiStream:
         self.difference = rs.difference_start(float(self.plan.rate)) if self.sources else None
 
 
-def create_ai_task(api: Any, bench: bc.BenchConfig, plan: bc.AiTask, scales: list[Any]) -> AiStream:
+def create_ai_task(api: Any, bench: bc.LabBench, plan: bc.AiTask, scales: list[Any]) -> AiStream:
     """The task of ``plan`` (``api`` is a ``NidaqmxApi``); the custom scales it makes go to ``scales``.
 
     A failure closes the task before it is raised.
@@ -66,7 +66,7 @@ def create_ai_task(api: Any, bench: bc.BenchConfig, plan: bc.AiTask, scales: lis
         raise
 
 
-def _configure(api: Any, bench: bc.BenchConfig, plan: bc.AiTask, scales: list[Any], task: Any) -> AiStream:
+def _configure(api: Any, bench: bc.LabBench, plan: bc.AiTask, scales: list[Any], task: Any) -> AiStream:
     c = api.constants
     stream = AiStream(plan, task)
     dsa = {name: chan for name in plan.channels if (chan := _add_channel(api, bench, task, name, scales)) is not None}
@@ -92,7 +92,7 @@ def _configure(api: Any, bench: bc.BenchConfig, plan: bc.AiTask, scales: list[An
     return stream
 
 
-def _add_channel(api: Any, bench: bc.BenchConfig, task: Any, name: str, scales: list[Any]) -> Any:
+def _add_channel(api: Any, bench: bc.LabBench, task: Any, name: str, scales: list[Any]) -> Any:
     """Add input ``name`` to ``task``; returns the channel if its module is delta-sigma, else None."""
     c = api.constants
     ch = bench.inputs[name]
@@ -135,7 +135,7 @@ def _add_channel(api: Any, bench: bc.BenchConfig, task: Any, name: str, scales: 
     return chan if bench.module(ch.slot).type.is_dsa else None
 
 
-def acquire(stream: AiStream, bench: bc.BenchConfig) -> dict[str, NDArray[np.float64]]:
+def acquire(stream: AiStream, bench: bc.LabBench) -> dict[str, NDArray[np.float64]]:
     """Read one bench block from ``stream``'s task: its rows by channel name, in SI units, at the bench rate."""
     data: dict[str, NDArray[np.float64]] = {}
     n = stream.reader.read_many_sample(
@@ -196,7 +196,7 @@ def _set_coupling(name: str, chan: Any, ch: bc.InputChannel, c: Any) -> None:
         )
 
 
-def task_rate(bench: bc.BenchConfig, channel: str) -> float:
+def task_rate(bench: bc.LabBench, channel: str) -> float:
     """The rate of the AI task that acquires ``channel`` [Hz]."""
     return next(float(t.rate) for t in bench.ai_tasks if channel in t.channels)
 

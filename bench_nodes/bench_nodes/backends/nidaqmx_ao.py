@@ -32,8 +32,8 @@ from bench_nodes.backends.nidaqmx_ai import read_back_buffer
 from bench_nodes.backends.nidaqmx_errors import BenchFileError, CommandJump, CommandUnderrun, NidaqmxError
 from bench_nodes.backends.protocol import OutputSample
 from fosusp_core import actuation
-from fosusp_core import bench_config as bc
 from fosusp_core import command_output as co
+from fosusp_core import lab_bench as bc
 
 if TYPE_CHECKING:
     from numpy.typing import NDArray
@@ -79,13 +79,13 @@ class AoTask:
     buffer: int
 
 
-def ramp_room(bench: bc.BenchConfig) -> int:
+def ramp_room(bench: bc.LabBench) -> int:
     """AO samples kept free for a lead-in ramp across the whole stroke, so one never overfills the buffer."""
     lim = bench.limits
     return int(ao_stream.move_samples(-lim.stroke, lim.stroke, bench.rate_hz, lim).size)
 
 
-def create_ao_task(api: Any, bench: bc.BenchConfig, trigger: str) -> AoTask:
+def create_ao_task(api: Any, bench: bc.LabBench, trigger: str) -> AoTask:
     """The bench file's AO task, armed on ``trigger`` (``api`` is a ``NidaqmxApi``)."""
     c = api.constants
     ao = bench.outputs
@@ -117,7 +117,7 @@ def create_ao_task(api: Any, bench: bc.BenchConfig, trigger: str) -> AoTask:
     return AoTask(task, writer, len([n for n in bc.OUTPUT_CHANNELS if n in ao]), buffer)
 
 
-def read_actuator_position(api: Any, bench: bc.BenchConfig) -> float:
+def read_actuator_position(api: Any, bench: bc.LabBench) -> float:
     """Where the actuator is [m]: the ``actuator_disp`` channel read on demand, offset subtracted.
 
     A task of its own, closed again at once, so it runs before the bench's tasks reserve the
@@ -150,7 +150,7 @@ class AoFeeder:
 
     Parameters
     ----------
-    bench : BenchConfig
+    bench : LabBench
         The bench file.
     ao : AoTask
         The AO task.
@@ -160,7 +160,7 @@ class AoFeeder:
         Where the AO's counts go.
     """
 
-    def __init__(self, bench: bc.BenchConfig, ao: AoTask, held: float, counters: Counters) -> None:
+    def __init__(self, bench: bc.LabBench, ao: AoTask, held: float, counters: Counters) -> None:
         self.bench = bench
         self.ao = ao
         self.counters = counters

@@ -1,11 +1,11 @@
 """The lab hardware backend of daq_node: an NI cDAQ-9188 through nidaqmx-python.
 
 Configured entirely by a bench file (``config/bench_cdaq9188.yaml``, checked by
-:func:`fosusp_core.bench_config.bench_from_mapping` against the real module types). What it
+:func:`fosusp_core.lab_bench.bench_from_mapping` against the real module types). What it
 does with the chassis:
 
 - AI: one hardware-timed continuous task per rate (``acquisition.mode``: ``direct``,
-  ``resample`` or ``split``; see :mod:`fosusp_core.bench_config`): IEPE accelerometers on the
+  ``resample`` or ``split``; see :mod:`fosusp_core.lab_bench`): IEPE accelerometers on the
   NI 9234 (``add_ai_accel_chan``), voltages with custom linear scales on the NI 9215
   (``Scale.create_lin_scale`` + ``add_ai_voltage_chan``). A task at a module rate other than
   the bench rate is resampled polyphase (:mod:`fosusp_core.resample`), seamlessly across blocks.
@@ -119,8 +119,8 @@ from bench_nodes.backends.nidaqmx_errors import (
     translate_error,
 )
 from bench_nodes.backends.protocol import CHANNELS, PORT_CHANNELS, BackendError, DaqConfig, OutputSample, SampleBlock
-from fosusp_core import bench_config as bc
 from fosusp_core import command_output as co
+from fosusp_core import lab_bench as bc
 
 if TYPE_CHECKING:
     from numpy.typing import NDArray
@@ -156,19 +156,19 @@ __all__ = [
 ]
 
 
-def _drift_span(bench: bc.BenchConfig | None) -> float:
+def _drift_span(bench: bc.LabBench | None) -> float:
     """Bench samples two clocks are followed before their drift is trusted (:data:`DRIFT_SPAN_S`)."""
     return DRIFT_SPAN_S * (bench.rate_hz if bench is not None else 1000.0)
 
 
 def load_bench(
-    bench: str | Path | Mapping[str, Any] | bc.BenchConfig, *, rate_hz: float | None = None, who: str = "the node"
-) -> bc.BenchConfig:
-    """A checked bench file from a path, a parsed mapping or a :class:`BenchConfig`.
+    bench: str | Path | Mapping[str, Any] | bc.LabBench, *, rate_hz: float | None = None, who: str = "the node"
+) -> bc.LabBench:
+    """A checked bench file from a path, a parsed mapping or a :class:`LabBench`.
 
     Parameters
     ----------
-    bench : path, mapping or BenchConfig
+    bench : path, mapping or LabBench
         The bench file.
     rate_hz : float, optional
         The rate [Hz] ``who`` runs at; it must be the bench file's ``rate_hz``.
@@ -190,8 +190,8 @@ def load_bench(
     return config
 
 
-def _load_bench(bench: str | Path | Mapping[str, Any] | bc.BenchConfig) -> bc.BenchConfig:
-    if isinstance(bench, bc.BenchConfig):
+def _load_bench(bench: str | Path | Mapping[str, Any] | bc.LabBench) -> bc.LabBench:
+    if isinstance(bench, bc.LabBench):
         return bench
     if isinstance(bench, Mapping):
         try:
@@ -222,7 +222,7 @@ class NidaqmxBackend:
 
     Parameters
     ----------
-    bench : path, mapping or BenchConfig, optional
+    bench : path, mapping or LabBench, optional
         The bench file; if omitted, :meth:`configure` takes it from ``config.device["bench"]``.
     api : NidaqmxApi, optional
         The nidaqmx classes (default: :func:`real_api`, imported at :meth:`open`).
@@ -243,7 +243,7 @@ class NidaqmxBackend:
 
     def __init__(
         self,
-        bench: str | Path | Mapping[str, Any] | bc.BenchConfig | None = None,
+        bench: str | Path | Mapping[str, Any] | bc.LabBench | None = None,
         *,
         api: NidaqmxApi | None = None,
         deliver: Literal["executor", "thread"] = "executor",
@@ -259,7 +259,7 @@ class NidaqmxBackend:
         self._notify = notify
         self._on_error = on_error
         self._clock_ns = clock_ns
-        self.bench: bc.BenchConfig | None = None
+        self.bench: bc.LabBench | None = None
         self.driver_version = ""
         self._channels: tuple[str, ...] = CHANNELS
         self._ai: list[AiStream] = []
@@ -430,7 +430,7 @@ class NidaqmxBackend:
         self.counters.commands += 1
         self._commands.append(sample)
 
-    def _actuator_position(self, bench: bc.BenchConfig, api: NidaqmxApi) -> float:
+    def _actuator_position(self, bench: bc.LabBench, api: NidaqmxApi) -> float:
         """What the AO holds before this backend wrote it: where the actuator is, read back [m]."""
         try:
             z = read_actuator_position(api, bench)
@@ -599,7 +599,7 @@ class NidaqmxBackend:
     def _master(self) -> AiStream:
         return next(s for s in self._ai if s.plan.role == "master")
 
-    def _build(self, bench: bc.BenchConfig, api: NidaqmxApi) -> None:
+    def _build(self, bench: bc.LabBench, api: NidaqmxApi) -> None:
         c = api.constants
         for plan in bench.ai_tasks:
             self._ai.append(create_ai_task(api, bench, plan, self._scales))

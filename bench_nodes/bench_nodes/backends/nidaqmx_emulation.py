@@ -191,7 +191,7 @@ class HwtspEmulation:
     Parameters
     ----------
     emulation : EmulationConfig
-        The bench file's ``emulation:`` section (``BenchConfig.emulation``).
+        The bench file's ``emulation:`` section (``LabBench.emulation``).
     step : callable
         ``step(velocity [m/s]) -> current [A]``: the circuit model's step at ``emulation.rate_hz``,
         called once per sample clock from the loop's thread.

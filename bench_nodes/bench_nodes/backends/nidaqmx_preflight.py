@@ -33,7 +33,7 @@ from typing import Any
 
 from bench_nodes.backends.nidaqmx_backend import NidaqmxApi, load_bench, real_api
 from bench_nodes.backends.nidaqmx_errors import DeviceNotFound, NidaqmxError, translate_error
-from fosusp_core import bench_config as bc
+from fosusp_core import lab_bench as bc
 
 __all__ = ["FoundModule", "PreflightReport", "input_lines", "inventory", "reserve_chassis", "preflight", "main"]
 
@@ -93,7 +93,7 @@ def _get(obj: Any, attr: str, default: Any = None) -> Any:
         return default
 
 
-def input_lines(bench: bc.BenchConfig) -> tuple[str, ...]:
+def input_lines(bench: bc.LabBench) -> tuple[str, ...]:
     """Each input as the bench file sets it up: physical channel, module, excitation, coupling."""
     out: list[str] = []
     for name, ch in bench.inputs.items():
@@ -110,7 +110,7 @@ def input_lines(bench: bc.BenchConfig) -> tuple[str, ...]:
     return tuple(out)
 
 
-def inventory(bench: bc.BenchConfig, system: Any, *, driver_version: str = "") -> PreflightReport:
+def inventory(bench: bc.LabBench, system: Any, *, driver_version: str = "") -> PreflightReport:
     """Check the devices of ``system`` (an ``nidaqmx.system.System``) against ``bench``.
 
     Raises
@@ -171,7 +171,7 @@ def inventory(bench: bc.BenchConfig, system: Any, *, driver_version: str = "") -
     )
 
 
-def reserve_chassis(bench: bc.BenchConfig, system: Any) -> str:
+def reserve_chassis(bench: bc.LabBench, system: Any) -> str:
     """Reserve the bench's network chassis for this host; returns the reservation state, printable.
 
     Reserving a chassis this host already holds changes nothing; another host's reservation is
@@ -198,13 +198,13 @@ def reserve_chassis(bench: bc.BenchConfig, system: Any) -> str:
 
 
 def preflight(
-    bench: str | Path | Mapping[str, Any] | bc.BenchConfig, *, api: NidaqmxApi | None = None
+    bench: str | Path | Mapping[str, Any] | bc.LabBench, *, api: NidaqmxApi | None = None
 ) -> PreflightReport:
     """Check the bench file and the hardware it names; see the module notes.
 
     Parameters
     ----------
-    bench : path, mapping or BenchConfig
+    bench : path, mapping or LabBench
         The bench file.
     api : NidaqmxApi, optional
         The nidaqmx classes (default: the real ones).

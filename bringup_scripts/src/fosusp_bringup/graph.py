@@ -7,7 +7,7 @@ There is no ``ros2 launch`` on pip, so this is the project's own, small and stri
   :data:`~fosusp_bringup.graph_config.HW_NODES`: no simulated rig, daq_node on the NI-DAQmx
   backend, see :func:`~fosusp_bringup.graph_config.hardware_parameters`) as separate processes
   (:mod:`fosusp_bringup.processes`), with the parameters its settings give each node
-  (:class:`~fosusp_bringup.graph_config.BenchConfig`). It waits until every node's lifecycle
+  (:class:`~fosusp_bringup.graph_config.GraphConfig`). It waits until every node's lifecycle
   services answer, configures and activates them, and runs bench runs through the actuator's
   run-control service.
 - A transition that fails stops the bring-up with the node's own one-line reason
@@ -51,7 +51,7 @@ from fosusp_core.contract import (
 from fosusp_core.yaml_files import dump_yaml
 
 from fosusp_bringup import project_root
-from fosusp_bringup.graph_config import HW_NODES, NODES, BenchConfig, hardware_parameters
+from fosusp_bringup.graph_config import HW_NODES, NODES, GraphConfig, hardware_parameters
 from fosusp_bringup.graph_error import GraphError
 from fosusp_bringup.host_steal import steal_s, steal_since
 from fosusp_bringup.launcher_node import TEARDOWN_S, _Monitor
@@ -69,7 +69,7 @@ __all__ = ["RunResult", "Graph", "running_graph"]
 _FINAL = {RunState.FINISHED: "finished", RunState.FAULT: "fault", RunState.ESTOP: "estop"}  # final state -> outcome
 
 
-def _plan_emulation(config: BenchConfig, bench: Path) -> EmulationPlan:
+def _plan_emulation(config: GraphConfig, bench: Path) -> EmulationPlan:
     from fosusp_core.quarter_car import preset
     from fosusp_core.simulate import DEFAULT_BAND, DEFAULT_CELLS
 
@@ -157,7 +157,7 @@ class Graph:
 
     Parameters
     ----------
-    config : BenchConfig
+    config : GraphConfig
         The bench configuration.
     env : mapping, optional
         Environment of the node processes (default: this process's, with loopback-only
@@ -185,7 +185,7 @@ class Graph:
 
     def __init__(
         self,
-        config: BenchConfig,
+        config: GraphConfig,
         *,
         env: Mapping[str, str] | None = None,
         run_dir: Path | None = None,
@@ -675,7 +675,7 @@ class Graph:
 
 
 @contextlib.contextmanager
-def running_graph(config: BenchConfig, **kwargs: Any) -> Iterator[Graph]:
+def running_graph(config: GraphConfig, **kwargs: Any) -> Iterator[Graph]:
     """``with running_graph(cfg) as g:`` -- a started graph, always shut down."""
     g = Graph(config, **kwargs)
     g.start()

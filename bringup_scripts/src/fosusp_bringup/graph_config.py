@@ -1,10 +1,10 @@
 """The bench graph's settings: ``config/bench_sim.yaml`` read, checked, and turned into node parameters.
 
 - :func:`load_config` reads a graph settings file (units in its comments) into a
-  :class:`BenchConfig`: the top-level settings (``mode``, ``rate_hz``, ``suspension``, ...),
+  :class:`GraphConfig`: the top-level settings (``mode``, ``rate_hz``, ``suspension``, ...),
   the scheduling sections (``realtime:``, ``lockstep:``, ``nice:``) and ``nodes.<name>``
   parameter sections. Unknown keys and nodes are refused with one line naming the file.
-- :meth:`BenchConfig.node_parameters` gives each node of the simulated graph (:data:`NODES`)
+- :meth:`GraphConfig.node_parameters` gives each node of the simulated graph (:data:`NODES`)
   its ROS parameters; :func:`hardware_parameters` turns those into the lab's graph's
   (:data:`HW_NODES`: no simulated rig, daq_node on the NI-DAQmx backend).
 
@@ -40,7 +40,7 @@ __all__ = [
     "NODES",
     "HW_NODES",
     "PLACED",
-    "BenchConfig",
+    "GraphConfig",
     "load_config",
     "default_config_path",
     "hardware_parameters",
@@ -92,7 +92,7 @@ def default_config_path() -> Path:
 
 
 @dataclass(frozen=True)
-class BenchConfig:
+class GraphConfig:
     """A parsed bench configuration (see ``config/bench_sim.yaml``).
 
     Attributes
@@ -139,7 +139,7 @@ class BenchConfig:
         section: dict[str, Any] = _deep_copy(self.data.get("nodes", {}).get(name, {}))
         return section
 
-    def with_(self, **changes: Any) -> BenchConfig:
+    def with_(self, **changes: Any) -> GraphConfig:
         """A copy with top-level keys replaced; ``nodes={'sim_rig': {...}}`` merges into the sections."""
         data = _deep_copy(self.data)
         nodes = changes.pop("nodes", None)
@@ -151,7 +151,7 @@ class BenchConfig:
             merged = data.setdefault("nodes", {})
             for name, section in nodes.items():
                 merged[name] = _merge(merged.get(name, {}), section)
-        return BenchConfig(_validated(data, self.source), self.source)
+        return GraphConfig(_validated(data, self.source), self.source)
 
     def node_parameters(self, name: str, run_dir: Path) -> dict[str, Any]:
         """ROS parameters of node ``name`` (nested mappings become dotted names)."""
@@ -260,7 +260,7 @@ def _validated(data: Any, source: str) -> dict[str, Any]:
     return out
 
 
-def load_config(path: str | os.PathLike[str] | None = None) -> BenchConfig:
+def load_config(path: str | os.PathLike[str] | None = None) -> GraphConfig:
     """Read a bench configuration YAML (default ``config/bench_sim.yaml``).
 
     Raises
@@ -274,4 +274,4 @@ def load_config(path: str | os.PathLike[str] | None = None) -> BenchConfig:
     data, _ = read_yaml(p)
     if data is None:
         raise ConfigError(f"{p}: empty file, expected bench settings")
-    return BenchConfig(_validated(data, str(p)), str(p))
+    return GraphConfig(_validated(data, str(p)), str(p))

@@ -34,7 +34,7 @@ from fosusp_core.contract import RECORDER_START_SERVICE, RECORDER_STOP_SERVICE, 
 from fosusp_core.yaml_files import dump_yaml
 
 from fosusp_bringup.graph import Graph
-from fosusp_bringup.graph_config import BenchConfig
+from fosusp_bringup.graph_config import GraphConfig
 from fosusp_bringup.graph_error import GraphError
 from fosusp_bringup.launcher_node import _Monitor
 from fosusp_bringup.processes import log_tail, spawn, stop
@@ -59,8 +59,8 @@ class Launcher(Graph):
     :meth:`shutdown` are the graph's.
     """
 
-    def __init__(self, config: BenchConfig | None = None, **kwargs: Any) -> None:
-        super().__init__(config if config is not None else BenchConfig({}), **kwargs)
+    def __init__(self, config: GraphConfig | None = None, **kwargs: Any) -> None:
+        super().__init__(config if config is not None else GraphConfig({}), **kwargs)
 
     def start(self) -> None:
         """Start the launcher's own node in the environment's ROS domain."""

@@ -34,7 +34,7 @@ from typing import TYPE_CHECKING, Any
 from fosusp_core.contract import Refusal, RunState
 
 from fosusp_bringup.graph import Graph, RunResult
-from fosusp_bringup.graph_config import BenchConfig
+from fosusp_bringup.graph_config import GraphConfig
 from fosusp_bringup.graph_error import GraphError
 
 if TYPE_CHECKING:
@@ -145,7 +145,7 @@ class BenchSession:
 
     Parameters
     ----------
-    config : BenchConfig
+    config : GraphConfig
         The graph settings (``config/bench_sim.yaml``).
     out : Path
         Where the session's bags (``bags/<run_id>/``) and node logs (``runs/.logs``) go.
@@ -159,7 +159,7 @@ class BenchSession:
 
     def __init__(
         self,
-        config: BenchConfig,
+        config: GraphConfig,
         *,
         out: Path,
         bench: Path | None = None,

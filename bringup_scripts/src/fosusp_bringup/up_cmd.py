@@ -28,7 +28,7 @@ from fosusp_core.yaml_files import dump_yaml
 from fosusp_bringup import project_root
 from fosusp_bringup.fileio import ConfigError, read_yaml
 from fosusp_bringup.graph import Graph
-from fosusp_bringup.graph_config import BenchConfig, load_config
+from fosusp_bringup.graph_config import GraphConfig, load_config
 from fosusp_bringup.graph_error import GraphError
 from fosusp_bringup.session import BenchSession, RunProgress, RunRecord, RunRefused
 
@@ -203,7 +203,7 @@ def _choice_error(args: argparse.Namespace) -> str:
     return ""
 
 
-def _configured(args: argparse.Namespace) -> BenchConfig:
+def _configured(args: argparse.Namespace) -> GraphConfig:
     """The graph settings of ``--config``, with ``--mode`` and ``--executor`` when given."""
     config = load_config(args.config)
     changes: dict[str, Any] = {}

@@ -2,7 +2,7 @@
 
 What each can do, as NI documents it: channels, ranges, the sample rates a delta-sigma module
 can run (51.2 kS/s / n), its input delay and AC-coupling corner, the chassis' slots and timing
-engines. :mod:`fosusp_core.bench_config` checks a bench file against these.
+engines. :mod:`fosusp_core.lab_bench` checks a bench file against these.
 """
 
 from __future__ import annotations

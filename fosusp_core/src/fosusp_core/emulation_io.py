@@ -18,7 +18,7 @@ Both beyond the zero-order hold of the drive's current over one sample, which th
 has in any case. The drive's own current loop is a first-order lag of bandwidth
 ``drive.bandwidth`` [Hz], given apart.
 
-The bench file sections parsed here (called from :func:`fosusp_core.bench_config.bench_from_mapping`,
+The bench file sections parsed here (called from :func:`fosusp_core.lab_bench.bench_from_mapping`,
 same checks and messages as the rest of the file)::
 
     drive:
@@ -50,7 +50,7 @@ from fosusp_core.errors import ParameterError
 from fosusp_core.resample import design_resampler
 
 if TYPE_CHECKING:
-    from fosusp_core.bench_config import BenchConfig, LinearScale, Module, _Reader
+    from fosusp_core.lab_bench import LabBench, LinearScale, Module, _Reader
 
 __all__ = [
     "LOOP_PATHS",
@@ -264,12 +264,12 @@ class LoopDelay:
         return f"{name}: {self.total * 1e3:.1f} ms transport{detail}, drive current loop {self.drive_bandwidth:g} Hz"
 
 
-def declared_loop_delay(bench: BenchConfig) -> LoopDelay:
+def declared_loop_delay(bench: LabBench) -> LoopDelay:
     """The loop delay a bench file declares for emulate mode (see the module notes).
 
     Parameters
     ----------
-    bench : BenchConfig
+    bench : LabBench
         A checked bench file.
 
     Returns
@@ -304,7 +304,7 @@ def declared_loop_delay(bench: BenchConfig) -> LoopDelay:
     )
 
 
-def _velocity_delay(bench: BenchConfig) -> tuple[float, str]:
+def _velocity_delay(bench: LabBench) -> tuple[float, str]:
     """Lag of ``relative_velocity`` behind the physical velocity [s], and how it arises."""
     name = "relative_velocity"
     task = next((t for t in bench.ai_tasks if name in t.rows), None)
@@ -450,7 +450,7 @@ def emulation_from_reader(top: _Reader, modules: tuple[Module, ...], chassis_nam
         chassis, a USB device: with the reason), a device name the cDAQ uses, a rate, channel,
         scale, range or limit out of range.
     """
-    from fosusp_core.bench_config import CHASSIS, MODULES, LinearScale  # here: bench_config imports this module
+    from fosusp_core.lab_bench import CHASSIS, MODULES, LinearScale  # here: lab_bench imports this module
 
     if not top.has("emulation"):
         return None

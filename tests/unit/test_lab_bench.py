@@ -9,8 +9,8 @@ from typing import Any
 
 import pytest
 import yaml
-from fosusp_core.bench_config import INPUT_CHANNELS, MODULES, bench_from_mapping
 from fosusp_core.errors import ParameterError, UnknownKeyError
+from fosusp_core.lab_bench import INPUT_CHANNELS, MODULES, bench_from_mapping
 
 BENCH = Path(__file__).resolve().parents[2] / "config" / "bench_cdaq9188.yaml"
 

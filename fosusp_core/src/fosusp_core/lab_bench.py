@@ -1,7 +1,7 @@
 """The lab bench file: NI cDAQ chassis, C Series modules, channels, scales, rates and limits.
 
 :func:`bench_from_mapping` checks a parsed bench YAML (``yaml.safe_load``) against the real
-module types of :data:`MODULES` and :data:`CHASSIS` and returns a :class:`BenchConfig` from
+module types of :data:`MODULES` and :data:`CHASSIS` and returns a :class:`LabBench` from
 which the NI-DAQmx backend builds its tasks without further decisions. Every refusal is one
 line naming the key, the value and what is allowed (:class:`~fosusp_core.errors.ParameterError`,
 :class:`~fosusp_core.errors.UnknownKeyError`). Pure: no file access, no NI-DAQmx.
@@ -76,7 +76,7 @@ __all__ = [
     "InputChannel",
     "OutputChannel",
     "AiTask",
-    "BenchConfig",
+    "LabBench",
     "bench_from_mapping",
 ]
 
@@ -230,7 +230,7 @@ class AiTask:
 
 
 @dataclass(frozen=True)
-class BenchConfig:
+class LabBench:
     """A checked bench file (see :func:`bench_from_mapping` and the module notes)."""
 
     source: str
@@ -365,8 +365,8 @@ _NO_START_TRIGGER = (
 )
 
 
-def bench_from_mapping(data: object, *, source: str = "") -> BenchConfig:
-    """Check a parsed bench file and build its :class:`BenchConfig`.
+def bench_from_mapping(data: object, *, source: str = "") -> LabBench:
+    """Check a parsed bench file and build its :class:`LabBench`.
 
     Parameters
     ----------
@@ -451,7 +451,7 @@ def bench_from_mapping(data: object, *, source: str = "") -> BenchConfig:
     tasks, acquire_rate = _plan_tasks(acq, mode, inputs, by_slot, rate_hz, block_size)
     drive_bandwidth = drive_from_reader(top)
     emulation = emulation_from_reader(top, modules, chassis_name)
-    return BenchConfig(
+    return LabBench(
         source=source,
         chassis_name=chassis_name,
         chassis=chassis,
