@@ -32,6 +32,7 @@ def _command_modules() -> list[checks_cmd.CommandModule]:
         bag_cmd,
         campaign_cmd,
         emulation_cmd,
+        identify_cmd,
         replay_cmd,
         report_cmd,
         sweep_cmd,
@@ -41,7 +42,7 @@ def _command_modules() -> list[checks_cmd.CommandModule]:
     )
 
     modules = [checks_cmd, simulate_cmd, demo_cmd, sweep_cmd, synthesize_cmd, bag_cmd, replay_cmd, up_cmd]
-    return [*modules, campaign_cmd, report_cmd, validate_cmd, emulation_cmd]
+    return [*modules, campaign_cmd, report_cmd, validate_cmd, emulation_cmd, identify_cmd]
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -1,0 +1,395 @@
+"""``fosusp identify BAG [BAG ...]``: estimate the tested strut from its records.
+
+Reads recorded runs (offline, no ROS runtime) and fits the strut's mechanical impedance
+``Z(jw) = F / v`` [N s/m] with ``k / s + c + b s + Ke Y(s)``: the strut force from the body's
+equation of motion (``F = -ms a``, the sprung mass ``ms`` from the manifest's suspension or
+``--ms``), ``v`` the time derivative of the measured working space. ``Y`` is the network
+[S] in coefficient form (A..H, alpha, beta), element form (a topology's element values and
+orders), or integer form (each fractional element a rational function, the paper's Eq. 7/8).
+``--model network`` fits ``Y(s)`` alone to the port's measured voltage and current
+(``/rig/daq/port``, a network built on the motor).
+
+Units: k [N/m], c [N s/m], b [kg], resistors [ohm], Ca [F s^(alpha-1)], Lb [H s^(beta-1)],
+orders and coefficients [-], frequencies [Hz]. Each parameter is given with its 95 %
+confidence interval (Jacobian), a bootstrap check over 10 s segments (``boot`` near 1: the
+interval holds) and its design value. ``--report DIR`` writes ``results.json`` and
+``bode.png`` (measured, fitted and design). Exit codes: 0 identified, 2 bad input (a bag
+without the needed channels, too short, a bad option), 1 the fit did not converge; nothing
+is written then.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import time
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from fosusp_core.contract import PORT_TOPIC
+
+if TYPE_CHECKING:
+    from fosusp_core.identify import Identification
+
+__all__ = ["register", "run", "identify_bags"]
+
+_NAME = "fosusp identify"
+_CHANNELS = ("body_acc", "working_space")
+
+
+class _BadInput(Exception):
+    """One line for stderr, exit 2."""
+
+
+def _band(text: str) -> tuple[float, float]:
+    try:
+        lo, hi = (float(v) for v in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r}: two frequencies LOW,HIGH [Hz]") from None
+    if not (math.isfinite(lo) and math.isfinite(hi) and 0 < lo < hi):
+        raise argparse.ArgumentTypeError(f"{text!r}: 0 < LOW < HIGH [Hz]")
+    return lo, hi
+
+
+def _discard(text: str) -> tuple[float, float]:
+    try:
+        values = [float(v) for v in text.split(",")]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number of seconds (or START,END)") from None
+    if len(values) not in (1, 2) or any(not (math.isfinite(v) and v >= 0) for v in values):
+        raise argparse.ArgumentTypeError(f"{text!r}: one or two finite numbers >= 0 s")
+    return values[0], values[-1]
+
+
+def _fix(text: str) -> dict[str, float]:
+    out: dict[str, float] = {}
+    for item in filter(None, (t.strip() for t in text.split(","))):
+        name, _, value = item.partition("=")
+        try:
+            out[name.strip()] = float(value) if value else math.nan
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{item!r}: NAME or NAME=VALUE (SI units)") from None
+    return out
+
+
+def register(sub: Any) -> None:
+    p = sub.add_parser(
+        "identify",
+        help="estimate the strut (k, c, b and its network) from recorded runs",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument("bags", type=Path, nargs="+", metavar="BAG", help="bag folders of recorded runs (one strut)")
+    p.add_argument(
+        "--model",
+        choices=("strut", "network"),
+        default="strut",
+        help="strut: Z = F/v from body acceleration and working space (default); network: Y = I/V from the port",
+    )
+    p.add_argument(
+        "--form",
+        choices=("coefficients", "elements", "integer"),
+        help="the network's form (default: the suspension's own: elements for an element network, "
+        "integer for an integer-order ISD, coefficients otherwise)",
+    )
+    p.add_argument(
+        "--topology",
+        metavar="TEXT",
+        help="network topology and start values [SI], e.g. "
+        "'(C:0.08^0.82 || R3:246.86) + (R1:4.69 || (R2:0.15 + L:0.28^0.88))' "
+        "(elements form unless --form says otherwise)",
+    )
+    p.add_argument(
+        "--fix",
+        type=_fix,
+        default=None,
+        metavar="NAMES",
+        help="parameters held, comma-separated: NAME (at its design value) or NAME=VALUE [SI], e.g. R1,R2,R3,Ca,Lb "
+        "(coefficient form default: c)",
+    )
+    p.add_argument("--suspension", metavar="SPEC", help="preset:NAME or a suspension YAML (default: the manifest's)")
+    p.add_argument("--ms", type=float, metavar="KG", help="sprung mass [kg] (default: the suspension's)")
+    p.add_argument("--band", type=_band, default=(0.5, 20.0), metavar="LO,HI", help="band fitted [Hz] (default 0.5,20)")
+    p.add_argument(
+        "--discard", type=_discard, default=(1.0, 1.0), metavar="S[,E]", help="ramps left out [s] (default 1,1)"
+    )
+    p.add_argument(
+        "--loop-delay",
+        type=float,
+        default=0.0,
+        metavar="S",
+        help="an emulated network's drive delay beyond the one-sample hold [s] (default 0, the simulated bench)",
+    )
+    p.add_argument("--json", action="store_true", help="print the results as JSON instead of the table")
+    p.add_argument("--report", type=Path, metavar="DIR", help="write results.json and bode.png into DIR")
+    p.set_defaults(func=run)
+
+
+def _car(spec: str) -> Any:
+    from fosusp_core.quarter_car import preset
+
+    from fosusp_bringup.fileio import load_suspension
+
+    if spec.startswith("preset:"):
+        return preset(spec.removeprefix("preset:"))
+    return load_suspension(spec)
+
+
+def _read(bag: Path, model: str, discard: tuple[float, float]) -> tuple[Any, dict[str, np.ndarray], float, bool]:
+    """A bag's arrays: the needed channels over the window, the rate, and whether the port was measured."""
+    from fosusp_core.records import read_run
+
+    data = read_run(bag)
+    s = data.samples
+    if s is None or len(s) < 2:
+        raise _BadInput(f"{bag}: holds no DAQ samples")
+    missing = [c for c in _CHANNELS if c not in s.channels]
+    if missing:
+        raise _BadInput(f"{bag}: has no {', '.join(missing)} channel (needed for the strut's force and velocity)")
+    fs = 1.0 / s.sample_period
+    mask = data.window(discard_start=discard[0], discard_end=discard[1])
+    arrays = {c: np.asarray(s[c], dtype=float)[mask] for c in _CHANNELS}
+    port = data.topics.get(PORT_TOPIC)
+    has_port = port is not None and port.sequences.get("current", np.zeros(0)).size > 0
+    if model == "network":
+        if not has_port:
+            raise _BadInput(f"{bag}: has no port voltage and current ({PORT_TOPIC}) for --model network")
+        assert port is not None
+        n = min(port["voltage"].size, port["current"].size)
+        lo, hi = int(discard[0] * fs), n - int(discard[1] * fs)
+        if hi - lo < 2:
+            raise _BadInput(f"{bag}: its port record is shorter than the ramps left out")
+        arrays["voltage"] = np.asarray(port["voltage"][lo:hi], dtype=float)
+        arrays["current"] = np.asarray(port["current"][lo:hi], dtype=float)
+    return data, arrays, fs, has_port
+
+
+def identify_bags(args: argparse.Namespace, progress: Any = None) -> tuple[Identification, Any, dict[str, Any]]:
+    """Read the bags and fit (see the module notes): the identification, the design car and facts for the report.
+
+    Raises
+    ------
+    _BadInput
+        For bad input (one line).
+    FitError
+        If the fit does not converge.
+    """
+    from fosusp_core.identify import PortRecord, StrutRecord, identify_port, identify_records
+    from fosusp_core.networks_parse import parse_network
+    from fosusp_core.strut_models import emulated_port_factor, strut_model
+
+    say = progress or (lambda _text: None)
+    loaded = []
+    for bag in args.bags:
+        say(f"reading {bag}")
+        loaded.append(_read(bag, args.model, args.discard))
+    rates = {round(fs, 6) for _, _, fs, _ in loaded}
+    if len(rates) != 1:
+        raise _BadInput(f"the bags were recorded at different rates ({', '.join(f'{r:g}' for r in sorted(rates))} Hz)")
+    fs = loaded[0][2]
+    spec = args.suspension
+    if spec is None:
+        manifest = loaded[0][0].manifest
+        spec = (manifest.suspension.get("spec") if manifest is not None else None) or ""
+        if not spec:
+            raise _BadInput(f"{args.bags[0]}: the manifest names no suspension; give --suspension")
+    car = _car(str(spec))
+    ms = car.ms if args.ms is None else float(args.ms)
+    topology = parse_network(args.topology) if args.topology else None
+    form = args.form or ("elements" if topology is not None else _own_form(car))
+    mechanics = args.model == "strut"
+    model = strut_model(form, car, topology=topology, mechanics=mechanics)
+    fix = dict(args.fix) if args.fix is not None else ({"c": math.nan} if form == "coefficients" and mechanics else {})
+    built = all(has_port for *_, has_port in loaded)
+    say(f"fitting {form} form ({len(model.names) - len(fix)} parameters) to {len(loaded)} record(s) at {fs:g} Hz")
+    if mechanics:
+        records = [StrutRecord(a["body_acc"], a["working_space"], fs) for _, a, _, _ in loaded]
+        factor = None if built else emulated_port_factor(car, fs, delay=args.loop_delay)
+        result = identify_records(records, model, ms=ms, band=args.band, fix=fix, factor=factor)
+    else:
+        ports = [PortRecord(a["voltage"], a["current"], fs) for _, a, _, _ in loaded]
+        result = identify_port(ports, model, band=args.band, fix=fix)
+    facts = {
+        "bags": [str(b) for b in args.bags],
+        "suspension": str(spec),
+        "ms_kg": ms,
+        "sample_rate_hz": fs,
+        "network_on_the_rig": "built" if built else "emulated",
+        "band_hz": list(args.band),
+    }
+    return result, car, facts
+
+
+def _own_form(car: Any) -> str:
+    from fosusp_core.strut_models import design_network
+
+    if design_network(car) is None:
+        return "coefficients"
+    return "integer" if car.approximation is not None else "elements"
+
+
+def _finite(v: float) -> float | None:
+    return v if math.isfinite(v) else None
+
+
+def results_json(result: Identification, car: Any, facts: dict[str, Any]) -> dict[str, Any]:
+    """The identification as plain data (units in the keys or beside the values)."""
+    f = result.frf.f
+    design = _design(result, car, f)
+    return {
+        **facts,
+        "model": "strut" if result.model.mechanics else "network",
+        "form": result.model.form,
+        "Ke_N_s_per_m_S": result.model.Ke,
+        "parameters": [
+            {
+                "name": p.name,
+                "unit": p.unit,
+                "value": p.value,
+                "std": p.std,
+                "ci95": [p.ci[0], p.ci[1]],
+                "bootstrap_std": _finite(p.boot_std),
+                "bootstrap_ci95": [_finite(p.boot_ci[0]), _finite(p.boot_ci[1])],
+                "bootstrap_ratio": _finite(p.boot_ratio),
+                "design": p.design,
+                "fixed": p.fixed,
+            }
+            for p in result.parameters
+        ],
+        "free": list(result.free),
+        "correlation": result.correlation.tolist(),
+        "estimates": int(result.frf.size),
+        "chi2_reduced": result.chi2_red,
+        "residual_rms_pct": result.residual_rms_pct,
+        "segments": result.segments,
+        "bode": {
+            "f_hz": f.tolist(),
+            "measured_re": result.frf.H.real.tolist(),
+            "measured_im": result.frf.H.imag.tolist(),
+            "coherence": result.frf.coherence.tolist(),
+            "fitted_re": result.fitted.real.tolist(),
+            "fitted_im": result.fitted.imag.tolist(),
+            "design_re": None if design is None else design.real.tolist(),
+            "design_im": None if design is None else design.imag.tolist(),
+        },
+    }
+
+
+def _design(result: Identification, car: Any, f: np.ndarray) -> np.ndarray | None:
+    """The design's ``Z`` [N s/m] (or ``Y`` [S]) at ``f``, the loop's factor included as in the fit."""
+    s = 2j * np.pi * f
+    if result.model.mechanics:
+        z = car.strut_impedance()(s) / s
+        if result.factor is not None and car.inerter is not None:
+            el = car.inerter.electrical_impedance()
+            z = z + el(s) * (result.factor - 1.0)
+        return np.asarray(z)
+    if car.inerter is None:
+        return None
+    y = car.inerter.network_admittance()
+    return None if y is None else np.asarray(y(s))
+
+
+def _plot(result: Identification, car: Any, path: Path) -> None:
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    f = result.frf.f
+    design = _design(result, car, f)
+    fig = Figure(figsize=(8.0, 6.5))
+    FigureCanvasAgg(fig)
+    gain = fig.add_subplot(2, 1, 1)
+    phase = fig.add_subplot(2, 1, 2, sharex=gain)
+    unit = "N s/m" if result.model.mechanics else "S"
+    curves = [("measured", result.frf.H, "o"), ("fitted", result.fitted, "-")]
+    if design is not None:
+        curves.append(("design", design, "--"))
+    for label, h, style in curves:
+        kw = {"markersize": 3, "linestyle": "none"} if style == "o" else {"linestyle": style}
+        gain.semilogx(f, 20 * np.log10(np.abs(h)), marker="o" if style == "o" else None, label=label, **kw)
+        phase.semilogx(f, np.degrees(np.angle(h)), marker="o" if style == "o" else None, **kw)
+    name = "Z = F / v" if result.model.mechanics else "Y = I / V"
+    gain.set_ylabel(f"|{name}| [dB re 1 {unit}]")
+    phase.set_ylabel("phase [deg]")
+    phase.set_xlabel("frequency [Hz]")
+    gain.set_title(f"{name}: measured, fitted ({result.model.form} form) and design")
+    gain.legend()
+    for ax in (gain, phase):
+        ax.grid(True, which="both", alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(str(path), dpi=110)
+
+
+def _table(result: Identification, facts: dict[str, Any]) -> list[str]:
+    lines = [
+        f"{_NAME}: {len(facts['bags'])} record(s), suspension {facts['suspension']}, "
+        f"network {facts['network_on_the_rig']}, "
+        f"{result.model.form} form, {result.frf.size} estimates in {facts['band_hz'][0]:g}..{facts['band_hz'][1]:g} Hz",
+        f"{'parameter':<10}{'value':>14}{'95 % interval':>30}{'unit':>16}{'design':>13}{'boot':>7}",
+    ]
+    for p in result.parameters:
+        ci = "fixed" if p.fixed else f"[{p.ci[0]:.6g}, {p.ci[1]:.6g}]"
+        boot = "" if not math.isfinite(p.boot_ratio) else f"{p.boot_ratio:.2f}"
+        lines.append(f"{p.name:<10}{p.value:>14.6g}{ci:>30}{p.unit:>16}{p.design:>13.6g}{boot:>7}")
+    lines.append(
+        f"residual {result.residual_rms_pct:.3f} % RMS of |Z|, reduced chi-square {result.chi2_red:.3f}; "
+        "largest correlations: " + _correlations(result)
+    )
+    return lines
+
+
+def _correlations(result: Identification) -> str:
+    c = result.correlation
+    pairs = [(abs(c[i, j]), result.free[i], result.free[j], c[i, j]) for i in range(c.shape[0]) for j in range(i)]
+    pairs.sort(reverse=True)
+    return ", ".join(f"{a}-{b} {v:+.3f}" for _, a, b, v in pairs[:3]) or "none"
+
+
+def _fail(message: str, code: int = 2) -> int:
+    print(f"{_NAME}: {' '.join(str(message).split())}", file=sys.stderr)
+    return code
+
+
+def run(args: argparse.Namespace) -> int:
+    from fosusp_core.errors import FosuspError
+    from fosusp_core.identify import FitError
+
+    from fosusp_bringup.fileio import OutputError, atomic_directory, check_output_directory
+
+    started = time.monotonic()
+
+    def progress(text: str) -> None:
+        print(f"{_NAME}: {text} ({time.monotonic() - started:.1f} s)", file=sys.stderr, flush=True)
+
+    try:
+        if not (math.isfinite(args.loop_delay) and args.loop_delay >= 0):
+            return _fail(f"--loop-delay = {args.loop_delay!r} is not allowed: must be a finite number >= 0 s")
+        if args.ms is not None and not (math.isfinite(args.ms) and args.ms > 0):
+            return _fail(f"--ms = {args.ms!r} is not allowed: must be a finite number > 0 kg")
+        if args.report is not None:
+            check_output_directory(args.report)
+        result, car, facts = identify_bags(args, progress)
+    except FitError as e:
+        return _fail(str(e), 1)
+    except (_BadInput, OutputError) as e:
+        return _fail(str(e))
+    except (FosuspError, OSError, ValueError, KeyError) as e:
+        return _fail(str(e))
+    out = results_json(result, car, facts)
+    if args.report is not None:
+        try:
+            with atomic_directory(args.report) as tmp:
+                (tmp / "results.json").write_text(json.dumps(out, indent=1) + "\n", encoding="utf-8")
+                _plot(result, car, tmp / "bode.png")
+        except (OutputError, OSError) as e:
+            return _fail(f"{args.report}: cannot write: {e}")
+    if args.json:
+        print(json.dumps(out))
+    else:
+        print("\n".join(_table(result, facts)))
+        if args.report is not None:
+            print(f"report: {args.report}/results.json, {args.report}/bode.png")
+    return 0

@@ -1,0 +1,620 @@
+"""Estimate the tested strut from its records: ``k / s + c + b s + Ke Y(s)`` fitted to ``Z(jw) = F / v``.
+
+The steps (docs/PHYSICS.md §1-§3 for the model, :mod:`fosusp_core.frf` for the estimate):
+
+1. The impedance ``Z(jw)`` [N s/m] of each record, independent local-polynomial estimates
+   with their noise (:func:`fosusp_core.frf.strut_frf`), over one or several records.
+2. A start from a linear fit: for the coefficient form a Levy fit (the model multiplied out by
+   its denominator is linear in its coefficients; one Sanathanan-Koerner reweighting), over a
+   grid of the orders ``alpha``, ``beta``; for the element and integer forms the design's
+   network, with ``k``, ``c``, ``b`` from the linear fit of ``Z - Ke Y``.
+3. Weighted complex nonlinear least squares (:func:`scipy.optimize.least_squares`): residuals
+   ``(Z_model - Z) / std``, real and imaginary parts, the weights being the estimates' noise
+   (the coherence's ``(1 - coh) / coh`` in the H1 sense). Named parameters can be fixed.
+4. 95 % confidence intervals from the Jacobian (covariance ``(J'J)^-1`` scaled by the
+   reduced chi-square, Student's t), the correlation matrix, the residual; checked by a
+   bootstrap over segments: the record is cut into segments, each estimated on its own, and
+   the fit's linearised (Gauss-Newton) step is taken on resampled sets of segments.
+
+:func:`identify_records` runs it on records (arrays), :func:`identify` on estimates.
+
+Examples
+--------
+>>> from fosusp_core.quarter_car import fo_isd
+>>> from fosusp_core.strut_models import strut_model
+>>> model = strut_model("elements", fo_isd())
+>>> model.names[:5]
+('k', 'c', 'b', 'Ca', 'R3')
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+from scipy import optimize, stats  # type: ignore[import-untyped]
+
+from fosusp_core.errors import FosuspError, ParameterError
+from fosusp_core.frf import FRF, concatenate, port_frf, split_segments, strut_frf
+from fosusp_core.strut_models import StrutModel
+
+if TYPE_CHECKING:
+    from numpy.typing import NDArray
+
+__all__ = [
+    "FitError",
+    "Parameter",
+    "Identification",
+    "StrutRecord",
+    "PortRecord",
+    "identify",
+    "identify_records",
+    "identify_port",
+    "levy_start",
+    "DEFAULT_BAND",
+    "DEFAULT_SEGMENT",
+]
+
+DEFAULT_BAND = (0.5, 20.0)
+"""The band fitted [Hz]: the body and wheel-hop modes."""
+DEFAULT_SEGMENT = 10.0
+"""Length of a bootstrap segment [s]."""
+_BOOTSTRAP = 400
+_ORDER_GRID = np.round(np.arange(0.1, 1.95, 0.15), 2)
+Factor = Callable[["NDArray[np.float64]"], "NDArray[np.complex128]"]
+
+
+class FitError(FosuspError, RuntimeError):
+    """The fit did not converge (or gave no finite result): a run-time failure, not bad input."""
+
+
+@dataclass(frozen=True)
+class Parameter:
+    """One identified parameter.
+
+    Attributes
+    ----------
+    name, unit : str
+        As in the model (:class:`fosusp_core.strut_models.StrutModel`).
+    value : float
+        The estimate (the held value when fixed).
+    std : float
+        Standard deviation from the Jacobian (0 when fixed).
+    ci : (float, float)
+        95 % confidence interval from the Jacobian.
+    boot_std : float
+        Standard deviation by the bootstrap over segments, scaled to the whole record
+        (``boot_ratio * std``; nan without a bootstrap or when fixed).
+    boot_ci : (float, float)
+        95 % interval of the bootstrap (its percentiles, scaled the same way, about the estimate).
+    boot_ratio : float
+        The bootstrap's spread over the Jacobian's standard deviation on the same segments:
+        about 1 when the Jacobian intervals hold.
+    design : float
+        The design value.
+    fixed : bool
+        Held, not fitted.
+    """
+
+    name: str
+    unit: str
+    value: float
+    std: float
+    ci: tuple[float, float]
+    boot_std: float
+    boot_ci: tuple[float, float]
+    boot_ratio: float
+    design: float
+    fixed: bool
+
+    def covers(self, value: float) -> bool:
+        """Whether ``value`` lies in the 95 % interval."""
+        return self.ci[0] <= value <= self.ci[1]
+
+
+@dataclass(frozen=True, eq=False)
+class Identification:
+    """A fitted strut (or network) and how well it is determined.
+
+    Attributes
+    ----------
+    model : StrutModel
+        The model fitted.
+    theta : ndarray
+        Every parameter's value (fixed ones included), in ``model.names`` order.
+    parameters : tuple of Parameter
+        The same, with intervals.
+    free : tuple of str
+        The fitted parameters, in the order of ``correlation``.
+    correlation : ndarray
+        Correlation matrix of the free parameters.
+    frf : FRF
+        The estimates fitted.
+    fitted : ndarray
+        The model at ``frf.f``.
+    chi2_red : float
+        Weighted residual sum of squares per degree of freedom (about 1 when the model fits
+        to the noise).
+    residual_rms_pct : float
+        RMS of ``|Z_model - Z| / |Z|`` over the estimates [%].
+    nfev : int
+        Model evaluations of the nonlinear fit.
+    segments : int
+        Segments the bootstrap resampled (0: none).
+    factor : ndarray or None
+        The loop's factor on the network force at ``frf.f`` (None: a built network).
+    """
+
+    model: StrutModel
+    theta: NDArray[np.float64]
+    parameters: tuple[Parameter, ...]
+    free: tuple[str, ...]
+    correlation: NDArray[np.float64]
+    frf: FRF
+    fitted: NDArray[np.complex128]
+    chi2_red: float
+    residual_rms_pct: float
+    nfev: int
+    segments: int
+    factor: NDArray[np.complex128] | None = None
+
+    def __getitem__(self, name: str) -> Parameter:
+        for p in self.parameters:
+            if p.name == name:
+                return p
+        raise KeyError(f"no parameter {name!r}; parameters: {', '.join(self.model.names)}")
+
+    def response(self, f_hz: NDArray[np.float64]) -> NDArray[np.complex128]:
+        """The fitted ``Z`` [N s/m] (or ``Y`` [S]) at ``f_hz``, without the loop's factor."""
+        return self.model(self.theta, _jw(f_hz))
+
+    def electrical(self, f_hz: NDArray[np.float64]) -> NDArray[np.complex128]:
+        """The fitted ``b s + Ke Y(s)`` [N s/m] (or ``Y`` [S]) at ``f_hz``."""
+        return self.model.electrical(self.theta, _jw(f_hz))
+
+
+# ---------------------------------------------------------------------------- records
+@dataclass(frozen=True, eq=False)
+class StrutRecord:
+    """What a record gives the strut fit: body acceleration [m/s^2], working space [m], at ``fs`` [Hz]."""
+
+    body_acc: NDArray[np.float64]
+    working_space: NDArray[np.float64]
+    fs: float
+
+
+@dataclass(frozen=True, eq=False)
+class PortRecord:
+    """The network port's terminal voltage [V] and current [A], at ``fs`` [Hz]."""
+
+    voltage: NDArray[np.float64]
+    current: NDArray[np.float64]
+    fs: float
+
+
+# ---------------------------------------------------------------------------- the linear starts
+def _jw(f_hz: NDArray[np.float64]) -> NDArray[np.complex128]:
+    out: NDArray[np.complex128] = (2j * np.pi * np.asarray(f_hz, dtype=float)).astype(np.complex128)
+    return out
+
+
+def _weights(frf: FRF) -> NDArray[np.float64]:
+    out: NDArray[np.float64] = 1.0 / np.maximum(frf.std, 1e-300)
+    return out
+
+
+def _solve(
+    rows: NDArray[np.complex128] | NDArray[np.float64], rhs: NDArray[np.complex128] | NDArray[np.float64]
+) -> NDArray[np.float64]:
+    a = np.vstack([rows.real, rows.imag])
+    y = np.concatenate([rhs.real, rhs.imag])
+    scale = np.linalg.norm(a, axis=0)
+    scale[scale == 0] = 1.0
+    x, *_ = np.linalg.lstsq(a / scale, y, rcond=None)
+    out: NDArray[np.float64] = x / scale
+    return out
+
+
+def _mechanics_start(
+    model: StrutModel, theta: NDArray[np.float64], frf: FRF, factor: NDArray[np.complex128] | None, free: set[str]
+) -> NDArray[np.float64]:
+    """``k``, ``c``, ``b`` by linear least squares of ``Z - Ke Y`` with the network held."""
+    s = _jw(frf.f)
+    out = theta.copy()
+    held = out.copy()
+    held[:3] = 0.0
+    rest = frf.H - model(held, s, factor)
+    cols = [i for i in range(3) if model.names[i] in free]
+    if not cols:
+        return out
+    basis = np.stack([1.0 / s, np.ones_like(s), s], axis=1)
+    w = _weights(frf)[:, None]
+    known = sum((basis[:, i] * theta[i] for i in range(3) if i not in cols), np.zeros_like(s))
+    x = _solve(basis[:, cols] * w, (rest - known) * w[:, 0])
+    out[cols] = x
+    return out
+
+
+def levy_start(
+    model: StrutModel, frf: FRF, fixed: dict[str, float], factor: NDArray[np.complex128] | None = None
+) -> NDArray[np.float64]:
+    """The coefficient form's start: Levy fits over a grid of orders, the best by the weighted residual.
+
+    ``Z D = (k / s + c + b s) D + Ke N`` (``N``, ``D`` the biquadratic's numerator and
+    denominator, ``E = 1``) is linear in ``F, G, H`` and the products, for fixed orders. The
+    loop's factor is taken at its mean over the band (it is close to 1).
+    """
+    s = _jw(frf.f)
+    w = _weights(frf)
+    lf = complex(np.mean(factor)) if factor is not None and model.mechanics else 1.0
+    at = 3 if model.mechanics else 0
+    grids = [[fixed[n]] if n in fixed else list(_ORDER_GRID) for n in ("alpha", "beta")]
+    best, best_cost = model.design.copy(), math.inf
+    for al in grids[0]:
+        for be in grids[1]:
+            theta = _levy(model, frf, s, w, al, be, lf, at, fixed)
+            if theta is None:
+                continue
+            for name, v in fixed.items():
+                theta[model.index(name)] = v
+            theta = np.clip(theta, model.lower, model.upper)
+            r = (model(theta, s, factor) - frf.H) * w
+            cost = float(np.sum(np.abs(r) ** 2))
+            if math.isfinite(cost) and cost < best_cost:
+                best, best_cost = theta, cost
+    return best
+
+
+def _levy(
+    model: StrutModel,
+    frf: FRF,
+    s: NDArray[np.complex128],
+    w: NDArray[np.float64],
+    al: float,
+    be: float,
+    lf: complex,
+    at: int,
+    fixed: dict[str, float],
+) -> NDArray[np.float64] | None:
+    powers = [al + be, al, be, 0.0]
+    sq = np.stack([s**q for q in powers], axis=1)
+    z = frf.H
+    ke = model.Ke * lf if model.mechanics else 1.0
+    shifts = (-1.0, 0.0, 1.0) if model.mechanics else (0.0,)
+    den_w = np.ones_like(w)
+    x = None
+    for _ in range(2):  # Levy, then one Sanathanan-Koerner reweighting by 1 / |D|
+        ww = (w * den_w)[:, None]
+        rows = [z[:, None] * sq[:, 1:]]
+        rows += [-(s[:, None] ** i) * sq for i in shifts]
+        a = np.concatenate(rows, axis=1) * ww
+        try:
+            x = _solve(a, -z * sq[:, 0] * ww[:, 0])
+        except np.linalg.LinAlgError:
+            return None
+        d = np.concatenate([[1.0], x[:3]])
+        den = sq @ d
+        if not np.all(np.isfinite(den)) or np.any(den == 0):
+            return None
+        den_w = 1.0 / np.abs(den)
+    assert x is not None
+    d = np.concatenate([[1.0], x[:3]])
+    p = x[3:].reshape(len(shifts), 4)
+    theta = model.design.copy()
+    if model.mechanics:
+        dn = float(d @ d)
+        theta[0] = float(p[0] @ d) / dn
+        theta[2] = float(p[2] @ d) / dn
+        c = fixed.get("c", model.design[1])
+        if "c" not in fixed:
+            # c from a fixed numerator coefficient, if one is; else the design's.
+            for j, n in enumerate("ABCD"):
+                if n in fixed and d[j] != 0:
+                    c = (p[1][j] - ke.real * fixed[n]) / d[j]
+                    break
+        theta[1] = c
+        num = (p[1] - c * d) / ke.real
+    else:
+        num = p[0]
+    theta[at : at + 4] = num
+    theta[at + 4 : at + 7] = d[1:]
+    theta[at + 7], theta[at + 8] = al, be
+    return theta
+
+
+# ---------------------------------------------------------------------------- the fit
+def _check_fix(model: StrutModel, fix: dict[str, float]) -> None:
+    for name in fix:
+        model.index(name)
+    if model.form == "coefficients" and model.mechanics and "c" not in fix and not set("ABCD") & set(fix):
+        raise ParameterError(
+            "fix",
+            ",".join(fix) or "(none)",
+            "c or one of A, B, C, D held: a constant admittance in Y and the damper c are the same to the data",
+        )
+
+
+def identify(
+    frf: FRF,
+    model: StrutModel,
+    *,
+    fix: dict[str, float] | None = None,
+    factor: Factor | None = None,
+    segments: Sequence[FRF] = (),
+    bootstrap: int = _BOOTSTRAP,
+    seed: int = 0,
+) -> Identification:
+    """Fit ``model`` to the estimates ``frf`` (see the module notes).
+
+    Parameters
+    ----------
+    frf : FRF
+        Independent estimates of ``Z`` [N s/m] (or ``Y`` [S] for a network model).
+    model : StrutModel
+        The parameterisation (:func:`fosusp_core.strut_models.strut_model`).
+    fix : dict, optional
+        Parameters held, name -> value (a value of nan holds the design value).
+    factor : callable, optional
+        ``f [Hz] -> L(jw)``, the loop's known factor on the network force (emulated port).
+    segments : sequence of FRF
+        Estimates of the record's segments, for the bootstrap (none: no bootstrap).
+    bootstrap : int
+        Bootstrap resamples, >= 0.
+    seed : int
+        Seed of the bootstrap's generator.
+
+    Raises
+    ------
+    ParameterError
+        For an unknown or unidentifiable choice of fixed parameters, or too few estimates.
+    FitError
+        If the fit does not converge.
+    """
+    held = {k: (float(model.design[model.index(k)]) if math.isnan(v) else float(v)) for k, v in (fix or {}).items()}
+    _check_fix(model, held)
+    free_idx = [i for i, n in enumerate(model.names) if n not in held]
+    if frf.size <= len(free_idx):
+        raise ParameterError("estimates", frf.size, f"more than the {len(free_idx)} parameters fitted")
+    fac = factor(frf.f) if factor is not None else None
+    s = _jw(frf.f)
+    if model.form == "coefficients":
+        theta0 = levy_start(model, frf, held, fac)
+    else:
+        theta0 = model.design.copy()
+        for k, v in held.items():
+            theta0[model.index(k)] = v
+    if model.mechanics:
+        theta0 = _mechanics_start(model, theta0, frf, fac, {model.names[i] for i in free_idx})
+        theta0[:3] = np.maximum(theta0[:3], 0.0)
+    theta0 = np.clip(theta0, model.lower, model.upper)
+    scale = np.where(np.abs(theta0) > 0, np.abs(theta0), np.where(np.isfinite(model.design), 1.0, 1.0))
+    scale = np.where(scale > 0, scale, 1.0)
+    w = _weights(frf) * math.sqrt(2.0)
+    fi = np.array(free_idx)
+
+    def full(u: NDArray[np.float64]) -> NDArray[np.float64]:
+        th = theta0.copy()
+        th[fi] = u * scale[fi]
+        return th
+
+    def residual(u: NDArray[np.float64], sel: slice | NDArray[np.int64] = slice(None)) -> NDArray[np.float64]:
+        r = (model(full(u), s, fac) - frf.H) * w
+        return np.concatenate([r.real, r.imag])
+
+    lo = model.lower[fi] / scale[fi]
+    hi = model.upper[fi] / scale[fi]
+    u0 = np.clip(theta0[fi] / scale[fi], lo + 1e-12, np.where(np.isfinite(hi), hi - 1e-12, hi))
+    try:
+        sol = optimize.least_squares(residual, u0, bounds=(lo, hi), x_scale="jac", method="trf", max_nfev=400 * fi.size)
+    except (ValueError, FloatingPointError) as e:
+        raise FitError(f"the fit failed: {e}") from e
+    if sol.status <= 0 or not np.all(np.isfinite(sol.x)) or not np.all(np.isfinite(sol.fun)):
+        raise FitError(f"the fit did not converge ({sol.message}; {sol.nfev} evaluations)")
+    theta = full(sol.x)
+    dof = 2 * frf.size - fi.size
+    chi2 = float(np.sum(sol.fun**2)) / dof
+    jac = np.asarray(sol.jac)
+    # A parameter on its bound is held there by the bound, not by the data: it leaves the
+    # covariance (its interval is the bound itself), so that it does not widen the others'.
+    inside = np.asarray(sol.active_mask) == 0
+    cov = np.zeros((fi.size, fi.size))
+    cov_in = _inverse(jac[:, inside].T @ jac[:, inside]) * chi2
+    cov[np.ix_(inside, inside)] = cov_in * np.outer(scale[fi][inside], scale[fi][inside])
+    std = np.sqrt(np.maximum(np.diag(cov), 0.0))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        corr = cov / np.outer(std, std)
+    corr = np.where(np.isfinite(corr), corr, 0.0)
+    tq = float(stats.t.ppf(0.975, dof))
+    boot = _bootstrap(model, theta, fi, scale, segments, factor, bootstrap, seed) if segments else None
+    fitted = model(theta, s, fac)
+    params = _parameters(model, theta, fi, std, tq, boot)
+    rel = np.abs(fitted - frf.H) / np.abs(frf.H)
+    return Identification(
+        model=model,
+        theta=theta,
+        parameters=params,
+        free=tuple(model.names[i] for i in fi),
+        correlation=corr,
+        frf=frf,
+        fitted=fitted,
+        chi2_red=chi2,
+        residual_rms_pct=100.0 * float(np.sqrt(np.mean(rel**2))),
+        nfev=int(sol.nfev),
+        segments=len(segments),
+        factor=fac,
+    )
+
+
+def _inverse(gram: NDArray[np.float64]) -> NDArray[np.float64]:
+    """``gram^-1``; a direction the data do not determine gets a huge variance, not none (as pinv)."""
+    lam, vec = np.linalg.eigh(gram)
+    floor = max(float(lam.max()), 1e-300) * 1e-15
+    out: NDArray[np.float64] = (vec / np.maximum(lam, floor)) @ vec.T
+    return out
+
+
+def _parameters(
+    model: StrutModel,
+    theta: NDArray[np.float64],
+    fi: NDArray[np.int64],
+    std: NDArray[np.float64],
+    tq: float,
+    boot: tuple[NDArray[np.float64], NDArray[np.float64]] | None,
+) -> tuple[Parameter, ...]:
+    out = []
+    pos = {int(i): j for j, i in enumerate(fi)}
+    for i, name in enumerate(model.names):
+        v = float(theta[i])
+        if i in pos:
+            j = pos[i]
+            sd = float(std[j])
+            if boot is not None:
+                ratio, spread = boot
+                bstd = float(ratio[j]) * sd
+                lo, hi = np.percentile(spread[:, j], [2.5, 97.5])
+                bci, br = (v + float(lo) * sd, v + float(hi) * sd), float(ratio[j])
+            else:
+                bstd, bci, br = math.nan, (math.nan, math.nan), math.nan
+            ci = (v - tq * sd, v + tq * sd)
+            out.append(Parameter(name, model.units[i], v, sd, ci, bstd, bci, br, float(model.design[i]), False))
+        else:
+            nan2 = (math.nan, math.nan)
+            out.append(
+                Parameter(name, model.units[i], v, 0.0, (v, v), math.nan, nan2, math.nan, float(model.design[i]), True)
+            )
+    return tuple(out)
+
+
+def _residuals(model: StrutModel, theta: NDArray[np.float64], seg: FRF, factor: Factor | None) -> NDArray[np.float64]:
+    fac = factor(seg.f) if factor is not None else None
+    r = (model(theta, _jw(seg.f), fac) - seg.H) * _weights(seg) * math.sqrt(2.0)
+    return np.concatenate([r.real, r.imag])
+
+
+def _bootstrap(
+    model: StrutModel,
+    theta: NDArray[np.float64],
+    fi: NDArray[np.int64],
+    scale: NDArray[np.float64],
+    segments: Sequence[FRF],
+    factor: Factor | None,
+    count: int,
+    seed: int,
+) -> tuple[NDArray[np.float64], NDArray[np.float64]] | None:
+    """Linearised bootstrap over segments: Gauss-Newton steps from ``theta`` on resampled segments.
+
+    The segments are estimated on their own, with fewer estimates at low frequency than the
+    whole record; their spread is therefore set against their own Jacobian intervals. Returns
+    that ratio per free parameter (about 1 when the Jacobian intervals are right) and the
+    resampled steps in units of those intervals.
+    """
+    if count <= 0 or len(segments) < 2:
+        return None
+    grams, grads = [], []
+    for seg in segments:
+
+        def res(th: NDArray[np.float64], seg: FRF = seg) -> NDArray[np.float64]:
+            return _residuals(model, th, seg, factor)
+
+        r0 = res(theta)
+        jac = np.empty((r0.size, fi.size))
+        for j, i in enumerate(fi):
+            h = 1e-6 * scale[i]
+            th = theta.copy()
+            th[i] += h
+            jac[:, j] = (res(th) - r0) / (h / scale[i])
+        grams.append(jac.T @ jac)
+        grads.append(jac.T @ r0)
+    g, q = np.array(grams), np.array(grads)
+    rng = np.random.default_rng(seed)
+    picks = rng.integers(0, len(segments), size=(count, len(segments)))
+    steps = np.empty((count, fi.size))
+    for b, pick in enumerate(picks):
+        steps[b] = np.linalg.lstsq(g[pick].sum(axis=0), -q[pick].sum(axis=0), rcond=None)[0]
+    # The segments' own Jacobian intervals, to hold the bootstrap's spread against.
+    rows = sum(2 * seg.size for seg in segments)
+    chi2 = float(np.sum([np.sum(_residuals(model, theta, seg, factor) ** 2) for seg in segments])) / (rows - fi.size)
+    jac_std = np.sqrt(np.maximum(np.diag(_inverse(g.sum(axis=0))) * chi2, 1e-300))
+    ratio = np.std(steps, axis=0, ddof=1) / jac_std
+    spread = steps - steps.mean(axis=0)
+    return ratio, spread / jac_std
+
+
+# ---------------------------------------------------------------------------- from records
+def _segment_frfs(
+    records: Sequence[StrutRecord | PortRecord],
+    estimate: Callable[[StrutRecord | PortRecord, slice, int], FRF],
+    segment: float,
+) -> list[FRF]:
+    out: list[FRF] = []
+    for rec in records:
+        n = rec.body_acc.size if isinstance(rec, StrutRecord) else rec.voltage.size
+        for sl in split_segments(n, rec.fs, segment):
+            try:
+                out.append(estimate(rec, sl, len(out)))
+            except ParameterError:
+                continue  # a segment too short for the band leaves the bootstrap, not the fit
+    return out
+
+
+def identify_records(
+    records: Sequence[StrutRecord],
+    model: StrutModel,
+    *,
+    ms: float,
+    band: tuple[float, float] = DEFAULT_BAND,
+    fix: dict[str, float] | None = None,
+    factor: Factor | None = None,
+    segment: float = DEFAULT_SEGMENT,
+    bootstrap: int = _BOOTSTRAP,
+    seed: int = 0,
+) -> Identification:
+    """The strut fitted to records (see the module notes); ``ms`` [kg] the sprung mass.
+
+    Raises
+    ------
+    ParameterError
+        No record, a record too short for the band, or an unidentifiable choice of fixed parameters.
+    FitError
+        If the fit does not converge.
+    """
+    if not records:
+        raise ParameterError("records", 0, "at least one")
+    whole = concatenate(
+        [strut_frf(r.body_acc, r.working_space, r.fs, ms=ms, band=band, source=i) for i, r in enumerate(records)]
+    )
+
+    def seg(rec: StrutRecord | PortRecord, sl: slice, i: int) -> FRF:
+        assert isinstance(rec, StrutRecord)
+        return strut_frf(rec.body_acc[sl], rec.working_space[sl], rec.fs, ms=ms, band=band, source=i)
+
+    parts = _segment_frfs(records, seg, segment) if bootstrap > 0 else []
+    return identify(whole, model, fix=fix, factor=factor, segments=parts, bootstrap=bootstrap, seed=seed)
+
+
+def identify_port(
+    records: Sequence[PortRecord],
+    model: StrutModel,
+    *,
+    band: tuple[float, float] = DEFAULT_BAND,
+    fix: dict[str, float] | None = None,
+    segment: float = DEFAULT_SEGMENT,
+    bootstrap: int = _BOOTSTRAP,
+    seed: int = 0,
+) -> Identification:
+    """The network ``Y(s)`` fitted to the port's voltage and current (``model.mechanics`` false)."""
+    if model.mechanics:
+        raise ParameterError("model", model.form, "a network model (mechanics=False) for the port")
+    if not records:
+        raise ParameterError("records", 0, "at least one")
+    whole = concatenate([port_frf(r.voltage, r.current, r.fs, band=band, source=i) for i, r in enumerate(records)])
+
+    def seg(rec: StrutRecord | PortRecord, sl: slice, i: int) -> FRF:
+        assert isinstance(rec, PortRecord)
+        return port_frf(rec.voltage[sl], rec.current[sl], rec.fs, band=band, source=i)
+
+    parts = _segment_frfs(records, seg, segment) if bootstrap > 0 else []
+    return identify(whole, model, fix=fix, segments=parts, bootstrap=bootstrap, seed=seed)

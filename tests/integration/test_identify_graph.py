@@ -1,0 +1,183 @@
+"""The strut identified from a 60 s identification run on the simulated bench, through the graph.
+
+One lockstep session per strut (module-scoped), sensor noise on (``config/bench_sim.yaml``'s
+``sensors``), the shipped run spec ``config/runs/identify_noise.yaml``:
+
+- the FO-ISD with its network built on the motor (monitor mode, the port measured);
+- the integer-order ISD (the paper's Eq. 7/8) emulated by the circuit model, the bench default.
+"""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+import time
+from collections.abc import Iterator
+from pathlib import Path
+
+import numpy as np
+import pytest
+from fosusp_bringup.graph import load_config
+from fosusp_bringup.session import BenchSession
+from fosusp_core.identify import PortRecord, StrutRecord, identify_port, identify_records
+from fosusp_core.quarter_car import fo_isd, integer_isd
+from fosusp_core.records import read_run
+from fosusp_core.strut_models import emulated_port_factor, strut_model
+
+from tests.conftest import isolated_ros_env
+
+ROOT = Path(__file__).resolve().parents[2]
+SPEC = (ROOT / "config" / "runs" / "identify_noise.yaml").read_text(encoding="utf-8")
+ELEMENTS = {n: float("nan") for n in ("R1", "R2", "R3", "Ca", "Lb")}
+BAND = np.linspace(0.5, 20.0, 400)
+
+
+def _session_bag(tmp: Path, config: object, spec: str, run_id: str) -> tuple[Path, dict[str, np.ndarray], float, float]:
+    env = isolated_ros_env(tmp)
+    t0 = time.monotonic()
+    with BenchSession(config, out=tmp / "session", env=env) as bench:  # type: ignore[arg-type]
+        record = bench.run(SPEC, run_id=run_id, manifest={"suspension": {"spec": spec}}, timeout=400.0)
+    assert record.outcome == "finished", record.reason
+    data = read_run(record.bag)
+    s = data.samples
+    assert s is not None
+    fs = 1.0 / s.sample_period
+    mask = data.window(discard_start=1.0, discard_end=1.0)
+    arrays = {k: np.asarray(s[k], dtype=float)[mask] for k in ("body_acc", "working_space")}
+    port = data.topics.get("/rig/daq/port")
+    if port is not None:
+        lo, hi = int(fs), port["voltage"].size - int(fs)
+        arrays["voltage"], arrays["current"] = port["voltage"][lo:hi], port["current"][lo:hi]
+    return record.bag, arrays, fs, time.monotonic() - t0
+
+
+@pytest.fixture(scope="module")
+def fo_run(tmp_path_factory: pytest.TempPathFactory) -> Iterator[tuple[Path, dict[str, np.ndarray], float]]:
+    tmp = tmp_path_factory.mktemp("identify_fo")
+    config = load_config(ROOT / "config" / "bench_sim.yaml").with_(
+        nodes={"sim_rig": {"electrical": "built", "circuit_timeout": 2.0}, "circuit_model": {"mode": "monitor"}}
+    )
+    bag, arrays, fs, wall = _session_bag(tmp, config, "preset:fo_isd", "identify-fo")
+    print(f"\nFO-ISD identification run: {wall:.1f} s wall")
+    yield bag, arrays, fs
+
+
+@pytest.fixture(scope="module")
+def io_run(tmp_path_factory: pytest.TempPathFactory) -> Iterator[tuple[Path, dict[str, np.ndarray], float]]:
+    tmp = tmp_path_factory.mktemp("identify_io")
+    config = load_config(ROOT / "config" / "bench_sim.yaml").with_(
+        suspension=str(ROOT / "config" / "suspensions" / "integer_isd.yaml")
+    )
+    spec = str(ROOT / "config" / "suspensions" / "integer_isd.yaml")
+    bag, arrays, fs, wall = _session_bag(tmp, config, spec, "identify-io")
+    print(f"\nIO-ISD identification run: {wall:.1f} s wall")
+    yield bag, arrays, fs
+
+
+def _record(arrays: dict[str, np.ndarray], fs: float) -> list[StrutRecord]:
+    return [StrutRecord(arrays["body_acc"], arrays["working_space"], fs)]
+
+
+def _worst(fitted: np.ndarray, true: np.ndarray) -> tuple[float, float]:
+    ratio = fitted / true
+    return float(np.abs(20 * np.log10(np.abs(ratio))).max()), float(np.abs(np.degrees(np.angle(ratio))).max())
+
+
+def test_fo_isd_k_c_and_orders_with_the_element_values_fixed(fo_run: tuple[Path, dict[str, np.ndarray], float]) -> None:
+    _, arrays, fs = fo_run
+    car = fo_isd()
+    t0 = time.perf_counter()
+    res = identify_records(_record(arrays, fs), strut_model("elements", car), ms=car.ms, fix=ELEMENTS)
+    took = time.perf_counter() - t0
+    k, c, a, b = (res[n].value for n in ("k", "c", "alpha", "beta"))
+    print(f"\nk {k:.1f} N/m, c {c:.2f} N s/m, alpha {a:.4f}, beta {b:.4f}, chi2 {res.chi2_red:.2f}, {took:.2f} s")
+    assert abs(k / car.k - 1) < 0.02
+    assert abs(c / car.c - 1) < 0.02
+    assert abs(a - 0.82) < 0.03
+    assert abs(b - 0.88) < 0.03
+
+
+def test_fo_isd_inerter_and_network_response_with_everything_free(
+    fo_run: tuple[Path, dict[str, np.ndarray], float],
+) -> None:
+    _, arrays, fs = fo_run
+    car = fo_isd()
+    res = identify_records(_record(arrays, fs), strut_model("elements", car), ms=car.ms)
+    true = car.strut_velocity_impedance()
+    assert true is not None
+    gain, phase = _worst(res.electrical(BAND), true(2j * np.pi * BAND))
+    print(
+        f"\nb s + Ke Y over 0.5..20 Hz: {gain:.3f} dB, {phase:.2f} deg; k {res['k'].value:.1f}, c {res['c'].value:.1f}"
+    )
+    assert gain < 0.5
+    assert phase < 3.0
+    assert abs(res["k"].value / car.k - 1) < 0.02
+
+
+def test_fo_isd_network_from_the_measured_port(fo_run: tuple[Path, dict[str, np.ndarray], float]) -> None:
+    _, arrays, fs = fo_run
+    car = fo_isd()
+    model = strut_model("elements", car, mechanics=False)
+    res = identify_port([PortRecord(arrays["voltage"], arrays["current"], fs)], model, fix={"R3": float("nan")})
+    assert car.inerter is not None
+    y = car.inerter.network_admittance()
+    assert y is not None
+    gain, phase = _worst(res.electrical(BAND), y(2j * np.pi * BAND))
+    a, b = res["alpha"].value, res["beta"].value
+    print(f"\nport: Y over 0.5..20 Hz {gain:.3f} dB, {phase:.2f} deg; alpha {a:.4f}, beta {b:.4f}")
+    assert gain < 0.5 and phase < 3.0
+    assert abs(a - 0.82) < 0.03 and abs(b - 0.88) < 0.03
+
+
+def test_integer_isd_emulated(io_run: tuple[Path, dict[str, np.ndarray], float]) -> None:
+    """The integer-order network: its response is identified; of its Eq. 7/8 coefficients only
+    those the 0.5-20 Hz band determines are fitted (see the report of docs/PERFORMANCE.md)."""
+    _, arrays, fs = io_run
+    car = integer_isd()
+    model = strut_model("integer", car)
+    factor = emulated_port_factor(car, fs)
+    fix = {n: float("nan") for n in ("R1", "R2", "R3", "Ca_n0", "Ca_d0", "Ca_d1", "Lb_n2", "Lb_d0", "Lb_d1")}
+    res = identify_records(_record(arrays, fs), model, ms=car.ms, fix=fix, factor=factor)
+    true = car.strut_velocity_impedance()
+    assert true is not None
+    gain, phase = _worst(res.electrical(BAND), true(2j * np.pi * BAND))
+    errors = {p.name: round(100 * (p.value / p.design - 1), 2) for p in res.parameters if not p.fixed}
+    print(f"\nIO-ISD: b s + Ke Y {gain:.3f} dB, {phase:.2f} deg; errors [%] {errors}")
+    assert gain < 0.5 and phase < 3.0
+    for name in ("k", "c"):
+        assert abs(errors[name]) < 2.0, name
+    for name in ("Ca_n2", "Ca_n1", "Lb_n1", "Lb_n0"):
+        assert abs(errors[name]) < 5.0, name
+
+
+def test_the_cli_identifies_the_bag_and_refuses_what_it_cannot(
+    fo_run: tuple[Path, dict[str, np.ndarray], float], io_run: tuple[Path, dict[str, np.ndarray], float], tmp_path: Path
+) -> None:
+    bag = fo_run[0]
+    report = tmp_path / "report"
+    cmd = [sys.executable, "-m", "fosusp_bringup", "identify", str(bag), "--fix", "R1,R2,R3,Ca,Lb"]
+    r = subprocess.run(
+        [*cmd, "--json", "--report", str(report)], cwd=ROOT, capture_output=True, text=True, timeout=120, check=False
+    )
+    assert r.returncode == 0, r.stderr
+    out = json.loads(r.stdout)
+    values = {p["name"]: p for p in out["parameters"]}
+    assert out["network_on_the_rig"] == "built" and out["form"] == "elements"
+    assert abs(values["alpha"]["value"] - 0.82) < 0.03
+    assert values["k"]["ci95"][0] < values["k"]["value"] < values["k"]["ci95"][1]
+    assert "fitting" in r.stderr
+    assert json.loads((report / "results.json").read_text())["parameters"] == out["parameters"]
+    assert (report / "bode.png").stat().st_size > 10_000
+    table = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=120, check=False)
+    assert table.returncode == 0 and "alpha" in table.stdout and "95 % interval" in table.stdout
+    # No port on the emulated run: one line, exit 2, nothing written.
+    refused = tmp_path / "refused"
+    r = subprocess.run(
+        [sys.executable, "-m", "fosusp_bringup", "identify", str(io_run[0]), "--model", "network",
+         "--report", str(refused)],
+        cwd=ROOT, capture_output=True, text=True, timeout=120, check=False,
+    )  # fmt: skip
+    assert r.returncode == 2
+    assert len(r.stderr.strip().splitlines()) == 1 and "/rig/daq/port" in r.stderr
+    assert not refused.exists()
