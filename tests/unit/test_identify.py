@@ -1,0 +1,147 @@
+"""Strut identification from offline records of the bench's sampled loop (fosusp_core.hil)."""
+
+from __future__ import annotations
+
+import math
+from functools import cache
+
+import numpy as np
+import pytest
+from fosusp_core.errors import ParameterError
+from fosusp_core.frf import lpm_frf, strut_frf
+from fosusp_core.hil import ActuatorDynamics, SensorModel, run_spec_from_dict, sampled_loop
+from fosusp_core.identify import FitError, StrutRecord, identify, identify_records
+from fosusp_core.quarter_car import fo_isd, integer_isd
+from fosusp_core.simulate import approximation_for
+from fosusp_core.strut_models import emulated_port_factor, strut_model
+
+FS = 1000.0
+ELEMENTS = {n: math.nan for n in ("R1", "R2", "R3", "Ca", "Lb")}
+ACTUATOR = ActuatorDynamics(80.0, 0.7, 1e-3)
+
+
+def _road(seed: int, duration: float) -> np.ndarray:
+    spec = {"road": {"type": "iso8608", "class": "C", "speed": 20.0, "duration": duration, "seed": seed}}
+    return run_spec_from_dict({**spec, "band_limit": 25.0}).profile(FS).z
+
+
+@cache
+def _record(seed: int, duration: float, accel_noise: float, electrical: str = "built") -> StrutRecord:
+    car = fo_isd()
+    sensors = SensorModel(accel_noise, 1e-6, 2.0, seed=seed)
+    lr = sampled_loop(car, _road(100 + seed, duration), FS, actuator=ACTUATOR, sensors=sensors, electrical=electrical)  # type: ignore[arg-type]
+    return StrutRecord(lr["body_acc"], lr["working_space"], FS)
+
+
+def test_the_estimate_is_the_strut_impedance() -> None:
+    car = fo_isd()
+    rec = _record(0, 60.0, 5e-3)
+    est = strut_frf(rec.body_acc, rec.working_space, FS, ms=car.ms)
+    # Against the rig's own realisation of the FO network (10 Oustaloup cells).
+    true = car.strut_impedance(approximation_for(car))(2j * np.pi * est.f) / (2j * np.pi * est.f)
+    err = np.abs(est.H / true - 1)
+    assert est.f.min() >= 0.5 and est.f.max() <= 20.0 and est.size > 100
+    assert float(np.median(err)) < 2e-3
+    # The estimates' noise is honest: normalised errors of about unit RMS.
+    z = np.abs(est.H - true) / est.std
+    assert 0.7 < float(np.sqrt(np.mean(z**2))) < 2.0
+
+
+def test_the_95_percent_intervals_cover_the_true_values_over_20_noise_seeds() -> None:
+    """Element values held: k, c, b, alpha, beta fitted. The accelerometer noise is raised to
+    0.3 m/s^2 RMS so that the statistical error, not the rig's 10-cell Oustaloup realisation of
+    the FO network (a bias of c +0.5 %, alpha -0.0014 at the bench's 5e-3 m/s^2), is what the
+    intervals have to cover."""
+    car = fo_isd()
+    truth = {"k": car.k, "c": car.c, "alpha": 0.82, "beta": 0.88}
+    covered = dict.fromkeys(truth, 0)
+    for seed in range(20):
+        res = identify_records(
+            [_record(seed, 30.0, 0.3)], strut_model("elements", car), ms=car.ms, fix=ELEMENTS, bootstrap=0
+        )
+        for name, value in truth.items():
+            covered[name] += res[name].covers(value)
+    print(f"\ncovered in 20 seeds: {covered}")
+    assert all(n >= 17 for n in covered.values()), covered
+    assert not all(n == 20 for n in covered.values()), "intervals that always cover may be too wide"
+
+
+def test_k_c_alpha_beta_with_the_element_values_held() -> None:
+    car = fo_isd()
+    res = identify_records([_record(1, 60.0, 5e-3)], strut_model("elements", car), ms=car.ms, fix=ELEMENTS)
+    assert abs(res["k"].value / car.k - 1) < 0.01
+    assert abs(res["c"].value / car.c - 1) < 0.01
+    assert abs(res["alpha"].value - 0.82) < 0.01 and abs(res["beta"].value - 0.88) < 0.01
+    assert 0.5 < res.chi2_red < 3.0
+    assert res["Ca"].fixed and res["Ca"].std == 0.0
+    # The bootstrap over segments agrees with the Jacobian to within a factor of 2 or so.
+    assert all(0.4 < res[n].boot_ratio < 2.5 for n in ("k", "c", "alpha", "beta"))
+    assert res.correlation.shape == (5, 5)
+    assert np.allclose(np.diag(res.correlation), 1.0)
+
+
+def test_two_records_together_narrow_the_intervals() -> None:
+    car = fo_isd()
+    model = strut_model("elements", car)
+    one = identify_records([_record(1, 60.0, 5e-3)], model, ms=car.ms, fix=ELEMENTS, bootstrap=0)
+    two = identify_records(
+        [_record(1, 60.0, 5e-3), _record(2, 60.0, 5e-3)], model, ms=car.ms, fix=ELEMENTS, bootstrap=0
+    )
+    assert two.frf.size == 2 * one.frf.size
+    assert two["beta"].std < 0.85 * one["beta"].std
+
+
+def test_the_coefficient_form_needs_c_or_a_numerator_coefficient_held() -> None:
+    car = fo_isd()
+    rec = _record(1, 60.0, 5e-3)
+    model = strut_model("coefficients", car)
+    with pytest.raises(ParameterError, match="c or one of A, B, C, D"):
+        identify_records([rec], model, ms=car.ms, bootstrap=0)
+    res = identify_records([rec], model, ms=car.ms, fix={"c": math.nan}, bootstrap=0)
+    f = np.linspace(0.5, 20.0, 200)
+    true = car.strut_velocity_impedance()
+    assert true is not None
+    ratio = res.electrical(f) / true(2j * np.pi * f)
+    assert np.abs(20 * np.log10(np.abs(ratio))).max() < 0.5
+    assert np.abs(np.degrees(np.angle(ratio))).max() < 3.0
+
+
+def test_an_emulated_network_is_identified_with_the_loop_factor() -> None:
+    car = integer_isd()
+    sensors = SensorModel(5e-3, 1e-6, 2.0, seed=1)
+    lr = sampled_loop(car, _road(3, 60.0), FS, actuator=ACTUATOR, sensors=sensors, electrical="emulated")
+    rec = StrutRecord(lr["body_acc"], lr["working_space"], FS)
+    held = ("R1", "R2", "R3", "Ca_n0", "Ca_d0", "Ca_d1", "Lb_n2", "Lb_d0", "Lb_d1")
+    fix = {n: math.nan for n in held}
+    model = strut_model("integer", car)
+    res = identify_records([rec], model, ms=car.ms, fix=fix, factor=emulated_port_factor(car, FS), bootstrap=0)
+    bare = identify_records([rec], model, ms=car.ms, fix=fix, bootstrap=0)
+    for name in ("k", "c", "Ca_n2", "Ca_n1", "Lb_n1", "Lb_n0"):
+        assert abs(res[name].value / res[name].design - 1) < 0.02, name
+    # Without the one-sample lag of the emulated force, b takes it up.
+    assert abs(bare["b"].value / 10.0 - 1) > 3 * abs(res["b"].value / 10.0 - 1)
+
+
+def test_bad_input_is_refused_by_name() -> None:
+    car = fo_isd()
+    rec = _record(1, 60.0, 5e-3)
+    with pytest.raises(ParameterError, match="record length"):
+        strut_frf(rec.body_acc[:3000], rec.working_space[:3000], FS, ms=car.ms)
+    with pytest.raises(ParameterError, match="ms"):
+        strut_frf(rec.body_acc, rec.working_space, FS, ms=-1.0)
+    with pytest.raises(ParameterError, match="equal length"):
+        lpm_frf(rec.working_space, rec.body_acc[:-1], FS, band=(0.5, 20.0))
+    with pytest.raises(ParameterError, match="parameter"):
+        identify_records([rec], strut_model("elements", car), ms=car.ms, fix={"Rx": 1.0})
+    with pytest.raises(ParameterError, match="topology"):
+        strut_model("integer", car.with_(inerter=None))
+    with pytest.raises(ParameterError, match="records"):
+        identify_records([], strut_model("elements", car), ms=car.ms)
+
+
+def test_a_fit_that_cannot_converge_is_a_fit_error() -> None:
+    car = fo_isd()
+    est = strut_frf(_record(1, 60.0, 5e-3).body_acc, _record(1, 60.0, 5e-3).working_space, FS, ms=car.ms)
+    broken = type(est)(est.f, est.H * np.nan, est.std, est.coherence, est.source)
+    with pytest.raises(FitError):
+        identify(broken, strut_model("elements", car), fix=ELEMENTS)
