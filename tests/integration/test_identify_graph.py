@@ -31,13 +31,18 @@ ROOT = Path(__file__).resolve().parents[2]
 SPEC = (ROOT / "config" / "runs" / "identify_noise.yaml").read_text(encoding="utf-8")
 ELEMENTS = {n: float("nan") for n in ("R1", "R2", "R3", "Ca", "Lb")}
 BAND = np.linspace(0.5, 20.0, 400)
+# The actuator's wall-clock watchdog, widened: on a loaded 2-core machine a lockstep sample can
+# take longer than its 0.5 s (what the watchdog guards is tested elsewhere).
+_PATIENT = {"actuator": {"watchdog_timeout": 5.0}}
 
 
 def _session_bag(tmp: Path, config: object, spec: str, run_id: str) -> tuple[Path, dict[str, np.ndarray], float, float]:
     env = isolated_ros_env(tmp)
     t0 = time.monotonic()
     with BenchSession(config, out=tmp / "session", env=env) as bench:  # type: ignore[arg-type]
-        record = bench.run(SPEC, run_id=run_id, manifest={"suspension": {"spec": spec}}, timeout=400.0)
+        record = bench.run(
+            SPEC, run_id=run_id, manifest={"suspension": {"spec": spec}}, timeout=1200.0
+        )  # a loaded 2-core machine runs lockstep far below its 2x
     assert record.outcome == "finished", record.reason
     data = read_run(record.bag)
     s = data.samples
@@ -56,7 +61,11 @@ def _session_bag(tmp: Path, config: object, spec: str, run_id: str) -> tuple[Pat
 def fo_run(tmp_path_factory: pytest.TempPathFactory) -> Iterator[tuple[Path, dict[str, np.ndarray], float]]:
     tmp = tmp_path_factory.mktemp("identify_fo")
     config = load_config(ROOT / "config" / "bench_sim.yaml").with_(
-        nodes={"sim_rig": {"electrical": "built", "circuit_timeout": 2.0}, "circuit_model": {"mode": "monitor"}}
+        nodes={
+            "sim_rig": {"electrical": "built", "circuit_timeout": 2.0},
+            "circuit_model": {"mode": "monitor"},
+            **_PATIENT,
+        }
     )
     bag, arrays, fs, wall = _session_bag(tmp, config, "preset:fo_isd", "identify-fo")
     print(f"\nFO-ISD identification run: {wall:.1f} s wall")
@@ -67,7 +76,7 @@ def fo_run(tmp_path_factory: pytest.TempPathFactory) -> Iterator[tuple[Path, dic
 def io_run(tmp_path_factory: pytest.TempPathFactory) -> Iterator[tuple[Path, dict[str, np.ndarray], float]]:
     tmp = tmp_path_factory.mktemp("identify_io")
     config = load_config(ROOT / "config" / "bench_sim.yaml").with_(
-        suspension=str(ROOT / "config" / "suspensions" / "integer_isd.yaml")
+        suspension=str(ROOT / "config" / "suspensions" / "integer_isd.yaml"), nodes=_PATIENT
     )
     spec = str(ROOT / "config" / "suspensions" / "integer_isd.yaml")
     bag, arrays, fs, wall = _session_bag(tmp, config, spec, "identify-io")
