@@ -175,7 +175,7 @@ def test_the_cli_identifies_the_bag_and_refuses_what_it_cannot(
     assert out["network_on_the_rig"] == "built" and out["form"] == "elements"
     assert abs(values["alpha"]["value"] - 0.82) < 0.03
     assert values["k"]["ci95"][0] < values["k"]["value"] < values["k"]["ci95"][1]
-    assert "fitting" in r.stderr
+    assert r.stderr == ""  # no terminal: no progress line
     assert json.loads((report / "results.json").read_text())["parameters"] == out["parameters"]
     assert (report / "bode.png").stat().st_size > 10_000
     table = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=120, check=False)

@@ -12,7 +12,8 @@ orders), or integer form (each fractional element a rational function, the paper
 Units: k [N/m], c [N s/m], b [kg], resistors [ohm], Ca [F s^(alpha-1)], Lb [H s^(beta-1)],
 orders and coefficients [-], frequencies [Hz]. Each parameter is given with its 95 %
 confidence interval (Jacobian), a bootstrap check over 10 s segments (``boot`` near 1: the
-interval holds) and its design value. ``--report DIR`` writes ``results.json`` and
+interval holds) and its design value; on a terminal a progress line shows what it
+is doing. ``--report DIR`` writes ``results.json`` and
 ``bode.png`` (measured, fitted and design). Exit codes: 0 identified, 2 bad input (a bag
 without the needed channels, too short, a bad option), 1 the fit did not converge; nothing
 is written then.
@@ -360,9 +361,16 @@ def run(args: argparse.Namespace) -> int:
     from fosusp_bringup.fileio import OutputError, atomic_directory, check_output_directory
 
     started = time.monotonic()
+    live = sys.stderr.isatty()
 
     def progress(text: str) -> None:
-        print(f"{_NAME}: {text} ({time.monotonic() - started:.1f} s)", file=sys.stderr, flush=True)
+        # One line, rewritten in place, on a terminal only: a failure then leaves one line.
+        if live:
+            print(f"\r\x1b[K{_NAME}: {text} ({time.monotonic() - started:.1f} s)", end="", file=sys.stderr, flush=True)
+
+    def done() -> None:
+        if live:
+            print("\r\x1b[K", end="", file=sys.stderr, flush=True)
 
     try:
         if not (math.isfinite(args.loop_delay) and args.loop_delay >= 0):
@@ -371,7 +379,10 @@ def run(args: argparse.Namespace) -> int:
             return _fail(f"--ms = {args.ms!r} is not allowed: must be a finite number > 0 kg")
         if args.report is not None:
             check_output_directory(args.report)
-        result, car, facts = identify_bags(args, progress)
+        try:
+            result, car, facts = identify_bags(args, progress)
+        finally:
+            done()
     except FitError as e:
         return _fail(str(e), 1)
     except (_BadInput, OutputError) as e:

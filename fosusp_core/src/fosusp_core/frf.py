@@ -167,9 +167,8 @@ def lpm_frf(
     with np.errstate(divide="ignore", invalid="ignore"):
         coherence = np.clip(np.where(power > 0, 1.0 - noise / power, 0.0), 0.0, 1.0)
     # The output noise spectrum is smooth, the single estimates of it are not (few dof each).
-    smooth = np.convolve(noise, np.ones(2 * _SMOOTH + 1), "same") / np.convolve(
-        np.ones(noise.size), np.ones(2 * _SMOOTH + 1), "same"
-    )
+    box = np.ones(2 * min(_SMOOTH, (noise.size - 1) // 2) + 1)
+    smooth = np.convolve(noise, box, "same") / np.convolve(np.ones(noise.size), box, "same")
     std = np.sqrt(np.maximum(smooth * cov00, 0.0))
     f = np.asarray(ks * df, dtype=np.float64)
     return FRF(f, theta[:, 0].astype(np.complex128), std, coherence, np.full(f.size, source, dtype=np.int64))

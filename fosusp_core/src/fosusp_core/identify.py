@@ -377,7 +377,11 @@ def identify(
     _check_fix(model, held)
     free_idx = [i for i, n in enumerate(model.names) if n not in held]
     if frf.size <= len(free_idx):
-        raise ParameterError("estimates", frf.size, f"more than the {len(free_idx)} parameters fitted")
+        raise ParameterError(
+            "record length (estimates in the band)",
+            frf.size,
+            f"more than the {len(free_idx)} parameters fitted: a longer record, or parameters held",
+        )
     fac = factor(frf.f) if factor is not None else None
     s = _jw(frf.f)
     if model.form == "coefficients":
