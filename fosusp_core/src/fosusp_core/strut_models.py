@@ -275,6 +275,69 @@ def _poly(c: NDArray[np.float64], s: NDArray[np.complex128]) -> NDArray[np.compl
     return out
 
 
+Admittance = Callable[["NDArray[np.float64]", "NDArray[np.complex128]"], "NDArray[np.complex128]"]
+
+
+@dataclass(frozen=True)
+class _Part:
+    """The network's share of a model: its parameters and its admittance."""
+
+    names: list[str]
+    units: list[str]
+    design: list[float]
+    orders_at: list[int]
+    admittance: Admittance
+
+
+def _element_form(net: Network, base: int) -> _Part:
+    elements = list(net.elements())
+    order_names = _order_names(net)
+    value_at = {e.name: base + i for i, e in enumerate(elements)}
+    names = [e.name for e in elements]
+    units = [_UNITS[type(e)] for e in elements]
+    design = [element_value(e) for e in elements]
+    order_at: dict[str, int] = {}
+    for e in _fractional(net):
+        order_at[e.name] = base + len(names)
+        names.append(order_names[e.name])
+        units.append("-")
+        design.append(float(e.order))  # type: ignore[attr-defined]
+    make = _element_leaf(value_at, order_at)
+
+    def admittance(theta: NDArray[np.float64], s: NDArray[np.complex128]) -> NDArray[np.complex128]:
+        return _tree(net, s, make(theta))
+
+    return _Part(names, units, design, list(order_at.values()), admittance)
+
+
+def _integer_form(net: Network, car: QuarterCar | None, base: int) -> _Part:
+    plain = [e for e in net.elements() if not isinstance(e, (FracCapacitor, FracInductor))]
+    value_at = {e.name: base + i for i, e in enumerate(plain)}
+    names = [e.name for e in plain]
+    units = [_UNITS[type(e)] for e in plain]
+    design = [element_value(e) for e in plain]
+    rat_names, rat_values, where = _integer_parts(net, car, base + len(names))
+    if not where:
+        raise ParameterError("topology", str(net), "a fractional element to replace in the integer form")
+    plain_leaf = _element_leaf(value_at, {})
+
+    def admittance(theta: NDArray[np.float64], s: NDArray[np.complex128]) -> NDArray[np.complex128]:
+        inner = plain_leaf(theta)
+
+        def leaf(e: Element, ss: NDArray[np.complex128]) -> NDArray[np.complex128]:
+            if e.name not in where:
+                return inner(e, ss)
+            at, nn, nd = where[e.name]
+            num = _poly(theta[at : at + nn], ss)
+            den = _poly(np.concatenate([[1.0], theta[at + nn : at + nn + nd]]), ss)
+            out: NDArray[np.complex128] = num / den
+            return out
+
+        return _tree(net, s, leaf)
+
+    return _Part(names + rat_names, units + ["-"] * len(rat_names), design + rat_values, [], admittance)
+
+
 def strut_model(
     form: str,
     car: QuarterCar | None,
@@ -315,7 +378,7 @@ def strut_model(
         mech = (car.k, car.c, inerter.b if inerter is not None else 0.0) if car is not None else (5e4, 1e3, 10.0)
         names, units, design = [n for n, _ in _MECH], [u for _, u in _MECH], list(mech)
     base = len(names)
-    admittance: Callable[[NDArray[np.float64], NDArray[np.complex128]], NDArray[np.complex128]]
+    admittance: Admittance
     orders_at: list[int] = []
     if form == "coefficients":
         values = _coefficient_design(car)
@@ -334,51 +397,12 @@ def strut_model(
         elements = list(net.elements())
         if len({e.name for e in elements}) != len(elements):
             raise ParameterError("topology", str(net), "element names used once")
-        if form == "elements":
-            order_names = _order_names(net)
-            value_at = {e.name: base + i for i, e in enumerate(elements)}
-            names += [e.name for e in elements]
-            units += [_UNITS[type(e)] for e in elements]
-            design += [element_value(e) for e in elements]
-            order_at: dict[str, int] = {}
-            for e in _fractional(net):
-                order_at[e.name] = len(names)
-                orders_at.append(len(names))
-                names.append(order_names[e.name])
-                units.append("-")
-                design.append(float(e.order))  # type: ignore[attr-defined]
-            make = _element_leaf(value_at, order_at)
-
-            def admittance(theta: NDArray[np.float64], s: NDArray[np.complex128]) -> NDArray[np.complex128]:
-                return _tree(net, s, make(theta))
-
-        else:
-            plain = [e for e in elements if not isinstance(e, (FracCapacitor, FracInductor))]
-            value_at = {e.name: base + i for i, e in enumerate(plain)}
-            names += [e.name for e in plain]
-            units += [_UNITS[type(e)] for e in plain]
-            design += [element_value(e) for e in plain]
-            rat_names, rat_values, where = _integer_parts(net, car, len(names))
-            if not where:
-                raise ParameterError("topology", str(net), "a fractional element to replace in the integer form")
-            names += rat_names
-            units += ["-"] * len(rat_names)
-            design += rat_values
-            plain_leaf = _element_leaf(value_at, {})
-
-            def admittance(theta: NDArray[np.float64], s: NDArray[np.complex128]) -> NDArray[np.complex128]:
-                inner = plain_leaf(theta)
-
-                def leaf(e: Element, ss: NDArray[np.complex128]) -> NDArray[np.complex128]:
-                    if e.name not in where:
-                        return inner(e, ss)
-                    at, nn, nd = where[e.name]
-                    num = _poly(theta[at : at + nn], ss)
-                    den = _poly(np.concatenate([[1.0], theta[at + nn : at + nn + nd]]), ss)
-                    out: NDArray[np.complex128] = num / den
-                    return out
-
-                return _tree(net, s, leaf)
+        part = _element_form(net, len(names)) if form == "elements" else _integer_form(net, car, len(names))
+        names += part.names
+        units += part.units
+        design += part.design
+        orders_at = part.orders_at
+        admittance = part.admittance
 
     d = np.asarray(design, dtype=float)
     lower = np.zeros(d.size)
