@@ -5,7 +5,7 @@ One graph (four node processes, isolated ROS environment) plays a Class C road a
 lifecycle reconfiguration) with the passive strut, then for 8 s with the FO network built on the
 motor and the circuit model in monitor mode. Each record is compared with
 ``simulate.time_response`` of the same car on the same road (the acceptance: RMS within 1 %)
-and with ``hil.sampled_loop`` (the same discrete loop offline: agreement to rounding shows that
+and with ``offline_loop.sampled_loop`` (the same discrete loop offline: agreement to rounding shows that
 nothing was lost, reordered or computed differently on the way through DDS).
 """
 
@@ -26,7 +26,7 @@ from fosusp_core.contract import COMMAND_TOPIC
 from fosusp_core.quarter_car import INDICES
 from fosusp_core.simulate import time_response
 
-from fosusp_core import hil
+from fosusp_core import hil, offline_loop, run_spec
 
 ROOT = Path(__file__).resolve().parents[2]
 SPEC = {"road": {"type": "iso8608", "class": "C", "speed": 20.0, "duration": 20.0, "seed": 11}, "band_limit": 25.0}
@@ -85,7 +85,7 @@ def runs(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Any]:
 
 def _offline(
     config: Any, suspension: Path, record: RunRecord, spec: dict[str, Any], electrical: str
-) -> tuple[dict[str, float], hil.LoopResponse, Any]:
+) -> tuple[dict[str, float], offline_loop.LoopResponse, Any]:
     """The offline models of the run, rebuilt here from the configuration and the run spec."""
     car = load_suspension(suspension)
     fs = config.rate_hz
@@ -94,14 +94,14 @@ def _offline(
     servo = hil.ActuatorDynamics(a["natural_frequency"], a["damping"], a["delay"])
     sensors = hil.SensorModel(s["accel_noise"], s["laser_resolution"], s["load_noise"], s["seed"])
     limits = ActuatorLimits(lim["stroke"], lim["velocity"], lim["acceleration"], lim["stop_time"])
-    road = hil.run_spec_from_dict(spec).profile(fs)  # the same seed, the same band limit
+    road = run_spec.run_spec_from_dict(spec).profile(fs)  # the same seed, the same band limit
     plan = plan_run(road.z, fs, limits, ramp_in=act_cfg["ramp_in"], ramp_out=act_cfg["ramp_out"])
     commands = record.data.topics[COMMAND_TOPIC]
     assert commands["phase"][-1] == PHASE_DONE  # the stream's end, holding the last displacement
     np.testing.assert_array_equal(commands["displacement"][:-1], plan.z)  # it played this road, as the bag says
     t = np.arange(len(plan)) / fs
-    reference = time_response(car, (t, hil.actuator_response(plan.z, fs, servo))).rms()
-    loop = hil.sampled_loop(car, plan.z, fs, actuator=servo, sensors=sensors, electrical=electrical)
+    reference = time_response(car, (t, offline_loop.actuator_response(plan.z, fs, servo))).rms()
+    loop = offline_loop.sampled_loop(car, plan.z, fs, actuator=servo, sensors=sensors, electrical=electrical)
     return reference.as_dict(), loop, plan
 
 

@@ -13,7 +13,7 @@ from fosusp_core.quarter_car import INDICES, fo_isd, integer_isd, passive_refere
 from fosusp_core.road import band_limited, bump, iso_road
 from fosusp_core.simulate import network_model, time_response
 
-from fosusp_core import hil
+from fosusp_core import hil, offline_loop, run_spec
 
 FS = 1000.0
 LIMITS = ActuatorLimits(stroke=0.1, velocity=1.2, acceleration=150.0, stop_time=0.5)
@@ -75,8 +75,8 @@ def test_the_sampled_loop_agrees_with_time_response_within_one_percent(make_car)
     car = make_car()
     z = _plan()
     t = np.arange(z.size) / FS
-    loop = hil.sampled_loop(car, z, FS, actuator=SERVO)
-    ref = time_response(car, (t, hil.actuator_response(z, FS, SERVO))).rms()
+    loop = offline_loop.sampled_loop(car, z, FS, actuator=SERVO)
+    ref = time_response(car, (t, offline_loop.actuator_response(z, FS, SERVO))).rms()
     got = loop.rms()
     for i in INDICES:
         dev = got[i] / ref[i] - 1
@@ -92,7 +92,7 @@ def test_the_emulated_loop_is_not_the_continuous_one() -> None:
     car = fo_isd()
     z = _plan(5.0)
     t = np.arange(z.size) / FS
-    loop = hil.sampled_loop(car, z, FS)
+    loop = offline_loop.sampled_loop(car, z, FS)
     ref = time_response(car, (t, z))
     err = _rms(loop["body_acc"] - ref.body_acc) / _rms(ref.body_acc)
     assert 1e-3 < err < 0.05
@@ -102,7 +102,7 @@ def test_a_built_network_is_the_continuous_car_exactly() -> None:
     car = fo_isd()
     z = _plan(5.0)
     t = np.arange(z.size) / FS
-    loop = hil.sampled_loop(car, z, FS, electrical="built")
+    loop = offline_loop.sampled_loop(car, z, FS, electrical="built")
     ref = time_response(car, (t, z))
     for i in INDICES:
         scale = np.abs(ref[i]).max()
@@ -111,12 +111,12 @@ def test_a_built_network_is_the_continuous_car_exactly() -> None:
 
 def test_the_actuator_reading_is_the_servo_response() -> None:
     z = _plan(3.0)
-    loop = hil.sampled_loop(fo_isd(), z, FS, actuator=SERVO)
-    zr = hil.actuator_response(z, FS, SERVO)
+    loop = offline_loop.sampled_loop(fo_isd(), z, FS, actuator=SERVO)
+    zr = offline_loop.actuator_response(z, FS, SERVO)
     np.testing.assert_allclose(loop.true[:, 4], zr, rtol=0, atol=1e-12)
     # A second-order servo lags: its reading is not the command.
     assert np.abs(zr - z).max() > 1e-4
-    np.testing.assert_array_equal(hil.actuator_response(z, FS, hil.ActuatorDynamics()), z)
+    np.testing.assert_array_equal(offline_loop.actuator_response(z, FS, hil.ActuatorDynamics()), z)
 
 
 # ---------------------------------------------------------------------------- step functions
@@ -140,7 +140,7 @@ def _step_through(car, z, *, electrical, actuator, sensors, drive=None):  # type
 def test_stepping_the_node_functions_reproduces_the_block_loop(electrical: str) -> None:
     car = fo_isd()
     z = _plan(3.0)
-    loop = hil.sampled_loop(car, z, FS, actuator=SERVO, sensors=SENSORS, electrical=electrical)  # type: ignore[arg-type]
+    loop = offline_loop.sampled_loop(car, z, FS, actuator=SERVO, sensors=SENSORS, electrical=electrical)  # type: ignore[arg-type]
     readings, currents = _step_through(car, z, electrical=electrical, actuator=SERVO, sensors=SENSORS)
     for j, name in enumerate(hil.RIG_OUTPUTS):
         scale = np.abs(loop.readings[:, j]).max()
@@ -155,14 +155,14 @@ def test_stepping_the_node_functions_reproduces_the_block_loop(electrical: str) 
 def test_a_late_drive_steps_the_same_as_the_block_loop(drive: hil.DriveDynamics) -> None:
     car = fo_isd()
     z = _plan(3.0)
-    loop = hil.sampled_loop(car, z, FS, actuator=SERVO, sensors=SENSORS, drive=drive)
+    loop = offline_loop.sampled_loop(car, z, FS, actuator=SERVO, sensors=SENSORS, drive=drive)
     readings, currents = _step_through(car, z, electrical="emulated", actuator=SERVO, sensors=SENSORS, drive=drive)
     for j, name in enumerate(hil.RIG_OUTPUTS):
         tol = 1e-9 * np.abs(loop.readings[:, j]).max() + (SENSORS.laser_resolution if name == "working_space" else 0.0)
         np.testing.assert_allclose(readings[:, j], loop.readings[:, j], rtol=0, atol=tol, err_msg=name)
     np.testing.assert_allclose(currents, loop.current, rtol=0, atol=1e-9 * np.abs(loop.current).max())
     # The late drive changes the ride: the same road with an ideal drive gives other numbers.
-    ideal = hil.sampled_loop(car, z, FS, actuator=SERVO, sensors=SENSORS)
+    ideal = offline_loop.sampled_loop(car, z, FS, actuator=SERVO, sensors=SENSORS)
     assert np.abs(ideal.true[:, 1] - loop.true[:, 1]).max() > 1e-5
 
 
@@ -192,7 +192,7 @@ def test_a_drive_off_the_sample_grid_or_on_a_built_network_is_refused() -> None:
 
 def test_the_circuit_force_is_kf_times_the_current_and_the_voltage_kv_times_velocity() -> None:
     car = fo_isd()
-    loop = hil.sampled_loop(car, _plan(2.0), FS)
+    loop = offline_loop.sampled_loop(car, _plan(2.0), FS)
     kv, kf = hil.motor_constants(car.inerter)
     np.testing.assert_allclose(loop.force, kf * loop.current)
     np.testing.assert_allclose(loop.voltage, kv * loop.true[:, 3])
@@ -247,8 +247,8 @@ def test_the_delay_shifts_the_command_by_whole_samples() -> None:
     z = _plan(2.0)
     d2 = hil.ActuatorDynamics(80.0, 0.7, 0.002)
     d0 = hil.ActuatorDynamics(80.0, 0.7, 0.0)
-    a2 = hil.actuator_response(z, FS, d2)
-    a0 = hil.actuator_response(z, FS, d0)
+    a2 = offline_loop.actuator_response(z, FS, d2)
+    a0 = offline_loop.actuator_response(z, FS, d0)
     np.testing.assert_allclose(a2[2:], a0[:-2], rtol=0, atol=1e-15)
 
 
@@ -272,12 +272,12 @@ def test_sensor_noise_is_seeded_and_per_sample_draws_equal_the_block() -> None:
 
 # ---------------------------------------------------------------------------- run specifications
 def test_a_run_spec_builds_the_same_road_as_the_generators() -> None:
-    spec = hil.run_spec_from_dict(
+    spec = run_spec.run_spec_from_dict(
         {"road": {"type": "iso8608", "class": "c", "speed": 20, "duration": 5.0, "seed": 3}, "band_limit": 25.0}
     )
     prof = spec.profile(FS)
     np.testing.assert_array_equal(prof.z, band_limited(iso_road("C", 20.0, 5.0, fs=FS, seed=3), 25.0).z)
-    b = hil.run_spec_from_dict({"road": {"type": "bump", "height": 0.02, "length": 2.0, "speed": 5.0}})
+    b = run_spec.run_spec_from_dict({"road": {"type": "bump", "height": 0.02, "length": 2.0, "speed": 5.0}})
     np.testing.assert_array_equal(b.profile(FS).z, bump(0.02, 2.0, 5.0, fs=FS).z)
     assert b.band_limit is None and b.ramp_in is None
 
@@ -286,14 +286,14 @@ def test_a_profile_file_is_read_and_checked(tmp_path: Path) -> None:
     t = np.arange(2000) / FS
     path = tmp_path / "p.csv"
     np.savetxt(path, np.column_stack([t, 0.01 * np.sin(2 * np.pi * t)]), delimiter=",", header="t [s], z [m]")
-    prof = hil.run_spec_from_dict({"road": {"type": "file", "path": str(path)}}).profile(FS)
+    prof = run_spec.run_spec_from_dict({"road": {"type": "file", "path": str(path)}}).profile(FS)
     np.testing.assert_allclose(prof.z, 0.01 * np.sin(2 * np.pi * t))
     slow = tmp_path / "slow.csv"
     np.savetxt(slow, np.column_stack([t * 2, t]), delimiter=",")
     with pytest.raises(ParameterError, match="bench rate"):
-        hil.run_spec_from_dict({"road": {"type": "file", "path": str(slow)}}).profile(FS)
+        run_spec.run_spec_from_dict({"road": {"type": "file", "path": str(slow)}}).profile(FS)
     with pytest.raises(ParameterError, match="readable CSV"):
-        hil.run_spec_from_dict({"road": {"type": "file", "path": str(tmp_path / "none.csv")}}).profile(FS)
+        run_spec.run_spec_from_dict({"road": {"type": "file", "path": str(tmp_path / "none.csv")}}).profile(FS)
 
 
 @pytest.mark.parametrize(
@@ -315,4 +315,4 @@ def test_a_profile_file_is_read_and_checked(tmp_path: Path) -> None:
 )
 def test_bad_run_specs_are_refused_by_name(spec: object, error: type[Exception], match: str) -> None:
     with pytest.raises(error, match=match):
-        hil.run_spec_from_dict(spec)
+        run_spec.run_spec_from_dict(spec)

@@ -8,7 +8,7 @@ the order of runs, stops, e-stops (the actuator's own smooth stop, or commands t
 arriving), lifecycle deactivations and activations, and reconfigurations (a fresh backend,
 which reads back where the actuator is). Checked on the backend with the autospecced nidaqmx,
 by hand, as a property over at least 300 random sequences, and through the simulated servo
-actuator of the bench physics (:func:`fosusp_core.hil.actuator_response`).
+actuator of the bench physics (:func:`fosusp_core.offline_loop.actuator_response`).
 """
 
 from __future__ import annotations
@@ -28,7 +28,8 @@ from fosusp_core.actuation import (
     plan_run,
     start_stream,
 )
-from fosusp_core.hil import ActuatorDynamics, actuator_response
+from fosusp_core.hil import ActuatorDynamics
+from fosusp_core.offline_loop import actuator_response
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from nidaqmx_fakes import BENCH, COMMAND_VOLTS_PER_METRE, FS, FakeRig

@@ -13,7 +13,7 @@ from fosusp_core.networks import admittance_at, paper_network
 from fosusp_core.quarter_car import fo_isd, integer_isd, passive_reference
 from fosusp_core.road import bump
 
-from fosusp_core import hil, passivity
+from fosusp_core import hil, offline_loop, passivity
 
 FS = 1000.0
 
@@ -82,7 +82,7 @@ def test_the_largest_passive_delay_is_where_a_band_first_enters(make_car) -> Non
 def _decays(car, delay_samples: int) -> tuple[float, float, float]:  # type: ignore[no-untyped-def]
     """Working-space RMS over the first and last 2 s of 20 s after a bump, and the peak [m]."""
     prof = bump(0.02, 0.3, 10.0, fs=FS, lead_in=0.5, duration=20.0)
-    run = hil.sampled_loop(car, prof.z, FS, drive=hil.DriveDynamics(delay=delay_samples / FS))
+    run = offline_loop.sampled_loop(car, prof.z, FS, drive=hil.DriveDynamics(delay=delay_samples / FS))
     ws = run.true[:, hil.RIG_OUTPUTS.index("working_space")]
     n = int(2 * FS)
     return float(np.sqrt(np.mean(ws[:n] ** 2))), float(np.sqrt(np.mean(ws[-n:] ** 2))), float(np.max(np.abs(ws)))
@@ -108,7 +108,7 @@ def test_the_closed_loop_matrix_agrees_with_the_sampled_loop() -> None:
     car = fo_isd()
     cmd = np.cumsum(np.random.default_rng(3).standard_normal(3000)) * 1e-4
     for d, fc in ((0, 0.0), (9, 80.0)):
-        ref = hil.sampled_loop(car, cmd, FS, drive=hil.DriveDynamics(delay=d / FS, bandwidth=fc))
+        ref = offline_loop.sampled_loop(car, cmd, FS, drive=hil.DriveDynamics(delay=d / FS, bandwidth=fc))
         loop = passivity.emulated_loop(car, d, FS, drive_bandwidth=fc)
         y, _ = loop.model.simulate(cmd, loop.start(float(cmd[0])))
         scale = np.max(np.abs(ref.true), axis=0)

@@ -10,7 +10,7 @@ from fosusp_core.passivity_observer import ObserverConfig, observe, observer_sta
 from fosusp_core.quarter_car import fo_isd
 from fosusp_core.road import band_limited, iso_road
 
-from fosusp_core import hil
+from fosusp_core import hil, offline_loop
 
 FS = 1000.0
 
@@ -83,8 +83,8 @@ def test_the_emulated_fo_isd_with_150_ms_trips_before_the_ride_grows() -> None:
     road = band_limited(iso_road("C", 20.0, 6.0, fs=FS, seed=1), 25.0)
     z = plan_run(road.z, FS, limits, ramp_in=1.0, ramp_out=1.0).z
     servo = hil.ActuatorDynamics(80.0, 0.7, 0.001)
-    fine = hil.sampled_loop(car, z, FS, actuator=servo, drive=hil.DriveDynamics(delay=0.001))
-    late = hil.sampled_loop(car, z, FS, actuator=servo, drive=hil.DriveDynamics(delay=0.15))
+    fine = offline_loop.sampled_loop(car, z, FS, actuator=servo, drive=hil.DriveDynamics(delay=0.001))
+    late = offline_loop.sampled_loop(car, z, FS, actuator=servo, drive=hil.DriveDynamics(delay=0.15))
     ok = observe(ObserverConfig(FS, energy_limit=1.0, delay=0.001), fine.force, fine.true[:, 3])
     bad = observe(ObserverConfig(FS, energy_limit=1.0, delay=0.15), late.force, late.true[:, 3])
     assert ok.tripped_at == -1

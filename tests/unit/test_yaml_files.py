@@ -267,7 +267,7 @@ def _run_spec_file(p: Path) -> None:
 
 
 def _run_spec_text(p: Path) -> None:
-    from fosusp_core.hil import run_spec_from_yaml
+    from fosusp_core.run_spec import run_spec_from_yaml
 
     run_spec_from_yaml(p.read_text(encoding="utf-8"), source=str(p))
 

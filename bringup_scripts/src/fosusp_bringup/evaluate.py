@@ -447,7 +447,7 @@ def compute_bench(
     reconfiguration, and every speed's road (ISO 8608 ``study.road_class``, ``duration`` s,
     seed = the speed in m/s, band-limited at ``band_limit`` Hz) is played by the actuator. The
     bump is offered to the actuator too. Every number comes from the graph's record and
-    ``fosusp_core`` (``metrics.rms``, ``simulate.time_response``, ``hil.actuator_response``).
+    ``fosusp_core`` (``metrics.rms``, ``simulate.time_response``, ``offline_loop.actuator_response``).
 
     Parameters
     ----------
@@ -465,8 +465,9 @@ def compute_bench(
 
     from fosusp_core.actuation import PHASE_DONE
     from fosusp_core.contract import COMMAND_TOPIC
-    from fosusp_core.hil import ActuatorDynamics, actuator_response
+    from fosusp_core.hil import ActuatorDynamics
     from fosusp_core.metrics import rms
+    from fosusp_core.offline_loop import actuator_response
 
     from fosusp_bringup.graph import GraphError, load_config, private_ros_env
     from fosusp_bringup.session import BenchSession, RunRefused

@@ -1,7 +1,7 @@
 """``fosusp validate BAG [--suspension SPEC] [--discard S[,E]] [--plot PNG] [--json]``: model vs bench.
 
 Reads a recorded run (offline, no ROS runtime), drives the bench's discrete loop offline
-(:func:`fosusp_core.hil.sampled_loop`: rig plant + circuit model, ideal actuator and sensors)
+(:func:`fosusp_core.offline_loop.sampled_loop`: rig plant + circuit model, ideal actuator and sensors)
 with the recorded actuator displacement [m], and compares the predicted with the measured:
 
 - RMS of body acceleration [m/s^2], working space [m] and tyre load [N] over the evaluated
@@ -99,8 +99,8 @@ def validate(
     (dict, dict)
         The comparison as plain data, and the arrays the plot needs.
     """
-    from fosusp_core.hil import sampled_loop
     from fosusp_core.metrics import rms, transmissibility_h1
+    from fosusp_core.offline_loop import sampled_loop
     from fosusp_core.quarter_car import INDICES
 
     s = data.samples

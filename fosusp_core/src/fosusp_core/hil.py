@@ -4,8 +4,9 @@ A hardware-in-the-loop (HIL) run closes the strut's electrical loop through a sa
 controller: at every sample ``k`` the rig's sensors are read, the circuit model turns the
 measured relative velocity into a motor-drive current command, and the drive holds that
 current until the next sample. This module holds that discrete loop as pure functions, so
-the ROS nodes (``bench_nodes``), an offline re-run (:func:`sampled_loop`) and the tests all
-step exactly the same arithmetic.
+the ROS nodes (``bench_nodes``), an offline re-run (:func:`fosusp_core.offline_loop.sampled_loop`)
+and the tests all step exactly the same arithmetic. What a run plays (road, band limit, ramps)
+is a run specification, :mod:`fosusp_core.run_spec`.
 
 The rig
 -------
@@ -51,14 +52,6 @@ Two ways of closing the loop (``electrical``):
   any network on the bench without building it); the rig applies ``Kf i_cmd``.
 - ``"built"``: the network is physically on the motor terminals (continuous, inside the rig
   model); the circuit model then only predicts current, voltage and force (monitor mode).
-
-Agreement with the continuous model
------------------------------------
-The emulated loop is not the continuous car of :func:`fosusp_core.simulate.time_response`: the
-force is a held sample of a network driven by a held sample of the velocity, about one sample
-late on average. Measured (``tests/unit/test_hil.py``, FO-ISD, Class C at 20 m/s, band-limited
-road, 1 kHz): the RMS indices of :func:`sampled_loop` are within 0.1 % of ``time_response`` on
-the same road, inside the bench's 1 % acceptance without compensation.
 """
 
 from __future__ import annotations
@@ -66,22 +59,21 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from functools import cached_property
-from typing import TYPE_CHECKING, Any, Literal
+from typing import TYPE_CHECKING, Literal
 
 import numpy as np
 import scipy.linalg as sla  # type: ignore[import-untyped]
 
 from fosusp_core.errors import ParameterError
 from fosusp_core.lti import DiscreteStateSpace, StateSpace, discretise, feedback
-from fosusp_core.quarter_car import INDICES
+from fosusp_core.run_spec import run_spec_from_dict, run_spec_from_yaml
 from fosusp_core.simulate import DEFAULT_BAND, DEFAULT_CELLS, network_model, plant_model
 
 if TYPE_CHECKING:
-    from numpy.typing import ArrayLike, NDArray
+    from numpy.typing import NDArray
 
     from fosusp_core.inerter import MechatronicInerter
     from fosusp_core.quarter_car import QuarterCar
-    from fosusp_core.road import RoadProfile
 
 __all__ = [
     "Electrical",
@@ -103,11 +95,8 @@ __all__ = [
     "circuit_model",
     "circuit_start",
     "circuit_step",
-    "LoopResponse",
-    "sampled_loop",
-    "actuator_response",
-    "RUN_KINDS",
-    "RunSpec",
+    # Defined in fosusp_core.run_spec; the actuator node's documented entry points until it
+    # imports them from there.
     "run_spec_from_dict",
     "run_spec_from_yaml",
 ]
@@ -681,362 +670,3 @@ def circuit_step(
     i = float(out[0])
     new: NDArray[np.float64] = out[1:]
     return CircuitOutput(model.Kv * v, i, model.Kf * i), new
-
-
-# ---------------------------------------------------------------------------- the whole loop offline
-@dataclass(frozen=True, eq=False)
-class LoopResponse:
-    """A sampled-loop run: sensor readings, true outputs and the circuit's answers per sample.
-
-    Attributes
-    ----------
-    t : ndarray
-        Sample times [s].
-    readings : ndarray
-        Sensor readings, shape ``(N, 5)`` in :data:`RIG_OUTPUTS` order (sensor models applied).
-    true : ndarray
-        True outputs, same shape.
-    voltage, current, force : ndarray
-        Circuit model per sample [V], [A], [N].
-    """
-
-    t: NDArray[np.float64]
-    readings: NDArray[np.float64]
-    true: NDArray[np.float64]
-    voltage: NDArray[np.float64]
-    current: NDArray[np.float64]
-    force: NDArray[np.float64]
-
-    def __getitem__(self, name: str) -> NDArray[np.float64]:
-        col: NDArray[np.float64] = self.readings[:, RIG_OUTPUTS.index(name)]
-        return col
-
-    def rms(self, discard: float = 0.0) -> dict[str, float]:
-        """RMS of the three indices' readings, leaving out the first ``discard`` seconds."""
-        start = int(np.searchsorted(self.t, self.t[0] + discard))
-        return {k: float(np.sqrt(np.mean(self[k][start:] ** 2))) for k in INDICES}
-
-
-def _loop_model(rig: RigModel, circuit: CircuitModel) -> DiscreteStateSpace:
-    """The closed rig + circuit loop as one discrete system: acting command -> outputs.
-
-    State ``[xi, xn, f_prev, p_1 .. p_d]`` with ``p_j = i[k-j]`` the drive's delay line
-    (``d = rig.drive_delay``); outputs the rig outputs then the circuit current.
-    """
-    n, m, d = rig.n_states, circuit.n_states, rig.drive_delay
-    size = n + m + 1 + d
-    cv = rig.C[_REL_VELOCITY]
-    dcv = rig.Dc[_REL_VELOCITY]
-    # i[k] = Cn xn + Dn (cv xi + dcv c), the current commanded at k.
-    i_x = np.zeros(size)
-    i_x[:n], i_x[n : n + m] = circuit.D * cv, circuit.C
-    i_c = circuit.D * dcv
-    # The current the drive applies at k: i[k] itself, or the oldest of the delay line.
-    if d:
-        ia_x, ia_c = np.zeros(size), 0.0
-        ia_x[size - 1] = 1.0
-    else:
-        ia_x, ia_c = i_x, i_c
-    a = np.zeros((size, size))
-    b = np.zeros((size, 1))
-    a[:n, :n] = rig.Ad
-    a[:n] += np.outer(rig.Bf * rig.Kf, ia_x)
-    b[:n, 0] = rig.Bc + rig.Bf * rig.Kf * ia_c
-    a[n : n + m, :n] = np.outer(circuit.Bd, cv)
-    a[n : n + m, n : n + m] = circuit.Ad
-    b[n : n + m, 0] = circuit.Bd * dcv
-    a[n + m] = rig.Kf * ia_x
-    b[n + m, 0] = rig.Kf * ia_c
-    if d:
-        first = n + m + 1
-        a[first] = i_x
-        b[first, 0] = i_c
-        for j in range(1, d):
-            a[first + j, first + j - 1] = 1.0
-    c = np.zeros((rig.C.shape[0] + 1, size))
-    dd = np.zeros((rig.C.shape[0] + 1, 1))
-    c[:-1, :n] = rig.C
-    c[:-1, n + m] = rig.Df
-    dd[:-1, 0] = rig.Dc
-    c[-1] = i_x
-    dd[-1, 0] = i_c
-    return DiscreteStateSpace(a, b, c, dd, 1.0 / rig.fs, inputs=("command",), outputs=(*RIG_OUTPUTS, "current"))
-
-
-def sampled_loop(
-    car: QuarterCar,
-    commands: ArrayLike,
-    fs: float = 1000.0,
-    *,
-    actuator: ActuatorDynamics | None = None,
-    sensors: SensorModel | None = None,
-    electrical: Electrical = "emulated",
-    cells: int = DEFAULT_CELLS,
-    band: tuple[float, float] = DEFAULT_BAND,
-    force_per_current: float | None = None,
-    drive: DriveDynamics | None = None,
-) -> LoopResponse:
-    """The bench's discrete loop run offline: exactly what the rig and circuit nodes compute.
-
-    The rig and the circuit model (:func:`rig_model`, :func:`circuit_model`) are combined into
-    one discrete closed loop and simulated in blocks (:meth:`DiscreteStateSpace.simulate`), no
-    per-sample Python loop; stepping :func:`rig_output`, :func:`circuit_step` and
-    :func:`rig_advance` sample by sample gives the same numbers to rounding.
-
-    Parameters
-    ----------
-    car : QuarterCar
-        The suspension on the rig.
-    commands : array_like
-        Actuator displacement commands [m] at ``fs``, one per sample (a
-        :class:`fosusp_core.actuation.CommandPlan`'s ``z``); the rig starts at rest on the first.
-    fs : float
-        Sample rate [Hz].
-    actuator, sensors : ActuatorDynamics, SensorModel, optional
-        Servo dynamics (default ideal) and sensor models (default exact).
-    electrical : {"emulated", "built"}
-        See the module notes.
-    drive : DriveDynamics, optional
-        The emulated drive's loop delay and current-loop lag (default ideal).
-    """
-    rig = rig_model(
-        car,
-        fs,
-        actuator=actuator,
-        electrical=electrical,
-        cells=cells,
-        band=band,
-        force_per_current=force_per_current,
-        drive=drive,
-    )
-    circ = circuit_model(car, fs, cells=cells, band=band, force_per_current=force_per_current)
-    c = np.asarray(commands, dtype=float)
-    if c.ndim != 1 or c.size < 1 or not np.all(np.isfinite(c)):
-        raise ParameterError("commands", f"shape {c.shape}", "a 1-D array of finite displacements [m]")
-    z0 = float(c[0])
-    acting = np.concatenate([np.full(rig.delay, z0), c])[: c.size]
-    loop = _loop_model(rig, circ)
-    start = rig_start(rig, z0)
-    x0 = np.concatenate([start.xi, circuit_start(circ), [0.0], np.zeros(rig.drive_delay)])
-    y, _ = loop.simulate(acting, x0)
-    true = y[:, : len(RIG_OUTPUTS)].copy()
-    current = y[:, -1].copy()
-    sens = sensors if sensors is not None else SensorModel()
-    readings = sens.apply(true, sens.generator().standard_normal((c.size, 3)))
-    v = true[:, _REL_VELOCITY]
-    t = np.arange(c.size) / rig.fs
-    return LoopResponse(t, readings, true, circ.Kv * v, current, circ.Kf * current)
-
-
-def actuator_response(commands: ArrayLike, fs: float, actuator: ActuatorDynamics) -> NDArray[np.float64]:
-    """The tyre-patch displacement [m] the actuator makes of ``commands`` [m] at ``fs`` [Hz].
-
-    The same servo model, hold and delay as the rig (the actuator is not affected by the car),
-    starting at rest on the first command: the road an offline model of a bench run is given.
-    """
-    c = np.asarray(commands, dtype=float)
-    if actuator.ideal:
-        return c.copy()
-    d = actuator.delay_samples(fs)
-    wn = 2 * np.pi * actuator.natural_frequency
-    servo = StateSpace(
-        np.array([[0.0, 1.0], [-(wn**2), -2 * actuator.damping * wn]]),
-        np.array([[0.0], [wn**2]]),
-        np.array([[1.0, 0.0]]),
-        np.array([[0.0]]),
-    )
-    disc = discretise(servo, 1.0 / fs, "foh")
-    acting = np.concatenate([np.full(d, c[0]), c])[: c.size]
-    y, _ = disc.simulate(acting, disc.state_from([c[0], 0.0], [c[0]]))
-    out: NDArray[np.float64] = y[:, 0]
-    return out
-
-
-# ---------------------------------------------------------------------------- run specifications
-RUN_KINDS = ("iso8608", "bump", "file")
-"""Road kinds a run specification can ask for."""
-
-_RUN_KEYS = {
-    "iso8608": {"type", "class", "speed", "duration", "seed", "method"},
-    "bump": {"type", "height", "length", "speed", "lead_in", "duration"},
-    "file": {"type", "path", "speed"},
-}
-_SPEC_KEYS = {"road", "band_limit", "ramp_in", "ramp_out"}
-
-
-def _spec_number(where: str, value: object, unit: str, *, lo: float | None = 0.0, strict: bool = True) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ParameterError(where, value, f"a number [{unit}]")
-    v = float(value)
-    if not math.isfinite(v) or (lo is not None and (v <= lo if strict else v < lo)):
-        bound = "" if lo is None else f" {'>' if strict else '>='} {lo:g}"
-        raise ParameterError(where, value, f"a finite number{bound} {unit}".rstrip())
-    return v
-
-
-@dataclass(frozen=True)
-class RunSpec:
-    """What a bench run plays: a road definition, its band limit and the ramps.
-
-    Built from a mapping (the YAML of a StartRun request) by :func:`run_spec_from_dict`::
-
-        road: {type: iso8608, class: C, speed: 20.0, duration: 20.0, seed: 7}
-        band_limit: 25.0     # [Hz], the servo plays the road low-passed (road.band_limited)
-        ramp_in: 1.0         # [s], cosine ramp-in (optional; the actuator's default otherwise)
-        ramp_out: 1.0        # [s]
-
-    Other roads: ``{type: bump, height, length, speed, lead_in, duration}`` (1 - cos bump, [m],
-    [m/s], [s]) and ``{type: file, path}`` (a CSV of time [s] and displacement [m], uniformly
-    sampled at the bench rate, optional ``speed`` [m/s]).
-
-    Attributes
-    ----------
-    road : dict
-        The road definition, validated (numbers as floats).
-    band_limit : float or None
-        Low-pass cut-off [Hz] applied to the profile, ``None`` to play it as it is.
-    ramp_in, ramp_out : float or None
-        Ramp lengths [s]; ``None`` leaves them to the actuator's configuration.
-    """
-
-    road: dict[str, Any]
-    band_limit: float | None = None
-    ramp_in: float | None = None
-    ramp_out: float | None = None
-
-    @property
-    def kind(self) -> str:
-        return str(self.road["type"])
-
-    def profile(self, fs: float) -> RoadProfile:
-        """The road profile at the bench rate ``fs`` [Hz], band-limited if asked.
-
-        The same call gives the same samples wherever it runs (seeded generators), so an
-        offline model of a run is given exactly the road the actuator played.
-        """
-        from fosusp_core.road import band_limited, bump, from_samples, iso_road
-
-        r = self.road
-        if self.kind == "iso8608":
-            prof = iso_road(
-                str(r["class"]),
-                float(r["speed"]),
-                float(r["duration"]),
-                fs=fs,
-                seed=int(r.get("seed", 0)),
-                method=str(r.get("method", "filtered_white_noise")),
-            )
-        elif self.kind == "bump":
-            prof = bump(
-                float(r.get("height", 0.05)),
-                float(r.get("length", 0.3)),
-                float(r.get("speed", 10.0)),
-                fs=fs,
-                lead_in=float(r.get("lead_in", 1.0)),
-                duration=None if r.get("duration") is None else float(r["duration"]),
-            )
-        else:
-            path = str(r["path"])
-            try:
-                data = np.loadtxt(path, delimiter=",", ndmin=2, comments="#")
-            except (OSError, ValueError) as e:
-                raise ParameterError("road.path", path, f"a readable CSV of time [s], displacement [m] ({e})") from None
-            if data.shape[1] != 2 or data.shape[0] < 2:
-                raise ParameterError("road.path", path, f"two columns (time [s], displacement [m]); got {data.shape}")
-            prof = from_samples(data[:, 0], data[:, 1], speed=float(r.get("speed", 0.0)), description=f"file {path}")
-            if abs(prof.fs - fs) > 1e-6 * fs:
-                raise ParameterError("road.path sample rate", round(prof.fs, 6), f"the bench rate {fs:g} Hz")
-        if self.band_limit is not None:
-            prof = band_limited(prof, self.band_limit)
-        return prof
-
-
-def run_spec_from_dict(d: object) -> RunSpec:
-    """Validate a run specification mapping (see :class:`RunSpec`).
-
-    Raises
-    ------
-    ParameterError
-        Naming the key, the value and what is allowed.
-    """
-    from fosusp_core.errors import UnknownKeyError
-    from fosusp_core.road import ISO_METHODS, iso_level
-
-    if not isinstance(d, dict):
-        raise ParameterError("run spec", d, "a mapping with a 'road' key")
-    for key in d:
-        if key not in _SPEC_KEYS:
-            raise UnknownKeyError("run spec", str(key), sorted(_SPEC_KEYS))
-    road = d.get("road")
-    if not isinstance(road, dict):
-        raise ParameterError("road", road, "a mapping with a 'type' (" + ", ".join(RUN_KINDS) + ")")
-    kind = road.get("type", "iso8608")
-    if kind not in RUN_KINDS:
-        raise ParameterError("road.type", kind, "one of " + ", ".join(RUN_KINDS))
-    for key in road:
-        if key not in _RUN_KEYS[kind]:
-            raise UnknownKeyError(f"road ({kind})", str(key), sorted(_RUN_KEYS[kind]))
-    out: dict[str, Any] = {"type": kind}
-    if kind == "iso8608":
-        for key in ("class", "speed", "duration"):
-            if key not in road:
-                raise ParameterError(f"road.{key}", None, "given")
-        iso_level(str(road["class"]))
-        out["class"] = str(road["class"]).strip().upper()
-        out["speed"] = _spec_number("road.speed", road["speed"], "m/s")
-        out["duration"] = _spec_number("road.duration", road["duration"], "s")
-        seed = road.get("seed", 0)
-        if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
-            raise ParameterError("road.seed", seed, "an integer >= 0")
-        out["seed"] = seed
-        method = road.get("method", "filtered_white_noise")
-        if method not in ISO_METHODS:
-            raise ParameterError("road.method", method, "one of " + ", ".join(ISO_METHODS))
-        out["method"] = method
-    elif kind == "bump":
-        for key, unit, lo, strict in (
-            ("height", "m", None, True),
-            ("length", "m", 0.0, True),
-            ("speed", "m/s", 0.0, True),
-            ("lead_in", "s", 0.0, False),
-            ("duration", "s", 0.0, True),
-        ):
-            if key in road and road[key] is not None:
-                out[key] = _spec_number(f"road.{key}", road[key], unit, lo=lo, strict=strict)
-    else:
-        if not isinstance(road.get("path"), str) or not road["path"]:
-            raise ParameterError("road.path", road.get("path"), "the path of a CSV file (time [s], displacement [m])")
-        out["path"] = road["path"]
-        if "speed" in road:
-            out["speed"] = _spec_number("road.speed", road["speed"], "m/s", strict=False)
-    band = d.get("band_limit")
-    ramps = [d.get(k) for k in ("ramp_in", "ramp_out")]
-    return RunSpec(
-        road=out,
-        band_limit=None if band is None else _spec_number("band_limit", band, "Hz"),
-        ramp_in=None if ramps[0] is None else _spec_number("ramp_in", ramps[0], "s", strict=False),
-        ramp_out=None if ramps[1] is None else _spec_number("ramp_out", ramps[1], "s", strict=False),
-    )
-
-
-def run_spec_from_yaml(text: str, *, source: str = "spec_yaml") -> RunSpec:
-    """Validate a run specification given as YAML text (a StartRun request's ``spec_yaml``).
-
-    The text is read by :func:`fosusp_core.yaml_files.load_yaml_text`, as a run spec file is:
-    a duplicate key is refused and ``1e-3`` is a number.
-
-    Raises
-    ------
-    fosusp_core.errors.YamlError
-        ``SOURCE:LINE: problem`` if the text is not YAML or holds no mapping.
-    ParameterError
-        Naming the key, the value and what is allowed (see :func:`run_spec_from_dict`).
-
-    Examples
-    --------
-    >>> run_spec_from_yaml("road: {type: bump, height: 0.04, length: 0.3, speed: 10.0}").road["type"]
-    'bump'
-    """
-    from fosusp_core.yaml_files import load_yaml_text
-
-    return run_spec_from_dict(load_yaml_text(text, source=source, mapping_of="run settings with a 'road' key"))

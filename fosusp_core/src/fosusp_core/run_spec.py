@@ -1,0 +1,221 @@
+"""Run specifications: what a bench run plays (road definition, band limit, ramps).
+
+A StartRun request carries its run specification as YAML text (``spec_yaml``); a run spec
+file holds the same mapping. :func:`run_spec_from_dict` and :func:`run_spec_from_yaml`
+validate it into a :class:`RunSpec`, naming the key, the value and what is allowed; its
+:meth:`RunSpec.profile` is the road the actuator plays, the same samples wherever it is built.
+
+Examples
+--------
+>>> spec = run_spec_from_dict({"road": {"type": "bump", "height": 0.04, "length": 0.3, "speed": 10.0}})
+>>> spec.kind, spec.road["height"]
+('bump', 0.04)
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from fosusp_core.errors import ParameterError
+
+if TYPE_CHECKING:
+    from fosusp_core.road import RoadProfile
+
+__all__ = [
+    "RUN_KINDS",
+    "RunSpec",
+    "run_spec_from_dict",
+    "run_spec_from_yaml",
+]
+
+RUN_KINDS = ("iso8608", "bump", "file")
+"""Road kinds a run specification can ask for."""
+
+_RUN_KEYS = {
+    "iso8608": {"type", "class", "speed", "duration", "seed", "method"},
+    "bump": {"type", "height", "length", "speed", "lead_in", "duration"},
+    "file": {"type", "path", "speed"},
+}
+_SPEC_KEYS = {"road", "band_limit", "ramp_in", "ramp_out"}
+
+
+def _spec_number(where: str, value: object, unit: str, *, lo: float | None = 0.0, strict: bool = True) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ParameterError(where, value, f"a number [{unit}]")
+    v = float(value)
+    if not math.isfinite(v) or (lo is not None and (v <= lo if strict else v < lo)):
+        bound = "" if lo is None else f" {'>' if strict else '>='} {lo:g}"
+        raise ParameterError(where, value, f"a finite number{bound} {unit}".rstrip())
+    return v
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """What a bench run plays: a road definition, its band limit and the ramps.
+
+    Built from a mapping (the YAML of a StartRun request) by :func:`run_spec_from_dict`::
+
+        road: {type: iso8608, class: C, speed: 20.0, duration: 20.0, seed: 7}
+        band_limit: 25.0     # [Hz], the servo plays the road low-passed (road.band_limited)
+        ramp_in: 1.0         # [s], cosine ramp-in (optional; the actuator's default otherwise)
+        ramp_out: 1.0        # [s]
+
+    Other roads: ``{type: bump, height, length, speed, lead_in, duration}`` (1 - cos bump, [m],
+    [m/s], [s]) and ``{type: file, path}`` (a CSV of time [s] and displacement [m], uniformly
+    sampled at the bench rate, optional ``speed`` [m/s]).
+
+    Attributes
+    ----------
+    road : dict
+        The road definition, validated (numbers as floats).
+    band_limit : float or None
+        Low-pass cut-off [Hz] applied to the profile, ``None`` to play it as it is.
+    ramp_in, ramp_out : float or None
+        Ramp lengths [s]; ``None`` leaves them to the actuator's configuration.
+    """
+
+    road: dict[str, Any]
+    band_limit: float | None = None
+    ramp_in: float | None = None
+    ramp_out: float | None = None
+
+    @property
+    def kind(self) -> str:
+        return str(self.road["type"])
+
+    def profile(self, fs: float) -> RoadProfile:
+        """The road profile at the bench rate ``fs`` [Hz], band-limited if asked.
+
+        The same call gives the same samples wherever it runs (seeded generators), so an
+        offline model of a run is given exactly the road the actuator played.
+        """
+        from fosusp_core.road import band_limited, bump, from_samples, iso_road
+
+        r = self.road
+        if self.kind == "iso8608":
+            prof = iso_road(
+                str(r["class"]),
+                float(r["speed"]),
+                float(r["duration"]),
+                fs=fs,
+                seed=int(r.get("seed", 0)),
+                method=str(r.get("method", "filtered_white_noise")),
+            )
+        elif self.kind == "bump":
+            prof = bump(
+                float(r.get("height", 0.05)),
+                float(r.get("length", 0.3)),
+                float(r.get("speed", 10.0)),
+                fs=fs,
+                lead_in=float(r.get("lead_in", 1.0)),
+                duration=None if r.get("duration") is None else float(r["duration"]),
+            )
+        else:
+            path = str(r["path"])
+            try:
+                data = np.loadtxt(path, delimiter=",", ndmin=2, comments="#")
+            except (OSError, ValueError) as e:
+                raise ParameterError("road.path", path, f"a readable CSV of time [s], displacement [m] ({e})") from None
+            if data.shape[1] != 2 or data.shape[0] < 2:
+                raise ParameterError("road.path", path, f"two columns (time [s], displacement [m]); got {data.shape}")
+            prof = from_samples(data[:, 0], data[:, 1], speed=float(r.get("speed", 0.0)), description=f"file {path}")
+            if abs(prof.fs - fs) > 1e-6 * fs:
+                raise ParameterError("road.path sample rate", round(prof.fs, 6), f"the bench rate {fs:g} Hz")
+        if self.band_limit is not None:
+            prof = band_limited(prof, self.band_limit)
+        return prof
+
+
+def run_spec_from_dict(d: object) -> RunSpec:
+    """Validate a run specification mapping (see :class:`RunSpec`).
+
+    Raises
+    ------
+    ParameterError
+        Naming the key, the value and what is allowed.
+    """
+    from fosusp_core.errors import UnknownKeyError
+    from fosusp_core.road import ISO_METHODS, iso_level
+
+    if not isinstance(d, dict):
+        raise ParameterError("run spec", d, "a mapping with a 'road' key")
+    for key in d:
+        if key not in _SPEC_KEYS:
+            raise UnknownKeyError("run spec", str(key), sorted(_SPEC_KEYS))
+    road = d.get("road")
+    if not isinstance(road, dict):
+        raise ParameterError("road", road, "a mapping with a 'type' (" + ", ".join(RUN_KINDS) + ")")
+    kind = road.get("type", "iso8608")
+    if kind not in RUN_KINDS:
+        raise ParameterError("road.type", kind, "one of " + ", ".join(RUN_KINDS))
+    for key in road:
+        if key not in _RUN_KEYS[kind]:
+            raise UnknownKeyError(f"road ({kind})", str(key), sorted(_RUN_KEYS[kind]))
+    out: dict[str, Any] = {"type": kind}
+    if kind == "iso8608":
+        for key in ("class", "speed", "duration"):
+            if key not in road:
+                raise ParameterError(f"road.{key}", None, "given")
+        iso_level(str(road["class"]))
+        out["class"] = str(road["class"]).strip().upper()
+        out["speed"] = _spec_number("road.speed", road["speed"], "m/s")
+        out["duration"] = _spec_number("road.duration", road["duration"], "s")
+        seed = road.get("seed", 0)
+        if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+            raise ParameterError("road.seed", seed, "an integer >= 0")
+        out["seed"] = seed
+        method = road.get("method", "filtered_white_noise")
+        if method not in ISO_METHODS:
+            raise ParameterError("road.method", method, "one of " + ", ".join(ISO_METHODS))
+        out["method"] = method
+    elif kind == "bump":
+        for key, unit, lo, strict in (
+            ("height", "m", None, True),
+            ("length", "m", 0.0, True),
+            ("speed", "m/s", 0.0, True),
+            ("lead_in", "s", 0.0, False),
+            ("duration", "s", 0.0, True),
+        ):
+            if key in road and road[key] is not None:
+                out[key] = _spec_number(f"road.{key}", road[key], unit, lo=lo, strict=strict)
+    else:
+        if not isinstance(road.get("path"), str) or not road["path"]:
+            raise ParameterError("road.path", road.get("path"), "the path of a CSV file (time [s], displacement [m])")
+        out["path"] = road["path"]
+        if "speed" in road:
+            out["speed"] = _spec_number("road.speed", road["speed"], "m/s", strict=False)
+    band = d.get("band_limit")
+    ramps = [d.get(k) for k in ("ramp_in", "ramp_out")]
+    return RunSpec(
+        road=out,
+        band_limit=None if band is None else _spec_number("band_limit", band, "Hz"),
+        ramp_in=None if ramps[0] is None else _spec_number("ramp_in", ramps[0], "s", strict=False),
+        ramp_out=None if ramps[1] is None else _spec_number("ramp_out", ramps[1], "s", strict=False),
+    )
+
+
+def run_spec_from_yaml(text: str, *, source: str = "spec_yaml") -> RunSpec:
+    """Validate a run specification given as YAML text (a StartRun request's ``spec_yaml``).
+
+    The text is read by :func:`fosusp_core.yaml_files.load_yaml_text`, as a run spec file is:
+    a duplicate key is refused and ``1e-3`` is a number.
+
+    Raises
+    ------
+    fosusp_core.errors.YamlError
+        ``SOURCE:LINE: problem`` if the text is not YAML or holds no mapping.
+    ParameterError
+        Naming the key, the value and what is allowed (see :func:`run_spec_from_dict`).
+
+    Examples
+    --------
+    >>> run_spec_from_yaml("road: {type: bump, height: 0.04, length: 0.3, speed: 10.0}").road["type"]
+    'bump'
+    """
+    from fosusp_core.yaml_files import load_yaml_text
+
+    return run_spec_from_dict(load_yaml_text(text, source=source, mapping_of="run settings with a 'road' key"))
