@@ -35,7 +35,9 @@ from pathlib import Path
 
 import numpy as np
 from fosusp_core.executors import DaskExecutor, InProcessExecutor, ProcessPool, cpu_count
-from fosusp_core.sweep import MemoryStore, SweepResult, load_study, run_study
+from fosusp_core.result_stores import MemoryStore
+from fosusp_core.study_parse import load_study
+from fosusp_core.sweep import SweepResult, run_study
 
 ROOT = Path(__file__).resolve().parents[2]
 STUDY = ROOT / "config" / "studies" / "k_c_grid.yaml"

@@ -15,7 +15,10 @@ from typing import Any
 import numpy as np
 import pytest
 from fosusp_core.executors import DaskExecutor, ProcessPool
-from fosusp_core.sweep import MemoryStore, Study, SweepResult, run_study, study_from_dict
+from fosusp_core.result_stores import MemoryStore
+from fosusp_core.study import Study
+from fosusp_core.study_parse import study_from_dict
+from fosusp_core.sweep import SweepResult, run_study
 
 distributed = pytest.importorskip("distributed")
 

@@ -19,7 +19,10 @@ from fosusp_core.design import (
 )
 from fosusp_core.errors import ParameterError, UnknownKeyError
 from fosusp_core.executors import InProcessExecutor
-from fosusp_core.sweep import MemoryStore, Study, run_study, study_from_dict
+from fosusp_core.result_stores import MemoryStore
+from fosusp_core.study import Study
+from fosusp_core.study_parse import study_from_dict
+from fosusp_core.sweep import run_study
 from hypothesis import given
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays

@@ -30,25 +30,13 @@ import numpy as np
 import pytest
 from fosusp_core.errors import ParameterError, UnknownKeyError, YamlError
 from fosusp_core.executors import InProcessExecutor, ProcessPool
+from fosusp_core.parameter_paths import apply_parameters, known_parameters, parameter_value
 from fosusp_core.quarter_car import INDICES, fo_isd, peak_gains
+from fosusp_core.result_stores import CsvStore, MemoryStore, ParquetStore, store_for
 from fosusp_core.simulate import rms_exact
-from fosusp_core.sweep import (
-    CsvStore,
-    Grid,
-    MemoryStore,
-    ParquetStore,
-    Random,
-    Study,
-    apply_parameters,
-    evaluate_point,
-    known_parameters,
-    load_study,
-    parameter_value,
-    run_study,
-    store_for,
-    study_from_dict,
-    study_hash,
-)
+from fosusp_core.study import Grid, Random, Study, study_hash
+from fosusp_core.study_parse import load_study, study_from_dict
+from fosusp_core.sweep import evaluate_point, run_study
 
 ROOT = Path(__file__).resolve().parents[2]
 STUDIES = ROOT / "config" / "studies"
@@ -146,7 +134,8 @@ def test_importing_the_study_modules_pulls_in_no_optional_dependency() -> None:
     import sys
 
     code = (
-        "import sys, fosusp_core.sweep, fosusp_core.design, fosusp_core.executors\n"
+        "import sys, fosusp_core.sweep, fosusp_core.study, fosusp_core.study_parse, fosusp_core.result_stores\n"
+        "import fosusp_core.parameter_paths, fosusp_core.design, fosusp_core.executors\n"
         "print(sorted(m for m in ('dask', 'distributed', 'pyarrow', 'yaml', 'matplotlib', 'tqdm') if m in sys.modules))"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)

@@ -235,7 +235,7 @@ def test_every_output_file_has_the_umask_mode_and_no_temporary_file_is_left(tmp_
 
 def test_a_failing_write_of_a_table_json_or_figure_leaves_no_temporary_file(tmp_path: Path) -> None:
     from fosusp_bringup import sweep_cmd
-    from fosusp_core.sweep import ResultTable, store_for
+    from fosusp_core.result_stores import ResultTable, store_for
     from matplotlib.figure import Figure
 
     table = ResultTable({"point": np.arange(3), "k": np.array([1.0, 2.0, 3.0])})

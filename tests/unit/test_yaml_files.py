@@ -255,7 +255,7 @@ def _campaign(p: Path) -> None:
 
 
 def _study(p: Path) -> None:
-    from fosusp_core.sweep import load_study
+    from fosusp_core.study_parse import load_study
 
     load_study(p)
 

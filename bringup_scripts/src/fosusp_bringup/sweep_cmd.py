@@ -24,17 +24,10 @@ from fosusp_core.atomic_files import atomic_open, atomic_write_text
 from fosusp_core.errors import FosuspError, YamlError
 from fosusp_core.executors import EXECUTORS, Executor, make_executor
 from fosusp_core.quarter_car import INDICES, LABELS
-from fosusp_core.sweep import (
-    Grid,
-    Random,
-    Study,
-    SweepResult,
-    Values,
-    evaluate_point,
-    load_study,
-    run_study,
-    store_for,
-)
+from fosusp_core.result_stores import store_for
+from fosusp_core.study import Grid, Random, Study, Values
+from fosusp_core.study_parse import load_study
+from fosusp_core.sweep import SweepResult, evaluate_point, run_study
 
 if TYPE_CHECKING:
     from fosusp_core.design import ParetoResult, ToleranceResult

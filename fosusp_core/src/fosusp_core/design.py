@@ -42,20 +42,9 @@ import numpy as np
 from fosusp_core.errors import ParameterError, UnknownKeyError
 from fosusp_core.executors import Executor, ProcessPool
 from fosusp_core.quarter_car import INDICES
-from fosusp_core.sweep import (
-    Bounds,
-    ChunkTask,
-    Grid,
-    Progress,
-    Random,
-    ResultStore,
-    ResultTable,
-    Study,
-    SweepResult,
-    evaluate_chunk,
-    evaluate_point,
-    run_study,
-)
+from fosusp_core.result_stores import ResultStore, ResultTable
+from fosusp_core.study import Bounds, Grid, Random, Study
+from fosusp_core.sweep import ChunkTask, Progress, SweepResult, evaluate_chunk, evaluate_point, run_study
 
 if TYPE_CHECKING:
     from numpy.typing import NDArray
@@ -314,7 +303,7 @@ def optimize(
 
     Examples
     --------
-    >>> from fosusp_core.sweep import study_from_dict
+    >>> from fosusp_core.study_parse import study_from_dict
     >>> from fosusp_core.executors import InProcessExecutor
     >>> s = study_from_dict({"base": "fo_isd", "parameters": {"c": {"lo": 500.0, "hi": 3000.0}}}, purpose="optimize")
     >>> r = optimize(s, options=OptimizeOptions(divisions=1, popsize=4, maxiter=2, initial=8),
@@ -586,7 +575,7 @@ def tolerance(
     Parameters
     ----------
     study : Study
-        A study whose parameters are all :class:`~fosusp_core.sweep.Random` draws, e.g. from
+        A study whose parameters are all :class:`~fosusp_core.study.Random` draws, e.g. from
         ``load_study(path, purpose="tolerance")``.
     executor, store, progress, chunk_size
         As for :func:`fosusp_core.sweep.run_study` (the sample is cached and resumable).
@@ -602,7 +591,7 @@ def tolerance(
 
     Examples
     --------
-    >>> from fosusp_core.sweep import study_from_dict
+    >>> from fosusp_core.study_parse import study_from_dict
     >>> from fosusp_core.executors import InProcessExecutor
     >>> s = study_from_dict({"base": "fo_isd", "samples": 100, "parameters": {
     ...     "network.R1": {"random": "uniform", "tol": 0.05},

@@ -1,0 +1,381 @@
+"""Study files: the YAML form of a parameter study, read and checked into a :class:`~fosusp_core.study.Study`.
+
+Study file (YAML, every number SI)::
+
+    name: k_c_grid
+    base: fo_isd                 # preset, suspension YAML (relative to this file) or a mapping
+    road: {class: C, speed: 20.0}            # ISO 8608 class, speed [m/s]
+    parameters:                  # Cartesian product, first parameter outermost
+      k: {lo: 12000.0, hi: 80000.0, num: 50}             # grid, scale lin (default) or log
+      network.R1: {lo: 0.01, hi: 1000.0, num: 61, scale: log}
+      inerter.b: {values: [0.0, 10.0, 20.0]}             # a list
+      network.Ca: {random: uniform, tol: 0.05}           # random: nominal x (1 +- 5 %)
+    samples: 1000                # random draws (needed with random parameters)
+    seed: 1                      # seed of the draws
+    objectives: [rms_exact, {name: peaks, indices: [body_acc]}]
+
+Parameter names are dotted paths into the suspension
+(:func:`fosusp_core.parameter_paths.known_parameters`): ``ms``, ``mu``, ``kt``, ``k``, ``c``,
+``inerter.b``, ``inerter.Ke``, ``inerter.Rm``, ``network.<element>`` for each element of the
+network (``network.R1``, ``network.Ca``, ...), ``network.a`` and ``network.b`` for the orders of
+the fractional capacitor and inductor, and ``road.speed``.
+
+Random parameters: ``uniform`` (``lo``/``hi``, or ``tol``: nominal x (1 +- tol)),
+``loguniform`` (``lo``/``hi`` > 0) and ``normal`` (``mean``, default the nominal value, and
+``std``, or ``tol`` = 3 sigma relative to the nominal value); how they are drawn is in
+:mod:`fosusp_core.study`.
+
+Objectives (:data:`fosusp_core.study.OBJECTIVES`): ``rms_exact`` (RMS by exact PSD
+integration), ``peaks`` (LF/HF gain peaks), ``rms_time`` (RMS of a time-domain run on a seeded
+road) and ``bump_ptp`` (peak-to-peak over a 1 - cos bump), each for any of the three indices.
+
+Examples
+--------
+>>> study = study_from_dict({"base": "fo_isd", "parameters": {"k": {"lo": 4e4, "hi": 6e4, "num": 3}}})
+>>> study.names(), study.grid_shape()
+(('k',), (3,))
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any, Literal
+
+import numpy as np
+
+from fosusp_core import quarter_car
+from fosusp_core.errors import ParameterError, UnknownKeyError
+from fosusp_core.parameter_paths import known_parameters, network_parameter_paths, parameter_value
+from fosusp_core.quarter_car import INDICES, QuarterCar
+from fosusp_core.road import iso_level
+from fosusp_core.study import (
+    BOUNDS_ONLY,
+    OBJECTIVES,
+    Bounds,
+    Grid,
+    Objective,
+    Parameter,
+    Purpose,
+    Random,
+    Study,
+    Values,
+    available_objectives,
+    check_values,
+)
+
+__all__ = [
+    "study_from_dict",
+    "load_study",
+]
+
+_STUDY_KEYS = [
+    "name",
+    "description",
+    "base",
+    "road",
+    "parameters",
+    "objectives",
+    "samples",
+    "seed",
+    "chunk_size",
+    "optimize",
+    "tolerance",
+]
+
+
+def _num(where: str, v: Any) -> float:
+    # Study files are read with YAML 1.2 numbers (1e-3 is a float): a text is never a number.
+    if isinstance(v, bool) or not isinstance(v, (int, float)):
+        raise ParameterError(where, v, "a number")
+    return float(v)
+
+
+def _int(where: str, v: Any, lo: int) -> int:
+    if isinstance(v, bool) or not isinstance(v, int) or v < lo:
+        raise ParameterError(where, v, f"an integer >= {lo}")
+    return v
+
+
+def _mapping(where: str, v: Any) -> Mapping[str, Any]:
+    if not isinstance(v, Mapping):
+        raise ParameterError(where, v, "a mapping")
+    return v
+
+
+def _keys(where: str, d: Mapping[str, Any], allowed: Sequence[str]) -> None:
+    for k in d:
+        if k not in allowed:
+            raise UnknownKeyError(where, str(k), list(allowed))
+
+
+def _scale(where: str, d: Mapping[str, Any]) -> Literal["lin", "log"]:
+    s = d.get("scale", "lin")
+    if s not in ("lin", "log"):
+        raise ParameterError(f"{where}.scale", s, "'lin' or 'log'")
+    return "log" if s == "log" else "lin"
+
+
+def _range(where: str, d: Mapping[str, Any], *, log: bool) -> tuple[float, float]:
+    for k in ("lo", "hi"):
+        if k not in d:
+            raise ParameterError(f"{where}.{k}", None, "given")
+    lo, hi = _num(f"{where}.lo", d["lo"]), _num(f"{where}.hi", d["hi"])
+    if not (math.isfinite(lo) and math.isfinite(hi)):
+        raise ParameterError(f"{where} (lo, hi)", (lo, hi), "finite numbers")
+    if log:
+        for k, v in (("lo", lo), ("hi", hi)):
+            if v <= 0:
+                raise ParameterError(f"{where}.{k}", v, "> 0 for a log scale")
+    if not lo < hi:
+        raise ParameterError(f"{where} (lo, hi)", (lo, hi), "lo < hi: the range is empty")
+    return lo, hi
+
+
+def _parse_parameter(name: str, d: Any, car: QuarterCar, speed: float) -> Parameter:
+    where = f"parameters.{name}"
+    d = _mapping(where, d)
+    if "values" in d:
+        _keys(where, d, ["values"])
+        vs = d["values"]
+        if not isinstance(vs, list) or not vs:
+            raise ParameterError(f"{where}.values", vs, "a non-empty list of numbers")
+        values = tuple(_num(f"{where}.values[{i}]", v) for i, v in enumerate(vs))
+        if len(set(values)) != len(values):
+            raise ParameterError(f"{where}.values", list(values), "distinct numbers (a point is computed once)")
+        return Values(name, values)
+    if "random" in d:
+        return _parse_random(where, name, d, car, speed)
+    scale = _scale(where, d)
+    if "num" in d:
+        _keys(where, d, ["lo", "hi", "num", "scale"])
+        lo, hi = _range(where, d, log=scale == "log")
+        return Grid(name, lo, hi, _int(f"{where}.num", d["num"], 2), scale)
+    _keys(where, d, ["lo", "hi", "num", "scale", "values", "random"])
+    lo, hi = _range(where, d, log=scale == "log")
+    return Bounds(name, lo, hi, scale)
+
+
+def _parse_random(where: str, name: str, d: Mapping[str, Any], car: QuarterCar, speed: float) -> Random:
+    dist = d["random"]
+    if dist not in ("uniform", "loguniform", "normal"):
+        raise ParameterError(f"{where}.random", dist, "one of 'uniform', 'loguniform', 'normal'")
+    if "tol" in d:
+        _keys(where, d, ["random", "tol"] + (["mean"] if dist == "normal" else []))
+        tol = _num(f"{where}.tol", d["tol"])
+        if not (0 < tol < 1):
+            raise ParameterError(f"{where}.tol", tol, "a relative tolerance in (0, 1), e.g. 0.01 for +-1 %")
+        nominal = parameter_value(car, name, speed=speed)
+        if dist == "uniform":
+            return Random(name, "uniform", lo=nominal * (1 - tol), hi=nominal * (1 + tol), tol=tol)
+        if dist == "normal":
+            mean = _num(f"{where}.mean", d["mean"]) if "mean" in d else nominal
+            return Random(name, "normal", mean=mean, std=abs(nominal) * tol / 3.0, tol=tol)
+        raise ParameterError(f"{where}.tol", tol, "used with random: uniform or normal (loguniform takes lo, hi)")
+    if dist == "normal":
+        _keys(where, d, ["random", "mean", "std"])
+        if "std" not in d:
+            raise ParameterError(f"{where}.std", None, "given (or tol, relative to the nominal value)")
+        std = _num(f"{where}.std", d["std"])
+        if not (math.isfinite(std) and std > 0):
+            raise ParameterError(f"{where}.std", std, "a finite number > 0")
+        mean = _num(f"{where}.mean", d["mean"]) if "mean" in d else parameter_value(car, name, speed=speed)
+        return Random(name, "normal", mean=mean, std=std)
+    _keys(where, d, ["random", "lo", "hi"])
+    lo, hi = _range(where, d, log=dist == "loguniform")
+    return Random(name, "uniform" if dist == "uniform" else "loguniform", lo=lo, hi=hi)
+
+
+def _parse_objective(i: int, d: Any) -> Objective:
+    where = f"objectives[{i}]"
+    if isinstance(d, str):
+        d = {"name": d}
+    d = _mapping(where, d)
+    if "name" not in d:
+        raise ParameterError(f"{where}.name", None, "given: one of " + ", ".join(available_objectives()))
+    name = d["name"]
+    if name not in available_objectives():
+        raise UnknownKeyError("study objectives", str(name), available_objectives())
+    kind = OBJECTIVES[name]
+    _keys(where, d, ["name", "indices", *kind.options])
+    indices: tuple[str, ...] = INDICES
+    if "indices" in d:
+        raw = d["indices"]
+        raw = [raw] if isinstance(raw, str) else raw
+        if not isinstance(raw, list) or not raw:
+            raise ParameterError(f"{where}.indices", raw, "a non-empty list of " + ", ".join(INDICES))
+        for idx in raw:
+            if idx not in INDICES:
+                raise UnknownKeyError(f"{where}.indices", str(idx), list(INDICES))
+        indices = tuple(idx for idx in INDICES if idx in raw)
+    opts: dict[str, float | int | str] = {}
+    for k, typ in kind.options.items():
+        if k not in d:
+            continue
+        v = d[k]
+        if typ is str:
+            if not isinstance(v, str):
+                raise ParameterError(f"{where}.{k}", v, "a string")
+            opts[k] = v
+        elif typ is int:
+            opts[k] = _int(f"{where}.{k}", v, 0)
+        else:
+            opts[k] = _num(f"{where}.{k}", v)
+    return Objective(str(name), indices, tuple(sorted(opts.items())))
+
+
+def _parse_base(d: Any, base_dir: Path | None) -> Mapping[str, Any]:
+    if isinstance(d, str):
+        if d in quarter_car.PRESETS:
+            return {"preset": d}
+        path = Path(d) if base_dir is None else base_dir / d
+        if path.suffix in (".yaml", ".yml"):
+            data = _read_yaml(path, "suspension parameters (ms, mu, kt, k, c, ...)")
+            return {"name": path.stem, **data}
+        raise ParameterError("base", d, "a preset (" + ", ".join(sorted(quarter_car.PRESETS)) + ") or a .yaml file")
+    return dict(_mapping("base", d))
+
+
+def study_from_dict(
+    d: Mapping[str, Any], *, base_dir: Path | None = None, purpose: Purpose = "sweep", source: Path | None = None
+) -> Study:
+    """Build a :class:`Study` from a mapping (a parsed study file), checking everything.
+
+    Parameters
+    ----------
+    d : mapping
+        Keys as in the module docstring.
+    base_dir : Path or None
+        Directory that relative suspension files are read from (the study file's).
+    purpose : {"sweep", "optimize", "tolerance"}
+        What the study is for: a sweep needs points (grids, lists, draws), ``optimize`` takes
+        bounds (``lo``/``hi``) and ``tolerance`` only random parameters.
+    source : Path or None
+        Recorded on the study.
+
+    Returns
+    -------
+    Study
+
+    Raises
+    ------
+    UnknownKeyError
+        For an unknown key, parameter name or objective (listing the known ones).
+    ParameterError
+        For a value that is not allowed: an empty or reversed range, log bounds <= 0, a
+        value the suspension refuses, ...
+    """
+    d = _mapping("study", d)
+    _keys("study", d, _STUDY_KEYS)
+    if "base" not in d:
+        raise ParameterError("base", None, "given: a preset (" + ", ".join(sorted(quarter_car.PRESETS)) + ") or file")
+    base = _parse_base(d["base"], base_dir)
+    try:
+        car = quarter_car.from_dict(base)
+    except (ParameterError, UnknownKeyError) as err:
+        msg = f"base suspension: {err}"
+        raise ParameterError("base", base.get("name", d["base"]), msg) from err
+    road = _mapping("road", d.get("road", {}))
+    _keys("road", road, ["class", "speed"])
+    road_class = str(road.get("class", "C")).strip().upper()
+    iso_level(road_class)
+    speed = _num("road.speed", road.get("speed", 20.0))
+    if not (math.isfinite(speed) and speed > 0):
+        raise ParameterError("road.speed", speed, "a finite number > 0 m/s")
+    raw_params = _mapping("parameters", d.get("parameters", {}))
+    known = known_parameters(car)
+    params: list[Parameter] = []
+    targets: dict[tuple[str, str], str] = {}
+    paths = network_parameter_paths(car)
+    for name, spec in raw_params.items():
+        if name not in known:
+            raise UnknownKeyError("study parameters", str(name), known)
+        target = paths[name][:2] if name in paths else (str(name), "")
+        if target in targets:
+            msg = f"a different value than {targets[target]} (both name the same element value)"
+            raise ParameterError(f"parameters.{name}", str(name), msg)
+        targets[target] = str(name)
+        params.append(_parse_parameter(str(name), spec, car, speed))
+    _check_purpose(params, purpose)
+    raw_obj = d.get("objectives", ["rms_exact"])
+    raw_obj = [raw_obj] if isinstance(raw_obj, (str, Mapping)) else raw_obj
+    if not isinstance(raw_obj, list) or not raw_obj:
+        raise ParameterError("objectives", raw_obj, "a non-empty list of " + ", ".join(available_objectives()))
+    objectives = tuple(_parse_objective(i, o) for i, o in enumerate(raw_obj))
+    names = [o.name for o in objectives]
+    if len(set(names)) != len(names):
+        raise ParameterError("objectives", names, "each objective at most once")
+    randoms = any(isinstance(p, Random) for p in params)
+    samples = _int("samples", d["samples"], 1) if "samples" in d else 0
+    if randoms and samples == 0:
+        raise ParameterError("samples", None, "given (>= 1): the study has random parameters")
+    seed = _int("seed", d.get("seed", 0), 0)
+    chunk = _int("chunk_size", d["chunk_size"], 1) if d.get("chunk_size") is not None else None
+    name = str(d.get("name", source.stem if source is not None else "study"))
+    sections = {k: d[k] for k in ("optimize", "tolerance") if k in d}
+    study = Study(
+        name=name,
+        base=base,
+        road_class=road_class,
+        speed=speed,
+        parameters=tuple(params),
+        objectives=objectives,
+        samples=samples if randoms else 0,
+        seed=seed,
+        chunk_size=chunk,
+        sections=sections,
+        source=source,
+        description=str(d.get("description", "")),
+    )
+    if purpose != "optimize":
+        for p in params:
+            if isinstance(p, (Grid, Values)):
+                check_values(study, [p.name], p.values()[:, None])
+            elif isinstance(p, Random) and p.dist != "normal":
+                check_values(study, [p.name], np.array([[p.lo], [p.hi]]))
+    else:
+        for p in params:
+            if isinstance(p, (Grid, Bounds)):
+                check_values(study, [p.name], np.array([[p.lo], [p.hi]]))
+    return study
+
+
+def _check_purpose(params: Sequence[Parameter], purpose: Purpose) -> None:
+    for p in params:
+        where = f"parameters.{p.name}"
+        if purpose == "sweep" and isinstance(p, Bounds):
+            raise ParameterError(f"{where}.num", None, BOUNDS_ONLY)
+        if purpose == "optimize" and isinstance(p, (Values, Random)):
+            raise ParameterError(where, p.name, "a range (lo, hi, optional scale) for `fosusp optimize`")
+        if purpose == "tolerance" and not isinstance(p, Random):
+            raise ParameterError(where, p.name, "a random draw (random: uniform/normal, tol) for a tolerance study")
+    if purpose in ("optimize", "tolerance") and not params:
+        raise ParameterError("parameters", {}, f"at least one parameter for a {purpose} study")
+
+
+def _read_yaml(path: Path, what: str) -> Any:
+    from fosusp_core.yaml_files import load_yaml_file  # PyYAML is imported when a file is read
+
+    return load_yaml_file(path, mapping_of=what)
+
+
+def load_study(path: str | os.PathLike[str], *, purpose: Purpose = "sweep") -> Study:
+    """Read a study YAML file and check it; see :func:`study_from_dict`.
+
+    The file (and a suspension file named by ``base``) is read by
+    :func:`fosusp_core.yaml_files.load_yaml_file`: duplicate keys are refused, ``1e-3`` is a
+    number.
+
+    Raises
+    ------
+    YamlError
+        ``FILE:LINE: problem`` if the study file or its base file cannot be read as YAML (or
+        holds no mapping).
+    ParameterError, UnknownKeyError
+        One-line messages naming the key, the value and what is allowed.
+    """
+    p = Path(path)
+    data = _read_yaml(p, "study settings (base, road, parameters, objectives)")
+    return study_from_dict(data, base_dir=p.parent, purpose=purpose, source=p)
