@@ -33,9 +33,10 @@ from pathlib import Path
 import control
 import numpy as np
 from fosusp_bringup.synthesis_report import write_chain_report
+from fosusp_core.integer_order import integer_order_network
 from fosusp_core.networks import paper_network
 from fosusp_core.oustaloup import matsuda, oustaloup, refined_oustaloup
-from fosusp_core.synthesis import bott_duffin, integer_order_network, synthesize
+from fosusp_core.synthesis import bott_duffin, synthesize
 
 EQ7 = ([23.07, 43.00, 0.08], [1.0, 537.54, 288.37])
 NON_REGULAR = ([1.0, 1.0, 4.0], [1.0, 1.0, 1.0])

@@ -13,9 +13,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 from fosusp_core.errors import ParameterError
+from fosusp_core.integer_order import integer_order_network
 from fosusp_core.netlist import DC_PATH_OHMS, read_wrdata_admittance, spice_deck, spice_subcircuit
 from fosusp_core.networks import Capacitor, Inductor, Network, Resistor, admittance_at, paper_network
-from fosusp_core.synthesis import bott_duffin, integer_order_network, synthesize
+from fosusp_core.synthesis import bott_duffin, synthesize
 
 EQ7 = ([23.07, 43.00, 0.08], [1.0, 537.54, 288.37])
 EQ8 = ([0.0082, 5.43, 3.57], [1.0, 1.52, 0.0023])

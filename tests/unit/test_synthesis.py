@@ -9,6 +9,8 @@ from collections.abc import Callable
 import numpy as np
 import pytest
 from fosusp_core.errors import NotPositiveRealError, ParameterError
+from fosusp_core.integer_order import approximate_element, integer_order_network
+from fosusp_core.jiang_smith import jiang_smith
 from fosusp_core.networks import (
     Capacitor,
     FracCapacitor,
@@ -27,18 +29,10 @@ from fosusp_core.networks import (
     replace_elements,
 )
 from fosusp_core.oustaloup import approximation, oustaloup, oustaloup_approximation
+from fosusp_core.positive_real import positive_real
 from fosusp_core.preferred_values import E_SERIES, nearest_preferred
-from fosusp_core.synthesis import (
-    VERIFY_RTOL,
-    approximate_element,
-    bott_duffin,
-    integer_order_network,
-    jiang_smith,
-    positive_real,
-    round_to_series,
-    synthesize,
-    verify,
-)
+from fosusp_core.rounded_networks import round_to_series
+from fosusp_core.synthesis import VERIFY_RTOL, bott_duffin, synthesize, verify
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from scipy import signal

@@ -26,19 +26,13 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from fosusp_core.errors import ParameterError
+from fosusp_core.integer_order import ElementRealisation, IntegerOrderNetwork
 from fosusp_core.netlist import spice_deck
 from fosusp_core.networks import Network, admittance_at, element_value
 from fosusp_core.quarter_car import GAIN_UNITS, INDICES, LABELS, UNITS, PeakGains, QuarterCar, fo_isd, peak_gains
+from fosusp_core.rounded_networks import round_network, round_to_series
 from fosusp_core.simulate import Indices, bump_ptp, rms_exact
-from fosusp_core.synthesis import (
-    VERIFY_BAND,
-    ElementRealisation,
-    IntegerOrderNetwork,
-    Realisation,
-    Synthesis,
-    round_network,
-    round_to_series,
-)
+from fosusp_core.synthesis import VERIFY_BAND, Realisation, Synthesis
 
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike, NDArray
@@ -436,7 +430,7 @@ def write_chain_report(
     Parameters
     ----------
     io : IntegerOrderNetwork
-        From :func:`fosusp_core.synthesis.integer_order_network`.
+        From :func:`fosusp_core.integer_order.integer_order_network`.
     out : Path
         Existing, empty folder.
     series : str, optional

@@ -23,22 +23,14 @@ from typing import Any
 
 import numpy as np
 from fosusp_core.errors import FosuspError, NotPositiveRealError, ParameterError, RealisationError
+from fosusp_core.integer_order import ElementRealisation, approximate_element, integer_order_network
 from fosusp_core.netlist import spice_deck
 from fosusp_core.networks import Element, FracCapacitor, FracInductor, Network, admittance_at, is_fractional
 from fosusp_core.networks_parse import EXAMPLE, format_network, network_from_mapping, parse_network
 from fosusp_core.oustaloup import METHODS
 from fosusp_core.preferred_values import SERIES_NAMES
-from fosusp_core.synthesis import (
-    VERIFY_BAND,
-    ElementRealisation,
-    Realisation,
-    Synthesis,
-    approximate_element,
-    integer_order_network,
-    round_network,
-    round_to_series,
-    synthesize,
-)
+from fosusp_core.rounded_networks import round_network, round_to_series
+from fosusp_core.synthesis import VERIFY_BAND, Realisation, Synthesis, synthesize
 
 from fosusp_bringup import synthesis_report
 from fosusp_bringup.fileio import (

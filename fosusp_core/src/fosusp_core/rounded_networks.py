@@ -1,0 +1,144 @@
+"""Realised networks with every element rounded to a preferred-number series: what gets built.
+
+:func:`round_network` rounds each element value to the nearest value of an E series
+(:func:`fosusp_core.preferred_values.nearest_preferred`); :func:`round_to_series` does that to a
+:class:`~fosusp_core.synthesis.Realisation` and reports the immittance error the rounding makes
+against the target over :data:`~fosusp_core.synthesis.VERIFY_BAND`.
+
+Examples
+--------
+>>> from fosusp_core.synthesis import synthesize
+>>> rr = round_to_series(synthesize([23.07, 43.00, 0.08], [1.0, 537.54, 288.37])[0], "E24")
+>>> rr.series, rr.max_rel_error < 0.05
+('E24', True)
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from fosusp_core.networks import (
+    Element,
+    Network,
+    admittance_at,
+    element_value,
+    impedance_at,
+    replace_elements,
+    with_value,
+)
+from fosusp_core.polynomials import value
+from fosusp_core.preferred_values import nearest_preferred
+from fosusp_core.synthesis import VERIFY_BAND, Realisation, check_grid
+
+if TYPE_CHECKING:
+    from numpy.typing import NDArray
+
+__all__ = [
+    "RoundedRealisation",
+    "round_to_series",
+    "round_network",
+]
+
+
+@dataclass(frozen=True, eq=False)
+class RoundedRealisation:
+    """A realisation with every element rounded to a preferred-number series: what gets built.
+
+    Attributes
+    ----------
+    source : Realisation
+        The exact realisation.
+    series : str
+        ``"E24"``, ``"E96"``, ...
+    network : Network
+        Rounded values.
+    max_rel_error : float
+        Largest relative immittance error against the target over :data:`VERIFY_BAND`.
+    max_db, max_deg : float
+        Largest magnitude [dB] and phase [deg] error there.
+    """
+
+    source: Realisation
+    series: str
+    network: Network
+    max_rel_error: float
+    max_db: float
+    max_deg: float
+
+    def describe(self) -> str:
+        """Values and the resulting error."""
+        values = ", ".join(e.value_str() for e in self.network.elements())
+        return (
+            f"{self.source.name} rounded to {self.series}: {values}\n"
+            f"    immittance error vs target: max {100 * self.max_rel_error:.3g} % "
+            f"({self.max_db:.3g} dB, {self.max_deg:.3g} deg) over {VERIFY_BAND[0]:g}..{VERIFY_BAND[1]:g} rad/s"
+        )
+
+
+def round_network(network: Network, series: str = "E24") -> Network:
+    """``network`` with every element value rounded to the nearest value of an E series.
+
+    Fractional elements keep their order; only the coefficient is rounded.
+
+    Raises
+    ------
+    ParameterError
+        For an unknown series.
+
+    Examples
+    --------
+    >>> from fosusp_core.networks import Resistor
+    >>> round_network(Resistor(246.86, "R3"), "E96").describe()
+    'R3  [R3=249 ohm]'
+    """
+
+    def leaf(e: Element) -> Network:
+        return with_value(e, nearest_preferred(element_value(e), series))
+
+    return replace_elements(network, leaf)
+
+
+def _errors(got: NDArray[np.complex128], want: NDArray[np.complex128]) -> tuple[float, float, float]:
+    ratio = got / want
+    rel = float(np.max(np.abs(got - want) / np.abs(want)))
+    return rel, float(np.max(np.abs(20 * np.log10(np.abs(ratio))))), float(np.max(np.abs(np.degrees(np.angle(ratio)))))
+
+
+def round_to_series(realisation: Realisation, series: str = "E24") -> RoundedRealisation:
+    """Round every element of ``realisation`` to the nearest value of an E series and report the error.
+
+    Parameters
+    ----------
+    realisation : Realisation
+        An exact realisation.
+    series : str
+        ``"E6"``, ``"E12"``, ``"E24"``, ``"E48"``, ``"E96"`` or ``"E192"``.
+
+    Returns
+    -------
+    RoundedRealisation
+        The rounded network and its immittance error against the target.
+
+    Raises
+    ------
+    ParameterError
+        For an unknown series.
+
+    Examples
+    --------
+    >>> from fosusp_core.synthesis import synthesize
+    >>> r = synthesize([23.07, 43.00, 0.08], [1.0, 537.54, 288.37])[0]
+    >>> rr = round_to_series(r, "E96")
+    >>> rr.max_rel_error < 0.02
+    True
+    """
+    net = round_network(realisation.network, series)
+    w = check_grid(VERIFY_BAND, 241)
+    s = 1j * w
+    got = admittance_at(net, s) if realisation.kind == "admittance" else impedance_at(net, s)
+    want = value(realisation.num, realisation.den, s)
+    rel, db, deg = _errors(got, want)
+    return RoundedRealisation(realisation, series, net, rel, db, deg)
