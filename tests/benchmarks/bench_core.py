@@ -37,7 +37,7 @@ import differint.differint as dfi
 import numpy as np
 from fosusp_core.grunwald import gl_derivative, quarter_car_gl
 from fosusp_core.lti import discretise
-from fosusp_core.quarter_car import INDICES, fo_isd, frequency_response, integer_isd
+from fosusp_core.quarter_car import INDICES, QuarterCar, fo_isd, frequency_response, integer_isd
 from fosusp_core.road import iso_road, road_psd
 from fosusp_core.simulate import quarter_car_model, rest_state, rms_exact, time_response
 from scipy import integrate
@@ -64,12 +64,8 @@ def row(name: str, ours: float, peer: float | None, target: float | None) -> str
     return f"{name:<44} {ms(ours)} {ms(peer) if peer is not None else '          —':>13} {ratio}   {tgt:<9} {verdict}"
 
 
-def main() -> int:
-    lines: list[str] = []
-    checks: list[str] = []
-
-    # 1. exact RMS of one parameter point
-    car = fo_isd()
+def bench_rms(car: QuarterCar, lines: list[str], checks: list[str]) -> None:
+    """1. Exact RMS of one parameter point against scipy quad of the same integrand."""
     rms_exact(car, "C", 20.0)
 
     def quad_rms() -> list[float]:
@@ -95,11 +91,10 @@ def main() -> int:
     diff = max(abs(ours_rms[k] / p - 1) for k, p in zip(INDICES, peer_rms))
     checks.append(f"exact RMS: largest relative difference from quad {diff:.1e}")
 
-    # 2. 60 s at 1 kHz, integer-order ISD
+
+def bench_time_response(z: np.ndarray, fs: float, lines: list[str], checks: list[str]) -> None:
+    """2. 60 s at 1 kHz of the integer-order ISD against python-control's forced_response."""
     ioc = integer_isd()
-    fs, dur = 1000.0, 60.0
-    road = iso_road("C", 20.0, dur, fs=fs, seed=1)
-    z = np.asarray(road.z)
     t_build = best(lambda: discretise(quarter_car_model(ioc), 1 / fs, "zoh"), 5)
     ss = quarter_car_model(ioc)
     ours_sys = discretise(ss, 1 / fs, "zoh")
@@ -122,7 +117,9 @@ def main() -> int:
     )
     checks.append(f"60 s run: largest difference from python-control {agree:.1e} (relative to each output's peak)")
 
-    # 3. GL fractional derivative of a road-velocity signal
+
+def bench_gl(z: np.ndarray, fs: float, lines: list[str], checks: list[str]) -> None:
+    """3. The GL fractional derivative of a road-velocity signal against differint.GL."""
     vel = np.gradient(z, 1 / fs)
     q = 0.82
     n = vel.size
@@ -148,6 +145,18 @@ def main() -> int:
     checks.append(
         f"  (differint without padding wraps around: error {np.max(np.abs(wrapped - d_ours)) / scale:.1e} of peak)"
     )
+
+
+def main() -> int:
+    lines: list[str] = []
+    checks: list[str] = []
+    car = fo_isd()
+    bench_rms(car, lines, checks)
+    fs, dur = 1000.0, 60.0
+    road = iso_road("C", 20.0, dur, fs=fs, seed=1)
+    z = np.asarray(road.z)
+    bench_time_response(z, fs, lines, checks)
+    bench_gl(z, fs, lines, checks)
 
     # 4. FO quarter car, 60 s at 1 kHz: GL reference and approximated state space
     t_gl = best(lambda: quarter_car_gl(car, z, 1 / fs), 2)

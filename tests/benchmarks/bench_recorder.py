@@ -50,6 +50,56 @@ SOAK_S = 600.0
 
 
 # ---------------------------------------------------------------------------- the publisher process
+def _subscribers_matched(pubs: dict[str, Any], timeout: float = 60.0) -> bool:
+    """Wait until every topic has its readers; False after ``timeout`` [s]."""
+    # Readers: the recorder on every topic, and the launcher's node on the status and diagnostics.
+    readers = {t: 2 if t in (*SLOW, DIAG) else 1 for t in pubs}
+    end = time.monotonic() + timeout
+    while any(p.get_subscription_count() < readers[t] for t, p in pubs.items()):
+        if time.monotonic() > end:
+            return False
+        time.sleep(0.02)
+    return True
+
+
+def _messages(token: str) -> tuple[Any, Any, Any, Any, Any]:
+    """The messages the publisher reuses: DaqSamples, ActuatorCommand, CircuitState, RigStatus, DiagnosticArray."""
+    from diagnostic_msgs.msg import DiagnosticArray
+    from fosusp_interfaces.msg import ActuatorCommand, CircuitState, DaqSamples, RigStatus
+
+    daq, cmd, circ, status = DaqSamples(), ActuatorCommand(), CircuitState(), RigStatus()
+    diag = DiagnosticArray()
+    daq.sample_period = 1e-3
+    for m in (daq, cmd, circ, status, diag):
+        m.header.frame_id = token
+    status.state, status.run_id = RigStatus.STATE_RUNNING, RUN_ID
+    cmd.phase = ActuatorCommand.PHASE_PROFILE
+    circ.mode = CircuitState.MODE_EMULATE
+    return daq, cmd, circ, status, diag
+
+
+def _publish_status(
+    pubs: dict[str, Any], counts: dict[str, int], status: Any, seq: int, k: int, sec: int, nsec: int
+) -> None:
+    """The 10 Hz status of tick ``k`` on both status topics."""
+    status.header.stamp.sec, status.header.stamp.nanosec = sec, nsec
+    status.seq, status.bench_time, status.samples = seq, k * 1e-3, k
+    for topic in SLOW:
+        pubs[topic].publish(status)
+        counts[topic] += 1
+
+
+def _publish_diagnostics(pub: Any, diag: Any, seq: int, sec: int, nsec: int) -> None:
+    """One diagnostics message carrying the publisher's ``seq``."""
+    from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
+
+    st = DiagnosticStatus(name=PUBLISHER_NAME, hardware_id="bench", message="publishing")
+    st.values = [KeyValue(key="seq", value=str(seq))]
+    diag.header.stamp.sec, diag.header.stamp.nanosec = sec, nsec
+    diag.status = [st]
+    pub.publish(diag)
+
+
 def publisher(seconds: float, token: str) -> int:
     """Publish every /rig topic for ``seconds``; print "ready", wait for "go", then a JSON report.
 
@@ -59,7 +109,7 @@ def publisher(seconds: float, token: str) -> int:
     import numpy as np
     import rclpy
     from bench_nodes.qos import COMMAND, DIAGNOSTICS, SENSOR, STATUS, circuit_state_qos
-    from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+    from diagnostic_msgs.msg import DiagnosticArray
     from fosusp_interfaces.msg import ActuatorCommand, CircuitState, DaqSamples, RigStatus
     from rclpy.duration import Duration
     from rclpy.signals import SignalHandlerOptions
@@ -74,27 +124,15 @@ def publisher(seconds: float, token: str) -> int:
         SLOW[1]: node.create_publisher(RigStatus, SLOW[1], STATUS),
         DIAG: node.create_publisher(DiagnosticArray, DIAG, DIAGNOSTICS),
     }
-    # Readers: the recorder on every topic, and the launcher's node on the status and diagnostics.
-    readers = {t: 2 if t in (*SLOW, DIAG) else 1 for t in pubs}
-    end = time.monotonic() + 60.0
-    while any(p.get_subscription_count() < readers[t] for t, p in pubs.items()):
-        if time.monotonic() > end:
-            print(json.dumps({"error": "subscribers did not match within 60 s"}), flush=True)
-            return 1
-        time.sleep(0.02)
+    if not _subscribers_matched(pubs):
+        print(json.dumps({"error": "subscribers did not match within 60 s"}), flush=True)
+        return 1
     print("ready", flush=True)
     if sys.stdin.readline().strip() != "go":
         return 1
 
     n = int(round(seconds * 1000))
-    daq, cmd, circ, status = DaqSamples(), ActuatorCommand(), CircuitState(), RigStatus()
-    diag = DiagnosticArray()
-    daq.sample_period = 1e-3
-    for m in (daq, cmd, circ, status, diag):
-        m.header.frame_id = token
-    status.state, status.run_id = RigStatus.STATE_RUNNING, RUN_ID
-    cmd.phase = ActuatorCommand.PHASE_PROFILE
-    circ.mode = CircuitState.MODE_EMULATE
+    daq, cmd, circ, status, diag = _messages(token)
     counts = dict.fromkeys(pubs, 0)
     late = np.zeros(n)
     t = np.arange(n) * 1e-3
@@ -126,18 +164,10 @@ def publisher(seconds: float, token: str) -> int:
         counts[FAST[1]] += 1
         counts[FAST[2]] += 1
         if k % 100 == 0:
-            status.header.stamp.sec, status.header.stamp.nanosec = sec, nsec
-            status.seq, status.bench_time, status.samples = slow_seq, k * 1e-3, k
-            for topic in SLOW:
-                pubs[topic].publish(status)
-                counts[topic] += 1
+            _publish_status(pubs, counts, status, slow_seq, k, sec, nsec)
             slow_seq += 1
         if k % 1000 == 0:
-            st = DiagnosticStatus(name=PUBLISHER_NAME, hardware_id="bench", message="publishing")
-            st.values = [KeyValue(key="seq", value=str(diag_seq))]
-            diag.header.stamp.sec, diag.header.stamp.nanosec = sec, nsec
-            diag.status = [st]
-            pubs[DIAG].publish(diag)
+            _publish_diagnostics(pubs[DIAG], diag, diag_seq, sec, nsec)
             counts[DIAG] += 1
             diag_seq += 1
     wall = (time.monotonic_ns() - t0) / 1e9
@@ -219,6 +249,29 @@ def _continuity(seq: Any) -> tuple[int, int]:
     return int((d > 1).sum()) + int(seq[0] != 0), int((d < 1).sum())
 
 
+def _print_topics(report: dict[str, Any], got: dict[str, dict[str, Any]]) -> bool:
+    """Print the per-topic table (published, recorded, lost, gaps, reordered); True if every topic passed."""
+    published = report["published"]
+    rows = [["topic", "type", "rate [Hz]", "published", "recorded", "lost", "seq gaps", "reordered", "result"]]
+    types = {FAST[0]: "DaqSamples", FAST[1]: "ActuatorCommand", FAST[2]: "CircuitState", DIAG: "DiagnosticArray"}
+    rates = {**dict.fromkeys(FAST, 1000), **dict.fromkeys(SLOW, 10), DIAG: 1}
+    ok_all = True
+    for topic in (*FAST, *SLOW, DIAG):
+        n_pub, n_rec = int(published[topic]), int(got[topic]["count"])
+        gaps, back = _continuity(got[topic]["seq"])
+        ok = n_pub == n_rec and gaps == 0 and back == 0 and report["acked"][topic]
+        ok_all &= ok
+        row = [topic, types.get(topic, "RigStatus"), str(rates[topic]), str(n_pub), str(n_rec)]
+        rows.append([*row, str(n_pub - n_rec), str(gaps), str(back), "PASS" if ok else "FAIL"])
+    widths = [max(len(r[i]) for r in rows) for i in range(len(rows[0]))]
+    print()
+    for i, r in enumerate(rows):
+        print("  ".join(c.ljust(w) if j < 2 else c.rjust(w) for j, (c, w) in enumerate(zip(r, widths))))
+        if i == 0:
+            print("  ".join("-" * w for w in widths))
+    return ok_all
+
+
 def bench(seconds: float, nice: int = 0) -> int:
     from fosusp_bringup.graph import private_ros_env
     from fosusp_bringup.recording import Launcher, Recorder
@@ -269,23 +322,7 @@ def bench(seconds: float, nice: int = 0) -> int:
     from bench_nodes.qos import STALL_BUDGET_S as QUEUE_S
 
     published = report["published"]
-    rows = [["topic", "type", "rate [Hz]", "published", "recorded", "lost", "seq gaps", "reordered", "result"]]
-    types = {FAST[0]: "DaqSamples", FAST[1]: "ActuatorCommand", FAST[2]: "CircuitState", DIAG: "DiagnosticArray"}
-    rates = {**dict.fromkeys(FAST, 1000), **dict.fromkeys(SLOW, 10), DIAG: 1}
-    ok_all = True
-    for topic in (*FAST, *SLOW, DIAG):
-        n_pub, n_rec = int(published[topic]), int(got[topic]["count"])
-        gaps, back = _continuity(got[topic]["seq"])
-        ok = n_pub == n_rec and gaps == 0 and back == 0 and report["acked"][topic]
-        ok_all &= ok
-        row = [topic, types.get(topic, "RigStatus"), str(rates[topic]), str(n_pub), str(n_rec)]
-        rows.append([*row, str(n_pub - n_rec), str(gaps), str(back), "PASS" if ok else "FAIL"])
-    widths = [max(len(r[i]) for r in rows) for i in range(len(rows[0]))]
-    print()
-    for i, r in enumerate(rows):
-        print("  ".join(c.ljust(w) if j < 2 else c.rjust(w) for j, (c, w) in enumerate(zip(r, widths))))
-        if i == 0:
-            print("  ".join("-" * w for w in widths))
+    ok_all = _print_topics(report, got)
     total = sum(int(v) for v in published.values())
     lag = got[FAST[0]]["lag_ms"]
     print()

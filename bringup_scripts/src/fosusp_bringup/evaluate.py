@@ -36,7 +36,10 @@ from fosusp_core.simulate import Indices, bump_ptp, rms_exact, time_response
 
 if TYPE_CHECKING:
     from fosusp_core.fotf import FOTF
+    from fosusp_core.hil import ActuatorDynamics
     from fosusp_core.simulate import TimeResponse
+
+    from fosusp_bringup.session import BenchSession
 
 __all__ = [
     "Bump",
@@ -431,6 +434,58 @@ def bench_steps(study: Study, n_cars: int = 2) -> int:
     return 1 + n_cars * len(study.speeds) + 2
 
 
+def _iso_spec(road_class: str, speed: float, duration: float, band_limit: float) -> dict[str, Any]:
+    """The run spec of one demo speed: ISO 8608 road seeded by the speed in m/s, band-limited."""
+    return {
+        "road": {"type": "iso8608", "class": road_class, "speed": float(speed),
+                 "duration": float(duration), "seed": int(round(speed))},
+        "band_limit": float(band_limit),
+    }  # fmt: skip
+
+
+def _bench_run(
+    session: BenchSession, car: QuarterCar, speed: float, spec: dict[str, Any], fs: float, servo: ActuatorDynamics
+) -> tuple[BenchRun, dict[str, Any]]:
+    """Play ``spec`` on the bench and compare its record with the offline model of the same road.
+
+    Returns the run and the rig's summary (bench and wall time of the run).
+    """
+    from fosusp_core.actuation import PHASE_DONE
+    from fosusp_core.contract import COMMAND_TOPIC
+    from fosusp_core.metrics import rms
+    from fosusp_core.offline_loop import actuator_response
+
+    from fosusp_bringup.graph import GraphError
+
+    record = session.run(spec, run_id=f"{car.name}-{speed:g}", manifest={"speed": float(speed)})
+    if record.failed:
+        raise GraphError(f"bench run {record.run_id} {record.outcome}: {record.reason}")
+    # Every number from the run's bag: what the DAQ recorded and what the actuator played.
+    data = record.data
+    assert data.samples is not None
+    got = Indices(**{i: rms(data.samples[i]) for i in INDICES})
+    commands = data.topics[COMMAND_TOPIC]
+    played_z = np.asarray(commands["displacement"], dtype=float)[commands["phase"] != PHASE_DONE]
+    t = np.arange(played_z.size) / fs
+    offline = time_response(car, (t, actuator_response(played_z, fs, servo))).rms()
+    gaps = sum(record.result.sequence_gaps().values())
+    rig: dict[str, Any] = record.summaries.get("sim_rig", {})
+    return BenchRun(car.name, float(speed), record.run_id, got, offline, record.wall_time, gaps), rig
+
+
+def _change_vs_reference(
+    study: Study, cars: Sequence[QuarterCar], runs: Sequence[BenchRun]
+) -> dict[str, dict[str, dict[str, float]]]:
+    """Change (18) of each suspension's bench RMS against the last one's, per speed."""
+    reference = cars[-1].name
+    change: dict[str, dict[str, dict[str, float]]] = {c.name: {} for c in cars[:-1]}
+    for v in study.speeds:
+        values = {r.name: r.rms.as_dict() for r in runs if r.speed == v}
+        for name, per in improvement(values, reference).items():
+            change[name][f"rms@{v:g}"] = per
+    return change
+
+
 def compute_bench(
     study: Study,
     cars: Sequence[QuarterCar] | None = None,
@@ -463,13 +518,9 @@ def compute_bench(
     import time
     from pathlib import Path
 
-    from fosusp_core.actuation import PHASE_DONE
-    from fosusp_core.contract import COMMAND_TOPIC
     from fosusp_core.hil import ActuatorDynamics
-    from fosusp_core.metrics import rms
-    from fosusp_core.offline_loop import actuator_response
 
-    from fosusp_bringup.graph import GraphError, load_config, private_ros_env
+    from fosusp_bringup.graph import load_config, private_ros_env
     from fosusp_bringup.session import BenchSession, RunRefused
 
     step = progress or (lambda _what: None)
@@ -511,27 +562,11 @@ def compute_bench(
                     preset = _PRESET_OF[car.name]
                     session.reconfigure({"sim_rig": {"suspension": preset}, "circuit_model": {"suspension": preset}})
                 for v in study.speeds:
-                    spec = {
-                        "road": {"type": "iso8608", "class": study.road_class, "speed": float(v),
-                                 "duration": float(duration), "seed": int(round(v))},
-                        "band_limit": float(band_limit),
-                    }  # fmt: skip
-                    record = session.run(spec, run_id=f"{car.name}-{v:g}", manifest={"speed": float(v)})
-                    if record.failed:
-                        raise GraphError(f"bench run {record.run_id} {record.outcome}: {record.reason}")
-                    # Every number from the run's bag: what the DAQ recorded and what the actuator played.
-                    data = record.data
-                    assert data.samples is not None
-                    got = Indices(**{i: rms(data.samples[i]) for i in INDICES})
-                    commands = data.topics[COMMAND_TOPIC]
-                    played_z = np.asarray(commands["displacement"], dtype=float)[commands["phase"] != PHASE_DONE]
-                    t = np.arange(played_z.size) / fs
-                    offline = time_response(car, (t, actuator_response(played_z, fs, servo))).rms()
-                    gaps = sum(record.result.sequence_gaps().values())
-                    rig = record.summaries.get("sim_rig", {})
+                    road = _iso_spec(study.road_class, float(v), duration, band_limit)
+                    run, rig = _bench_run(session, car, float(v), road, fs, servo)
                     bench_time += float(rig.get("bench_time_s", 0.0))
                     wall += float(rig.get("wall_time_s", 0.0))
-                    runs.append(BenchRun(car.name, float(v), record.run_id, got, offline, record.wall_time, gaps))
+                    runs.append(run)
                     step(f"{car.name}: bench run at {v:g} m/s")
         finally:
             session.close()
@@ -539,19 +574,13 @@ def compute_bench(
     finally:
         if tmp is not None:
             tmp.cleanup()
-    reference = cars[-1].name
-    change: dict[str, dict[str, dict[str, float]]] = {c.name: {} for c in cars[:-1]}
-    for v in study.speeds:
-        values = {r.name: r.rms.as_dict() for r in runs if r.speed == v}
-        for name, per in improvement(values, reference).items():
-            change[name][f"rms@{v:g}"] = per
     return BenchResults(
         mode=config.mode,
         executor=str(config.data.get("executor", "events")),
         duration=float(duration),
         band_limit=float(band_limit),
         runs=runs,
-        change_pct=change,
+        change_pct=_change_vs_reference(study, cars, runs),
         bump_answer=bump_answer,
         bringup_s=bringup,
         total_wall_s=time.perf_counter() - t_all,

@@ -201,6 +201,22 @@ def _choice_error(args: argparse.Namespace) -> str:
     return ""
 
 
+def _serve(graph: Graph, stop: threading.Event) -> int:
+    """Keep the graph up until ``stop``, a status line every ``STATUS_PERIOD_S``; a dead node ends it."""
+    next_status = time.monotonic()
+    while not stop.is_set():
+        if time.monotonic() >= next_status:
+            print(graph.status_line(), file=sys.stderr, flush=True)
+            next_status += STATUS_PERIOD_S
+        dead = [n for n, code in graph.exit_codes().items() if code is not None]
+        if dead:
+            print(f"fosusp up: node {dead[0]} exited unexpectedly; shutting down", file=sys.stderr)
+            return EXIT_FAILED
+        stop.wait(0.05)
+    print("fosusp up: stopping (interrupted)", file=sys.stderr, flush=True)
+    return 0
+
+
 def run(args: argparse.Namespace) -> int:
     wrong = _choice_error(args)
     if wrong:
@@ -252,18 +268,7 @@ def run(args: argparse.Namespace) -> int:
         _print_scheduling(graph)
         if spec is not None:
             return _play(session, spec, args.run_id, stop)
-        next_status = time.monotonic()
-        while not stop.is_set():
-            if time.monotonic() >= next_status:
-                print(graph.status_line(), file=sys.stderr, flush=True)
-                next_status += STATUS_PERIOD_S
-            dead = [n for n, code in graph.exit_codes().items() if code is not None]
-            if dead:
-                print(f"fosusp up: node {dead[0]} exited unexpectedly; shutting down", file=sys.stderr)
-                return EXIT_FAILED
-            stop.wait(0.05)
-        print("fosusp up: stopping (interrupted)", file=sys.stderr, flush=True)
-        return 0
+        return _serve(graph, stop)
     finally:
         forced = session.close()
         for s, handler in previous.items():

@@ -194,6 +194,63 @@ def _speeds(source: str, where: str, raw: object) -> tuple[float, ...]:
     return out
 
 
+def _roads(source: str, data: Mapping[str, Any]) -> tuple[dict[str, dict[str, Any]], dict[str, tuple[float, ...]]]:
+    """The campaign's roads by name (``road`` or ``roads``), and the speeds of those that give their own."""
+    if ("road" in data) == ("roads" in data):
+        raise _fail(source, "give either road (one road) or roads (name -> road), not both and not neither")
+    road_speeds: dict[str, tuple[float, ...]] = {}
+    if "road" in data:
+        one = _road(source, "road", data["road"])
+        return {road_name(one): one}, road_speeds
+    many = data["roads"]
+    if not isinstance(many, Mapping) or not many:
+        raise _fail(source, "roads must map road names to roads (type, class, duration, seed ...)")
+    roads: dict[str, dict[str, Any]] = {}
+    for rname, rspec in many.items():
+        if not isinstance(rname, str) or not _NAME.fullmatch(rname):
+            raise _fail(source, f"road name {rname!r} is not allowed: must be letters, digits, _ or -")
+        own = dict(rspec) if isinstance(rspec, Mapping) else rspec
+        own_speeds = own.pop("speeds", None) if isinstance(own, dict) else None
+        roads[rname] = _road(source, f"roads.{rname}", own)
+        if own_speeds is not None:
+            road_speeds[rname] = _speeds(source, f"roads.{rname}.speeds", own_speeds)
+    return roads, road_speeds
+
+
+def _run_matrix(
+    source: str,
+    suspensions: Mapping[str, str],
+    roads: Mapping[str, dict[str, Any]],
+    road_speeds: Mapping[str, tuple[float, ...]],
+    speeds: tuple[float, ...],
+    reps: int,
+    band_limit: float | None,
+    *,
+    one_road: bool,
+) -> list[CampaignRun]:
+    """Every run: suspension x road x speed x repetition, in that order; the ISO seed is the road's + rep."""
+    runs: list[CampaignRun] = []
+    seen: set[str] = set()
+    for sname, sspec in suspensions.items():
+        for rname, road in roads.items():
+            for speed in road_speeds.get(rname, speeds):
+                for rep in range(reps):
+                    rid = f"{sname}_v{speed:g}_r{rep}" if one_road else f"{sname}_{rname}_v{speed:g}_r{rep}"
+                    if rid in seen:
+                        raise _fail(source, f"duplicate run id {rid!r} (a speed, road or suspension is listed twice)")
+                    seen.add(rid)
+                    rroad: dict[str, Any] = {**road, "speed": speed}
+                    seed: int | None = None
+                    if road["type"] == "iso8608":
+                        seed = int(road.get("seed", 0)) + rep
+                        rroad["seed"] = seed
+                    spec: dict[str, Any] = {"road": rroad}
+                    if band_limit is not None:
+                        spec["band_limit"] = band_limit
+                    runs.append(CampaignRun(rid, sname, sspec, rname, speed, rep, seed, spec))
+    return runs
+
+
 def campaign_from_dict(data: object, *, source: str = "<dict>", base: Path | None = None) -> Campaign:
     """Validate a campaign mapping (see the module notes).
 
@@ -233,25 +290,7 @@ def campaign_from_dict(data: object, *, source: str = "<dict>", base: Path | Non
     policy = data.get("on_failure", "continue")
     if policy not in POLICIES:
         raise _fail(source, f"on_failure = {policy!r} is not allowed: must be one of {', '.join(POLICIES)}")
-    if ("road" in data) == ("roads" in data):
-        raise _fail(source, "give either road (one road) or roads (name -> road), not both and not neither")
-    road_speeds: dict[str, tuple[float, ...]] = {}
-    if "road" in data:
-        one = _road(source, "road", data["road"])
-        roads = {road_name(one): one}
-    else:
-        many = data["roads"]
-        if not isinstance(many, Mapping) or not many:
-            raise _fail(source, "roads must map road names to roads (type, class, duration, seed ...)")
-        roads = {}
-        for rname, rspec in many.items():
-            if not isinstance(rname, str) or not _NAME.fullmatch(rname):
-                raise _fail(source, f"road name {rname!r} is not allowed: must be letters, digits, _ or -")
-            own = dict(rspec) if isinstance(rspec, Mapping) else rspec
-            own_speeds = own.pop("speeds", None) if isinstance(own, dict) else None
-            roads[rname] = _road(source, f"roads.{rname}", own)
-            if own_speeds is not None:
-                road_speeds[rname] = _speeds(source, f"roads.{rname}.speeds", own_speeds)
+    roads, road_speeds = _roads(source, data)
     speeds = _speeds(source, "speeds", data["speeds"])
     reps = data.get("repetitions", 1)
     if isinstance(reps, bool) or not isinstance(reps, int) or not 1 <= reps <= 1000:
@@ -263,25 +302,8 @@ def campaign_from_dict(data: object, *, source: str = "<dict>", base: Path | Non
     bench = data.get("bench", {}) or {}
     if not isinstance(bench, Mapping) or set(bench) - {"nodes"}:
         raise _fail(source, "bench may hold only 'nodes' (overrides of the bench configuration's node sections)")
-    runs: list[CampaignRun] = []
-    seen: set[str] = set()
-    for sname, sspec in suspensions.items():
-        for rname, road in roads.items():
-            for speed in road_speeds.get(rname, speeds):
-                for rep in range(reps):
-                    rid = f"{sname}_v{speed:g}_r{rep}" if "road" in data else f"{sname}_{rname}_v{speed:g}_r{rep}"
-                    if rid in seen:
-                        raise _fail(source, f"duplicate run id {rid!r} (a speed, road or suspension is listed twice)")
-                    seen.add(rid)
-                    rroad: dict[str, Any] = {**road, "speed": speed}
-                    seed: int | None = None
-                    if road["type"] == "iso8608":
-                        seed = int(road.get("seed", 0)) + rep
-                        rroad["seed"] = seed
-                    spec: dict[str, Any] = {"road": rroad}
-                    if band_limit is not None:
-                        spec["band_limit"] = band_limit
-                    runs.append(CampaignRun(rid, sname, sspec, rname, speed, rep, seed, spec))
+    one_road = "road" in data
+    runs = _run_matrix(source, suspensions, roads, road_speeds, speeds, reps, band_limit, one_road=one_road)
     return Campaign(
         name=name,
         reference=str(reference),

@@ -33,7 +33,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
@@ -271,6 +271,88 @@ def _bounds(study: Study) -> list[tuple[str, float, float, bool]]:
     return out
 
 
+def _initial_sample(dim: int, opt: OptimizeOptions) -> NDArray[np.float64]:
+    """The scrambled Sobol sample on the unit box that seeds the archive, with the box's vertices."""
+    from scipy.stats import qmc  # type: ignore[import-untyped,unused-ignore]
+
+    sample: NDArray[np.float64] = qmc.Sobol(dim, scramble=True, rng=np.random.default_rng(opt.seed)).random(opt.initial)
+    if dim <= _MAX_VERTEX_DIM:
+        # Optima often sit on a bound (the softest spring allowed); differential evolution
+        # only approaches a bound, so the box's vertices join the sample.
+        vertices = np.array(np.meshgrid(*[[0.0, 1.0]] * dim, indexing="ij")).reshape(dim, -1).T
+        sample = np.concatenate([sample, vertices])
+    return sample
+
+
+def _tchebycheff(
+    cols: Sequence[int],
+    w: NDArray[np.float64],
+    *,
+    corner: bool,
+    ref: NDArray[np.float64],
+    scale: NDArray[np.float64],
+    rho: float,
+) -> Callable[[NDArray[np.float64]], NDArray[np.float64]]:
+    """The scalarised objective of weight ``w``: augmented Tchebycheff of the normalised columns ``cols``."""
+
+    def tcheby(f: NDArray[np.float64]) -> NDArray[np.float64]:
+        z = (f[:, cols] - ref) / scale
+        # A corner weight minimises one objective: a weighted sum, no reference needed.
+        head = z @ w if corner else np.max(w * z, axis=1)
+        out: NDArray[np.float64] = head + rho * np.sum(z, axis=1)
+        return out
+
+    return tcheby
+
+
+def _pareto_result(
+    study: Study,
+    opt: OptimizeOptions,
+    names: tuple[str, ...],
+    weights: NDArray[np.float64],
+    x_all: NDArray[np.float64],
+    f_all: NDArray[np.float64],
+    t0: float,
+) -> ParetoResult:
+    """The front of every design evaluated (parameters ``x_all``, columns ``f_all``), against the baseline."""
+    columns = [c for c, _ in study.value_columns()]
+    cols = [columns.index(c) for c in opt.objectives]
+    mask = pareto_mask(f_all[:, cols])
+    order = np.flatnonzero(mask)[np.argsort(f_all[mask, cols[0]], kind="stable")]
+    base_params = study.base_values()
+    base_obj = evaluate_point(study)
+    baseline = {**base_params, **base_obj}
+    bvec = np.array([base_obj[c] for c in opt.objectives])
+    fr = f_all[order][:, cols]
+    dominated_by = int(np.sum(np.all(fr <= bvec, axis=1) & np.any(fr < bvec, axis=1)))
+    gains = np.min(1.0 - fr / bvec, axis=1)
+    k = int(np.argmax(gains))
+    row = order[k]
+    common = {n: float(x_all[row, i]) for i, n in enumerate(names)}
+    common.update({c: float(f_all[row, i]) for i, c in enumerate(columns)})
+
+    def table(idx: NDArray[np.intp], extra: Mapping[str, NDArray[Any]]) -> ResultTable:
+        cols_out: dict[str, NDArray[Any]] = {n: x_all[idx, i] for i, n in enumerate(names)}
+        cols_out.update({c: f_all[idx, i] for i, c in enumerate(columns)})
+        cols_out.update(extra)
+        return ResultTable(cols_out, {"fosusp.study": study.name, "fosusp.objectives": ",".join(opt.objectives)})
+
+    every = np.arange(len(f_all))
+    return ParetoResult(
+        names=names,
+        objectives=opt.objectives,
+        front=table(order, {}),
+        evaluated=table(every, {"pareto": mask}),
+        baseline=baseline,
+        dominated_by=dominated_by,
+        common_gain=float(gains[k]),
+        common_point=common,
+        weights=weights,
+        options=opt,
+        seconds=time.perf_counter() - t0,
+    )
+
+
 def optimize(
     study: Study,
     *,
@@ -312,7 +394,6 @@ def optimize(
     True
     """
     from scipy.optimize import differential_evolution  # type: ignore[import-untyped,unused-ignore]
-    from scipy.stats import qmc  # type: ignore[import-untyped,unused-ignore]
 
     t0 = time.perf_counter()
     opt = options if options is not None else optimize_options(study)
@@ -336,13 +417,7 @@ def optimize(
     arch_u: list[NDArray[np.float64]] = []
     arch_f: list[NDArray[np.float64]] = []
     try:
-        sample = qmc.Sobol(len(names), scramble=True, rng=np.random.default_rng(opt.seed)).random(opt.initial)
-        if len(names) <= _MAX_VERTEX_DIM:
-            # Optima often sit on a bound (the softest spring allowed); differential evolution
-            # only approaches a bound, so the box's vertices join the sample.
-            vertices = np.array(np.meshgrid(*[[0.0, 1.0]] * len(names), indexing="ij")).reshape(len(names), -1).T
-            sample = np.concatenate([sample, vertices])
-        u0 = lo + sample * (hi - lo)
+        u0 = lo + _initial_sample(len(names), opt) * (hi - lo)
         f0 = _evaluate_batch(study, names, to_values(u0), ex)
         arch_u.append(u0)
         arch_f.append(f0)
@@ -362,18 +437,7 @@ def optimize(
                 ideal, scale = _normalisation(fc[pareto_mask(fc)])
                 ideal = ideal - 0.01 * scale
 
-            def tcheby(
-                f: NDArray[np.float64],
-                w: NDArray[np.float64] = w,
-                corner: bool = step < len(corners),
-                ref: NDArray[np.float64] = ideal,
-                scale: NDArray[np.float64] = scale,
-            ) -> NDArray[np.float64]:
-                z = (f[:, cols] - ref) / scale
-                # A corner weight minimises one objective: a weighted sum, no reference needed.
-                head = z @ w if corner else np.max(w * z, axis=1)
-                out: NDArray[np.float64] = head + opt.rho * np.sum(z, axis=1)
-                return out
+            tcheby = _tchebycheff(cols, w, corner=step < len(corners), ref=ideal, scale=scale, rho=opt.rho)
 
             def objective(xt: NDArray[np.float64], tcheby: Any = tcheby) -> NDArray[np.float64]:
                 u = np.atleast_2d(xt.T)
@@ -405,42 +469,8 @@ def optimize(
     finally:
         if own:
             ex.close()
-    u_all, f_all = np.concatenate(arch_u), np.concatenate(arch_f)
-    x_all = to_values(u_all)
-    mask = pareto_mask(f_all[:, cols])
-    order = np.flatnonzero(mask)[np.argsort(f_all[mask, cols[0]], kind="stable")]
-    base_params = study.base_values()
-    base_obj = evaluate_point(study)
-    baseline = {**base_params, **base_obj}
-    bvec = np.array([base_obj[c] for c in opt.objectives])
-    fr = f_all[order][:, cols]
-    dominated_by = int(np.sum(np.all(fr <= bvec, axis=1) & np.any(fr < bvec, axis=1)))
-    gains = np.min(1.0 - fr / bvec, axis=1)
-    k = int(np.argmax(gains))
-    row = order[k]
-    common = {n: float(x_all[row, i]) for i, n in enumerate(names)}
-    common.update({c: float(f_all[row, i]) for i, c in enumerate(columns)})
-
-    def table(idx: NDArray[np.intp], extra: Mapping[str, NDArray[Any]]) -> ResultTable:
-        cols_out: dict[str, NDArray[Any]] = {n: x_all[idx, i] for i, n in enumerate(names)}
-        cols_out.update({c: f_all[idx, i] for i, c in enumerate(columns)})
-        cols_out.update(extra)
-        return ResultTable(cols_out, {"fosusp.study": study.name, "fosusp.objectives": ",".join(opt.objectives)})
-
-    every = np.arange(len(f_all))
-    return ParetoResult(
-        names=names,
-        objectives=opt.objectives,
-        front=table(order, {}),
-        evaluated=table(every, {"pareto": mask}),
-        baseline=baseline,
-        dominated_by=dominated_by,
-        common_gain=float(gains[k]),
-        common_point=common,
-        weights=weights,
-        options=opt,
-        seconds=time.perf_counter() - t0,
-    )
+    u_all = np.concatenate(arch_u)
+    return _pareto_result(study, opt, names, weights, to_values(u_all), np.concatenate(arch_f), t0)
 
 
 # ---------------------------------------------------------------------------- tolerance
