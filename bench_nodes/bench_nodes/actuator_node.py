@@ -1,7 +1,7 @@
 """actuator_node: the run controller. Streams a checked road profile as displacement commands.
 
 Nothing else on the graph can move the actuator: it takes run specifications (a road
-definition or a profile file, :func:`fosusp_core.hil.run_spec_from_dict`) through its
+definition or a profile file, :func:`fosusp_core.run_spec.run_spec_from_dict`) through its
 ``start_run`` service, never setpoints. Every run is planned before anything moves
 (:func:`fosusp_core.actuation.plan_run`: cosine ramp-in and ramp-out, stroke, velocity,
 acceleration and e-stop travel checked sample by sample); an unsafe profile is refused with the
@@ -65,7 +65,7 @@ from bench_nodes.diagnostics import HealthCounters, watchdog_state
 from bench_nodes.polled import PolledSubscription
 from bench_nodes.qos import COMMAND, SENSOR, STATUS
 from bench_nodes.runtime import CIRCUIT_STATUS_TOPIC, BenchNode, run_node
-from fosusp_core import actuation, hil, pacing
+from fosusp_core import actuation, pacing, run_spec
 
 if TYPE_CHECKING:
     from collections.abc import Mapping
@@ -266,7 +266,7 @@ class ActuatorNode(BenchNode):
             return resp
         run_id = req.run_id or time.strftime("run-%Y%m%d-%H%M%S")
         try:
-            spec = hil.run_spec_from_yaml(req.spec_yaml)
+            spec = run_spec.run_spec_from_yaml(req.spec_yaml)
             profile = spec.profile(self.fs)
             p = self.params
             plan = actuation.plan_run(

@@ -5,7 +5,7 @@ Run as a plain script (not collected by pytest)::
     .venv/bin/python tests/benchmarks/bench_identify.py
 
 The record: 60 s of the shipped identification run (``config/runs/identify_noise.yaml``) on
-the bench's sampled loop offline (:func:`fosusp_core.hil.sampled_loop`: FO-ISD, network built on
+the bench's sampled loop offline (:func:`fosusp_core.offline_loop.sampled_loop`: FO-ISD, network built on
 the motor, the simulated bench's actuator and sensor noise). Both fits start from the same
 wrong design (k +20 %, c -30 %, alpha 0.70, beta 0.95) with the network's element values held,
 and fit k, c, b, alpha and beta:
@@ -29,10 +29,12 @@ import time
 from pathlib import Path
 
 import numpy as np
-from fosusp_core.hil import ActuatorDynamics, SensorModel, run_spec_from_yaml, sampled_loop
+from fosusp_core.hil import ActuatorDynamics, SensorModel
 from fosusp_core.identify import StrutRecord, identify_records
 from fosusp_core.networks import paper_network
+from fosusp_core.offline_loop import sampled_loop
 from fosusp_core.quarter_car import fo_isd
+from fosusp_core.run_spec import run_spec_from_yaml
 from fosusp_core.simulate import time_response
 from fosusp_core.strut_models import strut_model
 from scipy import optimize  # type: ignore[import-untyped]

@@ -125,7 +125,7 @@ def test_model_beside_every_measurement(campaign: tuple[Path, dict[str, str]], r
     from fosusp_core.quarter_car import preset
     from fosusp_core.simulate import rms_exact
 
-    from fosusp_core import hil
+    from fosusp_core import offline_loop
 
     out, _ = campaign
     runs = {r["run_id"]: r for r in _rows(report / "tables/runs.csv")}
@@ -134,7 +134,7 @@ def test_model_beside_every_measurement(campaign: tuple[Path, dict[str, str]], r
         data = read_run(out / "bags" / rid)
         car = preset(row["suspension"])
         mask = data.window(discard_start=RAMP_S, discard_end=RAMP_S)
-        loop = hil.sampled_loop(car, data.samples["actuator_disp"], 1000.0)  # (a), recomputed here
+        loop = offline_loop.sampled_loop(car, data.samples["actuator_disp"], 1000.0)  # (a), recomputed here
         exact = rms_exact(car, "C", 15.0)  # (b)
         for k, col in INDEX_COLS.items():
             u = col.split("_rms_")[1]

@@ -9,9 +9,11 @@ import numpy as np
 import pytest
 from fosusp_core.errors import ParameterError
 from fosusp_core.frf import lpm_frf, strut_frf
-from fosusp_core.hil import ActuatorDynamics, SensorModel, run_spec_from_dict, sampled_loop
+from fosusp_core.hil import ActuatorDynamics, SensorModel
 from fosusp_core.identify import FitError, StrutRecord, identify, identify_records
+from fosusp_core.offline_loop import sampled_loop
 from fosusp_core.quarter_car import fo_isd, integer_isd
+from fosusp_core.run_spec import run_spec_from_dict
 from fosusp_core.simulate import approximation_for
 from fosusp_core.strut_models import emulated_port_factor, strut_model
 

@@ -8,8 +8,10 @@ from pathlib import Path
 import fosusp_core.records as R
 import pytest
 from fosusp_bringup.cli import main
-from fosusp_core.hil import ActuatorDynamics, SensorModel, run_spec_from_yaml, sampled_loop
+from fosusp_core.hil import ActuatorDynamics, SensorModel
+from fosusp_core.offline_loop import sampled_loop
 from fosusp_core.quarter_car import fo_isd
+from fosusp_core.run_spec import run_spec_from_yaml
 
 ROOT = Path(__file__).resolve().parents[2]
 T0 = 1_780_000_000_000_000_000

@@ -22,7 +22,7 @@ from fosusp_core.quarter_car import INDICES, integer_isd, passive_reference
 from fosusp_core.road import iso_road
 from fosusp_core.simulate import bump_ptp, rms_exact, time_response
 
-from fosusp_core import hil
+from fosusp_core import hil, offline_loop, run_spec
 
 FS = 1000.0
 SERVO = hil.ActuatorDynamics(natural_frequency=80.0, damping=0.7, delay=0.001)  # config/bench_sim.yaml
@@ -94,17 +94,19 @@ def test_split_multiplies_back_to_the_gap() -> None:
     assert isinstance(s, GapSplit)
 
 
-def _bench_record(car: object, spec: hil.RunSpec, ramps: float = 1.0) -> tuple[np.ndarray, hil.LoopResponse]:
+def _bench_record(
+    car: object, spec: run_spec.RunSpec, ramps: float = 1.0
+) -> tuple[np.ndarray, offline_loop.LoopResponse]:
     """What the simulated bench records of a run: the commands and the sampled loop with servo and sensors."""
     z = spec.profile(FS).z
     n_ramp = round(ramps * FS)
     commands = z * cosine_window(z.size, n_ramp, n_ramp)
-    return commands, hil.sampled_loop(car, commands, FS, actuator=SERVO, sensors=SENSORS)  # type: ignore[arg-type]
+    return commands, offline_loop.sampled_loop(car, commands, FS, actuator=SERVO, sensors=SENSORS)  # type: ignore[arg-type]
 
 
 def test_random_road_run_is_split_into_road_window_and_strut() -> None:
     car = integer_isd()
-    spec = hil.run_spec_from_dict(
+    spec = run_spec.run_spec_from_dict(
         {"road": {"type": "iso8608", "class": "C", "speed": 15.0, "duration": 5.0, "seed": 4}, "band_limit": 15.0}
     )
     commands, bench = _bench_record(car, spec)
@@ -135,7 +137,7 @@ def test_random_road_run_is_split_into_road_window_and_strut() -> None:
 def test_bump_run_has_exact_peak_to_peak_and_no_window_spread() -> None:
     car = passive_reference()
     road = {"type": "bump", "height": 0.05, "length": 0.3, "speed": 10.0, "lead_in": 1.5, "duration": 3.0}
-    spec = hil.run_spec_from_dict({"road": road, "band_limit": 15.0})
+    spec = run_spec.run_spec_from_dict({"road": road, "band_limit": 15.0})
     commands, bench = _bench_record(car, spec)
     mask = (bench.t >= 1.0) & (bench.t <= bench.t[-1] - 1.0)
     pred = predict_run(car, spec, drive=bench["actuator_disp"], commanded=commands, window=mask, fs=FS, ramps=(1, 1))

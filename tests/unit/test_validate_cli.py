@@ -16,7 +16,7 @@ from fosusp_core.actuation import cosine_window
 from fosusp_core.metrics import transmissibility_h1
 from fosusp_core.quarter_car import integer_isd
 
-from fosusp_core import hil
+from fosusp_core import hil, offline_loop, run_spec
 
 ROOT = Path(__file__).resolve().parents[2]
 FS = 1000.0
@@ -31,9 +31,9 @@ def record(path: Path, duration: float) -> Path:
         "road": {"type": "iso8608", "class": "C", "speed": 15.0, "duration": duration, "seed": 5},
         "band_limit": 15.0,
     }
-    z = hil.run_spec_from_dict(spec).profile(FS).z
+    z = run_spec.run_spec_from_dict(spec).profile(FS).z
     commands = z * cosine_window(z.size, 1000, 1000)
-    loop = hil.sampled_loop(integer_isd(), commands, FS, actuator=SERVO, sensors=SENSORS)
+    loop = offline_loop.sampled_loop(integer_isd(), commands, FS, actuator=SERVO, sensors=SENSORS)
     channels = {name: loop.readings[:, i] for i, name in enumerate(hil.RIG_OUTPUTS)}
     channels["relative_velocity"] = channels.pop("rel_velocity")
     interfaces = R.load_interfaces(ROOT / "ros_ws" / "src" / "fosusp_interfaces" / "msg")

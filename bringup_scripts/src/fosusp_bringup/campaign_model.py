@@ -171,8 +171,8 @@ def predict(
         If the run's spec does not read, or its road does not give the record's samples.
     """
     from fosusp_core.errors import ParameterError
-    from fosusp_core.hil import run_spec_from_yaml
     from fosusp_core.model_gap import predict_run
+    from fosusp_core.run_spec import run_spec_from_yaml
 
     samples = data.samples
     if samples is None or data.manifest is None or not data.manifest.spec_yaml:

@@ -33,7 +33,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
@@ -42,20 +42,9 @@ import numpy as np
 from fosusp_core.errors import ParameterError, UnknownKeyError
 from fosusp_core.executors import Executor, ProcessPool
 from fosusp_core.quarter_car import INDICES
-from fosusp_core.sweep import (
-    Bounds,
-    ChunkTask,
-    Grid,
-    Progress,
-    Random,
-    ResultStore,
-    ResultTable,
-    Study,
-    SweepResult,
-    evaluate_chunk,
-    evaluate_point,
-    run_study,
-)
+from fosusp_core.result_stores import ResultStore, ResultTable
+from fosusp_core.study import Bounds, Grid, Random, Study
+from fosusp_core.sweep import ChunkTask, Progress, SweepResult, evaluate_chunk, evaluate_point, run_study
 
 if TYPE_CHECKING:
     from numpy.typing import NDArray
@@ -282,142 +271,52 @@ def _bounds(study: Study) -> list[tuple[str, float, float, bool]]:
     return out
 
 
-def optimize(
-    study: Study,
-    *,
-    options: OptimizeOptions | None = None,
-    executor: Executor | None = None,
-    progress: Progress | None = None,
-) -> ParetoResult:
-    """The Pareto front of ``options.objectives`` over the study's parameter ranges.
-
-    Parameters
-    ----------
-    study : Study
-        Base suspension, road, objectives, and parameters as ranges (``Grid`` ends or
-        ``Bounds``; ``scale: log`` searches in log10).
-    options : OptimizeOptions or None
-        Default :func:`optimize_options` of the study.
-    executor : Executor or None
-        Where populations are evaluated (default a process pool on all cores, closed at the end).
-    progress : Progress or None
-        Called with (runs done, runs total) after the initial sample and each run.
-
-    Returns
-    -------
-    ParetoResult
-
-    Raises
-    ------
-    ParameterError
-        If a parameter is not a range.
-
-    Examples
-    --------
-    >>> from fosusp_core.sweep import study_from_dict
-    >>> from fosusp_core.executors import InProcessExecutor
-    >>> s = study_from_dict({"base": "fo_isd", "parameters": {"c": {"lo": 500.0, "hi": 3000.0}}}, purpose="optimize")
-    >>> r = optimize(s, options=OptimizeOptions(divisions=1, popsize=4, maxiter=2, initial=8),
-    ...              executor=InProcessExecutor())
-    >>> len(r.front) > 0
-    True
-    """
-    from scipy.optimize import differential_evolution  # type: ignore[import-untyped,unused-ignore]
+def _initial_sample(dim: int, opt: OptimizeOptions) -> NDArray[np.float64]:
+    """The scrambled Sobol sample on the unit box that seeds the archive, with the box's vertices."""
     from scipy.stats import qmc  # type: ignore[import-untyped,unused-ignore]
 
-    t0 = time.perf_counter()
-    opt = options if options is not None else optimize_options(study)
-    spec = _bounds(study)
-    names = tuple(n for n, *_ in spec)
-    lo = np.array([math.log10(a) if log else a for _, a, _, log in spec])
-    hi = np.array([math.log10(b) if log else b for _, _, b, log in spec])
-    logs = np.array([log for *_, log in spec])
+    sample: NDArray[np.float64] = qmc.Sobol(dim, scramble=True, rng=np.random.default_rng(opt.seed)).random(opt.initial)
+    if dim <= _MAX_VERTEX_DIM:
+        # Optima often sit on a bound (the softest spring allowed); differential evolution
+        # only approaches a bound, so the box's vertices join the sample.
+        vertices = np.array(np.meshgrid(*[[0.0, 1.0]] * dim, indexing="ij")).reshape(dim, -1).T
+        sample = np.concatenate([sample, vertices])
+    return sample
+
+
+def _tchebycheff(
+    cols: Sequence[int],
+    w: NDArray[np.float64],
+    *,
+    corner: bool,
+    ref: NDArray[np.float64],
+    scale: NDArray[np.float64],
+    rho: float,
+) -> Callable[[NDArray[np.float64]], NDArray[np.float64]]:
+    """The scalarised objective of weight ``w``: augmented Tchebycheff of the normalised columns ``cols``."""
+
+    def tcheby(f: NDArray[np.float64]) -> NDArray[np.float64]:
+        z = (f[:, cols] - ref) / scale
+        # A corner weight minimises one objective: a weighted sum, no reference needed.
+        head = z @ w if corner else np.max(w * z, axis=1)
+        out: NDArray[np.float64] = head + rho * np.sum(z, axis=1)
+        return out
+
+    return tcheby
+
+
+def _pareto_result(
+    study: Study,
+    opt: OptimizeOptions,
+    names: tuple[str, ...],
+    weights: NDArray[np.float64],
+    x_all: NDArray[np.float64],
+    f_all: NDArray[np.float64],
+    t0: float,
+) -> ParetoResult:
+    """The front of every design evaluated (parameters ``x_all``, columns ``f_all``), against the baseline."""
     columns = [c for c, _ in study.value_columns()]
     cols = [columns.index(c) for c in opt.objectives]
-
-    def to_values(u: NDArray[np.float64]) -> NDArray[np.float64]:
-        x = np.array(u, dtype=float)
-        x[:, logs] = 10.0 ** x[:, logs]
-        return x
-
-    own = executor is None
-    ex: Executor = ProcessPool() if executor is None else executor
-    weights = simplex_weights(len(cols), opt.divisions)
-    total = 1 + len(weights)
-    arch_u: list[NDArray[np.float64]] = []
-    arch_f: list[NDArray[np.float64]] = []
-    try:
-        sample = qmc.Sobol(len(names), scramble=True, rng=np.random.default_rng(opt.seed)).random(opt.initial)
-        if len(names) <= _MAX_VERTEX_DIM:
-            # Optima often sit on a bound (the softest spring allowed); differential evolution
-            # only approaches a bound, so the box's vertices join the sample.
-            vertices = np.array(np.meshgrid(*[[0.0, 1.0]] * len(names), indexing="ij")).reshape(len(names), -1).T
-            sample = np.concatenate([sample, vertices])
-        u0 = lo + sample * (hi - lo)
-        f0 = _evaluate_batch(study, names, to_values(u0), ex)
-        arch_u.append(u0)
-        arch_f.append(f0)
-        if progress is not None:
-            progress(1, total)
-        ideal, scale = _normalisation(f0[:, cols])
-        pop = max(5, opt.popsize * len(names))
-        corners = [j for j, w in enumerate(weights) if w.max() == 1.0]
-        others = [j for j in range(len(weights)) if j not in corners]
-        for step, j in enumerate(corners + others):
-            w = weights[j]
-            if step == len(corners):
-                # The single-objective runs found the ideal point; put the reference a little
-                # below it: a Tchebycheff reference that some design beats turns max(w z) into
-                # 0 for zero weights and the run optimises the augmentation term alone.
-                fc = np.concatenate(arch_f)[:, cols]
-                ideal, scale = _normalisation(fc[pareto_mask(fc)])
-                ideal = ideal - 0.01 * scale
-
-            def tcheby(
-                f: NDArray[np.float64],
-                w: NDArray[np.float64] = w,
-                corner: bool = step < len(corners),
-                ref: NDArray[np.float64] = ideal,
-                scale: NDArray[np.float64] = scale,
-            ) -> NDArray[np.float64]:
-                z = (f[:, cols] - ref) / scale
-                # A corner weight minimises one objective: a weighted sum, no reference needed.
-                head = z @ w if corner else np.max(w * z, axis=1)
-                out: NDArray[np.float64] = head + opt.rho * np.sum(z, axis=1)
-                return out
-
-            def objective(xt: NDArray[np.float64], tcheby: Any = tcheby) -> NDArray[np.float64]:
-                u = np.atleast_2d(xt.T)
-                f = _evaluate_batch(study, names, to_values(u), ex)
-                arch_u.append(u)
-                arch_f.append(f)
-                g: NDArray[np.float64] = tcheby(f)
-                return g
-
-            all_u, all_f = np.concatenate(arch_u), np.concatenate(arch_f)
-            _, first = np.unique(all_u, axis=0, return_index=True)
-            cand = np.sort(first)
-            best = cand[np.argsort(tcheby(all_f[cand]), kind="stable")[:pop]]
-            init = all_u[best] if best.size >= 5 else "sobol"
-            differential_evolution(
-                objective,
-                bounds=list(zip(lo, hi)),
-                popsize=opt.popsize,
-                maxiter=opt.maxiter,
-                init=init,
-                rng=opt.seed + 1 + j,
-                polish=False,
-                vectorized=True,
-                updating="deferred",
-                tol=0.0,
-            )
-            if progress is not None:
-                progress(2 + step, total)
-    finally:
-        if own:
-            ex.close()
-    u_all, f_all = np.concatenate(arch_u), np.concatenate(arch_f)
-    x_all = to_values(u_all)
     mask = pareto_mask(f_all[:, cols])
     order = np.flatnonzero(mask)[np.argsort(f_all[mask, cols[0]], kind="stable")]
     base_params = study.base_values()
@@ -452,6 +351,126 @@ def optimize(
         options=opt,
         seconds=time.perf_counter() - t0,
     )
+
+
+def optimize(
+    study: Study,
+    *,
+    options: OptimizeOptions | None = None,
+    executor: Executor | None = None,
+    progress: Progress | None = None,
+) -> ParetoResult:
+    """The Pareto front of ``options.objectives`` over the study's parameter ranges.
+
+    Parameters
+    ----------
+    study : Study
+        Base suspension, road, objectives, and parameters as ranges (``Grid`` ends or
+        ``Bounds``; ``scale: log`` searches in log10).
+    options : OptimizeOptions or None
+        Default :func:`optimize_options` of the study.
+    executor : Executor or None
+        Where populations are evaluated (default a process pool on all cores, closed at the end).
+    progress : Progress or None
+        Called with (runs done, runs total) after the initial sample and each run.
+
+    Returns
+    -------
+    ParetoResult
+
+    Raises
+    ------
+    ParameterError
+        If a parameter is not a range.
+
+    Examples
+    --------
+    >>> from fosusp_core.study_parse import study_from_dict
+    >>> from fosusp_core.executors import InProcessExecutor
+    >>> s = study_from_dict({"base": "fo_isd", "parameters": {"c": {"lo": 500.0, "hi": 3000.0}}}, purpose="optimize")
+    >>> r = optimize(s, options=OptimizeOptions(divisions=1, popsize=4, maxiter=2, initial=8),
+    ...              executor=InProcessExecutor())
+    >>> len(r.front) > 0
+    True
+    """
+    from scipy.optimize import differential_evolution  # type: ignore[import-untyped,unused-ignore]
+
+    t0 = time.perf_counter()
+    opt = options if options is not None else optimize_options(study)
+    spec = _bounds(study)
+    names = tuple(n for n, *_ in spec)
+    lo = np.array([math.log10(a) if log else a for _, a, _, log in spec])
+    hi = np.array([math.log10(b) if log else b for _, _, b, log in spec])
+    logs = np.array([log for *_, log in spec])
+    columns = [c for c, _ in study.value_columns()]
+    cols = [columns.index(c) for c in opt.objectives]
+
+    def to_values(u: NDArray[np.float64]) -> NDArray[np.float64]:
+        x = np.array(u, dtype=float)
+        x[:, logs] = 10.0 ** x[:, logs]
+        return x
+
+    own = executor is None
+    ex: Executor = ProcessPool() if executor is None else executor
+    weights = simplex_weights(len(cols), opt.divisions)
+    total = 1 + len(weights)
+    arch_u: list[NDArray[np.float64]] = []
+    arch_f: list[NDArray[np.float64]] = []
+    try:
+        u0 = lo + _initial_sample(len(names), opt) * (hi - lo)
+        f0 = _evaluate_batch(study, names, to_values(u0), ex)
+        arch_u.append(u0)
+        arch_f.append(f0)
+        if progress is not None:
+            progress(1, total)
+        ideal, scale = _normalisation(f0[:, cols])
+        pop = max(5, opt.popsize * len(names))
+        corners = [j for j, w in enumerate(weights) if w.max() == 1.0]
+        others = [j for j in range(len(weights)) if j not in corners]
+        for step, j in enumerate(corners + others):
+            w = weights[j]
+            if step == len(corners):
+                # The single-objective runs found the ideal point; put the reference a little
+                # below it: a Tchebycheff reference that some design beats turns max(w z) into
+                # 0 for zero weights and the run optimises the augmentation term alone.
+                fc = np.concatenate(arch_f)[:, cols]
+                ideal, scale = _normalisation(fc[pareto_mask(fc)])
+                ideal = ideal - 0.01 * scale
+
+            tcheby = _tchebycheff(cols, w, corner=step < len(corners), ref=ideal, scale=scale, rho=opt.rho)
+
+            def objective(xt: NDArray[np.float64], tcheby: Any = tcheby) -> NDArray[np.float64]:
+                u = np.atleast_2d(xt.T)
+                f = _evaluate_batch(study, names, to_values(u), ex)
+                arch_u.append(u)
+                arch_f.append(f)
+                g: NDArray[np.float64] = tcheby(f)
+                return g
+
+            all_u, all_f = np.concatenate(arch_u), np.concatenate(arch_f)
+            _, first = np.unique(all_u, axis=0, return_index=True)
+            cand = np.sort(first)
+            best = cand[np.argsort(tcheby(all_f[cand]), kind="stable")[:pop]]
+            init = all_u[best] if best.size >= 5 else "sobol"
+            differential_evolution(
+                objective,
+                bounds=list(zip(lo, hi)),
+                popsize=opt.popsize,
+                maxiter=opt.maxiter,
+                init=init,
+                rng=opt.seed + 1 + j,
+                polish=False,
+                vectorized=True,
+                updating="deferred",
+                tol=0.0,
+            )
+            if progress is not None:
+                progress(2 + step, total)
+    finally:
+        if own:
+            ex.close()
+    u_all = np.concatenate(arch_u)
+    return _pareto_result(study, opt, names, weights, to_values(u_all), np.concatenate(arch_f), t0)
 
 
 # ---------------------------------------------------------------------------- tolerance
@@ -586,7 +605,7 @@ def tolerance(
     Parameters
     ----------
     study : Study
-        A study whose parameters are all :class:`~fosusp_core.sweep.Random` draws, e.g. from
+        A study whose parameters are all :class:`~fosusp_core.study.Random` draws, e.g. from
         ``load_study(path, purpose="tolerance")``.
     executor, store, progress, chunk_size
         As for :func:`fosusp_core.sweep.run_study` (the sample is cached and resumable).
@@ -602,7 +621,7 @@ def tolerance(
 
     Examples
     --------
-    >>> from fosusp_core.sweep import study_from_dict
+    >>> from fosusp_core.study_parse import study_from_dict
     >>> from fosusp_core.executors import InProcessExecutor
     >>> s = study_from_dict({"base": "fo_isd", "samples": 100, "parameters": {
     ...     "network.R1": {"random": "uniform", "tol": 0.05},

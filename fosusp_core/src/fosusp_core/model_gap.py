@@ -3,7 +3,7 @@
 A bench run is compared with two predictions (docs/PHYSICS.md §9.1):
 
 - **(a) the model on the measured drive**: the bench's sampled loop
-  (:func:`fosusp_core.hil.sampled_loop`) driven by the actuator displacement the rig's LVDT
+  (:func:`fosusp_core.offline_loop.sampled_loop`) driven by the actuator displacement the rig's LVDT
   read, one sample per DAQ sample, so it is sampled as the rig samples it. It says what the
   strut should have done with what the rig actually played.
 - **(b) the exact model on the requested road**: what the design promised. For an ISO 8608
@@ -65,7 +65,8 @@ from fosusp_core.simulate import DEFAULT_BAND, DEFAULT_CELLS, Indices, rms_exact
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike, NDArray
 
-    from fosusp_core.hil import DriveDynamics, RunSpec
+    from fosusp_core.hil import DriveDynamics
+    from fosusp_core.run_spec import RunSpec
 
 __all__ = [
     "PREDICTIONS",
@@ -194,7 +195,7 @@ class BenchLoop:
     Parameters
     ----------
     electrical : {"emulated", "built"}
-        The rig's ``electrical`` setting (:func:`fosusp_core.hil.sampled_loop`).
+        The rig's ``electrical`` setting (:func:`fosusp_core.offline_loop.sampled_loop`).
     drive : DriveDynamics or None
         The emulated drive's delay and lag (``None``: ideal).
     cells : int
@@ -278,7 +279,7 @@ def predict_run(
         give as many samples as the record.
     """
     from fosusp_core.actuation import cosine_window
-    from fosusp_core.hil import sampled_loop
+    from fosusp_core.offline_loop import sampled_loop
 
     mask = np.asarray(window, dtype=bool)
     n = mask.size
