@@ -245,21 +245,40 @@ def recover(path: str | Path, *, out: str | Path | None = None) -> RecoveryRepor
     return report
 
 
+@dataclass
+class _Tally:
+    """The messages copied so far: per topic their count and first and last log time [ns]."""
+
+    counts: dict[str, int] = field(default_factory=dict)
+    first: dict[str, int] = field(default_factory=dict)
+    last: dict[str, int] = field(default_factory=dict)
+    first_ns: int | None = None
+    last_ns: int | None = None
+
+    def add(self, topic: str, log_time: int) -> None:
+        self.counts[topic] = self.counts.get(topic, 0) + 1
+        self.first.setdefault(topic, log_time)
+        self.last[topic] = log_time
+        self.first_ns = log_time if self.first_ns is None else min(self.first_ns, log_time)
+        self.last_ns = log_time if self.last_ns is None else max(self.last_ns, log_time)
+
+    def rates_hz(self) -> dict[str, float]:
+        """Mean message rate of each topic over its own span [Hz] (0 for a single message)."""
+        c, f, la = self.counts, self.first, self.last
+        return {t: (c[t] - 1) / ((la[t] - f[t]) / 1e9) if la[t] > f[t] else 0.0 for t in c}
+
+
 def _rebuild(mcap: Path, dest: Path, *, output: Path) -> RecoveryReport:
     size = mcap.stat().st_size
     schemas: dict[int, Schema] = {}
     channels: dict[int, Channel] = {}
     topic_of: dict[int, str] = {}
-    counts: dict[str, int] = {}
-    first: dict[str, int] = {}
-    last: dict[str, int] = {}
+    tally = _Tally()
     manifest: RunManifest | None = None
     chunk_bounds: Chunking | None = None
     writer: BagWriter | None = None
     good = 0
     chunks = bad = 0
-    first_ns: int | None = None
-    last_ns: int | None = None
     try:
         with mcap.open("rb") as f:
             records = StreamReader(f, emit_chunks=True, record_size_limit=max(size, 1)).records
@@ -289,11 +308,7 @@ def _rebuild(mcap: Path, dest: Path, *, output: Path) -> RecoveryReport:
                                     topic_of[r.channel_id] = _add_topic(writer, channels, schemas, r.channel_id, mcap)
                                 topic = topic_of[r.channel_id]
                                 writer.write(topic, r.log_time, r.data)
-                                counts[topic] = counts.get(topic, 0) + 1
-                                first.setdefault(topic, r.log_time)
-                                last[topic] = r.log_time
-                                first_ns = r.log_time if first_ns is None else min(first_ns, r.log_time)
-                                last_ns = r.log_time if last_ns is None else max(last_ns, r.log_time)
+                                tally.add(topic, r.log_time)
                         chunks += 1
                     good = pos
             except BagError:
@@ -306,31 +321,46 @@ def _rebuild(mcap: Path, dest: Path, *, output: Path) -> RecoveryReport:
                     raise BagError(message) from err
         if writer is None:
             raise BagError(f"{mcap}: holds no complete chunk with messages: nothing to recover")
-        tail = size - good
-        partial = _partial_chunk(mcap, good, size) if tail else None
-        assert last_ns is not None and first_ns is not None
-        rates = {t: (counts[t] - 1) / ((last[t] - first[t]) / 1e9) if last[t] > first[t] else 0.0 for t in counts}
-        bound = chunk_bounds.chunk_span_s if chunk_bounds is not None else None
-        report = RecoveryReport(
-            source=mcap,
-            output=output,
-            messages=dict(counts),
-            chunks=chunks,
-            bad_chunks=bad,
-            first_ns=first_ns,
-            last_good_ns=last_ns,
-            tail_bytes=tail,
-            partial_chunk=partial,
-            loss_bound_s=bound,
-            rates_hz=rates,
-        )
-        reason = f"writer died; recovered {report.total_messages} messages up to {iso_time(last_ns)}"
-        writer.close("recovered", ended_ns=last_ns, reason=reason)
-        return dataclasses.replace(report, manifest=writer.manifest)
+        return _close_recovered(writer, mcap, output, tally, chunks, bad, good, size, chunk_bounds)
     except BaseException:
         if writer is not None:
             writer.abort()
         raise
+
+
+def _close_recovered(
+    writer: BagWriter,
+    mcap: Path,
+    output: Path,
+    tally: _Tally,
+    chunks: int,
+    bad: int,
+    good: int,
+    size: int,
+    chunk_bounds: Chunking | None,
+) -> RecoveryReport:
+    """Close the rebuilt bag as recovered and report what was kept (``good`` bytes of ``size``)."""
+    tail = size - good
+    partial = _partial_chunk(mcap, good, size) if tail else None
+    last_ns = tally.last_ns
+    assert last_ns is not None and tally.first_ns is not None
+    bound = chunk_bounds.chunk_span_s if chunk_bounds is not None else None
+    report = RecoveryReport(
+        source=mcap,
+        output=output,
+        messages=dict(tally.counts),
+        chunks=chunks,
+        bad_chunks=bad,
+        first_ns=tally.first_ns,
+        last_good_ns=last_ns,
+        tail_bytes=tail,
+        partial_chunk=partial,
+        loss_bound_s=bound,
+        rates_hz=tally.rates_hz(),
+    )
+    reason = f"writer died; recovered {report.total_messages} messages up to {iso_time(last_ns)}"
+    writer.close("recovered", ended_ns=last_ns, reason=reason)
+    return dataclasses.replace(report, manifest=writer.manifest)
 
 
 def _new_writer(
