@@ -29,7 +29,7 @@ from fosusp_core.metrics import rms
 from fosusp_core.quarter_car import INDICES
 from fosusp_core.records._cdr import Decoded, Payloads, decode
 from fosusp_core.records._interfaces import DAQ_SAMPLES
-from fosusp_core.records._manifest import RunManifest
+from fosusp_core.records._manifest import RunManifest, iso_time
 from fosusp_core.records._writer import CHUNKING_KEY, DAQ_TOPIC
 from fosusp_core.simulate import Indices
 from fosusp_core.yaml_files import load_yaml_file, load_yaml_text
@@ -50,6 +50,8 @@ __all__ = [
     "Samples",
     "RunData",
     "BagLayout",
+    "ChunkPlace",
+    "chunk_data",
     "locate_bag",
     "mcap_problem",
     "read_run",
@@ -436,6 +438,79 @@ def _walk_chunk(data: bytes) -> dict[int, tuple[NDArray[np.int64], NDArray[np.in
     return {cid: (np.array(lg, dtype=np.int64), np.array(of, dtype=np.int64)) for cid, (lg, of) in found.items()}
 
 
+@dataclass(frozen=True)
+class ChunkPlace:
+    """Where a chunk is, for a message naming it: file, number, byte offset, log-time range.
+
+    Attributes
+    ----------
+    path : Path
+        The MCAP file.
+    number, count : int
+        The chunk's position in the file (from 1 in messages) and how many chunks it has
+        (0 when unknown, as in a file read front to back).
+    offset : int
+        Byte offset of the chunk record.
+    start_ns, end_ns : int
+        Log time of the chunk's first and last message [ns since the epoch].
+    """
+
+    path: Path
+    number: int
+    count: int
+    offset: int
+    start_ns: int
+    end_ns: int
+
+    @property
+    def time_range(self) -> str:
+        """The chunk's log-time range as ISO 8601 UTC text."""
+        return f"{iso_time(self.start_ns)} .. {iso_time(self.end_ns)}"
+
+    def damaged(self, why: str) -> str:
+        """One line: this chunk is damaged, and why."""
+        of = f" of {self.count}" if self.count else ""
+        return (
+            f"{self.path}: chunk {self.number + 1}{of} (byte {self.offset}, log time {self.time_range}) "
+            f"is damaged: {why}"
+        )
+
+
+def chunk_data(raw: bytes, where: ChunkPlace) -> bytes:
+    """The uncompressed records of the chunk record ``raw`` (opcode first), CRC checked.
+
+    Raises
+    ------
+    BagError
+        Naming the chunk and its time range if the record is cut short, its compression is
+        unknown, its data does not decompress, or its CRC32 differs from ``uncompressed_crc``
+        (a CRC of 0 means "not computed" in MCAP and is not checked).
+    """
+    try:
+        size, crc, clen = struct.unpack_from("<QII", raw, 25)
+        compression = raw[41 : 41 + clen].decode()
+        (body_len,) = struct.unpack_from("<Q", raw, 41 + clen)
+    except (struct.error, UnicodeDecodeError) as err:
+        raise BagError(where.damaged(f"unreadable chunk header ({_one_line(err)})")) from err
+    body = raw[49 + clen : 49 + clen + body_len]
+    if len(body) != body_len:
+        raise BagError(where.damaged("its data is cut short"))
+    if compression == "zstd":
+        try:
+            data = zstd.decompress(body)
+        except Exception as err:  # ZstdError and kin: damaged compressed data
+            raise BagError(where.damaged(f"its zstd data does not decompress ({_one_line(err)})")) from err
+    elif compression == "":
+        data = body
+    else:
+        raise BagError(where.damaged(f"compression {compression!r} is not supported (zstd or none)"))
+    if len(data) != size:
+        raise BagError(where.damaged(f"{len(data)} bytes uncompressed, its header says {size}"))
+    if crc and zlib.crc32(data) != crc:
+        raise BagError(where.damaged(f"CRC32 {zlib.crc32(data):08x} of its data differs from the recorded {crc:08x}"))
+    return data
+
+
 def _read_mcap_fast(
     path: Path, topics: Mapping[str, str]
 ) -> tuple[dict[str, list[Payloads]], dict[str, list[NDArray[np.int64]]]]:
@@ -447,28 +522,20 @@ def _read_mcap_fast(
         if summary is None:
             raise BagError(f"{path}: MCAP file has no summary section (writer killed?); run `fosusp bag recover`")
         wanted = {cid: ch.topic for cid, ch in summary.channels.items() if ch.topic in topics}
-        for ci in sorted(summary.chunk_indexes, key=lambda c: c.chunk_start_offset):
+        indexes = sorted(summary.chunk_indexes, key=lambda c: c.chunk_start_offset)
+        for k, ci in enumerate(indexes):
             indexed = bool(ci.message_index_offsets)
             ids = [cid for cid in ci.message_index_offsets if cid in wanted]
             if indexed and not ids:
                 continue
+            where = ChunkPlace(path, k, len(indexes), ci.chunk_start_offset, ci.message_start_time, ci.message_end_time)
             f.seek(ci.chunk_start_offset)
             raw = f.read(ci.chunk_length + ci.message_index_length)
             if len(raw) != ci.chunk_length + ci.message_index_length or raw[0] != _CHUNK:
-                raise BagError(f"{path}: chunk at byte {ci.chunk_start_offset} is truncated or not a chunk")
-            crc = struct.unpack_from("<I", raw, 33)[0]
-            (clen,) = struct.unpack_from("<I", raw, 37)
-            compression = raw[41 : 41 + clen].decode()
-            (size,) = struct.unpack_from("<Q", raw, 41 + clen)
-            body = raw[49 + clen : 49 + clen + size]
-            if compression == "zstd":
-                data = zstd.decompress(body)
-            elif compression == "":
-                data = body
-            else:
-                raise BagError(f"{path}: chunk compression {compression!r} is not supported (zstd or none)")
-            if len(data) != ci.uncompressed_size or (crc and zlib.crc32(data) != crc):
-                raise BagError(f"{path}: chunk at byte {ci.chunk_start_offset} is corrupt (size or CRC mismatch)")
+                raise BagError(where.damaged("truncated or not a chunk record"))
+            data = chunk_data(raw, where)
+            if len(data) != ci.uncompressed_size:
+                raise BagError(where.damaged(f"{len(data)} bytes uncompressed, the index says {ci.uncompressed_size}"))
             buf = np.frombuffer(data, dtype=np.uint8)
             index = _message_index(raw, ci.message_index_offsets, ci.chunk_start_offset, ids, path) if indexed else {}
             if not indexed:  # a writer that wrote no message index: walk the chunk's records

@@ -24,6 +24,9 @@ the open chunk holds at most ``chunk_span`` plus one message period of data: wit
 the file is flushed to the operating system (a killed process loses nothing the kernel has);
 ``fsync=True`` also forces it to the disk, for power cuts, at one ``fsync`` per chunk.
 
+Every chunk carries the CRC32 of its uncompressed records (MCAP ``uncompressed_crc``), so a
+reader detects a flipped bit and names the damaged chunk instead of returning a wrong value.
+
 The run manifest goes into the MCAP file as a metadata record before the first chunk (so a
 crashed bag still says what it holds) and, with the run's end and outcome, into the rosbag2
 ``custom_data`` when the bag is closed.
@@ -34,7 +37,9 @@ from __future__ import annotations
 import contextlib
 import math
 import os
+import struct
 import time
+import zlib
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from io import BytesIO
@@ -185,6 +190,9 @@ START_METADATA = "fosusp"
 """Name of the MCAP metadata record written before the first chunk."""
 CHUNKING_KEY = "fosusp.chunking"
 
+_CHUNK_CRC_AT = 33
+"""Byte offset of ``uncompressed_crc`` in an MCAP chunk record: opcode 1, length 8, start, end and size 8 each."""
+
 
 def _example(typestore: Typestore, msgtype: str, n: int, frame_id: str, text: str = "x" * 32) -> object:
     """A message of ``msgtype`` with sequences of ``n`` elements and strings ``text``."""
@@ -311,7 +319,15 @@ class _BoundedMcapWriter(McapWriter):
             self.close_chunk()
 
     def close_chunk(self) -> None:
+        # rosbags writes uncompressed_crc = 0 (unchecked); the CRC32 of the uncompressed records
+        # goes into the chunk header afterwards, so every reader can detect a damaged chunk.
+        crc = zlib.crc32(self.chunk.bio.getbuffer())
+        start = self.bio.tell()
         super().close_chunk()
+        end = self.bio.tell()
+        self.bio.seek(start + _CHUNK_CRC_AT)
+        self.bio.write(struct.pack("<I", crc))
+        self.bio.seek(end)
         self._sync()
 
 
