@@ -262,7 +262,7 @@ def test_bad_input_is_one_line_and_exit_2(
             assert rc == 2, (name, args, err)
             assert out == "" and err.count("\n") == 1 and str(path) in err, (name, err)
             assert not (tmp_path / "x").exists()
-        if name not in ("truncated MCAP",):
+        if name not in ("truncated MCAP", "broken metadata.yaml"):  # both are salvaged (test_bag_integrity.py)
             rc, out, err = call(capsys, "bag", "recover", path)
             assert rc == 2 and err.count("\n") == 1, (name, err)
     rc, _, err = call(capsys, "replay", bag[0], "--discard", "5,5")

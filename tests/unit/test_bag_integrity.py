@@ -9,6 +9,7 @@ reports are checked against it.
 from __future__ import annotations
 
 import contextlib
+import json
 import sys
 import zlib
 from pathlib import Path
@@ -101,3 +102,110 @@ def test_a_flipped_bit_in_the_data_is_detected(intact: tuple[Path, dict[str, np.
         mcap.write_bytes(bytes(damaged))
         with pytest.raises(BagError, match=r"chunk 4 of \d+ \(byte \d+, log time .* \.\. .*\) is damaged"):
             R.read_run(bag)
+
+
+# ---------------------------------------------------------------------------- recover counts the true loss
+def counts_of(bag: Path) -> dict[str, int]:
+    """Messages per topic; a declared topic without messages is not rebuilt, so it is left out."""
+    return {t: a.count for t, a in R.read_run(bag).topics.items() if a.count}
+
+
+@pytest.mark.parametrize("fraction", [0.1, 0.18, 0.27, 0.35, 0.44, 0.52, 0.61, 0.73, 0.82, 0.9])
+def test_recover_reports_the_true_loss_of_a_cut_bag(
+    intact: tuple[Path, dict[str, np.ndarray]], tmp_path: Path, fraction: float
+) -> None:
+    full = counts_of(intact[0])
+    bag = copy_bag(intact[0], tmp_path / "run_i")
+    mcap = bag / "run_i.mcap"
+    raw = mcap.read_bytes()
+    mcap.write_bytes(raw[: int(fraction * len(raw))])
+    report = R.recover(bag, out=tmp_path / "rec")
+    kept = counts_of(tmp_path / "rec")
+    true_loss = {t: full[t] - kept.get(t, 0) for t in full}
+    assert report.expected_from == "metadata.yaml"
+    lost = report.lost_messages()
+    assert lost is not None and {t: n for t, n in lost.items() if t in full} == true_loss
+    assert sum(true_loss.values()) > 0 and report.max_lost_messages() == {}
+    assert f"{sum(true_loss.values())} of {sum(full.values())} messages" in report.describe()
+
+
+def test_recover_of_a_cut_in_the_summary_reports_no_loss(
+    intact: tuple[Path, dict[str, np.ndarray]], tmp_path: Path
+) -> None:
+    bag = copy_bag(intact[0], tmp_path / "run_i")
+    mcap = bag / "run_i.mcap"
+    mcap.write_bytes(mcap.read_bytes()[:-30])  # the footer and the end magic
+    report = R.recover(bag, out=tmp_path / "rec")
+    lost = report.lost_messages()
+    assert lost is not None and set(lost.values()) == {0} and report.tail_bytes > 0
+
+
+def test_recover_of_an_intact_mcap_without_metadata_loses_nothing(
+    intact: tuple[Path, dict[str, np.ndarray]], tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    bag = copy_bag(intact[0], tmp_path / "run_i")
+    (bag / "metadata.yaml").unlink()
+    rc, out, err = call(capsys, "bag", "recover", bag)
+    assert rc == 0, err
+    assert "lost: 0 of" in out and "counted against MCAP summary" in out and "at most" not in out
+    assert counts_of(bag) == counts_of(intact[0])
+
+
+@pytest.mark.parametrize("content", [b"", b"\x00\xff\xfe binary \x89MCAP", b"rosbag2_bagfile_information: [\n"])
+def test_recover_rebuilds_an_unreadable_metadata_yaml(
+    intact: tuple[Path, dict[str, np.ndarray]], tmp_path: Path, content: bytes
+) -> None:
+    bag = copy_bag(intact[0], tmp_path / "run_i")
+    (bag / "metadata.yaml").write_bytes(content)
+    with pytest.raises(BagError):
+        R.read_run(bag)
+    report = R.recover(bag)
+    assert report.expected_from == "MCAP summary" and set(report.lost_messages().values()) == {0}
+    data = R.read_run(bag)
+    assert {t: a.count for t, a in data.topics.items()} == counts_of(intact[0])
+    assert data.samples is not None
+    np.testing.assert_array_equal(data.samples["tyre_load"], intact[1]["tyre_load"])
+    assert data.manifest is not None and data.manifest.outcome == "recovered"
+    with pytest.raises(BagError, match="nothing to recover"):
+        R.recover(bag)
+
+
+def test_recover_salvages_a_bag_with_a_corrupt_chunk(
+    intact: tuple[Path, dict[str, np.ndarray]], tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    full = counts_of(intact[0])
+    bag = copy_bag(intact[0], tmp_path / "run_i")
+    mcap = bag / "run_i.mcap"
+    chunks = chunk_records(mcap)
+    chunk, _, end = chunks[6]
+    raw = bytearray(mcap.read_bytes())
+    raw[end - 300 : end - 200] = bytes(100)  # inside its zstd data
+    mcap.write_bytes(bytes(raw))
+    with pytest.raises(BagError, match="chunk 7 of"):
+        R.read_run(bag)
+    text = copy_bag(bag, tmp_path / "run_t")
+    rc, out, err = call(capsys, "bag", "recover", text)
+    span = f"log time {R.iso_time(chunk.message_start_time)} .. {R.iso_time(chunk.message_end_time)}"
+    assert rc == 0 and "1 damaged chunk(s) skipped: " + span in out and "lost per topic:" in out, err
+    rc, out, err = call(capsys, "bag", "recover", bag, "--json")
+    assert rc == 0, err
+    doc = json.loads(out)
+    assert doc["bad_chunk_ranges_ns"] == [[chunk.message_start_time, chunk.message_end_time]]
+    data = R.read_run(bag)
+    s = data.samples
+    assert s is not None
+    daq_times = R.read_run(intact[0]).topics[R.DAQ_TOPIC].log_time_ns
+    gone = np.setdiff1d(daq_times, data.topics[R.DAQ_TOPIC].log_time_ns)
+    assert gone.size == daq_times.size - len(s) > 0 and doc["lost_messages"][R.DAQ_TOPIC] == gone.size
+    assert gone.min() >= chunk.message_start_time and gone.max() <= chunk.message_end_time
+    assert sum(doc["lost_messages"].values()) == sum(full.values()) - data.message_count
+    np.testing.assert_array_equal(s["body_acc"], intact[1]["body_acc"][s.seq])
+    assert data.manifest is not None and "1 damaged chunk(s) skipped" in data.manifest.reason
+
+
+def test_recover_of_a_complete_bag_is_refused(intact: tuple[Path, dict[str, np.ndarray]], tmp_path: Path) -> None:
+    bag = copy_bag(intact[0], tmp_path / "run_i")
+    before = {p.name: p.read_bytes() for p in bag.iterdir()}
+    with pytest.raises(BagError, match="nothing to recover"):
+        R.recover(bag)
+    assert {p.name: p.read_bytes() for p in bag.iterdir()} == before

@@ -630,7 +630,7 @@ def test_recover_skips_a_corrupt_chunk_and_keeps_the_others(tmp_path: Path, inte
     gap = int(np.flatnonzero(np.diff(s.seq) != 1)[0])
     first_chunk = s.seq[gap] + 1  # the first chunk ends where the lost second one begins
     assert 400 <= first_chunk <= 500 and s.seq[gap + 1] == first_chunk + 500  # 0.5 s chunks at 1 kHz
-    assert "1 corrupt chunk(s)" in report.describe()
+    assert "1 damaged chunk(s) skipped" in report.describe()
 
 
 def test_recover_with_nothing_complete_is_refused(tmp_path: Path, interfaces: R.Interfaces) -> None:

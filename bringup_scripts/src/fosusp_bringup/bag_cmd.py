@@ -274,6 +274,10 @@ def _report_json(r: RecoveryReport) -> dict[str, Any]:
         "lost_seconds_at_least": r.lost_seconds_at_least,
         "loss_bound_s": r.loss_bound_s,
         "max_lost_messages": r.max_lost_messages(),
+        "expected_messages": dict(r.expected) if r.expected is not None else None,
+        "expected_from": r.expected_from,
+        "lost_messages": r.lost_messages(),
+        "bad_chunk_ranges_ns": [list(c) for c in r.bad_chunk_ranges],
     }
 
 
@@ -290,8 +294,11 @@ def run_recover(args: argparse.Namespace) -> int:
         sys.stdout.write(json.dumps(_report_json(report), indent=2) + "\n")
     else:
         bound = report.max_lost_messages()
+        lost = report.lost_messages()
         lines = [f"fosusp bag recover: wrote {report.output}", *report.describe().splitlines()]
-        if bound:
+        if lost is not None:
+            lines.append("lost per topic: " + ", ".join(f"{t} {n}" for t, n in sorted(lost.items())))
+        elif bound:
             lines.append("at most lost per topic: " + ", ".join(f"{t} {n}" for t, n in sorted(bound.items())))
         sys.stdout.write("\n".join(lines) + "\n")
     return 0

@@ -8,6 +8,12 @@ type hashes, QoS profiles and log times, the start manifest with outcome ``"reco
 summary and ``metadata.yaml``. The new bag is built in a temporary folder and moved into place
 only once complete, so a failure (a full disk) leaves the crashed bag as it was.
 
+The same salvage serves a finished bag that readers refuse: an unreadable ``metadata.yaml``
+(rebuilt) or a damaged chunk (a CRC mismatch, data that do not decompress: skipped, and its
+log-time range reported). The loss is counted from what is found: when ``metadata.yaml`` or
+the MCAP summary still give the message counts, the report gives the exact loss per topic;
+only without either (a killed writer) is it the bound of the writer's open chunk.
+
 In place (the default) the crashed MCAP file is kept as ``<name>.mcap.crashed`` inside the bag
 folder and ``metadata.yaml`` is written last: until it exists the folder is still a crashed
 bag, and ``recover`` can be run on it again.
@@ -25,6 +31,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from mcap.reader import make_reader
 from mcap.records import Channel, Chunk, Message, Metadata, Schema
 from mcap.stream_reader import StreamReader, breakup_chunk
 from rosbags.rosbag2.metadata import parse_qos
@@ -34,7 +41,7 @@ from fosusp_core.atomic_files import fsync_folder, fsync_tree
 from fosusp_core.errors import BagError, BagWriteError, YamlError
 from fosusp_core.records._interfaces import Interfaces
 from fosusp_core.records._manifest import MANIFEST_KEY, RUN_SPEC_KEY, RunManifest, iso_time
-from fosusp_core.records._reader import mcap_problem
+from fosusp_core.records._reader import BagLayout, _read_metadata, mcap_problem
 from fosusp_core.records._writer import (
     CHUNKING_KEY,
     START_METADATA,
@@ -79,6 +86,12 @@ class RecoveryReport:
         Recovered message rate per topic [Hz].
     manifest : RunManifest
         The manifest of the recovered bag.
+    bad_chunk_ranges : tuple of (int, int)
+        Log-time range [ns] of each skipped chunk, in file order.
+    expected : mapping of str to int or None
+        Messages per topic the bag held before the damage, if known.
+    expected_from : str
+        Where :attr:`expected` comes from: ``"metadata.yaml"``, ``"MCAP summary"`` or ``""``.
     """
 
     source: Path
@@ -93,6 +106,9 @@ class RecoveryReport:
     loss_bound_s: float | None
     rates_hz: Mapping[str, float] = field(default_factory=dict)
     manifest: RunManifest | None = None
+    bad_chunk_ranges: tuple[tuple[int, int], ...] = ()
+    expected: Mapping[str, int] | None = None
+    expected_from: str = ""
 
     @property
     def total_messages(self) -> int:
@@ -105,9 +121,19 @@ class RecoveryReport:
             return 0.0
         return max(0.0, (self.partial_chunk[1] - self.last_good_ns) / 1e9)
 
+    def lost_messages(self) -> dict[str, int] | None:
+        """Messages lost per topic, counted against :attr:`expected`; ``None`` if unknown."""
+        if self.expected is None:
+            return None
+        topics = sorted(set(self.expected) | set(self.messages))
+        return {t: max(0, self.expected.get(t, 0) - self.messages.get(t, 0)) for t in topics}
+
     def max_lost_messages(self) -> dict[str, int]:
-        """Upper bound of messages lost per topic: rate x (loss bound + one period)."""
-        if self.loss_bound_s is None:
+        """Upper bound of messages lost per topic by a killed writer: rate x (loss bound + one period).
+
+        Empty when the loss is known exactly (:meth:`lost_messages`) or the bound is unknown.
+        """
+        if self.loss_bound_s is None or self.expected is not None:
             return {}
         return {t: math.ceil(r * self.loss_bound_s) + 1 for t, r in self.rates_hz.items() if r > 0}
 
@@ -117,14 +143,25 @@ class RecoveryReport:
             f"recovered {self.total_messages} messages on {len(self.messages)} topics from {self.chunks} complete "
             f"chunks, up to {iso_time(self.last_good_ns)}"
         )
-        lost = [f"lost: a {self.tail_bytes}-byte truncated tail"]
+        lost: list[str] = []
+        if self.tail_bytes:
+            lost.append(f"a {self.tail_bytes}-byte truncated tail")
         if self.partial_chunk is not None:
-            lost.append(f"a cut-off chunk up to {iso_time(self.partial_chunk[1])}")
-        if self.bad_chunks:
-            lost.append(f"{self.bad_chunks} corrupt chunk(s)")
-        if self.loss_bound_s is not None:
-            lost.append(f"and the writer's open chunk: at most {self.loss_bound_s:g} s after the last good time")
-        return kept + "\n" + ", ".join(lost)
+            lost.append(f"a cut-off chunk of {_span(self.partial_chunk)}")
+        if self.bad_chunk_ranges:
+            spans = "; ".join(_span(r) for r in self.bad_chunk_ranges)
+            lost.append(f"{len(self.bad_chunk_ranges)} damaged chunk(s) skipped: {spans}")
+        counted = self.lost_messages()
+        if counted is not None:
+            total = sum(counted.values())
+            lost.append(f"{total} of {total + self.total_messages} messages (counted against {self.expected_from})")
+        elif self.loss_bound_s is not None:
+            lost.append(f"the writer's open chunk: at most {self.loss_bound_s:g} s after the last good time")
+        return kept + "\n" + "lost: " + (", ".join(lost) if lost else "nothing")
+
+
+def _span(r: tuple[int, int]) -> str:
+    return f"log time {iso_time(r[0])} .. {iso_time(r[1])}"
 
 
 def _start_info(meta: Metadata) -> tuple[RunManifest | None, Chunking | None]:
@@ -179,12 +216,12 @@ def _source(bag: Path) -> Path:
 
 
 def recover(path: str | Path, *, out: str | Path | None = None) -> RecoveryReport:
-    """Rebuild a bag whose writer was killed.
+    """Rebuild a bag whose writer was killed, or salvage one that readers refuse.
 
     Parameters
     ----------
     path : path
-        The crashed bag folder (or its ``.mcap`` file).
+        The crashed or damaged bag folder (or its ``.mcap`` file).
     out : path, optional
         Write the recovered bag to this new folder and leave the crashed one untouched.
         Default: recover in place (the crashed file is kept as ``<name>.mcap.crashed``).
@@ -196,7 +233,8 @@ def recover(path: str | Path, *, out: str | Path | None = None) -> RecoveryRepor
     Raises
     ------
     BagError
-        If ``path`` is not a bag, is complete already, is not MCAP, or holds no complete chunk.
+        If ``path`` is not a bag, is complete already (``metadata.yaml`` reads, the MCAP file
+        is finished and no chunk is damaged), is not MCAP, or holds no complete chunk.
     BagWriteError
         If the recovered bag cannot be written (disk full, ``out`` exists); nothing is left
         behind and the crashed bag is unchanged.
@@ -209,8 +247,7 @@ def recover(path: str | Path, *, out: str | Path | None = None) -> RecoveryRepor
     problem = mcap_problem(mcap, bag)
     if problem is not None and problem[0] != "truncated":
         raise BagError(problem[1])
-    if problem is None and (bag / "metadata.yaml").is_file():
-        raise BagError(f"{bag}: nothing to recover: the bag is complete (metadata.yaml and a finished MCAP file)")
+    expected, metadata_reads = _expected_counts(bag, mcap, finished=problem is None)
     target = Path(out) if out is not None else None
     if target is not None and target.exists():
         raise BagWriteError(f"{target}: exists already; choose a new folder for the recovered bag")
@@ -222,7 +259,12 @@ def recover(path: str | Path, *, out: str | Path | None = None) -> RecoveryRepor
         message = f"{parent}: cannot create a temporary folder: {err.strerror or err}"
         raise BagWriteError(message) from err
     try:
-        report = _rebuild(mcap, tmp / name, output=target if target is not None else bag)
+        report = _rebuild(mcap, tmp / name, output=target if target is not None else bag, expected=expected)
+        if problem is None and metadata_reads and not report.bad_chunk_ranges:
+            raise BagError(
+                f"{bag}: nothing to recover: the bag is complete (metadata.yaml reads, the MCAP file is "
+                "finished and every chunk's CRC matches)"
+            )
         built = tmp / name
         fsync_tree(built)  # the rebuilt files are on the disk before any name points at them
         if target is not None:
@@ -268,33 +310,49 @@ class _Tally:
         return {t: (c[t] - 1) / ((la[t] - f[t]) / 1e9) if la[t] > f[t] else 0.0 for t in c}
 
 
-def _rebuild(mcap: Path, dest: Path, *, output: Path) -> RecoveryReport:
-    size = mcap.stat().st_size
+@dataclass
+class _Scan:
+    """How far the read of the source got: chunks kept and skipped, bytes read (``good`` of ``size``)."""
+
+    size: int
+    chunks: int = 0
+    bad_ranges: list[tuple[int, int]] = field(default_factory=list)
+    good: int = 0
+    chunk_bounds: Chunking | None = None
+
+
+@dataclass(frozen=True)
+class _Expected:
+    """Messages per topic the bag held before the damage, and where that count comes from."""
+
+    counts: Mapping[str, int] | None = None
+    source: str = ""
+
+
+def _rebuild(mcap: Path, dest: Path, *, output: Path, expected: _Expected) -> RecoveryReport:
+    scan = _Scan(size=mcap.stat().st_size)
     schemas: dict[int, Schema] = {}
     channels: dict[int, Channel] = {}
     topic_of: dict[int, str] = {}
     tally = _Tally()
     manifest: RunManifest | None = None
-    chunk_bounds: Chunking | None = None
     writer: BagWriter | None = None
-    good = 0
-    chunks = bad = 0
     try:
         with mcap.open("rb") as f:
-            records = StreamReader(f, emit_chunks=True, record_size_limit=max(size, 1)).records
+            records = StreamReader(f, emit_chunks=True, record_size_limit=max(scan.size, 1)).records
             try:
                 for rec in records:
                     pos = f.tell()
-                    if pos > size:
+                    if pos > scan.size:
                         break
                     if isinstance(rec, Metadata) and rec.name == START_METADATA:
-                        manifest, chunk_bounds = _start_info(rec)
+                        manifest, scan.chunk_bounds = _start_info(rec)
                     elif isinstance(rec, Chunk):
                         try:
                             inner = breakup_chunk(rec, validate_crc=True)
-                        except Exception:  # a chunk whose data does not decompress: skip it
-                            bad += 1
-                            good = pos
+                        except Exception:  # a CRC mismatch, data that do not decompress: skip the chunk
+                            scan.bad_ranges.append((rec.message_start_time, rec.message_end_time))
+                            scan.good = pos
                             continue
                         for r in inner:
                             if isinstance(r, Schema):
@@ -303,25 +361,27 @@ def _rebuild(mcap: Path, dest: Path, *, output: Path) -> RecoveryReport:
                                 channels[r.id] = r
                             elif isinstance(r, Message):
                                 if writer is None:
-                                    writer = _new_writer(dest, manifest, chunk_bounds, mcap, r.log_time)
+                                    writer = _new_writer(dest, manifest, scan.chunk_bounds, mcap, r.log_time)
                                 if r.channel_id not in topic_of:
                                     topic_of[r.channel_id] = _add_topic(writer, channels, schemas, r.channel_id, mcap)
                                 topic = topic_of[r.channel_id]
                                 writer.write(topic, r.log_time, r.data)
                                 tally.add(topic, r.log_time)
-                        chunks += 1
-                    good = pos
+                        scan.chunks += 1
+                    scan.good = pos
+                else:  # the stream ended with the closing magic: nothing is cut off
+                    scan.good = min(f.tell(), scan.size)
             except BagError:
                 raise
             except BagWriteError:
                 raise
             except Exception as err:  # the truncated tail: EndOfFile, struct.error, bad magic ...
-                if good == 0:
+                if scan.good == 0:
                     message = f"{mcap}: not an MCAP file: {' '.join(str(err).split()) or type(err).__name__}"
                     raise BagError(message) from err
         if writer is None:
             raise BagError(f"{mcap}: holds no complete chunk with messages: nothing to recover")
-        return _close_recovered(writer, mcap, output, tally, chunks, bad, good, size, chunk_bounds)
+        return _close_recovered(writer, mcap, output, tally, scan, expected)
     except BaseException:
         if writer is not None:
             writer.abort()
@@ -329,38 +389,73 @@ def _rebuild(mcap: Path, dest: Path, *, output: Path) -> RecoveryReport:
 
 
 def _close_recovered(
-    writer: BagWriter,
-    mcap: Path,
-    output: Path,
-    tally: _Tally,
-    chunks: int,
-    bad: int,
-    good: int,
-    size: int,
-    chunk_bounds: Chunking | None,
+    writer: BagWriter, mcap: Path, output: Path, tally: _Tally, scan: _Scan, expected: _Expected
 ) -> RecoveryReport:
-    """Close the rebuilt bag as recovered and report what was kept (``good`` bytes of ``size``)."""
-    tail = size - good
-    partial = _partial_chunk(mcap, good, size) if tail else None
+    """Close the rebuilt bag as recovered and report what was kept and lost."""
+    tail = scan.size - scan.good
+    partial = _partial_chunk(mcap, scan.good, scan.size) if tail else None
     last_ns = tally.last_ns
     assert last_ns is not None and tally.first_ns is not None
-    bound = chunk_bounds.chunk_span_s if chunk_bounds is not None else None
+    bound = scan.chunk_bounds.chunk_span_s if scan.chunk_bounds is not None else None
     report = RecoveryReport(
         source=mcap,
         output=output,
         messages=dict(tally.counts),
-        chunks=chunks,
-        bad_chunks=bad,
+        chunks=scan.chunks,
+        bad_chunks=len(scan.bad_ranges),
         first_ns=tally.first_ns,
         last_good_ns=last_ns,
         tail_bytes=tail,
         partial_chunk=partial,
         loss_bound_s=bound,
         rates_hz=tally.rates_hz(),
+        bad_chunk_ranges=tuple(scan.bad_ranges),
+        expected=expected.counts,
+        expected_from=expected.source,
     )
-    reason = f"writer died; recovered {report.total_messages} messages up to {iso_time(last_ns)}"
+    lost = report.lost_messages()
+    if tail:
+        why = "writer died"
+    else:
+        why = f"salvaged ({len(scan.bad_ranges)} damaged chunk(s) skipped)" if scan.bad_ranges else "metadata rebuilt"
+    reason = f"{why}; recovered {report.total_messages} messages up to {iso_time(last_ns)}"
+    if lost is not None:
+        reason += f", {sum(lost.values())} lost"
     writer.close("recovered", ended_ns=last_ns, reason=reason)
     return dataclasses.replace(report, manifest=writer.manifest)
+
+
+def _expected_counts(bag: Path, mcap: Path, *, finished: bool) -> tuple[_Expected, bool]:
+    """What the bag held before the damage, and whether its ``metadata.yaml`` reads.
+
+    The counts come from ``metadata.yaml`` if it reads, else from the summary of a finished
+    MCAP file; neither survives a killed writer.
+    """
+    meta = bag / "metadata.yaml"
+    if meta.is_file():
+        try:
+            info = _read_metadata(BagLayout(bag, meta, ()))
+            entries = info.get("topics_with_message_count") or []
+            counts: dict[str, int] = {}
+            for e in entries:
+                name = str(e["topic_metadata"]["name"])
+                counts[name] = counts.get(name, 0) + int(e["message_count"])
+            return _Expected(counts, "metadata.yaml"), True
+        except (BagError, KeyError, TypeError, ValueError):
+            pass  # an unreadable metadata.yaml: recover rebuilds it
+    if finished:
+        try:
+            with mcap.open("rb") as f:
+                summary = make_reader(f).get_summary()
+            if summary is not None and summary.statistics is not None:
+                by_topic: dict[str, int] = {}
+                for cid, n in summary.statistics.channel_message_counts.items():
+                    topic = summary.channels[cid].topic
+                    by_topic[topic] = by_topic.get(topic, 0) + n
+                return _Expected(by_topic, "MCAP summary"), False
+        except Exception:  # a damaged summary: count nothing
+            pass
+    return _Expected(), False
 
 
 def _new_writer(
