@@ -17,11 +17,15 @@ from pathlib import Path
 import fosusp_core.records as R
 import numpy as np
 import pytest
-from fosusp_core.errors import BagError
+from fosusp_bringup.bag_suspension import car_from_manifest, suspension_record
+from fosusp_bringup.campaign_model import car_from_spec
+from fosusp_core.errors import BagError, FosuspError
 from mcap.exceptions import EndOfFile
 from mcap.records import Chunk
 from mcap.stream_reader import StreamReader
 from test_bag_cli import call, make_bag
+
+from fosusp_core import hil
 
 if sys.version_info >= (3, 14):
     from compression import zstd
@@ -209,3 +213,52 @@ def test_recover_of_a_complete_bag_is_refused(intact: tuple[Path, dict[str, np.n
     with pytest.raises(BagError, match="nothing to recover"):
         R.recover(bag)
     assert {p.name: p.read_bytes() for p in bag.iterdir()} == before
+
+
+# ---------------------------------------------------------------------------- self-contained bags
+def record_with_file(path: Path, suspension_file: Path) -> Path:
+    """A 12 s run of the strut in ``suspension_file`` through the bench's sampled loop, recorded
+    with the manifest entry the bench session writes for it."""
+    fs, t0 = 1000.0, 1_790_000_000_000_000_000
+    spec = {"road": {"type": "iso8608", "class": "C", "speed": 15.0, "duration": 12.0, "seed": 5}, "band_limit": 15.0}
+    z = hil.run_spec_from_dict(spec).profile(fs).z
+    loop = hil.sampled_loop(car_from_spec(str(suspension_file)), z, fs)
+    channels = {name: loop.readings[:, i] for i, name in enumerate(hil.RIG_OUTPUTS)}
+    channels["relative_velocity"] = channels.pop("rel_velocity")
+    manifest = R.RunManifest(
+        run_id=path.name, started_ns=t0, speed=15.0, suspension=suspension_record(str(suspension_file))
+    )
+    w = R.BagWriter(path, manifest, topics=R.RIG_TOPICS[:1])
+    w.write_batches(R.daq_batch(R.load_interfaces(), channels, t0_ns=t0))
+    w.close(ended_ns=t0 + int(12e9))
+    return path
+
+
+def test_validate_works_on_a_bag_whose_suspension_file_was_deleted(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    src = Path(__file__).resolve().parents[2] / "config" / "suspensions" / "integer_isd.yaml"
+    strut = tmp_path / "my_strut.yaml"
+    strut.write_text(src.read_text())
+    bag = record_with_file(tmp_path / "run_s", strut)
+    manifest = R.read_run(bag).manifest
+    assert manifest is not None and manifest.suspension["yaml"] == src.read_text()
+    rc, with_file, err = call(capsys, "validate", bag, "--json", "--suspension", str(strut))
+    assert rc == 0, err
+    strut.unlink()
+    rc, out, err = call(capsys, "validate", bag, "--json")
+    assert rc == 0, err
+    doc, before = json.loads(out), json.loads(with_file)
+    assert doc["suspension"] == f"{strut} (kept in the bag)"
+    for k in ("body_acc_rms_predicted_m_s2", "working_space_rms_predicted_m", "tyre_load_rms_predicted_N"):
+        assert doc[k] == before[k]
+    assert abs(doc["body_acc_rms_error_pct"]) < 1.0  # the same strut as recorded
+    rc, _, err = call(capsys, "validate", bag, "--suspension", str(strut))  # named explicitly: it is gone
+    assert rc == 2 and str(strut) in err and len(err.strip().splitlines()) == 1
+
+
+def test_a_bag_without_a_kept_suspension_names_the_missing_file(tmp_path: Path) -> None:
+    with pytest.raises(FosuspError, match=r"no such file|does not exist|cannot read"):
+        car_from_manifest({"spec": str(tmp_path / "gone.yaml")}, where="bag")
+    with pytest.raises(ValueError, match="bag: the manifest names no suspension"):
+        car_from_manifest({}, where="bag")

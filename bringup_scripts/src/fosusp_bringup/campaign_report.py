@@ -343,8 +343,7 @@ def _completed_run(
     s = data.samples
     t = s.t
     fs = 1.0 / s.sample_period
-    spec = str((manifest.get("suspension") or {}).get("spec") or "")
-    model, note = _run_model(data, spec, mask, discard, settings, cars)
+    model, note = _run_model(data, manifest.get("suspension") or {}, mask, discard, settings, cars)
     result = RunResult(
         run_id=run_id,
         suspension=str(entry.get("suspension", "")),
@@ -375,19 +374,25 @@ def _completed_run(
 
 
 def _run_model(
-    data: Any, spec: str, mask: Any, ramps: tuple[float, float], settings: Any, cars: dict[str, Any]
+    data: Any, suspension: Mapping[str, Any], mask: Any, ramps: tuple[float, float], settings: Any, cars: dict[str, Any]
 ) -> tuple[RunPrediction | None, str]:
-    """The run's models, or ``None`` and one line saying why not (the strut cannot be loaded)."""
-    from fosusp_bringup.campaign_model import car_from_spec, predict
+    """The run's models, or ``None`` and one line saying why not (the strut cannot be loaded).
 
-    if not spec:
+    The strut is the one kept in the bag's manifest (:func:`~fosusp_bringup.bag_suspension.car_from_manifest`).
+    """
+    from fosusp_bringup.bag_suspension import car_from_manifest
+    from fosusp_bringup.campaign_model import predict
+
+    spec = str(suspension.get("spec") or "")
+    if not spec and not suspension.get("yaml"):
         return None, "the manifest names no suspension"
-    if spec not in cars:
+    key = f"{spec}#{suspension.get('sha256', '')}"  # the same path may hold another file by now
+    if key not in cars:
         try:
-            cars[spec] = car_from_spec(spec)
+            cars[key] = car_from_manifest(suspension, where=str(data.path))
         except (FosuspError, OSError, ValueError) as e:
-            cars[spec] = f"its suspension {spec} cannot be loaded: {_one_line(str(e))}"
-    car = cars[spec]
+            cars[key] = f"its suspension {spec} cannot be loaded: {_one_line(str(e))}"
+    car = cars[key]
     if isinstance(car, str):
         return None, car
     try:

@@ -33,6 +33,7 @@ from typing import TYPE_CHECKING, Any
 
 from fosusp_core.contract import Refusal, RunState
 
+from fosusp_bringup.bag_suspension import suspension_record
 from fosusp_bringup.graph import BenchConfig, Graph, GraphError, RunResult
 
 if TYPE_CHECKING:
@@ -259,8 +260,12 @@ class BenchSession:
         if rec is None:
             raise GraphError("start() the session first")
         rid = run_id or time.strftime("run-%Y%m%d-%H%M%S")
-        # The bag says which strut was on the rig, unless the caller says more.
-        rec.start(rid, {"suspension": {"spec": self._suspension}, **dict(manifest or {})}, spec)
+        # The bag says which strut was on the rig, and keeps its file's text: the bag stays
+        # self-contained when the file moves (validate and report read it from there).
+        given = dict(manifest or {})
+        strut = dict(given.get("suspension") or {"spec": self._suspension})
+        given["suspension"] = {**suspension_record(str(strut.get("spec") or "")), **strut}
+        rec.start(rid, given, spec)
         started = self.graph.start_run(spec, run_id=rid)
         if not started.accepted:
             bag = rec.stop(f"refused: {started.message}")

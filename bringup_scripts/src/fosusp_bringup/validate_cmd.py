@@ -22,8 +22,9 @@ with the recorded actuator displacement [m], and compares the predicted with the
 - ``--plot``: a PNG with the PSD overlay (:func:`fosusp_core.metrics.welch_psd`) of the three
   indices and both transmissibilities with coherence.
 
-The suspension is the run manifest's (``preset:NAME`` or a suspension YAML) unless
-``--suspension`` names another. Exit codes: 0 compared, 2 bad input (one line on stderr).
+The suspension is the run manifest's unless ``--suspension`` names another: the suspension
+YAML kept in the bag when the run started (so the bag needs no file that may have moved), or
+its ``preset:NAME``. Exit codes: 0 compared, 2 bad input (one line on stderr).
 """
 
 from __future__ import annotations
@@ -251,6 +252,7 @@ def run(args: argparse.Namespace) -> int:
     from fosusp_core.quarter_car import INDICES, LABELS, UNITS
     from fosusp_core.records import read_run
 
+    from fosusp_bringup.bag_suspension import car_from_manifest
     from fosusp_bringup.campaign_model import car_from_spec
 
     try:
@@ -259,10 +261,13 @@ def run(args: argparse.Namespace) -> int:
             return _fail(f"{args.bag}: holds no DAQ samples")
         spec = args.suspension
         if spec is None:
-            spec = (data.manifest.suspension.get("spec") if data.manifest is not None else None) or ""
-            if not spec:
-                return _fail(f"{args.bag}: the manifest names no suspension; give --suspension")
-        car = car_from_spec(str(spec))
+            kept = data.manifest.suspension if data.manifest is not None else {}
+            car = car_from_manifest(kept, where=str(args.bag))
+            spec = str(kept.get("spec") or "")
+            if "yaml" in kept:
+                spec += " (kept in the bag)"
+        else:
+            car = car_from_spec(str(spec))
         if not (math.isfinite(args.coherence) and 0.0 <= args.coherence <= 1.0):
             return _fail(f"--coherence = {args.coherence!r} is not allowed: must be 0 .. 1")
         out, arrays = validate(data, car, args.discard, coherence=args.coherence)
