@@ -262,3 +262,38 @@ def test_a_bag_without_a_kept_suspension_names_the_missing_file(tmp_path: Path) 
         car_from_manifest({"spec": str(tmp_path / "gone.yaml")}, where="bag")
     with pytest.raises(ValueError, match="bag: the manifest names no suspension"):
         car_from_manifest({}, where="bag")
+
+
+# ---------------------------------------------------------------------------- campaign report
+def test_report_of_a_campaign_with_one_corrupt_bag_marks_that_run(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from fosusp_bringup.campaign_report import load_campaign_results
+
+    root = tmp_path / "camp"
+    (root / "bags").mkdir(parents=True)
+    road = {"type": "iso8608", "class": "C", "speed": 15.0, "duration": 8.0, "seed": 4}
+    runs = {}
+    for r in range(3):
+        rid = f"passive_v15_r{r}"
+        make_bag(root / "bags" / rid)
+        runs[rid] = {"status": "completed", "bag": f"bags/{rid}", "suspension": "passive", "road": "C",
+                     "speed": 15.0, "repetition": r}  # fmt: skip
+    index = {"name": "c", "reference": "passive", "suspensions": {"passive": "preset:passive"}, "speeds": [15.0],
+             "roads": {"C": road}, "runs": runs, "planned": list(runs)}  # fmt: skip
+    (root / "campaign.json").write_text(json.dumps(index))
+    mcap = root / "bags" / "passive_v15_r1" / "passive_v15_r1.mcap"
+    _, start, _ = chunk_records(mcap)[2]
+    raw = bytearray(mcap.read_bytes())
+    raw[start + 33] ^= 0x01  # its CRC
+    mcap.write_bytes(bytes(raw))
+    res = load_campaign_results(root)
+    assert sorted(r.run_id for r in res.runs) == ["passive_v15_r0", "passive_v15_r2"]
+    (bad,) = res.failed
+    assert bad["run_id"] == "passive_v15_r1" and bad["outcome"] == "unreadable"
+    assert str(mcap) in bad["reason"] and "chunk 3 of" in bad["reason"] and "\n" not in bad["reason"]
+    assert res.missing == []
+    rc, _, err = call(capsys, "report", root, "--out", tmp_path / "rep")
+    assert rc == 0, err
+    failed = (tmp_path / "rep" / "tables" / "failed.csv").read_text()
+    assert "passive_v15_r1" in failed and "unreadable" in failed and "chunk 3 of" in failed

@@ -248,8 +248,10 @@ def load_campaign_results(folder: str | Path) -> CampaignResults:
     Raises
     ------
     ReportError
-        One line: no folder, no or unreadable ``campaign.json``, a completed run's bag
-        missing or unreadable, a run too short for its ramps, or no completed run at all.
+        One line: no folder, no or unreadable ``campaign.json``, or no run to report at all.
+        A completed run whose bag is missing, damaged or too short for its ramps is listed
+        among the failed runs (outcome ``"unreadable"``, the reason naming the bag), and the
+        others are reported.
     """
     from fosusp_core.campaign import road_name
 
@@ -287,7 +289,21 @@ def load_campaign_results(folder: str | Path) -> CampaignResults:
             )
             continue
         road = str(entry.get("road", first_road))
-        result, trace = _completed_run(root, run_id, entry, road, (roads.get(road) or {}), settings, cars)
+        try:
+            result, trace = _completed_run(root, run_id, entry, road, (roads.get(road) or {}), settings, cars)
+        except ReportError as e:  # one damaged bag: report the others, and this run as not reported
+            failed.append(
+                {
+                    "run_id": run_id,
+                    "suspension": str(entry.get("suspension", "")),
+                    "road": road,
+                    "speed": entry.get("speed"),
+                    "repetition": entry.get("repetition"),
+                    "outcome": "unreadable",
+                    "reason": _one_line(str(e)),
+                }
+            )
+            continue
         runs.append(result)
         key = (road, result.suspension, result.speed)
         if key not in traces or result.repetition < traces[key]["repetition"]:
