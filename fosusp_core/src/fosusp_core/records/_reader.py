@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import struct
 import sys
-import zlib
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -28,6 +27,7 @@ from fosusp_core.errors import BagError, ParameterError, YamlError
 from fosusp_core.metrics import rms
 from fosusp_core.quarter_car import INDICES
 from fosusp_core.records._cdr import Decoded, Payloads, decode
+from fosusp_core.records._chunks import ChunkPlace, chunk_data
 from fosusp_core.records._interfaces import DAQ_SAMPLES
 from fosusp_core.records._manifest import RunManifest
 from fosusp_core.records._writer import CHUNKING_KEY, DAQ_TOPIC
@@ -35,9 +35,9 @@ from fosusp_core.simulate import Indices
 from fosusp_core.yaml_files import load_yaml_file, load_yaml_text
 
 if sys.version_info >= (3, 14):
-    from compression import zstd
+    pass
 else:
-    from backports import zstd
+    pass
 
 if TYPE_CHECKING:
     from numpy.typing import NDArray
@@ -50,6 +50,8 @@ __all__ = [
     "Samples",
     "RunData",
     "BagLayout",
+    "ChunkPlace",
+    "chunk_data",
     "locate_bag",
     "mcap_problem",
     "read_run",
@@ -447,28 +449,20 @@ def _read_mcap_fast(
         if summary is None:
             raise BagError(f"{path}: MCAP file has no summary section (writer killed?); run `fosusp bag recover`")
         wanted = {cid: ch.topic for cid, ch in summary.channels.items() if ch.topic in topics}
-        for ci in sorted(summary.chunk_indexes, key=lambda c: c.chunk_start_offset):
+        indexes = sorted(summary.chunk_indexes, key=lambda c: c.chunk_start_offset)
+        for k, ci in enumerate(indexes):
             indexed = bool(ci.message_index_offsets)
             ids = [cid for cid in ci.message_index_offsets if cid in wanted]
             if indexed and not ids:
                 continue
+            where = ChunkPlace(path, k, len(indexes), ci.chunk_start_offset, ci.message_start_time, ci.message_end_time)
             f.seek(ci.chunk_start_offset)
             raw = f.read(ci.chunk_length + ci.message_index_length)
             if len(raw) != ci.chunk_length + ci.message_index_length or raw[0] != _CHUNK:
-                raise BagError(f"{path}: chunk at byte {ci.chunk_start_offset} is truncated or not a chunk")
-            crc = struct.unpack_from("<I", raw, 33)[0]
-            (clen,) = struct.unpack_from("<I", raw, 37)
-            compression = raw[41 : 41 + clen].decode()
-            (size,) = struct.unpack_from("<Q", raw, 41 + clen)
-            body = raw[49 + clen : 49 + clen + size]
-            if compression == "zstd":
-                data = zstd.decompress(body)
-            elif compression == "":
-                data = body
-            else:
-                raise BagError(f"{path}: chunk compression {compression!r} is not supported (zstd or none)")
-            if len(data) != ci.uncompressed_size or (crc and zlib.crc32(data) != crc):
-                raise BagError(f"{path}: chunk at byte {ci.chunk_start_offset} is corrupt (size or CRC mismatch)")
+                raise BagError(where.damaged("truncated or not a chunk record"))
+            data = chunk_data(raw, where)
+            if len(data) != ci.uncompressed_size:
+                raise BagError(where.damaged(f"{len(data)} bytes uncompressed, the index says {ci.uncompressed_size}"))
             buf = np.frombuffer(data, dtype=np.uint8)
             index = _message_index(raw, ci.message_index_offsets, ci.chunk_start_offset, ids, path) if indexed else {}
             if not indexed:  # a writer that wrote no message index: walk the chunk's records
