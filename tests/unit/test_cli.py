@@ -17,6 +17,7 @@ import pytest
 from fosusp_core.metrics import improvement
 from fosusp_core.quarter_car import (
     INDICES,
+    UNIT_SUFFIX,
     QuarterCar,
     fo_isd,
     from_dict,
@@ -28,7 +29,6 @@ from fosusp_core.simulate import Indices, bump_ptp, rms_exact
 
 ROOT = Path(__file__).resolve().parents[2]
 CONFIGS = sorted((ROOT / "config" / "suspensions").glob("*.yaml"))
-UNIT_SUFFIX = {"body_acc": "m_s2", "working_space": "m", "tyre_load": "N"}
 GAIN_SUFFIX = {"body_acc": "m_s2_per_m", "working_space": "m_per_m", "tyre_load": "N_per_m"}
 
 

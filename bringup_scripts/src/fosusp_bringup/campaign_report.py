@@ -60,7 +60,7 @@ __all__ = [
     "INDEX_FILE",
     "UNIT_SUFFIX",
     "ReportError",
-    "RunResult",
+    "ReportedRun",
     "CampaignResults",
     "Table",
     "is_bag",
@@ -79,7 +79,7 @@ class ReportError(FosuspError, ValueError):
 
 
 @dataclass(frozen=True)
-class RunResult:
+class ReportedRun:
     """The indices of one completed run.
 
     Attributes
@@ -144,7 +144,7 @@ class CampaignResults:
     speeds: list[float]
     has_bump: bool
     roads: dict[str, dict[str, Any]]
-    runs: list[RunResult]
+    runs: list[ReportedRun]
     failed: list[dict[str, Any]]
     missing: list[str]
     traces: dict[tuple[str, str, float], dict[str, Any]] = field(default_factory=dict)
@@ -268,7 +268,7 @@ def load_campaign_results(folder: str | Path) -> CampaignResults:
         one: dict[str, Any] = index["road"] if isinstance(index.get("road"), dict) else {}
         roads = {road_name(one): one}
     first_road = next(iter(roads))
-    runs: list[RunResult] = []
+    runs: list[ReportedRun] = []
     failed: list[dict[str, Any]] = []
     traces: dict[tuple[str, str, float], dict[str, Any]] = {}
     cars: dict[str, Any] = {}
@@ -336,7 +336,7 @@ def _completed_run(
     road_spec: Mapping[str, Any],
     settings: Any,
     cars: dict[str, Any],
-) -> tuple[RunResult, dict[str, Any]]:
+) -> tuple[ReportedRun, dict[str, Any]]:
     """One completed run's indices and models, and the arrays its figures need."""
     from fosusp_core.errors import BagError, ParameterError
     from fosusp_core.metrics import peak_to_peak
@@ -360,7 +360,7 @@ def _completed_run(
     t = s.t
     fs = 1.0 / s.sample_period
     model, note = _run_model(data, manifest.get("suspension") or {}, mask, discard, settings, cars)
-    result = RunResult(
+    result = ReportedRun(
         run_id=run_id,
         suspension=str(entry.get("suspension", "")),
         road=road,

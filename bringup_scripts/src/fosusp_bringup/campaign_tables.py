@@ -24,16 +24,15 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from fosusp_core.model_gap import PREDICTIONS, GapSplit, split_gap
-from fosusp_core.quarter_car import INDICES, LABELS, UNITS
+from fosusp_core.quarter_car import INDICES, LABELS, UNIT_SUFFIX, UNITS
 
 from fosusp_bringup.report import Table
 
 if TYPE_CHECKING:
-    from fosusp_bringup.campaign_report import CampaignResults, RunResult
+    from fosusp_bringup.campaign_report import CampaignResults, ReportedRun
 
 __all__ = ["UNIT_SUFFIX", "MODELS", "fmt", "summary_rows", "gap_rows", "tables"]
 
-UNIT_SUFFIX: Mapping[str, str] = {"body_acc": "m_s2", "working_space": "m", "tyre_load": "N"}
 MODELS: Mapping[str, str] = {"on_drive": "model on the measured drive", "exact": "model on the requested road"}
 """The two predictions beside every measurement, (a) and (b), by their key in :mod:`fosusp_core.model_gap`."""
 _KIND_WORD = {"rms": "RMS", "p2p": "peak-to-peak"}
@@ -66,16 +65,16 @@ def _stats(values: Sequence[float]) -> tuple[float, float]:
     return float(a.mean()), float(a.std(ddof=1)) if a.size > 1 else 0.0
 
 
-def _predicted(r: RunResult, kind: str, name: str, k: str) -> float:
+def _predicted(r: ReportedRun, kind: str, name: str, k: str) -> float:
     values = getattr(r.model, kind, {}) if r.model is not None else {}
     return values[name][k] if name in values else math.nan
 
 
-def _mean_predicted(g: Sequence[RunResult], kind: str, name: str, k: str) -> float:
+def _mean_predicted(g: Sequence[ReportedRun], kind: str, name: str, k: str) -> float:
     return float(np.mean([_predicted(r, kind, name, k) for r in g]))
 
 
-def _groups(res: CampaignResults, kind: str) -> list[tuple[str, float, str, list[RunResult]]]:
+def _groups(res: CampaignResults, kind: str) -> list[tuple[str, float, str, list[ReportedRun]]]:
     out = []
     for road, speed in ((rd, v) for rd in res.roads for v in res.speeds):
         if kind == "p2p" and not res.is_bump(road):
@@ -128,7 +127,7 @@ def summary_rows(res: CampaignResults, *, kind: str = "rms") -> list[dict[str, A
     return rows
 
 
-def _expected_spread(g: Sequence[RunResult], k: str) -> float:
+def _expected_spread(g: Sequence[ReportedRun], k: str) -> float:
     """The window's expected spread for the mean of ``g``: repetitions on distinct road seeds average it down."""
     covs = [r.model.window_cov[k] if r.model is not None else math.nan for r in g]
     seeds = {r.manifest.get("road_seed") for r in g}
@@ -286,7 +285,7 @@ def _runs_table(res: CampaignResults, run_rows: list[dict[str, Any]]) -> Table:
     return Table(caption, tuple(header), tuple(body), numeric_from=3)
 
 
-def _model_json(r: RunResult) -> dict[str, Any]:
+def _model_json(r: ReportedRun) -> dict[str, Any]:
     if r.model is None:
         return {"note": r.model_note}
     out: dict[str, Any] = {kind: {n: v.as_dict() for n, v in getattr(r.model, kind).items()} for kind in ("rms", "p2p")}

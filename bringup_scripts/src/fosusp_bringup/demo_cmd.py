@@ -21,15 +21,8 @@ from fosusp_core.quarter_car import INDICES, LABELS
 from tqdm import tqdm
 
 from fosusp_bringup import project_root
-from fosusp_bringup.evaluate import (
-    BENCH_DURATION_S,
-    DemoResults,
-    Study,
-    bench_steps,
-    compute_bench,
-    compute_demo,
-    demo_steps,
-)
+from fosusp_bringup.demo_bench import BENCH_DURATION_S, bench_steps, compute_bench
+from fosusp_bringup.evaluate import DemoResults, Scenario, compute_demo, demo_steps
 from fosusp_bringup.fileio import OutputError, atomic_directory, check_output_directory
 from fosusp_bringup.graph_error import GraphError
 from fosusp_bringup.report import REPORT_STEPS, write_report
@@ -38,7 +31,7 @@ __all__ = ["register", "run", "default_out"]
 
 EXIT_BAD_INPUT = 2
 EXIT_FAILED = 1
-DEMO_STUDY = Study()  # Class C at 10/20/30 m/s, bump 0.05 m x 0.3 m at 10 m/s: the paper's tests
+DEMO_STUDY = Scenario()  # Class C at 10/20/30 m/s, bump 0.05 m x 0.3 m at 10 m/s: the paper's tests
 
 
 def default_out(now: dt.datetime | None = None) -> Path:

@@ -21,6 +21,7 @@ from fosusp_core.quarter_car import (
     GAIN_UNITS,
     INDICES,
     PAPER_APPROXIMATION,
+    UNIT_SUFFIX,
     UNITS,
     PeakGains,
     QuarterCar,
@@ -36,14 +37,13 @@ from fosusp_core.simulate import Indices, bump_ptp, rms_exact, time_response
 
 if TYPE_CHECKING:
     from fosusp_core.fotf import FOTF
-    from fosusp_core.hil import ActuatorDynamics
     from fosusp_core.simulate import TimeResponse
 
-    from fosusp_bringup.session import BenchSession
+    from fosusp_bringup.demo_bench import BenchResults
 
 __all__ = [
     "Bump",
-    "Study",
+    "Scenario",
     "SuspensionResult",
     "evaluate",
     "DemoResults",
@@ -54,17 +54,10 @@ __all__ = [
     "result_json",
     "results_json",
     "study_json",
-    "BenchRun",
-    "BenchResults",
-    "compute_bench",
-    "bench_steps",
-    "bench_json",
     "UNIT_SUFFIX",
     "GAIN_SUFFIX",
 ]
 
-UNIT_SUFFIX: Mapping[str, str] = {"body_acc": "m_s2", "working_space": "m", "tyre_load": "N"}
-"""JSON key suffix spelling each index's unit (m/s^2 -> ``m_s2``)."""
 GAIN_SUFFIX: Mapping[str, str] = {"body_acc": "m_s2_per_m", "working_space": "m_per_m", "tyre_load": "N_per_m"}
 """JSON key suffix of each index's gain per metre of road displacement."""
 
@@ -96,7 +89,7 @@ class Bump:
 
 
 @dataclass(frozen=True)
-class Study:
+class Scenario:
     """What is computed for every suspension.
 
     Parameters
@@ -150,7 +143,7 @@ class SuspensionResult:
     bump_ptp: Indices
 
 
-def evaluate(car: QuarterCar, study: Study, *, source: str = "") -> SuspensionResult:
+def evaluate(car: QuarterCar, study: Scenario, *, source: str = "") -> SuspensionResult:
     """Every index of ``car`` for ``study``, computed by the core."""
     rms = {v: rms_exact(car, study.road_class, v) for v in study.speeds}
     peaks = peak_gains(car)
@@ -164,7 +157,7 @@ def index_key(index: str, what: str) -> str:
     return f"{index}_{what}_{UNIT_SUFFIX[index]}"
 
 
-def study_json(study: Study) -> dict[str, Any]:
+def study_json(study: Scenario) -> dict[str, Any]:
     """The study's settings, keys with units."""
     return {
         "road_class": study.road_class,
@@ -210,7 +203,7 @@ def result_json(result: SuspensionResult) -> dict[str, Any]:
     }
 
 
-def results_json(study: Study, results: Sequence[SuspensionResult]) -> dict[str, Any]:
+def results_json(study: Scenario, results: Sequence[SuspensionResult]) -> dict[str, Any]:
     """A whole ``fosusp simulate`` run as JSON data."""
     return {
         "study": study_json(study),
@@ -233,7 +226,7 @@ class DemoResults:
 
     Attributes
     ----------
-    study : Study
+    study : Scenario
         Road class, speeds and bump.
     reference : str
         Name of the suspension the changes are taken against (the passive strut).
@@ -255,7 +248,7 @@ class DemoResults:
         The same study's roads run through the bench graph (:func:`compute_bench`), if it was run.
     """
 
-    study: Study
+    study: Scenario
     reference: str
     results: list[SuspensionResult]
     change_pct: dict[str, dict[str, dict[str, float]]]
@@ -266,13 +259,13 @@ class DemoResults:
     bench: BenchResults | None = None
 
 
-def demo_steps(study: Study, n_cars: int = 2) -> int:
+def demo_steps(study: Scenario, n_cars: int = 2) -> int:
     """How many times :func:`compute_demo` calls ``progress`` (for a progress bar's total)."""
     return n_cars * (len(study.speeds) + 4) + 1
 
 
 def compute_demo(
-    study: Study,
+    study: Scenario,
     cars: Sequence[QuarterCar] | None = None,
     *,
     progress: Callable[[str], None] | None = None,
@@ -281,7 +274,7 @@ def compute_demo(
 
     Parameters
     ----------
-    study : Study
+    study : Scenario
         Road class, speeds [m/s] and bump.
     cars : sequence of QuarterCar, optional
         The suspensions, the reference (passive) last; default FO-ISD and passive.
@@ -339,286 +332,3 @@ def compute_demo(
     gap = disagreement(elements, coefficients, band_hz=ADMITTANCE_BAND_HZ)
     step("network admittance")
     return DemoResults(study, reference, results, change, responses, histories, admittance, gap)
-
-
-# ---------------------------------------------------------------------------- the demo on the bench graph
-BENCH_BAND_LIMIT_HZ = 25.0
-"""Band limit of the roads the demo plays on the bench [Hz] (well above the 0..15 Hz analysis band)."""
-BENCH_DURATION_S = 10.0
-"""Length of each road the demo plays on the bench [s of bench time], ramps included."""
-
-
-@dataclass(frozen=True)
-class BenchRun:
-    """One road run of the demo on the bench graph.
-
-    Attributes
-    ----------
-    name : str
-        The suspension on the rig.
-    speed : float
-        Vehicle speed of the road [m/s].
-    run_id : str
-        The run's id.
-    rms : Indices
-        RMS of the acquired indices (what the bench measured) [m/s^2, m, N].
-    offline : Indices
-        RMS of ``simulate.time_response`` of the same car on the road the actuator played (the
-        same band-limited, ramped profile through the same servo model).
-    wall_time : float
-        Wall time of the run [s].
-    sequence_gaps : int
-        Sequence gaps seen by any node in the run (0 when nothing was lost).
-    """
-
-    name: str
-    speed: float
-    run_id: str
-    rms: Indices
-    offline: Indices
-    wall_time: float
-    sequence_gaps: int
-
-    def deviation_pct(self) -> dict[str, float]:
-        """Bench vs offline, per index [%]."""
-        return {i: 100.0 * (self.rms[i] / self.offline[i] - 1.0) for i in INDICES}
-
-
-@dataclass(frozen=True, eq=False)
-class BenchResults:
-    """The demo's runs on the bench graph (lockstep) and what they show.
-
-    Attributes
-    ----------
-    mode, executor : str
-        The graph's pacing and rclpy executor.
-    duration, band_limit : float
-        Bench time of each road run [s], band limit of its road [Hz].
-    runs : list of BenchRun
-        One per suspension and speed.
-    change_pct : dict
-        Suspension -> ``"rms@<speed>"`` -> index -> % change of the bench RMS against the
-        reference (negative = lower).
-    bump_answer : str
-        What the actuator answered to the study's bump (refused with the first offending time and
-        value when the bump is beyond its limits).
-    bringup_s, total_wall_s : float
-        Bring-up time of the graph and wall time of everything on it [s].
-    realtime_factor : float
-        Bench time over wall time of the road runs.
-    """
-
-    mode: str
-    executor: str
-    duration: float
-    band_limit: float
-    runs: list[BenchRun]
-    change_pct: dict[str, dict[str, dict[str, float]]]
-    bump_answer: str
-    bringup_s: float
-    total_wall_s: float
-    realtime_factor: float
-
-    def run(self, name: str, speed: float) -> BenchRun:
-        return next(r for r in self.runs if r.name == name and r.speed == speed)
-
-    def rms_by_speed(self, name: str) -> dict[float, Indices]:
-        return {r.speed: r.rms for r in self.runs if r.name == name}
-
-
-_PRESET_OF = {"FO-ISD": "preset:fo_isd", "IO-ISD": "preset:integer_isd", "passive": "preset:passive"}
-
-
-def bench_steps(study: Study, n_cars: int = 2) -> int:
-    """How many times :func:`compute_bench` calls ``progress``."""
-    return 1 + n_cars * len(study.speeds) + 2
-
-
-def _iso_spec(road_class: str, speed: float, duration: float, band_limit: float) -> dict[str, Any]:
-    """The run spec of one demo speed: ISO 8608 road seeded by the speed in m/s, band-limited."""
-    return {
-        "road": {"type": "iso8608", "class": road_class, "speed": float(speed),
-                 "duration": float(duration), "seed": int(round(speed))},
-        "band_limit": float(band_limit),
-    }  # fmt: skip
-
-
-def _bench_run(
-    session: BenchSession, car: QuarterCar, speed: float, spec: dict[str, Any], fs: float, servo: ActuatorDynamics
-) -> tuple[BenchRun, dict[str, Any]]:
-    """Play ``spec`` on the bench and compare its record with the offline model of the same road.
-
-    Returns the run and the rig's summary (bench and wall time of the run).
-    """
-    from fosusp_core.actuation import PHASE_DONE
-    from fosusp_core.contract import COMMAND_TOPIC
-    from fosusp_core.metrics import rms
-    from fosusp_core.offline_loop import actuator_response
-
-    from fosusp_bringup.graph_error import GraphError
-
-    record = session.run(spec, run_id=f"{car.name}-{speed:g}", manifest={"speed": float(speed)})
-    if record.failed:
-        raise GraphError(f"bench run {record.run_id} {record.outcome}: {record.reason}")
-    # Every number from the run's bag: what the DAQ recorded and what the actuator played.
-    data = record.data
-    assert data.samples is not None
-    got = Indices(**{i: rms(data.samples[i]) for i in INDICES})
-    commands = data.topics[COMMAND_TOPIC]
-    played_z = np.asarray(commands["displacement"], dtype=float)[commands["phase"] != PHASE_DONE]
-    t = np.arange(played_z.size) / fs
-    offline = time_response(car, (t, actuator_response(played_z, fs, servo))).rms()
-    gaps = sum(record.result.sequence_gaps().values())
-    rig: dict[str, Any] = record.summaries.get("sim_rig", {})
-    return BenchRun(car.name, float(speed), record.run_id, got, offline, record.wall_time, gaps), rig
-
-
-def _change_vs_reference(
-    study: Study, cars: Sequence[QuarterCar], runs: Sequence[BenchRun]
-) -> dict[str, dict[str, dict[str, float]]]:
-    """Change (18) of each suspension's bench RMS against the last one's, per speed."""
-    reference = cars[-1].name
-    change: dict[str, dict[str, dict[str, float]]] = {c.name: {} for c in cars[:-1]}
-    for v in study.speeds:
-        values = {r.name: r.rms.as_dict() for r in runs if r.speed == v}
-        for name, per in improvement(values, reference).items():
-            change[name][f"rms@{v:g}"] = per
-    return change
-
-
-def compute_bench(
-    study: Study,
-    cars: Sequence[QuarterCar] | None = None,
-    *,
-    duration: float = BENCH_DURATION_S,
-    band_limit: float = BENCH_BAND_LIMIT_HZ,
-    work: Any = None,
-    progress: Callable[[str], None] | None = None,
-) -> BenchResults:
-    """Run the study's roads through the simulated bench graph in lockstep (multi-process ROS 2).
-
-    The graph of ``config/bench_sim.yaml`` is started once in a private ROS environment
-    (loopback discovery, a random domain), each suspension is put on the rig by a lifecycle
-    reconfiguration, and every speed's road (ISO 8608 ``study.road_class``, ``duration`` s,
-    seed = the speed in m/s, band-limited at ``band_limit`` Hz) is played by the actuator. The
-    bump is offered to the actuator too. Every number comes from the graph's record and
-    ``fosusp_core`` (``metrics.rms``, ``simulate.time_response``, ``offline_loop.actuator_response``).
-
-    Parameters
-    ----------
-    work : path, optional
-        Folder for the run records and node logs (default: a temporary folder, removed).
-
-    Raises
-    ------
-    GraphError
-        If the graph cannot come up or a run does not finish (the reason is in the message).
-    """
-    import tempfile
-    import time
-    from pathlib import Path
-
-    from fosusp_core.hil import ActuatorDynamics
-
-    from fosusp_bringup.graph_config import load_config
-    from fosusp_bringup.ros_domain import private_ros_env
-    from fosusp_bringup.session import BenchSession, RunRefused
-
-    step = progress or (lambda _what: None)
-    cars = list(cars) if cars is not None else [fo_isd(), passive_reference()]
-    for car in cars:
-        if car.name not in _PRESET_OF:
-            raise ParameterError("demo suspension", car.name, "one of " + ", ".join(_PRESET_OF))
-    # The demo is about results, not fault detection: a loaded laptop must not make a live
-    # circuit model look dead (see bench_nodes.qos.CIRCUIT_LEASE_S).
-    config = load_config().with_(mode="lockstep", suspension=_PRESET_OF[cars[0].name], liveliness_lease=0.5)
-    servo_cfg = config.node("sim_rig").get("actuator", {})
-    servo = ActuatorDynamics(
-        float(servo_cfg.get("natural_frequency", 0.0)),
-        float(servo_cfg.get("damping", 0.7)),
-        float(servo_cfg.get("delay", 0.0)),
-    )
-    fs = config.rate_hz
-    tmp = tempfile.TemporaryDirectory(prefix="fosusp-demo-bench-") if work is None else None
-    folder = Path(tmp.name) if tmp is not None else Path(work)
-    t_all = time.perf_counter()
-    runs: list[BenchRun] = []
-    bench_time = wall = 0.0
-    try:
-        session = BenchSession(config, out=folder, env=private_ros_env(log_dir=folder / "ros_log"))
-        try:
-            session.start()
-            bringup = time.perf_counter() - t_all
-            step("bench graph up")
-            b = study.bump
-            bump = {"road": {"type": "bump", "height": b.height, "length": b.length, "speed": b.speed}}
-            try:
-                played = session.run(bump, run_id="bump")
-                bump_answer = f"played ({played.outcome}): {played.result.message}"
-            except RunRefused as e:
-                bump_answer = str(e)
-            step("bump offered to the actuator")
-            for n, car in enumerate(cars):
-                if n:
-                    preset = _PRESET_OF[car.name]
-                    session.reconfigure({"sim_rig": {"suspension": preset}, "circuit_model": {"suspension": preset}})
-                for v in study.speeds:
-                    road = _iso_spec(study.road_class, float(v), duration, band_limit)
-                    run, rig = _bench_run(session, car, float(v), road, fs, servo)
-                    bench_time += float(rig.get("bench_time_s", 0.0))
-                    wall += float(rig.get("wall_time_s", 0.0))
-                    runs.append(run)
-                    step(f"{car.name}: bench run at {v:g} m/s")
-        finally:
-            session.close()
-        step("bench graph down")
-    finally:
-        if tmp is not None:
-            tmp.cleanup()
-    return BenchResults(
-        mode=config.mode,
-        executor=str(config.data.get("executor", "events")),
-        duration=float(duration),
-        band_limit=float(band_limit),
-        runs=runs,
-        change_pct=_change_vs_reference(study, cars, runs),
-        bump_answer=bump_answer,
-        bringup_s=bringup,
-        total_wall_s=time.perf_counter() - t_all,
-        realtime_factor=bench_time / wall if wall > 0 else float("nan"),
-    )
-
-
-def bench_json(bench: BenchResults) -> dict[str, Any]:
-    """The demo's bench runs as JSON data, keys with units."""
-    return {
-        "graph": "sim_rig, daq, circuit_model, actuator as separate ROS 2 processes (fosusp up --sim)",
-        "mode": bench.mode,
-        "executor": bench.executor,
-        "road_duration_s": bench.duration,
-        "band_limit_hz": bench.band_limit,
-        "bringup_s": bench.bringup_s,
-        "wall_time_s": bench.total_wall_s,
-        "realtime_factor": bench.realtime_factor,
-        "bump_answer": bench.bump_answer,
-        "runs": [
-            {
-                "suspension": r.name,
-                "speed_m_s": r.speed,
-                "run_id": r.run_id,
-                **{index_key(i, "rms"): r.rms[i] for i in INDICES},
-                **{f"offline_{index_key(i, 'rms')}": r.offline[i] for i in INDICES},
-                **{f"{i}_vs_offline_pct": d for i, d in r.deviation_pct().items()},
-                "sequence_gaps": r.sequence_gaps,
-                "wall_time_s": r.wall_time,
-            }
-            for r in bench.runs
-        ],
-        "change_vs_reference_pct": {
-            name: [
-                {"speed_m_s": v, **{f"{i}_rms_change_pct": per[f"rms@{v:g}"][i] for i in INDICES}}
-                for v in sorted({r.speed for r in bench.runs})
-            ]
-            for name, per in bench.change_pct.items()
-        },
-    }

@@ -19,7 +19,7 @@ from typing import TYPE_CHECKING, Any
 
 from fosusp_core.contract import SAMPLES_TOPIC
 from fosusp_core.errors import FosuspError
-from fosusp_core.quarter_car import INDICES, LABELS, UNITS
+from fosusp_core.quarter_car import INDICES, LABELS, UNIT_SUFFIX, UNITS
 
 from fosusp_bringup.report import fmt
 
@@ -33,7 +33,6 @@ DAQ_TOPIC = SAMPLES_TOPIC  # fosusp_core.records.DAQ_TOPIC (checked in tests)
 __all__ = ["register", "run", "parse_discard", "replay_json", "format_table"]
 
 EXIT_BAD_INPUT = 2
-UNIT_SUFFIX = {"body_acc": "m_s2", "working_space": "m", "tyre_load": "N"}
 
 _EPILOG = """\
 output:

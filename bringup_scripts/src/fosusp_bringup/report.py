@@ -20,13 +20,12 @@ import numpy as np
 from fosusp_core.plotting import bode_plot, gain_plot, rms_bar_chart, time_history_plot
 from fosusp_core.quarter_car import GAIN_UNITS, INDICES, LABELS, UNITS
 
+from fosusp_bringup.demo_bench import BenchResults, bench_json
 from fosusp_bringup.evaluate import (
     ADMITTANCE_BAND_HZ,
     GAIN_BAND_HZ,
-    BenchResults,
     DemoResults,
     SuspensionResult,
-    bench_json,
     result_json,
     study_json,
 )

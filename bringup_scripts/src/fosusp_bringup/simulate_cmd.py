@@ -14,7 +14,7 @@ from fosusp_core.errors import FosuspError
 from fosusp_core.quarter_car import GAIN_UNITS, INDICES, LABELS, PRESETS, UNITS, QuarterCar, preset
 from fosusp_core.road import ISO8608_LEVELS
 
-from fosusp_bringup.evaluate import Bump, Study, SuspensionResult, evaluate, results_json
+from fosusp_bringup.evaluate import Bump, Scenario, SuspensionResult, evaluate, results_json
 from fosusp_bringup.fileio import ConfigError, atomic_write_text, load_suspension
 from fosusp_bringup.report import fmt
 
@@ -78,9 +78,9 @@ def _positive(unit: str) -> Any:
     return parse
 
 
-def add_study_options(p: argparse.ArgumentParser, *, defaults: Study | None = None) -> None:
+def add_study_options(p: argparse.ArgumentParser, *, defaults: Scenario | None = None) -> None:
     """The road and bump options shared by ``simulate`` (and any command that runs a study)."""
-    d = defaults or Study()
+    d = defaults or Scenario()
     p.add_argument(
         "--road-class",
         type=_road_class,
@@ -120,8 +120,8 @@ def add_study_options(p: argparse.ArgumentParser, *, defaults: Study | None = No
     )
 
 
-def study_from_args(args: argparse.Namespace) -> Study:
-    return Study(
+def study_from_args(args: argparse.Namespace) -> Scenario:
+    return Scenario(
         road_class=args.road_class,
         speeds=tuple(args.speeds),
         bump=Bump(height=args.bump_height, length=args.bump_length, speed=args.bump_speed),
@@ -213,7 +213,7 @@ def _num(x: float) -> str:
     return fmt(x)
 
 
-def format_table(study: Study, results: Sequence[SuspensionResult]) -> str:
+def format_table(study: Scenario, results: Sequence[SuspensionResult]) -> str:
     """The indices as an aligned plain-text table, one column per suspension, units per row."""
     b = study.bump
     head = [

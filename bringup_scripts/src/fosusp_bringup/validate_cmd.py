@@ -38,6 +38,7 @@ from typing import Any
 
 import numpy as np
 from fosusp_core.contract import CIRCUIT_STATE_TOPIC, PORT_TOPIC
+from fosusp_core.quarter_car import UNIT_SUFFIX
 
 __all__ = ["register", "run", "validate", "spectral_segment", "MIN_BINS", "MIN_SEGMENTS"]
 
@@ -50,7 +51,6 @@ MIN_SEGMENTS = 6
 """Welch segments (50 % overlap) an H1 estimate averages at least: with one, coherence is 1 everywhere."""
 MAX_SEGMENT_S = 32.0
 """Longest Welch segment [s] (0.03 Hz resolution; longer runs average more segments instead)."""
-UNIT_SUFFIX = {"body_acc": "m_s2", "working_space": "m", "tyre_load": "N"}
 
 
 def _discard(text: str) -> tuple[float, float]:

@@ -36,6 +36,7 @@ __all__ = [
     "PeakGains",
     "INDICES",
     "UNITS",
+    "UNIT_SUFFIX",
     "GAIN_UNITS",
     "frequency_response",
     "peak_gains",
@@ -52,6 +53,8 @@ INDICES = ("body_acc", "working_space", "tyre_load")
 """The three performance indices, in this order everywhere."""
 UNITS: Mapping[str, str] = {"body_acc": "m/s^2", "working_space": "m", "tyre_load": "N"}
 GAIN_UNITS: Mapping[str, str] = {"body_acc": "(m/s^2)/m", "working_space": "m/m", "tyre_load": "N/m"}
+UNIT_SUFFIX: Mapping[str, str] = {"body_acc": "m_s2", "working_space": "m", "tyre_load": "N"}
+"""Each index's unit spelt for a JSON key or a CSV column (m/s^2 -> ``m_s2``)."""
 LABELS: Mapping[str, str] = {
     "body_acc": "body acceleration",
     "working_space": "suspension working space",
