@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from fosusp_bringup.graph import load_config
+from fosusp_bringup.graph_config import load_config
 from fosusp_bringup.session import BenchSession
 from fosusp_core.identify import PortRecord, StrutRecord, identify_port, identify_records
 from fosusp_core.quarter_car import fo_isd, integer_isd
