@@ -40,8 +40,8 @@ import numpy as np
 import rclpy
 from diagnostic_msgs.msg import DiagnosticStatus
 from fosusp_core.atomic_files import atomic_open
-from fosusp_core.contract import CIRCUIT_STATUS_TOPIC, EXECUTOR, NODE_PARAMS, PORT_TOPIC, SUMMARY_TOPIC
-from fosusp_interfaces.msg import RigStatus, RunSummary
+from fosusp_core.contract import CIRCUIT_STATUS_TOPIC, EXECUTOR, FINAL_STATES, NODE_PARAMS, PORT_TOPIC, SUMMARY_TOPIC
+from fosusp_interfaces.msg import RunSummary
 from rclpy.lifecycle import LifecycleNode, LifecycleState, TransitionCallbackReturn
 from rclpy.signals import SignalHandlerOptions
 
@@ -68,10 +68,7 @@ __all__ = [
 ]
 
 EXECUTORS = EXECUTOR.choices
-"""The circuit model's run verdict (RigStatus): FAULT with the reason when its passivity guard trips."""
-"""The motor's measured terminal voltage and current (PortSamples), when the bench measures them."""
-FINAL_STATES = (RigStatus.STATE_FINISHED, RigStatus.STATE_FAULT, RigStatus.STATE_ESTOP)
-"""Run states that end a run (on /rig/actuator/status)."""
+"""The executors a node can spin with (parameter ``executor``)."""
 FLUSH_WAIT_S = 3.0
 """How long a node waits for a run's last samples after the end-of-run report [s]."""
 _POLL_S = 0.05  # longest a spin call blocks: how fast a stop request or a dead parent is seen
