@@ -187,7 +187,7 @@ def test_model_beside_every_measurement(campaign: tuple[Path, dict[str, str]], r
         assert "Gap between the model on the requested road and the measurement" in text
 
 
-def test_bad_campaign_dir_is_one_line_exit_2(campaign: tuple[Path, dict[str, str]], tmp_path: Path) -> None:
+def test_bad_campaign_dir_is_one_line_exit_2_and_a_corrupt_bag_is_one_failed_run(campaign: tuple[Path, dict[str, str]], tmp_path: Path) -> None:
     out, env = campaign
     missing = _fosusp(env, "report", str(tmp_path / "nope"), timeout=60)
     assert missing.returncode == 2
@@ -206,11 +206,13 @@ def test_bad_campaign_dir_is_one_line_exit_2(campaign: tuple[Path, dict[str, str
     mcap = next((copy / "bags" / "integer_isd_v15_r1").glob("*.mcap"))
     raw = mcap.read_bytes()
     mcap.write_bytes(raw[: len(raw) // 2] + b"\x00" * 64)
-    bad = _fosusp(env, "report", str(copy), timeout=60)
-    assert bad.returncode == 2
-    lines = bad.stderr.strip().splitlines()
-    assert len(lines) == 1 and "integer_isd_v15_r1" in lines[0] and "cannot read its bag" in lines[0], bad.stderr
-    assert not (copy / "report").exists()
+    bad = _fosusp(env, "report", str(copy), timeout=60)  # the other runs are reported, this one marked
+    assert bad.returncode == 0, bad.stderr
+    failed = {r["run_id"]: r for r in _rows(copy / "report" / "tables" / "failed.csv")}
+    assert failed["integer_isd_v15_r1"]["outcome"] == "unreadable"
+    assert "integer_isd_v15_r1" in failed["integer_isd_v15_r1"]["reason"]
+    reported = {r["run_id"] for r in _rows(copy / "report" / "tables" / "runs.csv")}
+    assert "integer_isd_v15_r0" in reported and "integer_isd_v15_r1" not in reported
     assert not [p.name for p in copy.iterdir() if p.name.startswith(".report")]
 
 
