@@ -187,7 +187,9 @@ def test_model_beside_every_measurement(campaign: tuple[Path, dict[str, str]], r
         assert "Gap between the model on the requested road and the measurement" in text
 
 
-def test_bad_campaign_dir_is_one_line_exit_2_and_a_corrupt_bag_is_one_failed_run(campaign: tuple[Path, dict[str, str]], tmp_path: Path) -> None:
+def test_bad_campaign_dir_is_one_line_exit_2_and_a_corrupt_bag_is_one_failed_run(
+    campaign: tuple[Path, dict[str, str]], tmp_path: Path
+) -> None:
     out, env = campaign
     missing = _fosusp(env, "report", str(tmp_path / "nope"), timeout=60)
     assert missing.returncode == 2
