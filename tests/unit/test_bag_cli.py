@@ -406,7 +406,7 @@ def test_play_keeps_absolute_deadlines(bag: tuple[Path, dict[str, np.ndarray]]) 
     assert stats.speed == pytest.approx(2.0, rel=1e-3) and not stats.interrupted and stats.passes == 1
     j = rp.report_json(schedule, stats)
     assert j["published"] == N - 4 + N // 100 and j["topics"][R.DAQ_TOPIC]["recorded"] == N - 4
-    assert "x2.000 of the recorded timing (asked x2)" in rp.format_report(j)
+    assert j["timing"] == "bench" and "x2.000 of the recorded timing in bench time (asked x2)" in rp.format_report(j)
 
 
 def test_play_loops_until_stopped(bag: tuple[Path, dict[str, np.ndarray]]) -> None:
@@ -431,6 +431,92 @@ def test_play_loops_until_stopped(bag: tuple[Path, dict[str, np.ndarray]]) -> No
     assert stats.covered_ns == 2 * schedule.loop_period_ns + int(schedule.offset_ns[n // 2 - 1])
 
 
+SPEEDUP = 3  # a lockstep graph that ran 3x faster than real time
+
+
+def make_lockstep_bag(path: Path, *, with_daq: bool = True) -> dict[str, np.ndarray]:
+    """3 s of 1 kHz samples (block 1) whose log times run SPEEDUP x faster than their bench time, a
+    RigStatus logged 0.1 ms (wall) after every 100th sample and one 5 ms after the last; returns the log times."""
+    interfaces = R.load_interfaces()
+    n = 3000
+    manifest = R.RunManifest(run_id=path.name, started_ns=T0, speed=15.0, road_seed=4, spec_yaml="x: 1\n")
+    w = R.BagWriter(path, manifest, interfaces=interfaces)
+    daq = R.daq_batch(interfaces, {"body_acc": np.zeros(n)}, t0_ns=T0)
+    daq_log = T0 + np.arange(n, dtype=np.int64) * 1_000_000 // SPEEDUP
+    status_log = np.append(daq_log[::100] + 100_000, daq_log[-1] + 5_000_000)
+    status = R.fields_batch(
+        interfaces,
+        R.STATUS_TOPIC,
+        R.RIG_STATUS,
+        stamp_ns=status_log,  # stamped with the wall clock, as the rig does
+        fields={"seq": np.arange(status_log.size), "state": 2},
+    )
+    batches = [R.Batch(daq.topic, daq_log, daq.payloads)] if with_daq else []
+    w.write_batches(*batches, status)
+    w.close(ended_ns=int(status_log[-1]))
+    return {R.DAQ_TOPIC: daq_log, R.STATUS_TOPIC: status_log}
+
+
+def test_bench_offsets_interpolate_between_anchors_and_run_1_to_1_outside() -> None:
+    from fosusp_bringup import replay_publish as rp
+
+    anchor_log = np.array([1_000, 1_100, 1_100, 1_200], dtype=np.int64) + T0  # two anchors logged together
+    anchor_bench = np.array([0, 300, 600, 900], dtype=np.int64)
+    log = np.array([900, 1_000, 1_050, 1_100, 1_150, 1_200, 1_300], dtype=np.int64) + T0
+    assert rp.bench_offsets(log, anchor_log, anchor_bench).tolist() == [-100, 0, 300, 600, 750, 900, 1_000]
+
+
+def test_a_lockstep_bag_replays_at_1_khz_in_bench_time_and_at_its_log_rate_in_wall_time(tmp_path: Path) -> None:
+    from fosusp_bringup import replay_publish as rp
+
+    log = make_lockstep_bag(tmp_path / "lockstep")
+    bench = rp.load_schedule(tmp_path / "lockstep")
+    wall = rp.load_schedule(tmp_path / "lockstep", timing="wall")
+    assert bench.timing == "bench" and wall.timing == "wall"
+    # The same messages in the same (recorded) order either way; offsets never go back.
+    assert bench.names == wall.names == (R.DAQ_TOPIC, R.STATUS_TOPIC)
+    np.testing.assert_array_equal(bench.which, wall.which)
+    np.testing.assert_array_equal(bench.row, wall.row)
+    assert np.all(np.diff(bench.offset_ns) >= 0)
+    daq, status = (bench.which == 0), (bench.which == 1)
+    # Bench time: sample k at k ms; a status 0.1 ms of log time after sample 100j is 0.3 ms of
+    # bench time after it (between samples the bench clock ran 3x the log clock); after the last
+    # sample the log clock is all there is (1:1).
+    np.testing.assert_array_equal(bench.offset_ns[daq], np.arange(3000) * 1_000_000)
+    want_status = np.append(np.arange(30) * 100_000_000 + 100_000 * SPEEDUP, 2_999_000_000 + 5_000_000)
+    np.testing.assert_allclose(bench.offset_ns[status], want_status, atol=SPEEDUP)
+    # Wall time: the log times as they are, 3x faster.
+    first = min(int(v[0]) for v in log.values())
+    np.testing.assert_array_equal(wall.offset_ns[daq], log[R.DAQ_TOPIC] - first)
+    np.testing.assert_array_equal(wall.offset_ns[status], log[R.STATUS_TOPIC] - first)
+
+    def played(schedule: rp.Schedule) -> dict[str, Any]:
+        clock = FakeClock(overshoot_ns=0, send_ns=0)
+        stats = rp.play(schedule, [lambda data: None] * 2, rate=1.0, clock=clock, sleep=clock.sleep)
+        return rp.report_json(schedule, stats)
+
+    jb, jw = played(bench), played(wall)
+    assert jb["topics"][R.DAQ_TOPIC]["rate_hz"] == pytest.approx(1000.0, rel=1e-6)
+    assert jb["topics"][R.DAQ_TOPIC]["recorded_rate_hz"] == pytest.approx(1000.0, rel=1e-6)
+    assert jb["recorded_span_s"] == pytest.approx(3.004) and jb["wall_s"] == pytest.approx(3.004)
+    assert jw["topics"][R.DAQ_TOPIC]["rate_hz"] == pytest.approx(1000.0 * SPEEDUP, rel=1e-3)
+    assert jw["recorded_span_s"] == pytest.approx(2.999 / SPEEDUP + 0.005, abs=1e-6)
+
+    # Replaying only the status still takes its bench time from the bag's samples.
+    only = rp.load_schedule(tmp_path / "lockstep", [R.STATUS_TOPIC])
+    assert only.timing == "bench" and only.names == (R.STATUS_TOPIC,)
+    np.testing.assert_allclose(only.offset_ns, want_status - want_status[0], atol=SPEEDUP)
+
+
+def test_a_bag_without_samples_falls_back_to_wall_time(tmp_path: Path) -> None:
+    from fosusp_bringup import replay_publish as rp
+
+    log = make_lockstep_bag(tmp_path / "no_daq", with_daq=False)
+    schedule = rp.load_schedule(tmp_path / "no_daq")
+    assert schedule.timing == "wall" and schedule.names == (R.STATUS_TOPIC,)
+    np.testing.assert_array_equal(schedule.offset_ns, log[R.STATUS_TOPIC] - log[R.STATUS_TOPIC][0])
+
+
 def test_publish_bad_input_is_one_line_and_exit_2(
     bag: tuple[Path, dict[str, np.ndarray]], tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
@@ -450,12 +536,13 @@ def test_publish_bad_input_is_one_line_and_exit_2(
         ("--topics", "rig/daq/samples"): "'rig/daq/samples' is not a topic name",
         ("--topics", R.CIRCUIT_TOPIC): "nothing to publish: no message on /rig/circuit/state",
         ("--discard", "1"): "--discard and --topic belong to the offline analysis",
+        ("--timing", "sim"): "--timing 'sim' is not allowed: one of bench, wall",
     }
     for args, message in cases.items():
         rc, out, err = call(capsys, "replay", good, "--publish", *args)
         assert rc == 2 and out == "" and err.count("\n") == 1, (args, err)
         assert err.startswith("fosusp replay: ") and message in err, (args, err)
-    for args in (("--rate", "2"), ("--loop",), ("--topics", R.DAQ_TOPIC), ("--quiet",)):
+    for args in (("--rate", "2"), ("--loop",), ("--topics", R.DAQ_TOPIC), ("--quiet",), ("--timing", "wall")):
         rc, out, err = call(capsys, "replay", good, *args)
         assert rc == 2 and out == "" and err.count("\n") == 1 and "only go with --publish" in err, (args, err)
 

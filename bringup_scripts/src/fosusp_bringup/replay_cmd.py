@@ -3,8 +3,9 @@
 Offline (the default) it reads the bag's DAQ samples with rosbags (no ROS installation needed)
 and computes the RMS of body acceleration [m/s^2], suspension working space [m] and dynamic
 tyre load [N] with ``fosusp_core.metrics.rms``, optionally leaving out the ramps at the start
-and end. ``--publish [--rate X]`` re-publishes the recorded topics into a live graph with their
-recorded timing scaled by X (:mod:`fosusp_bringup.replay_publish`, which imports rclpy only then).
+and end. ``--publish [--rate X] [--timing bench|wall]`` re-publishes the recorded topics into a
+live graph with their recorded timing (bench time by default) scaled by X
+(:mod:`fosusp_bringup.replay_publish`, which imports rclpy only then).
 This module only parses and dispatches.
 """
 
@@ -44,14 +45,19 @@ output:
 
 --publish re-publishes the recorded messages (their CDR bytes, unchanged) into the live graph
   of this environment's ROS domain (ROS_DOMAIN_ID), with their recorded timing scaled by --rate:
-  an absolute-deadline loop, so lateness never accumulates. It waits up to --wait seconds for a
-  subscriber on every topic, then publishes, waits for every subscriber to acknowledge, and
-  prints per topic the messages published, the achieved rate and the worst lateness (--json:
-  the same as JSON). Ctrl-C stops it and prints what was done (exit 130; with --loop, exit 0).
+  an absolute-deadline loop, so lateness never accumulates. The timing is bench time by default:
+  the DAQ samples' own clock (block seq x sample_period [s], 1 ms per sample at 1 kHz), with every
+  other message kept between the samples it was recorded among; a lockstep run, recorded 2-3x
+  faster than real time, is replayed at its 1 kHz. --timing wall replays the recorder's log times
+  [ns] instead (how fast the recorded graph ran); a bag without DAQ samples has only those.
+  It waits up to --wait seconds for a subscriber on every topic, then publishes, waits for every
+  subscriber to acknowledge, and prints per topic the messages published, the achieved rate and
+  the worst lateness (--json: the same as JSON). Ctrl-C stops it and prints what was done
+  (exit 130; with --loop, exit 0).
 
 bad input (missing path, not a bag, a crashed bag: run `fosusp bag recover` first, a window that
-leaves no sample, an unknown topic, a rate outside 0 < X <= 100) is one line on stderr and exit
-status 2.
+leaves no sample, an unknown topic, a rate outside 0 < X <= 100, a --timing other than bench or
+wall) is one line on stderr and exit status 2.
 
 examples:
   fosusp replay runs/2026-05-01_c20
@@ -59,6 +65,7 @@ examples:
   fosusp replay runs/2026-05-01_c20 --discard 2,3
   fosusp replay runs/2026-05-01_c20 --publish --rate 2 --topics /rig/daq/samples
   fosusp replay runs/2026-05-01_c20 --publish --loop --quiet
+  fosusp replay runs/2026-05-01_c20 --publish --timing wall
 """
 
 
@@ -104,6 +111,13 @@ def register(sub: Any) -> None:
         default=None,
         metavar="X",
         help="with --publish: multiple of the recorded timing, 0 < X <= 100 (default 1; 2 = twice as fast)",
+    )
+    pub.add_argument(
+        "--timing",
+        default=None,
+        metavar="bench|wall",
+        help="with --publish: time base of the recorded timing: bench = the DAQ samples' clock "
+        "(seq x sample_period [s]; default), wall = the recorder's log times [ns]",
     )
     pub.add_argument(
         "--topics",
@@ -178,7 +192,7 @@ def format_table(j: dict[str, Any], data: RunData) -> str:
     return "\n".join(head + lines) + "\n"
 
 
-_PUBLISH_ONLY = ("rate", "topics", "loop", "wait", "quiet")
+_PUBLISH_ONLY = ("rate", "timing", "topics", "loop", "wait", "quiet")
 
 
 def _bad(message: str) -> int:
@@ -212,7 +226,13 @@ def run_publish(args: argparse.Namespace) -> int:
     try:
         rate = rp.parse_rate(args.rate)
         wait = rp.parse_wait(args.wait)
-        schedule = rp.load_schedule(args.bag, rp.parse_topics(args.topics))
+        timing = rp.parse_timing(args.timing)
+        schedule = rp.load_schedule(args.bag, rp.parse_topics(args.topics), timing=timing)
+        if schedule.timing != timing:
+            print(
+                f"fosusp replay: {schedule.bag} holds no DAQ samples to give bench time: log (wall) times used",
+                file=sys.stderr,
+            )
         stats = rp.publish(schedule, rate=rate, loop=args.loop, wait_s=wait, quiet=args.quiet)
     except FosuspError as e:
         return _bad(str(e))

@@ -8,7 +8,17 @@ order (the order the recorder received them).
 
 Timing
 ------
-Message ``k`` is due at ``t0 + (log_k - log_0) / rate`` on the monotonic clock: an
+Each message has an offset: by default in **bench time**, the time base of the recorded data.
+The DAQ samples' own clock gives it: a ``DaqSamples`` block whose first sample is ``seq`` is at
+``(seq - seq_0) * sample_period`` (1 ms per sample at 1 kHz, whatever the graph's speed: a
+lockstep run records about 2-3x faster than real time, and its log times run that much faster).
+Every other message keeps its place among the samples it was recorded between: its log time is
+mapped onto bench time piecewise linearly through the DAQ blocks' (log time, bench time) pairs,
+and at 1:1 before the first block and after the last. The merged order therefore stays the
+recorder's. ``timing="wall"`` (``--timing wall``) uses the log times as they are (how fast the
+recorded graph ran); so does a bag without DAQ samples, which has no bench clock.
+
+Message ``k`` is due at ``t0 + offset_k / rate`` on the monotonic clock: an
 absolute-deadline loop, so a late wake-up or a slow publish delays that message only and never
 shifts the ones after it (the loop catches up). The loop sleeps until each deadline and does not
 spin (a replay must not take a core from the graph it feeds), so the lateness it reports includes
@@ -62,6 +72,7 @@ if TYPE_CHECKING:
 
 __all__ = [
     "RATE_MAX",
+    "TIMINGS",
     "ReplayError",
     "Schedule",
     "TopicStats",
@@ -69,6 +80,8 @@ __all__ = [
     "parse_rate",
     "parse_wait",
     "parse_topics",
+    "parse_timing",
+    "bench_offsets",
     "load_schedule",
     "play",
     "publish",
@@ -78,6 +91,8 @@ __all__ = [
 
 RATE_MAX = 100.0
 """Fastest replay allowed, as a multiple of the recorded timing."""
+TIMINGS = ("bench", "wall")
+"""Time bases a replay can follow: the samples' bench clock, or the recorder's log (wall) times."""
 ACK_TIMEOUT_S = 10.0
 """Longest wait for the subscribers to acknowledge the last messages [s]."""
 _PROGRESS_EVERY = 64  # messages between progress-bar updates (tqdm per message would cost more than the publish)
@@ -137,7 +152,75 @@ def parse_topics(items: Sequence[str] | None) -> list[str] | None:
     return out
 
 
+def parse_timing(text: str | None) -> str:
+    """The time base from the command line: one of :data:`TIMINGS` (``None``: ``"bench"``)."""
+    if text is None:
+        return "bench"
+    if text not in TIMINGS:
+        raise ReplayError(f"--timing {text!r} is not allowed: one of {', '.join(TIMINGS)}")
+    return text
+
+
 # ---------------------------------------------------------------------------- the schedule
+def bench_offsets(
+    log_ns: NDArray[np.int64], anchor_log_ns: NDArray[np.int64], anchor_bench_ns: NDArray[np.int64]
+) -> NDArray[np.int64]:
+    """Map log times onto bench time through the anchors (the DAQ blocks), see the module notes.
+
+    Parameters
+    ----------
+    log_ns : ndarray of int64
+        Log times to map [ns since the epoch].
+    anchor_log_ns : ndarray of int64
+        Log times of the DAQ blocks, sorted [ns since the epoch]; at least one.
+    anchor_bench_ns : ndarray of int64
+        Their bench times [ns], non-decreasing (e.g. ``(seq - seq_0) * sample_period``).
+
+    Returns
+    -------
+    ndarray of int64
+        Bench time of each log time [ns]: piecewise linear between anchors, 1:1 outside them
+        (negative before the first anchor when it is at bench time 0).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> bench_offsets(np.array([5, 15, 40]), np.array([10, 20]), np.array([0, 30])).tolist()
+    [-5, 15, 50]
+    """
+    # Anchors logged at the same instant collapse to the latest bench time among them.
+    xp, first = np.unique(anchor_log_ns, return_index=True)
+    fp = np.maximum.reduceat(anchor_bench_ns, first).astype(np.float64)
+    rel = (log_ns - xp[0]).astype(np.float64)  # relative: ns since the epoch do not fit a float64's mantissa
+    rx = (xp - xp[0]).astype(np.float64)
+    out = np.interp(rel, rx, fp)
+    out = np.where(rel < 0, fp[0] + rel, out)
+    out = np.where(rel > rx[-1], fp[-1] + (rel - rx[-1]), out)
+    result: NDArray[np.int64] = np.round(out).astype(np.int64)
+    return result
+
+
+def _bench_anchor(
+    bag: str | Path, selected: Mapping[str, RawTopic]
+) -> tuple[str, NDArray[np.int64], NDArray[np.int64]] | None:
+    """The DAQ topic giving bench time, its blocks' log times and bench times [ns] (``None``: none in the bag)."""
+    from fosusp_core.errors import BagError
+    from fosusp_core.records import DAQ_SAMPLES, read_run
+
+    daq = [t for t, r in selected.items() if r.msgtype == DAQ_SAMPLES]
+    topic = SAMPLES_TOPIC if SAMPLES_TOPIC in daq or not daq else daq[0]
+    try:
+        arrays = read_run(bag, topics=[topic]).topics[topic]
+    except BagError:  # the bag was readable a moment ago: the topic is not in it
+        return None
+    if arrays.msgtype != DAQ_SAMPLES or not arrays.count:
+        return None
+    seq = arrays["seq"].astype(np.int64)
+    period = float(np.median(arrays["sample_period"]))
+    bench = np.round((seq - seq[0]) * period * 1e9).astype(np.int64)
+    return topic, arrays.log_time_ns, np.maximum.accumulate(bench)  # a seq that steps back does not run time back
+
+
 @dataclass(frozen=True, eq=False)
 class Schedule:
     """The messages to replay, merged across topics in log-time order.
@@ -155,7 +238,9 @@ class Schedule:
     row : ndarray of int64
         Index of merged message ``k`` within its topic.
     offset_ns : ndarray of int64
-        Log time of merged message ``k`` after the first one [ns].
+        Time of merged message ``k`` after the first one [ns], non-decreasing, in ``timing``.
+    timing : str
+        The time base of ``offset_ns``: ``"bench"`` or ``"wall"`` (log times).
     """
 
     bag: Path
@@ -164,13 +249,14 @@ class Schedule:
     which: NDArray[np.int64]
     row: NDArray[np.int64]
     offset_ns: NDArray[np.int64]
+    timing: str = "wall"
 
     def __len__(self) -> int:
         return int(self.which.size)
 
     @property
     def span_s(self) -> float:
-        """Recorded time from the first to the last message [s]."""
+        """Recorded time from the first to the last message, in ``timing`` [s]."""
         return float(self.offset_ns[-1]) / 1e9 if len(self) else 0.0
 
     @property
@@ -181,8 +267,18 @@ class Schedule:
         return int(self.offset_ns[-1]) + (int(np.median(gaps)) if gaps.size else 1_000_000)
 
 
-def load_schedule(bag: str | Path, topics: Sequence[str] | None = None) -> Schedule:
+def load_schedule(bag: str | Path, topics: Sequence[str] | None = None, *, timing: str = "bench") -> Schedule:
     """Read the messages of ``topics`` (default: every topic) from a finished bag.
+
+    Parameters
+    ----------
+    bag : path
+        The bag folder (or its ``.mcap`` file).
+    topics : sequence of str, optional
+        Topics to replay (default: every topic).
+    timing : {"bench", "wall"}
+        Time base of the offsets (see the module notes); ``"bench"`` falls back to ``"wall"``
+        (``Schedule.timing`` says which) when the bag holds no DAQ samples.
 
     Raises
     ------
@@ -204,7 +300,15 @@ def load_schedule(bag: str | Path, topics: Sequence[str] | None = None) -> Sched
     row = np.concatenate([np.arange(selected[t].count, dtype=np.int64) for t in names])
     order = np.argsort(times, kind="stable")
     folder = Path(bag) if Path(bag).is_dir() else Path(bag).parent
-    return Schedule(folder, selected, names, which[order], row[order], times[order] - times[order][0])
+    anchor = _bench_anchor(bag, selected) if parse_timing(timing) == "bench" else None
+    if anchor is None:
+        return Schedule(folder, selected, names, which[order], row[order], times[order] - times[order][0])
+    daq, anchor_log, anchor_bench = anchor
+    parts = [
+        anchor_bench if t == daq else bench_offsets(selected[t].log_time_ns, anchor_log, anchor_bench) for t in names
+    ]
+    bench = np.maximum.accumulate(np.concatenate(parts)[order])
+    return Schedule(folder, selected, names, which[order], row[order], bench - bench[0], "bench")
 
 
 # ---------------------------------------------------------------------------- the loop
@@ -494,6 +598,7 @@ def report_json(schedule: Schedule, stats: PlayStats) -> dict[str, Any]:
     """The replay's outcome as plain data (times in s, rates in Hz)."""
     return {
         "bag": str(schedule.bag),
+        "timing": schedule.timing,
         "rate": stats.rate,
         "speed": stats.speed,
         "passes": stats.passes,
@@ -512,7 +617,7 @@ def report_json(schedule: Schedule, stats: PlayStats) -> dict[str, Any]:
                 "recorded": t.recorded,
                 "published": t.published,
                 "rate_hz": t.rate_hz,
-                "recorded_rate_hz": _recorded_rate(schedule.topics[t.topic]),
+                "recorded_rate_hz": _recorded_rate(schedule, schedule.names.index(t.topic)),
                 "worst_late_s": t.worst_late_ns / 1e9,
             }
             for t in stats.topics.values()
@@ -520,9 +625,11 @@ def report_json(schedule: Schedule, stats: PlayStats) -> dict[str, Any]:
     }
 
 
-def _recorded_rate(raw: RawTopic) -> float:
-    span = (int(raw.log_time_ns[-1]) - int(raw.log_time_ns[0])) / 1e9 if raw.count > 1 else 0.0
-    return (raw.count - 1) / span if span > 0 else 0.0
+def _recorded_rate(schedule: Schedule, i: int) -> float:
+    """Mean message rate of topic ``i`` in the schedule's time base [Hz]."""
+    off = schedule.offset_ns[schedule.which == i]
+    span = (int(off[-1]) - int(off[0])) / 1e9 if off.size > 1 else 0.0
+    return (off.size - 1) / span if span > 0 else 0.0
 
 
 def format_report(j: Mapping[str, Any]) -> str:
@@ -550,7 +657,7 @@ def format_report(j: Mapping[str, Any]) -> str:
     passes = f" in {j['passes']} passes" if j["passes"] > 1 else ""
     head = (
         f"replayed {j['bag']}: {j['published']} messages{passes} in {j['wall_s']:.3f} s, "
-        f"x{j['speed']:.3f} of the recorded timing (asked x{j['rate']:g}), "
+        f"x{j['speed']:.3f} of the recorded timing in {j['timing']} time (asked x{j['rate']:g}), "
         f"worst lateness {j['worst_late_s'] * 1e3:.2f} ms (mean {j['mean_late_s'] * 1e3:.3f} ms)"
         + (", interrupted" if j["interrupted"] else "")
     )
