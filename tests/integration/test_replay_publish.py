@@ -9,8 +9,9 @@
    samples. The model is deterministic (a fixed discrete state space, restarted at rest by
    sample 0), so it must answer exactly the recorded sequence numbers with the recorded values:
    the same code on the same input bits gives the same bits (measured: identical); the 1e-12
-   margin only allows a BLAS that sums the state product in another order. The replay must take
-   half the recorded span.
+   margin only allows a BLAS that sums the state product in another order. The replay follows
+   bench time (the samples' seq x sample_period, not the lockstep graph's faster log times): at
+   rate 2 it takes half the samples' bench span.
 """
 
 from __future__ import annotations
@@ -61,7 +62,9 @@ def test_replayed_samples_give_the_recorded_circuit_states(tmp_path: Path) -> No
     assert n == 4000 and recorded.samples.gaps.gaps == 0
     want = recorded.topics[CIRCUIT_TOPIC]
     np.testing.assert_array_equal(want["seq"], np.arange(n))  # the original run answered every sample
-    span = (recorded.topics[DAQ_TOPIC].log_time_ns[-1] - recorded.topics[DAQ_TOPIC].log_time_ns[0]) / 1e9
+    block_seq = recorded.topics[DAQ_TOPIC]["seq"].astype(np.int64)
+    span = float(block_seq[-1] - block_seq[0]) * recorded.samples.sample_period  # bench time of the blocks
+    blocks = block_seq.size
 
     from bench_nodes.qos import SENSOR
 
@@ -95,10 +98,12 @@ def test_replayed_samples_give_the_recorded_circuit_states(tmp_path: Path) -> No
             assert model.popen is not None and model.popen.poll() is None
 
     report = json.loads(proc.stdout)
-    assert report["topics"][DAQ_TOPIC]["published"] == n and list(report["topics"]) == [DAQ_TOPIC]
+    assert report["topics"][DAQ_TOPIC]["published"] == n == blocks and list(report["topics"]) == [DAQ_TOPIC]
     assert report["no_subscribers"] == [] and report["unacknowledged"] == []
-    # Twice the recorded timing: half the recorded span, to within the wake-up and publish jitter.
-    assert report["recorded_span_s"] == pytest.approx(span)
+    # Twice the recorded bench timing: half the samples' span, to within the wake-up and publish jitter.
+    assert report["timing"] == "bench" and report["recorded_span_s"] == pytest.approx(span)
+    assert report["topics"][DAQ_TOPIC]["recorded_rate_hz"] == pytest.approx((blocks - 1) / span)
+    assert report["topics"][DAQ_TOPIC]["rate_hz"] == pytest.approx(2 * (blocks - 1) / span, rel=0.05)
     assert report["wall_s"] == pytest.approx(span / 2, rel=0.05, abs=0.05), report
     assert report["speed"] == pytest.approx(2.0, rel=0.05)
 
