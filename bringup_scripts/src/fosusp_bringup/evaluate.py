@@ -1,8 +1,8 @@
 """The indices of a suspension for one study (road class, speeds, bump), and their JSON form.
 
 Only glue: every number comes from ``fosusp_core`` (``simulate.rms_exact``,
-``quarter_car.peak_gains``, ``simulate.bump_ptp``, ``metrics.improvement``). The JSON keys
-spell their units out (``body_acc_rms_m_s2``) so a results file reads without this code.
+``quarter_car.peak_gains``, ``simulate.bump_response``, ``simulate.lift_off``, ``metrics.improvement``).
+The JSON keys spell their units out (``body_acc_rms_m_s2``) so a results file reads without this code.
 """
 
 from __future__ import annotations
@@ -33,7 +33,7 @@ from fosusp_core.quarter_car import (
 )
 from fosusp_core.road import bump as bump_profile
 from fosusp_core.road import iso_level
-from fosusp_core.simulate import Indices, bump_ptp, rms_exact, time_response
+from fosusp_core.simulate import BUMP_LEAD_IN, Indices, LiftOff, bump_response, lift_off, rms_exact, time_response
 
 if TYPE_CHECKING:
     from fosusp_core.fotf import FOTF
@@ -50,6 +50,9 @@ __all__ = [
     "compute_demo",
     "demo_steps",
     "index_key",
+    "lift_off_json",
+    "lift_off_line",
+    "peak_cell",
     "peaks_json",
     "result_json",
     "results_json",
@@ -134,6 +137,9 @@ class SuspensionResult:
         Index -> LF/HF peak gains [GAIN_UNITS] and frequencies [Hz].
     bump_ptp : Indices
         Peak-to-peak over the bump [m/s^2, m, N].
+    lift_off : LiftOff or None
+        Whether the bump lifts the tyre off the road (times [s] from the record's start, the
+        bump starting at ``simulate.BUMP_LEAD_IN``); ``None`` if not computed.
     """
 
     name: str
@@ -141,6 +147,7 @@ class SuspensionResult:
     rms: dict[float, Indices]
     peaks: dict[str, PeakGains]
     bump_ptp: Indices
+    lift_off: LiftOff | None = None
 
 
 def evaluate(car: QuarterCar, study: Scenario, *, source: str = "") -> SuspensionResult:
@@ -148,8 +155,9 @@ def evaluate(car: QuarterCar, study: Scenario, *, source: str = "") -> Suspensio
     rms = {v: rms_exact(car, study.road_class, v) for v in study.speeds}
     peaks = peak_gains(car)
     b = study.bump
-    ptp = bump_ptp(car, height=b.height, length=b.length, speed=b.speed)
-    return SuspensionResult(car.name, source, rms, peaks, ptp)
+    history = bump_response(car, height=b.height, length=b.length, speed=b.speed)
+    lift = lift_off(history.t, history.tyre_load, car.static_wheel_load)
+    return SuspensionResult(car.name, source, rms, peaks, history.ptp(), lift)
 
 
 def index_key(index: str, what: str) -> str:
@@ -177,9 +185,13 @@ def _indices_json(values: Indices, what: str) -> dict[str, float]:
     return {index_key(i, what): values[i] for i in INDICES}
 
 
-def peaks_json(peaks: Mapping[str, PeakGains]) -> dict[str, dict[str, float]]:
-    """Index -> LF/HF peak gain and frequency, keys with units."""
-    out: dict[str, dict[str, float]] = {}
+def peaks_json(peaks: Mapping[str, PeakGains]) -> dict[str, dict[str, float | bool]]:
+    """Index -> LF/HF peak gain and frequency, keys with units.
+
+    ``lf_at_edge`` / ``hf_at_edge`` say the largest gain lies at an end of its band (still
+    rising or falling there), so the gain and frequency are the band edge's, not a peak's.
+    """
+    out: dict[str, dict[str, float | bool]] = {}
     for i in INDICES:
         p = peaks[i]
         unit = GAIN_SUFFIX[i]
@@ -188,8 +200,49 @@ def peaks_json(peaks: Mapping[str, PeakGains]) -> dict[str, dict[str, float]]:
             "lf_freq_hz": p.lf_hz,
             f"hf_gain_{unit}": p.hf_gain,
             "hf_freq_hz": p.hf_hz,
+            "lf_at_edge": p.lf_at_edge,
+            "hf_at_edge": p.hf_at_edge,
         }
     return out
+
+
+def peak_cell(peak: PeakGains, band: str, num: Callable[[float], str]) -> str:
+    """A peak as table text: ``"gain @ f Hz"``, or ``"no peak below 4 Hz (rising to the edge)"``.
+
+    ``band`` is ``"lf"`` or ``"hf"``; ``num`` formats the gain.
+    """
+    edge = peak.edge(band)
+    lo, hi = (peak.f_min_hz, peak.split_hz) if band == "lf" else (peak.split_hz, peak.f_max_hz)
+    if edge == "upper":
+        return f"no peak below {hi:g} Hz (rising to the edge)"
+    if edge == "lower":
+        return f"no peak above {lo:g} Hz (falling from the edge)"
+    gain, hz = (peak.lf_gain, peak.lf_hz) if band == "lf" else (peak.hf_gain, peak.hf_hz)
+    return f"{num(gain)} @ {hz:.2f} Hz"
+
+
+def lift_off_json(lift: LiftOff, *, start: float = 0.0) -> dict[str, Any]:
+    """Whether the tyre leaves the road, keys with units; times also from ``start`` [s] (the bump's)."""
+    return {
+        "lifts": lift.lifts,
+        "static_wheel_load_N": lift.static_load,
+        "first_time_s": lift.time,
+        "first_time_after_start_s": None if lift.time is None else lift.time - start,
+        "max_exceedance_N": lift.exceedance,
+        "time_off_road_s": lift.time_off,
+    }
+
+
+def lift_off_line(lift: LiftOff, *, start: float = 0.0, what: str = "the bump") -> str:
+    """One line saying when and by how much the tyre would leave the road (``""`` if it stays)."""
+    if lift.time is None:
+        return ""
+    return (
+        f"tyre lift-off {lift.time - start:.3f} s after the start of {what}: the dynamic tyre load exceeds "
+        f"the static wheel load {lift.static_load:.0f} N by up to {lift.exceedance:.0f} N (off the road for "
+        f"{lift.time_off:.3f} s); the linear model keeps the tyre pulling on the road, so its results after "
+        "that moment do not hold"
+    )
 
 
 def result_json(result: SuspensionResult) -> dict[str, Any]:
@@ -200,6 +253,7 @@ def result_json(result: SuspensionResult) -> dict[str, Any]:
         "rms": [{"speed_m_s": v, **_indices_json(r, "rms")} for v, r in result.rms.items()],
         "peaks": peaks_json(result.peaks),
         "bump_ptp": _indices_json(result.bump_ptp, "ptp"),
+        "bump_lift_off": None if result.lift_off is None else lift_off_json(result.lift_off, start=BUMP_LEAD_IN),
     }
 
 
@@ -296,13 +350,15 @@ def compute_demo(
             step(f"{car.name}: RMS at {v:g} m/s")
         peaks = peak_gains(car)
         step(f"{car.name}: LF/HF peaks")
-        ptp = bump_ptp(car, height=b.height, length=b.length, speed=b.speed)
+        history = bump_response(car, height=b.height, length=b.length, speed=b.speed)
+        ptp = history.ptp()
+        lift = lift_off(history.t, history.tyre_load, car.static_wheel_load)
         step(f"{car.name}: bump peak-to-peak")
         histories[car.name] = time_response(car, bump_road)
         step(f"{car.name}: bump time history")
         responses[car.name] = frequency_response(car, f)
         step(f"{car.name}: frequency response")
-        results.append(SuspensionResult(car.name, "built-in preset", rms, peaks, ptp))
+        results.append(SuspensionResult(car.name, "built-in preset", rms, peaks, ptp, lift))
     reference = results[-1].name
     change: dict[str, dict[str, dict[str, float]]] = {r.name: {} for r in results[:-1]}
 

@@ -19,6 +19,7 @@ from typing import Any
 import numpy as np
 from fosusp_core.plotting import bode_plot, gain_plot, rms_bar_chart, time_history_plot
 from fosusp_core.quarter_car import GAIN_UNITS, INDICES, LABELS, UNITS
+from fosusp_core.simulate import BUMP_LEAD_IN
 
 from fosusp_bringup.demo_bench import BenchResults, bench_json
 from fosusp_bringup.evaluate import (
@@ -26,6 +27,8 @@ from fosusp_bringup.evaluate import (
     GAIN_BAND_HZ,
     DemoResults,
     SuspensionResult,
+    lift_off_line,
+    peak_cell,
     result_json,
     study_json,
 )
@@ -139,13 +142,13 @@ def tables(demo: DemoResults) -> list[Table]:
         for i in INDICES:
 
             def cell(r: SuspensionResult, i: str = i, band: str = band) -> str:
-                p = r.peaks[i]
-                gain, hz = (p.lf_gain, p.lf_hz) if band == "lf" else (p.hf_gain, p.hf_hz)
-                return f"{_num(gain)} @ {hz:.2f} Hz"
+                return peak_cell(r.peaks[i], band, _num)
 
             cells = [label, f"{LABELS[i]} [{GAIN_UNITS[i]}]", cell(ref)]
             for r in others:
-                cells += [cell(r), _pct(demo.change_pct[r.name][f"{band}_peak"][i])]
+                # a band edge's value is no peak, so no change of a peak either
+                edge = ref.peaks[i].edge(band) or r.peaks[i].edge(band)
+                cells += [cell(r), "n/a" if edge else _pct(demo.change_pct[r.name][f"{band}_peak"][i])]
             peak_rows.append(tuple(cells))
     peaks = Table(
         f"Gain peaks per metre of road over {GAIN_BAND_HZ[0]:g}..{GAIN_BAND_HZ[1]:g} Hz (gain @ frequency)",
@@ -300,6 +303,11 @@ def _intro(demo: DemoResults) -> list[str]:
         "elements evaluated exactly (no time stepping). Gain peaks: largest |H| below and above 4 Hz. "
         f"Peak-to-peak values come from the time-domain simulation over the bump (method: {_bump_method(demo)}). "
         "All quantities SI.",
+        *(
+            f"Warning: {r.name}: {lift_off_line(r.lift_off, start=BUMP_LEAD_IN)}."
+            for r in demo.results
+            if r.lift_off is not None and r.lift_off.lifts
+        ),
     ]
 
 

@@ -13,12 +13,21 @@ from typing import Any
 from fosusp_core.errors import FosuspError
 from fosusp_core.quarter_car import GAIN_UNITS, INDICES, LABELS, PRESETS, UNITS, QuarterCar, preset
 from fosusp_core.road import ISO8608_LEVELS
+from fosusp_core.simulate import BUMP_LEAD_IN
 
-from fosusp_bringup.evaluate import Bump, Scenario, SuspensionResult, evaluate, results_json
+from fosusp_bringup.evaluate import (
+    Bump,
+    Scenario,
+    SuspensionResult,
+    evaluate,
+    lift_off_line,
+    peak_cell,
+    results_json,
+)
 from fosusp_bringup.fileio import ConfigError, atomic_write_text, load_suspension
 from fosusp_bringup.report import fmt
 
-__all__ = ["register", "run", "format_table", "parse_speeds"]
+__all__ = ["register", "run", "format_table", "lift_off_warnings", "parse_speeds"]
 
 EXIT_BAD_INPUT = 2
 EXIT_FAILED = 1
@@ -31,7 +40,11 @@ output:
                   (no time stepping; fractional elements evaluated exactly)
   LF / HF peaks   largest gain |H| below / above 4 Hz over 0.1..15 Hz, with its frequency [Hz];
                   gains per metre of road: (m/s^2)/m, m/m, N/m
+                  a maximum at a band's edge is no peak and reads "no peak below 4 Hz (rising to the edge)"
   bump PTP        peak-to-peak of each index over the 1 - cos bump [m/s^2, m, N]
+  lift-off        a warning line when the bump's dynamic tyre load exceeds the static wheel load
+                  (ms + mu) g: the real tyre leaves the road there (time after the bump's start [s],
+                  largest exceedance [N]); JSON: bump_lift_off
 
 a suspension YAML holds ms, mu, kt, k, c and optionally inerter (b, Ke or lead/kt_motor/ke_motor,
 Rm, network: elements R1 R2 R3 Ca a Lb b, or coefficients A..H a b, optional approximation
@@ -196,6 +209,9 @@ def run(args: argparse.Namespace) -> int:
     except FosuspError as e:
         return _fail(" ".join(str(e).split()))
     text = json.dumps(results_json(study, results), indent=2) + "\n" if args.json else format_table(study, results)
+    if args.json or args.out is not None:  # the table on stdout carries them itself
+        for line in lift_off_warnings(results):
+            print(f"fosusp simulate: {line}", file=sys.stderr)
     if args.out is None:
         sys.stdout.write(text)
     else:
@@ -211,6 +227,15 @@ def run(args: argparse.Namespace) -> int:
 # ---------------------------------------------------------------------------- table
 def _num(x: float) -> str:
     return fmt(x)
+
+
+def lift_off_warnings(results: Sequence[SuspensionResult]) -> list[str]:
+    """One ``warning:`` line per suspension whose tyre the bump lifts off the road."""
+    return [
+        f"warning: {r.name}: {lift_off_line(r.lift_off, start=BUMP_LEAD_IN)}"
+        for r in results
+        if r.lift_off is not None and r.lift_off.lifts
+    ]
 
 
 def format_table(study: Scenario, results: Sequence[SuspensionResult]) -> str:
@@ -229,11 +254,7 @@ def format_table(study: Scenario, results: Sequence[SuspensionResult]) -> str:
     for band in ("lf", "hf"):
         for k, index in enumerate(INDICES):
             group = ("LF peak (< 4 Hz)" if band == "lf" else "HF peak (> 4 Hz)") if k == 0 else ""
-            cells = []
-            for r in results:
-                p = r.peaks[index]
-                gain, hz = (p.lf_gain, p.lf_hz) if band == "lf" else (p.hf_gain, p.hf_hz)
-                cells.append(f"{_num(gain)} @ {hz:.2f} Hz")
+            cells = [peak_cell(r.peaks[index], band, _num) for r in results]
             rows.append([group, f"{LABELS[index]} gain", GAIN_UNITS[index], *cells])
     for k, index in enumerate(INDICES):
         rows.append(
@@ -254,4 +275,5 @@ def format_table(study: Scenario, results: Sequence[SuspensionResult]) -> str:
             lines.append("  ".join("-" * w for w in widths))
     sources = [f"  {r.name}: {r.source}" for r in results if r.source]
     tail = ["", "suspensions:", *sources] if sources else []
-    return "\n".join(head + lines + tail) + "\n"
+    warnings = lift_off_warnings(results)
+    return "\n".join(head + lines + tail + (["", *warnings] if warnings else [])) + "\n"

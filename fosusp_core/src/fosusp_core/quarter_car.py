@@ -38,6 +38,7 @@ __all__ = [
     "UNITS",
     "UNIT_SUFFIX",
     "GAIN_UNITS",
+    "GRAVITY",
     "frequency_response",
     "peak_gains",
     "fo_isd",
@@ -60,6 +61,9 @@ LABELS: Mapping[str, str] = {
     "working_space": "suspension working space",
     "tyre_load": "dynamic tyre load",
 }
+
+GRAVITY = 9.80665
+"""Standard gravity [m/s^2], for the static wheel load."""
 
 PAPER_APPROXIMATION: Mapping[str, float] = {"wb": 1e-3, "wh": 1e3, "cells": 2}
 """The paper's Eq. 7/8 approximation: Oustaloup, 2 cells over [1e-3, 1e3] rad/s."""
@@ -126,6 +130,15 @@ class QuarterCar:
             object.__setattr__(self, "_approx", approx)
 
     @property
+    def static_wheel_load(self) -> float:
+        """The tyre's static contact force ``(ms + mu) g`` [N].
+
+        The linear model keeps the tyre on the road whatever the load; a dynamic tyre load
+        ``kt (zu - zr)`` above this value means the real tyre would leave it.
+        """
+        return (self.ms + self.mu) * GRAVITY
+
+    @property
     def is_fractional(self) -> bool:
         """True if the strut holds a fractional element that is not approximated."""
         if self.inerter is None or self._approx is not None:
@@ -190,13 +203,50 @@ def frequency_response(car: QuarterCar, f_hz: ArrayLike, approx: Approximation |
 
 @dataclass(frozen=True)
 class PeakGains:
-    """Low- and high-frequency peak gains of one index (split frequency, default 4 Hz)."""
+    """Low- and high-frequency peak gains of one index (split frequency, default 4 Hz).
+
+    Attributes
+    ----------
+    index : str
+        One of :data:`INDICES`.
+    lf_gain, hf_gain : float
+        Largest gain ``|H|`` in the LF (``f_min..split``) and HF (``split..f_max``) band [GAIN_UNITS].
+    lf_hz, hf_hz : float
+        Where it lies [Hz].
+    lf_at_edge, hf_at_edge : bool
+        The largest gain lies at an end of its band: the gain is still rising (or falling) there,
+        so it is the band's edge value, not a resonance peak.
+    split_hz, f_min_hz, f_max_hz : float
+        The bands [Hz].
+    """
 
     index: str
     lf_gain: float
     lf_hz: float
     hf_gain: float
     hf_hz: float
+    lf_at_edge: bool = False
+    hf_at_edge: bool = False
+    split_hz: float = 4.0
+    f_min_hz: float = 0.1
+    f_max_hz: float = 15.0
+
+    def edge(self, band: str) -> str:
+        """``""`` for a peak inside ``band`` (``"lf"`` or ``"hf"``), else ``"upper"`` or ``"lower"``.
+
+        ``"upper"``: the gain is still rising at the band's upper edge; ``"lower"``: it falls from
+        the lower edge on.
+        """
+        if band not in ("lf", "hf"):
+            raise ParameterError("band", band, "'lf' or 'hf'")
+        at_edge, hz, lo, hi = (
+            (self.lf_at_edge, self.lf_hz, self.f_min_hz, self.split_hz)
+            if band == "lf"
+            else (self.hf_at_edge, self.hf_hz, self.split_hz, self.f_max_hz)
+        )
+        if not at_edge:
+            return ""
+        return "upper" if hz - lo > hi - hz else "lower"
 
 
 def peak_gains(
@@ -208,18 +258,41 @@ def peak_gains(
     points: int = 3000,
     approx: Approximation | None = None,
 ) -> dict[str, PeakGains]:
-    """LF (``f_min..split``) and HF (``split..f_max``) peaks of ``|H|`` per index (gain units: GAIN_UNITS)."""
+    """LF (``f_min..split``) and HF (``split..f_max``) peaks of ``|H|`` per index (gain units: GAIN_UNITS).
+
+    A maximum on the first or last grid point of its band is flagged (``lf_at_edge`` /
+    ``hf_at_edge``): there the gain still rises or falls, so it is no peak.
+
+    Examples
+    --------
+    >>> p = peak_gains(passive_reference())["body_acc"]
+    >>> bool(1.0 < p.lf_hz < 1.6), p.lf_at_edge
+    (True, False)
+    """
     if not (0 < f_min_hz < split_hz < f_max_hz):
         raise ParameterError("peak bands", (f_min_hz, split_hz, f_max_hz), "0 < f_min < split < f_max Hz")
     f = np.linspace(f_min_hz, f_max_hz, points)
     r = frequency_response(car, f, approx)
     lf = f <= split_hz
+    lf_ends = (0, int(np.count_nonzero(lf)) - 1)
+    hf_ends = (lf_ends[1] + 1, points - 1)
     out: dict[str, PeakGains] = {}
     for name in INDICES:
         g = np.abs(r[name])
         i_lf = int(np.argmax(np.where(lf, g, -np.inf)))
         i_hf = int(np.argmax(np.where(~lf, g, -np.inf)))
-        out[name] = PeakGains(name, float(g[i_lf]), float(f[i_lf]), float(g[i_hf]), float(f[i_hf]))
+        out[name] = PeakGains(
+            name,
+            float(g[i_lf]),
+            float(f[i_lf]),
+            float(g[i_hf]),
+            float(f[i_hf]),
+            lf_at_edge=i_lf in lf_ends,
+            hf_at_edge=i_hf in hf_ends,
+            split_hz=split_hz,
+            f_min_hz=f_min_hz,
+            f_max_hz=f_max_hz,
+        )
     return out
 
 

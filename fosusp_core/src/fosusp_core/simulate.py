@@ -70,6 +70,10 @@ __all__ = [
     "time_response",
     "rms_time",
     "bump_ptp",
+    "bump_response",
+    "BUMP_LEAD_IN",
+    "LiftOff",
+    "lift_off",
 ]
 
 Method = Literal["foh", "zoh", "tustin", "gl", "fft"]
@@ -488,6 +492,51 @@ def rms_time(
     return time_response(car, road, method=method, cells=cells, band=band, memory=memory).rms(discard)
 
 
+BUMP_LEAD_IN = 1.0
+"""Flat road before the bump in :func:`bump_response` [s]: the bump starts at this time."""
+
+
+def bump_response(
+    car: QuarterCar,
+    *,
+    height: float = 0.05,
+    length: float = 0.3,
+    speed: float = 10.0,
+    fs: float = 1000.0,
+    method: Method = "foh",
+    tail: float = 5.0,
+    cells: int = DEFAULT_CELLS,
+    band: tuple[float, float] = DEFAULT_BAND,
+    memory: float | None = DEFAULT_MEMORY,
+) -> TimeResponse:
+    """Time response to a 1 - cos bump (docs/PHYSICS.md §5.2: 0.05 m x 0.3 m at 10 m/s).
+
+    Parameters
+    ----------
+    height, length : float
+        Bump height and length [m].
+    speed : float
+        Vehicle speed [m/s].
+    fs : float
+        Sample rate [Hz].
+    method : {"foh", "zoh", "tustin", "gl", "fft"}
+        ``"fft"`` is the exact response (fractional elements exact, no approximation).
+    tail : float
+        Flat road after the bump [s] (:data:`BUMP_LEAD_IN` of flat road precedes it), long
+        enough for the response to settle.
+    cells, band, memory
+        As for :func:`time_response`.
+
+    Returns
+    -------
+    TimeResponse
+        The record, the bump starting at ``t = BUMP_LEAD_IN``.
+    """
+    lead_in = BUMP_LEAD_IN
+    prof = bump(height, length, speed, fs=fs, lead_in=lead_in, duration=lead_in + length / speed + tail)
+    return time_response(car, prof, method=method, cells=cells, band=band, memory=memory)
+
+
 def bump_ptp(
     car: QuarterCar,
     *,
@@ -501,22 +550,80 @@ def bump_ptp(
     band: tuple[float, float] = DEFAULT_BAND,
     memory: float | None = DEFAULT_MEMORY,
 ) -> Indices:
-    """Peak-to-peak of each index over a 1 - cos bump (docs/PHYSICS.md §5.2: 0.05 m x 0.3 m at 10 m/s).
+    """Peak-to-peak of each index over a 1 - cos bump (the record of :func:`bump_response`)."""
+    return bump_response(
+        car, height=height, length=length, speed=speed, fs=fs, method=method, tail=tail, cells=cells,
+        band=band, memory=memory,
+    ).ptp()  # fmt: skip
+
+
+@dataclass(frozen=True)
+class LiftOff:
+    """Whether, when and by how much a tyre would leave the road.
+
+    The linear quarter car has the tyre pull on the road whenever the dynamic tyre load
+    ``kt (zu - zr)`` (positive: the contact force drops) exceeds the static wheel load; a real
+    tyre leaves the road there and the model's indices after that moment no longer hold.
+
+    Attributes
+    ----------
+    static_load : float
+        Static wheel load [N] the dynamic load is held against.
+    time : float or None
+        First sample time [s] at which the dynamic load exceeds it; ``None`` if it never does.
+    exceedance : float
+        Largest ``tyre_load - static_load`` [N]; > 0 exactly when the tyre leaves the road.
+    time_off : float
+        Total time [s] the tyre would be off the road (samples above the static load).
+    """
+
+    static_load: float
+    time: float | None
+    exceedance: float
+    time_off: float
+
+    @property
+    def lifts(self) -> bool:
+        """True if the tyre would leave the road."""
+        return self.time is not None
+
+
+def lift_off(t: ArrayLike, tyre_load: ArrayLike, static_load: float) -> LiftOff:
+    """Where a dynamic tyre load history would lift the tyre off the road.
 
     Parameters
     ----------
-    height, length : float
-        Bump height and length [m].
-    speed : float
-        Vehicle speed [m/s].
-    fs : float
-        Sample rate [Hz].
-    method : {"foh", "zoh", "tustin", "gl", "fft"}
-        ``"fft"`` is the exact response (fractional elements exact, no approximation).
-    tail : float
-        Flat road after the bump [s] (1 s of flat road precedes it), long enough for the
-        response to settle.
+    t : array_like
+        Sample times [s], uniformly spaced.
+    tyre_load : array_like
+        Dynamic tyre load ``kt (zu - zr)`` [N] at ``t`` (positive: less contact force).
+    static_load : float
+        Static wheel load [N], > 0 (:attr:`QuarterCar.static_wheel_load`).
+
+    Returns
+    -------
+    LiftOff
+
+    Raises
+    ------
+    ParameterError
+        For a static load <= 0, or ``t`` and ``tyre_load`` not 1-D, of one length >= 1, finite.
+
+    Examples
+    --------
+    >>> r = lift_off([0.0, 0.1, 0.2, 0.3], [0.0, 900.0, 1200.0, -500.0], 1000.0)
+    >>> r.time, r.exceedance, r.lifts
+    (0.2, 200.0, True)
     """
-    lead_in = 1.0
-    prof = bump(height, length, speed, fs=fs, lead_in=lead_in, duration=lead_in + length / speed + tail)
-    return time_response(car, prof, method=method, cells=cells, band=band, memory=memory).ptp()
+    tt = np.asarray(t, dtype=float)
+    load = np.asarray(tyre_load, dtype=float)
+    if not (np.isfinite(static_load) and static_load > 0):
+        raise ParameterError("static wheel load", static_load, "a finite number > 0 N")
+    if tt.ndim != 1 or tt.shape != load.shape or tt.size < 1:
+        raise ParameterError("tyre load record", (tt.shape, load.shape), "1-D t and tyre load of the same length >= 1")
+    if not (np.all(np.isfinite(tt)) and np.all(np.isfinite(load))):
+        raise ParameterError("tyre load record", "non-finite samples", "finite times [s] and loads [N]")
+    above = load > static_load
+    dt = float(np.mean(np.diff(tt))) if tt.size > 1 else 0.0
+    first = float(tt[int(np.argmax(above))]) if np.any(above) else None
+    return LiftOff(float(static_load), first, float(np.max(load) - static_load), float(np.count_nonzero(above) * dt))
