@@ -25,10 +25,10 @@ SERVO = hil.ActuatorDynamics(natural_frequency=80.0, damping=0.7, delay=0.001)  
 SENSORS = hil.SensorModel(accel_noise=5e-3, laser_resolution=1e-6, load_noise=2.0, seed=1)
 
 
-def record(path: Path, duration: float) -> Path:
+def record(path: Path, duration: float, road_class: str = "C") -> Path:
     """Class C at 15 m/s (15 Hz band limit, 1 s ramps), integer-order ISD, as the simulated rig records it."""
     spec = {
-        "road": {"type": "iso8608", "class": "C", "speed": 15.0, "duration": duration, "seed": 5},
+        "road": {"type": "iso8608", "class": road_class, "speed": 15.0, "duration": duration, "seed": 5},
         "band_limit": 15.0,
     }
     z = run_spec.run_spec_from_dict(spec).profile(FS).z
@@ -108,3 +108,24 @@ def test_spectral_segment_needs_20_bins_and_6_segments() -> None:
     assert bins < MIN_BINS and note.startswith("too short")
     seg, _, note = spectral_segment(600_000, FS)  # 10 min: capped at 32 s segments, more averages
     assert seg == 32_000 and note == ""
+
+
+def test_a_tyre_load_above_the_static_wheel_load_is_flagged(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    static = integer_isd().static_wheel_load
+    rough = record(tmp_path / "f6", 6.0, road_class="F")  # 64x the PSD of class C: 8x its tyre load RMS
+    rc, out, err = _validate(capsys, str(rough), "--json")
+    assert rc == 0, err
+    j = json.loads(out)
+    assert j["static_wheel_load_N"] == pytest.approx(static)
+    for which in ("measured", "predicted"):
+        assert j[f"tyre_lift_off_{which}"] is True, j
+        assert 1.0 <= j[f"tyre_lift_off_{which}_first_time_s"] <= 5.0  # inside the evaluated window
+        assert j[f"tyre_lift_off_{which}_max_exceedance_N"] > 0
+    rc, text, _ = _validate(capsys, str(rough))
+    warnings = [line for line in text.splitlines() if line.startswith("warning: ")]
+    assert rc == 0 and len(warnings) == 2 and all("static wheel load" in w for w in warnings)
+    calm = record(tmp_path / "c6", 6.0)
+    rc, out, _ = _validate(capsys, str(calm), "--json")
+    j = json.loads(out)
+    assert j["tyre_lift_off_measured"] is False and j["tyre_lift_off_predicted_first_time_s"] is None
+    assert j["tyre_lift_off_measured_max_exceedance_N"] < 0

@@ -157,9 +157,23 @@ def validate(
         out[f"{k}_rms_predicted_{u}"] = p
         out[f"{k}_rms_error_pct"] = (p - m) / m * 100.0 if m > 0 else math.nan
         arrays["measured"][k], arrays["predicted"][k] = meas, pred
+    out.update(_lift_off(arrays, np.flatnonzero(mask) / fs, float(car.static_wheel_load)))
     out.update(_spectral(arrays, fs, coherence))
     out.update(_port(data, car, fs, coherence))
     return out, arrays
+
+
+def _lift_off(arrays: dict[str, Any], t: Any, static_load: float) -> dict[str, Any]:
+    """When and by how much the tyre load, measured and predicted, exceeds the static wheel load."""
+    from fosusp_core.simulate import lift_off
+
+    out: dict[str, Any] = {"static_wheel_load_N": static_load}
+    for which in ("measured", "predicted"):
+        r = lift_off(t, arrays[which]["tyre_load"], static_load)
+        out[f"tyre_lift_off_{which}"] = r.lifts
+        out[f"tyre_lift_off_{which}_first_time_s"] = math.nan if r.time is None else r.time
+        out[f"tyre_lift_off_{which}_max_exceedance_N"] = r.exceedance
+    return out
 
 
 def _spectral(arrays: dict[str, Any], fs: float, coherence: float) -> dict[str, Any]:
@@ -289,6 +303,14 @@ def run(args: argparse.Namespace) -> int:
         u = UNIT_SUFFIX[k]
         m, p, err = out[f"{k}_rms_measured_{u}"], out[f"{k}_rms_predicted_{u}"], out[f"{k}_rms_error_pct"]
         print(f"{'RMS ' + LABELS[k] + ' [' + UNITS[k] + ']':<28}{m:>14.5g}{p:>14.5g}{err:>+9.2f}%")
+    for which in ("measured", "predicted"):
+        if out[f"tyre_lift_off_{which}"]:
+            print(
+                f"warning: {which} tyre load exceeds the static wheel load {out['static_wheel_load_N']:.0f} N at "
+                f"t = {out[f'tyre_lift_off_{which}_first_time_s']:.3f} s of the record by up to "
+                f"{out[f'tyre_lift_off_{which}_max_exceedance_N']:.0f} N: the tyre would leave the road there, "
+                "which the linear model does not represent"
+            )
     if out["h1_bins_compared"]:
         print(
             f"H1 body acc/actuator disp: {out['h1_bins_compared']} bins with coherence >= {args.coherence:g} in "
