@@ -13,16 +13,18 @@ callback, logged when they are delivered.
 
 Run control (services, reusing the bench's own types):
 
-- ``/recorder/start`` (``fosusp_interfaces/srv/StartRun``): refused with ``not ready: ...`` while
-  a publisher the graph advertises is not yet matched by the recorder's subscription (its first
-  messages would be lost); otherwise ``run_id`` and ``spec_yaml``, a
+- ``/recorder/start`` (``fosusp_interfaces/srv/StartRun``): looks for new ``/rig/**`` topics at
+  once, then refuses with ``not ready: ...`` while a publisher the graph advertises is not yet
+  matched by the recorder's subscription (its first messages would be lost); otherwise ``run_id`` and ``spec_yaml``, a
   YAML mapping ``{manifest: {...}, run_spec: TEXT}``; ``manifest`` holds the
   :class:`~fosusp_core.records.RunManifest` fields (suspension, speed, road_seed,
   bench_config_sha256, extra ...) except the times and outcome, which the recorder fills in.
   The bag is ``<bag_dir>/<run_id>/<run_id>.mcap`` (+ ``metadata.yaml``) written through
   :class:`fosusp_core.records.BagWriter` (zstd, chunks bounded so a crash loses <= ``max_loss_s``).
 - ``/recorder/stop`` (``StopRun``): close the bag once the data topics have been quiet for
-  ``drain_quiet`` (every message in flight is in) or after ``drain_timeout``. The outcome comes
+  ``drain_quiet`` (every message in flight is in; a message dropped in transport is resent within
+  the writers' heartbeat period, :data:`fosusp_core.contract.WRITER_HEARTBEAT_S`, set by
+  ``bench_nodes/fastdds_profiles.xml``) or after ``drain_timeout``. The outcome comes
   from the run's final state on ``/rig/actuator/status`` (finished -> completed, or stopped on
   request, fault, estop); without one it is ``aborted`` with the stop reason. ``metadata.yaml``
   appears when the bag is closed, and ``<bag>/recorder.json`` then holds the message counts.
@@ -306,6 +308,9 @@ class RecorderNode(BenchNode):
         if self.recording is not None:
             resp.code, resp.message = int(Refusal.BUSY), f"refused: run {self.recording.run_id!r} is being recorded"
             return resp
+        # A topic found by the discovery timer only after the run started would lose its first
+        # messages (seen: /rig/daq/port, made in built mode, missed samples 0..22): look now.
+        self.discover()
         unmatched = self.unmatched()
         if unmatched:
             resp.code = int(Refusal.NOT_READY)

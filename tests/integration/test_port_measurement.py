@@ -39,13 +39,10 @@ def test_the_built_network_is_predicted_live_and_identified_from_the_bag(tmp_pat
     assert live is not None and 0.0 < live < 1.0, live
     run = read_run(bag)
     port = run.topics["/rig/daq/port"]
-    # Nothing is lost inside the record. The last few port messages can still be missing: a
-    # reliable repair of the stream's tail waits for the writer's next heartbeat, which can come
-    # after the recorder's drain has closed the bag (seen: 22 of 40,000 missing at the end, in
-    # about one run in four). Tracked as an open defect of the recorder's drain; bounded here at
-    # 0.1 s of data so that a real loss still fails.
+    # Every sample, from the first: the recorder matches a topic made in built mode before it
+    # starts (it once found it by its discovery timer, after the run began, and lost samples 0..22).
     assert port.seq.gaps == 0 and port.seq.missing == 0
-    assert 40_000 - 100 <= port.count <= 40_000
+    assert port.count == 40_000 and int(port["seq"][0]) == 0
     # From the record, as a lab engineer asks for it.
     r = subprocess.run(
         [sys.executable, "-m", "fosusp_bringup", "validate", str(bag), "--json"],

@@ -3,11 +3,21 @@ makes, cleanup takes away, so configuring again does not pile subscriptions up."
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import pytest
 import rclpy
 from bench_nodes.polled import PolledSubscription
+from bench_nodes.qos import SENSOR
 from bench_nodes.recorder_node import ACTUATOR_STATUS, REQUIRED_TOPICS, RecorderNode
+from fosusp_core.contract import PORT_TOPIC, Refusal
+from fosusp_interfaces.msg import PortSamples
+from fosusp_interfaces.srv import StartRun
+from rclpy.lifecycle import TransitionCallbackReturn
 from rclpy.signals import SignalHandlerOptions
+from ros_inprocess import Ros
+
+SUCCESS = TransitionCallbackReturn.SUCCESS
 
 
 def test_cleanup_then_configure_leaves_one_of_each_subscription(
@@ -35,3 +45,24 @@ def test_cleanup_then_configure_leaves_one_of_each_subscription(
         node.destroy_node()
         rclpy.shutdown()
     assert counts == [2, 2, 2]
+
+
+def test_a_start_subscribes_to_a_rig_topic_the_discovery_timer_has_not_found_yet(ros: Ros, tmp_path: Path) -> None:
+    """/rig/daq/port exists only in built mode: the recorder finds it by discovery, not at configure."""
+    ros.init(required_topics="''", discovery_period=10.0, bag_dir=str(tmp_path))
+    recorder = ros.add(RecorderNode())
+    assert recorder.trigger_configure() == SUCCESS and recorder.trigger_activate() == SUCCESS
+    assert PORT_TOPIC not in recorder.subs  # not a topic subscribed at configure
+    probe = ros.add(rclpy.create_node("port_probe"))
+    probe.create_publisher(PortSamples, PORT_TOPIC, SENSOR)
+    assert ros.spin_until(lambda: PORT_TOPIC in dict(recorder.get_topic_names_and_types()))
+    req = StartRun.Request()
+    req.run_id, req.spec_yaml = "r1", ""
+    first = recorder.on_start(req, StartRun.Response())
+    # Subscribed at once, so the run's first port messages are not lost to the 10 s timer.
+    assert PORT_TOPIC in recorder.subs
+    if not first.accepted:
+        assert first.code == int(Refusal.NOT_READY) and PORT_TOPIC in first.message
+        assert ros.spin_until(lambda: recorder.on_start(req, StartRun.Response()).accepted)
+    assert recorder.recording is not None and PORT_TOPIC in recorder.recording.writer.topics
+    recorder._close("aborted", "test over")
