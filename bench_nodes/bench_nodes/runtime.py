@@ -45,6 +45,7 @@ from fosusp_interfaces.msg import RunSummary
 from rclpy.lifecycle import LifecycleNode, LifecycleState, TransitionCallbackReturn
 from rclpy.signals import SignalHandlerOptions
 
+from bench_nodes.dds_profile import use_bench_profile
 from bench_nodes.diagnostics import DiagnosticsPublisher, HealthCounters
 from bench_nodes.params import BadParameter, Declarer
 from bench_nodes.polled import destroy_owned
@@ -267,6 +268,7 @@ def run_node(factory: Callable[[], BenchNode], argv: list[str] | None = None) ->
     signal.signal(signal.SIGINT, on_signal)
     signal.signal(signal.SIGTERM, on_signal)
     parent = os.getppid()
+    use_bench_profile()
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     node: BenchNode | None = None
     executor: Executor | None = None

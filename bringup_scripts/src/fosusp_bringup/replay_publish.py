@@ -547,10 +547,12 @@ def publish(
     out = err if err is not None else sys.stderr
     classes = [_message_class(schedule.topics[t].msgtype, t) for t in schedule.names]
     import rclpy
+    from bench_nodes.dds_profile import use_bench_profile
     from rclpy.duration import Duration
     from rclpy.signals import SignalHandlerOptions
     from tqdm import tqdm
 
+    use_bench_profile()  # the replayed stream's tail is repaired as the bench's own
     ctx = rclpy.Context()
     rclpy.init(context=ctx, signal_handler_options=SignalHandlerOptions.NO)
     # SIGTERM (a launcher stopping us) ends the replay like Ctrl-C: report, then exit.

@@ -88,6 +88,7 @@ __all__ = [
     "TRANSIENT_REFUSALS",
     "QosSpec",
     "STALL_BUDGET_S",
+    "WRITER_HEARTBEAT_S",
     "SENSOR_PROFILE",
     "COMMAND_PROFILE",
     "CIRCUIT_LEASE_S",
@@ -225,6 +226,14 @@ class QosSpec:
 
 STALL_BUDGET_S = 2.0
 """Seconds of 1 kHz traffic a queue can hold before a subscriber falls behind."""
+
+WRITER_HEARTBEAT_S = 0.05
+"""Heartbeat period of every bench writer [s] (``bench_nodes/fastdds_profiles.xml``).
+
+A reliable message lost in transport is resent once the reader has seen a heartbeat; the last
+messages of a stream wait for the periodic one. It must be well inside the recorder's
+``drain_quiet``, or a bag can close before a stream's tail is repaired (Fast DDS's default is 3 s).
+"""
 
 SENSOR_PROFILE = QosSpec(depth=int(1000 * STALL_BUDGET_S))
 """``/rig/daq/samples`` and ``/rig/daq/port``: reliable, :data:`STALL_BUDGET_S` deep, volatile."""
