@@ -27,6 +27,7 @@ if TYPE_CHECKING:
 
 __all__ = [
     "RUN_KINDS",
+    "MAX_RUN_SECONDS",
     "RunSpec",
     "run_spec_from_dict",
     "run_spec_from_yaml",
@@ -34,6 +35,14 @@ __all__ = [
 
 RUN_KINDS = ("iso8608", "bump", "file")
 """Road kinds a run specification can ask for."""
+
+MAX_RUN_SECONDS = 3600.0
+"""Longest road a run spec may ask for [s] (``duration``, a bump's ``lead_in``).
+
+The actuator plans a whole run before it starts (several arrays of every sample): an hour at
+the highest bench rate (10 kHz) is 36 M samples, about 0.3 GB each; a longer one would exhaust
+the memory instead of being refused.
+"""
 
 _RUN_KEYS = {
     "iso8608": {"type", "class", "speed", "duration", "seed", "method"},
@@ -43,13 +52,17 @@ _RUN_KEYS = {
 _SPEC_KEYS = {"road", "band_limit", "ramp_in", "ramp_out"}
 
 
-def _spec_number(where: str, value: object, unit: str, *, lo: float | None = 0.0, strict: bool = True) -> float:
+def _spec_number(
+    where: str, value: object, unit: str, *, lo: float | None = 0.0, strict: bool = True, hi: float | None = None
+) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise ParameterError(where, value, f"a number [{unit}]")
     v = float(value)
-    if not math.isfinite(v) or (lo is not None and (v <= lo if strict else v < lo)):
+    low = lo is not None and (v <= lo if strict else v < lo)
+    if not math.isfinite(v) or low or (hi is not None and v > hi):
         bound = "" if lo is None else f" {'>' if strict else '>='} {lo:g}"
-        raise ParameterError(where, value, f"a finite number{bound} {unit}".rstrip())
+        top = "" if hi is None else f" and <= {hi:g} {unit}"
+        raise ParameterError(where, value, f"a finite number{bound} {unit}".rstrip() + top)
     return v
 
 
@@ -133,6 +146,8 @@ class RunSpec:
 def run_spec_from_dict(d: object) -> RunSpec:
     """Validate a run specification mapping (see :class:`RunSpec`).
 
+    A road is at most :data:`MAX_RUN_SECONDS` long.
+
     Raises
     ------
     ParameterError
@@ -163,7 +178,7 @@ def run_spec_from_dict(d: object) -> RunSpec:
         iso_level(str(road["class"]))
         out["class"] = str(road["class"]).strip().upper()
         out["speed"] = _spec_number("road.speed", road["speed"], "m/s")
-        out["duration"] = _spec_number("road.duration", road["duration"], "s")
+        out["duration"] = _spec_number("road.duration", road["duration"], "s", hi=MAX_RUN_SECONDS)
         seed = road.get("seed", 0)
         if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
             raise ParameterError("road.seed", seed, "an integer >= 0")
@@ -173,15 +188,15 @@ def run_spec_from_dict(d: object) -> RunSpec:
             raise ParameterError("road.method", method, "one of " + ", ".join(ISO_METHODS))
         out["method"] = method
     elif kind == "bump":
-        for key, unit, lo, strict in (
-            ("height", "m", None, True),
-            ("length", "m", 0.0, True),
-            ("speed", "m/s", 0.0, True),
-            ("lead_in", "s", 0.0, False),
-            ("duration", "s", 0.0, True),
+        for key, unit, lo, strict, hi in (
+            ("height", "m", None, True, None),
+            ("length", "m", 0.0, True, None),
+            ("speed", "m/s", 0.0, True, None),
+            ("lead_in", "s", 0.0, False, MAX_RUN_SECONDS),
+            ("duration", "s", 0.0, True, MAX_RUN_SECONDS),
         ):
             if key in road and road[key] is not None:
-                out[key] = _spec_number(f"road.{key}", road[key], unit, lo=lo, strict=strict)
+                out[key] = _spec_number(f"road.{key}", road[key], unit, lo=lo, strict=strict, hi=hi)
     else:
         if not isinstance(road.get("path"), str) or not road["path"]:
             raise ParameterError("road.path", road.get("path"), "the path of a CSV file (time [s], displacement [m])")
