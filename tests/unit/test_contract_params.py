@@ -191,3 +191,55 @@ def test_a_bad_value_is_refused_with_the_spec_range(override: str, says: str, ro
     rclpy.init(args=[*ros_args, "-p", override], signal_handler_options=SignalHandlerOptions.NO)
     with pytest.raises(BadParameter, match=says):
         _node("daq")
+
+
+# ---------------------------------------------------------------------------- checks without a node
+_PROBES: dict[str, tuple[object, ...]] = {
+    "float": (0.0, -1.0, 1e300, float("nan"), 1, True, "1.0"),
+    "int": (0, -1, 2**31, 1.0, False, "1"),
+    "choice": ("", "nope", 1, True),
+    "text": ("", "a, b", 1.5, True),
+    "bool": (True, False, 1, "true"),
+}
+"""Values to give each kind at start-up besides the spec's ends and default: out of range, wrong types."""
+
+
+def _probes(spec: ParamSpec) -> list[object]:
+    values = [spec.default, *_PROBES[spec.kind], *spec.choices]
+    if spec.lo is not None and spec.hi is not None:  # the ends, just inside and just outside them
+        lo, hi = spec.lo, spec.hi
+        step = 1 if spec.kind == "int" else 1e-3 * max(abs(hi - lo), 1e-9)
+        kind = int if spec.kind == "int" else float
+        values += [kind(v) for v in (lo, hi, lo - step, hi + step, lo + step, hi - step)]
+    return values
+
+
+def test_a_spec_refuses_exactly_what_the_node_refuses(ros_args: list[str]) -> None:
+    """``ParamSpec.refusal`` (the campaign's check before a graph starts) against a real rclpy node
+    declaring the same spec through ``Declarer`` with the value given at start-up."""
+    from rclpy.node import Node
+    from rclpy.parameter import Parameter
+
+    from bench_nodes.params import BadParameter, Declarer
+
+    rclpy.init(args=ros_args, signal_handler_options=SignalHandlerOptions.NO)
+    node = Node("probe")
+    declarer = Declarer(node)
+    answers = {True: 0, False: 0}
+    try:
+        for spec in ALL_SPECS:
+            for value in _probes(spec):
+                # What a params file gives at start-up: the override the declaration takes.
+                node._parameter_overrides = {spec.name: Parameter(spec.name, value=value)}
+                try:
+                    declarer.declare(spec)
+                    refused = False
+                except BadParameter:
+                    refused = True
+                if node.has_parameter(spec.name):
+                    node.undeclare_parameter(spec.name)
+                assert (spec.refusal(value) != "") == refused, (spec.name, value, spec.refusal(value))
+                answers[refused] += 1
+    finally:
+        node.destroy_node()
+    assert answers[True] > 4 * len(ALL_SPECS) and answers[False] > 2 * len(ALL_SPECS), answers

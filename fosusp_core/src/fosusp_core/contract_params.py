@@ -16,6 +16,7 @@ Examples
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Literal
 
@@ -44,6 +45,9 @@ ParamKind = Literal["float", "int", "choice", "text", "bool"]
 """The parameter types: ROS double, integer, string from a fixed set, free string, bool."""
 
 ParamValue = float | int | str | bool
+
+_REL_TOL = 1e-6
+"""rclpy's ``Node.PARAM_REL_TOL``: a float this close to an end of its range is in it."""
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -89,6 +93,49 @@ class ParamSpec:
         problem = self.problem()
         if problem:
             raise ValueError(f"parameter {self.name}: {problem}")
+
+    def allowed(self) -> str:
+        """What a value may be, as the node's refusal says it (``0.0001 .. 20 m/s``, ``one of a, b``)."""
+        if self.kind == "float":
+            return f"{self.lo:g} .. {self.hi:g} {self.unit}"
+        if self.kind == "int":
+            return f"{self.lo:g} .. {self.hi:g}"
+        if self.kind == "choice":
+            return "one of " + ", ".join(self.choices)
+        return "true or false" if self.kind == "bool" else "text"
+
+    def refusal(self, value: object) -> str:
+        """Why a node that declares this parameter refuses ``value`` at start-up, or ``""``.
+
+        The node's own check, applied without starting it: the type (a params file's ``1`` is an
+        integer, refused for a float), the closed range with the middleware's relative
+        tolerance of 1e-6 at its ends, the choices. ``bench_nodes.params.Declarer`` declares the
+        same spec, and a test holds the two to the same answers.
+
+        Examples
+        --------
+        >>> RATE_HZ.refusal(1000.0), RATE_HZ.refusal(50.0)
+        ('', 'must be 100 .. 10000 Hz')
+        >>> RATE_HZ.refusal(1000)
+        'must be a float (100 .. 10000 Hz); write floats with a dot, e.g. 1000.0'
+        """
+        kinds: dict[str, type] = {"float": float, "int": int, "choice": str, "text": str, "bool": bool}
+        if isinstance(value, bool) != (self.kind == "bool") or not isinstance(value, kinds[self.kind]):
+            hint = ""
+            if self.kind == "float" and isinstance(value, int) and not isinstance(value, bool):
+                hint = f"; write floats with a dot, e.g. {float(value)!r}"
+            return f"must be a{'n' if self.kind == 'int' else ''} {self.kind} ({self.allowed()}){hint}"
+        if self.kind == "int" and not self.lo <= value <= self.hi:  # type: ignore[operator]
+            return f"must be {self.allowed()}"
+        if self.kind == "float":
+            assert self.lo is not None and self.hi is not None  # __post_init__: numbers have a range
+            v = float(value)  # type: ignore[arg-type]
+            edge = math.isclose(v, self.lo, rel_tol=_REL_TOL) or math.isclose(v, self.hi, rel_tol=_REL_TOL)
+            if not edge and not self.lo < v < self.hi:
+                return f"must be {self.allowed()}"
+        if self.kind == "choice" and value not in self.choices:
+            return f"must be {self.allowed()}"
+        return ""
 
     def problem(self) -> str:
         """What is wrong with this spec, or ``""`` (the check :meth:`__post_init__` applies)."""
