@@ -217,10 +217,9 @@ def _probes(spec: ParamSpec) -> list[object]:
 def test_a_spec_refuses_exactly_what_the_node_refuses(ros_args: list[str]) -> None:
     """``ParamSpec.refusal`` (the campaign's check before a graph starts) against a real rclpy node
     declaring the same spec through ``Declarer`` with the value given at start-up."""
+    from bench_nodes.params import BadParameter, Declarer
     from rclpy.node import Node
     from rclpy.parameter import Parameter
-
-    from bench_nodes.params import BadParameter, Declarer
 
     rclpy.init(args=ros_args, signal_handler_options=SignalHandlerOptions.NO)
     node = Node("probe")
