@@ -5,9 +5,9 @@
 name: paper_bench
 reference: passive            # improvements [%] are against this suspension
 on_failure: continue          # continue | stop: what a failed run (fault, e-stop, watchdog) does
-suspensions:                  # name -> preset:NAME or a suspension YAML (config/suspensions/)
-  passive: config/suspensions/passive.yaml
-  integer_isd: config/suspensions/integer_isd.yaml
+suspensions:                  # name -> preset:NAME or a suspension YAML; a relative path is read from this file's folder
+  passive: ../suspensions/passive.yaml
+  integer_isd: ../suspensions/integer_isd.yaml
 roads:                        # name -> road; each is a dimension value of the run matrix
   class_c:
     type: iso8608

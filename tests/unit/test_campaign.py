@@ -60,7 +60,7 @@ def test_bad_spec_is_one_clear_line(change: dict[str, object], message: str) -> 
 
 
 def test_shipped_paper_campaign() -> None:
-    c = load_campaign(ROOT / "config/campaigns/paper_bench.yaml", base=ROOT)
+    c = load_campaign(ROOT / "config/campaigns/paper_bench.yaml")  # its suspensions: from its own folder
     assert set(c.suspensions) == {"passive", "integer_isd"}
     assert c.reference == "passive"
     assert c.speeds == (10.0, 20.0, 30.0)
@@ -211,3 +211,37 @@ def test_the_campaign_bar_ends_exactly_at_its_total_and_never_goes_past_it() -> 
         bar.close()
     assert bar.n == bar.total  # exactly
     assert seen == sorted(seen) and seen[0] == pytest.approx(roads[0])
+
+
+def test_a_bad_value_is_named_by_its_file_and_line(tmp_path: Path) -> None:
+    p = tmp_path / "c.yaml"
+    p.write_text(
+        "name: c\nsuspensions: {a: preset:passive}\nroad: {class: C, duration: 4.0}\nspeeds:\n  - 10.0\n  - 0.0\n"
+    )
+    with pytest.raises(CampaignError) as e:
+        load_campaign(p)
+    assert str(e.value) == f"{p}:6: speeds[1] = 0 is not allowed: must be > 0 m/s"
+    p.write_text("name: c\nsuspensions:\n  a: preset:passive\nroad: {class: Z, duration: 4.0}\nspeeds: [10.0]\n")
+    with pytest.raises(CampaignError) as e:  # the actuator's own check of the run spec
+        load_campaign(p)
+    assert str(e.value).startswith(f"{p}:4: road.class = 'Z' is not allowed: must be one of A, B")
+
+
+def test_relative_paths_are_read_from_the_campaign_files_folder(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    (tmp_path / "sus").mkdir()
+    (tmp_path / "camps").mkdir()
+    (tmp_path / "sus" / "p.yaml").write_text((ROOT / "config/suspensions/passive.yaml").read_text())
+    p = tmp_path / "camps" / "c.yaml"
+    bench = "bench: {nodes: {actuator: {bench: lab.yaml}}}\n"
+    p.write_text(
+        f"name: c\nsuspensions: {{a: ../sus/p.yaml}}\nroad: {{class: C, duration: 4.0}}\nspeeds: [10.0]\n{bench}"
+    )
+    monkeypatch.chdir(tmp_path / "sus")
+    c = load_campaign(Path("..") / "camps" / "c.yaml")
+    assert c.suspensions == {"a": str(tmp_path / "sus" / "p.yaml")}
+    assert c.bench == {"nodes": {"actuator": {"bench": str(tmp_path / "camps" / "lab.yaml")}}}
+    p.write_text(p.read_text().replace("../sus/p.yaml", "p.yaml"))
+    with pytest.raises(CampaignError, match=r"c.yaml:2: unknown suspension a: no file .*camps/p.yaml \(relative paths"):
+        load_campaign(p)

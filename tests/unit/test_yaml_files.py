@@ -251,7 +251,7 @@ def _graph_config(p: Path) -> None:
 def _campaign(p: Path) -> None:
     from fosusp_core.campaign import load_campaign
 
-    load_campaign(p, base=ROOT)
+    load_campaign(p)
 
 
 def _study(p: Path) -> None:

@@ -7,7 +7,7 @@ A campaign YAML (``config/campaigns/*.yaml``)::
     on_failure: continue          # continue | stop: what a failed run (fault, e-stop, watchdog) does
     suspensions:                  # name -> preset:NAME or a suspension YAML path
       passive: preset:passive
-      integer_isd: preset:integer_isd
+      integer_isd: ../suspensions/integer_isd.yaml   # relative: from this file's folder
     road: {type: iso8608, class: C, duration: 12.0, seed: 1}   # duration [s], ramps included
     # ... or several roads, a dimension of the matrix (``road`` and ``roads`` exclude each other):
     # roads:
@@ -19,24 +19,33 @@ A campaign YAML (``config/campaigns/*.yaml``)::
     repetitions: 2                # repetition r runs the road seed seed + r
     bench: {nodes: {...}}         # overrides of the bench configuration's node sections (optional)
 
-:func:`load_campaign` validates it (one line per error: unknown key, speed <= 0, unknown
-suspension, duplicate run id ...) into a :class:`Campaign` whose :attr:`Campaign.runs` is the
-matrix in run order (suspension-major, so a graph is reconfigured once per suspension; then
-road, speed and repetition). Run ids are ``<suspension>_v<speed>_r<repetition>`` with one
-``road`` and ``<suspension>_<road>_v<speed>_r<repetition>`` with ``roads``.
+Relative paths in a campaign file (a suspension YAML, a node's ``bench`` file under
+``bench.nodes``) are read from the campaign file's folder, wherever the command is run from.
+
+:func:`load_campaign` validates it (one line per error, ``FILE:LINE: ...``: unknown key,
+speed <= 0, unknown suspension, duplicate run id, and every run's spec as the actuator checks
+it, :func:`fosusp_core.run_spec.run_spec_from_dict`) into a :class:`Campaign` whose
+:attr:`Campaign.runs` is the matrix in run order (suspension-major, so a graph is reconfigured
+once per suspension; then road, speed and repetition). Run ids are
+``<suspension>_v<speed>_r<repetition>`` with one ``road`` and
+``<suspension>_<road>_v<speed>_r<repetition>`` with ``roads``. What depends on the bench
+(the suspensions' parameters, the node parameters, the ramps) is checked by the campaign
+command before the graph comes up (``fosusp_bringup.campaign_check``).
 """
 
 from __future__ import annotations
 
 import math
 import re
-from collections.abc import Mapping
+from collections.abc import Hashable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from fosusp_core.errors import FosuspError, YamlError
-from fosusp_core.yaml_files import load_yaml_file
+from fosusp_core.contract import BENCH, RUN_DIR, SUSPENSION
+from fosusp_core.errors import FosuspError, ParameterError, UnknownKeyError, YamlError
+from fosusp_core.run_spec import run_spec_from_dict
+from fosusp_core.yaml_files import YamlDocument, read_yaml_file
 
 __all__ = [
     "CampaignError",
@@ -45,6 +54,7 @@ __all__ = [
     "campaign_from_dict",
     "load_campaign",
     "road_name",
+    "dotted",
     "POLICIES",
 ]
 
@@ -67,6 +77,13 @@ _ROAD_KEYS = {
 }
 _PRESETS = ("fo_isd", "integer_isd", "passive")
 _NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_-]*")
+_SET_BY_CAMPAIGN = (SUSPENSION.name, RUN_DIR.name)
+"""Node parameters the campaign sets itself (its suspensions, its folder): not overridable."""
+_SPEC_KEY = re.compile(r"road[. ](\w+)")
+"""A run spec error's parameter name (``road.duration``, ``road class``) -> the road's key."""
+
+_KeyPath = tuple[Hashable, ...]
+"""Keys and list indices from the campaign's root to a value."""
 
 
 class CampaignError(FosuspError, ValueError):
@@ -123,6 +140,19 @@ class Campaign:
     bench: dict[str, Any]
     runs: tuple[CampaignRun, ...]
     source: str = "<dict>"
+    lines: YamlDocument | None = field(default=None, repr=False, compare=False)
+    """The parsed file with the line of each key, for messages about its values (None from a dict)."""
+
+    single_road: bool = False
+    """The file gives one ``road`` (not ``roads``)."""
+
+    def where(self, path: Sequence[Hashable] = (), *, key: bool = False) -> str:
+        """``FILE:LINE`` of the value at ``path`` (its key with ``key=True``), ``FILE`` if unknown."""
+        return _Where(self.source, self.lines)(path, key=key)
+
+    def road_path(self, road: str) -> tuple[str, ...]:
+        """Where road ``road`` is in the file: ``("road",)`` or ``("roads", road)``."""
+        return ("road",) if self.single_road else ("roads", road)
 
     @property
     def road(self) -> dict[str, Any]:
@@ -142,102 +172,161 @@ def road_name(road: Mapping[str, Any]) -> str:
     return str(road.get("type"))
 
 
-def _fail(source: str, message: str) -> CampaignError:
-    return CampaignError(f"{source}: {message}")
+@dataclass(frozen=True)
+class _Where:
+    """Where a value of the campaign is: ``FILE:LINE`` from the parsed file, ``FILE`` without one."""
+
+    source: str
+    doc: YamlDocument | None
+
+    def __call__(self, path: Sequence[Hashable] = (), *, key: bool = False) -> str:
+        return self.doc.where(path, key=key) if self.doc is not None and path else self.source
+
+    def fail(self, path: Sequence[Hashable], message: str, *, key: bool = False) -> CampaignError:
+        return CampaignError(f"{self(path, key=key)}: {message}")
 
 
-def _number(source: str, where: str, value: object, unit: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(float(value)):
-        raise _fail(source, f"{where} = {value!r} is not allowed: must be a finite number [{unit}]")
-    return float(value)
-
-
-def _suspension_spec(source: str, name: str, value: object, base: Path) -> str:
-    if not isinstance(value, str) or not value:
-        raise _fail(source, f"suspensions.{name} = {value!r} is not allowed: must be preset:NAME or a YAML path")
-    if value.startswith("preset:"):
-        if value.removeprefix("preset:") not in _PRESETS:
-            raise _fail(source, f"unknown suspension {value!r} for {name}: presets are {', '.join(_PRESETS)}")
-        return value
-    path = Path(value)
-    if not path.is_absolute():
-        path = base / path
-    if not path.is_file():
-        raise _fail(source, f"unknown suspension {name}: no file {path}")
-    return str(path)
-
-
-def _road(source: str, where: str, road: object) -> dict[str, Any]:
-    if not isinstance(road, Mapping):
-        raise _fail(source, f"{where} must be a mapping (type, class, duration, seed ...)")
-    kind = road.get("type", "iso8608")
-    if kind not in _ROAD_KEYS:
-        raise _fail(source, f"{where}.type = {kind!r} is not allowed: must be one of {', '.join(_ROAD_KEYS)}")
-    for key in road:
-        if key not in _ROAD_KEYS[kind]:
-            raise _fail(source, f"unknown key {where}.{key!r}; allowed: {', '.join(sorted(_ROAD_KEYS[kind]))}")
-    if "duration" not in road or _number(source, f"{where}.duration", road["duration"], "s") <= 0:
-        raise _fail(source, f"{where}.duration = {road.get('duration')!r} is not allowed: must be > 0 s")
-    seed0 = road.get("seed", 0)
-    if isinstance(seed0, bool) or not isinstance(seed0, int) or seed0 < 0:
-        raise _fail(source, f"{where}.seed = {seed0!r} is not allowed: must be an integer >= 0")
-    return {**road, "type": kind}
-
-
-def _speeds(source: str, where: str, raw: object) -> tuple[float, ...]:
-    if not isinstance(raw, list) or not raw:
-        raise _fail(source, f"{where} must be a non-empty list of speeds [m/s]")
-    out = tuple(_number(source, f"{where}[{i}]", v, "m/s") for i, v in enumerate(raw))
-    for i, v in enumerate(out):
-        if v <= 0:
-            raise _fail(source, f"{where}[{i}] = {v:g} is not allowed: must be > 0 m/s")
+def dotted(path: Sequence[Hashable]) -> str:
+    """``roads.c.speeds[1]`` for ``("roads", "c", "speeds", 1)``."""
+    out = ""
+    for part in path:
+        out += f"[{part}]" if isinstance(part, int) else (f".{part}" if out else str(part))
     return out
 
 
-def _roads(source: str, data: Mapping[str, Any]) -> tuple[dict[str, dict[str, Any]], dict[str, tuple[float, ...]]]:
+def _number(at: _Where, path: _KeyPath, value: object, unit: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(float(value)):
+        raise at.fail(path, f"{dotted(path)} = {value!r} is not allowed: must be a finite number [{unit}]")
+    return float(value)
+
+
+def _relative_to(base: Path, value: str) -> Path:
+    path = Path(value)
+    return path if path.is_absolute() else (base / path).resolve()
+
+
+def _suspension_spec(at: _Where, name: str, value: object, base: Path) -> str:
+    here: _KeyPath = ("suspensions", name)
+    if not isinstance(value, str) or not value:
+        raise at.fail(here, f"suspensions.{name} = {value!r} is not allowed: must be preset:NAME or a YAML path")
+    if value.startswith("preset:"):
+        if value.removeprefix("preset:") not in _PRESETS:
+            raise at.fail(here, f"unknown suspension {value!r} for {name}: presets are {', '.join(_PRESETS)}")
+        return value
+    path = _relative_to(base, value)
+    if not path.is_file():
+        read_from = "" if Path(value).is_absolute() else f" (relative paths are read from {base})"
+        raise at.fail(here, f"unknown suspension {name}: no file {path}{read_from}")
+    return str(path)
+
+
+def _road(at: _Where, where: _KeyPath, road: object) -> dict[str, Any]:
+    name = dotted(where)
+    if not isinstance(road, Mapping):
+        raise at.fail(where, f"{name} must be a mapping (type, class, duration, seed ...)")
+    kind = road.get("type", "iso8608")
+    if kind not in _ROAD_KEYS:
+        raise at.fail(
+            (*where, "type"), f"{name}.type = {kind!r} is not allowed: must be one of {', '.join(_ROAD_KEYS)}"
+        )
+    for key in road:
+        if key not in _ROAD_KEYS[kind]:
+            allowed = ", ".join(sorted(_ROAD_KEYS[kind]))
+            raise at.fail((*where, key), f"unknown key {name}.{key!r}; allowed: {allowed}", key=True)
+    if "duration" not in road or _number(at, (*where, "duration"), road["duration"], "s") <= 0:
+        raise at.fail((*where, "duration"), f"{name}.duration = {road.get('duration')!r} is not allowed: must be > 0 s")
+    seed0 = road.get("seed", 0)
+    if isinstance(seed0, bool) or not isinstance(seed0, int) or seed0 < 0:
+        raise at.fail((*where, "seed"), f"{name}.seed = {seed0!r} is not allowed: must be an integer >= 0")
+    return {**road, "type": kind}
+
+
+def _speeds(at: _Where, where: _KeyPath, raw: object) -> tuple[float, ...]:
+    if not isinstance(raw, list) or not raw:
+        raise at.fail(where, f"{dotted(where)} must be a non-empty list of speeds [m/s]")
+    out = tuple(_number(at, (*where, i), v, "m/s") for i, v in enumerate(raw))
+    for i, v in enumerate(out):
+        if v <= 0:
+            raise at.fail((*where, i), f"{dotted((*where, i))} = {v:g} is not allowed: must be > 0 m/s")
+    return out
+
+
+def _roads(at: _Where, data: Mapping[str, Any]) -> tuple[dict[str, dict[str, Any]], dict[str, tuple[float, ...]]]:
     """The campaign's roads by name (``road`` or ``roads``), and the speeds of those that give their own."""
     if ("road" in data) == ("roads" in data):
-        raise _fail(source, "give either road (one road) or roads (name -> road), not both and not neither")
+        both = ("roads",) if "roads" in data else ()
+        raise at.fail(both, "give either road (one road) or roads (name -> road), not both and not neither", key=True)
     road_speeds: dict[str, tuple[float, ...]] = {}
     if "road" in data:
-        one = _road(source, "road", data["road"])
+        one = _road(at, ("road",), data["road"])
         return {road_name(one): one}, road_speeds
     many = data["roads"]
     if not isinstance(many, Mapping) or not many:
-        raise _fail(source, "roads must map road names to roads (type, class, duration, seed ...)")
+        raise at.fail(("roads",), "roads must map road names to roads (type, class, duration, seed ...)")
     roads: dict[str, dict[str, Any]] = {}
     for rname, rspec in many.items():
         if not isinstance(rname, str) or not _NAME.fullmatch(rname):
-            raise _fail(source, f"road name {rname!r} is not allowed: must be letters, digits, _ or -")
+            raise at.fail(
+                ("roads", rname), f"road name {rname!r} is not allowed: must be letters, digits, _ or -", key=True
+            )
         own = dict(rspec) if isinstance(rspec, Mapping) else rspec
         own_speeds = own.pop("speeds", None) if isinstance(own, dict) else None
-        roads[rname] = _road(source, f"roads.{rname}", own)
+        roads[rname] = _road(at, ("roads", rname), own)
         if own_speeds is not None:
-            road_speeds[rname] = _speeds(source, f"roads.{rname}.speeds", own_speeds)
+            road_speeds[rname] = _speeds(at, ("roads", rname, "speeds"), own_speeds)
     return roads, road_speeds
 
 
-def _run_matrix(
-    source: str,
-    suspensions: Mapping[str, str],
-    roads: Mapping[str, dict[str, Any]],
-    road_speeds: Mapping[str, tuple[float, ...]],
-    speeds: tuple[float, ...],
-    reps: int,
-    band_limit: float | None,
-    *,
-    one_road: bool,
-) -> list[CampaignRun]:
+def _checked_spec(at: _Where, road_at: _KeyPath, speeds_at: _KeyPath, spec: dict[str, Any]) -> None:
+    """Refuse a run spec the actuator would refuse (:func:`~fosusp_core.run_spec.run_spec_from_dict`).
+
+    The actuator's check, not a copy of it: its parameter name (``road.duration``) is turned
+    into the campaign's key (``roads.class_c.duration``) and line.
+    """
+    try:
+        run_spec_from_dict(spec)
+    except UnknownKeyError as e:
+        raise at.fail((*road_at, e.key), f"{dotted((*road_at, e.key))}: {e}", key=True) from e
+    except ParameterError as e:
+        m = _SPEC_KEY.fullmatch(e.name)
+        path: _KeyPath = road_at if m is None else (*road_at, m.group(1))
+        if e.name == "band_limit":
+            path = ("band_limit",)
+        elif m is not None and m.group(1) == "speed":
+            path = speeds_at
+        raise at.fail(path, f"{dotted(path)} = {e.value!r} is not allowed: must be {e.allowed}") from e
+
+
+@dataclass(frozen=True)
+class _Matrix:
+    """What the run matrix is made of (validated parts of the campaign)."""
+
+    suspensions: Mapping[str, str]
+    roads: Mapping[str, dict[str, Any]]
+    road_speeds: Mapping[str, tuple[float, ...]]
+    speeds: tuple[float, ...]
+    reps: int
+    band_limit: float | None
+    one_road: bool
+
+    def road_at(self, rname: str) -> _KeyPath:
+        return ("road",) if self.one_road else ("roads", rname)
+
+
+def _run_matrix(at: _Where, m: _Matrix) -> list[CampaignRun]:
     """Every run: suspension x road x speed x repetition, in that order; the ISO seed is the road's + rep."""
     runs: list[CampaignRun] = []
     seen: set[str] = set()
-    for sname, sspec in suspensions.items():
-        for rname, road in roads.items():
-            for speed in road_speeds.get(rname, speeds):
-                for rep in range(reps):
-                    rid = f"{sname}_v{speed:g}_r{rep}" if one_road else f"{sname}_{rname}_v{speed:g}_r{rep}"
+    for sname, sspec in m.suspensions.items():
+        for rname, road in m.roads.items():
+            for speed in m.road_speeds.get(rname, m.speeds):
+                for rep in range(m.reps):
+                    rid = f"{sname}_v{speed:g}_r{rep}" if m.one_road else f"{sname}_{rname}_v{speed:g}_r{rep}"
+                    speeds_at: _KeyPath = (*m.road_at(rname), "speeds") if rname in m.road_speeds else ("speeds",)
                     if rid in seen:
-                        raise _fail(source, f"duplicate run id {rid!r} (a speed, road or suspension is listed twice)")
+                        raise at.fail(
+                            speeds_at, f"duplicate run id {rid!r} (a speed, road or suspension is listed twice)"
+                        )
                     seen.add(rid)
                     rroad: dict[str, Any] = {**road, "speed": speed}
                     seed: int | None = None
@@ -245,13 +334,62 @@ def _run_matrix(
                         seed = int(road.get("seed", 0)) + rep
                         rroad["seed"] = seed
                     spec: dict[str, Any] = {"road": rroad}
-                    if band_limit is not None:
-                        spec["band_limit"] = band_limit
+                    if m.band_limit is not None:
+                        spec["band_limit"] = m.band_limit
+                    _checked_spec(at, m.road_at(rname), speeds_at, spec)
                     runs.append(CampaignRun(rid, sname, sspec, rname, speed, rep, seed, spec))
     return runs
 
 
-def campaign_from_dict(data: object, *, source: str = "<dict>", base: Path | None = None) -> Campaign:
+def _bench(at: _Where, raw: object, base: Path) -> dict[str, Any]:
+    """The ``bench:`` overrides, a node's ``bench`` file read from ``base`` when relative.
+
+    Node names and parameter values are checked against the bench graph before it comes up
+    (``fosusp_bringup.campaign_check``); here only what the campaign owns.
+    """
+    bench = raw or {}
+    if not isinstance(bench, Mapping) or set(bench) - {"nodes"}:
+        raise at.fail(("bench",), "bench may hold only 'nodes' (overrides of the bench configuration's node sections)")
+    nodes = bench.get("nodes") or {}
+    if not isinstance(nodes, Mapping):
+        raise at.fail(("bench", "nodes"), "bench.nodes must map node names to parameter sections")
+    out: dict[str, Any] = {}
+    for node, section in nodes.items():
+        here: _KeyPath = ("bench", "nodes", node)
+        if not isinstance(section, Mapping):
+            raise at.fail(here, f"{dotted(here)} must be a mapping of parameters")
+        for key in _SET_BY_CAMPAIGN:
+            if key in section:
+                raise at.fail(
+                    (*here, key), f"{dotted((*here, key))} is set by the campaign itself; remove it", key=True
+                )
+        own = dict(section)
+        if isinstance(own.get(BENCH.name), str) and own[BENCH.name]:
+            own[BENCH.name] = str(_relative_to(base, own[BENCH.name]))
+        out[str(node)] = own
+    return {"nodes": out} if out else {}
+
+
+def _head(at: _Where, data: Mapping[str, Any]) -> tuple[str, str]:
+    """The campaign's keys, its ``name`` and its failure policy, checked."""
+    for key in data:
+        if key not in _KEYS:
+            raise at.fail((key,), f"unknown key {key!r}; allowed: {', '.join(sorted(_KEYS))}", key=True)
+    for key in ("name", "suspensions", "speeds"):
+        if key not in data:
+            raise at.fail((), f"missing key {key!r}")
+    name = data["name"]
+    if not isinstance(name, str) or not name.strip() or "/" in name:
+        raise at.fail(("name",), f"name = {name!r} is not allowed: must be a plain non-empty name")
+    policy = data.get("on_failure", "continue")
+    if policy not in POLICIES:
+        raise at.fail(("on_failure",), f"on_failure = {policy!r} is not allowed: must be one of {', '.join(POLICIES)}")
+    return name, str(policy)
+
+
+def campaign_from_dict(
+    data: object, *, source: str = "<dict>", base: Path | None = None, lines: YamlDocument | None = None
+) -> Campaign:
     """Validate a campaign mapping (see the module notes).
 
     Parameters
@@ -261,77 +399,79 @@ def campaign_from_dict(data: object, *, source: str = "<dict>", base: Path | Non
     source : str
         Where it came from, for messages.
     base : Path, optional
-        Folder relative suspension paths are resolved against (default the working directory).
+        Folder relative paths (suspension YAMLs, a node's ``bench`` file) are resolved against
+        (default the working directory; :func:`load_campaign` gives the file's folder).
+    lines : YamlDocument, optional
+        The parsed file, so that messages give ``FILE:LINE``.
 
     Raises
     ------
     CampaignError
-        One line: the first problem found.
+        One line: the first problem found, ``FILE:LINE: KEY = VALUE is not allowed: must be ...``.
     """
     root = base if base is not None else Path.cwd()
+    at = _Where(source, lines)
     if not isinstance(data, Mapping):
-        raise _fail(source, "expected a mapping (name, suspensions, road, speeds, ...)")
-    for key in data:
-        if key not in _KEYS:
-            raise _fail(source, f"unknown key {key!r}; allowed: {', '.join(sorted(_KEYS))}")
-    for key in ("name", "suspensions", "speeds"):
-        if key not in data:
-            raise _fail(source, f"missing key {key!r}")
-    name = data["name"]
-    if not isinstance(name, str) or not name.strip() or "/" in name:
-        raise _fail(source, f"name = {name!r} is not allowed: must be a plain non-empty name")
+        raise at.fail((), "expected a mapping (name, suspensions, road, speeds, ...)")
+    name, policy = _head(at, data)
     sus = data["suspensions"]
     if not isinstance(sus, Mapping) or not sus:
-        raise _fail(source, "suspensions must map names to preset:NAME or a suspension YAML path")
-    suspensions = {str(k): _suspension_spec(source, str(k), v, root) for k, v in sus.items()}
+        raise at.fail(("suspensions",), "suspensions must map names to preset:NAME or a suspension YAML path")
+    suspensions = {str(k): _suspension_spec(at, str(k), v, root) for k, v in sus.items()}
     reference = data.get("reference", next(iter(suspensions)))
     if reference not in suspensions:
-        raise _fail(source, f"unknown suspension {reference!r} as reference; suspensions: {', '.join(suspensions)}")
-    policy = data.get("on_failure", "continue")
-    if policy not in POLICIES:
-        raise _fail(source, f"on_failure = {policy!r} is not allowed: must be one of {', '.join(POLICIES)}")
-    roads, road_speeds = _roads(source, data)
-    speeds = _speeds(source, "speeds", data["speeds"])
+        raise at.fail(
+            ("reference",), f"unknown suspension {reference!r} as reference; suspensions: {', '.join(suspensions)}"
+        )
+    roads, road_speeds = _roads(at, data)
+    speeds = _speeds(at, ("speeds",), data["speeds"])
     reps = data.get("repetitions", 1)
     if isinstance(reps, bool) or not isinstance(reps, int) or not 1 <= reps <= 1000:
-        raise _fail(source, f"repetitions = {reps!r} is not allowed: must be an integer 1 .. 1000")
+        raise at.fail(("repetitions",), f"repetitions = {reps!r} is not allowed: must be an integer 1 .. 1000")
     band = data.get("band_limit")
-    band_limit = None if band is None else _number(source, "band_limit", band, "Hz")
+    band_limit = None if band is None else _number(at, ("band_limit",), band, "Hz")
     if band_limit is not None and band_limit <= 0:
-        raise _fail(source, f"band_limit = {band_limit:g} is not allowed: must be > 0 Hz")
-    bench = data.get("bench", {}) or {}
-    if not isinstance(bench, Mapping) or set(bench) - {"nodes"}:
-        raise _fail(source, "bench may hold only 'nodes' (overrides of the bench configuration's node sections)")
-    one_road = "road" in data
-    runs = _run_matrix(source, suspensions, roads, road_speeds, speeds, reps, band_limit, one_road=one_road)
+        raise at.fail(("band_limit",), f"band_limit = {band_limit:g} is not allowed: must be > 0 Hz")
+    bench = _bench(at, data.get("bench"), root)
+    matrix = _Matrix(suspensions, roads, road_speeds, speeds, reps, band_limit, one_road="road" in data)
     return Campaign(
         name=name,
         reference=str(reference),
-        on_failure=str(policy),
+        on_failure=policy,
         suspensions=suspensions,
         roads=roads,
         # Every speed of the matrix, the campaign's first, then those only some road runs at.
         speeds=tuple(dict.fromkeys([*speeds, *(v for vs in road_speeds.values() for v in vs)])),
         repetitions=reps,
         band_limit=band_limit,
-        bench={k: v for k, v in bench.items()},
-        runs=tuple(runs),
+        bench=bench,
+        runs=tuple(_run_matrix(at, matrix)),
         source=source,
+        lines=lines,
+        single_road=matrix.one_road,
     )
 
 
 def load_campaign(path: str | Path, *, base: Path | None = None) -> Campaign:
-    """Read and validate a campaign YAML (:func:`fosusp_core.yaml_files.load_yaml_file`).
+    """Read and validate a campaign YAML (:func:`fosusp_core.yaml_files.read_yaml_file`).
+
+    Parameters
+    ----------
+    path : str or Path
+        The campaign file.
+    base : Path, optional
+        Folder its relative paths are read from (default: the campaign file's folder).
 
     Raises
     ------
     CampaignError
-        One line naming the file (and the line): unreadable, not YAML, a duplicate key, a
+        One line naming the file and the line: unreadable, not YAML, a duplicate key, a
         value YAML 1.1 reads otherwise, or invalid.
     """
     p = Path(path)
     try:
-        data = load_yaml_file(p)
+        doc = read_yaml_file(p)
     except YamlError as err:
         raise CampaignError(str(err)) from err
-    return campaign_from_dict(data, source=str(p), base=base)
+    root = base if base is not None else p.parent.absolute()
+    return campaign_from_dict(doc.data, source=str(p), base=root, lines=doc)
