@@ -138,17 +138,36 @@ _MARKER = "results.json"
 """A folder holding this file was written by fosusp and may be replaced by a new run."""
 
 
-def check_output_directory(target: str | os.PathLike[str]) -> Path:
-    """Raise :class:`OutputError` unless :func:`atomic_directory` may write ``target``.
+def check_output_directory(
+    target: str | os.PathLike[str], *, marker: str = _MARKER, what: str = "a fosusp report"
+) -> Path:
+    """Raise :class:`OutputError` unless fosusp may write into ``target``.
 
-    Lets a command refuse a bad output folder before it spends time computing.
+    Lets a command refuse a bad output folder before it spends time computing: ``target`` may
+    be missing, empty, or a folder fosusp wrote before (it holds ``marker``), never a file or
+    a folder of other files.
+
+    Parameters
+    ----------
+    target : path-like
+        The output folder (``--out``).
+    marker : str
+        The file that marks a folder of this kind (default a report's ``results.json``, what
+        :func:`atomic_directory` may replace; a campaign folder's is its ``campaign.json``).
+    what : str
+        What such a folder is, for the message.
+
+    Raises
+    ------
+    OutputError
+        One line: ``target`` is a file, or a non-empty folder without ``marker``.
     """
     dest = Path(target)
     if dest.exists():
         if not dest.is_dir():
             raise OutputError(f"{dest}: exists and is not a folder")
-        if any(dest.iterdir()) and not (dest / _MARKER).is_file():
-            raise OutputError(f"{dest}: exists and holds files that are not a fosusp report; choose another --out")
+        if any(dest.iterdir()) and not (dest / marker).is_file():
+            raise OutputError(f"{dest}: exists and holds files that are not {what}; choose another --out")
     return dest
 
 
