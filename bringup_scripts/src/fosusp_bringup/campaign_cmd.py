@@ -11,7 +11,14 @@ reason), outcome, bag and manifest. A failed run stops the campaign or not by th
 the report (:mod:`fosusp_bringup.report_cmd`) is written into ``DIR/report`` and its path is the
 last line printed (``report: DIR/report/report.html``), unless ``--no-report``.
 
-Exit codes: 0 every run completed, 1 a run failed, 2 bad input (one line on stderr).
+Every input is checked before a process starts or a file is written
+(:mod:`fosusp_bringup.campaign_check`): relative paths in the campaign file are read from its
+folder, and ``--out`` must be new, empty or a campaign folder (it holds ``campaign.json``), as
+:func:`fosusp_bringup.fileio.check_output_directory` allows. A folder whose campaign recorded
+no run (its graph never came up) starts again without ``--resume``.
+
+Exit codes: 0 every run completed, 1 a run failed, 2 bad input (one line on stderr, ``FILE:LINE:
+KEY = VALUE is not allowed: must be ...``; nothing started, nothing written).
 """
 
 from __future__ import annotations
@@ -38,10 +45,17 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     actions = p.add_subparsers(dest="action", metavar="ACTION")
     actions.required = True
     r = actions.add_parser("run", help="run every run of a campaign YAML through the graph and record it")
-    r.add_argument("campaign", type=Path, metavar="CAMPAIGN.yaml")
+    r.add_argument(
+        "campaign", type=Path, metavar="CAMPAIGN.yaml", help="the campaign; its relative paths are read from its folder"
+    )
     r.add_argument("--sim", action="store_true", help="simulated bench (the default; the only one here)")
     r.add_argument("--resume", action="store_true", help="skip completed runs, rerun failed ones")
-    r.add_argument("--out", type=Path, metavar="DIR", help="campaign folder (default out/campaigns/<name>)")
+    r.add_argument(
+        "--out",
+        type=Path,
+        metavar="DIR",
+        help="campaign folder: new, empty or a campaign's (default out/campaigns/<name>)",
+    )
     r.add_argument(
         "--config", type=Path, metavar="BENCH.yaml", help="bench configuration (default config/bench_sim.yaml)"
     )
@@ -63,38 +77,59 @@ def _write_index(path: Path, index: dict[str, Any]) -> None:
     atomic_write_text(path, json.dumps(index, indent=1, sort_keys=False) + "\n")
 
 
+def _open_index(out: Path, name: str, *, resume: bool) -> dict[str, Any]:
+    """The campaign index already in ``out`` (empty for a new campaign).
+
+    An index without a recorded run (its graph never came up) holds nothing to keep: the
+    campaign starts again, with or without ``--resume``.
+
+    Raises
+    ------
+    OutputError
+        One line: ``out`` holds runs of this campaign and ``--resume`` was not given, holds
+        another campaign, or its index cannot be read.
+    """
+    from fosusp_bringup.fileio import OutputError
+
+    index_path = out / INDEX
+    if not index_path.exists():
+        return {}
+    try:
+        index = json.loads(index_path.read_text(encoding="utf-8"))
+    except (OSError, ValueError) as e:
+        raise OutputError(f"{index_path}: cannot read the campaign index: {e}") from e
+    if not isinstance(index, dict) or not index.get("runs"):
+        return {}
+    if not resume:
+        raise OutputError(f"{out} holds a campaign already: use --resume to continue it, or another --out")
+    if index.get("name") != name:
+        raise OutputError(f"{index_path} is campaign {index.get('name')!r}, not {name!r}")
+    return index
+
+
 def run_campaign(args: argparse.Namespace) -> int:
     from fosusp_core.campaign import CampaignError, load_campaign
     from fosusp_core.records import read_run, sha256_file
 
-    from fosusp_bringup.graph_config import default_config_path, load_config
+    from fosusp_bringup.campaign_check import check_campaign
+    from fosusp_bringup.fileio import OutputError, check_output_directory
+    from fosusp_bringup.graph_config import default_config_path
     from fosusp_bringup.graph_error import GraphError
 
+    # Every input is checked, and the output folder, before a process starts or a file is written.
     try:
-        campaign = load_campaign(args.campaign, base=project_root())
+        campaign = load_campaign(args.campaign)
         cfg_path = args.config or default_config_path()
-        cfg = load_config(cfg_path)
-        nodes = campaign.bench.get("nodes") or {}
-        cfg = cfg.with_(suspension=campaign.runs[0].suspension_spec, **({"nodes": nodes} if nodes else {}))
-    except (CampaignError, ConfigError) as e:
+        cfg = check_campaign(campaign, cfg_path)
+        out = Path(args.out) if args.out else project_root() / "out" / "campaigns" / campaign.name
+        check_output_directory(out, marker=INDEX, what="a fosusp campaign")
+        index = _open_index(out, campaign.name, resume=args.resume)
+    except (CampaignError, ConfigError, OutputError) as e:
         return _fail(str(e))
-    out = Path(args.out) if args.out else project_root() / "out" / "campaigns" / campaign.name
     index_path = out / INDEX
-    index: dict[str, Any]
-    if index_path.exists():
-        if not args.resume:
-            return _fail(f"{out} holds a campaign already: use --resume to continue it, or another --out")
-        try:
-            index = json.loads(index_path.read_text(encoding="utf-8"))
-        except (OSError, ValueError) as e:
-            return _fail(f"{index_path}: cannot read the campaign index: {e}")
-        if index.get("name") != campaign.name:
-            return _fail(f"{index_path} is campaign {index.get('name')!r}, not {campaign.name!r}")
-    else:
-        index = {}
     index.update(
         name=campaign.name,
-        source=str(args.campaign),
+        source=str(Path(args.campaign).absolute()),  # the report reads its bench overrides from anywhere
         reference=campaign.reference,
         on_failure=campaign.on_failure,
         suspensions=campaign.suspensions,

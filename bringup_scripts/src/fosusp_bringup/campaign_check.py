@@ -1,0 +1,222 @@
+"""A campaign's inputs checked before its graph comes up: a refusal starts nothing and writes nothing.
+
+:func:`fosusp_core.campaign.load_campaign` checks the campaign file and each run's spec;
+:func:`check_campaign` checks what depends on the bench, with the checks the nodes apply
+themselves when they start, run here without starting them:
+
+- each suspension YAML, as the rig and the circuit model read it
+  (:func:`fosusp_bringup.fileio.load_suspension`: :func:`fosusp_core.quarter_car.from_dict`);
+- every parameter each node of the simulated graph would be started with (the bench
+  configuration, the campaign's ``bench.nodes`` overrides merged in): a name the node does not
+  declare, a value of the wrong type or out of its range (:meth:`fosusp_core.contract.ParamSpec.refusal`
+  on the node's tuple in :data:`fosusp_core.contract.PARAMS_BY_NODE`);
+- a node's ``bench`` file (:func:`bench_nodes.backends.nidaqmx_backend.load_bench`), the
+  actuator's limits (:class:`fosusp_core.actuation.ActuatorLimits`);
+- every run as the actuator plans it when asked to start it (the road at the bench rate, the
+  ramps: :func:`fosusp_core.actuation.plan_run`). A profile that breaks a limit is not refused
+  here: the actuator refuses that run when it comes, and the campaign records it as failed
+  with the reason, as for any run the safety path stops.
+
+Every refusal is one :class:`~fosusp_core.campaign.CampaignError` line naming the file and line
+of the value (the campaign file's, or the bench configuration's), the key, the value and what
+is allowed.
+"""
+
+from __future__ import annotations
+
+import difflib
+import json
+from collections.abc import Hashable, Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from fosusp_core.actuation import ActuatorLimits, UnsafeProfileError, plan_run
+from fosusp_core.campaign import Campaign, CampaignError, dotted
+from fosusp_core.contract import ACTUATOR_PARAMS, BENCH, PARAMS_BY_NODE, RATE_HZ, ParamSpec
+from fosusp_core.errors import FosuspError
+from fosusp_core.run_spec import run_spec_from_dict
+from fosusp_core.yaml_files import YamlDocument
+
+from fosusp_bringup.fileio import ConfigError, load_suspension, read_yaml
+from fosusp_bringup.graph_config import NODES, GraphConfig, load_config
+
+__all__ = ["check_campaign"]
+
+_ROS_OWN = frozenset({"use_sim_time", "start_type_description_service"})
+"""Parameters every rclpy node declares itself (the nodes' unknown-parameter check lets them pass)."""
+
+
+@dataclass(frozen=True)
+class _Origin:
+    """Where a node parameter's value was written: the campaign's overrides, else the bench configuration."""
+
+    campaign: Campaign
+    config: YamlDocument
+
+    def of(self, node: str, name: str, *, key: bool = False) -> tuple[str, str]:
+        """``(FILE:LINE, key as written there)`` of parameter ``name`` of ``node``."""
+        parts: tuple[Hashable, ...] = tuple(name.split("."))
+        ours = ("bench", "nodes", node, *parts)
+        if _has(self.campaign.bench, ours[1:]):
+            return self.campaign.where(ours, key=key), dotted(ours)
+        for path in (("nodes", node, *parts), parts):  # the node's section, else a shared top-level key
+            if _has(self.config.data, path):
+                return self.config.where(path, key=key), dotted(path)
+        return self.config.source, name
+
+
+def _has(data: Any, path: Sequence[Hashable]) -> bool:
+    for part in path:
+        if not isinstance(data, Mapping) or part not in data:
+            return False
+        data = data[part]
+    return True
+
+
+def _flat(params: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
+    """Nested sections as the params file gives them to a node: dotted names."""
+    out: dict[str, Any] = {}
+    for key, value in params.items():
+        name = f"{prefix}{key}"
+        out.update(_flat(value, f"{name}.") if isinstance(value, Mapping) else {name: value})
+    return out
+
+
+def _node_names(campaign: Campaign) -> None:
+    known = [n for n, _ in NODES]
+    for node in campaign.bench.get("nodes", {}):
+        if node not in known:
+            where = campaign.where(("bench", "nodes", node), key=True)
+            raise CampaignError(f"{where}: unknown node {node!r} under bench.nodes; known: {', '.join(known)}")
+
+
+def _suspensions(campaign: Campaign) -> None:
+    for name, spec in campaign.suspensions.items():
+        if spec.startswith("preset:"):
+            continue  # the campaign's loader knows the presets
+        try:
+            load_suspension(spec)
+        except ConfigError as e:
+            raise CampaignError(f"{e} (suspension {name} of {campaign.where(('suspensions', name))})") from e
+
+
+def _unknown(node: str, name: str, specs: Sequence[ParamSpec], origin: _Origin) -> CampaignError:
+    where, key = origin.of(node, name, key=True)
+    names = [s.name for s in specs]
+    section = name.rpartition(".")[0]
+    near = sorted(n for n in names if n.rpartition(".")[0] == section) or sorted(names)
+    close = difflib.get_close_matches(name, names, n=1)
+    hint = f" (did you mean {close[0]}?)" if close else ""
+    return CampaignError(
+        f"{where}: unknown key {key}: node {node} has no parameter {name!r}{hint}; known: {', '.join(near)}"
+    )
+
+
+def _parameters(node: str, values: Mapping[str, Any], origin: _Origin) -> None:
+    specs = {s.name: s for s in PARAMS_BY_NODE[node]}
+    for name, value in values.items():
+        spec = specs.get(name)
+        if spec is None:
+            if name in _ROS_OWN:
+                continue
+            raise _unknown(node, name, list(specs.values()), origin)
+        why = spec.refusal(value)
+        if why:
+            where, key = origin.of(node, name)
+            raise CampaignError(f"{where}: {key} = {value!r} is not allowed: {why} ({node}'s parameter {name})")
+
+
+def _value(params: Mapping[str, Any], spec: ParamSpec) -> Any:
+    return params.get(spec.name, spec.default)
+
+
+def _bench_files(params: Mapping[str, Mapping[str, Any]], origin: _Origin) -> dict[str, Any]:
+    """Each node's ``bench`` file, read and checked as the node reads it (at the node's rate)."""
+    from bench_nodes.backends.nidaqmx_backend import BenchFileError, load_bench
+
+    benches: dict[str, Any] = {}
+    for node, values in params.items():
+        path = str(_value(values, BENCH)).strip()
+        if not path:
+            continue
+        try:
+            benches[node] = load_bench(path, rate_hz=float(_value(values, RATE_HZ)), who=f"the {node}")
+        except BenchFileError as e:
+            raise CampaignError(f"{origin.of(node, BENCH.name)[0]}: {e}") from e
+    return benches
+
+
+def _limits(params: Mapping[str, Any], bench: Any, origin: _Origin) -> Any:
+    """The actuator's limits, as it takes them at configure: its bench file's, else its parameters."""
+    if bench is not None:
+        return bench.limits
+    specs = {s.name: s for s in ACTUATOR_PARAMS}
+    names = ("limits.stroke", "limits.velocity", "limits.acceleration", "limits.stop_time")
+    try:
+        return ActuatorLimits(*(float(_value(params, specs[n])) for n in names))
+    except FosuspError as e:
+        raise CampaignError(f"{origin.of('actuator', 'limits.stroke')[0]}: the actuator's limits: {e}") from e
+
+
+def _plans(campaign: Campaign, params: Mapping[str, Any], limits: Any) -> None:
+    """Plan every run as the actuator will (once per distinct spec); a bad one is refused with its road's length."""
+    specs = {s.name: s for s in ACTUATOR_PARAMS}
+    fs = float(_value(params, RATE_HZ))
+    ramps = float(_value(params, specs["ramp_in"])), float(_value(params, specs["ramp_out"]))
+    seen: set[str] = set()
+    for run in campaign.runs:
+        key = json.dumps(run.spec, sort_keys=True)
+        if key in seen:
+            continue
+        seen.add(key)
+        try:
+            profile = run_spec_from_dict(run.spec).profile(fs)
+            plan_run(profile.z, fs, limits, ramp_in=ramps[0], ramp_out=ramps[1])
+        except UnsafeProfileError:
+            continue  # the actuator refuses this run when it comes: a failed run, with why
+        except (FosuspError, ValueError) as e:
+            # What the plan refuses here follows from the road's length (ramps, samples, the whole bump).
+            path = (*campaign.road_path(run.road), "duration")
+            duration = run.spec["road"]["duration"]
+            problem = f"{dotted(path)} = {duration!r}: run {run.run_id} cannot be played: {e}"
+            raise CampaignError(f"{campaign.where(path)}: {problem}") from e
+
+
+def check_campaign(campaign: Campaign, config: str | Path) -> GraphConfig:
+    """Check every input of ``campaign`` on the bench configuration ``config``, starting nothing.
+
+    Parameters
+    ----------
+    campaign : Campaign
+        A loaded campaign (:func:`fosusp_core.campaign.load_campaign`).
+    config : str or Path
+        The bench configuration (``config/bench_sim.yaml``).
+
+    Returns
+    -------
+    GraphConfig
+        The configuration the graph is started with: ``config``, the campaign's overrides, the
+        first run's suspension.
+
+    Raises
+    ------
+    CampaignError
+        One line: ``FILE:LINE: KEY = VALUE is not allowed: must be ...`` (see the module notes).
+    """
+    try:
+        cfg = load_config(config)
+        _, doc = read_yaml(config)
+        _node_names(campaign)
+        nodes = campaign.bench.get("nodes") or {}
+        merged = cfg.with_(suspension=campaign.runs[0].suspension_spec, **({"nodes": nodes} if nodes else {}))
+    except ConfigError as e:
+        raise CampaignError(str(e)) from e
+    _suspensions(campaign)
+    origin = _Origin(campaign, doc)
+    params = {node: _flat(merged.node_parameters(node, Path("runs"))) for node, _ in NODES}
+    for node, values in params.items():
+        _parameters(node, values, origin)
+    benches = _bench_files(params, origin)
+    _plans(campaign, params["actuator"], _limits(params["actuator"], benches.get("actuator"), origin))
+    return merged

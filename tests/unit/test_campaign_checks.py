@@ -1,0 +1,301 @@
+"""``fosusp campaign run`` refuses bad input before anything starts: in-process, no ROS graph.
+
+Each bad input (the campaign file, a suspension, a road, the bench overrides and limits, the
+bench configuration, the output folder) is refused with exit code 2 and at most two lines on
+stderr naming the file and line, the key, the value and what is allowed, and nothing is
+written. The graph is replaced by a stand-in that fails the test if a campaign gets that far
+unexpectedly, and records the configuration when it is meant to.
+"""
+
+from __future__ import annotations
+
+import json
+import shutil
+from collections.abc import Iterator
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+CONFIG = ROOT / "config" / "bench_sim.yaml"
+
+CAMPAIGN = """\
+name: small
+reference: passive
+suspensions:
+  passive: ../sus/passive.yaml
+  isd: ../sus/integer_isd.yaml
+roads:
+  class_c:
+    type: iso8608
+    class: C
+    duration: 3.0
+    seed: 1
+band_limit: 15.0
+speeds: [10.0]
+bench:
+  nodes:
+    sim_rig:
+      circuit_timeout: 2.0
+    actuator:
+      limits:
+        velocity: 2.0
+"""
+"""Two suspensions from a folder beside the campaign's, one 3 s road at one speed."""
+
+
+class GraphStarted(Exception):
+    """The campaign got past its checks and would have started the bench graph."""
+
+
+@dataclass
+class Home:
+    """A lab folder: ``camp/camp.yaml``, ``sus/*.yaml``, and where the campaign would write."""
+
+    root: Path
+    sessions: list[Any] = field(default_factory=list)
+
+    @property
+    def campaign(self) -> Path:
+        return self.root / "camp" / "camp.yaml"
+
+    @property
+    def out(self) -> Path:
+        return self.root / "results"
+
+    def write(self, text: str = CAMPAIGN, **changes: str) -> Path:
+        """The campaign file with each ``old=new`` line change (keys name the old line's text)."""
+        for old, new in changes.items():
+            assert text.count(old) == 1, old
+            text = text.replace(old, new)
+        self.campaign.write_text(text, encoding="utf-8")
+        return self.campaign
+
+    def line(self, text: str, path: Path | None = None) -> int:
+        """1-based line of the only line of ``path`` (the campaign) holding ``text``."""
+        lines = (path or self.campaign).read_text(encoding="utf-8").splitlines()
+        (hit,) = [i for i, ln in enumerate(lines) if text in ln]
+        return hit + 1
+
+    def files(self) -> list[Path]:
+        return sorted(self.root.rglob("*"))
+
+
+@pytest.fixture
+def home(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Iterator[Home]:
+    from fosusp_bringup import session
+
+    h = Home(tmp_path)
+    (tmp_path / "camp").mkdir()
+    shutil.copytree(ROOT / "config" / "suspensions", tmp_path / "sus")
+
+    def no_graph(cfg: Any, **kwargs: Any) -> Any:
+        h.sessions.append(cfg)
+        raise GraphStarted
+
+    monkeypatch.setattr(session, "BenchSession", no_graph)
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    monkeypatch.chdir(elsewhere)  # relative paths must not be read from the working directory
+    yield h
+
+
+def _run(home: Home, capsys: pytest.CaptureFixture[str], *extra: str) -> tuple[int, list[str]]:
+    """``fosusp campaign run`` in this process; its exit code and stderr lines (stdout must stay empty)."""
+    from fosusp_bringup.cli import main
+
+    args = ["campaign", "run", str(home.campaign), "--sim", "--quiet", "--config", str(CONFIG)]
+    rc = main([*args, "--out", str(home.out), *extra])
+    captured = capsys.readouterr()
+    assert captured.out == ""
+    return rc, captured.err.splitlines()
+
+
+def _refused(home: Home, capsys: pytest.CaptureFixture[str], *extra: str) -> str:
+    """Run a campaign that must be refused: exit 2, one or two lines, nothing written; the first line."""
+    before = home.files()
+    rc, err = _run(home, capsys, *extra)
+    assert rc == 2, err
+    assert 1 <= len(err) <= 2 and err[0].startswith("fosusp campaign: "), err
+    assert home.files() == before and not home.out.exists()
+    assert home.sessions == []
+    return err[0].removeprefix("fosusp campaign: ")
+
+
+def test_the_campaign_passes_its_checks_and_reads_paths_from_its_own_folder(
+    home: Home, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """The good campaign reaches the graph, run from another folder: its ``../sus`` is beside it."""
+    home.write()
+    with pytest.raises(GraphStarted):
+        _run(home, capsys)
+    (cfg,) = home.sessions
+    assert cfg.suspension == str(home.root / "sus" / "passive.yaml")
+    index = json.loads((home.out / "campaign.json").read_text())
+    assert index["suspensions"]["isd"] == str(home.root / "sus" / "integer_isd.yaml")
+    assert index["source"] == str(home.campaign)
+
+
+def test_a_key_given_twice(home: Home, capsys: pytest.CaptureFixture[str]) -> None:
+    path = home.write(CAMPAIGN + "name: other\n")
+    second = len(CAMPAIGN.splitlines()) + 1
+    assert _refused(home, capsys) == (
+        f"{path}:{second}: duplicate key 'name' (first on line 1); a mapping takes each key once"
+    )
+
+
+def test_a_road_longer_than_a_run_may_be(home: Home, capsys: pytest.CaptureFixture[str]) -> None:
+    path = home.write(**{"duration: 3.0": "duration: 1.0e+300"})
+    assert _refused(home, capsys) == (
+        f"{path}:{home.line('duration:')}: roads.class_c.duration = 1e+300 is not allowed: "
+        "must be a finite number > 0 s and <= 3600 s"
+    )
+
+
+def test_an_unknown_road_class(home: Home, capsys: pytest.CaptureFixture[str]) -> None:
+    path = home.write(**{"class: C": "class: Z"})
+    assert _refused(home, capsys) == (
+        f"{path}:{home.line('class: Z')}: roads.class_c.class = 'Z' is not allowed: "
+        "must be one of A, B, C, D, E, F, G, H (ISO 8608)"
+    )
+
+
+def test_a_road_shorter_than_its_ramps(home: Home, capsys: pytest.CaptureFixture[str]) -> None:
+    """The actuator's plan (1 s ramps in and out, bench_sim.yaml) does not fit a 1.5 s road."""
+    path = home.write(**{"duration: 3.0": "duration: 1.5"})
+    msg = _refused(home, capsys)
+    where = f"{path}:{home.line('duration: 1.5')}"
+    assert msg.startswith(f"{where}: roads.class_c.duration = 1.5: run passive_class_c_v10_r0 cannot be played: ")
+    assert "ramps (in, out) = (1.0, 1.0) is not allowed: must be >= 0 s and together <= 1.5 s" in msg
+
+
+def test_a_negative_mass_in_the_second_suspension(home: Home, capsys: pytest.CaptureFixture[str]) -> None:
+    """Refused before the first suspension's runs, naming the suspension file's line and the campaign's."""
+    sus = home.root / "sus" / "integer_isd.yaml"
+    sus.write_text(sus.read_text().replace("ms: 675.0", "ms: -675.0"))
+    path = home.write()
+    where = f"{sus}:{home.line('ms: -675.0', sus)}"
+    assert _refused(home, capsys) == (
+        f"{where}: ms (sprung mass) = -675.0 is not allowed: must be a finite number > 0 kg "
+        f"(suspension isd of {path}:{home.line('isd:')})"
+    )
+
+
+def test_a_key_given_twice_in_a_suspension(home: Home, capsys: pytest.CaptureFixture[str]) -> None:
+    sus = home.root / "sus" / "passive.yaml"
+    sus.write_text(sus.read_text() + "name: other\n")
+    home.write()
+    msg = _refused(home, capsys)
+    assert msg.startswith(f"{sus}:{len(sus.read_text().splitlines())}: duplicate key 'name'")
+
+
+def test_an_unknown_key_in_the_bench_overrides(home: Home, capsys: pytest.CaptureFixture[str]) -> None:
+    path = home.write(**{"circuit_timeout: 2.0": "circuit_timeoot: 2.0"})
+    msg = _refused(home, capsys)
+    assert msg.startswith(
+        f"{path}:{home.line('circuit_timeoot')}: unknown key bench.nodes.sim_rig.circuit_timeoot: node sim_rig "
+        "has no parameter 'circuit_timeoot' (did you mean circuit_timeout?); known: "
+    )
+    assert "stall_timeout" in msg
+
+
+def test_an_unknown_node_in_the_bench_overrides(home: Home, capsys: pytest.CaptureFixture[str]) -> None:
+    path = home.write(**{"    sim_rig:": "    sim_rgi:"})
+    assert _refused(home, capsys) == (
+        f"{path}:{home.line('sim_rgi')}: unknown node 'sim_rgi' under bench.nodes; "
+        "known: sim_rig, daq, circuit_model, actuator"
+    )
+
+
+def test_a_negative_velocity_limit(home: Home, capsys: pytest.CaptureFixture[str]) -> None:
+    path = home.write(**{"velocity: 2.0": "velocity: -2.0"})
+    assert _refused(home, capsys) == (
+        f"{path}:{home.line('velocity')}: bench.nodes.actuator.limits.velocity = -2.0 is not allowed: "
+        "must be 0.0001 .. 20 m/s (actuator's parameter limits.velocity)"
+    )
+
+
+def test_an_integer_where_a_node_takes_a_float(home: Home, capsys: pytest.CaptureFixture[str]) -> None:
+    path = home.write(**{"circuit_timeout: 2.0": "circuit_timeout: 2"})
+    assert _refused(home, capsys) == (
+        f"{path}:{home.line('circuit_timeout')}: bench.nodes.sim_rig.circuit_timeout = 2 is not allowed: "
+        "must be a float (0.001 .. 60 s); write floats with a dot, e.g. 2.0 (sim_rig's parameter circuit_timeout)"
+    )
+
+
+def test_a_setting_the_campaign_makes_itself(home: Home, capsys: pytest.CaptureFixture[str]) -> None:
+    path = home.write(**{"circuit_timeout: 2.0": "circuit_timeout: 2.0\n      suspension: preset:fo_isd"})
+    assert _refused(home, capsys) == (
+        f"{path}:{home.line('suspension: preset')}: bench.nodes.sim_rig.suspension is set by the campaign "
+        "itself; remove it"
+    )
+
+
+def test_a_bad_value_in_the_bench_configuration_names_that_file(home: Home, capsys: pytest.CaptureFixture[str]) -> None:
+    config = home.root / "bench.yaml"
+    text = CONFIG.read_text().replace("rate_hz: 1000.0", "rate_hz: 50.0")
+    config.write_text(text)
+    home.write()
+    before = home.files()
+    from fosusp_bringup.cli import main
+
+    args = ["campaign", "run", str(home.campaign), "--quiet", "--config", str(config), "--out", str(home.out)]
+    assert main(args) == 2
+    err = capsys.readouterr().err.splitlines()
+    assert err == [
+        f"fosusp campaign: {config}:{home.line('rate_hz: 50.0', config)}: rate_hz = 50.0 is not allowed: "
+        "must be 100 .. 10000 Hz (sim_rig's parameter rate_hz)"
+    ]
+    assert home.files() == before and home.sessions == []
+
+
+def test_a_relative_bench_file_is_read_from_the_campaign_folder(home: Home, capsys: pytest.CaptureFixture[str]) -> None:
+    path = home.write(**{"      limits:": "      bench: lab.yaml\n      limits:"})
+    msg = _refused(home, capsys)
+    assert msg.startswith(f"{path}:{home.line('bench: lab.yaml')}: bench file {home.root / 'camp' / 'lab.yaml'}: ")
+    assert "cannot be read" in msg
+
+
+def test_an_out_folder_of_other_files_is_refused(home: Home, capsys: pytest.CaptureFixture[str]) -> None:
+    home.write()
+    home.out.mkdir()
+    (home.out / "thesis.tex").write_text("mine")
+    before = home.files()
+    rc, err = _run(home, capsys)
+    assert rc == 2 and err == [
+        f"fosusp campaign: {home.out}: exists and holds files that are not a fosusp campaign; choose another --out"
+    ]
+    assert home.files() == before and home.sessions == []
+
+
+def test_a_folder_with_recorded_runs_needs_resume(home: Home, capsys: pytest.CaptureFixture[str]) -> None:
+    home.write()
+    home.out.mkdir()
+    (home.out / "campaign.json").write_text(json.dumps({"name": "small", "runs": {"a": {"status": "completed"}}}))
+    before = home.files()
+    rc, err = _run(home, capsys)
+    assert rc == 2 and err == [
+        f"fosusp campaign: {home.out} holds a campaign already: use --resume to continue it, or another --out"
+    ]
+    assert home.files() == before and home.sessions == []
+
+
+def test_a_campaign_whose_graph_never_came_up_starts_again(home: Home, capsys: pytest.CaptureFixture[str]) -> None:
+    """The index a failed bring-up leaves (no runs, the node logs) does not block the next try."""
+    home.write()
+    (home.out / "runs" / ".logs").mkdir(parents=True)
+    (home.out / "runs" / ".logs" / "sim_rig.log").write_text("why it failed")
+    (home.out / "campaign.json").write_text(json.dumps({"name": "small", "runs": {}}))
+    with pytest.raises(GraphStarted):
+        _run(home, capsys)
+    assert len(home.sessions) == 1
+
+
+def test_an_unsafe_road_is_left_to_the_actuator(home: Home, capsys: pytest.CaptureFixture[str]) -> None:
+    """400 m/s breaks the velocity limit: not an input error, a run the safety path refuses and records."""
+    home.write(**{"speeds: [10.0]": "speeds: [10.0, 400.0]"})
+    with pytest.raises(GraphStarted):
+        _run(home, capsys)
+    assert len(home.sessions) == 1
