@@ -77,5 +77,5 @@ def test_bad_campaign_is_one_line_exit_2(ros_env: dict[str, str], tmp_path: Path
     path.write_text("name: x\nsuspensions: {a: preset:passive}\nroad: {class: C, duration: 4.0}\nspeeds: [0.0]\n")
     proc = _fosusp(ros_env, "campaign", "run", str(path), "--out", str(tmp_path / "o"))
     assert proc.returncode == 2
-    assert proc.stderr.strip() == f"fosusp campaign: {path}: speeds[0] = 0 is not allowed: must be > 0 m/s"
+    assert proc.stderr.strip() == f"fosusp campaign: {path}:4: speeds[0] = 0 is not allowed: must be > 0 m/s"
     assert not (tmp_path / "o").exists()

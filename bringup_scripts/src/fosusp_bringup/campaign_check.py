@@ -133,13 +133,13 @@ def _value(params: Mapping[str, Any], spec: ParamSpec) -> Any:
 
 def _bench_files(params: Mapping[str, Mapping[str, Any]], origin: _Origin) -> dict[str, Any]:
     """Each node's ``bench`` file, read and checked as the node reads it (at the node's rate)."""
-    from bench_nodes.backends.nidaqmx_backend import BenchFileError, load_bench
-
     benches: dict[str, Any] = {}
     for node, values in params.items():
         path = str(_value(values, BENCH)).strip()
         if not path:
             continue
+        from bench_nodes.backends.nidaqmx_backend import BenchFileError, load_bench
+
         try:
             benches[node] = load_bench(path, rate_hz=float(_value(values, RATE_HZ)), who=f"the {node}")
         except BenchFileError as e:
