@@ -267,12 +267,26 @@ def realise(
         hi = max(scale * 1e4, 2 * np.pi * 1e4)
         check_w = np.logspace(np.log10(lo), np.log10(hi), _CHECK_POINTS)
     err = realisation_error(ss, g, check_w)
+    if not np.isfinite(err):
+        # A relative error of nan says nothing; what went wrong is the conditioning of the
+        # polynomials, so name it and how far it is out of reach.
+        raise RealisationError(
+            f"state-space realisation of degree {ss.n_states} has a non-finite frequency response: "
+            f"its denominator's coefficients span {_decades(dx):.0f} decades even in x = s / w0, "
+            f"beyond double precision (a realisation must reproduce it within {rtol:g} relative)"
+        )
     if not err <= rtol:
         raise RealisationError(
             f"state-space realisation of degree {ss.n_states} disagrees with its transfer function by "
             f"{err:.3g} relative (allowed {rtol:g})"
         )
     return ss
+
+
+def _decades(poly: NDArray[np.float64]) -> float:
+    """Decades between the largest and the smallest non-zero coefficient magnitude."""
+    mags = np.abs(poly[poly != 0.0])
+    return float(np.log10(mags.max() / mags.min())) if mags.size else 0.0
 
 
 def feedback(plant: StateSpace, element: StateSpace, *, measured: str, actuated: str) -> StateSpace:
