@@ -25,7 +25,9 @@ Time-domain runs
   zero-order hold sees it half a sample late while the tyre-load output ``kt (zu - zr)`` uses
   the sample itself, which biases the tyre-load RMS up by 1.4 % at 1 kHz on Class C at 20 m/s
   (0.7 % at 2 kHz); with the first-order hold all three indices are within 0.03 % of the exact
-  RMS at 1 kHz.
+  RMS at 1 kHz. A network whose approximation has no verified state space (the coefficient
+  form A..H with non-commensurate orders: degree 61 at 10 cells) is refused with what to use
+  instead.
 - ``"gl"``: the exact fractional model by short-memory Grunwald-Letnikov stepping
   (:func:`fosusp_core.grunwald.quarter_car_gl`), the reference for the approximations.
 - ``"fft"``: the exact frequency response (fractional elements exact) applied to the record's
@@ -42,6 +44,7 @@ from typing import TYPE_CHECKING, Literal, Protocol
 import numpy as np
 
 from fosusp_core.errors import ParameterError, RealisationError
+from fosusp_core.fotf import FOTF
 from fosusp_core.grunwald import DEFAULT_MEMORY, quarter_car_gl
 from fosusp_core.lti import DiscreteStateSpace, DiscretisationMethod, StateSpace, discretise, feedback, realise
 from fosusp_core.oustaloup import oustaloup_approximation
@@ -265,7 +268,37 @@ def network_model(
         raise ParameterError("network output", output, "'force' or 'current'")
     if g is None:
         return None
-    return realise(g, inputs=names[0], outputs=names[1])
+    try:
+        return realise(g, inputs=names[0], outputs=names[1])
+    except RealisationError as e:
+        raise RealisationError(_unrealisable(car, cells, band, e)) from e
+
+
+_EXACT_INSTEAD = (
+    "allowed: the network as `elements:`, or an `approximation:` (wb, wh [rad/s], cells) that realises, "
+    "or the exact methods 'fft' and 'gl', which need no state space"
+)
+
+
+def _unrealisable(car: QuarterCar, cells: int, band: tuple[float, float], cause: RealisationError) -> str:
+    """What failed when a car's network has no state space, and what the user can do instead."""
+    if car.approximation is not None:
+        how = "its approximation (" + ", ".join(f"{k} = {v:g}" for k, v in car.approximation.items()) + ")"
+    else:
+        how = f"{cells} Oustaloup cells per fractional power over {band[0]:.3g}..{band[1]:.3g} rad/s"
+    network = car.inerter.network if car.inerter is not None else None
+    form = "element form"
+    if isinstance(network, FOTF):
+        # The coefficient form is approximated term by term: s^(a+b), s^a and s^b each get their
+        # own cells and both polynomials carry the product of the three denominators, so
+        # non-commensurate orders give degree 6 cells + 1 (61) against the element form's 2 cells.
+        orders = np.concatenate([network.num_orders, network.den_orders])
+        powers = sorted({float(q) for q in orders if q != round(q)}, reverse=True)
+        form = "coefficient form with powers " + ", ".join(f"s^{q:g}" for q in powers)
+    return (
+        f"the network of {car.name!r} ({form}) has no state-space model for the time-domain methods "
+        f"'foh', 'zoh' and 'tustin' or the bench with {how}: {cause}; {_EXACT_INSTEAD}"
+    )
 
 
 def quarter_car_model(
@@ -306,7 +339,7 @@ def _check_car_model(ss: StateSpace, car: QuarterCar, approx: Approximation | No
         if not err <= 1e-6:
             raise RealisationError(
                 f"closed-loop state space of {car.name!r} disagrees with its transfer function for {name} "
-                f"by {err:.3g} relative (allowed 1e-06)"
+                f"by {err:.3g} relative (allowed 1e-06); {_EXACT_INSTEAD}"
             )
 
 
