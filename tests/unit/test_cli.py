@@ -14,6 +14,7 @@ import time
 from pathlib import Path
 
 import pytest
+from fosusp_bringup.evaluate import BUMP_METHOD
 from fosusp_core.metrics import improvement
 from fosusp_core.quarter_car import (
     INDICES,
@@ -117,7 +118,7 @@ def test_simulate_json_has_unit_keys_and_the_core_numbers() -> None:
             assert p[f"hf_gain_{GAIN_SUFFIX[i]}"] == pytest.approx(peaks[i].hf_gain, rel=1e-12)
             assert p["lf_freq_hz"] == pytest.approx(peaks[i].lf_hz, rel=1e-12)
             assert p["hf_freq_hz"] == pytest.approx(peaks[i].hf_hz, rel=1e-12)
-        ptp = bump_ptp(car, height=0.04, length=0.3, speed=10.0)
+        ptp = bump_ptp(car, height=0.04, length=0.3, speed=10.0, method=BUMP_METHOD)
         for i in INDICES:
             assert entry["bump_ptp"][f"{i}_ptp_{UNIT_SUFFIX[i]}"] == pytest.approx(ptp[i], rel=1e-12)
 

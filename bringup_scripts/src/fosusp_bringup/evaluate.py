@@ -37,7 +37,7 @@ from fosusp_core.simulate import BUMP_LEAD_IN, Indices, LiftOff, bump_response, 
 
 if TYPE_CHECKING:
     from fosusp_core.fotf import FOTF
-    from fosusp_core.simulate import TimeResponse
+    from fosusp_core.simulate import Method, TimeResponse
 
     from fosusp_bringup.demo_bench import BenchResults
 
@@ -46,6 +46,7 @@ __all__ = [
     "Scenario",
     "SuspensionResult",
     "evaluate",
+    "BUMP_METHOD",
     "DemoResults",
     "compute_demo",
     "demo_steps",
@@ -60,6 +61,16 @@ __all__ = [
     "UNIT_SUFFIX",
     "GAIN_SUFFIX",
 ]
+
+BUMP_METHOD: Method = "fft"
+"""How :func:`evaluate` computes the bump: the exact response, fractional elements exact.
+
+Like the exact RMS it needs no state space, so every network with a frequency response has a
+bump too (a coefficient form with non-commensurate orders, whose Oustaloup state space is out
+of reach of double precision, included). At 1 kHz it is within 0.04 % of the same response at
+8 kHz for the shipped suspensions, against 0.13 % for the first-order-hold state space, and
+takes no longer (0.01-0.05 s).
+"""
 
 GAIN_SUFFIX: Mapping[str, str] = {"body_acc": "m_s2_per_m", "working_space": "m_per_m", "tyre_load": "N_per_m"}
 """JSON key suffix of each index's gain per metre of road displacement."""
@@ -136,7 +147,7 @@ class SuspensionResult:
     peaks : dict of str to PeakGains
         Index -> LF/HF peak gains [GAIN_UNITS] and frequencies [Hz].
     bump_ptp : Indices
-        Peak-to-peak over the bump [m/s^2, m, N].
+        Peak-to-peak over the bump [m/s^2, m, N] (:data:`BUMP_METHOD`).
     lift_off : LiftOff or None
         Whether the bump lifts the tyre off the road (times [s] from the record's start, the
         bump starting at ``simulate.BUMP_LEAD_IN``); ``None`` if not computed.
@@ -151,11 +162,11 @@ class SuspensionResult:
 
 
 def evaluate(car: QuarterCar, study: Scenario, *, source: str = "") -> SuspensionResult:
-    """Every index of ``car`` for ``study``, computed by the core."""
+    """Every index of ``car`` for ``study``, computed by the core from exact frequency responses."""
     rms = {v: rms_exact(car, study.road_class, v) for v in study.speeds}
     peaks = peak_gains(car)
     b = study.bump
-    history = bump_response(car, height=b.height, length=b.length, speed=b.speed)
+    history = bump_response(car, height=b.height, length=b.length, speed=b.speed, method=BUMP_METHOD)
     lift = lift_off(history.t, history.tyre_load, car.static_wheel_load)
     return SuspensionResult(car.name, source, rms, peaks, history.ptp(), lift)
 
