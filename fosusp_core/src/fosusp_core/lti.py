@@ -266,7 +266,8 @@ def realise(
         lo = min(scale * 1e-4, 2 * np.pi * 1e-3)
         hi = max(scale * 1e4, 2 * np.pi * 1e4)
         check_w = np.logspace(np.log10(lo), np.log10(hi), _CHECK_POINTS)
-    err = realisation_error(ss, g, check_w)
+    with np.errstate(over="ignore", invalid="ignore"):  # a non-finite response is reported below
+        err = realisation_error(ss, g, check_w)
     if not np.isfinite(err):
         # A relative error of nan says nothing; what went wrong is the conditioning of the
         # polynomials, so name it and how far it is out of reach.
