@@ -32,6 +32,29 @@ def fifo_allowed() -> bool:
     return subprocess.run(probe, capture_output=True, check=False).returncode == 0
 
 
+def pytest_configure(config: pytest.Config) -> None:
+    config.addinivalue_line(
+        "markers",
+        "solo: holds a wall-clock bound (a deadline, a lease, a pause); `fosusp test` runs these "
+        "after the parallel phase, one at a time, with nothing else on the machine",
+    )
+
+
+def worker_domains() -> tuple[int, int]:
+    """The ROS domains this pytest-xdist worker draws from: a share of 1..101 of its own.
+
+    Two workers drawing from one range could both take a domain in the instant before either
+    has bound its ports; disjoint shares make that impossible.
+    """
+    worker = os.environ.get("PYTEST_XDIST_WORKER", "")
+    count = int(os.environ.get("PYTEST_XDIST_WORKER_COUNT", "1"))
+    if not worker.startswith("gw") or count < 2:
+        return 1, 101
+    span = 101 // count
+    index = int(worker[2:])
+    return 1 + index * span, (index + 1) * span
+
+
 def isolated_ros_env(home: Path) -> dict[str, str]:
     """Environment for a ROS 2 process under test: loopback discovery only, a random domain.
 
@@ -43,7 +66,7 @@ def isolated_ros_env(home: Path) -> dict[str, str]:
     env = {k: v for k, v in os.environ.items() if k not in {"_ROS_WHEELS_BOOTSTRAP_COMPLETE", "ROS_LOCALHOST_ONLY"}}
     env.update(
         ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
-        ROS_DOMAIN_ID=str(free_domain()),
+        ROS_DOMAIN_ID=str(free_domain(*worker_domains())),
         HOME=str(home),
         ROS_LOG_DIR=str(home / "ros_log"),
         PYTHONUNBUFFERED="1",

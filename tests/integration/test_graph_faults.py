@@ -190,6 +190,7 @@ def test_estop_brings_the_command_to_rest_within_half_a_second(bench: BenchSessi
 
 
 # ---------------------------------------------------------------------------- a killed circuit model
+@pytest.mark.solo
 def test_a_killed_circuit_model_faults_the_run_and_the_actuator_ramps_to_rest(tmp_path: Path) -> None:
     config = _config()
     session = BenchSession(config, out=tmp_path / "session", env=isolated_ros_env(tmp_path))
@@ -261,6 +262,7 @@ def test_an_unknown_parameter_is_not_silently_ignored(tmp_path: Path) -> None:
     assert g.exit_codes()["sim_rig"] == 2
 
 
+@pytest.mark.solo
 def test_a_killed_rig_trips_the_actuator_watchdog_which_stops_on_its_own_clock(tmp_path: Path) -> None:
     config = _config().with_(liveliness_lease=0.5)
     session = BenchSession(config, out=tmp_path / "session", env=isolated_ros_env(tmp_path))

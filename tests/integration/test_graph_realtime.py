@@ -13,9 +13,12 @@ import re
 from pathlib import Path
 
 import numpy as np
+import pytest
 from conftest import fifo_allowed, isolated_ros_env
 from fosusp_bringup.graph_config import load_config
 from fosusp_bringup.session import BenchSession, RunProgress
+
+pytestmark = pytest.mark.solo  # wall-clock bounds: run alone (see tests/conftest.py)
 
 ROOT = Path(__file__).resolve().parents[2]
 _LIMIT_S = 90

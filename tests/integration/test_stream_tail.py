@@ -8,9 +8,8 @@ writer process started the way every bench node is (``use_bench_profile``) sends
 bench's sensor QoS (deep enough to keep every burst) to a reader in another process; every
 message must arrive, with no pause between arrivals as long as the recorder's drain.
 
-Measured while building it, with the bench profile replaced by an empty one: pauses of 0.47 to
-0.75 s in four runs of four, and one of them never got 644 of its messages; with the bench
-profile, pauses of 0.013 to 0.023 s.
+Measured while building it, with the bench profile replaced by an empty one: pauses of 0.64 to
+0.90 s in three runs of four (the test fails); with the bench profile, 0.013 to 0.023 s.
 """
 
 from __future__ import annotations
@@ -20,8 +19,11 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
 from conftest import isolated_ros_env
 from fosusp_core.contract import RECORDER_PARAMS
+
+pytestmark = pytest.mark.solo  # wall-clock bounds: run alone (see tests/conftest.py)
 
 DRAIN_QUIET_S = next(p.default for p in RECORDER_PARAMS if p.name == "drain_quiet")
 
@@ -47,7 +49,10 @@ for b in range({BURSTS}):
         msg.data = b * {BURST} + i
         pub.publish(msg)
     time.sleep(1.0)
-time.sleep(4.0)  # the writer must outlive a 3 s heartbeat, or the old behaviour would pass too
+# Stay until the reader has every message (a slow reader on a loaded machine takes a while); the
+# pauses, not the count, tell a repair that waited for the heartbeat.
+from rclpy.duration import Duration
+assert pub.wait_for_all_acked(Duration(seconds=60)), "the reader did not acknowledge every message in 60 s"
 """
 
 READER = f"""

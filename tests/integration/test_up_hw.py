@@ -39,6 +39,7 @@ def _up(*args: str, env: dict[str, str]) -> tuple[subprocess.CompletedProcess[st
     return r, time.perf_counter() - t0
 
 
+@pytest.mark.solo
 def test_up_hw_without_the_driver_exits_2_with_the_nidaqmx_reason_within_5_s(ros_env: dict[str, str]) -> None:
     r, wall = _up("--hw", "--bench", "config/bench_cdaq9188.yaml", env=ros_env)
     print(f"\nfosusp up --hw --bench config/bench_cdaq9188.yaml: exit {r.returncode} in {wall:.2f} s")

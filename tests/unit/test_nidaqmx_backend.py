@@ -646,6 +646,7 @@ def configured_rate(rate: float) -> None:
     backend.configure(DaqConfig(rate, CHANNELS))
 
 
+@pytest.mark.solo
 def test_the_real_nidaqmx_reports_the_missing_driver_at_open() -> None:
     t0 = time.perf_counter()
     with pytest.raises(DriverMissing, match="Could not find an installation of NI-DAQmx"):
@@ -654,6 +655,7 @@ def test_the_real_nidaqmx_reports_the_missing_driver_at_open() -> None:
 
 
 # ---------------------------------------------------------------------------- preflight
+@pytest.mark.solo
 def test_preflight_on_this_machine_reports_the_missing_driver_within_5_s() -> None:
     t0 = time.perf_counter()
     with pytest.raises(DriverMissing) as err:

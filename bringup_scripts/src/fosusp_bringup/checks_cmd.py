@@ -23,7 +23,16 @@ def register(sub: Any) -> None:
         help="run the checks: ruff, mypy --strict on the three packages, then pytest (the CI command)",
         description="Run ruff on the whole project, mypy --strict on fosusp_core, bench_nodes and "
         "fosusp_bringup, and the pytest "
-        "suite under tests/ (benchmarks excluded: see `fosusp bench`). Extra arguments go to pytest.",
+        "suite under tests/ (benchmarks excluded: see `fosusp bench`): first in parallel, then the "
+        "tests marked `solo` (wall-clock bounds) one at a time. Extra arguments go to pytest.",
+    )
+    p.add_argument(
+        "--workers",
+        type=int,
+        default=2,
+        metavar="N",
+        help="pytest processes for the parallel phase (default 2, at most the CPU count; 1 runs "
+        "everything in one process)",
     )
     p.add_argument("pytest_args", nargs=argparse.REMAINDER, help="passed to pytest (e.g. -k road -x)")
     p.set_defaults(func=run_tests, accepts_extra=True)
@@ -78,6 +87,9 @@ def ensure_system_packages() -> int:
     return rc
 
 
+NO_TESTS_COLLECTED = 5
+"""pytest's exit code when no test was selected."""
+
 TYPED_PACKAGES = ("fosusp_core/src/fosusp_core", "bench_nodes/bench_nodes", "bringup_scripts/src/fosusp_bringup")
 """Checked with ``mypy --strict`` (settings in ``mypy.ini``) before the tests run."""
 
@@ -99,7 +111,17 @@ def run_tests(args: argparse.Namespace) -> int:
             print(f"fosusp test: {name} failed (exit {rc})", file=sys.stderr)
             return rc
     extra = [a for a in args.pytest_args if a != "--"]
-    return _run("pytest", [py, "-m", "pytest", "tests", "--ignore=tests/benchmarks", *extra])
+    base = [py, "-m", "pytest", "tests", "--ignore=tests/benchmarks", *extra]
+    workers = max(1, min(args.workers, os.cpu_count() or 1))
+    if workers == 1:
+        return _run("pytest", base)
+    # Two phases: everything that holds no wall-clock bound on all cores at once (a test file stays
+    # on one worker, so a module's graph is brought up once), then the `solo` tests one at a time.
+    rc = _run("pytest (parallel)", [*base, "-m", "not solo", "-n", str(workers), "--dist", "loadfile"])
+    rc_solo = _run("pytest (solo)", [*base, "-m", "solo"])
+    if rc_solo == NO_TESTS_COLLECTED:  # e.g. `-k` chose none of them
+        rc_solo = 0
+    return rc or rc_solo
 
 
 def run_benchmarks(args: argparse.Namespace) -> int:
