@@ -3,7 +3,8 @@
 One lockstep session per strut (module-scoped), sensor noise on (``config/bench_sim.yaml``'s
 ``sensors``), the shipped run spec ``config/runs/identify_noise.yaml``:
 
-- the FO-ISD with its network built on the motor (monitor mode, the port measured);
+- the FO-ISD with its network built on the motor (monitor mode, the port measured: predicted
+  live by the circuit model and measured from the bag);
 - the integer-order ISD (the paper's Eq. 7/8) emulated by the circuit model, the bench default.
 """
 
@@ -36,6 +37,9 @@ BAND = np.linspace(0.5, 20.0, 400)
 _PATIENT = {"actuator": {"watchdog_timeout": 5.0}}
 
 
+Run = tuple[Path, dict[str, np.ndarray], float]
+
+
 def _session_bag(tmp: Path, config: object, spec: str, run_id: str) -> tuple[Path, dict[str, np.ndarray], float, float]:
     env = isolated_ros_env(tmp)
     t0 = time.monotonic()
@@ -44,6 +48,7 @@ def _session_bag(tmp: Path, config: object, spec: str, run_id: str) -> tuple[Pat
             SPEC, run_id=run_id, manifest={"suspension": {"spec": spec}}, timeout=1200.0
         )  # a loaded 2-core machine runs lockstep far below its 2x
     assert record.outcome == "finished", record.reason
+    summaries = record.result.summaries
     data = read_run(record.bag)
     s = data.samples
     assert s is not None
@@ -54,6 +59,8 @@ def _session_bag(tmp: Path, config: object, spec: str, run_id: str) -> tuple[Pat
     if port is not None:
         lo, hi = int(fs), port["voltage"].size - int(fs)
         arrays["voltage"], arrays["current"] = port["voltage"][lo:hi], port["current"][lo:hi]
+        # The circuit model's live prediction of the port current over the run's last second.
+        arrays["live_error_pct"] = np.array([summaries["circuit_model"]["port_current_error_pct_rms"]], dtype=float)
     return record.bag, arrays, fs, time.monotonic() - t0
 
 
@@ -137,6 +144,41 @@ def test_fo_isd_network_from_the_measured_port(fo_run: tuple[Path, dict[str, np.
     print(f"\nport: Y over 0.5..20 Hz {gain:.3f} dB, {phase:.2f} deg; alpha {a:.4f}, beta {b:.4f}")
     assert gain < 0.5 and phase < 3.0
     assert abs(a - 0.82) < 0.03 and abs(b - 0.88) < 0.03
+
+
+def test_fo_isd_port_predicted_live_and_measured_from_the_bag(fo_run: Run, tmp_path: Path) -> None:
+    """The built network's port (``/rig/daq/port``): predicted live by the circuit model in monitor
+    mode, and its admittance measured from the bag by ``fosusp validate``."""
+    bag, arrays, _ = fo_run
+    live = float(arrays["live_error_pct"][0])
+    assert 0.0 < live < 1.0, live
+    run = read_run(bag)
+    port, samples = run.topics["/rig/daq/port"], run.samples
+    assert samples is not None
+    # Every sample, from the first: the recorder matches a topic made in built mode before it
+    # starts (it once found it by its discovery timer, after the run began, and lost samples 0..22).
+    assert port.seq.gaps == 0 and port.seq.missing == 0
+    assert port.count == len(samples) > 50_000 and int(port["seq"][0]) == 0
+    env = isolated_ros_env(tmp_path)
+    r = subprocess.run(
+        [sys.executable, "-m", "fosusp_bringup", "validate", str(bag), "--json"],
+        env=env, cwd=ROOT, capture_output=True, text=True, timeout=120, check=False,
+    )  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    out = json.loads(r.stdout)
+    print(
+        f"\nlive {live:.3f} %; record {out['port_current_error_pct_rms']:.3f} % RMS, admittance over "
+        f"{out['port_admittance_bins_compared']} bins: {out['port_admittance_gain_error_max_db']:.3f} dB, "
+        f"{out['port_admittance_phase_error_max_deg']:.3f} deg"
+    )
+    assert out["port_samples"] == port.count
+    assert out["port_current_error_pct_rms"] < 1.0
+    assert out["port_admittance_bins_compared"] > 400
+    assert out["port_admittance_gain_error_max_db"] < 0.5
+    assert out["port_admittance_phase_error_max_deg"] < 3.0
+    # The measured current is the network's, not the prediction copied: they differ by the hold.
+    state = run.topics["/rig/circuit/state"]
+    assert np.abs(state["current"] - port["current"]).max() > 0.0
 
 
 def test_integer_isd_emulated(io_run: tuple[Path, dict[str, np.ndarray], float]) -> None:

@@ -217,10 +217,11 @@ def test_bad_option_values_are_usage_errors() -> None:
 def test_demo_writes_the_report_with_the_core_numbers(tmp_path: Path) -> None:
     out = tmp_path / "demo"
     t0 = time.perf_counter()
-    r = run_cli("demo", "--out", out, timeout=120)
+    r = run_cli("demo", "--out", out, "--duration", "4", timeout=120)  # the shortest roads it takes
     wall = time.perf_counter() - t0
     assert r.returncode == 0, r.stderr
     assert wall < 120
+    assert "roads of 4 s in" in r.stdout
     assert r.stdout.strip().splitlines()[-1] == f"report: {out / 'report.html'}"
     assert "FO-ISD" in r.stdout
 
