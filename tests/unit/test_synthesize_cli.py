@@ -133,7 +133,10 @@ def test_report_replaces_an_old_report_but_not_a_foreign_folder(tmp_path: Path) 
 BAD = [
     (["synthesize", "(C:0.08^0.82 || R:246.86"], "column 25 = 'end of text' is not allowed: must be ')'"),
     (["synthesize", "R:-1 + C:2"], "R at column 1 resistance = -1.0 is not allowed: must be a finite number > 0 ohm"),
-    (["synthesize", "--num", "1", "0.1", "4", "--den", "1", "0.1", "1"], "is not positive real: negative real part"),
+    (
+        ["synthesize", "--num", "1", "0.1", "4", "--den", "1", "0.1", "1"],
+        "is not passive [not_positive_real]: negative real part",
+    ),
     (["synthesize", "--num", "1", "-2", "--den", "1", "3"], "zero in the right half-plane at s = 2"),
     (["synthesize", "--num", "1", "x", "--den", "1"], "--num coefficient = 'x' is not allowed: must be a number"),
     (

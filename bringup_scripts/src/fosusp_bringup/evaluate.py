@@ -15,6 +15,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from fosusp_core.errors import ParameterError
 from fosusp_core.metrics import improvement
+from fosusp_core.network_passivity import PassivityVerdict, check_car
 from fosusp_core.networks import Disagreement, disagreement, paper_coefficients, paper_network
 from fosusp_core.oustaloup import oustaloup_approximation
 from fosusp_core.quarter_car import (
@@ -140,6 +141,9 @@ class SuspensionResult:
     lift_off : LiftOff or None
         Whether the bump lifts the tyre off the road (times [s] from the record's start, the
         bump starting at ``simulate.BUMP_LEAD_IN``); ``None`` if not computed.
+    passivity : PassivityVerdict or None
+        Whether the strut's network is passive (:mod:`fosusp_core.network_passivity`);
+        ``None`` without a network or when not computed.
     """
 
     name: str
@@ -148,6 +152,7 @@ class SuspensionResult:
     peaks: dict[str, PeakGains]
     bump_ptp: Indices
     lift_off: LiftOff | None = None
+    passivity: PassivityVerdict | None = None
 
 
 def evaluate(car: QuarterCar, study: Scenario, *, source: str = "") -> SuspensionResult:
@@ -157,7 +162,7 @@ def evaluate(car: QuarterCar, study: Scenario, *, source: str = "") -> Suspensio
     b = study.bump
     history = bump_response(car, height=b.height, length=b.length, speed=b.speed)
     lift = lift_off(history.t, history.tyre_load, car.static_wheel_load)
-    return SuspensionResult(car.name, source, rms, peaks, history.ptp(), lift)
+    return SuspensionResult(car.name, source, rms, peaks, history.ptp(), lift, check_car(car))
 
 
 def index_key(index: str, what: str) -> str:
@@ -254,6 +259,7 @@ def result_json(result: SuspensionResult) -> dict[str, Any]:
         "peaks": peaks_json(result.peaks),
         "bump_ptp": _indices_json(result.bump_ptp, "ptp"),
         "bump_lift_off": None if result.lift_off is None else lift_off_json(result.lift_off, start=BUMP_LEAD_IN),
+        "network_passivity": None if result.passivity is None else result.passivity.as_dict(),
     }
 
 

@@ -25,6 +25,7 @@ from fosusp_bringup.evaluate import (
     results_json,
 )
 from fosusp_bringup.fileio import ConfigError, atomic_write_text, load_suspension
+from fosusp_bringup.network_check import warn_if_not_passive
 from fosusp_bringup.report import fmt
 
 __all__ = ["register", "run", "format_table", "lift_off_warnings", "parse_speeds"]
@@ -45,6 +46,9 @@ output:
   lift-off        a warning line when the bump's dynamic tyre load exceeds the static wheel load
                   (ms + mu) g: the real tyre leaves the road there (time after the bump's start [s],
                   largest exceedance [N]); JSON: bump_lift_off
+  passivity       a warning line on stderr when the strut's network is not passive (a fractional
+                  order above 1, a negative coefficient or Y(0) < 0, Re Y(jw) < 0): no circuit of
+                  positive R, L, C builds it, and `fosusp synthesize` refuses it; JSON: network_passivity
 
 a suspension YAML holds ms, mu, kt, k, c and optionally inerter (b, Ke or lead/kt_motor/ke_motor,
 Rm, network: elements R1 R2 R3 Ca a Lb b, or coefficients A..H a b, optional approximation
@@ -204,6 +208,8 @@ def run(args: argparse.Namespace) -> int:
         return _fail(f"--out {args.out}: is a folder, expected a file name")
     if args.out is not None and not args.out.parent.is_dir():
         return _fail(f"--out {args.out}: folder {args.out.parent} does not exist")
+    for car, source in cars:  # before computing: a failing computation must not swallow the warning
+        warn_if_not_passive("simulate", car, source)
     try:
         results = [evaluate(car, study, source=source) for car, source in cars]
     except FosuspError as e:

@@ -29,6 +29,8 @@ from fosusp_core.study import Grid, Random, Study, Values
 from fosusp_core.study_parse import load_study
 from fosusp_core.sweep import SweepResult, evaluate_point, run_study
 
+from fosusp_bringup.network_check import warn_study
+
 if TYPE_CHECKING:
     from fosusp_core.design import ParetoResult, ToleranceResult
     from matplotlib.axes import Axes
@@ -106,13 +108,16 @@ def _say(cmd: str, message: str) -> None:
 
 def _load(cmd: str, args: argparse.Namespace, purpose: str) -> Study | None:
     try:
-        return load_study(args.study, purpose=purpose)  # type: ignore[arg-type]
+        study = load_study(args.study, purpose=purpose)  # type: ignore[arg-type]
     except YamlError as err:  # names its file (the study's or its base suspension's) and line
         _say(cmd, str(err))
         return None
     except FosuspError as err:
         _say(cmd, f"{args.study}: {err}")
         return None
+    # Before anything runs: an optimiser's box has ends, not points.
+    warn_study(cmd, study, points=purpose != "optimize")
+    return study
 
 
 def _executor(cmd: str, args: argparse.Namespace) -> Executor | None:

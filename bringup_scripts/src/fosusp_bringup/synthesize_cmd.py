@@ -23,8 +23,10 @@ from typing import Any
 
 import numpy as np
 from fosusp_core.errors import FosuspError, NotPositiveRealError, ParameterError, RealisationError
+from fosusp_core.fotf import FOTF
 from fosusp_core.integer_order import ElementRealisation, approximate_element, integer_order_network
 from fosusp_core.netlist import spice_deck
+from fosusp_core.network_passivity import check_network, check_rational
 from fosusp_core.networks import Element, FracCapacitor, FracInductor, Network, admittance_at, is_fractional
 from fosusp_core.networks_parse import EXAMPLE, format_network, network_from_mapping, parse_network
 from fosusp_core.oustaloup import METHODS
@@ -39,6 +41,7 @@ from fosusp_bringup.fileio import (
     atomic_directory,
     atomic_write_text,
     check_output_directory,
+    load_suspension,
     read_yaml,
 )
 
@@ -55,14 +58,18 @@ input (exactly one):
                      The paper's network: "{EXAMPLE}"
   --file NET.yaml    the same as YAML: a string, or {{series: [...]}} / {{parallel: [...]}} of elements
                      {{R: 4.69}}, {{C: 0.08, order: 0.82}}, {{L: 0.28, order: 0.88}} (optional name:),
-                     optionally under a top-level key `network`
+                     optionally under a top-level key `network`; or a suspension file
+                     (config/suspensions/*.yaml): its inerter's network, element names kept
   --num/--den        coefficients of a rational admittance (or --kind impedance), highest power first
 
 a network with fractional elements is made integer-order (approximation, synthesis of every
 element, substitution); an integer-order network or coefficients are synthesised directly and
 every realisation found is listed (Foster, Cauer, the Jiang & Smith five-element quartets, the
 paper's topology, Bott-Duffin). Every network is checked: its admittance equals the target
-within 1e-6 (relative) over 1e-3..1e3 rad/s.
+within 1e-6 (relative) over 1e-3..1e3 rad/s. A network that is not passive (a fractional order
+above 1, a target that is not positive real) is refused with the reason, exit 2; `simulate`,
+`validate` and the studies print the same reason as a warning. Resistors below 10 mohm (wiring,
+contacts and a coil's own winding have that much) get a note.
 
 examples:
   fosusp synthesize --num 23.07 43.00 0.08 --den 1 537.54 288.37 --series E24
@@ -259,7 +266,20 @@ def _element_text(er: ElementRealisation, series: str | None) -> list[str]:
 
 
 # ---------------------------------------------------------------------------- synthesize
-def _network_from_args(args: argparse.Namespace) -> Network | None:
+_SUSPENSION_KEYS = frozenset({"preset", "ms", "mu", "kt", "k", "c", "inerter"})
+"""Top-level keys that make a ``--file`` a suspension file rather than an element tree."""
+
+
+def _suspension_network(path: Path) -> Network | FOTF:
+    """The network of a suspension file's inerter, as the file gives it (element names kept)."""
+    car = load_suspension(path)
+    net = car.inerter.network if car.inerter is not None else None
+    if net is None:
+        raise _BadInput(f"{path}: suspension {car.name!r} has no network on its inerter: nothing to synthesise")
+    return net
+
+
+def _network_from_args(args: argparse.Namespace) -> Network | FOTF | None:
     given = [args.network is not None, args.file is not None, args.num is not None or args.den is not None]
     if sum(given) != 1:
         raise _BadInput("give exactly one input: a NETWORK string, --file NET.yaml, or --num and --den")
@@ -267,15 +287,32 @@ def _network_from_args(args: argparse.Namespace) -> Network | None:
         return parse_network(args.network)
     if args.file is not None:
         data, _ = read_yaml(args.file)
-        if isinstance(data, Mapping) and set(data) == {"network"}:
+        if isinstance(data, Mapping) and _SUSPENSION_KEYS & set(data):
+            return _suspension_network(args.file)
+        wrapped = isinstance(data, Mapping) and set(data) == {"network"}
+        if wrapped:
             data = data["network"]
         if data is None:
             raise _BadInput(f"{args.file}: empty file, expected an element tree")
         try:
-            return network_from_mapping(data, where=str(args.file))
+            return network_from_mapping(data, where="network" if wrapped else "")
         except FosuspError as e:
             raise _BadInput(f"{args.file}: {_one_line(e)}") from None
     return None
+
+
+def _target(network: Network | FOTF) -> tuple[np.ndarray, np.ndarray]:
+    """The rational admittance to synthesise, after the passivity verdict (refused: exit 2)."""
+    verdict = check_network(network)
+    if not verdict.passive:
+        raise _BadInput(verdict.describe())
+    y = network.admittance() if isinstance(network, Network) else network
+    if not y.is_rational:
+        raise _BadInput(
+            f"{verdict.network} is given by coefficients with fractional orders: it has no elements to approximate "
+            "one by one; give the network's elements (inerter.network.elements) instead"
+        )
+    return y.to_rational()
 
 
 def _coefficients(args: argparse.Namespace) -> tuple[list[float], list[float], str]:
@@ -302,14 +339,16 @@ def run_synthesize(args: argparse.Namespace) -> int:
     except FosuspError as e:
         return _fail("synthesize", _one_line(e))
     try:
-        if network is not None and is_fractional(network):
+        if isinstance(network, Network) and is_fractional(network):
+            check_network(network).require()
             return _synthesize_chain(args, network, settings, series)
         if network is not None:
-            num, den = network.admittance().to_rational()
+            num, den = _target(network)
             kind = "admittance"
         else:
             num_l, den_l, kind = _coefficients(args)
             num, den = np.asarray(num_l), np.asarray(den_l)
+            check_rational(num, den, kind=kind).require()
         result = synthesize(num, den, kind=kind)
         chosen = result.pick(args.prefer)
     except _BadInput as e:
@@ -321,7 +360,7 @@ def run_synthesize(args: argparse.Namespace) -> int:
     symbol = "Y" if kind == "admittance" else "Z"
     lines = [f"{kind} {symbol}(s) = ({_poly(num)}) / ({_poly(den)}): positive real"]
     if network is not None:
-        lines.insert(0, f"network: {network.describe()}")
+        lines.insert(0, f"network: {network.describe() if isinstance(network, Network) else network}")
     lines += _realisations_text(result, chosen, series)
     built = round_network(chosen.network, series) if series is not None else chosen.network
     sys.stdout.write("\n".join(lines) + "\n")

@@ -19,12 +19,15 @@ with the recorded actuator displacement [m], and compares the predicted with the
   model's predicted current against the measured one [% RMS], and the built network's
   admittance (voltage to current, :func:`fosusp_core.port.port_admittance`) against the design
   between 0.5 and 20 Hz where the coherence is >= 0.9: the largest gain [dB] and phase [deg] error;
-- ``--plot``: a PNG with the PSD overlay (:func:`fosusp_core.metrics.welch_psd`) of the three
-  indices and both transmissibilities with coherence.
+- ``--plot DIR``: into the folder DIR, ``psd.png`` with the PSD overlay
+  (:func:`fosusp_core.metrics.welch_psd`) of the three indices and ``h1.png`` with both
+  transmissibilities and the coherence.
 
 The suspension is the run manifest's unless ``--suspension`` names another: the suspension
 YAML kept in the bag when the run started (so the bag needs no file that may have moved), or
-its ``preset:NAME``. Exit codes: 0 compared, 2 bad input (one line on stderr).
+its ``preset:NAME``. A suspension whose network is not passive is compared all the same, after a
+warning line on stderr (:mod:`fosusp_bringup.network_check`). Exit codes: 0 compared, 2 bad input
+(one line on stderr).
 """
 
 from __future__ import annotations
@@ -63,11 +66,34 @@ def _discard(text: str) -> tuple[float, float]:
     return values[0], values[-1]
 
 
+_DESCRIPTION = """\
+Read a recorded run (offline, no ROS runtime) and drive the bench's sampled loop (rig plant and
+circuit model, ideal actuator and sensors) with the recorded actuator displacement [m]; then
+compare the predicted with the measured:
+
+- RMS of body acceleration [m/s^2], working space [m] and tyre load [N] over the evaluated
+  window (ramps left out, --discard), with the relative error [%];
+- the H1 transmissibility from actuator displacement to body acceleration, where the measured
+  coherence is >= --coherence between 0.5 and 30 Hz: the median and largest gain error [dB]
+  (a window too short for 20 bins says so in one line);
+- with the motor's port measured (/rig/daq/port): the predicted current against the measured
+  one [% RMS], and the built network's admittance against the design over 0.5..20 Hz [dB, deg].
+
+The suspension is the run manifest's (the YAML kept in the bag) unless --suspension names
+another. A network that is not passive is compared after a warning line on stderr.
+Exit codes: 0 compared, 2 bad input (one line on stderr).
+"""
+
+PLOT_FILES = ("psd.png", "h1.png")
+"""What ``--plot DIR`` writes into DIR."""
+
+
 def register(sub: Any) -> None:
     p = sub.add_parser(
         "validate",
         help="compare a recorded run with the offline model driven by its actuator displacement",
-        description=(__doc__ or "").split("\n\n")[1],
+        description=_DESCRIPTION,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     p.add_argument("bag", type=Path, metavar="BAG", help="bag folder of a recorded run")
     p.add_argument("--suspension", metavar="SPEC", help="preset:NAME or a suspension YAML (default: the manifest's)")
@@ -81,7 +107,13 @@ def register(sub: Any) -> None:
         metavar="C",
         help=f"least measured coherence of an H1 bin compared (default {COHERENCE_MIN})",
     )
-    p.add_argument("--plot", type=Path, metavar="PNG", help="write the PSD / transmissibility overlay here")
+    p.add_argument(
+        "--plot",
+        type=Path,
+        metavar="DIR",
+        help=f"write the PSD overlay and the transmissibility ({' and '.join(PLOT_FILES)}) into the folder DIR "
+        "(created if missing)",
+    )
     p.add_argument("--json", action="store_true", help="print JSON instead of the table")
     p.set_defaults(func=run)
 
@@ -242,7 +274,16 @@ def _within(lengths: Any) -> Any:
     return np.arange(total) - np.repeat(np.cumsum(lengths) - lengths, lengths)
 
 
-def _plot(arrays: dict[str, Any], path: Path) -> None:
+def _plot_folder(path: Path) -> str:
+    """``""`` if ``--plot`` may write into ``path``, else why not (one line)."""
+    if path.exists() and not path.is_dir():
+        return f"--plot {path}: is a file; --plot takes a folder and writes {', '.join(PLOT_FILES)} into it"
+    if not path.exists() and path.suffix.lower() == ".png":
+        return f"--plot {path}: --plot takes a folder (it writes {', '.join(PLOT_FILES)} into it), not a PNG name"
+    return ""
+
+
+def _plot(arrays: dict[str, Any], folder: Path) -> None:
     from fosusp_core.metrics import welch_psd
     from fosusp_core.quarter_car import INDICES
 
@@ -253,12 +294,13 @@ def _plot(arrays: dict[str, Any], path: Path) -> None:
         label: {k: welch_psd(arrays[key][k], fs) for k in INDICES}
         for label, key in (("measured", "measured"), ("model", "predicted"))
     }
-    campaign_psd_plot(spectra, path, title="PSD: bench vs model")
+    folder.mkdir(parents=True, exist_ok=True)
+    campaign_psd_plot(spectra, folder / PLOT_FILES[0], title="PSD: bench vs model")
     tr = {
         "measured": (arrays["h_measured"].f, arrays["h_measured"].gain, arrays["h_measured"].coherence),
         "model": (arrays["h_predicted"].f, arrays["h_predicted"].gain, arrays["h_predicted"].coherence),
     }
-    campaign_transmissibility_plot(tr, path.with_name(path.stem + "_h1" + path.suffix), title="H1: bench vs model")
+    campaign_transmissibility_plot(tr, folder / PLOT_FILES[1], title="H1: bench vs model")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -268,7 +310,10 @@ def run(args: argparse.Namespace) -> int:
 
     from fosusp_bringup.bag_suspension import car_from_manifest
     from fosusp_bringup.campaign_model import car_from_spec
+    from fosusp_bringup.network_check import warn_if_not_passive
 
+    if args.plot is not None and _plot_folder(args.plot):
+        return _fail(_plot_folder(args.plot))
     try:
         data = read_run(args.bag)
         if data.samples is None or len(data.samples) < 2:
@@ -284,16 +329,19 @@ def run(args: argparse.Namespace) -> int:
             car = car_from_spec(str(spec))
         if not (math.isfinite(args.coherence) and 0.0 <= args.coherence <= 1.0):
             return _fail(f"--coherence = {args.coherence!r} is not allowed: must be 0 .. 1")
+        verdict = warn_if_not_passive("validate", car, str(spec))
         out, arrays = validate(data, car, args.discard, coherence=args.coherence)
     except (FosuspError, OSError, ValueError) as e:
         text = str(e)
         return _fail(text if text.startswith(str(args.bag)) else f"{args.bag}: {text}")
     out["suspension"] = str(spec)
+    out["network_passivity"] = None if verdict is None else verdict.as_dict()
     if args.plot is not None:
         try:
             _plot(arrays, args.plot)
         except OSError as e:
             return _fail(f"{args.plot}: cannot write: {e.strerror or e}")
+        print(f"fosusp validate: wrote {', '.join(str(args.plot / n) for n in PLOT_FILES)}", file=sys.stderr)
     if args.json:
         print(json.dumps({k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in out.items()}))
         return 0

@@ -1,0 +1,84 @@
+"""The warning a command prints for a network that is not passive: one wording for all of them.
+
+The verdict is :mod:`fosusp_core.network_passivity`'s. ``fosusp synthesize`` refuses such a network
+(exit 2, the same :meth:`~fosusp_core.network_passivity.PassivityVerdict.describe` line).
+``simulate``, ``validate``, ``sweep``, ``optimize`` and ``tolerance`` compute its numbers all the
+same, and print the warning on stderr first, so a result never comes without it.
+"""
+
+from __future__ import annotations
+
+import sys
+from typing import TYPE_CHECKING
+
+import numpy as np
+from fosusp_core.errors import FosuspError
+from fosusp_core.network_passivity import PassivityVerdict, PointsPassivity, check_car, check_points
+from fosusp_core.study import Bounds, Grid, Random, Values
+
+if TYPE_CHECKING:
+    from fosusp_core.quarter_car import QuarterCar
+    from fosusp_core.study import Study
+
+__all__ = ["warn_if_not_passive", "warn_study", "study_points_passivity"]
+
+
+def _say(cmd: str, line: str) -> None:
+    print(f"fosusp {cmd}: {line}", file=sys.stderr)
+
+
+def warn_if_not_passive(cmd: str, car: QuarterCar, source: str = "") -> PassivityVerdict | None:
+    """Print ``fosusp CMD: warning: ...`` when ``car``'s network is not passive; return the verdict.
+
+    ``None``: the car has no network.
+    """
+    verdict = check_car(car)
+    if verdict is not None and not verdict.passive:
+        subject = f"{car.name} ({source})" if source and source != car.name else car.name
+        _say(cmd, verdict.warning(subject))
+    return verdict
+
+
+def _extremes(study: Study) -> tuple[tuple[str, ...], np.ndarray]:
+    """One point per parameter end (the others at the base): what an optimiser's box may reach."""
+    names = study.names()
+    base = study.base_values()
+    rows = []
+    for p in study.parameters:
+        if isinstance(p, (Grid, Bounds)) or (isinstance(p, Random) and p.dist != "normal"):
+            ends = (p.lo, p.hi)
+        elif isinstance(p, Random):
+            ends = (p.mean - 4 * p.std, p.mean + 4 * p.std)
+        elif isinstance(p, Values):
+            ends = (float(min(p.values_)), float(max(p.values_)))
+        else:
+            continue
+        for v in ends:
+            rows.append([v if n == p.name else base[n] for n in names])
+    return names, np.asarray(rows, dtype=float).reshape(-1, len(names))
+
+
+def study_points_passivity(study: Study, *, points: bool = True) -> PointsPassivity:
+    """The verdict on a study's points (``points=False``: on its parameter ranges' ends)."""
+    car = study.base_car()
+    if points:
+        try:
+            ps = study.points()
+        except FosuspError:  # the run itself refuses such a study, with its own message
+            return check_points(car, (), np.zeros((1, 0)))
+        return check_points(car, ps.names, ps.values)
+    names, values = _extremes(study)
+    return check_points(car, names, values) if len(values) else check_points(car, (), np.zeros((1, 0)))
+
+
+def warn_study(cmd: str, study: Study, *, points: bool = True) -> PointsPassivity:
+    """Print the warning for a study whose base, or some of whose points, have a network that is not passive."""
+    result = study_points_passivity(study, points=points)
+    if result.verdict is not None:
+        line = result.describe("points" if points else "parameter-range ends")
+        _say(
+            cmd,
+            f"warning: study {study.name} (base {study.base_car().name}): {line}. No circuit of positive R, L and C "
+            "builds such a network, so the results there are not those of a strut that can be built",
+        )
+    return result
