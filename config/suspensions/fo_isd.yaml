@@ -12,11 +12,12 @@ c: 1000.0          # suspension damping [N s/m], >= 0
 inerter:
   b: 10.0          # ball-screw inertance [kg], >= 0
   # Motor constant Ke = (2 pi / lead)^2 kt_motor ke_motor ~ 6.99e3 [N s m^-1 S^-1]
-  # (reconstructed, docs/PHYSICS.md §2, §12). Only the product kt_motor * ke_motor = 0.0177 matters;
-  # give `Ke:` directly instead of these three if you know it.
-  lead: 0.010      # ball-screw lead [m/rev], > 0
-  kt_motor: 0.0177 # motor torque constant [N m/A], > 0
-  ke_motor: 1.0    # motor back-EMF constant [V s/rad], > 0
+  # (reconstructed, docs/PHYSICS.md §2, §12). A permanent-magnet motor's kt [N m/A] and ke [V s/rad]
+  # are one number in SI units: a pair differing by more than 5 % is refused. The forces depend on
+  # the product alone (0.0177 here); give `Ke:` directly instead of these three if you know only it.
+  lead: 0.010           # ball-screw lead [m/rev], > 0
+  kt_motor: 0.133041347 # motor torque constant [N m/A], > 0 (sqrt(0.0177))
+  ke_motor: 0.133041347 # motor back-EMF constant [V s/rad], = kt_motor within 5 %
   Rm: 0.0          # motor winding resistance [ohm], >= 0 (0 = negligible)
   network:
     elements:
@@ -25,5 +26,5 @@ inerter:
       R3: 246.86   # [ohm], > 0
       Ca: 0.08     # fractional capacitor, admittance Ca s^a [F s^(a-1)], > 0
       a: 0.82      # its order [-], in (0, 2)
-      Lb: 0.28     # fractional inductor, admittance 1/(Lb s^b) [H s^(1-b)], > 0
+      Lb: 0.28     # fractional inductor, admittance 1/(Lb s^b) [H s^(b-1)], > 0
       b: 0.88      # its order [-], in (0, 2)

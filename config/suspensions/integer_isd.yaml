@@ -10,9 +10,9 @@ k: 53100.0         # suspension spring stiffness [N/m], > 0
 c: 1000.0          # suspension damping [N s/m], >= 0
 inerter:
   b: 10.0          # ball-screw inertance [kg], >= 0
-  lead: 0.010      # ball-screw lead [m/rev], > 0
-  kt_motor: 0.0177 # motor torque constant [N m/A], > 0 (only kt_motor * ke_motor matters)
-  ke_motor: 1.0    # motor back-EMF constant [V s/rad], > 0
+  lead: 0.010           # ball-screw lead [m/rev], > 0
+  kt_motor: 0.133041347 # motor torque constant [N m/A], > 0 (kt_motor * ke_motor = 0.0177)
+  ke_motor: 0.133041347 # motor back-EMF constant [V s/rad], = kt_motor within 5 % (a PM motor)
   Rm: 0.0          # motor winding resistance [ohm], >= 0
   network:
     elements:
@@ -21,7 +21,7 @@ inerter:
       R3: 246.86   # [ohm]
       Ca: 0.08     # [F s^(a-1)]
       a: 0.82      # order [-], in (0, 2)
-      Lb: 0.28     # [H s^(1-b)]
+      Lb: 0.28     # [H s^(b-1)]
       b: 0.88      # order [-], in (0, 2)
     approximation:
       wb: 1.0e-3   # lower edge of the approximation band [rad/s], > 0

@@ -98,7 +98,7 @@ def test_bad_element_values_name_the_element(make: object, match: str) -> None:
 
 def test_mechatronic_inerter_impedance() -> None:
     assert DEFAULT_KE == pytest.approx(7.0e3, rel=0.01)  # docs/PHYSICS.md §2
-    assert ke_from_motor(0.02, 0.1, 0.2) == pytest.approx((2 * np.pi / 0.02) ** 2 * 0.02)
+    assert ke_from_motor(0.02, 0.1, 0.104) == pytest.approx((2 * np.pi / 0.02) ** 2 * 0.0104)
     net = paper_network()
     ye = net.admittance().freqresp(W)
     s = 1j * W

@@ -20,7 +20,7 @@ FS = 1000.0
 
 def _onset_by_hand(tau: float) -> float:
     """First frequency [Hz] where c + Re{Ke Y e^(-jw tau)} < 0, Y straight from the element tree."""
-    ke = ke_from_motor(0.010, 0.0177, 1.0)  # 6988 N s/m per S, the paper's motor (docs/PHYSICS.md §2)
+    ke = ke_from_motor(0.010, 0.133041347, 0.133041347)  # 6988 N s/m per S, the paper's motor (docs/PHYSICS.md §2)
     f = np.arange(0.05, 50.0, 1e-4)
     w = 2 * np.pi * f
     damping = 1000.0 + np.real(ke * admittance_at(paper_network(), 1j * w) * np.exp(-1j * w * tau))

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 from fosusp_core.errors import ParameterError, UnknownKeyError
@@ -19,6 +21,8 @@ from fosusp_core.quarter_car import (
 from fosusp_core.road import iso_level, road_psd
 from fosusp_core.simulate import rms_exact
 from scipy import integrate
+
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def _solve_equations_of_motion(car: QuarterCar, f: np.ndarray) -> dict[str, np.ndarray]:
@@ -148,8 +152,8 @@ def test_from_dict_builds_every_form() -> None:
             "inerter": {
                 "b": 10,
                 "lead": 0.01,
-                "kt_motor": 0.0177,
-                "ke_motor": 1.0,
+                "kt_motor": 0.133041347,
+                "ke_motor": 0.133041347,
                 "network": {
                     "coefficients": {
                         "A": 0.21,
@@ -197,8 +201,44 @@ def test_from_dict_builds_every_form() -> None:
         ({"ms": 1, "mu": 1, "kt": 1, "k": 1}, ParameterError, "c = None"),
         ({"preset": "passive", "ms": "heavy"}, ParameterError, "ms = 'heavy' .* a number"),
         ({"preset": "fo_isd", "inerter": {"lead": 0.01}}, ParameterError, "inerter.kt_motor"),
+        # The old files' split of the product 0.0177: not one PM motor (kt = ke in SI units).
+        (
+            {"preset": "fo_isd", "inerter": {"lead": 0.01, "kt_motor": 0.0177, "ke_motor": 1.0}},
+            ParameterError,
+            r"inerter.ke_motor = 1.0 is not allowed: must be equal to kt_motor = 0.0177 within 5 %",
+        ),
+        (
+            {"preset": "fo_isd", "inerter": {"Ke": 7000.0, "lead": 0.01, "kt_motor": 0.13, "ke_motor": 0.13}},
+            ParameterError,
+            "inerter.lead = 0.01 is not allowed: must be absent when Ke is given",
+        ),
     ],
 )
 def test_from_dict_refuses_bad_input(d: dict[str, object], exc: type[Exception], match: str) -> None:
     with pytest.raises(exc, match=match):
         from_dict(d)
+
+
+def test_motor_constants_of_one_pm_motor_and_the_graph_split_agree(tmp_path: Path) -> None:
+    from fosusp_bringup.fileio import ConfigError, load_suspension
+    from fosusp_core.hil import motor_constants
+    from fosusp_core.inerter import DEFAULT_KE, DEFAULT_KT_MOTOR, KT_KE_TOLERANCE, ke_from_motor
+
+    # The shipped file's constants are the preset's Ke exactly, and the graph's sqrt(Ke) split
+    # gives back the file's (2 pi / lead) kt_motor: one motor throughout.
+    car = load_suspension(ROOT / "config" / "suspensions" / "fo_isd.yaml")
+    preset_ke = fo_isd().inerter.Ke  # type: ignore[union-attr]
+    assert car.inerter is not None and car.inerter.Ke == DEFAULT_KE == preset_ke
+    kv, kf = motor_constants(car.inerter)
+    assert kv == kf == pytest.approx(2 * np.pi / 0.010 * DEFAULT_KT_MOTOR, rel=1e-12)
+    assert DEFAULT_KT_MOTOR**2 == pytest.approx(0.0177, rel=1e-8)
+    # A datasheet pair a few percent apart is one motor; beyond the tolerance it is refused.
+    assert ke_from_motor(0.01, 0.1, 0.1 * (1 + 0.99 * KT_KE_TOLERANCE)) > 0
+    with pytest.raises(ParameterError, match="ke_motor"):
+        ke_from_motor(0.01, 0.1, 0.1 * (1 + 1.01 * KT_KE_TOLERANCE))
+    bad = tmp_path / "old.yaml"
+    bad.write_text("preset: fo_isd\ninerter:\n  lead: 0.010\n  kt_motor: 0.0177\n  ke_motor: 1.0\n")
+    with pytest.raises(ConfigError) as info:
+        load_suspension(bad)
+    msg = str(info.value)
+    assert msg.startswith(f"{bad}:5: inerter.ke_motor = 1.0 is not allowed") and "give Ke instead" in msg, msg

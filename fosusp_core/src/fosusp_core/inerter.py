@@ -18,12 +18,33 @@ from fosusp_core.errors import ParameterError
 from fosusp_core.fotf import FOTF, constant, s_pow
 from fosusp_core.networks import Approximation, Network
 
-__all__ = ["MechatronicInerter", "ke_from_motor", "DEFAULT_KE", "DEFAULT_LEAD", "DEFAULT_KT_KE"]
+__all__ = [
+    "MechatronicInerter",
+    "ke_from_motor",
+    "DEFAULT_KE",
+    "DEFAULT_LEAD",
+    "DEFAULT_KT_KE",
+    "DEFAULT_KT_MOTOR",
+    "KT_KE_TOLERANCE",
+]
 
 DEFAULT_LEAD = 0.010
 """Ball-screw lead [m/rev] (reconstructed, docs/PHYSICS.md §12)."""
 DEFAULT_KT_KE = 0.0177
 """Product of motor torque constant [N m/A] and back-EMF constant [V s/rad] (docs/PHYSICS.md §2, §12)."""
+DEFAULT_KT_MOTOR = round(math.sqrt(DEFAULT_KT_KE), 9)
+"""The motor's torque constant [N m/A], equal to its back-EMF constant [V s/rad]: 0.133041347.
+
+Nine digits, as the shipped suspension files write it, so a file and its preset agree exactly.
+"""
+KT_KE_TOLERANCE = 0.05
+"""How far [relative] a motor's torque and back-EMF constants may differ before they are refused.
+
+For a permanent-magnet motor the two are one number in SI units (the power balance
+``kt i w = ke w i``). Datasheet values of one motor agree within a few percent; the torque
+constant drops a little with magnetic saturation at high current. A larger gap is a unit slip
+(V/krpm against V s/rad is a factor 104.7) or a product typed as one of the constants.
+"""
 
 
 def ke_from_motor(lead: float, kt_motor: float, ke_motor: float) -> float:
@@ -36,21 +57,36 @@ def ke_from_motor(lead: float, kt_motor: float, ke_motor: float) -> float:
     kt_motor : float
         Motor torque constant [N m/A], > 0.
     ke_motor : float
-        Motor back-EMF constant [V s/rad], > 0.
+        Motor back-EMF constant [V s/rad], > 0, equal to ``kt_motor`` within
+        :data:`KT_KE_TOLERANCE`.
+
+    Raises
+    ------
+    ParameterError
+        For a value that is not a finite number > 0, or constants that differ by more than
+        :data:`KT_KE_TOLERANCE` (named ``ke_motor``).
 
     Examples
     --------
-    >>> round(ke_from_motor(0.010, 0.0177, 1.0))
+    >>> round(ke_from_motor(0.010, DEFAULT_KT_MOTOR, DEFAULT_KT_MOTOR))
     6988
     """
     for name, v, unit in (("lead", lead, "m/rev"), ("kt_motor", kt_motor, "N m/A"), ("ke_motor", ke_motor, "V s/rad")):
         if not (math.isfinite(v) and v > 0):
             raise ParameterError(name, v, f"a finite number > 0 {unit}")
+    if abs(ke_motor / kt_motor - 1.0) > KT_KE_TOLERANCE:
+        raise ParameterError(
+            "ke_motor",
+            ke_motor,
+            f"equal to kt_motor = {kt_motor:g} within {100 * KT_KE_TOLERANCE:g} %: a permanent-magnet motor's "
+            "back-EMF constant [V s/rad] and torque constant [N m/A] are one number in SI units (V/krpm x 0.00955 "
+            "= V s/rad); to set only their product, give Ke instead",
+        )
     return (2 * math.pi / lead) ** 2 * kt_motor * ke_motor
 
 
-DEFAULT_KE = ke_from_motor(DEFAULT_LEAD, DEFAULT_KT_KE, 1.0)
-"""Default ``Ke`` ~ 6.99e3 N s m^-1 S^-1 (10 mm lead, kt*ke = 0.0177)."""
+DEFAULT_KE = ke_from_motor(DEFAULT_LEAD, DEFAULT_KT_MOTOR, DEFAULT_KT_MOTOR)
+"""Default ``Ke`` ~ 6.99e3 N s m^-1 S^-1 (10 mm lead, kt = ke = 0.133041347, their product 0.0177)."""
 
 
 @dataclass(frozen=True, eq=False)

@@ -341,6 +341,7 @@ def preset(name: str) -> QuarterCar:
 # ---------------------------------------------------------------------------- from a mapping (YAML)
 _TOP_KEYS = ["name", "preset", "ms", "mu", "kt", "k", "c", "inerter"]
 _INERTER_KEYS = ["b", "Ke", "lead", "kt_motor", "ke_motor", "Rm", "network"]
+_MOTOR_KEYS = ("lead", "kt_motor", "ke_motor")
 _NETWORK_KEYS = ["elements", "coefficients", "approximation"]
 _ELEMENT_KEYS = ["R1", "R2", "R3", "Ca", "a", "Lb", "b"]
 _COEFF_KEYS = ["A", "B", "C", "D", "E", "F", "G", "H", "a", "b"]
@@ -401,17 +402,22 @@ def _inerter_from_dict(
         return None, None
     _keys("inerter", d, _INERTER_KEYS)
     b = _num("inerter.b", d["b"]) if "b" in d else (base.b if base is not None else 0.0)
+    motor = [k for k in _MOTOR_KEYS if k in d]
+    if "Ke" in d and motor:
+        raise ParameterError(
+            f"inerter.{motor[0]}", d[motor[0]], "absent when Ke is given (Ke or lead, kt_motor, ke_motor)"
+        )
     if "Ke" in d:
         ke = _num("inerter.Ke", d["Ke"])
-    elif any(k in d for k in ("lead", "kt_motor", "ke_motor")):
-        missing = [k for k in ("lead", "kt_motor", "ke_motor") if k not in d]
+    elif motor:
+        missing = [k for k in _MOTOR_KEYS if k not in d]
         if missing:
             raise ParameterError(f"inerter.{missing[0]}", None, "given with the other motor constants")
-        ke = ke_from_motor(
-            _num("inerter.lead", d["lead"]),
-            _num("inerter.kt_motor", d["kt_motor"]),
-            _num("inerter.ke_motor", d["ke_motor"]),
-        )
+        values = [_num(f"inerter.{k}", d[k]) for k in _MOTOR_KEYS]
+        try:
+            ke = ke_from_motor(*values)
+        except ParameterError as e:  # named by its key in the file
+            raise ParameterError(f"inerter.{e.name}", e.value, e.allowed) from e
     else:
         ke = base.Ke if base is not None else MechatronicInerter(0.0).Ke
     rm = _num("inerter.Rm", d["Rm"]) if "Rm" in d else (base.Rm if base is not None else 0.0)
