@@ -7,6 +7,6 @@ road:
   class: C                       # ISO 8608 road class
   speed: 20.0                    # [m/s]
 parameters:
-  network.Lb: {lo: 0.14, hi: 0.42, num: 33}   # inductance [H s^(1-b)]
+  network.Lb: {lo: 0.14, hi: 0.42, num: 33}   # inductance [H s^(b-1)]
   network.b: {lo: 0.1, hi: 0.9, num: 33}      # order b [-], in (0, 2)
 objectives: [rms_exact]

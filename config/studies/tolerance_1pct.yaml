@@ -16,6 +16,6 @@ parameters:
   network.R3: {random: uniform, tol: 0.01}   # [ohm] 246.86 +- 1 %
   network.Ca: {random: normal, tol: 0.05}    # [F s^(a-1)] 0.08 +- 5 % (3 sigma)
   network.a: {random: normal, tol: 0.02}     # order [-] 0.82 +- 2 % (3 sigma)
-  network.Lb: {random: normal, tol: 0.05}    # [H s^(1-b)] 0.28 +- 5 % (3 sigma)
+  network.Lb: {random: normal, tol: 0.05}    # [H s^(b-1)] 0.28 +- 5 % (3 sigma)
   network.b: {random: normal, tol: 0.02}     # order [-] 0.88 +- 2 % (3 sigma)
 objectives: [rms_exact]

@@ -90,6 +90,20 @@ def test_fractional_network_chain_with_netlist_and_report(tmp_path: Path) -> Non
     ptp = rows[("bump peak-to-peak", "tyre_load")]["values"]["FO-ISD"]
     assert ptp == pytest.approx(bump_ptp(fo_isd(), method="fft")["tyre_load"], rel=1e-9)
     assert [e["chosen"] for e in data["elements"]] == ["Foster I (RC)", "Foster I (RL)"]
+    # The input's names are kept, the sub-networks' elements are named inside them, and the
+    # fractional elements carry their units F s^(a-1), H s^(b-1).
+    assert [(e["element"], e["unit"], e["order"]) for e in data["elements"]] == [
+        ("Ca", "F s^-0.18", 0.82),
+        ("Lb", "H s^-0.12", 0.88),
+    ]
+    assert all(k.startswith("Lb.") for r in data["elements"][1]["realisations"] for k in r["values_SI"])
+    assert "(Ca∥R3) + (R1∥(R2 + Lb))" in data["fractional_network"] and "R1=4.69 ohm" in data["fractional_network"]
+    assert "Lb: fractional inductor Lb=0.28 H s^-0.12, order 0.88" in out
+    # Lb.R1 = 0.64 mohm: below any wiring; the only such resistor of the chosen network.
+    assert [(n["element"], round(n["value_ohm"], 7)) for n in data["notes"]] == [("Lb.R1", 0.0006414)]
+    md = (rep / "report.md").read_text()
+    assert "## Notes on building it" in md and "Lb.R1 = 0.641 mohm is below the 10 mohm" in md
+    assert "note: Lb.R1 = 0.641 mohm is below the 10 mohm" in out
 
 
 def test_approximate_one_element() -> None:
@@ -108,12 +122,15 @@ def test_yaml_file_is_the_same_network_as_the_string(tmp_path: Path) -> None:
     f.write_text(
         "network:\n"
         "  series:\n"
-        "    - parallel: [{C: 0.08, order: 0.82}, {R: 246.86}]\n"
-        "    - parallel: [{R: 4.69}, {series: [{R: 0.15}, {L: 0.28, order: 0.88}]}]\n"
+        "    - parallel: [{C: 0.08, order: 0.82}, {R: 246.86, name: R3}]\n"
+        "    - parallel: [{R: 4.69, name: R1}, {series: [{R: 0.15, name: R2}, {L: 0.28, order: 0.88}]}]\n"
     )
     a, b = fosusp("synthesize", "--file", str(f)), fosusp("synthesize", EXAMPLE)
     assert a.returncode == 0 and b.returncode == 0, a.stderr + b.stderr
     assert a.stdout == b.stdout
+    # The suspension file's network is the same one, element names and all.
+    c = fosusp("synthesize", "--file", str(ROOT / "config" / "suspensions" / "fo_isd.yaml"))
+    assert c.returncode == 0 and c.stdout == b.stdout, c.stderr
 
 
 def test_report_replaces_an_old_report_but_not_a_foreign_folder(tmp_path: Path) -> None:
@@ -126,6 +143,7 @@ def test_report_replaces_an_old_report_but_not_a_foreign_folder(tmp_path: Path) 
     (foreign / "notes.txt").write_text("keep")
     run = fosusp("approximate", "L:0.28^0.88", "--report", str(foreign))
     assert run.returncode == 2 and len(run.stderr.strip().splitlines()) == 1
+    assert "choose another --report" in run.stderr  # the option the user gave, not --out
     assert sorted(p.name for p in foreign.iterdir()) == ["notes.txt"]
 
 
@@ -180,7 +198,7 @@ def test_bad_yaml_files(tmp_path: Path) -> None:
 # ---------------------------------------------------------------------------- input language
 def test_the_paper_string_is_the_paper_network() -> None:
     net = parse_network("(C:0.08^0.82 || R3:246.86) + (R1:4.69 || (R2:0.15 + L:0.28^0.88))")
-    assert net == paper_network()
+    assert net == paper_network() == parse_network(EXAMPLE)
     w = np.logspace(-2, 2, 9)
     np.testing.assert_allclose(net.admittance().freqresp(w), paper_network().admittance().freqresp(w), rtol=1e-12)
 
@@ -224,5 +242,8 @@ def test_mapping_trees() -> None:
         network_from_mapping({"R": 1.0, "value": 2})
     with pytest.raises(ParameterError, match="at least 2 sub-networks"):
         network_from_mapping({"series": [{"R": 1.0}]})
+    # A one-element list does not hide what is wrong inside it.
+    with pytest.raises(ParameterError, match=r"series\[0\] resistance = -1.0 is not allowed"):
+        network_from_mapping({"series": [{"R": -1.0}]}, where="")
     with pytest.raises(ParameterError, match="a number"):
         network_from_mapping({"R": "1k"})

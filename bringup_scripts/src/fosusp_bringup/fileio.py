@@ -138,22 +138,23 @@ _MARKER = "results.json"
 """A folder holding this file was written by fosusp and may be replaced by a new run."""
 
 
-def check_output_directory(target: str | os.PathLike[str]) -> Path:
+def check_output_directory(target: str | os.PathLike[str], *, option: str = "--out") -> Path:
     """Raise :class:`OutputError` unless :func:`atomic_directory` may write ``target``.
 
-    Lets a command refuse a bad output folder before it spends time computing.
+    Lets a command refuse a bad output folder before it spends time computing. ``option`` is
+    the command-line option that named the folder, for the message.
     """
     dest = Path(target)
     if dest.exists():
         if not dest.is_dir():
             raise OutputError(f"{dest}: exists and is not a folder")
         if any(dest.iterdir()) and not (dest / _MARKER).is_file():
-            raise OutputError(f"{dest}: exists and holds files that are not a fosusp report; choose another --out")
+            raise OutputError(f"{dest}: exists and holds files that are not a fosusp report; choose another {option}")
     return dest
 
 
 @contextlib.contextmanager
-def atomic_directory(target: str | os.PathLike[str]) -> Iterator[Path]:
+def atomic_directory(target: str | os.PathLike[str], *, option: str = "--out") -> Iterator[Path]:
     """Build a folder under a temporary name next to ``target`` and rename it into place.
 
     Yields the temporary folder to write into. On success it becomes ``target`` (every file
@@ -165,9 +166,10 @@ def atomic_directory(target: str | os.PathLike[str]) -> Iterator[Path]:
     Raises
     ------
     OutputError
-        If ``target`` is a file, a foreign non-empty folder, or its parent cannot be created.
+        If ``target`` is a file, a foreign non-empty folder (the message names ``option``), or
+        its parent cannot be created.
     """
-    dest = check_output_directory(target)
+    dest = check_output_directory(target, option=option)
     try:
         dest.parent.mkdir(parents=True, exist_ok=True)
         folder = AtomicFolder(dest, replace=True)

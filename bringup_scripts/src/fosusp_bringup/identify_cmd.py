@@ -378,7 +378,7 @@ def run(args: argparse.Namespace) -> int:
         if args.ms is not None and not (math.isfinite(args.ms) and args.ms > 0):
             return _fail(f"--ms = {args.ms!r} is not allowed: must be a finite number > 0 kg")
         if args.report is not None:
-            check_output_directory(args.report)
+            check_output_directory(args.report, option="--report")
         try:
             result, car, facts = identify_bags(args, progress)
         finally:
@@ -392,7 +392,7 @@ def run(args: argparse.Namespace) -> int:
     out = results_json(result, car, facts)
     if args.report is not None:
         try:
-            with atomic_directory(args.report) as tmp:
+            with atomic_directory(args.report, option="--report") as tmp:
                 (tmp / "results.json").write_text(json.dumps(out, indent=1) + "\n", encoding="utf-8")
                 _plot(result, car, tmp / "bode.png")
         except (OutputError, OSError) as e:

@@ -28,9 +28,9 @@ import numpy as np
 from fosusp_core.errors import ParameterError
 from fosusp_core.integer_order import ElementRealisation, IntegerOrderNetwork
 from fosusp_core.netlist import spice_deck
-from fosusp_core.networks import Network, admittance_at, element_value
+from fosusp_core.networks import Network, admittance_at, element_unit, element_value
 from fosusp_core.quarter_car import GAIN_UNITS, INDICES, LABELS, UNITS, PeakGains, QuarterCar, fo_isd, peak_gains
-from fosusp_core.rounded_networks import round_network, round_to_series
+from fosusp_core.rounded_networks import WIRING_RESISTANCE, build_notes, round_network, round_to_series
 from fosusp_core.simulate import Indices, bump_ptp, rms_exact
 from fosusp_core.synthesis import VERIFY_BAND, Realisation, Synthesis
 
@@ -279,6 +279,9 @@ def _element_section(er: ElementRealisation, series: str | None) -> tuple[list[s
     data: dict[str, Any] = {
         "element": er.element.name,
         "description": er.element.value_str(),
+        "value": element_value(er.element),
+        "unit": element_unit(er.element),
+        "order": float(getattr(er.element, "order", 1.0)),
         "approximation": {
             "method": ap.method,
             "mu": ap.mu,
@@ -311,6 +314,16 @@ def _element_section(er: ElementRealisation, series: str | None) -> tuple[list[s
 
 def _err_json(e: Any) -> dict[str, float]:
     return {"max_db": e.max_db, "rms_db": e.rms_db, "max_deg": e.max_deg, "rms_deg": e.rms_deg}
+
+
+def _notes(built: Network) -> tuple[list[str], list[dict[str, Any]]]:
+    """The notes on the network the netlist holds: Markdown lines and their JSON."""
+    notes = build_notes(built)
+    if not notes:
+        return [], []
+    lines = ["## Notes on building it", "", *[f"- {n.text}" for n in notes], ""]
+    data = [{"element": n.element, "value_ohm": n.value, "below_ohm": WIRING_RESISTANCE, "note": n.text} for n in notes]
+    return lines, data
 
 
 def _write(out: Path, lines: Sequence[str], data: Mapping[str, Any]) -> None:
@@ -349,8 +362,11 @@ def write_element_report(er: ElementRealisation, out: Path, *, series: str | Non
     lines, data = _element_section(er, series)
     png = _element_plot(er, series, out)
     (out / "netlist.cir").write_text(spice_deck(er.chosen.network, output="netlist_ac.txt"), encoding="utf-8")
+    note_lines, notes = _notes(er.chosen.network)
     lines = ["# Integer-order realisation of one fractional element", "", f"![Bode]({png.name})", "", *lines]
-    _write(out, lines, {"element": data, "figures": [png.name], "netlist": "netlist.cir"})
+    _write(
+        out, [*lines, *note_lines], {"element": data, "notes": notes, "figures": [png.name], "netlist": "netlist.cir"}
+    )
     return data
 
 
@@ -411,7 +427,8 @@ def write_synthesis_report(
     unit = "S" if kind == "admittance" else "ohm"
     png = _bode_png(curves, f, out / "bode.png", title=f"{kind}: target and realisation", unit=unit)
     (out / "netlist.cir").write_text(spice_deck(chosen.network, output="netlist_ac.txt"), encoding="utf-8")
-    lines = [*lines[:2], f"![Bode]({png.name})", "", *lines[2:]]
+    note_lines, data["notes"] = _notes(chosen.network)
+    lines = [*lines[:2], f"![Bode]({png.name})", "", *lines[2:], "", *note_lines]
     data["figures"] = [png.name]
     data["netlist"] = "netlist.cir"
     _write(out, lines, data)
@@ -491,7 +508,9 @@ def write_chain_report(
         lines += sec
         elements.append(data)
     lines += ["## Integer-order network values", ""]
-    lines += _md_table(["element", "value"], [[e.name, e.value_str().split("=", 1)[1]] for e in io.network.elements()])
+    lines += _md_table(
+        ["element", "value"], [[e.name, f"{element_value(e):.6g} {element_unit(e)}"] for e in io.network.elements()]
+    )
     data_round: dict[str, Any] | None = None
     if rounded is not None:
         w = 2 * math.pi * f
@@ -526,12 +545,14 @@ def write_chain_report(
                 "error_percent": dict(zip(cmp.names[1:], errs)),
             }
         )
+    note_lines, notes = _notes(rounded if rounded is not None else io.network)
     lines += [
         "",
         "## Suspension-level effect (paper Table 1 quarter car)",
         "",
         *_md_table(head, rows),
         "",
+        *note_lines,
     ]
     data = {
         "fractional_network": io.fractional.describe(),
@@ -540,6 +561,7 @@ def write_chain_report(
         "elements": elements,
         "rounded": data_round,
         "suspension": table,
+        "notes": notes,
         "figures": figures,
         "netlist": "netlist.cir",
     }

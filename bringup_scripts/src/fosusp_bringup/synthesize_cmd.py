@@ -31,7 +31,7 @@ from fosusp_core.networks import Element, FracCapacitor, FracInductor, Network, 
 from fosusp_core.networks_parse import EXAMPLE, format_network, network_from_mapping, parse_network
 from fosusp_core.oustaloup import METHODS
 from fosusp_core.preferred_values import SERIES_NAMES
-from fosusp_core.rounded_networks import round_network, round_to_series
+from fosusp_core.rounded_networks import build_notes, round_network, round_to_series
 from fosusp_core.synthesis import VERIFY_BAND, Realisation, Synthesis, synthesize
 
 from fosusp_bringup import synthesis_report
@@ -198,7 +198,7 @@ def _check_outputs(args: argparse.Namespace) -> None:
             raise _BadInput(f"--netlist {args.netlist}: folder {args.netlist.parent} does not exist")
     if args.report is not None:
         try:
-            check_output_directory(args.report)
+            check_output_directory(args.report, option="--report")
         except OutputError as e:
             raise _BadInput(str(e)) from None
 
@@ -244,14 +244,19 @@ def _realisations_text(result: Synthesis, chosen: Realisation, series: str | Non
     return lines
 
 
+def _notes_text(built: Network) -> list[str]:
+    """One ``note:`` line per element of the network to be built that no part can be."""
+    return [f"  note: {n.text}" for n in build_notes(built)]
+
+
 def _element_text(er: ElementRealisation, series: str | None) -> list[str]:
     ap = er.approximation
     zeros, poles, _ = ap.zpk()
     e = er.element
     if isinstance(e, FracCapacitor):
-        what = f"fractional capacitor, admittance {e.C:.6g} s^{e.order:.6g}"
+        what = f"fractional capacitor {e.value_str()}, admittance {e.C:.6g} s^{e.order:.6g} [S]"
     elif isinstance(e, FracInductor):
-        what = f"fractional inductor, admittance 1/({e.L:.6g} s^{e.order:.6g})"
+        what = f"fractional inductor {e.value_str()}, admittance 1/({e.L:.6g} s^{e.order:.6g}) [S]"
     else:
         what = e.value_str()
     return [
@@ -363,6 +368,7 @@ def run_synthesize(args: argparse.Namespace) -> int:
         lines.insert(0, f"network: {network.describe() if isinstance(network, Network) else network}")
     lines += _realisations_text(result, chosen, series)
     built = round_network(chosen.network, series) if series is not None else chosen.network
+    lines += _notes_text(built)
     sys.stdout.write("\n".join(lines) + "\n")
     return _write_outputs(
         "synthesize",
@@ -404,6 +410,7 @@ def _synthesize_chain(args: argparse.Namespace, network: Network, settings: dict
         lines.append(f"short string: {format_network(built)}")
     except ParameterError:
         pass
+    lines += _notes_text(built)
     sys.stdout.write("\n".join(lines) + "\n")
 
     def report(out: Path) -> None:
@@ -415,7 +422,7 @@ def _synthesize_chain(args: argparse.Namespace, network: Network, settings: dict
 def _write_outputs(cmd: str, args: argparse.Namespace, built: Network, report: Any) -> int:
     if args.report is not None:
         try:
-            with atomic_directory(args.report) as tmp:
+            with atomic_directory(args.report, option="--report") as tmp:
                 report(tmp)
         except OutputError as e:
             return _fail(cmd, str(e), EXIT_FAILED)
@@ -465,8 +472,8 @@ def run_approximate(args: argparse.Namespace) -> int:
         return _fail("approximate", _one_line(e), EXIT_FAILED)
     except FosuspError as e:
         return _fail("approximate", _one_line(e))
-    sys.stdout.write("\n".join(_element_text(er, series)) + "\n")
     built = round_network(er.chosen.network, series) if series is not None else er.chosen.network
+    sys.stdout.write("\n".join([*_element_text(er, series), *_notes_text(built)]) + "\n")
     return _write_outputs(
         "approximate", args, built, lambda out: synthesis_report.write_element_report(er, out, series=series)
     )

@@ -17,7 +17,7 @@ Examples
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -89,7 +89,8 @@ class IntegerOrderNetwork:
     fractional : Network
         The original network.
     elements : tuple of ElementRealisation
-        One per fractional element, in the order of the tree.
+        One per fractional element, in the order of the tree; the elements of each of its
+        realisations are named as in ``network`` (``<element>.<R1|C1|...>``).
     network : Network
         The topology with every fractional element replaced by its chosen sub-network; the
         sub-network's elements are named ``<element>.<R1|C1|...>``.
@@ -197,13 +198,23 @@ def approximate_element(
 
 
 def _prefixed(network: Network, prefix: str) -> Network:
-    from dataclasses import replace
-
     def leaf(e: Element) -> Network:
         renamed: Element = replace(e, name=f"{prefix}.{e.name}")  # type: ignore[type-var]
         return renamed
 
     return replace_elements(network, leaf)
+
+
+def _in_topology(er: ElementRealisation) -> ElementRealisation:
+    """``er`` with every realisation's elements named as in the substituted topology (``Ca.R1``).
+
+    The sub-networks come named ``R1``, ``C1``, ...; inside a topology that has its own ``R1``
+    (the paper's network) the bare names would read as the input's elements.
+    """
+    prefix = er.element.name
+    renamed = tuple(replace(r, network=_prefixed(r.network, prefix)) for r in er.realisations)
+    chosen = renamed[er.realisations.realisations.index(er.chosen)]
+    return replace(er, realisations=replace(er.realisations, realisations=renamed), chosen=chosen)
 
 
 def integer_order_network(
@@ -252,11 +263,11 @@ def integer_order_network(
     if not is_fractional(network):
         raise ParameterError("network", str(network), "a network with at least one fractional element")
     ers = tuple(
-        approximate_element(e, method=method, wb=wb, wh=wh, cells=cells, b=b, d=d, prefer=prefer)
+        _in_topology(approximate_element(e, method=method, wb=wb, wh=wh, cells=cells, b=b, d=d, prefer=prefer))
         for e in network.elements()
         if isinstance(e, (FracCapacitor, FracInductor))
     )
-    subs = {er.element.name: _prefixed(er.chosen.network, er.element.name) for er in ers}
+    subs = {er.element.name: er.chosen.network for er in ers}
     names = [e.name for e in network.elements()]
     if len(set(names)) != len(names):
         raise ParameterError("element names", names, "distinct names (they key the substitution)")

@@ -57,6 +57,7 @@ __all__ = [
     "replace_elements",
     "renumbered",
     "element_value",
+    "element_unit",
     "with_value",
 ]
 
@@ -67,6 +68,16 @@ Approximation = Callable[[float], FOTF]
 def _positive(name: str, value: float, unit: str) -> None:
     if not (np.isfinite(value) and value > 0):
         raise ParameterError(name, value, f"a finite number > 0 {unit}")
+
+
+def _frac_unit(base: str, order: float) -> str:
+    """The unit of a fractional element's coefficient: ``F s^(a-1)`` or ``H s^(b-1)``, evaluated.
+
+    ``C s^a`` is an admittance [S], so ``C`` is in S s^a = F s^(a-1); ``L s^b`` is an
+    impedance [ohm], so ``L`` is in ohm s^b = H s^(b-1).
+    """
+    exponent = round(order - 1.0, 9)
+    return base if exponent == 0 else f"{base} s^{exponent:g}"
 
 
 def _order(name: str, value: float) -> None:
@@ -189,12 +200,12 @@ class FracCapacitor(Element):
         return self.C * approx(self.order)
 
     def value_str(self) -> str:
-        return f"{self.name}={self.C:.6g} F, order {self.order:.6g}"
+        return f"{self.name}={self.C:.6g} {_frac_unit('F', self.order)}, order {self.order:.6g}"
 
 
 @dataclass(frozen=True)
 class FracInductor(Element):
-    """Fractional inductor: admittance ``1 / (L s^order)``, ``L`` [H s^(1-order)], order in (0, 2)."""
+    """Fractional inductor: admittance ``1 / (L s^order)``, ``L`` [H s^(order-1)], order in (0, 2)."""
 
     L: float = 1.0
     order: float = 0.5
@@ -210,7 +221,7 @@ class FracInductor(Element):
         return (1.0 / self.L) * approx(-self.order)
 
     def value_str(self) -> str:
-        return f"{self.name}={self.L:.6g} H, order {self.order:.6g}"
+        return f"{self.name}={self.L:.6g} {_frac_unit('H', self.order)}, order {self.order:.6g}"
 
 
 @dataclass(frozen=True)
@@ -621,6 +632,22 @@ def element_value(e: Element) -> float:
         return e.C
     if isinstance(e, (Inductor, FracInductor)):
         return e.L
+    raise ParameterError("network element", type(e).__name__, "a resistor, capacitor or inductor")
+
+
+def element_unit(e: Element) -> str:
+    """The unit of :func:`element_value`: ``ohm``, ``F``, ``H``, or for a fractional element
+    ``F s^(a-1)`` / ``H s^(b-1)`` with its order put in (``F s^-0.18`` for ``a = 0.82``)."""
+    if isinstance(e, Resistor):
+        return "ohm"
+    if isinstance(e, FracCapacitor):
+        return _frac_unit("F", e.order)
+    if isinstance(e, FracInductor):
+        return _frac_unit("H", e.order)
+    if isinstance(e, Capacitor):
+        return "F"
+    if isinstance(e, Inductor):
+        return "H"
     raise ParameterError("network element", type(e).__name__, "a resistor, capacitor or inductor")
 
 

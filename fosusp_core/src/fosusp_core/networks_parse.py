@@ -14,9 +14,13 @@ Short string
 ``_`` (``R3``, ``Ca``); a bare letter gets a name by position (``R1``, ``R2``, ..., ``Ca``,
 ``Lb`` for fractional elements). ``VALUE`` is in SI units (ohm, F, H; a fractional
 capacitor's coefficient in F s^(order-1)). ``^ORDER`` makes a capacitor or inductor fractional,
-order in (0, 2); ``^1`` is the ordinary element. The paper's network reads::
+order in (0, 2); ``^1`` is the ordinary element. The paper's network, with its element names,
+reads::
 
-    (C:0.08^0.82 || R:246.86) + (R:4.69 || (R:0.15 + L:0.28^0.88))
+    (Ca:0.08^0.82 || R3:246.86) + (R1:4.69 || (R2:0.15 + Lb:0.28^0.88))
+
+(with bare letters, ``(C:0.08^0.82 || R:246.86) + ...``, its resistors would be numbered by
+position, R1 = 246.86 ohm, and not read as the paper's).
 
 Mapping
 -------
@@ -56,8 +60,8 @@ from fosusp_core.networks import (
 
 __all__ = ["parse_network", "network_from_mapping", "format_network", "EXAMPLE"]
 
-EXAMPLE = "(C:0.08^0.82 || R:246.86) + (R:4.69 || (R:0.15 + L:0.28^0.88))"
-"""The paper's network as a short string."""
+EXAMPLE = "(Ca:0.08^0.82 || R3:246.86) + (R1:4.69 || (R2:0.15 + Lb:0.28^0.88))"
+"""The paper's network as a short string, with the element names of its Table 1."""
 
 _ALLOWED = "an element such as R:4.7, C:0.08, L:0.28^0.88 (kind R, C or L, ':' and a value) or '('"
 _TOKEN = re.compile(
@@ -253,37 +257,50 @@ def _number(where: str, v: Any) -> float:
     return float(v)
 
 
+def _at(where: str, key: str) -> str:
+    """The place of ``key`` below ``where`` in the tree (``where`` empty: the top)."""
+    return f"{where}.{key}" if where else key
+
+
 def _from(data: Any, where: str) -> Network:
     if isinstance(data, str):
         return parse_network(data)
     if not isinstance(data, Mapping):
-        raise ParameterError(where, data, "a network string, a {series: [...]}/{parallel: [...]} mapping or an element")
+        raise ParameterError(
+            where or "network", data, "a network string, a {series: [...]}/{parallel: [...]} mapping or an element"
+        )
     for key in ("series", "parallel"):
         if key in data:
             extra = sorted(set(data) - {key})
             if extra:
-                raise UnknownKeyError(where, str(extra[0]), [key])
+                raise UnknownKeyError(where or "network", str(extra[0]), [key])
             items = data[key]
-            if not isinstance(items, Sequence) or isinstance(items, str) or len(items) < 2:
-                raise ParameterError(f"{where}.{key}", items, "a list of at least 2 sub-networks")
-            parts = tuple(_from(item, f"{where}.{key}[{i}]") for i, item in enumerate(items))
+            if not isinstance(items, Sequence) or isinstance(items, str):
+                raise ParameterError(_at(where, key), items, "a list of at least 2 sub-networks")
+            # The parts first: an error inside one is the error, whatever the length of the list.
+            parts = tuple(_from(item, f"{_at(where, key)}[{i}]") for i, item in enumerate(items))
+            if len(parts) < 2:
+                raise ParameterError(
+                    _at(where, key), items, f"a list of at least 2 sub-networks (one alone is written without {key}:)"
+                )
             return Series(parts) if key == "series" else Parallel(parts)
     kinds = [k for k in _ELEMENT_KEYS if k in data]
     allowed = ["series", "parallel", "R", "C", "L", "order", "name"]
+    here = where or "network"
     if len(kinds) != 1:
-        raise ParameterError(where, dict(data), "exactly one of series, parallel, R, C or L")
+        raise ParameterError(here, dict(data), "exactly one of series, parallel, R, C or L")
     for key in data:
         if key not in (kinds[0], "order", "name"):
-            raise UnknownKeyError(where, str(key), allowed)
+            raise UnknownKeyError(here, str(key), allowed)
     kind = kinds[0]
-    value = _number(f"{where}.{kind}", data[kind])
-    order = _number(f"{where}.order", data["order"]) if "order" in data else None
+    value = _number(_at(where, kind), data[kind])
+    order = _number(_at(where, "order"), data["order"]) if "order" in data else None
     if kind == "R" and order is not None:
-        raise ParameterError(f"{where}.order", order, "absent: a resistor has no order")
+        raise ParameterError(_at(where, "order"), order, "absent: a resistor has no order")
     name = data.get("name", "")
     if not isinstance(name, str) or (name and not re.fullmatch(r"[A-Za-z][A-Za-z0-9_.]*", name)):
-        raise ParameterError(f"{where}.name", name, "a name of letters, digits, '_' or '.', starting with a letter")
-    return _make(kind, name, value, order, where=where)
+        raise ParameterError(_at(where, "name"), name, "a name of letters, digits, '_' or '.', starting with a letter")
+    return _make(kind, name, value, order, where=here)
 
 
 def network_from_mapping(data: Any, *, where: str = "network") -> Network:

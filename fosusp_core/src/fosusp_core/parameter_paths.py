@@ -66,7 +66,7 @@ def _element_fields(e: Element) -> dict[str, tuple[str, str]]:
     if isinstance(e, FracCapacitor):
         return {"": ("C", "F s^(a-1)"), ".order": ("order", "-")}
     if isinstance(e, FracInductor):
-        return {"": ("L", "H s^(1-b)"), ".order": ("order", "-")}
+        return {"": ("L", "H s^(b-1)"), ".order": ("order", "-")}
     return {}
 
 

@@ -3,7 +3,8 @@
 :func:`round_network` rounds each element value to the nearest value of an E series
 (:func:`fosusp_core.preferred_values.nearest_preferred`); :func:`round_to_series` does that to a
 :class:`~fosusp_core.synthesis.Realisation` and reports the immittance error the rounding makes
-against the target over :data:`~fosusp_core.synthesis.VERIFY_BAND`.
+against the target over :data:`~fosusp_core.synthesis.VERIFY_BAND`. :func:`build_notes` says
+which resistors no built network can have: those below :data:`WIRING_RESISTANCE`.
 
 Examples
 --------
@@ -23,6 +24,7 @@ import numpy as np
 from fosusp_core.networks import (
     Element,
     Network,
+    Resistor,
     admittance_at,
     element_value,
     impedance_at,
@@ -40,7 +42,14 @@ __all__ = [
     "RoundedRealisation",
     "round_to_series",
     "round_network",
+    "WIRING_RESISTANCE",
+    "BuildNote",
+    "build_notes",
 ]
+
+WIRING_RESISTANCE = 0.010
+"""[ohm] What a built network has in any branch anyway: leads, contacts, solder joints, an
+inductor's own winding. A synthesised resistor below it cannot be fitted as a part."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -142,3 +151,43 @@ def round_to_series(realisation: Realisation, series: str = "E24") -> RoundedRea
     want = value(realisation.num, realisation.den, s)
     rel, db, deg = _errors(got, want)
     return RoundedRealisation(realisation, series, net, rel, db, deg)
+
+
+@dataclass(frozen=True)
+class BuildNote:
+    """A remark on one element of a network to be built.
+
+    Attributes
+    ----------
+    element : str
+        The element's name.
+    value : float
+        Its value [ohm].
+    text : str
+        The remark, one line.
+    """
+
+    element: str
+    value: float
+    text: str
+
+
+def build_notes(network: Network, *, below: float = WIRING_RESISTANCE) -> tuple[BuildNote, ...]:
+    """A note for every resistor of ``network`` below ``below`` [ohm] (default :data:`WIRING_RESISTANCE`).
+
+    Examples
+    --------
+    >>> from fosusp_core.networks import Resistor, Series
+    >>> [n.element for n in build_notes(Series((Resistor(0.00064, "Lb.R1"), Resistor(4.69, "R1"))))]
+    ['Lb.R1']
+    """
+    out = []
+    for e in network.elements():
+        if isinstance(e, Resistor) and e.R < below:
+            text = (
+                f"{e.name} = {e.R * 1e3:.3g} mohm is below the {below * 1e3:g} mohm of wiring, contacts and an "
+                "inductor's own winding: no part to fit; the built branch has at least that much, so measure it "
+                "and check the admittance"
+            )
+            out.append(BuildNote(e.name, float(e.R), text))
+    return tuple(out)
