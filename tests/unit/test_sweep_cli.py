@@ -256,3 +256,18 @@ def test_a_failing_write_of_a_table_json_or_figure_leaves_no_temporary_file(tmp_
     names = sorted(p.name for p in tmp_path.iterdir())
     assert names == ["a.pareto.json", "a.pareto.png", "a.results.csv", "a.results.parquet"]
     assert all(not any(p.iterdir()) for p in tmp_path.iterdir())
+
+
+def test_dask_options_are_refused_by_their_own_names(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    from fosusp_bringup.cli import main
+
+    studies = ROOT / "config" / "studies"
+    for cmd, name in (("sweep", "ca_order"), ("optimize", "pareto_k_c_b"), ("tolerance", "tolerance_1pct")):
+        rc = main([cmd, str(studies / f"{name}.yaml"), "--dask-local", "0", "--out", str(tmp_path)])
+        err = capsys.readouterr().err
+        assert rc == 2 and err == f"fosusp {cmd}: --dask-local = 0 is not allowed: must be an integer >= 1\n", err
+    both = ["--dask-local", "2", "--scheduler", "tcp://127.0.0.1:1"]
+    rc = main(["sweep", str(studies / "ca_order.yaml"), *both, "--out", str(tmp_path)])
+    err = capsys.readouterr().err
+    assert rc == 2 and "--scheduler and --dask-local exclude each other" in err and "dask_local" not in err
+    assert list(tmp_path.iterdir()) == []

@@ -129,3 +129,27 @@ def test_a_tyre_load_above_the_static_wheel_load_is_flagged(tmp_path: Path, caps
     j = json.loads(out)
     assert j["tyre_lift_off_measured"] is False and j["tyre_lift_off_predicted_first_time_s"] is None
     assert j["tyre_lift_off_measured_max_exceedance_N"] < 0
+
+
+def test_plot_writes_into_the_folder_it_is_given(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    from fosusp_bringup.validate_cmd import PLOT_FILES
+
+    bag = record(tmp_path / "c3", 3.0)
+    plots = tmp_path / "plots"
+    rc, _, err = _validate(capsys, str(bag), "--plot", str(plots))
+    assert rc == 0, err
+    assert sorted(p.name for p in plots.iterdir()) == sorted(PLOT_FILES)
+    assert all((plots / n).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" for n in PLOT_FILES)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["c3", "plots"]  # nothing beside the folder
+    rc, _, err = _validate(capsys, str(bag), "--plot", str(tmp_path / "overlay.png"))
+    assert rc == 2 and "--plot takes a folder" in err and not (tmp_path / "overlay.png").exists()
+
+
+def test_help_is_plain_text_and_whole(capsys: pytest.CaptureFixture[str]) -> None:
+    with pytest.raises(SystemExit) as info:
+        main(["validate", "--help"])
+    text = capsys.readouterr().out
+    assert info.value.code == 0
+    assert ":func:" not in text and "``" not in text
+    for words in ("actuator displacement", "H1 transmissibility", "--suspension", "Exit codes: 0 compared", "DIR"):
+        assert words in text, words

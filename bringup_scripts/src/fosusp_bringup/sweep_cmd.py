@@ -131,6 +131,12 @@ def _executor(cmd: str, args: argparse.Namespace) -> Executor | None:
     if args.workers is not None and kind != "process":
         _say(cmd, f"--workers is for the process pool; {kind} takes --dask-local N or its cluster's workers")
         return None
+    if args.scheduler is not None and args.dask_local is not None:
+        _say(cmd, "--scheduler and --dask-local exclude each other: a cluster at an address, or one started here")
+        return None
+    # Checked here, by the option's name: the executor would name its own argument.
+    if not _check_positive(cmd, dask_local=args.dask_local, workers=args.workers):
+        return None
     try:
         return make_executor(kind, workers=args.workers, scheduler=args.scheduler, dask_local=args.dask_local)
     except FosuspError as err:
