@@ -272,6 +272,14 @@ def test_demo_writes_the_report_with_the_core_numbers(tmp_path: Path) -> None:
             assert f"{expected_pct[i]:+.1f} %" in md
     assert data["network_admittance"]["max_magnitude_gap_db"] > 0
     assert sorted(data["plots"]) == sorted(pngs)
+    # The bump is played on the bench (low-passed so that it fits the default actuator limits),
+    # and the bench's peak-to-peak agrees with the model of the bump it played.
+    bump = data["bench"]["bump"]
+    assert bump is not None and bump["suspension"] == "FO-ISD", data["bench"]["bump_answer"]
+    for i in INDICES:
+        key = f"{i}_ptp_{UNIT_SUFFIX[i]}"
+        assert bump[key] == pytest.approx(bump[f"offline_{key}"], rel=0.02), (i, bump)  # 0.5 % measured
+    assert "The bump: played on the bench (FO-ISD) low-passed at 15 Hz" in md
 
 
 def test_demo_refuses_a_foreign_folder_and_leaves_it_alone(tmp_path: Path) -> None:

@@ -27,6 +27,9 @@ if TYPE_CHECKING:
 __all__ = [
     "BENCH_BAND_LIMIT_HZ",
     "BENCH_DURATION_S",
+    "BUMP_BAND_LIMIT_HZ",
+    "bump_spec",
+    "BenchBump",
     "BenchRun",
     "BenchResults",
     "bench_steps",
@@ -36,6 +39,15 @@ __all__ = [
 
 BENCH_BAND_LIMIT_HZ = 25.0
 """Band limit of the roads the demo plays on the bench [Hz] (well above the 0..15 Hz analysis band)."""
+BUMP_BAND_LIMIT_HZ = 15.0
+"""Band limit of the bump the demo plays [Hz], as ``config/campaigns/paper_bench.yaml`` plays it.
+
+The paper's bump (0.05 m x 0.3 m at 10 m/s) lasts 30 ms. Played as it is, it needs 5.2 m/s
+of the actuator, and 2.1 m/s low-passed at 25 Hz: both beyond the default limit of
+``config/bench_sim.yaml`` (1.2 m/s), so the actuator refuses them. Low-passed at 15 Hz it
+needs 0.88 m/s and 75 m/s^2, within the default limits: a servo-hydraulic bench plays a bump
+that way.
+"""
 BENCH_DURATION_S = 10.0
 """Length of each road the demo plays on the bench [s of bench time], ramps included."""
 
@@ -76,6 +88,29 @@ class BenchRun:
         return {i: 100.0 * (self.rms[i] / self.offline[i] - 1.0) for i in INDICES}
 
 
+@dataclass(frozen=True)
+class BenchBump:
+    """The bump as the bench played it, beside the model of the same played bump.
+
+    Attributes
+    ----------
+    name : str
+        The suspension on the rig.
+    run_id : str
+        The run's id.
+    ptp : Indices
+        Peak-to-peak of the acquired indices [m/s^2, m, N].
+    offline : Indices
+        Peak-to-peak of ``simulate.time_response`` of the same car on the displacement the
+        actuator played (through the same servo model).
+    """
+
+    name: str
+    run_id: str
+    ptp: Indices
+    offline: Indices
+
+
 @dataclass(frozen=True, eq=False)
 class BenchResults:
     """The demo's runs on the bench graph (lockstep) and what they show.
@@ -92,12 +127,14 @@ class BenchResults:
         Suspension -> ``"rms@<speed>"`` -> index -> % change of the bench RMS against the
         reference (negative = lower).
     bump_answer : str
-        What the actuator answered to the study's bump (refused with the first offending time and
-        value when the bump is beyond its limits).
+        What became of the study's bump (:func:`bump_spec`): played, or refused with the first
+        offending time and value when it is beyond the actuator's limits.
     bringup_s, total_wall_s : float
         Bring-up time of the graph and wall time of everything on it [s].
     realtime_factor : float
         Bench time over wall time of the road runs.
+    bump : BenchBump or None
+        The bump's peak-to-peak values from the bench and the model, when it was played.
     """
 
     mode: str
@@ -110,6 +147,7 @@ class BenchResults:
     bringup_s: float
     total_wall_s: float
     realtime_factor: float
+    bump: BenchBump | None = None
 
     def run(self, name: str, speed: float) -> BenchRun:
         return next(r for r in self.runs if r.name == name and r.speed == speed)
@@ -135,6 +173,53 @@ def _iso_spec(road_class: str, speed: float, duration: float, band_limit: float)
     }  # fmt: skip
 
 
+def bump_spec(study: Scenario, band_limit: float = BUMP_BAND_LIMIT_HZ) -> dict[str, Any]:
+    """The run spec of the study's bump, low-passed at ``band_limit`` Hz (:data:`BUMP_BAND_LIMIT_HZ`)."""
+    b = study.bump
+    road = {"type": "bump", "height": b.height, "length": b.length, "speed": b.speed}
+    return {"road": road, "band_limit": float(band_limit)}
+
+
+def _height(spec: dict[str, Any]) -> float:
+    """The bump's height in a run spec [m]."""
+    return float(spec["road"]["height"])
+
+
+def _played(data: Any, fs: float, servo: ActuatorDynamics) -> tuple[Any, Any]:
+    """The displacement the actuator played, after its servo, and the time axis [s] of it."""
+    from fosusp_core.actuation import PHASE_DONE
+    from fosusp_core.contract import COMMAND_TOPIC
+    from fosusp_core.offline_loop import actuator_response
+
+    commands = data.topics[COMMAND_TOPIC]
+    played_z = np.asarray(commands["displacement"], dtype=float)[commands["phase"] != PHASE_DONE]
+    return np.arange(played_z.size) / fs, actuator_response(played_z, fs, servo)
+
+
+def _bench_bump(
+    session: BenchSession, car: QuarterCar, spec: dict[str, Any], fs: float, servo: ActuatorDynamics
+) -> tuple[BenchBump, str]:
+    """Play the bump on the bench; its peak-to-peak values beside the model's, and one line on it."""
+    from fosusp_bringup.graph_error import GraphError
+
+    record = session.run(spec, run_id="bump")
+    if record.failed:
+        raise GraphError(f"bench run {record.run_id} {record.outcome}: {record.reason}")
+    data = record.data
+    assert data.samples is not None
+    got = Indices(**{i: float(np.ptp(np.asarray(data.samples[i], dtype=float))) for i in INDICES})
+    t, z = _played(data, fs, servo)
+    offline = time_response(car, (t, z)).ptp()
+    body = "body_acc"
+    answer = (
+        f"played on the bench ({car.name}) low-passed at {spec['band_limit']:g} Hz, as the actuator's default "
+        f"limits need and config/campaigns/paper_bench.yaml plays it: {100 * float(np.ptp(z)):.3g} cm high of "
+        f"{100 * _height(spec):.3g} cm; body acceleration peak-to-peak {got[body]:.4g} m/s^2 on the bench, "
+        f"{offline[body]:.4g} m/s^2 from the model of the played bump (the tables give the bump as it is)"
+    )
+    return BenchBump(car.name, record.run_id, got, offline), answer
+
+
 def _bench_run(
     session: BenchSession, car: QuarterCar, speed: float, spec: dict[str, Any], fs: float, servo: ActuatorDynamics
 ) -> tuple[BenchRun, dict[str, Any]]:
@@ -142,10 +227,7 @@ def _bench_run(
 
     Returns the run and the rig's summary (bench and wall time of the run).
     """
-    from fosusp_core.actuation import PHASE_DONE
-    from fosusp_core.contract import COMMAND_TOPIC
     from fosusp_core.metrics import rms
-    from fosusp_core.offline_loop import actuator_response
 
     from fosusp_bringup.graph_error import GraphError
 
@@ -156,10 +238,7 @@ def _bench_run(
     data = record.data
     assert data.samples is not None
     got = Indices(**{i: rms(data.samples[i]) for i in INDICES})
-    commands = data.topics[COMMAND_TOPIC]
-    played_z = np.asarray(commands["displacement"], dtype=float)[commands["phase"] != PHASE_DONE]
-    t = np.arange(played_z.size) / fs
-    offline = time_response(car, (t, actuator_response(played_z, fs, servo))).rms()
+    offline = time_response(car, _played(data, fs, servo)).rms()
     gaps = sum(record.result.sequence_gaps().values())
     rig: dict[str, Any] = record.summaries.get("sim_rig", {})
     return BenchRun(car.name, float(speed), record.run_id, got, offline, record.wall_time, gaps), rig
@@ -242,14 +321,12 @@ def compute_bench(
             session.start()
             bringup = time.perf_counter() - t_all
             step("bench graph up")
-            b = study.bump
-            bump = {"road": {"type": "bump", "height": b.height, "length": b.length, "speed": b.speed}}
+            bench_bump: BenchBump | None = None
             try:
-                played = session.run(bump, run_id="bump")
-                bump_answer = f"played ({played.outcome}): {played.result.message}"
-            except RunRefused as e:
-                bump_answer = str(e)
-            step("bump offered to the actuator")
+                bench_bump, bump_answer = _bench_bump(session, cars[0], bump_spec(study), fs, servo)
+            except RunRefused as e:  # the actuator's own check, with the first offending value
+                bump_answer = f"refused by the actuator: {e}"
+            step("bump played on the bench")
             for n, car in enumerate(cars):
                 if n:
                     preset = _PRESET_OF[car.name]
@@ -278,6 +355,7 @@ def compute_bench(
         bringup_s=bringup,
         total_wall_s=time.perf_counter() - t_all,
         realtime_factor=bench_time / wall if wall > 0 else float("nan"),
+        bump=bench_bump,
     )
 
 
@@ -293,6 +371,15 @@ def bench_json(bench: BenchResults) -> dict[str, Any]:
         "wall_time_s": bench.total_wall_s,
         "realtime_factor": bench.realtime_factor,
         "bump_answer": bench.bump_answer,
+        "bump": None
+        if bench.bump is None
+        else {
+            "suspension": bench.bump.name,
+            "run_id": bench.bump.run_id,
+            "band_limit_hz": BUMP_BAND_LIMIT_HZ,
+            **{index_key(i, "ptp"): bench.bump.ptp[i] for i in INDICES},
+            **{f"offline_{index_key(i, 'ptp')}": bench.bump.offline[i] for i in INDICES},
+        },
         "runs": [
             {
                 "suspension": r.name,

@@ -21,7 +21,7 @@ from fosusp_core.quarter_car import INDICES, LABELS
 from tqdm import tqdm
 
 from fosusp_bringup import project_root
-from fosusp_bringup.demo_bench import BENCH_DURATION_S, bench_steps, compute_bench
+from fosusp_bringup.demo_bench import BENCH_DURATION_S, BUMP_BAND_LIMIT_HZ, bench_steps, compute_bench
 from fosusp_bringup.evaluate import DemoResults, Scenario, compute_demo, demo_steps
 from fosusp_bringup.fileio import OutputError, atomic_directory, check_output_directory
 from fosusp_bringup.graph_error import GraphError
@@ -50,8 +50,10 @@ def register(sub: Any) -> None:
             "Run the paper's FO-ISD suspension and the passive reference strut through the simulated "
             "bench graph (lockstep, four ROS 2 processes, the circuit model emulating the FO network) on "
             f"an ISO 8608 Class {s.road_class} road at {', '.join(f'{v:g}' for v in s.speeds)} m/s, compare "
-            "each bench RMS with the offline model of the same road, add the model's exact RMS, gain peaks "
-            f"and a 1 - cos bump {b.height:g} m high, {b.length:g} m long at {b.speed:g} m/s, then write "
+            "each bench RMS with the offline model of the same road, play the bump on the bench low-passed at "
+            f"{BUMP_BAND_LIMIT_HZ:g} Hz (as it is, it is beyond the actuator's default limits), add the model's "
+            f"exact RMS, gain peaks and the 1 - cos bump {b.height:g} m high, {b.length:g} m long at {b.speed:g} m/s "
+            "as it is, then write "
             "report.md, a self-contained report.html, results.json (keys with units) and PNG plots: "
             "gains of each index over 0.1..15 Hz, RMS per speed, bump time histories and the Bode plot "
             "of the FO network's admittance. Progress goes to stderr; the last line printed is "
