@@ -242,3 +242,17 @@ def test_motor_constants_of_one_pm_motor_and_the_graph_split_agree(tmp_path: Pat
         load_suspension(bad)
     msg = str(info.value)
     assert msg.startswith(f"{bad}:5: inerter.ke_motor = 1.0 is not allowed") and "give Ke instead" in msg, msg
+
+
+def test_a_recording_kept_with_the_old_motor_constants_still_reads() -> None:
+    from fosusp_bringup.bag_suspension import car_from_manifest
+    from fosusp_core.inerter import DEFAULT_KE
+
+    # What the bags recorded before the kt = ke check keep: the same product, another split.
+    old = (ROOT / "config" / "suspensions" / "integer_isd.yaml").read_text(encoding="utf-8")
+    old = old.replace("kt_motor: 0.133041347", "kt_motor: 0.0177").replace("ke_motor: 0.133041347", "ke_motor: 1.0")
+    assert "ke_motor: 1.0" in old
+    car = car_from_manifest({"spec": "config/suspensions/integer_isd.yaml", "yaml": old}, where="bag")
+    assert car.inerter is not None and car.inerter.Ke == pytest.approx(DEFAULT_KE, rel=1e-9)
+    with pytest.raises(ParameterError, match="ke_motor"):
+        from_dict({"preset": "fo_isd", "inerter": {"lead": 0.01, "kt_motor": 0.0177, "ke_motor": 1.0}})

@@ -91,7 +91,9 @@ def car_from_manifest(suspension: Mapping[str, Any], *, where: str) -> QuarterCa
         if "name" not in data:
             data = {**data, "name": Path(spec).stem or "suspension"}
         try:
-            return from_dict(data)
+            # A record of what ran: its motor constants may predate the kt = ke check, and the
+            # mechanics took only their product, so they are read as they were.
+            return from_dict(data, check_motor_pair=False)
         except (FosuspError, TypeError, ValueError) as e:
             raise ConfigError(f"{source}: invalid suspension: {' '.join(str(e).split())}") from e
     if not spec:

@@ -47,7 +47,7 @@ constant drops a little with magnetic saturation at high current. A larger gap i
 """
 
 
-def ke_from_motor(lead: float, kt_motor: float, ke_motor: float) -> float:
+def ke_from_motor(lead: float, kt_motor: float, ke_motor: float, *, check_pair: bool = True) -> float:
     """``Ke = (2 pi / lead)^2 kt_motor ke_motor`` [N s m^-1 S^-1].
 
     Parameters
@@ -59,6 +59,9 @@ def ke_from_motor(lead: float, kt_motor: float, ke_motor: float) -> float:
     ke_motor : float
         Motor back-EMF constant [V s/rad], > 0, equal to ``kt_motor`` within
         :data:`KT_KE_TOLERANCE`.
+    check_pair : bool
+        ``False`` takes any two constants: only their product enters ``Ke`` (a recording's
+        suspension ran with it, whatever the split).
 
     Raises
     ------
@@ -74,7 +77,7 @@ def ke_from_motor(lead: float, kt_motor: float, ke_motor: float) -> float:
     for name, v, unit in (("lead", lead, "m/rev"), ("kt_motor", kt_motor, "N m/A"), ("ke_motor", ke_motor, "V s/rad")):
         if not (math.isfinite(v) and v > 0):
             raise ParameterError(name, v, f"a finite number > 0 {unit}")
-    if abs(ke_motor / kt_motor - 1.0) > KT_KE_TOLERANCE:
+    if check_pair and abs(ke_motor / kt_motor - 1.0) > KT_KE_TOLERANCE:
         raise ParameterError(
             "ke_motor",
             ke_motor,

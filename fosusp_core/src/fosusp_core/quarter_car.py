@@ -361,7 +361,7 @@ def _num(where: str, v: Any) -> float:
     return float(v)
 
 
-def from_dict(d: Mapping[str, Any]) -> QuarterCar:
+def from_dict(d: Mapping[str, Any], *, check_motor_pair: bool = True) -> QuarterCar:
     """Build a :class:`QuarterCar` from a mapping (a parsed YAML file).
 
     Keys: ``name``, ``preset`` (start from a preset), ``ms``, ``mu``, ``kt``, ``k``, ``c`` and
@@ -369,6 +369,10 @@ def from_dict(d: Mapping[str, Any]) -> QuarterCar:
     ``ke_motor``), ``Rm`` and ``network``. The network is either ``elements`` (R1, R2, R3,
     Ca, a, Lb, b of the paper's topology) or ``coefficients`` (A..H, a, b), optionally with
     ``approximation`` (wb, wh [rad/s], cells) to make it integer-order.
+
+    ``check_motor_pair=False`` accepts ``kt_motor`` and ``ke_motor`` that are not one motor's
+    (:data:`fosusp_core.inerter.KT_KE_TOLERANCE`): for a suspension kept in a recording, which
+    ran with their product whatever the split, and must stay readable.
 
     Raises
     ------
@@ -390,13 +394,13 @@ def from_dict(d: Mapping[str, Any]) -> QuarterCar:
     inerter = base.inerter if base is not None else None
     approximation = base.approximation if base is not None else None
     if "inerter" in d:
-        inerter, approximation = _inerter_from_dict(d["inerter"], inerter, approximation)
+        inerter, approximation = _inerter_from_dict(d["inerter"], inerter, approximation, check_motor_pair)
     name = str(d.get("name", base.name if base is not None else "suspension"))
     return QuarterCar(**vals, inerter=inerter, approximation=approximation, name=name)
 
 
 def _inerter_from_dict(
-    d: Any, base: MechatronicInerter | None, approximation: Mapping[str, float] | None
+    d: Any, base: MechatronicInerter | None, approximation: Mapping[str, float] | None, check_motor_pair: bool
 ) -> tuple[MechatronicInerter | None, Mapping[str, float] | None]:
     if d is None:
         return None, None
@@ -415,7 +419,7 @@ def _inerter_from_dict(
             raise ParameterError(f"inerter.{missing[0]}", None, "given with the other motor constants")
         values = [_num(f"inerter.{k}", d[k]) for k in _MOTOR_KEYS]
         try:
-            ke = ke_from_motor(*values)
+            ke = ke_from_motor(*values, check_pair=check_motor_pair)
         except ParameterError as e:  # named by its key in the file
             raise ParameterError(f"inerter.{e.name}", e.value, e.allowed) from e
     else:
