@@ -139,7 +139,7 @@ _MARKER = "results.json"
 
 
 def check_output_directory(
-    target: str | os.PathLike[str], *, marker: str = _MARKER, what: str = "a fosusp report"
+    target: str | os.PathLike[str], *, marker: str = _MARKER, what: str = "a fosusp report", option: str = "--out"
 ) -> Path:
     """Raise :class:`OutputError` unless fosusp may write into ``target``.
 
@@ -156,6 +156,8 @@ def check_output_directory(
         :func:`atomic_directory` may replace; a campaign folder's is its ``campaign.json``).
     what : str
         What such a folder is, for the message.
+    option : str
+        The command-line option that named the folder, for the message.
 
     Raises
     ------
@@ -167,12 +169,12 @@ def check_output_directory(
         if not dest.is_dir():
             raise OutputError(f"{dest}: exists and is not a folder")
         if any(dest.iterdir()) and not (dest / marker).is_file():
-            raise OutputError(f"{dest}: exists and holds files that are not {what}; choose another --out")
+            raise OutputError(f"{dest}: exists and holds files that are not {what}; choose another {option}")
     return dest
 
 
 @contextlib.contextmanager
-def atomic_directory(target: str | os.PathLike[str]) -> Iterator[Path]:
+def atomic_directory(target: str | os.PathLike[str], *, option: str = "--out") -> Iterator[Path]:
     """Build a folder under a temporary name next to ``target`` and rename it into place.
 
     Yields the temporary folder to write into. On success it becomes ``target`` (every file
@@ -184,9 +186,10 @@ def atomic_directory(target: str | os.PathLike[str]) -> Iterator[Path]:
     Raises
     ------
     OutputError
-        If ``target`` is a file, a foreign non-empty folder, or its parent cannot be created.
+        If ``target`` is a file, a foreign non-empty folder (the message names ``option``), or
+        its parent cannot be created.
     """
-    dest = check_output_directory(target)
+    dest = check_output_directory(target, option=option)
     try:
         dest.parent.mkdir(parents=True, exist_ok=True)
         folder = AtomicFolder(dest, replace=True)

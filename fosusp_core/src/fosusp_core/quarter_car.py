@@ -341,6 +341,7 @@ def preset(name: str) -> QuarterCar:
 # ---------------------------------------------------------------------------- from a mapping (YAML)
 _TOP_KEYS = ["name", "preset", "ms", "mu", "kt", "k", "c", "inerter"]
 _INERTER_KEYS = ["b", "Ke", "lead", "kt_motor", "ke_motor", "Rm", "network"]
+_MOTOR_KEYS = ("lead", "kt_motor", "ke_motor")
 _NETWORK_KEYS = ["elements", "coefficients", "approximation"]
 _ELEMENT_KEYS = ["R1", "R2", "R3", "Ca", "a", "Lb", "b"]
 _COEFF_KEYS = ["A", "B", "C", "D", "E", "F", "G", "H", "a", "b"]
@@ -360,7 +361,7 @@ def _num(where: str, v: Any) -> float:
     return float(v)
 
 
-def from_dict(d: Mapping[str, Any]) -> QuarterCar:
+def from_dict(d: Mapping[str, Any], *, check_motor_pair: bool = True) -> QuarterCar:
     """Build a :class:`QuarterCar` from a mapping (a parsed YAML file).
 
     Keys: ``name``, ``preset`` (start from a preset), ``ms``, ``mu``, ``kt``, ``k``, ``c`` and
@@ -368,6 +369,10 @@ def from_dict(d: Mapping[str, Any]) -> QuarterCar:
     ``ke_motor``), ``Rm`` and ``network``. The network is either ``elements`` (R1, R2, R3,
     Ca, a, Lb, b of the paper's topology) or ``coefficients`` (A..H, a, b), optionally with
     ``approximation`` (wb, wh [rad/s], cells) to make it integer-order.
+
+    ``check_motor_pair=False`` accepts ``kt_motor`` and ``ke_motor`` that are not one motor's
+    (:data:`fosusp_core.inerter.KT_KE_TOLERANCE`): for a suspension kept in a recording, which
+    ran with their product whatever the split, and must stay readable.
 
     Raises
     ------
@@ -389,29 +394,34 @@ def from_dict(d: Mapping[str, Any]) -> QuarterCar:
     inerter = base.inerter if base is not None else None
     approximation = base.approximation if base is not None else None
     if "inerter" in d:
-        inerter, approximation = _inerter_from_dict(d["inerter"], inerter, approximation)
+        inerter, approximation = _inerter_from_dict(d["inerter"], inerter, approximation, check_motor_pair)
     name = str(d.get("name", base.name if base is not None else "suspension"))
     return QuarterCar(**vals, inerter=inerter, approximation=approximation, name=name)
 
 
 def _inerter_from_dict(
-    d: Any, base: MechatronicInerter | None, approximation: Mapping[str, float] | None
+    d: Any, base: MechatronicInerter | None, approximation: Mapping[str, float] | None, check_motor_pair: bool
 ) -> tuple[MechatronicInerter | None, Mapping[str, float] | None]:
     if d is None:
         return None, None
     _keys("inerter", d, _INERTER_KEYS)
     b = _num("inerter.b", d["b"]) if "b" in d else (base.b if base is not None else 0.0)
+    motor = [k for k in _MOTOR_KEYS if k in d]
+    if "Ke" in d and motor:
+        raise ParameterError(
+            f"inerter.{motor[0]}", d[motor[0]], "absent when Ke is given (Ke or lead, kt_motor, ke_motor)"
+        )
     if "Ke" in d:
         ke = _num("inerter.Ke", d["Ke"])
-    elif any(k in d for k in ("lead", "kt_motor", "ke_motor")):
-        missing = [k for k in ("lead", "kt_motor", "ke_motor") if k not in d]
+    elif motor:
+        missing = [k for k in _MOTOR_KEYS if k not in d]
         if missing:
             raise ParameterError(f"inerter.{missing[0]}", None, "given with the other motor constants")
-        ke = ke_from_motor(
-            _num("inerter.lead", d["lead"]),
-            _num("inerter.kt_motor", d["kt_motor"]),
-            _num("inerter.ke_motor", d["ke_motor"]),
-        )
+        values = [_num(f"inerter.{k}", d[k]) for k in _MOTOR_KEYS]
+        try:
+            ke = ke_from_motor(*values, check_pair=check_motor_pair)
+        except ParameterError as e:  # named by its key in the file
+            raise ParameterError(f"inerter.{e.name}", e.value, e.allowed) from e
     else:
         ke = base.Ke if base is not None else MechatronicInerter(0.0).Ke
     rm = _num("inerter.Rm", d["Rm"]) if "Rm" in d else (base.Rm if base is not None else 0.0)
