@@ -218,7 +218,7 @@ def test_corrupted_realisation_is_caught(monkeypatch: pytest.MonkeyPatch) -> Non
         return a, b, c, d
 
     g = paper_network().admittance(oustaloup_approximation(2 * np.pi * 1e-3, 2 * np.pi * 1e3, 5))
-    monkeypatch.setattr(lti.sig, "tf2ss", corrupted)
+    monkeypatch.setattr(sig, "tf2ss", corrupted)  # lti imports scipy.signal when it realises
     with pytest.raises(RealisationError, match="disagrees"):
         realise(g)
 

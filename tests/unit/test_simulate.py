@@ -139,13 +139,15 @@ def test_network_model_force_is_ke_times_current() -> None:
 
 
 def test_corrupted_network_realisation_is_caught_in_the_car_model(monkeypatch: pytest.MonkeyPatch) -> None:
-    real_tf2ss = lti.sig.tf2ss
+    import scipy.signal as sig
+
+    real_tf2ss = sig.tf2ss
 
     def corrupted(num: np.ndarray, den: np.ndarray) -> tuple[np.ndarray, ...]:
         a, b, c, d = real_tf2ss(num, den)
         return a, b * (1 + 1e-5), c, d
 
-    monkeypatch.setattr(lti.sig, "tf2ss", corrupted)
+    monkeypatch.setattr(sig, "tf2ss", corrupted)  # lti imports scipy.signal when it realises
     with pytest.raises(RealisationError):
         quarter_car_model(fo_isd())
 

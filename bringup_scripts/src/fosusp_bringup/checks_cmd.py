@@ -6,6 +6,7 @@ import argparse
 import os
 import subprocess
 import sys
+from pathlib import Path
 from typing import Any, Protocol
 
 from fosusp_bringup import project_root
@@ -101,24 +102,39 @@ def run_tests(args: argparse.Namespace) -> int:
     if rc != 0:
         return rc
     lint_targets = [str(p) for p in ("fosusp_core", "bringup_scripts", "bench_nodes", "tests") if (root / p).exists()]
-    steps: list[tuple[str, list[str]]] = [
-        ("lint", [py, "-m", "ruff", "check", *lint_targets]),
-        ("types", [py, "-m", "mypy", "--strict", *TYPED_PACKAGES]),
-    ]
-    for name, cmd in steps:
-        rc = _run(name, cmd)
-        if rc != 0:
-            print(f"fosusp test: {name} failed (exit {rc})", file=sys.stderr)
-            return rc
-    extra = [a for a in args.pytest_args if a != "--"]
-    base = [py, "-m", "pytest", "tests", "--ignore=tests/benchmarks", *extra]
-    workers = max(1, min(args.workers, os.cpu_count() or 1))
+    rc = _run("lint", [py, "-m", "ruff", "check", *lint_targets])
+    if rc != 0:
+        print(f"fosusp test: lint failed (exit {rc})", file=sys.stderr)
+        return rc
+    # mypy takes most of a minute: it checks while the tests run, and its verdict counts the same.
+    types_cmd = [py, "-m", "mypy", "--strict", *TYPED_PACKAGES]
+    print(f"fosusp test: types (alongside the tests): {' '.join(types_cmd)}", flush=True)
+    types = subprocess.Popen(types_cmd, cwd=root, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    rc_tests = _pytest(py, root, [a for a in args.pytest_args if a != "--"], args.workers)
+    out, _ = types.communicate()
+    print(f"fosusp test: types: {out.strip()}", flush=True)
+    if types.returncode != 0:
+        print(f"fosusp test: types failed (exit {types.returncode})", file=sys.stderr)
+    return rc_tests or types.returncode
+
+
+def _solo_files(root: Path) -> list[str]:
+    """The test files holding tests marked ``solo`` (the solo phase collects only these)."""
+    tests = root / "tests"
+    found = [p for p in tests.rglob("test_*.py") if "benchmarks" not in p.parts]
+    return sorted(str(p.relative_to(root)) for p in found if "pytest.mark.solo" in p.read_text(encoding="utf-8"))
+
+
+def _pytest(py: str, root: Path, extra: list[str], workers: int) -> int:
+    base = [py, "-m", "pytest", "--ignore=tests/benchmarks", *extra]
+    workers = max(1, min(workers, os.cpu_count() or 1))
     if workers == 1:
-        return _run("pytest", base)
+        return _run("pytest", [*base, "tests"])
     # Two phases: everything that holds no wall-clock bound on all cores at once (a test file stays
     # on one worker, so a module's graph is brought up once), then the `solo` tests one at a time.
-    rc = _run("pytest (parallel)", [*base, "-m", "not solo", "-n", str(workers), "--dist", "loadfile"])
-    rc_solo = _run("pytest (solo)", [*base, "-m", "solo"])
+    rc = _run("pytest (parallel)", [*base, "tests", "-m", "not solo", "-n", str(workers), "--dist", "loadfile"])
+    solo = _solo_files(root)
+    rc_solo = _run("pytest (solo)", [*base, *solo, "-m", "solo"]) if solo else 0
     if rc_solo == NO_TESTS_COLLECTED:  # e.g. `-k` chose none of them
         rc_solo = 0
     return rc or rc_solo

@@ -20,7 +20,7 @@ import math
 from dataclasses import dataclass
 from typing import Literal
 
-from fosusp_core.simulate import DEFAULT_BAND, DEFAULT_CELLS
+from fosusp_core.oustaloup import DEFAULT_BAND, DEFAULT_CELLS
 
 __all__ = [
     "ParamKind",

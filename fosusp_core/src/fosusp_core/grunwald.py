@@ -38,7 +38,6 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Literal
 
 import numpy as np
-from scipy.signal import oaconvolve  # type: ignore[import-untyped]
 
 from fosusp_core.errors import ParameterError
 from fosusp_core.quarter_car import QuarterCar
@@ -149,6 +148,8 @@ def gl_derivative(
     xs = np.asarray(x, dtype=float)
     n = xs.size
     w = gl_weights(order, _memory_samples(memory, dt, n), scheme=scheme)
+    from scipy.signal import oaconvolve  # type: ignore[import-untyped]  # 1 s to import: only when used
+
     out: NDArray[np.float64] = oaconvolve(xs, w)[:n] * dt**-order
     return out
 

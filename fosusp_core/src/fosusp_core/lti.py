@@ -33,8 +33,6 @@ from functools import cached_property
 from typing import TYPE_CHECKING, Literal
 
 import numpy as np
-import scipy.linalg as sla  # type: ignore[import-untyped]
-import scipy.signal as sig  # type: ignore[import-untyped]
 
 from fosusp_core.errors import ParameterError, RealisationError
 
@@ -252,6 +250,9 @@ def realise(
         raise ParameterError("w0", w0, "a finite frequency > 0 rad/s")
     nx, dx = g.scaled(scale).to_rational()
     nx = np.trim_zeros(nx, "f")
+    import scipy.linalg as sla  # type: ignore[import-untyped]  # imported when used: 1 s with scipy.signal
+    import scipy.signal as sig  # type: ignore[import-untyped]
+
     a, b, c, d = sig.tf2ss(nx if nx.size else np.zeros(1), np.trim_zeros(dx, "f"))
     # In x = s / w0 the model runs on the time axis tau = w0 t: d/dt = w0 d/dtau.
     a = a * scale
@@ -354,6 +355,8 @@ def discretise(ss: StateSpace, dt: float, method: DiscretisationMethod = "zoh") 
     if not (np.isfinite(dt) and dt > 0):
         raise ParameterError("dt (sample interval)", dt, "a finite number > 0 s")
     n, m = ss.n_states, ss.n_inputs
+    import scipy.linalg as sla  # imported when used
+
     if method == "zoh":
         aug = np.zeros((n + m, n + m))
         aug[:n, :n] = ss.A * dt

@@ -17,7 +17,6 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
-from scipy import signal  # type: ignore[import-untyped]
 
 from fosusp_core.errors import ParameterError
 
@@ -145,6 +144,8 @@ def welch_psd(
     a = _signal("x", x, min_len=2)
     rate = _rate(fs)
     seg = _nperseg(nperseg, a.size, rate)
+    from scipy import signal  # type: ignore[import-untyped]  # imported when used: 1 s
+
     f, p = signal.welch(a, rate, window=window, nperseg=seg, detrend=False if detrend == "none" else detrend)
     return np.asarray(f, dtype=float), np.asarray(p, dtype=float)
 
@@ -226,6 +227,8 @@ def transmissibility_h1(
     rate = _rate(fs)
     seg = _nperseg(nperseg, a.size, rate)
     kw = {"fs": rate, "window": window, "nperseg": seg}
+    from scipy import signal  # imported when used
+
     f, pxx = signal.welch(a, **kw)
     _, pyy = signal.welch(b, **kw)
     _, pxy = signal.csd(a, b, **kw)  # conj(X) Y

@@ -27,7 +27,6 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
-from scipy import signal  # type: ignore[import-untyped]
 
 from fosusp_core.errors import ParameterError
 
@@ -261,6 +260,8 @@ def _ou(n: int, fs: float, scale: float, a: float, rng: np.random.Generator) -> 
     e = rng.standard_normal(n)
     z = np.empty(n)
     z[0] = math.sqrt(var) * e[0]  # stationary start: no transient to discard
+    from scipy import signal  # type: ignore[import-untyped]  # imported when used: 1 s
+
     z[1:], _ = signal.lfilter([q], [1.0, -phi], e[1:], zi=[phi * z[0]])
     return z
 
@@ -522,6 +523,8 @@ def sine_sweep(
     n = _samples(dur, rate)
     t = np.arange(n) / rate
     # phi = -90 deg turns chirp's cosine into a sine: the sweep starts at zero displacement.
+    from scipy import signal  # imported when used: 1 s
+
     z = amp * signal.chirp(t, f0, dur, f1, method=method, phi=-90.0)
     if ramp > 0.0:
         env = np.ones(n)
@@ -554,6 +557,8 @@ def band_limited(profile: RoadProfile, f_max: float, *, order: int = 4) -> RoadP
     nyq = profile.fs / 2
     if not (math.isfinite(f_max) and 0 < f_max < nyq):
         raise ParameterError("band limit f_max", f_max, f"in (0, {nyq:g}) Hz (below Nyquist)")
+    from scipy import signal  # imported when used: 1 s
+
     sos = signal.butter(order, f_max / nyq, output="sos")
     z = signal.sosfiltfilt(sos, np.asarray(profile.z))
     return RoadProfile(

@@ -47,7 +47,7 @@ from fosusp_core.errors import ParameterError, RealisationError
 from fosusp_core.fotf import FOTF
 from fosusp_core.grunwald import DEFAULT_MEMORY, quarter_car_gl
 from fosusp_core.lti import DiscreteStateSpace, DiscretisationMethod, StateSpace, discretise, feedback, realise
-from fosusp_core.oustaloup import oustaloup_approximation
+from fosusp_core.oustaloup import DEFAULT_BAND, DEFAULT_CELLS, oustaloup_approximation
 from fosusp_core.quarter_car import INDICES, QuarterCar, frequency_response
 from fosusp_core.road import bump, road_psd
 
@@ -80,21 +80,6 @@ __all__ = [
 ]
 
 Method = Literal["foh", "zoh", "tustin", "gl", "fft"]
-
-DEFAULT_CELLS = 10
-"""Oustaloup cells per fractional element for time-domain runs of a fractional car.
-
-With :data:`DEFAULT_BAND` the approximated responses of the paper's FO-ISD are within 0.4 % of
-the exact ones over 0.1..50 Hz and its Class C RMS indices within 0.03 %; more cells no longer
-help (the error left is the band-edge roll-off), fewer cost accuracy (6 cells: 2.4 %).
-"""
-DEFAULT_BAND = (2 * np.pi * 1e-3, 2 * np.pi * 1e3)
-"""Oustaloup band [rad/s] for time-domain runs: 1 mHz .. 1 kHz.
-
-Two decades beyond the vehicle band (0.1..50 Hz) on each side, so the approximation's edge
-roll-off stays out of it. Poles above the 500 Hz Nyquist frequency are harmless: the hold
-discretisations map every pole exactly to ``exp(p dt)``.
-"""
 
 _CHECK_HZ = (1e-3, 1e3)  # where a closed-loop model is checked against the exact rational car
 _FFT_TAPER = 2.0  # [s] raised-cosine return of a record's end to its start level
