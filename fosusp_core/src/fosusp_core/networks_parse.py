@@ -58,7 +58,11 @@ from fosusp_core.networks import (
     replace_elements,
 )
 
-__all__ = ["parse_network", "network_from_mapping", "format_network", "EXAMPLE"]
+__all__ = ["parse_network", "network_from_mapping", "format_network", "EXAMPLE", "VALUE_RANGE"]
+
+VALUE_RANGE = (1e-12, 1e12)
+"""Element values a written network may hold [ohm, F, H or their fractional units]: beyond
+them the admittance's coefficients overflow or vanish in a float (C:1e300 fails to factor)."""
 
 EXAMPLE = "(Ca:0.08^0.82 || R3:246.86) + (R1:4.69 || (R2:0.15 + Lb:0.28^0.88))"
 """The paper's network as a short string, with the element names of its Table 1."""
@@ -177,6 +181,9 @@ def _make(kind: str, name: str, value: float, order: float | None, *, where: str
     quantity, unit = _QUANTITY[kind]
     if not (math.isfinite(value) and value > 0):
         raise ParameterError(f"{where} {quantity}", value, f"a finite number > 0 {unit}")
+    lo, hi = VALUE_RANGE
+    if not lo <= value <= hi:
+        raise ParameterError(f"{where} {quantity}", value, f"in {lo:g} .. {hi:g} {unit}")
     if order is not None and not (math.isfinite(order) and 0.0 < order < 2.0):
         raise ParameterError(f"{where} order", order, "in the open interval (0, 2)")
     if kind == "R":

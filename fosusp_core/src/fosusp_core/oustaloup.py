@@ -61,6 +61,8 @@ if TYPE_CHECKING:
     from fosusp_core.networks import Approximation
 
 __all__ = [
+    "BAND_RANGE",
+    "MAX_CELLS",
     "OustaloupApprox",
     "ErrorReport",
     "Method",
@@ -222,12 +224,23 @@ class OustaloupApprox:
         )
 
 
+BAND_RANGE = (1e-9, 1e9)
+"""Band edges an approximation accepts [rad/s]: the polynomial of ``cells`` factors
+``(s + w)`` overflows a float beyond ``1e9 ** 20``, and nothing physical lies outside."""
+MAX_CELLS = 20
+"""Most cells (order) of an approximation: see :data:`BAND_RANGE`."""
+
+
 def _check(mu: float, wb: float, wh: float, cells: int) -> tuple[int, float]:
     """Validate the settings; return the integer power and the fractional remainder of ``mu``."""
     if not (np.isfinite(wb) and np.isfinite(wh) and 0 < wb < wh):
         raise ApproximationError(f"band [{wb}, {wh}] rad/s is not allowed: need 0 < wb < wh, both finite")
-    if isinstance(cells, bool) or int(cells) != cells or cells < 1:
-        raise ApproximationError(f"cells = {cells!r} is not allowed: must be an integer >= 1")
+    if not (BAND_RANGE[0] <= wb and wh <= BAND_RANGE[1]):
+        raise ApproximationError(
+            f"band [{wb:g}, {wh:g}] rad/s is not allowed: must lie in {BAND_RANGE[0]:g} .. {BAND_RANGE[1]:g} rad/s"
+        )
+    if isinstance(cells, bool) or int(cells) != cells or not 1 <= cells <= MAX_CELLS:
+        raise ApproximationError(f"cells = {cells!r} is not allowed: must be an integer in 1 .. {MAX_CELLS}")
     if not np.isfinite(mu):
         raise ApproximationError(f"order mu = {mu!r} is not allowed: must be finite")
     n = int(np.floor(mu)) if mu >= 0 else int(np.ceil(mu))

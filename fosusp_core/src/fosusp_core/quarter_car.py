@@ -31,6 +31,7 @@ if TYPE_CHECKING:
     from numpy.typing import ArrayLike, NDArray
 
 __all__ = [
+    "PHYSICAL_RANGES",
     "QuarterCar",
     "Responses",
     "PeakGains",
@@ -69,10 +70,24 @@ PAPER_APPROXIMATION: Mapping[str, float] = {"wb": 1e-3, "wh": 1e3, "cells": 2}
 """The paper's Eq. 7/8 approximation: Oustaloup, 2 cells over [1e-3, 1e3] rad/s."""
 
 
+PHYSICAL_RANGES: Mapping[str, tuple[float, float]] = {
+    "ms": (0.1, 1e5),
+    "mu": (0.1, 1e5),
+    "kt": (1.0, 1e9),
+    "k": (1e-3, 1e9),
+    "c": (0.0, 1e7),
+}
+"""Ranges of the quarter car's parameters [kg, N/m, N s/m]: far beyond them (ms = 1e-9 kg,
+k = 1e300 N/m) the transfer functions overflow or lose every digit, so they are refused."""
+
+
 def _check(name: str, value: float, *, lo: float = 0.0, strict: bool = True, unit: str) -> None:
     ok = math.isfinite(value) and (value > lo if strict else value >= lo)
     if not ok:
         raise ParameterError(name, value, f"a finite number {'>' if strict else '>='} {lo:g} {unit}")
+    least, most = PHYSICAL_RANGES[name.partition(" ")[0]]
+    if not least <= value <= most:
+        raise ParameterError(name, value, f"in {least:g} .. {most:g} {unit} (a physical quarter car)")
 
 
 @dataclass(frozen=True, eq=False)
@@ -82,15 +97,15 @@ class QuarterCar:
     Parameters
     ----------
     ms : float
-        Sprung mass [kg], > 0.
+        Sprung mass [kg], 0.1 .. 1e5 (:data:`PHYSICAL_RANGES`).
     mu : float
-        Unsprung mass [kg], > 0.
+        Unsprung mass [kg], 0.1 .. 1e5.
     kt : float
-        Tyre stiffness [N/m], > 0.
+        Tyre stiffness [N/m], 1 .. 1e9.
     k : float
-        Suspension spring stiffness [N/m], > 0.
+        Suspension spring stiffness [N/m], 1e-3 .. 1e9.
     c : float
-        Suspension damping [N s/m], >= 0.
+        Suspension damping [N s/m], 0 .. 1e7.
     inerter : MechatronicInerter or None
         The mechatronic inerter in parallel with spring and damper; ``None`` = passive strut.
     approximation : dict or None
