@@ -44,7 +44,7 @@ from typing import Any
 
 from fosusp_core.contract import BENCH, RUN_DIR, SUSPENSION
 from fosusp_core.errors import FosuspError, ParameterError, UnknownKeyError, YamlError
-from fosusp_core.run_spec import run_spec_from_dict
+from fosusp_core.run_spec import MAX_SPEED, run_spec_from_dict
 from fosusp_core.yaml_files import YamlDocument, read_yaml_file
 
 __all__ = [
@@ -248,6 +248,8 @@ def _speeds(at: _Where, where: _KeyPath, raw: object) -> tuple[float, ...]:
     for i, v in enumerate(out):
         if v <= 0:
             raise at.fail((*where, i), f"{dotted((*where, i))} = {v:g} is not allowed: must be > 0 m/s")
+        if v > MAX_SPEED:
+            raise at.fail((*where, i), f"{dotted((*where, i))} = {v:g} is not allowed: must be <= {MAX_SPEED:g} m/s")
     return out
 
 

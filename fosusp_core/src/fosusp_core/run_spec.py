@@ -28,6 +28,7 @@ if TYPE_CHECKING:
 __all__ = [
     "RUN_KINDS",
     "MAX_RUN_SECONDS",
+    "MAX_SPEED",
     "RunSpec",
     "run_spec_from_dict",
     "run_spec_from_yaml",
@@ -43,6 +44,12 @@ The actuator plans a whole run before it starts (several arrays of every sample)
 the highest bench rate (10 kHz) is 36 M samples, about 0.3 GB each; a longer one would exhaust
 the memory instead of being refused.
 """
+
+MAX_SPEED = 1000.0
+"""Fastest vehicle speed a run, a campaign or ``fosusp simulate`` may ask for [m/s].
+
+Beyond any vehicle, yet above the speeds whose roads the actuator's limits refuse at run time
+(400 m/s is such a run, recorded as refused); far beyond it 1e300 m/s overflows the road's PSD."""
 
 _RUN_KEYS = {
     "iso8608": {"type", "class", "speed", "duration", "seed", "method"},
@@ -177,7 +184,7 @@ def run_spec_from_dict(d: object) -> RunSpec:
                 raise ParameterError(f"road.{key}", None, "given")
         iso_level(str(road["class"]))
         out["class"] = str(road["class"]).strip().upper()
-        out["speed"] = _spec_number("road.speed", road["speed"], "m/s")
+        out["speed"] = _spec_number("road.speed", road["speed"], "m/s", hi=MAX_SPEED)
         out["duration"] = _spec_number("road.duration", road["duration"], "s", hi=MAX_RUN_SECONDS)
         seed = road.get("seed", 0)
         if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
@@ -191,7 +198,7 @@ def run_spec_from_dict(d: object) -> RunSpec:
         for key, unit, lo, strict, hi in (
             ("height", "m", None, True, None),
             ("length", "m", 0.0, True, None),
-            ("speed", "m/s", 0.0, True, None),
+            ("speed", "m/s", 0.0, True, MAX_SPEED),
             ("lead_in", "s", 0.0, False, MAX_RUN_SECONDS),
             ("duration", "s", 0.0, True, MAX_RUN_SECONDS),
         ):
@@ -202,7 +209,7 @@ def run_spec_from_dict(d: object) -> RunSpec:
             raise ParameterError("road.path", road.get("path"), "the path of a CSV file (time [s], displacement [m])")
         out["path"] = road["path"]
         if "speed" in road:
-            out["speed"] = _spec_number("road.speed", road["speed"], "m/s", strict=False)
+            out["speed"] = _spec_number("road.speed", road["speed"], "m/s", strict=False, hi=MAX_SPEED)
     band = d.get("band_limit")
     ramps = [d.get(k) for k in ("ramp_in", "ramp_out")]
     return RunSpec(

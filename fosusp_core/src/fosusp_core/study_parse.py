@@ -51,6 +51,7 @@ from fosusp_core.errors import ParameterError, UnknownKeyError
 from fosusp_core.parameter_paths import known_parameters, network_parameter_paths, parameter_value
 from fosusp_core.quarter_car import INDICES, QuarterCar
 from fosusp_core.road import iso_level
+from fosusp_core.run_spec import MAX_SPEED
 from fosusp_core.study import (
     BOUNDS_ONLY,
     OBJECTIVES,
@@ -282,8 +283,8 @@ def study_from_dict(
     road_class = str(road.get("class", "C")).strip().upper()
     iso_level(road_class)
     speed = _num("road.speed", road.get("speed", 20.0))
-    if not (math.isfinite(speed) and speed > 0):
-        raise ParameterError("road.speed", speed, "a finite number > 0 m/s")
+    if not (math.isfinite(speed) and 0 < speed <= MAX_SPEED):
+        raise ParameterError("road.speed", speed, f"a finite number > 0 m/s and <= {MAX_SPEED:g} m/s")
     raw_params = _mapping("parameters", d.get("parameters", {}))
     known = known_parameters(car)
     params: list[Parameter] = []
