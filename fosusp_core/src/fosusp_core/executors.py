@@ -292,8 +292,8 @@ class DaskExecutor:
         elif scheduler is not None:
             try:
                 self._client = distributed.Client(scheduler, timeout=timeout)
-            except (OSError, TimeoutError) as err:
-                msg = f"a reachable Dask scheduler ({' '.join(str(err).split())})"
+            except (OSError, TimeoutError, ValueError) as err:  # ValueError: not an address at all
+                msg = f"a reachable Dask scheduler address such as tcp://HOST:PORT ({' '.join(str(err).split())})"
                 raise ParameterError("scheduler", scheduler, msg) from err
             self._where = scheduler
         else:
