@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 from collections.abc import Sequence
+from typing import NoReturn
 
 from fosusp_bringup import checks_cmd, demo_cmd, simulate_cmd
 
@@ -16,10 +17,19 @@ suspensions. All quantities are SI (m, s, kg, N, ohm, F, H) unless a name says o
 """
 
 
+class _Parser(argparse.ArgumentParser):
+    """An argparse parser whose usage errors are two lines: the error, then where help is.
+
+    The full usage block argparse prints would bury the one line that says what was wrong;
+    sub-parsers inherit this class through ``add_subparsers``.
+    """
+
+    def error(self, message: str) -> NoReturn:
+        self.exit(EXIT_USAGE, f"{self.prog}: error: {message}\n(see '{self.prog} --help')\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
-        prog="fosusp", description=_DESCRIPTION, formatter_class=argparse.RawDescriptionHelpFormatter
-    )
+    parser = _Parser(prog="fosusp", description=_DESCRIPTION, formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
     for module in _command_modules():
