@@ -20,6 +20,8 @@ from fosusp_core.atomic_files import AtomicFolder
 from fosusp_core.errors import BagWriteError, FosuspError
 from fosusp_core.yaml_files import dump_yaml
 
+from fosusp_bringup.fileio import OutputError, check_creatable
+
 if TYPE_CHECKING:
     import pyarrow as pa  # type: ignore[import-untyped]
     from fosusp_core.records import RecoveryReport, RunData, Samples, TopicArrays
@@ -284,6 +286,14 @@ def _report_json(r: RecoveryReport) -> dict[str, Any]:
 def run_recover(args: argparse.Namespace) -> int:
     from fosusp_core.records import recover
 
+    if args.out is not None:  # a bad --out is bad input (exit 2), found before the bag is read
+        out = Path(args.out)
+        if out.exists() or out.is_symlink():
+            return _fail("recover", f"--out {out}: exists already; choose a new folder for the recovered bag")
+        try:
+            check_creatable(out)
+        except OutputError as e:
+            return _fail("recover", str(e))
     try:
         report = recover(args.bag, out=args.out)
     except BagWriteError as e:

@@ -29,6 +29,7 @@ __all__ = [
     "atomic_write_text",
     "atomic_directory",
     "check_output_directory",
+    "check_creatable",
 ]
 
 _SUSPENSION = "suspension parameters (ms, mu, kt, k, c, ...)"
@@ -170,6 +171,37 @@ def check_output_directory(
             raise OutputError(f"{dest}: exists and is not a folder")
         if any(dest.iterdir()) and not (dest / marker).is_file():
             raise OutputError(f"{dest}: exists and holds files that are not {what}; choose another {option}")
+    check_creatable(dest, option=option)
+    return dest
+
+
+def check_creatable(target: str | os.PathLike[str], *, option: str = "--out") -> Path:
+    """Raise :class:`OutputError` unless ``target`` (a file or folder) can be made or written.
+
+    Checked before any work: the nearest existing ancestor of ``target`` must be a folder
+    this process may write into, so that a path under a regular file (``notes.txt/out``) or
+    into a read-only folder is refused in one line rather than after the computation.
+
+    Parameters
+    ----------
+    target : path-like
+        The output path, existing or not.
+    option : str
+        The command-line option that named it, for the message.
+
+    Raises
+    ------
+    OutputError
+        One line naming ``option``, ``target`` and the ancestor that stops it.
+    """
+    dest = Path(target)
+    probe = dest if dest.exists() else dest.parent
+    while not probe.exists() and probe != probe.parent:
+        probe = probe.parent
+    if not probe.is_dir():
+        raise OutputError(f"{option} {dest}: {probe} is a file, not a folder")
+    if not os.access(probe, os.W_OK):
+        raise OutputError(f"{option} {dest}: folder {probe} is not writable")
     return dest
 
 

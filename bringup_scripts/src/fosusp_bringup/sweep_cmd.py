@@ -29,6 +29,7 @@ from fosusp_core.study import Grid, Random, Study, Values
 from fosusp_core.study_parse import load_study
 from fosusp_core.sweep import SweepResult, evaluate_point, run_study
 
+from fosusp_bringup.fileio import OutputError, check_creatable
 from fosusp_bringup.network_check import warn_study
 
 if TYPE_CHECKING:
@@ -144,8 +145,16 @@ def _executor(cmd: str, args: argparse.Namespace) -> Executor | None:
         return None
 
 
-def _out_dir(args: argparse.Namespace) -> Path:
-    out: Path = args.out if args.out is not None else Path(args.study).resolve().parent
+def _out_dir(args: argparse.Namespace) -> Path | None:
+    """The output folder, or ``None`` (said on stderr) if nothing could be written there."""
+    out: Path = Path(args.out) if args.out is not None else Path(args.study).resolve().parent
+    try:
+        if out.exists() and not out.is_dir():
+            raise OutputError(f"--out {out}: is a file, expected a folder (new or existing)")
+        check_creatable(out)
+    except OutputError as err:
+        _say(args.command, str(err))
+        return None
     return out
 
 
@@ -204,6 +213,8 @@ def run_sweep(args: argparse.Namespace) -> int:
         return EXIT_USAGE
     stem = Path(args.study).stem
     out = _out_dir(args)
+    if out is None:
+        return EXIT_USAGE
     path = out / f"{stem}.results.{args.format}"
     ex = _executor(cmd, args)
     if ex is None:
@@ -260,8 +271,9 @@ def run_optimize(args: argparse.Namespace) -> int:
     except FosuspError as err:
         _say(cmd, f"{args.study}: {err}")
         return EXIT_USAGE
-    ex = _executor(cmd, args)
-    if ex is None:
+    out = _out_dir(args)
+    ex = None if out is None else _executor(cmd, args)
+    if out is None or ex is None:
         return EXIT_USAGE
     where = ex.name
     bar = _Bar(f"{study.name} (DE runs)", "run", enabled=not args.no_progress)
@@ -275,7 +287,7 @@ def run_optimize(args: argparse.Namespace) -> int:
     finally:
         bar.close()
         ex.close()
-    stem, out = Path(args.study).stem, _out_dir(args)
+    stem = Path(args.study).stem
     front_path = out / f"{stem}.front.{args.format}"
     store_for(front_path).save(res.front)
     store_for(out / f"{stem}.evaluated.{args.format}").save(res.evaluated)
@@ -340,6 +352,8 @@ def run_tolerance(args: argparse.Namespace) -> int:
         _say(cmd, f"--sobol = {args.sobol} is not allowed: must be a power of 2 >= 16")
         return EXIT_USAGE
     stem, out = Path(args.study).stem, _out_dir(args)
+    if out is None:
+        return EXIT_USAGE
     path = out / f"{stem}.results.{args.format}"
     ex = _executor(cmd, args)
     if ex is None:

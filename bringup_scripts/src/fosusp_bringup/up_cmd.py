@@ -21,12 +21,14 @@ import time
 from pathlib import Path
 from typing import Any
 
+from fosusp_core.errors import FosuspError
 from fosusp_core.metrics import rms
 from fosusp_core.quarter_car import INDICES, UNITS
+from fosusp_core.run_spec import run_spec_from_dict
 from fosusp_core.yaml_files import dump_yaml
 
 from fosusp_bringup import project_root
-from fosusp_bringup.fileio import ConfigError, read_yaml
+from fosusp_bringup.fileio import ConfigError, OutputError, check_creatable, read_yaml
 from fosusp_bringup.graph import Graph
 from fosusp_bringup.graph_config import GraphConfig, load_config
 from fosusp_bringup.graph_error import GraphError
@@ -110,6 +112,10 @@ def _spec_text(path: Path) -> str:
         key, a value YAML 1.1 reads otherwise, ...) or holds no mapping.
     """
     data, _ = read_yaml(path, mapping_of="run settings with a 'road' key")
+    try:  # refused here, before a node starts, rather than by the actuator once the graph is up
+        run_spec_from_dict(data)
+    except FosuspError as e:
+        raise ConfigError(f"{path}: {e}") from e
     road = data.get("road")
     if isinstance(road, dict) and isinstance(road.get("path"), str) and not Path(road["path"]).is_absolute():
         road["path"] = str((path.parent / road["path"]).resolve())  # relative to the spec file
@@ -245,8 +251,9 @@ def run(args: argparse.Namespace) -> int:
         spec = _spec_text(args.run) if args.run is not None else None
         # Emulation is checked before any hardware is touched: the refusal needs no driver.
         out = args.run_dir if args.run_dir is not None else config.run_dir()
+        check_creatable(out, option="--run-dir")
         session = BenchSession(config, out=out, bench=bench, emulate=args.emulate)
-    except (ConfigError, GraphError) as e:
+    except (ConfigError, OutputError, GraphError) as e:
         print(f"fosusp up: {e}", file=sys.stderr)
         return EXIT_BAD_INPUT
     if bench is not None:

@@ -43,6 +43,8 @@ import numpy as np
 from fosusp_core.contract import CIRCUIT_STATE_TOPIC, PORT_TOPIC
 from fosusp_core.quarter_car import UNIT_SUFFIX
 
+from fosusp_bringup.fileio import OutputError, check_creatable
+
 __all__ = ["register", "run", "validate", "spectral_segment", "MIN_BINS", "MIN_SEGMENTS"]
 
 COHERENCE_MIN = 0.9
@@ -280,6 +282,10 @@ def _plot_folder(path: Path) -> str:
         return f"--plot {path}: is a file; --plot takes a folder and writes {', '.join(PLOT_FILES)} into it"
     if not path.exists() and path.suffix.lower() == ".png":
         return f"--plot {path}: --plot takes a folder (it writes {', '.join(PLOT_FILES)} into it), not a PNG name"
+    try:
+        check_creatable(path, option="--plot")
+    except OutputError as e:
+        return str(e)
     return ""
 
 
@@ -314,6 +320,8 @@ def run(args: argparse.Namespace) -> int:
 
     if args.plot is not None and _plot_folder(args.plot):
         return _fail(_plot_folder(args.plot))
+    if not (math.isfinite(args.coherence) and 0.0 <= args.coherence <= 1.0):
+        return _fail(f"--coherence = {args.coherence!r} is not allowed: must be 0 .. 1")
     try:
         data = read_run(args.bag)
         if data.samples is None or len(data.samples) < 2:
@@ -327,8 +335,6 @@ def run(args: argparse.Namespace) -> int:
                 spec += " (kept in the bag)"
         else:
             car = car_from_spec(str(spec))
-        if not (math.isfinite(args.coherence) and 0.0 <= args.coherence <= 1.0):
-            return _fail(f"--coherence = {args.coherence!r} is not allowed: must be 0 .. 1")
         verdict = warn_if_not_passive("validate", car, str(spec))
         out, arrays = validate(data, car, args.discard, coherence=args.coherence)
     except (FosuspError, OSError, ValueError) as e:
