@@ -110,6 +110,13 @@ def _fail(message: str) -> int:
     return EXIT_BAD_INPUT
 
 
+RATE_RANGE = (10.0, 1e5)
+"""Loop sample rates ``--rate`` accepts [Hz]: a control loop's, where the hold and the delay in
+samples stay representable (1e300 Hz overflows the hold's powers)."""
+MAX_DRIVE_BANDWIDTH_HZ = 1e6
+"""Largest ``--drive-bandwidth`` [Hz]; a current loop faster than this is ideal (0) for the loop."""
+
+
 def _number(option: str, text: str, unit: str, *, positive: bool = False) -> float:
     """``text`` as a finite number (> 0 or >= 0); ``ValueError`` with a one-line message."""
     try:
@@ -164,7 +171,16 @@ def run_check(args: argparse.Namespace) -> int:
             raise ValueError("--delay SECONDS is required: the loop delay beyond the sample hold [s], >= 0")
         delay = _number("--delay", args.delay, "s")
         rate = _number("--rate", args.rate, "Hz", positive=True)
+        if not RATE_RANGE[0] <= rate <= RATE_RANGE[1]:
+            raise ValueError(
+                f"--rate = {args.rate!r} is not allowed: must be in {RATE_RANGE[0]:g} .. {RATE_RANGE[1]:g} Hz"
+            )
         fc = _number("--drive-bandwidth", args.drive_bandwidth, "Hz")
+        if fc > MAX_DRIVE_BANDWIDTH_HZ:
+            raise ValueError(
+                f"--drive-bandwidth = {args.drive_bandwidth!r} is not allowed: "
+                f"must be in 0 .. {MAX_DRIVE_BANDWIDTH_HZ:g} Hz (0 = ideal)"
+            )
         band = _band(args.band, rate)
         _check_plot_path(args.plot)
         car, source = _car(args)

@@ -13,6 +13,7 @@ from typing import Any
 from fosusp_core.errors import FosuspError
 from fosusp_core.quarter_car import GAIN_UNITS, INDICES, LABELS, PRESETS, UNITS, QuarterCar, preset
 from fosusp_core.road import ISO8608_LEVELS
+from fosusp_core.run_spec import MAX_SPEED
 from fosusp_core.simulate import BUMP_LEAD_IN
 
 from fosusp_bringup.evaluate import (
@@ -62,14 +63,25 @@ examples:
 """
 
 
+# Physical ranges of the road options: beyond them the exact integrals and the bump's time
+# history overflow (1e300 m/s) or resolve nothing (a 1e-300 m bump), so they are refused up front.
+SPEED_RANGE = (0.1, MAX_SPEED)
+"""Vehicle speeds accepted by ``--speeds`` and ``--bump-speed`` [m/s]."""
+BUMP_HEIGHT_RANGE = (1e-4, 0.5)
+"""Bump heights accepted by ``--bump-height`` [m]."""
+BUMP_LENGTH_RANGE = (0.01, 100.0)
+"""Bump lengths accepted by ``--bump-length`` [m]."""
+
+
 def parse_speeds(text: str) -> tuple[float, ...]:
     """``"10,20,30"`` -> ``(10.0, 20.0, 30.0)`` [m/s]; argparse type, so errors are usage errors."""
     try:
         speeds = tuple(float(p) for p in text.split(",") if p.strip())
     except ValueError:
         raise argparse.ArgumentTypeError(f"{text!r} is not a comma-separated list of speeds in m/s") from None
-    if not speeds or any(not (0 < v < float("inf")) for v in speeds):
-        raise argparse.ArgumentTypeError(f"{text!r}: every speed must be a finite number > 0 m/s")
+    lo, hi = SPEED_RANGE
+    if not speeds or any(not (lo <= v <= hi) for v in speeds):
+        raise argparse.ArgumentTypeError(f"{text!r}: every speed must be a number in {lo:g} .. {hi:g} m/s")
     if len(set(speeds)) != len(speeds):
         raise argparse.ArgumentTypeError(f"{text!r}: a speed is given twice")
     return speeds
@@ -82,14 +94,16 @@ def _road_class(text: str) -> str:
     return key
 
 
-def _positive(unit: str) -> Any:
+def _in_range(lo: float, hi: float, unit: str) -> Any:
+    """An argparse type: a number in ``lo .. hi`` [unit] (NaN and the infinities are outside)."""
+
     def parse(text: str) -> float:
         try:
             v = float(text)
         except ValueError:
             raise argparse.ArgumentTypeError(f"{text!r} is not a number in {unit}") from None
-        if not (0 < v < float("inf")):
-            raise argparse.ArgumentTypeError(f"{text!r} must be a finite number > 0 {unit}")
+        if not (lo <= v <= hi):
+            raise argparse.ArgumentTypeError(f"{text!r} must be a number in {lo:g} .. {hi:g} {unit}")
         return v
 
     return parse
@@ -116,21 +130,21 @@ def add_study_options(p: argparse.ArgumentParser, *, defaults: Scenario | None =
     )
     p.add_argument(
         "--bump-height",
-        type=_positive("m"),
+        type=_in_range(*BUMP_HEIGHT_RANGE, "m"),
         default=d.bump.height,
         metavar="M",
         help=f"height of the 1 - cos bump [m] (default: {d.bump.height:g})",
     )
     p.add_argument(
         "--bump-length",
-        type=_positive("m"),
+        type=_in_range(*BUMP_LENGTH_RANGE, "m"),
         default=d.bump.length,
         metavar="M",
         help=f"length of the bump along the road [m] (default: {d.bump.length:g})",
     )
     p.add_argument(
         "--bump-speed",
-        type=_positive("m/s"),
+        type=_in_range(*SPEED_RANGE, "m/s"),
         default=d.bump.speed,
         metavar="V",
         help=f"vehicle speed over the bump [m/s] (default: {d.bump.speed:g})",

@@ -28,8 +28,8 @@ from fosusp_core.integer_order import ElementRealisation, approximate_element, i
 from fosusp_core.netlist import spice_deck
 from fosusp_core.network_passivity import check_network, check_rational
 from fosusp_core.networks import Element, FracCapacitor, FracInductor, Network, admittance_at, is_fractional
-from fosusp_core.networks_parse import EXAMPLE, format_network, network_from_mapping, parse_network
-from fosusp_core.oustaloup import METHODS
+from fosusp_core.networks_parse import EXAMPLE, VALUE_RANGE, format_network, network_from_mapping, parse_network
+from fosusp_core.oustaloup import BAND_RANGE, MAX_CELLS, METHODS
 from fosusp_core.preferred_values import SERIES_NAMES
 from fosusp_core.rounded_networks import build_notes, round_network, round_to_series
 from fosusp_core.synthesis import VERIFY_BAND, Realisation, Synthesis, synthesize
@@ -173,9 +173,13 @@ def _settings(args: argparse.Namespace) -> dict[str, Any]:
     wb, wh = _number("--wb", args.wb), _number("--wh", args.wh)
     if not wb < wh:
         raise _BadInput(f"--wb {args.wb} / --wh {args.wh} is not allowed: need wb < wh [rad/s]")
+    lo, hi = BAND_RANGE
+    for option, text, v in (("--wb", args.wb, wb), ("--wh", args.wh, wh)):
+        if not lo <= v <= hi:
+            raise _BadInput(f"{option} = {text!r} is not allowed: must be in {lo:g} .. {hi:g} rad/s")
     cells = _number("--cells", args.cells, positive=False)
-    if cells != int(cells) or cells < 1:
-        raise _BadInput(f"--cells = {args.cells!r} is not allowed: must be an integer >= 1")
+    if cells != int(cells) or not 1 <= cells <= MAX_CELLS:
+        raise _BadInput(f"--cells = {args.cells!r} is not allowed: must be an integer in 1 .. {MAX_CELLS}")
     out = {"method": args.method, "wb": wb, "wh": wh, "cells": int(cells)}
     out.update(b=_number("--b", args.b), d=_number("--d", args.d))
     return out
@@ -452,6 +456,8 @@ def _element_from_args(args: argparse.Namespace) -> Element:
         return net
     mu = _number("--mu", args.mu, positive=False)
     gain = _number("--gain", args.gain)
+    if not VALUE_RANGE[0] <= gain <= VALUE_RANGE[1]:
+        raise _BadInput(f"--gain = {args.gain!r} is not allowed: must be in {VALUE_RANGE[0]:g} .. {VALUE_RANGE[1]:g}")
     if not (-2 < mu < 2) or mu == round(mu):
         raise _BadInput(f"--mu = {args.mu!r} is not allowed: must be in (-2, 2) and not an integer")
     return FracCapacitor(gain, mu, "Ca") if mu > 0 else FracInductor(1.0 / gain, -mu, "Lb")
