@@ -161,7 +161,7 @@ BAD = [
         ["synthesize", EXAMPLE, "--series", "E7"],
         "--series = 'E7' is not allowed: must be one of E6, E12, E24, E48, E96",
     ),
-    (["synthesize", EXAMPLE, "--cells", "0"], "--cells = '0' is not allowed: must be an integer >= 1"),
+    (["synthesize", EXAMPLE, "--cells", "0"], "--cells = '0' is not allowed: must be an integer in 1 .. 20"),
     (["synthesize", EXAMPLE, "--wb", "-1"], "--wb = '-1' is not allowed: must be a finite number > 0"),
     (["synthesize", EXAMPLE, "--num", "1", "--den", "1"], "give exactly one input"),
     (["synthesize", "C:0.1^2.5"], "order = 2.5 is not allowed: must be in the open interval (0, 2)"),
