@@ -94,6 +94,10 @@ def _road_class(text: str) -> str:
     return key
 
 
+def _span(limits: tuple[float, float]) -> str:
+    return f"{limits[0]:g} .. {limits[1]:g}"
+
+
 def _in_range(lo: float, hi: float, unit: str) -> Any:
     """An argparse type: a number in ``lo .. hi`` [unit] (NaN and the infinities are outside)."""
 
@@ -125,7 +129,7 @@ def add_study_options(p: argparse.ArgumentParser, *, defaults: Scenario | None =
         type=parse_speeds,
         default=d.speeds,
         metavar="V1,V2,...",
-        help="vehicle speeds for the RMS indices [m/s], comma-separated "
+        help=f"vehicle speeds for the RMS indices [m/s], comma-separated, each {_span(SPEED_RANGE)} "
         f"(default: {','.join(f'{v:g}' for v in d.speeds)})",
     )
     p.add_argument(
@@ -133,21 +137,21 @@ def add_study_options(p: argparse.ArgumentParser, *, defaults: Scenario | None =
         type=_in_range(*BUMP_HEIGHT_RANGE, "m"),
         default=d.bump.height,
         metavar="M",
-        help=f"height of the 1 - cos bump [m] (default: {d.bump.height:g})",
+        help=f"height of the 1 - cos bump [m], {_span(BUMP_HEIGHT_RANGE)} (default: {d.bump.height:g})",
     )
     p.add_argument(
         "--bump-length",
         type=_in_range(*BUMP_LENGTH_RANGE, "m"),
         default=d.bump.length,
         metavar="M",
-        help=f"length of the bump along the road [m] (default: {d.bump.length:g})",
+        help=f"length of the bump along the road [m], {_span(BUMP_LENGTH_RANGE)} (default: {d.bump.length:g})",
     )
     p.add_argument(
         "--bump-speed",
         type=_in_range(*SPEED_RANGE, "m/s"),
         default=d.bump.speed,
         metavar="V",
-        help=f"vehicle speed over the bump [m/s] (default: {d.bump.speed:g})",
+        help=f"vehicle speed over the bump [m/s], {_span(SPEED_RANGE)} (default: {d.bump.speed:g})",
     )
 
 

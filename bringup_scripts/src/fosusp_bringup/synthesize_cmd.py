@@ -94,10 +94,14 @@ def _add_common(p: argparse.ArgumentParser) -> None:
     g.add_argument(
         "--method", default="oustaloup", metavar="M", help=f"one of {', '.join(METHODS)} (default: oustaloup)"
     )
-    g.add_argument("--wb", default="1e-3", metavar="W", help="lower band edge [rad/s] (default: 1e-3)")
-    g.add_argument("--wh", default="1e3", metavar="W", help="upper band edge [rad/s] (default: 1e3)")
+    band = f"{BAND_RANGE[0]:g} .. {BAND_RANGE[1]:g}"
+    g.add_argument("--wb", default="1e-3", metavar="W", help=f"lower band edge [rad/s], {band} (default: 1e-3)")
+    g.add_argument("--wh", default="1e3", metavar="W", help=f"upper band edge [rad/s], {band} (default: 1e3)")
     g.add_argument(
-        "--cells", default="2", metavar="M", help="cells / order of the approximation (default: 2, the paper's)"
+        "--cells",
+        default="2",
+        metavar="M",
+        help=f"cells / order of the approximation, 1 .. {MAX_CELLS} (default: 2, the paper's)",
     )
     g.add_argument("--b", default="10", metavar="B", help="refined Oustaloup weight b (default: 10)")
     g.add_argument("--d", default="9", metavar="D", help="refined Oustaloup weight d (default: 9)")
