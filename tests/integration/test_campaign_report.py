@@ -279,7 +279,7 @@ def test_headless_browser_renders_tables_and_decodes_images(report: Path, tmp_pa
 def test_validate_model_matches_the_simulated_rig(campaign: tuple[Path, dict[str, str]], tmp_path: Path) -> None:
     out, env = campaign
     bag = out / "bags" / "integer_isd_v15_r0"
-    plot = tmp_path / "val.png"
+    plot = tmp_path / "plots"
     proc = _fosusp(env, "validate", str(bag), "--coherence", "0.5", "--plot", str(plot), "--json", timeout=60)
     assert proc.returncode == 0, proc.stderr
     j = json.loads(proc.stdout)
@@ -291,7 +291,7 @@ def test_validate_model_matches_the_simulated_rig(campaign: tuple[Path, dict[str
         assert abs(j[f"{k}_rms_error_pct"]) < 0.5, (k, j)
     # A 1 s window: too short for a spectral comparison, and it says so.
     assert j["h1_bins_compared"] == 0 and j["spectral_note"].startswith("too short for a spectral comparison"), j
-    assert plot.is_file() and plot.with_name("val_h1.png").is_file()
+    assert sorted(p.name for p in plot.iterdir()) == ["h1.png", "psd.png"]
     # The wrong strut on the model: the error shows.
     wrong = _fosusp(env, "validate", str(bag), "--suspension", "preset:passive", "--json", timeout=60)
     assert wrong.returncode == 0, wrong.stderr
