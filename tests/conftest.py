@@ -40,33 +40,6 @@ def pytest_configure(config: pytest.Config) -> None:
     )
 
 
-_SLOW_FIRST = (
-    "integration/test_identify_graph.py",
-    "integration/test_emulation_guard.py",
-    "integration/test_campaign_report.py",
-    "integration/test_graph_hil.py",
-    "integration/test_session.py",
-    "unit/test_nidaqmx_clocks.py",
-    "unit/test_cli.py",
-    "integration/test_campaign_run.py",
-    "integration/test_recorder.py",
-    "integration/test_graph_cli.py",
-)
-"""The slowest test files (about 40-160 s each), started first so that the parallel phase does not
-end with one worker on a long file while the other waits. Only the order depends on it."""
-
-
-def pytest_collection_modifyitems(session: pytest.Session, config: pytest.Config, items: list[pytest.Item]) -> None:
-    rank = {name: i for i, name in enumerate(_SLOW_FIRST)}
-    here = Path(__file__).parent
-
-    def key(item: pytest.Item) -> tuple[int, bool]:
-        name = item.path.relative_to(here).as_posix() if item.path.is_relative_to(here) else ""
-        return rank.get(name, len(rank)), "integration" not in item.path.parts
-
-    items.sort(key=key)  # stable: a file's tests stay together and in order
-
-
 def worker_domains() -> tuple[int, int]:
     """The ROS domains this pytest-xdist worker draws from: a share of 1..101 of its own.
 

@@ -131,10 +131,8 @@ def _pytest(py: str, root: Path, extra: list[str], workers: int) -> int:
     if workers == 1:
         return _run("pytest", [*base, "tests"])
     # Two phases: everything that holds no wall-clock bound on all cores at once (a test file stays
-    # on one worker, so a module's graph is brought up once; files go out in collection order, the
-    # slowest first: tests/conftest.py), then the `solo` tests one at a time.
-    parallel = ["-m", "not solo", "-n", str(workers), "--dist", "loadfile", "--no-loadscope-reorder"]
-    rc = _run("pytest (parallel)", [*base, "tests", *parallel])
+    # on one worker, so a module's graph is brought up once), then the `solo` tests one at a time.
+    rc = _run("pytest (parallel)", [*base, "tests", "-m", "not solo", "-n", str(workers), "--dist", "loadfile"])
     solo = _solo_files(root)
     rc_solo = _run("pytest (solo)", [*base, *solo, "-m", "solo"]) if solo else 0
     if rc_solo == NO_TESTS_COLLECTED:  # e.g. `-k` chose none of them
