@@ -54,6 +54,7 @@ def _record(tmp: Path) -> Path:
     return bag
 
 
+@pytest.mark.solo  # played at twice bench rate on the wall clock: a loaded machine lets the model fall behind
 def test_replayed_samples_give_the_recorded_circuit_states(tmp_path: Path) -> None:
     bag = _record(tmp_path)
     recorded = read_run(bag, topics=[DAQ_TOPIC, CIRCUIT_TOPIC])
