@@ -30,6 +30,7 @@ import pyarrow.csv as pcsv
 import pyarrow.parquet as pq
 import pytest
 import yaml
+from cli_inprocess import run_fosusp  # tests/cli_inprocess.py
 from fosusp_bringup import replay_cmd
 from fosusp_bringup.cli import main
 from fosusp_core.metrics import rms
@@ -82,6 +83,9 @@ def bag(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, dict[str, np.nd
 
 
 def run_cli(*args: str | Path, preexec: Callable[[], None] | None = None) -> subprocess.CompletedProcess[str]:
+    """``fosusp ARGS``: in this process, or as a real subprocess when ``preexec`` must limit it."""
+    if preexec is None:
+        return run_fosusp(*args)
     return subprocess.run(
         [sys.executable, "-m", "fosusp_bringup", *map(str, args)],
         cwd=ROOT,

@@ -1,4 +1,7 @@
-"""The ``fosusp simulate`` and ``fosusp demo`` commands, run as real subprocesses.
+"""The ``fosusp simulate`` and ``fosusp demo`` commands.
+
+The demo, which brings up the graph, and the launcher script run as real subprocesses; the
+other command lines run in this process through the CLI's ``main`` (``tests/cli_inprocess.py``).
 
 Numbers printed by the CLI are checked against the core called in this process: the CLI must
 add presentation only, never physics of its own.
@@ -14,6 +17,7 @@ import time
 from pathlib import Path
 
 import pytest
+from cli_inprocess import run_fosusp  # tests/cli_inprocess.py
 from fosusp_bringup.evaluate import BUMP_METHOD
 from fosusp_core.metrics import improvement
 from fosusp_core.quarter_car import (
@@ -34,6 +38,7 @@ GAIN_SUFFIX = {"body_acc": "m_s2_per_m", "working_space": "m_per_m", "tyre_load"
 
 
 def run_cli(*args: str | Path, timeout: float = 300) -> subprocess.CompletedProcess[str]:
+    """``fosusp ARGS`` as a real ``python -m fosusp_bringup`` subprocess."""
     env = {**os.environ, "FOSUSP_ROOT": str(ROOT)}
     return subprocess.run(
         [sys.executable, "-m", "fosusp_bringup", *map(str, args)],
@@ -66,7 +71,7 @@ def test_example_configs_exist_and_match_the_presets() -> None:
 
 
 def test_simulate_help_explains_options_with_units_and_defaults() -> None:
-    r = run_cli("simulate", "--help")
+    r = run_fosusp("simulate", "--help")
     assert r.returncode == 0, r.stderr
     text = " ".join(r.stdout.split())  # argparse wraps to the terminal width
     for option in ("--preset", "--road-class", "--speeds", "--bump-height", "--bump-length", "--bump-speed"):
@@ -81,7 +86,7 @@ def test_simulate_help_explains_options_with_units_and_defaults() -> None:
 
 
 def test_simulate_prints_a_table_with_units_for_the_example_configs() -> None:
-    r = run_cli("simulate", *CONFIGS)
+    r = run_fosusp("simulate", *CONFIGS)
     assert r.returncode == 0, r.stderr
     out = r.stdout
     for name in ("FO-ISD", "IO-ISD", "passive"):
@@ -96,7 +101,7 @@ def test_simulate_prints_a_table_with_units_for_the_example_configs() -> None:
 
 def test_simulate_json_has_unit_keys_and_the_core_numbers() -> None:
     speeds = (10.0, 25.0)
-    r = run_cli("simulate", *CONFIGS, "--speeds", "10,25", "--road-class", "d", "--bump-height", "0.04", "--json")
+    r = run_fosusp("simulate", *CONFIGS, "--speeds", "10,25", "--road-class", "d", "--bump-height", "0.04", "--json")
     assert r.returncode == 0, r.stderr
     data = json.loads(r.stdout)
     assert data["study"]["road_class"] == "D"
@@ -125,7 +130,7 @@ def test_simulate_json_has_unit_keys_and_the_core_numbers() -> None:
 
 def test_simulate_presets_and_out_file(tmp_path: Path) -> None:
     target = tmp_path / "results.json"
-    r = run_cli("simulate", "--preset", "passive", "--preset", "fo_isd", "--speeds", "20", "--json", "--out", target)
+    r = run_fosusp("simulate", "--preset", "passive", "--preset", "fo_isd", "--speeds", "20", "--json", "--out", target)
     assert r.returncode == 0, r.stderr
     assert r.stdout == ""
     data = json.loads(target.read_text(encoding="utf-8"))
@@ -143,7 +148,7 @@ def test_simulate_reads_1e_3_as_the_number_1_0e_3(tmp_path: Path) -> None:
     plain.write_text(dot.replace("wb: 1.0e-3", "wb: 1e-3").replace("wh: 1.0e+3", "wh: 1E3"), encoding="utf-8")
     assert "wb: 1e-3" in plain.read_text() and "wh: 1E3" in plain.read_text()
     runs = [
-        run_cli("simulate", f, "--speeds", "20", "--json")
+        run_fosusp("simulate", f, "--speeds", "20", "--json")
         for f in (ROOT / "config/suspensions/integer_isd.yaml", plain)
     ]
     assert [r.returncode for r in runs] == [0, 0], [r.stderr for r in runs]
@@ -186,7 +191,7 @@ def test_bad_yaml_fails_with_one_line_and_writes_nothing(tmp_path: Path, case: s
     out_dir = tmp_path / "out"
     out_dir.mkdir()
     good = ROOT / "config" / "suspensions" / "passive.yaml"
-    r = run_cli("simulate", good, bad, "--json", "--out", out_dir / "results.json")
+    r = run_fosusp("simulate", good, bad, "--json", "--out", out_dir / "results.json")
     assert r.returncode == 2
     assert r.stdout == ""
     lines = r.stderr.strip().splitlines()
@@ -207,7 +212,7 @@ def test_bad_option_values_are_usage_errors() -> None:
         ["--preset", "x"],
     )
     for args in bad:
-        r = run_cli("simulate", *args)
+        r = run_fosusp("simulate", *args)
         assert r.returncode == 2, args
         assert r.stdout == ""
         assert "error:" in r.stderr
@@ -217,7 +222,7 @@ def test_bad_option_values_are_usage_errors() -> None:
 def test_demo_writes_the_report_with_the_core_numbers(tmp_path: Path) -> None:
     out = tmp_path / "demo"
     t0 = time.perf_counter()
-    r = run_cli("demo", "--out", out, "--duration", "4", timeout=120)  # the shortest roads it takes
+    r = run_cli("demo", "--out", out, "--duration", "4", timeout=300)  # the shortest roads it takes
     wall = time.perf_counter() - t0
     assert r.returncode == 0, r.stderr
     assert wall < 120
@@ -288,7 +293,7 @@ def test_demo_refuses_a_foreign_folder_and_leaves_it_alone(tmp_path: Path) -> No
     out = tmp_path / "mine"
     out.mkdir()
     (out / "notes.txt").write_text("keep me", encoding="utf-8")
-    r = run_cli("demo", "--out", out, timeout=120)
+    r = run_fosusp("demo", "--out", out)
     assert r.returncode == 2
     lines = r.stderr.strip().splitlines()
     assert len(lines) == 1, r.stderr
@@ -309,7 +314,7 @@ def test_demo_default_folder_is_timestamped_under_out() -> None:
 
 
 def test_simulate_out_into_a_missing_folder_is_one_line(tmp_path: Path) -> None:
-    r = run_cli("simulate", "--preset", "passive", "--out", tmp_path / "nope" / "r.txt")
+    r = run_fosusp("simulate", "--preset", "passive", "--out", tmp_path / "nope" / "r.txt")
     assert r.returncode == 2
     lines = r.stderr.strip().splitlines()
     assert len(lines) == 1, r.stderr

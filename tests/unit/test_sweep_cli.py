@@ -1,4 +1,5 @@
-"""``fosusp sweep|optimize|tolerance`` as real subprocesses (``python -m fosusp_bringup``).
+"""``fosusp sweep|optimize|tolerance``: in this process through the CLI's ``main``, and as real
+subprocesses (``python -m fosusp_bringup``) where a child matters: Ctrl-C and the Dask cluster.
 
 Bad study files: exit 2, one line on stderr, nothing written. Ctrl-C (SIGINT) mid-study:
 exit 130 with the finished chunks saved; the same command then computes only the rest.
@@ -19,6 +20,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from cli_inprocess import run_fosusp  # tests/cli_inprocess.py
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -31,7 +33,11 @@ def _cmd(*args: str | Path) -> list[str]:
     return [sys.executable, "-m", "fosusp_bringup", *(str(a) for a in args)]
 
 
-def _run(*args: str | Path, timeout: float = 120.0) -> subprocess.CompletedProcess[str]:
+def _run(*args: str | Path) -> subprocess.CompletedProcess[str]:
+    return run_fosusp(*args)
+
+
+def _run_child(*args: str | Path, timeout: float = 120.0) -> subprocess.CompletedProcess[str]:
     return subprocess.run(
         _cmd(*args), check=False, cwd=ROOT, env=_env(), capture_output=True, text=True, timeout=timeout
     )
@@ -46,7 +52,7 @@ def _read(path: Path) -> dict[str, np.ndarray]:
 
 @contextlib.contextmanager
 def _umask(mask: int) -> Iterator[None]:
-    old = os.umask(mask)  # the commands run as children, which inherit it
+    old = os.umask(mask)  # the commands and their pool's children see it
     try:
         yield
     finally:
@@ -127,7 +133,7 @@ def test_sweep_writes_table_and_figures_then_reuses_them(tmp_path: Path) -> None
 def test_sweep_on_a_dask_local_cluster(tmp_path: Path) -> None:
     study = tmp_path / "tiny.yaml"
     study.write_text(_GOOD)
-    r = _run("sweep", study, "--dask-local", "1", "--no-progress")
+    r = _run_child("sweep", study, "--dask-local", "1", "--no-progress")
     assert r.returncode == 0, r.stderr
     assert "dask (1 workers, LocalCluster tcp://127.0.0.1:" in r.stdout
     assert len(_read(tmp_path / "tiny.results.parquet")["point_key"]) == 5

@@ -1,4 +1,8 @@
-"""``fosusp synthesize`` / ``fosusp approximate`` as real subprocesses, and the network input language."""
+"""``fosusp synthesize`` / ``fosusp approximate`` and the network input language.
+
+The command lines run in this process through the CLI's ``main`` (``tests/cli_inprocess.py``);
+one runs as a real ``python -m fosusp_bringup`` subprocess, for the entry point.
+"""
 
 from __future__ import annotations
 
@@ -10,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from cli_inprocess import run_fosusp  # tests/cli_inprocess.py
 from fosusp_core.errors import ParameterError, UnknownKeyError
 from fosusp_core.networks import (
     Capacitor,
@@ -30,6 +35,10 @@ EQ7 = ["--num", "23.07", "43.00", "0.08", "--den", "1", "537.54", "288.37"]
 
 
 def fosusp(*args: str, cwd: Path = ROOT) -> subprocess.CompletedProcess[str]:
+    return run_fosusp(*args, cwd=cwd)
+
+
+def fosusp_child(*args: str, cwd: Path = ROOT) -> subprocess.CompletedProcess[str]:
     env = {**os.environ, "FOSUSP_ROOT": str(ROOT)}
     return subprocess.run(
         [sys.executable, "-m", "fosusp_bringup", *args],
@@ -44,7 +53,7 @@ def fosusp(*args: str, cwd: Path = ROOT) -> subprocess.CompletedProcess[str]:
 
 # ---------------------------------------------------------------------------- good input
 def test_coefficients_print_every_realisation_with_values() -> None:
-    run = fosusp("synthesize", *EQ7, "--series", "E24")
+    run = fosusp_child("synthesize", *EQ7, "--series", "E24")
     assert run.returncode == 0, run.stderr
     out = run.stdout
     assert "positive real" in out and "Kc <= 0, W >= 1" in out
