@@ -362,8 +362,10 @@ def run_export(args: argparse.Namespace) -> int:
     out: Path = args.out
     if out.exists() and (not out.is_dir() or any(out.iterdir())):
         return _fail("export", f"--out {out}: exists and is not an empty folder; choose a new one")
-    if not out.parent.is_dir():
-        return _fail("export", f"--out {out}: folder {out.parent} does not exist")
+    try:
+        check_creatable(out, parents=False)
+    except OutputError as e:
+        return _fail("export", str(e))
     try:
         data = read_run(args.bag, topics=args.topic)
     except FosuspError as e:

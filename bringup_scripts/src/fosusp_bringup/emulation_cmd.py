@@ -21,7 +21,7 @@ from fosusp_core.atomic_files import atomic_open
 from fosusp_core.errors import FosuspError
 from fosusp_core.quarter_car import PRESETS, QuarterCar, preset
 
-from fosusp_bringup.fileio import ConfigError, load_suspension
+from fosusp_bringup.fileio import ConfigError, check_output_file, load_suspension
 
 if TYPE_CHECKING:
     from fosusp_core.passivity import EmulationMargin
@@ -158,8 +158,7 @@ def _check_plot_path(path: Path | None) -> None:
         return
     if path.is_dir():
         raise ValueError(f"--plot {path}: is a folder, expected a PNG file name")
-    if not path.parent.is_dir():
-        raise ValueError(f"--plot {path}: folder {path.parent} does not exist")
+    check_output_file(path, option="--plot")
 
 
 def run_check(args: argparse.Namespace) -> int:

@@ -30,6 +30,7 @@ __all__ = [
     "atomic_directory",
     "check_output_directory",
     "check_creatable",
+    "check_output_file",
 ]
 
 _SUSPENSION = "suspension parameters (ms, mu, kt, k, c, ...)"
@@ -175,7 +176,7 @@ def check_output_directory(
     return dest
 
 
-def check_creatable(target: str | os.PathLike[str], *, option: str = "--out") -> Path:
+def check_creatable(target: str | os.PathLike[str], *, option: str = "--out", parents: bool = True) -> Path:
     """Raise :class:`OutputError` unless ``target`` (a file or folder) can be made or written.
 
     Checked before any work: the nearest existing ancestor of ``target`` must be a folder
@@ -188,21 +189,51 @@ def check_creatable(target: str | os.PathLike[str], *, option: str = "--out") ->
         The output path, existing or not.
     option : str
         The command-line option that named it, for the message.
+    parents : bool
+        The command makes missing parent folders (default); ``False``: the parent must exist.
 
     Raises
     ------
     OutputError
-        One line naming ``option``, ``target`` and the ancestor that stops it.
+        One line naming ``option``, ``target`` and the ancestor that stops it: ``X is a file,
+        not a folder``, ``folder X does not exist`` (``parents=False``) or ``folder X is not
+        writable``.
     """
     dest = Path(target)
-    probe = dest if dest.exists() else dest.parent
+    _check_folder(dest if dest.exists() else dest.parent, dest, option, parents=parents)
+    return dest
+
+
+def check_output_file(target: str | os.PathLike[str], *, option: str = "--out") -> Path:
+    """Raise :class:`OutputError` unless ``target`` names a file to write into an existing folder.
+
+    ``target`` may exist (it is replaced); it must not be a folder, and its folder must exist
+    and be writable (:func:`check_creatable` with ``parents=False``).
+
+    Raises
+    ------
+    OutputError
+        One line naming ``option`` and ``target``: a folder, or under a file, a missing or a
+        read-only folder.
+    """
+    dest = Path(target)
+    if dest.is_dir():
+        raise OutputError(f"{option} {dest}: is a folder, expected a file name")
+    _check_folder(dest.parent, dest, option, parents=False)
+    return dest
+
+
+def _check_folder(folder: Path, dest: Path, option: str, *, parents: bool) -> None:
+    """``folder`` (where ``dest`` goes) is one, or can be made in the nearest existing ancestor."""
+    probe = folder
     while not probe.exists() and probe != probe.parent:
         probe = probe.parent
     if not probe.is_dir():
         raise OutputError(f"{option} {dest}: {probe} is a file, not a folder")
+    if probe != folder and not parents:
+        raise OutputError(f"{option} {dest}: folder {folder} does not exist")
     if not os.access(probe, os.W_OK):
         raise OutputError(f"{option} {dest}: folder {probe} is not writable")
-    return dest
 
 
 @contextlib.contextmanager

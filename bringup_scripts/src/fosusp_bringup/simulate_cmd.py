@@ -25,7 +25,7 @@ from fosusp_bringup.evaluate import (
     peak_cell,
     results_json,
 )
-from fosusp_bringup.fileio import ConfigError, atomic_write_text, load_suspension
+from fosusp_bringup.fileio import ConfigError, OutputError, atomic_write_text, check_output_file, load_suspension
 from fosusp_bringup.network_check import warn_if_not_passive
 from fosusp_bringup.report import fmt
 
@@ -222,10 +222,11 @@ def run(args: argparse.Namespace) -> int:
         return _fail(str(e))
     except FosuspError as e:
         return _fail(" ".join(str(e).split()))
-    if args.out is not None and args.out.is_dir():
-        return _fail(f"--out {args.out}: is a folder, expected a file name")
-    if args.out is not None and not args.out.parent.is_dir():
-        return _fail(f"--out {args.out}: folder {args.out.parent} does not exist")
+    if args.out is not None:
+        try:
+            check_output_file(args.out)
+        except OutputError as e:
+            return _fail(str(e))
     for car, source in cars:  # before computing: a failing computation must not swallow the warning
         warn_if_not_passive("simulate", car, source)
     try:

@@ -41,6 +41,7 @@ from fosusp_bringup.fileio import (
     atomic_directory,
     atomic_write_text,
     check_output_directory,
+    check_output_file,
     load_suspension,
     read_yaml,
 )
@@ -200,10 +201,10 @@ def _series(args: argparse.Namespace) -> str | None:
 
 def _check_outputs(args: argparse.Namespace) -> None:
     if args.netlist is not None:
-        if args.netlist.is_dir():
-            raise _BadInput(f"--netlist {args.netlist}: is a folder, expected a file name")
-        if not args.netlist.parent.is_dir():
-            raise _BadInput(f"--netlist {args.netlist}: folder {args.netlist.parent} does not exist")
+        try:
+            check_output_file(args.netlist, option="--netlist")
+        except OutputError as e:
+            raise _BadInput(str(e)) from None
     if args.report is not None:
         try:
             check_output_directory(args.report, option="--report")
