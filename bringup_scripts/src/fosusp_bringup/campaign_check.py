@@ -24,27 +24,24 @@ is allowed.
 
 from __future__ import annotations
 
-import difflib
 import json
-from collections.abc import Hashable, Mapping, Sequence
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from fosusp_core.actuation import ActuatorLimits, UnsafeProfileError, plan_run
 from fosusp_core.campaign import Campaign, CampaignError, dotted
-from fosusp_core.contract import ACTUATOR_PARAMS, BENCH, PARAMS_BY_NODE, RATE_HZ, ParamSpec
+from fosusp_core.contract import ACTUATOR_PARAMS, BENCH, RATE_HZ, ParamSpec
 from fosusp_core.errors import FosuspError
 from fosusp_core.run_spec import run_spec_from_dict
 from fosusp_core.yaml_files import YamlDocument
 
 from fosusp_bringup.fileio import ConfigError, load_suspension, read_yaml
 from fosusp_bringup.graph_config import NODES, GraphConfig, load_config
+from fosusp_bringup.node_params import flat_parameters, has_path, in_config, parameters_problem
 
 __all__ = ["check_campaign"]
-
-_ROS_OWN = frozenset({"use_sim_time", "start_type_description_service"})
-"""Parameters every rclpy node declares itself (the nodes' unknown-parameter check lets them pass)."""
 
 
 @dataclass(frozen=True)
@@ -54,33 +51,12 @@ class _Origin:
     campaign: Campaign
     config: YamlDocument
 
-    def of(self, node: str, name: str, *, key: bool = False) -> tuple[str, str]:
+    def of(self, node: str, name: str, key: bool = False) -> tuple[str, str]:
         """``(FILE:LINE, key as written there)`` of parameter ``name`` of ``node``."""
-        parts: tuple[Hashable, ...] = tuple(name.split("."))
-        ours = ("bench", "nodes", node, *parts)
-        if _has(self.campaign.bench, ours[1:]):
+        ours = ("bench", "nodes", node, *name.split("."))
+        if has_path(self.campaign.bench, ours[1:]):
             return self.campaign.where(ours, key=key), dotted(ours)
-        for path in (("nodes", node, *parts), parts):  # the node's section, else a shared top-level key
-            if _has(self.config.data, path):
-                return self.config.where(path, key=key), dotted(path)
-        return self.config.source, name
-
-
-def _has(data: Any, path: Sequence[Hashable]) -> bool:
-    for part in path:
-        if not isinstance(data, Mapping) or part not in data:
-            return False
-        data = data[part]
-    return True
-
-
-def _flat(params: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
-    """Nested sections as the params file gives them to a node: dotted names."""
-    out: dict[str, Any] = {}
-    for key, value in params.items():
-        name = f"{prefix}{key}"
-        out.update(_flat(value, f"{name}.") if isinstance(value, Mapping) else {name: value})
-    return out
+        return in_config(self.config)(node, name, key)
 
 
 def _node_names(campaign: Campaign) -> None:
@@ -99,32 +75,6 @@ def _suspensions(campaign: Campaign) -> None:
             load_suspension(spec)
         except ConfigError as e:
             raise CampaignError(f"{e} (suspension {name} of {campaign.where(('suspensions', name))})") from e
-
-
-def _unknown(node: str, name: str, specs: Sequence[ParamSpec], origin: _Origin) -> CampaignError:
-    where, key = origin.of(node, name, key=True)
-    names = [s.name for s in specs]
-    section = name.rpartition(".")[0]
-    near = sorted(n for n in names if n.rpartition(".")[0] == section) or sorted(names)
-    close = difflib.get_close_matches(name, names, n=1)
-    hint = f" (did you mean {close[0]}?)" if close else ""
-    return CampaignError(
-        f"{where}: unknown key {key}: node {node} has no parameter {name!r}{hint}; known: {', '.join(near)}"
-    )
-
-
-def _parameters(node: str, values: Mapping[str, Any], origin: _Origin) -> None:
-    specs = {s.name: s for s in PARAMS_BY_NODE[node]}
-    for name, value in values.items():
-        spec = specs.get(name)
-        if spec is None:
-            if name in _ROS_OWN:
-                continue
-            raise _unknown(node, name, list(specs.values()), origin)
-        why = spec.refusal(value)
-        if why:
-            where, key = origin.of(node, name)
-            raise CampaignError(f"{where}: {key} = {value!r} is not allowed: {why} ({node}'s parameter {name})")
 
 
 def _value(params: Mapping[str, Any], spec: ParamSpec) -> Any:
@@ -214,9 +164,11 @@ def check_campaign(campaign: Campaign, config: str | Path) -> GraphConfig:
         raise CampaignError(str(e)) from e
     _suspensions(campaign)
     origin = _Origin(campaign, doc)
-    params = {node: _flat(merged.node_parameters(node, Path("runs"))) for node, _ in NODES}
+    params = {node: flat_parameters(merged.node_parameters(node, Path("runs"))) for node, _ in NODES}
     for node, values in params.items():
-        _parameters(node, values, origin)
+        problem = parameters_problem(node, values, origin.of)
+        if problem:
+            raise CampaignError(problem)
     benches = _bench_files(params, origin)
     _plans(campaign, params["actuator"], _limits(params["actuator"], benches.get("actuator"), origin))
     return merged

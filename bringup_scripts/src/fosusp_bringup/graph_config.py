@@ -8,7 +8,8 @@
   its ROS parameters; :func:`hardware_parameters` turns those into the lab's graph's
   (:data:`HW_NODES`: no simulated rig, daq_node on the NI-DAQmx backend).
 
-Node parameter values are checked by the nodes themselves (descriptor ranges) when they start.
+:func:`load_config` checks every node parameter of the file as the nodes would when they start
+(descriptor ranges); settings changed later (:meth:`GraphConfig.with_`) are checked by the nodes.
 """
 
 from __future__ import annotations
@@ -31,6 +32,7 @@ from fosusp_core.contract import (
 
 from fosusp_bringup import project_root
 from fosusp_bringup.fileio import ConfigError, read_yaml
+from fosusp_bringup.node_params import in_config, parameters_problem
 from fosusp_bringup.scheduling import SECTIONS, Scheduling, parse_scheduling
 
 if TYPE_CHECKING:
@@ -263,15 +265,23 @@ def _validated(data: Any, source: str) -> dict[str, Any]:
 def load_config(path: str | os.PathLike[str] | None = None) -> GraphConfig:
     """Read a bench configuration YAML (default ``config/bench_sim.yaml``).
 
+    Every parameter each node of :data:`NODES` would be started with is checked here as the
+    node checks it at start-up (:mod:`fosusp_bringup.node_params`: a name it does not declare,
+    the wrong type, a value out of its range), so a bad file starts nothing.
+
     Raises
     ------
     ConfigError
-        One line naming the file and what is wrong. Node parameter values are checked by the
-        nodes themselves at start-up (descriptor ranges), and a bad one stops the bring-up with
-        the node's message.
+        One line naming the file (and the line, for a node parameter) and what is wrong.
     """
     p = Path(path) if path is not None else default_config_path()
-    data, _ = read_yaml(p)
+    data, doc = read_yaml(p)
     if data is None:
         raise ConfigError(f"{p}: empty file, expected bench settings")
-    return GraphConfig(_validated(data, str(p)), str(p))
+    config = GraphConfig(_validated(data, str(p)), str(p))
+    locate = in_config(doc)
+    for name, _ in NODES:
+        problem = parameters_problem(name, config.node_parameters(name, config.run_dir()), locate)
+        if problem:
+            raise ConfigError(problem)
+    return config
