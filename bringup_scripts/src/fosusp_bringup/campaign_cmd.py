@@ -115,12 +115,15 @@ def run_campaign(args: argparse.Namespace) -> int:
     from fosusp_bringup.fileio import OutputError, check_output_directory
     from fosusp_bringup.graph_config import default_config_path
     from fosusp_bringup.graph_error import GraphError
+    from fosusp_bringup.network_check import warn_spec
 
     # Every input is checked, and the output folder, before a process starts or a file is written.
     try:
         campaign = load_campaign(args.campaign)
         cfg_path = args.config or default_config_path()
         cfg = check_campaign(campaign, cfg_path)
+        for spec in dict.fromkeys(campaign.suspensions.values()):
+            warn_spec("campaign", spec)
         out = Path(args.out) if args.out else project_root() / "out" / "campaigns" / campaign.name
         check_output_directory(out, marker=INDEX, what="a fosusp campaign")
         index = _open_index(out, campaign.name, resume=args.resume)

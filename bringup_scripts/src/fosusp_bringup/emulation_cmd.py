@@ -2,9 +2,10 @@
 
 Prints where the emulated strut is not passive at the declared delay, the largest delay that
 keeps it passive over a band and the largest delay for which the sampled loop with the quarter
-car is stable (:func:`fosusp_core.passivity.emulation_margin`), then a verdict. Exit codes: 0 the
-delay is safe, 3 it is not, 2 bad input (one line on stderr, nothing written), 1 the plot could
-not be written.
+car is stable (:func:`fosusp_core.passivity.emulation_margin`), then a verdict. A network that is
+not passive at any delay gets the warning line every command prints, first
+(:mod:`fosusp_bringup.network_check`). Exit codes: 0 the delay is safe, 3 it is not, 2 bad input
+(one line on stderr, nothing written), 1 the plot could not be written.
 """
 
 from __future__ import annotations
@@ -22,6 +23,7 @@ from fosusp_core.errors import FosuspError
 from fosusp_core.quarter_car import PRESETS, QuarterCar, preset
 
 from fosusp_bringup.fileio import ConfigError, check_output_file, load_suspension
+from fosusp_bringup.network_check import warn_if_not_passive
 
 if TYPE_CHECKING:
     from fosusp_core.passivity import EmulationMargin
@@ -59,6 +61,8 @@ output:
   limit when its *_at_any_delay flag is true, else (stable delay) unstable even without delay.
   --plot writes a PNG: c + Re{Ze} against frequency at --delay and at zero delay, non-passive
   bands shaded, and the closed-loop poles with the unit circle.
+  A network that is not passive at any delay (an order above 1, a negative coefficient, ...)
+  gets a warning line on stderr first, the one simulate prints; JSON: network_passivity.
 
 exit codes: 0 safe, 3 not safe, 2 bad input (one line on stderr, nothing written), 1 the plot
 could not be written.
@@ -183,6 +187,8 @@ def run_check(args: argparse.Namespace) -> int:
         band = _band(args.band, rate)
         _check_plot_path(args.plot)
         car, source = _car(args)
+        # Before computing: a network no circuit builds is said as every command says it.
+        verdict = warn_if_not_passive("emulation check", car, source)
         margin = emulation_margin(car, delay=delay, fs=rate, band=band, drive_bandwidth=fc)
     except (ConfigError, ValueError, FosuspError) as e:
         return _fail(str(e))
@@ -193,7 +199,8 @@ def run_check(args: argparse.Namespace) -> int:
             print(f"fosusp emulation check: cannot write {args.plot}: {e.strerror or e}", file=sys.stderr)
             return EXIT_FAILED
     if args.json:
-        data = {"source": source, **margin.as_dict()}
+        passivity = None if verdict is None else verdict.as_dict()
+        data = {"source": source, **margin.as_dict(), "network_passivity": passivity}
         sys.stdout.write(json.dumps(data, indent=2, allow_nan=False) + "\n")
     else:
         sys.stdout.write(format_report(margin, source))

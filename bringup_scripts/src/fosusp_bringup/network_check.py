@@ -2,8 +2,9 @@
 
 The verdict is :mod:`fosusp_core.network_passivity`'s. ``fosusp synthesize`` refuses such a network
 (exit 2, the same :meth:`~fosusp_core.network_passivity.PassivityVerdict.describe` line).
-``simulate``, ``validate``, ``sweep``, ``optimize`` and ``tolerance`` compute its numbers all the
-same, and print the warning on stderr first, so a result never comes without it.
+``simulate``, ``validate``, ``sweep``, ``optimize``, ``tolerance``, ``emulation check``, ``up`` and
+``campaign run`` compute or run it all the same, and print the warning on stderr first, so a
+result never comes without it.
 """
 
 from __future__ import annotations
@@ -20,7 +21,7 @@ if TYPE_CHECKING:
     from fosusp_core.quarter_car import QuarterCar
     from fosusp_core.study import Study
 
-__all__ = ["warn_if_not_passive", "warn_study", "study_points_passivity"]
+__all__ = ["warn_if_not_passive", "warn_spec", "warn_study", "study_points_passivity"]
 
 
 def _say(cmd: str, line: str) -> None:
@@ -37,6 +38,28 @@ def warn_if_not_passive(cmd: str, car: QuarterCar, source: str = "") -> Passivit
         subject = f"{car.name} ({source})" if source and source != car.name else car.name
         _say(cmd, verdict.warning(subject))
     return verdict
+
+
+def warn_spec(cmd: str, spec: str) -> PassivityVerdict | None:
+    """:func:`warn_if_not_passive` for a suspension given as ``preset:NAME`` or a YAML path.
+
+    Raises
+    ------
+    ConfigError
+        One line, if the preset is unknown or the file cannot be read as a suspension.
+    """
+    from fosusp_core.quarter_car import preset
+
+    from fosusp_bringup.fileio import ConfigError, load_suspension
+
+    if spec.startswith("preset:"):
+        try:
+            car = preset(spec.removeprefix("preset:"))
+        except FosuspError as e:
+            raise ConfigError(f"suspension {spec}: {e}") from e
+    else:
+        car = load_suspension(spec)
+    return warn_if_not_passive(cmd, car, spec)
 
 
 def _extremes(study: Study) -> tuple[tuple[str, ...], np.ndarray]:

@@ -21,6 +21,7 @@ import time
 from pathlib import Path
 from typing import Any
 
+from fosusp_core.contract import SUSPENSION
 from fosusp_core.errors import FosuspError
 from fosusp_core.metrics import rms
 from fosusp_core.quarter_car import INDICES, UNITS
@@ -32,6 +33,7 @@ from fosusp_bringup.fileio import ConfigError, OutputError, check_creatable, rea
 from fosusp_bringup.graph import Graph
 from fosusp_bringup.graph_config import GraphConfig, load_config
 from fosusp_bringup.graph_error import GraphError
+from fosusp_bringup.network_check import warn_spec
 from fosusp_bringup.session import BenchSession, RunProgress, RunRecord, RunRefused
 
 __all__ = ["register", "run"]
@@ -248,6 +250,8 @@ def run(args: argparse.Namespace) -> int:
             print(f"fosusp up: --hw without --bench: using {bench}", file=sys.stderr)
     try:
         config = _configured(args)
+        # The strut the rig and the circuit model will read: refused or warned about here, not by a node.
+        warn_spec("up", str(config.node_parameters("sim_rig", config.run_dir())[SUSPENSION.name]))
         spec = _spec_text(args.run) if args.run is not None else None
         # Emulation is checked before any hardware is touched: the refusal needs no driver.
         out = args.run_dir if args.run_dir is not None else config.run_dir()
