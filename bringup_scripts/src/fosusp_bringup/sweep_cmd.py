@@ -12,10 +12,11 @@ Figures are drawn on bare matplotlib Figures with the Agg canvas (no pyplot, no 
 from __future__ import annotations
 
 import argparse
+import inspect
 import json
 import math
 import sys
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -25,7 +26,7 @@ from fosusp_core.errors import FosuspError, YamlError
 from fosusp_core.executors import EXECUTORS, Executor, make_executor
 from fosusp_core.quarter_car import INDICES, LABELS
 from fosusp_core.result_stores import store_for
-from fosusp_core.study import Grid, Random, Study, Values
+from fosusp_core.study import FLAG_UNIT, Grid, Random, Study, Values
 from fosusp_core.study_parse import load_study
 from fosusp_core.sweep import SweepResult, evaluate_point, run_study
 
@@ -36,6 +37,7 @@ if TYPE_CHECKING:
     from fosusp_core.design import ParetoResult, ToleranceResult
     from matplotlib.axes import Axes
     from matplotlib.figure import Figure
+    from numpy.typing import NDArray
 
 EXIT_FAILED = 1
 EXIT_USAGE = 2
@@ -196,6 +198,66 @@ def _atomic_text(path: Path, text: str) -> None:
     atomic_write_text(path, text, parents=True)
 
 
+def _json_text(summary: dict[str, Any]) -> str:
+    """``summary`` as JSON, a number that is not finite (a band without a peak has no frequency) as null."""
+
+    def clean(v: Any) -> Any:
+        if isinstance(v, float) and not math.isfinite(v):
+            return None
+        if isinstance(v, dict):
+            return {k: clean(x) for k, x in v.items()}
+        if isinstance(v, (list, tuple)):
+            return [clean(x) for x in v]
+        return v
+
+    return json.dumps(clean(summary), indent=2, allow_nan=False) + "\n"
+
+
+# ---------------------------------------------------------------------------- band edges
+def _band_text(study: Study, flag: str) -> tuple[str, str]:
+    """``(index, band text)`` of flag column ``flag`` (``body_acc_lf_at_edge``): "below 4 Hz"."""
+    from fosusp_core.quarter_car import peak_gains
+
+    index, band = flag.removesuffix("_at_edge").rsplit("_", 1)
+    defaults = inspect.signature(peak_gains).parameters
+    opts = next((dict(o.options) for o in study.objectives if o.name == "peaks"), {})
+    split = float(opts.get("split_hz", defaults["split_hz"].default))
+    return index, f"below {split:g} Hz" if band == "lf" else f"above {split:g} Hz"
+
+
+def edge_lines(study: Study, columns: Mapping[str, Any], what: str) -> list[str]:
+    """A line per band where some of the points (``what``) have no peak: their largest gain is at the band's edge.
+
+    ``columns`` holds the flag columns (``*_at_edge``) of a results table.
+    """
+    lines = []
+    for c, unit in study.value_columns():
+        if unit != FLAG_UNIT or c not in columns:
+            continue
+        flags = np.asarray(columns[c], dtype=bool)
+        n = int(np.count_nonzero(flags))
+        if n:
+            index, band = _band_text(study, c)
+            hz = c.replace("_at_edge", "_hz")
+            lines.append(
+                f"  {index}: no peak {band} at {n} of {flags.size} {what}: the gain is still rising to the band's "
+                f"edge or falling from it ({hz} NaN, {c} true there)"
+            )
+    return lines
+
+
+EDGE_LABEL = "no peak: the gain at the band's edge"
+"""Legend of the points a figure marks where a band has no peak (``*_at_edge``)."""
+
+
+def _edge_mask(columns: Mapping[str, Any], gains: Sequence[str]) -> NDArray[np.bool_] | None:
+    """The points where a band of one of the gain columns ``gains`` (``*_lf_gain``) has no peak, or ``None``."""
+    flags = [c.replace("_gain", "_at_edge") for c in gains if c.endswith(("_lf_gain", "_hf_gain"))]
+    masks = [np.asarray(columns[f], dtype=bool) for f in flags if f in columns]
+    mask = np.logical_or.reduce(masks) if masks else None
+    return mask if mask is not None and mask.any() else None
+
+
 def _saved_rows(path: Path) -> int:
     try:
         table = store_for(path).load()
@@ -244,6 +306,8 @@ def run_sweep(args: argparse.Namespace) -> int:
         f"{study.name}: {res.n_points} points ({res.n_computed} computed, {res.n_cached} from the results file) "
         f"in {res.seconds:.2f} s on {where}, {rate:.0f} points/s -> {path}"
     )
+    for line in edge_lines(study, res.table.columns, "points"):
+        print(line)
     if args.plot:
         for p in plot_sweep(study, res, out, stem):
             print(f"figure: {p}")
@@ -292,7 +356,7 @@ def run_optimize(args: argparse.Namespace) -> int:
     store_for(front_path).save(res.front)
     store_for(out / f"{stem}.evaluated.{args.format}").save(res.evaluated)
     summary = _pareto_summary(study, res)
-    _atomic_text(out / f"{stem}.pareto.json", json.dumps(summary, indent=2) + "\n")
+    _atomic_text(out / f"{stem}.pareto.json", _json_text(summary))
     fig = plot_pareto(study, res, out / f"{stem}.pareto.png")
     n_eval = len(res.evaluated)
     print(
@@ -300,6 +364,8 @@ def run_optimize(args: argparse.Namespace) -> int:
         f"({len(res.weights)} weight vectors) in {res.seconds:.1f} s on {where} -> {front_path}"
     )
     print(_baseline_sentence(study, res))
+    for line in edge_lines(study, res.front.columns, "front points"):
+        print(line)
     print(f"figure: {fig}")
     return 0
 
@@ -379,7 +445,7 @@ def run_tolerance(args: argparse.Namespace) -> int:
         bar.close()
         ex.close()
     summary = _tolerance_summary(study, res, sobol)
-    _atomic_text(out / f"{stem}.tolerance.json", json.dumps(summary, indent=2) + "\n")
+    _atomic_text(out / f"{stem}.tolerance.json", _json_text(summary))
     fig = plot_tolerance(study, res, out / f"{stem}.tolerance.png")
     print(
         f"{study.name}: {res.sweep.n_points} draws ({res.sweep.n_computed} computed, "
@@ -411,15 +477,21 @@ def _tolerance_summary(
                 "p95": d.p95,
                 "min": d.lo,
                 "max": d.hi,
+                "draws": d.draws,
                 "linear_r2": res.r2[d.column],
                 "dominant": res.dominant(d.column),
                 "variance_share": {s.parameter: s.share for s in res.ranked(d.column)},
                 "src": {s.parameter: s.src for s in res.ranked(d.column)},
                 "spearman": {s.parameter: s.spearman for s in res.ranked(d.column)},
-                **({"sobol": {k: {"S1": a, "ST": b} for k, (a, b) in sobol[d.column].items()}} if sobol else {}),
+                **(
+                    {"sobol": {k: {"S1": a, "ST": b} for k, (a, b) in sobol[d.column].items()}}
+                    if sobol and d.column in sobol
+                    else {}
+                ),
             }
             for d in res.distributions
         },
+        "no_peak_draws": dict(res.flags),
     }
 
 
@@ -429,15 +501,18 @@ def _tolerance_text(study: Study, res: ToleranceResult, sobol: dict[str, dict[st
     for d in res.distributions:
         ranked = res.ranked(d.column)
         top = ", ".join(f"{s.parameter} {100 * s.share:.1f} %" for s in ranked[:3])
+        over = f" (over the {d.draws} draws with a peak)" if d.draws < res.sweep.n_points else ""
+        nominal = "no peak" if math.isnan(d.nominal) else f"{d.nominal:.5g}"
         lines.append(
-            f"  {d.column} [{units[d.column]}]: nominal {d.nominal:.5g}, mean {d.mean:.5g}, std {d.std:.3g} "
+            f"  {d.column} [{units[d.column]}]{over}: nominal {nominal}, mean {d.mean:.5g}, std {d.std:.3g} "
             f"({100 * d.cv:.2f} %), 5-95 % {d.p05:.5g}..{d.p95:.5g}; variance: {top} "
             f"(linear R^2 {res.r2[d.column]:.3f})"
         )
-        if sobol:
+        if sobol and d.column in sobol:
             s = sobol[d.column]
             best = max(s, key=lambda k: s[k][1])
             lines.append(f"    Sobol: largest total index {best} (S1 {s[best][0]:.3f}, ST {s[best][1]:.3f})")
+    lines += edge_lines(study, res.sweep.table.columns, "draws")
     return "\n".join(lines)
 
 
@@ -483,7 +558,7 @@ def plot_sweep(study: Study, res: SweepResult, out: Path, stem: str) -> list[Pat
     label = study.base_car().name
     paths = []
     for obj in study.objectives:
-        cols = [c for c, _ in obj.columns() if not c.endswith("_hz")]
+        cols = [c for c, u in obj.columns() if u not in ("Hz", FLAG_UNIT)]  # peak frequencies, flags: marked
         if random or not axes or len(axes) > 2:
             fig = _histograms(study, res, cols, base_obj, units)
         elif len(axes) == 1:
@@ -519,6 +594,9 @@ def _curves(
         ax = grid[k // ncols][k % ncols]
         y = np.asarray(res.column(c), dtype=float)
         ax.plot(x[order], y[order], color="C0", lw=1.5)
+        edge = _edge_mask(res.table.columns, [c])
+        if edge is not None:
+            ax.plot(x[edge], y[edge], "o", mfc="none", color="C1", ms=9, mew=1.5, zorder=5, label=EDGE_LABEL)
         i = int(np.argmin(y))
         ax.plot(x[i], y[i], "v", color="C2", ms=7, label=f"minimum at {x[i]:.4g}")
         ax.axvline(base[axis.name], color="C3", ls="--", lw=1)
@@ -556,6 +634,11 @@ def _heatmaps(
         cs = ax.contour(x, y, z, levels=8, colors="k", linewidths=0.6)
         ax.clabel(cs, fontsize=6, fmt="%.4g")
         fig.colorbar(mesh, ax=ax, label=_column_label(c, units[c]))
+        edge = _edge_mask(res.table.columns, [c])
+        if edge is not None:
+            at = edge.reshape(shape).T
+            xx, yy = np.meshgrid(x, y)
+            ax.plot(xx[at], yy[at], "o", mfc="none", color="C1", ms=4, label=EDGE_LABEL)
         j, i = np.unravel_index(int(np.argmin(z)), z.shape)
         ax.plot(x[i], y[j], "x", color="w", ms=9, mew=2, label="minimum")
         ax.plot(base[axes[0].name], base[axes[1].name], "*", color="C3", mec="w", ms=13, label=label)
@@ -579,7 +662,11 @@ def _histograms(
     fig, grid = _figure(nrows, ncols, w=4.2, h=2.8)
     for k, c in enumerate(cols):
         ax = grid[k // ncols][k % ncols]
-        ax.hist(np.asarray(res.column(c), dtype=float), bins=40, color="C0", alpha=0.8)
+        y = np.asarray(res.column(c), dtype=float)
+        _, bins, _ = ax.hist(y, bins=40, color="C0", alpha=0.8)
+        edge = _edge_mask(res.table.columns, [c])
+        if edge is not None:
+            ax.hist(y[edge], bins=list(bins), color="C1", alpha=0.8, label=EDGE_LABEL)
         ax.axvline(base_obj[c], color="C3", ls="--", label="nominal")
         ax.set_xlabel(_column_label(c, units[c]))
         ax.set_ylabel("count")
@@ -603,7 +690,11 @@ def plot_pareto(study: Study, res: ParetoResult, path: Path) -> Path:
         ax.scatter(ev[:, i], ev[:, j], s=3, color="0.85", label="evaluated", rasterized=True)
         rest = [m for m in range(len(objs)) if m not in (i, j)]
         colour: Any = front[:, rest[0]] if rest else "C0"
-        sc = ax.scatter(front[:, i], front[:, j], s=8, c=colour, cmap="viridis", label="Pareto front")
+        cmap = "viridis" if rest else None  # two objectives: one colour, no colour map
+        sc = ax.scatter(front[:, i], front[:, j], s=8, c=colour, cmap=cmap, label="Pareto front")
+        edge = _edge_mask(res.front.columns, [objs[i], objs[j]])
+        if edge is not None:
+            ax.plot(front[edge, i], front[edge, j], "o", mfc="none", color="C1", ms=6, label=EDGE_LABEL)
         if rest:
             fig.colorbar(sc, ax=ax, label=_column_label(objs[rest[0]], units[objs[rest[0]]]))
         ax.plot(res.baseline[objs[i]], res.baseline[objs[j]], "*", color="C3", mec="k", ms=14, label=label)
@@ -639,7 +730,11 @@ def plot_tolerance(study: Study, res: ToleranceResult, path: Path) -> Path:
     for k, c in enumerate(cols):
         d = res.distributions[k]
         ax = grid[0][k]
-        ax.hist(np.asarray(res.sweep.column(c), dtype=float), bins=40, color="C0", alpha=0.8)
+        y = np.asarray(res.sweep.column(c), dtype=float)
+        _, bins, _ = ax.hist(y[np.isfinite(y)], bins=40, color="C0", alpha=0.8)  # a peak frequency: its peaks
+        edge = _edge_mask(res.sweep.table.columns, [c])
+        if edge is not None:
+            ax.hist(y[edge], bins=list(bins), color="C1", alpha=0.8, label=EDGE_LABEL)
         ax.axvline(d.nominal, color="C3", ls="--", label="nominal")
         for q in (d.p05, d.p95):
             ax.axvline(q, color="k", ls=":", lw=1)

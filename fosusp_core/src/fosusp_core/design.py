@@ -43,8 +43,8 @@ from fosusp_core.errors import ParameterError, UnknownKeyError
 from fosusp_core.executors import Executor, ProcessPool
 from fosusp_core.quarter_car import INDICES
 from fosusp_core.result_stores import ResultStore, ResultTable
-from fosusp_core.study import Bounds, Grid, Random, Study
-from fosusp_core.sweep import ChunkTask, Progress, SweepResult, evaluate_chunk, evaluate_point, run_study
+from fosusp_core.study import FLAG_UNIT, Bounds, Grid, Random, Study
+from fosusp_core.sweep import ChunkTask, Progress, SweepResult, evaluate_chunk, evaluate_point, run_study, typed_columns
 
 if TYPE_CHECKING:
     from numpy.typing import NDArray
@@ -128,7 +128,7 @@ def optimize_options(study: Study, **overrides: Any) -> OptimizeOptions:
     UnknownKeyError
         For an unknown key or an objective column the study does not compute.
     ParameterError
-        For a value out of range.
+        For a value out of range, or an objective that is no quantity (a peak frequency, a flag).
     """
     raw = dict(study.sections.get("optimize", {}) or {})
     allowed = [f.name for f in dataclasses.fields(OptimizeOptions)]
@@ -154,9 +154,12 @@ def optimize_options(study: Study, **overrides: Any) -> OptimizeOptions:
         objs = raw["objectives"]
         if not isinstance(objs, list) or len(objs) < 2:
             raise ParameterError("optimize.objectives", objs, "a list of at least two result columns")
+        quantities = study.quantity_columns()
         for c in objs:
             if c not in columns:
                 raise UnknownKeyError("optimize.objectives", str(c), columns)
+            if c not in quantities:  # NaN where a band has no peak, or a flag: nothing to minimise
+                raise ParameterError("optimize.objectives", c, "a column to minimise: " + ", ".join(quantities))
         kw["objectives"] = tuple(str(c) for c in objs)
     elif not all(c in columns for c in _DEFAULT_OBJECTIVES):
         raise ParameterError("optimize.objectives", None, "given: the study computes " + ", ".join(columns))
@@ -329,11 +332,11 @@ def _pareto_result(
     k = int(np.argmax(gains))
     row = order[k]
     common = {n: float(x_all[row, i]) for i, n in enumerate(names)}
-    common.update({c: float(f_all[row, i]) for i, c in enumerate(columns)})
+    common.update({c: v[0].item() for c, v in typed_columns(study, f_all[row : row + 1]).items()})
 
     def table(idx: NDArray[np.intp], extra: Mapping[str, NDArray[Any]]) -> ResultTable:
         cols_out: dict[str, NDArray[Any]] = {n: x_all[idx, i] for i, n in enumerate(names)}
-        cols_out.update({c: f_all[idx, i] for i, c in enumerate(columns)})
+        cols_out.update(typed_columns(study, f_all[idx]))
         cols_out.update(extra)
         return ResultTable(cols_out, {"fosusp.study": study.name, "fosusp.objectives": ",".join(opt.objectives)})
 
@@ -476,7 +479,11 @@ def optimize(
 # ---------------------------------------------------------------------------- tolerance
 @dataclass(frozen=True)
 class Distribution:
-    """Distribution of one result column over the Monte Carlo sample (column's unit)."""
+    """Distribution of one result column over the Monte Carlo sample (column's unit).
+
+    ``draws`` counts the draws it is taken over: all of them, except for a peak frequency,
+    which has no value (NaN) where its band has no peak (``*_at_edge``).
+    """
 
     column: str
     nominal: float
@@ -487,6 +494,7 @@ class Distribution:
     p95: float
     lo: float
     hi: float
+    draws: int = 0
 
     @property
     def cv(self) -> float:
@@ -525,6 +533,8 @@ class ToleranceResult:
     distributions: tuple[Distribution, ...]
     sensitivities: tuple[Sensitivity, ...]
     r2: Mapping[str, float] = field(default_factory=dict)
+    flags: Mapping[str, int] = field(default_factory=dict)
+    """Flag column (``body_acc_lf_at_edge``) -> draws where it is true (that band has no peak)."""
 
     def ranked(self, column: str) -> list[Sensitivity]:
         """The sensitivities of one column, largest variance share first.
@@ -638,28 +648,24 @@ def tolerance(
     names = study.names()
     x = np.column_stack([np.asarray(res.column(n), dtype=float) for n in names])
     nominal = evaluate_point(study)
-    columns = tuple(c for c, _ in study.value_columns())
-    dists, sens, r2s = [], [], {}
-    for c in columns:
-        y = np.asarray(res.column(c), dtype=float)
+    flags = {c: int(np.count_nonzero(res.column(c))) for c, u in study.value_columns() if u == FLAG_UNIT}
+    columns, dists, sens, r2s = [], [], [], {}
+    for c, _ in study.value_columns():
+        y_all = np.asarray(res.column(c), dtype=float)
+        ok = np.isfinite(y_all)
+        if c in flags or (not ok.all() and np.count_nonzero(ok) < len(names) + 2):
+            continue  # a flag, or a peak frequency with too few peaks to regress on: counted in flags
+        y = y_all[ok]
         p05, p50, p95 = np.percentile(y, [5, 50, 95])
+        mean, std, lo, hi = float(y.mean()), float(y.std(ddof=1)), float(y.min()), float(y.max())
         dists.append(
-            Distribution(
-                c,
-                nominal[c],
-                float(y.mean()),
-                float(y.std(ddof=1)),
-                float(p05),
-                float(p50),
-                float(p95),
-                float(y.min()),
-                float(y.max()),
-            )
+            Distribution(c, nominal[c], mean, std, float(p05), float(p50), float(p95), lo, hi, draws=int(y.size))
         )
-        src, r2, rho = linear_sensitivity(x, y)
+        src, r2, rho = linear_sensitivity(x[ok], y)
+        columns.append(c)
         r2s[c] = r2
         sens += [Sensitivity(c, n, float(src[j]), float(src[j] ** 2), float(rho[j])) for j, n in enumerate(names)]
-    return ToleranceResult(res, tuple(randoms), columns, tuple(dists), tuple(sens), r2s)
+    return ToleranceResult(res, tuple(randoms), tuple(columns), tuple(dists), tuple(sens), r2s, flags)
 
 
 def _scipy_dist(p: Random) -> Any:
@@ -693,7 +699,9 @@ def sobol_indices(
     Returns
     -------
     dict
-        ``{column: {parameter: (first_order, total)}}``.
+        ``{column: {parameter: (first_order, total)}}`` for every quantity column
+        (:meth:`~fosusp_core.study.Study.quantity_columns`: no peak frequencies, which are NaN
+        where a band has no peak, and no flags).
 
     Raises
     ------
@@ -710,12 +718,15 @@ def sobol_indices(
             raise ParameterError(f"parameters.{p.name}", p.name, "a random draw for Sobol indices")
         params.append(p)
     names = study.names()
+    cols = study.quantity_columns()
+    every = [c for c, _ in study.value_columns()]
+    keep = [every.index(c) for c in cols]
     own = executor is None
     ex: Executor = ProcessPool() if executor is None else executor
     try:
 
         def func(xs: NDArray[np.float64]) -> NDArray[np.float64]:
-            out: NDArray[np.float64] = _evaluate_batch(study, names, np.ascontiguousarray(xs.T), ex).T
+            out: NDArray[np.float64] = _evaluate_batch(study, names, np.ascontiguousarray(xs.T), ex)[:, keep].T
             return out
 
         res = stats.sobol_indices(
@@ -725,5 +736,4 @@ def sobol_indices(
         if own:
             ex.close()
     s1, st = np.atleast_2d(res.first_order), np.atleast_2d(res.total_order)
-    cols = [c for c, _ in study.value_columns()]
     return {c: {nm: (float(s1[i, j]), float(st[i, j])) for j, nm in enumerate(names)} for i, c in enumerate(cols)}

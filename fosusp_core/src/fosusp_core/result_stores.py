@@ -71,6 +71,7 @@ class ResultTable:
 
 _KEY_COLS = ("point", "point_key")
 _STR_COLS = ("point_key", "study_hash")
+_BOOL_CELLS = {"True": True, "False": False}  # a boolean column (a flag) as CsvStore writes it
 
 
 class ResultStore(Protocol):
@@ -149,7 +150,7 @@ class ParquetStore:
 
 
 class CsvStore:
-    """Results as CSV (floats written with ``repr``, so they read back bit for bit)."""
+    """Results as CSV (floats written with ``repr``, so they read back bit for bit; booleans as True/False)."""
 
     def __init__(self, path: str | os.PathLike[str]) -> None:
         self._path = Path(path)
@@ -174,6 +175,8 @@ class CsvStore:
                     cols[n] = np.asarray(raw, dtype=object)
                 elif n == "point":
                     cols[n] = np.asarray([int(x) for x in raw], dtype=np.int64)
+                elif raw and all(x in _BOOL_CELLS for x in raw):
+                    cols[n] = np.asarray([_BOOL_CELLS[x] for x in raw], dtype=bool)
                 else:
                     cols[n] = np.asarray([float(x) for x in raw], dtype=float)
         except (IndexError, ValueError) as err:
@@ -195,6 +198,8 @@ class CsvStore:
 
 
 def _cell(v: Any) -> str:
+    if isinstance(v, (bool, np.bool_)):
+        return str(bool(v))
     if isinstance(v, (float, np.floating)):
         return repr(float(v))
     if isinstance(v, (int, np.integer)):

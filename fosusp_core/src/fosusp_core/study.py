@@ -47,6 +47,7 @@ if TYPE_CHECKING:
 
 __all__ = [
     "FORMAT_VERSION",
+    "FLAG_UNIT",
     "Purpose",
     "Grid",
     "Values",
@@ -64,6 +65,9 @@ __all__ = [
 
 FORMAT_VERSION = 1
 """Version of the point-hash recipe; bumping it invalidates every cached result."""
+
+FLAG_UNIT = "bool"
+"""The unit of a flag column (``body_acc_lf_at_edge``): true or false, a boolean in the tables."""
 
 Purpose = Literal["sweep", "optimize", "tolerance"]
 BOUNDS_ONLY = "given (>= 2): a sweep grid needs a number of points; lo/hi alone are the bounds of `fosusp optimize`"
@@ -174,8 +178,14 @@ def _rms_columns(index: str) -> tuple[tuple[str, str], ...]:
 
 
 def _peak_columns(index: str) -> tuple[tuple[str, str], ...]:
+    # A band whose largest gain lies at its edge has no peak: its *_hz is NaN and *_at_edge true,
+    # and its *_gain is the gain at that edge (quarter_car.PeakGains).
     g = GAIN_UNITS[index]
-    return ((f"{index}_lf_gain", g), (f"{index}_lf_hz", "Hz"), (f"{index}_hf_gain", g), (f"{index}_hf_hz", "Hz"))
+    return tuple(
+        col
+        for band in ("lf", "hf")
+        for col in ((f"{index}_{band}_gain", g), (f"{index}_{band}_hz", "Hz"), (f"{index}_{band}_at_edge", FLAG_UNIT))
+    )
 
 
 def _rms_time_columns(index: str) -> tuple[tuple[str, str], ...]:
@@ -297,6 +307,14 @@ class Study:
     def value_columns(self) -> list[tuple[str, str]]:
         """Objective columns and their units, in table order."""
         return [c for o in self.objectives for c in o.columns()]
+
+    def quantity_columns(self) -> list[str]:
+        """The objective columns that are quantities to minimise: no flags, no peak frequencies.
+
+        A peak frequency is NaN where its band has no peak (``*_at_edge``), a flag is true or
+        false: neither is an objective of :func:`fosusp_core.design.optimize`.
+        """
+        return [c for c, u in self.value_columns() if u not in (FLAG_UNIT, "Hz")]
 
     def units(self) -> dict[str, str]:
         """Unit of every column of the results table."""

@@ -36,7 +36,15 @@ from fosusp_core.executors import Executor, ProcessPool
 from fosusp_core.parameter_paths import apply_parameters
 from fosusp_core.quarter_car import INDICES, QuarterCar
 from fosusp_core.result_stores import ResultStore, ResultTable
-from fosusp_core.study import FORMAT_VERSION, PointSet, Study, available_objectives, canonical_json, study_hash
+from fosusp_core.study import (
+    FLAG_UNIT,
+    FORMAT_VERSION,
+    PointSet,
+    Study,
+    available_objectives,
+    canonical_json,
+    study_hash,
+)
 
 if TYPE_CHECKING:
     from numpy.typing import NDArray
@@ -47,6 +55,7 @@ __all__ = [
     "Progress",
     "evaluate_chunk",
     "evaluate_point",
+    "typed_columns",
     "run_study",
 ]
 
@@ -75,7 +84,8 @@ def _evaluate(car: QuarterCar, road_class: str, speed: float, objectives: Sequen
             pk = quarter_car.peak_gains(car, **opts)
             for i in wanted:
                 g = pk[i]
-                out += [g.lf_gain, g.lf_hz, g.hf_gain, g.hf_hz]
+                out += [g.lf_gain, math.nan if g.lf_at_edge else g.lf_hz, float(g.lf_at_edge)]
+                out += [g.hf_gain, math.nan if g.hf_at_edge else g.hf_hz, float(g.hf_at_edge)]
         elif name == "rms_time":
             from fosusp_core.road import iso_road
 
@@ -111,7 +121,7 @@ def evaluate_chunk(task: ChunkTask) -> NDArray[np.float64]:
 
 
 def evaluate_point(study: Study, changes: Mapping[str, float] | None = None) -> dict[str, float]:
-    """Objective columns of one point (the baseline when ``changes`` is empty).
+    """Objective columns of one point (the baseline when ``changes`` is empty); flags as bool.
 
     Examples
     --------
@@ -124,7 +134,17 @@ def evaluate_point(study: Study, changes: Mapping[str, float] | None = None) -> 
     names = tuple(ch)
     task = ChunkTask(canonical_json(study.evaluation_spec()), names, np.asarray([[ch[n] for n in names]], dtype=float))
     row = evaluate_chunk(task)[0]
-    return {c: float(v) for (c, _), v in zip(study.value_columns(), row)}
+    return {c: bool(v) if u == FLAG_UNIT else float(v) for (c, u), v in zip(study.value_columns(), row)}
+
+
+def typed_columns(study: Study, values: NDArray[np.float64]) -> dict[str, NDArray[Any]]:
+    """The objective columns of ``values`` (one row per point) as table columns.
+
+    Floats, and booleans for the flags (``*_at_edge``): a row of ``values`` holds the
+    :meth:`~fosusp_core.study.Study.value_columns` as :func:`evaluate_chunk` computes them.
+    """
+    cols = study.value_columns()
+    return {c: values[:, j] != 0 if u == FLAG_UNIT else values[:, j] for j, (c, u) in enumerate(cols)}
 
 
 # ---------------------------------------------------------------------------- running
@@ -186,8 +206,7 @@ def _table(study: Study, h: str, pts: PointSet, results: NDArray[np.float64], do
     }
     for j, n in enumerate(pts.names):
         cols[n] = pts.values[idx, j]
-    for j, (n, _) in enumerate(study.value_columns()):
-        cols[n] = results[idx, j]
+    cols.update(typed_columns(study, results[idx]))
     cols["study_hash"] = np.asarray([h] * idx.size, dtype=object)
     meta = {
         "fosusp.study": study.name,
