@@ -216,10 +216,13 @@ def _bag_index(path: Path) -> dict[str, Any]:
     strut = dict(manifest.suspension)
     spec_name = str(strut.get("spec") or "")
     name = str(strut.get("name") or Path(spec_name.removeprefix("preset:")).stem or "strut")
-    entry = {"status": "completed", "bag": str(folder), "suspension": name, "road": road_name(road),
+    # The bag's path is absolute: a campaign's entries are read relative to its folder, and this
+    # "campaign" folder is the bag itself (a relative path would be joined onto it twice).
+    entry = {"status": "completed", "bag": str(folder.absolute()), "suspension": name, "road": road_name(road),
              "speed": float(speed), "repetition": 0}  # fmt: skip
     return {
         "name": manifest.run_id,
+        "planned": [manifest.run_id],
         "reference": name,
         "suspensions": {name: spec_name},
         "speeds": [float(speed)],
@@ -309,6 +312,8 @@ def load_campaign_results(folder: str | Path) -> CampaignResults:
         if key not in traces or result.repetition < traces[key]["repetition"]:
             traces[key] = trace
     if not runs:
+        if is_bag(root):  # no campaign.json to name: the one run's own reason (it names the bag)
+            raise ReportError(str(failed[0]["reason"]))
         raise ReportError(f"{root / INDEX_FILE}: no completed run to report ({len(failed)} failed)")
     suspensions = list(index["suspensions"])
     done = {r.run_id for r in runs} | {f["run_id"] for f in failed}

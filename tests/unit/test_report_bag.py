@@ -1,0 +1,61 @@
+"""``fosusp report BAG``: one run's bag, named as the README names it (a path relative to the cwd).
+
+A bag is read as a campaign of one whose folder is the bag itself; its run's entry must not be
+joined onto that folder a second time, and the run must count as planned (not "1 not run").
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import fosusp_core.records as R
+import numpy as np
+import pytest
+from fosusp_bringup.campaign_report import load_campaign_results
+from fosusp_bringup.cli import main
+
+T0 = 1_780_000_000_000_000_000
+N = 8000  # 8 s at 1 kHz
+CHANNELS = ("body_acc", "working_space", "relative_velocity", "tyre_load", "actuator_disp")
+ROAD = "road: {type: iso8608, class: C, speed: 15.0, duration: 8.0, seed: 4}\n"
+
+
+def _bag(path: Path, spec_yaml: str) -> None:
+    interfaces = R.load_interfaces()
+    rng = np.random.default_rng(1)
+    sig = {k: rng.normal(scale=0.01, size=N) for k in CHANNELS}
+    manifest = R.RunManifest(
+        run_id=path.name,
+        started_ns=T0,
+        speed=15.0,
+        road_seed=4,
+        suspension={"name": "passive", "spec": "preset:passive"},
+        spec_yaml=spec_yaml,
+    )
+    w = R.BagWriter(path, manifest, interfaces=interfaces)
+    w.write_batches(R.daq_batch(interfaces, sig, t0_ns=T0))
+    w.close(ended_ns=T0 + (N - 1) * 1_000_000)
+
+
+def test_a_bag_named_by_a_relative_path_is_its_one_run(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    _bag(tmp_path / "runs" / "ident", ROAD)
+    monkeypatch.chdir(tmp_path)
+    res = load_campaign_results(Path("runs/ident"))
+    assert [r.run_id for r in res.runs] == ["ident"]
+    assert res.failed == [] and res.missing == []
+    (run,) = res.runs
+    assert run.bag == tmp_path / "runs" / "ident"
+    assert run.samples == N - 2000  # the default 1 s ramps left out at both ends
+
+
+def test_a_bag_that_cannot_be_reported_says_why_not_a_missing_campaign_json(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    _bag(tmp_path / "short", ROAD + "ramp_in: 4.5\nramp_out: 4.5\n")  # 9 s of ramps on an 8 s record
+    monkeypatch.chdir(tmp_path)
+    assert main(["report", "short"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1
+    assert "campaign.json" not in err
+    assert err.startswith(f"fosusp report: {tmp_path / 'short'}: run short: discard = (4.5, 4.5)"), err
+    assert not (tmp_path / "short-report").exists()
