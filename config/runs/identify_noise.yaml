@@ -9,7 +9,7 @@ road:
   type: iso8608
   class: C          # ISO 8608 road class
   speed: 20.0       # vehicle speed the profile is generated for [m/s]
-  duration: 60.0    # [s], ramps not included
+  duration: 60.0    # [s], ramps included (the actuator windows the profile with them)
   seed: 3           # the same profile every time
 band_limit: 25.0    # low-pass cut-off of the played profile [Hz]
 ramp_in: 1.0        # cosine ramp-in [s]
