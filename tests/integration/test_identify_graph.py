@@ -1,11 +1,10 @@
-"""The strut identified from a 60 s identification run on the simulated bench, through the graph.
+"""The FO-ISD strut identified from a 60 s identification run on the simulated bench, through the graph.
 
-One lockstep session per strut (module-scoped), sensor noise on (``config/bench_sim.yaml``'s
-``sensors``), the shipped run spec ``config/runs/identify_noise.yaml``:
-
-- the FO-ISD with its network built on the motor (monitor mode, the port measured: predicted
-  live by the circuit model and measured from the bag);
-- the integer-order ISD (the paper's Eq. 7/8) emulated by the circuit model, the bench default.
+One lockstep session (module-scoped), sensor noise on (``config/bench_sim.yaml``'s ``sensors``),
+the shipped run spec ``config/runs/identify_noise.yaml``, the FO-ISD with its network built on
+the motor (monitor mode, the port measured: predicted live by the circuit model and measured
+from the bag). The integer-order ISD (the paper's Eq. 7/8), emulated by the circuit model, is
+identified from the 60 s run of ``test_emulation_guard.py``, which also checks the guard on it.
 """
 
 from __future__ import annotations
@@ -22,9 +21,9 @@ import pytest
 from fosusp_bringup.graph_config import load_config
 from fosusp_bringup.session import BenchSession
 from fosusp_core.identify import PortRecord, StrutRecord, identify_port, identify_records
-from fosusp_core.quarter_car import fo_isd, integer_isd
+from fosusp_core.quarter_car import fo_isd
 from fosusp_core.records import read_run
-from fosusp_core.strut_models import emulated_port_factor, strut_model
+from fosusp_core.strut_models import strut_model
 
 from tests.conftest import isolated_ros_env
 
@@ -76,18 +75,6 @@ def fo_run(tmp_path_factory: pytest.TempPathFactory) -> Iterator[tuple[Path, dic
     )
     bag, arrays, fs, wall = _session_bag(tmp, config, "preset:fo_isd", "identify-fo")
     print(f"\nFO-ISD identification run: {wall:.1f} s wall")
-    yield bag, arrays, fs
-
-
-@pytest.fixture(scope="module")
-def io_run(tmp_path_factory: pytest.TempPathFactory) -> Iterator[tuple[Path, dict[str, np.ndarray], float]]:
-    tmp = tmp_path_factory.mktemp("identify_io")
-    config = load_config(ROOT / "config" / "bench_sim.yaml").with_(
-        suspension=str(ROOT / "config" / "suspensions" / "integer_isd.yaml"), nodes=_PATIENT
-    )
-    spec = str(ROOT / "config" / "suspensions" / "integer_isd.yaml")
-    bag, arrays, fs, wall = _session_bag(tmp, config, spec, "identify-io")
-    print(f"\nIO-ISD identification run: {wall:.1f} s wall")
     yield bag, arrays, fs
 
 
@@ -181,30 +168,7 @@ def test_fo_isd_port_predicted_live_and_measured_from_the_bag(fo_run: Run, tmp_p
     assert np.abs(state["current"] - port["current"]).max() > 0.0
 
 
-def test_integer_isd_emulated(io_run: tuple[Path, dict[str, np.ndarray], float]) -> None:
-    """The integer-order network: its response is identified; of its Eq. 7/8 coefficients only
-    those the 0.5-20 Hz band determines are fitted (see the report of docs/PERFORMANCE.md)."""
-    _, arrays, fs = io_run
-    car = integer_isd()
-    model = strut_model("integer", car)
-    factor = emulated_port_factor(car, fs)
-    fix = {n: float("nan") for n in ("R1", "R2", "R3", "Ca_n0", "Ca_d0", "Ca_d1", "Lb_n2", "Lb_d0", "Lb_d1")}
-    res = identify_records(_record(arrays, fs), model, ms=car.ms, fix=fix, factor=factor)
-    true = car.strut_velocity_impedance()
-    assert true is not None
-    gain, phase = _worst(res.electrical(BAND), true(2j * np.pi * BAND))
-    errors = {p.name: round(100 * (p.value / p.design - 1), 2) for p in res.parameters if not p.fixed}
-    print(f"\nIO-ISD: b s + Ke Y {gain:.3f} dB, {phase:.2f} deg; errors [%] {errors}")
-    assert gain < 0.5 and phase < 3.0
-    for name in ("k", "c"):
-        assert abs(errors[name]) < 2.0, name
-    for name in ("Ca_n2", "Ca_n1", "Lb_n1", "Lb_n0"):
-        assert abs(errors[name]) < 5.0, name
-
-
-def test_the_cli_identifies_the_bag_and_refuses_what_it_cannot(
-    fo_run: tuple[Path, dict[str, np.ndarray], float], io_run: tuple[Path, dict[str, np.ndarray], float], tmp_path: Path
-) -> None:
+def test_the_cli_identifies_the_bag(fo_run: tuple[Path, dict[str, np.ndarray], float], tmp_path: Path) -> None:
     bag = fo_run[0]
     report = tmp_path / "report"
     cmd = [sys.executable, "-m", "fosusp_bringup", "identify", str(bag), "--fix", "R1,R2,R3,Ca,Lb"]
@@ -222,13 +186,3 @@ def test_the_cli_identifies_the_bag_and_refuses_what_it_cannot(
     assert (report / "bode.png").stat().st_size > 10_000
     table = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=120, check=False)
     assert table.returncode == 0 and "alpha" in table.stdout and "95 % interval" in table.stdout
-    # No port on the emulated run: one line, exit 2, nothing written.
-    refused = tmp_path / "refused"
-    r = subprocess.run(
-        [sys.executable, "-m", "fosusp_bringup", "identify", str(io_run[0]), "--model", "network",
-         "--report", str(refused)],
-        cwd=ROOT, capture_output=True, text=True, timeout=120, check=False,
-    )  # fmt: skip
-    assert r.returncode == 2
-    assert len(r.stderr.strip().splitlines()) == 1 and "/rig/daq/port" in r.stderr
-    assert not refused.exists()
