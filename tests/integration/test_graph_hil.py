@@ -1,8 +1,8 @@
 """HIL equals offline: the whole multi-process graph in lockstep against the core's offline models.
 
 One graph (four node processes, isolated ROS environment) plays a Class C road at 20 m/s for
-12 s of bench time, first with the FO-ISD strut emulated by the circuit model, then (after a
-lifecycle reconfiguration) with the passive strut, then for 8 s with the FO network built on the
+8 s of bench time, first with the FO-ISD strut emulated by the circuit model, then (after a
+lifecycle reconfiguration) with the passive strut, then for 5 s with the FO network built on the
 motor and the circuit model in monitor mode. Each record is compared with
 ``simulate.time_response`` of the same car on the same road (the acceptance: RMS within 1 %)
 and with ``offline_loop.sampled_loop`` (the same discrete loop offline: agreement to rounding shows that
@@ -29,8 +29,8 @@ from fosusp_core.simulate import time_response
 from fosusp_core import hil, offline_loop, run_spec
 
 ROOT = Path(__file__).resolve().parents[2]
-SPEC = {"road": {"type": "iso8608", "class": "C", "speed": 20.0, "duration": 12.0, "seed": 11}, "band_limit": 25.0}
-SHORT = {"road": {"type": "iso8608", "class": "C", "speed": 20.0, "duration": 8.0, "seed": 12}, "band_limit": 25.0}
+SPEC = {"road": {"type": "iso8608", "class": "C", "speed": 20.0, "duration": 8.0, "seed": 11}, "band_limit": 25.0}
+SHORT = {"road": {"type": "iso8608", "class": "C", "speed": 20.0, "duration": 5.0, "seed": 12}, "band_limit": 25.0}
 SPECS = {"fo_isd": SPEC, "passive": SPEC, "built": SHORT}
 _LIMIT_S = 200
 

@@ -37,6 +37,10 @@ from typing import Any
 import pytest
 import yaml
 from fosusp_bringup.cli import main
+from fosusp_core.metrics import peak_to_peak
+from fosusp_core.quarter_car import preset
+from fosusp_core.records import read_run
+from fosusp_core.simulate import bump_ptp
 
 ROOT = Path(__file__).resolve().parents[2]
 README = ROOT / "README.md"
@@ -235,6 +239,32 @@ def _rows(path: Path) -> list[dict[str, str]]:
         return list(csv.DictReader(f))
 
 
+def _check_roads(out: Path, index: dict[str, Any], report: Path) -> None:
+    """Roads as a dimension (Class C at three speeds, the bump at 10 m/s only): the bump's table
+    from the bags, the exact model beside it, the split of the gap and the figures per road."""
+    table = {r["suspension"]: r for r in _rows(report / "tables" / "bump.csv")}
+    assert {r["road"] for r in table.values()} == {"bump"}
+    p2p = {}
+    for sus in table:
+        values = [peak_to_peak(read_run(out / index["runs"][f"{sus}_bump_v10_r{r}"]["bag"]).samples["body_acc"])
+                  for r in (0, 1)]  # fmt: skip
+        p2p[sus] = sum(values) / len(values)
+        assert float(table[sus]["body_acc_p2p_mean_m_s2"]) == pytest.approx(p2p[sus], rel=1e-12)
+        exact = bump_ptp(preset(sus), height=0.05, length=0.3, speed=10.0, method="fft")  # (b): the exact response
+        assert float(table[sus]["body_acc_p2p_model_exact_m_s2"]) == pytest.approx(exact.body_acc, rel=2e-3), sus
+    assert float(table["integer_isd"]["body_acc_change_pct"]) == pytest.approx(
+        (p2p["integer_isd"] - p2p["passive"]) / p2p["passive"] * 100.0, rel=1e-9
+    )
+    assert "Bump: peak-to-peak" in (report / "report.md").read_text(encoding="utf-8")
+    gaps = {(g["road"], g["suspension"], g["quantity"], g["index"]): g for g in _rows(report / "tables/model_gap.csv")}
+    assert float(gaps[("bump", "passive", "p2p", "body_acc")]["window_expected_pct"]) == 0.0
+    assert float(gaps[("bump", "passive", "p2p", "body_acc")]["band_limit_pct"]) < -20.0  # 33 Hz bump, 15 Hz limit
+    assert float(gaps[("class_c", "passive", "rms", "body_acc")]["window_expected_pct"]) > 1.0
+    for f in ("time_class_c_v10.png", "time_class_c_v30.png", "time_bump_v10.png", "psd_bump_v10.png"):
+        assert (report / "figures" / f).is_file(), f
+    assert not (report / "figures" / "time_bump_v20.png").exists()
+
+
 def test_paper_bench_campaign_runs_and_ends_with_its_report(
     tree: Path, ros_env: dict[str, str], capsys: pytest.CaptureFixture[str]
 ) -> None:
@@ -273,6 +303,7 @@ def test_paper_bench_campaign_runs_and_ends_with_its_report(
     for row in bump:
         assert abs(float(row["body_acc_vs_model_on_drive_pct"])) < 1.0, row
     assert any(report.joinpath("figures").glob("psd_*.png"))
+    _check_roads(out, index, report)
     # Running it again says the folder holds a campaign already (refused before any graph starts).
     rc, _, err = _cli(argv, capsys)
     assert rc == 2

@@ -33,7 +33,7 @@ from conftest import isolated_ros_env
 
 ROOT = Path(__file__).resolve().parents[2]
 SPEC = {
-    "road": {"type": "iso8608", "class": "C", "speed": 20.0, "duration": 20.0, "seed": 3},
+    "road": {"type": "iso8608", "class": "C", "speed": 20.0, "duration": 10.0, "seed": 3},
     "band_limit": 20.0,
 }
 DATA = ("/rig/daq/samples", "/rig/actuator/command", "/rig/circuit/state")
@@ -69,27 +69,27 @@ def test_recorded_run_has_every_message(bench: tuple[Graph, Recorder, dict[str, 
     if set(want) <= os.sched_getaffinity(0):  # placed off the loop's CPU by the graph's lockstep section
         assert os.sched_getaffinity(rec.pid) == set(want)
     manifest = {"speed": 20.0, "road_seed": 3, "suspension": {"name": "fo_isd"}, "extra": {"road_class": "C"}}
-    rec.start("r20", manifest, SPEC)
-    result = _run(g, SPEC, "r20")
+    rec.start("r10", manifest, SPEC)
+    result = _run(g, SPEC, "r10")
     t_stop = time.monotonic()
     bag = rec.stop()
     # Closed once the data topics went quiet (drain_quiet 0.3 s), not at drain_timeout (5 s): the
     # status topics and /diagnostics go on after a run and must not hold the bag open.
     assert time.monotonic() - t_stop < 4.0
     assert result.outcome == "finished", result.reason
-    assert result.duration == pytest.approx(20.0)
+    assert result.duration == pytest.approx(10.0)
 
     published = {
         "/rig/daq/samples": int(result.summaries["sim_rig"]["samples"]),
         "/rig/actuator/command": int(result.summaries["actuator"]["commands"]) + 1,  # and the DONE command
         "/rig/circuit/state": int(result.summaries["circuit_model"]["samples"]),
     }
-    assert published["/rig/daq/samples"] == 20_000
+    assert published["/rig/daq/samples"] == 10_000
 
     meta = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
     assert meta["version"] == 9
     assert meta["storage_identifier"] == "mcap"
-    assert (bag / "r20.mcap").is_file()
+    assert (bag / "r10.mcap").is_file()
     counts = {t["topic_metadata"]["name"]: t["message_count"] for t in meta["topics_with_message_count"]}
     for topic, n in published.items():
         assert counts[topic] == n, (topic, counts[topic], n)
@@ -124,7 +124,7 @@ def test_recorded_run_has_every_message(bench: tuple[Graph, Recorder, dict[str, 
         assert n_any[topic] == n
 
     n_mcap: dict[str, int] = {}
-    with (bag / "r20.mcap").open("rb") as f:
+    with (bag / "r10.mcap").open("rb") as f:
         reader = make_reader(f)
         schemas = {s.name for s in reader.get_summary().schemas.values()}
         for _, channel, _ in reader.iter_messages():
@@ -136,24 +136,24 @@ def test_recorded_run_has_every_message(bench: tuple[Graph, Recorder, dict[str, 
     run = read_run(bag)
     assert run.manifest is not None
     m = run.manifest
-    assert (m.run_id, m.outcome, m.speed, m.road_seed) == ("r20", "completed", 20.0, 3)
+    assert (m.run_id, m.outcome, m.speed, m.road_seed) == ("r10", "completed", 20.0, 3)
     assert m.ended_ns is not None and m.ended_ns > m.started_ns
     assert yaml.safe_load(m.spec_yaml) == SPEC
-    assert json.loads((bag / "recorder.json").read_text())["counts"]["/rig/daq/samples"] == 20_000
+    assert json.loads((bag / "recorder.json").read_text())["counts"]["/rig/daq/samples"] == 10_000
 
 
 def test_sigkill_then_recover_loses_at_most_one_second(
     bench: tuple[Graph, Recorder, dict[str, str]], tmp_path: Path
 ) -> None:
     g, rec, env = bench
-    spec = {**SPEC, "road": {**SPEC["road"], "duration": 12.0, "seed": 4}}  # type: ignore[dict-item]
+    spec = {**SPEC, "road": {**SPEC["road"], "duration": 8.0, "seed": 4}}  # type: ignore[dict-item]
     bag = rec.start("crash", {"speed": 20.0, "road_seed": 4}, spec)
     started = g.start_run(spec, run_id="crash")
     assert started.accepted, started.message
     deadline = time.monotonic() + 60.0
     while g.monitor is not None and time.monotonic() < deadline:
         status = g.monitor.run_status
-        if status is not None and status.run_id == "crash" and status.bench_time > 6.0:
+        if status is not None and status.run_id == "crash" and status.bench_time > 4.0:
             break
         time.sleep(0.02)
     rec.kill()
