@@ -71,7 +71,7 @@ def test_the_warp_passes_commands_bit_for_bit_on_equal_clocks_and_is_seamless_ac
 def test_an_hour_of_streaming_with_clocks_100_ppm_apart_keeps_the_lead(ppm: float) -> None:
     """The AO feeder alone, the AO consuming at its own clock, commands arriving on the AI's."""
     d = yaml.safe_load(BENCH.read_text(encoding="utf-8"))
-    d["block_size"] = 100
+    d["block_size"] = 500  # 7,200 blocks an hour; the checks below scale with the block
     bench = load_bench(d)
     task = create_autospec(Task, instance=True, spec_set=True)
     writer = create_autospec(AnalogMultiChannelWriter, instance=True, spec_set=True)
