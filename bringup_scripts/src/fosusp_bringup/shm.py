@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import contextlib
 import os
+import time
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -18,6 +19,7 @@ from pathlib import Path
 __all__ = ["fastdds_segments", "shared_memory_of", "held_by_others", "ShmLedger"]
 
 _FASTDDS = ("fastdds_", "sem.fastdds_")
+_RECHECK_S = 0.05
 
 
 def fastdds_segments() -> set[str]:
@@ -43,6 +45,12 @@ def shared_memory_of(pid: int) -> set[str]:
                 if target.startswith("/dev/shm/"):
                     found.add(target.removesuffix(" (deleted)"))
     return found
+
+
+def _unheld(files: set[str]) -> tuple[set[str], set[str]]:
+    """``(held, left)``: those of ``files`` another process uses, and those that exist and nobody uses."""
+    held = held_by_others(files) if files else set()
+    return held, {f for f in files - held if Path(f).exists()}
 
 
 def held_by_others(files: set[str]) -> set[str]:
@@ -122,9 +130,16 @@ class ShmLedger:
         a dead writer's segment it read from; unlinking the name leaves that valid.)
         """
         existing = {f for f in self.shm_files if Path(f).exists()}
-        held = held_by_others(existing) if existing else set()
+        held, left = _unheld(existing)
+        if left:
+            # Port files (fastdds_port7000, 7001, ...) are numbered per machine, not per domain:
+            # another graph's participant may have closed one (and removed it) or opened it (not
+            # yet mapped) while /proc was read. Look again before calling it this graph's.
+            time.sleep(_RECHECK_S)
+            again, left = _unheld(left)
+            held |= again
         self.shared_shm = sorted(held)
-        self.leftover_shm = sorted(existing - held)
+        self.leftover_shm = sorted(left)
         self.leftover_made = {}
         for f in self.leftover_shm:
             with contextlib.suppress(OSError):

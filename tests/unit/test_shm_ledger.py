@@ -1,0 +1,60 @@
+"""The shared-memory ledger's verdict after a shutdown: left over, shared, or gone (real /dev/shm files)."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import time
+import uuid
+from collections.abc import Iterator
+from pathlib import Path
+
+import pytest
+from fosusp_bringup import shm
+from fosusp_bringup.shm import ShmLedger
+
+
+@pytest.fixture
+def segment() -> Iterator[Path]:
+    path = Path("/dev/shm") / f"fastdds_test_{uuid.uuid4().hex}"
+    path.write_bytes(b"\0" * 64)
+    yield path
+    path.unlink(missing_ok=True)
+
+
+def test_a_file_nobody_uses_is_left_over_and_reclaimed(segment: Path) -> None:
+    ledger = ShmLedger(shm_files={str(segment)})
+    ledger.account(time.time(), reclaim=True)
+    assert ledger.leftover_shm == [str(segment)] and ledger.reclaimed_shm == [str(segment)]
+    assert not segment.exists()
+
+
+def test_a_file_another_process_holds_is_shared_and_kept(segment: Path) -> None:
+    fd = os.open(segment, os.O_RDONLY)
+    holder = subprocess.Popen(["sleep", "30"], pass_fds=(fd,))  # another graph's participant holds it
+    try:
+        ledger = ShmLedger(shm_files={str(segment)})
+        ledger.account(time.time(), reclaim=True)
+        assert ledger.shared_shm == [str(segment)] and ledger.leftover_shm == []
+        assert segment.exists()
+    finally:
+        holder.kill()
+        holder.wait()
+        os.close(fd)
+
+
+def test_a_port_file_another_graph_removes_during_the_scan_is_not_this_graphs(
+    segment: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    # Port files are numbered per machine: another graph's participant may close one (Fast DDS
+    # removes it) while /proc is read. Without the second look it was reported as left over.
+    real = shm.held_by_others
+
+    def scan_while_it_goes(files: set[str]) -> set[str]:
+        segment.unlink(missing_ok=True)
+        return real(files)
+
+    monkeypatch.setattr(shm, "held_by_others", scan_while_it_goes)
+    ledger = ShmLedger(shm_files={str(segment)})
+    ledger.account(time.time(), reclaim=True)
+    assert ledger.leftover_shm == [] and ledger.shared_shm == []
