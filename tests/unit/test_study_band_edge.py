@@ -86,20 +86,31 @@ def test_the_baseline_says_it_too() -> None:
     assert base["body_acc_lf_at_edge"] is True and math.isnan(base["body_acc_lf_hz"])
 
 
-def test_sweep_prints_it_and_marks_it_in_the_figure(
-    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
-) -> None:
-    study = tmp_path / "edge.yaml"
-    study.write_text(
-        "name: edge\nbase: {preset: passive, c: 5000.0}\nparameters:\n  c: {values: [1000.0, 6000.0]}\n"
-        "objectives: [peaks]\n"
-    )
+def _command(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str], body: str, *argv: str
+) -> tuple[str, Any]:
+    """Run ``fosusp argv[0] STUDY argv[1:]`` on the study ``body``; its output and its one figure."""
+    name = body.partition("\n")[0].removeprefix("name: ")  # the outputs are named after the study
+    study = tmp_path / f"{name}.yaml"
+    study.write_text(body)
     figures: list[Any] = []
     monkeypatch.setattr(sweep_cmd, "_save", lambda fig, path: figures.append(fig) or path)
     capsys.readouterr()
-    rc = main(["sweep", str(study), "--executor", "inprocess", "--format", "csv", "--no-progress", "--plot"])
+    rc = main([argv[0], str(study), "--executor", "inprocess", "--no-progress", "--format", "csv", *argv[1:]])
     out = capsys.readouterr().out
     assert rc == 0
+    (fig,) = figures
+    return out, fig
+
+
+def test_sweep_prints_it_and_marks_it_in_the_figure(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    body = (
+        "name: edge\nbase: {preset: passive, c: 5000.0}\nparameters:\n  c: {values: [1000.0, 6000.0]}\n"
+        "objectives: [peaks]\n"
+    )
+    out, fig = _command(tmp_path, monkeypatch, capsys, body, "sweep", "--plot")
     line = next(ln for ln in out.splitlines() if ln.strip().startswith("body_acc:"))
     assert "no peak below 4 Hz at 1 of 2 points" in line and "rising to the band's edge" in line
     assert "body_acc_lf_hz NaN" in line
@@ -107,7 +118,6 @@ def test_sweep_prints_it_and_marks_it_in_the_figure(
     head = rows[0].split(",")
     heavy = dict(zip(head, rows[2].split(",")))
     assert heavy["body_acc_lf_at_edge"] == "True" and heavy["body_acc_lf_hz"] == "nan"
-    (fig,) = figures
     labels = [t.get_text() for ax in fig.axes if ax.get_legend() for t in ax.get_legend().get_texts()]
     assert sweep_cmd.EDGE_LABEL in labels
     assert all("_hz" not in ax.get_ylabel() and "at edge" not in ax.get_ylabel() for ax in fig.axes)
@@ -116,18 +126,12 @@ def test_sweep_prints_it_and_marks_it_in_the_figure(
 def test_optimize_flags_front_points_and_writes_valid_json(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    study = tmp_path / "opt.yaml"
-    study.write_text(
+    body = (
         "name: opt\nbase: {preset: passive, c: 5000.0}\nparameters:\n  c: {lo: 1000.0, hi: 8000.0}\n"
         "objectives: [rms_exact, peaks]\noptimize:\n  objectives: [body_acc_lf_gain, tyre_load_rms]\n"
     )
-    figures: list[Any] = []
-    monkeypatch.setattr(sweep_cmd, "_save", lambda fig, path: figures.append(fig) or path)
-    capsys.readouterr()
-    args = ["optimize", str(study), "--executor", "inprocess", "--divisions", "1", "--popsize", "3", "--maxiter", "2"]
-    rc = main([*args, "--no-progress", "--format", "csv"])
-    out = capsys.readouterr().out
-    assert rc == 0
+    options = ("--divisions", "1", "--popsize", "3", "--maxiter", "2")
+    out, fig = _command(tmp_path, monkeypatch, capsys, body, "optimize", *options)
     summary = _strict_json((tmp_path / "opt.pareto.json").read_text())
     assert summary["baseline"]["body_acc_lf_at_edge"] is True and summary["baseline"]["body_acc_lf_hz"] is None
     assert isinstance(summary["best_common_point"]["body_acc_lf_at_edge"], bool)
@@ -137,7 +141,6 @@ def test_optimize_flags_front_points_and_writes_valid_json(
     assert flags.dtype == np.bool_ and flags.any()
     assert np.all(np.isnan(front.column("body_acc_lf_hz")[flags]))
     assert f"no peak below 4 Hz at {int(flags.sum())} of {len(flags)} front points" in out
-    (fig,) = figures
     labels = [t.get_text() for ax in fig.axes if ax.get_legend() for t in ax.get_legend().get_texts()]
     assert sweep_cmd.EDGE_LABEL in labels
 
@@ -154,17 +157,11 @@ def test_a_peak_frequency_or_a_flag_is_no_objective() -> None:
 def test_tolerance_counts_the_draws_without_a_peak(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    study = tmp_path / "tol.yaml"
-    study.write_text(
+    body = (
         "name: tol\nbase: {preset: passive, c: 4000.0}\nsamples: 40\nparameters:\n"
         "  c: {random: uniform, tol: 0.3}\n  k: {random: uniform, tol: 0.1}\nobjectives: [peaks]\n"
     )
-    figures: list[Any] = []
-    monkeypatch.setattr(sweep_cmd, "_save", lambda fig, path: figures.append(fig) or path)
-    capsys.readouterr()
-    rc = main(["tolerance", str(study), "--executor", "inprocess", "--no-progress", "--format", "csv"])
-    out = capsys.readouterr().out
-    assert rc == 0
+    out, fig = _command(tmp_path, monkeypatch, capsys, body, "tolerance")
     table = CsvStore(tmp_path / "tol.results.csv").load()
     assert table is not None
     flags = table.column("body_acc_lf_at_edge")
@@ -176,6 +173,5 @@ def test_tolerance_counts_the_draws_without_a_peak(
     assert n == 25 and summary["indices"]["body_acc_lf_hz"]["draws"] == 15
     assert summary["indices"]["body_acc_lf_gain"]["draws"] == 40
     assert f"no peak below 4 Hz at {n} of 40 draws" in out
-    (fig,) = figures
     labels = [t.get_text() for ax in fig.axes if ax.get_legend() for t in ax.get_legend().get_texts()]
     assert sweep_cmd.EDGE_LABEL in labels
