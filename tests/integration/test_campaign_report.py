@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
+from cli_inprocess import run_fosusp  # tests/cli_inprocess.py
 from conftest import isolated_ros_env
 from fosusp_core.records import read_run
 
@@ -23,6 +24,10 @@ INDEX_COLS = {"body_acc": "body_acc_rms_m_s2", "working_space": "working_space_r
 
 
 def _fosusp(env: dict[str, str], *args: str, timeout: float = 240) -> subprocess.CompletedProcess[str]:
+    """``fosusp ARGS``: a campaign, which brings up the graph, as a real subprocess; the offline
+    commands (report, validate) in this process."""
+    if args[0] != "campaign":
+        return run_fosusp(*args, env=env)
     cmd = [sys.executable, "-m", "fosusp_bringup", *args]
     return subprocess.run(cmd, check=False, env=env, capture_output=True, text=True, timeout=timeout, cwd=ROOT)
 

@@ -12,6 +12,7 @@ import time
 from pathlib import Path
 
 import yaml
+from cli_inprocess import run_fosusp  # tests/cli_inprocess.py
 from fosusp_core.records import read_run, run_summaries
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -134,10 +135,7 @@ def test_up_runs_a_spec_reports_it_and_leaves_nothing_behind(ros_env: dict[str, 
         ("info", ["bag", "info", str(bag)]),
         ("report", ["report", str(bag), "--out", str(report)]),
     ):
-        r = subprocess.run(
-            [sys.executable, "-m", "fosusp_bringup", *cmd],
-            cwd=ROOT, env=_env(ros_env), capture_output=True, text=True, check=False, timeout=120,
-        )  # fmt: skip
+        r = run_fosusp(*cmd, env=_env(ros_env))
         assert r.returncode == 0, (cmd, r.stderr)
         read[name] = r.stdout
     assert json.loads(read["validate"])["samples"] > 0

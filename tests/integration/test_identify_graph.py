@@ -10,14 +10,13 @@ identified from the 60 s run of ``test_emulation_guard.py``, which also checks t
 from __future__ import annotations
 
 import json
-import subprocess
-import sys
 import time
 from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
 import pytest
+from cli_inprocess import run_fosusp  # tests/cli_inprocess.py
 from fosusp_bringup.graph_config import load_config
 from fosusp_bringup.session import BenchSession
 from fosusp_core.identify import PortRecord, StrutRecord, identify_port, identify_records
@@ -146,11 +145,7 @@ def test_fo_isd_port_predicted_live_and_measured_from_the_bag(fo_run: Run, tmp_p
     # starts (it once found it by its discovery timer, after the run began, and lost samples 0..22).
     assert port.seq.gaps == 0 and port.seq.missing == 0
     assert port.count == len(samples) > 50_000 and int(port["seq"][0]) == 0
-    env = isolated_ros_env(tmp_path)
-    r = subprocess.run(
-        [sys.executable, "-m", "fosusp_bringup", "validate", str(bag), "--json"],
-        env=env, cwd=ROOT, capture_output=True, text=True, timeout=120, check=False,
-    )  # fmt: skip
+    r = run_fosusp("validate", bag, "--json")
     assert r.returncode == 0, r.stderr
     out = json.loads(r.stdout)
     print(
@@ -171,10 +166,8 @@ def test_fo_isd_port_predicted_live_and_measured_from_the_bag(fo_run: Run, tmp_p
 def test_the_cli_identifies_the_bag(fo_run: tuple[Path, dict[str, np.ndarray], float], tmp_path: Path) -> None:
     bag = fo_run[0]
     report = tmp_path / "report"
-    cmd = [sys.executable, "-m", "fosusp_bringup", "identify", str(bag), "--fix", "R1,R2,R3,Ca,Lb"]
-    r = subprocess.run(
-        [*cmd, "--json", "--report", str(report)], cwd=ROOT, capture_output=True, text=True, timeout=120, check=False
-    )
+    cmd = ["identify", str(bag), "--fix", "R1,R2,R3,Ca,Lb"]
+    r = run_fosusp(*cmd, "--json", "--report", report)
     assert r.returncode == 0, r.stderr
     out = json.loads(r.stdout)
     values = {p["name"]: p for p in out["parameters"]}
@@ -184,5 +177,5 @@ def test_the_cli_identifies_the_bag(fo_run: tuple[Path, dict[str, np.ndarray], f
     assert r.stderr == ""  # no terminal: no progress line
     assert json.loads((report / "results.json").read_text())["parameters"] == out["parameters"]
     assert (report / "bode.png").stat().st_size > 10_000
-    table = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=120, check=False)
+    table = run_fosusp(*cmd)
     assert table.returncode == 0 and "alpha" in table.stdout and "95 % interval" in table.stdout

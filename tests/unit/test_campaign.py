@@ -6,6 +6,7 @@ import re
 from pathlib import Path
 
 import pytest
+from cli_inprocess import run_fosusp  # tests/cli_inprocess.py
 from fosusp_core.campaign import CampaignError, campaign_from_dict, load_campaign
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -121,20 +122,13 @@ def test_unreadable_and_not_yaml(tmp_path: Path) -> None:
 
 def test_campaign_run_refuses_a_duplicate_key_before_anything_starts(tmp_path: Path) -> None:
     """``fosusp campaign run`` on a file with ``name:`` twice: exit 2, one line with FILE:LINE, nothing run."""
-    import os
-    import subprocess
-    import sys
 
     text = (ROOT / "config/campaigns/paper_bench.yaml").read_text(encoding="utf-8")
     first = text.splitlines().index("name: paper_bench") + 1
     bad = tmp_path / "twice.yaml"
     bad.write_text(text + "name: other_bench\n", encoding="utf-8")
     out = tmp_path / "out"
-    r = subprocess.run(
-        [sys.executable, "-m", "fosusp_bringup", "campaign", "run", str(bad), "--out", str(out), "--quiet"],
-        cwd=ROOT, env={**os.environ, "FOSUSP_ROOT": str(ROOT)}, capture_output=True, text=True, timeout=120,
-        check=False,
-    )  # fmt: skip
+    r = run_fosusp("campaign", "run", bad, "--out", out, "--quiet")
     assert r.returncode == 2, r.stderr
     second = len(text.splitlines()) + 1
     assert r.stderr.splitlines() == [
@@ -145,9 +139,6 @@ def test_campaign_run_refuses_a_duplicate_key_before_anything_starts(tmp_path: P
 
 def test_campaign_run_refuses_a_duplicated_limit_in_its_bench_overrides(tmp_path: Path) -> None:
     """A second ``velocity:`` under the campaign's ``bench: ... limits:`` is refused with its line."""
-    import os
-    import subprocess
-    import sys
 
     text = (ROOT / "config/campaigns/paper_bench.yaml").read_text(encoding="utf-8")
     lines = text.splitlines()
@@ -155,11 +146,7 @@ def test_campaign_run_refuses_a_duplicated_limit_in_its_bench_overrides(tmp_path
     bad = tmp_path / "twice.yaml"
     bad.write_text("\n".join([*lines[: k + 1], lines[k].replace("2.0", "9.0"), *lines[k + 1 :]]) + "\n")
     out = tmp_path / "out"
-    r = subprocess.run(
-        [sys.executable, "-m", "fosusp_bringup", "campaign", "run", str(bad), "--out", str(out), "--quiet"],
-        cwd=ROOT, env={**os.environ, "FOSUSP_ROOT": str(ROOT)}, capture_output=True, text=True, timeout=120,
-        check=False,
-    )  # fmt: skip
+    r = run_fosusp("campaign", "run", bad, "--out", out, "--quiet")
     assert r.returncode == 2, r.stderr
     where = f"{bad}:{k + 2}: duplicate key 'velocity' (first on line {k + 1})"
     assert r.stderr.splitlines() == [f"fosusp campaign: {where}; a mapping takes each key once"]

@@ -3,13 +3,12 @@
 from __future__ import annotations
 
 import json
-import os
 import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
+from cli_inprocess import run_fosusp  # tests/cli_inprocess.py
 from fosusp_bringup.evaluate import Bump, Scenario, evaluate, lift_off_line, result_json
 from fosusp_bringup.simulate_cmd import format_table
 from fosusp_core.errors import ParameterError
@@ -103,11 +102,7 @@ def test_evaluate_table_and_json_carry_the_papers_lift_off() -> None:
 
 def test_fosusp_simulate_warns_and_its_json_says_when_and_how_much() -> None:
     def run(*args: str) -> subprocess.CompletedProcess[str]:
-        return subprocess.run(
-            [sys.executable, "-m", "fosusp_bringup", "simulate", "--preset", "fo_isd", "--speeds", "20", *args],
-            cwd=ROOT, env={**os.environ, "FOSUSP_ROOT": str(ROOT)}, capture_output=True, text=True,
-            timeout=300, check=False,
-        )  # fmt: skip
+        return run_fosusp("simulate", "--preset", "fo_isd", "--speeds", "20", *args)
 
     table = run()
     assert table.returncode == 0, table.stderr

@@ -15,6 +15,7 @@ from typing import Any
 
 import pytest
 import yaml
+from cli_inprocess import run_fosusp  # tests/cli_inprocess.py
 from fosusp_core.errors import FosuspError, YamlError
 from fosusp_core.simulate import rms_exact
 from fosusp_core.yaml_files import dump_yaml, load_yaml_file, load_yaml_text, read_yaml_file, read_yaml_text
@@ -312,9 +313,6 @@ def test_1e_3_in_a_suspension_file_is_the_number_0_001(tmp_path: Path) -> None:
 
 
 def test_fosusp_up_refuses_a_duplicate_key_in_its_config_or_run_spec_before_starting(tmp_path: Path) -> None:
-    import os
-    import subprocess
-    import sys
 
     spec = tmp_path / "spec.yaml"
     spec.write_text("road: {class: C, speed: 20.0, duration: 5.0}\nramp_in: 0.5\nramp_in: 1e-1\n")
@@ -325,10 +323,6 @@ def test_fosusp_up_refuses_a_duplicate_key_in_its_config_or_run_spec_before_star
         (["--run", str(spec)], f"{spec}:3: duplicate key 'ramp_in' (first on line 2)"),
         (["--config", str(config)], f"{config}:{second}: duplicate key 'rate_hz' (first on line {first})"),
     ):
-        r = subprocess.run(
-            [sys.executable, "-m", "fosusp_bringup", "up", "--sim", *args],
-            cwd=ROOT, env={**os.environ, "FOSUSP_ROOT": str(ROOT)}, capture_output=True, text=True, timeout=120,
-            check=False,
-        )  # fmt: skip
+        r = run_fosusp("up", "--sim", *args)
         assert r.returncode == 2, r.stderr
         assert r.stderr.splitlines() == [f"fosusp up: {line}; a mapping takes each key once"], r.stderr
