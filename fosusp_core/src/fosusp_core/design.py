@@ -356,6 +356,17 @@ def _pareto_result(
     )
 
 
+def _warm_start(
+    all_u: NDArray[np.float64], all_f: NDArray[np.float64], tcheby: Any, pop: int
+) -> NDArray[np.float64] | str:
+    """The ``pop`` distinct archived designs that score best under ``tcheby`` (a run's first
+    population), or ``"sobol"`` when the archive holds fewer than five."""
+    _, first = np.unique(all_u, axis=0, return_index=True)
+    cand = np.sort(first)
+    best = cand[np.argsort(tcheby(all_f[cand]), kind="stable")[:pop]]
+    return all_u[best] if best.size >= 5 else "sobol"
+
+
 def optimize(
     study: Study,
     *,
@@ -450,11 +461,7 @@ def optimize(
                 g: NDArray[np.float64] = tcheby(f)
                 return g
 
-            all_u, all_f = np.concatenate(arch_u), np.concatenate(arch_f)
-            _, first = np.unique(all_u, axis=0, return_index=True)
-            cand = np.sort(first)
-            best = cand[np.argsort(tcheby(all_f[cand]), kind="stable")[:pop]]
-            init = all_u[best] if best.size >= 5 else "sobol"
+            init = _warm_start(np.concatenate(arch_u), np.concatenate(arch_f), tcheby, pop)
             differential_evolution(
                 objective,
                 bounds=list(zip(lo, hi)),

@@ -217,6 +217,27 @@ def _table(study: Study, h: str, pts: PointSet, results: NDArray[np.float64], do
     return ResultTable(cols, meta)
 
 
+def _reused(study: Study, pts: PointSet, old: ResultTable | None) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
+    """``(results, done)`` for the points of ``pts``: the rows of ``old`` with their point keys.
+
+    A results file written before a column was added (fewer value columns) is reused for none.
+    """
+    columns = study.value_columns()
+    results = np.full((len(pts), len(columns)), np.nan)
+    done = np.zeros(len(pts), dtype=bool)
+    if old is None or not len(old) or "point_key" not in old.columns:
+        return results, done
+    if any(c not in old.columns for c, _ in columns):
+        return results, done
+    pos = {k: i for i, k in enumerate(pts.keys)}
+    old_vals = np.column_stack([np.asarray(old.columns[c], dtype=float) for c, _ in columns])
+    for r, k in enumerate(str(k) for k in old.columns["point_key"]):
+        i = pos.get(k)
+        if i is not None and not done[i]:
+            results[i], done[i] = old_vals[r], True
+    return results, done
+
+
 def run_study(
     study: Study,
     *,
@@ -274,20 +295,9 @@ def run_study(
     t0 = time.perf_counter()
     pts = study.points()
     h = study_hash(study)
-    n, ncol = len(pts), len(study.value_columns())
-    results = np.full((n, ncol), np.nan)
-    done = np.zeros(n, dtype=bool)
+    n = len(pts)
     old = store.load() if store is not None else None
-    if old is not None and len(old) and "point_key" in old.columns:
-        pos = {k: i for i, k in enumerate(pts.keys)}
-        old_keys = [str(k) for k in old.columns["point_key"]]
-        have = [c for c, _ in study.value_columns() if c in old.columns]
-        if len(have) == ncol:
-            old_vals = np.column_stack([np.asarray(old.columns[c], dtype=float) for c, _ in study.value_columns()])
-            for r, k in enumerate(old_keys):
-                i = pos.get(k)
-                if i is not None and not done[i]:
-                    results[i], done[i] = old_vals[r], True
+    results, done = _reused(study, pts, old)
     n_cached = int(done.sum())
     todo = np.flatnonzero(~done)
     own = executor is None
