@@ -91,6 +91,9 @@ def ensure_system_packages() -> int:
 NO_TESTS_COLLECTED = 5
 """pytest's exit code when no test was selected."""
 
+SOURCE_PACKAGES = ("fosusp_core/src", "bringup_scripts/src", "bench_nodes")
+"""The source trees the environment's ``.pth`` file puts on the path (compiled before the tests)."""
+
 TYPED_PACKAGES = ("fosusp_core/src/fosusp_core", "bench_nodes/bench_nodes", "bringup_scripts/src/fosusp_bringup")
 """Checked with ``mypy --strict`` (settings in ``mypy.ini``) before the tests run."""
 
@@ -105,6 +108,13 @@ def run_tests(args: argparse.Namespace) -> int:
     rc = _run("lint", [py, "-m", "ruff", "check", *lint_targets])
     if rc != 0:
         print(f"fosusp test: lint failed (exit {rc})", file=sys.stderr)
+        return rc
+    # The packages' bytecode, written ahead for every process the tests start: where
+    # PYTHONDONTWRITEBYTECODE is set (CI machines set it) Python would compile each imported
+    # module again in every node process. Only changed files are compiled.
+    rc = _run("bytecode", [py, "-m", "compileall", "-q", "-j", "0", *SOURCE_PACKAGES])
+    if rc != 0:
+        print(f"fosusp test: compiling the packages failed (exit {rc})", file=sys.stderr)
         return rc
     # mypy takes most of a minute: it checks while the tests run, and its verdict counts the same.
     types_cmd = [py, "-m", "mypy", "--strict", *TYPED_PACKAGES]
