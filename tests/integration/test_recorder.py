@@ -45,9 +45,10 @@ def bench(tmp_path_factory: pytest.TempPathFactory) -> Iterator[tuple[Graph, Rec
     env = isolated_ros_env(home)
     # Two shared cores: give the lockstep loop slack so load does not fault the run. The
     # actuator's watchdog too: a SIGKILLed reliable reader (the crash test's recorder) can hold
-    # its writers for up to Fast DDS's shared-memory health check (1 s), which once stopped the
-    # crash run by the 0.5 s watchdog ("no feedback ... for 1.010 s").
-    cfg = load_config().with_(nodes={"sim_rig": {"circuit_timeout": 2.0}, "actuator": {"watchdog_timeout": 3.0}})
+    # its writers for Fast DDS's shared-memory health check (1 s) on each of its ports. That once
+    # stopped the crash run by the 0.5 s watchdog ("no feedback ... for 1.010 s"), and once by a
+    # 2 s circuit timeout ("no /rig/circuit/state ... after 2006 ms").
+    cfg = load_config().with_(nodes={"sim_rig": {"circuit_timeout": 5.0}, "actuator": {"watchdog_timeout": 5.0}})
     g = Graph(cfg, env=env, run_dir=home / "runs")
     g.start()
     rec = Recorder(g, bag_dir=home / "bags")
