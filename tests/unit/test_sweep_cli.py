@@ -211,6 +211,24 @@ def test_optimize_and_tolerance_commands(tmp_path: Path) -> None:
     assert bad.returncode == 2 and len(bad.stderr.strip().splitlines()) == 1 and "random" in bad.stderr
 
 
+def test_tolerance_samples_on_the_command_line_complete_a_file_without_them(tmp_path: Path) -> None:
+    """``--samples N`` is what the study is checked with: a file with random parameters and no
+    ``samples`` key runs N draws, and a file's own count is replaced by N."""
+    bare = tmp_path / "bare.yaml"
+    bare.write_text("\n".join(ln for ln in _TOL.splitlines() if not ln.startswith("samples:")) + "\n")
+    refused = _run("tolerance", bare, "--executor", "inprocess")
+    assert refused.returncode == 2 and "samples = None is not allowed" in refused.stderr
+    r = _run("tolerance", bare, "--executor", "inprocess", "--samples", "12", "--format", "csv")
+    assert r.returncode == 0, r.stderr
+    assert json.loads((tmp_path / "bare.tolerance.json").read_text())["samples"] == 12
+    assert len((tmp_path / "bare.results.csv").read_text().strip().splitlines()) == 1 + 12
+    full = tmp_path / "full.yaml"
+    full.write_text(_TOL)  # samples: 64
+    r = _run("tolerance", full, "--executor", "inprocess", "--samples", "5", "--format", "csv")
+    assert r.returncode == 0, r.stderr
+    assert json.loads((tmp_path / "full.tolerance.json").read_text())["samples"] == 5
+
+
 # ---------------------------------------------------------------------------- output files
 def test_every_output_file_has_the_umask_mode_and_no_temporary_file_is_left(tmp_path: Path) -> None:
     """sweep (table and figures), optimize (front, evaluated points, JSON, figure) and tolerance

@@ -111,7 +111,7 @@ def _say(cmd: str, message: str) -> None:
 
 def _load(cmd: str, args: argparse.Namespace, purpose: str) -> Study | None:
     try:
-        study = load_study(args.study, purpose=purpose)  # type: ignore[arg-type]
+        study = load_study(args.study, purpose=purpose, samples=getattr(args, "samples", None))  # type: ignore[arg-type]
     except YamlError as err:  # names its file (the study's or its base suspension's) and line
         _say(cmd, str(err))
         return None
@@ -407,13 +407,11 @@ def run_tolerance(args: argparse.Namespace) -> int:
     from fosusp_core.design import sobol_indices, tolerance
 
     cmd = "tolerance"
-    study = _load(cmd, args, "tolerance")
-    if study is None or not _check_positive(
-        cmd, workers=args.workers, chunk_size=args.chunk_size, samples=args.samples
-    ):
+    if not _check_positive(cmd, workers=args.workers, chunk_size=args.chunk_size, samples=args.samples):
         return EXIT_USAGE
-    if args.samples is not None:
-        study = study.replace(samples=args.samples)
+    study = _load(cmd, args, "tolerance")  # --samples completes or replaces the file's
+    if study is None:
+        return EXIT_USAGE
     if args.sobol is not None and (args.sobol < 16 or args.sobol & (args.sobol - 1)):
         _say(cmd, f"--sobol = {args.sobol} is not allowed: must be a power of 2 >= 16")
         return EXIT_USAGE

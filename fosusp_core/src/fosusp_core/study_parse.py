@@ -362,8 +362,11 @@ def _read_yaml(path: Path, what: str) -> Any:
     return load_yaml_file(path, mapping_of=what)
 
 
-def load_study(path: str | os.PathLike[str], *, purpose: Purpose = "sweep") -> Study:
+def load_study(path: str | os.PathLike[str], *, purpose: Purpose = "sweep", samples: int | None = None) -> Study:
     """Read a study YAML file and check it; see :func:`study_from_dict`.
+
+    ``samples``, when given, replaces the file's ``samples`` before the check (a command
+    line's ``--samples``), so a file without the key is complete with it.
 
     The file (and a suspension file named by ``base``) is read by
     :func:`fosusp_core.yaml_files.load_yaml_file`: duplicate keys are refused, ``1e-3`` is a
@@ -379,4 +382,6 @@ def load_study(path: str | os.PathLike[str], *, purpose: Purpose = "sweep") -> S
     """
     p = Path(path)
     data = _read_yaml(p, "study settings (base, road, parameters, objectives)")
+    if samples is not None:
+        data = {**data, "samples": samples}
     return study_from_dict(data, base_dir=p.parent, purpose=purpose, source=p)
