@@ -134,6 +134,28 @@ def test_info_lists_topics_counts_rates_gaps_and_manifest(bag: tuple[Path, dict[
     assert topics[R.DAQ_TOPIC]["type_hash"] == R.load_interfaces().type_hash(R.DAQ_SAMPLES)
 
 
+
+def test_a_record_that_lost_its_head_counts_the_lost_samples_as_a_gap(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """A run's samples, commands and circuit states count from 0: a record whose DAQ stream
+    begins at sample 3 has lost 3, in a gap of its own; a status stream counts on across runs."""
+    path = tmp_path / "late"
+    make_bag(path, drop=(0, 1, 2))
+    data = R.read_run(path)
+    assert data.samples is not None and int(data.samples.seq[0]) == 3
+    assert (data.samples.gaps.gaps, data.samples.gaps.missing) == (1, 3)
+    assert data.topics[R.DAQ_TOPIC].seq == R.SeqStats(1, 3, 0)
+    assert data.topics[R.COMMAND_TOPIC].seq == R.SeqStats(0, 0, 0)
+    rc, out, _ = call(capsys, "bag", "info", path, "--json")
+    topics = {t["topic"]: t for t in json.loads(out)["topics"]}
+    assert rc == 0 and (topics[R.DAQ_TOPIC]["seq_gaps"], topics[R.DAQ_TOPIC]["seq_missing"]) == (1, 3)
+    later = np.arange(40, 50, dtype=np.int64)
+    assert R.SeqStats.of(later) == R.SeqStats(0, 0, 0)  # a status stream: no start
+    assert R.SeqStats.of(later, start=0) == R.SeqStats(1, 40, 0)
+    assert R.SeqStats.of(later[:1], start=0) == R.SeqStats(1, 40, 0)
+    assert R.SeqStats.of(later - 40, start=0) == R.SeqStats(0, 0, 0)
+
 def test_replay_prints_the_rms_indices(bag: tuple[Path, dict[str, np.ndarray]]) -> None:
     path, sig = bag
     assert replay_cmd.DAQ_TOPIC == R.DAQ_TOPIC

@@ -23,6 +23,7 @@ import numpy as np
 from mcap.reader import make_reader
 from rosbags.highlevel import AnyReader
 
+from fosusp_core.contract import RUN_SEQUENCE_TOPICS
 from fosusp_core.errors import BagError, ParameterError, YamlError
 from fosusp_core.metrics import rms
 from fosusp_core.quarter_car import INDICES
@@ -71,9 +72,10 @@ class SeqStats:
     Attributes
     ----------
     gaps : int
-        Places where the sequence jumps forward (messages or samples went missing).
+        Places where the sequence jumps forward (messages or samples went missing), a late
+        first number counted as one.
     missing : int
-        Sequence numbers skipped in total.
+        Sequence numbers skipped in total, with those before a late first number.
     backwards : int
         Places where it repeats or goes back (duplicates, reordering, a restarted publisher).
     """
@@ -83,14 +85,19 @@ class SeqStats:
     backwards: int
 
     @classmethod
-    def of(cls, seq: NDArray[np.int64], step: NDArray[np.int64] | int = 1) -> SeqStats:
-        """Stats of ``seq`` where each entry should be the previous plus its ``step``."""
+    def of(cls, seq: NDArray[np.int64], step: NDArray[np.int64] | int = 1, *, start: int | None = None) -> SeqStats:
+        """Stats of ``seq`` where each entry should be the previous plus its ``step``.
+
+        With ``start``, the first entry should be ``start``: a later one is a gap of its own
+        (a stream whose head was lost, :data:`fosusp_core.contract.RUN_SEQUENCE_TOPICS`).
+        """
+        head = int(seq[0]) - start if start is not None and seq.size and seq[0] > start else 0
         if seq.size < 2:
-            return cls(0, 0, 0)
+            return cls(int(head > 0), head, 0)
         expected = seq[:-1] + (step[:-1] if isinstance(step, np.ndarray) else step)
         jump = seq[1:] - expected
         ahead = jump > 0
-        return cls(int(ahead.sum()), int(jump[ahead].sum()), int((jump < 0).sum()))
+        return cls(int(ahead.sum()) + int(head > 0), int(jump[ahead].sum()) + head, int((jump < 0).sum()))
 
 
 @dataclass(frozen=True, eq=False)
@@ -514,7 +521,8 @@ def _samples(topic: str, d: Decoded, where: Path) -> Samples:
     seq = np.repeat(seq0, lens) + within
     t_ns = np.repeat(stamp, lens) + np.round(within * np.repeat(period, lens) * 1e9).astype(np.int64)
     sp = float(np.median(period)) if period.size else 0.0
-    return Samples(topic, seq, t_ns, sp, dict(d.sequences), SeqStats.of(seq0, lens))
+    start = 0 if topic in RUN_SEQUENCE_TOPICS else None
+    return Samples(topic, seq, t_ns, sp, dict(d.sequences), SeqStats.of(seq0, lens, start=start))
 
 
 def _sort(log: NDArray[np.int64], payloads: Payloads) -> tuple[NDArray[np.int64], Payloads]:
@@ -694,7 +702,7 @@ def read_run(path: str | Path, *, topics: Sequence[str] | None = None, fast: boo
             if samples is None or t == DAQ_TOPIC:
                 samples = s
         elif seq is not None and seq.dtype.kind in "iu":
-            stats = SeqStats.of(seq.astype(np.int64))
+            stats = SeqStats.of(seq.astype(np.int64), start=0 if t in RUN_SEQUENCE_TOPICS else None)
         arrays[t] = TopicArrays(
             topic=t,
             msgtype=conn.msgtype,
