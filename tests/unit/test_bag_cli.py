@@ -42,6 +42,12 @@ N = 8000  # 8 s at 1 kHz
 CHANNELS = ("body_acc", "working_space", "relative_velocity", "tyre_load", "actuator_disp")
 
 
+def batch_of(batch: R.Batch, keep: np.ndarray) -> R.Batch:
+    """The messages ``keep`` (indices) of ``batch``."""
+    pay = batch.payloads
+    return R.Batch(batch.topic, batch.log_time_ns[keep], R.Payloads(pay.flat, pay.starts[keep], pay.lengths[keep]))
+
+
 def make_bag(path: Path, *, drop: tuple[int, ...] = (), close: bool = True) -> dict[str, np.ndarray]:
     """An 8 s run of every /rig topic; DAQ messages ``drop`` are left out; ``close=False`` leaves
     the bag as a killed writer would (no metadata.yaml, no summary)."""
@@ -53,13 +59,8 @@ def make_bag(path: Path, *, drop: tuple[int, ...] = (), close: bool = True) -> d
         run_id=path.name, started_ns=T0, speed=15.0, road_seed=4, suspension={"preset": "passive"}, spec_yaml="x: 1\n"
     )
     w = R.BagWriter(path, manifest, interfaces=interfaces)
-    daq = R.daq_batch(interfaces, sig, t0_ns=T0)
     keep = np.setdiff1d(np.arange(N), drop)
-    daq = R.Batch(
-        daq.topic,
-        daq.log_time_ns[keep],
-        R.Payloads(daq.payloads.flat, daq.payloads.starts[keep], daq.payloads.lengths[keep]),
-    )
+    daq = batch_of(R.daq_batch(interfaces, sig, t0_ns=T0), keep)
     cmd = R.fields_batch(interfaces, R.COMMAND_TOPIC, R.ACTUATOR_COMMAND, stamp_ns=stamps, fields={"seq": np.arange(N)})
     status = R.fields_batch(
         interfaces,

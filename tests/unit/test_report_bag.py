@@ -6,6 +6,7 @@ joined onto that folder a second time, and the run must count as planned (not "1
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import fosusp_core.records as R
@@ -13,6 +14,7 @@ import numpy as np
 import pytest
 from fosusp_bringup.campaign_report import load_campaign_results
 from fosusp_bringup.cli import main
+from test_bag_cli import batch_of
 
 T0 = 1_780_000_000_000_000_000
 N = 8000  # 8 s at 1 kHz
@@ -20,7 +22,8 @@ CHANNELS = ("body_acc", "working_space", "relative_velocity", "tyre_load", "actu
 ROAD = "road: {type: iso8608, class: C, speed: 15.0, duration: 8.0, seed: 4}\n"
 
 
-def _bag(path: Path, spec_yaml: str) -> None:
+def _bag(path: Path, spec_yaml: str, *, drop: tuple[int, ...] = ()) -> None:
+    """An 8 s record of the DAQ samples; the messages ``drop`` are left out."""
     interfaces = R.load_interfaces()
     rng = np.random.default_rng(1)
     sig = {k: rng.normal(scale=0.01, size=N) for k in CHANNELS}
@@ -33,7 +36,7 @@ def _bag(path: Path, spec_yaml: str) -> None:
         spec_yaml=spec_yaml,
     )
     w = R.BagWriter(path, manifest, interfaces=interfaces)
-    w.write_batches(R.daq_batch(interfaces, sig, t0_ns=T0))
+    w.write_batches(batch_of(R.daq_batch(interfaces, sig, t0_ns=T0), np.setdiff1d(np.arange(N), drop)))
     w.close(ended_ns=T0 + (N - 1) * 1_000_000)
 
 
@@ -59,3 +62,22 @@ def test_a_bag_that_cannot_be_reported_says_why_not_a_missing_campaign_json(
     assert "campaign.json" not in err
     assert err.startswith(f"fosusp report: {tmp_path / 'short'}: run short: discard = (4.5, 4.5)"), err
     assert not (tmp_path / "short-report").exists()
+
+
+def test_a_run_whose_record_lost_samples_says_how_many_and_gets_no_model(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """Its indices are over the samples held; a model driven by a drive with holes would be wrong."""
+    _bag(tmp_path / "whole", ROAD)
+    _bag(tmp_path / "holed", ROAD, drop=(0, 1, 4000, 4001, 4002))  # its head and 3 in the middle
+    monkeypatch.chdir(tmp_path)
+    (whole,) = load_campaign_results(Path("whole")).runs
+    (holed,) = load_campaign_results(Path("holed")).runs
+    assert (whole.samples_missing, holed.samples_missing) == (0, 5)
+    assert whole.model is not None and holed.model is None
+    assert holed.model_note == "5 samples missing in 2 gap(s) of its record"
+    assert main(["report", "holed"]) == 0
+    out = capsys.readouterr().out
+    results = json.loads(next((tmp_path / "holed-report").rglob("results.json")).read_text())
+    assert [r["samples_missing"] for r in results["runs"]] == [5], results["runs"]
+    assert "5 samples missing in 2 gap(s)" in out + next((tmp_path / "holed-report").rglob("report.md")).read_text()

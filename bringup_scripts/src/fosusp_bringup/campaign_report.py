@@ -98,6 +98,9 @@ class ReportedRun:
         Evaluated window [s from the first sample].
     samples : int
         Samples in the window.
+    samples_missing : int
+        Samples the record lost (sequence gaps, a lost head): the indices are over those held,
+        and no model is computed (its drive would not be continuous).
     fs : float
         Sample rate [Hz].
     rms : dict
@@ -126,6 +129,7 @@ class ReportedRun:
     manifest: dict[str, Any]
     model: RunPrediction | None = None
     model_note: str = ""
+    samples_missing: int = 0
 
 
 @dataclass
@@ -364,7 +368,11 @@ def _completed_run(
     s = data.samples
     t = s.t
     fs = 1.0 / s.sample_period
-    model, note = _run_model(data, manifest.get("suspension") or {}, mask, discard, settings, cars)
+    lost = s.gaps
+    if lost.missing:  # the measured drive has holes: a model driven by it would be wrong, silently
+        model, note = None, f"{lost.missing} samples missing in {lost.gaps} gap(s) of its record"
+    else:
+        model, note = _run_model(data, manifest.get("suspension") or {}, mask, discard, settings, cars)
     result = ReportedRun(
         run_id=run_id,
         suspension=str(entry.get("suspension", "")),
@@ -381,6 +389,7 @@ def _completed_run(
         manifest=manifest,
         model=model,
         model_note=note,
+        samples_missing=lost.missing,
     )
     trace = {
         "repetition": result.repetition,

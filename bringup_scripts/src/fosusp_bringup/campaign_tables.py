@@ -239,6 +239,7 @@ def _run_rows(res: CampaignResults) -> list[dict[str, Any]]:
             "window_start_s": r.window[0],
             "window_end_s": r.window[1],
             "samples": r.samples,
+            "samples_missing": r.samples_missing,
             "sample_rate_hz": r.fs,
         }
         kinds = ("rms", "p2p") if res.has_bump else ("rms",)
