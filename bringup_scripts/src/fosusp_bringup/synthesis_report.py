@@ -435,6 +435,103 @@ def write_synthesis_report(
     return data
 
 
+def _chain_curves(
+    io: IntegerOrderNetwork, rounded: Network | None, series: str | None, f: NDArray[np.float64]
+) -> list[tuple[str, NDArray[np.complex128], str]]:
+    """The network admittance curves of the Bode plot: fractional, approximated, built, rounded."""
+    s = 2j * math.pi * f
+    curves = [
+        ("ideal fractional", admittance_at(io.fractional, s), "k-"),
+        ("approximated", io.approximated_admittance(2 * math.pi * f), "C0-"),
+        ("synthesised integer-order", admittance_at(io.network, s), "C1--"),
+    ]
+    if rounded is not None:
+        curves.append((f"rounded to {series}", admittance_at(rounded, s), "C2:"))
+    return curves
+
+
+def _integer_order_nets(io: IntegerOrderNetwork, rounded: Network | None, series: str | None) -> dict[str, Network]:
+    """The integer-order networks compared with the fractional one, by suspension label."""
+    io_nets: dict[str, Network] = {"IO-ISD": io.network}
+    if rounded is not None:
+        io_nets[f"IO-ISD {series}"] = rounded
+    return io_nets
+
+
+def _quarter_cars(fractional: Network, io_nets: Mapping[str, Network]) -> dict[str, QuarterCar]:
+    """The paper's FO-ISD quarter car with each network in its mechatronic inerter."""
+    car = fo_isd()
+    assert car.inerter is not None
+    return {
+        n: car.with_(inerter=replace(car.inerter, network=net), name=n)
+        for n, net in {"FO-ISD": fractional, **io_nets}.items()
+    }
+
+
+def _chain_head(io: IntegerOrderNetwork, figures: Sequence[str]) -> list[str]:
+    """The report's title, the two networks, their agreement and the figures."""
+    return [
+        "# Integer-order realisation of a fractional network",
+        "",
+        f"Fractional network: `{io.fractional.describe()}`",
+        "",
+        f"Integer-order network ({sum(1 for _ in io.network.elements())} elements): `{io.network}`",
+        "",
+        f"It matches the approximated network within {io.max_rel_error:.2e} (relative admittance) over "
+        f"{VERIFY_BAND[0]:g}..{VERIFY_BAND[1]:g} rad/s.",
+        "",
+        *[f"![{name}]({name})" for name in figures],
+        "",
+        "## Elements",
+        "",
+    ]
+
+
+def _rounded_section(
+    io: IntegerOrderNetwork, rounded: Network, series: str | None, f: NDArray[np.float64]
+) -> tuple[list[str], dict[str, Any]]:
+    """What rounding to ``series`` changes against the approximated network: Markdown lines and JSON."""
+    w = 2 * math.pi * f
+    ref = io.approximated_admittance(w)
+    got = admittance_at(rounded, 1j * w)
+    ratio = got / ref
+    data_round: dict[str, Any] = {
+        "series": series,
+        "values_SI": {e.name: element_value(e) for e in rounded.elements()},
+        "max_rel_error_vs_approximated": float(np.max(np.abs(got - ref) / np.abs(ref))),
+        "max_db": float(np.max(np.abs(20 * np.log10(np.abs(ratio))))),
+        "max_deg": float(np.max(np.abs(np.degrees(np.angle(ratio))))),
+    }
+    lines = [
+        "",
+        f"Rounded to {series}: admittance error against the approximated network over "
+        f"{BODE_HZ[0]:g}..{BODE_HZ[1]:g} Hz: max {100 * data_round['max_rel_error_vs_approximated']:.3g} % "
+        f"({data_round['max_db']:.3g} dB, {data_round['max_deg']:.3g} deg).",
+    ]
+    return lines, data_round
+
+
+def _suspension_section(cmp: SuspensionComparison) -> tuple[list[str], list[dict[str, Any]]]:
+    """The suspension-level table (values and errors against the FO one): Markdown lines and JSON."""
+    head = ["quantity", "index", "unit", *cmp.names, *(f"{n} error %" for n in cmp.names[1:])]
+    rows = []
+    table = []
+    for quantity, index, unit, values in cmp.rows():
+        errs = [percent(v, values[0]) for v in values[1:]]
+        rows.append([quantity, LABELS[index], unit, *(_g(v) for v in values), *(f"{e:+.3f}" for e in errs)])
+        table.append(
+            {
+                "quantity": quantity,
+                "index": index,
+                "unit": unit,
+                "values": dict(zip(cmp.names, values)),
+                "error_percent": dict(zip(cmp.names[1:], errs)),
+            }
+        )
+    lines = ["", "## Suspension-level effect (paper Table 1 quarter car)", "", *_md_table(head, rows), ""]
+    return lines, table
+
+
 def write_chain_report(
     io: IntegerOrderNetwork,
     out: Path,
@@ -461,99 +558,34 @@ def write_chain_report(
         What ``results.json`` holds.
     """
     f = np.logspace(math.log10(BODE_HZ[0]), math.log10(BODE_HZ[1]), 400)
-    s = 2j * math.pi * f
     rounded = round_network(io.network, series) if series is not None else None
     figures = [_element_plot(er, series, out).name for er in io.elements]
-    curves = [
-        ("ideal fractional", admittance_at(io.fractional, s), "k-"),
-        ("approximated", io.approximated_admittance(2 * math.pi * f), "C0-"),
-        ("synthesised integer-order", admittance_at(io.network, s), "C1--"),
-    ]
-    if rounded is not None:
-        curves.append((f"rounded to {series}", admittance_at(rounded, s), "C2:"))
+    curves = _chain_curves(io, rounded, series, f)
     figures.append(_bode_png(curves, f, out / "bode_network.png", title="network admittance").name)
-    io_nets: dict[str, Network] = {"IO-ISD": io.network}
-    if rounded is not None:
-        io_nets[f"IO-ISD {series}"] = rounded
+    io_nets = _integer_order_nets(io, rounded, series)
     cmp = comparison if comparison is not None else compare_suspensions(io.fractional, io_nets)
-    car = fo_isd()
-    assert car.inerter is not None
-    cars = {
-        n: car.with_(inerter=replace(car.inerter, network=net), name=n)
-        for n, net in {"FO-ISD": io.fractional, **io_nets}.items()
-    }
-    figures.append(_gain_png(cars, out / "suspension_gains.png").name)
+    figures.append(_gain_png(_quarter_cars(io.fractional, io_nets), out / "suspension_gains.png").name)
     (out / "netlist.cir").write_text(
         spice_deck(rounded if rounded is not None else io.network, output="netlist_ac.txt"), encoding="utf-8"
     )
 
-    lines = [
-        "# Integer-order realisation of a fractional network",
-        "",
-        f"Fractional network: `{io.fractional.describe()}`",
-        "",
-        f"Integer-order network ({sum(1 for _ in io.network.elements())} elements): `{io.network}`",
-        "",
-        f"It matches the approximated network within {io.max_rel_error:.2e} (relative admittance) over "
-        f"{VERIFY_BAND[0]:g}..{VERIFY_BAND[1]:g} rad/s.",
-        "",
-        *[f"![{name}]({name})" for name in figures],
-        "",
-        "## Elements",
-        "",
-    ]
+    lines = _chain_head(io, figures)
     elements = []
     for er in io.elements:
-        sec, data = _element_section(er, series)
+        sec, element = _element_section(er, series)
         lines += sec
-        elements.append(data)
+        elements.append(element)
     lines += ["## Integer-order network values", ""]
     lines += _md_table(
         ["element", "value"], [[e.name, f"{element_value(e):.6g} {element_unit(e)}"] for e in io.network.elements()]
     )
     data_round: dict[str, Any] | None = None
     if rounded is not None:
-        w = 2 * math.pi * f
-        ref = io.approximated_admittance(w)
-        got = admittance_at(rounded, 1j * w)
-        ratio = got / ref
-        data_round = {
-            "series": series,
-            "values_SI": {e.name: element_value(e) for e in rounded.elements()},
-            "max_rel_error_vs_approximated": float(np.max(np.abs(got - ref) / np.abs(ref))),
-            "max_db": float(np.max(np.abs(20 * np.log10(np.abs(ratio))))),
-            "max_deg": float(np.max(np.abs(np.degrees(np.angle(ratio))))),
-        }
-        lines += [
-            "",
-            f"Rounded to {series}: admittance error against the approximated network over "
-            f"{BODE_HZ[0]:g}..{BODE_HZ[1]:g} Hz: max {100 * data_round['max_rel_error_vs_approximated']:.3g} % "
-            f"({data_round['max_db']:.3g} dB, {data_round['max_deg']:.3g} deg).",
-        ]
-    head = ["quantity", "index", "unit", *cmp.names, *(f"{n} error %" for n in cmp.names[1:])]
-    rows = []
-    table = []
-    for quantity, index, unit, values in cmp.rows():
-        errs = [percent(v, values[0]) for v in values[1:]]
-        rows.append([quantity, LABELS[index], unit, *(_g(v) for v in values), *(f"{e:+.3f}" for e in errs)])
-        table.append(
-            {
-                "quantity": quantity,
-                "index": index,
-                "unit": unit,
-                "values": dict(zip(cmp.names, values)),
-                "error_percent": dict(zip(cmp.names[1:], errs)),
-            }
-        )
+        round_lines, data_round = _rounded_section(io, rounded, series, f)
+        lines += round_lines
+    suspension_lines, table = _suspension_section(cmp)
     note_lines, notes = _notes(rounded if rounded is not None else io.network)
-    lines += [
-        "",
-        "## Suspension-level effect (paper Table 1 quarter car)",
-        "",
-        *_md_table(head, rows),
-        "",
-        *note_lines,
-    ]
+    lines += [*suspension_lines, *note_lines]
     data = {
         "fractional_network": io.fractional.describe(),
         "integer_order_network": io.network.describe(),
