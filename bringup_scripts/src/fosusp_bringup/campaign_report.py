@@ -249,6 +249,59 @@ def _run_ramps(spec_yaml: str, default: tuple[float, float]) -> tuple[float, flo
     return out[0], out[1]
 
 
+def _index_roads(index: Mapping[str, Any]) -> dict[str, Any]:
+    """The index's roads by name; an index of one road, written before roads existed, gives one."""
+    from fosusp_core.campaign import road_name
+
+    roads = index.get("roads")
+    if not isinstance(roads, dict) or not roads:
+        one: dict[str, Any] = index["road"] if isinstance(index.get("road"), dict) else {}
+        roads = {road_name(one): one}
+    return roads
+
+
+def _failed_run(run_id: str, entry: Mapping[str, Any], road: str, outcome: str, reason: Any) -> dict[str, Any]:
+    """The row of a run that is not reported: its index entry's identity, outcome and one-line reason."""
+    return {
+        "run_id": run_id,
+        "suspension": str(entry.get("suspension", "")),
+        "road": road,
+        "speed": entry.get("speed"),
+        "repetition": entry.get("repetition"),
+        "outcome": outcome,
+        "reason": _one_line(reason),
+    }
+
+
+def _read_runs(
+    root: Path, index: Mapping[str, Any], roads: Mapping[str, Any], settings: Any
+) -> tuple[list[ReportedRun], list[dict[str, Any]], dict[tuple[str, str, float], dict[str, Any]]]:
+    """Every run of the index: the reported ones, the failed ones and each case's first repetition's trace."""
+    first_road = next(iter(roads))
+    runs: list[ReportedRun] = []
+    failed: list[dict[str, Any]] = []
+    traces: dict[tuple[str, str, float], dict[str, Any]] = {}
+    cars: dict[str, Any] = {}
+    for run_id, entry in index["runs"].items():
+        if not isinstance(entry, dict):
+            raise ReportError(f"{root / INDEX_FILE}: runs.{run_id} is not an object")
+        road = str(entry.get("road", first_road))
+        if entry.get("status") != "completed":
+            reason = entry.get("reason") or entry.get("status") or "unknown"
+            failed.append(_failed_run(run_id, entry, road, str(entry.get("outcome", "")), reason))
+            continue
+        try:
+            result, trace = _completed_run(root, run_id, entry, road, (roads.get(road) or {}), settings, cars)
+        except ReportError as e:  # one damaged bag: report the others, and this run as not reported
+            failed.append(_failed_run(run_id, entry, road, "unreadable", str(e)))
+            continue
+        runs.append(result)
+        key = (road, result.suspension, result.speed)
+        if key not in traces or result.repetition < traces[key]["repetition"]:
+            traces[key] = trace
+    return runs, failed, traces
+
+
 def load_campaign_results(folder: str | Path) -> CampaignResults:
     """Read a campaign folder (see the module notes).
 
@@ -260,8 +313,6 @@ def load_campaign_results(folder: str | Path) -> CampaignResults:
         among the failed runs (outcome ``"unreadable"``, the reason naming the bag), and the
         others are reported.
     """
-    from fosusp_core.campaign import road_name
-
     from fosusp_bringup.campaign_model import BenchSettingsError, bench_settings
 
     root = Path(folder)
@@ -270,51 +321,8 @@ def load_campaign_results(folder: str | Path) -> CampaignResults:
         settings = bench_settings(index)
     except BenchSettingsError as err:
         raise ReportError(str(err)) from err
-    roads = index.get("roads")
-    if not isinstance(roads, dict) or not roads:  # an index of one road, written before roads existed
-        one: dict[str, Any] = index["road"] if isinstance(index.get("road"), dict) else {}
-        roads = {road_name(one): one}
-    first_road = next(iter(roads))
-    runs: list[ReportedRun] = []
-    failed: list[dict[str, Any]] = []
-    traces: dict[tuple[str, str, float], dict[str, Any]] = {}
-    cars: dict[str, Any] = {}
-    for run_id, entry in index["runs"].items():
-        if not isinstance(entry, dict):
-            raise ReportError(f"{root / INDEX_FILE}: runs.{run_id} is not an object")
-        if entry.get("status") != "completed":
-            failed.append(
-                {
-                    "run_id": run_id,
-                    "suspension": str(entry.get("suspension", "")),
-                    "road": str(entry.get("road", first_road)),
-                    "speed": entry.get("speed"),
-                    "repetition": entry.get("repetition"),
-                    "outcome": str(entry.get("outcome", "")),
-                    "reason": _one_line(entry.get("reason") or entry.get("status") or "unknown"),
-                }
-            )
-            continue
-        road = str(entry.get("road", first_road))
-        try:
-            result, trace = _completed_run(root, run_id, entry, road, (roads.get(road) or {}), settings, cars)
-        except ReportError as e:  # one damaged bag: report the others, and this run as not reported
-            failed.append(
-                {
-                    "run_id": run_id,
-                    "suspension": str(entry.get("suspension", "")),
-                    "road": road,
-                    "speed": entry.get("speed"),
-                    "repetition": entry.get("repetition"),
-                    "outcome": "unreadable",
-                    "reason": _one_line(str(e)),
-                }
-            )
-            continue
-        runs.append(result)
-        key = (road, result.suspension, result.speed)
-        if key not in traces or result.repetition < traces[key]["repetition"]:
-            traces[key] = trace
+    roads = _index_roads(index)
+    runs, failed, traces = _read_runs(root, index, roads, settings)
     if not runs:
         if is_bag(root):  # no campaign.json to name: the one run's own reason (it names the bag)
             raise ReportError(str(failed[0]["reason"]))
