@@ -390,15 +390,68 @@ def bench_from_mapping(data: object, *, source: str = "") -> LabBench:
     if top.has("start_trigger"):
         raise ParameterError(top.name("start_trigger"), top.raw("start_trigger"), _NO_START_TRIGGER)
     top.keys(_TOP_REQUIRED, _TOP_OPTIONAL)
+    chassis_name, chassis = _chassis(top)
+    timing = _timing(top)
+    modules = _modules(top, chassis_name, chassis)
+    by_slot = {m.slot: m for m in modules}
+    limits = _limits(top)
+    inputs = _inputs(top, by_slot)
+    outputs, output = _outputs(top, by_slot, limits, timing.rate_hz)
+    _check_physical_unique(top, inputs, outputs)
+    acq = top.sub("acquisition")
+    acq.keys(("mode",), ("rate_hz",))
+    mode = acq.text("mode", choices=ACQUISITION_MODES)
+    tasks, acquire_rate = _plan_tasks(acq, mode, inputs, by_slot, timing.rate_hz, timing.block_size)
+    drive_bandwidth = drive_from_reader(top)
+    emulation = emulation_from_reader(top, modules, chassis_name)
+    return LabBench(
+        source=source,
+        chassis_name=chassis_name,
+        chassis=chassis,
+        modules=modules,
+        rate_hz=timing.rate_hz,
+        block_size=timing.block_size,
+        mode=mode,  # type: ignore[arg-type]
+        acquire_rate_hz=acquire_rate,
+        buffer_seconds=timing.buffer_seconds,
+        read_timeout=timing.read_timeout,
+        queue_blocks=timing.queue_blocks,
+        ao_lead_blocks=timing.ao_lead_blocks,
+        inputs=inputs,
+        outputs=outputs,
+        output=output,
+        limits=limits,
+        ai_tasks=tasks,
+        drive_bandwidth=drive_bandwidth,
+        emulation=emulation,
+    )
 
+
+@dataclass(frozen=True)
+class _Timing:
+    """The bench file's top-level rate, block and buffering settings, checked together."""
+
+    rate_hz: float
+    block_size: int
+    buffer_seconds: float
+    read_timeout: float
+    queue_blocks: int
+    ao_lead_blocks: int
+
+
+def _chassis(top: _Reader) -> tuple[str, ChassisType]:
+    """The ``chassis`` section: its NI-DAQmx name and its known product type."""
     ch = top.sub("chassis")
     ch.keys(("name", "product"))
     chassis_name = ch.text("name")
     product = ch.text("product")
     if product not in CHASSIS:
         raise ParameterError(ch.name("product"), product, "a known chassis: " + ", ".join(sorted(CHASSIS)))
-    chassis = CHASSIS[product]
+    return chassis_name, CHASSIS[product]
 
+
+def _timing(top: _Reader) -> _Timing:
+    """The bench rate, block size and buffering, with the buffer and timeout checked against a block."""
     rate_hz = top.number("rate_hz", "Hz", lo=0.0)
     block_size = top.integer("block_size", lo=1, hi=100000)
     buffer_seconds = top.number("buffer_seconds", "s", default=4.0, lo=0.0)
@@ -413,14 +466,15 @@ def bench_from_mapping(data: object, *, source: str = "") -> LabBench:
         )
     if read_timeout < 2 * block_size / rate_hz:
         raise ParameterError(top.name("read_timeout"), read_timeout, f">= {2 * block_size / rate_hz:g} s (two blocks)")
+    return _Timing(rate_hz, block_size, buffer_seconds, read_timeout, queue_blocks, ao_lead_blocks)
 
-    modules = _modules(top, chassis_name, chassis)
-    by_slot = {m.slot: m for m in modules}
 
+def _limits(top: _Reader) -> ActuatorLimits:
+    """The ``limits`` section, with the limits' own refusals named by their bench-file key."""
     limits_r = top.sub("limits")
     limits_r.keys(("stroke", "velocity", "acceleration", "stop_time"))
     try:
-        limits = ActuatorLimits(
+        return ActuatorLimits(
             limits_r.number("stroke", "m", lo=0.0),
             limits_r.number("velocity", "m/s", lo=0.0),
             limits_r.number("acceleration", "m/s^2", lo=0.0),
@@ -429,8 +483,11 @@ def bench_from_mapping(data: object, *, source: str = "") -> LabBench:
     except ParameterError as err:
         raise ParameterError(limits_r.name(err.name.removeprefix("actuator limit ")), err.value, err.allowed) from None
 
-    inputs = _inputs(top, by_slot)
-    outputs, output = _outputs(top, by_slot, limits, rate_hz)
+
+def _check_physical_unique(
+    top: _Reader, inputs: Mapping[str, InputChannel], outputs: Mapping[str, OutputChannel]
+) -> None:
+    """Refuse a physical channel that two inputs or outputs name (inputs checked before outputs)."""
     used: dict[str, str] = {}
     for group, physical in (
         ("inputs", [(n, c.physical) for n, c in inputs.items()]),
@@ -444,34 +501,6 @@ def bench_from_mapping(data: object, *, source: str = "") -> LabBench:
                     top.name(f"{group}.{name}"), phys, f"a physical channel no other channel uses ({used[phys]} has it)"
                 )
             used[phys] = name
-
-    acq = top.sub("acquisition")
-    acq.keys(("mode",), ("rate_hz",))
-    mode = acq.text("mode", choices=ACQUISITION_MODES)
-    tasks, acquire_rate = _plan_tasks(acq, mode, inputs, by_slot, rate_hz, block_size)
-    drive_bandwidth = drive_from_reader(top)
-    emulation = emulation_from_reader(top, modules, chassis_name)
-    return LabBench(
-        source=source,
-        chassis_name=chassis_name,
-        chassis=chassis,
-        modules=modules,
-        rate_hz=rate_hz,
-        block_size=block_size,
-        mode=mode,  # type: ignore[arg-type]
-        acquire_rate_hz=acquire_rate,
-        buffer_seconds=buffer_seconds,
-        read_timeout=read_timeout,
-        queue_blocks=queue_blocks,
-        ao_lead_blocks=ao_lead_blocks,
-        inputs=inputs,
-        outputs=outputs,
-        output=output,
-        limits=limits,
-        ai_tasks=tasks,
-        drive_bandwidth=drive_bandwidth,
-        emulation=emulation,
-    )
 
 
 def _modules(top: _Reader, chassis_name: str, chassis: ChassisType) -> tuple[Module, ...]:

@@ -270,44 +270,11 @@ def study_from_dict(
     """
     d = _mapping("study", d)
     _keys("study", d, _STUDY_KEYS)
-    if "base" not in d:
-        raise ParameterError("base", None, "given: a preset (" + ", ".join(sorted(quarter_car.PRESETS)) + ") or file")
-    base = _parse_base(d["base"], base_dir)
-    try:
-        car = quarter_car.from_dict(base)
-    except (ParameterError, UnknownKeyError) as err:
-        msg = f"base suspension: {err}"
-        raise ParameterError("base", base.get("name", d["base"]), msg) from err
-    road = _mapping("road", d.get("road", {}))
-    _keys("road", road, ["class", "speed"])
-    road_class = str(road.get("class", "C")).strip().upper()
-    iso_level(road_class)
-    speed = _num("road.speed", road.get("speed", 20.0))
-    if not (math.isfinite(speed) and 0 < speed <= MAX_SPEED):
-        raise ParameterError("road.speed", speed, f"a finite number > 0 m/s and <= {MAX_SPEED:g} m/s")
-    raw_params = _mapping("parameters", d.get("parameters", {}))
-    known = known_parameters(car)
-    params: list[Parameter] = []
-    targets: dict[tuple[str, str], str] = {}
-    paths = network_parameter_paths(car)
-    for name, spec in raw_params.items():
-        if name not in known:
-            raise UnknownKeyError("study parameters", str(name), known)
-        target = paths[name][:2] if name in paths else (str(name), "")
-        if target in targets:
-            msg = f"a different value than {targets[target]} (both name the same element value)"
-            raise ParameterError(f"parameters.{name}", str(name), msg)
-        targets[target] = str(name)
-        params.append(_parse_parameter(str(name), spec, car, speed))
+    base, car = _base_car(d, base_dir)
+    road_class, speed = _road(d)
+    params = _parameters(d, car, speed)
     _check_purpose(params, purpose)
-    raw_obj = d.get("objectives", ["rms_exact"])
-    raw_obj = [raw_obj] if isinstance(raw_obj, (str, Mapping)) else raw_obj
-    if not isinstance(raw_obj, list) or not raw_obj:
-        raise ParameterError("objectives", raw_obj, "a non-empty list of " + ", ".join(available_objectives()))
-    objectives = tuple(_parse_objective(i, o) for i, o in enumerate(raw_obj))
-    names = [o.name for o in objectives]
-    if len(set(names)) != len(names):
-        raise ParameterError("objectives", names, "each objective at most once")
+    objectives = _objectives(d)
     randoms = any(isinstance(p, Random) for p in params)
     samples = _int("samples", d["samples"], 1) if "samples" in d else 0
     if randoms and samples == 0:
@@ -330,6 +297,69 @@ def study_from_dict(
         source=source,
         description=str(d.get("description", "")),
     )
+    _check_parameter_values(study, params, purpose)
+    return study
+
+
+def _base_car(d: Mapping[str, Any], base_dir: Path | None) -> tuple[Mapping[str, Any], QuarterCar]:
+    """The required ``base`` as a suspension mapping and the quarter car it builds."""
+    if "base" not in d:
+        raise ParameterError("base", None, "given: a preset (" + ", ".join(sorted(quarter_car.PRESETS)) + ") or file")
+    base = _parse_base(d["base"], base_dir)
+    try:
+        car = quarter_car.from_dict(base)
+    except (ParameterError, UnknownKeyError) as err:
+        msg = f"base suspension: {err}"
+        raise ParameterError("base", base.get("name", d["base"]), msg) from err
+    return base, car
+
+
+def _road(d: Mapping[str, Any]) -> tuple[str, float]:
+    """The ``road`` section: ISO 8608 class (default C) and speed [m/s] (default 20)."""
+    road = _mapping("road", d.get("road", {}))
+    _keys("road", road, ["class", "speed"])
+    road_class = str(road.get("class", "C")).strip().upper()
+    iso_level(road_class)
+    speed = _num("road.speed", road.get("speed", 20.0))
+    if not (math.isfinite(speed) and 0 < speed <= MAX_SPEED):
+        raise ParameterError("road.speed", speed, f"a finite number > 0 m/s and <= {MAX_SPEED:g} m/s")
+    return road_class, speed
+
+
+def _parameters(d: Mapping[str, Any], car: QuarterCar, speed: float) -> list[Parameter]:
+    """The ``parameters`` section in file order, each a known name and no two naming one element value."""
+    raw_params = _mapping("parameters", d.get("parameters", {}))
+    known = known_parameters(car)
+    params: list[Parameter] = []
+    targets: dict[tuple[str, str], str] = {}
+    paths = network_parameter_paths(car)
+    for name, spec in raw_params.items():
+        if name not in known:
+            raise UnknownKeyError("study parameters", str(name), known)
+        target = paths[name][:2] if name in paths else (str(name), "")
+        if target in targets:
+            msg = f"a different value than {targets[target]} (both name the same element value)"
+            raise ParameterError(f"parameters.{name}", str(name), msg)
+        targets[target] = str(name)
+        params.append(_parse_parameter(str(name), spec, car, speed))
+    return params
+
+
+def _objectives(d: Mapping[str, Any]) -> tuple[Objective, ...]:
+    """The ``objectives`` (default ``rms_exact``; one name or mapping is a list of one), each at most once."""
+    raw_obj = d.get("objectives", ["rms_exact"])
+    raw_obj = [raw_obj] if isinstance(raw_obj, (str, Mapping)) else raw_obj
+    if not isinstance(raw_obj, list) or not raw_obj:
+        raise ParameterError("objectives", raw_obj, "a non-empty list of " + ", ".join(available_objectives()))
+    objectives = tuple(_parse_objective(i, o) for i, o in enumerate(raw_obj))
+    names = [o.name for o in objectives]
+    if len(set(names)) != len(names):
+        raise ParameterError("objectives", names, "each objective at most once")
+    return objectives
+
+
+def _check_parameter_values(study: Study, params: Sequence[Parameter], purpose: Purpose) -> None:
+    """Refuse a parameter whose grid or list points, or range ends, the suspension refuses."""
     if purpose != "optimize":
         for p in params:
             if isinstance(p, (Grid, Values)):
@@ -340,7 +370,6 @@ def study_from_dict(
         for p in params:
             if isinstance(p, (Grid, Bounds)):
                 check_values(study, [p.name], np.array([[p.lo], [p.hi]]))
-    return study
 
 
 def _check_purpose(params: Sequence[Parameter], purpose: Purpose) -> None:
