@@ -149,6 +149,26 @@ def test_wrong_bench_files_are_refused_with_one_clear_line(edit: Any, expect: st
     assert expect in _refused(d, error)
 
 
+@pytest.mark.parametrize(
+    ("key", "value", "expect"),
+    [
+        ("stroke", -0.1, "bench.yaml: limits.stroke = -0.1 is not allowed: must be > 0 m"),
+        (
+            "acceleration",
+            1.0,
+            "bench.yaml: limits.acceleration = 1.0 is not allowed: must be >= 1.60285 m/s^2 so a stop from 0.5 m/s",
+        ),
+    ],
+)
+def test_a_wrong_limit_names_the_file_and_key_once(key: str, value: float, expect: str) -> None:
+    """Both refusals, the number's own and the limits' together (a stop within stop_time)."""
+    d = copy.deepcopy(_sample())
+    d["limits"][key] = value
+    msg = _refused(d)
+    assert msg.startswith(expect), msg
+    assert msg.count("bench.yaml") == 1 and msg.count("limits.") == 1, msg
+
+
 @pytest.mark.parametrize("terminal", ["/cDAQ1/ai/StartTrigger", "/cDAQ1/te0/StartTrigger", ""])
 def test_a_start_trigger_in_the_bench_file_is_refused_with_the_reason(terminal: str) -> None:
     d = _sample()
