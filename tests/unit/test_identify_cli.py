@@ -58,6 +58,7 @@ def test_identify_prints_json_and_writes_the_report(
     assert abs(values["alpha"]["value"] - 0.82) < 0.03 and values["R1"]["fixed"]
     assert err == ""  # the progress line is for a terminal only
     assert json.loads((report / "results.json").read_text())["free"] == ["k", "c", "b", "alpha", "beta"]
+    assert res["undetermined"] == []
     assert (report / "bode.png").stat().st_size > 10_000
 
 
@@ -65,6 +66,23 @@ def test_the_table_names_units_and_intervals(bags: tuple[Path, Path], capsys: py
     assert main(["identify", str(bags[0]), "--fix", "R1,R2,R3,Ca,Lb"]) == 0
     out = capsys.readouterr().out
     assert "95 % interval" in out and "N s/m" in out and "alpha" in out and "correlations" in out
+
+
+def test_parameters_the_records_cannot_determine_are_named_with_what_to_do(
+    bags: tuple[Path, Path], capsys: pytest.CaptureFixture[str]
+) -> None:
+    """The FO-ISD fitted in the integer form: ten coefficients, several with poles and zeros far
+    outside 0.5-20 Hz, trade off freely; the table says which and how to hold them."""
+    assert main(["identify", str(bags[0]), "--form", "integer", "--json"]) == 0
+    res = json.loads(capsys.readouterr().out)
+    undetermined = res["undetermined"]
+    assert undetermined and set(undetermined) <= set(res["free"])
+    wide = {p["name"] for p in res["parameters"] if (p["ci95"][1] - p["ci95"][0]) / 2 >= abs(p["value"])}
+    assert set(undetermined) == wide - {p["name"] for p in res["parameters"] if p["fixed"]}
+    assert main(["identify", str(bags[0]), "--form", "integer"]) == 0
+    last = capsys.readouterr().out.strip().splitlines()[-1]
+    assert last.startswith("not determined by these records (95 % interval wider than the value): ")
+    assert f"--fix {','.join(undetermined)}" in last
 
 
 @pytest.mark.parametrize(

@@ -12,7 +12,8 @@ orders), or integer form (each fractional element a rational function, the paper
 Units: k [N/m], c [N s/m], b [kg], resistors [ohm], Ca [F s^(alpha-1)], Lb [H s^(beta-1)],
 orders and coefficients [-], frequencies [Hz]. Each parameter is given with its 95 %
 confidence interval (Jacobian), a bootstrap check over 10 s segments (``boot`` near 1: the
-interval holds) and its design value; on a terminal a progress line shows what it
+interval holds) and its design value; a parameter whose interval is wider than its value is named
+as not determined by the records (hold it with ``--fix``). On a terminal a progress line shows what it
 is doing. ``--report DIR`` writes ``results.json`` and
 ``bode.png`` (measured, fitted and design). Exit codes: 0 identified, 2 bad input (a bag
 without the needed channels, too short, a bad option), 1 the fit did not converge; nothing
@@ -261,6 +262,7 @@ def results_json(result: Identification, car: Any, facts: dict[str, Any]) -> dic
             for p in result.parameters
         ],
         "free": list(result.free),
+        "undetermined": list(result.undetermined),
         "correlation": result.correlation.tolist(),
         "estimates": int(result.frf.size),
         "chi2_reduced": result.chi2_red,
@@ -339,6 +341,12 @@ def _table(result: Identification, facts: dict[str, Any]) -> list[str]:
         f"residual {result.residual_rms_pct:.3f} % RMS of |Z|, reduced chi-square {result.chi2_red:.3f}; "
         "largest correlations: " + _correlations(result)
     )
+    if result.undetermined:
+        names = ",".join(result.undetermined)
+        lines.append(
+            f"not determined by these records (95 % interval wider than the value): {', '.join(result.undetermined)}; "
+            f"their values are not estimates: hold them at design (--fix {names}) or record excitation where they act"
+        )
     return lines
 
 

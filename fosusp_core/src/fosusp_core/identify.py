@@ -114,6 +114,12 @@ class Parameter:
         """Whether ``value`` lies in the 95 % interval."""
         return self.ci[0] <= value <= self.ci[1]
 
+    @property
+    def determined(self) -> bool:
+        """Whether the records determine it: fixed, or a 95 % interval narrower than the value
+        itself (half-width below ``|value|``), so that at least its sign and size are known."""
+        return self.fixed or (self.ci[1] - self.ci[0]) / 2.0 < abs(self.value)
+
 
 @dataclass(frozen=True, eq=False)
 class Identification:
@@ -166,6 +172,16 @@ class Identification:
             if p.name == name:
                 return p
         raise KeyError(f"no parameter {name!r}; parameters: {', '.join(self.model.names)}")
+
+    @property
+    def undetermined(self) -> tuple[str, ...]:
+        """The free parameters the records do not determine (:attr:`Parameter.determined`).
+
+        Their values are one of many that fit equally well: nothing in the records' band acts
+        on them (a pole or zero far outside it), or they trade off against each other
+        (correlations near 1).
+        """
+        return tuple(p.name for p in self.parameters if not p.determined)
 
     def response(self, f_hz: NDArray[np.float64]) -> NDArray[np.complex128]:
         """The fitted ``Z`` [N s/m] (or ``Y`` [S]) at ``f_hz``, without the loop's factor."""
