@@ -345,7 +345,7 @@ def _table(result: Identification, facts: dict[str, Any]) -> list[str]:
         names = ",".join(result.undetermined)
         lines.append(
             f"not determined by these records (95 % interval wider than the value): {', '.join(result.undetermined)}; "
-            f"their values are not estimates: hold them at design (--fix {names}) or record excitation where they act"
+            f"not even their sign is known: hold them at design (--fix {names}) or record excitation where they act"
         )
     return lines
 
