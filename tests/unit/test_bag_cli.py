@@ -33,6 +33,7 @@ import yaml
 from cli_inprocess import run_fosusp  # tests/cli_inprocess.py
 from fosusp_bringup import replay_cmd
 from fosusp_bringup.cli import main
+from fosusp_core.contract import PORT_TOPIC
 from fosusp_core.metrics import rms
 from rosbags.highlevel import AnyReader
 
@@ -136,26 +137,37 @@ def test_info_lists_topics_counts_rates_gaps_and_manifest(bag: tuple[Path, dict[
 
 
 
-def test_a_record_that_lost_its_head_counts_the_lost_samples_as_a_gap(
+def test_a_command_record_that_lost_its_head_counts_the_lost_commands_as_a_gap(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    """A run's samples, commands and circuit states count from 0: a record whose DAQ stream
-    begins at sample 3 has lost 3, in a gap of its own; a status stream counts on across runs."""
+    """A run's commands count from 0 on every graph: a record of them that begins at 3 has lost 3,
+    in a gap of its own. The DAQ's samples number on from a hardware acquisition's start, and a
+    port message is a block (the next starts at seq + its length): neither is a loss."""
     path = tmp_path / "late"
-    make_bag(path, drop=(0, 1, 2))
+    interfaces = R.load_interfaces()
+    stamps = T0 + np.arange(100, dtype=np.int64) * 1_000_000
+    cmd = R.fields_batch(
+        interfaces, R.COMMAND_TOPIC, R.ACTUATOR_COMMAND, stamp_ns=stamps[3:], fields={"seq": np.arange(3, 100)}
+    )
+    blocks = [np.zeros(10)] * 10  # 10 blocks of 10 samples, numbered on from a hardware start
+    fields = {"seq": 123450 + np.arange(0, 100, 10), "sample_period": 1e-3, "voltage": blocks, "current": blocks}
+    port = R.fields_batch(interfaces, PORT_TOPIC, R.PORT_SAMPLES, stamp_ns=stamps[::10], fields=fields)
+    specs = (*R.RIG_TOPICS, R.TopicSpec(name=PORT_TOPIC, msgtype=R.PORT_SAMPLES, rate_hz=100.0, samples_per_message=10))
+    w = R.BagWriter(path, R.RunManifest(run_id="late", started_ns=T0), interfaces=interfaces, topics=specs)
+    w.write_batches(cmd, port)
+    w.close(ended_ns=int(stamps[-1]))
     data = R.read_run(path)
-    assert data.samples is not None and int(data.samples.seq[0]) == 3
-    assert (data.samples.gaps.gaps, data.samples.gaps.missing) == (1, 3)
-    assert data.topics[R.DAQ_TOPIC].seq == R.SeqStats(1, 3, 0)
-    assert data.topics[R.COMMAND_TOPIC].seq == R.SeqStats(0, 0, 0)
+    assert data.topics[R.COMMAND_TOPIC].seq == R.SeqStats(1, 3, 0)
+    assert data.topics[PORT_TOPIC].seq == R.SeqStats(0, 0, 0)
     rc, out, _ = call(capsys, "bag", "info", path, "--json")
     topics = {t["topic"]: t for t in json.loads(out)["topics"]}
-    assert rc == 0 and (topics[R.DAQ_TOPIC]["seq_gaps"], topics[R.DAQ_TOPIC]["seq_missing"]) == (1, 3)
+    assert rc == 0 and (topics[R.COMMAND_TOPIC]["seq_gaps"], topics[R.COMMAND_TOPIC]["seq_missing"]) == (1, 3)
     later = np.arange(40, 50, dtype=np.int64)
-    assert R.SeqStats.of(later) == R.SeqStats(0, 0, 0)  # a status stream: no start
+    assert R.SeqStats.of(later) == R.SeqStats(0, 0, 0)  # no known start
     assert R.SeqStats.of(later, start=0) == R.SeqStats(1, 40, 0)
     assert R.SeqStats.of(later[:1], start=0) == R.SeqStats(1, 40, 0)
     assert R.SeqStats.of(later - 40, start=0) == R.SeqStats(0, 0, 0)
+
 
 def test_replay_prints_the_rms_indices(bag: tuple[Path, dict[str, np.ndarray]]) -> None:
     path, sig = bag

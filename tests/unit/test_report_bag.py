@@ -69,15 +69,16 @@ def test_a_run_whose_record_lost_samples_says_how_many_and_gets_no_model(
 ) -> None:
     """Its indices are over the samples held; a model driven by a drive with holes would be wrong."""
     _bag(tmp_path / "whole", ROAD)
-    _bag(tmp_path / "holed", ROAD, drop=(0, 1, 4000, 4001, 4002))  # its head and 3 in the middle
+    # A later first sample is not a loss (a hardware acquisition numbers on); 3 in the middle are.
+    _bag(tmp_path / "holed", ROAD, drop=(0, 1, 4000, 4001, 4002))
     monkeypatch.chdir(tmp_path)
     (whole,) = load_campaign_results(Path("whole")).runs
     (holed,) = load_campaign_results(Path("holed")).runs
-    assert (whole.samples_missing, holed.samples_missing) == (0, 5)
+    assert (whole.samples_missing, holed.samples_missing) == (0, 3)
     assert whole.model is not None and holed.model is None
-    assert holed.model_note == "5 samples missing in 2 gap(s) of its record"
+    assert holed.model_note == "3 samples missing in 1 gap(s) of its record"
     assert main(["report", "holed"]) == 0
     out = capsys.readouterr().out
     results = json.loads(next((tmp_path / "holed-report").rglob("results.json")).read_text())
-    assert [r["samples_missing"] for r in results["runs"]] == [5], results["runs"]
-    assert "5 samples missing in 2 gap(s)" in out + next((tmp_path / "holed-report").rglob("report.md")).read_text()
+    assert [r["samples_missing"] for r in results["runs"]] == [3], results["runs"]
+    assert "3 samples missing in 1 gap(s)" in out + next((tmp_path / "holed-report").rglob("report.md")).read_text()

@@ -133,10 +133,12 @@ CIRCUIT_STATUS_TOPIC = "/rig/circuit/status"
 COMMAND_TOPIC = "/rig/actuator/command"
 RUN_STATUS_TOPIC = "/rig/actuator/status"
 RIG_STATUS_TOPIC = "/rig/status"
-RUN_SEQUENCE_TOPICS = (SAMPLES_TOPIC, PORT_TOPIC, CIRCUIT_STATE_TOPIC, COMMAND_TOPIC)
-"""The streams whose ``seq`` counts from 0 at the start of each run (a run's sample ``k``, the
-command for it, the circuit state answering it). A record of one of them that begins later has
-lost its head; the status topics count on across runs."""
+RUN_SEQUENCE_TOPICS = (COMMAND_TOPIC,)
+"""The streams whose ``seq`` counts from 0 at the start of every run, on every graph: the
+actuator's commands. A record of one that begins later has lost its head. The DAQ's samples,
+and the port blocks and circuit states that carry their numbers, count from 0 per run only on the
+simulated rig: a hardware acquisition numbers on from its activation, so their head cannot be
+judged from the numbers. The status topics count on across runs."""
 SUMMARY_TOPIC = "/rig/run/summary"
 """Each node's summary of a run once it has ended (RunSummary: JSON), recorded in the run's bag."""
 SUMMARY_NODES = ("sim_rig", "daq", "circuit_model", "actuator")

@@ -34,6 +34,7 @@ from fosusp_core.records._interfaces import (
     CIRCUIT_STATE,
     DAQ_SAMPLES,
     PACKAGE,
+    PORT_SAMPLES,
     RIG_STATUS,
     Interfaces,
     find_interface_dir,
@@ -89,6 +90,7 @@ __all__ = [
     # types
     "PACKAGE",
     "DAQ_SAMPLES",
+    "PORT_SAMPLES",
     "ACTUATOR_COMMAND",
     "CIRCUIT_STATE",
     "RIG_STATUS",

@@ -24,6 +24,7 @@ if TYPE_CHECKING:
 __all__ = [
     "PACKAGE",
     "DAQ_SAMPLES",
+    "PORT_SAMPLES",
     "ACTUATOR_COMMAND",
     "CIRCUIT_STATE",
     "RIG_STATUS",
@@ -36,6 +37,7 @@ PACKAGE = "fosusp_interfaces"
 DAQ_SAMPLES = f"{PACKAGE}/msg/DaqSamples"
 ACTUATOR_COMMAND = f"{PACKAGE}/msg/ActuatorCommand"
 CIRCUIT_STATE = f"{PACKAGE}/msg/CircuitState"
+PORT_SAMPLES = f"{PACKAGE}/msg/PortSamples"
 RIG_STATUS = f"{PACKAGE}/msg/RigStatus"
 
 _REPO_MSG_DIR = Path("ros_ws", "src", PACKAGE, "msg")

@@ -29,7 +29,7 @@ from fosusp_core.metrics import rms
 from fosusp_core.quarter_car import INDICES
 from fosusp_core.records._cdr import Decoded, Payloads, decode
 from fosusp_core.records._chunks import ChunkPlace, chunk_data
-from fosusp_core.records._interfaces import DAQ_SAMPLES
+from fosusp_core.records._interfaces import DAQ_SAMPLES, PORT_SAMPLES
 from fosusp_core.records._manifest import RunManifest
 from fosusp_core.records._writer import CHUNKING_KEY, DAQ_TOPIC
 from fosusp_core.simulate import Indices
@@ -72,10 +72,10 @@ class SeqStats:
     Attributes
     ----------
     gaps : int
-        Places where the sequence jumps forward (messages or samples went missing), a late
-        first number counted as one.
+        Places where the sequence jumps forward (messages or samples went missing); for a stream
+        that starts at a known number, a later first number counts as one.
     missing : int
-        Sequence numbers skipped in total, with those before a late first number.
+        Sequence numbers skipped in total, with those before such a late first number.
     backwards : int
         Places where it repeats or goes back (duplicates, reordering, a restarted publisher).
     """
@@ -521,8 +521,7 @@ def _samples(topic: str, d: Decoded, where: Path) -> Samples:
     seq = np.repeat(seq0, lens) + within
     t_ns = np.repeat(stamp, lens) + np.round(within * np.repeat(period, lens) * 1e9).astype(np.int64)
     sp = float(np.median(period)) if period.size else 0.0
-    start = 0 if topic in RUN_SEQUENCE_TOPICS else None
-    return Samples(topic, seq, t_ns, sp, dict(d.sequences), SeqStats.of(seq0, lens, start=start))
+    return Samples(topic, seq, t_ns, sp, dict(d.sequences), SeqStats.of(seq0, lens))
 
 
 def _sort(log: NDArray[np.int64], payloads: Payloads) -> tuple[NDArray[np.int64], Payloads]:
@@ -702,7 +701,9 @@ def read_run(path: str | Path, *, topics: Sequence[str] | None = None, fast: boo
             if samples is None or t == DAQ_TOPIC:
                 samples = s
         elif seq is not None and seq.dtype.kind in "iu":
-            stats = SeqStats.of(seq.astype(np.int64), start=0 if t in RUN_SEQUENCE_TOPICS else None)
+            # A port message is a block: the next one starts at seq + its length.
+            step = next(iter(d.lengths.values())) if conn.msgtype == PORT_SAMPLES and d.lengths else 1
+            stats = SeqStats.of(seq.astype(np.int64), step, start=0 if t in RUN_SEQUENCE_TOPICS else None)
         arrays[t] = TopicArrays(
             topic=t,
             msgtype=conn.msgtype,
