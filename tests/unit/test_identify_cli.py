@@ -82,7 +82,11 @@ def test_parameters_the_records_cannot_determine_are_named_with_what_to_do(
     assert main(["identify", str(bags[0]), "--form", "integer"]) == 0
     last = capsys.readouterr().out.strip().splitlines()[-1]
     assert last.startswith("not determined by these records (95 % interval wider than the value): ")
-    assert f"--fix {','.join(undetermined)}" in last
+    assert f"--fix {','.join(undetermined)}" in last  # nothing was held before
+    assert main(["identify", str(bags[0]), "--form", "integer", "--fix", f"R1=4.7,{undetermined[0]}"]) == 0
+    last = capsys.readouterr().out.strip().splitlines()[-1]
+    advised = last.split("--fix ")[1].split(")")[0].split(",")
+    assert {"R1=4.7", undetermined[0]} <= set(advised)  # what is held stays held, at its value
 
 
 @pytest.mark.parametrize(

@@ -342,7 +342,9 @@ def _table(result: Identification, facts: dict[str, Any]) -> list[str]:
         "largest correlations: " + _correlations(result)
     )
     if result.undetermined:
-        names = ",".join(result.undetermined)
+        # --fix replaces the whole set: the advice keeps what is held already, at its value.
+        held = [p.name if p.value == p.design else f"{p.name}={p.value:.12g}" for p in result.parameters if p.fixed]
+        names = ",".join([*held, *result.undetermined])
         lines.append(
             f"not determined by these records (95 % interval wider than the value): {', '.join(result.undetermined)}; "
             f"not even their sign is known: hold them at design (--fix {names}) or record excitation where they act"
