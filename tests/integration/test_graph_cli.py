@@ -153,7 +153,9 @@ def test_ctrl_c_shuts_the_graph_down_cleanly(ros_env: dict[str, str], tmp_path: 
     assert not any(_gone(pid) for pid in pids.values())
     _wait_for_line(p, "lockstep | sim_rig")  # the status line runs
     p.send_signal(signal.SIGINT)
-    _, err = p.communicate(timeout=30)
+    # The bound is the other Ctrl-C test's: the recorder's and the nodes' stops (10 s each before
+    # SIGKILL) and the launcher's DDS teardown add up to more than 30 s on a loaded 2-core machine.
+    _, err = p.communicate(timeout=60)
     assert p.returncode == 0, err
     assert "stopping (interrupted)" in err
     assert err.strip().splitlines()[-1] == "fosusp up: all nodes stopped, no shared memory left"
