@@ -233,7 +233,10 @@ def _serve(graph: Graph, stop: threading.Event) -> int:
         if dead:
             print(f"fosusp up: node {dead[0]} exited unexpectedly; shutting down", file=sys.stderr)
             return EXIT_FAILED
-        stop.wait(0.05)
+        # Not stop.wait(): the SIGINT handler sets ``stop`` in this same thread, and Event.set()
+        # takes the lock Event.wait() holds when the signal lands inside it: the launcher hung
+        # there for good, its nodes running (seen once in a test run, the stack read with gdb).
+        time.sleep(0.05)
     print("fosusp up: stopping (interrupted)", file=sys.stderr, flush=True)
     return 0
 
@@ -267,6 +270,7 @@ def run(args: argparse.Namespace) -> int:
         mode = "emulate" if session.graph.emulation is not None else "monitor (the built network on the motor)"
         print(f"fosusp up: circuit model in {mode} mode", file=sys.stderr, flush=True)
     stop = threading.Event()
+    # The handler runs in the main thread: nothing in it may wait on a lock this thread can hold.
     previous = {s: signal.signal(s, lambda *_: stop.set()) for s in (signal.SIGINT, signal.SIGTERM)}
     graph = session.graph
     names = ", ".join(n for n, _ in graph.nodes)
