@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import re
@@ -46,11 +47,28 @@ def _up(*args: str | Path, env: dict[str, str]) -> subprocess.Popen[str]:
     return subprocess.Popen(
         [sys.executable, "-m", "fosusp_bringup", "up", *map(str, args)],
         cwd=ROOT,
-        env=env,
+        env={**env, "PYTHONFAULTHANDLER": "1"},
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
     )
+
+
+def _finish(proc: subprocess.Popen[str], pids: dict[str, int], timeout: float) -> tuple[str, str]:
+    """``proc.communicate`` within ``timeout``; past it, the launcher's threads and nothing left behind.
+
+    A launcher that has not exited gets SIGABRT: its fault handler (PYTHONFAULTHANDLER, set by
+    ``_up``) prints where every thread is, and that is the failure's message. Its nodes are killed.
+    """
+    try:
+        return proc.communicate(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        proc.send_signal(signal.SIGABRT)
+        _, err = proc.communicate(timeout=30)
+        for pid in pids.values():
+            with contextlib.suppress(ProcessLookupError):
+                os.kill(pid, signal.SIGKILL)
+        raise AssertionError(f"fosusp up did not exit within {timeout:g} s; its threads:\n{err[-6000:]}") from None
 
 
 def _pids(stderr: str) -> dict[str, int]:
@@ -153,9 +171,7 @@ def test_ctrl_c_shuts_the_graph_down_cleanly(ros_env: dict[str, str], tmp_path: 
     assert not any(_gone(pid) for pid in pids.values())
     _wait_for_line(p, "lockstep | sim_rig")  # the status line runs
     p.send_signal(signal.SIGINT)
-    # The bound is the other Ctrl-C test's: the recorder's and the nodes' stops (10 s each before
-    # SIGKILL) and the launcher's DDS teardown add up to more than 30 s on a loaded 2-core machine.
-    _, err = p.communicate(timeout=60)
+    _, err = _finish(p, pids, 60.0)
     assert p.returncode == 0, err
     assert "stopping (interrupted)" in err
     assert err.strip().splitlines()[-1] == "fosusp up: all nodes stopped, no shared memory left"
@@ -170,7 +186,7 @@ def test_ctrl_c_during_a_run_brings_it_to_rest_first(ros_env: dict[str, str], tm
     pids = _pids("".join(lines))
     _wait_for_line(p, "run cut running")  # the run is under way: the status line reports it
     p.send_signal(signal.SIGINT)
-    _, err = p.communicate(timeout=60)
+    _, err = _finish(p, pids, 60.0)
     assert p.returncode == 130, err
     assert all(_gone(pid) for pid in pids.values())
     actuator = run_summaries(read_run(runs / "bags" / "cut"))["actuator"]
