@@ -99,7 +99,7 @@ class ReportedRun:
     samples : int
         Samples in the window.
     samples_missing : int
-        Samples the record lost (sequence gaps, a lost head): the indices are over those held,
+        Samples the record lost (gaps in its sequence): the indices are over those held,
         and no model is computed (its drive would not be continuous).
     fs : float
         Sample rate [Hz].
