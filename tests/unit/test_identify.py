@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import math
 from functools import cache
 
@@ -147,3 +148,33 @@ def test_a_fit_that_cannot_converge_is_a_fit_error() -> None:
     broken = type(est)(est.f, est.H * np.nan, est.std, est.coherence, est.source)
     with pytest.raises(FitError):
         identify(broken, strut_model("elements", car), fix=ELEMENTS)
+
+
+def test_a_parameter_the_fit_leaves_on_its_bound_has_no_interval_and_is_not_determined() -> None:
+    """The records say b < 0 (a mass the strut force did not account for): b ends on its lower
+    bound, 0. It is held there by the bound, not by the data, so it gets no interval, is named
+    undetermined, and the results file says so without a NaN in it."""
+    from fosusp_bringup.identify_cmd import results_json
+    from fosusp_core.frf import FRF
+
+    car = fo_isd()
+    model = strut_model("elements", car)
+    f = np.linspace(0.5, 20.0, 200)
+    s = 2j * np.pi * f
+    h = model(model.design, s, None) - (car.inerter.b + 3.0) * s  # type: ignore[union-attr]
+    rng = np.random.default_rng(0)
+    std = 1e-3 * np.abs(h)
+    noisy = h + std / math.sqrt(2) * (rng.standard_normal(f.size) + 1j * rng.standard_normal(f.size))
+    frf = FRF(f, noisy, std, np.full(f.size, 0.99), np.zeros(f.size, dtype=np.int64))
+    res = identify(frf, model, fix=ELEMENTS | {"alpha": math.nan, "beta": math.nan})
+    b = res["b"]
+    assert b.at_bound and b.value == 0.0 and not b.fixed  # the bound itself, not 1e-20
+    assert math.isnan(b.std) and all(math.isnan(x) for x in b.ci)
+    assert not b.determined and res.undetermined == ("b",)
+    assert not b.covers(0.0)
+    assert res["k"].determined and not res["k"].at_bound
+    out = results_json(res, car, {"bags": []})
+    row = next(p for p in out["parameters"] if p["name"] == "b")
+    assert row["at_bound"] is True and row["ci95"] == [None, None] and row["std"] is None
+    assert out["undetermined"] == ["b"]
+    json.dumps(out, allow_nan=False)

@@ -77,11 +77,15 @@ def test_parameters_the_records_cannot_determine_are_named_with_what_to_do(
     res = json.loads(capsys.readouterr().out)
     undetermined = res["undetermined"]
     assert undetermined and set(undetermined) <= set(res["free"])
-    wide = {p["name"] for p in res["parameters"] if (p["ci95"][1] - p["ci95"][0]) / 2 >= abs(p["value"])}
+    wide = {
+        p["name"] for p in res["parameters"] if p["at_bound"] or (p["ci95"][1] - p["ci95"][0]) / 2 >= abs(p["value"])
+    }
     assert set(undetermined) == wide - {p["name"] for p in res["parameters"] if p["fixed"]}
     assert main(["identify", str(bags[0]), "--form", "integer"]) == 0
     last = capsys.readouterr().out.strip().splitlines()[-1]
-    assert last.startswith("not determined by these records (95 % interval wider than the value): ")
+    assert last.startswith(
+        "not determined by these records (95 % interval wider than the value, or the fit ended on a bound): "
+    )
     assert f"--fix {','.join(undetermined)}" in last  # nothing was held before
     assert main(["identify", str(bags[0]), "--form", "integer", "--fix", f"R1=4.7,{undetermined[0]}"]) == 0
     last = capsys.readouterr().out.strip().splitlines()[-1]

@@ -12,8 +12,9 @@ orders), or integer form (each fractional element a rational function, the paper
 Units: k [N/m], c [N s/m], b [kg], resistors [ohm], Ca [F s^(alpha-1)], Lb [H s^(beta-1)],
 orders and coefficients [-], frequencies [Hz]. Each parameter is given with its 95 %
 confidence interval (Jacobian), a bootstrap check over 10 s segments (``boot`` near 1: the
-interval holds) and its design value; a parameter whose interval is wider than its value is named
-as not determined by the records (hold it with ``--fix``). On a terminal a progress line shows what it
+interval holds) and its design value; a parameter whose interval is wider than its value, or
+that the fit left on a bound of its range (no interval), is named as not determined by the
+records (hold it with ``--fix``). On a terminal a progress line shows what it
 is doing. ``--report DIR`` writes ``results.json`` and
 ``bode.png`` (measured, fitted and design). Exit codes: 0 identified, 2 bad input (a bag
 without the needed channels, too short, a bad option), 1 the fit did not converge; nothing
@@ -251,13 +252,14 @@ def results_json(result: Identification, car: Any, facts: dict[str, Any]) -> dic
                 "name": p.name,
                 "unit": p.unit,
                 "value": p.value,
-                "std": p.std,
-                "ci95": [p.ci[0], p.ci[1]],
+                "std": _finite(p.std),
+                "ci95": [_finite(p.ci[0]), _finite(p.ci[1])],
                 "bootstrap_std": _finite(p.boot_std),
                 "bootstrap_ci95": [_finite(p.boot_ci[0]), _finite(p.boot_ci[1])],
                 "bootstrap_ratio": _finite(p.boot_ratio),
                 "design": p.design,
                 "fixed": p.fixed,
+                "at_bound": p.at_bound,
             }
             for p in result.parameters
         ],
@@ -334,7 +336,7 @@ def _table(result: Identification, facts: dict[str, Any]) -> list[str]:
         f"{'parameter':<10}{'value':>14}{'95 % interval':>30}{'unit':>16}{'design':>13}{'boot':>7}",
     ]
     for p in result.parameters:
-        ci = "fixed" if p.fixed else f"[{p.ci[0]:.6g}, {p.ci[1]:.6g}]"
+        ci = "fixed" if p.fixed else "on its bound" if p.at_bound else f"[{p.ci[0]:.6g}, {p.ci[1]:.6g}]"
         boot = "" if not math.isfinite(p.boot_ratio) else f"{p.boot_ratio:.2f}"
         lines.append(f"{p.name:<10}{p.value:>14.6g}{ci:>30}{p.unit:>16}{p.design:>13.6g}{boot:>7}")
     lines.append(
@@ -346,7 +348,8 @@ def _table(result: Identification, facts: dict[str, Any]) -> list[str]:
         held = [p.name if p.value == p.design else f"{p.name}={p.value:.12g}" for p in result.parameters if p.fixed]
         names = ",".join([*held, *result.undetermined])
         lines.append(
-            f"not determined by these records (95 % interval wider than the value): {', '.join(result.undetermined)}; "
+            "not determined by these records (95 % interval wider than the value, or the fit ended on a bound): "
+            f"{', '.join(result.undetermined)}; "
             f"not even their sign is known: hold them at design (--fix {names}) or record excitation where they act"
         )
     return lines

@@ -82,9 +82,9 @@ class Parameter:
     value : float
         The estimate (the held value when fixed).
     std : float
-        Standard deviation from the Jacobian (0 when fixed).
+        Standard deviation from the Jacobian (0 when fixed, nan when on its bound).
     ci : (float, float)
-        95 % confidence interval from the Jacobian.
+        95 % confidence interval from the Jacobian (nan when on its bound).
     boot_std : float
         Standard deviation by the bootstrap over segments, scaled to the whole record
         (``boot_ratio * std``; nan without a bootstrap or when fixed).
@@ -97,6 +97,9 @@ class Parameter:
         The design value.
     fixed : bool
         Held, not fitted.
+    at_bound : bool
+        Fitted, but ended on a bound of its range (a value or order of 0, an order of 1): the
+        bound holds it there, not the records, so it has no interval.
     """
 
     name: str
@@ -109,6 +112,7 @@ class Parameter:
     boot_ratio: float
     design: float
     fixed: bool
+    at_bound: bool = False
 
     def covers(self, value: float) -> bool:
         """Whether ``value`` lies in the 95 % interval."""
@@ -117,8 +121,11 @@ class Parameter:
     @property
     def determined(self) -> bool:
         """Whether the records determine it: fixed, or a 95 % interval narrower than the value
-        itself (half-width below ``|value|``), so that at least its sign and size are known."""
-        return self.fixed or (self.ci[1] - self.ci[0]) / 2.0 < abs(self.value)
+        itself (half-width below ``|value|``), so that at least its sign and size are known.
+        A parameter on its bound is not: the bound holds it, whatever the records say."""
+        if self.fixed:
+            return True
+        return not self.at_bound and (self.ci[1] - self.ci[0]) / 2.0 < abs(self.value)
 
 
 @dataclass(frozen=True, eq=False)
@@ -438,8 +445,11 @@ def identify(
     chi2 = float(np.sum(sol.fun**2)) / dof
     jac = np.asarray(sol.jac)
     # A parameter on its bound is held there by the bound, not by the data: it leaves the
-    # covariance (its interval is the bound itself), so that it does not widen the others'.
-    inside = np.asarray(sol.active_mask) == 0
+    # covariance, so that it does not widen the others', and gets no interval (at_bound).
+    active = np.asarray(sol.active_mask)
+    inside = active == 0
+    # The solver stays strictly inside its bounds: an active one is reported as the bound itself.
+    theta[fi] = np.where(active < 0, model.lower[fi], np.where(active > 0, model.upper[fi], theta[fi]))
     cov = np.zeros((fi.size, fi.size))
     cov_in = _inverse(jac[:, inside].T @ jac[:, inside]) * chi2
     cov[np.ix_(inside, inside)] = cov_in * np.outer(scale[fi][inside], scale[fi][inside])
@@ -450,7 +460,7 @@ def identify(
     tq = float(stats.t.ppf(0.975, dof))
     boot = _bootstrap(model, theta, fi, scale, segments, factor, bootstrap, seed) if segments else None
     fitted = model(theta, s, fac)
-    params = _parameters(model, theta, fi, std, tq, boot)
+    params = _parameters(model, theta, fi, std, tq, boot, at_bound=~inside)
     rel = np.abs(fitted - frf.H) / np.abs(frf.H)
     return Identification(
         model=model,
@@ -483,6 +493,8 @@ def _parameters(
     std: NDArray[np.float64],
     tq: float,
     boot: tuple[NDArray[np.float64], NDArray[np.float64]] | None,
+    *,
+    at_bound: NDArray[np.bool_],
 ) -> tuple[Parameter, ...]:
     out = []
     pos = {int(i): j for j, i in enumerate(fi)}
@@ -490,8 +502,9 @@ def _parameters(
         v = float(theta[i])
         if i in pos:
             j = pos[i]
-            sd = float(std[j])
-            if boot is not None:
+            bound = bool(at_bound[j])
+            sd = math.nan if bound else float(std[j])
+            if boot is not None and not bound:
                 ratio, spread = boot
                 bstd = float(ratio[j]) * sd
                 lo, hi = np.percentile(spread[:, j], [2.5, 97.5])
@@ -499,7 +512,9 @@ def _parameters(
             else:
                 bstd, bci, br = math.nan, (math.nan, math.nan), math.nan
             ci = (v - tq * sd, v + tq * sd)
-            out.append(Parameter(name, model.units[i], v, sd, ci, bstd, bci, br, float(model.design[i]), False))
+            out.append(
+                Parameter(name, model.units[i], v, sd, ci, bstd, bci, br, float(model.design[i]), False, at_bound=bound)
+            )
         else:
             nan2 = (math.nan, math.nan)
             out.append(
