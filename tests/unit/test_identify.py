@@ -16,7 +16,7 @@ from fosusp_core.offline_loop import sampled_loop
 from fosusp_core.quarter_car import fo_isd, integer_isd
 from fosusp_core.run_spec import run_spec_from_dict
 from fosusp_core.simulate import approximation_for
-from fosusp_core.strut_models import emulated_port_factor, strut_model
+from fosusp_core.strut_models import StrutModel, emulated_port_factor, strut_model
 
 FS = 1000.0
 ELEMENTS = {n: math.nan for n in ("R1", "R2", "R3", "Ca", "Lb")}
@@ -178,3 +178,43 @@ def test_a_parameter_the_fit_leaves_on_its_bound_has_no_interval_and_is_not_dete
     assert row["at_bound"] is True and row["ci95"] == [None, None] and row["std"] is None
     assert out["undetermined"] == ["b"]
     json.dumps(out, allow_nan=False)
+
+
+def _needed_error(model: StrutModel, free: list[str], f: np.ndarray) -> dict[str, float]:
+    """The relative error per estimate of ``model`` at ``f`` (on ``log Y``) at which the 95 %
+    intervals of ``free`` (fitted together, everything else known) are 5 % wide: the
+    Cramer-Rao bound, at the design."""
+    s = 2j * np.pi * f
+    y0 = np.log(model(model.design, s, None))
+    columns = []
+    for name in free:
+        th = model.design.copy()
+        th[model.index(name)] *= 1.0 + 1e-6
+        g = (np.log(model(th, s, None)) - y0) / 1e-6  # d log Y / d log theta
+        columns.append(np.concatenate([g.real, g.imag]))
+    jac = np.array(columns).T
+    unit_std = np.sqrt(np.diag(np.linalg.pinv(jac.T @ jac, rcond=1e-300)))
+    return {n: float(0.05 / 1.96 / sd) for n, sd in zip(free, unit_std, strict=True)}
+
+
+@pytest.mark.parametrize("mechanics", [False, True], ids=["port", "strut"])
+def test_no_band_the_bench_can_excite_determines_the_eq_7_8_coefficients(mechanics: bool) -> None:
+    """Why the integer form's out-of-band coefficients are held (issue 18's "within 5 % of Eq. 7/8").
+
+    A 60 s record of the shipped identification spec gives 131 estimates in 0.5-20 Hz with a
+    median relative error of 7e-4 (FO-ISD, the bench's sensor noise). With the ten
+    coefficients free over 0.01-500 Hz (hours of record, up to the DAQ's Nyquist frequency), at
+    the port or on the strut, 5 % intervals on them all would need 2,000 estimates each better
+    than 1e-5 (Eq. 7's: 2e-7). In band, ``s^2`` is small beside ``d1 s`` in Eq. 7's denominator, so scaling its
+    five coefficients together leaves ``Y`` unchanged; only the pole at 537 rad/s tells them
+    apart, and R1 in series masks it. Eq. 8's ``d0`` places a pole at 1.5e-3 rad/s. With those
+    six held, the four in-band coefficients need only about what a record gives."""
+    model = strut_model("integer", integer_isd(), mechanics=mechanics)
+    coefficients = [n for n in model.names if n.startswith(("Ca_", "Lb_"))]
+    every = _needed_error(model, coefficients, np.geomspace(0.01, 500.0, 2000))
+    print(f"\nrelative error per estimate for 5 % intervals, all ten free: {every}")
+    assert len(every) == 10 and max(every.values()) < 1e-5
+    assert all(every[n] < 1e-6 for n in ("Ca_n2", "Ca_n1", "Ca_n0", "Ca_d1", "Ca_d0", "Lb_d0"))
+    in_band = _needed_error(model, ["Ca_n2", "Ca_n1", "Lb_n1", "Lb_n0"], np.geomspace(0.5, 20.0, 131))
+    print(f"the four in-band ones, the other six held: {in_band}")
+    assert min(in_band.values()) > 1e-3
