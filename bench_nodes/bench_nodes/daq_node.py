@@ -38,7 +38,10 @@ reports the run's end on ``/rig/actuator/status`` (with the number of commands i
 its summary on ``/rig/run/summary`` (the samples themselves are in the run's bag); a backend that
 describes its acquisition (:class:`~bench_nodes.backends.protocol.DescribedBackend`: the cDAQ's
 channel couplings, delays and clocks) adds that as ``hardware``. Outside a run only the newest
-``IDLE_KEEP_S`` of samples is counted.
+``IDLE_KEEP_S`` of samples is counted. A run's counts are its own: the simulated rig numbers its
+samples from 0 in each run (a record that starts later lost its head), the cDAQ numbers on across
+runs (``numbers_per_run`` false: the run's record starts with the first block after its start,
+and ends with the samples it commanded).
 """
 
 from __future__ import annotations
@@ -150,6 +153,7 @@ class DaqNode(BenchNode):
         self._pending: tuple[str, int, str] | None = None  # run id, expected samples, reason
         self._pending_since = 0.0
         self._have = 0
+        self._gaps_before = (0, 0)  # the sample counters' gaps and missed samples at the run's start
         self._last_block = 0.0
         self._first_wall = 0.0
         self.publish_status(RigStatus.STATE_IDLE, "unconfigured")
@@ -292,10 +296,11 @@ class DaqNode(BenchNode):
 
     # ------------------------------------------------------------------ acquisition
     def on_block(self, block: SampleBlock) -> None:
-        if block.seq == 0:  # a new run: sequence numbers restart
+        if block.seq == 0:  # a new run (or a new acquisition): sequence numbers restart
             self._blocks = []
             self._have = 0
             self.samples.reset()
+            self._gaps_before = (0, 0)
             self._first_wall = time.time()
         if self.pub is not None:
             self.pub.publish(msg_from_block(block))
@@ -322,12 +327,23 @@ class DaqNode(BenchNode):
     # ------------------------------------------------------------------ the run record
     def on_run_status(self, msg: RigStatus) -> None:
         if msg.state == RigStatus.STATE_RUNNING:
-            self._run_id = msg.run_id
+            if msg.run_id != self._run_id:
+                self._begin_run(msg.run_id)
         elif msg.state in FINAL_STATES and msg.run_id and msg.run_id == self._run_id and self._pending is None:
             # The actuator repeats its last status; the first report of the end counts.
             self._pending = (msg.run_id, int(msg.samples), str(msg.reason))
             self._pending_since = time.monotonic()
             self.flush()
+
+    def _begin_run(self, run_id: str) -> None:
+        """A run has started. A backend that numbers its samples per run starts the record at
+        the run's sample 0 (:meth:`on_block`). One that numbers on across runs has sampled in
+        between: the samples kept from then are not the run's, which starts with the next block,
+        as the actuator's pacing does (:class:`fosusp_core.pacing.CommandPacer`)."""
+        self._run_id = run_id
+        if self.backend is not None and not self.backend.numbers_per_run:
+            self._blocks, self._have = [], 0
+            self._gaps_before = (self.samples.gaps, self.samples.missed_samples)
 
     def on_rig_status(self, msg: RigStatus) -> None:
         if msg.state in FINAL_STATES and msg.run_id:
@@ -362,11 +378,15 @@ class DaqNode(BenchNode):
         self._pending = None
         self._run_id = ""
         blocks, self._blocks, self._have = self._blocks, [], 0
-        gaps, missed = self.samples.gaps, self.samples.missed_samples
-        if blocks and blocks[0].seq > 0:
+        gaps = self.samples.gaps - self._gaps_before[0]
+        missed = self.samples.missed_samples - self._gaps_before[1]
+        per_run = self.backend is None or self.backend.numbers_per_run
+        if per_run and blocks and blocks[0].seq > 0:
             # A run starts at sample 0: a record that starts later lost its beginning.
             gaps, missed = gaps + 1, missed + blocks[0].seq
         acquired = sum(len(b) for b in blocks)  # the samples themselves are in the run's bag
+        if not per_run:
+            acquired = min(acquired, expected)  # sampling goes on after the run's last command
         self.publish_summary(
             run_id,
             {

@@ -13,6 +13,7 @@ hardware diagnostics; the actuator's limits from the bench file and its DAQ inte
 
 from __future__ import annotations
 
+import time
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
@@ -185,6 +186,48 @@ def test_the_run_record_keeps_the_hardware_coupling_and_delays(ros: Ros, rig: Fa
     assert acc["delay_s"] == pytest.approx(node.backend.channel_delays["body_acc"])
     assert record["hardware"]["channels"]["tyre_load"]["coupling"] == "DC"
     assert record["hardware"]["reservation"] == "reserved for this host"
+    rig.free = True
+    assert node.trigger_deactivate() == SUCCESS
+
+
+def test_each_run_of_a_continuous_acquisition_is_counted_from_its_own_start(ros: Ros, rig: FakeRig) -> None:
+    """The cDAQ numbers its samples on from activation and samples between runs. A second run's
+    record starts thousands of samples in: its summary counts its own samples, no lost head."""
+    import json
+
+    node = _daq(ros, backend="nidaqmx", bench=str(BENCH))
+    assert node.trigger_configure() == SUCCESS
+    rig.plan(node.backend)
+    assert node.trigger_activate() == SUCCESS
+    summaries: list[Any] = []
+    node.publish_summary = lambda run_id, summary: summaries.append(json.loads(json.dumps(summary)))
+    seen = 0
+    for run_id, idle in (("r1", 0), ("r2", 7)):
+        rig.step(idle)  # blocks of 50 between runs
+        seen += 50 * idle
+        assert ros.spin_until(lambda seen=seen: node.samples.count == seen)
+        status = RigStatus()
+        status.state, status.run_id = RigStatus.STATE_RUNNING, run_id
+        node.on_run_status(status)
+        rig.step(3)
+        seen += 150
+        assert ros.spin_until(lambda seen=seen: node.samples.count == seen)
+        status.state, status.samples = RigStatus.STATE_FINISHED, 120  # the run's commands
+        node.on_run_status(status)
+        # No rig reports a count on the lab bench: the record is written FLUSH_WAIT_S after the
+        # end, while the clock runs on.
+        before = len(summaries)
+        deadline = time.monotonic() + 10.0
+        while len(summaries) == before and time.monotonic() < deadline:
+            rig.step(1)
+            seen += 50
+            assert ros.spin_until(lambda seen=seen: node.samples.count == seen)
+        assert len(summaries) == before + 1
+    first, second = summaries
+    for record in (first, second):
+        assert record["samples"] == record["expected_samples"] == 120
+        assert record["sequence_gaps"] == {"samples": 0} and record["missed_samples"] == {"samples": 0}
+        assert record["complete"] is True
     rig.free = True
     assert node.trigger_deactivate() == SUCCESS
 

@@ -240,6 +240,7 @@ class NidaqmxBackend:
 
     name = "nidaqmx"
     publishes = True  # daq_node publishes these blocks on /rig/daq/samples (protocol.AcquisitionBackend)
+    numbers_per_run = False  # the task's sample numbers run on from its start, across runs
 
     def __init__(
         self,

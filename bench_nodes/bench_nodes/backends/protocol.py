@@ -102,7 +102,9 @@ class SampleBlock:
     Attributes
     ----------
     seq : int
-        Sequence number of the first sample (per run, from 0).
+        Sequence number of the first sample: from 0 at each run's start when the backend
+        ``numbers_per_run``, else from 0 at the acquisition's start (see
+        :class:`AcquisitionBackend`).
     stamp_ns : int
         Acquisition time of the first sample [ns, wall clock].
     sample_period : float
@@ -141,10 +143,15 @@ class AcquisitionBackend(Protocol):
     publishes : bool
         True if daq_node must publish the blocks on ``/rig/daq/samples``; False if the device's
         samples are already there (the simulated rig), so the node only acquires them.
+    numbers_per_run : bool
+        True if the samples are numbered from 0 at each run's start (the simulated rig makes
+        samples only in a run); False if they are numbered on from the acquisition's start,
+        across runs (a hardware-timed acquisition, which samples between runs too).
     """
 
     name: str
     publishes: bool
+    numbers_per_run: bool
 
     def open(self) -> None:
         """Find and reserve the device."""

@@ -62,6 +62,7 @@ class SimRigBackend:
 
     name = "sim"
     publishes = False  # the rig's samples are on /rig/daq/samples already
+    numbers_per_run = True  # the rig numbers its samples from 0 in each run
 
     def __init__(self, node: Node) -> None:
         self._node = node
