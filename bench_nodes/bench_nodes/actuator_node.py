@@ -55,6 +55,7 @@ from fosusp_core.contract import (
     START_RUN_SERVICE,
     STOP_RUN_SERVICE,
     Refusal,
+    StopCause,
 )
 from fosusp_core.errors import FosuspError
 from fosusp_interfaces.msg import ActuatorCommand, DaqSamples, RigStatus
@@ -117,7 +118,7 @@ class ActuatorNode(BenchNode):
         self.rig_state = RigStatus.STATE_IDLE
         self.rig_reason = ""
         self.status_seq = 0
-        self.last_status = (RigStatus.STATE_IDLE, "", "", 0)
+        self.last_status: tuple[int, str, str, int, int] = (RigStatus.STATE_IDLE, "", "", 0, StopCause.NONE)
         self.cmd_pub = self.create_publisher(ActuatorCommand, COMMAND_TOPIC, COMMAND)
         self.status_pub = self.create_publisher(RigStatus, RUN_STATUS_TOPIC, STATUS)
         self.create_subscription(RigStatus, p.s("rig_status_topic"), self.on_rig_status, STATUS)
@@ -183,7 +184,7 @@ class ActuatorNode(BenchNode):
         if s is not None:
             # Deactivate brings the actuator to rest now: the whole smooth stop is sent at once
             # (the rig plays commands by sequence number, so it still steps through every one).
-            self.request_stop("deactivated during the run", RigStatus.STATE_FAULT)
+            self.request_stop("deactivated during the run", RigStatus.STATE_FAULT, StopCause.DEACTIVATED)
             self.send(s.pacer.drain())
         self._stop_polling()
 
@@ -220,13 +221,14 @@ class ActuatorNode(BenchNode):
         return out
 
     # ------------------------------------------------------------------ status
-    def publish_status(self, state: int, reason: str, run_id: str, samples: int) -> None:
-        self.last_status = (state, reason, run_id, samples)
+    def publish_status(self, state: int, reason: str, run_id: str, samples: int, cause: int = StopCause.NONE) -> None:
+        self.last_status = (state, reason, run_id, samples, cause)
         msg = RigStatus()
         msg.header.stamp = self.get_clock().now().to_msg()
         self.status_seq += 1
         msg.seq = self.status_seq
         msg.state, msg.reason, msg.run_id, msg.samples = state, reason, run_id, samples
+        msg.cause = int(cause)
         s = self.stream
         msg.bench_time = s.state.index / self.fs if s is not None else samples / getattr(self, "fs", 1000.0)
         msg.sequence_gaps = self.feedback.gaps
@@ -236,7 +238,7 @@ class ActuatorNode(BenchNode):
         s = self.stream
         if s is not None:
             state = RigStatus.STATE_RAMPING_DOWN if s.stop_reason else RigStatus.STATE_RUNNING
-            self.publish_status(state, s.stop_reason, s.run_id, s.state.index)
+            self.publish_status(state, s.stop_reason, s.run_id, s.state.index, s.pacer.cause)
         else:
             self.publish_status(*self.last_status)
 
@@ -245,17 +247,22 @@ class ActuatorNode(BenchNode):
         # Only a fault of this run counts: the rig repeats its last run's outcome until the
         # next run's first command reaches it.
         if self.stream is not None and msg.state == RigStatus.STATE_FAULT and msg.run_id == self.stream.run_id:
-            self.request_stop(f"rig fault: {msg.reason}", RigStatus.STATE_FAULT)
+            self.request_stop(
+                f"rig fault: {msg.reason}", RigStatus.STATE_FAULT, StopCause.received(msg.cause, StopCause.RIG_FAULT)
+            )
 
     def on_circuit_status(self, msg: RigStatus) -> None:
         """The circuit model's passivity guard stops this run (on the lab's graph as in simulation)."""
         if self.stream is not None and msg.state == RigStatus.STATE_FAULT and msg.run_id == self.stream.run_id:
-            self.request_stop(f"circuit model: {msg.reason}", RigStatus.STATE_FAULT)
+            cause = StopCause.received(msg.cause, StopCause.CIRCUIT_ERROR)
+            self.request_stop(f"circuit model: {msg.reason}", RigStatus.STATE_FAULT, cause)
 
     def on_daq_status(self, msg: RigStatus) -> None:
         self.daq_state, self.daq_reason = int(msg.state), str(msg.reason) or "no reason given"
         if self.stream is not None and self.daq_state != RigStatus.STATE_ARMED:
-            self.request_stop(f"the DAQ stopped acquiring: {self.daq_reason}", RigStatus.STATE_FAULT)
+            self.request_stop(
+                f"the DAQ stopped acquiring: {self.daq_reason}", RigStatus.STATE_FAULT, StopCause.DAQ_FAULT
+            )
 
     # ------------------------------------------------------------------ services
     def on_start_run(self, req: StartRun.Request, resp: StartRun.Response) -> StartRun.Response:
@@ -321,7 +328,8 @@ class ActuatorNode(BenchNode):
         if self.stream is None:
             resp.accepted, resp.message = False, "no run in progress"
             return resp
-        self.request_stop(f"stopped on request: {req.reason or 'no reason given'}", RigStatus.STATE_FINISHED)
+        reason = f"stopped on request: {req.reason or 'no reason given'}"
+        self.request_stop(reason, RigStatus.STATE_FINISHED, StopCause.STOP_REQUEST)
         resp.accepted, resp.message = True, "ramping to rest"
         return resp
 
@@ -331,20 +339,21 @@ class ActuatorNode(BenchNode):
         if s is None:
             resp.message, resp.rest_within = "no run in progress: the actuator is at rest", 0.0
             return resp
-        self.request_stop(f"e-stop: {req.reason or 'no reason given'}", RigStatus.STATE_ESTOP)
+        self.request_stop(f"e-stop: {req.reason or 'no reason given'}", RigStatus.STATE_ESTOP, StopCause.ESTOP)
         resp.rest_within = actuation.stop_duration(s.state.v, self.limits)
         resp.message = f"stopping from sample {s.state.index}, at rest within {resp.rest_within:.3f} s"
         return resp
 
     # ------------------------------------------------------------------ streaming
-    def request_stop(self, reason: str, outcome: int) -> None:
+    def request_stop(self, reason: str, outcome: int, cause: int) -> None:
+        """Stop the run smoothly, ending in ``outcome`` (RunState) for ``cause`` (StopCause)."""
         s = self.stream
-        if s is not None and s.pacer.request_stop(reason, outcome, now=time.monotonic()):
+        if s is not None and s.pacer.request_stop(reason, outcome, cause=cause, now=time.monotonic()):
             self._announce_stop(s, reason)
 
     def _announce_stop(self, s: _Stream, reason: str) -> None:
         self.get_logger().warning(f"run {s.run_id}: {reason}")
-        self.publish_status(RigStatus.STATE_RAMPING_DOWN, reason, s.run_id, s.state.index)
+        self.publish_status(RigStatus.STATE_RAMPING_DOWN, reason, s.run_id, s.state.index, s.pacer.cause)
 
     def send(self, commands: list[actuation.Command]) -> None:
         """Publish the commands the pacer released, in order; the DONE command ends the run."""
@@ -422,7 +431,7 @@ class ActuatorNode(BenchNode):
                 "missed_samples": {"feedback": self.feedback.missed_samples},
             },
         )
-        self.publish_status(outcome, reason, s.run_id, commands)
+        self.publish_status(outcome, reason, s.run_id, commands, s.pacer.cause)
         self.get_logger().info(f"run {s.run_id}: {reason} after {commands} commands")
 
 

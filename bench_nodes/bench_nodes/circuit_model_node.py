@@ -54,7 +54,7 @@ import time
 from collections import deque
 from typing import TYPE_CHECKING, Any, NamedTuple, Protocol
 
-from fosusp_core.contract import CIRCUIT_MODEL_PARAMS, CIRCUIT_STATE_TOPIC, RUN_STATUS_TOPIC, SAMPLES_TOPIC
+from fosusp_core.contract import CIRCUIT_MODEL_PARAMS, CIRCUIT_STATE_TOPIC, RUN_STATUS_TOPIC, SAMPLES_TOPIC, StopCause
 from fosusp_interfaces.msg import CircuitState, DaqSamples, PortSamples, RigStatus
 
 from bench_nodes.diagnostics import HealthCounters
@@ -395,7 +395,7 @@ class CircuitModelNode(BenchNode):
 
     def on_fault(self, line: str) -> None:
         """A fault of the I/O path stops the run as the guard does: FAULT on the circuit status."""
-        self.publish_status(RigStatus.STATE_FAULT, line)
+        self.publish_status(RigStatus.STATE_FAULT, line, StopCause.CIRCUIT_ERROR)
 
     def diagnostic_values(self) -> Mapping[str, str]:
         values = {"lifecycle": self.lifecycle, "mode": self.params.s("mode"), "run_id": self._run_id}
@@ -504,7 +504,7 @@ class CircuitModelNode(BenchNode):
             "drive current to zero, actuator to rest"
         )
         self.get_logger().error(self.guard_reason)
-        self.publish_status(RigStatus.STATE_FAULT, self.guard_reason)
+        self.publish_status(RigStatus.STATE_FAULT, self.guard_reason, StopCause.GUARD_TRIP)
 
     def on_port(self, msg: PortSamples) -> None:
         """Monitor mode: the measured current against the prediction for the same samples."""
@@ -518,12 +518,13 @@ class CircuitModelNode(BenchNode):
             for seq in sorted(self.predicted)[: len(self.predicted) - self.port_cfg.samples]:
                 del self.predicted[seq]
 
-    def publish_status(self, state: int, reason: str) -> None:
+    def publish_status(self, state: int, reason: str, cause: int = StopCause.NONE) -> None:
         msg = RigStatus()
         msg.header.stamp = self.get_clock().now().to_msg()
         msg.state = state
         msg.run_id = self._run_id
         msg.reason = reason
+        msg.cause = int(cause)
         msg.samples = self.samples.count
         self.status_pub.publish(msg)
 

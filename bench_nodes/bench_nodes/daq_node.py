@@ -57,6 +57,7 @@ from fosusp_core.contract import (
     RIG_STATUS_TOPIC,
     RUN_STATUS_TOPIC,
     SAMPLES_TOPIC,
+    StopCause,
 )
 from fosusp_interfaces.msg import ActuatorCommand, CircuitState, DaqSamples, PortSamples, RigStatus
 
@@ -229,9 +230,9 @@ class DaqNode(BenchNode):
             self.publish_status(RigStatus.STATE_IDLE, "unconfigured")
 
     def on_fault(self, line: str) -> None:
-        self.publish_status(RigStatus.STATE_FAULT, line)
+        self.publish_status(RigStatus.STATE_FAULT, line, StopCause.DAQ_FAULT)
 
-    def publish_status(self, state: int, reason: str) -> None:
+    def publish_status(self, state: int, reason: str, cause: int = StopCause.NONE) -> None:
         """Put the acquisition state on ``/rig/daq/status`` (the actuator's interlock)."""
         self._status = (state, reason)
         msg = RigStatus()
@@ -239,6 +240,7 @@ class DaqNode(BenchNode):
         self._status_seq += 1
         msg.seq = self._status_seq
         msg.state, msg.reason, msg.run_id = state, reason, self._run_id
+        msg.cause = int(cause)
         msg.samples = self.samples.count
         msg.sequence_gaps = self.samples.gaps
         self.status_pub.publish(msg)

@@ -59,6 +59,7 @@ from fosusp_core.contract import (
     RUN_STATUS_TOPIC,
     SAMPLES_TOPIC,
     SIM_RIG_PARAMS,
+    StopCause,
 )
 from fosusp_interfaces.msg import ActuatorCommand, CircuitState, DaqSamples, PortSamples, RigStatus
 from rclpy.event_handler import SubscriptionEventCallbacks
@@ -107,6 +108,7 @@ class SimRigNode(BenchNode):
         self.run: _Run | None = None
         self.status_state = RigStatus.STATE_IDLE
         self.status_reason = ""
+        self.status_cause: int = StopCause.NONE
         self.status_seq = 0
         self.last_run: dict[str, Any] = {}
         self.run_id = ""
@@ -236,9 +238,9 @@ class SimRigNode(BenchNode):
         return values
 
     # ------------------------------------------------------------------ status
-    def set_status(self, state: int, reason: str) -> None:
-        changed = (state, reason) != (self.status_state, self.status_reason)
-        self.status_state, self.status_reason = state, reason
+    def set_status(self, state: int, reason: str, cause: int = StopCause.NONE) -> None:
+        changed = (state, reason, cause) != (self.status_state, self.status_reason, self.status_cause)
+        self.status_state, self.status_reason, self.status_cause = state, reason, cause
         if changed:
             self.publish_status()
 
@@ -249,6 +251,7 @@ class SimRigNode(BenchNode):
         msg.seq = self.status_seq
         msg.state = self.status_state
         msg.reason = self.status_reason
+        msg.cause = int(self.status_cause)
         r = self.run
         msg.run_id = r.run_id if r is not None else self.last_run.get("run_id", "")
         if r is not None:
@@ -272,7 +275,7 @@ class SimRigNode(BenchNode):
         """The circuit model's guard tripped: the drive goes off now, the run to rest."""
         run = self.run
         if run is not None and msg.state == RigStatus.STATE_FAULT and msg.run_id == run.run_id:
-            kind = rig_control.FaultKind.CIRCUIT_GUARD
+            kind = StopCause.received(msg.cause, StopCause.CIRCUIT_ERROR)
             self.report_fault(run.ctl.raise_fault(kind, f"circuit model: {msg.reason}", now=time.perf_counter()))
 
     # ------------------------------------------------------------------ inputs
@@ -377,7 +380,7 @@ class SimRigNode(BenchNode):
             return
         run.state = hil.rig_drive_off(run.state)  # a switched-off drive applies nothing it was given
         self.get_logger().error(fault.reason)
-        self.set_status(RigStatus.STATE_FAULT, fault.reason)
+        self.set_status(RigStatus.STATE_FAULT, fault.reason, fault.kind)
 
     def watch(self) -> None:
         """Lockstep input watchdog (realtime mode watches inside its loop).
@@ -435,6 +438,7 @@ class SimRigNode(BenchNode):
         self.run = None
         faulted = fault or run.ctl.fault is not None
         why = run.ctl.fault.reason if run.ctl.fault else reason
+        cause = run.ctl.fault.kind if run.ctl.fault else StopCause.RIG_FAULT if faulted else StopCause.NONE
         summary = {
             "node": "sim_rig",
             "run_id": run.run_id,
@@ -443,6 +447,7 @@ class SimRigNode(BenchNode):
             "executor": self.executor_kind,
             "outcome": "fault" if faulted else "finished",
             "reason": why,
+            "cause": cause.name.lower(),
             **run.ctl.summary(time.perf_counter()),
             "sequence_gaps": {"command": self.cmd_counts.gaps, "circuit_state": self.circuit_counts.gaps},
             "missed_samples": {
@@ -452,7 +457,7 @@ class SimRigNode(BenchNode):
         }
         self.last_run = summary
         self.publish_summary(run.run_id, summary)
-        self.set_status(RigStatus.STATE_FAULT if faulted else RigStatus.STATE_FINISHED, why or "finished")
+        self.set_status(RigStatus.STATE_FAULT if faulted else RigStatus.STATE_FINISHED, why or "finished", cause)
 
     # ------------------------------------------------------------------ realtime loop
     def spin(self, executor: Executor, stopping: Callable[[], bool]) -> None:

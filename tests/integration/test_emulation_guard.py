@@ -26,7 +26,7 @@ import yaml
 from fosusp_bringup.graph import RunResult
 from fosusp_bringup.graph_config import load_config
 from fosusp_bringup.session import BenchSession
-from fosusp_core.contract import COMMAND_TOPIC
+from fosusp_core.contract import COMMAND_TOPIC, StopCause
 from fosusp_core.identify import StrutRecord, identify_records
 from fosusp_core.quarter_car import integer_isd
 from fosusp_core.records import read_run
@@ -85,7 +85,7 @@ def test_with_a_1_ms_delay_a_60_s_run_completes_and_the_guard_never_trips(safe_r
 def test_with_150_ms_the_guard_stops_the_run_before_the_ride_grows(safe_run: Played, tmp_path: Path) -> None:
     played = _play(tmp_path, 0.150, 20.0, "delay150ms")
     result, bag = played.result, played.bag
-    assert result.outcome == "fault"
+    assert result.outcome == "fault" and result.cause is StopCause.GUARD_TRIP
     assert "passivity guard" in result.reason, result.reason
     guard = result.summaries["circuit_model"]["guard"]
     assert guard["tripped"] and guard["loop_delay_s"] == pytest.approx(0.150)
@@ -96,6 +96,7 @@ def test_with_150_ms_the_guard_stops_the_run_before_the_ride_grows(safe_run: Pla
     assert abs(v[-1]) < 1e-9 and abs(z[-1] - z[-2]) < 1e-9
     actuator = result.summaries["actuator"]
     assert actuator["outcome"] == "fault" and "passivity guard" in actuator["reason"]
+    assert actuator["cause"] == result.summaries["sim_rig"]["cause"] == "guard_trip"
     # Before any working-space sample exceeded twice the 1 ms run's peak.
     safe_samples = read_run(safe_run.bag).samples
     assert safe_samples is not None and run.samples is not None

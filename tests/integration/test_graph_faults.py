@@ -31,7 +31,7 @@ from fosusp_core.actuation import (
     finite_differences,
     plan_run,
 )
-from fosusp_core.contract import COMMAND_TOPIC, Refusal, RunState
+from fosusp_core.contract import COMMAND_TOPIC, Refusal, RunState, StopCause
 
 ROOT = Path(__file__).resolve().parents[2]
 FS = 1000.0
@@ -179,7 +179,7 @@ def test_estop_brings_the_command_to_rest_within_half_a_second(bench: BenchSessi
     record = bench.run(ROAD, run_id="estop", on_progress=stop_at_4_s)
     assert rest and 0.0 < rest[0] <= 0.5, rest
     assert record.outcome == "estop" and record.failed
-    assert record.reason == "e-stop: test stop"
+    assert record.reason == "e-stop: test stop" and record.cause is StopCause.ESTOP
     summary = record.summaries["actuator"]
     t_rest = _assert_smooth_stop(record, _limits(bench.graph.config), int(summary["stop_index"]))
     assert t_rest <= 0.5, t_rest
@@ -187,6 +187,22 @@ def test_estop_brings_the_command_to_rest_within_half_a_second(bench: BenchSessi
     assert record.data.samples is not None
     assert len(record.data.samples) == summary["commands"]  # the rig played every command
     print(f"\ne-stop at sample {summary['stop_index']}: command at rest after {t_rest * 1e3:.0f} ms (bench time)")
+
+
+def test_a_stop_request_ends_the_run_early_as_finished_with_its_cause(bench: BenchSession) -> None:
+    asked: list[bool] = []
+
+    def stop_at_1_s(p: RunProgress) -> None:
+        if p.bench_time >= 1.0 and not asked:
+            asked.append(bench.stop("enough"))
+
+    record = bench.run(ROAD, run_id="stopped", on_progress=stop_at_1_s)
+    assert asked == [True] and not bench.stop("again")  # no run in progress now
+    assert record.outcome == "finished" and not record.failed
+    assert record.cause is StopCause.STOP_REQUEST and record.reason == "stopped on request: enough"
+    actuator = record.summaries["actuator"]
+    assert actuator["cause"] == "stop_request" and actuator["commands"] < actuator["planned_samples"]
+    _assert_smooth_stop(record, _limits(bench.graph.config), int(actuator["stop_index"]))
 
 
 # ---------------------------------------------------------------------------- a killed circuit model
@@ -219,7 +235,9 @@ def test_a_killed_circuit_model_faults_the_run_and_the_actuator_ramps_to_rest(tm
 
     assert result.outcome == "fault" and result.failed
     assert "circuit model input missing" in result.reason and "not alive" in result.reason, result.reason
+    assert result.cause is StopCause.CIRCUIT_NOT_ALIVE  # the rig's cause, carried by the actuator's stop
     rig = result.summaries["sim_rig"]
+    assert rig["cause"] == result.summaries["actuator"]["cause"] == "circuit_not_alive"
     fault = rig["fault"]
     after_due = fault["detection_latency_s"]
     after_kill = fault["detected_wall_time"] - t_kill
@@ -281,6 +299,7 @@ def test_a_killed_rig_trips_the_actuator_watchdog_which_stops_on_its_own_clock(t
     assert forced == [] and g.exit_codes()["actuator"] == 0
     assert result.outcome == "fault"
     assert result.reason.startswith("no feedback on /rig/daq/samples for ") and "watchdog 0.5 s" in result.reason
+    assert result.cause is StopCause.FEEDBACK_LOST
     actuator = result.summaries["actuator"]
     # Nothing paced the stream any more, yet the stop was played to the end, smoothly.
     assert _assert_smooth_stop(record, _limits(config), int(actuator["stop_index"])) <= 0.5

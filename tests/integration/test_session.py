@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 from fosusp_bringup.graph_config import load_config
 from fosusp_bringup.session import BenchSession, RunRefused, SessionStatus
-from fosusp_core.contract import Refusal, RunState
+from fosusp_core.contract import Refusal, RunState, StopCause
 
 from tests.conftest import isolated_ros_env
 
@@ -55,6 +55,7 @@ def test_one_record_per_run_refusals_by_code_and_a_status_stream(tmp_path: Path)
     assert bench.forced == [] and bench.graph.leftover_shm == []
     assert refused.value.code == Refusal.BAD_SPEC and refused.value.bag is not None
     assert record.outcome == "finished" and record.bag == tmp_path / "s" / "bags" / "ok"
+    assert record.cause is StopCause.NONE
     # The bag is the record: samples, commands and every node's summary are in it.
     assert len(record.data.samples) == 3000
     assert set(record.summaries) == {"sim_rig", "daq", "circuit_model", "actuator"}

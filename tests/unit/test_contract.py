@@ -5,7 +5,7 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
-from fosusp_core.contract import FINAL_STATES, TRANSIENT_REFUSALS, Refusal, RunState
+from fosusp_core.contract import FINAL_STATES, TRANSIENT_REFUSALS, Refusal, RunState, StopCause
 
 IFACE = Path(__file__).resolve().parents[2] / "ros_ws" / "src" / "fosusp_interfaces"
 
@@ -28,3 +28,16 @@ def test_refusal_codes_are_the_start_run_constants() -> None:
     assert accepted is not None and int(accepted.group(1)) == Refusal.ACCEPTED == 0
     assert consts == {r.name: int(r) for r in Refusal if r is not Refusal.ACCEPTED}
     assert Refusal.UNSAFE_PROFILE not in TRANSIENT_REFUSALS and Refusal.BAD_SPEC not in TRANSIENT_REFUSALS
+
+
+def test_stop_causes_are_the_rig_status_constants() -> None:
+    consts = _constants(IFACE / "msg" / "RigStatus.msg", "CAUSE_")
+    assert consts == {c.name: int(c) for c in StopCause}
+    assert StopCause.NONE == 0
+    assert re.search(r"^uint8 cause$", (IFACE / "msg" / "RigStatus.msg").read_text(encoding="utf-8"), flags=re.M)
+
+
+def test_a_received_cause_of_none_or_of_a_later_version_is_the_default() -> None:
+    assert StopCause.received(11, StopCause.RIG_FAULT) is StopCause.GUARD_TRIP
+    assert StopCause.received(0, StopCause.RIG_FAULT) is StopCause.RIG_FAULT
+    assert StopCause.received(200, StopCause.CIRCUIT_ERROR) is StopCause.CIRCUIT_ERROR

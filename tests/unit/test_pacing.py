@@ -16,7 +16,7 @@ from fosusp_core.actuation import (
     plan_run,
     start_stream,
 )
-from fosusp_core.contract import RunState
+from fosusp_core.contract import RunState, StopCause
 from fosusp_core.errors import ParameterError
 from fosusp_core.pacing import CommandPacer, Trip
 
@@ -86,6 +86,7 @@ def test_the_commands_are_the_plans_and_the_stream_ends_with_one_done() -> None:
     assert summary == {
         "outcome": "finished",
         "reason": "finished",
+        "cause": "none",
         "commands": len(plan),
         "planned_samples": len(plan),
         "planned_duration_s": plan.duration,
@@ -101,8 +102,10 @@ def test_a_stop_starts_at_the_first_command_not_yet_sent() -> None:
     pacer = _pacer(lead=10)
     pacer.start()  # 0..10
     pacer.on_samples(0, 5, now=T0 + 0.005)  # up to 4 + 1 + 10 = 15
-    assert pacer.request_stop("e-stop: test", RunState.ESTOP, now=T0 + 0.006)
-    assert not pacer.request_stop("again", RunState.FAULT, now=T0 + 0.007)  # the first stop counts
+    assert pacer.request_stop("e-stop: test", RunState.ESTOP, cause=StopCause.ESTOP, now=T0 + 0.006)
+    assert not pacer.request_stop(
+        "again", RunState.FAULT, cause=StopCause.DAQ_FAULT, now=T0 + 0.007
+    )  # the first stop counts
     assert pacer.stop_index == 16 and pacer.stop_reason == "e-stop: test"
     rest = pacer.drain()
     assert rest[0].index == 16 and rest[0].phase == PHASE_STOPPING and rest[-1].phase == PHASE_DONE
@@ -113,9 +116,12 @@ def test_a_stop_starts_at_the_first_command_not_yet_sent() -> None:
         expected.append(cmd.z)
     np.testing.assert_array_equal([c.z for c in rest], expected[16:])
     summary = pacer.summary(T0 + 1.0)
-    assert summary["outcome"] == "estop" and summary["reason"] == "e-stop: test"
+    assert summary["outcome"] == "estop" and summary["reason"] == "e-stop: test" and summary["cause"] == "estop"
+    assert pacer.cause is StopCause.ESTOP  # the first stop's, not the later ones'
     assert summary["stop_index"] == 16 and summary["stop_wall_time"] == pytest.approx(WALL0 + 0.006)
-    assert pacer.final_state is RunState.ESTOP and not pacer.request_stop("late", RunState.FAULT, now=T0 + 2.0)
+    assert pacer.final_state is RunState.ESTOP and not pacer.request_stop(
+        "late", RunState.FAULT, cause=StopCause.DAQ_FAULT, now=T0 + 2.0
+    )
 
 
 def test_the_watchdog_stops_after_watchdog_timeout_without_feedback_and_paces_itself() -> None:
@@ -127,6 +133,7 @@ def test_the_watchdog_stops_after_watchdog_timeout_without_feedback_and_paces_it
     trip = pacer.watchdog(T0 + 0.601)
     assert trip == Trip("no feedback on /rig/daq/samples for 0.501 s (watchdog 0.5 s)", stopping=True)
     assert pacer.self_paced and pacer.final_state is RunState.FAULT and pacer.stop_index == 4
+    assert pacer.cause is StopCause.FEEDBACK_LOST
     assert pacer.watchdog(T0 + 5.0) is None  # once
     assert pacer.on_samples(1, 1, now=T0 + 0.7) == []  # a late sample no longer paces the stop
     played = []
@@ -148,10 +155,10 @@ def test_the_watchdog_counts_from_the_start_until_the_first_sample() -> None:
 def test_a_watchdog_trip_during_a_stop_keeps_its_reason_and_paces_the_rest() -> None:
     pacer = _pacer(timeout=0.5)
     pacer.start()
-    assert pacer.request_stop("the DAQ stopped acquiring", RunState.FAULT, now=T0 + 0.1)
+    assert pacer.request_stop("the DAQ stopped acquiring", RunState.FAULT, cause=StopCause.DAQ_FAULT, now=T0 + 0.1)
     trip = pacer.watchdog(T0 + 1.0)
     assert trip is not None and not trip.stopping and pacer.self_paced
-    assert pacer.stop_reason == "the DAQ stopped acquiring"
+    assert pacer.stop_reason == "the DAQ stopped acquiring" and pacer.cause is StopCause.DAQ_FAULT
     assert pacer.drain()[-1].phase == PHASE_DONE
 
 
@@ -166,7 +173,9 @@ def test_out_of_range_arguments_are_refused() -> None:
     with pytest.raises(ParameterError, match="watchdog_timeout"):
         CommandPacer(_plan(), lead=1, watchdog_timeout=0.0, now=0.0, wall=0.0)
     with pytest.raises(ParameterError, match="reason"):
-        _pacer().request_stop("", RunState.FAULT, now=0.0)
+        _pacer().request_stop("", RunState.FAULT, cause=StopCause.DAQ_FAULT, now=0.0)
+    with pytest.raises(ParameterError, match="cause"):
+        _pacer().request_stop("a stop", RunState.FAULT, cause=StopCause.NONE, now=0.0)
 
 
 def test_the_profile_phase_is_streamed_between_the_ramps() -> None:

@@ -10,10 +10,10 @@ import math
 import numpy as np
 import pytest
 from fosusp_core.actuation import PHASE_DONE, PHASE_PROFILE, PHASE_STOPPING
+from fosusp_core.contract import StopCause
 from fosusp_core.errors import ParameterError
 from fosusp_core.rig_control import (
     Alarm,
-    FaultKind,
     RigRun,
     RigTiming,
     Step,
@@ -79,7 +79,7 @@ def test_a_stalled_circuit_model_faults_after_stall_timeout_and_the_rig_steps_on
     assert run.watch(t_pub + 0.499, circuit_alive=True, lost_at=0.0) is None
     alarm = run.watch(t_pub + 0.501, circuit_alive=True, lost_at=0.0)
     assert alarm is not None and not alarm.end and alarm.fault is not None
-    assert alarm.fault.kind is FaultKind.CIRCUIT_STALLED and not alarm.fault.ends_run
+    assert alarm.fault.kind is StopCause.CIRCUIT_STALLED and not alarm.fault.ends_run
     assert alarm.fault.due == t_pub and "no /rig/circuit/state for sample 1 after 501 ms" in alarm.fault.reason
     # Faulted: the rig steps on the commands alone, with no electrical force.
     step = run.step()
@@ -103,7 +103,7 @@ def test_a_circuit_model_that_is_not_alive_faults_after_circuit_timeout() -> Non
     assert run.watch(T0 + 0.029, circuit_alive=False, lost_at=T0 + 0.01) is None
     alarm = run.watch(T0 + 0.031, circuit_alive=False, lost_at=T0 + 0.01)
     assert alarm is not None and alarm.fault is not None
-    assert alarm.fault.kind is FaultKind.CIRCUIT_NOT_ALIVE
+    assert alarm.fault.kind is StopCause.CIRCUIT_NOT_ALIVE
     assert "liveliness lost 21 ms ago" in alarm.fault.reason
     assert run.watch(T0 + 0.05, circuit_alive=False, lost_at=T0 + 0.01) is None  # raised once
 
@@ -115,7 +115,7 @@ def test_lockstep_ends_the_run_when_no_command_comes_within_command_timeout() ->
     assert run.watch(T0 + 1.999, circuit_alive=True, lost_at=0.0) is None
     alarm = run.watch(T0 + 2.001, circuit_alive=True, lost_at=0.0)
     assert alarm is not None and alarm.end and alarm.fault is not None
-    assert alarm.fault.kind is FaultKind.COMMAND_TIMEOUT and alarm.fault.ends_run
+    assert alarm.fault.kind is StopCause.COMMAND_TIMEOUT and alarm.fault.ends_run
     assert alarm.fault.reason == "no actuator command 1 within 2 s"
 
 
@@ -130,9 +130,9 @@ def test_a_run_that_faulted_already_still_ends_on_a_command_timeout_without_a_se
 
 def test_the_circuit_guard_faults_once_and_the_first_fault_is_kept() -> None:
     run = _lockstep()
-    fault = run.raise_fault(FaultKind.CIRCUIT_GUARD, "circuit model: passivity", now=T0 + 0.2)
+    fault = run.raise_fault(StopCause.GUARD_TRIP, "circuit model: passivity", now=T0 + 0.2)
     assert fault is not None and fault.due == fault.at == T0 + 0.2
-    assert run.raise_fault(FaultKind.CIRCUIT_GUARD, "again", now=T0 + 0.3) is None
+    assert run.raise_fault(StopCause.GUARD_TRIP, "again", now=T0 + 0.3) is None
     assert run.fault is fault
     assert run.summary(T0 + 1.0)["fault"] == {
         "reason": "circuit model: passivity",
@@ -156,7 +156,7 @@ def test_ramping_down_is_reported_once_and_not_over_a_fault() -> None:
     assert step is not None and not step.ramping_down
 
     faulted = _lockstep()
-    faulted.raise_fault(FaultKind.CIRCUIT_GUARD, "guard", now=T0)
+    faulted.raise_fault(StopCause.GUARD_TRIP, "guard", now=T0)
     faulted.command(1, 0.0, PHASE_STOPPING, now=T0)
     step = faulted.step()
     assert step is not None and not step.ramping_down and step.current == 0.0
@@ -230,7 +230,7 @@ def test_missing_limit_consecutive_missing_circuit_states_fault_and_a_shorter_ga
     steps = [_tick_without_circuit(run) for _ in range(5)]  # samples 6..10 unanswered
     assert [s.fault is None for s in steps] == [True, True, True, True, False]
     fault = steps[-1].fault
-    assert fault is not None and fault.kind is FaultKind.CIRCUIT_MISSING and not fault.ends_run
+    assert fault is not None and fault.kind is StopCause.CIRCUIT_MISSING and not fault.ends_run
     assert "5 consecutive cycles (samples 6..10)" in fault.reason
     assert fault.due == pytest.approx(T0 + 7 * DT)  # the answer to sample 6 was due at tick 7
     assert steps[-1].current == 0.0 and steps[-2].current == 0.2  # drive off from the fault on
@@ -257,7 +257,7 @@ def test_realtime_holds_a_missing_command_and_ends_the_run_after_command_timeout
         run.published(deadline)
     assert all(s.command == 0.003 and s.phase == PHASE_PROFILE for s in steps[:-1])
     last = steps[-1]
-    assert last.fault is not None and last.fault.kind is FaultKind.COMMAND_TIMEOUT
+    assert last.fault is not None and last.fault.kind is StopCause.COMMAND_TIMEOUT
     assert last.fault.reason == f"no actuator command {last.k + 1} within 0.01 s"
     assert T0 + 1e-4 + 0.01 < T0 + (last.k + 1) * DT <= T0 + 1e-4 + 0.01 + DT  # the first tick past the timeout
     assert not run.active and run.summary(T0 + 1.0)["missing_command"] == len(steps)

@@ -47,6 +47,7 @@ from fosusp_core.contract import (
     TRANSIENT_REFUSALS,
     Refusal,
     RunState,
+    StopCause,
 )
 from fosusp_core.yaml_files import dump_yaml
 
@@ -130,6 +131,9 @@ class RunResult:
     t_start: float = 0.0
     refusal: Refusal = Refusal.ACCEPTED
     """Why the run was refused (:class:`fosusp_core.contract.Refusal`); ``ACCEPTED`` otherwise."""
+    cause: StopCause = StopCause.NONE
+    """Why an accepted run stopped before its planned end (:class:`fosusp_core.contract.StopCause`):
+    decide on this, not on ``reason``. ``NONE`` for a run that ran to its end, and for a timeout."""
 
     @property
     def failed(self) -> bool:
@@ -483,10 +487,13 @@ class Graph:
             )
         final = self.monitor.final[rid]
         outcome, reason = _FINAL[RunState(int(final.state))], str(final.reason)
+        fallback = StopCause.NONE if outcome == "finished" else StopCause.RIG_FAULT
+        cause = StopCause.received(int(final.cause), fallback)
         summaries = self._collect(rid)
         rig = summaries.get("sim_rig", {})
         if outcome == "finished" and rig.get("outcome") == "fault":
             outcome, reason = "fault", str(rig.get("reason", ""))
+            cause = StopCause.__members__.get(str(rig.get("cause", "")).upper(), StopCause.RIG_FAULT)
         return RunResult(
             rid,
             True,
@@ -498,6 +505,7 @@ class Graph:
             folder,
             started.duration,
             t0,
+            cause=cause,
         )
 
     def run(self, spec: Mapping[str, Any] | str, run_id: str | None = None, timeout: float | None = None) -> RunResult:

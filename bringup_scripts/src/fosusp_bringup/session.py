@@ -31,7 +31,7 @@ from functools import cached_property
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from fosusp_core.contract import Refusal, RunState
+from fosusp_core.contract import Refusal, RunState, StopCause
 
 from fosusp_bringup.bag_suspension import suspension_record
 from fosusp_bringup.graph import Graph, RunResult
@@ -74,6 +74,8 @@ class SessionStatus:
         Bench time of the run [s].
     samples : int
         Samples (or commands) of the run so far.
+    cause : StopCause
+        Why, as a code (:class:`fosusp_core.contract.StopCause`; decide on this, not on ``reason``).
     """
 
     source: str
@@ -82,6 +84,7 @@ class SessionStatus:
     reason: str
     bench_time: float
     samples: int
+    cause: StopCause = StopCause.NONE
 
 
 @dataclass(frozen=True)
@@ -125,6 +128,11 @@ class RunRecord:
     @property
     def failed(self) -> bool:
         return self.outcome != "finished"
+
+    @property
+    def cause(self) -> StopCause:
+        """Why the run stopped before its planned end (``NONE``: it did not); decide on this, not on ``reason``."""
+        return self.result.cause
 
     @cached_property
     def data(self) -> RunData:
@@ -220,7 +228,13 @@ class BenchSession:
 
     def _on_status(self, source: str, msg: Any) -> None:
         status = SessionStatus(
-            source, RunState(int(msg.state)), str(msg.run_id), str(msg.reason), float(msg.bench_time), int(msg.samples)
+            source,
+            RunState(int(msg.state)),
+            str(msg.run_id),
+            str(msg.reason),
+            float(msg.bench_time),
+            int(msg.samples),
+            StopCause.received(int(msg.cause), StopCause.NONE),
         )
         for listener in list(self._listeners):
             listener(status)
@@ -296,6 +310,11 @@ class BenchSession:
         """Bring the actuator to rest within its e-stop time, limits kept; when it will be at rest [s]."""
         resp = self.graph.estop(reason)
         return float(resp.rest_within)
+
+    def stop(self, reason: str = "stopped from the session") -> bool:
+        """End the run in progress early, smoothly, limits kept: it ends ``finished`` with cause
+        ``STOP_REQUEST`` (a drive iteration's "enough"). False when no run is in progress."""
+        return bool(self.graph.stop_run(reason).accepted)
 
     def reconfigure(self, values: Mapping[str, Mapping[str, Any]]) -> None:
         """Change node parameters between runs (e.g. the suspension on the rig), through the lifecycle."""

@@ -85,6 +85,7 @@ __all__ = [
     "RECORDER_STOP_SERVICE",
     "RunState",
     "FINAL_STATES",
+    "StopCause",
     "Refusal",
     "TRANSIENT_REFUSALS",
     "QosSpec",
@@ -171,6 +172,52 @@ class RunState(IntEnum):
 
 FINAL_STATES = frozenset({RunState.FINISHED, RunState.FAULT, RunState.ESTOP})
 """States that end a run (on ``/rig/actuator/status``)."""
+
+
+class StopCause(IntEnum):
+    """``RigStatus.cause``: why a run stopped, or why a node faulted. Decide on this, never on
+    ``reason`` (the same in words, for people).
+
+    ``NONE`` while a run goes on and when it ran to its planned end. The run controller's final
+    status (``/rig/actuator/status``) carries the cause of its stop; a stop it made for another
+    node's fault carries that node's cause, so a guard trip seen by the rig first is still
+    ``GUARD_TRIP``.
+    """
+
+    NONE = 0
+    STOP_REQUEST = 1
+    """A stop was asked for (``/rig/actuator/stop_run``): the run ends FINISHED, early."""
+    ESTOP = 2
+    """An e-stop (``/rig/actuator/estop``)."""
+    DEACTIVATED = 3
+    """The run controller was deactivated during the run."""
+    FEEDBACK_LOST = 4
+    """No samples on ``/rig/daq/samples`` for the run controller's ``watchdog_timeout``."""
+    DAQ_FAULT = 5
+    """The DAQ stopped acquiring (a driver or device fault, or its deactivation)."""
+    RIG_FAULT = 6
+    """The rig faulted or ended the run for a reason of its own (deactivated, a new run)."""
+    CIRCUIT_NOT_ALIVE = 7
+    """Lockstep: the circuit state is ``circuit_timeout`` late and the circuit model's liveliness is lost."""
+    CIRCUIT_STALLED = 8
+    """Lockstep: the circuit state is ``stall_timeout`` late."""
+    CIRCUIT_MISSING = 9
+    """Realtime: ``missing_limit`` consecutive cycles without circuit state."""
+    COMMAND_TIMEOUT = 10
+    """The rig had no actuator command within ``command_timeout``."""
+    GUARD_TRIP = 11
+    """The circuit model's passivity guard tripped (energy into the strut beyond its threshold)."""
+    CIRCUIT_ERROR = 12
+    """The circuit model faulted otherwise (an error in its loop or its hardware-timed emulation)."""
+
+    @classmethod
+    def received(cls, code: int, default: StopCause) -> StopCause:
+        """The cause a status gave; ``default`` for ``NONE`` or a code this version does not know."""
+        try:
+            cause = cls(int(code))
+        except ValueError:
+            return default
+        return default if cause is cls.NONE else cause
 
 
 class Refusal(IntEnum):

@@ -27,7 +27,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 from fosusp_core.actuation import PHASE_DONE, Command, StreamState, next_command, start_stream
-from fosusp_core.contract import SAMPLES_TOPIC, RunState
+from fosusp_core.contract import SAMPLES_TOPIC, RunState, StopCause
 from fosusp_core.errors import ParameterError
 
 if TYPE_CHECKING:
@@ -76,6 +76,8 @@ class CommandPacer:
         Why the run is stopping ("" while it is not).
     outcome : RunState
         How the run ends once it stops (FINISHED unless a stop said otherwise).
+    cause : StopCause
+        Why it stops (``NONE`` while it is not stopping, and when it runs to its end).
     seq0 : int or None
         The sequence number of the run's first sample, once one has arrived.
     self_paced : bool
@@ -109,6 +111,7 @@ class CommandPacer:
         self.last_feedback = now
         self.stop_reason = ""
         self.outcome = RunState.FINISHED
+        self.cause = StopCause.NONE
         self.stop_index = -1
         self.stop_at: float | None = None
         self.self_paced = False
@@ -164,7 +167,7 @@ class CommandPacer:
         return self.wall0 + index / self.plan.fs
 
     # ------------------------------------------------------------------ stops
-    def request_stop(self, reason: str, outcome: int, *, now: float) -> bool:
+    def request_stop(self, reason: str, outcome: int, *, cause: int, now: float) -> bool:
         """Stop smoothly from the next command sent; True if this started the stop.
 
         Parameters
@@ -173,6 +176,8 @@ class CommandPacer:
             Why (non-empty); the run's reason from now on.
         outcome : int
             The :class:`~fosusp_core.contract.RunState` the run ends in (FINISHED, ESTOP, FAULT).
+        cause : int
+            The :class:`~fosusp_core.contract.StopCause` (not ``NONE``): why, as a code.
         now : float
             The current time (monotonic) [s].
         """
@@ -180,7 +185,9 @@ class CommandPacer:
             return False
         if not reason:
             raise ParameterError("reason", reason, "a non-empty stop reason")
-        self.stop_reason, self.outcome = reason, RunState(outcome)
+        if StopCause(cause) is StopCause.NONE:
+            raise ParameterError("cause", "NONE", "the StopCause of the stop")
+        self.stop_reason, self.outcome, self.cause = reason, RunState(outcome), StopCause(cause)
         self.stop_index, self.stop_at = self.state.index, now
         return True
 
@@ -200,7 +207,7 @@ class CommandPacer:
         if not quiet > self.watchdog_timeout:
             return None
         reason = f"no feedback on {SAMPLES_TOPIC} for {quiet:.3f} s (watchdog {self.watchdog_timeout:g} s)"
-        stopping = self.request_stop(reason, RunState.FAULT, now=now)
+        stopping = self.request_stop(reason, RunState.FAULT, cause=StopCause.FEEDBACK_LOST, now=now)
         self.self_paced = True
         return Trip(reason, stopping)
 
@@ -216,7 +223,9 @@ class CommandPacer:
         Returns
         -------
         dict
-            ``outcome`` (``finished``, ``estop`` or ``fault``), ``reason``, ``commands`` (the
+            ``outcome`` (``finished``, ``estop`` or ``fault``), ``reason``, ``cause`` (the
+            :class:`~fosusp_core.contract.StopCause`'s name, ``none`` for a run to its end),
+            ``commands`` (the
             DONE command's index: the commands played), ``planned_samples``,
             ``planned_duration_s``, ``stop_index`` (-1: no stop), ``stop_wall_time`` (0: no
             stop) and ``wall_time_s``.
@@ -224,6 +233,7 @@ class CommandPacer:
         return {
             "outcome": self.final_state.name.lower(),
             "reason": self.stop_reason or "finished",
+            "cause": self.cause.name.lower(),
             "commands": self.done_index if self.done_index is not None else self.state.index,
             "planned_samples": len(self.plan),
             "planned_duration_s": self.plan.duration,

@@ -26,13 +26,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from enum import IntEnum
 from typing import TYPE_CHECKING, Literal
 
 import numpy as np
 
 from fosusp_core.actuation import PHASE_DONE, PHASE_PROFILE, PHASE_STOPPING
-from fosusp_core.contract import CIRCUIT_STATE_TOPIC
+from fosusp_core.contract import CIRCUIT_STATE_TOPIC, StopCause
 from fosusp_core.errors import ParameterError
 
 if TYPE_CHECKING:
@@ -41,7 +40,6 @@ if TYPE_CHECKING:
 __all__ = [
     "RigMode",
     "RigTiming",
-    "FaultKind",
     "Fault",
     "Step",
     "Alarm",
@@ -99,29 +97,16 @@ class RigTiming:
             raise ParameterError("missing_limit", self.missing_limit, "at least 1 cycle")
 
 
-class FaultKind(IntEnum):
-    """Why the rig faulted a run (decide on this, not on :attr:`Fault.reason`)."""
-
-    CIRCUIT_NOT_ALIVE = 1
-    """Lockstep: the circuit state is ``circuit_timeout`` late and the circuit model's liveliness is lost."""
-    CIRCUIT_STALLED = 2
-    """Lockstep: the circuit state is ``stall_timeout`` late."""
-    CIRCUIT_MISSING = 3
-    """Realtime: ``missing_limit`` consecutive cycles without circuit state."""
-    COMMAND_TIMEOUT = 4
-    """No actuator command within ``command_timeout``: the run ends."""
-    CIRCUIT_GUARD = 5
-    """The circuit model reported FAULT (its passivity guard)."""
-
-
 @dataclass(frozen=True)
 class Fault:
     """A fault raised now: report it, switch the drive off (its pending commands too).
 
     Attributes
     ----------
-    kind : FaultKind
-        What happened.
+    kind : StopCause
+        What happened: one of the rig's causes (``CIRCUIT_NOT_ALIVE``, ``CIRCUIT_STALLED``,
+        ``CIRCUIT_MISSING``, ``COMMAND_TIMEOUT``), or the circuit model's own fault
+        (``GUARD_TRIP``, ``CIRCUIT_ERROR``). Decide on this, not on :attr:`reason`.
     reason : str
         One line for the status and the log.
     due : float
@@ -130,7 +115,7 @@ class Fault:
         When the fault was detected (monotonic) [s].
     """
 
-    kind: FaultKind
+    kind: StopCause
     reason: str
     due: float
     at: float
@@ -138,7 +123,7 @@ class Fault:
     @property
     def ends_run(self) -> bool:
         """The run ends with this fault (no command came); else it goes on, drive off."""
-        return self.kind is FaultKind.COMMAND_TIMEOUT
+        return self.kind is StopCause.COMMAND_TIMEOUT
 
 
 @dataclass(frozen=True)
@@ -363,7 +348,7 @@ class RigRun:
             return
         self.currents[seq] = float(current)
 
-    def raise_fault(self, kind: FaultKind, reason: str, *, now: float, due: float | None = None) -> Fault | None:
+    def raise_fault(self, kind: StopCause, reason: str, *, now: float, due: float | None = None) -> Fault | None:
         """Fault the run now (the first fault counts); returns it, or None if the run had faulted."""
         if self.fault is not None or not self.active:
             return None
@@ -409,7 +394,7 @@ class RigRun:
                 if gone
                 else f"the circuit model is stalled ({waited:.1f} s)"
             )
-            kind = FaultKind.CIRCUIT_NOT_ALIVE if gone else FaultKind.CIRCUIT_STALLED
+            kind = StopCause.CIRCUIT_NOT_ALIVE if gone else StopCause.CIRCUIT_STALLED
             reason = (
                 f"circuit model input missing: no {CIRCUIT_STATE_TOPIC} for sample {k} after "
                 f"{waited * 1e3:.0f} ms, {why}; drive switched off, actuator to rest"
@@ -453,7 +438,7 @@ class RigRun:
                 )
                 # The first missing state (answering sample k - run + 1) was due one tick later.
                 due = self.t0 + (k - run + 2) * self.timing.dt
-                fault = self.raise_fault(FaultKind.CIRCUIT_MISSING, reason, now=now, due=due)
+                fault = self.raise_fault(StopCause.CIRCUIT_MISSING, reason, now=now, due=due)
         else:
             tl.missing_run = 0
             self.last_current = current
@@ -523,7 +508,7 @@ class RigRun:
     # ------------------------------------------------------------------ internals
     def _command_timeout(self, k: int, now: float, *, due: float) -> Fault | None:
         reason = f"no actuator command {k + 1} within {self.timing.command_timeout:g} s"
-        return self.raise_fault(FaultKind.COMMAND_TIMEOUT, reason, now=now, due=due)
+        return self.raise_fault(StopCause.COMMAND_TIMEOUT, reason, now=now, due=due)
 
     def _current(self, current: float) -> float:
         return 0.0 if self.fault is not None else current  # a faulted drive is switched off
