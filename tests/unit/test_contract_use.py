@@ -2,7 +2,8 @@
 
 Reads the product's source (fosusp_core, bench_nodes, fosusp_bringup) as Python syntax trees:
 docstrings and comments may name a topic, code may not spell one; no code may branch on what a
-response message says (refusals have codes: fosusp_core.contract.Refusal); no node declares a
+response message or a status's reason says (refusals and stops have codes:
+fosusp_core.contract.Refusal, StopCause); no node declares a
 parameter but through its tuple of specs (fosusp_core.contract.ParamSpec, bench_nodes.params),
 and no QoSProfile is built but by bench_nodes.qos from the contract's specs.
 """
@@ -69,25 +70,37 @@ def test_no_topic_or_service_literal_outside_the_contract() -> None:
     assert found == [], "topic literals outside fosusp_core/contract.py:\n" + "\n".join(found)
 
 
-def test_no_code_decides_on_the_text_of_a_response_message() -> None:
+TEXT_FIELDS = ("message", "reason")
+"""Words for people: a response's ``message``, a status's or a result's ``reason``. Codes decide
+(``Refusal``, ``RunState``, ``StopCause``)."""
+
+
+def _text_decisions(tree: ast.AST) -> list[int]:
+    """Lines that decide on a text field: ``... in x.reason``, ``x.message == ...``, ``x.reason.startswith(...)``."""
+    lines = []
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Compare):
+            if any(
+                isinstance(side, ast.Attribute) and side.attr in TEXT_FIELDS for side in (node.left, *node.comparators)
+            ):
+                lines.append(node.lineno)
+        if (
+            isinstance(node, ast.Call)
+            and isinstance(node.func, ast.Attribute)
+            and node.func.attr in ("startswith", "endswith", "find", "index")
+            and isinstance(node.func.value, ast.Attribute)
+            and node.func.value.attr in TEXT_FIELDS
+        ):
+            lines.append(node.lineno)
+    return lines
+
+
+def test_no_code_decides_on_the_text_of_a_message_or_a_reason() -> None:
     found = []
     for path in _sources():
         tree = ast.parse(path.read_text(encoding="utf-8"))
-        for node in ast.walk(tree):
-            # "... in resp.message" / "resp.message.startswith(...)" / "resp.message == ..."
-            if isinstance(node, ast.Compare):
-                for side in (node.left, *node.comparators):
-                    if isinstance(side, ast.Attribute) and side.attr == "message":
-                        found.append(f"{path.relative_to(ROOT)}:{node.lineno}")
-            if (
-                isinstance(node, ast.Call)
-                and isinstance(node.func, ast.Attribute)
-                and node.func.attr in ("startswith", "endswith", "find", "index")
-                and isinstance(node.func.value, ast.Attribute)
-                and node.func.value.attr == "message"
-            ):
-                found.append(f"{path.relative_to(ROOT)}:{node.lineno}")
-    assert found == [], "decisions on a message's text:\n" + "\n".join(found)
+        found += [f"{path.relative_to(ROOT)}:{line}" for line in _text_decisions(tree)]
+    assert found == [], "decisions on a message's or a reason's text:\n" + "\n".join(found)
 
 
 def _is_state(node: ast.AST) -> bool:
@@ -110,9 +123,12 @@ def test_no_run_state_as_a_bare_integer() -> None:
 def test_the_checks_see_a_literal_and_a_text_decision_when_there_is_one() -> None:
     bad = ast.parse('t = "/rig/daq/samples"\nif "not armed" in resp.message:\n    pass\n')
     consts = [n for n in ast.walk(bad) if isinstance(n, ast.Constant) and n.value == "/rig/daq/samples"]
-    compares = [n for n in ast.walk(bad) if isinstance(n, ast.Compare)]
     assert consts and id(consts[0]) not in _docstrings(bad)
-    assert any(isinstance(c.comparators[0], ast.Attribute) and c.comparators[0].attr == "message" for c in compares)
+    assert _text_decisions(bad) == [2]
+    on_reason = ast.parse(
+        'if result.reason.startswith("passivity"):\n    pass\nok = result.cause is StopCause.GUARD_TRIP\n'
+    )
+    assert _text_decisions(on_reason) == [1]
 
 
 def _parameter_declarations(tree: ast.AST, *, declarer: bool = False) -> list[int]:
