@@ -406,60 +406,18 @@ def identify(
             f"more than the {len(free_idx)} parameters fitted: a longer record, or parameters held",
         )
     fac = factor(frf.f) if factor is not None else None
-    s = _jw(frf.f)
-    if model.form == "coefficients":
-        theta0 = levy_start(model, frf, held, fac)
-    else:
-        theta0 = model.design.copy()
-        for k, v in held.items():
-            theta0[model.index(k)] = v
-    if model.mechanics:
-        theta0 = _mechanics_start(model, theta0, frf, fac, {model.names[i] for i in free_idx})
-        theta0[:3] = np.maximum(theta0[:3], 0.0)
-    theta0 = np.clip(theta0, model.lower, model.upper)
-    scale = np.where(np.abs(theta0) > 0, np.abs(theta0), np.where(np.isfinite(model.design), 1.0, 1.0))
-    scale = np.where(scale > 0, scale, 1.0)
-    w = _weights(frf) * math.sqrt(2.0)
     fi = np.array(free_idx)
-
-    def full(u: NDArray[np.float64]) -> NDArray[np.float64]:
-        th = theta0.copy()
-        th[fi] = u * scale[fi]
-        return th
-
-    def residual(u: NDArray[np.float64], sel: slice | NDArray[np.int64] = slice(None)) -> NDArray[np.float64]:
-        r = (model(full(u), s, fac) - frf.H) * w
-        return np.concatenate([r.real, r.imag])
-
-    lo = model.lower[fi] / scale[fi]
-    hi = model.upper[fi] / scale[fi]
-    u0 = np.clip(theta0[fi] / scale[fi], lo + 1e-12, np.where(np.isfinite(hi), hi - 1e-12, hi))
-    try:
-        sol = optimize.least_squares(residual, u0, bounds=(lo, hi), x_scale="jac", method="trf", max_nfev=400 * fi.size)
-    except (ValueError, FloatingPointError) as e:
-        raise FitError(f"the fit failed: {e}") from e
-    if sol.status <= 0 or not np.all(np.isfinite(sol.x)) or not np.all(np.isfinite(sol.fun)):
-        raise FitError(f"the fit did not converge ({sol.message}; {sol.nfev} evaluations)")
-    theta = full(sol.x)
+    theta0 = _start(model, frf, held, fac, {model.names[i] for i in free_idx})
+    theta, sol, scale = _fit(model, frf, theta0, fi, fac)
     dof = 2 * frf.size - fi.size
     chi2 = float(np.sum(sol.fun**2)) / dof
-    jac = np.asarray(sol.jac)
     # A parameter on its bound is held there by the bound, not by the data: it leaves the
     # covariance, so that it does not widen the others', and gets no interval (at_bound).
-    active = np.asarray(sol.active_mask)
-    inside = active == 0
-    # The solver stays strictly inside its bounds: an active one is reported as the bound itself.
-    theta[fi] = np.where(active < 0, model.lower[fi], np.where(active > 0, model.upper[fi], theta[fi]))
-    cov = np.zeros((fi.size, fi.size))
-    cov_in = _inverse(jac[:, inside].T @ jac[:, inside]) * chi2
-    cov[np.ix_(inside, inside)] = cov_in * np.outer(scale[fi][inside], scale[fi][inside])
-    std = np.sqrt(np.maximum(np.diag(cov), 0.0))
-    with np.errstate(divide="ignore", invalid="ignore"):
-        corr = cov / np.outer(std, std)
-    corr = np.where(np.isfinite(corr), corr, 0.0)
+    inside = np.asarray(sol.active_mask) == 0
+    std, corr = _covariance(np.asarray(sol.jac), chi2, inside, scale[fi])
     tq = float(stats.t.ppf(0.975, dof))
     boot = _bootstrap(model, theta, fi, scale, segments, factor, bootstrap, seed) if segments else None
-    fitted = model(theta, s, fac)
+    fitted = model(theta, _jw(frf.f), fac)
     params = _parameters(model, theta, fi, std, tq, boot, at_bound=~inside)
     rel = np.abs(fitted - frf.H) / np.abs(frf.H)
     return Identification(
@@ -476,6 +434,80 @@ def identify(
         segments=len(segments),
         factor=fac,
     )
+
+
+def _start(
+    model: StrutModel, frf: FRF, held: dict[str, float], fac: NDArray[np.complex128] | None, free: set[str]
+) -> NDArray[np.float64]:
+    """Where the fit starts: a Levy fit (coefficient form) or the design, the held values in,
+    the mechanics from a linear fit, all inside the model's bounds."""
+    if model.form == "coefficients":
+        theta0 = levy_start(model, frf, held, fac)
+    else:
+        theta0 = model.design.copy()
+        for k, v in held.items():
+            theta0[model.index(k)] = v
+    if model.mechanics:
+        theta0 = _mechanics_start(model, theta0, frf, fac, free)
+        theta0[:3] = np.maximum(theta0[:3], 0.0)
+    out: NDArray[np.float64] = np.clip(theta0, model.lower, model.upper)
+    return out
+
+
+def _fit(
+    model: StrutModel, frf: FRF, theta0: NDArray[np.float64], fi: NDArray[np.int64], fac: NDArray[np.complex128] | None
+) -> tuple[NDArray[np.float64], optimize.OptimizeResult, NDArray[np.float64]]:
+    """Weighted complex least squares of the free parameters ``fi`` from ``theta0``.
+
+    Returns every parameter's value (one the fit left on a bound is the bound itself: the solver
+    stays strictly inside), the solver's result and the scale the free ones were fitted in.
+
+    Raises
+    ------
+    FitError
+        If the solver fails or does not converge.
+    """
+    s = _jw(frf.f)
+    scale = np.where(np.abs(theta0) > 0, np.abs(theta0), 1.0)
+    w = _weights(frf) * math.sqrt(2.0)
+
+    def full(u: NDArray[np.float64]) -> NDArray[np.float64]:
+        th = theta0.copy()
+        th[fi] = u * scale[fi]
+        return th
+
+    def residual(u: NDArray[np.float64]) -> NDArray[np.float64]:
+        r = (model(full(u), s, fac) - frf.H) * w
+        return np.concatenate([r.real, r.imag])
+
+    lo = model.lower[fi] / scale[fi]
+    hi = model.upper[fi] / scale[fi]
+    u0 = np.clip(theta0[fi] / scale[fi], lo + 1e-12, np.where(np.isfinite(hi), hi - 1e-12, hi))
+    try:
+        sol = optimize.least_squares(residual, u0, bounds=(lo, hi), x_scale="jac", method="trf", max_nfev=400 * fi.size)
+    except (ValueError, FloatingPointError) as e:
+        raise FitError(f"the fit failed: {e}") from e
+    if sol.status <= 0 or not np.all(np.isfinite(sol.x)) or not np.all(np.isfinite(sol.fun)):
+        raise FitError(f"the fit did not converge ({sol.message}; {sol.nfev} evaluations)")
+    theta = full(sol.x)
+    active = np.asarray(sol.active_mask)
+    theta[fi] = np.where(active < 0, model.lower[fi], np.where(active > 0, model.upper[fi], theta[fi]))
+    return theta, sol, scale
+
+
+def _covariance(
+    jac: NDArray[np.float64], chi2: float, inside: NDArray[np.bool_], scale: NDArray[np.float64]
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Standard deviations and correlations of the free parameters from the scaled Jacobian;
+    those not ``inside`` their bounds get none (0)."""
+    n = inside.size
+    cov = np.zeros((n, n))
+    cov_in = _inverse(jac[:, inside].T @ jac[:, inside]) * chi2
+    cov[np.ix_(inside, inside)] = cov_in * np.outer(scale[inside], scale[inside])
+    std = np.sqrt(np.maximum(np.diag(cov), 0.0))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        corr = cov / np.outer(std, std)
+    return std, np.where(np.isfinite(corr), corr, 0.0)
 
 
 def _inverse(gram: NDArray[np.float64]) -> NDArray[np.float64]:
