@@ -48,6 +48,7 @@ from fosusp_core.contract import (
     RIG_STATUS_TOPIC,
     RUN_STATUS_TOPIC,
     Refusal,
+    StopCause,
 )
 from fosusp_core.errors import FosuspError
 from fosusp_core.records import (
@@ -276,7 +277,7 @@ class RecorderNode(BenchNode):
         if r is None or msg.run_id != r.run_id or int(msg.state) not in _OUTCOME:
             return
         outcome = _OUTCOME[int(msg.state)]
-        if outcome == "completed" and str(msg.reason).startswith("stopped on request"):
+        if outcome == "completed" and int(msg.cause) == StopCause.STOP_REQUEST:
             outcome = "stopped"
         r.final = (outcome, "" if outcome == "completed" else str(msg.reason))
 

@@ -75,21 +75,24 @@ TEXT_FIELDS = ("message", "reason")
 (``Refusal``, ``RunState``, ``StopCause``)."""
 
 
+def _is_text(node: ast.AST) -> bool:
+    """``x.reason`` or ``x.message``, also as ``str(x.reason)``."""
+    if isinstance(node, ast.Call) and isinstance(node.func, ast.Name) and node.func.id == "str" and node.args:
+        node = node.args[0]
+    return isinstance(node, ast.Attribute) and node.attr in TEXT_FIELDS
+
+
 def _text_decisions(tree: ast.AST) -> list[int]:
     """Lines that decide on a text field: ``... in x.reason``, ``x.message == ...``, ``x.reason.startswith(...)``."""
     lines = []
     for node in ast.walk(tree):
-        if isinstance(node, ast.Compare):
-            if any(
-                isinstance(side, ast.Attribute) and side.attr in TEXT_FIELDS for side in (node.left, *node.comparators)
-            ):
-                lines.append(node.lineno)
+        if isinstance(node, ast.Compare) and any(_is_text(side) for side in (node.left, *node.comparators)):
+            lines.append(node.lineno)
         if (
             isinstance(node, ast.Call)
             and isinstance(node.func, ast.Attribute)
             and node.func.attr in ("startswith", "endswith", "find", "index")
-            and isinstance(node.func.value, ast.Attribute)
-            and node.func.value.attr in TEXT_FIELDS
+            and _is_text(node.func.value)
         ):
             lines.append(node.lineno)
     return lines
@@ -127,8 +130,9 @@ def test_the_checks_see_a_literal_and_a_text_decision_when_there_is_one() -> Non
     assert _text_decisions(bad) == [2]
     on_reason = ast.parse(
         'if result.reason.startswith("passivity"):\n    pass\nok = result.cause is StopCause.GUARD_TRIP\n'
+        'stopped = str(msg.reason).startswith("stopped on request")\n'
     )
-    assert _text_decisions(on_reason) == [1]
+    assert _text_decisions(on_reason) == [1, 4]
 
 
 def _parameter_declarations(tree: ast.AST, *, declarer: bool = False) -> list[int]:
