@@ -407,80 +407,144 @@ def optimize(
     >>> len(r.front) > 0
     True
     """
-    from scipy.optimize import differential_evolution  # type: ignore[import-untyped,unused-ignore]
-
     t0 = time.perf_counter()
     opt = options if options is not None else optimize_options(study)
+    names, lo, hi, logs = _search_box(study)
+    columns = [c for c, _ in study.value_columns()]
+    cols = [columns.index(c) for c in opt.objectives]
+    own = executor is None
+    ex: Executor = ProcessPool() if executor is None else executor
+    weights = simplex_weights(len(cols), opt.divisions)
+    archive = _Archive(study, names, logs, ex)
+    try:
+        _search(archive, opt, weights, cols, lo, hi, progress)
+    finally:
+        if own:
+            ex.close()
+    u_all, f_all = archive.arrays()
+    return _pareto_result(study, opt, names, weights, _to_values(u_all, logs), f_all, t0)
+
+
+def _search_box(
+    study: Study,
+) -> tuple[tuple[str, ...], NDArray[np.float64], NDArray[np.float64], NDArray[np.bool_]]:
+    """The box the search runs in: parameter names, lower and upper ends, and which are searched
+    in log10 (``scale: log``), so that a range over decades is sampled evenly.
+
+    Raises
+    ------
+    ParameterError
+        If a parameter is not a range.
+    """
     spec = _bounds(study)
     names = tuple(n for n, *_ in spec)
     lo = np.array([math.log10(a) if log else a for _, a, _, log in spec])
     hi = np.array([math.log10(b) if log else b for _, _, b, log in spec])
     logs = np.array([log for *_, log in spec])
-    columns = [c for c, _ in study.value_columns()]
-    cols = [columns.index(c) for c in opt.objectives]
+    return names, lo, hi, logs
 
-    def to_values(u: NDArray[np.float64]) -> NDArray[np.float64]:
-        x = np.array(u, dtype=float)
-        x[:, logs] = 10.0 ** x[:, logs]
-        return x
 
-    own = executor is None
-    ex: Executor = ProcessPool() if executor is None else executor
-    weights = simplex_weights(len(cols), opt.divisions)
+def _to_values(u: NDArray[np.float64], logs: NDArray[np.bool_]) -> NDArray[np.float64]:
+    """Parameter values of the designs ``u`` (one row each, in the search box's coordinates)."""
+    x = np.array(u, dtype=float)
+    x[:, logs] = 10.0 ** x[:, logs]
+    return x
+
+
+class _Archive:
+    """Every design a search evaluated (search-box coordinates, one row each) with its result columns.
+
+    Each run starts from the archive's best designs for its weights, and the front is taken
+    from all of it, so the archive is the search's only memory across runs.
+    """
+
+    def __init__(self, study: Study, names: tuple[str, ...], logs: NDArray[np.bool_], executor: Executor) -> None:
+        self.study, self.names, self.logs, self.executor = study, names, logs, executor
+        self.u: list[NDArray[np.float64]] = []
+        self.f: list[NDArray[np.float64]] = []
+
+    def evaluate(self, u: NDArray[np.float64]) -> NDArray[np.float64]:
+        """The result columns of the designs ``u``, archived with them."""
+        f = _evaluate_batch(self.study, self.names, _to_values(u, self.logs), self.executor)
+        self.u.append(u)
+        self.f.append(f)
+        return f
+
+    def arrays(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Every design archived and its columns, in the order evaluated."""
+        return np.concatenate(self.u), np.concatenate(self.f)
+
+
+def _search(
+    archive: _Archive,
+    opt: OptimizeOptions,
+    weights: NDArray[np.float64],
+    cols: Sequence[int],
+    lo: NDArray[np.float64],
+    hi: NDArray[np.float64],
+    progress: Progress | None,
+) -> None:
+    """Fill ``archive``: the initial sample, then one run per weight vector, the corner (single
+    objective) weights first, so that the other runs' reference is the ideal point they found."""
     total = 1 + len(weights)
-    arch_u: list[NDArray[np.float64]] = []
-    arch_f: list[NDArray[np.float64]] = []
-    try:
-        u0 = lo + _initial_sample(len(names), opt) * (hi - lo)
-        f0 = _evaluate_batch(study, names, to_values(u0), ex)
-        arch_u.append(u0)
-        arch_f.append(f0)
+    f0 = archive.evaluate(lo + _initial_sample(len(archive.names), opt) * (hi - lo))
+    if progress is not None:
+        progress(1, total)
+    ideal, scale = _normalisation(f0[:, cols])
+    pop = max(5, opt.popsize * len(archive.names))
+    corners = [j for j, w in enumerate(weights) if w.max() == 1.0]
+    others = [j for j in range(len(weights)) if j not in corners]
+    for step, j in enumerate(corners + others):
+        if step == len(corners):
+            ideal, scale = _reference(archive, cols)
+        tcheby = _tchebycheff(cols, weights[j], corner=step < len(corners), ref=ideal, scale=scale, rho=opt.rho)
+        _run(archive, tcheby, lo, hi, opt, pop, seed=opt.seed + 1 + j)
         if progress is not None:
-            progress(1, total)
-        ideal, scale = _normalisation(f0[:, cols])
-        pop = max(5, opt.popsize * len(names))
-        corners = [j for j, w in enumerate(weights) if w.max() == 1.0]
-        others = [j for j in range(len(weights)) if j not in corners]
-        for step, j in enumerate(corners + others):
-            w = weights[j]
-            if step == len(corners):
-                # The single-objective runs found the ideal point; put the reference a little
-                # below it: a Tchebycheff reference that some design beats turns max(w z) into
-                # 0 for zero weights and the run optimises the augmentation term alone.
-                fc = np.concatenate(arch_f)[:, cols]
-                ideal, scale = _normalisation(fc[pareto_mask(fc)])
-                ideal = ideal - 0.01 * scale
+            progress(2 + step, total)
 
-            tcheby = _tchebycheff(cols, w, corner=step < len(corners), ref=ideal, scale=scale, rho=opt.rho)
 
-            def objective(xt: NDArray[np.float64], tcheby: Any = tcheby) -> NDArray[np.float64]:
-                u = np.atleast_2d(xt.T)
-                f = _evaluate_batch(study, names, to_values(u), ex)
-                arch_u.append(u)
-                arch_f.append(f)
-                g: NDArray[np.float64] = tcheby(f)
-                return g
+def _reference(archive: _Archive, cols: Sequence[int]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Tchebycheff reference and scale of the mixed-weight runs, from the archive's front.
 
-            init = _warm_start(np.concatenate(arch_u), np.concatenate(arch_f), tcheby, pop)
-            differential_evolution(
-                objective,
-                bounds=list(zip(lo, hi)),
-                popsize=opt.popsize,
-                maxiter=opt.maxiter,
-                init=init,
-                rng=opt.seed + 1 + j,
-                polish=False,
-                vectorized=True,
-                updating="deferred",
-                tol=0.0,
-            )
-            if progress is not None:
-                progress(2 + step, total)
-    finally:
-        if own:
-            ex.close()
-    u_all = np.concatenate(arch_u)
-    return _pareto_result(study, opt, names, weights, to_values(u_all), np.concatenate(arch_f), t0)
+    The single-objective runs found the ideal point; the reference goes a little below it: a
+    reference that some design beats turns ``max(w z)`` into 0 for zero weights, and the run
+    would optimise the augmentation term alone.
+    """
+    fc = np.concatenate(archive.f)[:, cols]
+    ideal, scale = _normalisation(fc[pareto_mask(fc)])
+    return ideal - 0.01 * scale, scale
+
+
+def _run(
+    archive: _Archive,
+    tcheby: Callable[[NDArray[np.float64]], NDArray[np.float64]],
+    lo: NDArray[np.float64],
+    hi: NDArray[np.float64],
+    opt: OptimizeOptions,
+    pop: int,
+    *,
+    seed: int,
+) -> None:
+    """One seeded differential-evolution run minimising ``tcheby``, its populations evaluated as
+    batches into ``archive`` and its first one the archive's best designs (:func:`_warm_start`)."""
+    from scipy.optimize import differential_evolution  # type: ignore[import-untyped,unused-ignore]
+
+    def objective(xt: NDArray[np.float64]) -> NDArray[np.float64]:
+        return tcheby(archive.evaluate(np.atleast_2d(xt.T)))
+
+    u, f = archive.arrays()
+    differential_evolution(
+        objective,
+        bounds=list(zip(lo, hi)),
+        popsize=opt.popsize,
+        maxiter=opt.maxiter,
+        init=_warm_start(u, f, tcheby, pop),
+        rng=seed,
+        polish=False,
+        vectorized=True,
+        updating="deferred",
+        tol=0.0,
+    )
 
 
 # ---------------------------------------------------------------------------- tolerance
