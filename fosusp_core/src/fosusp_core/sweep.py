@@ -23,7 +23,7 @@ from __future__ import annotations
 import json
 import math
 import time
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Protocol
@@ -303,29 +303,14 @@ def run_study(
     own = executor is None
     ex: Executor = ProcessPool() if executor is None else executor
     size = chunk_size or study.chunk_size or _auto_chunk(todo.size, ex.workers)
-    chunks = [todo[i : i + size] for i in range(0, todo.size, size)]
-    spec = canonical_json(study.evaluation_spec())
-    tasks = [ChunkTask(spec, pts.names, pts.values[c]) for c in chunks]
+    chunks, tasks = _tasks(study, pts, todo, size)
     if progress is not None:
         progress(n_cached, n)
-    dirty = False
-    last_save, interval = time.monotonic(), flush_seconds
+    saves = _Saves(store, flush_seconds, lambda: _table(study, h, pts, results, done))
     try:
-        if tasks:
-            for ci, out in ex.map_unordered(evaluate_chunk, tasks):
-                idx = chunks[ci]
-                if done[idx].all():
-                    continue  # a resubmitted task reported twice: the first result stands
-                results[idx], done[idx], dirty = out, True, True
-                if progress is not None:
-                    progress(int(done.sum()), n)
-                if store is not None and time.monotonic() - last_save >= interval:
-                    ts = time.monotonic()
-                    store.save(_table(study, h, pts, results, done))
-                    last_save, dirty = time.monotonic(), False
-                    interval = max(flush_seconds, 5.0 * (last_save - ts))
+        _collect(ex, chunks, tasks, results, done, saves, progress)
     finally:
-        if store is not None and (dirty or old is None or len(old) != int(done.sum())):
+        if store is not None and (saves.dirty or old is None or len(old) != int(done.sum())):
             store.save(_table(study, h, pts, results, done))
         if own:
             ex.close()
@@ -339,3 +324,57 @@ def run_study(
         path=store.path if store is not None else None,
         seconds=time.perf_counter() - t0,
     )
+
+
+def _tasks(
+    study: Study, pts: PointSet, todo: NDArray[np.intp], size: int
+) -> tuple[list[NDArray[np.intp]], list[ChunkTask]]:
+    """The points ``todo`` in chunks of ``size``, and one task of plain data per chunk."""
+    chunks = [todo[i : i + size] for i in range(0, todo.size, size)]
+    spec = canonical_json(study.evaluation_spec())
+    return chunks, [ChunkTask(spec, pts.names, pts.values[c]) for c in chunks]
+
+
+class _Saves:
+    """When a run rewrites its results file: as chunks finish, at most every ``flush_seconds``.
+
+    Each save rewrites the whole table, so the interval also grows to 5x the last save's
+    duration, to keep saving a small part of the run. ``dirty`` says that a chunk finished
+    since the last save (the run's end saves then).
+    """
+
+    def __init__(self, store: ResultStore | None, flush_seconds: float, table: Callable[[], ResultTable]) -> None:
+        self.store, self.flush_seconds, self.table = store, flush_seconds, table
+        self.dirty = False
+        self.last_save, self.interval = time.monotonic(), flush_seconds
+
+    def if_due(self) -> None:
+        """Save the table when the interval since the last save has passed."""
+        if self.store is not None and time.monotonic() - self.last_save >= self.interval:
+            ts = time.monotonic()
+            self.store.save(self.table())
+            self.last_save, self.dirty = time.monotonic(), False
+            self.interval = max(self.flush_seconds, 5.0 * (self.last_save - ts))
+
+
+def _collect(
+    ex: Executor,
+    chunks: Sequence[NDArray[np.intp]],
+    tasks: Sequence[ChunkTask],
+    results: NDArray[np.float64],
+    done: NDArray[np.bool_],
+    saves: _Saves,
+    progress: Progress | None,
+) -> None:
+    """Run ``tasks`` on ``ex`` and write each chunk's rows into ``results`` and ``done`` as it
+    finishes, reporting progress and saving when due."""
+    if not tasks:
+        return
+    for ci, out in ex.map_unordered(evaluate_chunk, tasks):
+        idx = chunks[ci]
+        if done[idx].all():
+            continue  # a resubmitted task reported twice: the first result stands
+        results[idx], done[idx], saves.dirty = out, True, True
+        if progress is not None:
+            progress(int(done.sum()), len(done))
+        saves.if_due()
