@@ -542,71 +542,95 @@ def _module_at(r: _Reader, by_slot: Mapping[int, Module], direction: str) -> tup
 
 
 def _inputs(top: _Reader, by_slot: Mapping[int, Module]) -> dict[str, InputChannel]:
+    """The ``inputs`` section: every bench channel, then the port inputs given, in that order."""
     ins = top.sub("inputs")
     ins.keys(INPUT_CHANNELS, PORT_INPUTS)
     out: dict[str, InputChannel] = {}
     for name in INPUT_CHANNELS + tuple(p for p in PORT_INPUTS if ins.has(p)):
-        r = ins.sub(name)
-        unit = INPUT_UNITS[name]
-        if r.has("derive"):
-            r.keys(("derive",))
-            src = r.text("derive")
-            if (name, src) != ("relative_velocity", "working_space"):
-                raise ParameterError(r.name("derive"), src, "working_space (only relative_velocity is derived)")
-            out[name] = InputChannel(name, "derived", derive_from=src)
-            continue
-        kind = r.text("kind", choices=("voltage",) if name in PORT_INPUTS else ("accel", "voltage"))
-        if kind == "accel":
-            optional = ("excitation", "offset", "coupling", "highpass_hz")
-            r.keys(("slot", "channel", "kind", "sensitivity", "min", "max"), optional)
-        else:
-            r.keys(("slot", "channel", "kind", "scale", "min", "max"), ("offset",))
-        m, index = _module_at(r, by_slot, "ai")
-        mt = m.type
-        lo, hi = r.number("min", unit), r.number("max", unit)
-        if not lo < hi:
-            raise ParameterError(r.name("max"), hi, f"> min = {lo:g} {unit}")
-        offset = r.number("offset", unit, default=0.0)
-        physical = f"{m.device}/ai{index}"
-        if kind == "accel":
-            if not mt.iepe_excitation:
-                raise ParameterError(
-                    r.name("kind"), "accel", f"voltage: the {m.product} in slot {m.slot} has no IEPE excitation"
-                )
-            sens = r.number("sensitivity", "mV/g", lo=0.0)
-            exc = r.number("excitation", "A", default=max(mt.iepe_excitation), lo=0.0, strict_lo=False)
-            if not any(abs(exc - e) < 1e-12 for e in mt.iepe_excitation):
-                allowed = " or ".join(f"{e:g}" for e in mt.iepe_excitation)
-                raise ParameterError(r.name("excitation"), exc, f"{allowed} A (the {m.product}'s IEPE currents)")
-            volts = max(abs(lo), abs(hi)) / G0 * sens / 1000.0
-            if volts > mt.range_v:
-                most = mt.range_v * 1000.0 / sens * G0
-                raise ParameterError(
-                    r.name("max"),
-                    max(abs(lo), abs(hi)),
-                    f"within ±{most:.6g} {unit}: at {sens:g} mV/g it needs {volts:.4g} V, "
-                    f"beyond the {m.product}'s ±{mt.range_v:g} V",
-                )
-            coupling, corner = _coupling(r, m, exc)
-            out[name] = InputChannel(
-                name, "accel", m.slot, index, physical, lo, hi, offset, sens, exc, coupling=coupling, highpass_hz=corner
-            )
-        else:
-            s = r.sub("scale")
-            s.keys(("slope",), ("intercept",))
-            slope = s.number("slope", f"{unit}/V", nonzero=True)
-            intercept = s.number("intercept", unit, default=0.0)
-            scale = LinearScale(f"fosusp_{name}", slope, intercept, unit)
-            volts = max(abs(scale.volts(lo)), abs(scale.volts(hi)))
-            if volts > mt.range_v:
-                raise ParameterError(
-                    r.name("max" if abs(scale.volts(hi)) >= abs(scale.volts(lo)) else "min"),
-                    hi if abs(scale.volts(hi)) >= abs(scale.volts(lo)) else lo,
-                    f"a value the {m.product} (±{mt.range_v:g} V) can read through slope {slope:g} {unit}/V "
-                    f"and intercept {intercept:g} {unit}: it needs {volts:.4g} V",
-                )
-            out[name] = InputChannel(name, "voltage", m.slot, index, physical, lo, hi, offset, scale=scale)
+        out[name] = _input(ins.sub(name), name, by_slot)
     return out
+
+
+def _input(r: _Reader, name: str, by_slot: Mapping[int, Module]) -> InputChannel:
+    """One input channel: derived, or acquired on an AI module; the range and offset are read here,
+    what its kind adds by :func:`_accelerometer` or :func:`_voltage_scale`."""
+    if r.has("derive"):
+        return _derived_input(r, name)
+    unit = INPUT_UNITS[name]
+    kind = r.text("kind", choices=("voltage",) if name in PORT_INPUTS else ("accel", "voltage"))
+    if kind == "accel":
+        optional = ("excitation", "offset", "coupling", "highpass_hz")
+        r.keys(("slot", "channel", "kind", "sensitivity", "min", "max"), optional)
+    else:
+        r.keys(("slot", "channel", "kind", "scale", "min", "max"), ("offset",))
+    m, index = _module_at(r, by_slot, "ai")
+    lo, hi = r.number("min", unit), r.number("max", unit)
+    if not lo < hi:
+        raise ParameterError(r.name("max"), hi, f"> min = {lo:g} {unit}")
+    offset = r.number("offset", unit, default=0.0)
+    physical = f"{m.device}/ai{index}"
+    if kind == "accel":
+        sens, exc = _accelerometer(r, m, lo, hi, unit)
+        coupling, corner = _coupling(r, m, exc)
+        return InputChannel(
+            name, "accel", m.slot, index, physical, lo, hi, offset, sens, exc, coupling=coupling, highpass_hz=corner
+        )
+    scale = _voltage_scale(r, m, name, unit, lo, hi)
+    return InputChannel(name, "voltage", m.slot, index, physical, lo, hi, offset, scale=scale)
+
+
+def _derived_input(r: _Reader, name: str) -> InputChannel:
+    """A channel computed from another: only relative_velocity, the backward difference of working_space."""
+    r.keys(("derive",))
+    src = r.text("derive")
+    if (name, src) != ("relative_velocity", "working_space"):
+        raise ParameterError(r.name("derive"), src, "working_space (only relative_velocity is derived)")
+    return InputChannel(name, "derived", derive_from=src)
+
+
+def _accelerometer(r: _Reader, m: Module, lo: float, hi: float, unit: str) -> tuple[float, float]:
+    """An IEPE accelerometer's sensitivity [mV/g] and excitation [A], checked against the module:
+    it has IEPE, the excitation is one it supplies, and the range ``lo``..``hi`` fits its volts."""
+    mt = m.type
+    if not mt.iepe_excitation:
+        raise ParameterError(
+            r.name("kind"), "accel", f"voltage: the {m.product} in slot {m.slot} has no IEPE excitation"
+        )
+    sens = r.number("sensitivity", "mV/g", lo=0.0)
+    exc = r.number("excitation", "A", default=max(mt.iepe_excitation), lo=0.0, strict_lo=False)
+    if not any(abs(exc - e) < 1e-12 for e in mt.iepe_excitation):
+        allowed = " or ".join(f"{e:g}" for e in mt.iepe_excitation)
+        raise ParameterError(r.name("excitation"), exc, f"{allowed} A (the {m.product}'s IEPE currents)")
+    volts = max(abs(lo), abs(hi)) / G0 * sens / 1000.0
+    if volts > mt.range_v:
+        most = mt.range_v * 1000.0 / sens * G0
+        raise ParameterError(
+            r.name("max"),
+            max(abs(lo), abs(hi)),
+            f"within ±{most:.6g} {unit}: at {sens:g} mV/g it needs {volts:.4g} V, "
+            f"beyond the {m.product}'s ±{mt.range_v:g} V",
+        )
+    return sens, exc
+
+
+def _voltage_scale(r: _Reader, m: Module, name: str, unit: str, lo: float, hi: float) -> LinearScale:
+    """A voltage channel's ``scale`` section, checked so that the range ``lo``..``hi`` needs no
+    more than the module's volts; a refusal names the end that needs the most."""
+    mt = m.type
+    s = r.sub("scale")
+    s.keys(("slope",), ("intercept",))
+    slope = s.number("slope", f"{unit}/V", nonzero=True)
+    intercept = s.number("intercept", unit, default=0.0)
+    scale = LinearScale(f"fosusp_{name}", slope, intercept, unit)
+    volts = max(abs(scale.volts(lo)), abs(scale.volts(hi)))
+    if volts > mt.range_v:
+        raise ParameterError(
+            r.name("max" if abs(scale.volts(hi)) >= abs(scale.volts(lo)) else "min"),
+            hi if abs(scale.volts(hi)) >= abs(scale.volts(lo)) else lo,
+            f"a value the {m.product} (±{mt.range_v:g} V) can read through slope {slope:g} {unit}/V "
+            f"and intercept {intercept:g} {unit}: it needs {volts:.4g} V",
+        )
+    return scale
 
 
 def _coupling(r: _Reader, m: Module, excitation: float) -> tuple[Literal["AC", "DC"], float]:
