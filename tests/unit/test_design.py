@@ -9,13 +9,10 @@ import numpy as np
 import pytest
 from fosusp_core.design import (
     OptimizeOptions,
-    linear_sensitivity,
     optimize,
     optimize_options,
     pareto_mask,
     simplex_weights,
-    sobol_indices,
-    tolerance,
 )
 from fosusp_core.errors import ParameterError, UnknownKeyError
 from fosusp_core.executors import InProcessExecutor
@@ -23,6 +20,7 @@ from fosusp_core.result_stores import MemoryStore
 from fosusp_core.study import Study
 from fosusp_core.study_parse import study_from_dict
 from fosusp_core.sweep import run_study
+from fosusp_core.tolerance import linear_sensitivity, sobol_indices, tolerance
 from hypothesis import given
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays

@@ -34,7 +34,8 @@ from fosusp_bringup.fileio import OutputError, check_creatable
 from fosusp_bringup.network_check import warn_study
 
 if TYPE_CHECKING:
-    from fosusp_core.design import ParetoResult, ToleranceResult
+    from fosusp_core.design import ParetoResult
+    from fosusp_core.tolerance import ToleranceResult
     from matplotlib.axes import Axes
     from matplotlib.figure import Figure
     from numpy.typing import NDArray
@@ -404,7 +405,7 @@ def _baseline_sentence(study: Study, res: ParetoResult) -> str:
 # ---------------------------------------------------------------------------- tolerance
 def run_tolerance(args: argparse.Namespace) -> int:
     """``fosusp tolerance STUDY.yaml``."""
-    from fosusp_core.design import sobol_indices, tolerance
+    from fosusp_core.tolerance import sobol_indices, tolerance
 
     cmd = "tolerance"
     if not _check_positive(cmd, workers=args.workers, chunk_size=args.chunk_size, samples=args.samples):

@@ -55,6 +55,7 @@ __all__ = [
     "Progress",
     "evaluate_chunk",
     "evaluate_point",
+    "evaluate_points",
     "typed_columns",
     "run_study",
 ]
@@ -135,6 +136,20 @@ def evaluate_point(study: Study, changes: Mapping[str, float] | None = None) -> 
     task = ChunkTask(canonical_json(study.evaluation_spec()), names, np.asarray([[ch[n] for n in names]], dtype=float))
     row = evaluate_chunk(task)[0]
     return {c: bool(v) if u == FLAG_UNIT else float(v) for (c, u), v in zip(study.value_columns(), row)}
+
+
+def evaluate_points(
+    study: Study, names: tuple[str, ...], x: NDArray[np.float64], executor: Executor
+) -> NDArray[np.float64]:
+    """Objective columns of the points ``x`` (one row each, a value per name in ``names``),
+    split in one chunk per worker of ``executor``: a design search's population at once."""
+    spec = canonical_json(study.evaluation_spec())
+    parts = [p for p in np.array_split(np.arange(len(x)), max(1, min(executor.workers, len(x)))) if p.size]
+    tasks = [ChunkTask(spec, names, x[p]) for p in parts]
+    out = np.empty((len(x), len(study.value_columns())))
+    for i, res in executor.map_unordered(evaluate_chunk, tasks):
+        out[parts[i]] = res
+    return out
 
 
 def typed_columns(study: Study, values: NDArray[np.float64]) -> dict[str, NDArray[Any]]:

@@ -1,0 +1,303 @@
+"""Tolerance analysis on top of :mod:`fosusp_core.sweep`: how component tolerances spread the indices.
+
+Tolerance analysis (:func:`tolerance`)
+--------------------------------------
+A Monte Carlo over component tolerances: a tolerance study is a sweep study whose parameters
+are all random draws (``{random: uniform, tol: 0.01}`` for a +-1 % resistor), so it is cached
+and resumable like any sweep. For each index it reports the distribution and, per component,
+the standardised regression coefficient (SRC) of a linear fit and its square, the share of
+the index's variance that component explains (the shares sum to the fit's R^2; for
+tolerances of a few percent the model is linear and R^2 ~ 1), and the Spearman rank
+correlation. :func:`sobol_indices` gives variance-based first-order and total Sobol indices
+(SciPy's Saltelli estimator) as a cross-check when the response is not linear.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from fosusp_core.errors import ParameterError, UnknownKeyError
+from fosusp_core.executors import Executor, ProcessPool
+from fosusp_core.result_stores import ResultStore
+from fosusp_core.study import FLAG_UNIT, Random, Study
+from fosusp_core.sweep import Progress, SweepResult, evaluate_point, evaluate_points, run_study
+
+if TYPE_CHECKING:
+    from numpy.typing import NDArray
+
+__all__ = [
+    "Distribution",
+    "Sensitivity",
+    "ToleranceResult",
+    "tolerance",
+    "linear_sensitivity",
+    "sobol_indices",
+]
+
+
+# ---------------------------------------------------------------------------- tolerance
+@dataclass(frozen=True)
+class Distribution:
+    """Distribution of one result column over the Monte Carlo sample (column's unit).
+
+    ``draws`` counts the draws it is taken over: all of them, except for a peak frequency,
+    which has no value (NaN) where its band has no peak (``*_at_edge``).
+    """
+
+    column: str
+    nominal: float
+    mean: float
+    std: float
+    p05: float
+    p50: float
+    p95: float
+    lo: float
+    hi: float
+    draws: int = 0
+
+    @property
+    def cv(self) -> float:
+        """Coefficient of variation std / |mean| [-]."""
+        return self.std / abs(self.mean) if self.mean else math.inf
+
+
+@dataclass(frozen=True)
+class Sensitivity:
+    """How much of one column's variance one component explains.
+
+    Attributes
+    ----------
+    src : float
+        Standardised regression coefficient (sign: direction of the effect).
+    share : float
+        ``src**2``: share of the variance explained through the linear fit [-].
+    spearman : float
+        Spearman rank correlation of component and column.
+    """
+
+    column: str
+    parameter: str
+    src: float
+    share: float
+    spearman: float
+
+
+@dataclass(frozen=True, eq=False)
+class ToleranceResult:
+    """The outcome of :func:`tolerance`: the sample, distributions and sensitivities."""
+
+    sweep: SweepResult
+    parameters: tuple[Random, ...]
+    columns: tuple[str, ...]
+    distributions: tuple[Distribution, ...]
+    sensitivities: tuple[Sensitivity, ...]
+    r2: Mapping[str, float] = field(default_factory=dict)
+    flags: Mapping[str, int] = field(default_factory=dict)
+    """Flag column (``body_acc_lf_at_edge``) -> draws where it is true (that band has no peak)."""
+
+    def ranked(self, column: str) -> list[Sensitivity]:
+        """The sensitivities of one column, largest variance share first.
+
+        Raises
+        ------
+        UnknownKeyError
+            For a column the study does not compute.
+        """
+        if column not in self.columns:
+            raise UnknownKeyError("tolerance columns", column, list(self.columns))
+        return sorted((s for s in self.sensitivities if s.column == column), key=lambda s: -s.share)
+
+    def dominant(self, column: str) -> str:
+        """The component explaining most of ``column``'s variance."""
+        return self.ranked(column)[0].parameter
+
+
+def linear_sensitivity(
+    x: NDArray[np.float64], y: NDArray[np.float64]
+) -> tuple[NDArray[np.float64], float, NDArray[np.float64]]:
+    """Standardised regression coefficients, R^2 of the linear fit and Spearman correlations.
+
+    Parameters
+    ----------
+    x : ndarray, shape (n, d)
+        Inputs, one column per component (each must vary).
+    y : ndarray, shape (n,)
+        Output.
+
+    Returns
+    -------
+    src : ndarray, shape (d,)
+    r2 : float
+    spearman : ndarray, shape (d,)
+
+    Raises
+    ------
+    ParameterError
+        With fewer samples than components + 2 or a constant input.
+
+    Examples
+    --------
+    >>> rng = np.random.default_rng(0)
+    >>> x = rng.normal(size=(500, 2))
+    >>> src, r2, _ = linear_sensitivity(x, 3 * x[:, 0] + x[:, 1])
+    >>> np.round(src**2, 1).tolist(), round(r2, 6)
+    ([0.9, 0.1], 1.0)
+    """
+    from scipy.stats import spearmanr  # type: ignore[import-untyped,unused-ignore]
+
+    n, d = x.shape
+    if n < d + 2:
+        raise ParameterError("samples", n, f">= {d + 2} for {d} components")
+    sx, sy = x.std(axis=0), float(y.std())
+    if np.any(sx == 0):
+        raise ParameterError("component spread", sx.tolist(), "> 0 for every component")
+    if sy == 0:
+        return np.zeros(d), 1.0, np.zeros(d)
+    zx, zy = (x - x.mean(axis=0)) / sx, (y - y.mean()) / sy
+    beta, *_ = np.linalg.lstsq(zx, zy, rcond=None)
+    resid = zy - zx @ beta
+    r2 = 1.0 - float(resid @ resid) / float(zy @ zy)
+    rho = np.array([spearmanr(x[:, j], y).statistic for j in range(d)], dtype=float)
+    return np.asarray(beta, dtype=float), r2, rho
+
+
+def tolerance(
+    study: Study,
+    *,
+    executor: Executor | None = None,
+    store: ResultStore | None = None,
+    progress: Progress | None = None,
+    chunk_size: int | None = None,
+) -> ToleranceResult:
+    """Monte Carlo over component tolerances: distributions and dominant components.
+
+    Parameters
+    ----------
+    study : Study
+        A study whose parameters are all :class:`~fosusp_core.study.Random` draws, e.g. from
+        ``load_study(path, purpose="tolerance")``.
+    executor, store, progress, chunk_size
+        As for :func:`fosusp_core.sweep.run_study` (the sample is cached and resumable).
+
+    Returns
+    -------
+    ToleranceResult
+
+    Raises
+    ------
+    ParameterError
+        If a parameter is not a random draw.
+
+    Examples
+    --------
+    >>> from fosusp_core.study_parse import study_from_dict
+    >>> from fosusp_core.executors import InProcessExecutor
+    >>> s = study_from_dict({"base": "fo_isd", "samples": 100, "parameters": {
+    ...     "network.R1": {"random": "uniform", "tol": 0.05},
+    ...     "network.R3": {"random": "uniform", "tol": 0.05}}}, purpose="tolerance")
+    >>> tolerance(s, executor=InProcessExecutor()).dominant("tyre_load_rms")
+    'network.R1'
+    """
+    randoms = []
+    for p in study.parameters:
+        if not isinstance(p, Random):
+            raise ParameterError(f"parameters.{p.name}", p.name, "a random draw for a tolerance study")
+        randoms.append(p)
+    res = run_study(study, executor=executor, store=store, progress=progress, chunk_size=chunk_size)
+    names = study.names()
+    x = np.column_stack([np.asarray(res.column(n), dtype=float) for n in names])
+    nominal = evaluate_point(study)
+    flags = {c: int(np.count_nonzero(res.column(c))) for c, u in study.value_columns() if u == FLAG_UNIT}
+    columns, dists, sens, r2s = [], [], [], {}
+    for c, _ in study.value_columns():
+        y_all = np.asarray(res.column(c), dtype=float)
+        ok = np.isfinite(y_all)
+        if c in flags or (not ok.all() and np.count_nonzero(ok) < len(names) + 2):
+            continue  # a flag, or a peak frequency with too few peaks to regress on: counted in flags
+        y = y_all[ok]
+        p05, p50, p95 = np.percentile(y, [5, 50, 95])
+        mean, std, lo, hi = float(y.mean()), float(y.std(ddof=1)), float(y.min()), float(y.max())
+        dists.append(
+            Distribution(c, nominal[c], mean, std, float(p05), float(p50), float(p95), lo, hi, draws=int(y.size))
+        )
+        src, r2, rho = linear_sensitivity(x[ok], y)
+        columns.append(c)
+        r2s[c] = r2
+        sens += [Sensitivity(c, n, float(src[j]), float(src[j] ** 2), float(rho[j])) for j, n in enumerate(names)]
+    return ToleranceResult(res, tuple(randoms), tuple(columns), tuple(dists), tuple(sens), r2s, flags)
+
+
+def _scipy_dist(p: Random) -> Any:
+    from scipy import stats  # type: ignore[import-untyped,unused-ignore]
+
+    if p.dist == "uniform":
+        return stats.uniform(loc=p.lo, scale=p.hi - p.lo)
+    if p.dist == "loguniform":
+        return stats.loguniform(p.lo, p.hi)
+    return stats.norm(loc=p.mean, scale=p.std)
+
+
+def sobol_indices(
+    study: Study, *, n: int = 256, executor: Executor | None = None, seed: int = 0
+) -> dict[str, dict[str, tuple[float, float]]]:
+    """First-order and total Sobol indices of every result column (SciPy, Saltelli 2010).
+
+    Costs ``n (d + 2)`` evaluations for ``d`` components (not cached).
+
+    Parameters
+    ----------
+    study : Study
+        A tolerance study (every parameter a random draw).
+    n : int
+        Base sample size, a power of 2 >= 16.
+    executor : Executor or None
+        Default a process pool (closed at the end).
+    seed : int
+        Seed of the sample.
+
+    Returns
+    -------
+    dict
+        ``{column: {parameter: (first_order, total)}}`` for every quantity column
+        (:meth:`~fosusp_core.study.Study.quantity_columns`: no peak frequencies, which are NaN
+        where a band has no peak, and no flags).
+
+    Raises
+    ------
+    ParameterError
+        For ``n`` that is not a power of 2 >= 16 or a parameter that is not a random draw.
+    """
+    from scipy import stats  # type: ignore[import-untyped,unused-ignore]
+
+    if n < 16 or n & (n - 1):
+        raise ParameterError("n", n, "a power of 2 >= 16")
+    params: list[Random] = []
+    for p in study.parameters:
+        if not isinstance(p, Random):
+            raise ParameterError(f"parameters.{p.name}", p.name, "a random draw for Sobol indices")
+        params.append(p)
+    names = study.names()
+    cols = study.quantity_columns()
+    every = [c for c, _ in study.value_columns()]
+    keep = [every.index(c) for c in cols]
+    own = executor is None
+    ex: Executor = ProcessPool() if executor is None else executor
+    try:
+
+        def func(xs: NDArray[np.float64]) -> NDArray[np.float64]:
+            out: NDArray[np.float64] = evaluate_points(study, names, np.ascontiguousarray(xs.T), ex)[:, keep].T
+            return out
+
+        res = stats.sobol_indices(
+            func=func, n=n, dists=[_scipy_dist(p) for p in params], rng=np.random.default_rng(seed)
+        )
+    finally:
+        if own:
+            ex.close()
+    s1, st = np.atleast_2d(res.first_order), np.atleast_2d(res.total_order)
+    return {c: {nm: (float(s1[i, j]), float(st[i, j])) for j, nm in enumerate(names)} for i, c in enumerate(cols)}
