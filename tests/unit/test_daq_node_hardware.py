@@ -190,11 +190,16 @@ def test_the_run_record_keeps_the_hardware_coupling_and_delays(ros: Ros, rig: Fa
     assert node.trigger_deactivate() == SUCCESS
 
 
-def test_each_run_of_a_continuous_acquisition_is_counted_from_its_own_start(ros: Ros, rig: FakeRig) -> None:
+def test_each_run_of_a_continuous_acquisition_is_counted_from_its_own_start(
+    ros: Ros, rig: FakeRig, monkeypatch: pytest.MonkeyPatch
+) -> None:
     """The cDAQ numbers its samples on from activation and samples between runs. A second run's
     record starts thousands of samples in: its summary counts its own samples, no lost head."""
     import json
 
+    from bench_nodes import daq_node
+
+    monkeypatch.setattr(daq_node, "FLUSH_WAIT_S", 0.5)  # how long it waits is not what is tested
     node = _daq(ros, backend="nidaqmx", bench=str(BENCH))
     assert node.trigger_configure() == SUCCESS
     rig.plan(node.backend)
