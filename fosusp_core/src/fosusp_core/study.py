@@ -276,7 +276,8 @@ class Study:
     chunk_size : int or None
         Points per task (``None``: chosen from the number of points and workers).
     sections : mapping
-        Other top-level sections (``optimize``, ``tolerance``), as parsed, for :mod:`fosusp_core.design` and :mod:`fosusp_core.tolerance`.
+        Other top-level sections (``optimize``, ``tolerance``), as parsed, for
+        :mod:`fosusp_core.design` and :mod:`fosusp_core.tolerance`.
     source : Path or None
         The study file, if it came from one.
     description : str
