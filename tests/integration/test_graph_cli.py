@@ -186,9 +186,10 @@ def test_ctrl_c_during_a_run_brings_it_to_rest_first(ros_env: dict[str, str], tm
     pids = _pids("".join(lines))
     _wait_for_line(p, "run cut running")  # the run is under way: the status line reports it
     p.send_signal(signal.SIGINT)
-    _, err = _finish(p, pids, 60.0)
+    out, err = _finish(p, pids, 60.0)
     assert p.returncode == 130, err
     assert all(_gone(pid) for pid in pids.values())
+    assert "run cut: estop [estop] (e-stop: interrupted at the terminal) in " in out, out  # the cause, as a code
     actuator = run_summaries(read_run(runs / "bags" / "cut"))["actuator"]
     assert actuator["outcome"] == "estop"
     assert actuator["reason"] == "e-stop: interrupted at the terminal"

@@ -21,7 +21,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from fosusp_core.contract import SUSPENSION
+from fosusp_core.contract import SUSPENSION, StopCause
 from fosusp_core.errors import FosuspError
 from fosusp_core.metrics import rms
 from fosusp_core.quarter_car import INDICES, UNITS
@@ -126,7 +126,8 @@ def _spec_text(path: Path) -> str:
 
 def _report(record: RunRecord) -> None:
     result = record.result
-    print(f"run {record.run_id}: {record.outcome} ({record.reason}) in {record.wall_time:.1f} s wall")
+    cause = "" if record.cause is StopCause.NONE else f" [{record.cause.name.lower()}]"
+    print(f"run {record.run_id}: {record.outcome}{cause} ({record.reason}) in {record.wall_time:.1f} s wall")
     rig = result.summaries.get("sim_rig", {})
     if rig:
         factor = rig.get("realtime_factor") or math.nan
