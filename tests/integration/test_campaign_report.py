@@ -112,7 +112,7 @@ def test_files_and_numbers_match_the_bags(campaign: tuple[Path, dict[str, str]],
 
     failed = {r["run_id"]: r for r in _rows(report / "tables/failed.csv")}
     assert set(failed) == {f"{s}_v400_r{r}" for s in ("passive", "integer_isd") for r in (0, 1)}
-    assert all("velocity" in r["reason"] for r in failed.values())
+    assert all("velocity" in r["reason"] and r["cause"] == "none" for r in failed.values())  # refused: never ran
     md = (report / "report.md").read_text()
     page = (report / "report.html").read_text()
     pct = f"{float(isd['body_acc_change_pct']):+.1f} %"

@@ -38,8 +38,8 @@ def test_campaign_records_runs_keeps_going_and_resumes(ros_env: dict[str, str], 
     index = json.loads((out / "campaign.json").read_text())
     assert set(index["runs"]) == {"passive_v20_r0", "passive_v400_r0"}, proc.stderr
     ok, bad = index["runs"]["passive_v20_r0"], index["runs"]["passive_v400_r0"]
-    assert ok["status"] == "completed" and ok["outcome"] == "finished"
-    assert bad["status"] == "failed" and bad["outcome"] == "refused"
+    assert ok["status"] == "completed" and ok["outcome"] == "finished" and ok["cause"] == "none"
+    assert bad["status"] == "failed" and bad["outcome"] == "refused" and bad["cause"] == "none"
     assert "velocity" in bad["reason"]
     run = read_run(out / ok["bag"])
     assert run.manifest is not None and run.manifest.outcome == "completed"

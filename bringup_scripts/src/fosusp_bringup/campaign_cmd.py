@@ -31,6 +31,8 @@ import time
 from pathlib import Path
 from typing import Any
 
+from fosusp_core.contract import StopCause
+
 from fosusp_bringup import project_root
 from fosusp_bringup.fileio import ConfigError, atomic_write_text
 
@@ -234,9 +236,10 @@ def _run_all(
                 "bench_config_sha256": bench_sha,
                 "extra": {"campaign": campaign.name, "repetition": run.repetition, "road": run.spec["road"]},
             }
-            outcome, reason, bag, wall = _one_run(bench, run, manifest, bar, args.quiet, base=done)
+            outcome, cause, reason, bag, wall = _one_run(bench, run, manifest, bar, args.quiet, base=done)
             done += float(run.spec["road"]["duration"])
-            status = "completed" if outcome == "finished" else "failed"
+            # A run stopped on request ends "finished" too, but it did not play its whole road.
+            status = "completed" if outcome == "finished" and cause is StopCause.NONE else "failed"
             try:
                 m = read_run(bag).manifest
                 man = m.as_dict() if m is not None else {}
@@ -248,6 +251,7 @@ def _run_all(
             runs[run.run_id] = {
                 "status": status,
                 "outcome": outcome,
+                "cause": cause.name.lower(),
                 "reason": result_reason if status == "failed" else "",
                 "suspension": run.suspension,
                 "road": run.road,
@@ -286,7 +290,8 @@ def _advance(bar: Any, target: float) -> None:
 def _one_run(bench: Any, run: Any, manifest: dict[str, Any], bar: Any, quiet: bool, *, base: float = 0.0) -> Any:
     """Play one run and follow it on ``bar`` (the campaign's, at ``base`` road seconds) and its own.
 
-    Returns ``(outcome, reason, bag, wall time [s])``; a refused run is an outcome too, with its bag.
+    Returns ``(outcome, cause, reason, bag, wall time [s])``, the cause a
+    :class:`~fosusp_core.contract.StopCause`; a refused run is an outcome too, with its bag.
     """
     from tqdm import tqdm
 
@@ -312,9 +317,9 @@ def _one_run(bench: Any, run: Any, manifest: dict[str, Any], bar: Any, quiet: bo
     try:
         record = bench.run(run.spec, run_id=run.run_id, manifest=manifest, on_progress=follow)
     except RunRefused as e:
-        return "refused", str(e), e.bag, time.perf_counter() - t0
+        return "refused", StopCause.NONE, str(e), e.bag, time.perf_counter() - t0
     finally:
         _advance(bar, base + road)
         if "run" in bars:
             bars["run"].close()
-    return record.outcome, record.reason, record.bag, record.wall_time
+    return record.outcome, record.cause, record.reason, record.bag, record.wall_time

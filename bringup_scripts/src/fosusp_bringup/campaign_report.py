@@ -269,6 +269,7 @@ def _failed_run(run_id: str, entry: Mapping[str, Any], road: str, outcome: str, 
         "speed": entry.get("speed"),
         "repetition": entry.get("repetition"),
         "outcome": outcome,
+        "cause": str(entry.get("cause", "")),
         "reason": _one_line(reason),
     }
 

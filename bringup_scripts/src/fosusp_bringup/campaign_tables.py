@@ -320,19 +320,19 @@ def tables(res: CampaignResults) -> tuple[list[tuple[str, Table]], dict[str, str
     csvs["runs.csv"] = _csv(run_rows, list(run_rows[0]))
     data["runs"] = [{**row, "model": _model_json(r)} for r, row in zip(res.runs, run_rows)]
     out.append(("runs", _runs_table(res, run_rows)))
-    fail_header = ["run_id", "suspension", "road", "speed", "repetition", "outcome", "reason"]
+    fail_header = ["run_id", "suspension", "road", "speed", "repetition", "outcome", "cause", "reason"]
     csvs["failed.csv"] = _csv(res.failed, fail_header)
     data["failed"] = res.failed
     data["missing"] = res.missing
     if res.failed:
         failed = Table(
             "Failed runs",
-            ("run", "suspension", "road", "speed [m/s]", "outcome", "reason"),
+            ("run", "suspension", "road", "speed [m/s]", "outcome", "cause", "reason"),
             tuple(
-                (f["run_id"], f["suspension"], f["road"], str(f["speed"]), f["outcome"], f["reason"])
+                (f["run_id"], f["suspension"], f["road"], str(f["speed"]), f["outcome"], f["cause"], f["reason"])
                 for f in res.failed
             ),
-            numeric_from=6,
+            numeric_from=7,
         )
         out.append(("failed", failed))
     return out, csvs, data
