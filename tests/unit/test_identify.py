@@ -9,7 +9,7 @@ from functools import cache
 import numpy as np
 import pytest
 from fosusp_core.errors import ParameterError
-from fosusp_core.frf import lpm_frf, strut_frf
+from fosusp_core.frf import FRF, concatenate, lpm_frf, strut_frf
 from fosusp_core.hil import ActuatorDynamics, SensorModel
 from fosusp_core.identify import FitError, StrutRecord, identify, identify_records
 from fosusp_core.offline_loop import sampled_loop
@@ -155,7 +155,6 @@ def test_a_parameter_the_fit_leaves_on_its_bound_has_no_interval_and_is_not_dete
     bound, 0. It is held there by the bound, not by the data, so it gets no interval, is named
     undetermined, and the results file says so without a NaN in it."""
     from fosusp_bringup.identify_cmd import results_json
-    from fosusp_core.frf import FRF
 
     car = fo_isd()
     model = strut_model("elements", car)
@@ -168,7 +167,7 @@ def test_a_parameter_the_fit_leaves_on_its_bound_has_no_interval_and_is_not_dete
     frf = FRF(f, noisy, std, np.full(f.size, 0.99), np.zeros(f.size, dtype=np.int64))
     res = identify(frf, model, fix=ELEMENTS | {"alpha": math.nan, "beta": math.nan})
     b = res["b"]
-    assert b.at_bound and b.value == 0.0 and not b.fixed  # the bound itself, not 1e-20
+    assert b.at_bound and 0.0 <= b.value < 1e-9 and not b.fixed  # a hair inside: the model stays finite
     assert math.isnan(b.std) and all(math.isnan(x) for x in b.ci)
     assert not b.determined and res.undetermined == ("b",)
     assert not b.covers(0.0)
@@ -218,3 +217,42 @@ def test_no_band_the_bench_can_excite_determines_the_eq_7_8_coefficients(mechani
     in_band = _needed_error(model, ["Ca_n2", "Ca_n1", "Lb_n1", "Lb_n0"], np.geomspace(0.5, 20.0, 131))
     print(f"the four in-band ones, the other six held: {in_band}")
     assert min(in_band.values()) > 1e-3
+
+
+def _frf_of(model: StrutModel, theta: np.ndarray, seed: int, rel: float = 1e-3) -> FRF:
+    """Noisy estimates of ``model`` at ``theta`` over 0.5-20 Hz (std ``rel`` of the value)."""
+    f = np.linspace(0.5, 20.0, 200)
+    h = model(theta, 2j * np.pi * f, None)
+    rng = np.random.default_rng(seed)
+    std = rel * np.abs(h)
+    noisy = h + std / math.sqrt(2) * (rng.standard_normal(f.size) + 1j * rng.standard_normal(f.size))
+    return FRF(f, noisy, std, np.full(f.size, 0.99), np.full(f.size, seed, dtype=np.int64))
+
+
+def test_a_fit_with_every_free_parameter_on_a_bound_reports_them_and_does_not_fail() -> None:
+    car = fo_isd()
+    model = strut_model("elements", car)
+    theta = model.design.copy()
+    frf = _frf_of(model, theta, 0)
+    frf = FRF(frf.f, frf.H - (car.inerter.b + 3.0) * 2j * np.pi * frf.f, frf.std, frf.coherence, frf.source)  # type: ignore[union-attr]
+    held = {n: math.nan for n in model.names if n != "b"}
+    res = identify(frf, model, fix=held, segments=[frf, frf])
+    assert res.free == ("b",) and res["b"].at_bound and res.undetermined == ("b",)
+    assert res.correlation.shape == (1, 1) and np.all(np.isfinite(res.fitted))
+
+
+def test_an_element_driven_to_zero_leaves_the_model_and_the_bootstrap_finite() -> None:
+    """An inductance the records put at 0: 1/(Lb s) at exactly 0 would be nan everywhere."""
+    car = fo_isd()
+    model = strut_model("elements", car)
+    theta = model.design.copy()
+    theta[model.index("Lb")] *= 1e-9
+    segments = [_frf_of(model, theta, seed) for seed in (1, 2, 3)]
+    frf = concatenate(segments)
+    held = {n: math.nan for n in model.names if n not in ("Lb", "R2")}
+    res = identify(frf, model, fix=held, segments=segments)
+    assert np.all(np.isfinite(res.fitted)) and math.isfinite(res.residual_rms_pct)
+    assert np.all(np.isfinite(res.response(frf.f)))
+    lb = res["Lb"]
+    print(f"\nLb {lb.value:.3g} (design {lb.design:.3g}), at bound {lb.at_bound}, ci {lb.ci}")
+    assert math.isfinite(res["R2"].boot_ratio) and math.isfinite(res["R2"].std)

@@ -98,8 +98,9 @@ class Parameter:
     fixed : bool
         Held, not fitted.
     at_bound : bool
-        Fitted, but ended on a bound of its range (a value or order of 0, an order of 1): the
-        bound holds it there, not the records, so it has no interval.
+        Fitted, but ended on a bound of its range (a value of 0, an order at an end of its
+        range): the bound holds it there, not the records, so it has no interval and no
+        bootstrap (``std``, ``ci`` and ``boot_*`` nan).
     """
 
     name: str
@@ -416,7 +417,7 @@ def identify(
     inside = np.asarray(sol.active_mask) == 0
     std, corr = _covariance(np.asarray(sol.jac), chi2, inside, scale[fi])
     tq = float(stats.t.ppf(0.975, dof))
-    boot = _bootstrap(model, theta, fi, scale, segments, factor, bootstrap, seed) if segments else None
+    boot = _bootstrap_inside(model, theta, fi, inside, scale, segments, factor, bootstrap, seed)
     fitted = model(theta, _jw(frf.f), fac)
     params = _parameters(model, theta, fi, std, tq, boot, at_bound=~inside)
     rel = np.abs(fitted - frf.H) / np.abs(frf.H)
@@ -459,8 +460,9 @@ def _fit(
 ) -> tuple[NDArray[np.float64], optimize.OptimizeResult, NDArray[np.float64]]:
     """Weighted complex least squares of the free parameters ``fi`` from ``theta0``.
 
-    Returns every parameter's value (one the fit left on a bound is the bound itself: the solver
-    stays strictly inside), the solver's result and the scale the free ones were fitted in.
+    Returns every parameter's value (the solver's: one it left on a bound is a hair inside, where
+    the model is still finite, e.g. an inductance of 1e-20 H rather than 0), the solver's result
+    and the scale the free ones were fitted in.
 
     Raises
     ------
@@ -489,10 +491,7 @@ def _fit(
         raise FitError(f"the fit failed: {e}") from e
     if sol.status <= 0 or not np.all(np.isfinite(sol.x)) or not np.all(np.isfinite(sol.fun)):
         raise FitError(f"the fit did not converge ({sol.message}; {sol.nfev} evaluations)")
-    theta = full(sol.x)
-    active = np.asarray(sol.active_mask)
-    theta[fi] = np.where(active < 0, model.lower[fi], np.where(active > 0, model.upper[fi], theta[fi]))
-    return theta, sol, scale
+    return full(sol.x), sol, scale
 
 
 def _covariance(
@@ -502,12 +501,37 @@ def _covariance(
     those not ``inside`` their bounds get none (0)."""
     n = inside.size
     cov = np.zeros((n, n))
-    cov_in = _inverse(jac[:, inside].T @ jac[:, inside]) * chi2
-    cov[np.ix_(inside, inside)] = cov_in * np.outer(scale[inside], scale[inside])
+    if inside.any():
+        cov_in = _inverse(jac[:, inside].T @ jac[:, inside]) * chi2
+        cov[np.ix_(inside, inside)] = cov_in * np.outer(scale[inside], scale[inside])
     std = np.sqrt(np.maximum(np.diag(cov), 0.0))
     with np.errstate(divide="ignore", invalid="ignore"):
         corr = cov / np.outer(std, std)
     return std, np.where(np.isfinite(corr), corr, 0.0)
+
+
+def _bootstrap_inside(
+    model: StrutModel,
+    theta: NDArray[np.float64],
+    fi: NDArray[np.int64],
+    inside: NDArray[np.bool_],
+    scale: NDArray[np.float64],
+    segments: Sequence[FRF],
+    factor: Factor | None,
+    count: int,
+    seed: int,
+) -> tuple[NDArray[np.float64], NDArray[np.float64]] | None:
+    """:func:`_bootstrap` of the free parameters inside their bounds, laid out over all of ``fi``
+    (nan for one on a bound: the bound holds it, a resample would not move it)."""
+    if not segments or not inside.any():
+        return None
+    boot = _bootstrap(model, theta, fi[inside], scale, segments, factor, count, seed)
+    if boot is None:
+        return None
+    ratio = np.full(fi.size, math.nan)
+    spread = np.full((boot[1].shape[0], fi.size), math.nan)
+    ratio[inside], spread[:, inside] = boot
+    return ratio, spread
 
 
 def _inverse(gram: NDArray[np.float64]) -> NDArray[np.float64]:
