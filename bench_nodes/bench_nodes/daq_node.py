@@ -155,6 +155,7 @@ class DaqNode(BenchNode):
         self._pending_since = 0.0
         self._have = 0
         self._gaps_before = (0, 0)  # the sample counters' gaps and missed samples at the run's start
+        self._numbers_per_run = True  # the backend's, kept past its cleanup
         self._last_block = 0.0
         self._first_wall = 0.0
         self.publish_status(RigStatus.STATE_IDLE, "unconfigured")
@@ -340,10 +341,14 @@ class DaqNode(BenchNode):
     def _begin_run(self, run_id: str) -> None:
         """A run has started. A backend that numbers its samples per run starts the record at
         the run's sample 0 (:meth:`on_block`). One that numbers on across runs has sampled in
-        between: the samples kept from then are not the run's, which starts with the next block,
-        as the actuator's pacing does (:class:`fosusp_core.pacing.CommandPacer`)."""
+        between: the samples kept from then are not the run's, which starts with the next block
+        this node takes. The actuator paces from the first block it sees after its start
+        (:class:`fosusp_core.pacing.CommandPacer`), which may be a block apart: this record's
+        counts are its gaps while the run plays, not the position of its first sample."""
         self._run_id = run_id
-        if self.backend is not None and not self.backend.numbers_per_run:
+        if self.backend is not None:
+            self._numbers_per_run = bool(self.backend.numbers_per_run)
+        if not self._numbers_per_run:
             self._blocks, self._have = [], 0
             self._gaps_before = (self.samples.gaps, self.samples.missed_samples)
 
@@ -382,7 +387,7 @@ class DaqNode(BenchNode):
         blocks, self._blocks, self._have = self._blocks, [], 0
         gaps = self.samples.gaps - self._gaps_before[0]
         missed = self.samples.missed_samples - self._gaps_before[1]
-        per_run = self.backend is None or self.backend.numbers_per_run
+        per_run = self._numbers_per_run
         if per_run and blocks and blocks[0].seq > 0:
             # A run starts at sample 0: a record that starts later lost its beginning.
             gaps, missed = gaps + 1, missed + blocks[0].seq

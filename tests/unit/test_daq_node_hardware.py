@@ -211,12 +211,15 @@ def test_each_run_of_a_continuous_acquisition_is_counted_from_its_own_start(
         rig.step(idle)  # blocks of 50 between runs
         seen += 50 * idle
         assert ros.spin_until(lambda seen=seen: node.samples.count == seen)
+        if run_id == "r2":  # a gap the acquisition had before this run is not this run's
+            node.samples.gaps, node.samples.missed_samples = node.samples.gaps + 1, node.samples.missed_samples + 5
         status = RigStatus()
         status.state, status.run_id = RigStatus.STATE_RUNNING, run_id
         node.on_run_status(status)
         rig.step(3)
         seen += 150
         assert ros.spin_until(lambda seen=seen: node.samples.count == seen)
+        assert node._have == 150  # the run's blocks only, not the idle ones kept before it
         status.state, status.samples = RigStatus.STATE_FINISHED, 120  # the run's commands
         node.on_run_status(status)
         # No rig reports a count on the lab bench: the record is written FLUSH_WAIT_S after the

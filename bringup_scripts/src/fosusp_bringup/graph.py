@@ -487,7 +487,8 @@ class Graph:
             )
         final = self.monitor.final[rid]
         outcome, reason = _FINAL[RunState(int(final.state))], str(final.reason)
-        fallback = StopCause.NONE if outcome == "finished" else StopCause.RIG_FAULT
+        # A node that sets no cause (an older one): the outcome's own.
+        fallback = {"finished": StopCause.NONE, "estop": StopCause.ESTOP}.get(outcome, StopCause.RIG_FAULT)
         cause = StopCause.received(int(final.cause), fallback)
         summaries = self._collect(rid)
         rig = summaries.get("sim_rig", {})
@@ -537,7 +538,8 @@ class Graph:
         return self.monitor.call(EStop, ESTOP_SERVICE, req, timeout)
 
     def stop_run(self, reason: str = "stopped from the launcher", timeout: float = 5.0) -> Any:
-        """Ask the actuator to end the run smoothly (reported as stopped, not failed)."""
+        """Ask the actuator to end the run smoothly: it ends ``finished``, cause ``STOP_REQUEST``
+        (a campaign counts it as failed: it did not play its whole road)."""
         from fosusp_interfaces.srv import StopRun
 
         assert self.monitor is not None
