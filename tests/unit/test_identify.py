@@ -206,9 +206,9 @@ def test_no_band_the_bench_can_excite_determines_the_eq_7_8_coefficients(mechani
     the port or on the strut, 5 % intervals on them all would need 2,000 estimates each better
     than 1e-5 (Eq. 7's: 2e-7; Eq. 8's d0: 2.4e-9). In band, ``s^2`` is small beside ``d1 s`` in
     Eq. 7's denominator, so scaling its five coefficients together leaves ``Y`` unchanged; only
-    the pole at 537 rad/s tells them
-    apart, and R1 in series masks it. Eq. 8's ``d0`` places a pole at 1.5e-3 rad/s. With those
-    six held, the four in-band coefficients need only about what a record gives."""
+    the pole at 537 rad/s tells them apart, and R1 in series masks it. Eq. 8's ``d0`` places a
+    pole at 1.5e-3 rad/s. With those six held, the four in-band coefficients need only about
+    what a record gives."""
     model = strut_model("integer", integer_isd(), mechanics=mechanics)
     coefficients = [n for n in model.names if n.startswith(("Ca_", "Lb_"))]
     every = _needed_error(model, coefficients, np.geomspace(0.01, 500.0, 2000))
