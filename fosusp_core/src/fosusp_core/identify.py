@@ -417,7 +417,7 @@ def identify(
     inside = np.asarray(sol.active_mask) == 0
     std, corr = _covariance(np.asarray(sol.jac), chi2, inside, scale[fi])
     tq = float(stats.t.ppf(0.975, dof))
-    boot = _bootstrap_inside(model, theta, fi, inside, scale, segments, factor, bootstrap, seed)
+    boot = _bootstrap(model, theta, fi, scale, segments, factor, bootstrap, seed, inside=inside)
     fitted = model(theta, _jw(frf.f), fac)
     params = _parameters(model, theta, fi, std, tq, boot, at_bound=~inside)
     rel = np.abs(fitted - frf.H) / np.abs(frf.H)
@@ -510,30 +510,6 @@ def _covariance(
     return std, np.where(np.isfinite(corr), corr, 0.0)
 
 
-def _bootstrap_inside(
-    model: StrutModel,
-    theta: NDArray[np.float64],
-    fi: NDArray[np.int64],
-    inside: NDArray[np.bool_],
-    scale: NDArray[np.float64],
-    segments: Sequence[FRF],
-    factor: Factor | None,
-    count: int,
-    seed: int,
-) -> tuple[NDArray[np.float64], NDArray[np.float64]] | None:
-    """:func:`_bootstrap` of the free parameters inside their bounds, laid out over all of ``fi``
-    (nan for one on a bound: the bound holds it, a resample would not move it)."""
-    if not segments or not inside.any():
-        return None
-    boot = _bootstrap(model, theta, fi[inside], scale, segments, factor, count, seed)
-    if boot is None:
-        return None
-    ratio = np.full(fi.size, math.nan)
-    spread = np.full((boot[1].shape[0], fi.size), math.nan)
-    ratio[inside], spread[:, inside] = boot
-    return ratio, spread
-
-
 def _inverse(gram: NDArray[np.float64]) -> NDArray[np.float64]:
     """``gram^-1``; a direction the data do not determine gets a huge variance, not none (as pinv)."""
     lam, vec = np.linalg.eigh(gram)
@@ -594,16 +570,20 @@ def _bootstrap(
     factor: Factor | None,
     count: int,
     seed: int,
+    *,
+    inside: NDArray[np.bool_],
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]] | None:
     """Linearised bootstrap over segments: Gauss-Newton steps from ``theta`` on resampled segments.
 
     The segments are estimated on their own, with fewer estimates at low frequency than the
     whole record; their spread is therefore set against their own Jacobian intervals. Returns
     that ratio per free parameter (about 1 when the Jacobian intervals are right) and the
-    resampled steps in units of those intervals.
+    resampled steps in units of those intervals, laid out over ``fi``. Only the parameters
+    ``inside`` their bounds are resampled; one on a bound gets nan (the bound holds it).
     """
-    if count <= 0 or len(segments) < 2:
+    if count <= 0 or len(segments) < 2 or not inside.any():
         return None
+    layout, fi = fi, fi[inside]
     grams, grads = [], []
     for seg in segments:
 
@@ -629,9 +609,11 @@ def _bootstrap(
     rows = sum(2 * seg.size for seg in segments)
     chi2 = float(np.sum([np.sum(_residuals(model, theta, seg, factor) ** 2) for seg in segments])) / (rows - fi.size)
     jac_std = np.sqrt(np.maximum(np.diag(_inverse(g.sum(axis=0))) * chi2, 1e-300))
-    ratio = np.std(steps, axis=0, ddof=1) / jac_std
-    spread = steps - steps.mean(axis=0)
-    return ratio, spread / jac_std
+    ratio = np.full(layout.size, math.nan)
+    spread = np.full((count, layout.size), math.nan)
+    ratio[inside] = np.std(steps, axis=0, ddof=1) / jac_std
+    spread[:, inside] = (steps - steps.mean(axis=0)) / jac_std
+    return ratio, spread
 
 
 # ---------------------------------------------------------------------------- from records
