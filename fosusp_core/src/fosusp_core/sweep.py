@@ -16,6 +16,16 @@ Examples
 >>> result = run_study(study, executor=InProcessExecutor())
 >>> result.n_points, result.column("k").tolist()
 (3, [40000.0, 50000.0, 60000.0])
+
+A results store is reused: a second run computes only what it does not hold.
+
+>>> from fosusp_core.result_stores import MemoryStore
+>>> store = MemoryStore()
+>>> run_study(study, executor=InProcessExecutor(), store=store).n_computed
+3
+>>> again = run_study(study, executor=InProcessExecutor(), store=store)
+>>> again.n_computed, again.n_cached
+(0, 3)
 """
 
 from __future__ import annotations
@@ -296,16 +306,7 @@ def run_study(
 
     Examples
     --------
-    >>> from fosusp_core.executors import InProcessExecutor
-    >>> from fosusp_core.result_stores import MemoryStore
-    >>> from fosusp_core.study_parse import study_from_dict
-    >>> s = study_from_dict({"base": "fo_isd", "parameters": {"inerter.b": {"values": [0.0, 20.0]}}})
-    >>> store = MemoryStore()
-    >>> run_study(s, executor=InProcessExecutor(), store=store).n_computed
-    2
-    >>> again = run_study(s, executor=InProcessExecutor(), store=store)
-    >>> again.n_computed, again.n_cached
-    (0, 2)
+    See the module's: a second run on the same store computes nothing.
     """
     t0 = time.perf_counter()
     pts = study.points()
