@@ -210,7 +210,10 @@ def test_a_stop_request_ends_the_run_early_as_finished_with_its_cause(bench: Ben
 # ---------------------------------------------------------------------------- a killed circuit model
 @pytest.mark.solo
 def test_a_killed_circuit_model_faults_the_run_and_the_actuator_ramps_to_rest(tmp_path: Path) -> None:
-    config = _config()
+    # A SIGKILLed reader stalls its writers for up to 1 s per shared-memory port (Fast DDS's port
+    # health check): the rig's samples can stop that long, and the actuator's 0.5 s watchdog then
+    # stops the run before the rig's fault reaches it. The watchdog is the killed-rig test's subject.
+    config = _config().with_(nodes={"actuator": {"watchdog_timeout": 2.0}})
     session = BenchSession(config, out=tmp_path / "session", env=isolated_ros_env(tmp_path))
     g = session.graph
     killed: list[float] = []
