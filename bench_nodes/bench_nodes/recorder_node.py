@@ -126,7 +126,7 @@ class _Recording:
     stop_reason: str = ""
     stopping_since: float = 0.0
     last_data: float = field(default_factory=time.monotonic)
-    final: tuple[str, str] | None = None  # outcome, reason from /rig/actuator/status
+    final: tuple[str, str, StopCause] | None = None  # outcome, reason, cause from /rig/actuator/status
     quiet_ticks: int = 0
     seen_at_tick: int = -1
     last_log: dict[str, int] = field(default_factory=dict)  # per polled topic, its last log time [ns]
@@ -168,7 +168,7 @@ class RecorderNode(BenchNode):
 
     def cleanup(self) -> None:
         try:
-            self._close("aborted", "recorder cleaned up during the recording")
+            self._close("aborted", "recorder cleaned up during the recording", StopCause.NONE)
         finally:  # a bag that failed to close still leaves nothing subscribed
             for sub in self.subs.values():
                 if isinstance(sub, PolledSubscription):
@@ -185,7 +185,7 @@ class RecorderNode(BenchNode):
             self._discovery = self._poll_timer = None
 
     def finish(self) -> None:
-        self._close("aborted", "recorder stopped during the recording")
+        self._close("aborted", "recorder stopped during the recording", StopCause.NONE)
         super().finish()
 
     def diagnostic_values(self) -> Mapping[str, str]:
@@ -277,9 +277,10 @@ class RecorderNode(BenchNode):
         if r is None or msg.run_id != r.run_id or int(msg.state) not in _OUTCOME:
             return
         outcome = _OUTCOME[int(msg.state)]
-        if outcome == "completed" and int(msg.cause) == StopCause.STOP_REQUEST:
+        cause = StopCause.received(int(msg.cause), StopCause.NONE)
+        if outcome == "completed" and cause is StopCause.STOP_REQUEST:
             outcome = "stopped"
-        r.final = (outcome, "" if outcome == "completed" else str(msg.reason))
+        r.final = (outcome, "" if outcome == "completed" else str(msg.reason), cause)
 
     def unmatched(self) -> list[str]:
         """Topics whose first messages a run started now would lose.
@@ -327,7 +328,7 @@ class RecorderNode(BenchNode):
             if not isinstance(doc, dict) or set(doc) - {"manifest", "run_spec"}:
                 raise ValueError("spec_yaml must be a mapping with 'manifest' and 'run_spec' only")
             fields = dict(doc.get("manifest") or {})
-            for key in ("run_id", "started_ns", "ended_ns", "outcome", "reason"):
+            for key in ("run_id", "started_ns", "ended_ns", "outcome", "reason", "cause"):
                 if key in fields:
                     raise ValueError(f"manifest key {key!r} is filled in by the recorder")
             manifest = RunManifest(
@@ -374,20 +375,18 @@ class RecorderNode(BenchNode):
         quiet = still and now - max(r.last_data, r.stopping_since) >= self.drain_quiet
         r.quiet_ticks = r.quiet_ticks + 1 if quiet else 0
         if r.quiet_ticks >= 2 or now - r.stopping_since >= self.drain_timeout:
-            outcome, reason = r.final if r.final is not None else ("aborted", r.stop_reason)
-            self._close(outcome, reason)
+            outcome, reason, cause = r.final if r.final is not None else ("aborted", r.stop_reason, StopCause.NONE)
+            self._close(outcome, reason, cause)
 
-    def _close(self, outcome: str, reason: str) -> None:
+    def _close(self, outcome: str, reason: str, cause: StopCause) -> None:
         r = self.recording
         if r is None:
             return
         self.recording = None
-        path = r.writer.close(outcome, reason=reason)
+        path = r.writer.close(outcome, reason=reason, cause=cause)
         self.last_bag = str(path)
-        write_json(
-            path / "recorder.json",
-            {"run_id": r.run_id, "outcome": outcome, "reason": reason, "counts": dict(r.writer.counts)},
-        )
+        summary = {"run_id": r.run_id, "outcome": outcome, "reason": reason, "cause": r.writer.manifest.cause}
+        write_json(path / "recorder.json", {**summary, "counts": dict(r.writer.counts)})
         self.get_logger().info(f"closed {path}: {outcome} {dict(r.writer.counts)}")
 
 

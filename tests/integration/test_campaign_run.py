@@ -42,7 +42,7 @@ def test_campaign_records_runs_keeps_going_and_resumes(ros_env: dict[str, str], 
     assert bad["status"] == "failed" and bad["outcome"] == "refused" and bad["cause"] == "none"
     assert "velocity" in bad["reason"]
     run = read_run(out / ok["bag"])
-    assert run.manifest is not None and run.manifest.outcome == "completed"
+    assert run.manifest is not None and run.manifest.outcome == "completed" and run.manifest.cause == "none"
     assert run.manifest.speed == 20.0 and run.manifest.road_seed == 2
     assert run.manifest.bench_config_sha256 == ok["manifest"]["bench_config_sha256"]
     assert run.samples.seq.size == 4000

@@ -112,7 +112,7 @@ def test_with_150_ms_the_guard_stops_the_run_before_the_ride_grows(safe_run: Pla
     )
     status = run.topics["/rig/circuit/status"]
     assert status.count >= 1
-    assert run.manifest is not None and run.manifest.outcome != "completed"
+    assert run.manifest is not None and run.manifest.outcome == "fault" and run.manifest.cause == "guard_trip"
     print(
         f"\nguard tripped at sample {int(state['seq'][tripped[0]])}; ws peak {np.abs(ws).max() * 1e3:.1f} mm "
         f"against {safe_peak * 1e3:.1f} mm with 1 ms"

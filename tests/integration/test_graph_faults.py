@@ -202,6 +202,7 @@ def test_a_stop_request_ends_the_run_early_as_finished_with_its_cause(bench: Ben
     assert record.cause is StopCause.STOP_REQUEST and record.reason == "stopped on request: enough"
     manifest = record.data.manifest
     assert manifest is not None and manifest.outcome == "stopped" and manifest.reason == record.reason
+    assert manifest.stop_cause is StopCause.STOP_REQUEST  # the bag says why, as a code
     actuator = record.summaries["actuator"]
     assert actuator["cause"] == "stop_request" and actuator["commands"] < actuator["planned_samples"]
     _assert_smooth_stop(record, _limits(bench.graph.config), int(actuator["stop_index"]))

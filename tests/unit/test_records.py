@@ -22,7 +22,7 @@ import fosusp_core.records as R
 import numpy as np
 import pytest
 import yaml
-from fosusp_core.contract import SENSOR_PROFILE, STATUS_PROFILE
+from fosusp_core.contract import SENSOR_PROFILE, STATUS_PROFILE, StopCause
 from fosusp_core.errors import BagError, BagWriteError, ParameterError
 from fosusp_core.metrics import rms
 from fosusp_core.records._cdr import Payloads, decode, encode, layout_of
@@ -520,7 +520,10 @@ def test_manifest_checks_and_round_trip() -> None:
     assert m.suspension == {"a": [1, 2.5, "x"], "k": 2.0} and type(m.suspension["k"]) is float
     back = R.RunManifest.from_yaml(m.to_yaml(), spec_yaml="s: 1\n")
     assert back.as_dict() == m.as_dict() and back.spec_yaml == "s: 1\n"
-    assert m.ended("completed", ended_ns=9).ended_ns == 9
+    assert m.ended("completed", ended_ns=9).ended_ns == 9 and m.stop_cause is StopCause.NONE
+    tripped = m.ended("fault", ended_ns=9, reason="energy 3 J > 2 J", cause=StopCause.GUARD_TRIP)
+    assert tripped.cause == "guard_trip" and tripped.stop_cause is StopCause.GUARD_TRIP
+    assert R.RunManifest.from_yaml(tripped.to_yaml()).stop_cause is StopCause.GUARD_TRIP
     bad: list[dict[str, Any]] = [
         {"run_id": ""},
         {"started_ns": -1},
@@ -532,6 +535,8 @@ def test_manifest_checks_and_round_trip() -> None:
         {"suspension": {3: 1.0}},
         {"suspension": {"k": float("nan")}},
         {"ended_ns": 1, "started_ns": 2},
+        {"cause": "gremlins"},
+        {"cause": "GUARD_TRIP"},
     ]
     for change in bad:
         with pytest.raises(BagError, match="manifest"):
@@ -546,6 +551,20 @@ def test_manifest_checks_and_round_trip() -> None:
     m = R.RunManifest(run_id="1e3", started_ns=1, suspension={"name": "1e-3", "mode": "on"})
     back = R.RunManifest.from_yaml(m.to_yaml())
     assert back.run_id == "1e3" and back.suspension == {"name": "1e-3", "mode": "on"}
+
+
+def test_manifest_formats_older_are_read_and_newer_refused() -> None:
+    """Format 1 had no cause: it reads as "none". A newer format may hold keys this version would
+    drop, so it is refused with what to do, not half read."""
+    m = R.RunManifest(run_id="r", started_ns=5)
+    custom = m.custom_data()
+    assert custom["fosusp.format"] == "2"
+    v1 = "\n".join(line for line in m.to_yaml().splitlines() if not line.startswith("cause:")) + "\n"
+    old = R.RunManifest.from_custom_data({"fosusp.format": "1", R.MANIFEST_KEY: v1}, where="old.yaml")
+    assert old is not None and old.cause == "none"
+    assert R.RunManifest.from_custom_data({R.MANIFEST_KEY: v1}, where="older.yaml") is not None  # no format key: 1
+    with pytest.raises(BagError, match=r"^new.yaml: fosusp.format = '3': .* reads formats 1, 2: update fosusp$"):
+        R.RunManifest.from_custom_data({**custom, "fosusp.format": "3"}, where="new.yaml")
 
 
 def test_sha256_file(tmp_path: Path) -> None:

@@ -221,7 +221,9 @@ def format_info(data: RunData) -> str:
     if m is not None:
         lines += [
             "",
-            f"run       {m.run_id}: {m.outcome}" + (f" ({m.reason})" if m.reason else ""),
+            f"run       {m.run_id}: {m.outcome}"
+            + (f" [{m.cause}]" if m.cause != "none" else "")
+            + (f" ({m.reason})" if m.reason else ""),
             f"          started {iso_time(m.started_ns)}, ended {iso_time(m.ended_ns)}",
             f"          speed {m.speed if m.speed is not None else '-'} m/s, road seed "
             f"{m.road_seed if m.road_seed is not None else '-'}, software {m.software_version}",

@@ -41,6 +41,7 @@ from fosusp_core.records._interfaces import (
     load_interfaces,
 )
 from fosusp_core.records._manifest import (
+    CAUSES,
     MANIFEST_KEY,
     OUTCOMES,
     RUN_SPEC_KEY,
@@ -101,6 +102,7 @@ __all__ = [
     "OUTCOMES",
     "MANIFEST_KEY",
     "RUN_SPEC_KEY",
+    "CAUSES",
     "RunManifest",
     "software_version",
     "sha256_file",

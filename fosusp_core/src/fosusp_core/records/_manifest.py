@@ -4,6 +4,12 @@ Stored in the bag's rosbag2 ``custom_data`` (``metadata.yaml`` and the MCAP ``ro
 metadata record) as YAML text under :data:`MANIFEST_KEY`, with the run spec verbatim under
 :data:`RUN_SPEC_KEY`, and, at the start of a recording, in an MCAP metadata record so a bag
 whose writer was killed still says what it holds.
+
+:data:`FORMAT_KEY` holds the manifest's format: a reader refuses a format newer than it knows
+(a key it has never seen must not be dropped silently) and reads every older one.
+
+- ``1``: the first format.
+- ``2``: adds ``cause``, the stop cause of :class:`~fosusp_core.contract.StopCause`.
 """
 
 from __future__ import annotations
@@ -19,6 +25,7 @@ from pathlib import Path
 from typing import Any
 
 from fosusp_core import __version__
+from fosusp_core.contract import StopCause
 from fosusp_core.errors import BagError, UnknownKeyError, YamlError
 from fosusp_core.yaml_files import dump_yaml, load_yaml_text
 
@@ -28,6 +35,8 @@ __all__ = [
     "RUN_SPEC_KEY",
     "FORMAT_KEY",
     "FORMAT_VERSION",
+    "READS_FORMATS",
+    "CAUSES",
     "RunManifest",
     "software_version",
     "sha256_file",
@@ -42,7 +51,12 @@ OUTCOMES = ("running", "completed", "stopped", "aborted", "fault", "estop", "cra
 MANIFEST_KEY = "fosusp.manifest"
 RUN_SPEC_KEY = "fosusp.run_spec"
 FORMAT_KEY = "fosusp.format"
-FORMAT_VERSION = "1"
+FORMAT_VERSION = "2"
+READS_FORMATS = ("1", "2")
+"""The manifest formats this version reads (it writes :data:`FORMAT_VERSION`)."""
+
+CAUSES = tuple(c.name.lower() for c in StopCause)
+"""``RunManifest.cause``: the :class:`~fosusp_core.contract.StopCause` names, in lower case."""
 
 _HEX64 = re.compile(r"[0-9a-f]{64}")
 _FIELDS = (
@@ -51,6 +65,7 @@ _FIELDS = (
     "ended_ns",
     "outcome",
     "reason",
+    "cause",
     "speed",
     "road_seed",
     "suspension",
@@ -131,6 +146,11 @@ class RunManifest:
         One of :data:`OUTCOMES`.
     reason : str
         Why the run ended that way (fault, e-stop or crash details); empty when completed.
+    cause : str
+        The same as a code, one of :data:`CAUSES`: the run controller's
+        :class:`~fosusp_core.contract.StopCause` (``"none"`` while running, when the run went to
+        its planned end, and when the recorder never saw the run's end). Decide on this, not
+        on ``reason``.
     speed : float or None
         Vehicle speed the road was generated for [m/s].
     road_seed : int or None
@@ -152,6 +172,7 @@ class RunManifest:
     ended_ns: int | None = None
     outcome: str = "running"
     reason: str = ""
+    cause: str = "none"
     speed: float | None = None
     road_seed: int | None = None
     suspension: Mapping[str, Any] = field(default_factory=dict)
@@ -175,6 +196,8 @@ class RunManifest:
             )
         if self.outcome not in OUTCOMES:
             raise BagError(f"manifest outcome = {self.outcome!r} is not allowed: must be one of {', '.join(OUTCOMES)}")
+        if self.cause not in CAUSES:
+            raise BagError(f"manifest cause = {self.cause!r} is not allowed: must be one of {', '.join(CAUSES)}")
         if self.speed is not None and (
             isinstance(self.speed, bool)
             or not isinstance(self.speed, (int, float))
@@ -195,9 +218,14 @@ class RunManifest:
         object.__setattr__(self, "suspension", _plain("suspension", self.suspension))
         object.__setattr__(self, "extra", _plain("extra", self.extra))
 
-    def ended(self, outcome: str, *, ended_ns: int, reason: str = "") -> RunManifest:
+    def ended(self, outcome: str, *, ended_ns: int, reason: str = "", cause: StopCause = StopCause.NONE) -> RunManifest:
         """A copy with the run's end filled in."""
-        return dataclasses.replace(self, outcome=outcome, ended_ns=ended_ns, reason=reason)
+        return dataclasses.replace(self, outcome=outcome, ended_ns=ended_ns, reason=reason, cause=cause.name.lower())
+
+    @property
+    def stop_cause(self) -> StopCause:
+        """:attr:`cause` as the contract's code."""
+        return StopCause[self.cause.upper()]
 
     def as_dict(self) -> dict[str, Any]:
         """The manifest as plain data, without the run spec text."""
@@ -243,6 +271,12 @@ class RunManifest:
         """The manifest stored in a bag's ``custom_data``; ``None`` if it holds none."""
         if not custom or MANIFEST_KEY not in custom:
             return None
+        version = custom.get(FORMAT_KEY, "1")
+        if version not in READS_FORMATS:
+            raise BagError(
+                f"{where}: {FORMAT_KEY} = {version!r}: the manifest was written by a newer fosusp; "
+                f"this one (fosusp_core {__version__}) reads formats {', '.join(READS_FORMATS)}: update fosusp"
+            )
         text = custom[MANIFEST_KEY]
         spec = custom.get(RUN_SPEC_KEY, "")
         if not isinstance(text, str) or not isinstance(spec, str):

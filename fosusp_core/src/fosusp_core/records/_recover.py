@@ -40,7 +40,7 @@ from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 from fosusp_core.atomic_files import fsync_folder, fsync_tree
 from fosusp_core.errors import BagError, BagWriteError, YamlError
 from fosusp_core.records._interfaces import Interfaces
-from fosusp_core.records._manifest import MANIFEST_KEY, RUN_SPEC_KEY, RunManifest, iso_time
+from fosusp_core.records._manifest import RunManifest, iso_time
 from fosusp_core.records._reader import BagLayout, _read_metadata, mcap_problem
 from fosusp_core.records._writer import (
     CHUNKING_KEY,
@@ -166,9 +166,7 @@ def _span(r: tuple[int, int]) -> str:
 
 def _start_info(meta: Metadata) -> tuple[RunManifest | None, Chunking | None]:
     data = meta.metadata
-    manifest = None
-    if MANIFEST_KEY in data:
-        manifest = RunManifest.from_yaml(data[MANIFEST_KEY], spec_yaml=data.get(RUN_SPEC_KEY, ""), where="start record")
+    manifest = RunManifest.from_custom_data(data, where="start record")
     chunk = None
     if CHUNKING_KEY in data:
         try:

@@ -61,6 +61,7 @@ from fosusp_core.contract import (
     SENSOR_PROFILE,
     STATUS_PROFILE,
     QosSpec,
+    StopCause,
 )
 from fosusp_core.errors import BagError, BagWriteError
 from fosusp_core.records._cdr import HEADER, Payloads, encode, fields_of, layout_of
@@ -578,7 +579,14 @@ class BagWriter:
         self.first_ns = lo if self.first_ns is None else min(self.first_ns, lo)
         self.last_ns = hi if self.last_ns is None else max(self.last_ns, hi)
 
-    def close(self, outcome: str = "completed", *, ended_ns: int | None = None, reason: str = "") -> Path:
+    def close(
+        self,
+        outcome: str = "completed",
+        *,
+        ended_ns: int | None = None,
+        reason: str = "",
+        cause: StopCause = StopCause.NONE,
+    ) -> Path:
         """Finish the bag with the run's end; returns the bag folder.
 
         ``ended_ns`` defaults to now.
@@ -586,7 +594,7 @@ class BagWriter:
         if self._closed:
             return self.path
         end = ended_ns if ended_ns is not None else time.time_ns()
-        final = self.manifest.ended(outcome, ended_ns=max(end, self.manifest.started_ns), reason=reason)
+        final = self.manifest.ended(outcome, ended_ns=max(end, self.manifest.started_ns), reason=reason, cause=cause)
         custom = {**final.custom_data(), CHUNKING_KEY: self.chunking.to_yaml()}
         self._closed = True
         try:
