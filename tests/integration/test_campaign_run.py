@@ -1,10 +1,12 @@
-"""``fosusp campaign run`` on a real graph: recorded runs, a failed run, the index, --resume."""
+"""``fosusp campaign run`` on a real graph: recorded runs, a failed run, the index, --resume, Ctrl-C."""
 
 from __future__ import annotations
 
 import json
+import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import yaml
@@ -79,3 +81,40 @@ def test_bad_campaign_is_one_line_exit_2(ros_env: dict[str, str], tmp_path: Path
     assert proc.returncode == 2
     assert proc.stderr.strip() == f"fosusp campaign: {path}:4: speeds[0] = 0 is not allowed: must be > 0 m/s"
     assert not (tmp_path / "o").exists()
+
+
+def test_ctrl_c_stops_the_run_smoothly_and_starts_no_other(ros_env: dict[str, str], tmp_path: Path) -> None:
+    """The operator's Ctrl-C: the run in progress ramps to rest and is recorded as stopped (cause
+    stop_request); the next run never starts; exit 130 with how to continue."""
+    spec = {
+        "name": "two",
+        "reference": "passive",
+        "suspensions": {"passive": "preset:passive"},
+        "road": {"type": "iso8608", "class": "C", "duration": 6.0, "seed": 2},
+        "band_limit": 15.0,
+        "speeds": [20.0, 30.0],
+        "bench": {"nodes": {"sim_rig": {"circuit_timeout": 2.0}}},
+    }
+    path = tmp_path / "two.yaml"
+    path.write_text(yaml.safe_dump(spec))
+    out = tmp_path / "camp"
+    cmd = [sys.executable, "-m", "fosusp_bringup", "campaign", "run", str(path), "--sim", "--out", str(out), "--quiet"]
+    with subprocess.Popen(cmd, env=ros_env, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True) as p:
+        end = time.monotonic() + 120.0
+        while not (out / "bags" / "passive_v20_r0").is_dir():  # the first run's recording has begun
+            assert p.poll() is None and time.monotonic() < end, p.communicate()
+            time.sleep(0.05)
+        p.send_signal(signal.SIGINT)
+        stdout, stderr = p.communicate(timeout=120)
+    assert p.returncode == 130, stderr
+    assert "stopped by the operator after run passive_v20_r0: --resume continues it" in stderr
+    index = json.loads((out / "campaign.json").read_text())
+    assert list(index["runs"]) == ["passive_v20_r0"], stderr
+    run = index["runs"]["passive_v20_r0"]
+    assert run["status"] == "stopped" and run["outcome"] == "finished" and run["cause"] == "stop_request"
+    assert run["reason"] == "stopped on request: Ctrl-C by the operator"
+    assert not (out / "bags" / "passive_v30_r0").exists()
+    data = read_run(out / run["bag"])
+    assert data.manifest is not None and data.manifest.outcome == "stopped" and data.manifest.cause == "stop_request"
+    assert data.samples is not None and 0 < len(data.samples) < 6000  # it ended early, after it had begun
+    assert "1 failed" not in stdout and "0/2 runs completed, 0 failed" in stdout

@@ -5,9 +5,11 @@ The campaign (:mod:`fosusp_core.campaign`) is run through one simulated graph
 each run goes through the actuator's run control (planning, limit checks, ramps, watchdog,
 e-stop), the graph is reconfigured through the lifecycle when the suspension changes, and every
 run is recorded into ``DIR/bags/<run_id>/``. ``DIR/campaign.json`` (written atomically after
-every run) holds the campaign and each run's status (``completed`` or ``failed`` with the
-reason), outcome, bag and manifest. A failed run stops the campaign or not by the campaign's
-``on_failure``; ``--resume`` skips completed runs and reruns failed or missing ones. At the end
+every run) holds the campaign and each run's status (``completed``, ``failed`` with the
+reason, or ``stopped`` by the operator), outcome, cause, bag and manifest. A failed run stops the
+campaign or not by the campaign's ``on_failure``; ``--resume`` skips completed runs and reruns the
+others. Ctrl-C (:mod:`fosusp_bringup.operator_stop`) ramps the run in progress to rest, records it
+as ``stopped`` and starts no further run; the report of the completed runs is still written. At the end
 the report (:mod:`fosusp_bringup.report_cmd`) is written into ``DIR/report`` and its path is the
 last line printed (``report: DIR/report/report.html``), unless ``--no-report``.
 
@@ -18,7 +20,8 @@ folder, and ``--out`` must be new, empty or a campaign folder (it holds ``campai
 no run (its graph never came up) starts again without ``--resume``.
 
 Exit codes: 0 every run completed, 1 a run failed, 2 bad input (one line on stderr, ``FILE:LINE:
-KEY = VALUE is not allowed: must be ...``; nothing started, nothing written).
+KEY = VALUE is not allowed: must be ...``; nothing started, nothing written), 130 stopped by the
+operator (Ctrl-C).
 """
 
 from __future__ import annotations
@@ -159,7 +162,7 @@ def run_campaign(args: argparse.Namespace) -> int:
     _write_index(index_path, index)
     bench_sha = sha256_file(cfg_path)
     try:
-        failed = _run_all(args, campaign, cfg, out, bags, todo, runs, index, index_path, bench_sha, read_run)
+        failed, stopped = _run_all(args, campaign, cfg, out, bags, todo, runs, index, index_path, bench_sha, read_run)
     except GraphError as e:
         _write_index(index_path, index)
         print(f"fosusp campaign: graph error: {' '.join(str(e).split())}", file=sys.stderr)
@@ -168,7 +171,11 @@ def run_campaign(args: argparse.Namespace) -> int:
     print(
         f"fosusp campaign: {campaign.name}: {done}/{len(campaign.runs)} runs completed, {failed} failed; {index_path}"
     )
+    if stopped:
+        print(f"fosusp campaign: stopped by the operator after run {stopped}: --resume continues it", file=sys.stderr)
     report_failed = False if args.no_report or not done else _write_report(out)
+    if stopped:
+        return 130
     return 1 if failed or done < len(campaign.runs) or report_failed else 0
 
 
@@ -210,22 +217,26 @@ def _run_all(
     index_path: Path,
     bench_sha: str,
     read_run: Any,
-) -> int:
+) -> tuple[int, str]:
+    """Play the runs ``todo``; the number that failed, and the id of the run the operator stopped ("" if none)."""
     from tqdm import tqdm
 
+    from fosusp_bringup.operator_stop import OperatorStop
     from fosusp_bringup.session import BenchSession
 
     failed = 0
     if not todo:
-        return 0
+        return 0, ""
     env = dict(os.environ)
     env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     total_bench = sum(float(r.spec["road"]["duration"]) for r in todo)
     bar = tqdm(total=total_bench, desc=f"campaign {campaign.name}", disable=args.quiet, position=0, bar_format=_FORMAT)
     current = campaign.runs[0].suspension_spec
     done = 0.0  # road seconds of the runs before this one [s]
-    with BenchSession(cfg, out=out, env=env) as bench:
+    with BenchSession(cfg, out=out, env=env) as bench, OperatorStop(announce=tqdm.write) as operator:
         for run in todo:
+            if operator.requested:
+                break
             if run.suspension_spec != current:
                 bench.reconfigure({n: {"suspension": run.suspension_spec} for n in ("sim_rig", "circuit_model")})
                 current = run.suspension_spec
@@ -236,10 +247,12 @@ def _run_all(
                 "bench_config_sha256": bench_sha,
                 "extra": {"campaign": campaign.name, "repetition": run.repetition, "road": run.spec["road"]},
             }
-            outcome, cause, reason, bag, wall = _one_run(bench, run, manifest, bar, args.quiet, base=done)
+            outcome, cause, reason, bag, wall = _one_run(bench, run, manifest, bar, args.quiet, operator, base=done)
             done += float(run.spec["road"]["duration"])
             # A run stopped on request ends "finished" too, but it did not play its whole road.
             status = "completed" if outcome == "finished" and cause is StopCause.NONE else "failed"
+            if status == "failed" and cause is StopCause.STOP_REQUEST and operator.requested:
+                status = "stopped"
             try:
                 m = read_run(bag).manifest
                 man = m.as_dict() if m is not None else {}
@@ -252,7 +265,7 @@ def _run_all(
                 "status": status,
                 "outcome": outcome,
                 "cause": cause.name.lower(),
-                "reason": result_reason if status == "failed" else "",
+                "reason": result_reason if status != "completed" else "",
                 "suspension": run.suspension,
                 "road": run.road,
                 "road_type": run.spec["road"]["type"],
@@ -265,6 +278,9 @@ def _run_all(
                 "finished_at": time.strftime("%Y-%m-%dT%H:%M:%S"),
             }
             _write_index(index_path, index)
+            if operator.requested:
+                bar.close()
+                return failed + (status == "failed"), run.run_id
             if status == "failed":
                 failed += 1
                 if not args.quiet:
@@ -272,7 +288,7 @@ def _run_all(
                 if campaign.on_failure == "stop":
                     break
     bar.close()
-    return failed
+    return failed, ""
 
 
 def _advance(bar: Any, target: float) -> None:
@@ -287,8 +303,13 @@ def _advance(bar: Any, target: float) -> None:
         bar.n = target
 
 
-def _one_run(bench: Any, run: Any, manifest: dict[str, Any], bar: Any, quiet: bool, *, base: float = 0.0) -> Any:
+def _one_run(
+    bench: Any, run: Any, manifest: dict[str, Any], bar: Any, quiet: bool, operator: Any, *, base: float = 0.0
+) -> Any:
     """Play one run and follow it on ``bar`` (the campaign's, at ``base`` road seconds) and its own.
+
+    ``operator`` (an :class:`~fosusp_bringup.operator_stop.OperatorStop`) turns a Ctrl-C into a
+    smooth stop of the run.
 
     Returns ``(outcome, cause, reason, bag, wall time [s])``, the cause a
     :class:`~fosusp_core.contract.StopCause`; a refused run is an outcome too, with its bag.
@@ -301,6 +322,7 @@ def _one_run(bench: Any, run: Any, manifest: dict[str, Any], bar: Any, quiet: bo
     bars: dict[str, Any] = {}
 
     def follow(p: RunProgress) -> None:
+        operator.forward(bench)
         # The campaign bar counts road seconds, the run's bar the actuator's (its planned duration,
         # the road's rounded to whole samples): the campaign bar moves by the run's share done.
         inner = bars.get("run")
