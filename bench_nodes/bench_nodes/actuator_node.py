@@ -56,6 +56,7 @@ from fosusp_core.contract import (
     STOP_RUN_SERVICE,
     Refusal,
     StopCause,
+    run_id_problem,
 )
 from fosusp_core.errors import FosuspError
 from fosusp_interfaces.msg import ActuatorCommand, DaqSamples, RigStatus
@@ -319,9 +320,9 @@ class ActuatorNode(BenchNode):
             return Refusal.RIG_NOT_ARMED, f"refused: the rig is not armed ({why})"
         if self.cmd_pub.get_subscription_count() == 0:
             return Refusal.NO_RIG, f"refused: no rig is listening on {COMMAND_TOPIC}"
-        if "/" in run_id or run_id.startswith("."):
-            why = "must be a plain name (no '/', not starting with '.')"
-            return Refusal.BAD_RUN_ID, f"refused: run id {run_id!r} {why}"
+        bad_id = run_id_problem(run_id)
+        if bad_id is not None:
+            return Refusal.BAD_RUN_ID, f"refused: {bad_id}"
         return None
 
     def on_stop_run(self, req: StopRun.Request, resp: StopRun.Response) -> StopRun.Response:

@@ -49,6 +49,7 @@ from fosusp_core.contract import (
     RUN_STATUS_TOPIC,
     Refusal,
     StopCause,
+    run_id_problem,
 )
 from fosusp_core.errors import FosuspError
 from fosusp_core.records import (
@@ -319,9 +320,9 @@ class RecorderNode(BenchNode):
             resp.message = f"not ready: publishers of {', '.join(unmatched)} are not matched yet"
             return resp
         run_id = req.run_id
-        if not run_id or "/" in run_id or run_id.startswith("."):
-            resp.code = int(Refusal.BAD_RUN_ID)
-            resp.message = f"refused: run id {run_id!r} must be a plain name (no '/', not starting with '.')"
+        bad_id = run_id_problem(run_id)
+        if bad_id is not None:
+            resp.code, resp.message = int(Refusal.BAD_RUN_ID), f"refused: {bad_id}"
             return resp
         try:
             doc = load_yaml_text(req.spec_yaml, source="spec_yaml") if req.spec_yaml.strip() else {}

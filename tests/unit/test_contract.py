@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+import doctest
 import re
 from pathlib import Path
 
-from fosusp_core.contract import FINAL_STATES, TRANSIENT_REFUSALS, Refusal, RunState, StopCause
+import fosusp_core.contract as contract_module
+from fosusp_core.contract import FINAL_STATES, TRANSIENT_REFUSALS, Refusal, RunState, StopCause, run_id_problem
 
 IFACE = Path(__file__).resolve().parents[2] / "ros_ws" / "src" / "fosusp_interfaces"
 
@@ -41,3 +43,11 @@ def test_a_received_cause_of_none_or_of_a_later_version_is_the_default() -> None
     assert StopCause.received(11, StopCause.RIG_FAULT) is StopCause.GUARD_TRIP
     assert StopCause.received(0, StopCause.RIG_FAULT) is StopCause.RIG_FAULT
     assert StopCause.received(200, StopCause.CIRCUIT_ERROR) is StopCause.CIRCUIT_ERROR
+
+
+def test_a_run_id_must_be_a_plain_name_for_its_bag_folder() -> None:
+    assert run_id_problem("class-c-20_r0") is None
+    for bad in ("", "a/b", "../up", ".hidden"):
+        problem = run_id_problem(bad)
+        assert problem is not None and repr(bad) in problem and "plain name" in problem
+    assert doctest.testmod(contract_module).failed == 0

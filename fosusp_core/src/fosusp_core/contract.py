@@ -65,6 +65,7 @@ from fosusp_core.contract_params import (
 )
 
 __all__ = [
+    "run_id_problem",
     "RIG_PREFIX",
     "SAMPLES_TOPIC",
     "PORT_TOPIC",
@@ -242,6 +243,23 @@ class Refusal(IntEnum):
     """The run spec cannot be read or is out of range."""
     NOT_READY = 9
     """The recorder has not matched every publisher it needs yet."""
+
+
+def run_id_problem(run_id: str) -> str | None:
+    """Why ``run_id`` cannot name a run (it names the run's bag folder), or None.
+
+    A plain name: not empty, no ``/``, not starting with ``.``.
+
+    Examples
+    --------
+    >>> run_id_problem("class-c-20") is None
+    True
+    >>> run_id_problem("../x")
+    "run id '../x' must be a plain name (not empty, no '/', not starting with '.')"
+    """
+    if run_id and "/" not in run_id and not run_id.startswith("."):
+        return None
+    return f"run id {run_id!r} must be a plain name (not empty, no '/', not starting with '.')"
 
 
 TRANSIENT_REFUSALS = frozenset({Refusal.DAQ_NOT_ACQUIRING, Refusal.RIG_NOT_ARMED, Refusal.NO_RIG, Refusal.NOT_READY})
