@@ -9,8 +9,9 @@ from pathlib import Path
 
 import pytest
 from fosusp_bringup.graph_config import load_config
-from fosusp_bringup.session import BenchSession, RunRefused, SessionStatus
+from fosusp_bringup.session import BenchSession, RunProgress, RunRefused, SessionStatus
 from fosusp_core.contract import Refusal, RunState, StopCause
+from fosusp_core.records import read_run
 
 from tests.conftest import isolated_ros_env
 
@@ -52,6 +53,21 @@ def test_one_record_per_run_refusals_by_code_and_a_status_stream(tmp_path: Path)
         unsubscribe()
         with pytest.raises(RunRefused) as refused:
             bench.run({"road": {"type": "iso8608", "class": "Q", "speed": 20.0, "duration": 3.0}}, run_id="bad")
+
+        def broken_client(p: RunProgress) -> None:
+            if p.bench_time >= 1.0:
+                raise RuntimeError("client bug")
+
+        # A client whose callback raises: the run is stopped smoothly, its bag closed, and the
+        # session is free for the next run.
+        with pytest.raises(RuntimeError, match="client bug"):
+            bench.run(spec, run_id="broken", on_progress=broken_client)
+        after = bench.run(spec, run_id="after")
+    assert after.outcome == "finished" and after.cause is StopCause.NONE
+    broken = read_run(tmp_path / "s" / "bags" / "broken")
+    assert broken.manifest is not None and broken.manifest.outcome == "stopped"
+    assert broken.manifest.cause == "stop_request" and "RuntimeError: client bug" in broken.manifest.reason
+    assert broken.samples is not None and 1000 <= len(broken.samples) < 3000  # ended early, after 1 s
     assert bench.forced == [] and bench.graph.leftover_shm == []
     assert refused.value.code == Refusal.BAD_SPEC and refused.value.bag is not None
     assert record.outcome == "finished" and record.bag == tmp_path / "s" / "bags" / "ok"

@@ -646,6 +646,18 @@ class Graph:
             parts.append(f"run {run.run_id} {state} {run.bench_time:.1f} s")
         return " | ".join(parts)
 
+    def end_active_run(self, reason: str) -> None:
+        """End the run in progress smoothly (a stop request, limits kept) and wait up to 10 s
+        for its end; nothing when no run is in progress. Errors are not raised: this is the
+        clean-up of a caller that is already failing or closing."""
+        rid = self._active_run
+        if self.monitor is None or rid is None:
+            return
+        with contextlib.suppress(GraphError):
+            self.stop_run(reason, timeout=2.0)
+            self.monitor.wait_for(lambda: self.monitor is not None and rid in self.monitor.final, 10.0)
+        self._active_run = None
+
     # ------------------------------------------------------------------ shutdown
     def shutdown(self, timeout: float = 10.0) -> list[str]:
         """Stop the graph: end a run smoothly, SIGINT every node, wait, escalate if needed.
@@ -654,12 +666,7 @@ class Graph:
         """
         self.shutdown_at = time.time()
         self._note_shm()
-        if self.monitor is not None and self._active_run is not None:
-            rid = self._active_run
-            with contextlib.suppress(GraphError):
-                self.stop_run("launcher shutting down", timeout=2.0)
-                self.monitor.wait_for(lambda: self.monitor is not None and rid in self.monitor.final, 10.0)
-            self._active_run = None
+        self.end_active_run("launcher shutting down")
         forced = stop({n: p.popen for n, p in self.procs.items()}, timeout)
         if self.monitor is not None:
             if not self.monitor.close():

@@ -24,6 +24,7 @@ What a session guarantees:
 
 from __future__ import annotations
 
+import contextlib
 import time
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
@@ -282,13 +283,23 @@ class BenchSession:
         strut = dict(given.get("suspension") or {"spec": self._suspension})
         given["suspension"] = {**suspension_record(str(strut.get("spec") or "")), **strut}
         rec.start(rid, given, spec)
-        started = self.graph.start_run(spec, run_id=rid)
-        if not started.accepted:
-            bag = rec.stop(f"refused: {started.message}")
-            raise RunRefused(started.refusal, started.message, bag)
-        if on_progress is not None:
-            self._follow(started, on_progress)
-        result = self.graph.wait_run(started, timeout)
+        try:
+            started = self.graph.start_run(spec, run_id=rid)
+            if not started.accepted:
+                bag = rec.stop(f"refused: {started.message}")
+                raise RunRefused(started.refusal, started.message, bag)
+            if on_progress is not None:
+                self._follow(started, on_progress)
+            result = self.graph.wait_run(started, timeout)
+        except BaseException as err:
+            # The rig comes to rest first; then a caller that catches the error and goes on
+            # finds the recorder free for its next run, this run's bag closed with what went wrong.
+            why = f"the session's run ended with {type(err).__name__}: {err}"
+            self.graph.end_active_run(why)
+            if rec.current == rid:
+                with contextlib.suppress(GraphError):
+                    rec.stop(why)
+            raise
         bag = rec.stop(result.reason or result.outcome)
         return RunRecord(rid, result.outcome, result.reason, bag, started.duration, result.wall_time, result)
 
