@@ -27,7 +27,10 @@ from typing import TYPE_CHECKING
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from fosusp_core.contract import DIAGNOSTICS_TOPIC
 
+from bench_nodes.backends.nidaqmx_errors import BufferOverrun, IntermediateOverrun
 from bench_nodes.qos import DIAGNOSTICS
+
+_OVERRUN_KINDS = frozenset({BufferOverrun.kind, IntermediateOverrun.kind})
 
 if TYPE_CHECKING:
     from rclpy.node import Node
@@ -46,7 +49,7 @@ def backend_values(stats: Mapping[str, int | float | str]) -> dict[str, str]:
     out = {f"backend.{k}": (f"{v:.6g}" if isinstance(v, float) else str(v)) for k, v in stats.items()}
     if stats:
         dropped = stats.get("dropped_blocks", 0)
-        overrun = 1 if stats.get("error") in ("buffer-overrun", "intermediate-overrun") else 0
+        overrun = 1 if stats.get("error") in _OVERRUN_KINDS else 0
         out["overruns"] = str(int(dropped) + overrun if isinstance(dropped, (int, float)) else overrun)
     return out
 

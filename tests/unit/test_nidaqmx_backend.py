@@ -456,6 +456,36 @@ def test_commands_that_stop_arriving_while_moving_stop_the_actuator_smoothly() -
     np.testing.assert_allclose(z[200:600], plan.z[:400], rtol=0, atol=1e-12)  # the commands it had, unchanged
 
 
+def test_an_error_callback_that_raises_is_logged_and_the_node_is_still_woken(
+    caplog: pytest.LogCaptureFixture,
+) -> None:
+    """A broken ``on_error`` must not hide the error: it is logged, and ``notify`` still wakes
+    the node, whose next call then raises the latched error."""
+    rig = FakeRig()
+    woken = threading.Event()
+
+    def broken(err: NidaqmxError) -> None:
+        raise RuntimeError("callback bug")
+
+    backend = configured(rig, on_error=broken, notify=woken.set)
+    backend.start(lambda b: None)
+    plan = _moving_plan()
+    rig.step()
+    assert backend.read_block(2.0) is not None
+    woken.clear()
+    for j in range(400):
+        backend.write(OutputSample(j, float(plan.z[j]), 0.0))
+    rig.free = True
+    with caplog.at_level("ERROR"):
+        deadline = time.monotonic() + 5.0
+        with pytest.raises(CommandUnderrun):
+            while time.monotonic() < deadline:
+                backend.read_block(0.1)
+    assert woken.is_set()
+    assert any("on_error callback raised" in r.getMessage() and r.exc_info for r in caplog.records)
+    backend.close()
+
+
 def test_stop_while_moving_brings_the_command_to_rest_before_stopping_the_tasks() -> None:
     rig = FakeRig()
     backend = configured(rig)

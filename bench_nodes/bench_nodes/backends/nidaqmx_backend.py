@@ -71,6 +71,7 @@ nidaqmx is reached only through :class:`NidaqmxApi` (the classes it calls), so t
 from __future__ import annotations
 
 import collections
+import logging
 import math
 import queue
 import threading
@@ -121,6 +122,8 @@ from bench_nodes.backends.nidaqmx_errors import (
 from bench_nodes.backends.protocol import CHANNELS, PORT_CHANNELS, BackendError, DaqConfig, OutputSample, SampleBlock
 from fosusp_core import command_output as co
 from fosusp_core import lab_bench as bc
+
+_LOG = logging.getLogger(__name__)
 
 if TYPE_CHECKING:
     from numpy.typing import NDArray
@@ -736,10 +739,11 @@ class NidaqmxBackend:
         self._error = err
         if self._feeder is not None:
             self._feeder.closed = True
-        if self._on_error is not None:
-            try:
+        try:
+            if self._on_error is not None:
                 self._on_error(err)
-            except Exception:  # a broken error callback must not hide the error itself
-                return
-        if self._notify is not None:
-            self._notify()
+        except Exception:  # a broken error callback must not hide the error itself
+            _LOG.exception("the on_error callback raised while reporting: %s", err)
+        finally:
+            if self._notify is not None:
+                self._notify()

@@ -33,6 +33,7 @@ nidaqmx is reached only through :class:`EmulationApi`, so the tests pass
 
 from __future__ import annotations
 
+import logging
 import math
 import threading
 from collections.abc import Callable, Mapping
@@ -49,6 +50,8 @@ from bench_nodes.backends.nidaqmx_backend import (
     translate_error,
 )
 from bench_nodes.backends.protocol import BackendError
+
+_LOG = logging.getLogger(__name__)
 
 __all__ = [
     "LATE_CODES",
@@ -458,7 +461,7 @@ class HwtspEmulation:
         try:
             current = float(self._step(self.velocity))
         except Exception as err:
-            raise ModelFault(f"the circuit model's step raised {type(err).__name__}: {err}") from None
+            raise ModelFault(f"the circuit model's step raised {type(err).__name__}: {err}") from err
         cmd, self.watch = loop_step(self.config, self.watch, late=late, current=current)
         try:
             self._writer.write_one_sample(cmd.volts, timeout=self.timeout)
@@ -478,7 +481,7 @@ class HwtspEmulation:
             try:
                 self._on_error(err)
             except Exception:  # a broken callback must not hide the fault itself
-                return
+                _LOG.exception("the on_error callback raised while reporting: %s", err)
 
     def _rest_and_stop(self) -> None:
         """0 A on the AO, one sample clock to let it out, then stop both tasks (best effort)."""

@@ -11,6 +11,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
+from fosusp_core.atomic_files import atomic_open
 from fosusp_core.quarter_car import INDICES, LABELS, UNITS
 
 if TYPE_CHECKING:
@@ -36,7 +37,10 @@ def _figure(rows: int, height_per_row: float = 2.0, width: float = 7.5) -> tuple
 
 
 def _save(fig: Figure, path: Path) -> Path:
-    fig.savefig(path, dpi=_DPI)
+    # Through a temporary file: an interrupted save never leaves a half-written image in a
+    # folder the user named (``fosusp validate --plot DIR``).
+    with atomic_open(path, "wb") as f:
+        fig.savefig(f, format=path.suffix.lstrip(".") or "png", dpi=_DPI)
     return path
 
 

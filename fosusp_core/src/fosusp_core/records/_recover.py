@@ -27,10 +27,12 @@ import os
 import shutil
 import struct
 import tempfile
+import zlib
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from mcap.exceptions import McapError
 from mcap.reader import make_reader
 from mcap.records import Channel, Chunk, Message, Metadata, Schema
 from mcap.stream_reader import StreamReader, breakup_chunk
@@ -451,8 +453,8 @@ def _expected_counts(bag: Path, mcap: Path, *, finished: bool) -> tuple[_Expecte
                     topic = summary.channels[cid].topic
                     by_topic[topic] = by_topic.get(topic, 0) + n
                 return _Expected(by_topic, "MCAP summary"), False
-        except Exception:  # a damaged summary: count nothing
-            pass
+        except (McapError, OSError, struct.error, KeyError, ValueError, zlib.error):
+            pass  # a damaged summary: count nothing
     return _Expected(), False
 
 
