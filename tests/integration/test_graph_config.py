@@ -44,8 +44,8 @@ def test_changes_merge_into_the_sections() -> None:
 @pytest.mark.parametrize(
     ("text", "match"),
     [
-        ("mode: fast\n", "mode = 'fast'"),
-        ("executor: threads\n", "executor = 'threads'"),
+        ("mode: fast\n", "mode = 'fast' is not allowed: must be one of lockstep, realtime"),
+        ("executor: threads\n", "executor = 'threads' is not allowed: must be one of events, single_threaded"),
         ("rate: 1000.0\n", "unknown key 'rate'"),
         ("nodes: {rig: {}}\n", "unknown node 'rig'"),
         ("nodes: {sim_rig: 3}\n", "nodes.sim_rig must be a mapping"),

@@ -25,6 +25,7 @@ from fosusp_core.contract import (
     EXECUTOR,
     FORCE_PER_CURRENT,
     LIVELINESS_LEASE,
+    LOOP_MODE,
     RATE_HZ,
     RUN_DIR,
     SUSPENSION,
@@ -229,12 +230,10 @@ def _validated(data: Any, source: str) -> dict[str, Any]:
     for key in data:
         if key not in _TOP_KEYS:
             raise ConfigError(f"{source}: unknown key {key!r}; allowed: {', '.join(sorted(_TOP_KEYS))}")
-    if data.get("mode", "lockstep") not in ("lockstep", "realtime"):
-        raise ConfigError(f"{source}: mode = {data['mode']!r} is not allowed: must be 'lockstep' or 'realtime'")
-    if data.get("executor", "events") not in ("events", "single_threaded"):
-        raise ConfigError(
-            f"{source}: executor = {data['executor']!r} is not allowed: must be 'events' or 'single_threaded'"
-        )
+    for spec in (LOOP_MODE, EXECUTOR):  # the same specs the nodes declare
+        problem = spec.refusal(data[spec.name]) if spec.name in data else ""
+        if problem:
+            raise ConfigError(f"{source}: {spec.name} = {data[spec.name]!r} is not allowed: {problem}")
     nodes = data.get("nodes", {}) or {}
     known = [n for n, _ in NODES]
     if not isinstance(nodes, Mapping):

@@ -26,6 +26,7 @@ __all__ = [
     "ParamKind",
     "ParamSpec",
     "EXECUTOR",
+    "LOOP_MODE",
     "RUN_DIR",
     "RATE_HZ",
     "SUSPENSION",
@@ -186,6 +187,8 @@ class ParamSpec:
 EXECUTOR = ParamSpec.choice(
     "executor", "events", choices=("events", "single_threaded"), description="rclpy executor this node's process spins"
 )
+LOOP_MODE = ParamSpec.choice("mode", "lockstep", choices=("lockstep", "realtime"), description="loop pacing")
+"""The bench's loop pacing: the rig's ``mode``, and the top-level ``mode`` of a bench YAML."""
 RUN_DIR = ParamSpec.text("run_dir", "out/runs", description="folder for run summaries, one sub-folder per run")
 RATE_HZ = ParamSpec.real(
     "rate_hz",
@@ -219,7 +222,7 @@ BENCH = ParamSpec.text(
 
 # ---------------------------------------------------------------------------- one node's own
 SIM_RIG_OWN: tuple[ParamSpec, ...] = (
-    ParamSpec.choice("mode", "lockstep", choices=("lockstep", "realtime"), description="loop pacing"),
+    LOOP_MODE,
     ParamSpec.choice(
         "electrical",
         "emulated",
