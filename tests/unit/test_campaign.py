@@ -161,6 +161,7 @@ def test_the_campaign_bar_ends_exactly_at_its_total_and_never_goes_past_it() -> 
     from unittest.mock import create_autospec
 
     from fosusp_bringup import campaign_cmd
+    from fosusp_bringup.operator_stop import OperatorStop
     from fosusp_bringup.session import BenchSession, RunProgress, RunRecord
     from fosusp_core.campaign import CampaignRun
     from fosusp_core.contract import RunState
@@ -190,7 +191,8 @@ def test_the_campaign_bar_ends_exactly_at_its_total_and_never_goes_past_it() -> 
         for road in roads:
             run = CampaignRun("r", "fo_isd", "preset:fo_isd", "class_c", 20.0, 0, None, {"road": {"duration": road}})
             bench = session(road)
-            outcome = campaign_cmd._one_run(bench, run, {}, bar, quiet=True, base=done)
+            operator = OperatorStop(announce=print)  # no Ctrl-C: it never stops a run
+            outcome = campaign_cmd._one_run(bench, run, {}, bar, quiet=True, operator=operator, base=done)
             assert outcome[0] == "finished" and bench.run.call_count == 1
             done += road
             seen.append(bar.n)

@@ -247,7 +247,9 @@ def _run_all(
                 "bench_config_sha256": bench_sha,
                 "extra": {"campaign": campaign.name, "repetition": run.repetition, "road": run.spec["road"]},
             }
-            outcome, cause, reason, bag, wall = _one_run(bench, run, manifest, bar, args.quiet, operator, base=done)
+            outcome, cause, reason, bag, wall = _one_run(
+                bench, run, manifest, bar, args.quiet, operator=operator, base=done
+            )
             done += float(run.spec["road"]["duration"])
             # A run stopped on request ends "finished" too, but it did not play its whole road.
             status = "completed" if outcome == "finished" and cause is StopCause.NONE else "failed"
@@ -304,7 +306,7 @@ def _advance(bar: Any, target: float) -> None:
 
 
 def _one_run(
-    bench: Any, run: Any, manifest: dict[str, Any], bar: Any, quiet: bool, operator: Any, *, base: float = 0.0
+    bench: Any, run: Any, manifest: dict[str, Any], bar: Any, quiet: bool, *, operator: Any, base: float = 0.0
 ) -> Any:
     """Play one run and follow it on ``bar`` (the campaign's, at ``base`` road seconds) and its own.
 
