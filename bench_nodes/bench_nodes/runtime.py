@@ -343,11 +343,12 @@ def load_suspension(spec: str) -> Any:
         One line: a :class:`fosusp_core.errors.YamlError` (``FILE:LINE: problem``) or the
         suspension's own :class:`~fosusp_core.errors.ParameterError`, after the file name.
     """
-    from fosusp_core.quarter_car import from_dict, preset
+    from fosusp_core.quarter_car import from_dict, preset, preset_name
     from fosusp_core.yaml_files import load_yaml_file
 
-    if spec.startswith("preset:"):
-        return preset(spec.removeprefix("preset:"))
+    name = preset_name(spec)
+    if name is not None:
+        return preset(name)
     path = Path(spec)
     data = load_yaml_file(path, mapping_of="suspension parameters (ms, mu, kt, k, c, ...)")
     try:

@@ -18,7 +18,7 @@ import fosusp_core.records as R
 import numpy as np
 import pytest
 from fosusp_bringup.bag_suspension import car_from_manifest, suspension_record
-from fosusp_bringup.campaign_model import car_from_spec
+from fosusp_bringup.fileio import load_strut
 from fosusp_core.errors import BagError, FosuspError
 from mcap.exceptions import EndOfFile
 from mcap.records import Chunk
@@ -222,7 +222,7 @@ def record_with_file(path: Path, suspension_file: Path) -> Path:
     fs, t0 = 1000.0, 1_790_000_000_000_000_000
     spec = {"road": {"type": "iso8608", "class": "C", "speed": 15.0, "duration": 12.0, "seed": 5}, "band_limit": 15.0}
     z = run_spec.run_spec_from_dict(spec).profile(fs).z
-    loop = offline_loop.sampled_loop(car_from_spec(str(suspension_file)), z, fs)
+    loop = offline_loop.sampled_loop(load_strut(str(suspension_file)), z, fs)
     channels = {name: loop.readings[:, i] for i, name in enumerate(hil.RIG_OUTPUTS)}
     channels["relative_velocity"] = channels.pop("rel_velocity")
     manifest = R.RunManifest(

@@ -75,8 +75,7 @@ def car_from_manifest(suspension: Mapping[str, Any], *, where: str) -> QuarterCa
     from fosusp_core.quarter_car import from_dict
     from fosusp_core.yaml_files import load_yaml_text
 
-    from fosusp_bringup.campaign_model import car_from_spec
-    from fosusp_bringup.fileio import ConfigError
+    from fosusp_bringup.fileio import ConfigError, load_strut
 
     spec = str(suspension.get("spec") or "")
     text = suspension.get("yaml")
@@ -98,4 +97,4 @@ def car_from_manifest(suspension: Mapping[str, Any], *, where: str) -> QuarterCa
             raise ConfigError(f"{source}: invalid suspension: {' '.join(str(e).split())}") from e
     if not spec:
         raise ConfigError(f"{where}: the manifest names no suspension; give --suspension")
-    return car_from_spec(spec)
+    return load_strut(spec)

@@ -34,6 +34,7 @@ from fosusp_core.actuation import ActuatorLimits, UnsafeProfileError, plan_run
 from fosusp_core.campaign import Campaign, CampaignError, dotted
 from fosusp_core.contract import ACTUATOR_PARAMS, BENCH, RATE_HZ, ParamSpec
 from fosusp_core.errors import FosuspError
+from fosusp_core.quarter_car import preset_name
 from fosusp_core.run_spec import run_spec_from_dict
 from fosusp_core.yaml_files import YamlDocument
 
@@ -69,7 +70,7 @@ def _node_names(campaign: Campaign) -> None:
 
 def _suspensions(campaign: Campaign) -> None:
     for name, spec in campaign.suspensions.items():
-        if spec.startswith("preset:"):
+        if preset_name(spec) is not None:
             continue  # the campaign's loader knows the presets
         try:
             load_suspension(spec)

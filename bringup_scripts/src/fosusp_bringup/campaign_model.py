@@ -27,7 +27,7 @@ if TYPE_CHECKING:
     from fosusp_core.records import RunData
     from numpy.typing import NDArray
 
-__all__ = ["DEFAULT_RAMP_S", "BenchSettings", "BenchSettingsError", "bench_settings", "car_from_spec", "predict"]
+__all__ = ["DEFAULT_RAMP_S", "BenchSettings", "BenchSettingsError", "bench_settings", "predict"]
 
 DEFAULT_RAMP_S = 1.0
 """Ramp-in and ramp-out left out when neither the run spec nor the bench configuration says [s]."""
@@ -121,21 +121,6 @@ def bench_settings(index: Mapping[str, Any]) -> BenchSettings:
     return BenchSettings((ramp[0], ramp[1]), loop)
 
 
-def car_from_spec(spec: str) -> QuarterCar:
-    """The strut of a run: ``preset:NAME`` or the path of a suspension YAML.
-
-    Raises
-    ------
-    FosuspError
-        Unknown preset, or a file that is missing or invalid (one line).
-    """
-    from fosusp_core.quarter_car import preset
-
-    from fosusp_bringup.fileio import load_suspension
-
-    if spec.startswith("preset:"):
-        return preset(spec.removeprefix("preset:"))
-    return load_suspension(spec)
 
 
 def _commands(data: RunData) -> NDArray[np.float64] | None:

@@ -25,6 +25,7 @@ __all__ = [
     "ConfigError",
     "OutputError",
     "load_suspension",
+    "load_strut",
     "read_yaml",
     "atomic_write_text",
     "atomic_directory",
@@ -92,6 +93,33 @@ def load_suspension(path: str | os.PathLike[str]) -> QuarterCar:
         raise ConfigError(_parameter_message(data, doc, e)) from None
     except (FosuspError, TypeError, ValueError) as e:
         raise ConfigError(f"{p}: invalid suspension: {_one_line(str(e))}") from None
+
+
+def load_strut(spec: str, *, base: str | os.PathLike[str] | None = None) -> QuarterCar:
+    """The suspension a spec names: ``preset:NAME`` or the path of a suspension YAML.
+
+    Parameters
+    ----------
+    spec : str
+        ``preset:NAME`` (:func:`fosusp_core.quarter_car.preset`) or a YAML path.
+    base : path-like, optional
+        The folder a relative path is read from (default: the working directory).
+
+    Raises
+    ------
+    ConfigError
+        One line: an unknown preset (with the known ones), or what :func:`load_suspension` says.
+    """
+    from fosusp_core.quarter_car import preset, preset_name
+
+    name = preset_name(spec)
+    if name is not None:
+        try:
+            return preset(name)
+        except FosuspError as e:
+            raise ConfigError(f"suspension {spec}: {e}") from e
+    path = Path(spec)
+    return load_suspension(path if base is None or path.is_absolute() else Path(base) / path)
 
 
 def _parameter_message(data: Mapping[str, Any], doc: YamlDocument, e: ParameterError) -> str:

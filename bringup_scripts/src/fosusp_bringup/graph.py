@@ -71,18 +71,12 @@ _FINAL = {RunState.FINISHED: "finished", RunState.FAULT: "fault", RunState.ESTOP
 
 
 def _plan_emulation(config: GraphConfig, bench: Path) -> EmulationPlan:
-    from fosusp_core.quarter_car import preset
     from fosusp_core.simulate import DEFAULT_BAND, DEFAULT_CELLS
 
     from fosusp_bringup.emulation_gate import plan_emulation
-    from fosusp_bringup.fileio import load_suspension
+    from fosusp_bringup.fileio import load_strut
 
-    spec = config.suspension
-    path = Path(spec)
-    if spec.startswith("preset:"):
-        car = preset(spec.removeprefix("preset:"))
-    else:
-        car = load_suspension(path if path.is_absolute() else project_root() / path)
+    car = load_strut(config.suspension, base=project_root())
     osc = config.data.get("oustaloup", {})
 
     cells = int(osc.get("cells", DEFAULT_CELLS))

@@ -34,6 +34,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from fosusp_core.contract import PORT_TOPIC
 
+from fosusp_bringup.fileio import load_strut
+
 if TYPE_CHECKING:
     from fosusp_core.identify import Identification
 
@@ -131,15 +133,6 @@ def register(sub: Any) -> None:
     p.set_defaults(func=run)
 
 
-def _car(spec: str) -> Any:
-    from fosusp_core.quarter_car import preset
-
-    from fosusp_bringup.fileio import load_suspension
-
-    if spec.startswith("preset:"):
-        return preset(spec.removeprefix("preset:"))
-    return load_suspension(spec)
-
 
 def _read(bag: Path, model: str, discard: tuple[float, float]) -> tuple[Any, dict[str, np.ndarray], float, bool]:
     """A bag's arrays: the needed channels over the window, the rate, and whether the port was measured."""
@@ -199,7 +192,7 @@ def identify_bags(args: argparse.Namespace, progress: Any = None) -> tuple[Ident
         spec = (manifest.suspension.get("spec") if manifest is not None else None) or ""
         if not spec:
             raise _BadInput(f"{args.bags[0]}: the manifest names no suspension; give --suspension")
-    car = _car(str(spec))
+    car = load_strut(str(spec))
     ms = car.ms if args.ms is None else float(args.ms)
     topology = parse_network(args.topology) if args.topology else None
     form = args.form or ("elements" if topology is not None else _own_form(car))

@@ -48,18 +48,9 @@ def warn_spec(cmd: str, spec: str) -> PassivityVerdict | None:
     ConfigError
         One line, if the preset is unknown or the file cannot be read as a suspension.
     """
-    from fosusp_core.quarter_car import preset
+    from fosusp_bringup.fileio import load_strut
 
-    from fosusp_bringup.fileio import ConfigError, load_suspension
-
-    if spec.startswith("preset:"):
-        try:
-            car = preset(spec.removeprefix("preset:"))
-        except FosuspError as e:
-            raise ConfigError(f"suspension {spec}: {e}") from e
-    else:
-        car = load_suspension(spec)
-    return warn_if_not_passive(cmd, car, spec)
+    return warn_if_not_passive(cmd, load_strut(spec), spec)
 
 
 def _extremes(study: Study) -> tuple[tuple[str, ...], np.ndarray]:

@@ -315,7 +315,7 @@ def run(args: argparse.Namespace) -> int:
     from fosusp_core.records import read_run
 
     from fosusp_bringup.bag_suspension import car_from_manifest
-    from fosusp_bringup.campaign_model import car_from_spec
+    from fosusp_bringup.fileio import load_strut
     from fosusp_bringup.network_check import warn_if_not_passive
 
     if args.plot is not None and _plot_folder(args.plot):
@@ -334,7 +334,7 @@ def run(args: argparse.Namespace) -> int:
             if "yaml" in kept:
                 spec += " (kept in the bag)"
         else:
-            car = car_from_spec(str(spec))
+            car = load_strut(str(spec))
         verdict = warn_if_not_passive("validate", car, str(spec))
         out, arrays = validate(data, car, args.discard, coherence=args.coherence)
     except (FosuspError, OSError, ValueError) as e:

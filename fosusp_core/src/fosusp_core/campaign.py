@@ -44,6 +44,7 @@ from typing import Any
 
 from fosusp_core.contract import BENCH, RUN_DIR, SUSPENSION
 from fosusp_core.errors import FosuspError, ParameterError, UnknownKeyError, YamlError
+from fosusp_core.quarter_car import PRESETS, preset_name
 from fosusp_core.run_spec import MAX_SPEED, run_spec_from_dict
 from fosusp_core.yaml_files import YamlDocument, read_yaml_file
 
@@ -75,7 +76,7 @@ _ROAD_KEYS = {
     "iso8608": {"type", "class", "duration", "seed", "method"},
     "bump": {"type", "height", "length", "lead_in", "duration"},
 }
-_PRESETS = ("fo_isd", "integer_isd", "passive")
+_PRESETS = tuple(PRESETS)
 _NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_-]*")
 _SET_BY_CAMPAIGN = (SUSPENSION.name, RUN_DIR.name)
 """Node parameters the campaign sets itself (its suspensions, its folder): not overridable."""
@@ -209,8 +210,9 @@ def _suspension_spec(at: _Where, name: str, value: object, base: Path) -> str:
     here: _KeyPath = ("suspensions", name)
     if not isinstance(value, str) or not value:
         raise at.fail(here, f"suspensions.{name} = {value!r} is not allowed: must be preset:NAME or a YAML path")
-    if value.startswith("preset:"):
-        if value.removeprefix("preset:") not in _PRESETS:
+    named = preset_name(value)
+    if named is not None:
+        if named not in _PRESETS:
             raise at.fail(here, f"unknown suspension {value!r} for {name}: presets are {', '.join(_PRESETS)}")
         return value
     path = _relative_to(base, value)

@@ -47,6 +47,8 @@ __all__ = [
     "passive_reference",
     "PRESETS",
     "preset",
+    "preset_name",
+    "PRESET_PREFIX",
     "from_dict",
     "PAPER_APPROXIMATION",
 ]
@@ -343,6 +345,21 @@ def passive_reference() -> QuarterCar:
 
 
 PRESETS = {"fo_isd": fo_isd, "integer_isd": integer_isd, "passive": passive_reference}
+
+
+PRESET_PREFIX = "preset:"
+"""How a suspension spec names a preset (``preset:fo_isd``); any other spec is a YAML path."""
+
+
+def preset_name(spec: str) -> str | None:
+    """The preset a suspension spec names (``"fo_isd"`` for ``"preset:fo_isd"``), or None for a path.
+
+    Examples
+    --------
+    >>> preset_name("preset:passive"), preset_name("config/suspensions/fo_isd.yaml")
+    ('passive', None)
+    """
+    return spec.removeprefix(PRESET_PREFIX) if spec.startswith(PRESET_PREFIX) else None
 
 
 def preset(name: str) -> QuarterCar:
