@@ -20,6 +20,9 @@ A run is a rosbag2 bag, version 9 (ROS 2 Jazzy and later): a folder ``<run>/`` h
   for re-publishing them (``fosusp replay --publish``).
 - :func:`recover` rebuilds a bag whose writer was killed (no ``metadata.yaml``, no summary)
   and reports what was lost (:class:`RecoveryReport`).
+- :func:`drain_step` decides when a stopped recording has all its messages (the recorder's
+  drain, a streaming element: :class:`DrainConfig`, :class:`DrainState`), and :func:`run_end`
+  gives a recording's outcome from the run controller's final status (:class:`RunEnd`).
 - :func:`load_interfaces` registers the bench's message types from the ``.msg`` files of
   ``ros_ws/src/fosusp_interfaces`` (same RIHS01 hashes as rosidl).
 
@@ -29,6 +32,7 @@ Dependencies beyond numpy/scipy: ``rosbags``, ``mcap``, ``PyYAML``.
 from __future__ import annotations
 
 from fosusp_core.records._cdr import Payloads
+from fosusp_core.records._drain import DrainConfig, DrainDecision, DrainState, drain_start, drain_step
 from fosusp_core.records._interfaces import (
     ACTUATOR_COMMAND,
     CIRCUIT_STATE,
@@ -45,8 +49,10 @@ from fosusp_core.records._manifest import (
     MANIFEST_KEY,
     OUTCOMES,
     RUN_SPEC_KEY,
+    RunEnd,
     RunManifest,
     iso_time,
+    run_end,
     sha256_file,
     software_version,
 )
@@ -107,6 +113,14 @@ __all__ = [
     "software_version",
     "sha256_file",
     "iso_time",
+    # the end of a recording
+    "RunEnd",
+    "run_end",
+    "DrainConfig",
+    "DrainState",
+    "DrainDecision",
+    "drain_start",
+    "drain_step",
     # writing
     "DAQ_TOPIC",
     "COMMAND_TOPIC",

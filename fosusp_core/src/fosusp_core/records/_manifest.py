@@ -22,10 +22,10 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from datetime import UTC, datetime
 from pathlib import Path
-from typing import Any
+from typing import Any, overload
 
 from fosusp_core import __version__
-from fosusp_core.contract import StopCause
+from fosusp_core.contract import RunState, StopCause
 from fosusp_core.errors import BagError, UnknownKeyError, YamlError
 from fosusp_core.yaml_files import dump_yaml, load_yaml_text
 
@@ -37,6 +37,8 @@ __all__ = [
     "FORMAT_VERSION",
     "READS_FORMATS",
     "CAUSES",
+    "RunEnd",
+    "run_end",
     "RunManifest",
     "software_version",
     "sha256_file",
@@ -57,6 +59,81 @@ READS_FORMATS = ("1", "2")
 
 CAUSES = tuple(c.name.lower() for c in StopCause)
 """``RunManifest.cause``: the :class:`~fosusp_core.contract.StopCause` names, in lower case."""
+
+_, _COMPLETED, _STOPPED, _ABORTED, _FAULT, _ESTOP, _, _ = OUTCOMES
+_FINAL_OUTCOMES: dict[int, str] = {RunState.FINISHED: _COMPLETED, RunState.FAULT: _FAULT, RunState.ESTOP: _ESTOP}
+"""The outcome of each state that ends a run (:data:`fosusp_core.contract.FINAL_STATES`)."""
+
+
+@dataclass(frozen=True)
+class RunEnd:
+    """How a recorded run ended: what :meth:`RunManifest.ended` and ``BagWriter.close`` take.
+
+    Attributes
+    ----------
+    outcome : str
+        One of :data:`OUTCOMES`.
+    reason : str
+        Why, for people (empty when completed).
+    cause : StopCause
+        The run controller's stop cause (``NONE`` when the run went to its planned end, and when
+        its end was not seen).
+    """
+
+    outcome: str
+    reason: str = ""
+    cause: StopCause = StopCause.NONE
+
+    def __post_init__(self) -> None:
+        if self.outcome not in OUTCOMES:
+            raise BagError(f"run outcome = {self.outcome!r} is not allowed: must be one of {', '.join(OUTCOMES)}")
+
+
+@overload
+def run_end(state: None, cause: StopCause = ..., *, reason: str = ...) -> RunEnd: ...
+@overload
+def run_end(state: int, cause: StopCause = ..., *, reason: str = ...) -> RunEnd | None: ...
+def run_end(state: int | None, cause: StopCause = StopCause.NONE, *, reason: str = "") -> RunEnd | None:
+    """A recording's outcome from the run controller's final status (``/rig/actuator/status``).
+
+    Parameters
+    ----------
+    state : int or None
+        The status's :class:`~fosusp_core.contract.RunState` code; ``None`` when the recording
+        ends without a final status of its run (it is ``aborted``).
+    cause : StopCause
+        The status's stop cause (``StopCause.received`` of its code).
+    reason : str
+        The status's reason, or with ``state=None`` why the recording ended (the stop's reason).
+
+    Returns
+    -------
+    RunEnd or None
+        ``FINISHED`` is ``completed`` (no reason), or ``stopped`` when the cause is
+        ``STOP_REQUEST``: the run was ended early on request. ``FAULT`` and ``ESTOP`` are
+        ``fault`` and ``estop``. ``None`` for a state that does not end a run, and for a code
+        this version does not know.
+
+    Examples
+    --------
+    >>> run_end(RunState.FINISHED, reason="finished")
+    RunEnd(outcome='completed', reason='', cause=<StopCause.NONE: 0>)
+    >>> run_end(RunState.FINISHED, StopCause.STOP_REQUEST, reason="stop requested").outcome
+    'stopped'
+    >>> run_end(RunState.RUNNING) is None
+    True
+    >>> run_end(None, reason="stopped on request")
+    RunEnd(outcome='aborted', reason='stopped on request', cause=<StopCause.NONE: 0>)
+    """
+    if state is None:
+        return RunEnd(_ABORTED, reason, cause)
+    outcome = _FINAL_OUTCOMES.get(int(state))
+    if outcome is None:
+        return None
+    if outcome == _COMPLETED and cause is StopCause.STOP_REQUEST:
+        outcome = _STOPPED
+    return RunEnd(outcome, "" if outcome == _COMPLETED else reason, cause)
+
 
 _HEX64 = re.compile(r"[0-9a-f]{64}")
 _FIELDS = (
