@@ -24,10 +24,12 @@ Run control (services, reusing the bench's own types):
 - ``/recorder/stop`` (``StopRun``): close the bag once the data topics have been quiet for
   ``drain_quiet`` (every message in flight is in; a message dropped in transport is resent within
   the writers' heartbeat period, :data:`fosusp_core.contract.WRITER_HEARTBEAT_S`, set by
-  ``bench_nodes/fastdds_profiles.xml``) or after ``drain_timeout``. The outcome comes
-  from the run's final state on ``/rig/actuator/status`` (finished -> completed, or stopped on
-  request, fault, estop); without one it is ``aborted`` with the stop reason. ``metadata.yaml``
-  appears when the bag is closed, and ``<bag>/recorder.json`` then holds the message counts.
+  ``bench_nodes/fastdds_profiles.xml``) or after ``drain_timeout``: a tick every 0.05 s takes the
+  queued messages and asks :func:`fosusp_core.records.drain_step`. The outcome comes
+  from the run's final state on ``/rig/actuator/status`` (:func:`fosusp_core.records.run_end`:
+  finished -> completed, or stopped on request, fault, estop); without one it is ``aborted``
+  with the stop reason. ``metadata.yaml`` appears when the bag is closed, and
+  ``<bag>/recorder.json`` then holds the message counts.
 """
 
 from __future__ import annotations
@@ -56,9 +58,15 @@ from fosusp_core.records import (
     RIG_TOPICS,
     STATUS_QOS,
     BagWriter,
+    DrainConfig,
+    DrainState,
+    RunEnd,
     RunManifest,
     TopicSpec,
+    drain_start,
+    drain_step,
     load_interfaces,
+    run_end,
 )
 from fosusp_core.yaml_files import load_yaml_text
 from fosusp_interfaces.msg import RigStatus
@@ -85,11 +93,8 @@ KNOWN_TOPICS: dict[str, str] = {
 REQUIRED_TOPICS = RECORDER_REQUIRED_TOPICS
 """The bench loop's data topics: the recorder starts no run before it has matched each."""
 _SLOW = {RIG_STATUS_TOPIC: 10.0, ACTUATOR_STATUS: 10.0, DIAGNOSTICS_TOPIC: 5.0}  # expected rates [Hz]
-_OUTCOME = {
-    RigStatus.STATE_FINISHED: "completed",
-    RigStatus.STATE_FAULT: "fault",
-    RigStatus.STATE_ESTOP: "estop",
-}
+DRAIN_PERIOD_S = 0.05
+"""How often a stopped recording takes its queued messages and asks whether the drain is over."""
 
 
 def _qos_for(name: str, offered: Any = None) -> QoSProfile:
@@ -125,11 +130,8 @@ class _Recording:
     writer: BagWriter
     since_ns: int  # the manifest's start: a polled message received earlier is not this run's
     stop_reason: str = ""
-    stopping_since: float = 0.0
-    last_data: float = field(default_factory=time.monotonic)
-    final: tuple[str, str, StopCause] | None = None  # outcome, reason, cause from /rig/actuator/status
-    quiet_ticks: int = 0
-    seen_at_tick: int = -1
+    drain: DrainState | None = None  # from the stop on
+    final: RunEnd | None = None  # from the run's final /rig/actuator/status
     last_log: dict[str, int] = field(default_factory=dict)  # per polled topic, its last log time [ns]
 
 
@@ -148,7 +150,7 @@ class RecorderNode(BenchNode):
         self.last_bag = ""
         self.create_service(StartRun, RECORDER_START_SERVICE, self.on_start)
         self.create_service(StopRun, RECORDER_STOP_SERVICE, self.on_stop)
-        self.create_timer(0.05, self.drain)
+        self.create_timer(DRAIN_PERIOD_S, self.drain)
         self._discovery: Any = None
         self._poll_timer: Any = None
         self._run_status: Any = None
@@ -160,7 +162,9 @@ class RecorderNode(BenchNode):
         folder = p.s("bag_dir")
         self.bag_dir = Path(folder) if folder else self.run_dir / "bags"
         self.max_loss = p.f("max_loss_s")
-        self.drain_quiet, self.drain_timeout = p.f("drain_quiet"), p.f("drain_timeout")
+        self.drain_rule = DrainConfig(
+            quiet=p.f("drain_quiet"), timeout=p.f("drain_timeout"), status_topics=frozenset(_SLOW)
+        )
         for name, msgtype in KNOWN_TOPICS.items():
             self._subscribe(name, msgtype)
         self._run_status = self.create_subscription(RigStatus, ACTUATOR_STATUS, self.on_run_status, STATUS)
@@ -169,7 +173,7 @@ class RecorderNode(BenchNode):
 
     def cleanup(self) -> None:
         try:
-            self._close("aborted", "recorder cleaned up during the recording", StopCause.NONE)
+            self._close(run_end(None, reason="recorder cleaned up during the recording"))
         finally:  # a bag that failed to close still leaves nothing subscribed
             for sub in self.subs.values():
                 if isinstance(sub, PolledSubscription):
@@ -186,7 +190,7 @@ class RecorderNode(BenchNode):
             self._discovery = self._poll_timer = None
 
     def finish(self) -> None:
-        self._close("aborted", "recorder stopped during the recording", StopCause.NONE)
+        self._close(run_end(None, reason="recorder stopped during the recording"))
         super().finish()
 
     def diagnostic_values(self) -> Mapping[str, str]:
@@ -270,18 +274,15 @@ class RecorderNode(BenchNode):
         if topic not in r.writer.topics:
             r.writer.add_topic(_spec(topic, self.types[topic]))
         r.writer.write(topic, log_time_ns, data)
-        if topic not in _SLOW:
-            r.last_data = time.monotonic()
 
     def on_run_status(self, msg: RigStatus) -> None:
         r = self.recording
-        if r is None or msg.run_id != r.run_id or int(msg.state) not in _OUTCOME:
+        if r is None or msg.run_id != r.run_id:
             return
-        outcome = _OUTCOME[int(msg.state)]
         cause = StopCause.received(int(msg.cause), StopCause.NONE)
-        if outcome == "completed" and cause is StopCause.STOP_REQUEST:
-            outcome = "stopped"
-        r.final = (outcome, "" if outcome == "completed" else str(msg.reason), cause)
+        end = run_end(int(msg.state), cause, reason=str(msg.reason))
+        if end is not None:
+            r.final = end
 
     def unmatched(self) -> list[str]:
         """Topics whose first messages a run started now would lose.
@@ -353,42 +354,32 @@ class RecorderNode(BenchNode):
         if r is None:
             resp.accepted, resp.message = False, "no recording in progress"
             return resp
-        if not r.stopping_since:
+        if r.drain is None:
             r.stop_reason = req.reason or "stopped on request"
-            r.stopping_since = time.monotonic()
+            r.drain = drain_start(self.drain_rule, now=time.monotonic(), counts=r.writer.counts)
         resp.accepted, resp.message = True, str(r.writer.path)
         return resp
 
     def drain(self) -> None:
         r = self.recording
-        if r is None or not r.stopping_since:
+        if r is None or r.drain is None:
             return
         self.poll()
-        now = time.monotonic()
-        # After a stall of this process the timer can run before the backlog of messages that
-        # arrived meanwhile: one quiet-looking tick proves nothing. Quiet means two ticks in a
-        # row with no message taken between them, the last one drain_quiet ago. Only the data
-        # topics count: the status topics and /diagnostics never go quiet (/rig/status comes every
-        # 0.1 s, two ticks), so counting them made every stop wait the whole drain_timeout.
-        seen = sum(n for topic, n in r.writer.counts.items() if topic not in _SLOW)
-        still = seen == r.seen_at_tick
-        r.seen_at_tick = seen
-        quiet = still and now - max(r.last_data, r.stopping_since) >= self.drain_quiet
-        r.quiet_ticks = r.quiet_ticks + 1 if quiet else 0
-        if r.quiet_ticks >= 2 or now - r.stopping_since >= self.drain_timeout:
-            outcome, reason, cause = r.final if r.final is not None else ("aborted", r.stop_reason, StopCause.NONE)
-            self._close(outcome, reason, cause)
+        decision, r.drain = drain_step(self.drain_rule, r.drain, now=time.monotonic(), counts=r.writer.counts)
+        if decision.close:
+            self._close(r.final or run_end(None, reason=r.stop_reason), why=decision.value)
 
-    def _close(self, outcome: str, reason: str, cause: StopCause) -> None:
+    def _close(self, end: RunEnd, *, why: str = "") -> None:
         r = self.recording
         if r is None:
             return
         self.recording = None
-        path = r.writer.close(outcome, reason=reason, cause=cause)
+        path = r.writer.close(end.outcome, reason=end.reason, cause=end.cause)
         self.last_bag = str(path)
-        summary = {"run_id": r.run_id, "outcome": outcome, "reason": reason, "cause": r.writer.manifest.cause}
+        summary = {"run_id": r.run_id, "outcome": end.outcome, "reason": end.reason, "cause": r.writer.manifest.cause}
         write_json(path / "recorder.json", {**summary, "counts": dict(r.writer.counts)})
-        self.get_logger().info(f"closed {path}: {outcome} {dict(r.writer.counts)}")
+        drained = f" (drain: {why})" if why else ""
+        self.get_logger().info(f"closed {path}: {end.outcome}{drained} {dict(r.writer.counts)}")
 
 
 def main(argv: list[str] | None = None) -> int:

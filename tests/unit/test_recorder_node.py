@@ -11,6 +11,7 @@ from bench_nodes.polled import PolledSubscription
 from bench_nodes.qos import SENSOR
 from bench_nodes.recorder_node import ACTUATOR_STATUS, REQUIRED_TOPICS, RecorderNode
 from fosusp_core.contract import PORT_TOPIC, Refusal
+from fosusp_core.records import run_end
 from fosusp_interfaces.msg import PortSamples
 from fosusp_interfaces.srv import StartRun
 from rclpy.lifecycle import TransitionCallbackReturn
@@ -65,4 +66,4 @@ def test_a_start_subscribes_to_a_rig_topic_the_discovery_timer_has_not_found_yet
         assert first.code == int(Refusal.NOT_READY) and PORT_TOPIC in first.message
         assert ros.spin_until(lambda: recorder.on_start(req, StartRun.Response()).accepted)
     assert recorder.recording is not None and PORT_TOPIC in recorder.recording.writer.topics
-    recorder._close("aborted", "test over")
+    recorder._close(run_end(None, reason="test over"))
