@@ -14,7 +14,7 @@ from pathlib import Path
 
 import yaml
 from cli_inprocess import run_fosusp  # tests/cli_inprocess.py
-from fosusp_core.records import read_run, run_summaries
+from fosusp_core.records import read_run, run_summaries, sha256_file
 
 ROOT = Path(__file__).resolve().parents[2]
 _LIMIT_S = 120
@@ -133,7 +133,8 @@ def test_up_runs_a_spec_reports_it_and_leaves_nothing_behind(ros_env: dict[str, 
             "--run-dir", runs, env=_env(ros_env))  # fmt: skip
     out, err = p.communicate(timeout=90)
     assert p.returncode == 0, err
-    assert "run cli: finished" in out
+    assert "run cli: finished in " in out  # no "(finished)" repeated as its reason
+    assert f"fosusp up: node logs in {runs / 'runs' / '.logs'}" in err
     assert "sequence gaps: 0 (" in out and "RMS: body_acc" in out
     bag = runs / "bags" / "cli"
     assert f"record: {bag}" in out
@@ -142,8 +143,13 @@ def test_up_runs_a_spec_reports_it_and_leaves_nothing_behind(ros_env: dict[str, 
     assert err.strip().splitlines()[-1] == "fosusp up: all nodes stopped, no shared memory left"
     assert all(_gone(pid) for pid in _pids(err).values())
     # The run's one record is its bag: every node's summary is in it, and no node wrote a file.
-    summary = run_summaries(read_run(bag))["sim_rig"]
+    data = read_run(bag)
+    summary = run_summaries(data)["sim_rig"]
     assert summary["samples"] == 3000 and summary["outcome"] == "finished"
+    # The bag says what was played, on which bench: the spec's speed and seed, the config's hash.
+    manifest = data.manifest
+    assert manifest is not None and manifest.speed == 20.0 and manifest.road_seed == 4
+    assert manifest.bench_config_sha256 == sha256_file(_config(tmp_path))
     assert not [f for f in runs.rglob("*") if f.is_file() and bag not in f.parents and ".logs" not in f.parts]
     # The project's own readers take it as it is.
     read: dict[str, str] = {}

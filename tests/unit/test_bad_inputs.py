@@ -89,6 +89,7 @@ INPUTS: dict[str, str | bytes] = {
     "run_dup.yaml": _RUN + "road: {type: iso8608}\n",
     "run_speed.yaml": _RUN.replace("speed: 20.0", "speed: 1.0e300"),
     "run_unknown.yaml": _RUN + "colour: red\n",
+    "run_ok.yaml": _RUN,
     "bench_dup.yaml": "mode: lockstep\nmode: realtime\n",
     "bench_unknown.yaml": "colour: red\n",
     "bench_rate.yaml": "mode: lockstep\nrate_hz: 1.0e+300\n",
@@ -107,6 +108,7 @@ INPUTS: dict[str, str | bytes] = {
     "net_order.yaml": "series: [{C: 0.08, order: 2.5}]\n",
     "net_unknown.yaml": "series: [{Q: 1.0}]\n",
     "full/other.txt": "someone else's file\n",
+    "held/bags/s1/metadata.yaml": "a run recorded before\n",
 }
 
 # argv (after `fosusp`; {bag} is a recorded run, {cfg} the repository's config/), exit, stderr text
@@ -423,6 +425,8 @@ CASES: list[tuple[str, int, str]] = [
     ("up --sim --run run_speed.yaml", 2, "run_speed.yaml"),
     ("up --sim --run run_unknown.yaml", 2, "unknown key 'colour' in run spec"),
     ("up --sim --run-dir file.txt/x", 2, "--run-dir file.txt/x: file.txt is a file"),
+    ("up --sim --run run_ok.yaml --run-id ../evil", 2, "--run-id: run id '../evil' must be a plain name"),
+    ("up --sim --run run_ok.yaml --run-dir held --run-id s1", 2, "--run-id s1: held/bags/s1 holds a run already"),
     ("up --sim --emulate", 2, "--emulate is for the lab's graph (--hw)"),
     ("up --sim --bench {cfg}/bench_cdaq9188.yaml", 2, "it goes with --hw, not --sim"),
     ("up --hw --mode realtime", 2, "--mode realtime is the simulated rig's pacing"),
@@ -450,7 +454,7 @@ def _no_graph(*_: object) -> None:
 def _inputs(folder: Path) -> None:
     for name, content in INPUTS.items():
         path = folder / name
-        path.parent.mkdir(exist_ok=True)
+        path.parent.mkdir(parents=True, exist_ok=True)
         if isinstance(content, bytes):
             path.write_bytes(content)
         else:

@@ -21,11 +21,11 @@ import time
 from pathlib import Path
 from typing import Any
 
-from fosusp_core.contract import SUSPENSION, StopCause
+from fosusp_core.contract import SUSPENSION, StopCause, run_id_problem
 from fosusp_core.errors import FosuspError
 from fosusp_core.metrics import rms
 from fosusp_core.quarter_car import INDICES, UNITS
-from fosusp_core.run_spec import run_spec_from_dict
+from fosusp_core.run_spec import run_spec_from_dict, run_spec_from_yaml
 from fosusp_core.yaml_files import dump_yaml
 
 from fosusp_bringup import project_root
@@ -127,7 +127,8 @@ def _spec_text(path: Path) -> str:
 def _report(record: RunRecord) -> None:
     result = record.result
     cause = "" if record.cause is StopCause.NONE else f" [{record.cause.name.lower()}]"
-    print(f"run {record.run_id}: {record.outcome}{cause} ({record.reason}) in {record.wall_time:.1f} s wall")
+    why = f" ({record.reason})" if record.reason and record.reason != record.outcome else ""
+    print(f"run {record.run_id}: {record.outcome}{cause}{why} in {record.wall_time:.1f} s wall")
     rig = result.summaries.get("sim_rig", {})
     if rig:
         factor = rig.get("realtime_factor") or math.nan
@@ -155,7 +156,7 @@ def _print_scheduling(graph: Graph) -> None:
         print(f"fosusp up: warning: {line}", file=sys.stderr, flush=True)
 
 
-def _play(session: BenchSession, spec: str, run_id: str | None, stop: threading.Event) -> int:
+def _play(session: BenchSession, spec: str, run_id: str | None, manifest: dict[str, Any], stop: threading.Event) -> int:
     """Play one run spec, a status line a second; Ctrl-C brings the actuator to rest first."""
     shown = {"next": time.monotonic(), "estop": False}
 
@@ -169,14 +170,53 @@ def _play(session: BenchSession, spec: str, run_id: str | None, stop: threading.
             print(f"fosusp up: interrupted: e-stop, at rest within {rest:.3f} s", file=sys.stderr, flush=True)
 
     try:
-        record = session.run(spec, run_id=run_id, on_progress=progress)
+        record = session.run(spec, run_id=run_id, manifest=manifest, on_progress=progress)
     except RunRefused as e:
         print(f"run refused ({e.code.name}): {e}")
+        return EXIT_FAILED
+    except GraphError as e:
+        print(f"fosusp up: the run failed: {' '.join(str(e).split())}", file=sys.stderr)
         return EXIT_FAILED
     _report(record)
     if stop.is_set():
         return EXIT_INTERRUPTED
     return EXIT_FAILED if record.failed else 0
+
+
+def _check_run_id(run_id: str | None, out: Path) -> None:
+    """Refuse a ``--run-id`` that cannot name a new bag, before anything starts.
+
+    Raises
+    ------
+    OutputError
+        One line: the id is not a plain name, or ``out`` holds a run of that id already.
+    """
+    if run_id is None:
+        return
+    problem = run_id_problem(run_id)
+    if problem is not None:
+        raise OutputError(f"--run-id: {problem}")
+    bag = out / "bags" / run_id
+    if bag.exists():
+        raise OutputError(f"--run-id {run_id}: {bag} holds a run already: choose another id or --run-dir")
+
+
+def _manifest(spec: str | None, config: GraphConfig) -> dict[str, Any]:
+    """What the bag's manifest says of a ``--run`` (speed, road seed, the bench YAML's hash)."""
+    from fosusp_core.records import sha256_file
+
+    if spec is None:
+        return {}
+    road = run_spec_from_yaml(spec).road
+    out: dict[str, Any] = {}
+    if isinstance(road.get("speed"), (int, float)):
+        out["speed"] = float(road["speed"])
+    if isinstance(road.get("seed"), int):
+        out["road_seed"] = int(road["seed"])
+    source = Path(config.source)
+    if source.is_file():
+        out["bench_config_sha256"] = sha256_file(source)
+    return out
 
 
 def _hardware_preflight(bench: Path) -> int | None:
@@ -260,10 +300,13 @@ def run(args: argparse.Namespace) -> int:
         # Emulation is checked before any hardware is touched: the refusal needs no driver.
         out = args.run_dir if args.run_dir is not None else config.run_dir()
         check_creatable(out, option="--run-dir")
+        _check_run_id(args.run_id, out)
+        manifest = _manifest(spec, config)
         session = BenchSession(config, out=out, bench=bench, emulate=args.emulate)
     except (ConfigError, OutputError, GraphError) as e:
         print(f"fosusp up: {e}", file=sys.stderr)
         return EXIT_BAD_INPUT
+    print(f"fosusp up: node logs in {session.graph.log_dir}", file=sys.stderr, flush=True)
     if bench is not None:
         code = _hardware_preflight(bench)
         if code is not None:
@@ -289,7 +332,7 @@ def run(args: argparse.Namespace) -> int:
         print(f"fosusp up: graph up in {time.perf_counter() - t0:.1f} s (pids: {pids})", file=sys.stderr, flush=True)
         _print_scheduling(graph)
         if spec is not None:
-            return _play(session, spec, args.run_id, stop)
+            return _play(session, spec, args.run_id, manifest, stop)
         return _serve(graph, stop)
     finally:
         forced = session.close()
