@@ -43,6 +43,9 @@ def test_campaign_records_runs_keeps_going_and_resumes(ros_env: dict[str, str], 
     assert ok["status"] == "completed" and ok["outcome"] == "finished" and ok["cause"] == "none"
     assert bad["status"] == "failed" and bad["outcome"] == "refused" and bad["cause"] == "none"
     assert "velocity" in bad["reason"]
+    # --quiet hides the bars, not why a run failed.
+    failed_lines = [ln for ln in proc.stderr.splitlines() if ln.startswith("run passive_v400_r0 failed: ")]
+    assert len(failed_lines) == 1 and "velocity" in failed_lines[0], proc.stderr
     run = read_run(out / ok["bag"])
     assert run.manifest is not None and run.manifest.outcome == "completed" and run.manifest.cause == "none"
     assert run.manifest.speed == 20.0 and run.manifest.road_seed == 2

@@ -171,6 +171,32 @@ def test_a_road_shorter_than_its_ramps(home: Home, capsys: pytest.CaptureFixture
     assert "ramps (in, out) = (1.0, 1.0) is not allowed: must be >= 0 s and together <= 1.5 s" in msg
 
 
+def test_a_band_limit_above_the_bench_nyquist_frequency(home: Home, capsys: pytest.CaptureFixture[str]) -> None:
+    """The campaign file cannot know the bench's rate: the plan at 1000 Hz refuses 5000 Hz, naming band_limit."""
+    path = home.write(**{"band_limit: 15.0": "band_limit: 5000.0"})
+    assert _refused(home, capsys) == (
+        f"{path}:{home.line('band_limit:')}: band_limit = 5000.0 is not allowed: "
+        "must be in (0, 500) Hz (below Nyquist) at the bench's 1000 Hz"
+    )
+
+
+def test_an_out_folder_the_system_will_not_create(
+    home: Home, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """A folder the checks cannot foresee failing (a read-only or special file system, e.g. /sys):
+    one line naming --out and the system's reason, exit 2."""
+    home.write()
+    real_mkdir = Path.mkdir
+
+    def refuse(self: Path, *args: Any, **kwargs: Any) -> None:
+        if self == home.out:
+            raise PermissionError(1, "Operation not permitted", str(self))
+        real_mkdir(self, *args, **kwargs)
+
+    monkeypatch.setattr(Path, "mkdir", refuse)
+    assert _refused(home, capsys) == f"--out {home.out}: cannot create the folder: Operation not permitted"
+
+
 def test_a_negative_mass_in_the_second_suspension(home: Home, capsys: pytest.CaptureFixture[str]) -> None:
     """Refused before the first suspension's runs, naming the suspension file's line and the campaign's."""
     sus = home.root / "sus" / "integer_isd.yaml"

@@ -33,7 +33,7 @@ from typing import Any
 from fosusp_core.actuation import ActuatorLimits, UnsafeProfileError, plan_run
 from fosusp_core.campaign import Campaign, CampaignError, dotted
 from fosusp_core.contract import ACTUATOR_PARAMS, BENCH, RATE_HZ, ParamSpec
-from fosusp_core.errors import FosuspError
+from fosusp_core.errors import FosuspError, ParameterError
 from fosusp_core.quarter_car import preset_name
 from fosusp_core.run_spec import run_spec_from_dict
 from fosusp_core.yaml_files import YamlDocument
@@ -127,6 +127,11 @@ def _plans(campaign: Campaign, params: Mapping[str, Any], limits: Any) -> None:
         except UnsafeProfileError:
             continue  # the actuator refuses this run when it comes: a failed run, with why
         except (FosuspError, ValueError) as e:
+            if isinstance(e, ParameterError) and e.name.startswith("band limit") and campaign.band_limit is not None:
+                # Below the Nyquist frequency of the bench's rate, which the campaign file cannot know.
+                at = ("band_limit",)
+                problem = f"band_limit = {e.value!r} is not allowed: must be {e.allowed} at the bench's {fs:g} Hz"
+                raise CampaignError(f"{campaign.where(at)}: {problem}") from e
             # What the plan refuses here follows from the road's length (ramps, samples, the whole bump).
             path = (*campaign.road_path(run.road), "duration")
             duration = run.spec["road"]["duration"]

@@ -45,11 +45,37 @@ INDEX = "campaign.json"
 _FORMAT = "{desc}: {percentage:3.0f}%|{bar}| {n:.1f}/{total:.1f} s bench time [{elapsed}<{remaining}]"
 
 
+_RUN_DESCRIPTION = """\
+Run a campaign (suspensions x roads x speeds x repetitions) on the simulated bench: one graph,
+every run through the actuator's limit checks, ramps and watchdog, each recorded to a rosbag2
+MCAP bag. Every input is checked before anything starts.
+
+writes (DIR: --out, default out/campaigns/<name>):
+  DIR/campaign.json       each run's status (completed, failed with the reason, stopped),
+                          outcome, cause, bag and manifest; rewritten atomically after every run
+  DIR/bags/<run_id>/      each run's bag (open it with fosusp bag info, Foxglove, ros2 bag)
+  DIR/report/report.html  the report (model beside measurement, Table-8 style), unless --no-report
+
+shows a progress bar for the campaign and one for the run in progress [s of bench time], and
+why a run failed (with --quiet too).
+
+Ctrl-C ramps the run in progress to rest and starts no further run; --resume continues.
+
+exit codes: 0 every run completed, 1 a run failed, 2 bad input (one line, nothing written),
+130 stopped by the operator
+"""
+
+
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser("campaign", help="run a bench campaign (suspensions x road x speeds x repetitions)")
     actions = p.add_subparsers(dest="action", metavar="ACTION")
     actions.required = True
-    r = actions.add_parser("run", help="run every run of a campaign YAML through the graph and record it")
+    r = actions.add_parser(
+        "run",
+        help="run every run of a campaign YAML through the graph and record it",
+        description=_RUN_DESCRIPTION,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
     r.add_argument(
         "campaign", type=Path, metavar="CAMPAIGN.yaml", help="the campaign; its relative paths are read from its folder"
     )
@@ -158,7 +184,10 @@ def run_campaign(args: argparse.Namespace) -> int:
                 import shutil
 
                 shutil.rmtree(folder)
-    out.mkdir(parents=True, exist_ok=True)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        return _fail(f"--out {out}: cannot create the folder: {e.strerror or e}")
     _write_index(index_path, index)
     bench_sha = sha256_file(cfg_path)
     try:
@@ -173,6 +202,8 @@ def run_campaign(args: argparse.Namespace) -> int:
     )
     if stopped:
         print(f"fosusp campaign: stopped by the operator after run {stopped}: --resume continues it", file=sys.stderr)
+    if not done and failed:
+        print(f"fosusp campaign: no run completed, so no report: why each failed is above and in {index_path}")
     report_failed = False if args.no_report or not done else _write_report(out)
     if stopped:
         return 130
@@ -285,8 +316,8 @@ def _run_all(
                 return failed + (status == "failed"), run.run_id
             if status == "failed":
                 failed += 1
-                if not args.quiet:
-                    tqdm.write(f"run {run.run_id} failed: {result_reason}")
+                # Said with --quiet too: it hides the bars, never why a run failed.
+                tqdm.write(f"run {run.run_id} failed: {' '.join(result_reason.split())}", file=sys.stderr)
                 if campaign.on_failure == "stop":
                     break
     bar.close()

@@ -288,8 +288,11 @@ class Graph:
         """Make the folders and put this process's own ROS participant into the graph's domain."""
         self.started_at = time.monotonic()
         self._steal_at_start = steal_s()
-        self.run_dir.mkdir(parents=True, exist_ok=True)
-        self.log_dir.mkdir(parents=True, exist_ok=True)
+        for folder in (self.run_dir, self.log_dir):
+            try:
+                folder.mkdir(parents=True, exist_ok=True)
+            except OSError as e:
+                raise GraphError(f"cannot create the folder {folder}: {e.strerror or e}") from e
         # The launcher's own participant must discover like the nodes: same range, same domain.
         os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = self.env["ROS_AUTOMATIC_DISCOVERY_RANGE"]
         for key in ("ROS_LOG_DIR", "HOME"):
