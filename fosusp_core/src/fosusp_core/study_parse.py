@@ -68,6 +68,7 @@ from fosusp_core.study import (
 )
 
 __all__ = [
+    "MAX_POINTS",
     "study_from_dict",
     "load_study",
 ]
@@ -279,6 +280,7 @@ def study_from_dict(
     samples = _int("samples", d["samples"], 1) if "samples" in d else 0
     if randoms and samples == 0:
         raise ParameterError("samples", None, "given (>= 1): the study has random parameters")
+    _check_size(params, samples if randoms else 0)
     seed = _int("seed", d.get("seed", 0), 0)
     chunk = _int("chunk_size", d["chunk_size"], 1) if d.get("chunk_size") is not None else None
     name = str(d.get("name", source.stem if source is not None else "study"))
@@ -299,6 +301,23 @@ def study_from_dict(
     )
     _check_parameter_values(study, params, purpose)
     return study
+
+
+MAX_POINTS = 1_000_000
+"""Most points a sweep may have: about 10 to 15 min at the 1,100-2,200 points/s two cores give
+(docs/PERFORMANCE.md). A larger one is refused before its grid is built (the points and their
+keys alone would take gigabytes): split it, or coarsen the grid."""
+
+
+def _check_size(params: Sequence[Any], samples: int) -> None:
+    """Refuse a study of more than :data:`MAX_POINTS` points, from the axis lengths alone."""
+    sizes = [(p.name, p.num if isinstance(p, Grid) else len(p.values)) for p in params if isinstance(p, (Grid, Values))]
+    if samples:
+        sizes.append(("samples", samples))
+    n = math.prod(k for _, k in sizes)
+    if n > MAX_POINTS:
+        shape = " x ".join(f"{k:,} ({name})" for name, k in sizes)
+        raise ParameterError("points", n, f"<= {MAX_POINTS:,}; this study has {shape}: split it or coarsen it")
 
 
 def _base_car(d: Mapping[str, Any], base_dir: Path | None) -> tuple[Mapping[str, Any], QuarterCar]:
