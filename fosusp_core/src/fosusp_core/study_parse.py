@@ -311,7 +311,9 @@ keys alone would take gigabytes): split it, or coarsen the grid."""
 
 def _check_size(params: Sequence[Any], samples: int) -> None:
     """Refuse a study of more than :data:`MAX_POINTS` points, from the axis lengths alone."""
-    sizes = [(p.name, p.num if isinstance(p, Grid) else len(p.values)) for p in params if isinstance(p, (Grid, Values))]
+    sizes = [
+        (p.name, p.num if isinstance(p, Grid) else len(p.values_)) for p in params if isinstance(p, (Grid, Values))
+    ]
     if samples:
         sizes.append(("samples", samples))
     n = math.prod(k for _, k in sizes)
