@@ -41,11 +41,13 @@ channel couplings, delays and clocks) adds that as ``hardware``. Outside a run o
 ``IDLE_KEEP_S`` of samples is counted. A run's counts are its own: the simulated rig numbers its
 samples from 0 in each run (a record that starts later lost its head), the cDAQ numbers on across
 runs (``numbers_per_run`` false: the run's record starts with the first block after its start,
-and ends with the samples it commanded).
+and ends with the samples it commanded). The record is a :mod:`fosusp_core.run_tally`: the node
+hands it the blocks, the run and rig statuses and the time, and publishes the tallies it settles.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import sys
 import time
 from typing import TYPE_CHECKING, Any
@@ -83,6 +85,7 @@ from bench_nodes.runtime import (
     BenchNode,
     run_node,
 )
+from fosusp_core import run_tally
 
 if TYPE_CHECKING:
     from collections.abc import Mapping
@@ -124,6 +127,13 @@ def port_msg_from_block(block: SampleBlock, frame_id: str = "rig") -> PortSample
     return msg
 
 
+def _tally_config(*, numbers_per_run: bool) -> run_tally.TallyConfig:
+    """The run record's settings: it waits ``FLUSH_WAIT_S`` and keeps ``IDLE_KEEP_S`` outside a run."""
+    return run_tally.TallyConfig(
+        numbers_per_run=numbers_per_run, quiet=FLUSH_WAIT_S, rig_wait=FLUSH_WAIT_S, idle_keep=IDLE_KEEP_S
+    )
+
+
 class DaqNode(BenchNode):
     """The acquisition node (see the module notes)."""
 
@@ -147,17 +157,11 @@ class DaqNode(BenchNode):
         self._status = (RigStatus.STATE_IDLE, "unconfigured")
         self.create_subscription(RigStatus, RUN_STATUS_TOPIC, self.on_run_status, STATUS)
         self.create_subscription(RigStatus, RIG_STATUS_TOPIC, self.on_rig_status, STATUS)
-        self._rig_final: dict[str, int] = {}  # run id -> samples the rig says it produced
+        self._tally_cfg = _tally_config(numbers_per_run=True)  # the backend's, kept past its cleanup
+        self._tally = run_tally.tally_start(self._tally_cfg)
+        self._blocks: list[SampleBlock] = []  # the blocks the run's record counts
         self.create_timer(0.05, self.flush)
-        self._blocks: list[SampleBlock] = []
-        self._run_id = ""
-        self._pending: tuple[str, int, str] | None = None  # run id, expected samples, reason
-        self._pending_since = 0.0
-        self._have = 0
-        self._gaps_before = (0, 0)  # the sample counters' gaps and missed samples at the run's start
-        self._numbers_per_run = True  # the backend's, kept past its cleanup
         self._last_block = 0.0
-        self._first_wall = 0.0
         self.publish_status(RigStatus.STATE_IDLE, "unconfigured")
 
     def configure(self) -> None:
@@ -175,6 +179,7 @@ class DaqNode(BenchNode):
                 self.get_logger().warning(f"while releasing after the failed configure: {e}")
             raise
         self.backend = backend
+        self._tally_cfg = _tally_config(numbers_per_run=bool(backend.numbers_per_run))
         self.diag.hardware_id = backend.name
         if backend.publishes:
             self.pub = self.create_publisher(DaqSamples, SAMPLES_TOPIC, SENSOR)
@@ -300,113 +305,97 @@ class DaqNode(BenchNode):
     # ------------------------------------------------------------------ acquisition
     def on_block(self, block: SampleBlock) -> None:
         if block.seq == 0:  # a new run (or a new acquisition): sequence numbers restart
-            self._blocks = []
-            self._have = 0
             self.samples.reset()
-            self._gaps_before = (0, 0)
-            self._first_wall = time.time()
         if self.pub is not None:
             self.pub.publish(msg_from_block(block))
             port = port_msg_from_block(block) if self.port_pub is not None else None
             if port is not None:
                 self.port_pub.publish(port)
         self.samples.seen(block.seq, len(block))
-        self._blocks.append(block)
-        self._have += len(block)
         self._last_block = time.monotonic()
-        if not self._run_id and self._pending is None:
-            self._trim(block)
-
-    def _trim(self, newest: SampleBlock) -> None:
-        """Outside a run keep the newest ``IDLE_KEEP_S`` of samples (see :data:`IDLE_KEEP_S`)."""
-        keep_from = newest.seq + len(newest) - int(IDLE_KEEP_S / max(newest.sample_period, 1e-9))
-        k = 0
-        while k < len(self._blocks) - 1 and self._blocks[k].seq + len(self._blocks[k]) <= keep_from:
-            self._have -= len(self._blocks[k])
-            k += 1
-        if k:
-            del self._blocks[:k]
+        self._blocks.append(block)
+        self._write(
+            run_tally.tally_block(
+                self._tally_cfg,
+                self._tally,
+                seq=block.seq,
+                size=len(block),
+                period=block.sample_period,
+                now=self._last_block,
+            )
+        )
 
     # ------------------------------------------------------------------ the run record
+    @property
+    def _run_id(self) -> str:
+        """The run whose record is kept, from its RUNNING status until its record is written."""
+        return self._tally.run_id
+
+    @_run_id.setter
+    def _run_id(self, run_id: str) -> None:  # a run under way, as its RUNNING status would mark it
+        self._tally = dataclasses.replace(self._tally, run_id=run_id)
+
+    @property
+    def _have(self) -> int:
+        """Samples the run's record holds."""
+        return self._tally.samples
+
     def on_run_status(self, msg: RigStatus) -> None:
         if msg.state == RigStatus.STATE_RUNNING:
-            if msg.run_id != self._run_id:
-                self._begin_run(msg.run_id)
-        elif msg.state in FINAL_STATES and msg.run_id and msg.run_id == self._run_id and self._pending is None:
+            self._write(run_tally.tally_begin(self._tally_cfg, self._tally, run_id=str(msg.run_id)))
+        elif msg.state in FINAL_STATES:
             # The actuator repeats its last status; the first report of the end counts.
-            self._pending = (msg.run_id, int(msg.samples), str(msg.reason))
-            self._pending_since = time.monotonic()
-            self.flush()
-
-    def _begin_run(self, run_id: str) -> None:
-        """A run has started. A backend that numbers its samples per run starts the record at
-        the run's sample 0 (:meth:`on_block`). One that numbers on across runs has sampled in
-        between: the samples kept from then are not the run's, which starts with the next block
-        this node takes. The actuator paces from the first block it sees after its start
-        (:class:`fosusp_core.pacing.CommandPacer`), which may be a block apart: this record's
-        counts are its gaps while the run plays, not the position of its first sample."""
-        self._run_id = run_id
-        if self.backend is not None:
-            self._numbers_per_run = bool(self.backend.numbers_per_run)
-        if not self._numbers_per_run:
-            self._blocks, self._have = [], 0
-            self._gaps_before = (self.samples.gaps, self.samples.missed_samples)
+            self._write(
+                run_tally.tally_end(
+                    self._tally_cfg,
+                    self._tally,
+                    run_id=str(msg.run_id),
+                    commanded=int(msg.samples),
+                    reason=str(msg.reason),
+                    now=time.monotonic(),
+                )
+            )
 
     def on_rig_status(self, msg: RigStatus) -> None:
-        if msg.state in FINAL_STATES and msg.run_id:
+        if msg.state in FINAL_STATES:
             # A FAULT is reported when it is detected and again when the run ends: the count
             # only grows, and the last report is the rig's total.
-            self._rig_final[msg.run_id] = max(int(msg.samples), self._rig_final.get(msg.run_id, 0))
-            if len(self._rig_final) > 100:
-                self._rig_final.pop(next(iter(self._rig_final)))
+            self._write(
+                run_tally.tally_rig_count(
+                    self._tally_cfg, self._tally, run_id=str(msg.run_id), samples=int(msg.samples), now=time.monotonic()
+                )
+            )
 
     def flush(self) -> None:
-        """Write the run record once every sample the actuator asked for is in.
+        """Write the run record once every sample the run should have is in, or the wait is over.
 
         Samples may trail the end-of-run report (this node is off the loop and may lag a
         lockstep run); the record is written anyway once no sample has come for
         ``FLUSH_WAIT_S``, with ``complete`` false. Without a rig count (the hardware bench, where
         samples never stop) it is written ``FLUSH_WAIT_S`` after the end once every commanded
-        sample is in.
+        sample is in (:mod:`fosusp_core.run_tally`).
         """
-        if self._pending is None:
+        self._write(run_tally.tally_poll(self._tally_cfg, self._tally, now=time.monotonic()))
+
+    def _write(self, step: run_tally.TallyStep) -> None:
+        """Keep the tally's new state (and the blocks it counts); publish a run's record it settled."""
+        tally, self._tally = step
+        del self._blocks[: max(0, len(self._blocks) - self._tally.blocks)]
+        if tally is None:
             return
-        run_id, commanded, reason = self._pending
-        now = time.monotonic()
-        quiet = now - self._last_block
-        waited = now - self._pending_since
-        # The rig's own count is the number to wait for (in realtime it may hold a few samples
-        # more than the actuator commanded), never less than the commands it was sent.
-        if run_id not in self._rig_final and quiet < FLUSH_WAIT_S and waited < FLUSH_WAIT_S:
-            return
-        expected = max(self._rig_final.get(run_id, 0), commanded)
-        if self._have < expected and quiet < FLUSH_WAIT_S:
-            return
-        self._pending = None
-        self._run_id = ""
-        blocks, self._blocks, self._have = self._blocks, [], 0
-        gaps = self.samples.gaps - self._gaps_before[0]
-        missed = self.samples.missed_samples - self._gaps_before[1]
-        per_run = self._numbers_per_run
-        if per_run and blocks and blocks[0].seq > 0:
-            # A run starts at sample 0: a record that starts later lost its beginning.
-            gaps, missed = gaps + 1, missed + blocks[0].seq
-        acquired = sum(len(b) for b in blocks)  # the samples themselves are in the run's bag
-        if not per_run:
-            acquired = min(acquired, expected)  # sampling goes on after the run's last command
         self.publish_summary(
-            run_id,
+            tally.run_id,
             {
                 "node": "daq",
-                "run_id": run_id,
+                "run_id": tally.run_id,
                 "backend": self.params.s("backend"),
-                "samples": acquired,
-                "expected_samples": expected,
-                "commanded_samples": commanded,
-                "sequence_gaps": {"samples": gaps},
-                "missed_samples": {"samples": missed},
-                "complete": bool(acquired == expected and gaps == 0),
-                "run_reason": reason,
+                "samples": tally.samples,  # the samples themselves are in the run's bag
+                "expected_samples": tally.expected,
+                "commanded_samples": tally.commanded,
+                "sequence_gaps": {"samples": tally.gaps},
+                "missed_samples": {"samples": tally.missed},
+                "complete": tally.complete,
+                "run_reason": tally.reason,
                 "hardware": dict(self.backend.run_info()) if isinstance(self.backend, DescribedBackend) else {},
             },
         )
