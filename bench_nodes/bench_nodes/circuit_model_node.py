@@ -354,7 +354,10 @@ class CircuitModelNode(BenchNode):
         self.guard = None
         if self.mode_id == CircuitState.MODE_EMULATE:
             self.guard = po.ObserverConfig(
-                p.f("rate_hz"), p.f("guard.energy_limit"), p.f("guard.window"), p.f("guard.loop_delay")
+                fs=p.f("rate_hz"),
+                energy_limit=p.f("guard.energy_limit"),
+                window=p.f("guard.window"),
+                delay=p.f("guard.loop_delay"),
             )
         self.port_cfg = port_check.ErrorConfig(p.f("rate_hz"), p.f("port.error_window"))
         self.restart()

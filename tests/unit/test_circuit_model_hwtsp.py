@@ -105,7 +105,7 @@ def _offline(velocity: np.ndarray, delay: float, energy_limit: float = 1.0) -> t
         out, state = hil.circuit_step(model, state, float(v))
         currents.append(out.current)
         forces.append(out.force)
-    trace = po.observe(po.ObserverConfig(FS, energy_limit, 1.0, delay), forces, velocity)
+    trace = po.observe(po.ObserverConfig(fs=FS, energy_limit=energy_limit, window=1.0, delay=delay), forces, velocity)
     return np.array(currents), trace
 
 

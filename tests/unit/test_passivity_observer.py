@@ -29,7 +29,7 @@ def _stream(cfg: ObserverConfig, f: np.ndarray, v: np.ndarray) -> tuple[np.ndarr
 def test_streaming_and_whole_record_give_the_same_energies() -> None:
     rng = np.random.default_rng(4)
     f, v = rng.standard_normal(3000) * 50.0, rng.standard_normal(3000) * 0.1
-    cfg = ObserverConfig(FS, energy_limit=0.05, window=0.25, delay=0.007)
+    cfg = ObserverConfig(fs=FS, energy_limit=0.05, window=0.25, delay=0.007)
     run, win, trips = _stream(cfg, f, v)
     trace = observe(cfg, f, v)
     np.testing.assert_allclose(run, trace.delivered_run, atol=1e-12)
@@ -41,7 +41,7 @@ def test_streaming_and_whole_record_give_the_same_energies() -> None:
 def test_a_damper_only_absorbs_and_never_trips() -> None:
     t = np.arange(20000) / FS
     v = 0.2 * np.sin(2 * np.pi * 1.5 * t)
-    cfg = ObserverConfig(FS, energy_limit=1e-6)
+    cfg = ObserverConfig(fs=FS, energy_limit=1e-6)
     trace = observe(cfg, 1000.0 * v, v)
     assert trace.tripped_at == -1
     # 1000 N s/m at 0.2 m/s amplitude: c v0^2 / 2 = 20 W on average.
@@ -50,7 +50,7 @@ def test_a_damper_only_absorbs_and_never_trips() -> None:
 
 def test_a_negative_damper_trips_once_it_has_delivered_the_limit() -> None:
     v = np.full(5000, 0.1)
-    cfg = ObserverConfig(FS, energy_limit=0.4995, window=10.0)
+    cfg = ObserverConfig(fs=FS, energy_limit=0.4995, window=10.0)
     # -100 N s/m at 0.1 m/s delivers 1 mJ a sample: 0.5 J once sample 499 is in.
     trace = observe(cfg, -100.0 * v, v)
     assert trace.tripped_at == 499
@@ -61,7 +61,7 @@ def test_a_negative_damper_trips_once_it_has_delivered_the_limit() -> None:
 def test_the_window_sees_a_burst_that_the_run_total_hides() -> None:
     v = np.full(6000, 0.1)
     f = np.where(np.arange(6000) < 5000, 100.0 * v, -300.0 * v)  # 5 s absorbing 1 W, then delivering 3 W
-    cfg = ObserverConfig(FS, energy_limit=1.0, window=0.5)
+    cfg = ObserverConfig(fs=FS, energy_limit=1.0, window=0.5)
     trace = observe(cfg, f, v)
     assert trace.delivered_run[5500] < 0  # the run as a whole has still absorbed
     assert 5000 < trace.tripped_at < 5500  # but 1 J went out within half a second
@@ -72,8 +72,8 @@ def test_the_delay_pairs_each_force_with_the_velocity_it_acts_on() -> None:
     v = np.sin(2 * np.pi * 2.5 * t)  # period 400 samples
     f = np.roll(v, -200)  # f[k] = v[k + 200] = -v[k]: delivering if paired at once, absorbing 200 samples later
     f[-200:] = 0.0
-    late = observe(ObserverConfig(FS, energy_limit=1e9, delay=0.2), f, v)
-    prompt = observe(ObserverConfig(FS, energy_limit=1e9, delay=0.0), f, v)
+    late = observe(ObserverConfig(fs=FS, energy_limit=1e9, delay=0.2), f, v)
+    prompt = observe(ObserverConfig(fs=FS, energy_limit=1e9, delay=0.0), f, v)
     assert late.delivered_run[-1] < -1.0 < 1.0 < prompt.delivered_run[-1]
 
 
@@ -85,8 +85,8 @@ def test_the_emulated_fo_isd_with_150_ms_trips_before_the_ride_grows() -> None:
     servo = hil.ActuatorDynamics(80.0, 0.7, 0.001)
     fine = offline_loop.sampled_loop(car, z, FS, actuator=servo, drive=hil.DriveDynamics(delay=0.001))
     late = offline_loop.sampled_loop(car, z, FS, actuator=servo, drive=hil.DriveDynamics(delay=0.15))
-    ok = observe(ObserverConfig(FS, energy_limit=1.0, delay=0.001), fine.force, fine.true[:, 3])
-    bad = observe(ObserverConfig(FS, energy_limit=1.0, delay=0.15), late.force, late.true[:, 3])
+    ok = observe(ObserverConfig(fs=FS, energy_limit=1.0, delay=0.001), fine.force, fine.true[:, 3])
+    bad = observe(ObserverConfig(fs=FS, energy_limit=1.0, delay=0.15), late.force, late.true[:, 3])
     assert ok.tripped_at == -1
     assert bad.tripped_at > 0
     peak = np.abs(fine.true[:, 1]).max()
@@ -111,4 +111,9 @@ def test_bad_settings_are_refused_with_the_value(kwargs: dict[str, float], match
 
 def test_records_of_different_lengths_are_refused() -> None:
     with pytest.raises(ParameterError, match="equal length"):
-        observe(ObserverConfig(FS, energy_limit=1.0), np.zeros(3), np.zeros(4))
+        observe(ObserverConfig(fs=FS, energy_limit=1.0), np.zeros(3), np.zeros(4))
+
+
+def test_the_settings_are_given_by_name() -> None:
+    with pytest.raises(TypeError):
+        ObserverConfig(FS, 1.0)  # type: ignore[misc]

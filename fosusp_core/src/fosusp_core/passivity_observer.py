@@ -63,9 +63,9 @@ def _positive(name: str, value: float, unit: str, *, zero_ok: bool = False) -> f
     return v
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class ObserverConfig:
-    """What the observer watches and when it trips.
+    """What the observer watches and when it trips (given by name: two of them are seconds).
 
     Parameters
     ----------
