@@ -150,7 +150,10 @@ class ActuatorNode(BenchNode):
         bench = p.s("bench").strip()
         if not bench:
             limits = actuation.ActuatorLimits(
-                p.f("limits.stroke"), p.f("limits.velocity"), p.f("limits.acceleration"), p.f("limits.stop_time")
+                stroke=p.f("limits.stroke"),
+                velocity=p.f("limits.velocity"),
+                acceleration=p.f("limits.acceleration"),
+                stop_time=p.f("limits.stop_time"),
             )
             return limits, "parameters"
         from bench_nodes.backends.nidaqmx_backend import BenchFileError, load_bench

@@ -128,10 +128,16 @@ class SimRigNode(BenchNode):
         car = load_suspension(p.s("suspension"))
         rate = p.f("rate_hz")
         self.dt = 1.0 / rate
-        act = hil.ActuatorDynamics(p.f("actuator.natural_frequency"), p.f("actuator.damping"), p.f("actuator.delay"))
+        act = hil.ActuatorDynamics(
+            natural_frequency=p.f("actuator.natural_frequency"),
+            damping=p.f("actuator.damping"),
+            delay=p.f("actuator.delay"),
+        )
         kf = p.f("force_per_current")
         electrical = p.s("electrical")
-        drive = hil.DriveDynamics(p.f("drive.delay"), p.f("drive.bandwidth")) if electrical == "emulated" else None
+        drive = None
+        if electrical == "emulated":
+            drive = hil.DriveDynamics(delay=p.f("drive.delay"), bandwidth=p.f("drive.bandwidth"))
         self.model = hil.rig_model(
             car,
             rate,
@@ -143,7 +149,10 @@ class SimRigNode(BenchNode):
             drive=drive,
         )
         self.sensors = hil.SensorModel(
-            p.f("sensors.accel_noise"), p.f("sensors.laser_resolution"), p.f("sensors.load_noise"), p.i("sensors.seed")
+            accel_noise=p.f("sensors.accel_noise"),
+            laser_resolution=p.f("sensors.laser_resolution"),
+            load_noise=p.f("sensors.load_noise"),
+            seed=p.i("sensors.seed"),
         )
         self.car_name = car.name
         self.circuit_timeout = p.f("circuit_timeout")

@@ -57,9 +57,13 @@ def _record() -> tuple[StrutRecord, np.ndarray, np.ndarray]:
     spec = run_spec_from_yaml((ROOT / "config" / "runs" / "identify_noise.yaml").read_text())
     z = spec.profile(FS).z
     lr = sampled_loop(
-        fo_isd(), z, FS, actuator=ActuatorDynamics(80.0, 0.7, 1e-3), sensors=SensorModel(5e-3, 1e-6, 2.0, seed=1),
+        fo_isd(),
+        z,
+        FS,
+        actuator=ActuatorDynamics(natural_frequency=80.0, damping=0.7, delay=1e-3),
+        sensors=SensorModel(accel_noise=5e-3, laser_resolution=1e-6, load_noise=2.0, seed=1),
         electrical="built",
-    )  # fmt: skip
+    )
     return StrutRecord(lr["body_acc"], lr["working_space"], FS), lr["actuator_disp"], lr.t
 
 

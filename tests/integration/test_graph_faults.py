@@ -45,7 +45,9 @@ def _config() -> Any:
 
 def _limits(config: Any) -> ActuatorLimits:
     lim = config.node("actuator")["limits"]
-    return ActuatorLimits(lim["stroke"], lim["velocity"], lim["acceleration"], lim["stop_time"])
+    return ActuatorLimits(
+        stroke=lim["stroke"], velocity=lim["velocity"], acceleration=lim["acceleration"], stop_time=lim["stop_time"]
+    )
 
 
 @pytest.fixture(scope="module")

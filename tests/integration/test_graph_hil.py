@@ -91,9 +91,13 @@ def _offline(
     fs = config.rate_hz
     rig, act_cfg = config.node("sim_rig"), config.node("actuator")
     a, s, lim = rig["actuator"], rig["sensors"], act_cfg["limits"]
-    servo = hil.ActuatorDynamics(a["natural_frequency"], a["damping"], a["delay"])
-    sensors = hil.SensorModel(s["accel_noise"], s["laser_resolution"], s["load_noise"], s["seed"])
-    limits = ActuatorLimits(lim["stroke"], lim["velocity"], lim["acceleration"], lim["stop_time"])
+    servo = hil.ActuatorDynamics(natural_frequency=a["natural_frequency"], damping=a["damping"], delay=a["delay"])
+    sensors = hil.SensorModel(
+        accel_noise=s["accel_noise"], laser_resolution=s["laser_resolution"], load_noise=s["load_noise"], seed=s["seed"]
+    )
+    limits = ActuatorLimits(
+        stroke=lim["stroke"], velocity=lim["velocity"], acceleration=lim["acceleration"], stop_time=lim["stop_time"]
+    )
     road = run_spec.run_spec_from_dict(spec).profile(fs)  # the same seed, the same band limit
     plan = plan_run(road.z, fs, limits, ramp_in=act_cfg["ramp_in"], ramp_out=act_cfg["ramp_out"])
     commands = record.data.topics[COMMAND_TOPIC]

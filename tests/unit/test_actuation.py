@@ -64,6 +64,11 @@ def test_bad_limits_are_refused() -> None:
         ActuatorLimits(velocity=1.0, acceleration=1.0, stop_time=0.5)
 
 
+def test_limits_are_given_by_name_so_no_reordering_can_swap_them() -> None:
+    with pytest.raises(TypeError, match="positional"):
+        ActuatorLimits(0.1, 0.5, 20.0, 0.5)  # type: ignore[call-arg]
+
+
 limits_st = st.builds(
     ActuatorLimits,
     stroke=st.floats(0.03, 0.2),

@@ -44,7 +44,9 @@ def limits(draw: st.DrawFn) -> ActuatorLimits:
     velocity = draw(st.floats(0.05, 2.0))
     need = math.pi * velocity / (2 * stop_time * 0.98)  # a stop from full velocity fits in stop_time
     acceleration = need * draw(st.floats(1.0, 20.0))
-    return ActuatorLimits(draw(st.floats(0.01, 0.2)), velocity, acceleration, stop_time)
+    return ActuatorLimits(
+        stroke=draw(st.floats(0.01, 0.2)), velocity=velocity, acceleration=acceleration, stop_time=stop_time
+    )
 
 
 @st.composite
@@ -158,7 +160,7 @@ def test_a_scale_that_could_need_more_than_10_v_is_refused_at_load_time(
 
 
 def test_limit_margins_are_one_at_rest_zero_at_the_limit_and_refuse_bad_peaks() -> None:
-    lim = ActuatorLimits(0.04, 0.5, 50.0, 0.5)
+    lim = ActuatorLimits(stroke=0.04, velocity=0.5, acceleration=50.0, stop_time=0.5)
     assert limit_margins(0.0, 0.0, 0.0, lim) == {"stroke": 1.0, "velocity": 1.0, "acceleration": 1.0}
     m = limit_margins(0.04, 0.25, 60.0, lim)
     assert m["stroke"] == 0.0 and m["velocity"] == 0.5 and m["acceleration"] == pytest.approx(-0.2)

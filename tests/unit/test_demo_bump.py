@@ -19,7 +19,9 @@ def _defaults() -> tuple[ActuatorLimits, float, float, float]:
     config = load_config()
     node = config.node("actuator")
     lim = node["limits"]
-    limits = ActuatorLimits(lim["stroke"], lim["velocity"], lim["acceleration"], lim["stop_time"])
+    limits = ActuatorLimits(
+        stroke=lim["stroke"], velocity=lim["velocity"], acceleration=lim["acceleration"], stop_time=lim["stop_time"]
+    )
     return limits, config.rate_hz, float(node["ramp_in"]), float(node["ramp_out"])
 
 

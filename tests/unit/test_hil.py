@@ -234,19 +234,19 @@ def test_motor_constants_split_ke() -> None:
 
 def test_a_delay_off_the_sample_grid_and_bad_servos_are_refused() -> None:
     with pytest.raises(ParameterError, match="whole number of sample periods"):
-        hil.rig_model(fo_isd(), FS, actuator=hil.ActuatorDynamics(80.0, 0.7, 0.0015))
+        hil.rig_model(fo_isd(), FS, actuator=hil.ActuatorDynamics(natural_frequency=80.0, damping=0.7, delay=0.0015))
     with pytest.raises(ParameterError, match="ideal actuator"):
-        hil.ActuatorDynamics(0.0, 0.7, 0.001)
+        hil.ActuatorDynamics(natural_frequency=0.0, damping=0.7, delay=0.001)
     with pytest.raises(ParameterError, match="damping"):
-        hil.ActuatorDynamics(80.0, 0.0)
+        hil.ActuatorDynamics(natural_frequency=80.0, damping=0.0)
     with pytest.raises(ParameterError, match="electrical"):
         hil.rig_model(fo_isd(), FS, electrical="wired")  # type: ignore[arg-type]
 
 
 def test_the_delay_shifts_the_command_by_whole_samples() -> None:
     z = _plan(2.0)
-    d2 = hil.ActuatorDynamics(80.0, 0.7, 0.002)
-    d0 = hil.ActuatorDynamics(80.0, 0.7, 0.0)
+    d2 = hil.ActuatorDynamics(natural_frequency=80.0, damping=0.7, delay=0.002)
+    d0 = hil.ActuatorDynamics(natural_frequency=80.0, damping=0.7, delay=0.0)
     a2 = offline_loop.actuator_response(z, FS, d2)
     a0 = offline_loop.actuator_response(z, FS, d0)
     np.testing.assert_allclose(a2[2:], a0[:-2], rtol=0, atol=1e-15)
@@ -262,12 +262,18 @@ def test_sensor_noise_is_seeded_and_per_sample_draws_equal_the_block() -> None:
     assert np.std(block[:, 2]) == pytest.approx(2.0, rel=0.1)
     np.testing.assert_allclose(block[:, 1], 0.012346, rtol=0, atol=1e-12)  # quantised to 1 um
     np.testing.assert_array_equal(block[:, 3:], y[:, 3:])  # velocity and servo reading exact
-    other = hil.SensorModel(5e-3, 1e-6, 2.0, seed=4).apply(
+    other = hil.SensorModel(accel_noise=5e-3, laser_resolution=1e-6, load_noise=2.0, seed=4).apply(
         y, hil.SensorModel(seed=4).generator().standard_normal((2000, 3))
     )
     assert not np.array_equal(other[:, 0], block[:, 0])
     with pytest.raises(ParameterError, match="accel_noise"):
         hil.SensorModel(accel_noise=-1.0)
+
+
+@pytest.mark.parametrize("model", [hil.ActuatorDynamics, hil.DriveDynamics, hil.SensorModel])
+def test_the_rig_models_fields_are_given_by_name(model: type) -> None:
+    with pytest.raises(TypeError, match="positional"):
+        model(0.0, 0.0)
 
 
 # ---------------------------------------------------------------------------- run specifications

@@ -20,7 +20,7 @@ from fosusp_core.strut_models import StrutModel, emulated_port_factor, strut_mod
 
 FS = 1000.0
 ELEMENTS = {n: math.nan for n in ("R1", "R2", "R3", "Ca", "Lb")}
-ACTUATOR = ActuatorDynamics(80.0, 0.7, 1e-3)
+ACTUATOR = ActuatorDynamics(natural_frequency=80.0, damping=0.7, delay=1e-3)
 
 
 def _road(seed: int, duration: float) -> np.ndarray:
@@ -31,7 +31,7 @@ def _road(seed: int, duration: float) -> np.ndarray:
 @cache
 def _record(seed: int, duration: float, accel_noise: float, electrical: str = "built") -> StrutRecord:
     car = fo_isd()
-    sensors = SensorModel(accel_noise, 1e-6, 2.0, seed=seed)
+    sensors = SensorModel(accel_noise=accel_noise, laser_resolution=1e-6, load_noise=2.0, seed=seed)
     lr = sampled_loop(car, _road(100 + seed, duration), FS, actuator=ACTUATOR, sensors=sensors, electrical=electrical)  # type: ignore[arg-type]
     return StrutRecord(lr["body_acc"], lr["working_space"], FS)
 
@@ -111,7 +111,7 @@ def test_the_coefficient_form_needs_c_or_a_numerator_coefficient_held() -> None:
 
 def test_an_emulated_network_is_identified_with_the_loop_factor() -> None:
     car = integer_isd()
-    sensors = SensorModel(5e-3, 1e-6, 2.0, seed=1)
+    sensors = SensorModel(accel_noise=5e-3, laser_resolution=1e-6, load_noise=2.0, seed=1)
     lr = sampled_loop(car, _road(3, 60.0), FS, actuator=ACTUATOR, sensors=sensors, electrical="emulated")
     rec = StrutRecord(lr["body_acc"], lr["working_space"], FS)
     held = ("R1", "R2", "R3", "Ca_n0", "Ca_d0", "Ca_d1", "Lb_n2", "Lb_d0", "Lb_d1")

@@ -25,8 +25,8 @@ def _bag(path: Path, seconds: float) -> Path:
         fo_isd(),
         z[:n],
         1000.0,
-        actuator=ActuatorDynamics(80.0, 0.7, 1e-3),
-        sensors=SensorModel(5e-3, 1e-6, 2.0, seed=1),
+        actuator=ActuatorDynamics(natural_frequency=80.0, damping=0.7, delay=1e-3),
+        sensors=SensorModel(accel_noise=5e-3, laser_resolution=1e-6, load_noise=2.0, seed=1),
     )
     names = {"body_acc": "body_acc", "working_space": "working_space", "relative_velocity": "rel_velocity"}
     sig = {k: lr[v] for k, v in names.items()} | {"tyre_load": lr["tyre_load"], "actuator_disp": lr["actuator_disp"]}

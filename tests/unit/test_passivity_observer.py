@@ -82,7 +82,7 @@ def test_the_emulated_fo_isd_with_150_ms_trips_before_the_ride_grows() -> None:
     limits = ActuatorLimits(stroke=0.1, velocity=1.2, acceleration=150.0, stop_time=0.5)
     road = band_limited(iso_road("C", 20.0, 6.0, fs=FS, seed=1), 25.0)
     z = plan_run(road.z, FS, limits, ramp_in=1.0, ramp_out=1.0).z
-    servo = hil.ActuatorDynamics(80.0, 0.7, 0.001)
+    servo = hil.ActuatorDynamics(natural_frequency=80.0, damping=0.7, delay=0.001)
     fine = offline_loop.sampled_loop(car, z, FS, actuator=servo, drive=hil.DriveDynamics(delay=0.001))
     late = offline_loop.sampled_loop(car, z, FS, actuator=servo, drive=hil.DriveDynamics(delay=0.15))
     ok = observe(ObserverConfig(FS, energy_limit=1.0, delay=0.001), fine.force, fine.true[:, 3])

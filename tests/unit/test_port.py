@@ -21,7 +21,7 @@ from fosusp_core.simulate import approximation_for
 from fosusp_core import hil
 
 FS = 1000.0
-SERVO = hil.ActuatorDynamics(80.0, 0.7, 0.001)
+SERVO = hil.ActuatorDynamics(natural_frequency=80.0, damping=0.7, delay=0.001)
 
 
 def _built_run(car, seconds: float):  # type: ignore[no-untyped-def]

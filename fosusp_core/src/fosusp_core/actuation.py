@@ -78,7 +78,7 @@ class UnsafeProfileError(FosuspError, ValueError):
         )
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class ActuatorLimits:
     """Symmetric actuator limits about the mid-stroke rest position.
 
@@ -274,7 +274,7 @@ def plan_run(
     >>> import numpy as np
     >>> t = np.arange(0, 5, 1e-3)
     >>> plan = plan_run(0.01 * np.sin(2 * np.pi * t), 1000.0, ActuatorLimits())
-    >>> round(plan.duration, 3), plan.z[0] == 0.0
+    >>> round(plan.duration, 3), bool(plan.z[0] == 0.0)
     (5.0, True)
     """
     if not (math.isfinite(fs) and fs > 0):

@@ -114,7 +114,7 @@ def _finite(name: str, value: float, lo: float, unit: str, *, strict: bool = Fal
     return v
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class ActuatorDynamics:
     """Servo-hydraulic actuator: second-order position loop behind a transport delay.
 
@@ -153,7 +153,7 @@ class ActuatorDynamics:
         return int(n)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class DriveDynamics:
     """The motor drive of an emulated network: the loop's transport delay and current-loop lag.
 
@@ -192,7 +192,7 @@ class DriveDynamics:
         return int(n)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class SensorModel:
     """Measurement errors of the rig's sensors.
 

@@ -473,14 +473,12 @@ def _limits(top: _Reader) -> ActuatorLimits:
     """The ``limits`` section, with the limits' own refusals named by their bench-file key."""
     limits_r = top.sub("limits")
     limits_r.keys(("stroke", "velocity", "acceleration", "stop_time"))
-    values = (
-        limits_r.number("stroke", "m", lo=0.0),
-        limits_r.number("velocity", "m/s", lo=0.0),
-        limits_r.number("acceleration", "m/s^2", lo=0.0),
-        limits_r.number("stop_time", "s", lo=0.0),
-    )  # their refusals already name the file and key
+    stroke = limits_r.number("stroke", "m", lo=0.0)  # their refusals already name the file and key
+    velocity = limits_r.number("velocity", "m/s", lo=0.0)
+    acceleration = limits_r.number("acceleration", "m/s^2", lo=0.0)
+    stop_time = limits_r.number("stop_time", "s", lo=0.0)
     try:
-        return ActuatorLimits(*values)
+        return ActuatorLimits(stroke=stroke, velocity=velocity, acceleration=acceleration, stop_time=stop_time)
     except ParameterError as err:
         raise ParameterError(limits_r.name(err.name.removeprefix("actuator limit ")), err.value, err.allowed) from None
 

@@ -89,7 +89,8 @@ class CommandPacer:
     --------
     >>> import numpy as np
     >>> from fosusp_core.actuation import ActuatorLimits, plan_run
-    >>> plan = plan_run(np.zeros(100), 1000.0, ActuatorLimits(0.1, 1.0, 100.0), ramp_in=0.0, ramp_out=0.0)
+    >>> limits = ActuatorLimits(stroke=0.1, velocity=1.0, acceleration=100.0)
+    >>> plan = plan_run(np.zeros(100), 1000.0, limits, ramp_in=0.0, ramp_out=0.0)
     >>> pacer = CommandPacer(plan, lead=3, watchdog_timeout=0.5, now=0.0, wall=0.0)
     >>> [c.index for c in pacer.start()]
     [0, 1, 2, 3]
