@@ -41,7 +41,10 @@ publishing a sample to receiving the circuit state that answers it, is recorded 
 
 Each run ends with the actuator's DONE command; the node then publishes its summary on
 ``/rig/run/summary`` (counts, latency percentiles, the deadline misses per second of bench
-time, the fault and when it was detected), which the run's bag records.
+time, the fault and when it was detected), which the run's bag records. Between runs the rig
+reports ARMED once its loop is wired, then the last run's outcome (FINISHED or FAULT) while it
+stays wired, IDLE with what it waits for when it is not (:func:`fosusp_core.rig_control.arming`):
+the actuator starts a run on any of ARMED, FINISHED and FAULT.
 """
 
 from __future__ import annotations
@@ -218,7 +221,7 @@ class SimRigNode(BenchNode):
 
     def deactivate(self) -> None:
         if self.run is not None:
-            self.end_run(f"rig deactivated during the run at sample {self.run.ctl.k}", fault=True)
+            self.end_run(self.run.ctl.deactivated())
         self.set_status(RigStatus.STATE_IDLE, "deactivated")
 
     def cleanup(self) -> None:
@@ -300,9 +303,9 @@ class SimRigNode(BenchNode):
         if self.lifecycle != "active" or self.model is None:
             return
         seq = int(msg.seq)
-        if seq == 0 and msg.phase != ActuatorCommand.PHASE_DONE:
+        if rig_control.starts_run(seq, int(msg.phase)):
             if self.run is not None:
-                self.end_run(f"a new run started at sample {self.run.ctl.k}", fault=True)
+                self.end_run(self.run.ctl.superseded())
             for c in (self.cmd_counts, self.circuit_counts, self.sample_counts):
                 c.reset()
             self.cmd_counts.seen(seq)
@@ -367,7 +370,7 @@ class SimRigNode(BenchNode):
         self.report_fault(step.fault)
         run.state = hil.rig_advance(model, run.state, step.current)
         if step.done:
-            self.end_run("", fault=False)
+            self.end_run(run.ctl.end())
             return False
         if step.ramping_down:
             self.set_status(RigStatus.STATE_RAMPING_DOWN, "actuator ramping to rest")
@@ -406,57 +409,42 @@ class SimRigNode(BenchNode):
             return
         self.report_fault(alarm.fault)
         if alarm.end:
-            fault = run.ctl.fault
-            self.end_run(fault.reason if fault else "", fault=True)
+            self.end_run(run.ctl.end())
         else:
             self.try_step()
 
     def check_connected(self) -> None:
-        """ARMED only once the loop is wired: every discovered reader of the samples matched,
-        and the circuit model's and the actuator's writers matched (a sample sent before a
-        reader is matched would never reach it)."""
+        """Between runs, show what :func:`fosusp_core.rig_control.arming` makes of the graph:
+        ARMED once the loop is wired, the last run's outcome while it stays wired, else IDLE."""
         if self.lifecycle != "active" or self.run is not None:
-            return
-        if self.status_state not in (RigStatus.STATE_IDLE, RigStatus.STATE_ARMED):
-            return  # keep showing the last run's outcome until the next run starts
-        missing = []
+            return  # no graph queries during a run: its status is the run's
         infos = self.get_subscriptions_info_by_topic(SAMPLES_TOPIC)
-        readers = len(infos)
-        matched = self.signals_pub.get_subscription_count()
-        # This node's own view of the graph may lag the launcher's: wait for every reader the
-        # graph is meant to have, not only the ones discovered so far.
-        expected = {n.strip() for n in self.params.s("expected_readers").split(",") if n.strip()}
-        absent = sorted(expected - {owner_name(i.node_name) for i in infos})
-        if absent:
-            missing.append(f"/rig/daq/samples readers {', '.join(absent)}")
-        if readers == 0 or matched < readers:
-            missing.append(f"/rig/daq/samples readers ({matched} of {readers} matched)")
-        for sub, what in zip(self._subs[:2], ("actuator command", "circuit state")):
-            if sub.get_publisher_count() == 0:
-                missing.append(f"{what} writer")
-        if missing:
-            self.set_status(RigStatus.STATE_IDLE, "waiting for " + ", ".join(missing))
-        else:
-            self.set_status(RigStatus.STATE_ARMED, "")
+        decided = rig_control.arming(
+            self.status_state,
+            expected_readers={n.strip() for n in self.params.s("expected_readers").split(",") if n.strip()},
+            readers=[owner_name(i.node_name) for i in infos],
+            matched=self.signals_pub.get_subscription_count(),
+            command_writers=self._subs[0].get_publisher_count(),
+            circuit_writers=self._subs[1].get_publisher_count(),
+        )
+        if decided is not None:
+            self.set_status(*decided)
 
-    def end_run(self, reason: str, *, fault: bool) -> None:
+    def end_run(self, end: rig_control.RunEnd) -> None:
+        """The run has ended as ``end`` says (from its run control): summary, then its last status."""
         run = self.run
         if run is None:
             return
-        run.ctl.end()
         self.run = None
-        faulted = fault or run.ctl.fault is not None
-        why = run.ctl.fault.reason if run.ctl.fault else reason
-        cause = run.ctl.fault.kind if run.ctl.fault else StopCause.RIG_FAULT if faulted else StopCause.NONE
         summary = {
             "node": "sim_rig",
             "run_id": run.run_id,
             "suspension": self.car_name,
             "mode": self.mode,
             "executor": self.executor_kind,
-            "outcome": "fault" if faulted else "finished",
-            "reason": why,
-            "cause": cause.name.lower(),
+            "outcome": end.outcome,
+            "reason": end.reason,
+            "cause": end.cause.name.lower(),
             **run.ctl.summary(time.perf_counter()),
             "sequence_gaps": {"command": self.cmd_counts.gaps, "circuit_state": self.circuit_counts.gaps},
             "missed_samples": {
@@ -466,7 +454,7 @@ class SimRigNode(BenchNode):
         }
         self.last_run = summary
         self.publish_summary(run.run_id, summary)
-        self.set_status(RigStatus.STATE_FAULT if faulted else RigStatus.STATE_FINISHED, why or "finished", cause)
+        self.set_status(end.state, end.reason or "finished", end.cause)
 
     # ------------------------------------------------------------------ realtime loop
     def spin(self, executor: Executor, stopping: Callable[[], bool]) -> None:

@@ -10,15 +10,18 @@ import math
 import numpy as np
 import pytest
 from fosusp_core.actuation import PHASE_DONE, PHASE_PROFILE, PHASE_STOPPING
-from fosusp_core.contract import StopCause
+from fosusp_core.contract import RunState, StopCause
 from fosusp_core.errors import ParameterError
 from fosusp_core.rig_control import (
     Alarm,
     RigRun,
     RigTiming,
+    RunEnd,
     Step,
+    arming,
     latency_summary,
     misses_per_second,
+    starts_run,
 )
 
 DT = 1e-3
@@ -309,6 +312,109 @@ def test_misses_per_second_has_one_count_per_second_of_bench_time() -> None:
     assert misses_per_second(np.array([0.0, 999.0, 1000.0, 2400.0]), 2500, 1e-3) == [2, 1, 1]
     assert misses_per_second(np.array([]), 2001, 1e-3) == [0, 0, 0]
     assert misses_per_second(np.array([]), 0, 1e-3) == []
+
+
+# ---------------------------------------------------------------------------- the run's start and end
+def test_command_0_starts_a_run_unless_it_is_a_done() -> None:
+    assert starts_run(0, PHASE_PROFILE) and starts_run(0, PHASE_STOPPING)
+    assert not starts_run(0, PHASE_DONE)
+    assert not starts_run(1, PHASE_PROFILE) and not starts_run(7, PHASE_DONE)
+
+
+def test_a_run_to_its_done_ends_finished_with_no_cause() -> None:
+    run = _lockstep()
+    run.circuit(0, 0.0, now=T0 + 1e-3)
+    run.command(1, 0.0, PHASE_DONE, now=T0 + 1e-3)
+    step = run.step()
+    assert step is not None and step.done
+    end = run.end()
+    assert end == RunEnd(RunState.FINISHED, "", StopCause.NONE) and end.outcome == "finished"
+    assert not run.active
+
+
+def test_a_faulted_run_ends_as_a_fault_with_the_faults_reason_and_kind() -> None:
+    run = _lockstep()
+    run.raise_fault(StopCause.GUARD_TRIP, "circuit model: passivity", now=T0 + 0.1)
+    end = run.end()
+    assert end == RunEnd(RunState.FAULT, "circuit model: passivity", StopCause.GUARD_TRIP)
+    assert end.outcome == "fault"
+
+
+def test_a_command_timeout_that_ends_the_run_is_its_cause() -> None:
+    run = _lockstep(command_timeout=1.0)
+    run.circuit(0, 0.1, now=T0 + 1e-3)
+    alarm = run.watch(T0 + 1.1, circuit_alive=True, lost_at=0.0)
+    assert alarm is not None and alarm.end
+    assert run.end() == RunEnd(RunState.FAULT, "no actuator command 1 within 1 s", StopCause.COMMAND_TIMEOUT)
+
+
+def test_a_new_run_during_a_run_ends_it_as_a_fault_of_the_rig() -> None:
+    run = _lockstep()
+    _answer_and_step(run, T0 + 1e-3)
+    _answer_and_step(run, T0 + 2e-3)
+    end = run.superseded()
+    assert end == RunEnd(RunState.FAULT, "a new run started at sample 2", StopCause.RIG_FAULT)
+    assert not run.active and run.step() is None
+    # A run that had faulted keeps its own fault as the reason and cause.
+    faulted = _lockstep()
+    faulted.raise_fault(StopCause.CIRCUIT_STALLED, "stalled", now=T0 + 0.1)
+    assert faulted.superseded() == RunEnd(RunState.FAULT, "stalled", StopCause.CIRCUIT_STALLED)
+
+
+def test_a_deactivation_during_a_run_ends_it_as_a_fault_of_the_rig() -> None:
+    run = _realtime()
+    assert run.deactivated() == RunEnd(
+        RunState.FAULT, "rig deactivated during the run at sample 0", StopCause.RIG_FAULT
+    )
+    assert not run.active and run.tick(T0 + 1.0) is None
+
+
+# ---------------------------------------------------------------------------- arming between runs
+_WIRED = {
+    "expected_readers": {"actuator", "circuit_model", "daq"},
+    "readers": ["actuator", "circuit_model", "daq"],
+    "matched": 3,
+    "command_writers": 1,
+    "circuit_writers": 1,
+}
+
+
+@pytest.mark.parametrize("status", [RunState.IDLE, RunState.ARMED])
+def test_the_rig_arms_once_its_loop_is_wired(status: RunState) -> None:
+    assert arming(status, **_WIRED) == (RunState.ARMED, "")  # type: ignore[arg-type]
+
+
+@pytest.mark.parametrize("outcome", [RunState.FINISHED, RunState.FAULT])
+def test_the_last_runs_outcome_is_kept_while_the_loop_stays_wired(outcome: RunState) -> None:
+    assert arming(outcome, **_WIRED) is None  # type: ignore[arg-type]
+
+
+@pytest.mark.parametrize(
+    ("gap", "waiting_for"),
+    [
+        ({"readers": ["actuator", "daq"], "matched": 2}, "/rig/daq/samples readers circuit_model"),
+        ({"matched": 2}, "/rig/daq/samples readers (2 of 3 matched)"),
+        ({"expected_readers": set(), "readers": [], "matched": 0}, "/rig/daq/samples readers (0 of 0 matched)"),
+        ({"command_writers": 0}, "actuator command writer"),
+        ({"circuit_writers": 0}, "circuit state writer"),
+    ],
+)
+@pytest.mark.parametrize("status", [RunState.IDLE, RunState.ARMED, RunState.FINISHED, RunState.FAULT])
+def test_a_loop_that_is_not_wired_shows_idle_with_what_it_waits_for(
+    gap: dict[str, object], waiting_for: str, status: RunState
+) -> None:
+    state, reason = arming(status, **{**_WIRED, **gap}) or (None, "")  # type: ignore[arg-type]
+    assert state is RunState.IDLE
+    assert reason == f"waiting for {waiting_for}"
+
+
+def test_every_gap_is_named_at_once() -> None:
+    decided = arming(RunState.FAULT, **{**_WIRED, "readers": [], "matched": 0, "circuit_writers": 0})  # type: ignore[arg-type]
+    assert decided == (
+        RunState.IDLE,
+        "waiting for /rig/daq/samples readers actuator, circuit_model, daq, "
+        "/rig/daq/samples readers (0 of 0 matched), circuit state writer",
+    )
 
 
 # ---------------------------------------------------------------------------- arguments

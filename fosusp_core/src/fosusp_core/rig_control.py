@@ -20,6 +20,12 @@ says, and the rig keeps stepping on the actuator's commands while the actuator r
 The run's statistics (latency from publishing a sample to its circuit state, deadline misses
 and when they came, the fault and when it was detected) come from :meth:`RigRun.summary`. Wall
 times in it are the run's monotonic times shifted by its start (``wall0 - t0``).
+
+A run starts on command 0 (:func:`starts_run`); command 0 of another run while one is on the
+rig ends that one as a fault of the rig's own (:meth:`RigRun.superseded`). How a run ended, its
+final state, reason and cause, is a :class:`RunEnd` (:meth:`RigRun.end`). Between runs,
+:func:`arming` decides what the rig shows: ARMED once its loop is wired, the last run's outcome
+while it stays wired, IDLE with what it waits for when it is not.
 """
 
 from __future__ import annotations
@@ -31,10 +37,12 @@ from typing import TYPE_CHECKING, Literal
 import numpy as np
 
 from fosusp_core.actuation import PHASE_DONE, PHASE_PROFILE, PHASE_STOPPING
-from fosusp_core.contract import CIRCUIT_STATE_TOPIC, StopCause
+from fosusp_core.contract import CIRCUIT_STATE_TOPIC, SAMPLES_TOPIC, RunState, StopCause
 from fosusp_core.errors import ParameterError
 
 if TYPE_CHECKING:
+    from collections.abc import Collection, Sequence
+
     from numpy.typing import NDArray
 
 __all__ = [
@@ -43,7 +51,10 @@ __all__ = [
     "Fault",
     "Step",
     "Alarm",
+    "RunEnd",
     "RigRun",
+    "starts_run",
+    "arming",
     "latency_summary",
     "misses_per_second",
 ]
@@ -172,6 +183,104 @@ class Alarm:
 
     fault: Fault | None
     end: bool
+
+
+@dataclass(frozen=True)
+class RunEnd:
+    """How a run on the rig ended (its summary and its last status).
+
+    Attributes
+    ----------
+    state : RunState
+        FAULT when the run faulted or the rig abandoned it, else FINISHED.
+    reason : str
+        Why: the fault's reason, the rig's own when it abandoned the run, "" for a run that
+        ran to the actuator's DONE command.
+    cause : StopCause
+        The fault's kind; ``RIG_FAULT`` for a run the rig abandoned unfaulted; ``NONE`` else.
+    """
+
+    state: RunState
+    reason: str
+    cause: StopCause
+
+    @property
+    def outcome(self) -> str:
+        """``"fault"`` or ``"finished"`` (the summary's ``outcome``)."""
+        return "fault" if self.state is RunState.FAULT else "finished"
+
+
+def starts_run(seq: int, phase: int) -> bool:
+    """Command ``seq`` of ``phase`` starts a run: command 0 of a stream that has something to play.
+
+    Examples
+    --------
+    >>> starts_run(0, PHASE_PROFILE), starts_run(0, PHASE_DONE), starts_run(1, PHASE_PROFILE)
+    (True, False, False)
+    """
+    return seq == 0 and phase != PHASE_DONE
+
+
+def arming(
+    status: int,
+    *,
+    expected_readers: Collection[str],
+    readers: Sequence[str],
+    matched: int,
+    command_writers: int,
+    circuit_writers: int,
+) -> tuple[RunState, str] | None:
+    """What the rig shows between runs: ARMED only once its loop is wired.
+
+    Wired: every reader of the samples the graph is meant to have is discovered and every
+    discovered one is matched (a sample sent before a reader is matched never reaches it), and
+    the actuator's and the circuit model's writers are matched. Called between runs only.
+
+    Parameters
+    ----------
+    status : int
+        The :class:`~fosusp_core.contract.RunState` the rig shows now.
+    expected_readers : collection of str
+        The nodes that must read the samples (parameter ``expected_readers``).
+    readers : sequence of str
+        The node of each discovered reader of the samples (this node's view of the graph may
+        lag the launcher's, hence ``expected_readers``).
+    matched : int
+        Readers matched to the samples' writer.
+    command_writers, circuit_writers : int
+        Writers of the actuator's commands and of the circuit states matched to the rig's readers.
+
+    Returns
+    -------
+    tuple of (RunState, str) or None
+        ``(IDLE, "waiting for ...")`` while the loop is not wired; ``(ARMED, "")`` once it is,
+        from IDLE or ARMED; None to keep showing the last run's outcome (FINISHED, FAULT) while
+        the loop stays wired, until the next run starts.
+
+    Examples
+    --------
+    >>> wired = dict(expected_readers={"daq"}, readers=["daq"], matched=1, command_writers=1, circuit_writers=1)
+    >>> arming(RunState.IDLE, **wired)
+    (<RunState.ARMED: 1>, '')
+    >>> arming(RunState.FAULT, **wired) is None
+    True
+    >>> arming(RunState.FAULT, **{**wired, "circuit_writers": 0})
+    (<RunState.IDLE: 0>, 'waiting for circuit state writer')
+    """
+    missing = []
+    absent = sorted(set(expected_readers) - set(readers))
+    if absent:
+        missing.append(f"{SAMPLES_TOPIC} readers {', '.join(absent)}")
+    if not readers or matched < len(readers):
+        missing.append(f"{SAMPLES_TOPIC} readers ({matched} of {len(readers)} matched)")
+    for writers, what in ((command_writers, "actuator command"), (circuit_writers, "circuit state")):
+        if writers <= 0:
+            missing.append(f"{what} writer")
+    if missing:
+        return RunState.IDLE, "waiting for " + ", ".join(missing)
+    if status in (RunState.IDLE, RunState.ARMED):
+        return RunState.ARMED, ""
+    return None
 
 
 class _Buffer:
@@ -456,9 +565,31 @@ class RigRun:
         return self._advance(k, applied, nxt, fault)
 
     # ------------------------------------------------------------------ the end
-    def end(self) -> None:
-        """The run has ended (done, faulted or abandoned): nothing steps any more."""
+    def end(self) -> RunEnd:
+        """The run has ended, on the actuator's DONE or on a fault: nothing steps any more.
+
+        Returns
+        -------
+        RunEnd
+            FAULT with the fault's reason and kind if the run faulted, else FINISHED.
+        """
         self.active = False
+        f = self.fault
+        if f is not None:
+            return RunEnd(RunState.FAULT, f.reason, f.kind)
+        return RunEnd(RunState.FINISHED, "", StopCause.NONE)
+
+    def superseded(self) -> RunEnd:
+        """Command 0 of a new run came during this one: this run ends now, as a fault.
+
+        A rig plays one run at a time; the run it was playing is cut short, so it failed
+        (``RIG_FAULT``, or the cause of the fault it had already).
+        """
+        return self._abandon(f"a new run started at sample {self.k}")
+
+    def deactivated(self) -> RunEnd:
+        """The rig was deactivated during the run: it ends now, as a fault (see :meth:`superseded`)."""
+        return self._abandon(f"rig deactivated during the run at sample {self.k}")
 
     def summary(self, now: float) -> dict[str, object]:
         """The run's statistics at ``now``: counts, latency, deadline misses, the fault.
@@ -506,6 +637,10 @@ class RigRun:
         return self.wall0 + (t - self.t0)
 
     # ------------------------------------------------------------------ internals
+    def _abandon(self, reason: str) -> RunEnd:
+        end = self.end()
+        return end if end.state is RunState.FAULT else RunEnd(RunState.FAULT, reason, StopCause.RIG_FAULT)
+
     def _command_timeout(self, k: int, now: float, *, due: float) -> Fault | None:
         reason = f"no actuator command {k + 1} within {self.timing.command_timeout:g} s"
         return self.raise_fault(StopCause.COMMAND_TIMEOUT, reason, now=now, due=due)
