@@ -27,10 +27,15 @@ Limits: from the bench file when ``bench`` names one (the lab: ``limits`` of
 as well is refused, since one of the two would be silently ignored), else from the ``limits.*``
 parameters (simulation).
 
-Interlock: a run is accepted only while the DAQ reports ARMED (acquiring) on
-``/rig/daq/status`` and the rig reports ARMED on ``rig_status_topic`` (``/rig/status`` from the
-simulated rig; the hardware bring-up points it at ``/rig/daq/status`` too, since there the DAQ's
-AO is what plays the commands). The DAQ leaving ARMED during a run stops the run (a FAULT).
+Interlock (:mod:`fosusp_core.interlock`, which decides on the facts this node gathers): a run
+is accepted only while the DAQ reports ARMED (acquiring) on ``/rig/daq/status`` and the rig is
+ready on ``rig_status_topic`` (``/rig/status`` from the simulated rig; the hardware bring-up
+points it at ``/rig/daq/status`` too, since there the DAQ's AO is what plays the commands). Ready
+is ARMED, or the outcome of the rig's last run (FINISHED or FAULT), which the rig shows until the
+next run starts and only while its loop is wired: a campaign plays run after run on one graph and
+goes on after a failed one. IDLE, RUNNING, RAMPING_DOWN and ESTOP are refused. The DAQ leaving
+ARMED during a run stops the run (a FAULT), as does a FAULT of this run from the rig or the
+circuit model.
 
 Services: ``/rig/actuator/start_run`` (StartRun), ``/rig/actuator/stop_run`` (StopRun),
 ``/rig/actuator/estop`` (EStop). Topics: publishes ``/rig/actuator/command``,
@@ -56,7 +61,6 @@ from fosusp_core.contract import (
     STOP_RUN_SERVICE,
     Refusal,
     StopCause,
-    run_id_problem,
 )
 from fosusp_core.errors import FosuspError
 from fosusp_interfaces.msg import ActuatorCommand, DaqSamples, RigStatus
@@ -67,14 +71,12 @@ from bench_nodes.diagnostics import HealthCounters, watchdog_state
 from bench_nodes.polled import PolledSubscription
 from bench_nodes.qos import COMMAND, SENSOR, STATUS
 from bench_nodes.runtime import CIRCUIT_STATUS_TOPIC, BenchNode, run_node
-from fosusp_core import actuation, pacing, run_spec
+from fosusp_core import actuation, interlock, pacing, run_spec
 
 if TYPE_CHECKING:
     from collections.abc import Mapping
 
 __all__ = ["ActuatorNode", "main"]
-
-_RIG_BUSY = (RigStatus.STATE_RUNNING, RigStatus.STATE_RAMPING_DOWN)
 
 
 @dataclass
@@ -248,25 +250,28 @@ class ActuatorNode(BenchNode):
 
     def on_rig_status(self, msg: RigStatus) -> None:
         self.rig_state, self.rig_reason = int(msg.state), str(msg.reason)
-        # Only a fault of this run counts: the rig repeats its last run's outcome until the
-        # next run's first command reaches it.
-        if self.stream is not None and msg.state == RigStatus.STATE_FAULT and msg.run_id == self.stream.run_id:
-            self.request_stop(
-                f"rig fault: {msg.reason}", RigStatus.STATE_FAULT, StopCause.received(msg.cause, StopCause.RIG_FAULT)
-            )
+        self._stop_on("rig", msg)
 
     def on_circuit_status(self, msg: RigStatus) -> None:
         """The circuit model's passivity guard stops this run (on the lab's graph as in simulation)."""
-        if self.stream is not None and msg.state == RigStatus.STATE_FAULT and msg.run_id == self.stream.run_id:
-            cause = StopCause.received(msg.cause, StopCause.CIRCUIT_ERROR)
-            self.request_stop(f"circuit model: {msg.reason}", RigStatus.STATE_FAULT, cause)
+        self._stop_on("circuit", msg)
 
     def on_daq_status(self, msg: RigStatus) -> None:
         self.daq_state, self.daq_reason = int(msg.state), str(msg.reason) or "no reason given"
-        if self.stream is not None and self.daq_state != RigStatus.STATE_ARMED:
-            self.request_stop(
-                f"the DAQ stopped acquiring: {self.daq_reason}", RigStatus.STATE_FAULT, StopCause.DAQ_FAULT
-            )
+        self._stop_on("daq", msg)
+
+    def _stop_on(self, source: interlock.StatusSource, msg: RigStatus) -> None:
+        s = self.stream
+        order = interlock.status_stop(
+            source,
+            state=int(msg.state),
+            reason=str(msg.reason),
+            cause=int(msg.cause),
+            run_id=str(msg.run_id),
+            current_run=s.run_id if s is not None else None,
+        )
+        if order is not None:
+            self.request_stop(order.reason, order.outcome, order.cause)
 
     # ------------------------------------------------------------------ services
     def on_start_run(self, req: StartRun.Request, resp: StartRun.Response) -> StartRun.Response:
@@ -310,23 +315,16 @@ class ActuatorNode(BenchNode):
 
     def _refusal(self, run_id: str) -> tuple[Refusal, str] | None:
         """Why no run can start now (code and one line), or None."""
-        if self.lifecycle != "active":
-            return Refusal.NOT_ACTIVE, f"refused: the actuator node is {self.lifecycle}, not active"
-        if self.stream is not None:
-            return Refusal.BUSY, f"refused: run {self.stream.run_id!r} is in progress"
-        if self.daq_state != RigStatus.STATE_ARMED:
-            # The interlock: nothing moves unless the DAQ acquires (its samples pace and watch the run).
-            why = f"state {self.daq_state}: {self.daq_reason}"
-            return Refusal.DAQ_NOT_ACQUIRING, f"refused: the DAQ is not acquiring ({why})"
-        if self.rig_state in _RIG_BUSY or self.rig_state == RigStatus.STATE_IDLE:
-            why = f"state {self.rig_state}: {self.rig_reason or 'no status'}"
-            return Refusal.RIG_NOT_ARMED, f"refused: the rig is not armed ({why})"
-        if self.cmd_pub.get_subscription_count() == 0:
-            return Refusal.NO_RIG, f"refused: no rig is listening on {COMMAND_TOPIC}"
-        bad_id = run_id_problem(run_id)
-        if bad_id is not None:
-            return Refusal.BAD_RUN_ID, f"refused: {bad_id}"
-        return None
+        return interlock.start_refusal(
+            lifecycle=self.lifecycle,
+            run_in_progress=self.stream.run_id if self.stream is not None else None,
+            daq_state=self.daq_state,
+            daq_reason=self.daq_reason,
+            rig_state=self.rig_state,
+            rig_reason=self.rig_reason,
+            command_readers=self.cmd_pub.get_subscription_count(),
+            run_id=run_id,
+        )
 
     def on_stop_run(self, req: StopRun.Request, resp: StopRun.Response) -> StopRun.Response:
         if self.stream is None:

@@ -1,0 +1,176 @@
+"""The run controller's interlock: whether a run may start, and which status stops the run in progress.
+
+Pure decisions on plain facts (states as :class:`~fosusp_core.contract.RunState` numbers, the
+reasons that go with them, reader counts, run ids): the actuator node gathers the facts from its
+subscriptions and publishers and acts on the answer. Every decision is on a code, never on the
+words of a reason.
+
+Starting (:func:`start_refusal`), checked in this order, the first failing check answers:
+
+1. the run controller is active;
+2. no run is in progress;
+3. the DAQ reports ARMED (acquiring): its samples pace the run and are the watchdog's feedback;
+4. the rig is ready (:data:`RIG_READY_STATES`);
+5. something listens to the commands;
+6. the run id is a plain name (:func:`~fosusp_core.contract.run_id_problem`).
+
+The rig is ready when it reports ARMED (its loop wired, no run since it armed) or the outcome of
+its last run, FINISHED or FAULT: the rig shows that outcome until the next run's first command
+reaches it, and only while its loop stays wired (:func:`fosusp_core.rig_control.arming`). A
+campaign plays run after run on one graph and goes on after a failed one, so a faulted run does
+not keep the next one from starting; the faulted run's record says why it failed. The rig is not
+ready while IDLE (not active, or its loop is not wired), RUNNING or RAMPING_DOWN (a run still on
+it), or ESTOP (an e-stop of the rig's own is reset by a person, not by the next run).
+
+Stopping (:func:`status_stop`): a FAULT on the rig's or the circuit model's status stops the run
+only when it names this run (both repeat their last run's outcome between runs); the DAQ leaving
+ARMED stops any run, whatever it says, since without its samples nothing paces or watches the run.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal
+
+from fosusp_core.contract import COMMAND_TOPIC, Refusal, RunState, StopCause, run_id_problem
+from fosusp_core.errors import ParameterError
+
+__all__ = ["RIG_READY_STATES", "StatusSource", "StopOrder", "start_refusal", "status_stop"]
+
+RIG_READY_STATES = frozenset({RunState.ARMED, RunState.FINISHED, RunState.FAULT})
+"""The rig states a run may start in (see the module notes)."""
+
+StatusSource = Literal["rig", "circuit", "daq"]
+"""Whose status it is: the rig's (``rig_status_topic``), the circuit model's, the DAQ's."""
+
+
+@dataclass(frozen=True)
+class StopOrder:
+    """Stop the run in progress, smoothly.
+
+    Attributes
+    ----------
+    reason : str
+        Why, in words (the run's reason from now on).
+    outcome : RunState
+        The state the run ends in.
+    cause : StopCause
+        Why, as a code.
+    """
+
+    reason: str
+    outcome: RunState
+    cause: StopCause
+
+
+def start_refusal(
+    *,
+    lifecycle: str,
+    run_in_progress: str | None,
+    daq_state: int,
+    daq_reason: str,
+    rig_state: int,
+    rig_reason: str,
+    command_readers: int,
+    run_id: str,
+) -> tuple[Refusal, str] | None:
+    """Why no run can start now, as a code and one line, or None when it can.
+
+    Parameters
+    ----------
+    lifecycle : str
+        The run controller's lifecycle state (``"active"`` to run).
+    run_in_progress : str or None
+        The id of the run in progress, None when there is none.
+    daq_state, rig_state : int
+        The last :class:`~fosusp_core.contract.RunState` the DAQ and the rig reported.
+    daq_reason, rig_reason : str
+        The reasons that came with them ("" for none).
+    command_readers : int
+        Readers matched to the command topic.
+    run_id : str
+        The id the run would have.
+
+    Returns
+    -------
+    tuple of (Refusal, str) or None
+        The first check that fails (see the module notes), with its message.
+
+    Examples
+    --------
+    >>> ready = dict(lifecycle="active", run_in_progress=None, daq_state=RunState.ARMED, daq_reason="",
+    ...              rig_reason="", command_readers=1, run_id="r1")
+    >>> start_refusal(rig_state=RunState.FAULT, **ready) is None  # the last run faulted: go on
+    True
+    >>> start_refusal(rig_state=RunState.IDLE, **ready)
+    (<Refusal.RIG_NOT_ARMED: 4>, 'refused: the rig is not armed (state 0: no status)')
+    """
+    if lifecycle != "active":
+        return Refusal.NOT_ACTIVE, f"refused: the actuator node is {lifecycle}, not active"
+    if run_in_progress is not None:
+        return Refusal.BUSY, f"refused: run {run_in_progress!r} is in progress"
+    if daq_state != RunState.ARMED:
+        why = f"state {daq_state}: {daq_reason or 'no reason given'}"
+        return Refusal.DAQ_NOT_ACQUIRING, f"refused: the DAQ is not acquiring ({why})"
+    if rig_state not in RIG_READY_STATES:
+        why = f"state {rig_state}: {rig_reason or 'no status'}"
+        return Refusal.RIG_NOT_ARMED, f"refused: the rig is not armed ({why})"
+    if command_readers <= 0:
+        return Refusal.NO_RIG, f"refused: no rig is listening on {COMMAND_TOPIC}"
+    bad_id = run_id_problem(run_id)
+    if bad_id is not None:
+        return Refusal.BAD_RUN_ID, f"refused: {bad_id}"
+    return None
+
+
+def status_stop(
+    source: StatusSource, *, state: int, reason: str, cause: int, run_id: str, current_run: str | None
+) -> StopOrder | None:
+    """The stop a status calls for, or None.
+
+    Parameters
+    ----------
+    source : {"rig", "circuit", "daq"}
+        Whose status it is.
+    state : int
+        Its :class:`~fosusp_core.contract.RunState`.
+    reason : str
+        Its reason ("" for none).
+    cause : int
+        Its :class:`~fosusp_core.contract.StopCause` (a code this version does not know, or
+        ``NONE``, counts as the source's own: ``RIG_FAULT``, ``CIRCUIT_ERROR``).
+    run_id : str
+        The run it names.
+    current_run : str or None
+        The id of the run in progress, None when there is none.
+
+    Returns
+    -------
+    StopOrder or None
+        A rig FAULT naming this run: FAULT with the rig's cause; a circuit-model FAULT naming this
+        run: FAULT with its cause (``GUARD_TRIP`` for the passivity guard); the DAQ in any state
+        but ARMED: FAULT, ``DAQ_FAULT``. None for anything else, and when no run is in progress.
+
+    Examples
+    --------
+    >>> status_stop("circuit", state=RunState.FAULT, reason="guard", cause=StopCause.GUARD_TRIP,
+    ...             run_id="r1", current_run="r1").cause
+    <StopCause.GUARD_TRIP: 11>
+    >>> status_stop("rig", state=RunState.FAULT, reason="x", cause=0, run_id="r0", current_run="r1") is None
+    True
+    """
+    if current_run is None:
+        return None
+    if source == "daq":
+        if state == RunState.ARMED:
+            return None
+        why = f"the DAQ stopped acquiring: {reason or 'no reason given'}"
+        return StopOrder(why, RunState.FAULT, StopCause.DAQ_FAULT)
+    if state != RunState.FAULT or run_id != current_run:
+        return None  # a status of another run, or its outcome repeated between runs
+    if source == "rig":
+        return StopOrder(f"rig fault: {reason}", RunState.FAULT, StopCause.received(cause, StopCause.RIG_FAULT))
+    if source == "circuit":
+        cause_of = StopCause.received(cause, StopCause.CIRCUIT_ERROR)
+        return StopOrder(f"circuit model: {reason}", RunState.FAULT, cause_of)
+    raise ParameterError("status source", source, "'rig', 'circuit' or 'daq'")
