@@ -31,7 +31,7 @@ from fosusp_core.actuation import (
     finite_differences,
     plan_run,
 )
-from fosusp_core.contract import COMMAND_TOPIC, Refusal, RunState, StopCause
+from fosusp_core.contract import CIRCUIT_STATUS_TOPIC, COMMAND_TOPIC, Refusal, RunState, StopCause
 
 ROOT = Path(__file__).resolve().parents[2]
 FS = 1000.0
@@ -208,6 +208,53 @@ def test_a_stop_request_ends_the_run_early_as_finished_with_its_cause(bench: Ben
     actuator = record.summaries["actuator"]
     assert actuator["cause"] == "stop_request" and actuator["commands"] < actuator["planned_samples"]
     _assert_smooth_stop(record, _limits(bench.graph.config), int(actuator["stop_index"]))
+
+
+# ---------------------------------------------------------------------------- run after a failed run
+def test_after_a_faulted_run_the_rig_shows_the_fault_and_the_next_run_starts(bench: BenchSession) -> None:
+    # A campaign goes on after a failed run on the same graph: the rig keeps showing the fault
+    # (its loop is still wired) and the actuator starts the next run on it. The fault is injected
+    # as the circuit model would report one, on its status topic, naming the run.
+    from bench_nodes.qos import STATUS
+    from fosusp_interfaces.msg import RigStatus
+
+    g = bench.graph
+    assert g.monitor is not None
+    short = {"road": {"type": "iso8608", "class": "C", "speed": 20.0, "duration": 4.0, "seed": 5}, "band_limit": 25.0}
+    pub = g.monitor.node.create_publisher(RigStatus, CIRCUIT_STATUS_TOPIC, STATUS)
+    try:
+        end = time.monotonic() + 20.0
+        while pub.get_subscription_count() < 2:  # the rig's and the actuator's readers, at least
+            assert time.monotonic() < end, "the injected status never matched the rig and the actuator"
+            time.sleep(0.02)
+        injected: list[str] = []
+
+        def fault_at_1_s(p: RunProgress) -> None:
+            if p.bench_time >= 1.0 and not injected:
+                msg = RigStatus()
+                msg.state, msg.run_id = RunState.FAULT, p.run_id
+                msg.reason, msg.cause = "injected by the test", StopCause.CIRCUIT_ERROR
+                pub.publish(msg)
+                injected.append(p.run_id)
+
+        failed = bench.run(short, run_id="faulted", on_progress=fault_at_1_s)
+    finally:
+        g.monitor.node.destroy_publisher(pub)
+    assert injected == ["faulted"]
+    assert failed.outcome == "fault" and failed.cause is StopCause.CIRCUIT_ERROR, (failed.outcome, failed.reason)
+    assert failed.reason.endswith("injected by the test"), failed.reason
+    rig = failed.summaries["sim_rig"]
+    assert rig["outcome"] == "fault" and rig["cause"] == "circuit_error"
+    shown = g.monitor.rig_status
+    assert shown.state == RunState.FAULT and shown.run_id == "faulted" and shown.cause == StopCause.CIRCUIT_ERROR
+
+    # Without the fault's rig state accepted the actuator would refuse RIG_NOT_ARMED (retried, then raised).
+    t0 = time.monotonic()
+    after = bench.run(short, run_id="after-fault")
+    assert after.outcome == "finished" and after.cause is StopCause.NONE and not after.failed
+    assert after.summaries["sim_rig"]["outcome"] == "finished"
+    assert len(after.data.samples) == after.summaries["actuator"]["commands"] == 4000
+    print(f"\nthe run after the faulted one started and finished in {time.monotonic() - t0:.1f} s")
 
 
 # ---------------------------------------------------------------------------- a killed circuit model
