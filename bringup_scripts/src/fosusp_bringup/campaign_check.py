@@ -105,7 +105,7 @@ def _limits(params: Mapping[str, Any], bench: Any, origin: _Origin) -> Any:
     specs = {s.name: s for s in ACTUATOR_PARAMS}
     names = ("limits.stroke", "limits.velocity", "limits.acceleration", "limits.stop_time")
     try:
-        return ActuatorLimits(*(float(_value(params, specs[n])) for n in names))
+        return ActuatorLimits(**{n.removeprefix("limits."): float(_value(params, specs[n])) for n in names})
     except FosuspError as e:
         raise CampaignError(f"{origin.of('actuator', 'limits.stroke')[0]}: the actuator's limits: {e}") from e
 

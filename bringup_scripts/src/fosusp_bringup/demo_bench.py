@@ -305,9 +305,9 @@ def compute_bench(
     config = load_config().with_(mode="lockstep", suspension=_PRESET_OF[cars[0].name], liveliness_lease=0.5)
     servo_cfg = config.node("sim_rig").get("actuator", {})
     servo = ActuatorDynamics(
-        float(servo_cfg.get("natural_frequency", 0.0)),
-        float(servo_cfg.get("damping", 0.7)),
-        float(servo_cfg.get("delay", 0.0)),
+        natural_frequency=float(servo_cfg.get("natural_frequency", 0.0)),
+        damping=float(servo_cfg.get("damping", 0.7)),
+        delay=float(servo_cfg.get("delay", 0.0)),
     )
     fs = config.rate_hz
     tmp = tempfile.TemporaryDirectory(prefix="fosusp-demo-bench-") if work is None else None
