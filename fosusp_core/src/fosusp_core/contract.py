@@ -87,6 +87,7 @@ __all__ = [
     "RECORDER_STOP_SERVICE",
     "RunState",
     "FINAL_STATES",
+    "RIG_READY_STATES",
     "StopCause",
     "Refusal",
     "TRANSIENT_REFUSALS",
@@ -176,6 +177,11 @@ class RunState(IntEnum):
 FINAL_STATES = frozenset({RunState.FINISHED, RunState.FAULT, RunState.ESTOP})
 """States that end a run (on ``/rig/actuator/status``)."""
 
+RIG_READY_STATES = frozenset({RunState.ARMED, RunState.FINISHED, RunState.FAULT})
+"""The rig states (``/rig/status``) a run may start in: ARMED, or the last run's outcome, which the
+rig shows until the next run's first command while its loop stays wired. Not ESTOP: a rig's own
+e-stop is reset by a person, not by the next run."""
+
 
 class StopCause(IntEnum):
     """``RigStatus.cause``: why a run stopped, or why a node faulted. Decide on this, never on
@@ -234,7 +240,7 @@ class Refusal(IntEnum):
     DAQ_NOT_ACQUIRING = 3
     """The interlock: the DAQ does not report ARMED."""
     RIG_NOT_ARMED = 4
-    """The rig does not report ARMED."""
+    """The rig is not ready: its state is not one of :data:`RIG_READY_STATES`."""
     NO_RIG = 5
     """Nobody listens to the commands."""
     BAD_RUN_ID = 6
@@ -345,7 +351,9 @@ LIVELINESS_LEASE = ParamSpec.real(
     description="liveliness lease of /rig/circuit/state",
 )
 RIG_STATUS_TOPIC_PARAM = ParamSpec.text(
-    "rig_status_topic", RIG_STATUS_TOPIC, description="where the rig reports ARMED (the lab: the DAQ's status topic)"
+    "rig_status_topic",
+    RIG_STATUS_TOPIC,
+    description="where the rig reports whether it is ready (the lab: the DAQ's status topic)",
 )
 SAMPLES_TOPIC_PARAM = ParamSpec.text(
     "samples_topic", SAMPLES_TOPIC, description="sim backend: topic the simulated rig publishes its samples on"

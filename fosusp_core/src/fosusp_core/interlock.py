@@ -32,13 +32,11 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Literal
 
-from fosusp_core.contract import COMMAND_TOPIC, Refusal, RunState, StopCause, run_id_problem
+from fosusp_core.contract import COMMAND_TOPIC, RIG_READY_STATES, Refusal, RunState, StopCause, run_id_problem
 from fosusp_core.errors import ParameterError
 
 __all__ = ["RIG_READY_STATES", "StatusSource", "StopOrder", "start_refusal", "status_stop"]
 
-RIG_READY_STATES = frozenset({RunState.ARMED, RunState.FINISHED, RunState.FAULT})
-"""The rig states a run may start in (see the module notes)."""
 
 StatusSource = Literal["rig", "circuit", "daq"]
 """Whose status it is: the rig's (``rig_status_topic``), the circuit model's, the DAQ's."""
