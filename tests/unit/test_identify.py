@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+import warnings
 from functools import cache
 
 import numpy as np
@@ -11,7 +12,15 @@ import pytest
 from fosusp_core.errors import ParameterError
 from fosusp_core.frf import FRF, concatenate, lpm_frf, strut_frf
 from fosusp_core.hil import ActuatorDynamics, SensorModel
-from fosusp_core.identify import FitError, StrutRecord, identify, identify_records
+from fosusp_core.identify import (
+    FitError,
+    FixError,
+    PortRecord,
+    StrutRecord,
+    identify,
+    identify_port,
+    identify_records,
+)
 from fosusp_core.offline_loop import sampled_loop
 from fosusp_core.quarter_car import fo_isd, integer_isd
 from fosusp_core.run_spec import run_spec_from_dict
@@ -257,3 +266,69 @@ def test_an_element_driven_to_zero_leaves_the_model_and_the_bootstrap_finite() -
     lb = res["Lb"]
     print(f"\nLb {lb.value:.3g} (design {lb.design:.3g}), at bound {lb.at_bound}, ci {lb.ci}")
     assert math.isfinite(res["R2"].boot_ratio) and math.isfinite(res["R2"].std)
+
+
+def test_each_parameter_has_the_range_a_held_value_must_lie_in() -> None:
+    car = fo_isd()
+    elements = strut_model("elements", car)
+    assert [elements.allowed(n) for n in ("k", "c", "b", "R1", "Ca", "Lb", "alpha", "beta")] == [
+        ">= 0 N/m", ">= 0 N s/m", ">= 0 kg", "> 0 ohm", "> 0 F s^(alpha-1)", "> 0 H s^(beta-1)",
+        "0.02 .. 1.98", "0.02 .. 1.98",
+    ]  # fmt: skip
+    assert elements.admits("b", 0.0) and not elements.admits("R1", 0.0) and elements.admits("R1", 1e-9)
+    assert elements.admits("alpha", 1.98) and not elements.admits("alpha", 1.99)
+    assert not any(elements.admits("k", v) for v in (-1.0, math.inf, math.nan))
+    integer = strut_model("integer", integer_isd())
+    assert integer.allowed("R1") == "> 0 ohm" and integer.allowed("Ca_d0") == ">= 0"
+    coefficients = strut_model("coefficients", car)
+    assert coefficients.allowed("D") == ">= 0" and coefficients.admits("D", 0.0)
+    with pytest.raises(ParameterError, match="one of k, c, b"):
+        elements.allowed("Rx")
+
+
+@pytest.mark.parametrize(
+    ("name", "value", "allowed"),
+    [
+        ("R1", -3.0, "> 0 ohm"),
+        ("Lb", 0.0, "> 0 H s^(beta-1)"),
+        ("beta", 0.0, "0.02 .. 1.98"),
+        ("c", -1.0, ">= 0 N s/m"),
+    ],
+)
+def test_a_held_value_outside_its_range_is_refused_not_clipped(name: str, value: float, allowed: str) -> None:
+    """Clipped, R1 = -3 was held at 0: a division by zero in the model and a fit of something else."""
+    car = fo_isd()
+    model = strut_model("elements", car)
+    frf = _frf_of(model, model.design, 0)
+    fix = ELEMENTS | {name: value}
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        with pytest.raises(FixError) as info:
+            identify(frf, model, fix=fix)
+    e = info.value
+    assert isinstance(e, ValueError) and (e.name, e.value, e.allowed) == (f"fix {name}", value, allowed)
+    assert str(e) == f"fix {name} = {value!r} is not allowed: must be {allowed}"
+    # Before any estimate is made: a record far too short for the band would say so otherwise.
+    short = StrutRecord(np.zeros(10), np.zeros(10), FS)
+    with pytest.raises(FixError, match=f"fix {name} = "):
+        identify_records([short], model, ms=car.ms, fix=fix)
+
+
+def test_every_parameter_held_leaves_nothing_to_fit_and_is_refused() -> None:
+    car = fo_isd()
+    for model in (strut_model("elements", car), strut_model("coefficients", car)):
+        frf = _frf_of(model, model.design, 0)
+        every = {n: math.nan for n in model.names}
+        with pytest.raises(FixError) as info:
+            identify(frf, model, fix=every)
+        assert info.value.name == "fix"
+        assert str(info.value).endswith(
+            f"must be a set that leaves at least one of this model's parameters free ({', '.join(model.names)}): "
+            "with every one held nothing is left to fit"
+        )
+        one_free = {n: math.nan for n in model.names[1:]}
+        assert identify(frf, model, fix=one_free, bootstrap=0).free == (model.names[0],)
+    network = strut_model("elements", car, mechanics=False)
+    port = PortRecord(np.zeros(10), np.zeros(10), FS)
+    with pytest.raises(FixError, match="nothing is left to fit"):
+        identify_port([port], network, fix={n: math.nan for n in network.names})

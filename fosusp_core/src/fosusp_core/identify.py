@@ -46,6 +46,7 @@ if TYPE_CHECKING:
 
 __all__ = [
     "FitError",
+    "FixError",
     "Parameter",
     "Identification",
     "StrutRecord",
@@ -69,6 +70,16 @@ Factor = Callable[["NDArray[np.float64]"], "NDArray[np.complex128]"]
 
 class FitError(FosuspError, RuntimeError):
     """The fit did not converge (or gave no finite result): a run-time failure, not bad input."""
+
+
+class FixError(ParameterError):
+    """Parameters held (``fix``) that the model cannot take: bad input, raised before any fit.
+
+    A held value outside its parameter's range (``name`` is ``"fix NAME"``, ``allowed`` the
+    model's bounds and unit), every parameter held (nothing is left to fit), or, in the
+    coefficient form, neither ``c`` nor a constant of ``Y`` held (``name`` is ``"fix"``). A
+    command line shows it as its option: ``--`` before ``str()``.
+    """
 
 
 @dataclass(frozen=True)
@@ -350,15 +361,28 @@ def _levy(
 
 
 # ---------------------------------------------------------------------------- the fit
-def _check_fix(model: StrutModel, fix: dict[str, float]) -> None:
-    for name in fix:
-        model.index(name)
-    if model.form == "coefficients" and model.mechanics and "c" not in fix and not set("ABCD") & set(fix):
-        raise ParameterError(
+def _held(model: StrutModel, fix: dict[str, float] | None) -> dict[str, float]:
+    """The held values (nan: the design's), refused if the model cannot take them (:class:`FixError`;
+    an unknown name: ParameterError)."""
+    held = {k: (float(model.design[model.index(k)]) if math.isnan(v) else float(v)) for k, v in (fix or {}).items()}
+    for name, value in held.items():
+        if not model.admits(name, value):
+            # Clipped into range it would fit something else than was asked, silently.
+            raise FixError(f"fix {name}", value, model.allowed(name))
+    if set(model.names) <= set(held):
+        raise FixError(
             "fix",
-            ",".join(fix) or "(none)",
+            ",".join(held),
+            f"a set that leaves at least one of this model's parameters free ({', '.join(model.names)}): "
+            "with every one held nothing is left to fit",
+        )
+    if model.form == "coefficients" and model.mechanics and "c" not in held and not set("ABCD") & set(held):
+        raise FixError(
+            "fix",
+            ",".join(held) or "(none)",
             "c or one of A, B, C, D held: a constant admittance in Y and the damper c are the same to the data",
         )
+    return held
 
 
 def identify(
@@ -392,13 +416,15 @@ def identify(
 
     Raises
     ------
+    FixError
+        For a held value outside its parameter's range, every parameter held, or an
+        unidentifiable choice of held parameters (a :class:`ParameterError`).
     ParameterError
-        For an unknown or unidentifiable choice of fixed parameters, or too few estimates.
+        For an unknown parameter name, or too few estimates.
     FitError
         If the fit does not converge.
     """
-    held = {k: (float(model.design[model.index(k)]) if math.isnan(v) else float(v)) for k, v in (fix or {}).items()}
-    _check_fix(model, held)
+    held = _held(model, fix)
     free_idx = [i for i, n in enumerate(model.names) if n not in held]
     if frf.size <= len(free_idx):
         raise ParameterError(
@@ -649,13 +675,16 @@ def identify_records(
 
     Raises
     ------
+    FixError
+        Held parameters the model cannot take (see :func:`identify`), before any estimate is made.
     ParameterError
-        No record, a record too short for the band, or an unidentifiable choice of fixed parameters.
+        No record, a record too short for the band, or an unknown parameter held.
     FitError
         If the fit does not converge.
     """
     if not records:
         raise ParameterError("records", 0, "at least one")
+    _held(model, fix)  # refused before the estimates are made
     whole = concatenate(
         [strut_frf(r.body_acc, r.working_space, r.fs, ms=ms, band=band, source=i) for i, r in enumerate(records)]
     )
@@ -678,11 +707,22 @@ def identify_port(
     bootstrap: int = _BOOTSTRAP,
     seed: int = 0,
 ) -> Identification:
-    """The network ``Y(s)`` fitted to the port's voltage and current (``model.mechanics`` false)."""
+    """The network ``Y(s)`` fitted to the port's voltage and current (``model.mechanics`` false).
+
+    Raises
+    ------
+    FixError
+        Held parameters the model cannot take (see :func:`identify`), before any estimate is made.
+    ParameterError
+        A strut model, no record, a record too short for the band, or an unknown parameter held.
+    FitError
+        If the fit does not converge.
+    """
     if model.mechanics:
         raise ParameterError("model", model.form, "a network model (mechanics=False) for the port")
     if not records:
         raise ParameterError("records", 0, "at least one")
+    _held(model, fix)  # refused before the estimates are made
     whole = concatenate([port_frf(r.voltage, r.current, r.fs, band=band, source=i) for i, r in enumerate(records)])
 
     def seg(rec: StrutRecord | PortRecord, sl: slice, i: int) -> FRF:

@@ -26,6 +26,7 @@ port's hold and delays otherwise, :func:`emulated_port_factor`). A model with
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Literal
@@ -77,6 +78,10 @@ class StrutModel:
         The design value of each parameter (the start of a fit).
     lower, upper : ndarray
         Bounds of each parameter.
+    above : ndarray of bool
+        Whether a parameter must lie above its lower bound rather than on or above it: an
+        element's value (at 0 a resistor or an inductor is a short, a capacitor an open, and
+        the network's admittance has a division by zero).
     mechanics : bool
         ``True``: ``Z(s)`` [N s/m] of the strut; ``False``: ``Y(s)`` [S] of the network alone.
     Ke, Rm : float
@@ -89,6 +94,7 @@ class StrutModel:
     design: NDArray[np.float64]
     lower: NDArray[np.float64]
     upper: NDArray[np.float64]
+    above: NDArray[np.bool_]
     mechanics: bool
     Ke: float
     Rm: float
@@ -105,6 +111,41 @@ class StrutModel:
         if name not in self.names:
             raise ParameterError("parameter", name, "one of " + ", ".join(self.names))
         return self.names.index(name)
+
+    def allowed(self, name: str) -> str:
+        """The range parameter ``name`` may take, with its unit (e.g. ``"> 0 ohm"``, ``"0.02 .. 1.98"``).
+
+        Raises
+        ------
+        ParameterError
+            For a name the model does not have.
+
+        Examples
+        --------
+        >>> from fosusp_core.quarter_car import fo_isd
+        >>> model = strut_model("elements", fo_isd())
+        >>> model.allowed("R1"), model.allowed("alpha"), model.allowed("b")
+        ('> 0 ohm', '0.02 .. 1.98', '>= 0 kg')
+        """
+        i = self.index(name)
+        lo, hi = float(self.lower[i]), float(self.upper[i])
+        unit = "" if self.units[i] == "-" else f" {self.units[i]}"
+        if math.isfinite(hi):
+            return f"{lo:g} .. {hi:g}{unit}"
+        return f"{'>' if self.above[i] else '>='} {lo:g}{unit}"
+
+    def admits(self, name: str, value: float) -> bool:
+        """Whether parameter ``name`` may take ``value`` (finite and within :meth:`allowed`).
+
+        Raises
+        ------
+        ParameterError
+            For a name the model does not have.
+        """
+        i = self.index(name)
+        if not math.isfinite(value) or value > self.upper[i]:
+            return False
+        return bool(value > self.lower[i] if self.above[i] else value >= self.lower[i])
 
     def admittance(self, theta: NDArray[np.float64], s: NDArray[np.complex128]) -> NDArray[np.complex128]:
         """The network's ``Y(s)`` [S] at parameters ``theta``."""
@@ -286,6 +327,7 @@ class _Part:
     units: list[str]
     design: list[float]
     orders_at: list[int]
+    values_at: list[int]
     admittance: Admittance
 
 
@@ -307,7 +349,7 @@ def _element_form(net: Network, base: int) -> _Part:
     def admittance(theta: NDArray[np.float64], s: NDArray[np.complex128]) -> NDArray[np.complex128]:
         return _tree(net, s, make(theta))
 
-    return _Part(names, units, design, list(order_at.values()), admittance)
+    return _Part(names, units, design, list(order_at.values()), list(value_at.values()), admittance)
 
 
 def _integer_form(net: Network, car: QuarterCar | None, base: int) -> _Part:
@@ -335,7 +377,8 @@ def _integer_form(net: Network, car: QuarterCar | None, base: int) -> _Part:
 
         return _tree(net, s, leaf)
 
-    return _Part(names + rat_names, units + ["-"] * len(rat_names), design + rat_values, [], admittance)
+    values_at = list(value_at.values())
+    return _Part(names + rat_names, units + ["-"] * len(rat_names), design + rat_values, [], values_at, admittance)
 
 
 def strut_model(
@@ -380,6 +423,7 @@ def strut_model(
     base = len(names)
     admittance: Admittance
     orders_at: list[int] = []
+    values_at: list[int] = []
     if form == "coefficients":
         values = _coefficient_design(car)
         names += [*_COEFS, "alpha", "beta"]
@@ -401,7 +445,7 @@ def strut_model(
         names += part.names
         units += part.units
         design += part.design
-        orders_at = part.orders_at
+        orders_at, values_at = part.orders_at, part.values_at
         admittance = part.admittance
 
     d = np.asarray(design, dtype=float)
@@ -409,7 +453,11 @@ def strut_model(
     upper = np.full(d.size, np.inf)
     for i in orders_at:
         lower[i], upper[i] = _ORDER_BOUNDS
-    return StrutModel(form, tuple(names), tuple(units), d, lower, upper, mechanics, float(ke), float(rm), admittance)
+    above = np.zeros(d.size, dtype=bool)
+    above[values_at] = True
+    return StrutModel(
+        form, tuple(names), tuple(units), d, lower, upper, above, mechanics, float(ke), float(rm), admittance
+    )
 
 
 def emulated_port_factor(
