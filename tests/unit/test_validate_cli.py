@@ -15,6 +15,7 @@ from fosusp_bringup.validate_cmd import MIN_BINS, MIN_SEGMENTS, spectral_segment
 from fosusp_core.actuation import cosine_window
 from fosusp_core.metrics import transmissibility_h1
 from fosusp_core.quarter_car import integer_isd
+from test_bag_cli import batch_of
 
 from fosusp_core import hil, offline_loop, run_spec
 
@@ -25,8 +26,9 @@ SERVO = hil.ActuatorDynamics(natural_frequency=80.0, damping=0.7, delay=0.001)  
 SENSORS = hil.SensorModel(accel_noise=5e-3, laser_resolution=1e-6, load_noise=2.0, seed=1)
 
 
-def record(path: Path, duration: float, road_class: str = "C") -> Path:
-    """Class C at 15 m/s (15 Hz band limit, 1 s ramps), integer-order ISD, as the simulated rig records it."""
+def record(path: Path, duration: float, road_class: str = "C", *, drop: tuple[int, ...] = ()) -> Path:
+    """Class C at 15 m/s (15 Hz band limit, 1 s ramps), integer-order ISD, as the simulated rig records it;
+    the DAQ messages (one sample each) ``drop`` are left out."""
     spec = {
         "road": {"type": "iso8608", "class": road_class, "speed": 15.0, "duration": duration, "seed": 5},
         "band_limit": 15.0,
@@ -54,7 +56,8 @@ def record(path: Path, duration: float, road_class: str = "C") -> Path:
         stamp_ns=stamps,
         fields={"seq": np.arange(z.size), "displacement": commands, "velocity": 0.0, "phase": 2},
     )
-    w.write_batches(R.daq_batch(interfaces, channels, t0_ns=T0), cmd)
+    daq = R.daq_batch(interfaces, channels, t0_ns=T0)
+    w.write_batches(batch_of(daq, np.setdiff1d(np.arange(z.size), drop)), cmd)
     w.close(ended_ns=int(stamps[-1]))
     return path
 
@@ -153,3 +156,24 @@ def test_help_is_plain_text_and_whole(capsys: pytest.CaptureFixture[str]) -> Non
     assert ":func:" not in text and "``" not in text
     for words in ("actuator displacement", "H1 transmissibility", "--suspension", "Exit codes: 0 compared", "DIR"):
         assert words in text, words
+
+
+def test_a_record_with_samples_missing_is_refused_and_nothing_written(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """The loop driven across the holes would be compared with exit 0 and a wrong error."""
+    bag = record(tmp_path / "holed", 6.0, drop=(2500, 2501, 2502, 4000))
+    plots = tmp_path / "plots"
+    for extra in ([], ["--json"], ["--suspension", "preset:integer_isd"]):
+        rc, out, err = _validate(capsys, str(bag), "--plot", str(plots), *extra)
+        assert rc == 2
+        assert err == (
+            f"fosusp validate: {bag}: 4 samples missing in 2 gap(s) of its record (/rig/daq/samples): "
+            "a model driven by a record with holes would be wrong; record the run again\n"
+        )
+        assert out == "" and not plots.exists()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["holed"]
+    # A later first sample (a hardware acquisition numbers on) is no hole.
+    late = record(tmp_path / "late", 6.0, drop=(0, 1))
+    rc, _, err = _validate(capsys, str(late), "--json")
+    assert rc == 0, err

@@ -26,8 +26,10 @@ with the recorded actuator displacement [m], and compares the predicted with the
 The suspension is the run manifest's unless ``--suspension`` names another: the suspension
 YAML kept in the bag when the run started (so the bag needs no file that may have moved), or
 its ``preset:NAME``. A suspension whose network is not passive is compared all the same, after a
-warning line on stderr (:mod:`fosusp_bringup.network_check`). Exit codes: 0 compared, 2 bad input
-(one line on stderr).
+warning line on stderr (:mod:`fosusp_bringup.network_check`). A record with samples missing
+(sequence gaps, e.g. a bag recovered from a damaged chunk) is refused
+(:mod:`fosusp_bringup.record_holes`): the loop driven across a hole would be wrong. Exit codes:
+0 compared, 2 bad input (one line on stderr).
 """
 
 from __future__ import annotations
@@ -82,7 +84,8 @@ compare the predicted with the measured:
   one [% RMS], and the built network's admittance against the design over 0.5..20 Hz [dB, deg].
 
 The suspension is the run manifest's (the YAML kept in the bag) unless --suspension names
-another. A network that is not passive is compared after a warning line on stderr.
+another. A network that is not passive is compared after a warning line on stderr. A record
+with samples missing (sequence gaps) is refused: the loop driven across a hole would be wrong.
 Exit codes: 0 compared, 2 bad input (one line on stderr).
 """
 
@@ -317,6 +320,7 @@ def run(args: argparse.Namespace) -> int:
     from fosusp_bringup.bag_suspension import car_from_manifest
     from fosusp_bringup.fileio import load_strut
     from fosusp_bringup.network_check import warn_if_not_passive
+    from fosusp_bringup.record_holes import holes
 
     if args.plot is not None and _plot_folder(args.plot):
         return _fail(_plot_folder(args.plot))
@@ -326,6 +330,8 @@ def run(args: argparse.Namespace) -> int:
         data = read_run(args.bag)
         if data.samples is None or len(data.samples) < 2:
             return _fail(f"{args.bag}: holds no DAQ samples")
+        if holes(data):
+            return _fail(holes(data))
         spec = args.suspension
         if spec is None:
             kept = data.manifest.suspension if data.manifest is not None else {}

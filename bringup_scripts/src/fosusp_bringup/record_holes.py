@@ -1,0 +1,60 @@
+"""Whether a recorded run is whole enough to drive a model: no sample missing from its record.
+
+A record with holes (a bag recovered from a damaged chunk, a lost DAQ block) still gives RMS
+values over what it holds, but a model driven by it, or fitted to it, treats the samples each
+side of a hole as neighbours: the loop's state and the spectra come out wrong with nothing to
+show it. ``fosusp validate`` and ``fosusp identify`` refuse such a record with the line
+:func:`holes` gives (``fosusp report`` keeps the run and gives it no model).
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+from fosusp_core.contract import PORT_TOPIC
+
+if TYPE_CHECKING:
+    from fosusp_core.records import RunData, SeqStats
+
+__all__ = ["holes"]
+
+
+def holes(data: RunData, *, port: bool = False) -> str:
+    """``""`` if the run's DAQ samples (and with ``port``, its port record) lost none, else the one line.
+
+    Parameters
+    ----------
+    data : RunData
+        The run read (:func:`fosusp_core.records.read_run`), with its DAQ samples.
+    port : bool
+        Also check the port's voltage and current blocks (:data:`fosusp_core.contract.PORT_TOPIC`).
+
+    Returns
+    -------
+    str
+        The bag, how many samples are missing in how many gaps of which record, and why that is
+        refused; ``""`` for a whole record.
+
+    Examples
+    --------
+    >>> from types import SimpleNamespace as NS
+    >>> from fosusp_core.records import SeqStats
+    >>> run = NS(path="runs/r1", samples=NS(topic="/rig/daq/samples", gaps=SeqStats(1, 406, 0)), topics={})
+    >>> print(holes(run))  # doctest: +NORMALIZE_WHITESPACE
+    runs/r1: 406 samples missing in 1 gap(s) of its record (/rig/daq/samples): a model driven by a
+    record with holes would be wrong; record the run again
+    >>> holes(NS(path="runs/r2", samples=NS(topic="/rig/daq/samples", gaps=SeqStats(0, 0, 0)), topics={}))
+    ''
+    """
+    records: list[tuple[str, SeqStats | None]] = []
+    if data.samples is not None:
+        records.append((data.samples.topic, data.samples.gaps))
+    if port and PORT_TOPIC in data.topics:
+        records.append((PORT_TOPIC, data.topics[PORT_TOPIC].seq))
+    for topic, stats in records:
+        if stats is not None and stats.missing:
+            return (
+                f"{data.path}: {stats.missing} samples missing in {stats.gaps} gap(s) of its record ({topic}): "
+                "a model driven by a record with holes would be wrong; record the run again"
+            )
+    return ""
