@@ -353,6 +353,10 @@ CASES: list[tuple[str, int, str]] = [
     ("identify {bag} --form bogus", 2, "argument --form: invalid choice: 'bogus'"),
     ("identify {bag} --suspension car_ms_tiny.yaml", 2, "ms (sprung mass) = 1e-09 is not allowed"),
     ("identify {bag} --report file.txt/r", 2, "--report file.txt/r: file.txt is a file"),
+    ("identify {bag} --suspension preset:fo_isd --fix R1=-3", 2, "--fix R1 = -3.0 is not allowed: must be > 0 ohm"),
+    ("identify {bag} --suspension preset:fo_isd --fix alpha=2", 2, "--fix alpha = 2.0 is not allowed: must be 0.02 .."),
+    ("identify {bag} --suspension preset:fo_isd --fix k,c,b,R1,R2,R3,Ca,Lb,alpha,beta", 2, "nothing is left to fit"),
+    ("identify {bag} --fix R1=nan", 2, "argument --fix: 'R1=nan': VALUE must be a finite number"),
     # ------------------------------------------------------------------ emulation check
     ("emulation check --preset fo_isd", 2, "--delay SECONDS is required"),
     ("emulation check --preset fo_isd --delay -1", 2, "--delay = '-1' is not allowed"),

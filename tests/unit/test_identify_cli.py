@@ -6,21 +6,26 @@ import json
 from pathlib import Path
 
 import fosusp_core.records as R
+import numpy as np
 import pytest
 from fosusp_bringup.cli import main
+from fosusp_core.contract import PORT_TOPIC
 from fosusp_core.hil import ActuatorDynamics, SensorModel
 from fosusp_core.offline_loop import sampled_loop
 from fosusp_core.quarter_car import fo_isd
 from fosusp_core.run_spec import run_spec_from_yaml
+from test_bag_cli import batch_of
 
 ROOT = Path(__file__).resolve().parents[2]
 T0 = 1_780_000_000_000_000_000
 
 
-def _bag(path: Path, seconds: float) -> Path:
-    """An emulated FO-ISD run of the shipped identification spec, cut to ``seconds``."""
+def _bag(path: Path, seconds: float, *, drop: tuple[int, ...] = (), port_drop: tuple[int, ...] | None = None) -> Path:
+    """An emulated FO-ISD run of the shipped identification spec, cut to ``seconds``; the DAQ
+    messages (one sample each) ``drop`` are left out. With ``port_drop`` a port record of
+    10-sample blocks (zeros) is added, those blocks left out."""
     z = run_spec_from_yaml((ROOT / "config" / "runs" / "identify_noise.yaml").read_text()).profile(1000.0).z
-    n = int(seconds * 1000)
+    n = min(int(seconds * 1000), z.size)
     lr = sampled_loop(
         fo_isd(),
         z[:n],
@@ -32,8 +37,16 @@ def _bag(path: Path, seconds: float) -> Path:
     sig = {k: lr[v] for k, v in names.items()} | {"tyre_load": lr["tyre_load"], "actuator_disp": lr["actuator_disp"]}
     interfaces = R.load_interfaces()
     manifest = R.RunManifest(run_id=path.name, started_ns=T0, suspension={"spec": "preset:fo_isd"})
-    w = R.BagWriter(path, manifest, interfaces=interfaces)
-    w.write_batches(R.daq_batch(interfaces, sig, t0_ns=T0))
+    port_spec = R.TopicSpec(name=PORT_TOPIC, msgtype=R.PORT_SAMPLES, rate_hz=100.0, samples_per_message=10)
+    topics = R.RIG_TOPICS if port_drop is None else (*R.RIG_TOPICS, port_spec)
+    w = R.BagWriter(path, manifest, interfaces=interfaces, topics=topics)
+    w.write_batches(batch_of(R.daq_batch(interfaces, sig, t0_ns=T0), np.setdiff1d(np.arange(n), drop)))
+    if port_drop is not None:
+        blocks = [np.zeros(10)] * (n // 10)
+        fields = {"seq": np.arange(0, n, 10), "sample_period": 1e-3, "voltage": blocks, "current": blocks}
+        stamps = T0 + np.arange(0, n, 10, dtype=np.int64) * 1_000_000
+        port = R.fields_batch(interfaces, PORT_TOPIC, R.PORT_SAMPLES, stamp_ns=stamps, fields=fields)
+        w.write_batches(batch_of(port, np.setdiff1d(np.arange(n // 10), port_drop)))
     w.close(ended_ns=T0 + n * 1_000_000)
     return path
 
@@ -42,6 +55,12 @@ def _bag(path: Path, seconds: float) -> Path:
 def bags(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Path]:
     root = tmp_path_factory.mktemp("identify_cli")
     return _bag(root / "long", 62.0), _bag(root / "short", 6.0)
+
+
+@pytest.fixture(scope="module")
+def holed(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """Long enough to fit, with 5 samples missing in 2 gaps."""
+    return _bag(tmp_path_factory.mktemp("identify_cli_holed") / "holed", 22.0, drop=(3000, 3001, 3002, 9000, 9001))
 
 
 def test_identify_prints_json_and_writes_the_report(
@@ -114,4 +133,77 @@ def test_bad_input_is_one_line_exit_2_and_nothing_written(
     assert rc == 2
     assert len(err.strip().splitlines()) == 1, err
     assert needle in err
+    assert not report.exists()
+
+
+def test_a_record_with_samples_missing_is_refused_and_nothing_written(
+    bags: tuple[Path, Path], holed: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """Fitted across its holes it would give wrong values with exit 0; with a whole record beside it too."""
+    report = tmp_path / "report"
+    for args in ([str(holed)], [str(bags[0]), str(holed)], [str(holed), "--model", "network"]):
+        rc = main(["identify", *args, "--fix", "R1,R2,R3,Ca,Lb", "--report", str(report)])
+        out, err = capsys.readouterr()
+        assert rc == 2, err
+        assert err == (
+            f"fosusp identify: {holed}: 5 samples missing in 2 gap(s) of its record (/rig/daq/samples): "
+            "a model driven by a record with holes would be wrong; record the run again\n"
+        )
+        assert out == "" and not report.exists()
+
+
+@pytest.mark.parametrize(
+    ("fix", "line"),
+    [
+        ("R1=-3", "--fix R1 = -3.0 is not allowed: must be > 0 ohm"),
+        ("R1=0", "--fix R1 = 0.0 is not allowed: must be > 0 ohm"),
+        ("R2,Ca=-0.001", "--fix Ca = -0.001 is not allowed: must be > 0 F s^(alpha-1)"),
+        ("alpha=2.5", "--fix alpha = 2.5 is not allowed: must be 0.02 .. 1.98"),
+        ("b=-1", "--fix b = -1.0 is not allowed: must be >= 0 kg"),
+        (
+            "k,c,b,R1,R2,R3,Ca,Lb,alpha,beta",
+            "--fix = 'k,c,b,R1,R2,R3,Ca,Lb,alpha,beta' is not allowed: must be a set that leaves at least one of "
+            "this model's parameters free (k, c, b, Ca, R3, R1, R2, Lb, alpha, beta): "
+            "with every one held nothing is left to fit",
+        ),
+    ],
+)
+def test_a_held_value_outside_its_range_or_nothing_left_to_fit_is_one_line(
+    bags: tuple[Path, Path], tmp_path: Path, capsys: pytest.CaptureFixture[str], fix: str, line: str
+) -> None:
+    """Not clipped into range (a fit of something else, exit 0), not a traceback."""
+    report = tmp_path / "report"
+    rc = main(["identify", str(bags[0]), "--fix", fix, "--report", str(report)])
+    out, err = capsys.readouterr()
+    assert (rc, out, err) == (2, "", f"fosusp identify: {line}\n")
+    assert not report.exists()
+
+
+@pytest.mark.parametrize("value", ["nan", "inf", "-inf"])
+def test_a_held_value_that_is_not_a_finite_number_is_a_usage_error(
+    bags: tuple[Path, Path], tmp_path: Path, capsys: pytest.CaptureFixture[str], value: str
+) -> None:
+    """R1=nan would quietly hold R1 at its design value (what plain R1 means)."""
+    report = tmp_path / "report"
+    with pytest.raises(SystemExit) as info:
+        main(["identify", str(bags[0]), "--fix", f"R1={value}", "--report", str(report)])
+    err = capsys.readouterr().err
+    assert info.value.code == 2
+    want = f"fosusp identify: error: argument --fix: 'R1={value}': VALUE must be a finite number (SI units)"
+    assert err.splitlines()[0] == want
+    assert not report.exists()
+
+
+def test_a_port_record_with_blocks_missing_is_refused_for_the_network_model(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    bag = _bag(tmp_path / "port_holed", 6.0, port_drop=(100, 101, 102))
+    report = tmp_path / "report"
+    rc = main(["identify", str(bag), "--model", "network", "--report", str(report)])
+    err = capsys.readouterr().err
+    assert rc == 2
+    assert err == (
+        f"fosusp identify: {bag}: 30 samples missing in 1 gap(s) of its record ({PORT_TOPIC}): "
+        "a model driven by a record with holes would be wrong; record the run again\n"
+    )
     assert not report.exists()

@@ -14,10 +14,12 @@ orders and coefficients [-], frequencies [Hz]. Each parameter is given with its 
 confidence interval (Jacobian), a bootstrap check over 10 s segments (``boot`` near 1: the
 interval holds) and its design value; a parameter whose interval is wider than its value, or
 that the fit left on a bound of its range (no interval), is named as not determined by the
-records (hold it with ``--fix``). On a terminal a progress line shows what it
-is doing. ``--report DIR`` writes ``results.json`` and
+records (hold it with ``--fix``). A record with samples missing (sequence gaps, e.g. a bag
+recovered from a damaged chunk) is refused: a fit across its holes would be wrong. On a
+terminal a progress line shows what it is doing. ``--report DIR`` writes ``results.json`` and
 ``bode.png`` (measured, fitted and design). Exit codes: 0 identified, 2 bad input (a bag
-without the needed channels, too short, a bad option), 1 the fit did not converge; nothing
+without the needed channels, with samples missing, too short, a bad option; a ``--fix`` value
+outside its parameter's range, or every parameter held), 1 the fit did not converge; nothing
 is written then.
 """
 
@@ -77,6 +79,9 @@ def _fix(text: str) -> dict[str, float]:
             out[name.strip()] = float(value) if value else math.nan
         except ValueError:
             raise argparse.ArgumentTypeError(f"{item!r}: NAME or NAME=VALUE (SI units)") from None
+        if value and not math.isfinite(out[name.strip()]):
+            # nan would quietly mean "at its design value", the spelling without a value.
+            raise argparse.ArgumentTypeError(f"{item!r}: VALUE must be a finite number (SI units)")
     return out
 
 
@@ -138,10 +143,14 @@ def _read(bag: Path, model: str, discard: tuple[float, float]) -> tuple[Any, dic
     """A bag's arrays: the needed channels over the window, the rate, and whether the port was measured."""
     from fosusp_core.records import read_run
 
+    from fosusp_bringup.record_holes import holes
+
     data = read_run(bag)
     s = data.samples
     if s is None or len(s) < 2:
         raise _BadInput(f"{bag}: holds no DAQ samples")
+    if holes(data, port=model == "network"):
+        raise _BadInput(holes(data, port=model == "network"))
     missing = [c for c in _CHANNELS if c not in s.channels]
     if missing:
         raise _BadInput(f"{bag}: has no {', '.join(missing)} channel (needed for the strut's force and velocity)")
@@ -362,7 +371,7 @@ def _fail(message: str, code: int = 2) -> int:
 
 def run(args: argparse.Namespace) -> int:
     from fosusp_core.errors import FosuspError
-    from fosusp_core.identify import FitError
+    from fosusp_core.identify import FitError, FixError
 
     from fosusp_bringup.fileio import OutputError, atomic_directory, check_output_directory
 
@@ -391,6 +400,8 @@ def run(args: argparse.Namespace) -> int:
             done()
     except FitError as e:
         return _fail(str(e), 1)
+    except FixError as e:
+        return _fail(f"--{e}")
     except (_BadInput, OutputError) as e:
         return _fail(str(e))
     except (FosuspError, OSError, ValueError, KeyError) as e:
