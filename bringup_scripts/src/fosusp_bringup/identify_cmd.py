@@ -138,7 +138,6 @@ def register(sub: Any) -> None:
     p.set_defaults(func=run)
 
 
-
 def _read(bag: Path, model: str, discard: tuple[float, float]) -> tuple[Any, dict[str, np.ndarray], float, bool]:
     """A bag's arrays: the needed channels over the window, the rate, and whether the port was measured."""
     from fosusp_core.records import read_run
