@@ -61,7 +61,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     args, extra = parser.parse_known_args(argv)
     if extra:
         if not getattr(args, "accepts_extra", False):
-            parser.error(f"unrecognized arguments: {' '.join(extra)}")
+            # Named by the sub-command that refused them, whose --help lists what it takes.
+            actions = (getattr(args, d, None) for d in ("action", "bag_action", "emulation_action"))
+            words = [str(args.command), *(str(a) for a in actions if a)]
+            prog = " ".join(["fosusp", *words])
+            print(f"{prog}: error: unrecognized arguments: {' '.join(extra)}\n(see '{prog} --help')", file=sys.stderr)
+            return EXIT_USAGE
         args.pytest_args = [*extra, *args.pytest_args]
     try:
         rc: int = args.func(args)

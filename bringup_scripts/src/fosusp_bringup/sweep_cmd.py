@@ -70,11 +70,19 @@ def register(sub: Any) -> None:
         "every evaluated point, a JSON summary placing the base design, and a plot.",
     )
     _common(o)
-    o.add_argument("--divisions", type=int, help="simplex-lattice divisions (3 objectives, 4: 15 weights)")
-    o.add_argument("--popsize", type=int, help="population per parameter of each run")
-    o.add_argument("--maxiter", type=int, help="generations per run")
-    o.add_argument("--initial", type=int, help="seeded Sobol points evaluated first")
-    o.add_argument("--seed", type=int, help="seed of the sample and the runs")
+    # The defaults are the study's optimize: section, else OptimizeOptions': said in each help.
+    from fosusp_core.design import OPTION_MINIMA, OptimizeOptions
+
+    d = OptimizeOptions()
+    for flag, what in (
+        ("divisions", "simplex-lattice divisions (3 objectives, 4: 15 weights)"),
+        ("popsize", "population per parameter of each run"),
+        ("maxiter", "generations per run"),
+        ("initial", "seeded Sobol points evaluated first"),
+        ("seed", "seed of the sample and the runs"),
+    ):
+        default = f"default: the study's optimize.{flag}, else {getattr(d, flag)}; >= {OPTION_MINIMA[flag]}"
+        o.add_argument(f"--{flag}", type=int, metavar="N", help=f"{what} ({default})")
     o.set_defaults(func=run_optimize)
 
     t = sub.add_parser(
@@ -318,12 +326,17 @@ def run_sweep(args: argparse.Namespace) -> int:
 # ---------------------------------------------------------------------------- optimize
 def run_optimize(args: argparse.Namespace) -> int:
     """``fosusp optimize STUDY.yaml``."""
-    from fosusp_core.design import optimize, optimize_options
+    from fosusp_core.design import OPTION_MINIMA, optimize, optimize_options
 
     cmd = "optimize"
     study = _load(cmd, args, "optimize")
     if study is None or not _check_positive(cmd, workers=args.workers):
         return EXIT_USAGE
+    for flag, lo in OPTION_MINIMA.items():  # a bad option is the command line's, not the study file's
+        value = getattr(args, flag)
+        if value is not None and value < lo:
+            _say(cmd, f"--{flag} {value} is not allowed: must be an integer >= {lo}")
+            return EXIT_USAGE
     try:
         opts = optimize_options(
             study,

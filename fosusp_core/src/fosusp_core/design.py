@@ -26,6 +26,7 @@ import math
 import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
+from types import MappingProxyType
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -41,6 +42,7 @@ if TYPE_CHECKING:
     from numpy.typing import NDArray
 
 __all__ = [
+    "OPTION_MINIMA",
     "OptimizeOptions",
     "ParetoResult",
     "optimize_options",
@@ -86,6 +88,10 @@ class OptimizeOptions:
     rho: float = 1e-3
 
 
+OPTION_MINIMA = MappingProxyType({"divisions": 1, "popsize": 2, "maxiter": 1, "initial": 8, "seed": 0})
+"""The least value of each integer option of :class:`OptimizeOptions`."""
+
+
 def optimize_options(study: Study, **overrides: Any) -> OptimizeOptions:
     """Options from the study's ``optimize:`` section, then ``overrides`` (``None`` ignored).
 
@@ -102,9 +108,8 @@ def optimize_options(study: Study, **overrides: Any) -> OptimizeOptions:
         if k not in allowed:
             raise UnknownKeyError("optimize", str(k), allowed)
     raw.update({k: v for k, v in overrides.items() if v is not None})
-    ints = {"divisions": 1, "popsize": 2, "maxiter": 1, "initial": 8, "seed": 0}
     kw: dict[str, Any] = {}
-    for k, lo in ints.items():
+    for k, lo in OPTION_MINIMA.items():
         if k in raw:
             v = raw[k]
             if isinstance(v, bool) or not isinstance(v, int) or v < lo:
