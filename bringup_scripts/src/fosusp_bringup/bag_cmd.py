@@ -9,6 +9,7 @@ bag given to ``info``/``export``) is one line on stderr and exit status 2; a fai
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import re
 import sys
@@ -46,9 +47,10 @@ _EPILOG = """\
 info      topics with type, message count, mean rate, sequence gaps (from the seq fields: a
           DaqSamples block of N must be followed by seq + N, other messages by seq + 1), the
           duration, the run manifest and the chunking; --json for the same as JSON
-recover   rebuilds a bag whose writer was killed (no metadata.yaml, no MCAP summary) from its
-          complete chunks, in place (the crashed file is kept as NAME.mcap.crashed) or into
-          --out DIR, and says how much was lost
+recover   rebuilds a bag whose writer was killed (no metadata.yaml, no MCAP summary), or
+          whose file was damaged, from every chunk that still reads, in place (the crashed
+          file is kept as NAME.mcap.crashed) or into --out DIR, and says what was lost: each
+          damaged chunk and unreadable stretch (bytes, log time) and a truncated tail
 export    one file per topic into --out DIR (created atomically; it must not exist or be empty):
           DaqSamples as one row per sample (seq, t_ns [ns since the epoch], t_s [s from the first
           sample], body_acc [m/s^2], working_space [m], relative_velocity [m/s], tyre_load [N],
@@ -80,7 +82,7 @@ def register(sub: Any) -> None:
     i.add_argument("--json", action="store_true", help="print JSON instead of the table")
     i.set_defaults(func=run_info)
 
-    r = actions.add_parser("recover", help="rebuild a bag whose writer was killed; report what was lost")
+    r = actions.add_parser("recover", help="rebuild a crashed or damaged bag; report what was lost")
     r.add_argument("bag", type=Path, metavar="BAG", help="crashed bag folder (or its .mcap file)")
     r.add_argument(
         "--out", type=Path, metavar="DIR", help="write the recovered bag here (new folder) and keep BAG as is"
@@ -282,6 +284,8 @@ def _report_json(r: RecoveryReport) -> dict[str, Any]:
         "expected_from": r.expected_from,
         "lost_messages": r.lost_messages(),
         "bad_chunk_ranges_ns": [list(c) for c in r.bad_chunk_ranges],
+        "damage": [{**dataclasses.asdict(d), "bytes": d.end - d.offset} for d in r.damage],
+        "undefined_channel_messages": {str(c): n for c, n in sorted(r.undefined.items())},
     }
 
 

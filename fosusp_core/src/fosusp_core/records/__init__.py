@@ -19,7 +19,8 @@ A run is a rosbag2 bag, version 9 (ROS 2 Jazzy and later): a folder ``<run>/`` h
 - :func:`read_raw` gives the recorded messages undecoded (CDR bytes, log times, offered QoS),
   for re-publishing them (``fosusp replay --publish``).
 - :func:`recover` rebuilds a bag whose writer was killed (no ``metadata.yaml``, no summary)
-  and reports what was lost (:class:`RecoveryReport`).
+  or whose file was damaged (every intact chunk is kept) and reports what was lost and where
+  (:class:`RecoveryReport`, :class:`Damage`).
 - :func:`drain_step` decides when a stopped recording has all its messages (the recorder's
   drain, a streaming element: :class:`DrainConfig`, :class:`DrainState`), and :func:`run_end`
   gives a recording's outcome from the run controller's final status (:class:`RunEnd`).
@@ -67,7 +68,7 @@ from fosusp_core.records._reader import (
     read_raw,
     read_run,
 )
-from fosusp_core.records._recover import CRASHED_SUFFIX, RecoveryReport, recover
+from fosusp_core.records._recover import CRASHED_SUFFIX, Damage, RecoveryReport, recover
 from fosusp_core.records._summaries import run_summaries
 from fosusp_core.records._writer import (
     CHUNK_FILL,
@@ -156,6 +157,7 @@ __all__ = [
     "read_raw",
     # recovery
     "CRASHED_SUFFIX",
+    "Damage",
     "RecoveryReport",
     "recover",
     "run_summaries",

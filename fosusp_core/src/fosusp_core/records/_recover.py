@@ -1,18 +1,23 @@
-"""Recovering a bag whose writer was killed.
+"""Recovering a bag whose writer was killed, or whose file was damaged.
 
-Such a bag has no ``metadata.yaml`` and its MCAP file ends without a summary, often inside a
-record. :func:`recover` reads it front to back with ``mcap``'s ``StreamReader``, keeps every
-complete chunk (a chunk whose data does not decompress is skipped and counted), stops at the
-truncated tail, and writes a new, complete bag from the messages it kept: same topics, types,
-type hashes, QoS profiles and log times, the start manifest with outcome ``"recovered"``,
-summary and ``metadata.yaml``. The new bag is built in a temporary folder and moved into place
-only once complete, so a failure (a full disk) leaves the crashed bag as it was.
+A killed writer leaves no ``metadata.yaml`` and an MCAP file that ends without a summary, often
+inside a record. :func:`recover` reads every chunk that can still be read (see
+:mod:`fosusp_core.records._salvage`: by the chunk index when the summary reads, else by a walk
+that resynchronises on the next chunk record after damage) and writes a new, complete bag from
+the messages it kept: same topics, types, type hashes, QoS profiles and log times, the start
+manifest with outcome ``"recovered"``, summary and ``metadata.yaml``. The new bag is built in a
+temporary folder and moved into place only once complete, so a failure (a full disk) leaves the
+crashed bag as it was.
 
 The same salvage serves a finished bag that readers refuse: an unreadable ``metadata.yaml``
-(rebuilt) or a damaged chunk (a CRC mismatch, data that do not decompress: skipped, and its
-log-time range reported). The loss is counted from what is found: when ``metadata.yaml`` or
-the MCAP summary still give the message counts, the report gives the exact loss per topic;
-only without either (a killed writer) is it the bound of the writer's open chunk.
+(rebuilt), a damaged chunk (a CRC mismatch, data that do not decompress: skipped), damaged bytes
+anywhere in the file (every intact chunk after them is still kept), damaged index records
+(rebuilt). The report says what was lost and where: each damaged chunk by number, bytes and
+log-time range, each unreadable stretch by its bytes and the log-time gap it leaves, and a
+truncated tail only where the file really ends early. The loss is counted from what is found:
+when ``metadata.yaml`` or the MCAP summary still give the message counts, the report gives the
+exact loss per topic; only without either (a killed writer) is it bounded by the writer's open
+chunk and the spans of the damage.
 
 In place (the default) the crashed MCAP file is kept as ``<name>.mcap.crashed`` inside the bag
 folder and ``metadata.yaml`` is written last: until it exists the folder is still a crashed
@@ -23,19 +28,17 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import mmap
 import os
 import shutil
-import struct
 import tempfile
-import zlib
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from mcap.exceptions import McapError
 from mcap.reader import make_reader
-from mcap.records import Channel, Chunk, Message, Metadata, Schema
-from mcap.stream_reader import StreamReader, breakup_chunk
+from mcap.records import Channel, McapRecord, Message, Metadata, Schema
+from mcap.summary import Summary
 from rosbags.rosbag2.metadata import parse_qos
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
@@ -44,6 +47,7 @@ from fosusp_core.errors import BagError, BagWriteError, YamlError
 from fosusp_core.records._interfaces import Interfaces
 from fosusp_core.records._manifest import RunManifest, iso_time
 from fosusp_core.records._reader import BagLayout, _read_metadata, mcap_problem
+from fosusp_core.records._salvage import Damage, Salvage, readable
 from fosusp_core.records._writer import (
     CHUNKING_KEY,
     START_METADATA,
@@ -53,7 +57,7 @@ from fosusp_core.records._writer import (
 )
 from fosusp_core.yaml_files import load_yaml_text
 
-__all__ = ["CRASHED_SUFFIX", "RecoveryReport", "recover"]
+__all__ = ["CRASHED_SUFFIX", "Damage", "RecoveryReport", "recover"]
 
 CRASHED_SUFFIX = ".crashed"
 """Suffix the crashed MCAP file keeps after an in-place recovery."""
@@ -74,11 +78,12 @@ class RecoveryReport:
     chunks : int
         Complete chunks recovered.
     bad_chunks : int
-        Complete chunks skipped because their data did not decompress.
+        Chunks skipped because their data did not decompress or failed their CRC.
     first_ns, last_good_ns : int or None
         Log time of the first and of the last recovered message [ns since the epoch].
     tail_bytes : int
-        Bytes after the last complete record (a chunk being written, index records): lost.
+        Bytes after the last complete record of a file that ends early (a chunk being written,
+        index records): lost. 0 for a file that ends with its footer, however damaged.
     partial_chunk : (int, int) or None
         Log-time range [ns] of a chunk cut off in the tail, if its header survived.
     loss_bound_s : float or None
@@ -94,6 +99,11 @@ class RecoveryReport:
         Messages per topic the bag held before the damage, if known.
     expected_from : str
         Where :attr:`expected` comes from: ``"metadata.yaml"``, ``"MCAP summary"`` or ``""``.
+    damage : tuple of Damage
+        Everything in the file that could not be used, in file order: damaged chunks,
+        unreadable bytes, damaged index records (the truncated tail is :attr:`tail_bytes`).
+    undefined : mapping of int to int
+        Messages dropped per channel id because the channel's definition was in damaged data.
     """
 
     source: Path
@@ -111,6 +121,8 @@ class RecoveryReport:
     bad_chunk_ranges: tuple[tuple[int, int], ...] = ()
     expected: Mapping[str, int] | None = None
     expected_from: str = ""
+    damage: tuple[Damage, ...] = ()
+    undefined: Mapping[int, int] = field(default_factory=dict)
 
     @property
     def total_messages(self) -> int:
@@ -131,13 +143,20 @@ class RecoveryReport:
         return {t: max(0, self.expected.get(t, 0) - self.messages.get(t, 0)) for t in topics}
 
     def max_lost_messages(self) -> dict[str, int]:
-        """Upper bound of messages lost per topic by a killed writer: rate x (loss bound + one period).
+        """Upper bound of messages lost per topic by a killed writer.
 
-        Empty when the loss is known exactly (:meth:`lost_messages`) or the bound is unknown.
+        Rate x (loss bound + the log-time span of every damaged stretch) + one period per
+        stretch. Empty when the loss is known exactly (:meth:`lost_messages`) or the bound is
+        unknown (no loss bound, or damage whose log-time span is open).
         """
         if self.loss_bound_s is None or self.expected is not None:
             return {}
-        return {t: math.ceil(r * self.loss_bound_s) + 1 for t, r in self.rates_hz.items() if r > 0}
+        lost = [d for d in self.damage if d.kind != "index"]
+        spans = [d.span for d in lost]
+        if any(s is None for s in spans):
+            return {}
+        seconds = self.loss_bound_s + sum(max(0, s[1] - s[0]) for s in spans if s is not None) / 1e9
+        return {t: math.ceil(r * seconds) + 1 + len(lost) for t, r in self.rates_hz.items() if r > 0}
 
     def describe(self) -> str:
         """Two lines for a person: what was kept, what was lost."""
@@ -150,9 +169,24 @@ class RecoveryReport:
             lost.append(f"a {self.tail_bytes}-byte truncated tail")
         if self.partial_chunk is not None:
             lost.append(f"a cut-off chunk of {_span(self.partial_chunk)}")
-        if self.bad_chunk_ranges:
-            spans = "; ".join(_span(r) for r in self.bad_chunk_ranges)
-            lost.append(f"{len(self.bad_chunk_ranges)} damaged chunk(s) skipped: {spans}")
+        chunks = [d for d in self.damage if d.kind == "chunk"]
+        if chunks:
+            lost.append(f"{len(chunks)} damaged chunk(s) skipped: " + "; ".join(d.describe() for d in chunks))
+        unread = [d for d in self.damage if d.kind == "unreadable"]
+        if unread:
+            n = sum(d.end - d.offset for d in unread)
+            lost.append(f"{n} unreadable bytes skipped: " + "; ".join(d.describe() for d in unread))
+        index = [d for d in self.damage if d.kind == "index"]
+        if index:
+            lost.append(
+                f"{len(index)} damaged index part(s), holding no messages, rebuilt: "
+                + "; ".join(f"{d.describe()}: {d.why}" for d in index)
+            )
+        if self.undefined:
+            ids = ", ".join(str(c) for c in sorted(self.undefined))
+            lost.append(
+                f"{sum(self.undefined.values())} messages of channel(s) {ids}, whose definition was in damaged data"
+            )
         counted = self.lost_messages()
         if counted is not None:
             total = sum(counted.values())
@@ -188,19 +222,6 @@ def _start_info(meta: Metadata) -> tuple[RunManifest | None, Chunking | None]:
     return manifest, chunk
 
 
-def _partial_chunk(path: Path, at: int, size: int) -> tuple[int, int] | None:
-    """Log-time range of a chunk record starting at byte ``at`` if its header survived."""
-    if size - at < 9 + 16:
-        return None
-    with path.open("rb") as f:
-        f.seek(at)
-        head = f.read(25)
-    if head[0] != 0x06:
-        return None
-    start, end = struct.unpack_from("<QQ", head, 9)
-    return int(start), int(end)
-
-
 def _source(bag: Path) -> Path:
     """The MCAP file of a crashed bag folder (or the kept original of an interrupted recovery)."""
     files = sorted(f for f in bag.glob("*.mcap") if f.is_file())
@@ -213,6 +234,18 @@ def _source(bag: Path) -> Path:
     if kept and not (bag / "metadata.yaml").exists():
         return kept[0]
     raise BagError(f"{bag}: not a bag: no .mcap file to recover")
+
+
+def _summary(mcap: Path, *, finished: bool) -> tuple[Summary | None, str]:
+    """The MCAP summary if it reads, else ``None`` and why not (for a finished file)."""
+    if not finished:
+        return None, ""
+    try:
+        with mcap.open("rb") as f:
+            summary = make_reader(f).get_summary()
+    except Exception as err:  # a damaged summary raises McapError, struct.error, ValueError ...
+        return None, f"its summary does not read ({' '.join(str(err).split())[:200] or type(err).__name__})"
+    return summary, "" if summary is not None else "it has no summary"
 
 
 def recover(path: str | Path, *, out: str | Path | None = None) -> RecoveryReport:
@@ -234,7 +267,8 @@ def recover(path: str | Path, *, out: str | Path | None = None) -> RecoveryRepor
     ------
     BagError
         If ``path`` is not a bag, is complete already (``metadata.yaml`` reads, the MCAP file
-        is finished and no chunk is damaged), is not MCAP, or holds no complete chunk.
+        is finished, its summary reads and nothing in it is damaged), is not MCAP, or holds no
+        complete chunk.
     BagWriteError
         If the recovered bag cannot be written (disk full, ``out`` exists); nothing is left
         behind and the crashed bag is unchanged.
@@ -247,7 +281,8 @@ def recover(path: str | Path, *, out: str | Path | None = None) -> RecoveryRepor
     problem = mcap_problem(mcap, bag)
     if problem is not None and problem[0] != "truncated":
         raise BagError(problem[1])
-    expected, metadata_reads = _expected_counts(bag, mcap, finished=problem is None)
+    summary, no_summary = _summary(mcap, finished=problem is None)
+    expected, metadata_reads = _expected_counts(bag, summary)
     target = Path(out) if out is not None else None
     if target is not None and target.exists():
         raise BagWriteError(f"{target}: exists already; choose a new folder for the recovered bag")
@@ -259,13 +294,15 @@ def recover(path: str | Path, *, out: str | Path | None = None) -> RecoveryRepor
         message = f"{parent}: cannot create a temporary folder: {err.strerror or err}"
         raise BagWriteError(message) from err
     try:
-        report = _rebuild(mcap, tmp / name, output=target if target is not None else bag, expected=expected)
-        if problem is None and metadata_reads and not report.bad_chunk_ranges:
+        state = Salvage(size=mcap.stat().st_size, finished=problem is None)
+        built = tmp / name
+        output = target if target is not None else bag
+        report = _rebuild(mcap, built, output=output, expected=expected, state=state, summary=summary, why=no_summary)
+        if problem is None and metadata_reads and not report.damage:
             raise BagError(
                 f"{bag}: nothing to recover: the bag is complete (metadata.yaml reads, the MCAP file is "
-                "finished and every chunk's CRC matches)"
+                "finished, its summary reads and every chunk's CRC matches)"
             )
-        built = tmp / name
         fsync_tree(built)  # the rebuilt files are on the disk before any name points at them
         if target is not None:
             os.rename(built, target)
@@ -310,17 +347,6 @@ class _Tally:
         return {t: (c[t] - 1) / ((la[t] - f[t]) / 1e9) if la[t] > f[t] else 0.0 for t in c}
 
 
-@dataclass
-class _Scan:
-    """How far the read of the source got: chunks kept and skipped, bytes read (``good`` of ``size``)."""
-
-    size: int
-    chunks: int = 0
-    bad_ranges: list[tuple[int, int]] = field(default_factory=list)
-    good: int = 0
-    chunk_bounds: Chunking | None = None
-
-
 @dataclass(frozen=True)
 class _Expected:
     """Messages per topic the bag held before the damage, and where that count comes from."""
@@ -329,103 +355,121 @@ class _Expected:
     source: str = ""
 
 
-def _rebuild(mcap: Path, dest: Path, *, output: Path, expected: _Expected) -> RecoveryReport:
-    scan = _Scan(size=mcap.stat().st_size)
-    schemas: dict[int, Schema] = {}
-    channels: dict[int, Channel] = {}
-    topic_of: dict[int, str] = {}
-    tally = _Tally()
+@dataclass
+class _Copy:
+    """The rebuilt bag as it fills: the definitions seen, the topics added, the messages copied.
+
+    The writer is opened at the first message to copy, with the start manifest and chunk
+    bounds if the start record was seen by then (it precedes the first chunk).
+    """
+
+    dest: Path
+    mcap: Path
+    schemas: dict[int, Schema] = field(default_factory=dict)
+    channels: dict[int, Channel] = field(default_factory=dict)
     manifest: RunManifest | None = None
+    bounds: Chunking | None = None
     writer: BagWriter | None = None
+    topic_of: dict[int, str] = field(default_factory=dict)
+    tally: _Tally = field(default_factory=_Tally)
+    undefined: dict[int, int] = field(default_factory=dict)
+
+    def take(self, r: McapRecord) -> None:
+        """Use one record read from the damaged file."""
+        if isinstance(r, Metadata) and r.name == START_METADATA:
+            self.manifest, self.bounds = _start_info(r)
+        elif isinstance(r, Schema):
+            self.schemas[r.id] = r
+        elif isinstance(r, Channel):
+            self.channels[r.id] = r
+        elif isinstance(r, Message):
+            self._message(r)
+
+    def _message(self, r: Message) -> None:
+        topic = self.topic_of.get(r.channel_id)
+        if topic is None:
+            ch = self.channels.get(r.channel_id)
+            if ch is None or ch.schema_id not in self.schemas:  # its definition was in damaged data
+                self.undefined[r.channel_id] = self.undefined.get(r.channel_id, 0) + 1
+                return
+            if self.writer is None:
+                self.writer = _new_writer(self.dest, self.manifest, self.bounds, self.mcap, r.log_time)
+            topic = self.topic_of[r.channel_id] = _add_topic(self.writer, ch, self.schemas[ch.schema_id], self.mcap)
+        assert self.writer is not None
+        self.writer.write(topic, r.log_time, r.data)
+        self.tally.add(topic, r.log_time)
+
+
+def _rebuild(
+    mcap: Path, dest: Path, *, output: Path, expected: _Expected, state: Salvage, summary: Summary | None, why: str
+) -> RecoveryReport:
+    copy = _Copy(dest, mcap)
+    if summary is not None:  # definitions whose chunk was damaged are still in the summary
+        copy.schemas.update(summary.schemas)
+        copy.channels.update(summary.channels)
     try:
-        with mcap.open("rb") as f:
-            records = StreamReader(f, emit_chunks=True, record_size_limit=max(scan.size, 1)).records
-            try:
-                for rec in records:
-                    pos = f.tell()
-                    if pos > scan.size:
-                        break
-                    if isinstance(rec, Metadata) and rec.name == START_METADATA:
-                        manifest, scan.chunk_bounds = _start_info(rec)
-                    elif isinstance(rec, Chunk):
-                        try:
-                            inner = breakup_chunk(rec, validate_crc=True)
-                        except Exception:  # a CRC mismatch, data that do not decompress: skip the chunk
-                            scan.bad_ranges.append((rec.message_start_time, rec.message_end_time))
-                            scan.good = pos
-                            continue
-                        for r in inner:
-                            if isinstance(r, Schema):
-                                schemas[r.id] = r
-                            elif isinstance(r, Channel):
-                                channels[r.id] = r
-                            elif isinstance(r, Message):
-                                if writer is None:
-                                    writer = _new_writer(dest, manifest, scan.chunk_bounds, mcap, r.log_time)
-                                if r.channel_id not in topic_of:
-                                    topic_of[r.channel_id] = _add_topic(writer, channels, schemas, r.channel_id, mcap)
-                                topic = topic_of[r.channel_id]
-                                writer.write(topic, r.log_time, r.data)
-                                tally.add(topic, r.log_time)
-                        scan.chunks += 1
-                    scan.good = pos
-                else:  # the stream ended with the closing magic: nothing is cut off
-                    scan.good = min(f.tell(), scan.size)
-            except BagError:
-                raise
-            except BagWriteError:
-                raise
-            except Exception as err:  # the truncated tail: EndOfFile, struct.error, bad magic ...
-                if scan.good == 0:
-                    message = f"{mcap}: not an MCAP file: {' '.join(str(err).split()) or type(err).__name__}"
-                    raise BagError(message) from err
-        if writer is None:
+        with mcap.open("rb") as f, mmap.mmap(f.fileno(), 0, access=mmap.ACCESS_READ) as buf:
+            for found in readable(buf, state, summary=summary, no_summary=why):
+                for r in found if isinstance(found, list) else (found,):
+                    copy.take(r)
+        if copy.writer is None:
             raise BagError(f"{mcap}: holds no complete chunk with messages: nothing to recover")
-        return _close_recovered(writer, mcap, output, tally, scan, expected)
+        return _close_recovered(copy, output, state, expected)
     except BaseException:
-        if writer is not None:
-            writer.abort()
+        if copy.writer is not None:
+            copy.writer.abort()
         raise
 
 
-def _close_recovered(
-    writer: BagWriter, mcap: Path, output: Path, tally: _Tally, scan: _Scan, expected: _Expected
-) -> RecoveryReport:
+def _close_recovered(copy: _Copy, output: Path, state: Salvage, expected: _Expected) -> RecoveryReport:
     """Close the rebuilt bag as recovered and report what was kept and lost."""
-    tail = scan.size - scan.good
-    partial = _partial_chunk(mcap, scan.good, scan.size) if tail else None
+    writer, tally = copy.writer, copy.tally
     last_ns = tally.last_ns
-    assert last_ns is not None and tally.first_ns is not None
-    bound = scan.chunk_bounds.chunk_span_s if scan.chunk_bounds is not None else None
+    assert writer is not None and last_ns is not None and tally.first_ns is not None
+    bad = [(d.start_ns or 0, d.end_ns or 0) for d in state.damage if d.kind == "chunk"]
     report = RecoveryReport(
-        source=mcap,
+        source=copy.mcap,
         output=output,
         messages=dict(tally.counts),
-        chunks=scan.chunks,
-        bad_chunks=len(scan.bad_ranges),
+        chunks=state.chunks,
+        bad_chunks=len(bad),
         first_ns=tally.first_ns,
         last_good_ns=last_ns,
-        tail_bytes=tail,
-        partial_chunk=partial,
-        loss_bound_s=bound,
+        tail_bytes=state.tail_bytes,
+        partial_chunk=state.partial,
+        loss_bound_s=copy.bounds.chunk_span_s if copy.bounds is not None else None,
         rates_hz=tally.rates_hz(),
-        bad_chunk_ranges=tuple(scan.bad_ranges),
+        bad_chunk_ranges=tuple(bad),
         expected=expected.counts,
         expected_from=expected.source,
+        damage=tuple(state.damage),
+        undefined=dict(copy.undefined),
     )
     lost = report.lost_messages()
-    if tail:
-        why = "writer died"
-    else:
-        why = f"salvaged ({len(scan.bad_ranges)} damaged chunk(s) skipped)" if scan.bad_ranges else "metadata rebuilt"
-    reason = f"{why}; recovered {report.total_messages} messages up to {iso_time(last_ns)}"
+    reason = f"{_what_happened(state)}; recovered {report.total_messages} messages up to {iso_time(last_ns)}"
     if lost is not None:
         reason += f", {sum(lost.values())} lost"
     writer.close("recovered", ended_ns=last_ns, reason=reason)
     return dataclasses.replace(report, manifest=writer.manifest)
 
 
-def _expected_counts(bag: Path, mcap: Path, *, finished: bool) -> tuple[_Expected, bool]:
+def _what_happened(state: Salvage) -> str:
+    """The start of the recovered manifest's reason: writer died, salvaged, or metadata rebuilt."""
+    parts = []
+    chunks = sum(d.kind == "chunk" for d in state.damage)
+    if chunks:
+        parts.append(f"{chunks} damaged chunk(s) skipped")
+    unread = sum(d.end - d.offset for d in state.damage if d.kind == "unreadable")
+    if unread:
+        parts.append(f"{unread} unreadable bytes skipped")
+    if any(d.kind == "index" for d in state.damage):
+        parts.append("index rebuilt")
+    if not state.finished:
+        return "writer died" + (f" ({', '.join(parts)})" if parts else "")
+    return f"salvaged ({', '.join(parts)})" if parts else "metadata rebuilt"
+
+
+def _expected_counts(bag: Path, summary: Summary | None) -> tuple[_Expected, bool]:
     """What the bag held before the damage, and whether its ``metadata.yaml`` reads.
 
     The counts come from ``metadata.yaml`` if it reads, else from the summary of a finished
@@ -443,18 +487,14 @@ def _expected_counts(bag: Path, mcap: Path, *, finished: bool) -> tuple[_Expecte
             return _Expected(counts, "metadata.yaml"), True
         except (BagError, KeyError, TypeError, ValueError):
             pass  # an unreadable metadata.yaml: recover rebuilds it
-    if finished:
-        try:
-            with mcap.open("rb") as f:
-                summary = make_reader(f).get_summary()
-            if summary is not None and summary.statistics is not None:
-                by_topic: dict[str, int] = {}
-                for cid, n in summary.statistics.channel_message_counts.items():
-                    topic = summary.channels[cid].topic
-                    by_topic[topic] = by_topic.get(topic, 0) + n
-                return _Expected(by_topic, "MCAP summary"), False
-        except (McapError, OSError, struct.error, KeyError, ValueError, zlib.error):
-            pass  # a damaged summary: count nothing
+    if summary is not None and summary.statistics is not None:
+        by_topic: dict[str, int] = {}
+        for cid, n in summary.statistics.channel_message_counts.items():
+            ch = summary.channels.get(cid)
+            if ch is None:
+                return _Expected(), False  # a damaged summary: count nothing
+            by_topic[ch.topic] = by_topic.get(ch.topic, 0) + n
+        return _Expected(by_topic, "MCAP summary"), False
     return _Expected(), False
 
 
@@ -470,15 +510,7 @@ def _new_writer(
     return BagWriter(dest, base, topics=(), interfaces=interfaces, chunk=bounds)
 
 
-def _add_topic(
-    writer: BagWriter, channels: Mapping[int, Channel], schemas: Mapping[int, Schema], cid: int, mcap: Path
-) -> str:
-    if cid not in channels:
-        raise BagError(f"{mcap}: a message refers to channel {cid}, which the file never defines")
-    ch = channels[cid]
-    if ch.schema_id not in schemas:
-        raise BagError(f"{mcap}: channel {ch.topic} refers to schema {ch.schema_id}, which the file never defines")
-    schema = schemas[ch.schema_id]
+def _add_topic(writer: BagWriter, ch: Channel, schema: Schema, mcap: Path) -> str:
     if ch.message_encoding != "cdr" or schema.encoding != "ros2msg":
         raise BagError(
             f"{mcap}: channel {ch.topic} is {ch.message_encoding}/{schema.encoding}: only cdr/ros2msg can be recovered"
