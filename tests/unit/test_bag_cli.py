@@ -136,6 +136,46 @@ def test_info_lists_topics_counts_rates_gaps_and_manifest(bag: tuple[Path, dict[
     assert topics[R.DAQ_TOPIC]["type_hash"] == R.load_interfaces().type_hash(R.DAQ_SAMPLES)
 
 
+def small_bag(path: Path, suspension: dict[str, str]) -> Path:
+    """A 0.1 s DAQ recording whose manifest holds ``suspension``."""
+    interfaces = R.load_interfaces()
+    sig = {k: np.zeros(100) for k in CHANNELS}
+    manifest = R.RunManifest(run_id=path.name, started_ns=T0, suspension=suspension)
+    w = R.BagWriter(path, manifest, interfaces=interfaces, topics=R.RIG_TOPICS[:1])
+    w.write_batches(R.daq_batch(interfaces, sig, t0_ns=T0))
+    w.close(ended_ns=T0 + 99_000_000)
+    return path
+
+
+def test_info_names_the_suspension_on_one_line_and_prints_its_kept_yaml_below(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from fosusp_bringup.bag_suspension import suspension_record
+
+    strut = tmp_path / "my_strut.yaml"
+    strut.write_text((ROOT / "config" / "suspensions" / "passive.yaml").read_text())
+    record = suspension_record(str(strut))
+    path = small_bag(tmp_path / "run_s", record)
+    kept = R.read_run(path).manifest
+    assert kept is not None and kept.suspension == record
+    rc, out, err = call(capsys, "bag", "info", path)
+    assert rc == 0, err
+    lines = out.splitlines()
+    heads = [i for i, line in enumerate(lines) if line.startswith("          suspension ")]
+    at = heads[0]
+    assert heads == [at, at + 1]  # the entry's line, and the title of its YAML
+    assert lines[at] == f"          suspension passive, spec {strut} (sha256 {record['sha256']})"
+    assert lines[at + 1] == "          suspension YAML:"
+    body = [f"            {x}".rstrip() for x in record["yaml"].rstrip().splitlines()]
+    assert len(body) > 5 and lines[at + 2 : at + 2 + len(body)] == body
+    assert "\\n" not in out and max(len(line) for line in lines) < 200
+    rc, out, _ = call(capsys, "bag", "info", path, "--json")  # --json keeps the whole record
+    assert rc == 0 and json.loads(out)["manifest"]["suspension"] == record
+
+    path = small_bag(tmp_path / "run_p", suspension_record("preset:passive"))
+    rc, out, _ = call(capsys, "bag", "info", path)
+    assert rc == 0 and "          suspension passive, spec preset:passive\n" in out and "suspension YAML" not in out
+
 
 def test_a_command_record_that_lost_its_head_counts_the_lost_commands_as_a_gap(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]

@@ -185,6 +185,41 @@ def _align(rows: list[list[str]], right: set[int]) -> list[str]:
     return out
 
 
+def _suspension_name(spec: str, text: object) -> str:
+    """The suspension's name: the ``name`` in its kept YAML, a preset's name, or the file's stem."""
+    from fosusp_core.errors import YamlError
+    from fosusp_core.yaml_files import load_yaml_text
+
+    if isinstance(text, str) and text.strip():
+        try:
+            doc = load_yaml_text(text, source="the manifest's suspension", strict=False)
+        except YamlError:
+            doc = None
+        if isinstance(doc, Mapping) and isinstance(doc.get("name"), str) and doc["name"].strip():
+            return str(doc["name"]).strip()
+    if spec.startswith("preset:"):
+        return spec.removeprefix("preset:")
+    return Path(spec).stem if spec else ""
+
+
+def _suspension_lines(suspension: Mapping[str, Any]) -> list[str]:
+    """The manifest's suspension for ``bag info``: name and spec on one line, its kept YAML below."""
+    spec = str(suspension.get("spec") or "")
+    text = suspension.get("yaml")
+    rest = {k: v for k, v in suspension.items() if k not in ("spec", "yaml", "sha256")}
+    name = _suspension_name(spec, text)
+    head = ", ".join(x for x in (name, f"spec {spec}" if spec else "") if x)
+    if suspension.get("sha256"):
+        head += f" (sha256 {suspension['sha256']})"
+    if rest:  # keys this version does not know: as they are
+        head = f"{head} {json.dumps(rest, sort_keys=True)}".strip()
+    lines = [f"          suspension {head}"]
+    if isinstance(text, str) and text.strip():
+        lines.append("          suspension YAML:")
+        lines += [f"            {x}".rstrip() for x in text.rstrip().splitlines()]
+    return lines
+
+
 def format_info(data: RunData) -> str:
     """``bag info`` as text."""
     from fosusp_core.records import iso_time
@@ -232,7 +267,7 @@ def format_info(data: RunData) -> str:
             f"          bench config sha256 {m.bench_config_sha256 or '-'}",
         ]
         if m.suspension:
-            lines.append(f"          suspension {json.dumps(m.suspension, sort_keys=True)}")
+            lines += _suspension_lines(m.suspension)
         if m.extra:
             lines.append(f"          extra {json.dumps(m.extra, sort_keys=True)}")
         if m.spec_yaml.strip():
