@@ -96,7 +96,7 @@ def check_recovery(
     hit = [any(a < e and s < b for a, b in regions) for s, e, _, _ in chunks]
     intact = Counter(m for (_, _, _, msgs), h in zip(chunks, hit, strict=True) if not h for m in msgs)
     lost = Counter(m for (_, _, _, msgs), h in zip(chunks, hit, strict=True) if h for m in msgs)
-    assert 0 < sum(lost.values()) and sum(hit) >= 2 * len(regions)
+    assert 0 < sum(lost.values()) and any(hit)
     report = R.recover(bag, out=out)
     assert messages_of(out) == intact  # every intact chunk's messages, byte for byte, and nothing else
     assert report.chunks == hit.count(False) and report.total_messages == sum(intact.values())
@@ -243,3 +243,21 @@ def test_recover_of_100_kB_of_noise_in_a_finished_bag_keeps_every_chunk_after_it
     after = [c for c in chunks if c[0] >= start + 100_000]
     assert len(after) >= 5 and report.chunks == len(chunks) - len(report.damage)
     assert report.tail_bytes == 0 and "truncated" not in report.describe()
+
+
+def test_after_unreadable_bytes_the_walk_waits_for_a_chunk_that_reads_whole(tmp_path: Path) -> None:
+    """Noise over chunk 4's message index and inside chunk 5's data, chunk 5's header intact: the
+    walk does not resume on that header (its data do not read) but on chunk 6, and the gap it
+    reports covers chunk 5's log time."""
+    bag = tmp_path / "killed"
+    make_bag(bag, close=False)
+    mcap = bag / "killed.mcap"
+    chunks = chunks_of(mcap)
+    end4, (s5, e5, c5, _) = chunks[3][1], chunks[4]
+    regions = [(end4 + 3, s5 - 3), (s5 + 200, (s5 + e5) // 2)]
+    overwrite(mcap, regions)
+    report = check_recovery(bag, tmp_path / "rec", chunks, regions)
+    (d,) = report.damage
+    assert (d.kind, d.offset, d.end) == ("unreadable", end4, chunks[5][0])
+    assert d.start_ns == chunks[3][2].message_end_time and d.end_ns == chunks[5][2].message_start_time
+    assert d.start_ns <= c5.message_start_time and c5.message_end_time <= d.end_ns

@@ -11,12 +11,14 @@ entries and a cut-off tail. How it finds the chunks depends on what survived:
   other. The message index records after a kept chunk are checked too: the fast reader needs
   them; a damaged one holds no messages (the rebuilt bag gets new ones) but is reported.
 * No summary (a killed writer, a damaged summary): the data section is walked record by record.
-  Where a record does not read, the walk resynchronises on the next chunk record: an opcode 0x06
-  whose header is self-consistent (the record length equals its fields plus its compressed data,
-  a 64-bit equality that noise does not satisfy, and a known compression). The bytes skipped are
-  reported as unreadable, with the log-time gap they leave between the chunks around them. When
-  no chunk follows, the file ends there: a killed writer's cut-off tail (or, in a file with its
-  footer, damage that runs into the summary).
+  Where a record does not read, the walk resynchronises on the next chunk record that reads
+  whole: an opcode 0x06 whose header is self-consistent (the record length equals its fields
+  plus its compressed data, a 64-bit equality that noise does not satisfy, and a known
+  compression) and whose data decompress and match their CRC. The bytes skipped are reported as
+  unreadable, with the log-time gap they leave between the chunks around them. When no chunk
+  follows, the file ends there: a killed writer's cut-off tail (a chunk header there, running
+  past the end, gives its log-time range) or, in a file with its footer, damage that runs into
+  the summary.
 
 A record outside a chunk is taken only if it fits in the file and reads as its type: a damaged
 length would otherwise send the walk past intact chunks.
@@ -246,15 +248,19 @@ def _record(buf: Buffer, at: int, end: int) -> tuple[int, McapRecord | None] | N
     return (length, rec) if isinstance(rec, McapRecord) else None
 
 
-def _resync(buf: Buffer, start: int, end: int) -> _Head | None:
-    """The next self-consistent chunk header at or after ``start``, before ``end``."""
+def _resync(buf: Buffer, start: int, end: int, *, cut: bool) -> _Head | None:
+    """The next chunk at or after ``start``, before ``end``: a self-consistent header whose data
+    decompress and match their CRC, or (``cut``: the file has no footer) the header of a chunk
+    that runs past the end of the file."""
     at = start
     while True:
         at = buf.find(b"\x06", at, end)
         if at < 0:
             return None
         head = _head(buf, at)
-        if head is not None:
+        if head is not None and head.end > len(buf) and cut:
+            return head
+        if head is not None and head.end <= end and isinstance(_open(buf, head), list):
             return head
         at += 1
 
@@ -274,7 +280,7 @@ def _walk(buf: Buffer, pos: int, state: Salvage, *, stop: int | None) -> Generat
                 yield got
             last_ns, pos = head.end_ns, head.end
             continue
-        if head is not None and stop is None:  # a chunk cut off by the end of the file
+        if head is not None and stop is None and not state.finished:  # a chunk cut off by the end of the file
             state.tail_at, state.partial = pos, (head.start_ns, head.end_ns)
             return None
         rec = None if head is not None else _record(buf, pos, end)
@@ -285,7 +291,7 @@ def _walk(buf: Buffer, pos: int, state: Salvage, *, stop: int | None) -> Generat
                 yield rec[1]
             pos += 9 + rec[0]
             continue
-        found = _resync(buf, pos + 1, end)
+        found = _resync(buf, pos + 1, end, cut=stop is None and not state.finished)
         if found is None:
             if stop is None and not state.finished:
                 state.tail_at, state.partial = pos, _partial(buf, pos)
