@@ -9,6 +9,7 @@ bag given to ``info``/``export``) is one line on stderr and exit status 2; a fai
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import re
 import sys
@@ -46,9 +47,10 @@ _EPILOG = """\
 info      topics with type, message count, mean rate, sequence gaps (from the seq fields: a
           DaqSamples block of N must be followed by seq + N, other messages by seq + 1), the
           duration, the run manifest and the chunking; --json for the same as JSON
-recover   rebuilds a bag whose writer was killed (no metadata.yaml, no MCAP summary) from its
-          complete chunks, in place (the crashed file is kept as NAME.mcap.crashed) or into
-          --out DIR, and says how much was lost
+recover   rebuilds a bag whose writer was killed (no metadata.yaml, no MCAP summary), or
+          whose file was damaged, from every chunk that still reads, in place (the crashed
+          file is kept as NAME.mcap.crashed) or into --out DIR, and says what was lost: each
+          damaged chunk and unreadable stretch (bytes, log time) and a truncated tail
 export    one file per topic into --out DIR (created atomically; it must not exist or be empty):
           DaqSamples as one row per sample (seq, t_ns [ns since the epoch], t_s [s from the first
           sample], body_acc [m/s^2], working_space [m], relative_velocity [m/s], tyre_load [N],
@@ -80,7 +82,7 @@ def register(sub: Any) -> None:
     i.add_argument("--json", action="store_true", help="print JSON instead of the table")
     i.set_defaults(func=run_info)
 
-    r = actions.add_parser("recover", help="rebuild a bag whose writer was killed; report what was lost")
+    r = actions.add_parser("recover", help="rebuild a crashed or damaged bag; report what was lost")
     r.add_argument("bag", type=Path, metavar="BAG", help="crashed bag folder (or its .mcap file)")
     r.add_argument(
         "--out", type=Path, metavar="DIR", help="write the recovered bag here (new folder) and keep BAG as is"
@@ -183,6 +185,41 @@ def _align(rows: list[list[str]], right: set[int]) -> list[str]:
     return out
 
 
+def _suspension_name(spec: str, text: object) -> str:
+    """The suspension's name: the ``name`` in its kept YAML, a preset's name, or the file's stem."""
+    from fosusp_core.errors import YamlError
+    from fosusp_core.yaml_files import load_yaml_text
+
+    if isinstance(text, str) and text.strip():
+        try:
+            doc = load_yaml_text(text, source="the manifest's suspension", strict=False)
+        except YamlError:
+            doc = None
+        if isinstance(doc, Mapping) and isinstance(doc.get("name"), str) and doc["name"].strip():
+            return str(doc["name"]).strip()
+    if spec.startswith("preset:"):
+        return spec.removeprefix("preset:")
+    return Path(spec).stem if spec else ""
+
+
+def _suspension_lines(suspension: Mapping[str, Any]) -> list[str]:
+    """The manifest's suspension for ``bag info``: name and spec on one line, its kept YAML below."""
+    spec = str(suspension.get("spec") or "")
+    text = suspension.get("yaml")
+    rest = {k: v for k, v in suspension.items() if k not in ("spec", "yaml", "sha256")}
+    name = _suspension_name(spec, text)
+    head = ", ".join(x for x in (name, f"spec {spec}" if spec else "") if x)
+    if suspension.get("sha256"):
+        head += f" (sha256 {suspension['sha256']})"
+    if rest:  # keys this version does not know: as they are
+        head = f"{head} {json.dumps(rest, sort_keys=True)}".strip()
+    lines = [f"          suspension {head}"]
+    if isinstance(text, str) and text.strip():
+        lines.append("          suspension YAML:")
+        lines += [f"            {x}".rstrip() for x in text.rstrip().splitlines()]
+    return lines
+
+
 def format_info(data: RunData) -> str:
     """``bag info`` as text."""
     from fosusp_core.records import iso_time
@@ -230,7 +267,7 @@ def format_info(data: RunData) -> str:
             f"          bench config sha256 {m.bench_config_sha256 or '-'}",
         ]
         if m.suspension:
-            lines.append(f"          suspension {json.dumps(m.suspension, sort_keys=True)}")
+            lines += _suspension_lines(m.suspension)
         if m.extra:
             lines.append(f"          extra {json.dumps(m.extra, sort_keys=True)}")
         if m.spec_yaml.strip():
@@ -282,6 +319,8 @@ def _report_json(r: RecoveryReport) -> dict[str, Any]:
         "expected_from": r.expected_from,
         "lost_messages": r.lost_messages(),
         "bad_chunk_ranges_ns": [list(c) for c in r.bad_chunk_ranges],
+        "damage": [{**dataclasses.asdict(d), "bytes": d.end - d.offset} for d in r.damage],
+        "undefined_channel_messages": {str(c): n for c, n in sorted(r.undefined.items())},
     }
 
 
