@@ -513,6 +513,31 @@ def test_raw_cdr_writes_and_context_manager(tmp_path: Path, interfaces: R.Interf
         R.BagWriter(tmp_path / "raw", man, topics=topics, interfaces=interfaces)
 
 
+@pytest.mark.parametrize("kept", ["fo_isd.yaml", "backslashes"])
+def test_a_kept_suspension_file_comes_back_from_the_bag_byte_for_byte(
+    tmp_path: Path, interfaces: R.Interfaces, kept: str
+) -> None:
+    """metadata.yaml is written by rosbags with ruamel.yaml, whose emitter wrapped long lines
+    after a backslash escape and lost the backslash ("... is\\n# ..." read back as "... is n# ...":
+    the file's next key became part of a comment). The manifest keeps such text exactly."""
+    root = Path(__file__).resolve().parents[2]
+    if kept == "fo_isd.yaml":
+        text = (root / "config" / "suspensions" / kept).read_text(encoding="utf-8")
+    else:  # a backslash at every position a wrap could fall on
+        text = "".join(f"# C:\\lab\\strut {'w ' * k}\\n trailing  \nk{k}: 1.0\n" for k in range(60))
+    suspension = {"name": "s", "spec": "s.yaml", "yaml": text}
+    man = R.RunManifest(run_id="kept", started_ns=T0, suspension=suspension)
+    topics = (R.TopicSpec(name=R.CIRCUIT_TOPIC, msgtype=R.CIRCUIT_STATE, rate_hz=1000),)
+    with R.BagWriter(tmp_path / "kept", man, topics=topics, interfaces=interfaces):
+        pass
+    data = R.read_run(tmp_path / "kept")
+    assert data.manifest is not None and data.manifest.suspension["yaml"] == text
+    # Any YAML reader gets the same text from metadata.yaml.
+    info = yaml.safe_load((tmp_path / "kept" / "metadata.yaml").read_text(encoding="utf-8"))
+    custom = info["rosbag2_bagfile_information"]["custom_data"]
+    assert R.RunManifest.from_yaml(custom[R.MANIFEST_KEY]).suspension["yaml"] == text
+
+
 def test_manifest_checks_and_round_trip() -> None:
     m = R.RunManifest(
         run_id="r", started_ns=5, speed=12.5, road_seed=3, suspension={"a": [1, 2.5, "x"], "k": np.float64(2)}

@@ -471,6 +471,18 @@ class _Dumper(yaml.SafeDumper, _Resolver):
 _Dumper.yaml_implicit_resolvers = _Resolver.yaml_implicit_resolvers
 
 
+def _text(dumper: _Dumper, data: str) -> Any:
+    # A text of several lines (a suspension file kept in a manifest) as a literal block: it reads
+    # as written, and holds no backslash escapes, which ruamel's emitter (rosbags writes
+    # metadata.yaml with it) can break when it wraps a long double-quoted line.
+    if "\n" in data:
+        return dumper.represent_scalar("tag:yaml.org,2002:str", data, style="|")
+    return dumper.represent_str(data)
+
+
+_Dumper.add_representer(str, _text)
+
+
 def dump_yaml(data: Any, *, sort_keys: bool = False) -> str:
     """YAML text of ``data`` (plain mappings, lists, text, numbers, booleans, ``None``).
 

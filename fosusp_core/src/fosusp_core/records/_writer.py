@@ -42,7 +42,7 @@ import time
 import zlib
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
-from io import BytesIO
+from io import BytesIO, StringIO
 from pathlib import Path
 from types import TracebackType
 from typing import TYPE_CHECKING, Any, Protocol
@@ -53,6 +53,7 @@ from rosbags.rosbag2 import StoragePlugin, Writer, WriterError
 from rosbags.rosbag2.enums import CompressionFormat, CompressionMode
 from rosbags.rosbag2.storage_mcap import McapWriter, write_record, write_string, write_uint32
 
+from fosusp_core.atomic_files import atomic_open
 from fosusp_core.contract import (
     CIRCUIT_STATE_TOPIC,
     COMMAND_TOPIC,
@@ -372,6 +373,32 @@ class BagStorage(Protocol):
         ...
 
 
+def _keep_custom_data(metadata: Path, custom_data: Mapping[str, str]) -> None:
+    """Make sure ``metadata.yaml`` holds ``custom_data`` exactly; rewrite it if it does not.
+
+    rosbags dumps it with ruamel.yaml, whose emitter can lose a backslash where it wraps a long
+    double-quoted line right after an escape (ruamel 0.19: ``"... \\n# ..."`` reads back as
+    ``"...  n# ..."``). A manifest holding a backslash (a suspension file's comment with a
+    Windows path) would come back changed, and its sha256 no longer match. Read back, and
+    where it differs written again, atomically, without wrapping. (The copy rosbags puts in the
+    MCAP's rosbag2 metadata record is not read by fosusp.)
+    """
+    from ruamel.yaml import YAML
+
+    loaded = YAML(typ="safe").load(metadata.read_text(encoding="utf-8"))
+    info = loaded["rosbag2_bagfile_information"]
+    if dict(info.get("custom_data") or {}) == dict(custom_data):
+        return
+    info["custom_data"] = dict(custom_data)
+    out = YAML(typ="safe")
+    out.default_flow_style = False
+    out.width = 1 << 30  # no wrapping, so nothing to break
+    text = StringIO()
+    out.dump(loaded, text)
+    with atomic_open(metadata, "w") as f:
+        f.write(text.getvalue())
+
+
 class Rosbag2McapStorage:
     """A rosbag2 version 9 bag with one zstd-chunked MCAP file, written with rosbags.
 
@@ -421,6 +448,7 @@ class Rosbag2McapStorage:
         for key, value in custom_data.items():
             self._writer.set_custom_data(key, value)
         self._writer.close()
+        _keep_custom_data(self._path / "metadata.yaml", custom_data)
 
     def abort(self) -> None:
         self._writer.abort()
