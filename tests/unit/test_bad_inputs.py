@@ -366,6 +366,7 @@ CASES: list[tuple[str, int, str]] = [
     ("identify {bag} --fix R1=nan", 2, "argument --fix: 'R1=nan': VALUE must be a finite number"),
     # ------------------------------------------------------------------ emulation check
     ("emulation check --preset fo_isd", 2, "--delay SECONDS is required"),
+    ("emulation check --preset fo_isd --delay 0.001 --plot m.txt", 2, "--plot m.txt: the figure is a PNG"),
     ("emulation check --preset fo_isd --delay -1", 2, "--delay = '-1' is not allowed"),
     ("emulation check --preset fo_isd --delay nan", 2, "--delay = 'nan' is not allowed"),
     ("emulation check --preset fo_isd --delay 1e300", 2, "delay = 1e+300 is not allowed"),

@@ -162,6 +162,8 @@ def _check_plot_path(path: Path | None) -> None:
         return
     if path.is_dir():
         raise ValueError(f"--plot {path}: is a folder, expected a PNG file name")
+    if path.suffix.lower() != ".png":
+        raise ValueError(f"--plot {path}: the figure is a PNG: name the file NAME.png")
     check_output_file(path, option="--plot")
 
 

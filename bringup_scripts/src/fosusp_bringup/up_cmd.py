@@ -306,7 +306,6 @@ def run(args: argparse.Namespace) -> int:
     except (ConfigError, OutputError, GraphError) as e:
         print(f"fosusp up: {e}", file=sys.stderr)
         return EXIT_BAD_INPUT
-    print(f"fosusp up: node logs in {session.graph.log_dir}", file=sys.stderr, flush=True)
     if bench is not None:
         code = _hardware_preflight(bench)
         if code is not None:
@@ -320,6 +319,7 @@ def run(args: argparse.Namespace) -> int:
     names = ", ".join(n for n, _ in graph.nodes)
     what = f"hardware, {bench}" if bench is not None else config.mode
     print(f"fosusp up: starting {names} and the recorder ({what}, {config.source})", file=sys.stderr, flush=True)
+    print(f"fosusp up: node logs in {graph.log_dir}", file=sys.stderr, flush=True)
     t0 = time.perf_counter()
     try:
         try:
