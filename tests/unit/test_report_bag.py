@@ -22,8 +22,8 @@ CHANNELS = ("body_acc", "working_space", "relative_velocity", "tyre_load", "actu
 ROAD = "road: {type: iso8608, class: C, speed: 15.0, duration: 8.0, seed: 4}\n"
 
 
-def _bag(path: Path, spec_yaml: str, *, drop: tuple[int, ...] = ()) -> None:
-    """An 8 s record of the DAQ samples; the messages ``drop`` are left out."""
+def _bag(path: Path, spec_yaml: str, *, drop: tuple[int, ...] = (), repeat: tuple[int, ...] = ()) -> None:
+    """An 8 s record of the DAQ samples; the messages ``drop`` are left out, ``repeat`` written twice."""
     interfaces = R.load_interfaces()
     rng = np.random.default_rng(1)
     sig = {k: rng.normal(scale=0.01, size=N) for k in CHANNELS}
@@ -36,7 +36,8 @@ def _bag(path: Path, spec_yaml: str, *, drop: tuple[int, ...] = ()) -> None:
         spec_yaml=spec_yaml,
     )
     w = R.BagWriter(path, manifest, interfaces=interfaces)
-    w.write_batches(batch_of(R.daq_batch(interfaces, sig, t0_ns=T0), np.setdiff1d(np.arange(N), drop)))
+    keep = np.sort(np.concatenate([np.setdiff1d(np.arange(N), drop), np.asarray(repeat, dtype=int)]))
+    w.write_batches(batch_of(R.daq_batch(interfaces, sig, t0_ns=T0), keep))
     w.close(ended_ns=T0 + (N - 1) * 1_000_000)
 
 
@@ -82,3 +83,28 @@ def test_a_run_whose_record_lost_samples_says_how_many_and_gets_no_model(
     results = json.loads(next((tmp_path / "holed-report").rglob("results.json")).read_text())
     assert [r["samples_missing"] for r in results["runs"]] == [3], results["runs"]
     assert "3 samples missing in 1 gap(s)" in out + next((tmp_path / "holed-report").rglob("report.md")).read_text()
+
+
+def test_a_run_whose_record_repeats_samples_gets_no_model_and_says_why(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """A block published twice drives the model through the same stretch of road twice."""
+    _bag(tmp_path / "twice", ROAD, repeat=(3000, 5000))
+    monkeypatch.chdir(tmp_path)
+    (run,) = load_campaign_results(Path("twice")).runs
+    assert run.samples_missing == 0 and run.model is None
+    assert run.model_note == "its record repeats or goes back in 2 place(s)"
+    assert main(["report", "twice"]) == 0
+    out = capsys.readouterr().out
+    assert (
+        "repeats or goes back in 2 place(s)" in out + next((tmp_path / "twice-report").rglob("report.md")).read_text()
+    )
+
+
+def test_the_examples_of_what_a_record_lacks_hold() -> None:
+    import doctest
+
+    from fosusp_bringup import record_holes
+
+    result = doctest.testmod(record_holes)
+    assert result.attempted > 0 and result.failed == 0

@@ -26,9 +26,11 @@ SERVO = hil.ActuatorDynamics(natural_frequency=80.0, damping=0.7, delay=0.001)  
 SENSORS = hil.SensorModel(accel_noise=5e-3, laser_resolution=1e-6, load_noise=2.0, seed=1)
 
 
-def record(path: Path, duration: float, road_class: str = "C", *, drop: tuple[int, ...] = ()) -> Path:
+def record(
+    path: Path, duration: float, road_class: str = "C", *, drop: tuple[int, ...] = (), repeat: tuple[int, ...] = ()
+) -> Path:
     """Class C at 15 m/s (15 Hz band limit, 1 s ramps), integer-order ISD, as the simulated rig records it;
-    the DAQ messages (one sample each) ``drop`` are left out."""
+    the DAQ messages (one sample each) ``drop`` are left out, ``repeat`` written twice."""
     spec = {
         "road": {"type": "iso8608", "class": road_class, "speed": 15.0, "duration": duration, "seed": 5},
         "band_limit": 15.0,
@@ -57,7 +59,8 @@ def record(path: Path, duration: float, road_class: str = "C", *, drop: tuple[in
         fields={"seq": np.arange(z.size), "displacement": commands, "velocity": 0.0, "phase": 2},
     )
     daq = R.daq_batch(interfaces, channels, t0_ns=T0)
-    w.write_batches(batch_of(daq, np.setdiff1d(np.arange(z.size), drop)), cmd)
+    keep = np.sort(np.concatenate([np.setdiff1d(np.arange(z.size), drop), np.asarray(repeat, dtype=int)]))
+    w.write_batches(batch_of(daq, keep), cmd)
     w.close(ended_ns=int(stamps[-1]))
     return path
 
@@ -173,6 +176,13 @@ def test_a_record_with_samples_missing_is_refused_and_nothing_written(
         )
         assert out == "" and not plots.exists()
     assert sorted(p.name for p in tmp_path.iterdir()) == ["holed"]
+    twice = record(tmp_path / "twice", 6.0, repeat=(3000,))
+    rc, out, err = _validate(capsys, str(twice), "--json")
+    assert (rc, out) == (2, "")
+    assert err == (
+        f"fosusp validate: {twice}: its record repeats or goes back in 1 place(s) (/rig/daq/samples): "
+        "a model driven by a record with repeated or reordered samples would be wrong; record the run again\n"
+    )
     # A later first sample (a hardware acquisition numbers on) is no hole.
     late = record(tmp_path / "late", 6.0, drop=(0, 1))
     rc, _, err = _validate(capsys, str(late), "--json")

@@ -186,8 +186,10 @@ def is_bag(path: Path) -> bool:
     """A bag folder (or its ``.mcap``) rather than a campaign folder."""
     if path.is_file():
         return path.suffix == ".mcap"
-    return path.is_dir() and not (path / INDEX_FILE).exists() and (
-        (path / "metadata.yaml").is_file() or any(path.glob("*.mcap"))
+    return (
+        path.is_dir()
+        and not (path / INDEX_FILE).exists()
+        and ((path / "metadata.yaml").is_file() or any(path.glob("*.mcap")))
     )
 
 
@@ -360,6 +362,8 @@ def _completed_run(
     from fosusp_core.metrics import peak_to_peak
     from fosusp_core.records import read_run
 
+    from fosusp_bringup.record_holes import flaw
+
     bag = root / str(entry.get("bag", ""))
     try:
         data = read_run(bag)
@@ -378,8 +382,9 @@ def _completed_run(
     t = s.t
     fs = 1.0 / s.sample_period
     lost = s.gaps
-    if lost.missing:  # the measured drive has holes: a model driven by it would be wrong, silently
-        model, note = None, f"{lost.missing} samples missing in {lost.gaps} gap(s) of its record"
+    note = flaw(lost)
+    if note:  # the measured drive has holes or repeats: a model driven by it would be wrong, silently
+        model = None
     else:
         model, note = _run_model(data, manifest.get("suspension") or {}, mask, discard, settings, cars)
     result = ReportedRun(

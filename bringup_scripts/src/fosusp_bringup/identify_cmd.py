@@ -15,10 +15,11 @@ confidence interval (Jacobian), a bootstrap check over 10 s segments (``boot`` n
 interval holds) and its design value; a parameter whose interval is wider than its value, or
 that the fit left on a bound of its range (no interval), is named as not determined by the
 records (hold it with ``--fix``). A record with samples missing (sequence gaps, e.g. a bag
-recovered from a damaged chunk) is refused: a fit across its holes would be wrong. On a
+recovered from a damaged chunk) or repeated (its sequence goes back) is refused: a fit across
+its holes would be wrong. On a
 terminal a progress line shows what it is doing. ``--report DIR`` writes ``results.json`` and
 ``bode.png`` (measured, fitted and design). Exit codes: 0 identified, 2 bad input (a bag
-without the needed channels, with samples missing, too short, a bad option; a ``--fix`` value
+without the needed channels, with samples missing or repeated, too short, a bad option; a ``--fix`` value
 outside its parameter's range, or every parameter held), 1 the fit did not converge; nothing
 is written then.
 """
@@ -148,8 +149,8 @@ def _read(bag: Path, model: str, discard: tuple[float, float]) -> tuple[Any, dic
     s = data.samples
     if s is None or len(s) < 2:
         raise _BadInput(f"{bag}: holds no DAQ samples")
-    if holes(data, port=model == "network"):
-        raise _BadInput(holes(data, port=model == "network"))
+    if problem := holes(data, port=model == "network"):
+        raise _BadInput(problem)
     missing = [c for c in _CHANNELS if c not in s.channels]
     if missing:
         raise _BadInput(f"{bag}: has no {', '.join(missing)} channel (needed for the strut's force and velocity)")

@@ -1,9 +1,11 @@
-"""Whether a recorded run is whole enough to drive a model: no sample missing from its record.
+"""Whether a recorded run is whole enough to drive a model: no sample missing, none repeated.
 
 A record with holes (a bag recovered from a damaged chunk, a lost DAQ block) still gives RMS
 values over what it holds, but a model driven by it, or fitted to it, treats the samples each
 side of a hole as neighbours: the loop's state and the spectra come out wrong with nothing to
-show it. ``fosusp validate`` and ``fosusp identify`` refuse such a record with the line
+show it. A record whose sequence repeats or goes back (a block published twice, a restarted
+publisher, blocks merged out of order) is as wrong: the model would be driven through the same
+stretch of road twice. ``fosusp validate`` and ``fosusp identify`` refuse such a record with the line
 :func:`holes` gives (``fosusp report`` keeps the run and gives it no model).
 """
 
@@ -16,7 +18,38 @@ from fosusp_core.contract import PORT_TOPIC
 if TYPE_CHECKING:
     from fosusp_core.records import RunData, SeqStats
 
-__all__ = ["holes"]
+__all__ = ["flaw", "holes"]
+
+
+def flaw(stats: SeqStats) -> str:
+    """What is wrong with a record's sequence, as a phrase; ``""`` when nothing is.
+
+    Parameters
+    ----------
+    stats : SeqStats
+        The record's sequence continuity (:class:`fosusp_core.records.SeqStats`).
+
+    Returns
+    -------
+    str
+        How many samples are missing in how many gaps, or in how many places the sequence repeats
+        or goes back; ``""`` for a whole record.
+
+    Examples
+    --------
+    >>> from fosusp_core.records import SeqStats
+    >>> flaw(SeqStats(2, 5, 0))
+    '5 samples missing in 2 gap(s) of its record'
+    >>> flaw(SeqStats(0, 0, 1))
+    'its record repeats or goes back in 1 place(s)'
+    >>> flaw(SeqStats(0, 0, 0))
+    ''
+    """
+    if stats.missing:
+        return f"{stats.missing} samples missing in {stats.gaps} gap(s) of its record"
+    if stats.backwards:
+        return f"its record repeats or goes back in {stats.backwards} place(s)"
+    return ""
 
 
 def holes(data: RunData, *, port: bool = False) -> str:
@@ -32,8 +65,8 @@ def holes(data: RunData, *, port: bool = False) -> str:
     Returns
     -------
     str
-        The bag, how many samples are missing in how many gaps of which record, and why that is
-        refused; ``""`` for a whole record.
+        The bag, what is wrong with which record (:func:`flaw`) and why that is refused; ``""``
+        for a whole record.
 
     Examples
     --------
@@ -43,6 +76,10 @@ def holes(data: RunData, *, port: bool = False) -> str:
     >>> print(holes(run))  # doctest: +NORMALIZE_WHITESPACE
     runs/r1: 406 samples missing in 1 gap(s) of its record (/rig/daq/samples): a model driven by a
     record with holes would be wrong; record the run again
+    >>> run = NS(path="runs/r3", samples=NS(topic="/rig/daq/samples", gaps=SeqStats(0, 0, 2)), topics={})
+    >>> print(holes(run))  # doctest: +NORMALIZE_WHITESPACE
+    runs/r3: its record repeats or goes back in 2 place(s) (/rig/daq/samples): a model driven by
+    a record with repeated or reordered samples would be wrong; record the run again
     >>> holes(NS(path="runs/r2", samples=NS(topic="/rig/daq/samples", gaps=SeqStats(0, 0, 0)), topics={}))
     ''
     """
@@ -52,9 +89,9 @@ def holes(data: RunData, *, port: bool = False) -> str:
     if port and PORT_TOPIC in data.topics:
         records.append((PORT_TOPIC, data.topics[PORT_TOPIC].seq))
     for topic, stats in records:
-        if stats is not None and stats.missing:
-            return (
-                f"{data.path}: {stats.missing} samples missing in {stats.gaps} gap(s) of its record ({topic}): "
-                "a model driven by a record with holes would be wrong; record the run again"
-            )
+        what = flaw(stats) if stats is not None else ""
+        if what:
+            kind = "holes" if stats is not None and stats.missing else "repeated or reordered samples"
+            why = f"a model driven by a record with {kind} would be wrong; record the run again"
+            return f"{data.path}: {what} ({topic}): {why}"
     return ""

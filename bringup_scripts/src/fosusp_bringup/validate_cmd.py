@@ -27,8 +27,8 @@ The suspension is the run manifest's unless ``--suspension`` names another: the 
 YAML kept in the bag when the run started (so the bag needs no file that may have moved), or
 its ``preset:NAME``. A suspension whose network is not passive is compared all the same, after a
 warning line on stderr (:mod:`fosusp_bringup.network_check`). A record with samples missing
-(sequence gaps, e.g. a bag recovered from a damaged chunk) is refused
-(:mod:`fosusp_bringup.record_holes`): the loop driven across a hole would be wrong. Exit codes:
+(sequence gaps, e.g. a bag recovered from a damaged chunk) or repeated (its sequence goes back)
+is refused (:mod:`fosusp_bringup.record_holes`): the loop driven across a hole would be wrong. Exit codes:
 0 compared, 2 bad input (one line on stderr).
 """
 
@@ -85,7 +85,8 @@ compare the predicted with the measured:
 
 The suspension is the run manifest's (the YAML kept in the bag) unless --suspension names
 another. A network that is not passive is compared after a warning line on stderr. A record
-with samples missing (sequence gaps) is refused: the loop driven across a hole would be wrong.
+with samples missing (sequence gaps) or repeated (its sequence goes back) is refused: the loop
+driven across a hole would be wrong.
 Exit codes: 0 compared, 2 bad input (one line on stderr).
 """
 
@@ -330,8 +331,8 @@ def run(args: argparse.Namespace) -> int:
         data = read_run(args.bag)
         if data.samples is None or len(data.samples) < 2:
             return _fail(f"{args.bag}: holds no DAQ samples")
-        if holes(data):
-            return _fail(holes(data))
+        if problem := holes(data):
+            return _fail(problem)
         spec = args.suspension
         if spec is None:
             kept = data.manifest.suspension if data.manifest is not None else {}
