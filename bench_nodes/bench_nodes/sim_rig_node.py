@@ -444,7 +444,7 @@ class SimRigNode(BenchNode):
             "executor": self.executor_kind,
             "outcome": end.outcome,
             "reason": end.reason,
-            "cause": end.cause.name.lower(),
+            "cause": end.cause.label,
             **run.ctl.summary(time.perf_counter()),
             "sequence_gaps": {"command": self.cmd_counts.gaps, "circuit_state": self.circuit_counts.gaps},
             "missed_samples": {

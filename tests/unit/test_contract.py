@@ -45,6 +45,17 @@ def test_a_received_cause_of_none_or_of_a_later_version_is_the_default() -> None
     assert StopCause.received(200, StopCause.CIRCUIT_ERROR) is StopCause.CIRCUIT_ERROR
 
 
+def test_a_state_or_cause_written_as_a_word_reads_back_as_its_code() -> None:
+    for enum in (RunState, StopCause):
+        for code in enum:
+            assert code.label == code.name.lower() and enum.from_label(code.label, None) is code
+    # Not a word this version wrote: the default, whether unknown, in another case or not text.
+    assert StopCause.from_label("GUARD_TRIP", StopCause.RIG_FAULT) is StopCause.RIG_FAULT
+    assert StopCause.from_label("lost_in_space", StopCause.RIG_FAULT) is StopCause.RIG_FAULT
+    assert RunState.from_label(None, RunState.IDLE) is RunState.IDLE
+    assert RunState.from_label(5, RunState.IDLE) is RunState.IDLE
+
+
 def test_a_run_id_must_be_a_plain_name_for_its_bag_folder() -> None:
     assert run_id_problem("class-c-20_r0") is None
     for bad in ("", "a/b", "../up", ".hidden"):

@@ -253,7 +253,7 @@ def _run_all(
     from tqdm import tqdm
 
     from fosusp_bringup.operator_stop import OperatorStop
-    from fosusp_bringup.session import BenchSession
+    from fosusp_bringup.session import BenchSession, RunOutcome
 
     failed = 0
     if not todo:
@@ -283,7 +283,7 @@ def _run_all(
             )
             done += float(run.spec["road"]["duration"])
             # A run stopped on request ends "finished" too, but it did not play its whole road.
-            status = "completed" if outcome == "finished" and cause is StopCause.NONE else "failed"
+            status = "completed" if outcome is RunOutcome.FINISHED and cause is StopCause.NONE else "failed"
             if status == "failed" and cause is StopCause.STOP_REQUEST and operator.requested:
                 status = "stopped"
             try:
@@ -297,7 +297,7 @@ def _run_all(
             runs[run.run_id] = {
                 "status": status,
                 "outcome": outcome,
-                "cause": cause.name.lower(),
+                "cause": cause.label,
                 "reason": result_reason if status != "completed" else "",
                 "suspension": run.suspension,
                 "road": run.road,
@@ -349,7 +349,7 @@ def _one_run(
     """
     from tqdm import tqdm
 
-    from fosusp_bringup.session import RunProgress, RunRefused
+    from fosusp_bringup.session import RunOutcome, RunProgress, RunRefused
 
     road = float(run.spec["road"]["duration"])
     bars: dict[str, Any] = {}
@@ -372,7 +372,7 @@ def _one_run(
     try:
         record = bench.run(run.spec, run_id=run.run_id, manifest=manifest, on_progress=follow)
     except RunRefused as e:
-        return "refused", StopCause.NONE, str(e), e.bag, time.perf_counter() - t0
+        return RunOutcome.REFUSED, StopCause.NONE, str(e), e.bag, time.perf_counter() - t0
     finally:
         _advance(bar, base + road)
         if "run" in bars:

@@ -37,6 +37,7 @@ import tempfile
 import time
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
+from enum import StrEnum
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -65,9 +66,36 @@ if TYPE_CHECKING:
 
     from fosusp_bringup.emulation_gate import EmulationPlan
 
-__all__ = ["RunResult", "Graph", "running_graph"]
+__all__ = ["RunOutcome", "RunResult", "Graph", "running_graph"]
 
-_FINAL = {RunState.FINISHED: "finished", RunState.FAULT: "fault", RunState.ESTOP: "estop"}  # final state -> outcome
+
+class RunOutcome(StrEnum):
+    """How a run ended as the launcher saw it: the label of its final state
+    (:attr:`fosusp_core.contract.RunState.label`), or that it was refused or timed out."""
+
+    RUNNING = "running"
+    """Started and not yet ended (the result of :meth:`Graph.start_run`)."""
+    FINISHED = RunState.FINISHED.label
+    FAULT = RunState.FAULT.label
+    ESTOP = RunState.ESTOP.label
+    REFUSED = "refused"
+    """The actuator refused the start request: nothing moved."""
+    TIMEOUT = "timeout"
+    """No end of run within the wait."""
+
+    @classmethod
+    def of(cls, state: RunState) -> RunOutcome:
+        """The outcome of a run that ended in the final ``state``."""
+        return cls(state.label)
+
+
+def _state_word(code: int) -> str:
+    """A run state as the progress line shows it: in words, a fault or an e-stop in capitals."""
+    try:
+        state = RunState(code)
+    except ValueError:
+        return f"state {code}"
+    return state.name if state in (RunState.FAULT, RunState.ESTOP) else state.label.replace("_", " ")
 
 
 def _plan_emulation(config: GraphConfig, bench: Path) -> EmulationPlan:
@@ -95,8 +123,8 @@ class RunResult:
     accepted : bool
         False if the actuator refused the run (``message`` says why: an unsafe profile names the
         first offending time and value); nothing moved then.
-    outcome : str
-        ``"finished"``, ``"estop"``, ``"fault"``, ``"refused"`` or ``"timeout"``.
+    outcome : RunOutcome
+        ``FINISHED``, ``ESTOP``, ``FAULT``, ``REFUSED`` or ``TIMEOUT``.
     reason : str
         Why the run ended as it did (the fault's reason for a failed run).
     message : str
@@ -115,7 +143,7 @@ class RunResult:
 
     run_id: str
     accepted: bool
-    outcome: str
+    outcome: RunOutcome
     reason: str
     message: str
     summaries: dict[str, dict[str, Any]] = field(default_factory=dict)
@@ -131,7 +159,7 @@ class RunResult:
 
     @property
     def failed(self) -> bool:
-        return self.outcome != "finished"
+        return self.outcome is not RunOutcome.FINISHED
 
     def sequence_gaps(self) -> dict[str, int]:
         """``node.stream`` -> sequence gaps seen by that node in this run."""
@@ -453,11 +481,24 @@ class Graph:
             time.sleep(0.1)
         if not resp.accepted:
             return RunResult(
-                rid, False, "refused", resp.message, resp.message, folder=self.run_dir / rid, refusal=Refusal(resp.code)
+                rid,
+                False,
+                RunOutcome.REFUSED,
+                resp.message,
+                resp.message,
+                folder=self.run_dir / rid,
+                refusal=Refusal(resp.code),
             )
         self._active_run = rid
         return RunResult(
-            rid, True, "running", "", resp.message, folder=self.run_dir / rid, duration=float(resp.duration), t_start=t0
+            rid,
+            True,
+            RunOutcome.RUNNING,
+            "",
+            resp.message,
+            folder=self.run_dir / rid,
+            duration=float(resp.duration),
+            t_start=t0,
         )
 
     def wait_run(self, started: RunResult, timeout: float | None = None) -> RunResult:
@@ -476,22 +517,23 @@ class Graph:
             return RunResult(
                 rid,
                 True,
-                "timeout",
+                RunOutcome.TIMEOUT,
                 f"no end of run within {limit:g} s",
                 started.message,
                 wall_time=wall,
                 folder=folder,
             )
         final = self.monitor.final[rid]
-        outcome, reason = _FINAL[RunState(int(final.state))], str(final.reason)
-        # A node that sets no cause (an older one): the outcome's own.
-        fallback = {"finished": StopCause.NONE, "estop": StopCause.ESTOP}.get(outcome, StopCause.RIG_FAULT)
+        state, reason = RunState(int(final.state)), str(final.reason)
+        # A node that sets no cause (an older one): the state's own.
+        fallback = {RunState.FINISHED: StopCause.NONE, RunState.ESTOP: StopCause.ESTOP}.get(state, StopCause.RIG_FAULT)
         cause = StopCause.received(int(final.cause), fallback)
         summaries = self._collect(rid)
         rig = summaries.get("sim_rig", {})
-        if outcome == "finished" and rig.get("outcome") == "fault":
-            outcome, reason = "fault", str(rig.get("reason", ""))
-            cause = StopCause.__members__.get(str(rig.get("cause", "")).upper(), StopCause.RIG_FAULT)
+        if state is RunState.FINISHED and RunState.from_label(rig.get("outcome"), state) is RunState.FAULT:
+            state, reason = RunState.FAULT, str(rig.get("reason", ""))
+            cause = StopCause.from_label(rig.get("cause"), StopCause.RIG_FAULT)
+        outcome = RunOutcome.of(state)
         return RunResult(
             rid,
             True,
@@ -639,8 +681,7 @@ class Graph:
             if stolen > 0:
                 parts.append(f"host steal {1e3 * stolen:.0f} ms")
         if run is not None and run.run_id:
-            state = {2: "running", 3: "ramping down", 4: "finished", 5: "FAULT", 6: "ESTOP"}.get(int(run.state), "idle")
-            parts.append(f"run {run.run_id} {state} {run.bench_time:.1f} s")
+            parts.append(f"run {run.run_id} {_state_word(int(run.state))} {run.bench_time:.1f} s")
         return " | ".join(parts)
 
     def end_active_run(self, reason: str) -> None:

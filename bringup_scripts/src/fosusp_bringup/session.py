@@ -35,7 +35,7 @@ from typing import TYPE_CHECKING, Any
 from fosusp_core.contract import Refusal, RunState, StopCause
 
 from fosusp_bringup.bag_suspension import suspension_record
-from fosusp_bringup.graph import Graph, RunResult
+from fosusp_bringup.graph import Graph, RunOutcome, RunResult
 from fosusp_bringup.graph_config import GraphConfig
 from fosusp_bringup.graph_error import GraphError
 
@@ -44,7 +44,7 @@ if TYPE_CHECKING:
 
     from fosusp_bringup.recording import Recorder
 
-__all__ = ["BenchSession", "RunRecord", "RunRefused", "RunProgress", "SessionStatus"]
+__all__ = ["BenchSession", "RunOutcome", "RunRecord", "RunRefused", "RunProgress", "SessionStatus"]
 
 _PROGRESS_PERIOD_S = 0.1
 
@@ -106,8 +106,8 @@ class RunRecord:
     ----------
     run_id : str
         The run's id (its bag folder's name).
-    outcome : str
-        ``finished``, ``fault``, ``estop`` or ``timeout``.
+    outcome : RunOutcome
+        ``FINISHED``, ``FAULT``, ``ESTOP`` or ``TIMEOUT`` (:class:`fosusp_bringup.graph.RunOutcome`).
     reason : str
         Why it ended so.
     bag : Path
@@ -119,7 +119,7 @@ class RunRecord:
     """
 
     run_id: str
-    outcome: str
+    outcome: RunOutcome
     reason: str
     bag: Path
     duration: float
@@ -128,7 +128,7 @@ class RunRecord:
 
     @property
     def failed(self) -> bool:
-        return self.outcome != "finished"
+        return self.outcome is not RunOutcome.FINISHED
 
     @property
     def cause(self) -> StopCause:

@@ -126,7 +126,7 @@ def _spec_text(path: Path) -> str:
 
 def _report(record: RunRecord) -> None:
     result = record.result
-    cause = "" if record.cause is StopCause.NONE else f" [{record.cause.name.lower()}]"
+    cause = "" if record.cause is StopCause.NONE else f" [{record.cause.label}]"
     why = f" ({record.reason})" if record.failed or record.cause is not StopCause.NONE else ""
     print(f"run {record.run_id}: {record.outcome}{cause}{why} in {record.wall_time:.1f} s wall")
     rig = result.summaries.get("sim_rig", {})

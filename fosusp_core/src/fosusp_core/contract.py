@@ -44,6 +44,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from enum import IntEnum
 from types import MappingProxyType
+from typing import Self
 
 from fosusp_core.contract_params import (
     ACTUATOR_OWN,
@@ -157,7 +158,30 @@ RECORDER_START_SERVICE = "/recorder/start"
 RECORDER_STOP_SERVICE = "/recorder/stop"
 
 
-class RunState(IntEnum):
+class _Labelled(IntEnum):
+    """A code that is also written as a word (summaries, manifests, reports): its name in lower case."""
+
+    @property
+    def label(self) -> str:
+        """The code as a word: its name in lower case (``StopCause.GUARD_TRIP.label == "guard_trip"``)."""
+        return self.name.lower()
+
+    @classmethod
+    def from_label(cls, label: object, default: Self) -> Self:
+        """The code a word names (:attr:`label`); ``default`` for a word this version does not know.
+
+        Examples
+        --------
+        >>> RunState.from_label("fault", RunState.IDLE) is RunState.FAULT
+        True
+        >>> StopCause.from_label("a cause from a newer fosusp", StopCause.RIG_FAULT) is StopCause.RIG_FAULT
+        True
+        """
+        member = cls.__members__.get(str(label).upper())
+        return member if member is not None and member.label == label else default
+
+
+class RunState(_Labelled):
     """``RigStatus.state``: the rig's, the DAQ's and the run controller's state."""
 
     IDLE = 0
@@ -183,7 +207,7 @@ rig shows until the next run's first command while its loop stays wired. Not EST
 e-stop is reset by a person, not by the next run."""
 
 
-class StopCause(IntEnum):
+class StopCause(_Labelled):
     """``RigStatus.cause``: why a run stopped, or why a node faulted. Decide on this, never on
     ``reason`` (the same in words, for people).
 

@@ -232,9 +232,9 @@ class CommandPacer:
             stop) and ``wall_time_s``.
         """
         return {
-            "outcome": self.final_state.name.lower(),
+            "outcome": self.final_state.label,
             "reason": self.stop_reason or "finished",
-            "cause": self.cause.name.lower(),
+            "cause": self.cause.label,
             "commands": self.done_index if self.done_index is not None else self.state.index,
             "planned_samples": len(self.plan),
             "planned_duration_s": self.plan.duration,

@@ -206,8 +206,8 @@ class RunEnd:
 
     @property
     def outcome(self) -> str:
-        """``"fault"`` or ``"finished"`` (the summary's ``outcome``)."""
-        return "fault" if self.state is RunState.FAULT else "finished"
+        """``"fault"`` or ``"finished"`` (the summary's ``outcome``: the label of :attr:`state`)."""
+        return self.state.label
 
 
 def starts_run(seq: int, phase: int) -> bool:

@@ -57,7 +57,7 @@ FORMAT_VERSION = "2"
 READS_FORMATS = ("1", "2")
 """The manifest formats this version reads (it writes :data:`FORMAT_VERSION`)."""
 
-CAUSES = tuple(c.name.lower() for c in StopCause)
+CAUSES = tuple(c.label for c in StopCause)
 """``RunManifest.cause``: the :class:`~fosusp_core.contract.StopCause` names, in lower case."""
 
 _, _COMPLETED, _STOPPED, _ABORTED, _FAULT, _ESTOP, _, _ = OUTCOMES
@@ -297,12 +297,12 @@ class RunManifest:
 
     def ended(self, outcome: str, *, ended_ns: int, reason: str = "", cause: StopCause = StopCause.NONE) -> RunManifest:
         """A copy with the run's end filled in."""
-        return dataclasses.replace(self, outcome=outcome, ended_ns=ended_ns, reason=reason, cause=cause.name.lower())
+        return dataclasses.replace(self, outcome=outcome, ended_ns=ended_ns, reason=reason, cause=cause.label)
 
     @property
     def stop_cause(self) -> StopCause:
         """:attr:`cause` as the contract's code."""
-        return StopCause[self.cause.upper()]
+        return StopCause.from_label(self.cause, StopCause.NONE)
 
     def as_dict(self) -> dict[str, Any]:
         """The manifest as plain data, without the run spec text."""
