@@ -6,7 +6,9 @@ shunt or a current transducer), two checks become possible:
 - Live, in monitor mode: the circuit model predicts the current the built network should
   carry for the measured velocity. :func:`error_step` keeps the prediction error over a
   sliding window as a streaming element (``step(state, input) -> (output, state)``) and gives it
-  in % RMS of the measured current; the circuit model node puts it on ``/diagnostics``.
+  in % RMS of the measured current. Predictions and measurements come in separate blocks:
+  :func:`pairing_predict` and :func:`pairing_measure` pair them by sample number and feed
+  :func:`error_step`; the circuit model node puts the error on ``/diagnostics``.
 - From a record: :func:`port_admittance` estimates the built network's admittance from
   terminal voltage to current (the local polynomial method, which also removes the run's
   transient), with a coherence per bin, and :func:`compare_admittance` holds it against the
@@ -40,6 +42,10 @@ __all__ = [
     "ErrorState",
     "error_start",
     "error_step",
+    "PairingState",
+    "pairing_start",
+    "pairing_predict",
+    "pairing_measure",
     "prediction_error",
     "PortAdmittance",
     "port_admittance",
@@ -100,6 +106,146 @@ def error_step(
         se, sm = float(errors.sum()), float(meas.sum())
     pct = 100.0 * math.sqrt(max(se, 0.0) / sm) if sm > 0 else math.nan
     return pct, ErrorState(errors, meas, se, sm, state.k + 1)
+
+
+KEEP_WINDOWS = 4
+"""Predictions nobody measured: once a new block takes more than this many windows of them
+waiting, only the newest window's are kept (a port that lags more is not paired; without a
+port they do not pile up)."""
+
+
+@dataclass(frozen=True, eq=False)
+class PairingState:
+    """Predictions waiting for their measurement, and the error of those paired so far.
+
+    Attributes
+    ----------
+    seqs : ndarray
+        Sample numbers of the waiting predictions, ascending, each once [-].
+    predicted : ndarray
+        Their predicted currents [A].
+    error : ErrorState
+        The window of paired samples (:func:`error_step`).
+    pct : float
+        The window's error after the latest pair [% RMS of the measured], nan before one.
+    """
+
+    seqs: NDArray[np.int64]
+    predicted: NDArray[np.float64]
+    error: ErrorState
+    pct: float
+
+
+def pairing_start(config: ErrorConfig) -> PairingState:
+    """Nothing waiting, an empty window (a run's start).
+
+    Parameters
+    ----------
+    config : ErrorConfig
+        The live prediction check.
+
+    Returns
+    -------
+    PairingState
+        No prediction, no pair, the error nan.
+    """
+    return PairingState(np.zeros(0, dtype=np.int64), np.zeros(0), error_start(config), math.nan)
+
+
+def _waiting(
+    config: ErrorConfig, state: PairingState, seqs: NDArray[np.int64], values: NDArray[np.float64]
+) -> PairingState:
+    """``state`` with these predictions waiting: past ``KEEP_WINDOWS`` windows of them, the newest window's."""
+    n = config.samples
+    if seqs.size > KEEP_WINDOWS * n:
+        seqs, values = seqs[-n:], values[-n:]
+    return PairingState(seqs, values, state.error, state.pct)
+
+
+def pairing_predict(config: ErrorConfig, state: PairingState, *, seq: int, predicted: ArrayLike) -> PairingState:
+    """A block of predicted currents [A], the first of sample ``seq``, waits for its measurement.
+
+    A prediction for a sample that already has one replaces it. A pure function: ``state`` is
+    not modified.
+
+    Parameters
+    ----------
+    config : ErrorConfig
+        The live prediction check.
+    state : PairingState
+        What waits.
+    seq : int
+        Sample number of the block's first prediction [-]; the others follow it.
+    predicted : array_like
+        Predicted currents [A], 1-D.
+
+    Returns
+    -------
+    PairingState
+        The block waiting too (the oldest dropped past ``KEEP_WINDOWS`` windows).
+    """
+    values = np.asarray(predicted, dtype=float).reshape(-1)
+    if not values.size:
+        return state
+    seqs = np.arange(int(seq), int(seq) + values.size, dtype=np.int64)
+    if not state.seqs.size or seqs[0] > state.seqs[-1]:
+        seqs, values = np.concatenate([state.seqs, seqs]), np.concatenate([state.predicted, values])
+        return _waiting(config, state, seqs, values)
+    # Out of order or repeated: merge, the new prediction of a sample over the old one.
+    old = ~np.isin(state.seqs, seqs)
+    all_seqs = np.concatenate([state.seqs[old], seqs])
+    order = np.argsort(all_seqs, kind="stable")
+    merged = np.concatenate([state.predicted[old], values])[order]
+    return _waiting(config, state, all_seqs[order], merged)
+
+
+def pairing_measure(
+    config: ErrorConfig, state: PairingState, *, seq: int, measured: ArrayLike
+) -> tuple[float, PairingState]:
+    """A block of measured currents [A], the first of sample ``seq``: each paired with its prediction.
+
+    Samples with no prediction waiting are passed over; the paired ones go through
+    :func:`error_step` in the block's order and stop waiting. A pure function: ``state`` is not
+    modified.
+
+    Parameters
+    ----------
+    config : ErrorConfig
+        The live prediction check.
+    state : PairingState
+        What waits.
+    seq : int
+        Sample number of the block's first measurement [-].
+    measured : array_like
+        Measured currents [A], 1-D.
+
+    Returns
+    -------
+    pct : float
+        The window's error after the block [% RMS] (the one before if nothing was paired).
+    state : PairingState
+        The pairs counted and no longer waiting.
+
+    Examples
+    --------
+    >>> cfg = ErrorConfig(fs=1000.0)
+    >>> state = pairing_predict(cfg, pairing_start(cfg), seq=10, predicted=[1.0, 2.0])
+    >>> pct, state = pairing_measure(cfg, state, seq=11, measured=[2.0, 5.0])
+    >>> pct, state.seqs.tolist()
+    (0.0, [10])
+    """
+    values = np.asarray(measured, dtype=float).reshape(-1)
+    if not state.seqs.size:
+        return state.pct, state
+    wanted = np.arange(int(seq), int(seq) + values.size, dtype=np.int64)
+    at = np.minimum(np.searchsorted(state.seqs, wanted), state.seqs.size - 1)
+    hit = state.seqs[at] == wanted
+    pct, error = state.pct, state.error
+    for j in np.flatnonzero(hit):
+        pct, error = error_step(config, error, predicted=float(state.predicted[at[j]]), measured=float(values[j]))
+    keep = np.ones(state.seqs.size, dtype=bool)
+    keep[at[hit]] = False
+    return pct, PairingState(state.seqs[keep], state.predicted[keep], error, pct)
 
 
 def prediction_error(predicted: ArrayLike, measured: ArrayLike) -> float:
