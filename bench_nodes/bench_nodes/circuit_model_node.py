@@ -2,9 +2,9 @@
 
 The model is :func:`fosusp_core.hil.circuit_model` (the FO network through its Oustaloup
 realisation, an integer-order network, or none), stepped with
-:func:`fosusp_core.hil.circuit_step` on the relative velocity of every sample of
-``/rig/daq/samples``; each answer goes out on ``/rig/circuit/state`` with the sample's sequence
-number.
+:func:`fosusp_core.guarded_port.guarded_step` (the network under the passivity guard) on the
+relative velocity of every sample of ``/rig/daq/samples``; each answer goes out on
+``/rig/circuit/state`` with the sample's sequence number.
 
 Modes (parameter ``mode``): ``monitor`` predicts the network's current, terminal voltage and
 strut force while the real network is on the motor; ``emulate`` publishes the same current as
@@ -15,16 +15,18 @@ tells the receivers what the current means.
 A sample with sequence number 0 starts a run: the network restarts at rest.
 
 The passivity guard (emulate mode): every answer goes through a time-domain passivity observer
-(:mod:`fosusp_core.passivity_observer`), which pairs each force command with the velocity it
-acts on ``guard.loop_delay`` later and counts the energy the emulated port has delivered over
-the run and over ``guard.window``; both go out with the answer (``delivered_energy``,
-``delivered_window``). Once either exceeds ``guard.energy_limit`` the node commands zero current
-from then on (``guard_tripped``) and reports FAULT with the reason on ``/rig/circuit/status``:
-the actuator ramps to rest and the drive is switched off.
+(:mod:`fosusp_core.passivity_observer`, within the same element), which pairs each force
+command with the velocity it acts on ``guard.loop_delay`` later and counts the energy the
+emulated port has delivered over the run and over ``guard.window``; both go out with the
+answer (``delivered_energy``, ``delivered_window``). Once either exceeds ``guard.energy_limit``
+the node commands zero current from then on (``guard_tripped``) and reports FAULT with the
+reason (:func:`fosusp_core.guarded_port.trip_reason`) on ``/rig/circuit/status``: the actuator
+ramps to rest and the drive is switched off.
 
 The port check (monitor mode): with the bench's port channels on ``/rig/daq/port``, the
 predicted current of every sample is held against the measured one; ``/diagnostics`` gives the
-error in % RMS over the last ``port.error_window`` (:mod:`fosusp_core.port`).
+error in % RMS over the last ``port.error_window`` (:func:`fosusp_core.port.pairing_measure`
+pairs the two by sample number).
 
 The I/O path (parameter ``io``, chosen at bring-up, one object made at configure):
 
@@ -35,14 +37,15 @@ The I/O path (parameter ``io``, chosen at bring-up, one object made at configure
   single-point device of the bench file (parameter ``bench``, its ``emulation:`` section), in
   :class:`~bench_nodes.backends.nidaqmx_emulation.HwtspEmulation` on its own thread from
   activate to deactivate. Each sample clock it reads the relative velocity and asks
-  :meth:`HwtspIo.step` for the current: one model step and the passivity observer, zero
-  current once the guard tripped. The answers are queued and published on the executor as
-  CircuitState (for the record; the drive already has the current), numbered by the loop's
-  own sample count since activation or the latest run start (a RUNNING status with a new run
-  id restarts the network and the observer at rest). ``/rig/daq/samples`` is not read. An error
-  of the loop (``late_limit`` late samples, a model fault, a DAQmx error) goes through
-  :meth:`~bench_nodes.runtime.BenchNode.fail_active` (one line, FAULT on the status topic);
-  deactivate puts 0 A out and stops the loop, cleanup releases the device.
+  :meth:`HwtspIo.step` for the current: the same element as on the topic path (one model step
+  and the passivity observer, zero current once the guard tripped). The answers are queued and
+  published on the executor as CircuitState (for the record; the drive already has the
+  current), numbered by the loop's own sample count since activation or the latest run start
+  (a RUNNING status with a new run id restarts the network and the observer at rest).
+  ``/rig/daq/samples`` is not read. An error of the loop (``late_limit`` late samples, a model
+  fault, a DAQmx error) goes through :meth:`~bench_nodes.runtime.BenchNode.fail_active` (one
+  line, FAULT on the status topic); deactivate puts 0 A out and stops the loop, cleanup
+  releases the device.
 """
 
 from __future__ import annotations
@@ -69,14 +72,13 @@ from bench_nodes.runtime import (
     load_suspension,
     run_node,
 )
+from fosusp_core import guarded_port as gp
 from fosusp_core import hil
 from fosusp_core import passivity_observer as po
 from fosusp_core import port as port_check
 
 if TYPE_CHECKING:
     from collections.abc import Mapping
-
-    import numpy as np
 
     from bench_nodes.backends.nidaqmx_emulation import HwtspEmulation
 
@@ -97,23 +99,17 @@ class Answer(NamedTuple):
         Sample number [-].
     stamp_ns : int
         When it was computed [ns, wall clock].
-    velocity, voltage, current, force : float
-        Measured relative velocity [m/s], terminal voltage [V], commanded current [A] (0 once
-        the guard tripped) and force [N].
-    guard : ObserverOutput
-        The passivity observer up to the previous sample (energies [J]; tripped: the current is 0).
-    tripped_now : bool
-        The guard tripped at this sample.
+    velocity : float
+        Measured relative velocity [m/s].
+    out : GuardedPortOutput
+        The model's answer: voltage [V], commanded current [A] and force [N] (0 once the guard
+        tripped), the observer up to the previous sample, whether it tripped at this sample.
     """
 
     seq: int
     stamp_ns: int
     velocity: float
-    voltage: float
-    current: float
-    force: float
-    guard: po.ObserverOutput
-    tripped_now: bool
+    out: gp.GuardedPortOutput
 
 
 class CircuitIo(Protocol):
@@ -182,9 +178,10 @@ class HwtspIo:
 
     Notes
     -----
-    While the loop runs, the model's and the observer's states belong to the loop's thread
-    (:meth:`step`); the executor only reads the latest observer output. The queue of answers
-    holds ``STALL_BUDGET_S`` of samples; older ones are dropped and show as sequence gaps.
+    While the loop runs, the model's and the observer's state (``node.model_state``) belongs to
+    the loop's thread (:meth:`step`); the executor only reads its latest observer output. The
+    queue of answers holds ``STALL_BUDGET_S`` of samples; older ones are dropped and show as
+    sequence gaps.
     """
 
     name = "hwtsp"
@@ -275,13 +272,10 @@ class HwtspIo:
             self._restart.clear()
             node.restart_model()
             self._seq = 0
-        guard = node.guard_out  # as published on the topic path: the observer before this sample
-        out, current, force = node.answer(velocity)
-        tripped_now = node.observe(velocity, force)
-        answer = Answer(self._seq, time.time_ns(), velocity, out.voltage, current, force, guard, tripped_now)
-        self.answers.append(answer)
+        out = node.answer(velocity)
+        self.answers.append(Answer(self._seq, time.time_ns(), velocity, out))
         self._seq += 1
-        return current
+        return out.current
 
     # ------------------------------------------------------------------ the executor
     def drain(self) -> None:
@@ -299,8 +293,8 @@ class HwtspIo:
                 node.restart_record()
             node.samples.seen(a.seq)
             node.publish_answer(a)
-            if a.tripped_now:
-                node.report_trip(a.seq)
+            if a.out.tripped_now:
+                node.report_trip(a.seq, a.out)
 
 
 IO_MAKERS = {"topic": TopicIo, "hwtsp": HwtspIo}
@@ -316,22 +310,18 @@ class CircuitModelNode(BenchNode):
         p.declare_all(CIRCUIT_MODEL_PARAMS)
         self.samples = HealthCounters("samples")
         self.counters.append(self.samples)
-        self.model: hil.CircuitModel | None = None
-        self.state: np.ndarray | None = None
+        self.model: gp.GuardedPortConfig | None = None  # the network and its guard, from configure to cleanup
+        self.model_state: gp.GuardedPortState | None = None
+        self.guard: po.ObserverConfig | None = None  # kept after cleanup for the run summary
         self.mode_id = CircuitState.MODE_EMULATE
         self._run_id = ""
         self._started_run = ""
         self.io: CircuitIo | None = None
         self.pub: Any = None
         self._pending: tuple[str, int, float] | None = None
-        self.guard: po.ObserverConfig | None = None
-        self.guard_state: po.ObserverState | None = None
-        self.guard_out = po.ObserverOutput(0.0, 0.0, False)
         self.guard_reason = ""
         self.port_cfg = port_check.ErrorConfig(1000.0)
-        self.port_state = port_check.error_start(self.port_cfg)
-        self.port_error = math.nan
-        self.predicted: dict[int, float] = {}
+        self.pairing = port_check.pairing_start(self.port_cfg)
         self.status_pub = self.create_publisher(RigStatus, CIRCUIT_STATUS_TOPIC, STATUS)
         self.create_subscription(RigStatus, RUN_STATUS_TOPIC, self.on_run_status, STATUS)
         self.create_timer(0.05, self.flush)
@@ -342,23 +332,24 @@ class CircuitModelNode(BenchNode):
         if p.s("network") == "none":
             car = car.with_(inerter=None)
         kf = p.f("force_per_current")
-        self.model = hil.circuit_model(
+        circuit = hil.circuit_model(
             car,
             p.f("rate_hz"),
             cells=p.i("oustaloup.cells"),
             band=(p.f("oustaloup.band_low"), p.f("oustaloup.band_high")),
             force_per_current=kf if kf > 0 else None,
         )
-        self.state = hil.circuit_start(self.model)
         self.mode_id = CircuitState.MODE_EMULATE if p.s("mode") == "emulate" else CircuitState.MODE_MONITOR
-        self.guard = None
+        guard = None
         if self.mode_id == CircuitState.MODE_EMULATE:
-            self.guard = po.ObserverConfig(
+            guard = po.ObserverConfig(
                 fs=p.f("rate_hz"),
                 energy_limit=p.f("guard.energy_limit"),
                 window=p.f("guard.window"),
                 delay=p.f("guard.loop_delay"),
             )
+        self.model = gp.GuardedPortConfig(model=circuit, guard=guard)
+        self.guard = guard
         self.port_cfg = port_check.ErrorConfig(p.f("rate_hz"), p.f("port.error_window"))
         self.restart()
         io = IO_MAKERS[p.s("io")](self)
@@ -367,12 +358,12 @@ class CircuitModelNode(BenchNode):
         self.pub = self.create_publisher(CircuitState, CIRCUIT_STATE_TOPIC, circuit_state_qos(p.f("liveliness_lease")))
         self._out = CircuitState()
         self.get_logger().info(
-            f"network of {car.name}: {self.model.n_states} states, Kv {self.model.Kv:.4g} V s/m, "
-            f"Kf {self.model.Kf:.4g} N/A, mode {p.s('mode')}, io {io.name}"
+            f"network of {car.name}: {circuit.n_states} states, Kv {circuit.Kv:.4g} V s/m, "
+            f"Kf {circuit.Kf:.4g} N/A, mode {p.s('mode')}, io {io.name}"
             + (
-                f", passivity guard {self.guard.energy_limit:g} J over the run or {self.guard.window:g} s, "
-                f"loop delay {self.guard.delay * 1e3:g} ms"
-                if self.guard
+                f", passivity guard {guard.energy_limit:g} J over the run or {guard.window:g} s, "
+                f"loop delay {guard.delay * 1e3:g} ms"
+                if guard
                 else ""
             )
         )
@@ -404,14 +395,15 @@ class CircuitModelNode(BenchNode):
         values = {"lifecycle": self.lifecycle, "mode": self.params.s("mode"), "run_id": self._run_id}
         if self.io is not None:
             values.update(self.io.values())
+        guard = self.guard_out
         if self.guard is not None:
             values.update(
-                delivered_energy_J=f"{self.guard_out.delivered_run:.4g}",
-                delivered_window_J=f"{self.guard_out.delivered_window:.4g}",
-                guard="tripped" if self.guard_out.tripped else "ok",
+                delivered_energy_J=f"{guard.delivered_run:.4g}",
+                delivered_window_J=f"{guard.delivered_window:.4g}",
+                guard="tripped" if guard.tripped else "ok",
             )
-        if math.isfinite(self.port_error):
-            values["port_current_error_pct_rms"] = f"{self.port_error:.3g}"
+        if math.isfinite(self.pairing.pct):
+            values["port_current_error_pct_rms"] = f"{self.pairing.pct:.3g}"
         if self.fault_line:
             values["fault"] = self.fault_line
         return values
@@ -425,43 +417,24 @@ class CircuitModelNode(BenchNode):
     def restart_model(self) -> None:
         """The network and the observer at rest (on the thread that steps them)."""
         assert self.model is not None
-        self.state = hil.circuit_start(self.model)
-        self.guard_state = po.observer_start(self.guard) if self.guard else None
-        self.guard_out = po.ObserverOutput(0.0, 0.0, False)
+        self.model_state = gp.guarded_start(self.model)
 
     def restart_record(self) -> None:
         """The run's counts, the trip's reason and the port check afresh (on the executor)."""
         self.samples.reset()
         self.guard_reason = ""
-        self.port_state = port_check.error_start(self.port_cfg)
-        self.port_error = math.nan
-        self.predicted.clear()
+        self.pairing = port_check.pairing_start(self.port_cfg)
 
-    def answer(self, velocity: float) -> tuple[hil.CircuitOutput, float, float]:
-        """One model step on the measured ``velocity`` [m/s].
+    @property
+    def guard_out(self) -> po.ObserverOutput:
+        """The passivity observer up to the latest sample (at rest before one, and in monitor mode)."""
+        return self.model_state.guard if self.model_state is not None else gp.AT_REST
 
-        Returns
-        -------
-        out : CircuitOutput
-            The network's answer (voltage [V], current [A], force [N]).
-        current, force : float
-            What is commanded [A], [N]: the answer's, or 0 once the guard has tripped.
-        """
-        assert self.model is not None and self.state is not None
-        out, self.state = hil.circuit_step(self.model, self.state, velocity)
-        if self.guard_out.tripped:
-            return out, 0.0, 0.0
-        return out, out.current, out.force
-
-    def observe(self, velocity: float, force: float) -> bool:
-        """Emulate mode: the passivity observer on the force commanded now; True if it trips now."""
-        if self.guard is None or self.guard_state is None:
-            return False
-        was = self.guard_out.tripped
-        self.guard_out, self.guard_state = po.observer_step(
-            self.guard, self.guard_state, force=force, velocity=velocity
-        )
-        return self.guard_out.tripped and not was
+    def answer(self, velocity: float) -> gp.GuardedPortOutput:
+        """One step of the guarded network on the measured ``velocity`` [m/s], for both I/O paths."""
+        assert self.model is not None and self.model_state is not None
+        out, self.model_state = gp.guarded_step(self.model, self.model_state, velocity)
+        return out
 
     def publish_answer(self, a: Answer) -> None:
         """Put one answer on ``/rig/circuit/state``."""
@@ -469,13 +442,13 @@ class CircuitModelNode(BenchNode):
         cs.header.stamp.sec, cs.header.stamp.nanosec = divmod(a.stamp_ns, 1_000_000_000)
         cs.seq = a.seq
         cs.velocity = a.velocity
-        cs.voltage = a.voltage
-        cs.current = a.current
-        cs.force = a.force
+        cs.voltage = a.out.voltage
+        cs.current = a.out.current
+        cs.force = a.out.force
         cs.mode = self.mode_id
-        cs.delivered_energy = a.guard.delivered_run
-        cs.delivered_window = a.guard.delivered_window
-        cs.guard_tripped = a.guard.tripped
+        cs.delivered_energy = a.out.guard.delivered_run
+        cs.delivered_window = a.out.guard.delivered_window
+        cs.guard_tripped = a.out.guard.tripped
         self.pub.publish(cs)
 
     def on_samples(self, msg: DaqSamples) -> None:
@@ -487,39 +460,29 @@ class CircuitModelNode(BenchNode):
             self.restart()
         self.samples.seen(seq0, len(msg.relative_velocity))
         now = time.time_ns()
+        predicted: list[float] = []
         for j, v in enumerate(msg.relative_velocity):
             velocity = float(v)
-            out, current, force = self.answer(velocity)
-            self.publish_answer(Answer(seq0 + j, now, velocity, out.voltage, current, force, self.guard_out, False))
-            if self.observe(velocity, force):  # after the answer is out: off the loop's latency
-                self.report_trip(seq0 + j)
-            if self.mode_id == CircuitState.MODE_MONITOR:
-                self.predicted[seq0 + j] = out.current
+            out = self.answer(velocity)
+            self.publish_answer(Answer(seq0 + j, now, velocity, out))
+            if out.tripped_now:
+                self.report_trip(seq0 + j, out)
+            predicted.append(out.current)
+        if self.mode_id == CircuitState.MODE_MONITOR:
+            self.pairing = port_check.pairing_predict(self.port_cfg, self.pairing, seq=seq0, predicted=predicted)
 
-    def report_trip(self, seq: int) -> None:
-        """The guard tripped at sample ``seq``: say why, once, and FAULT on the circuit status."""
-        out, guard = self.guard_out, self.guard
-        assert guard is not None
-        self.guard_reason = (
-            f"passivity guard: the emulated port delivered {max(out.delivered_run, out.delivered_window):.3g} J "
-            f"(limit {guard.energy_limit:g} J over the run or {guard.window:g} s) by sample {seq} "
-            f"({seq / guard.fs:.3f} s) with a {guard.delay * 1e3:g} ms loop delay; "
-            "drive current to zero, actuator to rest"
-        )
+    def report_trip(self, seq: int, out: gp.GuardedPortOutput) -> None:
+        """The guard tripped at sample ``seq`` (answer ``out``): say why, once, and FAULT on the circuit status."""
+        assert self.model is not None
+        self.guard_reason = gp.trip_reason(self.model, out, seq)
         self.get_logger().error(self.guard_reason)
         self.publish_status(RigStatus.STATE_FAULT, self.guard_reason, StopCause.GUARD_TRIP)
 
     def on_port(self, msg: PortSamples) -> None:
         """Monitor mode: the measured current against the prediction for the same samples."""
-        for j, measured in enumerate(msg.current):
-            predicted = self.predicted.pop(int(msg.seq) + j, None)
-            if predicted is not None:
-                self.port_error, self.port_state = port_check.error_step(
-                    self.port_cfg, self.port_state, predicted=predicted, measured=float(measured)
-                )
-        if len(self.predicted) > 4 * self.port_cfg.samples:  # predictions nobody measured
-            for seq in sorted(self.predicted)[: len(self.predicted) - self.port_cfg.samples]:
-                del self.predicted[seq]
+        _, self.pairing = port_check.pairing_measure(
+            self.port_cfg, self.pairing, seq=int(msg.seq), measured=msg.current
+        )
 
     def publish_status(self, state: int, reason: str, cause: int = StopCause.NONE) -> None:
         msg = RigStatus()
@@ -551,6 +514,7 @@ class CircuitModelNode(BenchNode):
         if self.samples.count < expected and time.monotonic() < deadline:
             return
         self._pending = None
+        guard, guard_out = self.guard, self.guard_out
         self.publish_summary(
             run_id,
             {
@@ -563,13 +527,13 @@ class CircuitModelNode(BenchNode):
                 "sequence_gaps": {"samples": self.samples.gaps},
                 "missed_samples": {"samples": self.samples.missed_samples},
                 "guard": {
-                    "tripped": self.guard_out.tripped,
+                    "tripped": guard_out.tripped,
                     "reason": self.guard_reason,
-                    "delivered_energy_J": self.guard_out.delivered_run,
-                    "energy_limit_J": self.guard.energy_limit if self.guard else None,
-                    "loop_delay_s": self.guard.delay if self.guard else None,
+                    "delivered_energy_J": guard_out.delivered_run,
+                    "energy_limit_J": guard.energy_limit if guard else None,
+                    "loop_delay_s": guard.delay if guard else None,
                 },
-                "port_current_error_pct_rms": self.port_error if math.isfinite(self.port_error) else None,
+                "port_current_error_pct_rms": self.pairing.pct if math.isfinite(self.pairing.pct) else None,
             },
         )
 
