@@ -82,6 +82,19 @@ def across(chunks: list[tuple[int, int, Chunk, list[Msg]]], k: int) -> tuple[int
     return (a0 + a1) // 2, (b0 + b1) // 2
 
 
+def damaged_copy(
+    finished: Path, tmp_path: Path, where: list[int]
+) -> tuple[Path, Path, list[tuple[int, int, Chunk, list[Msg]]], list[tuple[int, int]]]:
+    """A copy of ``finished`` with noise across the end of each chunk ``where`` and the next:
+    the bag, its MCAP file, its chunks as they were and the regions overwritten."""
+    bag = copy_bag(finished, tmp_path / "run_r")
+    mcap = bag / "run_r.mcap"
+    chunks = chunks_of(mcap)
+    regions = [across(chunks, k) for k in where]
+    overwrite(mcap, regions)
+    return bag, mcap, chunks, regions
+
+
 @pytest.fixture(scope="module")
 def finished(tmp_path_factory: pytest.TempPathFactory) -> Path:
     path = tmp_path_factory.mktemp("resync") / "run_r"
@@ -116,11 +129,7 @@ def check_recovery(
 def test_recover_with_the_summary_keeps_every_chunk_its_index_lists_intact(
     finished: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str], where: list[int]
 ) -> None:
-    bag = copy_bag(finished, tmp_path / "run_r")
-    mcap = bag / "run_r.mcap"
-    chunks = chunks_of(mcap)
-    regions = [across(chunks, k) for k in where]
-    overwrite(mcap, regions)
+    bag, _, chunks, regions = damaged_copy(finished, tmp_path, where)
     with pytest.raises(BagError, match="is damaged"):
         R.read_run(bag)
     report = check_recovery(bag, tmp_path / "rec", chunks, regions)
@@ -163,11 +172,7 @@ def _overwrite_summary(mcap: Path) -> None:
 def test_recover_without_the_summary_resynchronises_on_the_next_chunk(
     finished: Path, tmp_path: Path, where: list[int], summary: str
 ) -> None:
-    bag = copy_bag(finished, tmp_path / "run_r")
-    mcap = bag / "run_r.mcap"
-    chunks = chunks_of(mcap)
-    regions = [across(chunks, k) for k in where]
-    overwrite(mcap, regions)
+    bag, mcap, chunks, regions = damaged_copy(finished, tmp_path, where)
     (_cut_footer if summary == "footer cut" else _overwrite_summary)(mcap)
     report = check_recovery(bag, tmp_path / "rec", chunks, regions)
     assert report.expected_from == "metadata.yaml"
