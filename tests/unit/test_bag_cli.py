@@ -241,16 +241,24 @@ def test_export_writes_the_decoded_channels(bag: tuple[Path, dict[str, np.ndarra
     assert names == sorted([*(f"{s}.{fmt}" for s in stems), "manifest.yaml"])
     read = pq.read_table if fmt == "parquet" else pcsv.read_csv
     daq = read(out / f"rig_daq_samples.{fmt}")
-    assert daq.column_names == ["seq", "t_ns", "t_s", *CHANNELS]
+    units = R.load_interfaces().units[R.DAQ_SAMPLES]  # the .msg comments'
+    assert units["tyre_load"] == "N" and units["body_acc"] == "m/s^2"
+    named = {"t_ns": "ns since the Unix epoch", "t_s": "s from the first sample"} | {k: units[k] for k in CHANNELS}
+    if fmt == "csv":  # no metadata in a CSV: each column is named with its unit
+        assert daq.column_names == ["seq", *(f"{k} [{named[k]}]" for k in ("t_ns", "t_s", *CHANNELS))]
+        daq = daq.rename_columns([c.split(" [")[0] for c in daq.column_names])
+    else:
+        assert daq.column_names == ["seq", "t_ns", "t_s", *CHANNELS]
+        assert {k: daq.schema.metadata[f"unit.{k}".encode()].decode() for k in named} == named
     for k in CHANNELS:
         np.testing.assert_array_equal(daq.column(k).to_numpy(), sig[k])
     np.testing.assert_array_equal(daq.column("seq").to_numpy(), np.setdiff1d(np.arange(N), (100, 101, 102, 5000)))
-    if fmt == "parquet":
-        assert daq.schema.metadata[b"unit.tyre_load"] == b"N"
     if fmt == "parquet":  # declared but never published: an empty table (CSV cannot say so)
         assert read(out / "rig_circuit_state.parquet").num_rows == 0
     cmd = read(out / f"rig_actuator_command.{fmt}")
-    assert cmd.num_rows == N and "log_time_ns" in cmd.column_names and "phase" in cmd.column_names
+    displacement = "displacement [m]" if fmt == "csv" else "displacement"
+    assert cmd.num_rows == N and "phase" in cmd.column_names and displacement in cmd.column_names
+    assert ("log_time_ns [ns since the Unix epoch]" if fmt == "csv" else "log_time_ns") in cmd.column_names
     man = yaml.safe_load((out / "manifest.yaml").read_text())
     assert man["run_id"] == "run_a" and man["spec_yaml"] == "x: 1\n"
     # a second export into the same (now non-empty) folder is refused and changes nothing

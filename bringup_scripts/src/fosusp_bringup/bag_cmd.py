@@ -35,13 +35,7 @@ __all__ = ["register", "run_info", "run_recover", "run_export", "format_info", "
 EXIT_FAILED = 1
 EXIT_BAD_INPUT = 2
 
-CHANNEL_UNITS: Mapping[str, str] = {
-    "body_acc": "m/s^2",
-    "working_space": "m",
-    "relative_velocity": "m/s",
-    "tyre_load": "N",
-    "actuator_disp": "m",
-}
+_EPOCH_NS = "ns since the Unix epoch"
 
 _EPILOG = """\
 info      topics with type, message count, mean rate, sequence gaps (from the seq fields: a
@@ -55,7 +49,9 @@ export    one file per topic into --out DIR (created atomically; it must not exi
           DaqSamples as one row per sample (seq, t_ns [ns since the epoch], t_s [s from the first
           sample], body_acc [m/s^2], working_space [m], relative_velocity [m/s], tyre_load [N],
           actuator_disp [m]); other topics one row per message (log_time_ns, stamp_ns, fields);
-          plus manifest.yaml
+          plus manifest.yaml. Units (from the .msg definitions): a CSV header names each column
+          with its unit ("body_acc [m/s^2]"); Parquet keeps the plain names and gives the units
+          in its schema metadata ("unit.body_acc")
 
 examples:
   fosusp bag info runs/2026-05-01_c20
@@ -360,17 +356,17 @@ def _file_name(topic: str) -> str:
     return re.sub(r"[^A-Za-z0-9_.-]+", "_", topic.strip("/")) or "topic"
 
 
-def _samples_table(s: Samples) -> pa.Table:
+def _samples_table(s: Samples, units: Mapping[str, str]) -> tuple[pa.Table, dict[str, str]]:
     import pyarrow as pa
 
     cols: dict[str, Any] = {"seq": s.seq, "t_ns": s.t_ns, "t_s": s.t}
     cols.update(s.channels)
-    meta = {f"unit.{k}": v for k, v in CHANNEL_UNITS.items() if k in s.channels}
-    meta.update({"unit.t_ns": "ns since the Unix epoch", "unit.t_s": "s from the first sample", "topic": s.topic})
-    return pa.table(cols).replace_schema_metadata(meta)
+    col_units = {"t_ns": _EPOCH_NS, "t_s": "s from the first sample"}
+    col_units.update({k: units[k] for k in s.channels if k in units})
+    return pa.table(cols), col_units
 
 
-def _topic_table(t: TopicArrays) -> pa.Table:
+def _topic_table(t: TopicArrays, units: Mapping[str, str]) -> tuple[pa.Table, dict[str, str]]:
     import pyarrow as pa
 
     cols: dict[str, Any] = {"log_time_ns": t.log_time_ns}
@@ -382,19 +378,37 @@ def _topic_table(t: TopicArrays) -> pa.Table:
     for name, values in t.sequences.items():
         if values.size == t.count and bool((t.lengths[name] == 1).all()):
             cols[name] = values
-    meta = {"unit.log_time_ns": "ns since the Unix epoch", "unit.stamp_ns": "ns since the Unix epoch", "topic": t.topic}
-    return pa.table(cols).replace_schema_metadata(meta)
+    col_units = {"log_time_ns": _EPOCH_NS, "stamp_ns": _EPOCH_NS}
+    col_units.update({k: units[k] for k in cols if k in units})
+    return pa.table(cols), {k: u for k, u in col_units.items() if k in cols}
 
 
-def _write_table(table: pa.Table, path: Path, fmt: str) -> None:
+def _write_table(table: pa.Table, units: Mapping[str, str], path: Path, fmt: str, topic: str) -> None:
+    """Parquet keeps the column names and says the units in its metadata (``unit.<column>``);
+    CSV has no metadata, so its header names each column with its unit: ``body_acc [m/s^2]``."""
     if fmt == "parquet":
         import pyarrow.parquet as pq  # type: ignore[import-untyped]
 
-        pq.write_table(table, path)
+        meta = {f"unit.{k}": u for k, u in units.items()}
+        pq.write_table(table.replace_schema_metadata({**meta, "topic": topic}), path)
     else:
         import pyarrow.csv as pcsv  # type: ignore[import-untyped]
 
-        pcsv.write_csv(table, path)
+        pcsv.write_csv(
+            table.rename_columns([f"{c} [{units[c]}]" if c in units else c for c in table.column_names]), path
+        )
+
+
+def _units() -> Mapping[str, Mapping[str, str]]:
+    """Message type -> field -> unit, from the ``.msg`` files; none if they cannot be found
+    (the export goes on: the values are the same, only their units are not named)."""
+    from fosusp_core.records import load_interfaces
+
+    try:
+        return load_interfaces().units
+    except FosuspError as e:
+        print(f"fosusp bag export: columns without units: {e}", file=sys.stderr)
+        return {}
 
 
 def run_export(args: argparse.Namespace) -> int:
@@ -415,20 +429,24 @@ def run_export(args: argparse.Namespace) -> int:
         import pyarrow as pa
     except ImportError:
         return _fail("export", "needs pyarrow (pip install pyarrow)", EXIT_FAILED)
-    tables: dict[str, pa.Table] = {}
+    units = _units()
+    tables: dict[str, tuple[str, pa.Table, dict[str, str]]] = {}
     for name, t in sorted(data.topics.items()):
-        if data.samples is not None and name == data.samples.topic:
-            tables[_file_name(name)] = _samples_table(data.samples)
-        else:
-            tables[_file_name(name)] = _topic_table(t)
+        of_type = units.get(t.msgtype, {})
+        table = (
+            _samples_table(data.samples, of_type)
+            if data.samples is not None and name == data.samples.topic
+            else _topic_table(t, of_type)
+        )
+        tables[_file_name(name)] = (name, *table)
     try:
         folder = AtomicFolder(out)  # an empty --out folder is replaced, checked above
     except OSError as e:
         return _fail("export", f"cannot write into {out.parent}: {e.strerror or e}", EXIT_FAILED)
     try:
         with folder as tmp:
-            for stem, table in tables.items():
-                _write_table(table, tmp / f"{stem}.{args.format}", args.format)
+            for stem, (topic, table, col_units) in tables.items():
+                _write_table(table, col_units, tmp / f"{stem}.{args.format}", args.format, topic)
             if data.manifest is not None:
                 doc = {**data.manifest.as_dict(), "spec_yaml": data.manifest.spec_yaml}
                 (tmp / "manifest.yaml").write_text(dump_yaml(doc), encoding="utf-8")

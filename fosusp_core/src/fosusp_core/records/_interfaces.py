@@ -8,8 +8,10 @@ live graph advertises.
 
 from __future__ import annotations
 
+import re
 import sys
-from dataclasses import dataclass
+from collections.abc import Mapping
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -31,6 +33,7 @@ __all__ = [
     "Interfaces",
     "find_interface_dir",
     "load_interfaces",
+    "units_of_msg",
 ]
 
 PACKAGE = "fosusp_interfaces"
@@ -55,11 +58,15 @@ class Interfaces:
         Folder the ``.msg`` files were read from.
     types : tuple of str
         The custom type names, e.g. ``"fosusp_interfaces/msg/DaqSamples"``.
+    units : mapping
+        Custom type name -> field -> unit, as the ``.msg`` comments give them
+        (:func:`units_of_msg`).
     """
 
     typestore: Typestore
     msg_dir: Path
     types: tuple[str, ...]
+    units: Mapping[str, Mapping[str, str]] = field(default_factory=dict)
 
     def _known(self, msgtype: str) -> None:
         if msgtype not in self.typestore.fielddefs:
@@ -78,6 +85,40 @@ class Interfaces:
         """The RIHS01 type hash, as rosidl computes it (``"RIHS01_<64 hex digits>"``)."""
         self._known(msgtype)
         return self.typestore.hash_rihs01(msgtype)
+
+
+_FIELD = re.compile(r"^\s*[A-Za-z_][\w/]*(?:\[\d*\])?\s+([a-z_]\w*)\s*(?:#(.*))?$")
+_UNIT = re.compile(r"\[([^\]]+)\]")
+
+
+def units_of_msg(text: str) -> dict[str, str]:
+    """Field -> unit of a ``.msg`` definition: the first ``[unit]`` in each field's comment.
+
+    The ``.msg`` files are where the bench's units are written (SI, REP 103); exports and
+    reports take them from there. Constants and fields without a bracketed unit are left out.
+
+    Parameters
+    ----------
+    text : str
+        The ``.msg`` file's text.
+
+    Returns
+    -------
+    dict of str to str
+        Field name -> unit as written, e.g. ``{"body_acc": "m/s^2"}``.
+
+    Examples
+    --------
+    >>> units_of_msg("uint8 MODE_A = 0  # [s]\\nfloat64[] body_acc  # acceleration [m/s^2], + up\\nstring run_id")
+    {'body_acc': 'm/s^2'}
+    """
+    units: dict[str, str] = {}
+    for line in text.splitlines():
+        m = _FIELD.match(line)
+        unit = _UNIT.search(m.group(2) or "") if m else None
+        if m and unit:
+            units[m.group(1)] = unit.group(1).strip()
+    return units
 
 
 def _candidates() -> list[Path]:
@@ -125,14 +166,20 @@ def load_interfaces(msg_dir: str | Path | None = None) -> Interfaces:
         raise BagError(f"{folder}: no .msg files; expected the {PACKAGE}/msg folder")
     typestore = get_typestore(Stores.ROS2_KILTED)
     types: Typesdict = {}
+    units: dict[str, dict[str, str]] = {}
     for path in files:
         name = f"{PACKAGE}/msg/{path.stem}"
         try:
-            types.update(get_types_from_msg(path.read_text(encoding="utf-8"), name))
+            text = path.read_text(encoding="utf-8")
+            types.update(get_types_from_msg(text, name))
+            units[name] = units_of_msg(text)
         except (OSError, UnicodeDecodeError, TypesysError) as err:
             message = f"{path}: cannot register {name}: {' '.join(str(err).split())}"
             raise BagError(message) from err
     typestore.register(types)
     return Interfaces(
-        typestore=typestore, msg_dir=folder, types=tuple(sorted(t for t in types if t.startswith(PACKAGE)))
+        typestore=typestore,
+        msg_dir=folder,
+        types=tuple(sorted(t for t in types if t.startswith(PACKAGE))),
+        units=units,
     )
