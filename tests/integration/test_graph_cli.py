@@ -134,7 +134,7 @@ def test_up_runs_a_spec_reports_it_and_leaves_nothing_behind(ros_env: dict[str, 
     out, err = p.communicate(timeout=90)
     assert p.returncode == 0, err
     assert "run cli: finished in " in out  # no "(finished)" repeated as its reason
-    assert f"fosusp up: node logs in {runs / 'runs' / '.logs'}" in err
+    assert f"fosusp up: node logs in {runs / '.logs'}" in err
     assert "sequence gaps: 0 (" in out and "RMS: body_acc" in out
     bag = runs / "bags" / "cli"
     assert f"record: {bag}" in out

@@ -77,7 +77,11 @@ def test_one_record_per_run_refusals_by_code_and_a_status_stream(tmp_path: Path)
     assert set(record.summaries) == {"sim_rig", "daq", "circuit_model", "actuator"}
     assert record.summaries["actuator"]["commands"] == 3000
     assert record.summaries["sim_rig"]["samples"] == 3000
-    assert not any((tmp_path / "s" / "runs").rglob("*.json")) and not any((tmp_path / "s" / "runs").rglob("*.npz"))
+    # Nothing beside the bags but the node logs: the bag is the one record of a run.
+    assert sorted(p.name for p in (tmp_path / "s").iterdir()) == [".logs", "bags"]
+    assert sorted(p.name for p in (tmp_path / "s" / ".logs").iterdir()) == sorted(
+        f"{n}.log" for n in ("sim_rig", "daq", "circuit_model", "actuator", "recorder")
+    )
     # The status stream saw the run start and end; the progress reached the planned duration.
     assert any(s.source == "run" and s.state == RunState.RUNNING and s.run_id == "ok" for s in seen)
     assert any(s.source == "run" and s.state == RunState.FINISHED and s.run_id == "ok" for s in seen)

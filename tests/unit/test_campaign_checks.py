@@ -311,8 +311,8 @@ def test_a_folder_with_recorded_runs_needs_resume(home: Home, capsys: pytest.Cap
 def test_a_campaign_whose_graph_never_came_up_starts_again(home: Home, capsys: pytest.CaptureFixture[str]) -> None:
     """The index a failed bring-up leaves (no runs, the node logs) does not block the next try."""
     home.write()
-    (home.out / "runs" / ".logs").mkdir(parents=True)
-    (home.out / "runs" / ".logs" / "sim_rig.log").write_text("why it failed")
+    (home.out / ".logs").mkdir(parents=True)
+    (home.out / ".logs" / "sim_rig.log").write_text("why it failed")
     (home.out / "campaign.json").write_text(json.dumps({"name": "small", "runs": {}}))
     with pytest.raises(GraphStarted):
         _run(home, capsys)

@@ -178,12 +178,11 @@ def run_campaign(args: argparse.Namespace) -> int:
     index["runs"] = runs
     bags = out / "bags"
     todo = [r for r in campaign.runs if runs.get(r.run_id, {}).get("status") != "completed"]
-    for r in todo:  # a rerun replaces the failed run's bag and run folder
-        for folder in (bags / r.run_id, out / "runs" / r.run_id):
-            if folder.exists():
-                import shutil
+    for r in todo:  # a rerun replaces the failed run's bag
+        if (bags / r.run_id).exists():
+            import shutil
 
-                shutil.rmtree(folder)
+            shutil.rmtree(bags / r.run_id)
     try:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as e:

@@ -158,7 +158,7 @@ class BenchSession:
     config : GraphConfig
         The graph settings (``config/bench_sim.yaml``).
     out : Path
-        Where the session's bags (``bags/<run_id>/``) and node logs (``runs/.logs``) go.
+        Where the session's bags (``bags/<run_id>/``) and node logs (``.logs/<node>.log``) go.
     bench : Path, optional
         A lab bench file: the lab's graph (run the hardware preflight first).
     emulate : bool
@@ -178,7 +178,7 @@ class BenchSession:
     ) -> None:
         self.out = Path(out)
         self.bags = self.out / "bags"
-        self.graph = Graph(config, env=env, run_dir=self.out / "runs", bench=bench, emulate=emulate)
+        self.graph = Graph(config, env=env, run_dir=self.out, bench=bench, emulate=emulate)
         self._recorder: Recorder | None = None
         self._listeners: list[Callable[[SessionStatus], None]] = []
         self.forced: list[str] = []

@@ -189,7 +189,9 @@ EXECUTOR = ParamSpec.choice(
 )
 LOOP_MODE = ParamSpec.choice("mode", "lockstep", choices=("lockstep", "realtime"), description="loop pacing")
 """The bench's loop pacing: the rig's ``mode``, and the top-level ``mode`` of a bench YAML."""
-RUN_DIR = ParamSpec.text("run_dir", "out/runs", description="folder for run summaries, one sub-folder per run")
+RUN_DIR = ParamSpec.text(
+    "run_dir", "out/runs", description="the session's folder: the recorder's bags/ (unless bag_dir) and the node logs"
+)
 RATE_HZ = ParamSpec.real(
     "rate_hz",
     1000.0,
