@@ -158,7 +158,7 @@ class ActuatorNode(BenchNode):
                 stop_time=p.f("limits.stop_time"),
             )
             return limits, "parameters"
-        from bench_nodes.backends.nidaqmx_backend import BenchFileError, load_bench
+        from bench_nodes.backends.bench_file import BenchFileError, load_bench
 
         names = ("limits.stroke", "limits.velocity", "limits.acceleration", "limits.stop_time")
         given = [n for n in names if p.given(n)]

@@ -197,7 +197,7 @@ class HwtspIo:
 
     def configure(self) -> None:
         """Load the bench file, check its ``emulation:`` section, make and configure the loop."""
-        from bench_nodes.backends.nidaqmx_backend import BenchFileError, load_bench
+        from bench_nodes.backends.bench_file import BenchFileError, load_bench
         from bench_nodes.backends.nidaqmx_emulation import HwtspEmulation
 
         node = self.node

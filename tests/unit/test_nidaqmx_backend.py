@@ -19,6 +19,7 @@ import nidaqmx.constants as c
 import numpy as np
 import pytest
 from bench_nodes.backends import nidaqmx_preflight as preflight_module
+from bench_nodes.backends.bench_file import load_bench
 from bench_nodes.backends.nidaqmx_backend import (
     BenchFileError,
     BufferOverrun,
@@ -37,7 +38,6 @@ from bench_nodes.backends.nidaqmx_backend import (
     ReservedByAnotherHost,
     ResourceReserved,
     WriteTimeout,
-    load_bench,
     translate_error,
 )
 from bench_nodes.backends.nidaqmx_preflight import main as preflight_main
@@ -531,13 +531,19 @@ def test_the_buffer_sizes_are_set_and_the_values_read_back_are_used() -> None:
     backend.close()
     rig = FakeRig()
     rig.coerce_buffer["fosusp_ao"] = 600  # less than the lead, two blocks and a full-stroke lead-in ramp
-    with pytest.raises(BenchFileError, match=r"the AO task: NI-DAQmx gives a buffer of 600 samples per channel, "
-                       r"fewer than the 753 it needs"):
+    with pytest.raises(
+        BenchFileError,
+        match=r"the AO task: NI-DAQmx gives a buffer of 600 samples per channel, "
+        r"fewer than the 753 it needs",
+    ):
         configured(rig)
     rig = FakeRig()
     rig.coerce_buffer["fosusp_ai"] = 3000  # less than read_timeout (1 s = 3200 samples) plus two blocks
-    with pytest.raises(BenchFileError, match=r"AI task fosusp_ai: NI-DAQmx gives a buffer of 3000 samples per "
-                       r"channel, fewer than the 3520 it needs: raise buffer_seconds"):
+    with pytest.raises(
+        BenchFileError,
+        match=r"AI task fosusp_ai: NI-DAQmx gives a buffer of 3000 samples per "
+        r"channel, fewer than the 3520 it needs: raise buffer_seconds",
+    ):
         configured(rig)
 
 

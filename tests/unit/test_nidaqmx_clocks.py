@@ -17,8 +17,8 @@ import numpy as np
 import pytest
 import yaml
 from bench_nodes.backends.ao_stream import Clocks, clocks_observe, clocks_start, warp_start, warp_step
+from bench_nodes.backends.bench_file import load_bench
 from bench_nodes.backends.nidaqmx_ao import DRIFT_SPAN_S, AoFeeder, AoTask, Counters
-from bench_nodes.backends.nidaqmx_backend import load_bench
 from bench_nodes.backends.protocol import OutputSample
 from fosusp_core.actuation import finite_differences
 from nidaqmx.stream_writers import AnalogMultiChannelWriter

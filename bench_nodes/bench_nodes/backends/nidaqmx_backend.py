@@ -81,9 +81,9 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
-from fosusp_core.errors import FosuspError
 
 from bench_nodes.backends import ao_stream
+from bench_nodes.backends.bench_file import load_bench
 from bench_nodes.backends.nidaqmx_ai import AiStream, acquire, create_ai_task, task_rate
 from bench_nodes.backends.nidaqmx_ao import (
     DRIFT_SPAN_S,
@@ -119,6 +119,7 @@ from bench_nodes.backends.nidaqmx_errors import (
     WriteTimeout,
     translate_error,
 )
+from bench_nodes.backends.nidaqmx_preflight import inventory, reserve_chassis
 from bench_nodes.backends.protocol import CHANNELS, PORT_CHANNELS, BackendError, DaqConfig, OutputSample, SampleBlock
 from fosusp_core import command_output as co
 from fosusp_core import lab_bench as bc
@@ -154,7 +155,6 @@ __all__ = [
     "translate_error",
     "NidaqmxApi",
     "real_api",
-    "load_bench",
     "NidaqmxBackend",
 ]
 
@@ -162,62 +162,6 @@ __all__ = [
 def _drift_span(bench: bc.LabBench | None) -> float:
     """Bench samples two clocks are followed before their drift is trusted (:data:`DRIFT_SPAN_S`)."""
     return DRIFT_SPAN_S * (bench.rate_hz if bench is not None else 1000.0)
-
-
-def load_bench(
-    bench: str | Path | Mapping[str, Any] | bc.LabBench, *, rate_hz: float | None = None, who: str = "the node"
-) -> bc.LabBench:
-    """A checked bench file from a path, a parsed mapping or a :class:`LabBench`.
-
-    Parameters
-    ----------
-    bench : path, mapping or LabBench
-        The bench file.
-    rate_hz : float, optional
-        The rate [Hz] ``who`` runs at; it must be the bench file's ``rate_hz``.
-    who : str
-        Names the caller in that message (``the node``, ``the actuator``).
-
-    Raises
-    ------
-    BenchFileError
-        One line: the file and what is wrong (unreadable, not YAML, a refused key or value, or
-        a rate other than ``rate_hz``).
-    """
-    config = _load_bench(bench)
-    if rate_hz is not None and abs(rate_hz - config.rate_hz) > 1e-9 * config.rate_hz:
-        raise BenchFileError(
-            f"rate_hz = {rate_hz:g} Hz of {who} is not the bench file's rate_hz = {config.rate_hz:g} Hz "
-            f"({config.source}): they must be equal"
-        )
-    return config
-
-
-def _load_bench(bench: str | Path | Mapping[str, Any] | bc.LabBench) -> bc.LabBench:
-    if isinstance(bench, bc.LabBench):
-        return bench
-    if isinstance(bench, Mapping):
-        try:
-            return bc.bench_from_mapping(bench, source="bench")
-        except FosuspError as err:
-            raise BenchFileError(str(err)) from None
-    from fosusp_core.yaml_files import load_yaml_text
-
-    path = Path(bench)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as err:
-        why = getattr(err, "strerror", None) or "not UTF-8 text"
-        raise BenchFileError(f"bench file {path}: cannot be read ({why})") from None
-    try:
-        # The strict loader: a key given twice (a second stroke: under limits:) is refused with its line.
-        data = load_yaml_text(text, source=str(path), mapping_of="a bench file (chassis, modules, inputs, ...)")
-    except FosuspError as err:
-        raise BenchFileError(f"bench file {err}") from None
-    try:
-        return bc.bench_from_mapping(data, source=str(path))
-    except FosuspError as err:
-        raise BenchFileError(str(err)) from None
 
 
 class NidaqmxBackend:
@@ -313,8 +257,6 @@ class NidaqmxBackend:
             raise BenchFileError(f"channel {unknown[0]!r} is not a bench channel: allowed are {', '.join(CHANNELS)}")
         if tuple(bc.INPUT_CHANNELS) != tuple(CHANNELS):
             raise BenchFileError(f"bench channels {bc.INPUT_CHANNELS} differ from DaqSamples channels {CHANNELS}")
-        from bench_nodes.backends.nidaqmx_preflight import inventory, reserve_chassis
-
         try:
             system = api.system.local()
             inventory(bench, system, driver_version=self.driver_version)

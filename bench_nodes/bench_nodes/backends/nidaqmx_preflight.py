@@ -7,17 +7,18 @@ cDAQ-9188 that is not reserved runs no task, so a preflight that only read devic
 would pass on a chassis that cannot run. It returns a :class:`PreflightReport` (what was found,
 the reservation, each input's coupling; printable) or raises:
 
-- :class:`~bench_nodes.backends.nidaqmx_backend.DriverMissing` without nidaqmx or the NI-DAQmx
+- :class:`~bench_nodes.backends.nidaqmx_errors.DriverMissing` without nidaqmx or the NI-DAQmx
   driver (on a machine without the driver this takes well under a second: ``System.local()``
   raises ``nidaqmx.errors.DaqNotFoundError`` at once);
-- :class:`~bench_nodes.backends.nidaqmx_backend.DeviceNotFound` listing everything missing or
+- :class:`~bench_nodes.backends.nidaqmx_errors.DeviceNotFound` listing everything missing or
   of the wrong type, in one line;
 - :class:`~bench_nodes.backends.nidaqmx_errors.ReservedByAnotherHost` when another host holds the
   chassis (it is never overridden), :class:`~bench_nodes.backends.nidaqmx_errors.ConnectionLost`
   when the chassis does not answer, each with what to do;
-- :class:`~bench_nodes.backends.nidaqmx_backend.BenchFileError` for a bad bench file.
+- :class:`~bench_nodes.backends.nidaqmx_errors.BenchFileError` for a bad bench file
+  (:func:`~bench_nodes.backends.bench_file.load_bench`).
 
-All are :class:`~bench_nodes.backends.nidaqmx_backend.NidaqmxError`; ``str()`` is the one
+All are :class:`~bench_nodes.backends.nidaqmx_errors.NidaqmxError`; ``str()`` is the one
 line to print. As a command (exit 0 found, 2 not)::
 
     python -m bench_nodes.backends.nidaqmx_preflight config/bench_cdaq9188.yaml
@@ -31,7 +32,8 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
-from bench_nodes.backends.nidaqmx_backend import NidaqmxApi, load_bench, real_api
+from bench_nodes.backends.bench_file import load_bench
+from bench_nodes.backends.nidaqmx_api import NidaqmxApi, real_api
 from bench_nodes.backends.nidaqmx_errors import DeviceNotFound, NidaqmxError, translate_error
 from fosusp_core import lab_bench as bc
 
@@ -197,9 +199,7 @@ def reserve_chassis(bench: bc.LabBench, system: Any) -> str:
     return RESERVED
 
 
-def preflight(
-    bench: str | Path | Mapping[str, Any] | bc.LabBench, *, api: NidaqmxApi | None = None
-) -> PreflightReport:
+def preflight(bench: str | Path | Mapping[str, Any] | bc.LabBench, *, api: NidaqmxApi | None = None) -> PreflightReport:
     """Check the bench file and the hardware it names; see the module notes.
 
     Parameters

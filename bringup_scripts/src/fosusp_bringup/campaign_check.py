@@ -10,7 +10,7 @@ themselves when they start, run here without starting them:
   configuration, the campaign's ``bench.nodes`` overrides merged in): a name the node does not
   declare, a value of the wrong type or out of its range (:meth:`fosusp_core.contract.ParamSpec.refusal`
   on the node's tuple in :data:`fosusp_core.contract.PARAMS_BY_NODE`);
-- a node's ``bench`` file (:func:`bench_nodes.backends.nidaqmx_backend.load_bench`), the
+- a node's ``bench`` file (:func:`bench_nodes.backends.bench_file.load_bench`), the
   actuator's limits (:class:`fosusp_core.actuation.ActuatorLimits`);
 - every run as the actuator plans it when asked to start it (the road at the bench rate, the
   ramps: :func:`fosusp_core.actuation.plan_run`). A profile that breaks a limit is not refused
@@ -89,7 +89,7 @@ def _bench_files(params: Mapping[str, Mapping[str, Any]], origin: _Origin) -> di
         path = str(_value(values, BENCH)).strip()
         if not path:
             continue
-        from bench_nodes.backends.nidaqmx_backend import BenchFileError, load_bench
+        from bench_nodes.backends.bench_file import BenchFileError, load_bench
 
         try:
             benches[node] = load_bench(path, rate_hz=float(_value(values, RATE_HZ)), who=f"the {node}")

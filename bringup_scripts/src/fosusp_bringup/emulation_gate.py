@@ -72,7 +72,8 @@ def plan_emulation(car: QuarterCar, bench: Path, *, cells: int, band: tuple[floa
     EmulationRefused
         One line: the declared delay and its parts, the margins and why it is refused.
     """
-    from bench_nodes.backends.nidaqmx_backend import NidaqmxError, load_bench
+    from bench_nodes.backends.bench_file import load_bench
+    from bench_nodes.backends.nidaqmx_errors import NidaqmxError
     from fosusp_core.emulation_io import declared_loop_delay
     from fosusp_core.passivity import emulation_margin
 
