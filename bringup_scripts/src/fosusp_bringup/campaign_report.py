@@ -39,7 +39,7 @@ import html
 import json
 import math
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -49,7 +49,9 @@ from fosusp_core.quarter_car import INDICES
 from fosusp_core.yaml_files import dump_yaml, load_yaml_text
 
 from fosusp_bringup.campaign_model import DEFAULT_RAMP_S
+from fosusp_bringup.campaign_results import CampaignResults, ReportedRun
 from fosusp_bringup.campaign_tables import UNIT_SUFFIX, summary_rows
+from fosusp_bringup.campaign_tables import tables as campaign_tables
 from fosusp_bringup.report import Table
 
 if TYPE_CHECKING:
@@ -60,8 +62,6 @@ __all__ = [
     "INDEX_FILE",
     "UNIT_SUFFIX",
     "ReportError",
-    "ReportedRun",
-    "CampaignResults",
     "Table",
     "is_bag",
     "load_campaign_results",
@@ -76,85 +76,6 @@ F_MAX_HZ = 50.0
 
 class ReportError(FosuspError, ValueError):
     """The campaign folder cannot be reported; ``str()`` is one line naming the file."""
-
-
-@dataclass(frozen=True)
-class ReportedRun:
-    """The indices of one completed run.
-
-    Attributes
-    ----------
-    run_id, suspension, road : str
-        Run, suspension and road names.
-    speed : float
-        Vehicle speed [m/s].
-    repetition : int
-        Repetition index.
-    bag : Path
-        The run's bag folder.
-    discard : (float, float)
-        Ramp-in and ramp-out left out [s].
-    window : (float, float)
-        Evaluated window [s from the first sample].
-    samples : int
-        Samples in the window.
-    samples_missing : int
-        Samples the record lost (gaps in its sequence): the indices are over those held,
-        and no model is computed (its drive would not be continuous).
-    fs : float
-        Sample rate [Hz].
-    rms : dict
-        RMS per index in SI units (body acc [m/s^2], working space [m], tyre load [N]).
-    p2p : dict
-        Peak-to-peak per index over the whole record (bump roads; empty otherwise).
-    manifest : dict
-        The run manifest.
-    model : RunPrediction or None
-        The models of the run (:func:`fosusp_core.model_gap.predict_run`); ``None`` when they
-        could not be computed, ``model_note`` says why.
-    """
-
-    run_id: str
-    suspension: str
-    road: str
-    speed: float
-    repetition: int
-    bag: Path
-    discard: tuple[float, float]
-    window: tuple[float, float]
-    samples: int
-    fs: float
-    rms: dict[str, float]
-    p2p: dict[str, float]
-    manifest: dict[str, Any]
-    model: RunPrediction | None = None
-    model_note: str = ""
-    samples_missing: int = 0
-
-
-@dataclass
-class CampaignResults:
-    """A campaign folder read into numbers, plus the arrays the figures need.
-
-    ``roads`` maps road names to their specs, in campaign order. ``traces`` hold the
-    representative run (lowest repetition) of every road, suspension and speed:
-    ``{(road, suspension, speed): {"t", "actuator_disp", <indices>, "mask"}}``.
-    """
-
-    folder: Path
-    name: str
-    reference: str
-    suspensions: list[str]
-    speeds: list[float]
-    has_bump: bool
-    roads: dict[str, dict[str, Any]]
-    runs: list[ReportedRun]
-    failed: list[dict[str, Any]]
-    missing: list[str]
-    traces: dict[tuple[str, str, float], dict[str, Any]] = field(default_factory=dict)
-
-    def is_bump(self, road: str) -> bool:
-        return self.roads.get(road, {}).get("type") == "bump"
 
 
 def _one_line(text: str) -> str:
@@ -569,7 +490,6 @@ def write_campaign_report(
     fosusp_bringup.fileio.OutputError
         If ``out`` is a file or a foreign non-empty folder, or cannot be created.
     """
-    from fosusp_bringup.campaign_tables import tables as campaign_tables
     from fosusp_bringup.fileio import atomic_directory
     from fosusp_core import __version__
 

@@ -20,16 +20,14 @@ import csv
 import io
 import math
 from collections.abc import Mapping, Sequence
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 from fosusp_core.model_gap import PREDICTIONS, GapSplit, split_gap
 from fosusp_core.quarter_car import INDICES, LABELS, UNIT_SUFFIX, UNITS
 
+from fosusp_bringup.campaign_results import CampaignResults, ReportedRun
 from fosusp_bringup.report import Table
-
-if TYPE_CHECKING:
-    from fosusp_bringup.campaign_report import CampaignResults, ReportedRun
 
 __all__ = ["UNIT_SUFFIX", "MODELS", "fmt", "summary_rows", "gap_rows", "tables"]
 

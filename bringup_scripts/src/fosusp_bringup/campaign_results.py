@@ -1,0 +1,96 @@
+"""A campaign folder read into numbers: every completed run's indices and models, and the campaign's.
+
+:func:`fosusp_bringup.campaign_report.load_campaign_results` builds a :class:`CampaignResults`;
+the report's tables (:mod:`fosusp_bringup.campaign_tables`), figures and ``results.json`` are
+made from it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from fosusp_core.model_gap import RunPrediction
+
+__all__ = ["ReportedRun", "CampaignResults"]
+
+
+@dataclass(frozen=True)
+class ReportedRun:
+    """The indices of one completed run.
+
+    Attributes
+    ----------
+    run_id, suspension, road : str
+        Run, suspension and road names.
+    speed : float
+        Vehicle speed [m/s].
+    repetition : int
+        Repetition index.
+    bag : Path
+        The run's bag folder.
+    discard : (float, float)
+        Ramp-in and ramp-out left out [s].
+    window : (float, float)
+        Evaluated window [s from the first sample].
+    samples : int
+        Samples in the window.
+    samples_missing : int
+        Samples the record lost (gaps in its sequence): the indices are over those held,
+        and no model is computed (its drive would not be continuous).
+    fs : float
+        Sample rate [Hz].
+    rms : dict
+        RMS per index in SI units (body acc [m/s^2], working space [m], tyre load [N]).
+    p2p : dict
+        Peak-to-peak per index over the whole record (bump roads; empty otherwise).
+    manifest : dict
+        The run manifest.
+    model : RunPrediction or None
+        The models of the run (:func:`fosusp_core.model_gap.predict_run`); ``None`` when they
+        could not be computed, ``model_note`` says why.
+    """
+
+    run_id: str
+    suspension: str
+    road: str
+    speed: float
+    repetition: int
+    bag: Path
+    discard: tuple[float, float]
+    window: tuple[float, float]
+    samples: int
+    fs: float
+    rms: dict[str, float]
+    p2p: dict[str, float]
+    manifest: dict[str, Any]
+    model: RunPrediction | None = None
+    model_note: str = ""
+    samples_missing: int = 0
+
+
+@dataclass
+class CampaignResults:
+    """A campaign folder read into numbers, plus the arrays the figures need.
+
+    ``roads`` maps road names to their specs, in campaign order. ``traces`` hold the
+    representative run (lowest repetition) of every road, suspension and speed:
+    ``{(road, suspension, speed): {"t", "actuator_disp", <indices>, "mask"}}``.
+    """
+
+    folder: Path
+    name: str
+    reference: str
+    suspensions: list[str]
+    speeds: list[float]
+    has_bump: bool
+    roads: dict[str, dict[str, Any]]
+    runs: list[ReportedRun]
+    failed: list[dict[str, Any]]
+    missing: list[str]
+    traces: dict[tuple[str, str, float], dict[str, Any]] = field(default_factory=dict)
+
+    def is_bump(self, road: str) -> bool:
+        return self.roads.get(road, {}).get("type") == "bump"
