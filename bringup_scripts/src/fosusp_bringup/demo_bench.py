@@ -2,7 +2,7 @@
 
 :func:`compute_bench` plays each suspension's Class C runs and the bump on the simulated bench
 through a :class:`~fosusp_bringup.session.BenchSession` and reads the indices from each run's
-bag; :func:`fosusp_bringup.evaluate.compute_demo` is the offline half of the demo.
+bag; :func:`fosusp_bringup.demo.compute_demo` is the offline half of the demo.
 """
 
 from __future__ import annotations

@@ -21,8 +21,9 @@ from fosusp_core.quarter_car import INDICES, LABELS
 from tqdm import tqdm
 
 from fosusp_bringup import project_root
+from fosusp_bringup.demo import DemoResults, compute_demo, demo_steps
 from fosusp_bringup.demo_bench import BENCH_DURATION_S, BUMP_BAND_LIMIT_HZ, bench_steps, compute_bench
-from fosusp_bringup.evaluate import DemoResults, Scenario, compute_demo, demo_steps
+from fosusp_bringup.evaluate import Scenario
 from fosusp_bringup.fileio import OutputError, atomic_directory, check_output_directory
 from fosusp_bringup.graph_error import GraphError
 from fosusp_bringup.report import REPORT_STEPS, write_report

@@ -21,11 +21,9 @@ from fosusp_core.plotting import bode_plot, gain_plot, rms_bar_chart, time_histo
 from fosusp_core.quarter_car import GAIN_UNITS, INDICES, LABELS, UNITS
 from fosusp_core.simulate import BUMP_LEAD_IN
 
+from fosusp_bringup.demo import ADMITTANCE_BAND_HZ, GAIN_BAND_HZ, DemoResults
 from fosusp_bringup.demo_bench import BenchResults, bench_json
 from fosusp_bringup.evaluate import (
-    ADMITTANCE_BAND_HZ,
-    GAIN_BAND_HZ,
-    DemoResults,
     SuspensionResult,
     lift_off_line,
     peak_cell,
