@@ -8,10 +8,8 @@ from typing import Any
 
 import pytest
 from bench_examples import EMULATION, PORTS, shipped  # tests/bench_examples.py
+from fosusp_core.emulation_config import DEFAULT_DRIVE_BANDWIDTH, HWTSP_DEVICES, EmulationConfig
 from fosusp_core.emulation_io import (
-    DEFAULT_DRIVE_BANDWIDTH,
-    HWTSP_DEVICES,
-    EmulationConfig,
     LoopDelay,
     LoopState,
     declared_loop_delay,

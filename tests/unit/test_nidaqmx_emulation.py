@@ -27,7 +27,7 @@ from bench_nodes.backends.nidaqmx_emulation import (
     wait_for_next_sample_clock,
 )
 from bench_nodes.backends.protocol import CHANNELS, PORT_CHANNELS, BackendError
-from fosusp_core.emulation_io import EmulationConfig
+from fosusp_core.emulation_config import EmulationConfig
 from fosusp_core.lab_bench import PORT_INPUTS, bench_from_mapping
 from nidaqmx._library_interpreter import LibraryInterpreter
 from nidaqmx.errors import DaqError, DaqNotFoundError, DaqReadError, DaqWriteError

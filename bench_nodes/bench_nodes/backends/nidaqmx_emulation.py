@@ -4,7 +4,7 @@ The cDAQ's buffered AO writes the drive current ``ao_lead_blocks`` blocks after 
 was computed from (150 ms with the sample bench file), which no emulated network survives
 (issue 14). A device with hardware-timed single-point (HWTSP) sampling closes the loop per
 sample instead. :class:`HwtspEmulation` runs it from the bench file's ``emulation:`` section
-(:class:`fosusp_core.emulation_io.EmulationConfig`):
+(:class:`fosusp_core.emulation_config.EmulationConfig`):
 
 - one AI task (the relative velocity, a custom linear scale [m/s per V]) and one AO task (the
   drive current command, volts) with ``AcquisitionType.HW_TIMED_SINGLE_POINT``, the AO clocked
@@ -40,7 +40,8 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any, Literal
 
-from fosusp_core.emulation_io import EmulationConfig, LoopCommand, LoopState, loop_start, loop_step
+from fosusp_core.emulation_config import EmulationConfig
+from fosusp_core.emulation_io import LoopCommand, LoopState, loop_start, loop_step
 
 from bench_nodes.backends.nidaqmx_api import driver_version
 from bench_nodes.backends.nidaqmx_backend import (

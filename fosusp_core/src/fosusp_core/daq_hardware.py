@@ -1,8 +1,9 @@
-"""The NI hardware a bench file may name: C Series module types and CompactDAQ chassis.
+"""The NI hardware a bench file may name: C Series module types, CompactDAQ chassis, linear scales.
 
 What each can do, as NI documents it: channels, ranges, the sample rates a delta-sigma module
 can run (51.2 kS/s / n), its input delay and AC-coupling corner, the chassis' slots and timing
-engines. :mod:`fosusp_core.lab_bench` checks a bench file against these.
+engines; and the NI-DAQmx custom linear scale a voltage input is read through.
+:mod:`fosusp_core.lab_bench` checks a bench file against these.
 """
 
 from __future__ import annotations
@@ -14,7 +15,7 @@ from typing import Literal
 
 from fosusp_core.errors import ParameterError
 
-__all__ = ["ModuleType", "ChassisType", "MODULES", "CHASSIS"]
+__all__ = ["ModuleType", "ChassisType", "MODULES", "CHASSIS", "LinearScale"]
 
 
 @dataclass(frozen=True)
@@ -139,3 +140,17 @@ MODULES: Mapping[str, ModuleType] = {
 
 CHASSIS: Mapping[str, ChassisType] = {"cDAQ-9188": ChassisType("cDAQ-9188", 8, 3, 1)}
 """The chassis types a bench file may use."""
+
+
+@dataclass(frozen=True)
+class LinearScale:
+    """A DAQmx custom linear scale: ``value = slope V + intercept`` [unit]."""
+
+    name: str
+    slope: float
+    intercept: float
+    units: str
+
+    def volts(self, value: float) -> float:
+        """Volts [V] at the module for a scaled ``value`` [unit]."""
+        return (value - self.intercept) / self.slope

@@ -39,7 +39,7 @@ The AO task (NI 9263) always runs at the bench rate on the master AI task's star
 terminal is not a bench-file setting (``start_trigger:`` is refused): NI-DAQmx names it only after
 reserving the master task, when the chassis has chosen its timing engine.
 
-Optional parts for emulate mode (:mod:`fosusp_core.emulation_io`): ``drive.bandwidth`` (the
+Optional parts for emulate mode (:mod:`fosusp_core.emulation_config`): ``drive.bandwidth`` (the
 motor drive's current loop [Hz]), an ``emulation:`` section (a hardware-timed single-point loop
 on an X Series device), and the network port's inputs ``port_voltage`` [V] and
 ``port_current`` [A] (:data:`PORT_INPUTS`, voltage channels through a linear scale).
@@ -51,13 +51,19 @@ import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 from fractions import Fraction
-from typing import Any, Literal
+from typing import Literal
 
 from fosusp_core.actuation import ActuatorLimits
+from fosusp_core.bench_reader import BenchReader
 from fosusp_core.command_output import CommandOutput, CurrentScale, DisplacementScale
-from fosusp_core.daq_hardware import CHASSIS, MODULES, ChassisType, ModuleType
-from fosusp_core.emulation_io import DEFAULT_DRIVE_BANDWIDTH, EmulationConfig, drive_from_reader, emulation_from_reader
-from fosusp_core.errors import ParameterError, UnknownKeyError
+from fosusp_core.daq_hardware import CHASSIS, MODULES, ChassisType, LinearScale, ModuleType
+from fosusp_core.emulation_config import (
+    DEFAULT_DRIVE_BANDWIDTH,
+    EmulationConfig,
+    drive_from_reader,
+    emulation_from_reader,
+)
+from fosusp_core.errors import ParameterError
 from fosusp_core.resample import rational_ratio
 
 __all__ = [
@@ -112,20 +118,6 @@ class Module:
     @property
     def type(self) -> ModuleType:
         return MODULES[self.product]
-
-
-@dataclass(frozen=True)
-class LinearScale:
-    """A DAQmx custom linear scale: ``value = slope V + intercept`` [unit]."""
-
-    name: str
-    slope: float
-    intercept: float
-    units: str
-
-    def volts(self, value: float) -> float:
-        """Volts [V] at the module for a scaled ``value`` [unit]."""
-        return (value - self.intercept) / self.slope
 
 
 @dataclass(frozen=True)
@@ -270,84 +262,6 @@ class LabBench:
         return max(int(math.ceil(self.buffer_seconds * rate)), 1)
 
 
-# ---------------------------------------------------------------------------- parsing helpers
-class _Reader:
-    """Typed access to one mapping of the bench file, with messages naming the file and key."""
-
-    def __init__(self, data: object, where: str, source: str) -> None:
-        self.where, self.source = where, source
-        if not isinstance(data, Mapping):
-            raise ParameterError(self.name(""), type(data).__name__, "a mapping")
-        self.data: Mapping[Any, Any] = data
-
-    def name(self, key: str) -> str:
-        path = f"{self.where}.{key}" if self.where and key else (self.where or key)
-        return f"{self.source}: {path}" if self.source else path
-
-    def keys(self, required: tuple[str, ...], optional: tuple[str, ...] = ()) -> None:
-        allowed = list(required + optional)
-        for k in self.data:
-            if k not in allowed:
-                where = (
-                    f"{self.source}: {self.where or 'the bench file'}"
-                    if self.source
-                    else self.where or "the bench file"
-                )
-                raise UnknownKeyError(where, str(k), allowed)
-        for k in required:
-            if k not in self.data:
-                raise ParameterError(self.name(k), None, "given (this key is required)")
-
-    def has(self, key: str) -> bool:
-        return key in self.data
-
-    def raw(self, key: str, default: Any = None) -> Any:
-        return self.data.get(key, default)
-
-    def number(
-        self,
-        key: str,
-        unit: str,
-        *,
-        default: float | None = None,
-        lo: float | None = None,
-        hi: float | None = None,
-        strict_lo: bool = True,
-        nonzero: bool = False,
-    ) -> float:
-        v = self.data.get(key, default)
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(float(v)):
-            raise ParameterError(self.name(key), v, f"a finite number {unit}".rstrip())
-        x = float(v)
-        if nonzero and x == 0:
-            raise ParameterError(self.name(key), v, f"a finite non-zero number {unit}".rstrip())
-        if lo is not None and (x <= lo if strict_lo else x < lo):
-            raise ParameterError(self.name(key), v, f"{'>' if strict_lo else '>='} {lo:g} {unit}".rstrip())
-        if hi is not None and x > hi:
-            raise ParameterError(self.name(key), v, f"<= {hi:g} {unit}".rstrip())
-        return x
-
-    def integer(self, key: str, *, default: int | None = None, lo: int, hi: int | None = None) -> int:
-        v = self.data.get(key, default)
-        if isinstance(v, bool) or not isinstance(v, int) or v < lo or (hi is not None and v > hi):
-            rng = f"an integer >= {lo}" + (f" and <= {hi}" if hi is not None else "")
-            raise ParameterError(self.name(key), v, rng)
-        return int(v)
-
-    def text(self, key: str, *, default: str | None = None, choices: tuple[str, ...] = ()) -> str:
-        v = self.data.get(key, default)
-        if not isinstance(v, str) or not v.strip():
-            raise ParameterError(
-                self.name(key), v, "a non-empty string" + (": " + ", ".join(choices) if choices else "")
-            )
-        if choices and v not in choices:
-            raise ParameterError(self.name(key), v, "one of " + ", ".join(choices))
-        return v.strip()
-
-    def sub(self, key: str) -> _Reader:
-        return _Reader(self.data.get(key), f"{self.where}.{key}" if self.where else key, self.source)
-
-
 _TOP_REQUIRED = ("chassis", "rate_hz", "block_size", "acquisition", "modules", "inputs", "outputs", "limits")
 _TOP_OPTIONAL = (
     "buffer_seconds",
@@ -386,7 +300,7 @@ def bench_from_mapping(data: object, *, source: str = "") -> LabBench:
         (with the rates it can), an output scale under which the stroke limit needs more than
         ±10 V, bad limits, a ``start_trigger`` (no longer a setting; the message says why).
     """
-    top = _Reader(data, "", source)
+    top = BenchReader(data, "", source)
     if top.has("start_trigger"):
         raise ParameterError(top.name("start_trigger"), top.raw("start_trigger"), _NO_START_TRIGGER)
     top.keys(_TOP_REQUIRED, _TOP_OPTIONAL)
@@ -403,7 +317,7 @@ def bench_from_mapping(data: object, *, source: str = "") -> LabBench:
     mode = acq.text("mode", choices=ACQUISITION_MODES)
     tasks, acquire_rate = _plan_tasks(acq, mode, inputs, by_slot, timing.rate_hz, timing.block_size)
     drive_bandwidth = drive_from_reader(top)
-    emulation = emulation_from_reader(top, modules, chassis_name)
+    emulation = emulation_from_reader(top, (chassis_name, *(m.device for m in modules)))
     return LabBench(
         source=source,
         chassis_name=chassis_name,
@@ -439,7 +353,7 @@ class _Timing:
     ao_lead_blocks: int
 
 
-def _chassis(top: _Reader) -> tuple[str, ChassisType]:
+def _chassis(top: BenchReader) -> tuple[str, ChassisType]:
     """The ``chassis`` section: its NI-DAQmx name and its known product type."""
     ch = top.sub("chassis")
     ch.keys(("name", "product"))
@@ -450,7 +364,7 @@ def _chassis(top: _Reader) -> tuple[str, ChassisType]:
     return chassis_name, CHASSIS[product]
 
 
-def _timing(top: _Reader) -> _Timing:
+def _timing(top: BenchReader) -> _Timing:
     """The bench rate, block size and buffering, with the buffer and timeout checked against a block."""
     rate_hz = top.number("rate_hz", "Hz", lo=0.0)
     block_size = top.integer("block_size", lo=1, hi=100000)
@@ -469,7 +383,7 @@ def _timing(top: _Reader) -> _Timing:
     return _Timing(rate_hz, block_size, buffer_seconds, read_timeout, queue_blocks, ao_lead_blocks)
 
 
-def _limits(top: _Reader) -> ActuatorLimits:
+def _limits(top: BenchReader) -> ActuatorLimits:
     """The ``limits`` section, with the limits' own refusals named by their bench-file key."""
     limits_r = top.sub("limits")
     limits_r.keys(("stroke", "velocity", "acceleration", "stop_time"))
@@ -484,7 +398,7 @@ def _limits(top: _Reader) -> ActuatorLimits:
 
 
 def _check_physical_unique(
-    top: _Reader, inputs: Mapping[str, InputChannel], outputs: Mapping[str, OutputChannel]
+    top: BenchReader, inputs: Mapping[str, InputChannel], outputs: Mapping[str, OutputChannel]
 ) -> None:
     """Refuse a physical channel that two inputs or outputs name (inputs checked before outputs)."""
     used: dict[str, str] = {}
@@ -502,13 +416,13 @@ def _check_physical_unique(
             used[phys] = name
 
 
-def _modules(top: _Reader, chassis_name: str, chassis: ChassisType) -> tuple[Module, ...]:
+def _modules(top: BenchReader, chassis_name: str, chassis: ChassisType) -> tuple[Module, ...]:
     raw = top.raw("modules")
     if not isinstance(raw, list) or not raw:
         raise ParameterError(top.name("modules"), raw, "a non-empty list of {slot, product} mappings")
     modules: list[Module] = []
     for k, item in enumerate(raw):
-        r = _Reader(item, f"modules[{k}]", top.source)
+        r = BenchReader(item, f"modules[{k}]", top.source)
         r.keys(("slot", "product"), ("device",))
         slot = r.integer("slot", lo=1, hi=chassis.slots)
         product = r.text("product")
@@ -523,7 +437,7 @@ def _modules(top: _Reader, chassis_name: str, chassis: ChassisType) -> tuple[Mod
     return tuple(modules)
 
 
-def _module_at(r: _Reader, by_slot: Mapping[int, Module], direction: str) -> tuple[Module, int]:
+def _module_at(r: BenchReader, by_slot: Mapping[int, Module], direction: str) -> tuple[Module, int]:
     slot = r.integer("slot", lo=1)
     if slot not in by_slot:
         raise ParameterError(
@@ -539,7 +453,7 @@ def _module_at(r: _Reader, by_slot: Mapping[int, Module], direction: str) -> tup
     return m, index
 
 
-def _inputs(top: _Reader, by_slot: Mapping[int, Module]) -> dict[str, InputChannel]:
+def _inputs(top: BenchReader, by_slot: Mapping[int, Module]) -> dict[str, InputChannel]:
     """The ``inputs`` section: every bench channel, then the port inputs given, in that order."""
     ins = top.sub("inputs")
     ins.keys(INPUT_CHANNELS, PORT_INPUTS)
@@ -549,7 +463,7 @@ def _inputs(top: _Reader, by_slot: Mapping[int, Module]) -> dict[str, InputChann
     return out
 
 
-def _input(r: _Reader, name: str, by_slot: Mapping[int, Module]) -> InputChannel:
+def _input(r: BenchReader, name: str, by_slot: Mapping[int, Module]) -> InputChannel:
     """One input channel: derived, or acquired on an AI module; the range and offset are read here,
     what its kind adds by :func:`_accelerometer` or :func:`_voltage_scale`."""
     if r.has("derive"):
@@ -577,7 +491,7 @@ def _input(r: _Reader, name: str, by_slot: Mapping[int, Module]) -> InputChannel
     return InputChannel(name, "voltage", m.slot, index, physical, lo, hi, offset, scale=scale)
 
 
-def _derived_input(r: _Reader, name: str) -> InputChannel:
+def _derived_input(r: BenchReader, name: str) -> InputChannel:
     """A channel computed from another: only relative_velocity, the backward difference of working_space."""
     r.keys(("derive",))
     src = r.text("derive")
@@ -586,7 +500,7 @@ def _derived_input(r: _Reader, name: str) -> InputChannel:
     return InputChannel(name, "derived", derive_from=src)
 
 
-def _accelerometer(r: _Reader, m: Module, lo: float, hi: float, unit: str) -> tuple[float, float]:
+def _accelerometer(r: BenchReader, m: Module, lo: float, hi: float, unit: str) -> tuple[float, float]:
     """An IEPE accelerometer's sensitivity [mV/g] and excitation [A], checked against the module:
     it has IEPE, the excitation is one it supplies, and the range ``lo``..``hi`` fits its volts."""
     mt = m.type
@@ -611,7 +525,7 @@ def _accelerometer(r: _Reader, m: Module, lo: float, hi: float, unit: str) -> tu
     return sens, exc
 
 
-def _voltage_scale(r: _Reader, m: Module, name: str, unit: str, lo: float, hi: float) -> LinearScale:
+def _voltage_scale(r: BenchReader, m: Module, name: str, unit: str, lo: float, hi: float) -> LinearScale:
     """A voltage channel's ``scale`` section, checked so that the range ``lo``..``hi`` needs no
     more than the module's volts; a refusal names the end that needs the most."""
     mt = m.type
@@ -631,7 +545,7 @@ def _voltage_scale(r: _Reader, m: Module, name: str, unit: str, lo: float, hi: f
     return scale
 
 
-def _coupling(r: _Reader, m: Module, excitation: float) -> tuple[Literal["AC", "DC"], float]:
+def _coupling(r: BenchReader, m: Module, excitation: float) -> tuple[Literal["AC", "DC"], float]:
     """An accelerometer's coupling (default AC with IEPE, else DC) and its high-pass corner [Hz]."""
     coupling = r.text("coupling", default="AC" if excitation > 0 else "DC", choices=("AC", "DC"))
     if coupling == "DC":
@@ -647,7 +561,7 @@ def _coupling(r: _Reader, m: Module, excitation: float) -> tuple[Literal["AC", "
 
 
 def _outputs(
-    top: _Reader, by_slot: Mapping[int, Module], limits: ActuatorLimits, rate_hz: float
+    top: BenchReader, by_slot: Mapping[int, Module], limits: ActuatorLimits, rate_hz: float
 ) -> tuple[dict[str, OutputChannel], CommandOutput]:
     outs = top.sub("outputs")
     outs.keys(("displacement",), ("current",))
@@ -678,7 +592,7 @@ def _outputs(
 
 
 def _plan_tasks(
-    acq: _Reader,
+    acq: BenchReader,
     mode: str,
     inputs: Mapping[str, InputChannel],
     by_slot: Mapping[int, Module],
@@ -712,7 +626,7 @@ def _plan_tasks(
 
 
 def _task(
-    acq: _Reader,
+    acq: BenchReader,
     name: str,
     role: Literal["master", "slave"],
     channels: list[InputChannel],
