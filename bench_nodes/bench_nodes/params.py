@@ -76,13 +76,13 @@ class Declarer:
             # The middleware's message names the range; add the unit-bearing description.
             raise BadParameter(
                 f"{self._node.get_name()}: parameter {name}: {e}; allowed: {self._ranges.get(name, '')}"
-            ) from None
+            ) from e
         except InvalidParameterTypeException as e:
             kind = type(default).__name__
             raise BadParameter(
                 f"{self._node.get_name()}: parameter {name} must be a {kind} ({e}); "
                 f"write floats with a dot, e.g. 1.0; allowed: {self._ranges.get(name, '')}"
-            ) from None
+            ) from e
 
     def check_unknown(self) -> None:
         """Refuse parameters given (params file, command line) that the node does not declare.

@@ -35,6 +35,6 @@ def make_backend(name: str, node: Node) -> AcquisitionBackend:
     """The backend called ``name`` for ``node``."""
     try:
         factory = BACKENDS[name]
-    except KeyError:
-        raise BackendError(f"no acquisition backend {name!r} in this build; available: {', '.join(BACKENDS)}") from None
+    except KeyError as err:
+        raise BackendError(f"no acquisition backend {name!r} in this build; available: {', '.join(BACKENDS)}") from err
     return factory(node)

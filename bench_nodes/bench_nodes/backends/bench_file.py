@@ -58,19 +58,19 @@ def _load_bench(bench: str | Path | Mapping[str, Any] | bc.LabBench) -> bc.LabBe
         try:
             return bc.bench_from_mapping(bench, source="bench")
         except FosuspError as err:
-            raise BenchFileError(str(err)) from None
+            raise BenchFileError(str(err)) from err
     path = Path(bench)
     try:
         text = path.read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as err:
         why = getattr(err, "strerror", None) or "not UTF-8 text"
-        raise BenchFileError(f"bench file {path}: cannot be read ({why})") from None
+        raise BenchFileError(f"bench file {path}: cannot be read ({why})") from err
     try:
         # The strict loader: a key given twice (a second stroke: under limits:) is refused with its line.
         data = load_yaml_text(text, source=str(path), mapping_of="a bench file (chassis, modules, inputs, ...)")
     except FosuspError as err:
-        raise BenchFileError(f"bench file {err}") from None
+        raise BenchFileError(f"bench file {err}") from err
     try:
         return bc.bench_from_mapping(data, source=str(path))
     except FosuspError as err:
-        raise BenchFileError(str(err)) from None
+        raise BenchFileError(str(err)) from err

@@ -54,7 +54,7 @@ def real_api() -> NidaqmxApi:
         import nidaqmx.stream_writers  # type: ignore[import-untyped]
         import nidaqmx.system  # type: ignore[import-untyped]
     except ImportError as err:
-        raise DriverMissing(f"the nidaqmx Python package is not installed ({err}); pip install nidaqmx") from None
+        raise DriverMissing(f"the nidaqmx Python package is not installed ({err}); pip install nidaqmx") from err
     return NidaqmxApi(
         task=nidaqmx.Task,
         reader=nidaqmx.stream_readers.AnalogMultiChannelReader,
@@ -76,5 +76,5 @@ def driver_version(system: Any) -> str:
     try:
         v = system.local().driver_version
     except Exception as err:
-        raise translate_error(err, "reading the NI-DAQmx driver version") from None
+        raise translate_error(err, "reading the NI-DAQmx driver version") from err
     return f"{v.major_version}.{v.minor_version}.{v.update_version}"

@@ -265,7 +265,7 @@ class NidaqmxBackend:
         except NidaqmxError:
             raise
         except Exception as err:
-            raise translate_error(err, "listing the NI-DAQmx devices") from None
+            raise translate_error(err, "listing the NI-DAQmx devices") from err
         if bench.outputs and self._held is None:
             self._held = self._actuator_position(bench, api)
         self.bench = bench
@@ -275,7 +275,7 @@ class NidaqmxBackend:
         except Exception as err:
             self._close_tasks()
             self.bench = None
-            raise translate_error(err, "configuring the tasks") from None
+            raise translate_error(err, "configuring the tasks") from err
         self._reset_stream_state()
 
     def start(self, on_block: Callable[[SampleBlock], None]) -> None:
@@ -310,7 +310,7 @@ class NidaqmxBackend:
                 self._stop_tasks()
             except NidaqmxError:
                 pass  # the start failure is the error to report
-            raise first from None
+            raise first from err
         self._t0_ns = self._clock_ns()
         self._running = True
         self._thread = threading.Thread(target=self._run, name="nidaqmx-producer", daemon=True)
@@ -347,9 +347,9 @@ class NidaqmxBackend:
         while max_blocks is None or n < max_blocks:
             try:
                 block = self._blocks.get_nowait()
-            except queue.Empty:
+            except queue.Empty as err:
                 if n == 0 and self._error is not None:
-                    raise self._error from None
+                    raise self._error from err
                 break
             if block is None:
                 self._end_marker()
@@ -383,7 +383,7 @@ class NidaqmxBackend:
         except NidaqmxError:
             raise
         except Exception as err:
-            raise translate_error(err, "reading the actuator position") from None
+            raise translate_error(err, "reading the actuator position") from err
         if not math.isfinite(z):
             raise NidaqmxError(f"the actuator position read back from inputs.actuator_disp is {z!r}, not a number")
         if abs(z) > bench.limits.stroke:
@@ -638,7 +638,7 @@ class NidaqmxBackend:
                 try:
                     self._on_block(block)
                 except Exception as err:
-                    raise NidaqmxError(f"on_block raised {type(err).__name__}: {err}") from None
+                    raise NidaqmxError(f"on_block raised {type(err).__name__}: {err}") from err
             return
         try:
             self._blocks.put_nowait(block)

@@ -172,7 +172,7 @@ def real_emulation_api() -> EmulationApi:
         import nidaqmx.stream_writers  # type: ignore[import-untyped]
         import nidaqmx.system  # type: ignore[import-untyped]
     except ImportError as err:
-        raise DriverMissing(f"the nidaqmx Python package is not installed ({err}); pip install nidaqmx") from None
+        raise DriverMissing(f"the nidaqmx Python package is not installed ({err}); pip install nidaqmx") from err
     return EmulationApi(
         task=nidaqmx.Task,
         reader=nidaqmx.stream_readers.AnalogSingleChannelReader,
@@ -263,12 +263,12 @@ class HwtspEmulation:
         except NidaqmxError:
             raise
         except Exception as err:
-            raise translate_error(err, "listing the NI-DAQmx devices") from None
+            raise translate_error(err, "listing the NI-DAQmx devices") from err
         try:
             self._build(api)
         except Exception as err:
             self._close_tasks()
-            raise translate_error(err, "configuring the emulation tasks") from None
+            raise translate_error(err, "configuring the emulation tasks") from err
         self._state = "configured"
 
     def start(self, *, thread: bool = True) -> None:
@@ -291,7 +291,7 @@ class HwtspEmulation:
             first = translate_error(err, "starting the emulation tasks")
             self._stop_tasks()
             self._state = "stopped"
-            raise first from None
+            raise first from err
         self._state = "running"
         if thread:
             self._thread = threading.Thread(target=self._run_guarded, name="nidaqmx-hwtsp", daemon=True)

@@ -195,7 +195,7 @@ def reserve_chassis(bench: bc.LabBench, system: Any) -> str:
     try:
         chassis.reserve_network_device(override_reservation=False)
     except Exception as err:
-        raise translate_error(err, f"reserving the chassis {bench.chassis_name} for this host") from None
+        raise translate_error(err, f"reserving the chassis {bench.chassis_name} for this host") from err
     return RESERVED
 
 
@@ -221,13 +221,13 @@ def preflight(bench: str | Path | Mapping[str, Any] | bc.LabBench, *, api: Nidaq
         v = system.driver_version
         version = f"{v.major_version}.{v.minor_version}.{v.update_version}"
     except Exception as err:
-        raise translate_error(err, "reading the NI-DAQmx driver version") from None
+        raise translate_error(err, "reading the NI-DAQmx driver version") from err
     try:
         report = inventory(config, system, driver_version=version)
     except NidaqmxError:
         raise
     except Exception as err:
-        raise translate_error(err, "listing the NI-DAQmx devices") from None
+        raise translate_error(err, "listing the NI-DAQmx devices") from err
     return replace(report, reservation=reserve_chassis(config, system))
 
 

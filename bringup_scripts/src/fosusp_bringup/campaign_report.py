@@ -94,7 +94,7 @@ def _read_index(folder: Path) -> dict[str, Any]:
     try:
         index = json.loads(path.read_text(encoding="utf-8"))
     except (OSError, ValueError) as e:
-        raise ReportError(f"{path}: cannot read the campaign index: {_one_line(str(e))}") from None
+        raise ReportError(f"{path}: cannot read the campaign index: {_one_line(str(e))}") from e
     if not isinstance(index, dict):
         raise ReportError(f"{path}: expected a JSON object, got {type(index).__name__}")
     for key, kind in (("name", str), ("reference", str), ("suspensions", dict), ("speeds", list), ("runs", dict)):
@@ -129,13 +129,13 @@ def _bag_index(path: Path) -> dict[str, Any]:
         folder = locate_bag(path).path
         manifest = read_run(folder).manifest
     except (BagError, OSError, ValueError, KeyError) as e:
-        raise ReportError(f"{path}: cannot read the bag: {_one_line(str(e))}") from None
+        raise ReportError(f"{path}: cannot read the bag: {_one_line(str(e))}") from e
     if manifest is None:
         raise ReportError(f"{path}: the bag holds no run manifest (not a bench run's record)")
     try:
         spec = load_yaml_text(manifest.spec_yaml, source=f"{folder}: run spec", strict=False) or {}
     except YamlError as e:
-        raise ReportError(str(e)) from None
+        raise ReportError(str(e)) from e
     road = dict(spec.get("road") or {}) if isinstance(spec, dict) else {}
     speed = manifest.speed if manifest.speed is not None else road.get("speed")
     if not isinstance(speed, (int, float)) or isinstance(speed, bool):
@@ -289,7 +289,7 @@ def _completed_run(
     try:
         data = read_run(bag)
     except (BagError, OSError, ValueError, KeyError) as e:
-        raise ReportError(f"{bag}: run {run_id}: cannot read its bag: {_one_line(str(e))}") from None
+        raise ReportError(f"{bag}: run {run_id}: cannot read its bag: {_one_line(str(e))}") from e
     if data.samples is None or len(data.samples) < 2:
         raise ReportError(f"{bag}: run {run_id}: holds no DAQ samples")
     manifest = data.manifest.as_dict() if data.manifest is not None else dict(entry.get("manifest") or {})
@@ -298,7 +298,7 @@ def _completed_run(
         mask = data.window(discard_start=discard[0], discard_end=discard[1])
         idx = data.indices(discard_start=discard[0], discard_end=discard[1])
     except (ParameterError, BagError) as e:
-        raise ReportError(f"{bag}: run {run_id}: {_one_line(str(e))}") from None
+        raise ReportError(f"{bag}: run {run_id}: {_one_line(str(e))}") from e
     s = data.samples
     t = s.t
     fs = 1.0 / s.sample_period

@@ -125,8 +125,8 @@ def _number(option: str, text: str, unit: str, *, positive: bool = False) -> flo
     """``text`` as a finite number (> 0 or >= 0); ``ValueError`` with a one-line message."""
     try:
         v = float(text)
-    except ValueError:
-        raise ValueError(f"{option} = {text!r} is not allowed: must be a number [{unit}]") from None
+    except ValueError as err:
+        raise ValueError(f"{option} = {text!r} is not allowed: must be a number [{unit}]") from err
     if not (math.isfinite(v) and (v > 0 if positive else v >= 0)):
         bound = "> 0" if positive else ">= 0"
         raise ValueError(f"{option} = {text!r} is not allowed: must be a finite number {bound} {unit}")

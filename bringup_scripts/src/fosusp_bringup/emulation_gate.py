@@ -80,7 +80,7 @@ def plan_emulation(car: QuarterCar, bench: Path, *, cells: int, band: tuple[floa
     try:
         bench_file = load_bench(bench)
     except NidaqmxError as err:
-        raise EmulationRefused(str(err)) from None
+        raise EmulationRefused(str(err)) from err
     delay = declared_loop_delay(bench_file)
     rate = bench_file.rate_hz
     samples = math.ceil(delay.total * rate - 1e-9)

@@ -88,11 +88,11 @@ def load_suspension(path: str | os.PathLike[str]) -> QuarterCar:
         return from_dict(data)
     except UnknownKeyError as e:
         key_path = [] if e.where == "suspension" else e.where.split(".")
-        raise ConfigError(_one_line(f"{doc.where([*key_path, e.key], key=True)}: {e}")) from None
+        raise ConfigError(_one_line(f"{doc.where([*key_path, e.key], key=True)}: {e}")) from e
     except ParameterError as e:
-        raise ConfigError(_parameter_message(data, doc, e)) from None
+        raise ConfigError(_parameter_message(data, doc, e)) from e
     except (FosuspError, TypeError, ValueError) as e:
-        raise ConfigError(f"{p}: invalid suspension: {_one_line(str(e))}") from None
+        raise ConfigError(f"{p}: invalid suspension: {_one_line(str(e))}") from e
 
 
 def load_strut(spec: str, *, base: str | os.PathLike[str] | None = None) -> QuarterCar:
@@ -285,6 +285,6 @@ def atomic_directory(target: str | os.PathLike[str], *, option: str = "--out") -
         dest.parent.mkdir(parents=True, exist_ok=True)
         folder = AtomicFolder(dest, replace=True)
     except OSError as e:
-        raise OutputError(f"{dest}: cannot create: {e.strerror or e}") from None
+        raise OutputError(f"{dest}: cannot create: {e.strerror or e}") from e
     with folder as tmp:
         yield tmp

@@ -55,8 +55,8 @@ class _BadInput(Exception):
 def _band(text: str) -> tuple[float, float]:
     try:
         lo, hi = (float(v) for v in text.split(","))
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r}: two frequencies LOW,HIGH [Hz]") from None
+    except ValueError as err:
+        raise argparse.ArgumentTypeError(f"{text!r}: two frequencies LOW,HIGH [Hz]") from err
     if not (math.isfinite(lo) and math.isfinite(hi) and 0 < lo < hi):
         raise argparse.ArgumentTypeError(f"{text!r}: 0 < LOW < HIGH [Hz]")
     return lo, hi
@@ -65,8 +65,8 @@ def _band(text: str) -> tuple[float, float]:
 def _discard(text: str) -> tuple[float, float]:
     try:
         values = [float(v) for v in text.split(",")]
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number of seconds (or START,END)") from None
+    except ValueError as err:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number of seconds (or START,END)") from err
     if len(values) not in (1, 2) or any(not (math.isfinite(v) and v >= 0) for v in values):
         raise argparse.ArgumentTypeError(f"{text!r}: one or two finite numbers >= 0 s")
     return values[0], values[-1]
@@ -78,8 +78,8 @@ def _fix(text: str) -> dict[str, float]:
         name, _, value = item.partition("=")
         try:
             out[name.strip()] = float(value) if value else math.nan
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{item!r}: NAME or NAME=VALUE (SI units)") from None
+        except ValueError as err:
+            raise argparse.ArgumentTypeError(f"{item!r}: NAME or NAME=VALUE (SI units)") from err
         if value and not math.isfinite(out[name.strip()]):
             # nan would quietly mean "at its design value", the spelling without a value.
             raise argparse.ArgumentTypeError(f"{item!r}: VALUE must be a finite number (SI units)")

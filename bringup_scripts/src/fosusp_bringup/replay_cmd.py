@@ -76,8 +76,8 @@ def parse_discard(text: str) -> tuple[float, float]:
         raise argparse.ArgumentTypeError(f"{text!r}: expected SECONDS or START,END in seconds")
     try:
         values = [float(p) for p in parts]
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number of seconds (or START,END)") from None
+    except ValueError as err:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number of seconds (or START,END)") from err
     if any(not (math.isfinite(v) and v >= 0) for v in values):
         raise argparse.ArgumentTypeError(f"{text!r}: every discard must be a finite number >= 0 s")
     return (values[0], values[-1])

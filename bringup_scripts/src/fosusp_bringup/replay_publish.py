@@ -111,10 +111,10 @@ def parse_rate(text: str | float | None) -> float:
         return 1.0
     try:
         x = float(text)
-    except ValueError:
+    except ValueError as err:
         raise ReplayError(
             f"--rate {text!r} is not a number; allowed: 0 < X <= {RATE_MAX:g} (2 = twice as fast)"
-        ) from None
+        ) from err
     if not (math.isfinite(x) and 0 < x <= RATE_MAX):
         raise ReplayError(
             f"--rate {text} is not allowed: must be 0 < X <= {RATE_MAX:g} (1 = as recorded, 2 = twice as fast)"
@@ -128,8 +128,8 @@ def parse_wait(text: str | float | None) -> float:
         return 10.0
     try:
         x = float(text)
-    except ValueError:
-        raise ReplayError(f"--wait {text!r} is not a number of seconds; allowed: 0 <= S <= 3600") from None
+    except ValueError as err:
+        raise ReplayError(f"--wait {text!r} is not a number of seconds; allowed: 0 <= S <= 3600") from err
     if not (math.isfinite(x) and 0 <= x <= 3600):
         raise ReplayError(f"--wait {text} is not allowed: must be 0 <= S <= 3600 s")
     return x
@@ -487,11 +487,11 @@ def _message_class(msgtype: str, topic: str) -> Any:
     pkg, _, cls = msgtype.partition("/msg/")
     try:
         return getattr(importlib.import_module(f"{pkg}.msg"), cls)
-    except (ImportError, AttributeError):
+    except (ImportError, AttributeError) as err:
         raise ReplayError(
             f"{topic}: message type {msgtype} is not installed here (no Python class {pkg}.msg.{cls}): "
             "cannot publish it"
-        ) from None
+        ) from err
 
 
 def _qos_profile(topic: str, recorded: Sequence[Any]) -> Any:

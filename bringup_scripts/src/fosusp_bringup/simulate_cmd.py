@@ -77,8 +77,8 @@ def parse_speeds(text: str) -> tuple[float, ...]:
     """``"10,20,30"`` -> ``(10.0, 20.0, 30.0)`` [m/s]; argparse type, so errors are usage errors."""
     try:
         speeds = tuple(float(p) for p in text.split(",") if p.strip())
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a comma-separated list of speeds in m/s") from None
+    except ValueError as err:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a comma-separated list of speeds in m/s") from err
     lo, hi = SPEED_RANGE
     if not speeds or any(not (lo <= v <= hi) for v in speeds):
         raise argparse.ArgumentTypeError(f"{text!r}: every speed must be a number in {lo:g} .. {hi:g} m/s")
@@ -104,8 +104,8 @@ def _in_range(lo: float, hi: float, unit: str) -> Any:
     def parse(text: str) -> float:
         try:
             v = float(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{text!r} is not a number in {unit}") from None
+        except ValueError as err:
+            raise argparse.ArgumentTypeError(f"{text!r} is not a number in {unit}") from err
         if not (lo <= v <= hi):
             raise argparse.ArgumentTypeError(f"{text!r} must be a number in {lo:g} .. {hi:g} {unit}")
         return v

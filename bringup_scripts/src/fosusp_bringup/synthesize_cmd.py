@@ -165,8 +165,8 @@ class _BadInput(Exception):
 def _number(option: str, text: str, *, positive: bool = True) -> float:
     try:
         v = float(text)
-    except ValueError:
-        raise _BadInput(f"{option} = {text!r} is not allowed: must be a number") from None
+    except ValueError as err:
+        raise _BadInput(f"{option} = {text!r} is not allowed: must be a number") from err
     if not math.isfinite(v) or (positive and v <= 0):
         raise _BadInput(f"{option} = {text!r} is not allowed: must be a finite number{' > 0' if positive else ''}")
     return v
@@ -204,12 +204,12 @@ def _check_outputs(args: argparse.Namespace) -> None:
         try:
             check_output_file(args.netlist, option="--netlist")
         except OutputError as e:
-            raise _BadInput(str(e)) from None
+            raise _BadInput(str(e)) from e
     if args.report is not None:
         try:
             check_output_directory(args.report, option="--report")
         except OutputError as e:
-            raise _BadInput(str(e)) from None
+            raise _BadInput(str(e)) from e
 
 
 def _one_line(e: BaseException) -> str:
@@ -311,7 +311,7 @@ def _network_from_args(args: argparse.Namespace) -> Network | FOTF | None:
         try:
             return network_from_mapping(data, where="network" if wrapped else "")
         except FosuspError as e:
-            raise _BadInput(f"{args.file}: {_one_line(e)}") from None
+            raise _BadInput(f"{args.file}: {_one_line(e)}") from e
     return None
 
 

@@ -63,8 +63,8 @@ MAX_SEGMENT_S = 32.0
 def _discard(text: str) -> tuple[float, float]:
     try:
         values = [float(v) for v in text.split(",")]
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number of seconds (or START,END)") from None
+    except ValueError as err:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number of seconds (or START,END)") from err
     if len(values) not in (1, 2) or any(not (math.isfinite(v) and v >= 0) for v in values):
         raise argparse.ArgumentTypeError(f"{text!r}: one or two finite numbers >= 0 s")
     return values[0], values[-1]

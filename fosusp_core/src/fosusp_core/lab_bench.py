@@ -394,7 +394,7 @@ def _limits(top: BenchReader) -> ActuatorLimits:
     try:
         return ActuatorLimits(stroke=stroke, velocity=velocity, acceleration=acceleration, stop_time=stop_time)
     except ParameterError as err:
-        raise ParameterError(limits_r.name(err.name.removeprefix("actuator limit ")), err.value, err.allowed) from None
+        raise ParameterError(limits_r.name(err.name.removeprefix("actuator limit ")), err.value, err.allowed) from err
 
 
 def _check_physical_unique(
@@ -587,7 +587,7 @@ def _outputs(
     try:
         output = CommandOutput(disp, limits, cur, limit, range_v)
     except ParameterError as err:
-        raise ParameterError(top.name(err.name), err.value, err.allowed) from None
+        raise ParameterError(top.name(err.name), err.value, err.allowed) from err
     return channels, output
 
 

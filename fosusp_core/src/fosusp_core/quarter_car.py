@@ -366,8 +366,8 @@ def preset(name: str) -> QuarterCar:
     """A named preset: ``fo_isd``, ``integer_isd`` or ``passive``."""
     try:
         return PRESETS[name]()
-    except KeyError:
-        raise ParameterError("preset", name, "one of " + ", ".join(sorted(PRESETS))) from None
+    except KeyError as err:
+        raise ParameterError("preset", name, "one of " + ", ".join(sorted(PRESETS))) from err
 
 
 # ---------------------------------------------------------------------------- from a mapping (YAML)

@@ -78,8 +78,8 @@ def _speed(speed: float) -> float:
 def _positive(name: str, value: float, unit: str, *, strict: bool = True) -> float:
     try:
         v = float(value)
-    except (TypeError, ValueError):
-        raise ParameterError(name, value, f"a finite number {'>' if strict else '>='} 0 {unit}") from None
+    except (TypeError, ValueError) as err:
+        raise ParameterError(name, value, f"a finite number {'>' if strict else '>='} 0 {unit}") from err
     if not (math.isfinite(v) and (v > 0 if strict else v >= 0)):
         raise ParameterError(name, value, f"a finite number {'>' if strict else '>='} 0 {unit}")
     return v

@@ -139,7 +139,7 @@ class RunSpec:
             try:
                 data = np.loadtxt(path, delimiter=",", ndmin=2, comments="#")
             except (OSError, ValueError) as e:
-                raise ParameterError("road.path", path, f"a readable CSV of time [s], displacement [m] ({e})") from None
+                raise ParameterError("road.path", path, f"a readable CSV of time [s], displacement [m] ({e})") from e
             if data.shape[1] != 2 or data.shape[0] < 2:
                 raise ParameterError("road.path", path, f"two columns (time [s], displacement [m]); got {data.shape}")
             prof = from_samples(data[:, 0], data[:, 1], speed=float(r.get("speed", 0.0)), description=f"file {path}")

@@ -233,14 +233,14 @@ def _construct_int(loader: _Loader, node: ScalarNode) -> int:
     try:
         return _int12(loader.construct_scalar(node))
     except ValueError as err:
-        raise _Refused(node.start_mark, str(err)) from None
+        raise _Refused(node.start_mark, str(err)) from err
 
 
 def _construct_float(loader: _Loader, node: ScalarNode) -> float:
     try:
         return _float12(loader.construct_scalar(node))
     except ValueError as err:
-        raise _Refused(node.start_mark, str(err)) from None
+        raise _Refused(node.start_mark, str(err)) from err
 
 
 def _construct_yaml11(loader: _Loader, node: ScalarNode) -> None:
@@ -324,19 +324,19 @@ def _parse(text: str, source: str, *, strict: bool) -> YamlDocument:
         code = ord(err.character) if isinstance(err.character, str) else int(err.character)
         raise YamlError(
             source, line, f"invalid YAML: control character U+{code:04X} is not allowed in YAML text"
-        ) from None
+        ) from err
     try:
         node = loader.get_single_node()
         data = None if node is None else loader.construct_document(node)
     except _Refused as err:
-        raise YamlError(source, err.line, err.problem) from None
+        raise YamlError(source, err.line, err.problem) from err
     except yaml.MarkedYAMLError as err:
         at, problem = _syntax_problem(err)
-        raise YamlError(source, at, problem) from None
+        raise YamlError(source, at, problem) from err
     except yaml.YAMLError as err:
-        raise YamlError(source, None, f"invalid YAML: {err}") from None
-    except RecursionError:
-        raise YamlError(source, None, "invalid YAML: nested too deeply") from None
+        raise YamlError(source, None, f"invalid YAML: {err}") from err
+    except RecursionError as err:
+        raise YamlError(source, None, "invalid YAML: nested too deeply") from err
     finally:
         loader.dispose()
     return YamlDocument(data, source, node, loader.key_of)
@@ -358,12 +358,12 @@ def _file_text(p: Path) -> str:
     source = str(p)
     try:
         raw = p.read_bytes()
-    except FileNotFoundError:
-        raise YamlError(source, None, "cannot read: no such file") from None
-    except IsADirectoryError:
-        raise YamlError(source, None, "cannot read: is a folder, expected a YAML file") from None
+    except FileNotFoundError as err:
+        raise YamlError(source, None, "cannot read: no such file") from err
+    except IsADirectoryError as err:
+        raise YamlError(source, None, "cannot read: is a folder, expected a YAML file") from err
     except OSError as err:
-        raise YamlError(source, None, f"cannot read: {err.strerror or err}") from None
+        raise YamlError(source, None, f"cannot read: {err.strerror or err}") from err
     for bom, name in (
         (codecs.BOM_UTF32_LE, "UTF-32"),
         (codecs.BOM_UTF32_BE, "UTF-32"),
@@ -380,7 +380,7 @@ def _file_text(p: Path) -> str:
         line = raw.count(b"\n", 0, err.start) + 1
         column = err.start - (raw.rfind(b"\n", 0, err.start) + 1) + 1
         problem = f"not UTF-8 text (byte 0x{raw[err.start]:02x} at column {column}); save the file as UTF-8"
-        raise YamlError(source, line, problem) from None
+        raise YamlError(source, line, problem) from err
     return text.removeprefix("\ufeff")
 
 

@@ -40,7 +40,7 @@ def run_summaries(run: RunData, run_id: str | None = None) -> dict[str, dict[str
         try:
             doc = json.loads(str(text))
         except json.JSONDecodeError as err:
-            raise BagError(f"{run.path}: the {node} summary of run {rid} is not JSON ({err.msg})") from None
+            raise BagError(f"{run.path}: the {node} summary of run {rid} is not JSON ({err.msg})") from err
         if not isinstance(doc, dict):
             raise BagError(f"{run.path}: the {node} summary of run {rid} is not a JSON object")
         out[str(node)] = doc

@@ -343,8 +343,8 @@ class _Rosbag2Writer(Writer):
     def open(self) -> None:
         try:
             self.path.mkdir(mode=0o755, parents=True)
-        except FileExistsError:
-            raise WriterError(f"{self.path} exists already, not overwriting.") from None
+        except FileExistsError as err:
+            raise WriterError(f"{self.path} exists already, not overwriting.") from err
         self.storage = self._factory(self.path, self.compression_mode)
 
 
