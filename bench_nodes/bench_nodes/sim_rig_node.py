@@ -129,28 +129,8 @@ class SimRigNode(BenchNode):
         p = self.params
         self.mode = p.s("mode")
         car = load_suspension(p.s("suspension"))
-        rate = p.f("rate_hz")
-        self.dt = 1.0 / rate
-        act = hil.ActuatorDynamics(
-            natural_frequency=p.f("actuator.natural_frequency"),
-            damping=p.f("actuator.damping"),
-            delay=p.f("actuator.delay"),
-        )
-        kf = p.f("force_per_current")
-        electrical = p.s("electrical")
-        drive = None
-        if electrical == "emulated":
-            drive = hil.DriveDynamics(delay=p.f("drive.delay"), bandwidth=p.f("drive.bandwidth"))
-        self.model = hil.rig_model(
-            car,
-            rate,
-            actuator=act,
-            electrical=electrical,  # type: ignore[arg-type]
-            cells=p.i("oustaloup.cells"),
-            band=(p.f("oustaloup.band_low"), p.f("oustaloup.band_high")),
-            force_per_current=kf if kf > 0 else None,
-            drive=drive,
-        )
+        self.dt = 1.0 / p.f("rate_hz")
+        self.model = self._rig_model(car)
         self.sensors = hil.SensorModel(
             accel_noise=p.f("sensors.accel_noise"),
             laser_resolution=p.f("sensors.laser_resolution"),
@@ -158,21 +138,49 @@ class SimRigNode(BenchNode):
             seed=p.i("sensors.seed"),
         )
         self.car_name = car.name
-        self.circuit_timeout = p.f("circuit_timeout")
-        self.stall_timeout = p.f("stall_timeout")
-        self.command_timeout = p.f("command_timeout")
-        self.missing_limit = p.i("missing_limit")
-        self.tolerance = p.f("deadline_tolerance")
-        self.margin = p.f("spin_margin")
         self.timing = rig_control.RigTiming(
             self.dt,
-            circuit_timeout=self.circuit_timeout,
-            stall_timeout=self.stall_timeout,
-            command_timeout=self.command_timeout,
-            missing_limit=self.missing_limit,
-            deadline_tolerance=self.tolerance,
-            spin_margin=self.margin,
+            circuit_timeout=p.f("circuit_timeout"),
+            stall_timeout=p.f("stall_timeout"),
+            command_timeout=p.f("command_timeout"),
+            missing_limit=p.i("missing_limit"),
+            deadline_tolerance=p.f("deadline_tolerance"),
+            spin_margin=p.f("spin_margin"),
         )
+        self._make_publishers(self.model)
+        self._subscribe()
+        self._watch = self.create_timer(_WATCH_PERIOD_S, self.watch)
+        self.get_logger().info(
+            f"{self.car_name} on the rig: {self.model.n_states} states, electrical {self.model.electrical}, "
+            f"Kf {self.model.Kf:.4g} N/A, delay {self.model.delay} samples, "
+            f"drive delay {self.model.drive_delay} samples, mode {self.mode}"
+        )
+
+    def _rig_model(self, car: Any) -> hil.RigModel:
+        """The rig's sampled physics from the parameters: actuator, strut, drive, network."""
+        p = self.params
+        kf = p.f("force_per_current")
+        electrical = p.s("electrical")
+        drive = None
+        if electrical == "emulated":
+            drive = hil.DriveDynamics(delay=p.f("drive.delay"), bandwidth=p.f("drive.bandwidth"))
+        return hil.rig_model(
+            car,
+            p.f("rate_hz"),
+            actuator=hil.ActuatorDynamics(
+                natural_frequency=p.f("actuator.natural_frequency"),
+                damping=p.f("actuator.damping"),
+                delay=p.f("actuator.delay"),
+            ),
+            electrical=electrical,  # type: ignore[arg-type]
+            cells=p.i("oustaloup.cells"),
+            band=(p.f("oustaloup.band_low"), p.f("oustaloup.band_high")),
+            force_per_current=kf if kf > 0 else None,
+            drive=drive,
+        )
+
+    def _make_publishers(self, model: hil.RigModel) -> None:
+        """The samples (and, with the network built on the motor, the port) publishers and their messages."""
         self.signals_pub = self.create_publisher(DaqSamples, SAMPLES_TOPIC, SENSOR)
         self._sample_msg = DaqSamples()
         self._sample_msg.header.frame_id = "rig"
@@ -180,12 +188,15 @@ class SimRigNode(BenchNode):
         for ch in ("body_acc", "working_space", "tyre_load", "relative_velocity", "actuator_disp"):
             setattr(self._sample_msg, ch, [0.0])
         self.port_pub = None
-        if self.model.port is not None:
+        if model.port is not None:
             self.port_pub = self.create_publisher(PortSamples, PORT_TOPIC, SENSOR)
             self._port_msg = PortSamples()
             self._port_msg.header.frame_id = "rig"
             self._port_msg.sample_period = self.dt
             self._port_msg.voltage, self._port_msg.current = [0.0], [0.0]
+
+    def _subscribe(self) -> None:
+        """The commands, the circuit state (with its liveliness) and the run and circuit statuses."""
         lease = self.params.f("liveliness_lease")
         if self._circuit_sub is None or lease != self._circuit_lease:
             # Kept across cleanups, replaced only when the lease changes: destroying a subscription
@@ -207,12 +218,6 @@ class SimRigNode(BenchNode):
             self.create_subscription(RigStatus, RUN_STATUS_TOPIC, self.on_actuator_status, STATUS),
             self.create_subscription(RigStatus, CIRCUIT_STATUS_TOPIC, self.on_circuit_status, STATUS),
         ]
-        self._watch = self.create_timer(_WATCH_PERIOD_S, self.watch)
-        self.get_logger().info(
-            f"{self.car_name} on the rig: {self.model.n_states} states, electrical {self.model.electrical}, "
-            f"Kf {self.model.Kf:.4g} N/A, delay {self.model.delay} samples, "
-            f"drive delay {self.model.drive_delay} samples, mode {self.mode}"
-        )
 
     def activate(self) -> None:
         self.set_status(RigStatus.STATE_IDLE, "activating")

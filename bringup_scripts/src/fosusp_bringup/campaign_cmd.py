@@ -190,7 +190,7 @@ def run_campaign(args: argparse.Namespace) -> int:
     _write_index(index_path, index)
     bench_sha = sha256_file(cfg_path)
     try:
-        failed, stopped = _run_all(args, campaign, cfg, out, bags, todo, runs, index, index_path, bench_sha, read_run)
+        failed, stopped = _run_all(args, campaign, cfg, out, todo, runs, index, index_path, bench_sha, read_run)
     except GraphError as e:
         _write_index(index_path, index)
         print(f"fosusp campaign: graph error: {' '.join(str(e).split())}", file=sys.stderr)
@@ -240,7 +240,6 @@ def _run_all(
     campaign: Any,
     cfg: Any,
     out: Path,
-    bags: Path,
     todo: list[Any],
     runs: dict[str, Any],
     index: dict[str, Any],
@@ -252,7 +251,7 @@ def _run_all(
     from tqdm import tqdm
 
     from fosusp_bringup.operator_stop import OperatorStop
-    from fosusp_bringup.session import BenchSession, RunOutcome
+    from fosusp_bringup.session import BenchSession
 
     failed = 0
     if not todo:
@@ -270,45 +269,12 @@ def _run_all(
             if run.suspension_spec != current:
                 bench.reconfigure({n: {"suspension": run.suspension_spec} for n in ("sim_rig", "circuit_model")})
                 current = run.suspension_spec
-            manifest = {
-                "speed": run.speed,
-                "road_seed": run.seed,
-                "suspension": {"name": run.suspension, "spec": run.suspension_spec},
-                "bench_config_sha256": bench_sha,
-                "extra": {"campaign": campaign.name, "repetition": run.repetition, "road": run.spec["road"]},
-            }
-            outcome, cause, reason, bag, wall = _one_run(
-                bench, run, manifest, bar, args.quiet, operator=operator, base=done
+            played = _one_run(
+                bench, run, _run_manifest(run, campaign.name, bench_sha), bar, args.quiet, operator=operator, base=done
             )
             done += float(run.spec["road"]["duration"])
-            # A run stopped on request ends "finished" too, but it did not play its whole road.
-            status = "completed" if outcome is RunOutcome.FINISHED and cause is StopCause.NONE else "failed"
-            if status == "failed" and cause is StopCause.STOP_REQUEST and operator.requested:
-                status = "stopped"
-            try:
-                m = read_run(bag).manifest
-                man = m.as_dict() if m is not None else {}
-            except Exception as e:  # a bag that does not read is a failed run, with why
-                status, man = "failed", {}
-                result_reason = f"bag unreadable: {e}"
-            else:
-                result_reason = reason
-            runs[run.run_id] = {
-                "status": status,
-                "outcome": outcome,
-                "cause": cause.label,
-                "reason": result_reason if status != "completed" else "",
-                "suspension": run.suspension,
-                "road": run.road,
-                "road_type": run.spec["road"]["type"],
-                "speed": run.speed,
-                "repetition": run.repetition,
-                "seed": run.seed,
-                "bag": str(bag.relative_to(out)),
-                "wall_time_s": wall,
-                "manifest": man,
-                "finished_at": time.strftime("%Y-%m-%dT%H:%M:%S"),
-            }
+            entry = runs[run.run_id] = _index_entry(run, played, out=out, stopped=operator.requested, read_run=read_run)
+            status = entry["status"]
             _write_index(index_path, index)
             if operator.requested:
                 bar.close()
@@ -316,11 +282,57 @@ def _run_all(
             if status == "failed":
                 failed += 1
                 # Said with --quiet too: it hides the bars, never why a run failed.
-                tqdm.write(f"run {run.run_id} failed: {' '.join(result_reason.split())}", file=sys.stderr)
+                tqdm.write(f"run {run.run_id} failed: {' '.join(entry['reason'].split())}", file=sys.stderr)
                 if campaign.on_failure == "stop":
                     break
     bar.close()
     return failed, ""
+
+
+def _run_manifest(run: Any, campaign: str, bench_sha: str) -> dict[str, Any]:
+    """What the run's bag manifest says of it besides its id, times and outcome."""
+    return {
+        "speed": run.speed,
+        "road_seed": run.seed,
+        "suspension": {"name": run.suspension, "spec": run.suspension_spec},
+        "bench_config_sha256": bench_sha,
+        "extra": {"campaign": campaign, "repetition": run.repetition, "road": run.spec["road"]},
+    }
+
+
+def _index_entry(run: Any, played: Any, *, out: Path, stopped: bool, read_run: Any) -> dict[str, Any]:
+    """The campaign index's entry of a played run: its status, why, and its bag's manifest.
+
+    ``played`` is what :func:`_one_run` returns; ``stopped`` that the operator asked for a stop.
+    """
+    from fosusp_bringup.session import RunOutcome
+
+    outcome, cause, reason, bag, wall = played
+    # A run stopped on request ends "finished" too, but it did not play its whole road.
+    status = "completed" if outcome is RunOutcome.FINISHED and cause is StopCause.NONE else "failed"
+    if status == "failed" and cause is StopCause.STOP_REQUEST and stopped:
+        status = "stopped"
+    try:
+        m = read_run(bag).manifest
+        man = m.as_dict() if m is not None else {}
+    except Exception as e:  # a bag that does not read is a failed run, with why
+        status, man, reason = "failed", {}, f"bag unreadable: {e}"
+    return {
+        "status": status,
+        "outcome": outcome,
+        "cause": cause.label,
+        "reason": reason if status != "completed" else "",
+        "suspension": run.suspension,
+        "road": run.road,
+        "road_type": run.spec["road"]["type"],
+        "speed": run.speed,
+        "repetition": run.repetition,
+        "seed": run.seed,
+        "bag": str(bag.relative_to(out)),
+        "wall_time_s": wall,
+        "manifest": man,
+        "finished_at": time.strftime("%Y-%m-%dT%H:%M:%S"),
+    }
 
 
 def _advance(bar: Any, target: float) -> None:

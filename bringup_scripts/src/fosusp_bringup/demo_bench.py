@@ -22,6 +22,7 @@ from fosusp_bringup.evaluate import Scenario, index_key
 if TYPE_CHECKING:
     from fosusp_core.hil import ActuatorDynamics
 
+    from fosusp_bringup.graph_config import GraphConfig
     from fosusp_bringup.session import BenchSession
 
 __all__ = [
@@ -289,55 +290,25 @@ def compute_bench(
     import time
     from pathlib import Path
 
-    from fosusp_core.hil import ActuatorDynamics
-
-    from fosusp_bringup.graph_config import load_config
     from fosusp_bringup.ros_domain import private_ros_env
-    from fosusp_bringup.session import BenchSession, RunRefused
+    from fosusp_bringup.session import BenchSession
 
     step = progress or (lambda _what: None)
     cars = list(cars) if cars is not None else [fo_isd(), passive_reference()]
     for car in cars:
         if car.name not in _PRESET_OF:
             raise ParameterError("demo suspension", car.name, "one of " + ", ".join(_PRESET_OF))
-    # The demo is about results, not fault detection: a loaded laptop must not make a live
-    # circuit model look dead (see bench_nodes.qos.CIRCUIT_LEASE_S).
-    config = load_config().with_(mode="lockstep", suspension=_PRESET_OF[cars[0].name], liveliness_lease=0.5)
-    servo_cfg = config.node("sim_rig").get("actuator", {})
-    servo = ActuatorDynamics(
-        natural_frequency=float(servo_cfg.get("natural_frequency", 0.0)),
-        damping=float(servo_cfg.get("damping", 0.7)),
-        delay=float(servo_cfg.get("delay", 0.0)),
-    )
-    fs = config.rate_hz
+    config, servo = _demo_config(cars[0])
     tmp = tempfile.TemporaryDirectory(prefix="fosusp-demo-bench-") if work is None else None
     folder = Path(tmp.name) if tmp is not None else Path(work)
     t_all = time.perf_counter()
-    runs: list[BenchRun] = []
-    bench_time = wall = 0.0
     try:
         session = BenchSession(config, out=folder, env=private_ros_env(log_dir=folder / "ros_log"))
         try:
             session.start()
             bringup = time.perf_counter() - t_all
             step("bench graph up")
-            bench_bump: BenchBump | None = None
-            try:
-                bench_bump, bump_answer = _bench_bump(session, cars[0], bump_spec(study), fs, servo)
-            except RunRefused as e:  # the actuator's own check, with the first offending value
-                bump_answer = f"refused by the actuator: {e}"
-            step("bump played on the bench")
-            for n, car in enumerate(cars):
-                if n:
-                    preset = _PRESET_OF[car.name]
-                    session.reconfigure({"sim_rig": {"suspension": preset}, "circuit_model": {"suspension": preset}})
-                for v in study.speeds:
-                    road = _iso_spec(study.road_class, float(v), duration, band_limit)
-                    run, rig = _bench_run(session, car, float(v), road, fs, servo)
-                    bench_time += float(rig.get("bench_time_s", 0.0))
-                    wall += float(rig.get("wall_time_s", 0.0))
-                    runs.append(run)
-                    step(f"{car.name}: bench run at {v:g} m/s")
+            played = _play_all(session, study, cars, (duration, band_limit, config.rate_hz), servo, step)
         finally:
             session.close()
         step("bench graph down")
@@ -349,14 +320,78 @@ def compute_bench(
         executor=str(config.data.get("executor", "events")),
         duration=float(duration),
         band_limit=float(band_limit),
-        runs=runs,
-        change_pct=_change_vs_reference(study, cars, runs),
-        bump_answer=bump_answer,
+        runs=played.runs,
+        change_pct=_change_vs_reference(study, cars, played.runs),
+        bump_answer=played.bump_answer,
         bringup_s=bringup,
         total_wall_s=time.perf_counter() - t_all,
-        realtime_factor=bench_time / wall if wall > 0 else float("nan"),
-        bump=bench_bump,
+        realtime_factor=played.bench_time / played.wall if played.wall > 0 else float("nan"),
+        bump=played.bump,
     )
+
+
+def _demo_config(first: QuarterCar) -> tuple[GraphConfig, ActuatorDynamics]:
+    """The demo's graph settings (lockstep, ``first`` on the rig) and the rig's servo model."""
+    from fosusp_core.hil import ActuatorDynamics
+
+    from fosusp_bringup.graph_config import load_config
+
+    # The demo is about results, not fault detection: a loaded laptop must not make a live
+    # circuit model look dead (see bench_nodes.qos.CIRCUIT_LEASE_S).
+    config = load_config().with_(mode="lockstep", suspension=_PRESET_OF[first.name], liveliness_lease=0.5)
+    servo_cfg = config.node("sim_rig").get("actuator", {})
+    servo = ActuatorDynamics(
+        natural_frequency=float(servo_cfg.get("natural_frequency", 0.0)),
+        damping=float(servo_cfg.get("damping", 0.7)),
+        delay=float(servo_cfg.get("delay", 0.0)),
+    )
+    return config, servo
+
+
+@dataclass(frozen=True)
+class _Played:
+    """What the demo played on the bench: its runs, the bump (or why not), bench and wall time [s]."""
+
+    runs: list[BenchRun]
+    bump: BenchBump | None
+    bump_answer: str
+    bench_time: float
+    wall: float
+
+
+def _play_all(
+    session: BenchSession,
+    study: Scenario,
+    cars: Sequence[QuarterCar],
+    road: tuple[float, float, float],
+    servo: ActuatorDynamics,
+    step: Callable[[str], None],
+) -> _Played:
+    """The bump with the first suspension, then every suspension's road at every speed;
+    ``road`` is the roads' duration [s], band limit [Hz] and the bench's sample rate [Hz]."""
+    from fosusp_bringup.session import RunRefused
+
+    duration, band_limit, fs = road
+    bench_bump: BenchBump | None = None
+    try:
+        bench_bump, bump_answer = _bench_bump(session, cars[0], bump_spec(study), fs, servo)
+    except RunRefused as e:  # the actuator's own check, with the first offending value
+        bump_answer = f"refused by the actuator: {e}"
+    step("bump played on the bench")
+    runs: list[BenchRun] = []
+    bench_time = wall = 0.0
+    for n, car in enumerate(cars):
+        if n:
+            preset = _PRESET_OF[car.name]
+            session.reconfigure({"sim_rig": {"suspension": preset}, "circuit_model": {"suspension": preset}})
+        for v in study.speeds:
+            spec = _iso_spec(study.road_class, float(v), duration, band_limit)
+            run, rig = _bench_run(session, car, float(v), spec, fs, servo)
+            bench_time += float(rig.get("bench_time_s", 0.0))
+            wall += float(rig.get("wall_time_s", 0.0))
+            runs.append(run)
+            step(f"{car.name}: bench run at {v:g} m/s")
+    return _Played(runs, bench_bump, bump_answer, bench_time, wall)
 
 
 def bench_json(bench: BenchResults) -> dict[str, Any]:

@@ -219,16 +219,7 @@ def emulation_from_reader(top: BenchReader, cdaq_devices: Collection[str]) -> Em
     em = top.sub("emulation")
     em.keys(("device", "product", "rate_hz", "late_limit", "velocity", "current"))
     product = em.text("product")
-    if product not in HWTSP_DEVICES:
-        known = ", ".join(sorted(HWTSP_DEVICES))
-        if product in MODULES or product in CHASSIS or product.lower().startswith("cdaq"):
-            why = "C Series modules on a cDAQ-9188 (Ethernet) chassis have no hardware-timed single-point mode"
-        elif product.upper().startswith("USB"):
-            why = "USB devices have no hardware-timed single-point mode"
-        else:
-            why = "not a known device with hardware-timed single-point sampling"
-        raise ParameterError(em.name("product"), product, f"one of {known} ({product}: {why})")
-    dev = HWTSP_DEVICES[product]
+    dev = _hwtsp_device(em, product)
     device = em.text("device")
     taken = set(cdaq_devices)
     if device in taken:
@@ -237,8 +228,27 @@ def emulation_from_reader(top: BenchReader, cdaq_devices: Collection[str]) -> Em
         )
     rate = em.number("rate_hz", "Hz", lo=0.0, hi=dev.max_rate_hz)
     late_limit = em.integer("late_limit", lo=1, hi=_LATE_LIMIT_MAX)
+    velocity = _velocity_input(em.sub("velocity"), dev, device, product)
+    current = _current_output(em.sub("current"), dev, device, product)
+    return EmulationConfig(device, product, rate, late_limit, velocity, current)
 
-    v = em.sub("velocity")
+
+def _hwtsp_device(em: BenchReader, product: str) -> HwtspDevice:
+    """The device ``product`` names, if it has hardware-timed single point; else why not."""
+    if product in HWTSP_DEVICES:
+        return HWTSP_DEVICES[product]
+    known = ", ".join(sorted(HWTSP_DEVICES))
+    if product in MODULES or product in CHASSIS or product.lower().startswith("cdaq"):
+        why = "C Series modules on a cDAQ-9188 (Ethernet) chassis have no hardware-timed single-point mode"
+    elif product.upper().startswith("USB"):
+        why = "USB devices have no hardware-timed single-point mode"
+    else:
+        why = "not a known device with hardware-timed single-point sampling"
+    raise ParameterError(em.name("product"), product, f"one of {known} ({product}: {why})")
+
+
+def _velocity_input(v: BenchReader, dev: HwtspDevice, device: str, product: str) -> EmulationInput:
+    """The ``emulation.velocity`` section: the AI channel, its scale, and a range the device can read."""
     v.keys(("channel", "scale", "min", "max"), ("terminal", "offset"))
     index = v.integer("channel", lo=0, hi=dev.ai_channels - 1)
     terminal = v.text("terminal", default="default", choices=TERMINALS)
@@ -262,9 +272,11 @@ def emulation_from_reader(top: BenchReader, cdaq_devices: Collection[str]) -> Em
             f"a velocity the {product} (±{dev.ai_range_v:g} V) can read through slope {scale.slope:g} m/s per V "
             f"and intercept {scale.intercept:g} m/s: it needs {volts:.4g} V",
         )
-    velocity = EmulationInput(f"{device}/ai{index}", terminal, scale, lo, hi, v.number("offset", "m/s", default=0.0))
+    return EmulationInput(f"{device}/ai{index}", terminal, scale, lo, hi, v.number("offset", "m/s", default=0.0))
 
-    c = em.sub("current")
+
+def _current_output(c: BenchReader, dev: HwtspDevice, device: str, product: str) -> EmulationOutput:
+    """The ``emulation.current`` section: the AO channel, its scale, and a limit the device can put out."""
     c.keys(("channel", "scale", "limit"), ("offset",))
     ao = c.integer("channel", lo=0, hi=dev.ao_channels - 1)
     amps_per_volt = c.number("scale", "A/V", nonzero=True)
@@ -278,5 +290,4 @@ def emulation_from_reader(top: BenchReader, cdaq_devices: Collection[str]) -> Em
             f"<= {(dev.ao_range_v - abs(offset)) * abs(amps_per_volt):.6g} A: at {amps_per_volt:g} A/V and offset "
             f"{offset:g} V it needs {need:.4g} V, beyond the {product}'s ±{dev.ao_range_v:g} V",
         )
-    current = EmulationOutput(f"{device}/ao{ao}", CurrentScale(amps_per_volt, offset), limit, dev.ao_range_v)
-    return EmulationConfig(device, product, rate, late_limit, velocity, current)
+    return EmulationOutput(f"{device}/ao{ao}", CurrentScale(amps_per_volt, offset), limit, dev.ao_range_v)
