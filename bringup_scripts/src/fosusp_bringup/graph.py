@@ -119,7 +119,7 @@ class RunResult:
     Attributes
     ----------
     run_id : str
-        The run's id (its folder under the run directory).
+        The run's id (its bag's folder name).
     accepted : bool
         False if the actuator refused the run (``message`` says why: an unsafe profile names the
         first offending time and value); nothing moved then.
@@ -133,8 +133,6 @@ class RunResult:
         Node name -> its run summary (from ``/rig/run/summary``), for the nodes that gave one.
     wall_time : float
         Wall time from the start request to the end of the run [s].
-    folder : Path
-        The run's folder.
     duration : float
         Planned length of the run, ramps included [s of bench time].
     t_start : float
@@ -148,7 +146,6 @@ class RunResult:
     message: str
     summaries: dict[str, dict[str, Any]] = field(default_factory=dict)
     wall_time: float = 0.0
-    folder: Path = Path()
     duration: float = 0.0
     t_start: float = 0.0
     refusal: Refusal = Refusal.ACCEPTED
@@ -486,7 +483,6 @@ class Graph:
                 RunOutcome.REFUSED,
                 resp.message,
                 resp.message,
-                folder=self.run_dir / rid,
                 refusal=Refusal(resp.code),
             )
         self._active_run = rid
@@ -496,7 +492,6 @@ class Graph:
             RunOutcome.RUNNING,
             "",
             resp.message,
-            folder=self.run_dir / rid,
             duration=float(resp.duration),
             t_start=t0,
         )
@@ -509,7 +504,6 @@ class Graph:
         rid = started.run_id
         t0 = started.t_start
         limit = timeout if timeout is not None else 60.0 + 10.0 * started.duration
-        folder = self.run_dir / rid
         ended = self.monitor.wait_for(lambda: self.monitor is not None and rid in self.monitor.final, limit)
         wall = time.perf_counter() - t0
         self._active_run = None
@@ -521,7 +515,6 @@ class Graph:
                 f"no end of run within {limit:g} s",
                 started.message,
                 wall_time=wall,
-                folder=folder,
             )
         final = self.monitor.final[rid]
         state, reason = RunState(int(final.state)), str(final.reason)
@@ -542,7 +535,6 @@ class Graph:
             started.message,
             summaries,
             wall,
-            folder,
             started.duration,
             t0,
             cause=cause,
