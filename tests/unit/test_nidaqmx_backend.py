@@ -535,8 +535,9 @@ def test_the_buffer_sizes_are_set_and_the_values_read_back_are_used() -> None:
         BenchFileError,
         match=r"the AO task: NI-DAQmx gives a buffer of 600 samples per channel, "
         r"fewer than the 753 it needs",
-    ):
+    ) as refused:
         configured(rig)
+    assert refused.value.__cause__ is not refused.value  # an error of ours is raised as it is, not from itself
     rig = FakeRig()
     rig.coerce_buffer["fosusp_ai"] = 3000  # less than read_timeout (1 s = 3200 samples) plus two blocks
     with pytest.raises(
@@ -614,6 +615,8 @@ def test_a_read_timeout_maps_to_read_timeout() -> None:
 def test_nidaqmx_errors_map_to_one_line_backend_errors(error: Exception, kind: type[NidaqmxError]) -> None:
     e = translate_error(error, "testing")
     assert type(e) is kind and "\n" not in str(e) and "while testing" in str(e)
+    assert e.__cause__ is error  # the driver's own error stays behind the one line
+    assert translate_error(e, "again") is e and e.__cause__ is error  # translated once, cause kept
 
 
 # Each code with a kind of its own, and a word of what to do in its message.

@@ -199,5 +199,3 @@ def _set_coupling(name: str, chan: Any, ch: bc.InputChannel, c: Any) -> None:
 def task_rate(bench: bc.LabBench, channel: str) -> float:
     """The rate of the AI task that acquires ``channel`` [Hz]."""
     return next(float(t.rate) for t in bench.ai_tasks if channel in t.channels)
-
-

@@ -11,7 +11,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
-from bench_nodes.backends.nidaqmx_errors import DriverMissing, translate_error
+from bench_nodes.backends.nidaqmx_errors import DriverMissing, raise_translated
 
 __all__ = ["NidaqmxApi", "real_api", "driver_version"]
 
@@ -76,5 +76,5 @@ def driver_version(system: Any) -> str:
     try:
         v = system.local().driver_version
     except Exception as err:
-        raise translate_error(err, "reading the NI-DAQmx driver version") from err
+        raise_translated(err, "reading the NI-DAQmx driver version")
     return f"{v.major_version}.{v.minor_version}.{v.update_version}"

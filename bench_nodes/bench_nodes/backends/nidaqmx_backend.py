@@ -117,6 +117,7 @@ from bench_nodes.backends.nidaqmx_errors import (
     ResourceReserved,
     UnsafeStart,
     WriteTimeout,
+    raise_translated,
     translate_error,
 )
 from bench_nodes.backends.nidaqmx_preflight import inventory, reserve_chassis
@@ -265,7 +266,7 @@ class NidaqmxBackend:
         except NidaqmxError:
             raise
         except Exception as err:
-            raise translate_error(err, "listing the NI-DAQmx devices") from err
+            raise_translated(err, "listing the NI-DAQmx devices")
         if bench.outputs and self._held is None:
             self._held = self._actuator_position(bench, api)
         self.bench = bench
@@ -275,7 +276,7 @@ class NidaqmxBackend:
         except Exception as err:
             self._close_tasks()
             self.bench = None
-            raise translate_error(err, "configuring the tasks") from err
+            raise_translated(err, "configuring the tasks")
         self._reset_stream_state()
 
     def start(self, on_block: Callable[[SampleBlock], None]) -> None:
@@ -305,12 +306,11 @@ class NidaqmxBackend:
                     s.task.start()
             self._master.task.start()
         except Exception as err:
-            first = translate_error(err, "starting the tasks")
             try:
                 self._stop_tasks()
             except NidaqmxError:
                 pass  # the start failure is the error to report
-            raise first from err
+            raise_translated(err, "starting the tasks")
         self._t0_ns = self._clock_ns()
         self._running = True
         self._thread = threading.Thread(target=self._run, name="nidaqmx-producer", daemon=True)
@@ -347,9 +347,9 @@ class NidaqmxBackend:
         while max_blocks is None or n < max_blocks:
             try:
                 block = self._blocks.get_nowait()
-            except queue.Empty as err:
+            except queue.Empty:
                 if n == 0 and self._error is not None:
-                    raise self._error from err
+                    raise self._error from None  # the stored error, with its own cause; not the empty queue's
                 break
             if block is None:
                 self._end_marker()
@@ -383,7 +383,7 @@ class NidaqmxBackend:
         except NidaqmxError:
             raise
         except Exception as err:
-            raise translate_error(err, "reading the actuator position") from err
+            raise_translated(err, "reading the actuator position")
         if not math.isfinite(z):
             raise NidaqmxError(f"the actuator position read back from inputs.actuator_disp is {z!r}, not a number")
         if abs(z) > bench.limits.stroke:

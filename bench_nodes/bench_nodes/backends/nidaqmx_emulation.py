@@ -44,10 +44,11 @@ from fosusp_core.emulation_config import EmulationConfig
 from fosusp_core.emulation_io import LoopCommand, LoopState, loop_start, loop_step
 
 from bench_nodes.backends.nidaqmx_api import driver_version
-from bench_nodes.backends.nidaqmx_backend import (
+from bench_nodes.backends.nidaqmx_errors import (
     DeviceNotFound,
     DriverMissing,
     NidaqmxError,
+    raise_translated,
     translate_error,
 )
 from bench_nodes.backends.protocol import BackendError
@@ -263,12 +264,12 @@ class HwtspEmulation:
         except NidaqmxError:
             raise
         except Exception as err:
-            raise translate_error(err, "listing the NI-DAQmx devices") from err
+            raise_translated(err, "listing the NI-DAQmx devices")
         try:
             self._build(api)
         except Exception as err:
             self._close_tasks()
-            raise translate_error(err, "configuring the emulation tasks") from err
+            raise_translated(err, "configuring the emulation tasks")
         self._state = "configured"
 
     def start(self, *, thread: bool = True) -> None:
@@ -288,10 +289,9 @@ class HwtspEmulation:
             self._ao.start()
             self._ai.start()
         except Exception as err:
-            first = translate_error(err, "starting the emulation tasks")
             self._stop_tasks()
             self._state = "stopped"
-            raise first from err
+            raise_translated(err, "starting the emulation tasks")
         self._state = "running"
         if thread:
             self._thread = threading.Thread(target=self._run_guarded, name="nidaqmx-hwtsp", daemon=True)

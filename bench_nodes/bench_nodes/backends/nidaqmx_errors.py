@@ -23,7 +23,7 @@ on them, like a missing device).
 
 from __future__ import annotations
 
-from typing import ClassVar
+from typing import ClassVar, NoReturn
 
 from bench_nodes.backends.protocol import BackendError
 
@@ -51,6 +51,7 @@ __all__ = [
     "DEVICE_CODES",
     "TIMEOUT_CODES",
     "translate_error",
+    "raise_translated",
 ]
 
 
@@ -251,11 +252,27 @@ def _by_code(code: int, doing: str, text: str) -> NidaqmxError | None:
 def translate_error(err: BaseException, doing: str) -> NidaqmxError:
     """The :class:`NidaqmxError` subclass for an exception raised by nidaqmx while ``doing`` something.
 
+    A new error keeps ``err`` as its ``__cause__``; a :class:`NidaqmxError` is returned as it is.
     ``nidaqmx.errors.DaqNotFoundError`` (no driver) derives from ``nidaqmx.errors.Error``, not
     ``DaqError``: it is matched by name, so this needs no nidaqmx import.
     """
     if isinstance(err, NidaqmxError):
         return err
+    new = _translated(err, doing)
+    new.__cause__ = err
+    return new
+
+
+def raise_translated(err: BaseException, doing: str) -> NoReturn:
+    """Raise :func:`translate_error` of ``err``: from ``err``, or ``err`` itself, its cause kept.
+
+    For an ``except Exception as err`` block: ``raise translate_error(err, ...) from err`` would
+    make an error that is already a :class:`NidaqmxError` its own cause.
+    """
+    raise translate_error(err, doing)
+
+
+def _translated(err: BaseException, doing: str) -> NidaqmxError:
     name = type(err).__name__
     text = _first_line(str(err)) or name
     if name in ("DaqNotFoundError", "DaqNotSupportedError", "DaqFunctionNotSupportedError"):

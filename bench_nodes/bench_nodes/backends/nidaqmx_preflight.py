@@ -34,7 +34,7 @@ from typing import Any
 
 from bench_nodes.backends.bench_file import load_bench
 from bench_nodes.backends.nidaqmx_api import NidaqmxApi, real_api
-from bench_nodes.backends.nidaqmx_errors import DeviceNotFound, NidaqmxError, translate_error
+from bench_nodes.backends.nidaqmx_errors import DeviceNotFound, NidaqmxError, raise_translated
 from fosusp_core import lab_bench as bc
 
 __all__ = ["FoundModule", "PreflightReport", "input_lines", "inventory", "reserve_chassis", "preflight", "main"]
@@ -195,7 +195,7 @@ def reserve_chassis(bench: bc.LabBench, system: Any) -> str:
     try:
         chassis.reserve_network_device(override_reservation=False)
     except Exception as err:
-        raise translate_error(err, f"reserving the chassis {bench.chassis_name} for this host") from err
+        raise_translated(err, f"reserving the chassis {bench.chassis_name} for this host")
     return RESERVED
 
 
@@ -221,13 +221,13 @@ def preflight(bench: str | Path | Mapping[str, Any] | bc.LabBench, *, api: Nidaq
         v = system.driver_version
         version = f"{v.major_version}.{v.minor_version}.{v.update_version}"
     except Exception as err:
-        raise translate_error(err, "reading the NI-DAQmx driver version") from err
+        raise_translated(err, "reading the NI-DAQmx driver version")
     try:
         report = inventory(config, system, driver_version=version)
     except NidaqmxError:
         raise
     except Exception as err:
-        raise translate_error(err, "listing the NI-DAQmx devices") from err
+        raise_translated(err, "listing the NI-DAQmx devices")
     return replace(report, reservation=reserve_chassis(config, system))
 
 

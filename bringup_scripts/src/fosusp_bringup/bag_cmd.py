@@ -51,7 +51,8 @@ export    one file per topic into --out DIR (created atomically; it must not exi
           actuator_disp [m]); other topics one row per message (log_time_ns, stamp_ns, fields);
           plus manifest.yaml. Units (from the .msg definitions): a CSV header names each column
           with its unit ("body_acc [m/s^2]"); Parquet keeps the plain names and gives the units
-          in its schema metadata ("unit.body_acc")
+          in its schema metadata ("unit.body_acc"). Without the fosusp_interfaces .msg files
+          (ros_ws/ or an installed share/) one line says so and the columns carry no units
 
 examples:
   fosusp bag info runs/2026-05-01_c20
