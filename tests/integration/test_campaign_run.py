@@ -8,6 +8,7 @@ import subprocess
 import sys
 import time
 from pathlib import Path
+from typing import Any
 
 import yaml
 from fosusp_core.records import read_run
@@ -20,20 +21,26 @@ def _fosusp(env: dict[str, str], *args: str) -> subprocess.CompletedProcess[str]
     return subprocess.run(cmd, check=False, env=env, capture_output=True, text=True, timeout=240, cwd=ROOT)
 
 
-def test_campaign_records_runs_keeps_going_and_resumes(ros_env: dict[str, str], tmp_path: Path) -> None:
+def _campaign_file(tmp_path: Path, name: str, *, duration: float, speeds: list[float], **extra: Any) -> Path:
+    """A campaign of the passive strut on Class C roads of ``duration`` s at ``speeds``, as a file."""
     spec = {
-        "name": "small",
+        "name": name,
         "reference": "passive",
-        "on_failure": "continue",
+        **extra,
         "suspensions": {"passive": "preset:passive"},
-        "road": {"type": "iso8608", "class": "C", "duration": 4.0, "seed": 2},
+        "road": {"type": "iso8608", "class": "C", "duration": duration, "seed": 2},
         "band_limit": 15.0,
-        # 400 m/s: the actuator refuses the profile (velocity limit), a failed run with its reason.
-        "speeds": [20.0, 400.0],
+        "speeds": speeds,
         "bench": {"nodes": {"sim_rig": {"circuit_timeout": 2.0}}},
     }
-    path = tmp_path / "small.yaml"
+    path = tmp_path / f"{name}.yaml"
     path.write_text(yaml.safe_dump(spec))
+    return path
+
+
+def test_campaign_records_runs_keeps_going_and_resumes(ros_env: dict[str, str], tmp_path: Path) -> None:
+    # 400 m/s: the actuator refuses the profile (velocity limit), a failed run with its reason.
+    path = _campaign_file(tmp_path, "small", duration=4.0, speeds=[20.0, 400.0], on_failure="continue")
     out = tmp_path / "camp"
     proc = _fosusp(ros_env, "campaign", "run", str(path), "--sim", "--out", str(out), "--quiet")
     assert proc.returncode == 1, proc.stderr
@@ -89,17 +96,7 @@ def test_bad_campaign_is_one_line_exit_2(ros_env: dict[str, str], tmp_path: Path
 def test_ctrl_c_stops_the_run_smoothly_and_starts_no_other(ros_env: dict[str, str], tmp_path: Path) -> None:
     """The operator's Ctrl-C: the run in progress ramps to rest and is recorded as stopped (cause
     stop_request); the next run never starts; exit 130 with how to continue."""
-    spec = {
-        "name": "two",
-        "reference": "passive",
-        "suspensions": {"passive": "preset:passive"},
-        "road": {"type": "iso8608", "class": "C", "duration": 6.0, "seed": 2},
-        "band_limit": 15.0,
-        "speeds": [20.0, 30.0],
-        "bench": {"nodes": {"sim_rig": {"circuit_timeout": 2.0}}},
-    }
-    path = tmp_path / "two.yaml"
-    path.write_text(yaml.safe_dump(spec))
+    path = _campaign_file(tmp_path, "two", duration=6.0, speeds=[20.0, 30.0])
     out = tmp_path / "camp"
     cmd = [sys.executable, "-m", "fosusp_bringup", "campaign", "run", str(path), "--sim", "--out", str(out), "--quiet"]
     with subprocess.Popen(cmd, env=ros_env, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True) as p:
