@@ -33,7 +33,7 @@ import yaml
 from cli_inprocess import run_fosusp  # tests/cli_inprocess.py
 from fosusp_bringup import replay_cmd
 from fosusp_bringup.cli import main
-from fosusp_core.contract import PORT_TOPIC
+from fosusp_core.contract import PORT_TOPIC, SUMMARY_TOPIC
 from fosusp_core.metrics import rms
 from rosbags.highlevel import AnyReader
 
@@ -41,6 +41,16 @@ ROOT = Path(__file__).resolve().parents[2]
 T0 = 1_780_000_000_000_000_000
 N = 8000  # 8 s at 1 kHz
 CHANNELS = ("body_acc", "working_space", "relative_velocity", "tyre_load", "actuator_disp")
+
+
+SUMMARY_SPEC = R.TopicSpec(name=SUMMARY_TOPIC, msgtype=R.RUN_SUMMARY, rate_hz=1.0)
+"""The run summaries' topic, for a test bag that carries a node's summary."""
+
+
+def summary_batch(interfaces: R.Interfaces, run_id: str, doc: dict[str, Any], stamp_ns: int) -> R.Batch:
+    """One node's run summary ``doc`` (its ``node`` key names the node) as the recorder keeps it."""
+    fields = {"run_id": [run_id], "node": [str(doc["node"])], "summary_json": [json.dumps(doc)]}
+    return R.fields_batch(interfaces, SUMMARY_TOPIC, R.RUN_SUMMARY, stamp_ns=[stamp_ns], fields=fields)
 
 
 def batch_of(batch: R.Batch, keep: np.ndarray) -> R.Batch:

@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 from fosusp_bringup.campaign_report import load_campaign_results
 from fosusp_bringup.cli import main
-from test_bag_cli import batch_of
+from test_bag_cli import SUMMARY_SPEC, batch_of, summary_batch
 
 T0 = 1_780_000_000_000_000_000
 N = 8000  # 8 s at 1 kHz
@@ -22,8 +22,11 @@ CHANNELS = ("body_acc", "working_space", "relative_velocity", "tyre_load", "actu
 ROAD = "road: {type: iso8608, class: C, speed: 15.0, duration: 8.0, seed: 4}\n"
 
 
-def _bag(path: Path, spec_yaml: str, *, drop: tuple[int, ...] = (), repeat: tuple[int, ...] = ()) -> None:
-    """An 8 s record of the DAQ samples; the messages ``drop`` are left out, ``repeat`` written twice."""
+def _bag(
+    path: Path, spec_yaml: str, *, drop: tuple[int, ...] = (), repeat: tuple[int, ...] = (), per_run: bool = False
+) -> None:
+    """An 8 s record of the DAQ samples; the messages ``drop`` are left out, ``repeat`` written twice;
+    ``per_run``: the DAQ's summary in the bag says it numbers each run from 0."""
     interfaces = R.load_interfaces()
     rng = np.random.default_rng(1)
     sig = {k: rng.normal(scale=0.01, size=N) for k in CHANNELS}
@@ -35,9 +38,13 @@ def _bag(path: Path, spec_yaml: str, *, drop: tuple[int, ...] = (), repeat: tupl
         suspension={"name": "passive", "spec": "preset:passive"},
         spec_yaml=spec_yaml,
     )
-    w = R.BagWriter(path, manifest, interfaces=interfaces)
+    topics = (*R.RIG_TOPICS, SUMMARY_SPEC) if per_run else R.RIG_TOPICS
+    w = R.BagWriter(path, manifest, topics=topics, interfaces=interfaces)
     keep = np.sort(np.concatenate([np.setdiff1d(np.arange(N), drop), np.asarray(repeat, dtype=int)]))
     w.write_batches(batch_of(R.daq_batch(interfaces, sig, t0_ns=T0), keep))
+    if per_run:
+        doc = {"node": "daq", "run_id": path.name, "numbers_per_run": True}
+        w.write_batches(summary_batch(interfaces, path.name, doc, T0 + (N - 1) * 1_000_000))
     w.close(ended_ns=T0 + (N - 1) * 1_000_000)
 
 
@@ -83,6 +90,18 @@ def test_a_run_whose_record_lost_samples_says_how_many_and_gets_no_model(
     results = json.loads(next((tmp_path / "holed-report").rglob("results.json")).read_text())
     assert [r["samples_missing"] for r in results["runs"]] == [3], results["runs"]
     assert "3 samples missing in 1 gap(s)" in out + next((tmp_path / "holed-report").rglob("report.md")).read_text()
+
+
+def test_a_run_numbered_from_0_whose_record_starts_later_lost_its_head(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The simulated rig numbers each run from 0 (its DAQ summary says so): a record that starts at
+    sample 2 lost two, where a hardware record's later first number is none lost."""
+    _bag(tmp_path / "head", ROAD, drop=(0, 1), per_run=True)
+    monkeypatch.chdir(tmp_path)
+    (run,) = load_campaign_results(Path("head")).runs
+    assert run.samples_missing == 2 and run.model is None
+    assert run.model_note == "2 samples missing in 1 gap(s) of its record"
 
 
 def test_a_run_whose_record_repeats_samples_gets_no_model_and_says_why(

@@ -15,7 +15,7 @@ from fosusp_bringup.validate_cmd import MIN_BINS, MIN_SEGMENTS, spectral_segment
 from fosusp_core.actuation import cosine_window
 from fosusp_core.metrics import transmissibility_h1
 from fosusp_core.quarter_car import integer_isd
-from test_bag_cli import batch_of
+from test_bag_cli import SUMMARY_SPEC, batch_of, summary_batch
 
 from fosusp_core import hil, offline_loop, run_spec
 
@@ -27,10 +27,17 @@ SENSORS = hil.SensorModel(accel_noise=5e-3, laser_resolution=1e-6, load_noise=2.
 
 
 def record(
-    path: Path, duration: float, road_class: str = "C", *, drop: tuple[int, ...] = (), repeat: tuple[int, ...] = ()
+    path: Path,
+    duration: float,
+    road_class: str = "C",
+    *,
+    drop: tuple[int, ...] = (),
+    repeat: tuple[int, ...] = (),
+    numbers_per_run: bool | None = None,
 ) -> Path:
     """Class C at 15 m/s (15 Hz band limit, 1 s ramps), integer-order ISD, as the simulated rig records it;
-    the DAQ messages (one sample each) ``drop`` are left out, ``repeat`` written twice."""
+    the DAQ messages (one sample each) ``drop`` are left out, ``repeat`` written twice; with
+    ``numbers_per_run``, the DAQ's run summary is in the bag and says how its samples are numbered."""
     spec = {
         "road": {"type": "iso8608", "class": road_class, "speed": 15.0, "duration": duration, "seed": 5},
         "band_limit": 15.0,
@@ -49,7 +56,8 @@ def record(
         suspension={"name": "integer_isd", "spec": "preset:integer_isd"},
         spec_yaml=yaml.safe_dump(spec),
     )
-    w = R.BagWriter(path, manifest, topics=R.RIG_TOPICS[:2], interfaces=interfaces)
+    topics = (*R.RIG_TOPICS[:2], SUMMARY_SPEC) if numbers_per_run is not None else R.RIG_TOPICS[:2]
+    w = R.BagWriter(path, manifest, topics=topics, interfaces=interfaces)
     stamps = T0 + np.arange(z.size, dtype=np.int64) * 1_000_000
     cmd = R.fields_batch(
         interfaces,
@@ -61,6 +69,9 @@ def record(
     daq = R.daq_batch(interfaces, channels, t0_ns=T0)
     keep = np.sort(np.concatenate([np.setdiff1d(np.arange(z.size), drop), np.asarray(repeat, dtype=int)]))
     w.write_batches(batch_of(daq, keep), cmd)
+    if numbers_per_run is not None:
+        doc = {"node": "daq", "run_id": path.name, "numbers_per_run": numbers_per_run}
+        w.write_batches(summary_batch(interfaces, path.name, doc, int(stamps[-1])))
     w.close(ended_ns=int(stamps[-1]))
     return path
 
@@ -187,3 +198,9 @@ def test_a_record_with_samples_missing_is_refused_and_nothing_written(
     late = record(tmp_path / "late", 6.0, drop=(0, 1))
     rc, _, err = _validate(capsys, str(late), "--json")
     assert rc == 0, err
+    assert _validate(capsys, str(record(tmp_path / "on", 6.0, drop=(0, 1), numbers_per_run=False)))[0] == 0
+    # Where the DAQ numbers each run from 0 (the simulated rig), the two before the first are missing.
+    head = record(tmp_path / "head", 6.0, drop=(0, 1), numbers_per_run=True)
+    rc, out, err = _validate(capsys, str(head), "--json")
+    assert (rc, out) == (2, "")
+    assert err.startswith(f"fosusp validate: {head}: 2 samples missing in 1 gap(s) of its record (/rig/daq/samples)")

@@ -283,7 +283,7 @@ def _completed_run(
     from fosusp_core.metrics import peak_to_peak
     from fosusp_core.records import read_run
 
-    from fosusp_bringup.record_holes import flaw
+    from fosusp_bringup.record_holes import flaw, sample_stats
 
     bag = root / str(entry.get("bag", ""))
     try:
@@ -302,7 +302,7 @@ def _completed_run(
     s = data.samples
     t = s.t
     fs = 1.0 / s.sample_period
-    lost = s.gaps
+    lost = sample_stats(data) or s.gaps
     note = flaw(lost)
     if note:  # the measured drive has holes or repeats: a model driven by it would be wrong, silently
         model = None

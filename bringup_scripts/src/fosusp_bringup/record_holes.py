@@ -14,11 +14,12 @@ from __future__ import annotations
 from typing import TYPE_CHECKING
 
 from fosusp_core.contract import PORT_TOPIC
+from fosusp_core.errors import FosuspError
 
 if TYPE_CHECKING:
     from fosusp_core.records import RunData, SeqStats
 
-__all__ = ["flaw", "holes"]
+__all__ = ["flaw", "holes", "sample_stats"]
 
 
 def flaw(stats: SeqStats) -> str:
@@ -52,6 +53,39 @@ def flaw(stats: SeqStats) -> str:
     return ""
 
 
+def sample_stats(data: RunData) -> SeqStats | None:
+    """The continuity of the run's DAQ samples, a lost head included.
+
+    The reader cannot tell a lost head from a later first number: the cDAQ numbers on across
+    runs, the simulated rig from 0 in each run. The DAQ's run summary in the bag says which
+    (``numbers_per_run``); where it is numbered per run, samples before the first one recorded
+    are missing, in one gap.
+
+    Parameters
+    ----------
+    data : RunData
+        The run read (:func:`fosusp_core.records.read_run`).
+
+    Returns
+    -------
+    SeqStats or None
+        The samples' gaps, missing samples and places they go back; None without DAQ samples.
+    """
+    from fosusp_core.records import SeqStats, run_summaries
+
+    if data.samples is None:
+        return None
+    stats = data.samples.gaps
+    first = int(data.samples.seq[0]) if data.samples.seq.size else 0
+    try:
+        per_run = bool(run_summaries(data).get("daq", {}).get("numbers_per_run", False))
+    except FosuspError:  # a damaged summary says nothing of the numbering
+        per_run = False
+    if per_run and first > 0:
+        return SeqStats(stats.gaps + 1, stats.missing + first, stats.backwards)
+    return stats
+
+
 def holes(data: RunData, *, port: bool = False) -> str:
     """``""`` if the run's DAQ samples (and with ``port``, its port record) lost none, else the one line.
 
@@ -71,21 +105,23 @@ def holes(data: RunData, *, port: bool = False) -> str:
     Examples
     --------
     >>> from types import SimpleNamespace as NS
+    >>> import numpy as np
     >>> from fosusp_core.records import SeqStats
-    >>> run = NS(path="runs/r1", samples=NS(topic="/rig/daq/samples", gaps=SeqStats(1, 406, 0)), topics={})
+    >>> def samples(gaps): return NS(topic="/rig/daq/samples", gaps=gaps, seq=np.arange(3))
+    >>> run = NS(path="runs/r1", samples=samples(SeqStats(1, 406, 0)), topics={})
     >>> print(holes(run))  # doctest: +NORMALIZE_WHITESPACE
     runs/r1: 406 samples missing in 1 gap(s) of its record (/rig/daq/samples): a model driven by a
     record with holes would be wrong; record the run again
-    >>> run = NS(path="runs/r3", samples=NS(topic="/rig/daq/samples", gaps=SeqStats(0, 0, 2)), topics={})
+    >>> run = NS(path="runs/r3", samples=samples(SeqStats(0, 0, 2)), topics={})
     >>> print(holes(run))  # doctest: +NORMALIZE_WHITESPACE
     runs/r3: its record repeats or goes back in 2 place(s) (/rig/daq/samples): a model driven by
     a record with repeated or reordered samples would be wrong; record the run again
-    >>> holes(NS(path="runs/r2", samples=NS(topic="/rig/daq/samples", gaps=SeqStats(0, 0, 0)), topics={}))
+    >>> holes(NS(path="runs/r2", samples=samples(SeqStats(0, 0, 0)), topics={}))
     ''
     """
     records: list[tuple[str, SeqStats | None]] = []
     if data.samples is not None:
-        records.append((data.samples.topic, data.samples.gaps))
+        records.append((data.samples.topic, sample_stats(data)))
     if port and PORT_TOPIC in data.topics:
         records.append((PORT_TOPIC, data.topics[PORT_TOPIC].seq))
     for topic, stats in records:

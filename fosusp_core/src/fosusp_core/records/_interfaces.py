@@ -30,6 +30,7 @@ __all__ = [
     "ACTUATOR_COMMAND",
     "CIRCUIT_STATE",
     "RIG_STATUS",
+    "RUN_SUMMARY",
     "Interfaces",
     "find_interface_dir",
     "load_interfaces",
@@ -42,6 +43,7 @@ ACTUATOR_COMMAND = f"{PACKAGE}/msg/ActuatorCommand"
 CIRCUIT_STATE = f"{PACKAGE}/msg/CircuitState"
 PORT_SAMPLES = f"{PACKAGE}/msg/PortSamples"
 RIG_STATUS = f"{PACKAGE}/msg/RigStatus"
+RUN_SUMMARY = f"{PACKAGE}/msg/RunSummary"
 
 _REPO_MSG_DIR = Path("ros_ws", "src", PACKAGE, "msg")
 
