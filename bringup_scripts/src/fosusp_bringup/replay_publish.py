@@ -431,54 +431,90 @@ def play(
         rate,
         {t: TopicStats(t, schedule.topics[t].msgtype, schedule.topics[t].count) for t in names},
     )
-    per_topic = [stats.topics[t] for t in names]
-    flats = [memoryview(schedule.topics[t].payloads.flat.data) for t in names]
-    starts = [schedule.topics[t].payloads.starts.tolist() for t in names]
-    lengths = [schedule.topics[t].payloads.lengths.tolist() for t in names]
-    which, row, offsets = schedule.which.tolist(), schedule.row.tolist(), schedule.offset_ns.tolist()
-    period = schedule.loop_period_ns
-    first = last = 0
-    t0 = clock()
+    feed = _Feed.of(schedule)
+    pace = _Pace(rate=rate, t0=clock(), clock=clock, sleep=sleep, progress=progress, stop=stop)
     try:
         while True:
-            base = stats.passes * period
+            base = stats.passes * schedule.loop_period_ns
             stats.passes += 1
             if progress is not None and stats.passes > 1:
                 progress.reset()
-            for k, (i, r, off) in enumerate(zip(which, row, offsets)):
-                if stop is not None and stop():
-                    raise KeyboardInterrupt
-                due = t0 + int((base + off) / rate)
-                now = clock()
-                if due > now:
-                    sleep((due - now) / 1e9)
-                    now = clock()
-                s = starts[i][r]
-                send[i](bytes(flats[i][s : s + lengths[i][r]]))
-                last = clock()
-                late = max(0, now - due)  # when the send began after its deadline
-                ts = per_topic[i]
-                if not ts.published:
-                    ts.first_ns = last
-                ts.published += 1
-                ts.last_ns = last
-                ts.worst_late_ns = max(ts.worst_late_ns, late)
-                stats.late_sum_ns += late
-                first = first or last
-                if progress is not None and (k + 1) % _PROGRESS_EVERY == 0:
-                    progress.update(_PROGRESS_EVERY)
-            if progress is not None:
-                progress.update(len(which) % _PROGRESS_EVERY)
+            _one_pass(feed, send, stats, pace, base)
             if not loop:
                 break
     except KeyboardInterrupt:
         stats.interrupted = True
-    sent = stats.published
+    sent = [t for t in stats.topics.values() if t.published]
     if sent:  # recorded time between the first and the last message sent, over every pass
-        last_pass, last_k = divmod(sent - 1, len(which))
-        stats.covered_ns = last_pass * period + offsets[last_k] - offsets[0]
-        stats.wall_ns = last - first
+        last_pass, last_k = divmod(stats.published - 1, len(feed.which))
+        stats.covered_ns = last_pass * schedule.loop_period_ns + feed.offsets[last_k] - feed.offsets[0]
+        stats.wall_ns = max(t.last_ns for t in sent) - min(t.first_ns for t in sent)
     return stats
+
+
+@dataclass(frozen=True)
+class _Feed:
+    """A schedule as plain lists for the send loop: per topic its payload bytes, and the send order."""
+
+    flats: list[memoryview]
+    starts: list[list[int]]
+    lengths: list[list[int]]
+    which: list[int]
+    row: list[int]
+    offsets: list[int]
+
+    @classmethod
+    def of(cls, schedule: Schedule) -> _Feed:
+        topics = [schedule.topics[t].payloads for t in schedule.names]
+        return cls(
+            [memoryview(pay.flat.data) for pay in topics],
+            [pay.starts.tolist() for pay in topics],
+            [pay.lengths.tolist() for pay in topics],
+            schedule.which.tolist(),
+            schedule.row.tolist(),
+            schedule.offset_ns.tolist(),
+        )
+
+
+@dataclass(frozen=True)
+class _Pace:
+    """How :func:`play` keeps time: the rate, its start, the clock and sleep, progress and stop."""
+
+    rate: float
+    t0: int
+    clock: Callable[[], int]
+    sleep: Callable[[float], None]
+    progress: Any
+    stop: Callable[[], bool] | None
+
+
+def _one_pass(feed: _Feed, send: Sequence[Callable[[bytes], None]], stats: PlayStats, pace: _Pace, base: int) -> None:
+    """Send every message of one pass at its deadline (``base`` [ns] of recorded time after the start)."""
+    per_topic = list(stats.topics.values())
+    clock, progress, stop = pace.clock, pace.progress, pace.stop
+    for k, (i, r, off) in enumerate(zip(feed.which, feed.row, feed.offsets)):
+        if stop is not None and stop():
+            raise KeyboardInterrupt
+        due = pace.t0 + int((base + off) / pace.rate)
+        now = clock()
+        if due > now:
+            pace.sleep((due - now) / 1e9)
+            now = clock()
+        s = feed.starts[i][r]
+        send[i](bytes(feed.flats[i][s : s + feed.lengths[i][r]]))
+        last = clock()
+        late = max(0, now - due)  # when the send began after its deadline
+        ts = per_topic[i]
+        if not ts.published:
+            ts.first_ns = last
+        ts.published += 1
+        ts.last_ns = last
+        ts.worst_late_ns = max(ts.worst_late_ns, late)
+        stats.late_sum_ns += late
+        if progress is not None and (k + 1) % _PROGRESS_EVERY == 0:
+            progress.update(_PROGRESS_EVERY)
+    if progress is not None:
+        progress.update(len(feed.which) % _PROGRESS_EVERY)
 
 
 # ---------------------------------------------------------------------------- the ROS side

@@ -314,6 +314,19 @@ def _ifft(n: int, fs: float, scale: float, a: float, rng: np.random.Generator) -
     return out
 
 
+def _iso_samples(
+    method: str, n: int, rate: float, scale: float, a: float, rng: np.random.Generator, harmonics: int
+) -> NDArray[np.float64]:
+    """``n`` samples at ``rate`` [Hz] of the road whose PSD is ``Gq(f) = scale / (f^2 + a^2)``, by ``method``."""
+    if method == "filtered_white_noise":
+        return _ou(n, rate, scale, a, rng)
+    if method == "harmonic":
+        if isinstance(harmonics, bool) or not isinstance(harmonics, (int, np.integer)) or harmonics < 1:
+            raise ParameterError("harmonics_per_decade", harmonics, "an integer >= 1")
+        return _harmonic(n, rate, scale, a, rng, int(harmonics))
+    return _ifft(n, rate, scale, a, rng)
+
+
 def iso_road(
     road_class: str,
     speed: float,
@@ -382,17 +395,7 @@ def iso_road(
         raise ParameterError("seed", seed, "an integer >= 0")
     n = _samples(dur, rate)
     rng = np.random.default_rng(int(seed))
-    scale, a = level * N0**2 * v, cut * v  # Gq(f) = scale / (f^2 + a^2)
-    if method == "filtered_white_noise":
-        z = _ou(n, rate, scale, a, rng)
-    elif method == "harmonic":
-        if isinstance(harmonics_per_decade, bool) or not isinstance(harmonics_per_decade, (int, np.integer)):
-            raise ParameterError("harmonics_per_decade", harmonics_per_decade, "an integer >= 1")
-        if harmonics_per_decade < 1:
-            raise ParameterError("harmonics_per_decade", harmonics_per_decade, "an integer >= 1")
-        z = _harmonic(n, rate, scale, a, rng, int(harmonics_per_decade))
-    else:
-        z = _ifft(n, rate, scale, a, rng)
+    z = _iso_samples(method, n, rate, level * N0**2 * v, cut * v, rng, harmonics_per_decade)
     key = str(road_class).strip().upper()
     desc = f"ISO 8608 class {key} at {v:g} m/s, {dur:g} s ({method}, seed {seed})"
     return RoadProfile(np.arange(n) / rate, z, rate, v, desc, int(seed), method)
