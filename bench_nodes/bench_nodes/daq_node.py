@@ -41,8 +41,9 @@ channel couplings, delays and clocks) adds that as ``hardware``. Outside a run o
 ``IDLE_KEEP_S`` of samples is counted. A run's counts are its own: the simulated rig numbers its
 samples from 0 in each run (a record that starts later lost its head), the cDAQ numbers on across
 runs (``numbers_per_run`` false: the run's record starts with the first block after its start,
-and ends with the samples it commanded). The summary says which (``numbers_per_run``), so a reader
-of the bag can tell a record that lost its head from one that numbers on. The record is a
+and ends with the samples it commanded). The summary says which (``numbers_per_run``) and the
+number of the run's first sample (``first_sample``), so a reader of the bag can tell a record that
+lost its head from one that numbers on. The record is a
 :mod:`fosusp_core.run_tally`: the node hands it the blocks, the run and rig statuses and the
 time, and publishes the tallies it settles.
 """
@@ -391,8 +392,9 @@ class DaqNode(BenchNode):
                 "node": "daq",
                 "run_id": tally.run_id,
                 "backend": self.params.s("backend"),
-                # A record of a run numbered from 0 that starts later lost its head (records' readers check).
+                # A record of the run that starts after its first sample lost its head (records' readers check).
                 "numbers_per_run": self._tally_cfg.numbers_per_run,
+                "first_sample": tally.first,
                 "samples": tally.samples,  # the samples themselves are in the run's bag
                 "expected_samples": tally.expected,
                 "commanded_samples": tally.commanded,

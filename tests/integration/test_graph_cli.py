@@ -146,6 +146,8 @@ def test_up_runs_a_spec_reports_it_and_leaves_nothing_behind(ros_env: dict[str, 
     data = read_run(bag)
     summary = run_summaries(data)["sim_rig"]
     assert summary["samples"] == 3000 and summary["outcome"] == "finished"
+    daq = run_summaries(data)["daq"]  # numbered from 0 in the run: the record holds its first sample
+    assert (daq["numbers_per_run"], daq["first_sample"], daq["samples"]) == (True, 0, 3000)
     # The bag says what was played, on which bench: the spec's speed and seed, the config's hash.
     manifest = data.manifest
     assert manifest is not None and manifest.speed == 20.0 and manifest.road_seed == 4

@@ -41,6 +41,7 @@ SUCCESS, FAILURE = TransitionCallbackReturn.SUCCESS, TransitionCallbackReturn.FA
 
 # ---------------------------------------------------------------------------- harness
 
+
 @pytest.fixture
 def rig(monkeypatch: pytest.MonkeyPatch) -> Iterator[FakeRig]:
     """Autospecced nidaqmx where the backend imports the real one."""
@@ -194,7 +195,8 @@ def test_each_run_of_a_continuous_acquisition_is_counted_from_its_own_start(
     ros: Ros, rig: FakeRig, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     """The cDAQ numbers its samples on from activation and samples between runs. A second run's
-    record starts thousands of samples in: its summary counts its own samples, no lost head."""
+    record starts thousands of samples in: its summary counts its own samples, no lost head, and
+    says which sample it started at (a reader of the bag checks its record holds that one)."""
     import json
 
     from bench_nodes import daq_node
@@ -207,6 +209,7 @@ def test_each_run_of_a_continuous_acquisition_is_counted_from_its_own_start(
     summaries: list[Any] = []
     node.publish_summary = lambda run_id, summary: summaries.append(json.loads(json.dumps(summary)))
     seen = 0
+    starts = []
     for run_id, idle in (("r1", 0), ("r2", 7)):
         rig.step(idle)  # blocks of 50 between runs
         seen += 50 * idle
@@ -216,6 +219,7 @@ def test_each_run_of_a_continuous_acquisition_is_counted_from_its_own_start(
         status = RigStatus()
         status.state, status.run_id = RigStatus.STATE_RUNNING, run_id
         node.on_run_status(status)
+        starts.append(seen)  # numbered from the acquisition's start: the next block's first sample
         rig.step(3)
         seen += 150
         assert ros.spin_until(lambda seen=seen: node.samples.count == seen)
@@ -235,7 +239,8 @@ def test_each_run_of_a_continuous_acquisition_is_counted_from_its_own_start(
     for record in (first, second):
         assert record["samples"] == record["expected_samples"] == 120
         assert record["sequence_gaps"] == {"samples": 0} and record["missed_samples"] == {"samples": 0}
-        assert record["complete"] is True
+        assert record["complete"] is True and record["numbers_per_run"] is False
+    assert [first["first_sample"], second["first_sample"]] == starts and starts[1] > 150
     rig.free = True
     assert node.trigger_deactivate() == SUCCESS
 

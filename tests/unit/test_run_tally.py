@@ -83,7 +83,9 @@ def test_a_clean_run_is_settled_complete_on_its_end_report() -> None:
     assert f.blocks(0, 500) is None
     assert f.rig("r1", 500) is None  # no end report yet: nothing to settle
     tally = f.end("r1", 500, "finished")
-    assert tally == RunTally("r1", samples=500, expected=500, commanded=500, gaps=0, missed=0, reason="finished")
+    assert tally == RunTally(
+        "r1", samples=500, expected=500, commanded=500, gaps=0, missed=0, reason="finished", first=0
+    )
     assert tally.complete
     assert f.state.run_id == "" and f.state.samples == 0 and f.state.end is None  # ready for the next run
     assert f.poll(10 * WAIT) is None and f.tallies == [tally]  # settled once
@@ -193,11 +195,16 @@ def test_a_node_that_does_not_hear_the_rig_settles_on_the_commanded_count() -> N
     assert tally is not None and (tally.expected, tally.complete) == (100, True)
 
 
-@pytest.mark.parametrize(("config", "samples", "gaps", "missed"), [(SIM, 800, 2, 7100), (CDAQ, 300, 0, 0)])
-def test_per_run_and_continuous_numbering(config: TallyConfig, samples: int, gaps: int, missed: int) -> None:
+@pytest.mark.parametrize(
+    ("config", "samples", "gaps", "missed", "first"), [(SIM, 800, 2, 7100, 0), (CDAQ, 300, 0, 0, 7600)]
+)
+def test_per_run_and_continuous_numbering(
+    config: TallyConfig, samples: int, gaps: int, missed: int, first: int
+) -> None:
     """The same blocks: idle ones, a gap, the RUNNING status, the run's. Per run, the blocks taken
     before the RUNNING status are the run's and a run starts at sample 0 (this one lost its
-    beginning); numbered on, the run starts at its RUNNING status and what came before is not its."""
+    beginning); numbered on, the run starts at its RUNNING status and what came before is not its:
+    its first sample is the first taken after the status (a record of it must hold that one)."""
     f = Feed(config)
     f.blocks(7000, 3, 100)  # taken before the status came (per run: the start of the run is lost)
     f.blocks(7400, 2, 100)  # a gap before the run's status
@@ -206,6 +213,7 @@ def test_per_run_and_continuous_numbering(config: TallyConfig, samples: int, gap
     f.end("r1", 300)
     tally = f.poll(WAIT + 0.01)
     assert tally is not None and (tally.samples, tally.gaps, tally.missed) == (samples, gaps, missed)
+    assert tally.first == first
 
 
 def test_a_per_run_numbering_restarts_the_tally_at_sample_0() -> None:

@@ -34,10 +34,12 @@ def record(
     drop: tuple[int, ...] = (),
     repeat: tuple[int, ...] = (),
     numbers_per_run: bool | None = None,
+    first_sample: int | None = None,
 ) -> Path:
     """Class C at 15 m/s (15 Hz band limit, 1 s ramps), integer-order ISD, as the simulated rig records it;
     the DAQ messages (one sample each) ``drop`` are left out, ``repeat`` written twice; with
-    ``numbers_per_run``, the DAQ's run summary is in the bag and says how its samples are numbered."""
+    ``numbers_per_run``, the DAQ's run summary is in the bag and says how its samples are numbered
+    (and with ``first_sample``, the number of the run's first sample)."""
     spec = {
         "road": {"type": "iso8608", "class": road_class, "speed": 15.0, "duration": duration, "seed": 5},
         "band_limit": 15.0,
@@ -70,7 +72,9 @@ def record(
     keep = np.sort(np.concatenate([np.setdiff1d(np.arange(z.size), drop), np.asarray(repeat, dtype=int)]))
     w.write_batches(batch_of(daq, keep), cmd)
     if numbers_per_run is not None:
-        doc = {"node": "daq", "run_id": path.name, "numbers_per_run": numbers_per_run}
+        doc: dict[str, object] = {"node": "daq", "run_id": path.name, "numbers_per_run": numbers_per_run}
+        if first_sample is not None:
+            doc["first_sample"] = first_sample
         w.write_batches(summary_batch(interfaces, path.name, doc, int(stamps[-1])))
     w.close(ended_ns=int(stamps[-1]))
     return path
@@ -204,3 +208,11 @@ def test_a_record_with_samples_missing_is_refused_and_nothing_written(
     rc, out, err = _validate(capsys, str(head), "--json")
     assert (rc, out) == (2, "")
     assert err.startswith(f"fosusp validate: {head}: 2 samples missing in 1 gap(s) of its record (/rig/daq/samples)")
+    # Numbered on (the cDAQ), the summary says which sample the run started at: one recorded
+    # from it is whole, one that starts later lost its head.
+    whole = record(tmp_path / "cdaq", 6.0, drop=(0, 1), numbers_per_run=False, first_sample=2)
+    assert _validate(capsys, str(whole))[0] == 0
+    lost = record(tmp_path / "cdaq_head", 6.0, drop=(0, 1, 2), numbers_per_run=False, first_sample=1)
+    rc, out, err = _validate(capsys, str(lost), "--json")
+    assert (rc, out) == (2, "")
+    assert err.startswith(f"fosusp validate: {lost}: 2 samples missing in 1 gap(s) of its record (/rig/daq/samples)")

@@ -57,9 +57,10 @@ def sample_stats(data: RunData) -> SeqStats | None:
     """The continuity of the run's DAQ samples, a lost head included.
 
     The reader cannot tell a lost head from a later first number: the cDAQ numbers on across
-    runs, the simulated rig from 0 in each run. The DAQ's run summary in the bag says which
-    (``numbers_per_run``); where it is numbered per run, samples before the first one recorded
-    are missing, in one gap.
+    runs, the simulated rig from 0 in each run. The DAQ's run summary in the bag says the number
+    of the run's first sample (``first_sample``; a bag written before it was kept says only
+    ``numbers_per_run``, whose runs start at 0). Samples from it to the first one recorded are
+    missing, in one gap.
 
     Parameters
     ----------
@@ -71,19 +72,30 @@ def sample_stats(data: RunData) -> SeqStats | None:
     SeqStats or None
         The samples' gaps, missing samples and places they go back; None without DAQ samples.
     """
-    from fosusp_core.records import SeqStats, run_summaries
+    from fosusp_core.records import SeqStats
 
     if data.samples is None:
         return None
     stats = data.samples.gaps
     first = int(data.samples.seq[0]) if data.samples.seq.size else 0
-    try:
-        per_run = bool(run_summaries(data).get("daq", {}).get("numbers_per_run", False))
-    except FosuspError:  # a damaged summary says nothing of the numbering
-        per_run = False
-    if per_run and first > 0:
-        return SeqStats(stats.gaps + 1, stats.missing + first, stats.backwards)
+    start = _run_start(data)
+    if start is not None and first > start:
+        return SeqStats(stats.gaps + 1, stats.missing + first - start, stats.backwards)
     return stats
+
+
+def _run_start(data: RunData) -> int | None:
+    """The number of the run's first sample, from the DAQ's run summary; None if it does not say."""
+    from fosusp_core.records import run_summaries
+
+    try:
+        daq = run_summaries(data).get("daq", {})
+    except FosuspError:  # a damaged summary says nothing of the numbering
+        return None
+    start = daq.get("first_sample")
+    if isinstance(start, int) and not isinstance(start, bool) and start >= 0:
+        return start
+    return 0 if daq.get("numbers_per_run") is True else None
 
 
 def holes(data: RunData, *, port: bool = False) -> str:

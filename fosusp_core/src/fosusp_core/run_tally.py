@@ -200,6 +200,10 @@ class RunTally:
         Sequence gaps, and the samples they missed (a lost beginning counts as one).
     reason : str
         The run's end reason, as the actuator reported it.
+    first : int
+        The number of the run's first sample: 0 for a backend that numbers per run; for one
+        that numbers on across runs, the first sample taken after the run's start. A record of
+        the run that starts after it lost the run's beginning.
     """
 
     run_id: str
@@ -209,6 +213,7 @@ class RunTally:
     gaps: int
     missed: int
     reason: str
+    first: int = 0
 
     @property
     def complete(self) -> bool:
@@ -455,9 +460,9 @@ def _settled(config: TallyConfig, state: TallyState) -> tuple[RunTally, TallySta
     gaps, missed = state.gaps, state.missed
     first = state.spans[0].first if state.spans else 0
     if config.numbers_per_run and first > 0:  # a run starts at sample 0: this one lost its beginning
-        gaps, missed = gaps + 1, missed + first
+        gaps, missed, first = gaps + 1, missed + first, 0
     samples = state.samples
     if not config.numbers_per_run:  # sampling goes on after the run's last command
         samples = min(samples, expected)
-    tally = RunTally(end.run_id, samples, expected, end.commanded, gaps, missed, end.reason)
+    tally = RunTally(end.run_id, samples, expected, end.commanded, gaps, missed, end.reason, first)
     return tally, replace(state, run_id="", spans=(), gaps=0, missed=0, end=None)
