@@ -18,7 +18,8 @@ from unittest.mock import PropertyMock, create_autospec
 
 import nidaqmx.constants as c
 import numpy as np
-from bench_nodes.backends.nidaqmx_backend import NidaqmxApi, NidaqmxBackend
+from bench_nodes.backends.nidaqmx_api import NidaqmxApi
+from bench_nodes.backends.nidaqmx_backend import NidaqmxBackend
 from bench_nodes.backends.protocol import CHANNELS, DaqConfig
 from nidaqmx.errors import DaqReadError, DaqWriteError
 from nidaqmx.scale import Scale

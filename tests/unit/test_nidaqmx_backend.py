@@ -20,7 +20,8 @@ import numpy as np
 import pytest
 from bench_nodes.backends import nidaqmx_preflight as preflight_module
 from bench_nodes.backends.bench_file import load_bench
-from bench_nodes.backends.nidaqmx_backend import (
+from bench_nodes.backends.nidaqmx_backend import NidaqmxBackend
+from bench_nodes.backends.nidaqmx_errors import (
     BenchFileError,
     BufferOverrun,
     ChassisNotReserved,
@@ -31,7 +32,6 @@ from bench_nodes.backends.nidaqmx_backend import (
     HardwareUnavailable,
     IntermediateOverrun,
     IntermediateUnderflow,
-    NidaqmxBackend,
     NidaqmxError,
     OutputUnderflow,
     ReadTimeout,

@@ -18,7 +18,6 @@ import nidaqmx.constants as c
 import numpy as np
 import pytest
 from bench_examples import EMULATION, PORTS, shipped  # tests/bench_examples.py
-from bench_nodes.backends.nidaqmx_backend import DeviceNotFound, DriverMissing, NidaqmxError
 from bench_nodes.backends.nidaqmx_emulation import (
     HwtspEmulation,
     LateSamples,
@@ -26,6 +25,7 @@ from bench_nodes.backends.nidaqmx_emulation import (
     real_emulation_api,
     wait_for_next_sample_clock,
 )
+from bench_nodes.backends.nidaqmx_errors import DeviceNotFound, DriverMissing, NidaqmxError
 from bench_nodes.backends.protocol import CHANNELS, PORT_CHANNELS, BackendError
 from fosusp_core.emulation_config import EmulationConfig
 from fosusp_core.lab_bench import PORT_INPUTS, bench_from_mapping

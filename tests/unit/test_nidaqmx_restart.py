@@ -16,7 +16,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import yaml
-from bench_nodes.backends.nidaqmx_backend import CommandUnderrun, NidaqmxBackend, NidaqmxError, UnsafeStart
+from bench_nodes.backends.nidaqmx_backend import NidaqmxBackend
+from bench_nodes.backends.nidaqmx_errors import CommandUnderrun, NidaqmxError, UnsafeStart
 from bench_nodes.backends.protocol import CHANNELS, DaqConfig, OutputSample
 from fosusp_core.actuation import (
     PHASE_DONE,

@@ -95,28 +95,10 @@ from bench_nodes.backends.nidaqmx_ao import (
 )
 from bench_nodes.backends.nidaqmx_api import NidaqmxApi, driver_version, real_api
 from bench_nodes.backends.nidaqmx_errors import (
-    DEVICE_CODES,
-    OVERRUN_CODES,
-    TIMEOUT_CODES,
-    UNDERFLOW_CODES,
     BenchFileError,
-    BufferOverrun,
-    ChassisNotReserved,
-    CommandJump,
-    CommandUnderrun,
-    ConnectionLost,
-    DeviceNotFound,
     DriverMissing,
-    HardwareUnavailable,
-    IntermediateOverrun,
-    IntermediateUnderflow,
     NidaqmxError,
-    OutputUnderflow,
-    ReadTimeout,
-    ReservedByAnotherHost,
-    ResourceReserved,
     UnsafeStart,
-    WriteTimeout,
     raise_translated,
     translate_error,
 )
@@ -130,34 +112,7 @@ _LOG = logging.getLogger(__name__)
 if TYPE_CHECKING:
     from numpy.typing import NDArray
 
-__all__ = [
-    "NidaqmxError",
-    "HardwareUnavailable",
-    "DriverMissing",
-    "DeviceNotFound",
-    "ChassisNotReserved",
-    "ReservedByAnotherHost",
-    "ConnectionLost",
-    "ResourceReserved",
-    "BenchFileError",
-    "BufferOverrun",
-    "IntermediateOverrun",
-    "OutputUnderflow",
-    "IntermediateUnderflow",
-    "WriteTimeout",
-    "ReadTimeout",
-    "CommandUnderrun",
-    "CommandJump",
-    "UnsafeStart",
-    "OVERRUN_CODES",
-    "UNDERFLOW_CODES",
-    "DEVICE_CODES",
-    "TIMEOUT_CODES",
-    "translate_error",
-    "NidaqmxApi",
-    "real_api",
-    "NidaqmxBackend",
-]
+__all__ = ["NidaqmxBackend"]
 
 
 def _drift_span(bench: bc.LabBench | None) -> float:

@@ -221,7 +221,7 @@ def _manifest(spec: str | None, config: GraphConfig) -> dict[str, Any]:
 
 def _hardware_preflight(bench: Path) -> int | None:
     """Check the bench file and the hardware it names; None if all is there, else the exit code."""
-    from bench_nodes.backends.nidaqmx_backend import NidaqmxError
+    from bench_nodes.backends.nidaqmx_errors import NidaqmxError
     from bench_nodes.backends.nidaqmx_preflight import preflight
 
     try:
