@@ -536,6 +536,14 @@ def test_a_kept_suspension_file_comes_back_from_the_bag_byte_for_byte(
     info = yaml.safe_load((tmp_path / "kept" / "metadata.yaml").read_text(encoding="utf-8"))
     custom = info["rosbag2_bagfile_information"]["custom_data"]
     assert R.RunManifest.from_yaml(custom[R.MANIFEST_KEY]).suspension["yaml"] == text
+    # So does the MCAP file alone: its rosbag2 metadata record (what rosbag2 reads of a lone .mcap).
+    from mcap.reader import make_reader
+
+    with (tmp_path / "kept" / "kept.mcap").open("rb") as f:
+        record = next(m for m in make_reader(f).iter_metadata() if m.name == "rosbag2")
+    embedded = yaml.safe_load(record.metadata["serialized_metadata"])["custom_data"]
+    assert embedded == custom
+    assert R.RunManifest.from_yaml(embedded[R.MANIFEST_KEY]).suspension["yaml"] == text
 
 
 def test_manifest_checks_and_round_trip() -> None:

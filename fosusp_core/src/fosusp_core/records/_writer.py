@@ -296,6 +296,7 @@ class _BoundedMcapWriter(McapWriter):
         self._chunk_bytes = chunk_bytes
         self._chunk_span_ns = chunk_span_ns
         self._fsync = fsync
+        self.custom_data: dict[str, str] = {}  # what the metadata record must hold (set at close)
         rec = BytesIO()
         write_string(rec, START_METADATA)
         body = BytesIO()
@@ -332,6 +333,12 @@ class _BoundedMcapWriter(McapWriter):
         self.bio.seek(end)
         self._sync()
 
+    def close(self, version: int, metadata: str) -> None:
+        # The rosbag2 metadata record (what `ros2 bag info x.mcap` reads without metadata.yaml)
+        # gets the custom data exactly, as metadata.yaml does (_keep_custom_data).
+        kept = _with_custom_data(metadata, self.custom_data, within=None)
+        super().close(version, metadata if kept is None else kept.strip())
+
 
 class _Rosbag2Writer(Writer):
     """rosbags' rosbag2 writer (version 9, MCAP) on a storage made by ``factory``."""
@@ -346,6 +353,12 @@ class _Rosbag2Writer(Writer):
         except FileExistsError as err:
             raise WriterError(f"{self.path} exists already, not overwriting.") from err
         self.storage = self._factory(self.path, self.compression_mode)
+
+    def close(self) -> None:
+        storage = self.storage
+        if isinstance(storage, _BoundedMcapWriter):
+            storage.custom_data = dict(self.custom_data)
+        super().close()
 
 
 class BagStorage(Protocol):
@@ -373,30 +386,40 @@ class BagStorage(Protocol):
         ...
 
 
-def _keep_custom_data(metadata: Path, custom_data: Mapping[str, str]) -> None:
-    """Make sure ``metadata.yaml`` holds ``custom_data`` exactly; rewrite it if it does not.
+def _with_custom_data(text: str, custom_data: Mapping[str, str], *, within: str | None) -> str | None:
+    """rosbag2 metadata YAML ``text`` holding ``custom_data`` exactly; ``None`` if it does already.
 
-    rosbags dumps it with ruamel.yaml, whose emitter can lose a backslash where it wraps a long
-    double-quoted line right after an escape (ruamel 0.19: ``"... \\n# ..."`` reads back as
-    ``"...  n# ..."``). A manifest holding a backslash (a suspension file's comment with a
-    Windows path) would come back changed, and its sha256 no longer match. Read back, and
-    where it differs written again, atomically, without wrapping. (The copy rosbags puts in the
-    MCAP's rosbag2 metadata record is not read by fosusp.)
+    rosbags dumps the metadata with ruamel.yaml, whose emitter can lose a backslash where it wraps
+    a long double-quoted line right after an escape (ruamel 0.19: ``"... \\n# ..."`` reads back as
+    ``"...  n# ..."``). A manifest holding a backslash (a suspension file's comment with a Windows
+    path) would come back changed, and its sha256 no longer match. Read back, and where it
+    differs dumped again without wrapping. ``within`` names the mapping that holds
+    ``custom_data`` (``metadata.yaml``'s ``rosbag2_bagfile_information``; ``None`` for the MCAP
+    metadata record, which holds that mapping's content itself).
     """
     from ruamel.yaml import YAML
 
-    loaded = YAML(typ="safe").load(metadata.read_text(encoding="utf-8"))
-    info = loaded["rosbag2_bagfile_information"]
+    loaded = YAML(typ="safe").load(text)
+    info = loaded[within] if within is not None else loaded
     if dict(info.get("custom_data") or {}) == dict(custom_data):
-        return
+        return None
     info["custom_data"] = dict(custom_data)
     out = YAML(typ="safe")
     out.default_flow_style = False
     out.width = 1 << 30  # no wrapping, so nothing to break
-    text = StringIO()
-    out.dump(loaded, text)
+    dumped = StringIO()
+    out.dump(loaded, dumped)
+    return dumped.getvalue()
+
+
+def _keep_custom_data(metadata: Path, custom_data: Mapping[str, str]) -> None:
+    """Make sure ``metadata.yaml`` holds ``custom_data`` exactly (:func:`_with_custom_data`);
+    rewrite it, atomically, if it does not."""
+    kept = _with_custom_data(metadata.read_text(encoding="utf-8"), custom_data, within="rosbag2_bagfile_information")
+    if kept is None:
+        return
     with atomic_open(metadata, "w") as f:
-        f.write(text.getvalue())
+        f.write(kept)
 
 
 class Rosbag2McapStorage:
