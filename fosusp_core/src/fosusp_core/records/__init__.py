@@ -32,6 +32,7 @@ Dependencies beyond numpy/scipy: ``rosbags``, ``mcap``, ``PyYAML``.
 
 from __future__ import annotations
 
+from fosusp_core.records._batches import Batch, daq_batch, fields_batch
 from fosusp_core.records._cdr import Payloads
 from fosusp_core.records._drain import DrainConfig, DrainDecision, DrainState, drain_start, drain_step
 from fosusp_core.records._interfaces import (
@@ -85,13 +86,10 @@ from fosusp_core.records._writer import (
     STATUS_TOPIC,
     BagStorage,
     BagWriter,
-    Batch,
     Chunking,
     Rosbag2McapStorage,
     TopicSpec,
     chunking,
-    daq_batch,
-    fields_batch,
     message_size,
 )
 
