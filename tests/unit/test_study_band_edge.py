@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 import pytest
-from fosusp_bringup import sweep_cmd
+from fosusp_bringup import study_plots
 from fosusp_bringup.cli import main
 from fosusp_bringup.evaluate import peak_cell
 from fosusp_bringup.report import fmt
@@ -94,7 +94,7 @@ def _command(
     study = tmp_path / f"{name}.yaml"
     study.write_text(body)
     figures: list[Any] = []
-    monkeypatch.setattr(sweep_cmd, "_save", lambda fig, path: figures.append(fig) or path)
+    monkeypatch.setattr(study_plots, "save_figure", lambda fig, path: figures.append(fig) or path)
     capsys.readouterr()
     rc = main([argv[0], str(study), "--executor", "inprocess", "--no-progress", "--format", "csv", *argv[1:]])
     out = capsys.readouterr().out
@@ -119,7 +119,7 @@ def test_sweep_prints_it_and_marks_it_in_the_figure(
     heavy = dict(zip(head, rows[2].split(",")))
     assert heavy["body_acc_lf_at_edge"] == "True" and heavy["body_acc_lf_hz"] == "nan"
     labels = [t.get_text() for ax in fig.axes if ax.get_legend() for t in ax.get_legend().get_texts()]
-    assert sweep_cmd.EDGE_LABEL in labels
+    assert study_plots.EDGE_LABEL in labels
     assert all("_hz" not in ax.get_ylabel() and "at edge" not in ax.get_ylabel() for ax in fig.axes)
 
 
@@ -142,7 +142,7 @@ def test_optimize_flags_front_points_and_writes_valid_json(
     assert np.all(np.isnan(front.column("body_acc_lf_hz")[flags]))
     assert f"no peak below 4 Hz at {int(flags.sum())} of {len(flags)} front points" in out
     labels = [t.get_text() for ax in fig.axes if ax.get_legend() for t in ax.get_legend().get_texts()]
-    assert sweep_cmd.EDGE_LABEL in labels
+    assert study_plots.EDGE_LABEL in labels
 
 
 def test_a_peak_frequency_or_a_flag_is_no_objective() -> None:
@@ -174,4 +174,4 @@ def test_tolerance_counts_the_draws_without_a_peak(
     assert summary["indices"]["body_acc_lf_gain"]["draws"] == 40
     assert f"no peak below 4 Hz at {n} of 40 draws" in out
     labels = [t.get_text() for ax in fig.axes if ax.get_legend() for t in ax.get_legend().get_texts()]
-    assert sweep_cmd.EDGE_LABEL in labels
+    assert study_plots.EDGE_LABEL in labels

@@ -258,7 +258,7 @@ def test_every_output_file_has_the_umask_mode_and_no_temporary_file_is_left(tmp_
 
 
 def test_a_failing_write_of_a_table_json_or_figure_leaves_no_temporary_file(tmp_path: Path) -> None:
-    from fosusp_bringup import sweep_cmd
+    from fosusp_bringup import study_plots, sweep_cmd
     from fosusp_core.result_stores import ResultTable, store_for
     from matplotlib.figure import Figure
 
@@ -274,9 +274,9 @@ def test_a_failing_write_of_a_table_json_or_figure_leaves_no_temporary_file(tmp_
     fig = Figure()
     fig.subplots().plot([0, 1], [1, 0])
     with pytest.raises(IsADirectoryError):
-        sweep_cmd._save(fig, tmp_path / "a.pareto.png")
+        study_plots.save_figure(fig, tmp_path / "a.pareto.png")
     with pytest.raises(ValueError, match="Format 'xyz' is not supported"):
-        sweep_cmd._save(fig, tmp_path / "a.pareto.xyz")  # the writer itself fails half way
+        study_plots.save_figure(fig, tmp_path / "a.pareto.xyz")  # the writer itself fails half way
     names = sorted(p.name for p in tmp_path.iterdir())
     assert names == ["a.pareto.json", "a.pareto.png", "a.results.csv", "a.results.parquet"]
     assert all(not any(p.iterdir()) for p in tmp_path.iterdir())
