@@ -223,6 +223,35 @@ def test_bad_campaign_dir_is_one_line_exit_2_and_a_corrupt_bag_is_one_failed_run
     assert not [p.name for p in copy.iterdir() if p.name.startswith(".report")]
 
 
+def test_a_bump_whose_every_run_failed_gives_a_report_that_says_so(
+    campaign: tuple[Path, dict[str, str]], tmp_path: Path
+) -> None:
+    """A bump too high for the actuator: each of its runs is refused. The report of the runs that
+    completed is written, and its bump table says that none over the bump did (it had raised an
+    IndexError on the empty table)."""
+    out, env = campaign
+    copy = tmp_path / "bump_refused"
+    shutil.copytree(out, copy, ignore=shutil.ignore_patterns("report"))
+    index = json.loads((copy / "campaign.json").read_text(encoding="utf-8"))
+    index["roads"]["bump"] = {"type": "bump", "height": 5.0, "length": 0.3, "lead_in": 2.0, "duration": 5.0}
+    index["has_bump"] = True
+    refused = next(e for e in index["runs"].values() if e["status"] != "completed")
+    for s in ("passive", "integer_isd"):
+        rid = f"{s}_bump_v15_r0"
+        index["runs"][rid] = {**refused, "suspension": s, "road": "bump", "road_type": "bump", "speed": 15.0}
+        index["runs"][rid]["reason"] = "unsafe actuator profile refused: stroke -0.112748 m exceeds the limit of ±0.1 m"
+    (copy / "campaign.json").write_text(json.dumps(index), encoding="utf-8")
+    proc = _fosusp(env, "report", str(copy), timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    results = json.loads((copy / "report" / "results.json").read_text(encoding="utf-8"))
+    assert results["bump"] == [] and len(results["runs"]) == 4
+    failed = {r["run_id"] for r in _rows(copy / "report" / "tables" / "failed.csv")}
+    assert {"passive_bump_v15_r0", "integer_isd_bump_v15_r0"} <= failed
+    assert not (copy / "report" / "tables" / "bump.csv").exists()
+    page = (copy / "report" / "report.md").read_text(encoding="utf-8")
+    assert "Bump: no run over the bump completed (the failed runs below say why)" in page
+
+
 def _chromium(profile: Path, *args: str) -> subprocess.CompletedProcess[str]:
     cmd = [
         "chromium",

@@ -28,7 +28,8 @@ with a note saying why.
 - ``tables/indices.csv`` (Table-8 style: mean and std over repetitions beside models (a) and
   (b) and the change against the reference [%] per suspension and speed), ``tables/runs.csv``
   (every run's indices and models), ``tables/model_gap.csv`` (the split of the gap),
-  ``tables/bump.csv`` (bump campaigns), ``tables/failed.csv`` (:mod:`fosusp_bringup.campaign_tables`);
+  ``tables/bump.csv`` (bump campaigns with a completed bump run), ``tables/failed.csv``
+  (:mod:`fosusp_bringup.campaign_tables`);
 - ``results.json``: the same numbers as plain data, each run's every prediction with them.
 """
 

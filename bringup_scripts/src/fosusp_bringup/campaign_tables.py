@@ -306,8 +306,11 @@ def tables(res: CampaignResults) -> tuple[list[tuple[str, Table]], dict[str, str
     if res.has_bump:
         p2p_rows = summary_rows(res, kind="p2p")
         caption = f"Bump: peak-to-peak values (whole record) beside (a) and (b); change against {res.reference} [%]"
+        if not p2p_rows:  # every run over the bump failed: the table says so, the failed runs say why
+            caption = "Bump: no run over the bump completed (the failed runs below say why)"
         out.append(("bump", _summary_table(res, p2p_rows, "p2p", caption)))
-        csvs["bump.csv"] = _csv(p2p_rows, list(p2p_rows[0]))
+        if p2p_rows:
+            csvs["bump.csv"] = _csv(p2p_rows, list(p2p_rows[0]))
         data["bump"] = p2p_rows
     gaps = gap_rows(res)
     data["model_gap"] = gaps
