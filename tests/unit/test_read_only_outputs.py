@@ -92,3 +92,23 @@ def test_an_output_into_a_read_only_folder_is_refused_first(
     assert len(lines) == 1 and "Traceback" not in err, err
     assert "not writable" in lines[0] and str(read_only) in lines[0], err
     assert list(read_only.iterdir()) == [] and sorted(p.name for p in inputs.iterdir()) == before
+
+
+def test_a_folder_where_nothing_can_be_made_is_refused_in_one_line_and_before_the_bench(
+    monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """/proc passes access(W_OK) for root and takes no new file: the demo found it only after
+    every bench run. It makes its report's folder first now, before any graph comes up."""
+
+    def no_graph(*_: object) -> None:
+        raise AssertionError("a bench graph was started")
+
+    for cls in (Graph, BenchSession):
+        monkeypatch.setattr(cls, "start", no_graph)
+    capsys.readouterr()
+    rc = main(["demo", "--out", "/proc/fosusp_demo", "--duration", "4"])
+    err = capsys.readouterr().err
+    lines = err.strip().splitlines()
+    assert rc == 2 and len(lines) == 1 and "Traceback" not in err, (rc, err)
+    assert lines[0].startswith("fosusp demo: ") and "/proc" in lines[0], err
+    assert not Path("/proc/fosusp_demo").exists()

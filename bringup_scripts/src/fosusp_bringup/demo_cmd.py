@@ -24,7 +24,7 @@ from fosusp_bringup import project_root
 from fosusp_bringup.demo import DemoResults, compute_demo, demo_steps
 from fosusp_bringup.demo_bench import BENCH_DURATION_S, BUMP_BAND_LIMIT_HZ, bench_steps, compute_bench
 from fosusp_bringup.evaluate import Scenario
-from fosusp_bringup.fileio import OutputError, atomic_directory, check_output_directory
+from fosusp_bringup.fileio import OutputError, atomic_directory
 from fosusp_bringup.graph_error import GraphError
 from fosusp_bringup.report import REPORT_STEPS, write_report
 
@@ -81,16 +81,31 @@ def register(sub: Any) -> None:
 
 def run(args: argparse.Namespace) -> int:
     out: Path = args.out if args.out is not None else default_out()
-    try:
-        check_output_directory(out)
-    except OutputError as e:
-        print(f"fosusp demo: {e}", file=sys.stderr)
-        return EXIT_BAD_INPUT
     duration = float(getattr(args, "duration", BENCH_DURATION_S))
     if not 4.0 <= duration <= 600.0:
         print(f"fosusp demo: --duration {duration:g} is not allowed: must be 4 .. 600 s", file=sys.stderr)
         return EXIT_BAD_INPUT
     t0 = time.perf_counter()
+    try:
+        # The report's folder is made first (under a temporary name): a folder where nothing can
+        # be made is found before the bench runs, not after them; on any error it is removed.
+        with atomic_directory(out) as tmp:
+            demo, files = _compute_and_write(tmp, duration, t0)
+    except GraphError as e:
+        print(f"fosusp demo: the bench graph failed: {e}", file=sys.stderr)
+        return EXIT_FAILED
+    except OutputError as e:
+        print(f"fosusp demo: {e}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except OSError as e:  # disk full or permissions while writing: the partial folder is gone
+        print(f"fosusp demo: cannot write {out}: {e.strerror or e}", file=sys.stderr)
+        return EXIT_FAILED
+    _summary(demo, out, sorted(files), time.perf_counter() - t0)
+    return 0
+
+
+def _compute_and_write(folder: Path, duration: float, t0: float) -> tuple[DemoResults, list[str]]:
+    """The bench runs, the offline numbers and the report in ``folder``, with a progress bar."""
     total = bench_steps(DEMO_STUDY) + demo_steps(DEMO_STUDY) + REPORT_STEPS
     with tqdm(total=total, desc="fosusp demo", unit="step", file=sys.stderr, leave=False) as bar:
 
@@ -98,34 +113,14 @@ def run(args: argparse.Namespace) -> int:
             bar.set_postfix_str(what, refresh=False)
             bar.update()
 
-        try:
-            bench = compute_bench(DEMO_STUDY, duration=duration, progress=step)
-            demo = compute_demo(DEMO_STUDY, progress=step)
-            demo = dataclasses.replace(demo, bench=bench)
-            t_compute = time.perf_counter() - t0
-            extra = {
-                "created": dt.datetime.now().astimezone().isoformat(timespec="seconds"),
-                "compute_time_s": round(t_compute, 3),
-            }
-            with atomic_directory(out) as tmp:
-                files = write_report(demo, tmp, extra=extra, progress=step)
-        except GraphError as e:
-            bar.close()
-            print(f"fosusp demo: the bench graph failed: {e}", file=sys.stderr)
-            return EXIT_FAILED
-        except OutputError as e:
-            bar.close()
-            print(f"fosusp demo: {e}", file=sys.stderr)
-            return EXIT_BAD_INPUT
-        except OSError as e:
-            # Disk full or permissions while writing: atomic_directory has removed the partial
-            # folder, so one line is all the user needs.
-            bar.close()
-            print(f"fosusp demo: cannot write {out}: {e.strerror or e}", file=sys.stderr)
-            return EXIT_FAILED
-    wall = time.perf_counter() - t0
-    _summary(demo, out, sorted(files), wall)
-    return 0
+        bench = compute_bench(DEMO_STUDY, duration=duration, progress=step)
+        demo = dataclasses.replace(compute_demo(DEMO_STUDY, progress=step), bench=bench)
+        extra = {
+            "created": dt.datetime.now().astimezone().isoformat(timespec="seconds"),
+            "compute_time_s": round(time.perf_counter() - t0, 3),
+        }
+        files = write_report(demo, folder, extra=extra, progress=step)
+    return demo, list(files)
 
 
 def _summary(demo: DemoResults, out: Path, files: list[str], wall: float) -> None:
