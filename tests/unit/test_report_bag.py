@@ -120,6 +120,21 @@ def test_a_run_whose_record_repeats_samples_gets_no_model_and_says_why(
     )
 
 
+def test_a_record_that_ends_before_its_run_did_gets_no_model_and_says_where_it_ends(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """A bag recovered after its writer died keeps what was written: whole, but its last second is
+    not the ramp-out and the road it holds is not the one its spec asked for (8 s)."""
+    _bag(tmp_path / "cut", ROAD, drop=tuple(range(3650, N)))
+    monkeypatch.chdir(tmp_path)
+    (run,) = load_campaign_results(Path("cut")).runs
+    assert run.samples_missing == 0 and run.model is None
+    assert run.model_note.startswith("its record ends at 3.65 s of the planned 8 s: ")
+    _bag(tmp_path / "whole", ROAD)  # the same record whole: the model is beside it
+    (whole,) = load_campaign_results(Path("whole")).runs
+    assert whole.model is not None and whole.model_note == ""
+
+
 def test_the_examples_of_what_a_record_lacks_hold() -> None:
     import doctest
 

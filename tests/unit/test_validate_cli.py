@@ -208,6 +208,13 @@ def test_a_record_with_samples_missing_is_refused_and_nothing_written(
     rc, out, err = _validate(capsys, str(head), "--json")
     assert (rc, out) == (2, "")
     assert err.startswith(f"fosusp validate: {head}: 2 samples missing in 1 gap(s) of its record (/rig/daq/samples)")
+    # A record that ends before its run did (a recovered bag) is compared on what it holds, and says so.
+    cut = record(tmp_path / "cut", 6.0, drop=tuple(range(4000, 6000)))
+    rc, out, err = _validate(capsys, str(cut), "--json")
+    assert rc == 0 and out, err
+    assert err == (
+        f"fosusp validate: warning: {cut}: its record ends at 4.00 s of the planned 6 s: its end is not the run's\n"
+    )
     # Numbered on (the cDAQ), the summary says which sample the run started at: one recorded
     # from it is whole, one that starts later lost its head.
     whole = record(tmp_path / "cdaq", 6.0, drop=(0, 1), numbers_per_run=False, first_sample=2)

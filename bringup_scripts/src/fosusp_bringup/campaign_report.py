@@ -284,7 +284,7 @@ def _completed_run(
     from fosusp_core.metrics import peak_to_peak
     from fosusp_core.records import read_run
 
-    from fosusp_bringup.record_holes import flaw, sample_stats
+    from fosusp_bringup.record_holes import cut_short, flaw, sample_stats
 
     bag = root / str(entry.get("bag", ""))
     try:
@@ -305,6 +305,9 @@ def _completed_run(
     fs = 1.0 / s.sample_period
     lost = sample_stats(data) or s.gaps
     note = flaw(lost)
+    short = "" if note else cut_short(data)
+    if short:  # e.g. a recovered bag: its end is no ramp-out, its road not the one asked
+        note = f"{short}: the model of the requested road would be held against another road"
     if note:  # the measured drive has holes or repeats: a model driven by it would be wrong, silently
         model = None
     else:

@@ -143,7 +143,7 @@ def _read(bag: Path, model: str, discard: tuple[float, float]) -> tuple[Any, dic
     """A bag's arrays: the needed channels over the window, the rate, and whether the port was measured."""
     from fosusp_core.records import read_run
 
-    from fosusp_bringup.record_holes import holes
+    from fosusp_bringup.record_holes import cut_short, holes
 
     data = read_run(bag)
     s = data.samples
@@ -151,6 +151,8 @@ def _read(bag: Path, model: str, discard: tuple[float, float]) -> tuple[Any, dic
         raise _BadInput(f"{bag}: holds no DAQ samples")
     if problem := holes(data, port=model == "network"):
         raise _BadInput(problem)
+    if short := cut_short(data):  # the estimate is made of what it holds; what it lost is said
+        print(f"fosusp identify: warning: {bag}: {short}: its end is not the run's", file=sys.stderr)
     missing = [c for c in _CHANNELS if c not in s.channels]
     if missing:
         raise _BadInput(f"{bag}: has no {', '.join(missing)} channel (needed for the strut's force and velocity)")

@@ -7,6 +7,10 @@ show it. A record whose sequence repeats or goes back (a block published twice, 
 publisher, blocks merged out of order) is as wrong: the model would be driven through the same
 stretch of road twice. ``fosusp validate`` and ``fosusp identify`` refuse such a record with the line
 :func:`holes` gives (``fosusp report`` keeps the run and gives it no model).
+
+A record may also end before its run did (a bag recovered after its writer died keeps what was
+written before): :func:`cut_short` says so, against the road its run spec planned. What it holds
+is whole, but its last seconds are not the ramp-out, and the road it played is not the one asked.
 """
 
 from __future__ import annotations
@@ -19,7 +23,7 @@ from fosusp_core.errors import FosuspError
 if TYPE_CHECKING:
     from fosusp_core.records import RunData, SeqStats
 
-__all__ = ["flaw", "holes", "sample_stats"]
+__all__ = ["flaw", "holes", "sample_stats", "cut_short"]
 
 
 def flaw(stats: SeqStats) -> str:
@@ -143,3 +147,41 @@ def holes(data: RunData, *, port: bool = False) -> str:
             why = f"a model driven by a record with {kind} would be wrong; record the run again"
             return f"{data.path}: {what} ({topic}): {why}"
     return ""
+
+
+def cut_short(data: RunData) -> str:
+    """``""`` if the run's DAQ record spans the road its run spec planned, else the phrase saying where it ends.
+
+    The planned road is the run spec's profile kept in the manifest (its samples at the record's
+    rate); the record's span runs from the run's first sample (:func:`sample_stats`' start,
+    else the first recorded) to its last. A record that holds more (a cDAQ numbers on before
+    and after the run) is never short.
+
+    Parameters
+    ----------
+    data : RunData
+        The run read (:func:`fosusp_core.records.read_run`).
+
+    Returns
+    -------
+    str
+        ``"its record ends at 3.65 s of the planned 8 s"``; ``""`` for a whole record, or one
+        whose bag keeps no readable run spec.
+    """
+    from fosusp_core.run_spec import run_spec_from_yaml
+
+    samples = data.samples
+    spec_yaml = data.manifest.spec_yaml if data.manifest is not None else ""
+    if samples is None or not samples.seq.size or not spec_yaml:
+        return ""
+    fs = 1.0 / samples.sample_period
+    try:
+        planned = run_spec_from_yaml(spec_yaml).profile(fs).z.size
+    except FosuspError:  # no plan to hold the record against
+        return ""
+    first = int(samples.seq[0])
+    start = _run_start(data)
+    span = int(samples.seq[-1]) + 1 - (start if start is not None and start <= first else first)
+    if span >= planned:
+        return ""
+    return f"its record ends at {span / fs:.2f} s of the planned {planned / fs:g} s"

@@ -321,7 +321,7 @@ def run(args: argparse.Namespace) -> int:
     from fosusp_bringup.bag_suspension import car_from_manifest
     from fosusp_bringup.fileio import load_strut
     from fosusp_bringup.network_check import warn_if_not_passive
-    from fosusp_bringup.record_holes import holes
+    from fosusp_bringup.record_holes import cut_short, holes
 
     if args.plot is not None and _plot_folder(args.plot):
         return _fail(_plot_folder(args.plot))
@@ -333,6 +333,8 @@ def run(args: argparse.Namespace) -> int:
             return _fail(f"{args.bag}: holds no DAQ samples")
         if problem := holes(data):
             return _fail(problem)
+        if short := cut_short(data):  # what it holds compares; what it lost is said
+            print(f"fosusp validate: warning: {args.bag}: {short}: its end is not the run's", file=sys.stderr)
         spec = args.suspension
         if spec is None:
             kept = data.manifest.suspension if data.manifest is not None else {}
