@@ -85,7 +85,7 @@ def register(sub: Any) -> None:
         "tolerance",
         help="Monte Carlo over component tolerances: index spreads and dominant components",
         description="Tolerance analysis: the study's random parameters (e.g. {random: uniform, tol: "
-        "0.01} for a +-1 %% resistor) are drawn `samples` times; reports each index's distribution "
+        "0.01} for a +-1 % resistor) are drawn `samples` times; reports each index's distribution "
         "and the share of its variance each component explains (standardised regression "
         "coefficients), optionally with Sobol indices. The sample is cached like a sweep.",
     )
