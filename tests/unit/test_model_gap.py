@@ -148,5 +148,12 @@ def test_bump_run_has_exact_peak_to_peak_and_no_window_spread() -> None:
         assert np.ptp(bench[k]) == pytest.approx(pred.p2p["on_drive"][k], rel=0.01), k
     # Played through a 15 Hz band limit, the 33 Hz bump loses most of its body acceleration peak.
     assert pred.p2p["commanded"]["body_acc"] < 0.8 * pred.p2p["requested"]["body_acc"]
+    # As it is, the bump lifts the tyre off the road, in the exact model: its tyre load exceeds
+    # the static wheel load, and the prediction says so (the report warns with it).
+    lift = pred.lift_off["exact"]
+    assert lift.lifts and lift.static_load == pytest.approx(car.static_wheel_load)
+    assert lift.exceedance > 1000.0 and 0.0 < lift.time_off < 0.05  # by 1.3 kN, for 14 ms
+    assert 1.5 < lift.time < 1.6  # within the 30 ms bump after the 1.5 s lead-in, or just after it
+    assert all(v.lifts for v in pred.lift_off.values())
     with pytest.raises(ParameterError, match="drive"):
         predict_run(car, spec, drive=bench["actuator_disp"][:100], window=mask, fs=FS, ramps=(1, 1))

@@ -135,6 +135,28 @@ def test_a_record_that_ends_before_its_run_did_gets_no_model_and_says_where_it_e
     assert whole.model is not None and whole.model_note == ""
 
 
+def test_a_model_that_lifts_the_tyre_off_the_road_is_named_in_a_warning(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """The paper's bump as it is lifts the passive strut's tyre off the road in the exact model:
+    its peak-to-peak tyre load (about 3x the static wheel load) does not hold, and the report
+    says so, as simulate and the demo do."""
+    bump = "road: {type: bump, height: 0.05, length: 0.3, speed: 10.0, lead_in: 2.0, duration: 8.0}\n"
+    _bag(tmp_path / "bump", bump)
+    monkeypatch.chdir(tmp_path)
+    (run,) = load_campaign_results(Path("bump")).runs
+    assert run.model is not None and run.model.lift_off["exact"].lifts
+    assert main(["report", "bump"]) == 0
+    capsys.readouterr()
+    folder = next(tmp_path.glob("bump-report*"))
+    md = next(folder.rglob("report.md")).read_text(encoding="utf-8")
+    assert "Warning: passive, " in md and "the model on the requested road (bump): tyre lift-off 2.0" in md
+    results = json.loads(next(folder.rglob("results.json")).read_text(encoding="utf-8"))
+    (row,) = results["runs"]
+    assert row["model"]["lift_off"]["exact"]["lifts"] is True
+    assert row["model"]["lift_off"]["exact"]["static_wheel_load_N"] == pytest.approx(7232.4, abs=0.1)
+
+
 def test_the_examples_of_what_a_record_lacks_hold() -> None:
     import doctest
 

@@ -473,7 +473,23 @@ def _intro(res: CampaignResults) -> list[str]:
         "road actually played (band limit, servo tracking, ramps), the finite window (beside the spread of an "
         "RMS to expect over it) and the remainder, the strut (docs/PHYSICS.md §9.1).",
         *sorted({f"No model for {r.run_id}: {r.model_note}." for r in res.runs if r.model is None}),
+        *_lift_off_lines(res),
     ]
+
+
+def _lift_off_lines(res: CampaignResults) -> list[str]:
+    """A warning per suspension, road and speed whose models (a) or (b) lift the tyre off the road."""
+    from fosusp_bringup.campaign_tables import MODELS
+    from fosusp_bringup.evaluate import lift_off_line
+
+    lines: dict[tuple[str, str, float, str], str] = {}
+    for r in res.runs:
+        for name, lift in r.model.lift_off.items() if r.model is not None else ():
+            key = (r.suspension, r.road, r.speed, name)
+            if name in MODELS and key not in lines:  # the first repetition's; the others' are alike
+                what = f"{r.suspension}, {r.road} at {r.speed:g} m/s, the {MODELS[name]} ({r.run_id})"
+                lines[key] = f"Warning: {what}: {lift_off_line(lift, what='the run')}."
+    return list(lines.values())
 
 
 def _manifest_html(res: CampaignResults) -> str:

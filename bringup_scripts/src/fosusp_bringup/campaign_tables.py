@@ -27,6 +27,7 @@ from fosusp_core.model_gap import PREDICTIONS, GapSplit, split_gap
 from fosusp_core.quarter_car import INDICES, LABELS, UNIT_SUFFIX, UNITS
 
 from fosusp_bringup.campaign_results import CampaignResults, ReportedRun
+from fosusp_bringup.evaluate import lift_off_json
 from fosusp_bringup.report import Table
 
 __all__ = ["UNIT_SUFFIX", "MODELS", "fmt", "summary_rows", "gap_rows", "tables"]
@@ -289,6 +290,7 @@ def _model_json(r: ReportedRun) -> dict[str, Any]:
         return {"note": r.model_note}
     out: dict[str, Any] = {kind: {n: v.as_dict() for n, v in getattr(r.model, kind).items()} for kind in ("rms", "p2p")}
     out["window_expected_cov"] = r.model.window_cov.as_dict()
+    out["lift_off"] = {name: lift_off_json(lift) for name, lift in r.model.lift_off.items()}
     return out
 
 

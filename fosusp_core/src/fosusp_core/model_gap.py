@@ -60,7 +60,7 @@ import numpy as np
 from fosusp_core.errors import ParameterError
 from fosusp_core.quarter_car import INDICES, QuarterCar, frequency_response
 from fosusp_core.road import road_psd
-from fosusp_core.simulate import DEFAULT_BAND, DEFAULT_CELLS, Indices, rms_exact, time_response
+from fosusp_core.simulate import DEFAULT_BAND, DEFAULT_CELLS, Indices, LiftOff, lift_off, rms_exact, time_response
 
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike, NDArray
@@ -224,11 +224,16 @@ class RunPrediction:
     window_cov : Indices
         Expected CoV of an RMS over the window [-] (:func:`road_window_cov`); 0 for a
         deterministic road.
+    lift_off : dict of str to LiftOff
+        The predictions whose tyre would leave the road (:func:`fosusp_core.simulate.lift_off`):
+        the linear model keeps it pulling on the road, so their values after that moment do
+        not hold. Empty when none lifts (the PSD method's RMS has no time history to tell).
     """
 
     rms: dict[str, Indices]
     p2p: dict[str, Indices] = field(default_factory=dict)
     window_cov: Indices = field(default_factory=lambda: Indices(0.0, 0.0, 0.0))
+    lift_off: dict[str, LiftOff] = field(default_factory=dict)
 
 
 def _drive(name: str, x: ArrayLike, n: int) -> NDArray[np.float64]:
@@ -297,6 +302,8 @@ def predict_run(
     deterministic = spec.kind != "iso8608"
     rms: dict[str, Indices] = {}
     p2p: dict[str, Indices] = {}
+    lifts: dict[str, LiftOff] = {}
+    t = np.arange(n) / fs
     for name in PREDICTIONS[:-1]:
         if name not in drives:
             continue
@@ -304,18 +311,20 @@ def predict_run(
             car, drives[name], fs, electrical=bl.electrical, drive=bl.drive, cells=bl.cells, band=bl.band
         )
         rms[name] = Indices(**{k: float(np.sqrt(np.mean(run[k][mask] ** 2))) for k in INDICES})
+        lifts[name] = lift_off(t, run["tyre_load"], car.static_wheel_load)
         if deterministic:
             p2p[name] = Indices(**{k: float(np.ptp(run[k])) for k in INDICES})
     if deterministic:
-        exact = time_response(car, (np.arange(n) / fs, requested), method="fft")
+        exact = time_response(car, (t, requested), method="fft")
         rms["exact"] = Indices(**{k: float(np.sqrt(np.mean(exact[k][mask] ** 2))) for k in INDICES})
         p2p["exact"] = exact.ptp()
+        lifts["exact"] = lift_off(t, exact["tyre_load"], car.static_wheel_load)
         cov = Indices(0.0, 0.0, 0.0)
     else:
         road_class, speed = str(spec.road["class"]), float(spec.road["speed"])
         rms["exact"] = rms_exact(car, road_class, speed)
         cov = road_window_cov(car, road_class, speed, int(mask.sum()), fs)
-    return RunPrediction(rms, p2p, cov)
+    return RunPrediction(rms, p2p, cov, {k: v for k, v in lifts.items() if v.lifts})
 
 
 # ---------------------------------------------------------------------------- the split
