@@ -641,7 +641,7 @@ def test_publish_bad_input_is_one_line_and_exit_2(
         assert err.startswith("fosusp replay: ") and message in err, (args, err)
     for args in (("--rate", "2"), ("--loop",), ("--topics", R.DAQ_TOPIC), ("--quiet",), ("--timing", "wall")):
         rc, out, err = call(capsys, "replay", good, *args)
-        assert rc == 2 and out == "" and err.count("\n") == 1 and "only go with --publish" in err, (args, err)
+        assert rc == 2 and out == "" and err.count("\n") == 1 and "only goes with --publish" in err, (args, err)
 
 
 def test_publish_qos_is_the_bench_profile_or_the_recorded_one() -> None:

@@ -161,6 +161,11 @@ def test_a_record_with_samples_missing_is_refused_and_nothing_written(
         ("alpha=2.5", "--fix alpha = 2.5 is not allowed: must be 0.02 .. 1.98"),
         ("b=-1", "--fix b = -1.0 is not allowed: must be >= 0 kg"),
         (
+            "R1,NOPE",
+            "--fix = 'NOPE' is not allowed: must be one of this model's parameters "
+            "(k, c, b, Ca, R3, R1, R2, Lb, alpha, beta)",
+        ),
+        (
             "k,c,b,R1,R2,R3,Ca,Lb,alpha,beta",
             "--fix = 'k,c,b,R1,R2,R3,Ca,Lb,alpha,beta' is not allowed: must be a set that leaves at least one of "
             "this model's parameters free (k, c, b, Ca, R3, R1, R2, Lb, alpha, beta): "

@@ -210,6 +210,11 @@ def identify_bags(args: argparse.Namespace, progress: Any = None) -> tuple[Ident
     mechanics = args.model == "strut"
     model = strut_model(form, car, topology=topology, mechanics=mechanics)
     fix = dict(args.fix) if args.fix is not None else ({"c": math.nan} if form == "coefficients" and mechanics else {})
+    unknown = [n for n in fix if n not in model.names]
+    if unknown:  # blamed on the option that named it, with what the fitted form has
+        raise _BadInput(
+            f"--fix = {unknown[0]!r} is not allowed: must be one of this model's parameters ({', '.join(model.names)})"
+        )
     built = all(has_port for *_, has_port in loaded)
     say(f"fitting {form} form ({len(model.names) - len(fix)} parameters) to {len(loaded)} record(s) at {fs:g} Hz")
     if mechanics:

@@ -205,7 +205,8 @@ def run(args: argparse.Namespace) -> int:
         return run_publish(args)
     given = [f"--{k}" for k in _PUBLISH_ONLY if getattr(args, k) not in (None, False)]
     if given:
-        return _bad(f"{', '.join(given)} only go with --publish (offline analysis publishes nothing)")
+        verb = "goes" if len(given) == 1 else "go"
+        return _bad(f"{', '.join(given)} only {verb} with --publish (offline analysis publishes nothing)")
     from fosusp_core.records import read_run
 
     try:

@@ -75,8 +75,11 @@ BUMP_LENGTH_RANGE = (0.01, 100.0)
 
 def parse_speeds(text: str) -> tuple[float, ...]:
     """``"10,20,30"`` -> ``(10.0, 20.0, 30.0)`` [m/s]; argparse type, so errors are usage errors."""
+    items = text.split(",")
+    if any(not p.strip() for p in items):  # "10,,20": a speed left out, not to be guessed
+        raise argparse.ArgumentTypeError(f"{text!r} has an empty item: give speeds in m/s separated by single commas")
     try:
-        speeds = tuple(float(p) for p in text.split(",") if p.strip())
+        speeds = tuple(float(p) for p in items)
     except ValueError as err:
         raise argparse.ArgumentTypeError(f"{text!r} is not a comma-separated list of speeds in m/s") from err
     lo, hi = SPEED_RANGE
