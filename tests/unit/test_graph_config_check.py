@@ -13,6 +13,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
+from fosusp_bringup import project_root
 from fosusp_bringup.cli import main
 from fosusp_bringup.fileio import ConfigError
 from fosusp_bringup.graph import Graph
@@ -90,6 +91,21 @@ def test_a_shared_top_level_value_is_named_where_it_is_written(tmp_path: Path) -
         load_config(path)
     # The first node that takes it answers (sim_rig); the line is the top-level key's.
     assert str(err.value).startswith(f"{path}:4: oustaloup.band_high = 1e+300 is not allowed: must be 1 .. 1e+07 rad/s")
+
+
+def test_a_suspension_file_that_is_not_there_is_refused_with_its_line(tmp_path: Path) -> None:
+    """The rig would refuse it at its configure, after the graph came up, naming only the path."""
+    path = tmp_path / "bench.yaml"
+    path.write_text("mode: lockstep\nrate_hz: 1000.0\nsuspension: nosuch.yaml\n", encoding="utf-8")
+    with pytest.raises(ConfigError) as err:
+        load_config(path)
+    root = project_root()
+    assert str(err.value) == (
+        f"{path}:3: suspension = 'nosuch.yaml': no such file {root / 'nosuch.yaml'} "
+        f"(a relative path is read from the repository folder, {root})"
+    )
+    path.write_text(f"suspension: {root / 'config' / 'suspensions' / 'passive.yaml'}\n", encoding="utf-8")
+    assert load_config(path).suspension.endswith("passive.yaml")
 
 
 def test_the_shipped_settings_pass() -> None:

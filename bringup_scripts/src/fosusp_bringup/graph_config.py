@@ -261,6 +261,16 @@ def _validated(data: Any, source: str) -> dict[str, Any]:
     return out
 
 
+def _missing_suspension(config: GraphConfig) -> Path | None:
+    """The suspension file the rig would read, if it does not exist (``None`` for a preset or a file)."""
+    spec = config.suspension
+    if spec.startswith("preset:"):  # a preset's name is the rig's to check
+        return None
+    path = Path(spec)
+    full = path if path.is_absolute() else project_root() / path
+    return None if full.is_file() else full
+
+
 def load_config(path: str | os.PathLike[str] | None = None) -> GraphConfig:
     """Read a bench configuration YAML (default ``config/bench_sim.yaml``).
 
@@ -279,6 +289,13 @@ def load_config(path: str | os.PathLike[str] | None = None) -> GraphConfig:
         raise ConfigError(f"{p}: empty file, expected bench settings")
     config = GraphConfig(_validated(data, str(p)), str(p))
     locate = in_config(doc)
+    missing = _missing_suspension(config)
+    if missing:  # the rig would refuse it at its configure, after the graph came up
+        where = locate("sim_rig", "suspension", False)[0]
+        raise ConfigError(
+            f"{where}: suspension = {config.suspension!r}: no such file {missing} "
+            f"(a relative path is read from the repository folder, {project_root()})"
+        )
     for name, _ in NODES:
         problem = parameters_problem(name, config.node_parameters(name, config.run_dir()), locate)
         if problem:
