@@ -434,7 +434,7 @@ CASES: list[tuple[str, int, str]] = [
     ("up --sim --run missing.yaml", 2, "missing.yaml: cannot read: no such file"),
     ("up --sim --run bin.dat", 2, "bin.dat:1: not UTF-8"),
     ("up --sim --run run_dup.yaml", 2, "run_dup.yaml:2: duplicate key 'road'"),
-    ("up --sim --run run_speed.yaml", 2, "run_speed.yaml"),
+    ("up --sim --run run_speed.yaml", 2, "run_speed.yaml:1: road.speed = 1e+300 is not allowed: must be a finite"),
     ("up --sim --run run_unknown.yaml", 2, "unknown key 'colour' in run spec"),
     ("up --sim --run-dir file.txt/x", 2, "--run-dir file.txt/x: file.txt is a file"),
     ("up --sim --run run_ok.yaml --run-id ../evil", 2, "--run-id: run id '../evil' must be a plain name"),

@@ -27,6 +27,7 @@ __all__ = [
     "load_suspension",
     "load_strut",
     "read_yaml",
+    "parameter_message",
     "atomic_write_text",
     "atomic_directory",
     "check_output_directory",
@@ -90,7 +91,7 @@ def load_suspension(path: str | os.PathLike[str]) -> QuarterCar:
         key_path = [] if e.where == "suspension" else e.where.split(".")
         raise ConfigError(_one_line(f"{doc.where([*key_path, e.key], key=True)}: {e}")) from e
     except ParameterError as e:
-        raise ConfigError(_parameter_message(data, doc, e)) from e
+        raise ConfigError(parameter_message(data, doc, e)) from e
     except (FosuspError, TypeError, ValueError) as e:
         raise ConfigError(f"{p}: invalid suspension: {_one_line(str(e))}") from e
 
@@ -122,9 +123,13 @@ def load_strut(spec: str, *, base: str | os.PathLike[str] | None = None) -> Quar
     return load_suspension(path if base is None or path.is_absolute() else Path(base) / path)
 
 
-def _parameter_message(data: Mapping[str, Any], doc: YamlDocument, e: ParameterError) -> str:
-    # The core names a parameter by its physical meaning ("Ca order"); the user needs the key
-    # they typed. When the bad value occurs exactly once in the file, that occurrence is it.
+def parameter_message(data: Mapping[str, Any], doc: YamlDocument, e: ParameterError) -> str:
+    """``FILE:LINE: problem``: the core's :class:`ParameterError` on ``data``, at the key in the file.
+
+    The core names a parameter by its dotted key (``road.speed``) or its physical meaning
+    (``Ca order``); the user needs the line they typed. When the bad value occurs exactly once
+    in the file, that occurrence is it; else the file alone is named.
+    """
     dotted = e.name.split(" ", 1)[0]
     key_path = dotted.split(".") if _has_path(data, dotted.split(".")) else None
     if key_path is None and e.value is not None:

@@ -22,14 +22,14 @@ from pathlib import Path
 from typing import Any
 
 from fosusp_core.contract import SUSPENSION, StopCause, run_id_problem
-from fosusp_core.errors import FosuspError
+from fosusp_core.errors import FosuspError, ParameterError
 from fosusp_core.metrics import rms
 from fosusp_core.quarter_car import INDICES, UNITS
 from fosusp_core.run_spec import run_spec_from_dict, run_spec_from_yaml
 from fosusp_core.yaml_files import dump_yaml
 
 from fosusp_bringup import project_root
-from fosusp_bringup.fileio import ConfigError, OutputError, check_creatable, read_yaml
+from fosusp_bringup.fileio import ConfigError, OutputError, check_creatable, parameter_message, read_yaml
 from fosusp_bringup.graph import Graph
 from fosusp_bringup.graph_config import GraphConfig, load_config
 from fosusp_bringup.graph_error import GraphError
@@ -113,9 +113,11 @@ def _spec_text(path: Path) -> str:
         One line ``FILE:LINE: problem`` if the file cannot be read, is not YAML (a duplicate
         key, a value YAML 1.1 reads otherwise, ...) or holds no mapping.
     """
-    data, _ = read_yaml(path, mapping_of="run settings with a 'road' key")
+    data, doc = read_yaml(path, mapping_of="run settings with a 'road' key")
     try:  # refused here, before a node starts, rather than by the actuator once the graph is up
         run_spec_from_dict(data)
+    except ParameterError as e:
+        raise ConfigError(parameter_message(data, doc, e)) from e
     except FosuspError as e:
         raise ConfigError(f"{path}: {e}") from e
     road = data.get("road")
