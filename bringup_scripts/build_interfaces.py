@@ -52,8 +52,17 @@ def main() -> int:
     env["PYTHONPATH"] = sysconfig.get_paths()["purelib"]
     with tempfile.TemporaryDirectory(prefix="fosusp-interfaces-") as build:
         steps = [
-            ["cmake", "-S", str(src), "-B", build, f"-DCMAKE_INSTALL_PREFIX={prefix}",
-             f"-DPython3_EXECUTABLE={sys.executable}", "-DBUILD_TESTING=OFF", "-DCMAKE_BUILD_TYPE=Release"],
+            [
+                "cmake",
+                "-S",
+                str(src),
+                "-B",
+                build,
+                f"-DCMAKE_INSTALL_PREFIX={prefix}",
+                f"-DPython3_EXECUTABLE={sys.executable}",
+                "-DBUILD_TESTING=OFF",
+                "-DCMAKE_BUILD_TYPE=Release",
+            ],
             ["cmake", "--build", build, "-j", str(os.cpu_count() or 2)],
             ["cmake", "--install", build],
         ]

@@ -212,3 +212,12 @@ def test_a_port_record_with_blocks_missing_is_refused_for_the_network_model(
         "a model driven by a record with holes would be wrong; record the run again\n"
     )
     assert not report.exists()
+
+
+def test_help_is_plain_text(capsys: pytest.CaptureFixture[str]) -> None:
+    with pytest.raises(SystemExit) as info:
+        main(["identify", "--help"])
+    text = capsys.readouterr().out
+    assert info.value.code == 0 and "``" not in text
+    for words in ("Z(jw) = F / v [N s/m]", "--fix", "Exit codes: 0 identified", "Lb [H s^(beta-1)]"):
+        assert words in text, words

@@ -74,12 +74,14 @@ def register(sub: Any) -> None:
     actions = p.add_subparsers(dest="bag_action", metavar="ACTION")
     actions.required = True
 
-    i = actions.add_parser("info", help="topics, counts, rates, sequence gaps, duration and run manifest")
+    what = "topics, counts, rates, sequence gaps, duration and run manifest"
+    i = actions.add_parser("info", help=what, description=f"A recorded run's {what}.")
     i.add_argument("bag", type=Path, metavar="BAG", help="bag folder (or its .mcap file)")
     i.add_argument("--json", action="store_true", help="print JSON instead of the table")
     i.set_defaults(func=run_info)
 
-    r = actions.add_parser("recover", help="rebuild a crashed or damaged bag; report what was lost")
+    what = "rebuild a crashed or damaged bag; report what was lost"
+    r = actions.add_parser("recover", help=what, description=what[0].upper() + what[1:] + ".")
     r.add_argument("bag", type=Path, metavar="BAG", help="crashed bag folder (or its .mcap file)")
     r.add_argument(
         "--out", type=Path, metavar="DIR", help="write the recovered bag here (new folder) and keep BAG as is"
@@ -87,7 +89,8 @@ def register(sub: Any) -> None:
     r.add_argument("--json", action="store_true", help="print the recovery report as JSON")
     r.set_defaults(func=run_recover)
 
-    e = actions.add_parser("export", help="decoded channels to CSV or Parquet, one file per topic")
+    what = "decoded channels to CSV or Parquet, one file per topic, each column with its unit"
+    e = actions.add_parser("export", help=what, description=f"Export a recorded run's {what}.")
     e.add_argument("bag", type=Path, metavar="BAG", help="bag folder (or its .mcap file)")
     e.add_argument("--out", type=Path, required=True, metavar="DIR", help="output folder (must not exist, or be empty)")
     e.add_argument("--format", choices=("csv", "parquet"), default="csv", help="file format (default: csv)")

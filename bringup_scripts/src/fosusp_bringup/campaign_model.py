@@ -121,8 +121,6 @@ def bench_settings(index: Mapping[str, Any]) -> BenchSettings:
     return BenchSettings((ramp[0], ramp[1]), loop)
 
 
-
-
 def _commands(data: RunData) -> NDArray[np.float64] | None:
     """The commands the actuator was sent, one per DAQ sample (matched by sequence number), if recorded."""
     from fosusp_core.actuation import PHASE_DONE

@@ -16,12 +16,12 @@ interval holds) and its design value; a parameter whose interval is wider than i
 that the fit left on a bound of its range (no interval), is named as not determined by the
 records (hold it with ``--fix``). A record with samples missing (sequence gaps, e.g. a bag
 recovered from a damaged chunk) or repeated (its sequence goes back) is refused: a fit across
-its holes would be wrong. On a
-terminal a progress line shows what it is doing. ``--report DIR`` writes ``results.json`` and
-``bode.png`` (measured, fitted and design). Exit codes: 0 identified, 2 bad input (a bag
-without the needed channels, with samples missing or repeated, too short, a bad option; a ``--fix`` value
-outside its parameter's range, or every parameter held), 1 the fit did not converge; nothing
-is written then.
+its holes would be wrong; one that ends before its run did is fitted on what it holds, with a
+warning. On a terminal a progress line shows what it is doing. ``--report DIR`` writes
+``results.json`` and ``bode.png`` (measured, fitted and design). Exit codes: 0 identified,
+2 bad input (a bag without the needed channels, with samples missing or repeated, too short,
+a bad option; a ``--fix`` value outside its parameter's range, or every parameter held), 1 the
+fit did not converge; nothing is written then.
 """
 
 from __future__ import annotations
@@ -90,7 +90,7 @@ def register(sub: Any) -> None:
     p = sub.add_parser(
         "identify",
         help="estimate the strut (k, c, b and its network) from recorded runs",
-        description=__doc__,
+        description=(__doc__ or "").replace("``", ""),  # plain text: the literals without their markup
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     p.add_argument("bags", type=Path, nargs="+", metavar="BAG", help="bag folders of recorded runs (one strut)")

@@ -90,7 +90,7 @@ def register(sub: Any) -> None:
         "coefficients), optionally with Sobol indices. The sample is cached like a sweep.",
     )
     _common(t)
-    t.add_argument("--samples", type=int, help="number of draws (overrides the study's `samples`)")
+    t.add_argument("--samples", type=int, metavar="N", help="number of draws (overrides the study's `samples`)")
     t.add_argument("--sobol", type=int, metavar="N", help="also Sobol indices from N (d + 2) evaluations, N = 2^k")
     t.set_defaults(func=run_tolerance)
 
@@ -100,12 +100,12 @@ def _common(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--executor", choices=EXECUTORS, help="where points run (default: process pool; dask with --scheduler)"
     )
-    p.add_argument("--workers", type=int, help="process pool size (default: every core)")
+    p.add_argument("--workers", type=int, metavar="N", help="process pool size (default: every core)")
     p.add_argument("--scheduler", metavar="ADDRESS", help="Dask scheduler, e.g. tcp://10.0.0.5:8786")
     p.add_argument("--dask-local", type=int, metavar="N", help="start a Dask LocalCluster of N workers on loopback")
-    p.add_argument("--out", type=Path, help="output directory (default: the study file's directory)")
+    p.add_argument("--out", type=Path, metavar="DIR", help="output directory (default: the study file's directory)")
     p.add_argument("--format", choices=("parquet", "csv"), default="parquet", help="table format (default parquet)")
-    p.add_argument("--chunk-size", type=int, help="points per task (default: from points and workers)")
+    p.add_argument("--chunk-size", type=int, metavar="N", help="points per task (default: from points and workers)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 

@@ -104,8 +104,8 @@ def _add_common(p: argparse.ArgumentParser) -> None:
         metavar="M",
         help=f"cells / order of the approximation, 1 .. {MAX_CELLS} (default: 2, the paper's)",
     )
-    g.add_argument("--b", default="10", metavar="B", help="refined Oustaloup weight b (default: 10)")
-    g.add_argument("--d", default="9", metavar="D", help="refined Oustaloup weight d (default: 9)")
+    g.add_argument("--b", default="10", metavar="B", help="refined Oustaloup weight b, > 0 (default: 10)")
+    g.add_argument("--d", default="9", metavar="D", help="refined Oustaloup weight d, > 0 (default: 9)")
     o = p.add_argument_group("realisation and outputs")
     o.add_argument("--prefer", metavar="NAME", help="realisation to use, e.g. 'Cauer I' (default: the first listed)")
     o.add_argument(

@@ -97,7 +97,9 @@ def register(sub: Any) -> None:
         help="graph settings (default config/bench_sim.yaml; with --hw its sim_rig section is unused "
         "and the actuator's limits come from the bench file)",
     )
-    p.add_argument("--executor", choices=("events", "single_threaded"), help="rclpy executor of every node")
+    p.add_argument(
+        "--executor", choices=("events", "single_threaded"), help="rclpy executor of every node (default: the config's)"
+    )
     p.add_argument("--run", type=Path, metavar="SPEC", help="run spec YAML to play; exit when it ends")
     p.add_argument("--run-id", metavar="ID", help="name of the run's folder (default: run-<time>)")
     p.add_argument("--run-dir", type=Path, metavar="DIR", help="where runs are written (default: the config's)")

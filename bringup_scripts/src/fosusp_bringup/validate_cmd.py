@@ -111,7 +111,7 @@ def register(sub: Any) -> None:
         type=float,
         default=COHERENCE_MIN,
         metavar="C",
-        help=f"least measured coherence of an H1 bin compared (default {COHERENCE_MIN})",
+        help=f"least measured coherence of an H1 bin compared, 0 .. 1 (default {COHERENCE_MIN})",
     )
     p.add_argument(
         "--plot",
