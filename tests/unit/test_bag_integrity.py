@@ -104,8 +104,9 @@ def test_a_flipped_bit_in_the_data_is_detected(intact: tuple[Path, dict[str, np.
         damaged = bytearray(raw)
         damaged[(start + end) // 2] ^= 1 << bit
         mcap.write_bytes(bytes(damaged))
-        with pytest.raises(BagError, match=r"chunk 4 of \d+ \(byte \d+, log time .* \.\. .*\) is damaged"):
+        with pytest.raises(BagError, match=r"chunk 4 of \d+ \(byte \d+, log time .* \.\. .*\) is damaged") as err:
             R.read_run(bag)
+        assert str(err.value).endswith(f"; `fosusp bag recover {bag}` keeps the whole chunks")  # what to do
 
 
 # ---------------------------------------------------------------------------- recover counts the true loss

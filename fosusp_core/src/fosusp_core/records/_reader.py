@@ -465,11 +465,16 @@ def _read_mcap_fast(
             where = ChunkPlace(path, k, len(indexes), ci.chunk_start_offset, ci.message_start_time, ci.message_end_time)
             f.seek(ci.chunk_start_offset)
             raw = f.read(ci.chunk_length + ci.message_index_length)
+            mend = f"; `fosusp bag recover {path.parent}` keeps the whole chunks"
             if len(raw) != ci.chunk_length + ci.message_index_length or raw[0] != _CHUNK:
-                raise BagError(where.damaged("truncated or not a chunk record"))
-            data = chunk_data(raw, where)
+                raise BagError(where.damaged("truncated or not a chunk record") + mend)
+            try:
+                data = chunk_data(raw, where)
+            except BagError as err:
+                raise BagError(f"{err}{mend}") from err
             if len(data) != ci.uncompressed_size:
-                raise BagError(where.damaged(f"{len(data)} bytes uncompressed, the index says {ci.uncompressed_size}"))
+                why = f"{len(data)} bytes uncompressed, the index says {ci.uncompressed_size}"
+                raise BagError(where.damaged(why) + mend)
             buf = np.frombuffer(data, dtype=np.uint8)
             index = _message_index(raw, ci.message_index_offsets, ci.chunk_start_offset, ids, path) if indexed else {}
             if not indexed:  # a writer that wrote no message index: walk the chunk's records
