@@ -151,10 +151,30 @@ def test_a_model_that_lifts_the_tyre_off_the_road_is_named_in_a_warning(
     folder = next(tmp_path.glob("bump-report*"))
     md = next(folder.rglob("report.md")).read_text(encoding="utf-8")
     assert "Warning: passive, " in md and "the model on the requested road (bump): tyre lift-off 2.0" in md
+    # One bag is one run: its report says so, gives the road's settings with units, no spread of one run.
+    assert md.startswith("# Run report: ") and "height 0.05 m, length 0.3 m, speed 10 m/s" in md
+    rows = [ln for ln in md.split("## Run manifests")[0].splitlines() if ln.startswith("| bump |")]
+    assert rows and not any(" ± " in ln for ln in rows)
     results = json.loads(next(folder.rglob("results.json")).read_text(encoding="utf-8"))
     (row,) = results["runs"]
     assert row["model"]["lift_off"]["exact"]["lifts"] is True
     assert row["model"]["lift_off"]["exact"]["static_wheel_load_N"] == pytest.approx(7232.4, abs=0.1)
+
+
+def test_the_bag_of_a_refused_run_is_reported_with_why_it_holds_no_samples(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """A refused run moved nothing and sampled nothing: its bag says why, and so does the report."""
+    manifest = R.RunManifest(run_id="refused", started_ns=T0, speed=15.0, spec_yaml=ROAD)
+    w = R.BagWriter(tmp_path / "refused", manifest, topics=R.RIG_TOPICS, interfaces=R.load_interfaces())
+    w.close("aborted", ended_ns=T0, reason="unsafe actuator profile refused: velocity +1.3 m/s exceeds ±1.2 m/s")
+    monkeypatch.chdir(tmp_path)
+    assert main(["report", "refused"]) == 2
+    err = capsys.readouterr().err
+    assert err.strip().splitlines() == [
+        f"fosusp report: {tmp_path / 'refused'}: run refused was aborted: unsafe actuator profile refused: "
+        "velocity +1.3 m/s exceeds ±1.2 m/s; its bag holds no DAQ samples"
+    ]
 
 
 def test_the_examples_of_what_a_record_lacks_hold() -> None:

@@ -178,7 +178,8 @@ def _summary_table(res: CampaignResults, rows: list[dict[str, Any]], kind: str, 
         cells = [row["road"], f"{row['speed_m_s']:g}", row["suspension"], str(row["n"])]
         for k in INDICES:
             u = UNIT_SUFFIX[k]
-            cells.append(f"{fmt(row[f'{k}_{kind}_mean_{u}'])} ± {fmt(row[f'{k}_{kind}_std_{u}'])}")
+            mean, std = fmt(row[f"{k}_{kind}_mean_{u}"]), fmt(row[f"{k}_{kind}_std_{u}"])
+            cells.append(mean if row["n"] == 1 else f"{mean} ± {std}")  # one run has no spread to give
             for m in MODELS:
                 cells.append(_model_cell(row[f"{k}_{kind}_model_{m}_{u}"], row[f"{k}_vs_model_{m}_pct"]))
             cells.append("(ref)" if row["suspension"] == res.reference else _pct(row[f"{k}_change_pct"]))
