@@ -22,14 +22,14 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from fosusp_core.atomic_files import atomic_write_text
-from fosusp_core.errors import FosuspError, YamlError
+from fosusp_core.errors import FosuspError, ParameterError, YamlError
 from fosusp_core.executors import EXECUTORS, Executor, make_executor
 from fosusp_core.result_stores import store_for
 from fosusp_core.study import FLAG_UNIT, Study
 from fosusp_core.study_parse import load_study
 from fosusp_core.sweep import run_study
 
-from fosusp_bringup.fileio import OutputError, check_creatable
+from fosusp_bringup.fileio import ConfigError, OutputError, check_creatable, parameter_message, read_yaml
 from fosusp_bringup.network_check import warn_study
 from fosusp_bringup.study_plots import plot_pareto, plot_sweep, plot_tolerance
 
@@ -120,12 +120,25 @@ def _load(cmd: str, args: argparse.Namespace, purpose: str) -> Study | None:
     except YamlError as err:  # names its file (the study's or its base suspension's) and line
         _say(cmd, str(err))
         return None
+    except ParameterError as err:  # at the line of the study file that holds the value
+        _say(cmd, _located(Path(args.study), err))
+        return None
     except FosuspError as err:
         _say(cmd, f"{args.study}: {err}")
         return None
     # Before anything runs: an optimiser's box has ends, not points.
     warn_study(cmd, study, points=purpose != "optimize")
     return study
+
+
+def _located(path: Path, err: ParameterError) -> str:
+    """``FILE:LINE: problem`` for a value of the study file (:func:`parameter_message`); ``FILE: problem``
+    if the file does not hold it (a value of its base suspension, a ``--samples``)."""
+    try:
+        data, doc = read_yaml(path)
+    except ConfigError:
+        return f"{path}: {err}"
+    return parameter_message(data, doc, err) if isinstance(data, dict) else f"{path}: {err}"
 
 
 def _executor(cmd: str, args: argparse.Namespace) -> Executor | None:
