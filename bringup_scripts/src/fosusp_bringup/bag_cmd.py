@@ -38,7 +38,8 @@ EXIT_BAD_INPUT = 2
 _EPOCH_NS = "ns since the Unix epoch"
 
 _EPILOG = """\
-info      topics with type, message count, mean rate, sequence gaps (from the seq fields: a
+info      topics with type, message count, mean log rate (receive times: a lockstep run's is
+          above its bench rate, the samples' line gives that), sequence gaps (from the seq fields: a
           DaqSamples block of N must be followed by seq + N, other messages by seq + 1), the
           duration, the run manifest and the chunking; --json for the same as JSON
 recover   rebuilds a bag whose writer was killed (no metadata.yaml, no MCAP summary), or
@@ -232,7 +233,8 @@ def format_info(data: RunData) -> str:
         f"messages  {data.message_count}",
         "",
     ]
-    rows = [["topic", "type", "messages", "rate [Hz]", "seq gaps", "missing", "backwards"]]
+    # The rate of the log (receive) times: a lockstep run records faster than bench time.
+    rows = [["topic", "type", "messages", "log rate [Hz]", "seq gaps", "missing", "backwards"]]
     for t in j["topics"]:
         rows.append(
             [
