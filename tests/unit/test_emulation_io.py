@@ -119,10 +119,10 @@ def test_the_drive_bandwidth_is_read_and_checked() -> None:
     assert bench_from_mapping(d).drive_bandwidth == 750.0
     del d["drive"]
     assert bench_from_mapping(d).drive_bandwidth == 2000.0
-    for value in (0.0, -10.0, 2e6, "fast", True):
+    for value, written in ((0.0, "0.0"), (-10.0, "-10.0"), (2e6, "2000000.0"), ("fast", "'fast'"), (True, "true")):
         d["drive"] = {"bandwidth": value}
         msg = _refused(d)
-        assert f"drive.bandwidth = {value!r} is not allowed" in msg and "Hz" in msg
+        assert f"drive.bandwidth = {written} is not allowed" in msg and "Hz" in msg
     d["drive"] = {"bandwidth": 1000.0, "poles": 2}
     msg = _refused(d, UnknownKeyError)
     assert "'poles'" in msg and "bench.yaml: drive" in msg and "bandwidth" in msg
@@ -240,7 +240,7 @@ def test_emulation_keys_are_checked_at_every_level() -> None:
     assert "intercept, slope" in _refused(d, UnknownKeyError)
     d = shipped(*EMULATION)
     del d["emulation"]["late_limit"]
-    assert "emulation.late_limit = None is not allowed: must be given (this key is required)" in _refused(d)
+    assert "emulation.late_limit = null is not allowed: must be given (this key is required)" in _refused(d)
 
 
 # ---------------------------------------------------------------------------- the loop's logic

@@ -102,7 +102,7 @@ def test_a_legal_rate_that_does_not_frame_whole_blocks_is_refused() -> None:
         (lambda d: d["modules"][1].update(product="NI 9999"), "product = 'NI 9999'", ParameterError),
         (
             lambda d: d["inputs"].pop("tyre_load"),
-            "inputs.tyre_load = None is not allowed: must be given (this key is required)",
+            "inputs.tyre_load = null is not allowed: must be given (this key is required)",
             ParameterError,
         ),
         (
@@ -138,7 +138,7 @@ def test_a_legal_rate_that_does_not_frame_whole_blocks_is_refused() -> None:
         (lambda d: d["limits"].update(acceleration=1.0), "limits.acceleration = 1.0", ParameterError),
         (lambda d: d["acquisition"].update(mode="fast"), "one of direct, resample, split", ParameterError),
         (lambda d: d.update(rate_hz="1kHz"), "rate_hz = '1kHz'", ParameterError),
-        (lambda d: d.update(block_size=True), "block_size = True", ParameterError),
+        (lambda d: d.update(block_size=True), "block_size = true", ParameterError),
         (lambda d: d["inputs"]["relative_velocity"].update(derive="tyre_load"), "working_space (only", ParameterError),
         (lambda d: d.update(ao_lead_blocks=1), "ao_lead_blocks = 1", ParameterError),
     ],
@@ -215,10 +215,10 @@ def test_a_coupling_the_module_cannot_do_is_refused(edit: Any, expect: str) -> N
 def test_missing_keys_name_what_is_required() -> None:
     d = _sample()
     del d["limits"]
-    assert "bench.yaml: limits = None is not allowed: must be given (this key is required)" == _refused(d)
+    assert "bench.yaml: limits = null is not allowed: must be given (this key is required)" == _refused(d)
     d = _sample()
     del d["inputs"]["body_acc"]["sensitivity"]
-    assert "inputs.body_acc.sensitivity = None" in _refused(d)
+    assert "inputs.body_acc.sensitivity = null" in _refused(d)
     assert "a mapping" in _refused([1, 2])  # type: ignore[arg-type]
 
 

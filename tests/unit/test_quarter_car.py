@@ -198,7 +198,7 @@ def test_from_dict_builds_every_form() -> None:
             UnknownKeyError,
             "unknown key 'R4' in inerter.network.elements",
         ),
-        ({"ms": 1, "mu": 1, "kt": 1, "k": 1}, ParameterError, "c = None"),
+        ({"ms": 1, "mu": 1, "kt": 1, "k": 1}, ParameterError, "c = null"),
         ({"preset": "passive", "ms": "heavy"}, ParameterError, "ms = 'heavy' .* a number"),
         ({"preset": "fo_isd", "inerter": {"lead": 0.01}}, ParameterError, "inerter.kt_motor"),
         # The old files' split of the product 0.0177: not one PM motor (kt = ke in SI units).

@@ -217,7 +217,7 @@ def test_tolerance_samples_on_the_command_line_complete_a_file_without_them(tmp_
     bare = tmp_path / "bare.yaml"
     bare.write_text("\n".join(ln for ln in _TOL.splitlines() if not ln.startswith("samples:")) + "\n")
     refused = _run("tolerance", bare, "--executor", "inprocess")
-    assert refused.returncode == 2 and "samples = None is not allowed" in refused.stderr
+    assert refused.returncode == 2 and "samples = null is not allowed" in refused.stderr
     r = _run("tolerance", bare, "--executor", "inprocess", "--samples", "12", "--format", "csv")
     assert r.returncode == 0, r.stderr
     assert json.loads((tmp_path / "bare.tolerance.json").read_text())["samples"] == 12

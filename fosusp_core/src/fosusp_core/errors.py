@@ -37,7 +37,16 @@ class ParameterError(FosuspError, ValueError):
         self.name = name
         self.value = value
         self.allowed = allowed
-        super().__init__(f"{name} = {value!r} is not allowed: must be {allowed}")
+        super().__init__(f"{name} = {_as_written(value)} is not allowed: must be {allowed}")
+
+
+def _as_written(value: object) -> str:
+    """A value as the user's YAML file spells it: ``null`` (a missing key too), ``true``, ``false``."""
+    if value is None:
+        return "null"
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    return repr(value)
 
 
 class UnknownKeyError(FosuspError, KeyError):
