@@ -12,6 +12,7 @@ import subprocess
 import sys
 import threading
 import time
+from pathlib import Path
 from typing import Any
 from unittest.mock import PropertyMock, call, create_autospec
 
@@ -676,6 +677,24 @@ def test_driver_missing_device_missing_and_bad_files_fail_configure_cleanly() ->
     with pytest.raises(BenchFileError, match="cannot be read"):
         load_bench(ROOT / "config" / "no_such_bench.yaml")
     assert INPUT_CHANNELS == CHANNELS
+
+
+@pytest.mark.parametrize(
+    ("edit", "line"),
+    [
+        (("rate_hz: 1000.0", "rate_hz: -1000.0"), "rate_hz = -1000.0 is not allowed: must be > 0 Hz"),
+        (("block_size: 50", "block_size: 0"), "block_size = 0 is not allowed"),
+    ],
+)
+def test_a_bad_value_of_a_bench_file_is_refused_at_its_line(tmp_path: Path, edit: tuple[str, str], line: str) -> None:
+    text = BENCH.read_text(encoding="utf-8")
+    assert edit[0] in text
+    bench = tmp_path / "bench.yaml"
+    bench.write_text(text.replace(edit[0], edit[1], 1), encoding="utf-8")
+    at = 1 + text[: text.index(edit[0])].count("\n")
+    with pytest.raises(BenchFileError) as err:
+        load_bench(bench)
+    assert str(err.value).startswith(f"{bench}:{at}: {line}"), err.value
 
 
 def configured_rate(rate: float) -> None:

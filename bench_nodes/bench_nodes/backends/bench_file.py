@@ -13,8 +13,8 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-from fosusp_core.errors import FosuspError
-from fosusp_core.yaml_files import load_yaml_text
+from fosusp_core.errors import FosuspError, ParameterError
+from fosusp_core.yaml_files import YamlDocument, read_yaml_text
 
 from bench_nodes.backends.nidaqmx_errors import BenchFileError
 from fosusp_core import lab_bench as bc
@@ -67,10 +67,25 @@ def _load_bench(bench: str | Path | Mapping[str, Any] | bc.LabBench) -> bc.LabBe
         raise BenchFileError(f"bench file {path}: cannot be read ({why})") from err
     try:
         # The strict loader: a key given twice (a second stroke: under limits:) is refused with its line.
-        data = load_yaml_text(text, source=str(path), mapping_of="a bench file (chassis, modules, inputs, ...)")
+        doc = read_yaml_text(text, source=str(path), mapping_of="a bench file (chassis, modules, inputs, ...)")
     except FosuspError as err:
         raise BenchFileError(f"bench file {err}") from err
     try:
-        return bc.bench_from_mapping(data, source=str(path))
+        return bc.bench_from_mapping(doc.data, source=str(path))
+    except ParameterError as err:
+        raise BenchFileError(_at_its_line(doc, err)) from err
     except FosuspError as err:
         raise BenchFileError(str(err)) from err
+
+
+def _at_its_line(doc: YamlDocument, err: ParameterError) -> str:
+    """``FILE:LINE: key = value is not allowed ...``: the refusal at the line of the key it names."""
+    prefix = f"{doc.source}: "
+    dotted = err.name.removeprefix(prefix)
+    path: list[str | int] = []
+    for part in dotted.split("."):  # "modules[1].slot" -> modules, 1, slot
+        name, _, index = part.partition("[")
+        path.append(name)
+        if index.rstrip("]").isdigit():
+            path.append(int(index.rstrip("]")))
+    return f"{doc.where(path)}: {str(err).removeprefix(prefix)}"
