@@ -324,7 +324,12 @@ def test_a_bad_parameter_value_stops_the_bring_up_with_its_name_and_range(tmp_pa
     assert "0.0001 .. 1 m" in message, message
     assert g.exit_codes()["actuator"] == 2
     assert all(code is not None for code in g.exit_codes().values())  # every process is gone
-    assert g.leftover_shm == [], _shm_report(g)
+    if not g.forced:
+        assert g.leftover_shm == [], _shm_report(g)
+    else:  # a loaded host: a node still starting up missed its stop in 10 s and was killed
+        # What it left (and what its peers could not remove while it held it) is reclaimed.
+        assert g.reclaimed_shm == g.leftover_shm, _shm_report(g)
+        assert not any(Path(f).exists() for f in g.leftover_shm), _shm_report(g)
 
 
 def test_an_unknown_parameter_is_not_silently_ignored(tmp_path: Path) -> None:
