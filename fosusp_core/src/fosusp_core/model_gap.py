@@ -283,14 +283,33 @@ def predict_run(
         If a drive is shorter than the record, the window is empty, or the spec's road does not
         give as many samples as the record.
     """
-    from fosusp_core.actuation import cosine_window
-    from fosusp_core.offline_loop import sampled_loop
-
     mask = np.asarray(window, dtype=bool)
     n = mask.size
     if n < 2 or not mask.any():
         raise ParameterError("window", f"{int(mask.sum())} of {n} samples", "a window of at least one sample")
-    bl = loop or BenchLoop()
+    drives = _drives(spec, drive, commanded, n=n, fs=fs, ramps=ramps)
+    deterministic = spec.kind != "iso8608"
+    rms, p2p, lifts = _loop_runs(car, drives, mask, fs=fs, loop=loop or BenchLoop(), deterministic=deterministic)
+    cov = Indices(0.0, 0.0, 0.0)
+    if deterministic:
+        t = np.arange(n) / fs
+        exact = time_response(car, (t, drives["requested"]), method="fft")
+        rms["exact"] = Indices(**{k: float(np.sqrt(np.mean(exact[k][mask] ** 2))) for k in INDICES})
+        p2p["exact"] = exact.ptp()
+        lifts["exact"] = lift_off(t, exact["tyre_load"], car.static_wheel_load)
+    else:
+        road_class, speed = str(spec.road["class"]), float(spec.road["speed"])
+        rms["exact"] = rms_exact(car, road_class, speed)
+        cov = road_window_cov(car, road_class, speed, int(mask.sum()), fs)
+    return RunPrediction(rms, p2p, cov, {k: v for k, v in lifts.items() if v.lifts})
+
+
+def _drives(
+    spec: RunSpec, drive: ArrayLike, commanded: ArrayLike | None, *, n: int, fs: float, ramps: tuple[float, float]
+) -> dict[str, NDArray[np.float64]]:
+    """The loop's drives by prediction name: the measured one, the commanded, the ramped and the requested road."""
+    from fosusp_core.actuation import cosine_window
+
     requested = replace(spec, band_limit=None).profile(fs).z
     if requested.size < n:
         raise ParameterError("requested road", f"{requested.size} samples", f"the record's {n} samples")
@@ -299,32 +318,37 @@ def predict_run(
     drives = {"on_drive": _drive("drive", drive, n), "ramped": ramped, "requested": requested}
     if commanded is not None:
         drives["commanded"] = _drive("commanded", commanded, n)
-    deterministic = spec.kind != "iso8608"
+    return drives
+
+
+def _loop_runs(
+    car: QuarterCar,
+    drives: dict[str, NDArray[np.float64]],
+    mask: NDArray[np.bool_],
+    *,
+    fs: float,
+    loop: BenchLoop,
+    deterministic: bool,
+) -> tuple[dict[str, Indices], dict[str, Indices], dict[str, LiftOff]]:
+    """The bench's sampled loop on each drive: RMS over the window, peak-to-peak (a deterministic
+    road), and where its tyre would leave the road."""
+    from fosusp_core.offline_loop import sampled_loop
+
     rms: dict[str, Indices] = {}
     p2p: dict[str, Indices] = {}
     lifts: dict[str, LiftOff] = {}
-    t = np.arange(n) / fs
+    t = np.arange(mask.size) / fs
     for name in PREDICTIONS[:-1]:
         if name not in drives:
             continue
         run = sampled_loop(
-            car, drives[name], fs, electrical=bl.electrical, drive=bl.drive, cells=bl.cells, band=bl.band
+            car, drives[name], fs, electrical=loop.electrical, drive=loop.drive, cells=loop.cells, band=loop.band
         )
         rms[name] = Indices(**{k: float(np.sqrt(np.mean(run[k][mask] ** 2))) for k in INDICES})
         lifts[name] = lift_off(t, run["tyre_load"], car.static_wheel_load)
         if deterministic:
             p2p[name] = Indices(**{k: float(np.ptp(run[k])) for k in INDICES})
-    if deterministic:
-        exact = time_response(car, (t, requested), method="fft")
-        rms["exact"] = Indices(**{k: float(np.sqrt(np.mean(exact[k][mask] ** 2))) for k in INDICES})
-        p2p["exact"] = exact.ptp()
-        lifts["exact"] = lift_off(t, exact["tyre_load"], car.static_wheel_load)
-        cov = Indices(0.0, 0.0, 0.0)
-    else:
-        road_class, speed = str(spec.road["class"]), float(spec.road["speed"])
-        rms["exact"] = rms_exact(car, road_class, speed)
-        cov = road_window_cov(car, road_class, speed, int(mask.sum()), fs)
-    return RunPrediction(rms, p2p, cov, {k: v for k, v in lifts.items() if v.lifts})
+    return rms, p2p, lifts
 
 
 # ---------------------------------------------------------------------------- the split
