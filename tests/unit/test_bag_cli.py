@@ -222,7 +222,7 @@ def test_a_command_record_that_lost_its_head_counts_the_lost_commands_as_a_gap(
 def test_replay_prints_the_rms_indices(bag: tuple[Path, dict[str, np.ndarray]]) -> None:
     path, sig = bag
     assert replay_cmd.DAQ_TOPIC == R.DAQ_TOPIC
-    res = run_cli("replay", path, "--json")
+    res = run_cli("replay", path, "--discard", "0", "--json")  # the whole record
     assert res.returncode == 0, res.stderr
     j = json.loads(res.stdout)
     assert j["body_acc_rms_m_s2"] == rms(sig["body_acc"])
@@ -235,6 +235,9 @@ def test_replay_prints_the_rms_indices(bag: tuple[Path, dict[str, np.ndarray]]) 
     mask = (t >= 1.0) & (t <= 7.999 - 2.0)
     assert j["tyre_load_rms_N"] == rms(sig["tyre_load"][mask]) and j["samples"] == int(mask.sum())
     assert j["window_s"][0] >= 1.0 and j["window_s"][1] <= 5.999
+    # By default the actuator's 1 s ramps are left out, as validate, identify and report do.
+    default = json.loads(run_cli("replay", path, "--json").stdout)
+    assert default["discard_s"] == [1.0, 1.0] and default["window_s"][0] >= 1.0 and default["samples"] < N - 1990
     res = run_cli("replay", path, "--discard", "1")
     assert res.returncode == 0
     assert "body acceleration" in res.stdout and "m/s^2" in res.stdout and "4 samples missing in 2 gap(s)" in res.stdout

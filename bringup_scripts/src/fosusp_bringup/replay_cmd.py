@@ -69,6 +69,10 @@ examples:
 """
 
 
+DEFAULT_DISCARD_S = (1.0, 1.0)
+"""What the offline analysis leaves out by default [s]: the actuator's default ramps."""
+
+
 def parse_discard(text: str) -> tuple[float, float]:
     """``"2"`` -> ``(2.0, 2.0)``, ``"2,3"`` -> ``(2.0, 3.0)`` [s]; argparse type."""
     parts = [p.strip() for p in text.split(",")]
@@ -97,10 +101,10 @@ def register(sub: Any) -> None:
     p.add_argument(
         "--discard",
         type=parse_discard,
-        default=(0.0, 0.0),
         metavar="S[,E]",
         help="leave out S seconds at the start and at the end (ramp-in, ramp-out), or S at the start "
-        "and E at the end (default: 0)",
+        "and E at the end (default: 1,1, the actuator's ramps, as validate, identify and report take; "
+        "0 for the whole record)",
     )
     p.add_argument("--topic", default=DAQ_TOPIC, help=f"DaqSamples topic to use (default: {DAQ_TOPIC})")
     p.add_argument("--json", action="store_true", help="print JSON instead of the table")
@@ -211,7 +215,7 @@ def run(args: argparse.Namespace) -> int:
 
     try:
         data = read_run(args.bag, topics=[args.topic])
-        j = replay_json(data, args.discard)
+        j = replay_json(data, args.discard if args.discard is not None else DEFAULT_DISCARD_S)
     except FosuspError as e:
         return _bad(str(e))
     sys.stdout.write(json.dumps(j, indent=2) + "\n" if args.json else format_table(j, data))
@@ -222,7 +226,7 @@ def run_publish(args: argparse.Namespace) -> int:
     """``--publish``: check the options and the bag, then hand over to :mod:`fosusp_bringup.replay_publish`."""
     from fosusp_bringup import replay_publish as rp
 
-    if args.discard != (0.0, 0.0) or args.topic != DAQ_TOPIC:
+    if args.discard is not None or args.topic != DAQ_TOPIC:
         return _bad("--discard and --topic belong to the offline analysis; with --publish use --topics")
     try:
         rate = rp.parse_rate(args.rate)
