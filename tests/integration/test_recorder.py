@@ -143,6 +143,9 @@ def test_recorded_run_has_every_message(bench: tuple[Graph, Recorder, dict[str, 
     assert json.loads((bag / "recorder.json").read_text())["counts"]["/rig/daq/samples"] == 10_000
 
 
+# The bound counts what the rig published by the kill: a recorder starved of CPU by other tests
+# lags it, and its receive queue is lost with it (seen: 1.08 s with the parallel phase beside it).
+@pytest.mark.solo
 def test_sigkill_then_recover_loses_at_most_one_second(
     bench: tuple[Graph, Recorder, dict[str, str]], tmp_path: Path
 ) -> None:
