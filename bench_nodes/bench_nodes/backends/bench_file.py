@@ -14,7 +14,7 @@ from pathlib import Path
 from typing import Any
 
 from fosusp_core.errors import FosuspError, ParameterError
-from fosusp_core.yaml_files import YamlDocument, read_yaml_text
+from fosusp_core.yaml_files import read_yaml_text
 
 from bench_nodes.backends.nidaqmx_errors import BenchFileError
 from fosusp_core import lab_bench as bc
@@ -73,19 +73,6 @@ def _load_bench(bench: str | Path | Mapping[str, Any] | bc.LabBench) -> bc.LabBe
     try:
         return bc.bench_from_mapping(doc.data, source=str(path))
     except ParameterError as err:
-        raise BenchFileError(_at_its_line(doc, err)) from err
+        raise BenchFileError(doc.located(err)) from err
     except FosuspError as err:
         raise BenchFileError(str(err)) from err
-
-
-def _at_its_line(doc: YamlDocument, err: ParameterError) -> str:
-    """``FILE:LINE: key = value is not allowed ...``: the refusal at the line of the key it names."""
-    prefix = f"{doc.source}: "
-    dotted = err.name.removeprefix(prefix)
-    path: list[str | int] = []
-    for part in dotted.split("."):  # "modules[1].slot" -> modules, 1, slot
-        name, _, index = part.partition("[")
-        path.append(name)
-        if index.rstrip("]").isdigit():
-            path.append(int(index.rstrip("]")))
-    return f"{doc.where(path)}: {str(err).removeprefix(prefix)}"

@@ -10,9 +10,8 @@ key, the value and what is allowed, so the CLI can print it as is and exit 2.
 from __future__ import annotations
 
 import contextlib
-import math
 import os
-from collections.abc import Iterator, Mapping
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -27,7 +26,6 @@ __all__ = [
     "load_suspension",
     "load_strut",
     "read_yaml",
-    "parameter_message",
     "atomic_write_text",
     "atomic_directory",
     "check_output_directory",
@@ -91,7 +89,7 @@ def load_suspension(path: str | os.PathLike[str]) -> QuarterCar:
         key_path = [] if e.where == "suspension" else e.where.split(".")
         raise ConfigError(_one_line(f"{doc.where([*key_path, e.key], key=True)}: {e}")) from e
     except ParameterError as e:
-        raise ConfigError(parameter_message(data, doc, e)) from e
+        raise ConfigError(doc.located(e)) from e
     except (FosuspError, TypeError, ValueError) as e:
         raise ConfigError(f"{p}: invalid suspension: {_one_line(str(e))}") from e
 
@@ -123,50 +121,8 @@ def load_strut(spec: str, *, base: str | os.PathLike[str] | None = None) -> Quar
     return load_suspension(path if base is None or path.is_absolute() else Path(base) / path)
 
 
-def parameter_message(data: Mapping[str, Any], doc: YamlDocument, e: ParameterError) -> str:
-    """``FILE:LINE: problem``: the core's :class:`ParameterError` on ``data``, at the key in the file.
-
-    The core names a parameter by its dotted key (``road.speed``) or its physical meaning
-    (``Ca order``); the user needs the line they typed. When the bad value occurs exactly once
-    in the file, that occurrence is it; else the file alone is named.
-    """
-    dotted = e.name.split(" ", 1)[0]
-    key_path = dotted.split(".") if _has_path(data, dotted.split(".")) else None
-    if key_path is None and e.value is not None:
-        hits = [path for path, v in _leaves(data) if _same_value(v, e.value)]
-        if len(hits) == 1:
-            key_path = hits[0]
-    where = doc.where(key_path) if key_path is not None else doc.source
-    prefix = "" if key_path is None or ".".join(key_path) == dotted else ".".join(key_path) + ": "
-    return _one_line(f"{where}: {prefix}{e}")
-
-
 def _one_line(text: str) -> str:
     return " ".join(text.split())
-
-
-def _has_path(data: Any, path: list[str]) -> bool:
-    for key in path:
-        if not isinstance(data, Mapping) or key not in data:
-            return False
-        data = data[key]
-    return True
-
-
-def _leaves(data: Any, prefix: tuple[str, ...] = ()) -> Iterator[tuple[list[str], Any]]:
-    if isinstance(data, Mapping):
-        for k, v in data.items():
-            yield from _leaves(v, (*prefix, str(k)))
-    else:
-        yield list(prefix), data
-
-
-def _same_value(a: Any, b: Any) -> bool:
-    if isinstance(a, bool) or isinstance(b, bool):
-        return a is b
-    if isinstance(a, (int, float)) and isinstance(b, (int, float)):
-        return float(a) == float(b) or (math.isnan(float(a)) and math.isnan(float(b)))
-    return bool(a == b)
 
 
 _MARKER = "results.json"

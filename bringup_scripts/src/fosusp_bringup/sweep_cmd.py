@@ -29,7 +29,7 @@ from fosusp_core.study import FLAG_UNIT, Study
 from fosusp_core.study_parse import load_study
 from fosusp_core.sweep import run_study
 
-from fosusp_bringup.fileio import ConfigError, OutputError, check_creatable, parameter_message, read_yaml
+from fosusp_bringup.fileio import ConfigError, OutputError, check_creatable, read_yaml
 from fosusp_bringup.network_check import warn_study
 from fosusp_bringup.study_plots import plot_pareto, plot_sweep, plot_tolerance
 
@@ -132,13 +132,13 @@ def _load(cmd: str, args: argparse.Namespace, purpose: str) -> Study | None:
 
 
 def _located(path: Path, err: ParameterError) -> str:
-    """``FILE:LINE: problem`` for a value of the study file (:func:`parameter_message`); ``FILE: problem``
-    if the file does not hold it (a value of its base suspension, a ``--samples``)."""
+    """``FILE:LINE: problem`` for a value of the study file (:meth:`YamlDocument.located`); ``FILE:
+    problem`` if the file does not hold it (a value of its base suspension, a ``--samples``)."""
     try:
-        data, doc = read_yaml(path)
+        _, doc = read_yaml(path)
     except ConfigError:
         return f"{path}: {err}"
-    return parameter_message(data, doc, err) if isinstance(data, dict) else f"{path}: {err}"
+    return doc.located(err)
 
 
 def _executor(cmd: str, args: argparse.Namespace) -> Executor | None:

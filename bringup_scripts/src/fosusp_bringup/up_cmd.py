@@ -29,7 +29,7 @@ from fosusp_core.run_spec import run_spec_from_dict, run_spec_from_yaml
 from fosusp_core.yaml_files import dump_yaml
 
 from fosusp_bringup import project_root
-from fosusp_bringup.fileio import ConfigError, OutputError, check_creatable, parameter_message, read_yaml
+from fosusp_bringup.fileio import ConfigError, OutputError, check_creatable, read_yaml
 from fosusp_bringup.graph import Graph
 from fosusp_bringup.graph_config import GraphConfig, load_config
 from fosusp_bringup.graph_error import GraphError
@@ -119,7 +119,7 @@ def _spec_text(path: Path) -> str:
     try:  # refused here, before a node starts, rather than by the actuator once the graph is up
         run_spec_from_dict(data)
     except ParameterError as e:
-        raise ConfigError(parameter_message(data, doc, e)) from e
+        raise ConfigError(doc.located(e)) from e
     except FosuspError as e:
         raise ConfigError(f"{path}: {e}") from e
     road = data.get("road")

@@ -47,7 +47,7 @@ import codecs
 import math
 import os
 import re
-from collections.abc import Hashable, Mapping, Sequence
+from collections.abc import Hashable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -55,7 +55,7 @@ from typing import Any
 import yaml
 from yaml.nodes import MappingNode, Node, ScalarNode, SequenceNode
 
-from fosusp_core.errors import YamlError
+from fosusp_core.errors import ParameterError, YamlError
 
 __all__ = [
     "YamlDocument",
@@ -300,6 +300,73 @@ class YamlDocument:
         """``SOURCE:LINE`` of :meth:`line` (``SOURCE`` when the line is unknown)."""
         n = self.line(path, key=key)
         return self.source if n is None else f"{self.source}:{n}"
+
+    def located(self, error: ParameterError) -> str:
+        """``SOURCE:LINE: problem``: ``error``, raised on this document's values, at the line it names.
+
+        The core names a parameter by its dotted key (``road.speed``, ``modules[1].slot``; a
+        reader may put ``SOURCE: `` before it) or by its physical meaning (``Ca order``); the
+        user needs the line they typed. When the key is not in the document but the bad value
+        occurs in it exactly once, that occurrence is it (and its key is named); else the
+        source alone is.
+
+        Examples
+        --------
+        >>> doc = read_yaml_text("road:\\n  speed: -3.0\\n", source="run.yaml")
+        >>> doc.located(ParameterError("road.speed", -3.0, "> 0 m/s"))
+        'run.yaml:2: road.speed = -3.0 is not allowed: must be > 0 m/s'
+        """
+        prefix = f"{self.source}: "
+        dotted = error.name.removeprefix(prefix).split(" ", 1)[0]
+        path: list[Hashable] | None = _key_path(dotted)
+        if not _has_path(self.data, path or []):
+            hits = [] if error.value is None else [q for q, v in _leaves(self.data) if _same_value(v, error.value)]
+            path = hits[0] if len(hits) == 1 else None
+        where = self.where(path) if path is not None else self.source
+        named = "" if path is None or _dotted(path) == dotted else _dotted(path) + ": "
+        return " ".join(f"{where}: {named}{str(error).removeprefix(prefix)}".split())
+
+
+def _key_path(dotted: str) -> list[Hashable]:
+    """``modules[1].slot`` -> ``["modules", 1, "slot"]``."""
+    path: list[Hashable] = []
+    for part in dotted.split("."):
+        name, _, index = part.partition("[")
+        path.append(name)
+        if index.rstrip("]").isdigit():
+            path.append(int(index.rstrip("]")))
+    return path
+
+
+def _dotted(path: Sequence[Hashable]) -> str:
+    return "".join(f"[{p}]" if isinstance(p, int) else f".{p}" for p in path).removeprefix(".")
+
+
+def _has_path(data: Any, path: Sequence[Hashable]) -> bool:
+    for key in path:
+        if isinstance(data, Mapping) and key in data:
+            data = data[key]
+        elif isinstance(data, list) and isinstance(key, int) and 0 <= key < len(data):
+            data = data[key]
+        else:
+            return False
+    return True
+
+
+def _leaves(data: Any, prefix: tuple[Hashable, ...] = ()) -> Iterator[tuple[list[Hashable], Any]]:
+    if isinstance(data, Mapping):
+        for k, v in data.items():
+            yield from _leaves(v, (*prefix, str(k)))
+    else:
+        yield list(prefix), data
+
+
+def _same_value(a: Any, b: Any) -> bool:
+    if isinstance(a, bool) or isinstance(b, bool):
+        return a is b
+    if isinstance(a, (int, float)) and isinstance(b, (int, float)):
+        return float(a) == float(b) or (math.isnan(float(a)) and math.isnan(float(b)))
+    return bool(a == b)
 
 
 def _syntax_problem(err: yaml.MarkedYAMLError) -> tuple[int | None, str]:
