@@ -4,9 +4,9 @@ One simulated graph (four node processes, lockstep) plus the recorder process, i
 ROS domain. Run 1 (20 s of bench time) is recorded and closed: the bag must be a rosbag2
 version 9 bag that rosbags' AnyReader and the mcap library both read, whose 1 kHz topics hold
 exactly as many messages as the nodes published (the run's record: samples, commands, circuit
-states), with the interfaces' RIHS01 type hashes and the manifest. Run 2 is recorded and the
-recorder SIGKILLed mid-run: ``fosusp bag recover`` must rebuild a bag AnyReader opens that
-misses at most 1 s of what was published before the kill.
+states), with the interfaces' RIHS01 type hashes and the manifest. On a graph on the wall clock
+(mode realtime) a run is recorded and the recorder SIGKILLed mid-run: ``fosusp bag recover``
+must rebuild a bag AnyReader opens that misses at most 1 s of what was published before the kill.
 """
 
 from __future__ import annotations
@@ -43,11 +43,7 @@ DATA = ("/rig/daq/samples", "/rig/actuator/command", "/rig/circuit/state")
 def bench(tmp_path_factory: pytest.TempPathFactory) -> Iterator[tuple[Graph, Recorder, dict[str, str]]]:
     home = tmp_path_factory.mktemp("recorder")
     env = isolated_ros_env(home)
-    # Two shared cores: give the lockstep loop slack so load does not fault the run. The
-    # actuator's watchdog too: a SIGKILLed reliable reader (the crash test's recorder) can hold
-    # its writers for Fast DDS's shared-memory health check (1 s) on each of its ports. That once
-    # stopped the crash run by the 0.5 s watchdog ("no feedback ... for 1.010 s"), and once by a
-    # 2 s circuit timeout ("no /rig/circuit/state ... after 2006 ms").
+    # Two shared cores: give the lockstep loop slack so load does not fault the run.
     cfg = load_config().with_(nodes={"sim_rig": {"circuit_timeout": 5.0}, "actuator": {"watchdog_timeout": 5.0}})
     g = Graph(cfg, env=env, run_dir=home / "runs")
     g.start()
@@ -143,13 +139,39 @@ def test_recorded_run_has_every_message(bench: tuple[Graph, Recorder, dict[str, 
     assert json.loads((bag / "recorder.json").read_text())["counts"]["/rig/daq/samples"] == 10_000
 
 
-# The bound counts what the rig published by the kill: a recorder starved of CPU by other tests
-# lags it, and its receive queue is lost with it (seen: 1.08 s with the parallel phase beside it).
+@pytest.fixture
+def realtime_bench(tmp_path: Path) -> Iterator[tuple[Graph, Recorder, dict[str, str]]]:
+    """A graph on the wall clock (mode realtime), as on the lab's bench, with its recorder.
+
+    The recorder's bound is in the data's time: in lockstep the loop runs faster than the wall
+    clock, and a recorder trailing it by a few hundred milliseconds of CPU (two shared cores)
+    trails it by a multiple of that in samples. On the wall clock one second is 1000 samples.
+    """
+    env = isolated_ros_env(tmp_path / "home")
+    cfg = load_config().with_(
+        mode="realtime",
+        liveliness_lease=0.5,
+        # A SIGKILLed reliable reader can hold its writers for Fast DDS's shared-memory health
+        # check (1 s) on each of its ports: that once stopped a run by the actuator's 0.5 s
+        # watchdog ("no feedback ... for 1.010 s").
+        nodes={"sim_rig": {"missing_limit": 5000}, "actuator": {"watchdog_timeout": 5.0}},
+    )
+    g = Graph(cfg, env=env, run_dir=tmp_path / "runs")
+    rec = Recorder(g, bag_dir=tmp_path / "bags")
+    try:
+        g.start()
+        rec.start_process()
+        yield g, rec, env
+    finally:
+        rec.shutdown()
+        g.shutdown()
+
+
 @pytest.mark.solo
 def test_sigkill_then_recover_loses_at_most_one_second(
-    bench: tuple[Graph, Recorder, dict[str, str]], tmp_path: Path
+    realtime_bench: tuple[Graph, Recorder, dict[str, str]], tmp_path: Path
 ) -> None:
-    g, rec, env = bench
+    g, rec, env = realtime_bench
     spec = {**SPEC, "road": {**SPEC["road"], "duration": 8.0, "seed": 4}}  # type: ignore[dict-item]
     bag = rec.start("crash", {"speed": 20.0, "road_seed": 4}, spec)
     started = g.start_run(spec, run_id="crash")
@@ -161,8 +183,7 @@ def test_sigkill_then_recover_loses_at_most_one_second(
             break
         time.sleep(0.02)
     rec.kill()
-    # What the rig had published when the recorder died (status lags by < 0.5 s).
-    published_at_kill = int(round(g.monitor.run_status.bench_time * 1000.0))  # type: ignore[union-attr]
+    killed_at = time.time()  # after the process ended: what the rig had published by then, at most
     result = g.wait_run(started)
     assert result.outcome == "finished", result.reason
     assert not (bag / "metadata.yaml").exists()
@@ -171,15 +192,19 @@ def test_sigkill_then_recover_loses_at_most_one_second(
     cmd = [sys.executable, "-m", "fosusp_bringup", "bag", "recover", str(bag), "--out", str(out)]
     proc = subprocess.run(cmd, check=False, env=env, capture_output=True, text=True, timeout=120, cwd=ROOT)
     assert proc.returncode == 0, proc.stderr
+    seqs, stamps = [], []
     with AnyReader([out]) as reader:
-        seqs = [
-            int(reader.deserialize(raw, conn.msgtype).seq)
-            for conn, _, raw in reader.messages()
-            if conn.topic == "/rig/daq/samples"
-        ]
+        for conn, _, raw in reader.messages():
+            if conn.topic == "/rig/daq/samples":
+                msg = reader.deserialize(raw, conn.msgtype)
+                seqs.append(int(msg.seq))
+                stamps.append(msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9)
     assert seqs == list(range(len(seqs)))  # an unbroken prefix
+    # Sample k is stamped wall0 + k ms and published no sooner: by the kill at most this many.
+    published_at_kill = int((killed_at - stamps[0]) * 1000.0) + 1
+    total = int(result.summaries["sim_rig"]["samples"])
+    assert 4000 <= published_at_kill <= total
     assert len(seqs) >= published_at_kill - 1000, (len(seqs), published_at_kill)
-    assert len(seqs) <= int(result.summaries["sim_rig"]["samples"])
 
 
 def test_no_run_is_recorded_before_the_loop_topics_are_matched(tmp_path: Path) -> None:

@@ -20,9 +20,12 @@ the open chunk holds at most ``chunk_span`` plus one message period of data: wit
 (the margin covers a chunk being written when the process dies). For the /rig topics of
 :data:`RIG_TOPICS` (three at 1 kHz of 116, 53 and 85 CDR bytes, the status at 10 Hz) that is
 349 kB/s and chunks of 174 kB, one every 0.5 s, ~70 kB each after zstd for bench signals
-(measured: 11 to 495 samples lost per SIGKILL, tests/reliability/test_bag_crash.py). After each chunk
-the file is flushed to the operating system (a killed process loses nothing the kernel has);
-``fsync=True`` also forces it to the disk, for power cuts, at one ``fsync`` per chunk.
+(measured: 11 to 495 samples lost per SIGKILL, tests/reliability/test_bag_crash.py). What the
+recorder has received but not yet written is lost too: on the wall clock that is its lag (the
+poll period and any wait for a CPU); a lockstep loop running faster than the wall clock makes
+that lag worth as many more samples. After each chunk the file is flushed to the operating
+system (a killed process loses nothing the kernel has); ``fsync=True`` also forces it to the
+disk, for power cuts, at one ``fsync`` per chunk.
 
 Every chunk carries the CRC32 of its uncompressed records (MCAP ``uncompressed_crc``), so a
 reader detects a flipped bit and names the damaged chunk instead of returning a wrong value.
