@@ -38,6 +38,7 @@ import argparse
 import json
 import math
 import sys
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
@@ -315,42 +316,18 @@ def _plot(arrays: dict[str, Any], folder: Path) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from fosusp_core.errors import FosuspError
-    from fosusp_core.quarter_car import INDICES, LABELS, UNITS
-    from fosusp_core.records import read_run
-
-    from fosusp_bringup.bag_suspension import car_from_manifest
-    from fosusp_bringup.fileio import load_strut
-    from fosusp_bringup.network_check import warn_if_not_passive
-    from fosusp_bringup.record_holes import cut_short, holes
 
     if args.plot is not None and _plot_folder(args.plot):
         return _fail(_plot_folder(args.plot))
     if not (math.isfinite(args.coherence) and 0.0 <= args.coherence <= 1.0):
         return _fail(f"--coherence = {args.coherence!r} is not allowed: must be 0 .. 1")
     try:
-        data = read_run(args.bag)
-        if data.samples is None or len(data.samples) < 2:
-            return _fail(f"{args.bag}: holds no DAQ samples")
-        if problem := holes(data):
-            return _fail(problem)
-        if short := cut_short(data):  # what it holds compares; what it lost is said
-            print(f"fosusp validate: warning: {args.bag}: {short}: its end is not the run's", file=sys.stderr)
-        spec = args.suspension
-        if spec is None:
-            kept = data.manifest.suspension if data.manifest is not None else {}
-            car = car_from_manifest(kept, where=str(args.bag))
-            spec = str(kept.get("spec") or "")
-            if "yaml" in kept:
-                spec += " (kept in the bag)"
-        else:
-            car = load_strut(str(spec))
-        verdict = warn_if_not_passive("validate", car, str(spec))
-        out, arrays = validate(data, car, args.discard, coherence=args.coherence)
+        out, arrays = _compare(args)
+    except _Refused as e:
+        return _fail(str(e))
     except (FosuspError, OSError, ValueError) as e:
         text = str(e)
         return _fail(text if text.startswith(str(args.bag)) else f"{args.bag}: {text}")
-    out["suspension"] = str(spec)
-    out["network_passivity"] = None if verdict is None else verdict.as_dict()
     if args.plot is not None:
         try:
             _plot(arrays, args.plot)
@@ -359,8 +336,55 @@ def run(args: argparse.Namespace) -> int:
         print(f"fosusp validate: wrote {', '.join(str(args.plot / n) for n in PLOT_FILES)}", file=sys.stderr)
     if args.json:
         print(json.dumps({k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in out.items()}))
-        return 0
-    print(f"bag        {out['bag']} ({out['samples']} samples at {out['sample_rate_hz']:.1f} Hz, suspension {spec})")
+    else:
+        _print_text(out, coherence=args.coherence)
+    return 0
+
+
+class _Refused(ValueError):
+    """A bag that cannot be compared; the message names the bag."""
+
+
+def _compare(args: argparse.Namespace) -> tuple[dict[str, Any], dict[str, Any]]:
+    """The comparison of the bag with the model of its suspension (see :func:`validate`)."""
+    from fosusp_core.records import read_run
+
+    from fosusp_bringup.bag_suspension import car_from_manifest
+    from fosusp_bringup.fileio import load_strut
+    from fosusp_bringup.network_check import warn_if_not_passive
+    from fosusp_bringup.record_holes import cut_short, holes
+
+    data = read_run(args.bag)
+    if data.samples is None or len(data.samples) < 2:
+        raise _Refused(f"{args.bag}: holds no DAQ samples")
+    if problem := holes(data):
+        raise _Refused(problem)
+    if short := cut_short(data):  # what it holds compares; what it lost is said
+        print(f"fosusp validate: warning: {args.bag}: {short}: its end is not the run's", file=sys.stderr)
+    spec = args.suspension
+    if spec is None:
+        kept = data.manifest.suspension if data.manifest is not None else {}
+        car = car_from_manifest(kept, where=str(args.bag))
+        spec = str(kept.get("spec") or "")
+        if "yaml" in kept:
+            spec += " (kept in the bag)"
+    else:
+        car = load_strut(str(spec))
+    verdict = warn_if_not_passive("validate", car, str(spec))
+    out, arrays = validate(data, car, args.discard, coherence=args.coherence)
+    out["suspension"] = str(spec)
+    out["network_passivity"] = None if verdict is None else verdict.as_dict()
+    return out, arrays
+
+
+def _print_text(out: Mapping[str, Any], *, coherence: float) -> None:
+    """The comparison as the text table and lines ``fosusp validate`` prints."""
+    from fosusp_core.quarter_car import INDICES, LABELS, UNITS
+
+    print(
+        f"bag        {out['bag']} ({out['samples']} samples at {out['sample_rate_hz']:.1f} Hz, "
+        f"suspension {out['suspension']})"
+    )
     print(f"{'index':<28}{'measured':>14}{'model':>14}{'error':>10}")
     for k in INDICES:
         u = UNIT_SUFFIX[k]
@@ -376,7 +400,7 @@ def run(args: argparse.Namespace) -> int:
             )
     if out["h1_bins_compared"]:
         print(
-            f"H1 body acc/actuator disp: {out['h1_bins_compared']} bins with coherence >= {args.coherence:g} in "
+            f"H1 body acc/actuator disp: {out['h1_bins_compared']} bins with coherence >= {coherence:g} in "
             f"{BAND_HZ[0]:g}..{BAND_HZ[1]:g} Hz ({out['h1_segments']} segments of {out['h1_segment_samples']} "
             f"samples, {out['h1_resolution_hz']:.3g} Hz), gain error median {out['h1_gain_error_median_db']:.3f} dB, "
             f"max {out['h1_gain_error_max_db']:.3f} dB"
@@ -390,4 +414,3 @@ def run(args: argparse.Namespace) -> int:
             f"{out['port_admittance_gain_error_max_db']:.3f} dB, "
             f"phase {out['port_admittance_phase_error_max_deg']:.2f} deg"
         )
-    return 0
