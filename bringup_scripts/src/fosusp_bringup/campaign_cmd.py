@@ -161,28 +161,11 @@ def run_campaign(args: argparse.Namespace) -> int:
     except (CampaignError, ConfigError, OutputError) as e:
         return _fail(str(e))
     index_path = out / INDEX
-    index.update(
-        name=campaign.name,
-        source=str(Path(args.campaign).absolute()),  # the report reads its bench overrides from anywhere
-        reference=campaign.reference,
-        on_failure=campaign.on_failure,
-        suspensions=campaign.suspensions,
-        speeds=list(campaign.speeds),
-        repetitions=campaign.repetitions,
-        roads=campaign.roads,
-        has_bump=campaign.has_bump,
-        planned=[r.run_id for r in campaign.runs],
-        bench_config=str(cfg_path),
-    )
+    _describe(index, campaign, source=Path(args.campaign), bench_config=cfg_path)
     runs: dict[str, Any] = dict(index.get("runs", {}))
     index["runs"] = runs
-    bags = out / "bags"
     todo = [r for r in campaign.runs if runs.get(r.run_id, {}).get("status") != "completed"]
-    for r in todo:  # a rerun replaces the failed run's bag
-        if (bags / r.run_id).exists():
-            import shutil
-
-            shutil.rmtree(bags / r.run_id)
+    _clear_bags(out / "bags", todo)
     try:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as e:
@@ -196,17 +179,48 @@ def run_campaign(args: argparse.Namespace) -> int:
         print(f"fosusp campaign: graph error: {' '.join(str(e).split())}", file=sys.stderr)
         return 1
     done = sum(1 for r in runs.values() if r.get("status") == "completed")
-    print(
-        f"fosusp campaign: {campaign.name}: {done}/{len(campaign.runs)} runs completed, {failed} failed; {index_path}"
+    _say_how_it_ended(
+        campaign.name, done=done, planned=len(campaign.runs), failed=failed, stopped=stopped, index=index_path
     )
-    if stopped:
-        print(f"fosusp campaign: stopped by the operator after run {stopped}: --resume continues it", file=sys.stderr)
-    if not done and failed:
-        print(f"fosusp campaign: no run completed, so no report: why each failed is above and in {index_path}")
     report_failed = False if args.no_report or not done else _write_report(out)
     if stopped:
         return 130
     return 1 if failed or done < len(campaign.runs) or report_failed else 0
+
+
+def _describe(index: dict[str, Any], campaign: Any, *, source: Path, bench_config: Path) -> None:
+    """Put what the campaign is into its index (a resumed one gets it again, unchanged)."""
+    index.update(
+        name=campaign.name,
+        source=str(source.absolute()),  # the report reads its bench overrides from anywhere
+        reference=campaign.reference,
+        on_failure=campaign.on_failure,
+        suspensions=campaign.suspensions,
+        speeds=list(campaign.speeds),
+        repetitions=campaign.repetitions,
+        roads=campaign.roads,
+        has_bump=campaign.has_bump,
+        planned=[r.run_id for r in campaign.runs],
+        bench_config=str(bench_config),
+    )
+
+
+def _clear_bags(bags: Path, todo: list[Any]) -> None:
+    """Remove the bags of runs about to be run again: a rerun replaces a failed run's bag."""
+    import shutil
+
+    for r in todo:
+        if (bags / r.run_id).exists():
+            shutil.rmtree(bags / r.run_id)
+
+
+def _say_how_it_ended(name: str, *, done: int, planned: int, failed: int, stopped: str, index: Path) -> None:
+    """The campaign's closing lines: runs completed and failed, an operator's stop, no report."""
+    print(f"fosusp campaign: {name}: {done}/{planned} runs completed, {failed} failed; {index}")
+    if stopped:
+        print(f"fosusp campaign: stopped by the operator after run {stopped}: --resume continues it", file=sys.stderr)
+    if not done and failed:
+        print(f"fosusp campaign: no run completed, so no report: why each failed is above and in {index}")
 
 
 def _write_report(out: Path) -> bool:
