@@ -316,13 +316,20 @@ def run(args: argparse.Namespace) -> int:
             return code
         mode = "emulate" if session.graph.emulation is not None else "monitor (the built network on the motor)"
         print(f"fosusp up: circuit model in {mode} mode", file=sys.stderr, flush=True)
+    what = f"hardware, {bench}" if bench is not None else config.mode
+    return _bring_up(session, what=what, source=str(config.source), spec=spec, run_id=args.run_id, manifest=manifest)
+
+
+def _bring_up(
+    session: BenchSession, *, what: str, source: str, spec: str | None, run_id: str | None, manifest: dict[str, Any]
+) -> int:
+    """Start the session's graph, then play the run ``spec`` or serve until SIGINT/SIGTERM; stop it all."""
     stop = threading.Event()
     # The handler runs in the main thread: nothing in it may wait on a lock this thread can hold.
     previous = {s: signal.signal(s, lambda *_: stop.set()) for s in (signal.SIGINT, signal.SIGTERM)}
     graph = session.graph
     names = ", ".join(n for n, _ in graph.nodes)
-    what = f"hardware, {bench}" if bench is not None else config.mode
-    print(f"fosusp up: starting {names} and the recorder ({what}, {config.source})", file=sys.stderr, flush=True)
+    print(f"fosusp up: starting {names} and the recorder ({what}, {source})", file=sys.stderr, flush=True)
     print(f"fosusp up: node logs in {graph.log_dir}", file=sys.stderr, flush=True)
     t0 = time.perf_counter()
     try:
@@ -336,7 +343,7 @@ def run(args: argparse.Namespace) -> int:
         print(f"fosusp up: graph up in {time.perf_counter() - t0:.1f} s (pids: {pids})", file=sys.stderr, flush=True)
         _print_scheduling(graph)
         if spec is not None:
-            return _play(session, spec, args.run_id, manifest, stop)
+            return _play(session, spec, run_id, manifest, stop)
         return _serve(graph, stop)
     finally:
         forced = session.close()
