@@ -270,6 +270,48 @@ def load_campaign_results(folder: str | Path) -> CampaignResults:
     )
 
 
+def _read_samples(bag: Path, run_id: str) -> Any:
+    """The run's record; a bag that cannot be read or holds no samples says which and why."""
+    from fosusp_core.errors import BagError
+    from fosusp_core.records import read_run
+
+    try:
+        data = read_run(bag)
+    except (BagError, OSError, ValueError, KeyError) as e:
+        raise ReportError(f"{bag}: run {run_id}: cannot read its bag: {_one_line(str(e))}") from e
+    if data.samples is None or len(data.samples) < 2:
+        m = data.manifest
+        if m is not None and m.outcome not in ("completed", "running"):  # e.g. refused: nothing moved
+            why = f": {_one_line(m.reason)}" if m.reason else ""
+            raise ReportError(f"{bag}: run {run_id} was {m.outcome}{why}; its bag holds no DAQ samples")
+        raise ReportError(f"{bag}: run {run_id}: holds no DAQ samples")
+    return data
+
+
+def _model_or_why(
+    data: Any,
+    lost: Any,
+    suspension: Mapping[str, Any],
+    mask: Any,
+    discard: tuple[float, float],
+    settings: Any,
+    cars: dict[str, Any],
+) -> tuple[RunPrediction | None, str]:
+    """The run's model predictions, or none and why: a drive with holes or a record cut short.
+
+    A model driven by a drive with holes or repeats would be wrong silently; a recovered bag's
+    end is no ramp-out, and the model of the requested road would be held against another road.
+    """
+    from fosusp_bringup.record_holes import cut_short, flaw
+
+    note = flaw(lost)
+    if not note and (short := cut_short(data)):
+        note = f"{short}: the model of the requested road would be held against another road"
+    if note:
+        return None, note
+    return _run_model(data, suspension, mask, discard, settings, cars)
+
+
 def _completed_run(
     root: Path,
     run_id: str,
@@ -282,21 +324,11 @@ def _completed_run(
     """One completed run's indices and models, and the arrays its figures need."""
     from fosusp_core.errors import BagError, ParameterError
     from fosusp_core.metrics import peak_to_peak
-    from fosusp_core.records import read_run
 
-    from fosusp_bringup.record_holes import cut_short, flaw, sample_stats
+    from fosusp_bringup.record_holes import sample_stats
 
     bag = root / str(entry.get("bag", ""))
-    try:
-        data = read_run(bag)
-    except (BagError, OSError, ValueError, KeyError) as e:
-        raise ReportError(f"{bag}: run {run_id}: cannot read its bag: {_one_line(str(e))}") from e
-    if data.samples is None or len(data.samples) < 2:
-        m = data.manifest
-        if m is not None and m.outcome not in ("completed", "running"):  # e.g. refused: nothing moved
-            why = f": {_one_line(m.reason)}" if m.reason else ""
-            raise ReportError(f"{bag}: run {run_id} was {m.outcome}{why}; its bag holds no DAQ samples")
-        raise ReportError(f"{bag}: run {run_id}: holds no DAQ samples")
+    data = _read_samples(bag, run_id)
     manifest = data.manifest.as_dict() if data.manifest is not None else dict(entry.get("manifest") or {})
     discard = _run_ramps(data.manifest.spec_yaml if data.manifest is not None else "", settings.ramps)
     try:
@@ -308,14 +340,7 @@ def _completed_run(
     t = s.t
     fs = 1.0 / s.sample_period
     lost = sample_stats(data) or s.gaps
-    note = flaw(lost)
-    short = "" if note else cut_short(data)
-    if short:  # e.g. a recovered bag: its end is no ramp-out, its road not the one asked
-        note = f"{short}: the model of the requested road would be held against another road"
-    if note:  # the measured drive has holes or repeats: a model driven by it would be wrong, silently
-        model = None
-    else:
-        model, note = _run_model(data, manifest.get("suspension") or {}, mask, discard, settings, cars)
+    model, note = _model_or_why(data, lost, manifest.get("suspension") or {}, mask, discard, settings, cars)
     result = ReportedRun(
         run_id=run_id,
         suspension=str(entry.get("suspension", "")),
