@@ -25,7 +25,7 @@ from fosusp_bringup.fileio import OutputError, check_creatable
 
 if TYPE_CHECKING:
     import pyarrow as pa  # type: ignore[import-untyped]
-    from fosusp_core.records import RecoveryReport, RunData, Samples, TopicArrays
+    from fosusp_core.records import RecoveryReport, RunData, RunManifest, Samples, TopicArrays
 
 # fosusp_core.records (rosbags, mcap) is imported when a bag command runs, not when the CLI
 # builds its parser: the other commands work without those packages.
@@ -256,27 +256,7 @@ def format_info(data: RunData) -> str:
             f"seq {s['seq_first']}..{s['seq_last']}, {s['seq_gaps']} gap(s), {s['seq_missing']} missing, "
             f"{s['seq_backwards']} backwards",
         ]
-    m = data.manifest
-    if m is not None:
-        lines += [
-            "",
-            f"run       {m.run_id}: {m.outcome}"
-            + (f" [{m.cause}]" if m.cause != "none" else "")
-            + (f" ({m.reason})" if m.reason else ""),
-            f"          started {iso_time(m.started_ns)}, ended {iso_time(m.ended_ns)}",
-            f"          speed {m.speed if m.speed is not None else '-'} m/s, road seed "
-            f"{m.road_seed if m.road_seed is not None else '-'}, software {m.software_version}",
-            f"          bench config sha256 {m.bench_config_sha256 or '-'}",
-        ]
-        if m.suspension:
-            lines += _suspension_lines(m.suspension)
-        if m.extra:
-            lines.append(f"          extra {json.dumps(m.extra, sort_keys=True)}")
-        if m.spec_yaml.strip():
-            lines.append("          run spec:")
-            lines += [f"            {x}" for x in m.spec_yaml.rstrip().splitlines()]
-    else:
-        lines += ["", "run       no fosusp manifest in custom_data"]
+    lines += _manifest_lines(data.manifest)
     c = data.chunking
     if c:
         lines += [
@@ -285,6 +265,32 @@ def format_info(data: RunData) -> str:
             f"(crash loss budget {c.get('max_loss_s')} s at {c.get('byte_rate')} B/s expected)",
         ]
     return "\n".join(lines) + "\n"
+
+
+def _manifest_lines(m: RunManifest | None) -> list[str]:
+    """The ``bag info`` lines of the run manifest (or that the bag has none), after a blank line."""
+    from fosusp_core.records import iso_time
+
+    if m is None:
+        return ["", "run       no fosusp manifest in custom_data"]
+    lines = [
+        "",
+        f"run       {m.run_id}: {m.outcome}"
+        + (f" [{m.cause}]" if m.cause != "none" else "")
+        + (f" ({m.reason})" if m.reason else ""),
+        f"          started {iso_time(m.started_ns)}, ended {iso_time(m.ended_ns)}",
+        f"          speed {m.speed if m.speed is not None else '-'} m/s, road seed "
+        f"{m.road_seed if m.road_seed is not None else '-'}, software {m.software_version}",
+        f"          bench config sha256 {m.bench_config_sha256 or '-'}",
+    ]
+    if m.suspension:
+        lines += _suspension_lines(m.suspension)
+    if m.extra:
+        lines.append(f"          extra {json.dumps(m.extra, sort_keys=True)}")
+    if m.spec_yaml.strip():
+        lines.append("          run spec:")
+        lines += [f"            {x}" for x in m.spec_yaml.rstrip().splitlines()]
+    return lines
 
 
 def run_info(args: argparse.Namespace) -> int:
