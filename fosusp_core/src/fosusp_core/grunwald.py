@@ -174,6 +174,39 @@ class GLRun:
     strut_force: NDArray[np.float64]
 
 
+def _fine_road(zr: ArrayLike, dt: float, substeps: int) -> tuple[NDArray[np.float64], float]:
+    """The road's deviation from ``zr[0]`` at the internal step, and that step [s]; settings checked."""
+    if not (np.isfinite(dt) and dt > 0):
+        raise ParameterError("dt (sample interval)", dt, "a finite number > 0 s")
+    if int(substeps) != substeps or substeps < 1:
+        raise ParameterError("substeps", substeps, "an integer >= 1")
+    road = np.asarray(zr, dtype=float)
+    if road.ndim != 1 or road.size < 2:
+        raise ParameterError("road samples", road.shape, "a 1-D record of at least 2 samples")
+    m = int(substeps)
+    dev = road - road[0]  # deviations from the static equilibrium on zr[0]: zero history is consistent
+    fine = np.interp(np.arange((road.size - 1) * m + 1) / m, np.arange(road.size), dev) if m > 1 else dev
+    return fine, dt / m
+
+
+def _step_matrix(car: QuarterCar, b: float, a0: float, num0: float, den0: float) -> NDArray[np.float64]:
+    """The equations of one step in the unknowns ``[zs, vs, zu, vu, F]``, one row each.
+
+    ``a0`` is the current sample's weight of the first derivative, ``num0`` and ``den0`` those
+    of the network's operators; the history goes on the right-hand side.
+    """
+    ms, mu, kt, k, c = car.ms, car.mu, car.kt, car.k, car.c
+    return np.array(
+        [
+            [a0, -1.0, 0.0, 0.0, 0.0],
+            [0.0, 0.0, a0, -1.0, 0.0],
+            [k, (ms + b) * a0 + c, -k, -b * a0 - c, 1.0],
+            [-k, -b * a0 - c, k + kt, (mu + b) * a0 + c, -1.0],
+            [0.0, -num0, 0.0, num0, den0],
+        ]
+    )
+
+
 def quarter_car_gl(
     car: QuarterCar,
     zr: ArrayLike,
@@ -225,20 +258,11 @@ def quarter_car_gl(
         raise ParameterError(
             "car.approximation", dict(car.approximation), "None (the GL reference simulates the exact network)"
         )
-    if not (np.isfinite(dt) and dt > 0):
-        raise ParameterError("dt (sample interval)", dt, "a finite number > 0 s")
-    if int(substeps) != substeps or substeps < 1:
-        raise ParameterError("substeps", substeps, "an integer >= 1")
-    road = np.asarray(zr, dtype=float)
-    if road.ndim != 1 or road.size < 2:
-        raise ParameterError("road samples", road.shape, "a 1-D record of at least 2 samples")
+    fine, h = _fine_road(zr, dt, substeps)
     m = int(substeps)
-    h = dt / m
-    dev = road - road[0]  # deviations from the static equilibrium on zr[0]: zero history is consistent
-    fine = np.interp(np.arange((road.size - 1) * m + 1) / m, np.arange(road.size), dev) if m > 1 else dev
     nsteps = fine.size
 
-    ms, mu, kt, k, c = car.ms, car.mu, car.kt, car.k, car.c
+    ms, mu, kt = car.ms, car.mu, car.kt
     b = car.inerter.b if car.inerter is not None else 0.0
     z_el: FOTF | None = car.inerter.electrical_impedance() if car.inerter is not None else None
 
@@ -251,17 +275,7 @@ def quarter_car_gl(
     else:
         num_k, den_k = np.zeros(mem + 1), np.r_[1.0, np.zeros(mem)]
 
-    # Unknowns X = [zs, vs, zu, vu, F]; each row is one equation of step k, history on the right.
-    mat = np.array(
-        [
-            [a0, -1.0, 0.0, 0.0, 0.0],
-            [0.0, 0.0, a0, -1.0, 0.0],
-            [k, (ms + b) * a0 + c, -k, -b * a0 - c, 1.0],
-            [-k, -b * a0 - c, k + kt, (mu + b) * a0 + c, -1.0],
-            [0.0, -num_k[0], 0.0, num_k[0], den_k[0]],
-        ]
-    )
-    inv = np.linalg.inv(mat)
+    inv = np.linalg.inv(_step_matrix(car, b, a0, num_k[0], den_k[0]))
     num_rev = np.ascontiguousarray(num_k[:0:-1])  # w_L .. w_1, matching the buffer's oldest..newest
     den_rev = np.ascontiguousarray(den_k[:0:-1])
     buf_v = np.zeros(2 * mem)
