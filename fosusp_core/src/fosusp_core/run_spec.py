@@ -23,6 +23,8 @@ import numpy as np
 from fosusp_core.errors import ParameterError
 
 if TYPE_CHECKING:
+    from collections.abc import Mapping
+
     from fosusp_core.road import RoadProfile
 
 __all__ = [
@@ -161,7 +163,6 @@ def run_spec_from_dict(d: object) -> RunSpec:
         Naming the key, the value and what is allowed.
     """
     from fosusp_core.errors import UnknownKeyError
-    from fosusp_core.road import ISO_METHODS, iso_level
 
     if not isinstance(d, dict):
         raise ParameterError("run spec", d, "a mapping with a 'road' key")
@@ -177,39 +178,8 @@ def run_spec_from_dict(d: object) -> RunSpec:
     for key in road:
         if key not in _RUN_KEYS[kind]:
             raise UnknownKeyError(f"road ({kind})", str(key), sorted(_RUN_KEYS[kind]))
-    out: dict[str, Any] = {"type": kind}
-    if kind == "iso8608":
-        for key in ("class", "speed", "duration"):
-            if key not in road:
-                raise ParameterError(f"road.{key}", None, "given")
-        iso_level(str(road["class"]))
-        out["class"] = str(road["class"]).strip().upper()
-        out["speed"] = _spec_number("road.speed", road["speed"], "m/s", hi=MAX_SPEED)
-        out["duration"] = _spec_number("road.duration", road["duration"], "s", hi=MAX_RUN_SECONDS)
-        seed = road.get("seed", 0)
-        if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
-            raise ParameterError("road.seed", seed, "an integer >= 0")
-        out["seed"] = seed
-        method = road.get("method", "filtered_white_noise")
-        if method not in ISO_METHODS:
-            raise ParameterError("road.method", method, "one of " + ", ".join(ISO_METHODS))
-        out["method"] = method
-    elif kind == "bump":
-        for key, unit, lo, strict, hi in (
-            ("height", "m", None, True, None),
-            ("length", "m", 0.0, True, None),
-            ("speed", "m/s", 0.0, True, MAX_SPEED),
-            ("lead_in", "s", 0.0, False, MAX_RUN_SECONDS),
-            ("duration", "s", 0.0, True, MAX_RUN_SECONDS),
-        ):
-            if key in road and road[key] is not None:
-                out[key] = _spec_number(f"road.{key}", road[key], unit, lo=lo, strict=strict, hi=hi)
-    else:
-        if not isinstance(road.get("path"), str) or not road["path"]:
-            raise ParameterError("road.path", road.get("path"), "the path of a CSV file (time [s], displacement [m])")
-        out["path"] = road["path"]
-        if "speed" in road:
-            out["speed"] = _spec_number("road.speed", road["speed"], "m/s", strict=False, hi=MAX_SPEED)
+    road_of = {"iso8608": _iso_road, "bump": _bump_road, "file": _file_road}[kind]
+    out: dict[str, Any] = {"type": kind, **road_of(road)}
     band = d.get("band_limit")
     ramps = [d.get(k) for k in ("ramp_in", "ramp_out")]
     return RunSpec(
@@ -218,6 +188,53 @@ def run_spec_from_dict(d: object) -> RunSpec:
         ramp_in=None if ramps[0] is None else _spec_number("ramp_in", ramps[0], "s", strict=False),
         ramp_out=None if ramps[1] is None else _spec_number("ramp_out", ramps[1], "s", strict=False),
     )
+
+
+def _iso_road(road: Mapping[str, Any]) -> dict[str, Any]:
+    """The checked settings of an ISO 8608 road (class, speed, duration, seed, method)."""
+    from fosusp_core.road import ISO_METHODS, iso_level
+
+    for key in ("class", "speed", "duration"):
+        if key not in road:
+            raise ParameterError(f"road.{key}", None, "given")
+    iso_level(str(road["class"]))
+    out: dict[str, Any] = {"class": str(road["class"]).strip().upper()}
+    out["speed"] = _spec_number("road.speed", road["speed"], "m/s", hi=MAX_SPEED)
+    out["duration"] = _spec_number("road.duration", road["duration"], "s", hi=MAX_RUN_SECONDS)
+    seed = road.get("seed", 0)
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise ParameterError("road.seed", seed, "an integer >= 0")
+    out["seed"] = seed
+    method = road.get("method", "filtered_white_noise")
+    if method not in ISO_METHODS:
+        raise ParameterError("road.method", method, "one of " + ", ".join(ISO_METHODS))
+    out["method"] = method
+    return out
+
+
+def _bump_road(road: Mapping[str, Any]) -> dict[str, Any]:
+    """The checked settings given of a bump (the others take the bump's defaults)."""
+    out: dict[str, Any] = {}
+    for key, unit, lo, strict, hi in (
+        ("height", "m", None, True, None),
+        ("length", "m", 0.0, True, None),
+        ("speed", "m/s", 0.0, True, MAX_SPEED),
+        ("lead_in", "s", 0.0, False, MAX_RUN_SECONDS),
+        ("duration", "s", 0.0, True, MAX_RUN_SECONDS),
+    ):
+        if key in road and road[key] is not None:
+            out[key] = _spec_number(f"road.{key}", road[key], unit, lo=lo, strict=strict, hi=hi)
+    return out
+
+
+def _file_road(road: Mapping[str, Any]) -> dict[str, Any]:
+    """The checked settings of a road read from a CSV file (its path, and a speed if given)."""
+    if not isinstance(road.get("path"), str) or not road["path"]:
+        raise ParameterError("road.path", road.get("path"), "the path of a CSV file (time [s], displacement [m])")
+    out: dict[str, Any] = {"path": road["path"]}
+    if "speed" in road:
+        out["speed"] = _spec_number("road.speed", road["speed"], "m/s", strict=False, hi=MAX_SPEED)
+    return out
 
 
 def run_spec_from_yaml(text: str, *, source: str = "spec_yaml") -> RunSpec:
