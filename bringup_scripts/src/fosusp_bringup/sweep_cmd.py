@@ -34,7 +34,7 @@ from fosusp_bringup.network_check import warn_study
 from fosusp_bringup.study_plots import plot_pareto, plot_sweep, plot_tolerance
 
 if TYPE_CHECKING:
-    from fosusp_core.design import ParetoResult
+    from fosusp_core.design import OptimizeOptions, ParetoResult
     from fosusp_core.tolerance import ToleranceResult
 
 EXIT_FAILED = 1
@@ -323,28 +323,14 @@ def run_sweep(args: argparse.Namespace) -> int:
 # ---------------------------------------------------------------------------- optimize
 def run_optimize(args: argparse.Namespace) -> int:
     """``fosusp optimize STUDY.yaml``."""
-    from fosusp_core.design import OPTION_MINIMA, optimize, optimize_options
+    from fosusp_core.design import optimize
 
     cmd = "optimize"
     study = _load(cmd, args, "optimize")
     if study is None or not _check_positive(cmd, workers=args.workers):
         return EXIT_USAGE
-    for flag, lo in OPTION_MINIMA.items():  # a bad option is the command line's, not the study file's
-        value = getattr(args, flag)
-        if value is not None and value < lo:
-            _say(cmd, f"--{flag} {value} is not allowed: must be an integer >= {lo}")
-            return EXIT_USAGE
-    try:
-        opts = optimize_options(
-            study,
-            divisions=args.divisions,
-            popsize=args.popsize,
-            maxiter=args.maxiter,
-            initial=args.initial,
-            seed=args.seed,
-        )
-    except FosuspError as err:
-        _say(cmd, f"{args.study}: {err}")
+    opts = _optimize_options(cmd, args, study)
+    if opts is None:
         return EXIT_USAGE
     out = _out_dir(args)
     ex = None if out is None else _executor(cmd, args)
@@ -362,13 +348,7 @@ def run_optimize(args: argparse.Namespace) -> int:
     finally:
         bar.close()
         ex.close()
-    stem = Path(args.study).stem
-    front_path = out / f"{stem}.front.{args.format}"
-    store_for(front_path).save(res.front)
-    store_for(out / f"{stem}.evaluated.{args.format}").save(res.evaluated)
-    summary = _pareto_summary(study, res)
-    _atomic_text(out / f"{stem}.pareto.json", _json_text(summary))
-    fig = plot_pareto(study, res, out / f"{stem}.pareto.png")
+    front_path, fig = _write_pareto(study, res, out, stem=Path(args.study).stem, fmt=args.format)
     n_eval = len(res.evaluated)
     print(
         f"{study.name}: {len(res.front)} Pareto points from {n_eval} evaluations "
@@ -379,6 +359,38 @@ def run_optimize(args: argparse.Namespace) -> int:
         print(line)
     print(f"figure: {fig}")
     return 0
+
+
+def _optimize_options(cmd: str, args: argparse.Namespace, study: Study) -> OptimizeOptions | None:
+    """The optimiser's options from the command line and the study, or ``None`` (said why)."""
+    from fosusp_core.design import OPTION_MINIMA, optimize_options
+
+    for flag, lo in OPTION_MINIMA.items():  # a bad option is the command line's, not the study file's
+        value = getattr(args, flag)
+        if value is not None and value < lo:
+            _say(cmd, f"--{flag} {value} is not allowed: must be an integer >= {lo}")
+            return None
+    try:
+        return optimize_options(
+            study,
+            divisions=args.divisions,
+            popsize=args.popsize,
+            maxiter=args.maxiter,
+            initial=args.initial,
+            seed=args.seed,
+        )
+    except FosuspError as err:
+        _say(cmd, f"{args.study}: {err}")
+        return None
+
+
+def _write_pareto(study: Study, res: ParetoResult, out: Path, *, stem: str, fmt: str) -> tuple[Path, Path]:
+    """Write the front, every evaluation, the summary and the figure; the front's and figure's paths."""
+    front_path = out / f"{stem}.front.{fmt}"
+    store_for(front_path).save(res.front)
+    store_for(out / f"{stem}.evaluated.{fmt}").save(res.evaluated)
+    _atomic_text(out / f"{stem}.pareto.json", _json_text(_pareto_summary(study, res)))
+    return front_path, plot_pareto(study, res, out / f"{stem}.pareto.png")
 
 
 def _pareto_summary(study: Study, res: ParetoResult) -> dict[str, Any]:
