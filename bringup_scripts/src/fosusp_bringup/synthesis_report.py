@@ -35,6 +35,8 @@ from fosusp_core.simulate import Indices, bump_ptp, rms_exact
 from fosusp_core.synthesis import VERIFY_BAND, Realisation, Synthesis
 
 if TYPE_CHECKING:
+    from fosusp_core.jiang_smith import JiangSmithQuantities
+    from fosusp_core.rounded_networks import RoundedRealisation
     from numpy.typing import ArrayLike, NDArray
 
 __all__ = [
@@ -302,13 +304,7 @@ def _element_section(er: ElementRealisation, series: str | None) -> tuple[list[s
     if series is not None:
         rr = round_to_series(er.chosen, series)
         lines += [f"- {rr.describe()}", ""]
-        data["rounded"] = {
-            "series": series,
-            "values_SI": {e.name: element_value(e) for e in rr.network.elements()},
-            "max_rel_error": rr.max_rel_error,
-            "max_db": rr.max_db,
-            "max_deg": rr.max_deg,
-        }
+        data["rounded"] = _rounded_json(rr, series)
     return lines, data
 
 
@@ -402,28 +398,13 @@ def write_synthesis_report(
     if result.quantities is not None:
         q = result.quantities
         lines += [f"Jiang & Smith quantities of the impedance: {q}", ""]
-        data["jiang_smith"] = {
-            "U": q.U,
-            "V": q.V,
-            "W": q.W,
-            "Kc": q.Kc,
-            "lambda_Z": q.lambda_z,
-            "lambda_Y": q.lambda_y,
-            "lambda_c": q.lambda_c,
-            "table2_row": q.table2_row,
-        }
+        data["jiang_smith"] = _jiang_smith_json(q)
     lines += _md_table(_REAL_HEAD, _realisation_rows(result.realisations, chosen))
     if series is not None:
         rr = round_to_series(chosen, series)
         curves.append((f"rounded to {series}", response(rr.network), "C2:"))
         lines += ["", f"- {rr.describe()}"]
-        data["rounded"] = {
-            "series": series,
-            "values_SI": {e.name: element_value(e) for e in rr.network.elements()},
-            "max_rel_error": rr.max_rel_error,
-            "max_db": rr.max_db,
-            "max_deg": rr.max_deg,
-        }
+        data["rounded"] = _rounded_json(rr, series)
     unit = "S" if kind == "admittance" else "ohm"
     png = _bode_png(curves, f, out / "bode.png", title=f"{kind}: target and realisation", unit=unit)
     (out / "netlist.cir").write_text(spice_deck(chosen.network, output="netlist_ac.txt"), encoding="utf-8")
@@ -433,6 +414,31 @@ def write_synthesis_report(
     data["netlist"] = "netlist.cir"
     _write(out, lines, data)
     return data
+
+
+def _jiang_smith_json(q: JiangSmithQuantities) -> dict[str, Any]:
+    """The Jiang & Smith quantities of the impedance, as ``synthesis.json`` holds them."""
+    return {
+        "U": q.U,
+        "V": q.V,
+        "W": q.W,
+        "Kc": q.Kc,
+        "lambda_Z": q.lambda_z,
+        "lambda_Y": q.lambda_y,
+        "lambda_c": q.lambda_c,
+        "table2_row": q.table2_row,
+    }
+
+
+def _rounded_json(rr: RoundedRealisation, series: str) -> dict[str, Any]:
+    """A realisation rounded to a preferred-value series and its worst errors, for ``synthesis.json``."""
+    return {
+        "series": series,
+        "values_SI": {e.name: element_value(e) for e in rr.network.elements()},
+        "max_rel_error": rr.max_rel_error,
+        "max_db": rr.max_db,
+        "max_deg": rr.max_deg,
+    }
 
 
 def _chain_curves(
