@@ -131,7 +131,9 @@ def test_daq_node_runs_the_bench_file_publishes_blocks_and_writes_the_commands(r
     np.testing.assert_allclose(probe.samples[1].tyre_load, node._blocks[1].data["tyre_load"])
 
     # The actuator's commands and the model's current (emulate mode) leave through the AO.
-    assert ros.spin_until(lambda: node.count_publishers("/rig/circuit/state") == 1)
+    # Matched, not only seen in the graph: a message sent before its reader matched is lost.
+    assert ros.spin_until(lambda: probe.circuit.get_subscription_count() >= 1)
+    assert ros.spin_until(lambda: probe.commands.get_subscription_count() >= 2)  # the node's and the probe's own
     probe.current(2.0)
     assert ros.spin_until(lambda: node._current == 2.0)
     for k in range(50):
@@ -370,7 +372,7 @@ def test_an_ao_underflow_is_a_fault_and_no_later_command_reaches_the_ao(
     probe = Probe(ros)
     assert node.trigger_configure() == SUCCESS and node.trigger_activate() == SUCCESS
     rig.plan(node.backend)
-    assert ros.spin_until(lambda: node.count_publishers("/rig/actuator/command") == 1)
+    assert ros.spin_until(lambda: probe.commands.get_subscription_count() >= 2)  # matched: the node's and the probe's
     probe.command(0, 1e-4)
     assert ros.spin_until(lambda: node.backend.counters.commands == 1)
     rig.fail_write_after = len(rig.writes)  # the prefill went out; the next write underflows
