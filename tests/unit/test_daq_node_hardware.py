@@ -512,7 +512,7 @@ def test_a_continuous_acquisition_paces_the_run_from_its_first_sample(ros: Ros) 
     Probe.status(probe.rig_status, RigStatus.STATE_ARMED)
     assert ros.spin_until(lambda: node.rig_state == node.daq_state == RigStatus.STATE_ARMED)
     assert ros.spin_until(lambda: node.cmd_pub.get_subscription_count() == 1)
-    assert ros.spin_until(lambda: node.count_publishers("/rig/daq/samples") == 1)
+    assert ros.spin_until(lambda: samples.get_subscription_count() >= 2)  # matched (the node and the probe): else lost
     spec = "road: {type: bump, height: 0.02, length: 0.6, speed: 1.0, duration: 2.0}\nramp_in: 0.2\nramp_out: 0.2\n"
     assert _start(node, spec).accepted
     assert node.stream.state.index == 11  # command 0 and the lead

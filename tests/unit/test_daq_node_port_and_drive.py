@@ -103,7 +103,9 @@ def test_drive_current_false_holds_the_current_output_at_zero_amps(ros: Ros, rig
     rig.plan(node.backend)
     rig.step(3)
     assert ros.spin_until(lambda: len(probe.samples) >= 3)
-    assert ros.spin_until(lambda: node.count_publishers("/rig/circuit/state") == 1)
+    # Matched, not only seen in the graph: a message sent before its reader matched is lost.
+    assert ros.spin_until(lambda: probe.circuit.get_subscription_count() >= 1)
+    assert ros.spin_until(lambda: probe.commands.get_subscription_count() >= 2)  # the node's and the probe's own
     probe.current(2.0)  # the circuit model emulates and commands 2 A
     assert ros.spin_until(lambda: len(handled) == 1)
     assert handled[0].mode == CircuitState.MODE_EMULATE and node._current == 0.0
