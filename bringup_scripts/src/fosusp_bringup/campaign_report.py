@@ -51,7 +51,7 @@ from fosusp_core.yaml_files import dump_yaml, load_yaml_text
 
 from fosusp_bringup.campaign_model import DEFAULT_RAMP_S
 from fosusp_bringup.campaign_results import CampaignResults, ReportedRun
-from fosusp_bringup.campaign_tables import UNIT_SUFFIX, summary_rows
+from fosusp_bringup.campaign_tables import MODELS, UNIT_SUFFIX, summary_rows
 from fosusp_bringup.campaign_tables import tables as campaign_tables
 from fosusp_bringup.report import Table
 
@@ -522,7 +522,6 @@ def _intro(res: CampaignResults) -> list[str]:
 
 def _lift_off_lines(res: CampaignResults) -> list[str]:
     """A warning per suspension, road and speed whose models (a) or (b) lift the tyre off the road."""
-    from fosusp_bringup.campaign_tables import MODELS
     from fosusp_bringup.evaluate import lift_off_line
 
     lines: dict[tuple[str, str, float, str], str] = {}
