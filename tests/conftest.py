@@ -99,6 +99,14 @@ def ros(ros_env: dict[str, str], monkeypatch: pytest.MonkeyPatch) -> Iterator[Ro
 _DEFAULT_LIMIT_S = 120
 
 
+@pytest.fixture
+def patient_bench_file(tmp_path: Path) -> str:
+    """The sample cDAQ bench file with a long read timeout, for tests that step the fake clock."""
+    from nidaqmx_fakes import patient_bench
+
+    return str(patient_bench(tmp_path))
+
+
 @pytest.fixture(autouse=True)
 def _time_limit(request: pytest.FixtureRequest) -> Iterator[None]:
     """Integration tests start whole process graphs: each gets a hard wall-time limit.

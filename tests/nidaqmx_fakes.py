@@ -18,6 +18,7 @@ from unittest.mock import PropertyMock, create_autospec
 
 import nidaqmx.constants as c
 import numpy as np
+import yaml
 from bench_nodes.backends.nidaqmx_api import NidaqmxApi
 from bench_nodes.backends.nidaqmx_backend import NidaqmxBackend
 from bench_nodes.backends.protocol import CHANNELS, DaqConfig
@@ -37,6 +38,8 @@ from nidaqmx.types import DriverVersion
 __all__ = [
     "ROOT",
     "BENCH",
+    "PATIENT",
+    "patient_bench",
     "TRIGGER",
     "FS",
     "SIGNALS",
@@ -53,6 +56,9 @@ __all__ = [
 
 ROOT = Path(__file__).resolve().parents[1]
 BENCH = ROOT / "config" / "bench_cdaq9188.yaml"
+PATIENT = {"read_timeout": 30.0, "buffer_seconds": 40.0}
+"""What a test's bench file changes of the sample one: the fake clock ticks when the test steps
+it, and a loaded machine must not turn a pause of the test into a read timeout (the shipped 1 s)."""
 TRIGGER = "/cDAQ1/ai/StartTrigger"
 FS = 1000.0
 COMMAND_VOLTS_PER_METRE = 200.0  # the sample bench file's outputs.displacement.scale [V/m]
@@ -60,6 +66,14 @@ LVDT_METRES_PER_VOLT = 0.005  # and its inputs.actuator_disp.scale.slope [m/V]
 
 
 DSA_MODULES = ("cDAQ1Mod1",)  # the NI 9234 of bench_devices()
+
+
+def patient_bench(folder: Path) -> Path:
+    """The sample bench file with :data:`PATIENT`'s settings, written into ``folder``."""
+    data = {**yaml.safe_load(BENCH.read_text(encoding="utf-8")), **PATIENT}
+    path = folder / "bench_patient.yaml"
+    path.write_text(yaml.safe_dump(data, sort_keys=False), encoding="utf-8")
+    return path
 
 
 def dsa_filter_delay(rate: float) -> float:

@@ -109,8 +109,10 @@ def _state(node: Any) -> int:
 
 
 # ---------------------------------------------------------------------------- daq_node on nidaqmx
-def test_daq_node_runs_the_bench_file_publishes_blocks_and_writes_the_commands(ros: Ros, rig: FakeRig) -> None:
-    node = _daq(ros, backend="nidaqmx", bench=str(BENCH))
+def test_daq_node_runs_the_bench_file_publishes_blocks_and_writes_the_commands(
+    ros: Ros, rig: FakeRig, patient_bench_file: str
+) -> None:
+    node = _daq(ros, backend="nidaqmx", bench=patient_bench_file)
     probe = Probe(ros)
     assert node.trigger_configure() == SUCCESS
     assert node.backend.name == "nidaqmx" and isinstance(node.backend, OutputBackend)
@@ -162,10 +164,12 @@ def test_daq_node_runs_the_bench_file_publishes_blocks_and_writes_the_commands(r
     assert not {"/rig/actuator/command", "/rig/circuit/state"} & {s.topic_name for s in node.subscriptions}
 
 
-def test_the_run_record_keeps_the_hardware_coupling_and_delays(ros: Ros, rig: FakeRig, tmp_path: Path) -> None:
+def test_the_run_record_keeps_the_hardware_coupling_and_delays(
+    ros: Ros, rig: FakeRig, patient_bench_file: str, tmp_path: Path
+) -> None:
     import json
 
-    node = _daq(ros, backend="nidaqmx", bench=str(BENCH), run_dir=str(tmp_path))
+    node = _daq(ros, backend="nidaqmx", bench=patient_bench_file, run_dir=str(tmp_path))
     assert node.trigger_configure() == SUCCESS
     rig.plan(node.backend)
     assert node.trigger_activate() == SUCCESS
@@ -194,7 +198,7 @@ def test_the_run_record_keeps_the_hardware_coupling_and_delays(ros: Ros, rig: Fa
 
 
 def test_each_run_of_a_continuous_acquisition_is_counted_from_its_own_start(
-    ros: Ros, rig: FakeRig, monkeypatch: pytest.MonkeyPatch
+    ros: Ros, rig: FakeRig, patient_bench_file: str, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     """The cDAQ numbers its samples on from activation and samples between runs. A second run's
     record starts thousands of samples in: its summary counts its own samples, no lost head, and
@@ -204,7 +208,7 @@ def test_each_run_of_a_continuous_acquisition_is_counted_from_its_own_start(
     from bench_nodes import daq_node
 
     monkeypatch.setattr(daq_node, "FLUSH_WAIT_S", 0.5)  # how long it waits is not what is tested
-    node = _daq(ros, backend="nidaqmx", bench=str(BENCH))
+    node = _daq(ros, backend="nidaqmx", bench=patient_bench_file)
     assert node.trigger_configure() == SUCCESS
     rig.plan(node.backend)
     assert node.trigger_activate() == SUCCESS
@@ -334,9 +338,9 @@ def test_a_configure_error_fails_the_transition_with_one_line(
 
 
 def test_an_overrun_while_acquiring_ends_in_error_processing_once(
-    ros: Ros, rig: FakeRig, capfd: pytest.CaptureFixture[str]
+    ros: Ros, rig: FakeRig, patient_bench_file: str, capfd: pytest.CaptureFixture[str]
 ) -> None:
-    node = _daq(ros, backend="nidaqmx", bench=str(BENCH))
+    node = _daq(ros, backend="nidaqmx", bench=patient_bench_file)
     probe = Probe(ros)
     assert node.trigger_configure() == SUCCESS
     rig.plan(node.backend)
@@ -366,9 +370,9 @@ def test_an_overrun_while_acquiring_ends_in_error_processing_once(
 
 
 def test_an_ao_underflow_is_a_fault_and_no_later_command_reaches_the_ao(
-    ros: Ros, rig: FakeRig, capfd: pytest.CaptureFixture[str]
+    ros: Ros, rig: FakeRig, patient_bench_file: str, capfd: pytest.CaptureFixture[str]
 ) -> None:
-    node = _daq(ros, backend="nidaqmx", bench=str(BENCH))
+    node = _daq(ros, backend="nidaqmx", bench=patient_bench_file)
     probe = Probe(ros)
     assert node.trigger_configure() == SUCCESS and node.trigger_activate() == SUCCESS
     rig.plan(node.backend)

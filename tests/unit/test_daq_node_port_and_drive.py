@@ -22,7 +22,12 @@ from bench_nodes.backends import nidaqmx_backend
 from bench_nodes.qos import SENSOR
 from bench_nodes.runtime import PORT_TOPIC
 from fosusp_interfaces.msg import CircuitState, DaqSamples, PortSamples
-from nidaqmx_fakes import BENCH, SIGNALS, FakeRig, autospec_device, bench_devices  # tests/nidaqmx_fakes.py
+from nidaqmx_fakes import (  # tests/nidaqmx_fakes.py
+    SIGNALS,
+    FakeRig,
+    autospec_device,
+    bench_devices,
+)
 from rcl_interfaces.msg import ParameterType
 from rclpy.lifecycle import TransitionCallbackReturn
 from ros_inprocess import Ros  # tests/ros_inprocess.py
@@ -90,8 +95,10 @@ def test_blocks_with_the_port_inputs_are_published_on_the_port_topic(
     assert node.port_pub is None and node.count_publishers(PORT_TOPIC) == 0
 
 
-def test_drive_current_false_holds_the_current_output_at_zero_amps(ros: Ros, rig: FakeRig) -> None:
-    node = _daq(ros, backend="nidaqmx", bench=str(BENCH), drive_current=False)
+def test_drive_current_false_holds_the_current_output_at_zero_amps(
+    ros: Ros, rig: FakeRig, patient_bench_file: str
+) -> None:
+    node = _daq(ros, backend="nidaqmx", bench=patient_bench_file, drive_current=False)
     node.params.check_unknown()  # declared through the node's declarer: a given value is a known name
     probe = Probe(ros)
     port: list[PortSamples] = []
@@ -125,8 +132,8 @@ def test_drive_current_false_holds_the_current_output_at_zero_amps(ros: Ros, rig
     assert node.trigger_deactivate() == SUCCESS
 
 
-def test_drive_current_is_a_bool_parameter_true_by_default(ros: Ros, rig: FakeRig) -> None:
-    node = _daq(ros, backend="nidaqmx", bench=str(BENCH))
+def test_drive_current_is_a_bool_parameter_true_by_default(ros: Ros, rig: FakeRig, patient_bench_file: str) -> None:
+    node = _daq(ros, backend="nidaqmx", bench=patient_bench_file)
     assert node.get_parameter("drive_current").value is True
     descriptor = node.describe_parameter("drive_current")
     assert descriptor.type == ParameterType.PARAMETER_BOOL and "0 A" in descriptor.description

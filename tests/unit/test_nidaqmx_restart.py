@@ -33,14 +33,12 @@ from fosusp_core.hil import ActuatorDynamics
 from fosusp_core.offline_loop import actuator_response
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from nidaqmx_fakes import BENCH, COMMAND_VOLTS_PER_METRE, FS, FakeRig
+from nidaqmx_fakes import BENCH, COMMAND_VOLTS_PER_METRE, FS, PATIENT, FakeRig
 
 LIMITS = ActuatorLimits(stroke=0.04, velocity=0.5, acceleration=50.0, stop_time=0.5)  # the bench file's
 BLOCK = 50
 SEQUENCES = 300
-# The sample bench file with a long read timeout: the fake clock ticks when the test steps it, and
-# a loaded machine must not turn a pause of the test into a read timeout.
-PATIENT_BENCH = {**yaml.safe_load(BENCH.read_text(encoding="utf-8")), "read_timeout": 30.0, "buffer_seconds": 40.0}
+PATIENT_BENCH = {**yaml.safe_load(BENCH.read_text(encoding="utf-8")), **PATIENT}
 
 
 def _plan(seed: int) -> CommandPlan:
