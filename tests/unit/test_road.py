@@ -287,6 +287,17 @@ def test_bump_options_and_validation() -> None:
         bump(height=float("inf"))
 
 
+def test_a_bump_shorter_than_ten_samples_is_refused_not_lost_between_them() -> None:
+    """At 300 m/s the paper's 0.3 m bump lasts 1 ms: one sample, or none, would catch it."""
+    with pytest.raises(ParameterError, match=r"bump length / speed \[s\] = 0\.001 .*>= 10 samples at 1000 Hz"):
+        bump(0.05, 0.3, 300.0)
+    with pytest.raises(ParameterError, match=r"= 0\.0004 .*at 20000 Hz \(0\.5 ms"):
+        bump(0.05, 0.008, 20.0, fs=20000.0)
+    p = bump(0.05, 0.3, 30.0)  # 10 ms: exactly ten samples keep the crest
+    assert p.z.max() >= 0.975 * 0.05
+    assert bump(0.05, 0.3, 300.0, fs=10000.0).z.max() >= 0.975 * 0.05
+
+
 # ---------------------------------------------------------------------------- sweep
 def _zero_crossing_frequency(p: RoadProfile) -> tuple[np.ndarray, np.ndarray]:
     """Local frequency from successive zero crossings (half periods), at their midpoints."""

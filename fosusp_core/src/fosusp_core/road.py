@@ -43,6 +43,7 @@ __all__ = [
     "ISO_METHODS",
     "iso_road",
     "bump",
+    "MIN_BUMP_SAMPLES",
     "sine_sweep",
     "SWEEP_METHODS",
     "from_samples",
@@ -402,6 +403,12 @@ def iso_road(
 
 
 # ---------------------------------------------------------------------------- deterministic
+MIN_BUMP_SAMPLES = 10
+"""Fewest samples a bump may span: sampled by 10 points a 1 - cos keeps at least 97.6 % of its
+height (its crest at worst half a sample away); by one or none its peak falls between samples and
+the response would be that of a smaller bump, or of none, without a word."""
+
+
 def bump(
     height: float = 0.05,
     length: float = 0.3,
@@ -424,7 +431,7 @@ def bump(
     speed : float
         Vehicle speed ``v`` [m/s], > 0.
     fs : float
-        Sampling rate [Hz], > 0.
+        Sampling rate [Hz], > 0; the bump must span :data:`MIN_BUMP_SAMPLES` samples.
     lead_in : float
         Flat road before the bump [s], >= 0.
     duration : float or None
@@ -450,6 +457,13 @@ def bump(
     rate = _positive("fs", fs, "Hz")
     lead = _positive("lead_in", lead_in, "s", strict=False)
     crossing = ell / v
+    if crossing * rate < MIN_BUMP_SAMPLES:
+        raise ParameterError(
+            "bump length / speed [s]",
+            float(f"{crossing:.6g}"),
+            f">= {MIN_BUMP_SAMPLES} samples at {rate:g} Hz ({MIN_BUMP_SAMPLES / rate * 1e3:g} ms; a shorter bump "
+            "falls between the samples): a longer or slower bump, or a higher sample rate",
+        )
     if duration is None:
         dur = lead + crossing + 4.0
     else:
