@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 import subprocess
 from pathlib import Path
 
@@ -116,3 +117,21 @@ def test_fosusp_simulate_warns_and_its_json_says_when_and_how_much() -> None:
     assert "lift-off" in js.stderr  # a JSON reader on a terminal still sees the warning
     gentle = run("--bump-height", "0.01")
     assert gentle.returncode == 0 and "lift-off" not in gentle.stdout + gentle.stderr
+
+
+def test_a_random_road_that_lifts_the_tyre_is_warned_per_speed() -> None:
+    """Class H at 30 m/s: an RMS tyre load of 6.5 x the static load is no result of the linear model."""
+    rough = run_fosusp("simulate", "--preset", "passive", "--road-class", "H", "--speeds", "30", "--json")
+    assert rough.returncode == 0, rough.stderr
+    res = json.loads(rough.stdout)["suspensions"][0]
+    sigma, static = res["rms"][0]["tyre_load_rms_N"], res["bump_lift_off"]["static_wheel_load_N"]
+    assert sigma > 6 * static
+    (road,) = res["road_lift_off"]
+    # P(F > static) for a zero-mean Gaussian F of RMS sigma
+    share = 0.5 * math.erfc(static / (sigma * math.sqrt(2.0)))
+    assert road["speed_m_s"] == 30.0 and road["time_share"] == pytest.approx(share) and 0.4 < share < 0.5
+    lines = [ln for ln in rough.stderr.splitlines() if "Class H at 30 m/s" in ln]
+    assert len(lines) == 1 and "would leave the road 44 % of the time" in lines[0]
+    smooth = run_fosusp("simulate", "--preset", "passive", "--road-class", "C", "--speeds", "30", "--json")
+    assert json.loads(smooth.stdout)["suspensions"][0]["road_lift_off"] == []
+    assert "of the time" not in smooth.stderr

@@ -38,6 +38,9 @@ __all__ = [
     "index_key",
     "lift_off_json",
     "lift_off_line",
+    "ROAD_LIFT_RATIO",
+    "road_lift_off",
+    "road_lift_off_line",
     "peak_cell",
     "peaks_json",
     "result_json",
@@ -245,6 +248,42 @@ def lift_off_line(lift: LiftOff, *, start: float = 0.0, what: str = "the bump") 
     )
 
 
+ROAD_LIFT_RATIO = 1.0 / 3.0
+"""RMS dynamic tyre load per static wheel load above which a random road lifts the tyre.
+
+On a Gaussian road the linear model's dynamic tyre load is Gaussian with that RMS: from a third
+of the static load on, it exceeds the static load (the real tyre leaves the road) more than
+0.13 % of the time, about once a second at a body's 1-10 Hz, which the model cannot represent."""
+
+
+def road_lift_off(result: SuspensionResult) -> dict[float, float]:
+    """Speed [m/s] -> share of the time the tyre would leave the random road, where it is notable.
+
+    Only the speeds whose RMS dynamic tyre load is above :data:`ROAD_LIFT_RATIO` of the static
+    wheel load; the share is ``P(F > static)`` for a zero-mean Gaussian ``F`` of that RMS.
+    """
+    if result.lift_off is None:
+        return {}
+    static = result.lift_off.static_load
+    out = {}
+    for v, idx in result.rms.items():
+        sigma = float(idx["tyre_load"])
+        if sigma > ROAD_LIFT_RATIO * static:
+            out[v] = 0.5 * math.erfc(static / (sigma * math.sqrt(2.0)))
+    return out
+
+
+def road_lift_off_line(result: SuspensionResult, speed: float, share: float, road_class: str) -> str:
+    """One line: on this road and speed the tyre would leave the road ``share`` of the time."""
+    sigma = float(result.rms[speed]["tyre_load"])
+    static = result.lift_off.static_load if result.lift_off is not None else math.nan
+    return (
+        f"Class {road_class} at {speed:g} m/s: the RMS dynamic tyre load {sigma:.0f} N is {sigma / static:.2f} x the "
+        f"static wheel load {static:.0f} N: the tyre would leave the road {100 * share:.2g} % of the time; the "
+        "linear model keeps it on the road, so its values there do not hold"
+    )
+
+
 def result_json(result: SuspensionResult) -> dict[str, Any]:
     """One suspension's indices as plain JSON data, keys with units."""
     return {
@@ -254,6 +293,7 @@ def result_json(result: SuspensionResult) -> dict[str, Any]:
         "peaks": peaks_json(result.peaks),
         "bump_ptp": _indices_json(result.bump_ptp, "ptp"),
         "bump_lift_off": None if result.lift_off is None else lift_off_json(result.lift_off, start=BUMP_LEAD_IN),
+        "road_lift_off": [{"speed_m_s": v, "time_share": share} for v, share in road_lift_off(result).items()],
         "network_passivity": None if result.passivity is None else result.passivity.as_dict(),
     }
 

@@ -24,6 +24,8 @@ from fosusp_bringup.evaluate import (
     lift_off_line,
     peak_cell,
     results_json,
+    road_lift_off,
+    road_lift_off_line,
 )
 from fosusp_bringup.fileio import ConfigError, OutputError, atomic_write_text, check_output_file, load_suspension
 from fosusp_bringup.network_check import warn_if_not_passive
@@ -46,7 +48,9 @@ output:
   bump PTP        peak-to-peak of each index over the 1 - cos bump [m/s^2, m, N]
   lift-off        a warning line when the bump's dynamic tyre load exceeds the static wheel load
                   (ms + mu) g: the real tyre leaves the road there (time after the bump's start [s],
-                  largest exceedance [N]); JSON: bump_lift_off
+                  largest exceedance [N]); JSON: bump_lift_off. On the random road: a warning line
+                  per speed whose RMS dynamic tyre load is above a third of the static wheel load
+                  (the tyre would leave the road more than 0.13 % of the time); JSON: road_lift_off
   passivity       a warning line on stderr when the strut's network is not passive (a fractional
                   order above 1, a negative coefficient or Y(0) < 0, Re Y(jw) < 0): no circuit of
                   positive R, L, C builds it, and `fosusp synthesize` refuses it; JSON: network_passivity
@@ -238,7 +242,7 @@ def run(args: argparse.Namespace) -> int:
         return _fail(" ".join(str(e).split()))
     text = json.dumps(results_json(study, results), indent=2) + "\n" if args.json else format_table(study, results)
     if args.json or args.out is not None:  # the table on stdout carries them itself
-        for line in lift_off_warnings(results):
+        for line in lift_off_warnings(results, study.road_class):
             print(f"fosusp simulate: {line}", file=sys.stderr)
     if args.out is None:
         sys.stdout.write(text)
@@ -257,13 +261,17 @@ def _num(x: float) -> str:
     return fmt(x)
 
 
-def lift_off_warnings(results: Sequence[SuspensionResult]) -> list[str]:
-    """One ``warning:`` line per suspension whose tyre the bump lifts off the road."""
-    return [
-        f"warning: {r.name}: {lift_off_line(r.lift_off, start=BUMP_LEAD_IN)}"
-        for r in results
-        if r.lift_off is not None and r.lift_off.lifts
-    ]
+def lift_off_warnings(results: Sequence[SuspensionResult], road_class: str) -> list[str]:
+    """One ``warning:`` line per suspension whose tyre the bump lifts off the road, and per random
+    road speed where it would leave the road notably often (:func:`~fosusp_bringup.evaluate.road_lift_off`)."""
+    lines = []
+    for r in results:
+        lines += [
+            f"warning: {r.name}: {road_lift_off_line(r, v, share, road_class)}" for v, share in road_lift_off(r).items()
+        ]
+        if r.lift_off is not None and r.lift_off.lifts:
+            lines.append(f"warning: {r.name}: {lift_off_line(r.lift_off, start=BUMP_LEAD_IN)}")
+    return lines
 
 
 def format_table(study: Scenario, results: Sequence[SuspensionResult]) -> str:
@@ -303,5 +311,5 @@ def format_table(study: Scenario, results: Sequence[SuspensionResult]) -> str:
             lines.append("  ".join("-" * w for w in widths))
     sources = [f"  {r.name}: {r.source}" for r in results if r.source]
     tail = ["", "suspensions:", *sources] if sources else []
-    warnings = lift_off_warnings(results)
+    warnings = lift_off_warnings(results, study.road_class)
     return "\n".join(head + lines + tail + (["", *warnings] if warnings else [])) + "\n"
