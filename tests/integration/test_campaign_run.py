@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 import signal
 import subprocess
 import sys
@@ -118,3 +119,57 @@ def test_ctrl_c_stops_the_run_smoothly_and_starts_no_other(ros_env: dict[str, st
     assert data.manifest is not None and data.manifest.outcome == "stopped" and data.manifest.cause == "stop_request"
     assert data.samples is not None and 0 < len(data.samples) < 6000  # it ended early, after it had begun
     assert "1 failed" not in stdout and "0/2 runs completed, 0 failed" in stdout
+
+
+def _descendant(pid: int, needle: str) -> int | None:
+    """The pid of a process below ``pid`` whose command line holds ``needle`` (from /proc)."""
+    parents: dict[int, int] = {}
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        parents[int(stat.parent.name)] = int(fields[1])
+    for child in parents:
+        up = child
+        while up in parents and up != pid:
+            up = parents[up]
+        if up == pid and child != pid:
+            try:
+                if needle in (Path("/proc") / str(child) / "cmdline").read_bytes().decode(errors="replace"):
+                    return child
+            except OSError:
+                continue
+    return None
+
+
+def test_a_recorder_lost_mid_campaign_fails_that_run_stops_and_reports_the_others(
+    ros_env: dict[str, str], tmp_path: Path
+) -> None:
+    """The bench graph breaking under a run (here: its recorder killed) fails that run with why,
+    starts no other, writes the report of the completed ones and says how to go on."""
+    path = _campaign_file(tmp_path, "broken", duration=6.0, speeds=[20.0, 30.0, 10.0], on_failure="continue")
+    out = tmp_path / "camp"
+    cmd = [sys.executable, "-m", "fosusp_bringup", "campaign", "run", str(path), "--sim", "--out", str(out), "--quiet"]
+    with subprocess.Popen(cmd, env=ros_env, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True) as p:
+        end = time.monotonic() + 150.0
+        while not (out / "bags" / "passive_v30_r0").is_dir():  # the first run is closed, the second recording
+            assert p.poll() is None and time.monotonic() < end, p.communicate()
+            time.sleep(0.05)
+        recorder = _descendant(p.pid, "recorder_node")
+        assert recorder is not None
+        os.kill(recorder, signal.SIGKILL)
+        t_kill = time.monotonic()
+        stdout, stderr = p.communicate(timeout=120)
+    assert p.returncode == 1, stderr
+    assert time.monotonic() - t_kill < 60.0  # not a service timeout per remaining run
+    index = json.loads((out / "campaign.json").read_text())
+    assert list(index["runs"]) == ["passive_v20_r0", "passive_v30_r0"], stderr  # the third never started
+    lost = index["runs"]["passive_v30_r0"]
+    assert lost["status"] == "failed" and lost["outcome"] == "graph error"
+    assert lost["reason"].startswith("graph error: the recorder exited with code -9"), lost["reason"]
+    assert index["runs"]["passive_v20_r0"]["status"] == "completed"
+    assert "1/3 runs completed, 1 failed" in stdout
+    assert "--resume runs the failed and the remaining runs" in stderr
+    md = (out / "report" / "report.md").read_text()
+    assert "passive_v30_r0" in md and "graph error" in md

@@ -174,10 +174,10 @@ def run_campaign(args: argparse.Namespace) -> int:
     bench_sha = sha256_file(cfg_path)
     try:
         failed, stopped = _run_all(args, campaign, cfg, out, todo, runs, index, index_path, bench_sha, read_run)
-    except GraphError as e:
+    except GraphError as e:  # bringing the graph up or down: no run was in progress
         _write_index(index_path, index)
         print(f"fosusp campaign: graph error: {' '.join(str(e).split())}", file=sys.stderr)
-        return 1
+        failed, stopped = sum(1 for r in runs.values() if r.get("status") == "failed"), ""
     done = sum(1 for r in runs.values() if r.get("status") == "completed")
     _say_how_it_ended(
         campaign.name, done=done, planned=len(campaign.runs), failed=failed, stopped=stopped, index=index_path
@@ -221,6 +221,8 @@ def _say_how_it_ended(name: str, *, done: int, planned: int, failed: int, stoppe
         print(f"fosusp campaign: stopped by the operator after run {stopped}: --resume continues it", file=sys.stderr)
     if not done and failed:
         print(f"fosusp campaign: no run completed, so no report: why each failed is above and in {index}")
+    if not stopped and done < planned:
+        print("fosusp campaign: --resume runs the failed and the remaining runs", file=sys.stderr)
 
 
 def _write_report(out: Path) -> bool:
@@ -264,6 +266,7 @@ def _run_all(
     """Play the runs ``todo``; the number that failed, and the id of the run the operator stopped ("" if none)."""
     from tqdm import tqdm
 
+    from fosusp_bringup.graph_error import GraphError
     from fosusp_bringup.operator_stop import OperatorStop
     from fosusp_bringup.session import BenchSession
 
@@ -283,9 +286,22 @@ def _run_all(
             if run.suspension_spec != current:
                 bench.reconfigure({n: {"suspension": run.suspension_spec} for n in ("sim_rig", "circuit_model")})
                 current = run.suspension_spec
-            played = _one_run(
-                bench, run, _run_manifest(run, campaign.name, bench_sha), bar, args.quiet, operator=operator, base=done
-            )
+            try:
+                played = _one_run(
+                    bench,
+                    run,
+                    _run_manifest(run, campaign.name, bench_sha),
+                    bar,
+                    args.quiet,
+                    operator=operator,
+                    base=done,
+                )
+            except GraphError as e:  # the graph broke under the run: it failed, and no other can start
+                runs[run.run_id] = _graph_failure(run, e)
+                _write_index(index_path, index)
+                tqdm.write(f"run {run.run_id} failed: {runs[run.run_id]['reason']}", file=sys.stderr)
+                failed += 1
+                break
             done += float(run.spec["road"]["duration"])
             entry = runs[run.run_id] = _index_entry(run, played, out=out, stopped=operator.requested, read_run=read_run)
             status = entry["status"]
@@ -311,6 +327,26 @@ def _run_manifest(run: Any, campaign: str, bench_sha: str) -> dict[str, Any]:
         "suspension": {"name": run.suspension, "spec": run.suspension_spec},
         "bench_config_sha256": bench_sha,
         "extra": {"campaign": campaign, "repetition": run.repetition, "road": run.spec["road"]},
+    }
+
+
+def _graph_failure(run: Any, error: Exception) -> dict[str, Any]:
+    """The campaign index's entry of a run the bench graph failed under (no bag to read)."""
+    return {
+        "status": "failed",
+        "outcome": "graph error",  # not a run's end: the launcher lost the graph under it
+        "cause": StopCause.NONE.label,
+        "reason": f"graph error: {' '.join(str(error).split())}",
+        "suspension": run.suspension,
+        "road": run.road,
+        "road_type": run.spec["road"]["type"],
+        "speed": run.speed,
+        "repetition": run.repetition,
+        "seed": run.seed,
+        "bag": "",
+        "wall_time_s": 0.0,
+        "manifest": {},
+        "finished_at": time.strftime("%Y-%m-%dT%H:%M:%S"),
     }
 
 

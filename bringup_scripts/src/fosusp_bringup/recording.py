@@ -198,7 +198,12 @@ class Recorder(NodeProcess):
     def _call(self, srv: Any, name: str, request: Any, timeout: float) -> Any:
         if self.graph.monitor is None:
             raise RecordingError("the graph is not started")
-        return self.graph.monitor.call(srv, name, request, timeout)
+        return self.graph.monitor.call(srv, name, request, timeout, check=self._check_alive)
+
+    def _check_alive(self) -> None:
+        """Raise at once when the recorder process has ended: its service will never answer."""
+        if self.popen is not None and self.popen.poll() is not None:
+            raise RecordingError(f"the recorder exited with code {self.popen.returncode}: {self._tail()}")
 
     def start(
         self, run_id: str, manifest: Mapping[str, Any], run_spec: Mapping[str, Any] | str, timeout: float = 10.0
@@ -248,8 +253,7 @@ class Recorder(NodeProcess):
         done = bag / "recorder.json"
         end = time.monotonic() + timeout
         while not done.is_file():
-            if self.popen is not None and self.popen.poll() is not None:
-                raise RecordingError(f"the recorder exited with code {self.popen.returncode}: {self._tail()}")
+            self._check_alive()
             if time.monotonic() > end:
                 raise RecordingError(f"the recorder did not close {bag} within {timeout:g} s")
             time.sleep(0.05)
