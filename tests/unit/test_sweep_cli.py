@@ -229,6 +229,23 @@ def test_tolerance_samples_on_the_command_line_complete_a_file_without_them(tmp_
     assert json.loads((tmp_path / "full.tolerance.json").read_text())["samples"] == 5
 
 
+def test_too_few_tolerance_samples_are_refused_before_any_draw_is_computed(tmp_path: Path) -> None:
+    """Two random parameters need four draws for the sensitivities; fewer is refused at once,
+    blamed on ``--samples`` or on the file's line, and nothing is written."""
+    study = tmp_path / "tol.yaml"
+    study.write_text(_TOL)
+    flag = _run("tolerance", study, "--executor", "inprocess", "--samples", "3", "--format", "csv")
+    assert flag.returncode == 2
+    assert flag.stderr.strip() == "fosusp tolerance: --samples 3 is not allowed: must be >= 4 for 2 random parameters"
+    short = tmp_path / "short.yaml"
+    short.write_text(_TOL.replace("samples: 64", "samples: 2"))
+    file = _run("tolerance", short, "--executor", "inprocess", "--format", "csv")
+    assert file.returncode == 2
+    assert f"{short}:3: samples = 2 is not allowed: must be >= 4 for 2 random parameters" in file.stderr
+    assert "RuntimeWarning" not in flag.stderr + file.stderr
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["short.yaml", "tol.yaml"]
+
+
 # ---------------------------------------------------------------------------- output files
 def test_every_output_file_has_the_umask_mode_and_no_temporary_file_is_left(tmp_path: Path) -> None:
     """sweep (table and figures), optimize (front, evaluated points, JSON, figure) and tolerance

@@ -459,6 +459,16 @@ def run_tolerance(args: argparse.Namespace) -> int:
             "run the same command again to compute the rest",
         )
         return EXIT_INTERRUPTED
+    except ParameterError as err:
+        # A --samples replaces the file's: then the command line holds the refused value.
+        from_flag = err.name == "samples" and args.samples is not None
+        _say(
+            cmd,
+            f"--samples {args.samples} is not allowed: must be {err.allowed}"
+            if from_flag
+            else _located(Path(args.study), err),
+        )
+        return EXIT_USAGE
     except FosuspError as err:
         _say(cmd, f"{args.study}: {err}")
         return EXIT_USAGE

@@ -191,7 +191,8 @@ def tolerance(
     Raises
     ------
     ParameterError
-        If a parameter is not a random draw.
+        If a parameter is not a random draw, or there are fewer samples than random parameters
+        + 2 (the sensitivities' regression needs them).
 
     Examples
     --------
@@ -208,6 +209,8 @@ def tolerance(
         if not isinstance(p, Random):
             raise ParameterError(f"parameters.{p.name}", p.name, "a random draw for a tolerance study")
         randoms.append(p)
+    if study.samples < len(randoms) + 2:  # the regression's least: refused before any draw is computed
+        raise ParameterError("samples", study.samples, f">= {len(randoms) + 2} for {len(randoms)} random parameters")
     res = run_study(study, executor=executor, store=store, progress=progress, chunk_size=chunk_size)
     names = study.names()
     x = np.column_stack([np.asarray(res.column(n), dtype=float) for n in names])
