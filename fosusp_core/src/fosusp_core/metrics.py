@@ -84,16 +84,27 @@ def default_nperseg(n: int, fs: float) -> int:
 
     A power of two of about 32 s of data (0.03 Hz resolution, enough for the road band that
     starts near 0.5 Hz), shortened so that at least ~16 segments average, never below 256
-    samples (or ``n``, for a shorter record).
+    samples (or ``n``, for a shorter record). A short record that holds at least four half-
+    overlapping segments of 2 s gets those (0.5 Hz bins): 16 segments of one 6 s run would be
+    4 Hz bins, which hide the body mode near 1 Hz.
 
     Examples
     --------
     >>> default_nperseg(1_200_000, 1000.0), default_nperseg(60_000, 1000.0), default_nperseg(100, 1000.0)
     (16384, 2048, 100)
+    >>> default_nperseg(6000, 1000.0), default_nperseg(4000, 1000.0)
+    (2048, 256)
     """
     target = min(n / 16.0, 32.0 * fs)
     seg = 2 ** math.floor(math.log2(target)) if target >= 1 else 1
+    fine = 2 ** math.ceil(math.log2(fs / FINE_RESOLUTION_HZ)) if fs > 0 else 0
+    if seg < fine and n >= 2.5 * fine:  # four segments at 50 % overlap
+        seg = fine
     return int(min(n, max(seg, 256)))
+
+
+FINE_RESOLUTION_HZ = 0.5
+"""The bin width :func:`default_nperseg` gives a short record that holds four such segments [Hz]."""
 
 
 def _nperseg(nperseg: int | None, n: int, fs: float) -> int:
