@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import warnings
@@ -13,6 +14,9 @@ from fosusp_core.errors import ParameterError
 from fosusp_core.frf import FRF, concatenate, lpm_frf, strut_frf
 from fosusp_core.hil import ActuatorDynamics, SensorModel
 from fosusp_core.identify import (
+    BOOT_RATIO_BOUNDS,
+    CHI2_LIMIT,
+    MIN_SEGMENTS,
     FitError,
     FixError,
     PortRecord,
@@ -22,7 +26,7 @@ from fosusp_core.identify import (
     identify_records,
 )
 from fosusp_core.offline_loop import sampled_loop
-from fosusp_core.quarter_car import fo_isd, integer_isd
+from fosusp_core.quarter_car import fo_isd, integer_isd, passive_reference
 from fosusp_core.run_spec import run_spec_from_dict
 from fosusp_core.simulate import approximation_for
 from fosusp_core.strut_models import StrutModel, emulated_port_factor, strut_model
@@ -332,3 +336,49 @@ def test_every_parameter_held_leaves_nothing_to_fit_and_is_refused() -> None:
     port = PortRecord(np.zeros(10), np.zeros(10), FS)
     with pytest.raises(FixError, match="nothing is left to fit"):
         identify_port([port], network, fix={n: math.nan for n in network.names})
+
+
+def test_a_model_that_misses_the_estimates_by_far_more_than_their_noise_does_not_fit() -> None:
+    """b held at 0.88 kg (Lb's order in the suspension YAML) for a 10 kg strut: the intervals
+    that come out assume a model the estimates refute; ``model_fits`` says so."""
+    car = fo_isd()
+    model = strut_model("elements", car)
+    frf = _frf_of(model, model.design, 0)
+    good = identify(frf, model, fix=ELEMENTS, bootstrap=0)
+    bad = identify(frf, model, fix=ELEMENTS | {"b": 0.88}, bootstrap=0)
+    assert good.chi2_red < 3 and good.model_fits
+    assert bad.chi2_red > CHI2_LIMIT and not bad.model_fits
+
+
+def test_intervals_that_disagree_with_the_bootstrap_are_undetermined_on_enough_segments() -> None:
+    car = fo_isd()
+    model = strut_model("elements", car)
+    segments = [_frf_of(model, model.design, seed) for seed in range(MIN_SEGMENTS)]
+    res = identify(concatenate(segments), model, fix=ELEMENTS, segments=segments)
+    assert res.bootstrap_checked and res.disagreeing == () and res.undetermined == ()
+    lo, hi = BOOT_RATIO_BOUNDS
+    assert all(lo <= res[n].boot_ratio <= hi for n in res.free)
+    k = res["k"]
+    assert k.determined  # its interval is narrow: only the bootstrap says it is not to be trusted
+    for ratio in (lo / 2, hi * 2):
+        off = dataclasses.replace(
+            res, parameters=tuple(dataclasses.replace(p, boot_ratio=ratio) if p is k else p for p in res.parameters)
+        )
+        assert off.disagreeing == ("k",) and off.undetermined == ("k",)
+        # On fewer segments the bootstrap's own spread is too rough to judge it by.
+        thin = dataclasses.replace(off, segments=MIN_SEGMENTS - 1)
+        assert not thin.bootstrap_checked and thin.disagreeing == () and thin.undetermined == ()
+
+
+def test_a_passive_strut_is_k_and_c_with_no_network() -> None:
+    car = passive_reference()
+    model = strut_model("passive", car)
+    assert model.names == ("k", "c", "b") and model.Ke == 0.0
+    assert model.design.tolist() == [car.k, car.c, 0.0]
+    truth = np.array([car.k * 1.02, car.c * 0.97, 0.0])
+    res = identify(_frf_of(model, truth, 0), model, fix={"b": 0.0}, bootstrap=0)
+    assert res.free == ("k", "c") and res.model_fits
+    assert abs(res["k"].value / truth[0] - 1) < 1e-3 and abs(res["c"].value / truth[1] - 1) < 1e-3
+    assert np.all(res.electrical(np.array([1.0, 10.0])) == 0)
+    with pytest.raises(ParameterError, match="passive form"):
+        strut_model("passive", car, mechanics=False)

@@ -57,12 +57,28 @@ __all__ = [
     "levy_start",
     "DEFAULT_BAND",
     "DEFAULT_SEGMENT",
+    "CHI2_LIMIT",
+    "BOOT_RATIO_BOUNDS",
+    "MIN_SEGMENTS",
 ]
 
 DEFAULT_BAND = (0.5, 20.0)
 """The band fitted [Hz]: the body and wheel-hop modes."""
 DEFAULT_SEGMENT = 10.0
 """Length of a bootstrap segment [s]."""
+CHI2_LIMIT = 10.0
+"""Reduced chi-square above which the model does not describe the records. A model that fits
+to the noise gives about 1 (the estimates' own noise is honest to a factor of about 2 in
+variance, so 0.5-3 is usual); above 10 the model misses the data by more than three times its
+noise on average, and intervals that assume the model is right mean nothing."""
+BOOT_RATIO_BOUNDS = (0.2, 5.0)
+"""Bootstrap over Jacobian spread outside which a parameter's intervals disagree. A bootstrap of
+five or more segments estimates a spread to within a factor of about 2 (tests of a good fit see
+0.4-2.5); a factor of 5 either way is a non-linear or flat direction (a value run off to where
+the records no longer act on it), where the Jacobian interval is not to be trusted."""
+MIN_SEGMENTS = 5
+"""Fewer bootstrap segments than this make the bootstrap's own spread too uncertain to check the
+intervals with (two segments resample to three distinct sets)."""
 _BOOTSTRAP = 400
 _ORDER_GRID = np.round(np.arange(0.1, 1.95, 0.15), 2)
 Factor = Callable[["NDArray[np.float64]"], "NDArray[np.complex128]"]
@@ -198,9 +214,33 @@ class Identification:
 
         Their values are one of many that fit equally well: nothing in the records' band acts
         on them (a pole or zero far outside it), or they trade off against each other
-        (correlations near 1).
+        (correlations near 1). Those whose intervals disagree (:attr:`disagreeing`) are among
+        them: a narrow Jacobian interval of a value run off to where the records barely act on
+        it (a resistor of 1e6 ohm in parallel, an open) is not a determination.
         """
-        return tuple(p.name for p in self.parameters if not p.determined)
+        return tuple(p.name for p in self.parameters if not p.determined or p.name in self.disagreeing)
+
+    @property
+    def disagreeing(self) -> tuple[str, ...]:
+        """The free parameters whose bootstrap and Jacobian intervals disagree: a bootstrap ratio
+        outside :data:`BOOT_RATIO_BOUNDS`, judged only on :data:`MIN_SEGMENTS` or more segments.
+        Their intervals are not to be trusted, so they are :attr:`undetermined` too."""
+        if not self.bootstrap_checked:
+            return ()
+        lo, hi = BOOT_RATIO_BOUNDS
+        return tuple(p.name for p in self.parameters if math.isfinite(p.boot_ratio) and not lo <= p.boot_ratio <= hi)
+
+    @property
+    def bootstrap_checked(self) -> bool:
+        """Whether the bootstrap rests on enough segments (:data:`MIN_SEGMENTS`) to check the intervals."""
+        return self.segments >= MIN_SEGMENTS and any(math.isfinite(p.boot_ratio) for p in self.parameters)
+
+    @property
+    def model_fits(self) -> bool:
+        """Whether the model describes the records: a reduced chi-square up to :data:`CHI2_LIMIT`.
+
+        When it does not, the intervals (which assume it does) say nothing about the strut."""
+        return self.chi2_red <= CHI2_LIMIT
 
     def response(self, f_hz: NDArray[np.float64]) -> NDArray[np.complex128]:
         """The fitted ``Z`` [N s/m] (or ``Y`` [S]) at ``f_hz``, without the loop's factor."""

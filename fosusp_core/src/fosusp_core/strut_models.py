@@ -16,6 +16,7 @@ with ``Y`` [S] the network's admittance in one of three forms:
 - ``integer``: the same topology with each fractional element replaced by a rational function
   of ``s`` (the paper's Eq. 7/8: the Oustaloup approximation's coefficients), parameters
   ``<name>_n<i>`` (numerator, coefficient of ``s^i``) and ``<name>_d<i>`` (monic denominator).
+- ``passive``: no network (``Y = 0``, a strut without an inerter): ``k / s + c + b s`` alone.
 
 ``Ke`` [N s m^-1 S^-1] and ``Rm`` [ohm] are held at the suspension's values: ``Ke`` scales
 ``Y`` as a whole and cannot be told apart from the network's own scale. ``L(s)`` is the known
@@ -56,8 +57,8 @@ if TYPE_CHECKING:
 
 __all__ = ["Form", "FORMS", "StrutModel", "strut_model", "emulated_port_factor", "design_network"]
 
-Form = Literal["coefficients", "elements", "integer"]
-FORMS: tuple[str, ...] = ("coefficients", "elements", "integer")
+Form = Literal["coefficients", "elements", "integer", "passive"]
+FORMS: tuple[str, ...] = ("coefficients", "elements", "integer", "passive")
 _MECH = (("k", "N/m"), ("c", "N s/m"), ("b", "kg"))
 _COEFS = "ABCDFGH"
 _ORDER_BOUNDS = (0.02, 1.98)
@@ -405,12 +406,22 @@ def strut_model(
     Raises
     ------
     ParameterError
-        For an unknown form, or ``elements`` / ``integer`` without a topology.
+        For an unknown form, ``elements`` / ``integer`` without a topology, ``passive`` with a
+        topology or without mechanics (it has no network to fit alone).
+
+    Examples
+    --------
+    >>> from fosusp_core.quarter_car import passive_reference
+    >>> m = strut_model("passive", passive_reference())
+    >>> m.names, m.design.tolist(), m.Ke
+    (('k', 'c', 'b'), [49000.0, 2900.0, 0.0], 0.0)
     """
     from fosusp_core.inerter import DEFAULT_KE
 
     if form not in FORMS:
         raise ParameterError("model form", form, "one of " + ", ".join(FORMS))
+    if form == "passive":
+        return _passive_model(car, topology=topology, mechanics=mechanics)
     inerter = car.inerter if car is not None else None
     ke = inerter.Ke if inerter is not None else DEFAULT_KE
     rm = inerter.Rm if inerter is not None else 0.0
@@ -458,6 +469,23 @@ def strut_model(
     return StrutModel(
         form, tuple(names), tuple(units), d, lower, upper, above, mechanics, float(ke), float(rm), admittance
     )
+
+
+def _passive_model(car: QuarterCar | None, *, topology: Network | None, mechanics: bool) -> StrutModel:
+    """``k / s + c + b s`` with no network (``Y = 0``, ``Ke = 0``): a strut without an inerter."""
+    if topology is not None:
+        raise ParameterError("topology", str(topology), "none for the passive form (a strut without a network)")
+    if not mechanics:
+        raise ParameterError("model", "network", "the strut (mechanics) for the passive form: it has no network")
+    mech = (car.k, car.c, car.inerter.b if car.inerter is not None else 0.0) if car is not None else (5e4, 1e3, 0.0)
+    d = np.asarray(mech, dtype=float)
+
+    def admittance(theta: NDArray[np.float64], s: NDArray[np.complex128]) -> NDArray[np.complex128]:
+        return np.zeros(s.shape, dtype=complex)
+
+    names, units = tuple(n for n, _ in _MECH), tuple(u for _, u in _MECH)
+    lower, upper, above = np.zeros(3), np.full(3, np.inf), np.zeros(3, dtype=bool)
+    return StrutModel("passive", names, units, d, lower, upper, above, True, 0.0, 0.0, admittance)
 
 
 def emulated_port_factor(
