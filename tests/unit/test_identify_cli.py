@@ -8,11 +8,11 @@ from pathlib import Path
 import fosusp_core.records as R
 import numpy as np
 import pytest
+from fosusp_bringup.bag_suspension import car_from_manifest, suspension_record
 from fosusp_bringup.cli import main
 from fosusp_core.contract import PORT_TOPIC
 from fosusp_core.hil import ActuatorDynamics, SensorModel
 from fosusp_core.offline_loop import sampled_loop
-from fosusp_core.quarter_car import fo_isd
 from fosusp_core.run_spec import run_spec_from_yaml
 from test_bag_cli import batch_of
 
@@ -20,14 +20,23 @@ ROOT = Path(__file__).resolve().parents[2]
 T0 = 1_780_000_000_000_000_000
 
 
-def _bag(path: Path, seconds: float, *, drop: tuple[int, ...] = (), port_drop: tuple[int, ...] | None = None) -> Path:
+def _bag(
+    path: Path,
+    seconds: float,
+    *,
+    drop: tuple[int, ...] = (),
+    port_drop: tuple[int, ...] | None = None,
+    suspension: dict[str, str] | None = None,
+) -> Path:
     """An emulated FO-ISD run of the shipped identification spec, cut to ``seconds``; the DAQ
     messages (one sample each) ``drop`` are left out. With ``port_drop`` a port record of
-    10-sample blocks (zeros) is added, those blocks left out."""
+    10-sample blocks (zeros) is added, those blocks left out. ``suspension`` is the manifest's
+    entry (default the FO-ISD preset); the strut run is the one it names."""
+    suspension = suspension or {"spec": "preset:fo_isd"}
     z = run_spec_from_yaml((ROOT / "config" / "runs" / "identify_noise.yaml").read_text()).profile(1000.0).z
     n = min(int(seconds * 1000), z.size)
     lr = sampled_loop(
-        fo_isd(),
+        car_from_manifest(suspension, where=path.name),
         z[:n],
         1000.0,
         actuator=ActuatorDynamics(natural_frequency=80.0, damping=0.7, delay=1e-3),
@@ -36,7 +45,7 @@ def _bag(path: Path, seconds: float, *, drop: tuple[int, ...] = (), port_drop: t
     names = {"body_acc": "body_acc", "working_space": "working_space", "relative_velocity": "rel_velocity"}
     sig = {k: lr[v] for k, v in names.items()} | {"tyre_load": lr["tyre_load"], "actuator_disp": lr["actuator_disp"]}
     interfaces = R.load_interfaces()
-    manifest = R.RunManifest(run_id=path.name, started_ns=T0, suspension={"spec": "preset:fo_isd"})
+    manifest = R.RunManifest(run_id=path.name, started_ns=T0, suspension=suspension)
     port_spec = R.TopicSpec(name=PORT_TOPIC, msgtype=R.PORT_SAMPLES, rate_hz=100.0, samples_per_message=10)
     topics = R.RIG_TOPICS if port_drop is None else (*R.RIG_TOPICS, port_spec)
     w = R.BagWriter(path, manifest, interfaces=interfaces, topics=topics)
@@ -75,9 +84,12 @@ def test_identify_prints_json_and_writes_the_report(
     assert res["network_on_the_rig"] == "emulated"  # no port channel: the loop's factor is applied
     assert abs(values["k"]["value"] / 53100.0 - 1) < 0.01 and abs(values["c"]["value"] / 1000.0 - 1) < 0.02
     assert abs(values["alpha"]["value"] - 0.82) < 0.03 and values["R1"]["fixed"]
+    assert values["R1"]["intervals_agree"] is None and values["k"]["intervals_agree"] is True
     assert err == ""  # the progress line is for a terminal only
     assert json.loads((report / "results.json").read_text())["free"] == ["k", "c", "b", "alpha", "beta"]
     assert res["undetermined"] == []
+    assert res["model_fits"] is True and res["fit_warnings"] == [] and res["intervals_disagree"] == []
+    assert res["bootstrap_checked"] is True and res["segments"] >= 5
     assert (report / "bode.png").stat().st_size > 10_000
 
 
@@ -97,13 +109,16 @@ def test_parameters_the_records_cannot_determine_are_named_with_what_to_do(
     undetermined = res["undetermined"]
     assert undetermined and set(undetermined) <= set(res["free"])
     wide = {
-        p["name"] for p in res["parameters"] if p["at_bound"] or (p["ci95"][1] - p["ci95"][0]) / 2 >= abs(p["value"])
+        p["name"]
+        for p in res["parameters"]
+        if p["at_bound"] or (p["ci95"][1] - p["ci95"][0]) / 2 >= abs(p["value"]) or p["intervals_agree"] is False
     }
     assert set(undetermined) == wide - {p["name"] for p in res["parameters"] if p["fixed"]}
     assert main(["identify", str(bags[0]), "--form", "integer"]) == 0
     last = capsys.readouterr().out.strip().splitlines()[-1]
     assert last.startswith(
-        "not determined by these records (95 % interval wider than the value, or the fit ended on a bound): "
+        "not determined by these records (95 % interval wider than the value, the fit ended on a bound, "
+        "or the intervals disagree): "
     )
     assert f"--fix {','.join(undetermined)}" in last  # nothing was held before
     assert main(["identify", str(bags[0]), "--form", "integer", "--fix", f"R1=4.7,{undetermined[0]}"]) == 0
@@ -221,3 +236,126 @@ def test_help_is_plain_text(capsys: pytest.CaptureFixture[str]) -> None:
     assert info.value.code == 0 and "``" not in text
     for words in ("Z(jw) = F / v [N s/m]", "--fix", "Exit codes: 0 identified", "Lb [H s^(beta-1)]"):
         assert words in text, words
+    # A suspension YAML's network calls Lb's order b; here b is the inertance.
+    flat = " ".join(text.split())
+    assert "b is the inertance [kg], the orders are alpha, beta" in flat
+    assert "b [kg] (the inertance: not the order a suspension YAML's network calls b" in flat
+
+
+@pytest.fixture(scope="module")
+def passive(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A passive strut's run (its manifest keeps the suspension file, ``inerter: null``), 22 s:
+    two bootstrap segments."""
+    record = suspension_record(str(ROOT / "config" / "suspensions" / "passive.yaml"))
+    return _bag(tmp_path_factory.mktemp("identify_cli_passive") / "passive_1", 22.0, suspension=record)
+
+
+def _warnings(err: str) -> list[str]:
+    return [line for line in err.splitlines() if line.startswith("fosusp identify: warning: ")]
+
+
+def test_a_model_that_misses_the_records_is_said_in_the_text_the_json_and_the_report(
+    bags: tuple[Path, Path], tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """b = 0.88 (Lb's order in the suspension YAML) held as the inertance of a 10 kg strut: the
+    fit misses the records by four orders of magnitude of chi-square and still exits 0 (a result
+    was produced), but says it, and says what b is."""
+    report = tmp_path / "report"
+    rc = main(["identify", str(bags[0]), "--fix", "b=0.88", "--json", "--report", str(report)])
+    out, err = capsys.readouterr()
+    assert rc == 0, err
+    res = json.loads(out)
+    assert res["chi2_reduced"] > 10 and res["model_fits"] is False
+    assert "model_does_not_fit" in [w["code"] for w in res["fit_warnings"]]
+    assert json.loads((report / "results.json").read_text())["model_fits"] is False
+    lines = _warnings(err)
+    assert len(lines) == 2, err
+    assert lines[0].startswith("fosusp identify: warning: --fix b=0.88 holds the inertance b at 0.88 kg (design 10 kg)")
+    assert "the network's orders are alpha and beta" in lines[0]
+    assert f"reduced chi-square {res['chi2_reduced']:.3g} (> 10)" in lines[1]
+    for words in ("does not describe the records", "the intervals assume it does", "--ms", "--band", "--fix"):
+        assert words in lines[1], words
+
+
+def test_a_parameter_whose_bootstrap_and_jacobian_intervals_disagree_is_flagged_and_undetermined(
+    bags: tuple[Path, Path], capsys: pytest.CaptureFixture[str]
+) -> None:
+    """Everything free: R3 runs off to about 1e6 ohm (an open, where the records no longer act on
+    it); its Jacobian interval looks narrow, the bootstrap does not move it (boot 0.00)."""
+    assert main(["identify", str(bags[0]), "--json"]) == 0
+    out, err = capsys.readouterr()
+    res = json.loads(out)
+    rows = {p["name"]: p for p in res["parameters"]}
+    r3 = rows["R3"]
+    assert (
+        r3["bootstrap_ratio"] < 0.2 and (r3["ci95"][1] - r3["ci95"][0]) / 2 < r3["value"]
+    )  # the old rule's "determined"
+    assert res["intervals_disagree"] == ["R3"] and "R3" in res["undetermined"]
+    assert rows["R3"]["intervals_agree"] is False and rows["k"]["intervals_agree"] is True
+    assert [w["code"] for w in res["fit_warnings"]] == ["intervals_disagree"]
+    (line,) = _warnings(err)
+    assert line.startswith("fosusp identify: warning: intervals disagree: not trustworthy: R3 (boot 0.00)")
+
+
+def test_a_passive_strut_is_fitted_without_a_network_and_refuses_one(
+    passive: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    rc = main(["identify", str(passive), "--json"])
+    out, err = capsys.readouterr()
+    assert rc == 0, err
+    res = json.loads(out)
+    rows = {p["name"]: p for p in res["parameters"]}
+    assert res["form"] == "passive" and res["network_on_the_rig"] == "none" and res["Ke_N_s_per_m_S"] == 0.0
+    assert list(rows) == ["k", "c", "b"] and res["free"] == ["k", "c"]
+    assert rows["b"]["fixed"] and rows["b"]["value"] == 0.0
+    assert (rows["k"]["design"], rows["c"]["design"]) == (49000.0, 2900.0)  # the file's, nothing invented
+    assert abs(rows["k"]["value"] / 49000 - 1) < 0.01 and abs(rows["c"]["value"] / 2900 - 1) < 0.01
+    # 22 s: two segments; the boot column is no check, and one line says so.
+    assert res["bootstrap_checked"] is False and [w["code"] for w in res["fit_warnings"]] == ["bootstrap_thin"]
+    (line,) = _warnings(err)
+    assert line == (
+        "fosusp identify: warning: the bootstrap rests on 2 segments (fewer than 5 of 10 s): the boot column "
+        "does not check the intervals; record longer (or more runs) for a check"
+    )
+    report = tmp_path / "report"
+    for option in (["--form", "coefficients"], ["--topology", "R1:4.7"]):
+        rc = main(["identify", str(passive), *option, "--report", str(report)])
+        out, err = capsys.readouterr()
+        assert (rc, out) == (2, ""), err
+        assert err == (
+            f"fosusp identify: {option[0]} {option[1]} is not allowed: suspension "
+            f"{ROOT / 'config' / 'suspensions' / 'passive.yaml'} is a passive strut (no inerter), it has no "
+            "network; leave it out (k and c are fitted) or give --suspension with an inerter\n"
+        )
+        assert not report.exists()
+
+
+def test_records_of_different_struts_or_one_record_twice_are_refused(
+    bags: tuple[Path, Path], passive: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    report = tmp_path / "report"
+    long = bags[0]
+    rc = main(["identify", str(long), str(passive), "--report", str(report)])
+    out, err = capsys.readouterr()
+    assert (rc, out) == (2, "") and len(err.splitlines()) == 1, err
+    assert err.startswith(f"fosusp identify: {passive} is not allowed with {long}: their manifests name different")
+    twice = long.parent / ".." / long.parent.name / long.name  # another spelling of the same folder
+    rc = main(["identify", str(long), str(twice), "--report", str(report)])
+    out, err = capsys.readouterr()
+    assert (rc, out) == (2, "")
+    assert err == f"fosusp identify: {twice} is not allowed: it is {long} again (each record counts once)\n"
+    assert not report.exists()
+
+
+def test_an_explicit_suspension_fits_records_of_another_with_a_warning(
+    passive: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    rc = main(["identify", str(passive), "--suspension", "preset:passive", "--json"])
+    out, err = capsys.readouterr()
+    assert rc == 0, err
+    assert json.loads(out)["suspension"] == "preset:passive"
+    assert _warnings(err)[0] == (
+        f"fosusp identify: warning: {passive} was recorded with suspension "
+        f"{ROOT / 'config' / 'suspensions' / 'passive.yaml'}: fitted with --suspension preset:passive as asked "
+        "(its design values, masses and Ke)"
+    )

@@ -9,19 +9,30 @@ orders), or integer form (each fractional element a rational function, the paper
 ``--model network`` fits ``Y(s)`` alone to the port's measured voltage and current
 (``/rig/daq/port``, a network built on the motor).
 
-Units: k [N/m], c [N s/m], b [kg], resistors [ohm], Ca [F s^(alpha-1)], Lb [H s^(beta-1)],
-orders and coefficients [-], frequencies [Hz]. Each parameter is given with its 95 %
+Units: k [N/m], c [N s/m], b [kg] (the inertance: not the order a suspension YAML's network
+calls b; the orders are alpha and beta), resistors [ohm], Ca [F s^(alpha-1)],
+Lb [H s^(beta-1)], orders and coefficients [-], frequencies [Hz]. A passive strut (its suspension
+has no inerter) is fitted as k / s + c with b held at 0 and no network; asking it for one
+(--form, --topology, --model network) is refused. Each parameter is given with its 95 %
 confidence interval (Jacobian), a bootstrap check over 10 s segments (``boot`` near 1: the
-interval holds) and its design value; a parameter whose interval is wider than its value, or
-that the fit left on a bound of its range (no interval), is named as not determined by the
-records (hold it with ``--fix``). A record with samples missing (sequence gaps, e.g. a bag
+interval holds) and its design value; a parameter whose interval is wider than its value, that
+the fit left on a bound of its range (no interval), or whose bootstrap and Jacobian intervals
+disagree (``boot`` below 0.2 or above 5, on 5 or more segments) is named as not determined by
+the records (hold it with ``--fix``). A warning line says when the model does not describe the
+records (reduced chi-square above 10: the intervals assume it does), when intervals disagree,
+and when the bootstrap rests on fewer than 5 segments; the results say the same
+(``model_fits``, ``intervals_disagree``, ``fit_warnings``), and the exit code stays 0. The bags
+must be records of one strut: bags whose manifests keep different suspensions are refused unless
+``--suspension`` names the one to fit them with (a warning says so), and a bag given twice is
+refused. A record with samples missing (sequence gaps, e.g. a bag
 recovered from a damaged chunk) or repeated (its sequence goes back) is refused: a fit across
 its holes would be wrong; one that ends before its run did is fitted on what it holds, with a
 warning. On a terminal a progress line shows what it is doing. ``--report DIR`` writes
-``results.json`` and ``bode.png`` (measured, fitted and design). Exit codes: 0 identified,
-2 bad input (a bag without the needed channels, with samples missing or repeated, too short,
-a bad option; a ``--fix`` value outside its parameter's range, or every parameter held), 1 the
-fit did not converge; nothing is written then.
+``results.json`` and ``bode.png`` (measured, fitted and design). Exit codes: 0 identified
+(warnings included), 2 bad input (a bag without the needed channels, with samples missing or
+repeated, too short, a bad option; a ``--fix`` value outside its parameter's range, or every
+parameter held; bags of different struts, a bag twice; a network asked of a passive strut), 1
+the fit did not converge; nothing is written then.
 """
 
 from __future__ import annotations
@@ -119,7 +130,7 @@ def register(sub: Any) -> None:
         default=None,
         metavar="NAMES",
         help="parameters held, comma-separated: NAME (at its design value) or NAME=VALUE [SI], e.g. R1,R2,R3,Ca,Lb "
-        "(coefficient form default: c)",
+        "(coefficient form default: c; a passive strut: b=0); b is the inertance [kg], the orders are alpha, beta",
     )
     p.add_argument("--suspension", metavar="SPEC", help="preset:NAME or a suspension YAML (default: the manifest's)")
     p.add_argument("--ms", type=float, metavar="KG", help="sprung mass [kg] (default: the suspension's)")
@@ -185,10 +196,10 @@ def identify_bags(args: argparse.Namespace, progress: Any = None) -> tuple[Ident
         If the fit does not converge.
     """
     from fosusp_core.identify import PortRecord, StrutRecord, identify_port, identify_records
-    from fosusp_core.networks_parse import parse_network
     from fosusp_core.strut_models import emulated_port_factor, strut_model
 
     say = progress or (lambda _text: None)
+    _refuse_repeats(args.bags)
     loaded = []
     for bag in args.bags:
         say(f"reading {bag}")
@@ -197,29 +208,24 @@ def identify_bags(args: argparse.Namespace, progress: Any = None) -> tuple[Ident
     if len(rates) != 1:
         raise _BadInput(f"the bags were recorded at different rates ({', '.join(f'{r:g}' for r in sorted(rates))} Hz)")
     fs = loaded[0][2]
-    spec = args.suspension
-    if spec is None:
-        manifest = loaded[0][0].manifest
-        spec = (manifest.suspension.get("spec") if manifest is not None else None) or ""
-        if not spec:
-            raise _BadInput(f"{args.bags[0]}: the manifest names no suspension; give --suspension")
-    car = load_strut(str(spec))
+    car, spec = _strut_of(args, [data for data, *_ in loaded])
     ms = car.ms if args.ms is None else float(args.ms)
-    topology = parse_network(args.topology) if args.topology else None
-    form = args.form or ("elements" if topology is not None else _own_form(car))
+    form, topology = _form_of(args, car, spec)
     mechanics = args.model == "strut"
     model = strut_model(form, car, topology=topology, mechanics=mechanics)
-    fix = dict(args.fix) if args.fix is not None else ({"c": math.nan} if form == "coefficients" and mechanics else {})
+    fix = _default_fix(args.fix, form, mechanics)
     unknown = [n for n in fix if n not in model.names]
     if unknown:  # blamed on the option that named it, with what the fitted form has
         raise _BadInput(
             f"--fix = {unknown[0]!r} is not allowed: must be one of this model's parameters ({', '.join(model.names)})"
         )
+    _warn_inertance(fix, model)
     built = all(has_port for *_, has_port in loaded)
     say(f"fitting {form} form ({len(model.names) - len(fix)} parameters) to {len(loaded)} record(s) at {fs:g} Hz")
     if mechanics:
         records = [StrutRecord(a["body_acc"], a["working_space"], fs) for _, a, _, _ in loaded]
-        factor = None if built else emulated_port_factor(car, fs, delay=args.loop_delay)
+        passive = form == "passive"  # no network: no loop to put a factor on its force
+        factor = None if built or passive else emulated_port_factor(car, fs, delay=args.loop_delay)
         result = identify_records(records, model, ms=ms, band=args.band, fix=fix, factor=factor)
     else:
         ports = [PortRecord(a["voltage"], a["current"], fs) for _, a, _, _ in loaded]
@@ -229,10 +235,109 @@ def identify_bags(args: argparse.Namespace, progress: Any = None) -> tuple[Ident
         "suspension": str(spec),
         "ms_kg": ms,
         "sample_rate_hz": fs,
-        "network_on_the_rig": "built" if built else "emulated",
+        "network_on_the_rig": "none" if form == "passive" else "built" if built else "emulated",
         "band_hz": list(args.band),
     }
     return result, car, facts
+
+
+def _warn(text: str) -> None:
+    print(f"{_NAME}: warning: {' '.join(text.split())}", file=sys.stderr)
+
+
+def _refuse_repeats(bags: list[Path]) -> None:
+    """The same record twice would count its noise twice: intervals narrower by sqrt 2, of nothing new."""
+    seen: dict[Path, Path] = {}
+    for bag in bags:
+        where = bag.resolve()
+        if where in seen:
+            raise _BadInput(f"{bag} is not allowed: it is {seen[where]} again (each record counts once)")
+        seen[where] = bag
+
+
+def _suspension_key(entry: Any) -> str:
+    """What identifies a manifest's suspension: its file's SHA-256 (or text), else the spec (a preset)."""
+    if not isinstance(entry, dict):
+        return ""
+    return str(entry.get("sha256") or entry.get("yaml") or entry.get("spec") or "")
+
+
+def _strut_of(args: argparse.Namespace, runs: list[Any]) -> tuple[Any, str]:
+    """The strut the bags are fitted with, and its spec: ``--suspension``, else the bags' own one,
+    which must be the same strut in every bag (one strut: records of two would fit neither)."""
+    from fosusp_bringup.bag_suspension import car_from_manifest, suspension_record
+
+    entries = [dict(r.manifest.suspension) if r.manifest is not None else {} for r in runs]
+    keys = [_suspension_key(e) for e in entries]
+    differ = next((i for i, k in enumerate(keys) if k != keys[0]), None)
+    if args.suspension is not None:
+        asked = _suspension_key(suspension_record(str(args.suspension)))
+        other = next((i for i, k in enumerate(keys) if k != asked), None)
+        if other is not None:
+            # The user's word on what was built; said, since the records' own manifests say otherwise.
+            _warn(
+                f"{args.bags[other]} was recorded with suspension {entries[other].get('spec') or '(none named)'}: "
+                f"fitted with --suspension {args.suspension} as asked (its design values, masses and Ke)"
+            )
+        return load_strut(str(args.suspension)), str(args.suspension)
+    if differ is not None:
+        a, b = entries[0], entries[differ]
+        what = "files" if a.get("sha256") and b.get("sha256") else "suspensions"
+        raise _BadInput(
+            f"{args.bags[differ]} is not allowed with {args.bags[0]}: their manifests name different {what} "
+            f"({b.get('spec') or '(none)'} vs {a.get('spec') or '(none)'}): one strut per identification "
+            "(--suspension SPEC fits them as one if they are)"
+        )
+    if not keys[0]:
+        raise _BadInput(f"{args.bags[0]}: the manifest names no suspension; give --suspension")
+    return car_from_manifest(entries[0], where=str(args.bags[0])), str(entries[0].get("spec") or "")
+
+
+def _form_of(args: argparse.Namespace, car: Any, spec: str) -> tuple[str, Any]:
+    """The network's form and topology; a strut without an inerter has none and refuses one."""
+    from fosusp_core.networks_parse import parse_network
+
+    if car.inerter is None:
+        asked = [
+            (o, v)
+            for o, v in (("--form", args.form), ("--topology", args.topology), ("--model", "network"))
+            if v is not None and (o != "--model" or args.model == "network")
+        ]
+        if asked:
+            o, v = asked[0]
+            raise _BadInput(
+                f"{o} {v} is not allowed: suspension {spec} is a passive strut (no inerter), it has no network; "
+                "leave it out (k and c are fitted) or give --suspension with an inerter"
+            )
+        return "passive", None
+    topology = parse_network(args.topology) if args.topology else None
+    return args.form or ("elements" if topology is not None else _own_form(car)), topology
+
+
+def _default_fix(given: dict[str, float] | None, form: str, mechanics: bool) -> dict[str, float]:
+    """What is held: ``--fix``, or the form's default (``c`` for the coefficient form). A passive
+    strut has no inertance of its own: ``b`` stays at 0 unless ``--fix b=VALUE`` holds another."""
+    if form == "passive":
+        return {"b": 0.0, **(given or {})}
+    if given is not None:
+        return dict(given)
+    return {"c": math.nan} if form == "coefficients" and mechanics else {}
+
+
+def _warn_inertance(fix: dict[str, float], model: Any) -> None:
+    """``b`` is the inertance [kg] here; a suspension YAML's network names an order ``b`` too."""
+    if "b" not in fix or math.isnan(fix["b"]) or not model.mechanics or model.form == "passive":
+        return
+    design = float(model.design[model.index("b")])
+    orders = [float(model.design[model.index(n)]) for n in ("alpha", "beta") if n in model.names]
+    value = fix["b"]
+    if not model.admits("b", value):
+        return  # refused by the fit, with its range
+    if any(math.isclose(value, o) for o in orders) or (design > 0 and not 0.1 <= value / design <= 10.0):
+        _warn(
+            f"--fix b={value:g} holds the inertance b at {value:g} kg (design {design:g} kg): here b is the "
+            "inertance [kg]; the network's orders are alpha and beta (a and b in a suspension YAML's network)"
+        )
 
 
 def _own_form(car: Any) -> str:
@@ -251,6 +356,7 @@ def results_json(result: Identification, car: Any, facts: dict[str, Any]) -> dic
     """The identification as plain data (units in the keys or beside the values)."""
     f = result.frf.f
     design = _design(result, car, f)
+    disagree = result.disagreeing
     return {
         **facts,
         "model": "strut" if result.model.mechanics else "network",
@@ -269,11 +375,16 @@ def results_json(result: Identification, car: Any, facts: dict[str, Any]) -> dic
                 "design": p.design,
                 "fixed": p.fixed,
                 "at_bound": p.at_bound,
+                "intervals_agree": None if p.fixed or not result.bootstrap_checked else p.name not in disagree,
             }
             for p in result.parameters
         ],
         "free": list(result.free),
         "undetermined": list(result.undetermined),
+        "model_fits": result.model_fits,
+        "intervals_disagree": list(disagree),
+        "bootstrap_checked": result.bootstrap_checked,
+        "fit_warnings": fit_warnings(result),
         "correlation": result.correlation.tolist(),
         "estimates": int(result.frf.size),
         "chi2_reduced": result.chi2_red,
@@ -290,6 +401,47 @@ def results_json(result: Identification, car: Any, facts: dict[str, Any]) -> dic
             "design_im": None if design is None else design.imag.tolist(),
         },
     }
+
+
+def fit_warnings(result: Identification) -> list[dict[str, str]]:
+    """What makes the result less than it looks, as ``{"code", "message"}``: the model missing the
+    records, intervals that disagree, a bootstrap too thin to check them. Empty for a sound fit."""
+    from fosusp_core.identify import BOOT_RATIO_BOUNDS, CHI2_LIMIT, MIN_SEGMENTS
+
+    out = []
+    what = "|Z|" if result.model.mechanics else "|Y|"
+    if not result.model_fits:
+        out.append(
+            {
+                "code": "model_does_not_fit",
+                "message": f"the model does not describe the records: reduced chi-square {result.chi2_red:.3g} "
+                f"(> {CHI2_LIMIT:g}), residual {result.residual_rms_pct:.3g} % RMS of {what}; the intervals assume it "
+                "does and mean nothing here: check the masses (--ms, the suspension's), --band, the --fix values "
+                "(b is the inertance [kg]) and --topology",
+            }
+        )
+    if result.disagreeing:
+        lo, hi = BOOT_RATIO_BOUNDS
+        names = ", ".join(f"{n} (boot {result[n].boot_ratio:.2f})" for n in result.disagreeing)
+        out.append(
+            {
+                "code": "intervals_disagree",
+                "message": f"intervals disagree: not trustworthy: {names}: the bootstrap's spread is outside "
+                f"{lo:g}..{hi:g} times the Jacobian's (a direction the records barely act on); "
+                "counted as not determined",
+            }
+        )
+    if not result.bootstrap_checked and result.free:
+        n = result.segments
+        held = "no bootstrap" if n < 2 else f"the bootstrap rests on {n} segments"
+        out.append(
+            {
+                "code": "bootstrap_thin",
+                "message": f"{held} (fewer than {MIN_SEGMENTS} of 10 s): the boot column does not check the intervals; "
+                "record longer (or more runs) for a check",
+            }
+        )
+    return out
 
 
 def _design(result: Identification, car: Any, f: np.ndarray) -> np.ndarray | None:
@@ -357,7 +509,8 @@ def _table(result: Identification, facts: dict[str, Any]) -> list[str]:
         held = [p.name if p.value == p.design else f"{p.name}={p.value:.12g}" for p in result.parameters if p.fixed]
         names = ",".join([*held, *result.undetermined])
         lines.append(
-            "not determined by these records (95 % interval wider than the value, or the fit ended on a bound): "
+            "not determined by these records (95 % interval wider than the value, the fit ended on a bound, "
+            "or the intervals disagree): "
             f"{', '.join(result.undetermined)}; "
             f"not even their sign is known: hold them at design (--fix {names}) or record excitation where they act"
         )
@@ -414,6 +567,8 @@ def run(args: argparse.Namespace) -> int:
     except (FosuspError, OSError, ValueError, KeyError) as e:
         return _fail(str(e))
     out = results_json(result, car, facts)
+    for w in out["fit_warnings"]:  # a result was produced (exit 0); what it is worth is said, on stderr
+        _warn(w["message"])
     if args.report is not None:
         try:
             with atomic_directory(args.report, option="--report") as tmp:
