@@ -512,7 +512,7 @@ def _table(result: Identification, facts: dict[str, Any]) -> list[str]:
             "not determined by these records (95 % interval wider than the value, the fit ended on a bound, "
             "or the intervals disagree): "
             f"{', '.join(result.undetermined)}; "
-            f"not even their sign is known: hold them at design (--fix {names}) or record excitation where they act"
+            f"hold them at design (--fix {names}) or record excitation where they act"
         )
     return lines
 
