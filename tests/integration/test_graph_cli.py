@@ -135,8 +135,13 @@ def test_up_runs_a_spec_reports_it_and_leaves_nothing_behind(ros_env: dict[str, 
     assert p.returncode == 0, err
     assert "run cli: finished in " in out  # no "(finished)" repeated as its reason
     assert f"fosusp up: node logs in {runs / '.logs'}" in err
-    assert "sequence gaps: 0 (" in out and "RMS: body_acc" in out
+    assert "sequence gaps: 0 (" in out
     bag = runs / "bags" / "cli"
+    # The RMS leaves the ramps out, as report, validate and replay do: the same numbers for the bag.
+    (rms_line,) = [ln.strip() for ln in out.splitlines() if ln.strip().startswith("RMS ")]
+    idx = read_run(bag).indices(discard_start=1.0, discard_end=1.0)
+    assert rms_line.startswith("RMS without the ramps (1 s in, 1 s out): body_acc "), rms_line
+    assert f"body_acc {idx['body_acc']:.5g} m/s^2" in rms_line, (rms_line, idx)
     assert f"record: {bag}" in out
     status = [ln for ln in err.splitlines() if ln.startswith("lockstep | sim_rig")]
     assert status and "gaps 0" in status[-1], err

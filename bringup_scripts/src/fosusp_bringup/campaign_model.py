@@ -19,7 +19,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from fosusp_core.errors import FosuspError, YamlError
 from fosusp_core.model_gap import BenchLoop
-from fosusp_core.yaml_files import load_yaml_file
+from fosusp_core.yaml_files import load_yaml_file, load_yaml_text
 
 if TYPE_CHECKING:
     from fosusp_core.model_gap import RunPrediction
@@ -27,10 +27,28 @@ if TYPE_CHECKING:
     from fosusp_core.records import RunData
     from numpy.typing import NDArray
 
-__all__ = ["DEFAULT_RAMP_S", "BenchSettings", "BenchSettingsError", "bench_settings", "predict"]
+__all__ = ["DEFAULT_RAMP_S", "BenchSettings", "BenchSettingsError", "bench_settings", "predict", "run_ramps"]
 
 DEFAULT_RAMP_S = 1.0
 """Ramp-in and ramp-out left out when neither the run spec nor the bench configuration says [s]."""
+
+
+def run_ramps(spec_yaml: str, default: tuple[float, float]) -> tuple[float, float]:
+    """The ramp-in and ramp-out [s] of a run spec's YAML text, each ``default`` where it gives none.
+
+    What the indices leave out of a record; a spec that does not read gives the defaults.
+    """
+    try:
+        spec = load_yaml_text(spec_yaml, source="run spec", strict=False) if spec_yaml else {}
+    except YamlError:
+        spec = {}
+    out = list(default)
+    if isinstance(spec, dict):
+        for k, name in enumerate(("ramp_in", "ramp_out")):
+            v = spec.get(name)
+            if isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) and v >= 0:
+                out[k] = float(v)
+    return out[0], out[1]
 
 
 class BenchSettingsError(FosuspError, ValueError):

@@ -49,7 +49,7 @@ from fosusp_core.errors import FosuspError, YamlError
 from fosusp_core.quarter_car import INDICES
 from fosusp_core.yaml_files import dump_yaml, load_yaml_text
 
-from fosusp_bringup.campaign_model import DEFAULT_RAMP_S
+from fosusp_bringup.campaign_model import DEFAULT_RAMP_S, run_ramps
 from fosusp_bringup.campaign_results import CampaignResults, ReportedRun
 from fosusp_bringup.campaign_tables import MODELS, UNIT_SUFFIX, summary_rows
 from fosusp_bringup.campaign_tables import tables as campaign_tables
@@ -157,20 +157,6 @@ def _bag_index(path: Path) -> dict[str, Any]:
         "roads": {road_name(road): road},
         "runs": {manifest.run_id: entry},
     }
-
-
-def _run_ramps(spec_yaml: str, default: tuple[float, float]) -> tuple[float, float]:
-    try:
-        spec = load_yaml_text(spec_yaml, source="run spec", strict=False) if spec_yaml else {}
-    except YamlError:
-        spec = {}
-    out = list(default)
-    if isinstance(spec, dict):
-        for k, name in enumerate(("ramp_in", "ramp_out")):
-            v = spec.get(name)
-            if isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) and v >= 0:
-                out[k] = float(v)
-    return out[0], out[1]
 
 
 def _index_roads(index: Mapping[str, Any]) -> dict[str, Any]:
@@ -330,7 +316,7 @@ def _completed_run(
     bag = root / str(entry.get("bag", ""))
     data = _read_samples(bag, run_id)
     manifest = data.manifest.as_dict() if data.manifest is not None else dict(entry.get("manifest") or {})
-    discard = _run_ramps(data.manifest.spec_yaml if data.manifest is not None else "", settings.ramps)
+    discard = run_ramps(data.manifest.spec_yaml if data.manifest is not None else "", settings.ramps)
     try:
         mask = data.window(discard_start=discard[0], discard_end=discard[1])
         idx = data.indices(discard_start=discard[0], discard_end=discard[1])

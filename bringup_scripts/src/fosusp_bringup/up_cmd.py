@@ -144,9 +144,26 @@ def _report(record: RunRecord) -> None:
     print(f"  sequence gaps: {sum(gaps.values())} ({', '.join(f'{k} {v}' for k, v in sorted(gaps.items()))})")
     data = record.data
     if data.samples is not None and len(data.samples):
-        values = ", ".join(f"{i} {rms(data.samples[i]):.5g} {UNITS[i]}" for i in INDICES)
-        print(f"  RMS: {values}")
+        print(f"  {_rms_line(data)}")
     print(f"  record: {record.bag}")
+
+
+def _rms_line(data: Any) -> str:
+    """The record's RMS indices without the run's ramps, as ``report``, ``validate`` and ``replay`` give them."""
+    from fosusp_core.errors import BagError, ParameterError
+
+    from fosusp_bringup.campaign_model import DEFAULT_RAMP_S, run_ramps
+
+    spec = data.manifest.spec_yaml if data.manifest is not None else ""
+    ramps = run_ramps(spec, (DEFAULT_RAMP_S, DEFAULT_RAMP_S))
+    try:
+        idx = data.indices(discard_start=ramps[0], discard_end=ramps[1])
+        where = f"without the ramps ({ramps[0]:g} s in, {ramps[1]:g} s out)"
+    except (ParameterError, BagError):  # a record shorter than its ramps: all of it, said so
+        idx = {i: rms(data.samples[i]) for i in INDICES}
+        where = "over the whole record (shorter than its ramps)"
+    values = ", ".join(f"{i} {idx[i]:.5g} {UNITS[i]}" for i in INDICES)
+    return f"RMS {where}: {values}"
 
 
 def _print_scheduling(graph: Graph) -> None:
