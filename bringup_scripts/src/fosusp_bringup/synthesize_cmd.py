@@ -152,8 +152,17 @@ def register(sub: Any) -> None:
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     a.add_argument("element", nargs="?", metavar="ELEMENT", help='e.g. "C:0.08^0.82"')
-    a.add_argument("--mu", metavar="MU", help="order of the admittance K s^MU")
-    a.add_argument("--gain", default="1", metavar="K", help="coefficient K of K s^MU (default: 1)")
+    a.add_argument(
+        "--mu",
+        metavar="MU",
+        help="order of the admittance K s^MU [-], in (-2, 2), not an integer (negative: an inductor); no default",
+    )
+    a.add_argument(
+        "--gain",
+        default="1",
+        metavar="K",
+        help=f"coefficient K of K s^MU [S s^MU], {VALUE_RANGE[0]:g} .. {VALUE_RANGE[1]:g} (default: 1)",
+    )
     _add_common(a)
     a.set_defaults(func=run_approximate)
 
