@@ -192,6 +192,8 @@ CASES: list[tuple[str, int, str]] = [
     ("approximate C:0.08^0.82 --wh inf", 2, "--wh = 'inf' is not allowed"),
     ("approximate C:0.08^0.82 --wb -1", 2, "--wb = '-1' is not allowed"),
     ("approximate C:0.08^0.82 --wb 10 --wh 1", 2, "--wb 10 / --wh 1 is not allowed"),
+    # A band narrower than a decade: s^mu nearly a constant there, realised by parts of 1e21 F.
+    ("synthesize Ca:0.08^0.82 --wb 1 --wh 1.0000001", 2, "--wb 1 / --wh 1.0000001 is not allowed: need wh >= 10 x wb"),
     ("approximate C:0.08^0.82 --method bogus", 2, "--method = 'bogus' is not allowed"),
     ("approximate C:0.08^0.82 --method refined --b -1", 2, "--b = '-1' is not allowed"),
     ("approximate C:0.08^0.82 --method refined --d nan", 2, "--d = 'nan' is not allowed"),

@@ -181,12 +181,19 @@ def _number(option: str, text: str, *, positive: bool = True) -> float:
     return v
 
 
+MIN_BAND_RATIO = 10.0
+"""Narrowest approximation band, wh / wb: a decade, over which s^mu still changes by 10^mu."""
+
+
 def _settings(args: argparse.Namespace) -> dict[str, Any]:
     if args.method not in METHODS:
         raise _BadInput(f"--method = {args.method!r} is not allowed: must be one of {', '.join(METHODS)}")
     wb, wh = _number("--wb", args.wb), _number("--wh", args.wh)
-    if not wb < wh:
-        raise _BadInput(f"--wb {args.wb} / --wh {args.wh} is not allowed: need wb < wh [rad/s]")
+    if not wb * MIN_BAND_RATIO <= wh:
+        raise _BadInput(
+            f"--wb {args.wb} / --wh {args.wh} is not allowed: need wh >= {MIN_BAND_RATIO:g} x wb [rad/s] (over a "
+            "narrower band s^mu is nearly a constant, and its realisation needs parts no one can build)"
+        )
     lo, hi = BAND_RANGE
     for option, text, v in (("--wb", args.wb, wb), ("--wh", args.wh, wh)):
         if not lo <= v <= hi:
