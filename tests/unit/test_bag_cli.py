@@ -133,6 +133,9 @@ def test_info_lists_topics_counts_rates_gaps_and_manifest(bag: tuple[Path, dict[
     ]  # 7995 intervals in 7.999 s
     assert "run       run_a: completed" in text and "speed 15.0 m/s, road seed 4" in text
     assert "(7.999 s)" in text and "x: 1" in text
+    # Where the samples went missing, not only how many (messages 100..102 and 5000 were dropped).
+    assert "missing seq 100..102 (3 samples, 0.100 .. 0.102 s after the first sample)" in text
+    assert "missing seq 5000..5000 (1 samples, 5.000 .. 5.000 s after the first sample)" in text
     res = run_cli("bag", "info", path, "--json")
     j = json.loads(res.stdout)
     data = R.read_run(path)
@@ -141,6 +144,9 @@ def test_info_lists_topics_counts_rates_gaps_and_manifest(bag: tuple[Path, dict[
     assert topics[R.DAQ_TOPIC]["seq_gaps"] == 2 and topics[R.DAQ_TOPIC]["seq_missing"] == 4
     assert topics[R.COMMAND_TOPIC]["seq_gaps"] == 0 and topics[R.STATUS_TOPIC]["rate_hz"] == pytest.approx(10.0)
     assert j["samples"]["samples"] == N - 4 and j["samples"]["seq_last"] == N - 1
+    holes = j["samples"]["seq_holes"]
+    assert [(h["first_seq"], h["missing"]) for h in holes] == [(100, 3), (5000, 1)]
+    assert holes[1]["from_s"] == pytest.approx(5.0) and holes[0]["to_s"] == pytest.approx(0.102)
     assert j["manifest"]["road_seed"] == 4 and j["manifest"]["outcome"] == "completed"
     assert j["chunking"]["max_loss_s"] == 1.0
     assert topics[R.DAQ_TOPIC]["type_hash"] == R.load_interfaces().type_hash(R.DAQ_SAMPLES)

@@ -140,7 +140,31 @@ def _samples_json(s: Samples) -> dict[str, Any]:
         "seq_gaps": s.gaps.gaps,
         "seq_missing": s.gaps.missing,
         "seq_backwards": s.gaps.backwards,
+        "seq_holes": [
+            {
+                "first_seq": first,
+                "missing": n,
+                # from the record's first sample; a lost head (first_seq below it) is negative
+                "from_s": (first - int(s.seq[0])) * s.sample_period,
+                "to_s": (first + n - 1 - int(s.seq[0])) * s.sample_period,
+            }
+            for first, n in s.gaps.holes
+        ]
+        if len(s)
+        else [],
     }
+
+
+def _hole_lines(holes: list[dict[str, Any]], gaps: int) -> list[str]:
+    """Where the samples' holes are: sequence numbers and seconds from the record's first sample."""
+    lines = [
+        f"          missing seq {h['first_seq']}..{h['first_seq'] + h['missing'] - 1} ({h['missing']} samples, "
+        f"{h['from_s']:.3f} .. {h['to_s']:.3f} s after the first sample)"
+        for h in holes
+    ]
+    if gaps > len(holes):
+        lines.append(f"          ... and {gaps - len(holes)} more gap(s)")
+    return lines
 
 
 def info_json(data: RunData) -> dict[str, Any]:
@@ -255,6 +279,7 @@ def format_info(data: RunData) -> str:
             f"samples   {s['samples']} on {s['topic']} at {s['rate_hz']:.1f} Hz over {s['duration_s']:.3f} s, "
             f"seq {s['seq_first']}..{s['seq_last']}, {s['seq_gaps']} gap(s), {s['seq_missing']} missing, "
             f"{s['seq_backwards']} backwards",
+            *_hole_lines(s["seq_holes"], s["seq_gaps"]),
         ]
     lines += _manifest_lines(data.manifest)
     c = data.chunking

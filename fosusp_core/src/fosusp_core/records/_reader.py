@@ -65,6 +65,10 @@ _CHUNK = 0x06
 _MESSAGE_INDEX = 0x07
 
 
+HOLES_LISTED = 10
+"""How many holes :class:`SeqStats` locates (it counts them all)."""
+
+
 @dataclass(frozen=True)
 class SeqStats:
     """Sequence-number continuity of a topic, in log-time order.
@@ -78,11 +82,15 @@ class SeqStats:
         Sequence numbers skipped in total, with those before such a late first number.
     backwards : int
         Places where it repeats or goes back (duplicates, reordering, a restarted publisher).
+    holes : tuple of (int, int)
+        The first :data:`HOLES_LISTED` holes as (first missing number, how many), in order: where
+        a record lost its data, for a reader to say (and a plot to break its line).
     """
 
     gaps: int
     missing: int
     backwards: int
+    holes: tuple[tuple[int, int], ...] = field(default=(), compare=False)  # the counts are what compares
 
     @classmethod
     def of(cls, seq: NDArray[np.int64], step: NDArray[np.int64] | int = 1, *, start: int | None = None) -> SeqStats:
@@ -92,12 +100,15 @@ class SeqStats:
         (a stream whose head was lost, :data:`fosusp_core.contract.RUN_SEQUENCE_TOPICS`).
         """
         head = int(seq[0]) - start if start is not None and seq.size and seq[0] > start else 0
+        first = [(int(start), head)] if head > 0 and start is not None else []
         if seq.size < 2:
-            return cls(int(head > 0), head, 0)
+            return cls(int(head > 0), head, 0, tuple(first))
         expected = seq[:-1] + (step[:-1] if isinstance(step, np.ndarray) else step)
         jump = seq[1:] - expected
         ahead = jump > 0
-        return cls(int(ahead.sum()) + int(head > 0), int(jump[ahead].sum()) + head, int((jump < 0).sum()))
+        at = np.flatnonzero(ahead)[:HOLES_LISTED]
+        holes = (first + [(int(expected[i]), int(jump[i])) for i in at])[:HOLES_LISTED]
+        return cls(int(ahead.sum()) + int(head > 0), int(jump[ahead].sum()) + head, int((jump < 0).sum()), tuple(holes))
 
 
 @dataclass(frozen=True, eq=False)
