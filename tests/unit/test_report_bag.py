@@ -184,3 +184,12 @@ def test_the_examples_of_what_a_record_lacks_hold() -> None:
 
     result = doctest.testmod(record_holes)
     assert result.attempted > 0 and result.failed == 0
+
+
+def test_a_time_history_breaks_its_line_at_a_hole_of_the_record() -> None:
+    import doctest
+
+    from fosusp_bringup import campaign_plots
+
+    result = doctest.testmod(campaign_plots)
+    assert result.attempted > 0 and result.failed == 0

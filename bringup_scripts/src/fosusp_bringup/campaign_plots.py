@@ -44,6 +44,24 @@ def _save(fig: Figure, path: Path) -> Path:
     return path
 
 
+def _broken_at_holes(t: NDArray[np.float64]) -> NDArray[np.float64]:
+    """``t`` with NaN at the sample after each hole (a step over 1.5 periods): the line breaks there
+    instead of bridging what the record lost with a straight segment.
+
+    Examples
+    --------
+    >>> _broken_at_holes(np.array([0.0, 0.001, 0.002, 0.006, 0.007])).tolist()
+    [0.0, 0.001, 0.002, nan, 0.007]
+    """
+    if t.size < 3:
+        return t
+    step = np.diff(t)
+    period = float(np.median(step))
+    out = t.copy()
+    out[1:][step > 1.5 * period] = np.nan
+    return out
+
+
 def campaign_time_plot(
     traces: Mapping[str, Trace], path: Path, *, window: tuple[float, float] | None = None, title: str = ""
 ) -> Path:
@@ -62,9 +80,10 @@ def campaign_time_plot(
     """
     fig, axes = _figure(1 + len(INDICES))
     for label, tr in traces.items():
-        axes[0].plot(tr["t"], tr["actuator_disp"], lw=0.8, label=label)
+        t = _broken_at_holes(np.asarray(tr["t"], dtype=float))
+        axes[0].plot(t, tr["actuator_disp"], lw=0.8, label=label)
         for ax, index in zip(axes[1:], INDICES):
-            ax.plot(tr["t"], tr[index], lw=0.8, label=label)
+            ax.plot(t, tr[index], lw=0.8, label=label)
     axes[0].set_ylabel("actuator\ndisplacement [m]")
     for ax, index in zip(axes[1:], INDICES):
         ax.set_ylabel(f"{LABELS[index]}\n[{UNITS[index]}]")
