@@ -247,6 +247,14 @@ def test_replay_prints_the_rms_indices(bag: tuple[Path, dict[str, np.ndarray]]) 
     res = run_cli("replay", path, "--discard", "1")
     assert res.returncode == 0
     assert "body acceleration" in res.stdout and "m/s^2" in res.stdout and "4 samples missing in 2 gap(s)" in res.stdout
+    assert "warning" not in res.stderr
+    # A window of a few samples still gives its RMS, with a warning that it says little.
+    short = run_cli("replay", path, "--discard", "3.9995,3.9985")
+    assert short.returncode == 0 and "body acceleration" in short.stdout
+    assert "fosusp replay: warning: the window 4.000 .. 4.000 s holds 1 sample(s)" in short.stderr, short.stderr
+    empty = run_cli("replay", path, "--discard", "3.9995,3.9994")  # between two samples
+    assert empty.returncode == 2
+    assert "discard = (3.9995, 3.9994) is not allowed: must be a window that holds a sample" in empty.stderr
 
 
 @pytest.mark.parametrize("fmt", ["csv", "parquet"])

@@ -490,8 +490,9 @@ def _intro(res: CampaignResults) -> list[str]:
     road = "; ".join(f"{name} ({_road_text(spec)})" for name, spec in res.roads.items())
     ramps = sorted({r.discard for r in res.runs})
     ramp_text = "; ".join(f"{a:g} s ramp-in, {b:g} s ramp-out" for a, b in ramps)
+    what = "Run" if is_bag(res.folder) else "Campaign"
     return [
-        f"Campaign {res.name} ({res.folder}): {len(res.runs)} completed run(s), {len(res.failed)} failed, "
+        f"{what} {res.name} ({res.folder}): {len(res.runs)} completed run(s), {len(res.failed)} failed, "
         f"{len(res.missing)} not run.",
         f"Suspensions: {', '.join(res.suspensions)} (reference {res.reference}); speeds "
         f"{', '.join(f'{v:g}' for v in res.speeds)} m/s; road{'s' if len(res.roads) > 1 else ''}: {road}.",

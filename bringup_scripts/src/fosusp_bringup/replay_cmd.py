@@ -72,6 +72,9 @@ examples:
 DEFAULT_DISCARD_S = (1.0, 1.0)
 """What the offline analysis leaves out by default [s]: the actuator's default ramps."""
 
+SHORT_WINDOW_S = 1.0
+"""A window shorter than this [s] gets a warning beside its RMS."""
+
 
 def parse_discard(text: str) -> tuple[float, float]:
     """``"2"`` -> ``(2.0, 2.0)``, ``"2,3"`` -> ``(2.0, 3.0)`` [s]; argparse type."""
@@ -218,6 +221,13 @@ def run(args: argparse.Namespace) -> int:
         j = replay_json(data, args.discard if args.discard is not None else DEFAULT_DISCARD_S)
     except FosuspError as e:
         return _bad(str(e))
+    lo, hi = j["window_s"]
+    if hi - lo < SHORT_WINDOW_S:
+        print(
+            f"fosusp replay: warning: the window {lo:.3f} .. {hi:.3f} s holds {j['samples']} sample(s): an RMS over "
+            f"less than {SHORT_WINDOW_S:g} s of road says little (the body mode near 1 Hz alone takes a second)",
+            file=sys.stderr,
+        )
     sys.stdout.write(json.dumps(j, indent=2) + "\n" if args.json else format_table(j, data))
     return 0
 

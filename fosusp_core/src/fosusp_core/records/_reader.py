@@ -277,6 +277,12 @@ class RunData:
             )
         t = self.samples.t
         mask: NDArray[np.bool_] = (t >= discard_start) & (t <= span - discard_end)
+        if not mask.any():  # a window narrower than a sample period, or within a hole
+            raise ParameterError(
+                "discard",
+                (discard_start, discard_end),
+                f"a window that holds a sample of the {span:.3f} s in {self.path}",
+            )
         return mask
 
     def indices(self, *, discard_start: float = 0.0, discard_end: float = 0.0) -> Indices:
