@@ -312,3 +312,20 @@ def test_dask_options_are_refused_by_their_own_names(tmp_path: Path, capsys: pyt
     err = capsys.readouterr().err
     assert rc == 2 and "--scheduler and --dask-local exclude each other" in err and "dask_local" not in err
     assert list(tmp_path.iterdir()) == []
+
+
+def test_a_normal_tolerance_whose_draws_can_cross_zero_is_refused_at_its_line(tmp_path: Path) -> None:
+    """tol 0.99 of a normal is a 3-sigma of 99 %: R1 below 0 ohm is a likely draw. Refused when the
+    study is read, at the tol's line, not mid-way with a drawn value nobody wrote."""
+    study = tmp_path / "wide.yaml"
+    study.write_text(
+        _TOL.replace("network.R1: {random: uniform, tol: 0.05}", "network.R1: {random: normal, tol: 0.99}")
+    )
+    r = _run("tolerance", study, "--executor", "inprocess", "--format", "csv")
+    assert r.returncode == 2
+    line = r.stderr.strip()
+    assert line.startswith(f"fosusp tolerance: {study}:6: parameters.network.R1.tol = 0.99 is not allowed: "), line
+    assert "5-sigma range -" in line and "R1 resistance must be a finite number > 0 ohm" in line
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["wide.yaml"]
+    study.write_text(_TOL.replace("network.R1: {random: uniform, tol: 0.05}", "network.R1: {random: normal, tol: 0.5}"))
+    assert _run("tolerance", study, "--executor", "inprocess", "--format", "csv").returncode == 0

@@ -387,10 +387,33 @@ def _check_parameter_values(study: Study, params: Sequence[Parameter], purpose: 
                 check_values(study, [p.name], p.values()[:, None])
             elif isinstance(p, Random) and p.dist != "normal":
                 check_values(study, [p.name], np.array([[p.lo], [p.hi]]))
+            elif isinstance(p, Random):
+                _check_normal_spread(study, p)
     else:
         for p in params:
             if isinstance(p, (Grid, Bounds)):
                 check_values(study, [p.name], np.array([[p.lo], [p.hi]]))
+
+
+NORMAL_SPAN_SIGMAS = 5.0
+"""How far a normal draw is checked to stay allowed [std]: beyond 5 sigma lies 5.7e-7 of each
+draw, about one in a thousand studies of 2,000 draws."""
+
+
+def _check_normal_spread(study: Study, p: Random) -> None:
+    """Refuse a normal whose likely draws the suspension refuses (a resistance below 0, say): the
+    draw would stop the study mid-way, with a value nobody wrote."""
+    lo, hi = p.mean - NORMAL_SPAN_SIGMAS * p.std, p.mean + NORMAL_SPAN_SIGMAS * p.std
+    try:
+        check_values(study, [p.name], np.array([[lo], [hi]]))
+    except ParameterError as err:
+        key, value = ("tol", p.tol) if p.tol is not None else ("std", p.std)
+        raise ParameterError(
+            f"parameters.{p.name}.{key}",
+            value,
+            f"small enough that the normal draws' {NORMAL_SPAN_SIGMAS:g}-sigma range {lo:.6g} .. {hi:.6g} stays "
+            f"allowed ({err.allowed}); or random: uniform",
+        ) from err
 
 
 def _check_purpose(params: Sequence[Parameter], purpose: Purpose) -> None:
