@@ -193,3 +193,22 @@ def test_a_time_history_breaks_its_line_at_a_hole_of_the_record() -> None:
 
     result = doctest.testmod(campaign_plots)
     assert result.attempted > 0 and result.failed == 0
+
+
+def test_a_change_against_the_reference_compares_the_road_seeds_both_ran() -> None:
+    """The integer ISD's seed-2 run failed: its seed-1 run is held against the passive strut's
+    seed-1 run, not against the passive mean of seeds 1 and 2 (another road)."""
+    from types import SimpleNamespace
+
+    from fosusp_bringup.campaign_tables import _paired_change
+
+    def run(seed: int, body: float) -> SimpleNamespace:
+        return SimpleNamespace(rms={"body_acc": body, "working_space": 0.01, "tyre_load": 800.0},
+                               manifest={"road_seed": seed})  # fmt: skip
+
+    here = {"passive": [run(1, 1.0), run(2, 2.0)], "integer_isd": [run(1, 0.9)]}
+    change = _paired_change(here, "passive", "rms")
+    assert change["integer_isd"]["body_acc"] == pytest.approx(-10.0)  # not (0.9 - 1.5) / 1.5 = -40 %
+    both = {"passive": [run(1, 1.0), run(2, 2.0)], "integer_isd": [run(1, 0.9), run(2, 1.8)]}
+    assert _paired_change(both, "passive", "rms")["integer_isd"]["body_acc"] == pytest.approx(-10.0)
+    assert _paired_change({"integer_isd": [run(3, 0.9)], "passive": [run(1, 1.0)]}, "passive", "rms") == {}

@@ -100,16 +100,11 @@ def summary_rows(res: CampaignResults, *, kind: str = "rms") -> list[dict[str, A
     kind : str
         ``"rms"`` (every road) or ``"p2p"`` (bump roads only).
     """
-    from fosusp_core.metrics import improvement
-
     rows: list[dict[str, Any]] = []
     groups = _groups(res, kind)
     for road, speed in dict.fromkeys((rd, v) for rd, v, _s, _g in groups):
         here = {s: g for rd, v, s, g in groups if (rd, v) == (road, speed)}
-        means = {s: {k: _stats([getattr(r, kind)[k] for r in g])[0] for k in INDICES} for s, g in here.items()}
-        pct: dict[str, dict[str, float]] = {}
-        if res.reference in means and all(means[res.reference][k] > 0 for k in INDICES):
-            pct = improvement(means, res.reference)
+        pct = _paired_change(here, res.reference, kind)
         for s, g in here.items():
             row: dict[str, Any] = {"road": road, "speed_m_s": speed, "suspension": s, "n": len(g)}
             for k in INDICES:
@@ -124,6 +119,35 @@ def summary_rows(res: CampaignResults, *, kind: str = "rms") -> list[dict[str, A
                     row[f"{k}_vs_model_{name}_pct"] = _diff_pct(mean, model)
             rows.append(row)
     return rows
+
+
+def _paired_change(here: Mapping[str, Sequence[ReportedRun]], reference: str, kind: str) -> dict[str, dict[str, float]]:
+    """Each suspension's change [%] against ``reference``, over the road seeds both have run.
+
+    A repetition that failed for one of them leaves its seed out of that comparison: the mean of
+    one road seed held against the mean of two would put the roads' difference into the strut's.
+    """
+    from fosusp_core.metrics import improvement
+
+    if reference not in here:
+        return {}
+
+    def seeds(g: Sequence[ReportedRun]) -> set[Any]:
+        return {r.manifest.get("road_seed") for r in g}
+
+    out: dict[str, dict[str, float]] = {}
+    for s, g in here.items():
+        if s == reference:
+            continue
+        common = seeds(g) & seeds(here[reference])
+        means = {
+            name: {k: _stats([getattr(r, kind)[k] for r in runs if r.manifest.get("road_seed") in common])[0]
+                   for k in INDICES}
+            for name, runs in ((s, g), (reference, here[reference]))
+        }  # fmt: skip
+        if common and all(means[reference][k] > 0 for k in INDICES):
+            out[s] = improvement(means, reference)[s]
+    return out
 
 
 def _expected_spread(g: Sequence[ReportedRun], k: str) -> float:
