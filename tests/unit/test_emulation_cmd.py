@@ -28,6 +28,19 @@ def test_a_short_delay_is_safe(capsys: pytest.CaptureFixture[str]) -> None:
     assert err == ""
 
 
+def test_a_current_loop_slower_than_the_band_is_safe_but_said_to_emulate_nothing(
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    rc, out, err = check(capsys, "--preset", "fo_isd", "--delay", "0.001", "--drive-bandwidth", "0.01")
+    assert rc == 0 and "verdict: SAFE" in out
+    assert err.startswith(
+        "fosusp emulation check: warning: the drive's 0.01 Hz current loop is slower than the checked"
+    )
+    assert "not whether it emulates" in err and len(err.strip().splitlines()) == 1
+    rc, _, err = check(capsys, "--preset", "fo_isd", "--delay", "0.001", "--drive-bandwidth", "200")
+    assert rc == 0 and err == ""
+
+
 def test_the_lab_delay_is_refused_with_its_margins(capsys: pytest.CaptureFixture[str]) -> None:
     rc, out, _ = check(capsys, "--preset", "fo_isd", "--delay", "0.150")
     assert rc == 3

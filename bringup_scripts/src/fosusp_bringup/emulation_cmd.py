@@ -194,6 +194,15 @@ def run_check(args: argparse.Namespace) -> int:
         margin = emulation_margin(car, delay=delay, fs=rate, band=band, drive_bandwidth=fc)
     except (ConfigError, ValueError, FosuspError) as e:
         return _fail(str(e))
+    if 0 < margin.drive_bandwidth < margin.band_hz[1]:
+        # Passive is not faithful: a slow current loop damps safely and emulates nothing above it.
+        print(
+            f"fosusp emulation check: warning: the drive's {margin.drive_bandwidth:g} Hz current loop is slower "
+            f"than the checked band's {margin.band_hz[1]:g} Hz: above it the motor's current lags the network's, "
+            "so the emulated strut is not the designed one there (this check says whether the loop stays passive, "
+            "not whether it emulates)",
+            file=sys.stderr,
+        )
     if args.plot is not None:
         try:
             plot_margin(car, margin, args.plot)
