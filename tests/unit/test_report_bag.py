@@ -212,3 +212,15 @@ def test_a_change_against_the_reference_compares_the_road_seeds_both_ran() -> No
     both = {"passive": [run(1, 1.0), run(2, 2.0)], "integer_isd": [run(1, 0.9), run(2, 1.8)]}
     assert _paired_change(both, "passive", "rms")["integer_isd"]["body_acc"] == pytest.approx(-10.0)
     assert _paired_change({"integer_isd": [run(3, 0.9)], "passive": [run(1, 1.0)]}, "passive", "rms") == {}
+
+
+def test_bag_info_gives_no_rate_for_a_topic_whose_messages_came_at_once(tmp_path: Path) -> None:
+    """The run summaries come at the run's end: a rate of that burst would mean nothing."""
+    from cli_inprocess import run_fosusp
+
+    _bag(tmp_path / "r", ROAD, per_run=True)
+    res = run_fosusp("bag", "info", tmp_path / "r")
+    assert res.returncode == 0, res.stderr
+    rows = {ln.split()[0]: ln.split() for ln in res.stdout.splitlines() if ln.startswith("/rig/")}
+    assert rows["/rig/run/summary"][2:4] == ["1", "-"]
+    assert rows["/rig/daq/samples"][3] == "1000.0"

@@ -257,15 +257,17 @@ def format_info(data: RunData) -> str:
         f"messages  {data.message_count}",
         "",
     ]
-    # The rate of the log (receive) times: a lockstep run records faster than bench time.
+    # The rate of the log (receive) times: a lockstep run records faster than bench time. A topic
+    # whose messages came within a second (the run summaries, at the end) has a burst, no rate.
     rows = [["topic", "type", "messages", "log rate [Hz]", "seq gaps", "missing", "backwards"]]
     for t in j["topics"]:
+        span_s = (t["last_ns"] - t["first_ns"]) / 1e9 if t["messages"] else 0.0
         rows.append(
             [
                 t["topic"],
                 t["type"],
                 str(t["messages"]),
-                f"{t['rate_hz']:.1f}",
+                f"{t['rate_hz']:.1f}" if span_s >= 1.0 else "-",
                 str(t.get("seq_gaps", "-")),
                 str(t.get("seq_missing", "-")),
                 str(t.get("seq_backwards", "-")),
