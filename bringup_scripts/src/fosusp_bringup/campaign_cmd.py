@@ -330,6 +330,18 @@ def _run_manifest(run: Any, campaign: str, bench_sha: str) -> dict[str, Any]:
     }
 
 
+def _run_identity(run: Any) -> dict[str, Any]:
+    """What the campaign index says of a planned run whatever became of it."""
+    return {
+        "suspension": run.suspension,
+        "road": run.road,
+        "road_type": run.spec["road"]["type"],
+        "speed": run.speed,
+        "repetition": run.repetition,
+        "seed": run.seed,
+    }
+
+
 def _graph_failure(run: Any, error: Exception) -> dict[str, Any]:
     """The campaign index's entry of a run the bench graph failed under (no bag to read)."""
     return {
@@ -337,12 +349,7 @@ def _graph_failure(run: Any, error: Exception) -> dict[str, Any]:
         "outcome": "graph error",  # not a run's end: the launcher lost the graph under it
         "cause": StopCause.NONE.label,
         "reason": f"graph error: {' '.join(str(error).split())}",
-        "suspension": run.suspension,
-        "road": run.road,
-        "road_type": run.spec["road"]["type"],
-        "speed": run.speed,
-        "repetition": run.repetition,
-        "seed": run.seed,
+        **_run_identity(run),
         "bag": "",
         "wall_time_s": 0.0,
         "manifest": {},
@@ -372,12 +379,7 @@ def _index_entry(run: Any, played: Any, *, out: Path, stopped: bool, read_run: A
         "outcome": outcome,
         "cause": cause.label,
         "reason": reason if status != "completed" else "",
-        "suspension": run.suspension,
-        "road": run.road,
-        "road_type": run.spec["road"]["type"],
-        "speed": run.speed,
-        "repetition": run.repetition,
-        "seed": run.seed,
+        **_run_identity(run),
         "bag": str(bag.relative_to(out)),
         "wall_time_s": wall,
         "manifest": man,
