@@ -89,7 +89,12 @@ def test_a_run_whose_record_lost_samples_says_how_many_and_gets_no_model(
     out = capsys.readouterr().out
     results = json.loads(next((tmp_path / "holed-report").rglob("results.json")).read_text())
     assert [r["samples_missing"] for r in results["runs"]] == [3], results["runs"]
-    assert "3 samples missing in 1 gap(s)" in out + next((tmp_path / "holed-report").rglob("report.md")).read_text()
+    md = next((tmp_path / "holed-report").rglob("report.md")).read_text()
+    assert "3 samples missing in 1 gap(s)" in out + md
+    # Its spectra are said to run across the hole, under both spectral figures.
+    figures = [ln for ln in md.splitlines() if ln.startswith("![")]
+    said = [ln for ln in figures if "holed lost 3 samples: its spectra run across the holes." in ln]
+    assert [ln.split("](")[1] for ln in said] == ["figures/psd_v15.png)", "figures/transmissibility_v15.png)"]
 
 
 def test_a_run_numbered_from_0_whose_record_starts_later_lost_its_head(
@@ -224,3 +229,23 @@ def test_bag_info_gives_no_rate_for_a_topic_whose_messages_came_at_once(tmp_path
     rows = {ln.split()[0]: ln.split() for ln in res.stdout.splitlines() if ln.startswith("/rig/")}
     assert rows["/rig/run/summary"][2:4] == ["1", "-"]
     assert rows["/rig/daq/samples"][3] == "1000.0"
+
+
+def test_the_figures_show_a_whole_repetition_before_one_with_holes(tmp_path: Path) -> None:
+    root = tmp_path / "camp"
+    (root / "bags").mkdir(parents=True)
+    road = {"type": "iso8608", "class": "C", "speed": 15.0, "duration": 8.0, "seed": 4}
+    runs = {}
+    for r, drop in ((0, (4000, 4001)), (1, ())):
+        rid = f"passive_v15_r{r}"
+        _bag(root / "bags" / rid, ROAD, drop=drop)
+        runs[rid] = {"status": "completed", "bag": f"bags/{rid}", "suspension": "passive", "road": "C",
+                     "speed": 15.0, "repetition": r}  # fmt: skip
+    index = {"name": "c", "reference": "passive", "suspensions": {"passive": "preset:passive"}, "speeds": [15.0],
+             "roads": {"C": road}, "runs": runs, "planned": list(runs)}  # fmt: skip
+    (root / "campaign.json").write_text(json.dumps(index))
+    res = load_campaign_results(root)
+    assert res.traces[("C", "passive", 15.0)]["run_id"] == "passive_v15_r1"
+    assert main(["report", str(root), "--out", str(tmp_path / "rep")]) == 0
+    md = (tmp_path / "rep" / "report.md").read_text()
+    assert "Time histories at 15 m/s (passive_v15_r1)" in md and "spectra run across the holes" not in md

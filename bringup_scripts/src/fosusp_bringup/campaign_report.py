@@ -208,9 +208,14 @@ def _read_runs(
             continue
         runs.append(result)
         key = (road, result.suspension, result.speed)
-        if key not in traces or result.repetition < traces[key]["repetition"]:
+        # The figures show one repetition: a whole record before one with holes, then the first.
+        if key not in traces or _trace_rank(trace) < _trace_rank(traces[key]):
             traces[key] = trace
     return runs, failed, traces
+
+
+def _trace_rank(trace: Mapping[str, Any]) -> tuple[bool, int]:
+    return bool(trace["samples_missing"]), int(trace["repetition"])
 
 
 def load_campaign_results(folder: str | Path) -> CampaignResults:
@@ -347,6 +352,7 @@ def _completed_run(
     )
     trace = {
         "repetition": result.repetition,
+        "samples_missing": result.samples_missing,
         "run_id": run_id,
         "t": t,
         "actuator_disp": np.asarray(s["actuator_disp"]),
@@ -434,9 +440,14 @@ def _figures(res: CampaignResults, out: Path, step: Callable[[str], None]) -> li
             spectra[s] = {k: welch_psd(tr[k][mk], tr["fs"]) for k in INDICES}
             h = transmissibility_h1(tr["actuator_disp"][mk], tr["body_acc"][mk], tr["fs"])
             responses[s] = (h.f, h.gain, h.coherence)
+        holed = "".join(
+            f" {tr['run_id']} lost {tr['samples_missing']} samples: its spectra run across the holes."
+            for tr in per.values()
+            if tr["samples_missing"]
+        )
         f = f"figures/psd_{tag}.png"
         campaign_psd_plot(spectra, out / f, f_max=F_MAX_HZ, title=f"{res.name}: PSD at {where}")
-        figs.append(_Figure(f, f"Welch PSD of the indices at {where} (evaluated window)."))
+        figs.append(_Figure(f, f"Welch PSD of the indices at {where} (evaluated window).{holed}"))
         step(f)
         f = f"figures/transmissibility_{tag}.png"
         campaign_transmissibility_plot(
@@ -446,7 +457,7 @@ def _figures(res: CampaignResults, out: Path, step: Callable[[str], None]) -> li
             _Figure(
                 f,
                 f"H1 transmissibility from actuator displacement [m] to body acceleration [m/s^2] "
-                f"at {where}, with coherence.",
+                f"at {where}, with coherence.{holed}",
             )
         )
         step(f)
