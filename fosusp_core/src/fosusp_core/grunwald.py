@@ -207,6 +207,65 @@ def _step_matrix(car: QuarterCar, b: float, a0: float, num0: float, den0: float)
     )
 
 
+def _network_kernels(
+    car: QuarterCar, h: float, mem: int, scheme: Scheme
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Weights of ``num(D)`` and ``den(D)`` of the network's impedance over ``mem`` steps (none: ``F = 0``)."""
+    z_el: FOTF | None = car.inerter.electrical_impedance() if car.inerter is not None else None
+    if z_el is None:
+        return np.zeros(mem + 1), np.r_[1.0, np.zeros(mem)]
+    return _kernel(z_el.num, z_el.num_orders, h, mem, scheme), _kernel(z_el.den, z_el.den_orders, h, mem, scheme)
+
+
+def _march(
+    car: QuarterCar,
+    b: float,
+    fine: NDArray[np.float64],
+    a: tuple[float, ...],
+    num_k: NDArray[np.float64],
+    den_k: NDArray[np.float64],
+    mem: int,
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """Step the five unknowns over the road ``fine``: body acceleration, working space, tyre load, force.
+
+    ``a`` holds the first derivative's weights of the current and two past steps; the network's
+    history enters as two dot products over ring buffers twice ``mem`` long (no copy per step).
+    """
+    ms, mu, kt = car.ms, car.mu, car.kt
+    a0, a1, a2 = a
+    inv = np.linalg.inv(_step_matrix(car, b, a0, num_k[0], den_k[0]))
+    num_rev = np.ascontiguousarray(num_k[:0:-1])  # w_L .. w_1, matching the buffer's oldest..newest
+    den_rev = np.ascontiguousarray(den_k[:0:-1])
+    buf_v = np.zeros(2 * mem)
+    buf_f = np.zeros(2 * mem)
+    nsteps = fine.size
+    acc, ws, tyre, force = (np.empty(nsteps) for _ in range(4))
+    zs1 = zs2 = vs1 = vs2 = zu1 = zu2 = vu1 = vu2 = 0.0
+    rhs = np.zeros(5)
+    for i in range(nsteps):
+        p = i % mem
+        hist_v = float(np.dot(num_rev, buf_v[p : p + mem]))
+        hist_f = float(np.dot(den_rev, buf_f[p : p + mem]))
+        hvs = a1 * vs1 + a2 * vs2
+        hvu = a1 * vu1 + a2 * vu2
+        rhs[0] = -(a1 * zs1 + a2 * zs2)
+        rhs[1] = -(a1 * zu1 + a2 * zu2)
+        rhs[2] = -((ms + b) * hvs - b * hvu)
+        rhs[3] = kt * fine[i] - (-b * hvs + (mu + b) * hvu)
+        rhs[4] = hist_v - hist_f
+        zs, vs, zu, vu, f = (inv @ rhs).tolist()
+        acc[i] = a0 * vs + hvs
+        ws[i] = zs - zu
+        tyre[i] = kt * (zu - fine[i])
+        force[i] = f
+        v = vs - vu
+        buf_v[p] = buf_v[p + mem] = v
+        buf_f[p] = buf_f[p + mem] = f
+        zs2, zs1, vs2, vs1 = zs1, zs, vs1, vs
+        zu2, zu1, vu2, vu1 = zu1, zu, vu1, vu
+    return acc, ws, tyre, force
+
+
 def quarter_car_gl(
     car: QuarterCar,
     zr: ArrayLike,
@@ -262,51 +321,11 @@ def quarter_car_gl(
     m = int(substeps)
     nsteps = fine.size
 
-    ms, mu, kt = car.ms, car.mu, car.kt
     b = car.inerter.b if car.inerter is not None else 0.0
-    z_el: FOTF | None = car.inerter.electrical_impedance() if car.inerter is not None else None
-
     w1 = gl_weights(1.0, 2, scheme=scheme)  # the first derivative of the mechanics
-    a0, a1, a2 = (float(v) / h for v in w1)
+    a = tuple(float(v) / h for v in w1)
     mem = _memory_samples(memory, h, nsteps)
-    if z_el is not None:
-        num_k = _kernel(z_el.num, z_el.num_orders, h, mem, scheme)
-        den_k = _kernel(z_el.den, z_el.den_orders, h, mem, scheme)
-    else:
-        num_k, den_k = np.zeros(mem + 1), np.r_[1.0, np.zeros(mem)]
-
-    inv = np.linalg.inv(_step_matrix(car, b, a0, num_k[0], den_k[0]))
-    num_rev = np.ascontiguousarray(num_k[:0:-1])  # w_L .. w_1, matching the buffer's oldest..newest
-    den_rev = np.ascontiguousarray(den_k[:0:-1])
-    buf_v = np.zeros(2 * mem)
-    buf_f = np.zeros(2 * mem)
-
-    acc = np.empty(nsteps)
-    ws = np.empty(nsteps)
-    tyre = np.empty(nsteps)
-    force = np.empty(nsteps)
-    zs1 = zs2 = vs1 = vs2 = zu1 = zu2 = vu1 = vu2 = 0.0
-    rhs = np.zeros(5)
-    for i in range(nsteps):
-        p = i % mem
-        hist_v = float(np.dot(num_rev, buf_v[p : p + mem]))
-        hist_f = float(np.dot(den_rev, buf_f[p : p + mem]))
-        hvs = a1 * vs1 + a2 * vs2
-        hvu = a1 * vu1 + a2 * vu2
-        rhs[0] = -(a1 * zs1 + a2 * zs2)
-        rhs[1] = -(a1 * zu1 + a2 * zu2)
-        rhs[2] = -((ms + b) * hvs - b * hvu)
-        rhs[3] = kt * fine[i] - (-b * hvs + (mu + b) * hvu)
-        rhs[4] = hist_v - hist_f
-        zs, vs, zu, vu, f = (inv @ rhs).tolist()
-        acc[i] = a0 * vs + hvs
-        ws[i] = zs - zu
-        tyre[i] = kt * (zu - fine[i])
-        force[i] = f
-        v = vs - vu
-        buf_v[p] = buf_v[p + mem] = v
-        buf_f[p] = buf_f[p + mem] = f
-        zs2, zs1, vs2, vs1 = zs1, zs, vs1, vs
-        zu2, zu1, vu2, vu1 = zu1, zu, vu1, vu
+    num_k, den_k = _network_kernels(car, h, mem, scheme)
+    acc, ws, tyre, force = _march(car, b, fine, a, num_k, den_k, mem)
     sl = slice(None, None, m)
     return GLRun(acc[sl].copy(), ws[sl].copy(), tyre[sl].copy(), force[sl].copy())
