@@ -431,44 +431,46 @@ def strut_model(
     if mechanics:
         mech = (car.k, car.c, inerter.b if inerter is not None else 0.0) if car is not None else (5e4, 1e3, 10.0)
         names, units, design = [n for n, _ in _MECH], [u for _, u in _MECH], list(mech)
-    base = len(names)
-    admittance: Admittance
-    orders_at: list[int] = []
-    values_at: list[int] = []
-    if form == "coefficients":
-        values = _coefficient_design(car)
-        names += [*_COEFS, "alpha", "beta"]
-        units += ["-"] * 9
-        design += [values[n] for n in (*_COEFS, "alpha", "beta")]
-        orders_at = [base + 7, base + 8]
-
-        def admittance(theta: NDArray[np.float64], s: NDArray[np.complex128]) -> NDArray[np.complex128]:
-            return _coefficient_admittance(theta, s, base)
-
-    else:
-        net = topology if topology is not None else design_network(car)
-        if net is None:
-            raise ParameterError("topology", None, f"a network topology for the {form} form (--topology)")
-        elements = list(net.elements())
-        if len({e.name for e in elements}) != len(elements):
-            raise ParameterError("topology", str(net), "element names used once")
-        part = _element_form(net, len(names)) if form == "elements" else _integer_form(net, car, len(names))
-        names += part.names
-        units += part.units
-        design += part.design
-        orders_at, values_at = part.orders_at, part.values_at
-        admittance = part.admittance
+    part = _network_part(form, car, topology, base=len(names))
+    names += part.names
+    units += part.units
+    design += part.design
 
     d = np.asarray(design, dtype=float)
     lower = np.zeros(d.size)
     upper = np.full(d.size, np.inf)
-    for i in orders_at:
+    for i in part.orders_at:
         lower[i], upper[i] = _ORDER_BOUNDS
     above = np.zeros(d.size, dtype=bool)
-    above[values_at] = True
+    above[part.values_at] = True
     return StrutModel(
-        form, tuple(names), tuple(units), d, lower, upper, above, mechanics, float(ke), float(rm), admittance
+        form, tuple(names), tuple(units), d, lower, upper, above, mechanics, float(ke), float(rm), part.admittance
     )
+
+
+def _network_part(form: str, car: QuarterCar | None, topology: Network | None, *, base: int) -> _Part:
+    """The network's parameters of ``form`` after ``base`` mechanical ones, and its admittance."""
+    if form == "coefficients":
+        values = _coefficient_design(car)
+
+        def admittance(theta: NDArray[np.float64], s: NDArray[np.complex128]) -> NDArray[np.complex128]:
+            return _coefficient_admittance(theta, s, base)
+
+        return _Part(
+            names=[*_COEFS, "alpha", "beta"],
+            units=["-"] * 9,
+            design=[values[n] for n in (*_COEFS, "alpha", "beta")],
+            orders_at=[base + 7, base + 8],
+            values_at=[],
+            admittance=admittance,
+        )
+    net = topology if topology is not None else design_network(car)
+    if net is None:
+        raise ParameterError("topology", None, f"a network topology for the {form} form (--topology)")
+    elements = list(net.elements())
+    if len({e.name for e in elements}) != len(elements):
+        raise ParameterError("topology", str(net), "element names used once")
+    return _element_form(net, base) if form == "elements" else _integer_form(net, car, base)
 
 
 def _passive_model(car: QuarterCar | None, *, topology: Network | None, mechanics: bool) -> StrutModel:
