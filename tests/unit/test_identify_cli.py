@@ -277,6 +277,23 @@ def test_a_model_that_misses_the_records_is_said_in_the_text_the_json_and_the_re
         assert words in lines[1], words
 
 
+def test_a_sprung_mass_far_from_the_suspension_s_is_warned_since_the_fit_cannot_show_it(
+    bags: tuple[Path, Path], capsys: pytest.CaptureFixture[str]
+) -> None:
+    """``--ms 1`` (kg, not t): every force 675 times too small, and k, c, b and the network with
+    it; the fit is as good as with the right mass, so only the mass itself can be checked."""
+    rc = main(["identify", str(bags[0]), "--ms", "1", "--json"])
+    out, err = capsys.readouterr()
+    assert rc == 0, err
+    res = json.loads(out)
+    k = next(p for p in res["parameters"] if p["name"] == "k")
+    assert res["model_fits"] is True and abs(k["value"] * 675.0 / 53100.0 - 1) < 0.02  # scaled, not wrong-looking
+    assert [w["code"] for w in res["fit_warnings"]][-1] == "ms_not_the_design"
+    assert _warnings(err)[-1].startswith(
+        "fosusp identify: warning: --ms 1 kg is 0.00148 x the suspension's sprung mass (675 kg): the strut force"
+    )
+
+
 def test_a_parameter_whose_bootstrap_and_jacobian_intervals_disagree_is_flagged_and_undetermined(
     bags: tuple[Path, Path], capsys: pytest.CaptureFixture[str]
 ) -> None:
@@ -348,14 +365,33 @@ def test_records_of_different_struts_or_one_record_twice_are_refused(
 
 
 def test_an_explicit_suspension_fits_records_of_another_with_a_warning(
-    passive: Path, capsys: pytest.CaptureFixture[str]
+    passive: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
+    soft = tmp_path / "passive_soft.yaml"
+    soft.write_text((ROOT / "config" / "suspensions" / "passive.yaml").read_text().replace("2900.0", "2000.0"))
+    rc = main(["identify", str(passive), "--suspension", str(soft), "--json"])
+    out, err = capsys.readouterr()
+    assert rc == 0, err
+    assert json.loads(out)["suspension"] == str(soft)
+    assert _warnings(err)[0] == (
+        f"fosusp identify: warning: {passive} was recorded with suspension "
+        f"{ROOT / 'config' / 'suspensions' / 'passive.yaml'}: fitted with --suspension {soft} as asked "
+        "(its design values, masses and Ke)"
+    )
+    # The preset holds the file's values: the same strut, nothing to warn of.
     rc = main(["identify", str(passive), "--suspension", "preset:passive", "--json"])
     out, err = capsys.readouterr()
     assert rc == 0, err
-    assert json.loads(out)["suspension"] == "preset:passive"
-    assert _warnings(err)[0] == (
-        f"fosusp identify: warning: {passive} was recorded with suspension "
-        f"{ROOT / 'config' / 'suspensions' / 'passive.yaml'}: fitted with --suspension preset:passive as asked "
-        "(its design values, masses and Ke)"
-    )
+    assert not any("recorded with" in w for w in _warnings(err))
+
+
+def test_records_of_one_design_named_as_a_preset_and_as_a_file_are_one_strut(
+    passive: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    preset = _bag(tmp_path / "passive_preset", 22.0, suspension={"spec": "preset:passive"})
+    rc = main(["identify", str(passive), str(preset), "--json"])
+    out, err = capsys.readouterr()
+    assert rc == 0, err
+    res = json.loads(out)
+    assert res["suspension"] == str(ROOT / "config" / "suspensions" / "passive.yaml")
+    assert res["bootstrap_checked"] is False and res["segments"] == 4  # both records are in the fit

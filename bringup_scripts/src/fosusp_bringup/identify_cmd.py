@@ -20,11 +20,13 @@ the fit left on a bound of its range (no interval), or whose bootstrap and Jacob
 disagree (``boot`` below 0.2 or above 5, on 5 or more segments) is named as not determined by
 the records (hold it with ``--fix``). A warning line says when the model does not describe the
 records (reduced chi-square above 10: the intervals assume it does), when intervals disagree,
-and when the bootstrap rests on fewer than 5 segments; the results say the same
+when the bootstrap rests on fewer than 5 segments, and when ``--ms`` is outside 0.8-1.25 times the
+suspension's sprung mass (a wrong mass scales the fitted strut and no fit can show it); the
+results say the same
 (``model_fits``, ``intervals_disagree``, ``fit_warnings``), and the exit code stays 0. The bags
-must be records of one strut: bags whose manifests keep different suspensions are refused unless
-``--suspension`` names the one to fit them with (a warning says so), and a bag given twice is
-refused. A record with samples missing (sequence gaps, e.g. a bag
+must be records of one strut: bags whose manifests keep different design values are refused
+unless ``--suspension`` names the one to fit them with (a warning says so); a preset and a file
+of its values are one strut. A bag given twice is refused. A record with samples missing (sequence gaps, e.g. a bag
 recovered from a damaged chunk) or repeated (its sequence goes back) is refused: a fit across
 its holes would be wrong; one that ends before its run did is fitted on what it holds, with a
 warning. On a terminal a progress line shows what it is doing. ``--report DIR`` writes
@@ -264,33 +266,50 @@ def _suspension_key(entry: Any) -> str:
 
 def _strut_of(args: argparse.Namespace, runs: list[Any]) -> tuple[Any, str]:
     """The strut the bags are fitted with, and its spec: ``--suspension``, else the bags' own one,
-    which must be the same strut in every bag (one strut: records of two would fit neither)."""
-    from fosusp_bringup.bag_suspension import car_from_manifest, suspension_record
+    which must be the same strut in every bag (one strut: records of two would fit neither).
+    Same strut means the same design values: a preset and a file of its values are one."""
+    from fosusp_bringup.bag_suspension import car_from_manifest
 
     entries = [dict(r.manifest.suspension) if r.manifest is not None else {} for r in runs]
     keys = [_suspension_key(e) for e in entries]
-    differ = next((i for i, k in enumerate(keys) if k != keys[0]), None)
     if args.suspension is not None:
-        asked = _suspension_key(suspension_record(str(args.suspension)))
-        other = next((i for i, k in enumerate(keys) if k != asked), None)
-        if other is not None:
-            # The user's word on what was built; said, since the records' own manifests say otherwise.
-            _warn(
-                f"{args.bags[other]} was recorded with suspension {entries[other].get('spec') or '(none named)'}: "
-                f"fitted with --suspension {args.suspension} as asked (its design values, masses and Ke)"
-            )
-        return load_strut(str(args.suspension)), str(args.suspension)
-    if differ is not None:
-        a, b = entries[0], entries[differ]
-        what = "files" if a.get("sha256") and b.get("sha256") else "suspensions"
-        raise _BadInput(
-            f"{args.bags[differ]} is not allowed with {args.bags[0]}: their manifests name different {what} "
-            f"({b.get('spec') or '(none)'} vs {a.get('spec') or '(none)'}): one strut per identification "
-            "(--suspension SPEC fits them as one if they are)"
-        )
+        asked = load_strut(str(args.suspension))
+        for i, entry in enumerate(entries):
+            if not _recorded_as(asked, entry, keys[i], str(args.bags[i])):
+                # The user's word on what was built; said, since the records' own manifests say otherwise.
+                _warn(
+                    f"{args.bags[i]} was recorded with suspension {entry.get('spec') or '(none named)'}: "
+                    f"fitted with --suspension {args.suspension} as asked (its design values, masses and Ke)"
+                )
+                break
+        return asked, str(args.suspension)
     if not keys[0]:
         raise _BadInput(f"{args.bags[0]}: the manifest names no suspension; give --suspension")
-    return car_from_manifest(entries[0], where=str(args.bags[0])), str(entries[0].get("spec") or "")
+    car = car_from_manifest(entries[0], where=str(args.bags[0]))
+    for i in range(1, len(entries)):
+        if keys[i] != keys[0] and not _recorded_as(car, entries[i], keys[i], str(args.bags[i])):
+            a, b = entries[0], entries[i]
+            raise _BadInput(
+                f"{args.bags[i]} is not allowed with {args.bags[0]}: their manifests name different suspensions "
+                f"({b.get('spec') or '(none)'} vs {a.get('spec') or '(none)'}): one strut per identification "
+                "(--suspension SPEC fits them as one if they are)"
+            )
+    return car, str(entries[0].get("spec") or "")
+
+
+def _recorded_as(car: Any, entry: dict[str, Any], key: str, where: str) -> bool:
+    """Whether a bag's manifest entry builds ``car``'s design (a manifest that builds none does not)."""
+    from fosusp_core.errors import FosuspError
+    from fosusp_core.quarter_car import same_design
+
+    from fosusp_bringup.bag_suspension import car_from_manifest
+
+    if not key:
+        return False
+    try:
+        return same_design(car, car_from_manifest(entry, where=where))
+    except FosuspError:
+        return False
 
 
 def _form_of(args: argparse.Namespace, car: Any, spec: str) -> tuple[str, Any]:
@@ -384,7 +403,7 @@ def results_json(result: Identification, car: Any, facts: dict[str, Any]) -> dic
         "model_fits": result.model_fits,
         "intervals_disagree": list(disagree),
         "bootstrap_checked": result.bootstrap_checked,
-        "fit_warnings": fit_warnings(result),
+        "fit_warnings": fit_warnings(result) + _mass_warnings(result, facts["ms_kg"], car.ms),
         "correlation": result.correlation.tolist(),
         "estimates": int(result.frf.size),
         "chi2_reduced": result.chi2_red,
@@ -442,6 +461,26 @@ def fit_warnings(result: Identification) -> list[dict[str, str]]:
             }
         )
     return out
+
+
+MS_RATIO_BOUNDS = (0.8, 1.25)
+"""A ``--ms`` outside these times the suspension's sprung mass is warned of (see :func:`_mass_warnings`)."""
+
+
+def _mass_warnings(result: Identification, ms: float, design: float) -> list[dict[str, str]]:
+    """The strut force is ``-ms a``: a wrong ``ms`` scales k, c, b and the network alike and the
+    fit still looks good (the records cannot tell), so a mass far from the design's is said."""
+    lo, hi = MS_RATIO_BOUNDS
+    if not result.model.mechanics or lo <= ms / design <= hi:
+        return []
+    return [
+        {
+            "code": "ms_not_the_design",
+            "message": f"--ms {ms:g} kg is {ms / design:.3g} x the suspension's sprung mass ({design:g} kg): the strut "
+            "force is ms times the body's acceleration, so k, c, b and the network come out scaled by the same factor "
+            "and the fit cannot show it; give the mass weighed on the rig",
+        }
+    ]
 
 
 def _design(result: Identification, car: Any, f: np.ndarray) -> np.ndarray | None:

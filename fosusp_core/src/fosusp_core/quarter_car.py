@@ -45,6 +45,7 @@ __all__ = [
     "fo_isd",
     "integer_isd",
     "passive_reference",
+    "same_design",
     "PRESETS",
     "preset",
     "preset_name",
@@ -342,6 +343,46 @@ def integer_isd(wb: float = 1e-3, wh: float = 1e3, cells: int = 2) -> QuarterCar
 def passive_reference() -> QuarterCar:
     """The traditional passive strut fitted to the paper's bench (docs/PHYSICS.md §12)."""
     return QuarterCar(ms=675.0, mu=62.5, kt=290_000.0, k=49_000.0, c=2_900.0, name="passive")
+
+
+_DESIGN_CHECK_HZ = np.geomspace(1e-2, 1e3, 61)
+"""Where :func:`same_design` compares two inerters' impedances [Hz]: the bench's band and beyond."""
+
+
+def same_design(a: QuarterCar, b: QuarterCar, *, rtol: float = 1e-9) -> bool:
+    """Whether two suspensions are the same design whatever their names or how they were written.
+
+    A preset and a YAML file of the same values, or an element tree and its coefficients, build
+    the same car: masses, tyre, spring and damper equal, and the inerter's ``B(jw)`` equal over
+    1e-2..1e3 Hz (so ``cells: 2`` and ``cells: 2.0`` agree).
+
+    Parameters
+    ----------
+    a, b : QuarterCar
+        The two suspensions.
+    rtol : float
+        Relative tolerance of every comparison.
+
+    Returns
+    -------
+    bool
+        True if nothing but the name tells them apart.
+
+    Examples
+    --------
+    >>> same_design(fo_isd(), fo_isd().with_(name="built"))
+    True
+    >>> same_design(fo_isd(), integer_isd())
+    False
+    """
+    scalars = ("ms", "mu", "kt", "k", "c")
+    if not all(math.isclose(getattr(a, n), getattr(b, n), rel_tol=rtol) for n in scalars):
+        return False
+    za, zb = a.strut_velocity_impedance(), b.strut_velocity_impedance()
+    if za is None or zb is None:
+        return za is zb
+    s = 2j * np.pi * _DESIGN_CHECK_HZ
+    return bool(np.allclose(za(s), zb(s), rtol=rtol, atol=0.0))
 
 
 PRESETS = {"fo_isd": fo_isd, "integer_isd": integer_isd, "passive": passive_reference}
