@@ -313,6 +313,7 @@ def test_recover_a_killed_writer_in_place_and_out_of_place(tmp_path: Path) -> No
     res = run_cli("bag", "recover", crashed)
     assert res.returncode == 0, res.stderr
     assert "recovered" in res.stdout and "lost:" in res.stdout and "at most lost per topic" in res.stdout
+    assert "fosusp bag info" not in res.stdout  # what was lost is the end, not holes to look up
     assert sorted(p.name for p in crashed.iterdir()) == ["crashed.mcap", "crashed.mcap.crashed", "metadata.yaml"]
     data = R.read_run(crashed)
     s = data.samples

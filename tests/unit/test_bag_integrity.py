@@ -153,6 +153,7 @@ def test_recover_of_an_intact_mcap_without_metadata_loses_nothing(
     rc, out, err = call(capsys, "bag", "recover", bag)
     assert rc == 0, err
     assert "lost: 0 of" in out and "counted against MCAP summary" in out and "at most" not in out
+    assert "fosusp bag info" not in out  # nothing is missing: no hint where
     assert counts_of(bag) == counts_of(intact[0])
 
 

@@ -145,9 +145,19 @@ def test_recover_with_the_summary_keeps_every_chunk_its_index_lists_intact(
     assert lost is not None and {t: n for t, n in lost.items() if n} == dict(expected)
     text = report.describe()
     assert "truncated" not in text and f"{len(damaged)} damaged chunk(s) skipped: " in text
-    for d in damaged:
+    first = min(c.message_start_time for _, _, c, _ in chunks)
+    for d in damaged:  # and in seconds from the record's first message, a damaged first chunk's or not
+        assert d.start_ns is not None and d.end_ns is not None
         span = f"log time {R.iso_time(d.start_ns)} .. {R.iso_time(d.end_ns)}"
-        assert f"{span} (chunk {d.chunk} of {len(chunks)}, bytes {d.offset}..{d.end})" in text
+        into = f"{(d.start_ns - first) / 1e9:.3f}..{(d.end_ns - first) / 1e9:.3f} s into the record"
+        assert f"{span}, {into} (chunk {d.chunk} of {len(chunks)}, bytes {d.offset}..{d.end})" in text
+    rc, out, err = call(capsys, "bag", "recover", bag, "--out", tmp_path / "text")
+    assert rc == 0, err
+    assert (
+        out.splitlines()[-1] == f"where the samples are missing (seq and seconds): fosusp bag info {tmp_path / 'text'}"
+    )
+    rc, out, err = call(capsys, "bag", "info", tmp_path / "text")
+    assert rc == 0 and "missing seq " in out, err  # and there they are
     rc, out, err = call(capsys, "bag", "recover", bag, "--json")
     assert rc == 0, err
     doc = json.loads(out)

@@ -386,6 +386,8 @@ def run_recover(args: argparse.Namespace) -> int:
             lines.append("lost per topic: " + ", ".join(f"{t} {n}" for t, n in sorted(lost.items())))
         elif bound:
             lines.append("at most lost per topic: " + ", ".join(f"{t} {n}" for t, n in sorted(bound.items())))
+        if any(d.kind in ("chunk", "unreadable") for d in report.damage):  # holes inside, not a lost end
+            lines.append(f"where the samples are missing (seq and seconds): fosusp bag info {report.output}")
         sys.stdout.write("\n".join(lines) + "\n")
     return 0
 

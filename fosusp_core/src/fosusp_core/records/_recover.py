@@ -171,7 +171,11 @@ class RecoveryReport:
             lost.append(f"a cut-off chunk of {_span(self.partial_chunk)}")
         chunks = [d for d in self.damage if d.kind == "chunk"]
         if chunks:
-            lost.append(f"{len(chunks)} damaged chunk(s) skipped: " + "; ".join(d.describe() for d in chunks))
+            # From the first log time known, a damaged first chunk's included.
+            known = [t for t in (self.first_ns, *(d.start_ns for d in chunks)) if t is not None]
+            origin = min(known) if known else None
+            where = "; ".join(d.describe(origin_ns=origin) for d in chunks)
+            lost.append(f"{len(chunks)} damaged chunk(s) skipped: {where}")
         unread = [d for d in self.damage if d.kind == "unreadable"]
         if unread:
             n = sum(d.end - d.offset for d in unread)

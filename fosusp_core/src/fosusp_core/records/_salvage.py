@@ -128,8 +128,11 @@ class Damage:
             return None
         return self.start_ns, self.end_ns
 
-    def describe(self) -> str:
-        """Where the damage is, for a person: log time first, then chunk and bytes."""
+    def describe(self, *, origin_ns: int | None = None) -> str:
+        """Where the damage is, for a person: log time first, then chunk and bytes.
+
+        With ``origin_ns`` (the record's first log time), a damaged chunk's span is also given
+        in seconds into the record."""
         if self.kind == "unreadable":
             gap = f"after log time {iso_time(self.start_ns)}" if self.start_ns is not None else "before"
             if self.end_ns is not None:
@@ -143,7 +146,10 @@ class Damage:
             where = f"chunk {self.chunk} of {self.chunks}, {where}"
         if self.kind == "index":
             return where
-        return f"log time {iso_time(self.start_ns)} .. {iso_time(self.end_ns)} ({where})"
+        into = ""
+        if origin_ns is not None and self.start_ns is not None and self.end_ns is not None:
+            into = f", {(self.start_ns - origin_ns) / 1e9:.3f}..{(self.end_ns - origin_ns) / 1e9:.3f} s into the record"
+        return f"log time {iso_time(self.start_ns)} .. {iso_time(self.end_ns)}{into} ({where})"
 
 
 @dataclass
