@@ -32,7 +32,7 @@ from fosusp_core.networks import Network, admittance_at, element_unit, element_v
 from fosusp_core.quarter_car import GAIN_UNITS, INDICES, LABELS, UNITS, PeakGains, QuarterCar, fo_isd, peak_gains
 from fosusp_core.rounded_networks import WIRING_RESISTANCE, build_notes, round_network, round_to_series
 from fosusp_core.simulate import Indices, bump_ptp, rms_exact
-from fosusp_core.synthesis import VERIFY_BAND, Realisation, Synthesis
+from fosusp_core.synthesis import Realisation, Synthesis, band_text
 
 if TYPE_CHECKING:
     from fosusp_core.jiang_smith import JiangSmithQuantities
@@ -236,6 +236,7 @@ def _realisation_json(r: Realisation) -> dict[str, Any]:
         "reactive": r.reactive,
         "values_SI": r.values(),
         "max_rel_error": r.max_rel_error,
+        "verify_band_rad_s": list(r.verify_band),
     }
 
 
@@ -388,7 +389,7 @@ def write_synthesis_report(
         "realisations": [_realisation_json(r) for r in result],
         "refused": [{"name": n, "reason": why} for n, why in result.rejected],
         "chosen": chosen.name,
-        "verify_band_rad_s": list(VERIFY_BAND),
+        "verify_band_rad_s": list(result.verify_band),
     }
     symbol = "Y" if kind == "admittance" else "Z"
     lines = [
@@ -438,6 +439,7 @@ def _rounded_json(rr: RoundedRealisation, series: str) -> dict[str, Any]:
         "max_rel_error": rr.max_rel_error,
         "max_db": rr.max_db,
         "max_deg": rr.max_deg,
+        "band_rad_s": list(rr.band),
     }
 
 
@@ -484,7 +486,7 @@ def _chain_head(io: IntegerOrderNetwork, figures: Sequence[str]) -> list[str]:
         f"Integer-order network ({sum(1 for _ in io.network.elements())} elements): `{io.network}`",
         "",
         f"It matches the approximated network within {io.max_rel_error:.2e} (relative admittance) over "
-        f"{VERIFY_BAND[0]:g}..{VERIFY_BAND[1]:g} rad/s.",
+        f"{band_text(io.verify_band)}.",
         "",
         *[f"![{name}]({name})" for name in figures],
         "",
@@ -596,6 +598,7 @@ def write_chain_report(
         "fractional_network": io.fractional.describe(),
         "integer_order_network": io.network.describe(),
         "max_rel_error_vs_approximated": io.max_rel_error,
+        "verify_band_rad_s": list(io.verify_band),
         "elements": elements,
         "rounded": data_round,
         "suspension": table,

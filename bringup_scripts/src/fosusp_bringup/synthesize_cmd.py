@@ -4,8 +4,10 @@
 string or a YAML file. A tree with fractional elements goes through the whole chain: each
 fractional element is approximated (Oustaloup by default, the paper's 2 cells over
 [1e-3, 1e3] rad/s), its admittance synthesised into a passive R, L, C network, and that network
-substituted into the topology. ``approximate`` does the same for one element. Both print the
-realisations (topology and values) and can write a SPICE netlist and a report folder.
+substituted into the topology. ``approximate`` does the same for one element. Every network is
+checked over the ``--wb/--wh`` band, the approximation's (for ``--num/--den`` the band the
+target is meant for), and the outputs name it. Both print the realisations (topology and
+values) and can write a SPICE netlist and a report folder.
 
 Bad input prints one line naming the value and what is allowed, exits 2 and writes nothing;
 outputs are written to a temporary name and renamed into place.
@@ -32,7 +34,7 @@ from fosusp_core.networks_parse import EXAMPLE, VALUE_RANGE, format_network, net
 from fosusp_core.oustaloup import BAND_RANGE, MAX_CELLS, METHODS
 from fosusp_core.preferred_values import SERIES_NAMES
 from fosusp_core.rounded_networks import build_notes, round_network, round_to_series
-from fosusp_core.synthesis import VERIFY_BAND, Realisation, Synthesis, synthesize
+from fosusp_core.synthesis import Realisation, Synthesis, band_text, check_points, synthesize
 
 from fosusp_bringup import synthesis_report
 from fosusp_bringup.fileio import (
@@ -67,10 +69,11 @@ a network with fractional elements is made integer-order (approximation, synthes
 element, substitution); an integer-order network or coefficients are synthesised directly and
 every realisation found is listed (Foster, Cauer, the Jiang & Smith five-element quartets, the
 paper's topology, Bott-Duffin). Every network is checked: its admittance equals the target
-within 1e-6 (relative) over 1e-3..1e3 rad/s. A network that is not passive (a fractional order
-above 1, a target that is not positive real) is refused with the reason, exit 2; `simulate`,
-`validate` and the studies print the same reason as a warning. Resistors below 10 mohm (wiring,
-contacts and a coil's own winding have that much) get a note.
+within 1e-6 (relative) over the --wb..--wh band (default 1e-3..1e3 rad/s; at least 40 points a
+decade). A network that is not passive (a fractional order above 1, a target that is not
+positive real) is refused with the reason, exit 2; `simulate`, `validate` and the studies print
+the same reason as a warning. Resistors below 10 mohm (wiring, contacts and a coil's own winding
+have that much) get a note.
 
 examples:
   fosusp synthesize --num 23.07 43.00 0.08 --den 1 537.54 288.37 --series E24
@@ -96,8 +99,9 @@ def _add_common(p: argparse.ArgumentParser) -> None:
         "--method", default="oustaloup", metavar="M", help=f"one of {', '.join(METHODS)} (default: oustaloup)"
     )
     band = f"{BAND_RANGE[0]:g} .. {BAND_RANGE[1]:g}"
-    g.add_argument("--wb", default="1e-3", metavar="W", help=f"lower band edge [rad/s], {band} (default: 1e-3)")
-    g.add_argument("--wh", default="1e3", metavar="W", help=f"upper band edge [rad/s], {band} (default: 1e3)")
+    also = "also of every network's check"
+    g.add_argument("--wb", default="1e-3", metavar="W", help=f"lower band edge [rad/s], {band}, {also} (default: 1e-3)")
+    g.add_argument("--wh", default="1e3", metavar="W", help=f"upper band edge [rad/s], {band}, {also} (default: 1e3)")
     g.add_argument(
         "--cells",
         default="2",
@@ -379,7 +383,7 @@ def run_synthesize(args: argparse.Namespace) -> int:
             num_l, den_l, kind = _coefficients(args)
             num, den = np.asarray(num_l), np.asarray(den_l)
             check_rational(num, den, kind=kind).require()
-        result = synthesize(num, den, kind=kind)
+        result = synthesize(num, den, kind=kind, band=(settings["wb"], settings["wh"]))
         chosen = result.pick(args.prefer)
     except _BadInput as e:
         return _fail("synthesize", str(e))
@@ -418,18 +422,19 @@ def _synthesize_chain(args: argparse.Namespace, network: Network, settings: dict
         f"integer-order network ({count} elements): {io.network}",
         *[f"  {e.value_str()}" for e in io.network.elements()],
         f"  verified: max relative error {io.max_rel_error:.2e} against the approximated network over "
-        f"{VERIFY_BAND[0]:g}..{VERIFY_BAND[1]:g} rad/s",
+        f"{band_text(io.verify_band)}",
     ]
     built = io.network
     if series is not None:
         built = round_network(io.network, series)
-        w = np.logspace(math.log10(VERIFY_BAND[0]), math.log10(VERIFY_BAND[1]), 241)
+        lo, hi = io.verify_band
+        w = np.logspace(math.log10(lo), math.log10(hi), check_points(io.verify_band))
         ref = io.approximated_admittance(w)
         err = float(np.max(np.abs(admittance_at(built, 1j * w) - ref) / np.abs(ref)))
         lines += [
             f"rounded to {series}: " + ", ".join(e.value_str() for e in built.elements()),
             f"  admittance error against the approximated network: max {100 * err:.3g} % over "
-            f"{VERIFY_BAND[0]:g}..{VERIFY_BAND[1]:g} rad/s",
+            f"{band_text(io.verify_band)}",
         ]
     try:
         lines.append(f"short string: {format_network(built)}")

@@ -3,7 +3,8 @@
 Each fractional element of a network is approximated by an integer-order admittance
 (:mod:`fosusp_core.oustaloup`, the paper's Eq. 7/8 by default), that admittance is synthesised
 (:func:`fosusp_core.synthesis.synthesize`), and the chosen sub-network replaces the element in
-the topology; the result is checked against the approximated network over
+the topology. Every sub-network, and the result against the approximated network, is checked
+over the approximation band ``[wb, wh]``: for the paper's Eq. 7/8 (the defaults) that is
 :data:`~fosusp_core.synthesis.VERIFY_BAND`.
 
 Examples
@@ -37,7 +38,7 @@ from fosusp_core.networks import (
 )
 from fosusp_core.oustaloup import OustaloupApprox, approximate
 from fosusp_core.polynomials import value
-from fosusp_core.synthesis import VERIFY_BAND, VERIFY_RTOL, Realisation, Synthesis, check_grid, synthesize
+from fosusp_core.synthesis import VERIFY_RTOL, Realisation, Synthesis, band_text, check_grid, check_points, synthesize
 
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike, NDArray
@@ -96,13 +97,17 @@ class IntegerOrderNetwork:
         sub-network's elements are named ``<element>.<R1|C1|...>``.
     max_rel_error : float
         Largest relative difference between ``network``'s admittance and the approximated
-        admittance (fractional elements replaced by their approximations) over :data:`VERIFY_BAND`.
+        admittance (fractional elements replaced by their approximations) over :attr:`verify_band`.
+    verify_band : tuple of float
+        ``(w_lo, w_hi)`` [rad/s] of that check and of every element's synthesis: the
+        approximation band.
     """
 
     fractional: Network
     elements: tuple[ElementRealisation, ...]
     network: Network
     max_rel_error: float
+    verify_band: tuple[float, float]
 
     def approximated_admittance(self, w: ArrayLike) -> NDArray[np.complex128]:
         """Admittance [S] of the topology with each fractional element's approximated admittance, at ``w`` [rad/s]."""
@@ -156,7 +161,7 @@ def approximate_element(
         Admittance ``C s^a`` or ``1 / (L s^b)``.
     method, wb, wh, cells, b, d
         See :func:`fosusp_core.oustaloup.approximate`; the defaults are the paper's Eq. 7/8
-        (Oustaloup, 2 cells, [1e-3, 1e3] rad/s).
+        (Oustaloup, 2 cells, [1e-3, 1e3] rad/s). Every realisation is checked over ``[wb, wh]``.
     prefer : str, optional
         Name (or name prefix) of the realisation to choose, e.g. ``"Cauer I"``; default the first
         of :func:`synthesize` (fewest elements, Foster first).
@@ -190,7 +195,7 @@ def approximate_element(
     num = scale * num / den[0]
     den = den / den[0]
     try:
-        rs = synthesize(num, den, kind="admittance")
+        rs = synthesize(num, den, kind="admittance", band=ap.band)
     except NotPositiveRealError as err:
         msg = f"the approximation of {element.value_str()} is not passive: {err}"
         raise NotPositiveRealError(msg) from err
@@ -232,7 +237,8 @@ def integer_order_network(
 
     Each fractional element is approximated (:func:`approximate_element`), its admittance
     synthesised, and the chosen sub-network substituted into the topology. The result is
-    checked against the approximated network.
+    checked against the approximated network over the approximation band ``[wb, wh]``, at
+    :func:`~fosusp_core.synthesis.check_points` frequencies.
 
     Parameters
     ----------
@@ -251,7 +257,7 @@ def integer_order_network(
         If ``network`` has no fractional element.
     RealisationError
         If the substituted network differs from the approximated one by more than
-        :data:`VERIFY_RTOL`.
+        :data:`VERIFY_RTOL` over ``[wb, wh]``.
 
     Examples
     --------
@@ -272,14 +278,18 @@ def integer_order_network(
     if len(set(names)) != len(names):
         raise ParameterError("element names", names, "distinct names (they key the substitution)")
     io_net = replace_elements(network, subs)
-    w = check_grid(VERIFY_BAND, 241)
+    band = (float(wb), float(wh))
+    w = check_grid(band, check_points(band))
     approx_y = _approximated(network, {er.element.name: er for er in ers}, w)
     got = admittance_at(io_net, 1j * w)
     err = float(np.max(np.abs(got - approx_y) / np.abs(approx_y)))
     if not err <= VERIFY_RTOL:
-        msg = f"integer-order network {io_net} differs from the approximated network by {err:.3g} (relative)"
+        msg = (
+            f"integer-order network {io_net} differs from the approximated network by {err:.3g} (relative) "
+            f"over {band_text(band)}"
+        )
         raise RealisationError(msg)
-    return IntegerOrderNetwork(network, ers, io_net, err)
+    return IntegerOrderNetwork(network, ers, io_net, err, verify_band=band)
 
 
 def _approximated(

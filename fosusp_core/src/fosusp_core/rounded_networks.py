@@ -3,15 +3,16 @@
 :func:`round_network` rounds each element value to the nearest value of an E series
 (:func:`fosusp_core.preferred_values.nearest_preferred`); :func:`round_to_series` does that to a
 :class:`~fosusp_core.synthesis.Realisation` and reports the immittance error the rounding makes
-against the target over :data:`~fosusp_core.synthesis.VERIFY_BAND`. :func:`build_notes` says
+against the target over the band the realisation was checked over (its ``verify_band``; the
+caller may give another). :func:`build_notes` says
 which resistors no built network can have: those below :data:`WIRING_RESISTANCE`.
 
 Examples
 --------
 >>> from fosusp_core.synthesis import synthesize
 >>> rr = round_to_series(synthesize([23.07, 43.00, 0.08], [1.0, 537.54, 288.37])[0], "E24")
->>> rr.series, rr.max_rel_error < 0.05
-('E24', True)
+>>> rr.series, rr.max_rel_error < 0.05, rr.band
+('E24', True, (0.001, 1000.0))
 """
 
 from __future__ import annotations
@@ -33,7 +34,7 @@ from fosusp_core.networks import (
 )
 from fosusp_core.polynomials import value
 from fosusp_core.preferred_values import nearest_preferred
-from fosusp_core.synthesis import VERIFY_BAND, Realisation, check_grid
+from fosusp_core.synthesis import Realisation, band_text, check_grid, check_points
 
 if TYPE_CHECKING:
     from numpy.typing import NDArray
@@ -65,9 +66,11 @@ class RoundedRealisation:
     network : Network
         Rounded values.
     max_rel_error : float
-        Largest relative immittance error against the target over :data:`VERIFY_BAND`.
+        Largest relative immittance error against the target over :attr:`band`.
     max_db, max_deg : float
         Largest magnitude [dB] and phase [deg] error there.
+    band : tuple of float
+        ``(w_lo, w_hi)`` [rad/s] the errors are taken over.
     """
 
     source: Realisation
@@ -76,6 +79,7 @@ class RoundedRealisation:
     max_rel_error: float
     max_db: float
     max_deg: float
+    band: tuple[float, float]
 
     def describe(self) -> str:
         """Values and the resulting error."""
@@ -83,7 +87,7 @@ class RoundedRealisation:
         return (
             f"{self.source.name} rounded to {self.series}: {values}\n"
             f"    immittance error vs target: max {100 * self.max_rel_error:.3g} % "
-            f"({self.max_db:.3g} dB, {self.max_deg:.3g} deg) over {VERIFY_BAND[0]:g}..{VERIFY_BAND[1]:g} rad/s"
+            f"({self.max_db:.3g} dB, {self.max_deg:.3g} deg) over {band_text(self.band)}"
         )
 
 
@@ -116,7 +120,9 @@ def _errors(got: NDArray[np.complex128], want: NDArray[np.complex128]) -> tuple[
     return rel, float(np.max(np.abs(20 * np.log10(np.abs(ratio))))), float(np.max(np.abs(np.degrees(np.angle(ratio)))))
 
 
-def round_to_series(realisation: Realisation, series: str = "E24") -> RoundedRealisation:
+def round_to_series(
+    realisation: Realisation, series: str = "E24", *, band: tuple[float, float] | None = None
+) -> RoundedRealisation:
     """Round every element of ``realisation`` to the nearest value of an E series and report the error.
 
     Parameters
@@ -125,6 +131,10 @@ def round_to_series(realisation: Realisation, series: str = "E24") -> RoundedRea
         An exact realisation.
     series : str
         ``"E6"``, ``"E12"``, ``"E24"``, ``"E48"``, ``"E96"`` or ``"E192"``.
+    band : tuple of float, optional
+        ``(w_lo, w_hi)`` [rad/s] of the error, at
+        :func:`~fosusp_core.synthesis.check_points` frequencies; default the band
+        ``realisation`` was checked over (``realisation.verify_band``).
 
     Returns
     -------
@@ -134,7 +144,7 @@ def round_to_series(realisation: Realisation, series: str = "E24") -> RoundedRea
     Raises
     ------
     ParameterError
-        For an unknown series.
+        For an unknown series or a bad band.
 
     Examples
     --------
@@ -145,12 +155,13 @@ def round_to_series(realisation: Realisation, series: str = "E24") -> RoundedRea
     True
     """
     net = round_network(realisation.network, series)
-    w = check_grid(VERIFY_BAND, 241)
+    checked = realisation.verify_band if band is None else band
+    w = check_grid(checked, check_points(checked))
     s = 1j * w
     got = admittance_at(net, s) if realisation.kind == "admittance" else impedance_at(net, s)
     want = value(realisation.num, realisation.den, s)
     rel, db, deg = _errors(got, want)
-    return RoundedRealisation(realisation, series, net, rel, db, deg)
+    return RoundedRealisation(realisation, series, net, rel, db, deg, band=(float(checked[0]), float(checked[1])))
 
 
 @dataclass(frozen=True)

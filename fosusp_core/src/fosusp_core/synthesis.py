@@ -6,8 +6,10 @@ resistors, capacitors and inductors only if it is positive real (PR,
 :func:`bott_duffin`) from the procedures of :mod:`fosusp_core.synthesis_procedures`, picked by
 the class of the target (for a biquadratic, the quantities of Jiang & Smith (2011),
 :mod:`fosusp_core.jiang_smith`). Every network returned has been checked against its target
-(:func:`verify`). Rounding to E-series values is :mod:`fosusp_core.rounded_networks`; fractional
-networks are turned into integer-order ones by :mod:`fosusp_core.integer_order`.
+(:func:`require_realises`) over a band the caller gives: default :data:`VERIFY_BAND`;
+``fosusp synthesize`` passes its ``--wb/--wh`` band. Rounding to E-series values is
+:mod:`fosusp_core.rounded_networks`; fractional networks are turned into integer-order ones by
+:mod:`fosusp_core.integer_order`.
 
 Networks
 --------
@@ -89,17 +91,28 @@ __all__ = [
     "Kind",
     "VERIFY_BAND",
     "VERIFY_RTOL",
+    "POINTS_PER_DECADE",
+    "MIN_POINTS",
     "Realisation",
     "Synthesis",
     "synthesize",
     "bott_duffin",
     "verify",
+    "require_realises",
     "check_grid",
+    "check_points",
+    "band_text",
 ]
 
 Kind = Literal["admittance", "impedance"]
 VERIFY_BAND: tuple[float, float] = (1e-3, 1e3)
-"""Band [rad/s] over which every realisation is checked against its target."""
+"""Default band [rad/s] over which a realisation is checked against its target: the paper's
+approximation band (Eq. 7/8), for callers that give none."""
+POINTS_PER_DECADE = 40
+"""Check frequencies per decade of a verification band: the density of the 241 points over the
+six decades of :data:`VERIFY_BAND`."""
+MIN_POINTS = 241
+"""Fewest check frequencies over any band."""
 VERIFY_RTOL = 1e-6
 """Largest relative difference between a realisation's immittance and its target."""
 
@@ -123,7 +136,9 @@ class Realisation:
     num, den : ndarray
         The target's coefficients, highest power first.
     max_rel_error : float
-        Largest ``|F_net - F| / |F|`` over :data:`VERIFY_BAND`.
+        Largest ``|F_net - F| / |F|`` over :attr:`verify_band`.
+    verify_band : tuple of float
+        ``(w_lo, w_hi)`` [rad/s] the network was checked over.
     """
 
     name: str
@@ -134,6 +149,7 @@ class Realisation:
     num: NDArray[np.float64]
     den: NDArray[np.float64]
     max_rel_error: float
+    verify_band: tuple[float, float]
 
     @property
     def topology(self) -> str:
@@ -165,9 +181,41 @@ class Realisation:
             f"{self.name}: {self.topology}  ({self.resistors} R + {self.reactive} reactive; {self.condition})",
         ]
         lines += [f"    {e.value_str()}" for e in self.network.elements()]
-        band = f"{VERIFY_BAND[0]:g}..{VERIFY_BAND[1]:g} rad/s"
-        lines.append(f"    verified: max relative error {self.max_rel_error:.2e} over {band}")
+        lines.append(f"    verified: max relative error {self.max_rel_error:.2e} over {band_text(self.verify_band)}")
         return "\n".join(lines)
+
+
+def band_text(band: tuple[float, float]) -> str:
+    """``"0.001..1000 rad/s"``: a band as the reports print it."""
+    return f"{band[0]:g}..{band[1]:g} rad/s"
+
+
+def _check_band(band: tuple[float, float]) -> tuple[float, float]:
+    lo, hi = (float(band[0]), float(band[1]))
+    if not (0.0 < lo < hi and math.isfinite(hi)):
+        raise ParameterError("verification band", band, "(w_lo, w_hi) [rad/s] with 0 < w_lo < w_hi, both finite")
+    return lo, hi
+
+
+def check_points(band: tuple[float, float]) -> int:
+    """Number of check frequencies over ``band``: :data:`POINTS_PER_DECADE`, at least :data:`MIN_POINTS`.
+
+    A wide band gets as dense a grid as the default one (241 over :data:`VERIFY_BAND`, which
+    this returns for it): 721 points over 1e-9..1e9 rad/s. A narrower band keeps 241.
+
+    Raises
+    ------
+    ParameterError
+        If ``band`` is not ``0 < w_lo < w_hi``, both finite.
+
+    Examples
+    --------
+    >>> check_points(VERIFY_BAND), check_points((1e-9, 1e9)), check_points((1.0, 10.0))
+    (241, 721, 241)
+    """
+    lo, hi = _check_band(band)
+    decades = math.log10(hi) - math.log10(lo)
+    return max(MIN_POINTS, 1 + math.ceil(round(POINTS_PER_DECADE * decades, 9)))
 
 
 def check_grid(band: tuple[float, float], points: int) -> NDArray[np.float64]:
@@ -175,7 +223,13 @@ def check_grid(band: tuple[float, float], points: int) -> NDArray[np.float64]:
 
     A lossless sub-network (series LC, parallel LC tank) evaluated exactly at its resonance
     gives 0 * inf; round numbers such as 1 rad/s are where synthesised resonances fall.
+
+    Raises
+    ------
+    ParameterError
+        If ``band`` is not ``0 < w_lo < w_hi``, both finite.
     """
+    _check_band(band)
     x = np.linspace(math.log10(band[0]), math.log10(band[1]), points)
     x[1:-1] += 1e-3 * (math.sqrt(2.0) - 1.0) * (x[1] - x[0])
     out: NDArray[np.float64] = 10.0**x
@@ -189,7 +243,7 @@ def verify(
     *,
     kind: str = "admittance",
     band: tuple[float, float] = VERIFY_BAND,
-    points: int = 241,
+    points: int | None = None,
 ) -> float:
     """Largest relative difference between ``network``'s immittance and ``num/den`` over ``band``.
 
@@ -203,6 +257,8 @@ def verify(
         Compare the network's admittance or impedance.
     band : tuple of float
         ``(w_lo, w_hi)`` [rad/s], log-spaced ``points``.
+    points : int, optional
+        Number of check frequencies; default :func:`check_points` of ``band``.
 
     Returns
     -------
@@ -213,13 +269,15 @@ def verify(
     ------
     RealisationError
         If an element value is not positive and finite or the network holds a fractional element.
+    ParameterError
+        For a bad ``kind`` or ``band``.
     """
     check_kind(kind)
     for e in network.elements():
         v = element_value(e)
         if not (math.isfinite(v) and v > 0) or isinstance(e, (FracCapacitor, FracInductor)):
             raise RealisationError(f"element {e.value_str()} is not a positive, finite R, L or C")
-    w = check_grid(band, points)
+    w = check_grid(band, check_points(band) if points is None else points)
     s = 1j * w
     got = admittance_at(network, s) if kind == "admittance" else impedance_at(network, s)
     n, d = coefficients(num, den)
@@ -312,24 +370,78 @@ def _target(
     return n, d, z_num, z_den
 
 
+def require_realises(
+    network: Network,
+    num: ArrayLike,
+    den: ArrayLike,
+    *,
+    kind: str = "admittance",
+    band: tuple[float, float] = VERIFY_BAND,
+    name: str = "network",
+) -> float:
+    """The check every returned realisation passed: :func:`verify` within :data:`VERIFY_RTOL` over ``band``.
+
+    Parameters
+    ----------
+    network : Network
+        Integer-order elements only.
+    num, den : array_like
+        Target coefficients, highest power first.
+    kind : {"admittance", "impedance"}
+        What the target is.
+    band : tuple of float
+        ``(w_lo, w_hi)`` [rad/s], :func:`check_points` of it.
+    name : str
+        What the error message calls the network (e.g. ``"Foster I (RC)"``).
+
+    Returns
+    -------
+    float
+        The largest relative error, at most :data:`VERIFY_RTOL`.
+
+    Raises
+    ------
+    RealisationError
+        If the error is larger, naming the band; or as :func:`verify`.
+
+    Examples
+    --------
+    >>> from fosusp_core.networks import Capacitor, Parallel, Resistor
+    >>> net = Parallel((Resistor(1.0, "R1"), Capacitor(1e-10, "C1")))   # 1 S, up to 1e-7 at 1e3 rad/s
+    >>> require_realises(net, [1.0], [1.0]) < VERIFY_RTOL
+    True
+    """
+    err = verify(network, num, den, kind=kind, band=band)
+    if not err <= VERIFY_RTOL:
+        n, d = coefficients(num, den)
+        msg = (
+            f"{name} realisation {network.describe()} of {kind} ({poly_str(n)}) / ({poly_str(d)}) "
+            f"differs from its target by {err:.3g} (relative) over {band_text(band)}, more than {VERIFY_RTOL:g}"
+        )
+        raise RealisationError(msg)
+    return err
+
+
 def _finish(
-    name: str, family: str, condition: str, node: Node, kind: str, n: NDArray[np.float64], d: NDArray[np.float64]
+    name: str,
+    family: str,
+    condition: str,
+    node: Node,
+    kind: str,
+    n: NDArray[np.float64],
+    d: NDArray[np.float64],
+    band: tuple[float, float],
 ) -> Realisation:
     if isinstance(node, Sentinel):
         raise NotRealisable(f"the network reduces to a {node.name.lower()} circuit")
     net = renumbered(node)
-    err = verify(net, n, d, kind=kind)
-    if not err <= VERIFY_RTOL:
-        msg = (
-            f"{name} realisation {net.describe()} of {kind} ({poly_str(n)}) / ({poly_str(d)}) "
-            f"differs from its target by {err:.3g} (relative) over {VERIFY_BAND[0]:g}..{VERIFY_BAND[1]:g} rad/s, "
-            f"more than {VERIFY_RTOL:g}"
-        )
-        raise RealisationError(msg)
-    return Realisation(name, family, condition, net, kind, n, d, err)
+    err = require_realises(net, n, d, kind=kind, band=band, name=name)
+    return Realisation(name, family, condition, net, kind, n, d, err, verify_band=band)
 
 
-def bott_duffin(num: ArrayLike, den: ArrayLike, *, kind: str = "admittance") -> Realisation:
+def bott_duffin(
+    num: ArrayLike, den: ArrayLike, *, kind: str = "admittance", band: tuple[float, float] = VERIFY_BAND
+) -> Realisation:
     """Realise any PR function by the general procedure (Foster preamble, resistance removal, Bott-Duffin).
 
     Parameters
@@ -338,6 +450,8 @@ def bott_duffin(num: ArrayLike, den: ArrayLike, *, kind: str = "admittance") -> 
         Coefficients, highest power first.
     kind : {"admittance", "impedance"}
         What the target is.
+    band : tuple of float
+        ``(w_lo, w_hi)`` [rad/s] the network is checked over (:func:`require_realises`).
 
     Returns
     -------
@@ -349,6 +463,8 @@ def bott_duffin(num: ArrayLike, den: ArrayLike, *, kind: str = "admittance") -> 
     ------
     NotPositiveRealError
         If the target is not PR (no network is built).
+    ParameterError
+        For malformed coefficients, kind or band.
     RealisationError
         If the network fails its verification.
 
@@ -359,17 +475,22 @@ def bott_duffin(num: ArrayLike, den: ArrayLike, *, kind: str = "admittance") -> 
     ('Bott-Duffin', 6)
     """
     n, d, z_num, z_den = _target(num, den, kind)
-    return _bott_duffin(n, d, z_num, z_den, kind)
+    return _bott_duffin(n, d, z_num, z_den, kind, _check_band(band))
 
 
 def _bott_duffin(
-    n: NDArray[np.float64], d: NDArray[np.float64], z_num: NDArray[np.float64], z_den: NDArray[np.float64], kind: str
+    n: NDArray[np.float64],
+    d: NDArray[np.float64],
+    z_num: NDArray[np.float64],
+    z_den: NDArray[np.float64],
+    kind: str,
+    band: tuple[float, float],
 ) -> Realisation:
     count = StepCounter()
     try:
         node = realise_general(z_num, z_den, count)
         name = "Bott-Duffin" if count.bott_duffin_steps else "general (no Bott-Duffin step)"
-        return _finish(name, "general", "any positive-real function", node, kind, n, d)
+        return _finish(name, "general", "any positive-real function", node, kind, n, d, band)
     except NotRealisable as err:
         msg = f"general synthesis of the PR {kind} ({poly_str(n)}) / ({poly_str(d)}) failed: {err}"
         raise RealisationError(msg) from err
@@ -394,6 +515,8 @@ class Synthesis:
         verification (ill-conditioned element values); never returned as a realisation.
     quantities : JiangSmithQuantities or None
         For a biquadratic with six positive coefficients.
+    verify_band : tuple of float
+        ``(w_lo, w_hi)`` [rad/s] every network was checked over.
     """
 
     kind: str
@@ -402,6 +525,7 @@ class Synthesis:
     realisations: tuple[Realisation, ...]
     rejected: tuple[tuple[str, str], ...]
     quantities: JiangSmithQuantities | None
+    verify_band: tuple[float, float]
 
     def __iter__(self) -> Iterator[Realisation]:
         return iter(self.realisations)
@@ -430,7 +554,14 @@ class Synthesis:
         return picks[0]
 
 
-def synthesize(num: ArrayLike, den: ArrayLike, *, kind: str = "admittance", general: bool = True) -> Synthesis:
+def synthesize(
+    num: ArrayLike,
+    den: ArrayLike,
+    *,
+    kind: str = "admittance",
+    general: bool = True,
+    band: tuple[float, float] = VERIFY_BAND,
+) -> Synthesis:
     """Every network this module knows that realises the PR immittance ``num/den``, each verified.
 
     Parameters
@@ -442,6 +573,10 @@ def synthesize(num: ArrayLike, den: ArrayLike, *, kind: str = "admittance", gene
         What the target is.
     general : bool
         Include the general (Bott-Duffin) realisation, which exists for every PR function.
+    band : tuple of float
+        ``(w_lo, w_hi)`` [rad/s] every network is checked over (:func:`require_realises`, with
+        :func:`check_points` frequencies): the band the target is meant for, e.g. the band of
+        the approximation it came from. Default :data:`VERIFY_BAND`.
 
     Returns
     -------
@@ -455,10 +590,10 @@ def synthesize(num: ArrayLike, den: ArrayLike, *, kind: str = "admittance", gene
     NotPositiveRealError
         If the target is not PR, with the reason; no network is built.
     ParameterError
-        For malformed coefficients or kind.
+        For malformed coefficients, kind or band.
     RealisationError
         If no network passes its verification (relative error at most :data:`VERIFY_RTOL`
-        over :data:`VERIFY_BAND`).
+        over ``band``).
 
     Examples
     --------
@@ -467,6 +602,7 @@ def synthesize(num: ArrayLike, den: ArrayLike, *, kind: str = "admittance", gene
     ['Foster I (RL)', 'Foster II (RL)', 'Cauer I (RL)', 'Cauer II (RL)']
     """
     n, d, z_num, z_den = _target(num, den, kind)
+    band = _check_band(band)
     out: list[Realisation] = []
     rejected: list[tuple[str, str]] = []
     seen: set[str] = set()
@@ -479,14 +615,14 @@ def synthesize(num: ArrayLike, den: ArrayLike, *, kind: str = "admittance", gene
 
     for name, family, cond, build in _candidates(z_num, z_den):
         try:
-            add(_finish(name, family, cond, build(), kind, n, d))
+            add(_finish(name, family, cond, build(), kind, n, d, band))
         except NotRealisable:
             continue
         except RealisationError as err:
             rejected.append((name, str(err)))
     if general:
         try:
-            add(_bott_duffin(n, d, z_num, z_den, kind))
+            add(_bott_duffin(n, d, z_num, z_den, kind, band))
         except RealisationError as err:
             rejected.append(("general", str(err)))
     if not out:
@@ -500,4 +636,4 @@ def synthesize(num: ArrayLike, den: ArrayLike, *, kind: str = "admittance", gene
         q: JiangSmithQuantities | None = jiang_smith(n, d, kind=kind)
     except ParameterError:
         q = None
-    return Synthesis(kind, n, d, tuple(out), tuple(rejected), q)
+    return Synthesis(kind, n, d, tuple(out), tuple(rejected), q, verify_band=band)
