@@ -482,3 +482,18 @@ def test_dual_and_frequency_inverse(R: float, C: float, L: float, w: float) -> N
     np.testing.assert_allclose(impedance_at(frequency_inverse(net), s), impedance_at(net, 1 / s), rtol=1e-12)
     swapped = replace_elements(net, lambda e: Resistor(R) if isinstance(e, Inductor) else None)
     assert sum(isinstance(e, Resistor) for e in swapped.elements()) == 2
+
+
+def test_one_network_built_by_several_procedures_is_listed_once_under_each_name() -> None:
+    """A first-order target: Foster I and Cauer I give the same R + (R∥L), Foster II and Cauer II
+    the same R∥(R + L); the list has two networks, not four, and either name picks each."""
+    from fosusp_core.synthesis import network_key
+
+    rs = synthesize([1.0, 2.0], [1.0, 1.0])
+    keys = [network_key(r.network) for r in rs]
+    assert len(rs) == 2 and len(set(keys)) == 2
+    assert rs[0].name.startswith("Foster I (RL) = Cauer I (RL)") and rs[1].name == "Foster II (RL) = Cauer II (RL)"
+    assert rs.pick("Cauer II") is rs[1] and rs.pick("Cauer I (RL)") is rs[0] and rs.pick("Foster II") is rs[1]
+    second = synthesize([0.0082, 5.43, 3.57], [1.0, 1.52, 0.0023])  # Eq. 8: five different networks
+    assert [r.name for r in second][:4] == ["Foster I (RL)", "Foster II (RL)", "Cauer I (RL)", "Cauer II (RL)"]
+    assert len({network_key(r.network) for r in second}) == len(second)

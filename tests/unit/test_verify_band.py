@@ -130,7 +130,9 @@ def test_synthesize_coefficients_over_a_wide_band_names_it(tmp_path: Path) -> No
     run = run_fosusp("synthesize", *args, "--wb", "1e-6", "--wh", "1e6", "--report", str(rep))
     assert run.returncode == 0, run.stderr
     assert "0.001..1000" not in run.stdout
-    assert len(re.findall(r"verified: max relative error \S+ over 1e-06\.\.1e\+06 rad/s", run.stdout)) == 2
+    # R∥C, which every procedure builds: one realisation, under each procedure's name.
+    assert len(re.findall(r"verified: max relative error \S+ over 1e-06\.\.1e\+06 rad/s", run.stdout)) == 1
+    assert "Foster I (RC) = Foster II (RC) = Cauer I (RC)" in run.stdout
     data = json.loads((rep / "results.json").read_text())
     assert data["verify_band_rad_s"] == [1e-6, 1e6]
     assert all(r["verify_band_rad_s"] == [1e-6, 1e6] for r in data["realisations"])

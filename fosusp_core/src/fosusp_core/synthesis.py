@@ -45,6 +45,7 @@ Examples
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
@@ -55,10 +56,13 @@ import numpy as np
 from fosusp_core.errors import ParameterError, RealisationError
 from fosusp_core.jiang_smith import JiangSmithQuantities, jiang_smith
 from fosusp_core.networks import (
+    Element,
     FracCapacitor,
     FracInductor,
     Network,
+    Parallel,
     Resistor,
+    Series,
     admittance_at,
     element_value,
     frequency_inverse,
@@ -101,6 +105,7 @@ __all__ = [
     "require_realises",
     "check_grid",
     "check_points",
+    "network_key",
     "band_text",
 ]
 
@@ -539,6 +544,8 @@ class Synthesis:
     def pick(self, name: str | None = None) -> Realisation:
         """The realisation called ``name`` (or whose name starts with it); default the first.
 
+        A network two procedures build is one realisation named ``"A = B"``: either name picks it.
+
         Raises
         ------
         ParameterError
@@ -546,12 +553,29 @@ class Synthesis:
         """
         if name is None:
             return self.realisations[0]
-        picks = [r for r in self.realisations if r.name == name] or [
-            r for r in self.realisations if r.name.startswith(name)
-        ]
+        names = [(r, r.name.split(" = ")) for r in self.realisations]  # "Foster I (RC) = Cauer II (RC)"
+        picks = [r for r, ns in names if name in ns] or [r for r, ns in names if any(n.startswith(name) for n in ns)]
         if not picks:
             raise ParameterError("realisation", name, "one of " + ", ".join(r.name for r in self.realisations))
         return picks[0]
+
+
+def network_key(network: Network) -> str:
+    """What tells two networks apart: their connections and element values, not the order of
+    their parts or their elements' names (``R1∥C1`` and ``C1∥R1`` are one network).
+
+    Examples
+    --------
+    >>> from fosusp_core.networks import Capacitor, Parallel, Resistor
+    >>> a = Parallel((Resistor(1.0, "R1"), Capacitor(2.0, "C1")))
+    >>> b = Parallel((Capacitor(2.0, "Cx"), Resistor(1.0, "Rx")))
+    >>> network_key(a) == network_key(b), network_key(a)
+    (True, 'P(Capacitor=2,Resistor=1)')
+    """
+    if isinstance(network, (Series, Parallel)):
+        return f"{type(network).__name__[0]}({','.join(sorted(network_key(p) for p in network.parts))})"
+    assert isinstance(network, Element)
+    return f"{type(network).__name__}={element_value(network):.9g}"
 
 
 def synthesize(
@@ -605,12 +629,15 @@ def synthesize(
     band = _check_band(band)
     out: list[Realisation] = []
     rejected: list[tuple[str, str]] = []
-    seen: set[str] = set()
+    seen: dict[str, int] = {}
 
     def add(r: Realisation) -> None:
-        key = r.network.describe()
-        if key not in seen:
-            seen.add(key)
+        key = network_key(r.network)
+        if key in seen:  # one network reached by two procedures: listed once, under both names
+            i = seen[key]
+            out[i] = dataclasses.replace(out[i], name=f"{out[i].name} = {r.name}")
+        else:
+            seen[key] = len(out)
             out.append(r)
 
     for name, family, cond, build in _candidates(z_num, z_den):
