@@ -1,4 +1,5 @@
-"""Metrics: RMS, peak-to-peak, Welch PSD, H1 transmissibility, octave bands, improvement tables."""
+"""Metrics: RMS, peak-to-peak, Welch PSD, H1 transmissibility (also over a record with holes), octave bands,
+improvement tables."""
 
 from __future__ import annotations
 
@@ -16,9 +17,11 @@ from fosusp_core.metrics import (
     octave_band_ratio,
     peak_to_peak,
     rms,
+    spectral_stretches,
     transmissibility_h1,
     welch_psd,
 )
+from fosusp_core.stretches import Stretches, contiguous_stretches
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
@@ -141,6 +144,124 @@ def test_coherence_equals_scipy_coherence() -> None:
 def test_h1_validation() -> None:
     with pytest.raises(ParameterError, match="as many samples as x"):
         transmissibility_h1(np.zeros(100), np.zeros(99), FS)
+
+
+# ---------------------------------------------------------------------------- records with holes
+def _holed(n: int, seed: int, *, every: int, lengths: tuple[int, int]) -> tuple[np.ndarray, np.ndarray]:
+    """The stamps of an ``n``-sample record and the indices it keeps: a hole of ``lengths`` samples
+    every ``every`` samples."""
+    rng = np.random.default_rng(seed)
+    lost = np.concatenate([np.arange(s, s + int(rng.integers(*lengths))) for s in range(2000, n - 1000, every)])
+    keep = np.setdiff1d(np.arange(n), lost)
+    return np.arange(n)[keep] / FS, keep
+
+
+def test_a_contiguous_record_gives_the_same_spectra_with_its_one_stretch() -> None:
+    rng = np.random.default_rng(8)
+    x = rng.standard_normal(30_000)
+    y = signal.lfilter([0.2, 0.3], [1.0, -0.5], x) + 0.1 * rng.standard_normal(x.size)
+    whole = contiguous_stretches(np.arange(x.size) / FS, FS)
+    for seg in (None, 512, 30_000):
+        f, p = welch_psd(x, FS, nperseg=seg)
+        f1, p1 = welch_psd(x, FS, nperseg=seg, stretches=whole)
+        assert np.array_equal(f, f1) and np.array_equal(p, p1)
+        tr = transmissibility_h1(x, y, FS, nperseg=seg)
+        tr1 = transmissibility_h1(x, y, FS, nperseg=seg, stretches=whole)
+        for a, b in ((tr.f, tr1.f), (tr.h, tr1.h), (tr.coherence, tr1.coherence)):
+            assert np.array_equal(a, b)
+
+
+def test_welch_over_stretches_is_the_mean_of_every_segment_periodogram() -> None:
+    """Weighted by their segment counts, the stretches average as the segments of one record do."""
+    x = np.random.default_rng(9).standard_normal(20_000)
+    s = Stretches(((0, 3000), (3100, 3700), (3700, 9000), (9500, 20_000)), 20_000, 20_000)
+    f, p = welch_psd(x, FS, nperseg=1024, stretches=s)
+    segments = [
+        signal.spectrogram(x[a:b], FS, window="hann", nperseg=1024, noverlap=512, detrend="constant")[2]
+        for a, b in s.bounds
+        if b - a >= 1024  # the 600-sample stretch holds none
+    ]
+    np.testing.assert_allclose(p, np.concatenate(segments, axis=1).mean(axis=1), rtol=1e-12)
+    assert np.array_equal(f, welch_psd(x, FS, nperseg=1024)[0])
+
+
+def test_welch_of_a_record_with_holes_matches_its_known_psd_only_over_the_stretches() -> None:
+    """Low-passed noise: its PSD falls by orders of magnitude above 100 Hz. Across the holes, the
+    jumps put broadband power there; over the stretches, the PSD is that of the whole record."""
+    n = 200_000
+    t, keep = _holed(n, 7, every=6000, lengths=(3, 80))
+    b, a = signal.butter(4, 20.0, fs=FS)
+    x = signal.lfilter(b, a, np.random.default_rng(7).standard_normal(n))
+    f, whole = welch_psd(x, FS, nperseg=4096)
+    theory = 2.0 / FS * np.abs(signal.freqz(b, a, worN=f, fs=FS)[1]) ** 2  # unit white noise through the filter
+    stretches = contiguous_stretches(t, FS)
+    assert len(stretches.bounds) == 34 and stretches.span == n  # 33 holes
+    f1, holed = welch_psd(x[keep], FS, nperseg=4096, stretches=stretches)
+    _, across = welch_psd(x[keep], FS, nperseg=4096)
+    assert np.array_equal(f1, f)  # the same segments: the same bins
+    stop, passband = (f > 150.0) & (f < 450.0), (f > 1.0) & (f < 15.0)
+    assert np.median(across[stop] / theory[stop]) > 1e3
+    for p in (whole, holed):
+        assert np.median(p[stop] / theory[stop]) == pytest.approx(1.0, abs=0.05)
+        assert np.median(p[passband] / theory[passband]) == pytest.approx(1.0, abs=0.06)
+
+
+def test_welch_of_a_sine_with_holes_leaks_nothing_over_the_stretches() -> None:
+    n = 200_000
+    t, keep = _holed(n, 7, every=6000, lengths=(3, 80))
+    x = np.sin(2 * np.pi * 50.0 * np.arange(n) / FS + 0.3)  # 100 cycles per 2000-sample segment
+    far = None
+    for kw, floor in (({}, 1e-7), ({"stretches": contiguous_stretches(t, FS)}, None)):
+        f, p = welch_psd(x[keep], FS, nperseg=2000, **kw)
+        far = (f > 150.0) & (f < 450.0)
+        assert f[np.argmax(p)] == 50.0
+        if floor is not None:  # the phase jumps at the holes spread the tone over every bin
+            assert np.max(p[far]) / np.max(p) > floor
+        else:
+            assert np.max(p[far]) / np.max(p) < 1e-20
+            assert np.trapezoid(p, f) == pytest.approx(0.5, rel=1e-9)
+    assert far is not None
+
+
+def test_h1_of_a_known_filter_through_a_record_with_holes() -> None:
+    """The samples after a hole answer inputs the record lost: across the holes the coherence
+    drops where the filter blocks and H1 is off by tens of percent; over the stretches it is the
+    whole record's."""
+    n = 300_000
+    t, keep = _holed(n, 3, every=3000, lengths=(50, 300))
+    x = np.random.default_rng(3).standard_normal(n)
+    b, a = signal.butter(2, [20.0, 80.0], btype="bandpass", fs=FS)
+    y = signal.lfilter(b, a, x)
+    stretches = contiguous_stretches(t, FS)
+    across = transmissibility_h1(x[keep], y[keep], FS, nperseg=1024)
+    holed = transmissibility_h1(x[keep], y[keep], FS, nperseg=1024, stretches=stretches)
+    _, h = signal.freqz(b, a, worN=holed.f, fs=FS)
+    stop, band = (holed.f > 250.0) & (holed.f < 450.0), (holed.f > 20.0) & (holed.f < 80.0)
+    assert np.median(across.coherence[stop]) < 0.9
+    assert np.max(np.abs(across.h[stop] - h[stop]) / np.abs(h[stop])) > 0.1
+    assert np.min(holed.coherence[stop]) > 0.99 and np.min(holed.coherence[band]) > 0.99
+    for sel in (stop, band):
+        assert np.max(np.abs(holed.h[sel] - h[sel]) / np.abs(h[sel])) < 0.01
+
+
+def test_stretches_shorter_than_a_segment_are_left_out_and_none_long_enough_is_refused() -> None:
+    s = Stretches(((0, 1500), (1510, 3000), (3100, 6000)), 6000, 6000)
+    seg, used = spectral_stretches(s, FS)
+    assert seg == default_nperseg(6000, FS) == 2048
+    assert used == Stretches(((3100, 6000),), 6000, 6000)
+    short = Stretches(((0, 1500), (1510, 3000)), 3000, 6000)
+    msg = r"stretches = '2 stretch\(es\), the longest of 1500 samples' is not allowed: must be at least one stretch "
+    msg += r"of one Welch segment \(nperseg = 2048 samples\) or more"
+    with pytest.raises(ParameterError, match=msg):
+        welch_psd(np.zeros(3000), FS, stretches=short)
+    with pytest.raises(ParameterError, match=msg):
+        transmissibility_h1(np.zeros(3000), np.zeros(3000), FS, stretches=short)
+    with pytest.raises(ParameterError, match=r"nperseg = 7000 .* 2 \.\. 6000"):
+        spectral_stretches(s, FS, nperseg=7000)
+    with pytest.raises(ParameterError, match=r"a 6000-sample record.* those of x \(5000 samples\)"):
+        welch_psd(np.zeros(5000), FS, stretches=s)
+    with pytest.raises(ParameterError, match="a span of 0 sample"):
+        spectral_stretches(Stretches((), 10, 0), FS)
 
 
 # ---------------------------------------------------------------------------- octave bands

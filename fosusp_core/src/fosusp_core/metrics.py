@@ -6,7 +6,9 @@ spectrum with a target (:func:`octave_band_ratio`) and percentage improvement of
 over a reference (:func:`improvement`, :class:`ImprovementTable`).
 
 Spectra are one-sided densities [unit^2/Hz]: the variance of a signal is the integral of its
-PSD from 0 to ``fs / 2``.
+PSD from 0 to ``fs / 2``. A record with holes gives its spectra over the contiguous stretches
+between them (``stretches=``, :func:`fosusp_core.stretches.contiguous_stretches`): each segment
+lies within one stretch, and the segments of all stretches average as one record's would.
 """
 
 from __future__ import annotations
@@ -14,7 +16,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -23,10 +25,13 @@ from fosusp_core.errors import ParameterError
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike, NDArray
 
+    from fosusp_core.stretches import Stretches
+
 __all__ = [
     "rms",
     "peak_to_peak",
     "default_nperseg",
+    "spectral_stretches",
     "welch_psd",
     "Transmissibility",
     "transmissibility_h1",
@@ -115,6 +120,77 @@ def _nperseg(nperseg: int | None, n: int, fs: float) -> int:
     return int(nperseg)
 
 
+def spectral_stretches(stretches: Stretches, fs: float, *, nperseg: int | None = None) -> tuple[int, Stretches]:
+    """The segment length and the stretches that Welch's method over a record with holes uses.
+
+    The segments are those the record would get whole (:func:`default_nperseg` of its span,
+    unless given); a stretch shorter than one segment is left out.
+
+    Parameters
+    ----------
+    stretches : Stretches
+        The record's contiguous stretches (:func:`fosusp_core.stretches.contiguous_stretches`).
+    fs : float
+        Sampling rate [Hz], > 0.
+    nperseg : int or None
+        Segment length [samples], 2 .. the record's span; ``None`` uses :func:`default_nperseg`
+        of the span.
+
+    Returns
+    -------
+    nperseg : int
+        Segment length [samples].
+    used : Stretches
+        The stretches that hold one segment or more.
+
+    Raises
+    ------
+    ParameterError
+        For a bad rate or segment length, or when no stretch holds a segment.
+
+    Examples
+    --------
+    >>> from fosusp_core.stretches import contiguous_stretches
+    >>> t = np.delete(np.arange(6000) / 1000.0, np.r_[1000:1010, 3500:3600])  # two holes
+    >>> seg, used = spectral_stretches(contiguous_stretches(t, 1000.0), 1000.0)
+    >>> seg, used.bounds  # the first second is shorter than a segment
+    (2048, ((1000, 3490), (3490, 5890)))
+    """
+    rate = _rate(fs)
+    if stretches.span < 2:
+        raise ParameterError("stretches", f"a span of {stretches.span} sample(s)", "a record of 2 samples or more")
+    seg = _nperseg(nperseg, stretches.span, rate)
+    used = stretches.at_least(seg)
+    if not used.bounds:
+        longest = max((stop - start for start, stop in stretches.bounds), default=0)
+        raise ParameterError(
+            "stretches",
+            f"{len(stretches.bounds)} stretch(es), the longest of {longest} samples",
+            f"at least one stretch of one Welch segment (nperseg = {seg} samples) or more",
+        )
+    return seg, used
+
+
+def _of_record(stretches: Stretches, n: int) -> Stretches:
+    if stretches.size != n:
+        raise ParameterError("stretches", f"stretches of a {stretches.size}-sample record", f"those of x ({n} samples)")
+    return stretches
+
+
+def _over_stretches(
+    used: Stretches, seg: int, spectra: Callable[[slice], tuple[NDArray[Any], ...]]
+) -> list[NDArray[Any]]:
+    """``[f, *spectra]`` of each stretch, averaged with each weighted by its count of segments: the
+    mean of every segment's periodogram, as Welch's method takes it within one record."""
+    counts = [(stop - start - seg // 2) // (seg - seg // 2) for start, stop in used.bounds]  # as scipy takes them
+    out: list[NDArray[Any]] = []
+    for (start, stop), k in zip(used.bounds, counts):
+        f, *parts = (np.asarray(p) for p in spectra(slice(start, stop)))
+        w = k / sum(counts)  # 1.0 for one stretch: the result is that of a contiguous record
+        out = [f, *(w * p for p in parts)] if not out else [f, *(o + w * p for o, p in zip(out[1:], parts))]
+    return out
+
+
 def welch_psd(
     x: ArrayLike,
     fs: float,
@@ -122,6 +198,7 @@ def welch_psd(
     nperseg: int | None = None,
     window: str = "hann",
     detrend: str = "constant",
+    stretches: Stretches | None = None,
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """One-sided PSD by Welch's method (50 % overlap).
 
@@ -132,11 +209,16 @@ def welch_psd(
     fs : float
         Sampling rate [Hz], > 0.
     nperseg : int or None
-        Segment length [samples]; ``None`` uses :func:`default_nperseg`.
+        Segment length [samples]; ``None`` uses :func:`default_nperseg` (of the record's span,
+        with ``stretches``).
     window : str
         Window name for :func:`scipy.signal.get_window`.
     detrend : str
         ``"constant"`` (remove each segment's mean), ``"linear"`` or ``"none"``.
+    stretches : Stretches or None
+        The contiguous stretches of ``x`` (:func:`fosusp_core.stretches.contiguous_stretches`):
+        the segments of every stretch that holds one (:func:`spectral_stretches`) average,
+        none across a hole. ``None``: ``x`` is one contiguous record.
 
     Returns
     -------
@@ -144,6 +226,12 @@ def welch_psd(
         Frequencies [Hz], 0 .. fs / 2.
     pxx : ndarray
         PSD [unit^2/Hz], one-sided: its integral over ``f`` is the variance.
+
+    Raises
+    ------
+    ParameterError
+        For a bad signal, rate or segment length, ``stretches`` of another record, or no
+        stretch that holds a segment.
 
     Examples
     --------
@@ -154,10 +242,15 @@ def welch_psd(
     """
     a = _signal("x", x, min_len=2)
     rate = _rate(fs)
-    seg = _nperseg(nperseg, a.size, rate)
     from scipy import signal  # type: ignore[import-untyped]  # imported when used: 1 s
 
-    f, p = signal.welch(a, rate, window=window, nperseg=seg, detrend=False if detrend == "none" else detrend)
+    trend = False if detrend == "none" else detrend
+    if stretches is None:
+        seg = _nperseg(nperseg, a.size, rate)
+        f, p = signal.welch(a, rate, window=window, nperseg=seg, detrend=trend)
+    else:
+        seg, used = spectral_stretches(_of_record(stretches, a.size), rate, nperseg=nperseg)
+        f, p = _over_stretches(used, seg, lambda s: signal.welch(a[s], rate, window=window, nperseg=seg, detrend=trend))
     return np.asarray(f, dtype=float), np.asarray(p, dtype=float)
 
 
@@ -200,6 +293,7 @@ def transmissibility_h1(
     *,
     nperseg: int | None = None,
     window: str = "hann",
+    stretches: Stretches | None = None,
 ) -> Transmissibility:
     """H1 estimate ``H = Pxy / Pxx`` of the response from input ``x`` to output ``y``.
 
@@ -213,15 +307,26 @@ def transmissibility_h1(
     fs : float
         Sampling rate [Hz], > 0.
     nperseg : int or None
-        Segment length [samples]; ``None`` uses :func:`default_nperseg`.
+        Segment length [samples]; ``None`` uses :func:`default_nperseg` (of the record's span,
+        with ``stretches``).
     window : str
         Window name for :func:`scipy.signal.get_window`.
+    stretches : Stretches or None
+        The contiguous stretches of the record (as for :func:`welch_psd`): the three spectra
+        average over the segments of every stretch that holds one. ``None``: one contiguous
+        record.
 
     Returns
     -------
     Transmissibility
         ``f`` [Hz], complex ``h``, coherence ``|Pxy|^2 / (Pxx Pyy)``. Bins where the input has
         no power give ``h = nan`` and coherence 0.
+
+    Raises
+    ------
+    ParameterError
+        For bad signals (or of unequal length), rate or segment length, ``stretches`` of another
+        record, or no stretch that holds a segment.
 
     Examples
     --------
@@ -236,13 +341,20 @@ def transmissibility_h1(
     if a.size != b.size:
         raise ParameterError("y", f"{b.size} samples", f"as many samples as x ({a.size})")
     rate = _rate(fs)
-    seg = _nperseg(nperseg, a.size, rate)
-    kw = {"fs": rate, "window": window, "nperseg": seg}
     from scipy import signal  # imported when used
 
-    f, pxx = signal.welch(a, **kw)
-    _, pyy = signal.welch(b, **kw)
-    _, pxy = signal.csd(a, b, **kw)  # conj(X) Y
+    def spectra(s: slice, seg: int) -> tuple[NDArray[Any], ...]:
+        kw = {"fs": rate, "window": window, "nperseg": seg}
+        f, pxx = signal.welch(a[s], **kw)
+        _, pyy = signal.welch(b[s], **kw)
+        _, pxy = signal.csd(a[s], b[s], **kw)  # conj(X) Y
+        return f, pxx, pyy, pxy
+
+    if stretches is None:
+        f, pxx, pyy, pxy = spectra(slice(None), _nperseg(nperseg, a.size, rate))
+    else:
+        seg, used = spectral_stretches(_of_record(stretches, a.size), rate, nperseg=nperseg)
+        f, pxx, pyy, pxy = _over_stretches(used, seg, lambda s: spectra(s, seg))
     # The same estimator as scipy.signal.coherence, sharing the three spectra instead of
     # recomputing them.
     with np.errstate(divide="ignore", invalid="ignore"):
