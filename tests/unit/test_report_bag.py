@@ -91,10 +91,55 @@ def test_a_run_whose_record_lost_samples_says_how_many_and_gets_no_model(
     assert [r["samples_missing"] for r in results["runs"]] == [3], results["runs"]
     md = next((tmp_path / "holed-report").rglob("report.md")).read_text()
     assert "3 samples missing in 1 gap(s)" in out + md
-    # Its spectra are said to run across the hole, under both spectral figures.
+    # Its spectra are over the two stretches each side of the hole, said under both spectral figures.
     figures = [ln for ln in md.splitlines() if ln.startswith("![")]
-    said = [ln for ln in figures if "holed lost 3 samples: its spectra run across the holes." in ln]
+    said = [ln for ln in figures if "holed lost 3 samples: its spectra use the 2 stretches between the holes, " in ln]
     assert [ln.split("](")[1] for ln in said] == ["figures/psd_v15.png)", "figures/transmissibility_v15.png)"]
+    assert "between the holes, 6.0 s of 6.0 s." in said[0]  # 5.997 s of the 1 .. 7 s window
+
+
+@pytest.mark.parametrize(
+    ("drop", "said"),
+    [
+        (  # 1 .. 1.5 s and 5 .. 7 s are shorter than a 2048-sample segment
+            (*range(1500, 1503), *range(5000, 5003)),
+            "holed lost 6 samples: its spectra use 1 of the 3 stretches between the holes (the others are "
+            "shorter than a 2.05 s segment), 3.5 s of 6.0 s.",
+        ),
+        (  # the ramps' holes: the evaluated window is whole
+            (*range(500, 510), *range(7500, 7510)),
+            "holed lost 20 samples, none in its evaluated window.",
+        ),
+    ],
+)
+def test_a_run_with_holes_says_what_its_spectra_use(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, drop: tuple[int, ...], said: str
+) -> None:
+    _bag(tmp_path / "holed", ROAD, drop=drop)
+    monkeypatch.chdir(tmp_path)
+    assert main(["report", "holed"]) == 0
+    md = next((tmp_path / "holed-report").rglob("report.md")).read_text()
+    figures = [ln for ln in md.splitlines() if ln.startswith("![")]
+    assert [ln.split("](")[1] for ln in figures if said in ln] == [
+        "figures/psd_v15.png)",
+        "figures/transmissibility_v15.png)",
+    ], figures
+
+
+def test_a_run_whose_holes_leave_no_stretch_of_a_segment_gets_no_spectra_and_says_why(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    _bag(tmp_path / "holed", ROAD, drop=(2000, 4000, 6000))  # 1, 2, 2 and 1 s between them and the ramps
+    monkeypatch.chdir(tmp_path)
+    assert main(["report", "holed"]) == 0
+    folder = next((tmp_path / "holed-report").rglob("report.md")).parent
+    figures = [ln for ln in (folder / "report.md").read_text().splitlines() if ln.startswith("![")]
+    assert len(figures) == 1 and figures[0].endswith("(figures/time_v15.png)"), figures
+    assert (
+        "holed lost 3 samples: no stretch between the holes holds a 2.05 s segment; its spectra are left out."
+        in (figures[0])
+    )
+    assert sorted(p.name for p in (folder / "figures").iterdir()) == ["time_v15.png"]
 
 
 def test_a_run_numbered_from_0_whose_record_starts_later_lost_its_head(
@@ -120,9 +165,10 @@ def test_a_run_whose_record_repeats_samples_gets_no_model_and_says_why(
     assert run.model_note == "its record repeats or goes back in 2 place(s)"
     assert main(["report", "twice"]) == 0
     out = capsys.readouterr().out
-    assert (
-        "repeats or goes back in 2 place(s)" in out + next((tmp_path / "twice-report").rglob("report.md")).read_text()
-    )
+    md = next((tmp_path / "twice-report").rglob("report.md")).read_text()
+    assert "repeats or goes back in 2 place(s)" in out + md
+    # A repeat is a jump as a hole is: no spectrum across it, and 2 s between them is under a segment.
+    assert "twice: no stretch between the places its record repeats or goes back holds a 2.05 s segment" in md
 
 
 def test_a_record_that_ends_before_its_run_did_gets_no_model_and_says_where_it_ends(
@@ -248,4 +294,4 @@ def test_the_figures_show_a_whole_repetition_before_one_with_holes(tmp_path: Pat
     assert res.traces[("C", "passive", 15.0)]["run_id"] == "passive_v15_r1"
     assert main(["report", str(root), "--out", str(tmp_path / "rep")]) == 0
     md = (tmp_path / "rep" / "report.md").read_text()
-    assert "Time histories at 15 m/s (passive_v15_r1)" in md and "spectra run across the holes" not in md
+    assert "Time histories at 15 m/s (passive_v15_r1)" in md and "lost" not in md

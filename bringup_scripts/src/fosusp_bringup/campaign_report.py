@@ -10,7 +10,9 @@ The evaluated window leaves out the actuator's cosine ramp-in and ramp-out: thei
 the run spec's ``ramp_in`` / ``ramp_out`` (recorded in the run manifest) when set, else the
 actuator's ``ramp_in`` / ``ramp_out`` of the campaign's bench configuration (with the
 campaign's ``bench.nodes`` overrides), else :data:`DEFAULT_RAMP_S`. Bump peak-to-peak values
-are taken over the whole record (the bump is the only event in it).
+are taken over the whole record (the bump is the only event in it). The spectra of a run whose
+record lost samples are over the contiguous stretches of its window between the holes
+(:mod:`fosusp_core.stretches`), and their captions say how much of the window that is.
 
 Beside every measurement stand two models (:mod:`fosusp_bringup.campaign_model`,
 :mod:`fosusp_core.model_gap`): (a) the bench's sampled loop driven by the actuator displacement
@@ -407,9 +409,37 @@ class _Figure:
     caption: str
 
 
-def _figures(res: CampaignResults, out: Path, step: Callable[[str], None]) -> list[_Figure]:
-    from fosusp_core.metrics import transmissibility_h1, welch_psd
+def _spectra(tr: Mapping[str, Any]) -> tuple[dict[str, Any] | None, tuple[Any, Any, Any] | None, str]:
+    """A trace's PSD of each index and its H1, over the contiguous stretches of its evaluated
+    window, and what the caption says of them (``""`` for a whole window); ``None`` for both when no
+    stretch between its holes is as long as a segment."""
+    from fosusp_core.errors import ParameterError
+    from fosusp_core.metrics import default_nperseg, spectral_stretches, transmissibility_h1, welch_psd
+    from fosusp_core.stretches import contiguous_stretches
 
+    fs = tr["fs"]
+    stretches = contiguous_stretches(tr["t"], fs, mask=tr["mask"])
+    lost = f" {tr['run_id']} lost {tr['samples_missing']} samples" if tr["samples_missing"] else f" {tr['run_id']}"
+    between = "between the holes" if tr["samples_missing"] else "between the places its record repeats or goes back"
+    try:
+        seg, used = spectral_stretches(stretches, fs)
+    except ParameterError:
+        seg = default_nperseg(stretches.span, fs)
+        return None, None, f"{lost}: no stretch {between} holds a {seg / fs:.3g} s segment; its spectra are left out."
+    psd = {k: welch_psd(tr[k], fs, stretches=stretches) for k in INDICES}
+    h = transmissibility_h1(tr["actuator_disp"], tr["body_acc"], fs, stretches=stretches)
+    n, k = len(stretches.bounds), len(used.bounds)
+    if n == 1 and used.held == stretches.span:  # the whole window
+        note = f"{lost}, none in its evaluated window." if tr["samples_missing"] else ""
+    else:
+        which = f"the {n} stretches" if k == n else f"{k} of the {n} stretches"
+        short = "" if k == n else f" (the others are shorter than a {seg / fs:.3g} s segment)"
+        of = f"{used.held / fs:.1f} s of {stretches.span / fs:.1f} s"
+        note = f"{lost}: its spectra use {which} {between}{short}, {of}."
+    return psd, (h.f, h.gain, h.coherence), note
+
+
+def _figures(res: CampaignResults, out: Path, step: Callable[[str], None]) -> list[_Figure]:
     from fosusp_bringup.campaign_plots import (
         campaign_psd_plot,
         campaign_time_plot,
@@ -429,22 +459,21 @@ def _figures(res: CampaignResults, out: Path, step: Callable[[str], None]) -> li
         m = first["mask"]
         window = (float(first["t"][m][0]), float(first["t"][m][-1]))
         runs = ", ".join(f"{tr['run_id']}" for tr in per.values())
-        f = f"figures/time_{tag}.png"
-        campaign_time_plot(per, out / f, window=window, title=f"{res.name}: {where}")
-        figs.append(_Figure(f, f"Time histories at {where} ({runs}); grey: ramps, left out of the indices."))
-        step(f)
         spectra = {}
         responses = {}
+        holed = ""
         for s, tr in per.items():
-            mk = tr["mask"]
-            spectra[s] = {k: welch_psd(tr[k][mk], tr["fs"]) for k in INDICES}
-            h = transmissibility_h1(tr["actuator_disp"][mk], tr["body_acc"][mk], tr["fs"])
-            responses[s] = (h.f, h.gain, h.coherence)
-        holed = "".join(
-            f" {tr['run_id']} lost {tr['samples_missing']} samples: its spectra run across the holes."
-            for tr in per.values()
-            if tr["samples_missing"]
-        )
+            psd, response, note = _spectra(tr)
+            if psd is not None and response is not None:
+                spectra[s], responses[s] = psd, response
+            holed += note
+        f = f"figures/time_{tag}.png"
+        campaign_time_plot(per, out / f, window=window, title=f"{res.name}: {where}")
+        unplotted = "" if spectra else holed  # no spectral figure to say it under
+        figs.append(_Figure(f, f"Time histories at {where} ({runs}); grey: ramps, left out of the indices.{unplotted}"))
+        step(f)
+        if not spectra:
+            continue
         f = f"figures/psd_{tag}.png"
         campaign_psd_plot(spectra, out / f, f_max=F_MAX_HZ, title=f"{res.name}: PSD at {where}")
         figs.append(_Figure(f, f"Welch PSD of the indices at {where} (evaluated window).{holed}"))
