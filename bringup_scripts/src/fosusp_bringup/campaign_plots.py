@@ -44,21 +44,20 @@ def _save(fig: Figure, path: Path) -> Path:
     return path
 
 
-def _broken_at_holes(t: NDArray[np.float64]) -> NDArray[np.float64]:
-    """``t`` with NaN at the sample after each hole (a step over 1.5 periods): the line breaks there
-    instead of bridging what the record lost with a straight segment.
+def _broken_at_holes(t: NDArray[np.float64], fs: float) -> NDArray[np.float64]:
+    """``t`` with NaN at the first sample of each stretch after a hole or a repeat
+    (:func:`fosusp_core.stretches.contiguous_stretches`): the line breaks there instead of
+    bridging what the record lost with a straight segment.
 
     Examples
     --------
-    >>> _broken_at_holes(np.array([0.0, 0.001, 0.002, 0.006, 0.007])).tolist()
+    >>> _broken_at_holes(np.array([0.0, 0.001, 0.002, 0.006, 0.007]), 1000.0).tolist()
     [0.0, 0.001, 0.002, nan, 0.007]
     """
-    if t.size < 3:
-        return t
-    step = np.diff(t)
-    period = float(np.median(step))
+    from fosusp_core.stretches import contiguous_stretches
+
     out = t.copy()
-    out[1:][step > 1.5 * period] = np.nan
+    out[[start for start, _ in contiguous_stretches(t, fs).bounds[1:]]] = np.nan
     return out
 
 
@@ -80,7 +79,7 @@ def campaign_time_plot(
     """
     fig, axes = _figure(1 + len(INDICES))
     for label, tr in traces.items():
-        t = _broken_at_holes(np.asarray(tr["t"], dtype=float))
+        t = _broken_at_holes(np.asarray(tr["t"], dtype=float), float(tr["fs"]))
         axes[0].plot(t, tr["actuator_disp"], lw=0.8, label=label)
         for ax, index in zip(axes[1:], INDICES):
             ax.plot(t, tr[index], lw=0.8, label=label)
