@@ -140,12 +140,14 @@ def _paired_change(here: Mapping[str, Sequence[ReportedRun]], reference: str, ki
         if s == reference:
             continue
         common = seeds(g) & seeds(here[reference])
+        if not common:  # no road both ran: no comparison
+            continue
         means = {
             name: {k: _stats([getattr(r, kind)[k] for r in runs if r.manifest.get("road_seed") in common])[0]
                    for k in INDICES}
             for name, runs in ((s, g), (reference, here[reference]))
         }  # fmt: skip
-        if common and all(means[reference][k] > 0 for k in INDICES):
+        if all(means[reference][k] > 0 for k in INDICES):
             out[s] = improvement(means, reference)[s]
     return out
 
