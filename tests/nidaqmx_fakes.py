@@ -118,7 +118,7 @@ def autospec_task(chans: dict[str, Any] | None = None, filter_delay: Any = dsa_f
 
 def autospec_device(name: str, product: str, slot: int | None, ai: int = 0, ao: int = 0) -> Any:
     d = create_autospec(Device, instance=True, spec_set=True)
-    d.name, d.product_type, d.serial_num, d.is_simulated = name, product, "01ABCDEF", False
+    d.name, d.product_type, d.serial_num, d.is_simulated = name, product, 0x01ABCDEF, False  # an int, as NI's
     d.compact_daq_slot_num = slot
     d.ai_physical_chans = create_autospec(PhysicalChannelCollection, instance=True, spec_set=True)
     d.ai_physical_chans.channel_names = [f"{name}/ai{k}" for k in range(ai)]
@@ -142,6 +142,13 @@ SIGNALS = {  # what the sensors read [SI]: the custom scales are applied by DAQm
     "tyre_load": lambda t: 3000.0 + 100.0 * np.sin(2 * np.pi * 3.0 * t),
     "actuator_disp": lambda t: 0.01 * np.sin(2 * np.pi * 1.0 * t),
 }
+
+
+REGEN_STOPPED = (
+    "The generation has stopped to prevent the regeneration of old samples. Your application was unable to "
+    "write samples to the background buffer fast enough to prevent old samples from being regenerated."
+)
+"""NI-DAQmx's text of -200290 (GEN_STOPPED_TO_PREVENT_REGEN_OF_OLD_SAMPLES)."""
 
 
 class FakeRig:
@@ -270,6 +277,7 @@ class FakeRig:
             self.acquired[name] = 0
 
     def _stopped(self, name: str) -> None:
+        self.order.append(f"stop {name}")
         if name == "fosusp_ao" and self.ao_running:
             n = self.generated()
             run = np.concatenate(self.ao_run, axis=1) if self.ao_run else np.zeros((2, 0))
@@ -343,11 +351,11 @@ class FakeRig:
     def _write(self, data: np.ndarray, timeout: float = 10.0) -> int:
         assert data.dtype == np.float64 and data.flags.c_contiguous and data.shape[0] == 2
         if self.fail_write_after is not None and len(self.writes) >= self.fail_write_after:
-            raise DaqWriteError("Onboard device memory underflow.", -200290, 0)
+            raise DaqWriteError(REGEN_STOPPED, -200290, 0)
         if self.ao_running:
             self.generated()
             if self.ao_dry:
-                raise DaqWriteError("Onboard device memory underflow.", -200290, 0)
+                raise DaqWriteError(REGEN_STOPPED, -200290, 0)
             assert self.ao_capacity is not None
             room = self.ao_capacity - self.backlog()
             if data.shape[1] > room:
@@ -428,6 +436,7 @@ class FakeHwtsp:
 
         self.tasks: dict[str, Any] = {}
         self.events: list[str] = []
+        self.running: set[str] = set()
         self.writes: list[float] = []
         self.late: list[bool] = []
         self.clock = 0
@@ -462,10 +471,18 @@ class FakeHwtsp:
     def _new_task(self, new_task_name: str = "") -> Any:
         t = autospec_task()
         t.timing.samp_clk_term = AI_SAMPLE_CLOCK
-        t.start.side_effect = lambda: self.events.append(f"start {new_task_name}")
-        t.stop.side_effect = lambda: self.events.append(f"stop {new_task_name}")
+        t.start.side_effect = lambda: self._start(new_task_name)
+        t.stop.side_effect = lambda: self._stop(new_task_name)
         self.tasks[new_task_name] = t
         return t
+
+    def _start(self, name: str) -> None:
+        self.events.append(f"start {name}")
+        self.running.add(name)
+
+    def _stop(self, name: str) -> None:
+        self.events.append(f"stop {name}")
+        self.running.discard(name)
 
     def _wait(self, task: Any, timeout: float) -> bool:
         assert task is self.tasks["fosusp_emulation_ai"]  # the AI task's clock paces the loop
@@ -487,6 +504,13 @@ class FakeHwtsp:
 
     def _write(self, data: float, timeout: float = 10.0) -> None:
         assert isinstance(data, float)
+        if "fosusp_emulation_ao" not in self.running:  # as DAQmx: HWTSP with auto-start off
+            raise DaqWriteError(
+                "Write cannot be performed before you start the task for on demand or hardware-timed "
+                "single-point operations.",
+                -200803,
+                0,
+            )
         self.events.append(f"write {data:g}")
         self.writes.append(data)
         if self.fail_write:

@@ -104,8 +104,9 @@ def test_each_sample_waits_reads_steps_and_writes_the_current_one_sample_later()
 
     loop = _loop(fake, step)
     loop.start(thread=False)
-    # 0 A is written first, the AO armed on the AI's clock, then the AI starts it.
-    assert fake.events == ["write 0", "start fosusp_emulation_ao", "start fosusp_emulation_ai"]
+    # The AO armed on the AI's clock, 0 A written (DAQmx takes no HWTSP write before start), then
+    # the AI starts them both: 0 A is the first output.
+    assert fake.events == ["start fosusp_emulation_ao", "write 0", "start fosusp_emulation_ai"]
     assert loop.run(4) == 4
     assert fake.events[3:] == [
         "wait", "read", "write 0", "wait", "read", "write 0.5", "wait", "read", "write 1", "wait", "read", "write 1.5"

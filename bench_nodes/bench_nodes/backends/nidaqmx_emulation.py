@@ -22,9 +22,11 @@ sample instead. :class:`HwtspEmulation` runs it from the bench file's ``emulatio
 nidaqmx-python (1.7.0, and its master) does not wrap ``DAQmxWaitForNextSampleClock`` (its code
 generator lists it among the functions it skips), so :func:`wait_for_next_sample_clock` calls
 the NI-DAQmx C function through nidaqmx's own library loader, with the task's handle. A missed
-clock comes back as ``isLate`` or as DAQmx error/warning 209802; three or more missed clocks in
-one wait (209803) fault the loop at once. A read or write that misses its clock (209800,
-209801) counts as late too.
+clock comes back as ``isLate`` or as DAQmx code -209802 (+209802, its warning form, with the
+task's ConvertLateErrorsToWarnings set, which this loop leaves off); three or more missed clocks
+in one wait (error -209803, which has no warning form: +209803 is another warning) fault the loop
+at once. A read or write that misses its clock (-209800, -209801) counts as late too: nidaqmx
+raises only for negative codes, and turns positive ones into a ``DaqWarning``.
 
 nidaqmx is reached only through :class:`EmulationApi`, so the tests pass
 ``unittest.mock.create_autospec`` versions of its classes, as for the cDAQ backend
@@ -68,8 +70,9 @@ __all__ = [
 
 LATE_CODES = frozenset({-209802, 209802, -209800, 209800, -209801, 209801})
 """A sample clock was missed: by the wait (WAIT_FOR_NEXT_SAMP_CLK_DETECTED_MISSED_SAMP_CLK), a read
-(READ_NOT_COMPLETE_BEFORE_SAMP_CLK) or a write (WRITE_NOT_COMPLETE_BEFORE_SAMP_CLK); errors or warnings."""
-LOST_CODES = frozenset({-209803, 209803, -201027})
+(READ_NOT_COMPLETE_BEFORE_SAMP_CLK) or a write (WRITE_NOT_COMPLETE_BEFORE_SAMP_CLK). The positive
+codes are the warning forms: the raw C wait returns them; nidaqmx's read and write do not raise them."""
+LOST_CODES = frozenset({-209803, -201027})
 """Three or more sample clocks missed in one wait: the loop has lost the clock (a fault at once)."""
 
 
@@ -273,7 +276,11 @@ class HwtspEmulation:
         self._state = "configured"
 
     def start(self, *, thread: bool = True) -> None:
-        """Write 0 A, start the AO (armed on the AI's clock), then the AI; run the loop in a thread.
+        """Start the AO (armed on the AI's clock), write 0 A, then start the AI; run the loop in a thread.
+
+        A hardware-timed single-point task takes no write before it starts (DAQmx error -200803
+        with auto-start off); started, the AO waits for the AI's first clock, so the 0 A written
+        then is its first output.
 
         With ``thread=False`` nothing runs yet: call :meth:`run` on the caller's thread.
         """
@@ -285,8 +292,8 @@ class HwtspEmulation:
         self.velocity = self.current = 0.0
         self._late_io = False
         try:
-            self._writer.write_one_sample(self.config.current.rest_volts, timeout=self.timeout)
             self._ao.start()
+            self._writer.write_one_sample(self.config.current.rest_volts, timeout=self.timeout)
             self._ai.start()
         except Exception as err:
             self._stop_tasks()
