@@ -30,6 +30,7 @@ from bench_nodes.backends.nidaqmx_errors import (
     ConnectionLost,
     DeviceNotFound,
     DriverMissing,
+    DriverTooOld,
     HardwareUnavailable,
     IntermediateOverrun,
     IntermediateUnderflow,
@@ -46,7 +47,7 @@ from bench_nodes.backends.nidaqmx_preflight import preflight
 from bench_nodes.backends.protocol import CHANNELS, AcquisitionBackend, DaqConfig, OutputBackend, OutputSample
 from fosusp_core.actuation import ActuatorLimits, finite_differences, plan_run
 from fosusp_core.lab_bench import INPUT_CHANNELS
-from nidaqmx.errors import DaqError, DaqNotFoundError, DaqReadError, DaqWriteError
+from nidaqmx.errors import DaqError, DaqFunctionNotSupportedError, DaqNotFoundError, DaqReadError, DaqWriteError
 from nidaqmx.scale import Scale
 from nidaqmx.stream_readers import AnalogMultiChannelReader
 from nidaqmx.stream_writers import AnalogMultiChannelWriter
@@ -239,6 +240,8 @@ def test_split_mode_arms_the_dsa_task_on_the_sar_tasks_trigger() -> None:
     for task in (sar, dsa, ao):
         task.stop.assert_called_once_with()
         task.close.assert_called_once_with()
+    # The AO first: left running while the AI tasks stop, it would play out its queue and underflow.
+    assert [e for e in rig.order if e.startswith("stop ")] == ["stop fosusp_ao", "stop fosusp_ai", "stop fosusp_ai_dsa"]
 
 
 def test_a_start_trigger_in_the_bench_file_is_refused_and_the_master_is_always_reserved() -> None:
@@ -605,6 +608,10 @@ def test_a_read_timeout_maps_to_read_timeout() -> None:
     ("error", "kind"),
     [
         (DaqNotFoundError("Could not find an installation of NI-DAQmx."), DriverMissing),
+        (
+            DaqFunctionNotSupportedError("The NI-DAQmx function DAQmxGetX is not supported in this version."),
+            DriverTooOld,
+        ),
         (DaqError("Device identifier is invalid.\nDevice Specified: cDAQ9Mod1", -200220), DeviceNotFound),
         (DaqError("Device cannot be accessed.", -201003), DeviceNotFound),
         (DaqReadError("Attempted to read samples that are no longer available.", -200279, 12), BufferOverrun),
@@ -624,8 +631,8 @@ def test_nidaqmx_errors_map_to_one_line_backend_errors(error: Exception, kind: t
 OWN_KINDS = [
     (DaqReadError("Onboard device memory overflow. Because of system and/or bus-bandwidth limitations...", -200283, 0),
      IntermediateOverrun, "intermediate-overrun", "could not keep up"),
-    (DaqWriteError("Onboard device memory underflow. Because of system and/or bus-bandwidth limitations...", -200291,
-                   0), IntermediateUnderflow, "ao-intermediate-underflow", "raise ao_lead_blocks"),
+    (DaqWriteError("The generation has stopped to prevent the intermediate buffer regeneration of old samples...",
+                   -200291, 0), IntermediateUnderflow, "ao-intermediate-underflow", "raise ao_lead_blocks"),
     (DaqWriteError("Samples can not yet be written: the buffer is full.", -200292, 0), WriteTimeout, "write-timeout",
      "start trigger never fired"),
     (DaqError("The network device is not reserved by this host.", -201388), ChassisNotReserved,
@@ -753,8 +760,14 @@ def test_preflight_with_autospecced_devices_reports_what_it_found() -> None:
         "cDAQ1Mod3/ao1",
     )
     text = str(report)
+    # NI-DAQmx gives the serial number as an int; it is printed in hex, as on the module's label.
     assert "NI-DAQmx driver: 2025.3.0" in text and "slot 2: cDAQ1Mod2 NI 9215 (serial 01ABCDEF)" in text
     rig.task_cls.assert_not_called()  # the preflight creates no task
+    import doctest
+
+    from bench_nodes.backends import nidaqmx_preflight
+
+    assert doctest.testmod(nidaqmx_preflight).failed == 0
 
 
 def test_preflight_reserves_the_network_chassis_and_says_so() -> None:

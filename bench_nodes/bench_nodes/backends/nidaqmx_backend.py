@@ -517,11 +517,15 @@ class NidaqmxBackend:
             self._ao = create_ao_task(api, bench, trigger)
 
     def _stop_tasks(self) -> None:
+        """Stop the AO first, then the AI master and slaves.
+
+        The AO runs on its own clock once triggered: left running while the AI tasks stop over
+        Ethernet, it plays out the few holds queued behind the drive and underflows. Stopped
+        first, it holds its last sample, the rest value (:meth:`_note_held`)."""
         errors: list[NidaqmxError] = []
-        tasks = [s.task for s in self._ai if s.plan.role == "master"]
+        tasks = [self._ao.task] if self._ao is not None else []
+        tasks += [s.task for s in self._ai if s.plan.role == "master"]
         tasks += [s.task for s in self._ai if s.plan.role == "slave"]
-        if self._ao is not None:
-            tasks.append(self._ao.task)
         for task in tasks:
             try:
                 task.stop()
