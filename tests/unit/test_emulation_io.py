@@ -190,8 +190,14 @@ def test_the_commented_emulation_section_of_the_shipped_file_parses() -> None:
 @pytest.mark.parametrize(
     ("product", "why"),
     [
-        ("NI 9215", "C Series modules on a cDAQ-9188 (Ethernet) chassis have no hardware-timed single-point mode"),
-        ("cDAQ-9188", "C Series modules on a cDAQ-9188 (Ethernet) chassis have no hardware-timed single-point mode"),
+        (
+            "NI 9215",
+            "a cDAQ-9188 (Ethernet) chassis times its output only buffered: no hardware-timed single point",
+        ),
+        (
+            "cDAQ-9188",
+            "a cDAQ-9188 (Ethernet) chassis times its output only buffered: no hardware-timed single point",
+        ),
         ("USB-6343", "USB devices have no hardware-timed single-point mode"),
         ("PCIe-9999", "not a known device with hardware-timed single-point sampling"),
     ],

@@ -76,7 +76,8 @@ def _configure(api: Any, bench: bc.LabBench, plan: bc.AiTask, scales: list[Any],
     )
     for name, chan in dsa.items():
         stream.filter_delays[name] = _read_filter_delay(name, chan, rate, c)
-    # NI-DAQmx gives a continuous AI at least 10 kS per channel whatever samps_per_chan says.
+    # NI-DAQmx sizes a continuous AI's buffer as the larger of samps_per_chan and its own default
+    # for the rate (10 kS per channel from 101 S/s to 10 kS/s, the bench's rates): set it outright.
     task.in_stream.input_buf_size = bench.buffer_samples(rate)
     stream.buffer = read_back_buffer(
         task.in_stream.input_buf_size, bench.read_timeout * rate + 2 * plan.raw_block, f"AI task {plan.name}"

@@ -5,6 +5,8 @@ subclass its NI-DAQmx error code stands for, with what was being done and, where
 what to do about it. The codes are NI's (``nidaqmx.error_codes.DAQmxErrors``); they are listed
 here as numbers so this module needs no nidaqmx import (the driver may be missing).
 
+- ``driver-missing`` (:class:`DriverMissing`): no NI-DAQmx, or an OS it does not support;
+- ``driver-too-old`` (:class:`DriverTooOld`): an NI-DAQmx without a function nidaqmx calls;
 - ``buffer-overrun`` (:class:`BufferOverrun`): -200279, -200222, -200613, -200361, -200010, -209829;
 - ``intermediate-overrun`` (:class:`IntermediateOverrun`): -200283;
 - ``ao-underflow`` (:class:`OutputUnderflow`): -200290, -200621, -200016, -200018;
@@ -31,6 +33,7 @@ __all__ = [
     "NidaqmxError",
     "HardwareUnavailable",
     "DriverMissing",
+    "DriverTooOld",
     "DeviceNotFound",
     "ChassisNotReserved",
     "ReservedByAnotherHost",
@@ -80,6 +83,12 @@ class DriverMissing(HardwareUnavailable):
     """NI-DAQmx (the driver, or the nidaqmx package) is not installed or not supported here."""
 
     kind = "driver-missing"
+
+
+class DriverTooOld(HardwareUnavailable):
+    """NI-DAQmx is installed but lacks a function nidaqmx calls: a driver older than the package needs."""
+
+    kind = "driver-too-old"
 
 
 class DeviceNotFound(HardwareUnavailable):
@@ -194,6 +203,16 @@ _RESOURCE_RESERVED = -50103  # PAL_RESOURCE_RESERVED
 _LINUX_NOTE = "NI-DAQmx for Linux supports Ubuntu, RHEL and openSUSE; install it on the lab machine or image"
 
 
+def _package_version() -> str:
+    """nidaqmx's version, without importing it (the driver may be missing)."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("nidaqmx")
+    except PackageNotFoundError:
+        return "(not installed)"
+
+
 def _first_line(text: str) -> str:
     for line in text.splitlines():
         if line.strip():
@@ -275,8 +294,13 @@ def raise_translated(err: BaseException, doing: str) -> NoReturn:
 def _translated(err: BaseException, doing: str) -> NidaqmxError:
     name = type(err).__name__
     text = _first_line(str(err)) or name
-    if name in ("DaqNotFoundError", "DaqNotSupportedError", "DaqFunctionNotSupportedError"):
+    if name in ("DaqNotFoundError", "DaqNotSupportedError"):
         return DriverMissing(f"NI-DAQmx is not available while {doing}: {text} ({_LINUX_NOTE})")
+    if name == "DaqFunctionNotSupportedError":
+        return DriverTooOld(
+            f"the installed NI-DAQmx lacks a function while {doing}: {text} "
+            f"(upgrade NI-DAQmx to the version nidaqmx {_package_version()} supports)"
+        )
     code = getattr(err, "error_code", None)
     code = int(code) if isinstance(code, int) else None
     if code is not None:

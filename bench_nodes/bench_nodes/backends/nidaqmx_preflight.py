@@ -95,6 +95,15 @@ def _get(obj: Any, attr: str, default: Any = None) -> Any:
         return default
 
 
+def _serial(value: Any) -> str:
+    """A device's serial number as NI MAX and the module's label print it: hexadecimal, upper case.
+
+    >>> _serial(0x01ABCDEF), _serial(None)
+    ('01ABCDEF', '?')
+    """
+    return f"{value:08X}" if isinstance(value, int) else "?"
+
+
 def input_lines(bench: bc.LabBench) -> tuple[str, ...]:
     """Each input as the bench file sets it up: physical channel, module, excitation, coupling."""
     out: list[str] = []
@@ -156,7 +165,7 @@ def inventory(bench: bc.LabBench, system: Any, *, driver_version: str = "") -> P
                 missing.append(f"slot {m.slot}: channel {phys} not found on {m.device} (it has {', '.join(names)})")
         found.append(
             FoundModule(
-                m.slot, m.device, product, str(_get(dev, "serial_num", "?")), bool(_get(dev, "is_simulated")), names
+                m.slot, m.device, product, _serial(_get(dev, "serial_num")), bool(_get(dev, "is_simulated")), names
             )
         )
     if missing:

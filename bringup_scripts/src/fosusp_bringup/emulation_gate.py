@@ -89,7 +89,7 @@ def plan_emulation(car: QuarterCar, bench: Path, *, cells: int, band: tuple[floa
     )
     if not margin.safe:
         why = (
-            "buffered AO over Ethernet cannot close a per-sample loop (C Series modules have no hardware-timed "
+            "buffered AO over Ethernet cannot close a per-sample loop (a cDAQ chassis has no hardware-timed "
             "single point); run monitor mode (the default) or add an X Series device under emulation: in the bench file"
             if delay.path == "cdaq-buffered"
             else "the loop is too slow for this strut"

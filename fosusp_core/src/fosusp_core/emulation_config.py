@@ -239,7 +239,7 @@ def _hwtsp_device(em: BenchReader, product: str) -> HwtspDevice:
         return HWTSP_DEVICES[product]
     known = ", ".join(sorted(HWTSP_DEVICES))
     if product in MODULES or product in CHASSIS or product.lower().startswith("cdaq"):
-        why = "C Series modules on a cDAQ-9188 (Ethernet) chassis have no hardware-timed single-point mode"
+        why = "a cDAQ-9188 (Ethernet) chassis times its output only buffered: no hardware-timed single point"
     elif product.upper().startswith("USB"):
         why = "USB devices have no hardware-timed single-point mode"
     else:
