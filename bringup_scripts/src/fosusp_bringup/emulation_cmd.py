@@ -22,6 +22,7 @@ from fosusp_core.atomic_files import atomic_open
 from fosusp_core.errors import FosuspError
 from fosusp_core.quarter_car import PRESETS, QuarterCar, preset
 
+from fosusp_bringup.car_check import warn_if_implausible
 from fosusp_bringup.fileio import ConfigError, check_output_file, load_suspension
 from fosusp_bringup.network_check import warn_if_not_passive
 
@@ -190,6 +191,7 @@ def run_check(args: argparse.Namespace) -> int:
         _check_plot_path(args.plot)
         car, source = _car(args)
         # Before computing: a network no circuit builds is said as every command says it.
+        warn_if_implausible("emulation check", car, source)
         verdict = warn_if_not_passive("emulation check", car, source)
         margin = emulation_margin(car, delay=delay, fs=rate, band=band, drive_bandwidth=fc)
     except (ConfigError, ValueError, FosuspError) as e:

@@ -41,16 +41,20 @@ def warn_if_not_passive(cmd: str, car: QuarterCar, source: str = "") -> Passivit
 
 
 def warn_spec(cmd: str, spec: str) -> PassivityVerdict | None:
-    """:func:`warn_if_not_passive` for a suspension given as ``preset:NAME`` or a YAML path.
+    """:func:`warn_if_not_passive` for a suspension given as ``preset:NAME`` or a YAML path,
+    and :func:`~fosusp_bringup.car_check.warn_if_implausible` for its masses and springs.
 
     Raises
     ------
     ConfigError
         One line, if the preset is unknown or the file cannot be read as a suspension.
     """
+    from fosusp_bringup.car_check import warn_if_implausible
     from fosusp_bringup.fileio import load_strut
 
-    return warn_if_not_passive(cmd, load_strut(spec), spec)
+    car = load_strut(spec)
+    warn_if_implausible(cmd, car, spec)
+    return warn_if_not_passive(cmd, car, spec)
 
 
 def _extremes(study: Study) -> tuple[tuple[str, ...], np.ndarray]:

@@ -16,6 +16,7 @@ from fosusp_core.road import ISO8608_LEVELS
 from fosusp_core.run_spec import MAX_SPEED
 from fosusp_core.simulate import BUMP_LEAD_IN
 
+from fosusp_bringup.car_check import warn_if_implausible
 from fosusp_bringup.evaluate import (
     Bump,
     Scenario,
@@ -235,6 +236,7 @@ def run(args: argparse.Namespace) -> int:
         except OutputError as e:
             return _fail(str(e))
     for car, source in cars:  # before computing: a failing computation must not swallow the warning
+        warn_if_implausible("simulate", car, source)
         warn_if_not_passive("simulate", car, source)
     try:
         results = [evaluate(car, study, source=source) for car, source in cars]

@@ -350,6 +350,7 @@ def _compare(args: argparse.Namespace) -> tuple[dict[str, Any], dict[str, Any]]:
     from fosusp_core.records import read_run
 
     from fosusp_bringup.bag_suspension import car_from_manifest
+    from fosusp_bringup.car_check import warn_if_implausible
     from fosusp_bringup.fileio import load_strut
     from fosusp_bringup.network_check import warn_if_not_passive
     from fosusp_bringup.record_holes import cut_short, holes
@@ -370,6 +371,7 @@ def _compare(args: argparse.Namespace) -> tuple[dict[str, Any], dict[str, Any]]:
             spec += " (kept in the bag)"
     else:
         car = load_strut(str(spec))
+    warn_if_implausible("validate", car, str(spec))
     verdict = warn_if_not_passive("validate", car, str(spec))
     out, arrays = validate(data, car, args.discard, coherence=args.coherence)
     out["suspension"] = str(spec)
