@@ -29,6 +29,7 @@ from fosusp_core.study import FLAG_UNIT, Study
 from fosusp_core.study_parse import load_study
 from fosusp_core.sweep import run_study
 
+from fosusp_bringup.car_check import warn_if_implausible
 from fosusp_bringup.fileio import ConfigError, OutputError, check_creatable, read_yaml
 from fosusp_bringup.network_check import warn_study
 from fosusp_bringup.study_plots import plot_pareto, plot_sweep, plot_tolerance
@@ -127,6 +128,7 @@ def _load(cmd: str, args: argparse.Namespace, purpose: str) -> Study | None:
         _say(cmd, f"{args.study}: {err}")
         return None
     # Before anything runs: an optimiser's box has ends, not points.
+    warn_if_implausible(cmd, study.base_car(), f"{args.study} (its base)")
     warn_study(cmd, study, points=purpose != "optimize")
     return study
 
