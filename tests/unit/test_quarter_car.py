@@ -200,7 +200,12 @@ def test_from_dict_builds_every_form() -> None:
         ),
         ({"ms": 1, "mu": 1, "kt": 1, "k": 1}, ParameterError, "c = null"),
         ({"preset": "passive", "ms": "heavy"}, ParameterError, "ms = 'heavy' .* a number"),
-        ({"preset": "fo_isd", "inerter": {"lead": 0.01}}, ParameterError, "inerter.kt_motor"),
+        (
+            {"preset": "fo_isd", "inerter": {"lead": 0.01}},
+            ParameterError,
+            r"inerter.kt_motor = null .* given with lead, ke_motor: the three make Ke .* or give Ke alone; "
+            r"the preset keeps only its Ke = 6987.68",
+        ),
         # The old files' split of the product 0.0177: not one PM motor (kt = ke in SI units).
         (
             {"preset": "fo_isd", "inerter": {"lead": 0.01, "kt_motor": 0.0177, "ke_motor": 1.0}},

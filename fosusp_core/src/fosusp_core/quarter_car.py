@@ -489,7 +489,13 @@ def _inerter_from_dict(
     elif motor:
         missing = [k for k in _MOTOR_KEYS if k not in d]
         if missing:
-            raise ParameterError(f"inerter.{missing[0]}", None, "given with the other motor constants")
+            kept = f"; the preset keeps only its Ke = {base.Ke:.6g} N s m^-1 S^-1" if base is not None else ""
+            raise ParameterError(
+                f"inerter.{missing[0]}",
+                None,
+                f"given with {', '.join(k for k in _MOTOR_KEYS if k != missing[0])}: the three make "
+                f"Ke = (2 pi / lead)^2 kt_motor ke_motor, or give Ke alone{kept}",
+            )
         values = [_num(f"inerter.{k}", d[k]) for k in _MOTOR_KEYS]
         try:
             ke = ke_from_motor(*values, check_pair=check_motor_pair)
