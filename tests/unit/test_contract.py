@@ -62,3 +62,6 @@ def test_a_run_id_must_be_a_plain_name_for_its_bag_folder() -> None:
         problem = run_id_problem(bad)
         assert problem is not None and repr(bad) in problem and "plain name" in problem
     assert doctest.testmod(contract_module).failed == 0
+    import fosusp_core.contract_params as params_module
+
+    assert doctest.testmod(params_module).failed == 0  # the refusals' wording, a dot hint only where it helps

@@ -119,12 +119,15 @@ class ParamSpec:
         ('', 'must be 100 .. 10000 Hz')
         >>> RATE_HZ.refusal(1000)
         'must be a float (100 .. 10000 Hz); write floats with a dot, e.g. 1000.0'
+        >>> RATE_HZ.refusal(20000)  # with a dot it would still be refused: no hint to write it so
+        'must be a float (100 .. 10000 Hz)'
         """
         kinds: dict[str, type] = {"float": float, "int": int, "choice": str, "text": str, "bool": bool}
         if isinstance(value, bool) != (self.kind == "bool") or not isinstance(value, kinds[self.kind]):
             hint = ""
             if self.kind == "float" and isinstance(value, int) and not isinstance(value, bool):
-                hint = f"; write floats with a dot, e.g. {float(value)!r}"
+                # The dot is the fix only where the value as a float would be allowed.
+                hint = "" if self.refusal(float(value)) else f"; write floats with a dot, e.g. {float(value)!r}"
             return f"must be a{'n' if self.kind == 'int' else ''} {self.kind} ({self.allowed()}){hint}"
         if self.kind == "int" and not self.lo <= value <= self.hi:  # type: ignore[operator]
             return f"must be {self.allowed()}"
