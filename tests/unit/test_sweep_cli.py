@@ -85,7 +85,13 @@ objectives: [rms_exact]
 @pytest.mark.parametrize(
     ("body", "words"),
     [
-        (_GOOD.replace("inerter.b:", "network.R7:"), ["unknown key 'network.R7'", "network.R1", "inerter.b"]),
+        (_GOOD.replace("inerter.b:", "network.R7:"), [":5: unknown key 'network.R7'", "network.R1", "inerter.b"]),
+        (_GOOD.replace("parameters:", "paramters:"), [":4: unknown key 'paramters' in study", "parameters"]),
+        (_GOOD.replace("num: 5", "nmu: 5"), [":5: unknown key 'nmu' in parameters.inerter.b", "num"]),
+        (
+            _GOOD.replace("base: fo_isd", "base: ../nope.yaml"),
+            [":2: base = '../nope.yaml' is not allowed", "a relative path is from the study's folder"],
+        ),
         (_GOOD.replace("lo: 0.0, hi: 40.0", "lo: 40.0, hi: 40.0"), ["parameters.inerter.b", "range is empty"]),
         (
             _GOOD.replace(
@@ -97,7 +103,17 @@ objectives: [rms_exact]
         (_GOOD + "parameters: {}\n", [":7: duplicate key 'parameters' (first on line 4)"]),
         (_GOOD.replace("num: 5", "num: 010"), [":5: 010 is 8 in YAML 1.1 but 10 in YAML 1.2"]),
     ],
-    ids=["unknown-parameter", "empty-range", "log-bound", "unknown-objective", "duplicate-key", "octal"],
+    ids=[
+        "unknown-parameter",
+        "unknown-key",
+        "unknown-option",
+        "missing-base",
+        "empty-range",
+        "log-bound",
+        "unknown-objective",
+        "duplicate-key",
+        "octal",
+    ],
 )
 def test_bad_study_is_one_line_exit_2_and_writes_nothing(tmp_path: Path, body: str, words: list[str]) -> None:
     study = tmp_path / "study.yaml"

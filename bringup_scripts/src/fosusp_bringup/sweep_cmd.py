@@ -22,7 +22,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from fosusp_core.atomic_files import atomic_write_text
-from fosusp_core.errors import FosuspError, ParameterError, YamlError
+from fosusp_core.errors import FosuspError, ParameterError, UnknownKeyError, YamlError
 from fosusp_core.executors import EXECUTORS, Executor, make_executor
 from fosusp_core.result_stores import store_for
 from fosusp_core.study import FLAG_UNIT, Study
@@ -124,6 +124,9 @@ def _load(cmd: str, args: argparse.Namespace, purpose: str) -> Study | None:
     except ParameterError as err:  # at the line of the study file that holds the value
         _say(cmd, _located(Path(args.study), err))
         return None
+    except UnknownKeyError as err:  # at the line of the key
+        _say(cmd, f"{_key_line(Path(args.study), err)}: {err}")
+        return None
     except FosuspError as err:
         _say(cmd, f"{args.study}: {err}")
         return None
@@ -131,6 +134,24 @@ def _load(cmd: str, args: argparse.Namespace, purpose: str) -> Study | None:
     warn_if_implausible(cmd, study.base_car(), f"{args.study} (its base)")
     warn_study(cmd, study, points=purpose != "optimize")
     return study
+
+
+def _key_line(path: Path, err: UnknownKeyError) -> str:
+    """``FILE:LINE`` of an unknown key of the study file (``where``: ``study``, ``road``,
+    ``parameters.k``, ``objectives[0]``), or ``FILE`` if it is not found there."""
+    import re
+
+    try:
+        _, doc = read_yaml(path)
+    except ConfigError:
+        return str(path)
+    where = re.sub(r"^study\b ?", "", err.where)
+    # A parameter's name holds dots itself (parameters.inerter.b): split at the first only.
+    m = re.fullmatch(r"(\w+)(?:\[(\d+)\])?(?:\.(.+))?", where)
+    keys: list[str | int] = []
+    if m is not None:
+        keys = [m[1], *([int(m[2])] if m[2] else []), *([m[3]] if m[3] else [])]
+    return doc.where([*keys, err.key], key=True)
 
 
 def _located(path: Path, err: ParameterError) -> str:

@@ -234,6 +234,11 @@ def _parse_base(d: Any, base_dir: Path | None) -> Mapping[str, Any]:
             return {"preset": d}
         path = Path(d) if base_dir is None else base_dir / d
         if path.suffix in (".yaml", ".yml"):
+            if not path.is_file():  # named at the study's line, not as a file of its own
+                where = "the working directory" if base_dir is None else f"the study's folder {base_dir.resolve()}"
+                raise ParameterError(
+                    "base", d, f"a readable suspension file ({path.resolve()} is none: a relative path is from {where})"
+                )
             data = _read_yaml(path, "suspension parameters (ms, mu, kt, k, c, ...)")
             return {"name": path.stem, **data}
         raise ParameterError("base", d, "a preset (" + ", ".join(sorted(quarter_car.PRESETS)) + ") or a .yaml file")
