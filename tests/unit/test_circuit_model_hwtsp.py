@@ -119,7 +119,7 @@ def test_the_loop_writes_the_circuit_models_current_and_publishes_every_answer(
     _armed(ros, node, probe)
     assert "/rig/daq/samples" not in {s.topic_name for s in node.subscriptions}  # the device's velocity steps it
     assert node.io.name == "hwtsp" and node.io.loop.running
-    assert device.events[:3] == ["write 0", f"start {AO}", f"start {AI}"]
+    assert device.events[:3] == [f"start {AO}", "write 0", f"start {AI}"]  # no HWTSP write before start
     assert ros.spin_until(lambda: len(probe.states) >= 300)
     assert node.trigger_deactivate() == SUCCESS
     # 0 A goes out on one more clock before both tasks stop.

@@ -23,6 +23,7 @@ from bench_nodes.qos import SENSOR
 from bench_nodes.runtime import PORT_TOPIC
 from fosusp_interfaces.msg import CircuitState, DaqSamples, PortSamples
 from nidaqmx_fakes import (  # tests/nidaqmx_fakes.py
+    PATIENT,
     SIGNALS,
     FakeRig,
     autospec_device,
@@ -68,7 +69,8 @@ def test_blocks_with_the_port_inputs_are_published_on_the_port_topic(
     ros: Ros, port_rig: FakeRig, tmp_path: Path
 ) -> None:
     bench = tmp_path / "bench_ports.yaml"
-    bench.write_text(yaml.safe_dump(shipped(*PORTS)), encoding="utf-8")
+    # PATIENT: the fake clock ticks only when the test steps it; a paused test must not time out the read.
+    bench.write_text(yaml.safe_dump({**shipped(*PORTS), **PATIENT}), encoding="utf-8")
     node = _daq(ros, backend="nidaqmx", bench=str(bench))
     probe = Probe(ros)
     port: list[PortSamples] = []

@@ -403,7 +403,7 @@ def results_json(result: Identification, car: Any, facts: dict[str, Any]) -> dic
         "model_fits": result.model_fits,
         "intervals_disagree": list(disagree),
         "bootstrap_checked": result.bootstrap_checked,
-        "fit_warnings": fit_warnings(result) + _mass_warnings(result, facts["ms_kg"], car.ms),
+        "fit_warnings": fit_warnings(result) + _mass_warnings(result, float(facts.get("ms_kg", car.ms)), car.ms),
         "correlation": result.correlation.tolist(),
         "estimates": int(result.frf.size),
         "chi2_reduced": result.chi2_red,
