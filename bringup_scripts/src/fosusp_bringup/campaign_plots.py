@@ -137,6 +137,32 @@ def campaign_psd_plot(
     return _save(fig, path)
 
 
+COHERENT = 0.8
+"""Coherence [-] below which a transmissibility estimate is drawn faint and sets no axis limit."""
+
+
+def gain_limits(
+    responses: Mapping[str, tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]],
+    *,
+    f_max: float,
+) -> tuple[float, float] | None:
+    """The transmissibility plot's gain axis: a factor 3 around the coherent estimates up to
+    ``f_max`` (coherence at least :data:`COHERENT`); ``None`` if there is none.
+
+    Examples
+    --------
+    >>> f = np.array([1.0, 2.0, 40.0])
+    >>> gain_limits({"a": (f, np.array([10.0, 30.0, 1e4]), np.array([0.99, 0.95, 0.2]))}, f_max=50.0)
+    (3.3333333333333335, 90.0)
+    """
+    kept = [
+        gain[(f > 0) & (f <= f_max) & np.isfinite(gain) & (coh >= COHERENT) & (gain > 0)]
+        for f, gain, coh in responses.values()
+    ]
+    values = np.concatenate(kept) if kept else np.zeros(0)
+    return (float(values.min()) / 3.0, float(values.max()) * 3.0) if values.size else None
+
+
 def campaign_transmissibility_plot(
     responses: Mapping[str, tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]],
     path: Path,
@@ -145,6 +171,9 @@ def campaign_transmissibility_plot(
     title: str = "",
 ) -> Path:
     """H1 gain from actuator displacement to body acceleration, with the coherence below.
+
+    The gain is drawn faint where the coherence is below :data:`COHERENT`, and the gain axis is
+    scaled on the rest.
 
     Parameters
     ----------
@@ -160,8 +189,17 @@ def campaign_transmissibility_plot(
     fig, axes = _figure(2, height_per_row=2.4)
     for label, (f, gain, coh) in responses.items():
         sel = (f > 0) & (f <= f_max) & np.isfinite(gain)
-        axes[0].semilogy(f[sel], np.maximum(gain[sel], 1e-30), lw=0.9, label=label)
+        g = np.maximum(gain[sel], 1e-30)
+        # Where the road does not excite the rig (beyond its band limit) the gain is noise over
+        # noise: drawn faint, and left out of the scale, which it would otherwise set.
+        good = coh[sel] >= COHERENT
+        line = axes[0].semilogy(f[sel], np.where(good, g, np.nan), lw=0.9, label=label)[0]
+        axes[0].semilogy(f[sel], np.where(good, np.nan, g), lw=0.6, alpha=0.3, color=line.get_color())
         axes[1].plot(f[sel], coh[sel], lw=0.9, label=label)
+    limits = gain_limits(responses, f_max=f_max)
+    if limits is not None:
+        axes[0].set_ylim(*limits)
+    axes[1].axhline(COHERENT, color="0.5", lw=0.6, ls=":")
     axes[0].set_ylabel("|H| body acc. / act. disp.\n[(m/s^2)/m]")
     axes[1].set_ylabel("coherence [-]")
     axes[1].set_ylim(0.0, 1.05)

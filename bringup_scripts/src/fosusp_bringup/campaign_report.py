@@ -441,6 +441,7 @@ def _spectra(tr: Mapping[str, Any]) -> tuple[dict[str, Any] | None, tuple[Any, A
 
 def _figures(res: CampaignResults, out: Path, step: Callable[[str], None]) -> list[_Figure]:
     from fosusp_bringup.campaign_plots import (
+        COHERENT,
         campaign_psd_plot,
         campaign_time_plot,
         campaign_transmissibility_plot,
@@ -486,7 +487,8 @@ def _figures(res: CampaignResults, out: Path, step: Callable[[str], None]) -> li
             _Figure(
                 f,
                 f"H1 transmissibility from actuator displacement [m] to body acceleration [m/s^2] "
-                f"at {where}, with coherence.{holed}",
+                f"at {where}, with coherence; faint where the coherence is below {COHERENT:g} "
+                f"(beyond the road's excitation).{holed}",
             )
         )
         step(f)
