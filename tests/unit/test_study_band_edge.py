@@ -121,6 +121,14 @@ def test_sweep_prints_it_and_marks_it_in_the_figure(
     labels = [t.get_text() for ax in fig.axes if ax.get_legend() for t in ax.get_legend().get_texts()]
     assert study_plots.EDGE_LABEL in labels
     assert all("_hz" not in ax.get_ylabel() and "at edge" not in ax.get_ylabel() for ax in fig.axes)
+    # A panel's minimum is among the points with a peak: the edge point (c = 6000) is no optimum.
+    edged = [ax for ax in fig.axes if ax.get_legend() and study_plots.EDGE_LABEL in _texts(ax)]
+    assert edged and all("minimum at 6000" not in _texts(ax) for ax in edged)
+    assert all("minimum at 1000" in _texts(ax) for ax in edged)
+
+
+def _texts(ax: Any) -> list[str]:
+    return [t.get_text() for t in ax.get_legend().get_texts()]
 
 
 def test_optimize_flags_front_points_and_writes_valid_json(

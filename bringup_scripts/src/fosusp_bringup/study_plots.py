@@ -71,6 +71,20 @@ def save_figure(fig: Figure, path: Path) -> Path:
     return path
 
 
+def _minimum(values: NDArray[np.float64], edge: NDArray[np.bool_] | None) -> int | None:
+    """Index of the least value among the points with a peak (``edge``: those without), or ``None``.
+
+    A gain at the band's edge is no peak: its value is where the band was cut, not an optimum.
+
+    >>> _minimum(np.array([1.0, 2.0, 3.0]), np.array([True, False, False]))
+    1
+    >>> _minimum(np.array([1.0, 2.0]), np.array([True, True])) is None
+    True
+    """
+    ok = np.isfinite(values) & (np.ones(values.shape, dtype=bool) if edge is None else ~edge)
+    return int(np.flatnonzero(ok)[np.argmin(values[ok])]) if ok.any() else None
+
+
 def plot_sweep(study: Study, res: SweepResult, out: Path, stem: str) -> list[Path]:
     """One PNG per objective: heatmaps with contours (2-D), curves (1-D) or histograms (random).
 
@@ -124,8 +138,9 @@ def _curves(
         edge = _edge_mask(res.table.columns, [c])
         if edge is not None:
             ax.plot(x[edge], y[edge], "o", mfc="none", color="C1", ms=9, mew=1.5, zorder=5, label=EDGE_LABEL)
-        i = int(np.argmin(y))
-        ax.plot(x[i], y[i], "v", color="C2", ms=7, label=f"minimum at {x[i]:.4g}")
+        i = _minimum(y, edge)
+        if i is not None:
+            ax.plot(x[i], y[i], "v", color="C2", ms=7, label=f"minimum at {x[i]:.4g}")
         ax.axvline(base[axis.name], color="C3", ls="--", lw=1)
         ax.plot(base[axis.name], base_obj[c], "*", color="C3", ms=11, label=f"{label}: {base[axis.name]:.4g}")
         if _is_log(axis):
@@ -166,8 +181,10 @@ def _heatmaps(
             at = edge.reshape(shape).T
             xx, yy = np.meshgrid(x, y)
             ax.plot(xx[at], yy[at], "o", mfc="none", color="C1", ms=4, label=EDGE_LABEL)
-        j, i = np.unravel_index(int(np.argmin(z)), z.shape)
-        ax.plot(x[i], y[j], "x", color="w", ms=9, mew=2, label="minimum")
+        least = _minimum(z.ravel(), None if edge is None else edge.reshape(shape).T.ravel())
+        if least is not None:
+            j, i = np.unravel_index(least, z.shape)
+            ax.plot(x[i], y[j], "x", color="w", ms=9, mew=2, label="minimum")
         ax.plot(base[axes[0].name], base[axes[1].name], "*", color="C3", mec="w", ms=13, label=label)
         if _is_log(axes[0]):
             ax.set_xscale("log")
