@@ -151,7 +151,7 @@ def test_sweep_on_a_dask_local_cluster(tmp_path: Path) -> None:
     study.write_text(_GOOD)
     r = _run_child("sweep", study, "--dask-local", "1", "--no-progress")
     assert r.returncode == 0, r.stderr
-    assert "dask (1 workers, LocalCluster tcp://127.0.0.1:" in r.stdout
+    assert "dask (1 worker, LocalCluster tcp://127.0.0.1:" in r.stdout
     assert len(_read(tmp_path / "tiny.results.parquet")["point_key"]) == 5
 
 

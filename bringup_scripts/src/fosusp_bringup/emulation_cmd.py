@@ -240,7 +240,10 @@ def format_report(m: EmulationMargin, source: str) -> str:
     rows = [
         ("suspension", f"{m.suspension} ({source})"),
         ("loop", f"{m.fs:g} Hz sampled, drive {drive}"),
-        ("loop delay", f"{_ms(m.delay)} ({m.delay_samples} samples beyond the hold)"),
+        (
+            "loop delay",
+            f"{_ms(m.delay)} ({m.delay_samples} sample{'s' if m.delay_samples != 1 else ''} beyond the hold)",
+        ),
         ("strut", _bands_text(m.strut_bands, m.fs / 2)),
         ("network alone", _bands_text(m.network_bands, m.fs / 2)),
         (f"largest passive delay over {m.band_hz[0]:g}-{m.band_hz[1]:g} Hz", _ms(m.max_passive_delay) + lost),

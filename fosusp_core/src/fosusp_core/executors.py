@@ -214,7 +214,7 @@ class ProcessPool:
 
     @property
     def name(self) -> str:
-        return f"process pool ({self._workers} workers, {self._method})"
+        return f"process pool ({self._workers} worker{'s' if self._workers != 1 else ''}, {self._method})"
 
     @property
     def workers(self) -> int:
@@ -323,7 +323,7 @@ class DaskExecutor:
     def name(self) -> str:
         if self._closed:
             return f"dask (closed, {self._where})"
-        return f"dask ({self.workers} workers, {self._where})"
+        return f"dask ({self.workers} worker{'s' if self.workers != 1 else ''}, {self._where})"
 
     @property
     def workers(self) -> int:

@@ -664,12 +664,14 @@ class EmulationMargin:
     def describe(self) -> str:
         """One line with units, fit for a refusal message."""
         drive = f", drive bandwidth {self.drive_bandwidth:g} Hz" if self.drive_bandwidth > 0 else ""
-        if self.nonpassive_from_hz is not None:
-            onset = f"strut not passive from {self.nonpassive_from_hz:.3g} Hz"
-        else:
-            onset = f"strut passive up to {self.fs / 2:g} Hz"
-        stable = ("at least " if self.stable_delay_limited else "") + format_delay(self.max_stable_delay)
         lo, hi = self.band_hz
+        if self.nonpassive_from_hz is None:
+            onset = f"strut passive up to {self.fs / 2:g} Hz"
+        elif self.nonpassive_from_hz > hi:  # above the band that counts: said as such, not as a flaw
+            onset = f"strut passive over {lo:g}-{hi:g} Hz (not from {self.nonpassive_from_hz:.3g} Hz, above it)"
+        else:
+            onset = f"strut not passive from {self.nonpassive_from_hz:.3g} Hz"
+        stable = ("at least " if self.stable_delay_limited else "") + format_delay(self.max_stable_delay)
         return (
             f"loop delay {format_delay(self.delay)} at {self.fs:g} Hz{drive}: {onset}; largest passive delay over "
             f"{lo:g}-{hi:g} Hz {format_delay(self.max_passive_delay)}, largest stable delay {stable} "
