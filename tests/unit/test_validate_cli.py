@@ -106,6 +106,9 @@ def test_segment_from_the_run_length_gives_20_coherent_bins(tmp_path: Path, caps
     assert int(np.count_nonzero(in_band & (h.coherence >= 0.9))) < 5
     rc, text, _ = _validate(capsys, str(bag))
     assert rc == 0 and f"{j['h1_bins_compared']} bins with coherence >= 0.9" in text
+    # The table's columns are right-aligned under its header: every line as long as the header.
+    table = [line for line in text.splitlines() if line.startswith(("index", "RMS "))]
+    assert len(table) == 4 and {len(line) for line in table} == {len(table[0])}, table
 
 
 def test_run_too_short_for_a_spectral_comparison_says_so(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:

@@ -387,11 +387,13 @@ def _print_text(out: Mapping[str, Any], *, coherence: float) -> None:
         f"bag        {out['bag']} ({out['samples']} samples at {out['sample_rate_hz']:.1f} Hz, "
         f"suspension {out['suspension']})"
     )
-    print(f"{'index':<28}{'measured':>14}{'model':>14}{'error':>10}")
+    names = {k: f"RMS {LABELS[k]} [{UNITS[k]}]" for k in INDICES}
+    w = max(len(n) for n in names.values()) + 2
+    print(f"{'index':<{w}}{'measured':>14}{'model':>14}{'error':>10}")
     for k in INDICES:
         u = UNIT_SUFFIX[k]
         m, p, err = out[f"{k}_rms_measured_{u}"], out[f"{k}_rms_predicted_{u}"], out[f"{k}_rms_error_pct"]
-        print(f"{'RMS ' + LABELS[k] + ' [' + UNITS[k] + ']':<28}{m:>14.5g}{p:>14.5g}{err:>+9.2f}%")
+        print(f"{names[k]:<{w}}{m:>14.5g}{p:>14.5g}{err:>+9.2f}%")
     for which in ("measured", "predicted"):
         if out[f"tyre_lift_off_{which}"]:
             print(
