@@ -22,14 +22,23 @@ def _fosusp(env: dict[str, str], *args: str) -> subprocess.CompletedProcess[str]
     return subprocess.run(cmd, check=False, env=env, capture_output=True, text=True, timeout=240, cwd=ROOT)
 
 
-def _campaign_file(tmp_path: Path, name: str, *, duration: float, speeds: list[float], **extra: Any) -> Path:
-    """A campaign of the passive strut on Class C roads of ``duration`` s at ``speeds``, as a file."""
+def _campaign_file(
+    tmp_path: Path,
+    name: str,
+    *,
+    duration: float,
+    speeds: list[float],
+    suspension: str = "preset:passive",
+    seed: int = 2,
+    **extra: Any,
+) -> Path:
+    """A campaign of the passive strut (``suspension``) on Class C roads of ``duration`` s at ``speeds``, as a file."""
     spec = {
         "name": name,
         "reference": "passive",
         **extra,
-        "suspensions": {"passive": "preset:passive"},
-        "road": {"type": "iso8608", "class": "C", "duration": duration, "seed": 2},
+        "suspensions": {"passive": suspension},
+        "road": {"type": "iso8608", "class": "C", "duration": duration, "seed": seed},
         "band_limit": 15.0,
         "speeds": speeds,
         "bench": {"nodes": {"sim_rig": {"circuit_timeout": 2.0}}},
@@ -41,14 +50,17 @@ def _campaign_file(tmp_path: Path, name: str, *, duration: float, speeds: list[f
 
 def test_campaign_records_runs_keeps_going_and_resumes(ros_env: dict[str, str], tmp_path: Path) -> None:
     # 400 m/s: the actuator refuses the profile (velocity limit), a failed run with its reason.
-    path = _campaign_file(tmp_path, "small", duration=4.0, speeds=[20.0, 400.0], on_failure="continue")
+    strut = tmp_path / "passive.yaml"  # a file, read from the campaign's folder, so that it can change
+    strut.write_text((ROOT / "config" / "suspensions" / "passive.yaml").read_text())
+    small = {"duration": 4.0, "suspension": "passive.yaml", "on_failure": "continue"}
+    path = _campaign_file(tmp_path, "small", speeds=[20.0, 400.0], **small)
     out = tmp_path / "camp"
     proc = _fosusp(ros_env, "campaign", "run", str(path), "--sim", "--out", str(out), "--quiet")
     assert proc.returncode == 1, proc.stderr
     index = json.loads((out / "campaign.json").read_text())
     assert set(index["runs"]) == {"passive_v20_r0", "passive_v400_r0"}, proc.stderr
     ok, bad = index["runs"]["passive_v20_r0"], index["runs"]["passive_v400_r0"]
-    assert ok["status"] == "completed" and ok["outcome"] == "finished" and ok["cause"] == "none"
+    assert ok["status"] == "completed" and ok["outcome"] == "finished" and ok["cause"] == "none", ok["reason"]
     assert bad["status"] == "failed" and bad["outcome"] == "refused" and bad["cause"] == "none"
     assert "velocity" in bad["reason"]
     # --quiet hides the bars, not why a run failed.
@@ -72,17 +84,57 @@ def test_campaign_records_runs_keeps_going_and_resumes(ros_env: dict[str, str], 
     assert again.returncode == 2
     assert "--resume" in again.stderr and len(again.stderr.strip().splitlines()) == 1
 
+    # 400 m/s taken out: its run is set aside, out of the report; nothing to play, so no graph.
+    _campaign_file(tmp_path, "small", speeds=[20.0], **small)
+    fewer = _fosusp(ros_env, "campaign", "run", str(path), "--sim", "--resume", "--out", str(out), "--quiet")
+    assert fewer.returncode == 0, fewer.stderr
+    assert "fosusp campaign: resuming small: 1 of 1 runs completed, 0 to run" in fewer.stdout.splitlines()
+    assert "1 recorded run (passive_v400_r0) is not in" in fewer.stderr and "left out of the report" in fewer.stderr
+    aside = json.loads((out / "campaign.json").read_text())
+    assert list(aside["runs"]) == ["passive_v20_r0"] and list(aside["not_planned"]) == ["passive_v400_r0"]
+    assert "passive_v400_r0" not in (out / "report" / "report.md").read_text()
+
+    # 400 m/s back: the run set aside comes back, failed, and is played again.
+    _campaign_file(tmp_path, "small", speeds=[20.0, 400.0], **small)
     resumed = _fosusp(
         ros_env, "campaign", "run", str(path), "--sim", "--resume", "--out", str(out), "--quiet", "--no-report"
     )
     assert resumed.returncode == 1, resumed.stderr
+    assert "fosusp campaign: resuming small: 1 of 2 runs completed, 1 to run" in resumed.stdout.splitlines()
     index2 = json.loads((out / "campaign.json").read_text())
+    assert "not_planned" not in index2
     assert index2["runs"]["passive_v20_r0"]["finished_at"] == first_finish  # skipped
     assert (out / ok["bag"] / "metadata.yaml").stat().st_mtime_ns == mtime
     assert index2["runs"]["passive_v400_r0"]["finished_at"] >= bad["finished_at"]
     assert index2["runs"]["passive_v400_r0"]["status"] == "failed"
-    assert "1/2 runs completed, 1 failed" in resumed.stdout
+    assert "1/2 runs completed, 1 failed, 0 stopped" in resumed.stdout
     assert "report:" not in resumed.stdout
+    _resume_refuses_a_changed_campaign(ros_env, tmp_path, path, out, small)
+
+
+def _resume_refuses_a_changed_campaign(
+    ros_env: dict[str, str], tmp_path: Path, path: Path, out: Path, small: dict[str, Any]
+) -> None:
+    """A completed run is not kept when the campaign now plans it otherwise: the road's seed, or
+    the strut's file changed (with a speed or a repetition added). Exit 2, one line, nothing written."""
+    before = (out / "campaign.json").read_bytes()
+    bags = sorted((p.name, p.stat().st_mtime_ns) for p in (out / "bags").rglob("*"))
+    _campaign_file(tmp_path, "small", speeds=[20.0, 400.0, 30.0], seed=3, **small)
+    seed = _fosusp(ros_env, "campaign", "run", str(path), "--sim", "--resume", "--out", str(out), "--quiet")
+    assert seed.returncode == 2 and seed.stdout == "", seed.stderr
+    assert seed.stderr.strip() == (
+        f"fosusp campaign: {out / 'campaign.json'}: 1 completed run (passive_v20_r0) differs from what {path} "
+        f"plans now: road.seed 2 recorded, 3 now; run the changed campaign into another --out, or restore {path}"
+    )
+    _campaign_file(tmp_path, "small", speeds=[20.0, 400.0], repetitions=2, **small)
+    strut = tmp_path / "passive.yaml"
+    strut.write_text(strut.read_text().replace("k: 49000.0", "k: 52000.0"))
+    k = _fosusp(ros_env, "campaign", "run", str(path), "--sim", "--resume", "--out", str(out), "--quiet")
+    assert k.returncode == 2 and len(k.stderr.strip().splitlines()) == 1, k.stderr
+    assert "1 completed run (passive_v20_r0) differs" in k.stderr and "suspension passive sha256:" in k.stderr
+    assert k.stderr.strip().endswith(f"or restore {strut}")
+    assert (out / "campaign.json").read_bytes() == before
+    assert sorted((p.name, p.stat().st_mtime_ns) for p in (out / "bags").rglob("*")) == bags
 
 
 def test_bad_campaign_is_one_line_exit_2(ros_env: dict[str, str], tmp_path: Path) -> None:
@@ -108,7 +160,7 @@ def test_ctrl_c_stops_the_run_smoothly_and_starts_no_other(ros_env: dict[str, st
         p.send_signal(signal.SIGINT)
         stdout, stderr = p.communicate(timeout=120)
     assert p.returncode == 130, stderr
-    assert "stopped by the operator after run passive_v20_r0: --resume continues it" in stderr
+    assert "stopped by the operator during run passive_v20_r0: --resume continues it" in stderr
     index = json.loads((out / "campaign.json").read_text())
     assert list(index["runs"]) == ["passive_v20_r0"], stderr
     run = index["runs"]["passive_v20_r0"]
@@ -118,7 +170,7 @@ def test_ctrl_c_stops_the_run_smoothly_and_starts_no_other(ros_env: dict[str, st
     data = read_run(out / run["bag"])
     assert data.manifest is not None and data.manifest.outcome == "stopped" and data.manifest.cause == "stop_request"
     assert data.samples is not None and 0 < len(data.samples) < 6000  # it ended early, after it had begun
-    assert "1 failed" not in stdout and "0/2 runs completed, 0 failed" in stdout
+    assert "0/2 runs completed, 0 failed, 1 stopped" in stdout
 
 
 def _descendant(pid: int, needle: str) -> int | None:

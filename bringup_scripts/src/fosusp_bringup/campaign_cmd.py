@@ -6,9 +6,12 @@ each run goes through the actuator's run control (planning, limit checks, ramps,
 e-stop), the graph is reconfigured through the lifecycle when the suspension changes, and every
 run is recorded into ``DIR/bags/<run_id>/``. ``DIR/campaign.json`` (written atomically after
 every run) holds the campaign and each run's status (``completed``, ``failed`` with the
-reason, or ``stopped`` by the operator), outcome, cause, bag and manifest. A failed run stops the
-campaign or not by the campaign's ``on_failure``; ``--resume`` skips completed runs and reruns the
-others. Ctrl-C (:mod:`fosusp_bringup.operator_stop`) ramps the run in progress to rest, records it
+reason, or ``stopped`` by the operator), outcome, cause, run spec, bag and manifest. A failed run
+stops the campaign or not by the campaign's ``on_failure``. ``--resume`` skips completed runs and
+reruns the others; it refuses (exit 2, nothing written) when a completed run was played otherwise
+than the campaign plans it now (its road, speed, suspension file or bench configuration), and
+sets aside the recorded runs the campaign no longer plans (:mod:`fosusp_bringup.campaign_resume`).
+Ctrl-C (:mod:`fosusp_bringup.operator_stop`) ramps the run in progress to rest, records it
 as ``stopped`` and starts no further run; the report of the completed runs is still written. At the end
 the report (:mod:`fosusp_bringup.report_cmd`) is written into ``DIR/report`` and its path is the
 last line printed (``report: DIR/report/report.html``), unless ``--no-report``.
@@ -20,8 +23,8 @@ folder, and ``--out`` must be new, empty or a campaign folder (it holds ``campai
 no run (its graph never came up) starts again without ``--resume``.
 
 Exit codes: 0 every run completed, 1 a run failed, 2 bad input (one line on stderr, ``FILE:LINE:
-KEY = VALUE is not allowed: must be ...``; nothing started, nothing written), 130 stopped by the
-operator (Ctrl-C).
+KEY = VALUE is not allowed: must be ...``, or the completed runs a ``--resume`` would keep differ
+from the campaign now; nothing started, nothing written), 130 stopped by the operator (Ctrl-C).
 """
 
 from __future__ import annotations
@@ -60,6 +63,9 @@ shows a progress bar for the campaign and one for the run in progress [s of benc
 why a run failed (with --quiet too).
 
 Ctrl-C ramps the run in progress to rest and starts no further run; --resume continues.
+--resume refuses a folder whose completed runs were played otherwise than the campaign plans
+them now (road, seed, speed, suspension file, bench configuration): run a changed campaign
+into another --out. Recorded runs it no longer plans are kept aside, out of the report.
 
 exit codes: 0 every run completed, 1 a run failed, 2 bad input (one line, nothing written),
 130 stopped by the operator
@@ -80,7 +86,11 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         "campaign", type=Path, metavar="CAMPAIGN.yaml", help="the campaign; its relative paths are read from its folder"
     )
     r.add_argument("--sim", action="store_true", help="simulated bench (the default; the only one here)")
-    r.add_argument("--resume", action="store_true", help="skip completed runs, rerun failed ones")
+    r.add_argument(
+        "--resume",
+        action="store_true",
+        help="skip completed runs (refused if they differ from the campaign now), rerun failed ones",
+    )
     r.add_argument(
         "--out",
         type=Path,
@@ -112,7 +122,8 @@ def _open_index(out: Path, name: str, *, resume: bool) -> dict[str, Any]:
     """The campaign index already in ``out`` (empty for a new campaign).
 
     An index without a recorded run (its graph never came up) holds nothing to keep: the
-    campaign starts again, with or without ``--resume``.
+    campaign starts again, with or without ``--resume``. Runs set aside (``not_planned``) count
+    as recorded.
 
     Raises
     ------
@@ -129,7 +140,7 @@ def _open_index(out: Path, name: str, *, resume: bool) -> dict[str, Any]:
         index = json.loads(index_path.read_text(encoding="utf-8"))
     except (OSError, ValueError) as e:
         raise OutputError(f"{index_path}: cannot read the campaign index: {e}") from e
-    if not isinstance(index, dict) or not index.get("runs"):
+    if not isinstance(index, dict) or not (index.get("runs") or index.get("not_planned")):
         return {}
     if not resume:
         raise OutputError(f"{out} holds a campaign already: use --resume to continue it, or another --out")
@@ -140,15 +151,18 @@ def _open_index(out: Path, name: str, *, resume: bool) -> dict[str, Any]:
 
 def run_campaign(args: argparse.Namespace) -> int:
     from fosusp_core.campaign import CampaignError, load_campaign
+    from fosusp_core.errors import BagError
     from fosusp_core.records import read_run, sha256_file
 
     from fosusp_bringup.campaign_check import check_campaign
+    from fosusp_bringup.campaign_resume import ResumeError, plan_resume
     from fosusp_bringup.fileio import OutputError, check_output_directory
     from fosusp_bringup.graph_config import default_config_path
     from fosusp_bringup.graph_error import GraphError
     from fosusp_bringup.network_check import warn_spec
 
-    # Every input is checked, and the output folder, before a process starts or a file is written.
+    # Every input is checked, and the output folder and what it holds, before a process starts
+    # or a file is written.
     try:
         campaign = load_campaign(args.campaign)
         cfg_path = args.config or default_config_path()
@@ -158,34 +172,49 @@ def run_campaign(args: argparse.Namespace) -> int:
         out = Path(args.out) if args.out else project_root() / "out" / "campaigns" / campaign.name
         check_output_directory(out, marker=INDEX, what="a fosusp campaign")
         index = _open_index(out, campaign.name, resume=args.resume)
-    except (CampaignError, ConfigError, OutputError) as e:
+        bench_sha = sha256_file(cfg_path)
+        plan = plan_resume(
+            index,
+            campaign,
+            bench_sha=bench_sha,
+            campaign_file=args.campaign,
+            bench_config=cfg_path,
+            index_path=out / INDEX,
+        )
+    except (CampaignError, ConfigError, OutputError, ResumeError, BagError) as e:
         return _fail(str(e))
     index_path = out / INDEX
+    resumed = bool(index)
     _describe(index, campaign, source=Path(args.campaign), bench_config=cfg_path)
-    runs: dict[str, Any] = dict(index.get("runs", {}))
+    runs: dict[str, Any] = plan.runs
     index["runs"] = runs
-    todo = [r for r in campaign.runs if runs.get(r.run_id, {}).get("status") != "completed"]
+    index.pop("not_planned", None)
+    if plan.not_planned:
+        index["not_planned"] = plan.not_planned
+    todo = [r for r in campaign.runs if r.run_id not in plan.kept]
+    if resumed:
+        _say_what_is_kept(campaign, plan, todo=len(todo), campaign_file=args.campaign, index=index_path)
     _clear_bags(out / "bags", todo)
     try:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as e:
         return _fail(f"--out {out}: cannot create the folder: {e.strerror or e}")
     _write_index(index_path, index)
-    bench_sha = sha256_file(cfg_path)
+    stopped: str | None = None
     try:
-        failed, stopped = _run_all(args, campaign, cfg, out, todo, runs, index, index_path, bench_sha, read_run)
+        stopped = _run_all(args, campaign, cfg, out, todo, index, index_path, bench_sha, read_run)
     except GraphError as e:  # bringing the graph up or down: no run was in progress
         _write_index(index_path, index)
         print(f"fosusp campaign: graph error: {' '.join(str(e).split())}", file=sys.stderr)
-        failed, stopped = sum(1 for r in runs.values() if r.get("status") == "failed"), ""
-    done = sum(1 for r in runs.values() if r.get("status") == "completed")
+    count = {s: sum(1 for r in runs.values() if r.get("status") == s) for s in ("completed", "failed", "stopped")}
+    done = count["completed"]
     _say_how_it_ended(
-        campaign.name, done=done, planned=len(campaign.runs), failed=failed, stopped=stopped, index=index_path
+        campaign.name, count=count, planned=len(campaign.runs), stopped=stopped, runs=runs, index=index_path
     )
     report_failed = False if args.no_report or not done else _write_report(out)
-    if stopped:
+    if stopped is not None:
         return 130
-    return 1 if failed or done < len(campaign.runs) or report_failed else 0
+    return 1 if count["failed"] or done < len(campaign.runs) or report_failed else 0
 
 
 def _describe(index: dict[str, Any], campaign: Any, *, source: Path, bench_config: Path) -> None:
@@ -214,14 +243,41 @@ def _clear_bags(bags: Path, todo: list[Any]) -> None:
             shutil.rmtree(bags / r.run_id)
 
 
-def _say_how_it_ended(name: str, *, done: int, planned: int, failed: int, stopped: str, index: Path) -> None:
-    """The campaign's closing lines: runs completed and failed, an operator's stop, no report."""
-    print(f"fosusp campaign: {name}: {done}/{planned} runs completed, {failed} failed; {index}")
-    if stopped:
-        print(f"fosusp campaign: stopped by the operator after run {stopped}: --resume continues it", file=sys.stderr)
+def _say_what_is_kept(campaign: Any, plan: Any, *, todo: int, campaign_file: Path, index: Path) -> None:
+    """A resumed campaign's first lines: the completed runs it keeps, and the recorded ones it no longer plans."""
+    kept, planned = len(plan.kept), len(campaign.runs)
+    print(f"fosusp campaign: resuming {campaign.name}: {kept} of {planned} runs completed, {todo} to run")
+    if plan.not_planned:
+        n = len(plan.not_planned)
+        ids = list(plan.not_planned)
+        shown = ", ".join(ids[:3]) + (f" and {n - 3} more" if n > 3 else "")
+        print(
+            f"fosusp campaign: warning: {n} recorded run{'s' if n != 1 else ''} ({shown}) {'are' if n != 1 else 'is'} "
+            f"not in {campaign_file} now: kept under not_planned in {index}, with {'their' if n != 1 else 'its'} "
+            "bag, and left out of the report",
+            file=sys.stderr,
+        )
+
+
+def _say_how_it_ended(
+    name: str, *, count: dict[str, int], planned: int, stopped: str | None, runs: dict[str, Any], index: Path
+) -> None:
+    """The campaign's closing lines: runs completed, failed and stopped, an operator's stop, no report.
+
+    ``stopped`` is the run the operator's stop came in (``""``: before the first), None without one;
+    the stop came during that run if it ended stopped, after it if it ended otherwise.
+    """
+    done, failed = count["completed"], count["failed"]
+    tally = f"{done}/{planned} runs completed, {failed} failed, {count['stopped']} stopped"
+    print(f"fosusp campaign: {name}: {tally}; {index}")
+    if stopped is not None:
+        when = "before the first run"
+        if stopped:
+            when = f"{'during' if runs.get(stopped, {}).get('status') == 'stopped' else 'after'} run {stopped}"
+        print(f"fosusp campaign: stopped by the operator {when}: --resume continues it", file=sys.stderr)
     if not done and failed:
         print(f"fosusp campaign: no run completed, so no report: why each failed is above and in {index}")
-    if not stopped and done < planned:
+    if stopped is None and done < planned:
         print("fosusp campaign: --resume runs the failed and the remaining runs", file=sys.stderr)
 
 
@@ -257,66 +313,65 @@ def _run_all(
     cfg: Any,
     out: Path,
     todo: list[Any],
-    runs: dict[str, Any],
     index: dict[str, Any],
     index_path: Path,
     bench_sha: str,
     read_run: Any,
-) -> tuple[int, str]:
-    """Play the runs ``todo``; the number that failed, and the id of the run the operator stopped ("" if none)."""
+) -> str | None:
+    """Play the runs ``todo`` into ``index["runs"]``; the run the operator stopped in, None without a stop.
+
+    An operator's stop before the first run gives ``""``; see :func:`_say_how_it_ended`.
+    """
     from tqdm import tqdm
 
     from fosusp_bringup.graph_error import GraphError
     from fosusp_bringup.operator_stop import OperatorStop
     from fosusp_bringup.session import BenchSession
 
-    failed = 0
     if not todo:
-        return 0, ""
+        return None
+    runs = index["runs"]
     env = dict(os.environ)
     env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     total_bench = sum(float(r.spec["road"]["duration"]) for r in todo)
     bar = tqdm(total=total_bench, desc=f"campaign {campaign.name}", disable=args.quiet, position=0, bar_format=_FORMAT)
     current = campaign.runs[0].suspension_spec
     done = 0.0  # road seconds of the runs before this one [s]
+    last = ""  # the run played last
     with BenchSession(cfg, out=out, env=env) as bench, OperatorStop(announce=tqdm.write) as operator:
-        for run in todo:
+        for k, run in enumerate(todo):
             if operator.requested:
-                break
+                bar.close()
+                return last
             if run.suspension_spec != current:
                 bench.reconfigure({n: {"suspension": run.suspension_spec} for n in ("sim_rig", "circuit_model")})
                 current = run.suspension_spec
+            if k == 0:  # rate and time left from the first run on, not from the graph's bring-up
+                bar.reset(total=total_bench)
+            manifest = _run_manifest(run, campaign.name, bench_sha)
+            last = run.run_id
             try:
-                played = _one_run(
-                    bench,
-                    run,
-                    _run_manifest(run, campaign.name, bench_sha),
-                    bar,
-                    args.quiet,
-                    operator=operator,
-                    base=done,
-                )
+                played = _one_run(bench, run, manifest, bar, args.quiet, operator=operator, base=done, restart=k == 0)
             except GraphError as e:  # the graph broke under the run: it failed, and no other can start
-                runs[run.run_id] = _graph_failure(run, e)
+                runs[run.run_id] = _graph_failure(run, e, bench=campaign.bench)
                 _write_index(index_path, index)
                 tqdm.write(f"run {run.run_id} failed: {runs[run.run_id]['reason']}", file=sys.stderr)
-                failed += 1
                 break
             done += float(run.spec["road"]["duration"])
-            entry = runs[run.run_id] = _index_entry(run, played, out=out, stopped=operator.requested, read_run=read_run)
-            status = entry["status"]
+            entry = runs[run.run_id] = _index_entry(
+                run, played, out=out, stopped=operator.requested, read_run=read_run, bench=campaign.bench
+            )
             _write_index(index_path, index)
             if operator.requested:
                 bar.close()
-                return failed + (status == "failed"), run.run_id
-            if status == "failed":
-                failed += 1
+                return run.run_id
+            if entry["status"] == "failed":
                 # Said with --quiet too: it hides the bars, never why a run failed.
                 tqdm.write(f"run {run.run_id} failed: {' '.join(entry['reason'].split())}", file=sys.stderr)
                 if campaign.on_failure == "stop":
                     break
     bar.close()
-    return failed, ""
+    return None
 
 
 def _run_manifest(run: Any, campaign: str, bench_sha: str) -> dict[str, Any]:
@@ -330,8 +385,13 @@ def _run_manifest(run: Any, campaign: str, bench_sha: str) -> dict[str, Any]:
     }
 
 
-def _run_identity(run: Any) -> dict[str, Any]:
-    """What the campaign index says of a planned run whatever became of it."""
+def _run_identity(run: Any, bench: dict[str, Any]) -> dict[str, Any]:
+    """What the campaign index says of a planned run whatever became of it.
+
+    ``run_spec`` is the spec as given to the actuator and ``bench_overrides`` the campaign's
+    ``bench:`` (``bench``): a resumed campaign compares them with its plan
+    (:mod:`fosusp_bringup.campaign_resume`).
+    """
     return {
         "suspension": run.suspension,
         "road": run.road,
@@ -339,17 +399,19 @@ def _run_identity(run: Any) -> dict[str, Any]:
         "speed": run.speed,
         "repetition": run.repetition,
         "seed": run.seed,
+        "run_spec": run.spec,
+        "bench_overrides": bench,
     }
 
 
-def _graph_failure(run: Any, error: Exception) -> dict[str, Any]:
+def _graph_failure(run: Any, error: Exception, *, bench: dict[str, Any]) -> dict[str, Any]:
     """The campaign index's entry of a run the bench graph failed under (no bag to read)."""
     return {
         "status": "failed",
         "outcome": "graph error",  # not a run's end: the launcher lost the graph under it
         "cause": StopCause.NONE.label,
         "reason": f"graph error: {' '.join(str(error).split())}",
-        **_run_identity(run),
+        **_run_identity(run, bench),
         "bag": "",
         "wall_time_s": 0.0,
         "manifest": {},
@@ -357,10 +419,13 @@ def _graph_failure(run: Any, error: Exception) -> dict[str, Any]:
     }
 
 
-def _index_entry(run: Any, played: Any, *, out: Path, stopped: bool, read_run: Any) -> dict[str, Any]:
+def _index_entry(
+    run: Any, played: Any, *, out: Path, stopped: bool, read_run: Any, bench: dict[str, Any]
+) -> dict[str, Any]:
     """The campaign index's entry of a played run: its status, why, and its bag's manifest.
 
-    ``played`` is what :func:`_one_run` returns; ``stopped`` that the operator asked for a stop.
+    ``played`` is what :func:`_one_run` returns; ``stopped`` that the operator asked for a stop;
+    ``bench`` the campaign's ``bench:`` overrides.
     """
     from fosusp_bringup.session import RunOutcome
 
@@ -379,7 +444,7 @@ def _index_entry(run: Any, played: Any, *, out: Path, stopped: bool, read_run: A
         "outcome": outcome,
         "cause": cause.label,
         "reason": reason if status != "completed" else "",
-        **_run_identity(run),
+        **_run_identity(run, bench),
         "bag": str(bag.relative_to(out)),
         "wall_time_s": wall,
         "manifest": man,
@@ -400,12 +465,22 @@ def _advance(bar: Any, target: float) -> None:
 
 
 def _one_run(
-    bench: Any, run: Any, manifest: dict[str, Any], bar: Any, quiet: bool, *, operator: Any, base: float = 0.0
+    bench: Any,
+    run: Any,
+    manifest: dict[str, Any],
+    bar: Any,
+    quiet: bool,
+    *,
+    operator: Any,
+    base: float = 0.0,
+    restart: bool = False,
 ) -> Any:
     """Play one run and follow it on ``bar`` (the campaign's, at ``base`` road seconds) and its own.
 
     ``operator`` (an :class:`~fosusp_bringup.operator_stop.OperatorStop`) turns a Ctrl-C into a
-    smooth stop of the run.
+    smooth stop of the run. The run's bar counts its rate and time left from the run's first
+    motion on, not from its start-up; so does ``bar`` with ``restart`` (the campaign's first run:
+    not from the graph's bring-up either).
 
     Returns ``(outcome, cause, reason, bag, wall time [s])``, the cause a
     :class:`~fosusp_core.contract.StopCause`; a refused run is an outcome too, with its bag.
@@ -416,8 +491,10 @@ def _one_run(
 
     road = float(run.spec["road"]["duration"])
     bars: dict[str, Any] = {}
+    moving = False
 
     def follow(p: RunProgress) -> None:
+        nonlocal moving
         operator.forward(bench)
         # The campaign bar counts road seconds, the run's bar the actuator's (its planned duration,
         # the road's rounded to whole samples): the campaign bar moves by the run's share done.
@@ -426,6 +503,11 @@ def _one_run(
             inner = bars["run"] = tqdm(
                 total=p.duration, desc=run.run_id, leave=False, disable=quiet, position=1, bar_format=_FORMAT
             )
+        if not moving and p.bench_time > 0:
+            moving = True
+            inner.reset(total=p.duration)
+            if restart:
+                bar.reset(total=bar.total)
         if p.bench_time > inner.n:
             inner.update(p.bench_time - inner.n)
         share = road / p.duration if p.duration > 0 else 0.0
