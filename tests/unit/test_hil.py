@@ -300,6 +300,18 @@ def test_a_profile_file_is_read_and_checked(tmp_path: Path) -> None:
         run_spec.run_spec_from_dict({"road": {"type": "file", "path": str(slow)}}).profile(FS)
     with pytest.raises(ParameterError, match="readable CSV"):
         run_spec.run_spec_from_dict({"road": {"type": "file", "path": str(tmp_path / "none.csv")}}).profile(FS)
+    # A first line of column names, as a spreadsheet writes it, is skipped; one in the middle is not.
+    named = tmp_path / "named.csv"
+    np.savetxt(
+        named, np.column_stack([t, 0.01 * np.sin(2 * np.pi * t)]), delimiter=",", header="time_s,z_m", comments=""
+    )
+    assert named.read_text().startswith("time_s,z_m\n")
+    prof = run_spec.run_spec_from_dict({"road": {"type": "file", "path": str(named)}}).profile(FS)
+    np.testing.assert_allclose(prof.z, 0.01 * np.sin(2 * np.pi * t))
+    broken = tmp_path / "broken.csv"
+    broken.write_text("0.0,0.0\ntime_s,z_m\n0.002,0.0\n")
+    with pytest.raises(ParameterError, match="readable CSV"):
+        run_spec.run_spec_from_dict({"road": {"type": "file", "path": str(broken)}}).profile(FS)
 
 
 @pytest.mark.parametrize(

@@ -142,7 +142,11 @@ def _bag_index(path: Path) -> dict[str, Any]:
     road = dict(spec.get("road") or {}) if isinstance(spec, dict) else {}
     speed = manifest.speed if manifest.speed is not None else road.get("speed")
     if not isinstance(speed, (int, float)) or isinstance(speed, bool):
-        raise ReportError(f"{folder}: the run spec gives no road speed [m/s]; a report needs one")
+        what = "its drive file's road.speed" if road.get("type") == "file" else "road.speed"
+        raise ReportError(
+            f"{folder}: the run spec gives no road speed [m/s]; a report needs one (its tables are per speed and "
+            f"its model needs the road's): give {what} [m/s] in the run spec; replay and validate need none"
+        )
     strut = dict(manifest.suspension)
     spec_name = str(strut.get("spec") or "")
     name = str(strut.get("name") or Path(spec_name.removeprefix("preset:")).stem or "strut")

@@ -25,6 +25,8 @@ from fosusp_core.errors import ParameterError
 if TYPE_CHECKING:
     from collections.abc import Mapping
 
+    from numpy.typing import NDArray
+
     from fosusp_core.road import RoadProfile
 
 __all__ = [
@@ -138,18 +140,46 @@ class RunSpec:
             )
         else:
             path = str(r["path"])
-            try:
-                data = np.loadtxt(path, delimiter=",", ndmin=2, comments="#")
-            except (OSError, ValueError) as e:
-                raise ParameterError("road.path", path, f"a readable CSV of time [s], displacement [m] ({e})") from e
-            if data.shape[1] != 2 or data.shape[0] < 2:
-                raise ParameterError("road.path", path, f"two columns (time [s], displacement [m]); got {data.shape}")
+            data = read_drive_csv(path)
             prof = from_samples(data[:, 0], data[:, 1], speed=float(r.get("speed", 0.0)), description=f"file {path}")
             if abs(prof.fs - fs) > 1e-6 * fs:
                 raise ParameterError("road.path sample rate", round(prof.fs, 6), f"the bench rate {fs:g} Hz")
         if self.band_limit is not None:
             prof = band_limited(prof, self.band_limit)
         return prof
+
+
+def read_drive_csv(path: str) -> NDArray[np.float64]:
+    """A drive file's samples: two columns, time [s] and displacement [m], comma-separated.
+
+    Lines starting with ``#`` are comments; a first line of column names (``time_s,
+    displacement_m``), as spreadsheets and loggers write, is skipped.
+
+    Raises
+    ------
+    ParameterError
+        Naming ``road.path``: the file does not read as such a CSV, or has another shape.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> f = pathlib.Path(tempfile.mkdtemp()) / "drive.csv"
+    >>> _ = f.write_text("time_s,displacement_m\\n0.0,0.0\\n0.001,0.0001\\n")
+    >>> read_drive_csv(str(f)).tolist()
+    [[0.0, 0.0], [0.001, 0.0001]]
+    """
+    try:
+        with open(path, encoding="utf-8") as fh:
+            lines = [ln for ln in fh if ln.strip() and not ln.lstrip().startswith("#")]
+        if lines and any(c.isalpha() and c not in "eE" for c in lines[0]):
+            lines = lines[1:]  # the column names
+        data = np.loadtxt(lines, delimiter=",", ndmin=2)
+    except (OSError, UnicodeDecodeError, ValueError) as e:
+        raise ParameterError("road.path", path, f"a readable CSV of time [s], displacement [m] ({e})") from e
+    if data.ndim != 2 or data.shape[1] != 2 or data.shape[0] < 2:
+        raise ParameterError("road.path", path, f"two columns (time [s], displacement [m]); got {data.shape}")
+    out: NDArray[np.float64] = data.astype(np.float64)
+    return out
 
 
 def run_spec_from_dict(d: object) -> RunSpec:
