@@ -345,3 +345,20 @@ def test_a_normal_tolerance_whose_draws_can_cross_zero_is_refused_at_its_line(tm
     assert sorted(p.name for p in tmp_path.iterdir()) == ["wide.yaml"]
     study.write_text(_TOL.replace("network.R1: {random: uniform, tol: 0.05}", "network.R1: {random: normal, tol: 0.5}"))
     assert _run("tolerance", study, "--executor", "inprocess", "--format", "csv").returncode == 0
+
+
+def test_a_large_study_says_at_its_start_how_many_points_and_how_to_stop(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from fosusp_bringup import sweep_cmd
+    from fosusp_bringup.cli import main
+
+    study = tmp_path / "tiny.yaml"
+    study.write_text(_GOOD)
+    assert main(["sweep", str(study), "--executor", "inprocess", "--no-progress"]) == 0
+    assert "Ctrl-C" not in capsys.readouterr().err  # 5 points: nothing to say
+    (tmp_path / "tiny.results.parquet").unlink()
+    monkeypatch.setattr(sweep_cmd, "LARGE_STUDY", 5)
+    assert main(["sweep", str(study), "--executor", "inprocess", "--no-progress"]) == 0
+    err = capsys.readouterr().err
+    assert f"fosusp sweep: tiny: 5 points on in-process into {tmp_path / 'tiny.results.parquet'}; Ctrl-C" in err

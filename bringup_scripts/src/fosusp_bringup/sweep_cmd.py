@@ -296,6 +296,10 @@ def _saved_rows(path: Path) -> int:
 
 
 # ---------------------------------------------------------------------------- sweep
+LARGE_STUDY = 20_000
+"""Points from which ``sweep`` says at its start how many it will compute and how to stop."""
+
+
 def run_sweep(args: argparse.Namespace) -> int:
     """``fosusp sweep STUDY.yaml``."""
     cmd = "sweep"
@@ -313,6 +317,12 @@ def run_sweep(args: argparse.Namespace) -> int:
     where = ex.name
     bar = _Bar(study.name, "pt", enabled=not args.no_progress)
     total = math.prod(study.grid_shape())
+    if total >= LARGE_STUDY:  # said before minutes of work start, with or without a progress bar
+        _say(
+            cmd,
+            f"{study.name}: {total} points on {where} into {path}; Ctrl-C keeps the points done "
+            "(the same command computes the rest)",
+        )
     try:
         res = run_study(study, executor=ex, store=store_for(path), progress=bar, chunk_size=args.chunk_size)
     except KeyboardInterrupt:
