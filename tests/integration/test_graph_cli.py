@@ -129,8 +129,10 @@ def test_a_bad_config_is_one_line_and_exit_2(ros_env: dict[str, str], tmp_path: 
 
 def test_up_runs_a_spec_reports_it_and_leaves_nothing_behind(ros_env: dict[str, str], tmp_path: Path) -> None:
     runs = tmp_path / "runs"
-    p = _up("--sim", "--config", _config(tmp_path), "--run", _spec(tmp_path, 3.0), "--run-id", "cli",
-            "--run-dir", runs, env=_env(ros_env))  # fmt: skip
+    car = tmp_path / "strut.yaml"  # another strut than the config's, given on the command line
+    car.write_text((ROOT / "config" / "suspensions" / "passive.yaml").read_text(encoding="utf-8"), encoding="utf-8")
+    p = _up("--sim", "--config", _config(tmp_path), "--suspension", car, "--run", _spec(tmp_path, 3.0),
+            "--run-id", "cli", "--run-dir", runs, env=_env(ros_env))  # fmt: skip
     out, err = p.communicate(timeout=90)
     assert p.returncode == 0, err
     assert "run cli: finished in " in out  # no "(finished)" repeated as its reason
@@ -157,6 +159,9 @@ def test_up_runs_a_spec_reports_it_and_leaves_nothing_behind(ros_env: dict[str, 
     manifest = data.manifest
     assert manifest is not None and manifest.speed == 20.0 and manifest.road_seed == 4
     assert manifest.bench_config_sha256 == sha256_file(_config(tmp_path))
+    # The strut of --suspension, its file's text kept in the bag (the file may move or change later).
+    kept = {"spec": str(car), "yaml": car.read_text(encoding="utf-8"), "sha256": sha256_file(car)}
+    assert manifest.suspension == kept
     assert not [f for f in runs.rglob("*") if f.is_file() and bag not in f.parents and ".logs" not in f.parts]
     # The project's own readers take it as it is.
     read: dict[str, str] = {}

@@ -128,6 +128,7 @@ def test_up_refuses_the_file_before_any_process_starts(
     err = capsys.readouterr().err
     assert rc == 2
     assert err == (
-        f"fosusp up: {path}:1: rate_hz = 1e+300 is not allowed: must be 100 .. 10000 Hz (sim_rig's parameter rate_hz)\n"
+        f"fosusp up: --config {path}:1: rate_hz = 1e+300 is not allowed: must be 100 .. 10000 Hz "
+        "(sim_rig's parameter rate_hz)\n"
     )
     assert sorted(p.name for p in tmp_path.iterdir()) == ["bench.yaml"]  # no run folder, no logs

@@ -262,9 +262,9 @@ def _study(p: Path) -> None:
 
 
 def _run_spec_file(p: Path) -> None:
-    from fosusp_bringup.up_cmd import _spec_text
+    from fosusp_bringup.up_cmd import _read_spec
 
-    _spec_text(p)
+    _read_spec(p)
 
 
 def _run_spec_text(p: Path) -> None:
@@ -320,8 +320,8 @@ def test_fosusp_up_refuses_a_duplicate_key_in_its_config_or_run_spec_before_star
     text, first, second = _with_duplicate((ROOT / "config" / "bench_sim.yaml").read_text(), "rate_hz", "rate_hz: 5e2")
     config.write_text(text)
     for args, line in (
-        (["--run", str(spec)], f"{spec}:3: duplicate key 'ramp_in' (first on line 2)"),
-        (["--config", str(config)], f"{config}:{second}: duplicate key 'rate_hz' (first on line {first})"),
+        (["--run", str(spec)], f"--run {spec}:3: duplicate key 'ramp_in' (first on line 2)"),
+        (["--config", str(config)], f"--config {config}:{second}: duplicate key 'rate_hz' (first on line {first})"),
     ):
         r = run_fosusp("up", "--sim", *args)
         assert r.returncode == 2, r.stderr

@@ -1,5 +1,11 @@
 """``fosusp up --sim | --hw``: bring the bench graph up, show its health, run, shut down cleanly.
 
+Every input is checked before any process starts or any file is written: the graph settings
+(``--config``), the strut (``--suspension``), the actuator's limits, and the run (``--run``) as
+the actuator of this graph will plan it when asked to start it (:mod:`fosusp_bringup.run_check`:
+the road at the bench rate, the ramps, the limits). A refusal is one line naming the option,
+the file and line, the value and what is allowed, and exit code 2.
+
 ``--hw`` is the lab's bench (INSTRON 8800 + NI cDAQ-9188): before any process starts, the
 hardware preflight (:func:`bench_nodes.backends.nidaqmx_preflight.preflight`) checks the bench
 file and asks NI-DAQmx for the driver, the chassis, every module and channel the file names, and
@@ -26,7 +32,7 @@ from fosusp_core.errors import FosuspError, ParameterError
 from fosusp_core.metrics import rms
 from fosusp_core.quarter_car import INDICES, UNITS
 from fosusp_core.run_spec import run_spec_from_dict, run_spec_from_yaml
-from fosusp_core.yaml_files import dump_yaml
+from fosusp_core.yaml_files import YamlDocument, dump_yaml
 
 from fosusp_bringup import project_root
 from fosusp_bringup.fileio import ConfigError, OutputError, check_creatable, read_yaml
@@ -55,18 +61,19 @@ def register(sub: Any) -> None:
         help="start the bench graph (simulated: --sim; the lab's INSTRON + cDAQ-9188: --hw) and keep it up",
         description="Start the bench graph as separate processes with parameters from the bench "
         "configuration (config/bench_sim.yaml), wait until every node is up and active, and print a "
-        "status line every second (rate, sequence gaps, deadline misses, run progress). Ctrl-C or the "
-        "end of the run given with --run shuts everything down: the run is brought to rest first, "
-        "then every node leaves through its lifecycle. --hw first runs the hardware preflight on the "
-        "bench file (--bench FILE, default config/bench_cdaq9188.yaml): it prints the NI-DAQmx driver "
-        "version, the chassis and its reservation for this host, the modules and the channels it found "
-        "and every input's coupling, or one line '[kind] reason' and exit code 2 if anything is missing "
-        "(the driver, a device, a channel, the chassis' reservation, or the bench file is wrong); only "
-        "then does the hardware graph (DAQ on NI-DAQmx, circuit model, actuator with the bench file's "
-        "limits) start. Exit "
-        "code 0 (run finished, or Ctrl-C without a run), 1 (run failed or refused, or a node failed to "
-        "come up: reason printed), 2 (bad input, or the hardware preflight failed), 130 (Ctrl-C during "
-        "a run).",
+        "status line every second (rate, sequence gaps, deadline misses, run progress, or that no run "
+        "is in progress). Ctrl-C or the end of the run given with --run shuts everything down: the run "
+        "is brought to rest first, then every node leaves through its lifecycle. Every input is checked "
+        "before a process starts, the run spec as the actuator checks it (its road, ramps and limits). "
+        "--hw first runs the hardware preflight on the bench file (--bench FILE, default "
+        "config/bench_cdaq9188.yaml): it prints the NI-DAQmx driver version, the chassis and its "
+        "reservation for this host, the modules and the channels it found and every input's coupling, "
+        "or one line '[kind] reason' and exit code 2 if anything is missing (the driver, a device, a "
+        "channel, the chassis' reservation, or the bench file is wrong); only then does the hardware "
+        "graph (DAQ on NI-DAQmx, circuit model, actuator with the bench file's limits) start. Exit "
+        "code 0 (run finished, or Ctrl-C without a run), 1 (run failed, or refused by the bench at run "
+        "time, or a node failed to come up: reason printed), 2 (bad input, a run the actuator would "
+        "refuse included, or the hardware preflight failed), 130 (Ctrl-C during a run).",
     )
     bench = p.add_mutually_exclusive_group()
     bench.add_argument("--sim", action="store_true", help="the simulated bench (rig, DAQ, circuit model, actuator)")
@@ -100,20 +107,32 @@ def register(sub: Any) -> None:
     p.add_argument(
         "--executor", choices=("events", "single_threaded"), help="rclpy executor of every node (default: the config's)"
     )
-    p.add_argument("--run", type=Path, metavar="SPEC", help="run spec YAML to play; exit when it ends")
+    p.add_argument(
+        "--suspension",
+        metavar="SPEC",
+        help="the strut on the rig and in the circuit model: preset:NAME or a suspension YAML (default: the "
+        "config's suspension); a file's text is kept in the run's bag",
+    )
+    p.add_argument(
+        "--run",
+        type=Path,
+        metavar="SPEC",
+        help="run spec YAML to play; exit when it ends. Planned as the actuator plans it (road at the bench "
+        "rate, ramps, the actuator's limits) before anything starts: a run it would refuse exits 2",
+    )
     p.add_argument("--run-id", metavar="ID", help="name of the run's folder (default: run-<time>)")
     p.add_argument("--run-dir", type=Path, metavar="DIR", help="where runs are written (default: the config's)")
     p.set_defaults(func=run)
 
 
-def _spec_text(path: Path) -> str:
-    """The run spec file as the YAML text the actuator and the recorder take (a road path made absolute).
+def _read_spec(path: Path) -> tuple[dict[str, Any], YamlDocument]:
+    """The run spec file, checked as a spec, with a road path made absolute (relative to the file).
 
     Raises
     ------
     ConfigError
         One line ``FILE:LINE: problem`` if the file cannot be read, is not YAML (a duplicate
-        key, a value YAML 1.1 reads otherwise, ...) or holds no mapping.
+        key, a value YAML 1.1 reads otherwise, ...), holds no mapping or no valid run spec.
     """
     data, doc = read_yaml(path, mapping_of="run settings with a 'road' key")
     try:  # refused here, before a node starts, rather than by the actuator once the graph is up
@@ -125,6 +144,36 @@ def _spec_text(path: Path) -> str:
     road = data.get("road")
     if isinstance(road, dict) and isinstance(road.get("path"), str) and not Path(road["path"]).is_absolute():
         road["path"] = str((path.parent / road["path"]).resolve())  # relative to the spec file
+    return data, doc
+
+
+def _checked_run(path: Path | None, session: BenchSession, config: GraphConfig) -> str | None:
+    """The actuator's limits checked as it checks them at configure, and the ``--run`` file as it
+    checks a run it is asked to start (:mod:`fosusp_bringup.run_check`); the file then as the YAML
+    text the actuator and the recorder take (None without ``--run``).
+
+    Raises
+    ------
+    ConfigError
+        One line: what is wrong, the value, what is allowed (``--run FILE:LINE: ...`` for the run).
+    """
+    from fosusp_bringup.node_params import in_config
+    from fosusp_bringup.run_check import limits_refusal, spec_refusal
+
+    _, config_doc = read_yaml(config.source)  # read a moment ago: for the line of a ramp or a limit
+    params, locate = session.graph.parameters("actuator"), in_config(config_doc)
+    problem = limits_refusal(params, locate)
+    if problem:
+        raise ConfigError(problem)
+    if path is None:
+        return None
+    try:
+        data, doc = _read_spec(path)
+    except ConfigError as e:
+        raise ConfigError(f"--run {e}") from e
+    problem = spec_refusal(data, doc, params, locate)
+    if problem:
+        raise ConfigError(f"--run {problem}")
     return dump_yaml(data)
 
 
@@ -240,6 +289,23 @@ def _manifest(spec: str | None, config: GraphConfig) -> dict[str, Any]:
     return out
 
 
+def _check_bench_file(bench: Path) -> None:
+    """The lab bench file read as the preflight reads it, before the actuator's limits are taken from it.
+
+    Raises
+    ------
+    ConfigError
+        ``[bench-file] ...``, the line the preflight would print.
+    """
+    from bench_nodes.backends.bench_file import load_bench
+    from bench_nodes.backends.nidaqmx_errors import BenchFileError
+
+    try:
+        load_bench(bench)
+    except BenchFileError as e:
+        raise ConfigError(f"[{e.kind}] {e}") from e
+
+
 def _hardware_preflight(bench: Path) -> int | None:
     """Check the bench file and the hardware it names; None if all is there, else the exit code."""
     from bench_nodes.backends.nidaqmx_errors import NidaqmxError
@@ -273,14 +339,56 @@ def _choice_error(args: argparse.Namespace) -> str:
     return ""
 
 
+def _suspension(spec: str) -> str:
+    """``--suspension``'s strut checked as the rig and the circuit model read it; a file's path made absolute.
+
+    Raises
+    ------
+    ConfigError
+        One line naming ``--suspension``: an unknown preset (with the known ones), or what is
+        wrong in the file (its line, the key, the value, what is allowed).
+    """
+    from fosusp_core.quarter_car import preset, preset_name
+
+    from fosusp_bringup.fileio import load_suspension
+
+    name = preset_name(spec)
+    if name is not None:
+        try:
+            preset(name)
+        except FosuspError as e:
+            raise ConfigError(f"--suspension {spec}: {e}") from e
+        return spec
+    try:
+        load_suspension(spec)
+    except ConfigError as e:
+        raise ConfigError(f"--suspension {e}") from e
+    return str(Path(spec).absolute())  # the graph reads a relative path from the repository folder
+
+
 def _configured(args: argparse.Namespace) -> GraphConfig:
-    """The graph settings of ``--config``, with ``--mode`` and ``--executor`` when given."""
-    config = load_config(args.config)
+    """The graph settings of ``--config``, with ``--mode``, ``--executor`` and ``--suspension`` when given.
+
+    Raises
+    ------
+    ConfigError
+        One line; a file given with ``--config`` is named with the option.
+    """
+    try:
+        config = load_config(args.config)
+    except ConfigError as e:
+        raise ConfigError(f"--config {e}" if args.config is not None else str(e)) from e
     changes: dict[str, Any] = {}
     if args.mode:
         changes["mode"] = args.mode
     if args.executor:
         changes["executor"] = args.executor
+    if args.suspension:
+        strut = changes["suspension"] = _suspension(args.suspension)
+        # A node section's own suspension would outweigh the top-level one: it is replaced too.
+        nodes = {n: {SUSPENSION.name: strut} for n in ("sim_rig", "circuit_model") if SUSPENSION.name in config.node(n)}
+        if nodes:
+            changes["nodes"] = nodes
     return config.with_(**changes) if changes else config
 
 
@@ -316,14 +424,18 @@ def run(args: argparse.Namespace) -> int:
     try:
         config = _configured(args)
         # The strut the rig and the circuit model will read: refused or warned about here, not by a node.
-        warn_spec("up", str(config.node_parameters("sim_rig", config.run_dir())[SUSPENSION.name]))
-        spec = _spec_text(args.run) if args.run is not None else None
-        # Emulation is checked before any hardware is touched: the refusal needs no driver.
+        rig = config.node_parameters("sim_rig", config.run_dir())
+        warn_spec("up", str(rig.get(SUSPENSION.name, SUSPENSION.default)))  # a file may leave it to the node
         out = args.run_dir if args.run_dir is not None else config.run_dir()
         check_creatable(out, option="--run-dir")
         _check_run_id(args.run_id, out)
-        manifest = _manifest(spec, config)
+        if bench is not None:
+            _check_bench_file(bench)
+        # Emulation is checked before any hardware is touched: the refusal needs no driver.
         session = BenchSession(config, out=out, bench=bench, emulate=args.emulate)
+        # The run as the actuator of this graph will plan it: a run it would refuse starts nothing.
+        spec = _checked_run(args.run, session, config)
+        manifest = _manifest(spec, config)
     except (ConfigError, OutputError, GraphError) as e:
         print(f"fosusp up: {e}", file=sys.stderr)
         return EXIT_BAD_INPUT
