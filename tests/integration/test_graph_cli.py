@@ -14,6 +14,7 @@ from pathlib import Path
 
 import yaml
 from cli_inprocess import run_fosusp  # tests/cli_inprocess.py
+from fosusp_bringup.up_cmd import IDLE
 from fosusp_core.records import read_run, run_summaries, sha256_file
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -187,7 +188,8 @@ def test_ctrl_c_shuts_the_graph_down_cleanly(ros_env: dict[str, str], tmp_path: 
     pids = _pids("".join(lines))
     assert set(pids) == {"sim_rig", "daq", "circuit_model", "actuator"}
     assert not any(_gone(pid) for pid in pids.values())
-    _wait_for_line(p, "lockstep | sim_rig")  # the status line runs
+    status = _wait_for_line(p, "lockstep | sim_rig")[-1]  # the status line runs
+    assert status.rstrip().endswith(f" | {IDLE}"), status  # its 0 Hz is no fault: no run is in progress
     p.send_signal(signal.SIGINT)
     _, err = _finish(p, pids, 60.0)
     assert p.returncode == 0, err
@@ -202,7 +204,8 @@ def test_ctrl_c_during_a_run_brings_it_to_rest_first(ros_env: dict[str, str], tm
             "--run-dir", runs, env=_env(ros_env))  # fmt: skip
     lines = _wait_for_line(p, "graph up in")
     pids = _pids("".join(lines))
-    _wait_for_line(p, "run cut running")  # the run is under way: the status line reports it
+    running = _wait_for_line(p, "run cut running")[-1]  # the run is under way: the status line reports it
+    assert "idle" not in running, running
     p.send_signal(signal.SIGINT)
     out, err = _finish(p, pids, 60.0)
     assert p.returncode == 130, err

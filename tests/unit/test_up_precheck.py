@@ -1,5 +1,6 @@
 """``fosusp up``: a run the actuator would refuse is refused before anything starts; the strut it
-puts on the rig (``--suspension``).
+puts on the rig (``--suspension``); what it says of a run (a bump's peak-to-peak); the bag a run
+refused at run time leaves.
 
 The command lines of every refusal are in tests/unit/test_bad_inputs.py (in process, the graph's
 start stopped by the test); here one of them runs as the user runs it, nothing stopped, to show
@@ -13,12 +14,19 @@ import sys
 import time
 from pathlib import Path
 
+import fosusp_core.records as R
+import numpy as np
 import pytest
 from fosusp_bringup import project_root
 from fosusp_bringup.bag_suspension import suspension_record
+from fosusp_bringup.campaign_report import load_campaign_results
 from fosusp_bringup.cli import main
 from fosusp_bringup.graph_error import GraphError
 from fosusp_bringup.session import BenchSession
+from fosusp_bringup.up_cmd import _drop_refused_bag, _index_lines
+from fosusp_core.quarter_car import INDICES, UNITS
+from fosusp_core.records import read_run
+from test_bag_cli import CHANNELS, T0, N, batch_of  # tests/unit/test_bag_cli.py
 
 ROOT = Path(__file__).resolve().parents[2]
 GRAPH_UP_S = 5.0
@@ -95,3 +103,48 @@ def test_suspension_outweighs_a_node_sections_own(tmp_path: Path, struts: dict[s
     argv = ["up", "--sim", "--config", str(config), "--suspension", "preset:passive", "--run-dir", str(tmp_path)]
     assert main(argv) == 1
     assert struts == {"sim_rig": "preset:passive", "circuit_model": "preset:passive"}
+
+
+def _bag(path: Path, spec_yaml: str) -> None:
+    """An 8 s record of the DAQ samples of the run ``spec_yaml`` (noise; a step in each index at 4 s)."""
+    interfaces = R.load_interfaces()
+    rng = np.random.default_rng(3)
+    sig = {k: rng.normal(scale=0.01, size=N) + 0.1 * (np.arange(N) >= N // 2) for k in CHANNELS}
+    manifest = R.RunManifest(
+        run_id=path.name, started_ns=T0, speed=10.0, suspension={"spec": "preset:passive"}, spec_yaml=spec_yaml
+    )
+    w = R.BagWriter(path, manifest, topics=R.RIG_TOPICS, interfaces=interfaces)
+    w.write_batches(batch_of(R.daq_batch(interfaces, sig, t0_ns=T0), np.arange(N)))
+    w.close(ended_ns=T0 + (N - 1) * 1_000_000)
+
+
+def test_the_summary_of_a_bump_run_gives_the_peak_to_peak_fosusp_report_gives(tmp_path: Path) -> None:
+    bump = tmp_path / "bump"
+    _bag(bump, "road: {type: bump, height: 0.05, length: 0.3, speed: 10.0, duration: 8.0}\n")
+    lines = _index_lines(read_run(bump))
+    assert len(lines) == 2 and lines[0].startswith("RMS without the ramps (1 s in, 1 s out): body_acc "), lines
+    (reported,) = load_campaign_results(bump).runs  # `fosusp report BAG`'s numbers
+    p2p = ", ".join(f"{i} {reported.p2p[i]:.5g} {UNITS[i]}" for i in INDICES)
+    assert lines[1] == f"peak-to-peak over the whole record (a bump road): {p2p}"
+    assert all(reported.p2p[i] > 0.1 for i in INDICES)  # the step is in it: the whole record is taken
+    iso = tmp_path / "iso"  # a random road: RMS only, as the report gives it
+    _bag(iso, "road: {type: iso8608, class: C, speed: 10.0, duration: 8.0, seed: 1}\n")
+    (line,) = _index_lines(read_run(iso))
+    assert line.startswith("RMS without the ramps")
+
+
+def test_a_run_refused_at_run_time_leaves_no_bag_and_no_other_runs_is_touched(tmp_path: Path) -> None:
+    bags = tmp_path / "bags"
+    (bags / "r1").mkdir(parents=True)
+    (bags / "r1" / "recorder.json").write_text("{}\n", encoding="utf-8")
+    _drop_refused_bag(bags / "r1", bags)
+    assert not bags.exists()  # the folder the recorder made for it goes too
+    (bags / "older").mkdir(parents=True)
+    (bags / "r2").mkdir()
+    _drop_refused_bag(bags / "r2", bags)
+    assert [p.name for p in bags.iterdir()] == ["older"]
+    elsewhere = tmp_path / "elsewhere" / "r3"  # not one of the session's bags: left alone
+    elsewhere.mkdir(parents=True)
+    _drop_refused_bag(elsewhere, bags)
+    _drop_refused_bag(None, bags)
+    assert elsewhere.is_dir() and (bags / "older").is_dir()

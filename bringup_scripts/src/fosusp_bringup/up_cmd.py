@@ -19,6 +19,7 @@ or ``fosusp up: [kind] reason`` and exits 2 (on a machine without the NI-DAQmx d
 from __future__ import annotations
 
 import argparse
+import contextlib
 import math
 import signal
 import sys
@@ -27,7 +28,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from fosusp_core.contract import SUSPENSION, StopCause, run_id_problem
+from fosusp_core.contract import SUSPENSION, RunState, StopCause, run_id_problem
 from fosusp_core.errors import FosuspError, ParameterError
 from fosusp_core.metrics import rms
 from fosusp_core.quarter_car import INDICES, UNITS
@@ -48,6 +49,9 @@ EXIT_BAD_INPUT = 2
 EXIT_FAILED = 1
 EXIT_INTERRUPTED = 130
 STATUS_PERIOD_S = 1.0
+IDLE = "idle: no run in progress, so no samples (--run SPEC plays one; Ctrl-C stops the graph)"
+"""Said on the status line while no run is in progress: the rig samples only during a run (command 0
+starts its loop), so the rates read 0 Hz then, and that is no fault."""
 
 
 def default_bench_path() -> Path:
@@ -193,13 +197,16 @@ def _report(record: RunRecord) -> None:
     print(f"  sequence gaps: {sum(gaps.values())} ({', '.join(f'{k} {v}' for k, v in sorted(gaps.items()))})")
     data = record.data
     if data.samples is not None and len(data.samples):
-        print(f"  {_rms_line(data)}")
+        for line in _index_lines(data):
+            print(f"  {line}")
     print(f"  record: {record.bag}")
 
 
-def _rms_line(data: Any) -> str:
-    """The record's RMS indices without the run's ramps, as ``report``, ``validate`` and ``replay`` give them."""
-    from fosusp_core.errors import BagError, ParameterError
+def _index_lines(data: Any) -> list[str]:
+    """The record's indices as ``fosusp report`` gives them: RMS without the ramps (as ``validate`` and
+    ``replay`` give them too) and, for a bump road, the peak-to-peak over the whole record."""
+    from fosusp_core.errors import BagError
+    from fosusp_core.metrics import peak_to_peak
 
     from fosusp_bringup.campaign_model import DEFAULT_RAMP_S, run_ramps
 
@@ -211,8 +218,19 @@ def _rms_line(data: Any) -> str:
     except (ParameterError, BagError):  # a record shorter than its ramps: all of it, said so
         idx = {i: rms(data.samples[i]) for i in INDICES}
         where = "over the whole record (shorter than its ramps)"
-    values = ", ".join(f"{i} {idx[i]:.5g} {UNITS[i]}" for i in INDICES)
-    return f"RMS {where}: {values}"
+    lines = [f"RMS {where}: " + ", ".join(f"{i} {idx[i]:.5g} {UNITS[i]}" for i in INDICES)]
+    if _road_type(spec) == "bump":  # what the paper gives for a bump, over the record as the report takes it
+        p2p = ", ".join(f"{i} {peak_to_peak(data.samples[i]):.5g} {UNITS[i]}" for i in INDICES)
+        lines.append(f"peak-to-peak over the whole record (a bump road): {p2p}")
+    return lines
+
+
+def _road_type(spec_yaml: str) -> str:
+    """The ``road.type`` of a run spec's YAML text, ``""`` if it does not read."""
+    try:
+        return run_spec_from_yaml(spec_yaml).kind if spec_yaml else ""
+    except (FosuspError, ValueError):
+        return ""
 
 
 def _print_scheduling(graph: Graph) -> None:
@@ -243,6 +261,7 @@ def _play(session: BenchSession, spec: str, run_id: str | None, manifest: dict[s
         record = session.run(spec, run_id=run_id, manifest=manifest, on_progress=progress)
     except RunRefused as e:
         print(f"run refused ({e.code.name}): {e}")
+        _drop_refused_bag(e.bag, session.bags)
         return EXIT_FAILED
     except GraphError as e:
         print(f"fosusp up: the run failed: {' '.join(str(e).split())}", file=sys.stderr)
@@ -251,6 +270,22 @@ def _play(session: BenchSession, spec: str, run_id: str | None, manifest: dict[s
     if stop.is_set():
         return EXIT_INTERRUPTED
     return EXIT_FAILED if record.failed else 0
+
+
+def _drop_refused_bag(bag: Path | None, bags: Path) -> None:
+    """Remove the bag a refused run left: it holds a manifest and no run (the refusal is printed).
+
+    The recorder opens a run's bag before the actuator is asked (it must hold the first
+    samples), so a refusal leaves one; a campaign keeps it for its index, ``fosusp up`` has
+    nothing to keep. Only a folder of the session's own bags is removed.
+    """
+    import shutil
+
+    if bag is None or bag.parent != bags or not bag.is_dir():
+        return
+    shutil.rmtree(bag, ignore_errors=True)
+    with contextlib.suppress(OSError):
+        bags.rmdir()  # the recorder made it for this run; left if it holds other runs
 
 
 def _check_run_id(run_id: str | None, out: Path) -> None:
@@ -392,12 +427,23 @@ def _configured(args: argparse.Namespace) -> GraphConfig:
     return config.with_(**changes) if changes else config
 
 
+def _idle_status(graph: Graph) -> str:
+    """The status line of a graph kept up without a run of its own: no run in progress is said so."""
+    line = graph.status_line()
+    run = graph.monitor.run_status if graph.monitor is not None else None
+    try:
+        running = run is not None and bool(run.run_id) and not RunState(int(run.state)).final
+    except ValueError:  # a state this launcher does not know: not called idle
+        running = True
+    return line if running else f"{line} | {IDLE}"
+
+
 def _serve(graph: Graph, stop: threading.Event) -> int:
     """Keep the graph up until ``stop``, a status line every ``STATUS_PERIOD_S``; a dead node ends it."""
     next_status = time.monotonic()
     while not stop.is_set():
         if time.monotonic() >= next_status:
-            print(graph.status_line(), file=sys.stderr, flush=True)
+            print(_idle_status(graph), file=sys.stderr, flush=True)
             next_status += STATUS_PERIOD_S
         dead = [n for n, code in graph.exit_codes().items() if code is not None]
         if dead:
