@@ -1,5 +1,11 @@
 """``fosusp up --sim | --hw``: bring the bench graph up, show its health, run, shut down cleanly.
 
+Every input is checked before any process starts or any file is written: the graph settings
+(``--config``), the strut (``--suspension``), the actuator's limits, and the run (``--run``) as
+the actuator of this graph will plan it when asked to start it (:mod:`fosusp_bringup.run_check`:
+the road at the bench rate, the ramps, the limits). A refusal is one line naming the option,
+the file and line, the value and what is allowed, and exit code 2.
+
 ``--hw`` is the lab's bench (INSTRON 8800 + NI cDAQ-9188): before any process starts, the
 hardware preflight (:func:`bench_nodes.backends.nidaqmx_preflight.preflight`) checks the bench
 file and asks NI-DAQmx for the driver, the chassis, every module and channel the file names, and
@@ -13,6 +19,7 @@ or ``fosusp up: [kind] reason`` and exits 2 (on a machine without the NI-DAQmx d
 from __future__ import annotations
 
 import argparse
+import contextlib
 import math
 import signal
 import sys
@@ -21,12 +28,12 @@ import time
 from pathlib import Path
 from typing import Any
 
-from fosusp_core.contract import SUSPENSION, StopCause, run_id_problem
+from fosusp_core.contract import SUSPENSION, RunState, StopCause, run_id_problem
 from fosusp_core.errors import FosuspError, ParameterError
 from fosusp_core.metrics import rms
 from fosusp_core.quarter_car import INDICES, UNITS
 from fosusp_core.run_spec import run_spec_from_dict, run_spec_from_yaml
-from fosusp_core.yaml_files import dump_yaml
+from fosusp_core.yaml_files import YamlDocument, dump_yaml
 
 from fosusp_bringup import project_root
 from fosusp_bringup.fileio import ConfigError, OutputError, check_creatable, read_yaml
@@ -42,6 +49,9 @@ EXIT_BAD_INPUT = 2
 EXIT_FAILED = 1
 EXIT_INTERRUPTED = 130
 STATUS_PERIOD_S = 1.0
+IDLE = "idle: no run in progress, so no samples (--run SPEC plays one; Ctrl-C stops the graph)"
+"""Said on the status line while no run is in progress: the rig samples only during a run (command 0
+starts its loop), so the rates read 0 Hz then, and that is no fault."""
 
 
 def default_bench_path() -> Path:
@@ -55,18 +65,19 @@ def register(sub: Any) -> None:
         help="start the bench graph (simulated: --sim; the lab's INSTRON + cDAQ-9188: --hw) and keep it up",
         description="Start the bench graph as separate processes with parameters from the bench "
         "configuration (config/bench_sim.yaml), wait until every node is up and active, and print a "
-        "status line every second (rate, sequence gaps, deadline misses, run progress). Ctrl-C or the "
-        "end of the run given with --run shuts everything down: the run is brought to rest first, "
-        "then every node leaves through its lifecycle. --hw first runs the hardware preflight on the "
-        "bench file (--bench FILE, default config/bench_cdaq9188.yaml): it prints the NI-DAQmx driver "
-        "version, the chassis and its reservation for this host, the modules and the channels it found "
-        "and every input's coupling, or one line '[kind] reason' and exit code 2 if anything is missing "
-        "(the driver, a device, a channel, the chassis' reservation, or the bench file is wrong); only "
-        "then does the hardware graph (DAQ on NI-DAQmx, circuit model, actuator with the bench file's "
-        "limits) start. Exit "
-        "code 0 (run finished, or Ctrl-C without a run), 1 (run failed or refused, or a node failed to "
-        "come up: reason printed), 2 (bad input, or the hardware preflight failed), 130 (Ctrl-C during "
-        "a run).",
+        "status line every second (rate, sequence gaps, deadline misses, run progress, or that no run "
+        "is in progress). Ctrl-C or the end of the run given with --run shuts everything down: the run "
+        "is brought to rest first, then every node leaves through its lifecycle. Every input is checked "
+        "before a process starts, the run spec as the actuator checks it (its road, ramps and limits). "
+        "--hw first runs the hardware preflight on the bench file (--bench FILE, default "
+        "config/bench_cdaq9188.yaml): it prints the NI-DAQmx driver version, the chassis and its "
+        "reservation for this host, the modules and the channels it found and every input's coupling, "
+        "or one line '[kind] reason' and exit code 2 if anything is missing (the driver, a device, a "
+        "channel, the chassis' reservation, or the bench file is wrong); only then does the hardware "
+        "graph (DAQ on NI-DAQmx, circuit model, actuator with the bench file's limits) start. Exit "
+        "code 0 (run finished, or Ctrl-C without a run), 1 (run failed, or refused by the bench at run "
+        "time, or a node failed to come up: reason printed), 2 (bad input, a run the actuator would "
+        "refuse included, or the hardware preflight failed), 130 (Ctrl-C during a run).",
     )
     bench = p.add_mutually_exclusive_group()
     bench.add_argument("--sim", action="store_true", help="the simulated bench (rig, DAQ, circuit model, actuator)")
@@ -100,20 +111,32 @@ def register(sub: Any) -> None:
     p.add_argument(
         "--executor", choices=("events", "single_threaded"), help="rclpy executor of every node (default: the config's)"
     )
-    p.add_argument("--run", type=Path, metavar="SPEC", help="run spec YAML to play; exit when it ends")
+    p.add_argument(
+        "--suspension",
+        metavar="SPEC",
+        help="the strut on the rig and in the circuit model: preset:NAME or a suspension YAML (default: the "
+        "config's suspension); a file's text is kept in the run's bag",
+    )
+    p.add_argument(
+        "--run",
+        type=Path,
+        metavar="SPEC",
+        help="run spec YAML to play; exit when it ends. Planned as the actuator plans it (road at the bench "
+        "rate, ramps, the actuator's limits) before anything starts: a run it would refuse exits 2",
+    )
     p.add_argument("--run-id", metavar="ID", help="name of the run's folder (default: run-<time>)")
     p.add_argument("--run-dir", type=Path, metavar="DIR", help="where runs are written (default: the config's)")
     p.set_defaults(func=run)
 
 
-def _spec_text(path: Path) -> str:
-    """The run spec file as the YAML text the actuator and the recorder take (a road path made absolute).
+def _read_spec(path: Path) -> tuple[dict[str, Any], YamlDocument]:
+    """The run spec file, checked as a spec, with a road path made absolute (relative to the file).
 
     Raises
     ------
     ConfigError
         One line ``FILE:LINE: problem`` if the file cannot be read, is not YAML (a duplicate
-        key, a value YAML 1.1 reads otherwise, ...) or holds no mapping.
+        key, a value YAML 1.1 reads otherwise, ...), holds no mapping or no valid run spec.
     """
     data, doc = read_yaml(path, mapping_of="run settings with a 'road' key")
     try:  # refused here, before a node starts, rather than by the actuator once the graph is up
@@ -125,6 +148,36 @@ def _spec_text(path: Path) -> str:
     road = data.get("road")
     if isinstance(road, dict) and isinstance(road.get("path"), str) and not Path(road["path"]).is_absolute():
         road["path"] = str((path.parent / road["path"]).resolve())  # relative to the spec file
+    return data, doc
+
+
+def _checked_run(path: Path | None, session: BenchSession, config: GraphConfig) -> str | None:
+    """The actuator's limits checked as it checks them at configure, and the ``--run`` file as it
+    checks a run it is asked to start (:mod:`fosusp_bringup.run_check`); the file then as the YAML
+    text the actuator and the recorder take (None without ``--run``).
+
+    Raises
+    ------
+    ConfigError
+        One line: what is wrong, the value, what is allowed (``--run FILE:LINE: ...`` for the run).
+    """
+    from fosusp_bringup.node_params import in_config
+    from fosusp_bringup.run_check import limits_refusal, spec_refusal
+
+    _, config_doc = read_yaml(config.source)  # read a moment ago: for the line of a ramp or a limit
+    params, locate = session.graph.parameters("actuator"), in_config(config_doc)
+    problem = limits_refusal(params, locate)
+    if problem:
+        raise ConfigError(problem)
+    if path is None:
+        return None
+    try:
+        data, doc = _read_spec(path)
+    except ConfigError as e:
+        raise ConfigError(f"--run {e}") from e
+    problem = spec_refusal(data, doc, params, locate)
+    if problem:
+        raise ConfigError(f"--run {problem}")
     return dump_yaml(data)
 
 
@@ -144,13 +197,16 @@ def _report(record: RunRecord) -> None:
     print(f"  sequence gaps: {sum(gaps.values())} ({', '.join(f'{k} {v}' for k, v in sorted(gaps.items()))})")
     data = record.data
     if data.samples is not None and len(data.samples):
-        print(f"  {_rms_line(data)}")
+        for line in _index_lines(data):
+            print(f"  {line}")
     print(f"  record: {record.bag}")
 
 
-def _rms_line(data: Any) -> str:
-    """The record's RMS indices without the run's ramps, as ``report``, ``validate`` and ``replay`` give them."""
-    from fosusp_core.errors import BagError, ParameterError
+def _index_lines(data: Any) -> list[str]:
+    """The record's indices as ``fosusp report`` gives them: RMS without the ramps (as ``validate`` and
+    ``replay`` give them too) and, for a bump road, the peak-to-peak over the whole record."""
+    from fosusp_core.errors import BagError
+    from fosusp_core.metrics import peak_to_peak
 
     from fosusp_bringup.campaign_model import DEFAULT_RAMP_S, run_ramps
 
@@ -162,8 +218,19 @@ def _rms_line(data: Any) -> str:
     except (ParameterError, BagError):  # a record shorter than its ramps: all of it, said so
         idx = {i: rms(data.samples[i]) for i in INDICES}
         where = "over the whole record (shorter than its ramps)"
-    values = ", ".join(f"{i} {idx[i]:.5g} {UNITS[i]}" for i in INDICES)
-    return f"RMS {where}: {values}"
+    lines = [f"RMS {where}: " + ", ".join(f"{i} {idx[i]:.5g} {UNITS[i]}" for i in INDICES)]
+    if _road_type(spec) == "bump":  # what the paper gives for a bump, over the record as the report takes it
+        p2p = ", ".join(f"{i} {peak_to_peak(data.samples[i]):.5g} {UNITS[i]}" for i in INDICES)
+        lines.append(f"peak-to-peak over the whole record (a bump road): {p2p}")
+    return lines
+
+
+def _road_type(spec_yaml: str) -> str:
+    """The ``road.type`` of a run spec's YAML text, ``""`` if it does not read."""
+    try:
+        return run_spec_from_yaml(spec_yaml).kind if spec_yaml else ""
+    except (FosuspError, ValueError):
+        return ""
 
 
 def _print_scheduling(graph: Graph) -> None:
@@ -194,6 +261,7 @@ def _play(session: BenchSession, spec: str, run_id: str | None, manifest: dict[s
         record = session.run(spec, run_id=run_id, manifest=manifest, on_progress=progress)
     except RunRefused as e:
         print(f"run refused ({e.code.name}): {e}")
+        _drop_refused_bag(e.bag, session.bags)
         return EXIT_FAILED
     except GraphError as e:
         print(f"fosusp up: the run failed: {' '.join(str(e).split())}", file=sys.stderr)
@@ -202,6 +270,22 @@ def _play(session: BenchSession, spec: str, run_id: str | None, manifest: dict[s
     if stop.is_set():
         return EXIT_INTERRUPTED
     return EXIT_FAILED if record.failed else 0
+
+
+def _drop_refused_bag(bag: Path | None, bags: Path) -> None:
+    """Remove the bag a refused run left: it holds a manifest and no run (the refusal is printed).
+
+    The recorder opens a run's bag before the actuator is asked (it must hold the first
+    samples), so a refusal leaves one; a campaign keeps it for its index, ``fosusp up`` has
+    nothing to keep. Only a folder of the session's own bags is removed.
+    """
+    import shutil
+
+    if bag is None or bag.parent != bags or not bag.is_dir():
+        return
+    shutil.rmtree(bag, ignore_errors=True)
+    with contextlib.suppress(OSError):
+        bags.rmdir()  # the recorder made it for this run; left if it holds other runs
 
 
 def _check_run_id(run_id: str | None, out: Path) -> None:
@@ -240,6 +324,23 @@ def _manifest(spec: str | None, config: GraphConfig) -> dict[str, Any]:
     return out
 
 
+def _check_bench_file(bench: Path) -> None:
+    """The lab bench file read as the preflight reads it, before the actuator's limits are taken from it.
+
+    Raises
+    ------
+    ConfigError
+        ``[bench-file] ...``, the line the preflight would print.
+    """
+    from bench_nodes.backends.bench_file import load_bench
+    from bench_nodes.backends.nidaqmx_errors import BenchFileError
+
+    try:
+        load_bench(bench)
+    except BenchFileError as e:
+        raise ConfigError(f"[{e.kind}] {e}") from e
+
+
 def _hardware_preflight(bench: Path) -> int | None:
     """Check the bench file and the hardware it names; None if all is there, else the exit code."""
     from bench_nodes.backends.nidaqmx_errors import NidaqmxError
@@ -273,15 +374,68 @@ def _choice_error(args: argparse.Namespace) -> str:
     return ""
 
 
+def _suspension(spec: str) -> str:
+    """``--suspension``'s strut checked as the rig and the circuit model read it; a file's path made absolute.
+
+    Raises
+    ------
+    ConfigError
+        One line naming ``--suspension``: an unknown preset (with the known ones), or what is
+        wrong in the file (its line, the key, the value, what is allowed).
+    """
+    from fosusp_core.quarter_car import preset, preset_name
+
+    from fosusp_bringup.fileio import load_suspension
+
+    name = preset_name(spec)
+    if name is not None:
+        try:
+            preset(name)
+        except FosuspError as e:
+            raise ConfigError(f"--suspension {spec}: {e}") from e
+        return spec
+    try:
+        load_suspension(spec)
+    except ConfigError as e:
+        raise ConfigError(f"--suspension {e}") from e
+    return str(Path(spec).absolute())  # the graph reads a relative path from the repository folder
+
+
 def _configured(args: argparse.Namespace) -> GraphConfig:
-    """The graph settings of ``--config``, with ``--mode`` and ``--executor`` when given."""
-    config = load_config(args.config)
+    """The graph settings of ``--config``, with ``--mode``, ``--executor`` and ``--suspension`` when given.
+
+    Raises
+    ------
+    ConfigError
+        One line; a file given with ``--config`` is named with the option.
+    """
+    try:
+        config = load_config(args.config)
+    except ConfigError as e:
+        raise ConfigError(f"--config {e}" if args.config is not None else str(e)) from e
     changes: dict[str, Any] = {}
     if args.mode:
         changes["mode"] = args.mode
     if args.executor:
         changes["executor"] = args.executor
+    if args.suspension:
+        strut = changes["suspension"] = _suspension(args.suspension)
+        # A node section's own suspension would outweigh the top-level one: it is replaced too.
+        nodes = {n: {SUSPENSION.name: strut} for n in ("sim_rig", "circuit_model") if SUSPENSION.name in config.node(n)}
+        if nodes:
+            changes["nodes"] = nodes
     return config.with_(**changes) if changes else config
+
+
+def _idle_status(graph: Graph) -> str:
+    """The status line of a graph kept up without a run of its own: no run in progress is said so."""
+    line = graph.status_line()
+    run = graph.monitor.run_status if graph.monitor is not None else None
+    try:
+        running = run is not None and bool(run.run_id) and not RunState(int(run.state)).final
+    except ValueError:  # a state this launcher does not know: not called idle
+        running = True
+    return line if running else f"{line} | {IDLE}"
 
 
 def _serve(graph: Graph, stop: threading.Event) -> int:
@@ -289,7 +443,7 @@ def _serve(graph: Graph, stop: threading.Event) -> int:
     next_status = time.monotonic()
     while not stop.is_set():
         if time.monotonic() >= next_status:
-            print(graph.status_line(), file=sys.stderr, flush=True)
+            print(_idle_status(graph), file=sys.stderr, flush=True)
             next_status += STATUS_PERIOD_S
         dead = [n for n, code in graph.exit_codes().items() if code is not None]
         if dead:
@@ -316,14 +470,18 @@ def run(args: argparse.Namespace) -> int:
     try:
         config = _configured(args)
         # The strut the rig and the circuit model will read: refused or warned about here, not by a node.
-        warn_spec("up", str(config.node_parameters("sim_rig", config.run_dir())[SUSPENSION.name]))
-        spec = _spec_text(args.run) if args.run is not None else None
-        # Emulation is checked before any hardware is touched: the refusal needs no driver.
+        rig = config.node_parameters("sim_rig", config.run_dir())
+        warn_spec("up", str(rig.get(SUSPENSION.name, SUSPENSION.default)))  # a file may leave it to the node
         out = args.run_dir if args.run_dir is not None else config.run_dir()
         check_creatable(out, option="--run-dir")
         _check_run_id(args.run_id, out)
-        manifest = _manifest(spec, config)
+        if bench is not None:
+            _check_bench_file(bench)
+        # Emulation is checked before any hardware is touched: the refusal needs no driver.
         session = BenchSession(config, out=out, bench=bench, emulate=args.emulate)
+        # The run as the actuator of this graph will plan it: a run it would refuse starts nothing.
+        spec = _checked_run(args.run, session, config)
+        manifest = _manifest(spec, config)
     except (ConfigError, OutputError, GraphError) as e:
         print(f"fosusp up: {e}", file=sys.stderr)
         return EXIT_BAD_INPUT
