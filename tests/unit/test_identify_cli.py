@@ -395,3 +395,31 @@ def test_records_of_one_design_named_as_a_preset_and_as_a_file_are_one_strut(
     res = json.loads(out)
     assert res["suspension"] == str(ROOT / "config" / "suspensions" / "passive.yaml")
     assert res["bootstrap_checked"] is False and res["segments"] == 4  # both records are in the fit
+
+
+@pytest.mark.parametrize(
+    ("spec", "bench", "plays"),
+    [
+        ("identify_noise.yaml", "sim", True),
+        ("identify_noise_lab.yaml", "lab", True),
+        ("identify_noise.yaml", "lab", False),  # its stroke 0.056 m: the lab's is 0.04 m
+    ],
+)
+def test_each_shipped_identification_spec_plays_within_its_bench_s_limits(spec: str, bench: str, plays: bool) -> None:
+    import yaml
+    from bench_nodes.backends.bench_file import load_bench
+    from fosusp_core.actuation import ActuatorLimits, UnsafeProfileError, plan_run
+
+    if bench == "lab":
+        limits = load_bench(ROOT / "config" / "bench_cdaq9188.yaml").limits
+    else:
+        sim = yaml.safe_load((ROOT / "config" / "bench_sim.yaml").read_text(encoding="utf-8"))
+        limits = ActuatorLimits(**sim["nodes"]["actuator"]["limits"])
+    run = run_spec_from_yaml((ROOT / "config" / "runs" / spec).read_text(encoding="utf-8"))
+    z = run.profile(1000.0).z
+    if plays:
+        assert len(plan_run(z, 1000.0, limits, ramp_in=run.ramp_in or 1.0, ramp_out=run.ramp_out or 1.0).z) == z.size
+        assert float(np.abs(z).max()) < 0.75 * limits.stroke  # margin for the servo's overshoot
+    else:
+        with pytest.raises(UnsafeProfileError, match="stroke"):
+            plan_run(z, 1000.0, limits, ramp_in=1.0, ramp_out=1.0)
