@@ -414,7 +414,7 @@ CASES: list[tuple[str, int, str]] = [
     ("campaign run camp.yaml --out file.txt", 2, "file.txt: exists and is not a folder"),
     ("campaign run camp.yaml --out file.txt/out", 2, "--out file.txt/out: file.txt is a file"),
     ("campaign run camp.yaml --out full", 2, "full: exists and holds files"),
-    ("campaign run camp.yaml --out c --config missing.yaml", 2, "missing.yaml: cannot read"),
+    ("campaign run camp.yaml --out c --config missing.yaml", 2, "fosusp campaign: --config missing.yaml: cannot read"),
     ("campaign run camp.yaml --out c --config bin.dat", 2, "bin.dat:1: not UTF-8"),
     ("campaign run camp.yaml --out c --config bench_dup.yaml", 2, "duplicate key 'mode'"),
     ("campaign run camp.yaml --out c --config bench_rate.yaml", 2, "bench_rate.yaml:2: rate_hz = 1e+300 is not"),

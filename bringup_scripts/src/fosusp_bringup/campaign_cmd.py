@@ -166,6 +166,7 @@ def run_campaign(args: argparse.Namespace) -> int:
     try:
         campaign = load_campaign(args.campaign)
         cfg_path = args.config or default_config_path()
+        _check_config_option(args.config)
         cfg = check_campaign(campaign, cfg_path)
         for spec in dict.fromkeys(campaign.suspensions.values()):
             warn_spec("campaign", spec)
@@ -215,6 +216,18 @@ def run_campaign(args: argparse.Namespace) -> int:
     if stopped is not None:
         return 130
     return 1 if count["failed"] or done < len(campaign.runs) or report_failed else 0
+
+
+def _check_config_option(path: Any) -> None:
+    """A ``--config`` file that does not read is blamed on the option (as ``fosusp up`` does)."""
+    from fosusp_bringup.graph_config import load_config
+
+    if path is None:
+        return
+    try:
+        load_config(path)
+    except ConfigError as e:
+        raise ConfigError(f"--config {e}") from e
 
 
 def _describe(index: dict[str, Any], campaign: Any, *, source: Path, bench_config: Path) -> None:
