@@ -10,13 +10,14 @@ from fosusp_core.actuation import (
     PHASE_STOPPING,
     ActuatorLimits,
     UnsafeProfileError,
+    cosine_window,
     finite_differences,
     next_command,
     plan_run,
     start_stream,
 )
 from fosusp_core.errors import ParameterError
-from fosusp_core.road import band_limited, iso_road
+from fosusp_core.road import band_limited, bump, iso_road
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -50,11 +51,55 @@ def test_unsafe_profile_is_refused_with_first_time_and_value() -> None:
     assert e.quantity == "stroke" and e.limit == 0.1
     assert 2.5 < e.time < 3.5 and abs(e.value) > 0.1
     assert "t = " in str(e) and "nothing was sent" in str(e)
+    assert f"and peaks at {e.peak:+.6g} m at t = {e.peak_time:.4f} s" in str(e)
     fast = 0.01 * np.sin(2 * np.pi * 40 * t)  # 2.5 m/s peak velocity
     with pytest.raises(UnsafeProfileError, match="velocity"):
         plan_run(fast, FS, ActuatorLimits(stroke=0.1, velocity=1.0, acceleration=1e4))
     with pytest.raises(UnsafeProfileError, match="acceleration"):
         plan_run(fast, FS, ActuatorLimits(stroke=0.1, velocity=5.0, acceleration=100.0))
+
+
+def test_the_refusal_gives_the_peak_beside_the_first_sample_over_the_limit() -> None:
+    """A bump of 30 m (millimetres typed as metres) low-passed at 15 Hz, as a campaign plays it:
+    the filter's pre-ringing crosses the 0.1 m stroke first, barely; the peak, at the bump's
+    crest, is a hundred times the limit, and the message says so."""
+    z = band_limited(bump(30.0, 0.3, 10.0, fs=FS, lead_in=2.0, duration=5.0), 15.0).z
+    with pytest.raises(UnsafeProfileError) as err:
+        plan_run(z, FS, ActuatorLimits(stroke=0.1, velocity=2.0, acceleration=150.0))
+    e = err.value
+    assert e.quantity == "stroke" and 0.1 < abs(e.value) < 0.11 and e.time < 2.0  # before the bump starts
+    windowed = z * cosine_window(z.size, 1000, 1000)  # the default 1 s ramps
+    k = int(np.argmax(np.abs(windowed)))
+    assert e.peak == windowed[k] and e.peak > 10.0
+    assert e.peak_time == k / FS == pytest.approx(2.0 + 0.3 / 10.0 / 2, abs=2 / FS)  # the crest
+    assert str(e) == (
+        f"unsafe actuator profile refused: stroke {e.value:+.6g} m at t = {e.time:.4f} s exceeds the limit of "
+        f"±0.1 m and peaks at {windowed[k]:+.6g} m at t = {k / FS:.4f} s; nothing was sent"
+    )
+
+
+def test_a_velocity_refusal_gives_the_velocity_peak() -> None:
+    t = np.arange(0, 4.0, 1 / FS)
+    z = 0.01 * np.sin(2 * np.pi * 40 * t)  # 2.5 m/s peak velocity
+    with pytest.raises(UnsafeProfileError) as err:
+        plan_run(z, FS, ActuatorLimits(stroke=0.1, velocity=1.0, acceleration=1e4), ramp_in=1.0, ramp_out=1.0)
+    e = err.value
+    v, _ = finite_differences(z * cosine_window(z.size, 1000, 1000), FS)
+    k = int(np.argmax(np.abs(v)))
+    assert e.quantity == "velocity" and e.unit == "m/s" and abs(e.value) > 1.0 and e.time < k / FS
+    assert (e.peak, e.peak_time) == (v[k], k / FS) and 2.3 < abs(e.peak) < 2.6
+    assert f"and peaks at {v[k]:+.6g} m/s at t = {k / FS:.4f} s" in str(e)
+
+
+def test_a_profile_that_is_not_finite_is_refused_without_a_peak() -> None:
+    z = np.zeros(4000)
+    z[2500] = np.nan
+    with pytest.raises(UnsafeProfileError) as err:
+        plan_run(z, FS, ActuatorLimits())
+    assert err.value.quantity == "stroke" and err.value.time == 2.5
+    assert str(err.value) == (
+        "unsafe actuator profile refused: stroke +nan m at t = 2.5000 s exceeds the limit of ±0.1 m; nothing was sent"
+    )
 
 
 def test_bad_limits_are_refused() -> None:

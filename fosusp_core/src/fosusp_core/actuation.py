@@ -4,8 +4,8 @@ The actuator is only ever given a *plan* that passed :func:`plan_run`: the road 
 multiplied by a cosine ramp-in and ramp-out window, checked sample by sample against the
 stroke, velocity and acceleration limits exactly as it will be emitted (finite differences
 of the command samples), and checked again for the worst case of an emergency stop from any
-sample. An unsafe profile is refused with the first offending time and value; nothing is
-clipped. While the plan streams, :func:`next_command` is a pure ``step(state, event)`` that
+sample. An unsafe profile is refused with the first offending time and value and the peak of
+that quantity; nothing is clipped. While the plan streams, :func:`next_command` is a pure ``step(state, event)`` that
 switches to a smooth stop when an e-stop or a watchdog event arrives.
 
 The stop is a raised-cosine velocity decay ``v(t) = v0 (1 + cos(pi t / T)) / 2``: velocity is
@@ -58,6 +58,10 @@ _MARGIN = 0.98  # plans use 98 % of each limit so finite-difference rounding nev
 class UnsafeProfileError(FosuspError, ValueError):
     """A command profile would exceed an actuator limit; nothing was sent.
 
+    The message gives the first offending sample and the peak of the same quantity: the first
+    sample over a limit can be a filter's pre-ringing just beyond it while the peak, a unit
+    mistake's (a bump of 30 m), is hundreds of times the limit.
+
     Attributes
     ----------
     quantity : str
@@ -68,14 +72,44 @@ class UnsafeProfileError(FosuspError, ValueError):
         The offending value [m, m/s or m/s^2].
     limit : float
         The limit it exceeds, same unit.
+    unit : str
+        ``"m"``, ``"m/s"`` or ``"m/s^2"``.
+    peak : float
+        The value of largest magnitude of the same quantity over the plan, same unit
+        (``value`` when that is not finite; the message then gives no peak).
+    peak_time : float
+        Its time [s] from the start of the plan.
     """
 
-    def __init__(self, quantity: str, time: float, value: float, limit: float, unit: str) -> None:
+    def __init__(
+        self,
+        quantity: str,
+        time: float,
+        value: float,
+        limit: float,
+        unit: str,
+        *,
+        peak: float | None = None,
+        peak_time: float | None = None,
+    ) -> None:
         self.quantity, self.time, self.value, self.limit, self.unit = quantity, time, value, limit, unit
+        self.peak = value if peak is None else peak
+        self.peak_time = time if peak_time is None else peak_time
+        peaks = f" and peaks at {self.peak:+.6g} {unit} at t = {self.peak_time:.4f} s" if math.isfinite(value) else ""
         super().__init__(
             f"unsafe actuator profile refused: {quantity} {value:+.6g} {unit} at t = {time:.4f} s "
-            f"exceeds the limit of ±{limit:.6g} {unit}; nothing was sent"
+            f"exceeds the limit of ±{limit:.6g} {unit}{peaks}; nothing was sent"
         )
+
+
+def _refusal(
+    quantity: str, values: NDArray[np.float64], k: int, fs: float, limit: float, unit: str, t0: float = 0.0
+) -> UnsafeProfileError:
+    """The refusal of sample ``k`` of ``values``, with the peak of ``values``."""
+    peak = int(np.argmax(np.abs(values)))
+    return UnsafeProfileError(
+        quantity, t0 + k / fs, float(values[k]), limit, unit, peak=float(values[peak]), peak_time=t0 + peak / fs
+    )
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -162,7 +196,7 @@ def finite_differences(z: ArrayLike, fs: float) -> tuple[NDArray[np.float64], ND
 
 
 def check_command(z: ArrayLike, fs: float, limits: ActuatorLimits, *, t0: float = 0.0) -> None:
-    """Raise :class:`UnsafeProfileError` at the first sample beyond a limit.
+    """Raise :class:`UnsafeProfileError` at the first sample beyond a limit (with the quantity's peak).
 
     Parameters
     ----------
@@ -178,7 +212,7 @@ def check_command(z: ArrayLike, fs: float, limits: ActuatorLimits, *, t0: float 
     zz = np.asarray(z, dtype=float)
     if not np.all(np.isfinite(zz)):
         k = int(np.argmax(~np.isfinite(zz)))
-        raise UnsafeProfileError("stroke", t0 + k / fs, float(zz[k]), limits.stroke, "m")
+        raise UnsafeProfileError("stroke", t0 + k / fs, float(zz[k]), limits.stroke, "m")  # no peak to give
     v, a = finite_differences(zz, fs)
     for quantity, values, limit, unit in (
         ("stroke", zz, limits.stroke, "m"),
@@ -187,8 +221,7 @@ def check_command(z: ArrayLike, fs: float, limits: ActuatorLimits, *, t0: float 
     ):
         over = np.abs(values) > limit
         if np.any(over):
-            k = int(np.argmax(over))
-            raise UnsafeProfileError(quantity, t0 + k / fs, float(values[k]), limit, unit)
+            raise _refusal(quantity, values, int(np.argmax(over)), fs, limit, unit, t0)
 
 
 def stop_duration(v0: float, limits: ActuatorLimits) -> float:
@@ -264,8 +297,8 @@ def plan_run(
     Raises
     ------
     UnsafeProfileError
-        With the first offending time and value, if the windowed profile exceeds a limit or if an
-        e-stop from some sample would travel beyond the stroke.
+        With the first offending time and value and the quantity's peak, if the windowed profile
+        exceeds a limit or if an e-stop from some sample would travel beyond the stroke.
     ParameterError
         For bad rates or ramp lengths.
 
@@ -293,8 +326,7 @@ def plan_run(
     reach = zc + v * T / 2
     over = np.abs(reach) > limits.stroke
     if np.any(over):
-        k = int(np.argmax(over))
-        raise UnsafeProfileError("e-stop travel", k / fs, float(reach[k]), limits.stroke, "m")
+        raise _refusal("e-stop travel", reach, int(np.argmax(over)), fs, limits.stroke, "m")
     phase = np.full(z.size, PHASE_PROFILE, dtype=np.int8)
     phase[:n_in] = PHASE_RAMP_IN
     if n_out:
