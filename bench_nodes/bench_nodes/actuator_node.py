@@ -3,9 +3,10 @@
 Nothing else on the graph can move the actuator: it takes run specifications (a road
 definition or a profile file, :func:`fosusp_core.run_spec.run_spec_from_dict`) through its
 ``start_run`` service, never setpoints. Every run is planned before anything moves
-(:func:`fosusp_core.actuation.plan_run`: cosine ramp-in and ramp-out, stroke, velocity,
+(:meth:`fosusp_core.run_spec.RunSpec.plan`, the call a campaign's check makes too:
+:func:`fosusp_core.actuation.plan_run`, cosine ramp-in and ramp-out, stroke, velocity,
 acceleration and e-stop travel checked sample by sample); an unsafe profile is refused with the
-first offending time and value. While it streams, each command comes from
+first offending time and value and the quantity's peak. While it streams, each command comes from
 :func:`fosusp_core.actuation.next_command`, which also makes every stop smooth (raised-cosine
 velocity decay within ``limits.stop_time``): e-stop, stop request, rig fault, lost feedback.
 
@@ -283,15 +284,8 @@ class ActuatorNode(BenchNode):
         run_id = req.run_id or time.strftime("run-%Y%m%d-%H%M%S")
         try:
             spec = run_spec.run_spec_from_yaml(req.spec_yaml)
-            profile = spec.profile(self.fs)
             p = self.params
-            plan = actuation.plan_run(
-                profile.z,
-                self.fs,
-                self.limits,
-                ramp_in=spec.ramp_in if spec.ramp_in is not None else p.f("ramp_in"),
-                ramp_out=spec.ramp_out if spec.ramp_out is not None else p.f("ramp_out"),
-            )
+            profile, plan = spec.plan(self.fs, self.limits, ramp_in=p.f("ramp_in"), ramp_out=p.f("ramp_out"))
         except actuation.UnsafeProfileError as e:
             resp.code, resp.message = int(Refusal.UNSAFE_PROFILE), str(e)
             self.get_logger().warning(f"run {run_id}: {e}")

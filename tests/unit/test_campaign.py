@@ -100,6 +100,14 @@ def test_roads_are_a_dimension_with_their_own_speeds() -> None:
         ({"c": {"class": "C", "duration": 5.0, "height": 1}}, "unknown key roads.c.'height'"),
         ({"c": {"class": "C", "duration": -1.0}}, "roads.c.duration = -1.0 is not allowed"),
         ({"c": {"class": "C", "duration": 5.0, "speeds": [0.0]}}, "roads.c.speeds[0] = 0 is not allowed"),
+        (
+            {"b": {"type": "bump", "height": 30, "duration": 5.0}},
+            "roads.b.height = 30 is not allowed: must be a number in 0.0001 .. 0.5 m",
+        ),
+        (
+            {"b": {"type": "bump", "length": 0.001, "duration": 5.0}},
+            "roads.b.length = 0.001 is not allowed: must be a number in 0.01 .. 100 m",
+        ),
         ({}, "roads must map road names to roads"),
     ],
 )

@@ -12,7 +12,7 @@ from typing import Any
 
 from fosusp_core.errors import FosuspError
 from fosusp_core.quarter_car import GAIN_UNITS, INDICES, LABELS, PRESETS, UNITS, QuarterCar, preset
-from fosusp_core.road import ISO8608_LEVELS
+from fosusp_core.road import BUMP_HEIGHT_RANGE, BUMP_LENGTH_RANGE, ISO8608_LEVELS
 from fosusp_core.run_spec import MAX_SPEED
 from fosusp_core.simulate import BUMP_LEAD_IN
 
@@ -68,13 +68,10 @@ examples:
 
 
 # Physical ranges of the road options: beyond them the exact integrals and the bump's time
-# history overflow (1e300 m/s) or resolve nothing (a 1e-300 m bump), so they are refused up front.
+# history overflow (1e300 m/s) or resolve nothing (a 1e-300 m bump), so they are refused up front
+# (the bump's, fosusp_core.road.BUMP_HEIGHT_RANGE and BUMP_LENGTH_RANGE, hold for run specs and campaigns too).
 SPEED_RANGE = (0.1, MAX_SPEED)
 """Vehicle speeds accepted by ``--speeds`` and ``--bump-speed`` [m/s]."""
-BUMP_HEIGHT_RANGE = (1e-4, 0.5)
-"""Bump heights accepted by ``--bump-height`` [m]."""
-BUMP_LENGTH_RANGE = (0.01, 100.0)
-"""Bump lengths accepted by ``--bump-length`` [m]."""
 
 
 def parse_speeds(text: str) -> tuple[float, ...]:

@@ -44,6 +44,8 @@ __all__ = [
     "iso_road",
     "bump",
     "MIN_BUMP_SAMPLES",
+    "BUMP_HEIGHT_RANGE",
+    "BUMP_LENGTH_RANGE",
     "sine_sweep",
     "SWEEP_METHODS",
     "from_samples",
@@ -407,6 +409,14 @@ MIN_BUMP_SAMPLES = 10
 """Fewest samples a bump may span: sampled by 10 points a 1 - cos keeps at least 97.6 % of its
 height (its crest at worst half a sample away); by one or none its peak falls between samples and
 the response would be that of a smaller bump, or of none, without a word."""
+
+# The physical ranges of a bump asked for by a user (``fosusp simulate``, a run spec, a campaign):
+# beyond them the bump's time history overflows or resolves nothing (a 1e-300 m bump), and a
+# height of 30 is millimetres typed as metres. :func:`bump` itself takes any finite height.
+BUMP_HEIGHT_RANGE = (1e-4, 0.5)
+"""Bump heights a user may ask for [m], both ends included."""
+BUMP_LENGTH_RANGE = (0.01, 100.0)
+"""Bump lengths along the road a user may ask for [m], both ends included."""
 
 
 def bump(

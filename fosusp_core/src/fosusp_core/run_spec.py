@@ -25,6 +25,7 @@ from fosusp_core.errors import ParameterError
 if TYPE_CHECKING:
     from collections.abc import Mapping
 
+    from fosusp_core.actuation import ActuatorLimits, CommandPlan
     from fosusp_core.road import RoadProfile
 
 __all__ = [
@@ -50,8 +51,9 @@ the memory instead of being refused.
 MAX_SPEED = 1000.0
 """Fastest vehicle speed a run, a campaign or ``fosusp simulate`` may ask for [m/s].
 
-Beyond any vehicle, yet above the speeds whose roads the actuator's limits refuse at run time
-(400 m/s is such a run, recorded as refused); far beyond it 1e300 m/s overflows the road's PSD."""
+Beyond any vehicle, yet above the speeds whose roads the actuator's limits refuse (400 m/s is
+such a run: a campaign refuses it before it starts, the actuator when asked to play it); far
+beyond it 1e300 m/s overflows the road's PSD."""
 
 _RUN_KEYS = {
     "iso8608": {"type", "class", "speed", "duration", "seed", "method"},
@@ -87,8 +89,9 @@ class RunSpec:
         ramp_out: 1.0        # [s]
 
     Other roads: ``{type: bump, height, length, speed, lead_in, duration}`` (1 - cos bump, [m],
-    [m/s], [s]) and ``{type: file, path}`` (a CSV of time [s] and displacement [m], uniformly
-    sampled at the bench rate, optional ``speed`` [m/s]).
+    [m/s], [s]; height and length in the ranges ``fosusp simulate`` takes) and
+    ``{type: file, path}`` (a CSV of time [s] and displacement [m], uniformly sampled at the
+    bench rate, optional ``speed`` [m/s]).
 
     Attributes
     ----------
@@ -151,6 +154,53 @@ class RunSpec:
             prof = band_limited(prof, self.band_limit)
         return prof
 
+    def plan(
+        self, fs: float, limits: ActuatorLimits, *, ramp_in: float, ramp_out: float
+    ) -> tuple[RoadProfile, CommandPlan]:
+        """The actuator's plan of this run: :meth:`profile` at ``fs``, ramped and checked.
+
+        The one call the actuator makes when asked to start the run, and that a campaign's
+        check makes before anything starts, so the two cannot disagree.
+
+        Parameters
+        ----------
+        fs : float
+            Bench rate [Hz].
+        limits : ActuatorLimits
+            The actuator's limits.
+        ramp_in, ramp_out : float
+            The actuator's default ramps [s], for a spec that gives none.
+
+        Returns
+        -------
+        tuple of RoadProfile and CommandPlan
+            The road and the commands the actuator will send
+            (:func:`fosusp_core.actuation.plan_run`).
+
+        Raises
+        ------
+        fosusp_core.actuation.UnsafeProfileError
+            The plan breaks a limit (first offending sample, the peak).
+        ParameterError
+            The road cannot be built at ``fs`` or is shorter than its ramps.
+
+        Examples
+        --------
+        >>> from fosusp_core.actuation import ActuatorLimits
+        >>> road = {"type": "bump", "height": 0.04, "length": 2.0, "speed": 5.0, "lead_in": 1.5, "duration": 4.0}
+        >>> profile, plan = run_spec_from_dict({"road": road}).plan(
+        ...     1000.0, ActuatorLimits(velocity=1.2, acceleration=150.0), ramp_in=1.0, ramp_out=1.0
+        ... )
+        >>> len(plan) == profile.z.size == 4000
+        True
+        """
+        from fosusp_core.actuation import plan_run
+
+        prof = self.profile(fs)
+        ramp_in = ramp_in if self.ramp_in is None else self.ramp_in
+        ramp_out = ramp_out if self.ramp_out is None else self.ramp_out
+        return prof, plan_run(prof.z, fs, limits, ramp_in=ramp_in, ramp_out=ramp_out)
+
 
 def run_spec_from_dict(d: object) -> RunSpec:
     """Validate a run specification mapping (see :class:`RunSpec`).
@@ -212,12 +262,26 @@ def _iso_road(road: Mapping[str, Any]) -> dict[str, Any]:
     return out
 
 
+def _spec_in(where: str, value: object, unit: str, span: tuple[float, float]) -> float:
+    """A number in ``span`` [unit], both ends included, worded as ``fosusp simulate`` words its range."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not span[0] <= float(value) <= span[1]:
+        raise ParameterError(where, value, f"a number in {span[0]:g} .. {span[1]:g} {unit}")
+    return float(value)
+
+
 def _bump_road(road: Mapping[str, Any]) -> dict[str, Any]:
-    """The checked settings given of a bump (the others take the bump's defaults)."""
+    """The checked settings given of a bump (the others take the bump's defaults).
+
+    Height and length in :data:`fosusp_core.road.BUMP_HEIGHT_RANGE` and
+    :data:`~fosusp_core.road.BUMP_LENGTH_RANGE`, the ranges ``fosusp simulate`` takes.
+    """
+    from fosusp_core.road import BUMP_HEIGHT_RANGE, BUMP_LENGTH_RANGE
+
     out: dict[str, Any] = {}
+    for key, span in (("height", BUMP_HEIGHT_RANGE), ("length", BUMP_LENGTH_RANGE)):
+        if key in road and road[key] is not None:
+            out[key] = _spec_in(f"road.{key}", road[key], "m", span)
     for key, unit, lo, strict, hi in (
-        ("height", "m", None, True, None),
-        ("length", "m", 0.0, True, None),
         ("speed", "m/s", 0.0, True, MAX_SPEED),
         ("lead_in", "s", 0.0, False, MAX_RUN_SECONDS),
         ("duration", "s", 0.0, True, MAX_RUN_SECONDS),

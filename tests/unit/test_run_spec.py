@@ -1,0 +1,75 @@
+"""Run specs: the bump's ranges (those of ``fosusp simulate``) and the plan the actuator makes of a spec."""
+
+from __future__ import annotations
+
+import argparse
+
+import numpy as np
+import pytest
+from fosusp_core.actuation import PHASE_RAMP_IN, PHASE_RAMP_OUT, ActuatorLimits, UnsafeProfileError, plan_run
+from fosusp_core.errors import ParameterError
+from fosusp_core.run_spec import run_spec_from_dict
+
+FS = 1000.0
+LIMITS = ActuatorLimits(stroke=0.1, velocity=1.2, acceleration=150.0)
+
+
+def _simulate_takes(option: str, value: float) -> bool:
+    """Does ``fosusp simulate OPTION VALUE`` parse (its own parser, not a copy of its range)?"""
+    from fosusp_bringup.simulate_cmd import add_study_options
+
+    parser = argparse.ArgumentParser(exit_on_error=False)
+    add_study_options(parser)
+    try:
+        parser.parse_args([option, repr(value)])
+    except argparse.ArgumentError:
+        return False
+    return True
+
+
+def _spec_takes(key: str, value: float) -> bool:
+    try:
+        run_spec_from_dict({"road": {"type": "bump", key: value, "speed": 1.0, "duration": 200.0}})
+    except ParameterError as e:
+        assert e.name == f"road.{key}"
+        return False
+    return True
+
+
+@pytest.mark.parametrize(
+    ("key", "option", "values"),
+    [
+        ("height", "--bump-height", [0.0, -0.05, 9e-5, 1e-4, 0.05, 0.5, 0.50001, 30.0, float("inf"), float("nan")]),
+        ("length", "--bump-length", [0.0, 0.0099, 0.01, 0.3, 100.0, 100.01, -1.0]),
+    ],
+)
+def test_a_bump_spec_takes_what_simulate_takes(key: str, option: str, values: list[float]) -> None:
+    """The same values pass and fail in a run spec (so a campaign) as in ``fosusp simulate``."""
+    verdicts = [(v, _spec_takes(key, v), _simulate_takes(option, v)) for v in values]
+    assert all(spec == sim for _, spec, sim in verdicts), verdicts
+    assert any(ok for _, ok, _ in verdicts) and not all(ok for _, ok, _ in verdicts)
+
+
+def test_a_bump_height_of_30_is_refused_with_the_range() -> None:
+    with pytest.raises(ParameterError) as err:
+        run_spec_from_dict({"road": {"type": "bump", "height": 30, "speed": 10.0}})
+    assert str(err.value) == "road.height = 30 is not allowed: must be a number in 0.0001 .. 0.5 m"
+
+
+def test_the_plan_takes_the_specs_ramps_else_the_actuators() -> None:
+    road = {"type": "bump", "height": 0.02, "length": 2.0, "speed": 5.0, "lead_in": 2.0, "duration": 6.0}
+    own = run_spec_from_dict({"road": road, "ramp_in": 0.5, "ramp_out": 0.25})
+    profile, plan = own.plan(FS, LIMITS, ramp_in=1.0, ramp_out=1.0)
+    assert np.count_nonzero(plan.phase == PHASE_RAMP_IN) == 500
+    assert np.count_nonzero(plan.phase == PHASE_RAMP_OUT) == 250
+    np.testing.assert_array_equal(plan.z, plan_run(profile.z, FS, LIMITS, ramp_in=0.5, ramp_out=0.25).z)
+    _, default = run_spec_from_dict({"road": road}).plan(FS, LIMITS, ramp_in=1.0, ramp_out=0.75)
+    assert np.count_nonzero(default.phase == PHASE_RAMP_IN) == 1000
+    assert np.count_nonzero(default.phase == PHASE_RAMP_OUT) == 750
+
+
+def test_the_plan_refuses_a_road_beyond_a_limit() -> None:
+    spec = run_spec_from_dict({"road": {"type": "bump", "height": 0.3, "length": 2.0, "speed": 5.0, "duration": 6.0}})
+    with pytest.raises(UnsafeProfileError) as err:
+        spec.plan(FS, LIMITS, ramp_in=1.0, ramp_out=1.0)
+    assert err.value.quantity == "stroke" and err.value.peak == pytest.approx(0.3, rel=1e-3)
