@@ -34,7 +34,10 @@ def _fosusp(env: dict[str, str], *args: str, timeout: float = 240) -> subprocess
 
 @pytest.fixture(scope="module")
 def campaign(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, dict[str, str]]:
-    """2 suspensions x 15 m/s x 2 repetitions of 3 s, plus 400 m/s, refused (failed runs)."""
+    """2 suspensions x 15 m/s x 2 repetitions of 3 s, every run completed.
+
+    A run that fails is the campaign test's (``test_campaign_run``: a fault, through the graph);
+    the report's tests of failed runs add them to a copy of this campaign's index."""
     home = tmp_path_factory.mktemp("report_campaign")
     env = isolated_ros_env(home)
     spec = {
@@ -43,7 +46,7 @@ def campaign(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, dict[str, 
         "suspensions": {"passive": "preset:passive", "integer_isd": "preset:integer_isd"},
         "road": {"type": "iso8608", "class": "C", "duration": 3.0, "seed": 5},
         "band_limit": 15.0,
-        "speeds": [15.0, 400.0],
+        "speeds": [15.0],
         "repetitions": 2,
         "bench": {"nodes": {"sim_rig": {"circuit_timeout": 2.0}}},
     }
@@ -51,7 +54,7 @@ def campaign(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, dict[str, 
     path.write_text(yaml.safe_dump(spec))
     out = home / "camp"
     proc = _fosusp(env, "campaign", "run", str(path), "--sim", "--out", str(out), "--quiet")
-    assert proc.returncode == 1, proc.stderr  # the 400 m/s runs are refused
+    assert proc.returncode == 0, proc.stderr
     return out, env
 
 
@@ -110,15 +113,13 @@ def test_files_and_numbers_match_the_bags(campaign: tuple[Path, dict[str, str]],
         assert float(isd[f"{k}_change_pct"]) == pytest.approx(expect, rel=1e-9)
         assert float(table[("15.0", "passive")][f"{k}_change_pct"]) == 0.0
 
-    failed = {r["run_id"]: r for r in _rows(report / "tables/failed.csv")}
-    assert set(failed) == {f"{s}_v400_r{r}" for s in ("passive", "integer_isd") for r in (0, 1)}
-    assert all("velocity" in r["reason"] and r["cause"] == "none" for r in failed.values())  # refused: never ran
+    assert _rows(report / "tables/failed.csv") == []
     md = (report / "report.md").read_text()
     page = (report / "report.html").read_text()
     pct = f"{float(isd['body_acc_change_pct']):+.1f} %"
     for text in (md, page):
         assert pct in text
-        assert "Failed runs" in text and "passive_v400_r0" in text
+        assert "Failed runs" not in text
         assert "bench_config_sha256" in text  # the manifests
     assert len(re.findall(r'src="data:image/png;base64,', page)) == 3
     assert "figures/time_v15.png" in md and (report / "figures/time_v15.png").is_file()
@@ -226,27 +227,29 @@ def test_bad_campaign_dir_is_one_line_exit_2_and_a_corrupt_bag_is_one_failed_run
 def test_a_bump_whose_every_run_failed_gives_a_report_that_says_so(
     campaign: tuple[Path, dict[str, str]], tmp_path: Path
 ) -> None:
-    """A bump too high for the actuator: each of its runs is refused. The report of the runs that
-    completed is written, and its bump table says that none over the bump did (it had raised an
-    IndexError on the empty table)."""
+    """Each run over the bump failed (a fault, as the index records one). The report of the runs
+    that completed is written, and its bump table says that none over the bump did (it had raised
+    an IndexError on the empty table)."""
     out, env = campaign
-    copy = tmp_path / "bump_refused"
+    copy = tmp_path / "bump_failed"
     shutil.copytree(out, copy, ignore=shutil.ignore_patterns("report"))
     index = json.loads((copy / "campaign.json").read_text(encoding="utf-8"))
-    index["roads"]["bump"] = {"type": "bump", "height": 5.0, "length": 0.3, "lead_in": 2.0, "duration": 5.0}
+    index["roads"]["bump"] = {"type": "bump", "height": 0.05, "length": 0.3, "lead_in": 2.0, "duration": 5.0}
     index["has_bump"] = True
-    refused = next(e for e in index["runs"].values() if e["status"] != "completed")
+    played = next(iter(index["runs"].values()))
     for s in ("passive", "integer_isd"):
         rid = f"{s}_bump_v15_r0"
-        index["runs"][rid] = {**refused, "suspension": s, "road": "bump", "road_type": "bump", "speed": 15.0}
-        index["runs"][rid]["reason"] = "unsafe actuator profile refused: stroke -0.112748 m exceeds the limit of ±0.1 m"
+        index["runs"][rid] = {**played, "suspension": s, "road": "bump", "road_type": "bump", "speed": 15.0}
+        index["runs"][rid].update(
+            status="failed", outcome="fault", cause="guard_trip", reason="circuit model: passivity guard: ..."
+        )
     (copy / "campaign.json").write_text(json.dumps(index), encoding="utf-8")
     proc = _fosusp(env, "report", str(copy), timeout=120)
     assert proc.returncode == 0, proc.stderr
     results = json.loads((copy / "report" / "results.json").read_text(encoding="utf-8"))
     assert results["bump"] == [] and len(results["runs"]) == 4
     failed = {r["run_id"] for r in _rows(copy / "report" / "tables" / "failed.csv")}
-    assert {"passive_bump_v15_r0", "integer_isd_bump_v15_r0"} <= failed
+    assert failed == {"passive_bump_v15_r0", "integer_isd_bump_v15_r0"}
     assert not (copy / "report" / "tables" / "bump.csv").exists()
     page = (copy / "report" / "report.md").read_text(encoding="utf-8")
     assert "Bump: no run over the bump completed (the failed runs below say why)" in page

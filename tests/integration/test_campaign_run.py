@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import csv
 import json
 import os
 import signal
@@ -15,6 +16,12 @@ import yaml
 from fosusp_core.records import read_run
 
 ROOT = Path(__file__).resolve().parents[2]
+_LIMIT_S = 300  # a campaign of two suspensions, its report and a resume: three graphs on a loaded machine
+
+
+def _rows(path: Path) -> list[dict[str, str]]:
+    with path.open(newline="") as f:
+        return list(csv.DictReader(f))
 
 
 def _fosusp(env: dict[str, str], *args: str) -> subprocess.CompletedProcess[str]:
@@ -23,16 +30,16 @@ def _fosusp(env: dict[str, str], *args: str) -> subprocess.CompletedProcess[str]
 
 
 def _campaign_file(tmp_path: Path, name: str, *, duration: float, speeds: list[float], **extra: Any) -> Path:
-    """A campaign of the passive strut on Class C roads of ``duration`` s at ``speeds``, as a file."""
+    """A campaign (by default of the passive strut) on Class C roads of ``duration`` s at ``speeds``, as a file."""
     spec = {
         "name": name,
         "reference": "passive",
-        **extra,
         "suspensions": {"passive": "preset:passive"},
         "road": {"type": "iso8608", "class": "C", "duration": duration, "seed": 2},
         "band_limit": 15.0,
         "speeds": speeds,
         "bench": {"nodes": {"sim_rig": {"circuit_timeout": 2.0}}},
+        **extra,
     }
     path = tmp_path / f"{name}.yaml"
     path.write_text(yaml.safe_dump(spec))
@@ -40,20 +47,31 @@ def _campaign_file(tmp_path: Path, name: str, *, duration: float, speeds: list[f
 
 
 def test_campaign_records_runs_keeps_going_and_resumes(ros_env: dict[str, str], tmp_path: Path) -> None:
-    # 400 m/s: the actuator refuses the profile (velocity limit), a failed run with its reason.
-    path = _campaign_file(tmp_path, "small", duration=4.0, speeds=[20.0, 400.0], on_failure="continue")
+    # A 150 ms drive delay: the emulated ISD pumps energy into the strut and the circuit model's
+    # passivity guard ends its run, a fault no check before the run can foresee; the passive
+    # strut has no network to emulate and completes. (A road beyond a limit never starts.)
+    nodes = {"sim_rig": {"circuit_timeout": 2.0, "drive": {"delay": 0.15}}}
+    path = _campaign_file(
+        tmp_path,
+        "small",
+        duration=4.0,
+        speeds=[20.0],
+        on_failure="continue",
+        suspensions={"passive": "preset:passive", "isd": "preset:integer_isd"},
+        bench={"nodes": nodes},
+    )
     out = tmp_path / "camp"
     proc = _fosusp(ros_env, "campaign", "run", str(path), "--sim", "--out", str(out), "--quiet")
     assert proc.returncode == 1, proc.stderr
     index = json.loads((out / "campaign.json").read_text())
-    assert set(index["runs"]) == {"passive_v20_r0", "passive_v400_r0"}, proc.stderr
-    ok, bad = index["runs"]["passive_v20_r0"], index["runs"]["passive_v400_r0"]
+    assert set(index["runs"]) == {"passive_v20_r0", "isd_v20_r0"}, proc.stderr
+    ok, bad = index["runs"]["passive_v20_r0"], index["runs"]["isd_v20_r0"]
     assert ok["status"] == "completed" and ok["outcome"] == "finished" and ok["cause"] == "none"
-    assert bad["status"] == "failed" and bad["outcome"] == "refused" and bad["cause"] == "none"
-    assert "velocity" in bad["reason"]
+    assert bad["status"] == "failed" and bad["outcome"] == "fault" and bad["cause"] == "guard_trip"
+    assert "passivity guard" in bad["reason"]
     # --quiet hides the bars, not why a run failed.
-    failed_lines = [ln for ln in proc.stderr.splitlines() if ln.startswith("run passive_v400_r0 failed: ")]
-    assert len(failed_lines) == 1 and "velocity" in failed_lines[0], proc.stderr
+    failed_lines = [ln for ln in proc.stderr.splitlines() if ln.startswith("run isd_v20_r0 failed: ")]
+    assert len(failed_lines) == 1 and "passivity guard" in failed_lines[0], proc.stderr
     run = read_run(out / ok["bag"])
     assert run.manifest is not None and run.manifest.outcome == "completed" and run.manifest.cause == "none"
     assert run.manifest.speed == 20.0 and run.manifest.road_seed == 2
@@ -62,8 +80,12 @@ def test_campaign_records_runs_keeps_going_and_resumes(ros_env: dict[str, str], 
     # The campaign ends with its report: the completed run in the table, the failed one with why.
     last = proc.stdout.strip().splitlines()[-1]
     assert last == f"report: {out / 'report' / 'report.html'}", proc.stdout
-    md = (out / "report" / "report.md").read_text()
-    assert "passive_v400_r0" in md and "velocity" in md
+    failed = {r["run_id"]: r for r in _rows(out / "report" / "tables" / "failed.csv")}
+    assert set(failed) == {"isd_v20_r0"} and failed["isd_v20_r0"]["cause"] == "guard_trip"
+    assert failed["isd_v20_r0"]["outcome"] == "fault" and "passivity guard" in failed["isd_v20_r0"]["reason"]
+    for page in ("report.md", "report.html"):
+        text = (out / "report" / page).read_text()
+        assert "Failed runs" in text and "isd_v20_r0" in text and "passivity guard" in text
     assert (out / "report" / "report.html").stat().st_size > 10_000
     first_finish = ok["finished_at"]
     mtime = (out / ok["bag"] / "metadata.yaml").stat().st_mtime_ns
@@ -79,8 +101,8 @@ def test_campaign_records_runs_keeps_going_and_resumes(ros_env: dict[str, str], 
     index2 = json.loads((out / "campaign.json").read_text())
     assert index2["runs"]["passive_v20_r0"]["finished_at"] == first_finish  # skipped
     assert (out / ok["bag"] / "metadata.yaml").stat().st_mtime_ns == mtime
-    assert index2["runs"]["passive_v400_r0"]["finished_at"] >= bad["finished_at"]
-    assert index2["runs"]["passive_v400_r0"]["status"] == "failed"
+    assert index2["runs"]["isd_v20_r0"]["finished_at"] >= bad["finished_at"]
+    assert index2["runs"]["isd_v20_r0"]["status"] == "failed"
     assert "1/2 runs completed, 1 failed" in resumed.stdout
     assert "report:" not in resumed.stdout
 

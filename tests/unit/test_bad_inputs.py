@@ -34,7 +34,7 @@ _STUDY = (
 )
 _CAMPAIGN = (
     "name: small\nreference: a\nsuspensions: {a: preset:passive}\n"
-    "roads: {c: {type: iso8608, class: C, duration: 4.0, seed: 1}}\nspeeds: [20.0]\nrepetitions: 1\n"
+    "roads: {c: {type: iso8608, class: C, duration: 4.0, seed: 1}}\nband_limit: 15.0\nspeeds: [20.0]\nrepetitions: 1\n"
 )
 _RUN = "road: {type: iso8608, class: C, speed: 20.0, duration: 4.0, seed: 3}\n"
 
@@ -397,13 +397,13 @@ CASES: list[tuple[str, int, str]] = [
     ("campaign run bin.dat", 2, "bin.dat:1: not UTF-8"),
     ("campaign run dir", 2, "dir: cannot read: is a folder"),
     ("campaign run empty.yaml", 2, "empty.yaml"),
-    ("campaign run camp_dup.yaml --out c", 2, "camp_dup.yaml:7: duplicate key 'speeds'"),
+    ("campaign run camp_dup.yaml --out c", 2, "camp_dup.yaml:8: duplicate key 'speeds'"),
     ("campaign run camp_speed.yaml --out c", 2, "camp_speed.yaml"),
     ("campaign run camp_speed0.yaml --out c", 2, "speeds[0] = 0 is not allowed"),
     ("campaign run camp_reps.yaml --out c", 2, "repetitions = -1 is not allowed"),
     ("campaign run camp_susp.yaml --out c", 2, "unknown suspension a: no file"),
     ("campaign run camp_duration.yaml --out c", 2, "camp_duration.yaml"),
-    ("campaign run camp_unknown.yaml --out c", 2, "camp_unknown.yaml:7: unknown key 'colour'"),
+    ("campaign run camp_unknown.yaml --out c", 2, "camp_unknown.yaml:8: unknown key 'colour'"),
     ("campaign run camp.yaml --out file.txt", 2, "file.txt: exists and is not a folder"),
     ("campaign run camp.yaml --out file.txt/out", 2, "--out file.txt/out: file.txt is a file"),
     ("campaign run camp.yaml --out full", 2, "full: exists and holds files"),

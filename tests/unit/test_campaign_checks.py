@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -319,9 +320,114 @@ def test_a_campaign_whose_graph_never_came_up_starts_again(home: Home, capsys: p
     assert len(home.sessions) == 1
 
 
-def test_an_unsafe_road_is_left_to_the_actuator(home: Home, capsys: pytest.CaptureFixture[str]) -> None:
-    """400 m/s breaks the velocity limit: not an input error, a run the safety path refuses and records."""
+def _plan_facts(quantity: str, road: dict[str, Any], limit: float) -> tuple[int, float, int, float]:
+    """The first sample over ``limit`` and the peak of ``quantity`` of a road as the actuator plays it
+    (bench_sim.yaml: 1000 Hz, 1 s ramps; the campaign's 15 Hz band limit): ``(k, value, k, value)``."""
+    from fosusp_core.actuation import cosine_window, finite_differences
+    from fosusp_core.run_spec import run_spec_from_dict
+
+    z = run_spec_from_dict({"road": road, "band_limit": 15.0}).profile(1000.0).z
+    z = z * cosine_window(z.size, 1000, 1000)
+    values = {"stroke": z, "velocity": finite_differences(z, 1000.0)[0]}[quantity]
+    first, peak = int(np.argmax(np.abs(values) > limit)), int(np.argmax(np.abs(values)))
+    assert abs(values[first]) > limit
+    return first, float(values[first]), peak, float(values[peak])
+
+
+CLASS_C = {"type": "iso8608", "class": "C", "duration": 3.0, "seed": 1}
+NO_OVERRIDE = {"    actuator:\n      limits:\n        velocity: 2.0\n": ""}
+"""The campaign without its velocity limit: the bench configuration's 1.2 m/s holds."""
+
+
+def test_a_road_beyond_the_benchs_velocity_limit_is_refused_naming_the_run_and_the_peak(
+    home: Home, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """400 m/s: the actuator would refuse both runs at that speed when they came (the profile is
+    known now), so the campaign starts nothing; the line says which run, the peak, the limit and
+    where it is set, and what to change."""
+    path = home.write(CAMPAIGN.replace("speeds: [10.0]", "speeds: [10.0, 400.0]"), **NO_OVERRIDE)
+    k, value, p, peak = _plan_facts("velocity", {**CLASS_C, "speed": 400.0}, 1.2)
+    assert 1.2 < abs(peak) < 2.0 and abs(value) < abs(peak)
+    assert _refused(home, capsys) == (
+        f"{path}:{home.line('class_c:')}: run passive_class_c_v400_r0 (road class_c at 400 m/s) breaks an actuator "
+        f"limit: velocity peaks at {peak:+.4g} m/s at t = {p / 1000:.3f} s; the limit is ±1.2 m/s "
+        f"(nodes.actuator.limits.velocity, {CONFIG}:{home.line('velocity: 1.2', CONFIG)}), first crossed at "
+        f"t = {k / 1000:.3f} s ({value:+.4g} m/s); 2 of the 4 runs would be refused: give a lower speed or "
+        "band_limit, a lower road, or a larger limits.velocity"
+    )
+
+
+def test_the_campaigns_own_limit_is_the_one_held(home: Home, capsys: pytest.CaptureFixture[str]) -> None:
+    """The same 400 m/s runs within the campaign's 2 m/s: they pass, and the graph is given that limit."""
     home.write(**{"speeds: [10.0]": "speeds: [10.0, 400.0]"})
     with pytest.raises(GraphStarted):
         _run(home, capsys)
-    assert len(home.sessions) == 1
+    (cfg,) = home.sessions
+    assert cfg.node("actuator")["limits"]["velocity"] == 2.0
+
+
+def test_a_limit_the_campaign_lowers_is_named_at_its_line(home: Home, capsys: pytest.CaptureFixture[str]) -> None:
+    path = home.write(**{"velocity: 2.0": "velocity: 0.2"})
+    k, value, p, peak = _plan_facts("velocity", {**CLASS_C, "speed": 10.0}, 0.2)
+    msg = _refused(home, capsys)
+    assert msg.startswith(
+        f"{path}:{home.line('class_c:')}: run passive_class_c_v10_r0 (road class_c at 10 m/s) breaks an actuator "
+        f"limit: velocity peaks at {peak:+.4g} m/s at t = {p / 1000:.3f} s; the limit is ±0.2 m/s "
+        f"(bench.nodes.actuator.limits.velocity, {path}:{home.line('velocity: 0.2')}), first crossed at "
+        f"t = {k / 1000:.3f} s ({value:+.4g} m/s); 2 of the 2 runs would be refused: "
+    )
+
+
+BUMP = "  bump:\n    type: bump\n    height: 0.05\n    length: 0.3\n    lead_in: 2.0\n    duration: 5.0\n"
+"""A second road, the paper's bump, under ``roads:`` after class_c."""
+
+
+def _with_bump(home: Home, height: str) -> Path:
+    text = CAMPAIGN.replace("    seed: 1\n", "    seed: 1\n" + BUMP.replace("0.05", height))
+    return home.write(text)
+
+
+def test_a_bump_too_high_for_the_stroke_is_refused_with_its_peak(
+    home: Home, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """0.4 m: low-passed at 15 Hz the bump still peaks at 0.175 m, beyond the bench's 0.1 m stroke."""
+    path = _with_bump(home, "0.4")
+    bump = {"type": "bump", "height": 0.4, "length": 0.3, "lead_in": 2.0, "duration": 5.0, "speed": 10.0}
+    k, value, p, peak = _plan_facts("stroke", bump, 0.1)
+    assert peak == pytest.approx(0.175, abs=1e-3) and p == 2015  # the crest: 2 s + 0.3 m / 10 m/s / 2
+    assert _refused(home, capsys) == (
+        f"{path}:{home.line('bump:')}: run passive_bump_v10_r0 (road bump at 10 m/s) breaks an actuator limit: "
+        f"stroke peaks at {peak:+.4g} m at t = 2.015 s; the limit is ±0.1 m (nodes.actuator.limits.stroke, "
+        f"{CONFIG}:{home.line('stroke: 0.1', CONFIG)}), first crossed at t = {k / 1000:.3f} s ({value:+.4g} m); "
+        "2 of the 4 runs would be refused: give a lower road (a bump's height, a milder ISO class) or a larger "
+        "limits.stroke"
+    )
+
+
+@pytest.mark.parametrize(("key", "value"), [("height", "30"), ("height", "0.0"), ("height", "0.6"), ("length", "0.0")])
+def test_a_bump_outside_the_range_simulate_takes_is_refused_at_its_line(
+    home: Home, capsys: pytest.CaptureFixture[str], key: str, value: str
+) -> None:
+    """30 (millimetres typed as metres) and 0 m (it ran and reported zeros) are refused as
+    ``fosusp simulate --bump-height`` refuses them; so is a bump of no length."""
+    from fosusp_core.road import BUMP_HEIGHT_RANGE, BUMP_LENGTH_RANGE
+
+    lo, hi = {"height": BUMP_HEIGHT_RANGE, "length": BUMP_LENGTH_RANGE}[key]
+    text = CAMPAIGN.replace("    seed: 1\n", "    seed: 1\n" + BUMP.replace(f"{key}: ", f"{key}: {value} #"))
+    path = home.write(text)
+    assert _refused(home, capsys) == (
+        f"{path}:{home.line(f'{key}: {value}')}: roads.bump.{key} = {value} "
+        f"is not allowed: must be a number in {lo:g} .. {hi:g} m"
+    )
+
+
+def test_the_shipped_campaign_passes_every_check(home: Home, capsys: pytest.CaptureFixture[str]) -> None:
+    """config/campaigns/paper_bench.yaml as shipped: every run within the limits the graph is given."""
+    from fosusp_bringup.cli import main
+
+    shipped = ROOT / "config" / "campaigns" / "paper_bench.yaml"
+    with pytest.raises(GraphStarted):
+        main(["campaign", "run", str(shipped), "--sim", "--quiet", "--config", str(CONFIG), "--out", str(home.out)])
+    (cfg,) = home.sessions
+    assert cfg.node("actuator")["limits"]["velocity"] == 2.0
+    assert capsys.readouterr().err == ""

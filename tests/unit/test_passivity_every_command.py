@@ -141,7 +141,8 @@ def test_campaign_run_warns_before_the_graph_starts(
     campaign = tmp_path / "camp.yaml"
     campaign.write_text(
         f"name: neg\nreference: p\nsuspensions: {{p: preset:passive, n: {path.name}}}\n"
-        "roads: {c: {type: iso8608, class: C, duration: 4.0, seed: 1}}\nspeeds: [20.0]\nrepetitions: 1\n"
+        "roads: {c: {type: iso8608, class: C, duration: 4.0, seed: 1}}\nband_limit: 15.0\nspeeds: [20.0]\n"
+        "repetitions: 1\n"
     )
     rc, _, err = _run(capsys, "campaign", "run", campaign, "--out", tmp_path / "out", "--quiet", "--no-report")
     assert rc == 1 and "stopped by the test" in err, err

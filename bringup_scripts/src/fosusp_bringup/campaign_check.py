@@ -12,10 +12,12 @@ themselves when they start, run here without starting them:
   on the node's tuple in :data:`fosusp_core.contract.PARAMS_BY_NODE`);
 - a node's ``bench`` file (:func:`bench_nodes.backends.bench_file.load_bench`), the
   actuator's limits (:class:`fosusp_core.actuation.ActuatorLimits`);
-- every run as the actuator plans it when asked to start it (the road at the bench rate, the
-  ramps: :func:`fosusp_core.actuation.plan_run`). A profile that breaks a limit is not refused
-  here: the actuator refuses that run when it comes, and the campaign records it as failed
-  with the reason, as for any run the safety path stops.
+- every run as the actuator plans it when asked to start it, with the same call
+  (:meth:`fosusp_core.run_spec.RunSpec.plan`: the road at the bench rate, the ramps, the
+  stroke, velocity, acceleration and e-stop travel against the limits the actuator will hold,
+  its bench file's or its parameters with the campaign's overrides). A run that breaks a limit
+  is refused here, naming the run, the quantity's peak, the limit and where it is set, and what
+  to change: the profile is deterministic, so the actuator would refuse it when it came.
 
 Every refusal is one :class:`~fosusp_core.campaign.CampaignError` line naming the file and line
 of the value (the campaign file's, or the bench configuration's), the key, the value and what
@@ -30,8 +32,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from fosusp_core.actuation import ActuatorLimits, UnsafeProfileError, plan_run
-from fosusp_core.campaign import Campaign, CampaignError, dotted
+from fosusp_core.actuation import ActuatorLimits, UnsafeProfileError
+from fosusp_core.campaign import Campaign, CampaignError, CampaignRun, dotted
 from fosusp_core.contract import ACTUATOR_PARAMS, BENCH, RATE_HZ, ParamSpec
 from fosusp_core.errors import FosuspError, ParameterError
 from fosusp_core.quarter_car import preset_name
@@ -98,10 +100,11 @@ def _bench_files(params: Mapping[str, Mapping[str, Any]], origin: _Origin) -> di
     return benches
 
 
-def _limits(params: Mapping[str, Any], bench: Any, origin: _Origin) -> Any:
+def _limits(params: Mapping[str, Any], bench: Any, origin: _Origin) -> ActuatorLimits:
     """The actuator's limits, as it takes them at configure: its bench file's, else its parameters."""
     if bench is not None:
-        return bench.limits
+        limits: ActuatorLimits = bench.limits
+        return limits
     specs = {s.name: s for s in ACTUATOR_PARAMS}
     names = ("limits.stroke", "limits.velocity", "limits.acceleration", "limits.stop_time")
     try:
@@ -110,33 +113,82 @@ def _limits(params: Mapping[str, Any], bench: Any, origin: _Origin) -> Any:
         raise CampaignError(f"{origin.of('actuator', 'limits.stroke')[0]}: the actuator's limits: {e}") from e
 
 
-def _plans(campaign: Campaign, params: Mapping[str, Any], limits: Any) -> None:
-    """Plan every run as the actuator will (once per distinct spec); a bad one is refused with its road's length."""
+_LIMIT_OF = {"stroke": "stroke", "velocity": "velocity", "acceleration": "acceleration", "e-stop travel": "stroke"}
+"""The limit each quantity of a refusal is held to (an e-stop must end within the stroke)."""
+_TO_DO = {
+    "stroke": "a lower road (a bump's height, a milder ISO class) or a larger limits.stroke",
+    "e-stop travel": "a lower or slower road (height, class, speed, band_limit) or a larger limits.stroke",
+    "velocity": "a lower speed or band_limit, a lower road, or a larger limits.velocity",
+    "acceleration": "a lower band_limit or speed, or a larger limits.acceleration",
+}
+
+
+def _limit_source(quantity: str, bench: Any, origin: _Origin) -> str:
+    """Where the limit a refusal names is set: the actuator's bench file, else its ``limits.*`` parameter."""
+    if bench is not None:
+        return f"the limits of bench file {bench.source}"
+    where, key = origin.of("actuator", f"limits.{_LIMIT_OF[quantity]}")
+    return f"{key}, {where}"
+
+
+def _unsafe(campaign: Campaign, run: CampaignRun, e: UnsafeProfileError, source: str, refused: int) -> str:
+    """The pre-check's line for a run the actuator would refuse: the run, the peak, the limit, what to do."""
+    q, u = e.quantity, e.unit
+    others = f"{refused} of the {len(campaign.runs)} runs would be refused" if refused > 1 else "it would be refused"
+    where = campaign.where(campaign.road_path(run.road), key=True)
+    return (
+        f"{where}: run {run.run_id} (road {run.road} at {run.speed:g} m/s) "
+        f"breaks an actuator limit: {q} peaks at {e.peak:+.4g} {u} at t = {e.peak_time:.3f} s; the limit is "
+        f"±{e.limit:g} {u} ({source}), first crossed at t = {e.time:.3f} s ({e.value:+.4g} {u}); {others}: "
+        f"give {_TO_DO[q]}"
+    )
+
+
+def _plans(campaign: Campaign, params: Mapping[str, Any], bench: Any, origin: _Origin) -> None:
+    """Plan every run as the actuator will (once per distinct spec), its limits included.
+
+    A run whose plan breaks a limit is refused here, before any process starts, naming the first
+    such run and how many there are; a road that cannot be played is refused with its length.
+    """
+    limits = _limits(params, bench, origin)
     specs = {s.name: s for s in ACTUATOR_PARAMS}
     fs = float(_value(params, RATE_HZ))
     ramps = float(_value(params, specs["ramp_in"])), float(_value(params, specs["ramp_out"]))
-    seen: set[str] = set()
+    planned: dict[str, UnsafeProfileError | None] = {}
+    first: tuple[CampaignRun, UnsafeProfileError] | None = None
     for run in campaign.runs:
         key = json.dumps(run.spec, sort_keys=True)
-        if key in seen:
-            continue
-        seen.add(key)
-        try:
-            profile = run_spec_from_dict(run.spec).profile(fs)
-            plan_run(profile.z, fs, limits, ramp_in=ramps[0], ramp_out=ramps[1])
-        except UnsafeProfileError:
-            continue  # the actuator refuses this run when it comes: a failed run, with why
-        except (FosuspError, ValueError) as e:
-            if isinstance(e, ParameterError) and e.name.startswith("band limit") and campaign.band_limit is not None:
-                # Below the Nyquist frequency of the bench's rate, which the campaign file cannot know.
-                at = ("band_limit",)
-                problem = f"band_limit = {e.value!r} is not allowed: must be {e.allowed} at the bench's {fs:g} Hz"
-                raise CampaignError(f"{campaign.where(at)}: {problem}") from e
-            # What the plan refuses here follows from the road's length (ramps, samples, the whole bump).
-            path = (*campaign.road_path(run.road), "duration")
-            duration = run.spec["road"]["duration"]
-            problem = f"{dotted(path)} = {duration!r}: run {run.run_id} cannot be played: {e}"
-            raise CampaignError(f"{campaign.where(path)}: {problem}") from e
+        if key not in planned:
+            planned[key] = _plan(campaign, run, fs, limits, ramps)
+        unsafe = planned[key]
+        if unsafe is not None and first is None:
+            first = (run, unsafe)
+    if first is not None:
+        refused = sum(1 for run in campaign.runs if planned[json.dumps(run.spec, sort_keys=True)] is not None)
+        source = _limit_source(first[1].quantity, bench, origin)
+        raise CampaignError(_unsafe(campaign, first[0], first[1], source, refused)) from first[1]
+
+
+def _plan(
+    campaign: Campaign, run: CampaignRun, fs: float, limits: ActuatorLimits, ramps: tuple[float, float]
+) -> UnsafeProfileError | None:
+    """Plan ``run`` with the actuator's own call: None, or why the actuator would refuse it."""
+    try:
+        run_spec_from_dict(run.spec).plan(fs, limits, ramp_in=ramps[0], ramp_out=ramps[1])
+    except UnsafeProfileError as e:
+        return e.with_traceback(None)  # kept for the message: not the frames, which hold the whole plan
+    except (FosuspError, ValueError) as e:
+        if isinstance(e, ParameterError) and e.name.startswith("band limit") and campaign.band_limit is not None:
+            # Below the Nyquist frequency of the bench's rate, which the campaign file cannot know.
+            at = ("band_limit",)
+            problem = f"band_limit = {e.value!r} is not allowed: must be {e.allowed} at the bench's {fs:g} Hz"
+            raise CampaignError(f"{campaign.where(at)}: {problem}") from e
+        # What the plan refuses here follows from the road's length (ramps, samples, the whole bump).
+        path = (*campaign.road_path(run.road), "duration")
+        duration = run.spec["road"]["duration"]
+        problem = f"{dotted(path)} = {duration!r}: run {run.run_id} cannot be played: {e}"
+        raise CampaignError(f"{campaign.where(path)}: {problem}") from e
+    return None
 
 
 def check_campaign(campaign: Campaign, config: str | Path) -> GraphConfig:
@@ -176,5 +228,5 @@ def check_campaign(campaign: Campaign, config: str | Path) -> GraphConfig:
         if problem:
             raise CampaignError(problem)
     benches = _bench_files(params, origin)
-    _plans(campaign, params["actuator"], _limits(params["actuator"], benches.get("actuator"), origin))
+    _plans(campaign, params["actuator"], benches.get("actuator"), origin)
     return merged

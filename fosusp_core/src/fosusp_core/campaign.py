@@ -24,13 +24,15 @@ Relative paths in a campaign file (a suspension YAML, a node's ``bench`` file un
 
 :func:`load_campaign` validates it (one line per error, ``FILE:LINE: ...``: unknown key,
 speed <= 0, unknown suspension, duplicate run id, and every run's spec as the actuator checks
-it, :func:`fosusp_core.run_spec.run_spec_from_dict`) into a :class:`Campaign` whose
+it, :func:`fosusp_core.run_spec.run_spec_from_dict`, which holds a bump's height and length to
+the ranges ``fosusp simulate`` takes, :data:`fosusp_core.road.BUMP_HEIGHT_RANGE`) into a :class:`Campaign` whose
 :attr:`Campaign.runs` is the matrix in run order (suspension-major, so a graph is reconfigured
 once per suspension; then road, speed and repetition). Run ids are
 ``<suspension>_v<speed>_r<repetition>`` with one ``road`` and
 ``<suspension>_<road>_v<speed>_r<repetition>`` with ``roads``. What depends on the bench
-(the suspensions' parameters, the node parameters, the ramps) is checked by the campaign
-command before the graph comes up (``fosusp_bringup.campaign_check``).
+(the suspensions' parameters, the node parameters, the ramps, every run's plan against the
+actuator's limits) is checked by the campaign command before the graph comes up
+(``fosusp_bringup.campaign_check``).
 """
 
 from __future__ import annotations
