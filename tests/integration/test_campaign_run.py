@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import csv
 import json
 import os
 import signal
@@ -15,6 +16,12 @@ import yaml
 from fosusp_core.records import read_run
 
 ROOT = Path(__file__).resolve().parents[2]
+_LIMIT_S = 300  # a campaign of two suspensions, its report and a resume: three graphs on a loaded machine
+
+
+def _rows(path: Path) -> list[dict[str, str]]:
+    with path.open(newline="") as f:
+        return list(csv.DictReader(f))
 
 
 def _fosusp(env: dict[str, str], *args: str) -> subprocess.CompletedProcess[str]:
@@ -32,16 +39,17 @@ def _campaign_file(
     seed: int = 2,
     **extra: Any,
 ) -> Path:
-    """A campaign of the passive strut (``suspension``) on Class C roads of ``duration`` s at ``speeds``, as a file."""
+    """A campaign of the passive strut (``suspension``; ``suspensions=`` for others) on Class C
+    roads of ``duration`` s at ``speeds``, as a file."""
     spec = {
         "name": name,
         "reference": "passive",
-        **extra,
         "suspensions": {"passive": suspension},
         "road": {"type": "iso8608", "class": "C", "duration": duration, "seed": seed},
         "band_limit": 15.0,
         "speeds": speeds,
         "bench": {"nodes": {"sim_rig": {"circuit_timeout": 2.0}}},
+        **extra,
     }
     path = tmp_path / f"{name}.yaml"
     path.write_text(yaml.safe_dump(spec))
@@ -49,23 +57,27 @@ def _campaign_file(
 
 
 def test_campaign_records_runs_keeps_going_and_resumes(ros_env: dict[str, str], tmp_path: Path) -> None:
-    # 400 m/s: the actuator refuses the profile (velocity limit), a failed run with its reason.
+    # A 150 ms drive delay: the emulated ISD pumps energy into the strut and the circuit model's
+    # passivity guard ends its run, a fault no check before the run can foresee; the passive
+    # strut has no network to emulate and completes. (A road beyond a limit never starts.)
     strut = tmp_path / "passive.yaml"  # a file, read from the campaign's folder, so that it can change
     strut.write_text((ROOT / "config" / "suspensions" / "passive.yaml").read_text())
-    small = {"duration": 4.0, "suspension": "passive.yaml", "on_failure": "continue"}
-    path = _campaign_file(tmp_path, "small", speeds=[20.0, 400.0], **small)
+    nodes = {"sim_rig": {"circuit_timeout": 2.0, "drive": {"delay": 0.15}}}
+    both = {"passive": "passive.yaml", "isd": "preset:integer_isd"}
+    small = {"duration": 4.0, "on_failure": "continue", "bench": {"nodes": nodes}}
+    path = _campaign_file(tmp_path, "small", speeds=[20.0], suspensions=both, **small)
     out = tmp_path / "camp"
     proc = _fosusp(ros_env, "campaign", "run", str(path), "--sim", "--out", str(out), "--quiet")
     assert proc.returncode == 1, proc.stderr
     index = json.loads((out / "campaign.json").read_text())
-    assert set(index["runs"]) == {"passive_v20_r0", "passive_v400_r0"}, proc.stderr
-    ok, bad = index["runs"]["passive_v20_r0"], index["runs"]["passive_v400_r0"]
+    assert set(index["runs"]) == {"passive_v20_r0", "isd_v20_r0"}, proc.stderr
+    ok, bad = index["runs"]["passive_v20_r0"], index["runs"]["isd_v20_r0"]
     assert ok["status"] == "completed" and ok["outcome"] == "finished" and ok["cause"] == "none", ok["reason"]
-    assert bad["status"] == "failed" and bad["outcome"] == "refused" and bad["cause"] == "none"
-    assert "velocity" in bad["reason"]
+    assert bad["status"] == "failed" and bad["outcome"] == "fault" and bad["cause"] == "guard_trip"
+    assert "passivity guard" in bad["reason"]
     # --quiet hides the bars, not why a run failed.
-    failed_lines = [ln for ln in proc.stderr.splitlines() if ln.startswith("run passive_v400_r0 failed: ")]
-    assert len(failed_lines) == 1 and "velocity" in failed_lines[0], proc.stderr
+    failed_lines = [ln for ln in proc.stderr.splitlines() if ln.startswith("run isd_v20_r0 failed: ")]
+    assert len(failed_lines) == 1 and "passivity guard" in failed_lines[0], proc.stderr
     run = read_run(out / ok["bag"])
     assert run.manifest is not None and run.manifest.outcome == "completed" and run.manifest.cause == "none"
     assert run.manifest.speed == 20.0 and run.manifest.road_seed == 2
@@ -74,8 +86,12 @@ def test_campaign_records_runs_keeps_going_and_resumes(ros_env: dict[str, str], 
     # The campaign ends with its report: the completed run in the table, the failed one with why.
     last = proc.stdout.strip().splitlines()[-1]
     assert last == f"report: {out / 'report' / 'report.html'}", proc.stdout
-    md = (out / "report" / "report.md").read_text()
-    assert "passive_v400_r0" in md and "velocity" in md
+    failed = {r["run_id"]: r for r in _rows(out / "report" / "tables" / "failed.csv")}
+    assert set(failed) == {"isd_v20_r0"} and failed["isd_v20_r0"]["cause"] == "guard_trip"
+    assert failed["isd_v20_r0"]["outcome"] == "fault" and "passivity guard" in failed["isd_v20_r0"]["reason"]
+    for page in ("report.md", "report.html"):
+        text = (out / "report" / page).read_text()
+        assert "Failed runs" in text and "isd_v20_r0" in text and "passivity guard" in text
     assert (out / "report" / "report.html").stat().st_size > 10_000
     first_finish = ok["finished_at"]
     mtime = (out / ok["bag"] / "metadata.yaml").stat().st_mtime_ns
@@ -84,18 +100,18 @@ def test_campaign_records_runs_keeps_going_and_resumes(ros_env: dict[str, str], 
     assert again.returncode == 2
     assert "--resume" in again.stderr and len(again.stderr.strip().splitlines()) == 1
 
-    # 400 m/s taken out: its run is set aside, out of the report; nothing to play, so no graph.
-    _campaign_file(tmp_path, "small", speeds=[20.0], **small)
+    # The ISD taken out: its run is set aside, out of the report; nothing to play, so no graph.
+    _campaign_file(tmp_path, "small", speeds=[20.0], suspensions={"passive": "passive.yaml"}, **small)
     fewer = _fosusp(ros_env, "campaign", "run", str(path), "--sim", "--resume", "--out", str(out), "--quiet")
     assert fewer.returncode == 0, fewer.stderr
     assert "fosusp campaign: resuming small: 1 of 1 runs completed, 0 to run" in fewer.stdout.splitlines()
-    assert "1 recorded run (passive_v400_r0) is not in" in fewer.stderr and "left out of the report" in fewer.stderr
+    assert "1 recorded run (isd_v20_r0) is not in" in fewer.stderr and "left out of the report" in fewer.stderr
     aside = json.loads((out / "campaign.json").read_text())
-    assert list(aside["runs"]) == ["passive_v20_r0"] and list(aside["not_planned"]) == ["passive_v400_r0"]
-    assert "passive_v400_r0" not in (out / "report" / "report.md").read_text()
+    assert list(aside["runs"]) == ["passive_v20_r0"] and list(aside["not_planned"]) == ["isd_v20_r0"]
+    assert "isd_v20_r0" not in (out / "report" / "report.md").read_text()
 
-    # 400 m/s back: the run set aside comes back, failed, and is played again.
-    _campaign_file(tmp_path, "small", speeds=[20.0, 400.0], **small)
+    # The ISD back: the run set aside comes back, failed, and is played again.
+    _campaign_file(tmp_path, "small", speeds=[20.0], suspensions=both, **small)
     resumed = _fosusp(
         ros_env, "campaign", "run", str(path), "--sim", "--resume", "--out", str(out), "--quiet", "--no-report"
     )
@@ -105,11 +121,11 @@ def test_campaign_records_runs_keeps_going_and_resumes(ros_env: dict[str, str], 
     assert "not_planned" not in index2
     assert index2["runs"]["passive_v20_r0"]["finished_at"] == first_finish  # skipped
     assert (out / ok["bag"] / "metadata.yaml").stat().st_mtime_ns == mtime
-    assert index2["runs"]["passive_v400_r0"]["finished_at"] >= bad["finished_at"]
-    assert index2["runs"]["passive_v400_r0"]["status"] == "failed"
+    assert index2["runs"]["isd_v20_r0"]["finished_at"] >= bad["finished_at"]
+    assert index2["runs"]["isd_v20_r0"]["status"] == "failed"
     assert "1/2 runs completed, 1 failed, 0 stopped" in resumed.stdout
     assert "report:" not in resumed.stdout
-    _resume_refuses_a_changed_campaign(ros_env, tmp_path, path, out, small)
+    _resume_refuses_a_changed_campaign(ros_env, tmp_path, path, out, {**small, "suspensions": both})
 
 
 def _resume_refuses_a_changed_campaign(
@@ -119,14 +135,14 @@ def _resume_refuses_a_changed_campaign(
     the strut's file changed (with a speed or a repetition added). Exit 2, one line, nothing written."""
     before = (out / "campaign.json").read_bytes()
     bags = sorted((p.name, p.stat().st_mtime_ns) for p in (out / "bags").rglob("*"))
-    _campaign_file(tmp_path, "small", speeds=[20.0, 400.0, 30.0], seed=3, **small)
+    _campaign_file(tmp_path, "small", speeds=[20.0, 30.0], seed=3, **small)
     seed = _fosusp(ros_env, "campaign", "run", str(path), "--sim", "--resume", "--out", str(out), "--quiet")
     assert seed.returncode == 2 and seed.stdout == "", seed.stderr
     assert seed.stderr.strip() == (
         f"fosusp campaign: {out / 'campaign.json'}: 1 completed run (passive_v20_r0) differs from what {path} "
         f"plans now: road.seed 2 recorded, 3 now; run the changed campaign into another --out, or restore {path}"
     )
-    _campaign_file(tmp_path, "small", speeds=[20.0, 400.0], repetitions=2, **small)
+    _campaign_file(tmp_path, "small", speeds=[20.0], repetitions=2, **small)
     strut = tmp_path / "passive.yaml"
     strut.write_text(strut.read_text().replace("k: 49000.0", "k: 52000.0"))
     k = _fosusp(ros_env, "campaign", "run", str(path), "--sim", "--resume", "--out", str(out), "--quiet")
