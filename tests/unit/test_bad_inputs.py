@@ -267,7 +267,7 @@ CASES: list[tuple[str, int, str]] = [
     ("sweep study_num0.yaml", 2, "study_num0.yaml:5: parameters.k.num = 0 is not allowed"),
     ("sweep study_speed.yaml", 2, "study_speed.yaml:3: road.speed = 1e+300 is not allowed"),
     ("sweep study_points.yaml", 2, "points = 100000000 is not allowed: must be <= 1,000,000; this study has"),
-    ("sweep study_base.yaml", 2, "missing.yaml: cannot read: no such file"),
+    ("sweep study_base.yaml", 2, "study_base.yaml:2: base = 'missing.yaml' is not allowed: must be a readable"),
     ("sweep study.yaml --scheduler bogus", 2, "scheduler = 'bogus' is not allowed"),
     ("sweep study.yaml --executor dask --scheduler bogus", 2, "scheduler = 'bogus' is not allowed"),
     ("sweep study.yaml --executor inprocess --scheduler tcp://127.0.0.1:1", 2, "--scheduler/--dask-local need"),

@@ -17,7 +17,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import TYPE_CHECKING, Any
 
-from fosusp_core.actuation import ActuatorLimits, UnsafeProfileError, plan_run
+from fosusp_core.actuation import ActuatorLimits, UnsafeProfileError
 from fosusp_core.contract import ACTUATOR_PARAMS, BENCH, RATE_HZ
 from fosusp_core.errors import FosuspError, ParameterError
 from fosusp_core.run_spec import RunSpec, run_spec_from_dict
@@ -74,13 +74,6 @@ def actuator_limits(params: Mapping[str, Any]) -> tuple[ActuatorLimits, str]:
         return config.limits, f"bench file {bench}"
     values = {n: float(_value(flat, f"limits.{n}")) for n in _LIMITS}
     return ActuatorLimits(**values), ""
-
-
-def _ramps(spec: RunSpec, flat: Mapping[str, Any]) -> tuple[float, float]:
-    """The ramps the actuator takes: the spec's, else its own parameters'."""
-    ramp_in = spec.ramp_in if spec.ramp_in is not None else float(_value(flat, "ramp_in"))
-    ramp_out = spec.ramp_out if spec.ramp_out is not None else float(_value(flat, "ramp_out"))
-    return ramp_in, ramp_out
 
 
 def _length_key(road: Mapping[str, Any]) -> tuple[str, ...]:
@@ -168,9 +161,8 @@ def spec_refusal(data: Mapping[str, Any], doc: YamlDocument, params: Mapping[str
     except (FosuspError, ValueError) as e:
         return f"{doc.source}: the road does not build at the bench's {fs:g} Hz: {e}"
     limits, source = actuator_limits(params)
-    ramp_in, ramp_out = _ramps(spec, flat)
-    try:
-        plan_run(profile.z, fs, limits, ramp_in=ramp_in, ramp_out=ramp_out)
+    try:  # the actuator's own call: its profile, the spec's ramps or its defaults, its limits
+        spec.plan(fs, limits, ramp_in=float(_value(flat, "ramp_in")), ramp_out=float(_value(flat, "ramp_out")))
     except UnsafeProfileError as e:
         if not source:  # the actuator's limits.* parameters: the one broken, where it is set
             name = f"limits.{'stroke' if e.quantity == 'e-stop travel' else e.quantity}"
