@@ -1,7 +1,6 @@
 # The simulated bench graph: `fosusp up --sim` (and `fosusp demo`) start it from this file.
-# SI units throughout; each value's unit is in its comment. Write a float with a dot or an exponent
-# (1.0, 1e-3 and 1.0e-3 are floats): ROS parameters are typed and an integer (1) where a float is
-# declared is refused.
+# SI units throughout; each value's unit is in its comment. ROS parameters are typed: a whole
+# number (2) where a node declares a float is given to it as that float (2.0).
 mode: lockstep              # lockstep (deterministic, as fast as the graph allows) | realtime (1 kHz wall clock)
 executor: events            # rclpy executor of every node: events (EventsExecutor) | single_threaded
 rate_hz: 1000.0             # bench sample rate [Hz]

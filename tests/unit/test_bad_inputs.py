@@ -100,7 +100,7 @@ INPUTS: dict[str, str | bytes] = {
     "bench_dup.yaml": "mode: lockstep\nmode: realtime\n",
     "bench_unknown.yaml": "colour: red\n",
     "bench_rate.yaml": "mode: lockstep\nrate_hz: 1.0e+300\n",
-    "bench_rate_int.yaml": "rate_hz: 1000\n",
+    "bench_rate_int.yaml": "rate_hz: 50\n",  # a whole number is taken as the float it means, then checked
     "bench_stroke.yaml": "nodes:\n  actuator:\n    limits:\n      stroke: 5.0\n",
     "bench_slow_stop.yaml": "nodes:\n  actuator:\n    limits:\n      acceleration: 1.0\n",  # no stop from 1.2 m/s
     "bench_slow.yaml": "nodes:\n  actuator:\n    limits:\n      velocity: 0.001\n      acceleration: 1.0\n",
@@ -430,7 +430,7 @@ CASES: list[tuple[str, int, str]] = [
     ("up --sim --config bench_dup.yaml", 2, "bench_dup.yaml:2: duplicate key 'mode'"),
     ("up --sim --config bench_unknown.yaml", 2, "unknown key 'colour'"),
     ("up --sim --config bench_rate.yaml", 2, "bench_rate.yaml:2: rate_hz = 1e+300 is not allowed: must be 100 .."),
-    ("up --sim --config bench_rate_int.yaml", 2, "bench_rate_int.yaml:1: rate_hz = 1000 is not allowed: must be a"),
+    ("up --sim --config bench_rate_int.yaml", 2, "bench_rate_int.yaml:1: rate_hz = 50.0 is not allowed: must be 100"),
     ("up --sim --config bench_stroke.yaml", 2, "bench_stroke.yaml:4: nodes.actuator.limits.stroke = 5.0 is not"),
     ("up --sim --config bench_param.yaml", 2, "bench_param.yaml:4: unknown key nodes.sim_rig.sensors.acel_noise"),
     ("up --sim --config bench_cells.yaml", 2, "bench_cells.yaml:2: oustaloup.cells = 1000 is not allowed: must be"),

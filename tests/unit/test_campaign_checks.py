@@ -244,11 +244,25 @@ def test_a_negative_velocity_limit(home: Home, capsys: pytest.CaptureFixture[str
     )
 
 
-def test_an_integer_where_a_node_takes_a_float(home: Home, capsys: pytest.CaptureFixture[str]) -> None:
-    path = home.write(**{"circuit_timeout: 2.0": "circuit_timeout: 2"})
+def test_a_whole_number_where_a_node_takes_a_float_is_that_float(
+    home: Home, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """``circuit_timeout: 2`` means 2.0 s: the node (which ROS would give an integer) is given 2.0."""
+    home.write(**{"circuit_timeout: 2.0": "circuit_timeout: 2"})
+    with pytest.raises(GraphStarted):
+        _run(home, capsys)
+    (cfg,) = home.sessions
+    value = cfg.node_parameters("sim_rig", home.out)["circuit_timeout"]
+    assert value == 2.0 and type(value) is float
+
+
+def test_an_integer_out_of_its_float_range_gets_no_hint_to_write_a_dot(
+    home: Home, capsys: pytest.CaptureFixture[str]
+) -> None:
+    path = home.write(**{"circuit_timeout: 2.0": "circuit_timeout: 200"})
     assert _refused(home, capsys) == (
-        f"{path}:{home.line('circuit_timeout')}: bench.nodes.sim_rig.circuit_timeout = 2 is not allowed: "
-        "must be a float (0.001 .. 60 s); write floats with a dot, e.g. 2.0 (sim_rig's parameter circuit_timeout)"
+        f"{path}:{home.line('circuit_timeout')}: bench.nodes.sim_rig.circuit_timeout = 200.0 is not allowed: "
+        "must be 0.001 .. 60 s (sim_rig's parameter circuit_timeout)"
     )
 
 
@@ -272,7 +286,7 @@ def test_a_bad_value_in_the_bench_configuration_names_that_file(home: Home, caps
     assert main(args) == 2
     err = capsys.readouterr().err.splitlines()
     assert err == [
-        f"fosusp campaign: {config}:{home.line('rate_hz: 50.0', config)}: rate_hz = 50.0 is not allowed: "
+        f"fosusp campaign: --config {config}:{home.line('rate_hz: 50.0', config)}: rate_hz = 50.0 is not allowed: "
         "must be 100 .. 10000 Hz (sim_rig's parameter rate_hz)"
     ]
     assert home.files() == before and home.sessions == []

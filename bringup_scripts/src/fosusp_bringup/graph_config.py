@@ -33,7 +33,7 @@ from fosusp_core.contract import (
 
 from fosusp_bringup import project_root
 from fosusp_bringup.fileio import ConfigError, read_yaml
-from fosusp_bringup.node_params import in_config, parameters_problem
+from fosusp_bringup.node_params import floats_as_declared, in_config, parameters_problem
 from fosusp_bringup.scheduling import SECTIONS, Scheduling, parse_scheduling
 
 if TYPE_CHECKING:
@@ -176,7 +176,7 @@ class GraphConfig:
         if isinstance(suspension, str) and not suspension.startswith("preset:"):
             path = Path(suspension)
             params["suspension"] = str(path if path.is_absolute() else project_root() / path)
-        return _merge(params, self.node(name))
+        return floats_as_declared(name, _merge(params, self.node(name)))
 
 
 def _deep_copy(value: Any) -> Any:

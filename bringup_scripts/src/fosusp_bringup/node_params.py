@@ -26,7 +26,15 @@ from typing import Any
 from fosusp_core.contract import PARAMS_BY_NODE
 from fosusp_core.yaml_files import YamlDocument
 
-__all__ = ["Locate", "flat_parameters", "has_path", "in_config", "parameter_problem", "parameters_problem"]
+__all__ = [
+    "Locate",
+    "flat_parameters",
+    "floats_as_declared",
+    "has_path",
+    "in_config",
+    "parameter_problem",
+    "parameters_problem",
+]
 
 Locate = Callable[[str, str, bool], tuple[str, str]]
 """``(node, parameter, key?) -> (FILE:LINE, the key as written there)``: where a value was given
@@ -48,6 +56,31 @@ def flat_parameters(params: Mapping[str, Any], prefix: str = "") -> dict[str, An
     for key, value in params.items():
         name = f"{prefix}{key}"
         out.update(flat_parameters(value, f"{name}.") if isinstance(value, Mapping) else {name: value})
+    return out
+
+
+def floats_as_declared(node: str, params: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
+    """``params`` with a whole number given for a float parameter of ``node`` made a float.
+
+    ROS 2 refuses ``2`` for a parameter declared ``2.0``; in a settings file ``velocity: 2``
+    means 2.0 m/s, so the files the graph writes for its nodes say ``2.0``. Other values,
+    nested sections included, are kept as they are (and checked as they are).
+
+    Examples
+    --------
+    >>> floats_as_declared("actuator", {"limits": {"velocity": 2, "stroke": 0.1}, "ramp_in": True})
+    {'limits': {'velocity': 2.0, 'stroke': 0.1}, 'ramp_in': True}
+    """
+    kinds = {s.name: s.kind for s in PARAMS_BY_NODE[node]}
+    out: dict[str, Any] = {}
+    for key, value in params.items():
+        name = f"{prefix}{key}"
+        if isinstance(value, Mapping):
+            out[key] = floats_as_declared(node, value, f"{name}.")
+        elif kinds.get(name) == "float" and isinstance(value, int) and not isinstance(value, bool):
+            out[key] = float(value)
+        else:
+            out[key] = value
     return out
 
 
