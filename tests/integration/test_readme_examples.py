@@ -34,6 +34,7 @@ import time
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pytest
 import yaml
 from fosusp_bringup.cli import main
@@ -57,6 +58,8 @@ IDENTIFY = f"{SCRIPT} identify out/runs/bags/ident --fix R1,R2,R3,Ca,Lb --report
 UP_HW = f"{SCRIPT} up --hw --bench config/bench_cdaq9188.yaml"
 EMULATION_UNSAFE = f"{SCRIPT} emulation check --preset fo_isd --delay 0.150 --plot margin.png"
 EMULATION_SAFE = f"{SCRIPT} emulation check config/suspensions/integer_isd.yaml --delay 0.001"
+DRIVE_RUN = f"{SCRIPT} up --sim --run my_drive.yaml --run-id drive_iter3"
+DRIVE_REPORT = f"{SCRIPT} report out/runs/bags/drive_iter3"
 
 EXAMPLES: dict[str, str] = {
     CAMPAIGN: "test_paper_bench_campaign_runs_and_ends_with_its_report",
@@ -69,6 +72,8 @@ EXAMPLES: dict[str, str] = {
     UP_HW: "test_up_hw_without_the_driver_is_one_line_exit_2",
     EMULATION_UNSAFE: "test_emulation_check_150_ms_is_not_safe",
     EMULATION_SAFE: "test_emulation_check_1_ms_is_safe",
+    DRIVE_RUN: "test_a_drive_file_is_played_and_reported",
+    DRIVE_REPORT: "test_a_drive_file_is_played_and_reported",
 }
 """README command line -> the test of this module that runs it."""
 
@@ -360,8 +365,15 @@ def test_simulate_help_lists_the_options(capsys: pytest.CaptureFixture[str]) -> 
     assert "[m/s]" in out and "(default: 10,20,30)" in out
 
 
+def _run_spec_blocks() -> list[str]:
+    """The README's YAML blocks that are run specs (a ``road``); the others are suspension files."""
+    blocks = [body for lang, body in fenced_blocks(README.read_text(encoding="utf-8")) if lang == "yaml"]
+    return [b for b in blocks if "road" in (yaml.safe_load(b) or {})]
+
+
 def test_yaml_blocks_are_suspension_files(tree: Path, capsys: pytest.CaptureFixture[str]) -> None:
     blocks = [body for lang, body in fenced_blocks(README.read_text(encoding="utf-8")) if lang == "yaml"]
+    blocks = [b for b in blocks if b not in _run_spec_blocks()]  # those: test_a_drive_file_is_played_and_reported
     assert blocks
     for i, body in enumerate(blocks):
         path = tree / f"readme_{i}.yaml"
@@ -425,6 +437,31 @@ def test_identification_run_then_identify(
     rc, out, err = _cli(["bag", "info", "out/runs/bags/ident"], capsys)
     assert rc == 0, err
     assert "/rig/daq/samples" in out and "/rig/run/summary" in out
+
+
+def test_a_drive_file_is_played_and_reported(
+    tree: Path, ros_env: dict[str, str], capsys: pytest.CaptureFixture[str]
+) -> None:
+    """The README's run spec of a drive file, pointed at a 4 s drive with a line of column names."""
+    (block,) = _run_spec_blocks()
+    spec = yaml.safe_load(block)
+    assert spec["road"]["type"] == "file" and spec["road"]["speed"] == 20.0
+    t = np.arange(4000) / 1000.0
+    drive = tree / "drive.csv"
+    rows = "".join(f"{a:.3f},{0.005 * np.sin(2 * np.pi * 1.5 * a):.9f}\n" for a in t)
+    drive.write_text("time_s,displacement_m\n" + rows, encoding="utf-8")
+    (tree / "my_drive.yaml").write_text(block.replace(spec["road"]["path"], str(drive)), encoding="utf-8")
+    _patient_bench(tree)
+    proc = _fosusp(tree, _argv(DRIVE_RUN), ros_env, timeout=200)
+    _say(capsys, proc.stdout.strip())
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    assert "run drive_iter3: finished" in proc.stdout and "4000 samples" in proc.stdout
+    rc, out, err = _cli(_argv(DRIVE_REPORT), capsys)
+    assert rc == 0, err
+    report = tree / "out" / "runs" / "bags" / "drive_iter3-report"
+    assert out.strip().splitlines()[-1] == f"report: {report.relative_to(tree) / 'report.html'}"
+    results = json.loads((report / "results.json").read_text(encoding="utf-8"))
+    assert [r["speed_m_s"] for r in results["runs"]] == [20.0]
 
 
 # ---------------------------------------------------------------------------- hardware

@@ -154,9 +154,10 @@ def realtime_bench(tmp_path: Path) -> Iterator[tuple[Graph, Recorder, dict[str, 
         # A SIGKILLed reliable reader can hold its writers for Fast DDS's shared-memory health
         # check (1 s) on each of its ports: that once stopped a run by the actuator's 0.5 s
         # watchdog ("no feedback ... for 1.010 s"), and once by the rig's 2 s command timeout
-        # ("no actuator command 7238 within 2 s"). The recorder's loss is what is tested here.
+        # ("no actuator command 7238 within 2 s"), and once by the rig's 5000-cycle limit on missing
+        # circuit state ("samples 6850..11849"). The recorder's loss is what is tested here.
         nodes={
-            "sim_rig": {"missing_limit": 5000, "command_timeout": 10.0},
+            "sim_rig": {"missing_limit": 10000, "command_timeout": 10.0},
             "actuator": {"watchdog_timeout": 10.0},
         },
     )
