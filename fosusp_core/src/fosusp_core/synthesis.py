@@ -578,6 +578,22 @@ def network_key(network: Network) -> str:
     return f"{type(network).__name__}={element_value(network):.9g}"
 
 
+def _one_per_network(found: list[Realisation]) -> list[Realisation]:
+    """One realisation per network (:func:`network_key`), in the order first found, named after
+    every procedure that built it (``"Foster I (RC) = Cauer II (RC)"``)."""
+    out: list[Realisation] = []
+    at: dict[str, int] = {}
+    for r in found:
+        key = network_key(r.network)
+        if key in at:
+            first = out[at[key]]
+            out[at[key]] = dataclasses.replace(first, name=f"{first.name} = {r.name}")
+        else:
+            at[key] = len(out)
+            out.append(r)
+    return out
+
+
 def synthesize(
     num: ArrayLike,
     den: ArrayLike,
@@ -627,31 +643,21 @@ def synthesize(
     """
     n, d, z_num, z_den = _target(num, den, kind)
     band = _check_band(band)
-    out: list[Realisation] = []
+    found: list[Realisation] = []
     rejected: list[tuple[str, str]] = []
-    seen: dict[str, int] = {}
-
-    def add(r: Realisation) -> None:
-        key = network_key(r.network)
-        if key in seen:  # one network reached by two procedures: listed once, under both names
-            i = seen[key]
-            out[i] = dataclasses.replace(out[i], name=f"{out[i].name} = {r.name}")
-        else:
-            seen[key] = len(out)
-            out.append(r)
-
     for name, family, cond, build in _candidates(z_num, z_den):
         try:
-            add(_finish(name, family, cond, build(), kind, n, d, band))
+            found.append(_finish(name, family, cond, build(), kind, n, d, band))
         except NotRealisable:
             continue
         except RealisationError as err:
             rejected.append((name, str(err)))
     if general:
         try:
-            add(_bott_duffin(n, d, z_num, z_den, kind, band))
+            found.append(_bott_duffin(n, d, z_num, z_den, kind, band))
         except RealisationError as err:
             rejected.append(("general", str(err)))
+    out = _one_per_network(found)
     if not out:
         reasons = "; ".join(f"{name}: {why}" for name, why in rejected)
         raise RealisationError(
