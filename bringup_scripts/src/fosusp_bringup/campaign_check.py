@@ -102,13 +102,13 @@ def _bench_files(params: Mapping[str, Mapping[str, Any]], origin: _Origin) -> di
 
 def _limits(params: Mapping[str, Any], bench: Any, origin: _Origin) -> ActuatorLimits:
     """The actuator's limits, as it takes them at configure: its bench file's, else its parameters."""
-    if bench is not None:
+    if bench is not None:  # read once by the check, as the actuator reads it
         limits: ActuatorLimits = bench.limits
         return limits
-    specs = {s.name: s for s in ACTUATOR_PARAMS}
-    names = ("limits.stroke", "limits.velocity", "limits.acceleration", "limits.stop_time")
+    from fosusp_bringup.run_check import actuator_limits
+
     try:
-        return ActuatorLimits(**{n.removeprefix("limits."): float(_value(params, specs[n])) for n in names})
+        return actuator_limits(params)[0]  # params hold no bench file here: its limits.* parameters
     except FosuspError as e:
         raise CampaignError(f"{origin.of('actuator', 'limits.stroke')[0]}: the actuator's limits: {e}") from e
 
