@@ -335,3 +335,39 @@ def test_validate_model_matches_the_simulated_rig(campaign: tuple[Path, dict[str
     assert abs(json.loads(wrong.stdout)["working_space_rms_error_pct"]) > 2.0
     bad = _fosusp(env, "validate", str(tmp_path / "nobag"), timeout=60)
     assert bad.returncode == 2 and len(bad.stderr.strip().splitlines()) == 1 and "nobag" in bad.stderr
+
+
+def test_a_campaign_plays_a_drive_file_and_reports_the_exact_model_on_it(tmp_path: Path) -> None:
+    """A drive file as a campaign road, through the graph: its runs at the drive's own speed, the
+    model on the measured drive within 1 %, and (b) the exact response to the file's samples."""
+    from fosusp_core.quarter_car import preset
+    from fosusp_core.road import iso_road
+    from fosusp_core.simulate import time_response
+
+    env = isolated_ros_env(tmp_path / "home")
+    z = iso_road("C", 20.0, 3.0, fs=1000.0, seed=11).z
+    (tmp_path / "drives").mkdir()
+    rows = "".join(f"{i / 1000.0:.3f},{v:.9e}\n" for i, v in enumerate(z))
+    (tmp_path / "drives" / "pg.csv").write_text("time_s,displacement_m\n" + rows, encoding="utf-8")
+    spec = {
+        "name": "drive_small",
+        "suspensions": {"integer_isd": "preset:integer_isd"},
+        "roads": {"pg": {"type": "file", "path": "drives/pg.csv", "speed": 20.0}},
+        "band_limit": 15.0,
+        "bench": {"nodes": {"sim_rig": {"circuit_timeout": 2.0}}},
+    }
+    (tmp_path / "drive.yaml").write_text(yaml.safe_dump(spec))
+    out = tmp_path / "camp"
+    proc = _fosusp(env, "campaign", "run", str(tmp_path / "drive.yaml"), "--sim", "--out", str(out), "--quiet")
+    assert proc.returncode == 0, proc.stderr
+    (row,) = _rows(out / "report" / "tables" / "runs.csv")
+    assert (row["run_id"], row["road"], row["speed_m_s"]) == ("integer_isd_pg_v20_r0", "pg", "20.0")
+    data = read_run(out / "bags" / row["run_id"])
+    mask = data.window(discard_start=RAMP_S, discard_end=RAMP_S)
+    t = np.arange(mask.size) / 1000.0
+    exact = time_response(preset("integer_isd"), (t, z[: mask.size]), method="fft")
+    for k, col in INDEX_COLS.items():
+        assert abs(float(row[f"{k}_rms_vs_model_on_drive_pct"])) < 1.0, (k, row)
+        want = float(np.sqrt(np.mean(exact[k][mask] ** 2)))
+        unit = col.split("_rms_")[1]
+        assert float(row[f"{k}_rms_model_exact_{unit}"]) == pytest.approx(want, rel=1e-3), k

@@ -197,7 +197,8 @@ def test_the_campaign_bar_ends_exactly_at_its_total_and_never_goes_past_it() -> 
     with warnings.catch_warnings():
         warnings.simplefilter("error")  # tqdm's clamping warning fails the test
         for road in roads:
-            run = CampaignRun("r", "fo_isd", "preset:fo_isd", "class_c", 20.0, 0, None, {"road": {"duration": road}})
+            spec = {"road": {"duration": road}}
+            run = CampaignRun("r", "fo_isd", "preset:fo_isd", "class_c", 20.0, 0, None, spec, duration=road)
             bench = session(road)
             operator = OperatorStop(announce=print)  # no Ctrl-C: it never stops a run
             outcome = campaign_cmd._one_run(bench, run, {}, bar, quiet=True, operator=operator, base=done)

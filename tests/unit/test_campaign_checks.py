@@ -445,3 +445,106 @@ def test_the_shipped_campaign_passes_every_check(home: Home, capsys: pytest.Capt
     (cfg,) = home.sessions
     assert cfg.node("actuator")["limits"]["velocity"] == 2.0
     assert capsys.readouterr().err == ""
+
+
+DRIVE = "  pg:\n    type: file\n    path: drives/pg.csv\n    speed: 20.0\n"
+"""A drive file's road under ``roads:`` after class_c, its file read from the campaign's folder."""
+
+
+def _with_drive(home: Home, z: np.ndarray, *, fs: float = 1000.0, road: str = DRIVE) -> Path:
+    """The campaign with :data:`DRIVE` (changed to ``road``) and its CSV of ``z`` [m] at ``fs`` [Hz]."""
+    (home.root / "camp" / "drives").mkdir(exist_ok=True)
+    rows = "".join(f"{i / fs:.6f},{v:.6e}\n" for i, v in enumerate(z))
+    (home.root / "camp" / "drives" / "pg.csv").write_text("time_s,displacement_m\n" + rows, encoding="utf-8")
+    return home.write(CAMPAIGN.replace("    seed: 1\n", "    seed: 1\n" + road))
+
+
+def _drive(seconds: float = 4.0, height: float = 0.01) -> np.ndarray:
+    t = np.arange(round(seconds * 1000.0)) / 1000.0
+    return height * np.sin(2 * np.pi * 1.5 * t)
+
+
+def test_a_drive_file_is_a_road_of_the_campaign_at_its_own_speed(
+    home: Home, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """Its path is read from the campaign's folder and handed on whole; its length is its samples'."""
+    from fosusp_core.campaign import load_campaign
+
+    path = _with_drive(home, _drive(4.0))
+    with pytest.raises(GraphStarted):
+        _run(home, capsys)
+    runs = [r for r in load_campaign(path).runs if r.road == "pg"]
+    assert [r.run_id for r in runs] == ["passive_pg_v20_r0", "isd_pg_v20_r0"]  # 20 m/s only, not the campaign's 10
+    drive = home.root / "camp" / "drives" / "pg.csv"
+    assert runs[0].spec == {"road": {"type": "file", "path": str(drive), "speed": 20.0}, "band_limit": 15.0}
+    assert runs[0].duration == pytest.approx(4.0, abs=1e-9)
+
+
+NO_FILE = "roads.pg.path: no file {camp}/drives/missing.csv (relative paths are read from {camp})"
+BAD_DRIVE_ROADS = [
+    (DRIVE.replace("drives/pg.csv", "drives/missing.csv"), "path:", NO_FILE),
+    (
+        DRIVE.replace("    speed: 20.0\n", ""),
+        "pg:",
+        "roads.pg needs speed: the vehicle speed its drive was recorded at [m/s]",
+    ),
+    (
+        DRIVE.replace("speed: 20.0", "speeds: [10.0, 20.0]"),
+        "speeds:",
+        "roads.pg.speeds: a drive file plays at the one speed it was recorded at; give speed",
+    ),
+    (
+        DRIVE.replace("speed: 20.0", "speed: 0.0"),
+        "speed:",
+        "roads.pg.speed = 0 is not allowed: must be > 0 and <= 1000 m/s",
+    ),
+    (DRIVE + "    duration: 4.0\n", "duration:", "unknown key roads.pg.'duration'; allowed: path, speed, type"),
+]
+"""A drive road, the text on the line it is refused at (from ``pg:`` on), and the message."""
+
+
+@pytest.mark.parametrize(("road", "line", "message"), BAD_DRIVE_ROADS)
+def test_a_bad_drive_road_is_refused_at_its_line(
+    home: Home, capsys: pytest.CaptureFixture[str], road: str, line: str, message: str
+) -> None:
+    path = _with_drive(home, _drive(), road=road)
+    lines = path.read_text(encoding="utf-8").splitlines()
+    at = next(i for i, ln in enumerate(lines) if i > home.line("pg:") - 2 and line in ln) + 1
+    assert _refused(home, capsys) == f"{path}:{at}: " + message.format(camp=home.root / "camp")
+
+
+def test_a_drive_at_another_rate_than_the_benchs_is_refused_at_its_path(
+    home: Home, capsys: pytest.CaptureFixture[str]
+) -> None:
+    path = _with_drive(home, _drive()[::2], fs=500.0)
+    msg = _refused(home, capsys)
+    assert msg.startswith(
+        f"{path}:{home.line('path:')}: roads.pg.path = '{home.root / 'camp' / 'drives' / 'pg.csv'}': "
+    ), msg
+    assert "road.path sample rate = 500.0 is not allowed: must be the bench rate 1000 Hz" in msg, msg
+
+
+def test_a_drive_beyond_the_stroke_is_refused_before_anything_starts(
+    home: Home, capsys: pytest.CaptureFixture[str]
+) -> None:
+    path = _with_drive(home, _drive(height=0.3))
+    msg = _refused(home, capsys)
+    assert msg.startswith(
+        f"{path}:{home.line('pg:')}: run passive_pg_v20_r0 (road pg at 20 m/s) breaks an actuator limit: "
+        "stroke peaks at "
+    ), msg
+    assert "2 of the 4 runs would be refused" in msg, msg
+
+
+def test_speeds_no_road_takes_are_refused(home: Home, capsys: pytest.CaptureFixture[str]) -> None:
+    """Only a drive: the campaign's speeds would not apply to it, which is a mistake to say."""
+    text = CAMPAIGN.split("roads:\n", maxsplit=1)[0] + "roads:\n" + DRIVE + "band_limit: 15.0\nspeeds: [10.0]\n"
+    _with_drive(home, _drive())
+    path = home.write(text)
+    assert _refused(home, capsys) == (
+        f"{path}:{home.line('speeds:')}: speeds apply to no road: every road gives its own (a drive file its speed); "
+        "remove speeds"
+    )
+    home.write(text.replace("speeds: [10.0]\n", ""))
+    with pytest.raises(GraphStarted):
+        _run(home, capsys)

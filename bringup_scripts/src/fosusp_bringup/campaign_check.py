@@ -184,9 +184,9 @@ def _plan(
             problem = f"band_limit = {e.value!r} is not allowed: must be {e.allowed} at the bench's {fs:g} Hz"
             raise CampaignError(f"{campaign.where(at)}: {problem}") from e
         # What the plan refuses here follows from the road's length (ramps, samples, the whole bump).
-        path = (*campaign.road_path(run.road), "duration")
-        duration = run.spec["road"]["duration"]
-        problem = f"{dotted(path)} = {duration!r}: run {run.run_id} cannot be played: {e}"
+        key = "path" if run.spec["road"]["type"] == "file" else "duration"
+        path = (*campaign.road_path(run.road), key)
+        problem = f"{dotted(path)} = {run.spec['road'][key]!r}: run {run.run_id} cannot be played: {e}"
         raise CampaignError(f"{campaign.where(path)}: {problem}") from e
     return None
 

@@ -346,7 +346,7 @@ def _run_all(
     runs = index["runs"]
     env = dict(os.environ)
     env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-    total_bench = sum(float(r.spec["road"]["duration"]) for r in todo)
+    total_bench = sum(r.duration for r in todo)
     bar = tqdm(total=total_bench, desc=f"campaign {campaign.name}", disable=args.quiet, position=0, bar_format=_FORMAT)
     current = campaign.runs[0].suspension_spec
     done = 0.0  # road seconds of the runs before this one [s]
@@ -370,7 +370,7 @@ def _run_all(
                 _write_index(index_path, index)
                 tqdm.write(f"run {run.run_id} failed: {runs[run.run_id]['reason']}", file=sys.stderr)
                 break
-            done += float(run.spec["road"]["duration"])
+            done += run.duration
             entry = runs[run.run_id] = _index_entry(
                 run, played, out=out, stopped=operator.requested, read_run=read_run, bench=campaign.bench
             )
@@ -502,7 +502,7 @@ def _one_run(
 
     from fosusp_bringup.session import RunOutcome, RunProgress, RunRefused
 
-    road = float(run.spec["road"]["duration"])
+    road = run.duration
     bars: dict[str, Any] = {}
     moving = False
 

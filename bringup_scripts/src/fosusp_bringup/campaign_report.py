@@ -17,7 +17,7 @@ record lost samples are over the contiguous stretches of its window between the 
 Beside every measurement stand two models (:mod:`fosusp_bringup.campaign_model`,
 :mod:`fosusp_core.model_gap`): (a) the bench's sampled loop driven by the actuator displacement
 the rig read, and (b) the exact model on the requested road (PSD method for random roads, the
-exact response to a bump); the gap between (b) and the measurement is split into the road
+exact response to a bump or a drive file); the gap between (b) and the measurement is split into the road
 actually played (band limit, servo tracking, ramps), the finite window and the strut. A run
 whose strut cannot be loaded any more (its suspension file moved) is reported without them,
 with a note saying why.
@@ -545,7 +545,8 @@ def _intro(res: CampaignResults) -> list[str]:
         f"Indices are RMS values over each run's evaluated window: the actuator's ramps are left out ({ramp_text}).",
         "Beside each measurement: (a) the model on the measured drive, the bench's sampled loop driven by the "
         "actuator displacement the rig read, and (b) the model on the requested road, exact (PSD method for "
-        "random roads, the exact response to a bump). The gap between (b) and the measurement is split into the "
+        "random roads, the exact response to a bump or a drive file). The gap between (b) and the measurement "
+        "is split into the "
         "road actually played (band limit, servo tracking, ramps), the finite window (beside the spread of an "
         "RMS to expect over it) and the remainder, the strut (docs/PHYSICS.md §9.1).",
         *sorted({f"No model for {r.run_id}: {r.model_note}." for r in res.runs if r.model is None}),

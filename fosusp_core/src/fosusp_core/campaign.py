@@ -13,13 +13,15 @@ A campaign YAML (``config/campaigns/*.yaml``)::
     # roads:
     #   class_c: {type: iso8608, class: C, duration: 12.0, seed: 1}
     #   bump: {type: bump, height: 0.05, length: 0.3, duration: 4.0, speeds: [10.0]}
-    # (a road's own ``speeds`` replace the campaign's for that road)
+    #   belgian_block: {type: file, path: drives/belgian_block.csv, speed: 20.0}
+    # (a road's own ``speeds`` replace the campaign's for that road; a drive file, a CSV of
+    # time [s] and displacement [m] at the bench rate, plays at the one speed it was recorded at)
     band_limit: 20.0              # servo band limit [Hz] (optional)
-    speeds: [10.0, 20.0, 30.0]    # vehicle speeds [m/s]
+    speeds: [10.0, 20.0, 30.0]    # vehicle speeds [m/s] (needed unless every road gives its own)
     repetitions: 2                # repetition r runs the road seed seed + r
     bench: {nodes: {...}}         # overrides of the bench configuration's node sections (optional)
 
-Relative paths in a campaign file (a suspension YAML, a node's ``bench`` file under
+Relative paths in a campaign file (a suspension YAML, a drive file, a node's ``bench`` file under
 ``bench.nodes``) are read from the campaign file's folder, wherever the command is run from.
 
 :func:`load_campaign` validates it (one line per error, ``FILE:LINE: ...``: unknown key,
@@ -47,7 +49,7 @@ from typing import Any
 from fosusp_core.contract import BENCH, RUN_DIR, SUSPENSION
 from fosusp_core.errors import FosuspError, ParameterError, UnknownKeyError, YamlError
 from fosusp_core.quarter_car import PRESETS, preset_name
-from fosusp_core.run_spec import MAX_SPEED, run_spec_from_dict
+from fosusp_core.run_spec import MAX_SPEED, read_drive_csv, run_spec_from_dict
 from fosusp_core.yaml_files import YamlDocument, read_yaml_file
 
 __all__ = [
@@ -77,6 +79,7 @@ _KEYS = {
 _ROAD_KEYS = {
     "iso8608": {"type", "class", "duration", "seed", "method"},
     "bump": {"type", "height", "length", "lead_in", "duration"},
+    "file": {"type", "path", "speed"},
 }
 _PRESETS = tuple(PRESETS)
 _NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_-]*")
@@ -116,6 +119,8 @@ class CampaignRun:
         Road seed (ISO 8608 roads).
     spec : dict
         The run spec for the actuator node (``road``, ``band_limit``).
+    duration : float
+        The road's length [s], ramps included (a drive file's: its samples over their rate).
     """
 
     run_id: str
@@ -126,6 +131,7 @@ class CampaignRun:
     repetition: int
     seed: int | None
     spec: dict[str, Any] = field(default_factory=dict)
+    duration: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -224,7 +230,7 @@ def _suspension_spec(at: _Where, name: str, value: object, base: Path) -> str:
     return str(path)
 
 
-def _road(at: _Where, where: _KeyPath, road: object) -> dict[str, Any]:
+def _road(at: _Where, where: _KeyPath, road: object, base: Path) -> dict[str, Any]:
     name = dotted(where)
     if not isinstance(road, Mapping):
         raise at.fail(where, f"{name} must be a mapping (type, class, duration, seed ...)")
@@ -237,12 +243,38 @@ def _road(at: _Where, where: _KeyPath, road: object) -> dict[str, Any]:
         if key not in _ROAD_KEYS[kind]:
             allowed = ", ".join(sorted(_ROAD_KEYS[kind]))
             raise at.fail((*where, key), f"unknown key {name}.{key!r}; allowed: {allowed}", key=True)
+    if kind == "file":
+        return _drive_road(at, where, road, base)
     if "duration" not in road or _number(at, (*where, "duration"), road["duration"], "s") <= 0:
         raise at.fail((*where, "duration"), f"{name}.duration = {road.get('duration')!r} is not allowed: must be > 0 s")
     seed0 = road.get("seed", 0)
     if isinstance(seed0, bool) or not isinstance(seed0, int) or seed0 < 0:
         raise at.fail((*where, "seed"), f"{name}.seed = {seed0!r} is not allowed: must be an integer >= 0")
     return {**road, "type": kind}
+
+
+def _drive_road(at: _Where, where: _KeyPath, road: Mapping[str, Any], base: Path) -> dict[str, Any]:
+    """A drive file's road: its path (read from ``base`` when relative) and the one speed it was
+    recorded at, which the campaign's ``speeds`` do not replace (the file fixes the road in time)."""
+    name = dotted(where)
+    value = road.get("path")
+    if not isinstance(value, str) or not value:
+        raise at.fail(
+            (*where, "path") if "path" in road else where,
+            f"{name}.path = {value!r} is not allowed: must be the path of a CSV file (time [s], displacement [m])",
+        )
+    path = _relative_to(base, value)
+    if not path.is_file():
+        read_from = "" if Path(value).is_absolute() else f" (relative paths are read from {base})"
+        raise at.fail((*where, "path"), f"{name}.path: no file {path}{read_from}")
+    if "speed" not in road:
+        raise at.fail(where, f"{name} needs speed: the vehicle speed its drive was recorded at [m/s]", key=True)
+    speed = _number(at, (*where, "speed"), road["speed"], "m/s")
+    if not 0 < speed <= MAX_SPEED:
+        raise at.fail(
+            (*where, "speed"), f"{name}.speed = {speed:g} is not allowed: must be > 0 and <= {MAX_SPEED:g} m/s"
+        )
+    return {"type": "file", "path": str(path), "speed": speed}
 
 
 def _speeds(at: _Where, where: _KeyPath, raw: object) -> tuple[float, ...]:
@@ -257,14 +289,34 @@ def _speeds(at: _Where, where: _KeyPath, raw: object) -> tuple[float, ...]:
     return out
 
 
-def _roads(at: _Where, data: Mapping[str, Any]) -> tuple[dict[str, dict[str, Any]], dict[str, tuple[float, ...]]]:
-    """The campaign's roads by name (``road`` or ``roads``), and the speeds of those that give their own."""
+def _matrix_speeds(at: _Where, data: Mapping[str, Any], without_own: Sequence[str]) -> tuple[float, ...]:
+    """The campaign's ``speeds``: needed by the roads that give none, refused when no road takes them."""
+    if "speeds" not in data:
+        if without_own:
+            raise at.fail((), f"missing key 'speeds' (the speeds [m/s] road {without_own[0]} runs at)")
+        return ()
+    if not without_own:
+        raise at.fail(
+            ("speeds",),
+            "speeds apply to no road: every road gives its own (a drive file its speed); remove speeds",
+            key=True,
+        )
+    return _speeds(at, ("speeds",), data["speeds"])
+
+
+def _roads(
+    at: _Where, data: Mapping[str, Any], base: Path
+) -> tuple[dict[str, dict[str, Any]], dict[str, tuple[float, ...]]]:
+    """The campaign's roads by name (``road`` or ``roads``), and the speeds of those that give their own
+    (a drive file's is the one it was recorded at)."""
     if ("road" in data) == ("roads" in data):
         both = ("roads",) if "roads" in data else ()
         raise at.fail(both, "give either road (one road) or roads (name -> road), not both and not neither", key=True)
     road_speeds: dict[str, tuple[float, ...]] = {}
     if "road" in data:
-        one = _road(at, ("road",), data["road"])
+        one = _road(at, ("road",), data["road"], base)
+        if one["type"] == "file":
+            road_speeds[road_name(one)] = (one["speed"],)
         return {road_name(one): one}, road_speeds
     many = data["roads"]
     if not isinstance(many, Mapping) or not many:
@@ -277,8 +329,16 @@ def _roads(at: _Where, data: Mapping[str, Any]) -> tuple[dict[str, dict[str, Any
             )
         own = dict(rspec) if isinstance(rspec, Mapping) else rspec
         own_speeds = own.pop("speeds", None) if isinstance(own, dict) else None
-        roads[rname] = _road(at, ("roads", rname), own)
-        if own_speeds is not None:
+        if own_speeds is not None and isinstance(own, dict) and own.get("type") == "file":
+            raise at.fail(
+                ("roads", rname, "speeds"),
+                f"roads.{rname}.speeds: a drive file plays at the one speed it was recorded at; give speed",
+                key=True,
+            )
+        roads[rname] = _road(at, ("roads", rname), own, base)
+        if roads[rname]["type"] == "file":
+            road_speeds[rname] = (roads[rname]["speed"],)
+        elif own_speeds is not None:
             road_speeds[rname] = _speeds(at, ("roads", rname, "speeds"), own_speeds)
     return roads, road_speeds
 
@@ -323,6 +383,7 @@ def _run_matrix(at: _Where, m: _Matrix) -> list[CampaignRun]:
     """Every run: suspension x road x speed x repetition, in that order; the ISO seed is the road's + rep."""
     runs: list[CampaignRun] = []
     seen: set[str] = set()
+    seconds = {rname: _road_seconds(at, m.road_at(rname), road) for rname, road in m.roads.items()}
     for sname, sspec in m.suspensions.items():
         for rname, road in m.roads.items():
             for speed in m.road_speeds.get(rname, m.speeds):
@@ -343,8 +404,20 @@ def _run_matrix(at: _Where, m: _Matrix) -> list[CampaignRun]:
                     if m.band_limit is not None:
                         spec["band_limit"] = m.band_limit
                     _checked_spec(at, m.road_at(rname), speeds_at, spec)
-                    runs.append(CampaignRun(rid, sname, sspec, rname, speed, rep, seed, spec))
+                    runs.append(CampaignRun(rid, sname, sspec, rname, speed, rep, seed, spec, seconds[rname]))
     return runs
+
+
+def _road_seconds(at: _Where, road_at: _KeyPath, road: Mapping[str, Any]) -> float:
+    """A road's length [s]: its ``duration``, or a drive file's samples over their rate."""
+    if road["type"] != "file":
+        return float(road["duration"])
+    try:
+        data = read_drive_csv(str(road["path"]))
+    except ParameterError as e:
+        raise at.fail((*road_at, "path"), f"{dotted((*road_at, 'path'))}: {e.allowed}") from e
+    t = data[:, 0]
+    return float(t.size * (t[-1] - t[0]) / (t.size - 1))
 
 
 def _bench(at: _Where, raw: object, base: Path) -> dict[str, Any]:
@@ -381,7 +454,7 @@ def _head(at: _Where, data: Mapping[str, Any]) -> tuple[str, str]:
     for key in data:
         if key not in _KEYS:
             raise at.fail((key,), f"unknown key {key!r}; allowed: {', '.join(sorted(_KEYS))}", key=True)
-    for key in ("name", "suspensions", "speeds"):
+    for key in ("name", "suspensions"):
         if key not in data:
             raise at.fail((), f"missing key {key!r}")
     name = data["name"]
@@ -429,8 +502,8 @@ def campaign_from_dict(
         raise at.fail(
             ("reference",), f"unknown suspension {reference!r} as reference; suspensions: {', '.join(suspensions)}"
         )
-    roads, road_speeds = _roads(at, data)
-    speeds = _speeds(at, ("speeds",), data["speeds"])
+    roads, road_speeds = _roads(at, data, root)
+    speeds = _matrix_speeds(at, data, [r for r in roads if r not in road_speeds])
     reps = data.get("repetitions", 1)
     if isinstance(reps, bool) or not isinstance(reps, int) or not 1 <= reps <= 1000:
         raise at.fail(("repetitions",), f"repetitions = {reps!r} is not allowed: must be an integer 1 .. 1000")
