@@ -7,6 +7,7 @@ joined onto that folder a second time, and the run must count as planned (not "1
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 
 import fosusp_core.records as R
@@ -263,6 +264,19 @@ def test_a_change_against_the_reference_compares_the_road_seeds_both_ran() -> No
     both = {"passive": [run(1, 1.0), run(2, 2.0)], "integer_isd": [run(1, 0.9), run(2, 1.8)]}
     assert _paired_change(both, "passive", "rms")["integer_isd"]["body_acc"] == pytest.approx(-10.0)
     assert _paired_change({"integer_isd": [run(3, 0.9)], "passive": [run(1, 1.0)]}, "passive", "rms") == {}
+
+
+def test_one_bag_is_its_own_reference_and_its_one_run_has_no_spread(tmp_path: Path) -> None:
+    """The summary row of a single run: change 0 against itself (not nan), std nan (not 0, which
+    would read as an exact value)."""
+    from fosusp_bringup.campaign_tables import summary_rows
+
+    _bag(tmp_path / "one", ROAD)
+    (row,) = summary_rows(load_campaign_results(tmp_path / "one"))
+    assert row["n"] == 1 and row["suspension"] == "passive"
+    for k, u in (("body_acc", "m_s2"), ("working_space", "m"), ("tyre_load", "N")):
+        assert row[f"{k}_change_pct"] == 0.0, k
+        assert math.isnan(row[f"{k}_rms_std_{u}"]) and row[f"{k}_rms_mean_{u}"] > 0, k
 
 
 def test_bag_info_gives_no_rate_for_a_topic_whose_messages_came_at_once(tmp_path: Path) -> None:

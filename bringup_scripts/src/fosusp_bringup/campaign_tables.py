@@ -60,8 +60,9 @@ def _diff_pct(measured: float, model: float) -> float:
 
 
 def _stats(values: Sequence[float]) -> tuple[float, float]:
+    """Mean and sample std; one run has no spread to give (nan, not 0: a 0 would read as exact)."""
     a = np.asarray(values, dtype=float)
-    return float(a.mean()), float(a.std(ddof=1)) if a.size > 1 else 0.0
+    return float(a.mean()), float(a.std(ddof=1)) if a.size > 1 else math.nan
 
 
 def _predicted(r: ReportedRun, kind: str, name: str, k: str) -> float:
@@ -90,8 +91,9 @@ def summary_rows(res: CampaignResults, *, kind: str = "rms") -> list[dict[str, A
 
     The change [%] is against the reference suspension on the same road at the same speed
     (:func:`fosusp_core.metrics.improvement` of the means; nan when the reference has no
-    completed run there). The models are the means of the runs' predictions (a) and (b)
-    (:data:`MODELS`), with the measured mean's difference from each [%].
+    completed run there; 0 for the reference itself). The std of a single run is nan. The
+    models are the means of the runs' predictions (a) and (b) (:data:`MODELS`), with the
+    measured mean's difference from each [%].
 
     Parameters
     ----------
@@ -112,7 +114,7 @@ def summary_rows(res: CampaignResults, *, kind: str = "rms") -> list[dict[str, A
                 u = UNIT_SUFFIX[k]
                 row[f"{k}_{kind}_mean_{u}"] = mean
                 row[f"{k}_{kind}_std_{u}"] = std
-                row[f"{k}_change_pct"] = 0.0 if s == res.reference and pct else pct.get(s, {}).get(k, math.nan)
+                row[f"{k}_change_pct"] = 0.0 if s == res.reference else pct.get(s, {}).get(k, math.nan)
                 for name in MODELS:
                     model = _mean_predicted(g, kind, name, k)
                     row[f"{k}_{kind}_model_{name}_{u}"] = model
