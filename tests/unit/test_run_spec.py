@@ -3,12 +3,15 @@
 from __future__ import annotations
 
 import argparse
+import hashlib
+import math
+from pathlib import Path
 
 import numpy as np
 import pytest
 from fosusp_core.actuation import PHASE_RAMP_IN, PHASE_RAMP_OUT, ActuatorLimits, UnsafeProfileError, plan_run
 from fosusp_core.errors import ParameterError
-from fosusp_core.run_spec import run_spec_from_dict
+from fosusp_core.run_spec import pin_drive, run_spec_from_dict
 
 FS = 1000.0
 LIMITS = ActuatorLimits(stroke=0.1, velocity=1.2, acceleration=150.0)
@@ -73,3 +76,68 @@ def test_the_plan_refuses_a_road_beyond_a_limit() -> None:
     with pytest.raises(UnsafeProfileError) as err:
         spec.plan(FS, LIMITS, ramp_in=1.0, ramp_out=1.0)
     assert err.value.quantity == "stroke" and err.value.peak == pytest.approx(0.3, rel=1e-3)
+
+
+# ---------------------------------------------------------------------------- a drive file's SHA-256
+def _drive_file(tmp_path: Path, scale: float = 0.001) -> Path:
+    f = tmp_path / "drive.csv"
+    t = np.arange(2000) / FS
+    f.write_text("time_s,displacement_m\n" + "".join(f"{a!r},{scale * math.sin(a)!r}\n" for a in t.tolist()))
+    return f
+
+
+@pytest.mark.parametrize("sha", ["A" * 64, "a" * 63, "g" * 64, 7, ""])
+def test_a_file_roads_sha256_must_be_64_lowercase_hex_digits(sha: object) -> None:
+    with pytest.raises(ParameterError, match="64 lowercase hex digits") as e:
+        run_spec_from_dict({"road": {"type": "file", "path": "d.csv", "sha256": sha}})
+    assert e.value.name == "road.sha256"
+
+
+def test_the_profile_of_a_file_road_checks_the_files_sha256(tmp_path: Path) -> None:
+    f = _drive_file(tmp_path)
+    sha = hashlib.sha256(f.read_bytes()).hexdigest()
+    spec = run_spec_from_dict({"road": {"type": "file", "path": str(f), "sha256": sha}})
+    assert spec.road["sha256"] == sha
+    z = spec.profile(FS).z
+    f.write_text(f.read_text().replace("time_s", "t_s"))  # same samples, other bytes
+    with pytest.raises(ParameterError, match="changed after the run was planned") as e:
+        spec.profile(FS)
+    assert e.value.name == "road.path" and str(f) in str(e.value)
+    assert sha in str(e.value) and hashlib.sha256(f.read_bytes()).hexdigest() in str(e.value)
+    with pytest.raises(ParameterError, match="changed after the run was planned"):
+        spec.plan(FS, LIMITS, ramp_in=0.5, ramp_out=0.5)
+    assert np.array_equal(run_spec_from_dict({"road": {"type": "file", "path": str(f)}}).profile(FS).z, z)
+
+
+def test_the_profile_takes_the_drives_bytes_instead_of_the_path(tmp_path: Path) -> None:
+    f = _drive_file(tmp_path)
+    raw = f.read_bytes()
+    spec = run_spec_from_dict({"road": {"type": "file", "path": str(f), "sha256": hashlib.sha256(raw).hexdigest()}})
+    z = spec.profile(FS).z
+    f.unlink()
+    assert np.array_equal(spec.profile(FS, drive=raw).z, z)
+    with pytest.raises(ParameterError, match="changed after the run was planned"):
+        spec.profile(FS, drive=raw.replace(b"time_s", b"t_s"))
+    with pytest.raises(ParameterError, match="readable CSV"):
+        spec.profile(FS)
+
+
+def test_pin_drive_gives_the_absolute_path_and_the_files_sha256(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    f = _drive_file(tmp_path)
+    monkeypatch.chdir(tmp_path)
+    pinned = pin_drive("road: {type: file, path: drive.csv, speed: 20.0}\nband_limit: 25.0\n")
+    assert isinstance(pinned, dict)
+    assert pinned["road"] == {
+        "type": "file",
+        "path": str(f),
+        "speed": 20.0,
+        "sha256": hashlib.sha256(f.read_bytes()).hexdigest(),
+    }
+    assert pinned["band_limit"] == 25.0
+    run_spec_from_dict(pinned)
+    bump = {"road": {"type": "bump"}}
+    assert pin_drive(bump) is bump
+    with pytest.raises(ParameterError, match="changed after the run was planned"):
+        pin_drive({"road": {"type": "file", "path": "drive.csv", "sha256": "0" * 64}})

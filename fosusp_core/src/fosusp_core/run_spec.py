@@ -14,7 +14,9 @@ Examples
 
 from __future__ import annotations
 
+import hashlib
 import math
+import re
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
@@ -37,6 +39,10 @@ __all__ = [
     "RunSpec",
     "run_spec_from_dict",
     "run_spec_from_yaml",
+    "read_drive_csv",
+    "drive_samples",
+    "check_drive",
+    "pin_drive",
 ]
 
 RUN_KINDS = ("iso8608", "bump", "file")
@@ -60,9 +66,10 @@ beyond it 1e300 m/s overflows the road's PSD."""
 _RUN_KEYS = {
     "iso8608": {"type", "class", "speed", "duration", "seed", "method"},
     "bump": {"type", "height", "length", "speed", "lead_in", "duration"},
-    "file": {"type", "path", "speed"},
+    "file": {"type", "path", "speed", "sha256"},
 }
 _SPEC_KEYS = {"road", "band_limit", "ramp_in", "ramp_out"}
+_SHA256 = re.compile(r"[0-9a-f]{64}")
 
 
 def _spec_number(
@@ -93,7 +100,8 @@ class RunSpec:
     Other roads: ``{type: bump, height, length, speed, lead_in, duration}`` (1 - cos bump, [m],
     [m/s], [s]; height and length in the ranges ``fosusp simulate`` takes) and
     ``{type: file, path}`` (a CSV of time [s] and displacement [m], uniformly sampled at the
-    bench rate, optional ``speed`` [m/s]).
+    bench rate, optional ``speed`` [m/s] and ``sha256``, the SHA-256 of the file's bytes as 64
+    lowercase hex digits: the file read must be that one, see :func:`pin_drive`).
 
     Attributes
     ----------
@@ -114,11 +122,25 @@ class RunSpec:
     def kind(self) -> str:
         return str(self.road["type"])
 
-    def profile(self, fs: float) -> RoadProfile:
+    def profile(self, fs: float, *, drive: bytes | None = None) -> RoadProfile:
         """The road profile at the bench rate ``fs`` [Hz], band-limited if asked.
 
         The same call gives the same samples wherever it runs (seeded generators), so an
         offline model of a run is given exactly the road the actuator played.
+
+        Parameters
+        ----------
+        fs : float
+            Bench rate [Hz].
+        drive : bytes, optional
+            A file road's drive file as bytes (e.g. the copy a bag keeps), read instead of
+            ``road.path``; ignored by the other roads.
+
+        Raises
+        ------
+        ParameterError
+            Naming ``road.path``: the drive does not read, is not at ``fs``, or its SHA-256
+            differs from ``road.sha256`` (the drive file changed after the run was planned).
         """
         from fosusp_core.road import band_limited, bump, from_samples, iso_road
 
@@ -143,7 +165,9 @@ class RunSpec:
             )
         else:
             path = str(r["path"])
-            data = read_drive_csv(path)
+            raw = _read_drive(path) if drive is None else drive
+            check_drive(raw, path=path, sha256=r.get("sha256"))
+            data = drive_samples(raw, path=path)
             prof = from_samples(data[:, 0], data[:, 1], speed=float(r.get("speed", 0.0)), description=f"file {path}")
             if abs(prof.fs - fs) > 1e-6 * fs:
                 raise ParameterError("road.path sample rate", round(prof.fs, 6), f"the bench rate {fs:g} Hz")
@@ -218,18 +242,133 @@ def read_drive_csv(path: str) -> NDArray[np.float64]:
     >>> read_drive_csv(str(f)).tolist()
     [[0.0, 0.0], [0.001, 0.0001]]
     """
+    return drive_samples(_read_drive(path), path=path)
+
+
+def _read_drive(path: str) -> bytes:
     try:
-        with open(path, encoding="utf-8") as fh:
-            lines = [ln for ln in fh if ln.strip() and not ln.lstrip().startswith("#")]
+        with open(path, "rb") as fh:
+            return fh.read()
+    except OSError as e:
+        raise ParameterError("road.path", path, f"a readable CSV of time [s], displacement [m] ({e})") from e
+
+
+def drive_samples(raw: bytes, *, path: str) -> NDArray[np.float64]:
+    """The samples of a drive file given as its bytes (see :func:`read_drive_csv`).
+
+    Parameters
+    ----------
+    raw : bytes
+        The file's content.
+    path : str
+        The file's name, for messages.
+
+    Raises
+    ------
+    ParameterError
+        Naming ``road.path``: the bytes do not read as such a CSV, or have another shape.
+
+    Examples
+    --------
+    >>> drive_samples(b"0.0,0.0\\n0.001,0.0001\\n", path="drive.csv").shape
+    (2, 2)
+    """
+    try:
+        text = raw.decode("utf-8")
+        lines = [ln for ln in text.splitlines() if ln.strip() and not ln.lstrip().startswith("#")]
         if lines and any(c.isalpha() and c not in "eE" for c in lines[0]):
             lines = lines[1:]  # the column names
         data = np.loadtxt(lines, delimiter=",", ndmin=2)
-    except (OSError, UnicodeDecodeError, ValueError) as e:
+    except (UnicodeDecodeError, ValueError) as e:
         raise ParameterError("road.path", path, f"a readable CSV of time [s], displacement [m] ({e})") from e
     if data.ndim != 2 or data.shape[1] != 2 or data.shape[0] < 2:
         raise ParameterError("road.path", path, f"two columns (time [s], displacement [m]); got {data.shape}")
     out: NDArray[np.float64] = data.astype(np.float64)
     return out
+
+
+def check_drive(raw: bytes, *, path: str, sha256: object) -> str:
+    """The SHA-256 of a drive file's bytes ``raw``, checked against the run spec's ``road.sha256``.
+
+    Parameters
+    ----------
+    raw : bytes
+        The drive file's content.
+    path : str
+        The file's name, for messages.
+    sha256 : str or None
+        The SHA-256 the run spec expects (``None``: no check).
+
+    Returns
+    -------
+    str
+        The SHA-256 of ``raw`` (64 lowercase hex digits).
+
+    Raises
+    ------
+    ParameterError
+        Naming ``road.path``, the file, its SHA-256 and the one expected.
+
+    Examples
+    --------
+    >>> check_drive(b"", path="drive.csv", sha256=None)[:12]
+    'e3b0c44298fc'
+    """
+    actual = hashlib.sha256(raw).hexdigest()
+    if sha256 is not None and actual != sha256:
+        raise ParameterError(
+            "road.path",
+            path,
+            f"the file planned, SHA-256 {sha256} (road.sha256); it is {actual}: "
+            "the drive file changed after the run was planned",
+        )
+    return actual
+
+
+def pin_drive(spec: Mapping[str, Any] | str) -> Mapping[str, Any] | str:
+    """A run spec whose file road names its drive file for good: absolute path and ``sha256``.
+
+    The file is read once here; every process that plays or records the run (another working
+    directory, another time) then reads the same path and checks that it holds the same bytes.
+    Any other spec (another road, text that is not a run spec, a file that does not read) is
+    given back as it is: the actuator refuses what it cannot play.
+
+    Parameters
+    ----------
+    spec : mapping or str
+        The run spec, as a mapping or YAML text.
+
+    Returns
+    -------
+    mapping or str
+        ``spec`` with ``road.path`` absolute and ``road.sha256`` set, for a readable file road.
+
+    Raises
+    ------
+    ParameterError
+        Naming ``road.path``: the spec gives a ``sha256`` that the file's bytes do not have.
+
+    Examples
+    --------
+    >>> pin_drive({"road": {"type": "bump"}})
+    {'road': {'type': 'bump'}}
+    """
+    from pathlib import Path
+
+    from fosusp_core.errors import FosuspError
+    from fosusp_core.yaml_files import load_yaml_text
+
+    try:
+        d = load_yaml_text(spec, source="run spec") if isinstance(spec, str) else dict(spec)
+        road = d.get("road") if isinstance(d, dict) else None
+        if not isinstance(road, dict) or road.get("type") != "file" or not isinstance(road.get("path"), str):
+            return spec
+        path = str(Path(road["path"]).expanduser().resolve())
+        raw = _read_drive(path)
+    except (FosuspError, OSError, ValueError):
+        return spec
+    sha = check_drive(raw, path=path, sha256=road.get("sha256"))
+    return {**d, "road": {**road, "path": path, "sha256": sha}}
 
 
 def run_spec_from_dict(d: object) -> RunSpec:
@@ -322,10 +461,15 @@ def _bump_road(road: Mapping[str, Any]) -> dict[str, Any]:
 
 
 def _file_road(road: Mapping[str, Any]) -> dict[str, Any]:
-    """The checked settings of a road read from a CSV file (its path, and a speed if given)."""
+    """The checked settings of a road read from a CSV file (its path, and a SHA-256 and speed if given)."""
     if not isinstance(road.get("path"), str) or not road["path"]:
         raise ParameterError("road.path", road.get("path"), "the path of a CSV file (time [s], displacement [m])")
     out: dict[str, Any] = {"path": road["path"]}
+    if "sha256" in road:
+        sha = road["sha256"]
+        if not isinstance(sha, str) or not _SHA256.fullmatch(sha):
+            raise ParameterError("road.sha256", sha, "the SHA-256 of the drive file, 64 lowercase hex digits")
+        out["sha256"] = sha
     if "speed" in road:
         out["speed"] = _spec_number("road.speed", road["speed"], "m/s", strict=False, hi=MAX_SPEED)
     return out
