@@ -25,7 +25,7 @@ from fosusp_bringup.fileio import OutputError, check_creatable
 
 if TYPE_CHECKING:
     import pyarrow as pa  # type: ignore[import-untyped]
-    from fosusp_core.records import RecoveryReport, RunData, RunManifest, Samples, TopicArrays
+    from fosusp_core.records import BagDrive, RecoveryReport, RunData, RunManifest, Samples, TopicArrays
 
 # fosusp_core.records (rosbags, mcap) is imported when a bag command runs, not when the CLI
 # builds its parser: the other commands work without those packages.
@@ -41,7 +41,7 @@ _EPILOG = """\
 info      topics with type, message count, mean log rate (receive times: a lockstep run's is
           above its bench rate, the samples' line gives that), sequence gaps (from the seq fields: a
           DaqSamples block of N must be followed by seq + N, other messages by seq + 1), the
-          duration, the run manifest and the chunking; --json for the same as JSON
+          duration, the run manifest, a kept drive file and the chunking; --json for the same as JSON
 recover   rebuilds a bag whose writer was killed (no metadata.yaml, no MCAP summary), or
           whose file was damaged, from every chunk that still reads, in place (the crashed
           file is kept as NAME.mcap.crashed) or into --out DIR, and says what was lost: each
@@ -187,6 +187,9 @@ def info_json(data: RunData) -> dict[str, Any]:
         if data.manifest is None
         else {**data.manifest.as_dict(), "spec_yaml": data.manifest.spec_yaml},
         "chunking": dict(data.chunking),
+        "drive": None
+        if data.drive is None
+        else {"name": data.drive.name, "bytes": len(data.drive.data), "sha256": data.drive.sha256},
     }
 
 
@@ -284,6 +287,8 @@ def format_info(data: RunData) -> str:
             *_hole_lines(s["seq_holes"], s["seq_gaps"]),
         ]
     lines += _manifest_lines(data.manifest)
+    if data.drive is not None:
+        lines.append(_drive_line(data.drive))
     c = data.chunking
     if c:
         lines += [
@@ -292,6 +297,19 @@ def format_info(data: RunData) -> str:
             f"(crash loss budget {c.get('max_loss_s')} s at {c.get('byte_rate')} B/s expected)",
         ]
     return "\n".join(lines) + "\n"
+
+
+def _drive_line(drive: BagDrive) -> str:
+    """The ``bag info`` line of the drive file the bag keeps: name, samples and size, SHA-256 prefix."""
+    from fosusp_core.run_spec import drive_samples
+
+    try:
+        what = f"{drive_samples(drive.data, path=drive.name).shape[0]} samples, "
+    except FosuspError:
+        what = ""  # shown by its size; the report names what is wrong with it
+    return (
+        f"          drive {drive.name}: {what}{_size(len(drive.data))}, sha256 {drive.sha256[:16]}..., kept in the bag"
+    )
 
 
 def _manifest_lines(m: RunManifest | None) -> list[str]:

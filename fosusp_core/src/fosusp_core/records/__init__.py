@@ -3,8 +3,11 @@
 A run is a rosbag2 bag, version 9 (ROS 2 Jazzy and later): a folder ``<run>/`` holding
 ``<run>.mcap`` (zstd-compressed chunks, summary, the rosbag2 metadata record) and
 ``metadata.yaml`` (topics with message counts, offered QoS profiles, RIHS01 type hashes, and
-``custom_data``: the run manifest and the run spec as YAML text). ``ros2 bag info``,
-``ros2 bag play``, Foxglove and rosbags open it; nothing here needs rclpy.
+``custom_data``: the run manifest and the run spec as YAML text). A run of a drive file (a
+file road) keeps that file too, as an MCAP attachment ``drive/<file name>``, written before the
+first chunk and indexed in the summary: the bag holds the road that was asked for even when the
+file moves or changes (:mod:`fosusp_core.records._drive`). ``ros2 bag info``,
+``ros2 bag play``, Foxglove, ``mcap`` and rosbags open it; nothing here needs rclpy.
 
 - :class:`BagWriter` records a run: raw CDR bytes as a ``raw=True`` subscription hands them
   over (:meth:`BagWriter.write`), or batches serialised from numpy arrays
@@ -13,14 +16,18 @@ A run is a rosbag2 bag, version 9 (ROS 2 Jazzy and later): a folder ``<run>/`` h
   :mod:`fosusp_core.records._writer` for the rule.
 - :func:`read_run` reads a bag into numpy arrays (:class:`RunData`): every topic as columns,
   ``DaqSamples`` blocks expanded to per-sample channels with sequence numbers and times, the
-  manifest, and the RMS indices (:meth:`RunData.indices`).
+  manifest, the kept drive file (:attr:`RunData.drive`, :class:`BagDrive`) and the RMS
+  indices (:meth:`RunData.indices`).
+- :func:`drive_attachment` makes the attachment of a run spec's drive file (its SHA-256
+  checked), :class:`BagAttachment` and ``BagWriter(attachments=...)`` keep it, and
+  :func:`drive_for` gives a recorded run's drive for ``RunSpec.profile(fs, drive=...)``.
 - :func:`run_summaries` gives every node's summary of the run from the bag (counts, latency,
   faults, the passivity guard): the bag is the run's one record.
 - :func:`read_raw` gives the recorded messages undecoded (CDR bytes, log times, offered QoS),
   for re-publishing them (``fosusp replay --publish``).
 - :func:`recover` rebuilds a bag whose writer was killed (no ``metadata.yaml``, no summary)
   or whose file was damaged (every intact chunk is kept) and reports what was lost and where
-  (:class:`RecoveryReport`, :class:`Damage`).
+  (:class:`RecoveryReport`, :class:`Damage`); the attachments are kept.
 - :func:`drain_step` decides when a stopped recording has all its messages (the recorder's
   drain, a streaming element: :class:`DrainConfig`, :class:`DrainState`), and :func:`run_end`
   gives a recording's outcome from the run controller's final status (:class:`RunEnd`).
@@ -32,9 +39,11 @@ Dependencies beyond numpy/scipy: ``rosbags``, ``mcap``, ``PyYAML``.
 
 from __future__ import annotations
 
+from fosusp_core.records._attachments import BagAttachment
 from fosusp_core.records._batches import Batch, daq_batch, fields_batch
 from fosusp_core.records._cdr import Payloads
 from fosusp_core.records._drain import DrainConfig, DrainDecision, DrainState, drain_start, drain_step
+from fosusp_core.records._drive import DRIVE_MEDIA_TYPE, DRIVE_PREFIX, BagDrive, drive_attachment, drive_for
 from fosusp_core.records._interfaces import (
     ACTUATOR_COMMAND,
     CIRCUIT_STATE,
@@ -145,6 +154,13 @@ __all__ = [
     "Payloads",
     "daq_batch",
     "fields_batch",
+    # files a bag keeps
+    "BagAttachment",
+    "BagDrive",
+    "DRIVE_PREFIX",
+    "DRIVE_MEDIA_TYPE",
+    "drive_attachment",
+    "drive_for",
     # reading
     "BagLayout",
     "locate_bag",

@@ -27,8 +27,10 @@ from fosusp_core.contract import RUN_SEQUENCE_TOPICS
 from fosusp_core.errors import BagError, ParameterError, YamlError
 from fosusp_core.metrics import rms
 from fosusp_core.quarter_car import INDICES
+from fosusp_core.records._attachments import read_attachments
 from fosusp_core.records._cdr import Decoded, Payloads, decode
 from fosusp_core.records._chunks import ChunkPlace, chunk_data
+from fosusp_core.records._drive import BagDrive, drive_of
 from fosusp_core.records._interfaces import DAQ_SAMPLES, PORT_SAMPLES
 from fosusp_core.records._manifest import RunManifest
 from fosusp_core.records._writer import CHUNKING_KEY, DAQ_TOPIC
@@ -239,6 +241,9 @@ class RunData:
         Every topic read.
     samples : Samples or None
         The DAQ samples (from ``/rig/daq/samples``, else the first ``DaqSamples`` topic).
+    drive : BagDrive or None
+        The drive file a file road's run played, kept in the bag (an MCAP attachment);
+        ``None`` for another road or a bag that keeps none.
     """
 
     path: Path
@@ -250,6 +255,7 @@ class RunData:
     topics: Mapping[str, TopicArrays]
     samples: Samples | None
     message_count: int = field(default=0)
+    drive: BagDrive | None = None
 
     @property
     def duration_s(self) -> float:
@@ -747,6 +753,7 @@ def read_run(path: str | Path, *, topics: Sequence[str] | None = None, fast: boo
         except YamlError:
             chunk_doc = None
         chunk_info = chunk_doc if isinstance(chunk_doc, Mapping) else {}
+    attached = [a for rel in info["relative_file_paths"] for a in read_attachments(bag / Path(rel).name)]
     starts = [a.log_time_ns[0] for a in arrays.values() if a.count]
     ends = [a.log_time_ns[-1] for a in arrays.values() if a.count]
     return RunData(
@@ -759,4 +766,5 @@ def read_run(path: str | Path, *, topics: Sequence[str] | None = None, fast: boo
         topics=arrays,
         samples=samples,
         message_count=sum(a.count for a in arrays.values()),
+        drive=drive_of(attached),
     )

@@ -5,7 +5,8 @@ inside a record. :func:`recover` reads every chunk that can still be read (see
 :mod:`fosusp_core.records._salvage`: by the chunk index when the summary reads, else by a walk
 that resynchronises on the next chunk record after damage) and writes a new, complete bag from
 the messages it kept: same topics, types, type hashes, QoS profiles and log times, the start
-manifest with outcome ``"recovered"``, summary and ``metadata.yaml``. The new bag is built in a
+manifest with outcome ``"recovered"``, the files the bag keeps (attachments), summary and
+``metadata.yaml``. The new bag is built in a
 temporary folder and moved into place only once complete, so a failure (a full disk) leaves the
 crashed bag as it was.
 
@@ -37,13 +38,14 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from mcap.reader import make_reader
-from mcap.records import Channel, McapRecord, Message, Metadata, Schema
+from mcap.records import Attachment, Channel, McapRecord, Message, Metadata, Schema
 from mcap.summary import Summary
 from rosbags.rosbag2.metadata import parse_qos
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
 from fosusp_core.atomic_files import fsync_folder, fsync_tree
 from fosusp_core.errors import BagError, BagWriteError, YamlError
+from fosusp_core.records._attachments import BagAttachment
 from fosusp_core.records._interfaces import Interfaces
 from fosusp_core.records._manifest import RunManifest, iso_time
 from fosusp_core.records._reader import BagLayout, _read_metadata, mcap_problem
@@ -363,8 +365,8 @@ class _Expected:
 class _Copy:
     """The rebuilt bag as it fills: the definitions seen, the topics added, the messages copied.
 
-    The writer is opened at the first message to copy, with the start manifest and chunk
-    bounds if the start record was seen by then (it precedes the first chunk).
+    The writer is opened at the first message to copy, with the start manifest, chunk bounds
+    and attachments (a kept drive file) seen by then (they precede the first chunk).
     """
 
     dest: Path
@@ -377,6 +379,7 @@ class _Copy:
     topic_of: dict[int, str] = field(default_factory=dict)
     tally: _Tally = field(default_factory=_Tally)
     undefined: dict[int, int] = field(default_factory=dict)
+    attachments: list[BagAttachment] = field(default_factory=list)
 
     def take(self, r: McapRecord) -> None:
         """Use one record read from the damaged file."""
@@ -386,6 +389,9 @@ class _Copy:
             self.schemas[r.id] = r
         elif isinstance(r, Channel):
             self.channels[r.id] = r
+        elif isinstance(r, Attachment):
+            made = BagAttachment(r.name, r.media_type, bytes(r.data), r.log_time, r.create_time)
+            self.attachments.append(made)
         elif isinstance(r, Message):
             self._message(r)
 
@@ -397,7 +403,7 @@ class _Copy:
                 self.undefined[r.channel_id] = self.undefined.get(r.channel_id, 0) + 1
                 return
             if self.writer is None:
-                self.writer = _new_writer(self.dest, self.manifest, self.bounds, self.mcap, r.log_time)
+                self.writer = _new_writer(self.dest, self, r.log_time)
             topic = self.topic_of[r.channel_id] = _add_topic(self.writer, ch, self.schemas[ch.schema_id], self.mcap)
         assert self.writer is not None
         self.writer.write(topic, r.log_time, r.data)
@@ -502,16 +508,16 @@ def _expected_counts(bag: Path, summary: Summary | None) -> tuple[_Expected, boo
     return _Expected(), False
 
 
-def _new_writer(
-    dest: Path, manifest: RunManifest | None, chunk: Chunking | None, mcap: Path, first_ns: int
-) -> BagWriter:
+def _new_writer(dest: Path, copy: _Copy, first_ns: int) -> BagWriter:
+    """The rebuilt bag's writer: the start manifest, chunk bounds and attachments seen before the first chunk."""
+    manifest, chunk = copy.manifest, copy.bounds
     base = manifest if manifest is not None else RunManifest(run_id=dest.name, started_ns=max(0, first_ns))
     typestore = get_typestore(Stores.EMPTY)
-    interfaces = Interfaces(typestore=typestore, msg_dir=mcap, types=())
+    interfaces = Interfaces(typestore=typestore, msg_dir=copy.mcap, types=())
     bounds = (
         chunk if chunk is not None else Chunking(chunk_bytes=1 << 18, chunk_span_s=0.5, max_loss_s=1.0, byte_rate=0.0)
     )
-    return BagWriter(dest, base, topics=(), interfaces=interfaces, chunk=bounds)
+    return BagWriter(dest, base, topics=(), interfaces=interfaces, chunk=bounds, attachments=copy.attachments)
 
 
 def _add_topic(writer: BagWriter, ch: Channel, schema: Schema, mcap: Path) -> str:

@@ -1,9 +1,10 @@
 """Finding what is still readable in a damaged or cut MCAP file.
 
 :func:`readable` goes through an MCAP file and yields, in file order, the records of every chunk
-that decompresses and whose CRC matches, and the schema, channel and metadata records outside
-chunks. What it cannot use it describes on the :class:`Salvage` it fills: :class:`Damage`
-entries and a cut-off tail. How it finds the chunks depends on what survived:
+that decompresses and whose CRC matches, and the schema, channel, metadata and attachment
+records outside chunks (an attachment only if its CRC matches). What it cannot use it
+describes on the :class:`Salvage` it fills: :class:`Damage` entries and a cut-off tail.
+How it finds the chunks depends on what survived:
 
 * The summary reads (a finished file): every chunk its chunk index lists is read at its offset
   and kept if it decompresses and its CRC matches. A chunk that does not is named by its number,
@@ -29,6 +30,7 @@ from __future__ import annotations
 import io
 import mmap
 import struct
+import zlib
 from collections import Counter
 from collections.abc import Callable, Generator, Iterator, Sequence
 from dataclasses import dataclass, field
@@ -66,6 +68,7 @@ DAMAGE_KINDS = ("chunk", "unreadable", "index")
 _MAGIC_SIZE = 8
 _CHUNK = 0x06
 _MESSAGE = 0x05
+_ATTACHMENT = 0x09
 _COMPRESSIONS = {b"": "", b"zstd": "zstd", b"lz4": "lz4"}
 _MAX_UNCOMPRESSED = 1 << 32  # MCAP's own record size limit; a larger chunk is taken as damage
 _READERS: dict[int, Callable[[ReadDataStream], Any]] = {
@@ -246,7 +249,10 @@ def _record(buf: Buffer, at: int, end: int) -> tuple[int, McapRecord | None] | N
     read = _READERS.get(op)
     if read is None and op != _MESSAGE:
         return length, None
-    stream = ReadDataStream(io.BytesIO(bytes(buf[at + 9 : at + 9 + length])))
+    body = bytes(buf[at + 9 : at + 9 + length])
+    if op == _ATTACHMENT and (length < 4 or zlib.crc32(body[:-4]) != int.from_bytes(body[-4:], "little")):
+        return None  # a kept file whose bytes changed: unreadable, not a wrong file
+    stream = ReadDataStream(io.BytesIO(body))
     try:
         rec = Message.read(stream, length) if read is None else read(stream)
     except Exception:  # struct.error, EndOfFile, UnicodeDecodeError ...: not a record of its type
@@ -293,7 +299,7 @@ def _walk(buf: Buffer, pos: int, state: Salvage, *, stop: int | None) -> Generat
         if rec is not None:
             if isinstance(rec[1], (DataEnd, Footer)) and stop is None:
                 return pos
-            if isinstance(rec[1], (Schema, Channel, Metadata)):
+            if isinstance(rec[1], (Schema, Channel, Metadata, Attachment)):
                 yield rec[1]
             pos += 9 + rec[0]
             continue
@@ -402,7 +408,8 @@ def readable(buf: Buffer, state: Salvage, *, summary: Summary | None, no_summary
     Yields
     ------
     McapRecord or list of McapRecord
-        A schema, channel or metadata record outside chunks, or the records of a kept chunk.
+        A schema, channel, metadata or attachment record outside chunks, or the records of a
+        kept chunk.
     """
     indexes = _chunk_indexes(summary)
     if indexes is not None:

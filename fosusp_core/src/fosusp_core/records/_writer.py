@@ -31,7 +31,8 @@ Every chunk carries the CRC32 of its uncompressed records (MCAP ``uncompressed_c
 reader detects a flipped bit and names the damaged chunk instead of returning a wrong value.
 
 The run manifest goes into the MCAP file as a metadata record before the first chunk (so a
-crashed bag still says what it holds) and, with the run's end and outcome, into the rosbag2
+crashed bag still says what it holds), followed by the files the bag keeps (attachments, see
+:mod:`fosusp_core.records._attachments`), and, with the run's end and outcome, into the rosbag2
 ``custom_data`` when the bag is closed.
 """
 
@@ -68,6 +69,7 @@ from fosusp_core.contract import (
     StopCause,
 )
 from fosusp_core.errors import BagError, BagWriteError
+from fosusp_core.records._attachments import BagAttachment, write_attachment, write_summary
 from fosusp_core.records._batches import Batch, example_message
 from fosusp_core.records._cdr import layout_of
 from fosusp_core.records._interfaces import (
@@ -256,7 +258,8 @@ def chunking(interfaces: Interfaces, topics: Sequence[TopicSpec], *, max_loss_s:
 
 # ---------------------------------------------------------------------------- storage
 class _BoundedMcapWriter(McapWriter):
-    """rosbags' MCAP storage with our chunk bounds, a start metadata record, and a flush per chunk."""
+    """rosbags' MCAP storage with our chunk bounds, a start metadata record and attachments, a
+    flush per chunk, and a summary that indexes the attachments."""
 
     def __init__(
         self,
@@ -267,6 +270,7 @@ class _BoundedMcapWriter(McapWriter):
         chunk_span_ns: int,
         start_metadata: Mapping[str, str],
         fsync: bool,
+        attachments: Sequence[BagAttachment] = (),
     ) -> None:
         super().__init__(path, compression)
         self._chunk_bytes = chunk_bytes
@@ -282,6 +286,7 @@ class _BoundedMcapWriter(McapWriter):
         write_uint32(rec, body.tell())
         rec.write(body.getbuffer())
         write_record(self.bio, 0x0C, rec)
+        self._attached = [write_attachment(self.bio, a) for a in attachments]
         self._sync()
 
     def _sync(self) -> None:
@@ -312,8 +317,11 @@ class _BoundedMcapWriter(McapWriter):
     def close(self, version: int, metadata: str) -> None:
         # The rosbag2 metadata record (what `ros2 bag info x.mcap` reads without metadata.yaml)
         # gets the custom data exactly, as metadata.yaml does (_keep_custom_data).
+        # The summary indexes the attachments too, which rosbags' close would not (_attachments).
         kept = _with_custom_data(metadata, self.custom_data, within=None)
-        super().close(version, metadata if kept is None else kept.strip())
+        if self.chunk.bio.tell():
+            self.close_chunk()
+        write_summary(self, metadata if kept is None else kept.strip(), self._attached)
 
 
 class _Rosbag2Writer(Writer):
@@ -411,9 +419,19 @@ class Rosbag2McapStorage:
         Entries of the metadata record written before the first chunk.
     fsync : bool
         Force each chunk to the disk (power-cut safety) rather than only to the OS.
+    attachments : sequence of BagAttachment
+        Files to keep in the bag, written after the start metadata record.
     """
 
-    def __init__(self, path: Path, *, chunk: Chunking, start_metadata: Mapping[str, str], fsync: bool = False) -> None:
+    def __init__(
+        self,
+        path: Path,
+        *,
+        chunk: Chunking,
+        start_metadata: Mapping[str, str],
+        fsync: bool = False,
+        attachments: Sequence[BagAttachment] = (),
+    ) -> None:
         self._path = path
 
         def factory(p: Path, mode: CompressionMode) -> _BoundedMcapWriter:
@@ -424,6 +442,7 @@ class Rosbag2McapStorage:
                 chunk_span_ns=int(chunk.chunk_span_s * 1e9),
                 start_metadata=start_metadata,
                 fsync=fsync,
+                attachments=attachments,
             )
 
         self._writer = _Rosbag2Writer(path, factory)
@@ -472,10 +491,13 @@ class BagWriter:
     fsync : bool
         Force every chunk to the disk, not only to the operating system.
     storage : callable, optional
-        ``storage(path, chunk=..., start_metadata=..., fsync=...) -> BagStorage``; default
-        :class:`Rosbag2McapStorage`.
+        ``storage(path, chunk=..., start_metadata=..., fsync=..., attachments=...) ->
+        BagStorage``; default :class:`Rosbag2McapStorage`.
     chunk : Chunking, optional
         Chunk bounds to use instead of computing them from the topics and ``max_loss_s``.
+    attachments : sequence of BagAttachment
+        Files the bag keeps (a played drive file), written when it is opened, before the first
+        chunk, so a crashed bag still holds them.
 
     Notes
     -----
@@ -503,6 +525,7 @@ class BagWriter:
         fsync: bool = False,
         storage: Callable[..., BagStorage] | None = None,
         chunk: Chunking | None = None,
+        attachments: Sequence[BagAttachment] = (),
     ) -> None:
         self.path = Path(path)
         self.interfaces = interfaces if interfaces is not None else load_interfaces()
@@ -518,7 +541,9 @@ class BagWriter:
         start = {**manifest.custom_data(), CHUNKING_KEY: self.chunking.to_yaml()}
         make = storage if storage is not None else Rosbag2McapStorage
         try:
-            self._storage: BagStorage = make(self.path, chunk=self.chunking, start_metadata=start, fsync=fsync)
+            self._storage: BagStorage = make(
+                self.path, chunk=self.chunking, start_metadata=start, fsync=fsync, attachments=attachments
+            )
             for t in topics:
                 msgdef, type_hash = defs[t.name]
                 self._storage.add_topic(t, msgdef=msgdef, type_hash=type_hash)
