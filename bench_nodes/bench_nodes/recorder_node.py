@@ -21,6 +21,9 @@ Run control (services, reusing the bench's own types):
   bench_config_sha256, extra ...) except the times and outcome, which the recorder fills in.
   The bag is ``<bag_dir>/<run_id>/<run_id>.mcap`` (+ ``metadata.yaml``) written through
   :class:`fosusp_core.records.BagWriter` (zstd, chunks bounded so a crash loses <= ``max_loss_s``).
+  A file road's drive file is read at its path and kept in the bag
+  (:func:`fosusp_core.records.drive_attachment`); a file that does not read, or whose SHA-256 is
+  not the spec's ``road.sha256``, is refused with ``BAD_SPEC`` naming the file.
 - ``/recorder/stop`` (``StopRun``): close the bag once the data topics have been quiet for
   ``drain_quiet`` (every message in flight is in; a message dropped in transport is resent within
   the writers' heartbeat period, :data:`fosusp_core.contract.WRITER_HEARTBEAT_S`, set by
@@ -65,6 +68,7 @@ from fosusp_core.records import (
     TopicSpec,
     drain_start,
     drain_step,
+    drive_attachment,
     load_interfaces,
     run_end,
 )
@@ -337,8 +341,14 @@ class RecorderNode(BenchNode):
                 run_id=run_id, started_ns=time.time_ns(), spec_yaml=str(doc.get("run_spec") or ""), **fields
             )
             topics = [_spec(n, self.types[n]) for n, s in self.subs.items() if s is not None]
+            drive = drive_attachment(manifest.spec_yaml, log_time_ns=manifest.started_ns)
             writer = BagWriter(
-                self.bag_dir / run_id, manifest, topics=topics, interfaces=self.interfaces, max_loss_s=self.max_loss
+                self.bag_dir / run_id,
+                manifest,
+                topics=topics,
+                interfaces=self.interfaces,
+                max_loss_s=self.max_loss,
+                attachments=() if drive is None else (drive,),
             )
         except (FosuspError, ValueError, TypeError) as e:  # a YamlError is a ValueError
             resp.code, resp.message = int(Refusal.BAD_SPEC), f"refused: {' '.join(str(e).split())}"

@@ -3,6 +3,7 @@ makes, cleanup takes away, so configuring again does not pile subscriptions up."
 
 from __future__ import annotations
 
+import hashlib
 from pathlib import Path
 
 import pytest
@@ -67,3 +68,30 @@ def test_a_start_subscribes_to_a_rig_topic_the_discovery_timer_has_not_found_yet
         assert ros.spin_until(lambda: recorder.on_start(req, StartRun.Response()).accepted)
     assert recorder.recording is not None and PORT_TOPIC in recorder.recording.writer.topics
     recorder._close(run_end(None, reason="test over"))
+
+
+def test_a_drive_file_run_is_refused_if_its_file_changed_and_else_keeps_the_file(ros: Ros, tmp_path: Path) -> None:
+    from fosusp_core.records import read_run
+    from fosusp_core.yaml_files import dump_yaml
+
+    drive = tmp_path / "drive.csv"
+    drive.write_text("time_s,displacement_m\n" + "".join(f"{k / 1000!r},0.0\n" for k in range(2000)))
+    raw = drive.read_bytes()
+    spec = f"road: {{type: file, path: {drive}, sha256: {hashlib.sha256(raw).hexdigest()}}}\n"
+    ros.init(required_topics="''", bag_dir=str(tmp_path / "bags"))
+    recorder = ros.add(RecorderNode())
+    assert recorder.trigger_configure() == SUCCESS and recorder.trigger_activate() == SUCCESS
+    req = StartRun.Request()
+    req.run_id, req.spec_yaml = "r_changed", dump_yaml({"manifest": {}, "run_spec": spec})
+    drive.write_bytes(raw.replace(b"time_s", b"t_s"))  # edited after the run was planned
+    resp = recorder.on_start(req, StartRun.Response())
+    assert not resp.accepted and resp.code == int(Refusal.BAD_SPEC), resp.message
+    assert str(drive) in resp.message and "changed after the run was planned" in resp.message
+    assert recorder.recording is None and not (tmp_path / "bags" / "r_changed").exists()
+    drive.write_bytes(raw)
+    req.run_id = "r_kept"
+    assert recorder.on_start(req, StartRun.Response()).accepted
+    drive.unlink()  # the bag holds the file from the start on
+    recorder._close(run_end(None, reason="test over"))
+    kept = read_run(tmp_path / "bags" / "r_kept").drive
+    assert kept is not None and kept.name == "drive/drive.csv" and kept.data == raw
