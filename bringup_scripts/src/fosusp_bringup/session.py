@@ -255,7 +255,9 @@ class BenchSession:
         Parameters
         ----------
         spec : mapping or str
-            The run spec (road, band limit, ramps), as a mapping or YAML text.
+            The run spec (road, band limit, ramps), as a mapping or YAML text. A file road is
+            played with its path made absolute and its file's SHA-256 (``road.sha256``); the
+            bag keeps the file (:attr:`fosusp_core.records.RunData.drive`).
         run_id : str, optional
             The run's id (default ``run-<time>``): its bag is ``<out>/bags/<run_id>``.
         manifest : mapping, optional
@@ -269,7 +271,8 @@ class BenchSession:
         Raises
         ------
         RunRefused
-            The bench refused the run (its code and message); nothing moved.
+            The bench refused the run (its code and message); nothing moved. ``BAD_SPEC``
+            also when its drive file does not read or is not the one ``road.sha256`` names.
         GraphError
             The graph or the recorder failed.
         """
@@ -277,6 +280,7 @@ class BenchSession:
         if rec is None:
             raise GraphError("start() the session first")
         rid = run_id or time.strftime("run-%Y%m%d-%H%M%S")
+        spec = _pinned(spec)
         # The bag says which strut was on the rig, and keeps its file's text: the bag stays
         # self-contained when the file moves (validate and report read it from there).
         given = dict(manifest or {})
@@ -333,3 +337,21 @@ class BenchSession:
         suspension = values.get("circuit_model", {}).get("suspension")
         if suspension is not None:
             self._suspension = str(suspension)
+
+
+def _pinned(spec: Mapping[str, Any] | str) -> Mapping[str, Any] | str:
+    """``spec`` with a file road's drive pinned (:func:`fosusp_core.run_spec.pin_drive`): the
+    recorder and the actuator read the same file, and the bag keeps the one that was played.
+
+    Raises
+    ------
+    RunRefused
+        ``BAD_SPEC``: its drive file does not read, or is not the one its ``sha256`` names.
+    """
+    from fosusp_core.errors import ParameterError
+    from fosusp_core.run_spec import pin_drive
+
+    try:
+        return pin_drive(spec)
+    except ParameterError as err:
+        raise RunRefused(Refusal.BAD_SPEC, f"refused: {err}") from err
