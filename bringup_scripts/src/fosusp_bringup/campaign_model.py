@@ -169,10 +169,12 @@ def predict(
     Raises
     ------
     FosuspError
-        If the run's spec does not read, or its road does not give the record's samples.
+        If the run's spec does not read, or its road does not give the record's samples (a
+        file road: its drive is the one the bag keeps; an older bag's is read at its path).
     """
     from fosusp_core.errors import ParameterError
     from fosusp_core.model_gap import predict_run
+    from fosusp_core.records import drive_for
     from fosusp_core.run_spec import run_spec_from_yaml
 
     samples = data.samples
@@ -188,4 +190,5 @@ def predict(
         fs=1.0 / samples.sample_period,
         ramps=ramps,
         loop=loop,
+        drive_file=drive_for(data, spec),  # a file road's drive as the bag keeps it, not as the path holds it now
     )

@@ -168,6 +168,7 @@ def cut_short(data: RunData) -> str:
         ``"its record ends at 3.65 s of the planned 8 s"``; ``""`` for a whole record, or one
         whose bag keeps no readable run spec.
     """
+    from fosusp_core.records import drive_for
     from fosusp_core.run_spec import run_spec_from_yaml
 
     samples = data.samples
@@ -176,7 +177,8 @@ def cut_short(data: RunData) -> str:
         return ""
     fs = 1.0 / samples.sample_period
     try:
-        planned = run_spec_from_yaml(spec_yaml).profile(fs).z.size
+        spec = run_spec_from_yaml(spec_yaml)
+        planned = spec.profile(fs, drive=drive_for(data, spec)).z.size
     except FosuspError:  # no plan to hold the record against
         return ""
     first = int(samples.seq[0])

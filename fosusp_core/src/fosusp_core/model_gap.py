@@ -254,6 +254,7 @@ def predict_run(
     ramps: tuple[float, float],
     commanded: ArrayLike | None = None,
     loop: BenchLoop | None = None,
+    drive_file: bytes | None = None,
 ) -> RunPrediction:
     """Every prediction of a bench run (see the module notes).
 
@@ -276,18 +277,22 @@ def predict_run(
         ``commanded`` run (tracking and band limit then are not split).
     loop : BenchLoop, optional
         How the bench's loop is closed (default: emulated, ideal drive).
+    drive_file : bytes, optional
+        A file road's drive file as the run played it (the copy its bag keeps,
+        :func:`fosusp_core.records.drive_for`), instead of the file at ``road.path``.
 
     Raises
     ------
     ParameterError
         If a drive is shorter than the record, the window is empty, or the spec's road does not
-        give as many samples as the record.
+        give as many samples as the record (or its drive file is not the one ``road.sha256``
+        names).
     """
     mask = np.asarray(window, dtype=bool)
     n = mask.size
     if n < 2 or not mask.any():
         raise ParameterError("window", f"{int(mask.sum())} of {n} samples", "a window of at least one sample")
-    drives = _drives(spec, drive, commanded, n=n, fs=fs, ramps=ramps)
+    drives = _drives(spec, drive, commanded, n=n, fs=fs, ramps=ramps, drive_file=drive_file)
     deterministic = spec.kind != "iso8608"
     rms, p2p, lifts = _loop_runs(car, drives, mask, fs=fs, loop=loop or BenchLoop(), deterministic=deterministic)
     cov = Indices(0.0, 0.0, 0.0)
@@ -305,12 +310,19 @@ def predict_run(
 
 
 def _drives(
-    spec: RunSpec, drive: ArrayLike, commanded: ArrayLike | None, *, n: int, fs: float, ramps: tuple[float, float]
+    spec: RunSpec,
+    drive: ArrayLike,
+    commanded: ArrayLike | None,
+    *,
+    n: int,
+    fs: float,
+    ramps: tuple[float, float],
+    drive_file: bytes | None,
 ) -> dict[str, NDArray[np.float64]]:
     """The loop's drives by prediction name: the measured one, the commanded, the ramped and the requested road."""
     from fosusp_core.actuation import cosine_window
 
-    requested = replace(spec, band_limit=None).profile(fs).z
+    requested = replace(spec, band_limit=None).profile(fs, drive=drive_file).z
     if requested.size < n:
         raise ParameterError("requested road", f"{requested.size} samples", f"the record's {n} samples")
     requested = requested[:n]
