@@ -330,8 +330,8 @@ def pin_drive(spec: Mapping[str, Any] | str) -> Mapping[str, Any] | str:
 
     The file is read once here; every process that plays or records the run (another working
     directory, another time) then reads the same path and checks that it holds the same bytes.
-    Any other spec (another road, text that is not a run spec, a file that does not read) is
-    given back as it is: the actuator refuses what it cannot play.
+    Any other spec (another road, text that is not a run spec) is given back as it is: the
+    actuator refuses what it cannot play.
 
     Parameters
     ----------
@@ -346,7 +346,8 @@ def pin_drive(spec: Mapping[str, Any] | str) -> Mapping[str, Any] | str:
     Raises
     ------
     ParameterError
-        Naming ``road.path``: the spec gives a ``sha256`` that the file's bytes do not have.
+        Naming ``road.path``: the file does not read, or the spec gives a ``sha256`` that its
+        bytes do not have.
 
     Examples
     --------
@@ -361,12 +362,12 @@ def pin_drive(spec: Mapping[str, Any] | str) -> Mapping[str, Any] | str:
     try:
         d = load_yaml_text(spec, source="run spec") if isinstance(spec, str) else dict(spec)
         road = d.get("road") if isinstance(d, dict) else None
-        if not isinstance(road, dict) or road.get("type") != "file" or not isinstance(road.get("path"), str):
-            return spec
-        path = str(Path(road["path"]).expanduser().resolve())
-        raw = _read_drive(path)
-    except (FosuspError, OSError, ValueError):
+    except (FosuspError, ValueError):
         return spec
+    if not isinstance(road, dict) or road.get("type") != "file" or not isinstance(road.get("path"), str):
+        return spec
+    path = str(Path(road["path"]).expanduser().resolve())
+    raw = _read_drive(path)
     sha = check_drive(raw, path=path, sha256=road.get("sha256"))
     return {**d, "road": {**road, "path": path, "sha256": sha}}
 
