@@ -462,6 +462,24 @@ def test_a_drive_file_is_played_and_reported(
     assert out.strip().splitlines()[-1] == f"report: {report.relative_to(tree) / 'report.html'}"
     results = json.loads((report / "results.json").read_text(encoding="utf-8"))
     assert [r["speed_m_s"] for r in results["runs"]] == [20.0]
+    model = results["runs"][0]["model"]
+    assert model is not None and model["rms"]["requested"], results["runs"][0]
+    # The bag keeps the drive: edited at its path (another road, same length) or gone, the report
+    # still models the road that was played, not the file as it is now.
+    bag = tree / "out" / "runs" / "bags" / "drive_iter3"
+    kept = read_run(bag)
+    assert kept.drive is not None and kept.drive.data == drive.read_bytes()
+    assert kept.manifest is not None and hashlib.sha256(drive.read_bytes()).hexdigest() in kept.manifest.spec_yaml
+    drive.write_text("time_s,displacement_m\n" + "".join(f"{a:.3f},0.0\n" for a in t), encoding="utf-8")
+    for step, out_dir in (("edited", "report_edited"), ("deleted", "report_deleted")):
+        if step == "deleted":
+            drive.unlink()
+        rc, out, err = _cli([*_argv(DRIVE_REPORT), "--out", out_dir], capsys)
+        assert rc == 0, err
+        again = json.loads((tree / out_dir / "results.json").read_text(encoding="utf-8"))
+        assert again["runs"][0]["model"] == model, step
+    rc, out, err = _cli(["bag", "info", str(bag)], capsys)
+    assert rc == 0 and "drive drive/drive.csv: 4000 samples, " in out and "kept in the bag" in out, err
 
 
 # ---------------------------------------------------------------------------- hardware
