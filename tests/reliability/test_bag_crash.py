@@ -6,7 +6,8 @@ clock (as the recorder node receives them) or as fast as it can (lockstep simula
 only the data time counts). After writing sample i on every topic it appends i to a side file,
 so the test knows exactly what the writer had been handed when it was killed. The recovered
 bag must open in rosbags' AnyReader, hold an unbroken prefix 0..K of every topic, and miss at
-most the last 1 s (1000 samples) of what the writer reported.
+most the last 1 s (1000 samples) of what the writer reported; the drive file the bag keeps
+(an attachment written when the bag is opened) is recovered whole.
 """
 
 from __future__ import annotations
@@ -33,7 +34,7 @@ from pathlib import Path
 import fosusp_core.records as R
 from fosusp_core.errors import BagError
 
-bag, side_path, mode = Path(sys.argv[1]), sys.argv[2], sys.argv[3]
+bag, side_path, mode, drive = Path(sys.argv[1]), sys.argv[2], sys.argv[3], Path(sys.argv[4])
 I = R.load_interfaces()
 n = 120_000
 t0 = time.time_ns() // 1_000_000 * 1_000_000
@@ -51,7 +52,8 @@ status = R.fields_batch(I, R.STATUS_TOPIC, R.RIG_STATUS, stamp_ns=stamps[::100],
                                 "samples": np.arange(k) * 100}).payloads
 manifest = R.RunManifest(run_id=bag.name, started_ns=t0, speed=20.0, road_seed=9,
                          spec_yaml="road: {class: C, seed: 9}\n")
-w = R.BagWriter(bag, manifest, interfaces=I)
+kept = R.BagAttachment("drive/drive.csv", "text/csv", drive.read_bytes(), log_time_ns=t0, create_time_ns=t0)
+w = R.BagWriter(bag, manifest, interfaces=I, attachments=(kept,))
 side = open(side_path, "w", buffering=1)
 print("ready", flush=True)
 for i in range(n):
@@ -71,6 +73,10 @@ for i in range(n):
 """
 
 
+DRIVE = "".join(f"{i / 1000:.3f},{0.001 * (i % 7):.4f}\n" for i in range(100_000)).encode()
+"""The drive file the crashed bag keeps (100 s at 1 kHz, 1.4 MB)."""
+
+
 def last_written(side: Path) -> int:
     lines = side.read_text().split("\n")
     complete = [x for x in lines[:-1] if x]  # the last piece may be cut mid-line
@@ -81,8 +87,10 @@ def kill_writer_and_recover(
     tmp_path: Path, mode: str, wait_samples: int, extra_s: float
 ) -> tuple[int, R.RunData, R.RecoveryReport]:
     bag, side = tmp_path / "crashed_run", tmp_path / "written.txt"
+    drive = tmp_path / "drive.csv"
+    drive.write_bytes(DRIVE)
     proc = subprocess.Popen(
-        [sys.executable, "-c", WRITER, str(bag), str(side), mode],
+        [sys.executable, "-c", WRITER, str(bag), str(side), mode, str(drive)],
         cwd=ROOT,
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
@@ -132,6 +140,7 @@ def test_sigkill_in_real_time_loses_at_most_one_second(tmp_path: Path, extra_s: 
     assert report.loss_bound_s == 0.5 and report.last_good_ns == data.end_ns
     assert data.manifest is not None and data.manifest.outcome == "recovered"
     assert data.manifest.road_seed == 9 and data.manifest.spec_yaml == "road: {class: C, seed: 9}\n"
+    assert data.drive is not None and data.drive.data == DRIVE  # written before the first chunk: all there
     bound = report.max_lost_messages()
     assert all(written - kept[t] <= bound[t] for t in kept)
     print(
@@ -149,6 +158,7 @@ def test_sigkill_as_fast_as_possible_loses_at_most_one_second_of_data_time(tmp_p
     # -1: the kill can land after sample i reached the bag, before the side log says so.
     assert -1 <= lost <= 1000, f"lost {lost} samples (ms of data time)"
     assert report.chunks >= (seq.size / 1000) / 0.5 - 1
+    assert data.drive is not None and data.drive.name == "drive/drive.csv" and data.drive.data == DRIVE
     print(f"\nfast kill: writer reported sample {written}, recovered {seq.size}: lost {lost} samples of data time")
 
 
