@@ -57,6 +57,7 @@ def mcap_attachments(mcap: Path) -> tuple[list[tuple[str, str, bytes, int]], lis
     with mcap.open("rb") as f:
         reader = make_reader(f)
         found = [(a.name, a.media_type, bytes(a.data), a.log_time) for a in reader.iter_attachments()]
+        assert all(a.create_time == a.log_time for a in reader.iter_attachments())  # both the run's start
         summary = reader.get_summary()
     assert summary is not None and summary.statistics is not None
     return found, [i.name for i in summary.attachment_indexes], summary.statistics.attachment_count

@@ -66,7 +66,7 @@ def drive_attachment(spec_yaml: str, *, log_time_ns: int) -> BagAttachment | Non
     spec_yaml : str
         The run spec as YAML text.
     log_time_ns : int
-        The run's start [ns since the epoch]: the attachment's log time.
+        The run's start [ns since the epoch]: the attachment's log and create time.
 
     Raises
     ------
@@ -85,12 +85,11 @@ def drive_attachment(spec_yaml: str, *, log_time_ns: int) -> BagAttachment | Non
     try:
         with open(path, "rb") as fh:
             raw = fh.read()
-            made = os.fstat(fh.fileno()).st_mtime_ns
     except OSError as e:
         raise ParameterError("road.path", path, f"a drive file the recorder can read to keep in the bag ({e})") from e
     check_drive(raw, path=path, sha256=spec.road.get("sha256"))
     name = DRIVE_PREFIX + os.path.basename(path)
-    return BagAttachment(name, DRIVE_MEDIA_TYPE, raw, log_time_ns=log_time_ns, create_time_ns=max(0, made))
+    return BagAttachment(name, DRIVE_MEDIA_TYPE, raw, log_time_ns=log_time_ns, create_time_ns=log_time_ns)
 
 
 def drive_of(attachments: Sequence[BagAttachment]) -> BagDrive | None:
