@@ -144,3 +144,15 @@ def test_pin_drive_gives_the_absolute_path_and_the_files_sha256(
     with pytest.raises(ParameterError, match="readable CSV") as e:
         pin_drive({"road": {"type": "file", "path": "gone.csv"}})
     assert e.value.name == "road.path" and str(tmp_path / "gone.csv") in str(e.value)
+
+
+def test_a_session_refuses_a_drive_that_is_not_the_sha256_given_before_anything_starts(tmp_path: Path) -> None:
+    from fosusp_bringup.session import RunRefused, _pinned
+    from fosusp_core.contract import Refusal
+
+    f = _drive_file(tmp_path)
+    with pytest.raises(RunRefused, match="changed after the run was planned") as e:
+        _pinned({"road": {"type": "file", "path": str(f), "sha256": "0" * 64}})
+    assert e.value.code == Refusal.BAD_SPEC and e.value.bag is None
+    pinned = _pinned({"road": {"type": "file", "path": str(f)}})
+    assert isinstance(pinned, dict) and pinned["road"]["sha256"] == hashlib.sha256(f.read_bytes()).hexdigest()
