@@ -363,6 +363,7 @@ def test_a_campaign_plays_a_drive_file_and_reports_the_exact_model_on_it(tmp_pat
     (row,) = _rows(out / "report" / "tables" / "runs.csv")
     assert (row["run_id"], row["road"], row["speed_m_s"]) == ("integer_isd_pg_v20_r0", "pg", "20.0")
     data = read_run(out / "bags" / row["run_id"])
+    assert data.drive is not None and data.drive.data == (tmp_path / "drives" / "pg.csv").read_bytes()  # kept
     mask = data.window(discard_start=RAMP_S, discard_end=RAMP_S)
     t = np.arange(mask.size) / 1000.0
     exact = time_response(preset("integer_isd"), (t, z[: mask.size]), method="fft")
