@@ -141,6 +141,9 @@ def test_pin_drive_gives_the_absolute_path_and_the_files_sha256(
     assert pin_drive(bump) is bump
     with pytest.raises(ParameterError, match="changed after the run was planned"):
         pin_drive({"road": {"type": "file", "path": "drive.csv", "sha256": "0" * 64}})
+    with pytest.raises(ParameterError, match="64 lowercase hex digits") as e:
+        pin_drive({"road": {"type": "file", "path": "drive.csv", "sha256": "A" * 64}})
+    assert e.value.name == "road.sha256"
     with pytest.raises(ParameterError, match="readable CSV") as e:
         pin_drive({"road": {"type": "file", "path": "gone.csv"}})
     assert e.value.name == "road.path" and str(tmp_path / "gone.csv") in str(e.value)

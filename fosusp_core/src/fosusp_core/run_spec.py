@@ -347,7 +347,7 @@ def pin_drive(spec: Mapping[str, Any] | str) -> Mapping[str, Any] | str:
     ------
     ParameterError
         Naming ``road.path``: the file does not read, or the spec gives a ``sha256`` that its
-        bytes do not have.
+        bytes do not have (``road.sha256`` or ``road.speed``: not a SHA-256, not a speed).
 
     Examples
     --------
@@ -366,6 +366,7 @@ def pin_drive(spec: Mapping[str, Any] | str) -> Mapping[str, Any] | str:
         return spec
     if not isinstance(road, dict) or road.get("type") != "file" or not isinstance(road.get("path"), str):
         return spec
+    _file_road(road)  # a sha256 that is no SHA-256 is refused as such, not as another file
     path = str(Path(road["path"]).expanduser().resolve())
     raw = _read_drive(path)
     sha = check_drive(raw, path=path, sha256=road.get("sha256"))
