@@ -9,6 +9,7 @@ unexpectedly, and records the configuration when it is meant to.
 
 from __future__ import annotations
 
+import hashlib
 import json
 import shutil
 from collections.abc import Iterator
@@ -476,7 +477,11 @@ def test_a_drive_file_is_a_road_of_the_campaign_at_its_own_speed(
     runs = [r for r in load_campaign(path).runs if r.road == "pg"]
     assert [r.run_id for r in runs] == ["passive_pg_v20_r0", "isd_pg_v20_r0"]  # 20 m/s only, not the campaign's 10
     drive = home.root / "camp" / "drives" / "pg.csv"
-    assert runs[0].spec == {"road": {"type": "file", "path": str(drive), "speed": 20.0}, "band_limit": 15.0}
+    sha = hashlib.sha256(drive.read_bytes()).hexdigest()  # pinned: a resume notices an edited drive
+    assert runs[0].spec == {
+        "road": {"type": "file", "path": str(drive), "speed": 20.0, "sha256": sha},
+        "band_limit": 15.0,
+    }
     assert runs[0].duration == pytest.approx(4.0, abs=1e-9)
 
 
@@ -498,7 +503,7 @@ BAD_DRIVE_ROADS = [
         "speed:",
         "roads.pg.speed = 0 is not allowed: must be > 0 and <= 1000 m/s",
     ),
-    (DRIVE + "    duration: 4.0\n", "duration:", "unknown key roads.pg.'duration'; allowed: path, speed, type"),
+    (DRIVE + "    duration: 4.0\n", "duration:", "unknown key roads.pg.'duration'; allowed: path, sha256, speed, type"),
 ]
 """A drive road, the text on the line it is refused at (from ``pg:`` on), and the message."""
 

@@ -227,3 +227,39 @@ def test_the_command_sets_aside_runs_it_no_longer_plans(tmp_path: Path) -> None:
     index = json.loads((out / "campaign.json").read_text())
     assert list(index["runs"]) == ["strut_v10_r0"] and list(index["not_planned"]) == ["strut_v20_r0"]
     assert index["planned"] == ["strut_v10_r0"]
+
+
+def test_a_drive_file_edited_since_its_runs_is_refused(tmp_path: Path) -> None:
+    """The campaign pins its drive by SHA-256 when it is loaded, so the runs of the old drive are
+    not pooled with those of the new one."""
+    drive = tmp_path / "pg.csv"
+    drive.write_text("0.000,0.0\n0.001,0.001\n0.002,0.0\n")
+    spec = yaml.safe_load(_files(tmp_path).read_text())
+    del spec["road"], spec["speeds"]
+    spec["roads"] = {"pg": {"type": "file", "path": "pg.csv", "speed": 20.0}}
+    (tmp_path / "c.yaml").write_text(yaml.safe_dump(spec))
+    (run,) = load_campaign(tmp_path / "c.yaml").runs
+    was = _sha(drive)
+    assert run.spec["road"] == {"type": "file", "path": str(drive), "speed": 20.0, "sha256": was}
+    entry = _entry({**run.spec["road"], "seed": None}, _strut(tmp_path))
+    entry["run_spec"] = run.spec
+    index = _index(**{run.run_id: entry})
+    assert _plan(index, load_campaign(tmp_path / "c.yaml"), tmp_path).kept == (run.run_id,)
+    drive.write_text("0.000,0.0\n0.001,0.002\n0.002,0.0\n")
+    with pytest.raises(ResumeError) as e:
+        _plan(index, load_campaign(tmp_path / "c.yaml"), tmp_path)
+    assert f"road.sha256 sha256:{was[:12]} recorded, sha256:{_sha(drive)[:12]} now" in str(e.value)
+
+
+def test_a_drive_that_is_not_the_sha256_the_campaign_names_is_refused_at_its_line(tmp_path: Path) -> None:
+    from fosusp_core.campaign import CampaignError
+
+    (tmp_path / "pg.csv").write_text("0.000,0.0\n0.001,0.001\n")
+    (tmp_path / "c.yaml").write_text(
+        f"name: c\nsuspensions: {{a: preset:passive}}\nroads:\n  pg:\n    type: file\n    path: pg.csv\n"
+        f"    speed: 20.0\n    sha256: {'ab' * 32}\n"
+    )
+    with pytest.raises(CampaignError) as e:
+        load_campaign(tmp_path / "c.yaml")
+    assert str(e.value).startswith(f"{tmp_path / 'c.yaml'}:8: roads.pg.sha256: "), str(e.value)
+    assert _sha(tmp_path / "pg.csv") in str(e.value) and "ab" * 32 in str(e.value)

@@ -49,7 +49,7 @@ from typing import Any
 from fosusp_core.contract import BENCH, RUN_DIR, SUSPENSION
 from fosusp_core.errors import FosuspError, ParameterError, UnknownKeyError, YamlError
 from fosusp_core.quarter_car import PRESETS, preset_name
-from fosusp_core.run_spec import MAX_SPEED, read_drive_csv, run_spec_from_dict
+from fosusp_core.run_spec import MAX_SPEED, pin_drive, read_drive_csv, run_spec_from_dict
 from fosusp_core.yaml_files import YamlDocument, read_yaml_file
 
 __all__ = [
@@ -79,7 +79,7 @@ _KEYS = {
 _ROAD_KEYS = {
     "iso8608": {"type", "class", "duration", "seed", "method"},
     "bump": {"type", "height", "length", "lead_in", "duration"},
-    "file": {"type", "path", "speed"},
+    "file": {"type", "path", "speed", "sha256"},
 }
 _PRESETS = tuple(PRESETS)
 _NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_-]*")
@@ -274,7 +274,18 @@ def _drive_road(at: _Where, where: _KeyPath, road: Mapping[str, Any], base: Path
         raise at.fail(
             (*where, "speed"), f"{name}.speed = {speed:g} is not allowed: must be > 0 and <= {MAX_SPEED:g} m/s"
         )
-    return {"type": "file", "path": str(path), "speed": speed}
+    # Pinned by its SHA-256 (or checked against the one the campaign gives): a resumed campaign
+    # whose drive was edited since is refused, and every run plays the bytes checked here.
+    given = {"type": "file", "path": str(path), "speed": speed}
+    if "sha256" in road:
+        given["sha256"] = road["sha256"]
+    try:
+        pinned = pin_drive({"road": given})
+    except ParameterError as e:
+        key = "sha256" if "sha256" in road else "path"
+        raise at.fail((*where, key), f"{name}.{key}: {e}") from e
+    assert isinstance(pinned, Mapping)
+    return dict(pinned["road"])
 
 
 def _speeds(at: _Where, where: _KeyPath, raw: object) -> tuple[float, ...]:
