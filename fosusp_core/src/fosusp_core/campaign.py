@@ -15,7 +15,8 @@ A campaign YAML (``config/campaigns/*.yaml``)::
     #   bump: {type: bump, height: 0.05, length: 0.3, duration: 4.0, speeds: [10.0]}
     #   belgian_block: {type: file, path: drives/belgian_block.csv, speed: 20.0}
     # (a road's own ``speeds`` replace the campaign's for that road; a drive file, a CSV of
-    # time [s] and displacement [m] at the bench rate, plays at the one speed it was recorded at)
+    # time [s] and displacement [m] at the bench rate, plays at the one speed it was recorded at,
+    # and is pinned by its SHA-256 when the campaign is loaded: ``sha256`` may name it)
     band_limit: 20.0              # servo band limit [Hz] (optional)
     speeds: [10.0, 20.0, 30.0]    # vehicle speeds [m/s] (needed unless every road gives its own)
     repetitions: 2                # repetition r runs the road seed seed + r
