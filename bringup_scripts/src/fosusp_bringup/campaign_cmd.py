@@ -64,8 +64,8 @@ why a run failed (with --quiet too).
 
 Ctrl-C ramps the run in progress to rest and starts no further run; --resume continues.
 --resume refuses a folder whose completed runs were played otherwise than the campaign plans
-them now (road, seed, speed, suspension file, bench configuration): run a changed campaign
-into another --out. Recorded runs it no longer plans are kept aside, out of the report.
+them now (road, seed, speed, drive file, suspension file, bench configuration): run a changed
+campaign into another --out. Recorded runs it no longer plans are kept aside, out of the report.
 
 exit codes: 0 every run completed, 1 a run failed, 2 bad input (one line, nothing written),
 130 stopped by the operator
