@@ -41,8 +41,22 @@ def test_the_session_example_runs_as_written(tmp_path: Path) -> None:
     assert 0.1 < values["body"] < 5.0 and 0.1 < values["working"] < 50.0 and 10.0 < values["tyre"] < 5000.0
 
 
-def test_one_record_per_run_refusals_by_code_and_a_status_stream(tmp_path: Path) -> None:
+def test_one_record_per_run_refusals_by_code_and_a_status_stream(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from fosusp_bringup import session
+
     seen: list[SessionStatus] = []
+    drive = tmp_path / "drive.csv"
+    drive.write_text("".join(f"{k / 1000:.3f},0.0\n" for k in range(3000)))
+    pin = session._pinned
+
+    def edited_once_pinned(spec: object) -> object:
+        """The drive edited between the session's pin and the recorder's read of it."""
+        out = pin(spec)  # type: ignore[arg-type]
+        drive.write_text(drive.read_text().replace("0.0\n", "0.001\n", 1))
+        return out
+
     spec = {"road": {"type": "iso8608", "class": "C", "speed": 20.0, "duration": 3.0, "seed": 2}, "band_limit": 25.0}
     with BenchSession(load_config(), out=tmp_path / "s", env=isolated_ros_env(tmp_path)) as bench:
         unsubscribe = bench.subscribe(seen.append)
@@ -53,6 +67,10 @@ def test_one_record_per_run_refusals_by_code_and_a_status_stream(tmp_path: Path)
         unsubscribe()
         with pytest.raises(RunRefused) as refused:
             bench.run({"road": {"type": "iso8608", "class": "Q", "speed": 20.0, "duration": 3.0}}, run_id="bad")
+        monkeypatch.setattr(session, "_pinned", edited_once_pinned)
+        with pytest.raises(RunRefused) as raced:  # the recorder's refusal is the run's, not a session error
+            bench.run({"road": {"type": "file", "path": str(drive)}}, run_id="raced")
+        monkeypatch.undo()
 
         def broken_client(p: RunProgress) -> None:
             if p.bench_time >= 1.0:
@@ -70,6 +88,8 @@ def test_one_record_per_run_refusals_by_code_and_a_status_stream(tmp_path: Path)
     assert broken.samples is not None and 1000 <= len(broken.samples) < 3000  # ended early, after 1 s
     assert bench.forced == [] and bench.graph.leftover_shm == []
     assert refused.value.code == Refusal.BAD_SPEC and refused.value.bag is not None
+    assert raced.value.code == Refusal.BAD_SPEC and "changed after the run was planned" in str(raced.value)
+    assert not (tmp_path / "s" / "bags" / "raced").exists()
     assert record.outcome == "finished" and record.bag == tmp_path / "s" / "bags" / "ok"
     assert record.cause is StopCause.NONE
     # The bag is the record: samples, commands and every node's summary are in it.

@@ -47,7 +47,15 @@ MODULE = "bench_nodes.recorder_node"
 
 
 class RecordingError(GraphError):
-    """The recorder cannot be brought up, refused a recording, or did not close a bag in time."""
+    """The recorder cannot be brought up, refused a recording, or did not close a bag in time.
+
+    :attr:`code` is the recorder's refusal (:class:`fosusp_core.contract.Refusal`) when it
+    refused to start a recording, ``None`` otherwise: decide on it, not on the text.
+    """
+
+    def __init__(self, message: str, code: Refusal | None = None) -> None:
+        super().__init__(message)
+        self.code = code
 
 
 class Launcher(Graph):
@@ -227,7 +235,7 @@ class Recorder(NodeProcess):
                 break
             time.sleep(0.05)
         if not resp.accepted:
-            raise RecordingError(f"recorder: {resp.message}")
+            raise RecordingError(f"recorder: {resp.message}", Refusal(resp.code))
         self.current = run_id
         return Path(resp.message)
 

@@ -286,7 +286,7 @@ class BenchSession:
         given = dict(manifest or {})
         strut = dict(given.get("suspension") or {"spec": self._suspension})
         given["suspension"] = {**suspension_record(str(strut.get("spec") or "")), **strut}
-        rec.start(rid, given, spec)
+        _start_recording(rec, rid, given, spec)
         try:
             started = self.graph.start_run(spec, run_id=rid)
             if not started.accepted:
@@ -337,6 +337,25 @@ class BenchSession:
         suspension = values.get("circuit_model", {}).get("suspension")
         if suspension is not None:
             self._suspension = str(suspension)
+
+
+def _start_recording(rec: Recorder, run_id: str, manifest: Mapping[str, Any], spec: Mapping[str, Any] | str) -> None:
+    """Start the run's bag; a recorder that refuses the spec (its drive changed after the
+    session pinned it) refuses the run, as the actuator would.
+
+    Raises
+    ------
+    RunRefused
+        ``BAD_SPEC``: the recorder could not keep the run's drive; nothing moved, no bag.
+    """
+    from fosusp_bringup.recording import RecordingError
+
+    try:
+        rec.start(run_id, manifest, spec)
+    except RecordingError as err:
+        if err.code != Refusal.BAD_SPEC:
+            raise
+        raise RunRefused(err.code, str(err).removeprefix("recorder: ")) from err
 
 
 def _pinned(spec: Mapping[str, Any] | str) -> Mapping[str, Any] | str:
