@@ -370,6 +370,19 @@ def test_intervals_that_disagree_with_the_bootstrap_are_undetermined_on_enough_s
         assert not thin.bootstrap_checked and thin.disagreeing == () and thin.undetermined == ()
 
 
+def test_determined_means_an_interval_narrower_than_the_value_not_one_that_excludes_zero() -> None:
+    """``c 997.857 [99.8616, 1895.85]``: zero is outside, but the value is known to +-90 %."""
+    from fosusp_core.identify import Parameter
+
+    def param(lo: float, hi: float) -> Parameter:
+        nan2 = (math.nan, math.nan)
+        return Parameter("c", "N s/m", 997.857, (hi - lo) / 3.92, (lo, hi), math.nan, nan2, math.nan, 1000.0, False)
+
+    assert not param(99.8616, 1895.85).determined
+    assert not param(498.9, 1496.8).determined  # exactly +-50 %: the width equals the value
+    assert param(600.0, 1400.0).determined
+
+
 def test_a_passive_strut_is_k_and_c_with_no_network() -> None:
     car = passive_reference()
     model = strut_model("passive", car)

@@ -111,7 +111,7 @@ def test_parameters_the_records_cannot_determine_are_named_with_what_to_do(
     wide = {
         p["name"]
         for p in res["parameters"]
-        if p["at_bound"] or (p["ci95"][1] - p["ci95"][0]) / 2 >= abs(p["value"]) or p["intervals_agree"] is False
+        if p["at_bound"] or p["ci95"][1] - p["ci95"][0] >= abs(p["value"]) or p["intervals_agree"] is False
     }
     assert set(undetermined) == wide - {p["name"] for p in res["parameters"] if p["fixed"]}
     assert main(["identify", str(bags[0]), "--form", "integer"]) == 0
@@ -304,9 +304,8 @@ def test_a_parameter_whose_bootstrap_and_jacobian_intervals_disagree_is_flagged_
     res = json.loads(out)
     rows = {p["name"]: p for p in res["parameters"]}
     r3 = rows["R3"]
-    assert (
-        r3["bootstrap_ratio"] < 0.2 and (r3["ci95"][1] - r3["ci95"][0]) / 2 < r3["value"]
-    )  # the old rule's "determined"
+    # Determined by its interval alone: only the bootstrap says it is not.
+    assert r3["bootstrap_ratio"] < 0.2 and r3["ci95"][1] - r3["ci95"][0] < r3["value"]
     assert res["intervals_disagree"] == ["R3"] and "R3" in res["undetermined"]
     assert rows["R3"]["intervals_agree"] is False and rows["k"]["intervals_agree"] is True
     assert [w["code"] for w in res["fit_warnings"]] == ["intervals_disagree"]

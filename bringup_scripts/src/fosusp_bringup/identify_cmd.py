@@ -15,7 +15,8 @@ Lb [H s^(beta-1)], orders and coefficients [-], frequencies [Hz]. A passive stru
 has no inerter) is fitted as k / s + c with b held at 0 and no network; asking it for one
 (--form, --topology, --model network) is refused. Each parameter is given with its 95 %
 confidence interval (Jacobian), a bootstrap check over 10 s segments (``boot`` near 1: the
-interval holds) and its design value; a parameter whose interval is wider than its value, that
+interval holds) and its design value; a parameter whose 95 % interval is wider than its value
+(worse than +-50 %: an interval that only excludes zero is not a determination), that
 the fit left on a bound of its range (no interval), or whose bootstrap and Jacobian intervals
 disagree (``boot`` below 0.2 or above 5, on 5 or more segments) is named as not determined by
 the records (hold it with ``--fix``). A warning line says when the model does not describe the

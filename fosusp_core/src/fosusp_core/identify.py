@@ -149,11 +149,12 @@ class Parameter:
     @property
     def determined(self) -> bool:
         """Whether the records determine it: fixed, or a 95 % interval narrower than the value
-        itself (half-width below ``|value|``), so that at least its sign and size are known.
+        itself (the whole width below ``|value|``: better than +-50 %). An interval that merely
+        excludes zero (``c 998 [99.9, 1896]``) says its sign, not its size.
         A parameter on its bound is not: the bound holds it, whatever the records say."""
         if self.fixed:
             return True
-        return not self.at_bound and (self.ci[1] - self.ci[0]) / 2.0 < abs(self.value)
+        return not self.at_bound and self.ci[1] - self.ci[0] < abs(self.value)
 
 
 @dataclass(frozen=True, eq=False)
