@@ -294,6 +294,24 @@ def test_a_sprung_mass_far_from_the_suspension_s_is_warned_since_the_fit_cannot_
     )
 
 
+def test_a_suspension_unlike_a_road_vehicle_is_warned_of_as_by_the_other_commands(
+    bags: tuple[Path, Path], tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """k and kt in N/mm: the records fit as well as ever (k comes out 53100 N/m), only the design is off."""
+    text = (ROOT / "config" / "suspensions" / "fo_isd.yaml").read_text(encoding="utf-8")
+    nmm = tmp_path / "nmm.yaml"
+    nmm.write_text(text.replace("53100.0", "53.1").replace("290000.0", "290.0"), encoding="utf-8")
+    rc = main(["identify", str(bags[0]), "--suspension", str(nmm), "--fix", "R1,R2,R3,Ca,Lb", "--json"])
+    out, err = capsys.readouterr()
+    assert rc == 0, err
+    res = json.loads(out)
+    assert "body mode" in res["suspension_implausible"]
+    assert any(w.startswith(f"fosusp identify: warning: {nmm}: ") and "body mode" in w for w in _warnings(err)), err
+    rc = main(["identify", str(bags[0]), "--fix", "R1,R2,R3,Ca,Lb", "--json"])
+    out, err = capsys.readouterr()
+    assert rc == 0 and json.loads(out)["suspension_implausible"] == [] and _warnings(err) == []
+
+
 def test_a_parameter_whose_bootstrap_and_jacobian_intervals_disagree_is_flagged_and_undetermined(
     bags: tuple[Path, Path], capsys: pytest.CaptureFixture[str]
 ) -> None:

@@ -22,9 +22,11 @@ disagree (``boot`` below 0.2 or above 5, on 5 or more segments) is named as not 
 the records (hold it with ``--fix``). A warning line says when the model does not describe the
 records (reduced chi-square above 10: the intervals assume it does), when intervals disagree,
 when the bootstrap rests on fewer than 5 segments, and when ``--ms`` is outside 0.8-1.25 times the
-suspension's sprung mass (a wrong mass scales the fitted strut and no fit can show it); the
-results say the same
-(``model_fits``, ``intervals_disagree``, ``fit_warnings``), and the exit code stays 0. The bags
+suspension's sprung mass (a wrong mass scales the fitted strut and no fit can show it), and, as
+other commands do, when the suspension is unlike a road vehicle (a file in N/mm or tonnes: its
+design column is then off, not the fit); the results say the same
+(``model_fits``, ``intervals_disagree``, ``fit_warnings``, ``suspension_implausible``), and the
+exit code stays 0. The bags
 must be records of one strut: bags whose manifests keep different design values are refused
 unless ``--suspension`` names the one to fit them with (a warning says so); a preset and a file
 of its values are one strut. A bag given twice is refused. A record with samples missing (sequence gaps, e.g. a bag
@@ -51,6 +53,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from fosusp_core.contract import PORT_TOPIC
 
+from fosusp_bringup.car_check import warn_if_implausible
 from fosusp_bringup.fileio import load_strut
 
 if TYPE_CHECKING:
@@ -212,6 +215,8 @@ def identify_bags(args: argparse.Namespace, progress: Any = None) -> tuple[Ident
         raise _BadInput(f"the bags were recorded at different rates ({', '.join(f'{r:g}' for r in sorted(rates))} Hz)")
     fs = loaded[0][2]
     car, spec = _strut_of(args, [data for data, *_ in loaded])
+    # A suspension in N/mm or tonnes fits as well as the right one; its design column is what is off.
+    implausible = warn_if_implausible("identify", car, spec)
     ms = car.ms if args.ms is None else float(args.ms)
     form, topology = _form_of(args, car, spec)
     mechanics = args.model == "strut"
@@ -240,6 +245,7 @@ def identify_bags(args: argparse.Namespace, progress: Any = None) -> tuple[Ident
         "sample_rate_hz": fs,
         "network_on_the_rig": "none" if form == "passive" else "built" if built else "emulated",
         "band_hz": list(args.band),
+        "suspension_implausible": [i.what for i in implausible],
     }
     return result, car, facts
 
