@@ -155,6 +155,17 @@ def test_bad_input_is_refused_by_name() -> None:
         identify_records([], strut_model("elements", car), ms=car.ms)
 
 
+@pytest.mark.parametrize("band", [(0.5, 20.0), (0.5, 200.0), (2.0, 30.0)])
+def test_the_shortest_record_the_estimate_takes_is_known_before_it_is_made(band: tuple[float, float]) -> None:
+    from fosusp_core.frf import MIN_ESTIMATES, min_record_samples
+
+    n = min_record_samples(FS, band)
+    x = np.random.default_rng(0).standard_normal(n)
+    assert lpm_frf(x, 2.0 * x, FS, band=band).size >= MIN_ESTIMATES
+    with pytest.raises(ParameterError, match=f"at least {n / FS:.3g} s"):
+        lpm_frf(x[:-1], 2.0 * x[:-1], FS, band=band)
+
+
 def test_a_fit_that_cannot_converge_is_a_fit_error() -> None:
     car = fo_isd()
     est = strut_frf(_record(1, 60.0, 5e-3).body_acc, _record(1, 60.0, 5e-3).working_space, FS, ms=car.ms)

@@ -130,7 +130,7 @@ def test_parameters_the_records_cannot_determine_are_named_with_what_to_do(
 @pytest.mark.parametrize(
     ("args", "needle"),
     [
-        (["SHORT"], "record length"),
+        (["SHORT"], "record length"),  # 4 s after the ramps: 9 estimates for 10 parameters
         (["LONG", "--model", "network"], "/rig/daq/port"),
         (["LONG", "--fix", "Rx"], "Rx"),
         (["LONG", "--form", "coefficients", "--fix", "k"], "c or one of A, B, C, D"),
@@ -149,6 +149,25 @@ def test_bad_input_is_one_line_exit_2_and_nothing_written(
     assert len(err.strip().splitlines()) == 1, err
     assert needle in err
     assert not report.exists()
+
+
+def test_a_record_too_short_for_the_band_says_how_long_it_is_what_the_ramps_left_and_what_is_needed(
+    bags: tuple[Path, Path], tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """A 4 s record: the 2 s an estimate would see are what the default discard of 1 s each end left."""
+    bump = _bag(tmp_path / "bump", 4.0)
+    report = tmp_path / "report"
+    for args in ([str(bump)], [str(bags[0]), str(bump)]):  # among others: the one it is, by name
+        rc = main(["identify", *args, "--fix", "R1,R2,R3,Ca,Lb", "--report", str(report)])
+        out, err = capsys.readouterr()
+        assert (rc, out) == (2, "")
+        assert err == (
+            f"fosusp identify: {bump}: record 4 s, 2 s after the discard of 1,1 s (--discard): at least 3.4 s "
+            "needed for 8 estimates in 0.5..20 Hz: record longer, or leave out less (--discard)\n"
+        )
+        assert not report.exists()
+    rc = main(["identify", str(bump), "--discard", "0.2", "--fix", "R1,R2,R3,Ca,Lb", "--json"])
+    assert rc == 0, capsys.readouterr().err  # 3.6 s: enough
 
 
 def test_a_record_with_samples_missing_is_refused_and_nothing_written(

@@ -35,7 +35,8 @@ its holes would be wrong; one that ends before its run did is fitted on what it 
 warning. On a terminal a progress line shows what it is doing. ``--report DIR`` writes
 ``results.json`` and ``bode.png`` (measured, fitted and design). Exit codes: 0 identified
 (warnings included), 2 bad input (a bag without the needed channels, with samples missing or
-repeated, too short, a bad option; a ``--fix`` value outside its parameter's range, or every
+repeated, too short for the band once the ramps are left out (said with its length, what
+``--discard`` left and what is needed), a bad option; a ``--fix`` value outside its parameter's range, or every
 parameter held; bags of different struts, a bag twice; a network asked of a passive strut), 1
 the fit did not converge; nothing is written then.
 """
@@ -156,7 +157,9 @@ def register(sub: Any) -> None:
     p.set_defaults(func=run)
 
 
-def _read(bag: Path, model: str, discard: tuple[float, float]) -> tuple[Any, dict[str, np.ndarray], float, bool]:
+def _read(
+    bag: Path, model: str, discard: tuple[float, float], band: tuple[float, float]
+) -> tuple[Any, dict[str, np.ndarray], float, bool]:
     """A bag's arrays: the needed channels over the window, the rate, and whether the port was measured."""
     from fosusp_core.records import read_run
 
@@ -188,7 +191,29 @@ def _read(bag: Path, model: str, discard: tuple[float, float]) -> tuple[Any, dic
             raise _BadInput(f"{bag}: its port record is shorter than the ramps left out")
         arrays["voltage"] = np.asarray(port["voltage"][lo:hi], dtype=float)
         arrays["current"] = np.asarray(port["current"][lo:hi], dtype=float)
+    _refuse_short(bag, data, mask, arrays["voltage" if model == "network" else "body_acc"].size, band)
     return data, arrays, fs, has_port
+
+
+def _refuse_short(bag: Path, data: Any, mask: np.ndarray, n: int, band: tuple[float, float]) -> None:
+    """A record too short for the band, said in the record's own terms: what the bag holds,
+    what the ramps left out (``--discard``) left of it, and what the band needs."""
+    from fosusp_core.frf import MIN_ESTIMATES, min_record_samples
+
+    fs = 1.0 / data.samples.sample_period
+    if band[1] > fs / 2:
+        return  # refused by the estimate, with the band's range
+    need = min_record_samples(fs, band)
+    if n >= need:
+        return
+    t = np.asarray(data.samples.t)[mask]
+    span = float(data.samples.duration_s)
+    head, tail = float(t[0]), span - float(t[-1])
+    raise _BadInput(
+        f"{bag}: record {span:.3g} s, {n / fs:.3g} s after the discard of {head:.3g},{tail:.3g} s (--discard): "
+        f"at least {need / fs:.3g} s needed for {MIN_ESTIMATES} estimates in {band[0]:g}..{band[1]:g} Hz: "
+        "record longer, or leave out less (--discard)"
+    )
 
 
 def identify_bags(args: argparse.Namespace, progress: Any = None) -> tuple[Identification, Any, dict[str, Any]]:
@@ -209,7 +234,7 @@ def identify_bags(args: argparse.Namespace, progress: Any = None) -> tuple[Ident
     loaded = []
     for bag in args.bags:
         say(f"reading {bag}")
-        loaded.append(_read(bag, args.model, args.discard))
+        loaded.append(_read(bag, args.model, args.discard, args.band))
     rates = {round(fs, 6) for _, _, fs, _ in loaded}
     if len(rates) != 1:
         raise _BadInput(f"the bags were recorded at different rates ({', '.join(f'{r:g}' for r in sorted(rates))} Hz)")

@@ -49,7 +49,16 @@ from fosusp_core.errors import ParameterError
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike, NDArray
 
-__all__ = ["FRF", "lpm_frf", "strut_frf", "port_frf", "split_segments", "concatenate", "MIN_ESTIMATES"]
+__all__ = [
+    "FRF",
+    "lpm_frf",
+    "strut_frf",
+    "port_frf",
+    "split_segments",
+    "concatenate",
+    "min_record_samples",
+    "MIN_ESTIMATES",
+]
 
 MIN_ESTIMATES = 8
 """Fewest independent estimates in the band a record must give."""
@@ -140,17 +149,15 @@ def lpm_frf(
     if degree < 0 or half_width < degree + 2:
         raise ParameterError("half_width, degree", (half_width, degree), "degree >= 0 and half_width >= degree + 2")
     n = uu.size
-    df = fs / n if n else math.inf
-    first = max(half_width + 1, math.ceil(lo / df - 1e-9)) if n else 0
-    last = min(n // 2 - half_width - 1, math.floor(hi / df + 1e-9)) if n else -1
-    ks = np.arange(first, last + 1, 2 * half_width + 1)
+    ks = _centres(n, fs, band, half_width)
     if ks.size < MIN_ESTIMATES:
         raise ParameterError(
             "record length",
             f"{n / fs:.3g} s",
             f"long enough for {MIN_ESTIMATES} estimates in {lo:g}..{hi:g} Hz "
-            f"(at least {MIN_ESTIMATES * (2 * half_width + 1) / (hi - lo):.3g} s)",
+            f"(at least {min_record_samples(fs, band, half_width=half_width) / fs:.3g} s)",
         )
+    df = fs / n
     u_f, y_f = np.fft.rfft(uu - uu.mean()), np.fft.rfft(yy - yy.mean())
     r = np.arange(-half_width, half_width + 1)
     powers = np.vander(r, degree + 1, increasing=True).astype(complex)
@@ -172,6 +179,54 @@ def lpm_frf(
     std = np.sqrt(np.maximum(smooth * cov00, 0.0))
     f = np.asarray(ks * df, dtype=np.float64)
     return FRF(f, theta[:, 0].astype(np.complex128), std, coherence, np.full(f.size, source, dtype=np.int64))
+
+
+def _centres(n: int, fs: float, band: tuple[float, float], half_width: int) -> NDArray[np.int64]:
+    """The DFT bins the local fits of an ``n``-sample record are centred on, inside ``band``."""
+    if n <= 0:
+        return np.zeros(0, dtype=np.int64)
+    df = fs / n
+    first = max(half_width + 1, math.ceil(band[0] / df - 1e-9))
+    last = min(n // 2 - half_width - 1, math.floor(band[1] / df + 1e-9))
+    return np.arange(first, last + 1, 2 * half_width + 1, dtype=np.int64)
+
+
+def min_record_samples(fs: float, band: tuple[float, float], *, half_width: int = 4) -> int:
+    """The fewest samples of a record that gives :data:`MIN_ESTIMATES` estimates in ``band``.
+
+    Parameters
+    ----------
+    fs : float
+        Sample rate [Hz], > 0.
+    band : (float, float)
+        Lowest and highest centre frequency [Hz], ``0 < lo < hi <= fs / 2``.
+    half_width : int
+        As for :func:`lpm_frf`.
+
+    Returns
+    -------
+    int
+        The least ``n`` for which :func:`lpm_frf` does not refuse the record as too short.
+
+    Raises
+    ------
+    ParameterError
+        For a band outside ``0 < lo < hi <= fs / 2``.
+
+    Examples
+    --------
+    >>> min_record_samples(1000.0, (0.5, 20.0))
+    3400
+    """
+    lo, hi = band
+    if not (math.isfinite(fs) and fs > 0 and 0 < lo < hi <= fs / 2):
+        raise ParameterError("band", band, f"0 < low < high <= {fs / 2:g} Hz")
+    step = 2 * half_width + 1
+    # The centres span at most (hi - lo) n / fs + 1 bins: no shorter record can hold enough.
+    n = max(2 * (half_width + 1), math.floor(((MIN_ESTIMATES - 1) * step - 1) * fs / (hi - lo)))
+    while _centres(n, fs, band, half_width).size < MIN_ESTIMATES:
+        n += 1
+    return n
 
 
 def strut_frf(
