@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import json
+import shutil
+import zlib
 from pathlib import Path
 
 import fosusp_core.records as R
@@ -17,7 +19,7 @@ from fosusp_core.run_spec import run_spec_from_yaml
 from test_bag_cli import batch_of
 
 ROOT = Path(__file__).resolve().parents[2]
-T0 = 1_780_000_000_000_000_000
+_T0 = 1_780_000_000_000_000_000
 
 
 def _bag(
@@ -27,12 +29,15 @@ def _bag(
     drop: tuple[int, ...] = (),
     port_drop: tuple[int, ...] | None = None,
     suspension: dict[str, str] | None = None,
+    t0_ns: int | None = None,
 ) -> Path:
     """An emulated FO-ISD run of the shipped identification spec, cut to ``seconds``; the DAQ
     messages (one sample each) ``drop`` are left out. With ``port_drop`` a port record of
     10-sample blocks (zeros) is added, those blocks left out. ``suspension`` is the manifest's
-    entry (default the FO-ISD preset); the strut run is the one it names."""
+    entry (default the FO-ISD preset); the strut run is the one it names. The run starts at
+    ``t0_ns`` (default: a second of its own per bag name, as two runs never share a start)."""
     suspension = suspension or {"spec": "preset:fo_isd"}
+    t0 = t0_ns if t0_ns is not None else _T0 + zlib.crc32(path.name.encode()) % 100_000 * 1_000_000_000
     z = run_spec_from_yaml((ROOT / "config" / "runs" / "identify_noise.yaml").read_text()).profile(1000.0).z
     n = min(int(seconds * 1000), z.size)
     lr = sampled_loop(
@@ -45,18 +50,18 @@ def _bag(
     names = {"body_acc": "body_acc", "working_space": "working_space", "relative_velocity": "rel_velocity"}
     sig = {k: lr[v] for k, v in names.items()} | {"tyre_load": lr["tyre_load"], "actuator_disp": lr["actuator_disp"]}
     interfaces = R.load_interfaces()
-    manifest = R.RunManifest(run_id=path.name, started_ns=T0, suspension=suspension)
+    manifest = R.RunManifest(run_id=path.name, started_ns=t0, suspension=suspension)
     port_spec = R.TopicSpec(name=PORT_TOPIC, msgtype=R.PORT_SAMPLES, rate_hz=100.0, samples_per_message=10)
     topics = R.RIG_TOPICS if port_drop is None else (*R.RIG_TOPICS, port_spec)
     w = R.BagWriter(path, manifest, interfaces=interfaces, topics=topics)
-    w.write_batches(batch_of(R.daq_batch(interfaces, sig, t0_ns=T0), np.setdiff1d(np.arange(n), drop)))
+    w.write_batches(batch_of(R.daq_batch(interfaces, sig, t0_ns=t0), np.setdiff1d(np.arange(n), drop)))
     if port_drop is not None:
         blocks = [np.zeros(10)] * (n // 10)
         fields = {"seq": np.arange(0, n, 10), "sample_period": 1e-3, "voltage": blocks, "current": blocks}
-        stamps = T0 + np.arange(0, n, 10, dtype=np.int64) * 1_000_000
+        stamps = t0 + np.arange(0, n, 10, dtype=np.int64) * 1_000_000
         port = R.fields_batch(interfaces, PORT_TOPIC, R.PORT_SAMPLES, stamp_ns=stamps, fields=fields)
         w.write_batches(batch_of(port, np.setdiff1d(np.arange(n // 10), port_drop)))
-    w.close(ended_ns=T0 + n * 1_000_000)
+    w.close(ended_ns=t0 + n * 1_000_000)
     return path
 
 
@@ -398,6 +403,33 @@ def test_records_of_different_struts_or_one_record_twice_are_refused(
     assert (rc, out) == (2, "")
     assert err == f"fosusp identify: {twice} is not allowed: it is {long} again (each record counts once)\n"
     assert not report.exists()
+
+
+def test_a_copy_of_a_record_or_another_bag_of_the_same_samples_is_the_same_record(
+    bags: tuple[Path, Path], tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """Counted twice, one record's noise would narrow every interval by sqrt 2, of nothing new."""
+    long = bags[0]
+    report = tmp_path / "report"
+    copy = tmp_path / "copy"
+    shutil.copytree(long, copy)
+    (mcap,) = long.glob("*.mcap")
+    manifest = R.read_run(long).manifest
+    assert manifest is not None
+    t0 = manifest.started_ns
+    twin = _bag(tmp_path / "twin", 12.0, t0_ns=t0)  # another run id, the same first sample
+    cases = [
+        (copy, f"run {long.name!r} started at {t0} ns"),
+        (mcap, f"run {long.name!r} started at {t0} ns"),
+        (twin, f"its first sample, seq 0 at {t0} ns"),
+    ]
+    for other, why in cases:
+        rc = main(["identify", str(long), str(other), "--fix", "R1,R2,R3,Ca,Lb", "--report", str(report)])
+        out, err = capsys.readouterr()
+        assert (rc, out) == (2, "")
+        again = f"it is the record of {long} again ({why}; each record counts once)"
+        assert err == f"fosusp identify: {other} is not allowed: {again}\n"
+        assert not report.exists()
 
 
 def test_an_explicit_suspension_fits_records_of_another_with_a_warning(

@@ -3,42 +3,43 @@
 Reads recorded runs (offline, no ROS runtime) and fits the strut's mechanical impedance
 ``Z(jw) = F / v`` [N s/m] with ``k / s + c + b s + Ke Y(s)``: the strut force from the body's
 equation of motion (``F = -ms a``, the sprung mass ``ms`` from the manifest's suspension or
-``--ms``), ``v`` the time derivative of the measured working space. ``Y`` is the network
-[S] in coefficient form (A..H, alpha, beta), element form (a topology's element values and
-orders), or integer form (each fractional element a rational function, the paper's Eq. 7/8).
+``--ms``), ``v`` the time derivative of the measured working space. ``Y`` is the network [S] in
+coefficient form (A..H, alpha, beta), element form (a topology's element values and orders), or
+integer form (each fractional element a rational function, the paper's Eq. 7/8).
 ``--model network`` fits ``Y(s)`` alone to the port's measured voltage and current
 (``/rig/daq/port``, a network built on the motor).
 
 Units: k [N/m], c [N s/m], b [kg] (the inertance: not the order a suspension YAML's network
-calls b; the orders are alpha and beta), resistors [ohm], Ca [F s^(alpha-1)],
-Lb [H s^(beta-1)], orders and coefficients [-], frequencies [Hz]. A passive strut (its suspension
-has no inerter) is fitted as k / s + c with b held at 0 and no network; asking it for one
-(--form, --topology, --model network) is refused. Each parameter is given with its 95 %
-confidence interval (Jacobian), a bootstrap check over 10 s segments (``boot`` near 1: the
-interval holds) and its design value; a parameter whose 95 % interval is wider than its value
-(worse than +-50 %: an interval that only excludes zero is not a determination), that
-the fit left on a bound of its range (no interval), or whose bootstrap and Jacobian intervals
-disagree (``boot`` below 0.2 or above 5, on 5 or more segments) is named as not determined by
-the records (hold it with ``--fix``). A warning line says when the model does not describe the
-records (reduced chi-square above 10: the intervals assume it does), when intervals disagree,
-when the bootstrap rests on fewer than 5 segments, and when ``--ms`` is outside 0.8-1.25 times the
-suspension's sprung mass (a wrong mass scales the fitted strut and no fit can show it), and, as
-other commands do, when the suspension is unlike a road vehicle (a file in N/mm or tonnes: its
-design column is then off, not the fit); the results say the same
-(``model_fits``, ``intervals_disagree``, ``fit_warnings``, ``suspension_implausible``), and the
-exit code stays 0. The bags
-must be records of one strut: bags whose manifests keep different design values are refused
-unless ``--suspension`` names the one to fit them with (a warning says so); a preset and a file
-of its values are one strut. A bag given twice is refused. A record with samples missing (sequence gaps, e.g. a bag
-recovered from a damaged chunk) or repeated (its sequence goes back) is refused: a fit across
-its holes would be wrong; one that ends before its run did is fitted on what it holds, with a
-warning. On a terminal a progress line shows what it is doing. ``--report DIR`` writes
-``results.json`` and ``bode.png`` (measured, fitted and design). Exit codes: 0 identified
-(warnings included), 2 bad input (a bag without the needed channels, with samples missing or
-repeated, too short for the band once the ramps are left out (said with its length, what
-``--discard`` left and what is needed), a bad option; a ``--fix`` value outside its parameter's range, or every
-parameter held; bags of different struts, a bag twice; a network asked of a passive strut), 1
-the fit did not converge; nothing is written then.
+calls b; the orders are alpha and beta), resistors [ohm], Ca [F s^(alpha-1)], Lb [H s^(beta-1)],
+orders and coefficients [-], frequencies [Hz]. A passive strut (its suspension has no inerter)
+is fitted as k / s + c with b held at 0 and no network; asking it for one (--form, --topology,
+--model network) is refused. Each parameter is given with its 95 % confidence interval
+(Jacobian), a bootstrap check over 10 s segments (``boot`` near 1: the interval holds) and its
+design value; a parameter whose 95 % interval is wider than its value (worse than +-50 %: an
+interval that only excludes zero is not a determination), that the fit left on a bound of its
+range (no interval), or whose bootstrap and Jacobian intervals disagree (``boot`` below 0.2 or
+above 5, on 5 or more segments) is named as not determined by the records (hold it with
+``--fix``). A warning line says when the model does not describe the records (reduced chi-square
+above 10: the intervals assume it does), when intervals disagree, when the bootstrap rests on
+fewer than 5 segments, and when ``--ms`` is outside 0.8-1.25 times the suspension's sprung mass
+(a wrong mass scales the fitted strut and no fit can show it), and, as other commands do, when
+the suspension is unlike a road vehicle (a file in N/mm or tonnes: its design column is then
+off, not the fit); the results say the same (``model_fits``, ``intervals_disagree``,
+``fit_warnings``, ``suspension_implausible``), and the exit code stays 0. The bags must be
+records of one strut: bags whose manifests keep different design values are refused unless
+``--suspension`` names the one to fit them with (a warning says so); a preset and a file of its
+values are one strut. A record given twice is refused (it would count its noise twice): the same
+folder, a copy of it, a bag's .mcap file beside its folder, or a bag and its recovered copy (the
+same run id and start in their manifests, or the same first sample). A record with samples
+missing (sequence gaps, e.g. a bag recovered from a damaged chunk) or repeated (its sequence
+goes back) is refused: a fit across its holes would be wrong; one that ends before its run did
+is fitted on what it holds, with a warning. On a terminal a progress line shows what it is
+doing. ``--report DIR`` writes ``results.json`` and ``bode.png`` (measured, fitted and design).
+Exit codes: 0 identified (warnings included), 2 bad input (a bag without the needed channels,
+with samples missing or repeated, too short for the band once the ramps are left out (said with
+its length, what ``--discard`` left and what is needed), a bad option; a ``--fix`` value outside
+its parameter's range, or every parameter held; bags of different struts, a record twice; a
+network asked of a passive strut), 1 the fit did not converge; nothing is written then.
 """
 
 from __future__ import annotations
@@ -235,6 +236,7 @@ def identify_bags(args: argparse.Namespace, progress: Any = None) -> tuple[Ident
     for bag in args.bags:
         say(f"reading {bag}")
         loaded.append(_read(bag, args.model, args.discard, args.band))
+        _refuse_same_run(args.bags[: len(loaded)], [data for data, *_ in loaded])
     rates = {round(fs, 6) for _, _, fs, _ in loaded}
     if len(rates) != 1:
         raise _BadInput(f"the bags were recorded at different rates ({', '.join(f'{r:g}' for r in sorted(rates))} Hz)")
@@ -287,6 +289,28 @@ def _refuse_repeats(bags: list[Path]) -> None:
         if where in seen:
             raise _BadInput(f"{bag} is not allowed: it is {seen[where]} again (each record counts once)")
         seen[where] = bag
+
+
+def _run_keys(data: Any) -> list[tuple[Any, ...]]:
+    """What tells one recorded run from another: its manifest's run id and start, and its first
+    sample (sequence number and acquisition time [ns]), which a copy, or a recovered copy of a
+    damaged bag, keeps as well."""
+    keys: list[tuple[Any, ...]] = [("sample", int(data.samples.seq[0]), int(data.samples.t_ns[0]))]
+    if data.manifest is not None:
+        keys.append(("manifest", str(data.manifest.run_id), int(data.manifest.started_ns)))
+    return keys
+
+
+def _refuse_same_run(bags: list[Path], runs: list[Any]) -> None:
+    """The last of ``runs`` must be none of the others: a copy of a bag is the same record."""
+    last = set(_run_keys(runs[-1]))
+    for bag, run in zip(bags[:-1], runs[:-1], strict=True):
+        same = sorted(last & set(_run_keys(run)))
+        if not same:
+            continue
+        what, a, b = same[0]
+        why = f"run {a!r} started at {b} ns" if what == "manifest" else f"its first sample, seq {a} at {b} ns"
+        raise _BadInput(f"{bags[-1]} is not allowed: it is the record of {bag} again ({why}; each record counts once)")
 
 
 def _suspension_key(entry: Any) -> str:
