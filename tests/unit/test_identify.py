@@ -361,6 +361,26 @@ def test_a_model_that_misses_the_estimates_by_far_more_than_their_noise_does_not
     assert bad.chi2_red > CHI2_LIMIT and not bad.model_fits
 
 
+def test_estimates_too_noisy_to_test_the_model_by_are_told_apart_from_a_model_that_misses() -> None:
+    """Noise of 50 % with honest std: chi-square about 1 (the noise is as estimated), yet the
+    estimates check nothing. Only the residual, and the coherence where it is low, say so."""
+    from fosusp_core.identify import COHERENCE_FLOOR, RESIDUAL_LIMIT_PCT
+
+    car = fo_isd()
+    model = strut_model("elements", car)
+    good = identify(_frf_of(model, model.design, 0), model, fix=ELEMENTS, bootstrap=0)
+    assert not good.residual_large and good.low_coherence == ()
+    noisy = _frf_of(model, model.design, 0, rel=0.5)
+    coherence = np.where(noisy.f >= 8.0, 0.5, 0.99)  # the octaves from 8 Hz up mostly noise
+    noisy = FRF(noisy.f, noisy.H, noisy.std, coherence, noisy.source)
+    res = identify(noisy, model, fix=ELEMENTS, bootstrap=0)
+    assert res.model_fits and res.chi2_red < 2  # chi-square sees nothing wrong
+    assert res.residual_rms_pct > RESIDUAL_LIMIT_PCT and res.residual_large
+    # Octaves of the band from its lowest estimate (0.5 Hz): 8-16 Hz and the 16-20 Hz left of the next.
+    assert [(lo, hi) for lo, hi, _ in res.low_coherence] == [(8.0, 16.0), (16.0, 20.0)]
+    assert all(m == 0.5 < COHERENCE_FLOOR for *_, m in res.low_coherence)
+
+
 def test_intervals_that_disagree_with_the_bootstrap_are_undetermined_on_enough_segments() -> None:
     car = fo_isd()
     model = strut_model("elements", car)

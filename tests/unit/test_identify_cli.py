@@ -30,6 +30,7 @@ def _bag(
     port_drop: tuple[int, ...] | None = None,
     suspension: dict[str, str] | None = None,
     t0_ns: int | None = None,
+    spec_yaml: str = "",
 ) -> Path:
     """An emulated FO-ISD run of the shipped identification spec, cut to ``seconds``; the DAQ
     messages (one sample each) ``drop`` are left out. With ``port_drop`` a port record of
@@ -50,7 +51,7 @@ def _bag(
     names = {"body_acc": "body_acc", "working_space": "working_space", "relative_velocity": "rel_velocity"}
     sig = {k: lr[v] for k, v in names.items()} | {"tyre_load": lr["tyre_load"], "actuator_disp": lr["actuator_disp"]}
     interfaces = R.load_interfaces()
-    manifest = R.RunManifest(run_id=path.name, started_ns=t0, suspension=suspension)
+    manifest = R.RunManifest(run_id=path.name, started_ns=t0, suspension=suspension, spec_yaml=spec_yaml)
     port_spec = R.TopicSpec(name=PORT_TOPIC, msgtype=R.PORT_SAMPLES, rate_hz=100.0, samples_per_message=10)
     topics = R.RIG_TOPICS if port_drop is None else (*R.RIG_TOPICS, port_spec)
     w = R.BagWriter(path, manifest, interfaces=interfaces, topics=topics)
@@ -299,6 +300,31 @@ def test_a_model_that_misses_the_records_is_said_in_the_text_the_json_and_the_re
     assert f"reduced chi-square {res['chi2_reduced']:.3g} (> 10)" in lines[1]
     for words in ("does not describe the records", "the intervals assume it does", "--ms", "--band", "--fix"):
         assert words in lines[1], words
+
+
+def test_a_band_beyond_the_run_s_excitation_is_warned_of_though_chi_square_sees_nothing(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """The run plays its road low-passed at 25 Hz (its spec, kept in the manifest); fitted up to
+    150 Hz the estimates above are noise with honest std: chi-square near 1, the residual not."""
+    spec = (ROOT / "config" / "runs" / "identify_noise.yaml").read_text(encoding="utf-8")
+    bag = _bag(tmp_path / "noise25", 22.0, spec_yaml=spec)
+    rc = main(["identify", str(bag), "--band", "0.5,150", "--fix", "R1,R2,R3,Ca,Lb", "--json"])
+    out, err = capsys.readouterr()
+    assert rc == 0, err
+    res = json.loads(out)
+    codes = [w["code"] for w in res["fit_warnings"]]
+    assert res["band_limit_hz"] == 25.0 and res["model_fits"] is True
+    assert {"band_beyond_excitation", "residual_large"} <= set(codes), (codes, res["chi2_reduced"])
+    lines = _warnings(err)
+    assert any(
+        w.startswith("fosusp identify: warning: --band reaches 150 Hz, above the run's band limit of 25 Hz")
+        and "--band 0.5,25 " in w
+        for w in lines
+    ), err
+    rc = main(["identify", str(bag), "--fix", "R1,R2,R3,Ca,Lb", "--json"])  # the default band: inside
+    out, err = capsys.readouterr()
+    assert rc == 0 and [w["code"] for w in json.loads(out)["fit_warnings"]] == ["bootstrap_thin"], err
 
 
 def test_a_sprung_mass_far_from_the_suspension_s_is_warned_since_the_fit_cannot_show_it(

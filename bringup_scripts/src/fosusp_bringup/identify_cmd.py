@@ -20,26 +20,29 @@ interval that only excludes zero is not a determination), that the fit left on a
 range (no interval), or whose bootstrap and Jacobian intervals disagree (``boot`` below 0.2 or
 above 5, on 5 or more segments) is named as not determined by the records (hold it with
 ``--fix``). A warning line says when the model does not describe the records (reduced chi-square
-above 10: the intervals assume it does), when intervals disagree, when the bootstrap rests on
-fewer than 5 segments, and when ``--ms`` is outside 0.8-1.25 times the suspension's sprung mass
-(a wrong mass scales the fitted strut and no fit can show it), and, as other commands do, when
-the suspension is unlike a road vehicle (a file in N/mm or tonnes: its design column is then
-off, not the fit); the results say the same (``model_fits``, ``intervals_disagree``,
-``fit_warnings``, ``suspension_implausible``), and the exit code stays 0. The bags must be
-records of one strut: bags whose manifests keep different design values are refused unless
-``--suspension`` names the one to fit them with (a warning says so); a preset and a file of its
-values are one strut. A record given twice is refused (it would count its noise twice): the same
-folder, a copy of it, a bag's .mcap file beside its folder, or a bag and its recovered copy (the
-same run id and start in their manifests, or the same first sample). A record with samples
-missing (sequence gaps, e.g. a bag recovered from a damaged chunk) or repeated (its sequence
-goes back) is refused: a fit across its holes would be wrong; one that ends before its run did
-is fitted on what it holds, with a warning. On a terminal a progress line shows what it is
-doing. ``--report DIR`` writes ``results.json`` and ``bode.png`` (measured, fitted and design).
-Exit codes: 0 identified (warnings included), 2 bad input (a bag without the needed channels,
-with samples missing or repeated, too short for the band once the ramps are left out (said with
-its length, what ``--discard`` left and what is needed), a bad option; a ``--fix`` value outside
-its parameter's range, or every parameter held; bags of different struts, a record twice; a
-network asked of a passive strut), 1 the fit did not converge; nothing is written then.
+above 10: the intervals assume it does), when the estimates are too noisy to test it by (a
+``--band`` above the run spec's ``band_limit``, an octave of median coherence below 0.8, a
+residual above 10 % RMS: chi-square stays near 1 there), when intervals disagree, when the
+bootstrap rests on fewer than 5 segments, and when ``--ms`` is outside 0.8-1.25 times the
+suspension's sprung mass (a wrong mass scales the fitted strut and no fit can show it), and, as
+other commands do, when the suspension is unlike a road vehicle (a file in N/mm or tonnes: its
+design column is then off, not the fit); the results say the same (``model_fits``,
+``intervals_disagree``, ``fit_warnings``, ``suspension_implausible``), and the exit code stays
+0. The bags must be records of one strut: bags whose manifests keep different design values are
+refused unless ``--suspension`` names the one to fit them with (a warning says so); a preset and
+a file of its values are one strut. A record given twice is refused (it would count its noise
+twice): the same folder, a copy of it, a bag's .mcap file beside its folder, or a bag and its
+recovered copy (the same run id and start in their manifests, or the same first sample). A
+record with samples missing (sequence gaps, e.g. a bag recovered from a damaged chunk) or
+repeated (its sequence goes back) is refused: a fit across its holes would be wrong; one that
+ends before its run did is fitted on what it holds, with a warning. On a terminal a progress
+line shows what it is doing. ``--report DIR`` writes ``results.json`` and ``bode.png``
+(measured, fitted and design). Exit codes: 0 identified (warnings included), 2 bad input (a bag
+without the needed channels, with samples missing or repeated, too short for the band once the
+ramps are left out (said with its length, what ``--discard`` left and what is needed), a bad
+option; a ``--fix`` value outside its parameter's range, or every parameter held; bags of
+different struts, a record twice; a network asked of a passive strut), 1 the fit did not
+converge; nothing is written then.
 """
 
 from __future__ import annotations
@@ -272,9 +275,29 @@ def identify_bags(args: argparse.Namespace, progress: Any = None) -> tuple[Ident
         "sample_rate_hz": fs,
         "network_on_the_rig": "none" if form == "passive" else "built" if built else "emulated",
         "band_hz": list(args.band),
+        "band_limit_hz": _band_limit([data for data, *_ in loaded]),
         "suspension_implausible": [i.what for i in implausible],
     }
     return result, car, facts
+
+
+def _band_limit(runs: list[Any]) -> float | None:
+    """The lowest ``band_limit`` [Hz] of the runs' specs (the road is played low-passed there):
+    above it the records hold little excitation. None when no manifest's spec gives one."""
+    from fosusp_core.errors import YamlError
+    from fosusp_core.yaml_files import load_yaml_text
+
+    limits = []
+    for run in runs:
+        text = run.manifest.spec_yaml if run.manifest is not None else ""
+        try:
+            spec = load_yaml_text(text, source="run spec", strict=False) if text else {}
+        except YamlError:
+            continue
+        v = spec.get("band_limit") if isinstance(spec, dict) else None
+        if isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) and v > 0:
+            limits.append(float(v))
+    return min(limits) if limits else None
 
 
 def _warn(text: str) -> None:
@@ -459,7 +482,8 @@ def results_json(result: Identification, car: Any, facts: dict[str, Any]) -> dic
         "model_fits": result.model_fits,
         "intervals_disagree": list(disagree),
         "bootstrap_checked": result.bootstrap_checked,
-        "fit_warnings": fit_warnings(result) + _mass_warnings(result, float(facts.get("ms_kg", car.ms)), car.ms),
+        "fit_warnings": fit_warnings(result, band_limit=facts.get("band_limit_hz"))
+        + _mass_warnings(result, float(facts.get("ms_kg", car.ms)), car.ms),
         "correlation": result.correlation.tolist(),
         "estimates": int(result.frf.size),
         "chi2_reduced": result.chi2_red,
@@ -478,23 +502,15 @@ def results_json(result: Identification, car: Any, facts: dict[str, Any]) -> dic
     }
 
 
-def fit_warnings(result: Identification) -> list[dict[str, str]]:
+def fit_warnings(result: Identification, *, band_limit: float | None = None) -> list[dict[str, str]]:
     """What makes the result less than it looks, as ``{"code", "message"}``: the model missing the
-    records, intervals that disagree, a bootstrap too thin to check them. Empty for a sound fit."""
-    from fosusp_core.identify import BOOT_RATIO_BOUNDS, CHI2_LIMIT, MIN_SEGMENTS
+    records, a band beyond the run's excitation (``band_limit`` [Hz], its spec's low-pass), estimates
+    too noisy to test it by, intervals that disagree, a bootstrap too thin to check them. Empty for
+    a sound fit."""
+    from fosusp_core.identify import BOOT_RATIO_BOUNDS, MIN_SEGMENTS
 
-    out = []
     what = "|Z|" if result.model.mechanics else "|Y|"
-    if not result.model_fits:
-        out.append(
-            {
-                "code": "model_does_not_fit",
-                "message": f"the model does not describe the records: reduced chi-square {result.chi2_red:.3g} "
-                f"(> {CHI2_LIMIT:g}), residual {result.residual_rms_pct:.3g} % RMS of {what}; the intervals assume it "
-                "does and mean nothing here: check the masses (--ms, the suspension's), --band, the --fix values "
-                "(b is the inertance [kg]) and --topology",
-            }
-        )
+    out = _model_warnings(result, what) + _excitation_warnings(result, what, band_limit)
     if result.disagreeing:
         lo, hi = BOOT_RATIO_BOUNDS
         names = ", ".join(f"{n} (boot {result[n].boot_ratio:.2f})" for n in result.disagreeing)
@@ -514,6 +530,64 @@ def fit_warnings(result: Identification) -> list[dict[str, str]]:
                 "code": "bootstrap_thin",
                 "message": f"{held} (fewer than {MIN_SEGMENTS} of 10 s): the boot column does not check the intervals; "
                 "record longer (or more runs) for a check",
+            }
+        )
+    return out
+
+
+def _model_warnings(result: Identification, what: str) -> list[dict[str, str]]:
+    from fosusp_core.identify import CHI2_LIMIT
+
+    if result.model_fits:
+        return []
+    check = (
+        "check the masses (--ms, the suspension's), --band, the --fix values (b is the inertance [kg]) and --topology"
+        if result.model.mechanics
+        else "check --band, the --fix values and --topology against the network built, and that the port's "
+        "voltage and current are the network's own (its terminals, not the motor's)"
+    )
+    return [
+        {
+            "code": "model_does_not_fit",
+            "message": f"the model does not describe the records: reduced chi-square {result.chi2_red:.3g} "
+            f"(> {CHI2_LIMIT:g}), residual {result.residual_rms_pct:.3g} % RMS of {what}; the intervals assume it "
+            f"does and mean nothing here: {check}",
+        }
+    ]
+
+
+def _excitation_warnings(result: Identification, what: str, band_limit: float | None) -> list[dict[str, str]]:
+    """Estimates that test nothing: a band above the run's low-pass, too noisy on the whole, or
+    octaves of low coherence. Chi-square cannot see these: the estimates' noise is honest there."""
+    from fosusp_core.identify import COHERENCE_FLOOR, RESIDUAL_LIMIT_PCT
+
+    out = []
+    hi = float(result.frf.f.max())
+    if band_limit is not None and hi > band_limit:
+        out.append(
+            {
+                "code": "band_beyond_excitation",
+                "message": f"--band reaches {hi:.3g} Hz, above the run's band limit of {band_limit:g} Hz (its spec "
+                f"plays the road low-passed there): the estimates above it are of little excitation; "
+                f"--band {result.frf.f.min():.2g},{band_limit:g} keeps to what the run excites",
+            }
+        )
+    if result.low_coherence:
+        octaves = ", ".join(f"{a:.3g}-{b:.3g} Hz ({m:.2f})" for a, b, m in result.low_coherence)
+        out.append(
+            {
+                "code": "low_coherence",
+                "message": f"low coherence (median below {COHERENCE_FLOOR:g}) in {octaves}: the estimates there are "
+                "mostly noise, too little excitation; narrow --band to where the run excites the strut",
+            }
+        )
+    if result.residual_large and result.model_fits:  # else the model misses: said by model_does_not_fit
+        out.append(
+            {
+                "code": "residual_large",
+                "message": f"residual {result.residual_rms_pct:.3g} % RMS of {what} (> {RESIDUAL_LIMIT_PCT:g} %): "
+                f"the estimates are too noisy to test the model by (reduced chi-square {result.chi2_red:.3g} says "
+                "only that the noise is as large as estimated): narrow --band to the excitation or record longer",
             }
         )
     return out

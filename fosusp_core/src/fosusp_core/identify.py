@@ -60,6 +60,8 @@ __all__ = [
     "CHI2_LIMIT",
     "BOOT_RATIO_BOUNDS",
     "MIN_SEGMENTS",
+    "RESIDUAL_LIMIT_PCT",
+    "COHERENCE_FLOOR",
 ]
 
 DEFAULT_BAND = (0.5, 20.0)
@@ -79,6 +81,15 @@ the records no longer act on it), where the Jacobian interval is not to be trust
 MIN_SEGMENTS = 5
 """Fewer bootstrap segments than this make the bootstrap's own spread too uncertain to check the
 intervals with (two segments resample to three distinct sets)."""
+RESIDUAL_LIMIT_PCT = 10.0
+"""RMS of ``|model - estimate| / |estimate|`` [%] above which the estimates are too far from the
+fit to show whether the model describes them. A fit to a record that excites the band gives
+0.1-0.5 %; where the excitation is weak (a band beyond the run's low-pass, the spectral zeros of a
+bump) the estimates' own noise is tens of percent, chi-square stays near 1 (the noise is honest)
+and only the residual says that the estimates there check nothing."""
+COHERENCE_FLOOR = 0.8
+"""Median coherence of an octave of the band below which that octave is mostly noise (a record
+that excites it gives 0.99 and more)."""
 _BOOTSTRAP = 400
 _ORDER_GRID = np.round(np.arange(0.1, 1.95, 0.15), 2)
 Factor = Callable[["NDArray[np.float64]"], "NDArray[np.complex128]"]
@@ -235,6 +246,25 @@ class Identification:
     def bootstrap_checked(self) -> bool:
         """Whether the bootstrap rests on enough segments (:data:`MIN_SEGMENTS`) to check the intervals."""
         return self.segments >= MIN_SEGMENTS and any(math.isfinite(p.boot_ratio) for p in self.parameters)
+
+    @property
+    def residual_large(self) -> bool:
+        """Whether the residual exceeds :data:`RESIDUAL_LIMIT_PCT`: estimates too noisy to test the model by."""
+        return self.residual_rms_pct > RESIDUAL_LIMIT_PCT
+
+    @property
+    def low_coherence(self) -> tuple[tuple[float, float, float], ...]:
+        """The octaves of the band (from its lowest estimate up) whose median coherence is below
+        :data:`COHERENCE_FLOOR`, as ``(from, to, median)`` [Hz, Hz, -]; an octave needs 3 estimates."""
+        f, coh = self.frf.f, self.frf.coherence
+        out = []
+        lo, top = float(f.min()), float(f.max())
+        while lo <= top:
+            inside = (f >= lo) & (f < 2.0 * lo)
+            if np.count_nonzero(inside) >= 3 and (m := float(np.median(coh[inside]))) < COHERENCE_FLOOR:
+                out.append((lo, min(2.0 * lo, top), m))
+            lo *= 2.0
+        return tuple(out)
 
     @property
     def model_fits(self) -> bool:
