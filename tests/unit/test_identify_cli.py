@@ -31,12 +31,14 @@ def _bag(
     suspension: dict[str, str] | None = None,
     t0_ns: int | None = None,
     spec_yaml: str = "",
+    electrical: str = "emulated",
 ) -> Path:
     """An emulated FO-ISD run of the shipped identification spec, cut to ``seconds``; the DAQ
     messages (one sample each) ``drop`` are left out. With ``port_drop`` a port record of
     10-sample blocks (zeros) is added, those blocks left out. ``suspension`` is the manifest's
     entry (default the FO-ISD preset); the strut run is the one it names. The run starts at
-    ``t0_ns`` (default: a second of its own per bag name, as two runs never share a start)."""
+    ``t0_ns`` (default: a second of its own per bag name, as two runs never share a start).
+    ``electrical="built"``: the network built on the motor, its port (voltage, current) recorded."""
     suspension = suspension or {"spec": "preset:fo_isd"}
     t0 = t0_ns if t0_ns is not None else _T0 + zlib.crc32(path.name.encode()) % 100_000 * 1_000_000_000
     z = run_spec_from_yaml((ROOT / "config" / "runs" / "identify_noise.yaml").read_text()).profile(1000.0).z
@@ -47,21 +49,24 @@ def _bag(
         1000.0,
         actuator=ActuatorDynamics(natural_frequency=80.0, damping=0.7, delay=1e-3),
         sensors=SensorModel(accel_noise=5e-3, laser_resolution=1e-6, load_noise=2.0, seed=1),
+        electrical=electrical,  # type: ignore[arg-type]
     )
     names = {"body_acc": "body_acc", "working_space": "working_space", "relative_velocity": "rel_velocity"}
     sig = {k: lr[v] for k, v in names.items()} | {"tyre_load": lr["tyre_load"], "actuator_disp": lr["actuator_disp"]}
     interfaces = R.load_interfaces()
     manifest = R.RunManifest(run_id=path.name, started_ns=t0, suspension=suspension, spec_yaml=spec_yaml)
     port_spec = R.TopicSpec(name=PORT_TOPIC, msgtype=R.PORT_SAMPLES, rate_hz=100.0, samples_per_message=10)
-    topics = R.RIG_TOPICS if port_drop is None else (*R.RIG_TOPICS, port_spec)
+    port = port_drop is not None or electrical == "built"
+    topics = (*R.RIG_TOPICS, port_spec) if port else R.RIG_TOPICS
     w = R.BagWriter(path, manifest, interfaces=interfaces, topics=topics)
     w.write_batches(batch_of(R.daq_batch(interfaces, sig, t0_ns=t0), np.setdiff1d(np.arange(n), drop)))
-    if port_drop is not None:
-        blocks = [np.zeros(10)] * (n // 10)
-        fields = {"seq": np.arange(0, n, 10), "sample_period": 1e-3, "voltage": blocks, "current": blocks}
-        stamps = t0 + np.arange(0, n, 10, dtype=np.int64) * 1_000_000
-        port = R.fields_batch(interfaces, PORT_TOPIC, R.PORT_SAMPLES, stamp_ns=stamps, fields=fields)
-        w.write_batches(batch_of(port, np.setdiff1d(np.arange(n // 10), port_drop)))
+    if port:
+        m = n // 10 * 10
+        volts, amps = list(lr.voltage[:m].reshape(-1, 10)), list(lr.current[:m].reshape(-1, 10))
+        fields = {"seq": np.arange(0, m, 10), "sample_period": 1e-3, "voltage": volts, "current": amps}
+        stamps = t0 + np.arange(0, m, 10, dtype=np.int64) * 1_000_000
+        blocks = R.fields_batch(interfaces, PORT_TOPIC, R.PORT_SAMPLES, stamp_ns=stamps, fields=fields)
+        w.write_batches(batch_of(blocks, np.setdiff1d(np.arange(m // 10), port_drop or ())))
     w.close(ended_ns=t0 + n * 1_000_000)
     return path
 
@@ -252,6 +257,23 @@ def test_a_port_record_with_blocks_missing_is_refused_for_the_network_model(
         "a model driven by a record with holes would be wrong; record the run again\n"
     )
     assert not report.exists()
+
+
+def test_a_port_fit_that_misses_noise_free_estimates_says_so_in_terms_of_the_port(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """The network built from Oustaloup cells, its port recorded without noise: the estimates are
+    finer than ideal fractional elements can follow. The advice is the port's (no masses, no
+    inertance in Y = I/V) and the table's residual is of |Y|."""
+    bag = _bag(tmp_path / "built", 22.0, electrical="built")
+    rc = main(["identify", str(bag), "--model", "network"])
+    out, err = capsys.readouterr()
+    assert rc == 0, err
+    (residual,) = [line for line in out.splitlines() if line.startswith("residual ")]
+    assert " % RMS of |Y|, reduced chi-square " in residual
+    (line,) = [w for w in _warnings(err) if "does not describe the records" in w]
+    assert "RMS of |Y|" in line and "--ms" not in line and "inertance" not in line
+    assert "the port's estimates have a noise of a median " in line and "a compromise, not the network's" in line
 
 
 def test_help_is_plain_text(capsys: pytest.CaptureFixture[str]) -> None:

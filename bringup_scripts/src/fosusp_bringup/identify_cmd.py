@@ -535,17 +535,34 @@ def fit_warnings(result: Identification, *, band_limit: float | None = None) -> 
     return out
 
 
+PORT_NOISE_PCT = 0.01
+"""A port fit that misses estimates more accurate than this [% of |Y|, median] is said to follow
+the most accurate of them: no measurement is that fine, a noise-free (simulated) port is."""
+
+
 def _model_warnings(result: Identification, what: str) -> list[dict[str, str]]:
     from fosusp_core.identify import CHI2_LIMIT
 
     if result.model_fits:
         return []
-    check = (
-        "check the masses (--ms, the suspension's), --band, the --fix values (b is the inertance [kg]) and --topology"
-        if result.model.mechanics
-        else "check --band, the --fix values and --topology against the network built, and that the port's "
-        "voltage and current are the network's own (its terminals, not the motor's)"
-    )
+    if result.model.mechanics:
+        check = (
+            "check the masses (--ms, the suspension's), --band, the --fix values (b is the inertance [kg]) "
+            "and --topology"
+        )
+    else:
+        check = "check --band, the --fix values and --topology against the network built"
+        noise = 100.0 * float(np.median(result.frf.std / np.abs(result.frf.H)))
+        if noise < PORT_NOISE_PCT:
+            # Found on the simulated bench's built network: the estimates sit on its realisation
+            # within their noise, and 0.3 % off the ideal fractional elements.
+            check += (
+                f"; the port's estimates have a noise of a median {noise:.2g} % of |Y| (a port measured without "
+                "noise, as on the simulated bench): a network built from approximations (a fractional element as "
+                "a chain of cells, tenths of a percent off its ideal) misses a model of ideal elements by thousands "
+                "of times that, so the fit follows the most accurate estimates and gives way elsewhere (see the "
+                "--report Bode plot): its values are a compromise, not the network's"
+            )
     return [
         {
             "code": "model_does_not_fit",
@@ -670,7 +687,8 @@ def _table(result: Identification, facts: dict[str, Any]) -> list[str]:
         boot = "" if not math.isfinite(p.boot_ratio) else f"{p.boot_ratio:.2f}"
         lines.append(f"{p.name:<10}{p.value:>14.6g}{ci:>30}{p.unit:>16}{p.design:>13.6g}{boot:>7}")
     lines.append(
-        f"residual {result.residual_rms_pct:.3f} % RMS of |Z|, reduced chi-square {result.chi2_red:.3f}; "
+        f"residual {result.residual_rms_pct:.3f} % RMS of {'|Z|' if result.model.mechanics else '|Y|'}, "
+        f"reduced chi-square {result.chi2_red:.3f}; "
         "largest correlations: " + _correlations(result)
     )
     if result.undetermined:
