@@ -28,6 +28,17 @@ def test_a_short_delay_is_safe(capsys: pytest.CaptureFixture[str]) -> None:
     assert err == ""
 
 
+def test_the_loop_delay_is_said_in_samples_at_the_given_rate(capsys: pytest.CaptureFixture[str]) -> None:
+    # 1 ms at 100 Hz is a tenth of a sample: the loop is checked one whole sample (10 ms) late.
+    _, out, _ = check(capsys, "--preset", "fo_isd", "--rate", "100", "--delay", "0.001")
+    (line,) = [ln for ln in out.splitlines() if ln.startswith("loop delay")]
+    assert line.endswith(
+        "1.0 ms beyond the hold (0.1 samples at 100 Hz; the closed loop is checked at 1 sample = 10.0 ms, rounded up)"
+    )
+    _, out, _ = check(capsys, "--preset", "fo_isd", "--delay", "0.005")
+    assert "5.0 ms beyond the hold (5 samples at 1000 Hz)\n" in out
+
+
 def test_a_current_loop_slower_than_the_band_is_safe_but_said_to_emulate_nothing(
     capsys: pytest.CaptureFixture[str],
 ) -> None:

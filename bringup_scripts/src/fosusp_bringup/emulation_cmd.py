@@ -228,6 +228,22 @@ def _bands_text(bands: tuple[tuple[float, float], ...], limit: float) -> str:
     return f"not passive from {bands[0][0]:.3g} Hz (first band {first}{more})"
 
 
+def _delay_text(m: EmulationMargin) -> str:
+    """The declared delay in samples at the loop's rate, and the whole samples the loop is checked at."""
+    from fosusp_core.passivity import format_delay as _ms
+
+    exact = m.delay * m.fs
+    d = m.delay_samples
+    whole = f"{d} sample{'s' if d != 1 else ''}"
+    if abs(exact - d) <= 1e-6:  # on the sample grid (passivity._samples' tolerance)
+        return f"{_ms(m.delay)} beyond the hold ({whole} at {m.fs:g} Hz)"
+    # The loop delays by whole samples: the closed loop is checked at the next one up.
+    return (
+        f"{_ms(m.delay)} beyond the hold ({exact:.3g} samples at {m.fs:g} Hz; the closed loop is checked at "
+        f"{whole} = {_ms(d / m.fs)}, rounded up)"
+    )
+
+
 def format_report(m: EmulationMargin, source: str) -> str:
     """The check as aligned plain text, ending with the verdict line."""
     from fosusp_core.passivity import format_delay as _ms
@@ -240,10 +256,7 @@ def format_report(m: EmulationMargin, source: str) -> str:
     rows = [
         ("suspension", f"{m.suspension} ({source})"),
         ("loop", f"{m.fs:g} Hz sampled, drive {drive}"),
-        (
-            "loop delay",
-            f"{_ms(m.delay)} ({m.delay_samples} sample{'s' if m.delay_samples != 1 else ''} beyond the hold)",
-        ),
+        ("loop delay", _delay_text(m)),
         ("strut", _bands_text(m.strut_bands, m.fs / 2)),
         ("network alone", _bands_text(m.network_bands, m.fs / 2)),
         (f"largest passive delay over {m.band_hz[0]:g}-{m.band_hz[1]:g} Hz", _ms(m.max_passive_delay) + lost),
