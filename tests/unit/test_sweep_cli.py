@@ -208,6 +208,8 @@ def test_optimize_and_tolerance_commands(tmp_path: Path) -> None:
         r = _run("optimize", opt, "--executor", "inprocess", "--divisions", "1", "--popsize", "3", "--maxiter", "2")
     assert r.returncode == 0, r.stderr
     assert "Pareto points" in r.stdout and "base design (FO-ISD)" in r.stdout
+    # the point it names carries the parameters' units, as the JSON does
+    assert re.search(r"\(?k = [0-9.e+]+ N/m, c = [0-9.e+]+ N s/m\b", r.stdout), r.stdout
     summary = json.loads((tmp_path / "opt.pareto.json").read_text())
     assert summary["baseline"]["k"] == 53100.0 and summary["front_points"] > 0
     assert (tmp_path / "opt.front.parquet").exists() and (tmp_path / "opt.pareto.png").exists()

@@ -445,7 +445,8 @@ def _pareto_summary(study: Study, res: ParetoResult) -> dict[str, Any]:
 
 def _baseline_sentence(study: Study, res: ParetoResult) -> str:
     base = study.base_car().name
-    point = ", ".join(f"{n} = {res.common_point[n]:.4g}" for n in res.names)
+    units = {n: "" if u == "-" else f" {u}" for n, u in study.units().items()}  # an order has none
+    point = ", ".join(f"{n} = {res.common_point[n]:.4g}{units[n]}" for n in res.names)
     if res.dominated_by:
         return (
             f"base design ({base}) is dominated by {res.dominated_by} of {len(res.front)} front points; "
