@@ -102,6 +102,10 @@ objectives: [rms_exact]
         (_GOOD.replace("[rms_exact]", "[rms_exact, rms_fast]"), ["unknown key 'rms_fast'", "rms_exact"]),
         (_GOOD + "parameters: {}\n", [":7: duplicate key 'parameters' (first on line 4)"]),
         (_GOOD.replace("num: 5", "num: 010"), [":5: 010 is 8 in YAML 1.1 but 10 in YAML 1.2"]),
+        (
+            _GOOD.replace("parameters:\n  inerter.b: {lo: 0.0, hi: 40.0, num: 5}", "parameters: {}"),
+            [":4: parameters = {} is not allowed", "varies nothing", "`fosusp simulate`"],
+        ),
     ],
     ids=[
         "unknown-parameter",
@@ -113,6 +117,7 @@ objectives: [rms_exact]
         "unknown-objective",
         "duplicate-key",
         "octal",
+        "nothing-varies",
     ],
 )
 def test_bad_study_is_one_line_exit_2_and_writes_nothing(tmp_path: Path, body: str, words: list[str]) -> None:

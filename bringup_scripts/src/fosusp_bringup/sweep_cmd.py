@@ -130,6 +130,10 @@ def _load(cmd: str, args: argparse.Namespace, purpose: str) -> Study | None:
     except FosuspError as err:
         _say(cmd, f"{args.study}: {err}")
         return None
+    if not study.parameters:  # optimize and tolerance refuse it in the core; one point is no sweep
+        msg = "at least one parameter to vary: this study varies nothing (one suspension's indices: `fosusp simulate`)"
+        _say(cmd, _located(Path(args.study), ParameterError("parameters", {}, msg)))
+        return None
     # Before anything runs: an optimiser's box has ends, not points.
     warn_if_implausible(cmd, study.base_car(), f"{args.study} (its base)")
     warn_study(cmd, study, points=purpose != "optimize")
