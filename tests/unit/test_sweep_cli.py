@@ -354,6 +354,14 @@ def test_a_normal_tolerance_whose_draws_can_cross_zero_is_refused_at_its_line(tm
     assert _run("tolerance", study, "--executor", "inprocess", "--format", "csv").returncode == 0
 
 
+def test_a_tolerance_of_1_is_refused_at_its_line_though_the_seed_is_1_too(tmp_path: Path) -> None:
+    study = tmp_path / "pct.yaml"
+    study.write_text(_TOL.replace("network.R1: {random: uniform, tol: 0.05}", "network.R1: {random: uniform, tol: 1}"))
+    r = _run("tolerance", study, "--executor", "inprocess", "--format", "csv")
+    assert r.returncode == 2
+    assert r.stderr.startswith(f"fosusp tolerance: {study}:6: parameters.network.R1.tol = 1.0 is not allowed"), r.stderr
+
+
 def test_a_large_study_says_at_its_start_how_many_points_and_how_to_stop(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
 ) -> None:

@@ -16,7 +16,7 @@ from typing import Any
 import pytest
 import yaml
 from cli_inprocess import run_fosusp  # tests/cli_inprocess.py
-from fosusp_core.errors import FosuspError, YamlError
+from fosusp_core.errors import FosuspError, ParameterError, YamlError
 from fosusp_core.simulate import rms_exact
 from fosusp_core.yaml_files import dump_yaml, load_yaml_file, load_yaml_text, read_yaml_file, read_yaml_text
 
@@ -196,6 +196,17 @@ def test_the_document_knows_the_line_of_every_key_and_value(tmp_path: Path) -> N
     assert doc.line(["inerter", "Ke"]) is None and doc.line(["name", "x"]) is None
     assert doc.where(["inerter", "b"]) == f"{p}:3" and doc.where(["nope"]) == str(p)
     assert read_yaml_text("1: a\n'1': b\n").line([1]) == 1  # keys compare by value and type
+
+
+def test_an_error_on_a_key_that_holds_dots_is_placed_at_its_line() -> None:
+    # A study's parameter name holds dots (network.R1); its value 1 also occurs as the seed, so
+    # only the key finds the line.
+    text = "seed: 1\nparameters:\n  network.R1: {random: uniform, tol: 1}\nmodules:\n  - {slot: 2}\n"
+    doc = read_yaml_text(text, source="t.yaml")
+    err = ParameterError("parameters.network.R1.tol", 1.0, "in (0, 1)")
+    assert doc.located(err) == "t.yaml:3: parameters.network.R1.tol = 1.0 is not allowed: must be in (0, 1)"
+    assert doc.located(ParameterError("modules[0].slot", 2, "1..8")).startswith("t.yaml:5: modules[0].slot")
+    assert doc.located(ParameterError("parameters.network.R2.tol", 1.0, "x")).startswith("t.yaml: ")
 
 
 # ---------------------------------------------------------------------------- writing

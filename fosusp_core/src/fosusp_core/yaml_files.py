@@ -318,8 +318,8 @@ class YamlDocument:
         """
         prefix = f"{self.source}: "
         dotted = error.name.removeprefix(prefix).split(" ", 1)[0]
-        path: list[Hashable] | None = _key_path(dotted)
-        if not _has_path(self.data, path or []):
+        path = _find_path(self.data, dotted.split("."))
+        if path is None:
             hits = [] if error.value is None else [q for q, v in _leaves(self.data) if _same_value(v, error.value)]
             path = hits[0] if len(hits) == 1 else None
         where = self.where(path) if path is not None else self.source
@@ -327,30 +327,35 @@ class YamlDocument:
         return " ".join(f"{where}: {named}{str(error).removeprefix(prefix)}".split())
 
 
-def _key_path(dotted: str) -> list[Hashable]:
-    """``modules[1].slot`` -> ``["modules", 1, "slot"]``."""
-    path: list[Hashable] = []
-    for part in dotted.split("."):
-        name, _, index = part.partition("[")
-        path.append(name)
-        if index.rstrip("]").isdigit():
-            path.append(int(index.rstrip("]")))
-    return path
+def _find_path(data: Any, parts: Sequence[str]) -> list[Hashable] | None:
+    """The key path in ``data`` that the dot-separated ``parts`` name, or ``None``.
+
+    ``modules[1].slot`` is ``["modules", 1, "slot"]``; a key may hold dots itself (a study's
+    ``parameters.network.R1.tol`` is ``["parameters", "network.R1", "tol"]``), so each key is
+    tried from one part to all of those left.
+    """
+    if not parts:
+        return []
+    for n in range(1, len(parts) + 1):
+        name, _, index = ".".join(parts[:n]).partition("[")
+        if not (isinstance(data, Mapping) and name in data):
+            continue
+        head: list[Hashable] = [name]
+        sub = data[name]
+        if index:
+            i = index.rstrip("]")
+            if not (i.isdigit() and isinstance(sub, list) and int(i) < len(sub)):
+                continue
+            head.append(int(i))
+            sub = sub[int(i)]
+        rest = _find_path(sub, parts[n:])
+        if rest is not None:
+            return head + rest
+    return None
 
 
 def _dotted(path: Sequence[Hashable]) -> str:
     return "".join(f"[{p}]" if isinstance(p, int) else f".{p}" for p in path).removeprefix(".")
-
-
-def _has_path(data: Any, path: Sequence[Hashable]) -> bool:
-    for key in path:
-        if isinstance(data, Mapping) and key in data:
-            data = data[key]
-        elif isinstance(data, list) and isinstance(key, int) and 0 <= key < len(data):
-            data = data[key]
-        else:
-            return False
-    return True
 
 
 def _leaves(data: Any, prefix: tuple[Hashable, ...] = ()) -> Iterator[tuple[list[Hashable], Any]]:
