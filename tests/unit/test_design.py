@@ -20,7 +20,7 @@ from fosusp_core.result_stores import MemoryStore
 from fosusp_core.study import Study
 from fosusp_core.study_parse import study_from_dict
 from fosusp_core.sweep import run_study
-from fosusp_core.tolerance import linear_sensitivity, sobol_indices, tolerance
+from fosusp_core.tolerance import linear_sensitivity, sobol_indices, tolerance, variance_shares
 from hypothesis import given
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
@@ -139,6 +139,19 @@ def test_linear_sensitivity_recovers_variance_shares() -> None:
         linear_sensitivity(x[:3], y[:3])
 
 
+def test_variance_shares_split_the_fit_r2_when_the_draws_are_correlated_by_chance() -> None:
+    # Two components correlated 0.5 in the sample, acting against each other: the squared SRCs
+    # sum to about twice the R^2.
+    rng = np.random.default_rng(1)
+    a = rng.normal(size=2000)
+    x = np.column_stack([a, 0.5 * a + np.sqrt(0.75) * rng.normal(size=2000)])
+    src, r2, _ = linear_sensitivity(x, x[:, 0] - x[:, 1])
+    assert float(np.sum(src**2)) > 1.8 and r2 == pytest.approx(1.0)
+    shares = variance_shares(src, r2)
+    assert float(shares.sum()) == pytest.approx(r2) and shares == pytest.approx(src**2 * r2 / np.sum(src**2))
+    assert variance_shares(np.zeros(2), 1.0).tolist() == [0.0, 0.0]
+
+
 def _tol_study(tol: float, samples: int = 400) -> Study:
     return study_from_dict(
         {
@@ -160,8 +173,8 @@ def test_r1_dominates_the_variance_among_equally_toleranced_resistors() -> None:
         assert ranked[0].parameter == "network.R1" == res.dominant(col)
         assert ranked[0].share > 0.5
         assert res.r2[col] > 0.98  # +-5 % is well inside the linear range
-        # Equal only for uncorrelated inputs; 400 draws leave sample correlations of ~0.05.
-        assert sum(s.share for s in ranked) == pytest.approx(res.r2[col], abs=0.05)
+        # The fit's R^2 split among the components, whatever the draws' chance correlations.
+        assert sum(s.share for s in ranked) == pytest.approx(res.r2[col], rel=1e-12)
         d = next(d for d in res.distributions if d.column == col)
         assert d.p05 <= d.p50 <= d.p95 and d.lo <= d.nominal <= d.hi
         assert d.mean == pytest.approx(d.nominal, rel=1e-3)

@@ -226,6 +226,14 @@ def test_optimize_and_tolerance_commands(tmp_path: Path) -> None:
     assert r.returncode == 0, r.stderr
     summary = json.loads((tmp_path / "tol.tolerance.json").read_text())
     assert summary["indices"]["tyre_load_rms"]["dominant"] == "network.R1"
+    # Each index's variance line adds up to 100 %: the components' shares and the rest beyond the fit.
+    lines = [ln for ln in r.stdout.splitlines() if "; variance: " in ln]
+    assert len(lines) == 3, r.stdout
+    for ln in lines:
+        shares = re.findall(r"(?:network\.R\d|beyond the linear fit) (\d+\.\d) %", ln.split("; variance: ")[1])
+        assert len(shares) == 3 and sum(map(float, shares)) == pytest.approx(100.0, abs=0.15), ln
+    for index in summary["indices"].values():
+        assert sum(index["variance_share"].values()) == pytest.approx(index["linear_r2"])
     assert (tmp_path / "tol.tolerance.png").exists() and (tmp_path / "tol.results.parquet").exists()
     outputs = ["opt.front.parquet", "opt.evaluated.parquet", "opt.pareto.json", "opt.pareto.png"]
     outputs += ["tol.results.parquet", "tol.tolerance.json", "tol.tolerance.png"]

@@ -292,7 +292,7 @@ def plot_tolerance(study: Study, res: ToleranceResult, path: Path) -> Path:
         bx.barh(range(len(names)), vals, color=["C3" if n == res.dominant(c) else "C0" for n in names])
         bx.set_yticks(range(len(names)), names, fontsize=8)
         bx.invert_yaxis()
-        bx.set_xlabel("share of variance [%] (SRC^2)")
+        bx.set_xlabel("share of variance [%] (R^2 split by SRC^2)")
         bx.set_title(f"linear R^2 = {res.r2[c]:.3f}", fontsize=9)
     items = [f"{p.name} {p.describe()}" for p in res.parameters]
     spreads = "\n".join("; ".join(items[i : i + 4]) for i in range(0, len(items), 4))

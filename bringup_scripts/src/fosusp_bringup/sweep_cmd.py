@@ -36,7 +36,7 @@ from fosusp_bringup.study_plots import plot_pareto, plot_sweep, plot_tolerance
 
 if TYPE_CHECKING:
     from fosusp_core.design import OptimizeOptions, ParetoResult
-    from fosusp_core.tolerance import ToleranceResult
+    from fosusp_core.tolerance import Sensitivity, ToleranceResult
 
 EXIT_FAILED = 1
 EXIT_USAGE = 2
@@ -87,8 +87,9 @@ def register(sub: Any) -> None:
         help="Monte Carlo over component tolerances: index spreads and dominant components",
         description="Tolerance analysis: the study's random parameters (e.g. {random: uniform, tol: "
         "0.01} for a +-1 % resistor) are drawn `samples` times; reports each index's distribution "
-        "and the share of its variance each component explains (standardised regression "
-        "coefficients), optionally with Sobol indices. The sample is cached like a sweep.",
+        "and the share of its variance each component explains (the linear fit's R^2 split in proportion to "
+        "the squared standardised regression coefficients; with the rest, beyond the linear fit, they add up "
+        "to 100 %), optionally with Sobol indices. The sample is cached like a sweep.",
     )
     _common(t)
     t.add_argument("--samples", type=int, metavar="N", help="number of draws (overrides the study's `samples`)")
@@ -564,18 +565,25 @@ def _tolerance_summary(
     }
 
 
+def _shares_text(ranked: list[Sensitivity], r2: float) -> str:
+    """The three largest shares of a column's variance, the other components' and the rest: 100 % in all."""
+    parts = [f"{s.parameter} {100 * s.share:.1f} %" for s in ranked[:3]]
+    if len(ranked) > 3:
+        parts.append(f"{len(ranked) - 3} other components {100 * sum(s.share for s in ranked[3:]):.1f} %")
+    parts.append(f"beyond the linear fit {100 * (1 - r2):.1f} %")
+    return ", ".join(parts) + f" (linear R^2 {r2:.3f})"
+
+
 def _tolerance_text(study: Study, res: ToleranceResult, sobol: dict[str, dict[str, tuple[float, float]]] | None) -> str:
     units = study.units()
     lines = []
     for d in res.distributions:
-        ranked = res.ranked(d.column)
-        top = ", ".join(f"{s.parameter} {100 * s.share:.1f} %" for s in ranked[:3])
+        top = _shares_text(res.ranked(d.column), res.r2[d.column])
         over = f" (over the {d.draws} draws with a peak)" if d.draws < res.sweep.n_points else ""
         nominal = "no peak" if math.isnan(d.nominal) else f"{d.nominal:.5g}"
         lines.append(
             f"  {d.column} [{units[d.column]}]{over}: nominal {nominal}, mean {d.mean:.5g}, std {d.std:.3g} "
-            f"({100 * d.cv:.2f} %), 5-95 % {d.p05:.5g}..{d.p95:.5g}; variance: {top} "
-            f"(linear R^2 {res.r2[d.column]:.3f})"
+            f"({100 * d.cv:.2f} %), 5-95 % {d.p05:.5g}..{d.p95:.5g}; variance: {top}"
         )
         if sobol and d.column in sobol:
             s = sobol[d.column]

@@ -5,11 +5,17 @@ Tolerance analysis (:func:`tolerance`)
 A Monte Carlo over component tolerances: a tolerance study is a sweep study whose parameters
 are all random draws (``{random: uniform, tol: 0.01}`` for a +-1 % resistor), so it is cached
 and resumable like any sweep. For each index it reports the distribution and, per component,
-the standardised regression coefficient (SRC) of a linear fit and its square, the share of
-the index's variance that component explains (the shares sum to the fit's R^2; for
-tolerances of a few percent the model is linear and R^2 ~ 1), and the Spearman rank
-correlation. :func:`sobol_indices` gives variance-based first-order and total Sobol indices
-(SciPy's Saltelli estimator) as a cross-check when the response is not linear.
+the standardised regression coefficient (SRC) of a linear fit, the share of the index's
+variance that component explains, and the Spearman rank correlation.
+
+The shares are the fit's R^2 (the variance it explains; for tolerances of a few percent the
+model is linear and R^2 ~ 1) split in proportion to the squared SRCs, so with the rest,
+``1 - R^2``, they add up to the whole variance. The squared SRCs alone do not: they sum to R^2
+only for uncorrelated draws, and a finite sample's draws are correlated by chance (50 draws of
+two components gave 102.7 % and 0.7 % for an R^2 of 1.000).
+
+:func:`sobol_indices` gives variance-based first-order and total Sobol indices (SciPy's
+Saltelli estimator) as a cross-check when the response is not linear.
 """
 
 from __future__ import annotations
@@ -36,6 +42,7 @@ __all__ = [
     "ToleranceResult",
     "tolerance",
     "linear_sensitivity",
+    "variance_shares",
     "sobol_indices",
 ]
 
@@ -75,7 +82,8 @@ class Sensitivity:
     src : float
         Standardised regression coefficient (sign: direction of the effect).
     share : float
-        ``src**2``: share of the variance explained through the linear fit [-].
+        Share of the column's variance explained through this component [-]: the linear fit's
+        R^2 split in proportion to ``src**2`` (module notes); a column's shares sum to its R^2.
     spearman : float
         Spearman rank correlation of component and column.
     """
@@ -166,6 +174,32 @@ def linear_sensitivity(
     return np.asarray(beta, dtype=float), r2, rho
 
 
+def variance_shares(src: NDArray[np.float64], r2: float) -> NDArray[np.float64]:
+    """Each component's share of the variance [-]: ``r2`` split in proportion to ``src**2``.
+
+    Parameters
+    ----------
+    src : ndarray, shape (d,)
+        Standardised regression coefficients (:func:`linear_sensitivity`).
+    r2 : float
+        R^2 of the linear fit, the share of the variance it explains.
+
+    Returns
+    -------
+    ndarray, shape (d,)
+        Summing to ``r2`` (to 0 when every coefficient is 0).
+
+    Examples
+    --------
+    >>> variance_shares(np.array([1.0, 0.2]), 0.999).round(4).tolist()  # src**2 sum to 1.04
+    [0.9606, 0.0384]
+    """
+    sq = np.asarray(src, dtype=float) ** 2
+    total = float(sq.sum())
+    out: NDArray[np.float64] = sq * (min(max(r2, 0.0), 1.0) / total) if total > 0 else np.zeros_like(sq)
+    return out
+
+
 def tolerance(
     study: Study,
     *,
@@ -231,7 +265,8 @@ def tolerance(
         src, r2, rho = linear_sensitivity(x[ok], y)
         columns.append(c)
         r2s[c] = r2
-        sens += [Sensitivity(c, n, float(src[j]), float(src[j] ** 2), float(rho[j])) for j, n in enumerate(names)]
+        shares = variance_shares(src, r2)
+        sens += [Sensitivity(c, n, float(src[j]), float(shares[j]), float(rho[j])) for j, n in enumerate(names)]
     return ToleranceResult(res, tuple(randoms), tuple(columns), tuple(dists), tuple(sens), r2s, flags)
 
 
