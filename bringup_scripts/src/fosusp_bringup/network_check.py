@@ -21,7 +21,7 @@ if TYPE_CHECKING:
     from fosusp_core.quarter_car import QuarterCar
     from fosusp_core.study import Study
 
-__all__ = ["warn_if_not_passive", "warn_spec", "warn_study", "study_points_passivity"]
+__all__ = ["warn_if_not_passive", "warn_spec", "warn_study", "study_points_passivity", "study_rows"]
 
 
 def _say(cmd: str, line: str) -> None:
@@ -76,22 +76,33 @@ def _extremes(study: Study) -> tuple[tuple[str, ...], np.ndarray]:
     return names, np.asarray(rows, dtype=float).reshape(-1, len(names))
 
 
-def study_points_passivity(study: Study, *, points: bool = True) -> PointsPassivity:
-    """The verdict on a study's points (``points=False``: on its parameter ranges' ends)."""
-    car = study.base_car()
+def study_rows(study: Study, *, points: bool = True) -> tuple[tuple[str, ...], np.ndarray]:
+    """``(names, values)``: a study's points (``points=False``: its parameter ranges' ends), one row
+    each; no row at all for a study the run itself refuses (it says why, in its own words)."""
     if points:
         try:
             ps = study.points()
-        except FosuspError:  # the run itself refuses such a study, with its own message
-            return check_points(car, (), np.zeros((1, 0)))
-        return check_points(car, ps.names, ps.values)
+        except FosuspError:
+            return (), np.zeros((1, 0))
+        return ps.names, ps.values
     names, values = _extremes(study)
-    return check_points(car, names, values) if len(values) else check_points(car, (), np.zeros((1, 0)))
+    return (names, values) if len(values) else ((), np.zeros((1, 0)))
 
 
-def warn_study(cmd: str, study: Study, *, points: bool = True) -> PointsPassivity:
+def study_points_passivity(
+    study: Study, *, points: bool = True, rows: tuple[tuple[str, ...], np.ndarray] | None = None
+) -> PointsPassivity:
+    """The verdict on a study's points (``points=False``: on its parameter ranges' ends), or on
+    ``rows`` (:func:`study_rows`) when given."""
+    names, values = study_rows(study, points=points) if rows is None else rows
+    return check_points(study.base_car(), names, values)
+
+
+def warn_study(
+    cmd: str, study: Study, *, points: bool = True, rows: tuple[tuple[str, ...], np.ndarray] | None = None
+) -> PointsPassivity:
     """Print the warning for a study whose base, or some of whose points, have a network that is not passive."""
-    result = study_points_passivity(study, points=points)
+    result = study_points_passivity(study, points=points, rows=rows)
     if result.verdict is not None:
         line = result.describe("points" if points else "parameter-range ends")
         _say(

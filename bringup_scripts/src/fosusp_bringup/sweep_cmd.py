@@ -29,9 +29,9 @@ from fosusp_core.study import FLAG_UNIT, Study
 from fosusp_core.study_parse import load_study
 from fosusp_core.sweep import run_study
 
-from fosusp_bringup.car_check import warn_if_implausible
+from fosusp_bringup.car_check import warn_if_implausible, warn_study_implausible
 from fosusp_bringup.fileio import ConfigError, OutputError, check_creatable, read_yaml
-from fosusp_bringup.network_check import warn_study
+from fosusp_bringup.network_check import study_rows, warn_study
 from fosusp_bringup.study_plots import plot_pareto, plot_sweep, plot_tolerance
 
 if TYPE_CHECKING:
@@ -136,8 +136,11 @@ def _load(cmd: str, args: argparse.Namespace, purpose: str) -> Study | None:
         _say(cmd, _located(Path(args.study), ParameterError("parameters", {}, msg)))
         return None
     # Before anything runs: an optimiser's box has ends, not points.
+    points = purpose != "optimize"
+    rows = study_rows(study, points=points)
     warn_if_implausible(cmd, study.base_car(), f"{args.study} (its base)")
-    warn_study(cmd, study, points=purpose != "optimize")
+    warn_study_implausible(cmd, study, rows, "points" if points else "parameter-range ends")
+    warn_study(cmd, study, points=points, rows=rows)
     return study
 
 
