@@ -33,7 +33,7 @@ import yaml
 from cli_inprocess import run_fosusp  # tests/cli_inprocess.py
 from fosusp_bringup import replay_cmd
 from fosusp_bringup.cli import main
-from fosusp_core.contract import PORT_TOPIC, SUMMARY_TOPIC
+from fosusp_core.contract import DAQ_STATUS_TOPIC, PORT_TOPIC, SUMMARY_TOPIC
 from fosusp_core.metrics import rms
 from rosbags.highlevel import AnyReader
 
@@ -326,6 +326,39 @@ def test_recover_a_killed_writer_in_place_and_out_of_place(tmp_path: Path) -> No
         assert reader.message_count == data.message_count
     res = run_cli("bag", "recover", crashed)
     assert res.returncode == 2 and "nothing to recover" in res.stderr
+
+
+def test_a_burst_of_status_messages_has_no_rate_and_its_loss_no_bound(tmp_path: Path) -> None:
+    """A status topic's few messages at start-up came 23 us apart: no rate (not 85 kHz), so a
+    killed writer's loss on it is unknown (not 42,746 messages), while a 1 kHz topic keeps both."""
+    interfaces = R.load_interfaces()
+    bag = tmp_path / "burst"
+    manifest = R.RunManifest(run_id="burst", started_ns=T0, speed=15.0, road_seed=4, suspension={"preset": "passive"})
+    w = R.BagWriter(bag, manifest, interfaces=interfaces)
+    w.add_topic(R.TopicSpec(name=DAQ_STATUS_TOPIC, msgtype=R.RIG_STATUS, rate_hz=1.0, qos=(R.STATUS_QOS,)))
+    burst = R.fields_batch(
+        interfaces,
+        DAQ_STATUS_TOPIC,
+        R.RIG_STATUS,
+        stamp_ns=T0 + np.array([0, 11_000, 23_000]),
+        fields={"seq": np.arange(3), "state": 2},
+    )
+    stamps = T0 + np.arange(3000, dtype=np.int64) * 1_000_000  # 3 s at 1 kHz
+    cmd = R.fields_batch(
+        interfaces, R.COMMAND_TOPIC, R.ACTUATOR_COMMAND, stamp_ns=stamps, fields={"seq": np.arange(3000)}
+    )
+    w.write_batches(burst, cmd)
+    w.abort()
+    res = run_cli("bag", "recover", bag, "--out", tmp_path / "rec", "--json")
+    assert res.returncode == 0, res.stderr
+    bound = json.loads(res.stdout)["max_lost_messages"]
+    assert bound[DAQ_STATUS_TOPIC] is None and 500 <= bound[R.COMMAND_TOPIC] <= 510  # 0.5 s open chunk at 1 kHz
+    info = json.loads(run_cli("bag", "info", tmp_path / "rec", "--json").stdout)
+    rates = {t["topic"]: t["rate_hz"] for t in info["topics"]}
+    assert rates[DAQ_STATUS_TOPIC] is None and rates[R.COMMAND_TOPIC] == pytest.approx(1000.0)
+    text = run_cli("bag", "recover", bag).stdout
+    assert f"{DAQ_STATUS_TOPIC} unknown (3 messages within 1 s: no rate)" in text
+    assert f"{R.COMMAND_TOPIC} {bound[R.COMMAND_TOPIC]}" in text
 
 
 # ---------------------------------------------------------------------------- bad input
@@ -680,9 +713,16 @@ def test_publish_qos_is_the_bench_profile_or_the_recorded_one() -> None:
     assert (other.reliability, other.durability) == (ReliabilityPolicy.RELIABLE, DurabilityPolicy.TRANSIENT_LOCAL)
     assert other.deadline == Duration()  # infinite in the bag: left at the default
     q = Qos(
-        QosHistory.KEEP_ALL, 0, QosReliability.BEST_EFFORT, QosDurability.VOLATILE,
-        QosTime(0, 50_000_000), R.STATUS_QOS.lifespan, QosLiveliness.AUTOMATIC, R.STATUS_QOS.lifespan, False,
-    )  # fmt: skip
+        QosHistory.KEEP_ALL,
+        0,
+        QosReliability.BEST_EFFORT,
+        QosDurability.VOLATILE,
+        QosTime(0, 50_000_000),
+        R.STATUS_QOS.lifespan,
+        QosLiveliness.AUTOMATIC,
+        R.STATUS_QOS.lifespan,
+        False,
+    )
     sensor = rp._qos_profile("/rig/other", [q])
     assert (sensor.history, sensor.reliability) == (HistoryPolicy.KEEP_ALL, ReliabilityPolicy.BEST_EFFORT)
     assert sensor.deadline == Duration(seconds=0.05) and sensor.durability == DurabilityPolicy.VOLATILE

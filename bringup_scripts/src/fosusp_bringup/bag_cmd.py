@@ -106,17 +106,18 @@ def _fail(action: str, message: str, code: int = EXIT_BAD_INPUT) -> int:
 
 # ---------------------------------------------------------------------------- info
 def topic_table(data: RunData) -> list[dict[str, Any]]:
-    """One row per topic: name, type, count, rate, sequence gaps, first and last log time."""
-    from fosusp_core.records import DAQ_SAMPLES
+    """One row per topic: name, type, count, rate (``None``: a burst), sequence gaps, first and last log time."""
+    from fosusp_core.records import DAQ_SAMPLES, message_rate_hz
 
     rows = []
     for name, t in sorted(data.topics.items()):
+        rate = message_rate_hz(t.count, int(t.log_time_ns[0]), int(t.log_time_ns[-1])) if t.count else None
         row: dict[str, Any] = {
             "topic": name,
             "type": t.msgtype,
             "type_hash": t.type_hash,
             "messages": t.count,
-            "rate_hz": round(t.rate_hz, 3),
+            "rate_hz": None if rate is None else round(rate, 3),
             "first_ns": int(t.log_time_ns[0]) if t.count else None,
             "last_ns": int(t.log_time_ns[-1]) if t.count else None,
         }
@@ -264,13 +265,12 @@ def format_info(data: RunData) -> str:
     # whose messages came within a second (the run summaries, at the end) has a burst, no rate.
     rows = [["topic", "type", "messages", "log rate [Hz]", "seq gaps", "missing", "backwards"]]
     for t in j["topics"]:
-        span_s = (t["last_ns"] - t["first_ns"]) / 1e9 if t["messages"] else 0.0
         rows.append(
             [
                 t["topic"],
                 t["type"],
                 str(t["messages"]),
-                f"{t['rate_hz']:.1f}" if span_s >= 1.0 else "-",
+                "-" if t["rate_hz"] is None else f"{t['rate_hz']:.1f}",
                 str(t.get("seq_gaps", "-")),
                 str(t.get("seq_missing", "-")),
                 str(t.get("seq_backwards", "-")),
@@ -377,6 +377,16 @@ def _report_json(r: RecoveryReport) -> dict[str, Any]:
     }
 
 
+def _bound_text(report: RecoveryReport, topic: str, bound: int | None) -> str:
+    """``TOPIC N``, or why a topic's loss has no bound: its messages came too close for a rate."""
+    from fosusp_core.records import MIN_RATE_SPAN_S
+
+    if bound is not None:
+        return f"{topic} {bound}"
+    n = report.messages.get(topic, 0)
+    return f"{topic} unknown ({n} message{'s' if n != 1 else ''} within {MIN_RATE_SPAN_S:g} s: no rate)"
+
+
 def run_recover(args: argparse.Namespace) -> int:
     from fosusp_core.records import recover
 
@@ -403,7 +413,9 @@ def run_recover(args: argparse.Namespace) -> int:
         if lost is not None:
             lines.append("lost per topic: " + ", ".join(f"{t} {n}" for t, n in sorted(lost.items())))
         elif bound:
-            lines.append("at most lost per topic: " + ", ".join(f"{t} {n}" for t, n in sorted(bound.items())))
+            lines.append(
+                "at most lost per topic: " + ", ".join(_bound_text(report, t, n) for t, n in sorted(bound.items()))
+            )
         if any(d.kind in ("chunk", "unreadable") for d in report.damage):  # holes inside, not a lost end
             lines.append(f"where the samples are missing (seq and seconds): fosusp bag info {report.output}")
         sys.stdout.write("\n".join(lines) + "\n")

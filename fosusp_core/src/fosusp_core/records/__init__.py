@@ -68,6 +68,7 @@ from fosusp_core.records._manifest import (
     sha256_file,
     software_version,
 )
+from fosusp_core.records._rates import MIN_RATE_SPAN_S, message_rate_hz
 from fosusp_core.records._reader import (
     BagLayout,
     RawTopic,
@@ -171,6 +172,8 @@ __all__ = [
     "read_run",
     "RawTopic",
     "read_raw",
+    "MIN_RATE_SPAN_S",
+    "message_rate_hz",
     # recovery
     "CRASHED_SUFFIX",
     "Damage",

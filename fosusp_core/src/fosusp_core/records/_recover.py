@@ -48,6 +48,7 @@ from fosusp_core.errors import BagError, BagWriteError, YamlError
 from fosusp_core.records._attachments import BagAttachment
 from fosusp_core.records._interfaces import Interfaces
 from fosusp_core.records._manifest import RunManifest, iso_time
+from fosusp_core.records._rates import message_rate_hz
 from fosusp_core.records._reader import BagLayout, _read_metadata, mcap_problem
 from fosusp_core.records._salvage import Damage, Salvage, readable
 from fosusp_core.records._writer import (
@@ -91,8 +92,9 @@ class RecoveryReport:
     loss_bound_s : float or None
         The writer's chunk span: the most data [s] its open chunk can have held, hence the
         most a crash lost (``None`` for a bag not written by fosusp).
-    rates_hz : mapping of str to float
-        Recovered message rate per topic [Hz].
+    rates_hz : mapping of str to float or None
+        Recovered message rate per topic [Hz]; ``None`` for a topic whose messages came within
+        :data:`~fosusp_core.records._rates.MIN_RATE_SPAN_S` (a burst: no rate).
     manifest : RunManifest
         The manifest of the recovered bag.
     bad_chunk_ranges : tuple of (int, int)
@@ -118,7 +120,7 @@ class RecoveryReport:
     tail_bytes: int
     partial_chunk: tuple[int, int] | None
     loss_bound_s: float | None
-    rates_hz: Mapping[str, float] = field(default_factory=dict)
+    rates_hz: Mapping[str, float | None] = field(default_factory=dict)
     manifest: RunManifest | None = None
     bad_chunk_ranges: tuple[tuple[int, int], ...] = ()
     expected: Mapping[str, int] | None = None
@@ -144,12 +146,13 @@ class RecoveryReport:
         topics = sorted(set(self.expected) | set(self.messages))
         return {t: max(0, self.expected.get(t, 0) - self.messages.get(t, 0)) for t in topics}
 
-    def max_lost_messages(self) -> dict[str, int]:
+    def max_lost_messages(self) -> dict[str, int | None]:
         """Upper bound of messages lost per topic by a killed writer.
 
         Rate x (loss bound + the log-time span of every damaged stretch) + one period per
-        stretch. Empty when the loss is known exactly (:meth:`lost_messages`) or the bound is
-        unknown (no loss bound, or damage whose log-time span is open).
+        stretch; ``None`` for a topic without a rate (:attr:`rates_hz`). Empty when the loss is
+        known exactly (:meth:`lost_messages`) or the bound is unknown (no loss bound, or damage
+        whose log-time span is open).
         """
         if self.loss_bound_s is None or self.expected is not None:
             return {}
@@ -158,7 +161,7 @@ class RecoveryReport:
         if any(s is None for s in spans):
             return {}
         seconds = self.loss_bound_s + sum(max(0, s[1] - s[0]) for s in spans if s is not None) / 1e9
-        return {t: math.ceil(r * seconds) + 1 + len(lost) for t, r in self.rates_hz.items() if r > 0}
+        return {t: None if r is None else math.ceil(r * seconds) + 1 + len(lost) for t, r in self.rates_hz.items()}
 
     def describe(self) -> str:
         """Two lines for a person: what was kept, what was lost."""
@@ -347,10 +350,9 @@ class _Tally:
         self.first_ns = log_time if self.first_ns is None else min(self.first_ns, log_time)
         self.last_ns = log_time if self.last_ns is None else max(self.last_ns, log_time)
 
-    def rates_hz(self) -> dict[str, float]:
-        """Mean message rate of each topic over its own span [Hz] (0 for a single message)."""
-        c, f, la = self.counts, self.first, self.last
-        return {t: (c[t] - 1) / ((la[t] - f[t]) / 1e9) if la[t] > f[t] else 0.0 for t in c}
+    def rates_hz(self) -> dict[str, float | None]:
+        """Mean message rate of each topic over its own span [Hz] (``None``: a burst, or one message)."""
+        return {t: message_rate_hz(n, self.first[t], self.last[t]) for t, n in self.counts.items()}
 
 
 @dataclass(frozen=True)
