@@ -18,7 +18,7 @@ from typing import TYPE_CHECKING, Any
 if TYPE_CHECKING:
     from fosusp_core.quarter_car import QuarterCar
 
-__all__ = ["suspension_record", "car_from_manifest"]
+__all__ = ["suspension_record", "car_from_manifest", "recorded_as"]
 
 
 def suspension_record(spec: str) -> dict[str, str]:
@@ -98,3 +98,34 @@ def car_from_manifest(suspension: Mapping[str, Any], *, where: str) -> QuarterCa
     if not spec:
         raise ConfigError(f"{where}: the manifest names no suspension; give --suspension")
     return load_strut(spec)
+
+
+def recorded_as(car: QuarterCar, suspension: Mapping[str, Any], *, where: str) -> bool:
+    """Whether a bag's manifest ``suspension`` entry builds ``car``'s design.
+
+    Same design, not same name (:func:`fosusp_core.quarter_car.same_design`): a preset and a
+    file of its values are one. An entry that names no suspension, or one that does not build,
+    is not ``car``.
+
+    Parameters
+    ----------
+    car : QuarterCar
+        The suspension a command was given (``--suspension``).
+    suspension : mapping
+        The manifest's ``suspension`` entry (:func:`suspension_record`).
+    where : str
+        The bag, for :func:`car_from_manifest`.
+
+    Returns
+    -------
+    bool
+    """
+    from fosusp_core.errors import FosuspError
+    from fosusp_core.quarter_car import same_design
+
+    if not any(suspension.get(k) for k in ("sha256", "yaml", "spec")):
+        return False
+    try:
+        return same_design(car, car_from_manifest(suspension, where=where))
+    except FosuspError:
+        return False

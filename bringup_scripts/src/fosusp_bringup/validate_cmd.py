@@ -25,7 +25,8 @@ with the recorded actuator displacement [m], and compares the predicted with the
 
 The suspension is the run manifest's unless ``--suspension`` names another: the suspension
 YAML kept in the bag when the run started (so the bag needs no file that may have moved), or
-its ``preset:NAME``. A suspension whose network is not passive is compared all the same, after a
+its ``preset:NAME``. A ``--suspension`` of another design than the recorded one: after a warning.
+A suspension whose network is not passive is compared all the same, after a
 warning line on stderr (:mod:`fosusp_bringup.network_check`). A record with samples missing
 (sequence gaps, e.g. a bag recovered from a damaged chunk) or repeated (its sequence goes back)
 is refused (:mod:`fosusp_bringup.record_holes`): the loop driven across a hole would be wrong. Exit codes:
@@ -349,7 +350,7 @@ def _compare(args: argparse.Namespace) -> tuple[dict[str, Any], dict[str, Any]]:
     """The comparison of the bag with the model of its suspension (see :func:`validate`)."""
     from fosusp_core.records import read_run
 
-    from fosusp_bringup.bag_suspension import car_from_manifest
+    from fosusp_bringup.bag_suspension import car_from_manifest, recorded_as
     from fosusp_bringup.car_check import warn_if_implausible
     from fosusp_bringup.fileio import load_strut
     from fosusp_bringup.network_check import warn_if_not_passive
@@ -371,6 +372,13 @@ def _compare(args: argparse.Namespace) -> tuple[dict[str, Any], dict[str, Any]]:
             spec += " (kept in the bag)"
     else:
         car = load_strut(str(spec))
+        kept = data.manifest.suspension if data.manifest is not None else {}
+        if not recorded_as(car, kept, where=str(args.bag)):  # the user's word, said against the bag's
+            print(
+                f"fosusp validate: warning: {args.bag} was recorded with suspension "
+                f"{kept.get('spec') or '(none named)'}: compared with the model of --suspension {spec} as asked",
+                file=sys.stderr,
+            )
     warn_if_implausible("validate", car, str(spec))
     verdict = warn_if_not_passive("validate", car, str(spec))
     out, arrays = validate(data, car, args.discard, coherence=args.coherence)
