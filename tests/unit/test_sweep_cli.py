@@ -102,6 +102,10 @@ objectives: [rms_exact]
         (_GOOD.replace("[rms_exact]", "[rms_exact, rms_fast]"), ["unknown key 'rms_fast'", "rms_exact"]),
         (_GOOD + "parameters: {}\n", [":7: duplicate key 'parameters' (first on line 4)"]),
         (_GOOD.replace("num: 5", "num: 010"), [":5: 010 is 8 in YAML 1.1 but 10 in YAML 1.2"]),
+        (
+            _GOOD.replace("parameters:\n  inerter.b: {lo: 0.0, hi: 40.0, num: 5}", "parameters: {}"),
+            [":4: parameters = {} is not allowed", "varies nothing", "`fosusp simulate`"],
+        ),
     ],
     ids=[
         "unknown-parameter",
@@ -113,6 +117,7 @@ objectives: [rms_exact]
         "unknown-objective",
         "duplicate-key",
         "octal",
+        "nothing-varies",
     ],
 )
 def test_bad_study_is_one_line_exit_2_and_writes_nothing(tmp_path: Path, body: str, words: list[str]) -> None:
@@ -208,6 +213,8 @@ def test_optimize_and_tolerance_commands(tmp_path: Path) -> None:
         r = _run("optimize", opt, "--executor", "inprocess", "--divisions", "1", "--popsize", "3", "--maxiter", "2")
     assert r.returncode == 0, r.stderr
     assert "Pareto points" in r.stdout and "base design (FO-ISD)" in r.stdout
+    # the point it names carries the parameters' units, as the JSON does
+    assert re.search(r"\(?k = [0-9.e+]+ N/m, c = [0-9.e+]+ N s/m\b", r.stdout), r.stdout
     summary = json.loads((tmp_path / "opt.pareto.json").read_text())
     assert summary["baseline"]["k"] == 53100.0 and summary["front_points"] > 0
     assert (tmp_path / "opt.front.parquet").exists() and (tmp_path / "opt.pareto.png").exists()
@@ -219,6 +226,14 @@ def test_optimize_and_tolerance_commands(tmp_path: Path) -> None:
     assert r.returncode == 0, r.stderr
     summary = json.loads((tmp_path / "tol.tolerance.json").read_text())
     assert summary["indices"]["tyre_load_rms"]["dominant"] == "network.R1"
+    # Each index's variance line adds up to 100 %: the components' shares and the rest beyond the fit.
+    lines = [ln for ln in r.stdout.splitlines() if "; variance: " in ln]
+    assert len(lines) == 3, r.stdout
+    for ln in lines:
+        shares = re.findall(r"(?:network\.R\d|beyond the linear fit) (\d+\.\d) %", ln.split("; variance: ")[1])
+        assert len(shares) == 3 and sum(map(float, shares)) == pytest.approx(100.0, abs=0.15), ln
+    for index in summary["indices"].values():
+        assert sum(index["variance_share"].values()) == pytest.approx(index["linear_r2"])
     assert (tmp_path / "tol.tolerance.png").exists() and (tmp_path / "tol.results.parquet").exists()
     outputs = ["opt.front.parquet", "opt.evaluated.parquet", "opt.pareto.json", "opt.pareto.png"]
     outputs += ["tol.results.parquet", "tol.tolerance.json", "tol.tolerance.png"]
@@ -345,6 +360,14 @@ def test_a_normal_tolerance_whose_draws_can_cross_zero_is_refused_at_its_line(tm
     assert sorted(p.name for p in tmp_path.iterdir()) == ["wide.yaml"]
     study.write_text(_TOL.replace("network.R1: {random: uniform, tol: 0.05}", "network.R1: {random: normal, tol: 0.5}"))
     assert _run("tolerance", study, "--executor", "inprocess", "--format", "csv").returncode == 0
+
+
+def test_a_tolerance_of_1_is_refused_at_its_line_though_the_seed_is_1_too(tmp_path: Path) -> None:
+    study = tmp_path / "pct.yaml"
+    study.write_text(_TOL.replace("network.R1: {random: uniform, tol: 0.05}", "network.R1: {random: uniform, tol: 1}"))
+    r = _run("tolerance", study, "--executor", "inprocess", "--format", "csv")
+    assert r.returncode == 2
+    assert r.stderr.startswith(f"fosusp tolerance: {study}:6: parameters.network.R1.tol = 1.0 is not allowed"), r.stderr
 
 
 def test_a_large_study_says_at_its_start_how_many_points_and_how_to_stop(
