@@ -51,6 +51,7 @@ from fosusp_core.contract_params import (
     BENCH,
     CIRCUIT_MODEL_OWN,
     DAQ_OWN,
+    ELECTRICAL,
     EXECUTOR,
     FORCE_PER_CURRENT,
     LOOP_MODE,
@@ -80,6 +81,8 @@ __all__ = [
     "RIG_STATUS_TOPIC",
     "SUMMARY_TOPIC",
     "SUMMARY_NODES",
+    "ELECTRICAL",
+    "ELECTRICAL_KEY",
     "DIAGNOSTICS_TOPIC",
     "START_RUN_SERVICE",
     "STOP_RUN_SERVICE",
@@ -149,6 +152,12 @@ SUMMARY_TOPIC = "/rig/run/summary"
 """Each node's summary of a run once it has ended (RunSummary: JSON), recorded in the run's bag."""
 SUMMARY_NODES = ("sim_rig", "daq", "circuit_model", "actuator")
 """The nodes that summarise every run of the simulated graph (the lab's has no sim_rig)."""
+ELECTRICAL_KEY = "electrical"
+"""The run summary's key that records how the network acted on the rig (one of
+:data:`ELECTRICAL`), in the summary of the node that drives the motor: the simulated rig's
+(its ``electrical`` parameter) or, on the lab's graph, the DAQ's (whose output drives the motor
+drive: ``emulated`` when the circuit model's states were in emulate mode, the drive following
+them through this output or the hardware-timed loop; ``built`` when they only predicted)."""
 DIAGNOSTICS_TOPIC = "/diagnostics"
 
 START_RUN_SERVICE = "/rig/actuator/start_run"

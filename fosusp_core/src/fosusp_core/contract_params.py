@@ -23,6 +23,7 @@ from typing import Literal
 from fosusp_core.oustaloup import DEFAULT_BAND, DEFAULT_CELLS
 
 __all__ = [
+    "ELECTRICAL",
     "ParamKind",
     "ParamSpec",
     "EXECUTOR",
@@ -225,13 +226,17 @@ BENCH = ParamSpec.text(
     "backend's chassis, modules, channels, scales and limits, io hwtsp's emulation: section",
 )
 
+ELECTRICAL = ("emulated", "built")
+"""How the strut's network acts on the rig: ``emulated``, the motor drive follows the circuit
+model's current; ``built``, the network is on the motor's terminals and nothing drives them."""
+
 # ---------------------------------------------------------------------------- one node's own
 SIM_RIG_OWN: tuple[ParamSpec, ...] = (
     LOOP_MODE,
     ParamSpec.choice(
         "electrical",
         "emulated",
-        choices=("emulated", "built"),
+        choices=ELECTRICAL,
         description="motor drive follows the circuit model's current (emulated) or the network is on the motor (built)",
     ),
     ParamSpec.real(

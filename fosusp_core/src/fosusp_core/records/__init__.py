@@ -22,7 +22,8 @@ file moves or changes (:mod:`fosusp_core.records._drive`). ``ros2 bag info``,
   checked), :class:`BagAttachment` and ``BagWriter(attachments=...)`` keep it, and
   :func:`drive_for` gives a recorded run's drive for ``RunSpec.profile(fs, drive=...)``.
 - :func:`run_summaries` gives every node's summary of the run from the bag (counts, latency,
-  faults, the passivity guard): the bag is the run's one record.
+  faults, the passivity guard): the bag is the run's one record; :func:`network_on_rig` what
+  they say of the network (built on the motor or emulated).
 - :func:`read_raw` gives the recorded messages undecoded (CDR bytes, log times, offered QoS),
   for re-publishing them (``fosusp replay --publish``).
 - :func:`recover` rebuilds a bag whose writer was killed (no ``metadata.yaml``, no summary)
@@ -80,7 +81,7 @@ from fosusp_core.records._reader import (
     read_run,
 )
 from fosusp_core.records._recover import CRASHED_SUFFIX, Damage, RecoveryReport, recover
-from fosusp_core.records._summaries import run_summaries
+from fosusp_core.records._summaries import network_on_rig, run_summaries
 from fosusp_core.records._writer import (
     CHUNK_FILL,
     CIRCUIT_TOPIC,
@@ -177,4 +178,5 @@ __all__ = [
     "RecoveryReport",
     "recover",
     "run_summaries",
+    "network_on_rig",
 ]

@@ -5,13 +5,13 @@ from __future__ import annotations
 import json
 from typing import TYPE_CHECKING, Any
 
-from fosusp_core.contract import SUMMARY_TOPIC
+from fosusp_core.contract import ELECTRICAL, ELECTRICAL_KEY, SUMMARY_TOPIC
 from fosusp_core.errors import BagError
 
 if TYPE_CHECKING:
     from fosusp_core.records._reader import RunData
 
-__all__ = ["run_summaries"]
+__all__ = ["run_summaries", "network_on_rig"]
 
 
 def run_summaries(run: RunData, run_id: str | None = None) -> dict[str, dict[str, Any]]:
@@ -30,7 +30,7 @@ def run_summaries(run: RunData, run_id: str | None = None) -> dict[str, dict[str
         If a summary is not a JSON object (a damaged record).
     """
     topic = run.topics.get(SUMMARY_TOPIC)
-    if topic is None:
+    if topic is None or topic.count == 0:  # a topic with no message has no fields either
         return {}
     want = run_id if run_id is not None else (run.manifest.run_id if run.manifest is not None else None)
     out: dict[str, dict[str, Any]] = {}
@@ -45,3 +45,37 @@ def run_summaries(run: RunData, run_id: str | None = None) -> dict[str, dict[str
             raise BagError(f"{run.path}: the {node} summary of run {rid} is not a JSON object")
         out[str(node)] = doc
     return out
+
+
+def network_on_rig(run: RunData) -> tuple[str, str] | None:
+    """How the strut's network acted on the rig in this run, as the bag records it.
+
+    Parameters
+    ----------
+    run : RunData
+        A bag read with :func:`fosusp_core.records.read_run`.
+
+    Returns
+    -------
+    (str, str) or None
+        One of :data:`fosusp_core.contract.ELECTRICAL` (``"built"`` or ``"emulated"``) and the
+        node whose run summary says so (:data:`fosusp_core.contract.ELECTRICAL_KEY`); ``None``
+        when no summary says it (a bag written before the summaries did, or one whose run
+        ended before its summaries were recorded).
+
+    Raises
+    ------
+    BagError
+        If a summary gives a value that is not one of them, or two summaries disagree.
+    """
+    said = {node: doc[ELECTRICAL_KEY] for node, doc in run_summaries(run).items() if ELECTRICAL_KEY in doc}
+    for node, value in said.items():
+        if value not in ELECTRICAL:
+            raise BagError(
+                f"{run.path}: the {node} summary's {ELECTRICAL_KEY} = {value!r} is not allowed: "
+                f"must be one of {', '.join(ELECTRICAL)}"
+            )
+    if len(set(said.values())) > 1:
+        both = ", ".join(f"{node} {value}" for node, value in sorted(said.items()))
+        raise BagError(f"{run.path}: its summaries disagree on how the network acted on the rig ({both})")
+    return next(((value, node) for node, value in sorted(said.items())), None)
