@@ -37,7 +37,9 @@ blocks and overruns, AO samples, command gaps), counts the run's samples and, wh
 reports the run's end on ``/rig/actuator/status`` (with the number of commands it sent), publishes
 its summary on ``/rig/run/summary`` (the samples themselves are in the run's bag); a backend that
 describes its acquisition (:class:`~bench_nodes.backends.protocol.DescribedBackend`: the cDAQ's
-channel couplings, delays and clocks) adds that as ``hardware``. Outside a run only the newest
+channel couplings, delays and clocks) adds that as ``hardware``; with an output backend it
+says how the network acted on the rig (``electrical``, :data:`fosusp_core.contract.ELECTRICAL_KEY`:
+``emulated`` when the circuit model's states were in emulate mode, ``built`` otherwise). Outside a run only the newest
 ``IDLE_KEEP_S`` of samples is counted. A run's counts are its own: the simulated rig numbers its
 samples from 0 in each run (a record that starts later lost its head), the cDAQ numbers on across
 runs (``numbers_per_run`` false: the run's record starts with the first block after its start,
@@ -59,6 +61,7 @@ from fosusp_core.contract import (
     CIRCUIT_STATE_TOPIC,
     COMMAND_TOPIC,
     DAQ_PARAMS,
+    ELECTRICAL_KEY,
     RIG_STATUS_TOPIC,
     RUN_STATUS_TOPIC,
     SAMPLES_TOPIC,
@@ -154,6 +157,7 @@ class DaqNode(BenchNode):
         self._out_subs: list[Any] = []
         self._pump_timer: Any = None
         self._current = 0.0  # latest motor drive current command [A]
+        self._emulated = False  # the circuit model's states were in emulate mode (what drives the motor)
         self._discarded = 0  # commands that came while the AO was not running
         self.status_pub = self.create_publisher(RigStatus, DAQ_STATUS_TOPIC, STATUS)
         self._status_seq = 0
@@ -293,6 +297,7 @@ class DaqNode(BenchNode):
         # Emulate mode: the drive follows the model's current; monitor mode drives nothing, and
         # neither does this node when another device drives the drive (drive_current false).
         emulate = int(msg.mode) == CircuitState.MODE_EMULATE
+        self._emulated = emulate
         self._current = float(msg.current) if emulate and self._drive_current else 0.0
 
     def pump(self) -> None:
@@ -403,8 +408,16 @@ class DaqNode(BenchNode):
                 "complete": tally.complete,
                 "run_reason": tally.reason,
                 "hardware": dict(self.backend.run_info()) if isinstance(self.backend, DescribedBackend) else {},
+                **self._electrical(),
             },
         )
+
+    def _electrical(self) -> dict[str, str]:
+        """How the network acted on the rig, said by the node whose output drives the motor drive
+        (an output backend: the lab's cDAQ); the simulated rig says it on its graph."""
+        if not isinstance(self.backend, OutputBackend):
+            return {}
+        return {ELECTRICAL_KEY: "emulated" if self._emulated else "built"}
 
 
 def main(argv: list[str] | None = None) -> int:

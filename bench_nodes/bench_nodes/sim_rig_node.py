@@ -41,9 +41,10 @@ publishing a sample to receiving the circuit state that answers it, is recorded 
 
 Each run ends with the actuator's DONE command; the node then publishes its summary on
 ``/rig/run/summary`` (counts, latency percentiles, the deadline misses per second of bench
-time, the fault and when it was detected), which the run's bag records. Between runs the rig
-reports ARMED once its loop is wired, then the last run's outcome (FINISHED or FAULT) while it
-stays wired, IDLE with what it waits for when it is not (:func:`fosusp_core.rig_control.arming`):
+time, the fault and when it was detected, and ``electrical``: how the network acted), which
+the run's bag records. Between runs the rig reports ARMED once its loop is wired, then the
+last run's outcome (FINISHED or FAULT) while it stays wired, IDLE with what it waits for when
+it is not (:func:`fosusp_core.rig_control.arming`):
 the actuator starts a run on any of ARMED, FINISHED and FAULT.
 """
 
@@ -58,6 +59,7 @@ import numpy as np
 from fosusp_core.contract import (
     CIRCUIT_STATE_TOPIC,
     COMMAND_TOPIC,
+    ELECTRICAL_KEY,
     RIG_STATUS_TOPIC,
     RUN_STATUS_TOPIC,
     SAMPLES_TOPIC,
@@ -446,6 +448,7 @@ class SimRigNode(BenchNode):
             "run_id": run.run_id,
             "suspension": self.car_name,
             "mode": self.mode,
+            ELECTRICAL_KEY: self.params.s("electrical"),  # how the network acted: the record's readers decide on it
             "executor": self.executor_kind,
             "outcome": end.outcome,
             "reason": end.reason,

@@ -164,15 +164,27 @@ def test_daq_node_runs_the_bench_file_publishes_blocks_and_writes_the_commands(
     assert not {"/rig/actuator/command", "/rig/circuit/state"} & {s.topic_name for s in node.subscriptions}
 
 
-def test_the_run_record_keeps_the_hardware_coupling_and_delays(
-    ros: Ros, rig: FakeRig, patient_bench_file: str, tmp_path: Path
+@pytest.mark.parametrize(
+    ("mode", "electrical"), [(CircuitState.MODE_MONITOR, "built"), (CircuitState.MODE_EMULATE, "emulated")]
+)
+def test_the_run_record_keeps_the_hardware_coupling_and_delays_and_how_the_network_acted(
+    ros: Ros, rig: FakeRig, patient_bench_file: str, tmp_path: Path, mode: int, electrical: str
 ) -> None:
+    """The lab has no simulated rig: the DAQ, whose output drives the motor drive, says whether the
+    circuit model's current drove it (emulated) or it only monitored the network on the motor (built)."""
     import json
 
     node = _daq(ros, backend="nidaqmx", bench=patient_bench_file, run_dir=str(tmp_path))
+    probe = Probe(ros)
+    handled: list[CircuitState] = []
+    on_circuit = node.on_circuit
+    node.on_circuit = lambda msg: (on_circuit(msg), handled.append(msg))  # subscribed at configure
     assert node.trigger_configure() == SUCCESS
     rig.plan(node.backend)
     assert node.trigger_activate() == SUCCESS
+    assert ros.spin_until(lambda: probe.circuit.get_subscription_count() >= 1)
+    probe.current(1.0, mode)
+    assert ros.spin_until(lambda: len(handled) == 1)
     run = RigStatus()
     run.state, run.run_id = RigStatus.STATE_RUNNING, "r1"
     node.on_run_status(run)
@@ -193,6 +205,7 @@ def test_the_run_record_keeps_the_hardware_coupling_and_delays(
     assert acc["delay_s"] == pytest.approx(node.backend.channel_delays["body_acc"])
     assert record["hardware"]["channels"]["tyre_load"]["coupling"] == "DC"
     assert record["hardware"]["reservation"] == "reserved for this host"
+    assert record["electrical"] == electrical
     rig.free = True
     assert node.trigger_deactivate() == SUCCESS
 
