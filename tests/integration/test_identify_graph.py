@@ -21,7 +21,7 @@ from fosusp_bringup.graph_config import load_config
 from fosusp_bringup.session import BenchSession
 from fosusp_core.identify import PortRecord, StrutRecord, identify_port, identify_records
 from fosusp_core.quarter_car import fo_isd
-from fosusp_core.records import read_run
+from fosusp_core.records import network_on_rig, read_run
 from fosusp_core.strut_models import strut_model
 
 from tests.conftest import isolated_ros_env
@@ -172,6 +172,7 @@ def test_the_cli_identifies_the_bag(fo_run: tuple[Path, dict[str, np.ndarray], f
     out = json.loads(r.stdout)
     values = {p["name"]: p for p in out["parameters"]}
     assert out["network_on_the_rig"] == "built" and out["form"] == "elements"
+    assert network_on_rig(read_run(bag)) == ("built", "sim_rig")  # the rig's summary says it, not the port
     assert abs(values["alpha"]["value"] - 0.82) < 0.03
     assert values["k"]["ci95"][0] < values["k"]["value"] < values["k"]["ci95"][1]
     assert r.stderr == ""  # no terminal: no progress line

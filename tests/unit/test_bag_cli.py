@@ -16,6 +16,7 @@ from __future__ import annotations
 import contextlib
 import json
 import os
+import re
 import resource
 import shutil
 import subprocess
@@ -34,6 +35,7 @@ from cli_inprocess import run_fosusp  # tests/cli_inprocess.py
 from fosusp_bringup import replay_cmd
 from fosusp_bringup.cli import main
 from fosusp_core.contract import PORT_TOPIC, SUMMARY_TOPIC
+from fosusp_core.errors import BagError
 from fosusp_core.metrics import rms
 from rosbags.highlevel import AnyReader
 
@@ -191,6 +193,71 @@ def test_info_names_the_suspension_on_one_line_and_prints_its_kept_yaml_below(
     path = small_bag(tmp_path / "run_p", suspension_record("preset:passive"))
     rc, out, _ = call(capsys, "bag", "info", path)
     assert rc == 0 and "          suspension passive, spec preset:passive\n" in out and "suspension YAML" not in out
+
+
+def _summary_bag(path: Path, *docs: dict[str, Any]) -> Path:
+    """Ten samples and the nodes' run summaries ``docs``."""
+    interfaces = R.load_interfaces()
+    sig = {k: np.zeros(10) for k in CHANNELS}
+    manifest = R.RunManifest(run_id=path.name, started_ns=T0)
+    w = R.BagWriter(path, manifest, interfaces=interfaces, topics=(R.RIG_TOPICS[0], SUMMARY_SPEC))
+    w.write_batches(R.daq_batch(interfaces, sig, t0_ns=T0))
+    for doc in docs:
+        w.write_batches(summary_batch(interfaces, path.name, doc, T0 + 10_000_000))
+    w.close(ended_ns=T0 + 10_000_000)
+    return path
+
+
+@pytest.mark.parametrize(
+    ("docs", "said", "line"),
+    [
+        (
+            [{"node": "sim_rig", "electrical": "built"}, {"node": "daq"}],
+            {"electrical": "built", "summary": "sim_rig"},
+            "network   built on the motor (the sim_rig run summary's electrical: built)",
+        ),
+        (
+            [{"node": "daq", "electrical": "emulated"}, {"node": "circuit_model", "mode": "emulate"}],
+            {"electrical": "emulated", "summary": "daq"},
+            "network   emulated by the motor drive (the daq run summary's electrical: emulated)",
+        ),
+        (
+            [{"node": "daq"}],
+            None,
+            "network   not recorded (no run summary says whether it was built or emulated; the bag has no "
+            "/rig/daq/port, which fosusp identify then goes by)",
+        ),
+    ],
+)
+def test_info_says_how_the_network_acted_on_the_rig_as_the_run_summaries_record_it(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], docs: list[dict[str, Any]], said: Any, line: str
+) -> None:
+    path = _summary_bag(tmp_path / "run_n", *docs)
+    rc, out, err = call(capsys, "bag", "info", path)
+    assert rc == 0, err
+    assert line in out.splitlines()
+    rc, out, _ = call(capsys, "bag", "info", path, "--json")
+    assert rc == 0 and json.loads(out)["network_on_the_rig"] == said
+
+
+@pytest.mark.parametrize(
+    ("docs", "problem"),
+    [
+        (
+            [{"node": "sim_rig", "electrical": "built"}, {"node": "daq", "electrical": "emulated"}],
+            "its summaries disagree on how the network acted on the rig (daq emulated, sim_rig built)",
+        ),
+        ([{"node": "daq", "electrical": "monitor"}], "the daq summary's electrical = 'monitor' is not allowed"),
+    ],
+)
+def test_summaries_that_disagree_on_the_network_or_name_no_set_up_are_refused(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], docs: list[dict[str, Any]], problem: str
+) -> None:
+    path = _summary_bag(tmp_path / "run_d", *docs)
+    with pytest.raises(BagError, match=re.escape(problem)):
+        R.network_on_rig(R.read_run(path))
+    rc, out, _ = call(capsys, "bag", "info", path)  # info still shows the bag, and the problem
+    assert rc == 0 and f"network   {path}: {problem}" in out
 
 
 def test_a_command_record_that_lost_its_head_counts_the_lost_commands_as_a_gap(

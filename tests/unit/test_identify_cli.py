@@ -14,7 +14,7 @@ from fosusp_core.contract import PORT_TOPIC
 from fosusp_core.hil import ActuatorDynamics, SensorModel
 from fosusp_core.offline_loop import sampled_loop
 from fosusp_core.run_spec import run_spec_from_yaml
-from test_bag_cli import batch_of
+from test_bag_cli import SUMMARY_SPEC, batch_of, summary_batch
 
 ROOT = Path(__file__).resolve().parents[2]
 T0 = 1_780_000_000_000_000_000
@@ -27,11 +27,15 @@ def _bag(
     drop: tuple[int, ...] = (),
     port_drop: tuple[int, ...] | None = None,
     suspension: dict[str, str] | None = None,
+    electrical: str = "emulated",
+    recorded: str | None = "emulated",
 ) -> Path:
-    """An emulated FO-ISD run of the shipped identification spec, cut to ``seconds``; the DAQ
-    messages (one sample each) ``drop`` are left out. With ``port_drop`` a port record of
-    10-sample blocks (zeros) is added, those blocks left out. ``suspension`` is the manifest's
-    entry (default the FO-ISD preset); the strut run is the one it names."""
+    """A FO-ISD run of the shipped identification spec on the sampled loop (the network
+    ``electrical``), cut to ``seconds``; the DAQ messages (one sample each) ``drop`` are left out.
+    With ``port_drop`` a port record of 10-sample blocks (zeros) is added, those blocks left out.
+    ``suspension`` is the manifest's entry (default the FO-ISD preset); the strut run is the one it
+    names. ``recorded``: what the simulated rig's run summary says of the network (``None``: no
+    summary, as in a bag recorded before they said it)."""
     suspension = suspension or {"spec": "preset:fo_isd"}
     z = run_spec_from_yaml((ROOT / "config" / "runs" / "identify_noise.yaml").read_text()).profile(1000.0).z
     n = min(int(seconds * 1000), z.size)
@@ -41,13 +45,14 @@ def _bag(
         1000.0,
         actuator=ActuatorDynamics(natural_frequency=80.0, damping=0.7, delay=1e-3),
         sensors=SensorModel(accel_noise=5e-3, laser_resolution=1e-6, load_noise=2.0, seed=1),
+        electrical=electrical,
     )
     names = {"body_acc": "body_acc", "working_space": "working_space", "relative_velocity": "rel_velocity"}
     sig = {k: lr[v] for k, v in names.items()} | {"tyre_load": lr["tyre_load"], "actuator_disp": lr["actuator_disp"]}
     interfaces = R.load_interfaces()
     manifest = R.RunManifest(run_id=path.name, started_ns=T0, suspension=suspension)
     port_spec = R.TopicSpec(name=PORT_TOPIC, msgtype=R.PORT_SAMPLES, rate_hz=100.0, samples_per_message=10)
-    topics = R.RIG_TOPICS if port_drop is None else (*R.RIG_TOPICS, port_spec)
+    topics = (*R.RIG_TOPICS, SUMMARY_SPEC, *([] if port_drop is None else [port_spec]))
     w = R.BagWriter(path, manifest, interfaces=interfaces, topics=topics)
     w.write_batches(batch_of(R.daq_batch(interfaces, sig, t0_ns=T0), np.setdiff1d(np.arange(n), drop)))
     if port_drop is not None:
@@ -56,6 +61,9 @@ def _bag(
         stamps = T0 + np.arange(0, n, 10, dtype=np.int64) * 1_000_000
         port = R.fields_batch(interfaces, PORT_TOPIC, R.PORT_SAMPLES, stamp_ns=stamps, fields=fields)
         w.write_batches(batch_of(port, np.setdiff1d(np.arange(n // 10), port_drop)))
+    if recorded is not None:
+        doc = {"node": "sim_rig", "run_id": path.name, "electrical": recorded}
+        w.write_batches(summary_batch(interfaces, path.name, doc, T0 + n * 1_000_000))
     w.close(ended_ns=T0 + n * 1_000_000)
     return path
 
@@ -395,6 +403,60 @@ def test_records_of_one_design_named_as_a_preset_and_as_a_file_are_one_strut(
     res = json.loads(out)
     assert res["suspension"] == str(ROOT / "config" / "suspensions" / "passive.yaml")
     assert res["bootstrap_checked"] is False and res["segments"] == 4  # both records are in the fit
+
+
+@pytest.fixture(scope="module")
+def built(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """The network built on the motor, its port not measured (the lab's monitor mode without port channels)."""
+    return _bag(tmp_path_factory.mktemp("identify_cli_built") / "built", 22.0, electrical="built", recorded="built")
+
+
+def test_a_built_network_without_its_port_is_fitted_as_built_as_its_record_says(
+    built: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """Fitted as emulated (the one-sample hold on the network's force), b and c came out 15 % and 5 % high."""
+    rc = main(["identify", str(built), "--fix", "R1,R2,R3,Ca,Lb", "--json"])
+    out, err = capsys.readouterr()
+    assert rc == 0, err
+    res = json.loads(out)
+    assert res["network_on_the_rig"] == "built" and res["model_fits"] is True
+    values = {p["name"]: p for p in res["parameters"]}
+    for name in ("k", "c", "b"):
+        assert abs(values[name]["value"] / values[name]["design"] - 1) < 0.02, values[name]
+    assert not any("built" in w for w in _warnings(err)), err
+
+
+def test_records_of_a_built_and_an_emulated_network_are_refused(
+    built: Path, bags: tuple[Path, Path], capsys: pytest.CaptureFixture[str]
+) -> None:
+    rc = main(["identify", str(built), str(bags[0])])
+    out, err = capsys.readouterr()
+    assert (rc, out) == (2, "")
+    assert err == (
+        f"fosusp identify: {bags[0]} is not allowed with {built}: the network was emulated in {bags[0]} and built "
+        f"in {built} (an emulated network's loop is not a built one's): identify each set-up on its own\n"
+    )
+
+
+def test_a_record_that_does_not_say_how_the_network_acted_goes_by_its_port_and_says_so(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from fosusp_bringup.identify_cmd import _built, _read
+
+    def built_as(bag: Path) -> bool:
+        return _built([bag], [_read(bag, "strut", (0.5, 0.5))], say_older=True)
+
+    with_port = _bag(tmp_path / "old_port", 2.0, port_drop=(), recorded=None)
+    without = _bag(tmp_path / "old", 2.0, recorded=None)
+    assert (built_as(with_port), built_as(without)) == (True, False)
+    assert _warnings(capsys.readouterr().err) == [
+        f"fosusp identify: warning: {bag}: its record does not say whether the network was built on the motor or "
+        f"emulated (recorded before the run summaries said so): taken as {mode}, as /rig/daq/port is {is_}in it"
+        for bag, mode, is_ in ((with_port, "built", ""), (without, "emulated", "not "))
+    ]
+    # What the record says wins over the port's presence, and needs no word.
+    said = _bag(tmp_path / "said", 2.0, port_drop=(), recorded="emulated")
+    assert built_as(said) is False and capsys.readouterr().err == ""
 
 
 @pytest.mark.parametrize(

@@ -187,10 +187,39 @@ def info_json(data: RunData) -> dict[str, Any]:
         if data.manifest is None
         else {**data.manifest.as_dict(), "spec_yaml": data.manifest.spec_yaml},
         "chunking": dict(data.chunking),
+        "network_on_the_rig": _network(data),
         "drive": None
         if data.drive is None
         else {"name": data.drive.name, "bytes": len(data.drive.data), "sha256": data.drive.sha256},
     }
+
+
+def _network(data: RunData) -> dict[str, str] | None:
+    """How the network acted on the rig (``electrical``: built or emulated) and which node's run
+    summary says so; ``None`` when none does (an older bag), its ``problem`` if they cannot be read."""
+    from fosusp_core.errors import BagError
+    from fosusp_core.records import network_on_rig
+
+    try:
+        said = network_on_rig(data)
+    except BagError as e:
+        return {"problem": str(e)}
+    return None if said is None else {"electrical": said[0], "summary": said[1]}
+
+
+def _network_line(network: Mapping[str, str] | None, data: RunData) -> str:
+    from fosusp_core.contract import PORT_TOPIC
+
+    if network is None:
+        port = "holds" if PORT_TOPIC in data.topics else "has no"
+        return (
+            "network   not recorded (no run summary says whether it was built or emulated; "
+            f"the bag {port} {PORT_TOPIC}, which fosusp identify then goes by)"
+        )
+    if "problem" in network:
+        return f"network   {' '.join(network['problem'].split())}"
+    how = "built on the motor" if network["electrical"] == "built" else "emulated by the motor drive"
+    return f"network   {how} (the {network['summary']} run summary's electrical: {network['electrical']})"
 
 
 def _size(n: int) -> str:
@@ -287,6 +316,7 @@ def format_info(data: RunData) -> str:
             *_hole_lines(s["seq_holes"], s["seq_gaps"]),
         ]
     lines += _manifest_lines(data.manifest)
+    lines += ["", _network_line(j["network_on_the_rig"], data)]
     if data.drive is not None:
         lines.append(_drive_line(data.drive))
     c = data.chunking

@@ -7,7 +7,10 @@ equation of motion (``F = -ms a``, the sprung mass ``ms`` from the manifest's su
 [S] in coefficient form (A..H, alpha, beta), element form (a topology's element values and
 orders), or integer form (each fractional element a rational function, the paper's Eq. 7/8).
 ``--model network`` fits ``Y(s)`` alone to the port's measured voltage and current
-(``/rig/daq/port``, a network built on the motor).
+(``/rig/daq/port``, a network built on the motor). Whether the network was built on the motor
+or emulated (an emulated one's force is fitted through its loop's one-sample hold) is what each
+bag records (``electrical`` in its run summary); a bag recorded before it did is taken as built
+when it holds the port, with a warning; bags of the two are refused.
 
 Units: k [N/m], c [N s/m], b [kg] (the inertance: not the order a suspension YAML's network
 calls b; the orders are alpha and beta), resistors [ohm], Ca [F s^(alpha-1)],
@@ -222,7 +225,7 @@ def identify_bags(args: argparse.Namespace, progress: Any = None) -> tuple[Ident
             f"--fix = {unknown[0]!r} is not allowed: must be one of this model's parameters ({', '.join(model.names)})"
         )
     _warn_inertance(fix, model)
-    built = all(has_port for *_, has_port in loaded)
+    built = _built(args.bags, loaded, say_older=form != "passive")
     say(f"fitting {form} form ({len(model.names) - len(fix)} parameters) to {len(loaded)} record(s) at {fs:g} Hz")
     if mechanics:
         records = [StrutRecord(a["body_acc"], a["working_space"], fs) for _, a, _, _ in loaded]
@@ -241,6 +244,32 @@ def identify_bags(args: argparse.Namespace, progress: Any = None) -> tuple[Ident
         "band_hz": list(args.band),
     }
     return result, car, facts
+
+
+def _built(bags: list[Path], loaded: list[Any], *, say_older: bool) -> bool:
+    """Whether the network was built on the motor (not emulated) in the runs, as each bag records
+    it; a bag recorded before its summaries said so is taken as built if its port was measured
+    (said, with ``say_older``). Bags of the two set-ups are refused: no one loop factor fits both."""
+    from fosusp_core.records import network_on_rig
+
+    modes = []
+    for bag, (data, _, _, has_port) in zip(bags, loaded, strict=True):
+        said = network_on_rig(data)
+        mode = said[0] if said is not None else "built" if has_port else "emulated"
+        if said is None and say_older:
+            _warn(
+                f"{bag}: its record does not say whether the network was built on the motor or emulated (recorded "
+                f"before the run summaries said so): taken as {mode}, as {PORT_TOPIC} is {'' if has_port else 'not '}"
+                "in it"
+            )
+        modes.append(mode)
+    for bag, mode in zip(bags, modes, strict=True):
+        if mode != modes[0]:
+            raise _BadInput(
+                f"{bag} is not allowed with {bags[0]}: the network was {mode} in {bag} and {modes[0]} in {bags[0]} "
+                "(an emulated network's loop is not a built one's): identify each set-up on its own"
+            )
+    return modes[0] == "built"
 
 
 def _warn(text: str) -> None:
