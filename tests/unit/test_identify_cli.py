@@ -444,7 +444,7 @@ def test_a_record_that_does_not_say_how_the_network_acted_goes_by_its_port_and_s
     from fosusp_bringup.identify_cmd import _built, _read
 
     def built_as(bag: Path) -> bool:
-        return _built([bag], [_read(bag, "strut", (0.5, 0.5))], say_older=True)
+        return _built([bag], [_read(bag, "strut", (0.5, 0.5))])
 
     with_port = _bag(tmp_path / "old_port", 2.0, port_drop=(), recorded=None)
     without = _bag(tmp_path / "old", 2.0, recorded=None)

@@ -225,7 +225,7 @@ def identify_bags(args: argparse.Namespace, progress: Any = None) -> tuple[Ident
             f"--fix = {unknown[0]!r} is not allowed: must be one of this model's parameters ({', '.join(model.names)})"
         )
     _warn_inertance(fix, model)
-    built = _built(args.bags, loaded, say_older=form != "passive")
+    built = form != "passive" and _built(args.bags, loaded)
     say(f"fitting {form} form ({len(model.names) - len(fix)} parameters) to {len(loaded)} record(s) at {fs:g} Hz")
     if mechanics:
         records = [StrutRecord(a["body_acc"], a["working_space"], fs) for _, a, _, _ in loaded]
@@ -246,28 +246,26 @@ def identify_bags(args: argparse.Namespace, progress: Any = None) -> tuple[Ident
     return result, car, facts
 
 
-def _built(bags: list[Path], loaded: list[Any], *, say_older: bool) -> bool:
+def _built(bags: list[Path], loaded: list[Any]) -> bool:
     """Whether the network was built on the motor (not emulated) in the runs, as each bag records
-    it; a bag recorded before its summaries said so is taken as built if its port was measured
-    (said, with ``say_older``). Bags of the two set-ups are refused: no one loop factor fits both."""
+    it; a bag recorded before its summaries said so is taken as built if its port was measured,
+    and that is said. Bags of the two set-ups are refused: no one loop factor fits both."""
     from fosusp_core.records import network_on_rig
 
-    modes = []
-    for bag, (data, _, _, has_port) in zip(bags, loaded, strict=True):
-        said = network_on_rig(data)
-        mode = said[0] if said is not None else "built" if has_port else "emulated"
-        if said is None and say_older:
-            _warn(
-                f"{bag}: its record does not say whether the network was built on the motor or emulated (recorded "
-                f"before the run summaries said so): taken as {mode}, as {PORT_TOPIC} is {'' if has_port else 'not '}"
-                "in it"
-            )
-        modes.append(mode)
+    said = [(network_on_rig(data), has_port) for data, _, _, has_port in loaded]
+    modes = [s[0] if s is not None else "built" if has_port else "emulated" for s, has_port in said]
     for bag, mode in zip(bags, modes, strict=True):
         if mode != modes[0]:
             raise _BadInput(
                 f"{bag} is not allowed with {bags[0]}: the network was {mode} in {bag} and {modes[0]} in {bags[0]} "
                 "(an emulated network's loop is not a built one's): identify each set-up on its own"
+            )
+    for bag, mode, (s, has_port) in zip(bags, modes, said, strict=True):
+        if s is None:
+            _warn(
+                f"{bag}: its record does not say whether the network was built on the motor or emulated (recorded "
+                f"before the run summaries said so): taken as {mode}, as {PORT_TOPIC} is {'' if has_port else 'not '}"
+                "in it"
             )
     return modes[0] == "built"
 
