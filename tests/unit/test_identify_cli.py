@@ -438,25 +438,39 @@ def test_records_of_a_built_and_an_emulated_network_are_refused(
     )
 
 
-def test_a_record_that_does_not_say_how_the_network_acted_goes_by_its_port_and_says_so(
-    tmp_path: Path, capsys: pytest.CaptureFixture[str]
-) -> None:
+def test_a_record_that_does_not_say_how_the_network_acted_goes_by_its_port(tmp_path: Path) -> None:
     from fosusp_bringup.identify_cmd import _built, _read
 
-    def built_as(bag: Path) -> bool:
-        return _built([bag], [_read(bag, "strut", (0.5, 0.5))])
+    def built_as(*bags: Path) -> tuple[bool, list[str]]:
+        return _built(list(bags), [_read(bag, "strut", (0.5, 0.5)) for bag in bags])
 
     with_port = _bag(tmp_path / "old_port", 2.0, port_drop=(), recorded=None)
     without = _bag(tmp_path / "old", 2.0, recorded=None)
-    assert (built_as(with_port), built_as(without)) == (True, False)
-    assert _warnings(capsys.readouterr().err) == [
-        f"fosusp identify: warning: {bag}: its record does not say whether the network was built on the motor or "
-        f"emulated (recorded before the run summaries said so): taken as {mode}, as /rig/daq/port is {is_}in it"
-        for bag, mode, is_ in ((with_port, "built", ""), (without, "emulated", "not "))
-    ]
-    # What the record says wins over the port's presence, and needs no word.
     said = _bag(tmp_path / "said", 2.0, port_drop=(), recorded="emulated")
-    assert built_as(said) is False and capsys.readouterr().err == ""
+    assert built_as(with_port) == (True, [str(with_port)])
+    assert built_as(without) == (False, [str(without)])
+    assert built_as(said) == (False, [])  # what the record says wins over the port's presence
+    assert built_as(said, without) == (False, [str(without)])
+
+
+def test_an_older_record_fitted_by_its_port_says_so_after_the_fit(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """A refusal stays one line; a result that rests on the port's presence says so, as a fit warning."""
+    old = _bag(tmp_path / "old_built", 22.0, port_drop=(), electrical="built", recorded=None)
+    rc = main(["identify", str(old), "--fix", "R1,R2,R3,Ca,Lb", "--json"])
+    out, err = capsys.readouterr()
+    assert rc == 0, err
+    res = json.loads(out)
+    assert res["network_on_the_rig"] == "built" and res["network_not_recorded"] == [str(old)]
+    message = (
+        f"{old}: the record does not say whether the network was built on the motor or emulated (recorded before "
+        f"the run summaries said so): taken as built, as it holds {PORT_TOPIC}"
+    )
+    assert {"code": "network_not_recorded", "message": message} in res["fit_warnings"]
+    assert f"fosusp identify: warning: {message}" in _warnings(err)
+    rc = main(["identify", str(old), "--fix", "R1=-3"])
+    assert (rc, len(capsys.readouterr().err.splitlines())) == (2, 1)
 
 
 @pytest.mark.parametrize(

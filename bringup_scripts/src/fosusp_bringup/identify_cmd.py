@@ -225,7 +225,7 @@ def identify_bags(args: argparse.Namespace, progress: Any = None) -> tuple[Ident
             f"--fix = {unknown[0]!r} is not allowed: must be one of this model's parameters ({', '.join(model.names)})"
         )
     _warn_inertance(fix, model)
-    built = form != "passive" and _built(args.bags, loaded)
+    built, unsaid = _built(args.bags, loaded) if form != "passive" else (False, [])
     say(f"fitting {form} form ({len(model.names) - len(fix)} parameters) to {len(loaded)} record(s) at {fs:g} Hz")
     if mechanics:
         records = [StrutRecord(a["body_acc"], a["working_space"], fs) for _, a, _, _ in loaded]
@@ -241,15 +241,16 @@ def identify_bags(args: argparse.Namespace, progress: Any = None) -> tuple[Ident
         "ms_kg": ms,
         "sample_rate_hz": fs,
         "network_on_the_rig": "none" if form == "passive" else "built" if built else "emulated",
+        "network_not_recorded": unsaid,  # bags that do not say it: taken from their port
         "band_hz": list(args.band),
     }
     return result, car, facts
 
 
-def _built(bags: list[Path], loaded: list[Any]) -> bool:
+def _built(bags: list[Path], loaded: list[Any]) -> tuple[bool, list[str]]:
     """Whether the network was built on the motor (not emulated) in the runs, as each bag records
-    it; a bag recorded before its summaries said so is taken as built if its port was measured,
-    and that is said. Bags of the two set-ups are refused: no one loop factor fits both."""
+    it, and the bags recorded before their summaries said so: those are taken as built if their
+    port was measured. Bags of the two set-ups are refused: no one loop factor fits both."""
     from fosusp_core.records import network_on_rig
 
     said = [(network_on_rig(data), has_port) for data, _, _, has_port in loaded]
@@ -260,14 +261,24 @@ def _built(bags: list[Path], loaded: list[Any]) -> bool:
                 f"{bag} is not allowed with {bags[0]}: the network was {mode} in {bag} and {modes[0]} in {bags[0]} "
                 "(an emulated network's loop is not a built one's): identify each set-up on its own"
             )
-    for bag, mode, (s, has_port) in zip(bags, modes, said, strict=True):
-        if s is None:
-            _warn(
-                f"{bag}: its record does not say whether the network was built on the motor or emulated (recorded "
-                f"before the run summaries said so): taken as {mode}, as {PORT_TOPIC} is {'' if has_port else 'not '}"
-                "in it"
-            )
-    return modes[0] == "built"
+    return modes[0] == "built", [str(bag) for bag, (s, _) in zip(bags, said, strict=True) if s is None]
+
+
+def _network_warnings(facts: dict[str, Any]) -> list[dict[str, str]]:
+    """An older bag's network taken from whether its port was measured: said, it may be wrong."""
+    unsaid = facts.get("network_not_recorded") or []
+    if not unsaid:
+        return []
+    how = facts["network_on_the_rig"]
+    one = len(unsaid) == 1
+    holds = ("it holds" if one else "they hold") if how == "built" else ("it has no" if one else "they have no")
+    return [
+        {
+            "code": "network_not_recorded",
+            "message": f"{', '.join(unsaid)}: the record does not say whether the network was built on the motor or "
+            f"emulated (recorded before the run summaries said so): taken as {how}, as {holds} {PORT_TOPIC}",
+        }
+    ]
 
 
 def _warn(text: str) -> None:
@@ -430,7 +441,9 @@ def results_json(result: Identification, car: Any, facts: dict[str, Any]) -> dic
         "model_fits": result.model_fits,
         "intervals_disagree": list(disagree),
         "bootstrap_checked": result.bootstrap_checked,
-        "fit_warnings": fit_warnings(result) + _mass_warnings(result, float(facts.get("ms_kg", car.ms)), car.ms),
+        "fit_warnings": fit_warnings(result)
+        + _mass_warnings(result, float(facts.get("ms_kg", car.ms)), car.ms)
+        + _network_warnings(facts),
         "correlation": result.correlation.tolist(),
         "estimates": int(result.frf.size),
         "chi2_reduced": result.chi2_red,
