@@ -42,7 +42,8 @@ Services: ``/rig/actuator/start_run`` (StartRun), ``/rig/actuator/stop_run`` (St
 ``/rig/actuator/estop`` (EStop). Topics: publishes ``/rig/actuator/command``,
 ``/rig/actuator/status`` (the run's state, id and outcome); subscribes ``/rig/daq/samples``,
 ``/rig/status``. At the end of a run it publishes its summary on ``/rig/run/summary`` (the
-commands themselves are in the run's bag, from ``/rig/actuator/command``).
+commands themselves are in the run's bag, from ``/rig/actuator/command``), with its own ramps
+(``default_ramps_s``), which a run spec without ramps was played with.
 """
 
 from __future__ import annotations
@@ -55,6 +56,7 @@ from typing import TYPE_CHECKING, Any
 from fosusp_core.contract import (
     ACTUATOR_PARAMS,
     COMMAND_TOPIC,
+    DEFAULT_RAMPS_KEY,
     ESTOP_SERVICE,
     RUN_STATUS_TOPIC,
     SAMPLES_TOPIC,
@@ -82,11 +84,13 @@ __all__ = ["ActuatorNode", "main"]
 
 @dataclass
 class _Stream:
-    """A run in progress: its id and profile, and its pacer (what to send, and when)."""
+    """A run in progress: its id and profile, its pacer (what to send, and when), and the ramps
+    [s] the actuator planned it with where its spec gives none."""
 
     run_id: str
     description: str
     pacer: pacing.CommandPacer
+    default_ramps: tuple[float, float]
 
     @property
     def state(self) -> actuation.StreamState:
@@ -285,7 +289,8 @@ class ActuatorNode(BenchNode):
         try:
             spec = run_spec.run_spec_from_yaml(req.spec_yaml)
             p = self.params
-            profile, plan = spec.plan(self.fs, self.limits, ramp_in=p.f("ramp_in"), ramp_out=p.f("ramp_out"))
+            ramps = (p.f("ramp_in"), p.f("ramp_out"))
+            profile, plan = spec.plan(self.fs, self.limits, ramp_in=ramps[0], ramp_out=ramps[1])
         except actuation.UnsafeProfileError as e:
             resp.code, resp.message = int(Refusal.UNSAFE_PROFILE), str(e)
             self.get_logger().warning(f"run {run_id}: {e}")
@@ -301,7 +306,7 @@ class ActuatorNode(BenchNode):
         pacer = pacing.CommandPacer(
             plan, lead=self.lead, watchdog_timeout=self.watchdog_timeout, now=time.monotonic(), wall=time.time()
         )
-        self.stream = _Stream(run_id, profile.description, pacer)
+        self.stream = _Stream(run_id, profile.description, pacer, ramps)
         self.feedback.reset()
         self.publish_status(RigStatus.STATE_RUNNING, "", run_id, 0)
         self.send(pacer.start())  # command 0 (the rig starts the run on it) and the lead
@@ -416,6 +421,7 @@ class ActuatorNode(BenchNode):
                 "node": "actuator",
                 "run_id": s.run_id,
                 "profile": s.description,
+                DEFAULT_RAMPS_KEY: list(s.default_ramps),  # what a spec without ramps was played with
                 **summary,
                 "limits": {
                     "stroke_m": self.limits.stroke,

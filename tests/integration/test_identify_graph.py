@@ -47,6 +47,7 @@ def _session_bag(tmp: Path, config: object, spec: str, run_id: str) -> tuple[Pat
         )  # a loaded 2-core machine runs lockstep far below its 2x
     assert record.outcome == "finished", record.reason
     summaries = record.result.summaries
+    assert summaries["actuator"]["default_ramps_s"] == [1.0, 1.0]  # bench_sim.yaml's, for a spec without ramps
     data = read_run(record.bag)
     s = data.samples
     assert s is not None

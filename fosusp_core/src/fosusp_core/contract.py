@@ -83,6 +83,7 @@ __all__ = [
     "SUMMARY_NODES",
     "ELECTRICAL",
     "ELECTRICAL_KEY",
+    "DEFAULT_RAMPS_KEY",
     "DIAGNOSTICS_TOPIC",
     "START_RUN_SERVICE",
     "STOP_RUN_SERVICE",
@@ -158,6 +159,10 @@ ELECTRICAL_KEY = "electrical"
 (its ``electrical`` parameter) or, on the lab's graph, the DAQ's (whose output drives the motor
 drive: ``emulated`` when the circuit model's states were in emulate mode, the drive following
 them through this output or the hardware-timed loop; ``built`` when they only predicted)."""
+DEFAULT_RAMPS_KEY = "default_ramps_s"
+"""The actuator's run summary's key for its own ramp-in and ramp-out ``[in, out]`` [s] (its
+``ramp_in`` / ``ramp_out``), which it plays for a run spec that gives none: what a reader of the
+record leaves out of such a run."""
 DIAGNOSTICS_TOPIC = "/diagnostics"
 
 START_RUN_SERVICE = "/rig/actuator/start_run"
