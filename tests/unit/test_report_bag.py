@@ -24,13 +24,21 @@ ROAD = "road: {type: iso8608, class: C, speed: 15.0, duration: 8.0, seed: 4}\n"
 
 
 def _bag(
-    path: Path, spec_yaml: str, *, drop: tuple[int, ...] = (), repeat: tuple[int, ...] = (), per_run: bool = False
+    path: Path,
+    spec_yaml: str,
+    *,
+    drop: tuple[int, ...] = (),
+    repeat: tuple[int, ...] = (),
+    per_run: bool = False,
+    n: int = N,
+    summaries: tuple[dict[str, object], ...] = (),
 ) -> None:
-    """An 8 s record of the DAQ samples; the messages ``drop`` are left out, ``repeat`` written twice;
-    ``per_run``: the DAQ's summary in the bag says it numbers each run from 0."""
+    """An 8 s (``n`` samples) record of the DAQ samples; the messages ``drop`` are left out, ``repeat``
+    written twice; ``per_run``: the DAQ's summary in the bag says it numbers each run from 0;
+    ``summaries``: other nodes' run summaries in the bag."""
     interfaces = R.load_interfaces()
     rng = np.random.default_rng(1)
-    sig = {k: rng.normal(scale=0.01, size=N) for k in CHANNELS}
+    sig = {k: rng.normal(scale=0.01, size=n) for k in CHANNELS}
     manifest = R.RunManifest(
         run_id=path.name,
         started_ns=T0,
@@ -39,14 +47,14 @@ def _bag(
         suspension={"name": "passive", "spec": "preset:passive"},
         spec_yaml=spec_yaml,
     )
-    topics = (*R.RIG_TOPICS, SUMMARY_SPEC) if per_run else R.RIG_TOPICS
+    topics = (*R.RIG_TOPICS, SUMMARY_SPEC) if per_run or summaries else R.RIG_TOPICS
     w = R.BagWriter(path, manifest, topics=topics, interfaces=interfaces)
-    keep = np.sort(np.concatenate([np.setdiff1d(np.arange(N), drop), np.asarray(repeat, dtype=int)]))
+    keep = np.sort(np.concatenate([np.setdiff1d(np.arange(n), drop), np.asarray(repeat, dtype=int)]))
     w.write_batches(batch_of(R.daq_batch(interfaces, sig, t0_ns=T0), keep))
-    if per_run:
-        doc = {"node": "daq", "run_id": path.name, "numbers_per_run": True}
-        w.write_batches(summary_batch(interfaces, path.name, doc, T0 + (N - 1) * 1_000_000))
-    w.close(ended_ns=T0 + (N - 1) * 1_000_000)
+    docs = [*summaries, *([{"node": "daq", "run_id": path.name, "numbers_per_run": True}] if per_run else [])]
+    for doc in docs:
+        w.write_batches(summary_batch(interfaces, path.name, doc, T0 + (n - 1) * 1_000_000))
+    w.close(ended_ns=T0 + (n - 1) * 1_000_000)
 
 
 def test_a_bag_named_by_a_relative_path_is_its_one_run(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:

@@ -27,7 +27,15 @@ if TYPE_CHECKING:
     from fosusp_core.records import RunData
     from numpy.typing import NDArray
 
-__all__ = ["DEFAULT_RAMP_S", "BenchSettings", "BenchSettingsError", "bench_settings", "predict", "run_ramps"]
+__all__ = [
+    "DEFAULT_RAMP_S",
+    "BenchSettings",
+    "BenchSettingsError",
+    "bench_settings",
+    "predict",
+    "run_ramps",
+    "record_ramps",
+]
 
 DEFAULT_RAMP_S = 1.0
 """Ramp-in and ramp-out left out when neither the run spec nor the bench configuration says [s]."""
@@ -49,6 +57,43 @@ def run_ramps(spec_yaml: str, default: tuple[float, float]) -> tuple[float, floa
             if isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) and v >= 0:
                 out[k] = float(v)
     return out[0], out[1]
+
+
+def record_ramps(data: RunData, default: tuple[float, float] | None = None) -> tuple[float, float]:
+    """The ramp-in and ramp-out [s] a recorded run was played with: what its indices leave out.
+
+    Parameters
+    ----------
+    data : RunData
+        The run's record (its manifest's run spec and the actuator's run summary).
+    default : (float, float), optional
+        The ramps where the record says none (a campaign's bench configuration).
+
+    Returns
+    -------
+    (float, float)
+        Each the run spec's where it gives one, else the actuator's own ramps as its run summary
+        records them, else ``default``, else :data:`DEFAULT_RAMP_S`.
+
+    Examples
+    --------
+    ``fosusp replay``, ``validate``, ``identify`` and ``report`` take their window from it:
+
+    >>> from fosusp_core.records import read_run  # doctest: +SKIP
+    >>> record_ramps(read_run("out/runs/bags/bump"))  # doctest: +SKIP
+    (0.5, 0.5)
+    """
+    from fosusp_core.contract import DEFAULT_RAMPS_KEY
+    from fosusp_core.records import run_summaries
+
+    fallback = default or (DEFAULT_RAMP_S, DEFAULT_RAMP_S)
+    try:
+        played = run_summaries(data).get("actuator", {}).get(DEFAULT_RAMPS_KEY)
+    except FosuspError:  # a damaged summary says nothing of the ramps
+        played = None
+    if isinstance(played, list) and len(played) == 2 and all(_number(v) is not None for v in played):
+        fallback = (float(played[0]), float(played[1]))
+    return run_ramps(data.manifest.spec_yaml if data.manifest is not None else "", fallback)
 
 
 class BenchSettingsError(FosuspError, ValueError):

@@ -8,8 +8,9 @@ A campaign with several roads (``roads:``) is reported per road and speed.
 
 The evaluated window leaves out the actuator's cosine ramp-in and ramp-out: their lengths are
 the run spec's ``ramp_in`` / ``ramp_out`` (recorded in the run manifest) when set, else the
-actuator's ``ramp_in`` / ``ramp_out`` of the campaign's bench configuration (with the
-campaign's ``bench.nodes`` overrides), else :data:`DEFAULT_RAMP_S`. Bump peak-to-peak values
+actuator's own as its run summary in the bag records them, else the actuator's ``ramp_in`` /
+``ramp_out`` of the campaign's bench configuration (with the campaign's ``bench.nodes``
+overrides), else :data:`DEFAULT_RAMP_S` (:func:`fosusp_bringup.campaign_model.record_ramps`). Bump peak-to-peak values
 are taken over the whole record (the bump is the only event in it). The spectra of a run whose
 record lost samples are over the contiguous stretches of its window between the holes
 (:mod:`fosusp_core.stretches`), and their captions say how much of the window that is.
@@ -51,7 +52,7 @@ from fosusp_core.errors import FosuspError, YamlError
 from fosusp_core.quarter_car import INDICES
 from fosusp_core.yaml_files import dump_yaml, load_yaml_text
 
-from fosusp_bringup.campaign_model import DEFAULT_RAMP_S, run_ramps
+from fosusp_bringup.campaign_model import DEFAULT_RAMP_S, record_ramps
 from fosusp_bringup.campaign_results import CampaignResults, ReportedRun
 from fosusp_bringup.campaign_tables import MODELS, UNIT_SUFFIX, summary_rows
 from fosusp_bringup.campaign_tables import tables as campaign_tables
@@ -327,7 +328,7 @@ def _completed_run(
     bag = root / str(entry.get("bag", ""))
     data = _read_samples(bag, run_id)
     manifest = data.manifest.as_dict() if data.manifest is not None else dict(entry.get("manifest") or {})
-    discard = run_ramps(data.manifest.spec_yaml if data.manifest is not None else "", settings.ramps)
+    discard = record_ramps(data, settings.ramps)
     try:
         mask = data.window(discard_start=discard[0], discard_end=discard[1])
         idx = data.indices(discard_start=discard[0], discard_end=discard[1])

@@ -141,7 +141,11 @@ def register(sub: Any) -> None:
     p.add_argument("--ms", type=float, metavar="KG", help="sprung mass [kg] (default: the suspension's)")
     p.add_argument("--band", type=_band, default=(0.5, 20.0), metavar="LO,HI", help="band fitted [Hz] (default 0.5,20)")
     p.add_argument(
-        "--discard", type=_discard, default=(1.0, 1.0), metavar="S[,E]", help="ramps left out [s] (default 1,1)"
+        "--discard",
+        type=_discard,
+        metavar="S[,E]",
+        help="ramps left out [s] (default: each run's own, its spec's, else the actuator's as the bag records them, "
+        "else 1 s)",
     )
     p.add_argument(
         "--loop-delay",
@@ -155,13 +159,16 @@ def register(sub: Any) -> None:
     p.set_defaults(func=run)
 
 
-def _read(bag: Path, model: str, discard: tuple[float, float]) -> tuple[Any, dict[str, np.ndarray], float, bool]:
-    """A bag's arrays: the needed channels over the window, the rate, and whether the port was measured."""
+def _read(bag: Path, model: str, discard: tuple[float, float] | None) -> tuple[Any, dict[str, np.ndarray], float, bool]:
+    """A bag's arrays: the needed channels over the window (without ``discard``, default the
+    run's ramps), the rate, and whether the port was measured."""
     from fosusp_core.records import read_run
 
+    from fosusp_bringup.campaign_model import record_ramps
     from fosusp_bringup.record_holes import cut_short, holes
 
     data = read_run(bag)
+    discard = discard if discard is not None else record_ramps(data)
     s = data.samples
     if s is None or len(s) < 2:
         raise _BadInput(f"{bag}: holds no DAQ samples")

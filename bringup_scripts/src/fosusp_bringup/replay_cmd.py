@@ -2,10 +2,11 @@
 
 Offline (the default) it reads the bag's DAQ samples with rosbags (no ROS installation needed)
 and computes the RMS of body acceleration [m/s^2], suspension working space [m] and dynamic
-tyre load [N] with ``fosusp_core.metrics.rms``, optionally leaving out the ramps at the start
-and end. ``--publish [--rate X] [--timing bench|wall]`` re-publishes the recorded topics into a
-live graph with their recorded timing (bench time by default) scaled by X
-(:mod:`fosusp_bringup.replay_publish`, which imports rclpy only then).
+tyre load [N] with ``fosusp_core.metrics.rms``, leaving out the ramps the run was played with
+(:func:`fosusp_bringup.campaign_model.record_ramps`) or ``--discard``. ``--publish [--rate X]
+[--timing bench|wall]`` re-publishes the recorded topics into a live graph with their recorded
+timing (bench time by default) scaled by X (:mod:`fosusp_bringup.replay_publish`, which imports
+rclpy only then).
 This module only parses and dispatches.
 """
 
@@ -18,7 +19,7 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from fosusp_core.contract import SAMPLES_TOPIC
+from fosusp_core.contract import SAMPLES_TOPIC, SUMMARY_TOPIC
 from fosusp_core.errors import FosuspError
 from fosusp_core.quarter_car import INDICES, LABELS, UNIT_SUFFIX, UNITS
 
@@ -69,9 +70,6 @@ examples:
 """
 
 
-DEFAULT_DISCARD_S = (1.0, 1.0)
-"""What the offline analysis leaves out by default [s]: the actuator's default ramps."""
-
 SHORT_WINDOW_S = 1.0
 """A window shorter than this [s] gets a warning beside its RMS."""
 
@@ -106,8 +104,8 @@ def register(sub: Any) -> None:
         type=parse_discard,
         metavar="S[,E]",
         help="leave out S seconds at the start and at the end (ramp-in, ramp-out), or S at the start "
-        "and E at the end (default: 1,1, the actuator's ramps, as validate, identify and report take; "
-        "0 for the whole record)",
+        "and E at the end (default: the ramps the run was played with: its run spec's, else the actuator's "
+        "as the bag records them, else 1 s; as validate, identify and report take; 0 for the whole record)",
     )
     p.add_argument("--topic", default=DAQ_TOPIC, help=f"DaqSamples topic to use (default: {DAQ_TOPIC})")
     p.add_argument("--json", action="store_true", help="print JSON instead of the table")
@@ -216,9 +214,11 @@ def run(args: argparse.Namespace) -> int:
         return _bad(f"{', '.join(given)} only {verb} with --publish (offline analysis publishes nothing)")
     from fosusp_core.records import read_run
 
+    from fosusp_bringup.campaign_model import record_ramps
+
     try:
         data = read_run(args.bag, topics=[args.topic])
-        j = replay_json(data, args.discard if args.discard is not None else DEFAULT_DISCARD_S)
+        j = replay_json(data, args.discard if args.discard is not None else record_ramps(_summaries(data)))
     except FosuspError as e:
         return _bad(str(e))
     lo, hi = j["window_s"]
@@ -230,6 +230,14 @@ def run(args: argparse.Namespace) -> int:
         )
     sys.stdout.write(json.dumps(j, indent=2) + "\n" if args.json else format_table(j, data))
     return 0
+
+
+def _summaries(data: RunData) -> RunData:
+    """The bag's record with its run summaries (the actuator's gives its ramps), if it has them."""
+    from fosusp_core.records import read_run
+
+    listed = {str(t.get("topic_metadata", {}).get("name")) for t in data.metadata.get("topics_with_message_count", [])}
+    return read_run(data.path, topics=[SUMMARY_TOPIC]) if SUMMARY_TOPIC in listed else data
 
 
 def run_publish(args: argparse.Namespace) -> int:

@@ -208,10 +208,10 @@ def _index_lines(data: Any) -> list[str]:
     from fosusp_core.errors import BagError
     from fosusp_core.metrics import peak_to_peak
 
-    from fosusp_bringup.campaign_model import DEFAULT_RAMP_S, run_ramps
+    from fosusp_bringup.campaign_model import record_ramps
 
     spec = data.manifest.spec_yaml if data.manifest is not None else ""
-    ramps = run_ramps(spec, (DEFAULT_RAMP_S, DEFAULT_RAMP_S))
+    ramps = record_ramps(data)
     try:
         idx = data.indices(discard_start=ramps[0], discard_end=ramps[1])
         where = f"without the ramps ({ramps[0]:g} s in, {ramps[1]:g} s out)"

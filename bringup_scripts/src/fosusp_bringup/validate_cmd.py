@@ -5,7 +5,8 @@ Reads a recorded run (offline, no ROS runtime), drives the bench's discrete loop
 with the recorded actuator displacement [m], and compares the predicted with the measured:
 
 - RMS of body acceleration [m/s^2], working space [m] and tyre load [N] over the evaluated
-  window (ramps left out: default 1 s at each end, the bench's ``ramp_in`` / ``ramp_out``),
+  window (ramps left out: by default those the run was played with, its run spec's, else the
+  actuator's as the bag records them, else 1 s: :func:`fosusp_bringup.campaign_model.record_ramps`),
   with the relative error [%];
 - the H1 transmissibility from actuator displacement to body acceleration
   (:func:`fosusp_core.metrics.transmissibility_h1`) of both, compared where the measured
@@ -77,7 +78,7 @@ circuit model, ideal actuator and sensors) with the recorded actuator displaceme
 compare the predicted with the measured:
 
 - RMS of body acceleration [m/s^2], working space [m] and tyre load [N] over the evaluated
-  window (ramps left out, --discard), with the relative error [%];
+  window (the ramps the run was played with left out, or --discard), with the relative error [%];
 - the H1 transmissibility from actuator displacement to body acceleration, where the measured
   coherence is >= --coherence between 0.5 and 30 Hz: the median and largest gain error [dB]
   (a window too short for 20 bins says so in one line);
@@ -105,7 +106,11 @@ def register(sub: Any) -> None:
     p.add_argument("bag", type=Path, metavar="BAG", help="bag folder of a recorded run")
     p.add_argument("--suspension", metavar="SPEC", help="preset:NAME or a suspension YAML (default: the manifest's)")
     p.add_argument(
-        "--discard", type=_discard, default=(1.0, 1.0), metavar="S[,E]", help="ramps left out [s] (default 1,1)"
+        "--discard",
+        type=_discard,
+        metavar="S[,E]",
+        help="ramps left out [s] (default: the run's own, its spec's, else the actuator's as the bag records them, "
+        "else 1 s)",
     )
     p.add_argument(
         "--coherence",
@@ -350,6 +355,7 @@ def _compare(args: argparse.Namespace) -> tuple[dict[str, Any], dict[str, Any]]:
     from fosusp_core.records import read_run
 
     from fosusp_bringup.bag_suspension import car_from_manifest
+    from fosusp_bringup.campaign_model import record_ramps
     from fosusp_bringup.car_check import warn_if_implausible
     from fosusp_bringup.fileio import load_strut
     from fosusp_bringup.network_check import warn_if_not_passive
@@ -373,7 +379,8 @@ def _compare(args: argparse.Namespace) -> tuple[dict[str, Any], dict[str, Any]]:
         car = load_strut(str(spec))
     warn_if_implausible("validate", car, str(spec))
     verdict = warn_if_not_passive("validate", car, str(spec))
-    out, arrays = validate(data, car, args.discard, coherence=args.coherence)
+    discard = args.discard if args.discard is not None else record_ramps(data)
+    out, arrays = validate(data, car, discard, coherence=args.coherence)
     out["suspension"] = str(spec)
     out["network_passivity"] = None if verdict is None else verdict.as_dict()
     return out, arrays

@@ -1,0 +1,82 @@
+"""``replay``, ``validate``, ``identify`` and ``report`` leave out the ramps a run was played with.
+
+Each run's ramps are its run spec's (kept in the manifest), else the actuator's own as its run
+summary records them, else 1 s; ``--discard`` still says otherwise. A bag with 0.5 s ramps gives
+the same RMS in ``replay`` as in ``report``, and a 2 s run with 0.5 s ramps is not refused for
+ramps it did not have.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import fosusp_core.records as R
+import pytest
+from fosusp_bringup.campaign_model import record_ramps
+from fosusp_bringup.campaign_report import load_campaign_results
+from fosusp_bringup.cli import main
+from fosusp_bringup.identify_cmd import _read
+from fosusp_core.quarter_car import INDICES, UNIT_SUFFIX
+from test_report_bag import ROAD, N, _bag
+
+HALF = "ramp_in: 0.5\nramp_out: 0.5\n"
+
+
+def _json(capsys: pytest.CaptureFixture[str], *args: str | Path) -> dict[str, object]:
+    rc = main([str(a) for a in args])
+    out, err = capsys.readouterr()
+    assert rc == 0, err
+    doc: dict[str, object] = json.loads(out)
+    return doc
+
+
+@pytest.mark.parametrize(
+    ("spec", "summaries", "ramps"),
+    [
+        (ROAD + HALF, (), (0.5, 0.5)),  # the run spec's
+        (ROAD + "ramp_in: 0.25\n", ({"node": "actuator", "default_ramps_s": [0.5, 2.0]},), (0.25, 2.0)),
+        (ROAD, ({"node": "actuator", "default_ramps_s": [0.5, 0.75]},), (0.5, 0.75)),  # the actuator's own
+        (ROAD, (), (1.0, 1.0)),  # a record that says nothing
+    ],
+)
+def test_the_ramps_are_the_run_spec_s_else_the_actuator_s_as_recorded_else_1_s(
+    tmp_path: Path, spec: str, summaries: tuple[dict[str, object], ...], ramps: tuple[float, float]
+) -> None:
+    _bag(tmp_path / "r", spec, summaries=tuple({**d, "run_id": "r"} for d in summaries))
+    data = R.read_run(tmp_path / "r")
+    assert record_ramps(data) == ramps
+    assert record_ramps(data, (3.0, 3.0)) == (ramps if summaries or "ramp_in" in spec else (3.0, 3.0))
+
+
+def test_replay_validate_identify_and_report_take_a_run_s_half_second_ramps(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    bag = tmp_path / "bump"
+    _bag(bag, ROAD + HALF)
+    (reported,) = load_campaign_results(bag).runs
+    assert reported.discard == (0.5, 0.5) and reported.samples == N - 1000
+    replayed = _json(capsys, "replay", bag, "--json")
+    assert replayed["discard_s"] == [0.5, 0.5] and replayed["samples"] == N - 1000
+    for k in INDICES:
+        assert replayed[f"{k}_rms_{UNIT_SUFFIX[k]}"] == reported.rms[k]
+    validated = _json(capsys, "validate", bag, "--json")
+    assert validated["samples"] == N - 1000
+    _, arrays, _, _ = _read(bag, "strut", None)  # identify's window
+    assert arrays["body_acc"].size == N - 1000
+    # --discard still wins.
+    assert _json(capsys, "replay", bag, "--json", "--discard", "1")["samples"] == N - 2000
+    assert _json(capsys, "validate", bag, "--json", "--discard", "1")["samples"] == N - 2000
+
+
+def test_a_two_second_run_with_half_second_ramps_is_evaluated_not_refused_for_its_ramps(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    bag = tmp_path / "short2"
+    _bag(bag, ROAD.replace("duration: 8.0", "duration: 2.0") + HALF, n=2000)
+    assert _json(capsys, "replay", bag, "--json")["samples"] == 1000
+    assert _json(capsys, "validate", bag, "--json")["samples"] == 1000
+    # identify takes the same 1 s and says it is too short to fit, not that the ramps do not fit.
+    assert main(["identify", str(bag)]) == 2
+    err = capsys.readouterr().err
+    assert "record length = '1 s' is not allowed" in err and "discard" not in err, err
