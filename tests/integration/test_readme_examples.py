@@ -81,7 +81,7 @@ CAMPAIGN_ROAD_S = 1.5
 """Each road of the working copy's campaign [s of bench time], its ramps cut to 0.25 s."""
 IDENTIFY_RUN_S = 6.0
 """The working copy's identification run [s], ramps included: after ``identify``'s default
-discard (1 s each end) 4 s are left, the shortest record that gives its 8 estimates in 0.5-20 Hz
+discard (its run spec's 1 s ramps) 4 s are left, the shortest record that gives its 8 estimates in 0.5-20 Hz
 (3.69 s) with a margin; a shorter one is refused (``record length = '2 s' is not allowed``)."""
 _UNITS = {"body_acc": "m_s2", "working_space": "m", "tyre_load": "N"}
 
@@ -422,7 +422,7 @@ def test_identification_run_then_identify(
     assert rc == 0, err
     assert out.strip().splitlines()[-1] == "report: out/ident/results.json, out/ident/bode.png"
     results = json.loads((tree / "out" / "ident" / "results.json").read_text(encoding="utf-8"))
-    assert results["network_on_the_rig"] == "emulated"  # no port channel in the run
+    assert results["network_on_the_rig"] == "emulated"  # as the simulated rig's run summary says
     params = {p["name"]: p for p in results["parameters"]}
     assert {n for n, p in params.items() if p["fixed"]} == {"R1", "R2", "R3", "Ca", "Lb"}
     for name in ("R1", "R2", "R3", "Ca", "Lb"):
