@@ -16,7 +16,7 @@ from fosusp_core.contract import PORT_TOPIC
 from fosusp_core.hil import ActuatorDynamics, SensorModel
 from fosusp_core.offline_loop import sampled_loop
 from fosusp_core.run_spec import run_spec_from_yaml
-from test_bag_cli import batch_of
+from test_bag_cli import SUMMARY_SPEC, batch_of, summary_batch
 
 ROOT = Path(__file__).resolve().parents[2]
 _T0 = 1_780_000_000_000_000_000
@@ -32,13 +32,17 @@ def _bag(
     t0_ns: int | None = None,
     spec_yaml: str = "",
     electrical: str = "emulated",
+    recorded: str | None = "",
+    port: bool | None = None,
 ) -> Path:
-    """An emulated FO-ISD run of the shipped identification spec, cut to ``seconds``; the DAQ
-    messages (one sample each) ``drop`` are left out. With ``port_drop`` a port record of
-    10-sample blocks (zeros) is added, those blocks left out. ``suspension`` is the manifest's
-    entry (default the FO-ISD preset); the strut run is the one it names. The run starts at
-    ``t0_ns`` (default: a second of its own per bag name, as two runs never share a start).
-    ``electrical="built"``: the network built on the motor, its port (voltage, current) recorded."""
+    """A FO-ISD run of the shipped identification spec on the sampled loop (the network
+    ``electrical``), cut to ``seconds``; the DAQ messages (one sample each) ``drop`` are left out.
+    ``port``: its port record (voltage, current) in 10-sample blocks, those of ``port_drop`` left
+    out (default: with a ``port_drop``, or a built network). ``suspension`` is the manifest's entry
+    (default the FO-ISD preset); the strut run is the one it names. The run starts at ``t0_ns``
+    (default: a second of its own per bag name, as two runs never share a start). ``recorded``:
+    what the simulated rig's run summary says of the network (default ``electrical``; ``None``:
+    no summary, as in a bag recorded before they said it)."""
     suspension = suspension or {"spec": "preset:fo_isd"}
     t0 = t0_ns if t0_ns is not None else _T0 + zlib.crc32(path.name.encode()) % 100_000 * 1_000_000_000
     z = run_spec_from_yaml((ROOT / "config" / "runs" / "identify_noise.yaml").read_text()).profile(1000.0).z
@@ -56,8 +60,9 @@ def _bag(
     interfaces = R.load_interfaces()
     manifest = R.RunManifest(run_id=path.name, started_ns=t0, suspension=suspension, spec_yaml=spec_yaml)
     port_spec = R.TopicSpec(name=PORT_TOPIC, msgtype=R.PORT_SAMPLES, rate_hz=100.0, samples_per_message=10)
-    port = port_drop is not None or electrical == "built"
-    topics = (*R.RIG_TOPICS, port_spec) if port else R.RIG_TOPICS
+    port = port if port is not None else port_drop is not None or electrical == "built"
+    recorded = electrical if recorded == "" else recorded
+    topics = (*R.RIG_TOPICS, SUMMARY_SPEC, *([port_spec] if port else []))
     w = R.BagWriter(path, manifest, interfaces=interfaces, topics=topics)
     w.write_batches(batch_of(R.daq_batch(interfaces, sig, t0_ns=t0), np.setdiff1d(np.arange(n), drop)))
     if port:
@@ -67,6 +72,9 @@ def _bag(
         stamps = t0 + np.arange(0, m, 10, dtype=np.int64) * 1_000_000
         blocks = R.fields_batch(interfaces, PORT_TOPIC, R.PORT_SAMPLES, stamp_ns=stamps, fields=fields)
         w.write_batches(batch_of(blocks, np.setdiff1d(np.arange(m // 10), port_drop or ())))
+    if recorded is not None:
+        doc = {"node": "sim_rig", "run_id": path.name, "electrical": recorded}
+        w.write_batches(summary_batch(interfaces, path.name, doc, t0 + n * 1_000_000))
     w.close(ended_ns=t0 + n * 1_000_000)
     return path
 
@@ -511,6 +519,74 @@ def test_records_of_one_design_named_as_a_preset_and_as_a_file_are_one_strut(
     res = json.loads(out)
     assert res["suspension"] == str(ROOT / "config" / "suspensions" / "passive.yaml")
     assert res["bootstrap_checked"] is False and res["segments"] == 4  # both records are in the fit
+
+
+@pytest.fixture(scope="module")
+def built(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """The network built on the motor, its port not measured (the lab's monitor mode without port channels)."""
+    return _bag(tmp_path_factory.mktemp("identify_cli_built") / "built", 22.0, electrical="built", port=False)
+
+
+def test_a_built_network_without_its_port_is_fitted_as_built_as_its_record_says(
+    built: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """Fitted as emulated (the one-sample hold on the network's force), b and c came out 15 % and 5 % high."""
+    rc = main(["identify", str(built), "--fix", "R1,R2,R3,Ca,Lb", "--json"])
+    out, err = capsys.readouterr()
+    assert rc == 0, err
+    res = json.loads(out)
+    assert res["network_on_the_rig"] == "built" and res["model_fits"] is True
+    values = {p["name"]: p for p in res["parameters"]}
+    for name in ("k", "c", "b"):
+        assert abs(values[name]["value"] / values[name]["design"] - 1) < 0.02, values[name]
+    assert not any("built" in w for w in _warnings(err)), err
+
+
+def test_records_of_a_built_and_an_emulated_network_are_refused(
+    built: Path, bags: tuple[Path, Path], capsys: pytest.CaptureFixture[str]
+) -> None:
+    rc = main(["identify", str(built), str(bags[0])])
+    out, err = capsys.readouterr()
+    assert (rc, out) == (2, "")
+    assert err == (
+        f"fosusp identify: {bags[0]} is not allowed with {built}: the network was emulated in {bags[0]} and built "
+        f"in {built} (an emulated network's loop is not a built one's): identify each set-up on its own\n"
+    )
+
+
+def test_a_record_that_does_not_say_how_the_network_acted_goes_by_its_port(tmp_path: Path) -> None:
+    from fosusp_bringup.identify_cmd import _built, _read
+
+    def built_as(*bags: Path) -> tuple[bool, list[str]]:
+        return _built(list(bags), [_read(bag, "strut", (0.5, 0.5), (0.5, 20.0)) for bag in bags])
+
+    with_port = _bag(tmp_path / "old_port", 5.0, port_drop=(), recorded=None)
+    without = _bag(tmp_path / "old", 5.0, recorded=None)
+    said = _bag(tmp_path / "said", 5.0, port_drop=(), recorded="emulated")
+    assert built_as(with_port) == (True, [str(with_port)])
+    assert built_as(without) == (False, [str(without)])
+    assert built_as(said) == (False, [])  # what the record says wins over the port's presence
+    assert built_as(said, without) == (False, [str(without)])
+
+
+def test_an_older_record_fitted_by_its_port_says_so_after_the_fit(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """A refusal stays one line; a result that rests on the port's presence says so, as a fit warning."""
+    old = _bag(tmp_path / "old_built", 22.0, port_drop=(), electrical="built", recorded=None)
+    rc = main(["identify", str(old), "--fix", "R1,R2,R3,Ca,Lb", "--json"])
+    out, err = capsys.readouterr()
+    assert rc == 0, err
+    res = json.loads(out)
+    assert res["network_on_the_rig"] == "built" and res["network_not_recorded"] == [str(old)]
+    message = (
+        f"{old}: the record does not say whether the network was built on the motor or emulated (recorded before "
+        f"the run summaries said so): taken as built, as it holds {PORT_TOPIC}"
+    )
+    assert {"code": "network_not_recorded", "message": message} in res["fit_warnings"]
+    assert f"fosusp identify: warning: {message}" in _warnings(err)
+    rc = main(["identify", str(old), "--fix", "R1=-3"])
+    assert (rc, len(capsys.readouterr().err.splitlines())) == (2, 1)
 
 
 @pytest.mark.parametrize(

@@ -7,7 +7,10 @@ equation of motion (``F = -ms a``, the sprung mass ``ms`` from the manifest's su
 coefficient form (A..H, alpha, beta), element form (a topology's element values and orders), or
 integer form (each fractional element a rational function, the paper's Eq. 7/8).
 ``--model network`` fits ``Y(s)`` alone to the port's measured voltage and current
-(``/rig/daq/port``, a network built on the motor).
+(``/rig/daq/port``, a network built on the motor). Whether the network was built on the motor
+or emulated (an emulated one's force is fitted through its loop's one-sample hold) is what each
+bag records (``electrical`` in its run summary); a bag recorded before it did is taken as built
+when it holds the port, with a warning; bags of the two are refused.
 
 Units: k [N/m], c [N s/m], b [kg] (the inertance: not the order a suspension YAML's network
 calls b; the orders are alpha and beta), resistors [ohm], Ca [F s^(alpha-1)], Lb [H s^(beta-1)],
@@ -60,6 +63,7 @@ from fosusp_core.contract import PORT_TOPIC
 
 from fosusp_bringup.car_check import warn_if_implausible
 from fosusp_bringup.fileio import load_strut
+from fosusp_bringup.identify_warnings import fit_warnings, mass_warnings, network_warnings
 
 if TYPE_CHECKING:
     from fosusp_core.identify import Identification
@@ -147,7 +151,11 @@ def register(sub: Any) -> None:
     p.add_argument("--ms", type=float, metavar="KG", help="sprung mass [kg] (default: the suspension's)")
     p.add_argument("--band", type=_band, default=(0.5, 20.0), metavar="LO,HI", help="band fitted [Hz] (default 0.5,20)")
     p.add_argument(
-        "--discard", type=_discard, default=(1.0, 1.0), metavar="S[,E]", help="ramps left out [s] (default 1,1)"
+        "--discard",
+        type=_discard,
+        metavar="S[,E]",
+        help="ramps left out [s] (default: each run's own, its spec's, else the actuator's as the bag records them, "
+        "else 1 s)",
     )
     p.add_argument(
         "--loop-delay",
@@ -162,14 +170,17 @@ def register(sub: Any) -> None:
 
 
 def _read(
-    bag: Path, model: str, discard: tuple[float, float], band: tuple[float, float]
+    bag: Path, model: str, discard: tuple[float, float] | None, band: tuple[float, float]
 ) -> tuple[Any, dict[str, np.ndarray], float, bool]:
-    """A bag's arrays: the needed channels over the window, the rate, and whether the port was measured."""
+    """A bag's arrays: the needed channels over the window (without ``discard``, default the
+    run's ramps), the rate, and whether the port was measured."""
     from fosusp_core.records import read_run
 
+    from fosusp_bringup.campaign_model import record_ramps
     from fosusp_bringup.record_holes import cut_short, holes
 
     data = read_run(bag)
+    discard = discard if discard is not None else record_ramps(data)
     s = data.samples
     if s is None or len(s) < 2:
         raise _BadInput(f"{bag}: holds no DAQ samples")
@@ -258,7 +269,7 @@ def identify_bags(args: argparse.Namespace, progress: Any = None) -> tuple[Ident
             f"--fix = {unknown[0]!r} is not allowed: must be one of this model's parameters ({', '.join(model.names)})"
         )
     _warn_inertance(fix, model)
-    built = all(has_port for *_, has_port in loaded)
+    built, unsaid = _built(args.bags, loaded) if form != "passive" else (False, [])
     say(f"fitting {form} form ({len(model.names) - len(fix)} parameters) to {len(loaded)} record(s) at {fs:g} Hz")
     if mechanics:
         records = [StrutRecord(a["body_acc"], a["working_space"], fs) for _, a, _, _ in loaded]
@@ -274,6 +285,7 @@ def identify_bags(args: argparse.Namespace, progress: Any = None) -> tuple[Ident
         "ms_kg": ms,
         "sample_rate_hz": fs,
         "network_on_the_rig": "none" if form == "passive" else "built" if built else "emulated",
+        "network_not_recorded": unsaid,  # bags that do not say it: taken from their port
         "band_hz": list(args.band),
         "band_limit_hz": _band_limit([data for data, *_ in loaded]),
         "suspension_implausible": [i.what for i in implausible],
@@ -298,6 +310,23 @@ def _band_limit(runs: list[Any]) -> float | None:
         if isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) and v > 0:
             limits.append(float(v))
     return min(limits) if limits else None
+
+
+def _built(bags: list[Path], loaded: list[Any]) -> tuple[bool, list[str]]:
+    """Whether the network was built on the motor (not emulated) in the runs, as each bag records
+    it, and the bags recorded before their summaries said so: those are taken as built if their
+    port was measured. Bags of the two set-ups are refused: no one loop factor fits both."""
+    from fosusp_core.records import network_on_rig
+
+    said = [(network_on_rig(data), has_port) for data, _, _, has_port in loaded]
+    modes = [s[0] if s is not None else "built" if has_port else "emulated" for s, has_port in said]
+    for bag, mode in zip(bags, modes, strict=True):
+        if mode != modes[0]:
+            raise _BadInput(
+                f"{bag} is not allowed with {bags[0]}: the network was {mode} in {bag} and {modes[0]} in {bags[0]} "
+                "(an emulated network's loop is not a built one's): identify each set-up on its own"
+            )
+    return modes[0] == "built", [str(bag) for bag, (s, _) in zip(bags, said, strict=True) if s is None]
 
 
 def _warn(text: str) -> None:
@@ -347,14 +376,14 @@ def _strut_of(args: argparse.Namespace, runs: list[Any]) -> tuple[Any, str]:
     """The strut the bags are fitted with, and its spec: ``--suspension``, else the bags' own one,
     which must be the same strut in every bag (one strut: records of two would fit neither).
     Same strut means the same design values: a preset and a file of its values are one."""
-    from fosusp_bringup.bag_suspension import car_from_manifest
+    from fosusp_bringup.bag_suspension import car_from_manifest, recorded_as
 
     entries = [dict(r.manifest.suspension) if r.manifest is not None else {} for r in runs]
     keys = [_suspension_key(e) for e in entries]
     if args.suspension is not None:
         asked = load_strut(str(args.suspension))
         for i, entry in enumerate(entries):
-            if not _recorded_as(asked, entry, keys[i], str(args.bags[i])):
+            if not recorded_as(asked, entry, where=str(args.bags[i])):
                 # The user's word on what was built; said, since the records' own manifests say otherwise.
                 _warn(
                     f"{args.bags[i]} was recorded with suspension {entry.get('spec') or '(none named)'}: "
@@ -366,7 +395,7 @@ def _strut_of(args: argparse.Namespace, runs: list[Any]) -> tuple[Any, str]:
         raise _BadInput(f"{args.bags[0]}: the manifest names no suspension; give --suspension")
     car = car_from_manifest(entries[0], where=str(args.bags[0]))
     for i in range(1, len(entries)):
-        if keys[i] != keys[0] and not _recorded_as(car, entries[i], keys[i], str(args.bags[i])):
+        if keys[i] != keys[0] and not recorded_as(car, entries[i], where=str(args.bags[i])):
             a, b = entries[0], entries[i]
             raise _BadInput(
                 f"{args.bags[i]} is not allowed with {args.bags[0]}: their manifests name different suspensions "
@@ -374,21 +403,6 @@ def _strut_of(args: argparse.Namespace, runs: list[Any]) -> tuple[Any, str]:
                 "(--suspension SPEC fits them as one if they are)"
             )
     return car, str(entries[0].get("spec") or "")
-
-
-def _recorded_as(car: Any, entry: dict[str, Any], key: str, where: str) -> bool:
-    """Whether a bag's manifest entry builds ``car``'s design (a manifest that builds none does not)."""
-    from fosusp_core.errors import FosuspError
-    from fosusp_core.quarter_car import same_design
-
-    from fosusp_bringup.bag_suspension import car_from_manifest
-
-    if not key:
-        return False
-    try:
-        return same_design(car, car_from_manifest(entry, where=where))
-    except FosuspError:
-        return False
 
 
 def _form_of(args: argparse.Namespace, car: Any, spec: str) -> tuple[str, Any]:
@@ -483,7 +497,8 @@ def results_json(result: Identification, car: Any, facts: dict[str, Any]) -> dic
         "intervals_disagree": list(disagree),
         "bootstrap_checked": result.bootstrap_checked,
         "fit_warnings": fit_warnings(result, band_limit=facts.get("band_limit_hz"))
-        + _mass_warnings(result, float(facts.get("ms_kg", car.ms)), car.ms),
+        + mass_warnings(result, float(facts.get("ms_kg", car.ms)), car.ms)
+        + network_warnings(facts),
         "correlation": result.correlation.tolist(),
         "estimates": int(result.frf.size),
         "chi2_reduced": result.chi2_red,
@@ -500,134 +515,6 @@ def results_json(result: Identification, car: Any, facts: dict[str, Any]) -> dic
             "design_im": None if design is None else design.imag.tolist(),
         },
     }
-
-
-def fit_warnings(result: Identification, *, band_limit: float | None = None) -> list[dict[str, str]]:
-    """What makes the result less than it looks, as ``{"code", "message"}``: the model missing the
-    records, a band beyond the run's excitation (``band_limit`` [Hz], its spec's low-pass), estimates
-    too noisy to test it by, intervals that disagree, a bootstrap too thin to check them. Empty for
-    a sound fit."""
-    from fosusp_core.identify import BOOT_RATIO_BOUNDS, MIN_SEGMENTS
-
-    what = "|Z|" if result.model.mechanics else "|Y|"
-    out = _model_warnings(result, what) + _excitation_warnings(result, what, band_limit)
-    if result.disagreeing:
-        lo, hi = BOOT_RATIO_BOUNDS
-        names = ", ".join(f"{n} (boot {result[n].boot_ratio:.2f})" for n in result.disagreeing)
-        out.append(
-            {
-                "code": "intervals_disagree",
-                "message": f"intervals disagree: not trustworthy: {names}: the bootstrap's spread is outside "
-                f"{lo:g}..{hi:g} times the Jacobian's (a direction the records barely act on); "
-                "counted as not determined",
-            }
-        )
-    if not result.bootstrap_checked and result.free:
-        n = result.segments
-        held = "no bootstrap" if n < 2 else f"the bootstrap rests on {n} segments"
-        out.append(
-            {
-                "code": "bootstrap_thin",
-                "message": f"{held} (fewer than {MIN_SEGMENTS} of 10 s): the boot column does not check the intervals; "
-                "record longer (or more runs) for a check",
-            }
-        )
-    return out
-
-
-PORT_NOISE_PCT = 0.01
-"""A port fit that misses estimates more accurate than this [% of |Y|, median] is said to follow
-the most accurate of them: no measurement is that fine, a noise-free (simulated) port is."""
-
-
-def _model_warnings(result: Identification, what: str) -> list[dict[str, str]]:
-    from fosusp_core.identify import CHI2_LIMIT
-
-    if result.model_fits:
-        return []
-    if result.model.mechanics:
-        check = (
-            "check the masses (--ms, the suspension's), --band, the --fix values (b is the inertance [kg]) "
-            "and --topology"
-        )
-    else:
-        check = "check --band, the --fix values and --topology against the network built"
-        noise = 100.0 * float(np.median(result.frf.std / np.abs(result.frf.H)))
-        if noise < PORT_NOISE_PCT:
-            # Found on the simulated bench's built network: the estimates sit on its realisation
-            # within their noise, and 0.3 % off the ideal fractional elements.
-            check += (
-                f"; the port's estimates have a noise of a median {noise:.2g} % of |Y| (a port measured without "
-                "noise, as on the simulated bench): a network built from approximations (a fractional element as "
-                "a chain of cells, tenths of a percent off its ideal) misses a model of ideal elements by thousands "
-                "of times that, so the fit follows the most accurate estimates and gives way elsewhere (see the "
-                "--report Bode plot): its values are a compromise, not the network's"
-            )
-    return [
-        {
-            "code": "model_does_not_fit",
-            "message": f"the model does not describe the records: reduced chi-square {result.chi2_red:.3g} "
-            f"(> {CHI2_LIMIT:g}), residual {result.residual_rms_pct:.3g} % RMS of {what}; the intervals assume it "
-            f"does and mean nothing here: {check}",
-        }
-    ]
-
-
-def _excitation_warnings(result: Identification, what: str, band_limit: float | None) -> list[dict[str, str]]:
-    """Estimates that test nothing: a band above the run's low-pass, too noisy on the whole, or
-    octaves of low coherence. Chi-square cannot see these: the estimates' noise is honest there."""
-    from fosusp_core.identify import COHERENCE_FLOOR, RESIDUAL_LIMIT_PCT
-
-    out = []
-    hi = float(result.frf.f.max())
-    if band_limit is not None and hi > band_limit:
-        out.append(
-            {
-                "code": "band_beyond_excitation",
-                "message": f"--band reaches {hi:.3g} Hz, above the run's band limit of {band_limit:g} Hz (its spec "
-                f"plays the road low-passed there): the estimates above it are of little excitation; "
-                f"--band {result.frf.f.min():.2g},{band_limit:g} keeps to what the run excites",
-            }
-        )
-    if result.low_coherence:
-        octaves = ", ".join(f"{a:.3g}-{b:.3g} Hz ({m:.2f})" for a, b, m in result.low_coherence)
-        out.append(
-            {
-                "code": "low_coherence",
-                "message": f"low coherence (median below {COHERENCE_FLOOR:g}) in {octaves}: the estimates there are "
-                "mostly noise, too little excitation; narrow --band to where the run excites the strut",
-            }
-        )
-    if result.residual_large and result.model_fits:  # else the model misses: said by model_does_not_fit
-        out.append(
-            {
-                "code": "residual_large",
-                "message": f"residual {result.residual_rms_pct:.3g} % RMS of {what} (> {RESIDUAL_LIMIT_PCT:g} %): "
-                f"the estimates are too noisy to test the model by (reduced chi-square {result.chi2_red:.3g} says "
-                "only that the noise is as large as estimated): narrow --band to the excitation or record longer",
-            }
-        )
-    return out
-
-
-MS_RATIO_BOUNDS = (0.8, 1.25)
-"""A ``--ms`` outside these times the suspension's sprung mass is warned of (see :func:`_mass_warnings`)."""
-
-
-def _mass_warnings(result: Identification, ms: float, design: float) -> list[dict[str, str]]:
-    """The strut force is ``-ms a``: a wrong ``ms`` scales k, c, b and the network alike and the
-    fit still looks good (the records cannot tell), so a mass far from the design's is said."""
-    lo, hi = MS_RATIO_BOUNDS
-    if not result.model.mechanics or lo <= ms / design <= hi:
-        return []
-    return [
-        {
-            "code": "ms_not_the_design",
-            "message": f"--ms {ms:g} kg is {ms / design:.3g} x the suspension's sprung mass ({design:g} kg): the strut "
-            "force is ms times the body's acceleration, so k, c, b and the network come out scaled by the same factor "
-            "and the fit cannot show it; give the mass weighed on the rig",
-        }
-    ]
 
 
 def _design(result: Identification, car: Any, f: np.ndarray) -> np.ndarray | None:
