@@ -31,3 +31,41 @@ def test_recorded_as_compares_designs_and_an_entry_naming_none_is_no_design() ->
     assert not recorded_as(fo_isd(), {"spec": "preset:integer_isd"}, where="bag")
     assert not recorded_as(fo_isd(), {}, where="bag")
     assert not recorded_as(fo_isd(), {"spec": "preset:nope"}, where="bag")  # builds nothing
+
+
+def test_validate_models_the_network_as_the_bag_records_it_acted(tmp_path: Path) -> None:
+    """A built network (no drive hold) modelled as emulated was off by 0.1-0.4 %, 15 times the
+    model's own error; the bag's record says which, and validate models that one. A bag with
+    the port but no circuit model's answers compares the indices and leaves the port out."""
+    import json
+
+    from test_identify_cli import _bag
+
+    built = _bag(tmp_path / "built", 8.0, electrical="built", port=False)
+    res = run_fosusp("validate", built, "--json")
+    assert res.returncode == 0, res.stderr
+    out = json.loads(res.stdout)
+    assert (out["network_on_the_rig"], out["network_recorded"]) == ("built", True)
+    errors = [abs(out[k]) for k in out if k.endswith("_rms_error_pct")]
+    said_emulated = _bag(tmp_path / "said_emulated", 8.0, electrical="built", port=False, recorded="emulated")
+    wrong = json.loads(run_fosusp("validate", said_emulated, "--json").stdout)
+    wrong_errors = [abs(wrong[k]) for k in wrong if k.endswith("_rms_error_pct")]
+    print(f"\nbuilt modelled as built: {errors}; as emulated: {wrong_errors}")
+    assert len(errors) == 3 and max(errors) < 1.0 and max(wrong_errors) > 2 * max(errors)
+    old = _bag(tmp_path / "old", 8.0, electrical="built", recorded=None)  # its port recorded, no summary
+    out = json.loads(run_fosusp("validate", old, "--json").stdout)
+    assert (out["network_on_the_rig"], out["network_recorded"]) == ("built", False)
+    assert "port_samples" not in out
+
+
+def test_the_report_models_the_network_as_the_bag_records_it_over_the_bench_setting(tmp_path: Path) -> None:
+    from fosusp_bringup.campaign_model import _as_recorded
+    from fosusp_core.model_gap import BenchLoop
+    from fosusp_core.records import read_run
+    from test_identify_cli import _bag
+
+    emulated_setting = BenchLoop(electrical="emulated")
+    built = read_run(_bag(tmp_path / "built", 1.0, electrical="built", port=False))
+    old = read_run(_bag(tmp_path / "old", 1.0, electrical="built", port=False, recorded=None))
+    assert _as_recorded(emulated_setting, built).electrical == "built"
+    assert _as_recorded(emulated_setting, old) is emulated_setting  # not recorded: the bench setting's

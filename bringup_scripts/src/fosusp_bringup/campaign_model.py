@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -234,6 +234,15 @@ def predict(
         window=mask,
         fs=1.0 / samples.sample_period,
         ramps=ramps,
-        loop=loop,
+        loop=_as_recorded(loop, data),
         drive_file=drive_for(data, spec),  # a file road's drive as the bag keeps it, not as the path holds it now
     )
+
+
+def _as_recorded(loop: BenchLoop, data: RunData) -> BenchLoop:
+    """``loop`` with the network acting as the bag records it did (built or emulated): a bench
+    setting read from a configuration only says how the rig was meant to be set up."""
+    from fosusp_core.records import network_on_rig
+
+    said = network_on_rig(data)
+    return loop if said is None else replace(loop, electrical="built" if said[0] == "built" else "emulated")

@@ -185,13 +185,16 @@ def validate(
     from fosusp_core.metrics import rms
     from fosusp_core.offline_loop import sampled_loop
     from fosusp_core.quarter_car import INDICES
+    from fosusp_core.records import network_of
 
     s = data.samples
     fs = 1.0 / s.sample_period
     mask = data.window(discard_start=discard[0], discard_end=discard[1])
     disp = np.asarray(s["actuator_disp"], dtype=float)
-    loop = sampled_loop(car, disp, fs)
+    electrical, recorded = network_of(data)  # a built network acts without the drive's hold
+    loop = sampled_loop(car, disp, fs, electrical=electrical)  # type: ignore[arg-type]
     out: dict[str, Any] = {"bag": str(data.path), "samples": int(mask.sum()), "sample_rate_hz": fs}
+    out["network_on_the_rig"], out["network_recorded"] = electrical, recorded
     arrays: dict[str, Any] = {"fs": fs, "measured": {}, "predicted": {}, "disp": disp[mask]}
     for k in INDICES:
         meas = np.asarray(s[k], dtype=float)[mask]
@@ -264,6 +267,8 @@ def _port(data: Any, car: Any, fs: float, coherence: float) -> dict[str, Any]:
 
     port, state = data.topics.get(PORT_TOPIC), data.topics.get(CIRCUIT_TOPIC)
     if port is None or state is None or car.inerter is None or not port.sequences.get("current", np.zeros(0)).size:
+        return {}
+    if state.count == 0:  # a topic with no message has no fields: the circuit model said nothing
         return {}
     seq = np.repeat(port["seq"].astype(np.int64), port.lengths["current"]) + _within(port.lengths["current"])
     common, at_port, at_state = np.intersect1d(seq, state["seq"].astype(np.int64), return_indices=True)
@@ -402,6 +407,8 @@ def _print_text(out: Mapping[str, Any], *, coherence: float) -> None:
         f"bag        {out['bag']} ({out['samples']} samples at {out['sample_rate_hz']:.1f} Hz, "
         f"suspension {out['suspension']})"
     )
+    how = "as the bag records" if out["network_recorded"] else "taken from whether its port was measured"
+    print(f"network    {out['network_on_the_rig']} on the rig ({how}), modelled so")
     names = {k: f"RMS {LABELS[k]} [{UNITS[k]}]" for k in INDICES}
     w = max(len(n) for n in names.values()) + 2
     print(f"{'index':<{w}}{'measured':>14}{'model':>14}{'error':>10}")

@@ -82,7 +82,7 @@ from fosusp_core.records._reader import (
     read_run,
 )
 from fosusp_core.records._recover import CRASHED_SUFFIX, Damage, RecoveryReport, recover
-from fosusp_core.records._summaries import network_on_rig, run_summaries
+from fosusp_core.records._summaries import network_of, network_on_rig, run_summaries
 from fosusp_core.records._writer import (
     CHUNK_FILL,
     CIRCUIT_TOPIC,
@@ -181,5 +181,6 @@ __all__ = [
     "RecoveryReport",
     "recover",
     "run_summaries",
+    "network_of",
     "network_on_rig",
 ]

@@ -5,13 +5,13 @@ from __future__ import annotations
 import json
 from typing import TYPE_CHECKING, Any
 
-from fosusp_core.contract import ELECTRICAL, ELECTRICAL_KEY, SUMMARY_TOPIC
+from fosusp_core.contract import ELECTRICAL, ELECTRICAL_KEY, PORT_TOPIC, SUMMARY_TOPIC
 from fosusp_core.errors import BagError
 
 if TYPE_CHECKING:
     from fosusp_core.records._reader import RunData
 
-__all__ = ["run_summaries", "network_on_rig"]
+__all__ = ["run_summaries", "network_of", "network_on_rig"]
 
 
 def run_summaries(run: RunData, run_id: str | None = None) -> dict[str, dict[str, Any]]:
@@ -79,3 +79,33 @@ def network_on_rig(run: RunData) -> tuple[str, str] | None:
         both = ", ".join(f"{node} {value}" for node, value in sorted(said.items()))
         raise BagError(f"{run.path}: its summaries disagree on how the network acted on the rig ({both})")
     return next(((value, node) for node, value in sorted(said.items())), None)
+
+
+def network_of(run: RunData) -> tuple[str, bool]:
+    """How the strut's network acted on the rig, for a model of the run: as the bag records it
+    (:func:`network_on_rig`), else by whether its port was measured.
+
+    A bag recorded before the run summaries said it is taken as built when it holds the port's
+    voltage and current (``/rig/daq/port``, measured only with a built network), else as emulated.
+
+    Parameters
+    ----------
+    run : RunData
+        A bag read with :func:`fosusp_core.records.read_run`.
+
+    Returns
+    -------
+    (str, bool)
+        ``"built"`` or ``"emulated"``, and whether the bag records it (``False``: taken from the port).
+
+    Raises
+    ------
+    BagError
+        As :func:`network_on_rig`.
+    """
+    said = network_on_rig(run)
+    if said is not None:
+        return said[0], True
+    port = run.topics.get(PORT_TOPIC)
+    measured = port is not None and len(port.sequences.get("current", ())) > 0
+    return ("built" if measured else "emulated"), False
