@@ -316,17 +316,17 @@ def _built(bags: list[Path], loaded: list[Any]) -> tuple[bool, list[str]]:
     """Whether the network was built on the motor (not emulated) in the runs, as each bag records
     it, and the bags recorded before their summaries said so: those are taken as built if their
     port was measured. Bags of the two set-ups are refused: no one loop factor fits both."""
-    from fosusp_core.records import network_on_rig
+    from fosusp_core.records import network_of
 
-    said = [(network_on_rig(data), has_port) for data, _, _, has_port in loaded]
-    modes = [s[0] if s is not None else "built" if has_port else "emulated" for s, has_port in said]
+    said = [network_of(data) for data, _, _, _ in loaded]
+    modes = [mode for mode, _ in said]
     for bag, mode in zip(bags, modes, strict=True):
         if mode != modes[0]:
             raise _BadInput(
                 f"{bag} is not allowed with {bags[0]}: the network was {mode} in {bag} and {modes[0]} in {bags[0]} "
                 "(an emulated network's loop is not a built one's): identify each set-up on its own"
             )
-    return modes[0] == "built", [str(bag) for bag, (s, _) in zip(bags, said, strict=True) if s is None]
+    return modes[0] == "built", [str(bag) for bag, (_, recorded) in zip(bags, said, strict=True) if not recorded]
 
 
 def _warn(text: str) -> None:
