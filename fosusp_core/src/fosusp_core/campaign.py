@@ -17,7 +17,8 @@ A campaign YAML (``config/campaigns/*.yaml``)::
     # (a road's own ``speeds`` replace the campaign's for that road; a drive file, a CSV of
     # time [s] and displacement [m] at the bench rate, plays at the one speed it was recorded at,
     # and is pinned by its SHA-256 when the campaign is loaded: ``sha256`` may name it)
-    band_limit: 20.0              # servo band limit [Hz] (optional)
+    band_limit: 20.0              # servo band limit [Hz] of the generated roads (optional;
+                                  # a drive file plays as written, or low-passed at its own band_limit)
     speeds: [10.0, 20.0, 30.0]    # vehicle speeds [m/s] (needed unless every road gives its own)
     repetitions: 2                # repetition r runs the road seed seed + r
     bench: {nodes: {...}}         # overrides of the bench configuration's node sections (optional)
@@ -80,7 +81,7 @@ _KEYS = {
 _ROAD_KEYS = {
     "iso8608": {"type", "class", "duration", "seed", "method"},
     "bump": {"type", "height", "length", "lead_in", "duration"},
-    "file": {"type", "path", "speed", "sha256"},
+    "file": {"type", "path", "speed", "sha256", "band_limit"},
 }
 _PRESETS = tuple(PRESETS)
 _NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_-]*")
@@ -277,6 +278,9 @@ def _drive_road(at: _Where, where: _KeyPath, road: Mapping[str, Any], base: Path
         )
     # Pinned by its SHA-256 (or checked against the one the campaign gives): a resumed campaign
     # whose drive was edited since is refused, and every run plays the bytes checked here.
+    band = road.get("band_limit")
+    if band is not None and _number(at, (*where, "band_limit"), band, "Hz") <= 0:
+        raise at.fail((*where, "band_limit"), f"{name}.band_limit = {band!r} is not allowed: must be > 0 Hz")
     given = {"type": "file", "path": str(path), "speed": speed}
     if "sha256" in road:
         given["sha256"] = road["sha256"]
@@ -286,7 +290,7 @@ def _drive_road(at: _Where, where: _KeyPath, road: Mapping[str, Any], base: Path
         key = "sha256" if "sha256" in road else "path"
         raise at.fail((*where, key), f"{name}.{key}: {e}") from e
     assert isinstance(pinned, Mapping)
-    return dict(pinned["road"])
+    return {**pinned["road"], **({} if band is None else {"band_limit": float(band)})}
 
 
 def _speeds(at: _Where, where: _KeyPath, raw: object) -> tuple[float, ...]:
@@ -413,8 +417,11 @@ def _run_matrix(at: _Where, m: _Matrix) -> list[CampaignRun]:
                         seed = int(road.get("seed", 0)) + rep
                         rroad["seed"] = seed
                     spec: dict[str, Any] = {"road": rroad}
-                    if m.band_limit is not None:
-                        spec["band_limit"] = m.band_limit
+                    # A drive file plays as written (an iterated drive low-passed is another drive),
+                    # unless its road gives a band limit of its own.
+                    band = rroad.pop("band_limit", None) if road["type"] == "file" else m.band_limit
+                    if band is not None:
+                        spec["band_limit"] = band
                     _checked_spec(at, m.road_at(rname), speeds_at, spec)
                     runs.append(CampaignRun(rid, sname, sspec, rname, speed, rep, seed, spec, seconds[rname]))
     return runs
