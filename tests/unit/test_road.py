@@ -243,6 +243,14 @@ def test_from_samples_infers_rate_and_checks_time() -> None:
     gap = np.concatenate([t[:100], t[101:]])
     with pytest.raises(ParameterError, match="uniform sampling"):
         from_samples(gap, np.zeros(gap.size))
+    # A gap is held to the period of the other steps (not the mean, which the gap moves) and named.
+    long_gap = np.concatenate([t[:1000], t[1050:]])
+    with pytest.raises(ParameterError) as e:
+        from_samples(long_gap, np.zeros(long_gap.size))
+    assert str(e.value) == (
+        "t[1000] - t[999] = 0.102 is not allowed: must be 1 / fs = 0.002 s within 0.01 of a period "
+        "(uniform sampling; about 50 samples missing after t = 1.998 s)"
+    )
     with pytest.raises(ParameterError, match="speed"):
         from_samples(t, np.zeros(t.size), speed=-1.0)
     # Rounded time stamps (1 us) are still uniform within the default jitter.

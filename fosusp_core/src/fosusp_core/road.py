@@ -231,15 +231,20 @@ def from_samples(
             raise ParameterError(
                 f"t[{k + 1}]", float(t_arr[k + 1]), f"> t[{k}] = {float(t_arr[k])!r} s (strictly increasing)"
             )
-        rate = (t_arr.size - 1) / float(t_arr[-1] - t_arr[0]) if fs is None else _positive("fs", fs, "Hz")
+        # The period to hold each step to: the median step's, which a gap or a repeat does not move.
+        rate = 1.0 / float(np.median(steps)) if fs is None else _positive("fs", fs, "Hz")
         dev = np.abs(steps * rate - 1.0)
         k = int(np.argmax(dev))
         if dev[k] > jitter:
+            periods = steps[k] * rate
+            gap = f"; about {round(periods) - 1} samples missing after t = {t_arr[k]:.6g} s" if periods > 1.5 else ""
             raise ParameterError(
                 f"t[{k + 1}] - t[{k}]",
-                float(steps[k]),
-                f"1 / fs = {1.0 / rate:g} s within {jitter:g} of a period (uniform sampling)",
+                float(f"{steps[k]:.9g}"),
+                f"1 / fs = {1.0 / rate:.6g} s within {jitter:g} of a period (uniform sampling{gap})",
             )
+        if fs is None:  # uniform: the mean step over the whole record, as before
+            rate = (t_arr.size - 1) / float(t_arr[-1] - t_arr[0])
     else:
         rate = 1.0 if fs is None else float(fs)
     return RoadProfile(t_arr, np.asarray(z, dtype=float), rate, speed, description, None, "samples")
