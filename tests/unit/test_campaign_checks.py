@@ -481,7 +481,7 @@ def test_a_drive_file_is_a_road_of_the_campaign_at_its_own_speed(
     # Played as written: the campaign's band_limit (15 Hz) is the generated roads'.
     assert runs[0].spec == {"road": {"type": "file", "path": str(drive), "speed": 20.0, "sha256": sha}}
     home.write(path.read_text().replace("    speed: 20.0\n", "    speed: 20.0\n    band_limit: 30.0\n"))
-    own = [r for r in load_campaign(path).runs if r.road == "pg"][0]
+    own = next(r for r in load_campaign(path).runs if r.road == "pg")
     assert own.spec["band_limit"] == 30.0 and "band_limit" not in own.spec["road"]
     assert runs[0].duration == pytest.approx(4.0, abs=1e-9)
 
@@ -504,7 +504,11 @@ BAD_DRIVE_ROADS = [
         "speed:",
         "roads.pg.speed = 0 is not allowed: must be > 0 and <= 1000 m/s",
     ),
-    (DRIVE + "    duration: 4.0\n", "duration:", "unknown key roads.pg.'duration'; allowed: band_limit, path, sha256, speed, type"),
+    (
+        DRIVE + "    duration: 4.0\n",
+        "duration:",
+        "unknown key roads.pg.'duration'; allowed: band_limit, path, sha256, speed, type",
+    ),
 ]
 """A drive road, the text on the line it is refused at (from ``pg:`` on), and the message."""
 

@@ -248,7 +248,8 @@ def test_a_drive_file_edited_since_its_runs_is_refused(tmp_path: Path) -> None:
     drive.write_text("0.000,0.0\n0.001,0.002\n0.002,0.0\n")
     with pytest.raises(ResumeError) as e:
         _plan(index, load_campaign(tmp_path / "c.yaml"), tmp_path)
-    assert f"road.sha256 sha256:{was[:12]} recorded, sha256:{_sha(drive)[:12]} now" in str(e.value)
+    assert f"drive file {drive} sha256:{was[:12]} recorded, sha256:{_sha(drive)[:12]} now" in str(e.value)
+    assert str(e.value).endswith(f"run the changed campaign into another --out, or restore {drive}"), str(e.value)
 
 
 def test_a_drive_that_is_not_the_sha256_the_campaign_names_is_refused_at_its_line(tmp_path: Path) -> None:

@@ -238,11 +238,16 @@ def _refusal(changed: Sequence[tuple[CampaignRun, list[tuple[str, Any, Any]]]], 
     for run, diffs in changed:
         for key, was, now in diffs:
             name = f"suspension {run.suspension}" if key == "suspension" else key
+            drive = run.spec["road"].get("path") if key == "road.sha256" else None
+            if drive is not None:
+                name = f"drive file {drive}"  # its bytes changed, not the campaign file
             first.setdefault(name, f"{name} {_show(was)} recorded, {_show(now)} now")
             if key == "bench config":
                 restore[str(files.bench_config)] = None
             elif key == "suspension" and not run.suspension_spec.startswith("preset:"):
                 restore[run.suspension_spec] = None
+            elif drive is not None:
+                restore[str(drive)] = None
             else:
                 restore[str(files.campaign)] = None
     n = len(changed)
