@@ -543,7 +543,12 @@ def test_a_drive_beyond_the_stroke_is_refused_before_anything_starts(
         f"{path}:{home.line('pg:')}: run passive_pg_v20_r0 (road pg at 20 m/s) breaks an actuator limit: "
         "stroke peaks at "
     ), msg
-    assert "2 of the 4 runs would be refused" in msg, msg
+    assert msg.endswith("2 of the 4 runs would be refused: give a drive within the limit, or a larger limits.stroke")
+    _with_drive(home, _drive(height=10.0))  # 10 mm written as 10 (metres)
+    assert _refused(home, capsys).endswith(
+        "give a drive within the limit (a drive's displacement is in metres: this looks like millimetres), "
+        "or a larger limits.stroke"
+    )
 
 
 def test_speeds_no_road_takes_are_refused(home: Home, capsys: pytest.CaptureFixture[str]) -> None:

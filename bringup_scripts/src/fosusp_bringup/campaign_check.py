@@ -140,8 +140,16 @@ def _unsafe(campaign: Campaign, run: CampaignRun, e: UnsafeProfileError, source:
         f"{where}: run {run.run_id} (road {run.road} at {run.speed:g} m/s) "
         f"breaks an actuator limit: {q} peaks at {e.peak:+.4g} {u} at t = {e.peak_time:.3f} s; the limit is "
         f"±{e.limit:g} {u} ({source}), first crossed at t = {e.time:.3f} s ({e.value:+.4g} {u}); {others}: "
-        f"give {_TO_DO[q]}"
+        f"give {_drive_to_do(e) if run.spec['road']['type'] == 'file' else _TO_DO[q]}"
     )
+
+
+def _drive_to_do(e: UnsafeProfileError) -> str:
+    """What to change for a drive file: its own displacement (in metres: see ``looks_like_mm``)."""
+    from fosusp_bringup.run_check import MM_HINT, looks_like_mm
+
+    units = f" ({MM_HINT})" if looks_like_mm(e) else ""
+    return f"a drive within the limit{units}, or a larger limits.{_LIMIT_OF[e.quantity]}"
 
 
 def _plans(campaign: Campaign, params: Mapping[str, Any], bench: Any, origin: _Origin) -> None:

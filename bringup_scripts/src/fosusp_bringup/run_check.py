@@ -167,10 +167,20 @@ def spec_refusal(data: Mapping[str, Any], doc: YamlDocument, params: Mapping[str
         if not source:  # the actuator's limits.* parameters: the one broken, where it is set
             name = f"limits.{'stroke' if e.quantity == 'e-stop travel' else e.quantity}"
             source = f"{name} = {e.limit:g} {e.unit}: {locate('actuator', name, False)[0]}"
-        return f"{doc.where(('road',))}: the run breaks the actuator's limits ({source}): {e}"
+        units = f" ({MM_HINT})" if spec.kind == "file" and looks_like_mm(e) else ""
+        return f"{doc.where(('road',))}: the run breaks the actuator's limits ({source}): {e}{units}"
     except (FosuspError, ValueError) as e:  # what follows from the road's length: the ramps, its samples
         path = _length_key(spec.road)
         value = spec.road.get(path[-1]) if len(path) > 1 else spec.kind
         problem = f"{'.'.join(path)} = {value!r} (a {profile.z.size / fs:g} s road): the run cannot be played: {e}"
         return f"{doc.where(path)}: {problem} ({_ramps_from(spec, doc, flat, locate)})"
     return ""
+
+
+MM_HINT = "a drive's displacement is in metres: this looks like millimetres"
+"""Said of a drive file whose peak is :func:`looks_like_mm`."""
+
+
+def looks_like_mm(e: UnsafeProfileError) -> bool:
+    """A displacement 50 times its limit or more: what a drive file written in millimetres gives."""
+    return e.quantity == "stroke" and abs(e.peak) >= 50.0 * e.limit
