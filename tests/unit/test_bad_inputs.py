@@ -98,6 +98,8 @@ INPUTS: dict[str, str | bytes] = {
     "run_csv.yaml": "road: {type: file, path: nothere.csv, speed: 10.0}\n",
     "run_bump.yaml": "road: {type: bump, height: 0.5, length: 0.3, speed: 10.0}\n",  # 0.125 m > the 0.1 m stroke
     "run_mm.yaml": "road: {type: file, path: drive_mm.csv, speed: 10.0}\n",
+    "run_ms.yaml": "road: {type: file, path: drive_ms.csv, speed: 10.0}\n",
+    "drive_ms.csv": "".join(f"{k:d},0.0\n" for k in range(3000)),  # time in ms
     "drive_mm.csv": "".join(f"{k / 1000:.3f},{10.0 * math.sin(math.pi * k / 1000):.6f}\n" for k in range(3000)),  # mm
     "run_band.yaml": _RUN + "band_limit: 900.0\n",
     "bench_dup.yaml": "mode: lockstep\nmode: realtime\n",
@@ -454,6 +456,7 @@ CASES: list[tuple[str, int, str]] = [
     ("up --sim --run run_ramps.yaml", 2, "together <= 4 s (ramp_in: run_ramps.yaml:2, ramp_out: run_ramps.yaml:3)"),
     ("up --sim --run run_csv.yaml", 2, "--run run_csv.yaml:1: road.path = '"),
     ("up --sim --run run_bump.yaml", 2, "run_bump.yaml:1: the run breaks the actuator's limits (limits.stroke = 0.1"),
+    ("up --sim --run run_ms.yaml", 2, "Hz (the time column is in seconds: this looks like milliseconds)"),
     ("up --sim --run run_mm.yaml", 2, "nothing was sent (a drive's displacement is in metres: this looks like mil"),
     ("up --sim --run run_band.yaml", 2, "--run run_band.yaml:2: band_limit: band limit f_max = 900.0 is not allowed"),
     ("up --sim --run run_ok.yaml --config bench_slow.yaml", 2, "(limits.velocity = 0.001 m/s: bench_slow.yaml:4)"),

@@ -170,7 +170,8 @@ class RunSpec:
             data = drive_samples(raw, path=path)
             prof = from_samples(data[:, 0], data[:, 1], speed=float(r.get("speed", 0.0)), description=f"file {path}")
             if abs(prof.fs - fs) > 1e-6 * fs:
-                raise ParameterError("road.path sample rate", round(prof.fs, 6), f"the bench rate {fs:g} Hz")
+                ms = " (the time column is in seconds: this looks like milliseconds)" if _is_ms(prof.fs, fs) else ""
+                raise ParameterError("road.path sample rate", round(prof.fs, 6), f"the bench rate {fs:g} Hz{ms}")
         if self.band_limit is not None:
             prof = band_limited(prof, self.band_limit)
         return prof
@@ -221,6 +222,11 @@ class RunSpec:
         ramp_in = ramp_in if self.ramp_in is None else self.ramp_in
         ramp_out = ramp_out if self.ramp_out is None else self.ramp_out
         return prof, plan_run(prof.z, fs, limits, ramp_in=ramp_in, ramp_out=ramp_out)
+
+
+def _is_ms(rate: float, fs: float) -> bool:
+    """A drive's rate a thousand times below the bench's: its time column written in milliseconds."""
+    return abs(rate * 1000.0 - fs) <= 1e-6 * fs
 
 
 def read_drive_csv(path: str) -> NDArray[np.float64]:
