@@ -138,6 +138,7 @@ def test_up_runs_a_spec_reports_it_and_leaves_nothing_behind(ros_env: dict[str, 
     assert p.returncode == 0, err
     assert "run cli: finished in " in out  # no "(finished)" repeated as its reason
     assert f"fosusp up: node logs in {runs / '.logs'}" in err
+    assert f"fosusp up: suspension on the rig: {car}\n" in err  # said before the run, as the operator checks it
     assert "sequence gaps: 0 (" in out
     bag = runs / "bags" / "cli"
     # The RMS leaves the ramps out, as report, validate and replay do: the same numbers for the bag.

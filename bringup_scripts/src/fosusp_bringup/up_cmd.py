@@ -505,6 +505,8 @@ def _bring_up(
     graph = session.graph
     names = ", ".join(n for n, _ in graph.nodes)
     print(f"fosusp up: starting {names} and the recorder ({what}, {source})", file=sys.stderr, flush=True)
+    rig = "sim_rig" if any(n == "sim_rig" for n, _ in graph.nodes) else "circuit_model"
+    print(f"fosusp up: suspension on the rig: {graph.parameters(rig)['suspension']}", file=sys.stderr, flush=True)
     print(f"fosusp up: node logs in {graph.log_dir}", file=sys.stderr, flush=True)
     t0 = time.perf_counter()
     try:
