@@ -234,7 +234,7 @@ def _describe(index: dict[str, Any], campaign: Any, *, source: Path, bench_confi
     """Put what the campaign is into its index (a resumed one gets it again, unchanged)."""
     index.update(
         name=campaign.name,
-        source=str(source.absolute()),  # the report reads its bench overrides from anywhere
+        source=str(source.resolve()),  # the report reads its bench overrides from anywhere
         reference=campaign.reference,
         on_failure=campaign.on_failure,
         suspensions=campaign.suspensions,
