@@ -49,9 +49,13 @@ EXIT_BAD_INPUT = 2
 EXIT_FAILED = 1
 EXIT_INTERRUPTED = 130
 STATUS_PERIOD_S = 1.0
-IDLE = "idle: no run in progress, so no samples (--run SPEC plays one; Ctrl-C stops the graph)"
+IDLE = (
+    "idle: no run in progress (--run SPEC plays one; a replay --publish feeds the nodes without one; "
+    "Ctrl-C stops the graph)"
+)
 """Said on the status line while no run is in progress: the rig samples only during a run (command 0
-starts its loop), so the rates read 0 Hz then, and that is no fault."""
+starts its loop), so the rates read 0 Hz then, and that is no fault (unless a replay publishes into
+the graph: the nodes then answer the replayed samples)."""
 
 
 def default_bench_path() -> Path:
