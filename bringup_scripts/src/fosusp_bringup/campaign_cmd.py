@@ -59,8 +59,8 @@ writes (DIR: --out, default out/campaigns/<name>):
   DIR/bags/<run_id>/      each run's bag (open it with fosusp bag info, Foxglove, ros2 bag)
   DIR/report/report.html  the report (model beside measurement, Table-8 style), unless --no-report
 
-shows a progress bar for the campaign and one for the run in progress [s of bench time], and
-why a run failed (with --quiet too).
+shows a progress bar for the campaign and one for the run in progress [s of bench time] on a
+terminal (none into a log or a pipe), and why a run failed (with --quiet too).
 
 Ctrl-C ramps the run in progress to rest and starts no further run; --resume continues.
 --resume refuses a folder whose completed runs were played otherwise than the campaign plans
@@ -347,7 +347,11 @@ def _run_all(
     env = dict(os.environ)
     env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     total_bench = sum(r.duration for r in todo)
-    bar = tqdm(total=total_bench, desc=f"campaign {campaign.name}", disable=args.quiet, position=0, bar_format=_FORMAT)
+    # disable=None: no bars when stderr is not a terminal (a log gets no carriage returns)
+    bar = tqdm(
+        total=total_bench, desc=f"campaign {campaign.name}", disable=True if args.quiet else None, position=0,
+        bar_format=_FORMAT,
+    )  # fmt: skip
     current = campaign.runs[0].suspension_spec
     done = 0.0  # road seconds of the runs before this one [s]
     last = ""  # the run played last
@@ -514,7 +518,12 @@ def _one_run(
         inner = bars.get("run")
         if inner is None:
             inner = bars["run"] = tqdm(
-                total=p.duration, desc=run.run_id, leave=False, disable=quiet, position=1, bar_format=_FORMAT
+                total=p.duration,
+                desc=run.run_id,
+                leave=False,
+                disable=True if quiet else None,
+                position=1,
+                bar_format=_FORMAT,
             )
         if not moving and p.bench_time > 0:
             moving = True
