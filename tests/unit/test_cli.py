@@ -227,6 +227,13 @@ def test_demo_writes_the_report_with_the_core_numbers(tmp_path: Path) -> None:
     assert r.returncode == 0, r.stderr
     assert wall < 120
     assert "roads of 4 s in" in r.stdout
+    # The bench's changes are of one short road each: the spread to expect of them is said beside them.
+    from fosusp_core.model_gap import road_window_cov
+    from fosusp_core.quarter_car import passive_reference
+
+    spread = 100.0 * road_window_cov(passive_reference(), "C", 20.0, 4000, 1000.0).body_acc
+    said = f"one 4 s road's RMS at 20 m/s spreads about the exact (1 sigma): body acceleration ±{spread:.1f} %"
+    assert said in r.stdout
     assert r.stdout.strip().splitlines()[-1] == f"report: {out / 'report.html'}"
     assert "FO-ISD" in r.stdout
 

@@ -8,7 +8,7 @@ bag; :func:`fosusp_bringup.demo.compute_demo` is the offline half of the demo.
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -136,6 +136,10 @@ class BenchResults:
         Bench time over wall time of the road runs.
     bump : BenchBump or None
         The bump's peak-to-peak values from the bench and the model, when it was played.
+    window_spread_pct : dict
+        Speed -> index -> the spread to expect of a run's RMS over its one road of ``duration``
+        about the exact value [% , 1 sigma] (:func:`fosusp_core.model_gap.road_window_cov`, of
+        the reference suspension): a bench change of a few percent within it says nothing.
     """
 
     mode: str
@@ -149,6 +153,7 @@ class BenchResults:
     total_wall_s: float
     realtime_factor: float
     bump: BenchBump | None = None
+    window_spread_pct: dict[float, dict[str, float]] = field(default_factory=dict)
 
     def run(self, name: str, speed: float) -> BenchRun:
         return next(r for r in self.runs if r.name == name and r.speed == speed)
@@ -327,7 +332,19 @@ def compute_bench(
         total_wall_s=time.perf_counter() - t_all,
         realtime_factor=played.bench_time / played.wall if played.wall > 0 else float("nan"),
         bump=played.bump,
+        window_spread_pct=_window_spread(study, cars[-1], duration, config.rate_hz),
     )
+
+
+def _window_spread(study: Scenario, car: QuarterCar, duration: float, fs: float) -> dict[float, dict[str, float]]:
+    """The spread of one road's RMS about the exact [%, 1 sigma] per speed and index."""
+    from fosusp_core.model_gap import road_window_cov
+
+    n = round(duration * fs)
+    return {
+        v: {i: 100.0 * float(c) for i, c in road_window_cov(car, study.road_class, v, n, fs).as_dict().items()}
+        for v in study.speeds
+    }
 
 
 def _demo_config(first: QuarterCar) -> tuple[GraphConfig, ActuatorDynamics]:

@@ -140,6 +140,12 @@ def _summary(demo: DemoResults, out: Path, files: list[str], wall: float) -> Non
             for v in s.speeds:
                 changes = ", ".join(f"{LABELS[i]} {per[f'rms@{v:g}'][i]:+.1f} %" for i in INDICES)
                 print(f"  {name} vs {demo.reference}, bench RMS at {v:g} m/s: {changes}")
+        for v, spread in bench.window_spread_pct.items():
+            each = ", ".join(f"{LABELS[i]} ±{spread[i]:.1f} %" for i in INDICES)
+            print(
+                f"  one {bench.duration:g} s road's RMS at {v:g} m/s spreads about the exact (1 sigma): {each}; "
+                "bench changes within that are the road's, not the struts'"
+            )
         print(f"  bump: {bench.bump_answer}")
     print(
         f"simulated {' and '.join(names)}: ISO 8608 Class {s.road_class} road at "
