@@ -20,7 +20,15 @@ from fosusp_core.result_stores import MemoryStore
 from fosusp_core.study import Study
 from fosusp_core.study_parse import study_from_dict
 from fosusp_core.sweep import run_study
-from fosusp_core.tolerance import linear_sensitivity, sobol_indices, tolerance, variance_shares
+from fosusp_core.tolerance import (
+    SobolIndex,
+    linear_sensitivity,
+    saltelli_sobol,
+    sobol_indices,
+    sobol_suggested_n,
+    tolerance,
+    variance_shares,
+)
 from hypothesis import given
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
@@ -188,11 +196,59 @@ def test_sobol_indices_agree_with_regression_shares() -> None:
     s = _tol_study(0.05)
     sob = sobol_indices(s, n=128, executor=InProcessExecutor(), seed=0)
     res = tolerance(s, executor=InProcessExecutor())
-    s1, st_ = sob["tyre_load_rms"]["network.R1"]
+    r1 = sob["tyre_load_rms"]["network.R1"]
     share = next(x.share for x in res.ranked("tyre_load_rms") if x.parameter == "network.R1")
-    assert s1 == pytest.approx(share, abs=0.1) and st_ == pytest.approx(share, abs=0.1)
+    assert r1.s1 == pytest.approx(share, abs=0.1) and r1.st == pytest.approx(share, abs=0.1)
+    assert r1.s1_lo < r1.s1 < r1.s1_hi and r1.st_lo < r1.st < r1.st_hi
     with pytest.raises(ParameterError, match="power of 2"):
         sobol_indices(s, n=100, executor=InProcessExecutor())
+
+
+_ISHIGAMI_A, _ISHIGAMI_B = 7.0, 0.1
+
+
+def _ishigami(x: Any) -> Any:
+    return np.sin(x[0]) + _ISHIGAMI_A * np.sin(x[1]) ** 2 + _ISHIGAMI_B * x[2] ** 4 * np.sin(x[0])
+
+
+def _ishigami_indices() -> tuple[Any, Any]:
+    """The analytic first-order and total indices of the Ishigami function (Saltelli 2010)."""
+    a, b, pi = _ISHIGAMI_A, _ISHIGAMI_B, np.pi
+    v = a**2 / 8 + b * pi**4 / 5 + b**2 * pi**8 / 18 + 0.5
+    v1, v2, vt3 = 0.5 * (1 + b * pi**4 / 5) ** 2, a**2 / 8, 8 * b**2 * pi**8 / 225
+    return np.array([v1, v2, 0.0]) / v, np.array([v1 + vt3, v2, vt3]) / v
+
+
+def test_sobol_intervals_cover_the_ishigami_indices() -> None:
+    from scipy import stats
+
+    s1, st_ = _ishigami_indices()
+    u = [stats.uniform(-np.pi, 2 * np.pi)] * 3
+    hits = total = 0
+    for seed in range(10):
+        (idx,) = saltelli_sobol(_ishigami, u, n=256, seed=seed)
+        for j, v in enumerate(idx):
+            hits += int(v.s1_lo <= s1[j] <= v.s1_hi) + int(v.st_lo <= st_[j] <= v.st_hi)
+            total += 2
+    assert hits >= 0.85 * total  # 95 % intervals: 0.97 measured over 20 seeds
+
+
+def test_sobol_unsettled_at_small_n_not_at_large_n() -> None:
+    from scipy import stats
+
+    u = [stats.uniform()] * 3
+
+    def lin(x: Any) -> Any:
+        return 2 * x[0] + x[1] + 0.5 * x[2]
+
+    small = [v.unsettled() for seed in range(5) for v in saltelli_sobol(lin, u, n=16, seed=seed)[0]]
+    large = saltelli_sobol(lin, u, n=4096, seed=0)[0]
+    assert any(small) and not any(v.unsettled() for v in large)
+    for v, s in zip(large, np.array([4.0, 1.0, 0.25]) / 5.25, strict=True):  # analytic, additive: S1 = ST
+        assert v.s1_lo <= s <= v.s1_hi and v.st_lo <= s <= v.st_hi
+    assert SobolIndex(0.4, 0.3, 0.36, 0.44, 0.28, 0.33).contradictory  # S1 > ST beyond both intervals
+    assert not SobolIndex(0.4, 0.3, 0.32, 0.48, 0.22, 0.38).unsettled()  # overlapping, +-0.08
+    assert sobol_suggested_n(64, 0.27) == 512 and sobol_suggested_n(512, 0.05) == 1024
 
 
 def test_tolerance_study_needs_random_parameters() -> None:

@@ -385,3 +385,23 @@ def test_a_large_study_says_at_its_start_how_many_points_and_how_to_stop(
     assert main(["sweep", str(study), "--executor", "inprocess", "--no-progress"]) == 0
     err = capsys.readouterr().err
     assert f"fosusp sweep: tiny: 5 points on in-process into {tmp_path / 'tiny.results.parquet'}; Ctrl-C" in err
+
+
+def test_tolerance_sobol_prints_every_index_with_its_interval_and_warns_when_unsettled(tmp_path: Path) -> None:
+    tol = tmp_path / "tol.yaml"
+    tol.write_text(_TOL)
+    r = _run("tolerance", tol, "--executor", "inprocess", "--samples", "8", "--sobol", "16", "--format", "csv")
+    assert r.returncode == 0, r.stderr
+    summary = json.loads((tmp_path / "tol.tolerance.json").read_text())
+    rows = [ln.strip() for ln in r.stdout.splitlines() if ln.startswith("      network.")]
+    assert len(rows) == sum(len(index["sobol"]) for index in summary["indices"].values()) > 0
+    for column, index in summary["indices"].items():
+        for name, v in index["sobol"].items():
+            (s1_lo, s1_hi), (st_lo, st_hi) = v["S1_ci95"], v["ST_ci95"]
+            assert s1_lo <= v["S1"] <= s1_hi and st_lo <= v["ST"] <= st_hi, (column, name)
+            cells = f"{v['S1']:6.3f} [{s1_lo:6.3f}, {s1_hi:6.3f}]  {v['ST']:6.3f} [{st_lo:6.3f}, {st_hi:6.3f}]"
+            assert any(ln.split()[0] == name and ln.endswith(cells) for ln in rows), (name, r.stdout)
+    unsettled = [c for c, index in summary["indices"].items() if index["sobol_unsettled"]]
+    warnings = [ln for ln in r.stdout.splitlines() if ln.startswith("warning: Sobol indices")]
+    assert unsettled and len(warnings) == 1 and "--sobol 16" in warnings[0], r.stdout  # N = 16 is too few
+    assert all(c in warnings[0] for c in unsettled) and re.search(r"e\.g\. --sobol (\d+)", warnings[0])

@@ -36,7 +36,7 @@ from fosusp_bringup.study_plots import plot_pareto, plot_sweep, plot_tolerance
 
 if TYPE_CHECKING:
     from fosusp_core.design import OptimizeOptions, ParetoResult
-    from fosusp_core.tolerance import Sensitivity, ToleranceResult
+    from fosusp_core.tolerance import Sensitivity, SobolIndex, ToleranceResult
 
 EXIT_FAILED = 1
 EXIT_USAGE = 2
@@ -82,6 +82,8 @@ def register(sub: Any) -> None:
         o.add_argument(f"--{flag}", type=int, metavar="N", help=f"{what} ({default})")
     o.set_defaults(func=run_optimize)
 
+    from fosusp_core.tolerance import SOBOL_HALF_WIDTH
+
     t = sub.add_parser(
         "tolerance",
         help="Monte Carlo over component tolerances: index spreads and dominant components",
@@ -93,7 +95,14 @@ def register(sub: Any) -> None:
     )
     _common(t)
     t.add_argument("--samples", type=int, metavar="N", help="number of draws (overrides the study's `samples`)")
-    t.add_argument("--sobol", type=int, metavar="N", help="also Sobol indices from N (d + 2) evaluations, N = 2^k")
+    t.add_argument(
+        "--sobol",
+        type=int,
+        metavar="N",
+        help="also Sobol indices (first-order S1, total ST) from N (d + 2) evaluations, N = 2^k, each with a "
+        "95 %% bootstrap interval over the N base rows; a warning asks for a larger N when an interval is "
+        f"wider than +-{SOBOL_HALF_WIDTH:g} or S1 exceeds ST beyond them",
+    )
     t.set_defaults(func=run_tolerance)
 
 
@@ -524,13 +533,13 @@ def run_tolerance(args: argparse.Namespace) -> int:
         f"{study.name}: {res.sweep.n_points} draws ({res.sweep.n_computed} computed, "
         f"{res.sweep.n_cached} from the results file) on {where} -> {path}"
     )
-    print(_tolerance_text(study, res, sobol))
+    print(_tolerance_text(study, res, sobol, args.sobol or 0))
     print(f"figure: {fig}")
     return 0
 
 
 def _tolerance_summary(
-    study: Study, res: ToleranceResult, sobol: dict[str, dict[str, tuple[float, float]]] | None
+    study: Study, res: ToleranceResult, sobol: dict[str, dict[str, SobolIndex]] | None
 ) -> dict[str, Any]:
     units = study.units()
     return {
@@ -557,7 +566,10 @@ def _tolerance_summary(
                 "src": {s.parameter: s.src for s in res.ranked(d.column)},
                 "spearman": {s.parameter: s.spearman for s in res.ranked(d.column)},
                 **(
-                    {"sobol": {k: {"S1": a, "ST": b} for k, (a, b) in sobol[d.column].items()}}
+                    {
+                        "sobol": {k: _sobol_json(v) for k, v in sobol[d.column].items()},
+                        "sobol_unsettled": [k for k, v in sobol[d.column].items() if v.unsettled()],
+                    }
                     if sobol and d.column in sobol
                     else {}
                 ),
@@ -577,7 +589,9 @@ def _shares_text(ranked: list[Sensitivity], r2: float) -> str:
     return ", ".join(parts) + f" (linear R^2 {r2:.3f})"
 
 
-def _tolerance_text(study: Study, res: ToleranceResult, sobol: dict[str, dict[str, tuple[float, float]]] | None) -> str:
+def _tolerance_text(
+    study: Study, res: ToleranceResult, sobol: dict[str, dict[str, SobolIndex]] | None, sobol_n: int = 0
+) -> str:
     units = study.units()
     lines = []
     for d in res.distributions:
@@ -589,8 +603,41 @@ def _tolerance_text(study: Study, res: ToleranceResult, sobol: dict[str, dict[st
             f"({100 * d.cv:.2f} %), 5-95 % {d.p05:.5g}..{d.p95:.5g}; variance: {top}"
         )
         if sobol and d.column in sobol:
-            s = sobol[d.column]
-            best = max(s, key=lambda k: s[k][1])
-            lines.append(f"    Sobol: largest total index {best} (S1 {s[best][0]:.3f}, ST {s[best][1]:.3f})")
+            lines += _sobol_table(sobol[d.column])
     lines += edge_lines(study, res.sweep.table.columns, "draws")
+    lines += _sobol_warning(sobol, sobol_n) if sobol else []
     return "\n".join(lines)
+
+
+def _sobol_json(v: SobolIndex) -> dict[str, Any]:
+    return {"S1": v.s1, "S1_ci95": [v.s1_lo, v.s1_hi], "ST": v.st, "ST_ci95": [v.st_lo, v.st_hi]}
+
+
+def _sobol_table(idx: dict[str, SobolIndex]) -> list[str]:
+    """Every component's S1 and ST with their 95 % intervals, largest ST first."""
+    width = max(len(k) for k in idx)
+    lines = [
+        "    Sobol indices [-] with 95 % bootstrap intervals:",
+        f"      {'':<{width}}  {'S1':>6}{'':17}  {'ST':>6}",
+    ]
+    for k, v in sorted(idx.items(), key=lambda kv: -kv[1].st):
+        s1, st = f"{v.s1:6.3f} [{v.s1_lo:6.3f}, {v.s1_hi:6.3f}]", f"{v.st:6.3f} [{v.st_lo:6.3f}, {v.st_hi:6.3f}]"
+        lines.append(f"      {k:<{width}}  {s1}  {st}")
+    return lines
+
+
+def _sobol_warning(sobol: dict[str, dict[str, SobolIndex]], n: int) -> list[str]:
+    """One line when some index is unsettled (:meth:`SobolIndex.unsettled`), with the N to ask for."""
+    from fosusp_core.tolerance import sobol_suggested_n
+
+    every = [v for idx in sobol.values() for v in idx.values()]
+    columns = [c for c, idx in sobol.items() if any(v.unsettled() for v in idx.values())]
+    if not columns:
+        return []
+    worst = max(v.half_width for v in every)
+    over = sorted({f"{k} ({c})" for c, idx in sobol.items() for k, v in idx.items() if v.contradictory})
+    why = f"95 % intervals up to +-{worst:.2f}" + (f"; S1 > ST beyond them for {', '.join(over)}" if over else "")
+    return [
+        f"warning: Sobol indices of {', '.join(columns)} unsettled at --sobol {n} ({why}): "
+        f"rerun with a larger N, e.g. --sobol {sobol_suggested_n(n, worst)}"
+    ]

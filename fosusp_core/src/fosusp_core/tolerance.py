@@ -14,8 +14,19 @@ model is linear and R^2 ~ 1) split in proportion to the squared SRCs, so with th
 only for uncorrelated draws, and a finite sample's draws are correlated by chance (50 draws of
 two components gave 102.7 % and 0.7 % for an R^2 of 1.000).
 
-:func:`sobol_indices` gives variance-based first-order and total Sobol indices (SciPy's
-Saltelli estimator) as a cross-check when the response is not linear.
+:func:`sobol_indices` gives variance-based first-order and total Sobol indices as a cross-check
+when the response is not linear: SciPy's sample (matrices A, B and the d matrices AB_i, A with
+column i from B, from a scrambled Sobol sequence) and estimators (Saltelli 2010 for the first
+order, Jansen for the total), on outputs centred by the mean of f(A) and f(B).
+
+Each index carries a 95 % bootstrap interval over the base sample, as SALib does: the N rows
+of A, B and every AB_i are resampled together with replacement (:data:`SOBOL_RESAMPLES` times,
+seeded), the indices estimated on each resample, and the interval is the 2.5-97.5 % percentiles
+of those estimates. The estimates themselves are noisy at small N (N = 64 gave a first-order
+index of 0.367 above its total of 0.315, which the true indices cannot be; N = 512 gave
+0.313/0.319): :meth:`SobolIndex.unsettled` is true when an interval's half-width exceeds
+:data:`SOBOL_HALF_WIDTH` or the first-order index exceeds the total beyond both intervals,
+and the answer then is a larger N.
 """
 
 from __future__ import annotations
@@ -34,6 +45,8 @@ from fosusp_core.study import FLAG_UNIT, Random, Study
 from fosusp_core.sweep import Progress, SweepResult, evaluate_point, evaluate_points, run_study
 
 if TYPE_CHECKING:
+    from collections.abc import Callable, Sequence
+
     from numpy.typing import NDArray
 
 __all__ = [
@@ -43,6 +56,11 @@ __all__ = [
     "tolerance",
     "linear_sensitivity",
     "variance_shares",
+    "SOBOL_HALF_WIDTH",
+    "SOBOL_RESAMPLES",
+    "SobolIndex",
+    "saltelli_sobol",
+    "sobol_suggested_n",
     "sobol_indices",
 ]
 
@@ -270,6 +288,140 @@ def tolerance(
     return ToleranceResult(res, tuple(randoms), tuple(columns), tuple(dists), tuple(sens), r2s, flags)
 
 
+# ---------------------------------------------------------------------------- Sobol indices
+SOBOL_RESAMPLES = 300
+"""Bootstrap resamples of the base sample behind each Sobol index's interval."""
+SOBOL_HALF_WIDTH = 0.1
+"""An interval half-width [-] above which a Sobol index is unsettled (a larger N is needed)."""
+
+
+@dataclass(frozen=True)
+class SobolIndex:
+    """First-order and total Sobol index of one component for one column, with 95 % intervals [-].
+
+    Attributes
+    ----------
+    s1, st : float
+        First-order and total index (estimates: at small N, ``s1`` may be negative or above ``st``).
+    s1_lo, s1_hi, st_lo, st_hi : float
+        Their 95 % bootstrap percentile intervals (module notes).
+    """
+
+    s1: float
+    st: float
+    s1_lo: float
+    s1_hi: float
+    st_lo: float
+    st_hi: float
+
+    @property
+    def half_width(self) -> float:
+        """The wider of the two intervals' half-widths [-]."""
+        return max(self.s1_hi - self.s1_lo, self.st_hi - self.st_lo) / 2
+
+    @property
+    def contradictory(self) -> bool:
+        """The first-order index exceeds the total beyond both intervals (true indices cannot)."""
+        return self.s1_lo > self.st_hi
+
+    def unsettled(self, limit: float = SOBOL_HALF_WIDTH) -> bool:
+        """Too uncertain to rank on: an interval wider than ``limit`` either side, or contradictory."""
+        return self.half_width > limit or self.contradictory
+
+
+def sobol_suggested_n(n: int, half_width: float, limit: float = SOBOL_HALF_WIDTH) -> int:
+    """The base sample size expected to bring an interval ``half_width`` at ``n`` within ``limit``.
+
+    The intervals shrink as ``1 / sqrt(n)``: the next power of 2 >= ``n (half_width / limit)^2``,
+    and at least ``2 n``.
+
+    Examples
+    --------
+    >>> sobol_suggested_n(64, 0.27)  # 64 * 7.3 = 467
+    512
+    """
+    want = max(2 * n, math.ceil(n * (half_width / limit) ** 2))
+    return 1 << (want - 1).bit_length()
+
+
+def _saltelli_jansen(
+    f_A: NDArray[np.float64], f_B: NDArray[np.float64], f_AB: NDArray[np.float64]
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """SciPy's default estimators (Saltelli 2010 first order, Jansen total), centred on the sample.
+
+    ``f_A``, ``f_B`` of shape (s, n), ``f_AB`` of shape (d, s, n) -> two (s, d) arrays; an output
+    without variance gets indices 0. The centring makes the estimate independent of the outputs'
+    offset, for the full sample and for each bootstrap resample alike.
+    """
+    mean = np.mean(np.concatenate([f_A, f_B], axis=-1), axis=-1, keepdims=True)
+    a, b, ab = f_A - mean, f_B - mean, f_AB - mean
+    var = np.var(np.concatenate([a, b], axis=-1), axis=-1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        s1 = np.mean(b * (ab - a), axis=-1) / var
+        st = 0.5 * np.mean((a - ab) ** 2, axis=-1) / var
+    return np.nan_to_num(s1.T, nan=0.0, posinf=0.0, neginf=0.0), np.nan_to_num(st.T, nan=0.0, posinf=0.0, neginf=0.0)
+
+
+def saltelli_sobol(
+    func: Callable[[NDArray[np.float64]], NDArray[np.float64]],
+    dists: Sequence[Any],
+    *,
+    n: int,
+    seed: int = 0,
+    resamples: int = SOBOL_RESAMPLES,
+) -> list[list[SobolIndex]]:
+    """Sobol indices of every output of ``func`` with 95 % bootstrap intervals (module notes).
+
+    Parameters
+    ----------
+    func : callable
+        ``(d, m)`` inputs -> ``(s, m)`` outputs (``(m,)`` for a single output).
+    dists : sequence
+        One SciPy distribution (with ``ppf``) per input.
+    n : int
+        Base sample size, a power of 2; ``func`` sees ``n (d + 2)`` points.
+    seed : int
+        Seed of the sample and of the resampling.
+    resamples : int
+        Bootstrap resamples.
+
+    Returns
+    -------
+    list of list of SobolIndex
+        ``[output][input]``.
+
+    Examples
+    --------
+    >>> from scipy import stats
+    >>> u = [stats.uniform(), stats.uniform()]
+    >>> (x1, x2), = saltelli_sobol(lambda x: 2 * x[0] + x[1], u, n=1024)
+    >>> round(x1.s1, 1), round(x2.st, 1), x1.unsettled()  # analytic 0.8 and 0.2
+    (0.8, 0.2, False)
+    """
+    from scipy import stats  # type: ignore[import-untyped,unused-ignore]
+
+    seen: dict[str, NDArray[np.float64]] = {}
+
+    def keep(f_A: NDArray[np.float64], f_B: NDArray[np.float64], f_AB: NDArray[np.float64]) -> Any:
+        seen.update(f_A=f_A.copy(), f_B=f_B.copy(), f_AB=f_AB.copy())
+        return _saltelli_jansen(f_A, f_B, f_AB)
+
+    rng = np.random.default_rng(seed)
+    stats.sobol_indices(func=func, n=n, dists=list(dists), method=keep, rng=rng)
+    f_A, f_B, f_AB = seen["f_A"], seen["f_B"], seen["f_AB"]
+    s1, st = _saltelli_jansen(f_A, f_B, f_AB)
+    boot1, boot_t = np.empty((resamples, *s1.shape)), np.empty((resamples, *st.shape))
+    for r in range(resamples):
+        rows = rng.integers(0, n, size=n)
+        boot1[r], boot_t[r] = _saltelli_jansen(f_A[:, rows], f_B[:, rows], f_AB[..., rows])
+    lo1, hi1 = np.percentile(boot1, [2.5, 97.5], axis=0)
+    lo_t, hi_t = np.percentile(boot_t, [2.5, 97.5], axis=0)
+    return [
+        [SobolIndex(*(float(v[i, j]) for v in (s1, st, lo1, hi1, lo_t, hi_t))) for j in range(s1.shape[1])]
+        for i in range(s1.shape[0])
+    ]
+
+
 def _scipy_dist(p: Random) -> Any:
     from scipy import stats  # type: ignore[import-untyped,unused-ignore]
 
@@ -282,10 +434,11 @@ def _scipy_dist(p: Random) -> Any:
 
 def sobol_indices(
     study: Study, *, n: int = 256, executor: Executor | None = None, seed: int = 0
-) -> dict[str, dict[str, tuple[float, float]]]:
-    """First-order and total Sobol indices of every result column (SciPy, Saltelli 2010).
+) -> dict[str, dict[str, SobolIndex]]:
+    """First-order and total Sobol indices of every result column, with 95 % intervals.
 
-    Costs ``n (d + 2)`` evaluations for ``d`` components (not cached).
+    Costs ``n (d + 2)`` evaluations for ``d`` components (not cached); the estimators and the
+    bootstrap interval are in the module notes (:func:`saltelli_sobol`).
 
     Parameters
     ----------
@@ -296,12 +449,12 @@ def sobol_indices(
     executor : Executor or None
         Default a process pool (closed at the end).
     seed : int
-        Seed of the sample.
+        Seed of the sample and of the bootstrap.
 
     Returns
     -------
     dict
-        ``{column: {parameter: (first_order, total)}}`` for every quantity column
+        ``{column: {parameter: SobolIndex}}`` for every quantity column
         (:meth:`~fosusp_core.study.Study.quantity_columns`: no peak frequencies, which are NaN
         where a band has no peak, and no flags).
 
@@ -310,8 +463,6 @@ def sobol_indices(
     ParameterError
         For ``n`` that is not a power of 2 >= 16 or a parameter that is not a random draw.
     """
-    from scipy import stats  # type: ignore[import-untyped,unused-ignore]
-
     if n < 16 or n & (n - 1):
         raise ParameterError("n", n, "a power of 2 >= 16")
     params: list[Random] = []
@@ -331,11 +482,8 @@ def sobol_indices(
             out: NDArray[np.float64] = evaluate_points(study, names, np.ascontiguousarray(xs.T), ex)[:, keep].T
             return out
 
-        res = stats.sobol_indices(
-            func=func, n=n, dists=[_scipy_dist(p) for p in params], rng=np.random.default_rng(seed)
-        )
+        idx = saltelli_sobol(func, [_scipy_dist(p) for p in params], n=n, seed=seed)
     finally:
         if own:
             ex.close()
-    s1, st = np.atleast_2d(res.first_order), np.atleast_2d(res.total_order)
-    return {c: {nm: (float(s1[i, j]), float(st[i, j])) for j, nm in enumerate(names)} for i, c in enumerate(cols)}
+    return {c: dict(zip(names, idx[i], strict=True)) for i, c in enumerate(cols)}
