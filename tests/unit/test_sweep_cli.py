@@ -8,6 +8,7 @@ exit 130 with the finished chunks saved; the same command then computes only the
 from __future__ import annotations
 
 import contextlib
+import itertools
 import json
 import os
 import re
@@ -17,6 +18,7 @@ import sys
 import time
 from collections.abc import Iterator
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -405,3 +407,41 @@ def test_tolerance_sobol_prints_every_index_with_its_interval_and_warns_when_uns
     warnings = [ln for ln in r.stdout.splitlines() if ln.startswith("warning: Sobol indices")]
     assert unsettled and len(warnings) == 1 and "--sobol 16" in warnings[0], r.stdout  # N = 16 is too few
     assert all(c in warnings[0] for c in unsettled) and re.search(r"e\.g\. --sobol (\d+)", warnings[0])
+
+
+def test_tolerance_histogram_tick_labels_do_not_run_together(monkeypatch: pytest.MonkeyPatch) -> None:
+    """A +-1 % spread needs 5-6 digits a tick: the labels stay apart (they ran together as 1.217751.22001)."""
+    from fosusp_bringup import study_plots
+    from fosusp_core.executors import InProcessExecutor
+    from fosusp_core.study_parse import study_from_dict
+    from fosusp_core.tolerance import tolerance
+
+    params: dict[str, Any] = {f"network.R{i}": {"random": "uniform", "tol": 0.01} for i in (1, 2, 3)}
+    params |= {f"network.{n}": {"random": "normal", "tol": 0.05} for n in ("Ca", "Lb")}
+    params |= {f"network.{n}": {"random": "normal", "tol": 0.02} for n in ("a", "b")}
+    study = study_from_dict(  # config/studies/tolerance_1pct.yaml at the draws of the trial that saw it
+        {
+            "name": "tol",
+            "base": "fo_isd",
+            "road": {"class": "C", "speed": 20.0},
+            "samples": 200,
+            "seed": 1,
+            "parameters": params,
+            "objectives": ["rms_exact"],
+        },
+        purpose="tolerance",
+    )
+    res = tolerance(study, executor=InProcessExecutor())
+    figures: list[Any] = []
+    monkeypatch.setattr(study_plots, "save_figure", lambda fig, path: figures.append(fig) or path)
+    study_plots.plot_tolerance(study, res, Path("unused.png"))
+    (fig,) = figures
+    fig.canvas.draw()
+    renderer = fig.canvas.get_renderer()
+    for ax in fig.axes[: len(res.columns)]:  # the histograms' row
+        lo, hi = ax.get_xlim()
+        labels = [t for t in ax.get_xticklabels() if t.get_text() and lo <= t.get_position()[0] <= hi]
+        boxes = sorted((t.get_window_extent(renderer) for t in labels), key=lambda b: b.x0)
+        assert len(boxes) >= 2, ax.get_xlabel()
+        gaps = [b.x0 - a.x1 for a, b in itertools.pairwise(boxes)]
+        assert min(gaps) > 0, (ax.get_xlabel(), [t.get_text() for t in labels])

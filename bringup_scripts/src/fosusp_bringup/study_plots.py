@@ -64,6 +64,14 @@ def _param_label(study: Study, name: str) -> str:
     return f"{name} [{study.units()[name]}]"
 
 
+def _few_xticks(ax: Axes) -> None:
+    """At most 5 x ticks: a spread of a fraction of a percent needs 5-6 digits a tick, and matplotlib's
+    default count ran them together (``1.217751.22001``)."""
+    from matplotlib.ticker import MaxNLocator
+
+    ax.xaxis.set_major_locator(MaxNLocator(nbins=4))
+
+
 def save_figure(fig: Figure, path: Path) -> Path:
     """Write ``fig`` to ``path`` atomically (its format from the suffix); returns ``path``."""
     with atomic_open(path, "wb", parents=True) as f:
@@ -212,6 +220,7 @@ def _histograms(
         if edge is not None:
             ax.hist(y[edge], bins=list(bins), color="C1", alpha=0.8, label=EDGE_LABEL)
         ax.axvline(base_obj[c], color="C3", ls="--", label="nominal")
+        _few_xticks(ax)
         ax.set_xlabel(_column_label(c, units[c]))
         ax.set_ylabel("count")
         ax.legend(fontsize=7)
@@ -282,6 +291,7 @@ def plot_tolerance(study: Study, res: ToleranceResult, path: Path) -> Path:
         ax.axvline(d.nominal, color="C3", ls="--", label="nominal")
         for q in (d.p05, d.p95):
             ax.axvline(q, color="k", ls=":", lw=1)
+        _few_xticks(ax)
         ax.set_xlabel(_column_label(c, units[c]))
         ax.set_ylabel("count")
         ax.set_title(f"std {d.std:.3g} ({100 * d.cv:.2f} %)", fontsize=9)
