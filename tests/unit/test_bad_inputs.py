@@ -292,6 +292,7 @@ CASES: list[tuple[str, int, str]] = [
     ("optimize study.yaml --divisions 0", 2, "fosusp optimize: --divisions 0 is not allowed: must be an integer >= 1"),
     ("optimize study_opt.yaml", 2, "study_opt.yaml: optimize.popsize = 1 is not allowed: must be an integer >= 2"),
     ("optimize study.yaml --seed x", 2, "argument --seed: invalid int value: 'x'"),
+    ("sweep {cfg}/studies/tolerance_1pct.yaml --sobol 64", 2, "fosusp sweep: --sobol is an option of fosusp tolerance"),
     ("tolerance missing.yaml", 2, "missing.yaml: cannot read"),
     ("tolerance bin.dat", 2, "bin.dat:1: not UTF-8"),
     ("tolerance study.yaml", 2, "must be a random draw"),

@@ -56,6 +56,8 @@ def register(sub: Any) -> None:
     )
     _common(s)
     s.add_argument("--plot", action="store_true", help="also draw the figures (heatmaps or curves) as PNG")
+    # Not a sweep option: taken (hidden) only to say where it belongs instead of "unrecognized arguments".
+    s.add_argument("--sobol", nargs="?", const="", help=argparse.SUPPRESS)
     s.set_defaults(func=run_sweep)
 
     o = sub.add_parser(
@@ -320,6 +322,9 @@ LARGE_STUDY = 20_000
 def run_sweep(args: argparse.Namespace) -> int:
     """``fosusp sweep STUDY.yaml``."""
     cmd = "sweep"
+    if args.sobol is not None:
+        _say(cmd, "--sobol is an option of fosusp tolerance (Sobol indices of a tolerance study's random parameters)")
+        return EXIT_USAGE
     study = _load(cmd, args, "sweep")
     if study is None or not _check_positive(cmd, workers=args.workers, chunk_size=args.chunk_size):
         return EXIT_USAGE
