@@ -119,7 +119,7 @@ def test_files_and_numbers_match_the_bags(campaign: tuple[Path, dict[str, str]],
     pct = f"{float(isd['body_acc_change_pct']):+.1f} %"
     for text in (md, page):
         assert pct in text
-        assert "Failed runs" not in text
+        assert "Runs not completed" not in text
         assert "bench_config_sha256" in text  # the manifests
     assert len(re.findall(r'src="data:image/png;base64,', page)) == 3
     assert "figures/time_v15.png" in md and (report / "figures/time_v15.png").is_file()

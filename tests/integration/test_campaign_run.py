@@ -91,7 +91,7 @@ def test_campaign_records_runs_keeps_going_and_resumes(ros_env: dict[str, str], 
     assert failed["isd_v20_r0"]["outcome"] == "fault" and "passivity guard" in failed["isd_v20_r0"]["reason"]
     for page in ("report.md", "report.html"):
         text = (out / "report" / page).read_text()
-        assert "Failed runs" in text and "isd_v20_r0" in text and "passivity guard" in text
+        assert "Runs not completed" in text and "isd_v20_r0" in text and "passivity guard" in text
     assert (out / "report" / "report.html").stat().st_size > 10_000
     first_finish = ok["finished_at"]
     mtime = (out / ok["bag"] / "metadata.yaml").stat().st_mtime_ns

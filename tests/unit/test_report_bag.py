@@ -32,17 +32,18 @@ def _bag(
     per_run: bool = False,
     n: int = N,
     summaries: tuple[dict[str, object], ...] = (),
+    speed: float | None = 15.0,
 ) -> None:
     """An 8 s (``n`` samples) record of the DAQ samples; the messages ``drop`` are left out, ``repeat``
     written twice; ``per_run``: the DAQ's summary in the bag says it numbers each run from 0;
-    ``summaries``: other nodes' run summaries in the bag."""
+    ``summaries``: other nodes' run summaries in the bag; ``speed``: the manifest's road speed."""
     interfaces = R.load_interfaces()
     rng = np.random.default_rng(1)
     sig = {k: rng.normal(scale=0.01, size=n) for k in CHANNELS}
     manifest = R.RunManifest(
         run_id=path.name,
         started_ns=T0,
-        speed=15.0,
+        speed=speed,
         road_seed=4,
         suspension={"name": "passive", "spec": "preset:passive"},
         spec_yaml=spec_yaml,

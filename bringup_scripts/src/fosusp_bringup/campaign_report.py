@@ -53,7 +53,7 @@ from fosusp_core.quarter_car import INDICES
 from fosusp_core.yaml_files import dump_yaml, load_yaml_text
 
 from fosusp_bringup.campaign_model import DEFAULT_RAMP_S, record_ramps
-from fosusp_bringup.campaign_results import CampaignResults, ReportedRun
+from fosusp_bringup.campaign_results import STOPPED, CampaignResults, ReportedRun
 from fosusp_bringup.campaign_tables import MODELS, UNIT_SUFFIX, summary_rows
 from fosusp_bringup.campaign_tables import tables as campaign_tables
 from fosusp_bringup.report import Table
@@ -118,12 +118,13 @@ def is_bag(path: Path) -> bool:
     )
 
 
-def _bag_index(path: Path) -> dict[str, Any]:
+def _bag_index(path: Path, speed: float | None = None) -> dict[str, Any]:
     """A one-run campaign index for a single bag (e.g. ``fosusp up --run``), from its manifest.
 
     The run's road comes from the run spec the bag holds; its suspension from the manifest. The
     bag is its own campaign: the run is the reference, and its bench settings are the defaults
-    unless the manifest names a bench file that is still there.
+    unless the manifest names a bench file that is still there. ``speed`` [m/s] is the road's
+    for a run whose spec gives none (a drive file's); one that gives another is refused.
     """
     from fosusp_core.campaign import road_name
     from fosusp_core.errors import BagError
@@ -141,13 +142,7 @@ def _bag_index(path: Path) -> dict[str, Any]:
     except YamlError as e:
         raise ReportError(str(e)) from e
     road = dict(spec.get("road") or {}) if isinstance(spec, dict) else {}
-    speed = manifest.speed if manifest.speed is not None else road.get("speed")
-    if not isinstance(speed, (int, float)) or isinstance(speed, bool):
-        what = "its drive file's road.speed" if road.get("type") == "file" else "road.speed"
-        raise ReportError(
-            f"{folder}: the run spec gives no road speed [m/s]; a report needs one (its tables are per speed and "
-            f"its model needs the road's): give {what} [m/s] in the run spec; replay and validate need none"
-        )
+    speed = _bag_speed(folder, manifest.speed if manifest.speed is not None else road.get("speed"), speed, road)
     strut = dict(manifest.suspension)
     spec_name = str(strut.get("spec") or "")
     name = str(strut.get("name") or Path(spec_name.removeprefix("preset:")).stem or "strut")
@@ -166,6 +161,26 @@ def _bag_index(path: Path) -> dict[str, Any]:
     }
 
 
+def _bag_speed(folder: Path, recorded: Any, given: float | None, road: Mapping[str, Any]) -> float:
+    """The road speed [m/s] of a bag's run: the one its spec gives, else ``--speed`` (``given``)."""
+    if not isinstance(recorded, (int, float)) or isinstance(recorded, bool):
+        if given is None:
+            what = "its drive file's road.speed" if road.get("type") == "file" else "road.speed"
+            raise ReportError(
+                f"{folder}: the run spec gives no road speed [m/s]; a report needs one (its tables are per speed): "
+                f"give it as fosusp report {folder} --speed V [m/s] (or {what} in the run spec of the next run)"
+            )
+        if not (math.isfinite(given) and given > 0):
+            raise ReportError(f"{folder}: --speed {given:g} is not allowed: must be a finite speed > 0 [m/s]")
+        return float(given)
+    if given is not None and not math.isclose(float(given), float(recorded), rel_tol=1e-9):
+        raise ReportError(
+            f"{folder}: --speed {given:g} m/s differs from the {float(recorded):g} m/s its run spec gives: "
+            "leave --speed out"
+        )
+    return float(recorded)
+
+
 def _index_roads(index: Mapping[str, Any]) -> dict[str, Any]:
     """The index's roads by name; an index of one road, written before roads existed, gives one."""
     from fosusp_core.campaign import road_name
@@ -178,14 +193,23 @@ def _index_roads(index: Mapping[str, Any]) -> dict[str, Any]:
 
 
 def _failed_run(run_id: str, entry: Mapping[str, Any], road: str, outcome: str, reason: Any) -> dict[str, Any]:
-    """The row of a run that is not reported: its index entry's identity, outcome and one-line reason."""
+    """The row of a run that is not reported: its index entry's identity, status, outcome, cause
+    (:class:`fosusp_core.contract.StopCause` as its label) and one-line reason.
+
+    ``status`` is the index's ``stopped`` for a run the operator stopped, else ``failed`` (a
+    completed run whose bag does not read is a failed one here). A stopped run's outcome is
+    ``stopped``: it ramped to rest ("finished") before the end of its road.
+    """
+    status = STOPPED if entry.get("status") == STOPPED else "failed"
     return {
         "run_id": run_id,
         "suspension": str(entry.get("suspension", "")),
         "road": road,
-        "speed": entry.get("speed"),
+        "speed_m_s": entry.get("speed"),
         "repetition": entry.get("repetition"),
-        "outcome": outcome,
+        "seed": entry.get("seed"),
+        "status": status,
+        "outcome": STOPPED if status == STOPPED else outcome,
         "cause": str(entry.get("cause", "")),
         "reason": _one_line(reason),
     }
@@ -225,13 +249,22 @@ def _trace_rank(trace: Mapping[str, Any]) -> tuple[bool, int]:
     return bool(trace["samples_missing"]), int(trace["repetition"])
 
 
-def load_campaign_results(folder: str | Path) -> CampaignResults:
-    """Read a campaign folder (see the module notes).
+def load_campaign_results(folder: str | Path, *, speed: float | None = None) -> CampaignResults:
+    """Read a campaign folder (see the module notes), or a single bag.
+
+    Parameters
+    ----------
+    folder : str or Path
+        A campaign folder (holds ``campaign.json``) or one run's bag.
+    speed : float, optional
+        Road speed [m/s] of a single bag whose run spec gives none (a drive file's run); refused
+        for a campaign folder and for a bag whose spec gives another.
 
     Raises
     ------
     ReportError
-        One line: no folder, no or unreadable ``campaign.json``, or no run to report at all.
+        One line: no folder, no or unreadable ``campaign.json``, no run to report at all, a
+        bag without a road speed (and no ``speed``), or a ``speed`` that does not apply.
         A completed run whose bag is missing, damaged or too short for its ramps is listed
         among the failed runs (outcome ``"unreadable"``, the reason naming the bag), and the
         others are reported.
@@ -239,7 +272,9 @@ def load_campaign_results(folder: str | Path) -> CampaignResults:
     from fosusp_bringup.campaign_model import BenchSettingsError, bench_settings
 
     root = Path(folder)
-    index = _bag_index(root) if is_bag(root) else _read_index(root)
+    if speed is not None and not is_bag(root):
+        raise ReportError(f"{root}: --speed is for a single bag; a campaign's runs record their speeds")
+    index = _bag_index(root, speed) if is_bag(root) else _read_index(root)
     try:
         settings = bench_settings(index)
     except BenchSettingsError as err:
@@ -249,7 +284,10 @@ def load_campaign_results(folder: str | Path) -> CampaignResults:
     if not runs:
         if is_bag(root):  # no campaign.json to name: the one run's own reason (it names the bag)
             raise ReportError(str(failed[0]["reason"]))
-        raise ReportError(f"{root / INDEX_FILE}: no completed run to report ({len(failed)} failed)")
+        stopped = sum(1 for f in failed if f["status"] == STOPPED)
+        raise ReportError(
+            f"{root / INDEX_FILE}: no completed run to report ({len(failed) - stopped} failed, {stopped} stopped)"
+        )
     suspensions = list(index["suspensions"])
     done = {r.run_id for r in runs} | {f["run_id"] for f in failed}
     missing = [rid for rid in _planned_ids(index) if rid not in done]
@@ -347,7 +385,7 @@ def _completed_run(
         repetition=int(entry.get("repetition", 0)),
         bag=bag,
         discard=discard,
-        window=(float(t[mask][0]), float(t[mask][-1])),
+        window=(_time(t[mask][0]), _time(t[mask][-1])),
         samples=int(mask.sum()),
         fs=fs,
         rms={k: float(idx[k]) for k in INDICES},
@@ -356,6 +394,7 @@ def _completed_run(
         model=model,
         model_note=note,
         samples_missing=lost.missing,
+        seed=_seed(entry.get("seed", manifest.get("road_seed"))),
     )
     trace = {
         "repetition": result.repetition,
@@ -368,6 +407,19 @@ def _completed_run(
         "fs": fs,
     }
     return result, trace
+
+
+_TIME_DECIMALS = 6
+"""Times in the tables are rounded to 1 us, finer than any bench sample period: a time stamp's
+float noise (6.999000072 against 6.999000073 s) would otherwise differ between runs."""
+
+
+def _time(t: Any) -> float:
+    return round(float(t), _TIME_DECIMALS)
+
+
+def _seed(value: Any) -> int | None:
+    return value if isinstance(value, int) and not isinstance(value, bool) else None
 
 
 def _run_model(
@@ -523,10 +575,17 @@ _ROAD_UNITS = {"speed": "m/s", "duration": "s", "height": "m", "length": "m", "l
 """Units of a road's settings, as the report's introduction names them."""
 
 
-def _road_text(spec: Mapping[str, Any]) -> str:
-    """``type iso8608, class C, duration 8 s, seed 1``: a road's settings with their units."""
+def _road_text(spec: Mapping[str, Any], *, per_repetition: bool = False) -> str:
+    """``type iso8608, class C, duration 8 s, seed 1``: a road's settings with their units.
+
+    ``per_repetition``: a campaign's road, whose repetition r plays the seed ``seed + r`` (the
+    runs table gives each run's).
+    """
     parts = []
     for k, v in spec.items():
+        if k == "seed" and per_repetition:
+            parts.append(f"seed {v} + repetition")
+            continue
         unit = _ROAD_UNITS.get(k)
         value = f"{v:g}" if isinstance(v, float) else str(v)
         parts.append(f"{k} {value} {unit}" if unit and isinstance(v, (int, float)) else f"{k} {value}")
@@ -534,13 +593,13 @@ def _road_text(spec: Mapping[str, Any]) -> str:
 
 
 def _intro(res: CampaignResults) -> list[str]:
-    road = "; ".join(f"{name} ({_road_text(spec)})" for name, spec in res.roads.items())
+    campaign = not is_bag(res.folder)
+    road = "; ".join(f"{name} ({_road_text(spec, per_repetition=campaign)})" for name, spec in res.roads.items())
     ramps = sorted({r.discard for r in res.runs})
     ramp_text = "; ".join(f"{a:g} s ramp-in, {b:g} s ramp-out" for a, b in ramps)
-    what = "Run" if is_bag(res.folder) else "Campaign"
+    what = "Campaign" if campaign else "Run"
     return [
-        f"{what} {res.name} ({res.folder}): {len(res.runs)} completed run(s), {len(res.failed)} failed, "
-        f"{len(res.missing)} not run.",
+        f"{what} {res.name} ({res.folder}): {res.tally()}.",
         f"Suspensions: {', '.join(res.suspensions)} (reference {res.reference}); speeds "
         f"{', '.join(f'{v:g}' for v in res.speeds)} m/s; road{'s' if len(res.roads) > 1 else ''}: {road}.",
         f"Indices are RMS values over each run's evaluated window: the actuator's ramps are left out ({ramp_text}).",

@@ -14,7 +14,10 @@ from typing import TYPE_CHECKING, Any
 if TYPE_CHECKING:
     from fosusp_core.model_gap import RunPrediction
 
-__all__ = ["ReportedRun", "CampaignResults"]
+__all__ = ["STOPPED", "ReportedRun", "CampaignResults"]
+
+STOPPED = "stopped"
+"""The campaign index's status of a run the operator stopped (``fosusp campaign run``, Ctrl-C)."""
 
 
 @dataclass(frozen=True)
@@ -37,6 +40,9 @@ class ReportedRun:
         Evaluated window [s from the first sample].
     samples : int
         Samples in the window.
+    seed : int or None
+        The road seed the run played (ISO 8608 roads: the road's seed plus the repetition);
+        ``None`` for other roads.
     samples_missing : int
         Samples the record lost (gaps in its sequence): the indices are over those held,
         and no model is computed (its drive would not be continuous).
@@ -69,6 +75,7 @@ class ReportedRun:
     model: RunPrediction | None = None
     model_note: str = ""
     samples_missing: int = 0
+    seed: int | None = None
 
 
 @dataclass
@@ -91,6 +98,26 @@ class CampaignResults:
     failed: list[dict[str, Any]]
     missing: list[str]
     traces: dict[tuple[str, str, float], dict[str, Any]] = field(default_factory=dict)
+
+    @property
+    def stopped(self) -> int:
+        """How many of the runs not reported the operator stopped (the others failed)."""
+        return sum(1 for f in self.failed if f.get("status") == STOPPED)
+
+    def tally(self) -> str:
+        """The runs counted as ``fosusp campaign run`` counts them, with those not run.
+
+        Examples
+        --------
+        >>> stopped = [{"status": "stopped"}]
+        >>> res = CampaignResults(Path("c"), "c", "p", ["p"], [10.0], False, {}, [], stopped, ["a", "b"])
+        >>> res.tally()
+        '0 completed run(s), 0 failed, 1 stopped, 2 not run'
+        """
+        failed = len(self.failed) - self.stopped
+        return (
+            f"{len(self.runs)} completed run(s), {failed} failed, {self.stopped} stopped, {len(self.missing)} not run"
+        )
 
     def is_bump(self, road: str) -> bool:
         return self.roads.get(road, {}).get("type") == "bump"

@@ -9,7 +9,7 @@
   window (with the spread to expect of it) and the remainder, the strut
   (:class:`fosusp_core.model_gap.GapSplit`);
 - ``runs``: every completed run with its indices and its differences against (a) and (b);
-  ``failed``: the runs that did not complete.
+  ``failed``: the runs that did not complete, failed or stopped by the operator (``status``).
 
 Differences are ``(measured / model - 1) x 100``: negative when the bench measured less.
 """
@@ -264,6 +264,7 @@ def _run_rows(res: CampaignResults) -> list[dict[str, Any]]:
             "road": r.road,
             "speed_m_s": r.speed,
             "repetition": r.repetition,
+            "seed": r.seed,
             "window_start_s": r.window[0],
             "window_end_s": r.window[1],
             "samples": r.samples,
@@ -296,12 +297,19 @@ def _csv(rows: Sequence[Mapping[str, Any]], header: Sequence[str]) -> str:
 
 
 def _runs_table(res: CampaignResults, run_rows: list[dict[str, Any]]) -> Table:
-    header = ["run", "suspension", "road", "speed [m/s]", "rep.", "window [s]"]
+    header = ["run", "suspension", "road", "speed [m/s]", "rep.", "seed", "window [s]"]
     for k in INDICES:
         header += [f"RMS {LABELS[k]} [{UNITS[k]}]", "vs (a) [%]", "vs (b) [%]"]
     body = []
     for r, row in zip(res.runs, run_rows):
-        cells = [r.run_id, r.suspension, r.road, f"{r.speed:g}", str(r.repetition)]
+        cells = [
+            r.run_id,
+            r.suspension,
+            r.road,
+            f"{r.speed:g}",
+            str(r.repetition),
+            "-" if r.seed is None else str(r.seed),
+        ]
         cells.append(f"{r.window[0]:.3f} .. {r.window[1]:.3f}")
         for k in INDICES:
             cells.append(fmt(r.rms[k]))
@@ -312,6 +320,14 @@ def _runs_table(res: CampaignResults, run_rows: list[dict[str, Any]]) -> Table:
         "drive and (b) the model on the requested road"
     )
     return Table(caption, tuple(header), tuple(body), numeric_from=3)
+
+
+def _failed_table(res: CampaignResults) -> Table:
+    """The runs that did not complete: failed, or stopped by the operator (status, outcome, cause)."""
+    header = ("run", "suspension", "road", "speed [m/s]", "status", "outcome", "cause", "reason")
+    keys = ("run_id", "suspension", "road", "speed_m_s", "status", "outcome", "cause", "reason")
+    body = tuple(tuple(f"{f[k]:g}" if isinstance(f[k], float) else str(f[k]) for k in keys) for f in res.failed)
+    return Table("Runs not completed (failed, or stopped by the operator)", header, body, numeric_from=len(header))
 
 
 def _model_json(r: ReportedRun) -> dict[str, Any]:
@@ -352,19 +368,11 @@ def tables(res: CampaignResults) -> tuple[list[tuple[str, Table]], dict[str, str
     csvs["runs.csv"] = _csv(run_rows, list(run_rows[0]))
     data["runs"] = [{**row, "model": _model_json(r)} for r, row in zip(res.runs, run_rows)]
     out.append(("runs", _runs_table(res, run_rows)))
-    fail_header = ["run_id", "suspension", "road", "speed", "repetition", "outcome", "cause", "reason"]
+    fail_header = ["run_id", "suspension", "road", "speed_m_s", "repetition", "seed", "status", "outcome", "cause",
+                   "reason"]  # fmt: skip
     csvs["failed.csv"] = _csv(res.failed, fail_header)
     data["failed"] = res.failed
     data["missing"] = res.missing
     if res.failed:
-        failed = Table(
-            "Failed runs",
-            ("run", "suspension", "road", "speed [m/s]", "outcome", "cause", "reason"),
-            tuple(
-                (f["run_id"], f["suspension"], f["road"], str(f["speed"]), f["outcome"], f["cause"], f["reason"])
-                for f in res.failed
-            ),
-            numeric_from=7,
-        )
-        out.append(("failed", failed))
+        out.append(("failed", _failed_table(res)))
     return out, csvs, data

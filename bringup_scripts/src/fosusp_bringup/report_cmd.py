@@ -1,11 +1,12 @@
-"""``fosusp report FOLDER [--out DIR]``: the report of a recorded campaign, or of one run's bag.
+"""``fosusp report FOLDER [--out DIR] [--speed V]``: the report of a recorded campaign, or of one run's bag.
 
 Reads ``FOLDER/campaign.json`` and every completed run's bag offline (no ROS runtime), or, when
 ``FOLDER`` is a single bag (``fosusp up --run`` leaves one), that run as a campaign of one, and
 writes ``report.html`` (self-contained), ``report.md``, ``tables/*.csv``, ``figures/*.png``
 and ``results.json`` into ``DIR`` (default ``FOLDER/report`` for a campaign, ``BAG-report``
 beside a bag, so the bag folder holds only the bag), atomically: a failure leaves no report
-folder behind (see :mod:`fosusp_bringup.campaign_report`).
+folder behind (see :mod:`fosusp_bringup.campaign_report`). ``--speed V`` [m/s] gives the road
+speed of a single bag whose run spec gives none (a drive file's run).
 
 Exit codes: 0 written (last line ``report: <path of report.html>``), 2 bad input (one line on
 stderr).
@@ -38,6 +39,12 @@ def register(sub: Any) -> None:
     p.add_argument(
         "--out", type=Path, metavar="DIR", help="report folder (default FOLDER/report; for a bag, BAG-report beside it)"
     )
+    p.add_argument(
+        "--speed",
+        type=float,
+        metavar="V",
+        help="road speed [m/s] of a single bag whose run spec gives none (a drive file's run); not for a campaign",
+    )
     p.set_defaults(func=run)
 
 
@@ -59,14 +66,11 @@ def run(args: argparse.Namespace) -> int:
     else:
         out = folder / "report"
     try:
-        res = load_campaign_results(folder)
+        res = load_campaign_results(folder, speed=args.speed)
         check_output_directory(out)
         path = write_campaign_report(res, out)
     except (ReportError, OutputError) as e:
         return _fail(str(e))
-    print(
-        f"fosusp report: {res.name}: {len(res.runs)} run(s) reported, {len(res.failed)} failed, "
-        f"{len(res.missing)} not run"
-    )
+    print(f"fosusp report: {res.name}: {res.tally()}")
     print(f"report: {path}")
     return 0
