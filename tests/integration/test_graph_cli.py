@@ -211,6 +211,9 @@ def test_ctrl_c_during_a_run_brings_it_to_rest_first(ros_env: dict[str, str], tm
     assert p.returncode == 130, err
     assert all(_gone(pid) for pid in pids.values())
     assert "run cut: estop [estop] (e-stop: interrupted at the terminal) in " in out, out  # the cause, as a code
+    # No ramp-out was played: the summary says where the run was cut, and no whole-run RMS.
+    assert "the run was cut at " in out and " s of its planned 20 s" in out, out
+    assert "RMS without the ramps" not in out, out
     actuator = run_summaries(read_run(runs / "bags" / "cut"))["actuator"]
     assert actuator["outcome"] == "estop"
     assert actuator["reason"] == "e-stop: interrupted at the terminal"

@@ -105,17 +105,44 @@ def test_suspension_outweighs_a_node_sections_own(tmp_path: Path, struts: dict[s
     assert struts == {"sim_rig": "preset:passive", "circuit_model": "preset:passive"}
 
 
-def _bag(path: Path, spec_yaml: str) -> None:
-    """An 8 s record of the DAQ samples of the run ``spec_yaml`` (noise; a step in each index at 4 s)."""
+def _bag(path: Path, spec_yaml: str, n: int = N) -> None:
+    """An ``n``-sample (8 s) record of the DAQ samples of the run ``spec_yaml`` (noise; a step in each
+    index at 4 s)."""
     interfaces = R.load_interfaces()
     rng = np.random.default_rng(3)
-    sig = {k: rng.normal(scale=0.01, size=N) + 0.1 * (np.arange(N) >= N // 2) for k in CHANNELS}
+    sig = {k: rng.normal(scale=0.01, size=n) + 0.1 * (np.arange(n) >= N // 2) for k in CHANNELS}
     manifest = R.RunManifest(
         run_id=path.name, started_ns=T0, speed=10.0, suspension={"spec": "preset:passive"}, spec_yaml=spec_yaml
     )
     w = R.BagWriter(path, manifest, topics=R.RIG_TOPICS, interfaces=interfaces)
-    w.write_batches(batch_of(R.daq_batch(interfaces, sig, t0_ns=T0), np.arange(N)))
-    w.close(ended_ns=T0 + (N - 1) * 1_000_000)
+    w.write_batches(batch_of(R.daq_batch(interfaces, sig, t0_ns=T0), np.arange(n)))
+    w.close(ended_ns=T0 + (n - 1) * 1_000_000)
+
+
+ISO = "road: {type: iso8608, class: C, speed: 10.0, duration: 20.0, seed: 1}\n"
+
+
+def test_the_summary_of_a_cut_run_says_where_it_was_cut_and_gives_a_partial_rms(tmp_path: Path) -> None:
+    """An e-stopped or stopped run had no ramp-out: its RMS is over what followed the ramp-in, said so."""
+    from fosusp_core.metrics import rms
+
+    _bag(tmp_path / "cut", ISO)  # 8 s recorded of a planned 20 s
+    data = read_run(tmp_path / "cut")
+    head, line = _index_lines(data, planned=20.0)
+    assert head == "the run was cut at 8.00 s of its planned 20 s"
+    assert line.startswith(
+        "partial run (8.00 s of 20 s): RMS over 1.000 .. 7.999 s, after the 1 s ramp-in; no ramp-out:"
+    )
+    assert "without the ramps" not in line
+    tail = np.asarray(data.samples["body_acc"])[1000:]  # all after the 1 s ramp-in, nothing cut at the end
+    assert f"body_acc {rms(tail):.5g} m/s^2" in line
+
+
+def test_a_run_cut_within_its_ramp_in_gives_no_rms(tmp_path: Path) -> None:
+    _bag(tmp_path / "early", ISO, n=650)  # e-stopped at 0.65 s
+    assert _index_lines(read_run(tmp_path / "early"), planned=20.0) == [
+        "the run was cut at 0.65 s of its planned 20 s: no RMS (it ended within its 1 s ramp-in)"
+    ]
 
 
 def test_the_summary_of_a_bump_run_gives_the_peak_to_peak_fosusp_report_gives(tmp_path: Path) -> None:

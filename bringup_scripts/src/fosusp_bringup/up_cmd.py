@@ -196,33 +196,67 @@ def _report(record: RunRecord) -> None:
     gaps = result.sequence_gaps()
     print(f"  sequence gaps: {sum(gaps.values())} ({', '.join(f'{k} {v}' for k, v in sorted(gaps.items()))})")
     data = record.data
+    cut = record.failed or record.cause is not StopCause.NONE  # e-stopped, stopped or faulted: no ramp-out
     if data.samples is not None and len(data.samples):
-        for line in _index_lines(data):
+        for line in _index_lines(data, planned=record.duration if cut else None):
             print(f"  {line}")
     print(f"  record: {record.bag}")
 
 
-def _index_lines(data: Any) -> list[str]:
+def _index_lines(data: Any, *, planned: float | None = None) -> list[str]:
     """The record's indices as ``fosusp report`` gives them: RMS without the ramps (as ``validate`` and
-    ``replay`` give them too) and, for a bump road, the peak-to-peak over the whole record."""
-    from fosusp_core.errors import BagError
+    ``replay`` give them too) and, for a bump road, the peak-to-peak over the whole record.
+
+    ``planned`` [s]: the run was cut (e-stop, stop, fault) before the end of its planned
+    ``planned`` seconds: the lines say where, and the RMS is over what followed the ramp-in,
+    labelled a partial run's (there was no ramp-out to leave out).
+    """
     from fosusp_core.metrics import peak_to_peak
 
-    from fosusp_bringup.campaign_model import record_ramps
-
     spec = data.manifest.spec_yaml if data.manifest is not None else ""
-    ramps = record_ramps(data)
-    try:
-        idx = data.indices(discard_start=ramps[0], discard_end=ramps[1])
-        where = f"without the ramps ({ramps[0]:g} s in, {ramps[1]:g} s out)"
-    except (ParameterError, BagError):  # a record shorter than its ramps: all of it, said so
-        idx = {i: rms(data.samples[i]) for i in INDICES}
-        where = "over the whole record (shorter than its ramps)"
-    lines = [f"RMS {where}: " + ", ".join(f"{i} {idx[i]:.5g} {UNITS[i]}" for i in INDICES)]
+    if planned is None:
+        idx, where = _rms_whole_run(data)
+        lines = [f"RMS {where}: " + ", ".join(f"{i} {idx[i]:.5g} {UNITS[i]}" for i in INDICES)]
+    else:
+        lines = _rms_partial_run(data, planned)
     if _road_type(spec) == "bump":  # what the paper gives for a bump, over the record as the report takes it
         p2p = ", ".join(f"{i} {peak_to_peak(data.samples[i]):.5g} {UNITS[i]}" for i in INDICES)
         lines.append(f"peak-to-peak over the whole record (a bump road): {p2p}")
     return lines
+
+
+def _rms_whole_run(data: Any) -> tuple[dict[str, float], str]:
+    """The RMS without the ramps, and the words saying over what; all of a record shorter than its ramps."""
+    from fosusp_core.errors import BagError
+
+    from fosusp_bringup.campaign_model import record_ramps
+
+    ramps = record_ramps(data)
+    try:
+        idx = data.indices(discard_start=ramps[0], discard_end=ramps[1])
+        return {i: float(idx[i]) for i in INDICES}, f"without the ramps ({ramps[0]:g} s in, {ramps[1]:g} s out)"
+    except (ParameterError, BagError):  # a record shorter than its ramps: all of it, said so
+        return {i: rms(data.samples[i]) for i in INDICES}, "over the whole record (shorter than its ramps)"
+
+
+def _rms_partial_run(data: Any, planned: float) -> list[str]:
+    """Where a cut run ended, and its RMS over the stretch after its ramp-in (none if it ended in it)."""
+    import numpy as np
+
+    from fosusp_bringup.campaign_model import record_ramps
+
+    s = data.samples
+    t = np.asarray(s.t, dtype=float) - float(s.t[0])
+    cut = float(t[-1]) + s.sample_period
+    head = f"the run was cut at {cut:.2f} s of its planned {planned:g} s"
+    ramp_in = record_ramps(data)[0]
+    keep = t >= ramp_in
+    if keep.sum() < 2:
+        return [f"{head}: no RMS (it ended within its {ramp_in:g} s ramp-in)"]
+    idx = {i: rms(np.asarray(s[i])[keep]) for i in INDICES}
+    window = f"{t[keep][0]:.3f} .. {t[keep][-1]:.3f} s, after the {ramp_in:g} s ramp-in; no ramp-out"
+    values = ", ".join(f"{i} {idx[i]:.5g} {UNITS[i]}" for i in INDICES)
+    return [head, f"partial run ({cut:.2f} s of {planned:g} s): RMS over {window}: {values}"]
 
 
 def _road_type(spec_yaml: str) -> str:
