@@ -608,7 +608,8 @@ def _intro(res: CampaignResults) -> list[str]:
         "random roads, the exact response to a bump or a drive file). The gap between (b) and the measurement "
         "is split into the "
         "road actually played (band limit, servo tracking, ramps), the finite window (beside the spread of an "
-        "RMS to expect over it) and the remainder, the strut (docs/PHYSICS.md §9.1).",
+        "RMS to expect over it; on a deterministic road, the sampled model's difference from the exact "
+        "response) and the remainder, the strut (docs/PHYSICS.md §9.1).",
         *sorted({f"No model for {r.run_id}: {r.model_note}." for r in res.runs if r.model is None}),
         *_lift_off_lines(res),
     ]

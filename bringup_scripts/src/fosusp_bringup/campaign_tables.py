@@ -6,7 +6,8 @@
   reference [%]; ``bump`` the same for peak-to-peak values of bump roads;
 - ``model_gap``: one line per road, speed, suspension and index splitting the gap between (b)
   and the measurement into the road actually played (band limit, tracking, ramps), the finite
-  window (with the spread to expect of it) and the remainder, the strut
+  window (with the spread to expect of it; on a deterministic road, the sampled model's
+  difference from the exact response, :data:`WINDOW_IS`) and the remainder, the strut
   (:class:`fosusp_core.model_gap.GapSplit`);
 - ``runs``: every completed run with its indices and its differences against (a) and (b);
   ``failed``: the runs that did not complete, failed or stopped by the operator (``status``).
@@ -23,14 +24,14 @@ from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
-from fosusp_core.model_gap import PREDICTIONS, GapSplit, split_gap
+from fosusp_core.model_gap import PREDICTIONS, STATIONARY_ROADS, GapSplit, split_gap
 from fosusp_core.quarter_car import INDICES, LABELS, UNIT_SUFFIX, UNITS
 
 from fosusp_bringup.campaign_results import CampaignResults, ReportedRun
 from fosusp_bringup.evaluate import lift_off_json
 from fosusp_bringup.report import Table
 
-__all__ = ["UNIT_SUFFIX", "MODELS", "fmt", "summary_rows", "gap_rows", "tables"]
+__all__ = ["UNIT_SUFFIX", "MODELS", "WINDOW_IS", "fmt", "summary_rows", "gap_rows", "tables"]
 
 MODELS: Mapping[str, str] = {"on_drive": "model on the measured drive", "exact": "model on the requested road"}
 """The two predictions beside every measurement, (a) and (b), by their key in :mod:`fosusp_core.model_gap`."""
@@ -174,8 +175,21 @@ def gap_rows(res: CampaignResults) -> list[dict[str, Any]]:
                 predicted = {n: _mean_predicted(g, kind, n, k) for n in PREDICTIONS}
                 spread = _expected_spread(g, k) if kind == "rms" else 0.0
                 split = split_gap(measured, predicted, expected_spread=spread)
-                rows.append(_gap_row(road, speed, s, len(g), kind, k, split))
+                row = _gap_row(road, speed, s, len(g), kind, k, split)
+                row["window_is"] = _window_is(res, road)
+                rows.append(row)
     return rows
+
+
+WINDOW_IS = {True: "finite_window", False: "sampled_model"}
+"""What the gap's window factor is (``model_gap.csv`` ``window_is``), by whether the road is
+random: a finite stretch of it against its expectation, or, on a deterministic road (bump,
+sine, drive file), the sampled loop's difference from the exact response to the same profile
+(discretisation, the fractional-order realisation; docs/PHYSICS.md §9.1)."""
+
+
+def _window_is(res: CampaignResults, road: str) -> str:
+    return WINDOW_IS[res.roads.get(road, {}).get("type") in STATIONARY_ROADS]
 
 
 def _gap_row(road: str, speed: float, s: str, n: int, kind: str, k: str, split: GapSplit) -> dict[str, Any]:
@@ -215,6 +229,12 @@ def _summary_table(res: CampaignResults, rows: list[dict[str, Any]], kind: str, 
     return Table(caption, tuple(header), tuple(body), numeric_from=3)
 
 
+def _window_cell(row: Mapping[str, Any]) -> str:
+    if row["window_is"] == WINDOW_IS[False]:
+        return f"{_pct(row['window_pct'])} (sampled model)"
+    return f"{_pct(row['window_pct'])} (± {row['window_expected_pct']:.1f} %)"
+
+
 def _gap_table(rows: list[dict[str, Any]]) -> Table:
     header = (
         "road",
@@ -225,7 +245,7 @@ def _gap_table(rows: list[dict[str, Any]]) -> Table:
         "model on the requested road",
         "gap [%]",
         "road played [%] (band limit / tracking / ramps)",
-        "window [%] (expected ±)",
+        "window [%] (expected ±), or sampled model [%]",
         "strut [%]",
     )
     body = []
@@ -243,14 +263,17 @@ def _gap_table(rows: list[dict[str, Any]]) -> Table:
                 fmt(row["model_exact"]),
                 _pct(row["gap_pct"]),
                 f"{_pct(row['road_pct'])} ({played})",
-                f"{_pct(row['window_pct'])} (± {row['window_expected_pct']:.1f} %)",
+                _window_cell(row),
                 _pct(row["strut_pct"]),
             )
         )
     caption = (
         "Gap between the model on the requested road and the measurement, split: the road actually "
         "played, the finite window (beside the spread to expect of it, 1 sigma), and the remainder, "
-        "the strut; the factors multiply: 1 + gap = (1 + road)(1 + window)(1 + strut)"
+        "the strut; the factors multiply: 1 + gap = (1 + road)(1 + window)(1 + strut). On a deterministic "
+        'road (bump, sine, drive file) there are no window statistics: that factor, marked "sampled '
+        "model\", is the sampled loop's difference from the exact response (discretisation, fractional-order "
+        "realisation)"
     )
     return Table(caption, header, tuple(body), numeric_from=4)
 

@@ -71,6 +71,7 @@ if TYPE_CHECKING:
 __all__ = [
     "PREDICTIONS",
     "FACTORS",
+    "STATIONARY_ROADS",
     "window_grid",
     "window_cov",
     "road_window_cov",
@@ -80,6 +81,11 @@ __all__ = [
     "GapSplit",
     "split_gap",
 ]
+
+STATIONARY_ROADS = frozenset({"iso8608"})
+"""Road kinds with window statistics (a random road's finite stretch against its expectation).
+On the others (bump, sine, drive file: deterministic) the window factor is the sampled loop's
+difference from the exact response to the same profile (docs/PHYSICS.md §9.1)."""
 
 PREDICTIONS = ("on_drive", "commanded", "ramped", "requested", "exact")
 """The model runs of a bench run, from the measured drive to the design (see the module notes)."""
@@ -293,7 +299,7 @@ def predict_run(
     if n < 2 or not mask.any():
         raise ParameterError("window", f"{int(mask.sum())} of {n} samples", "a window of at least one sample")
     drives = _drives(spec, drive, commanded, n=n, fs=fs, ramps=ramps, drive_file=drive_file)
-    deterministic = spec.kind != "iso8608"
+    deterministic = spec.kind not in STATIONARY_ROADS
     rms, p2p, lifts = _loop_runs(car, drives, mask, fs=fs, loop=loop or BenchLoop(), deterministic=deterministic)
     cov = Indices(0.0, 0.0, 0.0)
     if deterministic:
