@@ -34,6 +34,7 @@ import json
 import os
 import sys
 import time
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
@@ -195,7 +196,7 @@ def run_campaign(args: argparse.Namespace) -> int:
     todo = [r for r in campaign.runs if r.run_id not in plan.kept]
     if resumed:
         _say_what_is_kept(campaign, plan, todo=len(todo), campaign_file=args.campaign, index=index_path)
-    _clear_bags(out / "bags", todo)
+    _clear_bags(out / "bags", todo, runs)
     try:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as e:
@@ -247,13 +248,37 @@ def _describe(index: dict[str, Any], campaign: Any, *, source: Path, bench_confi
     )
 
 
-def _clear_bags(bags: Path, todo: list[Any]) -> None:
-    """Remove the bags of runs about to be run again: a rerun replaces a failed run's bag."""
+def _clear_bags(bags: Path, todo: list[Any], recorded: Mapping[str, Any]) -> None:
+    """Remove the bags of runs about to be run again: a rerun replaces a failed or stopped run's bag.
+
+    A bag whose run the index (``recorded``) holds no entry of is a partial one (a second Ctrl-C
+    interrupted its run before it was recorded): its replacement is said, one line on stderr.
+    """
     import shutil
 
     for r in todo:
-        if (bags / r.run_id).exists():
-            shutil.rmtree(bags / r.run_id)
+        bag = bags / r.run_id
+        if not bag.exists():
+            continue
+        if r.run_id not in recorded:
+            print(
+                f"fosusp campaign: run {r.run_id} was interrupted before it was recorded: its partial bag {bag} "
+                f"({_recorded_outcome(bag)}) is replaced by the run played again",
+                file=sys.stderr,
+            )
+        shutil.rmtree(bag)
+
+
+def _recorded_outcome(bag: Path) -> str:
+    """What a bag's manifest says of how its recording ended (``its recorder says aborted``)."""
+    from fosusp_core.errors import BagError
+    from fosusp_core.records import read_run
+
+    try:
+        manifest = read_run(bag, topics=()).manifest
+    except (BagError, OSError, ValueError, KeyError):
+        return "unreadable"
+    return "no manifest" if manifest is None else f"its recorder says {manifest.outcome}"
 
 
 def _say_what_is_kept(campaign: Any, plan: Any, *, todo: int, campaign_file: Path, index: Path) -> None:
