@@ -144,3 +144,10 @@ def test_report_speed_is_refused_for_a_campaign_folder(tmp_path: Path, capsys: p
     assert main(["report", str(root), "--speed", "15"]) == 2
     (err,) = capsys.readouterr().err.strip().splitlines()
     assert "--speed is for a single bag" in err
+
+
+def test_report_speed_on_a_missing_folder_says_it_is_missing(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    assert main(["report", str(tmp_path / "nope"), "--speed", "15"]) == 2
+    assert "no such campaign folder" in capsys.readouterr().err

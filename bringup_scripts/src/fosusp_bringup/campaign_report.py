@@ -32,7 +32,8 @@ with a note saying why.
   (b) and the change against the reference [%] per suspension and speed), ``tables/runs.csv``
   (every run's indices and models), ``tables/model_gap.csv`` (the split of the gap),
   ``tables/bump.csv`` (bump campaigns with a completed bump run), ``tables/failed.csv``
-  (:mod:`fosusp_bringup.campaign_tables`);
+  (the runs not completed: failed, or stopped by the operator, with status, outcome and cause;
+  :mod:`fosusp_bringup.campaign_tables`);
 - ``results.json``: the same numbers as plain data, each run's every prediction with them.
 """
 
@@ -272,9 +273,9 @@ def load_campaign_results(folder: str | Path, *, speed: float | None = None) -> 
     from fosusp_bringup.campaign_model import BenchSettingsError, bench_settings
 
     root = Path(folder)
-    if speed is not None and not is_bag(root):
-        raise ReportError(f"{root}: --speed is for a single bag; a campaign's runs record their speeds")
     index = _bag_index(root, speed) if is_bag(root) else _read_index(root)
+    if speed is not None and not is_bag(root):  # a folder that is no campaign is refused as such first
+        raise ReportError(f"{root}: --speed is for a single bag; a campaign's runs record their speeds")
     try:
         settings = bench_settings(index)
     except BenchSettingsError as err:
