@@ -6,10 +6,11 @@
   reference [%]; ``bump`` the same for peak-to-peak values of bump roads;
 - ``model_gap``: one line per road, speed, suspension and index splitting the gap between (b)
   and the measurement into the road actually played (band limit, tracking, ramps), the finite
-  window (with the spread to expect of it) and the remainder, the strut
+  window (with the spread to expect of it; on a deterministic road, the sampled model's
+  difference from the exact response, :data:`WINDOW_IS`) and the remainder, the strut
   (:class:`fosusp_core.model_gap.GapSplit`);
 - ``runs``: every completed run with its indices and its differences against (a) and (b);
-  ``failed``: the runs that did not complete.
+  ``failed``: the runs that did not complete, failed or stopped by the operator (``status``).
 
 Differences are ``(measured / model - 1) x 100``: negative when the bench measured less.
 """
@@ -23,14 +24,14 @@ from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
-from fosusp_core.model_gap import PREDICTIONS, GapSplit, split_gap
+from fosusp_core.model_gap import PREDICTIONS, STATIONARY_ROADS, GapSplit, split_gap
 from fosusp_core.quarter_car import INDICES, LABELS, UNIT_SUFFIX, UNITS
 
 from fosusp_bringup.campaign_results import CampaignResults, ReportedRun
 from fosusp_bringup.evaluate import lift_off_json
 from fosusp_bringup.report import Table
 
-__all__ = ["UNIT_SUFFIX", "MODELS", "fmt", "summary_rows", "gap_rows", "tables"]
+__all__ = ["UNIT_SUFFIX", "MODELS", "WINDOW_IS", "fmt", "summary_rows", "gap_rows", "tables"]
 
 MODELS: Mapping[str, str] = {"on_drive": "model on the measured drive", "exact": "model on the requested road"}
 """The two predictions beside every measurement, (a) and (b), by their key in :mod:`fosusp_core.model_gap`."""
@@ -174,8 +175,21 @@ def gap_rows(res: CampaignResults) -> list[dict[str, Any]]:
                 predicted = {n: _mean_predicted(g, kind, n, k) for n in PREDICTIONS}
                 spread = _expected_spread(g, k) if kind == "rms" else 0.0
                 split = split_gap(measured, predicted, expected_spread=spread)
-                rows.append(_gap_row(road, speed, s, len(g), kind, k, split))
+                row = _gap_row(road, speed, s, len(g), kind, k, split)
+                row["window_is"] = _window_is(res, road)
+                rows.append(row)
     return rows
+
+
+WINDOW_IS = {True: "finite_window", False: "sampled_model"}
+"""What the gap's window factor is (``model_gap.csv`` ``window_is``), by whether the road is
+random: a finite stretch of it against its expectation, or, on a deterministic road (bump,
+sine, drive file), the sampled loop's difference from the exact response to the same profile
+(discretisation, the fractional-order realisation; docs/PHYSICS.md §9.1)."""
+
+
+def _window_is(res: CampaignResults, road: str) -> str:
+    return WINDOW_IS[res.roads.get(road, {}).get("type") in STATIONARY_ROADS]
 
 
 def _gap_row(road: str, speed: float, s: str, n: int, kind: str, k: str, split: GapSplit) -> dict[str, Any]:
@@ -215,6 +229,12 @@ def _summary_table(res: CampaignResults, rows: list[dict[str, Any]], kind: str, 
     return Table(caption, tuple(header), tuple(body), numeric_from=3)
 
 
+def _window_cell(row: Mapping[str, Any]) -> str:
+    if row["window_is"] == WINDOW_IS[False]:
+        return f"{_pct(row['window_pct'])} (sampled model)"
+    return f"{_pct(row['window_pct'])} (± {row['window_expected_pct']:.1f} %)"
+
+
 def _gap_table(rows: list[dict[str, Any]]) -> Table:
     header = (
         "road",
@@ -225,7 +245,7 @@ def _gap_table(rows: list[dict[str, Any]]) -> Table:
         "model on the requested road",
         "gap [%]",
         "road played [%] (band limit / tracking / ramps)",
-        "window [%] (expected ±)",
+        "window [%] (expected ±), or sampled model [%]",
         "strut [%]",
     )
     body = []
@@ -243,14 +263,17 @@ def _gap_table(rows: list[dict[str, Any]]) -> Table:
                 fmt(row["model_exact"]),
                 _pct(row["gap_pct"]),
                 f"{_pct(row['road_pct'])} ({played})",
-                f"{_pct(row['window_pct'])} (± {row['window_expected_pct']:.1f} %)",
+                _window_cell(row),
                 _pct(row["strut_pct"]),
             )
         )
     caption = (
         "Gap between the model on the requested road and the measurement, split: the road actually "
         "played, the finite window (beside the spread to expect of it, 1 sigma), and the remainder, "
-        "the strut; the factors multiply: 1 + gap = (1 + road)(1 + window)(1 + strut)"
+        "the strut; the factors multiply: 1 + gap = (1 + road)(1 + window)(1 + strut). On a deterministic "
+        'road (bump, sine, drive file) there are no window statistics: that factor, marked "sampled '
+        "model\", is the sampled loop's difference from the exact response (discretisation, fractional-order "
+        "realisation)"
     )
     return Table(caption, header, tuple(body), numeric_from=4)
 
@@ -264,6 +287,7 @@ def _run_rows(res: CampaignResults) -> list[dict[str, Any]]:
             "road": r.road,
             "speed_m_s": r.speed,
             "repetition": r.repetition,
+            "seed": r.seed,
             "window_start_s": r.window[0],
             "window_end_s": r.window[1],
             "samples": r.samples,
@@ -296,12 +320,19 @@ def _csv(rows: Sequence[Mapping[str, Any]], header: Sequence[str]) -> str:
 
 
 def _runs_table(res: CampaignResults, run_rows: list[dict[str, Any]]) -> Table:
-    header = ["run", "suspension", "road", "speed [m/s]", "rep.", "window [s]"]
+    header = ["run", "suspension", "road", "speed [m/s]", "rep.", "seed", "window [s]"]
     for k in INDICES:
         header += [f"RMS {LABELS[k]} [{UNITS[k]}]", "vs (a) [%]", "vs (b) [%]"]
     body = []
     for r, row in zip(res.runs, run_rows):
-        cells = [r.run_id, r.suspension, r.road, f"{r.speed:g}", str(r.repetition)]
+        cells = [
+            r.run_id,
+            r.suspension,
+            r.road,
+            f"{r.speed:g}",
+            str(r.repetition),
+            "-" if r.seed is None else str(r.seed),
+        ]
         cells.append(f"{r.window[0]:.3f} .. {r.window[1]:.3f}")
         for k in INDICES:
             cells.append(fmt(r.rms[k]))
@@ -312,6 +343,14 @@ def _runs_table(res: CampaignResults, run_rows: list[dict[str, Any]]) -> Table:
         "drive and (b) the model on the requested road"
     )
     return Table(caption, tuple(header), tuple(body), numeric_from=3)
+
+
+def _failed_table(res: CampaignResults) -> Table:
+    """The runs that did not complete: failed, or stopped by the operator (status, outcome, cause)."""
+    header = ("run", "suspension", "road", "speed [m/s]", "status", "outcome", "cause", "reason")
+    keys = ("run_id", "suspension", "road", "speed_m_s", "status", "outcome", "cause", "reason")
+    body = tuple(tuple(f"{f[k]:g}" if isinstance(f[k], float) else str(f[k]) for k in keys) for f in res.failed)
+    return Table("Runs not completed (failed, or stopped by the operator)", header, body, numeric_from=len(header))
 
 
 def _model_json(r: ReportedRun) -> dict[str, Any]:
@@ -352,19 +391,11 @@ def tables(res: CampaignResults) -> tuple[list[tuple[str, Table]], dict[str, str
     csvs["runs.csv"] = _csv(run_rows, list(run_rows[0]))
     data["runs"] = [{**row, "model": _model_json(r)} for r, row in zip(res.runs, run_rows)]
     out.append(("runs", _runs_table(res, run_rows)))
-    fail_header = ["run_id", "suspension", "road", "speed", "repetition", "outcome", "cause", "reason"]
+    fail_header = ["run_id", "suspension", "road", "speed_m_s", "repetition", "seed", "status", "outcome", "cause",
+                   "reason"]  # fmt: skip
     csvs["failed.csv"] = _csv(res.failed, fail_header)
     data["failed"] = res.failed
     data["missing"] = res.missing
     if res.failed:
-        failed = Table(
-            "Failed runs",
-            ("run", "suspension", "road", "speed [m/s]", "outcome", "cause", "reason"),
-            tuple(
-                (f["run_id"], f["suspension"], f["road"], str(f["speed"]), f["outcome"], f["cause"], f["reason"])
-                for f in res.failed
-            ),
-            numeric_from=7,
-        )
-        out.append(("failed", failed))
+        out.append(("failed", _failed_table(res)))
     return out, csvs, data
