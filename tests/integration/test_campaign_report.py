@@ -352,8 +352,8 @@ def test_a_campaign_plays_a_drive_file_and_reports_the_exact_model_on_it(tmp_pat
     spec = {
         "name": "drive_small",
         "suspensions": {"integer_isd": "preset:integer_isd"},
-        "roads": {"pg": {"type": "file", "path": "drives/pg.csv", "speed": 20.0}},
-        "band_limit": 15.0,
+        # A raw Class C road: low-passed by its own band_limit (the campaign's would not apply to it).
+        "roads": {"pg": {"type": "file", "path": "drives/pg.csv", "speed": 20.0, "band_limit": 15.0}},
         "bench": {"nodes": {"sim_rig": {"circuit_timeout": 2.0}}},
     }
     (tmp_path / "drive.yaml").write_text(yaml.safe_dump(spec))
@@ -364,6 +364,7 @@ def test_a_campaign_plays_a_drive_file_and_reports_the_exact_model_on_it(tmp_pat
     assert (row["run_id"], row["road"], row["speed_m_s"]) == ("integer_isd_pg_v20_r0", "pg", "20.0")
     data = read_run(out / "bags" / row["run_id"])
     assert data.drive is not None and data.drive.data == (tmp_path / "drives" / "pg.csv").read_bytes()  # kept
+    assert data.manifest is not None and yaml.safe_load(data.manifest.spec_yaml)["band_limit"] == 15.0  # its own
     mask = data.window(discard_start=RAMP_S, discard_end=RAMP_S)
     t = np.arange(mask.size) / 1000.0
     exact = time_response(preset("integer_isd"), (t, z[: mask.size]), method="fft")
