@@ -26,8 +26,10 @@ _CHILD = textwrap.dedent(
     node_class = getattr(importlib.import_module(module), cls)
 
     def mapped():
+        # A segment already unlinked (a peer's, removed by its owner: "... (deleted)") leaves
+        # nothing in /dev/shm; the files that would stay behind are those still there.
         with open("/proc/self/maps") as f:
-            return sorted({ln.split()[-1] for ln in f if "/dev/shm/fastdds" in ln})
+            return sorted({ln.split()[5] for ln in f if "/dev/shm/fastdds" in ln and "(deleted)" not in ln})
 
     def factory():
         node = node_class()
