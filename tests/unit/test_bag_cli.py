@@ -225,7 +225,7 @@ def _summary_bag(path: Path, *docs: dict[str, Any]) -> Path:
             [{"node": "daq"}],
             None,
             "network   not recorded (no run summary says whether it was built or emulated; the bag has no "
-            "/rig/daq/port, which fosusp identify then goes by)",
+            "/rig/daq/port: identify, validate and report take it as emulated)",
         ),
     ],
 )

@@ -210,12 +210,14 @@ def _network(data: RunData) -> dict[str, str] | None:
 
 def _network_line(network: Mapping[str, str] | None, data: RunData) -> str:
     from fosusp_core.contract import PORT_TOPIC
+    from fosusp_core.records import network_of
 
-    if network is None:
-        port = "holds" if PORT_TOPIC in data.topics else "has no"
+    if network is None:  # the one rule identify, validate and report take it by
+        taken = network_of(data)[0]
+        port = "holds" if taken == "built" else "has no"
         return (
             "network   not recorded (no run summary says whether it was built or emulated; "
-            f"the bag {port} {PORT_TOPIC}, which fosusp identify then goes by)"
+            f"the bag {port} {PORT_TOPIC}: identify, validate and report take it as {taken})"
         )
     if "problem" in network:
         return f"network   {' '.join(network['problem'].split())}"
