@@ -203,6 +203,57 @@ def test_a_parameter_the_fit_leaves_on_its_bound_has_no_interval_and_is_not_dete
     json.dumps(out, allow_nan=False)
 
 
+def test_the_others_intervals_allow_for_a_parameter_on_its_bound() -> None:
+    """b on its bound (as above) is not taken as held at 0: the intervals of the parameters that
+    trade off against it are their marginal ones, wider than with b held there."""
+    car = fo_isd()
+    model = strut_model("elements", car)
+    f = np.linspace(0.5, 20.0, 200)
+    s = 2j * np.pi * f
+    h = model(model.design, s, None) - (car.inerter.b + 3.0) * s  # type: ignore[union-attr]
+    rng = np.random.default_rng(0)
+    std = 1e-3 * np.abs(h)
+    noisy = h + std / math.sqrt(2) * (rng.standard_normal(f.size) + 1j * rng.standard_normal(f.size))
+    frf = FRF(f, noisy, std, np.full(f.size, 0.99), np.zeros(f.size, dtype=np.int64))
+    held = ELEMENTS | {"alpha": math.nan}
+    res = identify(frf, model, fix=held)
+    at_zero = identify(frf, model, fix=held | {"b": 0.0})
+    assert res["b"].at_bound
+    widening = {n: res[n].std / at_zero[n].std for n in ("k", "c", "beta")}
+    print(f"\ninterval widths against b held at 0: {widening}")
+    assert all(w >= 1.0 - 1e-6 for w in widening.values()) and max(widening.values()) > 1.05
+
+
+def test_an_interval_that_is_one_of_two_equally_good_fits_is_not_a_determination() -> None:
+    """The coefficient form is unchanged by swapping the orders together with the coefficients
+    they carry (alpha, B, F with beta, C, G). With a design that is the swapped twin of the strut
+    recorded, the fit lands on one of the two: every interval that excludes its design value then
+    belongs to one of two equally good fits, and is not a determination."""
+    model = strut_model("coefficients", fo_isd())
+    names = list(model.names)
+    true = model.design.copy()
+    twin = true.copy()
+    for a, b in (("alpha", "beta"), ("B", "C"), ("F", "G")):
+        twin[names.index(a)], twin[names.index(b)] = true[names.index(b)], true[names.index(a)]
+    f = np.geomspace(0.05, 200.0, 200)
+    h = model(true, 2j * np.pi * f, None)
+    np.testing.assert_allclose(model(twin, 2j * np.pi * f, None), h, rtol=1e-12)
+    rng = np.random.default_rng(3)
+    std = 1e-5 * np.abs(h)
+    noisy = h + std / math.sqrt(2) * (rng.standard_normal(f.size) + 1j * rng.standard_normal(f.size))
+    frf = FRF(f, noisy, std, np.full(f.size, 0.99), np.zeros(f.size, dtype=np.int64))
+    landed_on_design = []
+    for design in (true, twin):
+        res = identify(frf, dataclasses.replace(model, design=design), fix={"c": math.nan})
+        excluded = {p.name for p in res.parameters if p.determined and not p.fixed and not p.covers(p.design)}
+        print(f"\nexcluded {sorted(excluded)}, fits as well {res.design_fits_as_well}, undetermined {res.undetermined}")
+        assert excluded <= set(res.design_fits_as_well)
+        on_design = not {"alpha", "beta"} & excluded
+        assert ({"alpha", "beta"} <= set(res.undetermined)) is not on_design
+        landed_on_design.append(on_design)
+    assert sorted(landed_on_design) == [False, True]  # the same fit both times: one design is its twin
+
+
 def _needed_error(model: StrutModel, free: list[str], f: np.ndarray) -> dict[str, float]:
     """The relative error per estimate of ``model`` at ``f`` (on ``log Y``) at which the 95 %
     intervals of ``free`` (fitted together, everything else known) are 5 % wide: the

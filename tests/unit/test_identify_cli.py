@@ -116,6 +116,7 @@ def test_identify_prints_json_and_writes_the_report(
     assert json.loads((report / "results.json").read_text())["free"] == ["k", "c", "b", "alpha", "beta"]
     assert res["undetermined"] == []
     assert res["model_fits"] is True and res["fit_warnings"] == [] and res["intervals_disagree"] == []
+    assert res["design_fits_as_well"] == []
     assert res["bootstrap_checked"] is True and res["segments"] >= 5
     assert (report / "bode.png").stat().st_size > 10_000
 
@@ -140,12 +141,15 @@ def test_parameters_the_records_cannot_determine_are_named_with_what_to_do(
         for p in res["parameters"]
         if p["at_bound"] or p["ci95"][1] - p["ci95"][0] >= abs(p["value"]) or p["intervals_agree"] is False
     }
-    assert set(undetermined) == wide - {p["name"] for p in res["parameters"] if p["fixed"]}
+    as_well = set(res["design_fits_as_well"])
+    params = {p["name"]: p for p in res["parameters"]}
+    assert all(not params[n]["ci95"][0] <= params[n]["design"] <= params[n]["ci95"][1] for n in as_well)
+    assert set(undetermined) == (wide | as_well) - {p["name"] for p in res["parameters"] if p["fixed"]}
     assert main(["identify", str(bags[0]), "--form", "integer"]) == 0
     last = capsys.readouterr().out.strip().splitlines()[-1]
     assert last.startswith(
         "not determined by these records (95 % interval wider than the value, the fit ended on a bound, "
-        "or the intervals disagree): "
+        "the intervals disagree, or a fit at its design value fits as well): "
     )
     assert f"--fix {','.join(undetermined)}" in last  # nothing was held before
     assert main(["identify", str(bags[0]), "--form", "integer", "--fix", f"R1=4.7,{undetermined[0]}"]) == 0

@@ -20,9 +20,11 @@ is fitted as k / s + c with b held at 0 and no network; asking it for one (--for
 (Jacobian), a bootstrap check over 10 s segments (``boot`` near 1: the interval holds) and its
 design value; a parameter whose 95 % interval is wider than its value (worse than +-50 %: an
 interval that only excludes zero is not a determination), that the fit left on a bound of its
-range (no interval), or whose bootstrap and Jacobian intervals disagree (``boot`` below 0.2 or
-above 5, on 5 or more segments) is named as not determined by the records (hold it with
-``--fix``). A warning line says when the model does not describe the records (reduced chi-square
+range (no interval), whose bootstrap and Jacobian intervals disagree (``boot`` below 0.2 or
+above 5, on 5 or more segments), or whose interval excludes its design value while a fit with it
+held at design fits as well (a likelihood ratio at 95 %: one of several equally good fits, as the
+coefficient form's orders beside undetermined coefficients) is named as not determined by the
+records (hold it with ``--fix``). A warning line says when the model does not describe the records (reduced chi-square
 above 10: the intervals assume it does), when the estimates are too noisy to test it by (a
 ``--band`` above the run spec's ``band_limit``, an octave of median coherence below 0.8, a
 residual above 10 % RMS: chi-square stays near 1 there), when intervals disagree, when the
@@ -504,6 +506,7 @@ def results_json(result: Identification, car: Any, facts: dict[str, Any]) -> dic
         "undetermined": list(result.undetermined),
         "model_fits": result.model_fits,
         "intervals_disagree": list(disagree),
+        "design_fits_as_well": list(result.design_fits_as_well),
         "bootstrap_checked": result.bootstrap_checked,
         "fit_warnings": fit_warnings(result, band_limit=facts.get("band_limit_hz"))
         + mass_warnings(result, float(facts.get("ms_kg", car.ms)), car.ms)
@@ -590,7 +593,7 @@ def _table(result: Identification, facts: dict[str, Any]) -> list[str]:
     if result.undetermined:
         lines.append(
             "not determined by these records (95 % interval wider than the value, the fit ended on a bound, "
-            "or the intervals disagree): "
+            "the intervals disagree, or a fit at its design value fits as well): "
             f"{', '.join(result.undetermined)}; "
             f"hold them at design ({fix_advice(result)}) or record excitation where they act"
         )

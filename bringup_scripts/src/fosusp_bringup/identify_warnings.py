@@ -25,8 +25,8 @@ __all__ = ["MS_RATIO_BOUNDS", "PORT_NOISE_PCT", "fit_warnings", "mass_warnings",
 def fit_warnings(result: Identification, *, band_limit: float | None = None) -> list[dict[str, str]]:
     """What makes the result less than it looks, as ``{"code", "message"}``: the model missing the
     records, a band beyond the run's excitation (``band_limit`` [Hz], its spec's low-pass), estimates
-    too noisy to test it by, intervals that disagree, a bootstrap too thin to check them. Empty for
-    a sound fit."""
+    too noisy to test it by, intervals that disagree or that a fit at design belies, a bootstrap too
+    thin to check them. Empty for a sound fit."""
     from fosusp_core.identify import BOOT_RATIO_BOUNDS, MIN_SEGMENTS
 
     what = "|Z|" if result.model.mechanics else "|Y|"

@@ -14,7 +14,11 @@ The steps (docs/PHYSICS.md §1-§3 for the model, :mod:`fosusp_core.frf` for the
 4. 95 % confidence intervals from the Jacobian (covariance ``(J'J)^-1`` scaled by the
    reduced chi-square, Student's t), the correlation matrix, the residual; checked by a
    bootstrap over segments: the record is cut into segments, each estimated on its own, and
-   the fit's linearised (Gauss-Newton) step is taken on resampled sets of segments.
+   the fit's linearised (Gauss-Newton) step is taken on resampled sets of segments. An interval
+   that excludes the design value is checked by a likelihood ratio: the fit is made again with
+   that parameter held at design, and if it fits as well (a rise of the residual sum of squares
+   below chi-square(1)'s 95 % point in units of the noise), the interval is a linearisation
+   around one of several equally good fits, not a determination.
 
 :func:`identify_records` runs it on records (arrays), :func:`identify` on estimates.
 
@@ -30,7 +34,7 @@ Examples
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -201,6 +205,9 @@ class Identification:
         Segments the bootstrap resampled (0: none).
     factor : ndarray or None
         The loop's factor on the network force at ``frf.f`` (None: a built network).
+    design_fits_as_well : tuple of str
+        The free parameters whose 95 % interval excludes their design value, while a fit with
+        that value held fits as well (likelihood ratio at 95 %).
     """
 
     model: StrutModel
@@ -215,6 +222,7 @@ class Identification:
     nfev: int
     segments: int
     factor: NDArray[np.complex128] | None = None
+    design_fits_as_well: tuple[str, ...] = ()
 
     def __getitem__(self, name: str) -> Parameter:
         for p in self.parameters:
@@ -230,9 +238,12 @@ class Identification:
         on them (a pole or zero far outside it), or they trade off against each other
         (correlations near 1). Those whose intervals disagree (:attr:`disagreeing`) are among
         them: a narrow Jacobian interval of a value run off to where the records barely act on
-        it (a resistor of 1e6 ohm in parallel, an open) is not a determination.
+        it (a resistor of 1e6 ohm in parallel, an open) is not a determination; nor is one whose
+        design value fits as well as its interval says it does not (:attr:`design_fits_as_well`:
+        an order of the coefficient form beside undetermined coefficients).
         """
-        return tuple(p.name for p in self.parameters if not p.determined or p.name in self.disagreeing)
+        doubtful = set(self.disagreeing) | set(self.design_fits_as_well)
+        return tuple(p.name for p in self.parameters if not p.determined or p.name in doubtful)
 
     @property
     def disagreeing(self) -> tuple[str, ...]:
@@ -382,14 +393,15 @@ def identify(
     theta, sol, scale = _fit(model, frf, theta0, fi, fac)
     dof = 2 * frf.size - fi.size
     chi2 = float(np.sum(sol.fun**2)) / dof
-    # A parameter on its bound is held there by the bound, not by the data: it leaves the
-    # covariance, so that it does not widen the others', and gets no interval (at_bound).
+    # A parameter on its bound is held there by the bound, not by the data: it gets no
+    # interval (at_bound), and the others' intervals allow for it (see _covariance).
     inside = np.asarray(sol.active_mask) == 0
     std, corr = _covariance(np.asarray(sol.jac), chi2, inside, scale[fi])
     tq = float(stats.t.ppf(0.975, dof))
     boot = _bootstrap(model, theta, fi, scale, segments, factor, bootstrap, seed, inside=inside)
     fitted = model(theta, _jw(frf.f), fac)
     params = _parameters(model, theta, fi, std, tq, boot, at_bound=~inside)
+    as_well = _design_fits_as_well(model, frf, theta, fi, fac, params, held, ssr=float(np.sum(sol.fun**2)), chi2=chi2)
     rel = np.abs(fitted - frf.H) / np.abs(frf.H)
     return Identification(
         model=model,
@@ -404,7 +416,68 @@ def identify(
         nfev=int(sol.nfev),
         segments=len(segments),
         factor=fac,
+        design_fits_as_well=as_well,
     )
+
+
+def _design_fits_as_well(
+    model: StrutModel,
+    frf: FRF,
+    theta: NDArray[np.float64],
+    fi: NDArray[np.int64],
+    fac: NDArray[np.complex128] | None,
+    params: tuple[Parameter, ...],
+    held: dict[str, float],
+    *,
+    ssr: float,
+    chi2: float,
+) -> tuple[str, ...]:
+    """The determined free parameters whose interval excludes their design value but whose design
+    value, held, fits as well: a rise of the sum of squares below ``chi2(1)``'s 95 % point times
+    the noise's scale ``chi2``. Each is refitted from the fit found, from the usual start with it
+    held and from the design, and the best taken (the coefficient form has several equally good
+    fits: swapping the orders with their coefficients is one)."""
+    limit = float(stats.chi2.ppf(0.95, 1)) * chi2
+    out = []
+    for i in fi if fi.size > 1 else ():
+        p, d = params[i], float(model.design[i])
+        if not p.determined or p.covers(d) or not model.lower[i] <= d <= model.upper[i]:
+            continue
+        rest = fi[fi != i]
+        if _fits_as_well(model, frf, (theta, i, d), rest, fac, {**held, p.name: d}, ssr + limit):
+            out.append(p.name)
+    return tuple(out)
+
+
+def _fits_as_well(
+    model: StrutModel,
+    frf: FRF,
+    at: tuple[NDArray[np.float64], int, float],
+    rest: NDArray[np.int64],
+    fac: NDArray[np.complex128] | None,
+    held: dict[str, float],
+    ssr: float,
+) -> bool:
+    """Whether a fit of ``rest`` with parameter ``at[1]`` held at ``at[2]`` reaches a sum of squares
+    below ``ssr``, from the design (coefficient form), from the fit found ``at[0]``, or from the
+    usual start; the cheap starts first, and each refit held to a few iterations."""
+    theta, i, value = at
+
+    def starts() -> Iterator[NDArray[np.float64]]:
+        if model.form == "coefficients":  # the other forms' usual start is the design itself
+            yield model.design
+        yield theta
+        yield _start(model, frf, held, fac, {model.names[j] for j in rest})
+
+    for start in starts():
+        th0 = start.copy()
+        th0[i] = value
+        try:
+            if float(np.sum(_fit(model, frf, th0, rest, fac, max_nfev=50 * rest.size)[1].fun ** 2)) < ssr:
+                return True
+        except FitError:
+            continue
+    return False
 
 
 def _start(
@@ -426,7 +499,13 @@ def _start(
 
 
 def _fit(
-    model: StrutModel, frf: FRF, theta0: NDArray[np.float64], fi: NDArray[np.int64], fac: NDArray[np.complex128] | None
+    model: StrutModel,
+    frf: FRF,
+    theta0: NDArray[np.float64],
+    fi: NDArray[np.int64],
+    fac: NDArray[np.complex128] | None,
+    *,
+    max_nfev: int | None = None,
 ) -> tuple[NDArray[np.float64], optimize.OptimizeResult, NDArray[np.float64]]:
     """Weighted complex least squares of the free parameters ``fi`` from ``theta0``.
 
@@ -456,7 +535,9 @@ def _fit(
     hi = model.upper[fi] / scale[fi]
     u0 = np.clip(theta0[fi] / scale[fi], lo + 1e-12, np.where(np.isfinite(hi), hi - 1e-12, hi))
     try:
-        sol = optimize.least_squares(residual, u0, bounds=(lo, hi), x_scale="jac", method="trf", max_nfev=400 * fi.size)
+        sol = optimize.least_squares(
+            residual, u0, bounds=(lo, hi), x_scale="jac", method="trf", max_nfev=max_nfev or 400 * fi.size
+        )
     except (ValueError, FloatingPointError) as e:
         raise FitError(f"the fit failed: {e}") from e
     if sol.status <= 0 or not np.all(np.isfinite(sol.x)) or not np.all(np.isfinite(sol.fun)):
@@ -468,12 +549,23 @@ def _covariance(
     jac: NDArray[np.float64], chi2: float, inside: NDArray[np.bool_], scale: NDArray[np.float64]
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Standard deviations and correlations of the free parameters from the scaled Jacobian;
-    those not ``inside`` their bounds get none (0)."""
+    those not ``inside`` their bounds get none (0).
+
+    The intervals of those inside are not conditional on the ones on a bound: their covariance
+    is the marginal one, ``(G_ii - G_ib G_bb^+ G_bi)^-1`` (the Schur complement of the Gram
+    matrix). Held at the bound, a coefficient that trades off against the order would leave the
+    order a narrow interval the records do not give. The bound block's pseudo-inverse keeps a
+    column of a hair-inside value (an inductance of 1e-20 H, a huge derivative) from swamping
+    the rest, as a floored inverse of the whole matrix would."""
     n = inside.size
     cov = np.zeros((n, n))
     if inside.any():
-        cov_in = _inverse(jac[:, inside].T @ jac[:, inside]) * chi2
-        cov[np.ix_(inside, inside)] = cov_in * np.outer(scale[inside], scale[inside])
+        bound = ~inside & np.all(np.isfinite(jac), axis=0)
+        gram = jac[:, inside].T @ jac[:, inside]
+        if bound.any():
+            cross = jac[:, inside].T @ jac[:, bound]
+            gram = gram - cross @ np.linalg.pinv(jac[:, bound].T @ jac[:, bound], rcond=1e-12) @ cross.T
+        cov[np.ix_(inside, inside)] = _inverse(gram) * chi2 * np.outer(scale[inside], scale[inside])
     std = np.sqrt(np.maximum(np.diag(cov), 0.0))
     with np.errstate(divide="ignore", invalid="ignore"):
         corr = cov / np.outer(std, std)
