@@ -54,6 +54,7 @@ __all__ = [
     "Random",
     "Bounds",
     "Parameter",
+    "TOLERANCE_DRAW",
     "Objective",
     "OBJECTIVES",
     "available_objectives",
@@ -106,6 +107,10 @@ class Grid:
         v[0], v[-1] = self.lo, self.hi  # logspace rounds the ends; the baseline marks need them exact
         return v
 
+    def describe(self) -> str:
+        """One-line summary, e.g. ``grid 12000..80000, 5 points``."""
+        return f"grid {self.lo:g}..{self.hi:g}, {self.num} points" + (" (log)" if self.scale == "log" else "")
+
 
 @dataclass(frozen=True)
 class Values:
@@ -117,6 +122,10 @@ class Values:
     def values(self) -> NDArray[np.float64]:
         """The listed values, in the order given."""
         return np.asarray(self.values_, dtype=float)
+
+    def describe(self) -> str:
+        """One-line summary, e.g. ``list of 3 values``."""
+        return f"list of {len(self.values_)} values"
 
 
 @dataclass(frozen=True)
@@ -161,8 +170,18 @@ class Bounds:
     hi: float
     scale: Literal["lin", "log"] = "lin"
 
+    def describe(self) -> str:
+        """One-line summary, e.g. ``range 0.01..1000 (log)``."""
+        return f"range {self.lo:g}..{self.hi:g}" + (" (log)" if self.scale == "log" else "")
+
 
 Parameter = Grid | Values | Random | Bounds
+
+TOLERANCE_DRAW = (
+    "a random draw for a tolerance study: {random: uniform, tol: 0.01} for +-1 %, {random: normal, tol: 0.05} "
+    "for +-5 % at 3 sigma, or {random: uniform, lo: ..., hi: ...}; a grid or a list is for fosusp sweep"
+)
+"""What a tolerance study's parameter must be, with the forms it may take."""
 
 
 # ---------------------------------------------------------------------------- objectives

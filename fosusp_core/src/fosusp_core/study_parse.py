@@ -55,6 +55,7 @@ from fosusp_core.run_spec import MAX_SPEED
 from fosusp_core.study import (
     BOUNDS_ONLY,
     OBJECTIVES,
+    TOLERANCE_DRAW,
     Bounds,
     Grid,
     Objective,
@@ -458,9 +459,11 @@ def _check_purpose(params: Sequence[Parameter], purpose: Purpose) -> None:
         if purpose == "sweep" and isinstance(p, Bounds):
             raise ParameterError(f"{where}.num", None, BOUNDS_ONLY)
         if purpose == "optimize" and isinstance(p, (Values, Random)):
-            raise ParameterError(where, p.name, "a range (lo, hi, optional scale) for `fosusp optimize`")
+            raise ParameterError(
+                where, p.describe(), "a range (lo, hi, optional scale) for `fosusp optimize`: a search box, no num"
+            )
         if purpose == "tolerance" and not isinstance(p, Random):
-            raise ParameterError(where, p.name, "a random draw (random: uniform/normal, tol) for a tolerance study")
+            raise ParameterError(where, p.describe(), TOLERANCE_DRAW)
     if purpose in ("optimize", "tolerance") and not params:
         raise ParameterError("parameters", {}, f"at least one parameter for a {purpose} study")
 

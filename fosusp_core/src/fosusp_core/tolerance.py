@@ -41,7 +41,7 @@ import numpy as np
 from fosusp_core.errors import ParameterError, UnknownKeyError
 from fosusp_core.executors import Executor, ProcessPool
 from fosusp_core.result_stores import ResultStore
-from fosusp_core.study import FLAG_UNIT, Random, Study
+from fosusp_core.study import FLAG_UNIT, TOLERANCE_DRAW, Random, Study
 from fosusp_core.sweep import Progress, SweepResult, evaluate_point, evaluate_points, run_study
 
 if TYPE_CHECKING:
@@ -259,7 +259,7 @@ def tolerance(
     randoms = []
     for p in study.parameters:
         if not isinstance(p, Random):
-            raise ParameterError(f"parameters.{p.name}", p.name, "a random draw for a tolerance study")
+            raise ParameterError(f"parameters.{p.name}", p.describe(), TOLERANCE_DRAW)
         randoms.append(p)
     if study.samples < len(randoms) + 2:  # the regression's least: refused before any draw is computed
         raise ParameterError("samples", study.samples, f">= {len(randoms) + 2} for {len(randoms)} random parameters")
