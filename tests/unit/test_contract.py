@@ -45,6 +45,14 @@ def test_a_received_cause_of_none_or_of_a_later_version_is_the_default() -> None
     assert StopCause.received(200, StopCause.CIRCUIT_ERROR) is StopCause.CIRCUIT_ERROR
 
 
+def test_a_run_controllers_cause_is_its_code_and_a_final_state_without_one_has_the_states() -> None:
+    assert StopCause.of_run(RunState.FINISHED, StopCause.STOP_REQUEST) is StopCause.STOP_REQUEST
+    assert StopCause.of_run(RunState.ESTOP, StopCause.GUARD_TRIP) is StopCause.GUARD_TRIP
+    got = {s: StopCause.of_run(s, StopCause.NONE) for s in RunState}
+    assert got[RunState.ESTOP] is StopCause.ESTOP and got[RunState.FAULT] is StopCause.RIG_FAULT
+    assert {s for s, c in got.items() if c is StopCause.NONE} == set(RunState) - {RunState.ESTOP, RunState.FAULT}
+
+
 def test_a_state_or_cause_written_as_a_word_reads_back_as_its_code() -> None:
     for enum in (RunState, StopCause):
         for code in enum:

@@ -522,9 +522,7 @@ class Graph:
             )
         final = self.monitor.final[rid]
         state, reason = RunState(int(final.state)), str(final.reason)
-        # A node that sets no cause (an older one): the state's own.
-        fallback = {RunState.FINISHED: StopCause.NONE, RunState.ESTOP: StopCause.ESTOP}.get(state, StopCause.RIG_FAULT)
-        cause = StopCause.received(int(final.cause), fallback)
+        cause = StopCause.of_run(state, int(final.cause))
         summaries = self._collect(rid)
         rig = summaries.get("sim_rig", {})
         if state is RunState.FINISHED and RunState.from_label(rig.get("outcome"), state) is RunState.FAULT:

@@ -270,6 +270,21 @@ class StopCause(_Labelled):
             return default
         return default if cause is cls.NONE else cause
 
+    @classmethod
+    def of_run(cls, state: int, code: int) -> StopCause:
+        """The cause of a run that a run controller's status in ``state`` gives: its ``code``; for a
+        final state without one (a node that sets none, an older one), the state's own.
+
+        Examples
+        --------
+        >>> StopCause.of_run(RunState.RAMPING_DOWN, StopCause.GUARD_TRIP) is StopCause.GUARD_TRIP
+        True
+        >>> [StopCause.of_run(s, StopCause.NONE).label for s in (RunState.FINISHED, RunState.ESTOP, RunState.FAULT)]
+        ['none', 'estop', 'rig_fault']
+        """
+        fallback = {RunState.ESTOP: cls.ESTOP, RunState.FAULT: cls.RIG_FAULT}.get(RunState(int(state)), cls.NONE)
+        return cls.received(code, fallback)
+
 
 class Refusal(IntEnum):
     """``StartRun.Response.code``: why a run (or a recording) was not started; 0 when it was."""
