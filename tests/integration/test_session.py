@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import logging
 import re
 import subprocess
@@ -134,25 +135,69 @@ def test_a_listener_that_raises_or_estops_leaves_the_session_working(
     bench: BenchSession, caplog: pytest.LogCaptureFixture
 ) -> None:
     rest: list[float] = []
+    changes: list[SessionStatus] = []
+    every: list[SessionStatus] = []
+    ticks: list[RunProgress] = []
+    progress: list[RunProgress] = []
 
     def broken(s: SessionStatus) -> None:
         if s.source == "run" and s.state == RunState.RUNNING:
             raise ValueError("live view bug")
 
     def estop_at_start(s: SessionStatus) -> None:
-        if s.source == "run" and s.state == RunState.RUNNING and not rest:
+        if s.source == "run" and s.state == RunState.RUNNING and s.run_id == "estop-from-listener" and not rest:
             rest.append(bench.estop("from a listener"))
 
     bench.subscribe(broken)
-    unsubscribe = bench.subscribe(estop_at_start)
+    unsubscribe = [
+        bench.subscribe(estop_at_start),
+        bench.subscribe(changes.append),
+        bench.subscribe(every.append, changes_only=False),
+        bench.subscribe_progress(ticks.append, period=0.3),
+    ]
     with caplog.at_level(logging.ERROR, logger="fosusp_bringup.session"):
         stopped = bench.run(SHORT, run_id="estop-from-listener", timeout=60.0)
-    unsubscribe()
+    unsubscribe[0]()
+    after = bench.run(SHORT, run_id="after-listeners", timeout=60.0, on_progress=progress.append)
+    time.sleep(0.5)  # the listener thread's last calls
+    for u in unsubscribe[1:]:
+        u()
     assert stopped.outcome is RunOutcome.ESTOP and stopped.cause is StopCause.ESTOP
     assert len(rest) == 1 and rest[0] >= 0.0
     assert "live view bug" in caplog.text and "unsubscribed" in caplog.text
-    after = bench.run(SHORT, run_id="after-listeners", timeout=60.0)
     assert after.outcome is RunOutcome.FINISHED and len(after.data.samples) == 2000
+
+    def told(source: str, run_id: str, of: list[SessionStatus] = changes) -> list[SessionStatus]:
+        return [s for s in of if s.source == source and s.run_id == run_id]
+
+    # Changes only, in order: the run's states once each, not its twice-a-second repeats nor the rig's 10 Hz.
+    assert [s.state for s in told("run", "after-listeners")] == [RunState.RUNNING, RunState.FINISHED]
+    assert [s.state for s in told("run", "estop-from-listener")] == [
+        RunState.RUNNING,
+        RunState.RAMPING_DOWN,
+        RunState.ESTOP,
+    ]
+    for source in ("rig", "daq", "run"):
+        mine = [(s.state, s.cause, s.run_id) for s in changes if s.source == source]
+        assert all(a != b for a, b in itertools.pairwise(mine)), source
+    assert len(told("rig", "after-listeners", every)) >= 5 > len(told("rig", "after-listeners"))
+    # One cause: the e-stop is the rig's cause too, its state FINISHED as it reports it.
+    rig = [s for s in told("rig", "estop-from-listener") if s.state in {RunState.RAMPING_DOWN, RunState.FINISHED}]
+    assert rig and rig[-1].state is RunState.FINISHED and all(s.cause is StopCause.ESTOP for s in rig)
+    assert told("run", "estop-from-listener")[-1].cause is StopCause.ESTOP
+    assert all(s.cause is StopCause.NONE for s in told("rig", "after-listeners") + told("run", "after-listeners"))
+    # The progress: sample counts that rise to the planned ones, the e-stop's cause at its end.
+    assert progress[-1].state is RunState.FINISHED and progress[-1].cause is StopCause.NONE
+    assert progress[-1].commands == progress[-1].samples == progress[-1].planned == 2000
+    for counts in ([p.commands for p in progress], [p.samples or 0 for p in progress]):
+        assert counts == sorted(counts) and counts[0] < 1000
+    estopped = [p for p in ticks if p.run_id == "estop-from-listener"]
+    assert estopped[-1].state is RunState.ESTOP and estopped[-1].cause is StopCause.ESTOP
+    assert estopped[-1].commands == stopped.summaries["actuator"]["commands"] < 2000
+    assert estopped[-1].samples == stopped.summaries["sim_rig"]["samples"]
+    full = [p for p in ticks if p.run_id == "after-listeners"]
+    assert full[-1].samples == full[-1].planned == 2000 and full[-1].state is RunState.FINISHED
+    assert 2 <= len(full) <= after.wall_time / 0.3 + 4  # one a period, each state and the last besides
 
 
 def test_reconfigure_refuses_before_any_node_changes_and_set_suspension_changes_every_strut(

@@ -16,9 +16,12 @@ What a session guarantees:
   answers, every node's run summary (``/rig/run/summary``) and the manifest;
 - a refusal raises :class:`RunRefused` with its code (:class:`fosusp_core.contract.Refusal`);
   refusals that clear by themselves after a bring-up are retried on their code only;
-- its status stream (:meth:`BenchSession.subscribe`) gives every state change of the rig, the
-  DAQ and the run controller, for a progress bar or a live view; listeners run on a thread of
-  their own, so one that raises or calls :meth:`BenchSession.estop` leaves the session working;
+- its status stream (:meth:`BenchSession.subscribe`) gives every change of the rig's, the DAQ's
+  and the run controller's state, each with one cause (the run's), and
+  :meth:`BenchSession.subscribe_progress` each run's progress at the rate a client chooses, for
+  a progress bar or a live view (the logic: :mod:`fosusp_bringup.status_stream`); listeners run
+  on a thread of their own, so one that raises or calls :meth:`BenchSession.estop` leaves the
+  session working;
 - :meth:`BenchSession.close` leaves no process and no shared memory of the session's behind
   (what it had to kill is in :attr:`BenchSession.forced`).
 """
@@ -27,6 +30,7 @@ from __future__ import annotations
 
 import contextlib
 import logging
+import math
 import queue
 import threading
 import time
@@ -44,6 +48,18 @@ from fosusp_bringup.graph_config import GraphConfig
 from fosusp_bringup.graph_error import GraphError
 from fosusp_bringup.node_params import flat_parameters
 from fosusp_bringup.reconfigure_check import SIM_STRUT_NODES, ReconfigureRefused, flat_values, strut_spec
+from fosusp_bringup.status_stream import (
+    PlannedRun,
+    ProgressTick,
+    RunProgress,
+    SessionStatus,
+    StreamEvent,
+    progress_due,
+    stream_over,
+    stream_planned,
+    stream_start,
+    stream_step,
+)
 
 if TYPE_CHECKING:
     from fosusp_core.records import RunData
@@ -72,45 +88,6 @@ class RunRefused(GraphError):
         self.code = code
         self.bag = bag
         """The (empty) bag the refused run left, with the refusal in its manifest."""
-
-
-@dataclass(frozen=True)
-class SessionStatus:
-    """One state change on the bench (the status stream).
-
-    Attributes
-    ----------
-    source : str
-        ``rig`` (``/rig/status``), ``daq`` (``/rig/daq/status``) or ``run`` (the run controller).
-    state : RunState
-        The new state.
-    run_id, reason : str
-        The run it concerns and why (FAULT, ESTOP, FINISHED), as reported.
-    bench_time : float
-        Bench time of the run [s].
-    samples : int
-        Samples (or commands) of the run so far.
-    cause : StopCause
-        Why, as a code (:class:`fosusp_core.contract.StopCause`; decide on this, not on ``reason``).
-    """
-
-    source: str
-    state: RunState
-    run_id: str
-    reason: str
-    bench_time: float
-    samples: int
-    cause: StopCause = StopCause.NONE
-
-
-@dataclass(frozen=True)
-class RunProgress:
-    """Where a run is: bench time [s] of its planned duration [s], and its state."""
-
-    run_id: str
-    state: RunState
-    bench_time: float
-    duration: float
 
 
 @dataclass(frozen=True, eq=False)
@@ -165,6 +142,35 @@ class RunRecord:
         return run_summaries(self.data, self.run_id)
 
 
+@dataclass(eq=False)
+class _Listener:
+    """A subscriber of the status stream, as the listener thread keeps it."""
+
+    call: Callable[[Any], None]
+    changes_only: bool = True
+    period: float | None = None
+    """A progress listener's period [s]; None: a status listener."""
+    tick: ProgressTick = field(default_factory=ProgressTick)
+    active: bool = True
+
+
+@dataclass(frozen=True)
+class _Join:
+    """A new listener and the stream as it stood when it subscribed (told to it first)."""
+
+    listener: _Listener
+    statuses: tuple[SessionStatus, ...]
+    progress: RunProgress | None
+
+
+@dataclass(frozen=True)
+class _Told:
+    """A status message folded into the stream, and when it came (monotonic) [s]."""
+
+    event: StreamEvent
+    at: float
+
+
 class BenchSession:
     """The bench graph and its recorder, playing runs (see the module notes).
 
@@ -195,8 +201,9 @@ class BenchSession:
         self.bags = self.out / "bags"
         self.graph = Graph(config, env=env, run_dir=self.out, bench=bench, emulate=emulate)
         self._recorder: Recorder | None = None
-        self._listeners: list[Callable[[SessionStatus], None]] = []
-        self._statuses: queue.SimpleQueue[SessionStatus | None] = queue.SimpleQueue()
+        self._stream_lock = threading.Lock()  # the stream's state, and the order of the queue
+        self._stream = stream_start()
+        self._statuses: queue.SimpleQueue[_Told | _Join | None] = queue.SimpleQueue()
         self._dispatcher: threading.Thread | None = None
         self._busy = threading.Lock()
         self._doing = ""  # what holds _busy: "run" or "reconfigure"
@@ -250,8 +257,14 @@ class BenchSession:
         return self.forced
 
     # ------------------------------------------------------------------ status
-    def subscribe(self, listener: Callable[[SessionStatus], None]) -> Callable[[], None]:
-        """Call ``listener`` with every state change (:class:`SessionStatus`); returns the unsubscriber.
+    def subscribe(self, listener: Callable[[SessionStatus], None], *, changes_only: bool = True) -> Callable[[], None]:
+        """Call ``listener`` with the bench's states (:class:`SessionStatus`); returns the unsubscriber.
+
+        First with the last status of each source (the bench as it is now), then with each
+        change: a source's new state, cause or run id (``changes_only=False``: every status
+        message, the rig's ten a second included). A status carries one cause, the run
+        controller's for its run once it has one (:mod:`fosusp_bringup.status_stream`): an
+        e-stopped run is ``ESTOP`` on the rig's FINISHED too; the state is the node's own.
 
         Listeners are called one at a time, in the order the statuses came, on the session's
         listener thread (``fosusp-session-listeners``), not on the thread that receives them:
@@ -264,44 +277,124 @@ class BenchSession:
         ----------
         listener : callable
             Called with each :class:`SessionStatus`.
+        changes_only : bool
+            Only the changes (default), or every status message.
 
         Returns
         -------
         callable
-            Unsubscribes ``listener`` (nothing when it already is).
+            Unsubscribes ``listener``: it is called no more (nothing when it is unsubscribed already).
 
         Examples
         --------
         >>> unsubscribe = bench.subscribe(print)  # doctest: +SKIP
         """
-        self._listeners.append(listener)
-        return lambda: self._listeners.remove(listener) if listener in self._listeners else None
+        return self._join(_Listener(listener, changes_only=changes_only))
+
+    def subscribe_progress(self, listener: Callable[[RunProgress], None], *, period: float = 0.5) -> Callable[[], None]:
+        """Call ``listener`` with the progress of each run the session plays (:class:`RunProgress`).
+
+        At most once every ``period``, and always at a new state of the run and with its last
+        progress (its sample counts complete); a run in progress is told at once. The progress
+        comes with the statuses: about ten a second on the simulated graph, two on the lab's.
+        On the listener thread, with the guarantees of :meth:`subscribe`.
+
+        Parameters
+        ----------
+        listener : callable
+            Called with each :class:`RunProgress`.
+        period : float
+            Shortest time between two progresses of a state [s] (> 0).
+
+        Returns
+        -------
+        callable
+            Unsubscribes ``listener``.
+
+        Raises
+        ------
+        ValueError
+            ``period`` is not a finite time > 0.
+
+        Examples
+        --------
+        >>> show = lambda p: print(f"{p.bench_time:.1f} s, {p.samples} of {p.planned} samples")
+        >>> unsubscribe = bench.subscribe_progress(show, period=1.0)  # doctest: +SKIP
+        """
+        if not (math.isfinite(period) and period > 0):
+            raise ValueError(f"period must be a finite time > 0 s, not {period!r}")
+        return self._join(_Listener(listener, period=float(period)))
+
+    def _join(self, listener: _Listener) -> Callable[[], None]:
+        """Queue ``listener`` behind the statuses it has not seen, with the stream as it stands."""
+        with self._stream_lock:
+            st = self._stream
+            progress = st.progress if not st.ended else None
+            statuses = tuple(st.told.values())
+            self._statuses.put(_Join(listener, statuses, progress))
+
+        def unsubscribe() -> None:
+            listener.active = False
+
+        return unsubscribe
 
     def _on_status(self, source: str, msg: Any) -> None:
-        """On the launcher's spin thread: hand the status to the listener thread, nothing else
-        (a listener that blocks there would block every service answer of the session)."""
-        self._statuses.put(
-            SessionStatus(
-                source,
-                RunState(int(msg.state)),
-                str(msg.run_id),
-                str(msg.reason),
-                float(msg.bench_time),
-                int(msg.samples),
-                StopCause.received(int(msg.cause), StopCause.NONE),
-            )
+        """On the launcher's spin thread: fold the status into the stream and hand it to the
+        listener thread, nothing else (a listener that blocks there would block every service
+        answer of the session)."""
+        status = SessionStatus(
+            source,
+            RunState(int(msg.state)),
+            str(msg.run_id),
+            str(msg.reason),
+            float(msg.bench_time),
+            int(msg.samples),
+            StopCause.received(int(msg.cause), StopCause.NONE),
         )
+        now = time.monotonic()
+        with self._stream_lock:
+            event, self._stream = stream_step(self._stream, status, now=now)
+            self._statuses.put(_Told(event, now))
 
     def _dispatch(self) -> None:
-        """The listener thread: every status to every listener, until :meth:`close`."""
-        while (status := self._statuses.get()) is not None:
-            for listener in list(self._listeners):
-                try:
-                    listener(status)
-                except Exception:
-                    with contextlib.suppress(ValueError):
-                        self._listeners.remove(listener)
-                    _LOG.exception("session listener %r raised on %s; it is unsubscribed", listener, status)
+        """The listener thread: each status and progress to the listeners that want it, until :meth:`close`."""
+        listeners: list[_Listener] = []
+        while (item := self._statuses.get()) is not None:
+            if isinstance(item, _Join):
+                listeners.append(item.listener)
+                self._welcome(item)
+                continue
+            listeners = [x for x in listeners if x.active]
+            event = item.event
+            for x in listeners:
+                if x.period is None:
+                    if event.changed or not x.changes_only:
+                        self._call(x, event.status)
+                    continue
+                due, x.tick = progress_due(x.tick, event, now=item.at, period=x.period)
+                if due:
+                    self._call(x, event.progress)
+
+    def _welcome(self, join: _Join) -> None:
+        """A new listener's first calls: the bench as it stood when it subscribed."""
+        x, p = join.listener, join.progress
+        if x.period is None:
+            for status in join.statuses:
+                self._call(x, status)
+        elif p is not None:
+            x.tick = ProgressTick(at=time.monotonic(), run_id=p.run_id, state=p.state)
+            self._call(x, p)
+
+    @staticmethod
+    def _call(listener: _Listener, value: object) -> None:
+        """Call ``listener``; one that raises is logged and called no more."""
+        if not listener.active:
+            return
+        try:
+            listener.call(value)
+        except Exception:
+            listener.active = False
+            _LOG.exception("session listener %r raised on %s; it is unsubscribed", listener.call, value)
 
     # ------------------------------------------------------------------ runs
     def run(
@@ -327,7 +420,8 @@ class BenchSession:
             What the bag's manifest says of the run besides its id, times and outcome
             (``suspension``, ``speed``, ``road_seed``, ``extra``, ...).
         on_progress : callable, optional
-            Called about ten times a second with the run's :class:`RunProgress`.
+            Called about ten times a second with the run's :class:`RunProgress`, on the
+            caller's thread, until its last (the rig's sample count complete).
         timeout : float, optional
             Longest wait for the end [s] (default 60 s plus ten times the planned duration).
 
@@ -370,6 +464,10 @@ class BenchSession:
             if not started.accepted:
                 bag = rec.stop(f"refused: {started.message}")
                 raise RunRefused(started.refusal, started.message, bag)
+            samples = round(started.duration * self.graph.config.rate_hz)  # the plan's, at the graph's rate
+            plan = PlannedRun(run_id=rid, duration=started.duration, samples=samples)
+            with self._stream_lock:
+                self._stream = stream_planned(self._stream, plan)
             if on_progress is not None:
                 self._follow(started, on_progress)
             result = self.graph.wait_run(started, timeout)
@@ -386,16 +484,14 @@ class BenchSession:
         return RunRecord(rid, result.outcome, result.reason, bag, started.duration, result.wall_time, result)
 
     def _follow(self, started: RunResult, on_progress: Callable[[RunProgress], None]) -> None:
-        m = self.graph.monitor
-        assert m is not None
+        """On the caller's thread: the run's progress every :data:`_PROGRESS_PERIOD_S`, to its last."""
         end = time.monotonic() + 60.0 + 10.0 * started.duration
         while time.monotonic() < end:
-            st = m.run_status
-            if st is not None and st.run_id == started.run_id:
-                state = RunState(int(st.state))
-                t = min(float(st.bench_time), started.duration)
-                on_progress(RunProgress(started.run_id, state, t, started.duration))
-                if state.final:
+            with self._stream_lock:
+                st = self._stream
+            if st.progress is not None and st.progress.run_id == started.run_id:
+                on_progress(st.progress)
+                if stream_over(st, time.monotonic()):
                     return
             time.sleep(_PROGRESS_PERIOD_S)
 
