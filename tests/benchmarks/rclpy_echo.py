@@ -129,9 +129,7 @@ def ping(executor_kind: str, seconds: float) -> dict[str, float]:
     }
 
 
-def round_trip(
-    executor_kind: str, seconds: float, env: dict[str, str], *, scheduled: bool = False
-) -> dict[str, float]:
+def round_trip(executor_kind: str, seconds: float, env: dict[str, str], *, scheduled: bool = False) -> dict[str, float]:
     """Run pong in its own process and ping in another; the ping figures.
 
     With ``scheduled``, both get what the shipped ``realtime:`` section gives the rig (ping) and

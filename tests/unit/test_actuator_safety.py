@@ -132,9 +132,7 @@ def test_no_emitted_command_or_volt_exceeds_a_limit(
     assert np.max(np.abs(v)) <= lim.velocity + TOL
     assert np.max(np.abs(a)) <= lim.acceleration + TOL
     # The margins actuator_node reports on /diagnostics, from the commands' own z, v, a: never negative.
-    margins = limit_margins(
-        max(abs(c.z) for c in cmds), max(abs(c.v) for c in cmds), max(abs(c.a) for c in cmds), lim
-    )
+    margins = limit_margins(max(abs(c.z) for c in cmds), max(abs(c.v) for c in cmds), max(abs(c.a) for c in cmds), lim)
     assert min(margins.values()) >= -1e-9, margins
     if stop_at is not None:
         stopping = [c for c in cmds if c.phase == PHASE_STOPPING]

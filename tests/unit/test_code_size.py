@@ -15,6 +15,7 @@ MAX_LINES = 800
 # Colcon and setuptools write copies of the sources here; they are not the product's modules.
 _GENERATED = {"build", "install", "log", "__pycache__"}
 
+
 def _modules() -> dict[str, int]:
     """Line count of every product module, keyed by its path relative to ROOT."""
     out: dict[str, int] = {}

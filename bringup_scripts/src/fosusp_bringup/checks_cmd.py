@@ -21,9 +21,9 @@ class CommandModule(Protocol):
 def register(sub: Any) -> None:
     p = sub.add_parser(
         "test",
-        help="run the checks: ruff, mypy --strict on the three packages, then pytest (the CI command)",
-        description="Run ruff on the whole project, mypy --strict on fosusp_core, bench_nodes and "
-        "fosusp_bringup, and the pytest "
+        help="run the checks: ruff (lint, format), mypy --strict on the three packages, then pytest (the CI command)",
+        description="Run ruff's lint and format check on the whole project, mypy --strict on fosusp_core, "
+        "bench_nodes and fosusp_bringup, and the pytest "
         "suite under tests/ (benchmarks excluded: see `fosusp bench`): first in parallel, then the "
         "tests marked `solo` (wall-clock bounds) one at a time. Extra arguments go to pytest.",
     )
@@ -108,6 +108,10 @@ def run_tests(args: argparse.Namespace) -> int:
     rc = _run("lint", [py, "-m", "ruff", "check", *lint_targets])
     if rc != 0:
         print(f"fosusp test: lint failed (exit {rc})", file=sys.stderr)
+        return rc
+    rc = _run("format", [py, "-m", "ruff", "format", "--check", "--quiet", *lint_targets])
+    if rc != 0:
+        print(f"fosusp test: format failed (exit {rc}): `ruff format` the files named above", file=sys.stderr)
         return rc
     # The packages' bytecode, written ahead for every process the tests start: where
     # PYTHONDONTWRITEBYTECODE is set (CI machines set it) Python would compile each imported
