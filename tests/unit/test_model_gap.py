@@ -13,10 +13,12 @@ from fosusp_core.model_gap import (
     FACTORS,
     GapSplit,
     predict_run,
+    road_change_cov,
     road_window_cov,
     split_gap,
     window_cov,
     window_grid,
+    window_ratio_cov,
 )
 from fosusp_core.quarter_car import INDICES, integer_isd, passive_reference
 from fosusp_core.road import iso_road
@@ -58,6 +60,62 @@ def test_window_spread_matches_a_monte_carlo(
     # Without the finite-window weights (1 - |l|/N) of (23) the short windows would be off.
     if seconds < 1:
         assert cov.working_space > 0.3
+
+
+@pytest.fixture(scope="module")
+def paired_responses() -> dict[str, dict[str, np.ndarray]]:
+    """The integer ISD and the passive strut on the same three 2000 s Class C roads at 20 m/s, 400 Hz."""
+    out: dict[str, dict[str, list[np.ndarray]]] = {"passive": {k: [] for k in INDICES}, "isd": {k: [] for k in INDICES}}
+    for seed in (1, 2, 3):
+        road = iso_road("C", 20.0, 2000.0, fs=400.0, seed=seed)
+        for name, car in (("passive", passive_reference()), ("isd", integer_isd())):
+            r = time_response(car, road)
+            for k in INDICES:
+                out[name][k].append(np.asarray(r[k])[4000:])
+    return {name: {k: np.concatenate(v) for k, v in d.items()} for name, d in out.items()}
+
+
+def _window_mean_squares(y: np.ndarray, n: int) -> np.ndarray:
+    return np.mean(y[: (y.size // n) * n].reshape(-1, n) ** 2, axis=1)
+
+
+def test_change_spread_matches_a_monte_carlo(paired_responses: dict[str, dict[str, np.ndarray]]) -> None:
+    fs, n = 400.0, 2400  # the campaign's 6 s windows
+    cov = road_change_cov(integer_isd(), passive_reference(), "C", 20.0, n, fs)
+    cars = {"passive": passive_reference(), "isd": integer_isd()}
+    alone = {name: road_window_cov(car, "C", 20.0, n, fs) for name, car in cars.items()}
+    for k in INDICES:
+        ms = {name: _window_mean_squares(y[k], n) for name, y in paired_responses.items()}
+        ratio = np.sqrt(ms["isd"] / ms["passive"])
+        mc = float(ratio.std(ddof=1) / ratio.mean())  # ~1000 windows: within 2-3 % of its own expectation
+        # (26) is first order: it errs on the wide side, by 4-9 % here (the module notes).
+        assert 0.0 < cov[k] / mc - 1.0 < 0.12, (k, cov[k], mc)
+        # The same road drives both struts: the change scatters far less than either RMS ...
+        independent = math.hypot(alone["passive"][k], alone["isd"][k])
+        assert cov[k] < 0.75 * independent, (k, cov[k], independent)
+        # ... and its mean over many windows is the exact model's change (no bias of the window).
+        exact = rms_exact(integer_isd(), "C", 20.0)[k] / rms_exact(passive_reference(), "C", 20.0)[k]
+        assert float(np.mean(ratio)) == pytest.approx(exact, abs=3 * mc / math.sqrt(ratio.size)), k
+    assert 0.07 < cov.working_space < 0.12 and cov.tyre_load < cov.body_acc < cov.working_space
+
+
+def test_ratio_cov_limits_and_bad_input() -> None:
+    n = 20_000
+    f = window_grid(n, FS)
+    g = np.where((f >= 5.0) & (f < 45.0), 1.0, 0.0)
+    one = window_cov(g, n, FS)
+    assert window_ratio_cov(g, 9.0 * g, 3.0 * g, n, FS) == pytest.approx(0.0, abs=1e-6)  # b = 3 a
+    assert window_ratio_cov(g, g, 0.0 * g, n, FS) == pytest.approx(math.sqrt(2.0) * one, rel=1e-9)  # independent
+    # A cross PSD of pure phase (b a delayed a) is not the same as a coherent one: the lags count.
+    delayed = g * np.exp(-2j * np.pi * f * 0.5)  # b = a 0.5 s later
+    assert 0.1 * one < window_ratio_cov(g, g, delayed, n, FS) < math.sqrt(2.0) * one
+    assert math.isnan(window_ratio_cov(np.zeros(f.size), g, 0.0 * g, n, FS))
+    with pytest.raises(ParameterError, match="cross_psd"):
+        window_ratio_cov(g, g, g[:-1], n, FS)
+    with pytest.raises(ParameterError, match="psd_b"):
+        window_ratio_cov(g, -g, g, n, FS)
+    same = road_change_cov(passive_reference(), passive_reference(), "C", 20.0, 4000, FS)
+    assert all(v == pytest.approx(0.0, abs=1e-6) for v in same.as_dict().values())
 
 
 def test_window_cov_of_white_noise_and_bad_input() -> None:

@@ -47,6 +47,31 @@ of quarter-car responses to filtered-white-noise roads (``tests/unit/test_model_
 ``CoV(m)`` of (23) within 1 % for windows of 0.5 to 6 s; (24) overstates the RMS spread of
 short windows a little (the mean square of a short window is skewed, and the square root
 shrinks its upper tail): by 2-5 % at 0.5 s (CoV 0.15-0.37), by 1-2 % at 6 s.
+
+Spread of a change over a finite window
+---------------------------------------
+A change against a reference strut is a ratio of two RMS over the same window of the same
+road: ``rms_b / rms_a``. The two responses are linear in one Gaussian road, so they are jointly
+Gaussian, and Isserlis gives ``cov(a_i^2, b_j^2) = 2 R_ab(j - i)^2`` with the cross-covariance
+``R_ab(l) = E[a_k b_{k+l}]``, from the cross PSD ``conj(H_a) H_b Gq``::
+
+    cov(m_a, m_b) = (2 / N) sum_{|l| < N} (1 - |l| / N) R_ab(l)^2             (docs/PHYSICS.md (25))
+
+(both signs of the lag: ``R_ab`` is not even). To first order in the CoVs (delta method on
+``ln``)::
+
+    CoV(rms_b / rms_a)^2 = (CoV(m_a)^2 + CoV(m_b)^2 - 2 cov(m_a, m_b) / (R_a0 R_b0)) / 4   (26)
+
+The two struts' responses to one road are strongly correlated (0.75-0.85 for the mean squares
+on Class C), so the change scatters far less than either RMS, but far more than two road seeds
+may suggest: for the integer ISD against the passive strut over 6 s, (26) gives 10.4 % for the
+working space, 5.6 % for the body acceleration, 3.0 % for the tyre load. A Monte-Carlo of ~1000
+windows of both struts on the same roads (``tests/unit/test_model_gap.py``) gives 9.5, 5.4 and
+2.9 %: (26) errs on the wide side, by 4-9 %. Its neglected terms (third cumulants, order
+``1/N^2``) do not cancel as the first-order ones do; with them (Szegő's approximation) the body
+acceleration and tyre load come within 1 % but the working space undershoots by 13 %, so the
+first order is kept. The mean change over those windows is the exact model's within its error:
+the window spreads a change, it does not bias it.
 """
 
 from __future__ import annotations
@@ -75,6 +100,8 @@ __all__ = [
     "window_grid",
     "window_cov",
     "road_window_cov",
+    "window_ratio_cov",
+    "road_change_cov",
     "BenchLoop",
     "RunPrediction",
     "predict_run",
@@ -93,7 +120,6 @@ FACTORS = ("strut", "tracking", "band_limit", "ramps", "window")
 """The factors of :class:`GapSplit`, in the order they multiply from the measurement to the design."""
 
 _MIN_PERIOD_S = 64.0  # [s] the FFT grid's period: autocovariances of the indices die out well within it
-_LOG_POINTS = 4000  # log-spaced frequencies the PSD is evaluated on before it is put on the uniform grid
 _F_LO = 1e-3  # [Hz] below this the PSD of every index is taken as zero (they vanish at DC)
 
 
@@ -118,6 +144,33 @@ def _window_args(samples: int, fs: float) -> tuple[int, float]:
     return int(samples), float(fs)
 
 
+def _psd_arg(name: str, psd: ArrayLike, grid: NDArray[np.float64], *, complex_ok: bool = False) -> NDArray[np.generic]:
+    g = np.asarray(psd, dtype=complex if complex_ok else float)
+    if g.shape != grid.shape:
+        raise ParameterError(name, f"{g.size} values", f"one per frequency of window_grid ({grid.size})")
+    if not (np.all(np.isfinite(g)) and (complex_ok or np.all(g.real >= 0))):
+        raise ParameterError(name, "negative or non-finite values", "finite numbers >= 0 [unit^2/Hz]")
+    return g
+
+
+def _lag_covariance(g: NDArray[np.generic], n: int, rate: float) -> NDArray[np.float64]:
+    """``R(l) = integral_0^{fs/2} Re(G(f) e^{j 2 pi f l / fs}) df`` for lags ``-(n-1) .. n-1``.
+
+    irfft weights the end bins once and the others twice: the trapezoid rule of the integral over
+    0 .. fs/2 with ``df = fs / m``, times ``m / 2``; its period ``m >= 4 n`` keeps both signs apart.
+    """
+    m = 2 * (g.size - 1)
+    r = np.fft.irfft(g, m) * (rate / 2.0)
+    out: NDArray[np.float64] = np.concatenate([r[m - n + 1 :], r[:n]])
+    return out
+
+
+def _ms_covariance(r: NDArray[np.float64], n: int) -> float:
+    """(23) / (25): the covariance of two windows' mean squares from the lags of :func:`_lag_covariance`."""
+    lag = np.arange(-(n - 1), n)
+    return 2.0 / n * float(np.sum((1.0 - np.abs(lag) / n) * r**2))
+
+
 def window_cov(psd: ArrayLike, samples: int, fs: float) -> float:
     """Expected coefficient of variation of the RMS of ``samples`` samples of a Gaussian process.
 
@@ -137,6 +190,11 @@ def window_cov(psd: ArrayLike, samples: int, fs: float) -> float:
         Standard deviation of the RMS estimate over its mean [-] (see the module notes, (23)
         and (24)); nan for a process without power. Twice this is the CoV of the mean square.
 
+    Raises
+    ------
+    ParameterError
+        If the PSD is not one non-negative finite value per frequency of the grid.
+
     Examples
     --------
     >>> f = window_grid(10_000, 1000.0)
@@ -145,30 +203,84 @@ def window_cov(psd: ArrayLike, samples: int, fs: float) -> float:
     0.05
     """
     n, rate = _window_args(samples, fs)
-    g = np.asarray(psd, dtype=float)
-    grid = window_grid(n, rate)
-    if g.shape != grid.shape:
-        raise ParameterError("psd", f"{g.size} values", f"one per frequency of window_grid ({grid.size})")
-    if not (np.all(np.isfinite(g)) and np.all(g >= 0)):
-        raise ParameterError("psd", "negative or non-finite values", "finite numbers >= 0 [unit^2/Hz]")
-    m = 2 * (grid.size - 1)
-    # irfft weights the end bins once and the others twice: the trapezoid rule of the integral
-    # over 0 .. fs/2 with df = fs / m, times m / 2.
-    r = np.fft.irfft(g, m)[:n] * (rate / 2.0)
-    r0 = float(r[0])
+    g = _psd_arg("psd", psd, window_grid(n, rate))
+    r = _lag_covariance(g, n, rate)
+    r0 = float(r[n - 1])
     if not r0 > 0:
         return math.nan
-    lag = np.arange(n)
-    var_m = 2.0 / n * (r0**2 + 2.0 * float(np.sum((1.0 - lag[1:] / n) * r[1:] ** 2)))
-    return math.sqrt(max(var_m, 0.0)) / (2.0 * r0)
+    return math.sqrt(max(_ms_covariance(r, n), 0.0)) / (2.0 * r0)
+
+
+def window_ratio_cov(psd_a: ArrayLike, psd_b: ArrayLike, cross_psd: ArrayLike, samples: int, fs: float) -> float:
+    """Expected CoV of ``rms_b / rms_a``, two jointly Gaussian processes' RMS over the same window.
+
+    Parameters
+    ----------
+    psd_a, psd_b : array_like
+        One-sided PSDs [unit^2/Hz] of the two zero-mean stationary processes on
+        :func:`window_grid` ``(samples, fs)``, finite and >= 0.
+    cross_psd : array_like of complex
+        Their one-sided cross PSD on the same grid: ``conj(H_a) H_b Gq`` for two linear
+        responses ``H_a``, ``H_b`` to one input of PSD ``Gq``.
+    samples : int
+        Samples in the window, >= 1.
+    fs : float
+        Sample rate [Hz], > 0.
+
+    Returns
+    -------
+    float
+        Standard deviation of the ratio over its mean [-] (the module notes, (23), (25) and
+        (26)); nan when either process has no power.
+
+    Raises
+    ------
+    ParameterError
+        If a PSD is not one finite value per frequency of the grid (the two PSDs >= 0).
+
+    Examples
+    --------
+    >>> f = window_grid(10_000, 1000.0)
+    >>> g = np.where((f >= 10.0) & (f < 20.0), 1.0, 0.0)
+    >>> round(window_ratio_cov(g, 4.0 * g, 2.0 * g, 10_000, 1000.0), 6)  # b = 2 a: the ratio is exact
+    0.0
+    >>> round(window_ratio_cov(g, g, 0.0 * g, 10_000, 1000.0), 3)  # independent: ~ sqrt(2) x 0.05
+    0.07
+    """
+    n, rate = _window_args(samples, fs)
+    grid = window_grid(n, rate)
+    ga, gb = _psd_arg("psd_a", psd_a, grid), _psd_arg("psd_b", psd_b, grid)
+    r_a, r_b = _lag_covariance(ga, n, rate), _lag_covariance(gb, n, rate)
+    r_ab = _lag_covariance(_psd_arg("cross_psd", cross_psd, grid, complex_ok=True), n, rate)
+    a0, b0 = float(r_a[n - 1]), float(r_b[n - 1])
+    if not (a0 > 0 and b0 > 0):
+        return math.nan
+    var = (_ms_covariance(r_a, n) / a0**2 + _ms_covariance(r_b, n) / b0**2) / 4.0
+    var -= _ms_covariance(r_ab, n) / (2.0 * a0 * b0)
+    return math.sqrt(max(var, 0.0))
+
+
+def _road_spectra(
+    car: QuarterCar, road_class: str, speed: float, grid: NDArray[np.float64]
+) -> dict[str, NDArray[np.complex128]]:
+    """Each index's response times the road's amplitude density, ``H_i(j 2 pi f) sqrt(Gq(f))``,
+    on ``grid`` (fractional elements exact; zero below 1 mHz, where every index vanishes)."""
+    on = grid >= _F_LO
+    r = frequency_response(car, grid[on])
+    amp = np.sqrt(road_psd(grid[on], road_class, speed))
+    out = {}
+    for k in INDICES:
+        h = np.zeros(grid.size, dtype=complex)
+        h[on] = r[k] * amp
+        out[k] = h
+    return out
 
 
 def road_window_cov(car: QuarterCar, road_class: str, speed: float, samples: int, fs: float) -> Indices:
     """:func:`window_cov` of each index of ``car`` on an ISO 8608 road.
 
     The PSD of index ``i`` is the model's, ``|H_i(j 2 pi f)|^2 Gq(f)`` (fractional elements
-    exact), evaluated on a log grid from 1 mHz to ``fs / 2`` and interpolated in log-log onto
-    :func:`window_grid` (zero below 1 mHz, where every index vanishes).
+    exact), evaluated on :func:`window_grid` (zero below 1 mHz, where every index vanishes).
 
     Examples
     --------
@@ -178,18 +290,51 @@ def road_window_cov(car: QuarterCar, road_class: str, speed: float, samples: int
     True
     """
     n, rate = _window_args(samples, fs)
+    h = _road_spectra(car, road_class, speed, window_grid(n, rate))
+    return Indices(**{k: window_cov(np.abs(h[k]) ** 2, n, rate) for k in INDICES})
+
+
+def road_change_cov(
+    car: QuarterCar, reference: QuarterCar, road_class: str, speed: float, samples: int, fs: float
+) -> Indices:
+    """:func:`window_ratio_cov` of each index of ``car`` against ``reference`` on one ISO 8608 road.
+
+    The expected spread of a change against a reference strut measured over one window of the
+    same road (both struts driven by it), as a CoV of ``rms_car / rms_reference`` [-]; a mean
+    over ``n`` distinct road seeds has it divided by ``sqrt(n)``.
+
+    Parameters
+    ----------
+    car, reference : QuarterCar
+        The suspension and the reference it is compared with.
+    road_class : str
+        ISO 8608 class ``"A"`` .. ``"H"``.
+    speed : float
+        Vehicle speed [m/s], > 0.
+    samples : int
+        Samples in the window, >= 1.
+    fs : float
+        Sample rate [Hz], > 0.
+
+    Returns
+    -------
+    Indices
+        CoV of the ratio per index [-]; 0 (to rounding) for a car the same as the reference.
+
+    Examples
+    --------
+    >>> from fosusp_core.quarter_car import integer_isd, passive_reference
+    >>> cov = road_change_cov(integer_isd(), passive_reference(), "C", 10.0, 6000, 1000.0)
+    >>> 0.05 < cov.working_space < 0.12
+    True
+    """
+    n, rate = _window_args(samples, fs)
     grid = window_grid(n, rate)
-    f_log = np.logspace(math.log10(_F_LO), math.log10(rate / 2.0), _LOG_POINTS)
-    r = frequency_response(car, f_log)
-    gq = road_psd(f_log, road_class, speed)
-    on = grid >= _F_LO
-    out = {}
-    for k in INDICES:
-        g_log = np.abs(r[k]) ** 2 * gq
-        g = np.zeros(grid.size)
-        positive = g_log > 0
-        g[on] = np.exp(np.interp(np.log(grid[on]), np.log(f_log[positive]), np.log(g_log[positive])))
-        out[k] = window_cov(g, n, rate)
+    h, h_ref = _road_spectra(car, road_class, speed, grid), _road_spectra(reference, road_class, speed, grid)
+    out = {
+        k: window_ratio_cov(np.abs(h_ref[k]) ** 2, np.abs(h[k]) ** 2, np.conj(h_ref[k]) * h[k], n, rate)
+        for k in INDICES
+    }
     return Indices(**out)
 
 
