@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import csv
 import json
+import math
 import re
 import shutil
 import subprocess
@@ -16,6 +17,8 @@ import pytest
 import yaml
 from cli_inprocess import run_fosusp  # tests/cli_inprocess.py
 from conftest import WIDE_WATCHDOGS, isolated_ros_env
+from fosusp_core.model_gap import road_change_cov
+from fosusp_core.quarter_car import preset
 from fosusp_core.records import read_run
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -108,6 +111,7 @@ def test_files_and_numbers_match_the_bags(campaign: tuple[Path, dict[str, str]],
             assert float(row[f"{k}_rms_std_{u}"]) > 0  # two road seeds: the repetitions differ
             means[sus][k] = float(row[f"{k}_rms_mean_{u}"])
     isd = table[("15.0", "integer_isd")]
+    samples, fs = int(runs["integer_isd_v15_r0"]["samples"]), float(runs["integer_isd_v15_r0"]["sample_rate_hz"])
     for k in INDEX_COLS:
         expect = (means["integer_isd"][k] - means["passive"][k]) / means["passive"][k] * 100.0
         assert float(isd[f"{k}_change_pct"]) == pytest.approx(expect, rel=1e-9)
@@ -118,12 +122,18 @@ def test_files_and_numbers_match_the_bags(campaign: tuple[Path, dict[str, str]],
         u = INDEX_COLS[k].split("_rms_")[1]
         exact = [float(table[("15.0", s)][f"{k}_rms_model_exact_{u}"]) for s in ("integer_isd", "passive")]
         assert float(isd[f"{k}_change_model_exact_pct"]) == pytest.approx(100.0 * (exact[0] / exact[1] - 1.0))
+        # The spread the finite window gives that change over the two seeds (docs/PHYSICS.md (26)).
+        window = road_change_cov(preset("integer_isd"), preset("passive"), "C", 15.0, samples, fs)[k]
+        spread = 100.0 * exact[0] / exact[1] * window / np.sqrt(2)
+        assert float(isd[f"{k}_change_window_expected_pct"]) == pytest.approx(spread, rel=2e-3)
+        assert spread > 1.0 and math.isnan(float(table[("15.0", "passive")][f"{k}_change_window_expected_pct"]))
 
     assert _rows(report / "tables/failed.csv") == []
     md = (report / "report.md").read_text()
     page = (report / "report.html").read_text()
-    pct = f"{float(isd['body_acc_change_pct']):+.1f} ± {float(isd['body_acc_change_se_pct']):.1f} %"
-    pct += f" (model {float(isd['body_acc_change_model_exact_pct']):+.1f} %)"
+    pct = f"{float(isd['body_acc_change_pct']):+.1f} ± {float(isd['body_acc_change_window_expected_pct']):.1f} %"
+    pct += f" (model {float(isd['body_acc_change_model_exact_pct']):+.1f} %;"
+    pct += f" seeds ± {float(isd['body_acc_change_se_pct']):.1f})"
     for text in (md, page):
         assert pct in text
         assert "Runs not completed" not in text

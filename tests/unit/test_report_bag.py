@@ -286,6 +286,45 @@ def test_a_change_against_the_reference_compares_the_road_seeds_both_ran() -> No
     assert _paired_change({"integer_isd": [run(3, 0.9)], "passive": [run(1, 1.0)]}, "passive", "rms") == {}
 
 
+def test_a_change_on_a_random_road_gets_the_spread_its_window_gives_it() -> None:
+    """The change's ± is the model's (docs/PHYSICS.md (26)) over the seeds both ran, not the
+    seeds' standard error: two seeds can agree closely by chance."""
+    from types import SimpleNamespace
+
+    from fosusp_bringup.campaign_tables import _change_cell, _change_spread
+    from fosusp_core.model_gap import road_change_cov
+    from fosusp_core.quarter_car import integer_isd, passive_reference
+    from fosusp_core.simulate import Indices
+
+    cars = {"passive": passive_reference(), "integer_isd": integer_isd()}
+
+    def run(s: str, seed: int, *, car: bool = True) -> SimpleNamespace:
+        exact = Indices(1.0, 0.01, 800.0) if s == "passive" else Indices(0.9, 0.0095, 820.0)
+        model = SimpleNamespace(rms={"exact": exact})
+        return SimpleNamespace(manifest={"road_seed": seed}, car=cars[s] if car else None, model=model,
+                               samples=6000, fs=1000.0)  # fmt: skip
+
+    here = {s: [run(s, 1), run(s, 2)] for s in cars}
+    road = {"type": "iso8608", "class": "C"}
+    spread = _change_spread(here, "passive", road, 20.0, random_road=True)
+    cov = road_change_cov(integer_isd(), passive_reference(), "C", 20.0, 6000, 1000.0)
+    assert set(spread) == {"integer_isd"}
+    assert spread["integer_isd"]["working_space"] == pytest.approx(100.0 * 0.95 * cov.working_space / math.sqrt(2))
+    assert spread["integer_isd"]["working_space"] > 5.0  # 6 s windows: far more than two seeds may say
+    one_seed = {"passive": here["passive"], "integer_isd": [run("integer_isd", 2)]}
+    assert _change_spread(one_seed, "passive", road, 20.0, random_road=True)["integer_isd"]["body_acc"] == (
+        pytest.approx(100.0 * 0.9 * cov.body_acc)
+    )
+    assert _change_spread(here, "passive", road, 20.0, random_road=False)["integer_isd"]["body_acc"] == 0.0
+    no_car = {"passive": here["passive"], "integer_isd": [run("integer_isd", 1, car=False)]}
+    assert math.isnan(_change_spread(no_car, "passive", road, 20.0, random_road=True)["integer_isd"]["tyre_load"])
+    row = {"body_acc_change_pct": -16.04, "body_acc_change_window_expected_pct": 7.03,
+           "body_acc_change_model_exact_pct": -4.64, "body_acc_change_se_pct": 0.12}  # fmt: skip
+    assert _change_cell(row, "body_acc") == "-16.0 ± 7.0 % (model -4.6 %; seeds ± 0.1)"
+    bump = {**row, "body_acc_change_window_expected_pct": 0.0, "body_acc_change_se_pct": math.nan}
+    assert _change_cell(bump, "body_acc") == "-16.0 % (model -4.6 %)"
+
+
 def test_one_bag_is_its_own_reference_and_its_one_run_has_no_spread(tmp_path: Path) -> None:
     """The summary row of a single run: change 0 against itself (not nan), std nan (not 0, which
     would read as an exact value)."""

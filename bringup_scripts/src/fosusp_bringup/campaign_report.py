@@ -388,6 +388,8 @@ def _completed_run(
     fs = 1.0 / s.sample_period
     lost = sample_stats(data) or s.gaps
     model, note = _model_or_why(data, lost, manifest.get("suspension") or {}, mask, discard, settings, cars)
+    car = _car(data, manifest.get("suspension") or {}, cars)
+    car = None if isinstance(car, str) else car
     result = ReportedRun(
         run_id=run_id,
         suspension=str(entry.get("suspension", "")),
@@ -406,6 +408,7 @@ def _completed_run(
         model_note=note,
         samples_missing=lost.missing,
         seed=_seed(entry.get("seed", manifest.get("road_seed"))),
+        car=car,
     )
     trace = {
         "repetition": result.repetition,
@@ -416,7 +419,7 @@ def _completed_run(
         **{k: np.asarray(s[k]) for k in INDICES},
         "mask": mask,
         "fs": fs,
-        "car": None if isinstance(car := _car(data, manifest.get("suspension") or {}, cars), str) else car,
+        "car": car,
         "model": model.on_drive if model is not None else {},
     }
     return result, trace

@@ -13,6 +13,7 @@ from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
     from fosusp_core.model_gap import RunPrediction
+    from fosusp_core.quarter_car import QuarterCar
 
 __all__ = ["STOPPED", "ReportedRun", "CampaignResults"]
 
@@ -57,6 +58,9 @@ class ReportedRun:
     model : RunPrediction or None
         The models of the run (:func:`fosusp_core.model_gap.predict_run`); ``None`` when they
         could not be computed, ``model_note`` says why.
+    car : QuarterCar or None
+        The strut the bag's manifest keeps, that the models are of; ``None`` when it cannot
+        be loaded.
     """
 
     run_id: str
@@ -76,6 +80,7 @@ class ReportedRun:
     model_note: str = ""
     samples_missing: int = 0
     seed: int | None = None
+    car: QuarterCar | None = None
 
 
 @dataclass

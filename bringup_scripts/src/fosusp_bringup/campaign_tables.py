@@ -3,7 +3,9 @@
 - ``indices`` (Table-8 style): per road, speed and suspension the mean ± std over repetitions of
   each RMS index, the two models beside it, (a) on the measured drive and (b) exact on the
   requested road, each with the measurement's difference [%], and the change against the
-  reference [%]; ``bump`` the same for peak-to-peak values of bump roads;
+  reference [%] with the spread the finite window gives it (docs/PHYSICS.md (25)-(26)), the
+  model's change and the road seeds' standard error; ``bump`` the same for peak-to-peak
+  values of bump roads;
 - ``model_gap``: one line per road, speed, suspension and index splitting the gap between (b)
   and the measurement into the road actually played (band limit, tracking, ramps), the finite
   window (with the spread to expect of it; on a deterministic road, the sampled model's
@@ -92,9 +94,12 @@ def summary_rows(res: CampaignResults, *, kind: str = "rms") -> list[dict[str, A
 
     The change [%] is against the reference suspension on the same road at the same speed
     (:func:`fosusp_core.metrics.improvement` of the means; nan when the reference has no
-    completed run there; 0 for the reference itself). The std of a single run is nan. The
-    models are the means of the runs' predictions (a) and (b) (:data:`MODELS`), with the
-    measured mean's difference from each [%].
+    completed run there; 0 for the reference itself), with two spreads: ``change_se_pct``, the
+    standard error of the road seeds' own changes (nan for one seed), and
+    ``change_window_expected_pct``, the spread the finite window gives a change over that many
+    seeds, 1 sigma (:func:`_change_spread`; 0 on a deterministic road, nan where not known).
+    The std of a single run is nan. The models are the means of the runs' predictions (a) and
+    (b) (:data:`MODELS`), with the measured mean's difference from each [%].
 
     Parameters
     ----------
@@ -108,6 +113,8 @@ def summary_rows(res: CampaignResults, *, kind: str = "rms") -> list[dict[str, A
     for road, speed in dict.fromkeys((rd, v) for rd, v, _s, _g in groups):
         here = {s: g for rd, v, s, g in groups if (rd, v) == (road, speed)}
         pct = _paired_change(here, res.reference, kind)
+        random_road = kind == "rms" and res.roads.get(road, {}).get("type") in STATIONARY_ROADS
+        spread = _change_spread(here, res.reference, res.roads.get(road, {}), speed, random_road=random_road)
         for s, g in here.items():
             row: dict[str, Any] = {"road": road, "speed_m_s": speed, "suspension": s, "n": len(g)}
             for k in INDICES:
@@ -117,6 +124,7 @@ def summary_rows(res: CampaignResults, *, kind: str = "rms") -> list[dict[str, A
                 row[f"{k}_{kind}_std_{u}"] = std
                 change, se = (0.0, math.nan) if s == res.reference else pct.get(s, {}).get(k, (math.nan, math.nan))
                 row[f"{k}_change_pct"], row[f"{k}_change_se_pct"] = change, se
+                row[f"{k}_change_window_expected_pct"] = spread.get(s, {}).get(k, math.nan)
                 for name in MODELS:
                     model = _mean_predicted(g, kind, name, k)
                     row[f"{k}_{kind}_model_{name}_{u}"] = model
@@ -162,6 +170,44 @@ def _paired_change(
             out[s] = {
                 k: (pct[k], _standard_error([_diff_pct(mine[k][sd], ref[k][sd]) for sd in common])) for k in INDICES
             }
+    return out
+
+
+def _change_spread(
+    here: Mapping[str, Sequence[ReportedRun]],
+    reference: str,
+    road: Mapping[str, Any],
+    speed: float,
+    *,
+    random_road: bool,
+) -> dict[str, dict[str, float]]:
+    """Each suspension's expected spread of its change against ``reference`` [%, 1 sigma].
+
+    On a random road, the spread of a ratio of two RMS over the same window of the same road
+    (:func:`fosusp_core.model_gap.road_change_cov`, docs/PHYSICS.md (25)-(26)), divided by the
+    square root of the road seeds both ran: what two seeds agreeing closely cannot show. 0 on
+    a deterministic road (a window has no statistics there); nan without both struts' models.
+    """
+    from fosusp_core.model_gap import road_change_cov
+
+    ref = here.get(reference, [])
+    out: dict[str, dict[str, float]] = {}
+    for s, g in here.items():
+        if s == reference or not ref:
+            continue
+        if not random_road:
+            out[s] = dict.fromkeys(INDICES, 0.0)
+            continue
+        seeds = {r.manifest.get("road_seed") for r in g} & {r.manifest.get("road_seed") for r in ref}
+        runs = [r for r in (*g, *ref) if r.manifest.get("road_seed") in seeds]
+        car, ref_car = g[0].car, ref[0].car
+        if not seeds or car is None or ref_car is None or any(r.model is None for r in runs) or "class" not in road:
+            out[s] = dict.fromkeys(INDICES, math.nan)
+            continue
+        samples = int(np.median([r.samples for r in runs]))
+        cov = road_change_cov(car, ref_car, str(road["class"]), speed, samples, runs[0].fs)
+        ratio = {k: _mean_predicted(g, "rms", "exact", k) / _mean_predicted(ref, "rms", "exact", k) for k in INDICES}
+        out[s] = {k: 100.0 * ratio[k] * cov[k] / math.sqrt(len(seeds)) for k in INDICES}
     return out
 
 
@@ -235,14 +281,19 @@ def _model_cell(value: float, diff: float) -> str:
 
 
 def _change_cell(row: Mapping[str, Any], k: str) -> str:
-    """``-8.9 ± 3.1 % (model -2.2 %)``: the bench's change, its standard error over the road seeds
-    (when there are two or more), and the change the model on the requested road gives."""
-    se = row[f"{k}_change_se_pct"]
+    """``-16.0 ± 6.0 % (model -4.6 %; seeds ± 0.1)``: the bench's change, the spread the finite
+    window gives it (a random road whose models are known), the change the model on the
+    requested road gives, and the standard error over the road seeds (two or more)."""
     bench = _pct(row[f"{k}_change_pct"])
-    if not math.isnan(se) and bench != "-":
-        bench = f"{bench[:-2]} ± {se:.1f} %"
-    model = row[f"{k}_change_model_exact_pct"]
-    return bench if math.isnan(model) else f"{bench} (model {_pct(model)})"
+    spread = row.get(f"{k}_change_window_expected_pct", math.nan)
+    if bench != "-" and math.isfinite(spread) and spread > 0:
+        bench = f"{bench[:-2]} ± {spread:.1f} %"
+    notes = []
+    if not math.isnan(model := row[f"{k}_change_model_exact_pct"]):
+        notes.append(f"model {_pct(model)}")
+    if not math.isnan(se := row[f"{k}_change_se_pct"]) and bench != "-":
+        notes.append(f"seeds ± {se:.1f}")
+    return f"{bench} ({'; '.join(notes)})" if notes else bench
 
 
 IDENTICAL = "identical"
@@ -425,8 +476,10 @@ def tables(res: CampaignResults) -> tuple[list[tuple[str, Table]], dict[str, str
     caption = (
         f"RMS indices per suspension and speed (mean ± std over repetitions) beside (a) the model on the "
         f"measured drive and (b) the model on the requested road (the measurement's difference from each); "
-        f"change against {res.reference} [%], negative is lower: the bench's, ± its standard error over the "
-        f"road seeds both ran (two or more), beside the change (b) gives"
+        f"change against {res.reference} [%], negative is lower: the bench's, ± the spread the finite window "
+        f"gives it over the road seeds both ran (1 sigma, from the model: docs/PHYSICS.md (25)-(26)), beside "
+        f"the change (b) gives and the standard error of those seeds' own changes (two or more; two seeds "
+        f"can agree far more closely than the window allows)"
     )
     out = [("indices", _summary_table(res, rms_rows, "rms", caption))]
     csvs = {"indices.csv": _csv(rms_rows, list(rms_rows[0]))}
