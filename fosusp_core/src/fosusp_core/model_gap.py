@@ -70,8 +70,8 @@ windows of both struts on the same roads (``tests/unit/test_model_gap.py``) give
 2.9 %: (26) errs on the wide side, by 4-9 %. Its neglected terms (third cumulants, order
 ``1/N^2``) do not cancel as the first-order ones do; with them (Szegő's approximation) the body
 acceleration and tyre load come within 1 % but the working space undershoots by 13 %, so the
-first order is kept. The mean change over those windows is the exact model's within its error:
-the window spreads a change, it does not bias it.
+first order is kept. The mean change over those windows is the exact model's within 0.4 %: the
+window spreads a change, it hardly biases it.
 """
 
 from __future__ import annotations
