@@ -150,6 +150,12 @@ limits:                     # actuator limits (fosusp_core.actuation.ActuatorLim
   velocity: 0.5             # largest |velocity| [m/s]
   acceleration: 50.0        # largest |acceleration| [m/s^2]
   stop_time: 0.5            # an e-stop reaches rest within [s]
+  load: 15000.0             # load limit [N]: |static wheel load - dynamic tyre load| (the actuator's force) beyond it
+                            # faults the run: 0 A on the current output, the actuator ramps to rest. daq_node checks every
+                            # tyre_load sample, the static wheel load from the strut's quarter car ((ms + mu) g, 7232 N for
+                            # the presets); keep it within what tyre_load reads (static + 10 kN here) and at or below the
+                            # controller's own limit detector, which stays the first line. Optional: without it fosusp
+                            # does not watch the load
 
 drive:                      # the motor drive (fosusp_core.emulation_io)
   bandwidth: 2000.0         # -3 dB bandwidth of the drive's current loop [Hz]; the emulation margin check uses it

@@ -39,6 +39,12 @@ The AO task (NI 9263) always runs at the bench rate on the master AI task's star
 terminal is not a bench-file setting (``start_trigger:`` is refused): NI-DAQmx names it only after
 reserving the master task, when the chassis has chosen its timing engine.
 
+The load limit (``limits.load``, optional, shipped): the largest actuator force the lab's
+second line of defence lets a run have, |static wheel load - dynamic tyre load| [N], the same
+meaning as the simulated rig's ``load_limit`` (:func:`fosusp_core.rig_control.load_limit_reason`).
+daq_node checks every sample of ``tyre_load`` against it (:mod:`fosusp_core.load_watch`); absent,
+nothing in fosusp watches the load (the actuator controller's own limit detector still does).
+
 Optional parts for emulate mode (:mod:`fosusp_core.emulation_config`): ``drive.bandwidth`` (the
 motor drive's current loop [Hz]), an ``emulation:`` section (a hardware-timed single-point loop
 on an X Series device), and the network port's inputs ``port_voltage`` [V] and
@@ -73,6 +79,7 @@ __all__ = [
     "OUTPUT_CHANNELS",
     "ACQUISITION_MODES",
     "G0",
+    "LOAD_LIMIT_MAX",
     "ModuleType",
     "ChassisType",
     "MODULES",
@@ -244,6 +251,8 @@ class LabBench:
     ai_tasks: tuple[AiTask, ...]
     drive_bandwidth: float = DEFAULT_DRIVE_BANDWIDTH
     emulation: EmulationConfig | None = None
+    load_limit: float | None = None
+    """``limits.load``: the largest |actuator force| a run may have [N]; None: not watched."""
 
     @property
     def block_period(self) -> float:
@@ -256,6 +265,12 @@ class LabBench:
             if m.slot == slot:
                 return m
         raise ParameterError("slot", slot, "a slot with a module: " + ", ".join(str(m.slot) for m in self.modules))
+
+    @property
+    def tyre_load_reads(self) -> tuple[float, float]:
+        """The lowest and highest ``tyre_load`` the channel can give [N]: its range less its offset."""
+        ch = self.inputs["tyre_load"]
+        return ch.min_value - ch.offset, ch.max_value - ch.offset
 
     def buffer_samples(self, rate: float) -> int:
         """DAQmx buffer per channel [samples] for a task at ``rate`` [Hz]."""
@@ -309,6 +324,7 @@ def bench_from_mapping(data: object, *, source: str = "") -> LabBench:
     modules = _modules(top, chassis_name, chassis)
     by_slot = {m.slot: m for m in modules}
     limits = _limits(top)
+    load_limit = _load_limit(top)
     inputs = _inputs(top, by_slot)
     outputs, output = _outputs(top, by_slot, limits, timing.rate_hz)
     _check_physical_unique(top, inputs, outputs)
@@ -338,6 +354,7 @@ def bench_from_mapping(data: object, *, source: str = "") -> LabBench:
         ai_tasks=tasks,
         drive_bandwidth=drive_bandwidth,
         emulation=emulation,
+        load_limit=load_limit,
     )
 
 
@@ -386,7 +403,7 @@ def _timing(top: BenchReader) -> _Timing:
 def _limits(top: BenchReader) -> ActuatorLimits:
     """The ``limits`` section, with the limits' own refusals named by their bench-file key."""
     limits_r = top.sub("limits")
-    limits_r.keys(("stroke", "velocity", "acceleration", "stop_time"))
+    limits_r.keys(("stroke", "velocity", "acceleration", "stop_time"), ("load",))
     stroke = limits_r.number("stroke", "m", lo=0.0)  # their refusals already name the file and key
     velocity = limits_r.number("velocity", "m/s", lo=0.0)
     acceleration = limits_r.number("acceleration", "m/s^2", lo=0.0)
@@ -395,6 +412,18 @@ def _limits(top: BenchReader) -> ActuatorLimits:
         return ActuatorLimits(stroke=stroke, velocity=velocity, acceleration=acceleration, stop_time=stop_time)
     except ParameterError as err:
         raise ParameterError(limits_r.name(err.name.removeprefix("actuator limit ")), err.value, err.allowed) from err
+
+
+LOAD_LIMIT_MAX = 1e6
+"""The largest load limit a bench file may give [N] (the simulated rig's ``load_limit`` has the same)."""
+
+
+def _load_limit(top: BenchReader) -> float | None:
+    """``limits.load`` [N], > 0 and <= :data:`LOAD_LIMIT_MAX`; None when the file gives none."""
+    limits_r = top.sub("limits")
+    if not limits_r.has("load"):
+        return None
+    return limits_r.number("load", "N", lo=0.0, hi=LOAD_LIMIT_MAX)
 
 
 def _check_physical_unique(
