@@ -36,7 +36,9 @@ is ARMED, or the outcome of the rig's last run (FINISHED or FAULT), which the ri
 next run starts and only while its loop is wired: a campaign plays run after run on one graph and
 goes on after a failed one. IDLE, RUNNING, RAMPING_DOWN and ESTOP are refused. The DAQ leaving
 ARMED during a run stops the run (a FAULT), as does a FAULT of this run from the rig or the
-circuit model.
+circuit model. On the lab the DAQ's FAULT of this run with cause ``LOAD_LIMIT`` (its load limit
+check; it goes on acquiring) stops it as the rig's would, and counts as acquiring for the next
+run (:func:`fosusp_core.interlock.daq_acquiring`).
 
 Services: ``/rig/actuator/start_run`` (StartRun), ``/rig/actuator/stop_run`` (StopRun),
 ``/rig/actuator/estop`` (EStop). Topics: publishes ``/rig/actuator/command``,
@@ -132,6 +134,7 @@ class ActuatorNode(BenchNode):
         self.create_subscription(RigStatus, p.s("rig_status_topic"), self.on_rig_status, STATUS)
         self.daq_state = RigStatus.STATE_IDLE
         self.daq_reason = "no status from the DAQ yet"
+        self.daq_cause: int = StopCause.NONE
         self.create_subscription(RigStatus, DAQ_STATUS_TOPIC, self.on_daq_status, STATUS)
         self.create_subscription(RigStatus, CIRCUIT_STATUS_TOPIC, self.on_circuit_status, STATUS)
         self.limits_source = ""
@@ -223,7 +226,7 @@ class ActuatorNode(BenchNode):
         out["watchdog"] = watchdog_state(s is not None, quiet, timeout, s is not None and s.pacer.self_paced)
         if s is not None:
             out["watchdog.quiet_s"] = f"{quiet:.3f}"
-        acquiring = self.daq_state == RigStatus.STATE_ARMED
+        acquiring = interlock.daq_acquiring(self.daq_state, self.daq_cause)
         out["interlock"] = "daq acquiring" if acquiring else f"daq not acquiring: {self.daq_reason}"
         if self.limits_source:
             out["limits.source"] = self.limits_source
@@ -265,6 +268,7 @@ class ActuatorNode(BenchNode):
 
     def on_daq_status(self, msg: RigStatus) -> None:
         self.daq_state, self.daq_reason = int(msg.state), str(msg.reason) or "no reason given"
+        self.daq_cause = int(msg.cause)
         self._stop_on("daq", msg)
 
     def _stop_on(self, source: interlock.StatusSource, msg: RigStatus) -> None:
@@ -327,6 +331,7 @@ class ActuatorNode(BenchNode):
             run_id=run_id,
             sample_period=self.sample_period,
             rate_hz=self.fs,
+            daq_cause=self.daq_cause,
         )
 
     def on_stop_run(self, req: StopRun.Request, resp: StopRun.Response) -> StopRun.Response:

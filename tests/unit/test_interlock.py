@@ -11,7 +11,15 @@ from typing import Any
 import pytest
 from fosusp_core.contract import COMMAND_TOPIC, TRANSIENT_REFUSALS, Refusal, RunState, StopCause
 from fosusp_core.errors import ParameterError
-from fosusp_core.interlock import RIG_READY_STATES, StopOrder, rate_mismatch, start_refusal, status_stop
+from fosusp_core.interlock import (
+    ACQUIRING_FAULTS,
+    RIG_READY_STATES,
+    StopOrder,
+    daq_acquiring,
+    rate_mismatch,
+    start_refusal,
+    status_stop,
+)
 from fosusp_core.rig_control import arming
 
 READY: dict[str, Any] = {
@@ -189,6 +197,24 @@ def test_the_daq_leaving_armed_stops_any_run_as_a_daq_fault(state: RunState) -> 
 
 def test_the_daq_acquiring_stops_nothing() -> None:
     assert _stop("daq", RunState.ARMED) is None
+
+
+def test_the_labs_load_limit_fault_on_the_daq_stops_its_run_as_the_rigs_and_the_daq_still_acquires() -> None:
+    """The lab's DAQ faults the run it names on the load limit and goes on acquiring (its AO plays the stop)."""
+    assert ACQUIRING_FAULTS == {StopCause.LOAD_LIMIT}
+    reason = "load limit: the actuator pushes 16000 N"
+    expected = StopOrder(f"rig fault: {reason}", RunState.FAULT, StopCause.LOAD_LIMIT)
+    for source in ("daq", "rig"):  # the lab's actuator reads the rig on the DAQ's status: both agree
+        assert _stop(source, RunState.FAULT, StopCause.LOAD_LIMIT, reason=reason) == expected
+    assert _stop("daq", RunState.FAULT, StopCause.LOAD_LIMIT, run_id="r0") is None  # the last run's outcome
+    assert daq_acquiring(RunState.FAULT, StopCause.LOAD_LIMIT) and daq_acquiring(RunState.ARMED, StopCause.NONE)
+    for cause in (StopCause.DAQ_FAULT, StopCause.NONE, StopCause.GUARD_TRIP):
+        assert not daq_acquiring(RunState.FAULT, cause)
+    # The next run may start while the DAQ shows the last run's load limit fault, as after a rig's fault.
+    facts = {"daq_state": RunState.FAULT, "daq_cause": StopCause.LOAD_LIMIT, "rig_state": RunState.FAULT}
+    assert _refusal(**facts) is None
+    refused = _refusal(**{**facts, "daq_cause": StopCause.DAQ_FAULT, "daq_reason": "[buffer-overrun] lost"})
+    assert refused is not None and refused[0] is Refusal.DAQ_NOT_ACQUIRING
 
 
 @pytest.mark.parametrize("source", ["rig", "circuit", "daq"])

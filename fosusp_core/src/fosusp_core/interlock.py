@@ -26,6 +26,10 @@ it), or ESTOP (an e-stop of the rig's own is reset by a person, not by the next 
 Stopping (:func:`status_stop`): a FAULT on the rig's or the circuit model's status stops the run
 only when it names this run (both repeat their last run's outcome between runs); the DAQ leaving
 ARMED stops any run, whatever it says, since without its samples nothing paces or watches the run.
+One DAQ FAULT is not the acquisition's: the lab's load limit (cause in :data:`ACQUIRING_FAULTS`)
+faults the run it names while the DAQ goes on acquiring and its AO plays the stop, as a rig's
+fault does; the DAQ shows it until the next run starts, and a run may start meanwhile
+(:func:`daq_acquiring`).
 """
 
 from __future__ import annotations
@@ -38,6 +42,8 @@ from fosusp_core.contract import COMMAND_TOPIC, RIG_READY_STATES, Refusal, RunSt
 from fosusp_core.errors import ParameterError
 
 __all__ = [
+    "ACQUIRING_FAULTS",
+    "daq_acquiring",
     "RATE_TOLERANCE",
     "RIG_READY_STATES",
     "StatusSource",
@@ -46,6 +52,21 @@ __all__ = [
     "start_refusal",
     "status_stop",
 ]
+
+
+ACQUIRING_FAULTS = frozenset({StopCause.LOAD_LIMIT})
+"""Causes of a DAQ FAULT that faults a run while the DAQ goes on acquiring (the lab's load limit)."""
+
+
+def daq_acquiring(state: int, cause: int) -> bool:
+    """The DAQ acquires: it reports ARMED, or the FAULT of a run it acquired on through (:data:`ACQUIRING_FAULTS`).
+
+    Examples
+    --------
+    >>> daq_acquiring(RunState.FAULT, StopCause.LOAD_LIMIT), daq_acquiring(RunState.FAULT, StopCause.DAQ_FAULT)
+    (True, False)
+    """
+    return state == RunState.ARMED or (state == RunState.FAULT and cause in ACQUIRING_FAULTS)
 
 
 StatusSource = Literal["rig", "circuit", "daq"]
@@ -83,6 +104,7 @@ def start_refusal(
     run_id: str,
     sample_period: float | None = None,
     rate_hz: float | None = None,
+    daq_cause: int = StopCause.NONE,
 ) -> tuple[Refusal, str] | None:
     """Why no run can start now, as a code and one line, or None when it can.
 
@@ -104,6 +126,8 @@ def start_refusal(
         The sample period of the DAQ's last samples [s]; None before any came.
     rate_hz : float or None
         The rate runs are planned at [Hz]; None: not checked.
+    daq_cause : int
+        The :class:`~fosusp_core.contract.StopCause` of the DAQ's last status (:func:`daq_acquiring`).
 
     Returns
     -------
@@ -123,7 +147,7 @@ def start_refusal(
         return Refusal.NOT_ACTIVE, f"refused: the actuator node is {lifecycle}, not active"
     if run_in_progress is not None:
         return Refusal.BUSY, f"refused: run {run_in_progress!r} is in progress"
-    if daq_state != RunState.ARMED:
+    if not daq_acquiring(daq_state, daq_cause):
         why = f"state {daq_state}: {daq_reason or 'no reason given'}"
         return Refusal.DAQ_NOT_ACQUIRING, f"refused: the DAQ is not acquiring ({why})"
     if sample_period is not None and rate_hz is not None and (mismatch := rate_mismatch(sample_period, rate_hz)):
@@ -192,8 +216,10 @@ def status_stop(
     -------
     StopOrder or None
         A rig FAULT naming this run: FAULT with the rig's cause; a circuit-model FAULT naming this
-        run: FAULT with its cause (``GUARD_TRIP`` for the passivity guard); the DAQ in any state
-        but ARMED: FAULT, ``DAQ_FAULT``. None for anything else, and when no run is in progress.
+        run: FAULT with its cause (``GUARD_TRIP`` for the passivity guard); a DAQ FAULT of
+        :data:`ACQUIRING_FAULTS` naming this run: FAULT with its cause, as the rig's (another
+        run's: None); the DAQ in any other state but ARMED: FAULT, ``DAQ_FAULT``. None for
+        anything else, and when no run is in progress.
 
     Examples
     --------
@@ -202,10 +228,17 @@ def status_stop(
     <StopCause.GUARD_TRIP: 11>
     >>> status_stop("rig", state=RunState.FAULT, reason="x", cause=0, run_id="r0", current_run="r1") is None
     True
+    >>> status_stop("daq", state=RunState.FAULT, reason="load limit: ...", cause=StopCause.LOAD_LIMIT,
+    ...             run_id="r1", current_run="r1").cause
+    <StopCause.LOAD_LIMIT: 14>
     """
     if current_run is None:
         return None
     if source == "daq":
+        if state == RunState.FAULT and cause in ACQUIRING_FAULTS:  # a run's fault; the acquisition goes on
+            if run_id != current_run:
+                return None  # the last run's, shown until the next run starts
+            return StopOrder(f"rig fault: {reason}", RunState.FAULT, StopCause(cause))
         if state == RunState.ARMED:
             return None
         why = f"the DAQ stopped acquiring: {reason or 'no reason given'}"
