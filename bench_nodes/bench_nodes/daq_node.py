@@ -19,6 +19,14 @@ backend what it can do:
   the current output is held at 0 A whatever the circuit model says: another device drives the
   drive (the bench file's hardware-timed single-point ``emulation:`` loop, run by the circuit
   model), and only one path may.
+- The load limit (:class:`~bench_nodes.backends.protocol.LoadLimitedBackend`: the bench file's
+  ``limits.load``): every sample of a run's ``tyre_load`` is checked against it
+  (:mod:`fosusp_core.load_watch`, with :func:`fosusp_core.rig_control.load_limit_reason`, the
+  simulated rig's own check), the static wheel load taken from the strut's quarter car
+  (``suspension``). The first crossing faults the run: the current output goes to 0 A until the
+  next run (the drive off), and the status turns FAULT with cause ``LOAD_LIMIT`` naming the run;
+  the acquisition and the AO go on, so the actuator ramps to rest. The status shows that outcome
+  until the next run starts (then ARMED), as a rig shows its last run's.
 - The measured network port: when the backend publishes and its blocks carry
   :data:`~bench_nodes.backends.protocol.PORT_CHANNELS` (the bench file has ``port_voltage`` and
   ``port_current``), each block also goes out as a PortSamples on ``/rig/daq/port``, with the
@@ -67,15 +75,18 @@ from fosusp_core.contract import (
     SAMPLES_TOPIC,
     StopCause,
 )
+from fosusp_core.errors import ParameterError
 from fosusp_interfaces.msg import ActuatorCommand, CircuitState, DaqSamples, PortSamples, RigStatus
 
 from bench_nodes.backends import make_backend
+from bench_nodes.backends.nidaqmx_errors import BenchFileError
 from bench_nodes.backends.protocol import (
     CHANNELS,
     DAQ_STATUS_TOPIC,
     PORT_CHANNELS,
     DaqConfig,
     DescribedBackend,
+    LoadLimitedBackend,
     OutputBackend,
     OutputSample,
     PumpedBackend,
@@ -89,9 +100,10 @@ from bench_nodes.runtime import (
     FLUSH_WAIT_S,
     PORT_TOPIC,
     BenchNode,
+    load_suspension,
     run_node,
 )
-from fosusp_core import run_tally
+from fosusp_core import load_watch, run_tally
 
 if TYPE_CHECKING:
     from collections.abc import Mapping
@@ -159,6 +171,10 @@ class DaqNode(BenchNode):
         self._current = 0.0  # latest motor drive current command [A]
         self._emulated = False  # the circuit model's states were in emulate mode (what drives the motor)
         self._discarded = 0  # commands that came while the AO was not running
+        self._watch: load_watch.LoadWatch | None = None  # the bench's load limit detector, if it sets a limit
+        self._watch_state = load_watch.LoadWatchState()
+        self._drive_off = False  # the load limit tripped: 0 A until the next run
+        self._cause: int = StopCause.NONE  # the cause of the status published last
         self.status_pub = self.create_publisher(RigStatus, DAQ_STATUS_TOPIC, STATUS)
         self._status_seq = 0
         self._status = (RigStatus.STATE_IDLE, "unconfigured")
@@ -179,6 +195,7 @@ class DaqNode(BenchNode):
         try:
             backend.open()
             backend.configure(DaqConfig(p.f("rate_hz"), CHANNELS, device))
+            self._watch = self._load_watch(backend)
         except BaseException:
             try:
                 backend.close()  # release whatever the failed configure had reserved
@@ -203,9 +220,32 @@ class DaqNode(BenchNode):
             ]
         self.publish_status(RigStatus.STATE_IDLE, "configured")
 
+    def _load_watch(self, backend: AcquisitionBackend) -> load_watch.LoadWatch | None:
+        """The load limit detector of a bench that sets a limit, on the static load of the strut's quarter car.
+
+        Raises
+        ------
+        BenchFileError
+            The limit is beyond the force the bench's load channel can show with that static load.
+        """
+        bench = backend.load_limit if isinstance(backend, LoadLimitedBackend) else None
+        self._watch_state = load_watch.LoadWatchState()
+        if bench is None:
+            return None
+        car = load_suspension(self.params.s("suspension"))
+        try:
+            watch = load_watch.watch_for_bench(bench, float(car.static_wheel_load))
+        except ParameterError as err:
+            raise BenchFileError(f"{err} (strut {car.name})") from err
+        self.get_logger().info(
+            f"load limit {watch.limit:g} N on tyre_load, static wheel load {watch.static_load:.0f} N ({car.name})"
+        )
+        return watch
+
     def activate(self) -> None:
         assert self.backend is not None
         self._current = 0.0
+        self._drive_off = False
         self.backend.start(self.on_block)
         self._last_block = time.monotonic()
         if isinstance(self.backend, PumpedBackend):
@@ -245,14 +285,14 @@ class DaqNode(BenchNode):
     def on_fault(self, line: str) -> None:
         self.publish_status(RigStatus.STATE_FAULT, line, StopCause.DAQ_FAULT)
 
-    def publish_status(self, state: int, reason: str, cause: int = StopCause.NONE) -> None:
-        """Put the acquisition state on ``/rig/daq/status`` (the actuator's interlock)."""
-        self._status = (state, reason)
+    def publish_status(self, state: int, reason: str, cause: int = StopCause.NONE, run_id: str | None = None) -> None:
+        """Put the acquisition state on ``/rig/daq/status`` (the actuator's interlock); ``run_id``: the run kept."""
+        self._status, self._cause = (state, reason), cause
         msg = RigStatus()
         msg.header.stamp = self.get_clock().now().to_msg()
         self._status_seq += 1
         msg.seq = self._status_seq
-        msg.state, msg.reason, msg.run_id = state, reason, self._run_id
+        msg.state, msg.reason, msg.run_id = state, reason, self._run_id if run_id is None else run_id
         msg.cause = int(cause)
         msg.samples = self.samples.count
         msg.sequence_gaps = self.samples.gaps
@@ -272,6 +312,10 @@ class DaqNode(BenchNode):
             out["fault"] = self.fault_line
         stats: dict[str, int | float | str] = self.backend.stats() if isinstance(self.backend, PumpedBackend) else {}
         out.update(backend_values(stats))
+        if self._watch is not None:
+            out["load_limit_n"] = f"{self._watch.limit:g}"
+            out["load_limit.static_load_n"] = f"{self._watch.static_load:.0f}"
+            out["load_limit.tripped"] = "yes" if self._drive_off else "no"
         if self._out_subs:
             out["commands.discarded"] = str(self._discarded)
             out["drive_current_a"] = f"{self._current:.4g}"
@@ -298,7 +342,7 @@ class DaqNode(BenchNode):
         # neither does this node when another device drives the drive (drive_current false).
         emulate = int(msg.mode) == CircuitState.MODE_EMULATE
         self._emulated = emulate
-        self._current = float(msg.current) if emulate and self._drive_current else 0.0
+        self._current = float(msg.current) if emulate and self._drive_current and not self._drive_off else 0.0
 
     def pump(self) -> None:
         """Take the blocks the backend's thread queued (executor side); a latched error is a fault."""
@@ -314,6 +358,12 @@ class DaqNode(BenchNode):
     def on_block(self, block: SampleBlock) -> None:
         if block.seq == 0:  # a new run (or a new acquisition): sequence numbers restart
             self.samples.reset()
+        if self._watch is not None:
+            trip, self._watch_state = load_watch.watch_block(
+                self._watch, self._watch_state, block.data["tyre_load"], seq=block.seq
+            )
+            if trip is not None:
+                self._load_tripped(trip)
         if self.pub is not None:
             self.pub.publish(msg_from_block(block))
             port = port_msg_from_block(block) if self.port_pub is not None else None
@@ -333,6 +383,13 @@ class DaqNode(BenchNode):
             )
         )
 
+    def _load_tripped(self, trip: load_watch.LoadTrip) -> None:
+        """The run's load went beyond the limit: the drive off now, the run faulted; the AO plays the stop."""
+        self._drive_off = True
+        self._current = 0.0
+        self.publish_status(RigStatus.STATE_FAULT, trip.reason, StopCause.LOAD_LIMIT, run_id=trip.run_id)
+        self.get_logger().warning(f"run {trip.run_id}: {trip.reason} (sample {trip.seq}); drive off")
+
     # ------------------------------------------------------------------ the run record
     @property
     def _run_id(self) -> str:
@@ -351,7 +408,9 @@ class DaqNode(BenchNode):
     def on_run_status(self, msg: RigStatus) -> None:
         if msg.state == RigStatus.STATE_RUNNING:
             self._write(run_tally.tally_begin(self._tally_cfg, self._tally, run_id=str(msg.run_id)))
+            self._watch_run(str(msg.run_id))
         elif msg.state in FINAL_STATES:
+            self._watch_state = load_watch.watch_end(self._watch_state, str(msg.run_id))
             # The actuator repeats its last status; the first report of the end counts.
             self._write(
                 run_tally.tally_end(
@@ -363,6 +422,15 @@ class DaqNode(BenchNode):
                     now=time.monotonic(),
                 )
             )
+
+    def _watch_run(self, run_id: str) -> None:
+        """A run started: its load is watched; the last run's load limit FAULT gives way to ARMED."""
+        if self._watch is None or run_id == self._watch_state.run_id:
+            return
+        self._watch_state = load_watch.watch_begin(self._watch_state, run_id)
+        self._drive_off = False
+        if self._cause == StopCause.LOAD_LIMIT and self.lifecycle == "active" and not self.fault_line:
+            self.publish_status(RigStatus.STATE_ARMED, "")
 
     def on_rig_status(self, msg: RigStatus) -> None:
         if msg.state in FINAL_STATES:

@@ -81,6 +81,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
+from fosusp_core.load_watch import BenchLoadLimit
 
 from bench_nodes.backends import ao_stream
 from bench_nodes.backends.bench_file import load_bench
@@ -388,6 +389,14 @@ class NidaqmxBackend:
             self.bench = None
 
     # ------------------------------------------------------------------ extras for the node
+    @property
+    def load_limit(self) -> BenchLoadLimit | None:
+        """The bench file's ``limits.load`` and its load channel (protocol.LoadLimitedBackend); None: none set."""
+        b = self.bench
+        if b is None or b.load_limit is None:
+            return None
+        return BenchLoadLimit(b.load_limit, b.tyre_load_reads, b.source)
+
     @property
     def error(self) -> NidaqmxError | None:
         """The error that ended the acquisition, if any."""

@@ -39,6 +39,7 @@ from fosusp_core.contract import DAQ_STATUS_TOPIC
 
 if TYPE_CHECKING:
     import numpy as np
+    from fosusp_core.load_watch import BenchLoadLimit
     from numpy.typing import NDArray
 
 __all__ = [
@@ -53,6 +54,7 @@ __all__ = [
     "DaqBackend",
     "PumpedBackend",
     "DescribedBackend",
+    "LoadLimitedBackend",
     "BackendError",
 ]
 
@@ -223,4 +225,17 @@ class DescribedBackend(Protocol):
 
     def run_info(self) -> Mapping[str, Any]:
         """JSON-ready facts about the acquisition that a run's record must keep."""
+        ...
+
+
+@runtime_checkable
+class LoadLimitedBackend(Protocol):
+    """A bench whose file sets a load limit (the cDAQ's ``limits.load``): daq_node watches its tyre load.
+
+    The simulated rig watches its own load (its ``load_limit``), so its backend has none.
+    """
+
+    @property
+    def load_limit(self) -> BenchLoadLimit | None:
+        """The bench's load limit and its load channel, once configured; None: the bench file sets none."""
         ...

@@ -82,7 +82,7 @@ _SHARED = {  # top-level key -> nodes that take it as a parameter (fosusp_core.c
     RATE_HZ.name: ("sim_rig", "daq", "circuit_model", "actuator"),
     RUN_DIR.name: ("sim_rig", "daq", "circuit_model", "actuator"),
     "mode": ("sim_rig",),
-    SUSPENSION.name: ("sim_rig", "circuit_model"),
+    SUSPENSION.name: ("sim_rig", "circuit_model", "daq"),  # daq: the static wheel load of the load limit (hw)
     "oustaloup": ("sim_rig", "circuit_model"),  # the oustaloup.* section
     FORCE_PER_CURRENT.name: ("sim_rig", "circuit_model"),
     LIVELINESS_LEASE.name: ("sim_rig", "circuit_model", "daq"),  # daq: the AO reads /rig/circuit/state (hw)

@@ -32,6 +32,7 @@ from fosusp_bringup.node_params import flat_parameters, floats_as_declared, para
 __all__ = [
     "ReconfigureRefused",
     "SIM_STRUT_NODES",
+    "STRUT_NODES",
     "earlier_values",
     "flat_values",
     "reconfigure_problem",
@@ -40,6 +41,8 @@ __all__ = [
 
 SIM_STRUT_NODES = ("sim_rig", "circuit_model")
 """The nodes of the simulated graph that take the strut (``suspension``): the rig, and its model."""
+STRUT_NODES = (*SIM_STRUT_NODES, "daq")
+"""Every node that takes the strut: with the DAQ, whose load limit check needs its static wheel load."""
 
 
 class ReconfigureRefused(GraphError):

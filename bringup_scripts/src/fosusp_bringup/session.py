@@ -43,7 +43,7 @@ from fosusp_bringup.graph import Graph, RunOutcome, RunResult
 from fosusp_bringup.graph_config import GraphConfig
 from fosusp_bringup.graph_error import GraphError
 from fosusp_bringup.node_params import flat_parameters
-from fosusp_bringup.reconfigure_check import SIM_STRUT_NODES, ReconfigureRefused, flat_values, strut_spec
+from fosusp_bringup.reconfigure_check import STRUT_NODES, ReconfigureRefused, flat_values, strut_spec
 
 if TYPE_CHECKING:
     from fosusp_core.records import RunData
@@ -459,8 +459,9 @@ class BenchSession:
 
     def set_suspension(self, spec: str) -> None:
         """Put strut ``spec`` (``preset:NAME`` or a suspension YAML path) on the bench, between runs:
-        on every node that takes it (the simulated rig and the circuit model; the circuit model
-        on the lab's graph). The bags of the runs after it name it in their manifest.
+        on every node that takes it (the simulated rig, the circuit model and the DAQ, whose load
+        limit check takes its static wheel load; on the lab's graph the circuit model and the DAQ).
+        The bags of the runs after it name it in their manifest.
 
         Raises
         ------
@@ -471,7 +472,7 @@ class BenchSession:
         --------
         >>> bench.set_suspension("preset:passive")  # doctest: +SKIP
         """
-        takers = [n for n in SIM_STRUT_NODES if n in {name for name, _ in self.graph.nodes}]
+        takers = [n for n in STRUT_NODES if n in {name for name, _ in self.graph.nodes}]
         self.reconfigure({n: {"suspension": spec} for n in takers})
 
     def _reconfigure(self, flat: dict[str, dict[str, Any]]) -> None:

@@ -259,7 +259,8 @@ class StopCause(_Labelled):
     RATE_MISMATCH = 13
     """The DAQ's samples came at another rate than the run controller planned the run at."""
     LOAD_LIMIT = 14
-    """The actuator's force went beyond the rig's load limit (its limit detector on the load channel)."""
+    """The actuator's force went beyond the rig's load limit (its limit detector on the load channel):
+    the simulated rig's ``load_limit``, or on the lab the bench file's ``limits.load``, checked by the DAQ."""
 
     @classmethod
     def received(cls, code: int, default: StopCause) -> StopCause:
@@ -437,8 +438,9 @@ CIRCUIT_MODEL_PARAMS: tuple[ParamSpec, ...] = (
     BENCH,
 )
 """``circuit_model``: the circuit model's (besides :data:`NODE_PARAMS`)."""
-DAQ_PARAMS: tuple[ParamSpec, ...] = (RATE_HZ, SAMPLES_TOPIC_PARAM, BENCH, LIVELINESS_LEASE, *DAQ_OWN)
-"""``daq``: the acquisition's (besides :data:`NODE_PARAMS`)."""
+DAQ_PARAMS: tuple[ParamSpec, ...] = (RATE_HZ, SAMPLES_TOPIC_PARAM, BENCH, LIVELINESS_LEASE, SUSPENSION, *DAQ_OWN)
+"""``daq``: the acquisition's (besides :data:`NODE_PARAMS`); ``suspension`` gives the static wheel load
+that a bench file's load limit is checked with."""
 RECORDER_PARAMS: tuple[ParamSpec, ...] = (*RECORDER_OWN, REQUIRED_TOPICS_PARAM)
 """``recorder``: the recorder's (besides :data:`NODE_PARAMS`)."""
 
