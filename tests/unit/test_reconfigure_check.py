@@ -25,8 +25,8 @@ def test_the_examples_hold() -> None:
 
 
 def test_values_the_nodes_take_pass_and_nested_sections_are_dotted_names() -> None:
-    both = {n: {"suspension": "preset:passive"} for n in ("sim_rig", "circuit_model")}
-    assert reconfigure_problem({**both, "actuator": {"limits": {"velocity": 2}}}, nodes=SIM, simulated=True) == ""
+    every = {n: {"suspension": "preset:passive"} for n in ("sim_rig", "circuit_model", "daq")}
+    assert reconfigure_problem({**every, "actuator": {"limits": {"velocity": 2}}}, nodes=SIM) == ""
     assert flat_values({"actuator": {"limits": {"velocity": 2}}}) == {"actuator": {"limits.velocity": 2.0}}
 
 
@@ -38,15 +38,25 @@ def test_values_the_nodes_take_pass_and_nested_sections_are_dotted_names() -> No
         ({"sim_rig": {"suspension": "preset:passive"}}, LAB, "this graph has no node 'sim_rig'"),
         ({"circuit_model": 3}, SIM, "must be a mapping"),
         ({"sim_rig": {"suspension": "preset:passive"}}, SIM, "(given: sim_rig 'preset:passive')"),
+        (
+            {n: {"suspension": "preset:passive"} for n in ("sim_rig", "circuit_model")},
+            SIM,
+            "sim_rig and circuit_model and daq take the same strut",
+        ),
     ],
 )
 def test_what_a_node_would_refuse_is_said_in_one_line(values: dict, nodes: tuple[str, ...], said: str) -> None:
-    problem = reconfigure_problem(values, nodes=nodes, simulated=nodes == SIM)
+    problem = reconfigure_problem(values, nodes=nodes)
     assert said in problem and problem.startswith("reconfigure: ") and "\n" not in problem
 
 
-def test_the_lab_graph_takes_the_circuit_models_strut_alone() -> None:
-    assert reconfigure_problem({"circuit_model": {"suspension": "preset:passive"}}, nodes=LAB, simulated=False) == ""
+def test_on_the_lab_graph_the_circuit_model_and_the_daq_take_the_strut_together() -> None:
+    """The DAQ's load limit check uses the strut's static wheel load: a strut for the circuit
+    model alone would leave it checking another strut's."""
+    both = {n: {"suspension": "preset:passive"} for n in ("circuit_model", "daq")}
+    assert reconfigure_problem(both, nodes=LAB) == ""
+    alone = reconfigure_problem({"circuit_model": {"suspension": "preset:passive"}}, nodes=LAB)
+    assert alone.startswith("reconfigure: circuit_model and daq take the same strut on this graph")
 
 
 def test_a_strut_that_does_not_load_is_refused_and_a_relative_file_is_made_absolute() -> None:

@@ -4,17 +4,18 @@
 parameter (:meth:`fosusp_bringup.graph.Graph.reconfigure`): a value a node refuses there, or a
 node the graph does not have, would leave the graph down. :func:`reconfigure_problem` refuses
 those first, with the nodes' own checks (:func:`fosusp_bringup.node_params.parameters_problem`),
-and one more: on the simulated graph the rig and the circuit model get the same strut, or the
-bag's manifest would name a strut the rig does not have. :func:`earlier_values` gives what to
+and one more: every node of the graph that takes the strut gets the same one (the simulated
+rig, the circuit model, the DAQ), or the bag's manifest would name a strut the rig does not
+have, or the DAQ's load limit check would use another strut's static wheel load. :func:`earlier_values` gives what to
 set back when a reconfiguration fails midway.
 
 Examples
 --------
 >>> graph = ("sim_rig", "circuit_model", "actuator")
->>> reconfigure_problem({"actuator": {"nosuch": 1}}, nodes=graph, simulated=True)[:72]
+>>> reconfigure_problem({"actuator": {"nosuch": 1}}, nodes=graph)[:72]
 "reconfigure: unknown key nosuch: node actuator has no parameter 'nosuch'"
->>> reconfigure_problem({"circuit_model": {"suspension": "preset:passive"}}, nodes=graph, simulated=True)[:71]
-'reconfigure: on the simulated graph the rig and the circuit model take '
+>>> reconfigure_problem({"circuit_model": {"suspension": "preset:passive"}}, nodes=graph)[:61]
+'reconfigure: sim_rig and circuit_model take the same strut on'
 """
 
 from __future__ import annotations
@@ -31,15 +32,16 @@ from fosusp_bringup.node_params import flat_parameters, floats_as_declared, para
 
 __all__ = [
     "ReconfigureRefused",
-    "SIM_STRUT_NODES",
+    "STRUT_NODES",
     "earlier_values",
     "flat_values",
     "reconfigure_problem",
     "strut_spec",
 ]
 
-SIM_STRUT_NODES = ("sim_rig", "circuit_model")
-"""The nodes of the simulated graph that take the strut (``suspension``): the rig, and its model."""
+STRUT_NODES = ("sim_rig", "circuit_model", "daq")
+"""Every node that takes the strut (``suspension``): the simulated rig, the circuit model and the
+DAQ, whose load limit check needs its static wheel load."""
 
 
 class ReconfigureRefused(GraphError):
@@ -70,7 +72,7 @@ def flat_values(values: Mapping[str, Mapping[str, Any]]) -> dict[str, dict[str, 
     return out
 
 
-def reconfigure_problem(values: Mapping[str, Mapping[str, Any]], *, nodes: Sequence[str], simulated: bool) -> str:
+def reconfigure_problem(values: Mapping[str, Mapping[str, Any]], *, nodes: Sequence[str]) -> str:
     """Why a graph of ``nodes`` would not take ``values`` (node -> parameters), in one line, or ``""``.
 
     Parameters
@@ -79,8 +81,6 @@ def reconfigure_problem(values: Mapping[str, Mapping[str, Any]], *, nodes: Seque
         Node name -> its parameters (dotted names or nested sections).
     nodes : sequence of str
         The graph's nodes.
-    simulated : bool
-        The simulated graph: the rig and the circuit model must get the same ``suspension``.
 
     Returns
     -------
@@ -96,15 +96,15 @@ def reconfigure_problem(values: Mapping[str, Mapping[str, Any]], *, nodes: Seque
         problem = parameters_problem(node, flat, lambda _n, name, _k: ("reconfigure", name))
         if problem:
             return problem
-    if simulated:
-        given = {n: flat_parameters(values[n]).get("suspension") for n in SIM_STRUT_NODES if n in values}
-        struts = {n: s for n, s in given.items() if s is not None}
-        if struts and (len(struts) < len(SIM_STRUT_NODES) or len(set(struts.values())) > 1):
-            said = ", ".join(f"{n} {s!r}" for n, s in struts.items())
-            return (
-                f"reconfigure: on the simulated graph the rig and the circuit model take the same strut "
-                f"(given: {said}); give both the same suspension, or use set_suspension(spec)"
-            )
+    takers = [n for n in STRUT_NODES if n in nodes]
+    given = {n: flat_parameters(values[n]).get("suspension") for n in takers if n in values}
+    struts = {n: s for n, s in given.items() if s is not None}
+    if struts and (len(struts) < len(takers) or len(set(struts.values())) > 1):
+        said = ", ".join(f"{n} {s!r}" for n, s in struts.items())
+        return (
+            f"reconfigure: {' and '.join(takers)} take the same strut on this graph "
+            f"(given: {said}); give each the same suspension, or use set_suspension(spec)"
+        )
     return ""
 
 

@@ -47,7 +47,7 @@ from fosusp_bringup.graph import Graph, RunOutcome, RunResult
 from fosusp_bringup.graph_config import GraphConfig
 from fosusp_bringup.graph_error import GraphError
 from fosusp_bringup.node_params import flat_parameters
-from fosusp_bringup.reconfigure_check import SIM_STRUT_NODES, ReconfigureRefused, flat_values, strut_spec
+from fosusp_bringup.reconfigure_check import STRUT_NODES, ReconfigureRefused, flat_values, strut_spec
 from fosusp_bringup.status_stream import (
     PlannedRun,
     ProgressTick,
@@ -512,8 +512,8 @@ class BenchSession:
         """Change node parameters between runs (e.g. the strut: :meth:`set_suspension`), through the lifecycle.
 
         The values are checked first (:func:`~fosusp_bringup.reconfigure_check.reconfigure_problem`:
-        parameter names and values as the nodes check them, the graph's nodes, and on the
-        simulated graph the same strut for the rig and the circuit model); on the simulated
+        parameter names and values as the nodes check them, the graph's nodes, and the same strut
+        for every node that takes one: the simulated rig, the circuit model, the DAQ); on the simulated
         graph a new strut is emulated only within its delay margins
         (:func:`~fosusp_bringup.sim_emulation.check_simulated_emulation`). A refusal changes no node.
 
@@ -536,7 +536,7 @@ class BenchSession:
         from fosusp_bringup.reconfigure_check import reconfigure_problem
 
         nodes = [n for n, _ in self.graph.nodes]
-        problem = reconfigure_problem(values, nodes=nodes, simulated=self.graph.bench is None)
+        problem = reconfigure_problem(values, nodes=nodes)
         if problem:
             raise ReconfigureRefused(Refusal.BAD_SPEC, problem)
         flat = flat_values(values)
@@ -555,8 +555,9 @@ class BenchSession:
 
     def set_suspension(self, spec: str) -> None:
         """Put strut ``spec`` (``preset:NAME`` or a suspension YAML path) on the bench, between runs:
-        on every node that takes it (the simulated rig and the circuit model; the circuit model
-        on the lab's graph). The bags of the runs after it name it in their manifest.
+        on every node that takes it (the simulated rig, the circuit model and the DAQ, whose load
+        limit check takes its static wheel load; on the lab's graph the circuit model and the DAQ).
+        The bags of the runs after it name it in their manifest.
 
         Raises
         ------
@@ -567,7 +568,7 @@ class BenchSession:
         --------
         >>> bench.set_suspension("preset:passive")  # doctest: +SKIP
         """
-        takers = [n for n in SIM_STRUT_NODES if n in {name for name, _ in self.graph.nodes}]
+        takers = [n for n in STRUT_NODES if n in {name for name, _ in self.graph.nodes}]
         self.reconfigure({n: {"suspension": spec} for n in takers})
 
     def _reconfigure(self, flat: dict[str, dict[str, Any]]) -> None:
