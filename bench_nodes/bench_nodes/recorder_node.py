@@ -326,6 +326,9 @@ class RecorderNode(BenchNode):
             return resp
         run_id = req.run_id
         bad_id = run_id_problem(run_id)
+        if bad_id is None and (self.bag_dir / run_id).exists():
+            bag = self.bag_dir / run_id
+            bad_id = f"run id {run_id!r} names a bag that exists already ({bag}): a bag is never overwritten"
         if bad_id is not None:
             resp.code, resp.message = int(Refusal.BAD_RUN_ID), f"refused: {bad_id}"
             return resp

@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+import contextlib
 import itertools
 import logging
 import re
 import subprocess
 import sys
+import threading
 import time
 from collections.abc import Iterator
 from pathlib import Path
@@ -15,16 +17,18 @@ import pytest
 from fosusp_bringup.fileio import load_strut
 from fosusp_bringup.graph_config import load_config
 from fosusp_bringup.graph_error import GraphError
+from fosusp_bringup.ros_domain import DomainInUse
 from fosusp_bringup.session import (
     BenchSession,
     ReconfigureRefused,
     RunOutcome,
     RunProgress,
+    RunRecord,
     RunRefused,
     SessionStatus,
 )
 from fosusp_core.contract import Refusal, RunState, StopCause
-from fosusp_core.records import read_run
+from fosusp_core.records import read_run, run_summaries
 
 from tests.conftest import isolated_ros_env
 
@@ -104,6 +108,7 @@ def test_one_record_per_run_refusals_by_code_and_a_status_stream(
         with pytest.raises(RuntimeError, match="client bug"):
             bench.run(spec, run_id="broken", on_progress=broken_client)
         after = bench.run(spec, run_id="after")
+        _misuse_then_close_during_a_run(bench, spec, tmp_path)
     assert after.outcome == "finished" and after.cause is StopCause.NONE
     broken = read_run(tmp_path / "s" / "bags" / "broken")
     assert broken.manifest is not None and broken.manifest.outcome == "stopped"
@@ -129,6 +134,39 @@ def test_one_record_per_run_refusals_by_code_and_a_status_stream(
     assert any(s.source == "run" and s.state == RunState.RUNNING and s.run_id == "ok" for s in seen)
     assert any(s.source == "run" and s.state == RunState.FINISHED and s.run_id == "ok" for s in seen)
     assert progress and progress[-1] == pytest.approx(3.0, abs=0.2)
+
+
+def _misuse_then_close_during_a_run(bench: BenchSession, spec: dict, tmp_path: Path) -> None:
+    """A bag's run id again, a second session in the domain, then close() while a run plays."""
+    with pytest.raises(RunRefused) as again:  # the bag exists and is never overwritten: the code says so
+        bench.run(spec, run_id="after")
+    assert again.value.code == Refusal.BAD_RUN_ID and "exists already" in str(again.value)
+    # A second session in this domain is refused before any node of it starts; this one goes on.
+    t0 = time.monotonic()
+    with pytest.raises(DomainInUse, match=f"ROS domain {bench.graph.domain_id} is in use"):
+        BenchSession(load_config(), out=tmp_path / "s2", env=bench.graph.env).start()
+    assert time.monotonic() - t0 < 5.0 and not (tmp_path / "s2" / "bags").exists()
+    ran: list[object] = []
+    player = threading.Thread(target=lambda: ran.append(bench.run(spec, run_id="closed")))
+    player.start()
+    while bench.graph.monitor is not None and not _bench_time_past(bench, "closed", 1.0):
+        time.sleep(0.02)
+    bench.close()  # during the run: it is stopped first, and its bag closed whole
+    player.join(timeout=30.0)
+    assert len(ran) == 1 and isinstance(ran[0], RunRecord) and ran[0].cause is StopCause.STOP_REQUEST
+    closed = read_run(tmp_path / "s" / "bags" / "closed")
+    assert closed.manifest is not None and closed.manifest.outcome == "stopped"
+    # The commands ramped the actuator to rest, and the bag holds the samples of the ramp.
+    commands = closed.topics["/rig/actuator/command"]
+    assert float(commands["velocity"][-1]) == 0.0 and float(commands["acceleration"][-1]) == 0.0
+    assert closed.samples is not None and len(closed.samples) >= len(commands["seq"]) - 2
+    assert abs(float(closed.samples["actuator_disp"][-1]) - float(commands["displacement"][-1])) < 1e-3
+    assert "actuator" in run_summaries(closed, "closed")  # the run's end came before the shutdown
+
+
+def _bench_time_past(bench: BenchSession, run_id: str, t: float) -> bool:
+    st = bench.graph.monitor.run_status if bench.graph.monitor is not None else None
+    return st is not None and st.run_id == run_id and float(st.bench_time) > t
 
 
 def test_a_listener_that_raises_or_estops_leaves_the_session_working(
@@ -198,6 +236,33 @@ def test_a_listener_that_raises_or_estops_leaves_the_session_working(
     full = [p for p in ticks if p.run_id == "after-listeners"]
     assert full[-1].samples == full[-1].planned == 2000 and full[-1].state is RunState.FINISHED
     assert 2 <= len(full) <= after.wall_time / 0.3 + 4  # one a period, each state and the last besides
+
+
+def test_a_new_listener_is_told_the_bench_as_it_is_and_may_not_play_a_run(bench: BenchSession) -> None:
+    """The DAQ reports on changes only, its ARMED during the bring-up: a listener still learns
+    it. A run from a listener would hold every listener for the run: refused BUSY."""
+    first: list[SessionStatus] = []
+    refused: list[RunRefused] = []
+    called = threading.Event()
+
+    def runs_from_a_listener(_s: SessionStatus) -> None:
+        if not called.is_set():
+            with contextlib.suppress(RunRefused):
+                try:
+                    bench.run(SHORT, run_id="from-listener")
+                except RunRefused as err:
+                    refused.append(err)
+                    raise
+            called.set()
+
+    unsubscribe = [bench.subscribe(first.append), bench.subscribe(runs_from_a_listener)]
+    assert called.wait(10.0)
+    for u in unsubscribe:
+        u()
+    told = {s.source: s.state for s in first}
+    assert told.get("daq") is RunState.ARMED and {"rig", "run"} <= set(told)
+    assert len(refused) == 1 and refused[0].code is Refusal.BUSY and "listener thread" in str(refused[0])
+    assert not (bench.bags / "from-listener").exists()
 
 
 def test_reconfigure_refuses_before_any_node_changes_and_set_suspension_changes_every_strut(

@@ -58,6 +58,7 @@ from fosusp_bringup.graph_error import GraphError
 from fosusp_bringup.host_steal import steal_s, steal_since
 from fosusp_bringup.launcher_node import TEARDOWN_S, _Monitor
 from fosusp_bringup.processes import log_tail, spawn, stop
+from fosusp_bringup.ros_domain import DomainHold, hold_domain
 from fosusp_bringup.scheduling import CpuLatency, refused, scheduling_of
 from fosusp_bringup.shm import ShmLedger, fastdds_segments, shared_memory_of
 
@@ -67,6 +68,10 @@ if TYPE_CHECKING:
     from fosusp_bringup.emulation_gate import EmulationPlan
 
 __all__ = ["RunOutcome", "RunResult", "Graph", "running_graph"]
+
+LAUNCHER_ENV = ("FASTDDS_DEFAULT_PROFILES_FILE", "FASTRTPS_DEFAULT_PROFILES_FILE")
+"""Besides ``ROS_SECURITY_*``, the variables of a graph's environment its launcher's own
+participant takes too (the nodes get the whole environment): a lab's Fast DDS profile file."""
 
 
 class RunOutcome(StrEnum):
@@ -266,6 +271,7 @@ class Graph:
                 "lose samples (docs/PERFORMANCE.md); use the events executor"
             )
         self._cpu_latency: CpuLatency | None = None
+        self._domain: DomainHold | None = None  # this graph's hold on its ROS domain, while it runs
         self.shm = ShmLedger()
         """The Fast DDS shared-memory files of the graph's processes and the launcher's own node."""
 
@@ -322,8 +328,13 @@ class Graph:
                 folder.mkdir(parents=True, exist_ok=True)
             except OSError as e:
                 raise GraphError(f"cannot create the folder {folder}: {e.strerror or e}") from e
-        # The launcher's own participant must discover like the nodes: same range, same domain.
+        # The launcher's own participant must discover like the nodes: same range, same domain,
+        # and under DDS security the same keystore and policy (rcl reads them from the process's
+        # environment when the participant is made), and the same Fast DDS profile.
         os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = self.env["ROS_AUTOMATIC_DISCOVERY_RANGE"]
+        for key, value in self.env.items():
+            if key.startswith("ROS_SECURITY_") or key in LAUNCHER_ENV:
+                os.environ[key] = value
         for key in ("ROS_LOG_DIR", "HOME"):
             if key in self.env:
                 os.environ.setdefault(key, self.env[key])
@@ -337,8 +348,16 @@ class Graph:
             If a node exits during bring-up (its message, e.g. a bad parameter, is quoted), or
             does not come up or activate within ``startup_timeout``. The processes already
             started are shut down before the error is raised.
+        DomainInUse
+            Another bench graph on this machine runs in the same ROS domain (a GraphError):
+            refused before any node starts, and the other graph is left as it was.
         """
-        self._enter()
+        self._domain = hold_domain(self.domain_id)
+        try:
+            self._enter()
+        except BaseException:
+            self._release_domain()
+            raise
         self._params_dir = tempfile.TemporaryDirectory(prefix="fosusp-params-")
         if self.schedule.cpu_latency is not None:
             self._cpu_latency = CpuLatency(self.schedule.cpu_latency)
@@ -731,7 +750,13 @@ class Graph:
         if self._params_dir is not None:
             self._params_dir.cleanup()
             self._params_dir = None
+        self._release_domain()
         return forced
+
+    def _release_domain(self) -> None:
+        if self._domain is not None:
+            self._domain.release()
+            self._domain = None
 
     def exit_codes(self) -> dict[str, int | None]:
         return {n: p.popen.poll() for n, p in self.procs.items()}

@@ -4,18 +4,102 @@ Two graphs in one ROS domain answer each other's services, so every private grap
 demo``, the tests, the benchmarks) draws a domain no participant on this machine uses
 (:func:`free_domain`). A domain is taken when a UDP port of its RTPS block is bound
 (:func:`domain_in_use`).
+
+A graph holds its domain on this machine while it runs (:func:`hold_domain`, an advisory lock
+file per domain): a second graph in the same domain, in this process or another, is refused
+before any of its nodes starts, instead of answering the first one's services and breaking it.
 """
 
 from __future__ import annotations
 
 import contextlib
+import fcntl
 import os
 import random
 import tempfile
 from collections.abc import Mapping
 from pathlib import Path
+from typing import IO
 
-__all__ = ["private_ros_env", "free_domain", "domain_in_use"]
+from fosusp_bringup.graph_error import GraphError
+
+__all__ = ["private_ros_env", "free_domain", "domain_in_use", "hold_domain", "DomainHold", "DomainInUse"]
+
+
+class DomainInUse(GraphError):
+    """Another bench graph on this machine runs in the ROS domain asked for (:func:`hold_domain`)."""
+
+
+class DomainHold:
+    """A bench graph's hold on its ROS domain on this machine; :meth:`release` lets it go."""
+
+    def __init__(self, domain_id: int, file: IO[str]) -> None:
+        self.domain_id = domain_id
+        self._file: IO[str] | None = file
+
+    def release(self) -> None:
+        """Let the domain go (the process's exit does too); a second call does nothing."""
+        if self._file is not None:
+            with contextlib.suppress(OSError):
+                fcntl.flock(self._file, fcntl.LOCK_UN)
+            self._file.close()
+            self._file = None
+
+
+def hold_domain(domain_id: int, *, folder: Path | None = None) -> DomainHold:
+    """Hold ``domain_id`` for one bench graph on this machine.
+
+    Parameters
+    ----------
+    domain_id : int
+        The graph's ROS_DOMAIN_ID.
+    folder : Path, optional
+        Where the lock files are (default: the system's temporary folder).
+
+    Returns
+    -------
+    DomainHold
+        The hold, until :meth:`DomainHold.release` or the process's exit.
+
+    Raises
+    ------
+    DomainInUse
+        Another graph holds the domain: in this process or another one (its PID is named).
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> folder = Path(tempfile.mkdtemp())
+    >>> hold = hold_domain(42, folder=folder)
+    >>> try:
+    ...     hold_domain(42, folder=folder)
+    ... except DomainInUse as err:
+    ...     print(str(err)[:52])
+    ROS domain 42 is in use by another bench graph (proc
+    >>> hold.release()
+    >>> hold_domain(42, folder=folder).release()
+    """
+    path = (folder or Path(tempfile.gettempdir())) / f"fosusp-ros-domain-{domain_id}.lock"
+    try:
+        file = path.open("a+")
+    except OSError as e:
+        raise GraphError(f"cannot open the domain lock {path}: {e.strerror or e}") from e
+    try:
+        fcntl.flock(file, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError as e:
+        file.seek(0)
+        holder = file.read().strip() or "unknown"
+        file.close()
+        raise DomainInUse(
+            f"ROS domain {domain_id} is in use by another bench graph (process {holder}): two graphs in one "
+            "domain answer each other's services; close that one, or bring this one up in another domain "
+            "(ROS_DOMAIN_ID, or fosusp_bringup.ros_domain.private_ros_env())"
+        ) from e
+    file.seek(0)
+    file.truncate()
+    file.write(str(os.getpid()))
+    file.flush()
+    return DomainHold(domain_id, file)
 
 
 def private_ros_env(base: Mapping[str, str] | None = None, *, log_dir: Path | None = None) -> dict[str, str]:

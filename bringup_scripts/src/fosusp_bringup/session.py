@@ -77,6 +77,8 @@ __all__ = [
 ]
 
 _PROGRESS_PERIOD_S = 0.1
+_CLOSE_WAIT_S = 30.0
+"""Longest wait of :meth:`BenchSession.close` for a run it stopped to end (its ramp, its bag) [s]."""
 _LOG = logging.getLogger(__name__)
 
 
@@ -207,6 +209,7 @@ class BenchSession:
         self._dispatcher: threading.Thread | None = None
         self._busy = threading.Lock()
         self._doing = ""  # what holds _busy: "run" or "reconfigure"
+        self._run_thread = 0  # the thread in run(), while it plays
         self._values: dict[str, dict[str, Any]] = {}  # node -> what reconfigure() set (dotted names)
         self._broken = ""  # why the graph is down after a reconfiguration that could not be undone
         self.forced: list[str] = []
@@ -232,10 +235,17 @@ class BenchSession:
         from fosusp_bringup.recording import Recorder
 
         self.graph.start()
-        assert self.graph.monitor is not None
+        m = self.graph.monitor
+        assert m is not None
         self._dispatcher = threading.Thread(target=self._dispatch, name="fosusp-session-listeners", daemon=True)
         self._dispatcher.start()
-        self.graph.monitor.listeners.append(self._on_status)
+        # The statuses of the bring-up (the DAQ's ARMED: it reports on changes only) came before
+        # this listener: the stream starts from them, under the lock that orders the newer ones.
+        with m.changed:
+            m.listeners.append(self._on_status)
+            for source, msg in (("rig", m.rig_status), ("daq", m.daq_status), ("run", m.run_status)):
+                if msg is not None:
+                    self._on_status(source, msg)
         try:
             self._recorder = Recorder(self.graph, bag_dir=self.bags)
             self._recorder.start_process()
@@ -244,7 +254,27 @@ class BenchSession:
             raise
 
     def close(self) -> list[str]:
-        """Stop the recorder and every node through their lifecycles; what had to be killed."""
+        """Stop the recorder and every node through their lifecycles; what had to be killed.
+
+        A run in progress is stopped first, smoothly (cause ``STOP_REQUEST``): the actuator comes
+        to rest and the run's bag is closed whole before anything shuts down. From a listener
+        too; from the run's own ``on_progress`` it is refused (raise there to end the run).
+
+        Raises
+        ------
+        GraphError
+            Called from the ``on_progress`` of the run in progress, whose end it would wait for.
+        """
+        if self._busy.locked() and self._run_thread == threading.get_ident():
+            raise GraphError("close() from the run's own on_progress would wait for itself: raise there to end the run")
+        if self._recorder is not None and self._busy.locked():
+            self.stop("the session is closing")
+        if self._busy.acquire(timeout=_CLOSE_WAIT_S):
+            self._busy.release()
+        else:
+            _LOG.warning(
+                "the %s in progress did not end within %g s of close(); closing anyway", self._doing, _CLOSE_WAIT_S
+            )
         if self._recorder is not None:
             self._recorder.shutdown()
             self._recorder = None
@@ -438,8 +468,18 @@ class BenchSession:
             raise GraphError("start() the session first")
         if self._broken:
             raise GraphError(f"the session's graph is down ({self._broken}): close the session")
+        if threading.current_thread() is self._dispatcher:
+            raise RunRefused(
+                Refusal.BUSY,
+                "refused: run() on the listener thread would hold every listener for the run; "
+                "call it from another thread",
+            )
         with self._exclusive("run"):
-            return self._play(spec, run_id or time.strftime("run-%Y%m%d-%H%M%S"), manifest, on_progress, timeout)
+            self._run_thread = threading.get_ident()
+            try:
+                return self._play(spec, run_id or time.strftime("run-%Y%m%d-%H%M%S"), manifest, on_progress, timeout)
+            finally:
+                self._run_thread = 0
 
     def _play(
         self,

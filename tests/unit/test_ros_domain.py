@@ -1,0 +1,54 @@
+"""One bench graph per ROS domain on this machine (fosusp_bringup.ros_domain.hold_domain)."""
+
+from __future__ import annotations
+
+import doctest
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+from fosusp_bringup import ros_domain
+from fosusp_bringup.graph_error import GraphError
+from fosusp_bringup.ros_domain import DomainInUse, hold_domain
+
+
+def test_the_examples_hold() -> None:
+    assert doctest.testmod(ros_domain).failed == 0
+
+
+def test_a_domain_another_process_holds_is_refused_naming_it_until_it_lets_go(tmp_path: Path) -> None:
+    holder = subprocess.Popen(
+        [
+            sys.executable,
+            "-c",
+            "import sys, time; from pathlib import Path; from fosusp_bringup.ros_domain import hold_domain; "
+            f"h = hold_domain(7, folder=Path({str(tmp_path)!r})); print('held', flush=True); sys.stdin.read()",
+        ],
+        stdin=subprocess.PIPE,
+        stdout=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        assert holder.stdout is not None and holder.stdout.readline().strip() == "held"
+        with pytest.raises(
+            DomainInUse, match=f"ROS domain 7 is in use by another bench graph \\(process {holder.pid}\\)"
+        ):
+            hold_domain(7, folder=tmp_path)
+        assert issubclass(DomainInUse, GraphError)
+        hold_domain(8, folder=tmp_path).release()  # another domain is free
+    finally:
+        assert holder.stdin is not None
+        holder.stdin.close()
+        holder.wait(timeout=10)
+    deadline = time.monotonic() + 5.0
+    while True:  # the process's exit lets the domain go
+        try:
+            hold = hold_domain(7, folder=tmp_path)
+            break
+        except DomainInUse:
+            assert time.monotonic() < deadline
+            time.sleep(0.05)
+    hold.release()
+    hold.release()  # a second release does nothing
