@@ -5,7 +5,7 @@ mode: lockstep              # lockstep (deterministic, as fast as the graph allo
 executor: events            # rclpy executor of every node: events (EventsExecutor) | single_threaded
 rate_hz: 1000.0             # bench sample rate [Hz]
 suspension: config/suspensions/fo_isd.yaml  # strut on the rig: a suspension YAML (relative to the repository) or preset:NAME
-run_dir: out/runs           # fosusp up's session: bags/<run_id>/ (each run's one record) and .logs/ (relative to the repository)
+run_dir: out/runs           # fosusp up's session: bags/<run_id>/ (each run's one record) and .logs/<UTC time>-<pid>/<node>.log (relative to the repository)
 startup_timeout: 60.0       # longest wait for every node to come up and activate [s]
 oustaloup:                  # realisation of fractional elements, shared by the rig and the circuit model
   cells: 10                 # Oustaloup cells per fractional element

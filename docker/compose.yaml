@@ -14,7 +14,7 @@ x-ros: &ros
     ROS_AUTOMATIC_DISCOVERY_RANGE: LOCALHOST
     ROS_DOMAIN_ID: "42"
   volumes:
-    - ../out:/opt/fosusp/out        # bags and reports (out/runs/bags/<run id>/, out/campaigns/<name>/)
+    - ../out:/opt/fosusp/out        # bags, node logs and reports (out/runs/bags/<run id>/, out/runs/.logs/<UTC time>-<pid>/, out/campaigns/<name>/)
 
 services:
   sim:

@@ -14,6 +14,7 @@ from pathlib import Path
 
 import yaml
 from cli_inprocess import run_fosusp  # tests/cli_inprocess.py
+from fosusp_bringup.node_logs import latest
 from fosusp_bringup.up_cmd import IDLE
 from fosusp_core.records import read_run, run_summaries, sha256_file
 
@@ -137,7 +138,11 @@ def test_up_runs_a_spec_reports_it_and_leaves_nothing_behind(ros_env: dict[str, 
     out, err = p.communicate(timeout=90)
     assert p.returncode == 0, err
     assert "run cli: finished in " in out  # no "(finished)" repeated as its reason
-    assert f"fosusp up: node logs in {runs / '.logs'}" in err
+    (logs,) = re.findall(r"^fosusp up: node logs in (.+)$", err, flags=re.M)
+    assert Path(logs).parent == runs / ".logs" and latest(runs / ".logs") == Path(logs)  # this bring-up's folder
+    assert sorted(p.name for p in Path(logs).iterdir()) == sorted(
+        f"{n}.log" for n in ("sim_rig", "daq", "circuit_model", "actuator", "recorder")
+    )
     assert f"fosusp up: suspension on the rig: {car}\n" in err  # said before the run, as the operator checks it
     assert "sequence gaps: 0 (" in out
     bag = runs / "bags" / "cli"

@@ -22,6 +22,7 @@ from conftest import isolated_ros_env
 from fosusp_bringup.graph import Graph
 from fosusp_bringup.graph_config import load_config
 from fosusp_bringup.graph_error import GraphError
+from fosusp_bringup.node_logs import bring_up_folders, latest
 from fosusp_bringup.session import BenchSession, RunProgress, RunRecord
 from fosusp_core.actuation import (
     PHASE_DONE,
@@ -330,6 +331,30 @@ def test_a_bad_parameter_value_stops_the_bring_up_with_its_name_and_range(tmp_pa
         # What it left (and what its peers could not remove while it held it) is reclaimed.
         assert g.reclaimed_shm == g.leftover_shm, _shm_report(g)
         assert not any(Path(f).exists() for f in g.leftover_shm), _shm_report(g)
+
+
+def test_a_failed_bring_up_keeps_its_node_logs_through_the_next_and_its_error_names_the_log(tmp_path: Path) -> None:
+    runs = tmp_path / "runs"
+    first = Graph(
+        _config().with_(nodes={"actuator": {"limits": {"stroke": 5.0}}}), env=isolated_ros_env(tmp_path), run_dir=runs
+    )
+    with pytest.raises(GraphError) as err:
+        first.start()
+    log = first.log_dir / "actuator.log"
+    assert first.log_dir.parent == runs / ".logs"
+    assert str(err.value).endswith(f" (log: {log})"), err.value
+    second = Graph(
+        _config().with_(nodes={"sim_rig": {"sensors": {"acel_noise": 0.1}}}),
+        env=isolated_ros_env(tmp_path),
+        run_dir=runs,
+    )
+    with pytest.raises(GraphError, match="acel_noise"):
+        second.start()
+    # Both bring-ups' logs are there: the first one's cause was not overwritten by the second.
+    assert second.log_dir != first.log_dir and bring_up_folders(runs / ".logs") == [first.log_dir, second.log_dir]
+    assert latest(runs / ".logs") == second.log_dir
+    assert "limits.stroke" in log.read_text(encoding="utf-8")
+    assert "acel_noise" in (second.log_dir / "sim_rig.log").read_text(encoding="utf-8")
 
 
 def test_an_unknown_parameter_is_not_silently_ignored(tmp_path: Path) -> None:

@@ -14,6 +14,7 @@ import pytest
 from fosusp_bringup.fileio import load_strut
 from fosusp_bringup.graph_config import load_config
 from fosusp_bringup.graph_error import GraphError
+from fosusp_bringup.node_logs import LATEST, latest
 from fosusp_bringup.session import (
     BenchSession,
     ReconfigureRefused,
@@ -121,7 +122,10 @@ def test_one_record_per_run_refusals_by_code_and_a_status_stream(
     assert record.summaries["sim_rig"]["samples"] == 3000
     # Nothing beside the bags but the node logs: the bag is the one record of a run.
     assert sorted(p.name for p in (tmp_path / "s").iterdir()) == [".logs", "bags"]
-    assert sorted(p.name for p in (tmp_path / "s" / ".logs").iterdir()) == sorted(
+    logs = bench.graph.log_dir  # this bring-up's folder, the newest
+    assert logs.parent == tmp_path / "s" / ".logs" and latest(logs.parent) == logs
+    assert sorted(p.name for p in logs.parent.iterdir()) == sorted([logs.name, LATEST])
+    assert sorted(p.name for p in logs.iterdir()) == sorted(
         f"{n}.log" for n in ("sim_rig", "daq", "circuit_model", "actuator", "recorder")
     )
     # The status stream saw the run start and end; the progress reached the planned duration.

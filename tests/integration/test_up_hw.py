@@ -144,7 +144,9 @@ def test_the_hardware_graph_stops_at_the_daq_configure_with_the_driver_missing_l
     codes = g.exit_codes()
     assert codes["daq"] == 0 and set(codes) == {"daq", "circuit_model", "actuator"}
     assert all(code == (-9 if name in g.forced else 0) for name, code in codes.items()), (codes, g.forced)
-    log = (tmp_path / "runs" / ".logs" / "daq.log").read_text(encoding="utf-8")
+    assert g.log_dir.parent == tmp_path / "runs" / ".logs"  # this bring-up's own folder
+    assert msg.endswith(f" (log: {g.log_dir / 'daq.log'})"), msg
+    log = (g.log_dir / "daq.log").read_text(encoding="utf-8")
     errors = [ln for ln in log.splitlines() if "[ERROR]" in ln]
     assert len(errors) == 1 and "[driver-missing] " in errors[0], log
     assert "Traceback" not in log

@@ -367,8 +367,8 @@ def test_a_folder_with_recorded_runs_needs_resume(home: Home, capsys: pytest.Cap
 def test_a_campaign_whose_graph_never_came_up_starts_again(home: Home, capsys: pytest.CaptureFixture[str]) -> None:
     """The index a failed bring-up leaves (no runs, the node logs) does not block the next try."""
     home.write()
-    (home.out / ".logs").mkdir(parents=True)
-    (home.out / ".logs" / "sim_rig.log").write_text("why it failed")
+    (home.out / ".logs" / "20261225T061500Z-4242").mkdir(parents=True)
+    (home.out / ".logs" / "20261225T061500Z-4242" / "sim_rig.log").write_text("why it failed")
     (home.out / "campaign.json").write_text(json.dumps({"name": "small", "runs": {}}))
     with pytest.raises(GraphStarted):
         _run(home, capsys)

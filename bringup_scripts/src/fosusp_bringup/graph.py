@@ -57,6 +57,7 @@ from fosusp_bringup.graph_config import HW_NODES, NODES, GraphConfig, hardware_p
 from fosusp_bringup.graph_error import GraphError
 from fosusp_bringup.host_steal import steal_s, steal_since
 from fosusp_bringup.launcher_node import TEARDOWN_S, _Monitor
+from fosusp_bringup.node_logs import bring_up_name, make_log_dir
 from fosusp_bringup.processes import log_tail, spawn, stop
 from fosusp_bringup.scheduling import CpuLatency, refused, scheduling_of
 from fosusp_bringup.shm import ShmLedger, fastdds_segments, shared_memory_of
@@ -189,7 +190,10 @@ class Graph:
     run_dir : Path, optional
         Where runs are written (default the configuration's ``run_dir``).
     log_dir : Path, optional
-        Where each node's output goes (``<name>.log``); default a folder under ``run_dir``.
+        Where each node's output goes (``<name>.log``), as it is. Default: a folder of each
+        bring-up's own, ``<run_dir>/.logs/<UTC time>-<pid>/``, with ``.logs/latest`` naming the
+        newest and the newest :data:`~fosusp_bringup.node_logs.KEEP` kept
+        (:mod:`fosusp_bringup.node_logs`).
     bench : Path, optional
         A lab bench file (``config/bench_cdaq9188.yaml``): bring up the hardware graph
         (:data:`~fosusp_bringup.graph_config.HW_NODES`,
@@ -235,7 +239,11 @@ class Graph:
         self.env = base
         self.domain_id = int(base.get("ROS_DOMAIN_ID", "0") or 0)
         self.run_dir = Path(run_dir) if run_dir is not None else config.run_dir()
-        self.log_dir = Path(log_dir) if log_dir is not None else self.run_dir / ".logs"
+        self.log_root: Path | None = self.run_dir / ".logs" if log_dir is None else None
+        """Where the bring-ups' log folders go (None: the caller gave ``log_dir``)."""
+        self.log_dir = Path(log_dir) if log_dir is not None else self._next_log_dir()
+        """The node logs of this bring-up (of the next one, before :meth:`start`; made by it)."""
+        self._log_dir_made = False
         self.procs: dict[str, _Proc] = {}
         self.killed: list[str] = []
         self.forced: list[str] = []
@@ -313,15 +321,32 @@ class Graph:
     def __exit__(self, *exc: object) -> None:
         self.shutdown()
 
+    def _next_log_dir(self) -> Path:
+        assert self.log_root is not None
+        return self.log_root / bring_up_name(time.time(), os.getpid())
+
+    def _make_folders(self) -> None:
+        """The run folder and this bring-up's log folder (a new one for each start)."""
+        folder = self.run_dir
+        try:
+            folder.mkdir(parents=True, exist_ok=True)
+            if self.log_root is None:
+                folder = self.log_dir
+                folder.mkdir(parents=True, exist_ok=True)
+            else:
+                if self._log_dir_made:  # started again: a bring-up of its own
+                    self.log_dir = self._next_log_dir()
+                folder = self.log_root
+                self.log_dir = make_log_dir(self.log_root, self.log_dir.name)
+                self._log_dir_made = True
+        except OSError as e:
+            raise GraphError(f"cannot create the folder {folder}: {e.strerror or e}") from e
+
     def _enter(self) -> None:
         """Make the folders and put this process's own ROS participant into the graph's domain."""
         self.started_at = time.monotonic()
         self._steal_at_start = steal_s()
-        for folder in (self.run_dir, self.log_dir):
-            try:
-                folder.mkdir(parents=True, exist_ok=True)
-            except OSError as e:
-                raise GraphError(f"cannot create the folder {folder}: {e.strerror or e}") from e
+        self._make_folders()
         # The launcher's own participant must discover like the nodes: same range, same domain.
         os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = self.env["ROS_AUTOMATIC_DISCOVERY_RANGE"]
         for key in ("ROS_LOG_DIR", "HOME"):
@@ -393,11 +418,17 @@ class Graph:
     def _tail(self, name: str, lines: int = 6) -> str:
         return log_tail(self.procs[name].log, lines)
 
+    def _log_of(self, name: str) -> str:
+        """`` (log: PATH)``: where node ``name``'s whole output is, for an error about it."""
+        return f" (log: {self.procs[name].log})" if name in self.procs else ""
+
     def _check_alive(self) -> None:
         for name, p in self.procs.items():
             rc = p.popen.poll()
             if rc is not None and name not in self.killed:
-                raise GraphError(f"node {name} exited with code {rc} during bring-up: {self._tail(name)}")
+                raise GraphError(
+                    f"node {name} exited with code {rc} during bring-up: {self._tail(name)}{self._log_of(name)}"
+                )
 
     def _bring_up(self) -> None:
         from fosusp_interfaces.srv import EStop, StartRun, StopRun
@@ -413,7 +444,9 @@ class Graph:
                 self._check_alive()
                 left = deadline - time.monotonic()
                 if left <= 0:
-                    raise GraphError(f"node {name} did not come up within {self.config.startup_timeout:g} s")
+                    raise GraphError(
+                        f"node {name} did not come up within {self.config.startup_timeout:g} s{self._log_of(name)}"
+                    )
                 client: Any = self.monitor.node.create_client(GetState, f"/{name}/get_state")
                 try:
                     if client.wait_for_service(timeout_sec=min(0.5, left)):
@@ -428,7 +461,7 @@ class Graph:
                 self._check_alive()
                 left = max(1.0, deadline - time.monotonic())
                 if not self.monitor.change_state(name, tid, left, check=self._check_alive):
-                    raise GraphError(f"node {name} failed to {label}: {self._failure(name)}")
+                    raise GraphError(f"node {name} failed to {label}: {self._failure(name)}{self._log_of(name)}")
         # Everything is active once the rig reports ARMED.
         if not self.monitor.wait_for(self._armed, max(1.0, deadline - time.monotonic())):
             raise GraphError(f"the {self._armed_what} did not report ARMED after activation")
@@ -630,7 +663,7 @@ class Graph:
         for label in ("configure", "activate"):
             for name in order:
                 if not self.transition(name, label, timeout):
-                    raise GraphError(f"node {name} failed to {label}: {self._failure(name)}")
+                    raise GraphError(f"node {name} failed to {label}: {self._failure(name)}{self._log_of(name)}")
         if not self.monitor.wait_for(self._armed, timeout):
             raise GraphError(f"the {self._armed_what} did not report ARMED after reconfiguration")
 
@@ -644,7 +677,7 @@ class Graph:
         steps = {State.PRIMARY_STATE_ACTIVE: ("deactivate", "cleanup"), State.PRIMARY_STATE_INACTIVE: ("cleanup",)}
         for label in steps.get(int(state.current_state.id), ()):
             if not self.transition(name, label, timeout):
-                raise GraphError(f"node {name} failed to {label}: {self._failure(name)}")
+                raise GraphError(f"node {name} failed to {label}: {self._failure(name)}{self._log_of(name)}")
 
     def kill(self, node: str, sig: int = signal.SIGKILL) -> float:
         """Send ``sig`` to one node's process (fault injection); it is not restarted.

@@ -85,7 +85,8 @@ class NodeProcess:
         A started graph or launcher: its environment, run and log folders, and its launcher
         node, which drives this node's lifecycle.
     name : str
-        The node's name (``/<name>/change_state`` ...); its output goes to ``<log_dir>/<name>.log``.
+        The node's name (``/<name>/change_state`` ...); its output goes to ``<graph.log_dir>/<name>.log``
+        (the graph's bring-up folder, :mod:`fosusp_bringup.node_logs`).
     module : str
         Python module run with ``-m`` (e.g. ``bench_nodes.circuit_model_node``).
     params : mapping
@@ -145,9 +146,11 @@ class NodeProcess:
         try:
             for label in ("configure", "activate"):
                 if self.popen.poll() is not None:
-                    raise self.error(f"{self.name} exited with code {self.popen.returncode}: {self._tail()}")
+                    raise self.error(
+                        f"{self.name} exited with code {self.popen.returncode}: {self._tail()} (log: {self.log})"
+                    )
                 if not self.graph.transition(self.name, label, timeout):
-                    raise self.error(f"{self.name} failed to {label}: {self._tail()}")
+                    raise self.error(f"{self.name} failed to {label}: {self._tail()} (log: {self.log})")
         except BaseException:
             self.shutdown()
             raise
@@ -211,7 +214,9 @@ class Recorder(NodeProcess):
     def _check_alive(self) -> None:
         """Raise at once when the recorder process has ended: its service will never answer."""
         if self.popen is not None and self.popen.poll() is not None:
-            raise RecordingError(f"the recorder exited with code {self.popen.returncode}: {self._tail()}")
+            raise RecordingError(
+                f"the recorder exited with code {self.popen.returncode}: {self._tail()} (log: {self.log})"
+            )
 
     def start(
         self, run_id: str, manifest: Mapping[str, Any], run_spec: Mapping[str, Any] | str, timeout: float = 10.0
