@@ -6,6 +6,9 @@ sees it within 50 ms, the node deactivates and cleans up through its lifecycle, 
 ``rclpy.shutdown`` removes the process's Fast DDS shared-memory segments). A node also stops
 when its parent (the launcher) has gone, so a killed launcher leaves no orphans. A bad
 parameter ends the process with exit code 2 and one line naming it.
+:data:`~fosusp_core.contract.STACKS_SIGNAL` writes where each of the process's threads is into
+its log (``faulthandler``, from C, so also while the main thread is stuck in rclpy or Fast DDS):
+the launcher asks for it before it kills a node that did not stop.
 
 Lifecycle failures (:meth:`BenchNode._transition`): a transition whose hook raises fails with one
 log line, :func:`error_line` of the exception (``[kind] message``: the ``kind`` of a backend error
@@ -24,13 +27,13 @@ SingleThreadedExecutor and a third of its loop latency) or ``single_threaded``.
 
 from __future__ import annotations
 
+import faulthandler
 import gc
 import json
 import math
 import os
 import signal
 import sys
-import threading
 import time
 from collections.abc import Callable, Mapping
 from pathlib import Path
@@ -40,7 +43,15 @@ import numpy as np
 import rclpy
 from diagnostic_msgs.msg import DiagnosticStatus
 from fosusp_core.atomic_files import atomic_open
-from fosusp_core.contract import CIRCUIT_STATUS_TOPIC, EXECUTOR, FINAL_STATES, NODE_PARAMS, PORT_TOPIC, SUMMARY_TOPIC
+from fosusp_core.contract import (
+    CIRCUIT_STATUS_TOPIC,
+    EXECUTOR,
+    FINAL_STATES,
+    NODE_PARAMS,
+    PORT_TOPIC,
+    STACKS_SIGNAL,
+    SUMMARY_TOPIC,
+)
 from fosusp_interfaces.msg import RunSummary
 from rclpy.lifecycle import LifecycleNode, LifecycleState, TransitionCallbackReturn
 from rclpy.signals import SignalHandlerOptions
@@ -260,13 +271,17 @@ def run_node(factory: Callable[[], BenchNode], argv: list[str] | None = None) ->
     """
     args = list(sys.argv if argv is None else argv)
     prog = Path(args[0]).stem if args else "bench_node"
-    stop = threading.Event()
+    # A plain flag, not a threading.Event: Event.set() takes a lock, and a second signal landing
+    # while the first handler holds it (SIGINT, then SIGTERM when the launcher goes) would wait
+    # on that lock in the same thread for good.
+    stop: list[int] = []
 
     def on_signal(signum: int, frame: object) -> None:
-        stop.set()
+        stop.append(signum)
 
     signal.signal(signal.SIGINT, on_signal)
     signal.signal(signal.SIGTERM, on_signal)
+    faulthandler.register(STACKS_SIGNAL, file=sys.stderr, all_threads=True)
     parent = os.getppid()
     use_bench_profile()
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
@@ -283,7 +298,7 @@ def run_node(factory: Callable[[], BenchNode], argv: list[str] | None = None) ->
         executor.add_node(node)
 
         def stopping() -> bool:
-            return stop.is_set() or os.getppid() != parent
+            return bool(stop) or os.getppid() != parent
 
         node.spin(executor, stopping)
         node.finish()

@@ -24,6 +24,7 @@ from fosusp_bringup.graph_config import load_config
 from fosusp_bringup.graph_error import GraphError
 from fosusp_bringup.node_logs import bring_up_folders, latest
 from fosusp_bringup.session import BenchSession, RunProgress, RunRecord
+from fosusp_bringup.up_cmd import stopped_lines
 from fosusp_core.actuation import (
     PHASE_DONE,
     PHASE_STOPPING,
@@ -355,6 +356,31 @@ def test_a_failed_bring_up_keeps_its_node_logs_through_the_next_and_its_error_na
     assert latest(runs / ".logs") == second.log_dir
     assert "limits.stroke" in log.read_text(encoding="utf-8")
     assert "acel_noise" in (second.log_dir / "sim_rig.log").read_text(encoding="utf-8")
+
+
+def test_a_node_that_does_not_stop_is_killed_said_in_its_log_and_its_shared_memory_removed(tmp_path: Path) -> None:
+    g = Graph(_config().with_(liveliness_lease=0.5), env=isolated_ros_env(tmp_path), run_dir=tmp_path / "runs")
+    g.start()
+    try:
+        os.kill(g.pids["circuit_model"], signal.SIGSTOP)  # as stuck as it gets: only SIGKILL ends it
+    finally:
+        forced = g.shutdown()
+    log = g.procs["circuit_model"].log
+    why = "circuit_model did not exit within 10 s of SIGINT, and its main thread had stopped running: killed (SIGKILL)"
+    assert forced == g.forced == ["circuit_model"], _shm_report(g)
+    assert g.exit_codes() == {"sim_rig": 0, "daq": 0, "circuit_model": -signal.SIGKILL, "actuator": 0}
+    assert log.read_text(encoding="utf-8").splitlines()[-1] == f"[launcher] {why}"
+    assert g.kill_reasons == {"circuit_model": f"{why}; where its threads were is at the end of its log: {log}"}
+    # What it left (its segment, its locks, its share of the port files) is removed, nothing else.
+    assert g.leftover_shm and g.reclaimed_shm == g.leftover_shm, _shm_report(g)
+    assert set(g.leftover_shm) <= g.shm_by_process["circuit_model"], _shm_report(g)
+    assert not any(Path(f).exists() for f in g.leftover_shm)
+    lines = stopped_lines(g)
+    assert lines[0] == g.kill_reasons["circuit_model"] and len(lines) == 2
+    assert (
+        lines[1]
+        == f"all nodes stopped, {len(g.leftover_shm)} shared-memory files left behind, removed: {g.leftover_shm}"
+    )
 
 
 def test_an_unknown_parameter_is_not_silently_ignored(tmp_path: Path) -> None:

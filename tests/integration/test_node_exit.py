@@ -15,15 +15,22 @@ from pathlib import Path
 
 import pytest
 from conftest import isolated_ros_env
+from fosusp_core.contract import STACKS_SIGNAL
 
 # The node runs in this child; it prints run_node's code and the Fast DDS files it still maps.
 _CHILD = textwrap.dedent(
     """
-    import importlib, os, signal, sys, threading
+    import importlib, os, signal, sys, threading, time
     from bench_nodes.runtime import run_node
 
-    module, cls, stop_after = sys.argv[1], sys.argv[2], float(sys.argv[3])
+    module, cls, plan = sys.argv[1], sys.argv[2], sys.argv[3]
     node_class = getattr(importlib.import_module(module), cls)
+
+    def send():  # plan: "DELAY:SIGNAL,..." -- each signal DELAY [s] after the one before
+        for step in plan.split(","):
+            delay, name = step.split(":")
+            time.sleep(float(delay))
+            os.kill(os.getpid(), getattr(signal, "SIG" + name))
 
     def mapped():
         # A segment already unlinked (a peer's, removed by its owner: "... (deleted)") leaves
@@ -34,7 +41,7 @@ _CHILD = textwrap.dedent(
     def factory():
         node = node_class()
         print("up", len(mapped()), flush=True)
-        threading.Timer(stop_after, os.kill, (os.getpid(), signal.SIGINT)).start()
+        threading.Thread(target=send, daemon=True).start()
         return node
 
     rc = run_node(factory, [module, *sys.argv[4:]])
@@ -43,9 +50,15 @@ _CHILD = textwrap.dedent(
 )
 
 
-def _run(tmp_path: Path, module: str, cls: str, *ros_args: str) -> list[str]:
+def _run(tmp_path: Path, module: str, cls: str, *ros_args: str, plan: str = "1.0:INT") -> list[str]:
+    lines, _ = _run_logged(tmp_path, module, cls, *ros_args, plan=plan)
+    return lines
+
+
+def _run_logged(tmp_path: Path, module: str, cls: str, *ros_args: str, plan: str) -> tuple[list[str], str]:
+    """The child's ``up`` and ``returned`` lines, and its log (stderr: what the launcher's log file gets)."""
     proc = subprocess.run(
-        [sys.executable, "-c", _CHILD, module, cls, "1.0", *ros_args],
+        [sys.executable, "-c", _CHILD, module, cls, plan, *ros_args],
         env=isolated_ros_env(tmp_path),
         capture_output=True,
         text=True,
@@ -54,7 +67,7 @@ def _run(tmp_path: Path, module: str, cls: str, *ros_args: str) -> list[str]:
     )
     lines = [ln for ln in proc.stdout.splitlines() if ln.startswith(("up", "returned"))]
     assert lines and lines[-1].startswith("returned"), proc.stdout + proc.stderr
-    return lines
+    return lines, proc.stderr
 
 
 @pytest.mark.parametrize(
@@ -72,3 +85,13 @@ def test_a_stopped_node_has_destroyed_its_participant_when_run_node_returns(
 def test_a_node_refusing_a_parameter_has_destroyed_its_participant(tmp_path: Path) -> None:
     (returned,) = _run(tmp_path, "bench_nodes.actuator_node", "ActuatorNode", "--ros-args", "-p", "limits.stroke:=5.0")
     assert returned.split() == ["returned", "2"], returned
+
+
+def test_a_node_asked_for_its_stacks_writes_them_to_its_log_and_runs_on(tmp_path: Path) -> None:
+    """What the launcher asks of a node that did not stop, before it kills it (STACKS_SIGNAL)."""
+    ask = STACKS_SIGNAL.name.removeprefix("SIG")
+    (_, returned), log = _run_logged(
+        tmp_path, "bench_nodes.circuit_model_node", "CircuitModelNode", plan=f"1.0:{ask},1.0:INT"
+    )
+    assert "Current thread" in log and "in run_node" in log and "in spin" in log, log  # where its main thread was
+    assert returned.split() == ["returned", "0"], returned  # it ran on, then stopped cleanly on SIGINT

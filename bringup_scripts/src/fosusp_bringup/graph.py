@@ -20,7 +20,8 @@ There is no ``ros2 launch`` on pip, so this is the project's own, small and stri
 - :meth:`Graph.shutdown` ends a run in progress smoothly, stops every process with SIGINT (the
   nodes leave through their lifecycle and ``rclpy.shutdown``, which removes their Fast DDS
   shared memory), escalates to SIGKILL only after a timeout, and reports anything it had to
-  kill; what shared memory is left is accounted for (:mod:`fosusp_bringup.shm`).
+  kill (:attr:`Graph.kill_reasons`; the node's log gets its threads' stacks and the reason);
+  what shared memory is left is accounted for and a killed node's removed (:mod:`fosusp_bringup.shm`).
 
 The launcher talks to the graph through one rclpy node of its own
 (:mod:`fosusp_bringup.launcher_node`).
@@ -58,7 +59,7 @@ from fosusp_bringup.graph_error import GraphError
 from fosusp_bringup.host_steal import steal_s, steal_since
 from fosusp_bringup.launcher_node import TEARDOWN_S, _Monitor
 from fosusp_bringup.node_logs import bring_up_name, make_log_dir
-from fosusp_bringup.processes import log_tail, spawn, stop
+from fosusp_bringup.processes import log_tail, note_kill, spawn, stop
 from fosusp_bringup.scheduling import CpuLatency, refused, scheduling_of
 from fosusp_bringup.shm import ShmLedger, fastdds_segments, shared_memory_of
 
@@ -248,6 +249,9 @@ class Graph:
         self.killed: list[str] = []
         self.forced: list[str] = []
         """Nodes :meth:`shutdown` had to SIGKILL (a failed :meth:`start` shuts down too)."""
+        self.kill_reasons: dict[str, str] = {}
+        """Process name -> why it was killed, one line naming its log (the graph's nodes and the
+        processes started beside them, the recorder's: :class:`~fosusp_bringup.recording.NodeProcess`)."""
         self.shutdown_at = 0.0
         """When the last :meth:`shutdown` began (``time.time``) [s]."""
         self.monitor: _Monitor | None = None
@@ -748,7 +752,7 @@ class Graph:
         self.shutdown_at = time.time()
         self._note_shm()
         self.end_active_run("launcher shutting down")
-        forced = stop({n: p.popen for n, p in self.procs.items()}, timeout)
+        forced = stop({n: p.popen for n, p in self.procs.items()}, timeout, before_kill=self._killing)
         if self.monitor is not None:
             if not self.monitor.close():
                 print(
@@ -767,6 +771,11 @@ class Graph:
             self._params_dir.cleanup()
             self._params_dir = None
         return forced
+
+    def _killing(self, name: str, why: str) -> None:
+        """Node ``name`` is about to be killed (:func:`~fosusp_bringup.processes.stop`): note what it holds, say why."""
+        self._note_shm(only=name)
+        self.kill_reasons[name] = note_kill(self.procs[name].log, why)
 
     def exit_codes(self) -> dict[str, int | None]:
         return {n: p.popen.poll() for n, p in self.procs.items()}

@@ -37,7 +37,7 @@ from fosusp_bringup.graph import Graph
 from fosusp_bringup.graph_config import GraphConfig
 from fosusp_bringup.graph_error import GraphError
 from fosusp_bringup.launcher_node import _Monitor
-from fosusp_bringup.processes import log_tail, spawn, stop
+from fosusp_bringup.processes import log_tail, note_kill, spawn, stop
 from fosusp_bringup.scheduling import refused, scheduling_of
 
 __all__ = ["Launcher", "NodeProcess", "Recorder", "RecordingError"]
@@ -165,8 +165,23 @@ class NodeProcess:
         self.popen.wait(timeout=10.0)
 
     def shutdown(self, timeout: float = 10.0) -> bool:
-        """Stop the process (SIGINT, then SIGKILL after ``timeout``); True if it had to be killed."""
-        forced = self.popen is not None and bool(stop({self.name: self.popen}, timeout))
+        """Stop the process (SIGINT, then SIGKILL after ``timeout``, or later while it is still
+        leaving: :func:`~fosusp_bringup.processes.stop`); True if it had to be killed.
+
+        Its shared memory is noted in the graph's ledger, so the graph's shutdown removes what a
+        kill left; a kill is said in its log and in the graph's
+        :attr:`~fosusp_bringup.graph.Graph.kill_reasons`.
+        """
+        forced = False
+        if self.popen is not None:
+            pids = {self.name: self.popen.pid} if self.popen.poll() is None else {}
+            self.graph.shm.note(pids, launcher=False)
+
+            def killing(name: str, why: str) -> None:
+                self.graph.shm.note(pids, launcher=False)
+                self.graph.kill_reasons[name] = note_kill(self.log, why)
+
+            forced = bool(stop({self.name: self.popen}, timeout, before_kill=killing))
         if self._params is not None:
             self._params.cleanup()
             self._params = None

@@ -44,7 +44,7 @@ from fosusp_bringup.graph_error import GraphError
 from fosusp_bringup.network_check import warn_spec
 from fosusp_bringup.session import BenchSession, RunProgress, RunRecord, RunRefused
 
-__all__ = ["register", "run"]
+__all__ = ["register", "run", "stopped_lines"]
 
 EXIT_BAD_INPUT = 2
 EXIT_FAILED = 1
@@ -565,14 +565,31 @@ def _bring_up(
             return _play(session, spec, run_id, manifest, stop)
         return _serve(graph, stop)
     finally:
-        forced = session.close()
+        session.close()
         for s, handler in previous.items():
             signal.signal(s, handler)
-        if forced:
-            print(f"fosusp up: had to kill {', '.join(forced)}", file=sys.stderr)
-        left = (
-            f"{len(graph.leftover_shm)} shared-memory files left: {graph.leftover_shm}"
-            if graph.leftover_shm
-            else ("no shared memory left")
-        )
-        print(f"fosusp up: all nodes stopped, {left}", file=sys.stderr, flush=True)
+        for line in stopped_lines(graph):
+            print(f"fosusp up: {line}", file=sys.stderr, flush=True)
+
+
+def stopped_lines(graph: Graph) -> list[str]:
+    """What ``fosusp up`` says after the shutdown of ``graph``.
+
+    Parameters
+    ----------
+    graph : Graph
+        A graph that has been shut down.
+
+    Returns
+    -------
+    list of str
+        A line per process the shutdown had to kill (why, and its log), then one for the
+        shared memory: none left, or what was left behind and removed, and what is still left.
+    """
+    lines = list(graph.kill_reasons.values())
+    removed = graph.reclaimed_shm
+    left = [f for f in graph.leftover_shm if f not in removed]
+    shm = [f"{len(removed)} shared-memory files left behind, removed: {removed}"] if removed else []
+    shm += [f"{len(left)} shared-memory files left: {left}"] if left else []
+    lines.append(f"all nodes stopped, {', '.join(shm) or 'no shared memory left'}")
+    return lines

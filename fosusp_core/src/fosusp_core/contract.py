@@ -40,6 +40,7 @@ node takes); a parameter several nodes take is one object in several tuples.
 
 from __future__ import annotations
 
+import signal
 from collections.abc import Mapping
 from dataclasses import dataclass
 from enum import IntEnum
@@ -170,6 +171,10 @@ STOP_RUN_SERVICE = "/rig/actuator/stop_run"
 ESTOP_SERVICE = "/rig/actuator/estop"
 RECORDER_START_SERVICE = "/recorder/start"
 RECORDER_STOP_SERVICE = "/recorder/stop"
+
+STACKS_SIGNAL = signal.SIGUSR1
+"""The signal that asks a node process to write where each of its threads is into its log: the
+launcher sends it to a node that did not stop on SIGINT, before it kills it."""
 
 
 class _Labelled(IntEnum):
