@@ -37,7 +37,7 @@ from fosusp_bringup.graph import Graph
 from fosusp_bringup.graph_config import GraphConfig
 from fosusp_bringup.graph_error import GraphError
 from fosusp_bringup.launcher_node import _Monitor
-from fosusp_bringup.processes import log_tail, spawn, stop
+from fosusp_bringup.processes import log_tail, note_kill, spawn, stop
 from fosusp_bringup.scheduling import refused, scheduling_of
 
 __all__ = ["Launcher", "NodeProcess", "Recorder", "RecordingError"]
@@ -85,7 +85,8 @@ class NodeProcess:
         A started graph or launcher: its environment, run and log folders, and its launcher
         node, which drives this node's lifecycle.
     name : str
-        The node's name (``/<name>/change_state`` ...); its output goes to ``<log_dir>/<name>.log``.
+        The node's name (``/<name>/change_state`` ...); its output goes to ``<graph.log_dir>/<name>.log``
+        (the graph's bring-up folder, :mod:`fosusp_bringup.node_logs`).
     module : str
         Python module run with ``-m`` (e.g. ``bench_nodes.circuit_model_node``).
     params : mapping
@@ -145,9 +146,11 @@ class NodeProcess:
         try:
             for label in ("configure", "activate"):
                 if self.popen.poll() is not None:
-                    raise self.error(f"{self.name} exited with code {self.popen.returncode}: {self._tail()}")
+                    raise self.error(
+                        f"{self.name} exited with code {self.popen.returncode}: {self._tail()} (log: {self.log})"
+                    )
                 if not self.graph.transition(self.name, label, timeout):
-                    raise self.error(f"{self.name} failed to {label}: {self._tail()}")
+                    raise self.error(f"{self.name} failed to {label}: {self._tail()} (log: {self.log})")
         except BaseException:
             self.shutdown()
             raise
@@ -162,8 +165,23 @@ class NodeProcess:
         self.popen.wait(timeout=10.0)
 
     def shutdown(self, timeout: float = 10.0) -> bool:
-        """Stop the process (SIGINT, then SIGKILL after ``timeout``); True if it had to be killed."""
-        forced = self.popen is not None and bool(stop({self.name: self.popen}, timeout))
+        """Stop the process (SIGINT, then SIGKILL after ``timeout``, or later while it is still
+        leaving: :func:`~fosusp_bringup.processes.stop`); True if it had to be killed.
+
+        Its shared memory is noted in the graph's ledger, so the graph's shutdown removes what a
+        kill left; a kill is said in its log and in the graph's
+        :attr:`~fosusp_bringup.graph.Graph.kill_reasons`.
+        """
+        forced = False
+        if self.popen is not None:
+            pids = {self.name: self.popen.pid} if self.popen.poll() is None else {}
+            self.graph.shm.note(pids, launcher=False)
+
+            def killing(name: str, why: str) -> None:
+                self.graph.shm.note(pids, launcher=False)
+                self.graph.kill_reasons[name] = note_kill(self.log, why)
+
+            forced = bool(stop({self.name: self.popen}, timeout, before_kill=killing))
         if self._params is not None:
             self._params.cleanup()
             self._params = None
@@ -211,7 +229,9 @@ class Recorder(NodeProcess):
     def _check_alive(self) -> None:
         """Raise at once when the recorder process has ended: its service will never answer."""
         if self.popen is not None and self.popen.poll() is not None:
-            raise RecordingError(f"the recorder exited with code {self.popen.returncode}: {self._tail()}")
+            raise RecordingError(
+                f"the recorder exited with code {self.popen.returncode}: {self._tail()} (log: {self.log})"
+            )
 
     def start(
         self, run_id: str, manifest: Mapping[str, Any], run_spec: Mapping[str, Any] | str, timeout: float = 10.0

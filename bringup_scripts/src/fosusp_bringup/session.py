@@ -181,7 +181,8 @@ class BenchSession:
     config : GraphConfig
         The graph settings (``config/bench_sim.yaml``).
     out : Path
-        Where the session's bags (``bags/<run_id>/``) and node logs (``.logs/<node>.log``) go.
+        Where the session's bags (``bags/<run_id>/``) and node logs go (``.logs/<UTC time>-<pid>/<node>.log``,
+        one folder per bring-up, ``.logs/latest`` the newest: :mod:`fosusp_bringup.node_logs`).
     bench : Path, optional
         A lab bench file: the lab's graph (run the hardware preflight first).
     emulate : bool
@@ -275,10 +276,11 @@ class BenchSession:
             _LOG.warning(
                 "the %s in progress did not end within %g s of close(); closing anyway", self._doing, _CLOSE_WAIT_S
             )
+        recorder_killed = False
         if self._recorder is not None:
-            self._recorder.shutdown()
+            recorder_killed = self._recorder.shutdown()
             self._recorder = None
-        self.forced = self.graph.shutdown()
+        self.forced = (["recorder"] if recorder_killed else []) + self.graph.shutdown()
         if self._dispatcher is not None:
             self._statuses.put(None)
             if self._dispatcher is not threading.current_thread():  # a listener may close the session
