@@ -269,6 +269,32 @@ def test_a_new_listener_is_told_the_bench_as_it_is_and_may_not_play_a_run(bench:
     assert not (bench.bags / "from-listener").exists()
 
 
+def test_a_drive_is_planned_as_the_actuator_would_and_what_it_breaks_is_in_fields(
+    bench: BenchSession, tmp_path: Path
+) -> None:
+    """A drive iteration checks its corrected drive before it plays it: the same verdict as the
+    run's, with the quantity, value and limit as fields (a loop scales its drive by them)."""
+    import numpy as np
+    from fosusp_core.actuation import UnsafeProfileError
+
+    t = np.arange(3000) / 1000.0
+    drive = tmp_path / "drive.csv"
+    drive.write_text("".join(f"{x:.4f},{0.004 * np.sin(2 * np.pi * 1.5 * x):.6f}\n" for x in t))
+    profile, plan = bench.plan({"road": {"type": "file", "path": str(drive)}})
+    assert len(plan) == profile.z.size == 3000 and plan.duration == pytest.approx(3.0)
+    assert plan.z[0] == plan.z[-1] == 0.0 and float(np.abs(plan.z).max()) <= 0.004  # the ramps applied
+    big = tmp_path / "big.csv"
+    big.write_text("".join(f"{x:.4f},{0.3 * np.sin(2 * np.pi * 0.5 * x):.6f}\n" for x in t))
+    with pytest.raises(UnsafeProfileError) as unsafe:
+        bench.plan({"road": {"type": "file", "path": str(big)}})
+    e = unsafe.value
+    assert e.quantity == "stroke" and e.unit == "m" and abs(e.value) > e.limit == plan.limits.stroke
+    assert abs(e.peak) >= abs(e.value) and 0.0 < e.time <= e.peak_time < 3.0
+    with pytest.raises(RunRefused) as refused:
+        bench.run({"road": {"type": "file", "path": str(big)}}, run_id="big-drive")
+    assert refused.value.code is Refusal.UNSAFE_PROFILE and f"{e.value:+.6g} m" in str(refused.value)
+
+
 def test_reconfigure_refuses_before_any_node_changes_and_set_suspension_changes_every_strut(
     bench: BenchSession,
 ) -> None:

@@ -40,7 +40,7 @@ from functools import cached_property
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from fosusp_core.contract import Refusal, RunState, StopCause
+from fosusp_core.contract import ACTUATOR_PARAMS, Refusal, RunState, StopCause
 
 from fosusp_bringup.bag_suspension import suspension_record
 from fosusp_bringup.graph import Graph, RunOutcome, RunResult
@@ -62,7 +62,9 @@ from fosusp_bringup.status_stream import (
 )
 
 if TYPE_CHECKING:
+    from fosusp_core.actuation import CommandPlan
     from fosusp_core.records import RunData
+    from fosusp_core.road import RoadProfile
 
     from fosusp_bringup.recording import Recorder
 
@@ -536,6 +538,51 @@ class BenchSession:
                 if stream_over(st, time.monotonic()):
                     return
             time.sleep(_PROGRESS_PERIOD_S)
+
+    def plan(self, spec: Mapping[str, Any] | str) -> tuple[RoadProfile, CommandPlan]:
+        """The road and the commands the actuator would send for ``spec``, checked, playing nothing.
+
+        The actuator's own planning (:meth:`fosusp_core.run_spec.RunSpec.plan`) with its limits,
+        ramps and rate as the session has them now (its bench file's limits on the lab): a drive
+        iteration checks a corrected drive here, and reads what it breaks from the error's fields.
+
+        Parameters
+        ----------
+        spec : mapping or str
+            A run spec, as :meth:`run` takes it.
+
+        Returns
+        -------
+        profile : RoadProfile
+            The requested road [m] at the bench's rate.
+        plan : CommandPlan
+            The samples the actuator would send (ramps applied) [m, m/s, m/s^2].
+
+        Raises
+        ------
+        fosusp_core.actuation.UnsafeProfileError
+            The plan breaks a limit: ``quantity``, ``value``, ``limit``, ``unit``, ``time`` (the
+            first offending sample, from the start of the plan [s]), ``peak`` and ``peak_time``.
+        fosusp_core.errors.ParameterError
+            The spec cannot be played (a bad value, a road shorter than its ramps).
+
+        Examples
+        --------
+        >>> profile, plan = bench.plan({"road": {"type": "file", "path": "drive.csv"}})  # doctest: +SKIP
+        >>> float(abs(plan.z).max()) <= plan.limits.stroke  # doctest: +SKIP
+        True
+        """
+        from fosusp_core.run_spec import run_spec_from_dict, run_spec_from_yaml
+
+        from fosusp_bringup.run_check import actuator_limits
+
+        params = self._values_now("actuator")
+        limits = actuator_limits(params)[0]  # on the lab, its bench file's (the parameters name it)
+        run = run_spec_from_yaml(spec) if isinstance(spec, str) else run_spec_from_dict(dict(spec))
+        specs = {p.name: p for p in ACTUATOR_PARAMS}
+        ramps = (float(params.get(n, specs[n].default)) for n in ("ramp_in", "ramp_out"))
+        ramp_in, ramp_out = ramps
+        return run.plan(self.graph.config.rate_hz, limits, ramp_in=ramp_in, ramp_out=ramp_out)
 
     def estop(self, reason: str = "e-stop from the session") -> float:
         """Bring the actuator to rest within its e-stop time, limits kept; when it will be at rest [s].
