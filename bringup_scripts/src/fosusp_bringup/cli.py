@@ -47,12 +47,13 @@ def _command_modules() -> list[checks_cmd.CommandModule]:
         report_cmd,
         sweep_cmd,
         synthesize_cmd,
+        topics_cmd,
         up_cmd,
         validate_cmd,
     )
 
     modules = [checks_cmd, simulate_cmd, demo_cmd, sweep_cmd, synthesize_cmd, bag_cmd, replay_cmd, up_cmd]
-    return [*modules, campaign_cmd, report_cmd, validate_cmd, emulation_cmd, identify_cmd]
+    return [*modules, campaign_cmd, report_cmd, validate_cmd, emulation_cmd, identify_cmd, topics_cmd]
 
 
 def main(argv: Sequence[str] | None = None) -> int:
