@@ -38,7 +38,14 @@ transition fails it with one line (``[kind] message``, :func:`bench_nodes.runtim
 fault during acquisition (latched by the backend's thread, raised by ``pump`` or ``write``) ends
 the activation through the lifecycle's error processing (:meth:`BenchNode.fail_active`). The
 acquisition state is on ``/rig/daq/status`` (ARMED while acquiring, IDLE, FAULT with the line):
-the actuator accepts no run unless it is ARMED.
+the actuator accepts no run unless it is ARMED. The status also says how far the run is: its
+``run_id``, ``samples`` (the run's so far, as its record counts them: from the run's start, and
+for a backend that numbers on, no more than the run had once its end is reported;
+:func:`fosusp_core.run_tally.tally_count`) and ``bench_time`` (those samples' time [s]). It goes out
+on every change (a run's start resets the count; a run's record settled gives its final count,
+which the status keeps until the next run's start, as a rig shows its last run's) and every
+``status_period`` during a run: on the lab's graph, which has no rig status, it is the run's
+progress in samples.
 
 The node counts rate and sequence gaps (``/diagnostics``, with the backend's counters: dropped
 blocks and overruns, AO samples, command gaps), counts the run's samples and, when the actuator
@@ -61,6 +68,7 @@ time, and publishes the tallies it settles.
 from __future__ import annotations
 
 import dataclasses
+import math
 import sys
 import time
 from typing import TYPE_CHECKING, Any
@@ -178,6 +186,10 @@ class DaqNode(BenchNode):
         self.status_pub = self.create_publisher(RigStatus, DAQ_STATUS_TOPIC, STATUS)
         self._status_seq = 0
         self._status = (RigStatus.STATE_IDLE, "unconfigured")
+        self._status_at = -math.inf  # when the status went out last (monotonic) [s]
+        self._status_period = p.f("status_period")
+        self._dt = 1.0 / p.f("rate_hz")  # sample period [s]
+        self._shown = ("", 0)  # the last run whose record was settled, and its samples
         self.create_subscription(RigStatus, RUN_STATUS_TOPIC, self.on_run_status, STATUS)
         self.create_subscription(RigStatus, RIG_STATUS_TOPIC, self.on_rig_status, STATUS)
         self._tally_cfg = _tally_config(numbers_per_run=True)  # the backend's, kept past its cleanup
@@ -190,6 +202,7 @@ class DaqNode(BenchNode):
     def configure(self) -> None:
         p = self.params
         self._drive_current = bool(p.get("drive_current"))
+        self._status_period, self._dt = p.f("status_period"), 1.0 / p.f("rate_hz")
         backend = make_backend(p.s("backend"), self)
         device = {"topic": p.s("samples_topic"), "bench": p.s("bench")}
         try:
@@ -286,17 +299,31 @@ class DaqNode(BenchNode):
         self.publish_status(RigStatus.STATE_FAULT, line, StopCause.DAQ_FAULT)
 
     def publish_status(self, state: int, reason: str, cause: int = StopCause.NONE, run_id: str | None = None) -> None:
-        """Put the acquisition state on ``/rig/daq/status`` (the actuator's interlock); ``run_id``: the run kept."""
+        """Put the acquisition state on ``/rig/daq/status`` (the actuator's interlock) with the run's
+        samples so far; ``run_id``: the run it names (default: the run counted)."""
         self._status, self._cause = (state, reason), cause
+        counted, samples = self._run_count()
         msg = RigStatus()
         msg.header.stamp = self.get_clock().now().to_msg()
         self._status_seq += 1
         msg.seq = self._status_seq
-        msg.state, msg.reason, msg.run_id = state, reason, self._run_id if run_id is None else run_id
+        msg.state, msg.reason, msg.run_id = state, reason, counted if run_id is None else run_id
         msg.cause = int(cause)
-        msg.samples = self.samples.count
+        msg.samples = samples
+        msg.bench_time = samples * self._dt
         msg.sequence_gaps = self.samples.gaps
         self.status_pub.publish(msg)
+        self._status_at = time.monotonic()
+
+    def republish_status(self) -> None:
+        """The status again, as it stands (a run's new count)."""
+        self.publish_status(*self._status, self._cause)
+
+    def _run_count(self) -> tuple[str, int]:
+        """The run the status tells of and its samples: the run counted, else the last one settled."""
+        if self._tally.run_id:
+            return self._tally.run_id, run_tally.tally_count(self._tally_cfg, self._tally)
+        return self._shown
 
     def diagnostic_values(self) -> Mapping[str, str]:
         state = {RigStatus.STATE_ARMED: "acquiring", RigStatus.STATE_FAULT: "fault"}.get(self._status[0], "idle")
@@ -407,8 +434,11 @@ class DaqNode(BenchNode):
 
     def on_run_status(self, msg: RigStatus) -> None:
         if msg.state == RigStatus.STATE_RUNNING:
+            begun = str(msg.run_id) != self._run_id
             self._write(run_tally.tally_begin(self._tally_cfg, self._tally, run_id=str(msg.run_id)))
             self._watch_run(str(msg.run_id))
+            if begun:  # the count starts over
+                self.republish_status()
         elif msg.state in FINAL_STATES:
             self._watch_state = load_watch.watch_end(self._watch_state, str(msg.run_id))
             # The actuator repeats its last status; the first report of the end counts.
@@ -449,16 +479,21 @@ class DaqNode(BenchNode):
         lockstep run); the record is written anyway once no sample has come for
         ``FLUSH_WAIT_S``, with ``complete`` false. Without a rig count (the hardware bench, where
         samples never stop) it is written ``FLUSH_WAIT_S`` after the end once every commanded
-        sample is in (:mod:`fosusp_core.run_tally`).
+        sample is in (:mod:`fosusp_core.run_tally`). While a run is counted, the status goes
+        out again every ``status_period`` with its samples so far.
         """
-        self._write(run_tally.tally_poll(self._tally_cfg, self._tally, now=time.monotonic()))
+        now = time.monotonic()
+        self._write(run_tally.tally_poll(self._tally_cfg, self._tally, now=now))
+        if self._tally.run_id and self.lifecycle == "active" and now - self._status_at >= self._status_period:
+            self.republish_status()  # the run's progress
 
     def _write(self, step: run_tally.TallyStep) -> None:
-        """Keep the tally's new state (and the blocks it counts); publish a run's record it settled."""
+        """Keep the tally's new state (and the blocks it counts); publish a run's record it settled, and its count."""
         tally, self._tally = step
         del self._blocks[: max(0, len(self._blocks) - self._tally.blocks)]
         if tally is None:
             return
+        self._shown = (tally.run_id, tally.samples)
         self.publish_summary(
             tally.run_id,
             {
@@ -479,6 +514,7 @@ class DaqNode(BenchNode):
                 **self._electrical(),
             },
         )
+        self.republish_status()  # the run's final count
 
     def _electrical(self) -> dict[str, str]:
         """How the network acted on the rig, said by the node whose output drives the motor drive

@@ -160,6 +160,11 @@ def test_a_listener_that_raises_or_estops_leaves_the_session_working(
     unsubscribe[0]()
     after = bench.run(SHORT, run_id="after-listeners", timeout=60.0, on_progress=progress.append)
     time.sleep(0.5)  # the listener thread's last calls
+    end = time.monotonic() + 10.0  # and the DAQ's final count, once the run's record is settled
+    while time.monotonic() < end and not any(
+        s.source == "daq" and s.run_id == "after-listeners" and s.samples == 2000 for s in every
+    ):
+        time.sleep(0.05)
     for u in unsubscribe[1:]:
         u()
     assert stopped.outcome is RunOutcome.ESTOP and stopped.cause is StopCause.ESTOP
@@ -195,6 +200,12 @@ def test_a_listener_that_raises_or_estops_leaves_the_session_working(
     assert estopped[-1].state is RunState.ESTOP and estopped[-1].cause is StopCause.ESTOP
     assert estopped[-1].commands == stopped.summaries["actuator"]["commands"] < 2000
     assert estopped[-1].samples == stopped.summaries["sim_rig"]["samples"]
+    # The DAQ counts each run's samples too (the lab's progress); its final count is the rig's.
+    for rid, record in (("estop-from-listener", stopped), ("after-listeners", after)):
+        daq = [s.samples for s in told("daq", rid, every)]
+        assert daq == sorted(daq) and daq[-1] == record.summaries["daq"]["samples"], (rid, daq)
+        assert daq[-1] == record.summaries["sim_rig"]["samples"], (rid, daq)
+    assert len(told("daq", "after-listeners", every)) >= 5  # repeated during the 2 s run
     full = [p for p in ticks if p.run_id == "after-listeners"]
     assert full[-1].samples == full[-1].planned == 2000 and full[-1].state is RunState.FINISHED
     assert 2 <= len(full) <= after.wall_time / 0.3 + 4  # one a period, each state and the last besides

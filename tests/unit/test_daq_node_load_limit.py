@@ -11,6 +11,7 @@ stops the run as a rig's load limit fault.
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
@@ -108,7 +109,11 @@ def test_a_run_whose_load_crosses_the_limit_faults_with_load_limit_and_the_drive
     rig.step(2)
     assert ros.spin_until(lambda: len(probe.samples) >= seen + 2)
     assert node.diagnostic_values()["load_limit.tripped"] == "yes"
-    assert sum(s.state == RigStatus.STATE_FAULT for s in probe.daq_status) == 1  # reported once
+    # Tripped once; during the run the status repeats as it stands (with the run's samples).
+    states = [s.state for s in probe.daq_status]
+    assert sum(b == RigStatus.STATE_FAULT != a for a, b in itertools.pairwise(states)) == 1
+    faults = [(s.cause, s.run_id, s.reason) for s in probe.daq_status if s.state == RigStatus.STATE_FAULT]
+    assert set(faults) == {(fault.cause, fault.run_id, fault.reason)}
     # The run controller stops the run on it, as a rig's load limit fault (the lab reads the rig on the
     # DAQ's status), and may start the next run: the DAQ still acquires.
     for source in ("rig", "daq"):

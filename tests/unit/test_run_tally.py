@@ -15,6 +15,7 @@ from fosusp_core.run_tally import (
     TallyState,
     tally_begin,
     tally_block,
+    tally_count,
     tally_end,
     tally_poll,
     tally_rig_count,
@@ -214,6 +215,31 @@ def test_per_run_and_continuous_numbering(
     tally = f.poll(WAIT + 0.01)
     assert tally is not None and (tally.samples, tally.gaps, tally.missed) == (samples, gaps, missed)
     assert tally.first == first
+
+
+@pytest.mark.parametrize(("config", "idle"), [(SIM, 0), (CDAQ, 700)])
+def test_the_count_while_a_run_plays_rises_from_its_start_to_what_its_tally_settles(
+    config: TallyConfig, idle: int
+) -> None:
+    """Between runs 0; from the run's RUNNING status its own samples (the idle ones numbered on are
+    not its); after the end report no more than the run had (the cDAQ samples on); as settled."""
+    f = Feed(config)
+    f.blocks(0, idle // 100, 100)
+    assert tally_count(config, f.state) == 0
+    f.begin("r1")
+    start = 0 if config.numbers_per_run else idle
+    counts = []
+    for k in range(5):
+        f.blocks(start + 100 * k, 1, 100)
+        counts.append(tally_count(config, f.state))
+    assert counts == [100, 200, 300, 400, 500]
+    f.end("r1", 450)  # the rig's count, 500, is still to come
+    if not config.numbers_per_run:
+        f.blocks(start + 500, 1, 100)  # the cDAQ samples on past the run's end: not the run's
+    assert tally_count(config, f.state) == (500 if config.numbers_per_run else 450)
+    tally = f.rig("r1", 500) or f.poll(WAIT + 0.01)
+    assert tally is not None and tally.samples == 500
+    assert tally_count(config, f.state) == 0  # settled: no run is tallied
 
 
 def test_a_per_run_numbering_restarts_the_tally_at_sample_0() -> None:

@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import doctest
 from collections.abc import Iterable
 
 import pytest
+from fosusp_bringup import status_stream
 from fosusp_bringup.status_stream import (
     RIG_GRACE_S,
     PlannedRun,
@@ -14,6 +16,7 @@ from fosusp_bringup.status_stream import (
     StreamEvent,
     StreamState,
     progress_due,
+    progress_text,
     stream_over,
     stream_planned,
     stream_start,
@@ -209,6 +212,66 @@ def test_a_rig_that_is_gone_ends_the_progress_after_the_grace_and_a_graph_withou
     lab = stream_planned(stream_start(), PLAN)  # the lab's graph: no rig status at all
     events, lab = fold(lab, [st("run", S.RUNNING, samples=100), st("run", S.FINISHED, samples=2000)])
     assert events[-1].last and events[-1].progress is not None and events[-1].progress.samples is None
+
+
+def test_on_a_graph_without_a_rig_status_the_daqs_count_is_the_progress_and_its_full_count_ends_it() -> None:
+    """The lab's graph: the DAQ stays ARMED through runs and gives the samples it acquired in each."""
+    state = stream_planned(stream_start(), PLAN)
+    events, state = fold(
+        state,
+        [
+            st("daq", S.ARMED, "before", samples=3000),  # the last run's count, kept until this run's start
+            st("run", S.RUNNING, samples=60),
+            st("daq", S.ARMED, samples=0),  # the run's start: the count starts over
+            st("daq", S.ARMED, samples=200),
+            st("run", S.RUNNING, samples=1060),
+            st("daq", S.ARMED, samples=1000),
+            st("run", S.FINISHED, samples=2000),  # the last samples of its commands still to come
+            st("daq", S.ARMED, samples=1990),
+            st("daq", S.ARMED, samples=2000),
+            st("daq", S.ARMED, samples=2000),
+        ],
+    )
+    told = [e.progress for e in events if e.progress is not None]
+    assert [p.samples for p in told] == [None, 0, 200, 200, 1000, 1000, 1990, 2000]
+    assert [p.commands for p in told] == [60, 60, 60, 1060, 1060, 2000, 2000, 2000]
+    assert [e.last for e in events] == [False] * 8 + [True, False]
+    assert told[-1] == RunProgress("a", S.FINISHED, 2.0, 2.0, commands=2000, samples=2000, planned=2000)
+    # A DAQ count that stays short ends the progress after the grace, as a rig gone does.
+    short = stream_planned(stream_start(), PLAN)
+    _, short = fold(
+        short, [st("daq", S.ARMED, samples=0), st("run", S.FINISHED, samples=2000), st("daq", S.ARMED, samples=1500)]
+    )
+    assert not short.ended and not stream_over(short, 0.2) and stream_over(short, 0.1 + RIG_GRACE_S)
+
+
+def test_on_a_graph_with_a_rig_status_the_rigs_count_is_the_progress_not_the_daqs() -> None:
+    """The simulated graph has both: the rig's count, whatever the DAQ (which lags it) says."""
+    state = stream_planned(stream_start(), PLAN)
+    events, state = fold(
+        state,
+        [
+            st("rig", S.ARMED, "", samples=0),  # the rig reports before any run
+            st("run", S.RUNNING, samples=520),
+            st("daq", S.ARMED, samples=450),
+            st("rig", S.RUNNING, samples=500),
+            st("run", S.FINISHED, samples=2000),
+            st("daq", S.ARMED, samples=2000),  # the DAQ's full count does not end it: the rig's does
+            st("rig", S.FINISHED, samples=2000),
+        ],
+    )
+    told = [e.progress for e in events if e.progress is not None]
+    assert [p.samples for p in told] == [None, None, 500, 500, 500, 2000]
+    assert [e.last for e in events] == [False] * 6 + [True]
+
+
+def test_the_progress_line_says_bench_time_and_samples_with_their_units() -> None:
+    p = RunProgress("a", S.RUNNING, 12.345, 20.0, commands=12400, samples=12300, planned=20000)
+    assert progress_text(p) == "12.3 s of 20.0 s, 12300/20000 samples"
+    assert progress_text(RunProgress("a", S.RUNNING, 0.0, 2.0, planned=2000)) == (
+        "0.0 s of 2.0 s, samples not reported yet"
+    )
+    assert doctest.testmod(status_stream).failed == 0
 
 
 def test_a_new_plan_starts_the_progress_over_and_statuses_before_any_plan_give_none() -> None:

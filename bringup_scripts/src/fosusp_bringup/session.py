@@ -296,7 +296,8 @@ class BenchSession:
 
         At most once every ``period``, and always at a new state of the run and with its last
         progress (its sample counts complete); a run in progress is told at once. The progress
-        comes with the statuses: about ten a second on the simulated graph, two on the lab's.
+        comes with the statuses: about ten a second on the simulated graph, about seven on the
+        lab's (the run controller's two, the DAQ's five during a run).
         On the listener thread, with the guarantees of :meth:`subscribe`.
 
         Parameters

@@ -2,7 +2,8 @@
 
 Three topics report the bench's state (:attr:`SessionStatus.source`): ``rig`` (``/rig/status``,
 about ten times a second from the simulated rig; the lab's graph has none), ``daq``
-(``/rig/daq/status``, on changes) and ``run`` (the run controller, ``/rig/actuator/status``, on
+(``/rig/daq/status``, on changes and every ``status_period``, 0.2 s, during a run, with the
+samples it acquired in the run) and ``run`` (the run controller, ``/rig/actuator/status``, on
 changes and twice a second). :func:`stream_step` folds each message into the stream's state
 (:class:`StreamState`) and says what the session tells its clients (:class:`StreamEvent`):
 
@@ -14,8 +15,10 @@ changes and twice a second). :func:`stream_step` folds each message into the str
 - whether it is a change: state, cause or run id differ from the last status of its source
   (the repeats of an unchanged state are not);
 - the progress of the run the session plays (:class:`RunProgress`, once :func:`stream_planned`
-  named it): bench time, commands sent, samples the rig produced, of those planned, and why
-  it stopped; :func:`progress_due` throttles a listener to the period it chose.
+  named it): bench time, commands sent, samples the rig produced (on a graph with no rig
+  status, the samples the DAQ acquired), of those planned, and why it stopped;
+  :func:`progress_due` throttles a listener to the period it chose, :func:`progress_text` says
+  it in a line.
 
 Everything here is a pure function of its arguments, clocks included (``now``, monotonic [s]).
 """
@@ -36,6 +39,8 @@ __all__ = [
     "StreamEvent",
     "StreamState",
     "progress_due",
+    "progress_text",
+    "samples_text",
     "stream_over",
     "stream_planned",
     "stream_start",
@@ -43,8 +48,9 @@ __all__ = [
 ]
 
 RIG_GRACE_S = 1.0
-"""After the run controller's final status, the longest wait for the rig's (its last sample
-count) before a run's progress is over [s]: a rig that is gone sends none."""
+"""After the run controller's final status, the longest wait for the last sample count (the rig's,
+or the DAQ's on a graph without a rig status) before a run's progress is over [s]: a node that is
+gone sends none."""
 
 _NO_STOP_STATES = frozenset({RunState.IDLE, RunState.ARMED})
 
@@ -97,8 +103,9 @@ class RunProgress:
         Commands the run controller has sent (the actuator plays them a few samples ahead of
         the rig's samples); at the run's end, the commands it played.
     samples : int or None
-        Samples the rig has produced in the run (what the DAQ records); None until the rig
-        reports on the run, and on the lab's graph, whose rig publishes no status.
+        Samples the rig has produced in the run (what the DAQ records); on a graph without a
+        rig status (the lab's), the samples the DAQ has acquired in the run. None until the
+        rig (the DAQ) reports on the run.
     planned : int
         Samples (and commands) the run plans: a run that ends as planned plays them all.
     cause : StopCause
@@ -286,6 +293,44 @@ def progress_due(tick: ProgressTick, event: StreamEvent, *, now: float, period: 
     return due, (ProgressTick(at=now, run_id=p.run_id, state=p.state) if due else tick)
 
 
+def progress_text(progress: RunProgress) -> str:
+    """A run's progress in a line, units in the text: its bench time of its duration and its samples.
+
+    Parameters
+    ----------
+    progress : RunProgress
+        The run's progress.
+
+    Returns
+    -------
+    str
+        ``"12.3 s of 20.0 s, 12300/20000 samples"``; without a sample count yet, the samples
+        are said to be not reported.
+
+    Examples
+    --------
+    >>> p = RunProgress("a", RunState.RUNNING, 12.3, 20.0, samples=12300, planned=20000)
+    >>> progress_text(p)
+    '12.3 s of 20.0 s, 12300/20000 samples'
+    >>> progress_text(replace(p, samples=None))
+    '12.3 s of 20.0 s, samples not reported yet'
+    """
+    return f"{progress.bench_time:.1f} s of {progress.duration:.1f} s, {samples_text(progress)}"
+
+
+def samples_text(progress: RunProgress) -> str:
+    """A run's samples of those planned, in words (:func:`progress_text` without the bench time).
+
+    Examples
+    --------
+    >>> samples_text(RunProgress("a", RunState.RUNNING, 1.2, 2.0, samples=1200, planned=2000))
+    '1200/2000 samples'
+    """
+    if progress.samples is None:
+        return "samples not reported yet"
+    return f"{progress.samples}/{progress.planned} samples"
+
+
 def _run_cause(known: tuple[str, StopCause], status: SessionStatus) -> tuple[str, StopCause]:
     """The run controller's latest run and its cause, after ``status``."""
     if status.source != "run" or not status.run_id:
@@ -310,19 +355,21 @@ def _progress(state: StreamState, now: float) -> tuple[RunProgress | None, Strea
     if plan is None or state.ended:
         return None, state
     of_run = {src: s for src, s in state.told.items() if s.run_id == plan.run_id}
-    run, rig = of_run.get("run"), of_run.get("rig")
+    run = of_run.get("run")
     if run is None:
         return None, state
+    # Whose count the samples are: the rig's where the graph has a rig status, else the DAQ's.
+    counter = of_run.get("rig") if "rig" in state.told else of_run.get("daq")
     cause = run.cause
     if cause is StopCause.NONE:  # a fault another node saw first, before the run controller stops for it
         cause = next((s.cause for s in of_run.values() if s.state is RunState.FAULT), StopCause.NONE)
     progress = RunProgress(
         plan.run_id,
         run.state,
-        min(max(s.bench_time for s in (run, rig) if s is not None), plan.duration),
+        min(max(s.bench_time for s in (run, counter) if s is not None), plan.duration),
         plan.duration,
         commands=run.samples,
-        samples=rig.samples if rig is not None else None,
+        samples=counter.samples if counter is not None else None,
         planned=plan.samples,
         cause=cause,
     )
@@ -330,6 +377,7 @@ def _progress(state: StreamState, now: float) -> tuple[RunProgress | None, Strea
     new = replace(state, progress=progress, final_at=final_at)
     # The rig's own end (a count of its samples as full as the commands) completes the run's
     # progress; a FAULT it reports on detection does not, and a rig gone sends nothing more.
-    rig_done = rig is None or (rig.state.final and rig.samples >= run.samples)
-    ended = run.state.final and (rig_done or stream_over(new, now))
+    # The DAQ stays ARMED: its count as full as the commands completes it.
+    counted = counter is None or (counter.samples >= run.samples and (counter.source == "daq" or counter.state.final))
+    ended = run.state.final and (counted or stream_over(new, now))
     return progress, replace(new, ended=ended)

@@ -448,6 +448,15 @@ DAQ_OWN: tuple[ParamSpec, ...] = (
         unit="s",
         description="how often blocks queued by a driver thread are taken off",
     ),
+    ParamSpec.real(
+        "status_period",
+        0.2,
+        lo=0.1,
+        hi=0.5,
+        unit="s",
+        description="how often /rig/daq/status repeats during a run, with the run's samples so far "
+        "(it also goes out on every change)",
+    ),
     ParamSpec.flag(
         "drive_current",
         True,

@@ -71,6 +71,7 @@ __all__ = [
     "tally_end",
     "tally_rig_count",
     "tally_poll",
+    "tally_count",
 ]
 
 RIG_COUNTS_KEPT = 100
@@ -436,6 +437,46 @@ def tally_poll(config: TallyConfig, state: TallyState, *, now: float) -> TallySt
         The new state.
     """
     return _settle(config, state, now)
+
+
+def tally_count(config: TallyConfig, state: TallyState) -> int:
+    """Samples of the run being tallied so far, as its settled tally would count them.
+
+    What a node shows of a run while it plays (its status): the samples taken since the run's
+    start, numbered per run or not; once the run's end is reported, a backend that numbers on
+    across runs counts no more than the run had (the samples after its last command are not
+    the run's). 0 between runs.
+
+    Parameters
+    ----------
+    config : TallyConfig
+        The node's tally settings.
+    state : TallyState
+        The tally so far.
+
+    Returns
+    -------
+    int
+        Samples of the run [samples].
+
+    Examples
+    --------
+    >>> cfg = TallyConfig(numbers_per_run=False)
+    >>> _, state = tally_begin(cfg, tally_start(cfg), run_id="r1")
+    >>> _, state = tally_block(cfg, state, seq=5000, size=50, period=1e-3, now=0.0)
+    >>> tally_count(cfg, state)
+    50
+    >>> _, state = tally_end(cfg, state, run_id="r1", commanded=30, reason="", now=0.1)
+    >>> tally_count(cfg, state)
+    30
+    """
+    if not state.run_id:
+        return 0
+    samples = state.samples
+    end = state.end
+    if end is not None and not config.numbers_per_run:  # as _settled caps it
+        samples = min(samples, max(state.rig_count(end.run_id) or 0, end.commanded))
+    return samples
 
 
 def _settle(config: TallyConfig, state: TallyState, now: float) -> TallyStep:
