@@ -149,6 +149,11 @@ def test_up_runs_a_spec_reports_it_and_leaves_nothing_behind(ros_env: dict[str, 
     assert f"record: {bag}" in out
     status = [ln for ln in err.splitlines() if ln.startswith("lockstep | sim_rig")]
     assert status and "gaps 0" in status[-1], err
+    # Each status line says where the run is: bench time and samples, units in the text.
+    shown = [re.search(r" \| (\d+\.\d) s of 3\.0 s, (\d+/3000 samples|samples not reported yet)$", ln) for ln in status]
+    assert all(shown), status
+    times = [float(m.group(1)) for m in shown if m]
+    assert times == sorted(times) and any(m.group(2).endswith("/3000 samples") for m in shown if m), status
     assert err.strip().splitlines()[-1] == "fosusp up: all nodes stopped, no shared memory left"
     assert all(_gone(pid) for pid in _pids(err).values())
     # The run's one record is its bag: every node's summary is in it, and no node wrote a file.

@@ -245,6 +245,40 @@ def test_a_run_the_operator_stopped_moves_the_campaign_bar_by_what_it_played() -
     bar.close()
 
 
+def test_the_runs_bar_shows_its_samples_beside_its_bench_time(capsys: pytest.CaptureFixture[str]) -> None:
+    import io
+    import time
+    from unittest.mock import create_autospec
+
+    from fosusp_bringup import campaign_cmd
+    from fosusp_bringup.operator_stop import OperatorStop
+    from fosusp_bringup.session import BenchSession, RunProgress, RunRecord
+    from fosusp_core.campaign import CampaignRun
+    from fosusp_core.contract import RunState
+    from tqdm import tqdm
+
+    bench = create_autospec(BenchSession, instance=True)
+
+    def run(spec: object, *, run_id: str, manifest: object, on_progress: object) -> RunRecord:
+        for t, samples in ((0.5, None), (1.0, None), (1.5, 1450), (1.9, 1900)):
+            time.sleep(0.15)  # past tqdm's refresh interval (the first restarts the bar; tqdm may skip one)
+            on_progress(RunProgress(run_id, RunState.RUNNING, t, 2.0, samples=samples, planned=2000))
+        record = create_autospec(RunRecord, instance=True)
+        record.outcome, record.reason, record.bag, record.wall_time = "finished", "", Path("bag"), 0.5
+        return record
+
+    bench.run.side_effect = run
+    bar = tqdm(total=2.0, file=io.StringIO(), mininterval=0)
+    spec = {"road": {"duration": 2.0}}
+    road = CampaignRun("r", "fo_isd", "preset:fo_isd", "class_c", 20.0, 0, None, spec, duration=2.0)
+    progress = campaign_cmd._Progress(bar=bar, bars=True, of=1)
+    campaign_cmd._one_run(bench, road, {}, progress, operator=OperatorStop(announce=print))
+    bar.close()
+    err = capsys.readouterr().err
+    assert "1.0/2.0 s bench time, samples not reported yet [" in err
+    assert "1.9/2.0 s bench time, 1900/2000 samples [" in err
+
+
 def test_a_bad_value_is_named_by_its_file_and_line(tmp_path: Path) -> None:
     p = tmp_path / "c.yaml"
     p.write_text(

@@ -17,9 +17,9 @@ second Ctrl-C ends the campaign at once: the run in progress is not recorded, an
 in ``DIR/report`` from before is removed (it would no longer say what the index holds; so with
 ``--no-report``). At the end the report (:mod:`fosusp_bringup.report_cmd`) is written into
 ``DIR/report`` and its path is the last line printed (``report: DIR/report/report.html``),
-unless ``--no-report``. On a terminal the campaign and the run in progress have progress bars;
-into a log or a pipe, one line is printed as each run starts and as it ends (its status, outcome
-and cause, and its wall time).
+unless ``--no-report``. On a terminal the campaign and the run in progress have progress bars
+(the run's with its samples of those planned); into a log or a pipe, one line is printed as each
+run starts and as it ends (its status, outcome and cause, and its wall time).
 
 Every input is checked before a process starts or a file is written
 (:mod:`fosusp_bringup.campaign_check`): relative paths in the campaign file are read from its
@@ -52,7 +52,8 @@ from fosusp_bringup.fileio import ConfigError, atomic_write_text
 __all__ = ["register", "run_campaign", "INDEX"]
 
 INDEX = "campaign.json"
-_FORMAT = "{desc}: {percentage:3.0f}%|{bar}| {n:.1f}/{total:.1f} s bench time [{elapsed}<{remaining}]"
+_FORMAT = "{desc}: {percentage:3.0f}%|{bar}| {n:.1f}/{total:.1f} s bench time{postfix} [{elapsed}<{remaining}]"
+"""The bars' format; a run's bar has its samples as postfix (``, 1200/2000 samples``)."""
 
 
 _RUN_DESCRIPTION = """\
@@ -66,9 +67,9 @@ writes (DIR: --out, default out/campaigns/<name>):
   DIR/bags/<run_id>/      each run's bag (open it with fosusp bag info, Foxglove, ros2 bag)
   DIR/report/report.html  the report (model beside measurement, Table-8 style), unless --no-report
 
-shows a progress bar for the campaign and one for the run in progress [s of bench time] on a
-terminal; into a log or a pipe (or with --quiet) one line as each run starts and as it ends; and
-why a run failed (with --quiet too).
+shows a progress bar for the campaign and one for the run in progress [s of bench time, and its
+samples] on a terminal; into a log or a pipe (or with --quiet) one line as each run starts and as
+it ends; and why a run failed (with --quiet too).
 
 Ctrl-C ramps the run in progress to rest and starts no further run; --resume continues (and says
 each stopped or failed run it plays again). A second Ctrl-C ends at once, the run in progress not
@@ -662,6 +663,7 @@ def _one_run(
     from tqdm import tqdm
 
     from fosusp_bringup.session import RunOutcome, RunProgress, RunRefused
+    from fosusp_bringup.status_stream import samples_text
 
     bar = progress.bar
     road = run.duration
@@ -688,6 +690,7 @@ def _one_run(
             inner.reset(total=p.duration)
             if restart:
                 bar.reset(total=bar.total)
+        inner.set_postfix_str(samples_text(p), refresh=False)  # shown with the bench time's update
         if p.bench_time > inner.n:
             inner.update(p.bench_time - inner.n)
         share = road / p.duration if p.duration > 0 else 0.0

@@ -43,6 +43,7 @@ from fosusp_bringup.graph_config import GraphConfig, load_config
 from fosusp_bringup.graph_error import GraphError
 from fosusp_bringup.network_check import warn_spec
 from fosusp_bringup.session import BenchSession, RunProgress, RunRecord, RunRefused
+from fosusp_bringup.status_stream import progress_text
 
 __all__ = ["register", "run"]
 
@@ -286,12 +287,13 @@ def _print_scheduling(graph: Graph) -> None:
 
 
 def _play(session: BenchSession, spec: str, run_id: str | None, manifest: dict[str, Any], stop: threading.Event) -> int:
-    """Play one run spec, a status line a second; Ctrl-C brings the actuator to rest first."""
+    """Play one run spec, a status line a second (with the run's bench time and samples); Ctrl-C
+    brings the actuator to rest first."""
     shown = {"next": time.monotonic(), "estop": False}
 
-    def progress(_: RunProgress) -> None:
+    def progress(p: RunProgress) -> None:
         if time.monotonic() >= shown["next"]:
-            print(session.graph.status_line(), file=sys.stderr, flush=True)
+            print(f"{session.graph.status_line()} | {progress_text(p)}", file=sys.stderr, flush=True)
             shown["next"] = time.monotonic() + STATUS_PERIOD_S
         if stop.is_set() and not shown["estop"]:
             shown["estop"] = True
