@@ -4,11 +4,13 @@
 cDAQ numbers on from activation and samples between runs), repeated every ``status_period``
 during the run and sent on its start and when its record is settled; on the lab's graph, which
 has no rig status, that is the run's progress in samples (:mod:`fosusp_bringup.status_stream`).
-On the simulated graph its final count is the rig's.
+On the simulated graph its final count is the rig's. On the lab path in-process (the actuator paced
+by the fake cDAQ), the session's progress of a run rises to the planned samples on the DAQ's count.
 """
 
 from __future__ import annotations
 
+import time
 from collections.abc import Iterator
 from typing import Any
 
@@ -124,3 +126,64 @@ def test_the_simulated_daqs_final_count_of_a_run_is_the_rigs(ros: Ros) -> None:
     assert _of(probe, "r1")[-1].samples == rig_end.samples
     assert all(s.samples <= 200 for s in _of(probe, "r1"))
     assert node.trigger_deactivate() == SUCCESS
+
+
+def test_on_the_lab_path_a_runs_progress_counts_the_daqs_samples_up_to_the_planned(
+    ros: Ros, rig: FakeRig, patient_bench_file: str, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The lab's graph in-process: the actuator paced by the cDAQ's samples and pointed at the DAQ's
+    status as its rig status, as the lab's bring-up points it. The session's progress of the run,
+    folded from the statuses as the session folds them, has the DAQ's count, rising to the plan."""
+    from bench_nodes.actuator_node import ActuatorNode
+    from bench_nodes.daq_node import DaqNode
+    from bench_nodes.qos import STATUS
+    from fosusp_bringup.status_stream import PlannedRun, SessionStatus, stream_planned, stream_start, stream_step
+    from fosusp_core.contract import DAQ_STATUS_TOPIC, RUN_STATUS_TOPIC, RunState, StopCause
+    from fosusp_interfaces.srv import StartRun
+
+    from bench_nodes import daq_node
+
+    monkeypatch.setattr(daq_node, "FLUSH_WAIT_S", 0.5)
+    ros.init(
+        backend="nidaqmx", bench=patient_bench_file, rig_status_topic=DAQ_STATUS_TOPIC, status_period=0.1,
+        watchdog_timeout=2.0,
+    )  # fmt: skip
+    daq, actuator = ros.add(DaqNode()), ros.add(ActuatorNode())
+    probe = Probe(ros)
+    stream = {"state": stream_start()}
+    told: list[Any] = []
+
+    def fold(source: str, msg: RigStatus) -> None:
+        status = SessionStatus(
+            source, RunState(int(msg.state)), str(msg.run_id), str(msg.reason), float(msg.bench_time),
+            int(msg.samples), StopCause.received(int(msg.cause), StopCause.NONE),
+        )  # fmt: skip
+        event, stream["state"] = stream_step(stream["state"], status, now=time.monotonic())
+        told.append(event)
+
+    probe.node.create_subscription(RigStatus, RUN_STATUS_TOPIC, lambda m: fold("run", m), STATUS)
+    probe.node.create_subscription(RigStatus, DAQ_STATUS_TOPIC, lambda m: fold("daq", m), STATUS)
+    assert daq.trigger_configure() == SUCCESS
+    rig.plan(daq.backend)
+    assert daq.trigger_activate() == SUCCESS
+    assert actuator.trigger_configure() == SUCCESS and actuator.trigger_activate() == SUCCESS
+    assert ros.spin_until(lambda: actuator.daq_state == actuator.rig_state == RigStatus.STATE_ARMED)
+    assert ros.spin_until(lambda: actuator.cmd_pub.get_subscription_count() >= 2)  # the DAQ's AO and the probe
+    req = StartRun.Request()
+    req.run_id = "r1"
+    req.spec_yaml = "road: {type: bump, height: 0.02, length: 0.6, speed: 1.0, duration: 1.6}\nramp_in: 0.2\n"
+    resp = actuator.on_start_run(req, StartRun.Response())
+    assert resp.accepted, resp.message
+    planned = round(resp.duration * 1000)
+    stream["state"] = stream_planned(stream["state"], PlannedRun(run_id="r1", duration=resp.duration, samples=planned))
+    deadline = time.monotonic() + 60.0
+    while not stream["state"].ended and time.monotonic() < deadline:
+        rig.step(1)
+        ros.spin_until(lambda: False, timeout=0.02)
+    progress = [e.progress for e in told if e.progress is not None]
+    assert stream["state"].ended and progress[-1].state is RunState.FINISHED, progress[-1:]
+    assert progress[-1].commands == progress[-1].samples == progress[-1].planned == planned
+    samples = [p.samples or 0 for p in progress]
+    assert samples == sorted(samples) and len(set(samples)) >= 5 and samples[0] < planned // 2
+    rig.free = True
+    assert actuator.trigger_deactivate() == SUCCESS and daq.trigger_deactivate() == SUCCESS
