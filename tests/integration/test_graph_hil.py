@@ -64,7 +64,7 @@ def runs(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Any]:
         out["pids"] = dict(graph.pids)
         out["fo_isd"] = bench.run(SPEC, run_id="fo-isd-emulate")
         passive = str(ROOT / "config" / "suspensions" / "passive.yaml")
-        bench.reconfigure({"sim_rig": {"suspension": passive}, "circuit_model": {"suspension": passive}})
+        bench.set_suspension(passive)
         out["passive"] = bench.run(SPEC, run_id="passive")
         # Monitor mode: the network built on the motor (inside the rig's model), the circuit
         # model only predicting.
@@ -73,6 +73,7 @@ def runs(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Any]:
             {
                 "sim_rig": {"suspension": fo, "electrical": "built"},
                 "circuit_model": {"suspension": fo, "mode": "monitor"},
+                "daq": {"suspension": fo},
             }
         )
         out["built"] = bench.run(SHORT, run_id="built-monitor")

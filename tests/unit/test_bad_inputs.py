@@ -375,8 +375,6 @@ CASES: list[tuple[str, int, str]] = [
     ("tolerance bin.dat", 2, "bin.dat:1: not UTF-8"),
     # what was given, what a tolerance study takes, and where a grid belongs
     ("tolerance study.yaml", 2, "parameters.k = 'grid 12000..80000, 2 points' is not allowed: must be a random draw"),
-    ("tolerance study.yaml", 2, "{random: uniform, tol: 0.01} for +-1 %"),
-    ("tolerance study.yaml", 2, "a grid or a list is for fosusp sweep"),
     ("tolerance {cfg}/studies/tolerance_1pct.yaml --samples 0", 2, "--samples = 0 is not allowed"),
     ("tolerance {cfg}/studies/tolerance_1pct.yaml --sobol 3", 2, "--sobol = 3 is not allowed"),
     ("tolerance {cfg}/studies/tolerance_1pct.yaml --out file.txt/x", 2, "--out file.txt/x: file.txt is a file"),

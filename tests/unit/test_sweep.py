@@ -484,3 +484,15 @@ def test_a_study_says_which_road_it_runs_on_and_which_of_it_is_the_default() -> 
     assert speed.road_meta() == {"class": "D", "speed_m_s": 20.0, "defaults": ["speed"]}
     varied = study_from_dict({"base": "fo_isd", "parameters": {"road.speed": {"values": [10.0, 30.0]}}})
     assert varied.road_text().startswith("ISO 8608 Class C road at the points' road.speed (the default class")
+
+
+def test_a_tolerance_study_parameter_that_is_not_a_draw_is_named_as_given_with_the_forms_allowed() -> None:
+    from fosusp_core.errors import ParameterError
+    from fosusp_core.study import TOLERANCE_DRAW
+    from fosusp_core.study_parse import study_from_dict
+
+    for given, said in (({"lo": 1e4, "hi": 8e4, "num": 3, "scale": "log"}, "grid 10000..80000, 3 points (log)"),):
+        with pytest.raises(ParameterError) as err:
+            study_from_dict({"base": "fo_isd", "samples": 16, "parameters": {"k": given}}, purpose="tolerance")
+        assert str(err.value) == f"parameters.k = {said!r} is not allowed: must be {TOLERANCE_DRAW}"
+    assert "{random: uniform, tol: 0.01} for +-1 %" in TOLERANCE_DRAW and "fosusp sweep" in TOLERANCE_DRAW
