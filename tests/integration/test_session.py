@@ -190,7 +190,12 @@ def test_a_listener_that_raises_or_estops_leaves_the_session_working(
         if s.source == "run" and s.state == RunState.RUNNING and s.run_id == "estop-from-listener" and not rest:
             rest.append(bench.estop("from a listener"))
 
+    def slow(s: SessionStatus) -> None:  # a live view busy drawing: it holds up no one else
+        if s.source == "run" and s.state == RunState.RUNNING:
+            time.sleep(3.0)
+
     bench.subscribe(broken)
+    bench.subscribe(slow)
     unsubscribe = [
         bench.subscribe(estop_at_start),
         bench.subscribe(changes.append),
@@ -276,7 +281,7 @@ def test_a_new_listener_is_told_the_bench_as_it_is_and_may_not_play_a_run(bench:
         u()
     told = {s.source: s.state for s in first}
     assert told.get("daq") is RunState.ARMED and {"rig", "run"} <= set(told)
-    assert len(refused) == 1 and refused[0].code is Refusal.BUSY and "listener thread" in str(refused[0])
+    assert len(refused) == 1 and refused[0].code is Refusal.BUSY and "listener's thread" in str(refused[0])
     assert not (bench.bags / "from-listener").exists()
 
 

@@ -19,9 +19,9 @@ What a session guarantees:
 - its status stream (:meth:`BenchSession.subscribe`) gives every change of the rig's, the DAQ's
   and the run controller's state, each with one cause (the run's), and
   :meth:`BenchSession.subscribe_progress` each run's progress at the rate a client chooses, for
-  a progress bar or a live view (the logic: :mod:`fosusp_bringup.status_stream`); listeners run
-  on a thread of their own, so one that raises or calls :meth:`BenchSession.estop` leaves the
-  session working;
+  a progress bar or a live view (the logic: :mod:`fosusp_bringup.status_stream`); each listener
+  runs on a thread of its own, so one that raises, is slow or calls :meth:`BenchSession.estop`
+  leaves the session and the other listeners working;
 - :meth:`BenchSession.close` leaves no process and no shared memory of the session's behind
   (what it had to kill is in :attr:`BenchSession.forced`).
 """
@@ -48,6 +48,7 @@ from fosusp_bringup.graph_config import GraphConfig
 from fosusp_bringup.graph_error import GraphError
 from fosusp_bringup.node_params import flat_parameters
 from fosusp_bringup.reconfigure_check import STRUT_NODES, ReconfigureRefused, flat_values, strut_spec
+from fosusp_bringup.session_listeners import Listener, on_listener_thread
 from fosusp_bringup.status_stream import (
     PlannedRun,
     ProgressTick,
@@ -146,23 +147,11 @@ class RunRecord:
         return run_summaries(self.data, self.run_id)
 
 
-@dataclass(eq=False)
-class _Listener:
-    """A subscriber of the status stream, as the listener thread keeps it."""
-
-    call: Callable[[Any], None]
-    changes_only: bool = True
-    period: float | None = None
-    """A progress listener's period [s]; None: a status listener."""
-    tick: ProgressTick = field(default_factory=ProgressTick)
-    active: bool = True
-
-
 @dataclass(frozen=True)
 class _Join:
     """A new listener and the stream as it stood when it subscribed (told to it first)."""
 
-    listener: _Listener
+    listener: Listener
     statuses: tuple[SessionStatus, ...]
     progress: RunProgress | None
 
@@ -210,6 +199,7 @@ class BenchSession:
         self._stream = stream_start()
         self._statuses: queue.SimpleQueue[_Told | _Join | None] = queue.SimpleQueue()
         self._dispatcher: threading.Thread | None = None
+        self._listeners: list[Listener] = []  # every listener subscribed, each with its thread
         self._busy = threading.Lock()
         self._doing = ""  # what holds _busy: "run" or "reconfigure"
         self._run_thread = 0  # the thread in run(), while it plays
@@ -285,9 +275,11 @@ class BenchSession:
         self.forced = (["recorder"] if recorder_killed else []) + self.graph.shutdown()
         if self._dispatcher is not None:
             self._statuses.put(None)
-            if self._dispatcher is not threading.current_thread():  # a listener may close the session
-                self._dispatcher.join(timeout=5.0)
+            self._dispatcher.join(timeout=5.0)
             self._dispatcher = None
+        for listener in self._listeners:
+            listener.close()  # each takes what it was given first; not waited for from its own thread
+        self._listeners = []
         return self.forced
 
     # ------------------------------------------------------------------ status
@@ -300,12 +292,13 @@ class BenchSession:
         controller's for its run once it has one (:mod:`fosusp_bringup.status_stream`): an
         e-stopped run is ``ESTOP`` on the rig's FINISHED too; the state is the node's own.
 
-        Listeners are called one at a time, in the order the statuses came, on the session's
-        listener thread (``fosusp-session-listeners``), not on the thread that receives them:
-        a listener may call :meth:`estop`, :meth:`stop` or any other method of the session but
-        :meth:`run`, and a slow one delays the statuses after it, not the bench. A listener
-        that raises is logged (logger ``fosusp_bringup.session``, with its traceback) and
-        unsubscribed; the session and the other listeners go on.
+        Each listener is called on a thread of its own (``fosusp-session-listener-<n>``,
+        :mod:`fosusp_bringup.session_listeners`), its calls one at a time and in the order the
+        statuses came, never on the thread that receives them: a listener may call
+        :meth:`estop`, :meth:`stop` or any other method of the session but :meth:`run` (refused
+        ``BUSY``), and a slow one delays only its own calls, not another listener nor the bench.
+        A listener that raises is logged (logger ``fosusp_bringup.session``, with its traceback)
+        and unsubscribed; the session and the other listeners go on.
 
         Parameters
         ----------
@@ -323,7 +316,7 @@ class BenchSession:
         --------
         >>> unsubscribe = bench.subscribe(print)  # doctest: +SKIP
         """
-        return self._join(_Listener(listener, changes_only=changes_only))
+        return self._join(Listener(listener, changes_only=changes_only))
 
     def subscribe_progress(self, listener: Callable[[RunProgress], None], *, period: float = 0.5) -> Callable[[], None]:
         """Call ``listener`` with the progress of each run the session plays (:class:`RunProgress`).
@@ -332,7 +325,8 @@ class BenchSession:
         progress (its sample counts complete); a run in progress is told at once. The progress
         comes with the statuses: about ten a second on the simulated graph, about seven on the
         lab's (the run controller's two, the DAQ's five during a run).
-        On the listener thread, with the guarantees of :meth:`subscribe`.
+        On a thread of its own, with the guarantees of :meth:`subscribe`; a slow one is given
+        the newest progress of a state, not a backlog.
 
         Parameters
         ----------
@@ -358,10 +352,13 @@ class BenchSession:
         """
         if not (math.isfinite(period) and period > 0):
             raise ValueError(f"period must be a finite time > 0 s, not {period!r}")
-        return self._join(_Listener(listener, period=float(period)))
+        return self._join(Listener(listener, period=float(period)))
 
-    def _join(self, listener: _Listener) -> Callable[[], None]:
-        """Queue ``listener`` behind the statuses it has not seen, with the stream as it stands."""
+    def _join(self, listener: Listener) -> Callable[[], None]:
+        """Start ``listener``'s thread and queue it behind the statuses it has not seen, with the
+        stream as it stands."""
+        self._listeners.append(listener)
+        listener.start(len(self._listeners))
         with self._stream_lock:
             st = self._stream
             progress = st.progress if not st.ended else None
@@ -370,12 +367,13 @@ class BenchSession:
 
         def unsubscribe() -> None:
             listener.active = False
+            listener.close(wait=False)  # its thread ends once its call in progress, if any, returns
 
         return unsubscribe
 
     def _on_status(self, source: str, msg: Any) -> None:
         """On the launcher's spin thread: fold the status into the stream and hand it to the
-        listener thread, nothing else (a listener that blocks there would block every service
+        listeners' fan-out, nothing else (a listener that blocks there would block every service
         answer of the session)."""
         status = SessionStatus(
             source,
@@ -392,44 +390,24 @@ class BenchSession:
             self._statuses.put(_Told(event, now))
 
     def _dispatch(self) -> None:
-        """The listener thread: each status and progress to the listeners that want it, until :meth:`close`."""
-        listeners: list[_Listener] = []
+        """The fan-out thread: each status and progress to the listeners that want it, each into
+        its own mailbox (:mod:`fosusp_bringup.session_listeners`), until :meth:`close`."""
+        listeners: list[Listener] = []
         while (item := self._statuses.get()) is not None:
             if isinstance(item, _Join):
                 listeners.append(item.listener)
-                self._welcome(item)
+                _welcome(item)
                 continue
             listeners = [x for x in listeners if x.active]
             event = item.event
             for x in listeners:
                 if x.period is None:
                     if event.changed or not x.changes_only:
-                        self._call(x, event.status)
+                        x.hand(event.status)
                     continue
                 due, x.tick = progress_due(x.tick, event, now=item.at, period=x.period)
                 if due:
-                    self._call(x, event.progress)
-
-    def _welcome(self, join: _Join) -> None:
-        """A new listener's first calls: the bench as it stood when it subscribed."""
-        x, p = join.listener, join.progress
-        if x.period is None:
-            for status in join.statuses:
-                self._call(x, status)
-        elif p is not None:
-            x.tick = ProgressTick(at=time.monotonic(), run_id=p.run_id, state=p.state)
-            self._call(x, p)
-
-    @staticmethod
-    def _call(listener: _Listener, value: object) -> None:
-        """Call ``listener``; one that raises is logged and called no more."""
-        if not listener.active:
-            return
-        try:
-            listener.call(value)
-        except Exception:
-            listener.active = False
-            _LOG.exception("session listener %r raised on %s; it is unsubscribed", listener.call, value)
+                    x.hand(event.progress)
 
     # ------------------------------------------------------------------ runs
     def run(
@@ -473,10 +451,10 @@ class BenchSession:
             raise GraphError("start() the session first")
         if self._broken:
             raise GraphError(f"the session's graph is down ({self._broken}): close the session")
-        if threading.current_thread() is self._dispatcher:
+        if on_listener_thread():
             raise RunRefused(
                 Refusal.BUSY,
-                "refused: run() on the listener thread would hold every listener for the run; "
+                "refused: run() on a listener's thread would hold that listener for the whole run; "
                 "call it from another thread",
             )
         with self._exclusive("run"):
@@ -697,6 +675,17 @@ class BenchSession:
             yield
         finally:
             self._busy.release()
+
+
+def _welcome(join: _Join) -> None:
+    """A new listener's first calls: the bench as it stood when it subscribed."""
+    x, p = join.listener, join.progress
+    if x.period is None:
+        for status in join.statuses:
+            x.hand(status)
+    elif p is not None:
+        x.tick = ProgressTick(at=time.monotonic(), run_id=p.run_id, state=p.state)
+        x.hand(p)
 
 
 def _start_recording(rec: Recorder, run_id: str, manifest: Mapping[str, Any], spec: Mapping[str, Any] | str) -> None:
