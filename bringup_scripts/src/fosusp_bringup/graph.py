@@ -37,8 +37,7 @@ import sys
 import tempfile
 import time
 from collections.abc import Iterator, Mapping
-from dataclasses import dataclass, field
-from enum import StrEnum
+from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -61,6 +60,7 @@ from fosusp_bringup.launcher_node import TEARDOWN_S, _Monitor
 from fosusp_bringup.node_logs import bring_up_name, make_log_dir
 from fosusp_bringup.processes import log_tail, note_kill, spawn, stop
 from fosusp_bringup.ros_domain import DomainHold, hold_domain
+from fosusp_bringup.run_result import RunOutcome, RunResult
 from fosusp_bringup.scheduling import CpuLatency, refused, scheduling_of
 from fosusp_bringup.shm import ShmLedger, fastdds_segments, shared_memory_of
 
@@ -74,26 +74,6 @@ __all__ = ["RunOutcome", "RunResult", "Graph", "running_graph"]
 LAUNCHER_ENV = ("FASTDDS_DEFAULT_PROFILES_FILE", "FASTRTPS_DEFAULT_PROFILES_FILE")
 """Besides ``ROS_SECURITY_*``, the variables of a graph's environment its launcher's own
 participant takes too (the nodes get the whole environment): a lab's Fast DDS profile file."""
-
-
-class RunOutcome(StrEnum):
-    """How a run ended as the launcher saw it: the label of its final state
-    (:attr:`fosusp_core.contract.RunState.label`), or that it was refused or timed out."""
-
-    RUNNING = "running"
-    """Started and not yet ended (the result of :meth:`Graph.start_run`)."""
-    FINISHED = RunState.FINISHED.label
-    FAULT = RunState.FAULT.label
-    ESTOP = RunState.ESTOP.label
-    REFUSED = "refused"
-    """The actuator refused the start request: nothing moved."""
-    TIMEOUT = "timeout"
-    """No end of run within the wait."""
-
-    @classmethod
-    def of(cls, state: RunState) -> RunOutcome:
-        """The outcome of a run that ended in the final ``state``."""
-        return cls(state.label)
 
 
 def _state_word(code: int) -> str:
@@ -117,61 +97,6 @@ def _plan_emulation(config: GraphConfig, bench: Path) -> EmulationPlan:
     cells = int(osc.get("cells", DEFAULT_CELLS))
     band = (float(osc.get("band_low", DEFAULT_BAND[0])), float(osc.get("band_high", DEFAULT_BAND[1])))
     return plan_emulation(car, bench, cells=cells, band=band)
-
-
-@dataclass(frozen=True, eq=False)
-class RunResult:
-    """How a run ended: its outcome and every node's summary (the data is in its bag: the session's record).
-
-    Attributes
-    ----------
-    run_id : str
-        The run's id (its bag's folder name).
-    accepted : bool
-        False if the actuator refused the run (``message`` says why: an unsafe profile names the
-        first offending time and value); nothing moved then.
-    outcome : RunOutcome
-        ``FINISHED``, ``ESTOP``, ``FAULT``, ``REFUSED`` or ``TIMEOUT``.
-    reason : str
-        Why the run ended as it did (the fault's reason for a failed run).
-    message : str
-        The actuator's answer to the start request.
-    summaries : dict
-        Node name -> its run summary (from ``/rig/run/summary``), for the nodes that gave one.
-    wall_time : float
-        Wall time from the start request to the end of the run [s].
-    duration : float
-        Planned length of the run, ramps included [s of bench time].
-    t_start : float
-        ``time.perf_counter()`` at the start request (launcher process).
-    """
-
-    run_id: str
-    accepted: bool
-    outcome: RunOutcome
-    reason: str
-    message: str
-    summaries: dict[str, dict[str, Any]] = field(default_factory=dict)
-    wall_time: float = 0.0
-    duration: float = 0.0
-    t_start: float = 0.0
-    refusal: Refusal = Refusal.ACCEPTED
-    """Why the run was refused (:class:`fosusp_core.contract.Refusal`); ``ACCEPTED`` otherwise."""
-    cause: StopCause = StopCause.NONE
-    """Why an accepted run stopped before its planned end (:class:`fosusp_core.contract.StopCause`):
-    decide on this, not on ``reason``. ``NONE`` for a run that ran to its end, and for a timeout."""
-
-    @property
-    def failed(self) -> bool:
-        return self.outcome is not RunOutcome.FINISHED
-
-    def sequence_gaps(self) -> dict[str, int]:
-        """``node.stream`` -> sequence gaps seen by that node in this run."""
-        out: dict[str, int] = {}
-        for node, summary in self.summaries.items():
-            for stream, n in summary.get("sequence_gaps", {}).items():
-                out[f"{node}.{stream}"] = int(n)
-        return out
 
 
 @dataclass
