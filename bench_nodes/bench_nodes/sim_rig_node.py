@@ -21,8 +21,11 @@ Topics
 The emulated drive (``electrical: emulated``) applies each current command ``drive.delay``
 late through a current loop of ``drive.bandwidth`` (:class:`fosusp_core.hil.DriveDynamics`), so
 the graph can be run with the delay of a real I/O path (150 ms on the cDAQ) and show what it
-does to an emulated network. A FAULT from the circuit model's passivity guard on
-``/rig/circuit/status`` switches the drive off at once, its pending commands included.
+does to an emulated network. It takes no command beyond ``drive.current_limit`` [A], the lab
+drive's limit: a larger one is clamped to it and counted (:mod:`fosusp_core.drive_limit`, in
+the rig's state), and the run summary says how often (``drive_current_limit``). A FAULT from
+the circuit model's passivity guard on ``/rig/circuit/status`` switches the drive off at once,
+its pending commands included.
 
 Pacing (parameter ``mode``)
 ---------------------------
@@ -42,7 +45,8 @@ publishing a sample to receiving the circuit state that answers it, is recorded 
 
 Each run ends with the actuator's DONE command; the node then publishes its summary on
 ``/rig/run/summary`` (counts, latency percentiles, the deadline misses per second of bench
-time, the fault and when it was detected, and ``electrical``: how the network acted), which
+time, the fault and when it was detected, ``electrical``: how the network acted, and the drive's
+current limit with its clamps), which
 the run's bag records. Between runs the rig reports ARMED once its loop is wired, then the
 last run's outcome (FINISHED or FAULT) while it stays wired, IDLE with what it waits for when
 it is not (:func:`fosusp_core.rig_control.arming`):
@@ -51,6 +55,7 @@ the actuator starts a run on any of ARMED, FINISHED and FAULT.
 
 from __future__ import annotations
 
+import math
 import sys
 import time
 from dataclasses import dataclass
@@ -60,6 +65,7 @@ import numpy as np
 from fosusp_core.contract import (
     CIRCUIT_STATE_TOPIC,
     COMMAND_TOPIC,
+    DRIVE_LIMIT_KEY,
     ELECTRICAL_KEY,
     RIG_STATUS_TOPIC,
     RUN_STATUS_TOPIC,
@@ -67,6 +73,7 @@ from fosusp_core.contract import (
     SIM_RIG_PARAMS,
     StopCause,
 )
+from fosusp_core.drive_limit import NO_LIMIT, limit_summary
 from fosusp_interfaces.msg import ActuatorCommand, CircuitState, DaqSamples, PortSamples, RigStatus
 from rclpy.event_handler import SubscriptionEventCallbacks
 
@@ -169,9 +176,10 @@ class SimRigNode(BenchNode):
         p = self.params
         kf = p.f("force_per_current")
         electrical = p.s("electrical")
-        drive = None
+        drive, limit = None, math.inf  # a built network commands no drive
         if electrical == "emulated":
             drive = hil.DriveDynamics(delay=p.f("drive.delay"), bandwidth=p.f("drive.bandwidth"))
+            limit = p.f("drive.current_limit")
         return hil.rig_model(
             car,
             p.f("rate_hz"),
@@ -185,6 +193,7 @@ class SimRigNode(BenchNode):
             band=(p.f("oustaloup.band_low"), p.f("oustaloup.band_high")),
             force_per_current=kf if kf > 0 else None,
             drive=drive,
+            current_limit=limit,
         )
 
     def _make_publishers(self, model: hil.RigModel) -> None:
@@ -259,6 +268,7 @@ class SimRigNode(BenchNode):
                 deadline_misses=str(tally.deadline_misses),
                 late_circuit=str(tally.late_circuit),
                 late_command=str(tally.late_command),
+                current_clamps=str(r.state.drive_limit.clamps),
             )
         return values
 
@@ -449,16 +459,24 @@ class SimRigNode(BenchNode):
 
     def end_run(self, end: rig_control.RunEnd) -> None:
         """The run has ended as ``end`` says (from its run control): summary, then its last status."""
-        run = self.run
+        run, model = self.run, self.model
         if run is None:
             return
         self.run = None
+        limit = run.state.drive_limit
+        if limit.clamps and model is not None:  # not a fault (the lab's drive clamps too): said, and counted below
+            self.get_logger().warning(
+                f"run {run.run_id}: the drive current was clamped at ±{model.current_limit.limit:g} A on "
+                f"{limit.clamps} of {limit.samples} samples (largest asked {limit.peak:.4g} A)"
+            )
         summary = {
             "node": "sim_rig",
             "run_id": run.run_id,
             "suspension": self.car_name,
             "mode": self.mode,
             ELECTRICAL_KEY: self.params.s("electrical"),  # how the network acted: the record's readers decide on it
+            # The drive's current limit over the run (no limit and no samples with a built network).
+            DRIVE_LIMIT_KEY: limit_summary(model.current_limit if model else NO_LIMIT, limit),
             "executor": self.executor_kind,
             "outcome": end.outcome,
             "reason": end.reason,

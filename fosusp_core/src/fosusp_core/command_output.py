@@ -19,12 +19,13 @@ in its state, so a clamp that ever acts is visible in the run's diagnostics inst
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING
 
 import numpy as np
 
 from fosusp_core.actuation import ActuatorLimits
+from fosusp_core.drive_limit import CurrentLimit, LimitState, limit_block
 from fosusp_core.errors import ParameterError
 
 if TYPE_CHECKING:
@@ -194,9 +195,13 @@ class OutputState:
     ----------
     samples : int
         Samples converted.
-    stroke_clamps, current_clamps, volt_clamps : int
-        Samples that a last-line clamp changed (beyond the stroke, the current limit or ±10 V);
-        0 on a healthy bench, since plans and load-time checks come first.
+    stroke_clamps, volt_clamps : int
+        Samples that a last-line clamp changed (beyond the stroke or ±10 V); 0 on a healthy
+        bench, since plans and load-time checks come first.
+    drive : LimitState
+        The drive current's limit (:mod:`fosusp_core.drive_limit`, the simulated drive's too):
+        its clamps (:attr:`current_clamps`) and the largest current asked [A]. Emulate mode's
+        currents are not planned, so a run the drive cannot follow clamps here.
     nonfinite : int
         Non-finite inputs, replaced by the previous output.
     last : tuple of float
@@ -205,10 +210,15 @@ class OutputState:
 
     samples: int = 0
     stroke_clamps: int = 0
-    current_clamps: int = 0
     volt_clamps: int = 0
     nonfinite: int = 0
     last: tuple[float, float] = (0.0, 0.0)
+    drive: LimitState = field(default_factory=LimitState)
+
+    @property
+    def current_clamps(self) -> int:
+        """Current commands clamped to the current limit."""
+        return self.drive.clamps
 
     @property
     def clamps(self) -> int:
@@ -251,11 +261,12 @@ def output_step(
     stroke = out.limits.stroke
     bad = ~np.isfinite(zz) | ~np.isfinite(ii)
     n_stroke = int(np.count_nonzero(np.abs(zz[~bad]) > stroke))
-    n_current = int(np.count_nonzero(np.abs(ii[~bad]) > out.current_limit)) if out.current is not None else 0
     volts = np.empty((2, zz.size))
     volts[0] = out.displacement.volts(np.clip(zz, -stroke, stroke))
-    if out.current is not None:
-        volts[1] = out.current.volts(np.clip(ii, -out.current_limit, out.current_limit))
+    drive = state.drive
+    if out.current is not None:  # the samples held below count no clamp
+        amps, drive = limit_block(CurrentLimit(limit=out.current_limit), drive, np.where(bad, 0.0, ii))
+        volts[1] = out.current.volts(amps)
     else:
         volts[1] = 0.0
     if np.any(bad):
@@ -271,7 +282,7 @@ def output_step(
         state,
         samples=state.samples + zz.size,
         stroke_clamps=state.stroke_clamps + n_stroke,
-        current_clamps=state.current_clamps + n_current,
+        drive=drive,
         volt_clamps=state.volt_clamps + n_volt,
         nonfinite=state.nonfinite + int(np.count_nonzero(bad)),
         last=last,

@@ -83,6 +83,7 @@ __all__ = [
     "SUMMARY_NODES",
     "ELECTRICAL",
     "ELECTRICAL_KEY",
+    "DRIVE_LIMIT_KEY",
     "DEFAULT_RAMPS_KEY",
     "DIAGNOSTICS_TOPIC",
     "START_RUN_SERVICE",
@@ -159,6 +160,11 @@ ELECTRICAL_KEY = "electrical"
 (its ``electrical`` parameter) or, on the lab's graph, the DAQ's (whose output drives the motor
 drive: ``emulated`` when the circuit model's states were in emulate mode, the drive following
 them through this output or the hardware-timed loop; ``built`` when they only predicted)."""
+DRIVE_LIMIT_KEY = "drive_current_limit"
+"""The run summary's key for the motor drive's current limit over the run
+(:func:`fosusp_core.drive_limit.limit_summary`: ``limit_A``, ``clamps``, ``samples``, ``peak_A``),
+in the summary of the node that clamps the current: the simulated rig's, on the lab's graph the
+DAQ's (the cDAQ's current output) or the circuit model's (the hardware-timed emulation loop)."""
 DEFAULT_RAMPS_KEY = "default_ramps_s"
 """The actuator's run summary's key for its own ramp-in and ramp-out ``[in, out]`` [s] (its
 ``ramp_in`` / ``ramp_out``), which it plays for a run spec that gives none: what a reader of the

@@ -30,9 +30,10 @@ write (0 A once faulted). The NI-DAQmx side only does the I/O
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from typing import Literal
 
+from fosusp_core.drive_limit import CurrentLimit, LimitState, limit_step
 from fosusp_core.emulation_config import EmulationConfig
 from fosusp_core.errors import ParameterError
 from fosusp_core.lab_bench import LabBench
@@ -186,8 +187,9 @@ class LoopState:
         Late samples in a row up to now [-].
     longest : int
         Longest run of late samples [-].
-    clamps : int
-        Currents clamped to the limit [-].
+    limit : LimitState
+        The current limit's state (:mod:`fosusp_core.drive_limit`): its clamps, the largest
+        current asked [A].
     fault : {"", "late", "nonfinite"}
         Latched fault: after it every output is 0 A.
     reason : str
@@ -198,9 +200,14 @@ class LoopState:
     late: int = 0
     consecutive: int = 0
     longest: int = 0
-    clamps: int = 0
+    limit: LimitState = field(default_factory=LimitState)
     fault: Literal["", "late", "nonfinite"] = ""
     reason: str = ""
+
+    @property
+    def clamps(self) -> int:
+        """Currents clamped to the limit [-]."""
+        return self.limit.clamps
 
 
 @dataclass(frozen=True)
@@ -266,7 +273,5 @@ def loop_step(
         reason = f"the circuit model gave a non-finite current ({i!r} A); drive current set to 0 A"
         s = replace(s, fault="nonfinite", reason=reason)
         return LoopCommand(out.rest_volts, 0.0, reason), s
-    if abs(i) > out.limit:
-        i = math.copysign(out.limit, i)
-        s = replace(s, clamps=s.clamps + 1)
-    return LoopCommand(out.volts(i), i), s
+    i, limited = limit_step(CurrentLimit(limit=out.limit), s.limit, i)
+    return LoopCommand(out.volts(i), i), replace(s, limit=limited)

@@ -51,7 +51,9 @@ default, which is the ideal PM motor with equal torque and back-EMF constants in
 Two ways of closing the loop (``electrical``):
 
 - ``"emulated"``: the motor drive follows the circuit model's current command (emulate mode:
-  any network on the bench without building it); the rig applies ``Kf i_cmd``.
+  any network on the bench without building it); the rig applies ``Kf i_cmd``, the command
+  within the drive's current limit (``current_limit``: beyond it clamped and counted in the
+  rig's state, as on the lab bench, :mod:`fosusp_core.drive_limit`).
 - ``"built"``: the network is physically on the motor terminals (continuous, inside the rig
   model); the circuit model then only predicts current, voltage and force (monitor mode).
 """
@@ -59,13 +61,14 @@ Two ways of closing the loop (``electrical``):
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import cached_property
 from typing import TYPE_CHECKING, Literal
 
 import numpy as np
 import scipy.linalg as sla  # type: ignore[import-untyped]
 
+from fosusp_core.drive_limit import NO_LIMIT, CurrentLimit, LimitState, limit_step
 from fosusp_core.errors import ParameterError
 from fosusp_core.lti import DiscreteStateSpace, StateSpace, discretise, feedback
 from fosusp_core.simulate import DEFAULT_BAND, DEFAULT_CELLS, network_model, plant_model
@@ -423,9 +426,10 @@ class RigModel:
 
     with ``c[k]`` the command acting at ``k`` (after the transport delay) and ``f`` the held
     electrical force (in emulate mode ``Kf`` times the drive current command of
-    ``drive_delay`` samples before); ``xi = x + Tc c`` for the continuous state ``x``, and ``rest`` is the
-    continuous state at rest per metre of displacement (ones on the position states: actuator,
-    body, wheel; velocities and network states zero).
+    ``drive_delay`` samples before, within ``current_limit``); ``xi = x + Tc c`` for the
+    continuous state ``x``, and ``rest`` is the continuous state at rest per metre of
+    displacement (ones on the position states: actuator, body, wheel; velocities and network
+    states zero).
     """
 
     Ad: NDArray[np.float64]
@@ -443,6 +447,7 @@ class RigModel:
     continuous: StateSpace
     drive_delay: int = 0
     port: _PortRow | None = None
+    current_limit: CurrentLimit = NO_LIMIT
 
     @property
     def n_states(self) -> int:
@@ -459,6 +464,7 @@ def rig_model(
     band: tuple[float, float] = DEFAULT_BAND,
     force_per_current: float | None = None,
     drive: DriveDynamics | None = None,
+    current_limit: float = math.inf,
 ) -> RigModel:
     """The rig of ``car`` discretised at ``fs`` [Hz] (see the module notes).
 
@@ -479,6 +485,9 @@ def rig_model(
     drive : DriveDynamics, optional
         The emulated drive's loop delay and current-loop bandwidth; default ideal. Only for
         ``"emulated"`` (a built network is not commanded).
+    current_limit : float
+        The emulated drive's current limit [A], > 0: a larger command is clamped to it and
+        counted (:mod:`fosusp_core.drive_limit`); default none. Only for ``"emulated"``.
     """
     rate = _finite("fs (sample rate)", fs, 0.0, "Hz", strict=True)
     act = actuator if actuator is not None else ActuatorDynamics()
@@ -486,6 +495,9 @@ def rig_model(
     drv = drive if drive is not None else DriveDynamics()
     if electrical == "built" and not drv.ideal:
         raise ParameterError("drive", drv, "an ideal drive with electrical 'built' (the network is not commanded)")
+    limit = CurrentLimit(limit=current_limit)
+    if electrical == "built" and math.isfinite(limit.limit):
+        raise ParameterError("current limit", current_limit, "none (inf) with electrical 'built' (no drive commanded)")
     drive_delay = drv.delay_samples(rate)
     ss = _bench_plant(car, act, electrical, cells, band, drv)
     dt = 1.0 / rate
@@ -528,6 +540,7 @@ def rig_model(
         continuous=StateSpace(ss.A, ss.B, ss.C[:m], ss.D[:m], inputs=ss.inputs, outputs=RIG_OUTPUTS),
         drive_delay=drive_delay,
         port=_PortRow(ss.C[m].copy(), float(dc[m]), kv, kf, car.inerter.Rm) if built and car.inerter else None,
+        current_limit=limit,
     )
 
 
@@ -560,7 +573,9 @@ class RigState:
         Current sample index.
     currents : tuple of float
         Drive current commands given but not yet applied (the drive's loop delay), oldest
-        first [A].
+        first [A], within the current limit.
+    drive_limit : LimitState
+        The drive's current limit so far: its clamps, the largest command [A].
     """
 
     xi: NDArray[np.float64]
@@ -569,6 +584,7 @@ class RigState:
     force: float
     k: int
     currents: tuple[float, ...] = ()
+    drive_limit: LimitState = field(default_factory=LimitState)
 
 
 def rig_start(model: RigModel, z0: float = 0.0) -> RigState:
@@ -591,22 +607,26 @@ def rig_output(model: RigModel, state: RigState, command: float) -> tuple[NDArra
     else:
         acting, pending = float(command), state.pending
     y: NDArray[np.float64] = model.C @ state.xi + model.Dc * acting + model.Df * state.force
-    return y, RigState(state.xi, pending, acting, state.force, state.k, state.currents)
+    return y, RigState(state.xi, pending, acting, state.force, state.k, state.currents, state.drive_limit)
 
 
 def rig_advance(model: RigModel, state: RigState, current: float) -> RigState:
     """Step ``k -> k+1`` with the drive current command given at ``k`` [A].
 
-    The drive applies it ``model.drive_delay`` samples later (force ``Kf i``); with no delay,
-    over ``[k, k+1)``.
+    The drive takes it within its current limit (clamped and counted in the state, as the
+    lab's outputs do) and applies it ``model.drive_delay`` samples later (force ``Kf i``); with
+    no delay, over ``[k, k+1)``. A built network's rig commands no drive: nothing is limited.
     """
+    given, limited = float(current), state.drive_limit
+    if model.electrical == "emulated":
+        given, limited = limit_step(model.current_limit, limited, given)
     if model.drive_delay:
-        applied, currents = state.currents[0], (*state.currents[1:], float(current))
+        applied, currents = state.currents[0], (*state.currents[1:], given)
     else:
-        applied, currents = float(current), state.currents
+        applied, currents = given, state.currents
     f = model.Kf * applied
     xi = model.Ad @ state.xi + model.Bc * state.command + model.Bf * f
-    return RigState(xi, state.pending, state.command, f, state.k + 1, currents)
+    return RigState(xi, state.pending, state.command, f, state.k + 1, currents, limited)
 
 
 def rig_port(model: RigModel, state: RigState) -> tuple[float, float]:
@@ -633,7 +653,8 @@ def rig_port(model: RigModel, state: RigState) -> tuple[float, float]:
 
 def rig_drive_off(state: RigState) -> RigState:
     """The drive switched off: the current commands still in its delay line are dropped."""
-    return RigState(state.xi, state.pending, state.command, state.force, state.k, (0.0,) * len(state.currents))
+    zeros = (0.0,) * len(state.currents)
+    return RigState(state.xi, state.pending, state.command, state.force, state.k, zeros, state.drive_limit)
 
 
 # ---------------------------------------------------------------------------- the circuit model
