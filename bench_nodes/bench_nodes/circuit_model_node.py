@@ -45,7 +45,9 @@ The I/O path (parameter ``io``, chosen at bring-up, one object made at configure
   ``/rig/daq/samples`` is not read. An error of the loop (``late_limit`` late samples, a model
   fault, a DAQmx error) goes through :meth:`~bench_nodes.runtime.BenchNode.fail_active` (one
   line, FAULT on the status topic); deactivate puts 0 A out and stops the loop, cleanup
-  releases the device.
+  releases the device. The loop clamps the current at the file's ``emulation.current.limit``
+  and counts it: the run summary carries the run's clamps (``drive_current_limit``,
+  :mod:`fosusp_core.drive_limit`).
 """
 
 from __future__ import annotations
@@ -57,7 +59,15 @@ import time
 from collections import deque
 from typing import TYPE_CHECKING, Any, NamedTuple, Protocol
 
-from fosusp_core.contract import CIRCUIT_MODEL_PARAMS, CIRCUIT_STATE_TOPIC, RUN_STATUS_TOPIC, SAMPLES_TOPIC, StopCause
+from fosusp_core.contract import (
+    CIRCUIT_MODEL_PARAMS,
+    CIRCUIT_STATE_TOPIC,
+    DRIVE_LIMIT_KEY,
+    RUN_STATUS_TOPIC,
+    SAMPLES_TOPIC,
+    StopCause,
+)
+from fosusp_core.drive_limit import CurrentLimit, LimitState, limit_since, limit_summary
 from fosusp_interfaces.msg import CircuitState, DaqSamples, PortSamples, RigStatus
 
 from bench_nodes.diagnostics import HealthCounters
@@ -132,6 +142,10 @@ class CircuitIo(Protocol):
         """Values for /diagnostics and the run summary."""
         ...
 
+    def drive_limit(self) -> tuple[CurrentLimit, LimitState] | None:
+        """The drive current's limit and its state since activation, when this path commands the drive."""
+        ...
+
 
 class TopicIo:
     """``io: topic``: the model steps on the samples of ``/rig/daq/samples`` (see the module notes)."""
@@ -164,6 +178,10 @@ class TopicIo:
 
     def values(self) -> dict[str, str]:
         return {"io": self.name}
+
+    def drive_limit(self) -> tuple[CurrentLimit, LimitState] | None:
+        """None: the receivers of the current (the simulated rig, the cDAQ's AO) limit it."""
+        return None
 
 
 class HwtspIo:
@@ -255,6 +273,11 @@ class HwtspIo:
         """The next step restarts the network and the observer (on the loop's thread)."""
         self._restart.set()
 
+    def drive_limit(self) -> tuple[CurrentLimit, LimitState] | None:
+        """The loop's current limit (the bench file's ``emulation.current.limit``) and its clamps."""
+        loop = self.loop
+        return None if loop is None else (CurrentLimit(limit=loop.config.current.limit), loop.watch.limit)
+
     def values(self) -> dict[str, str]:
         out = {"io": self.name}
         if self.loop is not None:
@@ -319,6 +342,7 @@ class CircuitModelNode(BenchNode):
         self.io: CircuitIo | None = None
         self.pub: Any = None
         self._pending: tuple[str, int, float] | None = None
+        self._limit_start = ("", LimitState())  # a run and the drive limit's state when it began
         self.guard_reason = ""
         self.port_cfg = port_check.ErrorConfig(1000.0)
         self.pairing = port_check.pairing_start(self.port_cfg)
@@ -500,6 +524,8 @@ class CircuitModelNode(BenchNode):
             if msg.run_id != self._started_run:  # the status repeats: the first report starts the run
                 self._started_run = msg.run_id
                 if self.io is not None:
+                    now = self.io.drive_limit()
+                    self._limit_start = (msg.run_id, now[1] if now is not None else LimitState())
                     self.io.new_run()
         elif msg.state in FINAL_STATES and msg.run_id and msg.run_id == self._run_id and self._pending is None:
             self._run_id = ""
@@ -534,8 +560,16 @@ class CircuitModelNode(BenchNode):
                     "loop_delay_s": guard.delay if guard else None,
                 },
                 "port_current_error_pct_rms": self.pairing.pct if math.isfinite(self.pairing.pct) else None,
+                **self._drive_limit_summary(run_id),
             },
         )
+
+    def _drive_limit_summary(self, run_id: str) -> dict[str, object]:
+        """The run's share of the drive limit's clamps, when this node's I/O commands the drive."""
+        now = self.io.drive_limit() if self.io is not None else None
+        if now is None or run_id != self._limit_start[0]:
+            return {}
+        return {DRIVE_LIMIT_KEY: limit_summary(now[0], limit_since(self._limit_start[1], now[1]))}
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -47,7 +47,11 @@ its summary on ``/rig/run/summary`` (the samples themselves are in the run's bag
 describes its acquisition (:class:`~bench_nodes.backends.protocol.DescribedBackend`: the cDAQ's
 channel couplings, delays and clocks) adds that as ``hardware``; with an output backend it
 says how the network acted on the rig (``electrical``, :data:`fosusp_core.contract.ELECTRICAL_KEY`:
-``emulated`` when the circuit model's states were in emulate mode, ``built`` otherwise). Outside a run only the newest
+``emulated`` when the circuit model's states were in emulate mode, ``built`` otherwise); an
+output that commands the drive current within a limit
+(:class:`~bench_nodes.backends.protocol.DriveLimitedBackend`: the bench file's
+``outputs.current.limit``) adds the run's clamps of it (:data:`fosusp_core.contract.DRIVE_LIMIT_KEY`:
+the limit, the clamps and samples since the run's RUNNING status). Outside a run only the newest
 ``IDLE_KEEP_S`` of samples is counted. A run's counts are its own: the simulated rig numbers its
 samples from 0 in each run (a record that starts later lost its head), the cDAQ numbers on across
 runs (``numbers_per_run`` false: the run's record starts with the first block after its start,
@@ -69,12 +73,14 @@ from fosusp_core.contract import (
     CIRCUIT_STATE_TOPIC,
     COMMAND_TOPIC,
     DAQ_PARAMS,
+    DRIVE_LIMIT_KEY,
     ELECTRICAL_KEY,
     RIG_STATUS_TOPIC,
     RUN_STATUS_TOPIC,
     SAMPLES_TOPIC,
     StopCause,
 )
+from fosusp_core.drive_limit import CurrentLimit, LimitState, limit_since, limit_summary
 from fosusp_core.errors import ParameterError
 from fosusp_interfaces.msg import ActuatorCommand, CircuitState, DaqSamples, PortSamples, RigStatus
 
@@ -86,6 +92,7 @@ from bench_nodes.backends.protocol import (
     PORT_CHANNELS,
     DaqConfig,
     DescribedBackend,
+    DriveLimitedBackend,
     LoadLimitedBackend,
     OutputBackend,
     OutputSample,
@@ -174,6 +181,7 @@ class DaqNode(BenchNode):
         self._watch: load_watch.LoadWatch | None = None  # the bench's load limit detector, if it sets a limit
         self._watch_state = load_watch.LoadWatchState()
         self._drive_off = False  # the load limit tripped: 0 A until the next run
+        self._limit_start = ("", LimitState())  # a run and the drive limit's state when it began
         self._cause: int = StopCause.NONE  # the cause of the status published last
         self.status_pub = self.create_publisher(RigStatus, DAQ_STATUS_TOPIC, STATUS)
         self._status_seq = 0
@@ -409,6 +417,7 @@ class DaqNode(BenchNode):
         if msg.state == RigStatus.STATE_RUNNING:
             self._write(run_tally.tally_begin(self._tally_cfg, self._tally, run_id=str(msg.run_id)))
             self._watch_run(str(msg.run_id))
+            self._mark_drive_limit(str(msg.run_id))
         elif msg.state in FINAL_STATES:
             self._watch_state = load_watch.watch_end(self._watch_state, str(msg.run_id))
             # The actuator repeats its last status; the first report of the end counts.
@@ -477,8 +486,26 @@ class DaqNode(BenchNode):
                 "run_reason": tally.reason,
                 "hardware": dict(self.backend.run_info()) if isinstance(self.backend, DescribedBackend) else {},
                 **self._electrical(),
+                **self._drive_limit_summary(tally.run_id),
             },
         )
+
+    def _drive_limit(self) -> tuple[CurrentLimit, LimitState] | None:
+        backend = self.backend
+        return backend.drive_limit() if isinstance(backend, DriveLimitedBackend) else None
+
+    def _mark_drive_limit(self, run_id: str) -> None:
+        """A run started (its first RUNNING status): where the current output's clamp count stands."""
+        if run_id != self._limit_start[0]:
+            now = self._drive_limit()
+            self._limit_start = (run_id, now[1] if now is not None else LimitState())
+
+    def _drive_limit_summary(self, run_id: str) -> dict[str, object]:
+        """The run's share of the current output's clamps (an output that commands the drive), else nothing."""
+        now = self._drive_limit()
+        if now is None or run_id != self._limit_start[0]:
+            return {}
+        return {DRIVE_LIMIT_KEY: limit_summary(now[0], limit_since(self._limit_start[1], now[1]))}
 
     def _electrical(self) -> dict[str, str]:
         """How the network acted on the rig, said by the node whose output drives the motor drive

@@ -7,7 +7,8 @@ for the velocities the device read (the same numbers as :func:`fosusp_core.hil.c
 offline), every answer is published as CircuitState in emulate mode with the observer's energy,
 deactivate writes 0 A, ``late_limit`` late samples fault the node with one line, a velocity
 history that makes the emulated port deliver energy trips the guard (0 A from then on, FAULT on
-the circuit status), a new run restarts the network and the observer, and the configure refusals.
+the circuit status), a new run restarts the network and the observer, a current beyond the
+loop's limit is clamped and counted in the run summary, and the configure refusals.
 """
 
 from __future__ import annotations
@@ -215,6 +216,40 @@ def test_a_port_that_delivers_energy_trips_the_guard_to_zero_amps_and_a_new_run_
     at_rest, _ = _offline(np.array([first.velocity]), 0.001, limit)  # the network's first answer, from rest
     assert not first.guard_tripped and first.current == pytest.approx(at_rest[0], rel=1e-12) and first.current != 0.0
     assert node.trigger_deactivate() == SUCCESS and device.writes[-1] == 0.0
+
+
+def test_a_current_beyond_the_loops_limit_is_clamped_and_the_run_summary_counts_it(
+    ros: Ros, device: FakeHwtsp, tmp_path: Path
+) -> None:
+    import json
+
+    from fosusp_core.contract import DRIVE_LIMIT_KEY
+
+    doc = shipped(*EMULATION)
+    doc["emulation"]["current"]["limit"] = 0.02  # [A]: the network's currents here reach about 0.05 A
+    path = tmp_path / "bench_low_limit.yaml"
+    path.write_text(yaml.safe_dump(doc), encoding="utf-8")
+    device.velocity = lambda k: 0.02 * np.sin(2 * np.pi * 5.0 * k / FS) + 0.005 * np.sin(2 * np.pi * 60.0 * k / FS)
+    node = _node(ros, path, **{"guard.loop_delay": 0.001})
+    probe = Probe(ros)
+    summaries: list[Any] = []
+    node.publish_summary = lambda run_id, summary: summaries.append(json.loads(json.dumps(summary)))
+    _armed(ros, node, probe, "r1")
+    assert ros.spin_until(lambda: len(probe.states) >= 300)
+    assert node.trigger_deactivate() == SUCCESS
+    n = int(node.io.loop.stats()["samples"])
+    assert ros.spin_until(lambda: len(probe.states) == n)
+    current, _ = _offline(np.array([device.velocity(k) for k in range(n)]), 0.001)
+    assert np.all(np.abs(np.array(device.writes[1 : n + 1]) * AMPS_PER_VOLT) <= 0.02 + 1e-15)  # the AO's
+    end = RigStatus()
+    end.state, end.run_id, end.samples = RigStatus.STATE_FINISHED, "r1", n
+    probe.run_status.publish(end)
+    assert ros.spin_until(lambda: bool(summaries))
+    limit = summaries[0][DRIVE_LIMIT_KEY]
+    clamped = int(np.count_nonzero(np.abs(current) > 0.02))  # the model's currents: the clamp feeds nothing back
+    assert limit["limit_A"] == 0.02 and limit["samples"] == n and limit["clamps"] == clamped > 0
+    assert limit["peak_A"] == pytest.approx(np.abs(current).max(), rel=1e-12)
+    assert node.trigger_cleanup() == SUCCESS
 
 
 # ---------------------------------------------------------------------------- refusals at configure

@@ -4,7 +4,8 @@ With the bench file's port inputs (the shipped example switched on), every acqui
 goes out as a PortSamples on ``/rig/daq/port`` with the block's sequence number, stamp and
 sample period; without them nothing is published there. With ``drive_current: false`` the
 cDAQ's current output stays at 0 A whatever the circuit model commands in emulate mode (the
-hardware-timed single-point device drives the drive), while the displacement goes out as usual.
+hardware-timed single-point device drives the drive), while the displacement goes out as usual;
+with it true a current beyond the bench file's limit is clamped, and the run summary counts it.
 """
 
 from __future__ import annotations
@@ -144,3 +145,53 @@ def test_drive_current_is_a_bool_parameter_true_by_default(ros: Ros, rig: FakeRi
     assert node.trigger_configure() == SUCCESS and node._drive_current is True
     assert node.diagnostic_values()["drive_current"] == "circuit model"
     assert node.trigger_cleanup() == SUCCESS
+
+
+def test_a_current_beyond_the_bench_files_limit_is_clamped_and_the_run_summary_counts_it(
+    ros: Ros, rig: FakeRig, patient_bench_file: str, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The lab's outputs clamp at ``outputs.current.limit`` (10 A, 2 A/V: 5 V) and the DAQ's run
+    summary carries the run's clamps, for ``fosusp validate`` and the campaign report to warn of."""
+    import json
+
+    from fosusp_core.contract import DRIVE_LIMIT_KEY
+    from fosusp_interfaces.msg import RigStatus
+
+    from bench_nodes import daq_node
+
+    monkeypatch.setattr(daq_node, "FLUSH_WAIT_S", 0.2)  # how long it waits is not what is tested
+    node = _daq(ros, backend="nidaqmx", bench=patient_bench_file)
+    probe = Probe(ros)
+    handled: list[CircuitState] = []
+    on_circuit = node.on_circuit
+    node.on_circuit = lambda msg: (on_circuit(msg), handled.append(msg))  # subscribed at configure
+    assert node.trigger_configure() == SUCCESS and node.trigger_activate() == SUCCESS
+    rig.plan(node.backend)
+    rig.step(3)
+    assert ros.spin_until(lambda: len(probe.samples) >= 3)
+    assert ros.spin_until(lambda: probe.circuit.get_subscription_count() >= 1)
+    assert ros.spin_until(lambda: probe.commands.get_subscription_count() >= 2)
+    status = RigStatus()
+    status.state, status.run_id = RigStatus.STATE_RUNNING, "r1"
+    node.on_run_status(status)
+    probe.current(12.0)  # the circuit model emulates and asks for 12 A, beyond the drive's 10 A
+    assert ros.spin_until(lambda: len(handled) == 1)
+    for k in range(50):
+        probe.command(k, 0.0)
+    assert ros.spin_until(lambda: node.backend.counters.commands == 50)
+    rig.step()
+    assert ros.spin_until(lambda: len(probe.samples) >= 4)
+    ao = rig.ao()
+    assert np.max(ao[1]) == pytest.approx(5.0)  # 10 A at 2 A/V, not the 6 V of 12 A
+    clamped = int(np.count_nonzero(np.isclose(ao[1], 5.0)))
+    summaries: list[Any] = []
+    node.publish_summary = lambda run_id, summary: summaries.append(json.loads(json.dumps(summary)))
+    end = RigStatus()
+    end.state, end.run_id, end.samples = RigStatus.STATE_FINISHED, "r1", node._have
+    node.on_rig_status(end)
+    node.on_run_status(end)
+    assert ros.spin_until(lambda: bool(summaries), timeout=5.0)
+    limit = summaries[0][DRIVE_LIMIT_KEY]
+    assert limit["limit_A"] == 10.0 and limit["clamps"] == clamped >= 50 and limit["peak_A"] == 12.0
+    rig.free = True
+    assert node.trigger_deactivate() == SUCCESS

@@ -8,7 +8,15 @@ import math
 import numpy as np
 import pytest
 from fosusp_core.actuation import ActuatorLimits, plan_run
-from fosusp_core.drive_limit import CurrentLimit, LimitState, limit_block, limit_start, limit_step, limit_summary
+from fosusp_core.drive_limit import (
+    CurrentLimit,
+    LimitState,
+    limit_block,
+    limit_since,
+    limit_start,
+    limit_step,
+    limit_summary,
+)
 from fosusp_core.errors import ParameterError
 from fosusp_core.quarter_car import fo_isd
 from fosusp_core.road import band_limited, iso_road
@@ -115,3 +123,14 @@ def test_the_module_examples_hold() -> None:
 
     result = doctest.testmod(module)
     assert result.failed == 0 and result.attempted >= 5
+
+
+def test_a_runs_share_of_a_limit_that_runs_on_is_what_it_added() -> None:
+    start = LimitState(samples=100, clamps=3, peak=14.0)
+    share = limit_since(start, LimitState(samples=160, clamps=8, peak=14.0))
+    assert (share.samples, share.clamps) == (60, 5) and math.isnan(share.peak)  # its own largest is not known
+    assert limit_summary(LIMIT, share) == {"limit_A": 10.0, "clamps": 5, "samples": 60, "peak_A": None}
+    assert limit_since(start, LimitState(samples=160, clamps=8, peak=15.0)).peak == 15.0  # it grew: this run's
+    assert limit_since(LimitState(), LimitState(samples=5, clamps=1, peak=11.0)).peak == 11.0  # the first run's
+    again = LimitState(samples=20, clamps=1, peak=11.0)  # the output was started again since
+    assert limit_since(start, again) == again

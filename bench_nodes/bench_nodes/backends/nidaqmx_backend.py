@@ -81,6 +81,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
+from fosusp_core.drive_limit import CurrentLimit, LimitState
 from fosusp_core.load_watch import BenchLoadLimit
 
 from bench_nodes.backends import ao_stream
@@ -396,6 +397,13 @@ class NidaqmxBackend:
         if b is None or b.load_limit is None:
             return None
         return BenchLoadLimit(b.load_limit, b.tyre_load_reads, b.source)
+
+    def drive_limit(self) -> tuple[CurrentLimit, LimitState] | None:
+        """The current output's limit and its clamps since the AO started (protocol.DriveLimitedBackend)."""
+        f = self._feeder
+        if f is None or f.bench.output.current is None:
+            return None
+        return CurrentLimit(limit=f.bench.output.current_limit), f.out_state.drive
 
     @property
     def error(self) -> NidaqmxError | None:

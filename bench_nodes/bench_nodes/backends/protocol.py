@@ -39,6 +39,7 @@ from fosusp_core.contract import DAQ_STATUS_TOPIC
 
 if TYPE_CHECKING:
     import numpy as np
+    from fosusp_core.drive_limit import CurrentLimit, LimitState
     from fosusp_core.load_watch import BenchLoadLimit
     from numpy.typing import NDArray
 
@@ -55,6 +56,7 @@ __all__ = [
     "PumpedBackend",
     "DescribedBackend",
     "LoadLimitedBackend",
+    "DriveLimitedBackend",
     "BackendError",
 ]
 
@@ -238,4 +240,17 @@ class LoadLimitedBackend(Protocol):
     @property
     def load_limit(self) -> BenchLoadLimit | None:
         """The bench's load limit and its load channel, once configured; None: the bench file sets none."""
+        ...
+
+
+@runtime_checkable
+class DriveLimitedBackend(Protocol):
+    """An output that commands the motor drive's current within a limit (the cDAQ's ``outputs.current``).
+
+    Its clamps are counted from the start of the output on (:mod:`fosusp_core.drive_limit`);
+    daq_node takes a run's share (:func:`fosusp_core.drive_limit.limit_since`) for its summary.
+    """
+
+    def drive_limit(self) -> tuple[CurrentLimit, LimitState] | None:
+        """The current limit and its state since the output started; None: no current output running."""
         ...

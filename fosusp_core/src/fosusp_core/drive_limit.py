@@ -38,7 +38,16 @@ from fosusp_core.errors import ParameterError
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike, NDArray
 
-__all__ = ["CurrentLimit", "NO_LIMIT", "LimitState", "limit_start", "limit_step", "limit_block", "limit_summary"]
+__all__ = [
+    "CurrentLimit",
+    "NO_LIMIT",
+    "LimitState",
+    "limit_start",
+    "limit_step",
+    "limit_block",
+    "limit_since",
+    "limit_summary",
+]
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -79,7 +88,8 @@ class LimitState:
     clamps : int
         Of them, those beyond the limit, clamped to it [-]; 0 on a run the drive could follow.
     peak : float
-        Largest finite |current| asked for [A] (before the clamp): the margin to the limit.
+        Largest finite |current| asked for [A] (before the clamp): the margin to the limit;
+        NaN when not known (:func:`limit_since`).
     """
 
     samples: int = 0
@@ -145,6 +155,36 @@ def limit_block(config: CurrentLimit, state: LimitState, current: ArrayLike) -> 
     return out, LimitState(state.samples + i.size, state.clamps + clamps, peak)
 
 
+def limit_since(start: LimitState, now: LimitState) -> LimitState:
+    """What a limit that runs on across runs (the lab's outputs) saw since ``start``.
+
+    Parameters
+    ----------
+    start : LimitState
+        The state when the run began.
+    now : LimitState
+        The state now (the same limit, stepped on).
+
+    Returns
+    -------
+    LimitState
+        Samples and clamps since ``start``; the largest current since then when it is known:
+        ``now.peak`` when it grew past ``start.peak`` or ``start`` had seen nothing, else NaN.
+        ``now`` itself when it has seen fewer samples than ``start`` (the limit was started again).
+
+    Examples
+    --------
+    >>> limit_since(LimitState(10, 1, 12.0), LimitState(25, 4, 15.0))
+    LimitState(samples=15, clamps=3, peak=15.0)
+    >>> limit_since(LimitState(10, 1, 12.0), LimitState(25, 1, 12.0)).peak
+    nan
+    """
+    if now.samples < start.samples:  # the limit started again (a new activation): all of it is new
+        return now
+    peak = now.peak if now.peak > start.peak or start.samples == 0 else math.nan
+    return LimitState(now.samples - start.samples, now.clamps - start.clamps, peak)
+
+
 def limit_summary(config: CurrentLimit, state: LimitState) -> dict[str, Any]:
     """The limit's part of a run summary (:data:`fosusp_core.contract.DRIVE_LIMIT_KEY`).
 
@@ -158,7 +198,8 @@ def limit_summary(config: CurrentLimit, state: LimitState) -> dict[str, Any]:
     Returns
     -------
     dict
-        ``limit_A`` (``None`` for no limit), ``clamps``, ``samples`` and ``peak_A``.
+        ``limit_A`` (``None`` for no limit), ``clamps``, ``samples`` and ``peak_A`` (``None``
+        when not known).
 
     Examples
     --------
@@ -166,4 +207,5 @@ def limit_summary(config: CurrentLimit, state: LimitState) -> dict[str, Any]:
     {'limit_A': 10.0, 'clamps': 2, 'samples': 5, 'peak_A': 12.0}
     """
     limit = config.limit if math.isfinite(config.limit) else None
-    return {"limit_A": limit, "clamps": state.clamps, "samples": state.samples, "peak_A": state.peak}
+    peak = state.peak if math.isfinite(state.peak) else None
+    return {"limit_A": limit, "clamps": state.clamps, "samples": state.samples, "peak_A": peak}
