@@ -228,6 +228,34 @@ def test_a_model_that_lifts_the_tyre_off_the_road_is_named_in_a_warning(
     assert row["model"]["lift_off"]["exact"]["static_wheel_load_N"] == pytest.approx(7232.4, abs=0.1)
 
 
+def test_a_run_whose_drive_current_was_clamped_is_reported_with_a_warning_naming_the_count_and_limit(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """Not a fault (the lab's drive clamps as its last line of defence, counted), but the models
+    do not hold over the clamped samples: the report says so, and runs.csv has the count."""
+    from fosusp_core.contract import DRIVE_LIMIT_KEY
+
+    limit = {"limit_A": 10.0, "clamps": 7, "samples": N, "peak_A": 11.5}
+    _bag(tmp_path / "hard", ROAD, summaries=({"node": "sim_rig", "run_id": "hard", DRIVE_LIMIT_KEY: limit},))
+    _bag(tmp_path / "soft", ROAD)  # no summary says anything of the drive: nothing to warn of
+    monkeypatch.chdir(tmp_path)
+    (run,) = load_campaign_results(Path("hard")).runs
+    assert run.current_clamps == 7 and run.model is not None  # reported as it was, models and all
+    (plain,) = load_campaign_results(Path("soft")).runs
+    assert plain.current_clamps == 0 and plain.clamp_note == ""
+    assert main(["report", "hard"]) == 0
+    capsys.readouterr()
+    folder = next(tmp_path.glob("hard-report*"))
+    md = next(folder.rglob("report.md")).read_text(encoding="utf-8")
+    assert (
+        "Warning: hard: the drive current was clamped at its limit on 7 of 8000 samples (sim_rig; limit ±10 A, "
+        "the largest asked 11.5 A): over those samples the emulated strut is not the designed one." in md
+    )
+    csv = next(folder.rglob("runs.csv")).read_text(encoding="utf-8").splitlines()
+    header, row = csv[0].split(","), csv[1].split(",")
+    assert row[header.index("current_clamps")] == "7"
+
+
 def test_the_bag_of_a_refused_run_is_reported_with_why_it_holds_no_samples(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
 ) -> None:

@@ -35,11 +35,13 @@ def record(
     repeat: tuple[int, ...] = (),
     numbers_per_run: bool | None = None,
     first_sample: int | None = None,
+    summaries: tuple[dict[str, object], ...] = (),
 ) -> Path:
     """Class C at 15 m/s (15 Hz band limit, 1 s ramps), integer-order ISD, as the simulated rig records it;
     the DAQ messages (one sample each) ``drop`` are left out, ``repeat`` written twice; with
     ``numbers_per_run``, the DAQ's run summary is in the bag and says how its samples are numbered
-    (and with ``first_sample``, the number of the run's first sample)."""
+    (and with ``first_sample``, the number of the run's first sample); ``summaries``: other nodes'
+    run summaries in the bag."""
     spec = {
         "road": {"type": "iso8608", "class": road_class, "speed": 15.0, "duration": duration, "seed": 5},
         "band_limit": 15.0,
@@ -58,7 +60,8 @@ def record(
         suspension={"name": "integer_isd", "spec": "preset:integer_isd"},
         spec_yaml=yaml.safe_dump(spec),
     )
-    topics = (*R.RIG_TOPICS[:2], SUMMARY_SPEC) if numbers_per_run is not None else R.RIG_TOPICS[:2]
+    with_summaries = numbers_per_run is not None or bool(summaries)
+    topics = (*R.RIG_TOPICS[:2], SUMMARY_SPEC) if with_summaries else R.RIG_TOPICS[:2]
     w = R.BagWriter(path, manifest, topics=topics, interfaces=interfaces)
     stamps = T0 + np.arange(z.size, dtype=np.int64) * 1_000_000
     cmd = R.fields_batch(
@@ -76,6 +79,8 @@ def record(
         if first_sample is not None:
             doc["first_sample"] = first_sample
         w.write_batches(summary_batch(interfaces, path.name, doc, int(stamps[-1])))
+    for other in summaries:
+        w.write_batches(summary_batch(interfaces, path.name, {"run_id": path.name, **other}, int(stamps[-1])))
     w.close(ended_ns=int(stamps[-1]))
     return path
 
@@ -275,3 +280,24 @@ def test_the_h1_frequency_axis_is_log_from_the_lowest_bin_or_linear_from_0() -> 
     assert lin_ax.get_xscale() == "linear" and lin_ax.get_xlim() == (0.0, 50.0)
     frequency_axis(empty_ax, [np.zeros(1)], 50.0, log=True)  # nothing above 0 Hz to start a log axis at
     assert empty_ax.get_xscale() == "linear"
+
+
+@pytest.mark.parametrize("clamps", [0, 12])
+def test_a_run_whose_drive_current_was_clamped_is_compared_after_a_warning_naming_the_count_and_limit(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], clamps: int
+) -> None:
+    from fosusp_core.contract import DRIVE_LIMIT_KEY
+
+    limit = {"limit_A": 10.0, "clamps": clamps, "samples": 6000, "peak_A": 13.2 if clamps else 4.1}
+    bag = record(tmp_path / "c6", 6.0, summaries=({"node": "sim_rig", DRIVE_LIMIT_KEY: limit},))
+    rc, out, err = _validate(capsys, str(bag), "--json")
+    assert rc == 0 and json.loads(out)["current_clamps"] == clamps  # a warning, not a failed validation
+    warned = [ln for ln in err.splitlines() if "clamped" in ln]
+    if not clamps:
+        assert not warned
+        return
+    assert warned == [
+        f"fosusp validate: warning: {bag}: the drive current was clamped at its limit on 12 of 6000 samples "
+        "(sim_rig; limit ±10 A, the largest asked 13.2 A): over those samples the emulated strut is not the "
+        "designed one"
+    ]

@@ -21,7 +21,11 @@ the rig read, and (b) the exact model on the requested road (PSD method for rand
 exact response to a bump or a drive file); the gap between (b) and the measurement is split into the road
 actually played (band limit, servo tracking, ramps), the finite window and the strut. A run
 whose strut cannot be loaded any more (its suspension file moved) is reported without them,
-with a note saying why.
+with a note saying why. A run whose drive current was clamped at the drive's limit (its run
+summaries count the clamps: :func:`fosusp_core.records.clamp_note`) is reported as it was,
+with a warning in the introduction naming the count and the limit (over those samples the
+emulated strut was not the designed one, and its models do not hold there) and its count in
+``tables/runs.csv`` (``current_clamps``).
 
 :func:`write_campaign_report` writes, atomically (built in a temporary folder, then renamed):
 
@@ -371,6 +375,7 @@ def _completed_run(
     """One completed run's indices and models, and the arrays its figures need."""
     from fosusp_core.errors import BagError, ParameterError
     from fosusp_core.metrics import peak_to_peak
+    from fosusp_core.records import clamp_note, drive_clamps
 
     from fosusp_bringup.record_holes import sample_stats
 
@@ -409,6 +414,8 @@ def _completed_run(
         samples_missing=lost.missing,
         seed=_seed(entry.get("seed", manifest.get("road_seed"))),
         car=car,
+        current_clamps=sum(c.clamps for c in drive_clamps(data)),
+        clamp_note=clamp_note(data),
     )
     trace = {
         "repetition": result.repetition,
@@ -540,6 +547,7 @@ def _intro(res: CampaignResults) -> list[str]:
         "RMS to expect over it; on a deterministic road, the sampled model's difference from the exact "
         "response) and the remainder, the strut (docs/PHYSICS.md §9.1).",
         *sorted({f"No model for {r.run_id}: {r.model_note}." for r in res.runs if r.model is None}),
+        *sorted(f"Warning: {r.run_id}: {r.clamp_note}." for r in res.runs if r.clamp_note),
         *_lift_off_lines(res),
     ]
 

@@ -61,6 +61,10 @@ class ReportedRun:
     car : QuarterCar or None
         The strut the bag's manifest keeps, that the models are of; ``None`` when it cannot
         be loaded.
+    current_clamps : int
+        Drive current commands clamped at the drive's limit, as the run's summaries count them
+        (:func:`fosusp_core.records.drive_clamps`); ``clamp_note`` says it in one line
+        (:func:`fosusp_core.records.clamp_note`), ``""`` when there were none.
     """
 
     run_id: str
@@ -81,6 +85,8 @@ class ReportedRun:
     samples_missing: int = 0
     seed: int | None = None
     car: QuarterCar | None = None
+    current_clamps: int = 0
+    clamp_note: str = ""
 
 
 @dataclass

@@ -400,6 +400,7 @@ def _run_rows(res: CampaignResults) -> list[dict[str, Any]]:
             "window_end_s": r.window[1],
             "samples": r.samples,
             "samples_missing": r.samples_missing,
+            "current_clamps": r.current_clamps,
             "sample_rate_hz": r.fs,
         }
         kinds = ("rms", "ptp") if res.has_bump else ("rms",)

@@ -28,7 +28,11 @@ The suspension is the run manifest's unless ``--suspension`` names another: the 
 YAML kept in the bag when the run started (so the bag needs no file that may have moved), or
 its ``preset:NAME``. A ``--suspension`` of another design than the recorded one: after a warning.
 A suspension whose network is not passive is compared all the same, after a
-warning line on stderr (:mod:`fosusp_bringup.network_check`). A record with samples missing
+warning line on stderr (:mod:`fosusp_bringup.network_check`). A run whose drive current was
+clamped at the drive's limit (its run summaries count the clamps,
+:func:`fosusp_core.records.clamp_note`) is compared too, after a warning line on stderr naming
+the count and the limit: over those samples the emulated strut was not the designed one, and
+the model does not hold there (``current_clamps`` in the JSON). A record with samples missing
 (sequence gaps, e.g. a bag recovered from a damaged chunk) or repeated (its sequence goes back)
 is refused (:mod:`fosusp_bringup.record_holes`): the loop driven across a hole would be wrong.
 
@@ -110,7 +114,8 @@ compare the predicted with the measured:
   one [% RMS], and the built network's admittance against the design over 0.5..20 Hz [dB, deg].
 
 The suspension is the run manifest's (the YAML kept in the bag) unless --suspension names
-another. A network that is not passive is compared after a warning line on stderr. A record
+another. A network that is not passive is compared after a warning line on stderr, and so is a
+run whose drive current was clamped at the drive's limit (the count and the limit). A record
 with samples missing (sequence gaps) or repeated (its sequence goes back) is refused: the loop
 driven across a hole would be wrong.
 The verdict: the bench and the model disagree when an index's RMS is more than 5 % off, or the
@@ -428,7 +433,7 @@ class _Refused(ValueError):
 
 def _compare(args: argparse.Namespace) -> tuple[dict[str, Any], dict[str, Any]]:
     """The comparison of the bag with the model of its suspension (see :func:`validate`)."""
-    from fosusp_core.records import read_run
+    from fosusp_core.records import clamp_note, drive_clamps, read_run
 
     from fosusp_bringup.bag_suspension import car_from_manifest, recorded_as
     from fosusp_bringup.campaign_model import ramps_window, record_ramps
@@ -444,6 +449,8 @@ def _compare(args: argparse.Namespace) -> tuple[dict[str, Any], dict[str, Any]]:
         raise _Refused(problem)
     if note := end_note(data):  # what it holds compares; a run's early end or a lost end is said
         print(f"fosusp validate: {note}", file=sys.stderr)
+    if note := clamp_note(data):  # not a refusal: the lab's drive clamps too, as its last line of defence
+        print(f"fosusp validate: warning: {args.bag}: {note}", file=sys.stderr)
     spec = args.suspension
     if spec is None:
         kept = data.manifest.suspension if data.manifest is not None else {}
@@ -466,6 +473,7 @@ def _compare(args: argparse.Namespace) -> tuple[dict[str, Any], dict[str, Any]]:
     ramps_window(data, discard, option="--discard" if args.discard is not None else None)  # said as given
     out, arrays = validate(data, car, discard, coherence=args.coherence)
     out["suspension"] = str(spec)
+    out["current_clamps"] = sum(c.clamps for c in drive_clamps(data))
     out["network_passivity"] = None if verdict is None else verdict.as_dict()
     return out, arrays
 

@@ -23,7 +23,8 @@ file moves or changes (:mod:`fosusp_core.records._drive`). ``ros2 bag info``,
   :func:`drive_for` gives a recorded run's drive for ``RunSpec.profile(fs, drive=...)``.
 - :func:`run_summaries` gives every node's summary of the run from the bag (counts, latency,
   faults, the passivity guard): the bag is the run's one record; :func:`network_on_rig` what
-  they say of the network (built on the motor or emulated).
+  they say of the network (built on the motor or emulated), :func:`drive_clamps` and
+  :func:`clamp_note` whether the drive current was clamped at its limit.
 - :func:`read_raw` gives the recorded messages undecoded (CDR bytes, log times, offered QoS),
   for re-publishing them (``fosusp replay --publish``).
 - :func:`recover` rebuilds a bag whose writer was killed (no ``metadata.yaml``, no summary)
@@ -82,7 +83,14 @@ from fosusp_core.records._reader import (
     read_run,
 )
 from fosusp_core.records._recover import CRASHED_SUFFIX, Damage, RecoveryReport, recover
-from fosusp_core.records._summaries import network_of, network_on_rig, run_summaries
+from fosusp_core.records._summaries import (
+    DriveClamps,
+    clamp_note,
+    drive_clamps,
+    network_of,
+    network_on_rig,
+    run_summaries,
+)
 from fosusp_core.records._writer import (
     CHUNK_FILL,
     CIRCUIT_TOPIC,
@@ -184,4 +192,7 @@ __all__ = [
     "run_summaries",
     "network_of",
     "network_on_rig",
+    "DriveClamps",
+    "drive_clamps",
+    "clamp_note",
 ]

@@ -3,15 +3,17 @@
 from __future__ import annotations
 
 import json
+import math
+from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
-from fosusp_core.contract import ELECTRICAL, ELECTRICAL_KEY, PORT_TOPIC, SUMMARY_TOPIC
+from fosusp_core.contract import DRIVE_LIMIT_KEY, ELECTRICAL, ELECTRICAL_KEY, PORT_TOPIC, SUMMARY_TOPIC
 from fosusp_core.errors import BagError
 
 if TYPE_CHECKING:
     from fosusp_core.records._reader import RunData
 
-__all__ = ["run_summaries", "network_of", "network_on_rig"]
+__all__ = ["run_summaries", "network_of", "network_on_rig", "DriveClamps", "drive_clamps", "clamp_note"]
 
 
 def run_summaries(run: RunData, run_id: str | None = None) -> dict[str, dict[str, Any]]:
@@ -109,3 +111,97 @@ def network_of(run: RunData) -> tuple[str, bool]:
     port = run.topics.get(PORT_TOPIC)
     measured = port is not None and len(port.sequences.get("current", ())) > 0
     return ("built" if measured else "emulated"), False
+
+
+@dataclass(frozen=True)
+class DriveClamps:
+    """The drive current's clamps of a run, as one node's summary records them.
+
+    Attributes
+    ----------
+    node : str
+        The node that clamped (``sim_rig``; on the lab's graph ``daq`` or ``circuit_model``).
+    clamps : int
+        Current commands clamped to the limit [-].
+    samples : int
+        Current commands that went through the limit [-].
+    limit : float
+        The current limit [A].
+    peak : float
+        The largest |current| asked for [A].
+    """
+
+    node: str
+    clamps: int
+    samples: int
+    limit: float
+    peak: float
+
+
+def _count(doc: Any, key: str) -> float | None:
+    v = doc.get(key) if isinstance(doc, dict) else None
+    return float(v) if isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) else None
+
+
+def drive_clamps(run: RunData) -> list[DriveClamps]:
+    """The nodes whose run summary says the drive current was clamped (clamps > 0), by name.
+
+    Parameters
+    ----------
+    run : RunData
+        A bag read with :func:`fosusp_core.records.read_run`.
+
+    Returns
+    -------
+    list of DriveClamps
+        Empty when no summary counted a clamp, or none records the limit
+        (:data:`fosusp_core.contract.DRIVE_LIMIT_KEY`: a bag written before the summaries did).
+
+    Raises
+    ------
+    BagError
+        As :func:`run_summaries`.
+    """
+    out = []
+    for node, doc in sorted(run_summaries(run).items()):
+        section = doc.get(DRIVE_LIMIT_KEY)
+        clamps, limit = _count(section, "clamps"), _count(section, "limit_A")
+        if clamps and limit is not None:
+            samples, peak = int(_count(section, "samples") or 0), _count(section, "peak_A") or 0.0
+            out.append(DriveClamps(node, int(clamps), samples, limit, peak))
+    return out
+
+
+def clamp_note(run: RunData) -> str:
+    """One line for a run whose drive current was clamped; ``""`` for one whose was not.
+
+    The clamp is not a fault (the drive's limit is the last line of defence, on the lab bench
+    as on the simulated one), but over the clamped samples the drive did not emulate the
+    designed network: a model of the run does not hold there.
+
+    Parameters
+    ----------
+    run : RunData
+        A bag read with :func:`fosusp_core.records.read_run`.
+
+    Returns
+    -------
+    str
+        E.g. ``"the drive current was clamped at its limit ±10 A on 12 of 8000 samples (sim_rig;
+        the largest asked 13.2 A): over those the emulated strut is not the designed one"``.
+
+    Raises
+    ------
+    BagError
+        As :func:`run_summaries`.
+    """
+    parts = [
+        f"{c.clamps} of {c.samples} samples ({c.node}; limit ±{c.limit:g} A, the largest asked {c.peak:.3g} A)"
+        for c in drive_clamps(run)
+    ]
+    if not parts:
+        return ""
+    return (
+        f"the drive current was clamped at its limit on {'; '.join(parts)}: over those samples the emulated "
+        "strut is not the designed one"
+    )
