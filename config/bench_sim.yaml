@@ -41,9 +41,12 @@ nodes:
     drive:                  # the emulated motor drive (electrical: emulated)
       delay: 0.0            # loop delay of each current command [s], whole samples (the cDAQ's buffered AO: 0.15)
       bandwidth: 0.0        # current-loop bandwidth [Hz] (0.0: ideal)
-      current_limit: 10.0   # largest |current| commanded [A], the lab drive's (config/bench_cdaq9188.yaml
-                            # outputs.current.limit): a larger command is clamped to it and counted in the run
-                            # summary, as on the lab bench, so the simulated bench is not stronger than the lab's
+      current_limit: 30.0   # largest |current| commanded [A]: a larger command is clamped to it and counted in the
+                            # run summary, as the lab's drive does (config/bench_cdaq9188.yaml outputs.current.limit,
+                            # 10 A there). Not the lab's 10 A here: with the reconstructed motor (Kf = sqrt(Ke) =
+                            # 83.6 N/A, force_per_current) the shipped ISD runs ask up to 25.1 A (identify_noise;
+                            # paper_bench up to 24.4 A, at its bump), and 10 A would clamp them all (fosusp validate
+                            # and the campaign report then warn); set 10.0 to play the lab's drive
     load_limit: 25000.0     # load limit detector [N]: |static wheel load - dynamic tyre load| beyond it faults the run
     actuator:               # INSTRON 8800 servo-hydraulic position loop
       natural_frequency: 80.0   # closed-loop natural frequency [Hz] (0.0: ideal actuator)

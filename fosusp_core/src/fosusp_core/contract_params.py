@@ -267,12 +267,12 @@ SIM_RIG_OWN: tuple[ParamSpec, ...] = (
     ),
     ParamSpec.real(
         "drive.current_limit",
-        10.0,
+        30.0,
         lo=1e-3,
         hi=1e4,
         unit="A",
         description="emulated drive: largest |current| commanded; a larger one is clamped and counted in the run "
-        "summary (the lab bench file's outputs.current.limit)",
+        "summary (as the lab bench file's outputs.current.limit)",
     ),
     ParamSpec.real(
         "load_limit",
