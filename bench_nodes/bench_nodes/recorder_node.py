@@ -52,6 +52,7 @@ from fosusp_core.contract import (
     RIG_PREFIX,
     RIG_STATUS_TOPIC,
     RUN_STATUS_TOPIC,
+    SUMMARY_TOPIC,
     Refusal,
     StopCause,
     run_id_problem,
@@ -73,8 +74,9 @@ from fosusp_core.records import (
     run_end,
 )
 from fosusp_core.yaml_files import load_yaml_text
-from fosusp_interfaces.msg import RigStatus
+from fosusp_interfaces.msg import RigStatus, RunSummary
 from fosusp_interfaces.srv import StartRun, StopRun
+from rclpy.serialization import deserialize_message
 
 from bench_nodes.polled import PolledSubscription
 from bench_nodes.qos import DIAGNOSTICS, SENSOR, STATUS, matching
@@ -137,6 +139,7 @@ class _Recording:
     drain: DrainState | None = None  # from the stop on
     final: RunEnd | None = None  # from the run's final /rig/actuator/status
     last_log: dict[str, int] = field(default_factory=dict)  # per polled topic, its last log time [ns]
+    summarised: set[str] = field(default_factory=set)  # the nodes whose summary of this run is in the bag
 
 
 class RecorderNode(BenchNode):
@@ -278,6 +281,10 @@ class RecorderNode(BenchNode):
         if topic not in r.writer.topics:
             r.writer.add_topic(_spec(topic, self.types[topic]))
         r.writer.write(topic, log_time_ns, data)
+        if topic == SUMMARY_TOPIC:  # a few a run: read for the drain, which waits for every node's
+            summary = deserialize_message(data, RunSummary)
+            if summary.run_id == r.run_id:
+                r.summarised.add(str(summary.node))
 
     def on_run_status(self, msg: RigStatus) -> None:
         r = self.recording
@@ -378,9 +385,21 @@ class RecorderNode(BenchNode):
         if r is None or r.drain is None:
             return
         self.poll()
-        decision, r.drain = drain_step(self.drain_rule, r.drain, now=time.monotonic(), counts=r.writer.counts)
+        awaiting = self._summaries_awaited(r)
+        decision, r.drain = drain_step(
+            self.drain_rule, r.drain, now=time.monotonic(), counts=r.writer.counts, awaiting=awaiting
+        )
         if decision.close:
             self._close(r.final or run_end(None, reason=r.stop_reason), why=decision.value)
+
+    def _summaries_awaited(self, r: _Recording) -> int:
+        """Run summaries not in the bag yet: one per other node that publishes them (this node has
+        a summary publisher of its own, and writes none), once the run controller has ended the
+        run (a refused run is summarised by no one)."""
+        if r.final is None:
+            return 0
+        publishers = self.count_publishers(SUMMARY_TOPIC) - 1
+        return max(0, publishers - len(r.summarised))
 
     def _close(self, end: RunEnd, *, why: str = "") -> None:
         r = self.recording

@@ -70,6 +70,23 @@ def test_quiet_needs_two_quiet_ticks_in_a_row_after_the_last_data() -> None:
     assert now == 0.4375
 
 
+def test_a_quiet_drain_waits_for_the_summaries_still_awaited_until_they_come_or_the_timeout() -> None:
+    """A node's run summary can trail the data on a loaded machine: the bag waits for it."""
+    quiet = [(k * TICK, {SAMPLES_TOPIC: 100}) for k in range(1, 80)]
+
+    def closed(awaiting_until: float) -> tuple[float, DrainDecision]:
+        state = drain_start(CFG, now=0.0, counts={SAMPLES_TOPIC: 100})
+        for now, counts in quiet:
+            decision, state = drain_step(CFG, state, now=now, counts=counts, awaiting=int(now < awaiting_until))
+            if decision.close:
+                return now, decision
+        raise AssertionError("never closed")
+
+    assert closed(0.0) == (0.3125, DrainDecision.QUIET)  # nothing awaited: as before
+    assert closed(1.0) == (1.0, DrainDecision.QUIET)  # the summary came at 1 s: closed on that tick
+    assert closed(99.0) == (CFG.timeout, DrainDecision.TIMEOUT)  # never came: the timeout still holds
+
+
 def test_one_quiet_tick_does_not_close() -> None:
     state = drain_start(CFG, now=0.0, counts={SAMPLES_TOPIC: 100})
     quiet_ticks = []

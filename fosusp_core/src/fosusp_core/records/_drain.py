@@ -164,7 +164,7 @@ def drain_start(config: DrainConfig, *, now: float, counts: Mapping[str, int]) -
 
 
 def drain_step(
-    config: DrainConfig, state: DrainState, *, now: float, counts: Mapping[str, int]
+    config: DrainConfig, state: DrainState, *, now: float, counts: Mapping[str, int], awaiting: int = 0
 ) -> tuple[DrainDecision, DrainState]:
     """One tick of the drain, once the recorder has taken every message its readers hold.
 
@@ -180,12 +180,16 @@ def drain_step(
         Time of this tick [s], on the clock of ``drain_start``'s ``now``.
     counts : mapping of str to int
         Messages recorded so far, per topic (the status topics are left out of the count).
+    awaiting : int
+        Messages the bag still waits for whatever the quiet (the run summaries of nodes that
+        have not summarised the run yet): no ``QUIET`` close while any is awaited, only the
+        ``TIMEOUT``. A node's summary can trail the data on a loaded machine.
 
     Returns
     -------
     decision : DrainDecision
-        ``QUIET`` on the second quiet tick in a row, else ``TIMEOUT`` once ``timeout`` has
-        passed since the stop, else ``WAIT``.
+        ``QUIET`` on the second quiet tick in a row with nothing awaited, else ``TIMEOUT`` once
+        ``timeout`` has passed since the stop, else ``WAIT``.
     state : DrainState
         The drain after this tick.
 
@@ -208,7 +212,7 @@ def drain_step(
     new = DrainState(
         stopped_at=state.stopped_at, last_data=last_data, seen=seen, ticks=state.ticks + 1, quiet_ticks=quiet_ticks
     )
-    if quiet_ticks >= 2:
+    if quiet_ticks >= 2 and awaiting <= 0:
         return DrainDecision.QUIET, new
     if t - state.stopped_at >= config.timeout:
         return DrainDecision.TIMEOUT, new
