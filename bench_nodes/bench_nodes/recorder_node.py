@@ -28,7 +28,10 @@ Run control (services, reusing the bench's own types):
   ``drain_quiet`` (every message in flight is in; a message dropped in transport is resent within
   the writers' heartbeat period, :data:`fosusp_core.contract.WRITER_HEARTBEAT_S`, set by
   ``bench_nodes/fastdds_profiles.xml``) or after ``drain_timeout``: a tick every 0.05 s takes the
-  queued messages and asks :func:`fosusp_core.records.drain_step`. The outcome comes
+  queued messages and asks :func:`fosusp_core.records.drain_step`. A run the run controller
+  ended is summarised by every node: the quiet close then also waits for each summary
+  publisher's ``/rig/run/summary`` of the run (a summary can trail the data on a loaded
+  machine), up to ``drain_timeout``. The outcome comes
   from the run's final state on ``/rig/actuator/status`` (:func:`fosusp_core.records.run_end`:
   finished -> completed, or stopped on request, fault, estop); without one it is ``aborted``
   with the stop reason. ``metadata.yaml`` appears when the bag is closed, and
