@@ -8,6 +8,7 @@ import math
 import numpy as np
 import pytest
 from fosusp_core.actuation import ActuatorLimits, plan_run
+from fosusp_core.current_forecast import clamped_share, forecast_clamps
 from fosusp_core.drive_limit import (
     CurrentLimit,
     LimitState,
@@ -18,7 +19,8 @@ from fosusp_core.drive_limit import (
     limit_summary,
 )
 from fosusp_core.errors import ParameterError
-from fosusp_core.quarter_car import fo_isd
+from fosusp_core.model_gap import BenchLoop
+from fosusp_core.quarter_car import fo_isd, passive_reference
 from fosusp_core.road import band_limited, iso_road
 
 from fosusp_core import hil, offline_loop
@@ -110,6 +112,48 @@ def test_below_its_limit_the_simulated_drive_is_the_sampled_loop_exactly() -> No
     assert state.drive_limit.clamps == 0 and state.drive_limit.peak == pytest.approx(peak, rel=1e-9)
 
 
+SERVO = hil.ActuatorDynamics(natural_frequency=80.0, damping=0.7, delay=0.001)
+"""The simulated rig's servo (config/bench_sim.yaml)."""
+
+
+@pytest.mark.parametrize(("share", "more"), [(0.5, 0.15), (0.8, 0.10)])
+def test_the_forecast_counts_the_clamps_of_the_stepped_rig_from_below(share: float, more: float) -> None:
+    """The forecast (the unclamped loop) against the stepped, clamped rig on one run: the clamped
+    strut moves more and asks more, so the rig counts at least the forecast's clamps, and not
+    much more (the module notes of fosusp_core.current_forecast)."""
+    car, z = fo_isd(), _road()
+    drive = hil.DriveDynamics(delay=0.002)
+    loop = BenchLoop(drive=drive)
+    peak = forecast_clamps(car, z, FS, CurrentLimit(limit=math.inf), loop=loop, actuator=SERVO).peak
+    limit = CurrentLimit(limit=share * peak)
+    forecast = forecast_clamps(car, z, FS, limit, loop=loop, actuator=SERVO)
+    rig = hil.rig_model(car, FS, actuator=SERVO, current_limit=limit.limit, drive=drive)
+    _, _, state = _stepped(rig, car, z)
+    counted = state.drive_limit.clamps
+    assert forecast.samples == state.drive_limit.samples == z.size
+    assert 0 < forecast.clamps <= counted <= (1 + more) * forecast.clamps, (forecast.clamps, counted)
+    assert clamped_share(forecast) == forecast.clamps / z.size
+
+
+def test_below_its_limit_the_forecast_is_the_stepped_rig() -> None:
+    car, z = fo_isd(), _road()
+    loop = BenchLoop(drive=hil.DriveDynamics(delay=0.002))
+    forecast = forecast_clamps(car, z, FS, CurrentLimit(limit=math.inf), loop=loop, actuator=SERVO)
+    rig = hil.rig_model(car, FS, actuator=SERVO, current_limit=1.01 * forecast.peak, drive=loop.drive)
+    _, _, state = _stepped(rig, car, z)
+    assert state.drive_limit.clamps == 0
+    assert forecast.peak == pytest.approx(state.drive_limit.peak, rel=1e-9)
+
+
+def test_a_built_network_and_a_passive_strut_are_forecast_to_ask_no_current() -> None:
+    z = _road(2.0)
+    tiny = CurrentLimit(limit=1e-9)
+    built = forecast_clamps(fo_isd(), z, FS, tiny, loop=BenchLoop(electrical="built"))
+    passive = forecast_clamps(passive_reference(), z, FS, tiny)
+    assert built == passive == LimitState(samples=z.size, clamps=0, peak=0.0)
+    assert forecast_clamps(fo_isd(), z, FS, tiny).clamps > 0  # the same road, emulated: it would
+
+
 def test_a_built_network_commands_no_drive_so_it_takes_no_limit() -> None:
     with pytest.raises(ParameterError, match="current limit"):
         hil.rig_model(fo_isd(), FS, electrical="built", current_limit=10.0)
@@ -118,11 +162,12 @@ def test_a_built_network_commands_no_drive_so_it_takes_no_limit() -> None:
     assert state.drive_limit == LimitState() and state.force == 0.0
 
 
-def test_the_module_examples_hold() -> None:
-    import fosusp_core.drive_limit as module
+@pytest.mark.parametrize(("name", "least"), [("fosusp_core.drive_limit", 5), ("fosusp_core.current_forecast", 3)])
+def test_the_module_examples_hold(name: str, least: int) -> None:
+    import importlib
 
-    result = doctest.testmod(module)
-    assert result.failed == 0 and result.attempted >= 5
+    result = doctest.testmod(importlib.import_module(name))
+    assert result.failed == 0 and result.attempted >= least
 
 
 def test_a_runs_share_of_a_limit_that_runs_on_is_what_it_added() -> None:
