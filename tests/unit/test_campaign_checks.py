@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import re
 import shutil
 from collections.abc import Iterator
 from dataclasses import dataclass, field
@@ -485,7 +486,9 @@ def test_the_shipped_campaign_passes_every_check(home: Home, capsys: pytest.Capt
         main(["campaign", "run", str(shipped), "--sim", "--quiet", "--config", str(CONFIG), "--out", str(home.out)])
     (cfg,) = home.sessions
     assert cfg.node("actuator")["limits"]["velocity"] == 2.0
-    assert capsys.readouterr().err == ""
+    assert capsys.readouterr().err == ""  # nor a clamp warning: the simulated drive's 30 A holds every run
+    forecast = _forecast_in_index(home)
+    assert len(forecast) == 8 and all(r["clamps"] == 0 and 10.0 < r["peak_A"] < 30.0 for r in forecast.values())
 
 
 DRIVE = "  pg:\n    type: file\n    path: drives/pg.csv\n    speed: 20.0\n"
@@ -603,3 +606,72 @@ def test_speeds_no_road_takes_are_refused(home: Home, capsys: pytest.CaptureFixt
     home.write(text.replace("speeds: [10.0]\n", ""))
     with pytest.raises(GraphStarted):
         _run(home, capsys)
+
+
+# ---------------------------------------------------------------------------- the drive current forecast
+LAB_DRIVE = "      circuit_timeout: 2.0\n      drive:\n        current_limit: 10.0  # the lab's drive\n"
+"""The simulated rig's drive limited as the lab's (config/bench_cdaq9188.yaml outputs.current.limit)."""
+
+
+def _forecast_in_index(home: Home) -> dict[str, Any]:
+    forecast: dict[str, Any] = json.loads((home.out / "campaign.json").read_text())["predicted_drive_current"]
+    return forecast
+
+
+def test_the_paper_campaign_on_a_10_A_drive_is_warned_of_before_it_runs(
+    home: Home, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """Each distinct ISD run the lab's 10 A would clamp gets one line naming it, its forecast peak,
+    the limit at its line, the share clamped and what to do; the campaign still comes up."""
+    shipped = (ROOT / "config" / "campaigns" / "paper_bench.yaml").read_text(encoding="utf-8")
+    timeout = "      circuit_timeout: 2.0    # lockstep on shared cores: wall time a circuit state may take [s]\n"
+    home.write(shipped.replace("../suspensions/", "../sus/"), **{timeout: LAB_DRIVE})
+    with pytest.raises(GraphStarted):
+        _run(home, capsys)
+    err = capsys.readouterr().err.splitlines()
+    assert len(home.sessions) == 1 and len(err) == 7, err  # 6 Class C specs, and the bump's (both repetitions)
+    where = f"bench.nodes.sim_rig.drive.current_limit, {home.campaign}:{home.line('current_limit: 10.0')}"
+    pattern = re.compile(
+        r"fosusp campaign: warning: runs? (\S+?)(?:, \S+)? \(integer_isd, road (\w+) at (\d+) m/s\) would ask "
+        rf"the drive up to ([\d.]+) A, beyond its limit of ±10 A \({re.escape(where)}\) on ([\d.]+) % of its "
+        r"samples \(forecast\): clamped there, the rig does not emulate the designed strut; give the drive a larger "
+        r"limit if it allows it, play a lower road or speed, or play it knowing its report will flag the run$"
+    )
+    forecast = _forecast_in_index(home)
+    assert sorted(forecast) == sorted(
+        r for r in json.loads((home.out / "campaign.json").read_text())["planned"] if r.startswith("integer_isd")
+    )
+    for line in err:
+        m = pattern.match(line)
+        assert m, line
+        run = forecast[m.group(1)]
+        assert run["limit_A"] == 10.0 and float(m.group(4)) == pytest.approx(run["peak_A"], rel=5e-3)
+        assert float(m.group(5)) == pytest.approx(100 * run["clamps"] / run["samples"], rel=0.05)
+        assert 10.0 < run["peak_A"] < 30.0  # the simulated bench's 30 A would hold them all
+    assert "runs integer_isd_bump_v10_r0, integer_isd_bump_v10_r1 (" in err[-1]
+
+
+def test_no_warning_for_a_passive_strut_or_a_built_network(home: Home, capsys: pytest.CaptureFixture[str]) -> None:
+    """A limit no run can keep (1 mA): the passive strut draws no current, nor does a built network."""
+    tiny = "      circuit_timeout: 2.0\n      drive:\n        current_limit: 0.001\n"
+    home.write(**{"      circuit_timeout: 2.0\n": tiny})
+    with pytest.raises(GraphStarted):
+        _run(home, capsys)
+    err = capsys.readouterr().err.splitlines()
+    assert len(err) == 1 and "run isd_class_c_v10_r0 (isd, road class_c at 10 m/s) would ask" in err[0], err
+    assert list(_forecast_in_index(home)) == ["isd_class_c_v10_r0"]  # the passive strut is not forecast
+    shutil.rmtree(home.out)
+    home.sessions.clear()
+    home.write(**{"      circuit_timeout: 2.0\n": tiny + "      electrical: built\n"})
+    with pytest.raises(GraphStarted):
+        _run(home, capsys)
+    assert capsys.readouterr().err == "" and _forecast_in_index(home) == {}
+
+
+def test_the_current_check_examples_hold() -> None:
+    import doctest
+
+    from fosusp_bringup import current_check
+
+    result = doctest.testmod(current_check)
+    assert result.failed == 0 and result.attempted >= 3

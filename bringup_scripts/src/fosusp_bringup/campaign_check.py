@@ -26,13 +26,12 @@ is allowed.
 
 from __future__ import annotations
 
-import json
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from fosusp_core.actuation import ActuatorLimits, UnsafeProfileError
+from fosusp_core.actuation import ActuatorLimits, CommandPlan, UnsafeProfileError
 from fosusp_core.campaign import UNSAFE_EMULATION, Campaign, CampaignError, CampaignRun, dotted
 from fosusp_core.contract import ACTUATOR_PARAMS, BENCH, RATE_HZ, ParamSpec
 from fosusp_core.errors import FosuspError, ParameterError
@@ -40,11 +39,35 @@ from fosusp_core.quarter_car import preset_name
 from fosusp_core.run_spec import run_spec_from_dict
 from fosusp_core.yaml_files import YamlDocument
 
+from fosusp_bringup.current_check import spec_key
 from fosusp_bringup.fileio import ConfigError, load_suspension, read_yaml
 from fosusp_bringup.graph_config import GRAPH_WIDE, NODES, GraphConfig, graph_wide_refusal, load_config
 from fosusp_bringup.node_params import flat_parameters, has_path, in_config, parameters_problem
 
-__all__ = ["check_campaign"]
+__all__ = ["CheckedCampaign", "check_campaign"]
+
+
+@dataclass(frozen=True)
+class CheckedCampaign:
+    """A campaign that passed its checks: the graph's configuration and what to warn of.
+
+    Attributes
+    ----------
+    config : GraphConfig
+        The configuration the graph is started with: the bench configuration, the campaign's
+        overrides, the first run's suspension.
+    drive_current : dict
+        Run id -> the drive current limit's forecast of the run, in the run summary's terms
+        (:func:`fosusp_bringup.current_check.forecast_record`); empty when the graph emulates no
+        network, and only runs of a strut with a network.
+    warnings : tuple of str
+        One line per distinct run the drive's limit would clamp
+        (:func:`fosusp_bringup.current_check.clamp_warning`): the campaign still runs.
+    """
+
+    config: GraphConfig
+    drive_current: dict[str, dict[str, Any]]
+    warnings: tuple[str, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -168,37 +191,39 @@ def _drive_to_do(e: UnsafeProfileError) -> str:
     return f"a drive within the limit{units}, or a larger limits.{_LIMIT_OF[e.quantity]}"
 
 
-def _plans(campaign: Campaign, params: Mapping[str, Any], bench: Any, origin: _Origin) -> None:
+def _plans(campaign: Campaign, params: Mapping[str, Any], bench: Any, origin: _Origin) -> dict[str, CommandPlan]:
     """Plan every run as the actuator will (once per distinct spec), its limits included.
 
     A run whose plan breaks a limit is refused here, before any process starts, naming the first
     such run and how many there are; a road that cannot be played is refused with its length.
+    Returns each distinct spec's plan (:func:`~fosusp_bringup.current_check.spec_key`).
     """
     limits = _limits(params, bench, origin)
     specs = {s.name: s for s in ACTUATOR_PARAMS}
     fs = float(_value(params, RATE_HZ))
     ramps = float(_value(params, specs["ramp_in"])), float(_value(params, specs["ramp_out"]))
-    planned: dict[str, UnsafeProfileError | None] = {}
+    planned: dict[str, CommandPlan | UnsafeProfileError] = {}
     first: tuple[CampaignRun, UnsafeProfileError] | None = None
     for run in campaign.runs:
-        key = json.dumps(run.spec, sort_keys=True)
+        key = spec_key(run.spec)
         if key not in planned:
             planned[key] = _plan(campaign, run, fs, limits, ramps)
         unsafe = planned[key]
-        if unsafe is not None and first is None:
+        if isinstance(unsafe, UnsafeProfileError) and first is None:
             first = (run, unsafe)
     if first is not None:
-        refused = sum(1 for run in campaign.runs if planned[json.dumps(run.spec, sort_keys=True)] is not None)
+        refused = sum(1 for run in campaign.runs if isinstance(planned[spec_key(run.spec)], UnsafeProfileError))
         source = _limit_source(first[1].quantity, bench, origin)
         raise CampaignError(_unsafe(campaign, first[0], first[1], source, refused)) from first[1]
+    return {k: p for k, p in planned.items() if not isinstance(p, UnsafeProfileError)}
 
 
 def _plan(
     campaign: Campaign, run: CampaignRun, fs: float, limits: ActuatorLimits, ramps: tuple[float, float]
-) -> UnsafeProfileError | None:
-    """Plan ``run`` with the actuator's own call: None, or why the actuator would refuse it."""
+) -> CommandPlan | UnsafeProfileError:
+    """Plan ``run`` with the actuator's own call: its plan, or why the actuator would refuse it."""
     try:
-        run_spec_from_dict(run.spec).plan(fs, limits, ramp_in=ramps[0], ramp_out=ramps[1])
+        return run_spec_from_dict(run.spec).plan(fs, limits, ramp_in=ramps[0], ramp_out=ramps[1])[1]
     except UnsafeProfileError as e:
         return e.with_traceback(None)  # kept for the message: not the frames, which hold the whole plan
     except (FosuspError, ValueError) as e:
@@ -212,10 +237,33 @@ def _plan(
         path = (*campaign.road_path(run.road), key)
         problem = f"{dotted(path)} = {run.spec['road'][key]!r}: run {run.run_id} cannot be played: {e}"
         raise CampaignError(f"{campaign.where(path)}: {problem}") from e
-    return None
 
 
-def check_campaign(campaign: Campaign, config: str | Path) -> GraphConfig:
+def _currents(
+    campaign: Campaign, merged: GraphConfig, plans: Mapping[str, CommandPlan], origin: _Origin
+) -> CheckedCampaign:
+    """Each distinct run's drive current forecast (:mod:`fosusp_bringup.current_check`) and its warnings."""
+    from fosusp_bringup import project_root
+    from fosusp_bringup.current_check import clamp_warning, forecast_record, forecast_runs, simulated_drive
+    from fosusp_bringup.fileio import load_strut
+
+    where, key = origin.of("sim_rig", "drive.current_limit")
+    drive = simulated_drive(merged, f"{key}, {where}")
+    if drive is None:
+        return CheckedCampaign(merged, {})
+    forecasts = forecast_runs(campaign.runs, plans, drive, lambda spec: load_strut(spec, base=project_root()))
+    records, warnings = {}, []
+    for runs, state in forecasts:
+        records.update({r.run_id: forecast_record(drive, state) for r in runs})
+        first = runs[0]
+        ids = ", ".join(r.run_id for r in runs)
+        what = f"run{'s' if len(runs) > 1 else ''} {ids} ({first.suspension}, road {first.road} at {first.speed:g} m/s)"
+        if line := clamp_warning(what, state, drive):
+            warnings.append(line)
+    return CheckedCampaign(merged, records, tuple(warnings))
+
+
+def check_campaign(campaign: Campaign, config: str | Path) -> CheckedCampaign:
     """Check every input of ``campaign`` on the bench configuration ``config``, starting nothing.
 
     Parameters
@@ -227,9 +275,10 @@ def check_campaign(campaign: Campaign, config: str | Path) -> GraphConfig:
 
     Returns
     -------
-    GraphConfig
-        The configuration the graph is started with: ``config``, the campaign's overrides, the
-        first run's suspension.
+    CheckedCampaign
+        The configuration the graph is started with (``config``, the campaign's overrides, the
+        first run's suspension), each run's drive current forecast and the runs the drive's
+        current limit would clamp (warned of, not refused: :mod:`fosusp_bringup.current_check`).
 
     Raises
     ------
@@ -254,5 +303,5 @@ def check_campaign(campaign: Campaign, config: str | Path) -> GraphConfig:
         if problem:
             raise CampaignError(problem)
     benches = _bench_files(params, origin)
-    _plans(campaign, params["actuator"], benches.get("actuator"), origin)
-    return merged
+    plans = _plans(campaign, params["actuator"], benches.get("actuator"), origin)
+    return _currents(campaign, merged, plans, origin)

@@ -178,7 +178,8 @@ def run_campaign(args: argparse.Namespace) -> int:
         campaign = load_campaign(args.campaign)
         cfg_path = args.config or default_config_path()
         _check_config_option(args.config)
-        cfg = check_campaign(campaign, cfg_path)
+        checked = check_campaign(campaign, cfg_path)
+        cfg = checked.config
         for spec in dict.fromkeys(campaign.suspensions.values()):
             warn_spec("campaign", spec)
         out = Path(args.out) if args.out else project_root() / "out" / "campaigns" / campaign.name
@@ -197,7 +198,10 @@ def run_campaign(args: argparse.Namespace) -> int:
         return _fail(str(e))
     index_path = out / INDEX
     resumed = bool(index)
+    for line in checked.warnings:  # a clamped run still runs: not a test of the designed strut, and flagged after
+        print(f"fosusp campaign: warning: {line}", file=sys.stderr)
     _describe(index, campaign, source=Path(args.campaign), bench_config=cfg_path)
+    index["predicted_drive_current"] = checked.drive_current  # beside each run's counted clamps
     runs: dict[str, Any] = plan.runs
     index["runs"] = runs
     index.pop("not_planned", None)

@@ -18,11 +18,24 @@ if TYPE_CHECKING:
 
     from fosusp_bringup.graph_config import GraphConfig
 
-__all__ = ["check_simulated_emulation"]
+__all__ = ["check_simulated_emulation", "emulates", "setting"]
 
 
-def _param(config: GraphConfig, node: str, name: str) -> Any:
-    """Node ``node``'s parameter ``name`` as it would be started with (the contract's default)."""
+def setting(config: GraphConfig, node: str, name: str) -> Any:
+    """Node ``node``'s parameter ``name`` as it would be started with (the contract's default).
+
+    Parameters
+    ----------
+    config : GraphConfig
+        The simulated graph's settings.
+    node, name : str
+        A node of :data:`fosusp_core.contract.PARAMS_BY_NODE` and one of its parameters (dotted).
+
+    Returns
+    -------
+    object
+        The value the node is given, else the parameter's default.
+    """
     from fosusp_core.contract import PARAMS_BY_NODE
 
     from fosusp_bringup.node_params import flat_parameters
@@ -31,6 +44,20 @@ def _param(config: GraphConfig, node: str, name: str) -> Any:
     if name in given:
         return given[name]
     return next(spec.default for spec in PARAMS_BY_NODE[node] if spec.name == name)
+
+
+def emulates(config: GraphConfig) -> bool:
+    """Whether the simulated graph emulates the strut's network on its drive.
+
+    It does when the rig's drive follows the circuit model's current (``sim_rig.electrical:
+    emulated``), the circuit model commands it (``mode: emulate``) and emulates the suspension's
+    network (``network: suspension``); a built network or a monitored one draws no drive current.
+    """
+    return bool(
+        setting(config, "sim_rig", "electrical") == "emulated"
+        and setting(config, "circuit_model", "mode") == "emulate"
+        and setting(config, "circuit_model", "network") == "suspension"
+    )
 
 
 def check_simulated_emulation(config: GraphConfig, suspension: str | None = None) -> EmulationMargin | None:
@@ -60,27 +87,22 @@ def check_simulated_emulation(config: GraphConfig, suspension: str | None = None
     from fosusp_bringup import project_root
     from fosusp_bringup.fileio import load_strut
 
-    emulates = (
-        _param(config, "sim_rig", "electrical") == "emulated"
-        and _param(config, "circuit_model", "mode") == "emulate"
-        and _param(config, "circuit_model", "network") == "suspension"
-    )
-    if not emulates:
+    if not emulates(config):
         return None
-    spec = suspension if suspension is not None else str(_param(config, "circuit_model", "suspension"))
+    spec = suspension if suspension is not None else str(setting(config, "circuit_model", "suspension"))
     car = load_strut(spec, base=project_root())
     if car.inerter is None or car.inerter.network is None:
         return None
-    kf = float(_param(config, "circuit_model", "force_per_current"))
+    kf = float(setting(config, "circuit_model", "force_per_current"))
     margin = emulation_margin(
         car,
-        delay=float(_param(config, "sim_rig", "drive.delay")),
+        delay=float(setting(config, "sim_rig", "drive.delay")),
         fs=config.rate_hz,
-        drive_bandwidth=float(_param(config, "sim_rig", "drive.bandwidth")),
-        cells=int(_param(config, "circuit_model", "oustaloup.cells")),
+        drive_bandwidth=float(setting(config, "sim_rig", "drive.bandwidth")),
+        cells=int(setting(config, "circuit_model", "oustaloup.cells")),
         oustaloup_band=(
-            float(_param(config, "circuit_model", "oustaloup.band_low")),
-            float(_param(config, "circuit_model", "oustaloup.band_high")),
+            float(setting(config, "circuit_model", "oustaloup.band_low")),
+            float(setting(config, "circuit_model", "oustaloup.band_high")),
         ),
         force_per_current=kf if kf > 0 else None,
     )
