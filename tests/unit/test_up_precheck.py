@@ -121,6 +121,35 @@ def test_suspension_outweighs_a_node_sections_own(tmp_path: Path, struts: dict[s
     assert struts == {"sim_rig": "preset:passive", "circuit_model": "preset:passive"}
 
 
+def _clamp_run(tmp_path: Path, limit: float, suspension: str) -> None:
+    """``fosusp up --sim --run`` of a Class C run on a drive limited to ``limit`` [A] (no graph starts): stderr."""
+    shipped = (ROOT / "config" / "bench_sim.yaml").read_text(encoding="utf-8")
+    config = tmp_path / "bench.yaml"
+    config.write_text(shipped.replace("current_limit: 30.0", f"current_limit: {limit}"), encoding="utf-8")
+    spec = tmp_path / "run.yaml"
+    spec.write_text(
+        "road: {type: iso8608, class: C, speed: 20.0, duration: 6.0, seed: 2}\nband_limit: 15.0\n", encoding="utf-8"
+    )
+    argv = ["up", "--sim", "--config", str(config), "--suspension", suspension, "--run", str(spec)]
+    assert main([*argv, "--run-dir", str(tmp_path / "runs")]) == 1  # stopped where the graph would start
+
+
+def test_up_warns_before_the_graph_comes_up_of_a_run_its_drive_would_clamp(
+    tmp_path: Path, struts: dict[str, str], capsys: pytest.CaptureFixture[str]
+) -> None:
+    _clamp_run(tmp_path, 5.0, "preset:integer_isd")
+    warned = [ln for ln in capsys.readouterr().err.splitlines() if "warning: --run" in ln]
+    (line,) = warned
+    config = tmp_path / "bench.yaml"
+    at = next(i for i, ln in enumerate(config.read_text().splitlines(), 1) if "current_limit: 5.0" in ln)
+    assert line.startswith(f"fosusp up: warning: --run {tmp_path / 'run.yaml'}: the run (")
+    assert f"beyond its limit of ±5 A (nodes.sim_rig.drive.current_limit, {config}:{at}) on " in line
+    assert struts["sim_rig"] == "preset:integer_isd"  # warned, and the graph was to come up all the same
+    for limit, suspension in ((5.0, "preset:passive"), (60.0, "preset:integer_isd")):  # no current; within it
+        _clamp_run(tmp_path, limit, suspension)
+        assert "warning: --run" not in capsys.readouterr().err
+
+
 def _bag(path: Path, spec_yaml: str, n: int = N) -> None:
     """An ``n``-sample (8 s) record of the DAQ samples of the run ``spec_yaml`` (noise; a step in each
     index at 4 s)."""
@@ -191,3 +220,36 @@ def test_a_run_refused_at_run_time_leaves_no_bag_and_no_other_runs_is_touched(tm
     _drop_refused_bag(elsewhere, bags)
     _drop_refused_bag(None, bags)
     assert elsewhere.is_dir() and (bags / "older").is_dir()
+
+
+def _emulating_bench(path: Path, limit: float) -> Path:
+    """The lab bench file with its hardware-timed emulation loop (the commented section) limited to ``limit`` [A]."""
+    text = (ROOT / "config" / "bench_cdaq9188.yaml").read_text(encoding="utf-8")
+    head, tail = text.split("# emulation:\n")
+    lines = [ln[2:] if ln.startswith("#   ") else ln for ln in ("# emulation:\n" + tail).splitlines()]
+    lines[0] = "emulation:"
+    body = "\n".join(lines).replace("limit: 10.0           # largest |current|", f"limit: {limit}  # largest |current|")
+    path.write_text(head + body + "\n", encoding="utf-8")
+    return path
+
+
+def test_the_labs_emulating_graph_is_forecast_on_its_bench_files_limit(tmp_path: Path) -> None:
+    """``up --hw --emulate``: the bench file's loop limit, its declared delay; monitor mode draws no current."""
+    from fosusp_bringup.current_check import graph_drive, run_warning
+    from fosusp_bringup.graph import Graph
+    from fosusp_bringup.graph_config import load_config
+    from fosusp_core.quarter_car import integer_isd
+
+    config = load_config().with_(suspension="preset:integer_isd")
+    bench = _emulating_bench(tmp_path / "lab.yaml", 0.5)
+    graph = Graph(config, bench=bench, emulate=True)
+    drive = graph_drive(graph, "unused on the lab's graph")
+    assert drive is not None and drive.limit.limit == 0.5 and drive.loop.drive is not None
+    assert drive.source == f"emulation.current.limit of bench file {bench}"
+    assert graph.emulation is not None and drive.loop.drive.delay == graph.emulation.guard_delay == 1e-3  # one sample
+    road = {"road": {"type": "iso8608", "class": "B", "speed": 10.0, "duration": 6.0, "seed": 2}, "band_limit": 15.0}
+    line = run_warning(road, graph.parameters("actuator"), drive, integer_isd())
+    assert line.startswith("the run (") and f"beyond its limit of ±0.5 A ({drive.source}) on " in line
+    roomy = graph_drive(Graph(config, bench=_emulating_bench(tmp_path / "lab.yaml", 10.0), emulate=True), "")
+    assert roomy is not None and run_warning(road, graph.parameters("actuator"), roomy, integer_isd()) == ""
+    assert graph_drive(Graph(config, bench=ROOT / "config" / "bench_cdaq9188.yaml"), "") is None  # monitor mode

@@ -21,6 +21,11 @@ the forecast is a model's, not the run's. So the campaign still runs, after the 
 the forecast is kept in its index (``predicted_drive_current``) beside the counted clamps of
 each run's summary.
 
+``fosusp up --run`` warns alike (:func:`run_warning`): on the simulated graph with its rig's
+drive; on the lab's emulating graph (``--hw --emulate``) with the bench file's limit (its
+``emulation.current.limit`` on a hardware-timed loop, else ``outputs.current.limit``), the
+declared loop delay and drive bandwidth, and an ideal servo.
+
 Only an emulated network draws drive current: the simulated graph's emulation
 (:func:`fosusp_bringup.sim_emulation.emulates`) of a strut with a network. A built network, a
 monitored one or a passive strut is not forecast.
@@ -43,6 +48,7 @@ if TYPE_CHECKING:
     from fosusp_core.model_gap import BenchLoop
     from fosusp_core.quarter_car import QuarterCar
 
+    from fosusp_bringup.graph import Graph
     from fosusp_bringup.graph_config import GraphConfig
 
 __all__ = [
@@ -52,6 +58,8 @@ __all__ = [
     "forecast_runs",
     "clamp_warning",
     "forecast_record",
+    "graph_drive",
+    "run_warning",
 ]
 
 TO_DO = (
@@ -169,17 +177,21 @@ def forecast_runs(
         car = cars[sus] if sus in cars else cars.setdefault(sus, strut(sus))
         if car.inerter is None or car.inerter.network is None:
             continue
-        state = forecast_clamps(
-            car,
-            plans[key].z,
-            drive.fs,
-            drive.limit,
-            loop=drive.loop,
-            actuator=drive.actuator,
-            force_per_current=drive.force_per_current,
-        )
-        out.append((members, state))
+        out.append((members, _forecast(car, plans[key].z, drive)))
     return out
+
+
+def _forecast(car: QuarterCar, commands: Any, drive: DriveSetup) -> LimitState:
+    """:func:`~fosusp_core.current_forecast.forecast_clamps` of ``commands`` [m] on ``drive``."""
+    return forecast_clamps(
+        car,
+        commands,
+        drive.fs,
+        drive.limit,
+        loop=drive.loop,
+        actuator=drive.actuator,
+        force_per_current=drive.force_per_current,
+    )
 
 
 def clamp_warning(what: str, state: LimitState, drive: DriveSetup) -> str:
@@ -215,3 +227,82 @@ def forecast_record(drive: DriveSetup, state: LimitState) -> dict[str, Any]:
     {'limit_A': 10.0, 'clamps': 200, 'samples': 8000, 'peak_A': 12.0}
     """
     return limit_summary(drive.limit, state)
+
+
+def graph_drive(graph: Graph, source: str) -> DriveSetup | None:
+    """The drive of the graph ``fosusp up`` brings up; ``None`` when it emulates no network.
+
+    Parameters
+    ----------
+    graph : Graph
+        The session's graph: simulated, or the lab's (its bench file and emulation plan).
+    source : str
+        Where the simulated rig's ``drive.current_limit`` is set, for the warning.
+    """
+    if graph.bench is None:
+        return simulated_drive(graph.config, source)
+    plan = graph.emulation
+    if plan is None:  # monitor mode: the built network on the motor, no drive current
+        return None
+    from bench_nodes.backends.bench_file import load_bench
+    from fosusp_core.model_gap import BenchLoop
+
+    from fosusp_core import hil
+
+    bench = load_bench(graph.bench)
+    hw = plan.hw_timed and bench.emulation is not None
+    limit = bench.emulation.current.limit if hw and bench.emulation is not None else bench.output.current_limit
+    from fosusp_core.contract import PARAMS_BY_NODE
+
+    from fosusp_bringup.node_params import flat_parameters
+
+    given = flat_parameters(graph.parameters("circuit_model"))
+    defaults = {p.name: p.default for p in PARAMS_BY_NODE["circuit_model"]}
+
+    def f(name: str) -> float:
+        return float(given.get(name, defaults[name]))
+
+    kf = f("force_per_current")
+    loop = BenchLoop(
+        electrical="emulated",
+        drive=hil.DriveDynamics(delay=plan.guard_delay, bandwidth=plan.delay.drive_bandwidth),
+        cells=int(f("oustaloup.cells")),
+        band=(f("oustaloup.band_low"), f("oustaloup.band_high")),
+    )
+    key = "emulation.current.limit" if hw else "outputs.current.limit"
+    return DriveSetup(
+        limit=CurrentLimit(limit=limit),
+        source=f"{key} of bench file {bench.source}",
+        fs=bench.rate_hz,
+        loop=loop,
+        force_per_current=kf if kf > 0 else None,
+    )
+
+
+def run_warning(spec: Mapping[str, Any], actuator: Mapping[str, Any], drive: DriveSetup, car: QuarterCar) -> str:
+    """The clamp warning of one run spec the actuator would play (``""``: the limit holds it).
+
+    Parameters
+    ----------
+    spec : mapping
+        The run spec, one the actuator plays (:func:`fosusp_bringup.run_check.spec_refusal` says ``""``).
+    actuator : mapping
+        The actuator's parameters, as it is started with them (its limits, ramps and rate).
+    drive : DriveSetup
+        The drive (:func:`graph_drive`).
+    car : QuarterCar
+        The strut on the rig.
+    """
+    from fosusp_core.run_spec import run_spec_from_dict
+
+    from fosusp_bringup.node_params import flat_parameters
+    from fosusp_bringup.run_check import actuator_limits, actuator_setting
+
+    if car.inerter is None or car.inerter.network is None:
+        return ""
+    flat = flat_parameters(actuator)
+    fs = float(actuator_setting(flat, "rate_hz"))
+    ramps = float(actuator_setting(flat, "ramp_in")), float(actuator_setting(flat, "ramp_out"))
+    run = run_spec_from_dict(dict(spec))
+    _, plan = run.plan(fs, actuator_limits(actuator)[0], ramp_in=ramps[0], ramp_out=ramps[1])
+    return clamp_warning(f"the run ({car.name}, road {run.kind})", _forecast(car, plan.z, drive), drive)

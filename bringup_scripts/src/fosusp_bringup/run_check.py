@@ -27,13 +27,14 @@ from fosusp_bringup.node_params import Locate, flat_parameters
 if TYPE_CHECKING:
     from fosusp_core.yaml_files import YamlDocument
 
-__all__ = ["actuator_limits", "limits_refusal", "spec_refusal"]
+__all__ = ["actuator_limits", "actuator_setting", "limits_refusal", "spec_refusal"]
 
 _SPECS = {s.name: s for s in ACTUATOR_PARAMS}
 _LIMITS = ("stroke", "velocity", "acceleration", "stop_time")
 
 
-def _value(flat: Mapping[str, Any], name: str) -> Any:
+def actuator_setting(flat: Mapping[str, Any], name: str) -> Any:
+    """The actuator's parameter ``name`` from its flat parameters, else the contract's default."""
     return flat.get(name, _SPECS[name].default)
 
 
@@ -66,13 +67,13 @@ def actuator_limits(params: Mapping[str, Any]) -> tuple[ActuatorLimits, str]:
     (0.05, '')
     """
     flat = flat_parameters(params)
-    bench = str(_value(flat, BENCH.name)).strip()
+    bench = str(actuator_setting(flat, BENCH.name)).strip()
     if bench:
         from bench_nodes.backends.bench_file import load_bench
 
-        config = load_bench(bench, rate_hz=float(_value(flat, RATE_HZ.name)), who="the actuator")
+        config = load_bench(bench, rate_hz=float(actuator_setting(flat, RATE_HZ.name)), who="the actuator")
         return config.limits, f"bench file {bench}"
-    values = {n: float(_value(flat, f"limits.{n}")) for n in _LIMITS}
+    values = {n: float(actuator_setting(flat, f"limits.{n}")) for n in _LIMITS}
     return ActuatorLimits(**values), ""
 
 
@@ -152,7 +153,7 @@ def spec_refusal(data: Mapping[str, Any], doc: YamlDocument, params: Mapping[str
     if problem:
         return problem
     flat = flat_parameters(params)
-    fs = float(_value(flat, RATE_HZ.name))
+    fs = float(actuator_setting(flat, RATE_HZ.name))
     try:
         spec = run_spec_from_dict(dict(data))
         profile = spec.profile(fs)
@@ -162,7 +163,12 @@ def spec_refusal(data: Mapping[str, Any], doc: YamlDocument, params: Mapping[str
         return f"{doc.source}: the road does not build at the bench's {fs:g} Hz: {e}"
     limits, source = actuator_limits(params)
     try:  # the actuator's own call: its profile, the spec's ramps or its defaults, its limits
-        spec.plan(fs, limits, ramp_in=float(_value(flat, "ramp_in")), ramp_out=float(_value(flat, "ramp_out")))
+        spec.plan(
+            fs,
+            limits,
+            ramp_in=float(actuator_setting(flat, "ramp_in")),
+            ramp_out=float(actuator_setting(flat, "ramp_out")),
+        )
     except UnsafeProfileError as e:
         if not source:  # the actuator's limits.* parameters: the one broken, where it is set
             name = f"limits.{'stroke' if e.quantity == 'e-stop travel' else e.quantity}"

@@ -186,7 +186,24 @@ def _checked_run(path: Path | None, session: BenchSession, config: GraphConfig) 
     problem = spec_refusal(data, doc, params, locate)
     if problem:
         raise ConfigError(f"--run {problem}")
+    _warn_of_clamps(path, data, session, params, locate)
     return dump_yaml(data)
+
+
+def _warn_of_clamps(path: Path, data: dict[str, Any], session: BenchSession, params: Any, locate: Any) -> None:
+    """Say before the graph comes up when the drive's current limit would clamp the run
+    (:mod:`fosusp_bringup.current_check`: a warning, the run still plays)."""
+    from fosusp_bringup.current_check import graph_drive, run_warning
+    from fosusp_bringup.fileio import load_strut
+
+    where, key = locate("sim_rig", "drive.current_limit", False)
+    drive = graph_drive(session.graph, f"{key}, {where}")
+    if drive is None:
+        return
+    rig = "sim_rig" if session.graph.bench is None else "circuit_model"
+    car = load_strut(str(session.graph.parameters(rig)[SUSPENSION.name]), base=project_root())
+    if line := run_warning(data, params, drive, car):
+        print(f"fosusp up: warning: --run {path}: {line}", file=sys.stderr)
 
 
 def _report(record: RunRecord) -> None:
