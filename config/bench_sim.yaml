@@ -45,8 +45,9 @@ nodes:
                             # run summary, as the lab's drive does (config/bench_cdaq9188.yaml outputs.current.limit,
                             # 10 A there). Not the lab's 10 A here: with the reconstructed motor (Kf = sqrt(Ke) =
                             # 83.6 N/A, force_per_current) the shipped ISD runs ask up to 25.1 A (identify_noise;
-                            # paper_bench up to 24.4 A, at its bump), and 10 A would clamp them all (fosusp validate
-                            # and the campaign report then warn); set 10.0 to play the lab's drive
+                            # paper_bench up to 24.4 A, at its bump), and 10 A would clamp them all (the campaign's
+                            # check and fosusp up --run warn before, from a forecast; fosusp validate and the
+                            # campaign report after); set 10.0 to play the lab's drive
     load_limit: 25000.0     # load limit detector [N]: |static wheel load - dynamic tyre load| beyond it faults the run
     actuator:               # INSTRON 8800 servo-hydraulic position loop
       natural_frequency: 80.0   # closed-loop natural frequency [Hz] (0.0: ideal actuator)
