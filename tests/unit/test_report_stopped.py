@@ -151,3 +151,21 @@ def test_report_speed_on_a_missing_folder_says_it_is_missing(
 ) -> None:
     assert main(["report", str(tmp_path / "nope"), "--speed", "15"]) == 2
     assert "no such campaign folder" in capsys.readouterr().err
+
+
+def test_runs_csv_has_the_clamps_forecast_before_the_run_beside_those_counted(tmp_path: Path) -> None:
+    """campaign.json's ``predicted_drive_current`` (the campaign check's forecast) in ``predicted_current_clamps``."""
+    root = _stopped_campaign(tmp_path / "camp")
+    index = json.loads((root / "campaign.json").read_text())
+    index["predicted_drive_current"] = {
+        "passive_v15_r0": {"limit_A": 10.0, "clamps": 42, "samples": 8000, "peak_A": 12.0}
+    }
+    (root / "campaign.json").write_text(json.dumps(index))
+    assert main(["report", str(root), "--out", str(tmp_path / "rep")]) == 0
+    (row,) = _rows(tmp_path / "rep" / "tables" / "runs.csv")
+    assert (row["run_id"], row["current_clamps"], row["predicted_current_clamps"]) == ("passive_v15_r0", "0", "42")
+    del index["predicted_drive_current"]  # an index from before the forecast: nothing said
+    (root / "campaign.json").write_text(json.dumps(index))
+    assert main(["report", str(root), "--out", str(tmp_path / "rep2")]) == 0
+    (row,) = _rows(tmp_path / "rep2" / "tables" / "runs.csv")
+    assert row["predicted_current_clamps"] == ""

@@ -25,7 +25,8 @@ with a note saying why. A run whose drive current was clamped at the drive's lim
 summaries count the clamps: :func:`fosusp_core.records.clamp_note`) is reported as it was,
 with a warning in the introduction naming the count and the limit (over those samples the
 emulated strut was not the designed one, and its models do not hold there) and its count in
-``tables/runs.csv`` (``current_clamps``).
+``tables/runs.csv`` (``current_clamps``; beside it ``predicted_current_clamps``, the clamps the
+campaign's check forecast before the run, :mod:`fosusp_bringup.current_check`).
 
 :func:`write_campaign_report` writes, atomically (built in a temporary folder, then renamed):
 
@@ -48,6 +49,7 @@ import html
 import json
 import math
 from collections.abc import Callable, Mapping
+from dataclasses import replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -237,6 +239,7 @@ def _read_runs(
             continue
         try:
             result, trace = _completed_run(root, run_id, entry, road, (roads.get(road) or {}), settings, cars)
+            result = replace(result, predicted_clamps=_predicted_clamps(index, run_id))
         except ReportError as e:  # one damaged bag: report the others, and this run as not reported
             failed.append(_failed_run(run_id, entry, road, "unreadable", str(e)))
             continue
@@ -361,6 +364,13 @@ def _model_or_why(
     if note:
         return None, note
     return _run_model(data, suspension, mask, discard, settings, cars)
+
+
+def _predicted_clamps(index: Mapping[str, Any], run_id: str) -> int | None:
+    """The clamps the campaign's check forecast for ``run_id`` (``predicted_drive_current``); None: none."""
+    forecast = (index.get("predicted_drive_current") or {}).get(run_id)
+    clamps = forecast.get("clamps") if isinstance(forecast, Mapping) else None
+    return clamps if isinstance(clamps, int) and not isinstance(clamps, bool) else None
 
 
 def _completed_run(

@@ -65,6 +65,10 @@ class ReportedRun:
         Drive current commands clamped at the drive's limit, as the run's summaries count them
         (:func:`fosusp_core.records.drive_clamps`); ``clamp_note`` says it in one line
         (:func:`fosusp_core.records.clamp_note`), ``""`` when there were none.
+    predicted_clamps : int or None
+        The clamps the campaign's check forecast for the run before it was played
+        (``campaign.json`` ``predicted_drive_current``, :mod:`fosusp_bringup.current_check`);
+        ``None`` when none was forecast (no emulated network, or an index from before).
     """
 
     run_id: str
@@ -87,6 +91,7 @@ class ReportedRun:
     car: QuarterCar | None = None
     current_clamps: int = 0
     clamp_note: str = ""
+    predicted_clamps: int | None = None
 
 
 @dataclass

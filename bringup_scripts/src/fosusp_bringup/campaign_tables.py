@@ -401,6 +401,7 @@ def _run_rows(res: CampaignResults) -> list[dict[str, Any]]:
             "samples": r.samples,
             "samples_missing": r.samples_missing,
             "current_clamps": r.current_clamps,
+            "predicted_current_clamps": "" if r.predicted_clamps is None else r.predicted_clamps,
             "sample_rate_hz": r.fs,
         }
         kinds = ("rms", "ptp") if res.has_bump else ("rms",)
