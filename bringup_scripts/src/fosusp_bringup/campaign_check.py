@@ -251,7 +251,11 @@ def _currents(
     drive = simulated_drive(merged, f"{key}, {where}")
     if drive is None:
         return CheckedCampaign(merged, {})
-    forecasts = forecast_runs(campaign.runs, plans, drive, lambda spec: load_strut(spec, base=project_root()))
+    try:  # the rig's own model of the strut: what it refuses, the rig would refuse when it starts
+        forecasts = forecast_runs(campaign.runs, plans, drive, lambda spec: load_strut(spec, base=project_root()))
+    except (FosuspError, ConfigError) as e:
+        at = campaign.where(("suspensions",))
+        raise CampaignError(f"{at}: the drive current forecast of the campaign's struts failed: {e}") from e
     records, warnings = {}, []
     for runs, state in forecasts:
         records.update({r.run_id: forecast_record(drive, state) for r in runs})

@@ -42,6 +42,7 @@ from fosusp_bringup.graph import Graph
 from fosusp_bringup.graph_config import GraphConfig, load_config
 from fosusp_bringup.graph_error import GraphError
 from fosusp_bringup.network_check import warn_spec
+from fosusp_bringup.node_params import Locate
 from fosusp_bringup.session import BenchSession, RunProgress, RunRecord, RunRefused
 from fosusp_bringup.status_stream import progress_text
 
@@ -190,7 +191,9 @@ def _checked_run(path: Path | None, session: BenchSession, config: GraphConfig) 
     return dump_yaml(data)
 
 
-def _warn_of_clamps(path: Path, data: dict[str, Any], session: BenchSession, params: Any, locate: Any) -> None:
+def _warn_of_clamps(
+    path: Path, data: dict[str, Any], session: BenchSession, params: dict[str, Any], locate: Locate
+) -> None:
     """Say before the graph comes up when the drive's current limit would clamp the run
     (:mod:`fosusp_bringup.current_check`: a warning, the run still plays)."""
     from fosusp_bringup.current_check import graph_drive, run_warning
