@@ -18,6 +18,9 @@ themselves when they start, run here without starting them:
   its bench file's or its parameters with the campaign's overrides). A run that breaks a limit
   is refused here, naming the run, the quantity's peak, the limit and where it is set, and what
   to change: the profile is deterministic, so the actuator would refuse it when it came.
+- every distinct run of a strut the graph emulates, forecast through the offline loop for the
+  drive current it would ask (:mod:`fosusp_bringup.current_check`): a run the drive's current
+  limit would clamp is warned of, not refused (:class:`CheckedCampaign` ``warnings``).
 
 Every refusal is one :class:`~fosusp_core.campaign.CampaignError` line naming the file and line
 of the value (the campaign file's, or the bench configuration's), the key, the value and what

@@ -3,10 +3,11 @@
 The drive is never commanded beyond its current limit [A] (the lab's bench file
 ``outputs.current.limit``, the simulated rig's ``drive.current_limit``). Emulate mode's
 currents come from the circuit model sample by sample, so nothing can refuse them ahead of the
-run as the actuator's limits refuse a profile: the clamp is the last line of defence. It is
-counted, so a clamp that ever acts is visible in the run's summary (:func:`limit_summary`)
-instead of silent; a run whose current was clamped did not emulate the designed network over
-those samples, which ``fosusp validate`` and the campaign report say
+run as the actuator's limits refuse a profile (:mod:`fosusp_core.current_forecast` predicts
+them from the planned commands, for a warning before the run): the clamp is the last line of
+defence. It is counted, so a clamp that ever acts is visible in the run's summary
+(:func:`limit_summary`) instead of silent; a run whose current was clamped did not emulate the
+designed network over those samples, which ``fosusp validate`` and the campaign report say
 (:func:`fosusp_core.records.clamp_note`).
 
 The element is scipy-style: :func:`limit_step` (one sample) and :func:`limit_block` (a block)
