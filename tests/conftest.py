@@ -12,7 +12,7 @@ from types import FrameType
 from typing import TYPE_CHECKING
 
 import pytest
-from fosusp_bringup.ros_domain import free_domain
+from fosusp_bringup.ros_domain import DOMAINS_VARIABLE, free_domain
 from hypothesis import HealthCheck, settings
 
 if TYPE_CHECKING:
@@ -33,6 +33,9 @@ def fifo_allowed() -> bool:
 
 
 def pytest_configure(config: pytest.Config) -> None:
+    # The private graphs the tests' commands start (fosusp demo) draw from this worker's share too.
+    low, high = worker_domains()
+    os.environ[DOMAINS_VARIABLE] = f"{low}-{high}"
     config.addinivalue_line(
         "markers",
         "solo: holds a wall-clock bound (a deadline, a lease, a pause); `fosusp test` runs these "

@@ -52,3 +52,17 @@ def test_a_domain_another_process_holds_is_refused_naming_it_until_it_lets_go(tm
             time.sleep(0.05)
     hold.release()
     hold.release()  # a second release does nothing
+
+
+def test_a_private_graph_draws_its_domain_from_the_range_the_environment_gives(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """A test run's parallel workers each keep the private graphs of their commands to their share."""
+    from fosusp_bringup.ros_domain import DOMAINS_VARIABLE, free_domain, private_ros_env
+
+    monkeypatch.setenv(DOMAINS_VARIABLE, "40-42")
+    assert {free_domain() for _ in range(30)} <= {40, 41, 42}
+    assert 40 <= int(private_ros_env()["ROS_DOMAIN_ID"]) <= 42
+    assert free_domain(7, 7) == 7  # a range given wins
+    monkeypatch.setenv(DOMAINS_VARIABLE, "not-a-range")
+    assert 1 <= free_domain() <= 101

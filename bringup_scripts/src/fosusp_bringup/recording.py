@@ -38,6 +38,7 @@ from fosusp_bringup.graph_config import GraphConfig
 from fosusp_bringup.graph_error import GraphError
 from fosusp_bringup.launcher_node import _Monitor
 from fosusp_bringup.processes import log_tail, note_kill, spawn, stop
+from fosusp_bringup.ros_domain import hold_domain
 from fosusp_bringup.scheduling import refused, scheduling_of
 
 __all__ = ["Launcher", "NodeProcess", "Recorder", "RecordingError"]
@@ -71,7 +72,14 @@ class Launcher(Graph):
         super().__init__(config if config is not None else GraphConfig({}), **kwargs)
 
     def start(self) -> None:
-        """Start the launcher's own node in the environment's ROS domain."""
+        """Start the launcher's own node in the environment's ROS domain, held as a graph's is.
+
+        Raises
+        ------
+        DomainInUse
+            Another bench graph on this machine runs in the domain.
+        """
+        self._domain = hold_domain(self.domain_id)
         self._enter()
         self.monitor = _Monitor(self.domain_id)
 

@@ -23,7 +23,15 @@ from typing import IO
 
 from fosusp_bringup.graph_error import GraphError
 
-__all__ = ["private_ros_env", "free_domain", "domain_in_use", "hold_domain", "DomainHold", "DomainInUse"]
+__all__ = [
+    "private_ros_env",
+    "free_domain",
+    "domain_in_use",
+    "hold_domain",
+    "DomainHold",
+    "DomainInUse",
+    "DOMAINS_VARIABLE",
+]
 
 
 class DomainInUse(GraphError):
@@ -138,14 +146,31 @@ def domain_in_use(domain_id: int, ports: set[int] | None = None) -> bool:
     return any(base <= p < base + 250 for p in bound)
 
 
-def free_domain(low: int = 1, high: int = 101) -> int:
+DOMAINS_VARIABLE = "FOSUSP_ROS_DOMAINS"
+"""``LOW-HIGH``: the range :func:`free_domain` draws from when given none (default 1-101). A
+test run gives each of its parallel workers a share of its own, for the private graphs its
+commands start too (``fosusp demo``), which would otherwise draw from the whole range."""
+
+
+def free_domain(low: int | None = None, high: int | None = None) -> int:
     """A random ROS_DOMAIN_ID in ``low .. high`` that no participant on this machine uses.
 
     Two private graphs that drew the same domain would answer each other's services (seen: a
     bring-up told by another graph's rig that its configure failed). Falls back to any domain
-    of the range when all are taken.
+    of the range when all are taken. Without a range, :data:`DOMAINS_VARIABLE`'s, else 1-101.
     """
+    if low is None or high is None:
+        low, high = _domains_from_environment()
     rng = random.SystemRandom()
     ports = _bound_udp_ports()
     free = [d for d in range(low, high + 1) if not domain_in_use(d, ports)]
     return rng.choice(free) if free else rng.randint(low, high)
+
+
+def _domains_from_environment() -> tuple[int, int]:
+    text = os.environ.get(DOMAINS_VARIABLE, "")
+    with contextlib.suppress(ValueError):
+        low, high = (int(x) for x in text.split("-"))
+        if 0 <= low <= high <= 232:
+            return low, high
+    return 1, 101
