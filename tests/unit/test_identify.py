@@ -26,7 +26,7 @@ from fosusp_core.identify import (
     identify_records,
 )
 from fosusp_core.offline_loop import sampled_loop
-from fosusp_core.quarter_car import fo_isd, integer_isd, passive_reference
+from fosusp_core.quarter_car import QuarterCar, fo_isd, integer_isd, passive_reference
 from fosusp_core.run_spec import run_spec_from_dict
 from fosusp_core.simulate import approximation_for
 from fosusp_core.strut_models import StrutModel, emulated_port_factor, strut_model
@@ -174,12 +174,8 @@ def test_a_fit_that_cannot_converge_is_a_fit_error() -> None:
         identify(broken, strut_model("elements", car), fix=ELEMENTS)
 
 
-def test_a_parameter_the_fit_leaves_on_its_bound_has_no_interval_and_is_not_determined() -> None:
-    """The records say b < 0 (a mass the strut force did not account for): b ends on its lower
-    bound, 0. It is held there by the bound, not by the data, so it gets no interval, is named
-    undetermined, and the results file says so without a NaN in it."""
-    from fosusp_bringup.identify_cmd import results_json
-
+def _b_below_zero() -> tuple[QuarterCar, StrutModel, FRF]:
+    """Estimates of the FO-ISD strut whose records say an inertance of -3 kg (b below its bound)."""
     car = fo_isd()
     model = strut_model("elements", car)
     f = np.linspace(0.5, 20.0, 200)
@@ -188,7 +184,16 @@ def test_a_parameter_the_fit_leaves_on_its_bound_has_no_interval_and_is_not_dete
     rng = np.random.default_rng(0)
     std = 1e-3 * np.abs(h)
     noisy = h + std / math.sqrt(2) * (rng.standard_normal(f.size) + 1j * rng.standard_normal(f.size))
-    frf = FRF(f, noisy, std, np.full(f.size, 0.99), np.zeros(f.size, dtype=np.int64))
+    return car, model, FRF(f, noisy, std, np.full(f.size, 0.99), np.zeros(f.size, dtype=np.int64))
+
+
+def test_a_parameter_the_fit_leaves_on_its_bound_has_no_interval_and_is_not_determined() -> None:
+    """The records say b < 0 (a mass the strut force did not account for): b ends on its lower
+    bound, 0. It is held there by the bound, not by the data, so it gets no interval, is named
+    undetermined, and the results file says so without a NaN in it."""
+    from fosusp_bringup.identify_cmd import results_json
+
+    car, model, frf = _b_below_zero()
     res = identify(frf, model, fix=ELEMENTS | {"alpha": math.nan, "beta": math.nan})
     b = res["b"]
     assert b.at_bound and 0.0 <= b.value < 1e-9 and not b.fixed  # a hair inside: the model stays finite
@@ -206,15 +211,7 @@ def test_a_parameter_the_fit_leaves_on_its_bound_has_no_interval_and_is_not_dete
 def test_the_others_intervals_allow_for_a_parameter_on_its_bound() -> None:
     """b on its bound (as above) is not taken as held at 0: the intervals of the parameters that
     trade off against it are their marginal ones, wider than with b held there."""
-    car = fo_isd()
-    model = strut_model("elements", car)
-    f = np.linspace(0.5, 20.0, 200)
-    s = 2j * np.pi * f
-    h = model(model.design, s, None) - (car.inerter.b + 3.0) * s  # type: ignore[union-attr]
-    rng = np.random.default_rng(0)
-    std = 1e-3 * np.abs(h)
-    noisy = h + std / math.sqrt(2) * (rng.standard_normal(f.size) + 1j * rng.standard_normal(f.size))
-    frf = FRF(f, noisy, std, np.full(f.size, 0.99), np.zeros(f.size, dtype=np.int64))
+    _, model, frf = _b_below_zero()
     held = ELEMENTS | {"alpha": math.nan}
     res = identify(frf, model, fix=held)
     at_zero = identify(frf, model, fix=held | {"b": 0.0})
