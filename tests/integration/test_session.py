@@ -233,9 +233,13 @@ def test_a_listener_that_raises_or_estops_leaves_the_session_working(
         mine = [(s.state, s.cause, s.run_id) for s in changes if s.source == source]
         assert all(a != b for a, b in itertools.pairwise(mine)), source
     assert len(told("rig", "after-listeners", every)) >= 5 > len(told("rig", "after-listeners"))
-    # One cause: the e-stop is the rig's cause too, its state FINISHED as it reports it.
+    # One cause: the e-stop is the rig's cause too, its state FINISHED as it reports it. A rig
+    # status that came before the run controller's ESTOP (the topics are not ordered against
+    # each other) carries the rig's own; none after it does.
     rig = [s for s in told("rig", "estop-from-listener") if s.state in {RunState.RAMPING_DOWN, RunState.FINISHED}]
-    assert rig and rig[-1].state is RunState.FINISHED and all(s.cause is StopCause.ESTOP for s in rig)
+    assert rig and rig[-1].state is RunState.FINISHED and rig[-1].cause is StopCause.ESTOP
+    causes = [s.cause for s in rig]
+    assert causes[causes.index(StopCause.ESTOP) :] == [StopCause.ESTOP] * (len(causes) - causes.index(StopCause.ESTOP))
     assert told("run", "estop-from-listener")[-1].cause is StopCause.ESTOP
     assert all(s.cause is StopCause.NONE for s in told("rig", "after-listeners") + told("run", "after-listeners"))
     # The progress: sample counts that rise to the planned ones, the e-stop's cause at its end.
