@@ -493,27 +493,11 @@ def rig_model(
     act = actuator if actuator is not None else ActuatorDynamics()
     delay = act.delay_samples(rate)
     drv = drive if drive is not None else DriveDynamics()
-    if electrical == "built" and not drv.ideal:
-        raise ParameterError("drive", drv, "an ideal drive with electrical 'built' (the network is not commanded)")
-    limit = CurrentLimit(limit=current_limit)
-    if electrical == "built" and math.isfinite(limit.limit):
-        raise ParameterError("current limit", current_limit, "none (inf) with electrical 'built' (no drive commanded)")
+    limit = _drive_limit(electrical, drv, current_limit)
     drive_delay = drv.delay_samples(rate)
     ss = _bench_plant(car, act, electrical, cells, band, drv)
-    dt = 1.0 / rate
     n = ss.n_states
-    # One exponential for both holds: states [x, c, f, w], w = c[k+1] - c[k] the command ramp
-    # over the sample (normalised time theta = t / dt, so dc/dtheta = w).
-    aug = np.zeros((n + 3, n + 3))
-    aug[:n, :n] = ss.A * dt
-    aug[:n, n] = ss.B[:, 0] * dt
-    aug[:n, n + 1] = ss.B[:, 1] * dt
-    aug[n, n + 2] = 1.0
-    e = sla.expm(aug)
-    phi, g0c, g0f, g1c = e[:n, :n], e[:n, n], e[:n, n + 1], e[:n, n + 2]
-    # x[k+1] = phi x + g0c c[k] + g1c (c[k+1] - c[k]) + g0f f[k]; xi = x - g1c c removes c[k+1].
-    bc = g0c + (phi - np.eye(n)) @ g1c
-    dc = ss.D[:, 0] + ss.C @ g1c
+    phi, bc, g0f, g1c, dc = _holds(ss, 1.0 / rate)
     kv, kf = motor_constants(car.inerter, force_per_current)
     rest = np.zeros(n)
     # State order of _bench_plant: [xa, xa'] (servo only), then [zs, zs', zu, zu'], then the
@@ -542,6 +526,41 @@ def rig_model(
         port=_PortRow(ss.C[m].copy(), float(dc[m]), kv, kf, car.inerter.Rm) if built and car.inerter else None,
         current_limit=limit,
     )
+
+
+def _drive_limit(electrical: Electrical, drive: DriveDynamics, current_limit: float) -> CurrentLimit:
+    """The emulated drive's current limit; a built network takes neither a drive nor a limit.
+
+    Raises
+    ------
+    ParameterError
+        A non-ideal drive or a finite limit with ``electrical`` ``"built"``, or a bad limit.
+    """
+    if electrical == "built" and not drive.ideal:
+        raise ParameterError("drive", drive, "an ideal drive with electrical 'built' (the network is not commanded)")
+    limit = CurrentLimit(limit=current_limit)
+    if electrical == "built" and math.isfinite(limit.limit):
+        raise ParameterError("current limit", current_limit, "none (inf) with electrical 'built' (no drive commanded)")
+    return limit
+
+
+def _holds(ss: StateSpace, dt: float) -> tuple[NDArray[np.float64], ...]:
+    """``ss`` discretised over ``dt`` [s] with the command on a first-order hold and the force on
+    a zero-order hold: ``(phi, Bc, Bf, g1c, Dc)`` of the state ``xi = x - g1c c``."""
+    n = ss.n_states
+    # One exponential for both holds: states [x, c, f, w], w = c[k+1] - c[k] the command ramp
+    # over the sample (normalised time theta = t / dt, so dc/dtheta = w).
+    aug = np.zeros((n + 3, n + 3))
+    aug[:n, :n] = ss.A * dt
+    aug[:n, n] = ss.B[:, 0] * dt
+    aug[:n, n + 1] = ss.B[:, 1] * dt
+    aug[n, n + 2] = 1.0
+    e = sla.expm(aug)
+    phi, g0c, g0f, g1c = e[:n, :n], e[:n, n], e[:n, n + 1], e[:n, n + 2]
+    # x[k+1] = phi x + g0c c[k] + g1c (c[k+1] - c[k]) + g0f f[k]; xi = x - g1c c removes c[k+1].
+    bc = g0c + (phi - np.eye(n)) @ g1c
+    dc = ss.D[:, 0] + ss.C @ g1c
+    return phi, bc, g0f, g1c, dc
 
 
 @dataclass(frozen=True, eq=False)
