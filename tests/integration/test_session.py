@@ -281,6 +281,9 @@ def test_a_new_listener_is_told_the_bench_as_it_is_and_may_not_play_a_run(bench:
 
     unsubscribe = [bench.subscribe(first.append), bench.subscribe(runs_from_a_listener)]
     assert called.wait(10.0)
+    end = time.monotonic() + 10.0  # each listener has a thread of its own: the first may come later
+    while len({s.source for s in first}) < 3 and time.monotonic() < end:
+        time.sleep(0.02)
     for u in unsubscribe:
         u()
     told = {s.source: s.state for s in first}
