@@ -66,6 +66,22 @@ def port_rig(monkeypatch: pytest.MonkeyPatch) -> Iterator[FakeRig]:
         fake.free = True
 
 
+def _acquiring(ros: Ros, node: Any, rig: FakeRig, probe: Probe) -> list[CircuitState]:
+    """Configure and activate ``node``, play 3 samples, and wait until the probe's circuit states
+    and commands are matched; the circuit states the node handles are appended to the list."""
+    handled: list[CircuitState] = []
+    on_circuit = node.on_circuit
+    node.on_circuit = lambda msg: (on_circuit(msg), handled.append(msg))  # subscribed at configure
+    assert node.trigger_configure() == SUCCESS and node.trigger_activate() == SUCCESS
+    rig.plan(node.backend)
+    rig.step(3)
+    assert ros.spin_until(lambda: len(probe.samples) >= 3)
+    # Matched, not only seen in the graph: a message sent before its reader matched is lost.
+    assert ros.spin_until(lambda: probe.circuit.get_subscription_count() >= 1)
+    assert ros.spin_until(lambda: probe.commands.get_subscription_count() >= 2)  # the node's and the probe's own
+    return handled
+
+
 def test_blocks_with_the_port_inputs_are_published_on_the_port_topic(
     ros: Ros, port_rig: FakeRig, tmp_path: Path
 ) -> None:
@@ -106,16 +122,7 @@ def test_drive_current_false_holds_the_current_output_at_zero_amps(
     probe = Probe(ros)
     port: list[PortSamples] = []
     probe.node.create_subscription(PortSamples, PORT_TOPIC, port.append, SENSOR)
-    handled: list[CircuitState] = []
-    on_circuit = node.on_circuit
-    node.on_circuit = lambda msg: (on_circuit(msg), handled.append(msg))  # subscribed at configure
-    assert node.trigger_configure() == SUCCESS and node.trigger_activate() == SUCCESS
-    rig.plan(node.backend)
-    rig.step(3)
-    assert ros.spin_until(lambda: len(probe.samples) >= 3)
-    # Matched, not only seen in the graph: a message sent before its reader matched is lost.
-    assert ros.spin_until(lambda: probe.circuit.get_subscription_count() >= 1)
-    assert ros.spin_until(lambda: probe.commands.get_subscription_count() >= 2)  # the node's and the probe's own
+    handled = _acquiring(ros, node, rig, probe)
     probe.current(2.0)  # the circuit model emulates and commands 2 A
     assert ros.spin_until(lambda: len(handled) == 1)
     assert handled[0].mode == CircuitState.MODE_EMULATE and node._current == 0.0
@@ -162,15 +169,7 @@ def test_a_current_beyond_the_bench_files_limit_is_clamped_and_the_run_summary_c
     monkeypatch.setattr(daq_node, "FLUSH_WAIT_S", 0.2)  # how long it waits is not what is tested
     node = _daq(ros, backend="nidaqmx", bench=patient_bench_file)
     probe = Probe(ros)
-    handled: list[CircuitState] = []
-    on_circuit = node.on_circuit
-    node.on_circuit = lambda msg: (on_circuit(msg), handled.append(msg))  # subscribed at configure
-    assert node.trigger_configure() == SUCCESS and node.trigger_activate() == SUCCESS
-    rig.plan(node.backend)
-    rig.step(3)
-    assert ros.spin_until(lambda: len(probe.samples) >= 3)
-    assert ros.spin_until(lambda: probe.circuit.get_subscription_count() >= 1)
-    assert ros.spin_until(lambda: probe.commands.get_subscription_count() >= 2)
+    handled = _acquiring(ros, node, rig, probe)
     status = RigStatus()
     status.state, status.run_id = RigStatus.STATE_RUNNING, "r1"
     node.on_run_status(status)
