@@ -10,6 +10,7 @@ by the fake cDAQ), the session's progress of a run rises to the planned samples 
 
 from __future__ import annotations
 
+import functools
 import time
 from collections.abc import Iterator
 from typing import Any
@@ -176,10 +177,27 @@ def test_on_the_lab_path_a_runs_progress_counts_the_daqs_samples_up_to_the_plann
     assert resp.accepted, resp.message
     planned = round(resp.duration * 1000)
     stream["state"] = stream_planned(stream["state"], PlannedRun(run_id="r1", duration=resp.duration, samples=planned))
+
+    def answered(blocks: int) -> bool:
+        """The DAQ published the blocks stepped, the actuator took them and the DAQ holds its answer.
+
+        Stepping on only then keeps the AO's lead what the bench gives it, however slow the
+        executor is on a loaded machine: a fixed wait let the AO run short (a command underrun).
+        """
+        if daq.samples.count < base + blocks * BLOCK:
+            return False
+        s = actuator.stream
+        return s is None or (
+            actuator.feedback.last_seq == daq.samples.last_seq and daq.commands.count >= s.pacer.state.index
+        )
+
+    base, blocks = daq.samples.count, 0
     deadline = time.monotonic() + 60.0
     while not stream["state"].ended and time.monotonic() < deadline:
         rig.step(1)
-        ros.spin_until(lambda: False, timeout=0.02)
+        blocks += 1
+        ros.spin_until(functools.partial(answered, blocks), timeout=10.0)
+        ros.spin_until(lambda: False, timeout=0.005)  # the statuses the block released
     progress = [e.progress for e in told if e.progress is not None]
     assert stream["state"].ended and progress[-1].state is RunState.FINISHED, progress[-1:]
     assert progress[-1].commands == progress[-1].samples == progress[-1].planned == planned
