@@ -262,10 +262,12 @@ def test_after_a_faulted_run_the_rig_shows_the_fault_and_the_next_run_starts(ben
 # ---------------------------------------------------------------------------- a killed circuit model
 @pytest.mark.solo
 def test_a_killed_circuit_model_faults_the_run_and_the_actuator_ramps_to_rest(tmp_path: Path) -> None:
-    # A SIGKILLed reader stalls its writers for up to 1 s per shared-memory port (Fast DDS's port
-    # health check): the rig's samples can stop that long, and the actuator's 0.5 s watchdog then
-    # stops the run before the rig's fault reaches it. The watchdog is the killed-rig test's subject.
-    config = _config().with_(nodes={"actuator": {"watchdog_timeout": 2.0}})
+    # A process SIGKILLed while it held its shared-memory port's lock holds every write to it
+    # for Fast DDS's interprocess lock timeout (1 s) on each try, until the port is dropped: the
+    # rig's samples (which the circuit model reads too) can stop for seconds (seen: 2.3 s), and
+    # the actuator's watchdog then stops the run before the rig's fault reaches it. The watchdog
+    # is the killed-rig test's subject; here it waits longer than any such pause.
+    config = _config().with_(nodes={"actuator": {"watchdog_timeout": 12.0}})
     session = BenchSession(config, out=tmp_path / "session", env=isolated_ros_env(tmp_path))
     g = session.graph
     killed: list[float] = []
@@ -298,11 +300,16 @@ def test_a_killed_circuit_model_faults_the_run_and_the_actuator_ramps_to_rest(tm
     fault = rig["fault"]
     after_due = fault["detection_latency_s"]
     after_kill = fault["detected_wall_time"] - t_kill
+    pause = float(rig["max_publish_gap_s"])
     print(
         f"\nfault detected {after_due * 1e3:.1f} ms after the input was due, {after_kill * 1e3:.1f} ms after the kill"
+        f" (the rig's loop paused at most {pause * 1e3:.1f} ms)"
     )
-    assert 0.0 < after_due < 0.05
-    assert 0.0 < after_kill < 0.05
+    # Within 50 ms of the input's due time, unless the rig's loop itself was held up in a write
+    # to the dead process (above): then within 50 ms of the loop going on.
+    held = pause if pause > 0.5 else 0.0
+    assert 0.0 < after_due < 0.05 + held, (after_due, pause)
+    assert 0.0 < after_kill < 0.05 + held, (after_kill, pause)
     # The actuator ramped to rest on the rig's fault, keeping every limit, and the rig kept
     # stepping (drive off) until the actuator's stream ended.
     actuator = result.summaries["actuator"]

@@ -151,14 +151,16 @@ def realtime_bench(tmp_path: Path) -> Iterator[tuple[Graph, Recorder, dict[str, 
     cfg = load_config().with_(
         mode="realtime",
         liveliness_lease=0.5,
-        # A SIGKILLed reliable reader can hold its writers for Fast DDS's shared-memory health
-        # check (1 s) on each of its ports: that once stopped a run by the actuator's 0.5 s
-        # watchdog ("no feedback ... for 1.010 s"), and once by the rig's 2 s command timeout
-        # ("no actuator command 7238 within 2 s"), and once by the rig's 5000-cycle limit on missing
-        # circuit state ("samples 6850..11849"). The recorder's loss is what is tested here.
+        # A reader SIGKILLed while it held its shared-memory port's lock holds each write to it
+        # for Fast DDS's interprocess lock timeout (1 s) per try, until the port is dropped: that
+        # once stopped a run by the actuator's 0.5 s watchdog ("no feedback ... for 1.010 s"),
+        # once by the rig's 2 s command timeout ("no actuator command 7238 within 2 s"), once by
+        # the rig's 5000-cycle limit on missing circuit state ("samples 6850..11849") and once by a
+        # 10 s watchdog ("no feedback on /rig/daq/samples for 10.003 s"). The recorder's loss is
+        # what is tested here, so the loop waits out any such pause.
         nodes={
-            "sim_rig": {"missing_limit": 10000, "command_timeout": 10.0},
-            "actuator": {"watchdog_timeout": 10.0},
+            "sim_rig": {"missing_limit": 60000, "command_timeout": 60.0},
+            "actuator": {"watchdog_timeout": 60.0},
         },
     )
     g = Graph(cfg, env=env, run_dir=tmp_path / "runs")
@@ -189,8 +191,9 @@ def test_sigkill_then_recover_loses_at_most_one_second(
         time.sleep(0.02)
     rec.kill()
     killed_at = time.time()  # after the process ended: what the rig had published by then, at most
-    result = g.wait_run(started)
+    result = g.wait_run(started, timeout=150.0)
     assert result.outcome == "finished", result.reason
+    print(f"\nthe rig's loop paused at most {result.summaries['sim_rig']['max_publish_gap_s']:.3f} s after the kill")
     assert not (bag / "metadata.yaml").exists()
 
     out = tmp_path / "recovered"

@@ -387,6 +387,7 @@ class _Tally:
     deadline_misses: int = 0
     missing_run: int = 0
     max_missing_run: int = 0
+    max_publish_gap: float = 0.0
     latency: _Buffer = field(default_factory=_Buffer)
     missed_at: _Buffer = field(default_factory=_Buffer)
 
@@ -456,6 +457,8 @@ class RigRun:
     # ------------------------------------------------------------------ inputs
     def published(self, now: float) -> None:
         """Sample :attr:`k` went out at ``now``; in realtime this closes its tick's accounting."""
+        if self.tally.produced:
+            self.tally.max_publish_gap = max(self.tally.max_publish_gap, now - self.t_pub)
         self.t_pub = now
         self._sent[self.k] = now
         self.tally.produced += 1
@@ -634,10 +637,11 @@ class RigRun:
             ``samples``, ``bench_time_s``, ``wall_time_s``, ``realtime_factor``,
             ``deadline_misses``, ``deadline_misses_per_s`` (one count per second of bench time),
             ``late_publish``, ``late_circuit``, ``late_command``, ``missing_circuit``,
-            ``missing_command``, ``max_consecutive_missing_circuit``, ``latency_s``
-            (:func:`latency_summary`) and ``fault`` (``reason``, ``detected_wall_time``,
-            ``input_due_wall_time``, ``last_circuit_wall_time``, ``detection_latency_s``; wall
-            times 0 and the latency NaN where there was none).
+            ``missing_command``, ``max_consecutive_missing_circuit``, ``max_publish_gap_s`` (the
+            longest time between two samples going out: a loop held up, by a DDS write that
+            waited on a dead reader, say), ``latency_s`` (:func:`latency_summary`) and ``fault``
+            (``reason``, ``detected_wall_time``, ``input_due_wall_time``, ``last_circuit_wall_time``,
+            ``detection_latency_s``; wall times 0 and the latency NaN where there was none).
         """
         tl, dt = self.tally, self.timing.dt
         wall = now - self.t0
@@ -656,6 +660,7 @@ class RigRun:
             "missing_circuit": tl.missing_circuit,
             "missing_command": tl.missing_command,
             "max_consecutive_missing_circuit": tl.max_missing_run,
+            "max_publish_gap_s": tl.max_publish_gap,
             "latency_s": latency_summary(tl.latency.values()),
             "fault": {
                 "reason": f.reason if f else "",
