@@ -126,6 +126,7 @@ def test_one_record_per_run_refusals_by_code_and_a_status_stream(
     assert set(record.summaries) == {"sim_rig", "daq", "circuit_model", "actuator"}
     assert record.summaries["actuator"]["commands"] == 3000
     assert record.summaries["sim_rig"]["samples"] == 3000
+    assert record.commands == record.samples == record.planned == 3000  # the counts, without the summaries' keys
     # Nothing beside the bags but the node logs: the bag is the one record of a run.
     assert sorted(p.name for p in (tmp_path / "s").iterdir()) == [".logs", "bags"]
     logs = bench.graph.log_dir  # this bring-up's folder, the newest

@@ -206,11 +206,13 @@ def _bench_bump(
     session: BenchSession, car: QuarterCar, spec: dict[str, Any], fs: float, servo: ActuatorDynamics
 ) -> tuple[BenchBump, str]:
     """Play the bump on the bench; its peak-to-peak values beside the model's, and one line on it."""
-    from fosusp_bringup.graph_error import GraphError
+    from fosusp_bringup.graph_error import GraphError, GraphFailure
 
     record = session.run(spec, run_id="bump")
     if record.failed:
-        raise GraphError(f"bench run {record.run_id} {record.outcome}: {record.reason}")
+        raise GraphError(
+            f"bench run {record.run_id} {record.outcome}: {record.reason}", failure=GraphFailure.RUN_FAILED
+        )
     data = record.data
     assert data.samples is not None
     got = Indices(**{i: float(np.ptp(np.asarray(data.samples[i], dtype=float))) for i in INDICES})
@@ -235,11 +237,13 @@ def _bench_run(
     """
     from fosusp_core.metrics import rms
 
-    from fosusp_bringup.graph_error import GraphError
+    from fosusp_bringup.graph_error import GraphError, GraphFailure
 
     record = session.run(spec, run_id=f"{car.name}-{speed:g}", manifest={"speed": float(speed)})
     if record.failed:
-        raise GraphError(f"bench run {record.run_id} {record.outcome}: {record.reason}")
+        raise GraphError(
+            f"bench run {record.run_id} {record.outcome}: {record.reason}", failure=GraphFailure.RUN_FAILED
+        )
     # Every number from the run's bag: what the DAQ recorded and what the actuator played.
     data = record.data
     assert data.samples is not None

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from fosusp_bringup.graph_error import GraphError
+from fosusp_bringup.graph_error import GraphError, GraphFailure
 
 if TYPE_CHECKING:
     from fosusp_core.emulation_io import LoopDelay
@@ -32,6 +32,8 @@ __all__ = ["EmulationRefused", "EmulationPlan", "plan_emulation"]
 
 class EmulationRefused(GraphError):
     """Emulate mode cannot run on this bench for this strut; ``str()`` is one line with the numbers."""
+
+    failure = GraphFailure.EMULATION_REFUSED
 
 
 @dataclass(frozen=True)

@@ -54,7 +54,7 @@ from fosusp_core.yaml_files import dump_yaml
 
 from fosusp_bringup import project_root
 from fosusp_bringup.graph_config import HW_NODES, NODES, GraphConfig, hardware_parameters
-from fosusp_bringup.graph_error import GraphError
+from fosusp_bringup.graph_error import GraphError, GraphFailure
 from fosusp_bringup.host_steal import steal_s, steal_since
 from fosusp_bringup.launcher_node import TEARDOWN_S, _Monitor
 from fosusp_bringup.node_logs import bring_up_name, make_log_dir
@@ -157,7 +157,10 @@ class Graph:
         """The checked emulation of the lab's graph (None: the circuit model monitors)."""
         if emulate:
             if self.bench is None:
-                raise GraphError("emulate=True goes with bench=...: the simulated graph's mode is its config's")
+                raise GraphError(
+                    "emulate=True goes with bench=...: the simulated graph's mode is its config's",
+                    failure=GraphFailure.MISUSE,
+                )
             self.emulation = _plan_emulation(config, self.bench)
         elif self.bench is None:  # the simulated drive's delay against the same margins
             from fosusp_bringup.sim_emulation import check_simulated_emulation
@@ -275,7 +278,9 @@ class Graph:
                 self.log_dir = make_log_dir(self.log_root, self.log_dir.name)
                 self._log_dir_made = True
         except OSError as e:
-            raise GraphError(f"cannot create the folder {folder}: {e.strerror or e}") from e
+            raise GraphError(
+                f"cannot create the folder {folder}: {e.strerror or e}", failure=GraphFailure.FOLDER
+            ) from e
 
     def _enter(self) -> None:
         """Make the folders and put this process's own ROS participant into the graph's domain."""
@@ -375,7 +380,8 @@ class Graph:
             rc = p.popen.poll()
             if rc is not None and name not in self.killed:
                 raise GraphError(
-                    f"node {name} exited with code {rc} during bring-up: {self._tail(name)}{self._log_of(name)}"
+                    f"node {name} exited with code {rc} during bring-up: {self._tail(name)}{self._log_of(name)}",
+                    failure=GraphFailure.NODE_EXITED,
                 )
 
     def _bring_up(self) -> None:
@@ -393,7 +399,8 @@ class Graph:
                 left = deadline - time.monotonic()
                 if left <= 0:
                     raise GraphError(
-                        f"node {name} did not come up within {self.config.startup_timeout:g} s{self._log_of(name)}"
+                        f"node {name} did not come up within {self.config.startup_timeout:g} s{self._log_of(name)}",
+                        failure=GraphFailure.NOT_UP,
                     )
                 client: Any = self.monitor.node.create_client(GetState, f"/{name}/get_state")
                 try:
@@ -409,10 +416,15 @@ class Graph:
                 self._check_alive()
                 left = max(1.0, deadline - time.monotonic())
                 if not self.monitor.change_state(name, tid, left, check=self._check_alive):
-                    raise GraphError(f"node {name} failed to {label}: {self._failure(name)}{self._log_of(name)}")
+                    raise GraphError(
+                        f"node {name} failed to {label}: {self._failure(name)}{self._log_of(name)}",
+                        failure=GraphFailure.TRANSITION_FAILED,
+                    )
         # Everything is active once the rig reports ARMED.
         if not self.monitor.wait_for(self._armed, max(1.0, deadline - time.monotonic())):
-            raise GraphError(f"the {self._armed_what} did not report ARMED after activation")
+            raise GraphError(
+                f"the {self._armed_what} did not report ARMED after activation", failure=GraphFailure.NOT_UP
+            )
 
     @property
     def _armed_what(self) -> str:
@@ -602,16 +614,23 @@ class Graph:
         for name, params in values.items():
             for (ok, why), key in zip(self.set_parameters(name, params, timeout), params):
                 if not ok:
-                    raise GraphError(f"node {name} refused {key} = {params[key]!r}: {why}")
+                    raise GraphError(
+                        f"node {name} refused {key} = {params[key]!r}: {why}", failure=GraphFailure.PARAMETER_REFUSED
+                    )
         with self.monitor.lock:
             self.monitor.rig_status = None
             self.monitor.daq_status = None
         for label in ("configure", "activate"):
             for name in order:
                 if not self.transition(name, label, timeout):
-                    raise GraphError(f"node {name} failed to {label}: {self._failure(name)}{self._log_of(name)}")
+                    raise GraphError(
+                        f"node {name} failed to {label}: {self._failure(name)}{self._log_of(name)}",
+                        failure=GraphFailure.TRANSITION_FAILED,
+                    )
         if not self.monitor.wait_for(self._armed, timeout):
-            raise GraphError(f"the {self._armed_what} did not report ARMED after reconfiguration")
+            raise GraphError(
+                f"the {self._armed_what} did not report ARMED after reconfiguration", failure=GraphFailure.NOT_UP
+            )
 
     def _take_down(self, name: str, timeout: float) -> None:
         """Bring node ``name`` to its unconfigured state from the one it is in."""
@@ -623,7 +642,10 @@ class Graph:
         steps = {State.PRIMARY_STATE_ACTIVE: ("deactivate", "cleanup"), State.PRIMARY_STATE_INACTIVE: ("cleanup",)}
         for label in steps.get(int(state.current_state.id), ()):
             if not self.transition(name, label, timeout):
-                raise GraphError(f"node {name} failed to {label}: {self._failure(name)}{self._log_of(name)}")
+                raise GraphError(
+                    f"node {name} failed to {label}: {self._failure(name)}{self._log_of(name)}",
+                    failure=GraphFailure.TRANSITION_FAILED,
+                )
 
     def kill(self, node: str, sig: int = signal.SIGKILL) -> float:
         """Send ``sig`` to one node's process (fault injection); it is not restarted.

@@ -24,7 +24,7 @@ from fosusp_core.contract import (
     SUMMARY_TOPIC,
 )
 
-from fosusp_bringup.graph_error import GraphError
+from fosusp_bringup.graph_error import GraphError, GraphFailure
 
 __all__ = ["TEARDOWN_S", "teardown_hung"]
 
@@ -172,7 +172,7 @@ class _Monitor:
             if check is not None:
                 check()
             if time.monotonic() > end:
-                raise GraphError(f"service {name} is not available after {timeout:g} s")
+                raise GraphError(f"service {name} is not available after {timeout:g} s", failure=GraphFailure.SERVICE)
         time.sleep(max(0.0, created + _SETTLE_S - time.monotonic()))
         future = client.call_async(request)
         done = threading.Event()
@@ -187,7 +187,7 @@ class _Monitor:
                     return confirmed
                 next_confirm = time.monotonic() + 1.0
             if time.monotonic() > end:
-                raise GraphError(f"service {name} did not answer within {timeout:g} s")
+                raise GraphError(f"service {name} did not answer within {timeout:g} s", failure=GraphFailure.SERVICE)
         return future.result()
 
     def prepare(self, srv_type: Any, name: str) -> tuple[Any, float]:

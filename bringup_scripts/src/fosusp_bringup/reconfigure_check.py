@@ -27,7 +27,7 @@ from typing import Any
 
 from fosusp_core.contract import PARAMS_BY_NODE, Refusal
 
-from fosusp_bringup.graph_error import GraphError
+from fosusp_bringup.graph_error import GraphError, GraphFailure
 from fosusp_bringup.node_params import flat_parameters, floats_as_declared, parameters_problem
 
 __all__ = [
@@ -51,6 +51,8 @@ class ReconfigureRefused(GraphError):
     such node, or the simulated rig and the circuit model would get different struts.
     ``str()`` is one line.
     """
+
+    failure = GraphFailure.RECONFIGURE
 
     def __init__(self, code: Refusal, message: str) -> None:
         super().__init__(message)

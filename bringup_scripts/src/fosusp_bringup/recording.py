@@ -35,7 +35,7 @@ from fosusp_core.yaml_files import dump_yaml
 
 from fosusp_bringup.graph import Graph
 from fosusp_bringup.graph_config import GraphConfig
-from fosusp_bringup.graph_error import GraphError
+from fosusp_bringup.graph_error import GraphError, GraphFailure
 from fosusp_bringup.launcher_node import _Monitor
 from fosusp_bringup.processes import log_tail, note_kill, spawn, stop
 from fosusp_bringup.ros_domain import hold_domain
@@ -53,6 +53,8 @@ class RecordingError(GraphError):
     :attr:`code` is the recorder's refusal (:class:`fosusp_core.contract.Refusal`) when it
     refused to start a recording, ``None`` otherwise: decide on it, not on the text.
     """
+
+    failure = GraphFailure.RECORDER
 
     def __init__(self, message: str, code: Refusal | None = None) -> None:
         super().__init__(message)

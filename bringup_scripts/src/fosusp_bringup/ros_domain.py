@@ -21,7 +21,7 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import IO
 
-from fosusp_bringup.graph_error import GraphError
+from fosusp_bringup.graph_error import GraphError, GraphFailure
 
 __all__ = [
     "private_ros_env",
@@ -36,6 +36,8 @@ __all__ = [
 
 class DomainInUse(GraphError):
     """Another bench graph on this machine runs in the ROS domain asked for (:func:`hold_domain`)."""
+
+    failure = GraphFailure.DOMAIN_IN_USE
 
 
 class DomainHold:
@@ -91,7 +93,7 @@ def hold_domain(domain_id: int, *, folder: Path | None = None) -> DomainHold:
     try:
         file = path.open("a+")
     except OSError as e:
-        raise GraphError(f"cannot open the domain lock {path}: {e.strerror or e}") from e
+        raise GraphError(f"cannot open the domain lock {path}: {e.strerror or e}", failure=GraphFailure.FOLDER) from e
     try:
         fcntl.flock(file, fcntl.LOCK_EX | fcntl.LOCK_NB)
     except OSError as e:

@@ -45,7 +45,7 @@ from fosusp_core.contract import ACTUATOR_PARAMS, Refusal, RunState, StopCause
 from fosusp_bringup.bag_suspension import suspension_record
 from fosusp_bringup.graph import Graph, RunOutcome, RunResult
 from fosusp_bringup.graph_config import GraphConfig
-from fosusp_bringup.graph_error import GraphError
+from fosusp_bringup.graph_error import GraphError, GraphFailure
 from fosusp_bringup.node_params import flat_parameters
 from fosusp_bringup.reconfigure_check import STRUT_NODES, ReconfigureRefused, flat_values, strut_spec
 from fosusp_bringup.session_listeners import Listener, on_listener_thread
@@ -88,6 +88,8 @@ _LOG = logging.getLogger(__name__)
 class RunRefused(GraphError):
     """The bench refused a run: :attr:`code` says why (decide on it), ``str()`` in one line."""
 
+    failure = GraphFailure.RUN_REFUSED
+
     def __init__(self, code: Refusal, message: str, bag: Path | None = None) -> None:
         super().__init__(message)
         self.code = code
@@ -113,6 +115,8 @@ class RunRecord:
         Planned length of the run, ramps included [s of bench time].
     wall_time : float
         Wall time from the start request to the end of the run [s].
+    planned : int
+        Samples the plan has at the graph's rate, ramps included (``RunProgress.planned``).
     """
 
     run_id: str
@@ -122,6 +126,18 @@ class RunRecord:
     duration: float
     wall_time: float
     result: RunResult = field(repr=False)
+    planned: int = 0
+
+    @property
+    def commands(self) -> int | None:
+        """Commands the run controller sent (its summary's count); None without its summary."""
+        return _count(self.result.summaries, "actuator", "commands")
+
+    @property
+    def samples(self) -> int | None:
+        """Samples acquired in the run: the simulated rig's, else the DAQ's; None without either summary."""
+        rig = _count(self.result.summaries, "sim_rig", "samples")
+        return rig if rig is not None else _count(self.result.summaries, "daq", "samples")
 
     @property
     def failed(self) -> bool:
@@ -145,6 +161,11 @@ class RunRecord:
         from fosusp_core.records import run_summaries
 
         return run_summaries(self.data, self.run_id)
+
+
+def _count(summaries: dict[str, dict[str, Any]], node: str, key: str) -> int | None:
+    value = summaries.get(node, {}).get(key)
+    return int(value) if isinstance(value, int | float) else None
 
 
 @dataclass(frozen=True)
@@ -259,7 +280,10 @@ class BenchSession:
             Called from the ``on_progress`` of the run in progress, whose end it would wait for.
         """
         if self._busy.locked() and self._run_thread == threading.get_ident():
-            raise GraphError("close() from the run's own on_progress would wait for itself: raise there to end the run")
+            raise GraphError(
+                "close() from the run's own on_progress would wait for itself: raise there to end the run",
+                failure=GraphFailure.MISUSE,
+            )
         if self._recorder is not None and self._busy.locked():
             self.stop("the session is closing")
         if self._busy.acquire(timeout=_CLOSE_WAIT_S):
@@ -448,9 +472,11 @@ class BenchSession:
             The graph or the recorder failed.
         """
         if self._recorder is None:
-            raise GraphError("start() the session first")
+            raise GraphError("start() the session first", failure=GraphFailure.MISUSE)
         if self._broken:
-            raise GraphError(f"the session's graph is down ({self._broken}): close the session")
+            raise GraphError(
+                f"the session's graph is down ({self._broken}): close the session", failure=GraphFailure.GRAPH_DOWN
+            )
         if on_listener_thread():
             raise RunRefused(
                 Refusal.BUSY,
@@ -504,7 +530,9 @@ class BenchSession:
                     rec.stop(why)
             raise
         bag = rec.stop(result.reason or result.outcome)
-        return RunRecord(rid, result.outcome, result.reason, bag, started.duration, result.wall_time, result)
+        return RunRecord(
+            rid, result.outcome, result.reason, bag, started.duration, result.wall_time, result, planned=samples
+        )
 
     def _follow(self, started: RunResult, on_progress: Callable[[RunProgress], None]) -> None:
         """On the caller's thread: the run's progress every :data:`_PROGRESS_PERIOD_S`, to its last."""
@@ -644,7 +672,9 @@ class BenchSession:
         from fosusp_bringup.reconfigure_check import earlier_values
 
         if self._broken:
-            raise GraphError(f"the session's graph is down ({self._broken}): close the session")
+            raise GraphError(
+                f"the session's graph is down ({self._broken}): close the session", failure=GraphFailure.GRAPH_DOWN
+            )
         now = {n: self._values_now(n) for n in flat}
         try:
             self.graph.reconfigure(flat)
@@ -654,9 +684,13 @@ class BenchSession:
             except GraphError as again:
                 self._broken = str(again)
                 raise GraphError(
-                    f"reconfigure failed: {err}; bringing the nodes back failed too ({again}): close the session"
+                    f"reconfigure failed: {err}; bringing the nodes back failed too ({again}): close the session",
+                    failure=GraphFailure.GRAPH_DOWN,
                 ) from err
-            raise GraphError(f"reconfigure failed: {err}; the nodes are back on their earlier values") from err
+            raise GraphError(
+                f"reconfigure failed: {err}; the nodes are back on their earlier values",
+                failure=GraphFailure.RECONFIGURE,
+            ) from err
         for node, params in flat.items():
             self._values.setdefault(node, {}).update(params)
 

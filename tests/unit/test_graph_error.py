@@ -1,0 +1,60 @@
+"""Every GraphError says what kind of failure it is, so that a client decides on a code, not on text."""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+import pytest
+from fosusp_bringup.emulation_gate import EmulationRefused
+from fosusp_bringup.graph_error import GraphError, GraphFailure
+from fosusp_bringup.reconfigure_check import ReconfigureRefused
+from fosusp_bringup.recording import RecordingError
+from fosusp_bringup.ros_domain import DomainInUse
+from fosusp_bringup.session import RunRefused
+from fosusp_core.contract import Refusal
+
+PRODUCT = Path(__file__).resolve().parents[2] / "bringup_scripts" / "src" / "fosusp_bringup"
+
+
+def _graph_error_calls() -> list[tuple[str, int, ast.Call]]:
+    calls = []
+    for path in sorted(PRODUCT.glob("*.py")):
+        for node in ast.walk(ast.parse(path.read_text(), str(path))):
+            if isinstance(node, ast.Call) and isinstance(node.func, ast.Name) and node.func.id == "GraphError":
+                calls.append((path.name, node.lineno, node))
+    return calls
+
+
+def test_every_graph_error_the_product_raises_names_its_kind() -> None:
+    calls = _graph_error_calls()
+    assert len(calls) >= 15  # the walk found the raise sites
+    unnamed = [f"{f}:{line}" for f, line, call in calls if not any(k.arg == "failure" for k in call.keywords)]
+    assert unnamed == [], f"GraphError without failure=: {unnamed}"
+
+
+@pytest.mark.parametrize(
+    ("error", "kind"),
+    [
+        (DomainInUse("domain 7 is held"), GraphFailure.DOMAIN_IN_USE),
+        (EmulationRefused("no margin"), GraphFailure.EMULATION_REFUSED),
+        (RecordingError("recorder: refused", Refusal.BUSY), GraphFailure.RECORDER),
+        (RunRefused(Refusal.BAD_SPEC, "refused: bad road"), GraphFailure.RUN_REFUSED),
+        (ReconfigureRefused(Refusal.BUSY, "refused: a run is in progress"), GraphFailure.RECONFIGURE),
+        (GraphError("something else"), GraphFailure.OTHER),
+        (GraphError("start() the session first", failure=GraphFailure.MISUSE), GraphFailure.MISUSE),
+    ],
+)
+def test_each_error_class_has_its_kind_and_a_given_kind_wins(error: GraphError, kind: GraphFailure) -> None:
+    assert error.failure is kind and isinstance(error, GraphError)
+    assert kind.label == kind.name.lower()
+
+
+def test_a_run_before_start_is_misuse_by_code(tmp_path: Path) -> None:
+    from fosusp_bringup.graph_config import load_config
+    from fosusp_bringup.session import BenchSession
+
+    session = BenchSession(load_config(), out=tmp_path / "s")
+    with pytest.raises(GraphError) as err:
+        session.run({"road": {"type": "bump", "height": 0.01, "length": 0.5, "speed": 1.0, "duration": 1.0}})
+    assert err.value.failure is GraphFailure.MISUSE and "start()" in str(err.value)
