@@ -35,8 +35,7 @@ import queue
 import threading
 import time
 from collections.abc import Callable, Iterator, Mapping
-from dataclasses import dataclass, field
-from functools import cached_property
+from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -49,6 +48,7 @@ from fosusp_bringup.graph_error import GraphError, GraphFailure
 from fosusp_bringup.node_params import flat_parameters
 from fosusp_bringup.reconfigure_check import STRUT_NODES, ReconfigureRefused, flat_values, strut_spec
 from fosusp_bringup.session_listeners import Listener, on_listener_thread
+from fosusp_bringup.session_record import RunRecord, RunRefused
 from fosusp_bringup.status_stream import (
     PlannedRun,
     ProgressTick,
@@ -64,8 +64,8 @@ from fosusp_bringup.status_stream import (
 
 if TYPE_CHECKING:
     from fosusp_core.actuation import CommandPlan
-    from fosusp_core.records import RunData
     from fosusp_core.road import RoadProfile
+    from numpy.typing import ArrayLike
 
     from fosusp_bringup.recording import Recorder
 
@@ -83,89 +83,6 @@ _PROGRESS_PERIOD_S = 0.1
 _CLOSE_WAIT_S = 30.0
 """Longest wait of :meth:`BenchSession.close` for a run it stopped to end (its ramp, its bag) [s]."""
 _LOG = logging.getLogger(__name__)
-
-
-class RunRefused(GraphError):
-    """The bench refused a run: :attr:`code` says why (decide on it), ``str()`` in one line."""
-
-    failure = GraphFailure.RUN_REFUSED
-
-    def __init__(self, code: Refusal, message: str, bag: Path | None = None) -> None:
-        super().__init__(message)
-        self.code = code
-        self.bag = bag
-        """The (empty) bag the refused run left, with the refusal in its manifest."""
-
-
-@dataclass(frozen=True, eq=False)
-class RunRecord:
-    """A run played on the bench, and its one record: the bag.
-
-    Attributes
-    ----------
-    run_id : str
-        The run's id (its bag folder's name).
-    outcome : RunOutcome
-        ``FINISHED``, ``FAULT``, ``ESTOP`` or ``TIMEOUT`` (:class:`fosusp_bringup.graph.RunOutcome`).
-    reason : str
-        Why it ended so.
-    bag : Path
-        The run's bag folder (rosbag2 MCAP).
-    duration : float
-        Planned length of the run, ramps included [s of bench time].
-    wall_time : float
-        Wall time from the start request to the end of the run [s].
-    planned : int
-        Samples the plan has at the graph's rate, ramps included (``RunProgress.planned``).
-    """
-
-    run_id: str
-    outcome: RunOutcome
-    reason: str
-    bag: Path
-    duration: float
-    wall_time: float
-    result: RunResult = field(repr=False)
-    planned: int = 0
-
-    @property
-    def commands(self) -> int | None:
-        """Commands the run controller sent (its summary's count); None without its summary."""
-        return _count(self.result.summaries, "actuator", "commands")
-
-    @property
-    def samples(self) -> int | None:
-        """Samples acquired in the run: the simulated rig's, else the DAQ's; None without either summary."""
-        rig = _count(self.result.summaries, "sim_rig", "samples")
-        return rig if rig is not None else _count(self.result.summaries, "daq", "samples")
-
-    @property
-    def failed(self) -> bool:
-        return self.outcome is not RunOutcome.FINISHED
-
-    @property
-    def cause(self) -> StopCause:
-        """Why the run stopped before its planned end (``NONE``: it did not); decide on this, not on ``reason``."""
-        return self.result.cause
-
-    @cached_property
-    def data(self) -> RunData:
-        """The bag read into arrays (:func:`fosusp_core.records.read_run`)."""
-        from fosusp_core.records import read_run
-
-        return read_run(self.bag)
-
-    @cached_property
-    def summaries(self) -> dict[str, dict[str, Any]]:
-        """Every node's summary of the run, as recorded in the bag."""
-        from fosusp_core.records import run_summaries
-
-        return run_summaries(self.data, self.run_id)
-
-
-def _count(summaries: dict[str, dict[str, Any]], node: str, key: str) -> int | None:
-    value = summaries.get(node, {}).get(key)
-    return int(value) if isinstance(value, int | float) else None
 
 
 @dataclass(frozen=True)
@@ -590,6 +507,41 @@ class BenchSession:
         ramps = (float(params.get(n, specs[n].default)) for n in ("ramp_in", "ramp_out"))
         ramp_in, ramp_out = ramps
         return run.plan(self.graph.config.rate_hz, limits, ramp_in=ramp_in, ramp_out=ramp_out)
+
+    def drive_spec(self, z: ArrayLike, *, speed: float | None = None) -> dict[str, Any]:
+        """A run spec that plays displacements ``z`` [m] at the graph's rate: a drive in memory.
+
+        The drive is written once to ``<out>/drives/<SHA-256, first 16>.csv`` (atomically; the
+        same samples give the same file, which is never rewritten) and the spec names it with its
+        SHA-256, as a file road the session pinned. A drive iteration corrects its drive, checks
+        the spec with :meth:`plan` and plays it with :meth:`run`; the bag keeps the file.
+
+        Parameters
+        ----------
+        z : array_like
+            Displacement per sample [m], at ``config.rate_hz``.
+        speed : float, optional
+            The vehicle speed the drive stands for [m/s] (the manifest's), if it has one.
+
+        Raises
+        ------
+        fosusp_core.errors.ParameterError
+            ``drive``: not a 1-D series of two or more finite displacements.
+        """
+        import hashlib
+
+        from fosusp_core.atomic_files import atomic_write_bytes
+        from fosusp_core.run_spec import drive_csv
+
+        raw = drive_csv(z, self.graph.config.rate_hz)
+        sha = hashlib.sha256(raw).hexdigest()
+        path = self.out / "drives" / f"{sha[:16]}.csv"
+        if not (path.is_file() and hashlib.sha256(path.read_bytes()).hexdigest() == sha):
+            atomic_write_bytes(path, raw, parents=True)
+        road: dict[str, Any] = {"type": "file", "path": str(path.resolve()), "sha256": sha}
+        if speed is not None:
+            road["speed"] = speed
+        return {"road": road}
 
     def estop(self, reason: str = "e-stop from the session") -> float:
         """Bring the actuator to rest within its e-stop time, limits kept; when it will be at rest [s].

@@ -27,7 +27,7 @@ from fosusp_core.errors import ParameterError, SampleError
 if TYPE_CHECKING:
     from collections.abc import Mapping
 
-    from numpy.typing import NDArray
+    from numpy.typing import ArrayLike, NDArray
 
     from fosusp_core.actuation import ActuatorLimits, CommandPlan
     from fosusp_core.road import RoadProfile
@@ -42,6 +42,7 @@ __all__ = [
     "run_spec_from_yaml",
     "read_drive_csv",
     "drive_samples",
+    "drive_csv",
     "check_drive",
     "pin_drive",
     "DriveFileError",
@@ -365,6 +366,45 @@ def drive_samples(raw: bytes, *, path: str) -> NDArray[np.float64]:
     (2, 2)
     """
     return _drive_rows(raw, path=path)[0]
+
+
+def drive_csv(z: ArrayLike, fs: float) -> bytes:
+    """The bytes of a drive file playing displacements ``z`` [m] at ``fs`` [Hz].
+
+    The file :func:`read_drive_csv` reads: a line of column names, then ``time [s],
+    displacement [m]`` per sample, sample ``k`` at ``k / fs``. Every value is written to 17
+    significant digits, so it reads back to the same float.
+
+    Parameters
+    ----------
+    z : array_like
+        The displacements, one per sample [m] (at least 2, finite).
+    fs : float
+        The sample rate [Hz] (the bench's: a drive at another rate is refused when it is played).
+
+    Raises
+    ------
+    ParameterError
+        Naming ``drive`` or ``drive rate [Hz]``: not a 1-D series of two or more finite values,
+        or a rate that is not finite and > 0.
+
+    Examples
+    --------
+    >>> drive_csv([0.0, 0.001], 1000.0).decode().splitlines()
+    ['time_s,displacement_m', '0,0', '0.001,0.001']
+    >>> float(drive_samples(drive_csv([0.0, 1 / 3], 1000.0), path="d.csv")[1, 1]) == 1 / 3
+    True
+    """
+    if not (isinstance(fs, int | float) and math.isfinite(fs) and fs > 0):
+        raise ParameterError("drive rate [Hz]", fs, "a finite rate > 0")
+    values = np.asarray(z, dtype=np.float64)
+    if values.ndim != 1 or values.size < 2:
+        raise ParameterError("drive", f"shape {values.shape}", "a 1-D series of two or more displacements [m]")
+    bad = np.flatnonzero(~np.isfinite(values))
+    if bad.size:
+        raise ParameterError(f"drive[{bad[0]}]", float(values[bad[0]]), "a finite displacement [m]")
+    lines = ["time_s,displacement_m", *(f"{k / fs:.17g},{v:.17g}" for k, v in enumerate(values.tolist()))]
+    return ("\n".join(lines) + "\n").encode()
 
 
 def _drive_rows(raw: bytes, *, path: str) -> tuple[NDArray[np.float64], list[int]]:

@@ -1,0 +1,67 @@
+"""A drive in memory becomes a run spec: BenchSession.drive_spec writes it once and names it by its SHA-256.
+
+A drive iteration's loop: correct the drive, check it with ``plan``, play it with ``run``. The
+session needs no graph for the first two; the plan comes from the file the spec names.
+"""
+
+from __future__ import annotations
+
+import hashlib
+from pathlib import Path
+
+import numpy as np
+import pytest
+from fosusp_bringup.graph_config import load_config
+from fosusp_bringup.session import BenchSession
+from fosusp_core.actuation import UnsafeProfileError
+from fosusp_core.errors import ParameterError
+from fosusp_core.run_spec import pin_drive
+
+FS = 1000.0
+
+
+def _drive(seconds: float = 4.0, amplitude: float = 0.005) -> np.ndarray:
+    t = np.arange(round(seconds * FS)) / FS
+    return amplitude * np.sin(2 * np.pi * 1.5 * t) * np.sin(np.pi * t / seconds) ** 2
+
+
+def test_a_drive_in_memory_is_written_once_and_plans_as_its_samples(tmp_path: Path) -> None:
+    bench = BenchSession(load_config(), out=tmp_path / "s")
+    z = _drive()
+    spec = bench.drive_spec(z, speed=10.0)
+    road = spec["road"]
+    path = Path(road["path"])
+    assert path.parent == (tmp_path / "s" / "drives").resolve() and path.name == f"{road['sha256'][:16]}.csv"
+    assert hashlib.sha256(path.read_bytes()).hexdigest() == road["sha256"] and road["speed"] == 10.0
+    assert pin_drive(spec) == spec  # already pinned: the session plays it as given
+    profile, plan = bench.plan(spec)
+    assert profile.fs == FS and np.array_equal(profile.z, z)  # every sample read back as written
+    assert plan.duration >= len(z) / FS
+    # The same samples: the same file, not written again; other samples: another file.
+    before = path.stat().st_mtime_ns
+    assert bench.drive_spec(z) == {"road": {k: v for k, v in road.items() if k != "speed"}}
+    assert path.stat().st_mtime_ns == before
+    other = bench.drive_spec(1.01 * z)["road"]["path"]
+    assert other != road["path"] and sorted(p.name for p in path.parent.iterdir()) == sorted(
+        [path.name, Path(other).name]
+    )
+
+
+def test_a_bad_drive_is_refused_naming_the_sample_and_nothing_is_written(tmp_path: Path) -> None:
+    bench = BenchSession(load_config(), out=tmp_path / "s")
+    z = _drive()
+    z[3] = np.nan
+    with pytest.raises(ParameterError) as err:
+        bench.drive_spec(z)
+    assert "drive[3]" in str(err.value) and "finite" in str(err.value)
+    with pytest.raises(ParameterError, match="1-D series"):
+        bench.drive_spec(np.zeros((2, 5)))
+    assert not (tmp_path / "s" / "drives").exists()
+
+
+def test_an_unsafe_drive_is_refused_by_plan_with_its_numbers(tmp_path: Path) -> None:
+    bench = BenchSession(load_config(), out=tmp_path / "s")
+    spec = bench.drive_spec(_drive(amplitude=0.3))  # 0.3 m against the 0.1 m stroke
+    with pytest.raises(UnsafeProfileError) as err:
+        bench.plan(spec)
+    assert err.value.quantity in {"stroke", "velocity", "acceleration"} and err.value.value > err.value.limit
