@@ -83,6 +83,9 @@ if TYPE_CHECKING:
 
 __all__ = ["ActuatorNode", "main"]
 
+IDLE_STATUS_PERIOD_S = 0.5
+"""How often the status repeats between runs [s] (during a run: the ``status_period`` parameter)."""
+
 
 @dataclass
 class _Stream:
@@ -142,7 +145,9 @@ class ActuatorNode(BenchNode):
         self.create_service(StopRun, STOP_RUN_SERVICE, self.on_stop_run)
         self.create_service(EStop, ESTOP_SERVICE, self.on_estop)
         self.create_timer(0.005, self.watchdog)
-        self.create_timer(0.5, self.republish_status)
+        self._status_period = p.f("status_period")
+        self._status_at = 0.0  # when the status last went out (monotonic) [s]
+        self.create_timer(0.05, self._status_tick)
         self._samples_sub: PolledSubscription[DaqSamples] | None = None
         self.sample_period: float | None = None
         """The sample period of the DAQ's last samples [s]: runs start only at the planned rate."""
@@ -156,6 +161,7 @@ class ActuatorNode(BenchNode):
         self.limits, self.limits_source = self._load_limits()
         self.watchdog_timeout = p.f("watchdog_timeout")
         self.lead = p.i("lead")
+        self._status_period = p.f("status_period")
 
     def _load_limits(self) -> tuple[actuation.ActuatorLimits, str]:
         p = self.params
@@ -249,6 +255,13 @@ class ActuatorNode(BenchNode):
         msg.bench_time = s.state.index / self.fs if s is not None else samples / getattr(self, "fs", 1000.0)
         msg.sequence_gaps = self.feedback.gaps
         self.status_pub.publish(msg)
+        self._status_at = time.monotonic()
+
+    def _status_tick(self) -> None:
+        """The status again once it is ``status_period`` old during a run, 0.5 s old between runs."""
+        period = self._status_period if self.stream is not None else IDLE_STATUS_PERIOD_S
+        if time.monotonic() - self._status_at >= period:
+            self.republish_status()
 
     def republish_status(self) -> None:
         s = self.stream

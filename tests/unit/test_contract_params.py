@@ -76,8 +76,9 @@ def test_each_node_names_a_parameter_once_and_shared_parameters_are_one_object()
         for s in specs:
             holders.setdefault(s.name, {})[id(s)] = s
     distinct = {name for name, objs in holders.items() if len(objs) > 1}
-    # The same name meaning different things: the nodes' poll periods and the two modes.
-    assert distinct == {"poll_period", "mode"}
+    # The same name meaning different things: the nodes' poll periods, the two modes and the
+    # status periods of the DAQ's and the run controller's statuses.
+    assert distinct == {"poll_period", "mode", "status_period"}
     for shared in (C.RATE_HZ, C.OUSTALOUP_CELLS, C.OUSTALOUP_BAND_LOW, C.LIVELINESS_LEASE, C.BENCH):
         takers = [n for n, specs in PARAMS_BY_NODE.items() if any(s is shared for s in specs)]
         assert len(takers) >= 2, shared.name

@@ -15,6 +15,7 @@ import time
 from collections.abc import Iterator
 from typing import Any
 
+import numpy as np
 import pytest
 from bench_nodes.backends import nidaqmx_backend
 from bench_nodes.qos import SENSOR
@@ -153,6 +154,7 @@ def test_on_the_lab_path_a_runs_progress_counts_the_daqs_samples_up_to_the_plann
     probe = Probe(ros)
     stream = {"state": stream_start()}
     told: list[Any] = []
+    running_at: list[float] = []  # when the run controller's RUNNING statuses of r1 came [s]
 
     def fold(source: str, msg: RigStatus) -> None:
         status = SessionStatus(
@@ -161,6 +163,8 @@ def test_on_the_lab_path_a_runs_progress_counts_the_daqs_samples_up_to_the_plann
         )  # fmt: skip
         event, stream["state"] = stream_step(stream["state"], status, now=time.monotonic())
         told.append(event)
+        if source == "run" and status.run_id == "r1" and status.state is RunState.RUNNING:
+            running_at.append(time.monotonic())
 
     probe.node.create_subscription(RigStatus, RUN_STATUS_TOPIC, lambda m: fold("run", m), STATUS)
     probe.node.create_subscription(RigStatus, DAQ_STATUS_TOPIC, lambda m: fold("daq", m), STATUS)
@@ -203,5 +207,9 @@ def test_on_the_lab_path_a_runs_progress_counts_the_daqs_samples_up_to_the_plann
     assert progress[-1].commands == progress[-1].samples == progress[-1].planned == planned
     samples = [p.samples or 0 for p in progress]
     assert samples == sorted(samples) and len(set(samples)) >= 5 and samples[0] < planned // 2
+    # The run controller repeats its status every status_period (0.1 s here) during the run, so
+    # the progress's commands keep up too: the median gap is the period, not the 0.5 s between runs.
+    gaps = np.diff(running_at)
+    assert len(gaps) >= 5 and float(np.median(gaps)) < 0.2, gaps
     rig.free = True
     assert actuator.trigger_deactivate() == SUCCESS and daq.trigger_deactivate() == SUCCESS

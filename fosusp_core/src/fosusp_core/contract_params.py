@@ -389,6 +389,15 @@ ACTUATOR_OWN: tuple[ParamSpec, ...] = (
         unit="s",
         description="how often the samples received are taken off (pacing)",
     ),
+    ParamSpec.real(
+        "status_period",
+        0.2,
+        lo=0.1,
+        hi=0.5,
+        unit="s",
+        description="how often /rig/actuator/status repeats during a run, with the commands sent so far "
+        "(it also goes out on every change; between runs every 0.5 s)",
+    ),
 )
 """The actuator's own parameters (with ``rig_status_topic``: :mod:`fosusp_core.contract`)."""
 
