@@ -230,7 +230,20 @@ ELECTRICAL = ("emulated", "built")
 """How the strut's network acts on the rig: ``emulated``, the motor drive follows the circuit
 model's current; ``built``, the network is on the motor's terminals and nothing drives them."""
 
+
 # ---------------------------------------------------------------------------- one node's own
+def _status_period(topic: str, carrying: str, idle: str = "") -> ParamSpec:
+    """A node's ``status_period``: how often its status on ``topic`` repeats during a run."""
+    return ParamSpec.real(
+        "status_period",
+        0.2,
+        lo=0.1,
+        hi=0.5,
+        unit="s",
+        description=f"how often {topic} repeats during a run, with {carrying} (it also goes out on every change{idle})",
+    )
+
+
 SIM_RIG_OWN: tuple[ParamSpec, ...] = (
     LOOP_MODE,
     ParamSpec.choice(
@@ -389,15 +402,7 @@ ACTUATOR_OWN: tuple[ParamSpec, ...] = (
         unit="s",
         description="how often the samples received are taken off (pacing)",
     ),
-    ParamSpec.real(
-        "status_period",
-        0.2,
-        lo=0.1,
-        hi=0.5,
-        unit="s",
-        description="how often /rig/actuator/status repeats during a run, with the commands sent so far "
-        "(it also goes out on every change; between runs every 0.5 s)",
-    ),
+    _status_period("/rig/actuator/status", "the commands sent so far", "; between runs every 0.5 s"),
 )
 """The actuator's own parameters (with ``rig_status_topic``: :mod:`fosusp_core.contract`)."""
 
@@ -466,15 +471,7 @@ DAQ_OWN: tuple[ParamSpec, ...] = (
         unit="s",
         description="how often blocks queued by a driver thread are taken off",
     ),
-    ParamSpec.real(
-        "status_period",
-        0.2,
-        lo=0.1,
-        hi=0.5,
-        unit="s",
-        description="how often /rig/daq/status repeats during a run, with the run's samples so far "
-        "(it also goes out on every change)",
-    ),
+    _status_period("/rig/daq/status", "the run's samples so far"),
     ParamSpec.flag(
         "drive_current",
         True,
