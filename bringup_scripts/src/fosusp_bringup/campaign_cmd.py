@@ -581,11 +581,14 @@ def _run_identity(run: Any, bench: dict[str, Any]) -> dict[str, Any]:
 
 def _graph_failure(run: Any, error: Exception, *, bench: dict[str, Any]) -> dict[str, Any]:
     """The campaign index's entry of a run the bench graph failed under (no bag to read)."""
+    from fosusp_bringup.graph_error import GraphError, GraphFailure
+
     return {
         "status": "failed",
         "outcome": "graph error",  # not a run's end: the launcher lost the graph under it
         "cause": StopCause.NONE.label,
         "reason": f"graph error: {' '.join(str(error).split())}",
+        "failure": error.failure.label if isinstance(error, GraphError) else GraphFailure.OTHER.label,
         **_run_identity(run, bench),
         "bag": "",
         "wall_time_s": 0.0,
