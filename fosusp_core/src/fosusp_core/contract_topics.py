@@ -108,7 +108,7 @@ TOPICS: tuple[TopicSpec, ...] = (
         type=_IF + "RigStatus",
         profile=STATUS_PROFILE,
         publishers=("actuator",),
-        rate="on changes and twice a second",
+        rate="on changes, every status_period (0.2 s) during a run, twice a second between runs",
         what="the run controller's state, run id, bench time [s], commands sent, cause",
     ),
     TopicSpec(
@@ -124,7 +124,7 @@ TOPICS: tuple[TopicSpec, ...] = (
         type=_IF + "RigStatus",
         profile=STATUS_PROFILE,
         publishers=("daq",),
-        rate="on changes",
+        rate="on changes and every status_period (0.2 s) during a run",
         what="the acquisition's state (ARMED: acquiring), samples, cause",
     ),
     TopicSpec(
