@@ -379,7 +379,8 @@ class SimRigNode(BenchNode):
         over = rig_control.load_limit_reason(r[2], self.static_load, self.load_limit)
         if over is not None:  # the load channel's limit detector: drive off, FAULT, the actuator ramps to rest
             self.report_fault(run.ctl.raise_fault(StopCause.LOAD_LIMIT, over, now=time.perf_counter()))
-        run.ctl.published(time.perf_counter())
+        t_write = time.perf_counter()
+        run.ctl.published(t_write)
         self.signals_pub.publish(msg)
         if self.port_pub is not None:
             port = self._port_msg
@@ -388,6 +389,7 @@ class SimRigNode(BenchNode):
             volts, amps = hil.rig_port(model, run.state)
             port.voltage[0], port.current[0] = self.sensors.apply_port_one(volts, amps, run.port_rng.standard_normal(2))
             self.port_pub.publish(port)
+        run.ctl.wrote(time.perf_counter() - t_write)
         self.sample_counts.seen(k)
 
     def apply(self, step: rig_control.Step) -> bool:

@@ -300,16 +300,15 @@ def test_a_killed_circuit_model_faults_the_run_and_the_actuator_ramps_to_rest(tm
     fault = rig["fault"]
     after_due = fault["detection_latency_s"]
     after_kill = fault["detected_wall_time"] - t_kill
-    pause = float(rig["max_publish_gap_s"])
+    held = float(rig["max_write_s"])
     print(
         f"\nfault detected {after_due * 1e3:.1f} ms after the input was due, {after_kill * 1e3:.1f} ms after the kill"
-        f" (the rig's loop paused at most {pause * 1e3:.1f} ms)"
+        f" (the rig's longest write took {held * 1e3:.2f} ms)"
     )
-    # Within 50 ms of the input's due time, unless the rig's loop itself was held up in a write
-    # to the dead process (above): then within 50 ms of the loop going on.
-    held = pause if pause > 0.5 else 0.0
-    assert 0.0 < after_due < 0.05 + held, (after_due, pause)
-    assert 0.0 < after_kill < 0.05 + held, (after_kill, pause)
+    # Within 50 ms of the input's due time, plus only the time a write to the dead process (above)
+    # held the rig's loop, measured around the writes themselves.
+    assert 0.0 < after_due < 0.05 + held, (after_due, held)
+    assert 0.0 < after_kill < 0.05 + held, (after_kill, held)
     # The actuator ramped to rest on the rig's fault, keeping every limit, and the rig kept
     # stepping (drive off) until the actuator's stream ended.
     actuator = result.summaries["actuator"]

@@ -193,7 +193,7 @@ def test_sigkill_then_recover_loses_at_most_one_second(
     killed_at = time.time()  # after the process ended: what the rig had published by then, at most
     result = g.wait_run(started, timeout=150.0)
     assert result.outcome == "finished", result.reason
-    print(f"\nthe rig's loop paused at most {result.summaries['sim_rig']['max_publish_gap_s']:.3f} s after the kill")
+    print(f"\nthe rig's longest write of a sample took {result.summaries['sim_rig']['max_write_s']:.3f} s")
     assert not (bag / "metadata.yaml").exists()
 
     out = tmp_path / "recovered"

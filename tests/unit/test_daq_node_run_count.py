@@ -198,10 +198,15 @@ def test_on_the_lab_path_a_runs_progress_counts_the_daqs_samples_up_to_the_plann
     base, blocks = daq.samples.count, 0
     deadline = time.monotonic() + 60.0
     while not stream["state"].ended and time.monotonic() < deadline:
+        stepped = time.monotonic()
         rig.step(1)
         blocks += 1
-        ros.spin_until(functools.partial(answered, blocks), timeout=10.0)
-        ros.spin_until(lambda: False, timeout=0.005)  # the statuses the block released
+        assert ros.spin_until(functools.partial(answered, blocks), timeout=10.0), (
+            blocks, daq.samples.count, actuator.feedback.last_seq, daq.samples.last_seq, daq.commands.count
+        )  # fmt: skip
+        # No faster than the cDAQ's clock (a block of 50 samples at 1 kHz): the statuses of the
+        # run go out on the wall clock, as on the bench.
+        ros.spin_until(lambda: False, timeout=max(0.005, stepped + BLOCK / 1000.0 - time.monotonic()))
     progress = [e.progress for e in told if e.progress is not None]
     assert stream["state"].ended and progress[-1].state is RunState.FINISHED, progress[-1:]
     assert progress[-1].commands == progress[-1].samples == progress[-1].planned == planned
@@ -210,6 +215,6 @@ def test_on_the_lab_path_a_runs_progress_counts_the_daqs_samples_up_to_the_plann
     # The run controller repeats its status every status_period (0.1 s here) during the run, so
     # the progress's commands keep up too: the median gap is the period, not the 0.5 s between runs.
     gaps = np.diff(running_at)
-    assert len(gaps) >= 5 and float(np.median(gaps)) < 0.2, gaps
+    assert len(gaps) >= 8 and float(np.median(gaps)) < 0.3, gaps
     rig.free = True
     assert actuator.trigger_deactivate() == SUCCESS and daq.trigger_deactivate() == SUCCESS

@@ -203,7 +203,11 @@ def test_realtime_deadline_misses_are_counted_with_the_tolerance() -> None:
     # Cycle 2 published 0.51 ms after its tick (late), cycle 3 had no circuit state (missing).
     assert s["late_publish"] == 1 and s["missing_circuit"] == 1 and s["deadline_misses"] == 2
     assert s["max_consecutive_missing_circuit"] == 1 and s["fault"]["reason"] == ""  # type: ignore[index]
-    assert s["max_publish_gap_s"] == pytest.approx(DT + 4.9e-4)  # from sample 0 to sample 1, 0.49 ms late
+    assert s["max_write_s"] == 0.0  # no write was timed
+    run.wrote(2e-5)
+    run.wrote(1.2)  # a write held up
+    run.wrote(3e-5)
+    assert run.summary(T0 + 1.0)["max_write_s"] == 1.2
     np.testing.assert_array_equal(run.tally.missed_at.values(), [2.0, 3.0])
     assert s["deadline_misses_per_s"] == [2]
 

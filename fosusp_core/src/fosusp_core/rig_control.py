@@ -387,7 +387,7 @@ class _Tally:
     deadline_misses: int = 0
     missing_run: int = 0
     max_missing_run: int = 0
-    max_publish_gap: float = 0.0
+    max_write: float = 0.0
     latency: _Buffer = field(default_factory=_Buffer)
     missed_at: _Buffer = field(default_factory=_Buffer)
 
@@ -457,8 +457,6 @@ class RigRun:
     # ------------------------------------------------------------------ inputs
     def published(self, now: float) -> None:
         """Sample :attr:`k` went out at ``now``; in realtime this closes its tick's accounting."""
-        if self.tally.produced:
-            self.tally.max_publish_gap = max(self.tally.max_publish_gap, now - self.t_pub)
         self.t_pub = now
         self._sent[self.k] = now
         self.tally.produced += 1
@@ -472,6 +470,10 @@ class RigRun:
         if missed:
             self.tally.deadline_misses += 1
             self.tally.missed_at.append(self.k - 1)
+
+    def wrote(self, seconds: float) -> None:
+        """Writing the current sample out took ``seconds`` [s]: a write held up shows in the summary."""
+        self.tally.max_write = max(self.tally.max_write, seconds)
 
     def command(self, seq: int, z: float, phase: int, *, now: float) -> None:
         """Command ``seq`` (displacement ``z`` [m], ``phase``) arrived at ``now``."""
@@ -637,10 +639,10 @@ class RigRun:
             ``samples``, ``bench_time_s``, ``wall_time_s``, ``realtime_factor``,
             ``deadline_misses``, ``deadline_misses_per_s`` (one count per second of bench time),
             ``late_publish``, ``late_circuit``, ``late_command``, ``missing_circuit``,
-            ``missing_command``, ``max_consecutive_missing_circuit``, ``max_publish_gap_s`` (the
-            longest time between two samples going out: a loop held up, by a DDS write that
-            waited on a dead reader, say), ``latency_s`` (:func:`latency_summary`) and ``fault``
-            (``reason``, ``detected_wall_time``, ``input_due_wall_time``, ``last_circuit_wall_time``,
+            ``missing_command``, ``max_consecutive_missing_circuit``, ``max_write_s`` (the
+            longest a sample's writes took: a DDS write held up by a dead reader, say),
+            ``latency_s`` (:func:`latency_summary`) and ``fault`` (``reason``,
+            ``detected_wall_time``, ``input_due_wall_time``, ``last_circuit_wall_time``,
             ``detection_latency_s``; wall times 0 and the latency NaN where there was none).
         """
         tl, dt = self.tally, self.timing.dt
@@ -660,7 +662,7 @@ class RigRun:
             "missing_circuit": tl.missing_circuit,
             "missing_command": tl.missing_command,
             "max_consecutive_missing_circuit": tl.max_missing_run,
-            "max_publish_gap_s": tl.max_publish_gap,
+            "max_write_s": tl.max_write,
             "latency_s": latency_summary(tl.latency.values()),
             "fault": {
                 "reason": f.reason if f else "",
