@@ -35,12 +35,13 @@ def test_a_drive_in_memory_is_written_once_and_plans_as_its_samples(tmp_path: Pa
     assert hashlib.sha256(path.read_bytes()).hexdigest() == road["sha256"] and road["speed"] == 10.0
     assert pin_drive(spec) == spec  # already pinned: the session plays it as given
     profile, plan = bench.plan(spec)
-    assert profile.fs == FS and np.array_equal(profile.z, z)  # every sample read back as written
+    assert profile.fs == FS and np.array_equal(profile.z, z)  # every sample read back as written, at the bench's rate
     assert plan.duration >= len(z) / FS
-    # The same samples: the same file, not written again; other samples: another file.
-    before = path.stat().st_mtime_ns
+    # The same samples: the same file, not written again (a write renames a new file in); other
+    # samples: another file.
+    before = path.stat().st_ino
     assert bench.drive_spec(z) == {"road": {k: v for k, v in road.items() if k != "speed"}}
-    assert path.stat().st_mtime_ns == before
+    assert path.stat().st_ino == before
     other = bench.drive_spec(1.01 * z)["road"]["path"]
     assert other != road["path"] and sorted(p.name for p in path.parent.iterdir()) == sorted(
         [path.name, Path(other).name]
@@ -65,3 +66,18 @@ def test_an_unsafe_drive_is_refused_by_plan_with_its_numbers(tmp_path: Path) -> 
     with pytest.raises(UnsafeProfileError) as err:
         bench.plan(spec)
     assert err.value.quantity in {"stroke", "velocity", "acceleration"} and err.value.value > err.value.limit
+
+
+def test_the_ramps_given_are_the_plans_and_none_given_are_the_actuators(tmp_path: Path) -> None:
+    bench = BenchSession(load_config(), out=tmp_path / "s")
+    z = _drive(seconds=4.321)  # 4321 samples: its time column alone gives 999.9999999999999 Hz
+    _, windowed = bench.plan(bench.drive_spec(z))  # the actuator's 1 s ramps
+    spec = bench.drive_spec(z, ramp_in=0.0, ramp_out=0.0)
+    assert spec["ramp_in"] == spec["ramp_out"] == 0.0
+    profile, plain = bench.plan(spec)
+    assert profile.fs == FS and np.allclose(plain.z[: len(z)], z, atol=1e-12)  # played as it is
+    assert not np.allclose(windowed.z[: len(z)], z, atol=1e-6)  # faded in and out over the ramps
+    with pytest.raises(ParameterError, match="ramp_in"):
+        bench.drive_spec(z, ramp_in=-1.0)
+    with pytest.raises(ParameterError, match=r"road\.speed"):
+        bench.drive_spec(z, speed=-3.0)

@@ -508,40 +508,57 @@ class BenchSession:
         ramp_in, ramp_out = ramps
         return run.plan(self.graph.config.rate_hz, limits, ramp_in=ramp_in, ramp_out=ramp_out)
 
-    def drive_spec(self, z: ArrayLike, *, speed: float | None = None) -> dict[str, Any]:
+    def drive_spec(
+        self,
+        z: ArrayLike,
+        *,
+        speed: float | None = None,
+        ramp_in: float | None = None,
+        ramp_out: float | None = None,
+    ) -> dict[str, Any]:
         """A run spec that plays displacements ``z`` [m] at the graph's rate: a drive in memory.
 
-        The drive is written once to ``<out>/drives/<SHA-256, first 16>.csv`` (atomically; the
-        same samples give the same file, which is never rewritten) and the spec names it with its
-        SHA-256, as a file road the session pinned. A drive iteration corrects its drive, checks
-        the spec with :meth:`plan` and plays it with :meth:`run`; the bag keeps the file.
+        The drive is written to ``<out>/drives/<SHA-256, first 16>.csv`` (atomically, and only
+        when that file does not hold these samples already: the same samples give the same file)
+        and the spec names it with its SHA-256, as a file road the session pinned. A drive
+        iteration corrects its drive, checks the spec with :meth:`plan` and plays it with
+        :meth:`run`; the bag keeps the file.
 
         Parameters
         ----------
         z : array_like
             Displacement per sample [m], at ``config.rate_hz``.
         speed : float, optional
-            The vehicle speed the drive stands for [m/s] (the manifest's), if it has one.
+            The vehicle speed the drive stands for [m/s] (the road's ``speed``), if it has one.
+        ramp_in, ramp_out : float, optional
+            The cosine ramps [s] the actuator fades the drive in and out with. Not given: the
+            actuator's own (``ramp_in`` / ``ramp_out``, 1 s in ``config/bench_sim.yaml``), which
+            window the drive's first and last seconds; 0 plays ``z`` as it is, which must then
+            start and end at rest within the actuator's limits itself (:meth:`plan` says).
 
         Raises
         ------
         fosusp_core.errors.ParameterError
-            ``drive``: not a 1-D series of two or more finite displacements.
+            ``drive``: not a 1-D series of two or more finite displacements; ``road.speed``, a
+            ramp: not a speed, not a time >= 0. Nothing is written.
         """
         import hashlib
 
         from fosusp_core.atomic_files import atomic_write_bytes
-        from fosusp_core.run_spec import drive_csv
+        from fosusp_core.run_spec import check_speed, drive_csv, run_spec_from_dict
 
         raw = drive_csv(z, self.graph.config.rate_hz)
         sha = hashlib.sha256(raw).hexdigest()
-        path = self.out / "drives" / f"{sha[:16]}.csv"
+        path = (self.out / "drives" / f"{sha[:16]}.csv").resolve()
+        road: dict[str, Any] = {"type": "file", "path": str(path), "sha256": sha}
+        if speed is not None:
+            road["speed"] = check_speed("road.speed", speed)
+        spec: dict[str, Any] = {"road": road}
+        spec.update({k: v for k, v in (("ramp_in", ramp_in), ("ramp_out", ramp_out)) if v is not None})
+        run_spec_from_dict(spec)  # every value checked before anything is written
         if not (path.is_file() and hashlib.sha256(path.read_bytes()).hexdigest() == sha):
             atomic_write_bytes(path, raw, parents=True)
-        road: dict[str, Any] = {"type": "file", "path": str(path.resolve()), "sha256": sha}
-        if speed is not None:
-            road["speed"] = speed
-        return {"road": road}
+        return spec
 
     def estop(self, reason: str = "e-stop from the session") -> float:
         """Bring the actuator to rest within its e-stop time, limits kept; when it will be at rest [s].

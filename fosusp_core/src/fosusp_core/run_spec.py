@@ -14,6 +14,7 @@ Examples
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import math
 import re
@@ -281,7 +282,7 @@ def _drive_profile(path: str, drive: bytes | None, road: Mapping[str, Any], fs: 
     if abs(prof.fs - fs) > 1e-6 * fs:
         ms = " (the time column is in seconds: this looks like milliseconds)" if _is_ms(prof.fs, fs) else ""
         raise ParameterError("road.path sample rate [Hz]", round(prof.fs, 6), f"the bench rate {fs:g} Hz{ms}")
-    return prof
+    return dataclasses.replace(prof, fs=fs)  # the bench's rate, not its estimate from the time column
 
 
 class DriveFileError(ParameterError):
@@ -372,8 +373,8 @@ def drive_csv(z: ArrayLike, fs: float) -> bytes:
     """The bytes of a drive file playing displacements ``z`` [m] at ``fs`` [Hz].
 
     The file :func:`read_drive_csv` reads: a line of column names, then ``time [s],
-    displacement [m]`` per sample, sample ``k`` at ``k / fs``. Every value is written to 17
-    significant digits, so it reads back to the same float.
+    displacement [m]`` per sample, sample ``k`` at ``k / fs``. Every value is written as the
+    shortest text that reads back to the same float.
 
     Parameters
     ----------
@@ -385,25 +386,34 @@ def drive_csv(z: ArrayLike, fs: float) -> bytes:
     Raises
     ------
     ParameterError
-        Naming ``drive`` or ``drive rate [Hz]``: not a 1-D series of two or more finite values,
-        or a rate that is not finite and > 0.
+        Naming ``drive`` or ``drive rate [Hz]``: not a 1-D series of two or more finite real
+        values (the first that is not finite named, ``drive[3]``), or a rate that is not
+        finite and > 0.
 
     Examples
     --------
     >>> drive_csv([0.0, 0.001], 1000.0).decode().splitlines()
-    ['time_s,displacement_m', '0,0', '0.001,0.001']
+    ['time_s,displacement_m', '0.0,0.0', '0.001,0.001']
     >>> float(drive_samples(drive_csv([0.0, 1 / 3], 1000.0), path="d.csv")[1, 1]) == 1 / 3
     True
     """
-    if not (isinstance(fs, int | float) and math.isfinite(fs) and fs > 0):
+    if isinstance(fs, bool) or not (isinstance(fs, int | float) and math.isfinite(fs) and fs > 0):
         raise ParameterError("drive rate [Hz]", fs, "a finite rate > 0")
-    values = np.asarray(z, dtype=np.float64)
+    allowed = "a 1-D series of two or more real displacements [m]"
+    try:
+        given = np.asarray(z)
+        if given.dtype.kind not in "iuf":
+            raise TypeError(f"{given.dtype} values")
+        values = given.astype(np.float64)
+    except (TypeError, ValueError) as e:
+        raise ParameterError("drive", f"{type(z).__name__} ({e})", allowed) from e
     if values.ndim != 1 or values.size < 2:
-        raise ParameterError("drive", f"shape {values.shape}", "a 1-D series of two or more displacements [m]")
+        raise ParameterError("drive", f"shape {values.shape}", allowed)
     bad = np.flatnonzero(~np.isfinite(values))
     if bad.size:
         raise ParameterError(f"drive[{bad[0]}]", float(values[bad[0]]), "a finite displacement [m]")
-    lines = ["time_s,displacement_m", *(f"{k / fs:.17g},{v:.17g}" for k, v in enumerate(values.tolist()))]
+    # repr: the shortest text that reads back as the same float.
+    lines = ["time_s,displacement_m", *(f"{k / fs!r},{v!r}" for k, v in enumerate(values.tolist()))]
     return ("\n".join(lines) + "\n").encode()
 
 
