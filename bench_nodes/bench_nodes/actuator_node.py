@@ -60,6 +60,7 @@ from fosusp_core.contract import (
     COMMAND_TOPIC,
     DEFAULT_RAMPS_KEY,
     ESTOP_SERVICE,
+    IDLE_STATUS_PERIOD_S,
     RUN_STATUS_TOPIC,
     SAMPLES_TOPIC,
     START_RUN_SERVICE,
@@ -82,9 +83,6 @@ if TYPE_CHECKING:
     from collections.abc import Mapping
 
 __all__ = ["ActuatorNode", "main"]
-
-IDLE_STATUS_PERIOD_S = 0.5
-"""How often the status repeats between runs [s] (during a run: the ``status_period`` parameter)."""
 
 
 @dataclass
@@ -147,7 +145,10 @@ class ActuatorNode(BenchNode):
         self.create_timer(0.005, self.watchdog)
         self._status_period = p.f("status_period")
         self._status_at = 0.0  # when the status last went out (monotonic) [s]
-        self.create_timer(0.05, self._status_tick)
+        # Ticks at a quarter of the shortest period allowed: a repeat is at most 25 ms late.
+        lo = next(s.lo for s in ACTUATOR_PARAMS if s.name == "status_period")
+        assert lo is not None
+        self.create_timer(lo / 4, self._status_tick)
         self._samples_sub: PolledSubscription[DaqSamples] | None = None
         self.sample_period: float | None = None
         """The sample period of the DAQ's last samples [s]: runs start only at the planned rate."""

@@ -242,7 +242,7 @@ def test_a_recorder_lost_mid_campaign_fails_that_run_stops_and_reports_the_other
     lost = index["runs"]["passive_v30_r0"]
     assert lost["status"] == "failed" and lost["outcome"] == "graph error"
     assert lost["reason"].startswith("graph error: the recorder exited with code -9"), lost["reason"]
-    assert lost["failure"] == "recorder"  # the kind, to decide on (GraphFailure.RECORDER)
+    assert lost["failure"] == lost["attempts"][-1]["failure"] == "recorder"  # the kind (GraphFailure.RECORDER)
     assert index["runs"]["passive_v20_r0"]["status"] == "completed"
     assert "1/3 runs completed, 1 failed" in stdout
     assert "--resume runs the failed and the remaining runs" in stderr

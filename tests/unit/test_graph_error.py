@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import ast
+import copy
+import pickle
 from pathlib import Path
 
 import pytest
@@ -31,6 +33,36 @@ def test_every_graph_error_the_product_raises_names_its_kind() -> None:
     assert len(calls) >= 15  # the walk found the raise sites
     unnamed = [f"{f}:{line}" for f, line, call in calls if not any(k.arg == "failure" for k in call.keywords)]
     assert unnamed == [], f"GraphError without failure=: {unnamed}"
+    # A node process's own error class is raised through NodeProcess._error, which gives the kind.
+    raw = []
+    for path in sorted(PRODUCT.glob("*.py")):
+        for fn in ast.walk(ast.parse(path.read_text(), str(path))):
+            if not isinstance(fn, ast.FunctionDef) or fn.name == "_error":
+                continue
+            raw += [
+                f"{path.name}:{node.lineno}"
+                for node in ast.walk(fn)
+                if isinstance(node, ast.Call) and isinstance(node.func, ast.Attribute) and node.func.attr == "error"
+                and isinstance(node.func.value, ast.Name) and node.func.value.id == "self"
+            ]  # fmt: skip
+    assert raw == [], f"self.error(...) without a kind: {raw}"
+
+
+@pytest.mark.parametrize(
+    "error",
+    [
+        RunRefused(Refusal.BAD_SPEC, "refused: bad road", Path("/bags/r1")),
+        ReconfigureRefused(Refusal.BUSY, "refused: a run is in progress"),
+        RecordingError("recorder: refused", Refusal.BUSY),
+        RecordingError("the graph is not started", failure=GraphFailure.MISUSE),
+        GraphError("node daq exited", failure=GraphFailure.NODE_EXITED),
+    ],
+)
+def test_an_error_survives_pickle_and_copy_with_its_code_and_kind(error: GraphError) -> None:
+    for again in (pickle.loads(pickle.dumps(error)), copy.copy(error)):
+        assert type(again) is type(error) and str(again) == str(error) and again.failure is error.failure
+        assert getattr(again, "code", None) == getattr(error, "code", None)
+        assert getattr(again, "bag", None) == getattr(error, "bag", None)
 
 
 @pytest.mark.parametrize(
@@ -43,11 +75,11 @@ def test_every_graph_error_the_product_raises_names_its_kind() -> None:
         (ReconfigureRefused(Refusal.BUSY, "refused: a run is in progress"), GraphFailure.RECONFIGURE),
         (GraphError("something else"), GraphFailure.OTHER),
         (GraphError("start() the session first", failure=GraphFailure.MISUSE), GraphFailure.MISUSE),
+        (RecordingError("the graph is not started", failure=GraphFailure.MISUSE), GraphFailure.MISUSE),
     ],
 )
 def test_each_error_class_has_its_kind_and_a_given_kind_wins(error: GraphError, kind: GraphFailure) -> None:
     assert error.failure is kind and isinstance(error, GraphError)
-    assert kind.label == kind.name.lower()
 
 
 def test_a_run_before_start_is_misuse_by_code(tmp_path: Path) -> None:

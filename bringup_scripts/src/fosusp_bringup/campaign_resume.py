@@ -332,7 +332,10 @@ ATTEMPT_KEYS = ("status", "outcome", "cause", "finished_at")
 
 
 def _attempt(entry: Mapping[str, Any]) -> dict[str, Any]:
-    return {k: entry.get(k) for k in ATTEMPT_KEYS}
+    kept = {k: entry.get(k) for k in ATTEMPT_KEYS}
+    if "failure" in entry:  # the graph failed under it: the failure's kind (GraphFailure's label)
+        kept["failure"] = entry["failure"]
+    return kept
 
 
 def with_attempts(previous: object, entry: dict[str, Any]) -> dict[str, Any]:
@@ -349,7 +352,8 @@ def with_attempts(previous: object, entry: dict[str, Any]) -> dict[str, Any]:
     Returns
     -------
     dict
-        ``entry`` with ``attempts``, a list of ``{status, outcome, cause, finished_at}``, oldest first.
+        ``entry`` with ``attempts``, a list of ``{status, outcome, cause, finished_at}`` (and
+        ``failure`` for a run the graph failed under), oldest first.
 
     Examples
     --------

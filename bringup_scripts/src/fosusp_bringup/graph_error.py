@@ -18,18 +18,22 @@ class GraphFailure(IntEnum):
     """What kind of failure a :class:`GraphError` is."""
 
     OTHER = 0
+    """None of the kinds below."""
     MISUSE = 1
-    """A call out of order: a run before ``start()``, ``close()`` from the run's own callback."""
+    """A call the session or graph cannot take: out of order (a run before ``start()``,
+    ``close()`` from the run's own callback) or with options that do not go together."""
     FOLDER = 2
     """A folder or lock file that cannot be made or opened."""
     DOMAIN_IN_USE = 3
     """Another bench graph on this machine runs in the ROS domain asked for."""
     NODE_EXITED = 4
-    """A node's process ended during bring-up (its log tells why)."""
+    """A node's process ended while the graph needed it: bring-up, a run's start, a
+    reconfiguration (its log tells why)."""
     NOT_UP = 5
-    """A node, or the rig's ARMED, did not come within the startup timeout."""
+    """A node, or the rig's ARMED, did not come within its time (the startup timeout, or the
+    reconfiguration's)."""
     TRANSITION_FAILED = 6
-    """A node failed a lifecycle transition (configure, activate)."""
+    """A node failed a lifecycle transition (configure, activate, deactivate, cleanup)."""
     PARAMETER_REFUSED = 7
     """A node refused a parameter value."""
     SERVICE = 8

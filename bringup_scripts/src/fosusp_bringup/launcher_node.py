@@ -216,7 +216,9 @@ class _Monitor:
         def confirm() -> Any:
             try:
                 state = self.call(GetState, f"/{node}/get_state", GetState.Request(), 1.0, check)
-            except GraphError:
+            except GraphError as err:
+                if err.failure is not GraphFailure.SERVICE:
+                    raise  # the node is gone (``check``): no answer will come
                 return None
             if goal is not None and int(state.current_state.id) == goal:
                 return ChangeState.Response(success=True)

@@ -58,6 +58,9 @@ class ReconfigureRefused(GraphError):
         super().__init__(message)
         self.code = code
 
+    def __reduce__(self) -> tuple[Any, ...]:  # pickle and copy: the arguments are not BaseException's
+        return (type(self), (self.code, str(self)), self.__dict__)
+
 
 def flat_values(values: Mapping[str, Mapping[str, Any]]) -> dict[str, dict[str, Any]]:
     """``values`` with nested sections as dotted names and whole numbers for floats made floats.

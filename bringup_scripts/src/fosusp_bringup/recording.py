@@ -56,8 +56,8 @@ class RecordingError(GraphError):
 
     failure = GraphFailure.RECORDER
 
-    def __init__(self, message: str, code: Refusal | None = None) -> None:
-        super().__init__(message)
+    def __init__(self, message: str, code: Refusal | None = None, *, failure: GraphFailure | None = None) -> None:
+        super().__init__(message, failure=failure)
         self.code = code
 
 
@@ -156,17 +156,27 @@ class NodeProcess:
         try:
             for label in ("configure", "activate"):
                 if self.popen.poll() is not None:
-                    raise self.error(
-                        f"{self.name} exited with code {self.popen.returncode}: {self._tail()} (log: {self.log})"
+                    raise self._error(
+                        f"{self.name} exited with code {self.popen.returncode}: {self._tail()} (log: {self.log})",
+                        GraphFailure.NODE_EXITED,
                     )
                 if not self.graph.transition(self.name, label, timeout):
-                    raise self.error(f"{self.name} failed to {label}: {self._tail()} (log: {self.log})")
+                    raise self._error(
+                        f"{self.name} failed to {label}: {self._tail()} (log: {self.log})",
+                        GraphFailure.TRANSITION_FAILED,
+                    )
         except BaseException:
             self.shutdown()
             raise
 
     def _tail(self, lines: int = 6) -> str:
         return log_tail(self.log, lines)
+
+    def _error(self, message: str, failure: GraphFailure) -> GraphError:
+        """This process's error (:attr:`error`): of kind ``failure``, unless its class has a kind of its own."""
+        if self.error is GraphError:
+            return GraphError(message, failure=failure)
+        return self.error(message)
 
     def kill(self, sig: int = signal.SIGKILL) -> None:
         """Send ``sig`` to the process (crash tests) and wait for it to end."""
@@ -233,8 +243,13 @@ class Recorder(NodeProcess):
 
     def _call(self, srv: Any, name: str, request: Any, timeout: float) -> Any:
         if self.graph.monitor is None:
-            raise RecordingError("the graph is not started")
-        return self.graph.monitor.call(srv, name, request, timeout, check=self._check_alive)
+            raise RecordingError("the graph is not started", failure=GraphFailure.MISUSE)
+        try:
+            return self.graph.monitor.call(srv, name, request, timeout, check=self._check_alive)
+        except GraphError as err:
+            if isinstance(err, RecordingError) or err.failure is not GraphFailure.SERVICE:
+                raise
+            raise RecordingError(f"recorder: {err}") from err  # a recorder that hangs is the recorder's failure
 
     def _check_alive(self) -> None:
         """Raise at once when the recorder process has ended: its service will never answer."""

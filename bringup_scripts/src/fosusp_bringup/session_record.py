@@ -5,6 +5,7 @@ Import them from :mod:`fosusp_bringup.session`, which gives both.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
@@ -31,6 +32,9 @@ class RunRefused(GraphError):
         self.code = code
         self.bag = bag
         """The (empty) bag the refused run left, with the refusal in its manifest."""
+
+    def __reduce__(self) -> tuple[Any, ...]:  # pickle and copy: the arguments are not BaseException's
+        return (type(self), (self.code, str(self), self.bag), self.__dict__)
 
 
 @dataclass(frozen=True, eq=False)
@@ -62,7 +66,7 @@ class RunRecord:
     duration: float
     wall_time: float
     result: RunResult = field(repr=False)
-    planned: int = 0
+    planned: int = field(kw_only=True)
 
     @property
     def commands(self) -> int | None:
@@ -101,4 +105,6 @@ class RunRecord:
 
 def _count(summaries: dict[str, dict[str, Any]], node: str, key: str) -> int | None:
     value = summaries.get(node, {}).get(key)
-    return int(value) if isinstance(value, int | float) else None
+    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
+        return None
+    return int(value)

@@ -23,6 +23,7 @@ from typing import Literal
 from fosusp_core.oustaloup import DEFAULT_BAND, DEFAULT_CELLS
 
 __all__ = [
+    "IDLE_STATUS_PERIOD_S",
     "ELECTRICAL",
     "ParamKind",
     "ParamSpec",
@@ -232,6 +233,10 @@ model's current; ``built``, the network is on the motor's terminals and nothing 
 
 
 # ---------------------------------------------------------------------------- one node's own
+IDLE_STATUS_PERIOD_S = 0.5
+"""How often the run controller's status repeats between runs [s] (during a run: its ``status_period``)."""
+
+
 def _status_period(topic: str, carrying: str, idle: str = "") -> ParamSpec:
     """A node's ``status_period``: how often its status on ``topic`` repeats during a run."""
     return ParamSpec.real(
@@ -402,7 +407,9 @@ ACTUATOR_OWN: tuple[ParamSpec, ...] = (
         unit="s",
         description="how often the samples received are taken off (pacing)",
     ),
-    _status_period("/rig/actuator/status", "the commands sent so far", "; between runs every 0.5 s"),
+    _status_period(
+        "/rig/actuator/status", "the commands sent so far", f"; between runs every {IDLE_STATUS_PERIOD_S:g} s"
+    ),
 )
 """The actuator's own parameters (with ``rig_status_topic``: :mod:`fosusp_core.contract`)."""
 

@@ -26,6 +26,7 @@ from fosusp_core.contract import (
     DAQ_STATUS_TOPIC,
     DIAGNOSTICS_PROFILE,
     DIAGNOSTICS_TOPIC,
+    IDLE_STATUS_PERIOD_S,
     PORT_TOPIC,
     RIG_STATUS_TOPIC,
     RUN_STATUS_TOPIC,
@@ -108,7 +109,7 @@ TOPICS: tuple[TopicSpec, ...] = (
         type=_IF + "RigStatus",
         profile=STATUS_PROFILE,
         publishers=("actuator",),
-        rate="on changes, every status_period (0.2 s) during a run, twice a second between runs",
+        rate=f"on changes, every status_period (0.2 s) during a run, every {IDLE_STATUS_PERIOD_S:g} s between runs",
         what="the run controller's state, run id, bench time [s], commands sent, cause",
     ),
     TopicSpec(
