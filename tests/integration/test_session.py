@@ -13,6 +13,7 @@ import time
 from collections.abc import Iterator
 from pathlib import Path
 
+import numpy as np
 import pytest
 from fosusp_bringup.fileio import load_strut
 from fosusp_bringup.graph_config import load_config
@@ -109,6 +110,10 @@ def test_one_record_per_run_refusals_by_code_and_a_status_stream(
         with pytest.raises(RuntimeError, match="client bug"):
             bench.run(spec, run_id="broken", on_progress=broken_client)
         after = bench.run(spec, run_id="after")
+        # A drive in memory, as a drive iteration plays it: a file the session names, kept in the bag.
+        z = 0.004 * np.sin(2 * np.pi * 2.0 * np.arange(2500) / 1000.0)
+        drive = bench.drive_spec(z, speed=20.0, ramp_in=0.25, ramp_out=0.25)
+        played = bench.run(drive, run_id="drive", manifest={"speed": 20.0})
         _misuse_then_close_during_a_run(bench, spec, tmp_path)
     assert after.outcome == "finished" and after.cause is StopCause.NONE
     broken = read_run(tmp_path / "s" / "bags" / "broken")
@@ -127,8 +132,11 @@ def test_one_record_per_run_refusals_by_code_and_a_status_stream(
     assert record.summaries["actuator"]["commands"] == 3000
     assert record.summaries["sim_rig"]["samples"] == 3000
     assert record.commands == record.samples == record.planned == 3000  # the counts, without the summaries' keys
-    # Nothing beside the bags but the node logs: the bag is the one record of a run.
-    assert sorted(p.name for p in (tmp_path / "s").iterdir()) == [".logs", "bags"]
+    assert played.outcome == "finished" and played.commands == played.samples == played.planned == 2500
+    assert played.data.drive is not None and played.data.drive.data == Path(drive["road"]["path"]).read_bytes()
+    # Nothing beside the bags but the node logs and the drive given in memory: the bag is the one
+    # record of a run.
+    assert sorted(p.name for p in (tmp_path / "s").iterdir()) == [".logs", "bags", "drives"]
     logs = bench.graph.log_dir  # this bring-up's folder, the newest
     assert logs.parent == tmp_path / "s" / ".logs" and latest(logs.parent) == logs
     assert sorted(p.name for p in logs.parent.iterdir()) == sorted([logs.name, LATEST])
