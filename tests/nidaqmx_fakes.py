@@ -10,8 +10,10 @@ tests do: a misspelled method, keyword or property fails. :class:`FakeRig` relea
 
 from __future__ import annotations
 
+import contextlib
 import threading
 import time
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 from unittest.mock import PropertyMock, create_autospec
@@ -19,6 +21,7 @@ from unittest.mock import PropertyMock, create_autospec
 import nidaqmx.constants as c
 import numpy as np
 import yaml
+from bench_nodes.backends import nidaqmx_backend
 from bench_nodes.backends.nidaqmx_api import NidaqmxApi
 from bench_nodes.backends.nidaqmx_backend import NidaqmxBackend
 from bench_nodes.backends.protocol import CHANNELS, DaqConfig
@@ -395,6 +398,20 @@ class FakeRig:
     def physical(self) -> np.ndarray:
         """What the AO generated over every finished activation, in order (volts, 2 x n)."""
         return np.concatenate(self.segments, axis=1) if self.segments else np.zeros((2, 0))
+
+
+@contextlib.contextmanager
+def installed(monkeypatch: Any, devices: list[Any] | None = None) -> Iterator[FakeRig]:
+    """A :class:`FakeRig` the nidaqmx backend takes for the driver (``real_api``) while it lasts.
+
+    At its end the rig's clock runs free, so that a producer thread still waiting for it ends.
+    """
+    fake = FakeRig(devices)
+    monkeypatch.setattr(nidaqmx_backend, "real_api", lambda: fake.api)
+    try:
+        yield fake
+    finally:
+        fake.free = True
 
 
 def configured(rig: FakeRig, bench: Any = BENCH, **kwargs: Any) -> NidaqmxBackend:

@@ -22,7 +22,6 @@ import numpy as np
 import pytest
 import rclpy
 import yaml
-from bench_nodes.backends import nidaqmx_backend
 from bench_nodes.backends.protocol import DAQ_STATUS_TOPIC, OutputBackend
 from bench_nodes.diagnostics import backend_values, watchdog_state
 from bench_nodes.qos import COMMAND, SENSOR, STATUS, circuit_state_qos
@@ -32,7 +31,7 @@ from fosusp_interfaces.msg import ActuatorCommand, CircuitState, DaqSamples, Rig
 from fosusp_interfaces.srv import StartRun
 from lifecycle_msgs.msg import State
 from nidaqmx.errors import DaqError, DaqNotFoundError, DaqReadError
-from nidaqmx_fakes import BENCH, FakeRig, bench_devices
+from nidaqmx_fakes import BENCH, FakeRig, bench_devices, installed
 from rclpy.lifecycle import TransitionCallbackReturn
 from ros_inprocess import Ros  # tests/ros_inprocess.py
 
@@ -45,12 +44,8 @@ SUCCESS, FAILURE = TransitionCallbackReturn.SUCCESS, TransitionCallbackReturn.FA
 @pytest.fixture
 def rig(monkeypatch: pytest.MonkeyPatch) -> Iterator[FakeRig]:
     """Autospecced nidaqmx where the backend imports the real one."""
-    fake = FakeRig()
-    monkeypatch.setattr(nidaqmx_backend, "real_api", lambda: fake.api)
-    try:
+    with installed(monkeypatch) as fake:
         yield fake
-    finally:
-        fake.free = True  # a producer thread still waiting for the clock ends
 
 
 class Probe:

@@ -18,14 +18,13 @@ from typing import Any
 
 import pytest
 import yaml
-from bench_nodes.backends import nidaqmx_backend
 from bench_nodes.backends.bench_file import BenchFileError, load_bench
 from bench_nodes.backends.protocol import DAQ_STATUS_TOPIC
 from fosusp_core.contract import StopCause
 from fosusp_core.quarter_car import preset
 from fosusp_core.rig_control import load_limit_reason
 from fosusp_interfaces.msg import RigStatus
-from nidaqmx_fakes import BENCH, PATIENT, SIGNALS, FakeRig  # tests/nidaqmx_fakes.py
+from nidaqmx_fakes import BENCH, PATIENT, SIGNALS, FakeRig, installed  # tests/nidaqmx_fakes.py
 from rclpy.lifecycle import TransitionCallbackReturn
 from ros_inprocess import Ros  # tests/ros_inprocess.py
 from test_daq_node_hardware import Probe, _actuator, _daq, _error_lines, _start
@@ -41,12 +40,8 @@ STATIC_N = preset("fo_isd").static_wheel_load  # 7232 N, the daq node's default 
 def rig(monkeypatch: pytest.MonkeyPatch) -> Iterator[FakeRig]:
     """The sample cDAQ; its load channel reads a dynamic tyre load falling at 2 kN/s from 3 kN."""
     monkeypatch.setitem(SIGNALS, "tyre_load", lambda t: 3000.0 - 2000.0 * t)
-    fake = FakeRig()
-    monkeypatch.setattr(nidaqmx_backend, "real_api", lambda: fake.api)
-    try:
+    with installed(monkeypatch) as fake:
         yield fake
-    finally:
-        fake.free = True
 
 
 def _bench(folder: Path, **limits: Any) -> str:

@@ -19,7 +19,6 @@ import pytest
 import rclpy
 import yaml
 from bench_examples import PORTS, shipped  # tests/bench_examples.py
-from bench_nodes.backends import nidaqmx_backend
 from bench_nodes.qos import SENSOR
 from bench_nodes.runtime import PORT_TOPIC
 from fosusp_interfaces.msg import CircuitState, DaqSamples, PortSamples
@@ -29,6 +28,7 @@ from nidaqmx_fakes import (  # tests/nidaqmx_fakes.py
     FakeRig,
     autospec_device,
     bench_devices,
+    installed,
 )
 from rcl_interfaces.msg import ParameterType
 from rclpy.lifecycle import TransitionCallbackReturn
@@ -38,20 +38,11 @@ from test_daq_node_hardware import Probe, _daq
 SUCCESS = TransitionCallbackReturn.SUCCESS
 
 
-def _rig(monkeypatch: pytest.MonkeyPatch, devices: list[Any] | None = None) -> FakeRig:
-    fake = FakeRig(devices)
-    monkeypatch.setattr(nidaqmx_backend, "real_api", lambda: fake.api)
-    return fake
-
-
 @pytest.fixture
 def rig(monkeypatch: pytest.MonkeyPatch) -> Iterator[FakeRig]:
     """The sample bench's cDAQ (no port module)."""
-    fake = _rig(monkeypatch)
-    try:
+    with installed(monkeypatch) as fake:
         yield fake
-    finally:
-        fake.free = True  # a producer thread still waiting for the clock ends
 
 
 @pytest.fixture
@@ -59,11 +50,8 @@ def port_rig(monkeypatch: pytest.MonkeyPatch) -> Iterator[FakeRig]:
     """The cDAQ with the second NI 9215 in slot 4, its inputs reading a port voltage and current."""
     monkeypatch.setitem(SIGNALS, "port_voltage", lambda t: 12.0 + np.sin(2 * np.pi * 4.0 * t))
     monkeypatch.setitem(SIGNALS, "port_current", lambda t: 0.5 * np.cos(2 * np.pi * 4.0 * t))
-    fake = _rig(monkeypatch, [*bench_devices(), autospec_device("cDAQ1Mod4", "NI 9215", 4, ai=4)])
-    try:
+    with installed(monkeypatch, [*bench_devices(), autospec_device("cDAQ1Mod4", "NI 9215", 4, ai=4)]) as fake:
         yield fake
-    finally:
-        fake.free = True
 
 
 def _acquiring(ros: Ros, node: Any, rig: FakeRig, probe: Probe) -> list[CircuitState]:

@@ -17,10 +17,9 @@ from typing import Any
 
 import numpy as np
 import pytest
-from bench_nodes.backends import nidaqmx_backend
 from bench_nodes.qos import SENSOR
 from fosusp_interfaces.msg import DaqSamples, RigStatus
-from nidaqmx_fakes import FakeRig  # tests/nidaqmx_fakes.py
+from nidaqmx_fakes import FakeRig, installed  # tests/nidaqmx_fakes.py
 from rclpy.lifecycle import TransitionCallbackReturn
 from ros_inprocess import Ros  # tests/ros_inprocess.py
 from test_daq_node_hardware import Probe, _daq
@@ -31,12 +30,8 @@ BLOCK = 50  # samples a block of the sample bench file (1 kHz)
 
 @pytest.fixture
 def rig(monkeypatch: pytest.MonkeyPatch) -> Iterator[FakeRig]:
-    fake = FakeRig()
-    monkeypatch.setattr(nidaqmx_backend, "real_api", lambda: fake.api)
-    try:
+    with installed(monkeypatch) as fake:
         yield fake
-    finally:
-        fake.free = True
 
 
 def _status(node: Any, state: int, run_id: str, samples: int = 0) -> None:
