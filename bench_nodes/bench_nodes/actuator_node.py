@@ -145,9 +145,8 @@ class ActuatorNode(BenchNode):
         self.create_timer(0.005, self.watchdog)
         self._status_period = p.f("status_period")
         self._status_at = 0.0  # when the status last went out (monotonic) [s]
-        # Ticks at a quarter of the shortest period allowed: a repeat is at most 25 ms late.
-        lo = next(s.lo for s in ACTUATOR_PARAMS if s.name == "status_period")
-        assert lo is not None
+        # Ticks at a quarter of the shortest period allowed: a repeat is about one tick (25 ms) late.
+        lo = next(s.lo for s in ACTUATOR_PARAMS if s.name == "status_period") or 0.1
         self.create_timer(lo / 4, self._status_tick)
         self._samples_sub: PolledSubscription[DaqSamples] | None = None
         self.sample_period: float | None = None
@@ -259,7 +258,7 @@ class ActuatorNode(BenchNode):
         self._status_at = time.monotonic()
 
     def _status_tick(self) -> None:
-        """The status again once it is ``status_period`` old during a run, 0.5 s old between runs."""
+        """The status again once it is ``status_period`` old during a run, ``IDLE_STATUS_PERIOD_S`` between runs."""
         period = self._status_period if self.stream is not None else IDLE_STATUS_PERIOD_S
         if time.monotonic() - self._status_at >= period:
             self.republish_status()

@@ -90,3 +90,16 @@ def test_a_run_before_start_is_misuse_by_code(tmp_path: Path) -> None:
     with pytest.raises(GraphError) as err:
         session.run({"road": {"type": "bump", "height": 0.01, "length": 0.5, "speed": 1.0, "duration": 1.0}})
     assert err.value.failure is GraphFailure.MISUSE and "start()" in str(err.value)
+
+
+def test_a_node_process_error_has_the_kind_given_unless_its_class_has_one(tmp_path: Path) -> None:
+    from fosusp_bringup.graph import Graph
+    from fosusp_bringup.graph_config import load_config
+    from fosusp_bringup.recording import NodeProcess, Recorder
+
+    graph = Graph(load_config(), run_dir=tmp_path / "runs")
+    plain = NodeProcess(graph, "circuit_model", "bench_nodes.circuit_model_node", {})
+    exited = plain._error("circuit_model exited with code -9", GraphFailure.NODE_EXITED)
+    assert type(exited) is GraphError and exited.failure is GraphFailure.NODE_EXITED
+    recorder = Recorder(graph, bag_dir=tmp_path / "bags")._error("recorder exited", GraphFailure.NODE_EXITED)
+    assert isinstance(recorder, RecordingError) and recorder.failure is GraphFailure.RECORDER

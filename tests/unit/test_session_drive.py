@@ -77,7 +77,17 @@ def test_the_ramps_given_are_the_plans_and_none_given_are_the_actuators(tmp_path
     profile, plain = bench.plan(spec)
     assert profile.fs == FS and np.allclose(plain.z[: len(z)], z, atol=1e-12)  # played as it is
     assert not np.allclose(windowed.z[: len(z)], z, atol=1e-6)  # faded in and out over the ramps
+    numpy_given = bench.drive_spec(z, ramp_in=np.float64(0.25), ramp_out=np.float64(0.5))
+    assert type(numpy_given["ramp_in"]) is float and numpy_given["ramp_out"] == 0.5  # plain floats: the spec is YAML
     with pytest.raises(ParameterError, match="ramp_in"):
         bench.drive_spec(z, ramp_in=-1.0)
     with pytest.raises(ParameterError, match=r"road\.speed"):
         bench.drive_spec(z, speed=-3.0)
+
+
+def test_drive_csv_writes_numbers_whatever_kind_of_float_the_rate_is() -> None:
+    from fosusp_core.run_spec import drive_csv, drive_samples
+
+    raw = drive_csv(np.array([0.0, 0.001, 0.002], dtype=np.float32), np.float64(1000.0))
+    assert raw.decode().splitlines()[1:] == ["0.0,0.0", "0.001,0.0010000000474974513", "0.002,0.0020000000949949026"]
+    assert drive_samples(raw, path="d.csv")[2, 0] == 0.002

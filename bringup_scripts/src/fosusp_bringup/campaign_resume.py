@@ -328,7 +328,8 @@ def plan_resume(
 
 
 ATTEMPT_KEYS = ("status", "outcome", "cause", "finished_at")
-"""What the index keeps of each attempt at a run (``runs.<id>.attempts``)."""
+"""What the index keeps of each attempt at a run (``runs.<id>.attempts``); and ``failure``, the
+kind of a graph failure the run ended under, where there was one."""
 
 
 def _attempt(entry: Mapping[str, Any]) -> dict[str, Any]:

@@ -380,7 +380,7 @@ class Graph:
             rc = p.popen.poll()
             if rc is not None and name not in self.killed:
                 raise GraphError(
-                    f"node {name} exited with code {rc} during bring-up: {self._tail(name)}{self._log_of(name)}",
+                    f"node {name} exited with code {rc}: {self._tail(name)}{self._log_of(name)}",
                     failure=GraphFailure.NODE_EXITED,
                 )
 

@@ -47,7 +47,8 @@ class GraphFailure(IntEnum):
     RUN_FAILED = 12
     """A run the command needed did not finish (``fosusp demo``)."""
     RECORDER = 13
-    """The recorder cannot be brought up, refused a recording or did not close a bag in time."""
+    """The recorder cannot be brought up, refused a recording, exited, did not answer in time or
+    did not close a bag in time."""
     EMULATION_REFUSED = 14
     """Emulate mode cannot run on this bench for this strut."""
 

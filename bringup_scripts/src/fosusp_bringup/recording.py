@@ -48,7 +48,8 @@ MODULE = "bench_nodes.recorder_node"
 
 
 class RecordingError(GraphError):
-    """The recorder cannot be brought up, refused a recording, or did not close a bag in time.
+    """The recorder cannot be brought up, refused a recording, exited, did not answer in time, or
+    did not close a bag in time.
 
     :attr:`code` is the recorder's refusal (:class:`fosusp_core.contract.Refusal`) when it
     refused to start a recording, ``None`` otherwise: decide on it, not on the text.
@@ -160,11 +161,16 @@ class NodeProcess:
                         f"{self.name} exited with code {self.popen.returncode}: {self._tail()} (log: {self.log})",
                         GraphFailure.NODE_EXITED,
                     )
-                if not self.graph.transition(self.name, label, timeout):
-                    raise self._error(
-                        f"{self.name} failed to {label}: {self._tail()} (log: {self.log})",
-                        GraphFailure.TRANSITION_FAILED,
-                    )
+                try:
+                    done = self.graph.transition(self.name, label, timeout)
+                except GraphError as err:
+                    if err.failure is not GraphFailure.SERVICE:
+                        raise
+                    why = f"{self.name} did not {label} within {timeout:g} s: {self._tail()} (log: {self.log})"
+                    raise self._error(why, GraphFailure.NOT_UP) from err
+                if not done:
+                    why = f"{self.name} failed to {label}: {self._tail()} (log: {self.log})"
+                    raise self._error(why, GraphFailure.TRANSITION_FAILED)
         except BaseException:
             self.shutdown()
             raise
@@ -174,8 +180,8 @@ class NodeProcess:
 
     def _error(self, message: str, failure: GraphFailure) -> GraphError:
         """This process's error (:attr:`error`): of kind ``failure``, unless its class has a kind of its own."""
-        if self.error is GraphError:
-            return GraphError(message, failure=failure)
+        if self.error.failure is GraphFailure.OTHER:
+            return self.error(message, failure=failure)
         return self.error(message)
 
     def kill(self, sig: int = signal.SIGKILL) -> None:

@@ -533,8 +533,9 @@ class BenchSession:
         ramp_in, ramp_out : float, optional
             The cosine ramps [s] the actuator fades the drive in and out with. Not given: the
             actuator's own (``ramp_in`` / ``ramp_out``, 1 s in ``config/bench_sim.yaml``), which
-            window the drive's first and last seconds; 0 plays ``z`` as it is, which must then
-            start and end at rest within the actuator's limits itself (:meth:`plan` says).
+            window the drive's first and last seconds; 0 plays ``z`` as it is (:meth:`plan`
+            checks the step in from rest and every limit; nothing brings a drive that ends away
+            from rest back to it).
 
         Raises
         ------
@@ -555,7 +556,8 @@ class BenchSession:
             road["speed"] = check_speed("road.speed", speed)
         spec: dict[str, Any] = {"road": road}
         spec.update({k: v for k, v in (("ramp_in", ramp_in), ("ramp_out", ramp_out)) if v is not None})
-        run_spec_from_dict(spec)  # every value checked before anything is written
+        checked = run_spec_from_dict(spec)  # every value checked before anything is written
+        spec.update({k: getattr(checked, k) for k in ("ramp_in", "ramp_out") if k in spec})  # as plain floats
         if not (path.is_file() and hashlib.sha256(path.read_bytes()).hexdigest() == sha):
             atomic_write_bytes(path, raw, parents=True)
         return spec

@@ -640,7 +640,7 @@ class RigRun:
             ``deadline_misses``, ``deadline_misses_per_s`` (one count per second of bench time),
             ``late_publish``, ``late_circuit``, ``late_command``, ``missing_circuit``,
             ``missing_command``, ``max_consecutive_missing_circuit``, ``max_write_s`` (the
-            longest a sample's writes took: a DDS write held up by a dead reader, say),
+            longest a sample's publishing took: a DDS write held up by a dead reader, say),
             ``latency_s`` (:func:`latency_summary`) and ``fault`` (``reason``,
             ``detected_wall_time``, ``input_due_wall_time``, ``last_circuit_wall_time``,
             ``detection_latency_s``; wall times 0 and the latency NaN where there was none).

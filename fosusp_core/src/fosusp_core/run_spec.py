@@ -399,6 +399,7 @@ def drive_csv(z: ArrayLike, fs: float) -> bytes:
     """
     if isinstance(fs, bool) or not (isinstance(fs, int | float) and math.isfinite(fs) and fs > 0):
         raise ParameterError("drive rate [Hz]", fs, "a finite rate > 0")
+    fs = float(fs)  # a numpy float's repr is not a number a CSV holds
     allowed = "a 1-D series of two or more real displacements [m]"
     try:
         given = np.asarray(z)
