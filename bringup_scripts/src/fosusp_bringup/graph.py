@@ -7,9 +7,9 @@ There is no ``ros2 launch`` on pip, so this is the project's own, small and stri
   :data:`~fosusp_bringup.graph_config.HW_NODES`: no simulated rig, daq_node on the NI-DAQmx
   backend, see :func:`~fosusp_bringup.graph_config.hardware_parameters`) as separate processes
   (:mod:`fosusp_bringup.processes`), with the parameters its settings give each node
-  (:class:`~fosusp_bringup.graph_config.GraphConfig`). It waits until every node's lifecycle
-  services answer, configures and activates them, and runs bench runs through the actuator's
-  run-control service.
+  (:class:`~fosusp_bringup.graph_config.GraphConfig`). It configures each node as soon as its
+  lifecycle services answer, activates them in order (:mod:`fosusp_bringup.bring_up`), and runs
+  bench runs through the actuator's run-control service.
 - A transition that fails stops the bring-up with the node's own one-line reason
   (``node daq failed to configure: [driver-missing] ...``, from its /diagnostics status).
 - Scheduling (:mod:`fosusp_bringup.scheduling`): when the loop runs on a wall clock
@@ -36,7 +36,7 @@ import signal
 import sys
 import tempfile
 import time
-from collections.abc import Iterator, Mapping
+from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -53,6 +53,7 @@ from fosusp_core.contract import (
 from fosusp_core.yaml_files import dump_yaml
 
 from fosusp_bringup import project_root
+from fosusp_bringup.bring_up import BesideProcess, NodeReasons, bring_up_nodes
 from fosusp_bringup.graph_config import HW_NODES, NODES, GraphConfig, hardware_parameters
 from fosusp_bringup.graph_error import GraphError, GraphFailure
 from fosusp_bringup.host_steal import steal_s, steal_since
@@ -298,15 +299,21 @@ class Graph:
             if key in self.env:
                 os.environ.setdefault(key, self.env[key])
 
-    def start(self) -> None:
+    def start(self, *, along: Sequence[BesideProcess] = ()) -> None:
         """Start every node process, wait until all are up, configure and activate them.
+
+        Parameters
+        ----------
+        along : sequence of BesideProcess
+            Processes started beside the graph (the session's recorder): spawned with its nodes,
+            so that their start-up overlaps, and brought up once the graph is ARMED.
 
         Raises
         ------
         GraphError
             If a node exits during bring-up (its message, e.g. a bad parameter, is quoted), or
-            does not come up or activate within ``startup_timeout``. The processes already
-            started are shut down before the error is raised.
+            does not come up or activate within ``startup_timeout``; a process of ``along`` with
+            its own error. Every process already started is shut down before the error is raised.
         DomainInUse
             Another bench graph on this machine runs in the same ROS domain (a GraphError):
             refused before any node starts, and the other graph is left as it was.
@@ -325,13 +332,19 @@ class Graph:
         try:
             for name, module in self.nodes:
                 self._spawn(name, module)
+            for beside in along:
+                beside.spawn()
             self.shm.before = fastdds_segments()
             mine_before = shared_memory_of(os.getpid())
             self.monitor = _Monitor(self.domain_id)
-            self._bring_up()
+            self._bring_up([beside.name for beside in along])
+            for beside in along:
+                beside.bring_up()
             self.shm.launcher = shared_memory_of(os.getpid()) - mine_before
             self._note_shm()
         except BaseException:
+            for beside in along:
+                beside.shutdown()
             self.shutdown()
             raise
 
@@ -384,47 +397,33 @@ class Graph:
                     failure=GraphFailure.NODE_EXITED,
                 )
 
-    def _bring_up(self) -> None:
+    def _bring_up(self, beside: Sequence[str]) -> None:
+        """Bring the nodes up; the lifecycle clients of the processes named ``beside`` are made with theirs."""
         from fosusp_interfaces.srv import EStop, StartRun, StopRun
-        from lifecycle_msgs.msg import Transition
-        from lifecycle_msgs.srv import GetState
+        from lifecycle_msgs.srv import ChangeState
 
         assert self.monitor is not None
-        for srv_type, srv in ((EStop, ESTOP_SERVICE), (StopRun, STOP_RUN_SERVICE), (StartRun, START_RUN_SERVICE)):
+        controls = ((EStop, ESTOP_SERVICE), (StopRun, STOP_RUN_SERVICE), (StartRun, START_RUN_SERVICE))
+        for srv_type, srv in controls:
             self.monitor.prepare(srv_type, srv)  # matched by the time they are needed
+        for name in [*self.procs, *beside]:  # all at once: each settles while the others come up
+            self.monitor.prepare(ChangeState, f"/{name}/change_state")
         deadline = self.started_at + self.config.startup_timeout
-        for name in self.procs:
-            while True:
-                self._check_alive()
-                left = deadline - time.monotonic()
-                if left <= 0:
-                    raise GraphError(
-                        f"node {name} did not come up within {self.config.startup_timeout:g} s{self._log_of(name)}",
-                        failure=GraphFailure.NOT_UP,
-                    )
-                client: Any = self.monitor.node.create_client(GetState, f"/{name}/get_state")
-                try:
-                    if client.wait_for_service(timeout_sec=min(0.5, left)):
-                        break
-                finally:
-                    self.monitor.node.destroy_client(client)
-        for label, tid in (
-            ("configure", Transition.TRANSITION_CONFIGURE),
-            ("activate", Transition.TRANSITION_ACTIVATE),
-        ):
-            for name in self.procs:
-                self._check_alive()
-                left = max(1.0, deadline - time.monotonic())
-                if not self.monitor.change_state(name, tid, left, check=self._check_alive):
-                    raise GraphError(
-                        f"node {name} failed to {label}: {self._failure(name)}{self._log_of(name)}",
-                        failure=GraphFailure.TRANSITION_FAILED,
-                    )
+        reasons = NodeReasons(check_alive=self._check_alive, failure=self._failure, log_of=self._log_of)
+        bring_up_nodes(
+            self.monitor,
+            list(self.procs),
+            deadline=deadline,
+            startup_timeout=self.config.startup_timeout,
+            reasons=reasons,
+        )
         # Everything is active once the rig reports ARMED.
         if not self.monitor.wait_for(self._armed, max(1.0, deadline - time.monotonic())):
             raise GraphError(
                 f"the {self._armed_what} did not report ARMED after activation", failure=GraphFailure.NOT_UP
             )
+        for srv_type, srv in controls:  # their settling starts now if they have matched
+            self.monitor.wait_matched(srv_type, srv, 0.0)
 
     @property
     def _armed_what(self) -> str:

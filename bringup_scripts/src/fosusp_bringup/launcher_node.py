@@ -30,6 +30,7 @@ __all__ = ["TEARDOWN_S", "teardown_hung"]
 
 _LOG = logging.getLogger(__name__)
 _SETTLE_S = 0.3  # after discovery, for the writers' side of matching to catch up
+_MATCH_POLL_S = 0.02  # how often an unmatched client is looked at
 _CONFIRM_AFTER_S = 3.0  # without an answer, ask whether the call took effect (a lost reply)
 TEARDOWN_S = 10.0
 """Longest the launcher waits for its own DDS participant to be destroyed [s]."""
@@ -60,7 +61,8 @@ class _Monitor:
         self.ctx = rclpy.Context()
         rclpy.init(context=self.ctx, domain_id=domain_id, signal_handler_options=SignalHandlerOptions.NO)
         self.node = rclpy.create_node("fosusp_launcher", context=self.ctx)
-        self._clients: dict[tuple[str, Any], tuple[Any, float]] = {}
+        self._clients: dict[tuple[str, Any], Any] = {}
+        self._matched: dict[tuple[str, Any], float] = {}  # client -> when it was first seen matched
         self.executor = SingleThreadedExecutor(context=self.ctx)
         self.executor.add_node(self.node)
         status_qos, diag_qos = STATUS, DIAGNOSTICS
@@ -160,20 +162,21 @@ class _Monitor:
         this side has matched; the server's reply writer matches this client's reader a little
         later, and a reply sent before that is lost (seen: "failed to send response (timeout):
         client will not receive response" in the rig's log, and a bring-up waiting 56 s for its
-        configure). So a client is not used before it is ``_SETTLE_S`` old (:meth:`prepare`
-        makes the e-stop's and the run controls' at bring-up, so they never wait). The settling
+        configure). So a client is not used before ``_SETTLE_S`` has passed since it was first
+        seen matched (:meth:`wait_matched`: the bring-up waits for each node that way, and makes
+        the e-stop's and the run controls' clients then, so they never wait). The settling
         time is not a bound on a loaded machine (a recorder's configure reply was lost that way
         once more): ``confirm``, when given, is asked every second after ``_CONFIRM_AFTER_S``
         without an answer and may return the answer the lost reply would have carried.
         """
         end = time.monotonic() + timeout
-        client, created = self.prepare(srv_type, name)
-        while not client.wait_for_service(timeout_sec=0.1):
+        client = self.prepare(srv_type, name)
+        while not self.wait_matched(srv_type, name, 0.1):
             if check is not None:
                 check()
             if time.monotonic() > end:
                 raise GraphError(f"service {name} is not available after {timeout:g} s", failure=GraphFailure.SERVICE)
-        time.sleep(max(0.0, created + _SETTLE_S - time.monotonic()))
+        time.sleep(max(0.0, self._matched[(name, srv_type)] + _SETTLE_S - time.monotonic()))
         future = client.call_async(request)
         done = threading.Event()
         future.add_done_callback(lambda _f: done.set())
@@ -190,12 +193,30 @@ class _Monitor:
                 raise GraphError(f"service {name} did not answer within {timeout:g} s", failure=GraphFailure.SERVICE)
         return future.result()
 
-    def prepare(self, srv_type: Any, name: str) -> tuple[Any, float]:
-        """The client of service ``name`` and when it was made (made now if it does not exist)."""
+    def prepare(self, srv_type: Any, name: str) -> Any:
+        """The client of service ``name`` (made now if it does not exist)."""
         key = (name, srv_type)
         if key not in self._clients:
-            self._clients[key] = (self.node.create_client(srv_type, name), time.monotonic())
+            self._clients[key] = self.node.create_client(srv_type, name)
         return self._clients[key]
+
+    def wait_matched(self, srv_type: Any, name: str, timeout: float) -> bool:
+        """Wait up to ``timeout`` [s] for the client of ``name`` to match its server; True once it has.
+
+        The first time it has is kept: :meth:`call` lets the server's side of the match settle from then.
+        """
+        key = (name, srv_type)
+        if key in self._matched:
+            return True
+        client = self.prepare(srv_type, name)
+        end = time.monotonic() + timeout
+        # Polled here, not by ``wait_for_service``, which sleeps in steps of 0.25 s.
+        while not client.service_is_ready():
+            if time.monotonic() >= end or not self.ctx.ok():
+                return False
+            time.sleep(_MATCH_POLL_S)
+        self._matched[key] = time.monotonic()
+        return True
 
     def change_state(self, node: str, transition: int, timeout: float, check: Callable[[], None] | None = None) -> bool:
         """Ask ``node`` for a lifecycle ``transition``; True when it reports success.

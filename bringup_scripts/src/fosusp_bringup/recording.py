@@ -26,13 +26,14 @@ import signal
 import subprocess
 import tempfile
 import time
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
 from fosusp_core.contract import RECORDER_START_SERVICE, RECORDER_STOP_SERVICE, Refusal
 from fosusp_core.yaml_files import dump_yaml
 
+from fosusp_bringup.bring_up import BesideProcess
 from fosusp_bringup.graph import Graph
 from fosusp_bringup.graph_config import GraphConfig
 from fosusp_bringup.graph_error import GraphError, GraphFailure
@@ -74,17 +75,29 @@ class Launcher(Graph):
     def __init__(self, config: GraphConfig | None = None, **kwargs: Any) -> None:
         super().__init__(config if config is not None else GraphConfig({}), **kwargs)
 
-    def start(self) -> None:
-        """Start the launcher's own node in the environment's ROS domain, held as a graph's is.
+    def start(self, *, along: Sequence[BesideProcess] = ()) -> None:
+        """Start the launcher's own node in the environment's ROS domain, held as a graph's is,
+        and the processes ``along`` beside it.
 
         Raises
         ------
         DomainInUse
             Another bench graph on this machine runs in the domain.
+        GraphError
+            A process of ``along`` that does not come up (its own error); the others are stopped.
         """
         self._domain = hold_domain(self.domain_id)
         self._enter()
         self.monitor = _Monitor(self.domain_id)
+        try:
+            for beside in along:
+                beside.spawn()
+            for beside in along:
+                beside.bring_up()
+        except BaseException:
+            for beside in along:
+                beside.shutdown()
+            raise
 
 
 class NodeProcess:
@@ -132,7 +145,7 @@ class NodeProcess:
         return self.popen.pid
 
     def start_process(self, timeout: float = 60.0) -> None:
-        """Start the process, configure and activate it.
+        """Start the process, configure and activate it (:meth:`spawn`, then :meth:`bring_up`).
 
         Raises
         ------
@@ -140,6 +153,13 @@ class NodeProcess:
             (:attr:`error`) If it exits or does not come up within ``timeout`` [s] (its log
             tail is quoted). The process is stopped first.
         """
+        self.spawn()
+        self.bring_up(timeout)
+
+    def spawn(self) -> None:
+        """Start the process, unconfigured (:meth:`Graph.start <fosusp_bringup.graph.Graph.start>`
+        spawns the processes it is given beside its nodes, and brings them up after them)."""
+        self.log = self.graph.log_dir / f"{self.name}.log"  # the bring-up's folder, made by now
         self._params = tempfile.TemporaryDirectory(prefix=f"fosusp-{self.name}-")
         sched = self.graph.schedule
         # What the graph's section gives this name (the recorder off the lockstep loop's CPU).
@@ -154,6 +174,17 @@ class NodeProcess:
             nice=self.nice,
         )
         self.graph.warnings += refused(self.name, sched, scheduling_of(self.popen.pid))
+
+    def bring_up(self, timeout: float = 60.0) -> None:
+        """Configure and activate the process :meth:`spawn` started.
+
+        Raises
+        ------
+        GraphError
+            (:attr:`error`) If it exits or does not come up within ``timeout`` [s] (its log
+            tail is quoted). The process is stopped first.
+        """
+        assert self.popen is not None
         try:
             for label in ("configure", "activate"):
                 if self.popen.poll() is not None:

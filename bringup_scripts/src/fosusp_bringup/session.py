@@ -165,7 +165,12 @@ class BenchSession:
         """
         from fosusp_bringup.recording import Recorder
 
-        self.graph.start()
+        self._recorder = Recorder(self.graph, bag_dir=self.bags)
+        try:
+            self.graph.start(along=(self._recorder,))  # its start-up overlaps the nodes'
+        except BaseException:
+            self._recorder = None
+            raise
         m = self.graph.monitor
         assert m is not None
         self._dispatcher = threading.Thread(target=self._dispatch, name="fosusp-session-listeners", daemon=True)
@@ -177,12 +182,6 @@ class BenchSession:
             for source, msg in (("rig", m.rig_status), ("daq", m.daq_status), ("run", m.run_status)):
                 if msg is not None:
                     self._on_status(source, msg)
-        try:
-            self._recorder = Recorder(self.graph, bag_dir=self.bags)
-            self._recorder.start_process()
-        except BaseException:
-            self.close()
-            raise
 
     def close(self) -> list[str]:
         """Stop the recorder and every node through their lifecycles; what had to be killed.
