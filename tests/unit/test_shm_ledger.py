@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import os
 import subprocess
+import sys
 import time
 import uuid
 from collections.abc import Iterator
@@ -58,3 +59,23 @@ def test_a_port_file_another_graph_removes_during_the_scan_is_not_this_graphs(
     ledger = ShmLedger(shm_files={str(segment)})
     ledger.account(time.time(), reclaim=True)
     assert ledger.leftover_shm == [] and ledger.shared_shm == []
+
+
+def test_a_port_file_another_graph_opens_after_the_scan_began_is_shared(segment: Path) -> None:
+    # Under load another graph's participant can take a while between creating a port file and
+    # opening it: the ledger looks again for a while, so that file is not removed under it.
+    opener = subprocess.Popen(
+        [
+            sys.executable,
+            "-c",
+            f"import os, time; time.sleep(0.2); fd = os.open({str(segment)!r}, os.O_RDONLY); time.sleep(30)",
+        ]
+    )
+    try:
+        ledger = ShmLedger(shm_files={str(segment)})
+        ledger.account(time.time(), reclaim=True)
+        assert ledger.shared_shm == [str(segment)] and ledger.leftover_shm == []
+        assert segment.exists()
+    finally:
+        opener.kill()
+        opener.wait()

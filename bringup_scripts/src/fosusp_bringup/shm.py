@@ -20,6 +20,7 @@ __all__ = ["fastdds_segments", "shared_memory_of", "held_by_others", "ShmLedger"
 
 _FASTDDS = ("fastdds_", "sem.fastdds_")
 _RECHECK_S = 0.05
+_RECHECK_LOOKS = 10  # 0.5 s in all, only when a file looks left over
 
 
 def fastdds_segments() -> set[str]:
@@ -131,13 +132,16 @@ class ShmLedger:
         """
         existing = {f for f in self.shm_files if Path(f).exists()}
         held, left = _unheld(existing)
-        if left:
-            # Port files (fastdds_port7000, 7001, ...) are numbered per machine, not per domain:
-            # another graph's participant may have closed one (and removed it) or opened it (not
-            # yet mapped) while /proc was read. Look again before calling it this graph's.
+        # Port files (fastdds_port7000, 7001, ...) are numbered per machine, not per domain:
+        # another graph's participant may have closed one (and removed it) or be opening it (not
+        # yet open or mapped) while /proc was read. On a loaded machine that opening can take
+        # longer than one look: look again for a while before calling a file this graph's.
+        looks = 0
+        while left and looks < _RECHECK_LOOKS:
             time.sleep(_RECHECK_S)
             again, left = _unheld(left)
             held |= again
+            looks += 1
         self.shared_shm = sorted(held)
         self.leftover_shm = sorted(left)
         self.leftover_made = {}
