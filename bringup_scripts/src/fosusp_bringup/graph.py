@@ -37,6 +37,7 @@ import sys
 import tempfile
 import time
 from collections.abc import Iterator, Mapping, Sequence
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -343,9 +344,7 @@ class Graph:
             self.shm.launcher = shared_memory_of(os.getpid()) - mine_before
             self._note_shm()
         except BaseException:
-            for beside in along:
-                beside.shutdown()
-            self.shutdown()
+            self.shutdown(along=along)
             raise
 
     def _note_shm(self, only: str | None = None) -> None:
@@ -707,15 +706,22 @@ class Graph:
         self._active_run = None
 
     # ------------------------------------------------------------------ shutdown
-    def shutdown(self, timeout: float = 10.0) -> list[str]:
+    def shutdown(self, timeout: float = 10.0, *, along: Sequence[BesideProcess] = ()) -> list[str]:
         """Stop the graph: end a run smoothly, SIGINT every node, wait, escalate if needed.
 
-        Returns the names of nodes that had to be killed (empty after a clean shutdown).
+        The processes ``along`` (those :meth:`start` started beside the nodes) are stopped at the
+        same time, each by its own ``shutdown``.
+
+        Returns the names of the processes that had to be killed (empty after a clean shutdown),
+        those of ``along`` first.
         """
         self.shutdown_at = time.time()
         self._note_shm()
         self.end_active_run("launcher shutting down")
-        forced = stop({n: p.popen for n, p in self.procs.items()}, timeout, before_kill=self._killing)
+        with ThreadPoolExecutor(max_workers=max(1, len(along)), thread_name_prefix="fosusp-stop") as pool:
+            stopping = [(beside.name, pool.submit(beside.shutdown, timeout)) for beside in along]
+            forced = stop({n: p.popen for n, p in self.procs.items()}, timeout, before_kill=self._killing)
+        killed_beside = [name for name, killed in stopping if killed.result()]
         if self.monitor is not None:
             if not self.monitor.close():
                 print(
@@ -734,7 +740,7 @@ class Graph:
             self._params_dir.cleanup()
             self._params_dir = None
         self._release_domain()
-        return forced
+        return killed_beside + forced
 
     def _release_domain(self) -> None:
         if self._domain is not None:

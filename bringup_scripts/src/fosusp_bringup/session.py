@@ -208,11 +208,9 @@ class BenchSession:
             _LOG.warning(
                 "the %s in progress did not end within %g s of close(); closing anyway", self._doing, _CLOSE_WAIT_S
             )
-        recorder_killed = False
-        if self._recorder is not None:
-            recorder_killed = self._recorder.shutdown()
-            self._recorder = None
-        self.forced = (["recorder"] if recorder_killed else []) + self.graph.shutdown()
+        along = () if self._recorder is None else (self._recorder,)
+        self._recorder = None
+        self.forced = self.graph.shutdown(along=along)  # the recorder with the nodes, in parallel
         if self._dispatcher is not None:
             self._statuses.put(None)
             self._dispatcher.join(timeout=5.0)
