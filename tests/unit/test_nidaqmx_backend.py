@@ -844,11 +844,12 @@ def test_preflight_lists_everything_missing_in_one_line() -> None:
 def test_a_start_failure_is_reported_and_a_restart_begins_a_new_run() -> None:
     rig = FakeRig()
     backend = configured(rig)
+    ao_starts = rig.tasks["fosusp_ao"].start.side_effect  # the fake AO's clock runs from its start
     rig.tasks["fosusp_ao"].start.side_effect = DaqError("Device cannot be accessed.", -201003)
     with pytest.raises(DeviceNotFound, match="while starting the tasks"):
         backend.start(lambda b: None)
     rig.tasks["fosusp_ai"].start.assert_not_called()  # the master never started
-    rig.tasks["fosusp_ao"].start.side_effect = None
+    rig.tasks["fosusp_ao"].start.side_effect = ao_starts
     backend.start(lambda b: None)  # deactivate -> activate: a new run, sequence numbers from 0
     rig.step(2)
     assert [backend.read_block(2.0).seq for _ in range(2)] == [0, 50]  # type: ignore[union-attr]
