@@ -84,20 +84,30 @@ def dsa_filter_delay(rate: float) -> float:
     return 38.4 / rate + 3.2e-6
 
 
-def autospec_task(chans: dict[str, Any] | None = None, filter_delay: Any = dsa_filter_delay) -> Any:
+def autospec_task(
+    chans: dict[str, Any] | None = None, filter_delay: Any = dsa_filter_delay, *, reuse_channels: bool = False
+) -> Any:
     """A Task autospec with every nested object the backend uses autospecced too.
 
     Each ``add_ai_*_chan`` returns an ``AIChannel`` autospec (kept in ``chans`` by the name
     assigned), so a property the backend sets or reads on a channel is checked too. A channel of
     a delta-sigma module reads ``ai_filter_delay`` as ``filter_delay(rate)`` [s] at the rate the
-    task's timing was configured with.
+    task's timing was configured with. With ``reuse_channels``, a channel added again (same
+    physical channel and name) is the autospec made the first time, its calls kept: an
+    ``AIChannel`` autospec is the dearest part of a configure (its hundreds of properties).
     """
     t = create_autospec(Task, instance=True, spec_set=True)
     t.ai_channels = create_autospec(AIChannelCollection, instance=True, spec_set=True)
     kept = chans if chans is not None else {}
+    made: dict[tuple[str, str], Any] = {}
 
     def new_channel(physical_channel: str, name_to_assign_to_channel: str = "", **kwargs: Any) -> Any:
+        key = (physical_channel, name_to_assign_to_channel)
+        if reuse_channels and key in made:
+            kept[name_to_assign_to_channel or physical_channel] = made[key]
+            return made[key]
         chan = create_autospec(AIChannel, instance=True, spec_set=True)
+        made[key] = chan
         kept[name_to_assign_to_channel or physical_channel] = chan
         if physical_channel.split("/", maxsplit=1)[0] in DSA_MODULES:
 
@@ -168,7 +178,10 @@ class FakeRig:
     """
 
     def __init__(self, devices: list[Any] | None = None, *, reuse_tasks: bool = False) -> None:
-        self.reuse_tasks = reuse_tasks  # hand the same autospecs out again at every configure (fast)
+        # Hand the same autospecs (tasks, their channels, readers) out again at every configure, with
+        # the calls of the configures before (resetting them costs as much as the rest of a configure):
+        # fast, for a test that does not assert on the calls.
+        self.reuse_tasks = reuse_tasks
         self._pool: dict[str, Any] = {}
         self._reader_pool: dict[str, Any] = {}
         self.tasks: dict[str, Any] = {}
@@ -221,10 +234,9 @@ class FakeRig:
     def _new_task(self, new_task_name: str = "") -> Any:
         if self.reuse_tasks and new_task_name in self._pool:
             t = self._pool[new_task_name]
-            t.reset_mock()
             self.tasks[new_task_name] = t
             return t
-        t = autospec_task(self.chans, self._filter_delay)
+        t = autospec_task(self.chans, self._filter_delay, reuse_channels=self.reuse_tasks)
         self._pool[new_task_name] = t
         t.start.side_effect = lambda: self._started(new_task_name)
         t.stop.side_effect = lambda: self._stopped(new_task_name)
