@@ -25,6 +25,7 @@ from fractions import Fraction
 from typing import TYPE_CHECKING
 
 import numpy as np
+from numpy.lib.stride_tricks import sliding_window_view
 
 from fosusp_core.errors import ParameterError
 
@@ -239,15 +240,16 @@ def resample_step(state: ResampleState, block: ArrayLike) -> tuple[NDArray[np.fl
         raise ParameterError("resampler block shape", x.shape, f"({state.channels}, n)")
     n = x.shape[1]
     k = d.taps_per_phase
-    xx = np.concatenate((state.history, x), axis=1)
+    xx = np.concatenate((state.history, x), axis=1)  # xx[:, 0] is input state.n_in - (K - 1)
     n_in = state.n_in + n
     m_end = d.outputs_for(n_in)
     m = np.arange(state.n_out, m_end, dtype=np.int64)
-    base = state.n_in - (k - 1)  # global index of xx[:, 0]
-    i0 = (m * d.down) // d.up
-    idx = (i0 - base)[:, None] - np.arange(k, dtype=np.int64)[None, :]
-    taps = d.phases[(m * d.down) % d.up]
-    out: NDArray[np.float64] = np.einsum("cmk,mk->cm", xx[:, idx], taps) if m.size else np.zeros((state.channels, 0))
+    out: NDArray[np.float64] = np.zeros((state.channels, 0))
+    if m.size:
+        # Output m is inputs i - K + 1 .. i (i = m down // up) against its phase's taps, newest
+        # first: the window of xx that starts at i - state.n_in, against the taps reversed.
+        windows = sliding_window_view(xx, k, axis=1)[:, (m * d.down) // d.up - state.n_in]
+        out = np.einsum("cmk,mk->cm", windows, d.phases[(m * d.down) % d.up, ::-1])
     hist = np.ascontiguousarray(xx[:, xx.shape[1] - (k - 1) :]) if k > 1 else np.zeros((state.channels, 0))
     hist.setflags(write=False)
     return out, replace(state, history=hist, n_in=n_in, n_out=m_end)
