@@ -52,6 +52,7 @@ def test_a_run_from_zero_after_a_stop_elsewhere_is_led_in_by_a_ramp() -> None:
     n_ramp = int(np.count_nonzero(ramp))
     assert refused == "" and n_ramp > 1 and out[n_ramp - 1] == plan.z[0]  # the ramp ends on the first command
     np.testing.assert_array_equal(out[n_ramp:], plan.z[1:300])  # then the plan, unchanged
+    np.testing.assert_array_equal(source, np.concatenate((np.zeros(n_ramp, dtype=np.int64), np.arange(1, 300))))
     rest, _, guard, _ = guard_step(guard, plan.z[300:], FS, LIMITS)  # the rest of the plan follows
     v, a = _steps(held, np.concatenate((out, rest)))
     assert np.max(np.abs(v)) <= LIMITS.velocity and np.max(np.abs(a)) <= LIMITS.acceleration * (1 + 1e-9)

@@ -168,7 +168,7 @@ def guard_step(
         counts them); the guard follows what the output stage makes of them.
     source : ndarray of int
         For each sample of ``out``, the index in ``z`` of the command it is or leads to (so the
-        drive current of that command goes with it).
+        drive current of that command goes with it); nondecreasing.
     guard : Guard
         After the samples of ``out``.
     refused : str

@@ -211,9 +211,8 @@ class AoFeeder:
         self.clocks = ao_stream.clocks_observe(self.clocks, acquired, generated)
         self.generated = int(generated)
         room = self.ao.buffer - self.lead - self._ramp_room
-        take: list[OutputSample] = []
-        while commands and len(take) < room:
-            take.append(commands.popleft())
+        # Only the caller takes commands off (writers append), so the ones counted now are there.
+        take = [commands.popleft() for _ in range(max(0, min(room, len(commands))))]
         error: NidaqmxError | None = None
         if take and self.closed:
             self.counters.discarded_commands += len(take)
@@ -264,7 +263,7 @@ class AoFeeder:
         out, source, self.guard, refused = ao_stream.guard_step(self.guard, z, b.rate_hz, b.limits)
         if out.size:
             self._emit(out, current[source])
-        played = int(np.unique(source).size)
+        played = int(np.count_nonzero(np.diff(source))) + 1 if source.size else 0  # source is nondecreasing
         self.counters.ao_ramp_samples += int(out.size) - played
         if not refused:
             return None
