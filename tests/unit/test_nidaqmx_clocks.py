@@ -91,7 +91,7 @@ def test_an_hour_of_streaming_with_clocks_100_ppm_apart_keeps_the_lead(ppm: floa
         assert error is None
         leads.append(feeder.lead)
         z = _sine(np.arange(k * block, (k + 1) * block, dtype=float))
-        queue.extend(OutputSample(k * block + j, float(z[j]), 0.0) for j in range(block))
+        queue.extend(OutputSample(j, zj, 0.0) for j, zj in enumerate(z.tolist(), start=k * block))
     leads_arr = np.array(leads)
     measured = int(DRIFT_SPAN_S * FS) // block
     assert feeder.clocks.drift_ppm == pytest.approx(ppm, abs=0.5)  # a count is whole: +-1 sample an hour
@@ -122,8 +122,8 @@ def test_an_hour_on_the_backend_with_the_ao_clock_100_ppm_fast_keeps_the_lead_an
         rig.step()
         assert backend.read_block(30.0) is not None
         z = _sine(np.arange(k * 1000, (k + 1) * 1000, dtype=float))
-        for j in range(1000):
-            backend.write(OutputSample(k * 1000 + j, float(z[j]), 0.0))
+        for j, zj in enumerate(z.tolist(), start=k * 1000):
+            backend.write(OutputSample(j, zj, 0.0))
         leads.append(int(backend.stats()["ao_lead_samples"]))
     s = backend.stats()
     assert s["error"] == "" and s["ao_drift_ppm"] == pytest.approx(100.0, abs=0.5)
