@@ -527,8 +527,11 @@ def _fit(
         th[fi] = u * scale[fi]
         return th
 
-    def residual(u: NDArray[np.float64]) -> NDArray[np.float64]:
-        r = (model(full(u), s, fac) - frf.H) * w
+    def residuals(us: NDArray[np.float64]) -> NDArray[np.float64]:
+        """The residuals at each column of ``us`` (free parameters, scaled), in one model call."""
+        th = np.repeat(theta0[:, None], us.shape[1], axis=1)
+        th[fi] = us * scale[fi, None]
+        r = (model(th, s[:, None], None if fac is None else fac[:, None]) - frf.H[:, None]) * w[:, None]
         return np.concatenate([r.real, r.imag])
 
     lo = model.lower[fi] / scale[fi]
@@ -536,13 +539,39 @@ def _fit(
     u0 = np.clip(theta0[fi] / scale[fi], lo + 1e-12, np.where(np.isfinite(hi), hi - 1e-12, hi))
     try:
         sol = optimize.least_squares(
-            residual, u0, bounds=(lo, hi), x_scale="jac", method="trf", max_nfev=max_nfev or 400 * fi.size
+            lambda u: residuals(u[:, None])[:, 0],
+            u0,
+            jac=lambda u: _forward_jacobian(residuals, u, lo, hi),
+            bounds=(lo, hi),
+            x_scale="jac",
+            method="trf",
+            max_nfev=max_nfev or 400 * fi.size,
         )
     except (ValueError, FloatingPointError) as e:
         raise FitError(f"the fit failed: {e}") from e
     if sol.status <= 0 or not np.all(np.isfinite(sol.x)) or not np.all(np.isfinite(sol.fun)):
         raise FitError(f"the fit did not converge ({sol.message}; {sol.nfev} evaluations)")
     return full(sol.x), sol, scale
+
+
+def _forward_jacobian(
+    residuals: Callable[[NDArray[np.float64]], NDArray[np.float64]],
+    u: NDArray[np.float64],
+    lo: NDArray[np.float64],
+    hi: NDArray[np.float64],
+) -> NDArray[np.float64]:
+    """scipy's ``"2-point"`` Jacobian at ``u`` (its steps, bounds ``lo``, ``hi``, rounding and
+    column-major order: the same numbers, the same fit) from one call of ``residuals`` on all
+    the stepped vectors, a column each, instead of one call per column."""
+    h = np.sqrt(np.finfo(float).eps) * np.where(u >= 0, 1.0, -1.0) * np.maximum(1.0, np.abs(u))
+    below, above = u - lo, hi - u
+    fits = np.abs(h) <= np.maximum(below, above)
+    h = np.where(((u + h < lo) | (u + h > hi)) & fits, -h, h)
+    h = np.where(fits, h, np.where(above >= below, above, -below))
+    dx = (u + h) - u
+    f = residuals(np.column_stack([u, u[:, None] + np.diag(h)]))
+    out: NDArray[np.float64] = np.asfortranarray((f[:, 1:] - f[:, :1]) / dx)
+    return out
 
 
 def _covariance(

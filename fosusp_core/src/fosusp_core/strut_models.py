@@ -27,6 +27,7 @@ port's hold and delays otherwise, :func:`emulated_port_factor`). A model with
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
@@ -167,7 +168,21 @@ class StrutModel:
     def __call__(
         self, theta: NDArray[np.float64], s: NDArray[np.complex128], factor: NDArray[np.complex128] | None = None
     ) -> NDArray[np.complex128]:
-        """``Z(s)`` [N s/m] (or ``Y(s)`` [S] without mechanics) at parameters ``theta``."""
+        """``Z(s)`` [N s/m] (or ``Y(s)`` [S] without mechanics) at parameters ``theta``.
+
+        Several parameter vectors at once: ``theta`` of shape ``(p, k)``, one vector a column,
+        with ``s`` (and ``factor``) of shape ``(m, 1)``, gives ``(m, k)``; one call in place of
+        ``k`` (a fit's finite-difference Jacobian).
+
+        Examples
+        --------
+        >>> from fosusp_core.quarter_car import fo_isd
+        >>> model = strut_model("elements", fo_isd())
+        >>> s = 2j * np.pi * np.array([1.0, 5.0])
+        >>> both = model(np.stack([model.design, 1.1 * model.design], axis=1), s[:, None])
+        >>> bool(np.allclose(both[:, 1], model(1.1 * model.design, s)))
+        True
+        """
         if not self.mechanics:
             return self._admittance(theta, s)
         out: NDArray[np.complex128] = theta[0] / s + theta[1] + self.electrical(theta, s, factor)
@@ -185,12 +200,14 @@ def design_network(car: QuarterCar | None) -> Network | None:
 
 def _tree(net: Network, s: NDArray[np.complex128], leaf: Leaf) -> NDArray[np.complex128]:
     """Admittance of ``net`` [S] with every leaf's admittance from ``leaf``."""
+    # Summed part by part rather than stacked: a leaf may be constant over s (a resistor) while
+    # another varies with s and the parameter vectors (see StrutModel.__call__).
     if isinstance(net, Series):
-        z = np.sum([1.0 / _tree(p, s, leaf) for p in net.parts], axis=0)
+        z = functools.reduce(np.add, [1.0 / _tree(p, s, leaf) for p in net.parts])
         out: NDArray[np.complex128] = 1.0 / z
         return out
     if isinstance(net, Parallel):
-        total: NDArray[np.complex128] = np.sum([_tree(p, s, leaf) for p in net.parts], axis=0)
+        total: NDArray[np.complex128] = functools.reduce(np.add, [_tree(p, s, leaf) for p in net.parts])
         return total
     if isinstance(net, Element):
         return leaf(net, s)
@@ -225,7 +242,7 @@ def _element_leaf(values: Mapping[str, int], orders: Mapping[str, int]) -> Calla
             v = theta[values[e.name]]
             out: NDArray[np.complex128]
             if isinstance(e, Resistor):
-                out = np.full(s.shape, 1.0 / v, dtype=complex)
+                out = np.full(np.broadcast_shapes(s.shape, np.shape(v)), 1.0 / v, dtype=complex)
             elif isinstance(e, Capacitor):
                 out = v * s
             elif isinstance(e, Inductor):
@@ -310,8 +327,9 @@ def _integer_parts(
     return names, values, where
 
 
-def _poly(c: NDArray[np.float64], s: NDArray[np.complex128]) -> NDArray[np.complex128]:
-    out = np.zeros(s.shape, dtype=complex)
+def _poly(c: NDArray[np.float64], s: NDArray[np.complex128], *, monic: bool = False) -> NDArray[np.complex128]:
+    """``sum c[i] s^(n-1-i)`` by Horner's rule; ``monic``: with a leading coefficient 1 before ``c``."""
+    out = np.ones(s.shape, dtype=complex) if monic else np.zeros(s.shape, dtype=complex)
     for v in c:
         out = out * s + v
     return out
@@ -372,7 +390,7 @@ def _integer_form(net: Network, car: QuarterCar | None, base: int) -> _Part:
                 return inner(e, ss)
             at, nn, nd = where[e.name]
             num = _poly(theta[at : at + nn], ss)
-            den = _poly(np.concatenate([[1.0], theta[at + nn : at + nn + nd]]), ss)
+            den = _poly(theta[at + nn : at + nn + nd], ss, monic=True)
             out: NDArray[np.complex128] = num / den
             return out
 
