@@ -166,14 +166,14 @@ def test_sweep_on_a_dask_local_cluster(tmp_path: Path) -> None:
 
 
 def test_sigint_keeps_finished_chunks_and_a_rerun_computes_only_the_rest(tmp_path: Path) -> None:
-    # peaks on a 15,000-point frequency grid: ~14 ms a point on an idle machine, so the 640
-    # points take ~4.5 s on two workers, time enough to interrupt after the first save (1 s
+    # peaks on a 40,000-point frequency grid: ~12 ms a point on an idle machine, so the 640
+    # points take ~4 s on two workers, time enough to interrupt after the first save (1 s
     # into the run) even when the machine is idle and fast.
     study = tmp_path / "slow.yaml"
     study.write_text(
         "name: slow\nbase: fo_isd\nparameters:\n"
         "  k: {lo: 20000.0, hi: 70000.0, num: 16}\n  c: {lo: 500.0, hi: 2500.0, num: 40}\n"
-        "objectives: [{name: peaks, points: 15000}]\n"
+        "objectives: [{name: peaks, points: 40000}]\n"
     )
     table = tmp_path / "slow.results.parquet"
     args = ("sweep", study, "--executor", "process", "--workers", "2", "--chunk-size", "4", "--no-progress")

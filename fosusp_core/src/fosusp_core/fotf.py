@@ -60,13 +60,14 @@ def _polyadd(
 
 
 def _eval_jw(c: NDArray[np.float64], q: NDArray[np.float64], w: NDArray[np.float64]) -> NDArray[np.complex128]:
-    # (j w)^q = w^q * e^{j q pi / 2}: real powers are cheaper and exact on the branch we want.
+    # (j w)^q = |w|^q e^{+-j q pi / 2} (the sign of w): real powers are cheaper and exact on the
+    # branch we want, and the sum splits into two real matrix-vector products (its real part and
+    # its imaginary part, the latter's sign flipped for w < 0), far cheaper than a complex one.
     with np.errstate(divide="ignore", invalid="ignore"):
         mag = np.where(q[None, :] == 0.0, 1.0, np.abs(w)[:, None] ** q[None, :])
-    rot = np.exp(1j * np.pi / 2 * q)
-    sign = np.where(w < 0, -1.0, 1.0)[:, None]
-    rot_m = np.where(sign > 0, rot[None, :], np.conj(rot)[None, :])
-    out: NDArray[np.complex128] = (mag * rot_m) @ c
+    half = np.pi / 2 * q
+    im = mag @ (c * np.sin(half))
+    out: NDArray[np.complex128] = mag @ (c * np.cos(half)) + 1j * np.where(w < 0, -im, im)
     return out
 
 
