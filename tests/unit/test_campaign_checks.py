@@ -666,12 +666,3 @@ def test_no_warning_for_a_passive_strut_or_a_built_network(home: Home, capsys: p
     with pytest.raises(GraphStarted):
         _run(home, capsys)
     assert capsys.readouterr().err == "" and _forecast_in_index(home) == {}
-
-
-def test_the_current_check_examples_hold() -> None:
-    import doctest
-
-    from fosusp_bringup import current_check
-
-    result = doctest.testmod(current_check)
-    assert result.failed == 0 and result.attempted >= 3

@@ -2,11 +2,9 @@
 
 from __future__ import annotations
 
-import doctest
 import re
 from pathlib import Path
 
-import fosusp_core.contract as contract_module
 from fosusp_core.contract import FINAL_STATES, TRANSIENT_REFUSALS, Refusal, RunState, StopCause, run_id_problem
 
 IFACE = Path(__file__).resolve().parents[2] / "ros_ws" / "src" / "fosusp_interfaces"
@@ -69,7 +67,3 @@ def test_a_run_id_must_be_a_plain_name_for_its_bag_folder() -> None:
     for bad in ("", "a/b", "../up", ".hidden"):
         problem = run_id_problem(bad)
         assert problem is not None and repr(bad) in problem and "plain name" in problem
-    assert doctest.testmod(contract_module).failed == 0
-    import fosusp_core.contract_params as params_module
-
-    assert doctest.testmod(params_module).failed == 0  # the refusals' wording, a dot hint only where it helps

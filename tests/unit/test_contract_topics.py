@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import ast
-import doctest
 import json
 from pathlib import Path
 
@@ -11,14 +10,10 @@ import pytest
 from fosusp_bringup.cli import main
 from fosusp_core.contract_topics import TOPICS, topic, topics_table
 
-from fosusp_core import contract, contract_topics
+from fosusp_core import contract
 
 ROOT = Path(__file__).resolve().parents[2]
 NODES = ROOT / "bench_nodes" / "bench_nodes"
-
-
-def test_the_examples_hold() -> None:
-    assert doctest.testmod(contract_topics).failed == 0
 
 
 def test_every_topic_of_the_contract_is_in_the_table_once() -> None:

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import doctest
 import math
 
 import numpy as np
@@ -160,14 +159,6 @@ def test_a_built_network_commands_no_drive_so_it_takes_no_limit() -> None:
     rig = hil.rig_model(fo_isd(), FS, electrical="built")
     state = hil.rig_advance(rig, hil.rig_start(rig), 1e6)
     assert state.drive_limit == LimitState() and state.force == 0.0
-
-
-@pytest.mark.parametrize(("name", "least"), [("fosusp_core.drive_limit", 5), ("fosusp_core.current_forecast", 3)])
-def test_the_module_examples_hold(name: str, least: int) -> None:
-    import importlib
-
-    result = doctest.testmod(importlib.import_module(name))
-    assert result.failed == 0 and result.attempted >= least
 
 
 def test_a_runs_share_of_a_limit_that_runs_on_is_what_it_added() -> None:

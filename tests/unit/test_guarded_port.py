@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import doctest
-
 import numpy as np
 import pytest
 from fosusp_core.errors import ParameterError
@@ -17,7 +15,7 @@ from fosusp_core.guarded_port import (
 )
 from fosusp_core.quarter_car import preset
 
-from fosusp_core import guarded_port, hil
+from fosusp_core import hil
 from fosusp_core import passivity_observer as po
 
 FS = 1000.0
@@ -140,7 +138,3 @@ def test_a_step_leaves_the_state_it_was_given_valid() -> None:
 def test_the_guard_runs_at_the_models_rate() -> None:
     with pytest.raises(ParameterError, match="circuit model's sample rate, 1000 Hz"):
         GuardedPortConfig(model=MODEL, guard=po.ObserverConfig(fs=2000.0, energy_limit=1.0))
-
-
-def test_the_module_examples_hold() -> None:
-    assert doctest.testmod(guarded_port).failed == 0

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import doctest
-
 import numpy as np
 import pytest
 from fosusp_core.errors import ParameterError
@@ -18,13 +16,7 @@ from fosusp_core.load_watch import (
 )
 from fosusp_core.rig_control import load_limit_reason
 
-from fosusp_core import load_watch
-
 CFG = LoadWatch(limit=9000.0, static_load=7232.0)
-
-
-def test_the_examples_hold() -> None:
-    assert doctest.testmod(load_watch).failed == 0
 
 
 def test_the_first_crossing_of_a_run_trips_once_with_the_rigs_reason() -> None:

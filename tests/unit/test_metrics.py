@@ -3,10 +3,8 @@ improvement tables."""
 
 from __future__ import annotations
 
-import doctest
 import math
 
-import fosusp_core.metrics as metrics_module
 import numpy as np
 import pytest
 from fosusp_core.errors import ParameterError
@@ -341,9 +339,3 @@ def test_improvement_validation() -> None:
         improvement({"a": {"x": 1.0, "y": 1.0}, "b": {"x": 2.0}}, "a")
     with pytest.raises(ParameterError, match="finite"):
         improvement({"a": {"x": 1.0}, "b": {"x": float("nan")}}, "a")
-
-
-def test_docstring_examples() -> None:
-    result = doctest.testmod(metrics_module, optionflags=doctest.NORMALIZE_WHITESPACE)
-    assert result.attempted >= 6
-    assert result.failed == 0

@@ -763,11 +763,6 @@ def test_preflight_with_autospecced_devices_reports_what_it_found() -> None:
     # NI-DAQmx gives the serial number as an int; it is printed in hex, as on the module's label.
     assert "NI-DAQmx driver: 2025.3.0" in text and "slot 2: cDAQ1Mod2 NI 9215 (serial 01ABCDEF)" in text
     rig.task_cls.assert_not_called()  # the preflight creates no task
-    import doctest
-
-    from bench_nodes.backends import nidaqmx_preflight
-
-    assert doctest.testmod(nidaqmx_preflight).failed == 0
 
 
 def test_preflight_reserves_the_network_chassis_and_says_so() -> None:

@@ -3,10 +3,8 @@ so is a study whose points are."""
 
 from __future__ import annotations
 
-import doctest
 from pathlib import Path
 
-import fosusp_core.plausibility as plausibility_module
 import numpy as np
 import pytest
 from cli_inprocess import run_fosusp  # tests/cli_inprocess.py
@@ -19,10 +17,6 @@ from fosusp_core.study_parse import study_from_dict
 
 ROOT = Path(__file__).resolve().parents[2]
 SHIPPED = sorted((ROOT / "config" / "suspensions").glob("*.yaml"))
-
-
-def test_the_doctests() -> None:
-    assert doctest.testmod(plausibility_module, optionflags=doctest.NORMALIZE_WHITESPACE).failed == 0
 
 
 @pytest.mark.parametrize("path", SHIPPED, ids=[p.stem for p in SHIPPED])

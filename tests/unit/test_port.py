@@ -211,11 +211,3 @@ def test_no_current_gives_no_error_figure_and_bad_records_are_refused() -> None:
         port_admittance(np.zeros(50), np.zeros(50), FS)
     with pytest.raises(ParameterError, match="window"):
         ErrorConfig(FS, window=0.0)
-
-
-def test_the_module_examples_hold() -> None:
-    import doctest
-
-    from fosusp_core import port
-
-    assert doctest.testmod(port).failed == 0

@@ -300,13 +300,9 @@ def test_a_recording_kept_with_the_old_motor_constants_still_reads() -> None:
 @pytest.mark.parametrize("name", ["fo_isd", "integer_isd", "passive"])
 def test_a_preset_and_the_shipped_file_of_its_values_are_one_design(name: str) -> None:
     """What ``identify`` counts as one strut: the values, not how they were named or written."""
-    import doctest
-
-    import fosusp_core.quarter_car as module
     from fosusp_bringup.fileio import load_suspension
     from fosusp_core.quarter_car import same_design
 
-    assert doctest.testmod(module).failed == 0
     shipped = load_suspension(ROOT / "config" / "suspensions" / f"{name}.yaml")
     assert same_design(preset(name), shipped)
     assert not same_design(preset(name), shipped.with_(c=shipped.c * (1 + 1e-6)))

@@ -2,10 +2,7 @@
 
 from __future__ import annotations
 
-import doctest
-
 import pytest
-from fosusp_bringup import reconfigure_check
 from fosusp_bringup.graph_config import HW_NODES, NODES
 from fosusp_bringup.reconfigure_check import (
     ReconfigureRefused,
@@ -18,10 +15,6 @@ from fosusp_core.contract import Refusal
 
 SIM = tuple(n for n, _ in NODES)
 LAB = tuple(n for n, _ in HW_NODES)
-
-
-def test_the_examples_hold() -> None:
-    assert doctest.testmod(reconfigure_check).failed == 0
 
 
 def test_values_the_nodes_take_pass_and_nested_sections_are_dotted_names() -> None:

@@ -8,11 +8,8 @@ outcome (:func:`fosusp_core.records.run_end`) is checked for every run state and
 from __future__ import annotations
 
 import dataclasses
-import doctest
 from collections.abc import Iterable
 
-import fosusp_core.records._drain as drain_module
-import fosusp_core.records._manifest as manifest_module
 import pytest
 from fosusp_core.contract import (
     DIAGNOSTICS_TOPIC,
@@ -221,9 +218,3 @@ def test_every_outcome_is_one_a_manifest_takes() -> None:
             assert (ended.outcome, ended.stop_cause) == (e.outcome, e.cause)
     with pytest.raises(BagError, match="outcome"):
         RunEnd("finished")
-
-
-def test_the_examples_in_the_docstrings_hold() -> None:
-    for module in (drain_module, manifest_module):
-        result = doctest.testmod(module)
-        assert result.attempted > 0 and result.failed == 0, module.__name__

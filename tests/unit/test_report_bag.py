@@ -272,24 +272,6 @@ def test_the_bag_of_a_refused_run_is_reported_with_why_it_holds_no_samples(
     ]
 
 
-def test_the_examples_of_what_a_record_lacks_hold() -> None:
-    import doctest
-
-    from fosusp_bringup import record_holes
-
-    result = doctest.testmod(record_holes)
-    assert result.attempted > 0 and result.failed == 0
-
-
-def test_a_time_history_breaks_its_line_at_a_hole_of_the_record() -> None:
-    import doctest
-
-    from fosusp_bringup import campaign_plots
-
-    result = doctest.testmod(campaign_plots)
-    assert result.attempted > 0 and result.failed == 0
-
-
 def test_a_change_against_the_reference_compares_the_road_seeds_both_ran() -> None:
     """The integer ISD's seed-2 run failed: its seed-1 run is held against the passive strut's
     seed-1 run, not against the passive mean of seeds 1 and 2 (another road)."""

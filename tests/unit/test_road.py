@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import dataclasses
-import doctest
 import itertools
 import math
 import re
@@ -369,9 +368,3 @@ def test_sweep_validation(kwargs: dict[str, object], pattern: str) -> None:
     args.update(kwargs)
     with pytest.raises(ParameterError, match=pattern):
         sine_sweep(**args)  # type: ignore[arg-type]
-
-
-def test_docstring_examples() -> None:
-    result = doctest.testmod(road_module, optionflags=doctest.NORMALIZE_WHITESPACE)
-    assert result.attempted >= 4
-    assert result.failed == 0

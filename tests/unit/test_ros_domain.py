@@ -2,20 +2,14 @@
 
 from __future__ import annotations
 
-import doctest
 import subprocess
 import sys
 import time
 from pathlib import Path
 
 import pytest
-from fosusp_bringup import ros_domain
 from fosusp_bringup.graph_error import GraphError
 from fosusp_bringup.ros_domain import DomainInUse, hold_domain
-
-
-def test_the_examples_hold() -> None:
-    assert doctest.testmod(ros_domain).failed == 0
 
 
 def test_a_domain_another_process_holds_is_refused_naming_it_until_it_lets_go(tmp_path: Path) -> None:

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import dataclasses
-import doctest
 
 import numpy as np
 import pytest
@@ -21,8 +20,6 @@ from fosusp_core.run_tally import (
     tally_rig_count,
     tally_start,
 )
-
-from fosusp_core import run_tally as run_tally_module
 
 DT = 1e-3  # sample period [s]
 WAIT = 3.0  # the nodes' FLUSH_WAIT_S [s]
@@ -72,10 +69,6 @@ class Feed:
     def poll(self, after: float) -> RunTally | None:
         self.now += after
         return self._keep(tally_poll(self.config, self.state, now=self.now))
-
-
-def test_the_module_examples_run() -> None:
-    assert doctest.testmod(run_tally_module).failed == 0
 
 
 def test_a_clean_run_is_settled_complete_on_its_end_report() -> None:

@@ -2,11 +2,9 @@
 
 from __future__ import annotations
 
-import doctest
 from collections.abc import Iterable
 
 import pytest
-from fosusp_bringup import status_stream
 from fosusp_bringup.status_stream import (
     RIG_GRACE_S,
     PlannedRun,
@@ -271,7 +269,6 @@ def test_the_progress_line_says_bench_time_and_samples_with_their_units() -> Non
     assert progress_text(RunProgress("a", S.RUNNING, 0.0, 2.0, planned=2000)) == (
         "0.0 s of 2.0 s, samples not reported yet"
     )
-    assert doctest.testmod(status_stream).failed == 0
 
 
 def test_a_new_plan_starts_the_progress_over_and_statuses_before_any_plan_give_none() -> None:

@@ -2,9 +2,6 @@
 
 from __future__ import annotations
 
-import doctest
-
-import fosusp_core.stretches as stretches_module
 import numpy as np
 import pytest
 from fosusp_core.errors import ParameterError
@@ -68,9 +65,3 @@ def test_bad_inputs_say_what_is_allowed() -> None:
         contiguous_stretches([0.0, 1.0], 0)
     with pytest.raises(ParameterError, match=r"mask = '3 values' .* one per stamp of t \(2\)"):
         contiguous_stretches([0.0, 1.0], FS, mask=[True, True, False])
-
-
-def test_docstring_examples() -> None:
-    result = doctest.testmod(stretches_module, optionflags=doctest.NORMALIZE_WHITESPACE)
-    assert result.attempted >= 2
-    assert result.failed == 0

@@ -11,7 +11,7 @@ Examples
 >>> from fosusp_core.fotf import fotf, s_pow
 >>> half = s_pow(0.5)                     # s^0.5
 >>> g = 1 / (1 + half)                    # 1 / (1 + s^0.5)
->>> round(abs(g.freqresp([1.0])[0]), 6)
+>>> round(float(abs(g.freqresp([1.0])[0])), 6)
 0.541196
 """
 
