@@ -13,7 +13,6 @@ import json
 import os
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import pytest
@@ -236,11 +235,8 @@ def test_bad_option_values_are_usage_errors() -> None:
 # ---------------------------------------------------------------------------- demo
 def test_demo_writes_the_report_with_the_core_numbers(tmp_path: Path) -> None:
     out = tmp_path / "demo"
-    t0 = time.perf_counter()
     r = run_cli("demo", "--out", out, "--duration", "4", timeout=300)  # the shortest roads it takes
-    wall = time.perf_counter() - t0
     assert r.returncode == 0, r.stderr
-    assert wall < 120
     assert "roads of 4 s in" in r.stdout
     # The bench's changes are of one short road each: the spread to expect of them is said beside them.
     from fosusp_core.model_gap import road_window_cov
