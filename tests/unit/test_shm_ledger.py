@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import os
 import subprocess
 import sys
@@ -23,25 +24,37 @@ def segment() -> Iterator[Path]:
     path.unlink(missing_ok=True)
 
 
-def test_a_file_nobody_uses_is_left_over_and_reclaimed(segment: Path) -> None:
+@contextlib.contextmanager
+def _another_process(cmd: list[str], *, pass_fds: tuple[int, ...] = ()) -> Iterator[None]:
+    proc = subprocess.Popen(cmd, pass_fds=pass_fds)
+    try:
+        yield
+    finally:
+        proc.kill()
+        proc.wait()
+
+
+def _account(segment: Path) -> ShmLedger:
     ledger = ShmLedger(shm_files={str(segment)})
     ledger.account(time.time(), reclaim=True)
+    return ledger
+
+
+def test_a_file_nobody_uses_is_left_over_and_reclaimed(segment: Path) -> None:
+    ledger = _account(segment)
     assert ledger.leftover_shm == [str(segment)] and ledger.reclaimed_shm == [str(segment)]
     assert not segment.exists()
 
 
 def test_a_file_another_process_holds_is_shared_and_kept(segment: Path) -> None:
     fd = os.open(segment, os.O_RDONLY)
-    holder = subprocess.Popen(["sleep", "30"], pass_fds=(fd,))  # another graph's participant holds it
     try:
-        ledger = ShmLedger(shm_files={str(segment)})
-        ledger.account(time.time(), reclaim=True)
-        assert ledger.shared_shm == [str(segment)] and ledger.leftover_shm == []
-        assert segment.exists()
+        with _another_process(["sleep", "30"], pass_fds=(fd,)):  # another graph's participant holds it
+            ledger = _account(segment)
     finally:
-        holder.kill()
-        holder.wait()
         os.close(fd)
+    assert ledger.shared_shm == [str(segment)] and ledger.leftover_shm == []
+    assert segment.exists()
 
 
 def test_a_port_file_another_graph_removes_during_the_scan_is_not_this_graphs(
@@ -56,26 +69,15 @@ def test_a_port_file_another_graph_removes_during_the_scan_is_not_this_graphs(
         return real(files)
 
     monkeypatch.setattr(shm, "held_by_others", scan_while_it_goes)
-    ledger = ShmLedger(shm_files={str(segment)})
-    ledger.account(time.time(), reclaim=True)
+    ledger = _account(segment)
     assert ledger.leftover_shm == [] and ledger.shared_shm == []
 
 
 def test_a_port_file_another_graph_opens_after_the_scan_began_is_shared(segment: Path) -> None:
     # Under load another graph's participant can take a while between creating a port file and
     # opening it: the ledger looks again for a while, so that file is not removed under it.
-    opener = subprocess.Popen(
-        [
-            sys.executable,
-            "-c",
-            f"import os, time; time.sleep(0.2); fd = os.open({str(segment)!r}, os.O_RDONLY); time.sleep(30)",
-        ]
-    )
-    try:
-        ledger = ShmLedger(shm_files={str(segment)})
-        ledger.account(time.time(), reclaim=True)
-        assert ledger.shared_shm == [str(segment)] and ledger.leftover_shm == []
-        assert segment.exists()
-    finally:
-        opener.kill()
-        opener.wait()
+    opens = f"import os, time; time.sleep(0.2); fd = os.open({str(segment)!r}, os.O_RDONLY); time.sleep(30)"
+    with _another_process([sys.executable, "-c", opens]):
+        ledger = _account(segment)
+    assert ledger.shared_shm == [str(segment)] and ledger.leftover_shm == []
+    assert segment.exists()
