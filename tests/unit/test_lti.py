@@ -2,6 +2,10 @@
 
 from __future__ import annotations
 
+import subprocess
+import warnings
+from sys import executable
+
 import numpy as np
 import pytest
 import scipy.signal as sig
@@ -208,17 +212,47 @@ def test_realisation_of_a_simple_function() -> None:
     np.testing.assert_allclose(ss.freqresp(w)[:, 0, 0], g.freqresp(w), rtol=1e-12)
 
 
+def test_the_controller_form_is_scipys_tf2ss() -> None:
+    rng = np.random.default_rng(7)
+    cases = [([0.0], [2.0]), ([3.0], [2.0]), ([1e-20, 1.0, 2.0], [1.0, 3.0, 2.0]), ([0.0, 0.0], [1.0, 1.0])]
+    for _ in range(300):  # degrees 0..11, coefficients over ten decades, some leading ones within 1e-14
+        k = int(rng.integers(1, 12))
+        den = rng.standard_normal(k) * 10 ** rng.uniform(-5, 5, k)
+        num = rng.standard_normal(int(rng.integers(1, k + 1))) * 10 ** rng.uniform(-5, 5)
+        if rng.random() < 0.2:
+            num[0] = 1e-15 * den[0]
+        cases.append((list(num), list(den)))
+    for num, den in cases:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", sig.BadCoefficients)  # scipy's word on the trimmed ones
+            want = sig.tf2ss(num, den)
+        got = lti._controller_form(np.array(num), np.array(den))
+        for w, g in zip(want, got, strict=True):
+            np.testing.assert_array_equal(g, w, err_msg=f"{num} / {den}")
+
+
+def test_realising_the_circuit_model_does_not_import_scipy_signal() -> None:
+    # Its import takes a second, on the critical path of the circuit model's configure.
+    code = (
+        "import sys; from fosusp_core import hil; from fosusp_core.quarter_car import fo_isd; "
+        "hil.circuit_model(fo_isd(), 1000.0); hil.rig_model(fo_isd(), 1000.0, electrical='built'); "
+        "print(sorted(m for m in sys.modules if m.startswith('scipy.signal')))"
+    )
+    out = subprocess.run([executable, "-c", code], check=True, capture_output=True, text=True).stdout
+    assert out.strip() == "[]"
+
+
 def test_corrupted_realisation_is_caught(monkeypatch: pytest.MonkeyPatch) -> None:
-    real_tf2ss = sig.tf2ss
+    real_form = lti._controller_form
 
     def corrupted(num: np.ndarray, den: np.ndarray) -> tuple[np.ndarray, ...]:
-        a, b, c, d = real_tf2ss(num, den)
+        a, b, c, d = real_form(num, den)
         a = a.copy()
         a[0, -1] *= 1 + 1e-4  # a tiny error in one coefficient
         return a, b, c, d
 
     g = paper_network().admittance(oustaloup_approximation(2 * np.pi * 1e-3, 2 * np.pi * 1e3, 5))
-    monkeypatch.setattr(sig, "tf2ss", corrupted)  # lti imports scipy.signal when it realises
+    monkeypatch.setattr(lti, "_controller_form", corrupted)
     with pytest.raises(RealisationError, match="disagrees"):
         realise(g)
 

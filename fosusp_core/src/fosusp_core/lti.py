@@ -11,10 +11,10 @@ Realisation
 -----------
 High-degree rational functions (an M-cell Oustaloup approximation per fractional element)
 have polynomial coefficients spanning many decades, so :func:`realise` works in the scaled
-variable ``x = s / w0`` (``w0`` the geometric mean of the pole magnitudes), realises there with
-``scipy.signal.tf2ss``, unscales the time axis and balances the state matrix by a diagonal
-similarity of powers of two (exact in floating point). The result is always checked against
-the rational function it came from; a disagreement raises
+variable ``x = s / w0`` (``w0`` the geometric mean of the pole magnitudes), realises there in
+controller canonical form (``scipy.signal.tf2ss``'s), unscales the time axis and balances the
+state matrix by a diagonal similarity of powers of two (exact in floating point). The result
+is always checked against the rational function it came from; a disagreement raises
 :class:`~fosusp_core.errors.RealisationError`.
 
 Fast simulation
@@ -255,10 +255,9 @@ def realise(
         raise ParameterError("w0", w0, "a finite frequency > 0 rad/s")
     nx, dx = g.scaled(scale).to_rational()
     nx = np.trim_zeros(nx, "f")
-    import scipy.linalg as sla  # type: ignore[import-untyped]  # imported when used: 1 s with scipy.signal
-    import scipy.signal as sig  # type: ignore[import-untyped]
+    import scipy.linalg as sla  # type: ignore[import-untyped]  # imported when used
 
-    a, b, c, d = sig.tf2ss(nx if nx.size else np.zeros(1), np.trim_zeros(dx, "f"))
+    a, b, c, d = _controller_form(nx if nx.size else np.zeros(1), np.trim_zeros(dx, "f"))
     # In x = s / w0 the model runs on the time axis tau = w0 t: d/dt = w0 d/dtau.
     a = a * scale
     b = b * scale
@@ -288,6 +287,27 @@ def realise(
             f"{err:.3g} relative (allowed {rtol:g})"
         )
     return ss
+
+
+def _controller_form(
+    num: NDArray[np.float64], den: NDArray[np.float64]
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """``A, B, C, D`` of ``num / den`` (descending powers, ``den[0] != 0``) in controller canonical form.
+
+    The matrices of ``scipy.signal.tf2ss``, its trimming of leading numerator coefficients within
+    1e-14 of zero included, without importing ``scipy.signal``: that import takes a second (its
+    docstrings are rewritten as it loads), on the critical path of a node's configure.
+    """
+    num, den = num / den[0], den / den[0]
+    lead = next((i for i, v in enumerate(num) if abs(v) > 1e-14), num.size - 1)
+    num = np.concatenate((np.zeros(den.size - (num.size - lead)), num[lead:]))
+    d = num[:1].reshape(1, 1)
+    if den.size == 1:  # a gain: scipy's one state that nothing drives or sees
+        return np.zeros((1, 1)), np.zeros((1, 1)), np.zeros((1, 1)), d
+    a = np.vstack((-den[None, 1:], np.eye(den.size - 2, den.size - 1)))
+    b = np.eye(den.size - 1, 1)
+    c = num[None, 1:] - num[0] * den[None, 1:]
+    return a, b, c, d
 
 
 def _decades(poly: NDArray[np.float64]) -> float:
