@@ -50,7 +50,9 @@ commands themselves are in the run's bag, from ``/rig/actuator/command``), with 
 
 from __future__ import annotations
 
+import importlib
 import sys
+import threading
 import time
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
@@ -144,6 +146,9 @@ class ActuatorNode(BenchNode):
         self.create_service(EStop, ESTOP_SERVICE, self.on_estop)
         self.create_timer(0.005, self.watchdog)
         self._status_period = p.f("status_period")
+        # A run's road is filtered with scipy.signal, a second to import: imported beside the
+        # other nodes' bring-up, not once the first run is asked for.
+        threading.Thread(target=importlib.import_module, args=("scipy.signal",), daemon=True).start()
         self._status_at = 0.0  # when the status last went out (monotonic) [s]
         # Ticks at a quarter of the shortest period allowed: a repeat is about one tick (25 ms) late.
         lo = next(s.lo for s in ACTUATOR_PARAMS if s.name == "status_period") or 0.1
