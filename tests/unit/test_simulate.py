@@ -139,15 +139,13 @@ def test_network_model_force_is_ke_times_current() -> None:
 
 
 def test_corrupted_network_realisation_is_caught_in_the_car_model(monkeypatch: pytest.MonkeyPatch) -> None:
-    import scipy.signal as sig
-
-    real_tf2ss = sig.tf2ss
+    real_form = lti._controller_form
 
     def corrupted(num: np.ndarray, den: np.ndarray) -> tuple[np.ndarray, ...]:
-        a, b, c, d = real_tf2ss(num, den)
+        a, b, c, d = real_form(num, den)
         return a, b * (1 + 1e-5), c, d
 
-    monkeypatch.setattr(sig, "tf2ss", corrupted)  # lti imports scipy.signal when it realises
+    monkeypatch.setattr(lti, "_controller_form", corrupted)
     with pytest.raises(RealisationError):
         quarter_car_model(fo_isd())
 
