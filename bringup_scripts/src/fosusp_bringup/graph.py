@@ -399,10 +399,19 @@ class Graph:
     def _bring_up(self, beside: Sequence[str]) -> None:
         """Bring the nodes up; the lifecycle clients of the processes named ``beside`` are made with theirs."""
         from fosusp_interfaces.srv import EStop, StartRun, StopRun
-        from lifecycle_msgs.srv import ChangeState
+        from lifecycle_msgs.srv import ChangeState, GetState
+        from rcl_interfaces.srv import SetParameters
 
         assert self.monitor is not None
-        controls = ((EStop, ESTOP_SERVICE), (StopRun, STOP_RUN_SERVICE), (StartRun, START_RUN_SERVICE))
+        controls: tuple[tuple[Any, str], ...] = (
+            (EStop, ESTOP_SERVICE),
+            (StopRun, STOP_RUN_SERVICE),
+            (StartRun, START_RUN_SERVICE),
+        )
+        # The clients a reconfiguration calls too: made then, each would wait out its settling
+        # (0.3 s) before its first call, a node after another.
+        for name in self.procs:
+            controls += ((GetState, f"/{name}/get_state"), (SetParameters, f"/{name}/set_parameters"))
         for srv_type, srv in controls:
             self.monitor.prepare(srv_type, srv)  # matched by the time they are needed
         for name in [*self.procs, *beside]:  # all at once: each settles while the others come up
