@@ -403,7 +403,7 @@ class Graph:
         from rcl_interfaces.srv import SetParameters
 
         assert self.monitor is not None
-        controls: tuple[tuple[Any, str], ...] = (
+        ahead: tuple[tuple[Any, str], ...] = (
             (EStop, ESTOP_SERVICE),
             (StopRun, STOP_RUN_SERVICE),
             (StartRun, START_RUN_SERVICE),
@@ -411,8 +411,8 @@ class Graph:
         # The clients a reconfiguration calls too: made then, each would wait out its settling
         # (0.3 s) before its first call, a node after another.
         for name in self.procs:
-            controls += ((GetState, f"/{name}/get_state"), (SetParameters, f"/{name}/set_parameters"))
-        for srv_type, srv in controls:
+            ahead += ((GetState, f"/{name}/get_state"), (SetParameters, f"/{name}/set_parameters"))
+        for srv_type, srv in ahead:
             self.monitor.prepare(srv_type, srv)  # matched by the time they are needed
         for name in [*self.procs, *beside]:  # all at once: each settles while the others come up
             self.monitor.prepare(ChangeState, f"/{name}/change_state")
@@ -430,7 +430,7 @@ class Graph:
             raise GraphError(
                 f"the {self._armed_what} did not report ARMED after activation", failure=GraphFailure.NOT_UP
             )
-        for srv_type, srv in controls:  # their settling starts now if they have matched
+        for srv_type, srv in ahead:  # their settling starts now if they have matched
             self.monitor.wait_matched(srv_type, srv, 0.0)
 
     @property
