@@ -234,3 +234,34 @@ def test_no_run_is_recorded_before_the_loop_topics_are_matched(tmp_path: Path) -
     for topic in ("/rig/daq/samples", "/rig/actuator/command", "/rig/circuit/state"):
         assert topic in text
     assert not (tmp_path / "bags" / "early").exists()
+
+
+def test_a_launcher_whose_beside_process_fails_shuts_down_and_frees_its_domain(tmp_path: Path) -> None:
+    """As a graph's start: a process started beside the launcher that does not come up stops the
+    launcher too (its node gone, its domain free for the next one), and the error is its own."""
+    from fosusp_bringup.graph_error import GraphFailure
+    from fosusp_bringup.recording import Launcher, RecordingError
+
+    class Failing:
+        name = "failing"
+        shut = False
+
+        def spawn(self) -> None:
+            pass
+
+        def bring_up(self, timeout: float = 60.0) -> None:
+            raise RecordingError("failing: did not configure", failure=GraphFailure.NOT_UP)
+
+        def shutdown(self, timeout: float = 10.0) -> bool:
+            self.shut = True
+            return False
+
+    env = isolated_ros_env(tmp_path)
+    la, beside = Launcher(env=env, run_dir=tmp_path / "runs"), Failing()
+    with pytest.raises(RecordingError, match="failing: did not configure"):
+        la.start(along=(beside,))
+    assert beside.shut and la.monitor is None
+    again = Launcher(env=env, run_dir=tmp_path / "runs2")  # the same domain: held no more
+    again.start()
+    assert again.monitor is not None
+    again.shutdown()

@@ -84,19 +84,23 @@ class Launcher(Graph):
         DomainInUse
             Another bench graph on this machine runs in the domain.
         GraphError
-            A process of ``along`` that does not come up (its own error); the others are stopped.
+            A process of ``along`` that does not come up (its own error). As a graph's start,
+            everything started is shut down first, the launcher's node and domain too.
         """
         self._domain = hold_domain(self.domain_id)
-        self._enter()
-        self.monitor = _Monitor(self.domain_id)
         try:
+            self._enter()
+        except BaseException:
+            self._release_domain()
+            raise
+        try:
+            self.monitor = _Monitor(self.domain_id)
             for beside in along:
                 beside.spawn()
             for beside in along:
                 beside.bring_up()
         except BaseException:
-            for beside in along:
-                beside.shutdown()
+            self.shutdown(along=along)
             raise
 
 
@@ -150,8 +154,7 @@ class NodeProcess:
         Raises
         ------
         GraphError
-            (:attr:`error`) If it exits or does not come up within ``timeout`` [s] (its log
-            tail is quoted). The process is stopped first.
+            As :meth:`bring_up`.
         """
         self.spawn()
         self.bring_up(timeout)
