@@ -13,7 +13,7 @@ setup(
         (f"share/{package_name}", ["package.xml"]),
     ],
     install_requires=["setuptools", "fosusp_core", "numpy", "PyYAML"],
-    package_data={package_name: ["fastdds_profiles.xml", "fastdds_launcher_profiles.xml"]},
+    package_data={package_name: ["fastdds_profiles.xml"]},
     zip_safe=False,
     maintainer="fosusp maintainers",
     description="fosusp bench graph nodes and hardware backends",

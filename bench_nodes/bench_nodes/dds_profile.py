@@ -1,45 +1,31 @@
-"""The bench's Fast DDS profiles: participant and writer settings that the ROS QoS cannot express.
+"""The bench's Fast DDS profile: participant and writer settings that the ROS QoS cannot express.
 
-``fastdds_profiles.xml`` (beside this module) holds the default DataWriter profile of every
-bench node; ``fastdds_launcher_profiles.xml`` that of the launcher's own participant, which
-also announces itself more often. rmw_fastrtps applies its discovery range and each node's ROS
+``fastdds_profiles.xml`` (beside this module) holds the default participant and DataWriter
+profiles of every bench process; rmw_fastrtps applies its discovery range and each node's ROS
 QoS on top of them.
 
 - The reliable writers' heartbeat period is :data:`fosusp_core.contract.WRITER_HEARTBEAT_S`, so
   that the tail of a 1 kHz stream dropped in transport is repaired within the recorder's drain
   (measured: with Fast DDS's 3 s default, a 5,000-message burst to a busy reader lost its tail
   for 1.9 to 3.1 s in three runs of five; with 50 ms, in none).
-- The launcher's announcement period is :data:`fosusp_core.contract.PARTICIPANT_ANNOUNCEMENT_S`:
-  it is up before the nodes, which miss its first announcements and learn of it from a periodic
-  one (measured: with Fast DDS's 3 s default, six bring-ups of six waited 2.5-3 s for that).
-  The nodes keep the default (see the profile file: shorter, a killed reader hung the rig).
+- The participants' announcement period is :data:`fosusp_core.contract.PARTICIPANT_ANNOUNCEMENT_S`,
+  so that a process that comes up late learns of the others within it (measured: with Fast
+  DDS's 3 s default, six bring-ups of six waited 2.5-3 s for one node).
 
 A lab that brings its own profile file (``FASTDDS_DEFAULT_PROFILES_FILE``, for DDS security or
-its network) keeps it; it should set the same heartbeat period there.
+its network) keeps it; it should set the same two periods there.
 """
 
 from __future__ import annotations
 
-import contextlib
 import os
 import xml.etree.ElementTree as ET
-from collections.abc import Iterator, MutableMapping
+from collections.abc import MutableMapping
 from pathlib import Path
 
-__all__ = [
-    "PROFILE_FILE",
-    "LAUNCHER_PROFILE_FILE",
-    "PROFILE_VARIABLES",
-    "use_bench_profile",
-    "launcher_profile",
-    "heartbeat_period",
-    "announcement_period",
-]
+__all__ = ["PROFILE_FILE", "PROFILE_VARIABLES", "use_bench_profile", "heartbeat_period", "announcement_period"]
 
 PROFILE_FILE = Path(__file__).with_name("fastdds_profiles.xml")
-"""The bench nodes' profile."""
-LAUNCHER_PROFILE_FILE = Path(__file__).with_name("fastdds_launcher_profiles.xml")
-"""The launcher participant's profile."""
 PROFILE_VARIABLES = ("FASTDDS_DEFAULT_PROFILES_FILE", "FASTRTPS_DEFAULT_PROFILES_FILE")
 """Fast DDS 3 reads the first; the second is its older name, still honoured."""
 
@@ -69,35 +55,6 @@ def use_bench_profile(environ: MutableMapping[str, str] | None = None) -> Path |
     return PROFILE_FILE
 
 
-@contextlib.contextmanager
-def launcher_profile(environ: MutableMapping[str, str] | None = None) -> Iterator[Path | None]:
-    """Point Fast DDS at the launcher's profile while the launcher's participant is made.
-
-    Unless a profile file is already set (a lab's own is kept). The variable is taken back on
-    leaving, so that the node processes this process starts later get the nodes' profile.
-
-    Parameters
-    ----------
-    environ : MutableMapping[str, str], optional
-        The environment to change (default ``os.environ``, this process's).
-
-    Yields
-    ------
-    Path or None
-        The profile in use while inside: the launcher's, or the one already set.
-    """
-    env = os.environ if environ is None else environ
-    for name in PROFILE_VARIABLES:
-        if env.get(name):
-            yield Path(env[name])
-            return
-    env[PROFILE_VARIABLES[0]] = str(LAUNCHER_PROFILE_FILE)
-    try:
-        yield LAUNCHER_PROFILE_FILE
-    finally:
-        env.pop(PROFILE_VARIABLES[0], None)
-
-
 def heartbeat_period(path: Path = PROFILE_FILE) -> float:
     """The default writer profile's heartbeat period in ``path`` [s].
 
@@ -109,7 +66,7 @@ def heartbeat_period(path: Path = PROFILE_FILE) -> float:
     return _default_duration(path, "data_writer", "dds:times/dds:heartbeat_period")
 
 
-def announcement_period(path: Path = LAUNCHER_PROFILE_FILE) -> float:
+def announcement_period(path: Path = PROFILE_FILE) -> float:
     """The default participant profile's announcement period (``leaseAnnouncement``) in ``path`` [s].
 
     Raises

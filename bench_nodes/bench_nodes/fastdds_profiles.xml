@@ -12,14 +12,26 @@
   before the tail of a 1 kHz stream was repaired; 50 ms lets the 0.3 s drain cover it.
   Keep it equal to fosusp_core.contract.WRITER_HEARTBEAT_S.
 
-  The participants keep Fast DDS's announcement period (3 s). A send to a reader SIGKILLed while
-  it held its shared-memory port's lock waits up to 1 s, and announcements go to the dead
-  participant's port too: with every node announcing itself every 0.5 s, a recorder killed
-  mid-run left the rig hung for good in two full test runs of three. Only the launcher
-  announces itself more often (fastdds_launcher_profiles.xml).
+  leaseAnnouncement: a participant announces itself this often after its first half second of
+  announcements. A participant that joins after another's first announcements may learn of it
+  only from the next periodic one: with Fast DDS's default of 3 s, most bring-ups of the bench
+  graph waited 2.5-3 s for one node (a session up in 5.0-6.0 s on an idle machine); with 0.5 s,
+  in 2.8-3.3 s. Keep it equal to fosusp_core.contract.PARTICIPANT_ANNOUNCEMENT_S.
 -->
 <dds xmlns="http://www.eprosima.com">
   <profiles>
+    <participant profile_name="fosusp_bench_participant" is_default_profile="true">
+      <rtps>
+        <builtin>
+          <discovery_config>
+            <leaseAnnouncement>
+              <sec>0</sec>
+              <nanosec>500000000</nanosec>
+            </leaseAnnouncement>
+          </discovery_config>
+        </builtin>
+      </rtps>
+    </participant>
     <data_writer profile_name="fosusp_bench_writer" is_default_profile="true">
       <times>
         <heartbeat_period>

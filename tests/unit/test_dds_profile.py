@@ -1,5 +1,4 @@
-"""The bench's Fast DDS profiles: their heartbeat and the launcher's announcements are the
-contract's, they load, and a lab's own is kept."""
+"""The bench's Fast DDS profile: its heartbeat is the contract's, it loads, and a lab's own is kept."""
 
 from __future__ import annotations
 
@@ -9,12 +8,10 @@ from pathlib import Path
 
 import pytest
 from bench_nodes.dds_profile import (
-    LAUNCHER_PROFILE_FILE,
     PROFILE_FILE,
     PROFILE_VARIABLES,
     announcement_period,
     heartbeat_period,
-    launcher_profile,
     use_bench_profile,
 )
 from conftest import isolated_ros_env
@@ -28,16 +25,13 @@ PROBE = (
 
 def test_the_profiles_heartbeat_is_the_contracts_and_well_inside_the_recorders_drain() -> None:
     drain_quiet = next(p.default for p in RECORDER_PARAMS if p.name == "drain_quiet")
-    for path in (PROFILE_FILE, LAUNCHER_PROFILE_FILE):
-        assert heartbeat_period(path) == pytest.approx(WRITER_HEARTBEAT_S), path
+    assert heartbeat_period() == pytest.approx(WRITER_HEARTBEAT_S)
     assert isinstance(drain_quiet, float) and WRITER_HEARTBEAT_S <= drain_quiet / 4
 
 
-def test_only_the_launcher_announces_itself_more_often_than_fast_dds_does() -> None:
-    assert announcement_period(LAUNCHER_PROFILE_FILE) == pytest.approx(PARTICIPANT_ANNOUNCEMENT_S)
-    assert PARTICIPANT_ANNOUNCEMENT_S < 3.0  # Fast DDS's default, which a node up after the launcher waited for
-    with pytest.raises(ValueError, match="no default participant profile"):
-        announcement_period(PROFILE_FILE)  # the nodes keep Fast DDS's (a killed reader hung the rig)
+def test_the_profiles_announcement_period_is_the_contracts() -> None:
+    assert announcement_period() == pytest.approx(PARTICIPANT_ANNOUNCEMENT_S)
+    assert PARTICIPANT_ANNOUNCEMENT_S < 3.0  # Fast DDS's default, which a late node waited for
 
 
 def test_a_profile_without_a_default_writer_heartbeat_or_announcement_is_refused(tmp_path: Path) -> None:
@@ -59,18 +53,6 @@ def test_the_bench_profile_is_set_unless_the_lab_brings_its_own() -> None:
         assert own == {name: "/lab/secure_profiles.xml"}
 
 
-def test_the_launchers_profile_is_set_while_its_participant_is_made_unless_the_lab_brings_its_own() -> None:
-    env: dict[str, str] = {"OTHER": "1"}
-    with launcher_profile(env) as used:
-        assert used == LAUNCHER_PROFILE_FILE and env[PROFILE_VARIABLES[0]] == str(LAUNCHER_PROFILE_FILE)
-    assert env == {"OTHER": "1"}  # the nodes started afterwards get theirs
-    for name in PROFILE_VARIABLES:
-        own = {name: "/lab/secure_profiles.xml"}
-        with launcher_profile(own) as used:
-            assert used == Path("/lab/secure_profiles.xml")
-        assert own == {name: "/lab/secure_profiles.xml"}
-
-
 def _load(profile: Path, tmp_path: Path) -> subprocess.CompletedProcess[str]:
     env = isolated_ros_env(tmp_path) | {PROFILE_VARIABLES[0]: str(profile)}
     return subprocess.run(
@@ -78,11 +60,10 @@ def _load(profile: Path, tmp_path: Path) -> subprocess.CompletedProcess[str]:
     )
 
 
-def test_fast_dds_loads_the_bench_profiles_without_an_error(tmp_path: Path) -> None:
-    for profile in (PROFILE_FILE, LAUNCHER_PROFILE_FILE):
-        good = _load(profile, tmp_path)
-        assert good.returncode == 0 and "made" in good.stdout, good.stderr
-        assert "XMLPARSER" not in good.stderr, good.stderr
+def test_fast_dds_loads_the_bench_profile_without_an_error(tmp_path: Path) -> None:
+    good = _load(PROFILE_FILE, tmp_path)
+    assert good.returncode == 0 and "made" in good.stdout, good.stderr
+    assert "XMLPARSER" not in good.stderr, good.stderr
     # The check can fail: a misspelt element is reported by Fast DDS on stderr.
     broken = tmp_path / "broken.xml"
     broken.write_text(PROFILE_FILE.read_text().replace("<nanosec>", "<nanosecs>").replace("</nanosec>", "</nanosecs>"))

@@ -52,20 +52,20 @@ class _Monitor:
 
     def __init__(self, domain_id: int) -> None:
         import rclpy
-        from bench_nodes.dds_profile import launcher_profile
+        from bench_nodes.dds_profile import use_bench_profile
         from bench_nodes.qos import DIAGNOSTICS, STATUS, SUMMARY
         from diagnostic_msgs.msg import DiagnosticArray
         from fosusp_interfaces.msg import RigStatus, RunSummary
         from rclpy.executors import SingleThreadedExecutor
         from rclpy.signals import SignalHandlerOptions
 
-        # The launcher's participant settings (if this process has made no participant before:
-        # Fast DDS reads the profile file once): the nodes, up after it, learn of it within its
-        # announcement period.
-        with launcher_profile():
-            self.ctx = rclpy.Context()
-            rclpy.init(context=self.ctx, domain_id=domain_id, signal_handler_options=SignalHandlerOptions.NO)
-            self.node = rclpy.create_node("fosusp_launcher", context=self.ctx)
+        # The bench's participant settings, as its nodes have them (if this process has made no
+        # participant before: Fast DDS reads the profile file once): the nodes learn of this one
+        # within its announcement period.
+        use_bench_profile()
+        self.ctx = rclpy.Context()
+        rclpy.init(context=self.ctx, domain_id=domain_id, signal_handler_options=SignalHandlerOptions.NO)
+        self.node = rclpy.create_node("fosusp_launcher", context=self.ctx)
         self._clients: dict[tuple[str, Any], Any] = {}
         self._matched: dict[tuple[str, Any], float] = {}  # client -> when it was first seen matched
         self.executor = SingleThreadedExecutor(context=self.ctx)

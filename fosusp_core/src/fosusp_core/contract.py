@@ -390,12 +390,11 @@ messages of a stream wait for the periodic one. It must be well inside the recor
 """
 
 PARTICIPANT_ANNOUNCEMENT_S = 0.5
-"""Period of the launcher participant's announcements after its first ones [s] (``leaseAnnouncement``
-in ``bench_nodes/fastdds_launcher_profiles.xml``).
+"""Period of every bench participant's announcements after its first ones [s] (``leaseAnnouncement``
+in ``bench_nodes/fastdds_profiles.xml``).
 
-The nodes come up after the launcher and may learn of it only from its next periodic
-announcement: this bounds how long a bring-up waits for that (Fast DDS's default is 3 s, which
-the nodes keep).
+A process that comes up after another's first announcements may learn of it only from its next
+periodic one: this bounds how long a bring-up waits for that (Fast DDS's default is 3 s).
 """
 
 SENSOR_PROFILE = QosSpec(depth=int(1000 * STALL_BUDGET_S))
