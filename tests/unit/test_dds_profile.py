@@ -7,15 +7,9 @@ import sys
 from pathlib import Path
 
 import pytest
-from bench_nodes.dds_profile import (
-    PROFILE_FILE,
-    PROFILE_VARIABLES,
-    announcement_period,
-    heartbeat_period,
-    use_bench_profile,
-)
+from bench_nodes.dds_profile import PROFILE_FILE, PROFILE_VARIABLES, heartbeat_period, use_bench_profile
 from conftest import isolated_ros_env
-from fosusp_core.contract import PARTICIPANT_ANNOUNCEMENT_S, RECORDER_PARAMS, WRITER_HEARTBEAT_S
+from fosusp_core.contract import RECORDER_PARAMS, WRITER_HEARTBEAT_S
 
 PROBE = (
     "import rclpy; rclpy.init(); from std_msgs.msg import UInt64; "
@@ -29,18 +23,11 @@ def test_the_profiles_heartbeat_is_the_contracts_and_well_inside_the_recorders_d
     assert isinstance(drain_quiet, float) and WRITER_HEARTBEAT_S <= drain_quiet / 4
 
 
-def test_the_profiles_announcement_period_is_the_contracts() -> None:
-    assert announcement_period() == pytest.approx(PARTICIPANT_ANNOUNCEMENT_S)
-    assert PARTICIPANT_ANNOUNCEMENT_S < 3.0  # Fast DDS's default, which a late node waited for
-
-
-def test_a_profile_without_a_default_writer_heartbeat_or_announcement_is_refused(tmp_path: Path) -> None:
+def test_a_profile_without_a_default_writer_heartbeat_is_refused(tmp_path: Path) -> None:
     bad = tmp_path / "profiles.xml"
     bad.write_text('<dds xmlns="http://www.eprosima.com"><profiles><data_writer profile_name="w"/></profiles></dds>')
-    with pytest.raises(ValueError, match="no default data_writer profile with a heartbeat_period"):
+    with pytest.raises(ValueError, match="no default data_writer profile"):
         heartbeat_period(bad)
-    with pytest.raises(ValueError, match="no default participant profile with a leaseAnnouncement"):
-        announcement_period(bad)
 
 
 def test_the_bench_profile_is_set_unless_the_lab_brings_its_own() -> None:

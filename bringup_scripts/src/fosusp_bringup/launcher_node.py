@@ -52,17 +52,12 @@ class _Monitor:
 
     def __init__(self, domain_id: int) -> None:
         import rclpy
-        from bench_nodes.dds_profile import use_bench_profile
         from bench_nodes.qos import DIAGNOSTICS, STATUS, SUMMARY
         from diagnostic_msgs.msg import DiagnosticArray
         from fosusp_interfaces.msg import RigStatus, RunSummary
         from rclpy.executors import SingleThreadedExecutor
         from rclpy.signals import SignalHandlerOptions
 
-        # The bench's participant settings, as its nodes have them (if this process has made no
-        # participant before: Fast DDS reads the profile file once): the nodes learn of this one
-        # within its announcement period.
-        use_bench_profile()
         self.ctx = rclpy.Context()
         rclpy.init(context=self.ctx, domain_id=domain_id, signal_handler_options=SignalHandlerOptions.NO)
         self.node = rclpy.create_node("fosusp_launcher", context=self.ctx)

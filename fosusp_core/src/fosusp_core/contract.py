@@ -102,7 +102,6 @@ __all__ = [
     "QosSpec",
     "STALL_BUDGET_S",
     "WRITER_HEARTBEAT_S",
-    "PARTICIPANT_ANNOUNCEMENT_S",
     "SENSOR_PROFILE",
     "COMMAND_PROFILE",
     "CIRCUIT_LEASE_S",
@@ -387,14 +386,6 @@ WRITER_HEARTBEAT_S = 0.05
 A reliable message lost in transport is resent once the reader has seen a heartbeat; the last
 messages of a stream wait for the periodic one. It must be well inside the recorder's
 ``drain_quiet``, or a bag can close before a stream's tail is repaired (Fast DDS's default is 3 s).
-"""
-
-PARTICIPANT_ANNOUNCEMENT_S = 0.5
-"""Period of every bench participant's announcements after its first ones [s] (``leaseAnnouncement``
-in ``bench_nodes/fastdds_profiles.xml``).
-
-A process that comes up after another's first announcements may learn of it only from its next
-periodic one: this bounds how long a bring-up waits for that (Fast DDS's default is 3 s).
 """
 
 SENSOR_PROFILE = QosSpec(depth=int(1000 * STALL_BUDGET_S))
